@@ -1,0 +1,32 @@
+"""bumpkit: a tangent-space bump mapping asset pipeline.
+
+``import bumpkit`` is cheap: it imports no numba, moderngl, trimesh or xatlas.
+Public functions are loaded from their modules on first use.
+"""
+
+from __future__ import annotations
+
+import importlib
+
+__version__ = "0.1.0"
+
+from .errors import BumpkitError, InputError, OutputError, RenderError  # noqa: E402
+
+# public name -> module that defines it (loaded lazily, PEP 562)
+_LAZY = {
+}
+
+__all__ = ["BumpkitError", "InputError", "OutputError", "RenderError", "__version__", *_LAZY]
+
+
+def __getattr__(name: str):
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'bumpkit' has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(__all__)

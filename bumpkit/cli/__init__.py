@@ -1,0 +1,69 @@
+"""The ``bumpkit`` command line: a thin layer over the library.
+
+Each subcommand lives in its own module in this package and exposes
+``register(subparsers)``, which adds its parser(s) and sets ``func`` to a
+callable taking the parsed arguments and returning an exit status. The CLI
+parses arguments and calls the library; it holds no math.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+import traceback
+
+from .. import __version__
+from ..errors import BumpkitError
+
+# Subcommand modules, in the order they appear in ``bumpkit --help``.
+COMMAND_MODULES = ("demo", "normals", "tangents", "render", "course")
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that reports usage errors as one ``bumpkit: error:`` line."""
+
+    def error(self, message: str):  # noqa: D401 - argparse API
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(
+        prog="bumpkit",
+        description="Tangent-space bump mapping pipeline: normal maps, tangents, glTF, render verification.",
+    )
+    parser.add_argument("--version", action="version", version=f"bumpkit {__version__}")
+    parser.add_argument("-v", "--verbose", action="store_true",
+                        help="show a traceback on errors (for bug reports)")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    for name in COMMAND_MODULES:
+        try:
+            module = importlib.import_module(f"{__name__}.{name}")
+        except ModuleNotFoundError as exc:  # a command not built yet
+            if exc.name == f"{__name__}.{name}":
+                continue
+            raise
+        module.register(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help(sys.stderr)
+        return 2
+    try:
+        status = args.func(args)
+    except BumpkitError as exc:
+        if args.verbose:
+            traceback.print_exc()
+        print(f"bumpkit: error: {exc}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("bumpkit: interrupted", file=sys.stderr)
+        return 130
+    except MemoryError:
+        print("bumpkit: error: out of memory", file=sys.stderr)
+        return 1
+    return int(status or 0)
