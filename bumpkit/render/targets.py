@@ -1,0 +1,118 @@
+"""Offscreen framebuffers and read-back to numpy.
+
+moderngl's dtype names are a trap: ``'u1'``/``'u2'`` are *integer* formats a
+normal fragment shader cannot write. Colour targets here use ``'f1'`` (RGBA8,
+normalised), ``'nu2'`` (RGBA16, normalised), ``'f2'`` / ``'f4'`` (float).
+
+Read-back returns images with row 0 = the top of the picture (GL's row 0 is
+the bottom), the layout bumpkit stores every image in.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import InputError
+
+#: target format name -> (moderngl dtype, numpy dtype of the read-back)
+FORMATS = {
+    "rgba8": ("f1", np.uint8),
+    "rgba16": ("nu2", np.uint16),
+    "rgba16f": ("f2", np.float16),
+    "rgba32f": ("f4", np.float32),
+}
+
+#: largest width/height accepted (keeps a typo like --size 100000 from exhausting memory)
+MAX_TARGET_SIZE = 16384
+
+
+def parse_size(text: str) -> tuple[int, int]:
+    """``"512"`` -> (512, 512); ``"640x480"`` -> (640, 480)."""
+    parts = text.lower().split("x")
+    try:
+        values = [int(p) for p in parts]
+    except ValueError:
+        raise InputError(f"size {text!r}: expected W or WxH in pixels") from None
+    if len(values) == 1:
+        values = values * 2
+    if len(values) != 2:
+        raise InputError(f"size {text!r}: expected W or WxH in pixels")
+    return check_size(tuple(values))
+
+
+def check_size(size) -> tuple[int, int]:
+    w, h = (int(v) for v in size)
+    if not (1 <= w <= MAX_TARGET_SIZE and 1 <= h <= MAX_TARGET_SIZE):
+        raise InputError(f"render size {w}x{h}: each side must be in [1, {MAX_TARGET_SIZE}]")
+    return w, h
+
+
+class RenderTarget:
+    """A colour + depth framebuffer, optionally multisampled, with read-back.
+
+    Parameters
+    ----------
+    ctx : moderngl.Context
+    size : (width, height)
+    fmt : {"rgba8", "rgba16", "rgba16f", "rgba32f"}
+    samples : int
+        0 or 1 for none, else the MSAA sample count (clamped to ``ctx.max_samples``).
+        A multisampled target is resolved into a single-sample one on read.
+    """
+
+    def __init__(self, ctx, size, fmt: str = "rgba8", *, samples: int = 0):
+        if fmt not in FORMATS:
+            raise InputError(f"render target format {fmt!r}: expected one of {sorted(FORMATS)}")
+        self.ctx = ctx
+        self.size = check_size(size)
+        self.fmt = fmt
+        gl_dtype, self.np_dtype = FORMATS[fmt]
+        samples = int(samples or 0)
+        if samples < 0:
+            raise InputError(f"MSAA samples {samples}: must be >= 0")
+        self.samples = min(samples, ctx.max_samples) if samples > 1 else 0
+        self.texture = ctx.texture(self.size, 4, dtype=gl_dtype)
+        self.texture.filter = (0x2600, 0x2600)  # GL_NEAREST: read-back, never sampled smoothly
+        self._depth = ctx.depth_renderbuffer(self.size)
+        self.resolved = ctx.framebuffer(color_attachments=[self.texture], depth_attachment=self._depth)
+        if self.samples:
+            self._ms_color = ctx.renderbuffer(self.size, 4, samples=self.samples, dtype=gl_dtype)
+            self._ms_depth = ctx.depth_renderbuffer(self.size, samples=self.samples)
+            self.fbo = ctx.framebuffer(color_attachments=[self._ms_color],
+                                       depth_attachment=self._ms_depth)
+        else:
+            self.fbo = self.resolved
+
+    def use(self, clear=(0.0, 0.0, 0.0, 0.0)) -> None:
+        """Bind for drawing and clear colour (``clear``) and depth."""
+        self.fbo.use()
+        self.ctx.viewport = (0, 0, *self.size)
+        if clear is not None:
+            self.fbo.clear(*clear, depth=1.0)
+
+    def resolve(self):
+        """Resolve MSAA samples into :attr:`texture`; returns the texture."""
+        if self.samples:
+            self.ctx.copy_framebuffer(self.resolved, self.fbo)
+        return self.texture
+
+    def read(self) -> np.ndarray:
+        """(H, W, 4) image, row 0 = top; uint8, uint16, float16 or float32 by format."""
+        self.resolve()
+        w, h = self.size
+        data = self.resolved.read(components=4, dtype=FORMATS[self.fmt][0])
+        image = np.frombuffer(data, dtype=self.np_dtype).reshape(h, w, 4)
+        return np.ascontiguousarray(image[::-1])
+
+    def release(self) -> None:
+        """Free the GL objects (each exactly once: a double release is a GL error)."""
+        # moderngl re-binds "the current framebuffer" after creating the next one; if that
+        # is this (deleted) one, core GL raises INVALID_OPERATION, so bind framebuffer 0
+        if self.ctx.fbo is not None and self.ctx.fbo.glo in (self.fbo.glo, self.resolved.glo):
+            self.ctx.detect_framebuffer(0).use()
+        seen = set()
+        for obj in ("fbo", "resolved", "texture", "_depth", "_ms_color", "_ms_depth"):
+            thing = getattr(self, obj, None)
+            if thing is not None and id(thing) not in seen:
+                seen.add(id(thing))
+                thing.release()

@@ -1,0 +1,116 @@
+"""numpy images -> GL textures, oriented once for v-up texture coordinates.
+
+bumpkit stores images with row 0 = the *top* of the picture and keeps UVs
+internally v-up (v = 0 at the bottom of the image, the OBJ convention; see
+:mod:`bumpkit.conventions`). ``glTexImage2D`` puts the first row it is given
+at t = 0, so uploading rows bottom-first (``image[::-1]``) makes
+``texture(sampler, uv)`` with internal UVs land on the right texel. This is the
+only place the flip happens; ``tests/test_render_orientation.py`` pins it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import InputError
+
+GL_SRGB8_ALPHA8 = 0x8C43
+GL_LINEAR_MIPMAP_LINEAR = 0x2703
+GL_LINEAR = 0x2601
+GL_NEAREST = 0x2600
+
+
+def as_rgba_float(image: np.ndarray, name: str = "image") -> np.ndarray:
+    """(H, W[, C]) uint8/uint16/float -> (H, W, 4) float32 in [0, 1] (gray -> RGB, alpha 1).
+
+    Gray+alpha (C = 2) becomes gray RGB with that alpha.
+    """
+    a = np.asarray(image)
+    if a.ndim == 2:
+        a = a[:, :, None]
+    if a.ndim != 3 or a.shape[2] not in (1, 2, 3, 4) or a.shape[0] < 1 or a.shape[1] < 1:
+        raise InputError(f"{name}: expected an (H, W) or (H, W, 1..4) image, got shape {a.shape}")
+    if a.dtype == np.uint8:
+        f = a.astype(np.float32) / 255.0
+    elif a.dtype == np.uint16:
+        f = a.astype(np.float32) / 65535.0
+    elif a.dtype.kind == "f":
+        f = a.astype(np.float32)
+        if not np.isfinite(f).all():
+            raise InputError(f"{name}: contains NaN or Inf")
+    else:
+        raise InputError(f"{name}: unsupported dtype {a.dtype} (expected uint8, uint16 or float)")
+    c = f.shape[2]
+    out = np.ones(f.shape[:2] + (4,), np.float32)
+    if c in (1, 2):
+        out[..., :3] = f[..., :1]
+        if c == 2:
+            out[..., 3] = f[..., 1]
+    else:
+        out[..., :c] = f
+    return out
+
+
+def upload_texture(ctx, image: np.ndarray, *, srgb: bool = False, mipmaps: bool = True,
+                   repeat: bool = True, name: str = "image"):
+    """Upload an image as an RGBA texture sampled with internal (v-up) UVs.
+
+    Parameters
+    ----------
+    ctx : moderngl.Context
+    image : (H, W) or (H, W, C) uint8, uint16 or float, row 0 = top
+    srgb : bool
+        Colour data (base colour, emissive): uint8 input is stored as
+        ``SRGB8_ALPHA8`` so sampling returns linear values. Other dtypes with
+        ``srgb`` are decoded on the CPU.
+    mipmaps : bool
+        Trilinear filtering with mipmaps (else bilinear).
+    repeat : bool
+        Wrap (else clamp to edge).
+
+    Returns
+    -------
+    moderngl.Texture
+    """
+    a = np.asarray(image)
+    flipped = a[::-1]
+    if a.dtype == np.uint8 and (a.ndim == 2 or a.shape[2] != 2):
+        # 8-bit stays 8-bit on the GPU (exact texel values; sRGB decoded in hardware)
+        rgba = np.empty(a.shape[:2] + (4,), np.uint8)
+        src = flipped if flipped.ndim == 3 else flipped[:, :, None]
+        if src.shape[2] == 1:
+            rgba[..., :3] = src
+            rgba[..., 3] = 255
+        elif src.shape[2] == 3:
+            rgba[..., :3] = src
+            rgba[..., 3] = 255
+        else:
+            rgba[...] = src
+        kwargs = {"internal_format": GL_SRGB8_ALPHA8} if srgb else {}
+        tex = ctx.texture((a.shape[1], a.shape[0]), 4, np.ascontiguousarray(rgba).tobytes(),
+                          dtype="f1", **kwargs)
+    else:
+        rgba = as_rgba_float(flipped, name)
+        if srgb:
+            rgba[..., :3] = srgb_to_linear(rgba[..., :3])
+        tex = ctx.texture((a.shape[1], a.shape[0]), 4, np.ascontiguousarray(rgba).tobytes(), dtype="f4")
+    tex.repeat_x = tex.repeat_y = bool(repeat)
+    if mipmaps:
+        tex.build_mipmaps()
+        tex.filter = (GL_LINEAR_MIPMAP_LINEAR, GL_LINEAR)
+        tex.anisotropy = 16.0
+    else:
+        tex.filter = (GL_LINEAR, GL_LINEAR)
+    return tex
+
+
+def srgb_to_linear(c: np.ndarray) -> np.ndarray:
+    """IEC 61966-2-1 sRGB decode, float in [0, 1]."""
+    c = np.asarray(c, np.float32)
+    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4).astype(np.float32)
+
+
+def linear_to_srgb(c: np.ndarray) -> np.ndarray:
+    """IEC 61966-2-1 sRGB encode, float in [0, 1] (clipped)."""
+    c = np.clip(np.asarray(c, np.float32), 0.0, 1.0)
+    return np.where(c <= 0.0031308, c * 12.92, 1.055 * np.power(c, 1 / 2.4) - 0.055).astype(np.float32)

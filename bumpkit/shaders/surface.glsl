@@ -1,0 +1,136 @@
+// The surface pass: base colour lit by one directional light, with the special maps
+// switched on by defines (each map is one variant of this program):
+//   HAS_BASE_MAP      base colour texture (sRGB, sampled linear)       TEXCOORD_0
+//   HAS_NORMAL_MAP    tangent-space normal map (needs in_tangent)      TEXCOORD_0
+//   HAS_LIGHTMAP      light map: replaces ambient + diffuse lighting   TEXCOORD_1
+//   HAS_GLOSS_MAP     gloss map (red channel): modulates specular     TEXCOORD_0
+//   HAS_ALPHA_MAP     alpha map (red channel) instead of base alpha    TEXCOORD_0
+//   ALPHA_MASK        discard fragments with alpha < u_alpha_cutoff (glTF MASK)
+//   ALPHA_BLEND       output alpha for blending (glTF BLEND)
+//   HAS_EMISSIVE_MAP  emissive texture x u_emissive, added after lighting
+//   OUTPUT_NORMAL     write the shading normal N' (world space) instead of colour
+//   OUTPUT_DIFFUSE    write only max(N'.L, 0) (the term the flat-quad test checks)
+// Output is linear colour (rgb) and coverage/opacity (a) in a float target.
+// Includes sit at the top level so every stage sees them and #line numbering stays right.
+
+#include "lib_lighting.glsl"
+#include "lib_normal_map.glsl"
+
+#if defined VERTEX_SHADER
+
+in vec3 in_position;
+in vec3 in_normal;
+in vec2 in_uv0;
+#ifdef HAS_LIGHTMAP
+in vec2 in_uv1;
+#endif
+#ifdef HAS_NORMAL_MAP
+in vec4 in_tangent;
+#endif
+
+uniform mat4 u_model;
+uniform mat4 u_view;
+uniform mat4 u_proj;
+uniform mat3 u_normal_matrix;
+
+out vec3 v_world_pos;
+out vec3 v_normal;
+out vec2 v_uv0;
+out vec2 v_uv1;
+out vec4 v_tangent;
+
+void main() {
+    vec4 world = u_model * vec4(in_position, 1.0);
+    v_world_pos = world.xyz;
+    v_normal = u_normal_matrix * in_normal;
+    v_uv0 = in_uv0;
+#ifdef HAS_LIGHTMAP
+    v_uv1 = in_uv1;
+#else
+    v_uv1 = in_uv0;
+#endif
+#ifdef HAS_NORMAL_MAP
+    // tangents transform with the model matrix (they lie in the surface), w is carried as is
+    v_tangent = vec4(mat3(u_model) * in_tangent.xyz, in_tangent.w);
+#else
+    v_tangent = vec4(0.0);
+#endif
+    gl_Position = u_proj * u_view * world;
+}
+
+#elif defined FRAGMENT_SHADER
+
+in vec3 v_world_pos;
+in vec3 v_normal;
+in vec2 v_uv0;
+in vec2 v_uv1;
+in vec4 v_tangent;
+
+uniform vec3 u_camera_pos;
+uniform vec4 u_base_color;
+uniform float u_gloss;
+uniform vec3 u_emissive;
+uniform float u_alpha_cutoff;
+uniform bool u_double_sided;
+uniform sampler2D u_base_map;
+uniform sampler2D u_lightmap;
+uniform sampler2D u_gloss_map;
+uniform sampler2D u_alpha_map;
+uniform sampler2D u_emissive_map;
+
+out vec4 f_color;
+
+void main() {
+    vec4 base = u_base_color;
+#ifdef HAS_BASE_MAP
+    base *= texture(u_base_map, v_uv0);
+#endif
+    float alpha = base.a;
+#ifdef HAS_ALPHA_MAP
+    alpha = u_base_color.a * texture(u_alpha_map, v_uv0).r;
+#endif
+#ifdef ALPHA_MASK
+    // glTF MASK: opaque when alpha >= cutoff, else not drawn
+    if (alpha < u_alpha_cutoff) {
+        discard;
+    }
+    alpha = 1.0;
+#elif !defined ALPHA_BLEND
+    alpha = 1.0;
+#endif
+
+#ifdef HAS_NORMAL_MAP
+    vec3 n = perturb_normal(v_normal, v_tangent, v_uv0);
+#else
+    vec3 n = normalize(v_normal);
+#endif
+    if (u_double_sided && !gl_FrontFacing) {
+        n = -n;  // glTF doubleSided: back faces are lit with the reversed normal
+    }
+
+#if defined OUTPUT_NORMAL
+    f_color = vec4(n, 1.0);
+#elif defined OUTPUT_DIFFUSE
+    f_color = vec4(vec3(diffuse_term(n)), 1.0);
+#else
+    vec3 view_dir = normalize(u_camera_pos - v_world_pos);
+    float gloss = u_gloss;
+#ifdef HAS_GLOSS_MAP
+    gloss *= texture(u_gloss_map, v_uv0).r;
+#endif
+#ifdef HAS_LIGHTMAP
+    vec3 irradiance = texture(u_lightmap, v_uv1).rgb;
+#else
+    vec3 irradiance = u_ambient + diffuse_term(n) * u_light_color;
+#endif
+    vec3 color = base.rgb * irradiance + specular_term(n, view_dir, gloss);
+    vec3 emissive = u_emissive;
+#ifdef HAS_EMISSIVE_MAP
+    emissive *= texture(u_emissive_map, v_uv0).rgb;
+#endif
+    // emission is light leaving the surface by itself: added after lighting
+    f_color = vec4(color + emissive, alpha);
+#endif
+}
+
+#endif
