@@ -15,6 +15,7 @@ from .errors import BumpkitError, InputError, OutputError, RenderError  # noqa: 
 # public name -> module that defines it (loaded lazily, PEP 562)
 _LAZY = {
     "apply_filters": "filters",
+    "get_context": "render.context",
 }
 
 __all__ = ["BumpkitError", "InputError", "OutputError", "RenderError", "__version__", *_LAZY]
