@@ -52,7 +52,7 @@ def as_rgba_float(image: np.ndarray, name: str = "image") -> np.ndarray:
 
 
 def upload_texture(ctx, image: np.ndarray, *, srgb: bool = False, mipmaps: bool = True,
-                   repeat: bool = True, name: str = "image"):
+                   repeat: bool = True, anisotropy: float = 1.0, name: str = "image"):
     """Upload an image as an RGBA texture sampled with internal (v-up) UVs.
 
     Parameters
@@ -67,6 +67,10 @@ def upload_texture(ctx, image: np.ndarray, *, srgb: bool = False, mipmaps: bool 
         Trilinear filtering with mipmaps (else bilinear).
     repeat : bool
         Wrap (else clamp to edge).
+    anisotropy : float
+        Maximum anisotropic filtering ratio. Off (1) by default: Mesa llvmpipe's
+        anisotropic filter blurs even at 1:1 magnification, which breaks the
+        texel-exact tests and verification.
 
     Returns
     -------
@@ -98,7 +102,7 @@ def upload_texture(ctx, image: np.ndarray, *, srgb: bool = False, mipmaps: bool 
     if mipmaps:
         tex.build_mipmaps()
         tex.filter = (GL_LINEAR_MIPMAP_LINEAR, GL_LINEAR)
-        tex.anisotropy = 16.0
+        tex.anisotropy = float(anisotropy)
     else:
         tex.filter = (GL_LINEAR, GL_LINEAR)
     return tex

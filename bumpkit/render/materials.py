@@ -1,0 +1,208 @@
+"""The special maps one draw uses, validated, and their upload to GL textures.
+
+A :class:`Material` holds numpy images (row 0 = top) and factors; it knows
+nothing about files. :func:`check_material` rejects maps that cannot be what
+they claim (a one-channel "normal map" is a height map; a 32-bit integer image
+is no texture), with a message naming the map.
+
+Channel rules (documented handling rather than errors where a map is usable):
+gloss / height maps use the first channel of an RGB(A) image; an alpha map with
+2 or 4 channels uses its last (alpha) channel, otherwise its first; a float
+normal map whose values go below zero is taken as raw [-1, 1] vectors and
+re-encoded to [0, 1].
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from ..conventions import DEFAULT_CONVENTION, GREEN_SIGN
+from ..errors import InputError
+
+ALPHA_MODES = ("opaque", "mask", "blend")
+DEFAULT_ALPHA_CUTOFF = 0.5  # glTF 2.0 material.alphaCutoff default
+DEFAULT_BASE_COLOR = (0.8, 0.8, 0.8, 1.0)
+DEFAULT_GLOSS = 0.5
+DEFAULT_SPECULAR = 0.5
+MAX_MAP_SIZE = 16384
+
+#: map field -> shader define
+MAP_DEFINES = {
+    "base_map": "HAS_BASE_MAP",
+    "normal_map": "HAS_NORMAL_MAP",
+    "lightmap": "HAS_LIGHTMAP",
+    "gloss_map": "HAS_GLOSS_MAP",
+    "alpha_map": "HAS_ALPHA_MAP",
+    "emissive_map": "HAS_EMISSIVE_MAP",
+}
+#: map field -> (sampler uniform, sRGB colour data?)
+MAP_SAMPLERS = {
+    "base_map": ("u_base_map", True),
+    "normal_map": ("u_normal_map", False),
+    "lightmap": ("u_lightmap", False),
+    "gloss_map": ("u_gloss_map", False),
+    "alpha_map": ("u_alpha_map", False),
+    "emissive_map": ("u_emissive_map", True),
+}
+
+
+@dataclass
+class Material:
+    """Factors and optional maps, each an (H, W[, C]) uint8/uint16/float image, row 0 = top.
+
+    Attributes
+    ----------
+    base_color : RGBA linear factor (multiplies ``base_map``, sRGB-decoded)
+    normal_map : tangent-space normal map, RGB, in ``normal_convention``
+    normal_scale : glTF normalTexture.scale (scales the map's x and y)
+    lightmap : linear irradiance, sampled with TEXCOORD_1 (``uvs1``); replaces the
+        ambient + diffuse lighting
+    gloss_map : gloss in [0, 1] (glTF roughness = 1 - gloss), times ``gloss``
+    alpha_map : opacity in [0, 1]; without it the base colour's alpha is used
+    alpha_mode : "opaque", "mask" (discard below ``alpha_cutoff``) or "blend"
+    emissive_map : sRGB emissive colour, times ``emissive`` (linear RGB), added after lighting
+    height_map : displacement height in [0, 1] (first channel), moved by ``displace_scale``
+    """
+
+    base_color: tuple = DEFAULT_BASE_COLOR
+    base_map: np.ndarray | None = None
+    normal_map: np.ndarray | None = None
+    normal_scale: float = 1.0
+    normal_convention: str = DEFAULT_CONVENTION
+    lightmap: np.ndarray | None = None
+    gloss_map: np.ndarray | None = None
+    gloss: float = DEFAULT_GLOSS
+    specular: float = DEFAULT_SPECULAR
+    alpha_map: np.ndarray | None = None
+    alpha_mode: str = "opaque"
+    alpha_cutoff: float = DEFAULT_ALPHA_CUTOFF
+    emissive_map: np.ndarray | None = None
+    emissive: tuple = (0.0, 0.0, 0.0)
+    height_map: np.ndarray | None = None
+    displace_scale: float = 0.0
+    height_offset: float = 0.0
+    double_sided: bool = False
+    names: dict = field(default_factory=dict)  # map field -> source name for messages
+
+    def defines(self) -> dict:
+        d = {define: 1 for fld, define in MAP_DEFINES.items() if getattr(self, fld) is not None}
+        if self.alpha_mode == "mask":
+            d["ALPHA_MASK"] = 1
+        elif self.alpha_mode == "blend":
+            d["ALPHA_BLEND"] = 1
+        return d
+
+    def with_(self, **changes) -> "Material":
+        return replace(self, **changes)
+
+
+def _label(material: Material, fld: str) -> str:
+    source = material.names.get(fld)
+    return f"{fld.replace('_', ' ')} {source}" if source else fld.replace("_", " ")
+
+
+def _check_image(a, label: str) -> np.ndarray:
+    a = np.asarray(a)
+    if a.dtype not in (np.uint8, np.uint16) and a.dtype.kind != "f":
+        raise InputError(f"{label}: unsupported pixel type {a.dtype} (expected 8-bit, 16-bit or float)")
+    if a.ndim not in (2, 3) or (a.ndim == 3 and a.shape[2] not in (1, 2, 3, 4)):
+        raise InputError(f"{label}: expected an (H, W) or (H, W, 1..4) image, got shape {a.shape}")
+    h, w = a.shape[:2]
+    if not (1 <= h <= MAX_MAP_SIZE and 1 <= w <= MAX_MAP_SIZE):
+        raise InputError(f"{label}: size {w}x{h} outside 1..{MAX_MAP_SIZE}")
+    if a.dtype.kind == "f" and not np.isfinite(a).all():
+        raise InputError(f"{label}: contains NaN or Inf")
+    return a
+
+
+def channel(a: np.ndarray, index: int) -> np.ndarray:
+    return a if a.ndim == 2 else a[:, :, index]
+
+
+def check_material(material: Material) -> Material:
+    """Validate every map and factor; returns a material whose maps are ready to upload.
+
+    Raises
+    ------
+    InputError
+        Naming the map and what is wrong (pixel type, shape, channel count, values).
+    """
+    m = material
+    if m.alpha_mode not in ALPHA_MODES:
+        raise InputError(f"alpha mode {m.alpha_mode!r}: expected one of {', '.join(ALPHA_MODES)}")
+    if not 0.0 <= float(m.alpha_cutoff) <= 1.0:
+        raise InputError(f"alpha cutoff {m.alpha_cutoff}: must be in [0, 1]")
+    if m.normal_convention not in GREEN_SIGN:
+        raise InputError(f"normal-map convention {m.normal_convention!r}: expected one of {', '.join(GREEN_SIGN)}")
+    for value, label in ((m.normal_scale, "normal scale"), (m.displace_scale, "displacement scale"),
+                         (m.gloss, "gloss"), (m.specular, "specular")):
+        if not np.isfinite(float(value)):
+            raise InputError(f"{label} {value}: must be finite")
+    changes = {}
+    for fld in MAP_DEFINES.keys() | {"height_map"}:
+        a = getattr(m, fld)
+        if a is None:
+            continue
+        label = _label(m, fld)
+        a = _check_image(a, label)
+        channels = 1 if a.ndim == 2 else a.shape[2]
+        if fld == "normal_map":
+            if channels < 3:
+                raise InputError(f"{label}: a normal map needs 3 channels (RGB), got {channels}; "
+                                 "a one-channel image is a height map (use it as --height)")
+            a = a[:, :, :3]
+            if a.dtype.kind == "f" and a.min() < -1e-3:
+                a = (a.astype(np.float32) + 1.0) * 0.5  # raw [-1, 1] vectors -> [0, 1] encoding
+        elif fld in ("gloss_map", "height_map"):
+            a = channel(a, 0)
+        elif fld == "alpha_map":
+            a = channel(a, channels - 1 if channels in (2, 4) else 0)
+        if fld in ("gloss_map", "alpha_map", "height_map", "lightmap") and a.dtype.kind == "f":
+            if a.min() < 0.0 or (fld != "lightmap" and a.max() > 1.0 + 1e-6):
+                raise InputError(f"{label}: float values outside [0, 1] "
+                                 f"(range {float(a.min()):.4g} .. {float(a.max()):.4g})")
+        changes[fld] = a
+    return replace(m, **changes)
+
+
+class MaterialTextures:
+    """GL textures of a checked material, bound to fixed texture units per draw."""
+
+    def __init__(self, ctx, material: Material, *, mipmaps: bool = True):
+        from .textures import upload_texture
+
+        self.material = material
+        self.textures = {}
+        for fld, (sampler, srgb) in MAP_SAMPLERS.items():
+            image = getattr(material, fld)
+            if image is not None:
+                # mipmapped normal maps average to shorter vectors; the shader renormalises
+                self.textures[sampler] = upload_texture(ctx, image, srgb=srgb, mipmaps=mipmaps,
+                                                        name=_label(material, fld))
+
+    def bind(self, program) -> None:
+        for unit, (sampler, texture) in enumerate(self.textures.items()):
+            if program.get(sampler, None) is not None:
+                texture.use(location=unit)
+                program[sampler].value = unit
+
+    def set_uniforms(self, program) -> None:
+        from .camera import set_uniform
+
+        m = self.material
+        set_uniform(program, "u_base_color", np.asarray(m.base_color, np.float32))
+        set_uniform(program, "u_normal_scale", float(m.normal_scale))
+        set_uniform(program, "u_green_sign", float(GREEN_SIGN[m.normal_convention]))
+        set_uniform(program, "u_gloss", float(m.gloss))
+        set_uniform(program, "u_specular", float(m.specular))
+        set_uniform(program, "u_alpha_cutoff", float(m.alpha_cutoff))
+        set_uniform(program, "u_emissive", np.asarray(m.emissive, np.float32))
+        set_uniform(program, "u_double_sided", bool(m.double_sided))
+        self.bind(program)
+
+    def release(self) -> None:
+        for texture in self.textures.values():
+            texture.release()
+        self.textures.clear()

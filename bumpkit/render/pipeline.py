@@ -1,0 +1,216 @@
+"""Mesh + material + views -> images: the render pipeline behind ``bumpkit render``.
+
+A draw goes: upload (:class:`Scene`) -> for each camera: bind an offscreen
+float target (optionally MSAA) -> the shading pass -> optional outline pass ->
+resolve -> optional post passes on the colour texture -> read back -> sRGB
+encode. Passes plug in by name:
+
+``SHADING_MODES``
+    mode -> ``"module:function"``, called as ``function(scene, camera, **options)``
+    with the target bound; it draws the mesh. ``"standard"`` is the surface pass.
+``OUTLINE_METHODS``
+    method -> ``"module:function"``, called the same way after shading.
+post passes
+    ``bumpkit.render.post.apply_post(ctx, texture, ops) -> texture`` on the
+    resolved linear colour texture.
+
+Colour is linear inside the pipeline (sRGB textures are decoded on sampling)
+and encoded to sRGB on read-back; alpha is coverage/opacity (straight alpha out).
+"""
+
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import InputError
+from .camera import DEFAULT_VIEW, Camera, frame_bounds, parse_view
+from .materials import Material, MaterialTextures, check_material
+from .surface import Light
+from .targets import RenderTarget, check_size
+from .textures import linear_to_srgb
+
+SHADING_MODES = {"standard": "bumpkit.render.surface:draw_surface"}
+OUTLINE_METHODS: dict[str, str] = {}
+DEFAULT_SIZE = (512, 512)
+DEFAULT_MSAA = 4
+DEFAULT_BACKGROUND = (0.0, 0.0, 0.0, 0.0)
+
+
+def _resolve(table: dict, key: str, what: str):
+    spec = table.get(key)
+    if spec is None:
+        raise InputError(f"{what} {key!r}: expected one of {', '.join(sorted(table)) or '(none available)'}")
+    module, _, name = spec.partition(":")
+    return getattr(importlib.import_module(module), name)
+
+
+@dataclass
+class MeshArrays:
+    """The vertex data a draw needs (internal v-up UVs, glTF tangents)."""
+
+    positions: np.ndarray
+    triangles: np.ndarray
+    normals: np.ndarray | None = None
+    uvs: np.ndarray | None = None
+    uvs1: np.ndarray | None = None
+    tangents: np.ndarray | None = None
+    colors: np.ndarray | None = None
+
+
+@dataclass
+class Scene:
+    """What every pass receives: the context, the mesh on the GPU, its material, the light."""
+
+    ctx: object
+    mesh: object  # GpuMesh
+    textures: MaterialTextures
+    light: Light
+    model: np.ndarray = field(default_factory=lambda: np.eye(4, dtype=np.float32))
+    arrays: MeshArrays | None = None
+
+    @property
+    def material(self) -> Material:
+        return self.textures.material
+
+    def release(self) -> None:
+        self.mesh.release()
+        self.textures.release()
+
+
+def check_mesh_for_material(arrays: MeshArrays, material: Material, name: str = "mesh") -> None:
+    """Raise InputError when the mesh lacks an attribute the material's maps need."""
+    if arrays.normals is None:
+        raise InputError(f"{name}: has no vertex normals (compute them first)")
+    needs_uv = [f for f in ("base_map", "normal_map", "gloss_map", "alpha_map", "emissive_map", "height_map")
+                if getattr(material, f) is not None]
+    if needs_uv and arrays.uvs is None:
+        raise InputError(f"{name}: has no texture coordinates (TEXCOORD_0), needed by "
+                         f"{', '.join(f.replace('_', ' ') for f in needs_uv)}; unwrap it first "
+                         "(bumpkit tangents --unwrap)")
+    if material.lightmap is not None and arrays.uvs1 is None:
+        raise InputError(f"{name}: the light map needs lightmap UVs (TEXCOORD_1)")
+    if material.normal_map is not None and arrays.tangents is None:
+        raise InputError(f"{name}: the normal map needs tangents (compute them first)")
+
+
+def make_scene(ctx, arrays: MeshArrays, material: Material, light: Light | None = None, *,
+               model=None, mipmaps: bool = True, name: str = "mesh") -> Scene:
+    """Validate and upload a mesh and material."""
+    from .gpumesh import GpuMesh
+
+    material = check_material(material)
+    check_mesh_for_material(arrays, material, name)
+    mesh = GpuMesh(ctx, arrays.positions, arrays.triangles, normals=arrays.normals, uvs=arrays.uvs,
+                   uvs1=arrays.uvs1 if material.lightmap is not None else None,
+                   tangents=arrays.tangents if material.normal_map is not None else None)
+    textures = MaterialTextures(ctx, material, mipmaps=mipmaps)
+    model = np.eye(4, dtype=np.float32) if model is None else np.asarray(model, np.float32)
+    return Scene(ctx, mesh, textures, light or Light(), model, arrays)
+
+
+def cameras_for(bounds, views, size, **kwargs) -> list[Camera]:
+    """Cameras framing ``bounds`` from each view (names or ``AZ,EL`` strings, or (az, el) pairs)."""
+    w, h = check_size(size)
+    cams = []
+    for view in views:
+        az, el = parse_view(view) if isinstance(view, str) else view
+        label = view if isinstance(view, str) else f"{az:g},{el:g}"
+        cams.append(frame_bounds(bounds, az, el, w / h, name=label, **kwargs))
+    return cams
+
+
+def encode_srgb8(linear_rgba: np.ndarray) -> np.ndarray:
+    """(H, W, 4) float linear, premultiplied by coverage -> (H, W, 4) uint8 sRGB, straight alpha."""
+    rgba = np.asarray(linear_rgba, np.float32)
+    alpha = np.clip(rgba[..., 3:4], 0.0, 1.0)
+    rgb = np.where(alpha > 0, rgba[..., :3] / np.maximum(alpha, 1e-6), 0.0)
+    out = np.empty(rgba.shape, np.uint8)
+    out[..., :3] = np.round(linear_to_srgb(rgb) * 255.0)
+    out[..., 3] = np.round(alpha[..., 0] * 255.0)
+    return out
+
+
+def render_scene(scene: Scene, cameras, size, *, shading: str = "standard", shading_options=None,
+                 outline: str | None = None, outline_options=None, post=None,
+                 msaa: int = DEFAULT_MSAA, background=DEFAULT_BACKGROUND, output: str = "color",
+                 fmt: str = "rgba32f") -> list[np.ndarray]:
+    """Render ``scene`` from each camera.
+
+    Returns
+    -------
+    list of (H, W, 4) float32
+        Linear colour (premultiplied by coverage) and coverage, row 0 = top, one per
+        camera; for ``output="normal"``, world-space normals and coverage.
+    """
+    ctx = scene.ctx
+    draw = _resolve(SHADING_MODES, shading, "shading mode")
+    draw_outline = _resolve(OUTLINE_METHODS, outline, "outline method") if outline not in (None, "none") else None
+    target = RenderTarget(ctx, size, fmt, samples=msaa)
+    images = []
+    try:
+        for camera in cameras:
+            target.use(clear=background)
+            if shading == "standard":
+                draw(scene, camera, output=output, **(shading_options or {}))
+            else:
+                draw(scene, camera, **(shading_options or {}))
+            if draw_outline is not None:
+                draw_outline(scene, camera, **(outline_options or {}))
+            if post:
+                from .post import apply_post
+
+                texture = apply_post(ctx, target.resolve(), post)
+                images.append(_read_texture(texture))
+            else:
+                images.append(target.read().astype(np.float32))
+    finally:
+        ctx.disable(ctx.DEPTH_TEST)
+        target.release()
+    return images
+
+
+def _read_texture(texture) -> np.ndarray:
+    w, h = texture.size
+    data = np.frombuffer(texture.read(dtype="f4"), np.float32).reshape(h, w, texture.components)
+    if texture.components < 4:
+        data = np.concatenate([data, np.ones((h, w, 4 - texture.components), np.float32)], axis=2)
+    return np.ascontiguousarray(data[::-1])
+
+
+def render_mesh(arrays: MeshArrays, material: Material | None = None, *, light: Light | None = None,
+                views=(DEFAULT_VIEW,), size=DEFAULT_SIZE, msaa: int = DEFAULT_MSAA, cameras=None,
+                ctx=None, **kwargs) -> list[np.ndarray]:
+    """Render a mesh with a material from named views; returns sRGB uint8 RGBA images.
+
+    Parameters
+    ----------
+    arrays : MeshArrays
+    material : Material, optional
+    light : Light, optional
+    views : sequence of str or (azimuth, elevation)
+    size : (width, height)
+    msaa : int
+        MSAA samples (0 = off).
+    cameras : list of Camera, optional
+        Overrides ``views``.
+    **kwargs
+        Passed to :func:`render_scene` (shading, outline, post, background ...).
+
+    Returns
+    -------
+    list of (H, W, 4) uint8, sRGB colour, straight alpha, row 0 = top.
+    """
+    from .context import get_context
+
+    ctx = ctx or get_context()
+    scene = make_scene(ctx, arrays, material or Material(), light)
+    try:
+        if cameras is None:
+            cameras = cameras_for(scene.mesh.bounds, views, size)
+        linear = render_scene(scene, cameras, size, msaa=msaa, **kwargs)
+    finally:
+        scene.release()
+    return [encode_srgb8(image) for image in linear]
