@@ -40,7 +40,7 @@ def _fullscreen_vao(ctx, program):
     return vao
 
 
-def _parking_framebuffer(ctx):
+def park_framebuffer(ctx):
     """A 1x1 framebuffer kept for the context's life, bound when nothing else should be."""
     extra = ctx.extra if isinstance(getattr(ctx, "extra", None), dict) else {}
     fbo = extra.get("parking_fbo")
@@ -115,7 +115,7 @@ def apply_post(ctx, texture, ops: str | Iterable[str], *, iterations: int = 1,
     fbos = [ctx.framebuffer(color_attachments=[t]) for t in targets]
     # rebound before our framebuffers are released: moderngl re-binds ctx.fbo after creating any
     # framebuffer, and a freed one there makes the next ctx.framebuffer() raise GL_INVALID_OPERATION
-    previous_fbo = ctx.fbo if ctx.fbo is not None else _parking_framebuffer(ctx)
+    previous_fbo = ctx.fbo if ctx.fbo is not None else park_framebuffer(ctx)
     source = texture
     try:
         ctx.disable(ctx.DEPTH_TEST | ctx.BLEND | ctx.CULL_FACE)

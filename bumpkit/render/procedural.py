@@ -1,0 +1,83 @@
+"""The procedural-texture pass: a mesh coloured by one of the course's patterns.
+
+The pattern is evaluated per fragment at the interpolated object-space position
+(``bumpkit/shaders/procedural_pattern.glsl``, with the patterns in
+``procedural_lib.glsl``); :mod:`bumpkit.procedural` evaluates the same formulas
+in numpy. Output is linear colour, like every bumpkit pass: the course's
+unlit pattern is written sRGB-decoded, so the frame, once encoded for display,
+shows exactly the course's colours.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..procedural import PATTERNS, check_pattern
+from .camera import Camera
+from .post import park_framebuffer
+from .shaders import load_program
+
+#: pattern name -> PATTERN define of procedural_lib.glsl
+PATTERN_DEFINES = {name: i + 1 for i, name in enumerate(PATTERNS)}
+
+
+def procedural_program(ctx, pattern: str, *, lit: bool = False, normal_map: bool = False,
+                       bake: bool = False, linear: bool = True):
+    """The program drawing ``pattern``; see the header of procedural_pattern.glsl for the variants."""
+    defines = {"PATTERN": PATTERN_DEFINES[check_pattern(pattern)]}
+    if bake:
+        defines["BAKE"] = 1
+    elif lit:
+        defines["LIT"] = 1
+        if normal_map:
+            defines["HAS_NORMAL_MAP"] = 1
+    elif linear:
+        defines["LINEAR_OUTPUT"] = 1
+    return load_program(ctx, "procedural_pattern", defines)
+
+
+def draw_procedural(ctx, mesh, camera: Camera, light, pattern: str, *, lit: bool = False,
+                    textures=None, model=None) -> None:
+    """Draw ``mesh`` coloured by ``pattern`` into the bound target (depth-tested).
+
+    Parameters
+    ----------
+    ctx : moderngl.Context
+    mesh : bumpkit.render.gpumesh.GpuMesh
+        Needs normals when ``lit``; tangents and UVs when the material has a normal map.
+    camera : Camera
+    light : bumpkit.render.surface.Light
+    pattern : one of :data:`bumpkit.procedural.PATTERNS`
+    lit : False draws the course's unlit pattern; True uses it as the base colour
+        under ambient + diffuse light (bump-mapped when ``textures`` has a normal map).
+    textures : bumpkit.render.materials.MaterialTextures, optional
+    model : (4, 4) model matrix, optional
+    """
+    from .surface import set_frame_uniforms
+
+    normal_map = bool(lit and textures is not None and textures.material.normal_map is not None)
+    program = procedural_program(ctx, pattern, lit=lit, normal_map=normal_map)
+    set_frame_uniforms(program, camera, light, model)
+    if textures is not None:
+        textures.set_uniforms(program)
+    ctx.enable(ctx.DEPTH_TEST)
+    mesh.draw(program)
+
+
+def render_procedural(ctx, mesh, camera: Camera, size, pattern: str, *, light=None, lit: bool = False,
+                      samples: int = 0, background=(0.0, 0.0, 0.0, 0.0)) -> np.ndarray:
+    """Render ``mesh`` with ``pattern`` into a new float target; (H, W, 4) float32 linear, row 0 = top.
+
+    Alpha is 1 where the mesh covers the pixel, 0 elsewhere.
+    """
+    from .surface import Light
+    from .targets import RenderTarget
+
+    target = RenderTarget(ctx, size, "rgba32f", samples=samples)
+    try:
+        target.use(clear=background)
+        draw_procedural(ctx, mesh, camera, light or Light(), pattern, lit=lit)
+        return target.read()
+    finally:
+        park_framebuffer(ctx)
+        target.release()

@@ -1,0 +1,88 @@
+// A mesh coloured by one of the course's procedural textures (PATTERN, see procedural_lib.glsl),
+// evaluated per fragment at the interpolated object-space position V (the course's vertex
+// shader: V = pos).
+//   default  the pattern as the course draws it: unlit, fColor = pattern(V) (a display colour)
+//   LINEAR_OUTPUT  write it sRGB-decoded instead, for a target that is encoded to sRGB later
+//   LIT      the pattern as (sRGB-decoded) base colour, linear output, ambient + Lambert diffuse (+ normal map with HAS_NORMAL_MAP)
+//   BAKE     rasterise in texture space: gl_Position from the mesh's UVs, so the fragment at a
+//            texel gets the pattern at the surface point that texel maps to; alpha = coverage
+
+#include "procedural_lib.glsl"
+#include "lib_normal_map.glsl"
+
+#if defined VERTEX_SHADER
+
+in vec3 in_position;
+#if defined LIT
+in vec3 in_normal;
+#endif
+#if defined BAKE || defined HAS_NORMAL_MAP
+in vec2 in_uv0;
+#endif
+#if defined HAS_NORMAL_MAP
+in vec4 in_tangent;
+#endif
+
+uniform mat4 u_model;
+uniform mat4 u_view;
+uniform mat4 u_proj;
+uniform mat3 u_normal_matrix;
+
+out vec3 V;  // object-space position
+out vec3 v_normal;
+out vec2 v_uv0;
+out vec4 v_tangent;
+
+void main() {
+    V = in_position;
+#if defined BAKE
+    gl_Position = vec4(in_uv0 * 2.0 - 1.0, 0.0, 1.0);
+#else
+    gl_Position = u_proj * u_view * u_model * vec4(in_position, 1.0);
+#endif
+#if defined LIT
+    v_normal = u_normal_matrix * in_normal;
+#else
+    v_normal = vec3(0.0, 0.0, 1.0);
+#endif
+#if defined BAKE || defined HAS_NORMAL_MAP
+    v_uv0 = in_uv0;
+#else
+    v_uv0 = vec2(0.0);
+#endif
+#if defined HAS_NORMAL_MAP
+    v_tangent = vec4(mat3(u_model) * in_tangent.xyz, in_tangent.w);
+#else
+    v_tangent = vec4(0.0);
+#endif
+}
+
+#elif defined FRAGMENT_SHADER
+
+in vec3 V;
+in vec3 v_normal;
+in vec2 v_uv0;
+in vec4 v_tangent;
+
+uniform vec3 u_light_dir;
+uniform vec3 u_light_color;
+uniform vec3 u_ambient;
+
+out vec4 fColor;
+
+void main() {
+    vec3 color = procedural_color(V);
+#if defined LIT
+#if defined HAS_NORMAL_MAP
+    vec3 n = perturb_normal(v_normal, v_tangent, v_uv0);
+#else
+    vec3 n = normalize(v_normal);
+#endif
+    color = procedural_srgb_to_linear(color) * (u_ambient + max(dot(n, u_light_dir), 0.0) * u_light_color);
+#elif defined LINEAR_OUTPUT
+    color = procedural_srgb_to_linear(color);
+#endif
+    fColor = vec4(color, 1.0);
+}
+
+#endif
