@@ -1,0 +1,162 @@
+"""``bumpkit tangents`` (mesh -> glTF with MikkTSpace tangents) and ``bumpkit unwrap`` (xatlas UVs)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from ..errors import OutputError
+
+GLTF_SUFFIXES = (".glb", ".gltf")
+
+
+def register(subparsers) -> None:
+    from ..meshtangents import DEFAULT_METHOD, METHODS
+    from ..unwrap import DEFAULT_PADDING, DEFAULT_RESOLUTION
+
+    p = subparsers.add_parser(
+        "tangents", help="compute tangents and write glTF 2.0 (.glb/.gltf)",
+        description="Read a mesh (OBJ, PLY, STL, glTF, GLB), compute per-vertex tangents "
+                    "(MikkTSpace by default, as normal-map bakers do) and write glTF 2.0 with "
+                    "POSITION, NORMAL, TEXCOORD_0, TANGENT and indices. Vertices are split only "
+                    "where the tangent frame needs it. A glTF input keeps its materials, textures, "
+                    "nodes and animations. A mesh without UVs is unwrapped with xatlas first.",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    p.add_argument("mesh", metavar="MESH", help="input mesh (.obj .ply .stl .glb .gltf)")
+    p.add_argument("-o", "--output", metavar="OUT",
+                   help="output .glb or .gltf (default: MESH with suffix .glb; "
+                        "MESH_tangents.glb/.gltf for glTF input)")
+    p.add_argument("--normal-map", metavar="N.png",
+                   help="PNG/JPEG tangent-space normal map (OpenGL convention, +Y up) to embed as "
+                        "the material's normalTexture")
+    p.add_argument("--method", choices=METHODS, default=DEFAULT_METHOD,
+                   help="tangent algorithm: mikktspace (matches bakers and glTF viewers) or lengyel "
+                        "(the classic per-vertex accumulation)")
+    p.add_argument("--recompute-normals", action="store_true",
+                   help="ignore the file's normals and compute angle-weighted smooth normals")
+    p.add_argument("--no-unwrap", action="store_true",
+                   help="fail on a mesh without UVs instead of unwrapping it with xatlas")
+    p.add_argument("-f", "--force", action="store_true", help="overwrite an existing output")
+    p.set_defaults(func=run_tangents)
+
+    u = subparsers.add_parser(
+        "unwrap", help="generate UVs with xatlas (glTF, GLB or OBJ output)",
+        description="Cut a mesh into charts and pack them without overlap into the unit square "
+                    "(xatlas). Existing UVs move to the second set (TEXCOORD_1), or, with "
+                    "--lightmap, the new UVs go to TEXCOORD_1 and TEXCOORD_0 is kept. Every other "
+                    "vertex attribute is carried along.",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    u.add_argument("mesh", metavar="MESH", help="input mesh (.obj .ply .stl .glb .gltf)")
+    u.add_argument("-o", "--output", metavar="OUT",
+                   help="output .glb, .gltf or .obj (default: MESH_unwrapped with the input's "
+                        "suffix for OBJ/glTF, .glb otherwise)")
+    u.add_argument("--lightmap", action="store_true",
+                   help="write the atlas as TEXCOORD_1 (light-map UVs), keeping TEXCOORD_0")
+    u.add_argument("--resolution", type=int, default=DEFAULT_RESOLUTION,
+                   help="atlas resolution in texels the charts are packed for")
+    u.add_argument("--padding", type=int, default=DEFAULT_PADDING, help="texels between charts")
+    u.add_argument("-f", "--force", action="store_true", help="overwrite an existing output")
+    u.set_defaults(func=run_unwrap)
+
+
+def default_tangents_output(mesh: Path) -> Path:
+    """mesh.obj -> mesh.glb; a glTF input gets a _tangents suffix so it is never the output."""
+    if mesh.suffix.lower() in GLTF_SUFFIXES:
+        return mesh.with_name(f"{mesh.stem}_tangents{mesh.suffix}")
+    return mesh.with_suffix(".glb")
+
+
+def default_unwrap_output(mesh: Path) -> Path:
+    suffix = mesh.suffix if mesh.suffix.lower() in (".obj", ".glb", ".gltf") else ".glb"
+    return mesh.with_name(f"{mesh.stem}_unwrapped{suffix}")
+
+
+def _normal_texcoord(mesh, prim) -> int:
+    """The UV set an existing normalTexture of the primitive's glTF material samples."""
+    doc = mesh.document
+    if doc is None or not isinstance(prim.material, int) or prim.material >= len(doc.materials or []):
+        return 0
+    tex = doc.materials[prim.material].normalTexture
+    return int(tex.texCoord or 0) if tex is not None else 0
+
+
+def run_tangents(args) -> int:
+    from ..gltf import write_glb
+    from ..meshio import load_mesh
+    from ..meshtangents import primitive_tangents
+    from ..outputs import check_output
+
+    start = time.perf_counter()
+    src = Path(args.mesh)
+    out = Path(args.output) if args.output else default_tangents_output(src)
+    if out.suffix.lower() not in GLTF_SUFFIXES:
+        raise OutputError(f"{out}: output must be .glb or .gltf")
+    inputs = [src] + ([Path(args.normal_map)] if args.normal_map else [])
+    check_output(out, force=args.force, inputs=inputs)  # refuse before the work
+    if args.normal_map:
+        from ..gltf import normal_map_bytes
+        normal_map = normal_map_bytes(args.normal_map)[0]  # check it before the work
+    else:
+        normal_map = None
+    mesh = load_mesh(src)
+    prims, split, repaired, repaired_normals, unwrapped = [], 0, 0, 0, 0
+    for i, prim in enumerate(mesh.primitives):
+        where = str(src) if len(mesh.primitives) == 1 else f"{src} (primitive {i} {prim.name!r})"
+        uv_set = 0 if normal_map is not None else _normal_texcoord(mesh, prim)
+        result, stats = primitive_tangents(prim, method=args.method, recompute_normals=args.recompute_normals,
+                                           allow_unwrap=not args.no_unwrap, uv_set=uv_set, where=where)
+        if stats.unwrapped:
+            print(f"bumpkit: {where} has no UVs; unwrapped it with xatlas", file=sys.stderr)
+        prims.append(result)
+        split += stats.split_vertices
+        repaired += stats.repaired_corners
+        repaired_normals += stats.repaired_normals
+    write_glb(out, prims, normal_map=normal_map, force=args.force, source=mesh, inputs=inputs)
+    elapsed = time.perf_counter() - start
+    n_v = sum(p.n_vertices for p in prims)
+    n_t = sum(p.n_triangles for p in prims)
+    extra = f", {repaired_normals:,} normals repaired" if repaired_normals else ""
+    print(f"{out}: {n_v:,} vertices, {n_t:,} triangles, {split:,} split vertices, "
+          f"{repaired:,} repaired corners{extra} ({args.method}, {len(prims)} primitive"
+          f"{'s' if len(prims) != 1 else ''}, {elapsed:.2f} s)")
+    return 0
+
+
+def run_unwrap(args) -> int:
+    from ..meshio import load_mesh
+    from ..outputs import check_output
+    from ..unwrap import lightmap_uvs, unwrap
+
+    start = time.perf_counter()
+    src = Path(args.mesh)
+    out = Path(args.output) if args.output else default_unwrap_output(src)
+    suffix = out.suffix.lower()
+    if suffix not in (".glb", ".gltf", ".obj"):
+        raise OutputError(f"{out}: output must be .glb, .gltf or .obj")
+    if args.lightmap and suffix == ".obj":
+        raise OutputError(f"{out}: OBJ has one UV set; write .glb/.gltf for --lightmap")
+    if args.resolution < 16 or args.padding < 0:
+        raise OutputError("--resolution must be >= 16 and --padding >= 0")
+    check_output(out, force=args.force, inputs=[src])
+    mesh = load_mesh(src)
+    op = lightmap_uvs if args.lightmap else unwrap
+    prims, charts = [], 0
+    for prim in mesh.primitives:
+        result, info = op(prim, resolution=args.resolution, padding=args.padding, return_atlas=True)
+        prims.append(result)
+        charts += info.n_charts
+    if mesh.document is not None and not args.lightmap:
+        # the file's textures were painted on the UVs that are now TEXCOORD_1
+        from ..gltf import shift_texcoords
+        shift_texcoords(mesh.document, [p.material for p in prims if isinstance(p.material, int)])
+    if suffix == ".obj":
+        from ..objio import write_obj
+        write_obj(out, prims, force=args.force, inputs=[src])
+    else:
+        from ..gltf import write_glb
+        write_glb(out, prims, force=args.force, source=mesh, inputs=[src])
+    print(f"{out}: {sum(p.n_vertices for p in prims):,} vertices, {sum(p.n_triangles for p in prims):,} "
+          f"triangles, {charts:,} charts ({time.perf_counter() - start:.2f} s)")
+    return 0

@@ -1,0 +1,674 @@
+"""glTF 2.0 reading and writing (.glb and .gltf) with pygltflib as the document model.
+
+Reading keeps the whole document so a file can be written back with its
+materials, textures, nodes, skins, animations and extensions preserved: only the
+vertex data of the triangle primitives is replaced (new accessors), the old
+accessors are dropped when nothing else uses them, and all buffers are packed
+into one.
+
+Conventions handled here (see :mod:`bumpkit.conventions`): glTF's TEXCOORD_n
+have v pointing down the image, bumpkit's UVs point up, so v is flipped on read
+and on write. TANGENT is VEC4 float with w = +-1 and bitangent =
+w * cross(normal, tangent) (glTF 2.0 spec, 3.7.2.1), which is what
+:func:`bumpkit.tangents.compute_tangents` returns, so it is written as is.
+"""
+
+from __future__ import annotations
+
+import base64
+import copy
+import json
+import os
+import struct
+import urllib.parse
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from . import __version__
+from .conventions import gltf_uv_to_internal, internal_uv_to_gltf
+from .errors import InputError, OutputError
+from .meshio import ExtraAttribute, Material, MeshFile, Primitive
+
+_DTYPES = {5120: np.int8, 5121: np.uint8, 5122: np.int16, 5123: np.uint16, 5125: np.uint32,
+           5126: np.float32}
+_COMPONENT_TYPES = {np.dtype(v): k for k, v in _DTYPES.items()}
+_NCOMP = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT2": 4, "MAT3": 9, "MAT4": 16}
+_TYPES = {1: "SCALAR", 2: "VEC2", 3: "VEC3", 4: "VEC4"}
+ARRAY_BUFFER, ELEMENT_ARRAY_BUFFER = 34962, 34963
+TRIANGLES, TRIANGLE_STRIP, TRIANGLE_FAN = 4, 5, 6
+
+#: Extensions that reference no accessors or buffer views beyond those bumpkit
+#: tracks; with any other extension present, replaced accessors are kept (unused)
+#: rather than risk renumbering something an extension points at.
+_SAFE_EXTENSIONS = {
+    "KHR_materials_clearcoat", "KHR_materials_emissive_strength", "KHR_materials_ior",
+    "KHR_materials_iridescence", "KHR_materials_sheen", "KHR_materials_specular",
+    "KHR_materials_transmission", "KHR_materials_unlit", "KHR_materials_variants",
+    "KHR_materials_volume", "KHR_materials_anisotropy", "KHR_materials_dispersion",
+    "KHR_materials_pbrSpecularGlossiness", "KHR_texture_transform", "KHR_texture_basisu",
+    "EXT_texture_webp", "EXT_texture_avif", "KHR_lights_punctual", "KHR_mesh_quantization",
+    "EXT_mesh_gpu_instancing",
+}
+_COMPRESSION_EXTENSIONS = ("KHR_draco_mesh_compression", "EXT_meshopt_compression")
+
+
+# --------------------------------------------------------------------------- reading
+
+def _read_document(path: Path):
+    import pygltflib
+
+    data = path.read_bytes()
+    bin_chunk = None
+    if data[:4] == b"glTF":
+        if len(data) < 20:
+            raise InputError(f"{path}: truncated GLB (header incomplete)")
+        version, length = struct.unpack_from("<II", data, 4)
+        if version != 2:
+            raise InputError(f"{path}: GLB version {version}; only glTF 2.0 is supported")
+        if length > len(data):
+            raise InputError(f"{path}: truncated GLB ({len(data)} bytes, header says {length})")
+        jlen, jtype = struct.unpack_from("<II", data, 12)
+        if jtype != 0x4E4F534A or 20 + jlen > length:
+            raise InputError(f"{path}: corrupt GLB (first chunk is not a complete JSON chunk)")
+        text = data[20:20 + jlen]
+        offset = 20 + jlen
+        if offset + 8 <= length:
+            blen, btype = struct.unpack_from("<II", data, offset)
+            if btype == 0x004E4942:
+                if offset + 8 + blen > length:
+                    raise InputError(f"{path}: truncated GLB (binary chunk incomplete)")
+                bin_chunk = data[offset + 8:offset + 8 + blen]
+    elif path.suffix.lower() == ".glb":
+        raise InputError(f"{path}: not a GLB file (bad magic bytes)")
+    else:
+        text = data
+    try:
+        parsed = json.loads(text.decode("utf-8"))
+        if not isinstance(parsed, dict) or "asset" not in parsed:
+            raise ValueError("no 'asset' object")
+        with warnings.catch_warnings():  # dataclasses_json warns about every defaulted field
+            warnings.simplefilter("ignore")
+            doc = pygltflib.GLTF2.from_json(json.dumps(parsed), infer_missing=True)
+    except (ValueError, UnicodeDecodeError, TypeError, KeyError) as exc:
+        raise InputError(f"{path}: not valid glTF JSON ({exc})") from None
+    if not str(getattr(doc.asset, "version", "")).startswith("2."):
+        raise InputError(f"{path}: glTF version {doc.asset.version!r}; only 2.0 is supported")
+    used = set(doc.extensionsUsed or []) | set(doc.extensionsRequired or [])
+    for ext in _COMPRESSION_EXTENSIONS:
+        if ext in used:
+            raise InputError(f"{path}: {ext} compressed geometry is not supported; decompress it first "
+                             "(e.g. `gltf-transform copy in.glb out.glb`)")
+    buffers = []
+    for i, buf in enumerate(doc.buffers or []):
+        if buf.uri is None:
+            if i != 0 or bin_chunk is None:
+                raise InputError(f"{path}: buffer {i} has no uri and there is no GLB binary chunk")
+            blob = bin_chunk
+        elif buf.uri.startswith("data:"):
+            try:
+                blob = base64.b64decode(buf.uri.split(",", 1)[1])
+            except (ValueError, IndexError):
+                raise InputError(f"{path}: buffer {i} has a corrupt data URI") from None
+        else:
+            ext_path = path.parent / urllib.parse.unquote(buf.uri)
+            try:
+                blob = ext_path.read_bytes()
+            except OSError as exc:
+                raise InputError(f"{path}: cannot read buffer {i} ({ext_path}: {exc.strerror})") from None
+        if len(blob) < (buf.byteLength or 0):
+            raise InputError(f"{path}: buffer {i} is truncated ({len(blob)} of {buf.byteLength} bytes)")
+        buffers.append(bytes(blob))
+    return doc, buffers
+
+
+def _view_bytes(doc, buffers, view_index: int, where: str) -> memoryview:
+    try:
+        view = doc.bufferViews[view_index]
+        buf = buffers[view.buffer]
+    except (IndexError, TypeError):
+        raise InputError(f"{where}: buffer view {view_index} does not exist") from None
+    start = view.byteOffset or 0
+    if start + view.byteLength > len(buf):
+        raise InputError(f"{where}: buffer view {view_index} runs past the end of its buffer")
+    return memoryview(buf)[start:start + view.byteLength]
+
+
+def read_accessor(doc, buffers, index: int, where: str = "glTF") -> np.ndarray:
+    """Accessor ``index`` as an (count, components) array in its stored dtype (sparse applied)."""
+    try:
+        acc = doc.accessors[index]
+        dtype = np.dtype(_DTYPES[acc.componentType]).newbyteorder("<")
+        ncomp = _NCOMP[acc.type]
+    except (IndexError, KeyError, TypeError):
+        raise InputError(f"{where}: accessor {index} is missing or has an invalid type") from None
+    count = int(acc.count)
+    elem = dtype.itemsize * ncomp
+    if acc.bufferView is None:
+        out = np.zeros((count, ncomp), dtype)
+    else:
+        view = _view_bytes(doc, buffers, acc.bufferView, where)
+        stride = doc.bufferViews[acc.bufferView].byteStride or elem
+        start = acc.byteOffset or 0
+        if count and start + stride * (count - 1) + elem > len(view):
+            raise InputError(f"{where}: accessor {index} reads past the end of buffer view {acc.bufferView}")
+        raw = np.frombuffer(view, dtype=np.uint8)
+        rows = np.lib.stride_tricks.as_strided(raw[start:], shape=(count, elem), strides=(stride, 1))
+        out = np.ascontiguousarray(rows).view(dtype).reshape(count, ncomp).astype(dtype.newbyteorder("="))
+    sparse = acc.sparse
+    if sparse is not None and sparse.count:
+        idx_dtype = np.dtype(_DTYPES[sparse.indices.componentType]).newbyteorder("<")
+        iv = _view_bytes(doc, buffers, sparse.indices.bufferView, where)
+        io = sparse.indices.byteOffset or 0
+        vv = _view_bytes(doc, buffers, sparse.values.bufferView, where)
+        vo = sparse.values.byteOffset or 0
+        try:
+            ids = np.frombuffer(iv, idx_dtype, sparse.count, io).astype(np.int64)
+            vals = np.frombuffer(vv, dtype, sparse.count * ncomp, vo).reshape(-1, ncomp)
+        except ValueError:
+            raise InputError(f"{where}: sparse accessor {index} runs past its buffer view") from None
+        if ids.size and (ids.min() < 0 or ids.max() >= count):
+            raise InputError(f"{where}: sparse accessor {index} has indices out of range")
+        out = out.copy()
+        out[ids] = vals
+    return out
+
+
+def _to_float(values: np.ndarray, normalized: bool) -> np.ndarray:
+    """Normalised integer -> float as the glTF spec defines (3.11, e.g. max(c / 127, -1))."""
+    if values.dtype == np.float32 or not normalized:
+        return values.astype(np.float32)
+    info = np.iinfo(values.dtype)
+    out = values.astype(np.float32) / float(info.max)
+    return np.maximum(out, -1.0) if info.min < 0 else out
+
+
+def _triangles(mode: int, idx: np.ndarray) -> np.ndarray:
+    if mode == TRIANGLES:
+        return idx[: len(idx) // 3 * 3].reshape(-1, 3)
+    if len(idx) < 3:
+        return np.zeros((0, 3), np.int64)
+    k = np.arange(len(idx) - 2)
+    if mode == TRIANGLE_STRIP:  # odd triangles swap two corners to keep the winding
+        a, b = np.where(k % 2 == 0, k, k + 1), np.where(k % 2 == 0, k + 1, k)
+        return np.stack([idx[a], idx[b], idx[k + 2]], axis=1)
+    return np.stack([np.full_like(k, idx[0]), idx[k + 1], idx[k + 2]], axis=1)  # fan
+
+
+def read_gltf(path: str | os.PathLike) -> MeshFile:
+    """Read a .glb/.gltf into a :class:`MeshFile` keeping the document for write-back.
+
+    Every triangle primitive (modes TRIANGLES, TRIANGLE_STRIP, TRIANGLE_FAN) becomes a
+    :class:`Primitive`; point and line primitives stay in the document untouched.
+    """
+    path = Path(path)
+    doc, buffers = _read_document(path)
+    prims: list[Primitive] = []
+    other_modes = 0
+    for mi, mesh in enumerate(doc.meshes or []):
+        for pi, p in enumerate(mesh.primitives or []):
+            where = f"{path} (mesh {mi} {mesh.name or ''!s} primitive {pi})".replace("  ", " ")
+            mode = TRIANGLES if p.mode is None else p.mode
+            attrs = {k: v for k, v in vars(p.attributes).items() if v is not None}
+            if mode not in (TRIANGLES, TRIANGLE_STRIP, TRIANGLE_FAN) or "POSITION" not in attrs:
+                other_modes += 1
+                continue
+
+            def get(name, _attrs=attrs, _where=where):
+                acc = doc.accessors[_attrs[name]] if 0 <= _attrs[name] < len(doc.accessors or []) else None
+                if acc is None:
+                    raise InputError(f"{_where}: attribute {name} points at a missing accessor")
+                return read_accessor(doc, buffers, _attrs[name], _where), bool(acc.normalized)
+
+            positions, norm = get("POSITION")
+            n = len(positions)
+            if p.indices is not None:
+                idx = read_accessor(doc, buffers, p.indices, where).reshape(-1).astype(np.int64)
+            else:
+                idx = np.arange(n, dtype=np.int64)
+            prim = Primitive(positions=_to_float(positions, norm), triangles=_triangles(mode, idx),
+                             name=mesh.name or f"mesh{mi}", material=p.material, source_ref=(mi, pi))
+            if prim.triangles.size and (prim.triangles.min() < 0 or prim.triangles.max() >= n):
+                raise InputError(f"{where}: face indices out of range (max {int(prim.triangles.max())}, "
+                                 f"{n} vertices)")
+            prim.triangles = prim.triangles.astype(np.int32)
+            for name, value in attrs.items():
+                if name == "POSITION":
+                    continue
+                data, normalized = get(name)
+                if len(data) != n:
+                    raise InputError(f"{where}: attribute {name} has {len(data)} values for {n} vertices")
+                if name == "NORMAL":
+                    prim.normals = _to_float(data, normalized)
+                elif name == "TANGENT" and data.shape[1] == 4:
+                    prim.tangents = _to_float(data, normalized)
+                elif name in ("TEXCOORD_0", "TEXCOORD_1"):
+                    uv = gltf_uv_to_internal(_to_float(data, normalized))
+                    setattr(prim, "uvs" if name == "TEXCOORD_0" else "uvs1", uv)
+                elif name == "COLOR_0":
+                    c = _to_float(data, normalized)
+                    if c.shape[1] == 3:
+                        c = np.concatenate([c, np.ones((n, 1), np.float32)], axis=1)
+                    prim.colors = c
+                else:
+                    prim.extra[name] = ExtraAttribute(data, _TYPES.get(data.shape[1], "VEC4"), normalized)
+            for t in p.targets or []:
+                target = {}
+                for name, acc_index in t.items():
+                    data = read_accessor(doc, buffers, acc_index, where)
+                    target[name] = _to_float(data, bool(doc.accessors[acc_index].normalized))
+                prim.targets.append(target)
+            prims.append(prim)
+    if not prims:
+        if other_modes:
+            raise InputError(f"{path}: no triangles (only point or line primitives: a point cloud "
+                             "or wireframe, not a triangle mesh)")
+        raise InputError(f"{path}: empty glTF (no mesh primitives)")
+    return MeshFile(path=path, format=path.suffix.lower()[1:], primitives=prims, document=doc,
+                    buffers=buffers)
+
+
+# --------------------------------------------------------------------------- writing
+
+class _Packer:
+    """Collects buffer views into one binary buffer, each view 4-byte aligned.
+
+    Views are laid out in index order with the same 4-byte padding
+    pygltflib's GLB writer applies, so its repacking leaves them in place.
+    """
+
+    def __init__(self):
+        self.parts: list[bytes] = []
+        self.offset = 0
+        self.views: list = []
+
+    def add(self, data: bytes, *, target: int | None = None, stride: int | None = None) -> int:
+        import pygltflib
+
+        self.views.append(pygltflib.BufferView(buffer=0, byteOffset=self.offset, byteLength=len(data),
+                                               target=target, byteStride=stride))
+        pad = -len(data) % 4
+        self.parts.append(bytes(data) + b"\0" * pad)
+        self.offset += len(data) + pad
+        return len(self.views) - 1
+
+    def blob(self) -> bytes:
+        return b"".join(self.parts)
+
+
+def _index_dtype(n_vertices: int):
+    # the largest value of each type is the primitive-restart index some APIs reserve
+    # (the validator flags it), so a type is used only while every index is below it
+    if n_vertices <= 0xFF:
+        return np.uint8
+    if n_vertices <= 0xFFFF:
+        return np.uint16
+    return np.uint32
+
+
+def _unit(name: str, v: np.ndarray, where: str) -> np.ndarray:
+    length = np.linalg.norm(v.astype(np.float64), axis=1)
+    if not (length > 1e-12).all():
+        raise InputError(f"{where}: {int((length <= 1e-12).sum())} zero-length {name}; cannot write glTF")
+    return (v / length[:, None]).astype(np.float32)
+
+
+def _prepare(prim: Primitive, where: str) -> list[tuple[str, np.ndarray, bool]]:
+    """(glTF attribute name, array to store, normalized flag), validated for the validator."""
+    for field in Primitive.VERTEX_FIELDS:
+        value = getattr(prim, field)
+        if value is not None and not np.isfinite(value).all():
+            raise InputError(f"{where}: {field} contain NaN or Inf; refusing to write them")
+    out = [("POSITION", np.ascontiguousarray(prim.positions, np.float32), False)]
+    if prim.normals is not None:
+        out.append(("NORMAL", _unit("normals", prim.normals, where), False))
+    if prim.tangents is not None:
+        t = np.array(prim.tangents, dtype=np.float32)
+        t[:, :3] = _unit("tangents", t[:, :3], where)
+        t[:, 3] = np.where(t[:, 3] < 0, -1.0, 1.0)  # exactly +-1 (ACCESSOR_INVALID_SIGN)
+        out.append(("TANGENT", t, False))
+    if prim.uvs is not None:
+        out.append(("TEXCOORD_0", internal_uv_to_gltf(prim.uvs), False))
+    if prim.uvs1 is not None:
+        out.append(("TEXCOORD_1", internal_uv_to_gltf(prim.uvs1), False))
+    if prim.colors is not None:
+        out.append(("COLOR_0", np.clip(prim.colors, 0.0, 1.0).astype(np.float32), False))
+    for name, extra in prim.extra.items():
+        out.append((name, np.ascontiguousarray(extra.data), extra.normalized))
+    return out
+
+
+def _add_accessor(doc, packer: _Packer, data: np.ndarray, *, target: int | None, normalized=False,
+                  minmax=False, type_=None) -> int:
+    import pygltflib
+
+    data = np.ascontiguousarray(data)
+    data2 = data.reshape(len(data), -1)
+    view = packer.add(data.astype(data.dtype.newbyteorder("<")).tobytes(), target=target)
+    acc = pygltflib.Accessor(bufferView=view, byteOffset=0, componentType=_COMPONENT_TYPES[data.dtype],
+                             count=len(data), type=type_ or _TYPES[data2.shape[1]],
+                             normalized=True if normalized else None)
+    if minmax and len(data):
+        acc.min = [float(x) for x in data2.min(axis=0)]
+        acc.max = [float(x) for x in data2.max(axis=0)]
+    doc.accessors.append(acc)
+    return len(doc.accessors) - 1
+
+
+def _accessor_refs(doc):
+    """Yield (getter, setter) pairs for every accessor reference bumpkit knows about."""
+    for mesh in doc.meshes or []:
+        for p in mesh.primitives or []:
+            attrs = p.attributes
+            for name, value in list(vars(attrs).items()):
+                if value is not None:
+                    yield value, (lambda v, a=attrs, n=name: setattr(a, n, v))
+            if p.indices is not None:
+                yield p.indices, (lambda v, p=p: setattr(p, "indices", v))
+            for t in p.targets or []:
+                for name in list(t):
+                    yield t[name], (lambda v, t=t, n=name: t.__setitem__(n, v))
+    for skin in doc.skins or []:
+        if skin.inverseBindMatrices is not None:
+            yield skin.inverseBindMatrices, (lambda v, s=skin: setattr(s, "inverseBindMatrices", v))
+    for anim in doc.animations or []:
+        for s in anim.samplers or []:
+            yield s.input, (lambda v, s=s: setattr(s, "input", v))
+            yield s.output, (lambda v, s=s: setattr(s, "output", v))
+    for node in doc.nodes or []:
+        inst = (node.extensions or {}).get("EXT_mesh_gpu_instancing")
+        if isinstance(inst, dict):
+            attrs = inst.get("attributes", {})
+            for name in list(attrs):
+                yield attrs[name], (lambda v, a=attrs, n=name: a.__setitem__(n, v))
+
+
+def _view_refs(doc):
+    for acc in doc.accessors or []:
+        if acc.bufferView is not None:
+            yield acc.bufferView, (lambda v, a=acc: setattr(a, "bufferView", v))
+        if acc.sparse is not None:
+            for part in (acc.sparse.indices, acc.sparse.values):
+                yield part.bufferView, (lambda v, p=part: setattr(p, "bufferView", v))
+    for image in doc.images or []:
+        if image.bufferView is not None:
+            yield image.bufferView, (lambda v, i=image: setattr(i, "bufferView", v))
+
+
+def _compact(items: list, refs, drop: set[int]) -> list:
+    """Remove ``drop`` from ``items`` and renumber every reference."""
+    if not drop:
+        return items
+    remap, kept = {}, []
+    for i, item in enumerate(items):
+        if i not in drop:
+            remap[i] = len(kept)
+            kept.append(item)
+    for value, setter in list(refs):
+        setter(remap[value])
+    return kept
+
+
+def _load_image_bytes(image, source: MeshFile) -> tuple[bytes, str]:
+    uri = image.uri
+    if uri.startswith("data:"):
+        header, payload = uri.split(",", 1)
+        mime = header[5:].split(";")[0] or "image/png"
+        return base64.b64decode(payload), image.mimeType or mime
+    path = source.path.parent / urllib.parse.unquote(uri)
+    try:
+        data = path.read_bytes()
+    except OSError as exc:
+        raise InputError(f"{source.path}: cannot read image {path} ({exc.strerror})") from None
+    mime = image.mimeType or ("image/jpeg" if path.suffix.lower() in (".jpg", ".jpeg") else "image/png")
+    return data, mime
+
+
+_PNG_SIG = b"\x89PNG\r\n\x1a\n"
+
+
+def _linear_png(data: bytes) -> bytes:
+    """Drop the colour-space chunks (sRGB, gAMA, cHRM, iCCP) of a PNG: normal maps are linear data."""
+    out, i = [data[:8]], 8
+    while i + 8 <= len(data):
+        (length,) = struct.unpack(">I", data[i:i + 4])
+        ctype = data[i + 4:i + 8]
+        end = i + 12 + length
+        if ctype not in (b"sRGB", b"gAMA", b"cHRM", b"iCCP"):
+            out.append(data[i:end])
+        i = end
+    return b"".join(out)
+
+
+def normal_map_bytes(normal_map) -> tuple[bytes, str]:
+    """Encoded image bytes and MIME type for ``normal_map`` (a path to a PNG/JPEG, or bytes)."""
+    import io
+
+    from PIL import Image
+
+    name = "normal map"
+    if isinstance(normal_map, (str, os.PathLike)):
+        name = str(normal_map)
+        try:
+            data = Path(normal_map).read_bytes()
+        except OSError as exc:
+            raise InputError(f"{name}: cannot read normal map ({exc.strerror})") from None
+    else:
+        data = bytes(normal_map)
+    if data.startswith(_PNG_SIG):
+        mime = "image/png"
+    elif data.startswith(b"\xff\xd8\xff"):
+        mime = "image/jpeg"
+    else:
+        raise InputError(f"{name}: normal map must be a PNG or JPEG image (glTF 2.0 core formats)")
+    try:
+        with Image.open(io.BytesIO(data)) as im:
+            im.load()  # decodes everything: catches truncated files
+            if im.mode not in ("RGB", "RGBA", "I;16", "I", "L", "LA", "P", "RGBX"):
+                raise ValueError(f"unsupported image mode {im.mode}")
+    except Exception as exc:  # Pillow raises assorted errors on corrupt images
+        raise InputError(f"{name}: corrupt or unreadable image ({exc})") from None
+    return (_linear_png(data) if mime == "image/png" else data), mime
+
+
+def build_document(primitives, *, normal_map=None, source: MeshFile | None = None):
+    """The glTF document and its binary buffer for ``primitives``.
+
+    Returns ``(doc, blob)``: a ``pygltflib.GLTF2`` whose single buffer is ``blob``.
+    """
+    import pygltflib
+
+    packer = _Packer()
+    if source is not None and source.document is not None:
+        doc = copy.deepcopy(source.document)
+        old_buffers = source.buffers or []
+    else:
+        doc = pygltflib.GLTF2(asset=pygltflib.Asset(version="2.0"))
+        old_buffers = []
+    doc.asset.generator = f"bumpkit {__version__}"
+    for name in ("accessors", "bufferViews", "meshes", "nodes", "scenes", "materials", "textures",
+                 "images", "samplers", "buffers"):
+        if getattr(doc, name) is None:
+            setattr(doc, name, [])
+
+    # 1. detach the primitives being replaced and drop accessors/views only they used
+    replaced = {p.source_ref for p in primitives if p.source_ref is not None and doc.meshes}
+    candidates: set[int] = set()
+    for mi, pi in replaced:
+        p = doc.meshes[mi].primitives[pi]
+        candidates.update(v for v in vars(p.attributes).values() if v is not None)
+        if p.indices is not None:
+            candidates.add(p.indices)
+        for t in p.targets or []:
+            candidates.update(t.values())
+        p.attributes, p.indices, p.targets = pygltflib.Attributes(POSITION=None), None, None
+    used = set(doc.extensionsUsed or []) | set(doc.extensionsRequired or [])
+    if candidates and used <= _SAFE_EXTENSIONS:
+        still = {v for v, _ in _accessor_refs(doc)}
+        drop = candidates - still
+        views_before = {v for v, _ in _view_refs(doc)}
+        doc.accessors = _compact(doc.accessors, _accessor_refs(doc), drop)
+        views_after = {v for v, _ in _view_refs(doc)}
+        doc.bufferViews = _compact(doc.bufferViews, _view_refs(doc), views_before - views_after)
+
+    # 2. copy the kept buffer views into the new buffer; embed external images
+    for view in doc.bufferViews:
+        data = old_buffers[view.buffer][(view.byteOffset or 0):(view.byteOffset or 0) + view.byteLength]
+        packer.add(data, target=view.target, stride=view.byteStride)
+    if packer.views:
+        for old, new in zip(doc.bufferViews, packer.views):
+            old.buffer, old.byteOffset = 0, new.byteOffset
+        packer.views = doc.bufferViews
+    else:
+        packer.views = doc.bufferViews
+    for image in doc.images:
+        if image.uri is not None and image.bufferView is None:
+            data, mime = _load_image_bytes(image, source)
+            image.bufferView, image.mimeType, image.uri = packer.add(data), mime, None
+
+    def texture(data: bytes, mime: str, name: str) -> int:
+        if not doc.samplers:
+            doc.samplers.append(pygltflib.Sampler(magFilter=9729, minFilter=9987, wrapS=10497, wrapT=10497))
+        doc.images.append(pygltflib.Image(bufferView=packer.add(data), mimeType=mime, name=name))
+        doc.textures.append(pygltflib.Texture(sampler=0, source=len(doc.images) - 1))
+        return len(doc.textures) - 1
+
+    normal_texture = None
+    if normal_map is not None:
+        normal_texture = texture(*normal_map_bytes(normal_map), "normal")
+
+    # 3. the primitives' vertex data
+    new_meshes: list[int] = []
+    own_materials: dict[int, int] = {}
+    for k, prim in enumerate(primitives):
+        where = prim.name or f"primitive {k}"
+        attributes = pygltflib.Attributes(POSITION=None)
+        for name, data, normalized in _prepare(prim, where):
+            target = ARRAY_BUFFER
+            setattr(attributes, name, _add_accessor(doc, packer, data, target=target, normalized=normalized,
+                                                    minmax=name == "POSITION"))
+        dtype = _index_dtype(prim.n_vertices)
+        indices = _add_accessor(doc, packer, prim.triangles.reshape(-1).astype(dtype),
+                                target=ELEMENT_ARRAY_BUFFER, type_="SCALAR")
+        targets = None
+        if prim.targets:
+            targets = [{name: _add_accessor(doc, packer, np.asarray(v, np.float32), target=ARRAY_BUFFER,
+                                            minmax=name == "POSITION") for name, v in t.items()}
+                       for t in prim.targets]
+        material = prim.material
+        if isinstance(material, Material):
+            key = id(material)
+            if key not in own_materials:
+                pbr = pygltflib.PbrMetallicRoughness(baseColorFactor=list(material.base_color_factor),
+                                                     metallicFactor=0.0, roughnessFactor=0.5)
+                if material.base_color_texture is not None:
+                    pbr.baseColorTexture = pygltflib.TextureInfo(
+                        index=texture(material.base_color_texture, material.mime_type, "baseColor"))
+                doc.materials.append(pygltflib.Material(name=material.name or None, pbrMetallicRoughness=pbr))
+                own_materials[key] = len(doc.materials) - 1
+            material = own_materials[key]
+        elif not isinstance(material, int) or prim.source_ref is None:
+            material = None
+        if normal_texture is not None:
+            if material is None:
+                doc.materials.append(pygltflib.Material(
+                    name="bumpkit", pbrMetallicRoughness=pygltflib.PbrMetallicRoughness(
+                        metallicFactor=0.0, roughnessFactor=0.5)))
+                material = len(doc.materials) - 1
+            doc.materials[material].normalTexture = pygltflib.NormalMaterialTexture(index=normal_texture)
+        if prim.source_ref is not None and prim.source_ref in replaced:
+            p = doc.meshes[prim.source_ref[0]].primitives[prim.source_ref[1]]
+            p.attributes, p.indices, p.targets, p.mode, p.material = (attributes, indices, targets,
+                                                                       TRIANGLES, material)
+        else:
+            doc.meshes.append(pygltflib.Mesh(name=prim.name or None, primitives=[pygltflib.Primitive(
+                attributes=attributes, indices=indices, targets=targets, mode=TRIANGLES, material=material)]))
+            new_meshes.append(len(doc.meshes) - 1)
+    if new_meshes:
+        for mi in new_meshes:
+            doc.nodes.append(pygltflib.Node(mesh=mi, name=doc.meshes[mi].name))
+        if not doc.scenes:
+            doc.scenes.append(pygltflib.Scene(nodes=[]))
+            doc.scene = 0
+        scene = doc.scenes[doc.scene or 0]
+        scene.nodes = list(scene.nodes or []) + list(range(len(doc.nodes) - len(new_meshes), len(doc.nodes)))
+    blob = packer.blob()
+    doc.buffers = [pygltflib.Buffer(byteLength=len(blob))]
+    for name in ("materials", "textures", "images", "samplers", "skins", "animations", "cameras"):
+        if getattr(doc, name) == []:
+            setattr(doc, name, [])  # pygltflib omits empty lists
+    return doc, blob
+
+
+def gltf_bytes(primitives, *, binary: bool = True, normal_map=None, source: MeshFile | None = None) -> bytes:
+    """Encoded .glb (``binary``) or self-contained .gltf (buffer as a data URI) bytes."""
+    doc, blob = build_document(primitives, normal_map=normal_map, source=source)
+    if binary:
+        doc.set_binary_blob(blob)
+        return b"".join(doc.save_to_bytes())
+    doc.buffers[0].uri = "data:application/octet-stream;base64," + base64.b64encode(blob).decode("ascii")
+    return doc.gltf_to_json(separators=(",", ":"), indent=None).encode("utf-8")
+
+
+def write_glb(path, primitives, *, normal_map=None, force: bool = False, source: MeshFile | None = None,
+              inputs=()) -> Path:
+    """Write primitives as glTF 2.0: ``.glb`` (binary) or ``.gltf`` (JSON, embedded buffer).
+
+    Parameters
+    ----------
+    path : output file; the suffix picks the container.
+    primitives : list of :class:`~bumpkit.meshio.Primitive`. Each is written with
+        POSITION (with min/max), NORMAL, TANGENT, TEXCOORD_0/1, COLOR_0 where
+        present, extra attributes and morph targets, and indices of the smallest
+        sufficient type.
+    normal_map : path or bytes of a PNG/JPEG to embed as every written material's
+        normalTexture (colour-space chunks removed: normal maps are linear).
+    force : overwrite an existing output.
+    source : the :class:`~bumpkit.meshio.MeshFile` the primitives came from; for
+        glTF input its materials, textures, nodes and animations are kept and
+        primitives with a ``source_ref`` replace theirs.
+    inputs : paths the output must not overwrite (``source.path`` is always one).
+    """
+    path = Path(path)
+    if path.suffix.lower() not in (".glb", ".gltf"):
+        raise OutputError(f"{path}: glTF output must end in .glb or .gltf")
+    if not primitives:
+        raise InputError(f"{path}: nothing to write (no primitives)")
+    inputs = list(inputs) + ([source.path] if source is not None else [])
+    if isinstance(normal_map, (str, os.PathLike)):
+        inputs.append(normal_map)
+    from .outputs import check_output, write_bytes_atomic
+
+    check_output(path, force=force, inputs=inputs)  # fail before the work
+    data = gltf_bytes(primitives, binary=path.suffix.lower() == ".glb", normal_map=normal_map, source=source)
+    return write_bytes_atomic(path, data, force=force, inputs=inputs)
+
+
+def shift_texcoords(doc, materials, by: int = 1) -> None:
+    """Point every texture of ``materials`` at TEXCOORD_(n + by).
+
+    After :func:`bumpkit.unwrap.unwrap` moves the file's UVs from TEXCOORD_0 to
+    TEXCOORD_1, the textures painted on them must follow.
+    """
+
+    def walk(obj):
+        if isinstance(obj, dict):
+            if "index" in obj and isinstance(obj.get("index"), int) and ("texCoord" in obj or len(obj) <= 4):
+                obj["texCoord"] = int(obj.get("texCoord") or 0) + by
+            for v in obj.values():
+                walk(v)
+        elif isinstance(obj, list):
+            for v in obj:
+                walk(v)
+
+    for mi in sorted(set(materials)):
+        mat = doc.materials[mi]
+        pbr = mat.pbrMetallicRoughness
+        infos = [mat.normalTexture, mat.occlusionTexture, mat.emissiveTexture]
+        if pbr is not None:
+            infos += [pbr.baseColorTexture, pbr.metallicRoughnessTexture]
+        for info in infos:
+            if info is not None:
+                info.texCoord = int(info.texCoord or 0) + by
+        walk(mat.extensions or {})

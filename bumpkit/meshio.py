@@ -1,0 +1,313 @@
+"""Mesh input: OBJ, PLY, STL, glTF/GLB -> triangle primitives with per-vertex attributes.
+
+Every format ends up as a :class:`MeshFile` holding one :class:`Primitive` per
+triangle mesh (an OBJ object or material group, a glTF mesh primitive). Vertices
+are what the file defines: OBJ corners that differ in position, UV or normal
+index are different vertices, so UV seams and file normals survive (trimesh is
+used with ``process=False``, which keeps them; its default merges vertices).
+
+UVs are stored v-up (see :mod:`bumpkit.conventions`); the glTF reader flips them.
+Bad input raises :class:`~bumpkit.errors.InputError` naming the file and the
+problem; degenerate geometry is not bad input.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import InputError
+
+#: Suffixes load_mesh understands, and the reader used for each.
+MESH_SUFFIXES = (".obj", ".ply", ".stl", ".glb", ".gltf")
+
+
+@dataclass
+class ExtraAttribute:
+    """A per-vertex glTF attribute bumpkit does not interpret but carries along.
+
+    ``data`` is (n, c) in the stored dtype (e.g. JOINTS_0 uint8/uint16, WEIGHTS_0
+    float32 or normalised integers); it is remapped with the vertices and written
+    back with the same component type, ``normalized`` flag and ``type``.
+    """
+
+    data: np.ndarray
+    type: str
+    normalized: bool = False
+
+
+@dataclass
+class Material:
+    """A material from a non-glTF file (e.g. an OBJ .mtl), enough to write a glTF material.
+
+    ``base_color_texture`` holds encoded PNG/JPEG bytes; ``mime_type`` says which.
+    """
+
+    name: str = ""
+    base_color_factor: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
+    base_color_texture: bytes | None = None
+    mime_type: str = "image/png"
+
+
+@dataclass
+class Primitive:
+    """One triangle mesh with per-vertex attributes.
+
+    Attributes
+    ----------
+    positions : (n, 3) float32
+    triangles : (m, 3) int32, indices into the vertices
+    normals : (n, 3) float32 or None
+    uvs : (n, 2) float32 or None, v-up (internal convention)
+    uvs1 : (n, 2) float32 or None, second UV set (glTF TEXCOORD_1; light maps), v-up
+    colors : (n, 4) float32 in [0, 1] or None (glTF COLOR_0, linear)
+    tangents : (n, 4) float32 or None, as stored in the file (glTF w convention)
+    name : str
+    material : int (a material index into ``MeshFile.document``), :class:`Material`, or None
+    extra : dict of glTF attribute name -> :class:`ExtraAttribute` (JOINTS_0, WEIGHTS_0, ...)
+    targets : list of dicts ``{"POSITION"|"NORMAL"|"TANGENT": (n, 3) float32}`` (morph targets)
+    source_ref : (mesh index, primitive index) in the glTF document it came from, or None
+    """
+
+    positions: np.ndarray
+    triangles: np.ndarray
+    normals: np.ndarray | None = None
+    uvs: np.ndarray | None = None
+    uvs1: np.ndarray | None = None
+    colors: np.ndarray | None = None
+    tangents: np.ndarray | None = None
+    name: str = ""
+    material: Any = None
+    extra: dict[str, ExtraAttribute] = field(default_factory=dict)
+    targets: list[dict[str, np.ndarray]] = field(default_factory=list)
+    source_ref: tuple[int, int] | None = None
+
+    #: per-vertex array fields, in the order they are written
+    VERTEX_FIELDS = ("positions", "normals", "uvs", "uvs1", "colors", "tangents")
+
+    @property
+    def n_vertices(self) -> int:
+        return int(self.positions.shape[0])
+
+    @property
+    def n_triangles(self) -> int:
+        return int(self.triangles.shape[0])
+
+    def take_vertices(self, index: np.ndarray, triangles: np.ndarray, **replace) -> "Primitive":
+        """A new primitive whose vertex ``i`` is this one's vertex ``index[i]``.
+
+        Every per-vertex attribute (including extras and morph targets) is
+        remapped, so nothing is lost when vertices are split (tangents, unwrap)
+        or merged (welding). ``triangles`` index the new vertices; keyword
+        arguments replace fields afterwards (e.g. ``uvs=new_uvs``).
+        """
+        index = np.asarray(index, dtype=np.int64)
+        changes: dict[str, Any] = {}
+        for name in self.VERTEX_FIELDS:
+            value = getattr(self, name)
+            changes[name] = None if value is None else value[index]
+        changes["extra"] = {k: dataclasses.replace(a, data=a.data[index]) for k, a in self.extra.items()}
+        changes["targets"] = [{k: v[index] for k, v in t.items()} for t in self.targets]
+        changes["triangles"] = np.ascontiguousarray(triangles, dtype=np.int32)
+        changes.update(replace)
+        return dataclasses.replace(self, **changes)
+
+
+@dataclass
+class MeshFile:
+    """A loaded mesh file.
+
+    ``document`` and ``buffers`` are set for glTF/GLB input (a ``pygltflib.GLTF2``
+    and the bytes of each of its buffers) so :func:`bumpkit.gltf.write_glb` can
+    write the file back with its materials, textures, nodes, animations and
+    extensions preserved, replacing only the primitives' vertex data.
+    """
+
+    path: Path
+    format: str
+    primitives: list[Primitive]
+    document: Any = None
+    buffers: list[bytes] | None = None
+
+    @property
+    def n_vertices(self) -> int:
+        return sum(p.n_vertices for p in self.primitives)
+
+    @property
+    def n_triangles(self) -> int:
+        return sum(p.n_triangles for p in self.primitives)
+
+
+def load_mesh(path: str | os.PathLike) -> MeshFile:
+    """Read a mesh file into triangle primitives.
+
+    Parameters
+    ----------
+    path : OBJ, PLY, STL, glTF (.gltf) or GLB (.glb) file.
+
+    Returns
+    -------
+    MeshFile
+        One primitive per triangle mesh; quads and n-gons are triangulated.
+
+    Raises
+    ------
+    InputError
+        Missing, unreadable, unsupported or corrupt file; no triangles (empty
+        mesh, point cloud, lines only); NaN/Inf positions, normals or UVs; face
+        indices out of range.
+    """
+    path = Path(path)
+    if not path.exists():
+        raise InputError(f"{path}: file not found")
+    if path.is_dir():
+        raise InputError(f"{path}: is a directory, not a mesh file")
+    if not os.access(path, os.R_OK):
+        raise InputError(f"{path}: permission denied")
+    suffix = path.suffix.lower()
+    if suffix not in MESH_SUFFIXES:
+        raise InputError(f"{path}: unsupported mesh format {suffix or '(no suffix)'!r} "
+                         f"(supported: {', '.join(MESH_SUFFIXES)})")
+    if path.stat().st_size == 0:
+        raise InputError(f"{path}: file is empty")
+    if suffix in (".glb", ".gltf"):
+        from .gltf import read_gltf
+        mesh = read_gltf(path)
+    elif suffix == ".obj":
+        from .objio import read_obj_fast
+        mesh = read_obj_fast(path)
+        if mesh is None:  # features the fast reader leaves to trimesh (materials, groups, ...)
+            mesh = _load_trimesh(path, "obj")
+    else:
+        mesh = _load_trimesh(path, suffix[1:])
+    for i, prim in enumerate(mesh.primitives):
+        validate_primitive(prim, where=_where(path, mesh, i))
+    return mesh
+
+
+def _where(path: Path, mesh: MeshFile, i: int) -> str:
+    if len(mesh.primitives) == 1:
+        return str(path)
+    name = mesh.primitives[i].name
+    return f"{path} (mesh {i}{f' {name!r}' if name else ''})"
+
+
+def validate_primitive(prim: Primitive, *, where: str = "mesh") -> None:
+    """Check shapes, finiteness and index range; raise InputError naming ``where``.
+
+    Degenerate triangles, zero-area UVs and repeated positions pass: they are
+    valid geometry that later stages handle.
+    """
+    n = prim.n_vertices
+    if prim.positions.ndim != 2 or prim.positions.shape[1] != 3:
+        raise InputError(f"{where}: positions must be (n, 3), got {prim.positions.shape}")
+    if prim.triangles.ndim != 2 or prim.triangles.shape[1] != 3:
+        raise InputError(f"{where}: triangles must be (m, 3), got {prim.triangles.shape}")
+    if n == 0 or prim.n_triangles == 0:
+        raise InputError(f"{where}: empty mesh (no vertices or no triangles)")
+    lo, hi = int(prim.triangles.min()), int(prim.triangles.max())
+    if lo < 0 or hi >= n:
+        raise InputError(f"{where}: face indices out of range (indices {lo}..{hi}, {n} vertices)")
+    for name, cols in (("positions", 3), ("normals", 3), ("uvs", 2), ("uvs1", 2), ("colors", 4),
+                       ("tangents", 4)):
+        value = getattr(prim, name)
+        if value is None:
+            continue
+        if value.shape != (n, cols):
+            raise InputError(f"{where}: {name} must be ({n}, {cols}), got {value.shape}")
+        bad = ~np.isfinite(value).all(axis=1)
+        if bad.any():
+            raise InputError(f"{where}: {int(bad.sum())} vertices have NaN or Inf {name} "
+                             f"(first: vertex {int(np.argmax(bad))})")
+
+
+# --------------------------------------------------------------------------- trimesh
+
+def _load_trimesh(path: Path, fmt: str) -> MeshFile:
+    import trimesh
+
+    try:
+        # process=False: keep the file's vertices (UV seams, normals) unmerged
+        loaded = trimesh.load(str(path), file_type=fmt, process=False)
+    except (IndexError, ValueError) as exc:
+        message = str(exc)
+        if "out of bounds" in message or "index" in message.lower():
+            raise InputError(f"{path}: face indices out of range ({message})") from None
+        raise InputError(f"{path}: cannot read {fmt.upper()} file: {message}") from None
+    except Exception as exc:  # trimesh raises many types on corrupt files
+        raise InputError(f"{path}: cannot read {fmt.upper()} file: {type(exc).__name__}: {exc}") from None
+
+    if isinstance(loaded, trimesh.Scene):
+        geoms = list(loaded.geometry.items())
+    else:
+        geoms = [(path.stem, loaded)]
+    meshes = [(name, g) for name, g in geoms if isinstance(g, trimesh.Trimesh) and len(g.faces)]
+    if not meshes:
+        if any(isinstance(g, trimesh.PointCloud) for _, g in geoms):
+            raise InputError(f"{path}: point cloud (vertices but no faces); a triangle mesh is needed")
+        if any(len(getattr(g, "vertices", ())) for _, g in geoms):
+            raise InputError(f"{path}: no triangles (only points or lines)")
+        raise InputError(f"{path}: empty mesh or not a {fmt.upper()} file (no triangles found)")
+    return MeshFile(path=path, format=fmt, primitives=[_from_trimesh(name, m) for name, m in meshes])
+
+
+def _from_trimesh(name: str, mesh) -> Primitive:
+    positions = np.asarray(mesh.vertices, dtype=np.float32)
+    triangles = np.asarray(mesh.faces, dtype=np.int64)
+    n = positions.shape[0]
+    # file normals live in trimesh's cache when the loader was given them; reading
+    # mesh.vertex_normals would instead compute area-weighted ones
+    normals = mesh._cache.cache.get("vertex_normals")
+    normals = None if normals is None or len(normals) != n else np.asarray(normals, dtype=np.float32)
+    uvs = colors = None
+    material = None
+    visual = mesh.visual
+    if visual is not None and visual.kind == "texture":
+        uv = getattr(visual, "uv", None)
+        if uv is not None and len(uv) == n:
+            uvs = np.asarray(uv, dtype=np.float32)[:, :2].copy()
+        vc = visual.vertex_attributes.get("color") if hasattr(visual, "vertex_attributes") else None
+        if vc is not None and len(vc) == n:
+            colors = _colors_to_float(np.asarray(vc))
+        material = _material_from_trimesh(getattr(visual, "material", None))
+    elif visual is not None and visual.kind == "vertex":
+        colors = _colors_to_float(np.asarray(visual.vertex_colors))
+    if len(triangles) and (triangles.min() < 0 or triangles.max() >= n):
+        pass  # reported by validate_primitive with the file name
+    return Primitive(positions=positions, triangles=triangles.astype(np.int32), normals=normals,
+                     uvs=uvs, colors=colors, name=str(name), material=material)
+
+
+def _colors_to_float(c: np.ndarray) -> np.ndarray:
+    c = c.astype(np.float32) / (255.0 if c.dtype.kind in "ui" else 1.0)
+    if c.shape[1] == 3:
+        c = np.concatenate([c, np.ones((len(c), 1), np.float32)], axis=1)
+    return np.clip(c[:, :4], 0.0, 1.0)
+
+
+def _material_from_trimesh(mat) -> Material | None:
+    """Base colour and its texture from an OBJ/PLY material, encoded as PNG."""
+    if mat is None:
+        return None
+    import io
+
+    image = getattr(mat, "image", None) or getattr(mat, "baseColorTexture", None)
+    factor = getattr(mat, "diffuse", None)
+    if factor is None:
+        factor = getattr(mat, "baseColorFactor", None)
+    out = Material(name=str(getattr(mat, "name", "") or ""))
+    # with a map_Kd texture, OBJ importers (Blender's among them) use the texture alone
+    if image is None and factor is not None and len(factor) >= 3:
+        f = np.asarray(factor, dtype=np.float64)
+        f = f / 255.0 if f.max() > 1.0 else f
+        out.base_color_factor = tuple(float(x) for x in (*f[:3], f[3] if len(f) > 3 else 1.0))
+    if image is not None:
+        buf = io.BytesIO()
+        image.save(buf, format="PNG")
+        out.base_color_texture = buf.getvalue()
+    return out

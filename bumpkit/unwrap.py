@@ -1,0 +1,161 @@
+"""Automatic UV unwrapping with xatlas, keeping every vertex attribute.
+
+xatlas cuts the surface into charts and packs them without overlap into the
+unit square; it returns, per output vertex, the input vertex it came from
+(``vmapping``). Every attribute of the primitive (normals, colours, existing
+UVs, joints, morph targets...) is carried through that mapping, so only the
+new seams split vertices.
+
+Two uses: :func:`unwrap` gives a mesh without UVs its TEXCOORD_0 (an existing
+set moves to TEXCOORD_1), :func:`lightmap_uvs` adds a non-overlapping second
+set (TEXCOORD_1) for light maps and keeps TEXCOORD_0 as it is.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .conventions import internal_uv_to_gltf
+from .errors import InputError
+from .meshio import ExtraAttribute, Primitive
+
+#: Atlas resolution xatlas packs for (texels per side, roughly) and the gap
+#: between charts in texels; 2 keeps bilinear filtering of one chart from
+#: reading its neighbour at full resolution and one mip level down.
+DEFAULT_RESOLUTION = 1024
+DEFAULT_PADDING = 2
+
+
+@dataclass
+class AtlasInfo:
+    """What xatlas made: atlas size in texels and the chart of each output triangle."""
+
+    width: int
+    height: int
+    n_charts: int
+    chart_of_triangle: np.ndarray  # (m,) int32
+
+
+def _atlas_uvs(primitive: Primitive, resolution: int, padding: int):
+    """Run xatlas on the position-welded mesh; returns (vertex map, triangles, uvs, info)."""
+    import xatlas
+
+    from .geometry import position_groups
+    from .weld import weld
+
+    p = primitive
+    if p.n_triangles == 0:
+        raise InputError(f"{p.name or 'mesh'}: cannot unwrap a mesh without triangles")
+    # weld bitwise-equal positions first: xatlas builds charts from connectivity,
+    # and a file split at normal creases or old UV seams (or an STL, split everywhere)
+    # would otherwise give one chart per fragment
+    group, n_groups = position_groups(p.positions)
+    first = np.full(n_groups, -1, dtype=np.int64)
+    first[group[::-1]] = np.arange(p.n_vertices)[::-1]
+    welded_pos = np.ascontiguousarray(p.positions[first], dtype=np.float32)
+    welded_tri = np.ascontiguousarray(group[p.triangles], dtype=np.uint32)
+
+    atlas = xatlas.Atlas()
+    atlas.add_mesh(welded_pos, welded_tri)
+    chart_options = xatlas.ChartOptions()
+    pack_options = xatlas.PackOptions()
+    pack_options.resolution = int(resolution)
+    pack_options.padding = int(padding)
+    pack_options.bilinear = True
+    atlas.generate(chart_options, pack_options)
+    if atlas.atlas_count > 1:
+        raise InputError(f"{p.name or 'mesh'}: xatlas needed {atlas.atlas_count} atlases; "
+                         "raise the resolution")
+    _vmap, xa_tri, xa_uv = atlas[0]
+    xa_tri = xa_tri.astype(np.int64)
+    if xa_tri.shape != p.triangles.shape:
+        raise InputError(f"{p.name or 'mesh'}: xatlas changed the triangle count "
+                         f"({p.n_triangles} -> {len(xa_tri)})")
+    # one output vertex per distinct (xatlas vertex, input vertex) pair: new seams
+    # split vertices, and input splits (normals, colours) are kept
+    corner_index, rep = weld(xa_tri.ravel(), p.triangles.ravel().astype(np.int64))
+    source_vertex = p.triangles.ravel()[rep].astype(np.int64)
+    uvs = np.ascontiguousarray(xa_uv[xa_tri.ravel()[rep]], dtype=np.float32)
+    # xatlas's image convention puts v = 0 at the top row; bumpkit is v-up
+    uvs[:, 1] = 1.0 - uvs[:, 1]
+    np.clip(uvs, 0.0, 1.0, out=uvs)
+    chart = np.full(p.n_triangles, -1, dtype=np.int32)
+    for c in range(atlas.get_mesh_chart_count(0)):
+        chart[np.asarray(atlas.get_mesh_chart(0, c).faces, dtype=np.int64)] = c
+    info = AtlasInfo(int(atlas.width), int(atlas.height), int(atlas.get_mesh_chart_count(0)), chart)
+    triangles = corner_index.reshape(-1, 3).astype(np.int32)
+    return source_vertex, triangles, uvs, info
+
+
+def unwrap(primitive: Primitive, *, resolution: int = DEFAULT_RESOLUTION, padding: int = DEFAULT_PADDING,
+           return_atlas: bool = False):
+    """New TEXCOORD_0 from xatlas; an existing one becomes ``uvs1`` (TEXCOORD_1).
+
+    Parameters
+    ----------
+    primitive : mesh to unwrap (any attributes).
+    resolution, padding : xatlas packing (texels), see :data:`DEFAULT_RESOLUTION`.
+    return_atlas : also return an :class:`AtlasInfo`.
+
+    Returns
+    -------
+    Primitive (and AtlasInfo): vertices split along the new seams, every
+    attribute carried through xatlas's vertex mapping, ``uvs`` (k, 2) float32
+    in [0, 1], v-up, charts not overlapping.
+    """
+    source_vertex, triangles, uvs, info = _atlas_uvs(primitive, resolution, padding)
+    out = primitive.take_vertices(source_vertex, triangles)
+    if primitive.uvs1 is not None:
+        # a third set has no field of its own; keep it as a raw (v-down) glTF attribute
+        extra = dict(out.extra)
+        extra.setdefault("TEXCOORD_2", ExtraAttribute(internal_uv_to_gltf(out.uvs1), "VEC2"))
+        out.extra = extra
+    out.uvs1 = out.uvs
+    out.uvs = uvs
+    return (out, info) if return_atlas else out
+
+
+def lightmap_uvs(primitive: Primitive, *, resolution: int = DEFAULT_RESOLUTION,
+                 padding: int = DEFAULT_PADDING, return_atlas: bool = False):
+    """A non-overlapping second UV set for light maps in ``uvs1`` (glTF TEXCOORD_1).
+
+    ``uvs`` (TEXCOORD_0) is kept unchanged (vertices are split where the light-map
+    charts need it); a previous ``uvs1`` is replaced.
+    """
+    source_vertex, triangles, uvs, info = _atlas_uvs(primitive, resolution, padding)
+    out = primitive.take_vertices(source_vertex, triangles, uvs1=uvs)
+    return (out, info) if return_atlas else out
+
+
+def rasterize_coverage(uvs: np.ndarray, triangles: np.ndarray, width: int, height: int) -> np.ndarray:
+    """(height, width) int32: how many triangles cover each texel centre (strictly inside).
+
+    Used to check that charts do not overlap: on a valid atlas no texel is
+    covered twice. Texel (i, j) has its centre at u = (j + 0.5) / width,
+    v = (i + 0.5) / height.
+    """
+    uv = np.asarray(uvs, dtype=np.float64) * [width, height]
+    count = np.zeros((height, width), dtype=np.int32)
+    eps = 1e-9
+    for tri in np.asarray(triangles):
+        a, b, c = uv[tri]
+        area = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
+        if area == 0.0:
+            continue
+        lo = np.floor(np.minimum(np.minimum(a, b), c) - 0.5).astype(int)
+        hi = np.ceil(np.maximum(np.maximum(a, b), c) - 0.5).astype(int)
+        lo = np.maximum(lo, 0)
+        hi = np.minimum(hi, [width - 1, height - 1])
+        if (hi < lo).any():
+            continue
+        xs = np.arange(lo[0], hi[0] + 1) + 0.5
+        ys = np.arange(lo[1], hi[1] + 1) + 0.5
+        px, py = np.meshgrid(xs, ys)
+        w0 = ((b[0] - px) * (c[1] - py) - (b[1] - py) * (c[0] - px)) / area
+        w1 = ((c[0] - px) * (a[1] - py) - (c[1] - py) * (a[0] - px)) / area
+        w2 = 1.0 - w0 - w1
+        inside = (w0 > eps) & (w1 > eps) & (w2 > eps)
+        count[lo[1]:hi[1] + 1, lo[0]:hi[0] + 1] += inside
+    return count
