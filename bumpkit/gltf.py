@@ -320,6 +320,12 @@ def _prepare(prim: Primitive, where: str) -> list[tuple[str, np.ndarray, bool]]:
         value = getattr(prim, field)
         if value is not None and not np.isfinite(value).all():
             raise InputError(f"{where}: {field} contain NaN or Inf; refusing to write them")
+    t = prim.triangles
+    if t.ndim != 2 or t.shape[1] != 3 or not len(t):
+        raise InputError(f"{where}: triangles must be a non-empty (m, 3) array, got {t.shape}")
+    if t.min() < 0 or t.max() >= prim.n_vertices:
+        raise InputError(f"{where}: face indices out of range (indices {int(t.min())}..{int(t.max())}, "
+                         f"{prim.n_vertices} vertices)")
     out = [("POSITION", np.ascontiguousarray(prim.positions, np.float32), False)]
     if prim.normals is not None:
         out.append(("NORMAL", _unit("normals", prim.normals, where), False))
