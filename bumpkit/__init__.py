@@ -16,6 +16,13 @@ from .errors import BumpkitError, InputError, OutputError, RenderError  # noqa: 
 _LAZY = {
     "apply_filters": "filters",
     "get_context": "render.context",
+    "height_to_normal": "normalmap",
+    "height_to_normal_map": "normalmap",
+    "encode_normals": "normalmap",
+    "decode_normals": "normalmap",
+    "normal_to_height": "integrate",
+    "read_image": "images",
+    "write_image": "images",
 }
 
 __all__ = ["BumpkitError", "InputError", "OutputError", "RenderError", "__version__", *_LAZY]

@@ -1,0 +1,441 @@
+"""Height maps to tangent-space normal maps, and the encoding of normal maps in images.
+
+Pure array functions. Height ``(H, W)`` in, unit normals ``(H, W, 3)`` float32 out,
+or encoded texels (``uint8``/``uint16``/``float32``) in one fused pass.
+
+Units
+    A height map's values are fractions of its *height range*: integer heights are
+    divided by the dtype's maximum (255 or 65535) so they span [0, 1]; float heights
+    are used as they are. ``height_range`` is the world-space height those [0, 1]
+    span; ``texel_size`` is the world-space size of one texel (or give
+    ``texture_size``, the world width of the whole texture). The slope applied is
+    ``strength * height_range / texel_size`` times the per-texel derivative, so the
+    same surface gives the same normals at every resolution. With neither size given
+    a texel is one world unit (the per-pixel scale of GIMP/GEGL/NVTT).
+
+Kernels (all with unit gain: a ramp of slope s gives slope s)
+    ``central``  [-1, 0, 1] / 2
+    ``central4`` [1, -8, 0, 8, -1] / 12 (4th-order accurate)
+    ``sobel``    [-1, 0, 1] / 2 along, [1, 2, 1] / 4 across
+    ``scharr``   [-1, 0, 1] / 2 along, [3, 10, 3] / 16 across
+    ``prewitt``  [-1, 0, 1] / 2 along, [1, 1, 1] / 3 across
+    ``spectral`` FFT derivative i*k (exact for band-limited tileable input; the
+                 Nyquist bin of even sizes is zeroed). Needs ``wrap`` or ``reflect``.
+    Reference gains differ wildly (scipy's ``ndimage.sobel`` has gain 8, OpenCV's
+    5x5 Sobel 128), which is why they are normalised here.
+
+Edges
+    ``wrap`` (textures tile: a rolled input gives exactly the rolled output),
+    ``clamp`` (edge texel repeated), ``reflect`` (half-sample mirror, the layout
+    GL_MIRRORED_REPEAT samples; scipy.ndimage ``mode='reflect'``).
+
+Encoding
+    Image value = round((n + 1) / 2 * max) with halves rounded up, so a flat normal
+    is (128, 128, 255) in 8 bits and (32768, 32768, 65535) in 16 bits. Float images
+    store (n + 1) / 2 as well, so every bit depth decodes the same way. Green follows
+    :data:`bumpkit.conventions.GREEN_SIGN`.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+
+from .conventions import DEFAULT_CONVENTION, GREEN_SIGN, LUMA_WEIGHTS
+from .errors import InputError
+
+KERNELS = ("central", "central4", "sobel", "scharr", "prewitt", "spectral")
+EDGES = ("wrap", "clamp", "reflect")
+BITS = (8, 16, 32)
+DEFAULT_KERNEL = "central"
+DEFAULT_EDGE = "wrap"
+DEFAULT_HEIGHT_RANGE = 1.0
+DEFAULT_STRENGTH = 1.0
+DEFAULT_BITS = 8
+DEFAULT_BLUR = 0.0
+
+#: Cross-axis smoothing [a, b, a] of the 3x3 kernels; 2a + b = 1 keeps unit gain.
+SMOOTHING = {"central": (0.0, 1.0), "sobel": (0.25, 0.5), "scharr": (3 / 16, 10 / 16),
+             "prewitt": (1 / 3, 1 / 3)}
+
+_NP_PAD = {"wrap": "wrap", "clamp": "edge", "reflect": "symmetric"}
+_NDIMAGE_MODE = {"wrap": "wrap", "clamp": "nearest", "reflect": "reflect"}
+
+
+# --------------------------------------------------------------------------- parameters
+
+def _check_choice(name: str, value: str, choices) -> str:
+    if value not in choices:
+        raise InputError(f"{name}={value!r}: expected one of {', '.join(map(str, choices))}")
+    return value
+
+
+def slope_scale(width: int, *, height_range: float = DEFAULT_HEIGHT_RANGE,
+                texel_size: float | None = None, texture_size: float | None = None,
+                strength: float = DEFAULT_STRENGTH) -> float:
+    """World slope per unit of per-texel height derivative (heights in [0, 1] units).
+
+    ``strength * height_range / texel_size``; ``texel_size`` defaults to
+    ``texture_size / width`` when a texture size is given, else 1.
+    """
+    if texel_size is not None and texture_size is not None:
+        raise InputError("give texel_size or texture_size, not both")
+    if texture_size is not None:
+        if not texture_size > 0 or not np.isfinite(texture_size):
+            raise InputError(f"texture_size={texture_size}: must be a positive number")
+        texel_size = texture_size / width
+    if texel_size is None:
+        texel_size = 1.0
+    if not texel_size > 0 or not np.isfinite(texel_size):
+        raise InputError(f"texel_size={texel_size}: must be a positive number")
+    for name, value in (("height_range", height_range), ("strength", strength)):
+        if not np.isfinite(value):
+            raise InputError(f"{name}={value}: must be finite")
+    return float(strength) * float(height_range) / float(texel_size)
+
+
+def height_from_image(image: np.ndarray, *, channel: str | None = None) -> np.ndarray:
+    """The height field stored in an image, without rescaling.
+
+    Parameters
+    ----------
+    image
+        ``(H, W)`` or ``(H, W, C)``, uint8, uint16 or float.
+    channel
+        ``None`` or ``"luma"``: gray images as they are, gray+alpha uses gray, RGB(A)
+        uses BT.601 luma (:data:`bumpkit.conventions.LUMA_WEIGHTS`, alpha ignored);
+        ``"r"``, ``"g"``, ``"b"``, ``"a"``: one channel.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(H, W)``: a view in the stored dtype for one channel (so 8/16-bit inputs keep
+        their exact values), float32 in stored units for luma.
+    """
+    image = np.asarray(image)
+    if image.ndim == 2:
+        if channel not in (None, "luma", "r", "g", "b"):
+            raise InputError(f"channel={channel!r}: a grayscale image has no such channel")
+        return image
+    if image.ndim != 3 or image.shape[2] not in (2, 3, 4):
+        raise InputError(f"height image of shape {image.shape}: expected (H, W) or (H, W, 2..4)")
+    c = image.shape[2]
+    if channel in (None, "luma"):
+        if c == 2:
+            return image[:, :, 0]
+        return np.tensordot(image[:, :, :3], LUMA_WEIGHTS, axes=([2], [0])).astype(np.float32)
+    names = {2: "ya", 3: "rgb", 4: "rgba"}[c]
+    if c == 2 and channel in ("r", "g", "b"):
+        channel = "y"
+    if channel is None or channel not in names:
+        raise InputError(f"channel={channel!r}: image has channels {', '.join(names)}")
+    return image[:, :, names.index(channel)]
+
+
+def _as_height(height) -> tuple[np.ndarray, float]:
+    """(array, value per unit height): integer heights span [0, 1] over the dtype range."""
+    h = np.asarray(height)
+    if h.ndim != 2 or h.size == 0:
+        raise InputError(f"height of shape {h.shape}: expected a non-empty (H, W) array")
+    if h.dtype == np.uint8 or h.dtype == np.uint16:
+        return h, float(np.iinfo(h.dtype).max)
+    if h.dtype.kind == "b" or h.dtype.kind in "iu":
+        return h.astype(np.float32), 1.0
+    if h.dtype.kind != "f":
+        raise InputError(f"height of dtype {h.dtype}: expected an integer or float array")
+    if h.dtype != np.float32 and h.dtype != np.float64:
+        h = h.astype(np.float32)
+    if not np.isfinite(h).all():
+        raise InputError("height contains NaN or Inf")
+    return h, 1.0
+
+
+def neighbour_index(n: int, edge: str, radius: int = 2) -> np.ndarray:
+    """Source index of ``i + k`` for ``k`` in ``-radius..radius``: array (2*radius+1, n)."""
+    padded = np.pad(np.arange(n, dtype=np.int64), radius, mode=_NP_PAD[edge])
+    return np.stack([padded[k:k + n] for k in range(2 * radius + 1)])
+
+
+# --------------------------------------------------------------------------- gradients
+
+def height_gradient(height, *, kernel: str = DEFAULT_KERNEL, edge: str = DEFAULT_EDGE) -> tuple[np.ndarray, np.ndarray]:
+    """Per-texel height derivatives (reference numpy implementation, float64).
+
+    Returns ``(d/dcolumn, d/drow)``, each ``(H, W)`` float64, in the height's own
+    units (no rescaling of integer heights): row index grows down the image.
+    """
+    _check_choice("kernel", kernel, KERNELS)
+    _check_choice("edge", edge, EDGES)
+    h = np.asarray(height, dtype=np.float64)
+    if kernel == "spectral":
+        return _spectral_gradient(h, edge)
+    p = np.pad(h, 2, mode=_NP_PAD[edge])
+    H, W = h.shape
+
+    def at(dy, dx):
+        return p[2 + dy:2 + dy + H, 2 + dx:2 + dx + W]
+
+    if kernel == "central4":
+        gx = (8 * (at(0, 1) - at(0, -1)) - (at(0, 2) - at(0, -2))) / 12
+        gy = (8 * (at(1, 0) - at(-1, 0)) - (at(2, 0) - at(-2, 0))) / 12
+        return gx, gy
+    a, b = SMOOTHING[kernel]
+    gx = (a * (at(-1, 1) - at(-1, -1) + at(1, 1) - at(1, -1)) + b * (at(0, 1) - at(0, -1))) / 2
+    gy = (a * (at(1, -1) - at(-1, -1) + at(1, 1) - at(-1, 1)) + b * (at(1, 0) - at(-1, 0))) / 2
+    return gx, gy
+
+
+def _spectral_gradient(h: np.ndarray, edge: str) -> tuple[np.ndarray, np.ndarray]:
+    from scipy import fft
+
+    if edge == "clamp":
+        raise InputError("kernel='spectral' needs edge='wrap' or 'reflect' (clamped edges are not periodic)")
+    H, W = h.shape
+    h = h - h.flat[0]  # the derivative ignores offsets; this makes a constant map exactly flat
+    if edge == "reflect":  # the half-sample mirror image is periodic with period 2N
+        h = np.concatenate([h, h[::-1]], axis=0)
+        h = np.concatenate([h, h[:, ::-1]], axis=1)
+    n0, n1 = h.shape
+    F = fft.rfft2(h, workers=-1)
+    kx = 2j * np.pi * fft.rfftfreq(n1)
+    ky = 2j * np.pi * fft.fftfreq(n0)
+    if n1 % 2 == 0:
+        kx[-1] = 0  # the Nyquist cosine has no well-defined derivative on the grid
+    if n0 % 2 == 0:
+        ky[n0 // 2] = 0
+    gx = fft.irfft2(F * kx[None, :], s=h.shape, workers=-1)
+    gy = fft.irfft2(F * ky[:, None], s=h.shape, workers=-1)
+    return gx[:H, :W], gy[:H, :W]
+
+
+def normals_from_gradient(gx, gy, *, scale: float = 1.0, convention: str = DEFAULT_CONVENTION) -> np.ndarray:
+    """Unit normals from per-texel derivatives (numpy; float32 (H, W, 3)).
+
+    ``n = normalize(-scale * gx, green_sign * scale * gy, 1)``: image rows run down,
+    so a height rising down the image tilts the normal towards the top (+Y).
+    """
+    _check_choice("convention", convention, GREEN_SIGN)
+    nx = -scale * np.asarray(gx, dtype=np.float64)
+    ny = GREEN_SIGN[convention] * scale * np.asarray(gy, dtype=np.float64)
+    inv = 1.0 / np.sqrt(nx * nx + ny * ny + 1.0)
+    return np.stack([nx * inv, ny * inv, inv], axis=-1).astype(np.float32)
+
+
+# --------------------------------------------------------------------------- height -> normals
+
+def height_to_normal(height, *, kernel: str = DEFAULT_KERNEL, height_range: float = DEFAULT_HEIGHT_RANGE,
+                     texel_size: float | None = None, texture_size: float | None = None,
+                     strength: float = DEFAULT_STRENGTH, edge: str = DEFAULT_EDGE,
+                     convention: str = DEFAULT_CONVENTION, invert: bool = False,
+                     blur: float = DEFAULT_BLUR) -> np.ndarray:
+    """Tangent-space unit normals of a height field.
+
+    Parameters
+    ----------
+    height
+        ``(H, W)``: uint8/uint16 (spanning [0, 1] over the dtype range) or float
+        (fractions of ``height_range``).
+    kernel, edge, convention
+        See the module notes (:data:`KERNELS`, :data:`EDGES`, ``"opengl"``/``"directx"``).
+    height_range, texel_size, texture_size, strength
+        Physical scale, see :func:`slope_scale`.
+    invert
+        Treat the map as depth (high values are low).
+    blur
+        Gaussian pre-blur sigma in texels (0: none), with the edge mode's boundary.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(H, W, 3)`` float32 unit vectors, +Z out of the surface.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> n = height_to_normal(np.zeros((4, 4), np.float32))
+    >>> n[0, 0].tolist()
+    [0.0, 0.0, 1.0]
+    """
+    return _height_to_output(height, kernel=kernel, height_range=height_range, texel_size=texel_size,
+                             texture_size=texture_size, strength=strength, edge=edge,
+                             convention=convention, invert=invert, blur=blur, bits=None, alpha=False)
+
+
+def height_to_normal_map(height, *, bits: int = DEFAULT_BITS, alpha: bool = False,
+                         kernel: str = DEFAULT_KERNEL, height_range: float = DEFAULT_HEIGHT_RANGE,
+                         texel_size: float | None = None, texture_size: float | None = None,
+                         strength: float = DEFAULT_STRENGTH, edge: str = DEFAULT_EDGE,
+                         convention: str = DEFAULT_CONVENTION, invert: bool = False,
+                         blur: float = DEFAULT_BLUR) -> np.ndarray:
+    """Encoded normal-map texels straight from a height field, in one fused pass.
+
+    Same parameters as :func:`height_to_normal`, plus
+
+    bits
+        8 -> uint8, 16 -> uint16, 32 -> float32 (encoded as (n + 1) / 2 too).
+    alpha
+        Add the height as a 4th channel: integer heights keep their exact values
+        (rescaled when the bit depth differs), inverted with ``invert``; float heights
+        are stored as they are in 32-bit output and mapped min..max -> 0..max
+        (with a warning) when they leave [0, 1] in 8/16-bit output.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(H, W, 3)`` or ``(H, W, 4)``; equal to ``encode_normals(height_to_normal(...))``
+        up to one code value where float rounding differs.
+    """
+    _check_choice("bits", bits, BITS)
+    return _height_to_output(height, kernel=kernel, height_range=height_range, texel_size=texel_size,
+                             texture_size=texture_size, strength=strength, edge=edge,
+                             convention=convention, invert=invert, blur=blur, bits=bits, alpha=alpha)
+
+
+def _height_to_output(height, *, kernel, height_range, texel_size, texture_size, strength, edge,
+                      convention, invert, blur, bits, alpha):
+    from . import normalmap_numba as nb
+
+    _check_choice("kernel", kernel, KERNELS)
+    _check_choice("edge", edge, EDGES)
+    _check_choice("convention", convention, GREEN_SIGN)
+    if kernel == "spectral" and edge == "clamp":
+        raise InputError("kernel='spectral' needs edge='wrap' or 'reflect' (clamped edges are not periodic)")
+    h, unit = _as_height(height)
+    H, W = h.shape
+    if not (blur >= 0 and np.isfinite(blur)):
+        raise InputError(f"blur={blur}: must be a non-negative number of texels")
+    if kernel == "spectral" and h.dtype == np.uint8 and blur == 0:
+        warnings.warn("8-bit height with the spectral kernel amplifies quantisation steps "
+                      "(about 4 degrees mean error); use blur of about 1 texel or another kernel",
+                      stacklevel=3)
+    raw = h
+    if blur > 0:
+        from scipy import ndimage
+        h = ndimage.gaussian_filter(h.astype(np.float32), blur, mode=_NDIMAGE_MODE[edge])
+
+    s = slope_scale(W, height_range=height_range, texel_size=texel_size, texture_size=texture_size,
+                    strength=strength) / unit
+    if invert:
+        s = -s
+    sx = np.float32(s)
+    sy = np.float32(s * GREEN_SIGN[convention])
+
+    if bits is None:
+        out = np.empty((H, W, 3), np.float32)
+        mul, add, quantize, maxval = 1.0, 0.0, False, 1.0
+    elif bits == 32:
+        out = np.empty((H, W, 4 if alpha else 3), np.float32)
+        mul, add, quantize, maxval = 0.5, 0.5, False, 1.0
+    else:
+        maxval = float((1 << bits) - 1)
+        out = np.empty((H, W, 4 if alpha else 3), np.uint8 if bits == 8 else np.uint16)
+        mul, add, quantize = maxval / 2, maxval / 2 + 0.5, True
+    amul, aadd = _alpha_mapping(raw, unit, bits, invert) if (alpha and bits is not None) else (0.0, 0.0)
+    if alpha and blur > 0:
+        h_alpha = raw  # alpha keeps the unblurred height
+    else:
+        h_alpha = None
+
+    f32 = np.float32
+    if kernel == "spectral":
+        gx, gy = _spectral_gradient(np.asarray(h, np.float64), edge)
+        nb.encode_from_gradient(gx, gy, raw if alpha else gx, sx, sy, out, f32(mul), f32(add), quantize,
+                                f32(maxval), f32(amul), f32(aadd))
+    else:
+        if h.dtype == np.float64:
+            h = h.astype(np.float32)
+        rows = neighbour_index(H, edge)
+        cols = np.pad(np.arange(W, dtype=np.int64), 2, mode=_NP_PAD[edge])  # (W + 4,)
+        kind = nb.K5 if kernel == "central4" else nb.K3
+        a, b = SMOOTHING.get(kernel, (0.0, 1.0))
+        nb.encode_from_height(h, rows, cols, kind, a, b, sx, sy, out, f32(mul), f32(add), quantize,
+                              f32(maxval), f32(amul), f32(aadd))
+        if h_alpha is not None:
+            _overwrite_alpha(out, h_alpha, amul, aadd, quantize, maxval)
+    return out
+
+
+def _alpha_mapping(raw: np.ndarray, unit: float, bits: int, invert: bool) -> tuple[float, float]:
+    """(amul, aadd) with alpha = raw * amul + aadd before the encoder's truncation."""
+    target = 1.0 if bits == 32 else float((1 << bits) - 1)
+    half = 0.0 if bits == 32 else 0.5  # truncation after +0.5 rounds
+    m, c = 1.0 / unit, 0.0  # u = raw * m + c in [0, 1]
+    if raw.dtype.kind == "f" and bits != 32:
+        lo, hi = float(raw.min()), float(raw.max())
+        if lo < 0 or hi > 1:
+            warnings.warn(f"height alpha: float heights span [{lo:g}, {hi:g}], outside [0, 1]; "
+                          f"stored rescaled so that {lo:g} -> 0 and {hi:g} -> 1", stacklevel=4)
+            span = hi - lo if hi > lo else 1.0
+            m, c = 1.0 / span, -lo / span
+    if invert:
+        m, c = -m, 1.0 - c
+    return m * target, c * target + half
+
+
+def _overwrite_alpha(out, raw, amul, aadd, quantize, maxval):
+    v = raw.astype(np.float32) * np.float32(amul) + np.float32(aadd)
+    if quantize:
+        np.clip(v, 0, maxval, out=v)
+        out[:, :, 3] = np.floor(v)
+    else:
+        out[:, :, 3] = v
+
+
+# --------------------------------------------------------------------------- encode / decode
+
+def encode_normals(normals, bits: int = DEFAULT_BITS) -> np.ndarray:
+    """Encode unit normals ``(H, W, 3)`` as image texels.
+
+    ``bits`` 8 -> uint8, 16 -> uint16: round((n + 1) / 2 * max), halves up, clipped;
+    flat (0, 0, 1) -> (128, 128, 255) / (32768, 32768, 65535). 32 -> float32 (n + 1) / 2.
+    """
+    from . import normalmap_numba as nb
+
+    _check_choice("bits", bits, BITS)
+    n = np.asarray(normals)
+    if n.ndim != 3 or n.shape[2] != 3:
+        raise InputError(f"normals of shape {n.shape}: expected (H, W, 3)")
+    if n.dtype.kind != "f":
+        raise InputError(f"normals of dtype {n.dtype}: expected float unit vectors")
+    if not np.isfinite(n).all():
+        raise InputError("normals contain NaN or Inf")
+    if bits == 32:
+        return (n.astype(np.float32) * np.float32(0.5) + np.float32(0.5)).astype(np.float32)
+    maxval = (1 << bits) - 1
+    out = np.empty(n.shape, np.uint8 if bits == 8 else np.uint16)
+    f32 = np.float32
+    return nb.quantize_unit(n, out, f32(maxval / 2), f32(maxval / 2 + 0.5), f32(maxval))
+
+
+def decode_normals(image, *, normalize: bool = True) -> np.ndarray:
+    """Unit normals ``(H, W, 3)`` float32 from an encoded normal map.
+
+    ``image``: ``(H, W, 3|4)`` uint8, uint16 or float ((n + 1) / 2); alpha is ignored.
+    Quantised texels are not exactly unit length, so they are renormalised unless
+    ``normalize=False`` (then ``encode_normals(decode_normals(x, normalize=False))``
+    gives ``x`` back bit for bit). Texels that decode to a zero vector come back as
+    (0, 0, 1).
+    """
+    img = np.asarray(image)
+    if img.ndim != 3 or img.shape[2] not in (3, 4):
+        raise InputError(f"normal map of shape {img.shape}: expected (H, W, 3) or (H, W, 4)")
+    rgb = img[:, :, :3]
+    if img.dtype in (np.uint8, np.uint16):
+        maxval = np.float32(np.iinfo(img.dtype).max)
+        v = rgb.astype(np.float32) * (np.float32(2.0) / maxval) - np.float32(1.0)
+    elif img.dtype.kind == "f":
+        if not np.isfinite(rgb).all():
+            raise InputError("normal map contains NaN or Inf")
+        v = rgb.astype(np.float32) * np.float32(2.0) - np.float32(1.0)
+    else:
+        raise InputError(f"normal map of dtype {img.dtype}: expected uint8, uint16 or float")
+    if not normalize:
+        return v
+    norm = np.sqrt(np.einsum("...i,...i->...", v, v))
+    zero = norm < 1e-12
+    if zero.any():
+        v[zero] = (0.0, 0.0, 1.0)
+        norm[zero] = 1.0
+    v /= norm[..., None]
+    return v
