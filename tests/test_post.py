@@ -75,3 +75,55 @@ def test_apply_post_leaves_source(ctx):
     np.testing.assert_array_equal(np.frombuffer(src.read(), np.float32).reshape(8, 8, 4), img)
     out.release()
     src.release()
+
+
+def frame_texture(ctx, srgb8_rgba):
+    """A pipeline frame (linear, premultiplied by coverage) holding an sRGB8 RGBA image."""
+    from bumpkit.render.textures import srgb_to_linear
+
+    f = srgb8_rgba.astype(np.float32) / 255
+    lin = np.empty_like(f)
+    lin[..., :3] = srgb_to_linear(f[..., :3]) * f[..., 3:]
+    lin[..., 3] = f[..., 3]
+    h, w = f.shape[:2]
+    return ctx.texture((w, h), 4, np.ascontiguousarray(lin[::-1]).tobytes(), dtype="f4")
+
+
+def read_frame(tex):
+    from bumpkit.render.pipeline import encode_srgb8
+
+    w, h = tex.size
+    return encode_srgb8(np.frombuffer(tex.read(), np.float32).reshape(h, w, 4)[::-1])
+
+
+@pytest.mark.parametrize("ops", ["sobel", "blur,heat", "sharpen", "gray"])
+def test_frame_post_equals_cpu_filter_on_the_displayed_image(ctx, ops):
+    from bumpkit.render.post import apply_post
+
+    img = noise_image((20, 24, 4), seed=8)
+    img[..., 3] = 255
+    src = frame_texture(ctx, img)
+    out = apply_post(ctx, src, ops)           # the pipeline's call: frame mode, clamp-to-edge
+    got = read_frame(out)
+    expected = apply_filters(img, ops, edge="clamp")
+    assert np.abs(got.astype(int) - expected.astype(int)).max() <= 1
+    out.release()
+    src.release()
+
+
+def test_frame_post_alpha_rules(ctx):
+    from bumpkit.render.post import apply_post
+
+    img = noise_image((8, 8, 4), seed=9)
+    img[..., 3] = 0
+    img[2:6, 2:6, 3] = 255
+    img[img[..., 3] == 0, :3] = 0
+    src = frame_texture(ctx, img)
+    gray = read_frame(apply_post(ctx, src, "gray"))
+    np.testing.assert_array_equal(gray[..., 3], img[..., 3])   # pointwise: coverage kept
+    blur = read_frame(apply_post(ctx, src, "blur"))
+    assert (blur[..., 3] == 255).all()                        # filtered: flattened over black, opaque
+    flat = img.copy()
+    flat[..., 3] = 255
+    assert np.abs(blur.astype(int) - apply_filters(flat, "blur", edge="clamp").astype(int)).max() <= 1
+    src.release()

@@ -57,6 +57,9 @@ def _set_array(program, name: str, values) -> None:
 
 
 def _program_for(ctx, op: str, edge: str):
+    if isinstance(op, tuple):  # frame <-> display conversion
+        _, mode, flatten = op
+        return load_program(ctx, "post_frame", {"FRAME_MODE": mode, "FLATTEN": bool(flatten)})
     if op in _COLOUR_MODE:
         program = load_program(ctx, "post_colour", {"COLOUR_MODE": _COLOUR_MODE[op]})
         if "u_luma" in program:
@@ -82,7 +85,7 @@ def _program_for(ctx, op: str, edge: str):
 
 
 def apply_post(ctx, texture, ops: str | Iterable[str], *, iterations: int = 1,
-               edge: str = DEFAULT_POST_EDGE, clamp: bool = True):
+               edge: str = DEFAULT_POST_EDGE, clamp: bool = True, frame: bool = True):
     """Run a chain of post-process ops over a texture on the GPU.
 
     Parameters
@@ -96,6 +99,14 @@ def apply_post(ctx, texture, ops: str | Iterable[str], *, iterations: int = 1,
         (as :func:`bumpkit.filters.apply_filters`).
     edge : border handling, one of ``wrap``, ``clamp`` (default), ``mirror``.
     clamp : clamp colour to [0, 1] after every pass.
+    frame : the texture is a bumpkit frame (linear colour premultiplied by coverage,
+        what :mod:`bumpkit.render.pipeline` renders), and the ops see it as it is
+        displayed, sRGB-encoded, as the course filters the frame buffer and as
+        ``bumpkit filter`` sees the saved PNG; the result is converted back to a
+        frame. Colour conversions keep the coverage; a chain with a 3x3 filter
+        first flattens the frame over black and returns it opaque (a filter needs
+        the colour of transparent neighbours too). ``False``: the texture's
+        values are filtered as they are.
 
     Returns
     -------
@@ -110,6 +121,9 @@ def apply_post(ctx, texture, ops: str | Iterable[str], *, iterations: int = 1,
     passes = []
     for op in names:
         passes.extend([op] * (1 if op in _COLOUR_MODE else int(iterations)))
+    if frame:
+        flatten = any(op not in _COLOUR_MODE for op in names)
+        passes = [("frame", 0, flatten), *passes, ("frame", 1, False)]
     size = texture.size
     targets = [ctx.texture(size, 4, dtype="f4") for _ in range(min(2, len(passes)))]
     fbos = [ctx.framebuffer(color_attachments=[t]) for t in targets]
@@ -184,7 +198,7 @@ def post_process_image(image: np.ndarray, ops: str | Iterable[str], *, iteration
         rgba[..., :c] = f
     src = ctx.texture((w, h), 4, np.ascontiguousarray(rgba[::-1]).tobytes(), dtype="f4")
     try:
-        out_tex = apply_post(ctx, src, ops, iterations=iterations, edge=edge, clamp=integer)
+        out_tex = apply_post(ctx, src, ops, iterations=iterations, edge=edge, clamp=integer, frame=False)
         data = np.frombuffer(out_tex.read(), np.float32).reshape(h, w, 4)[::-1]
         out_tex.release()
     finally:
