@@ -45,6 +45,7 @@ MAP_SAMPLERS = {
     "gloss_map": ("u_gloss_map", False),
     "alpha_map": ("u_alpha_map", False),
     "emissive_map": ("u_emissive_map", True),
+    "height_map": ("u_height_map", False),
 }
 
 
@@ -85,6 +86,10 @@ class Material:
     height_offset: float = 0.0
     double_sided: bool = False
     names: dict = field(default_factory=dict)  # map field -> source name for messages
+
+    @property
+    def displaces(self) -> bool:
+        return self.height_map is not None and float(self.displace_scale) != 0.0
 
     def defines(self) -> dict:
         d = {define: 1 for fld, define in MAP_DEFINES.items() if getattr(self, fld) is not None}
@@ -178,8 +183,10 @@ class MaterialTextures:
         for fld, (sampler, srgb) in MAP_SAMPLERS.items():
             image = getattr(material, fld)
             if image is not None:
-                # mipmapped normal maps average to shorter vectors; the shader renormalises
-                self.textures[sampler] = upload_texture(ctx, image, srgb=srgb, mipmaps=mipmaps,
+                # mipmapped normal maps average to shorter vectors; the shader renormalises.
+                # Heights are sampled at exact level 0 (the displacement derivatives need texels)
+                use_mips = mipmaps and fld != "height_map"
+                self.textures[sampler] = upload_texture(ctx, image, srgb=srgb, mipmaps=use_mips,
                                                         name=_label(material, fld))
 
     def bind(self, program) -> None:

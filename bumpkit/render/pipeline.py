@@ -32,8 +32,15 @@ from .surface import Light
 from .targets import RenderTarget, check_size
 from .textures import linear_to_srgb
 
-SHADING_MODES = {"standard": "bumpkit.render.surface:draw_surface"}
-OUTLINE_METHODS: dict[str, str] = {}
+SHADING_MODES = {"standard": "bumpkit.render.surface:draw_surface",
+                 "cel": "bumpkit.render.cel:draw_cel",
+                 "procedural": "bumpkit.render.procedural:draw_procedural_scene"}
+OUTLINE_METHODS: dict[str, str] = {
+    "culling": "bumpkit.render.cel:draw_culling_outline",
+    "laplacian": "bumpkit.render.cel:draw_laplacian_outline",
+    "sobel": "bumpkit.render.cel:draw_sobel_outline",
+    "prewitt": "bumpkit.render.cel:draw_prewitt_outline",
+}
 DEFAULT_SIZE = (512, 512)
 DEFAULT_MSAA = 4
 DEFAULT_BACKGROUND = (0.0, 0.0, 0.0, 0.0)
@@ -70,6 +77,8 @@ class Scene:
     light: Light
     model: np.ndarray = field(default_factory=lambda: np.eye(4, dtype=np.float32))
     arrays: MeshArrays | None = None
+    texels_per_unit: float = 1.0
+    bounds: np.ndarray | None = None  # world-space box including any displacement
 
     @property
     def material(self) -> Material:
@@ -94,6 +103,9 @@ def check_mesh_for_material(arrays: MeshArrays, material: Material, name: str = 
         raise InputError(f"{name}: the light map needs lightmap UVs (TEXCOORD_1)")
     if material.normal_map is not None and arrays.tangents is None:
         raise InputError(f"{name}: the normal map needs tangents (compute them first)")
+    if material.displaces and material.normal_map is not None:
+        raise InputError(f"{name}: a displacement and a normal map together are not supported: "
+                         "the displaced geometry carries the relief the normal map would")
 
 
 def make_scene(ctx, arrays: MeshArrays, material: Material, light: Light | None = None, *,
@@ -101,14 +113,22 @@ def make_scene(ctx, arrays: MeshArrays, material: Material, light: Light | None 
     """Validate and upload a mesh and material."""
     from .gpumesh import GpuMesh
 
+    from .displace import MAX_TESS_LEVEL, displaced_bounds, subdivide_to, texels_per_unit
+
     material = check_material(material)
     check_mesh_for_material(arrays, material, name)
+    density = 1.0
+    if material.displaces:
+        density = texels_per_unit(arrays.positions, arrays.uvs, arrays.triangles, material.height_map.shape)
+        # tessellation stops at 64 segments per edge: split longer edges on the CPU first
+        arrays = subdivide_to(arrays, MAX_TESS_LEVEL / density)
     mesh = GpuMesh(ctx, arrays.positions, arrays.triangles, normals=arrays.normals, uvs=arrays.uvs,
                    uvs1=arrays.uvs1 if material.lightmap is not None else None,
                    tangents=arrays.tangents if material.normal_map is not None else None)
     textures = MaterialTextures(ctx, material, mipmaps=mipmaps)
     model = np.eye(4, dtype=np.float32) if model is None else np.asarray(model, np.float32)
-    return Scene(ctx, mesh, textures, light or Light(), model, arrays)
+    bounds = mesh.bounds if not material.displaces else displaced_bounds(mesh.bounds, material)
+    return Scene(ctx, mesh, textures, light or Light(), model, arrays, density, bounds)
 
 
 def cameras_for(bounds, views, size, **kwargs) -> list[Camera]:
@@ -209,7 +229,7 @@ def render_mesh(arrays: MeshArrays, material: Material | None = None, *, light: 
     scene = make_scene(ctx, arrays, material or Material(), light)
     try:
         if cameras is None:
-            cameras = cameras_for(scene.mesh.bounds, views, size)
+            cameras = cameras_for(scene.bounds, views, size)
         linear = render_scene(scene, cameras, size, msaa=msaa, **kwargs)
     finally:
         scene.release()

@@ -49,19 +49,31 @@ def draw_procedural(ctx, mesh, camera: Camera, light, pattern: str, *, lit: bool
     light : bumpkit.render.surface.Light
     pattern : one of :data:`bumpkit.procedural.PATTERNS`
     lit : False draws the course's unlit pattern; True uses it as the base colour
-        under ambient + diffuse light (bump-mapped when ``textures`` has a normal map).
+        under the standard surface's lighting (bump-mapped when ``textures`` has a
+        normal map).
     textures : bumpkit.render.materials.MaterialTextures, optional
     model : (4, 4) model matrix, optional
     """
     from .surface import set_frame_uniforms
 
-    normal_map = bool(lit and textures is not None and textures.material.normal_map is not None)
+    normal_map = bool(lit and textures is not None and textures.material.normal_map is not None
+                      and mesh.has("in_tangent"))
     program = procedural_program(ctx, pattern, lit=lit, normal_map=normal_map)
     set_frame_uniforms(program, camera, light, model)
     if textures is not None:
         textures.set_uniforms(program)
     ctx.enable(ctx.DEPTH_TEST)
     mesh.draw(program)
+
+
+def draw_procedural_scene(scene, camera: Camera, *, pattern: str = "star", lit: bool = True,
+                          **_ignored) -> None:
+    """Pipeline shading mode ``procedural``: the scene's mesh lit with ``pattern`` as base colour.
+
+    Uses the material's normal map (bump-mapped normals), gloss and specular factors.
+    """
+    draw_procedural(scene.ctx, scene.mesh, camera, scene.light, pattern, lit=lit,
+                    textures=scene.textures, model=scene.model)
 
 
 def render_procedural(ctx, mesh, camera: Camera, size, pattern: str, *, light=None, lit: bool = False,

@@ -80,9 +80,17 @@ def draw_surface(scene, camera: Camera, *, output: str = "color") -> None:
     scene : bumpkit.render.pipeline.Scene
     camera : Camera
     output : {"color", "normal", "diffuse"}
+
+    A material with a height map and a non-zero displacement scale is drawn by the
+    displacement pass (:func:`bumpkit.render.displace.draw_displaced`) instead.
     """
     ctx = scene.ctx
     material = scene.textures.material
+    if material.displaces:
+        from .displace import draw_displaced
+
+        draw_displaced(scene, camera, output=output)
+        return
     program = surface_program(ctx, material, output)
     set_frame_uniforms(program, camera, scene.light, scene.model)
     scene.textures.set_uniforms(program)

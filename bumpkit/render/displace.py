@@ -1,0 +1,112 @@
+"""The displacement pass: the mesh moved along its normals by a height map (``displace.glsl``).
+
+Tessellation makes the mesh dense enough to carry the map: each input edge is
+split into about ``length x texels_per_unit / texels_per_segment`` segments,
+so at the default one segment per texel the displaced surface has a vertex per
+texel of the height map. Tessellation levels stay at or below
+``MAX_TESS_LEVEL`` = 12: Mesa llvmpipe (LLVM 15) drops and scrambles patches
+from level 16 up although GL allows 64 (measured: 11% of a quad's pixels lost
+at level 23), so edges longer than that are first split on the CPU
+(:func:`subdivide_to`).
+Normals of the displaced surface are recomputed in the evaluation shader from
+its partial derivatives (see the shader's header), independent of any tangent
+attribute.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .camera import Camera
+from .shaders import load_program
+from .surface import set_frame_uniforms
+
+DEFAULT_TEXELS_PER_SEGMENT = 1.0
+MAX_TESS_LEVEL = 12
+
+
+def texels_per_unit(positions, uvs, triangles, map_shape) -> float:
+    """Texels of a (H, W) map per world unit, averaged over the mesh (sqrt of area ratio)."""
+    p = np.asarray(positions, np.float64)[triangles]
+    t = np.asarray(uvs, np.float64)[triangles]
+    world = 0.5 * np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1).sum()
+    e1, e2 = t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]
+    uv_area = 0.5 * np.abs(e1[:, 0] * e2[:, 1] - e2[:, 0] * e1[:, 1]).sum()
+    h, w = map_shape[:2]
+    if world <= 0 or uv_area <= 0:
+        return float(max(h, w))
+    return float(np.sqrt(uv_area * w * h / world))
+
+
+def subdivide_to(arrays, max_edge: float, max_rounds: int = 6):
+    """1-to-4 midpoint subdivision until no edge is longer than ``max_edge`` (world units).
+
+    Shared edges get one shared midpoint (so the result has no cracks); every
+    vertex attribute is interpolated linearly, normals renormalised. At most
+    ``max_rounds`` rounds. Returns a new :class:`~bumpkit.render.pipeline.MeshArrays`.
+    """
+    from .pipeline import MeshArrays
+
+    fields = {k: getattr(arrays, k) for k in ("positions", "normals", "uvs", "uvs1", "tangents", "colors")}
+    tri = np.asarray(arrays.triangles, np.int64)
+    for _ in range(max_rounds):
+        p = fields["positions"]
+        edges = np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]])
+        lengths = np.linalg.norm(p[edges[:, 0]] - p[edges[:, 1]], axis=1)
+        if lengths.max() <= max_edge:
+            break
+        key = np.sort(edges, axis=1)
+        unique, inverse = np.unique(key, axis=0, return_inverse=True)
+        n = len(p)
+        for name, value in fields.items():
+            if value is not None:
+                mid = 0.5 * (value[unique[:, 0]] + value[unique[:, 1]])
+                fields[name] = np.concatenate([value, mid]).astype(np.float32)
+        m = len(tri)
+        mids = (n + inverse.reshape(3, m)).T  # (m, 3): midpoints of edges 01, 12, 20
+        a, b, c = tri.T
+        ab, bc, ca = mids.T
+        tri = np.concatenate([np.stack(s, 1) for s in ((a, ab, ca), (ab, b, bc), (ca, bc, c), (ab, bc, ca))])
+    if fields["normals"] is not None:
+        nrm = fields["normals"]
+        fields["normals"] = (nrm / np.maximum(np.linalg.norm(nrm, axis=1, keepdims=True), 1e-20)).astype(np.float32)
+    return MeshArrays(triangles=tri.astype(np.int32), **fields)
+
+
+def displaced_bounds(bounds: np.ndarray, material) -> np.ndarray:
+    """Bounding box grown by the largest displacement."""
+    h = np.asarray(material.height_map)
+    hmax = 1.0 if h.dtype.kind != "f" else float(np.abs(h).max())
+    reach = abs(float(material.displace_scale)) * (hmax + abs(float(material.height_offset)))
+    return np.stack([bounds[0] - reach, bounds[1] + reach])
+
+
+def draw_displaced(scene, camera: Camera, *, output: str = "color",
+                   texels_per_segment: float = DEFAULT_TEXELS_PER_SEGMENT) -> None:
+    """Draw the displaced mesh into the bound target.
+
+    Parameters
+    ----------
+    scene : bumpkit.render.pipeline.Scene
+        Its material must have ``height_map``; ``scene.texels_per_unit`` sets the density.
+    output : {"color", "normal", "diffuse"}
+    texels_per_segment : float
+        Texels of the height map per tessellated segment (1 = a vertex per texel).
+    """
+    from .surface import OUTPUTS
+
+    ctx = scene.ctx
+    material = scene.textures.material
+    defines = {k: v for k, v in material.defines().items() if k in ("HAS_BASE_MAP", "HAS_GLOSS_MAP")}
+    if OUTPUTS[output]:
+        defines[OUTPUTS[output]] = 1
+    program = load_program(ctx, "displace", defines)
+    set_frame_uniforms(program, camera, scene.light, scene.model)
+    scene.textures.set_uniforms(program)
+    program["u_displace_scale"].value = float(material.displace_scale)
+    program["u_height_offset"].value = float(material.height_offset)
+    program["u_texels_per_unit"].value = float(scene.texels_per_unit)
+    program["u_texels_per_segment"].value = float(texels_per_segment)
+    program["u_max_tess_level"].value = float(MAX_TESS_LEVEL)
+    ctx.enable(ctx.DEPTH_TEST)
+    scene.mesh.draw(program, patches=True)

@@ -1,0 +1,187 @@
+// The displacement pass: vertices moved along the normal by (height - offset) * scale, on
+// a mesh made dense enough by tessellation shaders, with the displaced surface's normals
+// recomputed from its partial derivatives.
+//
+// Per patch (an input triangle) the TCS picks tessellation levels from each edge's
+// world-space length x u_texels_per_unit / u_texels_per_segment (clamped to
+// 1..u_max_tess_level; the CPU splits longer edges first, see bumpkit/render/displace.py): the
+// same for both triangles of an edge, UV seams included, so there are no T-junction cracks.
+// The TES evaluates the displaced surface S(u, v) = P + n * s * (h(u, v) - offset) at each
+// new vertex. Within one triangle P and n are affine in (u, v); dP/du, dP/dv come from the
+// course's tangent-space formula on the patch's edges and UV deltas (no tangent attribute
+// is used, so this is independent of the tangents being verified), h_u and h_v are central
+// differences over one texel (the kernel bumpkit.normalmap uses by default), and
+// N_S = normalize(dS/du x dS/dv), oriented to the side of the mesh normal.
+// Patches with a degenerate UV triangle have no (u, v) derivatives: they write coverage 0.5
+// in OUTPUT_NORMAL mode so verification can leave them out.
+
+#include "lib_lighting.glsl"
+
+#if defined VERTEX_SHADER
+
+in vec3 in_position;
+in vec3 in_normal;
+in vec2 in_uv0;
+
+out vec3 vc_position;
+out vec3 vc_normal;
+out vec2 vc_uv;
+
+void main() {
+    vc_position = in_position;
+    vc_normal = in_normal;
+    vc_uv = in_uv0;
+}
+
+#elif defined TESS_CONTROL_SHADER
+
+layout(vertices = 3) out;
+
+in vec3 vc_position[];
+in vec3 vc_normal[];
+in vec2 vc_uv[];
+
+out vec3 tc_position[];
+out vec3 tc_normal[];
+out vec2 tc_uv[];
+
+uniform float u_texels_per_unit;
+uniform float u_texels_per_segment;
+uniform float u_max_tess_level;
+
+float edge_level(int a, int b) {
+    float texels = distance(vc_position[a], vc_position[b]) * u_texels_per_unit;
+    return clamp(ceil(texels / u_texels_per_segment), 1.0, u_max_tess_level);
+}
+
+void main() {
+    tc_position[gl_InvocationID] = vc_position[gl_InvocationID];
+    tc_normal[gl_InvocationID] = vc_normal[gl_InvocationID];
+    tc_uv[gl_InvocationID] = vc_uv[gl_InvocationID];
+    if (gl_InvocationID == 0) {
+        // outer level i belongs to the edge opposite vertex i
+        gl_TessLevelOuter[0] = edge_level(1, 2);
+        gl_TessLevelOuter[1] = edge_level(2, 0);
+        gl_TessLevelOuter[2] = edge_level(0, 1);
+        gl_TessLevelInner[0] = max(gl_TessLevelOuter[0], max(gl_TessLevelOuter[1], gl_TessLevelOuter[2]));
+    }
+}
+
+#elif defined TESS_EVALUATION_SHADER
+
+layout(triangles, equal_spacing, ccw) in;
+
+in vec3 tc_position[];
+in vec3 tc_normal[];
+in vec2 tc_uv[];
+
+uniform mat4 u_model;
+uniform mat4 u_view;
+uniform mat4 u_proj;
+uniform mat3 u_normal_matrix;
+uniform sampler2D u_height_map;
+uniform float u_displace_scale;
+uniform float u_height_offset;
+
+out vec3 v_world_pos;
+out vec3 v_normal;
+out vec2 v_uv0;
+out float v_valid;
+
+float height_at(vec2 uv) {
+    return textureLod(u_height_map, uv, 0.0).r;
+}
+
+void main() {
+    vec3 b = gl_TessCoord;
+    vec3 p = b.x * tc_position[0] + b.y * tc_position[1] + b.z * tc_position[2];
+    vec3 n_raw = b.x * tc_normal[0] + b.y * tc_normal[1] + b.z * tc_normal[2];
+    vec2 uv = b.x * tc_uv[0] + b.y * tc_uv[1] + b.z * tc_uv[2];
+    float n_len = max(length(n_raw), 1e-20);
+    vec3 n = n_raw / n_len;
+
+    vec3 e1 = tc_position[1] - tc_position[0];
+    vec3 e2 = tc_position[2] - tc_position[0];
+    vec3 m1 = tc_normal[1] - tc_normal[0];
+    vec3 m2 = tc_normal[2] - tc_normal[0];
+    vec2 d1 = tc_uv[1] - tc_uv[0];
+    vec2 d2 = tc_uv[2] - tc_uv[0];
+    float det = d1.x * d2.y - d2.x * d1.y;
+
+    float s = u_displace_scale;
+    float h = height_at(uv) - u_height_offset;
+    vec3 normal = n;
+    v_valid = 0.5;
+    if (abs(det) > 1e-12) {
+        float r = 1.0 / det;
+        // [dP/du; dP/dv] = 1/det [[dv2, -dv1], [-du2, du1]] [E1; E2]   (the course's formula)
+        vec3 dp_du = (d2.y * e1 - d1.y * e2) * r;
+        vec3 dp_dv = (d1.x * e2 - d2.x * e1) * r;
+        vec3 dn_du = (d2.y * m1 - d1.y * m2) * r;
+        vec3 dn_dv = (d1.x * m2 - d2.x * m1) * r;
+        // derivative of the normalised normal: remove the component along n
+        dn_du = (dn_du - n * dot(n, dn_du)) / n_len;
+        dn_dv = (dn_dv - n * dot(n, dn_dv)) / n_len;
+        vec2 texel = 1.0 / vec2(textureSize(u_height_map, 0));
+        float h_u = (height_at(uv + vec2(texel.x, 0.0)) - height_at(uv - vec2(texel.x, 0.0))) / (2.0 * texel.x);
+        float h_v = (height_at(uv + vec2(0.0, texel.y)) - height_at(uv - vec2(0.0, texel.y))) / (2.0 * texel.y);
+        vec3 ds_du = dp_du + s * (h * dn_du + h_u * n);
+        vec3 ds_dv = dp_dv + s * (h * dn_dv + h_v * n);
+        vec3 c = cross(ds_du, ds_dv);
+        float c_len = length(c);
+        if (c_len > 1e-20) {
+            normal = c / c_len;
+            if (dot(normal, n) < 0.0) {
+                normal = -normal;  // mirrored UVs flip du x dv; the surface side is n's
+            }
+            v_valid = 1.0;
+        }
+    }
+    vec4 world = u_model * vec4(p + n * s * h, 1.0);
+    v_world_pos = world.xyz;
+    v_normal = u_normal_matrix * normal;
+    v_uv0 = uv;
+    gl_Position = u_proj * u_view * world;
+}
+
+#elif defined FRAGMENT_SHADER
+
+in vec3 v_world_pos;
+in vec3 v_normal;
+in vec2 v_uv0;
+in float v_valid;
+
+uniform vec3 u_camera_pos;
+uniform vec4 u_base_color;
+uniform float u_gloss;
+uniform bool u_double_sided;
+uniform sampler2D u_base_map;
+uniform sampler2D u_gloss_map;
+
+out vec4 f_color;
+
+void main() {
+    vec3 n = normalize(v_normal);
+    if (u_double_sided && !gl_FrontFacing) {
+        n = -n;
+    }
+#if defined OUTPUT_NORMAL
+    f_color = vec4(n, v_valid > 0.75 ? 1.0 : 0.5);
+#elif defined OUTPUT_DIFFUSE
+    f_color = vec4(vec3(diffuse_term(n)), 1.0);
+#else
+    vec4 base = u_base_color;
+#ifdef HAS_BASE_MAP
+    base *= texture(u_base_map, v_uv0);
+#endif
+    float gloss = u_gloss;
+#ifdef HAS_GLOSS_MAP
+    gloss *= texture(u_gloss_map, v_uv0).r;
+#endif
+    vec3 view_dir = normalize(u_camera_pos - v_world_pos);
+    vec3 color = base.rgb * (u_ambient + diffuse_term(n) * u_light_color) + specular_term(n, view_dir, gloss);
+    f_color = vec4(color, 1.0);
+#endif
+}
+
+#endif
