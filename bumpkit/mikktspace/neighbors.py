@@ -1,0 +1,229 @@
+"""Stage 3: match triangles across shared welded edges.
+
+Reference ``BuildNeighborsFast``: every edge (a -> b) of every non-degenerate
+triangle becomes an entry keyed by (min, max) of its welded names; the entries are
+sorted by min (quicksort), each run of equal min is sorted by max, and each run of
+equal (min, max) by triangle. Walking the entries in that order, an entry whose edge
+slot is still free pairs with the first later entry of the same key that runs the
+other way (b -> a, consistent winding) and whose slot is also free. So on a
+non-manifold edge the lowest-numbered triangles pair first, and triangles with
+flipped winding never become neighbours.
+
+The reference's run loops only sort a run when the next one starts, so the *last*
+run of equal min (and the last run of equal (min, max)) keep the order the first
+quicksort left them in. There, equal keys need not be adjacent and some edges that
+should pair do not: the fan around that one vertex can split. bumpkit reproduces
+this: every other key is paired from a counting sort (order (key, triangle), O(m)),
+and the entries of the last run are placed by replaying the reference's quicksort
+(same pivots, same seed) on just the ranges that contain them.
+
+Edge slot k of a triangle is the edge from corner k to corner (k + 1) % 3.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+_SEED = 39871946
+_MASK32 = 0xFFFFFFFF
+
+
+@numba.njit(cache=True, nogil=True)
+def _last_run_order(key, max_key):
+    """Entry ids of the reference's last min-run, in its post-quicksort order."""
+    e = key.shape[0]
+    k = key.copy()
+    ids = np.arange(e)
+    stack = np.empty((4 * 64 + 8, 3), np.int64)
+    sp_cap = stack.shape[0]
+    stack[0, 0] = 0
+    stack[0, 1] = e - 1
+    stack[0, 2] = _SEED
+    sp = 1
+    while sp > 0:
+        sp -= 1
+        lo = stack[sp, 0]
+        hi = stack[sp, 1]
+        seed = stack[sp, 2]
+        n = hi - lo + 1
+        if n < 2:
+            continue
+        if n == 2:
+            if k[lo] > k[hi]:
+                k[lo], k[hi] = k[hi], k[lo]
+                ids[lo], ids[hi] = ids[hi], ids[lo]
+            continue
+        # ranges without a last-run entry cannot move one: skip them
+        has = False
+        for i in range(lo, hi + 1):
+            if k[i] == max_key:
+                has = True
+                break
+        if not has:
+            continue
+        t = seed & 31
+        t = ((seed << t) | (seed >> (32 - t))) & _MASK32
+        seed = (seed + t + 3) & _MASK32
+        mid = k[lo + seed % n]
+        il = lo
+        ir = hi
+        while True:
+            while k[il] < mid:
+                il += 1
+            while k[ir] > mid:
+                ir -= 1
+            if il <= ir:
+                k[il], k[ir] = k[ir], k[il]
+                ids[il], ids[ir] = ids[ir], ids[il]
+                il += 1
+                ir -= 1
+            if not il <= ir:
+                break
+        if sp + 2 > sp_cap:
+            grown = np.empty((2 * sp_cap, 3), np.int64)
+            grown[:sp] = stack[:sp]
+            stack = grown
+            sp_cap = 2 * sp_cap
+        if lo < ir:
+            stack[sp, 0] = lo
+            stack[sp, 1] = ir
+            stack[sp, 2] = seed
+            sp += 1
+        if il < hi:
+            stack[sp, 0] = il
+            stack[sp, 1] = hi
+            stack[sp, 2] = seed
+            sp += 1
+    count = 0
+    for i in range(e):
+        if key[i] == max_key:
+            count += 1
+    return ids[e - count:].copy()
+
+
+@numba.njit(cache=True, nogil=True)
+def build_neighbors(tw, wc, good, n_ids):
+    """Neighbour triangle across each edge slot.
+
+    Parameters
+    ----------
+    tw : (m, 3) int64 welded ids as vertex numbers (< n_ids), for equality
+    wc : (m, 3) int64 the reference's welded names (corner numbers), for ordering
+    good : (g,) int64 non-degenerate triangles, ascending
+
+    Returns
+    -------
+    nb : (m, 3) int64, -1 where the edge has no partner
+    """
+    m = tw.shape[0]
+    nb = np.full((m, 3), -1, np.int64)
+    g = good.shape[0]
+    e = 3 * g
+    if e == 0:
+        return nb
+    key0 = np.empty(e, np.int64)
+    key1 = np.empty(e, np.int64)
+    for r in range(g):
+        f = good[r]
+        for s in range(3):
+            a = wc[f, s]
+            b = wc[f, (s + 1) % 3]
+            key0[3 * r + s] = min(a, b)
+            key1[3 * r + s] = max(a, b)
+    max_key = key0.max()
+
+    # every key but the last run: counting sort by min vertex, then (max, triangle)
+    start = np.zeros(n_ids + 1, np.int64)
+    for r in range(g):
+        f = good[r]
+        for s in range(3):
+            if key0[3 * r + s] != max_key:
+                start[min(tw[f, s], tw[f, (s + 1) % 3]) + 1] += 1
+    for i in range(n_ids):
+        start[i + 1] += start[i]
+    fill = start[:-1].copy()
+    total = start[n_ids]
+    hi = np.empty(total, np.int64)
+    tri = np.empty(total, np.int64)
+    slot = np.empty(total, np.int64)
+    for r in range(g):                  # ascending triangle: buckets come out in that order
+        f = good[r]
+        for s in range(3):
+            if key0[3 * r + s] == max_key:
+                continue
+            a = tw[f, s]
+            b = tw[f, (s + 1) % 3]
+            lo = min(a, b)
+            j = fill[lo]
+            fill[lo] += 1
+            hi[j] = max(a, b)
+            tri[j] = f
+            slot[j] = s
+    for lo in range(n_ids):
+        s0 = start[lo]
+        s1 = start[lo + 1]
+        if s1 - s0 > 32:                # big fans: stable sort by the other end
+            order = np.argsort(hi[s0:s1], kind="mergesort")
+            hi[s0:s1] = hi[s0:s1][order]
+            tri[s0:s1] = tri[s0:s1][order]
+            slot[s0:s1] = slot[s0:s1][order]
+        else:                           # stable insertion sort
+            for i in range(s0 + 1, s1):
+                h = hi[i]
+                f_ = tri[i]
+                k_ = slot[i]
+                j = i - 1
+                while j >= s0 and hi[j] > h:
+                    hi[j + 1] = hi[j]
+                    tri[j + 1] = tri[j]
+                    slot[j + 1] = slot[j]
+                    j -= 1
+                hi[j + 1] = h
+                tri[j + 1] = f_
+                slot[j + 1] = k_
+        _pair_run(tw, nb, tri, slot, hi, s0, s1)
+
+    # the last run, in the order the reference leaves it
+    order = _last_run_order(key0, max_key)
+    c = order.shape[0]
+    ltri = np.empty(c, np.int64)
+    lslot = np.empty(c, np.int64)
+    lkey = np.empty(c, np.int64)
+    for i in range(c):
+        ent = order[i]
+        ltri[i] = good[ent // 3]
+        lslot[i] = ent % 3
+        lkey[i] = key1[ent]
+    # runs of equal (min, max) are sorted by triangle, except the very last one
+    s0 = 0
+    for i in range(1, c + 1):
+        if i == c or lkey[i] != lkey[s0]:
+            if i < c:
+                sub = np.argsort(ltri[s0:i], kind="mergesort")
+                ltri[s0:i] = ltri[s0:i][sub]
+                lslot[s0:i] = lslot[s0:i][sub]
+            s0 = i
+    _pair_run(tw, nb, ltri, lslot, lkey, 0, c)
+    return nb
+
+
+@numba.njit(cache=True, nogil=True)
+def _pair_run(tw, nb, tri, slot, key, s0, s1):
+    """Pair entries s0..s1 in order; only consecutive entries of equal key can pair."""
+    for i in range(s0, s1):
+        f = tri[i]
+        k = slot[i]
+        if nb[f, k] != -1:
+            continue
+        a = tw[f, k]
+        b = tw[f, (k + 1) % 3]
+        j = i + 1
+        while j < s1 and key[j] == key[i]:
+            t = tri[j]
+            kb = slot[j]
+            if tw[t, kb] == b and tw[t, (kb + 1) % 3] == a and nb[t, kb] == -1:
+                nb[f, k] = t
+                nb[t, kb] = f
+                break
+            j += 1

@@ -1,0 +1,208 @@
+"""Stage 1: weld corners whose position, normal and UV are equal.
+
+MikkTSpace runs on an unindexed corner list and first merges corners whose position,
+normal and texture coordinate compare equal with float ``==``
+(``GenerateSharedVerticesIndexList``). Only welded corners can share an edge, so the
+weld decides the connectivity every later stage sees: corners that differ in any
+attribute (a UV seam, a hard edge) never join a group.
+
+Which corner of a welded class names the class matters too: the neighbour stage
+sorts edges by these names, and the reference's edge sort leaves its last run
+unsorted (see :mod:`.neighbors`), so the names decide which edges pair there. This
+module therefore reproduces the reference's weld exactly: the corners are bucketed
+into 2048 cells along the longest axis of their bounding box (``FindGridCell``),
+each cell is split recursively at the middle of its own longest axis
+(``MergeVertsFast``, an in-place partition), and in each leaf every corner takes
+the name of the first equal corner before it in the leaf's order.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from ._f32 import ZERO
+
+_CELLS = 2048
+_HALF = np.float32(0.5)
+_FCELLS = np.float32(_CELLS)
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _grid_cell(fmin, fmax, fval):
+    x = _FCELLS * ((fval - fmin) / (fmax - fmin))
+    if not (x >= ZERO):         # NaN (empty extent) and negatives: cell 0, as Rust's `as`
+        return 0
+    if x >= _FCELLS:
+        return _CELLS - 1
+    return int(x)
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _same_corner(Pc, Nc, UVc, a, b):
+    return (Pc[a, 0] == Pc[b, 0] and Pc[a, 1] == Pc[b, 1] and Pc[a, 2] == Pc[b, 2]
+            and Nc[a, 0] == Nc[b, 0] and Nc[a, 1] == Nc[b, 1] and Nc[a, 2] == Nc[b, 2]
+            and UVc[a, 0] == UVc[b, 0] and UVc[a, 1] == UVc[b, 1])
+
+
+@numba.njit(cache=True, nogil=True)
+def _merge_cell(Pc, Nc, UVc, wid, tv, ti, count, stack):
+    """MergeVertsFast on tv[:count] / ti[:count], recursion replaced by a stack."""
+    sp = 0
+    stack[0, 0] = 0
+    stack[0, 1] = count - 1
+    sp = 1
+    fmin = np.empty(3, np.float32)
+    fmax = np.empty(3, np.float32)
+    while sp > 0:
+        sp -= 1
+        lo = stack[sp, 0]
+        hi = stack[sp, 1]
+        for c in range(3):
+            fmin[c] = tv[lo, c]
+            fmax[c] = tv[lo, c]
+        for l in range(lo + 1, hi + 1):
+            for c in range(3):
+                v = tv[l, c]
+                if fmin[c] > v:
+                    fmin[c] = v
+                elif fmax[c] < v:
+                    fmax[c] = v
+        dx = fmax[0] - fmin[0]
+        dy = fmax[1] - fmin[1]
+        dz = fmax[2] - fmin[2]
+        ch = 0
+        if dy > dx and dy > dz:
+            ch = 1
+        elif dz > dx:
+            ch = 2
+        sep = _HALF * (fmax[ch] + fmin[ch])
+        if sep >= fmax[ch] or sep <= fmin[ch]:
+            # leaf: each corner takes the name of the first equal corner before it
+            for l in range(lo, hi + 1):
+                i = ti[l]
+                for l2 in range(lo, l):
+                    i2 = ti[l2]
+                    if _same_corner(Pc, Nc, UVc, wid[i], wid[i2]):
+                        wid[i] = wid[i2]
+                        break
+            continue
+        iL = lo
+        iR = hi
+        while iL < iR:
+            ready_l = False
+            ready_r = False
+            while not ready_l and iL < iR:
+                ready_l = not (tv[iL, ch] < sep)
+                if not ready_l:
+                    iL += 1
+            while not ready_r and iL < iR:
+                ready_r = tv[iR, ch] < sep
+                if not ready_r:
+                    iR -= 1
+            if ready_l and ready_r:
+                for c in range(3):
+                    t = tv[iL, c]
+                    tv[iL, c] = tv[iR, c]
+                    tv[iR, c] = t
+                t2 = ti[iL]
+                ti[iL] = ti[iR]
+                ti[iR] = t2
+                iL += 1
+                iR -= 1
+        if iL == iR:
+            if tv[iR, ch] < sep:
+                iL += 1
+            else:
+                iR -= 1
+        if lo < iR:
+            stack[sp, 0] = lo
+            stack[sp, 1] = iR
+            sp += 1
+        if iL < hi:
+            stack[sp, 0] = iL
+            stack[sp, 1] = hi
+            sp += 1
+
+
+@numba.njit(cache=True, nogil=True)
+def reference_weld(Pc, Nc, UVc):
+    """Welded name of every corner, exactly as the reference computes it.
+
+    Parameters
+    ----------
+    Pc, Nc : (c, 3) float32 corner positions and normals (c = 3 m, corner 3 f + k)
+    UVc : (c, 2) float32
+
+    Returns
+    -------
+    wid : (c,) int64, the corner that names each corner's class (wid[wid] == wid)
+    """
+    nc = Pc.shape[0]
+    wid = np.arange(nc)
+    if nc < 2:
+        return wid
+    vmin = Pc[0].copy()
+    vmax = Pc[0].copy()
+    for i in range(1, nc):
+        for c in range(3):
+            v = Pc[i, c]
+            if vmin[c] > v:
+                vmin[c] = v
+            elif vmax[c] < v:
+                vmax[c] = v
+    dim = vmax - vmin
+    ch = 0
+    if dim[1] > dim[0] and dim[1] > dim[2]:
+        ch = 1
+    elif dim[2] > dim[0]:
+        ch = 2
+    fmin = vmin[ch]
+    fmax = vmax[ch]
+    cell = np.empty(nc, np.int64)
+    start = np.zeros(_CELLS + 1, np.int64)
+    for i in range(nc):
+        k = _grid_cell(fmin, fmax, Pc[i, ch])
+        cell[i] = k
+        start[k + 1] += 1
+    for k in range(_CELLS):
+        start[k + 1] += start[k]
+    table = np.empty(nc, np.int64)
+    fill = start[:-1].copy()
+    for i in range(nc):
+        k = cell[i]
+        table[fill[k]] = i
+        fill[k] += 1
+    max_count = 0
+    for k in range(_CELLS):
+        max_count = max(max_count, start[k + 1] - start[k])
+    tv = np.empty((max_count, 3), np.float32)
+    ti = np.empty(max_count, np.int64)
+    stack = np.empty((max_count + 2, 2), np.int64)
+    for k in range(_CELLS):
+        count = start[k + 1] - start[k]
+        if count < 2:
+            continue
+        for e in range(count):
+            i = table[start[k] + e]
+            tv[e, 0] = Pc[i, 0]
+            tv[e, 1] = Pc[i, 1]
+            tv[e, 2] = Pc[i, 2]
+            ti[e] = i
+        _merge_cell(Pc, Nc, UVc, wid, tv, ti, count, stack)
+    return wid
+
+
+def weld_corners(positions, normals, uvs, triangles):
+    """Welded names per corner.
+
+    Returns
+    -------
+    wc : (m, 3) int64, the naming corner (3 f + k) of each corner's class
+    wv : (m, 3) int64, the vertex of that naming corner: equal ids <=> welded, and
+        usable to look up the class's position, normal and UV
+    """
+    flat = triangles.reshape(-1)
+    wid = reference_weld(positions[flat], normals[flat], uvs[flat])
+    wc = wid.reshape(-1, 3)
+    return wc, flat[wc]
