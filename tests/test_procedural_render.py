@@ -59,3 +59,34 @@ def test_pattern_matches_numpy(sphere, pattern, view):
     assert err <= 1.5 / 255, f"{pattern}: max error {err * 255:.2f}/255"
     # the pattern really varies over the samples (the comparison cannot pass on a flat colour)
     assert len(np.unique(np.round(expected, 3), axis=0)) >= 2
+
+
+def test_lit_pattern_is_base_colour_under_lambert(sphere):
+    """Pipeline shading mode "procedural": sRGB-decoded pattern x (ambient + max(0, N.L)) with no specular."""
+    from bumpkit.render.materials import Material
+    from bumpkit.render.pipeline import MeshArrays, make_scene, render_scene
+    from bumpkit.render.surface import Light
+    from bumpkit.render.textures import srgb_to_linear
+
+    ctx, _, pos, tri = sphere
+    from bumpkit.meshgen import uv_sphere
+
+    p, n, uv, t = uv_sphere(24, 48)
+    light = Light(direction=(0.2, 0.5, 0.8), color=(1, 1, 1), ambient=(0.05, 0.05, 0.05))
+    scene = make_scene(ctx, MeshArrays(p, t, n, uv), Material(specular=0.0), light)
+    camera = ortho_camera(40.0, 10.0)
+    try:
+        image = render_scene(scene, [camera], SIZE, shading="procedural", msaa=0,
+                             shading_options={"pattern": "beachball"})[0]
+    finally:
+        scene.release()
+    rng = np.random.default_rng(11)
+    rows, cols = rng.integers(0, SIZE[1], 300), rng.integers(0, SIZE[0], 300)
+    hits = ray_cast(pos, tri, *pixel_rays(camera, SIZE, rows, cols))
+    keep = ~np.isnan(hits[:, 0]) & (image[rows, cols, 3] == 1.0)
+    keep[keep] = stable("beachball", hits[keep].astype(np.float32), 0.01)
+    v = hits[keep]
+    nrm = v / np.linalg.norm(v, axis=1, keepdims=True)
+    shade = 0.05 + np.maximum(0.0, nrm @ light.unit_direction())
+    expected = srgb_to_linear(evaluate("beachball", v.astype(np.float32))) * shade[:, None]
+    np.testing.assert_allclose(image[rows[keep], cols[keep], :3], expected, atol=0.02)

@@ -3,12 +3,14 @@
 // shader: V = pos).
 //   default  the pattern as the course draws it: unlit, fColor = pattern(V) (a display colour)
 //   LINEAR_OUTPUT  write it sRGB-decoded instead, for a target that is encoded to sRGB later
-//   LIT      the pattern as (sRGB-decoded) base colour, linear output, ambient + Lambert diffuse (+ normal map with HAS_NORMAL_MAP)
+//   LIT      the pattern as (sRGB-decoded) base colour under the standard surface's lighting
+//            (ambient + Lambert + Blinn-Phong, lib_lighting.glsl), normal-mapped with HAS_NORMAL_MAP
 //   BAKE     rasterise in texture space: gl_Position from the mesh's UVs, so the fragment at a
 //            texel gets the pattern at the surface point that texel maps to; alpha = coverage
 
 #include "procedural_lib.glsl"
 #include "lib_normal_map.glsl"
+#include "lib_lighting.glsl"
 
 #if defined VERTEX_SHADER
 
@@ -29,12 +31,14 @@ uniform mat4 u_proj;
 uniform mat3 u_normal_matrix;
 
 out vec3 V;  // object-space position
+out vec3 v_world_pos;
 out vec3 v_normal;
 out vec2 v_uv0;
 out vec4 v_tangent;
 
 void main() {
     V = in_position;
+    v_world_pos = (u_model * vec4(in_position, 1.0)).xyz;
 #if defined BAKE
     gl_Position = vec4(in_uv0 * 2.0 - 1.0, 0.0, 1.0);
 #else
@@ -64,9 +68,9 @@ in vec3 v_normal;
 in vec2 v_uv0;
 in vec4 v_tangent;
 
-uniform vec3 u_light_dir;
-uniform vec3 u_light_color;
-uniform vec3 u_ambient;
+uniform vec3 u_camera_pos;
+uniform float u_gloss;
+in vec3 v_world_pos;
 
 out vec4 fColor;
 
@@ -78,7 +82,10 @@ void main() {
 #else
     vec3 n = normalize(v_normal);
 #endif
-    color = procedural_srgb_to_linear(color) * (u_ambient + max(dot(n, u_light_dir), 0.0) * u_light_color);
+    // the standard surface's lighting (lib_lighting.glsl): ambient + Lambert + Blinn-Phong
+    vec3 view_dir = normalize(u_camera_pos - v_world_pos);
+    color = procedural_srgb_to_linear(color) * (u_ambient + diffuse_term(n) * u_light_color)
+            + specular_term(n, view_dir, u_gloss);
 #elif defined LINEAR_OUTPUT
     color = procedural_srgb_to_linear(color);
 #endif
