@@ -308,10 +308,15 @@ def _index_dtype(n_vertices: int):
 
 
 def _unit(name: str, v: np.ndarray, where: str) -> np.ndarray:
+    """Unit vectors for NORMAL/TANGENT; ones already within 5e-4 of unit length are kept
+    bit for bit (the validator allows ~0.0067), so unchanged data round-trips exactly."""
     length = np.linalg.norm(v.astype(np.float64), axis=1)
     if not (length > 1e-12).all():
         raise InputError(f"{where}: {int((length <= 1e-12).sum())} zero-length {name}; cannot write glTF")
-    return (v / length[:, None]).astype(np.float32)
+    out = np.array(v, dtype=np.float32)
+    off = np.abs(length - 1.0) > 5e-4
+    out[off] = (v[off] / length[off, None]).astype(np.float32)
+    return out
 
 
 def _prepare(prim: Primitive, where: str) -> list[tuple[str, np.ndarray, bool]]:
