@@ -26,6 +26,9 @@ from .meshio import ExtraAttribute, Primitive
 #: reading its neighbour at full resolution and one mip level down.
 DEFAULT_RESOLUTION = 1024
 DEFAULT_PADDING = 2
+#: xatlas chart cost limits tried in turn until no texel is covered twice
+#: (2.0 is xatlas's default; lower values give more, flatter charts).
+MAX_COST_STEPS = (2.0, 1.0, 0.5)
 
 
 @dataclass
@@ -36,6 +39,7 @@ class AtlasInfo:
     height: int
     n_charts: int
     chart_of_triangle: np.ndarray  # (m,) int32
+    overlapping_texels: int = 0  # texels two triangles cover (0 unless every retry failed)
 
 
 def _atlas_uvs(primitive: Primitive, resolution: int, padding: int):
@@ -57,18 +61,30 @@ def _atlas_uvs(primitive: Primitive, resolution: int, padding: int):
     welded_pos = np.ascontiguousarray(p.positions[first], dtype=np.float32)
     welded_tri = np.ascontiguousarray(group[p.triangles], dtype=np.uint32)
 
-    atlas = xatlas.Atlas()
-    atlas.add_mesh(welded_pos, welded_tri)
-    chart_options = xatlas.ChartOptions()
-    pack_options = xatlas.PackOptions()
-    pack_options.resolution = int(resolution)
-    pack_options.padding = int(padding)
-    pack_options.bilinear = True
-    atlas.generate(chart_options, pack_options)
-    if atlas.atlas_count > 1:
-        raise InputError(f"{p.name or 'mesh'}: xatlas needed {atlas.atlas_count} atlases; "
-                         "raise the resolution")
-    _vmap, xa_tri, xa_uv = atlas[0]
+    # xatlas's charts can fold over themselves along their boundary (seen on the
+    # cow fixture at its default max_cost of 2): check by rasterising and, if any
+    # texel is covered twice, retry with cheaper (smaller, flatter) charts
+    best = None
+    for max_cost in MAX_COST_STEPS:
+        atlas = xatlas.Atlas()
+        atlas.add_mesh(welded_pos, welded_tri)
+        chart_options = xatlas.ChartOptions()
+        chart_options.max_cost = max_cost
+        pack_options = xatlas.PackOptions()
+        pack_options.resolution = int(resolution)
+        pack_options.padding = int(padding)
+        pack_options.bilinear = True
+        atlas.generate(chart_options, pack_options)
+        if atlas.atlas_count > 1:
+            raise InputError(f"{p.name or 'mesh'}: xatlas needed {atlas.atlas_count} atlases; "
+                             "raise the resolution")
+        _vmap, xa_tri, xa_uv = atlas[0]
+        overlap = int((rasterize_coverage(xa_uv, xa_tri, atlas.width, atlas.height) > 1).sum())
+        if best is None or overlap < best[0]:
+            best = (overlap, atlas, xa_tri, xa_uv)
+        if overlap == 0:
+            break
+    overlap, atlas, xa_tri, xa_uv = best
     xa_tri = xa_tri.astype(np.int64)
     if xa_tri.shape != p.triangles.shape:
         raise InputError(f"{p.name or 'mesh'}: xatlas changed the triangle count "
@@ -84,7 +100,8 @@ def _atlas_uvs(primitive: Primitive, resolution: int, padding: int):
     chart = np.full(p.n_triangles, -1, dtype=np.int32)
     for c in range(atlas.get_mesh_chart_count(0)):
         chart[np.asarray(atlas.get_mesh_chart(0, c).faces, dtype=np.int64)] = c
-    info = AtlasInfo(int(atlas.width), int(atlas.height), int(atlas.get_mesh_chart_count(0)), chart)
+    info = AtlasInfo(int(atlas.width), int(atlas.height), int(atlas.get_mesh_chart_count(0)), chart,
+                     overlapping_texels=overlap)
     triangles = corner_index.reshape(-1, 3).astype(np.int32)
     return source_vertex, triangles, uvs, info
 
@@ -132,30 +149,49 @@ def lightmap_uvs(primitive: Primitive, *, resolution: int = DEFAULT_RESOLUTION,
 def rasterize_coverage(uvs: np.ndarray, triangles: np.ndarray, width: int, height: int) -> np.ndarray:
     """(height, width) int32: how many triangles cover each texel centre (strictly inside).
 
-    Used to check that charts do not overlap: on a valid atlas no texel is
-    covered twice. Texel (i, j) has its centre at u = (j + 0.5) / width,
-    v = (i + 0.5) / height.
+    On a valid atlas no texel is covered twice. Texel (i, j) has its centre at
+    u = (j + 0.5) / width, v = (i + 0.5) / height (v-up or v-down alike: the
+    count does not depend on it). Centres exactly on an edge count for neither
+    triangle, so neighbours sharing an edge never count twice.
     """
-    uv = np.asarray(uvs, dtype=np.float64) * [width, height]
-    count = np.zeros((height, width), dtype=np.int32)
-    eps = 1e-9
-    for tri in np.asarray(triangles):
-        a, b, c = uv[tri]
-        area = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
-        if area == 0.0:
-            continue
-        lo = np.floor(np.minimum(np.minimum(a, b), c) - 0.5).astype(int)
-        hi = np.ceil(np.maximum(np.maximum(a, b), c) - 0.5).astype(int)
-        lo = np.maximum(lo, 0)
-        hi = np.minimum(hi, [width - 1, height - 1])
-        if (hi < lo).any():
-            continue
-        xs = np.arange(lo[0], hi[0] + 1) + 0.5
-        ys = np.arange(lo[1], hi[1] + 1) + 0.5
-        px, py = np.meshgrid(xs, ys)
-        w0 = ((b[0] - px) * (c[1] - py) - (b[1] - py) * (c[0] - px)) / area
-        w1 = ((c[0] - px) * (a[1] - py) - (c[1] - py) * (a[0] - px)) / area
-        w2 = 1.0 - w0 - w1
-        inside = (w0 > eps) & (w1 > eps) & (w2 > eps)
-        count[lo[1]:hi[1] + 1, lo[0]:hi[0] + 1] += inside
+    kernel = _raster_kernel()
+    count = np.zeros((int(height), int(width)), dtype=np.int32)
+    kernel(np.ascontiguousarray(uvs, dtype=np.float64) * np.array([width, height], np.float64),
+           np.ascontiguousarray(triangles, dtype=np.int64), count)
     return count
+
+
+_RASTER = None
+
+
+def _raster_kernel():
+    global _RASTER
+    if _RASTER is None:
+        import numba
+
+        @numba.njit(cache=True, nogil=True)
+        def raster(uv, tris, count):
+            h, w = count.shape
+            eps = 1e-9
+            for k in range(tris.shape[0]):
+                ax, ay = uv[tris[k, 0], 0], uv[tris[k, 0], 1]
+                bx, by = uv[tris[k, 1], 0], uv[tris[k, 1], 1]
+                cx, cy = uv[tris[k, 2], 0], uv[tris[k, 2], 1]
+                area = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
+                if area == 0.0:
+                    continue
+                x0 = max(int(np.floor(min(ax, bx, cx) - 0.5)), 0)
+                x1 = min(int(np.ceil(max(ax, bx, cx) - 0.5)), w - 1)
+                y0 = max(int(np.floor(min(ay, by, cy) - 0.5)), 0)
+                y1 = min(int(np.ceil(max(ay, by, cy) - 0.5)), h - 1)
+                for y in range(y0, y1 + 1):
+                    py = y + 0.5
+                    for x in range(x0, x1 + 1):
+                        px = x + 0.5
+                        w0 = ((bx - px) * (cy - py) - (by - py) * (cx - px)) / area
+                        w1 = ((cx - px) * (ay - py) - (cy - py) * (ax - px)) / area
+                        if w0 > eps and w1 > eps and 1.0 - w0 - w1 > eps:
+                            count[y, x] += 1
+
+        _RASTER = raster
+    return _RASTER

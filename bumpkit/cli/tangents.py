@@ -147,6 +147,9 @@ def run_unwrap(args) -> int:
         result, info = op(prim, resolution=args.resolution, padding=args.padding, return_atlas=True)
         prims.append(result)
         charts += info.n_charts
+        if info.overlapping_texels:
+            print(f"bumpkit: warning: {src} ({prim.name}): xatlas left {info.overlapping_texels} texels "
+                  "covered by two triangles", file=sys.stderr)
     if mesh.document is not None and not args.lightmap:
         # the file's textures were painted on the UVs that are now TEXCOORD_1
         from ..gltf import shift_texcoords

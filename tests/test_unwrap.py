@@ -1,0 +1,103 @@
+"""xatlas unwrapping: attributes carried through the vertex mapping, charts that do not overlap."""
+
+import numpy as np
+import pytest
+
+from bumpkit import meshgen
+from bumpkit.geometry import vertex_normals
+from bumpkit.meshio import ExtraAttribute, Primitive, load_mesh
+from bumpkit.unwrap import lightmap_uvs, rasterize_coverage, unwrap
+
+
+def _colour_of(positions):
+    """A colour that is a known function of position, to check it follows its vertex."""
+    p = positions.astype(np.float64)
+    c = (p - p.min(0)) / np.ptp(p, axis=0)
+    return np.concatenate([c, np.ones((len(p), 1))], axis=1).astype(np.float32)
+
+
+@pytest.fixture(scope="module")
+def cow(fixtures_dir):
+    (prim,) = load_mesh(fixtures_dir / "meshes" / "cow_no_uv.obj").primitives
+    prim.normals = vertex_normals(prim.positions, prim.triangles)
+    prim.colors = _colour_of(prim.positions)
+    prim.extra["_ID"] = ExtraAttribute(np.arange(prim.n_vertices, dtype=np.float32)[:, None], "SCALAR")
+    prim.targets = [{"POSITION": prim.positions * 0.5}]
+    out, info = unwrap(prim, return_atlas=True)
+    return prim, out, info
+
+
+def test_cow_gets_uvs_in_unit_square(cow):
+    prim, out, info = cow
+    assert prim.uvs is None and out.uvs.shape == (out.n_vertices, 2) and out.uvs.dtype == np.float32
+    assert out.uvs.min() >= 0.0 and out.uvs.max() <= 1.0
+    assert out.n_vertices > prim.n_vertices  # seams split vertices
+    assert 1 < info.n_charts < prim.n_triangles // 10
+    assert (info.chart_of_triangle >= 0).all()
+
+
+def test_every_attribute_follows_its_vertex(cow):
+    prim, out, _ = cow
+    src = out.extra["_ID"].data[:, 0].astype(np.int64)  # the input vertex each output vertex came from
+    np.testing.assert_array_equal(out.positions, prim.positions[src])
+    np.testing.assert_array_equal(out.normals, prim.normals[src])
+    np.testing.assert_array_equal(out.colors, prim.colors[src])
+    np.testing.assert_array_equal(out.targets[0]["POSITION"], prim.targets[0]["POSITION"][src])
+    # same triangles, same order, same corners
+    np.testing.assert_array_equal(src[out.triangles], prim.triangles)
+
+
+def test_charts_do_not_overlap(cow):
+    _, out, info = cow
+    coverage = rasterize_coverage(out.uvs, out.triangles, info.width, info.height)
+    assert coverage.max() == 1, f"{int((coverage > 1).sum())} texels covered twice"
+    assert (coverage > 0).mean() > 0.3  # and the atlas is reasonably used
+
+
+def test_triangles_of_one_chart_share_a_connected_uv_patch(cow):
+    _, out, info = cow
+    # in each chart no vertex is used by two charts: charts are cut along seams
+    chart_of_vertex = np.full(out.n_vertices, -1)
+    for c in range(3):
+        chart_of_vertex[out.triangles[:, c]] = info.chart_of_triangle
+    for c in range(3):
+        assert (chart_of_vertex[out.triangles[:, c]] == info.chart_of_triangle).all()
+
+
+def test_rasterizer_detects_overlap():
+    uv = np.array([[0.1, 0.1], [0.9, 0.1], [0.1, 0.9], [0.2, 0.2], [0.8, 0.2], [0.2, 0.8]], np.float32)
+    cov = rasterize_coverage(uv, np.array([[0, 1, 2], [3, 4, 5]]), 32, 32)
+    assert cov.max() == 2
+
+
+def test_existing_uvs_move_to_second_set(fixtures_dir):
+    (spot,) = load_mesh(fixtures_dir / "meshes" / "spot_triangulated.obj").primitives
+    out = unwrap(spot)
+    np.testing.assert_array_equal(out.uvs1[out.triangles], spot.uvs[spot.triangles])
+    np.testing.assert_array_equal(out.positions[out.triangles], spot.positions[spot.triangles])
+    assert not np.array_equal(out.uvs[out.triangles], spot.uvs[spot.triangles])
+
+
+def test_lightmap_uvs_keep_the_first_set():
+    p, n, uv, t = meshgen.uv_sphere(12, 24)
+    prim = Primitive(positions=p, triangles=t, normals=n, uvs=uv)
+    out, info = lightmap_uvs(prim, return_atlas=True)
+    np.testing.assert_array_equal(out.uvs[out.triangles], uv[t])
+    np.testing.assert_array_equal(out.normals[out.triangles], n[t])
+    assert rasterize_coverage(out.uvs1, out.triangles, info.width, info.height).max() == 1
+
+
+def test_unshared_corners_are_welded_before_charting():
+    # an STL-like soup: every triangle has its own three vertices
+    p, n, uv, t = meshgen.uv_sphere(12, 24)
+    soup = Primitive(positions=p[t].reshape(-1, 3), triangles=np.arange(3 * len(t)).reshape(-1, 3))
+    out, info = unwrap(soup, return_atlas=True)
+    assert info.n_charts < len(t) // 20
+    np.testing.assert_array_equal(out.positions[out.triangles], soup.positions[soup.triangles])
+
+
+def test_degenerate_triangles_do_not_break_unwrap():
+    p, n, uv, t = meshgen.height_field(6, 6)
+    t = np.concatenate([t, [[0, 0, 0], [1, 2, 1]]]).astype(np.int32)
+    out = unwrap(Primitive(positions=p, triangles=t, normals=n))
+    assert out.n_triangles == len(t) and np.isfinite(out.uvs).all()
