@@ -23,6 +23,11 @@ _LAZY = {
     "normal_to_height": "integrate",
     "read_image": "images",
     "write_image": "images",
+    "load_mesh": "meshio",
+    "write_glb": "gltf",
+    "unwrap": "unwrap",
+    "lightmap_uvs": "unwrap",
+    "vertex_normals": "geometry",
 }
 
 __all__ = ["BumpkitError", "InputError", "OutputError", "RenderError", "__version__", *_LAZY]
