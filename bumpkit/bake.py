@@ -1,0 +1,167 @@
+"""Bake a procedural pattern into a texture over a mesh's UV atlas.
+
+The mesh is rasterised in texture space (``gl_Position`` from its UVs, the
+``BAKE`` variant of ``procedural_pattern.glsl``), each texel getting the pattern
+at the object-space surface point it maps to, so the pattern travels as an
+ordinary base-colour texture (in a glTF file, say). The texels around every
+chart are then filled outwards (:func:`dilate_charts`) so bilinear filtering and
+mipmaps near a chart border never pull in the empty background: no seams.
+
+Conventions: UVs are internal v-up (:mod:`bumpkit.conventions`); the image is
+returned row 0 = top, so texel (row, col) holds UV ((col + 0.5) / W,
+1 - (row + 0.5) / H). Values are the course's display colours (sRGB-encoded
+8-bit), ready to be a glTF ``baseColorTexture``.
+
+Limits: the bake covers the unit UV square (UVs outside [0, 1] are refused);
+where charts overlap (mirrored halves sharing texels) the last triangle drawn
+wins.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import InputError
+from .procedural import check_pattern
+
+DEFAULT_BAKE_SIZE = 1024
+MAX_BAKE_SIZE = 8192
+#: texels filled around each chart; 8 keeps bilinear sampling seam-free down to mip level 3
+DEFAULT_PADDING = 8
+_UV_TOLERANCE = 1e-4
+
+
+@dataclass
+class BakeResult:
+    """image: (H, W, 3) uint8 sRGB colour; coverage: (H, W) bool, texels inside a triangle."""
+
+    image: np.ndarray
+    coverage: np.ndarray
+
+
+def dilate_charts(image: np.ndarray, coverage: np.ndarray, padding: int = DEFAULT_PADDING) -> np.ndarray:
+    """Fill ``padding`` rings of texels around the covered ones with their covered neighbours' mean.
+
+    Parameters
+    ----------
+    image : (H, W, C) float32
+    coverage : (H, W) bool
+    padding : rings to fill (each ring: texels with a filled 8-neighbour)
+
+    Returns
+    -------
+    (H, W, C) float32; texels more than ``padding`` rings from any chart stay as they were.
+    Borders do not wrap (a chart at the texture's edge is not continued on the other side).
+    """
+    out = np.array(image, dtype=np.float32, copy=True)
+    filled = np.array(coverage, dtype=bool, copy=True)
+    h, w = filled.shape
+    for _ in range(int(padding)):
+        if filled.all():
+            break
+        pf = np.pad(filled, 1).astype(np.float32)
+        pc = np.pad(out * filled[..., None], ((1, 1), (1, 1), (0, 0)))
+        count = np.zeros((h, w), np.float32)
+        total = np.zeros_like(out)
+        for dy in range(3):
+            for dx in range(3):
+                if dy == 1 and dx == 1:
+                    continue
+                count += pf[dy:dy + h, dx:dx + w]
+                total += pc[dy:dy + h, dx:dx + w]
+        ring = ~filled & (count > 0)
+        if not ring.any():
+            break
+        out[ring] = total[ring] / count[ring, None]
+        filled |= ring
+    return out
+
+
+def _check_size(size) -> int:
+    if isinstance(size, bool) or not isinstance(size, (int, np.integer)) or not 1 <= size <= MAX_BAKE_SIZE:
+        raise InputError(f"bake size {size!r}: must be an integer in [1, {MAX_BAKE_SIZE}]")
+    return int(size)
+
+
+def bake_pattern(positions: np.ndarray, uvs: np.ndarray, triangles: np.ndarray, pattern: str, *,
+                 size: int = DEFAULT_BAKE_SIZE, padding: int = DEFAULT_PADDING, ctx=None,
+                 name: str = "mesh") -> BakeResult:
+    """Bake a procedural pattern (:data:`bumpkit.procedural.PATTERNS`) over a mesh's UVs.
+
+    Parameters
+    ----------
+    positions : (n, 3) float32 object-space positions (the pattern's V)
+    uvs : (n, 2) float32 internal v-up texture coordinates in [0, 1]
+    triangles : (m, 3) int
+    pattern : pattern name
+    size : texture width and height in texels
+    padding : texels filled around every chart (:func:`dilate_charts`)
+    ctx : moderngl.Context, optional
+    name : how error messages name the mesh
+
+    Returns
+    -------
+    BakeResult
+    """
+    from .render.context import get_context
+    from .render.gpumesh import GpuMesh
+    from .render.post import park_framebuffer
+    from .render.procedural import procedural_program
+    from .render.targets import RenderTarget
+
+    pattern = check_pattern(pattern)
+    size = _check_size(size)
+    if isinstance(padding, bool) or not isinstance(padding, (int, np.integer)) or not 0 <= padding <= 256:
+        raise InputError(f"bake padding {padding!r}: must be an integer in [0, 256]")
+    if uvs is None:
+        raise InputError(f"{name}: has no texture coordinates to bake into; unwrap it first "
+                         "(bumpkit tangents unwraps a mesh without UVs)")
+    uvs = np.asarray(uvs, np.float32)
+    positions = np.asarray(positions, np.float32)
+    if uvs.ndim != 2 or uvs.shape != (positions.shape[0], 2):
+        raise InputError(f"{name}: UVs of shape {uvs.shape} do not match {positions.shape[0]} vertices")
+    if not np.isfinite(uvs).all() or not np.isfinite(positions).all():
+        raise InputError(f"{name}: positions or UVs contain NaN or Inf")
+    used = np.unique(np.asarray(triangles).ravel()) if np.size(triangles) else np.zeros(0, int)
+    if used.size and (uvs[used].min() < -_UV_TOLERANCE or uvs[used].max() > 1 + _UV_TOLERANCE):
+        lo, hi = uvs[used].min(axis=0), uvs[used].max(axis=0)
+        raise InputError(f"{name}: UVs span u {lo[0]:.3g}..{hi[0]:.3g}, v {lo[1]:.3g}..{hi[1]:.3g}; "
+                         "a bake covers the unit square [0, 1]: re-unwrap the mesh")
+    ctx = ctx or get_context()
+    mesh = GpuMesh(ctx, positions, triangles, uvs=uvs)
+    target = RenderTarget(ctx, (size, size), "rgba32f")
+    try:
+        target.use(clear=(0.0, 0.0, 0.0, 0.0))
+        ctx.disable(ctx.DEPTH_TEST | ctx.CULL_FACE | ctx.BLEND)
+        mesh.draw(procedural_program(ctx, pattern, bake=True))
+        rgba = target.read()
+    finally:
+        park_framebuffer(ctx).use()
+        target.release()
+        mesh.release()
+    coverage = rgba[..., 3] > 0.5
+    colour = dilate_charts(rgba[..., :3], coverage, padding)
+    image = np.rint(np.clip(colour, 0.0, 1.0) * 255.0).astype(np.uint8)
+    return BakeResult(image, coverage)
+
+
+def sample_bilinear(image: np.ndarray, uv: np.ndarray) -> np.ndarray:
+    """Bilinear lookup like a GL sampler (repeat in u, clamp in v) at internal v-up UVs.
+
+    image: (H, W, C) array, row 0 = top; uv: (k, 2). Returns (k, C) float64.
+    """
+    img = np.asarray(image, np.float64)
+    h, w = img.shape[:2]
+    x = np.asarray(uv[:, 0], np.float64) * w - 0.5
+    y = (1.0 - np.asarray(uv[:, 1], np.float64)) * h - 0.5
+    x0, y0 = np.floor(x), np.floor(y)
+    fx, fy = (x - x0)[:, None], (y - y0)[:, None]
+    x0 = x0.astype(int)
+    y0 = y0.astype(int)
+    xs = (np.stack([x0, x0 + 1]) % w)
+    ys = np.clip(np.stack([y0, y0 + 1]), 0, h - 1)
+    top = img[ys[0], xs[0]] * (1 - fx) + img[ys[0], xs[1]] * fx
+    bottom = img[ys[1], xs[0]] * (1 - fx) + img[ys[1], xs[1]] * fx
+    return top * (1 - fy) + bottom * fy
