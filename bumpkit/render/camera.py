@@ -18,7 +18,7 @@ NAMED_VIEWS = {
     "front": (0.0, 0.0), "back": (180.0, 0.0), "right": (90.0, 0.0), "left": (-90.0, 0.0),
     "top": (0.0, 89.9), "bottom": (0.0, -89.9), "iso": (45.0, 30.0),
 }
-DEFAULT_VIEW = "iso"
+from .defaults import DEFAULT_VIEW  # noqa: E402
 DEFAULT_FOV_DEG = 30.0
 
 
@@ -88,16 +88,27 @@ def direction_from_angles(azimuth_deg: float, elevation_deg: float) -> np.ndarra
 
 def frame_bounds(bounds: np.ndarray, azimuth_deg: float, elevation_deg: float, aspect: float, *,
                  fov_y_deg: float = DEFAULT_FOV_DEG, margin: float = 1.05, name: str = "view") -> Camera:
-    """A perspective camera at (azimuth, elevation) that fits a (2, 3) bounding box in view."""
+    """A perspective camera at (azimuth, elevation) whose frustum holds all 8 corners of a box.
+
+    bounds : (2, 3) min/max corners. The distance is the smallest at which every corner
+    projects inside the frame (times ``margin``), so flat objects seen face-on fill it.
+    """
     lo, hi = np.asarray(bounds, np.float64)
     center = (lo + hi) / 2.0
-    radius = max(float(np.linalg.norm(hi - lo)) / 2.0, 1e-6) * margin
-    half = np.radians(fov_y_deg) / 2.0
-    half_min = min(half, np.arctan(np.tan(half) * aspect))
-    distance = radius / np.sin(half_min)
-    eye = center + direction_from_angles(azimuth_deg, elevation_deg) * distance
+    radius = max(float(np.linalg.norm(hi - lo)) / 2.0, 1e-6)
+    toward = direction_from_angles(azimuth_deg, elevation_deg).astype(np.float64)
+    basis = look_at(center + toward, center)[:3, :3].astype(np.float64)  # rows: right, up, -forward
+    corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+    q = corners - center
+    tan_y = np.tan(np.radians(fov_y_deg) / 2.0) / margin
+    tan_x = tan_y * aspect
+    along = q @ toward
+    need = np.maximum(along + np.abs(q @ basis[0]) / tan_x, along + np.abs(q @ basis[1]) / tan_y)
+    distance = max(float(need.max()), radius * 1e-3 + float(along.max()))
+    eye = center + toward * distance
     view = look_at(eye, center)
-    proj = perspective(fov_y_deg, aspect, max(distance - radius * 1.5, distance * 1e-3), distance + radius * 1.5)
+    near = max(distance - radius * 1.5, distance * 1e-3)
+    proj = perspective(fov_y_deg, aspect, near, distance + radius * 1.5)
     return Camera(view, proj, eye.astype(np.float32), name)
 
 

@@ -21,11 +21,9 @@ import numpy as np
 from ..conventions import DEFAULT_CONVENTION, GREEN_SIGN
 from ..errors import InputError
 
-ALPHA_MODES = ("opaque", "mask", "blend")
-DEFAULT_ALPHA_CUTOFF = 0.5  # glTF 2.0 material.alphaCutoff default
-DEFAULT_BASE_COLOR = (0.8, 0.8, 0.8, 1.0)
-DEFAULT_GLOSS = 0.5
-DEFAULT_SPECULAR = 0.5
+from .defaults import (ALPHA_MODES, DEFAULT_ALPHA_CUTOFF, DEFAULT_BASE_COLOR, DEFAULT_GLOSS,  # noqa: F401
+                       DEFAULT_SPECULAR)
+
 MAX_MAP_SIZE = 16384
 
 #: map field -> shader define

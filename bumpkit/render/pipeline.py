@@ -41,8 +41,7 @@ OUTLINE_METHODS: dict[str, str] = {
     "sobel": "bumpkit.render.cel:draw_sobel_outline",
     "prewitt": "bumpkit.render.cel:draw_prewitt_outline",
 }
-DEFAULT_SIZE = (512, 512)
-DEFAULT_MSAA = 4
+from .defaults import DEFAULT_MSAA, DEFAULT_SIZE  # noqa: E402
 DEFAULT_BACKGROUND = (0.0, 0.0, 0.0, 0.0)
 
 
@@ -153,11 +152,24 @@ def encode_srgb8(linear_rgba: np.ndarray) -> np.ndarray:
     return out
 
 
-def render_scene(scene: Scene, cameras, size, *, shading: str = "standard", shading_options=None,
+def render_scene(scene, cameras, size, *, shading: str = "standard", shading_options=None,
                  outline: str | None = None, outline_options=None, post=None,
                  msaa: int = DEFAULT_MSAA, background=DEFAULT_BACKGROUND, output: str = "color",
                  fmt: str = "rgba32f") -> list[np.ndarray]:
-    """Render ``scene`` from each camera.
+    """Render one scene, or several into the same frames (a file's primitives), from each camera.
+
+    Parameters
+    ----------
+    scene : Scene or list of Scene
+    cameras : list of Camera
+    size : (width, height)
+    shading, shading_options : key of :data:`SHADING_MODES` and its keyword options
+    outline, outline_options : key of :data:`OUTLINE_METHODS` (or None/"none") and options
+    post : post ops for ``bumpkit.render.post.apply_post`` (None: none)
+    msaa : MSAA samples (0 = off)
+    background : RGBA clear colour (linear, premultiplied)
+    output : "color", "normal" or "diffuse" (standard shading only)
+    fmt : render target format (see :data:`bumpkit.render.targets.FORMATS`)
 
     Returns
     -------
@@ -165,25 +177,32 @@ def render_scene(scene: Scene, cameras, size, *, shading: str = "standard", shad
         Linear colour (premultiplied by coverage) and coverage, row 0 = top, one per
         camera; for ``output="normal"``, world-space normals and coverage.
     """
-    ctx = scene.ctx
+    scenes = list(scene) if isinstance(scene, (list, tuple)) else [scene]
+    ctx = scenes[0].ctx
     draw = _resolve(SHADING_MODES, shading, "shading mode")
     draw_outline = _resolve(OUTLINE_METHODS, outline, "outline method") if outline not in (None, "none") else None
+    options = dict(shading_options or {})
+    if shading == "standard":
+        options["output"] = output
     target = RenderTarget(ctx, size, fmt, samples=msaa)
     images = []
     try:
         for camera in cameras:
             target.use(clear=background)
-            if shading == "standard":
-                draw(scene, camera, output=output, **(shading_options or {}))
-            else:
-                draw(scene, camera, **(shading_options or {}))
+            # opaque and masked primitives first, blended ones over them
+            for item in sorted(scenes, key=lambda s: s.material.alpha_mode == "blend"):
+                draw(item, camera, **options)
             if draw_outline is not None:
-                draw_outline(scene, camera, **(outline_options or {}))
+                for item in scenes:
+                    draw_outline(item, camera, **(outline_options or {}))
             if post:
                 from .post import apply_post
 
                 texture = apply_post(ctx, target.resolve(), post)
-                images.append(_read_texture(texture))
+                try:
+                    images.append(_read_texture(texture))
+                finally:
+                    texture.release()
             else:
                 images.append(target.read().astype(np.float32))
     finally:
@@ -200,15 +219,20 @@ def _read_texture(texture) -> np.ndarray:
     return np.ascontiguousarray(data[::-1])
 
 
-def render_mesh(arrays: MeshArrays, material: Material | None = None, *, light: Light | None = None,
+def union_bounds(scenes) -> np.ndarray:
+    boxes = np.stack([s.bounds for s in scenes])
+    return np.stack([boxes[:, 0].min(axis=0), boxes[:, 1].max(axis=0)])
+
+
+def render_mesh(arrays, material=None, *, light: Light | None = None,
                 views=(DEFAULT_VIEW,), size=DEFAULT_SIZE, msaa: int = DEFAULT_MSAA, cameras=None,
                 ctx=None, **kwargs) -> list[np.ndarray]:
     """Render a mesh with a material from named views; returns sRGB uint8 RGBA images.
 
     Parameters
     ----------
-    arrays : MeshArrays
-    material : Material, optional
+    arrays : MeshArrays, or a list of them (drawn together)
+    material : Material, or a list (one per mesh), optional
     light : Light, optional
     views : sequence of str or (azimuth, elevation)
     size : (width, height)
@@ -226,11 +250,16 @@ def render_mesh(arrays: MeshArrays, material: Material | None = None, *, light: 
     from .context import get_context
 
     ctx = ctx or get_context()
-    scene = make_scene(ctx, arrays, material or Material(), light)
+    meshes = list(arrays) if isinstance(arrays, (list, tuple)) else [arrays]
+    materials = list(material) if isinstance(material, (list, tuple)) else [material] * len(meshes)
+    scenes = []
     try:
+        for mesh, mat in zip(meshes, materials, strict=True):
+            scenes.append(make_scene(ctx, mesh, mat or Material(), light))
         if cameras is None:
-            cameras = cameras_for(scene.bounds, views, size)
-        linear = render_scene(scene, cameras, size, msaa=msaa, **kwargs)
+            cameras = cameras_for(union_bounds(scenes), views, size)
+        linear = render_scene(scenes, cameras, size, msaa=msaa, **kwargs)
     finally:
-        scene.release()
+        for scene in scenes:
+            scene.release()
     return [encode_srgb8(image) for image in linear]

@@ -17,9 +17,7 @@ from .camera import Camera, set_uniform
 from .shaders import load_program
 
 OUTPUTS = {"color": None, "normal": "OUTPUT_NORMAL", "diffuse": "OUTPUT_DIFFUSE"}
-DEFAULT_LIGHT_DIR = (0.4, 0.6, 0.7)
-DEFAULT_LIGHT_COLOR = (1.0, 1.0, 1.0)
-DEFAULT_AMBIENT = (0.08, 0.08, 0.08)
+from .defaults import DEFAULT_AMBIENT, DEFAULT_LIGHT_COLOR, DEFAULT_LIGHT_DIR  # noqa: E402
 
 
 @dataclass(frozen=True)

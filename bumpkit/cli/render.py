@@ -1,0 +1,259 @@
+"""``bumpkit render`` (a mesh with its special maps, headless) and ``bumpkit verify``.
+
+Thin layer: read the mesh and maps -> bumpkit.render / bumpkit.verify -> write ->
+one summary line on stderr. Heavy modules are imported inside the run functions.
+
+Passes plug in through :func:`pass_options`: it turns the parsed flags into the
+``shading`` / ``outline`` / ``post`` arguments of
+:func:`bumpkit.render.pipeline.render_scene`; flags for other shading modes,
+outlines and post ops are added to the parser in :func:`register` and read there.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from ..render import defaults as D
+
+_FMT = argparse.ArgumentDefaultsHelpFormatter
+
+
+def _float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if value != value or value in (float("inf"), float("-inf")):
+        raise argparse.ArgumentTypeError(f"must be finite: {text!r}")
+    return value
+
+
+def _unit_float(text: str) -> float:
+    value = _float(text)
+    if not 0.0 <= value <= 1.0:
+        raise argparse.ArgumentTypeError(f"must be in [0, 1]: {text!r}")
+    return value
+
+
+def _count(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0: {text!r}")
+    return value
+
+
+def _add_view_options(p, *, default_size: str) -> None:
+    p.add_argument("--light", metavar="X,Y,Z", default=",".join(map(str, D.DEFAULT_LIGHT_DIR)),
+                   help="direction towards the directional light, world space")
+    p.add_argument("--size", metavar="W[xH]", default=default_size, help="image size in pixels")
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "render", formatter_class=_FMT,
+        help="render a mesh with its special maps (normal, displacement, light, gloss, alpha, emissive)",
+        description="Render MESH headlessly (OpenGL through EGL) with the maps given as flags or "
+                    "found in its glTF material; flags override the material. Meshes without "
+                    "tangents get MikkTSpace tangents (with a notice). Several --view flags give "
+                    "one image with the views side by side.")
+    p.add_argument("mesh", metavar="MESH", help="mesh file (.glb/.gltf/.obj/.ply/...)")
+    p.add_argument("-o", "--output", required=True, metavar="OUT.png", help="output image (8-bit sRGB RGBA PNG)")
+    p.add_argument("-f", "--force", action="store_true", help="overwrite an existing output")
+    maps = p.add_argument_group("maps (override the mesh's material)")
+    maps.add_argument("--base", metavar="IMG", help="base colour map (sRGB)")
+    maps.add_argument("--base-color", metavar="R,G,B", help="base colour factor (linear)")
+    maps.add_argument("--normal-map", metavar="IMG", help="tangent-space normal map")
+    maps.add_argument("--normal-convention", choices=("opengl", "directx"), default=None,
+                      help="green channel convention of --normal-map (default: opengl, glTF's)")
+    maps.add_argument("--normal-scale", type=_float, default=None, help="normal map x/y scale (glTF scale)")
+    maps.add_argument("--height", metavar="IMG", help="height map for --displace")
+    maps.add_argument("--displace", type=_float, metavar="S", default=None,
+                      help="displace along the normal by height x S (world units; height in [0, 1])")
+    maps.add_argument("--height-offset", type=_float, default=0.0, help="height that stays in place")
+    maps.add_argument("--lightmap", metavar="IMG", help="light map (linear), on TEXCOORD_1 (made with xatlas if missing)")
+    maps.add_argument("--gloss", metavar="IMG", help="gloss map (first channel; glTF roughness = 1 - gloss)")
+    maps.add_argument("--roughness", metavar="IMG", help="roughness map: gloss = 1 - roughness")
+    maps.add_argument("--specular", type=_float, default=None, help="specular strength")
+    maps.add_argument("--alpha", metavar="IMG", help="alpha map (alpha channel if it has one, else first)")
+    maps.add_argument("--alpha-mode", choices=D.ALPHA_MODES, default=None,
+                      help="alpha handling (default: mask when --alpha is given, else the material's)")
+    maps.add_argument("--alpha-cutoff", type=_unit_float, default=None,
+                      help=f"mask cutoff (default: the material's, else {D.DEFAULT_ALPHA_CUTOFF})")
+    maps.add_argument("--emissive", metavar="IMG", help="emissive map (sRGB), added after lighting")
+    maps.add_argument("--emissive-factor", metavar="R,G,B", default=None, help="emissive factor (default 1,1,1 with --emissive)")
+    maps.add_argument("--double-sided", action="store_true", help="light back faces with the reversed normal")
+    view = p.add_argument_group("view")
+    _add_view_options(view, default_size="x".join(map(str, D.DEFAULT_SIZE)))
+    view.add_argument("--view", action="append", metavar="NAME|AZ,EL",
+                      help=f"camera: {', '.join(D.NAMED_VIEWS)} or azimuth,elevation in degrees "
+                           f"(repeatable; default {D.DEFAULT_VIEW})")
+    view.add_argument("--msaa", type=_count, default=D.DEFAULT_MSAA, help="MSAA samples (0 = off)")
+    view.add_argument("--ambient", type=_float, default=D.DEFAULT_AMBIENT[0], help="ambient light level")
+    view.set_defaults(func=run_render)
+
+    v = subparsers.add_parser(
+        "verify", formatter_class=_FMT,
+        help="measure a normal map + tangents against the displaced geometry they stand for",
+        description="Render world-space normals of (a) MESH displaced by the height map and (b) MESH "
+                    "shaded through the normal map with its tangent frames, from several views, and "
+                    "compare them per pixel in degrees. Writes report.json and contact_sheet.png to "
+                    "REPORT_DIR; exits 1 when the mean or 95th-percentile error of any view exceeds the "
+                    "threshold (mean) or twice it (p95).")
+    v.add_argument("mesh", metavar="MESH", help="mesh file")
+    v.add_argument("--height", required=True, metavar="H", help="height map (the relief the normal map encodes)")
+    v.add_argument("--normal-map", metavar="N",
+                   help="normal map to check (default: made from --height with bumpkit.normalmap at the matching scale)")
+    v.add_argument("--normal-convention", choices=("opengl", "directx"), default="opengl",
+                   help="green channel convention of --normal-map")
+    v.add_argument("--scale", type=_float, default=None, metavar="S",
+                   help="displacement of height 1.0 in world units (default: 0.5%% of the bounding-box diagonal)")
+    v.add_argument("--tangents", choices=("file", "mikktspace", "lengyel"), default="file",
+                   help="tangent frames to check: the file's (computed with MikkTSpace if it has none) or recomputed")
+    v.add_argument("--views", type=_count, default=D.DEFAULT_VERIFY_VIEWS, help="number of views around the mesh")
+    v.add_argument("--size", metavar="W[xH]", default=str(D.DEFAULT_VERIFY_SIZE), help="render size per view")
+    v.add_argument("--threshold", type=_float, default=D.DEFAULT_THRESHOLD_DEG, metavar="DEG",
+                   help="fail when a view's mean error exceeds DEG or its p95 exceeds 2 x DEG")
+    v.add_argument("-o", "--output", metavar="REPORT_DIR", default=None,
+                   help="directory for report.json and contact_sheet.png (created; default: no files)")
+    v.add_argument("-f", "--force", action="store_true", help="overwrite existing report files")
+    v.set_defaults(func=run_verify)
+
+
+def pass_options(args) -> dict:
+    """Flags -> the pass arguments of render_scene (shading mode, outline, post ops)."""
+    return {
+        "shading": getattr(args, "shading", None) or "standard",
+        "shading_options": getattr(args, "shading_options", None) or {},
+        "outline": getattr(args, "outline", None),
+        "outline_options": getattr(args, "outline_options", None) or {},
+        "post": getattr(args, "post", None),
+    }
+
+
+def _triple(text, what):
+    from ..render.surface import parse_vector
+
+    return parse_vector(text, what)
+
+
+def flag_material_changes(args) -> tuple[dict, list[Path]]:
+    """The Material fields the flags set (maps read from files) and the files read."""
+    import numpy as np
+
+    from ..errors import InputError
+    from ..images import read_image
+
+    changes, inputs, names = {}, [], {}
+
+    def image(flag, field):
+        path = getattr(args, flag)
+        if path is None:
+            return None
+        inputs.append(Path(path))
+        names[field] = str(path)
+        return read_image(path)
+
+    for flag, field in (("base", "base_map"), ("normal_map", "normal_map"), ("lightmap", "lightmap"),
+                        ("gloss", "gloss_map"), ("alpha", "alpha_map"), ("emissive", "emissive_map")):
+        value = image(flag, field)
+        if value is not None:
+            changes[field] = value
+    rough = image("roughness", "gloss_map")
+    if rough is not None:
+        if "gloss_map" in changes:
+            raise InputError("give --gloss or --roughness, not both")
+        r = rough if rough.ndim == 2 else rough[..., 0]
+        maxval = {np.dtype(np.uint8): 255.0, np.dtype(np.uint16): 65535.0}.get(r.dtype, 1.0)
+        changes["gloss_map"] = np.clip(1.0 - r.astype(np.float32) / maxval, 0.0, 1.0)
+    if "gloss_map" in changes:
+        changes["gloss"] = 1.0
+    height = image("height", "height_map")
+    if (height is None) != (args.displace is None):
+        raise InputError("--height and --displace S go together")
+    if height is not None:
+        changes.update(height_map=height, displace_scale=args.displace, height_offset=args.height_offset)
+    if args.base_color:
+        changes["base_color"] = (*_triple(args.base_color, "--base-color"), 1.0)
+    if args.normal_convention:
+        changes["normal_convention"] = args.normal_convention
+    if args.normal_scale is not None:
+        changes["normal_scale"] = args.normal_scale
+    if args.specular is not None:
+        changes["specular"] = args.specular
+    if args.alpha_mode is not None:
+        changes["alpha_mode"] = args.alpha_mode
+    elif "alpha_map" in changes:
+        changes["alpha_mode"] = "mask"
+    if args.alpha_cutoff is not None:
+        changes["alpha_cutoff"] = args.alpha_cutoff
+    if args.emissive_factor:
+        changes["emissive"] = _triple(args.emissive_factor, "--emissive-factor")
+    elif "emissive_map" in changes:
+        changes["emissive"] = (1.0, 1.0, 1.0)
+    if args.double_sided:
+        changes["double_sided"] = True
+    changes["names"] = names
+    return changes, inputs
+
+
+def run_render(args) -> int:
+    import numpy as np
+
+    from ..images import write_image
+    from ..meshio import load_mesh
+    from ..outputs import check_output
+    from ..render.gltfmaterial import material_for_primitive
+    from ..render.pipeline import render_mesh
+    from ..render.prepare import prepare_primitive
+    from ..render.surface import Light
+    from ..render.targets import parse_size
+
+    t0 = time.perf_counter()
+    out = Path(args.output)
+    mesh_path = Path(args.mesh)
+    size = parse_size(args.size)
+    light = Light(_triple(args.light, "--light"), ambient=(args.ambient,) * 3)
+    light.unit_direction()
+    changes, inputs = flag_material_changes(args)
+    check_output(out, force=args.force, inputs=[mesh_path, *inputs])
+    mesh_file = load_mesh(mesh_path)
+    meshes, materials = [], []
+    for i, prim in enumerate(mesh_file.primitives):
+        where = f"{mesh_path}" + (f" primitive {i} ({prim.name})" if len(mesh_file.primitives) > 1 else "")
+        material = material_for_primitive(mesh_file, prim, where=where)
+        names = {**material.names, **changes.get("names", {})}
+        material = material.with_(**{**changes, "names": names})
+        arrays, notices = prepare_primitive(prim, material, where=where)
+        for line in notices:
+            print(f"bumpkit: {line}", file=sys.stderr)
+        meshes.append(arrays)
+        materials.append(material)
+    views = args.view or [D.DEFAULT_VIEW]
+    images = render_mesh(meshes, materials, light=light, views=views, size=size, msaa=args.msaa,
+                         **pass_options(args))
+    sheet = np.concatenate(images, axis=1)
+    write_image(out, sheet, force=args.force, inputs=[mesh_path, *inputs])
+    coverage = float((sheet[..., 3] > 0).mean())
+    print(f"bumpkit: rendered {mesh_path.name} ({sum(m.triangles.shape[0] for m in meshes)} triangles, "
+          f"{len(views)} view{'s' if len(views) > 1 else ''}, {size[0]}x{size[1]}) -> {out} "
+          f"[{coverage:.0%} covered, {time.perf_counter() - t0:.2f} s]", file=sys.stderr)
+    return 0
+
+
+def run_verify(args) -> int:
+    from ..render.targets import parse_size
+    from ..verify import format_summary, run_verification
+
+    size = parse_size(args.size)
+    report = run_verification(args.mesh, args.height, normal_map=args.normal_map,
+                              convention=args.normal_convention, scale=args.scale,
+                              tangents=args.tangents, n_views=args.views, size=size,
+                              threshold=args.threshold, report_dir=args.output, force=args.force)
+    print(format_summary(report), file=sys.stderr)
+    return 0 if report["passed"] else 1

@@ -1,0 +1,125 @@
+"""A glTF 2.0 material -> :class:`~bumpkit.render.materials.Material` (its maps decoded).
+
+Mapping (glTF 2.0 spec, 3.9 Materials):
+
+- ``pbrMetallicRoughness.baseColorTexture`` x ``baseColorFactor`` -> base map / colour (sRGB)
+- ``normalTexture`` (+ ``scale``) -> normal map, OpenGL convention as glTF requires
+- ``pbrMetallicRoughness.metallicRoughnessTexture`` green channel = roughness, so
+  gloss map = 1 - G, times ``1 - roughnessFactor``
+- ``emissiveTexture`` x ``emissiveFactor`` -> emissive
+- ``alphaMode`` / ``alphaCutoff`` (default 0.5) / ``doubleSided``
+
+glTF keeps no light map or displacement map: those come from flags only. Each map
+must use TEXCOORD_0 (``texCoord`` 0); a texture on another set is reported, not guessed.
+"""
+
+from __future__ import annotations
+
+import base64
+import urllib.parse
+
+import numpy as np
+
+from ..errors import InputError
+from .materials import Material
+
+
+def _image_bytes(doc, buffers, image_index: int, mesh_file, where: str) -> bytes:
+    try:
+        image = doc.images[image_index]
+    except (IndexError, TypeError):
+        raise InputError(f"{where}: image {image_index} does not exist") from None
+    if image.bufferView is not None:
+        view = doc.bufferViews[image.bufferView]
+        start = view.byteOffset or 0
+        return bytes(buffers[view.buffer][start:start + view.byteLength])
+    uri = image.uri or ""
+    if uri.startswith("data:"):
+        return base64.b64decode(uri.split(",", 1)[1])
+    path = mesh_file.path.parent / urllib.parse.unquote(uri)
+    try:
+        return path.read_bytes()
+    except OSError as exc:
+        raise InputError(f"{where}: cannot read image {path} ({exc.strerror})") from None
+
+
+def _decode(data: bytes, where: str) -> np.ndarray:
+    import imagecodecs
+
+    try:
+        return np.asarray(imagecodecs.imread(data))
+    except Exception as exc:  # corrupt or unsupported embedded image
+        raise InputError(f"{where}: cannot decode texture ({type(exc).__name__}: {exc})") from None
+
+
+def _texture(doc, buffers, info, mesh_file, where: str, what: str):
+    if info is None or info.index is None:
+        return None
+    if (info.texCoord or 0) != 0:
+        raise InputError(f"{where}: the {what} uses TEXCOORD_{info.texCoord}; only TEXCOORD_0 is supported")
+    try:
+        texture = doc.textures[info.index]
+    except (IndexError, TypeError):
+        raise InputError(f"{where}: {what} points at missing texture {info.index}") from None
+    if texture.source is None:
+        raise InputError(f"{where}: {what} texture {info.index} has no image")
+    return _decode(_image_bytes(doc, buffers, texture.source, mesh_file, where), f"{where} {what}")
+
+
+def material_from_gltf(mesh_file, material_index, *, where: str = "glTF") -> Material:
+    """The bumpkit material of glTF material ``material_index`` of ``mesh_file`` (a MeshFile).
+
+    ``material_index`` None gives glTF's default material (white, roughness 1).
+    """
+    doc = getattr(mesh_file, "document", None)
+    if doc is None or material_index is None or not isinstance(material_index, int):
+        return Material(base_color=(1.0, 1.0, 1.0, 1.0), gloss=0.0)
+    try:
+        m = doc.materials[material_index]
+    except (IndexError, TypeError):
+        raise InputError(f"{where}: material {material_index} does not exist") from None
+    buffers = mesh_file.buffers or []
+    pbr = m.pbrMetallicRoughness
+    base_factor = tuple(pbr.baseColorFactor) if pbr and pbr.baseColorFactor else (1.0, 1.0, 1.0, 1.0)
+    # glTF base colour factors are linear already
+    kwargs = {"base_color": base_factor, "names": {}}
+    if pbr is not None:
+        kwargs["base_map"] = _texture(doc, buffers, pbr.baseColorTexture, mesh_file, where, "base colour texture")
+        rough = pbr.roughnessFactor if pbr.roughnessFactor is not None else 1.0
+        mr = _texture(doc, buffers, pbr.metallicRoughnessTexture, mesh_file, where, "metallic-roughness texture")
+        if mr is not None and mr.ndim == 3 and mr.shape[2] >= 2:
+            g = mr[:, :, 1]
+            maxval = {np.dtype(np.uint8): 255, np.dtype(np.uint16): 65535}.get(g.dtype, 1)
+            kwargs["gloss_map"] = (1.0 - (g.astype(np.float32) / maxval) * rough).astype(np.float32)
+            kwargs["gloss"] = 1.0
+        else:
+            kwargs["gloss"] = 1.0 - float(rough)
+    normal = m.normalTexture
+    if normal is not None and normal.index is not None:
+        kwargs["normal_map"] = _texture(doc, buffers, normal, mesh_file, where, "normal texture")
+        kwargs["normal_scale"] = float(normal.scale if normal.scale is not None else 1.0)
+        kwargs["normal_convention"] = "opengl"
+    emissive = tuple(m.emissiveFactor) if m.emissiveFactor else (0.0, 0.0, 0.0)
+    kwargs["emissive"] = emissive
+    kwargs["emissive_map"] = _texture(doc, buffers, m.emissiveTexture, mesh_file, where, "emissive texture")
+    mode = (m.alphaMode or "OPAQUE").lower()
+    kwargs["alpha_mode"] = mode if mode in ("mask", "blend") else "opaque"
+    kwargs["alpha_cutoff"] = float(m.alphaCutoff if m.alphaCutoff is not None else 0.5)
+    kwargs["double_sided"] = bool(m.doubleSided)
+    label = m.name or f"material {material_index}"
+    kwargs["names"] = {k: f"({label} in {where})" for k in ("base_map", "normal_map", "gloss_map", "emissive_map")}
+    return Material(**kwargs)
+
+
+def material_for_primitive(mesh_file, prim, *, where: str = "mesh") -> Material:
+    """The material a loaded primitive carries: glTF materials decoded, an OBJ's base colour."""
+    from ..meshio import Material as FileMaterial
+
+    material = prim.material
+    if isinstance(material, FileMaterial):
+        base_map = _decode(material.base_color_texture, f"{where} base colour texture") \
+            if material.base_color_texture is not None else None
+        return Material(base_color=tuple(material.base_color_factor), base_map=base_map)
+    if getattr(mesh_file, "document", None) is not None:
+        return material_from_gltf(mesh_file, material, where=where)
+    return Material()

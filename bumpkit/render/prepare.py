@@ -1,0 +1,51 @@
+"""A loaded primitive -> the vertex data its material needs, saying what was computed.
+
+Missing normals are computed (angle-weighted), missing tangents for a normal map
+are computed with MikkTSpace (the glTF default), a light map without TEXCOORD_1
+gets an xatlas light-map unwrap. Every such step is reported as a notice line
+(the CLI prints them), never done silently.
+"""
+
+from __future__ import annotations
+
+from .materials import Material
+from .pipeline import MeshArrays
+
+
+def prepare_primitive(prim, material: Material, *, where: str = "mesh",
+                      tangent_method: str = "mikktspace") -> tuple[MeshArrays, list[str]]:
+    """Return (MeshArrays, notices) ready for :func:`bumpkit.render.pipeline.make_scene`.
+
+    Parameters
+    ----------
+    prim : bumpkit.meshio.Primitive (not modified)
+    material : Material
+    where : name for messages
+    tangent_method : passed to :func:`bumpkit.meshtangents.primitive_tangents`
+    """
+    notices = []
+    if material.lightmap is not None and prim.uvs1 is None:
+        from ..unwrap import lightmap_uvs
+
+        prim = lightmap_uvs(prim)
+        notices.append(f"{where}: no TEXCOORD_1; made light-map UVs with xatlas")
+    if material.normal_map is not None and prim.tangents is None:
+        from ..meshtangents import primitive_tangents
+
+        if prim.uvs is None:
+            from ..errors import InputError
+
+            raise InputError(f"{where}: has no texture coordinates (TEXCOORD_0), needed by the normal map; "
+                             "unwrap it first (bumpkit tangents --unwrap)")
+        prim, stats = primitive_tangents(prim, method=tangent_method, allow_unwrap=False, where=where)
+        notices.append(f"{where}: no tangents; computed {tangent_method} tangents "
+                       f"({stats.vertices_out} vertices, {stats.split_vertices} split)")
+    normals = prim.normals
+    if normals is None:
+        from ..geometry import vertex_normals
+
+        normals = vertex_normals(prim.positions, prim.triangles)
+        notices.append(f"{where}: no normals; computed angle-weighted vertex normals")
+    arrays = MeshArrays(prim.positions, prim.triangles, normals=normals, uvs=prim.uvs, uvs1=prim.uvs1,
+                        tangents=prim.tangents, colors=prim.colors)
+    return arrays, notices
