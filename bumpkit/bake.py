@@ -12,9 +12,10 @@ returned row 0 = top, so texel (row, col) holds UV ((col + 0.5) / W,
 1 - (row + 0.5) / H). Values are the course's display colours (sRGB-encoded
 8-bit), ready to be a glTF ``baseColorTexture``.
 
-Limits: the bake covers the unit UV square (UVs outside [0, 1] are refused);
-where charts overlap (mirrored halves sharing texels) the last triangle drawn
-wins.
+Textures are sampled with wrapping (GL_REPEAT, glTF's default), so UVs outside
+[0, 1] are wrapped into the unit square when baking (up to :data:`MAX_UV_TILES`
+tiles per axis) and chart padding wraps across the texture's edges. Where
+charts overlap (mirrored halves, tiling) the last triangle drawn wins.
 """
 
 from __future__ import annotations
@@ -31,6 +32,8 @@ MAX_BAKE_SIZE = 8192
 #: texels filled around each chart; 8 keeps bilinear sampling seam-free down to mip level 3
 DEFAULT_PADDING = 8
 _UV_TOLERANCE = 1e-4
+#: UV tiles per axis wrapped into the texture (tiling UVs beyond this are refused)
+MAX_UV_TILES = 4
 
 
 @dataclass
@@ -53,7 +56,8 @@ def dilate_charts(image: np.ndarray, coverage: np.ndarray, padding: int = DEFAUL
     Returns
     -------
     (H, W, C) float32; texels more than ``padding`` rings from any chart stay as they were.
-    Borders do not wrap (a chart at the texture's edge is not continued on the other side).
+    The texture wraps: a chart at one edge is padded on the opposite edge too, as a repeat
+    sampler reads across it.
     """
     out = np.array(image, dtype=np.float32, copy=True)
     filled = np.array(coverage, dtype=bool, copy=True)
@@ -61,8 +65,8 @@ def dilate_charts(image: np.ndarray, coverage: np.ndarray, padding: int = DEFAUL
     for _ in range(int(padding)):
         if filled.all():
             break
-        pf = np.pad(filled, 1).astype(np.float32)
-        pc = np.pad(out * filled[..., None], ((1, 1), (1, 1), (0, 0)))
+        pf = np.pad(filled, 1, mode="wrap").astype(np.float32)
+        pc = np.pad(out * filled[..., None], ((1, 1), (1, 1), (0, 0)), mode="wrap")
         count = np.zeros((h, w), np.float32)
         total = np.zeros_like(out)
         for dy in range(3):
@@ -125,17 +129,26 @@ def bake_pattern(positions: np.ndarray, uvs: np.ndarray, triangles: np.ndarray, 
     if not np.isfinite(uvs).all() or not np.isfinite(positions).all():
         raise InputError(f"{name}: positions or UVs contain NaN or Inf")
     used = np.unique(np.asarray(triangles).ravel()) if np.size(triangles) else np.zeros(0, int)
-    if used.size and (uvs[used].min() < -_UV_TOLERANCE or uvs[used].max() > 1 + _UV_TOLERANCE):
-        lo, hi = uvs[used].min(axis=0), uvs[used].max(axis=0)
-        raise InputError(f"{name}: UVs span u {lo[0]:.3g}..{hi[0]:.3g}, v {lo[1]:.3g}..{hi[1]:.3g}; "
-                         "a bake covers the unit square [0, 1]: re-unwrap the mesh")
+    tiles = [(0, 0)]
+    if used.size:
+        lo = np.floor(uvs[used].min(axis=0) + _UV_TOLERANCE).astype(int)
+        hi = np.floor(uvs[used].max(axis=0) - _UV_TOLERANCE).astype(int)
+        if np.any(hi - lo + 1 > MAX_UV_TILES):
+            raise InputError(f"{name}: UVs span {hi[0] - lo[0] + 1} x {hi[1] - lo[1] + 1} unit tiles "
+                             f"(u {uvs[used, 0].min():.3g}..{uvs[used, 0].max():.3g}, v "
+                             f"{uvs[used, 1].min():.3g}..{uvs[used, 1].max():.3g}); at most "
+                             f"{MAX_UV_TILES} per axis are wrapped into one texture")
+        tiles = [(i, j) for i in range(lo[0], hi[0] + 1) for j in range(lo[1], hi[1] + 1)]
     ctx = ctx or get_context()
     mesh = GpuMesh(ctx, positions, triangles, uvs=uvs)
     target = RenderTarget(ctx, (size, size), "rgba32f")
     try:
         target.use(clear=(0.0, 0.0, 0.0, 0.0))
         ctx.disable(ctx.DEPTH_TEST | ctx.CULL_FACE | ctx.BLEND)
-        mesh.draw(procedural_program(ctx, pattern, bake=True))
+        program = procedural_program(ctx, pattern, bake=True)
+        for i, j in tiles:  # UVs outside [0, 1] wrap, as a repeat sampler reads them
+            program["u_uv_offset"].value = (float(-i), float(-j))
+            mesh.draw(program)
         rgba = target.read()
     finally:
         park_framebuffer(ctx).use()
@@ -148,7 +161,7 @@ def bake_pattern(positions: np.ndarray, uvs: np.ndarray, triangles: np.ndarray, 
 
 
 def sample_bilinear(image: np.ndarray, uv: np.ndarray) -> np.ndarray:
-    """Bilinear lookup like a GL sampler (repeat in u, clamp in v) at internal v-up UVs.
+    """Bilinear lookup like a GL_REPEAT sampler at internal v-up UVs.
 
     image: (H, W, C) array, row 0 = top; uv: (k, 2). Returns (k, C) float64.
     """
@@ -161,7 +174,7 @@ def sample_bilinear(image: np.ndarray, uv: np.ndarray) -> np.ndarray:
     x0 = x0.astype(int)
     y0 = y0.astype(int)
     xs = (np.stack([x0, x0 + 1]) % w)
-    ys = np.clip(np.stack([y0, y0 + 1]), 0, h - 1)
+    ys = np.stack([y0, y0 + 1]) % h
     top = img[ys[0], xs[0]] * (1 - fx) + img[ys[0], xs[1]] * fx
     bottom = img[ys[1], xs[0]] * (1 - fx) + img[ys[1], xs[1]] * fx
     return top * (1 - fy) + bottom * fy

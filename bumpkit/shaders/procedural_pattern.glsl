@@ -29,6 +29,7 @@ uniform mat4 u_model;
 uniform mat4 u_view;
 uniform mat4 u_proj;
 uniform mat3 u_normal_matrix;
+uniform vec2 u_uv_offset;
 
 out vec3 V;  // object-space position
 out vec3 v_world_pos;
@@ -40,7 +41,9 @@ void main() {
     V = in_position;
     v_world_pos = (u_model * vec4(in_position, 1.0)).xyz;
 #if defined BAKE
-    gl_Position = vec4(in_uv0 * 2.0 - 1.0, 0.0, 1.0);
+    // u_uv_offset shifts one unit UV tile onto the texture (UVs outside [0, 1] wrap, as a
+    // repeat sampler reads them)
+    gl_Position = vec4((in_uv0 + u_uv_offset) * 2.0 - 1.0, 0.0, 1.0);
 #else
     gl_Position = u_proj * u_view * u_model * vec4(in_position, 1.0);
 #endif

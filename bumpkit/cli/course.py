@@ -1,0 +1,132 @@
+"""``bumpkit filter`` (3x3 filters and colour conversions on an image) and ``bumpkit bake``
+(a procedural pattern baked over a mesh's UV atlas).
+
+Thin layer: read -> library call -> write -> one summary line on stderr. The
+defaults are repeated here as literals so building the parser imports no numpy;
+tests/test_filters_cli.py pins them to the library's constants.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from ..errors import InputError
+
+FILTER_OPS = ("blur", "sharpen", "dilate", "erode", "laplacian", "sobel", "prewitt", "gray", "sepia", "heat")
+EDGE_MODES = ("wrap", "clamp", "mirror")
+DEFAULT_EDGE = "wrap"
+PATTERNS = ("bands", "checker", "beachball", "star")
+DEFAULT_PATTERN = "star"
+DEFAULT_BAKE_SIZE = 1024
+DEFAULT_PADDING = 8
+MAX_ITERATIONS = 1000
+
+
+def _iterations(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if not 1 <= value <= MAX_ITERATIONS:
+        raise argparse.ArgumentTypeError(f"must be in [1, {MAX_ITERATIONS}]: {text!r}")
+    return value
+
+
+def _int_in(lo: int, hi: int):
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+        if not lo <= value <= hi:
+            raise argparse.ArgumentTypeError(f"must be in [{lo}, {hi}]: {text!r}")
+        return value
+    return parse
+
+
+def register(sub) -> None:
+    fmt = argparse.ArgumentDefaultsHelpFormatter
+    p = sub.add_parser(
+        "filter", help="3x3 image filters and colour conversions (blur, sobel, sepia, ...)",
+        description="Apply the course's 3x3 filters and colour conversions to an image, in order. "
+                    "blur is the course's 1 2 1 / 2 1 2 / 1 2 1 / 13 kernel, exactly as written. "
+                    "8/16-bit images are read as [0, 1] and clamped after each op; float images "
+                    "(EXR, float TIFF) are filtered unclamped. Alpha passes through.",
+        formatter_class=fmt)
+    p.add_argument("image", metavar="IMAGE", type=Path, help="input image (PNG, TIFF, EXR)")
+    p.add_argument("--op", dest="ops", required=True, metavar="OP[,OP...]",
+                   help=f"ops applied in order: {', '.join(FILTER_OPS)}")
+    p.add_argument("--iterations", type=_iterations, default=1,
+                   help="times each 3x3 filter is applied (colour conversions run once)")
+    p.add_argument("--edge", choices=EDGE_MODES, default=DEFAULT_EDGE,
+                   help="image border: wrap (tileable), clamp (repeat the edge), mirror")
+    p.add_argument("-o", "--output", type=Path, required=True, metavar="OUT",
+                   help="output image; same bit depth as the input (.png/.tif for 8/16-bit, .exr/.tif for float)")
+    p.add_argument("-f", "--force", action="store_true", help="overwrite OUT if it exists")
+    p.set_defaults(func=run_filter)
+
+    b = sub.add_parser(
+        "bake", help="bake a procedural pattern into a texture over a mesh's UVs",
+        description="Render one of the course's procedural patterns (evaluated at each surface "
+                    "point's object-space position) into a texture over the mesh's UV atlas, "
+                    "with the charts padded so bilinear sampling shows no seams. The PNG holds "
+                    "sRGB colour, ready to be a glTF base colour texture.",
+        formatter_class=fmt)
+    b.add_argument("mesh", metavar="MESH", type=Path, help="mesh with UVs (OBJ, PLY, glTF, GLB)")
+    b.add_argument("--pattern", choices=PATTERNS, default=DEFAULT_PATTERN, help="procedural pattern")
+    b.add_argument("--size", type=_int_in(1, 8192), default=DEFAULT_BAKE_SIZE, help="texture size in texels")
+    b.add_argument("--padding", type=_int_in(0, 256), default=DEFAULT_PADDING,
+                   help="texels filled around each UV chart")
+    b.add_argument("-o", "--output", type=Path, required=True, metavar="OUT", help="output PNG")
+    b.add_argument("-f", "--force", action="store_true", help="overwrite OUT if it exists")
+    b.set_defaults(func=run_bake)
+
+
+def run_filter(args) -> int:
+    from ..filters import apply_filters, parse_ops
+    from ..images import read_image, write_image
+    from ..outputs import check_output
+
+    ops = parse_ops(args.ops)
+    check_output(args.output, force=args.force, inputs=[args.image])  # fail before the work
+    image = read_image(args.image)
+    out = apply_filters(image, ops, iterations=args.iterations, edge=args.edge, name=str(args.image))
+    write_image(args.output, out, force=args.force, inputs=[args.image])
+    h, w = out.shape[:2]
+    channels = 1 if out.ndim == 2 else out.shape[2]
+    print(f"wrote {args.output} ({w}x{h}, {channels} channel{'s' if channels > 1 else ''}, {out.dtype}; "
+          f"{','.join(ops)}{f' x{args.iterations}' if args.iterations > 1 else ''})", file=sys.stderr)
+    return 0
+
+
+def run_bake(args) -> int:
+    import numpy as np
+
+    from ..bake import bake_pattern
+    from ..images import write_image
+    from ..meshio import load_mesh
+    from ..outputs import check_output
+
+    if args.output.suffix.lower() != ".png":
+        raise InputError(f"{args.output}: the baked texture is written as .png")
+    check_output(args.output, force=args.force, inputs=[args.mesh])
+    mesh = load_mesh(args.mesh)
+    prims = mesh.primitives
+    missing = [i for i, p in enumerate(prims) if p.uvs is None]
+    if missing:
+        raise InputError(f"{args.mesh}: {'mesh' if len(prims) == 1 else f'primitive {missing[0]}'} has no "
+                         "texture coordinates to bake into; unwrap it first (bumpkit tangents unwraps "
+                         "a mesh without UVs)")
+    # every primitive goes into the one texture (one shared UV atlas)
+    offsets = np.cumsum([0] + [p.n_vertices for p in prims[:-1]])
+    positions = np.concatenate([p.positions for p in prims])
+    uvs = np.concatenate([p.uvs for p in prims])
+    triangles = np.concatenate([p.triangles + o for p, o in zip(prims, offsets)])
+    result = bake_pattern(positions, uvs, triangles, args.pattern, size=args.size, padding=args.padding,
+                          name=str(args.mesh))
+    write_image(args.output, result.image, force=args.force, inputs=[args.mesh])
+    print(f"wrote {args.output} ({args.size}x{args.size} {args.pattern}, "
+          f"{100.0 * result.coverage.mean():.1f}% of texels inside charts)", file=sys.stderr)
+    return 0

@@ -1,0 +1,107 @@
+"""bumpkit filter / bumpkit bake on the command line: outputs, defaults, and bad input."""
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from bumpkit import bake, filters, procedural
+from bumpkit.cli import course, main
+from bumpkit.filters import apply_filters
+from bumpkit.images import read_image, write_image
+
+
+def test_cli_defaults_are_the_library_constants():
+    assert course.FILTER_OPS == filters.OPS
+    assert course.EDGE_MODES == filters.EDGE_MODES and course.DEFAULT_EDGE == filters.DEFAULT_EDGE
+    assert course.PATTERNS == procedural.PATTERNS and course.DEFAULT_PATTERN == procedural.DEFAULT_PATTERN
+    assert course.DEFAULT_BAKE_SIZE == bake.DEFAULT_BAKE_SIZE and course.DEFAULT_PADDING == bake.DEFAULT_PADDING
+
+
+@pytest.fixture
+def rgb8(tmp_path):
+    img = np.random.default_rng(1).integers(0, 256, (12, 10, 3), dtype=np.uint8)
+    path = tmp_path / "in.png"
+    write_image(path, img)
+    return path, img
+
+
+def test_filter_writes_what_the_library_computes(rgb8, tmp_path, capsys):
+    path, img = rgb8
+    out = tmp_path / "out.png"
+    assert main(["filter", str(path), "--op", "blur,sobel,sepia", "--iterations", "2", "--edge", "clamp",
+                 "-o", str(out)]) == 0
+    np.testing.assert_array_equal(read_image(out), apply_filters(img, "blur,sobel,sepia", iterations=2,
+                                                                 edge="clamp"))
+    assert "wrote" in capsys.readouterr().err
+
+
+def test_filter_16bit_and_float(tmp_path):
+    h16 = (np.arange(64, dtype=np.uint16).reshape(8, 8) * 1000)
+    write_image(tmp_path / "h.png", h16)
+    assert main(["filter", str(tmp_path / "h.png"), "--op", "dilate", "-o", str(tmp_path / "d.png")]) == 0
+    got = read_image(tmp_path / "d.png")
+    assert got.dtype == np.uint16
+    np.testing.assert_array_equal(got, apply_filters(h16, "dilate"))
+    hf = np.linspace(-2, 3, 36, dtype=np.float32).reshape(6, 6)
+    write_image(tmp_path / "h.exr", hf)
+    assert main(["filter", str(tmp_path / "h.exr"), "--op", "laplacian", "-o", str(tmp_path / "l.exr")]) == 0
+    np.testing.assert_allclose(read_image(tmp_path / "l.exr"), apply_filters(hf, "laplacian"), atol=1e-6)
+
+
+def run_cli(*args):
+    return subprocess.run([sys.executable, "-m", "bumpkit", *args], capture_output=True, text=True)
+
+
+@pytest.mark.parametrize("make_args, message", [
+    (lambda d, p: ["filter", str(p), "--op", "median", "-o", str(d / "o.png")], "unknown filter op 'median'"),
+    (lambda d, p: ["filter", str(d / "missing.png"), "--op", "blur", "-o", str(d / "o.png")], "missing.png"),
+    (lambda d, p: ["filter", str(d / "bad.png"), "--op", "blur", "-o", str(d / "o.png")], "bad.png"),
+    (lambda d, p: ["filter", str(p), "--op", "blur", "-o", str(p)], "input"),
+    (lambda d, p: ["filter", str(p), "--op", "blur", "-o", str(d / "o.exr")], "o.exr"),
+    (lambda d, p: ["bake", str(d / "missing.obj"), "-o", str(d / "o.png")], "missing.obj"),
+    (lambda d, p: ["bake", str(d / "nouv.obj"), "-o", str(d / "o.png")], "no texture coordinates"),
+    (lambda d, p: ["bake", str(d / "nouv.obj"), "-o", str(d / "o.jpg")], ".png"),
+])
+def test_bad_input_one_error_line_no_output(rgb8, tmp_path, make_args, message):
+    path, _ = rgb8
+    (tmp_path / "bad.png").write_bytes(b"\x89PNG\r\n\x1a\n" + b"\x00" * 20)   # truncated PNG
+    (tmp_path / "nouv.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    before = sorted(p.name for p in tmp_path.iterdir())
+    src = path.read_bytes()
+    res = run_cli(*make_args(tmp_path, path))
+    assert res.returncode != 0
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("bumpkit: error:") and message in lines[0], res.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == before     # nothing written, no temp file left
+    assert path.read_bytes() == src                                  # input untouched
+
+
+def test_existing_output_needs_force(rgb8, tmp_path):
+    path, img = rgb8
+    out = tmp_path / "o.png"
+    out.write_bytes(b"keep")
+    res = run_cli("filter", str(path), "--op", "gray", "-o", str(out))
+    assert res.returncode == 1 and "--force" in res.stderr and out.read_bytes() == b"keep"
+    assert main(["filter", str(path), "--op", "gray", "-o", str(out), "-f"]) == 0
+    np.testing.assert_array_equal(read_image(out), apply_filters(img, "gray"))
+
+
+def test_bake_cli_writes_the_library_bake(tmp_path):
+    from bumpkit.meshgen import uv_sphere
+
+    pos, nrm, uv, tri = uv_sphere(8, 16)
+    lines = [f"v {x} {y} {z}" for x, y, z in pos] + [f"vt {u} {v}" for u, v in uv]
+    lines += [f"f {a + 1}/{a + 1} {b + 1}/{b + 1} {c + 1}/{c + 1}" for a, b, c in tri]
+    obj = tmp_path / "s.obj"
+    obj.write_text("\n".join(lines) + "\n")
+    out = tmp_path / "s.png"
+    res = run_cli("bake", str(obj), "--pattern", "beachball", "--size", "64", "-o", str(out))
+    if "cannot create an OpenGL" in res.stderr or "cannot render" in res.stderr:
+        pytest.skip(res.stderr)
+    assert res.returncode == 0, res.stderr
+    img = read_image(out)
+    assert img.shape == (64, 64, 3)
+    ref = bake.bake_pattern(pos, uv, tri, "beachball", size=64)
+    assert np.abs(img.astype(int) - ref.image.astype(int)).max() <= 1
