@@ -114,3 +114,88 @@ def first_occurrence_ids(words):
                 break
             slot = (slot + np.uint64(1)) & mask
     return index, rep[:k].copy()
+
+
+def weld_by_vertex(vertex: np.ndarray, values: np.ndarray, n_vertices: int
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """Split indexed vertices only where their corners carry different values.
+
+    The fast path of ``weld(vertex, values)`` for the common case "corners of an
+    indexed mesh plus one new per-corner attribute" (tangents after MikkTSpace):
+    output vertex v < n_vertices is input vertex v with the value of its first
+    corner; corners of v with another value get extra vertices numbered from
+    n_vertices on, in order of first appearance. Nothing splits -> k == n_vertices
+    and the output index equals the input one. Values compare with float ``==``.
+
+    Parameters
+    ----------
+    vertex : (m,) int, input vertex of each corner (< n_vertices)
+    values : (m, w) float32 or float64
+    n_vertices : int
+
+    Returns
+    -------
+    index : (m,) int64, output vertex of each corner
+    source : (k,) int64, input vertex of each output vertex (arange(n) first)
+    """
+    vertex = np.ascontiguousarray(vertex, dtype=np.int64).reshape(-1)
+    values = np.ascontiguousarray(values)
+    values = values.reshape(len(vertex), -1)
+    return _weld_by_vertex(vertex, values, int(n_vertices))
+
+
+@numba.njit(cache=True, nogil=True)
+def _weld_by_vertex(vertex, values, n):
+    m, w = values.shape
+    first = np.full(n, -1, np.int64)          # first corner of each input vertex
+    head = np.full(n, -1, np.int64)           # first extra output vertex of each input
+    nxt = np.empty(m, np.int64)               # next extra output vertex of the same input
+    extra_corner = np.empty(m, np.int64)      # a corner carrying each extra vertex's value
+    index = np.empty(m, np.int64)
+    n_extra = 0
+    for c in range(m):
+        v = vertex[c]
+        f = first[v]
+        if f < 0:
+            first[v] = c
+            index[c] = v
+            continue
+        same = True
+        for j in range(w):
+            if values[c, j] != values[f, j]:
+                same = False
+                break
+        if same:
+            index[c] = v
+            continue
+        e = head[v]
+        last = -1
+        found = -1
+        while e >= 0:
+            r = extra_corner[e]
+            same = True
+            for j in range(w):
+                if values[c, j] != values[r, j]:
+                    same = False
+                    break
+            if same:
+                found = e
+                break
+            last = e
+            e = nxt[e]
+        if found < 0:
+            found = n_extra
+            n_extra += 1
+            extra_corner[found] = c
+            nxt[found] = -1
+            if last < 0:
+                head[v] = found
+            else:
+                nxt[last] = found
+        index[c] = n + found
+    source = np.empty(n + n_extra, np.int64)
+    for v in range(n):
+        source[v] = v
+    for e in range(n_extra):
+        source[n + e] = vertex[extra_corner[e]]
+    return index, source

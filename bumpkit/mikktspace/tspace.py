@@ -69,7 +69,7 @@ def _sum_frame(S, T, weight, healthy, use, k):
     return sx, sy, sz, tx, ty, tz
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, parallel=True)
 def eval_tspaces(P, N, tw, vOs, vOt, with_any, group_vertex, group_orient, group_start,
                  members):
     """Frame of every grouped corner.
@@ -93,19 +93,36 @@ def eval_tspaces(P, N, tw, vOs, vOt, with_any, group_vertex, group_orient, group
     kmax = 1
     for g in range(n_groups):
         kmax = max(kmax, group_start[g + 1] - group_start[g])
+    # groups write disjoint corners: evaluate chunks of them in parallel
+    n_chunks = min(64, max(1, n_groups // 4096))
+    for chunk in numba.prange(n_chunks):
+        _eval_range(P, N, tw, vOs, vOt, with_any, group_vertex, group_orient, group_start,
+                    members, kmax, n_groups * chunk // n_chunks,
+                    n_groups * (chunk + 1) // n_chunks, tangent, bitangent, orient, reached)
+    return tangent, bitangent, orient, reached
+
+
+@numba.njit(cache=True, nogil=True)
+def _eval_range(P, N, tw, vOs, vOt, with_any, group_vertex, group_orient, group_start,
+                members, kmax, g0, g1, tangent, bitangent, orient, reached):
     mem = np.empty(kmax, np.int64)
     S = np.empty((kmax, 3), np.float32)
     T = np.empty((kmax, 3), np.float32)
     weight = np.empty(kmax, np.float32)
     healthy = np.empty(kmax, np.bool_)
     use = np.empty(kmax, np.bool_)
-    for g in range(n_groups):
+    for g in range(g0, g1):
         s0 = group_start[g]
         k = group_start[g + 1] - s0
         for j in range(k):
             mem[j] = members[s0 + j]
-        if k > 1:
-            mem[:k].sort()
+        for i in range(1, k):           # ascending triangle order (insertion sort)
+            x = mem[i]
+            j = i - 1
+            while j >= 0 and mem[j] > x:
+                mem[j + 1] = mem[j]
+                j -= 1
+            mem[j + 1] = x
         v = group_vertex[g]
         nx = N[v, 0]
         ny = N[v, 1]
@@ -131,7 +148,7 @@ def eval_tspaces(P, N, tw, vOs, vOt, with_any, group_vertex, group_orient, group
                     cos = ONE
                 elif cos < MINUS_ONE:
                     cos = MINUS_ONE
-                weight[j] = np.arccos(cos)
+                weight[j] = np.float32(np.arccos(np.float64(cos)))  # (float)acos(double)
         # does any pair of members fall outside the angular threshold?
         split = False
         for a in range(k):
@@ -171,4 +188,3 @@ def eval_tspaces(P, N, tw, vOs, vOt, with_any, group_vertex, group_orient, group
             bitangent[f, c, 2] = tz
             orient[f, c] = go
             reached[f, c] = True
-    return tangent, bitangent, orient, reached

@@ -39,14 +39,15 @@ def _grid_cell(fmin, fmax, fval):
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
-def _same_corner(Pc, Nc, UVc, a, b):
-    return (Pc[a, 0] == Pc[b, 0] and Pc[a, 1] == Pc[b, 1] and Pc[a, 2] == Pc[b, 2]
-            and Nc[a, 0] == Nc[b, 0] and Nc[a, 1] == Nc[b, 1] and Nc[a, 2] == Nc[b, 2]
-            and UVc[a, 0] == UVc[b, 0] and UVc[a, 1] == UVc[b, 1])
+def _same_vertex(P, N, UV, a, b):
+    return a == b or (
+        P[a, 0] == P[b, 0] and P[a, 1] == P[b, 1] and P[a, 2] == P[b, 2]
+        and N[a, 0] == N[b, 0] and N[a, 1] == N[b, 1] and N[a, 2] == N[b, 2]
+        and UV[a, 0] == UV[b, 0] and UV[a, 1] == UV[b, 1])
 
 
 @numba.njit(cache=True, nogil=True)
-def _merge_cell(Pc, Nc, UVc, wid, tv, ti, count, stack):
+def _merge_cell(P, N, UV, flat, wid, tv, ti, count, stack):
     """MergeVertsFast on tv[:count] / ti[:count], recursion replaced by a stack."""
     sp = 0
     stack[0, 0] = 0
@@ -83,7 +84,7 @@ def _merge_cell(Pc, Nc, UVc, wid, tv, ti, count, stack):
                 i = ti[l]
                 for l2 in range(lo, l):
                     i2 = ti[l2]
-                    if _same_corner(Pc, Nc, UVc, wid[i], wid[i2]):
+                    if _same_vertex(P, N, UV, flat[wid[i]], flat[wid[i2]]):
                         wid[i] = wid[i2]
                         break
             continue
@@ -125,28 +126,31 @@ def _merge_cell(Pc, Nc, UVc, wid, tv, ti, count, stack):
             sp += 1
 
 
-@numba.njit(cache=True, nogil=True)
-def reference_weld(Pc, Nc, UVc):
+@numba.njit(cache=True, nogil=True, parallel=True)
+def reference_weld(P, N, UV, flat):
     """Welded name of every corner, exactly as the reference computes it.
 
     Parameters
     ----------
-    Pc, Nc : (c, 3) float32 corner positions and normals (c = 3 m, corner 3 f + k)
-    UVc : (c, 2) float32
+    P, N : (n, 3) float32 vertex positions and normals; UV : (n, 2) float32
+    flat : (c,) int64 vertex of each corner (c = 3 m, corner 3 f + k)
 
     Returns
     -------
     wid : (c,) int64, the corner that names each corner's class (wid[wid] == wid)
+
+    Cells are independent, so they are merged in parallel.
     """
-    nc = Pc.shape[0]
+    nc = flat.shape[0]
     wid = np.arange(nc)
     if nc < 2:
         return wid
-    vmin = Pc[0].copy()
-    vmax = Pc[0].copy()
+    vmin = P[flat[0]].copy()
+    vmax = P[flat[0]].copy()
     for i in range(1, nc):
+        p = flat[i]
         for c in range(3):
-            v = Pc[i, c]
+            v = P[p, c]
             if vmin[c] > v:
                 vmin[c] = v
             elif vmax[c] < v:
@@ -162,7 +166,7 @@ def reference_weld(Pc, Nc, UVc):
     cell = np.empty(nc, np.int64)
     start = np.zeros(_CELLS + 1, np.int64)
     for i in range(nc):
-        k = _grid_cell(fmin, fmax, Pc[i, ch])
+        k = _grid_cell(fmin, fmax, P[flat[i], ch])
         cell[i] = k
         start[k + 1] += 1
     for k in range(_CELLS):
@@ -173,23 +177,21 @@ def reference_weld(Pc, Nc, UVc):
         k = cell[i]
         table[fill[k]] = i
         fill[k] += 1
-    max_count = 0
-    for k in range(_CELLS):
-        max_count = max(max_count, start[k + 1] - start[k])
-    tv = np.empty((max_count, 3), np.float32)
-    ti = np.empty(max_count, np.int64)
-    stack = np.empty((max_count + 2, 2), np.int64)
-    for k in range(_CELLS):
+    for k in numba.prange(_CELLS):
         count = start[k + 1] - start[k]
         if count < 2:
             continue
+        tv = np.empty((count, 3), np.float32)
+        ti = np.empty(count, np.int64)
+        stack = np.empty((count + 2, 2), np.int64)
         for e in range(count):
             i = table[start[k] + e]
-            tv[e, 0] = Pc[i, 0]
-            tv[e, 1] = Pc[i, 1]
-            tv[e, 2] = Pc[i, 2]
+            p = flat[i]
+            tv[e, 0] = P[p, 0]
+            tv[e, 1] = P[p, 1]
+            tv[e, 2] = P[p, 2]
             ti[e] = i
-        _merge_cell(Pc, Nc, UVc, wid, tv, ti, count, stack)
+        _merge_cell(P, N, UV, flat, wid, tv, ti, count, stack)
     return wid
 
 
@@ -202,7 +204,7 @@ def weld_corners(positions, normals, uvs, triangles):
     wv : (m, 3) int64, the vertex of that naming corner: equal ids <=> welded, and
         usable to look up the class's position, normal and UV
     """
-    flat = triangles.reshape(-1)
-    wid = reference_weld(positions[flat], normals[flat], uvs[flat])
+    flat = np.ascontiguousarray(triangles.reshape(-1), dtype=np.int64)
+    wid = reference_weld(positions, normals, uvs, flat)
     wc = wid.reshape(-1, 3)
     return wc, flat[wc]

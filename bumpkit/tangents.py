@@ -1,0 +1,230 @@
+"""Tangent frames for tangent-space normal mapping.
+
+Two methods, both pure functions of (positions, normals, uvs, triangles):
+
+``"mikktspace"`` (default)
+    The MikkTSpace algorithm, the standard that Blender, Substance, Marmoset and
+    xNormal bake normal maps in and that glTF 2.0 tells clients to use when a file
+    has no tangents. :mod:`bumpkit.mikktspace` ports the reference implementation
+    stage by stage; its per-corner output equals the reference's (tested against the
+    npm ``mikktspace`` package, the WASM build of the Rust port of mikktspace.c).
+``"lengyel"``
+    The course's per-vertex formula (:mod:`bumpkit.lengyel`): per-triangle T and B
+    from the inverse UV matrix, summed per vertex, Gram-Schmidt against N,
+    w = sign((N x T) . B), vertices split at handedness changes.
+
+Output is always usable: xyz unit and perpendicular to the unit normal, w exactly
++1 or -1, never NaN or zero. Where the algorithm itself gives no frame (MikkTSpace
+leaves zero vectors or its default (1, 0, 0, -1) on corners no group reached:
+triangles with no UV area and nothing healthy around them, all-degenerate
+meshes), bumpkit builds a valid one and counts the corner in ``n_repaired``:
+the frame of a healthy corner of the same welded vertex if there is one, else the
+algorithm's own vector made perpendicular to N, else a fixed axis made
+perpendicular to N.
+
+Handedness convention (w)
+-------------------------
+Tangents come out in glTF 2.0's convention: ``bitangent = cross(normal,
+tangent.xyz) * tangent.w`` (glTF 2.0 specification, section 3.7.2.1, attribute
+TANGENT), the bitangent pointing towards increasing v of a v-up UV layout, i.e.
+towards the top of the normal-map image, which is where glTF's normal textures
+put +Y ("+Y is up", section 3.9.3).
+
+bumpkit keeps UVs internally v-up (:mod:`bumpkit.conventions`), and MikkTSpace run
+on v-up UVs yields exactly that w, so no sign flip happens anywhere here. Tools
+that feed MikkTSpace glTF's stored, v-down UVs get the opposite w and negate it
+afterwards: glTF-Transform's ``tangents()`` does ``tangentArray[i] *= -1`` citing
+KhronosGroup/glTF-Sample-Models issue #174 (packages/functions/src/tangents.ts).
+The same result, reached without that flip, is pinned by
+``tests/test_tangents.py::test_gltf_w_convention`` (a quad with u along +X and v up
+gives (1, 0, 0, +1)) and by comparing with the tangents stored in Khronos's
+NormalTangentMirrorTest.glb.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import InputError
+
+#: Tangent methods offered by :func:`compute_tangents` (and the CLI's ``--method``).
+METHODS = ("mikktspace", "lengyel")
+DEFAULT_METHOD = "mikktspace"
+
+
+@dataclass(frozen=True)
+class CornerTangents:
+    """Per-corner tangents, in the layout of the reference run on the corner list.
+
+    Attributes
+    ----------
+    tangents : (m, 3, 4) float32
+        Corner k of triangle t: (x, y, z, w), xyz unit and perpendicular to the unit
+        normal, w exactly +1 or -1.
+    n_repaired : int
+        Corners where the method gave no valid frame and bumpkit built one.
+    """
+
+    tangents: np.ndarray
+    n_repaired: int
+
+
+@dataclass(frozen=True)
+class TangentResult:
+    """Tangents welded back onto an indexed mesh.
+
+    Attributes
+    ----------
+    tangents : (k, 4) float32
+        One per output vertex, glTF convention (see module docstring).
+    source_vertex : (k,) int64
+        Input vertex of each output vertex: gather every other attribute with it
+        (``normals[result.source_vertex]``). Output vertices 0..n-1 are the input
+        vertices in order; split copies follow, so k == n and
+        ``source_vertex == arange(n)`` when nothing splits.
+    triangles : (m, 3) int32
+        The input triangles re-indexed onto the output vertices.
+    n_repaired : int
+        Corners where the method gave no valid frame (see module docstring).
+    n_split : int
+        Output vertices added by splitting (k - n).
+    """
+
+    tangents: np.ndarray
+    source_vertex: np.ndarray
+    triangles: np.ndarray
+    n_repaired: int
+    n_split: int = 0
+
+
+def _check_inputs(positions, normals, uvs, triangles, method, name):
+    where = f"{name}: " if name else ""
+    if method not in METHODS:
+        raise InputError(f"{where}unknown tangent method {method!r}; "
+                         f"choose one of {', '.join(METHODS)}")
+    arrays = {}
+    for label, arr, width in (("positions", positions, 3), ("normals", normals, 3),
+                              ("uvs", uvs, 2)):
+        if arr is None:
+            raise InputError(f"{where}{label} missing: tangents need positions, normals "
+                             "and UVs")
+        a = np.asarray(arr)
+        if a.ndim != 2 or a.shape[1] != width or a.dtype.kind not in "fiu":
+            raise InputError(f"{where}{label} must be a numeric (n, {width}) array, got "
+                             f"shape {a.shape} dtype {a.dtype}")
+        a = np.ascontiguousarray(a, dtype=np.float32)
+        bad = ~np.isfinite(a)
+        if bad.any():
+            raise InputError(f"{where}{label} contain NaN or Inf ({int(bad.any(axis=1).sum())} "
+                             f"of {len(a)} rows, first at row {int(np.flatnonzero(bad.any(axis=1))[0])})")
+        arrays[label] = a
+    n = len(arrays["positions"])
+    for label in ("normals", "uvs"):
+        if len(arrays[label]) != n:
+            raise InputError(f"{where}{label} has {len(arrays[label])} rows but positions has {n}")
+    t = np.asarray(triangles)
+    if t.ndim != 2 or t.shape[1] != 3 or t.dtype.kind not in "iu":
+        raise InputError(f"{where}triangles must be an integer (m, 3) array, got shape "
+                         f"{t.shape} dtype {t.dtype}")
+    if len(t) == 0:
+        raise InputError(f"{where}no triangles: nothing to compute tangents for")
+    t = np.ascontiguousarray(t, dtype=np.int64)
+    lo, hi = int(t.min()), int(t.max())
+    if lo < 0 or hi >= n:
+        raise InputError(f"{where}triangle indices out of range: [{lo}, {hi}] for {n} vertices")
+    return arrays["positions"], arrays["normals"], arrays["uvs"], t
+
+
+def corner_tangents(positions, normals, uvs, triangles, *, method: str = DEFAULT_METHOD,
+                    name: str | None = None) -> CornerTangents:
+    """Tangent of every triangle corner.
+
+    Parameters
+    ----------
+    positions : (n, 3) float
+    normals : (n, 3) float, unit length expected (used as given, as MikkTSpace
+        does; a zero normal gets an arbitrary perpendicular-free tangent)
+    uvs : (n, 2) float, v up (bumpkit's internal convention; glTF readers flip v)
+    triangles : (m, 3) int, counter-clockwise, indices < n
+    method : {"mikktspace", "lengyel"}
+    name : str, optional
+        Prefix for error messages (e.g. the file and primitive).
+
+    Returns
+    -------
+    CornerTangents
+        ``tangents`` (m, 3, 4) float32, the same layout as the reference run on the
+        unindexed corner list ``positions[triangles]`` etc.
+
+    Raises
+    ------
+    InputError
+        Wrong shapes or dtypes, NaN/Inf values, indices out of range, no triangles,
+        unknown method. Degenerate geometry is not an error.
+    """
+    P, N, UV, tri = _check_inputs(positions, normals, uvs, triangles, method, name)
+    from .frame_repair import finish_frames
+
+    none_i = np.zeros((0, 3), np.int64)
+    if method == "mikktspace":
+        from .mikktspace import corner_frames
+
+        fr = corner_frames(P, N, UV, tri)
+        w = np.where(fr.orient, 1.0, -1.0)
+        out, bad = finish_frames(N, tri, fr.tangent, fr.bitangent, w, ~fr.reached,
+                                 fr.welded, fr.reached, True)
+    else:
+        from .lengyel import lengyel_corner_frames
+
+        tangent, w, valid = lengyel_corner_frames(P, N, UV, tri)
+        out, bad = finish_frames(N, tri, tangent, np.zeros((0, 3, 3)), w, ~valid, none_i,
+                                 valid, False)
+    return CornerTangents(out, int(bad.sum()))
+
+
+def compute_tangents(positions, normals, uvs, triangles, *, method: str = DEFAULT_METHOD,
+                     name: str | None = None) -> TangentResult:
+    """Tangents per vertex of an indexed mesh, splitting vertices only where needed.
+
+    Runs :func:`corner_tangents`, then welds the corners back: the corners of one
+    input vertex share an output vertex when their tangents are equal (always the
+    case inside one MikkTSpace group), and vertices split where they differ
+    (mirror seams, UV islands sharing a vertex, disconnected fans).
+
+    Parameters
+    ----------
+    See :func:`corner_tangents`.
+
+    Returns
+    -------
+    TangentResult
+        ``tangents`` (k, 4) float32, ``source_vertex`` (k,) int64, ``triangles``
+        (m, 3) int32, ``n_repaired``, ``n_split``. Vertices no triangle uses keep
+        their place and get a valid frame perpendicular to their normal.
+
+    Examples
+    --------
+    >>> from bumpkit import meshgen
+    >>> r = compute_tangents(*meshgen.quad())
+    >>> r.tangents[0].tolist(), len(r.tangents), r.n_split
+    ([1.0, 0.0, 0.0, 1.0], 4, 0)
+    """
+    ct = corner_tangents(positions, normals, uvs, triangles, method=method, name=name)
+    from .frame_repair import axis_frames
+    from .weld import weld_by_vertex
+
+    n = len(positions)
+    flat = np.asarray(triangles).reshape(-1)
+    corner = ct.tangents.reshape(-1, 4)
+    index, source = weld_by_vertex(flat, corner, n)
+    k = len(source)
+    tangents = np.empty((k, 4), np.float32)
+    tangents[index] = corner
+    unused = np.ones(n, bool)
+    unused[flat] = False
+    if unused.any():
+        tangents[:n][unused] = axis_frames(np.asarray(normals, dtype=np.float32)[unused])
+    return TangentResult(tangents, source, index.reshape(-1, 3).astype(np.int32),
+                         ct.n_repaired, k - n)
