@@ -28,6 +28,8 @@ _LAZY = {
     "unwrap": "unwrap",
     "lightmap_uvs": "unwrap",
     "vertex_normals": "geometry",
+    "compute_tangents": "tangents",
+    "corner_tangents": "tangents",
 }
 
 __all__ = ["BumpkitError", "InputError", "OutputError", "RenderError", "__version__", *_LAZY]
