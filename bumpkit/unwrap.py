@@ -13,6 +13,7 @@ set (TEXCOORD_1) for light maps and keeps TEXCOORD_0 as it is.
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 
 import numpy as np
@@ -154,44 +155,25 @@ def rasterize_coverage(uvs: np.ndarray, triangles: np.ndarray, width: int, heigh
     count does not depend on it). Centres exactly on an edge count for neither
     triangle, so neighbours sharing an edge never count twice.
     """
-    kernel = _raster_kernel()
+    from .uvraster import raster as kernel
+
     count = np.zeros((int(height), int(width)), dtype=np.int32)
     kernel(np.ascontiguousarray(uvs, dtype=np.float64) * np.array([width, height], np.float64),
            np.ascontiguousarray(triangles, dtype=np.int64), count)
     return count
 
 
-_RASTER = None
+
+class _CallableModule(type(sys.modules[__name__])):
+    """``bumpkit.unwrap`` is both this module and the public function :func:`unwrap`.
+
+    Importing a submodule sets it as an attribute of its package, replacing the
+    lazily exported function of the same name; making the module callable keeps
+    ``bumpkit.unwrap(primitive)`` working either way.
+    """
+
+    def __call__(self, *args, **kwargs):
+        return unwrap(*args, **kwargs)
 
 
-def _raster_kernel():
-    global _RASTER
-    if _RASTER is None:
-        import numba
-
-        @numba.njit(cache=True, nogil=True)
-        def raster(uv, tris, count):
-            h, w = count.shape
-            eps = 1e-9
-            for k in range(tris.shape[0]):
-                ax, ay = uv[tris[k, 0], 0], uv[tris[k, 0], 1]
-                bx, by = uv[tris[k, 1], 0], uv[tris[k, 1], 1]
-                cx, cy = uv[tris[k, 2], 0], uv[tris[k, 2], 1]
-                area = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
-                if area == 0.0:
-                    continue
-                x0 = max(int(np.floor(min(ax, bx, cx) - 0.5)), 0)
-                x1 = min(int(np.ceil(max(ax, bx, cx) - 0.5)), w - 1)
-                y0 = max(int(np.floor(min(ay, by, cy) - 0.5)), 0)
-                y1 = min(int(np.ceil(max(ay, by, cy) - 0.5)), h - 1)
-                for y in range(y0, y1 + 1):
-                    py = y + 0.5
-                    for x in range(x0, x1 + 1):
-                        px = x + 0.5
-                        w0 = ((bx - px) * (cy - py) - (by - py) * (cx - px)) / area
-                        w1 = ((cx - px) * (ay - py) - (cy - py) * (ax - px)) / area
-                        if w0 > eps and w1 > eps and 1.0 - w0 - w1 > eps:
-                            count[y, x] += 1
-
-        _RASTER = raster
-    return _RASTER
+sys.modules[__name__].__class__ = _CallableModule

@@ -195,3 +195,15 @@ def test_degenerate_geometry_is_not_an_error(tmp_path):
     obj.write_text("v 0 0 0\nv 0 0 0\nv 0 0 0\nvt 0 0\nf 1/1 2/1 3/1\n")
     (prim,) = load_mesh(obj).primitives
     assert prim.n_triangles == 1
+
+
+def test_fast_obj_reader_grows_for_ngon_heavy_files(tmp_path):
+    # 30 corners on one line: more triangles than the line-count estimate allows
+    obj = tmp_path / "fan.obj"
+    ring = np.linspace(0, 2 * np.pi, 30, endpoint=False)
+    obj.write_text("".join(f"v {np.cos(a):.6f} {np.sin(a):.6f} 0\n" for a in ring)
+                   + "f " + " ".join(str(i + 1) for i in range(30)) + "\n")
+    fast = read_obj_fast(obj, force=True).primitives[0]
+    slow = _load_trimesh(obj, "obj").primitives[0]
+    assert fast.n_triangles == slow.n_triangles == 28
+    np.testing.assert_array_equal(corner_table(fast), corner_table(slow))
