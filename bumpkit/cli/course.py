@@ -22,6 +22,15 @@ DEFAULT_PATTERN = "star"
 DEFAULT_BAKE_SIZE = 1024
 DEFAULT_PADDING = 8
 MAX_ITERATIONS = 1000
+# bumpkit render's course flags (bumpkit.render.cel)
+SHADINGS = ("standard", "cel")
+RAMPS = ("classic", "bands")
+DEFAULT_RAMP = "bands"
+DEFAULT_BANDS = 3
+OUTLINES = ("none", "culling", "laplacian", "sobel", "prewitt")
+DEFAULT_OUTLINE = "none"
+DEFAULT_OUTLINE_WIDTH = 2.0
+DEFAULT_OUTLINE_THRESHOLD = 0.5
 
 
 def _iterations(text: str) -> int:
@@ -44,6 +53,95 @@ def _int_in(lo: int, hi: int):
             raise argparse.ArgumentTypeError(f"must be in [{lo}, {hi}]: {text!r}")
         return value
     return parse
+
+
+def _positive(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not 0.0 < value < float("inf"):
+        raise argparse.ArgumentTypeError(f"must be a positive number: {text!r}")
+    return value
+
+
+def add_render_options(parser) -> None:
+    """The course's flags for ``bumpkit render``: cel shading, outlines, procedural textures, post ops."""
+    g = parser.add_argument_group("course techniques (cel shading, outlines, procedural textures, post-processing)")
+    g.add_argument("--shading", choices=SHADINGS, default="standard",
+                   help="standard: the surface pass; cel: ambient + diffuse through a 1D ramp, no specular")
+    g.add_argument("--ramp", metavar="classic|bands|IMG", default=None,
+                   help=f"cel ramp: classic (smooth, Lambert), bands (thresholded, --bands levels) or a ramp "
+                        f"image read left (unlit) to right (lit) (default: {DEFAULT_RAMP})")
+    g.add_argument("--bands", type=_int_in(1, 256), default=None,
+                   help=f"levels of the thresholded ramp (default: {DEFAULT_BANDS})")
+    g.add_argument("--outline", choices=OUTLINES, default=DEFAULT_OUTLINE,
+                   help="culling: back faces pushed out and drawn black; laplacian/sobel/prewitt: edge "
+                        "filter over deferred normal and depth buffers")
+    g.add_argument("--outline-width", type=_positive, default=DEFAULT_OUTLINE_WIDTH, metavar="PX",
+                   help="outline width in pixels")
+    g.add_argument("--outline-threshold", type=_positive, default=DEFAULT_OUTLINE_THRESHOLD, metavar="T",
+                   help="edge-filter outlines: response (1 = a unit step in normal or depth) above which a "
+                        "pixel is outline; lower finds more interior lines")
+    g.add_argument("--procedural", choices=PATTERNS, default=None,
+                   help="colour the surface with one of the course's object-space procedural textures")
+    g.add_argument("--post", metavar="OP[,OP...]", default=None,
+                   help=f"post-process the frame on the GPU, in order: {', '.join(FILTER_OPS)}; "
+                        "3x3 filters flatten a transparent background to black")
+    render = parser.get_default("func")
+    if render is not None:
+        def run_with_course_flags(args):
+            render_pass_options(args)  # contradicting flags fail before the mesh is read
+            return render(args)
+
+        parser.set_defaults(func=run_with_course_flags)
+
+
+def render_pass_options(args) -> None:
+    """Turn the course flags into the pipeline's pass arguments, set on ``args``.
+
+    Sets ``args.shading`` (pipeline mode), ``shading_options``, ``outline``,
+    ``outline_options`` and ``post``; raises InputError for flags that contradict.
+    """
+    from ..filters import parse_ops
+
+    if getattr(args, "_course_passes", False):
+        return
+    shading = getattr(args, "shading", None) or "standard"
+    ramp_flag, bands = getattr(args, "ramp", None), getattr(args, "bands", None)
+    if shading != "cel" and (ramp_flag is not None or bands is not None):
+        raise InputError("--ramp and --bands shape the cel ramp: add --shading cel")
+    options: dict = {}
+    if shading == "cel":
+        ramp = ramp_flag or DEFAULT_RAMP
+        if ramp.lower() not in RAMPS:
+            from ..images import read_image
+            from ..outputs import check_output
+
+            if bands is not None:
+                raise InputError("--bands applies to --ramp bands, not to a ramp image")
+            check_output(args.output, force=getattr(args, "force", False), inputs=[ramp])
+            ramp = read_image(ramp)
+        elif bands is not None and ramp.lower() != "bands":
+            raise InputError("--bands applies to --ramp bands, not to --ramp classic")
+        options.update(ramp=ramp, bands=bands or DEFAULT_BANDS)
+    pattern = getattr(args, "procedural", None)
+    if pattern:
+        if shading == "cel":
+            options["procedural"] = pattern
+        else:
+            shading = "procedural"
+            options["pattern"] = pattern
+    args.shading = shading
+    args.shading_options = options
+    outline = getattr(args, "outline", None) or "none"
+    args.outline = None if outline == "none" else outline
+    args.outline_options = ({} if args.outline is None else
+                            {"width": getattr(args, "outline_width", DEFAULT_OUTLINE_WIDTH),
+                             "threshold": getattr(args, "outline_threshold", DEFAULT_OUTLINE_THRESHOLD)})
+    post = getattr(args, "post", None)
+    args.post = parse_ops(post) if post else None
+    args._course_passes = True
 
 
 def register(sub) -> None:

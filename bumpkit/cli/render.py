@@ -17,6 +17,7 @@ import time
 from pathlib import Path
 
 from ..render import defaults as D
+from .course import add_render_options, render_pass_options
 
 _FMT = argparse.ArgumentDefaultsHelpFormatter
 
@@ -96,6 +97,7 @@ def register(subparsers) -> None:
     view.add_argument("--msaa", type=_count, default=D.DEFAULT_MSAA, help="MSAA samples (0 = off)")
     view.add_argument("--ambient", type=_float, default=D.DEFAULT_AMBIENT[0], help="ambient light level")
     view.set_defaults(func=run_render)
+    add_render_options(p)
 
     v = subparsers.add_parser(
         "verify", formatter_class=_FMT,
@@ -127,6 +129,7 @@ def register(subparsers) -> None:
 
 def pass_options(args) -> dict:
     """Flags -> the pass arguments of render_scene (shading mode, outline, post ops)."""
+    render_pass_options(args)  # the course flags (bumpkit.cli.course)
     return {
         "shading": getattr(args, "shading", None) or "standard",
         "shading_options": getattr(args, "shading_options", None) or {},

@@ -213,7 +213,7 @@ def render_scene(scene, cameras, size, *, shading: str = "standard", shading_opt
 
 def _read_texture(texture) -> np.ndarray:
     w, h = texture.size
-    data = np.frombuffer(texture.read(dtype="f4"), np.float32).reshape(h, w, texture.components)
+    data = np.frombuffer(texture.read(), np.float32).reshape(h, w, texture.components)
     if texture.components < 4:
         data = np.concatenate([data, np.ones((h, w, 4 - texture.components), np.float32)], axis=2)
     return np.ascontiguousarray(data[::-1])
