@@ -82,7 +82,7 @@ def primitive_tangents(prim: Primitive, *, method: str = DEFAULT_METHOD, recompu
         normals = vertex_normals(prim.positions, prim.triangles)
     else:
         normals, repaired_normals = repair_normals(prim.normals, prim.positions, prim.triangles)
-    result = compute_tangents(prim.positions, normals, uvs, prim.triangles, method=method)
+    result = compute_tangents(prim.positions, normals, uvs, prim.triangles, method=method, name=where)
     k = len(result.source_vertex)
     with_normals = Primitive(**{**prim.__dict__, "normals": normals})
     out = with_normals.take_vertices(result.source_vertex, result.triangles, tangents=result.tangents)
