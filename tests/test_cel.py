@@ -172,3 +172,26 @@ def test_bad_options(sphere_scene):
         render(scene, outline="culling", outline_options={"width": -2})
     with pytest.raises(InputError, match="outline threshold"):
         render(scene, outline="sobel", outline_options={"threshold": float("nan")})
+
+
+def test_edge_outline_of_several_primitives_uses_one_depth_buffer():
+    """A primitive hidden behind another is not outlined through it."""
+    from bumpkit.render.materials import Material
+    from bumpkit.render.pipeline import MeshArrays, make_scene, render_scene
+    from bumpkit.render.surface import Light
+
+    ctx = gl_context()
+    light = Light(direction=(0, 0, 1), ambient=(AMBIENT,) * 3)
+    pos, nrm, uv, tri = uv_sphere(16, 32)
+    front = make_scene(ctx, MeshArrays(pos, tri, nrm, uv), Material(base_color=(1, 1, 1, 1)), light)
+    back = make_scene(ctx, MeshArrays(pos * 0.5 - np.float32([0, 0, 2]), tri, nrm, uv),
+                      Material(base_color=(1, 1, 1, 1)), light)
+    try:
+        for method in ("sobel", "culling"):
+            image = render_scene([front, back], [ortho_camera(0.0, 0.0, half=HALF)], SIZE, shading="cel",
+                                 msaa=0, outline=method)[0]
+            r, _ = radii_of(outline_mask(image))
+            assert r.size > 0 and r.min() > 0.8 * RADIUS_PX, method  # only the front sphere's rim
+    finally:
+        front.release()
+        back.release()

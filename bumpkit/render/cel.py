@@ -187,9 +187,21 @@ def _check_width(width) -> float:
     return w
 
 
-def draw_culling_outline(scene, camera: Camera, *, width=DEFAULT_OUTLINE_WIDTH,
+def _scene_list(scenes) -> list:
+    return list(scenes) if isinstance(scenes, (list, tuple)) else [scenes]
+
+
+def draw_culling_outline(scenes, camera: Camera, *, width=DEFAULT_OUTLINE_WIDTH,
                          color=DEFAULT_OUTLINE_COLOR, **_ignored) -> None:
-    """Outline by back faces pushed out ``width`` pixels and drawn in ``color`` (bound target)."""
+    """Outline by back faces pushed out ``width`` pixels and drawn in ``color`` (bound target).
+
+    ``scenes``: a Scene or a list of them (every primitive of the frame).
+    """
+    for scene in _scene_list(scenes):
+        _draw_culling_outline(scene, camera, width, color)
+
+
+def _draw_culling_outline(scene, camera, width, color) -> None:
     from .surface import set_frame_uniforms
 
     ctx = scene.ctx
@@ -222,38 +234,46 @@ def _check_threshold(threshold) -> float:
     return t
 
 
-def render_gbuffer(scene, camera: Camera, size):
-    """Deferred buffer (view normal, depth / bbox diagonal) as a new RGBA32F RenderTarget."""
+def render_gbuffer(scenes, camera: Camera, size):
+    """Deferred buffer (view normal, depth / bbox diagonal) of every scene, as a new RGBA32F RenderTarget."""
     from .surface import set_frame_uniforms
     from .targets import RenderTarget
 
-    ctx = scene.ctx
+    scenes = _scene_list(scenes)
+    ctx = scenes[0].ctx
     target = RenderTarget(ctx, size, "rgba32f")
     target.use(clear=(0.0, 0.0, 0.0, 0.0))
     program = load_program(ctx, "outline_gbuffer")
-    set_frame_uniforms(program, camera, scene.light, scene.model)
-    lo, hi = scene.mesh.bounds
+    lo = np.min([s.mesh.bounds[0] for s in scenes], axis=0)
+    hi = np.max([s.mesh.bounds[1] for s in scenes], axis=0)
     set_uniform(program, "u_depth_scale", float(max(np.linalg.norm(hi - lo), 1e-12)))
     ctx.enable(ctx.DEPTH_TEST)
-    scene.mesh.draw(program)
+    for scene in scenes:
+        set_frame_uniforms(program, camera, scene.light, scene.model)
+        scene.mesh.draw(program)
     return target
 
 
-def draw_edge_outline(scene, camera: Camera, *, method: str = "sobel", width=DEFAULT_OUTLINE_WIDTH,
+def draw_edge_outline(scenes, camera: Camera, *, method: str = "sobel", width=DEFAULT_OUTLINE_WIDTH,
                       threshold=DEFAULT_OUTLINE_THRESHOLD, depth_weight=DEFAULT_DEPTH_WEIGHT,
                       color=DEFAULT_OUTLINE_COLOR, **_ignored) -> None:
-    """Outline by an edge filter over a deferred normal/depth buffer, blended over the bound target."""
+    """Outline by an edge filter over a deferred normal/depth buffer, blended over the bound target.
+
+    ``scenes``: a Scene or a list of them; all go into one buffer, so a primitive hidden
+    behind another is not outlined through it.
+    """
     from .post import park_framebuffer
 
     if method not in EDGE_FILTERS:
         raise InputError(f"edge outline {method!r}: expected one of {', '.join(EDGE_FILTERS)}")
-    ctx = scene.ctx
+    scenes = _scene_list(scenes)
+    ctx = scenes[0].ctx
     width = _check_width(width)
     threshold = _check_threshold(threshold)
     frame = ctx.fbo
     viewport = ctx.viewport
     size = (viewport[2], viewport[3])
-    gbuffer = render_gbuffer(scene, camera, size)
+    gbuffer = render_gbuffer(scenes, camera, size)
     try:
         frame.use()
         ctx.viewport = viewport

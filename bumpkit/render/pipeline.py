@@ -9,7 +9,8 @@ encode. Passes plug in by name:
     mode -> ``"module:function"``, called as ``function(scene, camera, **options)``
     with the target bound; it draws the mesh. ``"standard"`` is the surface pass.
 ``OUTLINE_METHODS``
-    method -> ``"module:function"``, called the same way after shading.
+    method -> ``"module:function"``, called after shading as
+    ``function(scenes, camera, **options)`` with the list of every scene in the frame.
 post passes
     ``bumpkit.render.post.apply_post(ctx, texture, ops) -> texture`` on the
     resolved linear colour texture.
@@ -193,8 +194,9 @@ def render_scene(scene, cameras, size, *, shading: str = "standard", shading_opt
             for item in sorted(scenes, key=lambda s: s.material.alpha_mode == "blend"):
                 draw(item, camera, **options)
             if draw_outline is not None:
-                for item in scenes:
-                    draw_outline(item, camera, **(outline_options or {}))
+                # once per frame with every primitive: an edge outline needs one depth/normal
+                # buffer holding all of them, or each would outline its own hidden parts
+                draw_outline(scenes, camera, **(outline_options or {}))
             if post:
                 from .post import apply_post
 
