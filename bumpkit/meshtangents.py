@@ -10,6 +10,7 @@ identical in every attribute.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -84,8 +85,7 @@ def primitive_tangents(prim: Primitive, *, method: str = DEFAULT_METHOD, recompu
         normals, repaired_normals = repair_normals(prim.normals, prim.positions, prim.triangles)
     result = compute_tangents(prim.positions, normals, uvs, prim.triangles, method=method, name=where)
     k = len(result.source_vertex)
-    with_normals = Primitive(**{**prim.__dict__, "normals": normals})
-    out = with_normals.take_vertices(result.source_vertex, result.triangles, tangents=result.tangents)
+    out = dataclasses.replace(prim, normals=normals).take_vertices(result.source_vertex, result.triangles, tangents=result.tangents)
     out = weld_primitive(out)
     stats = TangentStats(vertices_in=n_in, vertices_out=out.n_vertices, triangles=out.n_triangles,
                          split_vertices=k - prim.n_vertices, repaired_corners=int(result.n_repaired),

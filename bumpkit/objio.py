@@ -45,12 +45,13 @@ def read_obj_fast(path: str | Path, *, force: bool = False):
     path = Path(path)
     if not force and path.stat().st_size < FAST_OBJ_MIN_BYTES:
         return None
-    from .objparse import count, parse
+    from .objparse import count, count_lines, parse
 
-    buf = np.fromfile(path, dtype=np.uint8)
+    # parse straight from the page cache: no copy of a file that can be gigabytes
+    buf = np.memmap(path, dtype=np.uint8, mode="r")
     # one pass with arrays sized from the line count (untouched capacity costs no
     # memory); n-gon-heavy files that overflow get exact sizes from a counting pass
-    lines = int(np.count_nonzero(buf == 10)) + 1
+    lines = int(count_lines(buf))
     sizes = (lines, lines, lines, 2 * lines)
     for attempt in range(2):
         nv, nt, nn, ntri = sizes

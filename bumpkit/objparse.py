@@ -262,3 +262,12 @@ def parse(buf, pos, col, tex, nrm, tri_v, tri_t, tri_n):
             i += 1
         i += 1
     return 0, iv, it, inn, itri, ncol
+
+
+@numba.njit(cache=True, nogil=True)
+def count_lines(buf):
+    n = 0
+    for i in range(buf.shape[0]):
+        if buf[i] == 10:
+            n += 1
+    return n + 1

@@ -149,6 +149,7 @@ def test_write_refuses_bad_arrays_and_existing_output(tmp_path):
             write_glb(tmp_path / "bad.glb", [prim])
         assert not (tmp_path / "bad.glb").exists()
     out = write_glb(tmp_path / "x.glb", [good])
+    assert_valid(out)
     before = out.read_bytes()
     with pytest.raises(OutputError, match="exists"):
         write_glb(out, [_frame_prim(4, 4)])
@@ -233,8 +234,10 @@ def test_bad_gltf_is_one_clear_error(tmp_path, case):
     assert str(path) in msg and message in msg and "\n" not in msg
 
 
-def test_gltf_bytes_json_is_self_contained():
+def test_gltf_bytes_json_is_self_contained(tmp_path):
     data = gltf_bytes([_frame_prim(2, 2)], binary=False)
+    (tmp_path / "s.gltf").write_bytes(data)
+    assert_valid(tmp_path / "s.gltf")
     doc = json.loads(data)
     assert doc["buffers"][0]["uri"].startswith("data:application/octet-stream;base64,")
     assert doc["asset"]["generator"].startswith("bumpkit")
