@@ -15,6 +15,8 @@ from .errors import BumpkitError, InputError, OutputError, RenderError  # noqa: 
 # public name -> module that defines it (loaded lazily, PEP 562)
 _LAZY = {
     "apply_filters": "filters",
+    "bake_pattern": "bake",
+    "write_course_sheet": "course_sheet",
     "get_context": "render.context",
     "height_to_normal": "normalmap",
     "height_to_normal_map": "normalmap",
