@@ -13,6 +13,28 @@ import numpy as np
 FALLBACK_NORMAL = np.array([0.0, 0.0, 1.0], dtype=np.float32)
 
 
+def _edges_and_cross(positions, triangles):
+    """Edge vectors e0 = p1 - p0, e1 = p2 - p1, e2 = p0 - p2 and the cross product e0 x (p2 - p0)."""
+    p = np.asarray(positions, dtype=np.float64)
+    t = np.asarray(triangles)
+    a, b, c = p[t[:, 0]], p[t[:, 1]], p[t[:, 2]]
+    e0, e1, e2 = b - a, c - b, a - c
+    f = -e2
+    cross = np.empty_like(e0)  # written out: np.cross is several times slower on (m, 3)
+    cross[:, 0] = e0[:, 1] * f[:, 2] - e0[:, 2] * f[:, 1]
+    cross[:, 1] = e0[:, 2] * f[:, 0] - e0[:, 0] * f[:, 2]
+    cross[:, 2] = e0[:, 0] * f[:, 1] - e0[:, 1] * f[:, 0]
+    return e0, e1, e2, cross
+
+
+def _unit_rows(v):
+    length = np.sqrt(np.einsum("ij,ij->i", v, v))
+    valid = length > 0.0
+    out = np.zeros_like(v)
+    np.divide(v, length[:, None], out=out, where=valid[:, None])
+    return out, valid, length
+
+
 def face_normals(positions: np.ndarray, triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Unit face normals and a validity mask.
 
@@ -26,30 +48,23 @@ def face_normals(positions: np.ndarray, triangles: np.ndarray) -> tuple[np.ndarr
     normals : (m, 3) float64, zero where the triangle is degenerate
     valid : (m,) bool, False for zero-area triangles
     """
-    p = np.asarray(positions, dtype=np.float64)
-    t = np.asarray(triangles)
-    cross = np.cross(p[t[:, 1]] - p[t[:, 0]], p[t[:, 2]] - p[t[:, 0]])
-    length = np.linalg.norm(cross, axis=1)
-    valid = length > 0.0
-    out = np.zeros_like(cross)
-    np.divide(cross, length[:, None], out=out, where=valid[:, None])
-    return out, valid
+    normals, valid, _ = _unit_rows(_edges_and_cross(positions, triangles)[3])
+    return normals, valid
+
+
+def _angles(e0, e1, e2, twice_area):
+    # atan2(|a x b|, a . b): accurate for the near-0 and near-pi angles of slivers,
+    # where acos of a normalised dot product loses all precision; |a x b| is twice
+    # the triangle's area at every corner
+    dots = np.stack([-np.einsum("ij,ij->i", e0, e2), -np.einsum("ij,ij->i", e1, e0),
+                     -np.einsum("ij,ij->i", e2, e1)], axis=1)
+    return np.arctan2(twice_area[:, None], dots)
 
 
 def corner_angles(positions: np.ndarray, triangles: np.ndarray) -> np.ndarray:
-    """Interior angle at each corner, (m, 3) float64 radians (0 for a zero-length edge).
-
-    Uses atan2(|a x b|, a . b), accurate for the near-0 and near-pi angles of
-    slivers where acos of a normalised dot product loses all precision.
-    """
-    p = np.asarray(positions, dtype=np.float64)
-    t = np.asarray(triangles)
-    out = np.empty(t.shape, dtype=np.float64)
-    for k in range(3):
-        a = p[t[:, (k + 1) % 3]] - p[t[:, k]]
-        b = p[t[:, (k + 2) % 3]] - p[t[:, k]]
-        out[:, k] = np.arctan2(np.linalg.norm(np.cross(a, b), axis=1), np.einsum("ij,ij->i", a, b))
-    return out
+    """Interior angle at each corner, (m, 3) float64 radians (0 for a zero-length edge)."""
+    e0, e1, e2, cross = _edges_and_cross(positions, triangles)
+    return _angles(e0, e1, e2, np.sqrt(np.einsum("ij,ij->i", cross, cross)))
 
 
 def position_groups(positions: np.ndarray) -> tuple[np.ndarray, int]:
@@ -95,8 +110,9 @@ def vertex_normals(positions: np.ndarray, triangles: np.ndarray, *, weld: bool =
     positions = np.asarray(positions)
     triangles = np.asarray(triangles, dtype=np.int64)
     n = len(positions)
-    fn, valid = face_normals(positions, triangles)
-    angles = corner_angles(positions, triangles)
+    e0, e1, e2, cross = _edges_and_cross(positions, triangles)
+    fn, valid, twice_area = _unit_rows(cross)
+    angles = _angles(e0, e1, e2, twice_area)
     if weld:
         group, n_groups = position_groups(positions)
     else:
