@@ -241,3 +241,45 @@ def test_gltf_bytes_json_is_self_contained(tmp_path):
     doc = json.loads(data)
     assert doc["buffers"][0]["uri"].startswith("data:application/octet-stream;base64,")
     assert doc["asset"]["generator"].startswith("bumpkit")
+
+
+def test_rewrite_renumbers_accessors_other_objects_use(tmp_path):
+    """An animation whose accessors follow the mesh's must still read the same data after a rewrite."""
+    import pygltflib
+
+    from bumpkit.gltf import _add_accessor, _Packer
+
+    prim = _frame_prim(4, 3)
+    doc, blob = build_document([prim])
+    packer = _Packer()
+    packer.add(blob)
+    packer.views = list(doc.bufferViews)
+    times = np.array([[0.0], [0.5], [1.0]], np.float32)
+    moves = np.array([[0, 0, 0], [0, 1, 0], [0, 0, 0]], np.float32)
+    t_acc = _add_accessor(doc, packer, times, target=None, minmax=True)
+    m_acc = _add_accessor(doc, packer, moves, target=None)
+    # _add_accessor offsets views within the packer's single buffer; append its new views
+    doc.bufferViews = packer.views
+    for v in doc.bufferViews[-2:]:
+        v.target = None
+    doc.animations = [pygltflib.Animation(
+        samplers=[pygltflib.AnimationSampler(input=t_acc, output=m_acc)],
+        channels=[pygltflib.AnimationChannel(sampler=0, target=pygltflib.AnimationChannelTarget(
+            node=0, path="translation"))])]
+    new_blob = packer.blob()
+    doc.buffers = [pygltflib.Buffer(byteLength=len(new_blob))]
+    doc.set_binary_blob(new_blob)
+    src = tmp_path / "anim.glb"
+    src.write_bytes(b"".join(doc.save_to_bytes()))
+    assert_valid(src)
+
+    mesh = load_mesh(src)
+    out = write_glb(tmp_path / "anim_out.glb", mesh.primitives, source=mesh)
+    assert_valid(out)
+    back = load_mesh(out)
+    from bumpkit.gltf import read_accessor
+    s = back.document.animations[0].samplers[0]
+    np.testing.assert_array_equal(read_accessor(back.document, back.buffers, s.input), times)
+    np.testing.assert_array_equal(read_accessor(back.document, back.buffers, s.output), moves)
+    # exactly the accessors in use: the old vertex data was dropped
+    assert len(back.document.accessors) == len(mesh.document.accessors)
