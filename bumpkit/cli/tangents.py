@@ -12,6 +12,15 @@ from ..errors import OutputError
 GLTF_SUFFIXES = (".glb", ".gltf")
 
 
+class _Formatter(argparse.ArgumentDefaultsHelpFormatter):
+    """Show defaults, except the uninformative None/False of optional paths and flags."""
+
+    def _get_help_string(self, action):
+        if action.default is None or action.default is False:
+            return action.help
+        return super()._get_help_string(action)
+
+
 def register(subparsers) -> None:
     from ..meshtangents import DEFAULT_METHOD, METHODS
     from ..unwrap import DEFAULT_PADDING, DEFAULT_RESOLUTION
@@ -23,7 +32,7 @@ def register(subparsers) -> None:
                     "POSITION, NORMAL, TEXCOORD_0, TANGENT and indices. Vertices are split only "
                     "where the tangent frame needs it. A glTF input keeps its materials, textures, "
                     "nodes and animations. A mesh without UVs is unwrapped with xatlas first.",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+        formatter_class=_Formatter)
     p.add_argument("mesh", metavar="MESH", help="input mesh (.obj .ply .stl .glb .gltf)")
     p.add_argument("-o", "--output", metavar="OUT",
                    help="output .glb or .gltf (default: MESH with suffix .glb; "
@@ -47,16 +56,17 @@ def register(subparsers) -> None:
                     "(xatlas). Existing UVs move to the second set (TEXCOORD_1), or, with "
                     "--lightmap, the new UVs go to TEXCOORD_1 and TEXCOORD_0 is kept. Every other "
                     "vertex attribute is carried along.",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+        formatter_class=_Formatter)
     u.add_argument("mesh", metavar="MESH", help="input mesh (.obj .ply .stl .glb .gltf)")
     u.add_argument("-o", "--output", metavar="OUT",
                    help="output .glb, .gltf or .obj (default: MESH_unwrapped with the input's "
                         "suffix for OBJ/glTF, .glb otherwise)")
     u.add_argument("--lightmap", action="store_true",
                    help="write the atlas as TEXCOORD_1 (light-map UVs), keeping TEXCOORD_0")
-    u.add_argument("--resolution", type=int, default=DEFAULT_RESOLUTION,
+    u.add_argument("--resolution", type=int, default=DEFAULT_RESOLUTION, metavar="TEXELS",
                    help="atlas resolution in texels the charts are packed for")
-    u.add_argument("--padding", type=int, default=DEFAULT_PADDING, help="texels between charts")
+    u.add_argument("--padding", type=int, default=DEFAULT_PADDING, metavar="TEXELS",
+                   help="texels between charts")
     u.add_argument("-f", "--force", action="store_true", help="overwrite an existing output")
     u.set_defaults(func=run_unwrap)
 
