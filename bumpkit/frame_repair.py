@@ -21,7 +21,7 @@ import numba
 import numpy as np
 
 
-@numba.njit(cache=True, nogil=True, inline="always")
+@numba.njit(cache=True, nogil=True)
 def _gs(x, y, z, nx, ny, nz):
     d = x * nx + y * ny + z * nz
     x -= d * nx

@@ -35,24 +35,28 @@ def _last_run_order(key, max_key):
     e = key.shape[0]
     k = key.copy()
     ids = np.arange(e)
-    stack = np.empty((4 * 64 + 8, 3), np.int64)
-    sp_cap = stack.shape[0]
-    stack[0, 0] = 0
-    stack[0, 1] = e - 1
-    stack[0, 2] = _SEED
+    cap = 256
+    stack = np.empty(3 * cap, np.int64)        # (lo, hi, seed) triples
+    stack[0] = 0
+    stack[1] = e - 1
+    stack[2] = _SEED
     sp = 1
     while sp > 0:
         sp -= 1
-        lo = stack[sp, 0]
-        hi = stack[sp, 1]
-        seed = stack[sp, 2]
+        lo = stack[3 * sp]
+        hi = stack[3 * sp + 1]
+        seed = stack[3 * sp + 2]
         n = hi - lo + 1
         if n < 2:
             continue
         if n == 2:
             if k[lo] > k[hi]:
-                k[lo], k[hi] = k[hi], k[lo]
-                ids[lo], ids[hi] = ids[hi], ids[lo]
+                tmp = k[lo]
+                k[lo] = k[hi]
+                k[hi] = tmp
+                tmp = ids[lo]
+                ids[lo] = ids[hi]
+                ids[hi] = tmp
             continue
         # ranges without a last-run entry cannot move one: skip them
         has = False
@@ -74,26 +78,31 @@ def _last_run_order(key, max_key):
             while k[ir] > mid:
                 ir -= 1
             if il <= ir:
-                k[il], k[ir] = k[ir], k[il]
-                ids[il], ids[ir] = ids[ir], ids[il]
+                tmp = k[il]
+                k[il] = k[ir]
+                k[ir] = tmp
+                tmp = ids[il]
+                ids[il] = ids[ir]
+                ids[ir] = tmp
                 il += 1
                 ir -= 1
             if not il <= ir:
                 break
-        if sp + 2 > sp_cap:
-            grown = np.empty((2 * sp_cap, 3), np.int64)
-            grown[:sp] = stack[:sp]
+        if sp + 2 > cap:
+            grown = np.empty(6 * cap, np.int64)
+            for i in range(3 * sp):
+                grown[i] = stack[i]
             stack = grown
-            sp_cap = 2 * sp_cap
+            cap *= 2
         if lo < ir:
-            stack[sp, 0] = lo
-            stack[sp, 1] = ir
-            stack[sp, 2] = seed
+            stack[3 * sp] = lo
+            stack[3 * sp + 1] = ir
+            stack[3 * sp + 2] = seed
             sp += 1
         if il < hi:
-            stack[sp, 0] = il
-            stack[sp, 1] = hi
-            stack[sp, 2] = seed
+            stack[3 * sp] = il
+            stack[3 * sp + 1] = hi
+            stack[3 * sp + 2] = seed
             sp += 1
     count = 0
     for i in range(e):
@@ -163,25 +172,7 @@ def build_neighbors(tw, wc, good, n_ids):
     for lo in range(n_ids):
         s0 = start[lo]
         s1 = start[lo + 1]
-        if s1 - s0 > 32:                # big fans: stable sort by the other end
-            order = np.argsort(hi[s0:s1], kind="mergesort")
-            hi[s0:s1] = hi[s0:s1][order]
-            tri[s0:s1] = tri[s0:s1][order]
-            slot[s0:s1] = slot[s0:s1][order]
-        else:                           # stable insertion sort
-            for i in range(s0 + 1, s1):
-                h = hi[i]
-                f_ = tri[i]
-                k_ = slot[i]
-                j = i - 1
-                while j >= s0 and hi[j] > h:
-                    hi[j + 1] = hi[j]
-                    tri[j + 1] = tri[j]
-                    slot[j + 1] = slot[j]
-                    j -= 1
-                hi[j + 1] = h
-                tri[j + 1] = f_
-                slot[j + 1] = k_
+        _stable_sort(hi, tri, slot, s0, s1)
         _pair_run(tw, nb, tri, slot, hi, s0, s1)
 
     # the last run, in the order the reference leaves it
@@ -200,12 +191,80 @@ def build_neighbors(tw, wc, good, n_ids):
     for i in range(1, c + 1):
         if i == c or lkey[i] != lkey[s0]:
             if i < c:
-                sub = np.argsort(ltri[s0:i], kind="mergesort")
-                ltri[s0:i] = ltri[s0:i][sub]
-                lslot[s0:i] = lslot[s0:i][sub]
+                _stable_sort(ltri, lslot, lkey, s0, i)
             s0 = i
     _pair_run(tw, nb, ltri, lslot, lkey, 0, c)
     return nb
+
+
+@numba.njit(cache=True, nogil=True)
+def _stable_sort(key, a, b, s0, s1):
+    """Sort key[s0:s1] ascending, carrying a and b along, keeping ties in order.
+
+    Insertion sort for the usual handful of entries, bottom-up merge sort for big
+    fans (a pole with thousands of triangles).
+    """
+    n = s1 - s0
+    if n <= 32:
+        for i in range(s0 + 1, s1):
+            k = key[i]
+            x = a[i]
+            y = b[i]
+            j = i - 1
+            while j >= s0 and key[j] > k:
+                key[j + 1] = key[j]
+                a[j + 1] = a[j]
+                b[j + 1] = b[j]
+                j -= 1
+            key[j + 1] = k
+            a[j + 1] = x
+            b[j + 1] = y
+        return
+    ks = key[s0:s1].copy()
+    as_ = a[s0:s1].copy()
+    bs = b[s0:s1].copy()
+    kt = np.empty_like(ks)
+    at = np.empty_like(as_)
+    bt = np.empty_like(bs)
+    width = 1
+    while width < n:
+        for lo in range(0, n, 2 * width):
+            mid = min(lo + width, n)
+            hi = min(lo + 2 * width, n)
+            i = lo
+            j = mid
+            o = lo
+            while i < mid and j < hi:
+                if ks[j] < ks[i]:
+                    kt[o] = ks[j]
+                    at[o] = as_[j]
+                    bt[o] = bs[j]
+                    j += 1
+                else:
+                    kt[o] = ks[i]
+                    at[o] = as_[i]
+                    bt[o] = bs[i]
+                    i += 1
+                o += 1
+            while i < mid:
+                kt[o] = ks[i]
+                at[o] = as_[i]
+                bt[o] = bs[i]
+                i += 1
+                o += 1
+            while j < hi:
+                kt[o] = ks[j]
+                at[o] = as_[j]
+                bt[o] = bs[j]
+                j += 1
+                o += 1
+        ks, kt = kt, ks
+        as_, at = at, as_
+        bs, bt = bt, bs
+        width *= 2
+    key[s0:s1] = ks
+    a[s0:s1] = as_
+    b[s0:s1] = bs
 
 
 @numba.njit(cache=True, nogil=True)

@@ -23,7 +23,7 @@ import numpy as np
 from ._f32 import MINUS_ONE, ONE, THRESHOLD_COS, ZERO
 
 
-@numba.njit(cache=True, nogil=True, inline="always")
+@numba.njit(cache=True, nogil=True)
 def _project_normalize(vx, vy, vz, nx, ny, nz):
     d = nx * vx + ny * vy + nz * vz
     x = vx - d * nx
@@ -38,7 +38,7 @@ def _project_normalize(vx, vy, vz, nx, ny, nz):
     return x, y, z
 
 
-@numba.njit(cache=True, nogil=True, inline="always")
+@numba.njit(cache=True, nogil=True)
 def _normalize(x, y, z):
     length = np.sqrt(x * x + y * y + z * z)
     if length != ZERO:
@@ -69,7 +69,7 @@ def _sum_frame(S, T, weight, healthy, use, k):
     return sx, sy, sz, tx, ty, tz
 
 
-@numba.njit(cache=True, nogil=True, parallel=True)
+@numba.njit(cache=True, nogil=True, parallel=False)
 def eval_tspaces(P, N, tw, vOs, vOt, with_any, group_vertex, group_orient, group_start,
                  members):
     """Frame of every grouped corner.

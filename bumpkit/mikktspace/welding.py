@@ -28,7 +28,7 @@ _HALF = np.float32(0.5)
 _FCELLS = np.float32(_CELLS)
 
 
-@numba.njit(cache=True, nogil=True, inline="always")
+@numba.njit(cache=True, nogil=True)
 def _grid_cell(fmin, fmax, fval):
     x = _FCELLS * ((fval - fmin) / (fmax - fmin))
     if not (x >= ZERO):         # NaN (empty extent) and negatives: cell 0, as Rust's `as`
@@ -38,7 +38,7 @@ def _grid_cell(fmin, fmax, fval):
     return int(x)
 
 
-@numba.njit(cache=True, nogil=True, inline="always")
+@numba.njit(cache=True, nogil=True)
 def _same_vertex(P, N, UV, a, b):
     return a == b or (
         P[a, 0] == P[b, 0] and P[a, 1] == P[b, 1] and P[a, 2] == P[b, 2]
@@ -126,7 +126,7 @@ def _merge_cell(P, N, UV, flat, wid, tv, ti, count, stack):
             sp += 1
 
 
-@numba.njit(cache=True, nogil=True, parallel=True)
+@numba.njit(cache=True, nogil=True, parallel=False)
 def reference_weld(P, N, UV, flat):
     """Welded name of every corner, exactly as the reference computes it.
 

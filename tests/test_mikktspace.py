@@ -1,0 +1,153 @@
+"""The MikkTSpace port against the reference implementation run on the same arrays.
+
+The reference is the npm ``mikktspace`` package (WASM build of the Rust port of
+mikktspace.c), run through node on the unindexed corner list. Two levels:
+
+* the port's raw per-corner output (before bumpkit repairs anything) equals the
+  reference's on every corner, zero vectors and defaults included;
+* bumpkit's final tangents are within 0.05 degrees of the reference, with identical
+  w, on every corner where the reference computed a valid unit tangent, and every
+  other corner gets a valid frame and is counted in ``n_repaired``.
+"""
+
+import numpy as np
+import pytest
+
+from bumpkit import meshgen
+from bumpkit.mikktspace import corner_frames
+from bumpkit.tangents import corner_tangents
+
+from conftest import FIXTURES
+from mikktspace_ref import available, reference_corner_tangents
+
+pytestmark = pytest.mark.skipif(available() is not None, reason=str(available()))
+
+MAX_DEVIATION_DEG = 0.05
+
+
+def _angle_deg(a, b):
+    a = np.asarray(a, np.float64)
+    b = np.asarray(b, np.float64)
+    return np.degrees(np.arctan2(np.linalg.norm(np.cross(a, b), axis=-1), np.sum(a * b, axis=-1)))
+
+
+def _spot():
+    from bumpkit.geometry import vertex_normals
+    from bumpkit.meshio import load_mesh
+
+    p = load_mesh(FIXTURES / "meshes" / "spot_triangulated.obj").primitives[0]
+    return p.positions, vertex_normals(p.positions, p.triangles), p.uvs, p.triangles
+
+
+def _mirror_test():
+    from bumpkit.meshio import load_mesh
+
+    p = load_mesh(FIXTURES / "gltf" / "NormalTangentMirrorTest.glb").primitives[0]
+    return p.positions, p.normals, p.uvs, p.triangles
+
+
+MESHES = {
+    "spot_triangulated.obj": _spot,
+    "NormalTangentMirrorTest.glb": _mirror_test,
+    "uv_sphere": lambda: meshgen.uv_sphere(24, 48),
+    # a single shared pole vertex: a 48-triangle fan whose tangents point every way,
+    # and the vertex whose edges the reference's sort leaves in its unsorted last run
+    "uv_sphere_shared_poles": lambda: meshgen.uv_sphere(24, 48, shared_poles=True),
+    "height_field": lambda: meshgen.height_field(40, 30),
+    "height_field_mirrored_uv": lambda: meshgen.height_field(40, 30, mirrored_uv=True),
+    "zero_area_uv": meshgen.zero_area_uv,
+    "slivers": meshgen.slivers,
+    "repeated_positions": meshgen.repeated_positions,
+    "nonmanifold_fan": meshgen.nonmanifold_fan,
+    "all_degenerate": meshgen.all_degenerate,
+    "random_soup_0": lambda: meshgen.random_soup(seed=0),
+    "random_soup_1": lambda: meshgen.random_soup(400, 150, seed=1, degenerate_fraction=0.4),
+    "random_soup_2": lambda: meshgen.random_soup(300, 60, seed=2),
+}
+
+
+@pytest.fixture(scope="module")
+def runs():
+    """Each mesh with the reference's corner tangents, computed once."""
+    cache = {}
+
+    def get(name):
+        if name not in cache:
+            mesh = MESHES[name]()
+            ref, _ = reference_corner_tangents(*mesh)
+            cache[name] = mesh, ref
+        return cache[name]
+    return get
+
+
+def _reference_valid(ref, normals, triangles):
+    n = np.asarray(normals, np.float64)[triangles]
+    n /= np.maximum(np.linalg.norm(n, axis=-1, keepdims=True), 1e-30)
+    t = ref[..., :3].astype(np.float64)
+    length = np.linalg.norm(t, axis=-1)
+    return (np.abs(length - 1) < 1e-3) & (np.abs(np.sum(t * n, axis=-1)) < 1e-3) \
+        & np.isin(ref[..., 3], (-1.0, 1.0))
+
+
+@pytest.mark.parametrize("name", MESHES)
+def test_raw_port_output_equals_the_reference_on_every_corner(name, runs):
+    mesh, ref = runs(name)
+    fr = corner_frames(*mesh)
+    np.testing.assert_allclose(fr.tangent, ref[..., :3], rtol=0, atol=2e-6)
+    np.testing.assert_array_equal(np.where(fr.orient, 1.0, -1.0), ref[..., 3])
+
+
+@pytest.mark.parametrize("name", MESHES)
+def test_final_tangents_match_the_reference_where_it_is_valid(name, runs):
+    mesh, ref = runs(name)
+    positions, normals, uvs, triangles = mesh
+    ct = corner_tangents(*mesh)
+    fr = corner_frames(*mesh)
+    # corners the reference computed (not its default frame) with a valid unit tangent
+    valid = _reference_valid(ref, normals, triangles) & fr.reached
+    if name != "all_degenerate":
+        assert valid.mean() > 0.5
+    dev = _angle_deg(ct.tangents[..., :3][valid], ref[..., :3][valid])
+    assert dev.max(initial=0.0) <= MAX_DEVIATION_DEG, f"max deviation {dev.max():.4f} deg"
+    np.testing.assert_array_equal(ct.tangents[..., 3][valid], ref[..., 3][valid])
+    # everything else was rebuilt and counted
+    assert ct.n_repaired == int((~valid).sum())
+
+
+def test_mirror_test_asset_matches_its_stored_tangents():
+    """Khronos's NormalTangentMirrorTest ships MikkTSpace tangents in glTF's convention."""
+    from bumpkit.meshio import load_mesh
+
+    p = load_mesh(FIXTURES / "gltf" / "NormalTangentMirrorTest.glb").primitives[0]
+    assert p.tangents is not None
+    ct = corner_tangents(p.positions, p.normals, p.uvs, p.triangles)
+    stored = p.tangents[p.triangles]
+    dev = _angle_deg(ct.tangents[..., :3], stored[..., :3])
+    assert dev.max() <= 0.1, f"max deviation from stored tangents {dev.max():.4f} deg"
+    # w in the file is glTF's; ours is too, without any flip (UVs are v-up internally)
+    np.testing.assert_array_equal(ct.tangents[..., 3], stored[..., 3])
+    assert (stored[..., 3] == -1).any() and (stored[..., 3] == 1).any()
+
+
+def _collapsed_mesh():
+    """Every triangle has two equal corner positions: nothing for MikkTSpace to work with."""
+    p, n, uv, t = meshgen.all_degenerate(9)
+    keep = [k for k in range(len(t)) if k % 3 != 2]
+    return p, n, uv, t[keep]
+
+
+def test_every_triangle_degenerate():
+    mesh = _collapsed_mesh()
+    try:
+        ref, _ = reference_corner_tangents(*mesh)
+    except RuntimeError:        # the reference crashes here (REFERENCE.md section 2)
+        ref = None
+    fr = corner_frames(*mesh)
+    assert not fr.reached.any()                        # default frame everywhere
+    if ref is not None:
+        np.testing.assert_array_equal(fr.tangent, ref[..., :3])
+    ct = corner_tangents(*mesh)
+    assert ct.n_repaired == ct.tangents.shape[0] * 3
+    t = ct.tangents
+    assert np.isfinite(t).all() and np.isin(t[..., 3], (-1.0, 1.0)).all()
+    np.testing.assert_allclose(np.linalg.norm(t[..., :3], axis=-1), 1.0, atol=1e-6)
