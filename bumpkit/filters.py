@@ -1,7 +1,7 @@
 """3x3 image filters from the course, and a pipeline that chains them with the colour conversions.
 
 Every filter reads the 3x3 neighbourhood of each pixel (the course's nine
-``tc_offset`` samples) and is one of three kinds, all driven by one engine:
+``tc_offset`` samples) and is one of three kinds (scipy.ndimage does the loops):
 
 - *weighted*: a weighted sum of the nine samples (:data:`KERNELS`);
 - *rank*: the maximum (dilation) or minimum (erosion) of the nine samples;
@@ -77,7 +77,6 @@ ALIASES = {"dilation": "dilate", "erosion": "erode", "grey": "gray", "grayscale"
 #: edge pixel, GL_CLAMP_TO_EDGE), mirror (reflect about the edge pixel: d c b | a b c d).
 EDGE_MODES = ("wrap", "clamp", "mirror")
 DEFAULT_EDGE = "wrap"
-_NP_PAD_MODE = {"wrap": "wrap", "clamp": "edge", "mirror": "reflect"}
 
 
 def parse_ops(ops: str | Iterable[str], *, allowed: Sequence[str] = OPS) -> list[str]:
@@ -101,33 +100,30 @@ def parse_ops(ops: str | Iterable[str], *, allowed: Sequence[str] = OPS) -> list
     return names
 
 
-def neighbourhood(image: np.ndarray, edge: str = DEFAULT_EDGE) -> np.ndarray:
-    """The nine 3x3-neighbourhood samples of every pixel.
+_SCIPY_MODE = {"wrap": "wrap", "clamp": "nearest", "mirror": "mirror"}
+_NP_PAD_MODE = {"wrap": "wrap", "clamp": "edge", "mirror": "reflect"}
 
-    Parameters
-    ----------
-    image : (H, W, C) float32.
-    edge : one of :data:`EDGE_MODES`.
 
-    Returns
-    -------
-    (3, 3, H, W, C) float32 view stack; ``[1 + dy, 1 + dx]`` holds the sample at
-    row offset ``dy`` and column offset ``dx`` (rows counted downwards).
-    """
-    if edge not in _NP_PAD_MODE:
-        raise InputError(f"unknown edge mode {edge!r}; choose from {', '.join(EDGE_MODES)}")
+def _correlate(image: np.ndarray, weights: np.ndarray, mode: str) -> np.ndarray:
+    from scipy import ndimage
+
+    # one channel at a time with a 2-D kernel: scipy's C loop, one pass, no 9 shifted copies
+    out = np.empty_like(image)
+    for c in range(image.shape[2]):
+        ndimage.correlate(image[:, :, c], weights, output=out[:, :, c], mode=mode)
+    return out
+
+
+def _rank(image: np.ndarray, combine, edge: str) -> np.ndarray:
+    # in-place running max/min over the nine shifted views of one padded copy: 3x faster
+    # than scipy's maximum_filter on (H, W, C) and exact
     h, w = image.shape[:2]
     padded = np.pad(image, ((1, 1), (1, 1), (0, 0)), mode=_NP_PAD_MODE[edge])
-    return np.stack([np.stack([padded[dy:dy + h, dx:dx + w] for dx in range(3)]) for dy in range(3)])
-
-
-def _weighted(samples: np.ndarray, weights: np.ndarray) -> np.ndarray:
-    out = np.zeros(samples.shape[2:], dtype=np.float32)
+    out = padded[1:h + 1, 1:w + 1].copy()
     for dy in range(3):
         for dx in range(3):
-            wgt = weights[dy, dx]
-            if wgt != 0.0:
-                out += np.float32(wgt) * samples[dy, dx]
+            if dy != 1 or dx != 1:
+                combine(out, padded[dy:dy + h, dx:dx + w], out=out)
     return out
 
 
@@ -152,18 +148,19 @@ def filter3x3(image: np.ndarray, op: str, *, edge: str = DEFAULT_EDGE) -> np.nda
            [2., 1., 2.],
            [1., 2., 1.]], dtype=float32)
     """
-    samples = neighbourhood(np.asarray(image, dtype=np.float32), edge)
+    if edge not in _SCIPY_MODE:
+        raise InputError(f"unknown edge mode {edge!r}; choose from {', '.join(EDGE_MODES)}")
+    img = np.ascontiguousarray(image, dtype=np.float32)
+    mode = _SCIPY_MODE[edge]
     if op in KERNELS:
-        return _weighted(samples, KERNELS[op])
-    if op == "dilate":
-        return samples.max(axis=(0, 1))
-    if op == "erode":
-        return samples.min(axis=(0, 1))
+        return _correlate(img, KERNELS[op], mode)
+    if op in RANK_OPS:
+        return _rank(img, np.maximum if op == "dilate" else np.minimum, edge)
     if op in GRADIENT_KERNELS:
         kx, ky = GRADIENT_KERNELS[op]
-        gx = _weighted(samples, kx)
-        gy = _weighted(samples, ky)
-        return np.sqrt(gx * gx + gy * gy)
+        gx = _correlate(img, kx, mode)
+        gy = _correlate(img, ky, mode)
+        return np.sqrt(gx * gx + gy * gy, out=gx)
     raise InputError(f"unknown filter op {op!r}; choose from {', '.join(FILTER_OPS)}")
 
 
