@@ -1,10 +1,9 @@
-"""glTF 2.0 reading and writing (.glb and .gltf) with pygltflib as the document model.
+"""glTF 2.0 writing (.glb and .gltf) with pygltflib as the document model.
 
-Reading keeps the whole document so a file can be written back with its
-materials, textures, nodes, skins, animations and extensions preserved: only the
-vertex data of the triangle primitives is replaced (new accessors), the old
-accessors are dropped when nothing else uses them, and all buffers are packed
-into one.
+A file read by :mod:`bumpkit.gltf_read` is written back with its materials,
+textures, nodes, skins, animations and extensions preserved: only the vertex
+data of the triangle primitives is replaced (new accessors), the old accessors
+are dropped when nothing else uses them, and all buffers are packed into one.
 
 Conventions handled here (see :mod:`bumpkit.conventions`): glTF's TEXCOORD_n
 have v pointing down the image, bumpkit's UVs point up, so v is flipped on read
@@ -17,27 +16,22 @@ from __future__ import annotations
 
 import base64
 import copy
-import json
 import os
 import struct
 import urllib.parse
-import warnings
 from pathlib import Path
 
 import numpy as np
 
 from . import __version__
-from .conventions import gltf_uv_to_internal, internal_uv_to_gltf
+from .conventions import internal_uv_to_gltf
 from .errors import InputError, OutputError
-from .meshio import ExtraAttribute, Material, MeshFile, Primitive
+from .gltf_read import _DTYPES, _TYPES, TRIANGLES
+from .gltf_read import read_accessor, read_gltf  # noqa: F401 (part of this module's API)
+from .meshio import Material, MeshFile, Primitive
 
-_DTYPES = {5120: np.int8, 5121: np.uint8, 5122: np.int16, 5123: np.uint16, 5125: np.uint32,
-           5126: np.float32}
 _COMPONENT_TYPES = {np.dtype(v): k for k, v in _DTYPES.items()}
-_NCOMP = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT2": 4, "MAT3": 9, "MAT4": 16}
-_TYPES = {1: "SCALAR", 2: "VEC2", 3: "VEC3", 4: "VEC4"}
 ARRAY_BUFFER, ELEMENT_ARRAY_BUFFER = 34962, 34963
-TRIANGLES, TRIANGLE_STRIP, TRIANGLE_FAN = 4, 5, 6
 
 #: Extensions that reference no accessors or buffer views beyond those bumpkit
 #: tracks; with any other extension present, replaced accessors are kept (unused)
@@ -51,222 +45,6 @@ _SAFE_EXTENSIONS = {
     "EXT_texture_webp", "EXT_texture_avif", "KHR_lights_punctual", "KHR_mesh_quantization",
     "EXT_mesh_gpu_instancing",
 }
-_COMPRESSION_EXTENSIONS = ("KHR_draco_mesh_compression", "EXT_meshopt_compression")
-
-
-# --------------------------------------------------------------------------- reading
-
-def _read_document(path: Path):
-    import pygltflib
-
-    data = path.read_bytes()
-    bin_chunk = None
-    if data[:4] == b"glTF":
-        if len(data) < 20:
-            raise InputError(f"{path}: truncated GLB (header incomplete)")
-        version, length = struct.unpack_from("<II", data, 4)
-        if version != 2:
-            raise InputError(f"{path}: GLB version {version}; only glTF 2.0 is supported")
-        if length > len(data):
-            raise InputError(f"{path}: truncated GLB ({len(data)} bytes, header says {length})")
-        jlen, jtype = struct.unpack_from("<II", data, 12)
-        if jtype != 0x4E4F534A or 20 + jlen > length:
-            raise InputError(f"{path}: corrupt GLB (first chunk is not a complete JSON chunk)")
-        text = data[20:20 + jlen]
-        offset = 20 + jlen
-        if offset + 8 <= length:
-            blen, btype = struct.unpack_from("<II", data, offset)
-            if btype == 0x004E4942:
-                if offset + 8 + blen > length:
-                    raise InputError(f"{path}: truncated GLB (binary chunk incomplete)")
-                bin_chunk = data[offset + 8:offset + 8 + blen]
-    elif path.suffix.lower() == ".glb":
-        raise InputError(f"{path}: not a GLB file (bad magic bytes)")
-    else:
-        text = data
-    try:
-        parsed = json.loads(text.decode("utf-8"))
-        if not isinstance(parsed, dict) or "asset" not in parsed:
-            raise ValueError("no 'asset' object")
-        with warnings.catch_warnings():  # dataclasses_json warns about every defaulted field
-            warnings.simplefilter("ignore")
-            doc = pygltflib.GLTF2.from_json(json.dumps(parsed), infer_missing=True)
-    except (ValueError, UnicodeDecodeError, TypeError, KeyError) as exc:
-        raise InputError(f"{path}: not valid glTF JSON ({exc})") from None
-    if not str(getattr(doc.asset, "version", "")).startswith("2."):
-        raise InputError(f"{path}: glTF version {doc.asset.version!r}; only 2.0 is supported")
-    used = set(doc.extensionsUsed or []) | set(doc.extensionsRequired or [])
-    for ext in _COMPRESSION_EXTENSIONS:
-        if ext in used:
-            raise InputError(f"{path}: {ext} compressed geometry is not supported; decompress it first "
-                             "(e.g. `gltf-transform copy in.glb out.glb`)")
-    buffers = []
-    for i, buf in enumerate(doc.buffers or []):
-        if buf.uri is None:
-            if i != 0 or bin_chunk is None:
-                raise InputError(f"{path}: buffer {i} has no uri and there is no GLB binary chunk")
-            blob = bin_chunk
-        elif buf.uri.startswith("data:"):
-            try:
-                blob = base64.b64decode(buf.uri.split(",", 1)[1])
-            except (ValueError, IndexError):
-                raise InputError(f"{path}: buffer {i} has a corrupt data URI") from None
-        else:
-            ext_path = path.parent / urllib.parse.unquote(buf.uri)
-            try:
-                blob = ext_path.read_bytes()
-            except OSError as exc:
-                raise InputError(f"{path}: cannot read buffer {i} ({ext_path}: {exc.strerror})") from None
-        if len(blob) < (buf.byteLength or 0):
-            raise InputError(f"{path}: buffer {i} is truncated ({len(blob)} of {buf.byteLength} bytes)")
-        buffers.append(bytes(blob))
-    return doc, buffers
-
-
-def _view_bytes(doc, buffers, view_index: int, where: str) -> memoryview:
-    try:
-        view = doc.bufferViews[view_index]
-        buf = buffers[view.buffer]
-    except (IndexError, TypeError):
-        raise InputError(f"{where}: buffer view {view_index} does not exist") from None
-    start = view.byteOffset or 0
-    if start + view.byteLength > len(buf):
-        raise InputError(f"{where}: buffer view {view_index} runs past the end of its buffer")
-    return memoryview(buf)[start:start + view.byteLength]
-
-
-def read_accessor(doc, buffers, index: int, where: str = "glTF") -> np.ndarray:
-    """Accessor ``index`` as an (count, components) array in its stored dtype (sparse applied)."""
-    try:
-        acc = doc.accessors[index]
-        dtype = np.dtype(_DTYPES[acc.componentType]).newbyteorder("<")
-        ncomp = _NCOMP[acc.type]
-    except (IndexError, KeyError, TypeError):
-        raise InputError(f"{where}: accessor {index} is missing or has an invalid type") from None
-    count = int(acc.count)
-    elem = dtype.itemsize * ncomp
-    if acc.bufferView is None:
-        out = np.zeros((count, ncomp), dtype)
-    else:
-        view = _view_bytes(doc, buffers, acc.bufferView, where)
-        stride = doc.bufferViews[acc.bufferView].byteStride or elem
-        start = acc.byteOffset or 0
-        if count and start + stride * (count - 1) + elem > len(view):
-            raise InputError(f"{where}: accessor {index} reads past the end of buffer view {acc.bufferView}")
-        raw = np.frombuffer(view, dtype=np.uint8)
-        rows = np.lib.stride_tricks.as_strided(raw[start:], shape=(count, elem), strides=(stride, 1))
-        out = np.ascontiguousarray(rows).view(dtype).reshape(count, ncomp).astype(dtype.newbyteorder("="))
-    sparse = acc.sparse
-    if sparse is not None and sparse.count:
-        idx_dtype = np.dtype(_DTYPES[sparse.indices.componentType]).newbyteorder("<")
-        iv = _view_bytes(doc, buffers, sparse.indices.bufferView, where)
-        io = sparse.indices.byteOffset or 0
-        vv = _view_bytes(doc, buffers, sparse.values.bufferView, where)
-        vo = sparse.values.byteOffset or 0
-        try:
-            ids = np.frombuffer(iv, idx_dtype, sparse.count, io).astype(np.int64)
-            vals = np.frombuffer(vv, dtype, sparse.count * ncomp, vo).reshape(-1, ncomp)
-        except ValueError:
-            raise InputError(f"{where}: sparse accessor {index} runs past its buffer view") from None
-        if ids.size and (ids.min() < 0 or ids.max() >= count):
-            raise InputError(f"{where}: sparse accessor {index} has indices out of range")
-        out = out.copy()
-        out[ids] = vals
-    return out
-
-
-def _to_float(values: np.ndarray, normalized: bool) -> np.ndarray:
-    """Normalised integer -> float as the glTF spec defines (3.11, e.g. max(c / 127, -1))."""
-    if values.dtype == np.float32 or not normalized:
-        return values.astype(np.float32)
-    info = np.iinfo(values.dtype)
-    out = values.astype(np.float32) / float(info.max)
-    return np.maximum(out, -1.0) if info.min < 0 else out
-
-
-def _triangles(mode: int, idx: np.ndarray) -> np.ndarray:
-    if mode == TRIANGLES:
-        return idx[: len(idx) // 3 * 3].reshape(-1, 3)
-    if len(idx) < 3:
-        return np.zeros((0, 3), np.int64)
-    k = np.arange(len(idx) - 2)
-    if mode == TRIANGLE_STRIP:  # odd triangles swap two corners to keep the winding
-        a, b = np.where(k % 2 == 0, k, k + 1), np.where(k % 2 == 0, k + 1, k)
-        return np.stack([idx[a], idx[b], idx[k + 2]], axis=1)
-    return np.stack([np.full_like(k, idx[0]), idx[k + 1], idx[k + 2]], axis=1)  # fan
-
-
-def read_gltf(path: str | os.PathLike) -> MeshFile:
-    """Read a .glb/.gltf into a :class:`MeshFile` keeping the document for write-back.
-
-    Every triangle primitive (modes TRIANGLES, TRIANGLE_STRIP, TRIANGLE_FAN) becomes a
-    :class:`Primitive`; point and line primitives stay in the document untouched.
-    """
-    path = Path(path)
-    doc, buffers = _read_document(path)
-    prims: list[Primitive] = []
-    other_modes = 0
-    for mi, mesh in enumerate(doc.meshes or []):
-        for pi, p in enumerate(mesh.primitives or []):
-            where = f"{path} (mesh {mi} {mesh.name or ''!s} primitive {pi})".replace("  ", " ")
-            mode = TRIANGLES if p.mode is None else p.mode
-            attrs = {k: v for k, v in vars(p.attributes).items() if v is not None}
-            if mode not in (TRIANGLES, TRIANGLE_STRIP, TRIANGLE_FAN) or "POSITION" not in attrs:
-                other_modes += 1
-                continue
-
-            def get(name, _attrs=attrs, _where=where):
-                acc = doc.accessors[_attrs[name]] if 0 <= _attrs[name] < len(doc.accessors or []) else None
-                if acc is None:
-                    raise InputError(f"{_where}: attribute {name} points at a missing accessor")
-                return read_accessor(doc, buffers, _attrs[name], _where), bool(acc.normalized)
-
-            positions, norm = get("POSITION")
-            n = len(positions)
-            if p.indices is not None:
-                idx = read_accessor(doc, buffers, p.indices, where).reshape(-1).astype(np.int64)
-            else:
-                idx = np.arange(n, dtype=np.int64)
-            prim = Primitive(positions=_to_float(positions, norm), triangles=_triangles(mode, idx),
-                             name=mesh.name or f"mesh{mi}", material=p.material, source_ref=(mi, pi))
-            if prim.triangles.size and (prim.triangles.min() < 0 or prim.triangles.max() >= n):
-                raise InputError(f"{where}: face indices out of range (max {int(prim.triangles.max())}, "
-                                 f"{n} vertices)")
-            prim.triangles = prim.triangles.astype(np.int32)
-            for name, value in attrs.items():
-                if name == "POSITION":
-                    continue
-                data, normalized = get(name)
-                if len(data) != n:
-                    raise InputError(f"{where}: attribute {name} has {len(data)} values for {n} vertices")
-                if name == "NORMAL":
-                    prim.normals = _to_float(data, normalized)
-                elif name == "TANGENT" and data.shape[1] == 4:
-                    prim.tangents = _to_float(data, normalized)
-                elif name in ("TEXCOORD_0", "TEXCOORD_1"):
-                    uv = gltf_uv_to_internal(_to_float(data, normalized))
-                    setattr(prim, "uvs" if name == "TEXCOORD_0" else "uvs1", uv)
-                elif name == "COLOR_0":
-                    c = _to_float(data, normalized)
-                    if c.shape[1] == 3:
-                        c = np.concatenate([c, np.ones((n, 1), np.float32)], axis=1)
-                    prim.colors = c
-                else:
-                    prim.extra[name] = ExtraAttribute(data, _TYPES.get(data.shape[1], "VEC4"), normalized)
-            for t in p.targets or []:
-                target = {}
-                for name, acc_index in t.items():
-                    data = read_accessor(doc, buffers, acc_index, where)
-                    target[name] = _to_float(data, bool(doc.accessors[acc_index].normalized))
-                prim.targets.append(target)
-            prims.append(prim)
-    if not prims:
-        if other_modes:
-            raise InputError(f"{path}: no triangles (only point or line primitives: a point cloud "
-                             "or wireframe, not a triangle mesh)")
-        raise InputError(f"{path}: empty glTF (no mesh primitives)")
-    return MeshFile(path=path, format=path.suffix.lower()[1:], primitives=prims, document=doc,
-                    buffers=buffers)
 
 
 # --------------------------------------------------------------------------- writing

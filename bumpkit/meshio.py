@@ -176,7 +176,7 @@ def load_mesh(path: str | os.PathLike) -> MeshFile:
     if path.stat().st_size == 0:
         raise InputError(f"{path}: file is empty")
     if suffix in (".glb", ".gltf"):
-        from .gltf import read_gltf
+        from .gltf_read import read_gltf
         mesh = read_gltf(path)
     elif suffix == ".obj":
         from .objio import read_obj_fast

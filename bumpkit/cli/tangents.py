@@ -111,7 +111,7 @@ def run_tangents(args) -> int:
     else:
         normal_map = None
     mesh = load_mesh(src)
-    prims, split, repaired, repaired_normals, unwrapped = [], 0, 0, 0, 0
+    prims, split, repaired, repaired_normals = [], 0, 0, 0
     for i, prim in enumerate(mesh.primitives):
         where = str(src) if len(mesh.primitives) == 1 else f"{src} (primitive {i} {prim.name!r})"
         uv_set = 0 if normal_map is not None else _normal_texcoord(mesh, prim)
