@@ -160,6 +160,22 @@ def bake_pattern(positions: np.ndarray, uvs: np.ndarray, triangles: np.ndarray, 
     return BakeResult(image, coverage)
 
 
+def with_base_colour_texture(primitives, image: np.ndarray, *, name: str = "baked") -> list:
+    """Copies of ``primitives`` whose material is ``image`` as base colour (for a glTF file).
+
+    primitives : list of :class:`bumpkit.meshio.Primitive`; image : (H, W, 3|4) uint8 sRGB.
+    The input's materials are replaced (the baked texture is the whole material).
+    """
+    import dataclasses
+
+    from .images import encode_png
+    from .meshio import Material
+
+    material = Material(name=name, base_color_texture=encode_png(np.ascontiguousarray(image)),
+                        mime_type="image/png")
+    return [dataclasses.replace(p, material=material, source_ref=None) for p in primitives]
+
+
 def sample_bilinear(image: np.ndarray, uv: np.ndarray) -> np.ndarray:
     """Bilinear lookup like a GL_REPEAT sampler at internal v-up UVs.
 

@@ -105,3 +105,30 @@ def test_bake_cli_writes_the_library_bake(tmp_path):
     assert img.shape == (64, 64, 3)
     ref = bake.bake_pattern(pos, uv, tri, "beachball", size=64)
     assert np.abs(img.astype(int) - ref.image.astype(int)).max() <= 1
+
+
+def test_bake_glb_carries_the_texture(tmp_path):
+    from gltf_validator import assert_valid
+
+    from bumpkit.meshgen import uv_sphere
+    from bumpkit.meshio import load_mesh
+    from bumpkit.render.gltfmaterial import material_for_primitive
+
+    pos, nrm, uv, tri = uv_sphere(8, 16)
+    lines = [f"v {x} {y} {z}" for x, y, z in pos] + [f"vt {u} {v}" for u, v in uv]
+    lines += [f"vn {x} {y} {z}" for x, y, z in nrm]
+    lines += [f"f {a}/{a}/{a} {b}/{b}/{b} {c}/{c}/{c}" for a, b, c in tri + 1]
+    obj = tmp_path / "s.obj"
+    obj.write_text("\n".join(lines) + "\n")
+    png, glb = tmp_path / "s.png", tmp_path / "s.glb"
+    res = run_cli("bake", str(obj), "--pattern", "star", "--size", "64", "-o", str(png), "--glb", str(glb))
+    if "cannot create an OpenGL" in res.stderr:
+        pytest.skip(res.stderr)
+    assert res.returncode == 0, res.stderr
+    assert_valid(glb)                                   # Khronos validator: 0 errors, 0 warnings
+    mesh = load_mesh(glb)
+    material = material_for_primitive(mesh, mesh.primitives[0], where=str(glb))
+    np.testing.assert_array_equal(material.base_map[..., :3], read_image(png))
+    # --glb next to a bad -o suffix or the same name fails before any work
+    res = run_cli("bake", str(obj), "-o", str(tmp_path / "t.png"), "--glb", str(tmp_path / "t.obj"))
+    assert res.returncode == 1 and "--glb" in res.stderr and not (tmp_path / "t.png").exists()

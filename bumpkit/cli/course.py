@@ -178,6 +178,9 @@ def register(sub) -> None:
     b.add_argument("--padding", type=_int_in(0, 256), default=DEFAULT_PADDING,
                    help="texels filled around each UV chart")
     b.add_argument("-o", "--output", type=Path, required=True, metavar="OUT", help="output PNG")
+    b.add_argument("--glb", type=Path, metavar="OUT.glb", default=None,
+                   help="also write the mesh as glTF (.glb/.gltf) with the baked texture as its base colour "
+                        "(replacing the input's materials)")
     b.add_argument("-f", "--force", action="store_true", help="overwrite OUT if it exists")
     b.set_defaults(func=run_bake)
 
@@ -210,6 +213,12 @@ def run_bake(args) -> int:
     if args.output.suffix.lower() != ".png":
         raise InputError(f"{args.output}: the baked texture is written as .png")
     check_output(args.output, force=args.force, inputs=[args.mesh])
+    if args.glb is not None:
+        if args.glb.suffix.lower() not in (".glb", ".gltf"):
+            raise InputError(f"{args.glb}: --glb output must end in .glb or .gltf")
+        if args.glb.resolve() == args.output.resolve():
+            raise InputError(f"{args.glb}: --glb and -o name the same file")
+        check_output(args.glb, force=args.force, inputs=[args.mesh])
     mesh = load_mesh(args.mesh)
     prims = mesh.primitives
     missing = [i for i, p in enumerate(prims) if p.uvs is None]
@@ -224,7 +233,15 @@ def run_bake(args) -> int:
     triangles = np.concatenate([p.triangles + o for p, o in zip(prims, offsets)])
     result = bake_pattern(positions, uvs, triangles, args.pattern, size=args.size, padding=args.padding,
                           name=str(args.mesh))
+    if args.glb is not None:
+        from ..bake import with_base_colour_texture
+        from ..gltf import write_glb
+
+        # the glTF first: it is the output that can still be refused (e.g. invalid attributes)
+        write_glb(args.glb, with_base_colour_texture(prims, result.image, name=f"bumpkit {args.pattern}"),
+                  force=args.force, inputs=[args.mesh])
     write_image(args.output, result.image, force=args.force, inputs=[args.mesh])
     print(f"wrote {args.output} ({args.size}x{args.size} {args.pattern}, "
-          f"{100.0 * result.coverage.mean():.1f}% of texels inside charts)", file=sys.stderr)
+          f"{100.0 * result.coverage.mean():.1f}% of texels inside charts)"
+          + (f" and {args.glb}" if args.glb is not None else ""), file=sys.stderr)
     return 0
