@@ -70,10 +70,11 @@ def add_render_options(parser) -> None:
     g = parser.add_argument_group("course techniques (cel shading, outlines, procedural textures, post-processing)")
     g.add_argument("--shading", choices=SHADINGS, default="standard",
                    help="standard: the surface pass; cel: ambient + diffuse through a 1D ramp, no specular")
-    g.add_argument("--ramp", metavar="classic|bands|IMG", default=None,
+    # SUPPRESS: absent flags stay unset (so contradictions are caught) and help shows the real default
+    g.add_argument("--ramp", metavar="classic|bands|IMG", default=argparse.SUPPRESS,
                    help=f"cel ramp: classic (smooth, Lambert), bands (thresholded, --bands levels) or a ramp "
                         f"image read left (unlit) to right (lit) (default: {DEFAULT_RAMP})")
-    g.add_argument("--bands", type=_int_in(1, 256), default=None,
+    g.add_argument("--bands", type=_int_in(1, 256), default=argparse.SUPPRESS,
                    help=f"levels of the thresholded ramp (default: {DEFAULT_BANDS})")
     g.add_argument("--outline", choices=OUTLINES, default=DEFAULT_OUTLINE,
                    help="culling: back faces pushed out and drawn black; laplacian/sobel/prewitt: edge "
@@ -83,9 +84,10 @@ def add_render_options(parser) -> None:
     g.add_argument("--outline-threshold", type=_positive, default=DEFAULT_OUTLINE_THRESHOLD, metavar="T",
                    help="edge-filter outlines: response (1 = a unit step in normal or depth) above which a "
                         "pixel is outline; lower finds more interior lines")
-    g.add_argument("--procedural", choices=PATTERNS, default=None,
-                   help="colour the surface with one of the course's object-space procedural textures")
-    g.add_argument("--post", metavar="OP[,OP...]", default=None,
+    g.add_argument("--procedural", choices=PATTERNS, default=argparse.SUPPRESS,
+                   help="colour the surface with one of the course's object-space procedural textures "
+                        "(default: none)")
+    g.add_argument("--post", metavar="OP[,OP...]", default=argparse.SUPPRESS,
                    help=f"post-process the frame on the GPU, in order: {', '.join(FILTER_OPS)}; "
                         "3x3 filters flatten a transparent background to black")
     render = parser.get_default("func")
@@ -154,13 +156,13 @@ def register(sub) -> None:
                     "(EXR, float TIFF) are filtered unclamped. Alpha passes through.",
         formatter_class=fmt)
     p.add_argument("image", metavar="IMAGE", type=Path, help="input image (PNG, TIFF, EXR)")
-    p.add_argument("--op", dest="ops", required=True, metavar="OP[,OP...]",
+    p.add_argument("--op", dest="ops", required=True, metavar="OP[,OP...]", default=argparse.SUPPRESS,
                    help=f"ops applied in order: {', '.join(FILTER_OPS)}")
     p.add_argument("--iterations", type=_iterations, default=1,
                    help="times each 3x3 filter is applied (colour conversions run once)")
     p.add_argument("--edge", choices=EDGE_MODES, default=DEFAULT_EDGE,
                    help="image border: wrap (tileable), clamp (repeat the edge), mirror")
-    p.add_argument("-o", "--output", type=Path, required=True, metavar="OUT",
+    p.add_argument("-o", "--output", type=Path, required=True, metavar="OUT", default=argparse.SUPPRESS,
                    help="output image; same bit depth as the input (.png/.tif for 8/16-bit, .exr/.tif for float)")
     p.add_argument("-f", "--force", action="store_true", help="overwrite OUT if it exists")
     p.set_defaults(func=run_filter)
@@ -177,8 +179,9 @@ def register(sub) -> None:
     b.add_argument("--size", type=_int_in(1, 8192), default=DEFAULT_BAKE_SIZE, help="texture size in texels")
     b.add_argument("--padding", type=_int_in(0, 256), default=DEFAULT_PADDING,
                    help="texels filled around each UV chart")
-    b.add_argument("-o", "--output", type=Path, required=True, metavar="OUT", help="output PNG")
-    b.add_argument("--glb", type=Path, metavar="OUT.glb", default=None,
+    b.add_argument("-o", "--output", type=Path, required=True, metavar="OUT", default=argparse.SUPPRESS,
+                   help="output PNG")
+    b.add_argument("--glb", type=Path, metavar="OUT.glb", default=argparse.SUPPRESS,
                    help="also write the mesh as glTF (.glb/.gltf) with the baked texture as its base colour "
                         "(replacing the input's materials)")
     b.add_argument("-f", "--force", action="store_true", help="overwrite OUT if it exists")
@@ -213,12 +216,13 @@ def run_bake(args) -> int:
     if args.output.suffix.lower() != ".png":
         raise InputError(f"{args.output}: the baked texture is written as .png")
     check_output(args.output, force=args.force, inputs=[args.mesh])
-    if args.glb is not None:
-        if args.glb.suffix.lower() not in (".glb", ".gltf"):
-            raise InputError(f"{args.glb}: --glb output must end in .glb or .gltf")
-        if args.glb.resolve() == args.output.resolve():
-            raise InputError(f"{args.glb}: --glb and -o name the same file")
-        check_output(args.glb, force=args.force, inputs=[args.mesh])
+    glb = getattr(args, "glb", None)
+    if glb is not None:
+        if glb.suffix.lower() not in (".glb", ".gltf"):
+            raise InputError(f"{glb}: --glb output must end in .glb or .gltf")
+        if glb.resolve() == args.output.resolve():
+            raise InputError(f"{glb}: --glb and -o name the same file")
+        check_output(glb, force=args.force, inputs=[args.mesh])
     mesh = load_mesh(args.mesh)
     prims = mesh.primitives
     missing = [i for i, p in enumerate(prims) if p.uvs is None]
@@ -233,15 +237,15 @@ def run_bake(args) -> int:
     triangles = np.concatenate([p.triangles + o for p, o in zip(prims, offsets)])
     result = bake_pattern(positions, uvs, triangles, args.pattern, size=args.size, padding=args.padding,
                           name=str(args.mesh))
-    if args.glb is not None:
+    if glb is not None:
         from ..bake import with_base_colour_texture
         from ..gltf import write_glb
 
         # the glTF first: it is the output that can still be refused (e.g. invalid attributes)
-        write_glb(args.glb, with_base_colour_texture(prims, result.image, name=f"bumpkit {args.pattern}"),
+        write_glb(glb, with_base_colour_texture(prims, result.image, name=f"bumpkit {args.pattern}"),
                   force=args.force, inputs=[args.mesh])
     write_image(args.output, result.image, force=args.force, inputs=[args.mesh])
     print(f"wrote {args.output} ({args.size}x{args.size} {args.pattern}, "
           f"{100.0 * result.coverage.mean():.1f}% of texels inside charts)"
-          + (f" and {args.glb}" if args.glb is not None else ""), file=sys.stderr)
+          + (f" and {glb}" if glb is not None else ""), file=sys.stderr)
     return 0
