@@ -195,3 +195,20 @@ def test_edge_outline_of_several_primitives_uses_one_depth_buffer():
     finally:
         front.release()
         back.release()
+
+
+@pytest.mark.parametrize("passes", [{"shading": "cel"}, {"outline": "culling"}, {"outline": "sobel"},
+                                    {"shading": "procedural", "shading_options": {"pattern": "star"}}])
+def test_displaced_material_is_refused_not_ignored(passes):
+    from bumpkit.render.materials import Material
+    from bumpkit.render.pipeline import MeshArrays, make_scene, render_scene
+
+    ctx = gl_context()
+    pos, nrm, uv, tri = uv_sphere(8, 16)
+    height = np.random.default_rng(0).random((16, 16)).astype(np.float32)
+    scene = make_scene(ctx, MeshArrays(pos, tri, nrm, uv), Material(height_map=height, displace_scale=0.1))
+    try:
+        with pytest.raises(InputError, match="undisplaced"):
+            render_scene(scene, [ortho_camera()], (32, 32), msaa=0, **passes)
+    finally:
+        scene.release()

@@ -132,6 +132,14 @@ def upload_ramp(ctx, ramp=DEFAULT_RAMP, bands: int = DEFAULT_BANDS):
 
 
 # --- passes ------------------------------------------------------------------------------------
+def check_undisplaced(scenes, what: str) -> None:
+    """These passes draw the base mesh: refuse a displaced material rather than ignore it."""
+    for scene in _scene_list(scenes):
+        if scene.textures.material.displaces:
+            raise InputError(f"{what} draws the mesh undisplaced: use --shading standard with --displace, "
+                             "without cel shading, outlines or procedural textures")
+
+
 def _material_defines(scene) -> dict:
     material = scene.textures.material
     defines = {}
@@ -160,6 +168,7 @@ def draw_cel(scene, camera: Camera, *, ramp=DEFAULT_RAMP, bands: int = DEFAULT_B
     from .surface import set_frame_uniforms
     from ..procedural import check_pattern
 
+    check_undisplaced(scene, "cel shading")
     ctx = scene.ctx
     defines = _material_defines(scene)
     if procedural:
@@ -197,6 +206,7 @@ def draw_culling_outline(scenes, camera: Camera, *, width=DEFAULT_OUTLINE_WIDTH,
 
     ``scenes``: a Scene or a list of them (every primitive of the frame).
     """
+    check_undisplaced(scenes, "the culling outline")
     for scene in _scene_list(scenes):
         _draw_culling_outline(scene, camera, width, color)
 
@@ -267,6 +277,7 @@ def draw_edge_outline(scenes, camera: Camera, *, method: str = "sobel", width=DE
     if method not in EDGE_FILTERS:
         raise InputError(f"edge outline {method!r}: expected one of {', '.join(EDGE_FILTERS)}")
     scenes = _scene_list(scenes)
+    check_undisplaced(scenes, f"the {method} outline")
     ctx = scenes[0].ctx
     width = _check_width(width)
     threshold = _check_threshold(threshold)

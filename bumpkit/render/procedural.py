@@ -72,6 +72,9 @@ def draw_procedural_scene(scene, camera: Camera, *, pattern: str = "star", lit: 
 
     Uses the material's normal map (bump-mapped normals), gloss and specular factors.
     """
+    from .cel import check_undisplaced
+
+    check_undisplaced(scene, "the procedural texture pass")
     draw_procedural(scene.ctx, scene.mesh, camera, scene.light, pattern, lit=lit,
                     textures=scene.textures, model=scene.model)
 
