@@ -28,13 +28,18 @@ from .outputs import atomic_output
 #: Default pixel limit: 16384 x 16384. A 16-bit RGBA image that size is 2 GiB decoded.
 DEFAULT_MAX_PIXELS = 16384 * 16384
 
-#: PNG encoder settings, chosen by measurement (tools/bench_normals.py, 4096^2 RGB8
-#: normal maps): zlib level 1 with the single "average" row filter encodes 1.3-2.2x
-#: faster than libpng's adaptive filtering at its default level 6 and stays within
-#: 7 % of its size on noisy maps and equal on smooth ones; Huffman-only/RLE
-#: strategies are 2x faster still but 7x larger on smooth maps.
+#: PNG encoder settings, chosen by measurement on 4096^2 normal maps (a noisy one and
+#: a smooth real one, SheetMetal002 tiled): compression level 1 everywhere. Images of
+#: FAST_PNG_MIN_BYTES or more go through :mod:`bumpkit.pngwrite` (Paeth filter +
+#: libdeflate): RGB8 0.5 s / 30.3 MB and RGB16 1.8 s / 87.5 MB, against libpng at
+#: level 1 0.9 s / 34.6 MB and 5.4 s / 91.1 MB, and libpng's default (adaptive filters,
+#: level 6) 2.0 s / 37.4 MB for RGB8. Smaller images use libpng at zlib level 1 with
+#: the single "average" row filter (1.3-2.2x faster than adaptive filtering, within
+#: 7 % of its size). Huffman-only/RLE strategies were 2x faster than zlib level 1 but
+#: 7x larger on smooth maps.
 PNG_LEVEL = 1
 PNG_FILTER_AVG = 64  # PNG_FILTER_AVG in libpng's png.h
+FAST_PNG_MIN_BYTES = 1 << 20
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 EXR_MAGIC = b"\x76\x2f\x31\x01"
@@ -284,8 +289,9 @@ def write_image(path: str | os.PathLike, array: np.ndarray, *, force: bool = Fal
     inputs
         Paths the output must not be (an input is never overwritten).
     compress_level
-        zlib level for PNG (default :data:`PNG_LEVEL`, fast); EXR uses ZIP
-        compression, TIFF deflate.
+        Deflate level for PNG (default :data:`PNG_LEVEL`, the fastest; libdeflate's
+        1..12 for images of :data:`FAST_PNG_MIN_BYTES` or more, zlib's 0..9 below);
+        EXR uses ZIP compression, TIFF deflate.
 
     Returns
     -------
@@ -318,6 +324,13 @@ def write_image(path: str | os.PathLike, array: np.ndarray, *, force: bool = Fal
     else:
         raise OutputError(f"{out}: unsupported sample type {arr.dtype} (use uint8, uint16 or float32)")
 
+    if suffix in _PNG_SUFFIXES and arr.nbytes >= FAST_PNG_MIN_BYTES:
+        from .pngwrite import write_png
+
+        with atomic_output(out, force=force, inputs=inputs) as tmp:
+            with open(tmp, "wb") as fh:
+                write_png(fh, arr, level=PNG_LEVEL if compress_level is None else int(compress_level))
+        return out
     if suffix in _PNG_SUFFIXES:
         data = encode_png(arr, level=compress_level)
     elif suffix in _TIFF_SUFFIXES:

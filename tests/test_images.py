@@ -197,3 +197,34 @@ def test_write_rejects_wrong_suffix_and_dtype(tmp_path):
 def test_write_into_missing_directory(tmp_path):
     with pytest.raises(OutputError, match="does not exist"):
         write_image(tmp_path / "no" / "x.png", np.zeros((2, 2), np.uint8))
+
+
+# --------------------------------------------------------------------------- the fast PNG encoder
+
+@pytest.mark.parametrize("shape,dtype", [((1, 1), np.uint8), ((3, 5, 3), np.uint16), ((70, 33, 4), np.uint8),
+                                         ((5, 7, 2), np.uint16), ((2, 9), np.uint16), ((1, 3, 3), np.uint8),
+                                         ((300, 41, 3), np.uint16)])
+def test_fast_png_encoder_decodes_exactly_with_libpng_and_pillow(shape, dtype):
+    import io
+
+    from bumpkit.pngwrite import write_png
+
+    a = _random(shape, dtype)
+    # smooth rows too, so that Paeth predicts something
+    a[len(a) // 2:] = np.sort(a[len(a) // 2:], axis=1)
+    buf = io.BytesIO()
+    write_png(buf, a)
+    assert np.array_equal(imagecodecs.png_decode(buf.getvalue()).reshape(a.shape), a)
+    if a.ndim == 2 or dtype == np.uint8:  # Pillow reads 16-bit RGB wrongly (see images.py)
+        assert np.array_equal(np.asarray(Image.open(io.BytesIO(buf.getvalue()))).reshape(a.shape), a)
+
+
+def test_large_images_take_the_fast_path_and_round_trip(tmp_path):
+    from bumpkit.images import FAST_PNG_MIN_BYTES
+
+    y, x = np.mgrid[0:512, 0:700]
+    a = np.stack([(x * 37 + y) % 65536, (y * 91) % 65536, (x ^ y) % 65536], -1).astype(np.uint16)
+    assert a.nbytes >= FAST_PNG_MIN_BYTES
+    path = write_image(tmp_path / "big.png", a)
+    assert np.array_equal(read_image(path), a)
+    assert path.stat().st_size < a.nbytes / 4  # and it did compress this smooth pattern
