@@ -38,6 +38,31 @@ def texels_per_unit(positions, uvs, triangles, map_shape) -> float:
     return float(np.sqrt(uv_area * w * h / world))
 
 
+def local_texel_scale(positions, uvs, triangles, mean_texels_per_unit: float, map_shape) -> np.ndarray:
+    """(n,) float32: world size of a texel around each vertex / the mesh's mean texel size.
+
+    Per triangle sqrt(world area / texel area) x mean texels per unit, averaged onto the
+    vertices weighted by world area. 1 everywhere on a uniformly scaled UV layout; on a
+    conformal layout (Spot's) it spans about 0.3 .. 3.
+    """
+    p = np.asarray(positions, np.float64)[triangles]
+    t = np.asarray(uvs, np.float64)[triangles]
+    h, w = map_shape[:2]
+    world = 0.5 * np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1)
+    e1, e2 = t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]
+    texels = 0.5 * np.abs(e1[:, 0] * e2[:, 1] - e2[:, 0] * e1[:, 1]) * w * h
+    ok = (texels > 0) & (world > 0)
+    tri_scale = np.where(ok, np.sqrt(world / np.where(ok, texels, 1.0)) * mean_texels_per_unit, 0.0)
+    weight = np.where(ok, world, 0.0)
+    n = len(positions)
+    num = np.zeros(n)
+    den = np.zeros(n)
+    for k in range(3):
+        np.add.at(num, triangles[:, k], tri_scale * weight)
+        np.add.at(den, triangles[:, k], weight)
+    return np.where(den > 0, num / np.maximum(den, 1e-300), 1.0).astype(np.float32)
+
+
 def subdivide_to(arrays, max_edge: float, max_rounds: int = 6):
     """1-to-4 midpoint subdivision until no edge is longer than ``max_edge`` (world units).
 
@@ -47,7 +72,8 @@ def subdivide_to(arrays, max_edge: float, max_rounds: int = 6):
     """
     from .pipeline import MeshArrays
 
-    fields = {k: getattr(arrays, k) for k in ("positions", "normals", "uvs", "uvs1", "tangents", "colors")}
+    fields = {k: getattr(arrays, k) for k in ("positions", "normals", "uvs", "uvs1", "tangents", "colors",
+                                              "scales")}
     tri = np.asarray(arrays.triangles, np.int64)
     for _ in range(max_rounds):
         p = fields["positions"]
@@ -60,6 +86,7 @@ def subdivide_to(arrays, max_edge: float, max_rounds: int = 6):
         n = len(p)
         for name, value in fields.items():
             if value is not None:
+                value = value.reshape(len(p), -1) if name == "scales" else value
                 mid = 0.5 * (value[unique[:, 0]] + value[unique[:, 1]])
                 fields[name] = np.concatenate([value, mid]).astype(np.float32)
         m = len(tri)
@@ -67,6 +94,8 @@ def subdivide_to(arrays, max_edge: float, max_rounds: int = 6):
         a, b, c = tri.T
         ab, bc, ca = mids.T
         tri = np.concatenate([np.stack(s, 1) for s in ((a, ab, ca), (ab, b, bc), (ca, bc, c), (ab, bc, ca))])
+    if fields["scales"] is not None:
+        fields["scales"] = fields["scales"].reshape(-1)
     if fields["normals"] is not None:
         nrm = fields["normals"]
         fields["normals"] = (nrm / np.maximum(np.linalg.norm(nrm, axis=1, keepdims=True), 1e-20)).astype(np.float32)
@@ -82,7 +111,7 @@ def displaced_bounds(bounds: np.ndarray, material) -> np.ndarray:
 
 
 def draw_displaced(scene, camera: Camera, *, output: str = "color",
-                   texels_per_segment: float = DEFAULT_TEXELS_PER_SEGMENT) -> None:
+                   texels_per_segment: float = DEFAULT_TEXELS_PER_SEGMENT, move: bool = True) -> None:
     """Draw the displaced mesh into the bound target.
 
     Parameters
@@ -92,6 +121,9 @@ def draw_displaced(scene, camera: Camera, *, output: str = "color",
     output : {"color", "normal", "diffuse"}
     texels_per_segment : float
         Texels of the height map per tessellated segment (1 = a vertex per texel).
+    move : bool
+        False keeps the vertices on the input surface while still writing the displaced
+        surface's normals (verification at corresponding surface points).
     """
     from .surface import OUTPUTS
 
@@ -106,7 +138,9 @@ def draw_displaced(scene, camera: Camera, *, output: str = "color",
     program["u_displace_scale"].value = float(material.displace_scale)
     program["u_height_offset"].value = float(material.height_offset)
     program["u_texels_per_unit"].value = float(scene.texels_per_unit)
-    program["u_texels_per_segment"].value = float(texels_per_segment)
+    # unmoved vertices need no density: the normals are evaluated per fragment
+    program["u_texels_per_segment"].value = float(texels_per_segment) if move else 1e30
     program["u_max_tess_level"].value = float(MAX_TESS_LEVEL)
+    program["u_move"].value = 1.0 if move else 0.0
     ctx.enable(ctx.DEPTH_TEST)
     scene.mesh.draw(program, patches=True)

@@ -21,6 +21,7 @@ ATTRIBUTES = {
     "in_uv1": (2, "uvs1"),
     "in_tangent": (4, "tangents"),
     "in_color": (4, "colors"),
+    "in_scale": (1, "scales"),  # per-vertex displacement scale factor (displace.glsl)
 }
 
 
@@ -43,12 +44,12 @@ class GpuMesh:
     positions : (n, 3) float32
     triangles : (m, 3) int
         Indices into the vertex arrays.
-    normals, tangents, uvs, uvs1, colors : optional
-        (n, 3), (n, 4), (n, 2), (n, 2), (n, 4) float32.
+    normals, tangents, uvs, uvs1, colors, scales : optional
+        (n, 3), (n, 4), (n, 2), (n, 2), (n, 4), (n,) float32.
     """
 
     def __init__(self, ctx, positions, triangles, *, normals=None, uvs=None, uvs1=None,
-                 tangents=None, colors=None):
+                 tangents=None, colors=None, scales=None):
         self.ctx = ctx
         positions = _as_attribute("positions", positions, None, 3)
         n = positions.shape[0]
@@ -60,15 +61,17 @@ class GpuMesh:
         self.n_vertices = n
         self.n_triangles = tri.shape[0]
         self.bounds = np.stack([positions.min(axis=0), positions.max(axis=0)])
+        if scales is not None:
+            scales = np.asarray(scales, np.float32).reshape(-1, 1)
         fields = {"positions": positions, "normals": normals, "uvs": uvs, "uvs1": uvs1,
-                  "tangents": tangents, "colors": colors}
+                  "tangents": tangents, "colors": colors, "scales": scales}
         self.buffers = {}
         for attr, (components, field) in ATTRIBUTES.items():
             value = fields[field]
             if value is None:
                 continue
             data = _as_attribute(field, value, n, components)
-            self.buffers[attr] = (ctx.buffer(data.tobytes()), f"{components}f")
+            self.buffers[attr] = (ctx.buffer(data.tobytes()), f"{components}f" if components > 1 else "f")
         self.index_buffer = ctx.buffer(tri.astype(np.uint32).tobytes())
         self._vaos = {}
 

@@ -65,6 +65,7 @@ class MeshArrays:
     uvs1: np.ndarray | None = None
     tangents: np.ndarray | None = None
     colors: np.ndarray | None = None
+    scales: np.ndarray | None = None  # (n,) displacement scale factor per vertex
 
 
 @dataclass
@@ -109,8 +110,12 @@ def check_mesh_for_material(arrays: MeshArrays, material: Material, name: str = 
 
 
 def make_scene(ctx, arrays: MeshArrays, material: Material, light: Light | None = None, *,
-               model=None, mipmaps: bool = True, name: str = "mesh") -> Scene:
-    """Validate and upload a mesh and material."""
+               model=None, mipmaps: bool = True, subdivide: bool = True, name: str = "mesh") -> Scene:
+    """Validate and upload a mesh and material.
+
+    ``subdivide=False`` skips the CPU pre-split of a displaced mesh (enough when only its
+    normals are wanted at the undisplaced points, as in :mod:`bumpkit.verify`).
+    """
     from .gpumesh import GpuMesh
 
     from .displace import MAX_TESS_LEVEL, displaced_bounds, subdivide_to, texels_per_unit
@@ -118,13 +123,26 @@ def make_scene(ctx, arrays: MeshArrays, material: Material, light: Light | None 
     material = check_material(material)
     check_mesh_for_material(arrays, material, name)
     density = 1.0
+    scales = None
     if material.displaces:
+        from dataclasses import replace as _replace
+
+        from .displace import local_texel_scale
+
         density = texels_per_unit(arrays.positions, arrays.uvs, arrays.triangles, material.height_map.shape)
-        # tessellation stops at 64 segments per edge: split longer edges on the CPU first
-        arrays = subdivide_to(arrays, MAX_TESS_LEVEL / density)
+        if arrays.scales is None:
+            scales = (local_texel_scale(arrays.positions, arrays.uvs, arrays.triangles, density,
+                                        material.height_map.shape)
+                      if material.displace_relative else np.ones(len(arrays.positions), np.float32))
+            arrays = _replace(arrays, scales=scales)
+        if subdivide:
+            # tessellation levels stay low on llvmpipe: split longer edges on the CPU first
+            arrays = subdivide_to(arrays, MAX_TESS_LEVEL / density)
+        scales = arrays.scales
     mesh = GpuMesh(ctx, arrays.positions, arrays.triangles, normals=arrays.normals, uvs=arrays.uvs,
                    uvs1=arrays.uvs1 if material.lightmap is not None else None,
-                   tangents=arrays.tangents if material.normal_map is not None else None)
+                   tangents=arrays.tangents if material.normal_map is not None else None,
+                   scales=scales)
     textures = MaterialTextures(ctx, material, mipmaps=mipmaps)
     model = np.eye(4, dtype=np.float32) if model is None else np.asarray(model, np.float32)
     bounds = mesh.bounds if not material.displaces else displaced_bounds(mesh.bounds, material)

@@ -13,7 +13,8 @@ from .pipeline import MeshArrays
 
 
 def prepare_primitive(prim, material: Material, *, where: str = "mesh",
-                      tangent_method: str = "mikktspace") -> tuple[MeshArrays, list[str]]:
+                      tangent_method: str = "mikktspace",
+                      need_tangents: bool | None = None) -> tuple[MeshArrays, list[str]]:
     """Return (MeshArrays, notices) ready for :func:`bumpkit.render.pipeline.make_scene`.
 
     Parameters
@@ -22,6 +23,7 @@ def prepare_primitive(prim, material: Material, *, where: str = "mesh",
     material : Material
     where : name for messages
     tangent_method : passed to :func:`bumpkit.meshtangents.primitive_tangents`
+    need_tangents : compute missing tangents (default: when the material has a normal map)
     """
     notices = []
     if material.lightmap is not None and prim.uvs1 is None:
@@ -29,7 +31,9 @@ def prepare_primitive(prim, material: Material, *, where: str = "mesh",
 
         prim = lightmap_uvs(prim)
         notices.append(f"{where}: no TEXCOORD_1; made light-map UVs with xatlas")
-    if material.normal_map is not None and prim.tangents is None:
+    if need_tangents is None:
+        need_tangents = material.normal_map is not None
+    if need_tangents and prim.tangents is None:
         from ..meshtangents import primitive_tangents
 
         if prim.uvs is None:

@@ -70,7 +70,8 @@ def surface_program(ctx, material, output: str = "color", extra_defines=None):
     return load_program(ctx, "surface", defines)
 
 
-def draw_surface(scene, camera: Camera, *, output: str = "color") -> None:
+def draw_surface(scene, camera: Camera, *, output: str = "color", move: bool = True,
+                 texels_per_segment: float | None = None) -> None:
     """Draw ``scene.mesh`` with ``scene.material`` into the bound target.
 
     Parameters
@@ -87,7 +88,10 @@ def draw_surface(scene, camera: Camera, *, output: str = "color") -> None:
     if material.displaces:
         from .displace import draw_displaced
 
-        draw_displaced(scene, camera, output=output)
+        from .displace import DEFAULT_TEXELS_PER_SEGMENT
+
+        draw_displaced(scene, camera, output=output, move=move,
+                       texels_per_segment=texels_per_segment or DEFAULT_TEXELS_PER_SEGMENT)
         return
     program = surface_program(ctx, material, output)
     set_frame_uniforms(program, camera, scene.light, scene.model)

@@ -104,6 +104,17 @@ class RenderTarget:
         image = np.frombuffer(data, dtype=self.np_dtype).reshape(h, w, 4)
         return np.ascontiguousarray(image[::-1])
 
+    def read_depth(self) -> np.ndarray:
+        """(H, W) float32 window-space depth in [0, 1] (1 = cleared), row 0 = top.
+
+        Single-sample targets only (a multisampled depth buffer has no one value per pixel).
+        """
+        if self.samples:
+            raise ValueError("read_depth needs a target without MSAA")
+        w, h = self.size
+        data = self.resolved.read(components=1, attachment=-1, dtype="f4")
+        return np.ascontiguousarray(np.frombuffer(data, np.float32).reshape(h, w)[::-1])
+
     def release(self) -> None:
         """Free the GL objects (each exactly once: a double release is a GL error)."""
         # moderngl re-binds "the current framebuffer" after creating the next one; if that

@@ -6,28 +6,33 @@
 // world-space length x u_texels_per_unit / u_texels_per_segment (clamped to
 // 1..u_max_tess_level; the CPU splits longer edges first, see bumpkit/render/displace.py): the
 // same for both triangles of an edge, UV seams included, so there are no T-junction cracks.
-// The TES evaluates the displaced surface S(u, v) = P + n * s * (h(u, v) - offset) at each
-// new vertex. Within one triangle P and n are affine in (u, v); dP/du, dP/dv come from the
-// course's tangent-space formula on the patch's edges and UV deltas (no tangent attribute
-// is used, so this is independent of the tangents being verified), h_u and h_v are central
-// differences over one texel (the kernel bumpkit.normalmap uses by default), and
-// N_S = normalize(dS/du x dS/dv), oriented to the side of the mesh normal.
+// The TES moves each new vertex to S(u, v) = P + n * s * (h(u, v) - offset). The normal of
+// the displaced surface is evaluated per fragment, N_S = normalize(dS/du x dS/dv): within one
+// triangle P and n are affine in (u, v), so dP/du, dP/dv (and dn/du, dn/dv) come from the
+// course's tangent-space formula on the patch's edges and UV deltas -- no tangent attribute
+// is used, so this is independent of the tangents being verified -- and h_u, h_v are central
+// differences over one texel (the kernel bumpkit.normalmap uses by default).
 // Patches with a degenerate UV triangle have no (u, v) derivatives: they write coverage 0.5
 // in OUTPUT_NORMAL mode so verification can leave them out.
 
 #include "lib_lighting.glsl"
+
+uniform sampler2D u_height_map;
 
 #if defined VERTEX_SHADER
 
 in vec3 in_position;
 in vec3 in_normal;
 in vec2 in_uv0;
+in float in_scale;
 
 out vec3 vc_position;
 out vec3 vc_normal;
 out vec2 vc_uv;
+out float vc_scale;
 
 void main() {
+    vc_scale = in_scale;
     vc_position = in_position;
     vc_normal = in_normal;
     vc_uv = in_uv0;
@@ -40,10 +45,12 @@ layout(vertices = 3) out;
 in vec3 vc_position[];
 in vec3 vc_normal[];
 in vec2 vc_uv[];
+in float vc_scale[];
 
 out vec3 tc_position[];
 out vec3 tc_normal[];
 out vec2 tc_uv[];
+out float tc_scale[];
 
 uniform float u_texels_per_unit;
 uniform float u_texels_per_segment;
@@ -58,6 +65,7 @@ void main() {
     tc_position[gl_InvocationID] = vc_position[gl_InvocationID];
     tc_normal[gl_InvocationID] = vc_normal[gl_InvocationID];
     tc_uv[gl_InvocationID] = vc_uv[gl_InvocationID];
+    tc_scale[gl_InvocationID] = vc_scale[gl_InvocationID];
     if (gl_InvocationID == 0) {
         // outer level i belongs to the edge opposite vertex i
         gl_TessLevelOuter[0] = edge_level(1, 2);
@@ -74,31 +82,38 @@ layout(triangles, equal_spacing, ccw) in;
 in vec3 tc_position[];
 in vec3 tc_normal[];
 in vec2 tc_uv[];
+in float tc_scale[];
 
 uniform mat4 u_model;
 uniform mat4 u_view;
 uniform mat4 u_proj;
-uniform mat3 u_normal_matrix;
-uniform sampler2D u_height_map;
 uniform float u_displace_scale;
 uniform float u_height_offset;
+// 1: move vertices (the displaced geometry); 0: keep them on the input surface but still
+// carry the displaced surface's normals (compares normals at corresponding surface points,
+// free of parallax and occlusion differences; bumpkit.verify's default)
+uniform float u_move;
 
 out vec3 v_world_pos;
-out vec3 v_normal;
+out vec3 v_base_normal;
 out vec2 v_uv0;
+// the patch's surface derivatives, the same at all its vertices
+out vec3 v_dp_du;
+out vec3 v_dp_dv;
+out vec3 v_dn_du;
+out vec3 v_dn_dv;
+out float v_sigma;     // per-vertex displacement factor (1, or the local texel scale)
+out vec2 v_dsigma;     // its (u, v) derivatives on this patch
 out float v_valid;
-
-float height_at(vec2 uv) {
-    return textureLod(u_height_map, uv, 0.0).r;
-}
 
 void main() {
     vec3 b = gl_TessCoord;
     vec3 p = b.x * tc_position[0] + b.y * tc_position[1] + b.z * tc_position[2];
     vec3 n_raw = b.x * tc_normal[0] + b.y * tc_normal[1] + b.z * tc_normal[2];
     vec2 uv = b.x * tc_uv[0] + b.y * tc_uv[1] + b.z * tc_uv[2];
-    float n_len = max(length(n_raw), 1e-20);
-    vec3 n = n_raw / n_len;
+    vec3 n = n_raw / max(length(n_raw), 1e-20);
+    float sigma = b.x * tc_scale[0] + b.y * tc_scale[1] + b.z * tc_scale[2];
+    v_sigma = sigma;
 
     vec3 e1 = tc_position[1] - tc_position[0];
     vec3 e2 = tc_position[2] - tc_position[0];
@@ -107,39 +122,25 @@ void main() {
     vec2 d1 = tc_uv[1] - tc_uv[0];
     vec2 d2 = tc_uv[2] - tc_uv[0];
     float det = d1.x * d2.y - d2.x * d1.y;
-
-    float s = u_displace_scale;
-    float h = height_at(uv) - u_height_offset;
-    vec3 normal = n;
-    v_valid = 0.5;
+    v_valid = 0.0;
+    v_dp_du = v_dp_dv = v_dn_du = v_dn_dv = vec3(0.0);
+    v_dsigma = vec2(0.0);
     if (abs(det) > 1e-12) {
         float r = 1.0 / det;
         // [dP/du; dP/dv] = 1/det [[dv2, -dv1], [-du2, du1]] [E1; E2]   (the course's formula)
-        vec3 dp_du = (d2.y * e1 - d1.y * e2) * r;
-        vec3 dp_dv = (d1.x * e2 - d2.x * e1) * r;
-        vec3 dn_du = (d2.y * m1 - d1.y * m2) * r;
-        vec3 dn_dv = (d1.x * m2 - d2.x * m1) * r;
-        // derivative of the normalised normal: remove the component along n
-        dn_du = (dn_du - n * dot(n, dn_du)) / n_len;
-        dn_dv = (dn_dv - n * dot(n, dn_dv)) / n_len;
-        vec2 texel = 1.0 / vec2(textureSize(u_height_map, 0));
-        float h_u = (height_at(uv + vec2(texel.x, 0.0)) - height_at(uv - vec2(texel.x, 0.0))) / (2.0 * texel.x);
-        float h_v = (height_at(uv + vec2(0.0, texel.y)) - height_at(uv - vec2(0.0, texel.y))) / (2.0 * texel.y);
-        vec3 ds_du = dp_du + s * (h * dn_du + h_u * n);
-        vec3 ds_dv = dp_dv + s * (h * dn_dv + h_v * n);
-        vec3 c = cross(ds_du, ds_dv);
-        float c_len = length(c);
-        if (c_len > 1e-20) {
-            normal = c / c_len;
-            if (dot(normal, n) < 0.0) {
-                normal = -normal;  // mirrored UVs flip du x dv; the surface side is n's
-            }
-            v_valid = 1.0;
-        }
+        v_dp_du = (d2.y * e1 - d1.y * e2) * r;
+        v_dp_dv = (d1.x * e2 - d2.x * e1) * r;
+        v_dn_du = (d2.y * m1 - d1.y * m2) * r;
+        v_dn_dv = (d1.x * m2 - d2.x * m1) * r;
+        float g1 = tc_scale[1] - tc_scale[0];
+        float g2 = tc_scale[2] - tc_scale[0];
+        v_dsigma = vec2(d2.y * g1 - d1.y * g2, d1.x * g2 - d2.x * g1) * r;
+        v_valid = 1.0;
     }
-    vec4 world = u_model * vec4(p + n * s * h, 1.0);
+    float h = textureLod(u_height_map, uv, 0.0).r - u_height_offset;
+    vec4 world = u_model * vec4(p + n * u_displace_scale * sigma * h * u_move, 1.0);
     v_world_pos = world.xyz;
-    v_normal = u_normal_matrix * normal;
+    v_base_normal = n_raw;
     v_uv0 = uv;
     gl_Position = u_proj * u_view * world;
 }
@@ -147,9 +148,60 @@ void main() {
 #elif defined FRAGMENT_SHADER
 
 in vec3 v_world_pos;
-in vec3 v_normal;
+in vec3 v_base_normal;
 in vec2 v_uv0;
+in vec3 v_dp_du;
+in vec3 v_dp_dv;
+in vec3 v_dn_du;
+in vec3 v_dn_dv;
+in float v_sigma;
+in vec2 v_dsigma;
 in float v_valid;
+
+uniform mat3 u_normal_matrix;
+uniform float u_displace_scale;
+uniform float u_height_offset;
+
+float height_at(vec2 uv) {
+    return textureLod(u_height_map, uv, 0.0).r;
+}
+
+// Normal of S(u, v) = P + n s sigma (h - offset) at this fragment's (u, v): dS/du x dS/dv.
+// h_u, h_v are central differences over one texel of the bilinear height; since bilinear
+// interpolation and central differencing commute, this equals the bilinear interpolation
+// of per-texel central differences, i.e. what a normal map made from the same height holds.
+vec3 displaced_normal(out float ok) {
+    float n_len = max(length(v_base_normal), 1e-20);
+    vec3 n = v_base_normal / n_len;
+    ok = 0.0;
+    if (v_valid < 0.5) {
+        return n;
+    }
+    float s = u_displace_scale;
+    float h = height_at(v_uv0) - u_height_offset;
+    vec2 texel = 1.0 / vec2(textureSize(u_height_map, 0));
+    float h_u = (height_at(v_uv0 + vec2(texel.x, 0.0)) - height_at(v_uv0 - vec2(texel.x, 0.0))) / (2.0 * texel.x);
+    float h_v = (height_at(v_uv0 + vec2(0.0, texel.y)) - height_at(v_uv0 - vec2(0.0, texel.y))) / (2.0 * texel.y);
+    // derivative of the normalised normal: remove the component along n
+    vec3 dn_du = (v_dn_du - n * dot(n, v_dn_du)) / n_len;
+    vec3 dn_dv = (v_dn_dv - n * dot(n, v_dn_dv)) / n_len;
+    float sg = v_sigma;
+    // The base surface is the smooth one the interpolated normals describe (as shading
+    // does), not the flat triangle: its (u, v) derivatives are the triangle's projected onto
+    // the plane of n, so with no relief N_S = n, not the face normal.
+    vec3 pu = v_dp_du - n * dot(n, v_dp_du);
+    vec3 pv = v_dp_dv - n * dot(n, v_dp_dv);
+    vec3 ds_du = pu + s * (sg * (h * dn_du + h_u * n) + v_dsigma.x * h * n);
+    vec3 ds_dv = pv + s * (sg * (h * dn_dv + h_v * n) + v_dsigma.y * h * n);
+    vec3 c = cross(ds_du, ds_dv);
+    float c_len = length(c);
+    if (c_len < 1e-20) {
+        return n;
+    }
+    ok = 1.0;
+    c /= c_len;
+    return dot(c, n) < 0.0 ? -c : c;  // mirrored UVs flip du x dv; the surface side is n's
+}
 
 uniform vec3 u_camera_pos;
 uniform vec4 u_base_color;
@@ -161,12 +213,13 @@ uniform sampler2D u_gloss_map;
 out vec4 f_color;
 
 void main() {
-    vec3 n = normalize(v_normal);
+    float ok;
+    vec3 n = normalize(u_normal_matrix * displaced_normal(ok));
     if (u_double_sided && !gl_FrontFacing) {
         n = -n;
     }
 #if defined OUTPUT_NORMAL
-    f_color = vec4(n, v_valid > 0.75 ? 1.0 : 0.5);
+    f_color = vec4(n, ok > 0.5 ? 1.0 : 0.5);
 #elif defined OUTPUT_DIFFUSE
     f_color = vec4(vec3(diffuse_term(n)), 1.0);
 #else

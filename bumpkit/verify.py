@@ -1,0 +1,426 @@
+"""Verification: does a normal map with its tangent frames shade like the relief it stands for?
+
+Two renders of world-space normals from several views are compared per pixel:
+
+(a) the *reference*: the mesh displaced along its normals by the height map x scale
+    (:mod:`bumpkit.render.displace`), tessellated to a vertex per texel, with the
+    displaced surface's normals recomputed from its partial derivatives. It uses
+    positions, normals and UVs only: no tangents and no normal map. By default
+    (``compare="surface"``) these normals are drawn at the undisplaced points they
+    belong to, so each pixel compares the same surface point; ``"displaced"``
+    draws the moved geometry (then parallax and self-occlusion add differences
+    that are not the maps' fault; the masks below remove the worst of them).
+(b) the *bump* render: the undisplaced mesh shaded through the normal map with its
+    tangent frames (:mod:`bumpkit.render.surface`), exactly as an engine would.
+
+When the normal map, its green convention and the tangents are right, the two
+agree to a fraction of a degree wherever the UV layout is close to uniform scale
+(a tangent-space normal map cannot encode UV stretch). A wrong green convention,
+a flipped handedness w on mirrored UVs or tangents from another UV set rotate (b)
+against (a) by tens of degrees.
+
+Making the comparison fair:
+
+- Density: the displaced mesh carries one vertex per texel (tessellation plus CPU
+  splitting), so it resolves the map as finely as the normal map does.
+- Filtering: both renders sample level 0 bilinearly (no mipmaps, no anisotropy,
+  no MSAA), and the default normal map is made from the same height with the same
+  central difference the displacement pass uses, at the physical scale that
+  matches it (``height_range = scale``, ``texel_size`` = world size of a texel),
+  kept in float (no 8-bit quantisation).
+- Masks: pixels are compared only where both renders cover the surface, away from
+  silhouettes (2 px erosion), away from depth discontinuities, where the two
+  depths agree (the displaced relief can hide or reveal other parts), not at
+  grazing view angles (|N.V| < 0.25) and not on triangles with degenerate UVs.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .errors import InputError
+from .render.defaults import DEFAULT_THRESHOLD_DEG, DEFAULT_VERIFY_SIZE, DEFAULT_VERIFY_VIEWS
+
+#: angle (degrees) whose share of pixels the report gives
+OVER_DEG = 5.0
+#: default displacement: this fraction of the bounding-box diagonal for height 1.0
+DEFAULT_SCALE_FRACTION = 0.005
+GRAZING_COS = 0.25
+SHEET_PX = 256
+COMPARE_MODES = ("surface", "displaced")
+DEFAULT_COMPARE = "surface"
+SILHOUETTE_PX = 2
+
+
+@dataclass
+class ViewResult:
+    """Per-view statistics (degrees) and, optionally, the images behind them."""
+
+    name: str
+    azimuth: float
+    elevation: float
+    pixels: int
+    mean: float
+    p95: float
+    max: float
+    share_over_5: float
+    images: dict = field(default_factory=dict, repr=False)
+
+    def stats(self) -> dict:
+        return {"view": self.name, "azimuth_deg": self.azimuth, "elevation_deg": self.elevation,
+                "pixels": self.pixels, "mean_deg": self.mean, "p95_deg": self.p95, "max_deg": self.max,
+                "share_over_5deg": self.share_over_5}
+
+
+@dataclass
+class VerifyResult:
+    views: list[ViewResult]
+    scale: float
+    texels_per_unit: float
+    threshold: float
+    seconds: float = 0.0
+    maps: dict = field(default_factory=dict, repr=False)
+
+    @property
+    def pooled(self) -> dict:
+        angles = [v.images["angles"] for v in self.views if "angles" in v.images]
+        if not angles:
+            return {}
+        a = np.concatenate(angles)
+        return _stats(a)
+
+    @property
+    def passed(self) -> bool:
+        return all(v.pixels > 0 and v.mean <= self.threshold and v.p95 <= 2.0 * self.threshold
+                   for v in self.views)
+
+
+def _stats(a: np.ndarray) -> dict:
+    if a.size == 0:
+        return {"pixels": 0, "mean_deg": float("nan"), "p95_deg": float("nan"), "max_deg": float("nan"),
+                "share_over_5deg": float("nan")}
+    return {"pixels": int(a.size), "mean_deg": float(a.mean()), "p95_deg": float(np.percentile(a, 95)),
+            "max_deg": float(a.max()), "share_over_5deg": float((a > OVER_DEG).mean())}
+
+
+def _height01(height: np.ndarray, name: str = "height map") -> np.ndarray:
+    h = np.asarray(height)
+    if h.ndim == 3:
+        h = h[..., 0]
+    if h.ndim != 2:
+        raise InputError(f"{name}: expected an (H, W) height image, got shape {np.shape(height)}")
+    if h.dtype == np.uint8:
+        return h.astype(np.float32) / 255.0
+    if h.dtype == np.uint16:
+        return h.astype(np.float32) / 65535.0
+    if h.dtype.kind == "f":
+        h = h.astype(np.float32)
+        if not np.isfinite(h).all():
+            raise InputError(f"{name}: contains NaN or Inf")
+        return h
+    raise InputError(f"{name}: unsupported pixel type {h.dtype}")
+
+
+def matching_normal_map(height: np.ndarray, scale: float, texels_per_unit: float) -> np.ndarray:
+    """The normal map that displacement by ``height x scale`` stands for, encoded in [0, 1] float.
+
+    (H, W) height -> (H, W, 3) float32, OpenGL convention; central differences with wrap
+    edges (the kernel the displacement pass uses), physical scale: height range = scale,
+    texel size = 1 / texels_per_unit.
+    """
+    from .normalmap import height_to_normal
+
+    n = height_to_normal(_height01(height), kernel="central", height_range=float(scale),
+                         texel_size=1.0 / float(texels_per_unit), edge="wrap", convention="opengl", blur=0.0)
+    return (n * 0.5 + 0.5).astype(np.float32)
+
+
+def _linear_depth(depth: np.ndarray, proj: np.ndarray) -> np.ndarray:
+    z_ndc = depth.astype(np.float64) * 2.0 - 1.0
+    a, b = proj[2, 2], proj[2, 3]
+    return (b / (z_ndc + a)).astype(np.float32)  # positive eye distance along -z
+
+
+def _view_rays(camera, size) -> np.ndarray:
+    """(H, W, 3) float32 unit world-space directions from the eye through each pixel centre."""
+    w, h = size
+    inv_proj = np.linalg.inv(camera.proj.astype(np.float64))
+    inv_view = np.linalg.inv(camera.view.astype(np.float64))
+    # eye-space direction of pixel (x, y) is affine in the NDC coordinates (perspective)
+    m = (inv_view[:3, :3] @ (inv_proj[:3, :] / 1.0)).astype(np.float32)  # (3, 4)
+    xs = ((np.arange(w, dtype=np.float32) + 0.5) / w * 2 - 1)
+    ys = (1 - (np.arange(h, dtype=np.float32) + 0.5) / h * 2)
+    # homogeneous: eye = inv_proj @ (x, y, 1, 1); direction only needs xyz / w, w > 0 here
+    wrow = (inv_proj[3, :]).astype(np.float32)
+    d = (m[:, 0][None, None, :] * xs[None, :, None] + m[:, 1][None, None, :] * ys[:, None, None]
+         + (m[:, 2] + m[:, 3])[None, None, :])
+    wv = wrow[0] * xs[None, :] + wrow[1] * ys[:, None] + wrow[2] + wrow[3]
+    d = d / wv[..., None]
+    d -= 0.0
+    return _unit(d)
+
+
+def _render_normals(scene, camera, size, move: bool = True, depth: bool = True):
+    from .render.surface import draw_surface
+    from .render.targets import RenderTarget
+
+    target = RenderTarget(scene.ctx, size, "rgba32f", samples=0)
+    try:
+        target.use(clear=(0.0, 0.0, 0.0, 0.0))
+        draw_surface(scene, camera, output="normal", move=move)
+        image = target.read()
+        z = _linear_depth(target.read_depth(), camera.proj) if depth else None
+    finally:
+        scene.ctx.disable(scene.ctx.DEPTH_TEST)
+        target.release()
+    return image[..., :3], image[..., 3], z
+
+
+def _render_lit(scene, camera, size) -> np.ndarray:
+    """A contact-sheet preview: at most SHEET_PX wide, displaced at 2 texels per segment."""
+    from .render.pipeline import encode_srgb8, render_scene
+
+    w, h = size
+    k = min(1.0, SHEET_PX / max(w, h))
+    small = (max(1, round(w * k)), max(1, round(h * k)))
+    options = {"texels_per_segment": 2.0} if scene.material.displaces else {}
+    return encode_srgb8(render_scene(scene, [camera], small, msaa=4, shading_options=options)[0])
+
+
+def _unit(v):
+    v = np.asarray(v, np.float32)
+    length = np.sqrt(np.einsum("...i,...i->...", v, v))
+    return v / np.maximum(length, 1e-20)[..., None]
+
+
+def compare_normals(bump, disp, geom, rays, depth_b, depth_d, cov_b, cov_d, cov_g, scale, *,
+                    occlusion: bool = True) -> tuple:
+    """(angles (H, W) float32 degrees, mask (H, W) bool) under the fairness masks.
+
+    ``occlusion`` adds the depth masks (needed when the displaced geometry is drawn moved).
+    """
+    from scipy import ndimage
+
+    covered = (cov_b >= 1.0) & (cov_d >= 1.0) & (cov_g >= 1.0)
+    mask = ndimage.binary_erosion(covered, iterations=SILHOUETTE_PX)
+    mask &= np.abs((_unit(geom) * rays).sum(-1)) >= GRAZING_COS
+    cos = np.clip((_unit(bump) * _unit(disp)).sum(-1), -1.0, 1.0)
+    angles = np.degrees(np.arccos(cos)).astype(np.float32)
+    if not occlusion:
+        return angles, mask
+    tol = 3.0 * abs(scale) + 1e-4 * np.nanmax(np.where(covered, depth_b, 0.0))
+    mask &= np.abs(depth_d - depth_b) <= tol
+    far = np.where(covered, depth_b, np.inf)
+    near = np.where(covered, depth_b, -np.inf)
+    jump = ndimage.maximum_filter(near, size=3) - ndimage.minimum_filter(far, size=3)
+    mask &= ~ndimage.binary_dilation(jump > 8.0 * abs(scale) + 1e-3 * np.where(covered, depth_b, 0.0), iterations=1)
+    return angles, mask
+
+
+def verify_mesh(arrays, height, *, normal_map=None, convention: str = "opengl", scale: float | None = None,
+                n_views: int = DEFAULT_VERIFY_VIEWS, size=(DEFAULT_VERIFY_SIZE, DEFAULT_VERIFY_SIZE),
+                views=None, threshold: float = DEFAULT_THRESHOLD_DEG, compare: str = DEFAULT_COMPARE,
+                relative: bool = True,
+                keep_images: bool = True, lit_views: int | None = None, ctx=None,
+                where: str = "mesh") -> VerifyResult:
+    """Compare bump-mapped normals with displaced-geometry normals.
+
+    Parameters
+    ----------
+    arrays : bumpkit.render.pipeline.MeshArrays
+        With normals, uvs (v-up) and tangents (glTF w) -- the frames being checked.
+    height : (H, W) uint8/uint16/float image in [0, 1]
+    normal_map : (H, W, 3) image, optional
+        The map being checked, in ``convention``; default: :func:`matching_normal_map`.
+    scale : float, optional
+        World displacement of height 1.0; default 0.5% of the bounding-box diagonal.
+    n_views : int
+        Views around the mesh (:func:`bumpkit.render.camera.orbit_views`), unless ``views``
+        (a list of (azimuth, elevation)) is given.
+    size : (width, height) of each render
+    threshold : float
+        A view passes when its mean error <= threshold and its p95 <= 2 x threshold.
+    relative : bool
+        Scale the displacement by the local texel size over the mean
+        (:func:`bumpkit.render.displace.local_texel_scale`): a tangent-space normal map
+        holds slopes per texel, so on a UV layout whose scale varies (conformal layouts
+        vary 10x) it stands for a relief that is higher where texels are larger. False:
+        one world scale everywhere (then UV scale variation shows up as error).
+    keep_images : bool
+        Keep the per-view images (normals, angles, masks, lit renders) for the contact sheet.
+    lit_views : int, optional
+        With ``keep_images``, make lit renders for only the first ``lit_views`` views.
+    compare : {"surface", "displaced"}
+        "surface" (default): the reference normals are the displaced surface's, drawn at
+        the undisplaced points they belong to, so both renders see the same surface
+        point in each pixel. "displaced": the displaced geometry itself is drawn, and
+        parallax (a pixel sees a point shifted by height x tan(view angle)) adds an
+        error of order slope^2 x tan(angle) that has nothing to do with the maps.
+
+    Returns
+    -------
+    VerifyResult
+    """
+    from .render.camera import frame_bounds, orbit_views
+    from .render.context import get_context
+    from .render.displace import texels_per_unit
+    from .render.materials import Material
+    from .render.pipeline import make_scene
+    from .render.targets import check_size
+
+    t0 = time.perf_counter()
+    size = check_size(size)
+    if compare not in COMPARE_MODES:
+        raise InputError(f"comparison {compare!r}: expected one of {', '.join(COMPARE_MODES)}")
+    if arrays.uvs is None:
+        raise InputError(f"{where}: has no texture coordinates; verification needs the UVs the maps use")
+    if arrays.tangents is None:
+        raise InputError(f"{where}: has no tangents to verify")
+    h01 = _height01(height)
+    bounds = np.stack([arrays.positions.min(0), arrays.positions.max(0)])
+    if scale is None:
+        scale = DEFAULT_SCALE_FRACTION * float(np.linalg.norm(bounds[1] - bounds[0]))
+    if not np.isfinite(scale) or scale == 0:
+        raise InputError(f"displacement scale {scale}: must be finite and non-zero")
+    tpu = texels_per_unit(arrays.positions, arrays.uvs, arrays.triangles, h01.shape)
+    if normal_map is None:
+        normal_map, convention = matching_normal_map(h01, scale, tpu), "opengl"
+    ctx = ctx or get_context()
+    scenes = {
+        "bump": make_scene(ctx, arrays, Material(normal_map=normal_map, normal_convention=convention),
+                           mipmaps=False, name=where),
+        "disp": make_scene(ctx, arrays, Material(height_map=h01, displace_scale=float(scale),
+                                                 displace_relative=relative),
+                           mipmaps=False, subdivide=(compare == "displaced"), name=where),
+        "geom": make_scene(ctx, arrays, Material(), mipmaps=False, name=where),
+    }
+    results = []
+    try:
+        angles_list = views if views is not None else orbit_views(int(n_views))
+        if not angles_list:
+            raise InputError("verification needs at least one view")
+        for i, (az, el) in enumerate(angles_list):
+            camera = frame_bounds(scenes["disp"].bounds, az, el, size[0] / size[1], name=f"view{i}")
+            moved = compare == "displaced"
+            nb, cb, db = _render_normals(scenes["bump"], camera, size, depth=moved)
+            nd, cd, dd = _render_normals(scenes["disp"], camera, size, move=moved, depth=moved)
+            ng, cg, _ = _render_normals(scenes["geom"], camera, size, depth=False)
+            rays = _view_rays(camera, size)
+            angles, mask = compare_normals(nb, nd, ng, rays, db, dd, cb, cd, cg, scale,
+                                           occlusion=(compare == "displaced"))
+            sel = angles[mask]
+            s = _stats(sel)
+            view = ViewResult(camera.name, float(az), float(el), s["pixels"], s["mean_deg"], s["p95_deg"],
+                              s["max_deg"], s["share_over_5deg"])
+            view.images["angles"] = sel
+            if keep_images:
+                view.images.update(angle_map=angles, mask=mask, bump=nb, disp=nd, covered=(cb > 0) | (cd > 0),
+                                   camera=camera)
+                if lit_views is None or i < lit_views:
+                    view.images["bump_lit"] = _render_lit(scenes["bump"], camera, size)
+                    if "disp_lit" not in scenes:  # the moved, densely tessellated geometry
+                        scenes["disp_lit"] = make_scene(
+                            ctx, arrays, Material(height_map=h01, displace_scale=float(scale),
+                                                  displace_relative=relative), name=where)
+                    view.images["disp_lit"] = _render_lit(scenes["disp_lit"], camera, size)
+            results.append(view)
+    finally:
+        for scene in scenes.values():
+            scene.release()
+    result = VerifyResult(results, float(scale), tpu, float(threshold), time.perf_counter() - t0)
+    result.maps = {"height": h01, "normal_map": normal_map}
+    return result
+
+
+def report_dict(result: VerifyResult, **extra) -> dict:
+    """The JSON report: thresholds, pooled and per-view statistics, verdict."""
+    return {
+        "passed": bool(result.passed),
+        "threshold_deg": result.threshold,
+        "criterion": "every view: mean <= threshold and p95 <= 2 x threshold",
+        "scale": result.scale,
+        "texels_per_unit": result.texels_per_unit,
+        "overall": result.pooled,
+        "views": [v.stats() for v in result.views],
+        "seconds": result.seconds,
+        **extra,
+    }
+
+
+def format_summary(report: dict) -> str:
+    o = report.get("overall") or {}
+    worst = max(report["views"], key=lambda v: v["mean_deg"] if v["pixels"] else float("inf"))
+    verdict = "PASS" if report["passed"] else "FAIL"
+    return (f"bumpkit: verify {verdict}: mean {o.get('mean_deg', float('nan')):.2f} deg, "
+            f"p95 {o.get('p95_deg', float('nan')):.2f} deg, max {o.get('max_deg', float('nan')):.1f} deg, "
+            f"{100 * o.get('share_over_5deg', float('nan')):.1f}% of {o.get('pixels', 0)} px over {OVER_DEG:g} deg; "
+            f"worst view {worst['view']} mean {worst['mean_deg']:.2f} deg "
+            f"(threshold {report['threshold_deg']:g} deg) [{report['seconds']:.1f} s]")
+
+
+def run_verification(mesh_path, height_path, *, normal_map=None, convention="opengl", scale=None,
+                     tangents="file", n_views=DEFAULT_VERIFY_VIEWS, size=(DEFAULT_VERIFY_SIZE,) * 2,
+                     threshold=DEFAULT_THRESHOLD_DEG, report_dir=None, force=False) -> dict:
+    """Load, verify every primitive together, write report.json + contact_sheet.png; return the report."""
+    from .images import read_image
+    from .meshio import load_mesh
+    from .outputs import check_output
+    from .render.prepare import prepare_primitive
+    from .render.materials import Material
+
+    mesh_path, height_path = Path(mesh_path), Path(height_path)
+    inputs = [mesh_path, height_path] + ([Path(normal_map)] if normal_map else [])
+    if report_dir is not None:
+        report_dir = Path(report_dir)
+        if report_dir.exists() and not report_dir.is_dir():
+            raise InputError(f"{report_dir}: exists and is not a directory")
+        report_dir.mkdir(parents=True, exist_ok=True)  # the report directory is the output
+        for name in ("report.json", "contact_sheet.png"):
+            check_output(report_dir / name, force=force, inputs=inputs)
+    height = read_image(height_path)
+    nmap = read_image(normal_map) if normal_map else None
+    mesh_file = load_mesh(mesh_path)
+    notices = []
+    merged = []
+    for i, prim in enumerate(mesh_file.primitives):
+        where = f"{mesh_path}" + (f" primitive {i}" if len(mesh_file.primitives) > 1 else "")
+        if tangents != "file":
+            from .meshtangents import primitive_tangents
+
+            prim, _ = primitive_tangents(prim, method=tangents, allow_unwrap=False, where=where)
+            notices.append(f"{where}: tangents recomputed with {tangents}")
+        arrays, lines = prepare_primitive(prim, Material(), where=where, need_tangents=True)
+        notices.extend(lines)
+        merged.append(arrays)
+    arrays = _concatenate(merged)
+    result = verify_mesh(arrays, height, normal_map=nmap, convention=convention, scale=scale,
+                         n_views=n_views, size=size, threshold=threshold, where=str(mesh_path))
+    report = report_dict(result, mesh=str(mesh_path), height=str(height_path),
+                         normal_map=str(normal_map) if normal_map else "generated from height",
+                         convention=convention, tangents=tangents, size=list(size), notices=notices)
+    if report_dir is not None:
+        from .outputs import write_bytes_atomic
+        from .render.contact import write_contact_sheet
+
+        write_contact_sheet(report_dir / "contact_sheet.png", result, force=force, inputs=inputs)
+        write_bytes_atomic(report_dir / "report.json", (json.dumps(report, indent=2) + "\n").encode(),
+                           force=force, inputs=inputs)
+    return report
+
+
+def _concatenate(parts):
+    from .render.pipeline import MeshArrays
+
+    if len(parts) == 1:
+        return parts[0]
+    offsets = np.cumsum([0] + [len(p.positions) for p in parts[:-1]])
+    def cat(name):
+        values = [getattr(p, name) for p in parts]
+        return None if any(v is None for v in values) else np.concatenate(values).astype(np.float32)
+    return MeshArrays(cat("positions"), np.concatenate([p.triangles + o for p, o in zip(parts, offsets)]).astype(np.int32),
+                      normals=cat("normals"), uvs=cat("uvs"), tangents=cat("tangents"))
