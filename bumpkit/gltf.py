@@ -360,6 +360,11 @@ def build_document(primitives, *, normal_map=None, source: MeshFile | None = Non
         elif not isinstance(material, int) or prim.source_ref is None:
             material = None
         if normal_texture is not None:
+            if prim.tangents is None:
+                # a normal texture without TANGENT makes every viewer generate its own
+                # frames (validator: MESH_PRIMITIVE_GENERATED_TANGENT_SPACE)
+                raise InputError(f"{where}: a normal map needs tangents; compute them first "
+                                 "(bumpkit.compute_tangents or `bumpkit tangents`)")
             if material is None:
                 doc.materials.append(pygltflib.Material(
                     name="bumpkit", pbrMetallicRoughness=pygltflib.PbrMetallicRoughness(

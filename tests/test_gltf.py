@@ -122,6 +122,15 @@ def test_normal_map_is_embedded_as_linear_normal_texture(tmp_path, fixtures_dir)
     assert b"sRGB" not in data[:200] and b"iCCP" not in data[:200]
 
 
+def test_normal_map_without_tangents_is_refused(tmp_path, fixtures_dir):
+    nm = fixtures_dir / "textures" / "SheetMetal002" / "SheetMetal002_1K-PNG_NormalGL.png"
+    prim = _frame_prim()
+    prim.tangents = None
+    with pytest.raises(InputError, match="needs tangents"):
+        write_glb(tmp_path / "nm.glb", [prim], normal_map=nm)
+    assert not (tmp_path / "nm.glb").exists()
+
+
 def test_tangents_without_normal_map_is_only_an_info(tmp_path):
     report = assert_valid(write_glb(tmp_path / "t.glb", [_frame_prim()]))[0]
     assert "UNUSED_MESH_TANGENT" in codes(report)

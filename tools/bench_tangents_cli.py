@@ -9,14 +9,15 @@ processes:
 * ``gltf-transform tangents in.glb out.glb`` (npm @gltf-transform/cli: unweld, MikkTSpace WASM, weld)
 
 and reports wall time and the child's peak RSS (``wait4`` rusage). Targets:
-bumpkit <= 0.2x glTF-Transform's wall time, peak RSS <= 1.5 GiB. The first
-bumpkit run may include numba compilation if the on-disk cache is cold; it is
-reported separately and the best of the remaining runs is compared.
+bumpkit <= 0.2x glTF-Transform's wall time, peak RSS <= 1.5 GiB. An untimed
+bumpkit warm-up run fills numba's on-disk cache first; then the tools run
+alternately (so load changes on a shared machine hit both) and medians are
+compared.
 
 Both outputs are checked with the Khronos validator and compared corner by
 corner (angle between tangents, equal w).
 
-Usage: python tools/bench_tangents_cli.py [--cells 707] [--runs 2] [--workdir DIR]
+Usage: python tools/bench_tangents_cli.py [--cells 707] [--runs 3] [--workdir DIR]
 """
 
 from __future__ import annotations
@@ -65,7 +66,7 @@ def timed(cmd: list[str]) -> tuple[float, int, int, str]:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--cells", type=int, default=707, help="grid cells per side (707 -> 999,698 triangles)")
-    ap.add_argument("--runs", type=int, default=2, help="bumpkit runs (the first may compile)")
+    ap.add_argument("--runs", type=int, default=3, help="timed runs of each tool, alternating")
     ap.add_argument("--workdir", type=Path, help="keep the generated files here")
     args = ap.parse_args()
 
@@ -88,30 +89,37 @@ def main() -> int:
     print(f"machine: {os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.2f} at start")
 
     bumpkit = [sys.executable, "-m", "bumpkit", "tangents", str(obj), "-o", str(work / "bumpkit.glb"), "-f"]
-    runs = []
-    for i in range(args.runs):
-        wall, rss, rc, tail = timed(bumpkit)
-        if rc != 0:
-            print(f"bumpkit failed ({rc}): {tail}")
-            return 1
-        runs.append((wall, rss))
-        print(f"bumpkit tangents run {i + 1}: {wall:6.2f} s wall, peak RSS {rss / 2**20:7.0f} MiB"
-              f"{'  (may include numba compilation)' if i == 0 else ''}")
     if not GLTF_TRANSFORM.exists():
         print(f"{GLTF_TRANSFORM} missing: run `npm ci --prefix tools/node`")
         return 1
-    gt_wall, gt_rss, rc, tail = timed([str(GLTF_TRANSFORM), "tangents", str(glb), str(work / "gltf_transform.glb")])
+    gt = [str(GLTF_TRANSFORM), "tangents", str(glb), str(work / "gltf_transform.glb")]
+    # warm-up: numba compiles into its on-disk cache on a fresh checkout
+    wall, rss, rc, tail = timed(bumpkit)
     if rc != 0:
-        print(f"gltf-transform failed ({rc}): {tail}")
+        print(f"bumpkit failed ({rc}): {tail}")
         return 1
-    print(f"gltf-transform tangents:  {gt_wall:6.2f} s wall, peak RSS {gt_rss / 2**20:7.0f} MiB")
-
-    best_wall, best_rss = min(runs[1:] or runs)
-    ratio = best_wall / gt_wall
-    peak = max(r for _, r in runs)
-    print(f"ratio bumpkit / gltf-transform: {ratio:.3f} (target <= {TARGET_RATIO}) "
-          f"{'PASS' if ratio <= TARGET_RATIO else 'FAIL'}")
-    print(f"bumpkit peak RSS {peak / 2**30:.2f} GiB (target <= 1.5 GiB) {'PASS' if peak <= TARGET_RSS else 'FAIL'}")
+    print(f"bumpkit warm-up run: {wall:.2f} s (includes numba compilation if the cache was cold)")
+    # alternate the two tools so a change in machine load hits both alike
+    ours, theirs = [], []
+    for i in range(args.runs):
+        for name, cmd, store in (("bumpkit tangents", bumpkit, ours), ("gltf-transform tangents", gt, theirs)):
+            wall, rss, rc, tail = timed(cmd)
+            if rc != 0:
+                print(f"{name} failed ({rc}): {tail}")
+                return 1
+            store.append((wall, rss))
+            print(f"run {i + 1} {name:24s} {wall:6.2f} s wall, peak RSS {rss / 2**20:5.0f} MiB")
+    med_ours = float(np.median([w for w, _ in ours]))
+    med_theirs = float(np.median([w for w, _ in theirs]))
+    ratio = med_ours / med_theirs
+    best_ratio = min(w for w, _ in ours) / min(w for w, _ in theirs)
+    peak = max(r for _, r in ours)
+    print(f"median wall: bumpkit {med_ours:.2f} s, gltf-transform {med_theirs:.2f} s "
+          f"(load average now {os.getloadavg()[0]:.2f})")
+    print(f"ratio bumpkit / gltf-transform: median {ratio:.3f}, best/best {best_ratio:.3f} "
+          f"(target <= {TARGET_RATIO}) {'PASS' if ratio <= TARGET_RATIO else 'FAIL'}")
+    print(f"bumpkit peak RSS {peak / 2**30:.2f} GiB (target <= 1.5 GiB) {'PASS' if peak <= TARGET_RSS else 'FAIL'}; "
+          f"gltf-transform {max(r for _, r in theirs) / 2**30:.2f} GiB")
 
     # validity and agreement of the two outputs
     if shutil.which("node"):
