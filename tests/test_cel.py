@@ -212,3 +212,59 @@ def test_displaced_material_is_refused_not_ignored(passes):
             render_scene(scene, [ortho_camera()], (32, 32), msaa=0, **passes)
     finally:
         scene.release()
+
+
+def flat_cube(half=0.6):
+    """24-vertex cube with one normal per face: every corner is a hard edge."""
+    pos, nrm, uv, tri = [], [], [], []
+    for axis in range(3):
+        for sign in (-1.0, 1.0):
+            n = np.zeros(3)
+            n[axis] = sign
+            u = np.zeros(3)
+            u[(axis + 1) % 3] = 1.0
+            v = np.cross(n, u)
+            base = len(pos)
+            for a, b in [(-1, -1), (1, -1), (1, 1), (-1, 1)]:
+                pos.append(half * (n + a * u + b * v))
+                nrm.append(n)
+                uv.append([(a + 1) / 2, (b + 1) / 2])
+            tri += [[base, base + 1, base + 2], [base, base + 2, base + 3]]
+    return (np.array(pos, np.float32), np.array(nrm, np.float32), np.array(uv, np.float32),
+            np.array(tri, np.int32))
+
+
+def test_outline_normals_average_hard_edges():
+    from bumpkit.render.cel import outline_normals
+
+    pos, nrm, _, _ = flat_cube()
+    smooth = outline_normals(pos, nrm)
+    np.testing.assert_allclose(np.abs(smooth), 1 / np.sqrt(3), atol=1e-6)   # corner diagonals
+    np.testing.assert_allclose(np.sign(smooth), np.sign(pos))
+    p, n, _, _ = uv_sphere(8, 16)
+    # the sphere's seam vertices share positions and normals too: nothing to average
+    assert outline_normals(p, n) is None
+
+
+def test_culling_outline_closes_around_hard_edges():
+    from scipy import ndimage
+
+    from bumpkit.render.materials import Material
+    from bumpkit.render.pipeline import MeshArrays, make_scene, render_scene
+    from bumpkit.render.surface import Light
+
+    ctx = gl_context()
+    pos, nrm, uv, tri = flat_cube()
+    scene = make_scene(ctx, MeshArrays(pos, tri, nrm, uv), Material(base_color=(1, 1, 1, 1)),
+                       Light(direction=(0.3, 0.8, 0.5), ambient=(AMBIENT,) * 3))
+    camera = ortho_camera(35.0, 30.0)
+    try:
+        plain = render_scene(scene, [camera], SIZE, shading="cel", msaa=0)[0]
+        lined = render_scene(scene, [camera], SIZE, shading="cel", msaa=0, outline="culling",
+                             outline_options={"width": 3})[0]
+    finally:
+        scene.release()
+    silhouette = plain[..., 3] > 0.5
+    ring = ndimage.binary_dilation(silhouette) & ~silhouette    # the pixels just outside the cube
+    assert ring.sum() > 100
+    assert (ring & ~outline_mask(lined)).sum() == 0              # all of them outline: no gaps

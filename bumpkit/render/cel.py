@@ -20,6 +20,8 @@ Outlines, drawn after the shading into the same target:
 ``culling``  the back-face-culling trick: back faces pushed out along their normals
              by ``width`` pixels (in screen space) and drawn in the outline colour;
              the front faces cover them except in a band around the silhouette.
+             Normals of vertices sharing a position are averaged for the push, so
+             hard edges (split normals) do not open gaps in the outline.
 ``laplacian`` / ``sobel`` / ``prewitt``
              an edge filter over a deferred buffer of view-space normals and linear
              depth (depth in units of the mesh's bounding-box diagonal); a pixel whose
@@ -211,11 +213,49 @@ def draw_culling_outline(scenes, camera: Camera, *, width=DEFAULT_OUTLINE_WIDTH,
         _draw_culling_outline(scene, camera, width, color)
 
 
+def outline_normals(positions: np.ndarray, normals: np.ndarray) -> np.ndarray | None:
+    """Normals averaged over vertices that share a position, or None when none differ.
+
+    A mesh with hard edges has several vertices per corner with different normals;
+    pushed out along those, the back faces pull apart and the outline has gaps at
+    every hard edge. Pushed along the average, they stay joined.
+
+    positions : (n, 3) float32; normals : (n, 3) float32. Returns (n, 3) float32.
+    """
+    _, group = np.unique(np.asarray(positions, np.float32), axis=0, return_inverse=True)
+    group = group.ravel()
+    n = np.asarray(normals, np.float64)
+    total = np.zeros((group.max() + 1, 3))
+    np.add.at(total, group, n)
+    smooth = total[group]
+    length = np.linalg.norm(smooth, axis=1, keepdims=True)
+    # opposite normals on one position (a zero sum) keep their own
+    smooth = np.where(length > 1e-6, smooth / np.maximum(length, 1e-12), n)
+    if np.allclose(smooth, n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12), atol=1e-6):
+        return None
+    return smooth.astype(np.float32)
+
+
 def _draw_culling_outline(scene, camera, width, color) -> None:
-    from .surface import set_frame_uniforms
+    from .gpumesh import GpuMesh
 
     ctx = scene.ctx
     width = _check_width(width)
+    arrays = getattr(scene, "arrays", None)
+    smooth = None
+    if arrays is not None and arrays.normals is not None:
+        smooth = outline_normals(arrays.positions, arrays.normals)
+    mesh = scene.mesh if smooth is None else GpuMesh(ctx, arrays.positions, arrays.triangles, normals=smooth)
+    try:
+        _draw_pushed_back_faces(ctx, scene, mesh, camera, width, color)
+    finally:
+        if mesh is not scene.mesh:
+            mesh.release()
+
+
+def _draw_pushed_back_faces(ctx, scene, mesh, camera, width, color) -> None:
+    from .surface import set_frame_uniforms
+
     program = load_program(ctx, "outline_culling")
     set_frame_uniforms(program, camera, scene.light, scene.model)
     vw, vh = ctx.viewport[2], ctx.viewport[3]
@@ -228,7 +268,7 @@ def _draw_culling_outline(scene, camera, width, color) -> None:
     ctx.front_face = "ccw"
     ctx.cull_face = "front"  # keep the back faces only
     try:
-        scene.mesh.draw(program)
+        mesh.draw(program)
     finally:
         ctx.cull_face = "back"
         ctx.disable(ctx.CULL_FACE)
