@@ -271,7 +271,10 @@ def _from_trimesh(name: str, mesh) -> Primitive:
         uv = getattr(visual, "uv", None)
         if uv is not None and len(uv) == n:
             uvs = np.asarray(uv, dtype=np.float32)[:, :2].copy()
+        # vertex colours beside UVs: trimesh keeps them on the visual (OBJ) or the mesh (PLY)
         vc = visual.vertex_attributes.get("color") if hasattr(visual, "vertex_attributes") else None
+        if vc is None:
+            vc = getattr(mesh, "vertex_attributes", {}).get("color")
         if vc is not None and len(vc) == n:
             colors = _colors_to_float(np.asarray(vc))
         material = _material_from_trimesh(getattr(visual, "material", None))

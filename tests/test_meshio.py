@@ -207,3 +207,18 @@ def test_fast_obj_reader_grows_for_ngon_heavy_files(tmp_path):
     slow = _load_trimesh(obj, "obj").primitives[0]
     assert fast.n_triangles == slow.n_triangles == 28
     np.testing.assert_array_equal(corner_table(fast), corner_table(slow))
+
+
+def test_ply_with_normals_uvs_and_colours(tmp_path):
+    ply = tmp_path / "q.ply"
+    ply.write_text("ply\nformat ascii 1.0\nelement vertex 4\n"
+                   + "".join(f"property float {c}\n" for c in ("x", "y", "z", "nx", "ny", "nz", "s", "t"))
+                   + "property uchar red\nproperty uchar green\nproperty uchar blue\n"
+                   "element face 1\nproperty list uchar int vertex_indices\nend_header\n"
+                   "0 0 0 0 0 1 0 0 255 0 0\n1 0 0 0 0 1 1 0 0 255 0\n"
+                   "1 1 0 0 0 1 1 1 0 0 255\n0 1 0 0 0 1 0 1 255 255 255\n4 0 1 2 3\n")
+    (prim,) = load_mesh(ply).primitives
+    assert prim.n_triangles == 2
+    np.testing.assert_array_equal(prim.normals, [[0, 0, 1]] * 4)
+    np.testing.assert_array_equal(prim.uvs, [[0, 0], [1, 0], [1, 1], [0, 1]])
+    np.testing.assert_array_equal(prim.colors, [[1, 0, 0, 1], [0, 1, 0, 1], [0, 0, 1, 1], [1, 1, 1, 1]])
