@@ -220,6 +220,8 @@ def validate_primitive(prim: Primitive, *, where: str = "mesh") -> None:
             continue
         if value.shape != (n, cols):
             raise InputError(f"{where}: {name} must be ({n}, {cols}), got {value.shape}")
+        if name == "normals":
+            continue  # NaN or zero normals are repaired (geometry.repair_normals), not fatal
         bad = ~np.isfinite(value).all(axis=1)
         if bad.any():
             raise InputError(f"{where}: {int(bad.sum())} vertices have NaN or Inf {name} "

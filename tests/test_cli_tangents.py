@@ -225,3 +225,18 @@ def test_unwrap_lightmap_keeps_texcoord0(fixtures_dir, tmp_path, capsys):
     (a,), (b,) = load_mesh(src).primitives, load_mesh(dst).primitives
     np.testing.assert_allclose(b.uvs[b.triangles], a.uvs[a.triangles], atol=6e-8)
     assert b.uvs1 is not None
+
+
+def test_nan_and_zero_file_normals_are_repaired(tmp_path, capsys):
+    (tmp_path / "n.obj").write_text("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\n"
+                                    "vn 0 0 1\nvn nan 0 0\nvn 0 0 0\n"
+                                    "f 1/1/1 2/2/2 3/3/1\nf 1/1/1 3/3/1 4/4/3\n")
+    rc, out, err = _run(["tangents", str(tmp_path / "n.obj")], capsys)
+    assert rc == 0, err
+    assert "2 normals repaired" in out
+    assert_valid(tmp_path / "n.glb")
+    prim = load_mesh(tmp_path / "n.glb").primitives[0]
+    np.testing.assert_allclose(prim.normals, [[0, 0, 1]] * prim.n_vertices, atol=1e-6)
+    rc, out, err = _run(["unwrap", str(tmp_path / "n.obj"), "-o", str(tmp_path / "u.glb")], capsys)
+    assert rc == 0, err
+    assert_valid(tmp_path / "u.glb")

@@ -154,6 +154,9 @@ def run_unwrap(args) -> int:
     op = lightmap_uvs if args.lightmap else unwrap
     prims, charts = [], 0
     for prim in mesh.primitives:
+        if prim.normals is not None:
+            from ..geometry import repair_normals
+            prim.normals = repair_normals(prim.normals, prim.positions, prim.triangles)[0]
         result, info = op(prim, resolution=args.resolution, padding=args.padding, return_atlas=True)
         prims.append(result)
         charts += info.n_charts
