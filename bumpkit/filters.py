@@ -73,9 +73,12 @@ OPS = FILTER_OPS + COLOUR_OPS
 ALIASES = {"dilation": "dilate", "erosion": "erode", "grey": "gray", "grayscale": "gray",
            "greyscale": "gray", "heat-signature": "heat"}
 
-#: Border handling: wrap (tileable textures, the default), clamp (repeat the
-#: edge pixel, GL_CLAMP_TO_EDGE), mirror (reflect about the edge pixel: d c b | a b c d).
-EDGE_MODES = ("wrap", "clamp", "mirror")
+#: Border handling: wrap (tileable textures, the default), clamp (repeat the edge
+#: pixel, GL_CLAMP_TO_EDGE), mirror (reflect about the edge pixel: d c b | a b c d),
+#: reflect (half-sample mirror, the edge pixel repeated: d c b a | a b c d, as
+#: GL_MIRRORED_REPEAT samples and bumpkit.normalmap's ``reflect``; for a 3x3
+#: neighbourhood it reads the same pixels as clamp).
+EDGE_MODES = ("wrap", "clamp", "mirror", "reflect")
 DEFAULT_EDGE = "wrap"
 
 
@@ -100,8 +103,8 @@ def parse_ops(ops: str | Iterable[str], *, allowed: Sequence[str] = OPS) -> list
     return names
 
 
-_SCIPY_MODE = {"wrap": "wrap", "clamp": "nearest", "mirror": "mirror"}
-_NP_PAD_MODE = {"wrap": "wrap", "clamp": "edge", "mirror": "reflect"}
+_SCIPY_MODE = {"wrap": "wrap", "clamp": "nearest", "mirror": "mirror", "reflect": "reflect"}
+_NP_PAD_MODE = {"wrap": "wrap", "clamp": "edge", "mirror": "reflect", "reflect": "symmetric"}
 
 
 def _correlate(image: np.ndarray, weights: np.ndarray, mode: str) -> np.ndarray:
@@ -208,7 +211,7 @@ def apply_filters(image: np.ndarray, ops: str | Iterable[str], *, iterations: in
         course's repeated passes). Colour conversions are pointwise and applied
         once: repeating sepia or heat would compound the tint.
     edge : border handling, one of :data:`EDGE_MODES`: ``wrap`` (tileable,
-        default), ``clamp`` or ``mirror``.
+        default), ``clamp``, ``mirror`` or ``reflect``.
     name : how error messages name the image (e.g. its file name).
 
     Returns

@@ -77,6 +77,10 @@ def test_wrap_clamp_mirror_borders():
     assert apply_filters(ramp, "laplacian", edge="mirror")[1, 0] == -6
     # wrap: left neighbours are column 3: 0 - 3*3 - 3*1 = -12
     assert apply_filters(ramp, "laplacian", edge="wrap")[1, 0] == -12
+    # reflect (half-sample): the left neighbour is column 0 itself, as with clamp
+    assert apply_filters(ramp, "laplacian", edge="reflect")[1, 0] == -3
+    np.testing.assert_array_equal(apply_filters(ramp, "sobel", edge="reflect"),
+                                  apply_filters(ramp, "sobel", edge="clamp"))
 
 
 def test_sobel_prewitt_on_vertical_step():

@@ -30,7 +30,7 @@ def noise_image(shape, seed=3):
     return img
 
 
-@pytest.mark.parametrize("edge", ["wrap", "clamp", "mirror"])
+@pytest.mark.parametrize("edge", ["wrap", "clamp", "mirror", "reflect"])
 @pytest.mark.parametrize("op", OPS)
 def test_gpu_matches_cpu_rgba8(ctx, op, edge):
     from bumpkit.render.post import post_process_image

@@ -15,7 +15,7 @@ from pathlib import Path
 from ..errors import InputError
 
 FILTER_OPS = ("blur", "sharpen", "dilate", "erode", "laplacian", "sobel", "prewitt", "gray", "sepia", "heat")
-EDGE_MODES = ("wrap", "clamp", "mirror")
+EDGE_MODES = ("wrap", "clamp", "mirror", "reflect")
 DEFAULT_EDGE = "wrap"
 PATTERNS = ("bands", "checker", "beachball", "star")
 DEFAULT_PATTERN = "star"
@@ -161,7 +161,8 @@ def register(sub) -> None:
     p.add_argument("--iterations", type=_iterations, default=1,
                    help="times each 3x3 filter is applied (colour conversions run once)")
     p.add_argument("--edge", choices=EDGE_MODES, default=DEFAULT_EDGE,
-                   help="image border: wrap (tileable), clamp (repeat the edge), mirror")
+                   help="image border: wrap (tileable), clamp (repeat the edge), mirror (d c b | a b c d), "
+                        "reflect (d c b a | a b c d)")
     p.add_argument("-o", "--output", type=Path, required=True, metavar="OUT", default=argparse.SUPPRESS,
                    help="output image; same bit depth as the input (.png/.tif for 8/16-bit, .exr/.tif for float)")
     p.add_argument("-f", "--force", action="store_true", help="overwrite OUT if it exists")

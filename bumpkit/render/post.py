@@ -97,7 +97,7 @@ def apply_post(ctx, texture, ops: str | Iterable[str], *, iterations: int = 1,
     ops : ``"sobel,heat"`` or a sequence of names from :data:`bumpkit.filters.OPS`.
     iterations : each 3x3 filter runs this many times; colour conversions once
         (as :func:`bumpkit.filters.apply_filters`).
-    edge : border handling, one of ``wrap``, ``clamp`` (default), ``mirror``.
+    edge : border handling, one of ``wrap``, ``clamp`` (default), ``mirror``, ``reflect``.
     clamp : clamp colour to [0, 1] after every pass.
     frame : the texture is a bumpkit frame (linear colour premultiplied by coverage,
         what :mod:`bumpkit.render.pipeline` renders), and the ops see it as it is

@@ -6,7 +6,8 @@
 //   FILTER_GRADIENT  sqrt(gx^2 + gy^2), gx / gy weighted by u_weights / u_weights_y (Sobel, Prewitt)
 // The weight tables come from bumpkit.filters (KERNELS, GRADIENT_KERNELS), index 3*(dy+1)+(dx+1)
 // with dy counted down the image, so CPU and GPU use the same numbers.
-// Borders (EDGE_MODE): 0 wrap, 1 clamp to edge, 2 mirror about the edge texel.
+// Borders (EDGE_MODE): 0 wrap, 1 clamp to edge, 2 mirror about the edge texel (d c b | a b c d),
+// 3 half-sample reflect (d c b a | a b c d).
 // Alpha is coverage, not colour: it is passed through from the centre texel.
 // u_clamp: clamp colour to [0, 1] (what storing each pass in an 8-bit image does).
 
@@ -27,10 +28,14 @@ int edge_index(int i, int n) {
     return i < 0 ? i + n : (i >= n ? i - n : i);
 #elif EDGE_MODE == 1
     return clamp(i, 0, n - 1);
-#else
+#elif EDGE_MODE == 2
     if (n == 1) return 0;
     if (i < 0) return -i;
     if (i >= n) return 2 * n - 2 - i;
+    return i;
+#else
+    if (i < 0) return -i - 1;
+    if (i >= n) return 2 * n - 1 - i;
     return i;
 #endif
 }
