@@ -134,7 +134,7 @@ def _add_accessor(doc, packer: _Packer, data: np.ndarray, *, target: int | None,
 
     data = np.ascontiguousarray(data)
     data2 = data.reshape(len(data), -1)
-    view = packer.add(data.astype(data.dtype.newbyteorder("<")).tobytes(), target=target)
+    view = packer.add(data.astype(data.dtype.newbyteorder("<"), copy=False).tobytes(), target=target)
     acc = pygltflib.Accessor(bufferView=view, byteOffset=0, componentType=_COMPONENT_TYPES[data.dtype],
                              count=len(data), type=type_ or _TYPES[data2.shape[1]],
                              normalized=True if normalized else None)

@@ -131,7 +131,9 @@ def read_accessor(doc, buffers, index: int, where: str = "glTF") -> np.ndarray:
             raise InputError(f"{where}: accessor {index} reads past the end of buffer view {acc.bufferView}")
         raw = np.frombuffer(view, dtype=np.uint8)
         rows = np.lib.stride_tricks.as_strided(raw[start:], shape=(count, elem), strides=(stride, 1))
-        out = np.ascontiguousarray(rows).view(dtype).reshape(count, ncomp).astype(dtype.newbyteorder("="))
+        out = np.ascontiguousarray(rows).view(dtype).reshape(count, ncomp)
+        if not out.flags.writeable:  # a view of the file's bytes: own the data
+            out = out.copy()
     sparse = acc.sparse
     if sparse is not None and sparse.count:
         idx_dtype = np.dtype(_DTYPES[sparse.indices.componentType]).newbyteorder("<")
@@ -154,7 +156,7 @@ def read_accessor(doc, buffers, index: int, where: str = "glTF") -> np.ndarray:
 def _to_float(values: np.ndarray, normalized: bool) -> np.ndarray:
     """Normalised integer -> float as the glTF spec defines (3.11, e.g. max(c / 127, -1))."""
     if values.dtype == np.float32 or not normalized:
-        return values.astype(np.float32)
+        return values.astype(np.float32, copy=False)
     info = np.iinfo(values.dtype)
     out = values.astype(np.float32) / float(info.max)
     return np.maximum(out, -1.0) if info.min < 0 else out
