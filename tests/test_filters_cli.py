@@ -61,7 +61,7 @@ def run_cli(*args):
     (lambda d, p: ["filter", str(p), "--op", "blur", "-o", str(p)], "input"),
     (lambda d, p: ["filter", str(p), "--op", "blur", "-o", str(d / "o.exr")], "o.exr"),
     (lambda d, p: ["bake", str(d / "missing.obj"), "-o", str(d / "o.png")], "missing.obj"),
-    (lambda d, p: ["bake", str(d / "nouv.obj"), "-o", str(d / "o.png")], "no texture coordinates"),
+    (lambda d, p: ["bake", str(d / "nouv.obj"), "-o", str(d / "o.png")], "--glb"),
     (lambda d, p: ["bake", str(d / "nouv.obj"), "-o", str(d / "o.jpg")], ".png"),
 ])
 def test_bad_input_one_error_line_no_output(rgb8, tmp_path, make_args, message):
@@ -132,3 +132,31 @@ def test_bake_glb_carries_the_texture(tmp_path):
     # --glb next to a bad -o suffix or the same name fails before any work
     res = run_cli("bake", str(obj), "-o", str(tmp_path / "t.png"), "--glb", str(tmp_path / "t.obj"))
     assert res.returncode == 1 and "--glb" in res.stderr and not (tmp_path / "t.png").exists()
+
+
+def test_bake_glb_unwraps_a_mesh_without_uvs(tmp_path, fixtures_dir):
+    from gltf_validator import assert_valid
+
+    from bumpkit.meshio import load_mesh
+
+    png, glb = tmp_path / "cow.png", tmp_path / "cow.glb"
+    res = run_cli("bake", str(fixtures_dir / "meshes" / "cow_no_uv.obj"), "--pattern", "checker",
+                  "--size", "512", "-o", str(png), "--glb", str(glb))
+    if "cannot create an OpenGL" in res.stderr:
+        pytest.skip(res.stderr)
+    assert res.returncode == 0, res.stderr
+    assert "unwrapped" in res.stderr
+    assert_valid(glb)
+    prim = load_mesh(glb).primitives[0]
+    assert prim.uvs is not None and prim.uvs.min() >= 0 and prim.uvs.max() <= 1
+    # the texture at each vertex's new UV is the pattern at its position, away from pattern edges
+    from test_bake import stable
+
+    from bumpkit.bake import sample_bilinear
+    from bumpkit.procedural import evaluate
+
+    diagonal = np.linalg.norm(prim.positions.max(axis=0) - prim.positions.min(axis=0))
+    keep = stable("checker", prim.positions, 0.02 * diagonal)
+    assert keep.sum() > 300
+    got = sample_bilinear(read_image(png), prim.uvs[keep]) / 255
+    assert np.abs(got - evaluate("checker", prim.positions[keep])).max() <= 2 / 255

@@ -184,7 +184,7 @@ def register(sub) -> None:
                    help="output PNG")
     b.add_argument("--glb", type=Path, metavar="OUT.glb", default=argparse.SUPPRESS,
                    help="also write the mesh as glTF (.glb/.gltf) with the baked texture as its base colour "
-                        "(replacing the input's materials)")
+                        "(replacing the input's materials); a mesh without UVs is then unwrapped with xatlas")
     b.add_argument("-f", "--force", action="store_true", help="overwrite OUT if it exists")
     b.set_defaults(func=run_bake)
 
@@ -225,12 +225,19 @@ def run_bake(args) -> int:
             raise InputError(f"{glb}: --glb and -o name the same file")
         check_output(glb, force=args.force, inputs=[args.mesh])
     mesh = load_mesh(args.mesh)
-    prims = mesh.primitives
+    prims = list(mesh.primitives)
     missing = [i for i, p in enumerate(prims) if p.uvs is None]
-    if missing:
+    if missing and glb is None:
         raise InputError(f"{args.mesh}: {'mesh' if len(prims) == 1 else f'primitive {missing[0]}'} has no "
-                         "texture coordinates to bake into; unwrap it first (bumpkit tangents unwraps "
-                         "a mesh without UVs)")
+                         "texture coordinates to bake into; add --glb OUT.glb to unwrap it (xatlas) and "
+                         "write the mesh with its new UVs, or unwrap it first")
+    if missing:
+        from ..unwrap import unwrap
+
+        for i in missing:
+            prims[i] = unwrap(prims[i])
+        print(f"bumpkit: {args.mesh}: no UVs; unwrapped {len(missing)} primitive"
+              f"{'s' if len(missing) > 1 else ''} with xatlas (the UVs go into {glb})", file=sys.stderr)
     # every primitive goes into the one texture (one shared UV atlas)
     offsets = np.cumsum([0] + [p.n_vertices for p in prims[:-1]])
     positions = np.concatenate([p.positions for p in prims])
