@@ -125,6 +125,9 @@ def test_prefilter_calls_the_filters(tmp_path, capsys):
     h01 = read_image(src).astype(np.float32) / 65535
     expect = height_to_normal_map(apply_filters(h01, ["blur", "dilate"], edge="wrap"), height_range=20.0)
     assert np.array_equal(read_image(tmp_path / "h_normal.png"), expect)
+    assert run(capsys, "normals", src, "--prefilter", "erode", "--edge", "reflect", "-o", tmp_path / "r.png")[0] == 0
+    expect = height_to_normal_map(apply_filters(h01, ["erode"], edge="reflect"), edge="reflect")
+    assert np.array_equal(read_image(tmp_path / "r.png"), expect)
     with pytest.raises(SystemExit):
         main(["normals", str(src), "--prefilter", "sharpen"])
     assert "choose from blur, dilate, erode" in capsys.readouterr().err

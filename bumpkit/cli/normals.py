@@ -31,9 +31,6 @@ DEFAULT_BITS = 8
 DEFAULT_BLUR = 0.0
 DEFAULT_MAX_PIXELS = 16384 * 16384
 PREFILTER_OPS = ("blur", "dilate", "erode")
-#: bumpkit.filters offers wrap/clamp/mirror; its whole-sample mirror is the nearest to
-#: reflect (they differ only in the weights of the border texels).
-_FILTER_EDGE = {"wrap": "wrap", "clamp": "clamp", "reflect": "mirror"}
 _SUFFIX = {8: ".png", 16: ".png", 32: ".exr"}
 
 
@@ -231,7 +228,7 @@ def _one_normal_map(src: Path, dst: Path, args) -> None:
 
         if height.dtype.kind != "f":  # keep full precision through the filters: [0, 1] float
             height = height.astype(np.float32) / np.float32(np.iinfo(height.dtype).max)
-        height = apply_filters(height, args.prefilter, iterations=1, edge=_FILTER_EDGE[args.edge],
+        height = apply_filters(height, args.prefilter, iterations=1, edge=args.edge,
                                name=str(src))
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
