@@ -30,7 +30,7 @@ def _gs(x, y, z, nx, ny, nz):
     return x, y, z, np.sqrt(x * x + y * y + z * z)
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, parallel=True)
 def finish_frames(N, tri, tangent, bitangent, w, invalid, twins, reached, check):
     """Valid tangents per corner.
 
@@ -57,8 +57,8 @@ def finish_frames(N, tri, tangent, bitangent, w, invalid, twins, reached, check)
     bad = invalid.copy()
     use_twins = twins.shape[0] == m
     use_b = bitangent.shape[0] == m
-    donor = np.full(n if use_twins else 0, -1, np.int64)
-    for t in range(m):
+    n_bad = 0
+    for t in numba.prange(m):
         for k in range(3):
             v = tri[t, k]
             nx = np.float64(N[v, 0])
@@ -77,14 +77,22 @@ def finish_frames(N, tri, tangent, bitangent, w, invalid, twins, reached, check)
                 if abs(length - 1.0) > 1e-3 or abs(x * nx + y * ny + z * nz) > 1e-2 * length:
                     bad[t, k] = True
             if bad[t, k]:
+                n_bad += 1
                 continue
             x, y, z, length = _gs(x, y, z, nx, ny, nz)
             out[t, k, 0] = x / length
             out[t, k, 1] = y / length
             out[t, k, 2] = z / length
             out[t, k, 3] = 1.0 if w[t, k] > 0 else -1.0
-            if use_twins and donor[twins[t, k]] < 0:
-                donor[twins[t, k]] = 3 * t + k
+    if n_bad == 0:
+        return out, bad
+    # donor for option 1: the first valid corner of each welded vertex
+    donor = np.full(n if use_twins else 0, -1, np.int64)
+    if use_twins:
+        for t in range(m):
+            for k in range(3):
+                if not bad[t, k] and donor[twins[t, k]] < 0:
+                    donor[twins[t, k]] = 3 * t + k
     for t in range(m):
         for k in range(3):
             if not bad[t, k]:

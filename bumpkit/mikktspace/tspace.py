@@ -69,7 +69,7 @@ def _sum_frame(S, T, weight, healthy, use, k):
     return sx, sy, sz, tx, ty, tz
 
 
-@numba.njit(cache=True, nogil=True, parallel=False)
+@numba.njit(cache=True, nogil=True, parallel=True)
 def eval_tspaces(P, N, tw, vOs, vOt, with_any, group_vertex, group_orient, group_start,
                  members):
     """Frame of every grouped corner.

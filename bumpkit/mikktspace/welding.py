@@ -47,38 +47,58 @@ def _same_vertex(P, N, UV, a, b):
 
 
 @numba.njit(cache=True, nogil=True)
-def _merge_cell(P, N, UV, flat, wid, tv, ti, count, stack):
-    """MergeVertsFast on tv[:count] / ti[:count], recursion replaced by a stack."""
-    sp = 0
+def _merge_cell(P, N, UV, flat, wid, tx, ty, tz, ti, count, stack):
+    """MergeVertsFast on one cell (coordinates tx, ty, tz and corner ids ti).
+
+    The recursion is replaced by a stack; sub-ranges are independent, so the order
+    they are processed in does not change the result.
+    """
     stack[0, 0] = 0
     stack[0, 1] = count - 1
     sp = 1
-    fmin = np.empty(3, np.float32)
-    fmax = np.empty(3, np.float32)
     while sp > 0:
         sp -= 1
         lo = stack[sp, 0]
         hi = stack[sp, 1]
-        for c in range(3):
-            fmin[c] = tv[lo, c]
-            fmax[c] = tv[lo, c]
+        x0 = tx[lo]
+        x1 = x0
+        y0 = ty[lo]
+        y1 = y0
+        z0 = tz[lo]
+        z1 = z0
         for l in range(lo + 1, hi + 1):
-            for c in range(3):
-                v = tv[l, c]
-                if fmin[c] > v:
-                    fmin[c] = v
-                elif fmax[c] < v:
-                    fmax[c] = v
-        dx = fmax[0] - fmin[0]
-        dy = fmax[1] - fmin[1]
-        dz = fmax[2] - fmin[2]
-        ch = 0
+            v = tx[l]
+            if x0 > v:
+                x0 = v
+            elif x1 < v:
+                x1 = v
+            v = ty[l]
+            if y0 > v:
+                y0 = v
+            elif y1 < v:
+                y1 = v
+            v = tz[l]
+            if z0 > v:
+                z0 = v
+            elif z1 < v:
+                z1 = v
+        dx = x1 - x0
+        dy = y1 - y0
+        dz = z1 - z0
         if dy > dx and dy > dz:
-            ch = 1
+            ch = ty
+            cmin = y0
+            cmax = y1
         elif dz > dx:
-            ch = 2
-        sep = _HALF * (fmax[ch] + fmin[ch])
-        if sep >= fmax[ch] or sep <= fmin[ch]:
+            ch = tz
+            cmin = z0
+            cmax = z1
+        else:
+            ch = tx
+            cmin = x0
+            cmax = x1
+        sep = _HALF * (cmax + cmin)
+        if sep >= cmax or sep <= cmin:
             # leaf: each corner takes the name of the first equal corner before it
             for l in range(lo, hi + 1):
                 i = ti[l]
@@ -94,25 +114,30 @@ def _merge_cell(P, N, UV, flat, wid, tv, ti, count, stack):
             ready_l = False
             ready_r = False
             while not ready_l and iL < iR:
-                ready_l = not (tv[iL, ch] < sep)
+                ready_l = not (ch[iL] < sep)
                 if not ready_l:
                     iL += 1
             while not ready_r and iL < iR:
-                ready_r = tv[iR, ch] < sep
+                ready_r = ch[iR] < sep
                 if not ready_r:
                     iR -= 1
             if ready_l and ready_r:
-                for c in range(3):
-                    t = tv[iL, c]
-                    tv[iL, c] = tv[iR, c]
-                    tv[iR, c] = t
-                t2 = ti[iL]
+                t = tx[iL]
+                tx[iL] = tx[iR]
+                tx[iR] = t
+                t = ty[iL]
+                ty[iL] = ty[iR]
+                ty[iR] = t
+                t = tz[iL]
+                tz[iL] = tz[iR]
+                tz[iR] = t
+                j = ti[iL]
                 ti[iL] = ti[iR]
-                ti[iR] = t2
+                ti[iR] = j
                 iL += 1
                 iR -= 1
         if iL == iR:
-            if tv[iR, ch] < sep:
+            if ch[iR] < sep:
                 iL += 1
             else:
                 iR -= 1
@@ -126,7 +151,7 @@ def _merge_cell(P, N, UV, flat, wid, tv, ti, count, stack):
             sp += 1
 
 
-@numba.njit(cache=True, nogil=True, parallel=False)
+@numba.njit(cache=True, nogil=True, parallel=True)
 def reference_weld(P, N, UV, flat):
     """Welded name of every corner, exactly as the reference computes it.
 
@@ -163,7 +188,7 @@ def reference_weld(P, N, UV, flat):
         ch = 2
     fmin = vmin[ch]
     fmax = vmax[ch]
-    cell = np.empty(nc, np.int64)
+    cell = np.empty(nc, np.int32)
     start = np.zeros(_CELLS + 1, np.int64)
     for i in range(nc):
         k = _grid_cell(fmin, fmax, P[flat[i], ch])
@@ -181,17 +206,19 @@ def reference_weld(P, N, UV, flat):
         count = start[k + 1] - start[k]
         if count < 2:
             continue
-        tv = np.empty((count, 3), np.float32)
+        tx = np.empty(count, np.float32)
+        ty = np.empty(count, np.float32)
+        tz = np.empty(count, np.float32)
         ti = np.empty(count, np.int64)
         stack = np.empty((count + 2, 2), np.int64)
         for e in range(count):
             i = table[start[k] + e]
             p = flat[i]
-            tv[e, 0] = P[p, 0]
-            tv[e, 1] = P[p, 1]
-            tv[e, 2] = P[p, 2]
+            tx[e] = P[p, 0]
+            ty[e] = P[p, 1]
+            tz[e] = P[p, 2]
             ti[e] = i
-        _merge_cell(P, N, UV, flat, wid, tv, ti, count, stack)
+        _merge_cell(P, N, UV, flat, wid, tx, ty, tz, ti, count, stack)
     return wid
 
 
