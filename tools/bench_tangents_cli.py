@@ -6,6 +6,7 @@ OBJ (bumpkit's input) and as GLB (glTF-Transform's input), then times, as child
 processes:
 
 * ``bumpkit tangents mesh.obj -o out.glb``  (parse OBJ, normals, MikkTSpace, weld, write GLB)
+* ``bumpkit tangents mesh.glb -o out.glb``  (the same from the GLB, for reference)
 * ``gltf-transform tangents in.glb out.glb`` (npm @gltf-transform/cli: unweld, MikkTSpace WASM, weld)
 
 and reports wall time and the child's peak RSS (``wait4`` rusage). Targets:
@@ -100,9 +101,13 @@ def main() -> int:
         return 1
     print(f"bumpkit warm-up run: {wall:.2f} s (includes numba compilation if the cache was cold)")
     # alternate the two tools so a change in machine load hits both alike
-    ours, theirs = [], []
+    bumpkit_glb = [sys.executable, "-m", "bumpkit", "tangents", str(glb), "-o", str(work / "bumpkit_from_glb.glb"),
+                   "-f"]
+    ours, theirs, ours_glb = [], [], []
     for i in range(args.runs):
-        for name, cmd, store in (("bumpkit tangents", bumpkit, ours), ("gltf-transform tangents", gt, theirs)):
+        for name, cmd, store in (("bumpkit tangents (OBJ)", bumpkit, ours),
+                                 ("gltf-transform tangents", gt, theirs),
+                                 ("bumpkit tangents (GLB)", bumpkit_glb, ours_glb)):
             wall, rss, rc, tail = timed(cmd)
             if rc != 0:
                 print(f"{name} failed ({rc}): {tail}")
@@ -114,7 +119,8 @@ def main() -> int:
     ratio = med_ours / med_theirs
     best_ratio = min(w for w, _ in ours) / min(w for w, _ in theirs)
     peak = max(r for _, r in ours)
-    print(f"median wall: bumpkit {med_ours:.2f} s, gltf-transform {med_theirs:.2f} s "
+    print(f"median wall: bumpkit {med_ours:.2f} s (same mesh as GLB input: "
+          f"{float(np.median([w for w, _ in ours_glb])):.2f} s), gltf-transform {med_theirs:.2f} s "
           f"(load average now {os.getloadavg()[0]:.2f})")
     print(f"ratio bumpkit / gltf-transform: median {ratio:.3f}, best/best {best_ratio:.3f} "
           f"(target <= {TARGET_RATIO}) {'PASS' if ratio <= TARGET_RATIO else 'FAIL'}")
