@@ -169,6 +169,7 @@ def test_help_lists_every_option_with_its_default(capsys):
         main(["height", "--help"])
     text = " ".join(capsys.readouterr().out.split())
     assert "--convention" in text and "(default: fft)" in text and "(default: 16)" in text
+    assert "--kernel" in text and "--max-pixels" in text and "--force" in text
 
 
 def test_cli_defaults_are_the_library_defaults():
@@ -245,6 +246,12 @@ def make_bad(kind, tmp_path):
         write_image(tmp_path / "h.png", good)
         write_image(tmp_path / "g.png", good)
         return ["normals", tmp_path / "h.png", tmp_path / "g.png", "-o", tmp_path / "n.png"], "n.png: with several inputs"
+    if kind == "two-inputs-one-output":
+        (tmp_path / "a").mkdir()
+        (tmp_path / "out").mkdir()
+        write_image(tmp_path / "h.png", good)
+        write_image(tmp_path / "a" / "h.png", good)
+        return ["normals", tmp_path / "h.png", tmp_path / "a" / "h.png", "-o", tmp_path / "out"], "h_normal.png: two inputs"
     if kind == "wrong-output-suffix":
         write_image(tmp_path / "h.png", good)
         return ["normals", tmp_path / "h.png", "-o", tmp_path / "n.exr"], "n.exr: this output is written as .png"
@@ -268,21 +275,21 @@ def make_bad(kind, tmp_path):
 
 BAD = ["missing", "directory", "non-image", "zero-byte", "truncated", "nan-exr", "inf-tiff", "over-limit",
        "over-lowered-limit", "output-is-input", "output-exists", "missing-output-dir", "missing-output-dir-slash",
-       "several-inputs-one-file", "wrong-output-suffix", "missing-channel", "spectral-clamp", "height-of-gray",
+       "several-inputs-one-file", "two-inputs-one-output", "wrong-output-suffix", "missing-channel", "spectral-clamp", "height-of-gray",
        "height-missing", "height-truncated"]
 
 
 @pytest.mark.parametrize("kind", BAD)
 def test_bad_input_gives_one_line_error_and_no_output(kind, tmp_path, capsys):
     argv, needle = make_bad(kind, tmp_path)
-    before = {p.name: p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()}
+    before = {str(p.relative_to(tmp_path)): p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()}
     status, err = run(capsys, *argv)
     assert status == 1
     lines = err.strip().splitlines()
     assert len(lines) == 1, err
     assert lines[0].startswith("bumpkit: error:") and needle in lines[0]
     assert "Traceback" not in err
-    after = {p.name: p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()}
+    after = {str(p.relative_to(tmp_path)): p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()}
     assert after == before  # nothing written, nothing modified (inputs and existing outputs)
 
 

@@ -142,6 +142,8 @@ def register(subparsers) -> None:
                    help="green channel convention of the input")
     q.add_argument("--method", choices=("fft", "lsq"), default="fft",
                    help="fft: periodic (tileable) least squares; lsq: free edges")
+    q.add_argument("--kernel", choices=KERNELS, default=DEFAULT_KERNEL,
+                   help="the kernel the map was made with (fft inverts it exactly)")
     q.add_argument("--bits", type=int, choices=(16, 32), default=16,
                    help="16-bit PNG (normalised) or 32-bit EXR (texel units)")
     q.add_argument("--max-pixels", type=_pixels, default=DEFAULT_MAX_PIXELS, metavar="N",
@@ -161,18 +163,28 @@ def _output_paths(inputs: list[str], output: str | None, tag: str, suffix: str) 
 
     srcs = [Path(s) for s in inputs]
     if output is None:
-        return [derived(s, s.parent) for s in srcs]
+        return _distinct([derived(s, s.parent) for s in srcs])
     out = Path(output)
     if out.is_dir() or output.endswith(("/", "\\")):
         if not out.is_dir():
             raise OutputError(f"{out}: output directory does not exist")
-        return [derived(s, out) for s in srcs]
+        return _distinct([derived(s, out) for s in srcs])
     if len(srcs) > 1:
         raise OutputError(f"{out}: with several inputs, -o must be an existing directory")
     if out.suffix.lower() != suffix and not (suffix == ".exr" and out.suffix.lower() in (".tif", ".tiff")):
         want = "--bits 32 for .exr" if out.suffix.lower() == ".exr" else f"a {suffix} name"
         raise OutputError(f"{out}: this output is written as {suffix}; use {want}")
     return [out]
+
+
+def _distinct(outputs: list[Path]) -> list[Path]:
+    seen = set()
+    for out in outputs:
+        key = out.resolve()
+        if key in seen:
+            raise OutputError(f"{out}: two inputs would write this same output; give them different names")
+        seen.add(key)
+    return outputs
 
 
 def _warn(source: Path, caught) -> None:
@@ -273,7 +285,7 @@ def run_height(args) -> int:
         raise InputError(f"{src}: a normal map needs 3 or 4 channels, this image is {_describe(image)}")
     normals = decode_normals(image)
     del image
-    height = normal_to_height(normals, convention=args.convention, method=args.method)
+    height = normal_to_height(normals, convention=args.convention, method=args.method, kernel=args.kernel)
     del normals
     lo, hi = float(height.min()), float(height.max())
     span = hi - lo
