@@ -68,11 +68,12 @@ def test_dilate_charts_grows_rings():
     out = dilate_charts(img, cov, padding=2)
     np.testing.assert_array_equal(out[2:7, 2:7, 0], 1.0)  # two 8-connected rings
     assert out[..., 0].sum() == 25
-    # a filled texel takes the mean of its filled neighbours
-    img2 = np.zeros((1, 3, 1), np.float32)
-    img2[0, 0], img2[0, 2] = 0.2, 0.6
-    out2 = dilate_charts(img2, np.array([[True, False, True]]), padding=1)
-    assert out2[0, 1, 0] == pytest.approx(0.4)
+    # a filled texel takes the colour of the nearest chart texel, across the texture's edge too
+    img2 = np.zeros((1, 6, 1), np.float32)
+    img2[0, 0], img2[0, 3] = 0.2, 0.6
+    cov2 = np.array([[True, False, False, True, False, False]])
+    out2 = dilate_charts(img2, cov2, padding=1)
+    np.testing.assert_allclose(out2[0, :, 0], [0.2, 0.2, 0.6, 0.6, 0.6, 0.2])
 
 
 def test_bad_bake_input():
