@@ -174,6 +174,23 @@ def _triangles(mode: int, idx: np.ndarray) -> np.ndarray:
     return np.stack([np.full_like(k, idx[0]), idx[k + 1], idx[k + 2]], axis=1)  # fan
 
 
+def _drop_unused_vertices(prim: Primitive) -> Primitive:
+    """Keep only the vertices the triangles use.
+
+    Exporters often share one set of vertex accessors between several primitives
+    (each drawing a range of it); written back per primitive, the whole set would
+    be copied once per primitive.
+    """
+    used = np.zeros(prim.n_vertices, dtype=bool)
+    used[prim.triangles] = True
+    if used.all():
+        return prim
+    keep = np.flatnonzero(used)
+    new_index = np.full(prim.n_vertices, -1, dtype=np.int64)
+    new_index[keep] = np.arange(len(keep))
+    return prim.take_vertices(keep, new_index[prim.triangles])
+
+
 def read_gltf(path: str | os.PathLike) -> MeshFile:
     """Read a .glb/.gltf into a :class:`MeshFile` keeping the document for write-back.
 
@@ -237,7 +254,7 @@ def read_gltf(path: str | os.PathLike) -> MeshFile:
                     data = read_accessor(doc, buffers, acc_index, where)
                     target[name] = _to_float(data, bool(doc.accessors[acc_index].normalized))
                 prim.targets.append(target)
-            prims.append(prim)
+            prims.append(_drop_unused_vertices(prim))
     if not prims:
         if other_modes:
             raise InputError(f"{path}: no triangles (only point or line primitives: a point cloud "

@@ -292,3 +292,20 @@ def test_rewrite_renumbers_accessors_other_objects_use(tmp_path):
     np.testing.assert_array_equal(read_accessor(back.document, back.buffers, s.output), moves)
     # exactly the accessors in use: the old vertex data was dropped
     assert len(back.document.accessors) == len(mesh.document.accessors)
+
+
+def test_primitives_sharing_vertex_accessors_keep_only_their_vertices(tmp_path):
+    quad = [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [5, 5, 5]]  # the last one no triangle uses
+    doc, blob = _triangle_doc((0, 1, 2, 0, 2, 3), 4, quad)
+    doc["accessors"][1]["count"] = 3
+    doc["accessors"].append({"bufferView": 1, "byteOffset": 6, "componentType": 5123, "count": 3,
+                             "type": "SCALAR"})
+    doc["meshes"][0]["primitives"].append({"attributes": {"POSITION": 0}, "indices": 2, "mode": 4})
+    src = tmp_path / "shared.glb"
+    src.write_bytes(_glb(doc, blob))
+    mesh = load_mesh(src)
+    assert [p.n_vertices for p in mesh.primitives] == [3, 3]
+    np.testing.assert_array_equal(mesh.primitives[1].positions[mesh.primitives[1].triangles],
+                                  np.float32([[[0, 0, 0], [1, 1, 0], [0, 1, 0]]]))
+    out = write_glb(tmp_path / "shared_out.glb", mesh.primitives, source=mesh)
+    assert_valid(out)
