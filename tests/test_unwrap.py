@@ -101,3 +101,19 @@ def test_degenerate_triangles_do_not_break_unwrap():
     t = np.concatenate([t, [[0, 0, 0], [1, 2, 1]]]).astype(np.int32)
     out = unwrap(Primitive(positions=p, triangles=t, normals=n))
     assert out.n_triangles == len(t) and np.isfinite(out.uvs).all()
+
+
+def test_charts_keep_their_padding(cow):
+    """No texel of one chart touches (8-neighbourhood) a texel of another: the padding is there."""
+    _, out, info = cow
+    owner = np.full((info.height, info.width), -1, dtype=np.int64)
+    for c in range(info.n_charts):
+        tris = out.triangles[info.chart_of_triangle == c]
+        owner[rasterize_coverage(out.uvs, tris, info.width, info.height) > 0] = c
+    padded = np.pad(owner, 1, constant_values=-1)
+    h, w = owner.shape
+    for dy in (-1, 0, 1):
+        for dx in (-1, 0, 1):
+            nb = padded[1 + dy:1 + dy + h, 1 + dx:1 + dx + w]
+            clash = (owner >= 0) & (nb >= 0) & (nb != owner)
+            assert not clash.any(), f"charts touch at {int(clash.sum())} texels"
