@@ -66,22 +66,16 @@ def _merge_cell(P, N, UV, flat, wid, tx, ty, tz, ti, count, stack):
         y1 = y0
         z0 = tz[lo]
         z1 = z0
-        for l in range(lo + 1, hi + 1):
+        for l in range(lo + 1, hi + 1):     # branch-free min/max, same extremes
             v = tx[l]
-            if x0 > v:
-                x0 = v
-            elif x1 < v:
-                x1 = v
+            x0 = v if v < x0 else x0
+            x1 = v if v > x1 else x1
             v = ty[l]
-            if y0 > v:
-                y0 = v
-            elif y1 < v:
-                y1 = v
+            y0 = v if v < y0 else y0
+            y1 = v if v > y1 else y1
             v = tz[l]
-            if z0 > v:
-                z0 = v
-            elif z1 < v:
-                z1 = v
+            z0 = v if v < z0 else z0
+            z1 = v if v > z1 else z1
         dx = x1 - x0
         dy = y1 - y0
         dz = z1 - z0
