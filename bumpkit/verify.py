@@ -48,10 +48,16 @@ from .render.defaults import DEFAULT_THRESHOLD_DEG, DEFAULT_VERIFY_SIZE, DEFAULT
 
 #: angle (degrees) whose share of pixels the report gives
 OVER_DEG = 5.0
-#: default displacement: this fraction of the bounding-box diagonal for height 1.0
-DEFAULT_SCALE_FRACTION = 0.005
+#: default displacement: the scale at which the 99th percentile of the relief's slope
+#: tilts the normal by this much (degrees) -- strong enough that a wrong convention or
+#: frame shows, gentle enough that UV stretch and skew (which a tangent-space normal map
+#: cannot encode) stay well under the threshold
+DEFAULT_TILT_DEG = 25.0
+DEFAULT_SCALE_FRACTION = 0.005  # of the bounding-box diagonal, for a perfectly flat map
 GRAZING_COS = 0.25
 SHEET_PX = 256
+#: a view is judged only when at least this share of its pixels could be compared
+MIN_VIEW_SHARE = 0.02
 COMPARE_MODES = ("surface", "displaced")
 DEFAULT_COMPARE = "surface"
 SILHOUETTE_PX = 2
@@ -69,12 +75,13 @@ class ViewResult:
     p95: float
     max: float
     share_over_5: float
+    judged: bool = True  # False: too few comparable pixels (e.g. a flat object seen edge-on)
     images: dict = field(default_factory=dict, repr=False)
 
     def stats(self) -> dict:
         return {"view": self.name, "azimuth_deg": self.azimuth, "elevation_deg": self.elevation,
-                "pixels": self.pixels, "mean_deg": self.mean, "p95_deg": self.p95, "max_deg": self.max,
-                "share_over_5deg": self.share_over_5}
+                "pixels": self.pixels, "judged": self.judged, "mean_deg": self.mean, "p95_deg": self.p95,
+                "max_deg": self.max, "share_over_5deg": self.share_over_5}
 
 
 @dataclass
@@ -96,8 +103,9 @@ class VerifyResult:
 
     @property
     def passed(self) -> bool:
-        return all(v.pixels > 0 and v.mean <= self.threshold and v.p95 <= 2.0 * self.threshold
-                   for v in self.views)
+        judged = [v for v in self.views if v.judged]
+        return bool(judged) and all(v.mean <= self.threshold and v.p95 <= 2.0 * self.threshold
+                                    for v in judged)
 
 
 def _stats(a: np.ndarray) -> dict:
@@ -124,6 +132,18 @@ def _height01(height: np.ndarray, name: str = "height map") -> np.ndarray:
             raise InputError(f"{name}: contains NaN or Inf")
         return h
     raise InputError(f"{name}: unsupported pixel type {h.dtype}")
+
+
+def default_scale(height: np.ndarray, texels_per_unit: float, diagonal: float) -> float:
+    """World displacement of height 1.0 that tilts the 99th-percentile slope by DEFAULT_TILT_DEG."""
+    h = _height01(height).astype(np.float64)
+    gx = (np.roll(h, -1, 1) - np.roll(h, 1, 1)) * 0.5
+    gy = (np.roll(h, -1, 0) - np.roll(h, 1, 0)) * 0.5
+    slope = np.hypot(gx, gy) * float(texels_per_unit)  # height units per world unit
+    p99 = float(np.percentile(slope, 99))
+    if not p99 > 0:
+        return DEFAULT_SCALE_FRACTION * float(diagonal)
+    return float(np.tan(np.radians(DEFAULT_TILT_DEG)) / p99)
 
 
 def matching_normal_map(height: np.ndarray, scale: float, texels_per_unit: float) -> np.ndarray:
@@ -238,7 +258,8 @@ def verify_mesh(arrays, height, *, normal_map=None, convention: str = "opengl", 
     normal_map : (H, W, 3) image, optional
         The map being checked, in ``convention``; default: :func:`matching_normal_map`.
     scale : float, optional
-        World displacement of height 1.0; default 0.5% of the bounding-box diagonal.
+        World displacement of height 1.0; default :func:`default_scale` (the relief's
+        99th-percentile slope tilts normals by 25 degrees).
     n_views : int
         Views around the mesh (:func:`bumpkit.render.camera.orbit_views`), unless ``views``
         (a list of (azimuth, elevation)) is given.
@@ -283,11 +304,11 @@ def verify_mesh(arrays, height, *, normal_map=None, convention: str = "opengl", 
         raise InputError(f"{where}: has no tangents to verify")
     h01 = _height01(height)
     bounds = np.stack([arrays.positions.min(0), arrays.positions.max(0)])
+    tpu = texels_per_unit(arrays.positions, arrays.uvs, arrays.triangles, h01.shape)
     if scale is None:
-        scale = DEFAULT_SCALE_FRACTION * float(np.linalg.norm(bounds[1] - bounds[0]))
+        scale = default_scale(h01, tpu, float(np.linalg.norm(bounds[1] - bounds[0])))
     if not np.isfinite(scale) or scale == 0:
         raise InputError(f"displacement scale {scale}: must be finite and non-zero")
-    tpu = texels_per_unit(arrays.positions, arrays.uvs, arrays.triangles, h01.shape)
     if normal_map is None:
         normal_map, convention = matching_normal_map(h01, scale, tpu), "opengl"
     ctx = ctx or get_context()
@@ -316,7 +337,8 @@ def verify_mesh(arrays, height, *, normal_map=None, convention: str = "opengl", 
             sel = angles[mask]
             s = _stats(sel)
             view = ViewResult(camera.name, float(az), float(el), s["pixels"], s["mean_deg"], s["p95_deg"],
-                              s["max_deg"], s["share_over_5deg"])
+                              s["max_deg"], s["share_over_5deg"],
+                              judged=s["pixels"] >= MIN_VIEW_SHARE * size[0] * size[1])
             view.images["angles"] = sel
             if keep_images:
                 view.images.update(angle_map=angles, mask=mask, bump=nb, disp=nd, covered=(cb > 0) | (cd > 0),
@@ -342,7 +364,8 @@ def report_dict(result: VerifyResult, **extra) -> dict:
     return {
         "passed": bool(result.passed),
         "threshold_deg": result.threshold,
-        "criterion": "every view: mean <= threshold and p95 <= 2 x threshold",
+        "criterion": (f"every judged view (>= {MIN_VIEW_SHARE:.1%} of its pixels comparable): "
+                      "mean <= threshold and p95 <= 2 x threshold"),
         "scale": result.scale,
         "texels_per_unit": result.texels_per_unit,
         "overall": result.pooled,
@@ -354,7 +377,8 @@ def report_dict(result: VerifyResult, **extra) -> dict:
 
 def format_summary(report: dict) -> str:
     o = report.get("overall") or {}
-    worst = max(report["views"], key=lambda v: v["mean_deg"] if v["pixels"] else float("inf"))
+    judged = [v for v in report["views"] if v["judged"]] or report["views"]
+    worst = max(judged, key=lambda v: v["mean_deg"] if v["pixels"] else float("inf"))
     verdict = "PASS" if report["passed"] else "FAIL"
     return (f"bumpkit: verify {verdict}: mean {o.get('mean_deg', float('nan')):.2f} deg, "
             f"p95 {o.get('p95_deg', float('nan')):.2f} deg, max {o.get('max_deg', float('nan')):.1f} deg, "

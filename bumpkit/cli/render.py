@@ -114,7 +114,8 @@ def register(subparsers) -> None:
     v.add_argument("--normal-convention", choices=("opengl", "directx"), default="opengl",
                    help="green channel convention of --normal-map")
     v.add_argument("--scale", type=_float, default=None, metavar="S",
-                   help="displacement of height 1.0 in world units (default: 0.5%% of the bounding-box diagonal)")
+                   help="displacement of height 1.0 in world units (default: the scale at which the relief's "
+                        "99th-percentile slope tilts normals by 25 degrees)")
     v.add_argument("--tangents", choices=("file", "mikktspace", "lengyel"), default="file",
                    help="tangent frames to check: the file's (computed with MikkTSpace if it has none) or recomputed")
     v.add_argument("--views", type=_count, default=D.DEFAULT_VERIFY_VIEWS, help="number of views around the mesh")

@@ -63,37 +63,69 @@ def local_texel_scale(positions, uvs, triangles, mean_texels_per_unit: float, ma
     return np.where(den > 0, num / np.maximum(den, 1e-300), 1.0).astype(np.float32)
 
 
-def subdivide_to(arrays, max_edge: float, max_rounds: int = 6):
-    """1-to-4 midpoint subdivision until no edge is longer than ``max_edge`` (world units).
+def subdivide_to(arrays, max_edge: float, max_rounds: int = 8, max_triangles: int = 2_000_000):
+    """Split edges longer than ``max_edge`` (world units) at their midpoints until none is left.
 
-    Shared edges get one shared midpoint (so the result has no cracks); every
-    vertex attribute is interpolated linearly, normals renormalised. At most
-    ``max_rounds`` rounds. Returns a new :class:`~bumpkit.render.pipeline.MeshArrays`.
+    Edges are split by a global per-edge decision, so both triangles of an edge agree and
+    the result has no cracks; a triangle with 1, 2 or 3 split edges becomes 2, 3 or 4
+    triangles (same orientation). Only long edges are split, so large flat faces get
+    dense while small triangles stay as they are. Every vertex attribute is interpolated
+    linearly, normals renormalised. Stops after ``max_rounds`` rounds or before the
+    triangle count would pass ``max_triangles``. Returns a new
+    :class:`~bumpkit.render.pipeline.MeshArrays`.
     """
     from .pipeline import MeshArrays
 
-    fields = {k: getattr(arrays, k) for k in ("positions", "normals", "uvs", "uvs1", "tangents", "colors",
-                                              "scales")}
+    names = ("positions", "normals", "uvs", "uvs1", "tangents", "colors", "scales")
+    fields = {k: getattr(arrays, k) for k in names}
+    if fields["scales"] is not None:
+        fields["scales"] = np.asarray(fields["scales"], np.float32).reshape(-1, 1)
     tri = np.asarray(arrays.triangles, np.int64)
     for _ in range(max_rounds):
         p = fields["positions"]
-        edges = np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]])
-        lengths = np.linalg.norm(p[edges[:, 0]] - p[edges[:, 1]], axis=1)
-        if lengths.max() <= max_edge:
-            break
+        m = len(tri)
+        edges = np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]])  # edge k of tri j at k*m+j
         key = np.sort(edges, axis=1)
         unique, inverse = np.unique(key, axis=0, return_inverse=True)
+        inverse = inverse.reshape(-1)
+        long = np.linalg.norm(p[unique[:, 0]] - p[unique[:, 1]], axis=1) > max_edge
+        if not long.any():
+            break
+        split = long[inverse].reshape(3, m).T  # (m, 3): edges 01, 12, 20 split?
+        if m + int(split.sum()) > max_triangles:
+            break
         n = len(p)
+        new_index = np.full(len(unique), -1, np.int64)
+        new_index[long] = n + np.arange(int(long.sum()))
         for name, value in fields.items():
             if value is not None:
-                value = value.reshape(len(p), -1) if name == "scales" else value
-                mid = 0.5 * (value[unique[:, 0]] + value[unique[:, 1]])
+                mid = 0.5 * (value[unique[long, 0]] + value[unique[long, 1]])
                 fields[name] = np.concatenate([value, mid]).astype(np.float32)
-        m = len(tri)
-        mids = (n + inverse.reshape(3, m)).T  # (m, 3): midpoints of edges 01, 12, 20
-        a, b, c = tri.T
-        ab, bc, ca = mids.T
-        tri = np.concatenate([np.stack(s, 1) for s in ((a, ab, ca), (ab, b, bc), (ca, bc, c), (ab, bc, ca))])
+        mids = new_index[inverse].reshape(3, m).T  # (m, 3) midpoint ids or -1
+        count = split.sum(axis=1)
+        out = [tri[count == 0]]
+        # rotate each split triangle so its pattern starts at edge 0: corners (a, b, c), edges ab, bc, ca
+        for c in (1, 2, 3):
+            sel = np.where(count == c)[0]
+            if not len(sel):
+                continue
+            t, e, s_ = tri[sel], mids[sel], split[sel]
+            if c == 1:
+                shift = np.argmax(s_, axis=1)  # the split edge
+            elif c == 2:
+                shift = (np.argmin(s_, axis=1) + 1) % 3  # start after the unsplit edge
+            else:
+                shift = np.zeros(len(sel), np.int64)
+            idx = (np.arange(3)[None, :] + shift[:, None]) % 3
+            a, b, cc = (np.take_along_axis(t, idx, 1)[:, k] for k in range(3))
+            mab, mbc, mca = (np.take_along_axis(e, idx, 1)[:, k] for k in range(3))
+            if c == 1:
+                out += [np.stack([a, mab, cc], 1), np.stack([mab, b, cc], 1)]
+            elif c == 2:  # edges ab and bc split, ca kept
+                out += [np.stack([a, mab, cc], 1), np.stack([mab, b, mbc], 1), np.stack([mab, mbc, cc], 1)]
+            else:
+                out += [np.stack(q, 1) for q in ((a, mab, mca), (mab, b, mbc), (mca, mbc, cc), (mab, mbc, mca))]
+        tri = np.concatenate(out)
     if fields["scales"] is not None:
         fields["scales"] = fields["scales"].reshape(-1)
     if fields["normals"] is not None:
