@@ -43,7 +43,11 @@ TARGET_RSS = 1.5 * 2 ** 30
 
 
 def timed(cmd: list[str]) -> tuple[float, int, int, str]:
-    """Run ``cmd``; return (wall seconds, peak RSS bytes of the child, exit status, stderr tail)."""
+    """Run ``cmd``; return (wall seconds, peak RSS bytes of the child, exit status, output tail).
+
+    The child's CPU seconds (user + system) are kept in ``timed.cpu``: on a shared
+    machine they vary less with load than wall time does.
+    """
     start = time.perf_counter()
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     # wait4 gives this child's own rusage (ru_maxrss in KiB on Linux)
@@ -61,6 +65,7 @@ def timed(cmd: list[str]) -> tuple[float, int, int, str]:
     for t in threads:
         t.join()
     proc.returncode = os.waitstatus_to_exitcode(status)
+    timed.cpu = usage.ru_utime + usage.ru_stime
     return wall, usage.ru_maxrss * 1024, proc.returncode, "".join(out_err)[-600:]
 
 
@@ -113,7 +118,8 @@ def main() -> int:
                 print(f"{name} failed ({rc}): {tail}")
                 return 1
             store.append((wall, rss))
-            print(f"run {i + 1} {name:24s} {wall:6.2f} s wall, peak RSS {rss / 2**20:5.0f} MiB")
+            print(f"run {i + 1} {name:24s} {wall:6.2f} s wall, {timed.cpu:6.2f} s CPU, "
+                  f"peak RSS {rss / 2**20:5.0f} MiB")
     med_ours = float(np.median([w for w, _ in ours]))
     med_theirs = float(np.median([w for w, _ in theirs]))
     ratio = med_ours / med_theirs
