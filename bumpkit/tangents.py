@@ -179,8 +179,10 @@ def corner_tangents(positions, normals, uvs, triangles, *, method: str = DEFAULT
         from .lengyel import lengyel_corner_frames
 
         tangent, w, valid = lengyel_corner_frames(P, N, UV, tri)
-        out, bad = finish_frames(N, tri, tangent, np.zeros((0, 3, 3)), w, ~valid, none_i,
-                                 valid, False)
+        # float32 like the MikkTSpace path: one compiled variant of finish_frames
+        out, bad = finish_frames(N, tri, tangent.astype(np.float32),
+                                 np.zeros((0, 3, 3), np.float32), w, ~valid, none_i, valid,
+                                 False)
     return CornerTangents(out, int(bad.sum()))
 
 
