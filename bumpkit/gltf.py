@@ -370,7 +370,9 @@ def build_document(primitives, *, normal_map=None, source: MeshFile | None = Non
                     name="bumpkit", pbrMetallicRoughness=pygltflib.PbrMetallicRoughness(
                         metallicFactor=0.0, roughnessFactor=0.5)))
                 material = len(doc.materials) - 1
-            doc.materials[material].normalTexture = pygltflib.NormalMaterialTexture(index=normal_texture)
+            # a primitive with only a second UV set has its tangents computed on that set
+            doc.materials[material].normalTexture = pygltflib.NormalMaterialTexture(
+                index=normal_texture, texCoord=0 if prim.uvs is not None else 1)
         if prim.source_ref is not None and prim.source_ref in replaced:
             p = doc.meshes[prim.source_ref[0]].primitives[prim.source_ref[1]]
             p.attributes, p.indices, p.targets, p.mode, p.material = (attributes, indices, targets,

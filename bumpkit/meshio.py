@@ -282,8 +282,6 @@ def _from_trimesh(name: str, mesh) -> Primitive:
         material = _material_from_trimesh(getattr(visual, "material", None))
     elif visual is not None and visual.kind == "vertex":
         colors = _colors_to_float(np.asarray(visual.vertex_colors))
-    if len(triangles) and (triangles.min() < 0 or triangles.max() >= n):
-        pass  # reported by validate_primitive with the file name
     return Primitive(positions=positions, triangles=triangles.astype(np.int32), normals=normals,
                      uvs=uvs, colors=colors, name=str(name), material=material)
 

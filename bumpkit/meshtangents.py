@@ -85,7 +85,8 @@ def primitive_tangents(prim: Primitive, *, method: str = DEFAULT_METHOD, recompu
         normals, repaired_normals = repair_normals(prim.normals, prim.positions, prim.triangles)
     result = compute_tangents(prim.positions, normals, uvs, prim.triangles, method=method, name=where)
     k = len(result.source_vertex)
-    out = dataclasses.replace(prim, normals=normals).take_vertices(result.source_vertex, result.triangles, tangents=result.tangents)
+    out = dataclasses.replace(prim, normals=normals).take_vertices(
+        result.source_vertex, result.triangles, tangents=result.tangents)
     out = weld_primitive(out)
     stats = TangentStats(vertices_in=n_in, vertices_out=out.n_vertices, triangles=out.n_triangles,
                          split_vertices=k - prim.n_vertices, repaired_corners=int(result.n_repaired),
