@@ -1,0 +1,188 @@
+"""bumpkit verify: it passes correct normal maps + tangent frames and fails real mistakes.
+
+Each case renders both normal buffers (bump-mapped and displaced-surface) from three
+views at 160 px; a verdict is the threshold rule (every judged view: mean <= 5 deg and
+p95 <= 10 deg). "Clearly" means the failing cases are far over it, not borderline.
+"""
+
+import json
+
+import numpy as np
+import pytest
+
+from bumpkit.cli import main
+from bumpkit.conventions import GREEN_SIGN
+from bumpkit.errors import InputError
+from bumpkit.images import read_image
+from bumpkit.meshio import load_mesh
+from bumpkit.render.context import get_context
+from bumpkit.render.displace import texels_per_unit
+from bumpkit.render.materials import Material
+from bumpkit.render.pipeline import MeshArrays
+from bumpkit.render.prepare import prepare_primitive
+from bumpkit.verify import default_scale, matching_normal_map, verify_mesh
+
+SIZE = (160, 160)
+VIEWS = 3
+
+
+@pytest.fixture(scope="module")
+def height(fixtures_dir):
+    return read_image(fixtures_dir / "textures/SheetMetal002/SheetMetal002_1K-PNG_Displacement.png")
+
+
+@pytest.fixture(scope="module")
+def spot(fixtures_dir):
+    prim = load_mesh(fixtures_dir / "meshes/spot_triangulated.obj").primitives[0]
+    arrays, notices = prepare_primitive(prim, Material(), need_tangents=True, where="spot")
+    assert any("tangents" in n for n in notices)
+    return prim, arrays
+
+
+@pytest.fixture(scope="module")
+def mirror_test(fixtures_dir):
+    prim = load_mesh(fixtures_dir / "gltf/NormalTangentMirrorTest.glb").primitives[0]
+    assert prim.tangents is not None and (prim.tangents[:, 3] < 0).any() and (prim.tangents[:, 3] > 0).any()
+    arrays, _ = prepare_primitive(prim, Material(), need_tangents=True)
+    return arrays
+
+
+@pytest.fixture(autouse=True)
+def gl_clean():
+    ctx = get_context()
+    assert ctx.error == "GL_NO_ERROR"
+    yield
+    assert ctx.error == "GL_NO_ERROR"
+
+
+def judged(result):
+    return [v for v in result.views if v.judged]
+
+
+def assert_passes(result):
+    assert result.passed, [v.stats() for v in result.views]
+    assert len(judged(result)) >= 2
+    assert all(v.mean < 2.0 for v in judged(result))
+
+
+def assert_fails_clearly(result):
+    assert not result.passed
+    worst = max(v.mean for v in judged(result))
+    assert worst > 2 * result.threshold or max(v.p95 for v in judged(result)) > 3 * result.threshold
+
+
+def test_bumpkit_output_on_spot_passes(spot, height):
+    _, arrays = spot
+    result = verify_mesh(arrays, height, n_views=VIEWS, size=SIZE, keep_images=False)
+    assert_passes(result)
+
+
+def test_mirror_test_model_with_its_own_tangents_passes(mirror_test, height):
+    result = verify_mesh(mirror_test, height, n_views=VIEWS, size=SIZE, keep_images=False)
+    assert_passes(result)
+
+
+def test_wrong_green_convention_fails(spot, height):
+    from bumpkit.normalmap import height_to_normal
+
+    _, arrays = spot
+    tpu = texels_per_unit(arrays.positions, arrays.uvs, arrays.triangles, height.shape)
+    scale = default_scale(height, tpu, 2.5)
+    # a DirectX-convention map (green = -Y) used as the OpenGL map glTF expects
+    n = height_to_normal(height, kernel="central", height_range=scale, texel_size=1 / tpu,
+                         edge="wrap", convention="directx")
+    directx_map = (n * 0.5 + 0.5).astype(np.float32)
+    result = verify_mesh(arrays, height, normal_map=directx_map, convention="opengl", scale=scale,
+                         n_views=VIEWS, size=SIZE, keep_images=False)
+    assert_fails_clearly(result)
+    # declared correctly, the same map passes (so the failure is the convention)
+    ok = verify_mesh(arrays, height, normal_map=directx_map, convention="directx", scale=scale,
+                     n_views=VIEWS, size=SIZE, keep_images=False)
+    assert_passes(ok)
+
+
+def test_flipped_handedness_on_mirrored_uvs_fails(mirror_test, height):
+    flipped = MeshArrays(**{**mirror_test.__dict__})
+    flipped.tangents = mirror_test.tangents * np.array([1, 1, 1, -1], np.float32)
+    assert_fails_clearly(verify_mesh(flipped, height, n_views=VIEWS, size=SIZE, keep_images=False))
+
+
+def test_handedness_ignored_on_mirrored_height_field_fails(height):
+    """A generated mirrored-UV grid: w forced to +1 breaks only the mirrored half."""
+    from bumpkit import meshgen
+    from bumpkit.tangents import compute_tangents
+
+    p, n, uv, t = meshgen.height_field(32, 32, lambda x, y: 0.0 * x, mirrored_uv=True)
+    p[:, 1] *= 0.5  # the mirrored layout has texels twice as wide in v: make them square
+    r = compute_tangents(p, n, uv, t)
+    good = MeshArrays(p[r.source_vertex], r.triangles, normals=n[r.source_vertex], uvs=uv[r.source_vertex],
+                      tangents=r.tangents)
+    assert (r.tangents[:, 3] < 0).any()
+    views = [(0.0, 0.0), (20.0, 15.0), (-20.0, -15.0)]
+    assert_passes(verify_mesh(good, height, views=views, size=SIZE, keep_images=False))
+    bad = MeshArrays(**{**good.__dict__})
+    bad.tangents = np.abs(r.tangents)
+    result = verify_mesh(bad, height, views=views, size=SIZE, keep_images=False)
+    assert not result.passed
+    assert min(v.p95 for v in result.views) > 3 * result.threshold
+
+
+def test_tangents_from_the_wrong_uv_set_fail(spot, height):
+    from bumpkit.meshtangents import primitive_tangents
+    from bumpkit.unwrap import lightmap_uvs
+
+    prim, _ = spot
+    two_sets = lightmap_uvs(prim)  # TEXCOORD_1 from xatlas: a different layout
+    wrong, stats = primitive_tangents(two_sets, uv_set=1)
+    assert stats.uv_set == 1
+    arrays = MeshArrays(wrong.positions, wrong.triangles, normals=wrong.normals, uvs=wrong.uvs,
+                        tangents=wrong.tangents)
+    assert_fails_clearly(verify_mesh(arrays, height, n_views=VIEWS, size=SIZE, keep_images=False))
+
+
+def test_matching_normal_map_is_bumpkits_height_to_normal(height):
+    from bumpkit.normalmap import height_to_normal
+
+    n = matching_normal_map(height, 0.01, 300.0) * 2 - 1
+    ref = height_to_normal(height, height_range=0.01, texel_size=1 / 300.0, kernel="central", edge="wrap")
+    assert np.abs(n - ref).max() < 1e-5
+    assert GREEN_SIGN["opengl"] == 1.0
+
+
+def test_cli_verify_writes_report_and_sheet_and_exit_status(tmp_path, fixtures_dir, capsys):
+    mesh = fixtures_dir / "meshes/spot_triangulated.obj"
+    h = fixtures_dir / "textures/SheetMetal002/SheetMetal002_1K-PNG_Displacement.png"
+    out = tmp_path / "report"
+    assert main(["verify", str(mesh), "--height", str(h), "--views", "2", "--size", "128", "-o", str(out)]) == 0
+    report = json.loads((out / "report.json").read_text())
+    assert report["passed"] and len(report["views"]) == 2
+    for key in ("mean_deg", "p95_deg", "max_deg", "share_over_5deg"):
+        assert key in report["overall"] and key in report["views"][0]
+    sheet = read_image(out / "contact_sheet.png")
+    assert sheet.ndim == 3 and sheet.shape[0] > 256
+    assert "PASS" in capsys.readouterr().err
+    # the DirectX map of the asset used as an OpenGL map: exit 1, and no overwrite without -f
+    dx = fixtures_dir / "textures/SheetMetal002/SheetMetal002_1K-PNG_NormalDX.png"
+    assert main(["verify", str(mesh), "--height", str(h), "--normal-map", str(dx), "--scale", "0.03",
+                 "--views", "2", "--size", "128", "-o", str(out)]) == 1
+    assert "exists" in capsys.readouterr().err
+    assert main(["verify", str(mesh), "--height", str(h), "--normal-map", str(dx), "--scale", "0.03",
+                 "--views", "2", "--size", "128", "-o", str(out), "-f"]) == 1
+    assert not json.loads((out / "report.json").read_text())["passed"]
+    assert "FAIL" in capsys.readouterr().err
+
+
+def test_verify_bad_input(tmp_path, fixtures_dir, capsys):
+    h = fixtures_dir / "textures/SheetMetal002/SheetMetal002_1K-PNG_Displacement.png"
+    assert main(["verify", str(fixtures_dir / "meshes/cow_no_uv.obj"), "--height", str(h)]) == 1
+    err = capsys.readouterr().err
+    assert "texture coordinates" in err and "Traceback" not in err
+    assert main(["verify", str(fixtures_dir / "meshes/spot_triangulated.obj"),
+                 "--height", str(tmp_path / "missing.png")]) == 1
+    assert "missing.png" in capsys.readouterr().err
+    arrays = MeshArrays(np.zeros((3, 3), np.float32), np.array([[0, 1, 2]]), normals=np.zeros((3, 3)),
+                        uvs=np.zeros((3, 2)), tangents=np.zeros((3, 4)))
+    with pytest.raises(InputError, match="pixel type"):
+        verify_mesh(arrays, np.zeros((4, 4), np.int32))
+    with pytest.raises(InputError, match="scale"):
+        verify_mesh(arrays, np.zeros((4, 4), np.float32), scale=float("nan"))
