@@ -89,8 +89,8 @@ def _check_size(size) -> int:
 
 
 def bake_pattern(positions: np.ndarray, uvs: np.ndarray, triangles: np.ndarray, pattern: str, *,
-                 size: int = DEFAULT_BAKE_SIZE, padding: int = DEFAULT_PADDING, ctx=None,
-                 name: str = "mesh") -> BakeResult:
+                 size: int = DEFAULT_BAKE_SIZE, padding: int = DEFAULT_PADDING, center: bool = False,
+                 ctx=None, name: str = "mesh") -> BakeResult:
     """Bake a procedural pattern (:data:`bumpkit.procedural.PATTERNS`) over a mesh's UVs.
 
     Parameters
@@ -101,6 +101,8 @@ def bake_pattern(positions: np.ndarray, uvs: np.ndarray, triangles: np.ndarray, 
     pattern : pattern name
     size : texture width and height in texels
     padding : texels filled around every chart (:func:`dilate_charts`)
+    center : centre the pattern on the bounding box of the positions the triangles use,
+        instead of the object-space origin (the course's V)
     ctx : moderngl.Context, optional
     name : how error messages name the mesh
 
@@ -111,7 +113,7 @@ def bake_pattern(positions: np.ndarray, uvs: np.ndarray, triangles: np.ndarray, 
     from .render.context import get_context
     from .render.gpumesh import GpuMesh
     from .render.post import park_framebuffer
-    from .render.procedural import procedural_program
+    from .render.procedural import pattern_origin, procedural_program
     from .render.targets import RenderTarget
 
     pattern = check_pattern(pattern)
@@ -145,6 +147,10 @@ def bake_pattern(positions: np.ndarray, uvs: np.ndarray, triangles: np.ndarray, 
         target.use(clear=(0.0, 0.0, 0.0, 0.0))
         ctx.disable(ctx.DEPTH_TEST | ctx.CULL_FACE | ctx.BLEND)
         program = procedural_program(ctx, pattern, bake=True)
+        if "u_pattern_origin" in program:
+            box = positions[used] if used.size else positions
+            program["u_pattern_origin"].value = tuple(
+                float(x) for x in pattern_origin(np.stack([box.min(axis=0), box.max(axis=0)]), center))
         for i, j in tiles:  # UVs outside [0, 1] wrap, as a repeat sampler reads them
             program["u_uv_offset"].value = (float(-i), float(-j))
             mesh.draw(program)

@@ -97,3 +97,14 @@ def test_uvs_outside_unit_square_wrap():
     np.testing.assert_array_equal(shifted.image, ref.image)
     half = bake_pattern(pos, uv + np.float32([0.5, 0.0]), tri, "star", size=128, ctx=ctx)
     np.testing.assert_array_equal(half.image, np.roll(ref.image, 64, axis=1))
+
+
+def test_center_moves_the_pattern_with_the_mesh():
+    ctx = gl_context()
+    pos, _, uv, tri = uv_sphere(24, 48)
+    ref = bake_pattern(pos, uv, tri, "beachball", size=128, ctx=ctx)
+    moved = pos + np.float32([3.0, -1.0, 0.5])
+    off = bake_pattern(moved, uv, tri, "beachball", size=128, ctx=ctx)              # the course's V
+    centred = bake_pattern(moved, uv, tri, "beachball", size=128, center=True, ctx=ctx)
+    assert np.abs(centred.image.astype(int) - ref.image.astype(int)).max() <= 1
+    assert np.abs(off.image.astype(int) - ref.image.astype(int)).max() > 100

@@ -74,6 +74,9 @@ def test_outline_procedural_and_post(sphere_obj, tmp_path):
     assert (np.abs(b[on][:, 0].astype(int) - b[on][:, 2]) <= 1).all()         # gray: R = G = B
     res = render(sphere_obj, tmp_path / "c.png", "--outline", "sobel", "--outline-threshold", "0.3")
     assert res.returncode == 0, res.stderr
+    res = render(sphere_obj, tmp_path / "d.png", "--shading", "cel", "--procedural", "checker",
+                 "--procedural-center", "--ramp", "classic")
+    assert res.returncode == 0, res.stderr
 
 
 @pytest.mark.parametrize("flags, message", [
@@ -81,6 +84,7 @@ def test_outline_procedural_and_post(sphere_obj, tmp_path):
     (["--post", "median"], "unknown filter op 'median'"),
     (["--shading", "cel", "--ramp", "missing_ramp.png"], "missing_ramp.png"),
     (["--shading", "cel", "--ramp", "classic", "--bands", "4"], "--ramp bands"),
+    (["--procedural-center"], "--procedural PATTERN"),
 ])
 def test_bad_course_flags(sphere_obj, tmp_path, flags, message):
     out = tmp_path / "x.png"

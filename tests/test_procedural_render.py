@@ -90,3 +90,44 @@ def test_lit_pattern_is_base_colour_under_lambert(sphere):
     shade = 0.05 + np.maximum(0.0, nrm @ light.unit_direction())
     expected = srgb_to_linear(evaluate("beachball", v.astype(np.float32))) * shade[:, None]
     np.testing.assert_allclose(image[rows[keep], cols[keep], :3], expected, atol=0.02)
+
+
+def test_center_option_in_the_render(sphere):
+    from bumpkit.render.gpumesh import GpuMesh
+    from bumpkit.render.procedural import draw_procedural
+    from bumpkit.render.surface import Light
+    from bumpkit.render.targets import RenderTarget
+    from bumpkit.render.textures import linear_to_srgb
+    from bumpkit.render.camera import Camera
+
+    ctx, _, pos, tri = sphere
+    shift = np.float32([0.0, 0.0, 2.0])
+    from bumpkit.meshgen import uv_sphere
+
+    p, n, uv, t = uv_sphere(24, 48)
+    mesh = GpuMesh(ctx, p + shift, t, normals=n, uvs=uv)
+    cam = ortho_camera(30.0, 25.0)
+    # the same camera moved with the mesh, so the pixels line up with the unshifted render
+    model_cam = Camera(cam.view @ _translate(-shift), cam.proj, cam.position + shift)
+    target = RenderTarget(ctx, SIZE, "rgba32f")
+    try:
+        target.use()
+        draw_procedural(ctx, mesh, model_cam, Light(), "star", center=True)
+        image = target.read()
+    finally:
+        target.release()
+        mesh.release()
+    rng = np.random.default_rng(3)
+    rows, cols = rng.integers(0, SIZE[1], 300), rng.integers(0, SIZE[0], 300)
+    hits = ray_cast(pos, tri, *pixel_rays(cam, SIZE, rows, cols))
+    keep = ~np.isnan(hits[:, 0]) & (image[rows, cols, 3] > 0.5)
+    keep[keep] = stable("star", hits[keep].astype(np.float32), 0.01)
+    assert keep.sum() > 60
+    got = linear_to_srgb(image[rows[keep], cols[keep], :3])
+    assert np.abs(got - evaluate("star", hits[keep].astype(np.float32))).max() <= 1.5 / 255
+
+
+def _translate(t):
+    m = np.eye(4, dtype=np.float32)
+    m[:3, 3] = t
+    return m

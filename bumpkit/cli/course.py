@@ -87,6 +87,8 @@ def add_render_options(parser) -> None:
     g.add_argument("--procedural", choices=PATTERNS, default=argparse.SUPPRESS,
                    help="colour the surface with one of the course's object-space procedural textures "
                         "(default: none)")
+    g.add_argument("--procedural-center", action="store_true",
+                   help="centre --procedural on the mesh's bounding box instead of its object-space origin")
     g.add_argument("--post", metavar="OP[,OP...]", default=argparse.SUPPRESS,
                    help=f"post-process the frame on the GPU, in order: {', '.join(FILTER_OPS)}; "
                         "3x3 filters flatten a transparent background to black")
@@ -128,12 +130,15 @@ def render_pass_options(args) -> None:
             raise InputError("--bands applies to --ramp bands, not to --ramp classic")
         options.update(ramp=ramp, bands=bands or DEFAULT_BANDS)
     pattern = getattr(args, "procedural", None)
+    center = bool(getattr(args, "procedural_center", False))
+    if center and not pattern:
+        raise InputError("--procedural-center needs --procedural PATTERN")
     if pattern:
         if shading == "cel":
-            options["procedural"] = pattern
+            options.update(procedural=pattern, procedural_center=center)
         else:
             shading = "procedural"
-            options["pattern"] = pattern
+            options.update(pattern=pattern, center=center)
     args.shading = shading
     args.shading_options = options
     outline = getattr(args, "outline", None) or "none"
@@ -180,6 +185,8 @@ def register(sub) -> None:
     b.add_argument("--size", type=_int_in(1, 8192), default=DEFAULT_BAKE_SIZE, help="texture size in texels")
     b.add_argument("--padding", type=_int_in(0, 256), default=DEFAULT_PADDING,
                    help="texels filled around each UV chart")
+    b.add_argument("--center", action="store_true",
+                   help="centre the pattern on the mesh's bounding box instead of its object-space origin")
     b.add_argument("-o", "--output", type=Path, required=True, metavar="OUT", default=argparse.SUPPRESS,
                    help="output PNG")
     b.add_argument("--glb", type=Path, metavar="OUT.glb", default=argparse.SUPPRESS,
@@ -244,7 +251,7 @@ def run_bake(args) -> int:
     uvs = np.concatenate([p.uvs for p in prims])
     triangles = np.concatenate([p.triangles + o for p, o in zip(prims, offsets)])
     result = bake_pattern(positions, uvs, triangles, args.pattern, size=args.size, padding=args.padding,
-                          name=str(args.mesh))
+                          center=args.center, name=str(args.mesh))
     if glb is not None:
         from ..bake import with_base_colour_texture
         from ..gltf import write_glb

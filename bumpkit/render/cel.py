@@ -155,7 +155,7 @@ def _material_defines(scene) -> dict:
 
 
 def draw_cel(scene, camera: Camera, *, ramp=DEFAULT_RAMP, bands: int = DEFAULT_BANDS,
-             procedural: str | None = None, **_ignored) -> None:
+             procedural: str | None = None, procedural_center: bool = False, **_ignored) -> None:
     """Draw ``scene`` cel-shaded into the bound target (depth-tested).
 
     Parameters
@@ -165,8 +165,9 @@ def draw_cel(scene, camera: Camera, *, ramp=DEFAULT_RAMP, bands: int = DEFAULT_B
     ramp : ``"classic"``, ``"bands"`` or a ramp image array
     bands : number of levels of the ``bands`` ramp
     procedural : optional pattern name (:data:`bumpkit.procedural.PATTERNS`) used as base colour
+    procedural_center : centre the pattern on the mesh's bounding box, not the object origin
     """
-    from .procedural import PATTERN_DEFINES
+    from .procedural import PATTERN_DEFINES, pattern_origin
     from .surface import set_frame_uniforms
     from ..procedural import check_pattern
 
@@ -177,6 +178,7 @@ def draw_cel(scene, camera: Camera, *, ramp=DEFAULT_RAMP, bands: int = DEFAULT_B
         defines["PATTERN"] = PATTERN_DEFINES[check_pattern(procedural)]
     program = load_program(ctx, "cel_surface", defines)
     set_frame_uniforms(program, camera, scene.light, scene.model)
+    set_uniform(program, "u_pattern_origin", pattern_origin(scene.mesh.bounds, procedural_center))
     scene.textures.set_uniforms(program)
     ramp_tex = upload_ramp(ctx, ramp, bands)
     try:

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..procedural import PATTERNS, check_pattern
-from .camera import Camera
+from .camera import Camera, set_uniform
 from .post import park_framebuffer
 from .shaders import load_program
 
@@ -36,8 +36,16 @@ def procedural_program(ctx, pattern: str, *, lit: bool = False, normal_map: bool
     return load_program(ctx, "procedural_pattern", defines)
 
 
+def pattern_origin(bounds, center: bool) -> np.ndarray:
+    """Where the patterns are centred: the object-space origin (the course), or the box centre."""
+    if not center:
+        return np.zeros(3, np.float32)
+    lo, hi = np.asarray(bounds, np.float64)
+    return ((lo + hi) / 2.0).astype(np.float32)
+
+
 def draw_procedural(ctx, mesh, camera: Camera, light, pattern: str, *, lit: bool = False,
-                    textures=None, model=None) -> None:
+                    textures=None, model=None, center: bool = False) -> None:
     """Draw ``mesh`` coloured by ``pattern`` into the bound target (depth-tested).
 
     Parameters
@@ -53,6 +61,8 @@ def draw_procedural(ctx, mesh, camera: Camera, light, pattern: str, *, lit: bool
         normal map).
     textures : bumpkit.render.materials.MaterialTextures, optional
     model : (4, 4) model matrix, optional
+    center : centre the pattern on the mesh's bounding box instead of the object-space
+        origin (for meshes modelled away from their origin)
     """
     from .surface import set_frame_uniforms
 
@@ -60,6 +70,7 @@ def draw_procedural(ctx, mesh, camera: Camera, light, pattern: str, *, lit: bool
                       and mesh.has("in_tangent"))
     program = procedural_program(ctx, pattern, lit=lit, normal_map=normal_map)
     set_frame_uniforms(program, camera, light, model)
+    set_uniform(program, "u_pattern_origin", pattern_origin(mesh.bounds, center))
     if textures is not None:
         textures.set_uniforms(program)
     ctx.enable(ctx.DEPTH_TEST)
@@ -67,7 +78,7 @@ def draw_procedural(ctx, mesh, camera: Camera, light, pattern: str, *, lit: bool
 
 
 def draw_procedural_scene(scene, camera: Camera, *, pattern: str = "star", lit: bool = True,
-                          **_ignored) -> None:
+                          center: bool = False, **_ignored) -> None:
     """Pipeline shading mode ``procedural``: the scene's mesh lit with ``pattern`` as base colour.
 
     Uses the material's normal map (bump-mapped normals), gloss and specular factors.
@@ -76,7 +87,7 @@ def draw_procedural_scene(scene, camera: Camera, *, pattern: str = "star", lit: 
 
     check_undisplaced(scene, "the procedural texture pass")
     draw_procedural(scene.ctx, scene.mesh, camera, scene.light, pattern, lit=lit,
-                    textures=scene.textures, model=scene.model)
+                    textures=scene.textures, model=scene.model, center=center)
 
 
 def render_procedural(ctx, mesh, camera: Camera, size, pattern: str, *, light=None, lit: bool = False,

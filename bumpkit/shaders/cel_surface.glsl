@@ -27,6 +27,7 @@ uniform mat4 u_model;
 uniform mat4 u_view;
 uniform mat4 u_proj;
 uniform mat3 u_normal_matrix;
+uniform vec3 u_pattern_origin;  // procedural patterns' centre in object space
 
 out vec3 v_object_pos;
 out vec3 v_normal;
@@ -34,7 +35,7 @@ out vec2 v_uv0;
 out vec4 v_tangent;
 
 void main() {
-    v_object_pos = in_position;
+    v_object_pos = in_position - u_pattern_origin;
     v_normal = u_normal_matrix * in_normal;
 #if defined HAS_BASE_MAP || defined HAS_NORMAL_MAP || defined ALPHA_MASK
     v_uv0 = in_uv0;

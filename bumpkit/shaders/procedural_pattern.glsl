@@ -30,6 +30,7 @@ uniform mat4 u_view;
 uniform mat4 u_proj;
 uniform mat3 u_normal_matrix;
 uniform vec2 u_uv_offset;
+uniform vec3 u_pattern_origin;  // the patterns' centre in object space (0 as in the course)
 
 out vec3 V;  // object-space position
 out vec3 v_world_pos;
@@ -38,7 +39,7 @@ out vec2 v_uv0;
 out vec4 v_tangent;
 
 void main() {
-    V = in_position;
+    V = in_position - u_pattern_origin;
     v_world_pos = (u_model * vec4(in_position, 1.0)).xyz;
 #if defined BAKE
     // u_uv_offset shifts one unit UV tile onto the texture (UVs outside [0, 1] wrap, as a
