@@ -60,7 +60,7 @@ def _last_run_order(key, max_key):
             continue
         # ranges without a last-run entry cannot move one: skip them
         has = False
-        for i in range(lo, hi + 1):
+        for i in range(hi, lo - 1, -1):     # they gather on the right: look there first
             if k[i] == max_key:
                 has = True
                 break
@@ -132,15 +132,15 @@ def build_neighbors(tw, wc, good, n_ids):
     if e == 0:
         return nb
     key0 = np.empty(e, np.int64)
-    key1 = np.empty(e, np.int64)
+    max_key = -1
     for r in range(g):
         f = good[r]
         for s in range(3):
             a = wc[f, s]
             b = wc[f, (s + 1) % 3]
-            key0[3 * r + s] = min(a, b)
-            key1[3 * r + s] = max(a, b)
-    max_key = key0.max()
+            key = min(a, b)
+            key0[3 * r + s] = key
+            max_key = max(max_key, key)
 
     # every key but the last run: counting sort by min vertex, then (max, triangle)
     start = np.zeros(n_ids + 1, np.int64)
@@ -183,9 +183,10 @@ def build_neighbors(tw, wc, good, n_ids):
     lkey = np.empty(c, np.int64)
     for i in range(c):
         ent = order[i]
-        ltri[i] = good[ent // 3]
+        f = good[ent // 3]
+        ltri[i] = f
         lslot[i] = ent % 3
-        lkey[i] = key1[ent]
+        lkey[i] = max(wc[f, ent % 3], wc[f, (ent % 3 + 1) % 3])
     # runs of equal (min, max) are sorted by triangle, except the very last one
     s0 = 0
     for i in range(1, c + 1):
