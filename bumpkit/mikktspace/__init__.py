@@ -11,10 +11,12 @@ One module per stage of the reference algorithm, run in this order by
 6. :mod:`.degenerate`  degenerate triangles copy a frame from a healthy twin corner
 
 It reproduces ``genTangSpaceDefault`` on a triangle list (the default 180 degree
-threshold, no quads) including its float32 arithmetic, so orientation decisions are
-identical and tangents agree with the reference to float rounding. Its raw output
-keeps the reference's defaults and zero vectors; :mod:`bumpkit.tangents` turns those
-into valid frames. Kernels are numba-compiled (cached on disk after the first call).
+threshold, no quads), including its float32 arithmetic, its weld order and the
+quirks of its edge sort, so on every mesh in the test suite its raw output equals
+the reference's bit for bit (tests/test_mikktspace.py). That raw output keeps the
+reference's defaults and zero vectors; :mod:`bumpkit.tangents` turns those into
+valid frames. Kernels are numba-compiled (cached on disk after the first call); the
+weld and the per-group sums run on all cores.
 """
 
 from __future__ import annotations
@@ -30,7 +32,7 @@ class MikkFrames(NamedTuple):
     tangent, bitangent : (m, 3, 3) float32 (may be zero or the (1,0,0)/(0,1,0) default)
     orient : (m, 3) bool, the reference's w > 0
     reached : (m, 3) bool, False where the reference left the default frame
-    welded : (m, 3) int64 welded id of each corner
+    welded : (m, 3) int64 welded vertex of each corner (equal ids: welded corners)
     degenerate : (m,) bool, triangles with two equal corner positions
     """
 
