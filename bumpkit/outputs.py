@@ -58,6 +58,10 @@ def atomic_output(path: str | os.PathLike, *, force: bool = False,
                                     dir=out.parent if str(out.parent) else ".")
     os.close(fd)
     tmp = Path(tmp_name)
+    # mkstemp creates 0600; give the output the permissions a plain open() would.
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o666 & ~umask)
     try:
         yield tmp
         if out.exists() and not force:  # appeared while we worked

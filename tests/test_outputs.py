@@ -36,3 +36,13 @@ def test_failure_leaves_nothing(tmp_path):
             tmp.write_bytes(b"partial")
             raise RuntimeError("boom")
     assert list(tmp_path.iterdir()) == []
+
+
+def test_output_gets_ordinary_permissions(tmp_path):
+    import os
+    umask = os.umask(0o022)
+    try:
+        out = write_bytes_atomic(tmp_path / "a.bin", b"x")
+    finally:
+        os.umask(umask)
+    assert (out.stat().st_mode & 0o777) == 0o644
