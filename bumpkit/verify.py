@@ -202,14 +202,13 @@ def _render_normals(scene, camera, size, move: bool = True, depth: bool = True):
 
 
 def _render_lit(scene, camera, size) -> np.ndarray:
-    """A contact-sheet preview: at most SHEET_PX wide, displaced at 2 texels per segment."""
+    """A contact-sheet preview, at most SHEET_PX wide (displaced as densely as that shows)."""
     from .render.pipeline import encode_srgb8, render_scene
 
     w, h = size
     k = min(1.0, SHEET_PX / max(w, h))
     small = (max(1, round(w * k)), max(1, round(h * k)))
-    options = {"texels_per_segment": 2.0} if scene.material.displaces else {}
-    return encode_srgb8(render_scene(scene, [camera], small, msaa=4, shading_options=options)[0])
+    return encode_srgb8(render_scene(scene, [camera], small, msaa=4)[0])
 
 
 def _unit(v):
@@ -348,7 +347,8 @@ def verify_mesh(arrays, height, *, normal_map=None, convention: str = "opengl", 
                     if "disp_lit" not in scenes:  # the moved, densely tessellated geometry
                         scenes["disp_lit"] = make_scene(
                             ctx, arrays, Material(height_map=h01, displace_scale=float(scale),
-                                                  displace_relative=relative), name=where)
+                                                  displace_relative=relative),
+                            target_size=(SHEET_PX, SHEET_PX), name=where)
                     view.images["disp_lit"] = _render_lit(scenes["disp_lit"], camera, size)
             results.append(view)
     finally:

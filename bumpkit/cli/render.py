@@ -212,7 +212,10 @@ def run_render(args) -> int:
     from ..images import write_image
     from ..meshio import load_mesh
     from ..outputs import check_output
+    from ..render.camera import parse_view
+    from ..render.context import get_context
     from ..render.gltfmaterial import material_for_primitive
+    from ..render.materials import Material, check_material
     from ..render.pipeline import render_mesh
     from ..render.prepare import prepare_primitive
     from ..render.surface import Light
@@ -221,11 +224,17 @@ def run_render(args) -> int:
     t0 = time.perf_counter()
     out = Path(args.output)
     mesh_path = Path(args.mesh)
+    # everything that can be refused is checked before the mesh is read and any notice printed
     size = parse_size(args.size)
     light = Light(_triple(args.light, "--light"), ambient=(args.ambient,) * 3)
     light.unit_direction()
+    views = args.view or [D.DEFAULT_VIEW]
+    for view in views:
+        parse_view(view)
     changes, inputs = flag_material_changes(args)
+    check_material(Material().with_(**changes))
     check_output(out, force=args.force, inputs=[mesh_path, *inputs])
+    get_context()  # no GL: one clear error now, not after the work
     mesh_file = load_mesh(mesh_path)
     meshes, materials = [], []
     for i, prim in enumerate(mesh_file.primitives):
@@ -238,7 +247,6 @@ def run_render(args) -> int:
             print(f"bumpkit: {line}", file=sys.stderr)
         meshes.append(arrays)
         materials.append(material)
-    views = args.view or [D.DEFAULT_VIEW]
     images = render_mesh(meshes, materials, light=light, views=views, size=size, msaa=args.msaa,
                          **pass_options(args))
     sheet = np.concatenate(images, axis=1)

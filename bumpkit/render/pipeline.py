@@ -80,6 +80,7 @@ class Scene:
     arrays: MeshArrays | None = None
     texels_per_unit: float = 1.0
     bounds: np.ndarray | None = None  # world-space box including any displacement
+    texels_per_segment: float = 1.0  # displacement density (see make_scene)
 
     @property
     def material(self) -> Material:
@@ -110,11 +111,15 @@ def check_mesh_for_material(arrays: MeshArrays, material: Material, name: str = 
 
 
 def make_scene(ctx, arrays: MeshArrays, material: Material, light: Light | None = None, *,
-               model=None, mipmaps: bool = True, subdivide: bool = True, name: str = "mesh") -> Scene:
+               model=None, mipmaps: bool = True, subdivide: bool = True, target_size=None,
+               name: str = "mesh") -> Scene:
     """Validate and upload a mesh and material.
 
     ``subdivide=False`` skips the CPU pre-split of a displaced mesh (enough when only its
     normals are wanted at the undisplaced points, as in :mod:`bumpkit.verify`).
+    ``target_size`` (w, h) lets a displaced mesh be only as dense as the image can show:
+    a vertex per texel, or per pixel-sized patch of texels when the map is finer than the
+    image (about ``texels_per_unit x box diagonal / image size`` texels per segment).
     """
     from .gpumesh import GpuMesh
 
@@ -123,6 +128,7 @@ def make_scene(ctx, arrays: MeshArrays, material: Material, light: Light | None 
     material = check_material(material)
     check_mesh_for_material(arrays, material, name)
     density = 1.0
+    tps = 1.0
     scales = None
     if material.displaces:
         from dataclasses import replace as _replace
@@ -135,9 +141,12 @@ def make_scene(ctx, arrays: MeshArrays, material: Material, light: Light | None 
                                         material.height_map.shape)
                       if material.displace_relative else np.ones(len(arrays.positions), np.float32))
             arrays = _replace(arrays, scales=scales)
+        if target_size is not None:
+            diagonal = float(np.linalg.norm(arrays.positions.max(0) - arrays.positions.min(0)))
+            tps = max(1.0, density * diagonal / (2.0 * max(check_size(target_size))))
         if subdivide:
             # tessellation levels stay low on llvmpipe: split longer edges on the CPU first
-            arrays = subdivide_to(arrays, MAX_TESS_LEVEL / density)
+            arrays = subdivide_to(arrays, MAX_TESS_LEVEL * tps / density)
         scales = arrays.scales
     mesh = GpuMesh(ctx, arrays.positions, arrays.triangles, normals=arrays.normals, uvs=arrays.uvs,
                    uvs1=arrays.uvs1 if material.lightmap is not None else None,
@@ -146,7 +155,7 @@ def make_scene(ctx, arrays: MeshArrays, material: Material, light: Light | None 
     textures = MaterialTextures(ctx, material, mipmaps=mipmaps)
     model = np.eye(4, dtype=np.float32) if model is None else np.asarray(model, np.float32)
     bounds = mesh.bounds if not material.displaces else displaced_bounds(mesh.bounds, material)
-    return Scene(ctx, mesh, textures, light or Light(), model, arrays, density, bounds)
+    return Scene(ctx, mesh, textures, light or Light(), model, arrays, density, bounds, tps)
 
 
 def cameras_for(bounds, views, size, **kwargs) -> list[Camera]:
@@ -275,7 +284,7 @@ def render_mesh(arrays, material=None, *, light: Light | None = None,
     scenes = []
     try:
         for mesh, mat in zip(meshes, materials, strict=True):
-            scenes.append(make_scene(ctx, mesh, mat or Material(), light))
+            scenes.append(make_scene(ctx, mesh, mat or Material(), light, target_size=size))
         if cameras is None:
             cameras = cameras_for(union_bounds(scenes), views, size)
         linear = render_scene(scenes, cameras, size, msaa=msaa, **kwargs)

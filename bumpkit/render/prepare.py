@@ -41,7 +41,10 @@ def prepare_primitive(prim, material: Material, *, where: str = "mesh",
 
             raise InputError(f"{where}: has no texture coordinates (TEXCOORD_0), needed by the normal map; "
                              "unwrap it first (bumpkit tangents --unwrap)")
+        had_normals = prim.normals is not None
         prim, stats = primitive_tangents(prim, method=tangent_method, allow_unwrap=False, where=where)
+        if stats.computed_normals and not had_normals:
+            notices.append(f"{where}: no normals; computed angle-weighted vertex normals")
         notices.append(f"{where}: no tangents; computed {tangent_method} tangents "
                        f"({stats.vertices_out} vertices, {stats.split_vertices} split)")
     normals = prim.normals

@@ -91,7 +91,8 @@ def draw_surface(scene, camera: Camera, *, output: str = "color", move: bool = T
         from .displace import DEFAULT_TEXELS_PER_SEGMENT
 
         draw_displaced(scene, camera, output=output, move=move,
-                       texels_per_segment=texels_per_segment or DEFAULT_TEXELS_PER_SEGMENT)
+                       texels_per_segment=texels_per_segment or getattr(scene, "texels_per_segment", None)
+                       or DEFAULT_TEXELS_PER_SEGMENT)
         return
     program = surface_program(ctx, material, output)
     set_frame_uniforms(program, camera, scene.light, scene.model)

@@ -1,0 +1,120 @@
+"""`bumpkit render` end to end: maps from the glTF material or flags, notices, outputs, bad input."""
+
+import numpy as np
+import pytest
+
+import bumpkit.render.context as context_mod
+from bumpkit.cli import main
+from bumpkit.images import read_image
+
+TEX = "textures/SheetMetal002/SheetMetal002_1K-PNG_"
+
+
+@pytest.fixture
+def paths(fixtures_dir):
+    return {
+        "glb": fixtures_dir / "gltf/NormalTangentMirrorTest.glb",
+        "spot": fixtures_dir / "meshes/spot_triangulated.obj",
+        "cow": fixtures_dir / "meshes/cow_no_uv.obj",
+        "normal": fixtures_dir / f"{TEX}NormalGL.png",
+        "height": fixtures_dir / f"{TEX}Displacement.png",
+        "color": fixtures_dir / f"{TEX}Color.png",
+        "rough": fixtures_dir / f"{TEX}Roughness.png",
+        "opacity": fixtures_dir / f"{TEX}Opacity.png",
+    }
+
+
+def run(args, capsys):
+    status = main(args)
+    captured = capsys.readouterr()
+    return status, captured.err
+
+
+def test_gltf_material_and_summary(tmp_path, paths, capsys):
+    out = tmp_path / "glb.png"
+    status, err = run(["render", str(paths["glb"]), "--size", "96", "--view", "front", "-o", str(out)], capsys)
+    assert status == 0 and "rendered NormalTangentMirrorTest.glb" in err
+    assert "no tangents" not in err  # the file has its own
+    image = read_image(out)
+    assert image.shape == (96, 96, 4) and image.dtype == np.uint8
+    assert 0.2 < (image[..., 3] > 0).mean() < 0.9
+
+
+def test_flags_maps_and_notices(tmp_path, paths, capsys):
+    out = tmp_path / "spot.png"
+    status, err = run(["render", str(paths["spot"]), "--normal-map", str(paths["normal"]), "--base", str(paths["color"]),
+                       "--roughness", str(paths["rough"]), "--size", "64x48", "--view", "iso", "--view", "front",
+                       "-o", str(out)], capsys)
+    assert status == 0
+    assert "computed mikktspace tangents" in err and "no normals" in err
+    assert read_image(out).shape == (48, 128, 4)  # two views side by side
+
+
+def test_alpha_mask_cuts_coverage(tmp_path, paths, capsys):
+    full, cut = tmp_path / "full.png", tmp_path / "cut.png"
+    base = ["render", str(paths["spot"]), "--size", "64", "--msaa", "0", "--view", "front"]
+    assert run(base + ["-o", str(full)], capsys)[0] == 0
+    assert run(base + ["--alpha", str(paths["opacity"]), "--alpha-cutoff", "0.5", "-o", str(cut)], capsys)[0] == 0
+    a, b = (read_image(p)[..., 3] > 0 for p in (full, cut))
+    assert b.sum() < 0.95 * a.sum() and not (b & ~a).any()
+
+
+def test_displacement_and_lightmap(tmp_path, paths, capsys):
+    out = tmp_path / "disp.png"
+    status, _ = run(["render", str(paths["spot"]), "--height", str(paths["height"]), "--displace", "0.02",
+                     "--size", "64", "-o", str(out)], capsys)
+    assert status == 0 and (read_image(out)[..., 3] > 0).any()
+    out2 = tmp_path / "lm.png"
+    status, err = run(["render", str(paths["spot"]), "--lightmap", str(paths["color"]), "--size", "64",
+                       "-o", str(out2)], capsys)
+    assert status == 0 and "light-map UVs with xatlas" in err
+
+
+def test_existing_output_and_input_are_protected(tmp_path, paths, capsys):
+    out = tmp_path / "o.png"
+    out.write_bytes(b"keep")
+    status, err = run(["render", str(paths["spot"]), "--size", "32", "-o", str(out)], capsys)
+    assert status == 1 and "exists" in err and out.read_bytes() == b"keep"
+    assert run(["render", str(paths["spot"]), "--size", "32", "-o", str(out), "-f"], capsys)[0] == 0
+    assert read_image(out).shape == (32, 32, 4)
+    status, err = run(["render", str(paths["spot"]), "--base", str(out), "--size", "32", "-o", str(out), "-f"], capsys)
+    assert status == 1 and err.count("\n") == 1
+
+
+@pytest.mark.parametrize("extra, message", [
+    (["--normal-map", "{height}"], "3 channels"),
+    (["--height", "{height}"], "--height and --displace"),
+    (["--size", "0x10"], "size"),
+    (["--light", "0,0,0"], "light direction"),
+    (["--view", "sideways"], "view"),
+    (["--gloss", "{missing}"], "missing.png"),
+])
+def test_bad_arguments_are_one_line_errors(tmp_path, paths, capsys, extra, message):
+    out = tmp_path / "bad.png"
+    extra = [e.format(height=paths["height"], missing=tmp_path / "missing.png") for e in extra]
+    status, err = run(["render", str(paths["spot"]), "-o", str(out), *extra], capsys)
+    assert status == 1 and message in err and err.count("\n") == 1 and "Traceback" not in err
+    assert not out.exists()
+
+
+def test_mesh_without_uvs(tmp_path, paths, capsys):
+    out = tmp_path / "cow.png"
+    status, err = run(["render", str(paths["cow"]), "--normal-map", str(paths["normal"]), "-o", str(out)], capsys)
+    assert status == 1 and "texture coordinates" in err and not out.exists()
+    # without maps no UVs are needed (documented): it renders, with computed normals
+    status, err = run(["render", str(paths["cow"]), "--size", "32", "-o", str(out)], capsys)
+    assert status == 0 and "no normals" in err
+
+
+def test_no_gl_context_is_one_clear_error(tmp_path, paths, capsys, monkeypatch):
+    import moderngl
+
+    def fail(**kwargs):
+        raise Exception("eglInitialize failed: EGL_NOT_INITIALIZED")
+
+    monkeypatch.setattr(context_mod, "_context", None)
+    monkeypatch.setattr(moderngl, "create_standalone_context", fail)
+    out = tmp_path / "x.png"
+    status, err = run(["render", str(paths["spot"]), "--size", "32", "-o", str(out)], capsys)
+    assert status == 1 and err.startswith("bumpkit: error: cannot create an OpenGL")
+    assert "apt-get install" in err and err.count("\n") == 1 and not out.exists()
