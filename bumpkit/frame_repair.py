@@ -21,7 +21,7 @@ import numba
 import numpy as np
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def _gs(x, y, z, nx, ny, nz):
     d = x * nx + y * ny + z * nz
     x -= d * nx
@@ -30,7 +30,7 @@ def _gs(x, y, z, nx, ny, nz):
     return x, y, z, np.sqrt(x * x + y * y + z * z)
 
 
-@numba.njit(cache=True, nogil=True, parallel=True)
+@numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
 def finish_frames(N, tri, tangent, bitangent, w, invalid, twins, reached, check):
     """Valid tangents per corner.
 
@@ -146,7 +146,7 @@ def finish_frames(N, tri, tangent, bitangent, w, invalid, twins, reached, check)
     return out, bad
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def axis_frames(N):
     """A valid tangent (w = +1) for each normal, e.g. for vertices no triangle uses."""
     n = N.shape[0]

@@ -30,7 +30,7 @@ import numpy as np
 _TINY = float(np.finfo(np.float32).tiny)
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def lengyel_corner_frames(P, N, UV, tri):
     """Per-corner tangent (m, 3, 3) float64, w (m, 3) float64, valid (m, 3) bool.
 

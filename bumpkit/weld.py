@@ -75,7 +75,7 @@ def weld(*keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return index, representative
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def first_occurrence_ids(words):
     """Hash-weld rows of a (m, w) uint32 array: O(m) with open addressing.
 
@@ -144,7 +144,7 @@ def weld_by_vertex(vertex: np.ndarray, values: np.ndarray, n_vertices: int
     return _weld_by_vertex(vertex, values, int(n_vertices))
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def _weld_by_vertex(vertex, values, n):
     m, w = values.shape
     first = np.full(n, -1, np.int64)          # first corner of each input vertex

@@ -46,6 +46,20 @@ def _mirror_test():
     return p.positions, p.normals, p.uvs, p.triangles
 
 
+def _collapsed_cluster():
+    """A height field plus 300 triangles collapsed onto one of its vertices with random
+    UVs: one weld leaf with 900+ corners of many classes (the large-leaf path)."""
+    p, n, uv, t = meshgen.height_field(12, 10)
+    rng = np.random.default_rng(4)
+    k = 900
+    p2 = np.repeat(p[40:41], k, axis=0)
+    n2 = np.repeat(n[40:41], k, axis=0)
+    uv2 = np.round(rng.random((k, 2)) * 8).astype(np.float32) / 8   # repeats on purpose
+    t2 = len(p) + np.arange(k).reshape(-1, 3)
+    return (np.concatenate([p, p2]), np.concatenate([n, n2]), np.concatenate([uv, uv2]),
+            np.concatenate([t, t2]).astype(np.int32))
+
+
 MESHES = {
     "spot_triangulated.obj": _spot,
     "NormalTangentMirrorTest.glb": _mirror_test,
@@ -60,6 +74,7 @@ MESHES = {
     "repeated_positions": meshgen.repeated_positions,
     "nonmanifold_fan": meshgen.nonmanifold_fan,
     "all_degenerate": meshgen.all_degenerate,
+    "collapsed_cluster": _collapsed_cluster,
     "random_soup_0": lambda: meshgen.random_soup(seed=0),
     "random_soup_1": lambda: meshgen.random_soup(400, 150, seed=1, degenerate_fraction=0.4),
     "random_soup_2": lambda: meshgen.random_soup(300, 60, seed=2),
@@ -105,7 +120,7 @@ def test_final_tangents_match_the_reference_where_it_is_valid(name, runs):
     fr = corner_frames(*mesh)
     # corners the reference computed (not its default frame) with a valid unit tangent
     valid = _reference_valid(ref, normals, triangles) & fr.reached
-    if name != "all_degenerate":
+    if name not in ("all_degenerate", "collapsed_cluster"):
         assert valid.mean() > 0.5
     dev = _angle_deg(ct.tangents[..., :3][valid], ref[..., :3][valid])
     assert dev.max(initial=0.0) <= MAX_DEVIATION_DEG, f"max deviation {dev.max():.4f} deg"

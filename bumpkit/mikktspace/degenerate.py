@@ -14,7 +14,7 @@ import numba
 import numpy as np
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def copy_degenerate(tw, good, degenerate_list, n_ids, tangent, bitangent, orient, reached):
     """Fill the corners of degenerate triangles in place."""
     if degenerate_list.shape[0] == 0:

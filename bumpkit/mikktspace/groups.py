@@ -21,7 +21,7 @@ import numba
 import numpy as np
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def _corner_of(tw, t, vid):
     if tw[t, 0] == vid:
         return 0
@@ -30,7 +30,7 @@ def _corner_of(tw, t, vid):
     return 2
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def build_groups(tw, nb, good, with_any, orient):
     """Assign every reachable corner to a group.
 

@@ -23,12 +23,12 @@ import numpy as np
 from ._f32 import FLT_MIN, MINUS_ONE, ONE
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def _same_position(P, a, b):
     return P[a, 0] == P[b, 0] and P[a, 1] == P[b, 1] and P[a, 2] == P[b, 2]
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def triangle_info(P, UV, tw):
     """Per-triangle data in float32, as the reference computes it.
 

@@ -23,7 +23,7 @@ import numpy as np
 from ._f32 import MINUS_ONE, ONE, THRESHOLD_COS, ZERO
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def _project_normalize(vx, vy, vz, nx, ny, nz):
     d = nx * vx + ny * vy + nz * vz
     x = vx - d * nx
@@ -38,7 +38,7 @@ def _project_normalize(vx, vy, vz, nx, ny, nz):
     return x, y, z
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def _normalize(x, y, z):
     length = np.sqrt(x * x + y * y + z * z)
     if length != ZERO:
@@ -47,7 +47,7 @@ def _normalize(x, y, z):
     return x, y, z
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def _sum_frame(S, T, weight, healthy, use, k):
     sx = ZERO
     sy = ZERO
@@ -69,7 +69,7 @@ def _sum_frame(S, T, weight, healthy, use, k):
     return sx, sy, sz, tx, ty, tz
 
 
-@numba.njit(cache=True, nogil=True, parallel=True)
+@numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
 def eval_tspaces(P, N, tw, vOs, vOt, with_any, group_vertex, group_orient, group_start,
                  members):
     """Frame of every grouped corner.
@@ -102,7 +102,7 @@ def eval_tspaces(P, N, tw, vOs, vOt, with_any, group_vertex, group_orient, group
     return tangent, bitangent, orient, reached
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def _eval_range(P, N, tw, vOs, vOt, with_any, group_vertex, group_orient, group_start,
                 members, kmax, g0, g1, tangent, bitangent, orient, reached):
     mem = np.empty(kmax, np.int64)

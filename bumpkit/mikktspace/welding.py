@@ -22,14 +22,17 @@ import numba
 import numpy as np
 
 from ._f32 import ZERO
+from ._sort import stable_sort
 
 _CELLS = 2048
 _HALF = np.float32(0.5)
 _FCELLS = np.float32(_CELLS)
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def _grid_cell(fmin, fmax, fval):
+    if fmax == fmin:            # 0 / 0 in the reference: NaN, which `as` maps to cell 0
+        return 0
     x = _FCELLS * ((fval - fmin) / (fmax - fmin))
     if not (x >= ZERO):         # NaN (empty extent) and negatives: cell 0, as Rust's `as`
         return 0
@@ -38,7 +41,7 @@ def _grid_cell(fmin, fmax, fval):
     return int(x)
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def _same_vertex(P, N, UV, a, b):
     return a == b or (
         P[a, 0] == P[b, 0] and P[a, 1] == P[b, 1] and P[a, 2] == P[b, 2]
@@ -46,8 +49,67 @@ def _same_vertex(P, N, UV, a, b):
         and UV[a, 0] == UV[b, 0] and UV[a, 1] == UV[b, 1])
 
 
-@numba.njit(cache=True, nogil=True)
-def _merge_cell(P, N, UV, flat, wid, tx, ty, tz, ti, count, stack):
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _merge_leaf(P, N, UV, flat, vhash, wid, ti, lo, hi):
+    """Leaf of MergeVertsFast: each corner takes the name of the first equal corner
+    before it in the leaf's order.
+
+    The reference compares every corner with all before it, O(k^2); the result only
+    depends on which corner of each class comes first, so a leaf whose corners are
+    all equal (the usual case) is one pass, and a big mixed leaf (many corners at
+    one position, e.g. a collapsed mesh) is sorted by hash instead.
+    """
+    first = flat[ti[lo]]
+    uniform = True
+    for l in range(lo + 1, hi + 1):
+        if not _same_vertex(P, N, UV, first, flat[ti[l]]):
+            uniform = False
+            break
+    if uniform:
+        name = wid[ti[lo]]
+        for l in range(lo + 1, hi + 1):
+            wid[ti[l]] = name
+        return
+    k = hi - lo + 1
+    if k <= 64:
+        for l in range(lo, hi + 1):
+            i = ti[l]
+            for l2 in range(lo, l):
+                i2 = ti[l2]
+                if _same_vertex(P, N, UV, flat[wid[i]], flat[wid[i2]]):
+                    wid[i] = wid[i2]
+                    break
+        return
+    h = np.empty(k, np.int64)
+    pos = np.empty(k, np.int64)
+    dummy = np.empty(k, np.int64)
+    for j in range(k):
+        h[j] = vhash[flat[ti[lo + j]]]
+        pos[j] = j
+    stable_sort(h, pos, dummy, 0, k)      # by hash, then by leaf position
+    heads = np.empty(k, np.int64)
+    a = 0
+    while a < k:
+        b = a + 1
+        while b < k and h[b] == h[a]:
+            b += 1
+        n_heads = 0
+        for j in range(a, b):               # ascending leaf position within the run
+            i = ti[lo + pos[j]]
+            found = False
+            for q in range(n_heads):
+                if _same_vertex(P, N, UV, flat[i], flat[heads[q]]):
+                    wid[i] = wid[heads[q]]
+                    found = True
+                    break
+            if not found:
+                heads[n_heads] = i
+                n_heads += 1
+        a = b
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _merge_cell(P, N, UV, flat, vhash, wid, tx, ty, tz, ti, count, stack):
     """MergeVertsFast on one cell (coordinates tx, ty, tz and corner ids ti).
 
     The recursion is replaced by a stack; sub-ranges are independent, so the order
@@ -93,14 +155,7 @@ def _merge_cell(P, N, UV, flat, wid, tx, ty, tz, ti, count, stack):
             cmax = x1
         sep = _HALF * (cmax + cmin)
         if sep >= cmax or sep <= cmin:
-            # leaf: each corner takes the name of the first equal corner before it
-            for l in range(lo, hi + 1):
-                i = ti[l]
-                for l2 in range(lo, l):
-                    i2 = ti[l2]
-                    if _same_vertex(P, N, UV, flat[wid[i]], flat[wid[i2]]):
-                        wid[i] = wid[i2]
-                        break
+            _merge_leaf(P, N, UV, flat, vhash, wid, ti, lo, hi)
             continue
         iL = lo
         iR = hi
@@ -145,14 +200,16 @@ def _merge_cell(P, N, UV, flat, wid, tx, ty, tz, ti, count, stack):
             sp += 1
 
 
-@numba.njit(cache=True, nogil=True, parallel=True)
-def reference_weld(P, N, UV, flat):
+@numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
+def reference_weld(P, N, UV, flat, vhash):
     """Welded name of every corner, exactly as the reference computes it.
 
     Parameters
     ----------
     P, N : (n, 3) float32 vertex positions and normals; UV : (n, 2) float32
     flat : (c,) int64 vertex of each corner (c = 3 m, corner 3 f + k)
+    vhash : (n,) int64 hash of each vertex's position, normal and UV (equal data ->
+        equal hash), used only to merge very large leaves in O(k log k)
 
     Returns
     -------
@@ -212,8 +269,18 @@ def reference_weld(P, N, UV, flat):
             ty[e] = P[p, 1]
             tz[e] = P[p, 2]
             ti[e] = i
-        _merge_cell(P, N, UV, flat, wid, tx, ty, tz, ti, count, stack)
+        _merge_cell(P, N, UV, flat, vhash, wid, tx, ty, tz, ti, count, stack)
     return wid
+
+
+def _vertex_hash(positions, normals, uvs):
+    """(n,) int64 FNV-style hash of each vertex's 8 float32 values (-0.0 as +0.0)."""
+    data = np.concatenate([positions, normals, uvs], axis=1).astype(np.float32) + np.float32(0)
+    words = data.view(np.uint32).astype(np.uint64)
+    h = np.full(len(data), 14695981039346656037, np.uint64)
+    for c in range(words.shape[1]):
+        h = (h ^ words[:, c]) * np.uint64(1099511628211)
+    return h.view(np.int64)
 
 
 def weld_corners(positions, normals, uvs, triangles):
@@ -226,6 +293,6 @@ def weld_corners(positions, normals, uvs, triangles):
         usable to look up the class's position, normal and UV
     """
     flat = np.ascontiguousarray(triangles.reshape(-1), dtype=np.int64)
-    wid = reference_weld(positions, normals, uvs, flat)
+    wid = reference_weld(positions, normals, uvs, flat, _vertex_hash(positions, normals, uvs))
     wc = wid.reshape(-1, 3)
     return wc, flat[wc]
