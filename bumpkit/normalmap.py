@@ -338,22 +338,38 @@ def _height_to_output(height, *, kernel, height_range, texel_size, texture_size,
         h_alpha = None
 
     f32 = np.float32
+    # Byte views with dtype codes: one compiled kernel serves every dtype (see normalmap_numba).
+    channels = out.shape[2]
+    obytes = out.reshape(H, -1).view(np.uint8)
+    ocode = nb.DTYPE_CODE[out.dtype]
+    enc = (f32(mul), f32(add), bool(quantize), f32(maxval), f32(amul), f32(aadd))
     if kernel == "spectral":
         gx, gy = _spectral_gradient(np.asarray(h, np.float64), edge)
-        nb.encode_from_gradient(gx, gy, raw if alpha else gx, sx, sy, out, f32(mul), f32(add), quantize,
-                                f32(maxval), f32(amul), f32(aadd))
+        src = _kernel_input(raw) if alpha else np.zeros((H, 1), np.uint8)
+        nb.encode_from_gradient(np.ascontiguousarray(gx), np.ascontiguousarray(gy), src,
+                                nb.DTYPE_CODE[_kernel_dtype(raw)] if alpha else nb.U8,
+                                sx, sy, obytes, ocode, channels, *enc)
     else:
-        if h.dtype == np.float64:
-            h = h.astype(np.float32)
+        src = _kernel_input(h)
         rows = neighbour_index(H, edge)
         cols = np.pad(np.arange(W, dtype=np.int64), 2, mode=_NP_PAD[edge])  # (W + 4,)
         kind = nb.K5 if kernel == "central4" else nb.K3
         a, b = SMOOTHING.get(kernel, (0.0, 1.0))
-        nb.encode_from_height(h, rows, cols, kind, a, b, sx, sy, out, f32(mul), f32(add), quantize,
-                              f32(maxval), f32(amul), f32(aadd))
+        nb.encode_from_height(src, nb.DTYPE_CODE[_kernel_dtype(h)], rows, cols, kind, f32(a), f32(b), sx, sy,
+                              obytes, ocode, channels, *enc)
         if h_alpha is not None:
             _overwrite_alpha(out, h_alpha, amul, aadd, quantize, maxval)
     return out
+
+
+def _kernel_dtype(h: np.ndarray) -> np.dtype:
+    return h.dtype if h.dtype in (np.uint8, np.uint16, np.float32) else np.dtype(np.float32)
+
+
+def _kernel_input(h: np.ndarray) -> np.ndarray:
+    """(H, W * itemsize) uint8 view of a C-contiguous uint8/uint16/float32 copy of ``h`` (no copy if it is one)."""
+    h = np.ascontiguousarray(h, dtype=_kernel_dtype(h))
+    return h.view(np.uint8).reshape(h.shape[0], -1)
 
 
 def _alpha_mapping(raw: np.ndarray, unit: float, bits: int, invert: bool) -> tuple[float, float]:
@@ -390,8 +406,6 @@ def encode_normals(normals, bits: int = DEFAULT_BITS) -> np.ndarray:
     ``bits`` 8 -> uint8, 16 -> uint16: round((n + 1) / 2 * max), halves up, clipped;
     flat (0, 0, 1) -> (128, 128, 255) / (32768, 32768, 65535). 32 -> float32 (n + 1) / 2.
     """
-    from . import normalmap_numba as nb
-
     _check_choice("bits", bits, BITS)
     n = np.asarray(normals)
     if n.ndim != 3 or n.shape[2] != 3:
@@ -400,12 +414,14 @@ def encode_normals(normals, bits: int = DEFAULT_BITS) -> np.ndarray:
         raise InputError(f"normals of dtype {n.dtype}: expected float unit vectors")
     if not np.isfinite(n).all():
         raise InputError("normals contain NaN or Inf")
-    if bits == 32:
-        return (n.astype(np.float32) * np.float32(0.5) + np.float32(0.5)).astype(np.float32)
-    maxval = (1 << bits) - 1
-    out = np.empty(n.shape, np.uint8 if bits == 8 else np.uint16)
     f32 = np.float32
-    return nb.quantize_unit(n, out, f32(maxval / 2), f32(maxval / 2 + 0.5), f32(maxval))
+    if bits == 32:
+        return n.astype(f32) * f32(0.5) + f32(0.5)
+    maxval = (1 << bits) - 1
+    v = n.astype(f32) * f32(maxval / 2)
+    v += f32(maxval / 2 + 0.5)
+    np.clip(v, 0, maxval, out=v)
+    return v.astype(np.uint8 if bits == 8 else np.uint16)  # truncation after +0.5: round half up
 
 
 def decode_normals(image, *, normalize: bool = True) -> np.ndarray:

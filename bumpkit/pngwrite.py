@@ -19,6 +19,7 @@ buffer of the same bound, written to the file without a further copy.
 from __future__ import annotations
 
 import struct
+import sys
 import zlib
 from typing import BinaryIO
 
@@ -31,21 +32,22 @@ _IDAT_MAX = 1 << 30  # PNG chunks hold at most 2^31 - 1 bytes
 
 
 @njit(cache=True, inline="always")
-def _row_bytes(row, wide, dst):
-    """The PNG byte sequence of one row (16-bit samples big-endian) as int16."""
-    if wide:
-        for j in range(row.shape[0]):
-            v = np.int32(row[j])
-            dst[2 * j] = (v >> 8) & 255
-            dst[2 * j + 1] = v & 255
+def _row_bytes(row, swap, dst):
+    """The PNG byte sequence of one byte-viewed row as int16; ``swap`` turns
+    little-endian 16-bit samples into PNG's big-endian order."""
+    if swap:
+        for i in range(row.shape[0]):
+            dst[i] = row[i ^ 1]
     else:
-        for j in range(row.shape[0]):
-            dst[j] = row[j]
+        for i in range(row.shape[0]):
+            dst[i] = row[i]
 
 
 @njit(cache=True, parallel=True)
-def paeth_filter(rows, wide, bpp, out):
-    """Paeth-filter ``rows`` ((H, n) uint8, or (H, n/2) uint16 with ``wide``) into ``out`` (H, 1 + n).
+def paeth_filter(rows, swap, bpp, out):
+    """Paeth-filter the byte rows ``rows`` ((H, n) uint8) into ``out`` (H, 1 + n).
+
+    A single signature (uint8 bytes, the byte-swap flag) so numba compiles it once.
 
     Row 0 has no row above: Paeth then reduces to Sub, as the PNG spec defines.
     Rows are converted to int16 byte buffers padded by ``bpp`` zeros on the left so
@@ -61,9 +63,9 @@ def paeth_filter(rows, wide, bpp, out):
         prev = np.zeros(nbytes + bpp, np.int16)
         y0 = blk * step
         if y0 > 0:
-            _row_bytes(rows[y0 - 1], wide, prev[bpp:])
+            _row_bytes(rows[y0 - 1], swap, prev[bpp:])
         for r in range(y0, min(H, y0 + step)):
-            _row_bytes(rows[r], wide, cur[bpp:])
+            _row_bytes(rows[r], swap, cur[bpp:])
             o = out[r]
             o[0] = 4
             for i in range(nbytes):
@@ -98,9 +100,9 @@ def write_png(fh: BinaryIO, array: np.ndarray, *, level: int = 1) -> int:
     wide = arr.dtype == np.uint16
     depth = 16 if wide else 8
     bpp = C * depth // 8
-    rows = np.ascontiguousarray(arr).reshape(H, W * C)
+    rows = np.ascontiguousarray(arr).reshape(H, W * C).view(np.uint8)
     filtered = np.empty((H, 1 + W * bpp), np.uint8)
-    paeth_filter(rows, wide, bpp, filtered)
+    paeth_filter(rows, bool(wide and sys.byteorder == "little"), bpp, filtered)
     n = filtered.size
     out = np.empty(n + (n >> 8) + 4096, np.uint8)  # above libdeflate's zlib bound
     data = imagecodecs.deflate_encode(filtered, level=level, out=out)

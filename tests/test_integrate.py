@@ -80,9 +80,11 @@ def test_recovers_the_real_displacement_from_its_authors_normal_map(fixtures_dir
     base = fixtures_dir / "textures/SheetMetal002/SheetMetal002_1K-PNG_"
     truth = read_image(base.with_name(base.name + "Displacement.png")).astype(np.float64)
     normal_map = read_image(base.with_name(base.name + "NormalGL.png"))
-    for method in ("fft", "lsq"):
-        recovered = normal_to_height(normal_map, method=method)
-        assert np.corrcoef(recovered.ravel(), truth.ravel())[0, 1] > 0.995
+    recovered = normal_to_height(normal_map, method="fft")
+    assert np.corrcoef(recovered.ravel(), truth.ravel())[0, 1] > 0.995
+    crop = (slice(100, 484), slice(300, 684))  # not tileable: the free-edge solver
+    recovered = normal_to_height(normal_map[crop], method="lsq")
+    assert np.corrcoef(recovered.ravel(), truth[crop].ravel())[0, 1] > 0.995
 
 
 def test_flat_and_tiny_maps():
