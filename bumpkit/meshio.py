@@ -183,11 +183,25 @@ def load_mesh(path: str | os.PathLike) -> MeshFile:
         mesh = read_obj_fast(path)
         if mesh is None:  # features the fast reader leaves to trimesh (materials, groups, ...)
             mesh = _load_trimesh(path, "obj")
+            if not _obj_references_materials(path):
+                # trimesh gives an OBJ with UVs and no .mtl a placeholder 2x2 gray
+                # texture; the file has no material, so renderers use their default
+                for prim in mesh.primitives:
+                    prim.material = None
     else:
         mesh = _load_trimesh(path, suffix[1:])
     for i, prim in enumerate(mesh.primitives):
         validate_primitive(prim, where=_where(path, mesh, i))
     return mesh
+
+
+def _obj_references_materials(path: Path) -> bool:
+    """True when the OBJ has a ``mtllib`` statement (a material library to read)."""
+    import mmap
+    import re
+
+    with open(path, "rb") as fh, mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ) as data:
+        return re.search(rb"(?m)^[ \t]*mtllib[ \t]", data) is not None
 
 
 def _where(path: Path, mesh: MeshFile, i: int) -> str:

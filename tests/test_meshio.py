@@ -144,6 +144,13 @@ def test_several_objects_with_materials_are_several_primitives(tmp_path):
     np.testing.assert_allclose(factors, [(0, 0, 1), (1, 0, 0)], atol=1e-3)
 
 
+def test_obj_without_material_library_has_no_material(fixtures_dir):
+    # trimesh invents a 2x2 gray texture for an OBJ with UVs and no .mtl; renderers
+    # would show it instead of their default material
+    prims = load_mesh(fixtures_dir / "meshes" / "spot_triangulated.obj").primitives
+    assert [p.material for p in prims] == [None]
+
+
 # ----------------------------------------------------------------- bad input
 
 BAD_OBJ = {
