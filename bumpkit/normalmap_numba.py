@@ -155,7 +155,7 @@ def encode_from_height(hbytes, hcode, rows, cols, kind, a, b, sx, sy, obytes, oc
 @njit(cache=True, parallel=True, fastmath=_FASTMATH)
 def encode_from_gradient(gx, gy, hbytes, hcode, sx, sy, obytes, ocode, channels,
                          mul, add, quantize, maxval, amul, aadd):
-    """Like :func:`encode_from_height` for precomputed (H, W) float64 gradients (spectral kernel)."""
+    """Like :func:`encode_from_height` for precomputed (H, W) float32 gradients (spectral kernel)."""
     H, W = gx.shape
     ident = np.arange(W)
     for y in prange(H):

@@ -161,7 +161,7 @@ def test_fused_path_equals_numpy_reference(kernel, edge, dtype):
         enc = height_to_normal_map(h, kernel=kernel, edge=edge, height_range=7.0, convention="directx")
     gx, gy = height_gradient(h, kernel=kernel, edge=edge)
     ref = normals_from_gradient(gx, gy, scale=7.0 / unit, convention="directx")
-    assert np.abs(n - ref).max() < 1e-6
+    assert np.abs(n - ref).max() < (5e-6 if kernel == "spectral" else 1e-6)  # float32 FFT
     ref_enc = np.floor(ref.astype(np.float64) * 127.5 + 128)
     assert np.abs(enc.astype(int) - ref_enc).max() <= 1
     assert np.mean(enc == ref_enc) > 0.999
