@@ -132,3 +132,14 @@ def test_unknown_program_and_missing_attribute(ctx):
     with pytest.raises(RenderError, match="in_tangent"):
         mesh.vertex_array(program)
     mesh.release()
+
+
+def test_import_bumpkit_creates_no_context():
+    import subprocess
+    import sys
+
+    code = ("import sys, bumpkit; bumpkit.render_mesh; bumpkit.verify_mesh; bumpkit.get_context; "
+            "import bumpkit.render.pipeline, bumpkit.cli.render; "
+            "assert 'moderngl' not in sys.modules and 'glcontext' not in sys.modules, 'GL imported'")
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr

@@ -119,7 +119,7 @@ def make_scene(ctx, arrays: MeshArrays, material: Material, light: Light | None 
     normals are wanted at the undisplaced points, as in :mod:`bumpkit.verify`).
     ``target_size`` (w, h) lets a displaced mesh be only as dense as the image can show:
     a vertex per texel, or per pixel-sized patch of texels when the map is finer than the
-    image (about ``texels_per_unit x box diagonal / image size`` texels per segment).
+    image (``texels_per_unit x box diagonal / image size`` texels per segment, at least 1).
     """
     from .gpumesh import GpuMesh
 
@@ -143,7 +143,7 @@ def make_scene(ctx, arrays: MeshArrays, material: Material, light: Light | None 
             arrays = _replace(arrays, scales=scales)
         if target_size is not None:
             diagonal = float(np.linalg.norm(arrays.positions.max(0) - arrays.positions.min(0)))
-            tps = max(1.0, density * diagonal / (2.0 * max(check_size(target_size))))
+            tps = max(1.0, density * diagonal / max(check_size(target_size)))
         if subdivide:
             # tessellation levels stay low on llvmpipe: split longer edges on the CPU first
             arrays = subdivide_to(arrays, MAX_TESS_LEVEL * tps / density)
