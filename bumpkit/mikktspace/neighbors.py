@@ -171,11 +171,7 @@ def build_neighbors(tw, wc, good, n_ids):
             hi[j] = max(a, b)
             tri[j] = f
             slot[j] = s
-    for lo in range(n_ids):
-        s0 = start[lo]
-        s1 = start[lo + 1]
-        _stable_sort(hi, tri, slot, s0, s1)
-        _pair_run(tw, nb, tri, slot, hi, s0, s1)
+    _pair_buckets(tw, nb, tri, slot, hi, start, n_ids)
 
     # the last run, in the order the reference leaves it
     order = _last_run_order(key0, max_key)
@@ -198,6 +194,19 @@ def build_neighbors(tw, wc, good, n_ids):
             s0 = i
     _pair_run(tw, nb, ltri, lslot, lkey, 0, c)
     return nb
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
+def _pair_buckets(tw, nb, tri, slot, hi, start, n_ids):
+    """Sort and pair every bucket. Each edge slot lives in exactly one bucket, so
+    buckets are independent and run in parallel."""
+    n_chunks = min(64, max(1, n_ids // 8192))
+    for c in numba.prange(n_chunks):
+        for lo in range(n_ids * c // n_chunks, n_ids * (c + 1) // n_chunks):
+            s0 = start[lo]
+            s1 = start[lo + 1]
+            _stable_sort(hi, tri, slot, s0, s1)
+            _pair_run(tw, nb, tri, slot, hi, s0, s1)
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
