@@ -310,6 +310,13 @@ def verify_mesh(arrays, height, *, normal_map=None, convention: str = "opengl", 
         raise InputError(f"displacement scale {scale}: must be finite and non-zero")
     if normal_map is None:
         normal_map, convention = matching_normal_map(h01, scale, tpu), "opengl"
+    else:
+        nh, nw = np.shape(normal_map)[:2]
+        hh, hw = h01.shape
+        # both are sampled by UV, so sizes may differ, but not the texel grid's aspect
+        if abs(nw / nh - hw / hh) > 1e-6:
+            raise InputError(f"normal map is {nw}x{nh} but the height map is {hw}x{hh}: "
+                             "they cannot describe the same texels")
     ctx = ctx or get_context()
     scenes = {
         "bump": make_scene(ctx, arrays, Material(normal_map=normal_map, normal_convention=convention),

@@ -184,5 +184,7 @@ def test_verify_bad_input(tmp_path, fixtures_dir, capsys):
                         uvs=np.zeros((3, 2)), tangents=np.zeros((3, 4)))
     with pytest.raises(InputError, match="pixel type"):
         verify_mesh(arrays, np.zeros((4, 4), np.int32))
+    with pytest.raises(InputError, match="cannot describe the same texels"):
+        verify_mesh(arrays, np.zeros((4, 4), np.float32), normal_map=np.zeros((4, 8, 3), np.uint8), scale=0.1)
     with pytest.raises(InputError, match="scale"):
         verify_mesh(arrays, np.zeros((4, 4), np.float32), scale=float("nan"))
