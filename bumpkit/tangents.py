@@ -143,9 +143,10 @@ def corner_tangents(positions, normals, uvs, triangles, *, method: str = DEFAULT
 
     Parameters
     ----------
-    positions : (n, 3) float
-    normals : (n, 3) float, unit length expected (used as given, as MikkTSpace
-        does; a zero normal gets an arbitrary perpendicular-free tangent)
+    positions : (n, 3) float (computed in float32, the reference's precision)
+    normals : (n, 3) float, unit length expected. Used as given, as MikkTSpace
+        does; the output is still made perpendicular to the normalised normal, and
+        a zero normal gets an arbitrary unit tangent.
     uvs : (n, 2) float, v up (bumpkit's internal convention; glTF readers flip v)
     triangles : (m, 3) int, counter-clockwise, indices < n
     method : {"mikktspace", "lengyel"}

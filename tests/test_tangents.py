@@ -84,6 +84,16 @@ def test_zero_and_default_frames_are_repaired_and_counted():
     assert corner_tangents(p, n, uv, tri).n_repaired == 0
 
 
+@pytest.mark.parametrize("method", METHODS)
+def test_non_unit_normals_still_give_perpendicular_tangents(method):
+    p, n, uv, tri = meshgen.uv_sphere(10, 20)
+    scale = np.random.default_rng(3).uniform(0.5, 2.0, (len(n), 1)).astype(np.float32)
+    ct = corner_tangents(p, n * scale, uv, tri, method=method)
+    _assert_valid(ct.tangents, n[tri])
+    unit = corner_tangents(p, n, uv, tri, method=method)
+    assert (ct.tangents[..., 3] == unit.tangents[..., 3]).mean() > 0.99
+
+
 def test_zero_normal_still_gives_a_unit_tangent():
     p, n, uv, tri = meshgen.quad()
     n = n.copy()
