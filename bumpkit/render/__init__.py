@@ -16,4 +16,12 @@ materials  which special maps a draw uses (flags or glTF material)
 surface    the surface pass: bump/normal, light, gloss, alpha, emissive maps
 displace   the displacement pass (tessellation shaders)
 pipeline   mesh + material + views -> images (what ``bumpkit render`` calls)
+prepare    a loaded primitive -> the vertex data its material needs (with notices)
+gltfmaterial  a glTF material -> Material (maps decoded)
+contact    the verification contact sheet
+defaults   constants shared by the library and the CLI
+
+Passes of the course's other techniques (cel shading, outlines, post filters,
+procedural patterns) live in ``cel``, ``post`` and ``procedural`` and plug into
+``pipeline``'s registries.
 """
