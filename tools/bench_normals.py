@@ -192,17 +192,18 @@ def main() -> int:
             argv = [sys.executable, "-m", "bumpkit", "normals", str(big), "-o", str(big_out), "-f",
                     "--bits", "16", "--height-range", "20"]
             wall, rss = best_child(argv, 1)
+            np.save(work / "texels16.npy", read_image(big_out))
             codec = (
                 "import numpy as np\n"
                 "from bumpkit.images import read_image, write_image\n"
                 f"img = read_image({str(big)!r})\n"
-                f"t = np.zeros(img.shape + (3,), np.uint16); t[...] = img[..., None]\n"
+                f"t = np.load({str(work / 'texels16.npy')!r}, mmap_mode='r')\n"
                 f"write_image({str(work / 'codec16.png')!r}, t, force=True)\n")
             c_wall, c_rss = best_child([sys.executable, "-c", codec], 1)
             print(f"\n[3] {nb}^2 16-bit height -> 16-bit RGB normal PNG (load {load()})")
             print(f"    bumpkit normals            : {wall:6.2f} s   peak RSS {rss:6.0f} MiB   target <= 1536 MiB")
             print(f"    decode + encode only       : {c_wall:6.2f} s   peak RSS {c_rss:6.0f} MiB"
-                  f"   (output: the height copied to RGB, not a real normal map)")
+                  f"   (the same normal map, memory-mapped from .npy)")
     finally:
         shutil.rmtree(work, ignore_errors=True)
     print(f"\nload average at end: {load()}")
