@@ -89,6 +89,11 @@ def test_float_exr_output_and_input(tmp_path, capsys):
     assert np.abs(decode_normals(out) - n).max() < 1e-6
 
 
+def test_tiff_output_by_name(tmp_path, height16, capsys):
+    assert run(capsys, "normals", height16, "--bits", 16, "-o", tmp_path / "n.tif")[0] == 0
+    assert np.array_equal(read_image(tmp_path / "n.tif"), height_to_normal_map(read_image(height16), bits=16))
+
+
 def test_several_inputs_into_a_directory_one_line_each(tmp_path, capsys):
     outdir = tmp_path / "out"
     outdir.mkdir()

@@ -171,8 +171,8 @@ def _output_paths(inputs: list[str], output: str | None, tag: str, suffix: str) 
         return _distinct([derived(s, out) for s in srcs])
     if len(srcs) > 1:
         raise OutputError(f"{out}: with several inputs, -o must be an existing directory")
-    if out.suffix.lower() != suffix and not (suffix == ".exr" and out.suffix.lower() in (".tif", ".tiff")):
-        want = "--bits 32 for .exr" if out.suffix.lower() == ".exr" else f"a {suffix} name"
+    if out.suffix.lower() != suffix and out.suffix.lower() not in (".tif", ".tiff"):
+        want = "--bits 32 for .exr" if out.suffix.lower() == ".exr" else f"a {suffix} or .tif name"
         raise OutputError(f"{out}: this output is written as {suffix}; use {want}")
     return [out]
 
