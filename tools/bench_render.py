@@ -69,8 +69,10 @@ def main() -> int:
     flat = timed(lambda: render_mesh(spot, Material(), size=SIZE, msaa=4), args.repeat)
     disp = timed(lambda: render_mesh(spot, Material(height_map=height, displace_scale=0.02), size=SIZE, msaa=4),
                  args.repeat)
+    disp0 = timed(lambda: render_mesh(spot, Material(height_map=height, displace_scale=0.02), size=SIZE, msaa=0),
+                  args.repeat)
     print(f"2. displaced Spot ({len(spot.triangles):,} input triangles, 1024^2 height), 1024x1024 MSAA 4: "
-          f"{disp:.3f} s (baseline undisplaced: {flat:.3f} s)")
+          f"{disp:.3f} s, without MSAA: {disp0:.3f} s (baseline undisplaced, MSAA 4: {flat:.3f} s)")
 
     with tempfile.TemporaryDirectory() as tmp:
         env = dict(os.environ)
