@@ -8,7 +8,8 @@ side together with the deviation from the reference on that mesh.
     python tools/bench_tangents.py [--mesh sphere|height_field] [--repeat 3]
 
 Needs ``npm ci --prefix tools/node`` for the reference column. Times are the best of
-``--repeat`` runs after a warm-up call (numba compiles once and caches on disk). The
+``--repeat`` runs after a full-size warm-up call (numba compiles once and caches on
+disk). The
 reference's time is measured inside node around ``generateTangents`` only (no file
 I/O); bumpkit's includes input validation and the frame repair.
 """
@@ -49,7 +50,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                  formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     ap.add_argument("--mesh", choices=("sphere", "height_field"), default="sphere")
-    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--no-reference", action="store_true", help="skip the npm reference")
     args = ap.parse_args(argv)
 
@@ -60,8 +61,9 @@ def main(argv=None) -> int:
     p, n, uv, tri = mesh
     print(f"mesh: {args.mesh}, {len(tri):,} triangles, {len(p):,} vertices; "
           f"{os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.2f}")
-    for method in ("mikktspace", "lengyel"):            # warm-up: compile / load caches
-        compute_tangents(*meshgen.quad(), method=method)
+    for method in ("mikktspace", "lengyel"):            # warm-up: compile / load caches,
+        compute_tangents(*meshgen.quad(), method=method)  # start the thread pool, touch
+        corner_tangents(*mesh, method=method)             # the allocator at full size
 
     rows = []
     t_mikk, ct = _best(lambda: corner_tangents(*mesh), args.repeat)

@@ -50,7 +50,20 @@ def _same_vertex(P, N, UV, a, b):
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
-def _merge_leaf(P, N, UV, flat, vhash, wid, ti, lo, hi):
+def _vertex_hash(bits, v):
+    """FNV-1a style hash of a vertex's 8 float32 words (-0.0 hashed as +0.0)."""
+    h = np.uint64(14695981039346656037)
+    for arr in bits:
+        for c in range(arr.shape[1]):
+            x = arr[v, c]
+            if x == np.uint32(0x80000000):
+                x = np.uint32(0)
+            h = (h ^ np.uint64(x)) * np.uint64(1099511628211)
+    return np.int64(h)
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _merge_leaf(P, N, UV, flat, bits, wid, ti, lo, hi):
     """Leaf of MergeVertsFast: each corner takes the name of the first equal corner
     before it in the leaf's order.
 
@@ -84,7 +97,7 @@ def _merge_leaf(P, N, UV, flat, vhash, wid, ti, lo, hi):
     pos = np.empty(k, np.int64)
     dummy = np.empty(k, np.int64)
     for j in range(k):
-        h[j] = vhash[flat[ti[lo + j]]]
+        h[j] = _vertex_hash(bits, flat[ti[lo + j]])
         pos[j] = j
     stable_sort(h, pos, dummy, 0, k)      # by hash, then by leaf position
     heads = np.empty(k, np.int64)
@@ -109,7 +122,7 @@ def _merge_leaf(P, N, UV, flat, vhash, wid, ti, lo, hi):
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
-def _merge_cell(P, N, UV, flat, vhash, wid, tx, ty, tz, ti, count, stack):
+def _merge_cell(P, N, UV, flat, bits, wid, tx, ty, tz, ti, count, stack):
     """MergeVertsFast on one cell (coordinates tx, ty, tz and corner ids ti).
 
     The recursion is replaced by a stack; sub-ranges are independent, so the order
@@ -155,7 +168,7 @@ def _merge_cell(P, N, UV, flat, vhash, wid, tx, ty, tz, ti, count, stack):
             cmax = x1
         sep = _HALF * (cmax + cmin)
         if sep >= cmax or sep <= cmin:
-            _merge_leaf(P, N, UV, flat, vhash, wid, ti, lo, hi)
+            _merge_leaf(P, N, UV, flat, bits, wid, ti, lo, hi)
             continue
         iL = lo
         iR = hi
@@ -201,15 +214,15 @@ def _merge_cell(P, N, UV, flat, vhash, wid, tx, ty, tz, ti, count, stack):
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
-def reference_weld(P, N, UV, flat, vhash):
+def reference_weld(P, N, UV, flat, bits):
     """Welded name of every corner, exactly as the reference computes it.
 
     Parameters
     ----------
     P, N : (n, 3) float32 vertex positions and normals; UV : (n, 2) float32
     flat : (c,) int64 vertex of each corner (c = 3 m, corner 3 f + k)
-    vhash : (n,) int64 hash of each vertex's position, normal and UV (equal data ->
-        equal hash), used only to merge very large leaves in O(k log k)
+    bits : (P, N, UV) viewed as uint32, to hash vertices when merging very large
+        leaves in O(k log k)
 
     Returns
     -------
@@ -269,18 +282,8 @@ def reference_weld(P, N, UV, flat, vhash):
             ty[e] = P[p, 1]
             tz[e] = P[p, 2]
             ti[e] = i
-        _merge_cell(P, N, UV, flat, vhash, wid, tx, ty, tz, ti, count, stack)
+        _merge_cell(P, N, UV, flat, bits, wid, tx, ty, tz, ti, count, stack)
     return wid
-
-
-def _vertex_hash(positions, normals, uvs):
-    """(n,) int64 FNV-style hash of each vertex's 8 float32 values (-0.0 as +0.0)."""
-    data = np.concatenate([positions, normals, uvs], axis=1).astype(np.float32) + np.float32(0)
-    words = data.view(np.uint32).astype(np.uint64)
-    h = np.full(len(data), 14695981039346656037, np.uint64)
-    for c in range(words.shape[1]):
-        h = (h ^ words[:, c]) * np.uint64(1099511628211)
-    return h.view(np.int64)
 
 
 def weld_corners(positions, normals, uvs, triangles):
@@ -293,6 +296,8 @@ def weld_corners(positions, normals, uvs, triangles):
         usable to look up the class's position, normal and UV
     """
     flat = np.ascontiguousarray(triangles.reshape(-1), dtype=np.int64)
-    wid = reference_weld(positions, normals, uvs, flat, _vertex_hash(positions, normals, uvs))
+    # float bits (free views) for hashing the rare large mixed leaves
+    bits = (positions.view(np.uint32), normals.view(np.uint32), uvs.view(np.uint32))
+    wid = reference_weld(positions, normals, uvs, flat, bits)
     wc = wid.reshape(-1, 3)
     return wc, flat[wc]
