@@ -159,22 +159,39 @@ def test_height_command_round_trip(tmp_path, height16, capsys):
     assert np.ptp(read_image(tmp_path / "h.exr")) == pytest.approx(span, rel=1e-4)
 
 
+def _help_entries(capsys, command):
+    """{option: its help text} from `bumpkit COMMAND --help`."""
+    import re
+
+    with pytest.raises(SystemExit):
+        main([command, "--help"])
+    out = capsys.readouterr().out
+    options = out.split("options:")[1]
+    entries = {}
+    for block in re.split(r"\n(?=  -)", options):
+        block = " ".join(block.split())
+        names = re.findall(r"(?:^|, )(--?[\w-]+)", block)
+        if names:
+            entries[names[-1]] = block
+    return entries
+
+
 def test_help_lists_every_option_with_its_default(capsys):
-    with pytest.raises(SystemExit):
-        main(["normals", "--help"])
-    text = " ".join(capsys.readouterr().out.split())
-    for option in ["-o", "--kernel", "--height-range", "--texel-size", "--texture-size", "--strength", "--edge",
-                   "--convention", "--channel", "--invert", "--blur", "--prefilter", "--bits", "--alpha",
-                   "--max-pixels", "--force"]:
-        assert option in text
-    for default in ["(default: central)", "(default: 1.0)", "(default: wrap)", "(default: opengl)",
-                    "(default: luma)", "(default: 8)", "(default: none)", f"(default: {16384 * 16384})"]:
-        assert default in text
-    with pytest.raises(SystemExit):
-        main(["height", "--help"])
-    text = " ".join(capsys.readouterr().out.split())
-    assert "--convention" in text and "(default: fft)" in text and "(default: 16)" in text
-    assert "--kernel" in text and "--max-pixels" in text and "--force" in text
+    entries = _help_entries(capsys, "normals")
+    assert set(entries) == {"--help", "--output", "--kernel", "--height-range", "--texel-size", "--texture-size",
+                            "--strength", "--edge", "--convention", "--channel", "--invert", "--blur",
+                            "--prefilter", "--bits", "--alpha", "--max-pixels", "--force"}
+    for option, text in entries.items():
+        assert option == "--help" or "default" in text, text
+    assert "(default: central)" in entries["--kernel"] and "(default: 1.0)" in entries["--height-range"]
+    assert "(default: wrap)" in entries["--edge"] and "(default: opengl)" in entries["--convention"]
+    assert "(default: 8)" in entries["--bits"] and f"(default: {16384 * 16384})" in entries["--max-pixels"]
+    entries = _help_entries(capsys, "height")
+    assert set(entries) == {"--help", "--output", "--convention", "--method", "--kernel", "--bits",
+                            "--max-pixels", "--force"}
+    for option, text in entries.items():
+        assert option == "--help" or "default" in text, text
+    assert "(default: fft)" in entries["--method"] and "(default: 16)" in entries["--bits"]
 
 
 def test_cli_defaults_are_the_library_defaults():

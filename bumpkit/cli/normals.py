@@ -104,7 +104,7 @@ def register(subparsers) -> None:
     size.add_argument("--texel-size", type=_positive_float, default=None, metavar="S",
                       help="world-space size of one texel (default 1 unless --texture-size)")
     size.add_argument("--texture-size", type=_positive_float, default=None, metavar="S",
-                      help="world-space width of the whole texture (texel size = S / width)")
+                      help="world-space width of the whole texture, texel size = S / width (default: none)")
     p.add_argument("--strength", type=_finite_float, default=DEFAULT_STRENGTH,
                    help="artist multiplier on the slope")
     p.add_argument("--edge", choices=EDGES, default=DEFAULT_EDGE,
@@ -113,18 +113,19 @@ def register(subparsers) -> None:
                    help="green channel: opengl (+Y up, glTF/Blender/Unity) or directx (Unreal)")
     p.add_argument("--channel", choices=CHANNELS, default="luma",
                    help="height source in RGB(A) images: BT.601 luma or one channel")
-    p.add_argument("--invert", action="store_true", help="the input is a depth map (high values are low)")
+    p.add_argument("--invert", action="store_true",
+                   help="the input is a depth map, high values are low (default: off)")
     p.add_argument("--blur", type=_nonneg_float, default=DEFAULT_BLUR, metavar="SIGMA",
-                   help="Gaussian pre-blur sigma in texels (about 1 removes 8-bit stair-steps)")
+                   help="Gaussian pre-blur sigma in texels; about 1 removes 8-bit stair-steps (default: 0, none)")
     p.add_argument("--prefilter", type=_ops, default=None, metavar="OP[,OP...]",
-                   help=f"3x3 pre-filters on the height, in order: {', '.join(PREFILTER_OPS)}")
+                   help=f"3x3 pre-filters on the height, in order: {', '.join(PREFILTER_OPS)} (default: none)")
     p.add_argument("--bits", type=int, choices=(8, 16, 32), default=DEFAULT_BITS,
                    help="8/16-bit RGB PNG or 32-bit float EXR")
     p.add_argument("--alpha", choices=("none", "height"), default="none",
                    help="store the height in the alpha channel")
     p.add_argument("--max-pixels", type=_pixels, default=DEFAULT_MAX_PIXELS, metavar="N",
                    help="refuse larger images (checked before decoding)")
-    p.add_argument("-f", "--force", action="store_true", help="overwrite existing outputs")
+    p.add_argument("-f", "--force", action="store_true", help="overwrite existing outputs (default: off)")
     p.set_defaults(func=run_normals)
 
     q = subparsers.add_parser(
@@ -137,7 +138,8 @@ def register(subparsers) -> None:
             "`bumpkit normals --height-range SPAN` rebuilds the normals. --bits 32 writes the "
             "height in texel units to EXR. Output: NAME_height.png (NAME_normal.png -> NAME_height.png)."))
     q.add_argument("input", metavar="NORMALMAP", help="normal map (8/16-bit PNG, TIFF, EXR)")
-    q.add_argument("-o", "--output", metavar="OUT", default=None, help="output file or existing directory")
+    q.add_argument("-o", "--output", metavar="OUT", default=None,
+                   help="output file or existing directory (default: beside the input)")
     q.add_argument("--convention", choices=CONVENTIONS, default=DEFAULT_CONVENTION,
                    help="green channel convention of the input")
     q.add_argument("--method", choices=("fft", "lsq"), default="fft",
@@ -148,7 +150,7 @@ def register(subparsers) -> None:
                    help="16-bit PNG (normalised) or 32-bit EXR (texel units)")
     q.add_argument("--max-pixels", type=_pixels, default=DEFAULT_MAX_PIXELS, metavar="N",
                    help="refuse larger images (checked before decoding)")
-    q.add_argument("-f", "--force", action="store_true", help="overwrite an existing output")
+    q.add_argument("-f", "--force", action="store_true", help="overwrite an existing output (default: off)")
     q.set_defaults(func=run_height)
 
 
