@@ -105,7 +105,11 @@ def write_png(fh: BinaryIO, array: np.ndarray, *, level: int = 1) -> int:
     paeth_filter(rows, bool(wide and sys.byteorder == "little"), bpp, filtered)
     n = filtered.size
     out = np.empty(n + (n >> 8) + 4096, np.uint8)  # above libdeflate's zlib bound
-    data = imagecodecs.deflate_encode(filtered, level=level, out=out)
+    try:
+        data = imagecodecs.deflate_encode(filtered, level=level, out=out)
+    except imagecodecs.DeflateError:  # not expected; libpng is the safe fallback
+        del filtered, out
+        return fh.write(imagecodecs.png_encode(np.ascontiguousarray(array), level=min(max(level, 0), 9)))
     del filtered
 
     written = fh.write(PNG_SIGNATURE)
