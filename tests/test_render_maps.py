@@ -192,3 +192,19 @@ def test_mesh_without_uvs_or_tangents_is_a_clear_error(ctx):
     # no maps: UVs are not needed and the mesh renders
     image = render_mesh(no_uv, Material(), cameras=[square_camera()], size=(16, 16))[0]
     assert (image[..., 3] == 255).all()
+
+
+def test_double_sided_and_back_face_culling(ctx):
+    """glTF doubleSided: false culls back faces; true lights them with the reversed normal."""
+    behind = Camera(look_at((0, 0, -5), (0, 0, 0)), orthographic(-1, 1, -1, 1, 0.1, 10),
+                    np.array([0, 0, -5], np.float32))
+    results = {}
+    for double_sided in (False, True):
+        scene = make_scene(ctx, quad_arrays(), Material(double_sided=double_sided))
+        try:
+            results[double_sided] = render_scene(scene, [behind], (16, 16), msaa=0, output="normal")[0]
+        finally:
+            scene.release()
+    assert (results[False][..., 3] == 0).all()
+    assert (results[True][..., 3] == 1).all()
+    np.testing.assert_allclose(results[True][..., :3], np.broadcast_to([0, 0, -1], (16, 16, 3)), atol=1e-6)

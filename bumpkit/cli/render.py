@@ -105,8 +105,9 @@ def register(subparsers) -> None:
         description="Render world-space normals of (a) MESH displaced by the height map and (b) MESH "
                     "shaded through the normal map with its tangent frames, from several views, and "
                     "compare them per pixel in degrees. Writes report.json and contact_sheet.png to "
-                    "REPORT_DIR; exits 1 when the mean or 95th-percentile error of any view exceeds the "
-                    "threshold (mean) or twice it (p95).")
+                    "REPORT_DIR; exits 1 when, in any judged view (one where at least 2%% of the pixels "
+                    "could be compared), the mean error exceeds the threshold or the 95th percentile "
+                    "exceeds twice it.")
     v.add_argument("mesh", metavar="MESH", help="mesh file")
     v.add_argument("--height", required=True, metavar="H", help="height map (the relief the normal map encodes)")
     v.add_argument("--normal-map", metavar="N",

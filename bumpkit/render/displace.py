@@ -175,4 +175,10 @@ def draw_displaced(scene, camera: Camera, *, output: str = "color",
     program["u_max_tess_level"].value = float(MAX_TESS_LEVEL)
     program["u_move"].value = 1.0 if move else 0.0
     ctx.enable(ctx.DEPTH_TEST)
-    scene.mesh.draw(program, patches=True)
+    from .surface import set_culling
+
+    set_culling(ctx, material)
+    try:
+        scene.mesh.draw(program, patches=True)
+    finally:
+        ctx.disable(ctx.CULL_FACE)

@@ -63,6 +63,9 @@ class Material:
     alpha_mode : "opaque", "mask" (discard below ``alpha_cutoff``) or "blend"
     emissive_map : sRGB emissive colour, times ``emissive`` (linear RGB), added after lighting
     height_map : displacement height in [0, 1] (first channel), moved by ``displace_scale``
+    double_sided : glTF doubleSided: back faces drawn, lit with the reversed normal. False
+        culls back faces (glTF's default for its materials; bumpkit's default for meshes
+        without a material is True, since their winding carries no such promise)
     displace_relative : scale the displacement at each vertex by the local texel size over
         the mesh's mean (what a tangent-space normal map of the same height stands for on
         a UV layout whose scale varies, e.g. a conformal one)
@@ -86,7 +89,7 @@ class Material:
     displace_scale: float = 0.0
     height_offset: float = 0.0
     displace_relative: bool = False
-    double_sided: bool = False
+    double_sided: bool = True
     names: dict = field(default_factory=dict)  # map field -> source name for messages
 
     @property

@@ -60,6 +60,16 @@ def set_frame_uniforms(program, camera: Camera, light: Light, model=None) -> Non
     set_uniform(program, "u_ambient", np.asarray(light.ambient, np.float32))
 
 
+def set_culling(ctx, material) -> None:
+    """Back-face culling for single-sided materials (glTF 2.0 material.doubleSided = false)."""
+    if material.double_sided:
+        ctx.disable(ctx.CULL_FACE)
+    else:
+        ctx.front_face = "ccw"
+        ctx.cull_face = "back"
+        ctx.enable(ctx.CULL_FACE)
+
+
 def surface_program(ctx, material, output: str = "color", extra_defines=None):
     if output not in OUTPUTS:
         raise InputError(f"surface output {output!r}: expected one of {', '.join(OUTPUTS)}")
@@ -99,6 +109,7 @@ def draw_surface(scene, camera: Camera, *, output: str = "color", move: bool = T
     scene.textures.set_uniforms(program)
     blend = material.alpha_mode == "blend" and output == "color"
     ctx.enable(ctx.DEPTH_TEST)
+    set_culling(ctx, material)
     if blend:
         ctx.enable(ctx.BLEND)
         # premultiplied accumulation; alpha accumulates coverage
@@ -107,6 +118,7 @@ def draw_surface(scene, camera: Camera, *, output: str = "color", move: bool = T
     try:
         scene.mesh.draw(program)
     finally:
+        ctx.disable(ctx.CULL_FACE)
         if blend:
             ctx.disable(ctx.BLEND)
             ctx.fbo.depth_mask = True
