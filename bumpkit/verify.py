@@ -160,6 +160,45 @@ def matching_normal_map(height: np.ndarray, scale: float, texels_per_unit: float
     return (n * 0.5 + 0.5).astype(np.float32)
 
 
+def choose_views(positions, triangles, n: int, *, elevation_deg: float = 20.0,
+                 flat_share: float = 0.8, cone_deg: float = 35.0) -> list[tuple[float, float]]:
+    """``n`` (azimuth, elevation) views: an orbit around +Y, or, for a mostly flat mesh, a ring
+    around the side its faces point to (an orbit would see a flat asset edge-on).
+
+    Flatness: the largest eigenvalue of the area-weighted sum of n n^T over the faces holds
+    at least ``flat_share`` of the trace.
+    """
+    from .render.camera import orbit_views
+
+    p = np.asarray(positions, np.float64)[triangles]
+    cross = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])  # area-weighted face normals x 2
+    area = np.linalg.norm(cross, axis=1)
+    ok = area > 0
+    if not ok.any():
+        return orbit_views(n, elevation_deg)
+    unit = cross[ok] / area[ok, None]
+    m = (unit * area[ok, None]).T @ unit
+    w, v = np.linalg.eigh(m)
+    if w[-1] < flat_share * w.sum():
+        return orbit_views(n, elevation_deg)
+    axis = v[:, -1]
+    if (cross[ok] @ axis).sum() < 0:  # the side most faces point to
+        axis = -axis
+    helper = np.array([0.0, 1.0, 0.0]) if abs(axis[1]) < 0.9 else np.array([1.0, 0.0, 0.0])
+    e1 = np.cross(axis, helper)
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(axis, e1)
+    cone = np.radians(cone_deg)
+    views = []
+    for i in range(n):
+        phi = 2 * np.pi * i / n
+        d = np.cos(cone) * axis + np.sin(cone) * (np.cos(phi) * e1 + np.sin(phi) * e2)
+        elevation = float(np.degrees(np.arcsin(np.clip(d[1], -1, 1))))
+        azimuth = float(np.degrees(np.arctan2(d[0], d[2])))
+        views.append((azimuth, float(np.clip(elevation, -89.0, 89.0))))
+    return views
+
+
 def _linear_depth(depth: np.ndarray, proj: np.ndarray) -> np.ndarray:
     z_ndc = depth.astype(np.float64) * 2.0 - 1.0
     a, b = proj[2, 2], proj[2, 3]
@@ -260,8 +299,8 @@ def verify_mesh(arrays, height, *, normal_map=None, convention: str = "opengl", 
         World displacement of height 1.0; default :func:`default_scale` (the relief's
         99th-percentile slope tilts normals by 25 degrees).
     n_views : int
-        Views around the mesh (:func:`bumpkit.render.camera.orbit_views`), unless ``views``
-        (a list of (azimuth, elevation)) is given.
+        Views around the mesh (:func:`choose_views`), unless ``views`` (a list of
+        (azimuth, elevation)) is given.
     size : (width, height) of each render
     threshold : float
         A view passes when its mean error <= threshold and its p95 <= 2 x threshold.
@@ -286,7 +325,7 @@ def verify_mesh(arrays, height, *, normal_map=None, convention: str = "opengl", 
     -------
     VerifyResult
     """
-    from .render.camera import frame_bounds, orbit_views
+    from .render.camera import frame_bounds
     from .render.context import get_context
     from .render.displace import texels_per_unit
     from .render.materials import Material
@@ -328,7 +367,8 @@ def verify_mesh(arrays, height, *, normal_map=None, convention: str = "opengl", 
     }
     results = []
     try:
-        angles_list = views if views is not None else orbit_views(int(n_views))
+        angles_list = views if views is not None else choose_views(arrays.positions, arrays.triangles,
+                                                                    int(n_views))
         if not angles_list:
             raise InputError("verification needs at least one view")
         for i, (az, el) in enumerate(angles_list):

@@ -188,3 +188,15 @@ def test_verify_bad_input(tmp_path, fixtures_dir, capsys):
         verify_mesh(arrays, np.zeros((4, 4), np.float32), normal_map=np.zeros((4, 8, 3), np.uint8), scale=0.1)
     with pytest.raises(InputError, match="scale"):
         verify_mesh(arrays, np.zeros((4, 4), np.float32), scale=float("nan"))
+
+
+def test_views_face_a_flat_asset_and_orbit_a_round_one(mirror_test, spot):
+    from bumpkit.render.camera import direction_from_angles
+    from bumpkit.verify import choose_views
+
+    flat = choose_views(mirror_test.positions, mirror_test.triangles, 6)
+    dirs = np.array([direction_from_angles(a, e) for a, e in flat])
+    assert np.allclose(dirs @ np.array([0, 0, 1.0]), np.cos(np.radians(35)), atol=1e-3)  # the test model faces +Z
+    _, arrays = spot
+    ring = choose_views(arrays.positions, arrays.triangles, 6)
+    assert len({round(a) % 360 for a, _ in ring}) == 6 and max(abs(e) for _, e in ring) <= 20
