@@ -182,6 +182,32 @@ def main() -> int:
             print(f"    bumpkit / gegl reference   : {cli / g_ref:6.2f}x   target <= 0.25x"
                   f"   (vs gegl 8-bit: {cli / g8:.2f}x)")
 
+        # ------------------------------------------------------------------ PNG encoder choice
+        import io
+
+        import imagecodecs
+
+        from bumpkit.pngwrite import write_png
+
+        print(f"\n[2b] PNG encoders on this {n}^2 RGB8 normal map (best of {args.repeat})")
+        options = [
+            ("libpng, zlib 6, adaptive filters (libpng default)", lambda: imagecodecs.png_encode(texels)),
+            ("libpng, zlib 1, adaptive filters", lambda: imagecodecs.png_encode(texels, level=1)),
+            ("libpng, zlib 1, Average filter", lambda: imagecodecs.png_encode(texels, level=1, filter=64)),
+            ("libpng, zlib 1, Huffman only", lambda: imagecodecs.png_encode(texels, level=1, strategy=2)),
+        ]
+        for lvl in (1, 3, 6):
+            options.append((f"bumpkit pngwrite, Paeth + libdeflate {lvl}"
+                            + (" (used)" if lvl == 1 else ""),
+                            lambda lvl=lvl: write_png(io.BytesIO(), texels, level=lvl)))
+        for name, fn in options:
+            size = len(fn()) if "libpng" in name else None
+            if size is None:
+                buf = io.BytesIO()
+                write_png(buf, texels, level=int(name.split("libdeflate ")[1][0]))
+                size = len(buf.getvalue())
+            print(f"    {name:52s}: {best_of(fn, args.repeat):5.2f} s  {size / 1e6:6.1f} MB")
+
         # ------------------------------------------------------------------ 3. big 16-bit
         if not args.no_big:
             del h, ref, texels
