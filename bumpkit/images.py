@@ -28,15 +28,14 @@ from .outputs import atomic_output
 #: Default pixel limit: 16384 x 16384. A 16-bit RGBA image that size is 2 GiB decoded.
 DEFAULT_MAX_PIXELS = 16384 * 16384
 
-#: PNG encoder settings, chosen by measurement on 4096^2 normal maps (a noisy one and
-#: a smooth real one, SheetMetal002 tiled): compression level 1 everywhere. Images of
-#: FAST_PNG_MIN_BYTES or more go through :mod:`bumpkit.pngwrite` (Paeth filter +
-#: libdeflate): RGB8 0.5 s / 30.3 MB and RGB16 1.8 s / 87.5 MB, against libpng at
-#: level 1 0.9 s / 34.6 MB and 5.4 s / 91.1 MB, and libpng's default (adaptive filters,
-#: level 6) 2.0 s / 37.4 MB for RGB8. Smaller images use libpng at zlib level 1 with
-#: the single "average" row filter (1.3-2.2x faster than adaptive filtering, within
-#: 7 % of its size). Huffman-only/RLE strategies were 2x faster than zlib level 1 but
-#: 7x larger on smooth maps.
+#: PNG encoder settings, chosen by measurement (``tools/bench_normals.py`` prints the
+#: comparison, section [2b]): compression level 1. Images of FAST_PNG_MIN_BYTES or more
+#: go through :mod:`bumpkit.pngwrite` (Paeth filter + libdeflate level 1). On a 4096^2
+#: RGB8 normal map: 0.31 s / 22.4 MB, against libpng's default (adaptive filters, zlib 6)
+#: 5.2 s / 21.5 MB, libpng zlib 1 0.96 s / 24.1 MB, libpng Huffman-only 0.76 s / 19.8 MB
+#: (Huffman-only is 7x larger on smooth maps such as SheetMetal002), libdeflate 6
+#: 1.25 s / 20.7 MB. Smaller images use libpng at zlib level 1 with the single
+#: "average" row filter, which needs no compiled kernel.
 PNG_LEVEL = 1
 PNG_FILTER_AVG = 64  # PNG_FILTER_AVG in libpng's png.h
 FAST_PNG_MIN_BYTES = 1 << 20
