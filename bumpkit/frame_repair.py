@@ -31,7 +31,7 @@ def _gs(x, y, z, nx, ny, nz):
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
-def finish_frames(N, tri, tangent, bitangent, w, invalid, twins, reached, check):
+def finish_frames(N, tri, tangent, bitangent, positive, reached, twins, check):
     """Valid tangents per corner.
 
     Parameters
@@ -39,10 +39,10 @@ def finish_frames(N, tri, tangent, bitangent, w, invalid, twins, reached, check)
     N : (n, 3) float32 normals; tri : (m, 3) int64
     tangent, bitangent : (m, 3, 3) float32 or float64 raw vectors (bitangent may be
         an empty array: option 3 is skipped)
-    w : (m, 3) float64 raw sign
-    invalid : (m, 3) bool, corners known to be invalid
+    positive : (m, 3) bool, the raw w > 0
+    reached : (m, 3) bool, False where the method produced no frame: those corners are
+        invalid, and options 2 and 3 are skipped for them
     twins : (m, 3) int64 welded-vertex ids (< n), or an empty array (option 1 skipped)
-    reached : (m, 3) bool, False where the raw vectors are defaults (options 2, 3 skipped)
     check : bool, also mark invalid corners whose raw tangent is not unit (+-1e-3) or
         not perpendicular to N (|cos| > 1e-2)
 
@@ -54,7 +54,7 @@ def finish_frames(N, tri, tangent, bitangent, w, invalid, twins, reached, check)
     m = tri.shape[0]
     n = N.shape[0]
     out = np.empty((m, 3, 4), np.float32)
-    bad = invalid.copy()
+    bad = ~reached
     use_twins = twins.shape[0] == m
     use_b = bitangent.shape[0] == m
     n_bad = 0
@@ -83,7 +83,7 @@ def finish_frames(N, tri, tangent, bitangent, w, invalid, twins, reached, check)
             out[t, k, 0] = x / length
             out[t, k, 1] = y / length
             out[t, k, 2] = z / length
-            out[t, k, 3] = 1.0 if w[t, k] > 0 else -1.0
+            out[t, k, 3] = 1.0 if positive[t, k] else -1.0
     if n_bad == 0:
         return out, bad
     # donor for option 1: the first valid corner of each welded vertex
@@ -112,7 +112,7 @@ def finish_frames(N, tri, tangent, bitangent, w, invalid, twins, reached, check)
                 nx /= nl
                 ny /= nl
                 nz /= nl
-            sign = 1.0 if w[t, k] > 0 else -1.0
+            sign = 1.0 if positive[t, k] else -1.0
             done = False
             if reached[t, k]:
                 x, y, z, length = _gs(np.float64(tangent[t, k, 0]), np.float64(tangent[t, k, 1]),

@@ -173,17 +173,15 @@ def corner_tangents(positions, normals, uvs, triangles, *, method: str = DEFAULT
         from .mikktspace import corner_frames
 
         fr = corner_frames(P, N, UV, tri)
-        w = np.where(fr.orient, 1.0, -1.0)
-        out, bad = finish_frames(N, tri, fr.tangent, fr.bitangent, w, ~fr.reached,
-                                 fr.welded, fr.reached, True)
+        out, bad = finish_frames(N, tri, fr.tangent, fr.bitangent, fr.orient, fr.reached,
+                                 fr.welded, True)
     else:
         from .lengyel import lengyel_corner_frames
 
         tangent, w, valid = lengyel_corner_frames(P, N, UV, tri)
         # float32 like the MikkTSpace path: one compiled variant of finish_frames
         out, bad = finish_frames(N, tri, tangent.astype(np.float32),
-                                 np.zeros((0, 3, 3), np.float32), w, ~valid, none_i, valid,
-                                 False)
+                                 np.zeros((0, 3, 3), np.float32), w > 0, valid, none_i, False)
     return CornerTangents(out, int(bad.sum()))
 
 
