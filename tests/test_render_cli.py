@@ -118,3 +118,22 @@ def test_no_gl_context_is_one_clear_error(tmp_path, paths, capsys, monkeypatch):
     status, err = run(["render", str(paths["spot"]), "--size", "32", "-o", str(out)], capsys)
     assert status == 1 and err.startswith("bumpkit: error: cannot create an OpenGL")
     assert "apt-get install" in err and err.count("\n") == 1 and not out.exists()
+
+
+def test_gltf_material_decoding(paths):
+    """NormalTangentMirrorTest's material: base colour, normal and metallic-roughness textures."""
+    from bumpkit.meshio import load_mesh
+    from bumpkit.render.gltfmaterial import material_for_primitive
+    from bumpkit.render.materials import check_material
+
+    mesh = load_mesh(paths["glb"])
+    m = check_material(material_for_primitive(mesh, mesh.primitives[0]))
+    assert m.normal_map is not None and m.normal_map.shape[2] == 3 and m.normal_convention == "opengl"
+    assert m.base_map is not None and m.double_sided and m.alpha_mode == "opaque"
+    # roughness lives in green; gloss = 1 - roughness x roughnessFactor (1.0 here)
+    doc = mesh.document
+    mr_index = doc.materials[0].pbrMetallicRoughness.metallicRoughnessTexture.index
+    import imagecodecs
+    view = doc.bufferViews[doc.images[doc.textures[mr_index].source].bufferView]
+    raw = imagecodecs.imread(bytes(mesh.buffers[view.buffer][view.byteOffset or 0:][:view.byteLength]))
+    np.testing.assert_allclose(m.gloss_map, 1.0 - raw[..., 1] / 255.0, atol=1e-6)
