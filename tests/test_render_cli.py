@@ -137,3 +137,18 @@ def test_gltf_material_decoding(paths):
     view = doc.bufferViews[doc.images[doc.textures[mr_index].source].bufferView]
     raw = imagecodecs.imread(bytes(mesh.buffers[view.buffer][view.byteOffset or 0:][:view.byteLength]))
     np.testing.assert_allclose(m.gloss_map, 1.0 - raw[..., 1] / 255.0, atol=1e-6)
+
+
+def test_16_bit_and_float_output(tmp_path, paths, capsys):
+    base = ["render", str(paths["spot"]), "--size", "32", "--msaa", "0", "--view", "front"]
+    assert run(base + ["-o", str(tmp_path / "a.png")], capsys)[0] == 0
+    assert run(base + ["--bits", "16", "-o", str(tmp_path / "b.png")], capsys)[0] == 0
+    assert run(base + ["--bits", "32", "-o", str(tmp_path / "c.exr")], capsys)[0] == 0
+    a, b, c = (read_image(tmp_path / n) for n in ("a.png", "b.png", "c.exr"))
+    assert (a.dtype, b.dtype, c.dtype) == (np.uint8, np.uint16, np.float32)
+    # the same frame at three depths: 16-bit rounds to the 8-bit value, float is its linear colour
+    assert np.abs(b.astype(np.int64) / 257.0 - a).max() <= 0.51
+    from bumpkit.render.textures import linear_to_srgb
+    assert np.abs(np.round(linear_to_srgb(c[..., :3]) * 255) - a[..., :3]).max() <= 1
+    status, err = run(base + ["--bits", "32", "-o", str(tmp_path / "d.png")], capsys)
+    assert status == 1 and ".exr" in err

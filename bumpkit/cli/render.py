@@ -64,7 +64,10 @@ def register(subparsers) -> None:
                     "tangents get MikkTSpace tangents (with a notice). Several --view flags give "
                     "one image with the views side by side.")
     p.add_argument("mesh", metavar="MESH", help="mesh file (.glb/.gltf/.obj/.ply/...)")
-    p.add_argument("-o", "--output", required=True, metavar="OUT.png", help="output image (8-bit sRGB RGBA PNG)")
+    p.add_argument("-o", "--output", required=True, metavar="OUT.png",
+                   help="output image: RGBA PNG (sRGB), or .exr/.tif for --bits 32 (linear float)")
+    p.add_argument("--bits", type=int, choices=(8, 16, 32), default=8,
+                   help="8 or 16: sRGB PNG; 32: linear float EXR/TIFF")
     p.add_argument("-f", "--force", action="store_true", help="overwrite an existing output")
     maps = p.add_argument_group("maps (override the mesh's material)")
     maps.add_argument("--base", metavar="IMG", help="base colour map (sRGB)")
@@ -210,6 +213,7 @@ def flag_material_changes(args) -> tuple[dict, list[Path]]:
 def run_render(args) -> int:
     import numpy as np
 
+    from ..errors import InputError
     from ..images import write_image
     from ..meshio import load_mesh
     from ..outputs import check_output
@@ -232,6 +236,8 @@ def run_render(args) -> int:
     views = args.view or [D.DEFAULT_VIEW]
     for view in views:
         parse_view(view)
+    if (args.bits == 32) != (out.suffix.lower() in (".exr", ".tif", ".tiff")):
+        raise InputError(f"{out}: --bits 32 writes linear float .exr/.tif; 8 and 16 write .png")
     changes, inputs = flag_material_changes(args)
     check_material(Material().with_(**changes))
     check_output(out, force=args.force, inputs=[mesh_path, *inputs])
@@ -248,8 +254,9 @@ def run_render(args) -> int:
             print(f"bumpkit: {line}", file=sys.stderr)
         meshes.append(arrays)
         materials.append(material)
+    encoding = {8: "srgb8", 16: "srgb16", 32: "linear"}[args.bits]
     images = render_mesh(meshes, materials, light=light, views=views, size=size, msaa=args.msaa,
-                         **pass_options(args))
+                         encoding=encoding, **pass_options(args))
     sheet = np.concatenate(images, axis=1)
     write_image(out, sheet, force=args.force, inputs=[mesh_path, *inputs])
     coverage = float((sheet[..., 3] > 0).mean())

@@ -169,14 +169,33 @@ def cameras_for(bounds, views, size, **kwargs) -> list[Camera]:
     return cams
 
 
-def encode_srgb8(linear_rgba: np.ndarray) -> np.ndarray:
-    """(H, W, 4) float linear, premultiplied by coverage -> (H, W, 4) uint8 sRGB, straight alpha."""
+#: output encodings of render_mesh: sRGB 8-bit, sRGB 16-bit, linear float
+ENCODINGS = ("srgb8", "srgb16", "linear")
+
+
+def _straight(linear_rgba: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     rgba = np.asarray(linear_rgba, np.float32)
     alpha = np.clip(rgba[..., 3:4], 0.0, 1.0)
     rgb = np.where(alpha > 0, rgba[..., :3] / np.maximum(alpha, 1e-6), 0.0)
-    out = np.empty(rgba.shape, np.uint8)
-    out[..., :3] = np.round(linear_to_srgb(rgb) * 255.0)
-    out[..., 3] = np.round(alpha[..., 0] * 255.0)
+    return rgb, alpha
+
+
+def encode_srgb8(linear_rgba: np.ndarray) -> np.ndarray:
+    """(H, W, 4) float linear, premultiplied by coverage -> (H, W, 4) uint8 sRGB, straight alpha."""
+    return encode_image(linear_rgba, "srgb8")
+
+
+def encode_image(linear_rgba: np.ndarray, encoding: str = "srgb8") -> np.ndarray:
+    """Frame -> output pixels: uint8 / uint16 sRGB, or float32 linear (all straight alpha)."""
+    rgb, alpha = _straight(linear_rgba)
+    if encoding == "linear":
+        return np.concatenate([np.maximum(rgb, 0.0), alpha], axis=-1).astype(np.float32)
+    if encoding not in ENCODINGS:
+        raise InputError(f"output encoding {encoding!r}: expected one of {', '.join(ENCODINGS)}")
+    dtype, top = (np.uint8, 255.0) if encoding == "srgb8" else (np.uint16, 65535.0)
+    out = np.empty(rgb.shape[:2] + (4,), dtype)
+    out[..., :3] = np.round(linear_to_srgb(rgb) * top)
+    out[..., 3] = np.round(alpha[..., 0] * top)
     return out
 
 
@@ -255,7 +274,7 @@ def union_bounds(scenes) -> np.ndarray:
 
 def render_mesh(arrays, material=None, *, light: Light | None = None,
                 views=(DEFAULT_VIEW,), size=DEFAULT_SIZE, msaa: int = DEFAULT_MSAA, cameras=None,
-                ctx=None, **kwargs) -> list[np.ndarray]:
+                ctx=None, encoding: str = "srgb8", **kwargs) -> list[np.ndarray]:
     """Render a mesh with a material from named views; returns sRGB uint8 RGBA images.
 
     Parameters
@@ -269,13 +288,17 @@ def render_mesh(arrays, material=None, *, light: Light | None = None,
         MSAA samples (0 = off).
     cameras : list of Camera, optional
         Overrides ``views``.
+    encoding : {"srgb8", "srgb16", "linear"}
+        Output pixels: uint8 or uint16 sRGB, or float32 linear colour.
     **kwargs
         Passed to :func:`render_scene` (shading, outline, post, background ...).
 
     Returns
     -------
-    list of (H, W, 4) uint8, sRGB colour, straight alpha, row 0 = top.
+    list of (H, W, 4) images (uint8 by default), straight alpha, row 0 = top.
     """
+    if encoding not in ENCODINGS:
+        raise InputError(f"output encoding {encoding!r}: expected one of {', '.join(ENCODINGS)}")
     from .context import get_context
 
     ctx = ctx or get_context()
@@ -291,4 +314,4 @@ def render_mesh(arrays, material=None, *, light: Light | None = None,
     finally:
         for scene in scenes:
             scene.release()
-    return [encode_srgb8(image) for image in linear]
+    return [encode_image(image, encoding) for image in linear]
