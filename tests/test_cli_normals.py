@@ -94,6 +94,13 @@ def test_tiff_output_by_name(tmp_path, height16, capsys):
     assert np.array_equal(read_image(tmp_path / "n.tif"), height_to_normal_map(read_image(height16), bits=16))
 
 
+def test_float_tiff_height(tmp_path, capsys):
+    h = (field() * 0.25 - 0.1).astype(np.float32)  # world units, any range
+    src = write_image(tmp_path / "h.tif", h)
+    assert run(capsys, "normals", src, "--bits", 16)[0] == 0
+    assert np.array_equal(read_image(tmp_path / "h_normal.png"), height_to_normal_map(h, bits=16))
+
+
 def test_several_inputs_into_a_directory_one_line_each(tmp_path, capsys):
     outdir = tmp_path / "out"
     outdir.mkdir()

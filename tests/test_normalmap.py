@@ -288,3 +288,10 @@ def test_bad_arrays_raise_input_error():
         height_to_normal(np.zeros((4, 4, 3)))
     with pytest.raises(InputError, match="bits"):
         height_to_normal_map(smooth_field(), bits=12)
+
+
+def test_gray_alpha_heights_use_gray_or_the_named_channel():
+    ga = RNG.integers(0, 65536, (5, 6, 2)).astype(np.uint16)
+    assert np.array_equal(height_from_image(ga), ga[..., 0])
+    assert np.array_equal(height_from_image(ga, channel="r"), ga[..., 0])
+    assert np.array_equal(height_from_image(ga, channel="a"), ga[..., 1])
