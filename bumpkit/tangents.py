@@ -219,13 +219,11 @@ def compute_tangents(positions, normals, uvs, triangles, *, method: str = DEFAUL
     n = len(positions)
     flat = np.asarray(triangles).reshape(-1)
     corner = ct.tangents.reshape(-1, 4)
-    index, source = weld_by_vertex(flat, corner, n)
+    index, source, rep = weld_by_vertex(flat, corner, n)
     k = len(source)
-    tangents = np.empty((k, 4), np.float32)
-    tangents[index] = corner
-    unused = np.ones(n, bool)
-    unused[flat] = False
+    tangents = corner[rep]
+    unused = rep < 0
     if unused.any():
-        tangents[:n][unused] = axis_frames(np.asarray(normals, dtype=np.float32)[unused])
+        tangents[unused] = axis_frames(np.asarray(normals, dtype=np.float32)[source[unused]])
     return TangentResult(tangents, source, index.reshape(-1, 3).astype(np.int32),
                          ct.n_repaired, k - n)

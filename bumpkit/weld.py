@@ -137,6 +137,8 @@ def weld_by_vertex(vertex: np.ndarray, values: np.ndarray, n_vertices: int
     -------
     index : (m,) int64, output vertex of each corner
     source : (k,) int64, input vertex of each output vertex (arange(n) first)
+    corner : (k,) int64, a corner carrying each output vertex's value, -1 for input
+        vertices no corner references: ``values[corner]`` gives the per-vertex values
     """
     vertex = np.ascontiguousarray(vertex, dtype=np.int64).reshape(-1)
     values = np.ascontiguousarray(values)
@@ -194,8 +196,11 @@ def _weld_by_vertex(vertex, values, n):
                 nxt[last] = found
         index[c] = n + found
     source = np.empty(n + n_extra, np.int64)
+    corner = np.empty(n + n_extra, np.int64)
     for v in range(n):
         source[v] = v
+        corner[v] = first[v]
     for e in range(n_extra):
         source[n + e] = vertex[extra_corner[e]]
-    return index, source
+        corner[n + e] = extra_corner[e]
+    return index, source, corner

@@ -44,24 +44,26 @@ def test_weld_rejects_mismatched_keys():
 def test_weld_by_vertex_keeps_indices_when_nothing_differs():
     vid = np.array([0, 1, 2, 0, 2, 3])
     vals = np.ones((6, 4), np.float32)
-    index, source = weld_by_vertex(vid, vals, 5)
+    index, source, corner = weld_by_vertex(vid, vals, 5)
     np.testing.assert_array_equal(index, vid)
     np.testing.assert_array_equal(source, np.arange(5))
+    np.testing.assert_array_equal(corner, [0, 1, 2, 5, -1])     # vertex 4 is unused
 
 
 def test_weld_by_vertex_appends_split_copies():
     vid = np.array([0, 1, 0, 1, 0, 2])
     vals = np.array([[1], [1], [2], [1], [2], [5]], np.float32)
-    index, source = weld_by_vertex(vid, vals, 3)
+    index, source, corner = weld_by_vertex(vid, vals, 3)
     np.testing.assert_array_equal(index, [0, 1, 3, 1, 3, 2])
     np.testing.assert_array_equal(source, [0, 1, 2, 0])
+    np.testing.assert_array_equal(vals[corner], [[1], [1], [5], [2]])
 
 
 def test_weld_by_vertex_agrees_with_weld():
     rng = np.random.default_rng(2)
     vid = rng.integers(0, 50, 3000)
     vals = rng.integers(0, 3, (3000, 2)).astype(np.float32)
-    index, source = weld_by_vertex(vid, vals, 60)
+    index, source, _ = weld_by_vertex(vid, vals, 60)
     i2, _ = weld(vid, vals)
     # same partition of the rows
     pairs = set(zip(index.tolist(), i2.tolist()))
