@@ -83,10 +83,9 @@ def eval_tspaces(P, N, tw, vOs, vOt, with_any, group_vertex, group_orient, group
     reached : (m, 3) bool
     """
     m = tw.shape[0]
-    tangent = np.zeros((m, 3, 3), np.float32)
-    bitangent = np.zeros((m, 3, 3), np.float32)
-    tangent[:, :, 0] = ONE
-    bitangent[:, :, 1] = ONE
+    # grouped corners are written once below; the rest get the default frame after
+    tangent = np.empty((m, 3, 3), np.float32)
+    bitangent = np.empty((m, 3, 3), np.float32)
     orient = np.zeros((m, 3), np.bool_)
     reached = np.zeros((m, 3), np.bool_)
     n_groups = group_vertex.shape[0]
@@ -99,6 +98,15 @@ def eval_tspaces(P, N, tw, vOs, vOt, with_any, group_vertex, group_orient, group
         _eval_range(P, N, tw, vOs, vOt, with_any, group_vertex, group_orient, group_start,
                     members, kmax, n_groups * chunk // n_chunks,
                     n_groups * (chunk + 1) // n_chunks, tangent, bitangent, orient, reached)
+    for t in numba.prange(m):
+        for k in range(3):
+            if not reached[t, k]:
+                tangent[t, k, 0] = ONE
+                tangent[t, k, 1] = ZERO
+                tangent[t, k, 2] = ZERO
+                bitangent[t, k, 0] = ZERO
+                bitangent[t, k, 1] = ONE
+                bitangent[t, k, 2] = ZERO
     return tangent, bitangent, orient, reached
 
 
