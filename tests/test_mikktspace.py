@@ -166,3 +166,57 @@ def test_every_triangle_degenerate():
     t = ct.tangents
     assert np.isfinite(t).all() and np.isin(t[..., 3], (-1.0, 1.0)).all()
     np.testing.assert_allclose(np.linalg.norm(t[..., :3], axis=-1), 1.0, atol=1e-6)
+
+
+def _fuzz_mesh(seed):
+    """A height field or sphere mangled the ways real assets are: UV seams (vertices
+    duplicated with other UVs), mirrored islands, flipped winding, duplicated
+    triangles (non-manifold edges), collapsed triangles, zero-area UVs and positions
+    snapped to a coarse grid so exact coincidences happen."""
+    rng = np.random.default_rng(seed)
+    if seed % 2:
+        p, n, uv, t = meshgen.uv_sphere(6, 10, shared_poles=bool(seed % 4 == 1))
+    else:
+        p, n, uv, t = meshgen.height_field(8, 6, mirrored_uv=bool(seed % 4 == 0))
+    p, n, uv, t = p.copy(), n.copy(), uv.copy(), t.astype(np.int64)
+    m = len(t)
+    # seams: give some corners their own vertex with a shifted UV
+    for _ in range(m // 4):
+        f, k = rng.integers(m), rng.integers(3)
+        v = t[f, k]
+        p = np.vstack([p, p[v]])
+        n = np.vstack([n, n[v]])
+        uv = np.vstack([uv, uv[v] + rng.normal(0, 0.05, 2).astype(np.float32)])
+        t[f, k] = len(p) - 1
+    # mirrored UVs on some triangles (their own copies of the corners)
+    for f in rng.choice(m, m // 6, replace=False):
+        base = len(p)
+        p = np.vstack([p, p[t[f]]])
+        n = np.vstack([n, n[t[f]]])
+        uv = np.vstack([uv, uv[t[f]] * [-1, 1] + [1, 0]])
+        t[f] = base + np.arange(3)
+    flip = rng.random(m) < 0.05
+    t[flip] = t[flip][:, ::-1]
+    dup = t[rng.choice(m, 4, replace=False)]
+    t = np.vstack([t, dup])
+    collapse = rng.choice(len(t), 3, replace=False)
+    t[collapse, 1] = t[collapse, 0]
+    zero_uv = rng.choice(len(t), 3, replace=False)
+    uv[t[zero_uv, 2]] = uv[t[zero_uv, 0]]
+    p = np.round(p * 64) / 64
+    return p.astype(np.float32), n.astype(np.float32), uv.astype(np.float32), t.astype(np.int32)
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_fuzz_against_the_reference(seed):
+    mesh = _fuzz_mesh(seed)
+    ref, _ = reference_corner_tangents(*mesh)
+    fr = corner_frames(*mesh)
+    np.testing.assert_allclose(fr.tangent, ref[..., :3], rtol=0, atol=2e-6)
+    np.testing.assert_array_equal(np.where(fr.orient, 1.0, -1.0), ref[..., 3])
+    ct = corner_tangents(*mesh)
+    valid = _reference_valid(ref, mesh[1], mesh[3]) & fr.reached
+    dev = _angle_deg(ct.tangents[..., :3][valid], ref[..., :3][valid])
+    assert dev.max(initial=0.0) <= MAX_DEVIATION_DEG
+    np.testing.assert_array_equal(ct.tangents[..., 3][valid], ref[..., 3][valid])
+    assert ct.n_repaired == int((~valid).sum())
