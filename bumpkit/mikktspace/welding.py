@@ -234,16 +234,29 @@ def reference_weld(P, N, UV, flat, bits):
     wid = np.arange(nc)
     if nc < 2:
         return wid
-    vmin = P[flat[0]].copy()
-    vmax = P[flat[0]].copy()
-    for i in range(1, nc):
-        p = flat[i]
-        for c in range(3):
-            v = P[p, c]
-            if vmin[c] > v:
-                vmin[c] = v
-            elif vmax[c] < v:
-                vmax[c] = v
+    # bounding box, cells and the per-cell corner table, over chunks of corners
+    n_chunks = 16
+    cmin = np.empty((n_chunks, 3), np.float32)
+    cmax = np.empty((n_chunks, 3), np.float32)
+    for c in numba.prange(n_chunks):
+        i0 = nc * c // n_chunks
+        i1 = nc * (c + 1) // n_chunks
+        p = flat[max(i0, 0) if i0 < nc else 0]
+        for d in range(3):
+            cmin[c, d] = P[p, d]
+            cmax[c, d] = P[p, d]
+        for i in range(i0, i1):
+            p = flat[i]
+            for d in range(3):
+                v = P[p, d]
+                cmin[c, d] = v if v < cmin[c, d] else cmin[c, d]
+                cmax[c, d] = v if v > cmax[c, d] else cmax[c, d]
+    vmin = cmin[0].copy()
+    vmax = cmax[0].copy()
+    for c in range(1, n_chunks):
+        for d in range(3):
+            vmin[d] = min(vmin[d], cmin[c, d])
+            vmax[d] = max(vmax[d], cmax[c, d])
     dim = vmax - vmin
     ch = 0
     if dim[1] > dim[0] and dim[1] > dim[2]:
@@ -253,19 +266,27 @@ def reference_weld(P, N, UV, flat, bits):
     fmin = vmin[ch]
     fmax = vmax[ch]
     cell = np.empty(nc, np.int32)
+    counts = np.zeros((n_chunks, _CELLS), np.int64)
+    for c in numba.prange(n_chunks):
+        for i in range(nc * c // n_chunks, nc * (c + 1) // n_chunks):
+            k = _grid_cell(fmin, fmax, P[flat[i], ch])
+            cell[i] = k
+            counts[c, k] += 1
     start = np.zeros(_CELLS + 1, np.int64)
-    for i in range(nc):
-        k = _grid_cell(fmin, fmax, P[flat[i], ch])
-        cell[i] = k
-        start[k + 1] += 1
+    offset = np.empty((n_chunks, _CELLS), np.int64)
     for k in range(_CELLS):
-        start[k + 1] += start[k]
+        s = start[k]
+        for c in range(n_chunks):              # chunk order keeps corner order per cell
+            offset[c, k] = s
+            s += counts[c, k]
+        start[k + 1] = s
     table = np.empty(nc, np.int64)
-    fill = start[:-1].copy()
-    for i in range(nc):
-        k = cell[i]
-        table[fill[k]] = i
-        fill[k] += 1
+    for c in numba.prange(n_chunks):
+        fill = offset[c].copy()
+        for i in range(nc * c // n_chunks, nc * (c + 1) // n_chunks):
+            k = cell[i]
+            table[fill[k]] = i
+            fill[k] += 1
     for k in numba.prange(_CELLS):
         count = start[k + 1] - start[k]
         if count < 2:
