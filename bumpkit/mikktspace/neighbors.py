@@ -133,44 +133,9 @@ def build_neighbors(tw, wc, good, n_ids):
     e = 3 * g
     if e == 0:
         return nb
-    key0 = np.empty(e, np.int64)
-    max_key = -1
-    for r in range(g):
-        f = good[r]
-        for s in range(3):
-            a = wc[f, s]
-            b = wc[f, (s + 1) % 3]
-            key = min(a, b)
-            key0[3 * r + s] = key
-            max_key = max(max_key, key)
-
+    key0, max_key = _edge_keys(wc, good)
     # every key but the last run: counting sort by min vertex, then (max, triangle)
-    start = np.zeros(n_ids + 1, np.int64)
-    for r in range(g):
-        f = good[r]
-        for s in range(3):
-            if key0[3 * r + s] != max_key:
-                start[min(tw[f, s], tw[f, (s + 1) % 3]) + 1] += 1
-    for i in range(n_ids):
-        start[i + 1] += start[i]
-    fill = start[:-1].copy()
-    total = start[n_ids]
-    hi = np.empty(total, np.int64)
-    tri = np.empty(total, np.int64)
-    slot = np.empty(total, np.int64)
-    for r in range(g):                  # ascending triangle: buckets come out in that order
-        f = good[r]
-        for s in range(3):
-            if key0[3 * r + s] == max_key:
-                continue
-            a = tw[f, s]
-            b = tw[f, (s + 1) % 3]
-            lo = min(a, b)
-            j = fill[lo]
-            fill[lo] += 1
-            hi[j] = max(a, b)
-            tri[j] = f
-            slot[j] = s
+    start, hi, tri, slot = _bucket_entries(tw, good, key0, max_key, n_ids)
     _pair_buckets(tw, nb, tri, slot, hi, start, n_ids)
 
     # the last run, in the order the reference leaves it
@@ -194,6 +159,70 @@ def build_neighbors(tw, wc, good, n_ids):
             s0 = i
     _pair_run(tw, nb, ltri, lslot, lkey, 0, c)
     return nb
+
+
+_CHUNKS = 4
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
+def _edge_keys(wc, good):
+    """min welded name of every edge entry (3 r + slot) and their maximum."""
+    g = good.shape[0]
+    key0 = np.empty(3 * g, np.int64)
+    cmax = np.full(_CHUNKS, -1, np.int64)
+    for c in numba.prange(_CHUNKS):
+        best = -1
+        for r in range(g * c // _CHUNKS, g * (c + 1) // _CHUNKS):
+            f = good[r]
+            for s in range(3):
+                key = min(wc[f, s], wc[f, (s + 1) % 3])
+                key0[3 * r + s] = key
+                best = max(best, key)
+        cmax[c] = best
+    return key0, cmax.max()
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
+def _bucket_entries(tw, good, key0, max_key, n_ids):
+    """Entries outside the last run, bucketed by their lower welded vertex in
+    ascending triangle order (chunks of triangles, counted and filled in parallel)."""
+    g = good.shape[0]
+    counts = np.zeros((_CHUNKS, n_ids), np.int64)
+    for c in numba.prange(_CHUNKS):
+        for r in range(g * c // _CHUNKS, g * (c + 1) // _CHUNKS):
+            f = good[r]
+            for s in range(3):
+                if key0[3 * r + s] != max_key:
+                    counts[c, min(tw[f, s], tw[f, (s + 1) % 3])] += 1
+    start = np.empty(n_ids + 1, np.int64)
+    start[0] = 0
+    for v in range(n_ids):
+        acc = start[v]
+        for c in range(_CHUNKS):            # chunk order keeps triangle order per bucket
+            n_c = counts[c, v]
+            counts[c, v] = acc
+            acc += n_c
+        start[v + 1] = acc
+    total = start[n_ids]
+    hi = np.empty(total, np.int64)
+    tri = np.empty(total, np.int64)
+    slot = np.empty(total, np.int64)
+    for c in numba.prange(_CHUNKS):
+        fill = counts[c]
+        for r in range(g * c // _CHUNKS, g * (c + 1) // _CHUNKS):
+            f = good[r]
+            for s in range(3):
+                if key0[3 * r + s] == max_key:
+                    continue
+                a = tw[f, s]
+                b = tw[f, (s + 1) % 3]
+                lo = min(a, b)
+                j = fill[lo]
+                fill[lo] += 1
+                hi[j] = max(a, b)
+                tri[j] = f
+                slot[j] = s
+    return start, hi, tri, slot
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
