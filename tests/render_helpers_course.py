@@ -1,17 +1,13 @@
 """Test helpers for the course passes: a GL context fixture, an orthographic camera, CPU ray casting."""
 
 import numpy as np
-import pytest
 
 
 def gl_context():
-    from bumpkit.errors import RenderError
+    """The shared EGL context; render tests fail (never skip) when none can be made."""
     from bumpkit.render.context import get_context
 
-    try:
-        return get_context()
-    except RenderError as exc:
-        pytest.skip(str(exc))
+    return get_context()
 
 
 def ortho_camera(azimuth=30.0, elevation=25.0, half=1.25, distance=5.0):

@@ -36,8 +36,6 @@ def render(sphere_obj, out, *flags):
     res = subprocess.run([sys.executable, "-m", "bumpkit", "render", str(sphere_obj), "--size", "96",
                           "--msaa", "0", "--view", "front", "-o", str(out), *flags],
                          capture_output=True, text=True)
-    if "cannot create an OpenGL" in res.stderr:
-        pytest.skip(res.stderr)
     return res
 
 

@@ -98,8 +98,6 @@ def test_bake_cli_writes_the_library_bake(tmp_path):
     obj.write_text("\n".join(lines) + "\n")
     out = tmp_path / "s.png"
     res = run_cli("bake", str(obj), "--pattern", "beachball", "--size", "64", "-o", str(out))
-    if "cannot create an OpenGL" in res.stderr or "cannot render" in res.stderr:
-        pytest.skip(res.stderr)
     assert res.returncode == 0, res.stderr
     img = read_image(out)
     assert img.shape == (64, 64, 3)
@@ -122,8 +120,6 @@ def test_bake_glb_carries_the_texture(tmp_path):
     obj.write_text("\n".join(lines) + "\n")
     png, glb = tmp_path / "s.png", tmp_path / "s.glb"
     res = run_cli("bake", str(obj), "--pattern", "star", "--size", "64", "-o", str(png), "--glb", str(glb))
-    if "cannot create an OpenGL" in res.stderr:
-        pytest.skip(res.stderr)
     assert res.returncode == 0, res.stderr
     assert_valid(glb)                                   # Khronos validator: 0 errors, 0 warnings
     mesh = load_mesh(glb)
@@ -142,8 +138,6 @@ def test_bake_glb_unwraps_a_mesh_without_uvs(tmp_path, fixtures_dir):
     png, glb = tmp_path / "cow.png", tmp_path / "cow.glb"
     res = run_cli("bake", str(fixtures_dir / "meshes" / "cow_no_uv.obj"), "--pattern", "checker",
                   "--size", "512", "-o", str(png), "--glb", str(glb))
-    if "cannot create an OpenGL" in res.stderr:
-        pytest.skip(res.stderr)
     assert res.returncode == 0, res.stderr
     assert "unwrapped" in res.stderr
     assert_valid(glb)

@@ -20,7 +20,14 @@ from bumpkit.tangents import corner_tangents
 from conftest import FIXTURES
 from mikktspace_ref import available, reference_corner_tangents
 
-pytestmark = pytest.mark.skipif(available() is not None, reason=str(available()))
+
+
+@pytest.fixture(autouse=True)
+def _reference_is_installed():
+    # the comparisons are the point of this file: a missing reference fails, never skips
+    reason = available()
+    if reason is not None:
+        pytest.fail(reason)
 
 MAX_DEVIATION_DEG = 0.05
 

@@ -5,17 +5,12 @@ import pytest
 
 from bumpkit.filters import OPS, apply_filters
 
-render = pytest.importorskip("bumpkit.render.context")
+from bumpkit.render import context as render
 
 
 @pytest.fixture(scope="module")
 def ctx():
-    from bumpkit.errors import RenderError
-
-    try:
-        c = render.get_context()
-    except RenderError as exc:
-        pytest.skip(str(exc))
+    c = render.get_context()
     yield c
     assert c.error == "GL_NO_ERROR"
 
