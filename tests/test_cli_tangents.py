@@ -45,7 +45,8 @@ def test_obj_to_glb_default_name(fixtures_dir, tmp_path, capsys):
     assert rc == 0, err
     glb = tmp_path / "spot_triangulated.glb"
     assert_valid(glb)
-    line = out.strip()
+    assert out == ""  # summaries go to stderr, one line per output
+    line = err.strip()
     assert "\n" not in line and str(glb) in line and "5,856 triangles" in line and "split vertices" in line
     (prim,) = load_mesh(glb).primitives
     assert prim.n_triangles == 5856 and prim.n_vertices >= 3225
@@ -210,7 +211,7 @@ def test_unwrap_cli_obj_and_glb(fixtures_dir, tmp_path, capsys):
     assert rc == 0, err
     obj = tmp_path / "cow_no_uv_unwrapped.obj"
     (prim,) = load_mesh(obj).primitives
-    assert prim.uvs is not None and "charts" in out
+    assert prim.uvs is not None and "charts" in err
     rc, out, err = _run(["unwrap", str(src), "-o", str(tmp_path / "cow.glb")], capsys)
     assert rc == 0, err
     assert_valid(tmp_path / "cow.glb")
@@ -233,7 +234,7 @@ def test_nan_and_zero_file_normals_are_repaired(tmp_path, capsys):
                                     "f 1/1/1 2/2/2 3/3/1\nf 1/1/1 3/3/1 4/4/3\n")
     rc, out, err = _run(["tangents", str(tmp_path / "n.obj")], capsys)
     assert rc == 0, err
-    assert "2 normals repaired" in out
+    assert "2 normals repaired" in err
     assert_valid(tmp_path / "n.glb")
     prim = load_mesh(tmp_path / "n.glb").primitives[0]
     np.testing.assert_allclose(prim.normals, [[0, 0, 1]] * prim.n_vertices, atol=1e-6)

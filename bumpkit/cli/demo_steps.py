@@ -17,10 +17,11 @@ SHEET_HEIGHT_RANGE = "16.7"
 
 
 def _cli(args: list[str]) -> None:
-    from . import main
+    """Run one bumpkit command; its errors propagate as the demo's own one-line error."""
+    from . import build_parser
 
-    status = main(args)
-    if status:
+    parsed = build_parser().parse_args(args)
+    if parsed.func(parsed):
         raise BumpkitError(f"demo step failed: bumpkit {' '.join(args)}")
 
 

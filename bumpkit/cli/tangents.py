@@ -130,7 +130,7 @@ def run_tangents(args) -> int:
     extra = f", {repaired_normals:,} normals repaired" if repaired_normals else ""
     print(f"{out}: {n_v:,} vertices, {n_t:,} triangles, {split:,} split vertices, "
           f"{repaired:,} repaired corners{extra} ({args.method}, {len(prims)} primitive"
-          f"{'s' if len(prims) != 1 else ''}, {elapsed:.2f} s)")
+          f"{'s' if len(prims) != 1 else ''}, {elapsed:.2f} s)", file=sys.stderr)
     return 0
 
 
@@ -174,5 +174,5 @@ def run_unwrap(args) -> int:
         from ..gltf import write_glb
         write_glb(out, prims, force=args.force, source=mesh, inputs=[src])
     print(f"{out}: {sum(p.n_vertices for p in prims):,} vertices, {sum(p.n_triangles for p in prims):,} "
-          f"triangles, {charts:,} charts ({time.perf_counter() - start:.2f} s)")
+          f"triangles, {charts:,} charts ({time.perf_counter() - start:.2f} s)", file=sys.stderr)
     return 0
