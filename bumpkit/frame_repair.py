@@ -22,6 +22,20 @@ import numpy as np
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
+def unit_normal(N, v):
+    """Normal ``N[v]`` normalised in float64; a zero normal stays zero."""
+    nx = np.float64(N[v, 0])
+    ny = np.float64(N[v, 1])
+    nz = np.float64(N[v, 2])
+    nl = np.sqrt(nx * nx + ny * ny + nz * nz)
+    if nl > 0:
+        nx /= nl
+        ny /= nl
+        nz /= nl
+    return nx, ny, nz
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def _gs(x, y, z, nx, ny, nz):
     d = x * nx + y * ny + z * nz
     x -= d * nx
@@ -61,14 +75,7 @@ def finish_frames(N, tri, tangent, bitangent, positive, reached, twins, check):
     for t in numba.prange(m):
         for k in range(3):
             v = tri[t, k]
-            nx = np.float64(N[v, 0])
-            ny = np.float64(N[v, 1])
-            nz = np.float64(N[v, 2])
-            nl = np.sqrt(nx * nx + ny * ny + nz * nz)
-            if nl > 0:
-                nx /= nl
-                ny /= nl
-                nz /= nl
+            nx, ny, nz = unit_normal(N, v)
             x = np.float64(tangent[t, k, 0])
             y = np.float64(tangent[t, k, 1])
             z = np.float64(tangent[t, k, 2])
@@ -104,14 +111,7 @@ def finish_frames(N, tri, tangent, bitangent, positive, reached, twins, check):
                         out[t, k, j] = out[d // 3, d % 3, j]
                     continue
             v = tri[t, k]
-            nx = np.float64(N[v, 0])
-            ny = np.float64(N[v, 1])
-            nz = np.float64(N[v, 2])
-            nl = np.sqrt(nx * nx + ny * ny + nz * nz)
-            if nl > 0:
-                nx /= nl
-                ny /= nl
-                nz /= nl
+            nx, ny, nz = unit_normal(N, v)
             sign = 1.0 if positive[t, k] else -1.0
             done = False
             if reached[t, k]:
@@ -152,14 +152,7 @@ def axis_frames(N):
     n = N.shape[0]
     out = np.empty((n, 4), np.float32)
     for v in range(n):
-        nx = np.float64(N[v, 0])
-        ny = np.float64(N[v, 1])
-        nz = np.float64(N[v, 2])
-        nl = np.sqrt(nx * nx + ny * ny + nz * nz)
-        if nl > 0:
-            nx /= nl
-            ny /= nl
-            nz /= nl
+        nx, ny, nz = unit_normal(N, v)
         x, y, z, length = _gs(1.0, 0.0, 0.0, nx, ny, nz)
         if length <= 0.1:
             if abs(ny) <= abs(nz):
