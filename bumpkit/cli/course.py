@@ -13,6 +13,7 @@ import sys
 from pathlib import Path
 
 from ..errors import InputError
+from .argtypes import int_in, positive_float
 
 FILTER_OPS = ("blur", "sharpen", "dilate", "erode", "laplacian", "sobel", "prewitt", "gray", "sepia", "heat")
 EDGE_MODES = ("wrap", "clamp", "mirror", "reflect")
@@ -33,38 +34,6 @@ DEFAULT_OUTLINE_WIDTH = 2.0
 DEFAULT_OUTLINE_THRESHOLD = 0.5
 
 
-def _iterations(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if not 1 <= value <= MAX_ITERATIONS:
-        raise argparse.ArgumentTypeError(f"must be in [1, {MAX_ITERATIONS}]: {text!r}")
-    return value
-
-
-def _int_in(lo: int, hi: int):
-    def parse(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-        if not lo <= value <= hi:
-            raise argparse.ArgumentTypeError(f"must be in [{lo}, {hi}]: {text!r}")
-        return value
-    return parse
-
-
-def _positive(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not 0.0 < value < float("inf"):
-        raise argparse.ArgumentTypeError(f"must be a positive number: {text!r}")
-    return value
-
-
 def add_render_options(parser) -> None:
     """The course's flags for ``bumpkit render``: cel shading, outlines, procedural textures, post ops."""
     g = parser.add_argument_group("course techniques (cel shading, outlines, procedural textures, post-processing)")
@@ -74,14 +43,14 @@ def add_render_options(parser) -> None:
     g.add_argument("--ramp", metavar="classic|bands|IMG", default=argparse.SUPPRESS,
                    help=f"cel ramp: classic (smooth, Lambert), bands (thresholded, --bands levels) or a ramp "
                         f"image read left (unlit) to right (lit) (default: {DEFAULT_RAMP})")
-    g.add_argument("--bands", type=_int_in(1, 256), default=argparse.SUPPRESS,
+    g.add_argument("--bands", type=int_in(1, 256), default=argparse.SUPPRESS,
                    help=f"levels of the thresholded ramp (default: {DEFAULT_BANDS})")
     g.add_argument("--outline", choices=OUTLINES, default=DEFAULT_OUTLINE,
                    help="culling: back faces pushed out and drawn black; laplacian/sobel/prewitt: edge "
                         "filter over deferred normal and depth buffers")
-    g.add_argument("--outline-width", type=_positive, default=DEFAULT_OUTLINE_WIDTH, metavar="PX",
+    g.add_argument("--outline-width", type=positive_float, default=DEFAULT_OUTLINE_WIDTH, metavar="PX",
                    help="outline width in pixels")
-    g.add_argument("--outline-threshold", type=_positive, default=DEFAULT_OUTLINE_THRESHOLD, metavar="T",
+    g.add_argument("--outline-threshold", type=positive_float, default=DEFAULT_OUTLINE_THRESHOLD, metavar="T",
                    help="edge-filter outlines: response (1 = a unit step in normal or depth) above which a "
                         "pixel is outline; lower finds more interior lines")
     g.add_argument("--procedural", choices=PATTERNS, default=argparse.SUPPRESS,
@@ -163,7 +132,7 @@ def register(sub) -> None:
     p.add_argument("image", metavar="IMAGE", type=Path, help="input image (PNG, TIFF, EXR)")
     p.add_argument("--op", dest="ops", required=True, metavar="OP[,OP...]", default=argparse.SUPPRESS,
                    help=f"ops applied in order: {', '.join(FILTER_OPS)}")
-    p.add_argument("--iterations", type=_iterations, default=1,
+    p.add_argument("--iterations", type=int_in(1, MAX_ITERATIONS), default=1,
                    help="times each 3x3 filter is applied (colour conversions run once)")
     p.add_argument("--edge", choices=EDGE_MODES, default=DEFAULT_EDGE,
                    help="image border: wrap (tileable), clamp (repeat the edge), mirror (d c b | a b c d), "
@@ -182,8 +151,8 @@ def register(sub) -> None:
         formatter_class=fmt)
     b.add_argument("mesh", metavar="MESH", type=Path, help="mesh with UVs (OBJ, PLY, glTF, GLB)")
     b.add_argument("--pattern", choices=PATTERNS, default=DEFAULT_PATTERN, help="procedural pattern")
-    b.add_argument("--size", type=_int_in(1, 8192), default=DEFAULT_BAKE_SIZE, help="texture size in texels")
-    b.add_argument("--padding", type=_int_in(0, 256), default=DEFAULT_PADDING,
+    b.add_argument("--size", type=int_in(1, 8192), default=DEFAULT_BAKE_SIZE, help="texture size in texels")
+    b.add_argument("--padding", type=int_in(0, 256), default=DEFAULT_PADDING,
                    help="texels filled around each UV chart")
     b.add_argument("--center", action="store_true",
                    help="centre the pattern on the mesh's bounding box instead of its object-space origin")

@@ -14,6 +14,7 @@ import warnings
 from pathlib import Path
 
 from ..errors import BumpkitError, InputError, OutputError
+from .argtypes import finite_float, nonneg_float, positive_float
 
 # Defaults shared with the library (bumpkit.normalmap / bumpkit.images); they are
 # repeated here as literals only so that building the parser imports no numpy.
@@ -32,33 +33,6 @@ DEFAULT_BLUR = 0.0
 DEFAULT_MAX_PIXELS = 16384 * 16384
 PREFILTER_OPS = ("blur", "dilate", "erode")
 _SUFFIX = {8: ".png", 16: ".png", 32: ".exr"}
-
-
-def _positive_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not value > 0 or value == float("inf"):
-        raise argparse.ArgumentTypeError(f"must be a positive number: {text!r}")
-    return value
-
-
-def _finite_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if value != value or value in (float("inf"), float("-inf")):
-        raise argparse.ArgumentTypeError(f"must be finite: {text!r}")
-    return value
-
-
-def _nonneg_float(text: str) -> float:
-    value = _finite_float(text)
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0: {text!r}")
-    return value
 
 
 def _pixels(text: str) -> int:
@@ -98,14 +72,14 @@ def register(subparsers) -> None:
                    help="output file (one input) or existing directory (default: beside each input)")
     p.add_argument("--kernel", choices=KERNELS, default=DEFAULT_KERNEL,
                    help="derivative kernel, all with unit gain; spectral = FFT (tileable input)")
-    p.add_argument("--height-range", type=_finite_float, default=DEFAULT_HEIGHT_RANGE, metavar="H",
+    p.add_argument("--height-range", type=finite_float, default=DEFAULT_HEIGHT_RANGE, metavar="H",
                    help="world-space height spanned by the full height range (0..max value)")
     size = p.add_mutually_exclusive_group()
-    size.add_argument("--texel-size", type=_positive_float, default=None, metavar="S",
+    size.add_argument("--texel-size", type=positive_float, default=None, metavar="S",
                       help="world-space size of one texel (default 1 unless --texture-size)")
-    size.add_argument("--texture-size", type=_positive_float, default=None, metavar="S",
+    size.add_argument("--texture-size", type=positive_float, default=None, metavar="S",
                       help="world-space width of the whole texture, texel size = S / width (default: none)")
-    p.add_argument("--strength", type=_finite_float, default=DEFAULT_STRENGTH,
+    p.add_argument("--strength", type=finite_float, default=DEFAULT_STRENGTH,
                    help="artist multiplier on the slope")
     p.add_argument("--edge", choices=EDGES, default=DEFAULT_EDGE,
                    help="border handling: wrap (tiling), clamp, reflect (half-sample mirror)")
@@ -115,7 +89,7 @@ def register(subparsers) -> None:
                    help="height source in RGB(A) images: BT.601 luma or one channel")
     p.add_argument("--invert", action="store_true",
                    help="the input is a depth map, high values are low (default: off)")
-    p.add_argument("--blur", type=_nonneg_float, default=DEFAULT_BLUR, metavar="SIGMA",
+    p.add_argument("--blur", type=nonneg_float, default=DEFAULT_BLUR, metavar="SIGMA",
                    help="Gaussian pre-blur sigma in texels; about 1 removes 8-bit stair-steps (default: 0, none)")
     p.add_argument("--prefilter", type=_ops, default=None, metavar="OP[,OP...]",
                    help=f"3x3 pre-filters on the height, in order: {', '.join(PREFILTER_OPS)} (default: none)")

@@ -17,36 +17,10 @@ import time
 from pathlib import Path
 
 from ..render import defaults as D
+from .argtypes import finite_float, int_in, unit_float
 from .course import add_render_options, render_pass_options
 
 _FMT = argparse.ArgumentDefaultsHelpFormatter
-
-
-def _float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if value != value or value in (float("inf"), float("-inf")):
-        raise argparse.ArgumentTypeError(f"must be finite: {text!r}")
-    return value
-
-
-def _unit_float(text: str) -> float:
-    value = _float(text)
-    if not 0.0 <= value <= 1.0:
-        raise argparse.ArgumentTypeError(f"must be in [0, 1]: {text!r}")
-    return value
-
-
-def _count(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0: {text!r}")
-    return value
 
 
 def _add_view_options(p, *, default_size: str) -> None:
@@ -75,19 +49,19 @@ def register(subparsers) -> None:
     maps.add_argument("--normal-map", metavar="IMG", help="tangent-space normal map")
     maps.add_argument("--normal-convention", choices=("opengl", "directx"), default=None,
                       help="green channel convention of --normal-map (default: opengl, glTF's)")
-    maps.add_argument("--normal-scale", type=_float, default=None, help="normal map x/y scale (glTF scale)")
+    maps.add_argument("--normal-scale", type=finite_float, default=None, help="normal map x/y scale (glTF scale)")
     maps.add_argument("--height", metavar="IMG", help="height map for --displace")
-    maps.add_argument("--displace", type=_float, metavar="S", default=None,
+    maps.add_argument("--displace", type=finite_float, metavar="S", default=None,
                       help="displace along the normal by height x S (world units; height in [0, 1])")
-    maps.add_argument("--height-offset", type=_float, default=0.0, help="height that stays in place")
+    maps.add_argument("--height-offset", type=finite_float, default=0.0, help="height that stays in place")
     maps.add_argument("--lightmap", metavar="IMG", help="light map (linear), on TEXCOORD_1 (made with xatlas if missing)")
     maps.add_argument("--gloss", metavar="IMG", help="gloss map (first channel; glTF roughness = 1 - gloss)")
     maps.add_argument("--roughness", metavar="IMG", help="roughness map: gloss = 1 - roughness")
-    maps.add_argument("--specular", type=_float, default=None, help="specular strength")
+    maps.add_argument("--specular", type=finite_float, default=None, help="specular strength")
     maps.add_argument("--alpha", metavar="IMG", help="alpha map (alpha channel if it has one, else first)")
     maps.add_argument("--alpha-mode", choices=D.ALPHA_MODES, default=None,
                       help="alpha handling (default: mask when --alpha is given, else the material's)")
-    maps.add_argument("--alpha-cutoff", type=_unit_float, default=None,
+    maps.add_argument("--alpha-cutoff", type=unit_float, default=None,
                       help=f"mask cutoff (default: the material's, else {D.DEFAULT_ALPHA_CUTOFF})")
     maps.add_argument("--emissive", metavar="IMG", help="emissive map (sRGB), added after lighting")
     maps.add_argument("--emissive-factor", metavar="R,G,B", default=None, help="emissive factor (default 1,1,1 with --emissive)")
@@ -97,8 +71,8 @@ def register(subparsers) -> None:
     view.add_argument("--view", action="append", metavar="NAME|AZ,EL",
                       help=f"camera: {', '.join(D.NAMED_VIEWS)} or azimuth,elevation in degrees "
                            f"(repeatable; default {D.DEFAULT_VIEW})")
-    view.add_argument("--msaa", type=_count, default=D.DEFAULT_MSAA, help="MSAA samples (0 = off)")
-    view.add_argument("--ambient", type=_float, default=D.DEFAULT_AMBIENT[0], help="ambient light level")
+    view.add_argument("--msaa", type=int_in(0), default=D.DEFAULT_MSAA, help="MSAA samples (0 = off)")
+    view.add_argument("--ambient", type=finite_float, default=D.DEFAULT_AMBIENT[0], help="ambient light level")
     view.set_defaults(func=run_render)
     add_render_options(p)
 
@@ -117,14 +91,14 @@ def register(subparsers) -> None:
                    help="normal map to check (default: made from --height with bumpkit.normalmap at the matching scale)")
     v.add_argument("--normal-convention", choices=("opengl", "directx"), default="opengl",
                    help="green channel convention of --normal-map")
-    v.add_argument("--scale", type=_float, default=None, metavar="S",
+    v.add_argument("--scale", type=finite_float, default=None, metavar="S",
                    help="displacement of height 1.0 in world units (default: the scale at which the relief's "
                         "99th-percentile slope tilts normals by 25 degrees)")
     v.add_argument("--tangents", choices=("file", "mikktspace", "lengyel"), default="file",
                    help="tangent frames to check: the file's (computed with MikkTSpace if it has none) or recomputed")
-    v.add_argument("--views", type=_count, default=D.DEFAULT_VERIFY_VIEWS, help="number of views around the mesh")
+    v.add_argument("--views", type=int_in(0), default=D.DEFAULT_VERIFY_VIEWS, help="number of views around the mesh")
     v.add_argument("--size", metavar="W[xH]", default=str(D.DEFAULT_VERIFY_SIZE), help="render size per view")
-    v.add_argument("--threshold", type=_float, default=D.DEFAULT_THRESHOLD_DEG, metavar="DEG",
+    v.add_argument("--threshold", type=finite_float, default=D.DEFAULT_THRESHOLD_DEG, metavar="DEG",
                    help="fail when a view's mean error exceeds DEG or its p95 exceeds 2 x DEG")
     v.add_argument("-o", "--output", metavar="REPORT_DIR", default=None,
                    help="directory for report.json and contact_sheet.png (created; default: no files)")
