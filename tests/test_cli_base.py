@@ -3,6 +3,8 @@
 import subprocess
 import sys
 
+import pytest
+
 import bumpkit
 from bumpkit.cli import main
 
@@ -28,3 +30,32 @@ def test_import_is_cheap():
             "if m in sys.modules]; print(','.join(heavy))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == ""
+
+
+@pytest.mark.parametrize("argv", [
+    ["normals", "h.png", "--strength", "nan"],
+    ["height", "n.png", "--bits", "8"],
+    ["render", "m.obj", "-o", "x.png", "--msaa", "two"],
+    ["verify", "m.obj", "--height", "h.png", "--threshold", "inf"],
+    ["filter", "i.png", "--op", "blur", "-o", "x.png", "--iterations", "0"],
+    ["bake", "m.obj", "-o", "x.png", "--size", "-5"],
+    ["demo", "out", "--no-such-flag"],
+])
+def test_usage_errors_are_one_bumpkit_error_line(argv, capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1, err
+    assert err.startswith("bumpkit: error: ") and "Traceback" not in err
+
+
+def test_negative_vectors_are_values_not_options():
+    # argparse alone takes "-1,0,0" for an unknown option and refuses it
+    from bumpkit.cli import build_parser
+
+    args = build_parser().parse_args(["render", "m.obj", "-o", "x.png", "--light", "-1,0.5,0.5",
+                                      "--view", "-90,20", "--base-color", "-1e-3,0,0"])
+    assert args.light == "-1,0.5,0.5" and args.view == ["-90,20"] and args.base_color == "-1e-3,0,0"
+    with pytest.raises(SystemExit):  # options still are options
+        build_parser().parse_args(["render", "m.obj", "-o", "x.png", "--light", "-f"])

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import re
 import sys
 import traceback
 
@@ -18,6 +19,10 @@ from ..errors import BumpkitError
 
 # Subcommand modules, in the order they appear in ``bumpkit --help``.
 COMMAND_MODULES = ("demo", "normals", "tangents", "render", "course")
+
+
+_NUMBER = r"(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
+_NEGATIVE_NUMBERS = re.compile(rf"^-{_NUMBER}(?:,[-+]?{_NUMBER})*$")
 
 
 class _HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
@@ -39,9 +44,13 @@ class _Parser(argparse.ArgumentParser):
                                              argparse.ArgumentDefaultsHelpFormatter):
             kwargs["formatter_class"] = _HelpFormatter
         super().__init__(*args, **kwargs)
+        # argparse takes "-1,0,0" for an option and refuses `--light -1,0,0`; numbers and
+        # comma-separated numbers are values (no bumpkit option looks like one)
+        self._negative_number_matcher = _NEGATIVE_NUMBERS
 
     def error(self, message: str):  # noqa: D401 - argparse API
-        self.exit(2, f"{self.prog}: error: {message}\n")
+        # "bumpkit: error: ..." for usage errors too, as for every other error
+        self.exit(2, f"{self.prog.split()[0]}: error: {message}\n")
 
 
 def build_parser() -> argparse.ArgumentParser:
