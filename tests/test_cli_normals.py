@@ -344,10 +344,13 @@ def test_console_entry_point_reports_without_traceback(kind, tmp_path):
 
 
 @pytest.mark.parametrize("argv", [["--height-range", "nan"], ["--texel-size", "0"], ["--texel-size", "1", "--texture-size", "2"],
-                                  ["--blur", "-1"], ["--bits", "12"], ["--kernel", "sobel5"]])
+                                  ["--blur", "-1"], ["--bits", "12"], ["--kernel", "sobel5"],
+                                  ["--strength", "nan"], ["--max-pixels", "inf"], ["--max-pixels", "0"]])
 def test_bad_option_values_are_usage_errors(argv, height16, capsys):
     with pytest.raises(SystemExit) as exc:
         main(["normals", str(height16), *argv])
     assert exc.value.code == 2
     err = capsys.readouterr().err
-    assert len(err.strip().splitlines()) == 1 and "error:" in err and "Traceback" not in err
+    assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
+    # the same "bumpkit: error:" line as every other error, naming the option
+    assert err.startswith("bumpkit: error: argument --") and argv[0] in err, err

@@ -38,7 +38,7 @@ _SUFFIX = {8: ".png", 16: ".png", 32: ".exr"}
 def _pixels(text: str) -> int:
     try:
         value = int(float(text))
-    except ValueError:
+    except (ValueError, OverflowError):  # OverflowError: "inf"
         raise argparse.ArgumentTypeError(f"not a pixel count: {text!r}") from None
     if value < 1:
         raise argparse.ArgumentTypeError(f"must be at least 1: {text!r}")
