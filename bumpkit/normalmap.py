@@ -71,6 +71,10 @@ def _check_choice(name: str, value: str, choices) -> str:
     return value
 
 
+#: largest ``strength * height_range / texel_size`` accepted (see _height_to_output)
+MAX_SLOPE_SCALE = 1e15
+
+
 def slope_scale(width: int, *, height_range: float = DEFAULT_HEIGHT_RANGE,
                 texel_size: float | None = None, texture_size: float | None = None,
                 strength: float = DEFAULT_STRENGTH) -> float:
@@ -319,6 +323,11 @@ def _height_to_output(height, *, kernel, height_range, texel_size, texture_size,
 
     s = slope_scale(W, height_range=height_range, texel_size=texel_size, texture_size=texture_size,
                     strength=strength) / unit
+    if not abs(s) * unit <= MAX_SLOPE_SCALE:
+        # the float32 kernels square the slope: far beyond this it overflows into NaN or zero
+        # normals, and already at it every sloped texel is horizontal to 1e-15 rad
+        raise InputError(f"slope scale strength * height_range / texel_size = {abs(s) * unit:.3g}: "
+                         f"must be at most {MAX_SLOPE_SCALE:g}")
     if invert:
         s = -s
     sx = np.float32(s)

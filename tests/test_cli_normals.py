@@ -322,6 +322,17 @@ def test_bad_input_gives_one_line_error_and_no_output(kind, tmp_path, capsys):
     assert after == before  # nothing written, nothing modified (inputs and existing outputs)
 
 
+@pytest.mark.parametrize("argv", [["--texture-size", "1e-300"], ["--strength", "1e30"],
+                                  ["--height-range", "-1e200", "--texel-size", "1e-200"]])
+def test_overflowing_slope_scale_is_refused(argv, height16, tmp_path, capsys):
+    # these once wrote NaN-encoded or zero normals (float32 overflow) with a 180-degree tilt
+    status, err = run(capsys, "normals", height16, "-o", tmp_path / "n.png", *argv)
+    assert status == 1 and not (tmp_path / "n.png").exists()
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"bumpkit: error: {height16}: slope scale"), err
+    assert run(capsys, "normals", height16, "-o", tmp_path / "n.png", "--strength", "1e15")[0] == 0
+
+
 def test_existing_output_is_replaced_with_force(tmp_path, capsys):
     argv, _ = make_bad("output-exists", tmp_path)
     assert run(capsys, *argv, "--force")[0] == 0
