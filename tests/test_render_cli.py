@@ -88,13 +88,27 @@ def test_existing_output_and_input_are_protected(tmp_path, paths, capsys):
     (["--light", "0,0,0"], "light direction"),
     (["--view", "sideways"], "view"),
     (["--gloss", "{missing}"], "missing.png"),
+    # absurd values that used to render without complaint
+    (["--ambient", "-1"], "argument --ambient: must be >= 0"),
+    (["--specular", "-0.5"], "argument --specular: must be >= 0"),
+    (["--msaa", "1000"], "argument --msaa: must be in [0, 64]"),
+    (["--base-color", "2,0,0"], "--base-color '2,0,0': each component must be in [0.0, 1.0]"),
+    (["--emissive-factor", "-1,0,0"], "--emissive-factor '-1,0,0': each component must be >= 0.0"),
+    # refused before the render, not after it with the mesh's notices already printed
+    (["-o", "{out_jpg}"], "bad.jpg: --bits 32 writes linear float .exr/.tif; 8 and 16 write .png"),
 ])
 def test_bad_arguments_are_one_line_errors(tmp_path, paths, capsys, extra, message):
     out = tmp_path / "bad.png"
-    extra = [e.format(height=paths["height"], missing=tmp_path / "missing.png") for e in extra]
-    status, err = run(["render", str(paths["spot"]), "-o", str(out), *extra], capsys)
-    assert status == 1 and message in err and err.count("\n") == 1 and "Traceback" not in err
-    assert not out.exists()
+    extra = [e.format(height=paths["height"], missing=tmp_path / "missing.png", out_jpg=tmp_path / "bad.jpg")
+             for e in extra]
+    try:
+        status = main(["render", str(paths["spot"]), "-o", str(out), *extra])
+    except SystemExit as exc:  # usage errors (bad option values)
+        status = exc.code
+    err = capsys.readouterr().err
+    assert status in (1, 2) and message in err and err.count("\n") == 1 and "Traceback" not in err
+    assert err.startswith("bumpkit: error: ")
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_mesh_without_uvs(tmp_path, paths, capsys):

@@ -190,6 +190,22 @@ def test_verify_bad_input(tmp_path, fixtures_dir, capsys):
         verify_mesh(arrays, np.zeros((4, 4), np.float32), scale=float("nan"))
 
 
+@pytest.mark.parametrize("argv, message", [
+    (["--views", "100000"], "argument --views: must be in [1, 64]"),  # ran for hours
+    (["--views", "0"], "argument --views: must be in [1, 64]"),
+    (["--threshold", "-1"], "argument --threshold: must be a positive number"),  # could never pass
+])
+def test_verify_absurd_options_are_usage_errors(argv, message, tmp_path, fixtures_dir, capsys):
+    h = fixtures_dir / "textures/SheetMetal002/SheetMetal002_1K-PNG_Displacement.png"
+    with pytest.raises(SystemExit) as exc:
+        main(["verify", str(fixtures_dir / "meshes/spot_triangulated.obj"), "--height", str(h),
+              "-o", str(tmp_path / "report"), *argv])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert err.startswith("bumpkit: error: ") and message in err and err.count("\n") == 1
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_views_face_a_flat_asset_and_orbit_a_round_one(mirror_test, spot):
     from bumpkit.render.camera import direction_from_angles
     from bumpkit.verify import choose_views

@@ -17,10 +17,14 @@ import time
 from pathlib import Path
 
 from ..render import defaults as D
-from .argtypes import finite_float, int_in, unit_float
+from .argtypes import finite_float, int_in, nonneg_float, positive_float, unit_float
 from .course import add_render_options, render_pass_options
 
 _FMT = argparse.ArgumentDefaultsHelpFormatter
+# more samples than the GPU has are clamped to its maximum; beyond this a value is a typo
+MAX_MSAA = 64
+# each view is three renders: this keeps a run in minutes, not hours
+MAX_VERIFY_VIEWS = 64
 
 
 def _add_view_options(p, *, default_size: str) -> None:
@@ -45,7 +49,7 @@ def register(subparsers) -> None:
     p.add_argument("-f", "--force", action="store_true", help="overwrite an existing output")
     maps = p.add_argument_group("maps (override the mesh's material)")
     maps.add_argument("--base", metavar="IMG", help="base colour map (sRGB)")
-    maps.add_argument("--base-color", metavar="R,G,B", help="base colour factor (linear)")
+    maps.add_argument("--base-color", metavar="R,G,B", help="base colour factor (linear, each in [0, 1])")
     maps.add_argument("--normal-map", metavar="IMG", help="tangent-space normal map")
     maps.add_argument("--normal-convention", choices=("opengl", "directx"), default=None,
                       help="green channel convention of --normal-map (default: opengl, glTF's)")
@@ -57,22 +61,23 @@ def register(subparsers) -> None:
     maps.add_argument("--lightmap", metavar="IMG", help="light map (linear), on TEXCOORD_1 (made with xatlas if missing)")
     maps.add_argument("--gloss", metavar="IMG", help="gloss map (first channel; glTF roughness = 1 - gloss)")
     maps.add_argument("--roughness", metavar="IMG", help="roughness map: gloss = 1 - roughness")
-    maps.add_argument("--specular", type=finite_float, default=None, help="specular strength")
+    maps.add_argument("--specular", type=nonneg_float, default=None, help="specular strength")
     maps.add_argument("--alpha", metavar="IMG", help="alpha map (alpha channel if it has one, else first)")
     maps.add_argument("--alpha-mode", choices=D.ALPHA_MODES, default=None,
                       help="alpha handling (default: mask when --alpha is given, else the material's)")
     maps.add_argument("--alpha-cutoff", type=unit_float, default=None,
                       help=f"mask cutoff (default: the material's, else {D.DEFAULT_ALPHA_CUTOFF})")
     maps.add_argument("--emissive", metavar="IMG", help="emissive map (sRGB), added after lighting")
-    maps.add_argument("--emissive-factor", metavar="R,G,B", default=None, help="emissive factor (default 1,1,1 with --emissive)")
+    maps.add_argument("--emissive-factor", metavar="R,G,B", default=None, help="emissive factor, each >= 0 (default 1,1,1 with --emissive)")
     maps.add_argument("--double-sided", action="store_true", help="light back faces with the reversed normal")
     view = p.add_argument_group("view")
     _add_view_options(view, default_size="x".join(map(str, D.DEFAULT_SIZE)))
     view.add_argument("--view", action="append", metavar="NAME|AZ,EL",
                       help=f"camera: {', '.join(D.NAMED_VIEWS)} or azimuth,elevation in degrees "
                            f"(repeatable; default {D.DEFAULT_VIEW})")
-    view.add_argument("--msaa", type=int_in(0), default=D.DEFAULT_MSAA, help="MSAA samples (0 = off)")
-    view.add_argument("--ambient", type=finite_float, default=D.DEFAULT_AMBIENT[0], help="ambient light level")
+    view.add_argument("--msaa", type=int_in(0, MAX_MSAA), default=D.DEFAULT_MSAA,
+                      help="MSAA samples (0 = off; more than the GPU supports are clamped to its maximum)")
+    view.add_argument("--ambient", type=nonneg_float, default=D.DEFAULT_AMBIENT[0], help="ambient light level")
     view.set_defaults(func=run_render)
     add_render_options(p)
 
@@ -96,9 +101,9 @@ def register(subparsers) -> None:
                         "99th-percentile slope tilts normals by 25 degrees)")
     v.add_argument("--tangents", choices=("file", "mikktspace", "lengyel"), default="file",
                    help="tangent frames to check: the file's (computed with MikkTSpace if it has none) or recomputed")
-    v.add_argument("--views", type=int_in(0), default=D.DEFAULT_VERIFY_VIEWS, help="number of views around the mesh")
+    v.add_argument("--views", type=int_in(1, MAX_VERIFY_VIEWS), default=D.DEFAULT_VERIFY_VIEWS, help="number of views around the mesh")
     v.add_argument("--size", metavar="W[xH]", default=str(D.DEFAULT_VERIFY_SIZE), help="render size per view")
-    v.add_argument("--threshold", type=finite_float, default=D.DEFAULT_THRESHOLD_DEG, metavar="DEG",
+    v.add_argument("--threshold", type=positive_float, default=D.DEFAULT_THRESHOLD_DEG, metavar="DEG",
                    help="fail when a view's mean error exceeds DEG or its p95 exceeds 2 x DEG")
     v.add_argument("-o", "--output", metavar="REPORT_DIR", default=None,
                    help="directory for report.json and contact_sheet.png (created; default: no files)")
@@ -118,10 +123,15 @@ def pass_options(args) -> dict:
     }
 
 
-def _triple(text, what):
+def _triple(text, what, lo=None, hi=None):
+    from ..errors import InputError
     from ..render.surface import parse_vector
 
-    return parse_vector(text, what)
+    values = parse_vector(text, what)
+    if (lo is not None and min(values) < lo) or (hi is not None and max(values) > hi):
+        bounds = f"in [{lo}, {hi}]" if hi is not None else f">= {lo}"
+        raise InputError(f"{what} {text!r}: each component must be {bounds}")
+    return values
 
 
 def flag_material_changes(args) -> tuple[dict, list[Path]]:
@@ -161,7 +171,7 @@ def flag_material_changes(args) -> tuple[dict, list[Path]]:
     if height is not None:
         changes.update(height_map=height, displace_scale=args.displace, height_offset=args.height_offset)
     if args.base_color:
-        changes["base_color"] = (*_triple(args.base_color, "--base-color"), 1.0)
+        changes["base_color"] = (*_triple(args.base_color, "--base-color", 0.0, 1.0), 1.0)
     if args.normal_convention:
         changes["normal_convention"] = args.normal_convention
     if args.normal_scale is not None:
@@ -175,7 +185,7 @@ def flag_material_changes(args) -> tuple[dict, list[Path]]:
     if args.alpha_cutoff is not None:
         changes["alpha_cutoff"] = args.alpha_cutoff
     if args.emissive_factor:
-        changes["emissive"] = _triple(args.emissive_factor, "--emissive-factor")
+        changes["emissive"] = _triple(args.emissive_factor, "--emissive-factor", 0.0)
     elif "emissive_map" in changes:
         changes["emissive"] = (1.0, 1.0, 1.0)
     if args.double_sided:
@@ -210,7 +220,8 @@ def run_render(args) -> int:
     views = args.view or [D.DEFAULT_VIEW]
     for view in views:
         parse_view(view)
-    if (args.bits == 32) != (out.suffix.lower() in (".exr", ".tif", ".tiff")):
+    suffix = out.suffix.lower()
+    if not (suffix in (".exr", ".tif", ".tiff") if args.bits == 32 else suffix == ".png"):
         raise InputError(f"{out}: --bits 32 writes linear float .exr/.tif; 8 and 16 write .png")
     changes, inputs = flag_material_changes(args)
     check_material(Material().with_(**changes))
