@@ -98,5 +98,19 @@ def test_bad_course_flags(sphere_obj, tmp_path, flags, message):
 def test_bad_flag_values_are_usage_errors(sphere_obj, tmp_path, flags):
     out = tmp_path / "x.png"
     res = render(sphere_obj, out, *flags)
-    assert res.returncode == 2 and len(res.stderr.strip().splitlines()) == 1 and "error:" in res.stderr
+    assert res.returncode == 2 and len(res.stderr.strip().splitlines()) == 1
+    assert res.stderr.startswith("bumpkit: error: argument --")
+    assert not out.exists()
+
+
+def test_outline_width_is_refused_before_the_mesh_is_read(fixtures_dir, tmp_path, capsys):
+    # Spot has no normals: reading it prints a notice, which used to come before this error
+    from bumpkit.cli import main
+
+    out = tmp_path / "x.png"
+    status = main(["render", str(fixtures_dir / "meshes/spot_triangulated.obj"), "--size", "32", "-o", str(out),
+                   "--outline", "culling", "--outline-width", "1e9"])
+    err = capsys.readouterr().err
+    assert status == 1 and err.count("\n") == 1, err
+    assert err.startswith("bumpkit: error: outline width 1000000000.0: must be in (0, 64] pixels")
     assert not out.exists()

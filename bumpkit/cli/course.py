@@ -115,6 +115,10 @@ def render_pass_options(args) -> None:
     args.outline_options = ({} if args.outline is None else
                             {"width": getattr(args, "outline_width", DEFAULT_OUTLINE_WIDTH),
                              "threshold": getattr(args, "outline_threshold", DEFAULT_OUTLINE_THRESHOLD)})
+    if args.outline is not None:
+        from ..render.cel import check_outline_width
+
+        check_outline_width(args.outline_options["width"])  # before the mesh is read
     post = getattr(args, "post", None)
     args.post = parse_ops(post) if post else None
     args._course_passes = True

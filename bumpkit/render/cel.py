@@ -190,7 +190,8 @@ def draw_cel(scene, camera: Camera, *, ramp=DEFAULT_RAMP, bands: int = DEFAULT_B
         ramp_tex.release()
 
 
-def _check_width(width) -> float:
+def check_outline_width(width) -> float:
+    """``width`` as a float, or InputError unless it is in (0, 64] pixels."""
     try:
         w = float(width)
     except (TypeError, ValueError):
@@ -242,7 +243,7 @@ def _draw_culling_outline(scene, camera, width, color) -> None:
     from .gpumesh import GpuMesh
 
     ctx = scene.ctx
-    width = _check_width(width)
+    width = check_outline_width(width)
     arrays = getattr(scene, "arrays", None)
     smooth = None
     if arrays is not None and arrays.normals is not None:
@@ -321,7 +322,7 @@ def draw_edge_outline(scenes, camera: Camera, *, method: str = "sobel", width=DE
     scenes = _scene_list(scenes)
     check_undisplaced(scenes, f"the {method} outline")
     ctx = scenes[0].ctx
-    width = _check_width(width)
+    width = check_outline_width(width)
     threshold = _check_threshold(threshold)
     frame = ctx.fbo
     viewport = ctx.viewport
