@@ -1,8 +1,8 @@
 """Fast Wavefront OBJ reading for the common v/vt/vn/f case, and OBJ writing.
 
 trimesh's OBJ loader spends most of its time in Python string handling (about
-9 s for a 1M-triangle file here); this reader parses the bytes in one compiled
-pass (numba) and is ~20x faster. It handles ``v`` (optionally with RGB
+9 s for a 1M-triangle file here); this reader parses the bytes with compiled
+(numba) passes over pieces of the file on all cores and is ~40x faster. It handles ``v`` (optionally with RGB
 colours), ``vt``, ``vn``, ``f`` with any of the ``a``, ``a/b``, ``a//c``,
 ``a/b/c`` forms, negative (relative) indices, n-gons (fan-triangulated) and
 ignores ``o``, ``g``, ``s`` and comments, exactly as trimesh does by default.
@@ -26,15 +26,17 @@ from .errors import InputError
 #: compiled reader's first call costs a numba import.
 FAST_OBJ_MIN_BYTES = 4 << 20
 
-_OK, _FALLBACK, _BAD_INDEX, _TOO_SMALL = 0, 1, 2, 3
+_OK, _FALLBACK, _BAD_INDEX = 0, 1, 2
 
-def read_obj_fast(path: str | Path, *, force: bool = False):
+def read_obj_fast(path: str | Path, *, force: bool = False, chunks: int | None = None):
     """Parse an OBJ with the compiled reader; None when trimesh should read it.
 
     Parameters
     ----------
     path : OBJ file.
     force : use the compiled reader even for small files.
+    chunks : pieces parsed in parallel (default: one per MiB, at most 16); the
+        result does not depend on it.
 
     Returns
     -------
@@ -43,59 +45,34 @@ def read_obj_fast(path: str | Path, *, force: bool = False):
     from .meshio import MeshFile, Primitive
 
     path = Path(path)
-    if not force and path.stat().st_size < FAST_OBJ_MIN_BYTES:
+    size = path.stat().st_size
+    if not force and size < FAST_OBJ_MIN_BYTES:
         return None
-    from .objparse import count, count_lines, parse
+    from .objparse import index_vertices, parse_obj
 
+    if chunks is None:
+        chunks = max(1, min(16, size >> 20))
     # parse straight from the page cache: no copy of a file that can be gigabytes
     buf = np.memmap(path, dtype=np.uint8, mode="r")
-    # one pass with arrays sized from the line count (untouched capacity costs no
-    # memory); n-gon-heavy files that overflow get exact sizes from a counting pass
-    lines = int(count_lines(buf))
-    sizes = (lines, lines, lines, 2 * lines)
-    for attempt in range(2):
-        nv, nt, nn, ntri = sizes
-        pos = np.empty((nv, 3), np.float32)
-        col = np.empty((nv, 3), np.float32)
-        tex = np.empty((nt, 2), np.float32)
-        nrm = np.empty((nn, 3), np.float32)
-        tri_v = np.empty((ntri, 3), np.int64)
-        tri_t = np.empty((ntri, 3), np.int64)
-        tri_n = np.empty((ntri, 3), np.int64)
-        status, nv, nt, nn, ntri, ncol = parse(buf, pos, col, tex, nrm, tri_v, tri_t, tri_n)
-        if status != _TOO_SMALL:
-            break
-        cv, ct, cn, _, ctri, cstatus = count(buf)
-        if cstatus != _OK:
-            return None
-        sizes = (cv, ct, cn, ctri)
+    status, pos, col, tex, nrm, tri_v, tri_t, tri_n, ncol = parse_obj(buf, int(chunks))
     del buf
+    nv, nt, nn, ntri = len(pos), len(tex), len(nrm), len(tri_v)
     if status == _BAD_INDEX:
         raise InputError(f"{path}: face indices out of range ({nv} positions, {nt} UVs, {nn} normals)")
     if status != _OK or ntri == 0 or ncol not in (0, nv):
         return None  # trimesh reports empty files / point clouds, and reads the rest
-    pos, col, tex, nrm = pos[:nv], col[:nv], tex[:nt], nrm[:nn]
-    tri_v, tri_t, tri_n = tri_v[:ntri], tri_t[:ntri], tri_n[:ntri]
     has_t = bool(tri_t[0, 0] >= 0)
     has_n = bool(tri_n[0, 0] >= 0)
-    if nv * max(nt, 1) * max(nn, 1) >= 2 ** 62:
-        return None
     # one output vertex per distinct (v, vt, vn) triple the faces use
-    key = tri_v.ravel()
+    fv, ft, fn = tri_v.reshape(-1), tri_t.reshape(-1), tri_n.reshape(-1)
+    inverse, first = index_vertices(fv, ft, fn, nv)
+    triangles = inverse.reshape(-1, 3)
+    vi = fv[first]
+    prim = Primitive(positions=pos[vi], triangles=triangles, name=path.stem)
     if has_t:
-        key = key * nt + tri_t.ravel()
+        prim.uvs = tex[ft[first]]
     if has_n:
-        key = key * nn + tri_n.ravel()
-    from .weld import weld
-
-    inverse, first = weld(key)  # hash-based: ~3x faster than np.unique's sort here
-    triangles = inverse.reshape(-1, 3).astype(np.int32)
-    vi = tri_v.ravel()[first]
-    prim = Primitive(positions=pos[vi].astype(np.float32), triangles=triangles, name=path.stem)
-    if has_t:
-        prim.uvs = tex[tri_t.ravel()[first]].astype(np.float32)
-    if has_n:
-        prim.normals = nrm[tri_n.ravel()[first]].astype(np.float32)
+        prim.normals = nrm[fn[first]]
     if ncol:
         c = col[vi].astype(np.float32)
         c = c / 255.0 if c.max() > 1.0 else c  # trimesh's rule for 0-255 colours

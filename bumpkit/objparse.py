@@ -88,64 +88,23 @@ def parse_int(buf, i, n):
     return (-v if neg else v), i, seen
 
 @numba.njit(cache=True, nogil=True)
-def count(buf):
-    """Counts of v, vt, vn lines, face corners, triangles; status."""
-    n = buf.shape[0]
-    nv = nt = nn = ncorner = ntri = 0
-    status = 0
-    i = 0
-    while i < n:
-        # at line start: skip blanks
-        while i < n and (buf[i] == 32 or buf[i] == 9):
-            i += 1
-        if i >= n:
-            break
-        c = buf[i]
-        c1 = buf[i + 1] if i + 1 < n else 10
-        if c == 118 and (c1 == 32 or c1 == 9):
-            nv += 1
-        elif c == 118 and c1 == 116:
-            nt += 1
-        elif c == 118 and c1 == 110:
-            nn += 1
-        elif c == 102 and (c1 == 32 or c1 == 9):
-            # count corner tokens
-            j = i + 1
-            k = 0
-            while j < n and buf[j] != 10 and buf[j] != 13:
-                if buf[j] > 32 and (buf[j - 1] == 32 or buf[j - 1] == 9):
-                    k += 1
-                j += 1
-            if k < 3:
-                status = 1
-            ncorner += k
-            ntri += max(k - 2, 0)
-        elif c == 35 or c == 10 or c == 13 or c == 111 or c == 103 or c == 115:
-            pass  # comment, blank, o, g, s
-        else:
-            status = 1  # mtllib/usemtl/l/p/curves...: trimesh's job
-        while i < n and buf[i] != 10:
-            i += 1
-        i += 1
-    return nv, nt, nn, ncorner, ntri, status
+def _parse_range(buf, i, n, iv, it, inn, itri, lim_v, lim_t, lim_n, lim_tri, has_t, has_n,
+                 pos, col, tex, nrm, tri_v, tri_t, tri_n):
+    """Parse the lines in buf[i:n] into the arrays from row (iv, it, inn, itri) on.
 
-@numba.njit(cache=True, nogil=True)
-def parse(buf, pos, col, tex, nrm, tri_v, tri_t, tri_n):
-    """Fill arrays in one pass; face indices become 0-based (-1 = absent).
+    Face indices become 0-based (-1 = absent); relative indices and the range check
+    use the element counts so far, so a chunk started with the counts of the chunks
+    before it reads exactly as a serial pass would. ``has_t``/``has_n``: the face
+    format of the file's first face (-1: take it from the first face seen).
 
-    Returns (status, n_v, n_vt, n_vn, n_triangles, n_colour_lines); status 0 ok,
-    1 a feature left to trimesh, 2 an index out of range, 3 an array too small
-    (call again with the exact sizes from :func:`count`).
+    Returns (status, n_v, n_vt, n_vn, n_triangles, n_colour_lines) with the counts
+    where the range stopped; status 0 ok, 1 a feature left to trimesh, 2 an index
+    out of range, 3 more elements than the ``lim_*`` rows reserved for the range.
     """
-    n = buf.shape[0]
-    iv = it = inn = itri = 0
     ncol = 0
-    has_t = -1  # face format, fixed by the first face
-    has_n = -1
     cv = np.empty(64, np.int64)
     ct = np.empty(64, np.int64)
     cn = np.empty(64, np.int64)
-    i = 0
     while i < n:
         while i < n and (buf[i] == 32 or buf[i] == 9):
             i += 1
@@ -154,7 +113,7 @@ def parse(buf, pos, col, tex, nrm, tri_v, tri_t, tri_n):
         c = buf[i]
         c1 = buf[i + 1] if i + 1 < n else 10
         if c == 118 and (c1 == 32 or c1 == 9):
-            if iv >= pos.shape[0]:
+            if iv >= lim_v:
                 return 3, iv, it, inn, itri, ncol
             i += 1
             for k in range(3):
@@ -175,7 +134,7 @@ def parse(buf, pos, col, tex, nrm, tri_v, tri_t, tri_n):
                 ncol += 1
             iv += 1
         elif c == 118 and c1 == 116:
-            if it >= tex.shape[0]:
+            if it >= lim_t:
                 return 3, iv, it, inn, itri, ncol
             i += 2
             for k in range(2):
@@ -185,7 +144,7 @@ def parse(buf, pos, col, tex, nrm, tri_v, tri_t, tri_n):
                 tex[it, k] = val
             it += 1
         elif c == 118 and c1 == 110:
-            if inn >= nrm.shape[0]:
+            if inn >= lim_n:
                 return 3, iv, it, inn, itri, ncol
             i += 2
             for k in range(3):
@@ -243,7 +202,7 @@ def parse(buf, pos, col, tex, nrm, tri_v, tri_t, tri_n):
                 k += 1
             if k < 3:
                 return 1, iv, it, inn, itri, ncol
-            if itri + k - 2 > tri_v.shape[0]:
+            if itri + k - 2 > lim_tri:
                 return 3, iv, it, inn, itri, ncol
             for m in range(1, k - 1):  # fan, as trimesh triangulates
                 tri_v[itri, 0] = cv[0]
@@ -264,10 +223,176 @@ def parse(buf, pos, col, tex, nrm, tri_v, tri_t, tri_n):
     return 0, iv, it, inn, itri, ncol
 
 
+
 @numba.njit(cache=True, nogil=True)
-def count_lines(buf):
-    n = 0
-    for i in range(buf.shape[0]):
-        if buf[i] == 10:
-            n += 1
-    return n + 1
+def _face_format(buf, i, n):
+    """(has uv index, has normal index) of the face corner token starting at buf[i]."""
+    _, i, _ = parse_int(buf, i, n)
+    ft = 0
+    fn = 0
+    if i < n and buf[i] == 47:
+        i += 1
+        if i < n and buf[i] != 47:
+            ft = 1
+            _, i, _ = parse_int(buf, i, n)
+        if i < n and buf[i] == 47:
+            fn = 1
+    return ft, fn
+
+
+@numba.njit(cache=True, nogil=True)
+def _count_range(buf, i, n):
+    """Counts of v, vt, vn lines and triangles in buf[i:n], and the first face's
+    format (2 has_t + has_n, -1 without faces), counted the way _parse_range reads."""
+    nv = nt = nn = ntri = 0
+    fmt = -1
+    while i < n:
+        while i < n and (buf[i] == 32 or buf[i] == 9):
+            i += 1
+        if i >= n:
+            break
+        c = buf[i]
+        c1 = buf[i + 1] if i + 1 < n else 10
+        if c == 118 and (c1 == 32 or c1 == 9):
+            nv += 1
+        elif c == 118 and c1 == 116:
+            nt += 1
+        elif c == 118 and c1 == 110:
+            nn += 1
+        elif c == 102 and (c1 == 32 or c1 == 9):
+            i += 1
+            k = 0
+            while True:  # corner tokens up to the end of the line or a comment
+                while i < n and (buf[i] == 32 or buf[i] == 9):
+                    i += 1
+                if i >= n or buf[i] == 10 or buf[i] == 13 or buf[i] == 35:
+                    break
+                if fmt < 0:
+                    ft, fn = _face_format(buf, i, n)
+                    fmt = 2 * ft + fn
+                k += 1
+                while i < n and buf[i] > 32 and buf[i] != 35:
+                    i += 1
+            ntri += max(k - 2, 0)
+        while i < n and buf[i] != 10:
+            i += 1
+        i += 1
+    return nv, nt, nn, ntri, fmt
+
+
+@numba.njit(cache=True, nogil=True, parallel=True)
+def parse_obj(buf, n_chunks):
+    """Parse a whole OBJ in ``n_chunks`` pieces on all cores.
+
+    A counting pass over the pieces (in parallel) sizes the arrays exactly and
+    gives each piece the element counts before it; then the pieces are parsed in
+    parallel into their own rows. The result equals one serial pass.
+
+    Returns
+    -------
+    status : 0 ok, 1 a feature left to trimesh, 2 a face index out of range (the
+        first problem in file order, as a serial pass reports it)
+    pos, col : (nv, 3) float32 (col valid when n_colour == nv)
+    tex : (nt, 2) float32; nrm : (nn, 3) float32
+    tri_v, tri_t, tri_n : (ntri, 3) int64 0-based indices (-1 = absent)
+    n_colour : number of ``v`` lines with an RGB colour
+    """
+    n = buf.shape[0]
+    starts = np.empty(n_chunks + 1, np.int64)
+    starts[0] = 0
+    starts[n_chunks] = n
+    for c in range(1, n_chunks):  # piece boundaries just after a newline
+        p = max(n * c // n_chunks, starts[c - 1], 1)
+        while p < n and buf[p - 1] != 10:
+            p += 1
+        starts[c] = p
+    counts = np.zeros((n_chunks + 1, 5), np.int64)
+    for c in numba.prange(n_chunks):
+        nv, nt, nn, ntri, fmt = _count_range(buf, starts[c], starts[c + 1])
+        counts[c + 1, 0] = nv
+        counts[c + 1, 1] = nt
+        counts[c + 1, 2] = nn
+        counts[c + 1, 3] = ntri
+        counts[c + 1, 4] = fmt
+    has_t = -1
+    has_n = -1
+    for c in range(1, n_chunks + 1):
+        if counts[c, 4] >= 0:
+            has_t = counts[c, 4] // 2
+            has_n = counts[c, 4] % 2
+            break
+    offsets = np.zeros((n_chunks + 1, 4), np.int64)  # elements before each piece
+    for c in range(n_chunks):
+        for j in range(4):
+            offsets[c + 1, j] = offsets[c, j] + counts[c + 1, j]
+    pos = np.empty((offsets[n_chunks, 0], 3), np.float32)
+    col = np.empty((offsets[n_chunks, 0], 3), np.float32)
+    tex = np.empty((offsets[n_chunks, 1], 2), np.float32)
+    nrm = np.empty((offsets[n_chunks, 2], 3), np.float32)
+    tri_v = np.empty((offsets[n_chunks, 3], 3), np.int64)
+    tri_t = np.empty((offsets[n_chunks, 3], 3), np.int64)
+    tri_n = np.empty((offsets[n_chunks, 3], 3), np.int64)
+    result = np.zeros((n_chunks, 6), np.int64)
+    for c in numba.prange(n_chunks):
+        o = offsets[c]
+        e = offsets[c + 1]
+        status, iv, it, inn, itri, ncol = _parse_range(
+            buf, starts[c], starts[c + 1], o[0], o[1], o[2], o[3], e[0], e[1], e[2], e[3],
+            has_t, has_n, pos, col, tex, nrm, tri_v, tri_t, tri_n)
+        if status == 0 and (iv != e[0] or it != e[1] or inn != e[2] or itri != e[3]):
+            status = 1  # the two passes disagree: leave the file to trimesh
+        result[c, 0] = status
+        result[c, 1] = ncol
+    status = 0
+    n_colour = 0
+    for c in range(n_chunks):
+        n_colour += result[c, 1]
+        if status == 0:
+            status = 1 if result[c, 0] == 3 else result[c, 0]  # 3: passes disagree
+    return status, pos, col, tex, nrm, tri_v, tri_t, tri_n, n_colour
+
+
+@numba.njit(cache=True, nogil=True)
+def index_vertices(fv, ft, fn, nv):
+    """One vertex per distinct (v, vt, vn) index triple, numbered by first appearance.
+
+    Parameters
+    ----------
+    fv, ft, fn : (c,) int64 position, UV and normal index of every face corner
+        (ft/fn -1 when absent); nv : number of positions
+
+    Returns
+    -------
+    inverse : (c,) int32 vertex of each corner; first : (k,) int64 first corner of
+    each vertex. Positions index a table directly, so this is one O(c) pass.
+    """
+    c = fv.shape[0]
+    head = np.full(nv, -1, np.int64)     # first vertex using each position
+    nxt = np.empty(c, np.int64)          # next vertex with the same position
+    vt = np.empty(c, np.int64)
+    vn = np.empty(c, np.int64)
+    first = np.empty(c, np.int64)
+    inverse = np.empty(c, np.int32)
+    k = 0
+    for r in range(c):
+        v = fv[r]
+        t = ft[r]
+        q = fn[r]
+        e = head[v]
+        last = -1
+        while e >= 0 and not (vt[e] == t and vn[e] == q):
+            last = e
+            e = nxt[e]
+        if e < 0:
+            e = k
+            k += 1
+            vt[e] = t
+            vn[e] = q
+            nxt[e] = -1
+            first[e] = r
+            if last < 0:
+                head[v] = e
+            else:
+                nxt[last] = e
+        inverse[r] = e
+    return inverse, first[:k].copy()

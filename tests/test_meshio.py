@@ -94,6 +94,38 @@ def test_fast_obj_reader_same_vertices_as_trimesh(fixtures_dir):
         np.testing.assert_array_equal(corner_table(fast), corner_table(slow))
 
 
+@pytest.mark.parametrize("chunks", [2, 3, 7, 40])
+def test_fast_obj_reader_result_does_not_depend_on_the_pieces(tmp_path, chunks):
+    # relative indices, n-gons, colours, CRLF and comments across piece boundaries
+    obj = tmp_path / "messy.obj"
+    _messy_obj(obj)
+    one = read_obj_fast(obj, force=True, chunks=1).primitives[0]
+    many = read_obj_fast(obj, force=True, chunks=chunks).primitives[0]
+    for field in ("positions", "uvs", "normals", "colors", "triangles"):
+        np.testing.assert_array_equal(getattr(many, field), getattr(one, field))
+
+
+@pytest.mark.parametrize("chunks", [1, 5])
+def test_fast_obj_reader_reports_the_first_problem_in_file_order(tmp_path, chunks):
+    body = "".join(f"v {i} 0 {i % 3}\n" for i in range(40))
+    faces = "".join(f"f {i + 1} {i + 2} {i + 3}\n" for i in range(30))
+    obj = tmp_path / "x.obj"
+    # an out-of-range face first, an unsupported statement later: the error wins
+    obj.write_text(body + faces + "f 1 2 99\n" + faces + "l 1 2\n" + faces)
+    with pytest.raises(InputError, match="out of range"):
+        read_obj_fast(obj, force=True, chunks=chunks)
+    # the other order: trimesh's job, the later bad index is not reached
+    obj.write_text(body + faces + "l 1 2\n" + faces + "f 1 2 99\n" + faces)
+    assert read_obj_fast(obj, force=True, chunks=chunks) is None
+    # a face format that changes in a later piece is still "mixed"
+    obj.write_text(body + "vt 0 0\n" + faces + faces.replace("f 1 2 3", "f 1/1 2/1 3/1"))
+    assert read_obj_fast(obj, force=True, chunks=chunks) is None
+    # a relative index in a later piece counts the positions of the pieces before it
+    obj.write_text(body + faces + "f -1 -2 -3\n")
+    prim = read_obj_fast(obj, force=True, chunks=chunks).primitives[0]
+    np.testing.assert_array_equal(prim.positions[prim.triangles[-1], 0], [39, 38, 37])
+
+
 @pytest.mark.parametrize("body", [
     "v 0 0 0\nv 1 0 0\nv 0 1 0\nmtllib x.mtl\nusemtl a\nf 1 2 3\n",  # materials: trimesh's job
     "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2 3\n",  # mixed face formats
