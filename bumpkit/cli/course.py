@@ -43,7 +43,7 @@ def add_render_options(parser) -> None:
     g.add_argument("--ramp", metavar="classic|bands|IMG", default=argparse.SUPPRESS,
                    help=f"cel ramp: classic (smooth, Lambert), bands (thresholded, --bands levels) or a ramp "
                         f"image read left (unlit) to right (lit) (default: {DEFAULT_RAMP})")
-    g.add_argument("--bands", type=int_in(1, 256), default=argparse.SUPPRESS,
+    g.add_argument("--bands", type=int_in(1, 256), default=argparse.SUPPRESS, metavar="N",
                    help=f"levels of the thresholded ramp (default: {DEFAULT_BANDS})")
     g.add_argument("--outline", choices=OUTLINES, default=DEFAULT_OUTLINE,
                    help="culling: back faces pushed out and drawn black; laplacian/sobel/prewitt: edge "
@@ -136,7 +136,7 @@ def register(sub) -> None:
     p.add_argument("image", metavar="IMAGE", type=Path, help="input image (PNG, TIFF, EXR)")
     p.add_argument("--op", dest="ops", required=True, metavar="OP[,OP...]", default=argparse.SUPPRESS,
                    help=f"ops applied in order: {', '.join(FILTER_OPS)}")
-    p.add_argument("--iterations", type=int_in(1, MAX_ITERATIONS), default=1,
+    p.add_argument("--iterations", type=int_in(1, MAX_ITERATIONS), default=1, metavar="N",
                    help="times each 3x3 filter is applied (colour conversions run once)")
     p.add_argument("--edge", choices=EDGE_MODES, default=DEFAULT_EDGE,
                    help="image border: wrap (tileable), clamp (repeat the edge), mirror (d c b | a b c d), "
@@ -155,8 +155,8 @@ def register(sub) -> None:
         formatter_class=fmt)
     b.add_argument("mesh", metavar="MESH", type=Path, help="mesh with UVs (OBJ, PLY, glTF, GLB)")
     b.add_argument("--pattern", choices=PATTERNS, default=DEFAULT_PATTERN, help="procedural pattern")
-    b.add_argument("--size", type=int_in(1, 8192), default=DEFAULT_BAKE_SIZE, help="texture size in texels")
-    b.add_argument("--padding", type=int_in(0, 256), default=DEFAULT_PADDING,
+    b.add_argument("--size", type=int_in(1, 8192), default=DEFAULT_BAKE_SIZE, metavar="N", help="texture size in texels")
+    b.add_argument("--padding", type=int_in(0, 256), default=DEFAULT_PADDING, metavar="PX",
                    help="texels filled around each UV chart")
     b.add_argument("--center", action="store_true",
                    help="centre the pattern on the mesh's bounding box instead of its object-space origin")

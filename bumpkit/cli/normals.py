@@ -79,7 +79,7 @@ def register(subparsers) -> None:
                       help="world-space size of one texel (default 1 unless --texture-size)")
     size.add_argument("--texture-size", type=positive_float, default=None, metavar="S",
                       help="world-space width of the whole texture, texel size = S / width (default: none)")
-    p.add_argument("--strength", type=finite_float, default=DEFAULT_STRENGTH,
+    p.add_argument("--strength", type=finite_float, default=DEFAULT_STRENGTH, metavar="K",
                    help="artist multiplier on the slope")
     p.add_argument("--edge", choices=EDGES, default=DEFAULT_EDGE,
                    help="border handling: wrap (tiling), clamp, reflect (half-sample mirror)")

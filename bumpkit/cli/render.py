@@ -53,31 +53,34 @@ def register(subparsers) -> None:
     maps.add_argument("--normal-map", metavar="IMG", help="tangent-space normal map")
     maps.add_argument("--normal-convention", choices=("opengl", "directx"), default=None,
                       help="green channel convention of --normal-map (default: opengl, glTF's)")
-    maps.add_argument("--normal-scale", type=finite_float, default=None, help="normal map x/y scale (glTF scale)")
+    maps.add_argument("--normal-scale", type=finite_float, default=None, metavar="S",
+                      help="normal map x/y scale (glTF normalTexture.scale; default: the material's, else 1)")
     maps.add_argument("--height", metavar="IMG", help="height map for --displace")
     maps.add_argument("--displace", type=finite_float, metavar="S", default=None,
                       help="displace along the normal by height x S (world units; height in [0, 1])")
-    maps.add_argument("--height-offset", type=finite_float, default=0.0, help="height that stays in place")
+    maps.add_argument("--height-offset", type=finite_float, default=0.0, metavar="H", help="height that stays in place")
     maps.add_argument("--lightmap", metavar="IMG", help="light map (linear), on TEXCOORD_1 (made with xatlas if missing)")
     maps.add_argument("--gloss", metavar="IMG", help="gloss map (first channel; glTF roughness = 1 - gloss)")
     maps.add_argument("--roughness", metavar="IMG", help="roughness map: gloss = 1 - roughness")
-    maps.add_argument("--specular", type=nonneg_float, default=None, help="specular strength")
+    maps.add_argument("--specular", type=nonneg_float, default=None, metavar="S",
+                      help=f"specular strength (default: {D.DEFAULT_SPECULAR})")
     maps.add_argument("--alpha", metavar="IMG", help="alpha map (alpha channel if it has one, else first)")
     maps.add_argument("--alpha-mode", choices=D.ALPHA_MODES, default=None,
                       help="alpha handling (default: mask when --alpha is given, else the material's)")
-    maps.add_argument("--alpha-cutoff", type=unit_float, default=None,
+    maps.add_argument("--alpha-cutoff", type=unit_float, default=None, metavar="C",
                       help=f"mask cutoff (default: the material's, else {D.DEFAULT_ALPHA_CUTOFF})")
     maps.add_argument("--emissive", metavar="IMG", help="emissive map (sRGB), added after lighting")
-    maps.add_argument("--emissive-factor", metavar="R,G,B", default=None, help="emissive factor, each >= 0 (default 1,1,1 with --emissive)")
+    maps.add_argument("--emissive-factor", metavar="R,G,B", default=None,
+                      help="emissive factor, each >= 0 (default 1,1,1 with --emissive)")
     maps.add_argument("--double-sided", action="store_true", help="light back faces with the reversed normal")
     view = p.add_argument_group("view")
     _add_view_options(view, default_size="x".join(map(str, D.DEFAULT_SIZE)))
     view.add_argument("--view", action="append", metavar="NAME|AZ,EL",
                       help=f"camera: {', '.join(D.NAMED_VIEWS)} or azimuth,elevation in degrees "
                            f"(repeatable; default {D.DEFAULT_VIEW})")
-    view.add_argument("--msaa", type=int_in(0, MAX_MSAA), default=D.DEFAULT_MSAA,
+    view.add_argument("--msaa", type=int_in(0, MAX_MSAA), default=D.DEFAULT_MSAA, metavar="N",
                       help="MSAA samples (0 = off; more than the GPU supports are clamped to its maximum)")
-    view.add_argument("--ambient", type=nonneg_float, default=D.DEFAULT_AMBIENT[0], help="ambient light level")
+    view.add_argument("--ambient", type=nonneg_float, default=D.DEFAULT_AMBIENT[0], metavar="A", help="ambient light level")
     view.set_defaults(func=run_render)
     add_render_options(p)
 
@@ -101,7 +104,8 @@ def register(subparsers) -> None:
                         "99th-percentile slope tilts normals by 25 degrees)")
     v.add_argument("--tangents", choices=("file", "mikktspace", "lengyel"), default="file",
                    help="tangent frames to check: the file's (computed with MikkTSpace if it has none) or recomputed")
-    v.add_argument("--views", type=int_in(1, MAX_VERIFY_VIEWS), default=D.DEFAULT_VERIFY_VIEWS, help="number of views around the mesh")
+    v.add_argument("--views", type=int_in(1, MAX_VERIFY_VIEWS), default=D.DEFAULT_VERIFY_VIEWS, metavar="N",
+                   help="number of views around the mesh")
     v.add_argument("--size", metavar="W[xH]", default=str(D.DEFAULT_VERIFY_SIZE), help="render size per view")
     v.add_argument("--threshold", type=positive_float, default=D.DEFAULT_THRESHOLD_DEG, metavar="DEG",
                    help="fail when a view's mean error exceeds DEG or its p95 exceeds 2 x DEG")
