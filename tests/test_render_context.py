@@ -19,14 +19,6 @@ from bumpkit.render.shaders import load_program
 from bumpkit.render.targets import RenderTarget
 
 
-@pytest.fixture
-def ctx():
-    ctx = get_context()
-    assert ctx.error == "GL_NO_ERROR"
-    yield ctx
-    assert ctx.error == "GL_NO_ERROR"
-
-
 def quad_arrays():
     positions = np.array([[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]], np.float32)
     normals = np.tile(np.array([0, 0, 1], np.float32), (4, 1))

@@ -7,22 +7,12 @@
 """
 
 import numpy as np
-import pytest
 
 from bumpkit import meshgen
 from bumpkit.render.camera import Camera, look_at, orthographic
-from bumpkit.render.context import get_context
 from bumpkit.render.displace import subdivide_to
 from bumpkit.render.materials import Material
 from bumpkit.render.pipeline import MeshArrays, make_scene, render_scene
-
-
-@pytest.fixture
-def ctx():
-    ctx = get_context()
-    assert ctx.error == "GL_NO_ERROR"
-    yield ctx
-    assert ctx.error == "GL_NO_ERROR"
 
 
 def top_camera(half=1.0):

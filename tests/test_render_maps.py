@@ -14,7 +14,6 @@ from bumpkit import meshgen
 from bumpkit.conventions import GREEN_SIGN
 from bumpkit.errors import InputError
 from bumpkit.render.camera import Camera, look_at, orthographic
-from bumpkit.render.context import get_context
 from bumpkit.render.materials import Material
 from bumpkit.render.pipeline import MeshArrays, make_scene, render_mesh, render_scene
 from bumpkit.render.surface import Light
@@ -22,14 +21,6 @@ from bumpkit.render.textures import linear_to_srgb, srgb_to_linear
 
 N = 128
 TOL = 2.0 / 255.0
-
-
-@pytest.fixture
-def ctx():
-    ctx = get_context()
-    assert ctx.error == "GL_NO_ERROR"
-    yield ctx
-    assert ctx.error == "GL_NO_ERROR"
 
 
 def quad_arrays(uvs1=None):
