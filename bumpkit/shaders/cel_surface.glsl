@@ -11,6 +11,7 @@
 
 #include "lib_normal_map.glsl"
 #include "procedural_lib.glsl"
+#include "lib_transform.glsl"
 
 #if defined VERTEX_SHADER
 
@@ -23,10 +24,6 @@ in vec2 in_uv0;
 in vec4 in_tangent;
 #endif
 
-uniform mat4 u_model;
-uniform mat4 u_view;
-uniform mat4 u_proj;
-uniform mat3 u_normal_matrix;
 uniform vec3 u_pattern_origin;  // procedural patterns' centre in object space
 
 out vec3 v_object_pos;
@@ -43,7 +40,7 @@ void main() {
     v_uv0 = vec2(0.0);
 #endif
 #ifdef HAS_NORMAL_MAP
-    v_tangent = vec4(mat3(u_model) * in_tangent.xyz, in_tangent.w);
+    v_tangent = model_tangent(in_tangent);
 #else
     v_tangent = vec4(0.0);
 #endif

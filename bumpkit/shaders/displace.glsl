@@ -16,6 +16,7 @@
 // in OUTPUT_NORMAL mode so verification can leave them out.
 
 #include "lib_lighting.glsl"
+#include "lib_transform.glsl"
 
 uniform sampler2D u_height_map;
 
@@ -84,9 +85,6 @@ in vec3 tc_normal[];
 in vec2 tc_uv[];
 in float tc_scale[];
 
-uniform mat4 u_model;
-uniform mat4 u_view;
-uniform mat4 u_proj;
 uniform float u_displace_scale;
 uniform float u_height_offset;
 // 1: move vertices (the displaced geometry); 0: keep them on the input surface but still
@@ -158,7 +156,6 @@ in float v_sigma;
 in vec2 v_dsigma;
 in float v_valid;
 
-uniform mat3 u_normal_matrix;
 uniform float u_displace_scale;
 uniform float u_height_offset;
 

@@ -6,15 +6,13 @@
 // pushed back slightly (u_depth_push, in NDC) so the front faces win every depth tie at the rim,
 // whichever order the two passes are drawn in.
 
+#include "lib_transform.glsl"
+
 #if defined VERTEX_SHADER
 
 in vec3 in_position;
 in vec3 in_normal;
 
-uniform mat4 u_model;
-uniform mat4 u_view;
-uniform mat4 u_proj;
-uniform mat3 u_normal_matrix;
 uniform vec2 u_viewport;    // target size in pixels
 uniform float u_width;      // outline width in pixels
 uniform float u_depth_push;

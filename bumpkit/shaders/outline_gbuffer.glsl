@@ -2,15 +2,12 @@
 // contour"): per pixel the view-space unit normal (rgb) and the linear view depth divided by
 // u_depth_scale (a), so depth steps are measured in object sizes. Background stays (0, 0, 0, 0).
 
+#include "lib_transform.glsl"
+
 #if defined VERTEX_SHADER
 
 in vec3 in_position;
 in vec3 in_normal;
-
-uniform mat4 u_model;
-uniform mat4 u_view;
-uniform mat4 u_proj;
-uniform mat3 u_normal_matrix;
 
 out vec3 v_view_normal;
 out float v_depth;

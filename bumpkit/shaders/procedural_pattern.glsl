@@ -11,6 +11,7 @@
 #include "procedural_lib.glsl"
 #include "lib_normal_map.glsl"
 #include "lib_lighting.glsl"
+#include "lib_transform.glsl"
 
 #if defined VERTEX_SHADER
 
@@ -25,10 +26,6 @@ in vec2 in_uv0;
 in vec4 in_tangent;
 #endif
 
-uniform mat4 u_model;
-uniform mat4 u_view;
-uniform mat4 u_proj;
-uniform mat3 u_normal_matrix;
 uniform vec2 u_uv_offset;
 uniform vec3 u_pattern_origin;  // the patterns' centre in object space (0 as in the course)
 
@@ -59,7 +56,7 @@ void main() {
     v_uv0 = vec2(0.0);
 #endif
 #if defined HAS_NORMAL_MAP
-    v_tangent = vec4(mat3(u_model) * in_tangent.xyz, in_tangent.w);
+    v_tangent = model_tangent(in_tangent);
 #else
     v_tangent = vec4(0.0);
 #endif

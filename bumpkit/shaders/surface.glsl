@@ -15,6 +15,7 @@
 
 #include "lib_lighting.glsl"
 #include "lib_normal_map.glsl"
+#include "lib_transform.glsl"
 
 #if defined VERTEX_SHADER
 
@@ -28,10 +29,6 @@ in vec2 in_uv1;
 in vec4 in_tangent;
 #endif
 
-uniform mat4 u_model;
-uniform mat4 u_view;
-uniform mat4 u_proj;
-uniform mat3 u_normal_matrix;
 
 out vec3 v_world_pos;
 out vec3 v_normal;
@@ -50,8 +47,7 @@ void main() {
     v_uv1 = in_uv0;
 #endif
 #ifdef HAS_NORMAL_MAP
-    // tangents transform with the model matrix (they lie in the surface), w is carried as is
-    v_tangent = vec4(mat3(u_model) * in_tangent.xyz, in_tangent.w);
+    v_tangent = model_tangent(in_tangent);
 #else
     v_tangent = vec4(0.0);
 #endif
