@@ -55,6 +55,8 @@ def primitive_tangents(prim: Primitive, *, method: str = DEFAULT_METHOD, recompu
     Returns
     -------
     (Primitive, TangentStats)
+        The output primitive shares the input's attribute arrays where they need
+        no change (no vertex was split); copy them before modifying either in place.
     """
     from .geometry import repair_normals, vertex_normals
     from .tangents import compute_tangents
@@ -85,9 +87,17 @@ def primitive_tangents(prim: Primitive, *, method: str = DEFAULT_METHOD, recompu
         normals, repaired_normals = repair_normals(prim.normals, prim.positions, prim.triangles)
     result = compute_tangents(prim.positions, normals, uvs, prim.triangles, method=method, name=where)
     k = len(result.source_vertex)
-    out = dataclasses.replace(prim, normals=normals).take_vertices(
-        result.source_vertex, result.triangles, tangents=result.tangents)
-    out = weld_primitive(out)
+    if result.n_split == 0:
+        # output vertex v is input vertex v: keep the attribute arrays as they are
+        out = dataclasses.replace(prim, normals=normals, tangents=result.tangents,
+                                  triangles=result.triangles)
+    else:
+        out = dataclasses.replace(prim, normals=normals).take_vertices(
+            result.source_vertex, result.triangles, tangents=result.tangents)
+    if not result.distinct:
+        # vertices equal in every attribute (e.g. repeated OBJ vertices) become one;
+        # MikkTSpace's own weld already proved there are none when ``distinct``
+        out = weld_primitive(out)
     stats = TangentStats(vertices_in=n_in, vertices_out=out.n_vertices, triangles=out.n_triangles,
                          split_vertices=k - prim.n_vertices, repaired_corners=int(result.n_repaired),
                          repaired_normals=repaired_normals, computed_normals=computed,

@@ -65,10 +65,14 @@ class CornerTangents:
         normal, w exactly +1 or -1.
     n_repaired : int
         Corners where the method gave no valid frame and bumpkit built one.
+    welded : (m, 3) int64 or None
+        ``mikktspace`` only: for each corner, the vertex that names its weld class
+        (corners with equal position, normal and UV share one), None otherwise.
     """
 
     tangents: np.ndarray
     n_repaired: int
+    welded: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -90,6 +94,12 @@ class TangentResult:
         Corners where the method gave no valid frame (see module docstring).
     n_split : int
         Output vertices added by splitting (k - n).
+    distinct : bool
+        True when no two output vertices have the same position, normal, UV and
+        tangent, so welding the result again would merge nothing. Known for
+        ``mikktspace``, whose first stage compares exactly those inputs: it holds
+        when no two input vertices used by triangles are equal and every vertex is
+        used. False means "not known".
     """
 
     tangents: np.ndarray
@@ -97,6 +107,7 @@ class TangentResult:
     triangles: np.ndarray
     n_repaired: int
     n_split: int = 0
+    distinct: bool = False
 
 
 def _check_inputs(positions, normals, uvs, triangles, method, name):
@@ -175,6 +186,7 @@ def corner_tangents(positions, normals, uvs, triangles, *, method: str = DEFAULT
         fr = corner_frames(P, N, UV, tri)
         out, bad = finish_frames(N, tri, fr.tangent, fr.bitangent, fr.orient, fr.reached,
                                  fr.welded, True)
+        return CornerTangents(out, int(bad.sum()), fr.welded)
     else:
         from .lengyel import lengyel_corner_frames
 
@@ -223,7 +235,12 @@ def compute_tangents(positions, normals, uvs, triangles, *, method: str = DEFAUL
     k = len(source)
     tangents = corner[rep]
     unused = rep < 0
-    if unused.any():
+    any_unused = bool(unused.any())
+    if any_unused:
         tangents[unused] = axis_frames(np.asarray(normals, dtype=np.float32)[source[unused]])
+    # every corner named by its own vertex: no two used vertices are equal in
+    # position, normal and UV, and split copies of one vertex differ in tangent
+    distinct = (ct.welded is not None and not any_unused
+                and np.array_equal(ct.welded.reshape(-1), flat))
     return TangentResult(tangents, source, index.reshape(-1, 3).astype(np.int32),
-                         ct.n_repaired, k - n)
+                         ct.n_repaired, k - n, distinct)

@@ -137,6 +137,40 @@ def test_unused_vertices_keep_their_place():
     _assert_valid(r.tangents, n2)
 
 
+@pytest.mark.parametrize("gen", ["height_field", "mirrored", "repeated_positions", "unused", "duplicate"])
+def test_distinct_flag_matches_a_full_weld(gen):
+    """``distinct`` claims that welding the output again merges nothing: check it
+    against the full weld over position, normal, UV and tangent, both ways."""
+    from bumpkit.weld import weld
+
+    if gen == "mirrored":
+        p, n, uv, tri = meshgen.height_field(6, 4, mirrored_uv=True)
+    elif gen in ("height_field", "unused", "duplicate"):
+        p, n, uv, tri = meshgen.height_field(6, 4)
+    else:
+        p, n, uv, tri = getattr(meshgen, gen)()
+    p, n, uv, tri = (np.array(a) for a in (p, n, uv, tri))
+    if gen == "unused":  # a vertex no triangle uses
+        p, n, uv = (np.concatenate([a, a[:1]]) for a in (p, n, uv))
+    if gen == "duplicate":  # a copy of vertex 0 used by one triangle
+        p, n, uv = (np.concatenate([a, a[:1]]) for a in (p, n, uv))
+        tri[tri == 0] = np.where(np.arange((tri == 0).sum()) == 0, len(p) - 1, 0)
+    r = compute_tangents(p, n, uv, tri)
+    s = r.source_vertex
+    _, rep = weld(p[s], n[s], uv[s], r.tangents)
+    merges = len(rep) < len(s)
+    assert r.distinct == (not merges and gen != "unused")
+    assert r.distinct == (gen in ("height_field", "mirrored"))
+    assert not compute_tangents(p, n, uv, tri, method="lengyel").distinct
+    # the primitive-level pipeline still merges what the flag does not rule out
+    from bumpkit.meshio import Primitive
+    from bumpkit.meshtangents import primitive_tangents
+
+    out, _ = primitive_tangents(Primitive(positions=p.astype(np.float32), triangles=tri.astype(np.int32),
+                                          normals=n.astype(np.float32), uvs=uv.astype(np.float32)))
+    assert out.n_vertices == len(rep)
+
+
 # ------------------------------------------------------------------ lengyel
 
 
