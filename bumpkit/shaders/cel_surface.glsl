@@ -77,11 +77,7 @@ void main() {
         discard;
     }
 #endif
-#ifdef HAS_NORMAL_MAP
-    vec3 n = perturb_normal(v_normal, v_tangent, v_uv0);
-#else
-    vec3 n = normalize(v_normal);
-#endif
+    vec3 n = shading_normal(v_normal, v_tangent, v_uv0);
     if (!gl_FrontFacing) {
         n = -n;  // seen from behind (open meshes): light the side we see
     }

@@ -31,3 +31,13 @@ vec3 perturb_normal(vec3 normal, vec4 tangent, vec2 uv) {
     vec3 n_map = decode_normal_texel(texture(u_normal_map, uv).rgb);
     return normalize(mat3(T, B, N) * n_map);
 }
+
+// The shading normal: N' from the normal map when HAS_NORMAL_MAP is defined, else the
+// interpolated normal, normalised.
+vec3 shading_normal(vec3 normal, vec4 tangent, vec2 uv) {
+#ifdef HAS_NORMAL_MAP
+    return perturb_normal(normal, tangent, uv);
+#else
+    return normalize(normal);
+#endif
+}

@@ -78,11 +78,7 @@ out vec4 fColor;
 void main() {
     vec3 color = procedural_color(V);
 #if defined LIT
-#if defined HAS_NORMAL_MAP
-    vec3 n = perturb_normal(v_normal, v_tangent, v_uv0);
-#else
-    vec3 n = normalize(v_normal);
-#endif
+    vec3 n = shading_normal(v_normal, v_tangent, v_uv0);
     // the standard surface's lighting (lib_lighting.glsl): ambient + Lambert + Blinn-Phong
     vec3 view_dir = normalize(u_camera_pos - v_world_pos);
     color = procedural_srgb_to_linear(color) * (u_ambient + diffuse_term(n) * u_light_color)

@@ -95,11 +95,7 @@ void main() {
     alpha = 1.0;
 #endif
 
-#ifdef HAS_NORMAL_MAP
-    vec3 n = perturb_normal(v_normal, v_tangent, v_uv0);
-#else
-    vec3 n = normalize(v_normal);
-#endif
+    vec3 n = shading_normal(v_normal, v_tangent, v_uv0);
     if (u_double_sided && !gl_FrontFacing) {
         n = -n;  // glTF doubleSided: back faces are lit with the reversed normal
     }
