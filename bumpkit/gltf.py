@@ -64,10 +64,12 @@ class _Packer:
     def add(self, data: bytes, *, target: int | None = None, stride: int | None = None) -> int:
         import pygltflib
 
+        if isinstance(data, np.ndarray):  # the array's memory, copied once into the blob
+            data = memoryview(np.ascontiguousarray(data)).cast("B")
         self.views.append(pygltflib.BufferView(buffer=0, byteOffset=self.offset, byteLength=len(data),
                                                target=target, byteStride=stride))
         pad = -len(data) % 4
-        self.parts.append(bytes(data) + b"\0" * pad)
+        self.parts += [data, b"\0" * pad]
         self.offset += len(data) + pad
         return len(self.views) - 1
 
@@ -88,12 +90,18 @@ def _index_dtype(n_vertices: int):
 def _unit(name: str, v: np.ndarray, where: str) -> np.ndarray:
     """Unit vectors for NORMAL/TANGENT; ones already within 5e-4 of unit length are kept
     bit for bit (the validator allows ~0.0067), so unchanged data round-trips exactly."""
-    length = np.linalg.norm(v.astype(np.float64), axis=1)
-    if not (length > 1e-12).all():
-        raise InputError(f"{where}: {int((length <= 1e-12).sum())} zero-length {name}; cannot write glTF")
+    v = np.asarray(v)
+    # squared lengths in the input precision find the rows to fix (float32 rounding
+    # is ~1e-7 against a 1e-3 band); only those rows are measured in float64
+    sq = np.einsum("ij,ij->i", v, v)
+    off = ~((sq >= (1 - 5e-4) ** 2) & (sq <= (1 + 5e-4) ** 2))
     out = np.array(v, dtype=np.float32)
-    off = np.abs(length - 1.0) > 5e-4
-    out[off] = (v[off] / length[off, None]).astype(np.float32)
+    if off.any():
+        bad = v[off].astype(np.float64)
+        length = np.sqrt(np.einsum("ij,ij->i", bad, bad))
+        if not (length > 1e-12).all():
+            raise InputError(f"{where}: {int((length <= 1e-12).sum())} zero-length {name}; cannot write glTF")
+        out[off] = (bad / length[:, None]).astype(np.float32)
     return out
 
 
@@ -134,7 +142,7 @@ def _add_accessor(doc, packer: _Packer, data: np.ndarray, *, target: int | None,
 
     data = np.ascontiguousarray(data)
     data2 = data.reshape(len(data), -1)
-    view = packer.add(data.astype(data.dtype.newbyteorder("<"), copy=False).tobytes(), target=target)
+    view = packer.add(data.astype(data.dtype.newbyteorder("<"), copy=False), target=target)
     acc = pygltflib.Accessor(bufferView=view, byteOffset=0, componentType=_COMPONENT_TYPES[data.dtype],
                              count=len(data), type=type_ or _TYPES[data2.shape[1]],
                              normalized=True if normalized else None)
@@ -266,6 +274,13 @@ def build_document(primitives, *, normal_map=None, source: MeshFile | None = Non
 
     Returns ``(doc, blob)``: a ``pygltflib.GLTF2`` whose single buffer is ``blob``.
     """
+    doc, packer = _build(primitives, normal_map=normal_map, source=source)
+    return doc, packer.blob()
+
+
+def _build(primitives, *, normal_map=None, source: MeshFile | None = None):
+    """:func:`build_document` with the buffer left as the packer's parts (no joined copy).
+    """
     import pygltflib
 
     packer = _Packer()
@@ -389,21 +404,34 @@ def build_document(primitives, *, normal_map=None, source: MeshFile | None = Non
             doc.scene = 0
         scene = doc.scenes[doc.scene or 0]
         scene.nodes = list(scene.nodes or []) + list(range(len(doc.nodes) - len(new_meshes), len(doc.nodes)))
-    blob = packer.blob()
-    doc.buffers = [pygltflib.Buffer(byteLength=len(blob))]
+    doc.buffers = [pygltflib.Buffer(byteLength=packer.offset)]
     for name in ("materials", "textures", "images", "samplers", "skins", "animations", "cameras"):
         if getattr(doc, name) == []:
             setattr(doc, name, [])  # pygltflib omits empty lists
-    return doc, blob
+    return doc, packer
+
+
+def _glb_parts(doc, packer: _Packer) -> list:
+    """The GLB container (glTF 2.0 spec, section 4.4) as a list of byte chunks.
+
+    The same bytes pygltflib's ``save_to_bytes`` gives for this document (its JSON,
+    padded with spaces; the packer's views, already laid out as pygltflib would
+    repack them), without its two full copies of the binary buffer.
+    """
+    json_blob = doc.gltf_to_json(separators=(",", ":"), indent=None).encode("utf-8")
+    json_blob += b" " * (-len(json_blob) % 4)
+    bin_length = packer.offset  # a multiple of 4: every view is padded
+    total = 12 + 8 + len(json_blob) + 8 + bin_length
+    return [b"glTF", struct.pack("<II", 2, total), struct.pack("<I", len(json_blob)), b"JSON", json_blob,
+            struct.pack("<I", bin_length), b"BIN\0", *packer.parts]
 
 
 def gltf_bytes(primitives, *, binary: bool = True, normal_map=None, source: MeshFile | None = None) -> bytes:
     """Encoded .glb (``binary``) or self-contained .gltf (buffer as a data URI) bytes."""
-    doc, blob = build_document(primitives, normal_map=normal_map, source=source)
+    doc, packer = _build(primitives, normal_map=normal_map, source=source)
     if binary:
-        doc.set_binary_blob(blob)
-        return b"".join(doc.save_to_bytes())
-    doc.buffers[0].uri = "data:application/octet-stream;base64," + base64.b64encode(blob).decode("ascii")
+        return b"".join(_glb_parts(doc, packer))
+    doc.buffers[0].uri = "data:application/octet-stream;base64," + base64.b64encode(packer.blob()).decode("ascii")
     return doc.gltf_to_json(separators=(",", ":"), indent=None).encode("utf-8")
 
 
@@ -434,11 +462,16 @@ def write_glb(path, primitives, *, normal_map=None, force: bool = False, source:
     inputs = list(inputs) + ([source.path] if source is not None else [])
     if isinstance(normal_map, (str, os.PathLike)):
         inputs.append(normal_map)
-    from .outputs import check_output, write_bytes_atomic
+    from .outputs import atomic_output, check_output, write_bytes_atomic
 
     check_output(path, force=force, inputs=inputs)  # fail before the work
-    data = gltf_bytes(primitives, binary=path.suffix.lower() == ".glb", normal_map=normal_map, source=source)
-    return write_bytes_atomic(path, data, force=force, inputs=inputs)
+    if path.suffix.lower() != ".glb":
+        data = gltf_bytes(primitives, binary=False, normal_map=normal_map, source=source)
+        return write_bytes_atomic(path, data, force=force, inputs=inputs)
+    parts = _glb_parts(*_build(primitives, normal_map=normal_map, source=source))
+    with atomic_output(path, force=force, inputs=inputs) as tmp, open(tmp, "wb") as fh:
+        fh.writelines(parts)  # straight from the arrays' memory
+    return path
 
 
 def shift_texcoords(doc, materials, by: int = 1) -> None:
