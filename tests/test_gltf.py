@@ -309,3 +309,25 @@ def test_primitives_sharing_vertex_accessors_keep_only_their_vertices(tmp_path):
                                   np.float32([[[0, 0, 0], [1, 1, 0], [0, 1, 0]]]))
     out = write_glb(tmp_path / "shared_out.glb", mesh.primitives, source=mesh)
     assert_valid(out)
+
+
+def test_glb_container_is_the_one_pygltflib_writes(fixtures_dir, tmp_path):
+    """bumpkit assembles the GLB chunks itself (no extra buffer copies); the bytes must
+    equal pygltflib's own GLB writer on the same document, here with odd-length views
+    (uint8 indices, an embedded PNG) and a source file's buffers carried along."""
+    from bumpkit.gltf import _build, _glb_parts
+
+    small = _frame_prim(2, 2)  # 9 vertices: uint8 indices, 24 bytes
+    odd = Primitive(positions=small.positions, triangles=small.triangles[:1], normals=small.normals,
+                    uvs=small.uvs, tangents=small.tangents, name="one")  # 3 index bytes: padded
+    src = load_mesh(fixtures_dir / "gltf" / "NormalTangentMirrorTest.glb")
+    normal_map = (fixtures_dir / "textures" / "SheetMetal002" / "SheetMetal002_1K-PNG_NormalGL.png")
+    for prims, kw in (([_frame_prim(), odd], {"normal_map": normal_map}),
+                      (src.primitives, {"source": src})):
+        doc, packer = _build(prims, **kw)
+        ours = b"".join(_glb_parts(doc, packer))
+        doc.set_binary_blob(packer.blob())
+        assert ours == b"".join(doc.save_to_bytes())
+        path = write_glb(tmp_path / "x.glb", prims, force=True, **kw)
+        assert path.read_bytes() == ours
+        assert_valid(path)
