@@ -115,6 +115,7 @@ def test_mesh_without_uvs(tmp_path, paths, capsys):
     out = tmp_path / "cow.png"
     status, err = run(["render", str(paths["cow"]), "--normal-map", str(paths["normal"]), "-o", str(out)], capsys)
     assert status == 1 and "texture coordinates" in err and not out.exists()
+    assert err.count("\n") == 1 and "(bumpkit unwrap MESH -o OUT.glb)" in err  # a command that exists
     # without maps no UVs are needed (documented): it renders, with computed normals
     status, err = run(["render", str(paths["cow"]), "--size", "32", "-o", str(out)], capsys)
     assert status == 0 and "no normals" in err

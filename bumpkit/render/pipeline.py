@@ -100,7 +100,7 @@ def check_mesh_for_material(arrays: MeshArrays, material: Material, name: str = 
     if needs_uv and arrays.uvs is None:
         raise InputError(f"{name}: has no texture coordinates (TEXCOORD_0), needed by "
                          f"{', '.join(f.replace('_', ' ') for f in needs_uv)}; unwrap it first "
-                         "(bumpkit tangents --unwrap)")
+                         "(bumpkit unwrap MESH -o OUT.glb)")
     if material.lightmap is not None and arrays.uvs1 is None:
         raise InputError(f"{name}: the light map needs lightmap UVs (TEXCOORD_1)")
     if material.normal_map is not None and arrays.tangents is None:

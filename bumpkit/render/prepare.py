@@ -40,7 +40,7 @@ def prepare_primitive(prim, material: Material, *, where: str = "mesh",
             from ..errors import InputError
 
             raise InputError(f"{where}: has no texture coordinates (TEXCOORD_0), needed by the normal map; "
-                             "unwrap it first (bumpkit tangents --unwrap)")
+                             "unwrap it first (bumpkit unwrap MESH -o OUT.glb)")
         had_normals = prim.normals is not None
         prim, stats = primitive_tangents(prim, method=tangent_method, allow_unwrap=False, where=where)
         if stats.computed_normals and not had_normals:
