@@ -6,6 +6,7 @@ import shutil
 import subprocess
 import sys
 
+from bumpkit.cli.demo_steps import OUTPUTS
 from conftest import FIXTURES, ROOT
 
 README = (ROOT / "README.md").read_text()
@@ -49,14 +50,16 @@ def test_demo_writes_every_file_it_lists(tmp_path):
                           capture_output=True, text=True, cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     listed = [line.strip() for line in proc.stdout.splitlines()[1:]]
-    assert len(listed) >= 10
-    for name in listed:
-        path = tmp_path / name if not name.startswith("/") else __import__("pathlib").Path(name)
-        assert path.is_file() and path.stat().st_size > 0, name
+    assert sorted(listed) == sorted(str(out / name) for name in OUTPUTS)
+    for name in OUTPUTS:
+        assert (out / name).stat().st_size > 0, name
     report = json.loads((out / "verify" / "report.json").read_text())
     assert report  # verify wrote its measurements
+    stamps = {name: (out / name).stat().st_mtime_ns for name in OUTPUTS}
     # a second run refuses to overwrite without --force, and says so in one line
     again = subprocess.run([sys.executable, "-m", "bumpkit", "demo", str(out)],
                            capture_output=True, text=True, cwd=tmp_path)
     assert again.returncode != 0 and "Traceback" not in again.stderr
-    assert "--force" in again.stderr.strip().splitlines()[-1]
+    assert again.stderr.count("\n") == 1 and "--force" in again.stderr
+    # nothing was rewritten: a refused run leaves the earlier outputs as they were
+    assert all((out / name).stat().st_mtime_ns == stamps[name] for name in OUTPUTS)

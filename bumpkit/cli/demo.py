@@ -38,6 +38,12 @@ def run(args) -> int:
     out: Path = args.out_dir
     if out.exists() and not out.is_dir():
         raise OutputError(f"{out}: exists and is not a directory")
+    if not args.force:
+        existing = [name for name in demo_steps.OUTPUTS if (out / name).exists()]
+        if existing:
+            raise OutputError(f"{out / existing[0]}: output exists"
+                              f"{f' (and {len(existing) - 1} more demo outputs)' if len(existing) > 1 else ''}"
+                              "; use --force to overwrite")
     out.mkdir(parents=True, exist_ok=True)
     fixtures = _fixtures()
     written: list[tuple[str, Path]] = []

@@ -91,6 +91,14 @@ def course_sheet(fx: Path, out: Path, force: bool) -> list[Path]:
     return [write_course_sheet(out / "course_sheet.png", force=force)]
 
 
+#: Every file the demo writes, relative to OUT_DIR: checked before the first step runs,
+#: so a second run without --force refuses at once instead of stopping half-way.
+OUTPUTS = (
+    "sheetmetal_normal_gl.png", "sheetmetal_normal_dx.png", "sheetmetal_height_from_normals.png",
+    "spot.glb", "cow_unwrapped.glb", "spot_render.png", "verify/report.json",
+    "verify/contact_sheet.png", "sheetmetal_sobel.png", "spot_star.png", "course_sheet.png",
+)
+
 STEPS = (
     ("height map -> normal maps (OpenGL and DirectX)", normals),
     ("normal map -> height map", height),
