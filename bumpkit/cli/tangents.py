@@ -111,6 +111,8 @@ def _init_numba_without_blas() -> None:
         from numba.core.registry import cpu_target
 
         cpu_target.target_context.refresh()  # what the first cached kernel load does
+    except (ImportError, AttributeError):
+        pass  # another numba layout: its first kernel load initialises the target as usual
     finally:
         if name in sys.modules and sys.modules[name] is None:
             del sys.modules[name]
