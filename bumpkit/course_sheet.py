@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .bundled import fixtures_dir
 from .errors import InputError
 
 DEFAULT_TILE = 160
@@ -28,13 +29,6 @@ SPOT_VIEW = (-120.0, 15.0)
 SPHERE_VIEW = (30.0, 20.0)
 #: the light sits this far (azimuth, elevation degrees) from the camera: upper left of the view
 LIGHT_FROM_VIEW = (-40.0, 35.0)
-
-
-def _fixtures() -> Path:
-    here = Path(__file__).resolve().parents[1] / "fixtures"
-    if not (here / "meshes" / "spot_triangulated.obj").is_file():
-        raise InputError(f"{here}: bundled fixtures not found (the course sheet needs a source checkout)")
-    return here
 
 
 def _over_background(linear_rgba: np.ndarray) -> np.ndarray:
@@ -58,7 +52,7 @@ class _Renderer:
 
         self.ctx = get_context()
         self.size = (tile, tile)
-        fx = _fixtures()
+        fx = fixtures_dir()
         spot = load_mesh(fx / "meshes" / "spot_triangulated.obj").primitives[0]
         normals = spot.normals if spot.normals is not None else vertex_normals(spot.positions, spot.triangles)
         self.spot = Primitive(spot.positions, spot.triangles, normals=normals, uvs=spot.uvs, name="spot")

@@ -11,15 +11,8 @@ import sys
 import time
 from pathlib import Path
 
+from ..bundled import fixtures_dir
 from ..errors import OutputError
-
-
-def _fixtures() -> Path:
-    """The bundled fixtures: next to the package in a source checkout."""
-    here = Path(__file__).resolve().parents[2] / "fixtures"
-    if here.is_dir():
-        return here
-    raise OutputError("bundled fixtures not found (bumpkit demo runs from a source checkout)")
 
 
 def register(sub) -> None:
@@ -36,6 +29,7 @@ def run(args) -> int:
     from . import demo_steps
 
     out: Path = args.out_dir
+    fixtures = fixtures_dir()
     if out.exists() and not out.is_dir():
         raise OutputError(f"{out}: exists and is not a directory")
     if not args.force:
@@ -45,7 +39,6 @@ def run(args) -> int:
                               f"{f' (and {len(existing) - 1} more demo outputs)' if len(existing) > 1 else ''}"
                               "; use --force to overwrite")
     out.mkdir(parents=True, exist_ok=True)
-    fixtures = _fixtures()
     written: list[tuple[str, Path]] = []
     for title, step in demo_steps.STEPS:
         t0 = time.perf_counter()
