@@ -135,3 +135,34 @@ def test_import_bumpkit_creates_no_context():
             "assert 'moderngl' not in sys.modules and 'glcontext' not in sys.modules, 'GL imported'")
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert result.returncode == 0, result.stderr
+
+
+class _RefusingContext:
+    """The real context, except that the driver refuses to attach a framebuffer."""
+
+    def __init__(self, ctx, info=None):
+        self._ctx, self._info = ctx, info
+
+    def __getattr__(self, name):
+        return getattr(self._ctx, name)
+
+    @property
+    def info(self):
+        return self._info if self._info is not None else self._ctx.info
+
+    def framebuffer(self, *args, **kwargs):
+        import moderngl
+
+        raise moderngl.Error("the framebuffer is not complete (INCOMPLETE_ATTACHMENT)")
+
+
+def test_target_the_driver_cannot_allocate_is_one_render_error(ctx):
+    with pytest.raises(RenderError, match=r"render size 64x64 .*smaller --size"):
+        RenderTarget(_RefusingContext(ctx), (64, 64), "rgba32f", samples=4)
+    assert ctx.error == "GL_NO_ERROR"  # what was allocated before the refusal is released
+
+
+def test_target_beyond_the_driver_limit_is_refused_before_allocating(ctx):
+    info = dict(ctx.info, GL_MAX_TEXTURE_SIZE=256)
+    with pytest.raises(RenderError, match="at most 256 pixels a side"):
+        RenderTarget(_RefusingContext(ctx, info), (512, 128))

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import InputError
+from ..errors import InputError, RenderError
 
 #: target format name -> (moderngl dtype, numpy dtype of the read-back)
 FORMATS = {
@@ -71,17 +71,39 @@ class RenderTarget:
         if samples < 0:
             raise InputError(f"MSAA samples {samples}: must be >= 0")
         self.samples = min(samples, ctx.max_samples) if samples > 1 else 0
-        self.texture = ctx.texture(self.size, 4, dtype=gl_dtype)
-        self.texture.filter = (0x2600, 0x2600)  # GL_NEAREST: read-back, never sampled smoothly
-        self._depth = ctx.depth_renderbuffer(self.size)
-        self.resolved = ctx.framebuffer(color_attachments=[self.texture], depth_attachment=self._depth)
-        if self.samples:
-            self._ms_color = ctx.renderbuffer(self.size, 4, samples=self.samples, dtype=gl_dtype)
-            self._ms_depth = ctx.depth_renderbuffer(self.size, samples=self.samples)
-            self.fbo = ctx.framebuffer(color_attachments=[self._ms_color],
-                                       depth_attachment=self._ms_depth)
-        else:
-            self.fbo = self.resolved
+        limit = min(int(ctx.info.get("GL_MAX_TEXTURE_SIZE", MAX_TARGET_SIZE)),
+                    int(ctx.info.get("GL_MAX_RENDERBUFFER_SIZE", MAX_TARGET_SIZE)))
+        what = f"render size {self.size[0]}x{self.size[1]} ({fmt}{f', MSAA {self.samples}' if self.samples else ''})"
+        if max(self.size) > limit:
+            raise RenderError(f"{what}: this OpenGL driver allows at most {limit} pixels a side")
+        import moderngl
+
+        self._objects = []
+        try:
+            self.texture = self._keep(ctx.texture(self.size, 4, dtype=gl_dtype))
+            self.texture.filter = (0x2600, 0x2600)  # GL_NEAREST: read-back, never sampled smoothly
+            self._depth = self._keep(ctx.depth_renderbuffer(self.size))
+            self.resolved = self._keep(ctx.framebuffer(color_attachments=[self.texture],
+                                                       depth_attachment=self._depth))
+            if self.samples:
+                self._ms_color = self._keep(ctx.renderbuffer(self.size, 4, samples=self.samples,
+                                                             dtype=gl_dtype))
+                self._ms_depth = self._keep(ctx.depth_renderbuffer(self.size, samples=self.samples))
+                self.fbo = self._keep(ctx.framebuffer(color_attachments=[self._ms_color],
+                                                      depth_attachment=self._ms_depth))
+            else:
+                self.fbo = self.resolved
+        except moderngl.Error as exc:
+            # the driver could not allocate it (memory, or a size the driver cannot attach)
+            ctx.detect_framebuffer(0).use()
+            for obj in reversed(self._objects):
+                obj.release()
+            raise RenderError(f"{what}: the OpenGL driver cannot allocate this framebuffer ({exc}); "
+                              "use a smaller --size or --msaa") from None
+
+    def _keep(self, obj):
+        self._objects.append(obj)
+        return obj
 
     def use(self, clear=(0.0, 0.0, 0.0, 0.0)) -> None:
         """Bind for drawing and clear colour (``clear``) and depth."""
