@@ -59,3 +59,24 @@ def test_negative_vectors_are_values_not_options():
     assert args.light == "-1,0.5,0.5" and args.view == ["-90,20"] and args.base_color == "-1e-3,0,0"
     with pytest.raises(SystemExit):  # options still are options
         build_parser().parse_args(["render", "m.obj", "-o", "x.png", "--light", "-f"])
+
+
+def test_unexpected_failure_is_still_one_line(monkeypatch, capsys):
+    import bumpkit.cli as cli
+
+    def broken(args):
+        raise KeyError("boom")
+
+    parser = cli.build_parser()
+    real_parse = parser.parse_args
+
+    def parse(argv):
+        ns = real_parse(argv)
+        ns.func = broken
+        return ns
+
+    monkeypatch.setattr(parser, "parse_args", parse)
+    monkeypatch.setattr(cli, "build_parser", lambda: parser)
+    assert cli.main(["filter", "x.png", "--op", "blur", "-o", "y.png"]) == 70
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("bumpkit: error: internal error: KeyError")

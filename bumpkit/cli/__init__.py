@@ -92,4 +92,11 @@ def main(argv: list[str] | None = None) -> int:
     except MemoryError:
         print("bumpkit: error: out of memory", file=sys.stderr)
         return 1
+    except Exception as exc:  # a bug or a driver failure: still one line, unless --verbose
+        if args.verbose:
+            traceback.print_exc()
+        where = "OpenGL" if type(exc).__module__.lstrip("_").startswith("moderngl") else "internal error"
+        print(f"bumpkit: error: {where}: {type(exc).__name__}: {exc} (run with -v for a traceback)",
+              file=sys.stderr)
+        return 70  # EX_SOFTWARE
     return int(status or 0)
