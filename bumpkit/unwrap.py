@@ -27,6 +27,9 @@ from .meshio import ExtraAttribute, Primitive
 #: reading its neighbour at full resolution and one mip level down.
 DEFAULT_RESOLUTION = 1024
 DEFAULT_PADDING = 2
+#: accepted ranges: xatlas's packing time grows with the resolution (1e8 took minutes)
+RESOLUTION_RANGE = (16, 16384)
+PADDING_RANGE = (0, 256)
 #: xatlas chart cost limits tried in turn until no texel is covered twice
 #: (2.0 is xatlas's default; lower values give more, flatter charts).
 MAX_COST_STEPS = (2.0, 1.0, 0.5)
@@ -53,6 +56,10 @@ def _atlas_uvs(primitive: Primitive, resolution: int, padding: int):
     p = primitive
     if p.n_triangles == 0:
         raise InputError(f"{p.name or 'mesh'}: cannot unwrap a mesh without triangles")
+    for label, value, (lo, hi) in (("resolution", resolution, RESOLUTION_RANGE),
+                                   ("padding", padding, PADDING_RANGE)):
+        if not lo <= int(value) <= hi:
+            raise InputError(f"unwrap {label} {value}: must be in [{lo}, {hi}]")
     # weld bitwise-equal positions first: xatlas builds charts from connectivity,
     # and a file split at normal creases or old UV seams (or an STL, split everywhere)
     # would otherwise give one chart per fragment

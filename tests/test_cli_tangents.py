@@ -257,3 +257,16 @@ def test_obj_fast_path_loads_no_scipy_trimesh_or_pillow(tmp_path):
     proc = subprocess.run([sys.executable, "-c", code, str(src)], capture_output=True, text=True)
     assert proc.stdout.split() == ["0", "[]"], proc.stdout + proc.stderr
     assert_valid(tmp_path / "big.glb")
+
+
+@pytest.mark.parametrize("flag,value", [("--resolution", "8"), ("--resolution", "100000000"),
+                                        ("--padding", "-3"), ("--padding", "1000")])
+def test_unwrap_absurd_packing_options_are_usage_errors(fixtures_dir, tmp_path, capsys, flag, value):
+    # --resolution 1e8 used to run xatlas's packer for minutes
+    src = _copy(fixtures_dir, tmp_path, "meshes", "cow_no_uv.obj")
+    with pytest.raises(SystemExit) as exc:
+        main(["unwrap", str(src), flag, value, "-o", str(tmp_path / "u.glb")])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith(f"bumpkit: error: argument {flag}")
+    assert not (tmp_path / "u.glb").exists()

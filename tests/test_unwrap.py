@@ -117,3 +117,13 @@ def test_charts_keep_their_padding(cow):
             nb = padded[1 + dy:1 + dy + h, 1 + dx:1 + dx + w]
             clash = (owner >= 0) & (nb >= 0) & (nb != owner)
             assert not clash.any(), f"charts touch at {int(clash.sum())} texels"
+
+
+@pytest.mark.parametrize("kwargs", [{"resolution": 8}, {"resolution": 10**8}, {"padding": -1}])
+def test_absurd_packing_options_are_refused(kwargs):
+    from bumpkit.errors import InputError
+
+    pos, nrm, uv, tri = meshgen.quad()
+    prim = Primitive(positions=pos, normals=nrm, uvs=None, triangles=tri)
+    with pytest.raises(InputError, match="must be in"):
+        unwrap(prim, **kwargs)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import argparse
 import sys
 import time
 from pathlib import Path
@@ -12,18 +11,10 @@ from ..errors import OutputError
 GLTF_SUFFIXES = (".glb", ".gltf")
 
 
-class _Formatter(argparse.ArgumentDefaultsHelpFormatter):
-    """Show defaults, except the uninformative None/False of optional paths and flags."""
-
-    def _get_help_string(self, action):
-        if action.default is None or action.default is False:
-            return action.help
-        return super()._get_help_string(action)
-
-
 def register(subparsers) -> None:
     from ..meshtangents import DEFAULT_METHOD, METHODS
-    from ..unwrap import DEFAULT_PADDING, DEFAULT_RESOLUTION
+    from ..unwrap import DEFAULT_PADDING, DEFAULT_RESOLUTION, PADDING_RANGE, RESOLUTION_RANGE
+    from .argtypes import int_in
 
     p = subparsers.add_parser(
         "tangents", help="compute tangents and write glTF 2.0 (.glb/.gltf)",
@@ -31,8 +22,7 @@ def register(subparsers) -> None:
                     "(MikkTSpace by default, as normal-map bakers do) and write glTF 2.0 with "
                     "POSITION, NORMAL, TEXCOORD_0, TANGENT and indices. Vertices are split only "
                     "where the tangent frame needs it. A glTF input keeps its materials, textures, "
-                    "nodes and animations. A mesh without UVs is unwrapped with xatlas first.",
-        formatter_class=_Formatter)
+                    "nodes and animations. A mesh without UVs is unwrapped with xatlas first.")
     p.add_argument("mesh", metavar="MESH", help="input mesh (.obj .ply .stl .glb .gltf)")
     p.add_argument("-o", "--output", metavar="OUT",
                    help="output .glb or .gltf (default: MESH with suffix .glb; "
@@ -55,17 +45,16 @@ def register(subparsers) -> None:
         description="Cut a mesh into charts and pack them without overlap into the unit square "
                     "(xatlas). Existing UVs move to the second set (TEXCOORD_1), or, with "
                     "--lightmap, the new UVs go to TEXCOORD_1 and TEXCOORD_0 is kept. Every other "
-                    "vertex attribute is carried along.",
-        formatter_class=_Formatter)
+                    "vertex attribute is carried along.")
     u.add_argument("mesh", metavar="MESH", help="input mesh (.obj .ply .stl .glb .gltf)")
     u.add_argument("-o", "--output", metavar="OUT",
                    help="output .glb, .gltf or .obj (default: MESH_unwrapped with the input's "
                         "suffix for OBJ/glTF, .glb otherwise)")
     u.add_argument("--lightmap", action="store_true",
                    help="write the atlas as TEXCOORD_1 (light-map UVs), keeping TEXCOORD_0")
-    u.add_argument("--resolution", type=int, default=DEFAULT_RESOLUTION, metavar="TEXELS",
+    u.add_argument("--resolution", type=int_in(*RESOLUTION_RANGE), default=DEFAULT_RESOLUTION, metavar="TEXELS",
                    help="atlas resolution in texels the charts are packed for")
-    u.add_argument("--padding", type=int, default=DEFAULT_PADDING, metavar="TEXELS",
+    u.add_argument("--padding", type=int_in(*PADDING_RANGE), default=DEFAULT_PADDING, metavar="TEXELS",
                    help="texels between charts")
     u.add_argument("-f", "--force", action="store_true", help="overwrite an existing output")
     u.set_defaults(func=run_unwrap)
@@ -174,8 +163,6 @@ def run_unwrap(args) -> int:
         raise OutputError(f"{out}: output must be .glb, .gltf or .obj")
     if args.lightmap and suffix == ".obj":
         raise OutputError(f"{out}: OBJ has one UV set; write .glb/.gltf for --lightmap")
-    if args.resolution < 16 or args.padding < 0:
-        raise OutputError("--resolution must be >= 16 and --padding >= 0")
     check_output(out, force=args.force, inputs=[src])
     mesh = load_mesh(src)
     op = lightmap_uvs if args.lightmap else unwrap
