@@ -95,9 +95,7 @@ class RenderTarget:
                 self.fbo = self.resolved
         except moderngl.Error as exc:
             # the driver could not allocate it (memory, or a size the driver cannot attach)
-            ctx.detect_framebuffer(0).use()
-            for obj in reversed(self._objects):
-                obj.release()
+            self.release()
             raise RenderError(f"{what}: the OpenGL driver cannot allocate this framebuffer ({exc}); "
                               "use a smaller --size or --msaa") from None
 
@@ -138,14 +136,13 @@ class RenderTarget:
         return np.ascontiguousarray(np.frombuffer(data, np.float32).reshape(h, w)[::-1])
 
     def release(self) -> None:
-        """Free the GL objects (each exactly once: a double release is a GL error)."""
+        """Free the GL objects, framebuffers before their attachments, each exactly once."""
+        import moderngl
+
         # moderngl re-binds "the current framebuffer" after creating the next one; if that
-        # is this (deleted) one, core GL raises INVALID_OPERATION, so bind framebuffer 0
-        if self.ctx.fbo is not None and self.ctx.fbo.glo in (self.fbo.glo, self.resolved.glo):
+        # is one of these (deleted) ones, core GL raises INVALID_OPERATION, so bind 0
+        ours = {o.glo for o in self._objects if isinstance(o, moderngl.Framebuffer)}
+        if self.ctx.fbo is not None and self.ctx.fbo.glo in ours:
             self.ctx.detect_framebuffer(0).use()
-        seen = set()
-        for obj in ("fbo", "resolved", "texture", "_depth", "_ms_color", "_ms_depth"):
-            thing = getattr(self, obj, None)
-            if thing is not None and id(thing) not in seen:
-                seen.add(id(thing))
-                thing.release()
+        while self._objects:
+            self._objects.pop().release()
