@@ -141,13 +141,14 @@ def repair_normals(normals: np.ndarray, positions: np.ndarray,
     n_repaired : number of vertices whose normal was replaced
     """
     v = np.asarray(normals, dtype=np.float64)
-    length = np.linalg.norm(v, axis=1)
+    length = np.sqrt(np.einsum("ij,ij->i", v, v))
     bad = ~np.isfinite(length) | (length < 1e-12)
+    n_bad = int(np.count_nonzero(bad))
+    if not n_bad:  # the usual case: one pass, no masked copies
+        return (v / length[:, None]).astype(np.float32), 0
     out = np.empty(v.shape, dtype=np.float32)
     out[~bad] = v[~bad] / length[~bad, None]
-    n_bad = int(bad.sum())
-    if n_bad:
-        out[bad] = vertex_normals(positions, triangles)[bad]
+    out[bad] = vertex_normals(positions, triangles)[bad]
     return out, n_bad
 
 

@@ -27,9 +27,21 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from .frame_repair import unit_normal
-
 _TINY = float(np.finfo(np.float32).tiny)
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _unit_normal(N, v):
+    """Normal ``N[v]`` normalised in float64; a zero normal stays zero."""
+    nx = np.float64(N[v, 0])
+    ny = np.float64(N[v, 1])
+    nz = np.float64(N[v, 2])
+    nl = np.sqrt(nx * nx + ny * ny + nz * nz)
+    if nl > 0:
+        nx /= nl
+        ny /= nl
+        nz /= nl
+    return nx, ny, nz
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
@@ -78,7 +90,7 @@ def lengyel_corner_frames(P, N, UV, tri):
                 w0 = accT[v, 0, 0] ** 2 + accT[v, 0, 1] ** 2 + accT[v, 0, 2] ** 2
                 w1 = accT[v, 1, 0] ** 2 + accT[v, 1, 1] ** 2 + accT[v, 1, 2] ** 2
                 h = 0 if w0 >= w1 else 1
-            nx, ny, nz = unit_normal(N, v)
+            nx, ny, nz = _unit_normal(N, v)
             tx = accT[v, h, 0]
             ty = accT[v, h, 1]
             tz = accT[v, h, 2]

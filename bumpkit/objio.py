@@ -1,9 +1,9 @@
 """Fast Wavefront OBJ reading for the common v/vt/vn/f case, and OBJ writing.
 
 trimesh's OBJ loader spends most of its time in Python string handling (about
-9 s for a 1M-triangle file here); this reader parses the bytes with compiled
-(numba) passes over pieces of the file on all cores and is ~40x faster. It handles ``v`` (optionally with RGB
-colours), ``vt``, ``vn``, ``f`` with any of the ``a``, ``a/b``, ``a//c``,
+9 s for a 1M-triangle file here); this reader parses the bytes with compiled C
+passes (:mod:`bumpkit.objparse`) over pieces of the file on all cores and is ~40x
+faster. It handles ``v`` (optionally with RGB colours), ``vt``, ``vn``, ``f`` with any of the ``a``, ``a/b``, ``a//c``,
 ``a/b/c`` forms, negative (relative) indices, n-gons (fan-triangulated) and
 ignores ``o``, ``g``, ``s`` and comments, exactly as trimesh does by default.
 Files with materials (``mtllib``/``usemtl``), free-form geometry, lines or
@@ -22,8 +22,8 @@ import numpy as np
 
 from .errors import InputError
 
-#: Files smaller than this go to trimesh: it is fast enough there and the
-#: compiled reader's first call costs a numba import.
+#: Files smaller than this go to trimesh, which reads them fast enough and covers
+#: every OBJ feature the way trimesh users expect.
 FAST_OBJ_MIN_BYTES = 4 << 20
 
 _OK, _FALLBACK, _BAD_INDEX = 0, 1, 2

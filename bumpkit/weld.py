@@ -13,8 +13,9 @@ change the tangent frame.
 
 from __future__ import annotations
 
-import numba
 import numpy as np
+
+from . import _weld
 
 
 def _as_words(key: np.ndarray, m: int, name: str) -> np.ndarray:
@@ -75,44 +76,23 @@ def weld(*keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return index, representative
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy")
 def first_occurrence_ids(words):
     """Hash-weld rows of a (m, w) uint32 array: O(m) with open addressing.
 
     Returns (index (m,) int64 numbered by first appearance, representative (k,) int64).
+    Integer arrays of at most 4 bytes per element are accepted too (widened to uint32,
+    which keeps equality).
     """
+    words = np.asarray(words)
+    if words.ndim != 2:
+        raise ValueError(f"first_occurrence_ids: words must be 2-D, got shape {words.shape}")
+    if words.dtype.kind not in "iub" or words.dtype.itemsize > 4:
+        raise TypeError(f"first_occurrence_ids: words must be uint32, got {words.dtype}")
+    words = np.ascontiguousarray(words, dtype=np.uint32)
     m, w = words.shape
-    size = 1
-    while size < 2 * m:
-        size *= 2
-    mask = np.uint64(size - 1)
-    table = np.full(size, -1, np.int64)        # row index of the slot's first occurrence
     index = np.empty(m, np.int64)
     rep = np.empty(m, np.int64)
-    k = 0
-    for r in range(m):
-        h = np.uint64(14695981039346656037)
-        for c in range(w):
-            h = (h ^ np.uint64(words[r, c])) * np.uint64(1099511628211)
-        h ^= h >> np.uint64(29)
-        slot = h & mask
-        while True:
-            s = table[slot]
-            if s < 0:
-                table[slot] = r
-                index[r] = k
-                rep[k] = r
-                k += 1
-                break
-            same = True
-            for c in range(w):
-                if words[s, c] != words[r, c]:
-                    same = False
-                    break
-            if same:
-                index[r] = index[s]
-                break
-            slot = (slot + np.uint64(1)) & mask
+    k = _weld.first_occurrence_ids(words, index, rep, m, w)
     return index, rep[:k].copy()
 
 
@@ -130,7 +110,7 @@ def weld_by_vertex(vertex: np.ndarray, values: np.ndarray, n_vertices: int
     Parameters
     ----------
     vertex : (m,) int, input vertex of each corner (< n_vertices)
-    values : (m, w) float32 or float64
+    values : (m, w) float32 or float64 (integer or bool values compare exactly)
     n_vertices : int
 
     Returns
@@ -143,64 +123,24 @@ def weld_by_vertex(vertex: np.ndarray, values: np.ndarray, n_vertices: int
     vertex = np.ascontiguousarray(vertex, dtype=np.int64).reshape(-1)
     values = np.ascontiguousarray(values)
     values = values.reshape(len(vertex), -1)
-    return _weld_by_vertex(vertex, values, int(n_vertices))
-
-
-@numba.njit(cache=True, nogil=True, error_model="numpy")
-def _weld_by_vertex(vertex, values, n):
-    m, w = values.shape
-    first = np.full(n, -1, np.int64)          # first corner of each input vertex
-    head = np.full(n, -1, np.int64)           # first extra output vertex of each input
-    nxt = np.empty(m, np.int64)               # next extra output vertex of the same input
-    extra_corner = np.empty(m, np.int64)      # a corner carrying each extra vertex's value
+    n = int(n_vertices)
+    m = len(vertex)
+    if values.dtype == np.float32:
+        kind = 0
+    elif values.dtype == np.float64:
+        kind = 1
+    elif values.dtype.kind in "iub":
+        kind = 2                        # integers: equal exactly when their bytes are
+        values = values.view(np.uint8).reshape(m, -1)
+    else:
+        raise TypeError(f"weld_by_vertex: unsupported value dtype {values.dtype}")
+    values = np.ascontiguousarray(values)
+    w = values.shape[1]
     index = np.empty(m, np.int64)
-    n_extra = 0
-    for c in range(m):
-        v = vertex[c]
-        f = first[v]
-        if f < 0:
-            first[v] = c
-            index[c] = v
-            continue
-        same = True
-        for j in range(w):
-            if values[c, j] != values[f, j]:
-                same = False
-                break
-        if same:
-            index[c] = v
-            continue
-        e = head[v]
-        last = -1
-        found = -1
-        while e >= 0:
-            r = extra_corner[e]
-            same = True
-            for j in range(w):
-                if values[c, j] != values[r, j]:
-                    same = False
-                    break
-            if same:
-                found = e
-                break
-            last = e
-            e = nxt[e]
-        if found < 0:
-            found = n_extra
-            n_extra += 1
-            extra_corner[found] = c
-            nxt[found] = -1
-            if last < 0:
-                head[v] = found
-            else:
-                nxt[last] = found
-        index[c] = n + found
-    source = np.empty(n + n_extra, np.int64)
-    corner = np.empty(n + n_extra, np.int64)
-    for v in range(n):
-        source[v] = v
-        corner[v] = first[v]
-    for e in range(n_extra):
-        source[n + e] = vertex[extra_corner[e]]
-        corner[n + e] = extra_corner[e]
+    first = np.empty(n, np.int64)
+    extra_corner = np.empty(m, np.int64)
+    n_extra = _weld.weld_by_vertex(vertex, values, kind, index, first, extra_corner, m, w, n)
+    extra_corner = extra_corner[:n_extra]
+    source = np.concatenate([np.arange(n, dtype=np.int64), vertex[extra_corner]])
+    corner = np.concatenate([first, extra_corner])
     return index, source, corner

@@ -76,7 +76,28 @@ def test_unexpected_failure_is_still_one_line(monkeypatch, capsys):
         return ns
 
     monkeypatch.setattr(parser, "parse_args", parse)
-    monkeypatch.setattr(cli, "build_parser", lambda: parser)
+    monkeypatch.setattr(cli, "build_parser", lambda argv=None: parser)
     assert cli.main(["filter", "x.png", "--op", "blur", "-o", "y.png"]) == 70
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.startswith("bumpkit: error: internal error: KeyError")
+
+
+def test_command_table_matches_the_registered_parsers():
+    """COMMANDS (used to build only the invoked command's parser) names every command
+    the modules register, with the module that registers it."""
+    import argparse
+
+    import bumpkit.cli as cli
+
+    def commands(parser):
+        sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+        return set(sub.choices)
+
+    full = commands(cli.build_parser())
+    assert full == set(cli.COMMANDS)
+    for command, module in cli.COMMANDS.items():
+        only = cli.build_parser(["-v", command, "--help"])
+        assert command in commands(only)
+        assert commands(only) == {c for c, m in cli.COMMANDS.items() if m == module}
+    assert commands(cli.build_parser(["--help"])) == full
+    assert commands(cli.build_parser(["no-such-command"])) == full

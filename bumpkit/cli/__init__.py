@@ -19,6 +19,11 @@ from ..errors import BumpkitError
 
 # Subcommand modules, in the order they appear in ``bumpkit --help``.
 COMMAND_MODULES = ("demo", "normals", "tangents", "render", "course")
+#: The module that registers each command: a run of one command builds only its
+#: module's parsers (tests/test_cli_base.py checks this against the full parser).
+COMMANDS = {"demo": "demo", "normals": "normals", "height": "normals", "tangents": "tangents",
+            "unwrap": "tangents", "render": "render", "verify": "render", "filter": "course",
+            "bake": "course"}
 
 
 _NUMBER = r"(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
@@ -53,7 +58,17 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog.split()[0]}: error: {message}\n")
 
 
-def build_parser() -> argparse.ArgumentParser:
+def _command_of(argv: list[str]) -> str | None:
+    """The subcommand named in ``argv`` (its first word that is not an option)."""
+    for word in argv:
+        if not word.startswith("-"):
+            return word
+    return None
+
+
+def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
+    """The full parser, or, when ``argv`` names a known command, one with just that
+    command's module registered (its imports are the only ones a run pays for)."""
     parser = _Parser(
         prog="bumpkit",
         description="Tangent-space bump mapping pipeline: normal maps, tangents, glTF, render verification.",
@@ -62,7 +77,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("-v", "--verbose", action="store_true",
                         help="show a traceback on errors (for bug reports)")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
-    for name in COMMAND_MODULES:
+    command = _command_of(argv) if argv is not None else None
+    modules = (COMMANDS[command],) if command in COMMANDS else COMMAND_MODULES
+    for name in modules:
         try:
             module = importlib.import_module(f"{__name__}.{name}")
         except ModuleNotFoundError as exc:  # a command not built yet
@@ -74,7 +91,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
+    if argv is None:
+        argv = sys.argv[1:]
+    parser = build_parser(argv)
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
         parser.print_help(sys.stderr)

@@ -81,32 +81,6 @@ def _normal_texcoord(mesh, prim) -> int:
     return int(tex.texCoord or 0) if tex is not None else 0
 
 
-def _init_numba_without_blas() -> None:
-    """Initialise numba's CPU target without importing SciPy's BLAS.
-
-    numba's one-time target initialisation imports ``numba.np.arraymath``, whose
-    import-time BLAS probe imports ``scipy.linalg`` (~0.15 s, a tenth of a
-    million-triangle run). No kernel bumpkit runs here uses BLAS; the probe only
-    decides whether numba's np.correlate/np.convolve use BLAS or a plain loop.
-    Hiding the module for the probe makes it report "no BLAS"; np.dot and
-    np.linalg in kernels still import SciPy when they are compiled. Done only in
-    the CLI process, where no other thread imports SciPy meanwhile.
-    """
-    name = "scipy.linalg.cython_blas"
-    if "numba.np.arraymath" in sys.modules or name in sys.modules:
-        return  # already initialised, or SciPy's BLAS is loaded anyway
-    sys.modules[name] = None  # a None entry makes `import` raise ImportError
-    try:
-        from numba.core.registry import cpu_target
-
-        cpu_target.target_context.refresh()  # what the first cached kernel load does
-    except (ImportError, AttributeError):
-        pass  # another numba layout: its first kernel load initialises the target as usual
-    finally:
-        if name in sys.modules and sys.modules[name] is None:
-            del sys.modules[name]
-
-
 def run_tangents(args) -> int:
     from ..gltf import write_glb
     from ..meshio import load_mesh
@@ -114,7 +88,6 @@ def run_tangents(args) -> int:
     from ..outputs import check_output
 
     start = time.perf_counter()
-    _init_numba_without_blas()
     src = Path(args.mesh)
     out = Path(args.output) if args.output else default_tangents_output(src)
     if out.suffix.lower() not in GLTF_SUFFIXES:

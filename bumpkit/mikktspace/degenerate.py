@@ -10,30 +10,20 @@ Quads are not involved: bumpkit feeds triangles only.
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 
+from . import _degenerate
 
-@numba.njit(cache=True, nogil=True, error_model="numpy")
+
 def copy_degenerate(tw, good, degenerate_list, n_ids, tangent, bitangent, orient, reached):
-    """Fill the corners of degenerate triangles in place."""
-    if degenerate_list.shape[0] == 0:
+    """Fill the corners of degenerate triangles in place.
+
+    tw : (m, 3) int64 welded ids (< n_ids); good, degenerate_list : int64 triangle ids;
+    tangent, bitangent : (m, 3, 3) float32; orient, reached : (m, 3) bool (all C-contiguous).
+    """
+    if len(degenerate_list) == 0:
         return
-    first = np.full(n_ids, -1, np.int64)
-    for f in good:
-        for k in range(3):
-            v = tw[f, k]
-            if first[v] < 0:
-                first[v] = 3 * f + k
-    for f in degenerate_list:
-        for k in range(3):
-            j = first[tw[f, k]]
-            if j < 0:
-                continue
-            src_f = j // 3
-            src_k = j % 3
-            for d in range(3):
-                tangent[f, k, d] = tangent[src_f, src_k, d]
-                bitangent[f, k, d] = bitangent[src_f, src_k, d]
-            orient[f, k] = orient[src_f, src_k]
-            reached[f, k] = reached[src_f, src_k]
+    good = np.ascontiguousarray(good, dtype=np.int64)
+    degenerate_list = np.ascontiguousarray(degenerate_list, dtype=np.int64)
+    _degenerate.copy_degenerate(tw, good, degenerate_list, int(n_ids), tangent, bitangent,
+                                orient, reached, tw.shape[0], len(good), len(degenerate_list))

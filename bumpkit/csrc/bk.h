@@ -1,0 +1,168 @@
+/* Shared helpers for bumpkit's C kernels: buffer arguments and a stable sort.
+ *
+ * Every kernel module follows one pattern: the Python wrapper (the .py module of
+ * the same name) validates and allocates numpy arrays; the C function receives
+ * them through the buffer protocol, checks item size and length, releases the
+ * GIL and runs a plain C loop (OpenMP where the work splits). Arithmetic that the
+ * reference does in float stays in float: build with -ffp-contract=off and never
+ * -ffast-math, and write float constants with an f suffix.
+ */
+#ifndef BUMPKIT_BK_H
+#define BUMPKIT_BK_H
+
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+#include <stdint.h>
+#include <stdbool.h>
+#include <string.h>
+
+/* element types a buffer argument may have (numpy dtype -> struct format char) */
+enum bk_type { BK_F32, BK_F64, BK_I64, BK_I32, BK_BOOL, BK_U8, BK_U32 };
+
+static inline int bk_format_ok(const char *fmt, enum bk_type t)
+{
+    if (fmt == NULL)
+        return t == BK_U8;
+    while (*fmt == '<' || *fmt == '=' || *fmt == '@' || *fmt == '!' || *fmt == '>')
+        fmt++;
+    char c = fmt[0];
+    if (fmt[0] == '\0' || fmt[1] != '\0')
+        return 0;
+    switch (t) {
+    case BK_F32: return c == 'f';
+    case BK_F64: return c == 'd';
+    case BK_I64: return (c == 'l' || c == 'q') && sizeof(long) == 8 ? 1 : c == 'q';
+    case BK_I32: return c == 'i' || (c == 'l' && sizeof(long) == 4);
+    case BK_BOOL: return c == '?';
+    case BK_U8: return c == 'B';
+    case BK_U32: return c == 'I' || (c == 'L' && sizeof(long) == 4);
+    }
+    return 0;
+}
+
+static inline Py_ssize_t bk_itemsize(enum bk_type t)
+{
+    switch (t) {
+    case BK_F32: case BK_I32: case BK_U32: return 4;
+    case BK_F64: case BK_I64: return 8;
+    default: return 1;
+    }
+}
+
+/* Get a C-contiguous buffer of at least min_items elements of type t.
+ * Returns the data pointer, or NULL with a Python exception set. */
+static inline void *bk_buffer(PyObject *obj, Py_buffer *view, enum bk_type t, Py_ssize_t min_items,
+                              int writable, const char *name)
+{
+    int flags = PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | (writable ? PyBUF_WRITABLE : 0);
+    if (PyObject_GetBuffer(obj, view, flags) != 0) {
+        view->obj = NULL;
+        return NULL;
+    }
+    if (view->itemsize != bk_itemsize(t) || !bk_format_ok(view->format, t)) {
+        PyErr_Format(PyExc_TypeError, "%s: wrong element type (format %s)", name,
+                     view->format ? view->format : "B");
+        PyBuffer_Release(view);
+        view->obj = NULL;
+        return NULL;
+    }
+    if (view->len / view->itemsize < min_items) {
+        PyErr_Format(PyExc_ValueError, "%s: %zd elements, need at least %zd", name,
+                     view->len / view->itemsize, min_items);
+        PyBuffer_Release(view);
+        view->obj = NULL;
+        return NULL;
+    }
+    return view->buf;
+}
+
+/* A fixed set of buffer arguments released together. */
+#define BK_MAX_BUFFERS 24
+typedef struct {
+    Py_buffer views[BK_MAX_BUFFERS];
+    int n;
+} bk_args;
+
+static inline void *bk_in(bk_args *a, PyObject *obj, enum bk_type t, Py_ssize_t min_items, const char *name)
+{
+    return bk_buffer(obj, &a->views[a->n++], t, min_items, 0, name);
+}
+
+static inline void *bk_out(bk_args *a, PyObject *obj, enum bk_type t, Py_ssize_t min_items, const char *name)
+{
+    return bk_buffer(obj, &a->views[a->n++], t, min_items, 1, name);
+}
+
+static inline void bk_release(bk_args *a)
+{
+    for (int i = 0; i < a->n; i++)
+        if (a->views[i].obj != NULL)
+            PyBuffer_Release(&a->views[i]);
+    a->n = 0;
+}
+
+/* Sort key[s0:s1] ascending, carrying a and b along, keeping ties in order:
+ * insertion sort for the usual handful of entries, bottom-up merge sort above 32.
+ * Returns 0, or -1 when scratch memory could not be allocated. */
+static inline int bk_stable_sort3(int64_t *key, int64_t *a, int64_t *b, int64_t s0, int64_t s1)
+{
+    int64_t n = s1 - s0;
+    if (n <= 32) {
+        for (int64_t i = s0 + 1; i < s1; i++) {
+            int64_t k = key[i], x = a[i], y = b[i];
+            int64_t j = i - 1;
+            while (j >= s0 && key[j] > k) {
+                key[j + 1] = key[j];
+                a[j + 1] = a[j];
+                b[j + 1] = b[j];
+                j--;
+            }
+            key[j + 1] = k;
+            a[j + 1] = x;
+            b[j + 1] = y;
+        }
+        return 0;
+    }
+    int64_t *mem = (int64_t *)malloc((size_t)(6 * n) * sizeof(int64_t));
+    if (mem == NULL)
+        return -1;
+    int64_t *ks = mem, *as = mem + n, *bs = mem + 2 * n;
+    int64_t *kt = mem + 3 * n, *at = mem + 4 * n, *bt = mem + 5 * n;
+    memcpy(ks, key + s0, (size_t)n * sizeof(int64_t));
+    memcpy(as, a + s0, (size_t)n * sizeof(int64_t));
+    memcpy(bs, b + s0, (size_t)n * sizeof(int64_t));
+    for (int64_t width = 1; width < n; width *= 2) {
+        for (int64_t lo = 0; lo < n; lo += 2 * width) {
+            int64_t mid = lo + width < n ? lo + width : n;
+            int64_t hi = lo + 2 * width < n ? lo + 2 * width : n;
+            int64_t i = lo, j = mid, o = lo;
+            while (i < mid && j < hi) {
+                if (ks[j] < ks[i]) {
+                    kt[o] = ks[j]; at[o] = as[j]; bt[o] = bs[j]; j++;
+                } else {
+                    kt[o] = ks[i]; at[o] = as[i]; bt[o] = bs[i]; i++;
+                }
+                o++;
+            }
+            while (i < mid) { kt[o] = ks[i]; at[o] = as[i]; bt[o] = bs[i]; i++; o++; }
+            while (j < hi) { kt[o] = ks[j]; at[o] = as[j]; bt[o] = bs[j]; j++; o++; }
+        }
+        int64_t *t;
+        t = ks; ks = kt; kt = t;
+        t = as; as = at; at = t;
+        t = bs; bs = bt; bt = t;
+    }
+    memcpy(key + s0, ks, (size_t)n * sizeof(int64_t));
+    memcpy(a + s0, as, (size_t)n * sizeof(int64_t));
+    memcpy(b + s0, bs, (size_t)n * sizeof(int64_t));
+    free(mem);
+    return 0;
+}
+
+/* Module boilerplate: BK_MODULE(_name, "doc", methods) defines PyInit__name. */
+#define BK_MODULE(NAME, DOC, METHODS)                                              \
+    static struct PyModuleDef NAME##_def = {PyModuleDef_HEAD_INIT, #NAME, DOC, -1, \
+                                            METHODS, NULL, NULL, NULL, NULL};      \
+    PyMODINIT_FUNC PyInit_##NAME(void) { return PyModule_Create(&NAME##_def); }
+
+#endif

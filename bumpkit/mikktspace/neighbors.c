@@ -1,0 +1,346 @@
+/* Stage 3 kernel: match triangles across shared welded edges (see neighbors.py).
+ *
+ * Every edge entry outside the reference's last run of equal min is paired from a
+ * counting sort by lower welded vertex; the entries of that last run are placed by
+ * replaying the reference's quicksort and paired in that order. */
+#include "bk.h"
+#ifdef __linux__
+#include <sys/mman.h>
+#endif
+
+#define CHUNKS 4
+#define SEED 39871946u
+#define MASK32 0xFFFFFFFFu
+/* below this many triangles the parallel loops run on one thread (same result) */
+#define PARALLEL_MIN 4096
+
+static const int next_slot[3] = {1, 2, 0};
+
+/* Large scratch arrays ask for transparent huge pages, as numpy does for its own
+ * buffers: first touching tens of MB in 4 KiB pages costs more than the loops. */
+static void hint_huge(void *p, size_t bytes)
+{
+#ifdef MADV_HUGEPAGE
+    if (p == NULL || bytes < ((size_t)1 << 22))
+        return;
+    uintptr_t lo = ((uintptr_t)p + 4095) & ~(uintptr_t)4095;
+    uintptr_t hi = ((uintptr_t)p + bytes) & ~(uintptr_t)4095;
+    if (hi > lo)
+        madvise((void *)lo, hi - lo, MADV_HUGEPAGE); /* a hint: failure is harmless */
+#else
+    (void)p;
+    (void)bytes;
+#endif
+}
+
+static int64_t *big_alloc(size_t n, bool zero)
+{
+    if (n == 0)
+        n = 1;
+    int64_t *p = (int64_t *)(zero ? calloc(n, sizeof(int64_t)) : malloc(n * sizeof(int64_t)));
+    hint_huge(p, n * sizeof(int64_t));
+    return p;
+}
+
+static inline int64_t min64(int64_t a, int64_t b) { return a < b ? a : b; }
+static inline int64_t max64(int64_t a, int64_t b) { return a > b ? a : b; }
+
+/* Pair entries s0..s1 in order; only consecutive entries of equal key can pair. */
+static void pair_run(const int64_t *tw, int64_t *nb, const int64_t *tri, const int64_t *slot,
+                     const int64_t *key, int64_t s0, int64_t s1)
+{
+    for (int64_t i = s0; i < s1; i++) {
+        int64_t f = tri[i], k = slot[i];
+        if (nb[3 * f + k] != -1)
+            continue;
+        int64_t a = tw[3 * f + k], b = tw[3 * f + next_slot[k]];
+        for (int64_t j = i + 1; j < s1 && key[j] == key[i]; j++) {
+            int64_t t = tri[j], kb = slot[j];
+            if (tw[3 * t + kb] == b && tw[3 * t + next_slot[kb]] == a && nb[3 * t + kb] == -1) {
+                nb[3 * f + k] = t;
+                nb[3 * t + kb] = f;
+                break;
+            }
+        }
+    }
+}
+
+/* Entry ids of the reference's last min-run, in its post-quicksort order: the
+ * reference's quicksort (same pivots, same seed) replayed on the ranges that hold
+ * an entry of that run. Sets *order (malloc'd) and *count; returns 0 or -1. */
+static int last_run_order(const int64_t *key, int64_t e, int64_t max_key, int64_t **order,
+                          int64_t *count)
+{
+    int64_t cap = 256;
+    int64_t *k = big_alloc((size_t)e, false);
+    int64_t *ids = big_alloc((size_t)e, false);
+    int64_t *stack = (int64_t *)malloc((size_t)(3 * cap) * sizeof(int64_t)); /* (lo, hi, seed) */
+    int64_t *out = NULL;
+    if (k == NULL || ids == NULL || stack == NULL)
+        goto fail;
+    memcpy(k, key, (size_t)e * sizeof(int64_t));
+    for (int64_t i = 0; i < e; i++)
+        ids[i] = i;
+    stack[0] = 0;
+    stack[1] = e - 1;
+    stack[2] = SEED;
+    int64_t sp = 1;
+    while (sp > 0) {
+        sp--;
+        int64_t lo = stack[3 * sp], hi = stack[3 * sp + 1];
+        uint64_t seed = (uint64_t)stack[3 * sp + 2];
+        int64_t n = hi - lo + 1, tmp;
+        if (n < 2)
+            continue;
+        if (n == 2) {
+            if (k[lo] > k[hi]) {
+                tmp = k[lo]; k[lo] = k[hi]; k[hi] = tmp;
+                tmp = ids[lo]; ids[lo] = ids[hi]; ids[hi] = tmp;
+            }
+            continue;
+        }
+        /* ranges without a last-run entry cannot move one: skip them */
+        bool has = false;
+        for (int64_t i = hi; i >= lo; i--) { /* they gather on the right: look there first */
+            if (k[i] == max_key) {
+                has = true;
+                break;
+            }
+        }
+        if (!has)
+            continue;
+        /* seed < 2^32, so these 64-bit shifts never lose bits before the mask */
+        uint64_t t = seed & 31u;
+        t = ((seed << t) | (seed >> (32u - t))) & MASK32;
+        seed = (seed + t + 3u) & MASK32;
+        int64_t mid = k[lo + (int64_t)(seed % (uint64_t)n)];
+        int64_t il = lo, ir = hi;
+        for (;;) {
+            while (k[il] < mid)
+                il++;
+            while (k[ir] > mid)
+                ir--;
+            if (il <= ir) {
+                tmp = k[il]; k[il] = k[ir]; k[ir] = tmp;
+                tmp = ids[il]; ids[il] = ids[ir]; ids[ir] = tmp;
+                il++;
+                ir--;
+            }
+            if (!(il <= ir))
+                break;
+        }
+        if (sp + 2 > cap) {
+            int64_t *grown = (int64_t *)realloc(stack, (size_t)(6 * cap) * sizeof(int64_t));
+            if (grown == NULL)
+                goto fail;
+            stack = grown;
+            cap *= 2;
+        }
+        if (lo < ir) {
+            stack[3 * sp] = lo;
+            stack[3 * sp + 1] = ir;
+            stack[3 * sp + 2] = (int64_t)seed;
+            sp++;
+        }
+        if (il < hi) {
+            stack[3 * sp] = il;
+            stack[3 * sp + 1] = hi;
+            stack[3 * sp + 2] = (int64_t)seed;
+            sp++;
+        }
+    }
+    int64_t c = 0;
+    for (int64_t i = 0; i < e; i++)
+        if (key[i] == max_key)
+            c++;
+    out = big_alloc((size_t)c, false);
+    if (out == NULL)
+        goto fail;
+    memcpy(out, ids + (e - c), (size_t)c * sizeof(int64_t));
+    free(k);
+    free(ids);
+    free(stack);
+    *order = out;
+    *count = c;
+    return 0;
+fail:
+    free(k);
+    free(ids);
+    free(stack);
+    return -1;
+}
+
+/* nb arrives filled with -1; g > 0. Returns 0, or -1 when out of memory. */
+static int build_neighbors(const int64_t *tw, const int64_t *wc, const int64_t *good, int64_t g,
+                           int64_t n_ids, int64_t *nb)
+{
+    int64_t e = 3 * g;
+    int rc = -1;
+    int64_t *key0 = big_alloc((size_t)e, false);
+    int64_t *counts = big_alloc((size_t)(CHUNKS * n_ids), true);
+    int64_t *start = big_alloc((size_t)(n_ids + 1), false);
+    int64_t *hi = NULL, *tri = NULL, *slot = NULL, *order = NULL;
+    int64_t *ltri = NULL, *lslot = NULL, *lkey = NULL;
+    if (key0 == NULL || counts == NULL || start == NULL)
+        goto done;
+
+    /* min welded name of every edge entry (3 r + slot) and their maximum */
+    int64_t cmax[CHUNKS];
+#pragma omp parallel for if (g >= PARALLEL_MIN)
+    for (int c = 0; c < CHUNKS; c++) {
+        int64_t best = -1;
+        for (int64_t r = g * c / CHUNKS; r < g * (c + 1) / CHUNKS; r++) {
+            int64_t f = good[r];
+            for (int s = 0; s < 3; s++) {
+                int64_t key = min64(wc[3 * f + s], wc[3 * f + next_slot[s]]);
+                key0[3 * r + s] = key;
+                best = max64(best, key);
+            }
+        }
+        cmax[c] = best;
+    }
+    int64_t max_key = cmax[0];
+    for (int c = 1; c < CHUNKS; c++)
+        max_key = max64(max_key, cmax[c]);
+
+    /* entries outside the last run, bucketed by their lower welded vertex in
+     * ascending triangle order (chunks of triangles, counted and filled in parallel) */
+#pragma omp parallel for if (g >= PARALLEL_MIN)
+    for (int c = 0; c < CHUNKS; c++) {
+        int64_t *cnt = counts + c * n_ids;
+        for (int64_t r = g * c / CHUNKS; r < g * (c + 1) / CHUNKS; r++) {
+            int64_t f = good[r];
+            for (int s = 0; s < 3; s++)
+                if (key0[3 * r + s] != max_key)
+                    cnt[min64(tw[3 * f + s], tw[3 * f + next_slot[s]])]++;
+        }
+    }
+    start[0] = 0;
+    for (int64_t v = 0; v < n_ids; v++) {
+        int64_t acc = start[v];
+        for (int c = 0; c < CHUNKS; c++) { /* chunk order keeps triangle order per bucket */
+            int64_t n_c = counts[c * n_ids + v];
+            counts[c * n_ids + v] = acc;
+            acc += n_c;
+        }
+        start[v + 1] = acc;
+    }
+    int64_t total = start[n_ids];
+    hi = big_alloc((size_t)total, false);
+    tri = big_alloc((size_t)total, false);
+    slot = big_alloc((size_t)total, false);
+    if (hi == NULL || tri == NULL || slot == NULL)
+        goto done;
+#pragma omp parallel for if (g >= PARALLEL_MIN)
+    for (int c = 0; c < CHUNKS; c++) {
+        int64_t *fill = counts + c * n_ids;
+        for (int64_t r = g * c / CHUNKS; r < g * (c + 1) / CHUNKS; r++) {
+            int64_t f = good[r];
+            for (int s = 0; s < 3; s++) {
+                if (key0[3 * r + s] == max_key)
+                    continue;
+                int64_t a = tw[3 * f + s], b = tw[3 * f + next_slot[s]];
+                int64_t lo = min64(a, b);
+                int64_t j = fill[lo]++;
+                hi[j] = max64(a, b);
+                tri[j] = f;
+                slot[j] = s;
+            }
+        }
+    }
+
+    /* sort and pair every bucket; each edge slot lives in exactly one bucket, so
+     * buckets are independent */
+    int64_t n_chunks = min64(64, max64(1, n_ids / 8192));
+    int failed = 0;
+#pragma omp parallel for schedule(dynamic, 1) if (n_chunks > 1) reduction(| : failed)
+    for (int64_t c = 0; c < n_chunks; c++) {
+        for (int64_t lo = n_ids * c / n_chunks; lo < n_ids * (c + 1) / n_chunks; lo++) {
+            int64_t s0 = start[lo], s1 = start[lo + 1];
+            if (bk_stable_sort3(hi, tri, slot, s0, s1) != 0) {
+                failed = 1;
+                break;
+            }
+            pair_run(tw, nb, tri, slot, hi, s0, s1);
+        }
+    }
+    if (failed)
+        goto done;
+
+    /* the last run, in the order the reference leaves it */
+    int64_t c;
+    if (last_run_order(key0, e, max_key, &order, &c) != 0)
+        goto done;
+    ltri = big_alloc((size_t)c, false);
+    lslot = big_alloc((size_t)c, false);
+    lkey = big_alloc((size_t)c, false);
+    if (ltri == NULL || lslot == NULL || lkey == NULL)
+        goto done;
+    for (int64_t i = 0; i < c; i++) {
+        int64_t ent = order[i];
+        int64_t f = good[ent / 3];
+        int s = (int)(ent % 3);
+        ltri[i] = f;
+        lslot[i] = s;
+        lkey[i] = max64(wc[3 * f + s], wc[3 * f + next_slot[s]]);
+    }
+    /* runs of equal (min, max) are sorted by triangle, except the very last one */
+    int64_t s0 = 0;
+    for (int64_t i = 1; i <= c; i++) {
+        if (i == c || lkey[i] != lkey[s0]) {
+            if (i < c && bk_stable_sort3(ltri, lslot, lkey, s0, i) != 0)
+                goto done;
+            s0 = i;
+        }
+    }
+    pair_run(tw, nb, ltri, lslot, lkey, 0, c);
+    rc = 0;
+done:
+    free(key0);
+    free(counts);
+    free(start);
+    free(hi);
+    free(tri);
+    free(slot);
+    free(order);
+    free(ltri);
+    free(lslot);
+    free(lkey);
+    return rc;
+}
+
+static PyObject *py_build_neighbors(PyObject *self, PyObject *args)
+{
+    PyObject *o_tw, *o_wc, *o_good, *o_nb;
+    Py_ssize_t m, g, n_ids;
+    if (!PyArg_ParseTuple(args, "OOOnOnn", &o_tw, &o_wc, &o_good, &n_ids, &o_nb, &m, &g))
+        return NULL;
+    if (g <= 0)
+        Py_RETURN_NONE;
+    if (n_ids < 0 || n_ids > PY_SSIZE_T_MAX / (8 * CHUNKS))
+        return PyErr_NoMemory(); /* the per-chunk counts could not be sized */
+    bk_args a = {.n = 0};
+    const int64_t *tw = bk_in(&a, o_tw, BK_I64, 3 * m, "tw");
+    const int64_t *wc = tw ? bk_in(&a, o_wc, BK_I64, 3 * m, "wc") : NULL;
+    const int64_t *good = wc ? bk_in(&a, o_good, BK_I64, g, "good") : NULL;
+    int64_t *nb = good ? bk_out(&a, o_nb, BK_I64, 3 * m, "nb") : NULL;
+    if (nb == NULL) {
+        bk_release(&a);
+        return NULL;
+    }
+    int rc;
+    Py_BEGIN_ALLOW_THREADS
+    rc = build_neighbors(tw, wc, good, g, n_ids, nb);
+    Py_END_ALLOW_THREADS
+    bk_release(&a);
+    if (rc != 0)
+        return PyErr_NoMemory();
+    Py_RETURN_NONE;
+}
+
+static PyMethodDef methods[] = {
+    {"build_neighbors", py_build_neighbors, METH_VARARGS,
+     "build_neighbors(tw, wc, good, n_ids, nb, m, g): fill nb (-1 on entry) in place"},
+    {NULL, NULL, 0, NULL}};
+
+BK_MODULE(_neighbors, "Stage 3 kernel of the MikkTSpace port (edge neighbours).", methods)

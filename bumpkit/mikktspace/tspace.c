@@ -1,0 +1,267 @@
+/* Stage 5 kernel: one tangent frame per group (see tspace.py).
+ *
+ * All arithmetic is float, in the reference's order and association; the corner
+ * angle is (float)acos((double)cos). */
+#include "bk.h"
+#include <math.h>
+
+/* cosf(180 degrees) as the reference computes its default threshold: -1.0f */
+#define THRESHOLD_COS (-1.0f)
+
+/* v projected onto the plane of n and normalised (a zero vector stays zero) */
+static inline void project_normalize(float vx, float vy, float vz, float nx, float ny, float nz,
+                                     float *o)
+{
+    float d = nx * vx + ny * vy + nz * vz;
+    float x = vx - d * nx;
+    float y = vy - d * ny;
+    float z = vz - d * nz;
+    float length = sqrtf(x * x + y * y + z * z);
+    if (length != 0.0f) {
+        float inv = 1.0f / length;
+        x = inv * x;
+        y = inv * y;
+        z = inv * z;
+    }
+    o[0] = x;
+    o[1] = y;
+    o[2] = z;
+}
+
+/* NormalizeSafe */
+static inline void normalize(float *v)
+{
+    float length = sqrtf(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+    if (length != 0.0f) {
+        float inv = 1.0f / length;
+        v[0] = inv * v[0];
+        v[1] = inv * v[1];
+        v[2] = inv * v[2];
+    }
+}
+
+/* Weighted sums over the members flagged in use, in member order, normalised. */
+static inline void sum_frame(const float *S, const float *T, const float *weight,
+                             const bool *healthy, const bool *use, int64_t k, float *s, float *t)
+{
+    float sx = 0.0f, sy = 0.0f, sz = 0.0f, tx = 0.0f, ty = 0.0f, tz = 0.0f;
+    for (int64_t j = 0; j < k; j++) {
+        if (use[j] && healthy[j]) {
+            float a = weight[j];
+            sx = sx + a * S[3 * j + 0];
+            sy = sy + a * S[3 * j + 1];
+            sz = sz + a * S[3 * j + 2];
+            tx = tx + a * T[3 * j + 0];
+            ty = ty + a * T[3 * j + 1];
+            tz = tz + a * T[3 * j + 2];
+        }
+    }
+    s[0] = sx; s[1] = sy; s[2] = sz;
+    t[0] = tx; t[1] = ty; t[2] = tz;
+    normalize(s);
+    normalize(t);
+}
+
+static inline int corner_of(const int64_t *tw, int64_t f, int64_t v)
+{
+    return tw[3 * f] == v ? 0 : (tw[3 * f + 1] == v ? 1 : 2);
+}
+
+static inline float dot3(const float *a, const float *b)
+{
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+
+typedef struct {
+    const float *P, *N, *vOs, *vOt;
+    const int64_t *tw, *group_vertex, *group_start, *members;
+    const bool *with_any, *group_orient;
+    float *tangent, *bitangent;
+    bool *orient, *reached;
+} tspace_args;
+
+/* Groups g0 .. g1-1. Returns 0, or -1 when scratch memory could not be allocated. */
+static int eval_range(const tspace_args *A, int64_t kmax, int64_t g0, int64_t g1)
+{
+    char *mem_block = (char *)malloc((size_t)kmax * (sizeof(int64_t) + 7 * sizeof(float) + 2));
+    if (mem_block == NULL)
+        return -1;
+    int64_t *mem = (int64_t *)mem_block;
+    float *S = (float *)(mem + kmax);
+    float *T = S + 3 * kmax;
+    float *weight = T + 3 * kmax;
+    bool *healthy = (bool *)(weight + kmax);
+    bool *use = healthy + kmax;
+    const float *P = A->P, *N = A->N;
+    const int64_t *tw = A->tw;
+    for (int64_t g = g0; g < g1; g++) {
+        int64_t s0 = A->group_start[g];
+        int64_t k = A->group_start[g + 1] - s0;
+        for (int64_t j = 0; j < k; j++)
+            mem[j] = A->members[s0 + j];
+        for (int64_t i = 1; i < k; i++) {   /* ascending triangle order (insertion sort) */
+            int64_t x = mem[i];
+            int64_t j = i - 1;
+            while (j >= 0 && mem[j] > x) {
+                mem[j + 1] = mem[j];
+                j--;
+            }
+            mem[j + 1] = x;
+        }
+        int64_t v = A->group_vertex[g];
+        float nx = N[3 * v], ny = N[3 * v + 1], nz = N[3 * v + 2];
+        for (int64_t j = 0; j < k; j++) {
+            int64_t f = mem[j];
+            project_normalize(A->vOs[3 * f], A->vOs[3 * f + 1], A->vOs[3 * f + 2], nx, ny, nz,
+                              S + 3 * j);
+            project_normalize(A->vOt[3 * f], A->vOt[3 * f + 1], A->vOt[3 * f + 2], nx, ny, nz,
+                              T + 3 * j);
+            healthy[j] = !A->with_any[f];
+            weight[j] = 0.0f;
+            if (healthy[j]) {
+                int c = corner_of(tw, f, v);
+                int64_t i0 = tw[3 * f + (c + 2) % 3];
+                int64_t i2 = tw[3 * f + (c + 1) % 3];
+                float a[3], b[3];
+                project_normalize(P[3 * i0] - P[3 * v], P[3 * i0 + 1] - P[3 * v + 1],
+                                  P[3 * i0 + 2] - P[3 * v + 2], nx, ny, nz, a);
+                project_normalize(P[3 * i2] - P[3 * v], P[3 * i2 + 1] - P[3 * v + 1],
+                                  P[3 * i2 + 2] - P[3 * v + 2], nx, ny, nz, b);
+                float cs = dot3(a, b);
+                if (cs > 1.0f)
+                    cs = 1.0f;
+                else if (cs < -1.0f)
+                    cs = -1.0f;
+                weight[j] = (float)acos((double)cs);
+            }
+        }
+        /* does any pair of members fall outside the angular threshold? */
+        bool split = false;
+        for (int64_t a = 0; a < k && !split; a++) {
+            if (!healthy[a])
+                continue;
+            for (int64_t b = a + 1; b < k; b++) {
+                if (!healthy[b])
+                    continue;
+                float cs = dot3(S + 3 * a, S + 3 * b);
+                float ct = dot3(T + 3 * a, T + 3 * b);
+                if (!(cs > THRESHOLD_COS && ct > THRESHOLD_COS)) {
+                    split = true;
+                    break;
+                }
+            }
+        }
+        bool go = A->group_orient[g];
+        float s[3] = {0.0f, 0.0f, 0.0f}, t[3] = {0.0f, 0.0f, 0.0f};
+        if (!split) {
+            for (int64_t j = 0; j < k; j++)
+                use[j] = true;
+            sum_frame(S, T, weight, healthy, use, k, s, t);
+        }
+        for (int64_t a = 0; a < k; a++) {
+            if (split) {
+                for (int64_t b = 0; b < k; b++) {
+                    if (a == b || !healthy[a] || !healthy[b]) {
+                        use[b] = true;
+                    } else {
+                        float cs = dot3(S + 3 * a, S + 3 * b);
+                        float ct = dot3(T + 3 * a, T + 3 * b);
+                        use[b] = cs > THRESHOLD_COS && ct > THRESHOLD_COS;
+                    }
+                }
+                sum_frame(S, T, weight, healthy, use, k, s, t);
+            }
+            int64_t f = mem[a];
+            int64_t o = 3 * f + corner_of(tw, f, v);
+            for (int d = 0; d < 3; d++) {
+                A->tangent[3 * o + d] = s[d];
+                A->bitangent[3 * o + d] = t[d];
+            }
+            A->orient[o] = go;
+            A->reached[o] = true;
+        }
+    }
+    free(mem_block);
+    return 0;
+}
+
+static int eval_tspaces(const tspace_args *A, int64_t m, int64_t n_groups)
+{
+    int64_t kmax = 1;
+    for (int64_t g = 0; g < n_groups; g++) {
+        int64_t k = A->group_start[g + 1] - A->group_start[g];
+        if (k > kmax)
+            kmax = k;
+    }
+    /* groups write disjoint corners: evaluate chunks of them in parallel */
+    int64_t n_chunks = n_groups / 4096;
+    if (n_chunks < 1)
+        n_chunks = 1;
+    if (n_chunks > 64)
+        n_chunks = 64;
+    int failed = 0;
+#pragma omp parallel for schedule(static) reduction(| : failed)
+    for (int64_t chunk = 0; chunk < n_chunks; chunk++)
+        failed |= eval_range(A, kmax, n_groups * chunk / n_chunks,
+                             n_groups * (chunk + 1) / n_chunks) != 0;
+    if (failed)
+        return -1;
+    /* corners no group reached keep the reference's initial frame */
+#pragma omp parallel for schedule(static)
+    for (int64_t i = 0; i < 3 * m; i++) {
+        if (!A->reached[i]) {
+            float *tg = A->tangent + 3 * i, *bt = A->bitangent + 3 * i;
+            tg[0] = 1.0f; tg[1] = 0.0f; tg[2] = 0.0f;
+            bt[0] = 0.0f; bt[1] = 1.0f; bt[2] = 0.0f;
+        }
+    }
+    return 0;
+}
+
+static PyObject *py_eval_tspaces(PyObject *self, PyObject *args)
+{
+    PyObject *o_P, *o_N, *o_tw, *o_vOs, *o_vOt, *o_wa, *o_gv, *o_go, *o_gs, *o_mem;
+    PyObject *o_t, *o_b, *o_orient, *o_reached;
+    Py_ssize_t n, m, n_groups, n_members;
+    if (!PyArg_ParseTuple(args, "OOOOOOOOOOOOOOnnnn", &o_P, &o_N, &o_tw, &o_vOs, &o_vOt, &o_wa,
+                          &o_gv, &o_go, &o_gs, &o_mem, &o_t, &o_b, &o_orient, &o_reached,
+                          &n, &m, &n_groups, &n_members))
+        return NULL;
+    bk_args a = {.n = 0};
+    tspace_args A;
+    void *last = NULL;
+    if ((A.P = bk_in(&a, o_P, BK_F32, 3 * n, "P")) &&
+        (A.N = bk_in(&a, o_N, BK_F32, 3 * n, "N")) &&
+        (A.tw = bk_in(&a, o_tw, BK_I64, 3 * m, "tw")) &&
+        (A.vOs = bk_in(&a, o_vOs, BK_F32, 3 * m, "vOs")) &&
+        (A.vOt = bk_in(&a, o_vOt, BK_F32, 3 * m, "vOt")) &&
+        (A.with_any = bk_in(&a, o_wa, BK_BOOL, m, "with_any")) &&
+        (A.group_vertex = bk_in(&a, o_gv, BK_I64, n_groups, "group_vertex")) &&
+        (A.group_orient = bk_in(&a, o_go, BK_BOOL, n_groups, "group_orient")) &&
+        (A.group_start = bk_in(&a, o_gs, BK_I64, n_groups + 1, "group_start")) &&
+        (A.members = bk_in(&a, o_mem, BK_I64, n_members, "members")) &&
+        (A.tangent = bk_out(&a, o_t, BK_F32, 9 * m, "tangent")) &&
+        (A.bitangent = bk_out(&a, o_b, BK_F32, 9 * m, "bitangent")) &&
+        (A.orient = bk_out(&a, o_orient, BK_BOOL, 3 * m, "orient")))
+        last = A.reached = bk_out(&a, o_reached, BK_BOOL, 3 * m, "reached");
+    if (last == NULL) {
+        bk_release(&a);
+        return NULL;
+    }
+    int rc;
+    Py_BEGIN_ALLOW_THREADS
+    rc = eval_tspaces(&A, m, n_groups);
+    Py_END_ALLOW_THREADS
+    bk_release(&a);
+    if (rc != 0)
+        return PyErr_NoMemory();
+    Py_RETURN_NONE;
+}
+
+static PyMethodDef methods[] = {
+    {"eval_tspaces", py_eval_tspaces, METH_VARARGS,
+     "eval_tspaces(P, N, tw, vOs, vOt, with_any, group_vertex, group_orient, group_start, "
+     "members, tangent, bitangent, orient, reached, n, m, n_groups, n_members)"},
+    {NULL, NULL, 0, NULL}};
+
+BK_MODULE(_tspace, "Stage 5 kernel of the MikkTSpace port (per-group tangent frames).", methods)

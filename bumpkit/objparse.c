@@ -1,0 +1,632 @@
+/* Kernels of the fast OBJ reader (see objparse.py and objio.py).
+ *
+ * parse_obj runs in two calls: count() splits the file into pieces just after a
+ * newline and counts the elements of each piece in parallel (OpenMP, one piece
+ * per iteration), giving the element counts before every piece; the wrapper
+ * allocates the arrays and parse() fills them, again one piece per iteration.
+ * Each piece only writes its own rows, so the result never depends on the
+ * thread count. index_vertices is one serial pass.
+ *
+ * Integer arithmetic on parsed digits wraps (uint64) where a hostile file could
+ * overflow it, as int64 arithmetic wraps in the reference.
+ */
+#include "bk.h"
+#include <math.h>
+
+#define IS_BLANK(ch) ((ch) == 32 || (ch) == 9)
+#define IS_DIGIT(ch) ((ch) >= 48 && (ch) <= 57)
+
+/* 10.0 ** e for an integer e, computed by squaring with a libm fallback for
+ * |e| > 65536: every intermediate is exact for |e| <= 22. */
+static double pow10_int(int64_t e)
+{
+    double r = 1.0, a = 10.0;
+    int invert = e < 0;
+    uint64_t x = invert ? (uint64_t)0 - (uint64_t)e : (uint64_t)e;
+    if (x > 0x10000)
+        return pow(10.0, (double)e);
+    while (x != 0) {
+        if (x & 1)
+            r *= a;
+        x >>= 1;
+        a *= a;
+    }
+    return invert ? 1.0 / r : r;
+}
+
+/* Parse one number from buf[*pi:n] (leading blanks skipped). Returns 1 and the
+ * value, or 0 when no number is there; *pi moves past what was read. Up to 18
+ * significant mantissa digits, scaled by exact powers of ten (a division for
+ * negative exponents down to -22), so up to 15 digits are correctly rounded.
+ * Words starting with n or i are nan / inf (validation reports them later). */
+static int parse_float(const uint8_t *buf, int64_t *pi, int64_t n, double *out)
+{
+    int64_t i = *pi;
+    while (i < n && IS_BLANK(buf[i]))
+        i++;
+    int neg = 0;
+    if (i < n && (buf[i] == 45 || buf[i] == 43)) {
+        neg = buf[i] == 45;
+        i++;
+    }
+    if (i < n && ((buf[i] | 32) == 110 || (buf[i] | 32) == 105)) {
+        int64_t j = i;
+        while (j < n && buf[j] > 32)
+            j++;
+        double val = (buf[i] | 32) == 110 ? (double)NAN : (double)INFINITY;
+        *out = neg ? -val : val;
+        *pi = j;
+        return 1;
+    }
+    int64_t mant = 0, exp10 = 0;
+    int ndig = 0, seen = 0;
+    while (i < n && IS_DIGIT(buf[i])) {
+        seen = 1;
+        if (ndig < 18) {
+            mant = mant * 10 + (buf[i] - 48);
+            ndig += mant > 0 ? 1 : 0;
+        } else {
+            exp10 += 1;
+        }
+        i++;
+    }
+    if (i < n && buf[i] == 46) {
+        i++;
+        while (i < n && IS_DIGIT(buf[i])) {
+            seen = 1;
+            if (ndig < 18) {
+                mant = mant * 10 + (buf[i] - 48);
+                ndig += mant > 0 ? 1 : 0;
+                exp10 -= 1;
+            }
+            i++;
+        }
+    }
+    if (!seen) {
+        *pi = i;
+        return 0;
+    }
+    if (i < n && (buf[i] | 32) == 101) {
+        i++;
+        int eneg = 0;
+        if (i < n && (buf[i] == 45 || buf[i] == 43)) {
+            eneg = buf[i] == 45;
+            i++;
+        }
+        uint64_t e = 0;
+        int eseen = 0;
+        while (i < n && IS_DIGIT(buf[i])) {
+            e = e * 10 + (uint64_t)(buf[i] - 48);
+            eseen = 1;
+            i++;
+        }
+        if (!eseen) {
+            *pi = i;
+            return 0;
+        }
+        exp10 = (int64_t)((uint64_t)exp10 + (eneg ? (uint64_t)0 - e : e));
+    }
+    double val = (double)mant;
+    if (exp10 < 0) {
+        if (exp10 >= -22)
+            val = val / pow10_int((int64_t)((uint64_t)0 - (uint64_t)exp10));
+        else
+            val = val * pow10_int(exp10);
+    } else if (exp10 > 0) {
+        val = val * pow10_int(exp10);
+    }
+    *out = neg ? -val : val;
+    *pi = i;
+    return 1;
+}
+
+/* Parse an optionally negative integer; returns whether a digit was seen. */
+static int parse_int(const uint8_t *buf, int64_t *pi, int64_t n, int64_t *out)
+{
+    int64_t i = *pi;
+    int neg = 0;
+    if (i < n && buf[i] == 45) {
+        neg = 1;
+        i++;
+    }
+    uint64_t v = 0;
+    int seen = 0;
+    while (i < n && IS_DIGIT(buf[i])) {
+        v = v * 10 + (uint64_t)(buf[i] - 48);
+        seen = 1;
+        i++;
+    }
+    *out = (int64_t)(neg ? (uint64_t)0 - v : v);
+    *pi = i;
+    return seen;
+}
+
+/* 0-based index of a 1-based OBJ index; negative ones count back from `count`. */
+static inline int64_t obj_index(int64_t a, int64_t count)
+{
+    return a > 0 ? a - 1 : (int64_t)((uint64_t)count + (uint64_t)a);
+}
+
+typedef struct {
+    int64_t v, t, n, tri; /* elements (triangles) before / after a piece */
+} elem_counts;
+
+/* Counts of v, vt, vn lines and triangles in buf[i:n], counted the way
+ * parse_range reads them, and the first face's format (2 has_t + has_n, -1
+ * without faces). */
+static void count_range(const uint8_t *buf, int64_t i, int64_t n, elem_counts *cnt, int64_t *fmt_out)
+{
+    int64_t nv = 0, nt = 0, nn = 0, ntri = 0, fmt = -1;
+    while (i < n) {
+        while (i < n && IS_BLANK(buf[i]))
+            i++;
+        if (i >= n)
+            break;
+        uint8_t c = buf[i];
+        uint8_t c1 = i + 1 < n ? buf[i + 1] : 10;
+        if (c == 118 && IS_BLANK(c1)) {
+            nv++;
+        } else if (c == 118 && c1 == 116) {
+            nt++;
+        } else if (c == 118 && c1 == 110) {
+            nn++;
+        } else if (c == 102 && IS_BLANK(c1)) {
+            i++;
+            int64_t k = 0;
+            for (;;) { /* corner tokens up to the end of the line or a comment */
+                while (i < n && IS_BLANK(buf[i]))
+                    i++;
+                if (i >= n || buf[i] == 10 || buf[i] == 13 || buf[i] == 35)
+                    break;
+                if (fmt < 0) {
+                    int64_t j = i, dummy;
+                    int ft = 0, fn = 0;
+                    parse_int(buf, &j, n, &dummy);
+                    if (j < n && buf[j] == 47) {
+                        j++;
+                        if (j < n && buf[j] != 47) {
+                            ft = 1;
+                            parse_int(buf, &j, n, &dummy);
+                        }
+                        if (j < n && buf[j] == 47)
+                            fn = 1;
+                    }
+                    fmt = 2 * ft + fn;
+                }
+                k++;
+                while (i < n && buf[i] > 32 && buf[i] != 35)
+                    i++;
+            }
+            ntri += k - 2 > 0 ? k - 2 : 0;
+        }
+        while (i < n && buf[i] != 10)
+            i++;
+        i++;
+    }
+    cnt->v = nv;
+    cnt->t = nt;
+    cnt->n = nn;
+    cnt->tri = ntri;
+    *fmt_out = fmt;
+}
+
+typedef struct {
+    float *pos, *col, *tex, *nrm;
+    int64_t *tri_v, *tri_t, *tri_n;
+} obj_out;
+
+enum { ST_OK = 0, ST_FALLBACK = 1, ST_BAD_INDEX = 2, ST_OVERFLOW = 3 };
+
+/* Parse the lines in buf[i:n] into the rows from `at` on, at most up to `lim`.
+ * Face indices become 0-based (-1 = absent); relative indices and the range
+ * check use the element counts so far, so a piece started with the counts of
+ * the pieces before it reads exactly as a serial pass would. has_t/has_n: the
+ * face format of the file's first face (-1: take it from the first face seen).
+ * Returns the status (0 ok, 1 a feature left to trimesh, 2 an index out of
+ * range, 3 more elements than reserved); *at and *ncol_out: where it stopped. */
+static int parse_range(const uint8_t *buf, int64_t i, int64_t n, elem_counts *at, const elem_counts *lim,
+                       int64_t has_t, int64_t has_n, const obj_out *o, int64_t *ncol_out)
+{
+    int64_t iv = at->v, it = at->t, inn = at->n, itri = at->tri;
+    int64_t ncol = 0;
+    int64_t cv[64], ct[64], cn[64];
+    int status = ST_OK;
+    double val;
+    while (i < n) {
+        while (i < n && IS_BLANK(buf[i]))
+            i++;
+        if (i >= n)
+            break;
+        uint8_t c = buf[i];
+        uint8_t c1 = i + 1 < n ? buf[i + 1] : 10;
+        if (c == 118 && IS_BLANK(c1)) {
+            if (iv >= lim->v) {
+                status = ST_OVERFLOW;
+                goto done;
+            }
+            i += 1;
+            for (int k = 0; k < 3; k++) {
+                if (!parse_float(buf, &i, n, &val)) {
+                    status = ST_FALLBACK;
+                    goto done;
+                }
+                o->pos[3 * iv + k] = (float)val;
+            }
+            /* optional r g b */
+            int64_t j = i;
+            while (j < n && IS_BLANK(buf[j]))
+                j++;
+            if (j < n && buf[j] != 10 && buf[j] != 13 && buf[j] != 35) {
+                for (int k = 0; k < 3; k++) {
+                    if (!parse_float(buf, &i, n, &val)) {
+                        status = ST_FALLBACK;
+                        goto done;
+                    }
+                    o->col[3 * iv + k] = (float)val;
+                }
+                ncol++;
+            }
+            iv++;
+        } else if (c == 118 && c1 == 116) {
+            if (it >= lim->t) {
+                status = ST_OVERFLOW;
+                goto done;
+            }
+            i += 2;
+            for (int k = 0; k < 2; k++) {
+                if (!parse_float(buf, &i, n, &val)) {
+                    status = ST_FALLBACK;
+                    goto done;
+                }
+                o->tex[2 * it + k] = (float)val;
+            }
+            it++;
+        } else if (c == 118 && c1 == 110) {
+            if (inn >= lim->n) {
+                status = ST_OVERFLOW;
+                goto done;
+            }
+            i += 2;
+            for (int k = 0; k < 3; k++) {
+                if (!parse_float(buf, &i, n, &val)) {
+                    status = ST_FALLBACK;
+                    goto done;
+                }
+                o->nrm[3 * inn + k] = (float)val;
+            }
+            inn++;
+        } else if (c == 102 && IS_BLANK(c1)) {
+            i += 1;
+            int k = 0;
+            for (;;) {
+                while (i < n && IS_BLANK(buf[i]))
+                    i++;
+                if (i >= n || buf[i] == 10 || buf[i] == 13 || buf[i] == 35)
+                    break;
+                if (k >= 64) {
+                    status = ST_FALLBACK;
+                    goto done;
+                }
+                int64_t a, b = 0, cc = 0;
+                int ft = 0, fn = 0;
+                if (!parse_int(buf, &i, n, &a)) {
+                    status = ST_FALLBACK;
+                    goto done;
+                }
+                if (i < n && buf[i] == 47) {
+                    i++;
+                    if (i < n && buf[i] != 47) {
+                        if (!parse_int(buf, &i, n, &b)) {
+                            status = ST_FALLBACK;
+                            goto done;
+                        }
+                        ft = 1;
+                    }
+                    if (i < n && buf[i] == 47) {
+                        i++;
+                        if (!parse_int(buf, &i, n, &cc)) {
+                            status = ST_FALLBACK;
+                            goto done;
+                        }
+                        fn = 1;
+                    }
+                }
+                if (i < n && buf[i] > 32) {
+                    status = ST_FALLBACK;
+                    goto done;
+                }
+                if (has_t < 0) {
+                    has_t = ft;
+                    has_n = fn;
+                } else if (ft != has_t || fn != has_n) {
+                    status = ST_FALLBACK; /* mixed face formats */
+                    goto done;
+                }
+                a = obj_index(a, iv);
+                b = ft ? obj_index(b, it) : -1;
+                cc = fn ? obj_index(cc, inn) : -1;
+                if (a < 0 || a >= iv || (ft && (b < 0 || b >= it)) || (fn && (cc < 0 || cc >= inn))) {
+                    status = ST_BAD_INDEX;
+                    goto done;
+                }
+                cv[k] = a;
+                ct[k] = b;
+                cn[k] = cc;
+                k++;
+            }
+            if (k < 3) {
+                status = ST_FALLBACK;
+                goto done;
+            }
+            if (itri + k - 2 > lim->tri) {
+                status = ST_OVERFLOW;
+                goto done;
+            }
+            for (int m = 1; m < k - 1; m++) { /* fan, as trimesh triangulates */
+                int64_t *tv = o->tri_v + 3 * itri, *tt = o->tri_t + 3 * itri, *tn = o->tri_n + 3 * itri;
+                tv[0] = cv[0];
+                tv[1] = cv[m];
+                tv[2] = cv[m + 1];
+                tt[0] = ct[0];
+                tt[1] = ct[m];
+                tt[2] = ct[m + 1];
+                tn[0] = cn[0];
+                tn[1] = cn[m];
+                tn[2] = cn[m + 1];
+                itri++;
+            }
+        } else if (!(c == 35 || c == 10 || c == 13 || c == 111 || c == 103 || c == 115)) {
+            status = ST_FALLBACK; /* mtllib/usemtl/l/p/curves...: trimesh's job */
+            goto done;
+        }
+        while (i < n && buf[i] != 10)
+            i++;
+        i++;
+    }
+done:
+    at->v = iv;
+    at->t = it;
+    at->n = inn;
+    at->tri = itri;
+    *ncol_out = ncol;
+    return status;
+}
+
+/* count(buf, n_chunks, starts, offsets) -> (has_t, has_n)
+ * starts: (n_chunks + 1,) piece boundaries; offsets: (n_chunks + 1, 4) counts of
+ * v, vt, vn, triangles before each piece (the last row: the totals). */
+static PyObject *py_count(PyObject *self, PyObject *args)
+{
+    PyObject *o_buf, *o_starts, *o_off;
+    Py_ssize_t n_chunks;
+    if (!PyArg_ParseTuple(args, "OnOO", &o_buf, &n_chunks, &o_starts, &o_off))
+        return NULL;
+    if (n_chunks < 1) {
+        PyErr_SetString(PyExc_ValueError, "n_chunks must be at least 1");
+        return NULL;
+    }
+    bk_args a = {.n = 0};
+    const uint8_t *buf = bk_in(&a, o_buf, BK_U8, 0, "buf");
+    int64_t *starts = buf ? bk_out(&a, o_starts, BK_I64, n_chunks + 1, "starts") : NULL;
+    int64_t *off = starts ? bk_out(&a, o_off, BK_I64, 4 * (n_chunks + 1), "offsets") : NULL;
+    if (off == NULL) {
+        bk_release(&a);
+        return NULL;
+    }
+    int64_t n = (int64_t)a.views[0].len;
+    elem_counts *cnt = (elem_counts *)malloc((size_t)n_chunks * sizeof(elem_counts));
+    int64_t *fmt = (int64_t *)malloc((size_t)n_chunks * sizeof(int64_t));
+    if (cnt == NULL || fmt == NULL) {
+        free(cnt);
+        free(fmt);
+        bk_release(&a);
+        return PyErr_NoMemory();
+    }
+    int64_t nc = (int64_t)n_chunks, has_t = -1, has_n = -1;
+    Py_BEGIN_ALLOW_THREADS
+    starts[0] = 0;
+    starts[nc] = n;
+    for (int64_t c = 1; c < nc; c++) { /* piece boundaries just after a newline */
+        int64_t p = n * c / nc;
+        if (p < starts[c - 1])
+            p = starts[c - 1];
+        if (p < 1)
+            p = 1;
+        while (p < n && buf[p - 1] != 10)
+            p++;
+        starts[c] = p;
+    }
+#pragma omp parallel for schedule(dynamic, 1) if (nc > 1)
+    for (int64_t c = 0; c < nc; c++)
+        count_range(buf, starts[c], starts[c + 1], &cnt[c], &fmt[c]);
+    for (int64_t c = 0; c < nc; c++) {
+        if (fmt[c] >= 0) {
+            has_t = fmt[c] / 2;
+            has_n = fmt[c] % 2;
+            break;
+        }
+    }
+    memset(off, 0, 4 * sizeof(int64_t));
+    for (int64_t c = 0; c < nc; c++) {
+        off[4 * (c + 1) + 0] = off[4 * c + 0] + cnt[c].v;
+        off[4 * (c + 1) + 1] = off[4 * c + 1] + cnt[c].t;
+        off[4 * (c + 1) + 2] = off[4 * c + 2] + cnt[c].n;
+        off[4 * (c + 1) + 3] = off[4 * c + 3] + cnt[c].tri;
+    }
+    Py_END_ALLOW_THREADS
+    free(cnt);
+    free(fmt);
+    bk_release(&a);
+    return Py_BuildValue("LL", (long long)has_t, (long long)has_n);
+}
+
+/* parse(buf, n_chunks, starts, offsets, has_t, has_n, pos, col, tex, nrm,
+ *       tri_v, tri_t, tri_n) -> (status, n_colour)
+ * Arrays sized by the last row of offsets; the status is the first problem in
+ * file order (3, the passes disagree, reads as 1). */
+static PyObject *py_parse(PyObject *self, PyObject *args)
+{
+    PyObject *o_buf, *o_starts, *o_off, *o_pos, *o_col, *o_tex, *o_nrm, *o_tv, *o_tt, *o_tn;
+    Py_ssize_t n_chunks;
+    long long has_t, has_n;
+    if (!PyArg_ParseTuple(args, "OnOOLLOOOOOOO", &o_buf, &n_chunks, &o_starts, &o_off, &has_t, &has_n,
+                          &o_pos, &o_col, &o_tex, &o_nrm, &o_tv, &o_tt, &o_tn))
+        return NULL;
+    if (n_chunks < 1) {
+        PyErr_SetString(PyExc_ValueError, "n_chunks must be at least 1");
+        return NULL;
+    }
+    bk_args a = {.n = 0};
+    const uint8_t *buf = bk_in(&a, o_buf, BK_U8, 0, "buf");
+    const int64_t *starts = buf ? bk_in(&a, o_starts, BK_I64, n_chunks + 1, "starts") : NULL;
+    const int64_t *off = starts ? bk_in(&a, o_off, BK_I64, 4 * (n_chunks + 1), "offsets") : NULL;
+    if (off == NULL) {
+        bk_release(&a);
+        return NULL;
+    }
+    const int64_t *tot = off + 4 * n_chunks;
+    int64_t n = (int64_t)a.views[0].len;
+    /* the boundaries must be ordered and inside buf, the offsets ordered */
+    int bad = starts[0] < 0 || starts[n_chunks] > n;
+    for (Py_ssize_t c = 0; c < n_chunks && !bad; c++) {
+        bad = starts[c] > starts[c + 1];
+        for (int j = 0; j < 4; j++)
+            bad |= off[4 * c + j] < 0 || off[4 * c + j] > off[4 * (c + 1) + j];
+    }
+    if (bad) {
+        bk_release(&a);
+        PyErr_SetString(PyExc_ValueError, "starts/offsets are not ordered");
+        return NULL;
+    }
+    obj_out o;
+    o.pos = bk_out(&a, o_pos, BK_F32, 3 * tot[0], "pos");
+    o.col = o.pos ? bk_out(&a, o_col, BK_F32, 3 * tot[0], "col") : NULL;
+    o.tex = o.col ? bk_out(&a, o_tex, BK_F32, 2 * tot[1], "tex") : NULL;
+    o.nrm = o.tex ? bk_out(&a, o_nrm, BK_F32, 3 * tot[2], "nrm") : NULL;
+    o.tri_v = o.nrm ? bk_out(&a, o_tv, BK_I64, 3 * tot[3], "tri_v") : NULL;
+    o.tri_t = o.tri_v ? bk_out(&a, o_tt, BK_I64, 3 * tot[3], "tri_t") : NULL;
+    o.tri_n = o.tri_t ? bk_out(&a, o_tn, BK_I64, 3 * tot[3], "tri_n") : NULL;
+    if (o.tri_n == NULL) {
+        bk_release(&a);
+        return NULL;
+    }
+    int64_t *res = (int64_t *)malloc((size_t)n_chunks * 2 * sizeof(int64_t));
+    if (res == NULL) {
+        bk_release(&a);
+        return PyErr_NoMemory();
+    }
+    int64_t nc = (int64_t)n_chunks, status = 0, n_colour = 0;
+    Py_BEGIN_ALLOW_THREADS
+#pragma omp parallel for schedule(dynamic, 1) if (nc > 1)
+    for (int64_t c = 0; c < nc; c++) {
+        const int64_t *b = off + 4 * c, *e = off + 4 * (c + 1);
+        elem_counts at = {b[0], b[1], b[2], b[3]};
+        elem_counts lim = {e[0], e[1], e[2], e[3]};
+        int64_t ncol;
+        int st = parse_range(buf, starts[c], starts[c + 1], &at, &lim, has_t, has_n, &o, &ncol);
+        if (st == ST_OK && (at.v != lim.v || at.t != lim.t || at.n != lim.n || at.tri != lim.tri))
+            st = ST_FALLBACK; /* the two passes disagree: leave the file to trimesh */
+        res[2 * c] = st;
+        res[2 * c + 1] = ncol;
+    }
+    for (int64_t c = 0; c < nc; c++) {
+        n_colour += res[2 * c + 1];
+        if (status == 0)
+            status = res[2 * c] == ST_OVERFLOW ? ST_FALLBACK : res[2 * c];
+    }
+    Py_END_ALLOW_THREADS
+    free(res);
+    bk_release(&a);
+    return Py_BuildValue("LL", (long long)status, (long long)n_colour);
+}
+
+/* One vertex per distinct (v, vt, vn) triple, numbered by first appearance:
+ * a chain of vertices per position. Returns k, -1 out of memory, -2 a position
+ * index outside [0, nv). */
+static int64_t index_vertices(const int64_t *fv, const int64_t *ft, const int64_t *fn, int64_t c, int64_t nv,
+                              int32_t *inverse, int64_t *first)
+{
+    int64_t *head = (int64_t *)malloc((size_t)(nv > 0 ? nv : 1) * sizeof(int64_t));
+    int64_t *mem = (int64_t *)malloc((size_t)(c > 0 ? 3 * c : 1) * sizeof(int64_t));
+    if (head == NULL || mem == NULL) {
+        free(head);
+        free(mem);
+        return -1;
+    }
+    int64_t *nxt = mem, *vt = mem + c, *vn = mem + 2 * c;
+    for (int64_t v = 0; v < nv; v++)
+        head[v] = -1;
+    int64_t k = 0;
+    for (int64_t r = 0; r < c; r++) {
+        int64_t v = fv[r], t = ft[r], q = fn[r];
+        if (v < 0 || v >= nv) {
+            k = -2;
+            break;
+        }
+        int64_t e = head[v], last = -1;
+        while (e >= 0 && !(vt[e] == t && vn[e] == q)) {
+            last = e;
+            e = nxt[e];
+        }
+        if (e < 0) {
+            e = k++;
+            vt[e] = t;
+            vn[e] = q;
+            nxt[e] = -1;
+            first[e] = r;
+            if (last < 0)
+                head[v] = e;
+            else
+                nxt[last] = e;
+        }
+        inverse[r] = (int32_t)e;
+    }
+    free(head);
+    free(mem);
+    return k;
+}
+
+/* index_vertices(fv, ft, fn, nv, inverse, first, c) -> k */
+static PyObject *py_index_vertices(PyObject *self, PyObject *args)
+{
+    PyObject *o_fv, *o_ft, *o_fn, *o_inv, *o_first;
+    Py_ssize_t nv, c;
+    if (!PyArg_ParseTuple(args, "OOOnOOn", &o_fv, &o_ft, &o_fn, &nv, &o_inv, &o_first, &c))
+        return NULL;
+    if (c < 0 || nv < 0) {
+        PyErr_SetString(PyExc_ValueError, "negative size");
+        return NULL;
+    }
+    bk_args a = {.n = 0};
+    const int64_t *fv = bk_in(&a, o_fv, BK_I64, c, "fv");
+    const int64_t *ft = fv ? bk_in(&a, o_ft, BK_I64, c, "ft") : NULL;
+    const int64_t *fn = ft ? bk_in(&a, o_fn, BK_I64, c, "fn") : NULL;
+    int32_t *inverse = fn ? bk_out(&a, o_inv, BK_I32, c, "inverse") : NULL;
+    int64_t *first = inverse ? bk_out(&a, o_first, BK_I64, c, "first") : NULL;
+    if (first == NULL) {
+        bk_release(&a);
+        return NULL;
+    }
+    int64_t k;
+    Py_BEGIN_ALLOW_THREADS
+    k = index_vertices(fv, ft, fn, c, nv, inverse, first);
+    Py_END_ALLOW_THREADS
+    bk_release(&a);
+    if (k == -1)
+        return PyErr_NoMemory();
+    if (k == -2) {
+        PyErr_SetString(PyExc_IndexError, "position index out of range");
+        return NULL;
+    }
+    return PyLong_FromLongLong((long long)k);
+}
+
+static PyMethodDef methods[] = {
+    {"count", py_count, METH_VARARGS, "count(buf, n_chunks, starts, offsets) -> (has_t, has_n)"},
+    {"parse", py_parse, METH_VARARGS,
+     "parse(buf, n_chunks, starts, offsets, has_t, has_n, pos, col, tex, nrm, tri_v, tri_t, tri_n)"
+     " -> (status, n_colour)"},
+    {"index_vertices", py_index_vertices, METH_VARARGS, "index_vertices(fv, ft, fn, nv, inverse, first, c) -> k"},
+    {NULL, NULL, 0, NULL}};
+
+BK_MODULE(_objparse, "Kernels of the fast OBJ reader.", methods)
