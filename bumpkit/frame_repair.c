@@ -46,9 +46,20 @@ typedef struct {
     int use_twins, use_b, check;
 } finish_args;
 
-/* Returns 0, -1 when memory could not be allocated, -2 for an index out of range. */
-static int finish_frames(const finish_args *A)
+#define FINISH_TASKS 64 /* fixed: the result does not depend on the thread count */
+
+typedef struct {
+    const finish_args *A;
+    int64_t n_bad[FINISH_TASKS];
+    int out_of_range[FINISH_TASKS];
+} finish_pass;
+
+/* the first pass over corners [3m t / T, 3m (t + 1) / T): valid corners finished */
+static int finish_task(void *ctx, int64_t t, int worker)
 {
+    (void)worker;
+    finish_pass *F = (finish_pass *)ctx;
+    const finish_args *A = F->A;
     const int64_t m = A->m, n = A->n;
     const float *N = A->N;
     const int64_t *tri = A->tri;
@@ -56,8 +67,7 @@ static int finish_frames(const finish_args *A)
     bool *bad = A->bad;
     int64_t n_bad = 0;
     int out_of_range = 0;
-#pragma omp parallel for schedule(static) reduction(+ : n_bad) reduction(| : out_of_range)
-    for (int64_t i = 0; i < 3 * m; i++) {
+    for (int64_t i = 3 * m * t / FINISH_TASKS; i < 3 * m * (t + 1) / FINISH_TASKS; i++) {
         int64_t v = tri[i];
         bad[i] = !A->reached[i];
         if (v < 0 || v >= n || (A->use_twins && (A->twins[i] < 0 || A->twins[i] >= n))) {
@@ -83,6 +93,27 @@ static int finish_frames(const finish_args *A)
         out[4 * i + 1] = (float)(y / length);
         out[4 * i + 2] = (float)(z / length);
         out[4 * i + 3] = A->positive[i] ? 1.0f : -1.0f;
+    }
+    F->n_bad[t] = n_bad;
+    F->out_of_range[t] = out_of_range;
+    return 0;
+}
+
+/* Returns 0, -1 when memory could not be allocated, -2 for an index out of range. */
+static int finish_frames(const finish_args *A)
+{
+    const int64_t m = A->m, n = A->n;
+    const float *N = A->N;
+    const int64_t *tri = A->tri;
+    float *out = A->out;
+    bool *bad = A->bad;
+    finish_pass F = {.A = A};
+    bk_parallel_for(FINISH_TASKS, 3 * m >= 65536 ? bk_workers(FINISH_TASKS) : 1, finish_task, &F);
+    int64_t n_bad = 0;
+    int out_of_range = 0;
+    for (int t = 0; t < FINISH_TASKS; t++) {
+        n_bad += F.n_bad[t];
+        out_of_range |= F.out_of_range[t];
     }
     if (out_of_range)
         return -2;

@@ -1,11 +1,13 @@
 /* Kernels of the fast OBJ reader (see objparse.py and objio.py).
  *
  * parse_obj runs in two calls: count() splits the file into pieces just after a
- * newline and counts the elements of each piece in parallel (OpenMP, one piece
- * per iteration), giving the element counts before every piece; the wrapper
- * allocates the arrays and parse() fills them, again one piece per iteration.
- * Each piece only writes its own rows, so the result never depends on the
- * thread count. index_vertices is one serial pass.
+ * newline and counts the elements of each piece in parallel (bk_parallel_for,
+ * one piece per task), giving the element counts before every piece; the
+ * wrapper allocates the arrays and parse() fills them, again one piece per
+ * task. The pieces are the caller's n_chunks, never derived from the worker
+ * count, and each piece only writes its own rows and its own entry of the
+ * per-piece results (combined in piece order afterwards), so the result never
+ * depends on the thread count. index_vertices is one serial pass.
  *
  * Integer arithmetic on parsed digits wraps (uint64) where a hostile file could
  * overflow it, as int64 arithmetic wraps in the reference.
@@ -392,6 +394,22 @@ done:
     return status;
 }
 
+typedef struct {
+    const uint8_t *buf;
+    const int64_t *starts;
+    elem_counts *cnt;
+    int64_t *fmt;
+} count_pass;
+
+/* the counting pass over piece c */
+static int count_task(void *ctx, int64_t c, int worker)
+{
+    (void)worker;
+    const count_pass *P = (const count_pass *)ctx;
+    count_range(P->buf, P->starts[c], P->starts[c + 1], &P->cnt[c], &P->fmt[c]);
+    return 0;
+}
+
 /* count(buf, n_chunks, starts, offsets) -> (has_t, has_n)
  * starts: (n_chunks + 1,) piece boundaries; offsets: (n_chunks + 1, 4) counts of
  * v, vt, vn, triangles before each piece (the last row: the totals). */
@@ -436,9 +454,8 @@ static PyObject *py_count(PyObject *self, PyObject *args)
             p++;
         starts[c] = p;
     }
-#pragma omp parallel for schedule(dynamic, 1) if (nc > 1)
-    for (int64_t c = 0; c < nc; c++)
-        count_range(buf, starts[c], starts[c + 1], &cnt[c], &fmt[c]);
+    count_pass P = {buf, starts, cnt, fmt};
+    bk_parallel_for(nc, nc > 1 ? bk_workers(nc) : 1, count_task, &P);
     for (int64_t c = 0; c < nc; c++) {
         if (fmt[c] >= 0) {
             has_t = fmt[c] / 2;
@@ -458,6 +475,31 @@ static PyObject *py_count(PyObject *self, PyObject *args)
     free(fmt);
     bk_release(&a);
     return Py_BuildValue("LL", (long long)has_t, (long long)has_n);
+}
+
+typedef struct {
+    const uint8_t *buf;
+    const int64_t *starts, *off;
+    int64_t has_t, has_n;
+    const obj_out *o;
+    int64_t *res; /* (status, n_colour) per piece */
+} parse_pass;
+
+/* the parse of piece c into its rows, from the counts before it */
+static int parse_task(void *ctx, int64_t c, int worker)
+{
+    (void)worker;
+    const parse_pass *P = (const parse_pass *)ctx;
+    const int64_t *b = P->off + 4 * c, *e = P->off + 4 * (c + 1);
+    elem_counts at = {b[0], b[1], b[2], b[3]};
+    elem_counts lim = {e[0], e[1], e[2], e[3]};
+    int64_t ncol;
+    int st = parse_range(P->buf, P->starts[c], P->starts[c + 1], &at, &lim, P->has_t, P->has_n, P->o, &ncol);
+    if (st == ST_OK && (at.v != lim.v || at.t != lim.t || at.n != lim.n || at.tri != lim.tri))
+        st = ST_FALLBACK; /* the two passes disagree: leave the file to trimesh */
+    P->res[2 * c] = st;
+    P->res[2 * c + 1] = ncol;
+    return 0;
 }
 
 /* parse(buf, n_chunks, starts, offsets, has_t, has_n, pos, col, tex, nrm,
@@ -517,18 +559,8 @@ static PyObject *py_parse(PyObject *self, PyObject *args)
     }
     int64_t nc = (int64_t)n_chunks, status = 0, n_colour = 0;
     Py_BEGIN_ALLOW_THREADS
-#pragma omp parallel for schedule(dynamic, 1) if (nc > 1)
-    for (int64_t c = 0; c < nc; c++) {
-        const int64_t *b = off + 4 * c, *e = off + 4 * (c + 1);
-        elem_counts at = {b[0], b[1], b[2], b[3]};
-        elem_counts lim = {e[0], e[1], e[2], e[3]};
-        int64_t ncol;
-        int st = parse_range(buf, starts[c], starts[c + 1], &at, &lim, has_t, has_n, &o, &ncol);
-        if (st == ST_OK && (at.v != lim.v || at.t != lim.t || at.n != lim.n || at.tri != lim.tri))
-            st = ST_FALLBACK; /* the two passes disagree: leave the file to trimesh */
-        res[2 * c] = st;
-        res[2 * c + 1] = ncol;
-    }
+    parse_pass P = {buf, starts, off, (int64_t)has_t, (int64_t)has_n, &o, res};
+    bk_parallel_for(nc, nc > 1 ? bk_workers(nc) : 1, parse_task, &P);
     for (int64_t c = 0; c < nc; c++) {
         n_colour += res[2 * c + 1];
         if (status == 0)

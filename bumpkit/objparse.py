@@ -33,7 +33,10 @@ def parse_obj(buf, n_chunks):
     n_chunks = int(n_chunks)
     if n_chunks < 0:
         raise ValueError("negative dimensions are not allowed")
-    if n_chunks == 0:
+    if 0 < len(buf) < n_chunks:
+        n_chunks = len(buf)  # a piece per byte at most: every piece has a first byte
+    if n_chunks == 0 or len(buf) == 0:
+        n_chunks = 0
         total = (0, 0, 0, 0)
     else:
         starts = np.empty(n_chunks + 1, np.int64)

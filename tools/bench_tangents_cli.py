@@ -11,7 +11,7 @@ processes:
 
 and reports wall time and the child's peak RSS (``wait4`` rusage). Targets:
 bumpkit <= 0.2x glTF-Transform's wall time, peak RSS <= 1.5 GiB. An untimed
-bumpkit warm-up run fills numba's on-disk cache first; then the tools run
+bumpkit warm-up run first (it also fills the page cache); then the tools run
 alternately (so load changes on a shared machine hit both) and medians are
 compared.
 
@@ -99,12 +99,12 @@ def main() -> int:
         print(f"{GLTF_TRANSFORM} missing: run `npm ci --prefix tools/node`")
         return 1
     gt = [str(GLTF_TRANSFORM), "tangents", str(glb), str(work / "gltf_transform.glb")]
-    # warm-up: numba compiles into its on-disk cache on a fresh checkout
+    # warm-up: the input files come from the page cache in every timed run
     wall, rss, rc, tail = timed(bumpkit)
     if rc != 0:
         print(f"bumpkit failed ({rc}): {tail}")
         return 1
-    print(f"bumpkit warm-up run: {wall:.2f} s (includes numba compilation if the cache was cold)")
+    print(f"bumpkit warm-up run: {wall:.2f} s")
     # alternate the two tools so a change in machine load hits both alike
     bumpkit_glb = [sys.executable, "-m", "bumpkit", "tangents", str(glb), "-o", str(work / "bumpkit_from_glb.glb"),
                    "-f"]

@@ -1,11 +1,12 @@
-/* Shared helpers for bumpkit's C kernels: buffer arguments and a stable sort.
+/* Shared helpers for bumpkit's C kernels: buffer arguments, a stable sort, threads.
  *
  * Every kernel module follows one pattern: the Python wrapper (the .py module of
  * the same name) validates and allocates numpy arrays; the C function receives
  * them through the buffer protocol, checks item size and length, releases the
- * GIL and runs a plain C loop (OpenMP where the work splits). Arithmetic that the
- * reference does in float stays in float: build with -ffp-contract=off and never
- * -ffast-math, and write float constants with an f suffix.
+ * GIL and runs plain C loops, on several threads where the work splits
+ * (bk_parallel_for below). Arithmetic that the reference does in float stays in
+ * float: build with -ffp-contract=off and never -ffast-math, and write float
+ * constants with an f suffix.
  */
 #ifndef BUMPKIT_BK_H
 #define BUMPKIT_BK_H
@@ -157,6 +158,118 @@ static inline int bk_stable_sort3(int64_t *key, int64_t *a, int64_t *b, int64_t 
     memcpy(b + s0, bs, (size_t)n * sizeof(int64_t));
     free(mem);
     return 0;
+}
+
+/* ------------------------------------------------------------------ threads
+ *
+ * bk_parallel_for runs fn(ctx, task, worker) for every task in [0, n_tasks) on
+ * n_workers threads (the caller's thread is worker 0), handing tasks out in
+ * order from a shared counter. Threads are started for the call and joined
+ * before it returns: nothing persists between calls, so a process that forks
+ * (multiprocessing's default on Linux) can use the kernels in the child, which
+ * an OpenMP runtime's thread pool does not allow. Kernels split their work into
+ * a fixed number of tasks that does not depend on the worker count, so results
+ * never depend on it. A task returns 0, or nonzero on failure (e.g. no memory):
+ * then no further tasks start and bk_parallel_for returns that value.
+ */
+#include <pthread.h>
+#include <stdatomic.h>
+#include <stdlib.h>
+#include <unistd.h>
+#ifdef __linux__
+#include <sched.h>
+#endif
+
+#define BK_MAX_WORKERS 64
+
+typedef int (*bk_task_fn)(void *ctx, int64_t task, int worker);
+
+/* Workers to use for n_tasks tasks: the CPUs this process may run on, or the
+ * BUMPKIT_THREADS environment variable, and never more than the tasks. */
+static inline int bk_workers(int64_t n_tasks)
+{
+    long n = 0;
+    const char *env = getenv("BUMPKIT_THREADS");
+    if (env != NULL && *env != '\0')
+        n = strtol(env, NULL, 10);
+    if (n <= 0) {
+#if defined(__linux__) && defined(CPU_COUNT)
+        cpu_set_t set;
+        if (sched_getaffinity(0, sizeof(set), &set) == 0)
+            n = CPU_COUNT(&set);
+#endif
+        if (n <= 0)
+            n = sysconf(_SC_NPROCESSORS_ONLN);
+    }
+    if (n < 1)
+        n = 1;
+    if (n > BK_MAX_WORKERS)
+        n = BK_MAX_WORKERS;
+    if (n_tasks < n)
+        n = n_tasks < 1 ? 1 : (long)n_tasks;
+    return (int)n;
+}
+
+typedef struct {
+    bk_task_fn fn;
+    void *ctx;
+    int64_t n_tasks;
+    atomic_llong next;
+    atomic_int status;
+} bk_pool;
+
+typedef struct {
+    bk_pool *pool;
+    int worker;
+} bk_worker_arg;
+
+static inline void bk_work(bk_pool *pool, int worker)
+{
+    for (;;) {
+        if (atomic_load_explicit(&pool->status, memory_order_relaxed) != 0)
+            return;
+        int64_t t = (int64_t)atomic_fetch_add(&pool->next, 1);
+        if (t >= pool->n_tasks)
+            return;
+        int rc = pool->fn(pool->ctx, t, worker);
+        if (rc != 0) {
+            int zero = 0;
+            atomic_compare_exchange_strong(&pool->status, &zero, rc);
+        }
+    }
+}
+
+static void *bk_worker_main(void *arg)
+{
+    bk_worker_arg *w = (bk_worker_arg *)arg;
+    bk_work(w->pool, w->worker);
+    return NULL;
+}
+
+static inline int bk_parallel_for(int64_t n_tasks, int n_workers, bk_task_fn fn, void *ctx)
+{
+    bk_pool pool;
+    pool.fn = fn;
+    pool.ctx = ctx;
+    pool.n_tasks = n_tasks;
+    atomic_init(&pool.next, 0);
+    atomic_init(&pool.status, 0);
+    if (n_workers > BK_MAX_WORKERS)
+        n_workers = BK_MAX_WORKERS;
+    pthread_t threads[BK_MAX_WORKERS];
+    bk_worker_arg args[BK_MAX_WORKERS];
+    int started = 0;
+    for (int w = 1; w < n_workers && w < n_tasks; w++) {
+        args[w].pool = &pool;
+        args[w].worker = w;
+        if (pthread_create(&threads[w], NULL, bk_worker_main, &args[w]) != 0)
+            break; /* fewer threads: the started ones and this one do all the tasks */
+        started = w;
+    }
+    bk_work(&pool, 0);
+    for (int w = 1; w <= started; w++)
+        pthread_join(threads[w], NULL);
+    return atomic_load(&pool.status);
 }
 
 /* Module boilerplate: BK_MODULE(_name, "doc", methods) defines PyInit__name. */

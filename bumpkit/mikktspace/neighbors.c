@@ -170,6 +170,92 @@ fail:
     return -1;
 }
 
+typedef struct {
+    const int64_t *tw, *wc, *good;
+    int64_t g, n_ids, max_key, n_chunks;
+    int64_t *key0, *counts, *start, *hi, *tri, *slot, *nb;
+    int64_t cmax[CHUNKS];
+} neighbor_pass;
+
+/* chunk c of the triangles: min welded name of every edge entry and their maximum */
+static int key_task(void *ctx, int64_t c, int worker)
+{
+    (void)worker;
+    neighbor_pass *F = (neighbor_pass *)ctx;
+    const int64_t *wc = F->wc, *good = F->good;
+    const int64_t g = F->g;
+    int64_t *key0 = F->key0;
+    int64_t best = -1;
+    for (int64_t r = g * c / CHUNKS; r < g * (c + 1) / CHUNKS; r++) {
+        int64_t f = good[r];
+        for (int s = 0; s < 3; s++) {
+            int64_t key = min64(wc[3 * f + s], wc[3 * f + next_slot[s]]);
+            key0[3 * r + s] = key;
+            best = max64(best, key);
+        }
+    }
+    F->cmax[c] = best;
+    return 0;
+}
+
+/* chunk c of the triangles: its own bucket counts of the entries outside the last run */
+static int count_task(void *ctx, int64_t c, int worker)
+{
+    (void)worker;
+    neighbor_pass *F = (neighbor_pass *)ctx;
+    const int64_t *tw = F->tw, *good = F->good, *key0 = F->key0;
+    const int64_t g = F->g, max_key = F->max_key;
+    int64_t *cnt = F->counts + c * F->n_ids;
+    for (int64_t r = g * c / CHUNKS; r < g * (c + 1) / CHUNKS; r++) {
+        int64_t f = good[r];
+        for (int s = 0; s < 3; s++)
+            if (key0[3 * r + s] != max_key)
+                cnt[min64(tw[3 * f + s], tw[3 * f + next_slot[s]])]++;
+    }
+    return 0;
+}
+
+/* chunk c of the triangles: its entries placed from its own bucket offsets */
+static int fill_task(void *ctx, int64_t c, int worker)
+{
+    (void)worker;
+    neighbor_pass *F = (neighbor_pass *)ctx;
+    const int64_t *tw = F->tw, *good = F->good, *key0 = F->key0;
+    const int64_t g = F->g, max_key = F->max_key;
+    int64_t *fill = F->counts + c * F->n_ids;
+    int64_t *hi = F->hi, *tri = F->tri, *slot = F->slot;
+    for (int64_t r = g * c / CHUNKS; r < g * (c + 1) / CHUNKS; r++) {
+        int64_t f = good[r];
+        for (int s = 0; s < 3; s++) {
+            if (key0[3 * r + s] == max_key)
+                continue;
+            int64_t a = tw[3 * f + s], b = tw[3 * f + next_slot[s]];
+            int64_t lo = min64(a, b);
+            int64_t j = fill[lo]++;
+            hi[j] = max64(a, b);
+            tri[j] = f;
+            slot[j] = s;
+        }
+    }
+    return 0;
+}
+
+/* bucket range c of n_chunks: sort and pair each bucket; -1 when out of memory */
+static int pair_task(void *ctx, int64_t c, int worker)
+{
+    (void)worker;
+    neighbor_pass *F = (neighbor_pass *)ctx;
+    const int64_t n_ids = F->n_ids, n_chunks = F->n_chunks;
+    const int64_t *start = F->start;
+    for (int64_t lo = n_ids * c / n_chunks; lo < n_ids * (c + 1) / n_chunks; lo++) {
+        int64_t s0 = start[lo], s1 = start[lo + 1];
+        if (bk_stable_sort3(F->hi, F->tri, F->slot, s0, s1) != 0)
+            return -1;
+        pair_run(F->tw, F->nb, F->tri, F->slot, F->hi, s0, s1);
+    }
+    return 0;
+}
+
 /* nb arrives filled with -1; g > 0. Returns 0, or -1 when out of memory. */
 static int build_neighbors(const int64_t *tw, const int64_t *wc, const int64_t *good, int64_t g,
                            int64_t n_ids, int64_t *nb)
@@ -184,37 +270,21 @@ static int build_neighbors(const int64_t *tw, const int64_t *wc, const int64_t *
     if (key0 == NULL || counts == NULL || start == NULL)
         goto done;
 
+    /* the triangles in CHUNKS fixed chunks: a result independent of the thread count */
+    neighbor_pass F = {.tw = tw, .wc = wc, .good = good, .g = g, .n_ids = n_ids,
+                       .key0 = key0, .counts = counts, .start = start, .nb = nb};
+    int workers = g >= PARALLEL_MIN ? bk_workers(CHUNKS) : 1;
+
     /* min welded name of every edge entry (3 r + slot) and their maximum */
-    int64_t cmax[CHUNKS];
-#pragma omp parallel for if (g >= PARALLEL_MIN)
-    for (int c = 0; c < CHUNKS; c++) {
-        int64_t best = -1;
-        for (int64_t r = g * c / CHUNKS; r < g * (c + 1) / CHUNKS; r++) {
-            int64_t f = good[r];
-            for (int s = 0; s < 3; s++) {
-                int64_t key = min64(wc[3 * f + s], wc[3 * f + next_slot[s]]);
-                key0[3 * r + s] = key;
-                best = max64(best, key);
-            }
-        }
-        cmax[c] = best;
-    }
-    int64_t max_key = cmax[0];
+    bk_parallel_for(CHUNKS, workers, key_task, &F);
+    int64_t max_key = F.cmax[0];
     for (int c = 1; c < CHUNKS; c++)
-        max_key = max64(max_key, cmax[c]);
+        max_key = max64(max_key, F.cmax[c]);
+    F.max_key = max_key;
 
     /* entries outside the last run, bucketed by their lower welded vertex in
      * ascending triangle order (chunks of triangles, counted and filled in parallel) */
-#pragma omp parallel for if (g >= PARALLEL_MIN)
-    for (int c = 0; c < CHUNKS; c++) {
-        int64_t *cnt = counts + c * n_ids;
-        for (int64_t r = g * c / CHUNKS; r < g * (c + 1) / CHUNKS; r++) {
-            int64_t f = good[r];
-            for (int s = 0; s < 3; s++)
-                if (key0[3 * r + s] != max_key)
-                    cnt[min64(tw[3 * f + s], tw[3 * f + next_slot[s]])]++;
-        }
-    }
+    bk_parallel_for(CHUNKS, workers, count_task, &F);
     start[0] = 0;
     for (int64_t v = 0; v < n_ids; v++) {
         int64_t acc = start[v];
@@ -231,40 +301,16 @@ static int build_neighbors(const int64_t *tw, const int64_t *wc, const int64_t *
     slot = big_alloc((size_t)total, false);
     if (hi == NULL || tri == NULL || slot == NULL)
         goto done;
-#pragma omp parallel for if (g >= PARALLEL_MIN)
-    for (int c = 0; c < CHUNKS; c++) {
-        int64_t *fill = counts + c * n_ids;
-        for (int64_t r = g * c / CHUNKS; r < g * (c + 1) / CHUNKS; r++) {
-            int64_t f = good[r];
-            for (int s = 0; s < 3; s++) {
-                if (key0[3 * r + s] == max_key)
-                    continue;
-                int64_t a = tw[3 * f + s], b = tw[3 * f + next_slot[s]];
-                int64_t lo = min64(a, b);
-                int64_t j = fill[lo]++;
-                hi[j] = max64(a, b);
-                tri[j] = f;
-                slot[j] = s;
-            }
-        }
-    }
+    F.hi = hi;
+    F.tri = tri;
+    F.slot = slot;
+    bk_parallel_for(CHUNKS, workers, fill_task, &F);
 
     /* sort and pair every bucket; each edge slot lives in exactly one bucket, so
-     * buckets are independent */
-    int64_t n_chunks = min64(64, max64(1, n_ids / 8192));
-    int failed = 0;
-#pragma omp parallel for schedule(dynamic, 1) if (n_chunks > 1) reduction(| : failed)
-    for (int64_t c = 0; c < n_chunks; c++) {
-        for (int64_t lo = n_ids * c / n_chunks; lo < n_ids * (c + 1) / n_chunks; lo++) {
-            int64_t s0 = start[lo], s1 = start[lo + 1];
-            if (bk_stable_sort3(hi, tri, slot, s0, s1) != 0) {
-                failed = 1;
-                break;
-            }
-            pair_run(tw, nb, tri, slot, hi, s0, s1);
-        }
-    }
-    if (failed)
+     * buckets are independent: ranges of them, handed out dynamically */
+    F.n_chunks = min64(64, max64(1, n_ids / 8192));
+    if (bk_parallel_for(F.n_chunks, F.n_chunks > 1 ? bk_workers(F.n_chunks) : 1, pair_task,
+                        &F) != 0)
         goto done;
 
     /* the last run, in the order the reference leaves it */

@@ -6,19 +6,34 @@
 
 /* below this many triangles the loop runs on one thread (same result) */
 #define PARALLEL_MIN 65536
+/* triangles are independent: any split gives the same result; a fixed one */
+#define TRIANGLE_TASKS 64
 
 static inline bool same_position(const float *P, int64_t a, int64_t b)
 {
     return P[3 * a] == P[3 * b] && P[3 * a + 1] == P[3 * b + 1] && P[3 * a + 2] == P[3 * b + 2];
 }
 
-/* The outputs arrive initialised: degenerate, orient false, with_any true,
- * vOs and vOt zero. Triangles are independent: large meshes split across threads. */
-static void triangle_info(const float *P, const float *UV, const int64_t *tw, int64_t m,
-                          bool *degenerate, bool *with_any, bool *orient, float *vOs, float *vOt)
+typedef struct {
+    const float *P, *UV;
+    const int64_t *tw;
+    int64_t m;
+    bool *degenerate, *with_any, *orient;
+    float *vOs, *vOt;
+} triangle_args;
+
+/* Triangles [m t / T, m (t + 1) / T). The outputs arrive initialised: degenerate,
+ * orient false, with_any true, vOs and vOt zero. */
+static int triangle_task(void *ctx, int64_t t, int worker)
 {
-#pragma omp parallel for schedule(static) if (m >= PARALLEL_MIN)
-    for (int64_t f = 0; f < m; f++) {
+    (void)worker;
+    const triangle_args *A = (const triangle_args *)ctx;
+    const float *P = A->P, *UV = A->UV;
+    const int64_t *tw = A->tw;
+    const int64_t m = A->m;
+    bool *degenerate = A->degenerate, *with_any = A->with_any, *orient = A->orient;
+    float *vOs = A->vOs, *vOt = A->vOt;
+    for (int64_t f = m * t / TRIANGLE_TASKS; f < m * (t + 1) / TRIANGLE_TASKS; f++) {
         int64_t a = tw[3 * f], b = tw[3 * f + 1], c = tw[3 * f + 2];
         if (same_position(P, a, b) || same_position(P, a, c) || same_position(P, b, c)) {
             degenerate[f] = true;
@@ -64,6 +79,17 @@ static void triangle_info(const float *P, const float *UV, const int64_t *tw, in
                 with_any[f] = false;
         }
     }
+    return 0;
+}
+
+/* Triangles are independent: large meshes split across threads. */
+static void triangle_info(const float *P, const float *UV, const int64_t *tw, int64_t m,
+                          bool *degenerate, bool *with_any, bool *orient, float *vOs, float *vOt)
+{
+    triangle_args A = {.P = P, .UV = UV, .tw = tw, .m = m, .degenerate = degenerate,
+                       .with_any = with_any, .orient = orient, .vOs = vOs, .vOt = vOt};
+    bk_parallel_for(TRIANGLE_TASKS, m >= PARALLEL_MIN ? bk_workers(TRIANGLE_TASKS) : 1,
+                    triangle_task, &A);
 }
 
 static PyObject *py_triangle_info(PyObject *self, PyObject *args)

@@ -185,6 +185,43 @@ static int eval_range(const tspace_args *A, int64_t kmax, int64_t g0, int64_t g1
     return 0;
 }
 
+typedef struct {
+    const tspace_args *A;
+    int64_t kmax, n_groups, n_chunks, m;
+} tspace_pass;
+
+/* chunk t of the groups; each chunk allocates its own scratch */
+static int group_task(void *ctx, int64_t t, int worker)
+{
+    (void)worker;
+    const tspace_pass *F = (const tspace_pass *)ctx;
+    return eval_range(F->A, F->kmax, F->n_groups * t / F->n_chunks,
+                      F->n_groups * (t + 1) / F->n_chunks);
+}
+
+#define DEFAULT_TASKS 64 /* fixed split of the corners for the default fill */
+
+/* corners [3m t / T, 3m (t + 1) / T) that no group reached keep the reference's
+ * initial frame */
+static int default_task(void *ctx, int64_t t, int worker)
+{
+    (void)worker;
+    const tspace_pass *F = (const tspace_pass *)ctx;
+    const tspace_args *A = F->A;
+    const int64_t c = 3 * F->m;
+    for (int64_t i = c * t / DEFAULT_TASKS; i < c * (t + 1) / DEFAULT_TASKS; i++) {
+        if (!A->reached[i]) {
+            float *tg = A->tangent + 3 * i, *bt = A->bitangent + 3 * i;
+            tg[0] = 1.0f; tg[1] = 0.0f; tg[2] = 0.0f;
+            bt[0] = 0.0f; bt[1] = 1.0f; bt[2] = 0.0f;
+        }
+    }
+    return 0;
+}
+
+/* below this many corners the default fill runs on one thread (same result) */
+#define PARALLEL_MIN_CORNERS 65536
+
 static int eval_tspaces(const tspace_args *A, int64_t m, int64_t n_groups)
 {
     int64_t kmax = 1;
@@ -193,28 +230,18 @@ static int eval_tspaces(const tspace_args *A, int64_t m, int64_t n_groups)
         if (k > kmax)
             kmax = k;
     }
-    /* groups write disjoint corners: evaluate chunks of them in parallel */
+    /* groups write disjoint corners: evaluate chunks of them in parallel (one chunk
+     * per 4096 groups, at most 64: a split fixed by the mesh alone) */
     int64_t n_chunks = n_groups / 4096;
     if (n_chunks < 1)
         n_chunks = 1;
     if (n_chunks > 64)
         n_chunks = 64;
-    int failed = 0;
-#pragma omp parallel for schedule(static) reduction(| : failed)
-    for (int64_t chunk = 0; chunk < n_chunks; chunk++)
-        failed |= eval_range(A, kmax, n_groups * chunk / n_chunks,
-                             n_groups * (chunk + 1) / n_chunks) != 0;
-    if (failed)
+    tspace_pass F = {.A = A, .kmax = kmax, .n_groups = n_groups, .n_chunks = n_chunks, .m = m};
+    if (bk_parallel_for(n_chunks, bk_workers(n_chunks), group_task, &F) != 0)
         return -1;
-    /* corners no group reached keep the reference's initial frame */
-#pragma omp parallel for schedule(static)
-    for (int64_t i = 0; i < 3 * m; i++) {
-        if (!A->reached[i]) {
-            float *tg = A->tangent + 3 * i, *bt = A->bitangent + 3 * i;
-            tg[0] = 1.0f; tg[1] = 0.0f; tg[2] = 0.0f;
-            bt[0] = 0.0f; bt[1] = 1.0f; bt[2] = 0.0f;
-        }
-    }
+    bk_parallel_for(DEFAULT_TASKS, 3 * m >= PARALLEL_MIN_CORNERS ? bk_workers(DEFAULT_TASKS) : 1,
+                    default_task, &F);
     return 0;
 }
 

@@ -246,11 +246,131 @@ static int scratch_reserve(cell_scratch *s, int64_t count)
     return 0;
 }
 
+/* The tasks of one weld. The bounding box, cell count and table fill run over
+ * N_CHUNKS fixed chunks of corners; the cells are merged in CELL_TASKS tasks of
+ * consecutive cells. Cells are independent (each writes only its own corners'
+ * names), so neither the result nor the task order depends on the thread count. */
+#define CELL_TASKS 256         /* CELLS / CELL_TASKS cells per task */
+#define PARALLEL_MIN 32768     /* fewer corners: one thread, no thread start-up */
+
+typedef struct {
+    const weld_ctx *c;
+    int64_t nv, nc;
+    float cmin[N_CHUNKS][3], cmax[N_CHUNKS][3];
+    int axis;
+    float fmin, fmax;
+    int32_t *cell;
+    int64_t *counts, *offset, *start, *table;
+    cell_scratch scratch[BK_MAX_WORKERS]; /* one per worker */
+} weld_pass;
+
+static inline int64_t chunk_begin(int64_t nc, int64_t ck)
+{
+    return nc * ck / N_CHUNKS;
+}
+
+/* bounding box of chunk ck's corners (an empty chunk starts from its first
+ * corner, which lies in the box anyway); -2 when a corner's vertex is out of range */
+static int bbox_task(void *ctx, int64_t ck, int worker)
+{
+    (void)worker;
+    weld_pass *W = (weld_pass *)ctx;
+    const float *P = W->c->P;
+    const int64_t *flat = W->c->flat;
+    const int64_t nv = W->nv;
+    const int64_t i0 = chunk_begin(W->nc, ck), i1 = chunk_begin(W->nc, ck + 1);
+    int64_t p = flat[i0];
+    if ((uint64_t)p >= (uint64_t)nv)
+        return -2;
+    float lo[3] = {P[3 * p], P[3 * p + 1], P[3 * p + 2]};
+    float hi[3] = {lo[0], lo[1], lo[2]};
+    for (int64_t i = i0; i < i1; i++) {
+        p = flat[i];
+        if ((uint64_t)p >= (uint64_t)nv)
+            return -2;
+        for (int d = 0; d < 3; d++) {
+            float v = P[3 * p + d];
+            lo[d] = v < lo[d] ? v : lo[d];
+            hi[d] = v > hi[d] ? v : hi[d];
+        }
+    }
+    for (int d = 0; d < 3; d++) {
+        W->cmin[ck][d] = lo[d];
+        W->cmax[ck][d] = hi[d];
+    }
+    return 0;
+}
+
+/* cell of each corner of chunk ck, counted in the chunk's own row of counts */
+static int count_task(void *ctx, int64_t ck, int worker)
+{
+    (void)worker;
+    weld_pass *W = (weld_pass *)ctx;
+    const float *P = W->c->P;
+    const int64_t *flat = W->c->flat;
+    const int axis = W->axis;
+    const float fmin = W->fmin, fmax = W->fmax;
+    int32_t *cell = W->cell;
+    int64_t *cnt = W->counts + ck * CELLS;
+    const int64_t i0 = chunk_begin(W->nc, ck), i1 = chunk_begin(W->nc, ck + 1);
+    for (int64_t i = i0; i < i1; i++) {
+        int k = grid_cell(fmin, fmax, P[3 * flat[i] + axis]);
+        cell[i] = k;
+        cnt[k]++;
+    }
+    return 0;
+}
+
+/* chunk ck's corners into their cells, from the chunk's own offsets */
+static int fill_task(void *ctx, int64_t ck, int worker)
+{
+    (void)worker;
+    weld_pass *W = (weld_pass *)ctx;
+    int64_t *fill = W->offset + ck * CELLS;
+    const int32_t *cell = W->cell;
+    int64_t *table = W->table;
+    const int64_t i0 = chunk_begin(W->nc, ck), i1 = chunk_begin(W->nc, ck + 1);
+    for (int64_t i = i0; i < i1; i++)
+        table[fill[cell[i]]++] = i;
+    return 0;
+}
+
+/* MergeVertsFast on cells [CELLS t / CELL_TASKS, CELLS (t + 1) / CELL_TASKS),
+ * in the worker's scratch; -1 when scratch memory could not be allocated */
+static int cell_task(void *ctx, int64_t t, int worker)
+{
+    weld_pass *W = (weld_pass *)ctx;
+    const float *P = W->c->P;
+    const int64_t *flat = W->c->flat;
+    const int64_t *start = W->start, *table = W->table;
+    cell_scratch *s = &W->scratch[worker];
+    for (int64_t k = CELLS * t / CELL_TASKS; k < CELLS * (t + 1) / CELL_TASKS; k++) {
+        int64_t count = start[k + 1] - start[k];
+        if (count < 2)
+            continue;
+        if (scratch_reserve(s, count) != 0)
+            return -1;
+        const int64_t *corners = table + start[k];
+        float *tx = s->tx, *ty = s->ty, *tz = s->tz;
+        int64_t *ti = s->ti;
+        for (int64_t e = 0; e < count; e++) {
+            int64_t i = corners[e];
+            int64_t p = flat[i];
+            tx[e] = P[3 * p];
+            ty[e] = P[3 * p + 1];
+            tz[e] = P[3 * p + 2];
+            ti[e] = i;
+        }
+        if (merge_cell(W->c, tx, ty, tz, ti, count, s->stack) != 0)
+            return -1;
+    }
+    return 0;
+}
+
 /* The whole weld. wid gets the naming corner of every corner.
  * Returns 0, -1 (out of memory) or -2 (a corner's vertex is out of range). */
 static int weld(const weld_ctx *c, int64_t nv, int64_t nc)
 {
-    const float *P = c->P;
     const int64_t *flat = c->flat;
     for (int64_t i = 0; i < nc; i++)
         c->wid[i] = i;
@@ -260,48 +380,26 @@ static int weld(const weld_ctx *c, int64_t nv, int64_t nc)
                 return -2;
         return 0;
     }
-    /* bounding box over chunks of corners (an empty chunk starts from its first
-     * corner, which lies in the box anyway) */
-    float cmin[N_CHUNKS][3], cmax[N_CHUNKS][3];
-    int bad = 0;
-#pragma omp parallel for reduction(| : bad)
-    for (int ck = 0; ck < N_CHUNKS; ck++) {
-        int64_t i0 = nc * ck / N_CHUNKS, i1 = nc * (ck + 1) / N_CHUNKS;
-        int64_t p = flat[i0];
-        if ((uint64_t)p >= (uint64_t)nv) {
-            bad = 1;
-            continue;
-        }
-        float lo[3] = {P[3 * p], P[3 * p + 1], P[3 * p + 2]};
-        float hi[3] = {lo[0], lo[1], lo[2]};
-        for (int64_t i = i0; i < i1; i++) {
-            p = flat[i];
-            if ((uint64_t)p >= (uint64_t)nv) {
-                bad = 1;
-                break;
-            }
-            for (int d = 0; d < 3; d++) {
-                float v = P[3 * p + d];
-                lo[d] = v < lo[d] ? v : lo[d];
-                hi[d] = v > hi[d] ? v : hi[d];
-            }
-        }
-        for (int d = 0; d < 3; d++) {
-            cmin[ck][d] = lo[d];
-            cmax[ck][d] = hi[d];
-        }
-    }
-    if (bad)
-        return -2;
+    weld_pass *W = (weld_pass *)calloc(1, sizeof(weld_pass));
+    if (W == NULL)
+        return -1;
+    W->c = c;
+    W->nv = nv;
+    W->nc = nc;
+    const bool parallel = nc >= PARALLEL_MIN;
+    const int chunk_workers = parallel ? bk_workers(N_CHUNKS) : 1;
+    int rc = bk_parallel_for(N_CHUNKS, chunk_workers, bbox_task, W);
+    if (rc != 0)
+        goto done;
     float vmin[3], vmax[3];
     for (int d = 0; d < 3; d++) {
-        vmin[d] = cmin[0][d];
-        vmax[d] = cmax[0][d];
+        vmin[d] = W->cmin[0][d];
+        vmax[d] = W->cmax[0][d];
     }
     for (int ck = 1; ck < N_CHUNKS; ck++) {
         for (int d = 0; d < 3; d++) { /* Python's min / max: the later one only if strictly beyond */
-            vmin[d] = cmin[ck][d] < vmin[d] ? cmin[ck][d] : vmin[d];
-            vmax[d] = cmax[ck][d] > vmax[d] ? cmax[ck][d] : vmax[d];
+            vmin[d] = W->cmin[ck][d] < vmin[d] ? W->cmin[ck][d] : vmin[d];
+            vmax[d] = W->cmax[ck][d] > vmax[d] ? W->cmax[ck][d] : vmax[d];
         }
     }
     float dim[3] = {vmax[0] - vmin[0], vmax[1] - vmin[1], vmax[2] - vmin[2]};
@@ -310,82 +408,46 @@ static int weld(const weld_ctx *c, int64_t nv, int64_t nc)
         axis = 1;
     else if (dim[2] > dim[0])
         axis = 2;
-    float fmin = vmin[axis], fmax = vmax[axis];
+    W->axis = axis;
+    W->fmin = vmin[axis];
+    W->fmax = vmax[axis];
 
-    int32_t *cell = (int32_t *)malloc((size_t)nc * sizeof(int32_t));
-    int64_t *counts = (int64_t *)calloc((size_t)N_CHUNKS * CELLS, sizeof(int64_t));
-    int64_t *offset = (int64_t *)malloc((size_t)N_CHUNKS * CELLS * sizeof(int64_t));
-    int64_t *start = (int64_t *)malloc((size_t)(CELLS + 1) * sizeof(int64_t));
-    int64_t *table = (int64_t *)malloc((size_t)nc * sizeof(int64_t));
-    int rc = 0;
-    if (!cell || !counts || !offset || !start || !table) {
+    W->cell = (int32_t *)malloc((size_t)nc * sizeof(int32_t));
+    W->counts = (int64_t *)calloc((size_t)N_CHUNKS * CELLS, sizeof(int64_t));
+    W->offset = (int64_t *)malloc((size_t)N_CHUNKS * CELLS * sizeof(int64_t));
+    W->start = (int64_t *)malloc((size_t)(CELLS + 1) * sizeof(int64_t));
+    W->table = (int64_t *)malloc((size_t)nc * sizeof(int64_t));
+    if (!W->cell || !W->counts || !W->offset || !W->start || !W->table) {
         rc = -1;
         goto done;
     }
-#pragma omp parallel for
-    for (int ck = 0; ck < N_CHUNKS; ck++) {
-        int64_t *cnt = counts + (int64_t)ck * CELLS;
-        for (int64_t i = nc * ck / N_CHUNKS; i < nc * (ck + 1) / N_CHUNKS; i++) {
-            int k = grid_cell(fmin, fmax, P[3 * flat[i] + axis]);
-            cell[i] = k;
-            cnt[k]++;
-        }
-    }
+    bk_parallel_for(N_CHUNKS, chunk_workers, count_task, W);
+    int64_t *start = W->start;
     int64_t max_count = 0;
     start[0] = 0;
     for (int k = 0; k < CELLS; k++) {
         int64_t s = start[k];
         for (int ck = 0; ck < N_CHUNKS; ck++) { /* chunk order keeps corner order per cell */
-            offset[(int64_t)ck * CELLS + k] = s;
-            s += counts[(int64_t)ck * CELLS + k];
+            W->offset[(int64_t)ck * CELLS + k] = s;
+            s += W->counts[(int64_t)ck * CELLS + k];
         }
         start[k + 1] = s;
         if (s - start[k] > max_count)
             max_count = s - start[k];
     }
-#pragma omp parallel for
-    for (int ck = 0; ck < N_CHUNKS; ck++) {
-        int64_t *fill = offset + (int64_t)ck * CELLS;
-        for (int64_t i = nc * ck / N_CHUNKS; i < nc * (ck + 1) / N_CHUNKS; i++)
-            table[fill[cell[i]]++] = i;
-    }
+    bk_parallel_for(N_CHUNKS, chunk_workers, fill_task, W);
     if (max_count < 2)
         goto done;
-    /* cells are independent: each writes only its own corners' names */
-    int err = 0;
-#pragma omp parallel reduction(| : err)
-    {
-        cell_scratch s = {NULL, NULL, NULL, NULL, NULL, 0};
-#pragma omp for schedule(dynamic)
-        for (int k = 0; k < CELLS; k++) {
-            int64_t count = start[k + 1] - start[k];
-            if (count < 2 || err)
-                continue;
-            if (scratch_reserve(&s, count) != 0) {
-                err = 1;
-                continue;
-            }
-            for (int64_t e = 0; e < count; e++) {
-                int64_t i = table[start[k] + e];
-                int64_t p = flat[i];
-                s.tx[e] = P[3 * p];
-                s.ty[e] = P[3 * p + 1];
-                s.tz[e] = P[3 * p + 2];
-                s.ti[e] = i;
-            }
-            if (merge_cell(c, s.tx, s.ty, s.tz, s.ti, count, s.stack) != 0)
-                err = 1;
-        }
-        scratch_free(&s);
-    }
-    if (err)
-        rc = -1;
+    rc = bk_parallel_for(CELL_TASKS, parallel ? bk_workers(CELL_TASKS) : 1, cell_task, W);
 done:
-    free(cell);
-    free(counts);
-    free(offset);
-    free(start);
-    free(table);
+    for (int w = 0; w < BK_MAX_WORKERS; w++)
+        scratch_free(&W->scratch[w]);
+    free(W->cell);
+    free(W->counts);
+    free(W->offset);
+    free(W->start);
+    free(W->table);
+    free(W);
     return rc;
 }
 

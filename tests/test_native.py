@@ -1,0 +1,136 @@
+"""The C kernels: built from the current sources, thread-count independent, fork-safe.
+
+Their outputs are checked where they are used (test_mikktspace.py against the
+reference implementation, test_meshio.py, test_weld.py, test_tangents.py); this file
+checks the properties every kernel module shares.
+"""
+
+from __future__ import annotations
+
+import importlib
+import importlib.machinery
+import os
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+PACKAGE = Path(__file__).resolve().parent.parent / "bumpkit"
+SOURCES = sorted(PACKAGE.rglob("*.c"))
+
+
+def _module_name(src: Path) -> str:
+    rel = src.relative_to(PACKAGE.parent)
+    return ".".join(rel.parent.parts + (f"_{src.stem}",))
+
+
+def test_every_c_source_has_a_kernel_module():
+    assert len(SOURCES) >= 9  # OBJ parser, six MikkTSpace stages, frame repair, weld
+
+
+@pytest.mark.parametrize("src", SOURCES, ids=lambda p: p.name)
+def test_extension_is_built_from_the_current_source(src):
+    """An extension older than its source would test stale code: rebuild with
+    ``pip install -e .``."""
+    module = importlib.import_module(_module_name(src))
+    built = Path(module.__file__)
+    assert built.parent == src.parent, f"{module.__name__} loaded from {built}, not beside {src}"
+    newest = max(src.stat().st_mtime, (PACKAGE / "csrc" / "bk.h").stat().st_mtime)
+    assert built.stat().st_mtime >= newest, (
+        f"{built.name} is older than {src.name} or bk.h: run `pip install -e .` to rebuild")
+
+
+def _mesh_and_obj(tmp_path):
+    from bumpkit import meshgen
+    from bumpkit.meshio import Primitive
+    from bumpkit.objio import write_obj
+
+    # big enough that every kernel splits its work (>= 65,536 corners, several cells)
+    p, n, uv, t = meshgen.height_field(160, 160, mirrored_uv=True)
+    obj = tmp_path / "m.obj"
+    write_obj(obj, [Primitive(positions=p, triangles=t, normals=n, uvs=uv, name="m")], force=True)
+    return (p, n, uv, t), obj
+
+
+def _run_all(mesh, obj):
+    """Every kernel module on one mesh: OBJ parse, MikkTSpace, frame repair, weld."""
+    from bumpkit.objio import read_obj_fast
+    from bumpkit.tangents import compute_tangents
+
+    prim = read_obj_fast(obj, force=True, chunks=8).primitives[0]
+    r = compute_tangents(*mesh)
+    return [prim.positions, prim.uvs, prim.normals, prim.triangles, r.tangents, r.triangles,
+            r.source_vertex]
+
+
+def test_results_do_not_depend_on_the_thread_count(tmp_path, monkeypatch):
+    mesh, obj = _mesh_and_obj(tmp_path)
+    runs = []
+    for threads in ("1", "2", "5"):
+        monkeypatch.setenv("BUMPKIT_THREADS", threads)
+        runs.append(_run_all(mesh, obj))
+    for other in runs[1:]:
+        for a, b in zip(runs[0], other):
+            assert a.dtype == b.dtype and a.tobytes() == b.tobytes()
+
+
+def test_a_forked_child_can_run_the_kernels(tmp_path):
+    """multiprocessing's default start method on Linux is fork; a thread pool kept by
+    the parent (as OpenMP runtimes keep one) would hang the child's first kernel."""
+    script = tmp_path / "fork_child.py"
+    script.write_text(textwrap.dedent(f"""
+        import multiprocessing as mp, sys
+        sys.path.insert(0, {str(Path(__file__).parent)!r})
+        from pathlib import Path
+        from test_native import _mesh_and_obj, _run_all
+
+        MESH, OBJ = _mesh_and_obj(Path({str(tmp_path)!r}))
+
+        def job(_):
+            return [a.tobytes() for a in _run_all(MESH, OBJ)]
+
+        if __name__ == "__main__":
+            parent = job(0)  # the parent runs every kernel with threads first
+            with mp.get_context("fork").Pool(2) as pool:
+                children = pool.map_async(job, range(2)).get(timeout=60)
+            assert all(c == parent for c in children), "child results differ"
+            print("ok")
+    """))
+    proc = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=240,
+                          env={**os.environ, "BUMPKIT_THREADS": "2"})
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert proc.stdout.strip() == "ok"
+
+
+def test_wrong_buffers_are_refused_not_read():
+    """The C checks element type, length and writability of every array it is given
+    (here the triangle stage: P, UV, tw in; five outputs; n vertices, m triangles)."""
+    from bumpkit.mikktspace import _triangles
+
+    P = np.zeros((3, 3), np.float32)
+    UV = np.zeros((3, 2), np.float32)
+    tw = np.array([[0, 1, 2]], np.int64)
+
+    def call(P=P, UV=UV, tw=tw, vOs=None, n=3, m=1):
+        outs = [np.zeros(1, np.bool_), np.zeros(1, np.bool_), np.zeros(1, np.bool_),
+                np.zeros((1, 3), np.float32) if vOs is None else vOs, np.zeros((1, 3), np.float32)]
+        return _triangles.triangle_info(P, UV, tw, *outs, n, m)
+
+    call()  # the well-formed call works
+    with pytest.raises(TypeError):
+        call(P=P.astype(np.float64))                 # wrong element type
+    with pytest.raises(TypeError):
+        call(tw=tw.astype(np.int32))
+    with pytest.raises(ValueError):
+        call(P=P[:2])                                # shorter than the 3 vertices claimed
+    with pytest.raises(ValueError):
+        call(m=2)                                    # tw holds one triangle, not two
+    readonly = np.zeros((1, 3), np.float32)
+    readonly.flags.writeable = False
+    with pytest.raises((BufferError, TypeError, ValueError)):
+        call(vOs=readonly)                           # an output it may not write
+    with pytest.raises((BufferError, TypeError, ValueError)):
+        call(P=np.zeros((3, 6), np.float32)[:, ::2])  # not contiguous
