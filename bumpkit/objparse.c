@@ -122,6 +122,19 @@ static int parse_float(const uint8_t *buf, int64_t *pi, int64_t n, double *out)
     return 1;
 }
 
+/* k floats of one v / vt / vn line into dst[0..k), each rounded to float;
+ * 0 where a value does not parse */
+static int parse_row(const uint8_t *buf, int64_t *pi, int64_t n, float *dst, int k)
+{
+    double val;
+    for (int j = 0; j < k; j++) {
+        if (!parse_float(buf, pi, n, &val))
+            return 0;
+        dst[j] = (float)val;
+    }
+    return 1;
+}
+
 /* Parse an optionally negative integer; returns whether a digit was seen. */
 static int parse_int(const uint8_t *buf, int64_t *pi, int64_t n, int64_t *out)
 {
@@ -233,7 +246,6 @@ static int parse_range(const uint8_t *buf, int64_t i, int64_t n, elem_counts *at
     int64_t ncol = 0;
     int64_t cv[64], ct[64], cn[64];
     int status = ST_OK;
-    double val;
     while (i < n) {
         while (i < n && IS_BLANK(buf[i]))
             i++;
@@ -247,24 +259,18 @@ static int parse_range(const uint8_t *buf, int64_t i, int64_t n, elem_counts *at
                 goto done;
             }
             i += 1;
-            for (int k = 0; k < 3; k++) {
-                if (!parse_float(buf, &i, n, &val)) {
-                    status = ST_FALLBACK;
-                    goto done;
-                }
-                o->pos[3 * iv + k] = (float)val;
+            if (!parse_row(buf, &i, n, o->pos + 3 * iv, 3)) {
+                status = ST_FALLBACK;
+                goto done;
             }
             /* optional r g b */
             int64_t j = i;
             while (j < n && IS_BLANK(buf[j]))
                 j++;
             if (j < n && buf[j] != 10 && buf[j] != 13 && buf[j] != 35) {
-                for (int k = 0; k < 3; k++) {
-                    if (!parse_float(buf, &i, n, &val)) {
-                        status = ST_FALLBACK;
-                        goto done;
-                    }
-                    o->col[3 * iv + k] = (float)val;
+                if (!parse_row(buf, &i, n, o->col + 3 * iv, 3)) {
+                    status = ST_FALLBACK;
+                    goto done;
                 }
                 ncol++;
             }
@@ -275,12 +281,9 @@ static int parse_range(const uint8_t *buf, int64_t i, int64_t n, elem_counts *at
                 goto done;
             }
             i += 2;
-            for (int k = 0; k < 2; k++) {
-                if (!parse_float(buf, &i, n, &val)) {
-                    status = ST_FALLBACK;
-                    goto done;
-                }
-                o->tex[2 * it + k] = (float)val;
+            if (!parse_row(buf, &i, n, o->tex + 2 * it, 2)) {
+                status = ST_FALLBACK;
+                goto done;
             }
             it++;
         } else if (c == 118 && c1 == 110) {
@@ -289,12 +292,9 @@ static int parse_range(const uint8_t *buf, int64_t i, int64_t n, elem_counts *at
                 goto done;
             }
             i += 2;
-            for (int k = 0; k < 3; k++) {
-                if (!parse_float(buf, &i, n, &val)) {
-                    status = ST_FALLBACK;
-                    goto done;
-                }
-                o->nrm[3 * inn + k] = (float)val;
+            if (!parse_row(buf, &i, n, o->nrm + 3 * inn, 3)) {
+                status = ST_FALLBACK;
+                goto done;
             }
             inn++;
         } else if (c == 102 && IS_BLANK(c1)) {
