@@ -1,6 +1,6 @@
 """bumpkit: a tangent-space bump mapping asset pipeline.
 
-``import bumpkit`` is cheap: it imports no numba, moderngl, trimesh or xatlas.
+``import bumpkit`` is cheap: it imports no moderngl, trimesh, xatlas or scipy.
 Public functions are loaded from their modules on first use.
 """
 

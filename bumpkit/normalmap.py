@@ -301,7 +301,7 @@ def height_to_normal_map(height, *, bits: int = DEFAULT_BITS, alpha: bool = Fals
 
 def _height_to_output(height, *, kernel, height_range, texel_size, texture_size, strength, edge,
                       convention, invert, blur, bits, alpha):
-    from . import normalmap_numba as nb
+    from . import normalmap_kernels as nb
 
     _check_choice("kernel", kernel, KERNELS)
     _check_choice("edge", edge, EDGES)
@@ -350,7 +350,7 @@ def _height_to_output(height, *, kernel, height_range, texel_size, texture_size,
         h_alpha = None
 
     f32 = np.float32
-    # Byte views with dtype codes: one compiled kernel serves every dtype (see normalmap_numba).
+    # Byte views with dtype codes (see normalmap_kernels).
     channels = out.shape[2]
     obytes = out.reshape(H, -1).view(np.uint8)
     ocode = nb.DTYPE_CODE[out.dtype]
@@ -358,8 +358,7 @@ def _height_to_output(height, *, kernel, height_range, texel_size, texture_size,
     if kernel == "spectral":
         gx, gy = _spectral_gradient(h, edge)
         src = _kernel_input(raw) if alpha else np.zeros((H, 1), np.uint8)
-        f = np.float32  # one compiled signature
-        nb.encode_from_gradient(np.ascontiguousarray(gx, dtype=f), np.ascontiguousarray(gy, dtype=f), src,
+        nb.encode_from_gradient(np.ascontiguousarray(gx, dtype=f32), np.ascontiguousarray(gy, dtype=f32), src,
                                 nb.DTYPE_CODE[_kernel_dtype(raw)] if alpha else nb.U8,
                                 sx, sy, obytes, ocode, channels, *enc)
     else:

@@ -2,15 +2,16 @@
 
 libpng filters and deflates row by row with zlib; on big maps that is most of the
 wall time of ``bumpkit normals``. Here the rows are Paeth-filtered by a parallel
-numba kernel and the whole filtered image is compressed in one call to libdeflate
-(through imagecodecs), which at level 1 is 1.7-3x faster than zlib level 1 and
-gives smaller files (4096^2 RGB8 noisy map: 0.51 s / 30.3 MB against libpng's
+C kernel (``pngwrite.c``) and the whole filtered image is compressed in one call to
+libdeflate (through imagecodecs), which at level 1 is 1.7-3x faster than zlib level 1
+and gives smaller files (4096^2 RGB8 noisy map: 0.51 s / 30.3 MB against libpng's
 0.90 s / 34.6 MB; 16-bit: 1.8 s / 87.5 MB against 5.4 s / 91.1 MB, measured on
 this project's 2-core machine under load). The output is an ordinary PNG that any
 reader decodes bit-exactly.
 
 Every row uses the Paeth filter: libpng's adaptive heuristic picks Paeth for
-nearly every row of a normal map, and a fixed filter keeps the kernel branch-free.
+nearly every row of a normal map, and a fixed filter keeps the kernel branch-free,
+so that it vectorises.
 
 Memory: the filtered copy (raw size + one byte per row) and a compressed-output
 buffer of the same bound, written to the file without a further copy.
@@ -24,61 +25,36 @@ import zlib
 from typing import BinaryIO
 
 import numpy as np
-from numba import njit, prange
+
+from . import _pngwrite
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 _COLOUR_TYPE = {1: 0, 2: 4, 3: 2, 4: 6}  # channels -> gray, gray+alpha, RGB, RGBA
 _IDAT_MAX = 1 << 30  # PNG chunks hold at most 2^31 - 1 bytes
 
 
-@njit(cache=True, inline="always")
-def _row_bytes(row, swap, dst):
-    """The PNG byte sequence of one byte-viewed row as int16; ``swap`` turns
-    little-endian 16-bit samples into PNG's big-endian order."""
-    if swap:
-        for i in range(row.shape[0]):
-            dst[i] = row[i ^ 1]
-    else:
-        for i in range(row.shape[0]):
-            dst[i] = row[i]
-
-
-@njit(cache=True, parallel=True)
 def paeth_filter(rows, swap, bpp, out):
-    """Paeth-filter the byte rows ``rows`` ((H, n) uint8) into ``out`` (H, 1 + n).
+    """Paeth-filter the byte rows ``rows`` ((H, n) uint8) into ``out`` (H, 1 + n) and
+    return ``out``. ``swap`` turns little-endian 16-bit samples into PNG's big-endian
+    order (n must then be even); ``bpp`` is the number of bytes per pixel.
 
-    A single signature (uint8 bytes, the byte-swap flag) so numba compiles it once.
-
-    Row 0 has no row above: Paeth then reduces to Sub, as the PNG spec defines.
-    Rows are converted to int16 byte buffers padded by ``bpp`` zeros on the left so
-    the filter loop is branch-free and vectorises.
+    Each output row is the filter type byte 4 and the filtered bytes. Row 0 has no
+    row above: Paeth then reduces to Sub, as the PNG spec defines. Bytes left of the
+    row start count as zero. Blocks of rows run in parallel (C, GIL released).
     """
-    H = rows.shape[0]
-    nbytes = out.shape[1] - 1
-    nblocks = min(H, 256)
-    step = (H + nblocks - 1) // nblocks
-    nblocks = (H + step - 1) // step
-    for blk in prange(nblocks):
-        cur = np.zeros(nbytes + bpp, np.int16)
-        prev = np.zeros(nbytes + bpp, np.int16)
-        y0 = blk * step
-        if y0 > 0:
-            _row_bytes(rows[y0 - 1], swap, prev[bpp:])
-        for r in range(y0, min(H, y0 + step)):
-            _row_bytes(rows[r], swap, cur[bpp:])
-            o = out[r]
-            o[0] = 4
-            for i in range(nbytes):
-                a = cur[i]  # the byte bpp to the left (zero padding at the row start)
-                b = prev[i + bpp]
-                c = prev[i]
-                pa = np.abs(b - c)
-                pb = np.abs(a - c)
-                pc = np.abs(a + b - c - c)
-                bc = b if pb <= pc else c
-                pred = a if (pa <= pb) & (pa <= pc) else bc
-                o[i + 1] = np.uint8((cur[i + bpp] - pred) & 255)
-            cur, prev = prev, cur
+    rows = np.asarray(rows)
+    if rows.dtype != np.uint8 or rows.ndim != 2:
+        raise TypeError(f"paeth_filter: rows must be 2-D uint8, not {rows.dtype} {rows.shape}")
+    rows = np.ascontiguousarray(rows)
+    H, n = rows.shape
+    if not (isinstance(out, np.ndarray) and out.dtype == np.uint8 and out.shape == (H, n + 1)
+            and out.flags.c_contiguous and out.flags.writeable):
+        raise ValueError(f"paeth_filter: out must be writable C-contiguous ({H}, {n + 1}) uint8")
+    if swap and n % 2:
+        raise ValueError("paeth_filter: byte-swapped rows need an even number of bytes")
+    if bpp < 0:
+        raise ValueError("paeth_filter: bpp must be >= 0")
+    _pngwrite.paeth_filter(rows, out, H, n, int(bpp), bool(swap))
     return out
 
 
@@ -96,6 +72,10 @@ def write_png(fh: BinaryIO, array: np.ndarray, *, level: int = 1) -> int:
     arr = np.asarray(array)
     if arr.ndim == 2:
         arr = arr[:, :, None]
+    if arr.dtype.kind != "u" or arr.itemsize > 2 or arr.ndim != 3 or not 1 <= arr.shape[2] <= 4:
+        raise ValueError(f"write_png: need (H, W) or (H, W, 1..4) uint8/uint16, not {arr.dtype} "
+                         f"{np.shape(array)}")
+    arr = arr.astype(arr.dtype.newbyteorder("="), copy=False)  # the samples in native order
     H, W, C = arr.shape
     wide = arr.dtype == np.uint16
     depth = 16 if wide else 8

@@ -191,7 +191,7 @@ def corner_tangents(positions, normals, uvs, triangles, *, method: str = DEFAULT
         from .lengyel import lengyel_corner_frames
 
         tangent, w, valid = lengyel_corner_frames(P, N, UV, tri)
-        # float32 like the MikkTSpace path: one compiled variant of finish_frames
+        # float32, the precision the MikkTSpace path hands over too
         out, bad = finish_frames(N, tri, tangent.astype(np.float32),
                                  np.zeros((0, 3, 3), np.float32), w > 0, valid, none_i, False)
     return CornerTangents(out, int(bad.sum()))

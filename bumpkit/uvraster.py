@@ -1,32 +1,33 @@
-"""Compiled (numba) texel-coverage rasteriser used to check UV atlases for overlap.
+"""Texel-coverage rasteriser used to check UV atlases for overlap (C kernel ``_uvraster``).
 
-Top-level so numba's on-disk cache applies; imported only when an atlas is checked.
+Imported only when an atlas is checked.
 """
 
-import numba
 import numpy as np
 
+from . import _uvraster
 
-@numba.njit(cache=True, nogil=True)
+
 def raster(uv, tris, count):
+    """Add to ``count[y, x]`` the number of triangles covering each texel centre.
+
+    uv : (n, 2) float64 in texel units (u * width, v * height); tris : (m, 3) int64
+    indices into uv; count : (height, width) integer array, updated in place. The
+    centre of texel (y, x) is (x + 0.5, y + 0.5); it counts for a triangle when all
+    three barycentric weights exceed 1e-9 (so centres on a shared edge count for
+    neither triangle). Triangles of zero signed area are skipped.
+    """
+    uv = np.ascontiguousarray(uv, dtype=np.float64)
+    tris = np.ascontiguousarray(tris, dtype=np.int64)
+    if uv.ndim != 2 or uv.shape[1] != 2:
+        raise ValueError(f"raster: uv must be (n, 2), got shape {uv.shape}")
+    if tris.ndim != 2 or tris.shape[1] != 3:
+        raise ValueError(f"raster: tris must be (m, 3), got shape {tris.shape}")
+    if count.ndim != 2:
+        raise ValueError(f"raster: count must be 2-D, got shape {count.shape}")
     h, w = count.shape
-    eps = 1e-9
-    for k in range(tris.shape[0]):
-        ax, ay = uv[tris[k, 0], 0], uv[tris[k, 0], 1]
-        bx, by = uv[tris[k, 1], 0], uv[tris[k, 1], 1]
-        cx, cy = uv[tris[k, 2], 0], uv[tris[k, 2], 1]
-        area = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
-        if area == 0.0:
-            continue
-        x0 = max(int(np.floor(min(ax, bx, cx) - 0.5)), 0)
-        x1 = min(int(np.ceil(max(ax, bx, cx) - 0.5)), w - 1)
-        y0 = max(int(np.floor(min(ay, by, cy) - 0.5)), 0)
-        y1 = min(int(np.ceil(max(ay, by, cy) - 0.5)), h - 1)
-        for y in range(y0, y1 + 1):
-            py = y + 0.5
-            for x in range(x0, x1 + 1):
-                px = x + 0.5
-                w0 = ((bx - px) * (cy - py) - (by - py) * (cx - px)) / area
-                w1 = ((cx - px) * (ay - py) - (cy - py) * (ax - px)) / area
-                if w0 > eps and w1 > eps and 1.0 - w0 - w1 > eps:
-                    count[y, x] += 1
+    direct = count.dtype == np.int32 and count.flags.c_contiguous and count.flags.writeable
+    target = count if direct else np.zeros((h, w), np.int32)
+    _uvraster.raster(uv, tris, target, uv.shape[0], tris.shape[0], h, w)
+    if not direct:
+        count += target

@@ -26,7 +26,7 @@ def test_unknown_command_is_one_line_error():
 
 
 def test_import_is_cheap():
-    code = ("import sys, bumpkit; heavy = [m for m in ('numba', 'moderngl', 'trimesh', 'xatlas', 'scipy') "
+    code = ("import sys, bumpkit; heavy = [m for m in ('moderngl', 'trimesh', 'xatlas', 'scipy') "
             "if m in sys.modules]; print(','.join(heavy))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == ""

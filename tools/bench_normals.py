@@ -142,9 +142,7 @@ def main() -> int:
         out = work / "h8_normal.png"
         bumpkit = [sys.executable, "-m", "bumpkit", "normals", str(src), "-o", str(out), "-f",
                    "--height-range", "10"]
-        cold_env = dict(os.environ, NUMBA_CACHE_DIR=str(work / "numba_cold"))
-        cold, _ = best_child(bumpkit, 1, env=cold_env)
-        run_child(bumpkit)  # make sure the normal cache is warm
+        first, _ = best_child(bumpkit, 1)  # the first run also reads the input into the page cache
         cli, cli_rss = best_child(bumpkit, args.repeat)
         texels = read_image(out)
         np.save(work / "texels.npy", texels)
@@ -159,7 +157,7 @@ def main() -> int:
         t_enc = best_of(lambda: write_image(work / "enc.png", texels, force=True), args.repeat)
         print(f"\n[2] CLI end to end, {n}^2 8-bit PNG -> 8-bit RGB normal PNG (best of {args.repeat}, load {load()})")
         print(f"    bumpkit normals            : {cli:6.2f} s   peak RSS {cli_rss:6.0f} MiB"
-              f"   (cold numba cache: {cold:.2f} s)")
+              f"   (first run: {first:.2f} s)")
         print(f"    decode + encode only       : {codec_wall:6.2f} s   (same codec, a python process too;"
               f" in-process decode {t_dec:.2f} s + encode {t_enc:.2f} s)")
         print(f"    bumpkit / decode+encode    : {cli / codec_wall:6.2f}x   target <= 1.5x")

@@ -27,7 +27,7 @@ SIZE = (1024, 1024)
 
 
 def timed(fn, repeat):
-    fn()  # warm-up: shader compilation, numba caches
+    fn()  # warm-up: shader compilation
     times = []
     for _ in range(repeat):
         t = time.perf_counter()

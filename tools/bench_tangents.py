@@ -8,8 +8,7 @@ side together with the deviation from the reference on that mesh.
     python tools/bench_tangents.py [--mesh sphere|height_field] [--repeat 3]
 
 Needs ``npm ci --prefix tools/node`` for the reference column. Times are the best of
-``--repeat`` runs after a full-size warm-up call (lengyel's numba kernels compile once
-and cache on disk; the MikkTSpace path is C). The reference's time is measured inside node around ``generateTangents`` only (no file
+``--repeat`` runs after a full-size warm-up call. The reference's time is measured inside node around ``generateTangents`` only (no file
 I/O); bumpkit's includes input validation and the frame repair.
 """
 

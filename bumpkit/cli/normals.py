@@ -1,7 +1,7 @@
 """``bumpkit normals`` (height maps -> normal maps) and ``bumpkit height`` (the reverse).
 
 Thin layer: read -> library call -> write -> one summary line per file on stderr.
-The heavy modules (numpy kernels, numba, scipy) are imported inside ``run`` so that
+The heavy modules (the kernels, scipy) are imported inside ``run`` so that
 ``bumpkit --help`` stays fast.
 """
 

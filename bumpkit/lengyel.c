@@ -1,0 +1,202 @@
+/* The course's per-vertex tangent formula (see lengyel.py). All arithmetic is
+ * double; inputs come as float or double arrays.
+ *
+ * Pass 1 (serial, triangle order, so every vertex sums its triangles in the same
+ * order): per-triangle T and B, added to the sums of the triangle's UV orientation
+ * at each of its corners. Pass 2 (parallel over a fixed split of the triangles,
+ * each corner independent): Gram-Schmidt against the unit normal and handedness. */
+#include "bk.h"
+#include <math.h>
+#include <float.h>
+
+/* element i of a float or double array */
+static inline double ld(const void *p, int is_double, int64_t i)
+{
+    return is_double ? ((const double *)p)[i] : (double)((const float *)p)[i];
+}
+
+typedef struct {
+    const void *P, *N, *UV;
+    int p_double, n_double, uv_double;
+    const int64_t *tri;
+    int64_t n, m;
+    double *accT, *accB; /* (n, 2, 3): sums per vertex and orientation */
+    int8_t *side;        /* (m,): 0 for det > 0, 1 for det < 0, -1 for no UV area */
+    double *tangent, *w; /* (m, 3, 3), (m, 3) */
+    bool *valid;         /* (m, 3) */
+} lengyel_args;
+
+static void accumulate(lengyel_args *A)
+{
+    const int64_t *tri = A->tri;
+    const void *P = A->P, *UV = A->UV;
+    const int pd = A->p_double, ud = A->uv_double;
+    const double tiny = (double)FLT_MIN;
+    for (int64_t t = 0; t < A->m; t++) {
+        int64_t a = tri[3 * t], b = tri[3 * t + 1], c = tri[3 * t + 2];
+        double du1 = ld(UV, ud, 2 * b) - ld(UV, ud, 2 * a);
+        double dv1 = ld(UV, ud, 2 * b + 1) - ld(UV, ud, 2 * a + 1);
+        double du2 = ld(UV, ud, 2 * c) - ld(UV, ud, 2 * a);
+        double dv2 = ld(UV, ud, 2 * c + 1) - ld(UV, ud, 2 * a + 1);
+        double det = du1 * dv2 - du2 * dv1;
+        if (!(fabs(det) > tiny)) {
+            A->side[t] = -1;
+            continue;
+        }
+        double r = 1.0 / det;
+        int h = det > 0 ? 0 : 1;
+        A->side[t] = (int8_t)h;
+        for (int d = 0; d < 3; d++) {
+            double e1 = ld(P, pd, 3 * b + d) - ld(P, pd, 3 * a + d);
+            double e2 = ld(P, pd, 3 * c + d) - ld(P, pd, 3 * a + d);
+            double td = r * (dv2 * e1 - dv1 * e2);
+            double bd = r * (-du2 * e1 + du1 * e2);
+            for (int k = 0; k < 3; k++) {
+                int64_t v = tri[3 * t + k];
+                A->accT[6 * v + 3 * h + d] += td;
+                A->accB[6 * v + 3 * h + d] += bd;
+            }
+        }
+    }
+}
+
+#define FRAME_TASKS 64 /* fixed: the split does not depend on the thread count */
+
+/* pass 2 over triangles [m t / T, m (t + 1) / T) */
+static int frame_task(void *ctx, int64_t task, int worker)
+{
+    (void)worker;
+    const lengyel_args *A = (const lengyel_args *)ctx;
+    const int64_t m = A->m;
+    const double *accT = A->accT, *accB = A->accB;
+    for (int64_t t = m * task / FRAME_TASKS; t < m * (task + 1) / FRAME_TASKS; t++) {
+        for (int k = 0; k < 3; k++) {
+            const int64_t i = 3 * t + k;
+            const int64_t v = A->tri[i];
+            const double *T0 = accT + 6 * v;
+            int h = A->side[t];
+            if (h < 0) {
+                double w0 = T0[0] * T0[0] + T0[1] * T0[1] + T0[2] * T0[2];
+                double w1 = T0[3] * T0[3] + T0[4] * T0[4] + T0[5] * T0[5];
+                h = w0 >= w1 ? 0 : 1;
+            }
+            /* unit normal; a zero normal stays zero */
+            double nx = ld(A->N, A->n_double, 3 * v);
+            double ny = ld(A->N, A->n_double, 3 * v + 1);
+            double nz = ld(A->N, A->n_double, 3 * v + 2);
+            double nl = sqrt(nx * nx + ny * ny + nz * nz);
+            if (nl > 0) {
+                nx /= nl;
+                ny /= nl;
+                nz /= nl;
+            }
+            const double *T = T0 + 3 * h;
+            const double *B = accB + 6 * v + 3 * h;
+            double tx = T[0], ty = T[1], tz = T[2];
+            double d = tx * nx + ty * ny + tz * nz;
+            tx -= d * nx;
+            ty -= d * ny;
+            tz -= d * nz;
+            double tl = sqrt(tx * tx + ty * ty + tz * tz);
+            double *out = A->tangent + 3 * i;
+            if (!(tl > 1e-12 * (1.0 + fabs(d)))) {
+                out[0] = 0.0;
+                out[1] = 0.0;
+                out[2] = 0.0;
+                A->w[i] = h == 0 ? 1.0 : -1.0;
+                A->valid[i] = false;
+                continue;
+            }
+            tx /= tl;
+            ty /= tl;
+            tz /= tl;
+            out[0] = tx;
+            out[1] = ty;
+            out[2] = tz;
+            /* w = sign((N x T) . B) */
+            double cx = ny * tz - nz * ty;
+            double cy = nz * tx - nx * tz;
+            double cz = nx * ty - ny * tx;
+            double s = cx * B[0] + cy * B[1] + cz * B[2];
+            if (s > 0)
+                A->w[i] = 1.0;
+            else if (s < 0)
+                A->w[i] = -1.0;
+            else
+                A->w[i] = h == 0 ? 1.0 : -1.0;
+            A->valid[i] = true;
+        }
+    }
+    return 0;
+}
+
+/* Returns 0, -1 when memory could not be allocated, -2 for an index out of range. */
+static int lengyel_corner_frames(lengyel_args *A)
+{
+    const int64_t n = A->n, m = A->m;
+    for (int64_t i = 0; i < 3 * m; i++)
+        if (A->tri[i] < 0 || A->tri[i] >= n)
+            return -2;
+    A->accT = (double *)calloc((size_t)(n > 0 ? 6 * n : 1), sizeof(double));
+    A->accB = (double *)calloc((size_t)(n > 0 ? 6 * n : 1), sizeof(double));
+    A->side = (int8_t *)malloc((size_t)(m > 0 ? m : 1));
+    int rc = 0;
+    if (A->accT == NULL || A->accB == NULL || A->side == NULL) {
+        rc = -1;
+    } else {
+        accumulate(A);
+        bk_parallel_for(FRAME_TASKS, 3 * m >= 65536 ? bk_workers(FRAME_TASKS) : 1, frame_task, A);
+    }
+    free(A->accT);
+    free(A->accB);
+    free(A->side);
+    return rc;
+}
+
+static PyObject *py_lengyel_corner_frames(PyObject *self, PyObject *args)
+{
+    PyObject *o_P, *o_N, *o_UV, *o_tri, *o_tangent, *o_w, *o_valid;
+    Py_ssize_t n, m;
+    int p_double, n_double, uv_double;
+    if (!PyArg_ParseTuple(args, "OOOOOOOnnppp", &o_P, &o_N, &o_UV, &o_tri, &o_tangent, &o_w,
+                          &o_valid, &n, &m, &p_double, &n_double, &uv_double))
+        return NULL;
+    if (n < 0 || m < 0) {
+        PyErr_SetString(PyExc_ValueError, "lengyel_corner_frames: negative size");
+        return NULL;
+    }
+    bk_args a = {.n = 0};
+    lengyel_args A = {.n = n, .m = m, .p_double = p_double, .n_double = n_double,
+                      .uv_double = uv_double};
+    bool ok = (A.P = bk_in(&a, o_P, p_double ? BK_F64 : BK_F32, 3 * n, "P")) &&
+              (A.N = bk_in(&a, o_N, n_double ? BK_F64 : BK_F32, 3 * n, "N")) &&
+              (A.UV = bk_in(&a, o_UV, uv_double ? BK_F64 : BK_F32, 2 * n, "UV")) &&
+              (A.tri = bk_in(&a, o_tri, BK_I64, 3 * m, "tri")) &&
+              (A.tangent = bk_out(&a, o_tangent, BK_F64, 9 * m, "tangent")) &&
+              (A.w = bk_out(&a, o_w, BK_F64, 3 * m, "w")) &&
+              (A.valid = bk_out(&a, o_valid, BK_BOOL, 3 * m, "valid"));
+    if (!ok) {
+        bk_release(&a);
+        return NULL;
+    }
+    int rc;
+    Py_BEGIN_ALLOW_THREADS
+    rc = lengyel_corner_frames(&A);
+    Py_END_ALLOW_THREADS
+    bk_release(&a);
+    if (rc == -1)
+        return PyErr_NoMemory();
+    if (rc == -2) {
+        PyErr_SetString(PyExc_ValueError, "lengyel_corner_frames: vertex index out of range");
+        return NULL;
+    }
+    Py_RETURN_NONE;
+}
+
+static PyMethodDef methods[] = {
+    {"lengyel_corner_frames", py_lengyel_corner_frames, METH_VARARGS,
+     "lengyel_corner_frames(P, N, UV, tri, tangent, w, valid, n, m, p_double, n_double, uv_double)"},
+    {NULL, NULL, 0, NULL}};
+
+BK_MODULE(_lengyel, "Per-corner tangents by the course's per-vertex formula (Lengyel's method).",
+          methods)

@@ -1,0 +1,293 @@
+/* Fused height -> gradient -> unit normal -> encoded texel kernels (see
+ * normalmap_kernels.py). All arithmetic is float32, in the order the reference
+ * expressions give it. Row blocks run in parallel; each worker keeps a few row
+ * buffers, so there are no full-size temporaries. */
+#include "bk.h"
+#include <math.h>
+
+enum { K3 = 0, K5 = 1 };            /* kernel ids */
+enum { U8 = 0, U16 = 1, F32 = 2 };  /* dtype codes */
+#define PAD 2                       /* widest kernel radius */
+#define MAX_BLOCKS 512              /* fixed row-block split: results never depend on the thread count */
+#define SERIAL_TEXELS 65536         /* below this, one thread */
+
+typedef struct {
+    const uint8_t *h;        /* (H, W) heights of type hcode, C-contiguous */
+    int hcode;
+    const int64_t *rows;     /* (5, H): rows[k * H + y] = source row of y + k - 2 */
+    const int64_t *cols;     /* (W + 4,): cols[x + 2 + k] = source column of x + k */
+    const float *gx, *gy;    /* (H, W) precomputed gradients (encode_from_gradient) */
+    int64_t H, W, step;
+    int kind;
+    float a, b, sx, sy;
+    uint8_t *o;              /* (H, W, channels) of type ocode */
+    int ocode, channels, quantize;
+    float mul, add, maxval, amul, aadd;
+    float **buf;             /* per worker: 5 * (W + 4) gathered rows, then 3 * W normal components */
+} enc_args;
+
+static inline int64_t itemsize(int code)
+{
+    return code == U8 ? 1 : code == U16 ? 2 : 4;
+}
+
+/* dst[j] = value at column cols[j] of a row of type code, as float32 (identity when cols is NULL) */
+static void read_row(const uint8_t *src, int code, const int64_t *cols, int64_t n, float *dst)
+{
+#define GATHER(T)                                                 \
+    do {                                                          \
+        const T *s = (const T *)src;                              \
+        if (cols != NULL)                                         \
+            for (int64_t j = 0; j < n; j++) dst[j] = (float)s[cols[j]]; \
+        else                                                      \
+            for (int64_t j = 0; j < n; j++) dst[j] = (float)s[j]; \
+    } while (0)
+    switch (code) {
+    case U8: GATHER(uint8_t); break;
+    case U16: GATHER(uint16_t); break;
+    default: GATHER(float); break;
+    }
+#undef GATHER
+}
+
+static inline void normalise(float *nrm, int64_t W, int64_t x, float dx, float dy, float sx, float sy)
+{
+    float nx = -sx * dx;
+    float ny = sy * dy;
+    float inv = 1.0f / sqrtf(nx * nx + ny * ny + 1.0f);
+    nrm[x] = nx * inv;
+    nrm[W + x] = ny * inv;
+    nrm[2 * W + x] = inv;
+}
+
+/* v clamped to [0, maxval]; NaN -> 0 (a defined value for the integer store) */
+static inline float clamp(float v, float maxval)
+{
+    if (!(v > 0.0f))
+        v = 0.0f;
+    return v < maxval ? v : maxval;
+}
+
+/* Encode one row: nrm (3, W) planar components, alpha from hrow[x] (channels == 4). */
+static void write_row(uint8_t *orow, const enc_args *A, const float *nrm, const float *hrow)
+{
+    const int64_t W = A->W;
+    const int ch = A->channels;
+    const float mul = A->mul, add = A->add, maxval = A->maxval, amul = A->amul, aadd = A->aadd;
+    const int q = A->quantize;
+#define PUT(T)                                                    \
+    do {                                                          \
+        T *o = (T *)orow;                                         \
+        for (int64_t x = 0; x < W; x++)                           \
+            for (int c = 0; c < 3; c++) {                         \
+                float v = nrm[c * W + x] * mul + add;             \
+                if (q) v = clamp(v, maxval);                      \
+                o[x * ch + c] = (T)v;                             \
+            }                                                     \
+        if (ch == 4)                                              \
+            for (int64_t x = 0; x < W; x++) {                     \
+                float v = hrow[x] * amul + aadd;                  \
+                if (q) v = clamp(v, maxval);                      \
+                o[x * 4 + 3] = (T)v;                              \
+            }                                                     \
+    } while (0)
+    switch (A->ocode) {
+    case U8: PUT(uint8_t); break;
+    case U16: PUT(uint16_t); break;
+    default: PUT(float); break;
+    }
+#undef PUT
+}
+
+static int height_task(void *ctx, int64_t blk, int worker)
+{
+    const enc_args *A = (const enc_args *)ctx;
+    const int64_t H = A->H, W = A->W, WP = W + 2 * PAD;
+    const int64_t hstride = W * itemsize(A->hcode), ostride = W * A->channels * itemsize(A->ocode);
+    float *buf = A->buf[worker];
+    float *nrm = buf + 5 * WP;
+    const float *up2 = buf, *up = buf + WP, *mid = buf + 2 * WP, *dn = buf + 3 * WP, *dn2 = buf + 4 * WP;
+    const float a = A->a, b = A->b, sx = A->sx, sy = A->sy;
+    const float half = 0.5f, twelfth = (float)(1.0 / 12.0), eight = 8.0f;
+    int64_t y1 = (blk + 1) * A->step < H ? (blk + 1) * A->step : H;
+    for (int64_t y = blk * A->step; y < y1; y++) {
+        for (int k = 0; k < 5; k++) {
+            if (A->kind == K3 && (k == 0 || k == 4))
+                continue;
+            read_row(A->h + A->rows[k * H + y] * hstride, A->hcode, A->cols, WP, buf + k * WP);
+        }
+        if (A->kind == K3) {
+            if (a == 0.0f) {
+                for (int64_t x = 0; x < W; x++) {
+                    int64_t c = x + PAD;
+                    normalise(nrm, W, x, (mid[c + 1] - mid[c - 1]) * half, (dn[c] - up[c]) * half, sx, sy);
+                }
+            } else {
+                for (int64_t x = 0; x < W; x++) {
+                    int64_t c = x + PAD;
+                    float dx = (a * (up[c + 1] - up[c - 1] + dn[c + 1] - dn[c - 1])
+                                + b * (mid[c + 1] - mid[c - 1])) * half;
+                    float dy = (a * (dn[c - 1] - up[c - 1] + dn[c + 1] - up[c + 1])
+                                + b * (dn[c] - up[c])) * half;
+                    normalise(nrm, W, x, dx, dy, sx, sy);
+                }
+            }
+        } else {
+            for (int64_t x = 0; x < W; x++) {
+                int64_t c = x + PAD;
+                float dx = (eight * (mid[c + 1] - mid[c - 1]) - (mid[c + 2] - mid[c - 2])) * twelfth;
+                float dy = (eight * (dn[c] - up[c]) - (dn2[c] - up2[c])) * twelfth;
+                normalise(nrm, W, x, dx, dy, sx, sy);
+            }
+        }
+        write_row(A->o + y * ostride, A, nrm, mid + PAD);
+    }
+    return 0;
+}
+
+static int gradient_task(void *ctx, int64_t blk, int worker)
+{
+    const enc_args *A = (const enc_args *)ctx;
+    const int64_t H = A->H, W = A->W;
+    const int64_t hstride = W * itemsize(A->hcode), ostride = W * A->channels * itemsize(A->ocode);
+    float *hrow = A->buf[worker];
+    float *nrm = hrow + W;
+    int64_t y1 = (blk + 1) * A->step < H ? (blk + 1) * A->step : H;
+    for (int64_t y = blk * A->step; y < y1; y++) {
+        if (A->channels == 4)
+            read_row(A->h + y * hstride, A->hcode, NULL, W, hrow);
+        const float *gx = A->gx + y * W, *gy = A->gy + y * W;
+        for (int64_t x = 0; x < W; x++)
+            normalise(nrm, W, x, gx[x], gy[x], A->sx, A->sy);
+        write_row(A->o + y * ostride, A, nrm, hrow);
+    }
+    return 0;
+}
+
+/* Run fn over the fixed row blocks with per-worker buffers of per_worker floats.
+ * Returns 0, or -1 when memory could not be allocated. */
+static int run_blocks(enc_args *A, bk_task_fn fn, int64_t per_worker)
+{
+    int64_t H = A->H;
+    int64_t nblocks = H < MAX_BLOCKS ? H : MAX_BLOCKS;
+    A->step = (H + nblocks - 1) / nblocks;
+    nblocks = (H + A->step - 1) / A->step;
+    int workers = H * A->W >= SERIAL_TEXELS ? bk_workers(nblocks) : 1;
+    float *bufs[BK_MAX_WORKERS] = {NULL};
+    int rc = 0;
+    for (int w = 0; w < workers; w++) {
+        bufs[w] = (float *)malloc((size_t)per_worker * sizeof(float));
+        if (bufs[w] == NULL) {
+            rc = -1;
+            break;
+        }
+    }
+    if (rc == 0) {
+        A->buf = bufs;
+        rc = bk_parallel_for(nblocks, workers, fn, A);
+    }
+    for (int w = 0; w < workers; w++)
+        free(bufs[w]);
+    return rc;
+}
+
+static PyObject *finish(bk_args *a, int rc)
+{
+    bk_release(a);
+    if (rc != 0)
+        return PyErr_NoMemory();
+    Py_RETURN_NONE;
+}
+
+static int check_codes(const enc_args *A)
+{
+    if (A->hcode < U8 || A->hcode > F32 || A->ocode < U8 || A->ocode > F32 ||
+        (A->channels != 3 && A->channels != 4) || A->H < 1 || A->W < 1 ||
+        (A->ocode != F32 && !A->quantize)) {
+        PyErr_SetString(PyExc_ValueError, "bad dtype code, channel count, size or encoding");
+        return 0;
+    }
+    return 1;
+}
+
+static PyObject *py_encode_from_height(PyObject *self, PyObject *args)
+{
+    PyObject *o_h, *o_rows, *o_cols, *o_out;
+    Py_ssize_t H, W;
+    enc_args A = {.gx = NULL, .gy = NULL};
+    if (!PyArg_ParseTuple(args, "OiOOnniffffOiiffpfff", &o_h, &A.hcode, &o_rows, &o_cols, &H, &W,
+                          &A.kind, &A.a, &A.b, &A.sx, &A.sy, &o_out, &A.ocode, &A.channels,
+                          &A.mul, &A.add, &A.quantize, &A.maxval, &A.amul, &A.aadd))
+        return NULL;
+    A.H = H;
+    A.W = W;
+    if (!check_codes(&A))
+        return NULL;
+    if (A.kind != K3 && A.kind != K5) {
+        PyErr_SetString(PyExc_ValueError, "bad kernel id");
+        return NULL;
+    }
+    bk_args a = {.n = 0};
+    bool ok = (A.h = bk_in(&a, o_h, BK_U8, H * W * itemsize(A.hcode), "height")) &&
+              (A.rows = bk_in(&a, o_rows, BK_I64, 5 * H, "rows")) &&
+              (A.cols = bk_in(&a, o_cols, BK_I64, W + 2 * PAD, "cols")) &&
+              (A.o = bk_out(&a, o_out, BK_U8, H * W * A.channels * itemsize(A.ocode), "out"));
+    if (!ok) {
+        bk_release(&a);
+        return NULL;
+    }
+    for (int64_t i = 0; i < 5 * H; i++)
+        ok = ok && A.rows[i] >= 0 && A.rows[i] < H;
+    for (int64_t i = 0; i < W + 2 * PAD; i++)
+        ok = ok && A.cols[i] >= 0 && A.cols[i] < W;
+    if (!ok) {
+        bk_release(&a);
+        PyErr_SetString(PyExc_ValueError, "encode_from_height: row or column index out of range");
+        return NULL;
+    }
+    int rc;
+    Py_BEGIN_ALLOW_THREADS
+    rc = run_blocks(&A, height_task, 5 * (W + 2 * PAD) + 3 * W);
+    Py_END_ALLOW_THREADS
+    return finish(&a, rc);
+}
+
+static PyObject *py_encode_from_gradient(PyObject *self, PyObject *args)
+{
+    PyObject *o_gx, *o_gy, *o_h, *o_out;
+    Py_ssize_t H, W;
+    enc_args A = {.rows = NULL, .cols = NULL, .kind = K3, .a = 0.0f, .b = 1.0f};
+    if (!PyArg_ParseTuple(args, "OOOinnffOiiffpfff", &o_gx, &o_gy, &o_h, &A.hcode, &H, &W,
+                          &A.sx, &A.sy, &o_out, &A.ocode, &A.channels,
+                          &A.mul, &A.add, &A.quantize, &A.maxval, &A.amul, &A.aadd))
+        return NULL;
+    A.H = H;
+    A.W = W;
+    if (!check_codes(&A))
+        return NULL;
+    bk_args a = {.n = 0};
+    bool ok = (A.gx = bk_in(&a, o_gx, BK_F32, H * W, "gx")) &&
+              (A.gy = bk_in(&a, o_gy, BK_F32, H * W, "gy")) &&
+              (A.h = bk_in(&a, o_h, BK_U8, A.channels == 4 ? H * W * itemsize(A.hcode) : 0, "height")) &&
+              (A.o = bk_out(&a, o_out, BK_U8, H * W * A.channels * itemsize(A.ocode), "out"));
+    if (!ok) {
+        bk_release(&a);
+        return NULL;
+    }
+    int rc;
+    Py_BEGIN_ALLOW_THREADS
+    rc = run_blocks(&A, gradient_task, 4 * W);
+    Py_END_ALLOW_THREADS
+    return finish(&a, rc);
+}
+
+static PyMethodDef methods[] = {
+    {"encode_from_height", py_encode_from_height, METH_VARARGS,
+     "encode_from_height(height, hcode, rows, cols, H, W, kind, a, b, sx, sy, out, ocode, channels, "
+     "mul, add, quantize, maxval, amul, aadd)"},
+    {"encode_from_gradient", py_encode_from_gradient, METH_VARARGS,
+     "encode_from_gradient(gx, gy, height, hcode, H, W, sx, sy, out, ocode, channels, "
+     "mul, add, quantize, maxval, amul, aadd)"},
+    {NULL, NULL, 0, NULL}};
+
+BK_MODULE(_normalmap_kernels, "Fused height -> normal -> encoded texel kernels.", methods)
