@@ -4,9 +4,6 @@
  * counting sort by lower welded vertex; the entries of that last run are placed by
  * replaying the reference's quicksort and paired in that order. */
 #include "bk.h"
-#ifdef __linux__
-#include <sys/mman.h>
-#endif
 
 #define CHUNKS 4
 #define SEED 39871946u
@@ -16,30 +13,11 @@
 
 static const int next_slot[3] = {1, 2, 0};
 
-/* Large scratch arrays ask for transparent huge pages, as numpy does for its own
- * buffers: first touching tens of MB in 4 KiB pages costs more than the loops. */
-static void hint_huge(void *p, size_t bytes)
-{
-#ifdef MADV_HUGEPAGE
-    if (p == NULL || bytes < ((size_t)1 << 22))
-        return;
-    uintptr_t lo = ((uintptr_t)p + 4095) & ~(uintptr_t)4095;
-    uintptr_t hi = ((uintptr_t)p + bytes) & ~(uintptr_t)4095;
-    if (hi > lo)
-        madvise((void *)lo, hi - lo, MADV_HUGEPAGE); /* a hint: failure is harmless */
-#else
-    (void)p;
-    (void)bytes;
-#endif
-}
-
 static int64_t *big_alloc(size_t n, bool zero)
 {
     if (n == 0)
         n = 1;
-    int64_t *p = (int64_t *)(zero ? calloc(n, sizeof(int64_t)) : malloc(n * sizeof(int64_t)));
-    hint_huge(p, n * sizeof(int64_t));
-    return p;
+    return (int64_t *)(zero ? calloc(n, sizeof(int64_t)) : malloc(n * sizeof(int64_t)));
 }
 
 static inline int64_t min64(int64_t a, int64_t b) { return a < b ? a : b; }
