@@ -49,5 +49,7 @@ def build_groups(tw, nb, good, with_any, orient):
     members = np.empty(cap, np.int64)
     ng, off = _groups.build_groups(tw, nb, good, with_any, orient, corner_group, group_vertex,
                                    group_orient, group_start, members, m, len(good))
-    return (corner_group, group_vertex[:ng].copy(), group_orient[:ng].copy(),
-            group_start[:ng + 1].copy(), members[:off].copy())
+    # views, not copies: the unused tails of the capacity-sized buffers were never
+    # written, so they hold no memory
+    return (corner_group, group_vertex[:ng], group_orient[:ng], group_start[:ng + 1],
+            members[:off])
