@@ -232,6 +232,21 @@ typedef struct {
 
 enum { ST_OK = 0, ST_FALLBACK = 1, ST_BAD_INDEX = 2, ST_OVERFLOW = 3 };
 
+/* One v / vt / vn line: skip its keyword, parse k floats into row *count of dst
+ * and count it. ST_OVERFLOW when the lim rows reserved are full, ST_FALLBACK when
+ * a value does not parse. */
+static int parse_element(const uint8_t *buf, int64_t *pi, int64_t n, int skip, float *dst, int k,
+                         int64_t *count, int64_t lim)
+{
+    if (*count >= lim)
+        return ST_OVERFLOW;
+    *pi += skip;
+    if (!parse_row(buf, pi, n, dst + k * *count, k))
+        return ST_FALLBACK;
+    (*count)++;
+    return ST_OK;
+}
+
 /* Parse the lines in buf[i:n] into the rows from `at` on, at most up to `lim`.
  * Face indices become 0-based (-1 = absent); relative indices and the range
  * check use the element counts so far, so a piece started with the counts of
@@ -254,49 +269,25 @@ static int parse_range(const uint8_t *buf, int64_t i, int64_t n, elem_counts *at
         uint8_t c = buf[i];
         uint8_t c1 = i + 1 < n ? buf[i + 1] : 10;
         if (c == 118 && IS_BLANK(c1)) {
-            if (iv >= lim->v) {
-                status = ST_OVERFLOW;
+            if ((status = parse_element(buf, &i, n, 1, o->pos, 3, &iv, lim->v)) != ST_OK)
                 goto done;
-            }
-            i += 1;
-            if (!parse_row(buf, &i, n, o->pos + 3 * iv, 3)) {
-                status = ST_FALLBACK;
-                goto done;
-            }
-            /* optional r g b */
+            /* optional r g b, in the colour row of the vertex just read */
             int64_t j = i;
             while (j < n && IS_BLANK(buf[j]))
                 j++;
             if (j < n && buf[j] != 10 && buf[j] != 13 && buf[j] != 35) {
-                if (!parse_row(buf, &i, n, o->col + 3 * iv, 3)) {
+                if (!parse_row(buf, &i, n, o->col + 3 * (iv - 1), 3)) {
                     status = ST_FALLBACK;
                     goto done;
                 }
                 ncol++;
             }
-            iv++;
         } else if (c == 118 && c1 == 116) {
-            if (it >= lim->t) {
-                status = ST_OVERFLOW;
+            if ((status = parse_element(buf, &i, n, 2, o->tex, 2, &it, lim->t)) != ST_OK)
                 goto done;
-            }
-            i += 2;
-            if (!parse_row(buf, &i, n, o->tex + 2 * it, 2)) {
-                status = ST_FALLBACK;
-                goto done;
-            }
-            it++;
         } else if (c == 118 && c1 == 110) {
-            if (inn >= lim->n) {
-                status = ST_OVERFLOW;
+            if ((status = parse_element(buf, &i, n, 2, o->nrm, 3, &inn, lim->n)) != ST_OK)
                 goto done;
-            }
-            i += 2;
-            if (!parse_row(buf, &i, n, o->nrm + 3 * inn, 3)) {
-                status = ST_FALLBACK;
-                goto done;
-            }
-            inn++;
         } else if (c == 102 && IS_BLANK(c1)) {
             i += 1;
             int k = 0;
