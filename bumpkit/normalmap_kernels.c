@@ -191,13 +191,6 @@ static int run_blocks(enc_args *A, bk_task_fn fn, int64_t per_worker)
     return rc;
 }
 
-static PyObject *finish(bk_args *a, int rc)
-{
-    bk_release(a);
-    if (rc != 0)
-        return PyErr_NoMemory();
-    Py_RETURN_NONE;
-}
 
 static int check_codes(const enc_args *A)
 {
@@ -249,7 +242,7 @@ static PyObject *py_encode_from_height(PyObject *self, PyObject *args)
     Py_BEGIN_ALLOW_THREADS
     rc = run_blocks(&A, height_task, 5 * (W + 2 * PAD) + 3 * W);
     Py_END_ALLOW_THREADS
-    return finish(&a, rc);
+    return bk_done(&a, rc);
 }
 
 static PyObject *py_encode_from_gradient(PyObject *self, PyObject *args)
@@ -278,7 +271,7 @@ static PyObject *py_encode_from_gradient(PyObject *self, PyObject *args)
     Py_BEGIN_ALLOW_THREADS
     rc = run_blocks(&A, gradient_task, 4 * W);
     Py_END_ALLOW_THREADS
-    return finish(&a, rc);
+    return bk_done(&a, rc);
 }
 
 static PyMethodDef methods[] = {

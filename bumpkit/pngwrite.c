@@ -120,10 +120,7 @@ static PyObject *py_paeth_filter(PyObject *self, PyObject *args)
         rc = bk_parallel_for(n_tasks, workers, paeth_task, &A);
         Py_END_ALLOW_THREADS
     }
-    bk_release(&a);
-    if (rc != 0)
-        return PyErr_NoMemory();
-    Py_RETURN_NONE;
+    return bk_done(&a, rc);
 }
 
 static PyMethodDef methods[] = {

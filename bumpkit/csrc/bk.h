@@ -77,7 +77,8 @@ static inline void *bk_buffer(PyObject *obj, Py_buffer *view, enum bk_type t, Py
     return view->buf;
 }
 
-/* A fixed set of buffer arguments released together. */
+/* A fixed set of buffer arguments released together (bk_release, or bk_done at the
+ * end of a call). */
 #define BK_MAX_BUFFERS 24
 typedef struct {
     Py_buffer views[BK_MAX_BUFFERS];
@@ -100,6 +101,16 @@ static inline void bk_release(bk_args *a)
         if (a->views[i].obj != NULL)
             PyBuffer_Release(&a->views[i]);
     a->n = 0;
+}
+
+/* The end of a call that returns None: release the buffers; a kernel status other
+ * than 0 means it could not allocate its scratch memory (MemoryError). */
+static inline PyObject *bk_done(bk_args *a, int rc)
+{
+    bk_release(a);
+    if (rc != 0)
+        return PyErr_NoMemory();
+    Py_RETURN_NONE;
 }
 
 /* Sort key[s0:s1] ascending, carrying a and b along, keeping ties in order:

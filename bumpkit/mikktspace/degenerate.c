@@ -61,10 +61,7 @@ static PyObject *py_copy_degenerate(PyObject *self, PyObject *args)
     Py_BEGIN_ALLOW_THREADS
     rc = copy_degenerate(tw, good, n_good, degen, n_degen, n_ids, tangent, bitangent, orient, reached);
     Py_END_ALLOW_THREADS
-    bk_release(&a);
-    if (rc != 0)
-        return PyErr_NoMemory();
-    Py_RETURN_NONE;
+    return bk_done(&a, rc);
 }
 
 static PyMethodDef methods[] = {

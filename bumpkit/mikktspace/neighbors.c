@@ -356,10 +356,7 @@ static PyObject *py_build_neighbors(PyObject *self, PyObject *args)
     Py_BEGIN_ALLOW_THREADS
     rc = build_neighbors(tw, wc, good, g, n_ids, nb);
     Py_END_ALLOW_THREADS
-    bk_release(&a);
-    if (rc != 0)
-        return PyErr_NoMemory();
-    Py_RETURN_NONE;
+    return bk_done(&a, rc);
 }
 
 static PyMethodDef methods[] = {

@@ -279,10 +279,7 @@ static PyObject *py_eval_tspaces(PyObject *self, PyObject *args)
     Py_BEGIN_ALLOW_THREADS
     rc = eval_tspaces(&A, m, n_groups);
     Py_END_ALLOW_THREADS
-    bk_release(&a);
-    if (rc != 0)
-        return PyErr_NoMemory();
-    Py_RETURN_NONE;
+    return bk_done(&a, rc);
 }
 
 static PyMethodDef methods[] = {
