@@ -28,6 +28,25 @@ static inline double gs(double *x, double *y, double *z, const double *n)
     return sqrt(*x * *x + *y * *y + *z * *z);
 }
 
+/* The last resort (option 4): (1, 0, 0) made perpendicular to the unit n, or, when
+ * n is within ~6 degrees of the x axis, the one of y and z least aligned with n.
+ * Sets (x, y, z) and returns its length (> 0.99 for a unit n, 1 for a zero n). */
+static inline double axis_tangent(const double *n, double *x, double *y, double *z)
+{
+    *x = 1.0; *y = 0.0; *z = 0.0;
+    double length = gs(x, y, z, n);
+    if (length <= 0.1) {
+        *x = 0.0;
+        if (fabs(n[1]) <= fabs(n[2])) {
+            *y = 1.0; *z = 0.0;
+        } else {
+            *y = 0.0; *z = 1.0;
+        }
+        length = gs(x, y, z, n);
+    }
+    return length;
+}
+
 /* raw vectors come as float or double */
 static inline double raw(const void *p, int is_double, int64_t i)
 {
@@ -169,20 +188,8 @@ static int finish_frames(const finish_args *A)
                 }
             }
         }
-        if (!done) {
-            /* option 4: (1, 0, 0), or the world axis least aligned with N */
-            x = 1.0; y = 0.0; z = 0.0;
-            length = gs(&x, &y, &z, nv);
-            if (length <= 0.1) {
-                double ax = fabs(nv[0]), ay = fabs(nv[1]), az = fabs(nv[2]);
-                if (ay <= ax && ay <= az) {
-                    x = 0.0; y = 1.0; z = 0.0;
-                } else {
-                    x = 0.0; y = 0.0; z = 1.0;
-                }
-                length = gs(&x, &y, &z, nv);
-            }
-        }
+        if (!done)
+            length = axis_tangent(nv, &x, &y, &z); /* option 4 */
         out[4 * i + 0] = (float)(x / length);
         out[4 * i + 1] = (float)(y / length);
         out[4 * i + 2] = (float)(z / length);
@@ -239,16 +246,8 @@ static void axis_frames(const float *N, int64_t n, float *out)
     for (int64_t v = 0; v < n; v++) {
         double nv[3];
         unit_normal(N, v, nv);
-        double x = 1.0, y = 0.0, z = 0.0;
-        double length = gs(&x, &y, &z, nv);
-        if (length <= 0.1) {
-            if (fabs(nv[1]) <= fabs(nv[2])) {
-                x = 0.0; y = 1.0; z = 0.0;
-            } else {
-                x = 0.0; y = 0.0; z = 1.0;
-            }
-            length = gs(&x, &y, &z, nv);
-        }
+        double x, y, z;
+        double length = axis_tangent(nv, &x, &y, &z);
         out[4 * v + 0] = (float)(x / length);
         out[4 * v + 1] = (float)(y / length);
         out[4 * v + 2] = (float)(z / length);
