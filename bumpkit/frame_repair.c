@@ -230,13 +230,8 @@ static PyObject *py_finish_frames(PyObject *self, PyObject *args)
     Py_BEGIN_ALLOW_THREADS
     rc = finish_frames(&A);
     Py_END_ALLOW_THREADS
-    bk_release(&a);
-    if (rc == -1)
-        return PyErr_NoMemory();
-    if (rc == -2) {
-        PyErr_SetString(PyExc_ValueError, "finish_frames: vertex index out of range");
+    if (bk_status(&a, rc, PyExc_ValueError, "finish_frames: vertex index out of range") != 0)
         return NULL;
-    }
     Py_RETURN_NONE;
 }
 

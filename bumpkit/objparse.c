@@ -634,13 +634,8 @@ static PyObject *py_index_vertices(PyObject *self, PyObject *args)
     Py_BEGIN_ALLOW_THREADS
     k = index_vertices(fv, ft, fn, c, nv, inverse, first);
     Py_END_ALLOW_THREADS
-    bk_release(&a);
-    if (k == -1)
-        return PyErr_NoMemory();
-    if (k == -2) {
-        PyErr_SetString(PyExc_IndexError, "position index out of range");
+    if (bk_status(&a, k, PyExc_IndexError, "position index out of range") != 0)
         return NULL;
-    }
     return PyLong_FromLongLong((long long)k);
 }
 

@@ -62,9 +62,8 @@ static PyObject *py_first_occurrence_ids(PyObject *self, PyObject *args)
     Py_BEGIN_ALLOW_THREADS
     k = first_occurrence_ids(words, m, w, index, rep);
     Py_END_ALLOW_THREADS
-    bk_release(&a);
-    if (k < 0)
-        return PyErr_NoMemory();
+    if (bk_status(&a, k, NULL, NULL) != 0)
+        return NULL;
     return PyLong_FromLongLong(k);
 }
 
@@ -181,13 +180,8 @@ static PyObject *py_weld_by_vertex(PyObject *self, PyObject *args)
     Py_BEGIN_ALLOW_THREADS
     n_extra = weld_by_vertex(vertex, values, kind, m, w, n, index, first, extra);
     Py_END_ALLOW_THREADS
-    bk_release(&a);
-    if (n_extra == -1)
-        return PyErr_NoMemory();
-    if (n_extra == -2) {
-        PyErr_SetString(PyExc_ValueError, "weld_by_vertex: vertex index out of range");
+    if (bk_status(&a, n_extra, PyExc_ValueError, "weld_by_vertex: vertex index out of range") != 0)
         return NULL;
-    }
     return PyLong_FromLongLong(n_extra);
 }
 

@@ -103,13 +103,31 @@ static inline void bk_release(bk_args *a)
     a->n = 0;
 }
 
-/* The end of a call that returns None: release the buffers; a kernel status other
- * than 0 means it could not allocate its scratch memory (MemoryError). */
-static inline PyObject *bk_done(bk_args *a, int rc)
+/* Kernel status codes: >= 0 success (a count, for kernels that return one),
+ * -1 scratch memory could not be allocated, -2 an index argument out of range. */
+#define BK_NO_MEMORY (-1)
+#define BK_OUT_OF_RANGE (-2)
+
+/* The end of a call: release the buffers and turn a failed status into the Python
+ * exception (MemoryError, or range_exc with range_msg). Returns 0 on success, -1
+ * with the exception set. */
+static inline int bk_status(bk_args *a, int64_t rc, PyObject *range_exc, const char *range_msg)
 {
     bk_release(a);
-    if (rc != 0)
-        return PyErr_NoMemory();
+    if (rc >= 0)
+        return 0;
+    if (rc == BK_OUT_OF_RANGE && range_exc != NULL)
+        PyErr_SetString(range_exc, range_msg);
+    else
+        PyErr_NoMemory();
+    return -1;
+}
+
+/* The end of a call that returns None and whose kernel can only run out of memory. */
+static inline PyObject *bk_done(bk_args *a, int rc)
+{
+    if (bk_status(a, rc, NULL, NULL) != 0)
+        return NULL;
     Py_RETURN_NONE;
 }
 

@@ -99,9 +99,8 @@ static PyObject *py_build_groups(PyObject *self, PyObject *args)
     rc = build_groups(tw, nb, good, g, with_any, orient, corner_group, group_vertex, group_orient,
                       group_start, members, &ng, &off);
     Py_END_ALLOW_THREADS
-    bk_release(&a);
-    if (rc != 0)
-        return PyErr_NoMemory();
+    if (bk_status(&a, rc, NULL, NULL) != 0)
+        return NULL;
     return Py_BuildValue("LL", (long long)ng, (long long)off);
 }
 

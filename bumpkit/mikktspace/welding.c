@@ -476,13 +476,8 @@ static PyObject *py_weld(PyObject *self, PyObject *args)
     Py_BEGIN_ALLOW_THREADS
     rc = weld(&c, nv, nc);
     Py_END_ALLOW_THREADS
-    bk_release(&a);
-    if (rc == -1)
-        return PyErr_NoMemory();
-    if (rc == -2) {
-        PyErr_SetString(PyExc_IndexError, "triangle index out of range");
+    if (bk_status(&a, rc, PyExc_IndexError, "triangle index out of range") != 0)
         return NULL;
-    }
     Py_RETURN_NONE;
 }
 
