@@ -10,9 +10,10 @@ the GPU column is Mesa llvmpipe (the CPU again), with upload and read-back inclu
 from __future__ import annotations
 
 import argparse
-import time
 
 import numpy as np
+
+from benchlib import best_of
 
 
 def numpy_baseline(img: np.ndarray, op: str) -> np.ndarray:
@@ -36,15 +37,6 @@ def numpy_baseline(img: np.ndarray, op: str) -> np.ndarray:
         gy = sum(ky[dy, dx] * views[dy][dx] for dy in range(3) for dx in range(3))
         out = np.sqrt(gx * gx + gy * gy)
     return np.rint(np.clip(out, 0, 1) * 255).astype(np.uint8)
-
-
-def best_of(fn, repeat: int) -> float:
-    times = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t)
-    return min(times)
 
 
 def main() -> None:

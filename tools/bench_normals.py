@@ -21,16 +21,16 @@ from __future__ import annotations
 import argparse
 import os
 import shutil
-import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
+
+from benchlib import best_of, run_child  # noqa: E402  (tools/ is this script's directory)
 
 
 def band_limited(n: int, seed: int, sigma: float = 4.0) -> np.ndarray:
@@ -53,47 +53,17 @@ def numpy_baseline(h: np.ndarray, scale: float) -> np.ndarray:
     return np.floor(n * 127.5 + 128).clip(0, 255).astype(np.uint8)
 
 
-def best_of(fn, repeat: int) -> float:
-    times = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t)
-    return min(times)
-
-
-def run_child(argv, env=None) -> tuple[float, float, int]:
-    """(wall seconds, peak RSS MiB, exit status) of one child process.
-
-    The peak RSS comes from GNU time when installed: Linux carries a parent's RSS
-    high-water mark into a forked child's rusage, so os.wait4 run from this (large)
-    process would report this process's peak, not the child's.
-    """
-    gnu_time = shutil.which("time") or ("/usr/bin/time" if os.path.exists("/usr/bin/time") else None)
-    rss_file = Path(tempfile.mktemp(prefix="bench_rss_"))
-    full = [gnu_time, "-f", "%M", "-o", str(rss_file), *argv] if gnu_time else list(argv)
-    t = time.perf_counter()
-    proc = subprocess.run(full, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env)
-    wall = time.perf_counter() - t
-    peak = float("nan")
-    if gnu_time and rss_file.exists():
-        text = rss_file.read_text().split()
-        peak = float(text[-1]) / 1024.0 if text else peak
-        rss_file.unlink()
-    if proc.returncode != 0:
-        print(f"  ! {' '.join(map(str, argv[:3]))}... exited {proc.returncode}: "
-              f"{proc.stderr.decode(errors='replace').strip()[-300:]}")
-    return wall, peak, proc.returncode
-
-
 def best_child(argv, repeat: int, cleanup: Path | None = None, env=None) -> tuple[float, float]:
     walls, rss = [], 0.0
     for _ in range(repeat):
         if cleanup is not None and cleanup.exists():
             cleanup.unlink()
-        wall, peak, _ = run_child(argv, env)
-        walls.append(wall)
-        rss = max(rss, peak)
+        run = run_child(argv, env)
+        if run.returncode != 0:
+            print(f"  ! {' '.join(map(str, argv[:3]))}... exited {run.returncode}: "
+                  f"{run.stderr_tail.strip()[-300:]}")
+        walls.append(run.wall)
+        rss = max(rss, run.peak_mib)
     return min(walls), rss
 
 

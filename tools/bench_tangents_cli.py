@@ -9,7 +9,7 @@ processes:
 * ``bumpkit tangents mesh.glb -o out.glb``  (the same from the GLB, for reference)
 * ``gltf-transform tangents in.glb out.glb`` (npm @gltf-transform/cli: unweld, MikkTSpace WASM, weld)
 
-and reports wall time and the child's peak RSS (``wait4`` rusage). Targets:
+and reports wall time, CPU time and the child's peak RSS (GNU time, see benchlib). Targets:
 bumpkit <= 0.2x glTF-Transform's wall time, peak RSS <= 1.5 GiB. An untimed
 bumpkit warm-up run first (it also fills the page cache); then the tools run
 alternately (so load changes on a shared machine hit both) and medians are
@@ -35,38 +35,13 @@ from pathlib import Path
 
 import numpy as np
 
+from benchlib import run_child
+
 ROOT = Path(__file__).resolve().parent.parent
 NODE = ROOT / "tools" / "node"
 GLTF_TRANSFORM = NODE / "node_modules" / ".bin" / "gltf-transform"
 TARGET_RATIO = 0.2
 TARGET_RSS = 1.5 * 2 ** 30
-
-
-def timed(cmd: list[str]) -> tuple[float, int, int, str]:
-    """Run ``cmd``; return (wall seconds, peak RSS bytes of the child, exit status, output tail).
-
-    The child's CPU seconds (user + system) are kept in ``timed.cpu``: on a shared
-    machine they vary less with load than wall time does.
-    """
-    start = time.perf_counter()
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-    # wait4 gives this child's own rusage (ru_maxrss in KiB on Linux)
-    out_err = []
-    import threading
-
-    def drain(stream):
-        out_err.append(stream.read().decode(errors="replace"))
-
-    threads = [threading.Thread(target=drain, args=(s,)) for s in (proc.stdout, proc.stderr)]
-    for t in threads:
-        t.start()
-    _, status, usage = os.wait4(proc.pid, 0)
-    wall = time.perf_counter() - start
-    for t in threads:
-        t.join()
-    proc.returncode = os.waitstatus_to_exitcode(status)
-    timed.cpu = usage.ru_utime + usage.ru_stime
-    return wall, usage.ru_maxrss * 1024, proc.returncode, "".join(out_err)[-600:]
 
 
 def main() -> int:
@@ -100,11 +75,11 @@ def main() -> int:
         return 1
     gt = [str(GLTF_TRANSFORM), "tangents", str(glb), str(work / "gltf_transform.glb")]
     # warm-up: the input files come from the page cache in every timed run
-    wall, rss, rc, tail = timed(bumpkit)
-    if rc != 0:
-        print(f"bumpkit failed ({rc}): {tail}")
+    run = run_child(bumpkit)
+    if run.returncode != 0:
+        print(f"bumpkit failed ({run.returncode}): {run.stderr_tail}")
         return 1
-    print(f"bumpkit warm-up run: {wall:.2f} s")
+    print(f"bumpkit warm-up run: {run.wall:.2f} s")
     # alternate the two tools so a change in machine load hits both alike
     bumpkit_glb = [sys.executable, "-m", "bumpkit", "tangents", str(glb), "-o", str(work / "bumpkit_from_glb.glb"),
                    "-f"]
@@ -113,13 +88,13 @@ def main() -> int:
         for name, cmd, store in (("bumpkit tangents (OBJ)", bumpkit, ours),
                                  ("gltf-transform tangents", gt, theirs),
                                  ("bumpkit tangents (GLB)", bumpkit_glb, ours_glb)):
-            wall, rss, rc, tail = timed(cmd)
-            if rc != 0:
-                print(f"{name} failed ({rc}): {tail}")
+            run = run_child(cmd)
+            if run.returncode != 0:
+                print(f"{name} failed ({run.returncode}): {run.stderr_tail}")
                 return 1
-            store.append((wall, rss))
-            print(f"run {i + 1} {name:24s} {wall:6.2f} s wall, {timed.cpu:6.2f} s CPU, "
-                  f"peak RSS {rss / 2**20:5.0f} MiB")
+            store.append((run.wall, run.peak_mib * 2**20))
+            print(f"run {i + 1} {name:24s} {run.wall:6.2f} s wall, {run.cpu:6.2f} s CPU, "
+                  f"peak RSS {run.peak_mib:5.0f} MiB")
     med_ours = float(np.median([w for w, _ in ours]))
     med_theirs = float(np.median([w for w, _ in theirs]))
     ratio = med_ours / med_theirs
