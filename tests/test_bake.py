@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from bumpkit.bake import bake_pattern, dilate_charts, sample_bilinear
+from bumpkit.bake.pattern import bake_pattern, dilate_charts, sample_bilinear
 from bumpkit.errors import InputError
-from bumpkit.meshgen import uv_sphere
-from bumpkit.procedural import PATTERNS, evaluate
+from bumpkit.mesh.meshgen import uv_sphere
+from bumpkit.maps.patterns import PATTERNS, evaluate
 
 from render_helpers_course import gl_context
 

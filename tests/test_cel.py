@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from bumpkit.errors import InputError
-from bumpkit.meshgen import quad, uv_sphere
+from bumpkit.mesh.meshgen import quad, uv_sphere
 
 from render_helpers_course import gl_context, ortho_camera, pixel_rays, ray_cast
 
@@ -17,7 +17,8 @@ AMBIENT = 0.1
 @pytest.fixture(scope="module")
 def sphere_scene():
     from bumpkit.render.materials import Material
-    from bumpkit.render.pipeline import MeshArrays, make_scene
+    from bumpkit.mesh.model import MeshArrays
+    from bumpkit.render.pipeline import make_scene
     from bumpkit.render.surface import Light
 
     ctx = gl_context()
@@ -137,7 +138,8 @@ def test_threshold_controls_interior_lines(sphere_scene):
 
 def test_normal_map_feeds_the_ramp():
     from bumpkit.render.materials import Material
-    from bumpkit.render.pipeline import MeshArrays, make_scene, render_scene
+    from bumpkit.mesh.model import MeshArrays
+    from bumpkit.render.pipeline import make_scene, render_scene
     from bumpkit.render.surface import Light
 
     ctx = gl_context()
@@ -177,7 +179,8 @@ def test_bad_options(sphere_scene):
 def test_edge_outline_of_several_primitives_uses_one_depth_buffer():
     """A primitive hidden behind another is not outlined through it."""
     from bumpkit.render.materials import Material
-    from bumpkit.render.pipeline import MeshArrays, make_scene, render_scene
+    from bumpkit.mesh.model import MeshArrays
+    from bumpkit.render.pipeline import make_scene, render_scene
     from bumpkit.render.surface import Light
 
     ctx = gl_context()
@@ -201,7 +204,8 @@ def test_edge_outline_of_several_primitives_uses_one_depth_buffer():
                                     {"shading": "procedural", "shading_options": {"pattern": "star"}}])
 def test_displaced_material_is_refused_not_ignored(passes):
     from bumpkit.render.materials import Material
-    from bumpkit.render.pipeline import MeshArrays, make_scene, render_scene
+    from bumpkit.mesh.model import MeshArrays
+    from bumpkit.render.pipeline import make_scene, render_scene
 
     ctx = gl_context()
     pos, nrm, uv, tri = uv_sphere(8, 16)
@@ -250,7 +254,8 @@ def test_culling_outline_closes_around_hard_edges():
     from scipy import ndimage
 
     from bumpkit.render.materials import Material
-    from bumpkit.render.pipeline import MeshArrays, make_scene, render_scene
+    from bumpkit.mesh.model import MeshArrays
+    from bumpkit.render.pipeline import make_scene, render_scene
     from bumpkit.render.surface import Light
 
     ctx = gl_context()

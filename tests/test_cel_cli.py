@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from bumpkit.cli import course
-from bumpkit.images import read_image
-from bumpkit.meshgen import uv_sphere
+from bumpkit.io.images import read_image
+from bumpkit.mesh.meshgen import uv_sphere
 
 
 def test_render_flag_defaults_are_the_library_constants():
@@ -42,7 +42,7 @@ def render(sphere_obj, out, *flags):
 def test_cel_bands_in_the_png(sphere_obj, tmp_path):
     from bumpkit.render.textures import linear_to_srgb
 
-    from bumpkit.images import write_image
+    from bumpkit.io.images import write_image
 
     out = tmp_path / "cel.png"
     white = tmp_path / "white.png"  # an explicit base map, so the base colour is exactly the factor

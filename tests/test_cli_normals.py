@@ -13,11 +13,13 @@ import imagecodecs
 import numpy as np
 import pytest
 
-from bumpkit import images, normalmap
+from bumpkit.io import images
+
+from bumpkit.maps import normalmap
 from bumpkit.cli import main
 from bumpkit.cli import normals as cli
-from bumpkit.images import read_image, write_image
-from bumpkit.normalmap import decode_normals, height_to_normal_map
+from bumpkit.io.images import read_image, write_image
+from bumpkit.maps.normalmap import decode_normals, height_to_normal_map
 
 
 def field(shape=(40, 48), seed=0):
@@ -129,7 +131,7 @@ def test_constant_and_one_pixel_images(tmp_path, capsys):
 
 
 def test_prefilter_calls_the_filters(tmp_path, capsys):
-    from bumpkit.filters import apply_filters
+    from bumpkit.maps.filters import apply_filters
 
     h = field()
     src = write_image(tmp_path / "h.png", np.round(h * 65535).astype(np.uint16))

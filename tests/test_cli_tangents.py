@@ -7,10 +7,11 @@ import sys
 import numpy as np
 import pytest
 
-from bumpkit import meshgen
+from bumpkit.mesh import meshgen
 from bumpkit.cli import main
-from bumpkit.meshio import Primitive, load_mesh
-from bumpkit.objio import write_obj
+from bumpkit.mesh.model import Primitive
+from bumpkit.io.meshio import load_mesh
+from bumpkit.io.obj import write_obj
 
 from gltf_validator import assert_valid, codes
 
@@ -246,7 +247,7 @@ def test_nan_and_zero_file_normals_are_repaired(tmp_path, capsys):
 def test_obj_fast_path_loads_no_scipy_trimesh_or_pillow(tmp_path):
     """The large-OBJ path (compiled reader, MikkTSpace, GLB writer) needs none of them:
     each would add a tenth of a second or more to every run."""
-    from bumpkit.objio import FAST_OBJ_MIN_BYTES
+    from bumpkit.io.obj import FAST_OBJ_MIN_BYTES
 
     p, n, uv, t = meshgen.height_field(160, 160)
     src = tmp_path / "big.obj"

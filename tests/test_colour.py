@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from bumpkit.colour import HEAT_COLOURS, HEAT_STOPS, gray, heat, heat_ramp, luma, sepia
+from bumpkit.maps.colour import HEAT_COLOURS, HEAT_STOPS, gray, heat, heat_ramp, luma, sepia
 from bumpkit.conventions import LUMA_WEIGHTS
-from bumpkit.filters import apply_filters
+from bumpkit.maps.filters import apply_filters
 
 
 def test_gray_uses_ntsc_weights():

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from bumpkit.errors import InputError
-from bumpkit.filters import KERNELS, OPS, apply_filters, filter3x3, parse_ops
+from bumpkit.maps.filters import KERNELS, OPS, apply_filters, filter3x3, parse_ops
 
 
 def impulse(value=1.0, shape=(5, 5), at=(2, 2)):

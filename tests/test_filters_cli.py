@@ -6,10 +6,14 @@ import sys
 import numpy as np
 import pytest
 
-from bumpkit import bake, filters, procedural
+from bumpkit.bake import pattern as bake
+
+from bumpkit.maps import filters
+
+from bumpkit.maps import patterns as procedural
 from bumpkit.cli import course, main
-from bumpkit.filters import apply_filters
-from bumpkit.images import read_image, write_image
+from bumpkit.maps.filters import apply_filters
+from bumpkit.io.images import read_image, write_image
 
 
 def test_cli_defaults_are_the_library_constants():
@@ -89,7 +93,7 @@ def test_existing_output_needs_force(rgb8, tmp_path):
 
 
 def test_bake_cli_writes_the_library_bake(tmp_path):
-    from bumpkit.meshgen import uv_sphere
+    from bumpkit.mesh.meshgen import uv_sphere
 
     pos, nrm, uv, tri = uv_sphere(8, 16)
     lines = [f"v {x} {y} {z}" for x, y, z in pos] + [f"vt {u} {v}" for u, v in uv]
@@ -108,8 +112,8 @@ def test_bake_cli_writes_the_library_bake(tmp_path):
 def test_bake_glb_carries_the_texture(tmp_path):
     from gltf_validator import assert_valid
 
-    from bumpkit.meshgen import uv_sphere
-    from bumpkit.meshio import load_mesh
+    from bumpkit.mesh.meshgen import uv_sphere
+    from bumpkit.io.meshio import load_mesh
     from bumpkit.render.gltfmaterial import material_for_primitive
 
     pos, nrm, uv, tri = uv_sphere(8, 16)
@@ -133,7 +137,7 @@ def test_bake_glb_carries_the_texture(tmp_path):
 def test_bake_glb_unwraps_a_mesh_without_uvs(tmp_path, fixtures_dir):
     from gltf_validator import assert_valid
 
-    from bumpkit.meshio import load_mesh
+    from bumpkit.io.meshio import load_mesh
 
     png, glb = tmp_path / "cow.png", tmp_path / "cow.glb"
     res = run_cli("bake", str(fixtures_dir / "meshes" / "cow_no_uv.obj"), "--pattern", "checker",
@@ -146,8 +150,8 @@ def test_bake_glb_unwraps_a_mesh_without_uvs(tmp_path, fixtures_dir):
     # the texture at each vertex's new UV is the pattern at its position, away from pattern edges
     from test_bake import stable
 
-    from bumpkit.bake import sample_bilinear
-    from bumpkit.procedural import evaluate
+    from bumpkit.bake.pattern import sample_bilinear
+    from bumpkit.maps.patterns import evaluate
 
     diagonal = np.linalg.norm(prim.positions.max(axis=0) - prim.positions.min(axis=0))
     keep = stable("checker", prim.positions, 0.02 * diagonal)

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from bumpkit import meshgen
-from bumpkit.geometry import (FALLBACK_NORMAL, corner_angles, degenerate_triangles, face_normals,
+from bumpkit.mesh import meshgen
+from bumpkit.mesh.geometry import (FALLBACK_NORMAL, corner_angles, degenerate_triangles, face_normals,
                               position_groups, repair_normals, uv_degenerate_triangles, vertex_normals)
 
 

@@ -7,10 +7,11 @@ import numpy as np
 import pytest
 import trimesh
 
-from bumpkit import meshgen
+from bumpkit.mesh import meshgen
 from bumpkit.errors import InputError, OutputError
-from bumpkit.gltf import build_document, gltf_bytes, write_glb
-from bumpkit.meshio import ExtraAttribute, Primitive, load_mesh
+from bumpkit.io.gltf_write import build_document, gltf_bytes, write_glb
+from bumpkit.mesh.model import ExtraAttribute, Primitive
+from bumpkit.io.meshio import load_mesh
 
 from gltf_validator import assert_valid, codes
 
@@ -256,7 +257,7 @@ def test_rewrite_renumbers_accessors_other_objects_use(tmp_path):
     """An animation whose accessors follow the mesh's must still read the same data after a rewrite."""
     import pygltflib
 
-    from bumpkit.gltf import _add_accessor, _Packer
+    from bumpkit.io.gltf_write import _add_accessor, _Packer
 
     prim = _frame_prim(4, 3)
     doc, blob = build_document([prim])
@@ -286,7 +287,7 @@ def test_rewrite_renumbers_accessors_other_objects_use(tmp_path):
     out = write_glb(tmp_path / "anim_out.glb", mesh.primitives, source=mesh)
     assert_valid(out)
     back = load_mesh(out)
-    from bumpkit.gltf import read_accessor
+    from bumpkit.io.gltf_write import read_accessor
     s = back.document.animations[0].samplers[0]
     np.testing.assert_array_equal(read_accessor(back.document, back.buffers, s.input), times)
     np.testing.assert_array_equal(read_accessor(back.document, back.buffers, s.output), moves)
@@ -315,7 +316,7 @@ def test_glb_container_is_the_one_pygltflib_writes(fixtures_dir, tmp_path):
     """bumpkit assembles the GLB chunks itself (no extra buffer copies); the bytes must
     equal pygltflib's own GLB writer on the same document, here with odd-length views
     (uint8 indices, an embedded PNG) and a source file's buffers carried along."""
-    from bumpkit.gltf import _build, _glb_parts
+    from bumpkit.io.gltf_write import _build, _glb_parts
 
     small = _frame_prim(2, 2)  # 9 vertices: uint8 indices, 24 bytes
     odd = Primitive(positions=small.positions, triangles=small.triangles[:1], normals=small.normals,

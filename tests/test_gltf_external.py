@@ -6,9 +6,10 @@ import numpy as np
 import pytest
 
 from bumpkit.cli import main
-from bumpkit.gltf import write_glb
-from bumpkit.meshio import Material, Primitive, load_mesh
-from bumpkit import meshgen
+from bumpkit.io.gltf_write import write_glb
+from bumpkit.mesh.model import FileMaterial, Primitive
+from bumpkit.io.meshio import load_mesh
+from bumpkit.mesh import meshgen
 
 from conftest import NODE_TOOLS
 from gltf_validator import assert_valid
@@ -51,7 +52,7 @@ def test_glb_with_several_primitives_and_textured_material(tmp_path, capsys, fix
     p, n, uv, t = meshgen.uv_sphere(10, 20)
     q = meshgen.height_field(6, 4, mirrored_uv=True)
     png = (fixtures_dir / "textures" / "SheetMetal002" / "SheetMetal002_1K-PNG_Color.png").read_bytes()
-    mat = Material(name="metal", base_color_texture=png)
+    mat = FileMaterial(name="metal", base_color_texture=png)
     prims = [Primitive(positions=p, triangles=t, normals=n, uvs=uv, name="sphere", material=mat),
              Primitive(positions=q[0], triangles=q[3], normals=q[1], uvs=q[2], name="field")]
     src = write_glb(tmp_path / "two.glb", prims)

@@ -1,4 +1,4 @@
-"""bumpkit.images: exact round trips at every bit depth, and one clear error per bad file."""
+"""bumpkit.io.images: exact round trips at every bit depth, and one clear error per bad file."""
 
 import struct
 import zlib
@@ -9,7 +9,7 @@ import pytest
 from PIL import Image
 
 from bumpkit.errors import InputError, OutputError
-from bumpkit.images import DEFAULT_MAX_PIXELS, read_image, write_image
+from bumpkit.io.images import DEFAULT_MAX_PIXELS, read_image, write_image
 
 RNG = np.random.default_rng(7)
 
@@ -207,7 +207,7 @@ def test_write_into_missing_directory(tmp_path):
 def test_fast_png_encoder_decodes_exactly_with_libpng_and_pillow(shape, dtype):
     import io
 
-    from bumpkit.pngwrite import write_png
+    from bumpkit.io.png import write_png
 
     a = _random(shape, dtype)
     # smooth rows too, so that Paeth predicts something
@@ -220,7 +220,7 @@ def test_fast_png_encoder_decodes_exactly_with_libpng_and_pillow(shape, dtype):
 
 
 def test_large_images_take_the_fast_path_and_round_trip(tmp_path):
-    from bumpkit.images import FAST_PNG_MIN_BYTES
+    from bumpkit.io.images import FAST_PNG_MIN_BYTES
 
     y, x = np.mgrid[0:512, 0:700]
     a = np.stack([(x * 37 + y) % 65536, (y * 91) % 65536, (x ^ y) % 65536], -1).astype(np.uint16)

@@ -1,13 +1,13 @@
-"""bumpkit.integrate: height -> normals -> height round trips, and real data."""
+"""bumpkit.maps.integrate: height -> normals -> height round trips, and real data."""
 
 import numpy as np
 import pytest
 from scipy import ndimage
 
 from bumpkit.errors import InputError
-from bumpkit.images import read_image
-from bumpkit.integrate import normal_slopes, normal_to_height
-from bumpkit.normalmap import KERNELS, decode_normals, height_to_normal, height_to_normal_map
+from bumpkit.io.images import read_image
+from bumpkit.maps.integrate import normal_slopes, normal_to_height
+from bumpkit.maps.normalmap import KERNELS, decode_normals, height_to_normal, height_to_normal_map
 
 N = 96
 

@@ -1,9 +1,9 @@
-"""bumpkit.meshgen: shapes, dtypes, winding and the UV layouts the generators promise."""
+"""bumpkit.mesh.meshgen: shapes, dtypes, winding and the UV layouts the generators promise."""
 
 import numpy as np
 import pytest
 
-from bumpkit import meshgen
+from bumpkit.mesh import meshgen
 
 GENERATORS = {
     "quad": lambda: meshgen.quad(),

@@ -4,10 +4,11 @@ import numpy as np
 import pytest
 import trimesh
 
-from bumpkit import meshgen
+from bumpkit.mesh import meshgen
 from bumpkit.errors import InputError
-from bumpkit.meshio import Primitive, load_mesh, _load_trimesh
-from bumpkit.objio import read_obj_fast, write_obj
+from bumpkit.mesh.model import Primitive
+from bumpkit.io.meshio import load_mesh, _load_trimesh
+from bumpkit.io.obj import read_obj_fast, write_obj
 
 
 def corner_table(prim, colors=True):
@@ -203,7 +204,7 @@ def test_bad_obj_is_one_clear_error(tmp_path, monkeypatch, case, reader):
     path = tmp_path / f"{case}.obj"
     path.write_text(text)
     if reader == "fast":
-        monkeypatch.setattr("bumpkit.objio.FAST_OBJ_MIN_BYTES", 0)
+        monkeypatch.setattr("bumpkit.io.obj.FAST_OBJ_MIN_BYTES", 0)
     with pytest.raises(InputError) as info:
         load_mesh(path)
     msg = str(info.value)

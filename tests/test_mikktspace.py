@@ -13,9 +13,9 @@ mikktspace.c), run through node on the unindexed corner list. Two levels:
 import numpy as np
 import pytest
 
-from bumpkit import meshgen
-from bumpkit.mikktspace import corner_frames
-from bumpkit.tangents import corner_tangents
+from bumpkit.mesh import meshgen
+from bumpkit.mesh.tangents.mikktspace import corner_frames
+from bumpkit.mesh.tangents.compute import corner_tangents
 
 from conftest import FIXTURES
 from mikktspace_ref import available, reference_corner_tangents
@@ -39,15 +39,15 @@ def _angle_deg(a, b):
 
 
 def _spot():
-    from bumpkit.geometry import vertex_normals
-    from bumpkit.meshio import load_mesh
+    from bumpkit.mesh.geometry import vertex_normals
+    from bumpkit.io.meshio import load_mesh
 
     p = load_mesh(FIXTURES / "meshes" / "spot_triangulated.obj").primitives[0]
     return p.positions, vertex_normals(p.positions, p.triangles), p.uvs, p.triangles
 
 
 def _mirror_test():
-    from bumpkit.meshio import load_mesh
+    from bumpkit.io.meshio import load_mesh
 
     p = load_mesh(FIXTURES / "gltf" / "NormalTangentMirrorTest.glb").primitives[0]
     return p.positions, p.normals, p.uvs, p.triangles
@@ -138,7 +138,7 @@ def test_final_tangents_match_the_reference_where_it_is_valid(name, runs):
 
 def test_mirror_test_asset_matches_its_stored_tangents():
     """Khronos's NormalTangentMirrorTest ships MikkTSpace tangents in glTF's convention."""
-    from bumpkit.meshio import load_mesh
+    from bumpkit.io.meshio import load_mesh
 
     p = load_mesh(FIXTURES / "gltf" / "NormalTangentMirrorTest.glb").primitives[0]
     assert p.tangents is not None

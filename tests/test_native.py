@@ -44,9 +44,9 @@ def test_extension_is_built_from_the_current_source(src):
 
 
 def _mesh_and_obj(tmp_path):
-    from bumpkit import meshgen
-    from bumpkit.meshio import Primitive
-    from bumpkit.objio import write_obj
+    from bumpkit.mesh import meshgen
+    from bumpkit.mesh.model import Primitive
+    from bumpkit.io.obj import write_obj
 
     # big enough that every kernel splits its work (>= 65,536 corners, several cells)
     p, n, uv, t = meshgen.height_field(160, 160, mirrored_uv=True)
@@ -57,8 +57,8 @@ def _mesh_and_obj(tmp_path):
 
 def _run_all(mesh, obj):
     """Every kernel module on one mesh: OBJ parse, MikkTSpace, frame repair, weld."""
-    from bumpkit.objio import read_obj_fast
-    from bumpkit.tangents import compute_tangents
+    from bumpkit.io.obj import read_obj_fast
+    from bumpkit.mesh.tangents.compute import compute_tangents
 
     prim = read_obj_fast(obj, force=True, chunks=8).primitives[0]
     r = compute_tangents(*mesh)
@@ -108,7 +108,7 @@ def test_a_forked_child_can_run_the_kernels(tmp_path):
 def test_wrong_buffers_are_refused_not_read():
     """The C checks element type, length and writability of every array it is given
     (here the triangle stage: P, UV, tw in; five outputs; n vertices, m triangles)."""
-    from bumpkit.mikktspace import _triangles
+    from bumpkit.mesh.tangents.mikktspace import _triangles
 
     P = np.zeros((3, 3), np.float32)
     UV = np.zeros((3, 2), np.float32)

@@ -1,4 +1,4 @@
-"""bumpkit.normalmap: signs and conventions, unit gain, edges, encoding, the fused path.
+"""bumpkit.maps.normalmap: signs and conventions, unit gain, edges, encoding, the fused path.
 
 Accuracy against analytic height fields and the real SheetMetal002 maps is in
 test_normalmap_accuracy.py.
@@ -12,7 +12,7 @@ from scipy import ndimage
 
 from bumpkit.conventions import GREEN_SIGN
 from bumpkit.errors import InputError
-from bumpkit.normalmap import (EDGES, KERNELS, decode_normals, encode_normals, height_from_image,
+from bumpkit.maps.normalmap import (EDGES, KERNELS, decode_normals, encode_normals, height_from_image,
                                height_gradient, height_to_normal, height_to_normal_map,
                                normals_from_gradient, slope_scale)
 

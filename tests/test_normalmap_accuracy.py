@@ -7,9 +7,9 @@ ill-conditioned and would report ~0.01 degrees for float32 rounding alone.
 import numpy as np
 import pytest
 
-from bumpkit.images import read_image
-from bumpkit.integrate import normal_slopes
-from bumpkit.normalmap import KERNELS, SMOOTHING, decode_normals, height_gradient, height_to_normal
+from bumpkit.io.images import read_image
+from bumpkit.maps.integrate import normal_slopes
+from bumpkit.maps.normalmap import KERNELS, SMOOTHING, decode_normals, height_gradient, height_to_normal
 
 N = 256
 

@@ -3,7 +3,7 @@
 import pytest
 
 from bumpkit.errors import OutputError
-from bumpkit.outputs import atomic_output, write_bytes_atomic
+from bumpkit.io.outputs import atomic_output, write_bytes_atomic
 
 
 def test_refuses_existing_without_force(tmp_path):

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from bumpkit.filters import OPS, apply_filters
+from bumpkit.maps.filters import OPS, apply_filters
 
 from bumpkit.render import context as render
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from bumpkit.errors import InputError
-from bumpkit.procedural import PATTERNS, evaluate, glsl_mod, glsl_smoothstep
+from bumpkit.maps.patterns import PATTERNS, evaluate, glsl_mod, glsl_smoothstep
 
 
 def at(pattern, *v):

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from bumpkit.meshgen import uv_sphere
-from bumpkit.procedural import PATTERNS, evaluate
+from bumpkit.mesh.meshgen import uv_sphere
+from bumpkit.maps.patterns import PATTERNS, evaluate
 
 from render_helpers_course import gl_context, ortho_camera, pixel_rays, ray_cast
 
@@ -64,12 +64,13 @@ def test_pattern_matches_numpy(sphere, pattern, view):
 def test_lit_pattern_is_base_colour_under_lambert(sphere):
     """Pipeline shading mode "procedural": sRGB-decoded pattern x (ambient + max(0, N.L)) with no specular."""
     from bumpkit.render.materials import Material
-    from bumpkit.render.pipeline import MeshArrays, make_scene, render_scene
+    from bumpkit.mesh.model import MeshArrays
+    from bumpkit.render.pipeline import make_scene, render_scene
     from bumpkit.render.surface import Light
     from bumpkit.render.textures import srgb_to_linear
 
     ctx, _, pos, tri = sphere
-    from bumpkit.meshgen import uv_sphere
+    from bumpkit.mesh.meshgen import uv_sphere
 
     p, n, uv, t = uv_sphere(24, 48)
     light = Light(direction=(0.2, 0.5, 0.8), color=(1, 1, 1), ambient=(0.05, 0.05, 0.05))
@@ -102,7 +103,7 @@ def test_center_option_in_the_render(sphere):
 
     ctx, _, pos, tri = sphere
     shift = np.float32([0.0, 0.0, 2.0])
-    from bumpkit.meshgen import uv_sphere
+    from bumpkit.mesh.meshgen import uv_sphere
 
     p, n, uv, t = uv_sphere(24, 48)
     mesh = GpuMesh(ctx, p + shift, t, normals=n, uvs=uv)

@@ -5,7 +5,7 @@ import pytest
 
 import bumpkit.render.context as context_mod
 from bumpkit.cli import main
-from bumpkit.images import read_image
+from bumpkit.io.images import read_image
 
 TEX = "textures/SheetMetal002/SheetMetal002_1K-PNG_"
 
@@ -137,7 +137,7 @@ def test_no_gl_context_is_one_clear_error(tmp_path, paths, capsys, monkeypatch):
 
 def test_gltf_material_decoding(paths):
     """NormalTangentMirrorTest's material: base colour, normal and metallic-roughness textures."""
-    from bumpkit.meshio import load_mesh
+    from bumpkit.io.meshio import load_mesh
     from bumpkit.render.gltfmaterial import material_for_primitive
     from bumpkit.render.materials import check_material
 

@@ -8,11 +8,12 @@
 
 import numpy as np
 
-from bumpkit import meshgen
+from bumpkit.mesh import meshgen
 from bumpkit.render.camera import Camera, look_at, orthographic
 from bumpkit.render.displace import subdivide_to
 from bumpkit.render.materials import Material
-from bumpkit.render.pipeline import MeshArrays, make_scene, render_scene
+from bumpkit.mesh.model import MeshArrays
+from bumpkit.render.pipeline import make_scene, render_scene
 
 
 def top_camera(half=1.0):

@@ -19,10 +19,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from bumpkit import meshgen
+from bumpkit.mesh import meshgen
 from bumpkit.render.context import get_context
 from bumpkit.render.materials import Material
-from bumpkit.render.pipeline import MeshArrays, render_mesh
+from bumpkit.mesh.model import MeshArrays
+from bumpkit.render.pipeline import render_mesh
 from bumpkit.render.surface import Light
 
 GOLDEN = Path(__file__).resolve().parent.parent / "fixtures" / "golden"
@@ -33,7 +34,7 @@ MAX_MEAN_LEVELS = 1.0
 
 
 def _sphere():
-    from bumpkit.tangents import compute_tangents
+    from bumpkit.mesh.tangents.compute import compute_tangents
 
     p, n, uv, t = meshgen.uv_sphere(24, 48)
     r = compute_tangents(p, n, uv, t)
@@ -59,7 +60,7 @@ def displace_scene():
 
 
 def bump_scene():
-    from bumpkit.normalmap import encode_normals, height_to_normal
+    from bumpkit.maps.normalmap import encode_normals, height_to_normal
 
     x, y = _field(256)
     h = (0.5 + 0.5 * np.sin(2 * np.pi * 10 * x) * np.sin(2 * np.pi * 5 * y)).astype(np.float32)
@@ -91,7 +92,7 @@ def image_difference(a: np.ndarray, b: np.ndarray) -> tuple[float, float]:
 
 @pytest.mark.parametrize("name", sorted(SCENES))
 def test_program_matches_golden(name):
-    from bumpkit.images import read_image
+    from bumpkit.io.images import read_image
 
     ctx = get_context()
     image = render_golden_scene(name)
@@ -104,7 +105,7 @@ def test_program_matches_golden(name):
 
 def test_goldens_are_distinct_and_the_metric_can_fail():
     """Each golden differs from the others by far more than the tolerance."""
-    from bumpkit.images import read_image
+    from bumpkit.io.images import read_image
 
     images = {n: read_image(GOLDEN / f"render_{n}.png") for n in SCENES}
     names = sorted(images)

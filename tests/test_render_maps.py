@@ -10,12 +10,13 @@ differences), 1% for alpha coverage.
 import numpy as np
 import pytest
 
-from bumpkit import meshgen
+from bumpkit.mesh import meshgen
 from bumpkit.conventions import GREEN_SIGN
 from bumpkit.errors import InputError
 from bumpkit.render.camera import Camera, look_at, orthographic
 from bumpkit.render.materials import Material
-from bumpkit.render.pipeline import MeshArrays, make_scene, render_mesh, render_scene
+from bumpkit.mesh.model import MeshArrays
+from bumpkit.render.pipeline import make_scene, render_mesh, render_scene
 from bumpkit.render.surface import Light
 from bumpkit.render.textures import linear_to_srgb, srgb_to_linear
 

@@ -8,12 +8,13 @@ up the screen, and read-back must return the top row first.
 import numpy as np
 import pytest
 
-from bumpkit import meshgen
+from bumpkit.mesh import meshgen
 from bumpkit.conventions import gltf_uv_to_internal
 from bumpkit.render.camera import Camera, look_at, orthographic
 from bumpkit.render.context import get_context
 from bumpkit.render.materials import Material
-from bumpkit.render.pipeline import MeshArrays, render_mesh
+from bumpkit.mesh.model import MeshArrays
+from bumpkit.render.pipeline import render_mesh
 
 
 @pytest.fixture

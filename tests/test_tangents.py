@@ -1,11 +1,12 @@
-"""bumpkit.tangents: conventions, output properties, vertex splitting, the course's
+"""bumpkit.mesh.tangents.compute: conventions, output properties, vertex splitting, the course's
 formula (lengyel) against analytic ground truth, and bad input."""
 
 import numpy as np
 import pytest
 
-from bumpkit import InputError, meshgen
-from bumpkit.tangents import (DEFAULT_METHOD, METHODS, compute_tangents,
+from bumpkit import InputError
+from bumpkit.mesh import meshgen
+from bumpkit.mesh.tangents.compute import (DEFAULT_METHOD, METHODS, compute_tangents,
                               corner_tangents)
 
 
@@ -141,7 +142,7 @@ def test_unused_vertices_keep_their_place():
 def test_distinct_flag_matches_a_full_weld(gen):
     """``distinct`` claims that welding the output again merges nothing: check it
     against the full weld over position, normal, UV and tangent, both ways."""
-    from bumpkit.weld import weld
+    from bumpkit.mesh.weld import weld
 
     if gen == "mirrored":
         p, n, uv, tri = meshgen.height_field(6, 4, mirrored_uv=True)
@@ -163,8 +164,8 @@ def test_distinct_flag_matches_a_full_weld(gen):
     assert r.distinct == (gen in ("height_field", "mirrored"))
     assert not compute_tangents(p, n, uv, tri, method="lengyel").distinct
     # the primitive-level pipeline still merges what the flag does not rule out
-    from bumpkit.meshio import Primitive
-    from bumpkit.meshtangents import primitive_tangents
+    from bumpkit.mesh.model import Primitive
+    from bumpkit.mesh.tangents.primitive import primitive_tangents
 
     out, _ = primitive_tangents(Primitive(positions=p.astype(np.float32), triangles=tri.astype(np.int32),
                                           normals=n.astype(np.float32), uvs=uv.astype(np.float32)))
@@ -216,7 +217,7 @@ def test_affine_uv_on_a_plane_gives_the_exact_tangent(method, affine):
 
 
 def _course_formula(p, n, uv, tri):
-    """The course's formula written out directly (independent of bumpkit.lengyel)."""
+    """The course's formula written out directly (independent of bumpkit.mesh.tangents.lengyel)."""
     p = p.astype(np.float64)
     uv = uv.astype(np.float64)
     e1 = p[tri[:, 1]] - p[tri[:, 0]]

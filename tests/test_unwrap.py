@@ -3,10 +3,11 @@
 import numpy as np
 import pytest
 
-from bumpkit import meshgen
-from bumpkit.geometry import vertex_normals
-from bumpkit.meshio import ExtraAttribute, Primitive, load_mesh
-from bumpkit.unwrap import lightmap_uvs, rasterize_coverage, unwrap
+from bumpkit.mesh import meshgen
+from bumpkit.mesh.geometry import vertex_normals
+from bumpkit.mesh.model import ExtraAttribute, Primitive
+from bumpkit.io.meshio import load_mesh
+from bumpkit.mesh.unwrap import lightmap_uvs, rasterize_coverage, unwrap
 
 
 def _colour_of(positions):

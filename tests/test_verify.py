@@ -13,14 +13,14 @@ import pytest
 from bumpkit.cli import main
 from bumpkit.conventions import GREEN_SIGN
 from bumpkit.errors import InputError
-from bumpkit.images import read_image
-from bumpkit.meshio import load_mesh
+from bumpkit.io.images import read_image
+from bumpkit.io.meshio import load_mesh
 from bumpkit.render.context import get_context
 from bumpkit.render.displace import texels_per_unit
 from bumpkit.render.materials import Material
-from bumpkit.render.pipeline import MeshArrays
+from bumpkit.mesh.model import MeshArrays
 from bumpkit.render.prepare import prepare_primitive
-from bumpkit.verify import default_scale, matching_normal_map, verify_mesh
+from bumpkit.verify.normalmap import default_scale, matching_normal_map, verify_mesh
 
 SIZE = (160, 160)
 VIEWS = 3
@@ -83,7 +83,7 @@ def test_mirror_test_model_with_its_own_tangents_passes(mirror_test, height):
 
 
 def test_wrong_green_convention_fails(spot, height):
-    from bumpkit.normalmap import height_to_normal
+    from bumpkit.maps.normalmap import height_to_normal
 
     _, arrays = spot
     tpu = texels_per_unit(arrays.positions, arrays.uvs, arrays.triangles, height.shape)
@@ -109,8 +109,8 @@ def test_flipped_handedness_on_mirrored_uvs_fails(mirror_test, height):
 
 def test_handedness_ignored_on_mirrored_height_field_fails(height):
     """A generated mirrored-UV grid: w forced to +1 breaks only the mirrored half."""
-    from bumpkit import meshgen
-    from bumpkit.tangents import compute_tangents
+    from bumpkit.mesh import meshgen
+    from bumpkit.mesh.tangents.compute import compute_tangents
 
     p, n, uv, t = meshgen.height_field(32, 32, lambda x, y: 0.0 * x, mirrored_uv=True)
     p[:, 1] *= 0.5  # the mirrored layout has texels twice as wide in v: make them square
@@ -128,8 +128,8 @@ def test_handedness_ignored_on_mirrored_height_field_fails(height):
 
 
 def test_tangents_from_the_wrong_uv_set_fail(spot, height):
-    from bumpkit.meshtangents import primitive_tangents
-    from bumpkit.unwrap import lightmap_uvs
+    from bumpkit.mesh.tangents.primitive import primitive_tangents
+    from bumpkit.mesh.unwrap import lightmap_uvs
 
     prim, _ = spot
     two_sets = lightmap_uvs(prim)  # TEXCOORD_1 from xatlas: a different layout
@@ -141,7 +141,7 @@ def test_tangents_from_the_wrong_uv_set_fail(spot, height):
 
 
 def test_matching_normal_map_is_bumpkits_height_to_normal(height):
-    from bumpkit.normalmap import height_to_normal
+    from bumpkit.maps.normalmap import height_to_normal
 
     n = matching_normal_map(height, 0.01, 300.0) * 2 - 1
     ref = height_to_normal(height, height_range=0.01, texel_size=1 / 300.0, kernel="central", edge="wrap")
@@ -208,7 +208,7 @@ def test_verify_absurd_options_are_usage_errors(argv, message, tmp_path, fixture
 
 def test_views_face_a_flat_asset_and_orbit_a_round_one(mirror_test, spot):
     from bumpkit.render.camera import direction_from_angles
-    from bumpkit.verify import choose_views
+    from bumpkit.verify.normalmap import choose_views
 
     flat = choose_views(mirror_test.positions, mirror_test.triangles, 6)
     dirs = np.array([direction_from_angles(a, e) for a, e in flat])

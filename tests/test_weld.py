@@ -1,9 +1,9 @@
-"""bumpkit.weld: exact welding of per-corner attributes into indexed vertices."""
+"""bumpkit.mesh.weld: exact welding of per-corner attributes into indexed vertices."""
 
 import numpy as np
 import pytest
 
-from bumpkit.weld import weld, weld_by_vertex
+from bumpkit.mesh.weld import weld, weld_by_vertex
 
 
 def test_weld_numbers_vertices_by_first_appearance():

@@ -1,4 +1,4 @@
-"""Benchmark the course's 3x3 filters: bumpkit.filters (CPU) and bumpkit.render.post (GPU)
+"""Benchmark the course's 3x3 filters: bumpkit.maps.filters (CPU) and bumpkit.render.post (GPU)
 against a plain-numpy baseline (nine shifted copies, summed), measured in the same run.
 
     python tools/bench_filters.py [--size 2048] [--repeat 3]
@@ -18,7 +18,7 @@ from benchlib import best_of
 
 def numpy_baseline(img: np.ndarray, op: str) -> np.ndarray:
     """The textbook numpy version: pad, take the nine shifted views, combine."""
-    from bumpkit.filters import GRADIENT_KERNELS, KERNELS
+    from bumpkit.maps.filters import GRADIENT_KERNELS, KERNELS
 
     f = img.astype(np.float32) / 255.0
     p = np.pad(f, ((1, 1), (1, 1), (0, 0)), mode="wrap")
@@ -46,7 +46,7 @@ def main() -> None:
     parser.add_argument("--no-gpu", action="store_true")
     args = parser.parse_args()
 
-    from bumpkit.filters import FILTER_OPS, apply_filters
+    from bumpkit.maps.filters import FILTER_OPS, apply_filters
 
     img = np.random.default_rng(0).integers(0, 256, (args.size, args.size, 3), dtype=np.uint8)
     mpx = args.size * args.size / 1e6

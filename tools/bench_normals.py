@@ -83,8 +83,8 @@ def main() -> int:
     ap.add_argument("--no-big", action="store_true")
     args = ap.parse_args()
 
-    from bumpkit.images import read_image, write_image
-    from bumpkit.normalmap import height_to_normal_map
+    from bumpkit.io.images import read_image, write_image
+    from bumpkit.maps.normalmap import height_to_normal_map
 
     n = args.size
     print(f"load average at start: {load()}")
@@ -118,7 +118,7 @@ def main() -> int:
         np.save(work / "texels.npy", texels)
         codec = (
             "import sys, time, numpy as np\n"
-            "from bumpkit.images import read_image, write_image\n"
+            "from bumpkit.io.images import read_image, write_image\n"
             f"img = read_image({str(src)!r})\n"
             f"t = np.load({str(work / 'texels.npy')!r})\n"
             f"write_image({str(work / 'codec.png')!r}, t, force=True)\n")
@@ -155,7 +155,7 @@ def main() -> int:
 
         import imagecodecs
 
-        from bumpkit.pngwrite import write_png
+        from bumpkit.io.png import write_png
 
         print(f"\n[2b] PNG encoders on this {n}^2 RGB8 normal map (best of {args.repeat})")
         options = [
@@ -189,7 +189,7 @@ def main() -> int:
             np.save(work / "texels16.npy", read_image(big_out))
             codec = (
                 "import numpy as np\n"
-                "from bumpkit.images import read_image, write_image\n"
+                "from bumpkit.io.images import read_image, write_image\n"
                 f"img = read_image({str(big)!r})\n"
                 f"t = np.load({str(work / 'texels16.npy')!r}, mmap_mode='r')\n"
                 f"write_image({str(work / 'codec16.png')!r}, t, force=True)\n")

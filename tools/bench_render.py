@@ -41,14 +41,15 @@ def main() -> int:
     parser.add_argument("--repeat", type=int, default=3)
     args = parser.parse_args()
 
-    from bumpkit import meshgen
-    from bumpkit.images import read_image
-    from bumpkit.meshio import load_mesh
+    from bumpkit.mesh import meshgen
+    from bumpkit.io.images import read_image
+    from bumpkit.io.meshio import load_mesh
     from bumpkit.render.context import get_context
     from bumpkit.render.materials import Material
-    from bumpkit.render.pipeline import MeshArrays, render_mesh
+    from bumpkit.mesh.model import MeshArrays
+    from bumpkit.render.pipeline import render_mesh
     from bumpkit.render.prepare import prepare_primitive
-    from bumpkit.tangents import compute_tangents
+    from bumpkit.mesh.tangents.compute import compute_tangents
 
     ctx = get_context()
     print(f"renderer: {ctx.info['GL_RENDERER']}; load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")

@@ -27,7 +27,7 @@ sys.path.insert(0, str(ROOT / "tests"))
 
 
 def _mesh(kind: str):
-    from bumpkit import meshgen
+    from bumpkit.mesh import meshgen
 
     if kind == "sphere":
         return meshgen.uv_sphere(500, 1000)                # 998,000 triangles
@@ -52,8 +52,8 @@ def main(argv=None) -> int:
     ap.add_argument("--no-reference", action="store_true", help="skip the npm reference")
     args = ap.parse_args(argv)
 
-    from bumpkit import meshgen
-    from bumpkit.tangents import compute_tangents, corner_tangents
+    from bumpkit.mesh import meshgen
+    from bumpkit.mesh.tangents.compute import compute_tangents, corner_tangents
 
     mesh = _mesh(args.mesh)
     p, n, uv, tri = mesh

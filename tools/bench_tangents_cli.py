@@ -52,10 +52,11 @@ def main() -> int:
     args = ap.parse_args()
 
     sys.path.insert(0, str(ROOT))
-    from bumpkit import meshgen
-    from bumpkit.gltf import write_glb
-    from bumpkit.meshio import Primitive, load_mesh
-    from bumpkit.objio import write_obj
+    from bumpkit.mesh import meshgen
+    from bumpkit.io.gltf_write import write_glb
+    from bumpkit.mesh.model import Primitive
+    from bumpkit.io.meshio import load_mesh
+    from bumpkit.io.obj import write_obj
 
     work = args.workdir or Path(tempfile.mkdtemp(prefix="bench_tangents_cli_"))
     work.mkdir(parents=True, exist_ok=True)

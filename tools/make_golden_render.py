@@ -14,7 +14,7 @@ sys.path.insert(0, str(ROOT / "tests"))
 
 from test_render_golden import GOLDEN, SCENES, render_golden_scene  # noqa: E402
 
-from bumpkit.images import write_image  # noqa: E402
+from bumpkit.io.images import write_image  # noqa: E402
 
 
 def main() -> int:

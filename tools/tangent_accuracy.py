@@ -23,8 +23,8 @@ def main() -> int:
     from mikktspace_ref import available, reference_corner_tangents
     from test_mikktspace import MESHES, _angle_deg, _reference_valid
 
-    from bumpkit.mikktspace import corner_frames
-    from bumpkit.tangents import corner_tangents
+    from bumpkit.mesh.tangents.mikktspace import corner_frames
+    from bumpkit.mesh.tangents.compute import corner_tangents
 
     why = available()
     if why:
@@ -45,7 +45,7 @@ def main() -> int:
         print(f"{name:30} {len(tri):6d} {int(valid.sum()):6d} {dev.max(initial=0):9.2e} "
               f"{dev.mean() if dev.size else 0:9.2e} {wdiff:6d} {ct.n_repaired:8d} "
               f"{str(raw_equal):>8}")
-    from bumpkit.meshio import load_mesh
+    from bumpkit.io.meshio import load_mesh
 
     prim = load_mesh(ROOT / "fixtures" / "gltf" / "NormalTangentMirrorTest.glb").primitives[0]
     ct = corner_tangents(prim.positions, prim.normals, prim.uvs, prim.triangles)

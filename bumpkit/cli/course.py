@@ -76,7 +76,7 @@ def render_pass_options(args) -> None:
     Sets ``args.shading`` (pipeline mode), ``shading_options``, ``outline``,
     ``outline_options`` and ``post``; raises InputError for flags that contradict.
     """
-    from ..filters import parse_ops
+    from ..maps.filters import parse_ops
 
     if getattr(args, "_course_passes", False):
         return
@@ -88,8 +88,8 @@ def render_pass_options(args) -> None:
     if shading == "cel":
         ramp = ramp_flag or DEFAULT_RAMP
         if ramp.lower() not in RAMPS:
-            from ..images import read_image
-            from ..outputs import check_output
+            from ..io.images import read_image
+            from ..io.outputs import check_output
 
             if bands is not None:
                 raise InputError("--bands applies to --ramp bands, not to a ramp image")
@@ -170,9 +170,9 @@ def register(sub) -> None:
 
 
 def run_filter(args) -> int:
-    from ..filters import apply_filters, parse_ops
-    from ..images import read_image, write_image
-    from ..outputs import check_output
+    from ..maps.filters import apply_filters, parse_ops
+    from ..io.images import read_image, write_image
+    from ..io.outputs import check_output
 
     ops = parse_ops(args.ops)
     check_output(args.output, force=args.force, inputs=[args.image])  # fail before the work
@@ -189,10 +189,10 @@ def run_filter(args) -> int:
 def run_bake(args) -> int:
     import numpy as np
 
-    from ..bake import bake_pattern
-    from ..images import write_image
-    from ..meshio import load_mesh
-    from ..outputs import check_output
+    from ..bake.pattern import bake_pattern
+    from ..io.images import write_image
+    from ..io.meshio import load_mesh
+    from ..io.outputs import check_output
 
     if args.output.suffix.lower() != ".png":
         raise InputError(f"{args.output}: the baked texture is written as .png")
@@ -212,7 +212,7 @@ def run_bake(args) -> int:
                          "texture coordinates to bake into; add --glb OUT.glb to unwrap it (xatlas) and "
                          "write the mesh with its new UVs, or unwrap it first")
     if missing:
-        from ..unwrap import unwrap
+        from ..mesh.unwrap import unwrap
 
         for i in missing:
             prims[i] = unwrap(prims[i])
@@ -226,8 +226,8 @@ def run_bake(args) -> int:
     result = bake_pattern(positions, uvs, triangles, args.pattern, size=args.size, padding=args.padding,
                           center=args.center, name=str(args.mesh))
     if glb is not None:
-        from ..bake import with_base_colour_texture
-        from ..gltf import write_glb
+        from ..bake.pattern import with_base_colour_texture
+        from ..io.gltf_write import write_glb
 
         # the glTF first: it is the output that can still be refused (e.g. invalid attributes)
         write_glb(glb, with_base_colour_texture(prims, result.image, name=f"bumpkit {args.pattern}"),

@@ -11,7 +11,7 @@ import sys
 import time
 from pathlib import Path
 
-from ..bundled import fixtures_dir
+from ..io.bundled import fixtures_dir
 from ..errors import OutputError
 
 

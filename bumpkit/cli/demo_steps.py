@@ -86,7 +86,7 @@ def bake(fx: Path, out: Path, force: bool) -> list[Path]:
 
 
 def course_sheet(fx: Path, out: Path, force: bool) -> list[Path]:
-    from ..course_sheet import write_course_sheet
+    from ..render.course_sheet import write_course_sheet
 
     return [write_course_sheet(out / "course_sheet.png", force=force)]
 

@@ -16,7 +16,7 @@ from pathlib import Path
 from ..errors import BumpkitError, InputError, OutputError
 from .argtypes import finite_float, nonneg_float, positive_float
 
-# Defaults shared with the library (bumpkit.normalmap / bumpkit.images); they are
+# Defaults shared with the library (bumpkit.maps.normalmap / bumpkit.io.images); they are
 # repeated here as literals only so that building the parser imports no numpy.
 # tests/test_cli_normals.py pins them to the library's constants.
 KERNELS = ("central", "central4", "sobel", "scharr", "prewitt", "spectral")
@@ -198,9 +198,9 @@ def run_normals(args) -> int:
 def _one_normal_map(src: Path, dst: Path, args) -> None:
     import numpy as np
 
-    from ..images import read_image, write_image
-    from ..normalmap import height_from_image, height_to_normal_map
-    from ..outputs import check_output
+    from ..io.images import read_image, write_image
+    from ..maps.normalmap import height_from_image, height_to_normal_map
+    from ..io.outputs import check_output
 
     t0 = time.perf_counter()
     check_output(dst, force=args.force, inputs=[src])  # fail before the work, not after
@@ -212,7 +212,7 @@ def _one_normal_map(src: Path, dst: Path, args) -> None:
     if height.dtype.kind == "f" and image.dtype.kind != "f":
         height = height / np.float32(np.iinfo(image.dtype).max)  # luma of 8/16-bit: [0, 1]
     if args.prefilter:
-        from ..filters import apply_filters
+        from ..maps.filters import apply_filters
 
         if height.dtype.kind != "f":  # keep full precision through the filters: [0, 1] float
             height = height.astype(np.float32) / np.float32(np.iinfo(height.dtype).max)
@@ -247,10 +247,10 @@ def _one_normal_map(src: Path, dst: Path, args) -> None:
 def run_height(args) -> int:
     import numpy as np
 
-    from ..images import read_image, write_image
-    from ..integrate import normal_to_height
-    from ..normalmap import decode_normals
-    from ..outputs import check_output
+    from ..io.images import read_image, write_image
+    from ..maps.integrate import normal_to_height
+    from ..maps.normalmap import decode_normals
+    from ..io.outputs import check_output
 
     t0 = time.perf_counter()
     src = Path(args.input)

@@ -1,6 +1,6 @@
 """``bumpkit render`` (a mesh with its special maps, headless) and ``bumpkit verify``.
 
-Thin layer: read the mesh and maps -> bumpkit.render / bumpkit.verify -> write ->
+Thin layer: read the mesh and maps -> bumpkit.render / bumpkit.verify.normalmap -> write ->
 one summary line on stderr. Heavy modules are imported inside the run functions.
 
 Passes plug in through :func:`pass_options`: it turns the parsed flags into the
@@ -96,7 +96,7 @@ def register(subparsers) -> None:
     v.add_argument("mesh", metavar="MESH", help="mesh file")
     v.add_argument("--height", required=True, metavar="H", help="height map (the relief the normal map encodes)")
     v.add_argument("--normal-map", metavar="N",
-                   help="normal map to check (default: made from --height with bumpkit.normalmap at the matching scale)")
+                   help="normal map to check (default: made from --height with bumpkit.maps.normalmap at the matching scale)")
     v.add_argument("--normal-convention", choices=("opengl", "directx"), default="opengl",
                    help="green channel convention of --normal-map")
     v.add_argument("--scale", type=finite_float, default=None, metavar="S",
@@ -143,7 +143,7 @@ def flag_material_changes(args) -> tuple[dict, list[Path]]:
     import numpy as np
 
     from ..errors import InputError
-    from ..images import read_image
+    from ..io.images import read_image
 
     changes, inputs, names = {}, [], {}
 
@@ -202,9 +202,9 @@ def run_render(args) -> int:
     import numpy as np
 
     from ..errors import InputError
-    from ..images import write_image
-    from ..meshio import load_mesh
-    from ..outputs import check_output
+    from ..io.images import write_image
+    from ..io.meshio import load_mesh
+    from ..io.outputs import check_output
     from ..render.camera import parse_view
     from ..render.context import get_context
     from ..render.gltfmaterial import material_for_primitive
@@ -257,7 +257,7 @@ def run_render(args) -> int:
 
 def run_verify(args) -> int:
     from ..render.targets import parse_size
-    from ..verify import format_summary, run_verification
+    from ..verify.normalmap import format_summary, run_verification
 
     size = parse_size(args.size)
     report = run_verification(args.mesh, args.height, normal_map=args.normal_map,

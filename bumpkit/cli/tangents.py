@@ -12,8 +12,8 @@ GLTF_SUFFIXES = (".glb", ".gltf")
 
 
 def register(subparsers) -> None:
-    from ..meshtangents import DEFAULT_METHOD, METHODS
-    from ..unwrap import DEFAULT_PADDING, DEFAULT_RESOLUTION, PADDING_RANGE, RESOLUTION_RANGE
+    from ..mesh.tangents.compute import DEFAULT_METHOD, METHODS
+    from ..mesh.unwrap import DEFAULT_PADDING, DEFAULT_RESOLUTION, PADDING_RANGE, RESOLUTION_RANGE
     from .argtypes import int_in
 
     p = subparsers.add_parser(
@@ -82,10 +82,10 @@ def _normal_texcoord(mesh, prim) -> int:
 
 
 def run_tangents(args) -> int:
-    from ..gltf import write_glb
-    from ..meshio import load_mesh
-    from ..meshtangents import primitive_tangents
-    from ..outputs import check_output
+    from ..io.gltf_write import write_glb
+    from ..io.meshio import load_mesh
+    from ..mesh.tangents.primitive import primitive_tangents
+    from ..io.outputs import check_output
 
     start = time.perf_counter()
     src = Path(args.mesh)
@@ -95,7 +95,7 @@ def run_tangents(args) -> int:
     inputs = [src] + ([Path(args.normal_map)] if args.normal_map else [])
     check_output(out, force=args.force, inputs=inputs)  # refuse before the work
     if args.normal_map:
-        from ..gltf import normal_map_bytes
+        from ..io.gltf_write import normal_map_bytes
         normal_map = normal_map_bytes(args.normal_map)[0]  # check it before the work
     else:
         normal_map = None
@@ -124,9 +124,9 @@ def run_tangents(args) -> int:
 
 
 def run_unwrap(args) -> int:
-    from ..meshio import load_mesh
-    from ..outputs import check_output
-    from ..unwrap import lightmap_uvs, unwrap
+    from ..io.meshio import load_mesh
+    from ..io.outputs import check_output
+    from ..mesh.unwrap import lightmap_uvs, unwrap
 
     start = time.perf_counter()
     src = Path(args.mesh)
@@ -142,7 +142,7 @@ def run_unwrap(args) -> int:
     prims, charts = [], 0
     for prim in mesh.primitives:
         if prim.normals is not None:
-            from ..geometry import repair_normals
+            from ..mesh.geometry import repair_normals
             prim.normals = repair_normals(prim.normals, prim.positions, prim.triangles)[0]
         result, info = op(prim, resolution=args.resolution, padding=args.padding, return_atlas=True)
         prims.append(result)
@@ -152,13 +152,13 @@ def run_unwrap(args) -> int:
                   "covered by two triangles", file=sys.stderr)
     if mesh.document is not None and not args.lightmap:
         # the file's textures were painted on the UVs that are now TEXCOORD_1
-        from ..gltf import shift_texcoords
+        from ..io.gltf_write import shift_texcoords
         shift_texcoords(mesh.document, [p.material for p in prims if isinstance(p.material, int)])
     if suffix == ".obj":
-        from ..objio import write_obj
+        from ..io.obj import write_obj
         write_obj(out, prims, force=args.force, inputs=[src])
     else:
-        from ..gltf import write_glb
+        from ..io.gltf_write import write_glb
         write_glb(out, prims, force=args.force, source=mesh, inputs=[src])
     print(f"{out}: {sum(p.n_vertices for p in prims):,} vertices, {sum(p.n_triangles for p in prims):,} "
           f"triangles, {charts:,} charts ({time.perf_counter() - start:.2f} s)", file=sys.stderr)

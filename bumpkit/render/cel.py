@@ -40,7 +40,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import InputError
-from ..filters import GRADIENT_KERNELS, KERNELS
+from ..maps.filters import GRADIENT_KERNELS, KERNELS
 from .camera import Camera, set_uniform
 from .shaders import load_program
 
@@ -164,12 +164,12 @@ def draw_cel(scene, camera: Camera, *, ramp=DEFAULT_RAMP, bands: int = DEFAULT_B
     camera : Camera
     ramp : ``"classic"``, ``"bands"`` or a ramp image array
     bands : number of levels of the ``bands`` ramp
-    procedural : optional pattern name (:data:`bumpkit.procedural.PATTERNS`) used as base colour
+    procedural : optional pattern name (:data:`bumpkit.maps.patterns.PATTERNS`) used as base colour
     procedural_center : centre the pattern on the mesh's bounding box, not the object origin
     """
     from .procedural import PATTERN_DEFINES, pattern_origin
     from .surface import set_frame_uniforms
-    from ..procedural import check_pattern
+    from ..maps.patterns import check_pattern
 
     check_undisplaced(scene, "cel shading")
     ctx = scene.ctx

@@ -1,7 +1,7 @@
 """The verification contact sheet: per view, the bump render, the displacement render,
 both normal buffers and the error heatmap; then the maps themselves.
 
-Heatmap: angle 0 .. 2 x threshold through the thermal ramp of :mod:`bumpkit.colour`
+Heatmap: angle 0 .. 2 x threshold through the thermal ramp of :mod:`bumpkit.maps.colour`
 (black -> blue -> ... -> white); pixels left out by the fairness masks are dark gray,
 the background black.
 """
@@ -43,7 +43,7 @@ def normals_to_rgb(normals: np.ndarray, covered: np.ndarray) -> np.ndarray:
 
 
 def error_heatmap(angles: np.ndarray, mask: np.ndarray, covered: np.ndarray, threshold: float) -> np.ndarray:
-    from ..colour import heat_ramp
+    from ..maps.colour import heat_ramp
 
     rgb = heat_ramp(angles / (2.0 * threshold))
     rgb = np.where(mask[..., None], rgb, np.where(covered[..., None], 0.25, 0.0))
@@ -51,7 +51,7 @@ def error_heatmap(angles: np.ndarray, mask: np.ndarray, covered: np.ndarray, thr
 
 
 def contact_sheet(result) -> np.ndarray:
-    """(H, W, 3) uint8 sheet for a :class:`bumpkit.verify.VerifyResult` kept with images."""
+    """(H, W, 3) uint8 sheet for a :class:`bumpkit.verify.normalmap.VerifyResult` kept with images."""
     from PIL import Image
 
     rows = []
@@ -90,6 +90,6 @@ def contact_sheet(result) -> np.ndarray:
 
 
 def write_contact_sheet(path, result, *, force: bool = False, inputs=()):
-    from ..images import write_image
+    from ..io.images import write_image
 
     return write_image(path, contact_sheet(result), force=force, inputs=inputs)

@@ -13,7 +13,7 @@ DEFAULT_SPECULAR = 0.5
 ALPHA_MODES = ("opaque", "mask", "blend")
 NAMED_VIEWS = ("front", "back", "right", "left", "top", "bottom", "iso")
 
-# verification (bumpkit.verify)
+# verification (bumpkit.verify.normalmap)
 DEFAULT_VERIFY_VIEWS = 6
 DEFAULT_VERIFY_SIZE = 512
 DEFAULT_THRESHOLD_DEG = 5.0

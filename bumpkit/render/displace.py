@@ -74,7 +74,7 @@ def subdivide_to(arrays, max_edge: float, max_rounds: int = 8, max_triangles: in
     triangle count would pass ``max_triangles``. Returns a new
     :class:`~bumpkit.render.pipeline.MeshArrays`.
     """
-    from .pipeline import MeshArrays
+    from ..mesh.model import MeshArrays
 
     names = ("positions", "normals", "uvs", "uvs1", "tangents", "colors", "scales")
     fields = {k: getattr(arrays, k) for k in names}

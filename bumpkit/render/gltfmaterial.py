@@ -113,7 +113,7 @@ def material_from_gltf(mesh_file, material_index, *, where: str = "glTF") -> Mat
 
 def material_for_primitive(mesh_file, prim, *, where: str = "mesh") -> Material:
     """The material a loaded primitive carries: glTF materials decoded, an OBJ's base colour."""
-    from ..meshio import Material as FileMaterial
+    from ..mesh.model import FileMaterial
 
     material = prim.material
     if isinstance(material, FileMaterial):

@@ -77,7 +77,7 @@ class GpuMesh:
 
     @classmethod
     def from_primitive(cls, ctx, primitive, **overrides):
-        """Upload a :class:`bumpkit.meshio.Primitive` (fields may be overridden by keyword)."""
+        """Upload a :class:`bumpkit.io.meshio.Primitive` (fields may be overridden by keyword)."""
         fields = {name: getattr(primitive, name, None)
                   for name in ("normals", "uvs", "uvs1", "tangents", "colors")}
         fields.update(overrides)

@@ -55,20 +55,6 @@ def _resolve(table: dict, key: str, what: str):
 
 
 @dataclass
-class MeshArrays:
-    """The vertex data a draw needs (internal v-up UVs, glTF tangents)."""
-
-    positions: np.ndarray
-    triangles: np.ndarray
-    normals: np.ndarray | None = None
-    uvs: np.ndarray | None = None
-    uvs1: np.ndarray | None = None
-    tangents: np.ndarray | None = None
-    colors: np.ndarray | None = None
-    scales: np.ndarray | None = None  # (n,) displacement scale factor per vertex
-
-
-@dataclass
 class Scene:
     """What every pass receives: the context, the mesh on the GPU, its material, the light."""
 
@@ -116,7 +102,7 @@ def make_scene(ctx, arrays: MeshArrays, material: Material, light: Light | None 
     """Validate and upload a mesh and material.
 
     ``subdivide=False`` skips the CPU pre-split of a displaced mesh (enough when only its
-    normals are wanted at the undisplaced points, as in :mod:`bumpkit.verify`).
+    normals are wanted at the undisplaced points, as in :mod:`bumpkit.verify.normalmap`).
     ``target_size`` (w, h) lets a displaced mesh be only as dense as the image can show:
     a vertex per texel, or per pixel-sized patch of texels when the map is finer than the
     image (``texels_per_unit x box diagonal / image size`` texels per segment, at least 1).

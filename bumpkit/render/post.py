@@ -1,8 +1,8 @@
 """GPU post-process passes: the course's colour conversions and 3x3 filters on a rendered frame.
 
-The same ops as :func:`bumpkit.filters.apply_filters`, with the same weights and
-constants (passed to the shaders as uniforms from :mod:`bumpkit.filters` and
-:mod:`bumpkit.colour`), so a frame filtered on the GPU equals the CPU result
+The same ops as :func:`bumpkit.maps.filters.apply_filters`, with the same weights and
+constants (passed to the shaders as uniforms from :mod:`bumpkit.maps.filters` and
+:mod:`bumpkit.maps.colour`), so a frame filtered on the GPU equals the CPU result
 within 1/255 on 8-bit images (``tests/test_post.py``).
 
 Each pass reads a texture with ``texelFetch`` (exact texel values, no filtering)
@@ -18,10 +18,10 @@ from typing import Iterable
 
 import numpy as np
 
-from ..colour import HEAT_COLOURS, HEAT_STOPS, SEPIA_TINT
+from ..maps.colour import HEAT_COLOURS, HEAT_STOPS, SEPIA_TINT
 from ..conventions import LUMA_WEIGHTS
 from ..errors import InputError
-from ..filters import EDGE_MODES, GRADIENT_KERNELS, KERNELS, parse_ops
+from ..maps.filters import EDGE_MODES, GRADIENT_KERNELS, KERNELS, parse_ops
 from .shaders import load_program
 
 #: post ops use clamp-to-edge borders by default: a rendered frame does not tile
@@ -94,9 +94,9 @@ def apply_post(ctx, texture, ops: str | Iterable[str], *, iterations: int = 1,
     texture : moderngl.Texture
         RGBA source (any colour format; read with ``texelFetch`` at mip level 0).
         Left untouched.
-    ops : ``"sobel,heat"`` or a sequence of names from :data:`bumpkit.filters.OPS`.
+    ops : ``"sobel,heat"`` or a sequence of names from :data:`bumpkit.maps.filters.OPS`.
     iterations : each 3x3 filter runs this many times; colour conversions once
-        (as :func:`bumpkit.filters.apply_filters`).
+        (as :func:`bumpkit.maps.filters.apply_filters`).
     edge : border handling, one of ``wrap``, ``clamp`` (default), ``mirror``, ``reflect``.
     clamp : clamp colour to [0, 1] after every pass.
     frame : the texture is a bumpkit frame (linear colour premultiplied by coverage,
@@ -158,7 +158,7 @@ def apply_post(ctx, texture, ops: str | Iterable[str], *, iterations: int = 1,
 
 def post_process_image(image: np.ndarray, ops: str | Iterable[str], *, iterations: int = 1,
                        edge: str = DEFAULT_POST_EDGE, ctx=None) -> np.ndarray:
-    """GPU twin of :func:`bumpkit.filters.apply_filters` for a numpy image.
+    """GPU twin of :func:`bumpkit.maps.filters.apply_filters` for a numpy image.
 
     Parameters
     ----------

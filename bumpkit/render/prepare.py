@@ -9,7 +9,7 @@ gets an xatlas light-map unwrap. Every such step is reported as a notice line
 from __future__ import annotations
 
 from .materials import Material
-from .pipeline import MeshArrays
+from ..mesh.model import MeshArrays
 
 
 def prepare_primitive(prim, material: Material, *, where: str = "mesh",
@@ -19,22 +19,22 @@ def prepare_primitive(prim, material: Material, *, where: str = "mesh",
 
     Parameters
     ----------
-    prim : bumpkit.meshio.Primitive (not modified)
+    prim : bumpkit.io.meshio.Primitive (not modified)
     material : Material
     where : name for messages
-    tangent_method : passed to :func:`bumpkit.meshtangents.primitive_tangents`
+    tangent_method : passed to :func:`bumpkit.mesh.tangents.primitive.primitive_tangents`
     need_tangents : compute missing tangents (default: when the material has a normal map)
     """
     notices = []
     if material.lightmap is not None and prim.uvs1 is None:
-        from ..unwrap import lightmap_uvs
+        from ..mesh.unwrap import lightmap_uvs
 
         prim = lightmap_uvs(prim)
         notices.append(f"{where}: no TEXCOORD_1; made light-map UVs with xatlas")
     if need_tangents is None:
         need_tangents = material.normal_map is not None
     if need_tangents and prim.tangents is None:
-        from ..meshtangents import primitive_tangents
+        from ..mesh.tangents.primitive import primitive_tangents
 
         if prim.uvs is None:
             from ..errors import InputError
@@ -49,7 +49,7 @@ def prepare_primitive(prim, material: Material, *, where: str = "mesh",
                        f"({stats.vertices_out} vertices, {stats.split_vertices} split)")
     normals = prim.normals
     if normals is None:
-        from ..geometry import vertex_normals
+        from ..mesh.geometry import vertex_normals
 
         normals = vertex_normals(prim.positions, prim.triangles)
         notices.append(f"{where}: no normals; computed angle-weighted vertex normals")

@@ -2,7 +2,7 @@
 
 The pattern is evaluated per fragment at the interpolated object-space position
 (``bumpkit/shaders/procedural_pattern.glsl``, with the patterns in
-``procedural_lib.glsl``); :mod:`bumpkit.procedural` evaluates the same formulas
+``procedural_lib.glsl``); :mod:`bumpkit.maps.patterns` evaluates the same formulas
 in numpy. Output is linear colour, like every bumpkit pass: the course's
 unlit pattern is written sRGB-decoded, so the frame, once encoded for display,
 shows exactly the course's colours.
@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..procedural import PATTERNS, check_pattern
+from ..maps.patterns import PATTERNS, check_pattern
 from .camera import Camera, set_uniform
 from .post import park_framebuffer
 from .shaders import load_program
@@ -55,7 +55,7 @@ def draw_procedural(ctx, mesh, camera: Camera, light, pattern: str, *, lit: bool
         Needs normals when ``lit``; tangents and UVs when the material has a normal map.
     camera : Camera
     light : bumpkit.render.surface.Light
-    pattern : one of :data:`bumpkit.procedural.PATTERNS`
+    pattern : one of :data:`bumpkit.maps.patterns.PATTERNS`
     lit : False draws the course's unlit pattern; True uses it as the base colour
         under the standard surface's lighting (bump-mapped when ``textures`` has a
         normal map).

@@ -127,4 +127,4 @@ static PyMethodDef methods[] = {
     {"paeth_filter", py_paeth_filter, METH_VARARGS, "paeth_filter(rows, out, H, n, bpp, swap)"},
     {NULL, NULL, 0, NULL}};
 
-BK_MODULE(_pngwrite, "Paeth row filtering for the PNG encoder in bumpkit.pngwrite.", methods)
+BK_MODULE(_png, "Paeth row filtering for the PNG encoder in bumpkit.io.png.", methods)

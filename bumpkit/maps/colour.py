@@ -1,7 +1,7 @@
 """Colour conversions from the course: gray, sepia and heat signature.
 
 Pure functions on float images in [0, 1] with colour in the last axis
-(``(..., 3)`` RGB). :func:`bumpkit.filters.apply_filters` wraps them for
+(``(..., 3)`` RGB). :func:`bumpkit.maps.filters.apply_filters` wraps them for
 8/16-bit images and alpha channels; the GPU post pass
 (``bumpkit/shaders/post_colour.glsl``) evaluates the same formulas with the
 same constants, which it receives from this module as uniforms.
@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .conventions import LUMA_WEIGHTS
+from ..conventions import LUMA_WEIGHTS
 
 #: Per-channel modulation of gray for sepia (the course's constants).
 SEPIA_TINT = np.array([1.2, 1.0, 0.8], dtype=np.float32)

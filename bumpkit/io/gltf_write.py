@@ -1,6 +1,6 @@
 """glTF 2.0 writing (.glb and .gltf) with pygltflib as the document model.
 
-A file read by :mod:`bumpkit.gltf_read` is written back with its materials,
+A file read by :mod:`bumpkit.io.gltf_read` is written back with its materials,
 textures, nodes, skins, animations and extensions preserved: only the vertex
 data of the triangle primitives is replaced (new accessors), the old accessors
 are dropped when nothing else uses them, and all buffers are packed into one.
@@ -9,7 +9,7 @@ Conventions handled here (see :mod:`bumpkit.conventions`): glTF's TEXCOORD_n
 have v pointing down the image, bumpkit's UVs point up, so v is flipped on read
 and on write. TANGENT is VEC4 float with w = +-1 and bitangent =
 w * cross(normal, tangent) (glTF 2.0 spec, 3.7.2.1), which is what
-:func:`bumpkit.tangents.compute_tangents` returns, so it is written as is.
+:func:`bumpkit.mesh.tangents.compute.compute_tangents` returns, so it is written as is.
 """
 
 from __future__ import annotations
@@ -23,12 +23,12 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__
-from .conventions import internal_uv_to_gltf
-from .errors import InputError, OutputError
+from .. import __version__
+from ..conventions import internal_uv_to_gltf
+from ..errors import InputError, OutputError
 from .gltf_read import _DTYPES, _TYPES, TRIANGLES
 from .gltf_read import read_accessor, read_gltf  # noqa: F401 (part of this module's API)
-from .meshio import Material, MeshFile, Primitive
+from ..mesh.model import FileMaterial, MeshFile, Primitive
 
 _COMPONENT_TYPES = {np.dtype(v): k for k, v in _DTYPES.items()}
 ARRAY_BUFFER, ELEMENT_ARRAY_BUFFER = 34962, 34963
@@ -361,7 +361,7 @@ def _build(primitives, *, normal_map=None, source: MeshFile | None = None):
                                             minmax=name == "POSITION") for name, v in t.items()}
                        for t in prim.targets]
         material = prim.material
-        if isinstance(material, Material):
+        if isinstance(material, FileMaterial):
             key = id(material)
             if key not in own_materials:
                 pbr = pygltflib.PbrMetallicRoughness(baseColorFactor=list(material.base_color_factor),
@@ -442,14 +442,14 @@ def write_glb(path, primitives, *, normal_map=None, force: bool = False, source:
     Parameters
     ----------
     path : output file; the suffix picks the container.
-    primitives : list of :class:`~bumpkit.meshio.Primitive`. Each is written with
+    primitives : list of :class:`~bumpkit.io.meshio.Primitive`. Each is written with
         POSITION (with min/max), NORMAL, TANGENT, TEXCOORD_0/1, COLOR_0 where
         present, extra attributes and morph targets, and indices of the smallest
         sufficient type.
     normal_map : path or bytes of a PNG/JPEG to embed as every written material's
         normalTexture (colour-space chunks removed: normal maps are linear).
     force : overwrite an existing output.
-    source : the :class:`~bumpkit.meshio.MeshFile` the primitives came from; for
+    source : the :class:`~bumpkit.io.meshio.MeshFile` the primitives came from; for
         glTF input its materials, textures, nodes and animations are kept and
         primitives with a ``source_ref`` replace theirs.
     inputs : paths the output must not overwrite (``source.path`` is always one).
@@ -477,7 +477,7 @@ def write_glb(path, primitives, *, normal_map=None, force: bool = False, source:
 def shift_texcoords(doc, materials, by: int = 1) -> None:
     """Point every texture of ``materials`` at TEXCOORD_(n + by).
 
-    After :func:`bumpkit.unwrap.unwrap` moves the file's UVs from TEXCOORD_0 to
+    After :func:`bumpkit.mesh.unwrap.unwrap` moves the file's UVs from TEXCOORD_0 to
     TEXCOORD_1, the textures painted on them must follow.
     """
 

@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .errors import InputError
+from ..errors import InputError
 
 PATTERNS = ("bands", "checker", "beachball", "star")
 DEFAULT_PATTERN = "star"

@@ -1,4 +1,4 @@
-"""Fused kernels behind :mod:`bumpkit.normalmap`: height -> gradient -> unit normal ->
+"""Fused kernels behind :mod:`bumpkit.maps.normalmap`: height -> gradient -> unit normal ->
 encoded texel in one pass over the image, no full-size temporaries (C, in
 ``_normalmap_kernels``).
 

@@ -7,12 +7,12 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .errors import InputError
+from ..errors import InputError
 
 
 def fixtures_dir() -> Path:
     """The ``fixtures`` folder beside the package in a source checkout, else in the current directory."""
-    for root in (Path(__file__).resolve().parents[1], Path.cwd()):
+    for root in (Path(__file__).resolve().parents[2], Path.cwd()):
         if (root / "fixtures" / "meshes" / "spot_triangulated.obj").is_file():
             return root / "fixtures"
     raise InputError("bundled fixtures not found: run this from a bumpkit source checkout")

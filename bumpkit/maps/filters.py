@@ -52,7 +52,7 @@ from typing import Iterable, Sequence
 import numpy as np
 
 from .colour import COLOUR_FUNCTIONS, COLOUR_OPS
-from .errors import InputError
+from ..errors import InputError
 
 KERNELS: dict[str, np.ndarray] = {
     "blur": np.array([[1, 2, 1], [2, 1, 2], [1, 2, 1]], dtype=np.float32) / np.float32(13.0),
@@ -76,7 +76,7 @@ ALIASES = {"dilation": "dilate", "erosion": "erode", "grey": "gray", "grayscale"
 #: Border handling: wrap (tileable textures, the default), clamp (repeat the edge
 #: pixel, GL_CLAMP_TO_EDGE), mirror (reflect about the edge pixel: d c b | a b c d),
 #: reflect (half-sample mirror, the edge pixel repeated: d c b a | a b c d, as
-#: GL_MIRRORED_REPEAT samples and bumpkit.normalmap's ``reflect``; for a 3x3
+#: GL_MIRRORED_REPEAT samples and bumpkit.maps.normalmap's ``reflect``; for a 3x3
 #: neighbourhood it reads the same pixels as clamp).
 EDGE_MODES = ("wrap", "clamp", "mirror", "reflect")
 DEFAULT_EDGE = "wrap"

@@ -7,7 +7,7 @@ result has mean zero) and in texel units unless a physical scale is given.
     Solves min |D_x h - g_x|^2 + |D_y h - g_y|^2 over periodic h in the Fourier
     domain, with D the transfer function of the *same* kernel that made the map
     (central differences by default: D_x = i sin w_x). For a map made by
-    :func:`bumpkit.normalmap.height_to_normal` with ``edge="wrap"`` this inverts it
+    :func:`bumpkit.maps.normalmap.height_to_normal` with ``edge="wrap"`` this inverts it
     exactly, except for the frequencies that kernel cannot see (for central
     differences, the Nyquist rows and columns), which come back as zero.
 ``method="lsq"`` (free edges)
@@ -25,8 +25,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .conventions import DEFAULT_CONVENTION, GREEN_SIGN
-from .errors import InputError
+from ..conventions import DEFAULT_CONVENTION, GREEN_SIGN
+from ..errors import InputError
 from .normalmap import DEFAULT_KERNEL, KERNELS, SMOOTHING, decode_normals, slope_scale
 
 METHODS = ("fft", "lsq")
@@ -42,7 +42,7 @@ def normal_slopes(normals, *, convention: str = DEFAULT_CONVENTION) -> tuple[np.
     """Per-texel height derivatives ``(d/dcolumn, d/drow)`` encoded by a normal map.
 
     ``normals``: (H, W, 3) float unit vectors, or an encoded uint8/uint16/float image
-    (decoded with :func:`bumpkit.normalmap.decode_normals`). Returns two (H, W) float64.
+    (decoded with :func:`bumpkit.maps.normalmap.decode_normals`). Returns two (H, W) float64.
     """
     if convention not in GREEN_SIGN:
         raise InputError(f"convention={convention!r}: expected one of {', '.join(GREEN_SIGN)}")
@@ -77,7 +77,7 @@ def normal_to_height(normals, *, convention: str = DEFAULT_CONVENTION, method: s
         inverted). Ignored by ``"lsq"``.
     height_range, texel_size, texture_size, strength
         The physical scale the map was made with (see
-        :func:`bumpkit.normalmap.slope_scale`); the default returns texel units.
+        :func:`bumpkit.maps.normalmap.slope_scale`); the default returns texel units.
     iterations
         Most conjugate-gradient steps for ``"lsq"`` (0: the DCT start only).
 

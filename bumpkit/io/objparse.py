@@ -1,4 +1,4 @@
-"""Compiled kernels of the fast OBJ reader in :mod:`bumpkit.objio` (C, in ``_objparse``).
+"""Compiled kernels of the fast OBJ reader in :mod:`bumpkit.io.obj` (C, in ``_objparse``).
 
 The wrappers here size and allocate the numpy arrays; the C module parses the
 bytes, one piece of the file per thread.

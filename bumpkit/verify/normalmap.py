@@ -43,8 +43,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import InputError
-from .render.defaults import DEFAULT_THRESHOLD_DEG, DEFAULT_VERIFY_SIZE, DEFAULT_VERIFY_VIEWS
+from ..errors import InputError
+from ..render.defaults import DEFAULT_THRESHOLD_DEG, DEFAULT_VERIFY_SIZE, DEFAULT_VERIFY_VIEWS
 
 #: angle (degrees) whose share of pixels the report gives
 OVER_DEG = 5.0
@@ -153,7 +153,7 @@ def matching_normal_map(height: np.ndarray, scale: float, texels_per_unit: float
     edges (the kernel the displacement pass uses), physical scale: height range = scale,
     texel size = 1 / texels_per_unit.
     """
-    from .normalmap import height_to_normal
+    from ..maps.normalmap import height_to_normal
 
     n = height_to_normal(_height01(height), kernel="central", height_range=float(scale),
                          texel_size=1.0 / float(texels_per_unit), edge="wrap", convention="opengl", blur=0.0)
@@ -168,7 +168,7 @@ def choose_views(positions, triangles, n: int, *, elevation_deg: float = 20.0,
     Flatness: the largest eigenvalue of the area-weighted sum of n n^T over the faces holds
     at least ``flat_share`` of the trace.
     """
-    from .render.camera import orbit_views
+    from ..render.camera import orbit_views
 
     p = np.asarray(positions, np.float64)[triangles]
     cross = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])  # area-weighted face normals x 2
@@ -225,8 +225,8 @@ def _view_rays(camera, size) -> np.ndarray:
 
 
 def _render_normals(scene, camera, size, move: bool = True, depth: bool = True):
-    from .render.surface import draw_surface
-    from .render.targets import RenderTarget
+    from ..render.surface import draw_surface
+    from ..render.targets import RenderTarget
 
     target = RenderTarget(scene.ctx, size, "rgba32f", samples=0)
     try:
@@ -242,7 +242,7 @@ def _render_normals(scene, camera, size, move: bool = True, depth: bool = True):
 
 def _render_lit(scene, camera, size) -> np.ndarray:
     """A contact-sheet preview, at most SHEET_PX wide (displaced as densely as that shows)."""
-    from .render.pipeline import encode_srgb8, render_scene
+    from ..render.pipeline import encode_srgb8, render_scene
 
     w, h = size
     k = min(1.0, SHEET_PX / max(w, h))
@@ -325,12 +325,12 @@ def verify_mesh(arrays, height, *, normal_map=None, convention: str = "opengl", 
     -------
     VerifyResult
     """
-    from .render.camera import frame_bounds
-    from .render.context import get_context
-    from .render.displace import texels_per_unit
-    from .render.materials import Material
-    from .render.pipeline import make_scene
-    from .render.targets import check_size
+    from ..render.camera import frame_bounds
+    from ..render.context import get_context
+    from ..render.displace import texels_per_unit
+    from ..render.materials import Material
+    from ..render.pipeline import make_scene
+    from ..render.targets import check_size
 
     t0 = time.perf_counter()
     size = check_size(size)
@@ -438,11 +438,11 @@ def run_verification(mesh_path, height_path, *, normal_map=None, convention="ope
                      tangents="file", n_views=DEFAULT_VERIFY_VIEWS, size=(DEFAULT_VERIFY_SIZE,) * 2,
                      threshold=DEFAULT_THRESHOLD_DEG, report_dir=None, force=False) -> dict:
     """Load, verify every primitive together, write report.json + contact_sheet.png; return the report."""
-    from .images import read_image
-    from .meshio import load_mesh
-    from .outputs import check_output
-    from .render.prepare import prepare_primitive
-    from .render.materials import Material
+    from ..io.images import read_image
+    from ..io.meshio import load_mesh
+    from ..io.outputs import check_output
+    from ..render.prepare import prepare_primitive
+    from ..render.materials import Material
 
     mesh_path, height_path = Path(mesh_path), Path(height_path)
     inputs = [mesh_path, height_path] + ([Path(normal_map)] if normal_map else [])
@@ -461,7 +461,7 @@ def run_verification(mesh_path, height_path, *, normal_map=None, convention="ope
     for i, prim in enumerate(mesh_file.primitives):
         where = f"{mesh_path}" + (f" primitive {i}" if len(mesh_file.primitives) > 1 else "")
         if tangents != "file":
-            from .meshtangents import primitive_tangents
+            from ..mesh.tangents.primitive import primitive_tangents
 
             prim, _ = primitive_tangents(prim, method=tangents, allow_unwrap=False, where=where)
             notices.append(f"{where}: tangents recomputed with {tangents}")
@@ -475,8 +475,8 @@ def run_verification(mesh_path, height_path, *, normal_map=None, convention="ope
                          normal_map=str(normal_map) if normal_map else "generated from height",
                          convention=convention, tangents=tangents, size=list(size), notices=notices)
     if report_dir is not None:
-        from .outputs import write_bytes_atomic
-        from .render.contact import write_contact_sheet
+        from ..io.outputs import write_bytes_atomic
+        from ..render.contact import write_contact_sheet
 
         write_contact_sheet(report_dir / "contact_sheet.png", result, force=force, inputs=inputs)
         write_bytes_atomic(report_dir / "report.json", (json.dumps(report, indent=2) + "\n").encode(),
@@ -485,7 +485,7 @@ def run_verification(mesh_path, height_path, *, normal_map=None, convention="ope
 
 
 def _concatenate(parts):
-    from .render.pipeline import MeshArrays
+    from ..mesh.model import MeshArrays
 
     if len(parts) == 1:
         return parts[0]

@@ -11,7 +11,7 @@ BMP, TGA, WebP) are read with Pillow.
 
 Every reader checks the image size from the file header *before* decoding, so
 a hostile or mistaken 100000 x 100000 header costs nothing; float images with
-NaN or Inf are refused. Every writer goes through :mod:`bumpkit.outputs`.
+NaN or Inf are refused. Every writer goes through :mod:`bumpkit.io.outputs`.
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import InputError, OutputError
+from ..errors import InputError, OutputError
 from .outputs import atomic_output
 
 #: Default pixel limit: 16384 x 16384. A 16-bit RGBA image that size is 2 GiB decoded.
@@ -30,7 +30,7 @@ DEFAULT_MAX_PIXELS = 16384 * 16384
 
 #: PNG encoder settings, chosen by measurement (``tools/bench_normals.py`` prints the
 #: comparison, section [2b]): compression level 1. Images of FAST_PNG_MIN_BYTES or more
-#: go through :mod:`bumpkit.pngwrite` (Paeth filter + libdeflate level 1). On a 4096^2
+#: go through :mod:`bumpkit.io.png` (Paeth filter + libdeflate level 1). On a 4096^2
 #: RGB8 normal map: 0.31 s / 22.4 MB, against libpng's default (adaptive filters, zlib 6)
 #: 5.2 s / 21.5 MB, libpng zlib 1 0.96 s / 24.1 MB, libpng Huffman-only 0.76 s / 19.8 MB
 #: (Huffman-only is 7x larger on smooth maps such as SheetMetal002), libdeflate 6
@@ -324,7 +324,7 @@ def write_image(path: str | os.PathLike, array: np.ndarray, *, force: bool = Fal
         raise OutputError(f"{out}: unsupported sample type {arr.dtype} (use uint8, uint16 or float32)")
 
     if suffix in _PNG_SUFFIXES and arr.nbytes >= FAST_PNG_MIN_BYTES:
-        from .pngwrite import write_png
+        from .png import write_png
 
         with atomic_output(out, force=force, inputs=inputs) as tmp:
             with open(tmp, "wb") as fh:

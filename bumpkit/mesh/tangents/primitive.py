@@ -1,7 +1,7 @@
 """Tangent frames for a loaded mesh primitive: normals, UVs, tangents, welding.
 
-The array core (:func:`bumpkit.tangents.compute_tangents`) works on bare
-arrays; this module applies it to a :class:`~bumpkit.meshio.Primitive` with all
+The array core (:func:`bumpkit.mesh.tangents.compute.compute_tangents`) works on bare
+arrays; this module applies it to a :class:`~bumpkit.io.meshio.Primitive` with all
 its attributes: it settles the normals (the file's, repaired, or computed),
 unwraps a mesh without UVs when allowed, splits vertices where the tangent frame
 needs it, carries every other attribute along, and welds vertices that ended up
@@ -15,12 +15,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import InputError
-from .meshio import Primitive
-
-#: Tangent method used when none is given (the one bakers and glTF viewers use).
-DEFAULT_METHOD = "mikktspace"
-METHODS = ("mikktspace", "lengyel")
+from ...errors import InputError
+from ..model import Primitive
+from .compute import DEFAULT_METHOD, METHODS
 
 
 @dataclass
@@ -46,7 +43,7 @@ def primitive_tangents(prim: Primitive, *, method: str = DEFAULT_METHOD, recompu
     Parameters
     ----------
     prim : input primitive; not modified.
-    method : "mikktspace" or "lengyel" (see :func:`bumpkit.tangents.compute_tangents`).
+    method : "mikktspace" or "lengyel" (see :func:`bumpkit.mesh.tangents.compute.compute_tangents`).
     recompute_normals : ignore the file's normals and compute angle-weighted ones.
     allow_unwrap : give a mesh without UVs an xatlas unwrap; when False that is an InputError.
     uv_set : the UV set the normal map uses (glTF normalTexture.texCoord): 0 or 1.
@@ -58,8 +55,8 @@ def primitive_tangents(prim: Primitive, *, method: str = DEFAULT_METHOD, recompu
         The output primitive shares the input's attribute arrays where they need
         no change (no vertex was split); copy them before modifying either in place.
     """
-    from .geometry import repair_normals, vertex_normals
-    from .tangents import compute_tangents
+    from ..geometry import repair_normals, vertex_normals
+    from .compute import compute_tangents
 
     if method not in METHODS:
         raise InputError(f"unknown tangent method {method!r} (choose from {', '.join(METHODS)})")
@@ -69,7 +66,7 @@ def primitive_tangents(prim: Primitive, *, method: str = DEFAULT_METHOD, recompu
         if not allow_unwrap:
             raise InputError(f"{where}: mesh has no UVs, so no tangent frame is defined "
                              "(drop --no-unwrap to unwrap it with xatlas, or run `bumpkit unwrap`)")
-        from .unwrap import unwrap
+        from ..unwrap import unwrap
 
         prim = unwrap(prim)
         unwrapped = True
@@ -107,7 +104,7 @@ def primitive_tangents(prim: Primitive, *, method: str = DEFAULT_METHOD, recompu
 
 def weld_primitive(prim: Primitive) -> Primitive:
     """Merge vertices that are equal in every attribute (extras and morph targets included)."""
-    from .weld import weld
+    from ..weld import weld
 
     keys = [getattr(prim, f) for f in Primitive.VERTEX_FIELDS if getattr(prim, f) is not None]
     keys += [a.data for a in prim.extra.values()]

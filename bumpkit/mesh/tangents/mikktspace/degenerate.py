@@ -4,7 +4,7 @@ A triangle with two bitwise-equal corner positions took part in nothing so far.
 Each of its corners copies the frame (tangent, bitangent, orientation) of the first
 corner, in triangle then corner order over the non-degenerate triangles, that has
 the same welded id. A corner with no such twin keeps the default frame
-(T = (1, 0, 0), w = -1); bumpkit repairs those afterwards (:mod:`bumpkit.tangents`).
+(T = (1, 0, 0), w = -1); bumpkit repairs those afterwards (:mod:`bumpkit.mesh.tangents.compute`).
 Quads are not involved: bumpkit feeds triangles only.
 """
 

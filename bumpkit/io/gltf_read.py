@@ -1,7 +1,7 @@
-"""glTF 2.0 reading (.glb and .gltf) into :class:`~bumpkit.meshio.MeshFile`, keeping the document.
+"""glTF 2.0 reading (.glb and .gltf) into :class:`~bumpkit.io.meshio.MeshFile`, keeping the document.
 
 The pygltflib document and the bytes of every buffer are kept so
-:func:`bumpkit.gltf.write_glb` can write the file back with its materials,
+:func:`bumpkit.io.gltf_write.write_glb` can write the file back with its materials,
 textures, nodes, skins, animations and extensions preserved. TEXCOORD_n are
 flipped from glTF's v-down to bumpkit's v-up on read (see
 :mod:`bumpkit.conventions`); normalised integer attributes become float as the
@@ -20,9 +20,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .conventions import gltf_uv_to_internal
-from .errors import InputError
-from .meshio import ExtraAttribute, MeshFile, Primitive
+from ..conventions import gltf_uv_to_internal
+from ..errors import InputError
+from ..mesh.model import ExtraAttribute, MeshFile, Primitive
 
 _DTYPES = {5120: np.int8, 5121: np.uint8, 5122: np.int16, 5123: np.uint16, 5125: np.uint32,
            5126: np.float32}

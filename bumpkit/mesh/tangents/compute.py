@@ -5,11 +5,11 @@ Two methods, both pure functions of (positions, normals, uvs, triangles):
 ``"mikktspace"`` (default)
     The MikkTSpace algorithm, the standard that Blender, Substance, Marmoset and
     xNormal bake normal maps in and that glTF 2.0 tells clients to use when a file
-    has no tangents. :mod:`bumpkit.mikktspace` ports the reference implementation
+    has no tangents. :mod:`bumpkit.mesh.tangents.mikktspace` ports the reference implementation
     stage by stage; its per-corner output equals the reference's (tested against the
     npm ``mikktspace`` package, the WASM build of the Rust port of mikktspace.c).
 ``"lengyel"``
-    The course's per-vertex formula (:mod:`bumpkit.lengyel`): per-triangle T and B
+    The course's per-vertex formula (:mod:`bumpkit.mesh.tangents.lengyel`): per-triangle T and B
     from the inverse UV matrix, summed per vertex, Gram-Schmidt against N,
     w = sign((N x T) . B), vertices split at handedness changes.
 
@@ -47,7 +47,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import InputError
+from ...errors import InputError
 
 #: Tangent methods offered by :func:`compute_tangents` (and the CLI's ``--method``).
 METHODS = ("mikktspace", "lengyel")
@@ -226,7 +226,7 @@ def compute_tangents(positions, normals, uvs, triangles, *, method: str = DEFAUL
     """
     ct = corner_tangents(positions, normals, uvs, triangles, method=method, name=name)
     from .frame_repair import axis_frames
-    from .weld import weld_by_vertex
+    from ..weld import weld_by_vertex
 
     n = len(positions)
     flat = np.asarray(triangles).reshape(-1)

@@ -24,8 +24,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import InputError
-from .procedural import check_pattern
+from ..errors import InputError
+from ..maps.patterns import check_pattern
 
 DEFAULT_BAKE_SIZE = 1024
 MAX_BAKE_SIZE = 8192
@@ -91,7 +91,7 @@ def _check_size(size) -> int:
 def bake_pattern(positions: np.ndarray, uvs: np.ndarray, triangles: np.ndarray, pattern: str, *,
                  size: int = DEFAULT_BAKE_SIZE, padding: int = DEFAULT_PADDING, center: bool = False,
                  ctx=None, name: str = "mesh") -> BakeResult:
-    """Bake a procedural pattern (:data:`bumpkit.procedural.PATTERNS`) over a mesh's UVs.
+    """Bake a procedural pattern (:data:`bumpkit.maps.patterns.PATTERNS`) over a mesh's UVs.
 
     Parameters
     ----------
@@ -110,11 +110,11 @@ def bake_pattern(positions: np.ndarray, uvs: np.ndarray, triangles: np.ndarray, 
     -------
     BakeResult
     """
-    from .render.context import get_context
-    from .render.gpumesh import GpuMesh
-    from .render.post import park_framebuffer
-    from .render.procedural import pattern_origin, procedural_program
-    from .render.targets import RenderTarget
+    from ..render.context import get_context
+    from ..render.gpumesh import GpuMesh
+    from ..render.post import park_framebuffer
+    from ..render.procedural import pattern_origin, procedural_program
+    from ..render.targets import RenderTarget
 
     pattern = check_pattern(pattern)
     size = _check_size(size)
@@ -168,15 +168,15 @@ def bake_pattern(positions: np.ndarray, uvs: np.ndarray, triangles: np.ndarray, 
 def with_base_colour_texture(primitives, image: np.ndarray, *, name: str = "baked") -> list:
     """Copies of ``primitives`` whose material is ``image`` as base colour (for a glTF file).
 
-    primitives : list of :class:`bumpkit.meshio.Primitive`; image : (H, W, 3|4) uint8 sRGB.
+    primitives : list of :class:`bumpkit.io.meshio.Primitive`; image : (H, W, 3|4) uint8 sRGB.
     The input's materials are replaced (the baked texture is the whole material).
     """
     import dataclasses
 
-    from .images import encode_png
-    from .meshio import Material
+    from ..io.images import encode_png
+    from ..mesh.model import FileMaterial
 
-    material = Material(name=name, base_color_texture=encode_png(np.ascontiguousarray(image)),
+    material = FileMaterial(name=name, base_color_texture=encode_png(np.ascontiguousarray(image)),
                         mime_type="image/png")
     return [dataclasses.replace(p, material=material, source_ref=None) for p in primitives]
 

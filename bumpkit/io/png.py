@@ -26,7 +26,7 @@ from typing import BinaryIO
 
 import numpy as np
 
-from . import _pngwrite
+from . import _png
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 _COLOUR_TYPE = {1: 0, 2: 4, 3: 2, 4: 6}  # channels -> gray, gray+alpha, RGB, RGBA
@@ -54,7 +54,7 @@ def paeth_filter(rows, swap, bpp, out):
         raise ValueError("paeth_filter: byte-swapped rows need an even number of bytes")
     if bpp < 0:
         raise ValueError("paeth_filter: bpp must be >= 0")
-    _pngwrite.paeth_filter(rows, out, H, n, int(bpp), bool(swap))
+    _png.paeth_filter(rows, out, H, n, int(bpp), bool(swap))
     return out
 
 

@@ -42,8 +42,8 @@ import warnings
 
 import numpy as np
 
-from .conventions import DEFAULT_CONVENTION, GREEN_SIGN, LUMA_WEIGHTS
-from .errors import InputError
+from ..conventions import DEFAULT_CONVENTION, GREEN_SIGN, LUMA_WEIGHTS
+from ..errors import InputError
 
 KERNELS = ("central", "central4", "sobel", "scharr", "prewitt", "spectral")
 EDGES = ("wrap", "clamp", "reflect")

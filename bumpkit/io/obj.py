@@ -2,7 +2,7 @@
 
 trimesh's OBJ loader spends most of its time in Python string handling (about
 9 s for a 1M-triangle file here); this reader parses the bytes with compiled C
-passes (:mod:`bumpkit.objparse`) over pieces of the file on all cores and is ~40x
+passes (:mod:`bumpkit.io.objparse`) over pieces of the file on all cores and is ~40x
 faster. It handles ``v`` (optionally with RGB colours), ``vt``, ``vn``, ``f`` with any of the ``a``, ``a/b``, ``a//c``,
 ``a/b/c`` forms, negative (relative) indices, n-gons (fan-triangulated) and
 ignores ``o``, ``g``, ``s`` and comments, exactly as trimesh does by default.
@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import InputError
+from ..errors import InputError
 
 #: Files smaller than this go to trimesh, which reads them fast enough and covers
 #: every OBJ feature the way trimesh users expect.
@@ -42,7 +42,7 @@ def read_obj_fast(path: str | Path, *, force: bool = False, chunks: int | None =
     -------
     MeshFile or None
     """
-    from .meshio import MeshFile, Primitive
+    from ..mesh.model import MeshFile, Primitive
 
     path = Path(path)
     size = path.stat().st_size

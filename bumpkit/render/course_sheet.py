@@ -1,7 +1,7 @@
 """A labelled contact sheet of every course technique, for ``bumpkit demo``.
 
 Rows: colour conversions and 3x3 filters (on a rendered frame of the bundled
-Spot mesh, CPU :func:`bumpkit.filters.apply_filters`), cel shading with each
+Spot mesh, CPU :func:`bumpkit.maps.filters.apply_filters`), cel shading with each
 ramp and outline method, the four procedural textures (on a sphere, the shape
 they were designed for, then lit and baked on Spot), and the renderer's
 special maps (normal, gloss, alpha, emissive, light and displacement maps from
@@ -15,8 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .bundled import fixtures_dir
-from .errors import InputError
+from ..io.bundled import fixtures_dir
+from ..errors import InputError
 
 DEFAULT_TILE = 160
 LABEL_HEIGHT = 16
@@ -33,7 +33,7 @@ LIGHT_FROM_VIEW = (-40.0, 35.0)
 
 def _over_background(linear_rgba: np.ndarray) -> np.ndarray:
     """Premultiplied linear frame -> opaque sRGB uint8 RGB over :data:`BACKGROUND`."""
-    from .render.textures import linear_to_srgb
+    from .textures import linear_to_srgb
 
     a = np.clip(linear_rgba[..., 3:4], 0.0, 1.0)
     rgb = linear_rgba[..., :3] + (1.0 - a) * np.asarray(BACKGROUND, np.float32)
@@ -44,11 +44,12 @@ class _Renderer:
     """The scenes and cameras the tiles share."""
 
     def __init__(self, tile: int):
-        from .geometry import vertex_normals
-        from .images import read_image
-        from .meshgen import uv_sphere
-        from .meshio import Primitive, load_mesh
-        from .render.context import get_context
+        from ..mesh.geometry import vertex_normals
+        from ..io.images import read_image
+        from ..mesh.meshgen import uv_sphere
+        from ..mesh.model import Primitive
+        from ..io.meshio import load_mesh
+        from .context import get_context
 
         self.ctx = get_context()
         self.size = (tile, tile)
@@ -65,11 +66,11 @@ class _Renderer:
                      for k in ("Color", "NormalGL", "Roughness", "Opacity", "Displacement")}
 
     def render(self, prim, material=None, *, view=None, msaa=4, **passes) -> np.ndarray:
-        from .render.materials import Material
-        from .render.camera import direction_from_angles
-        from .render.pipeline import cameras_for, make_scene, render_scene
-        from .render.prepare import prepare_primitive
-        from .render.surface import Light
+        from .materials import Material
+        from .camera import direction_from_angles
+        from .pipeline import cameras_for, make_scene, render_scene
+        from .prepare import prepare_primitive
+        from .surface import Light
 
         if view is None:
             view = SPHERE_VIEW if prim is self.sphere else SPOT_VIEW
@@ -89,9 +90,9 @@ class _Renderer:
 
 
 def _tiles(tile: int) -> list[tuple[str, list[tuple[str, np.ndarray]]]]:
-    from .bake import bake_pattern
-    from .filters import apply_filters
-    from .render.materials import Material
+    from ..bake.pattern import bake_pattern
+    from ..maps.filters import apply_filters
+    from .materials import Material
 
     r = _Renderer(tile)
     rows = []
@@ -178,8 +179,8 @@ def write_course_sheet(out_path, *, force: bool = False, tile: int = DEFAULT_TIL
     -------
     pathlib.Path of the written file.
     """
-    from .images import write_image
-    from .outputs import check_output
+    from ..io.images import write_image
+    from ..io.outputs import check_output
 
     out = check_output(out_path, force=force)   # fail before rendering
     if out.suffix.lower() != ".png":

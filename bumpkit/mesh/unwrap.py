@@ -18,9 +18,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .conventions import internal_uv_to_gltf
-from .errors import InputError
-from .meshio import ExtraAttribute, Primitive
+from ..conventions import internal_uv_to_gltf
+from ..errors import InputError
+from .model import ExtraAttribute, Primitive
 
 #: Atlas resolution xatlas packs for (texels per side, roughly) and the gap
 #: between charts in texels; 2 keeps bilinear filtering of one chart from
@@ -172,11 +172,11 @@ def rasterize_coverage(uvs: np.ndarray, triangles: np.ndarray, width: int, heigh
 
 
 class _CallableModule(type(sys.modules[__name__])):
-    """``bumpkit.unwrap`` is both this module and the public function :func:`unwrap`.
+    """``bumpkit.mesh.unwrap`` is both this module and the public function :func:`unwrap`.
 
     Importing a submodule sets it as an attribute of its package, replacing the
     lazily exported function of the same name; making the module callable keeps
-    ``bumpkit.unwrap(primitive)`` working either way.
+    ``bumpkit.mesh.unwrap(primitive)`` working either way.
     """
 
     def __call__(self, *args, **kwargs):

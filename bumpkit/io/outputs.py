@@ -14,7 +14,7 @@ import tempfile
 from pathlib import Path
 from typing import Iterable, Iterator
 
-from .errors import OutputError
+from ..errors import OutputError
 
 
 def check_output(path: str | os.PathLike, *, force: bool = False,

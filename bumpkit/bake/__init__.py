@@ -1,0 +1,2 @@
+"""Baking: maps written into a mesh's UV atlas (procedural patterns).
+"""
