@@ -8,9 +8,9 @@ from __future__ import annotations
 
 import importlib
 
-__version__ = "0.1.0"
+from .errors import BumpkitError, InputError, OutputError, RenderError
 
-from .errors import BumpkitError, InputError, OutputError, RenderError  # noqa: E402
+__version__ = "0.1.0"
 
 # public name -> module that defines it (loaded lazily, PEP 562)
 _LAZY = {

@@ -6,7 +6,7 @@ import sys
 import numpy as np
 import pytest
 
-from bumpkit.cli import course
+from bumpkit.cli import render_course as course
 from bumpkit.io.images import read_image
 from bumpkit.mesh.meshgen import uv_sphere
 

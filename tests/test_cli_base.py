@@ -84,7 +84,7 @@ def test_unexpected_failure_is_still_one_line(monkeypatch, capsys):
 
 def test_command_table_matches_the_registered_parsers():
     """COMMANDS (used to build only the invoked command's parser) names every command
-    the modules register, with the module that registers it."""
+    the modules register; the module named after a command registers it and nothing else."""
     import argparse
 
     import bumpkit.cli as cli
@@ -95,9 +95,7 @@ def test_command_table_matches_the_registered_parsers():
 
     full = commands(cli.build_parser())
     assert full == set(cli.COMMANDS)
-    for command, module in cli.COMMANDS.items():
-        only = cli.build_parser(["-v", command, "--help"])
-        assert command in commands(only)
-        assert commands(only) == {c for c, m in cli.COMMANDS.items() if m == module}
+    for command in cli.COMMANDS:
+        assert commands(cli.build_parser(["-v", command, "--help"])) == {command}
     assert commands(cli.build_parser(["--help"])) == full
     assert commands(cli.build_parser(["no-such-command"])) == full

@@ -17,7 +17,7 @@ from bumpkit.io import images
 
 from bumpkit.maps import normalmap
 from bumpkit.cli import main
-from bumpkit.cli import normals as cli
+from bumpkit.cli import imagecommon as cli
 from bumpkit.io.images import read_image, write_image
 from bumpkit.maps.normalmap import decode_normals, height_to_normal_map
 

@@ -11,16 +11,18 @@ from bumpkit.bake import pattern as bake
 from bumpkit.maps import filters
 
 from bumpkit.maps import patterns as procedural
-from bumpkit.cli import course, main
+from bumpkit.cli import bake as bake_cli
+from bumpkit.cli import filter as filter_cli
+from bumpkit.cli import main
 from bumpkit.maps.filters import apply_filters
 from bumpkit.io.images import read_image, write_image
 
 
 def test_cli_defaults_are_the_library_constants():
-    assert course.FILTER_OPS == filters.OPS
-    assert course.EDGE_MODES == filters.EDGE_MODES and course.DEFAULT_EDGE == filters.DEFAULT_EDGE
-    assert course.PATTERNS == procedural.PATTERNS and course.DEFAULT_PATTERN == procedural.DEFAULT_PATTERN
-    assert course.DEFAULT_BAKE_SIZE == bake.DEFAULT_BAKE_SIZE and course.DEFAULT_PADDING == bake.DEFAULT_PADDING
+    assert filter_cli.FILTER_OPS == filters.OPS
+    assert filter_cli.EDGE_MODES == filters.EDGE_MODES and filter_cli.DEFAULT_EDGE == filters.DEFAULT_EDGE
+    assert bake_cli.PATTERNS == procedural.PATTERNS and bake_cli.DEFAULT_PATTERN == procedural.DEFAULT_PATTERN
+    assert bake_cli.DEFAULT_BAKE_SIZE == bake.DEFAULT_BAKE_SIZE and bake_cli.DEFAULT_PADDING == bake.DEFAULT_PADDING
 
 
 @pytest.fixture

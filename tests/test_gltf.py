@@ -287,7 +287,7 @@ def test_rewrite_renumbers_accessors_other_objects_use(tmp_path):
     out = write_glb(tmp_path / "anim_out.glb", mesh.primitives, source=mesh)
     assert_valid(out)
     back = load_mesh(out)
-    from bumpkit.io.gltf_write import read_accessor
+    from bumpkit.io.gltf_read import read_accessor
     s = back.document.animations[0].samplers[0]
     np.testing.assert_array_equal(read_accessor(back.document, back.buffers, s.input), times)
     np.testing.assert_array_equal(read_accessor(back.document, back.buffers, s.output), moves)

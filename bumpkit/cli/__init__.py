@@ -17,13 +17,10 @@ import traceback
 from .. import __version__
 from ..errors import BumpkitError
 
-# Subcommand modules, in the order they appear in ``bumpkit --help``.
-COMMAND_MODULES = ("demo", "normals", "tangents", "render", "course")
-#: The module that registers each command: a run of one command builds only its
-#: module's parsers (tests/test_cli_base.py checks this against the full parser).
-COMMANDS = {"demo": "demo", "normals": "normals", "height": "normals", "tangents": "tangents",
-            "unwrap": "tangents", "render": "render", "verify": "render", "filter": "course",
-            "bake": "course"}
+#: The commands, in the order they appear in ``bumpkit --help``; each is registered by the
+#: module of the same name in this package, so a run of one command builds only its own
+#: parser (its imports are the only ones it pays for).
+COMMANDS = ("demo", "normals", "height", "tangents", "unwrap", "render", "verify", "filter", "bake")
 
 
 _NUMBER = r"(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
@@ -78,15 +75,8 @@ def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
                         help="show a traceback on errors (for bug reports)")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     command = _command_of(argv) if argv is not None else None
-    modules = (COMMANDS[command],) if command in COMMANDS else COMMAND_MODULES
-    for name in modules:
-        try:
-            module = importlib.import_module(f"{__name__}.{name}")
-        except ModuleNotFoundError as exc:  # a command not built yet
-            if exc.name == f"{__name__}.{name}":
-                continue
-            raise
-        module.register(sub)
+    for name in (command,) if command in COMMANDS else COMMANDS:
+        importlib.import_module(f"{__name__}.{name}").register(sub)
     return parser
 
 

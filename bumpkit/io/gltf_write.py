@@ -27,7 +27,6 @@ from .. import __version__
 from ..conventions import internal_uv_to_gltf
 from ..errors import InputError, OutputError
 from .gltf_read import _DTYPES, _TYPES, TRIANGLES
-from .gltf_read import read_accessor, read_gltf  # noqa: F401 (part of this module's API)
 from ..mesh.model import FileMaterial, MeshFile, Primitive
 
 _COMPONENT_TYPES = {np.dtype(v): k for k, v in _DTYPES.items()}

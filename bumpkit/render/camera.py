@@ -18,7 +18,6 @@ NAMED_VIEWS = {
     "front": (0.0, 0.0), "back": (180.0, 0.0), "right": (90.0, 0.0), "left": (-90.0, 0.0),
     "top": (0.0, 89.9), "bottom": (0.0, -89.9), "iso": (45.0, 30.0),
 }
-from .defaults import DEFAULT_VIEW  # noqa: E402,F401  (re-exported for the pipeline)
 DEFAULT_FOV_DEG = 30.0
 
 

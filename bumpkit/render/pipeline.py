@@ -27,7 +27,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import InputError
-from .camera import DEFAULT_VIEW, Camera, frame_bounds, parse_view
+from ..mesh.model import MeshArrays
+from .camera import Camera, frame_bounds, parse_view
+from .defaults import DEFAULT_MSAA, DEFAULT_SIZE, DEFAULT_VIEW
 from .materials import Material, MaterialTextures, check_material
 from .surface import Light
 from .targets import RenderTarget, check_size
@@ -42,7 +44,6 @@ OUTLINE_METHODS: dict[str, str] = {
     "sobel": "bumpkit.render.cel:draw_sobel_outline",
     "prewitt": "bumpkit.render.cel:draw_prewitt_outline",
 }
-from .defaults import DEFAULT_MSAA, DEFAULT_SIZE  # noqa: E402
 DEFAULT_BACKGROUND = (0.0, 0.0, 0.0, 0.0)
 
 

@@ -14,10 +14,10 @@ import numpy as np
 
 from ..errors import InputError
 from .camera import Camera, set_uniform
+from .defaults import DEFAULT_AMBIENT, DEFAULT_LIGHT_COLOR, DEFAULT_LIGHT_DIR
 from .shaders import load_program
 
 OUTPUTS = {"color": None, "normal": "OUTPUT_NORMAL", "diffuse": "OUTPUT_DIFFUSE"}
-from .defaults import DEFAULT_AMBIENT, DEFAULT_LIGHT_COLOR, DEFAULT_LIGHT_DIR  # noqa: E402
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,86 @@
+"""What the image commands share: option choices and defaults, output names, summaries.
+
+The choices and defaults are literals so that building the parser imports no numpy;
+tests/test_cli_normals.py pins them to the library's constants.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from ..errors import OutputError
+
+KERNELS = ("central", "central4", "sobel", "scharr", "prewitt", "spectral")
+EDGES = ("wrap", "clamp", "reflect")
+CONVENTIONS = ("opengl", "directx")
+CHANNELS = ("luma", "r", "g", "b", "a")
+DEFAULT_KERNEL = "central"
+DEFAULT_EDGE = "wrap"
+DEFAULT_CONVENTION = "opengl"
+DEFAULT_HEIGHT_RANGE = 1.0
+DEFAULT_STRENGTH = 1.0
+DEFAULT_BITS = 8
+DEFAULT_BLUR = 0.0
+DEFAULT_MAX_PIXELS = 16384 * 16384
+PREFILTER_OPS = ("blur", "dilate", "erode")
+SUFFIX = {8: ".png", 16: ".png", 32: ".exr"}
+
+
+
+def pixel_count(text: str) -> int:
+    try:
+        value = int(float(text))
+    except (ValueError, OverflowError):  # OverflowError: "inf"
+        raise argparse.ArgumentTypeError(f"not a pixel count: {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1: {text!r}")
+    return value
+
+
+
+def output_paths(inputs: list[str], output: str | None, tag: str, suffix: str) -> list[Path]:
+    def derived(src: Path, folder: Path) -> Path:
+        stem = src.stem
+        if tag == "_height" and stem.endswith("_normal"):
+            stem = stem[: -len("_normal")]
+        return folder / f"{stem}{tag}{suffix}"
+
+    srcs = [Path(s) for s in inputs]
+    if output is None:
+        return distinct_outputs([derived(s, s.parent) for s in srcs])
+    out = Path(output)
+    if out.is_dir() or output.endswith(("/", "\\")):
+        if not out.is_dir():
+            raise OutputError(f"{out}: output directory does not exist")
+        return distinct_outputs([derived(s, out) for s in srcs])
+    if len(srcs) > 1:
+        raise OutputError(f"{out}: with several inputs, -o must be an existing directory")
+    if out.suffix.lower() != suffix and out.suffix.lower() not in (".tif", ".tiff"):
+        want = "--bits 32 for .exr" if out.suffix.lower() == ".exr" else f"a {suffix} or .tif name"
+        raise OutputError(f"{out}: this output is written as {suffix}; use {want}")
+    return [out]
+
+
+def distinct_outputs(outputs: list[Path]) -> list[Path]:
+    seen = set()
+    for out in outputs:
+        key = out.resolve()
+        if key in seen:
+            raise OutputError(f"{out}: two inputs would write this same output; give them different names")
+        seen.add(key)
+    return outputs
+
+
+def print_warnings(source: Path, caught) -> None:
+    for w in caught:
+        print(f"bumpkit: warning: {source}: {w.message}", file=sys.stderr)
+
+
+def describe_image(image) -> str:
+    import numpy as np
+
+    kind = {1: "gray", 2: "gray+alpha", 3: "RGB", 4: "RGBA"}[1 if image.ndim == 2 else image.shape[2]]
+    depth = {np.dtype(np.uint8): "8-bit", np.dtype(np.uint16): "16-bit"}.get(image.dtype, "float")
+    return f"{image.shape[1]}x{image.shape[0]} {depth} {kind}"

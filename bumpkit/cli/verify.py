@@ -1,0 +1,58 @@
+"""``bumpkit verify``: measure a normal map and its tangent frames against the displaced geometry."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from ..render import defaults as D
+from .argtypes import finite_float, int_in, positive_float
+
+_FMT = argparse.ArgumentDefaultsHelpFormatter
+# each view is three renders: this keeps a run in minutes, not hours
+MAX_VERIFY_VIEWS = 64
+
+
+def register(subparsers) -> None:
+    v = subparsers.add_parser(
+        "verify", formatter_class=_FMT,
+        help="measure a normal map + tangents against the displaced geometry they stand for",
+        description="Render world-space normals of (a) MESH displaced by the height map and (b) MESH "
+                    "shaded through the normal map with its tangent frames, from several views, and "
+                    "compare them per pixel in degrees. Writes report.json and contact_sheet.png to "
+                    "REPORT_DIR; exits 1 when, in any judged view (one where at least 2%% of the pixels "
+                    "could be compared), the mean error exceeds the threshold or the 95th percentile "
+                    "exceeds twice it.")
+    v.add_argument("mesh", metavar="MESH", help="mesh file")
+    v.add_argument("--height", required=True, metavar="H", help="height map (the relief the normal map encodes)")
+    v.add_argument("--normal-map", metavar="N",
+                   help="normal map to check (default: made from --height with bumpkit.maps.normalmap at the matching scale)")
+    v.add_argument("--normal-convention", choices=("opengl", "directx"), default="opengl",
+                   help="green channel convention of --normal-map")
+    v.add_argument("--scale", type=finite_float, default=None, metavar="S",
+                   help="displacement of height 1.0 in world units (default: the scale at which the relief's "
+                        "99th-percentile slope tilts normals by 25 degrees)")
+    v.add_argument("--tangents", choices=("file", "mikktspace", "lengyel"), default="file",
+                   help="tangent frames to check: the file's (computed with MikkTSpace if it has none) or recomputed")
+    v.add_argument("--views", type=int_in(1, MAX_VERIFY_VIEWS), default=D.DEFAULT_VERIFY_VIEWS, metavar="N",
+                   help="number of views around the mesh")
+    v.add_argument("--size", metavar="W[xH]", default=str(D.DEFAULT_VERIFY_SIZE), help="render size per view")
+    v.add_argument("--threshold", type=positive_float, default=D.DEFAULT_THRESHOLD_DEG, metavar="DEG",
+                   help="fail when a view's mean error exceeds DEG or its p95 exceeds 2 x DEG")
+    v.add_argument("-o", "--output", metavar="REPORT_DIR", default=None,
+                   help="directory for report.json and contact_sheet.png (created; default: no files)")
+    v.add_argument("-f", "--force", action="store_true", help="overwrite existing report files")
+    v.set_defaults(func=run_verify)
+
+
+def run_verify(args) -> int:
+    from ..render.targets import parse_size
+    from ..verify.normalmap import format_summary, run_verification
+
+    size = parse_size(args.size)
+    report = run_verification(args.mesh, args.height, normal_map=args.normal_map,
+                              convention=args.normal_convention, scale=args.scale,
+                              tangents=args.tangents, n_views=args.views, size=size,
+                              threshold=args.threshold, report_dir=args.output, force=args.force)
+    print(format_summary(report), file=sys.stderr)
+    return 0 if report["passed"] else 1
