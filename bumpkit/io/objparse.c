@@ -209,6 +209,9 @@ static void count_range(const uint8_t *buf, int64_t i, int64_t n, elem_counts *c
                     fmt = 2 * ft + fn;
                 }
                 k++;
+                /* a corner is at least one byte (a control byte too, which the
+                 * parse pass refuses): the loop always advances */
+                i++;
                 while (i < n && buf[i] > 32 && buf[i] != 35)
                     i++;
             }
