@@ -338,7 +338,7 @@ def write_image(path: str | os.PathLike, array: np.ndarray, *, force: bool = Fal
         data = None
     with atomic_output(out, force=force, inputs=inputs) as tmp:
         if data is None:
-            _write_exr(tmp, arr)
+            _write_exr(tmp, arr, out)
         else:
             with open(tmp, "wb") as fh:
                 fh.write(data)
@@ -365,7 +365,7 @@ def _encode_tiff(arr: np.ndarray) -> bytes:
     return imagecodecs.tiff_encode(arr, photometric=photometric, compression="deflate")
 
 
-def _write_exr(tmp: Path, arr: np.ndarray) -> None:
+def _write_exr(tmp: Path, arr: np.ndarray, out: Path) -> None:
     import OpenEXR
 
     if arr.ndim == 2:
@@ -374,4 +374,8 @@ def _write_exr(tmp: Path, arr: np.ndarray) -> None:
         names = {2: "YA", 3: "RGB", 4: "RGBA"}[arr.shape[2]]
         channels = {c: np.ascontiguousarray(arr[:, :, i]) for i, c in enumerate(names)}
     header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
-    OpenEXR.File(header, channels).write(str(tmp))
+    try:
+        OpenEXR.File(header, channels).write(str(tmp))
+    except RuntimeError as exc:  # the library reports a full disk or an I/O error this way
+        reason = str(exc).rsplit(". ", 1)[-1].strip(" .") or "write failed"
+        raise OutputError(f"{out}: cannot write: {reason}") from None

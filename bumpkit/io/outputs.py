@@ -1,20 +1,58 @@
 """Safe output writing shared by every command.
 
-Outputs are written to a temporary file beside the target and moved into place
-with :func:`os.replace`, so a failure never leaves a partial file, an existing
-output is never replaced unless ``force`` is set, and an input is never the
-output.
+Outputs are written to a temporary file beside the target and published in one
+step, so a failure never leaves a partial file, an existing output is never
+replaced unless ``force`` is set, and an input is never the output.
+
+Guarantees, also under concurrency:
+
+- Without ``force`` the publish is exclusive: ``renameat2(RENAME_NOREPLACE)``
+  (Linux), or a hard link of the temporary file to the target, both of which fail
+  when the target exists. Of two writers racing for the same new path exactly one
+  wins; the other gets :class:`OutputError` and its temporary file is removed. An
+  existence check alone (then :func:`os.replace`) would let both "succeed".
+- Anything at the target counts as existing, a dangling symbolic link included.
+- Temporary files are named ``.bumpkit-HOST-PID-RANDOM.NAME`` (HOST a short hash
+  of the host name, PID the writer's process id, NAME the target's name, so its
+  suffix is kept for codecs that look at it). A writer killed outright (SIGKILL,
+  power loss) cannot remove its own; the next write to the same folder removes
+  those whose owner is a dead process of this host, or that are older than
+  :data:`STALE_AGE_S` (any host).
 """
 
 from __future__ import annotations
 
 import contextlib
+import ctypes
+import errno
+import hashlib
 import os
-import tempfile
+import re
+import secrets
+import socket
+import time
 from pathlib import Path
 from typing import Iterable, Iterator
 
 from ..errors import OutputError
+
+#: A temporary file of ours older than this is stale whoever made it (seconds).
+STALE_AGE_S = 24 * 3600
+
+_TMP_PREFIX = ".bumpkit-"
+_TMP_NAME = re.compile(r"^\.bumpkit-([0-9a-f]{8})-(\d+)-[0-9a-f]{12}\.")
+
+
+def _host_tag() -> str:
+    return hashlib.sha1(socket.gethostname().encode("utf-8", "replace")).hexdigest()[:8]
+
+
+_HOST = _host_tag()
+
+
+def _exists(path: Path) -> bool:
+    """True when anything is at ``path``, a dangling symbolic link included."""
+    return os.path.lexists(path)
 
 
 def check_output(path: str | os.PathLike, *, force: bool = False,
@@ -22,8 +60,8 @@ def check_output(path: str | os.PathLike, *, force: bool = False,
     """Validate that ``path`` may be written; return it as a :class:`Path`.
 
     Raises :class:`OutputError` when the output is one of ``inputs``, when it
-    exists and ``force`` is false, when it is a directory, or when its parent
-    directory does not exist.
+    exists (a dangling symbolic link counts) and ``force`` is false, when it is a
+    directory, or when its parent directory does not exist or is not writable.
     """
     out = Path(path)
     for src in inputs:
@@ -36,40 +74,147 @@ def check_output(path: str | os.PathLike, *, force: bool = False,
             raise OutputError(f"{out}: output would overwrite the input; choose another name with -o")
     if out.is_dir():
         raise OutputError(f"{out}: output is a directory")
-    parent = out.parent if str(out.parent) else Path(".")
+    parent = _parent(out)
     if not parent.is_dir():
         raise OutputError(f"{out}: output directory {parent} does not exist")
-    if out.exists() and not force:
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise OutputError(f"{out}: output directory {parent} is not writable")
+    if _exists(out) and not force:
         raise OutputError(f"{out}: output exists; use --force to overwrite")
     return out
+
+
+def _parent(out: Path) -> Path:
+    return out.parent if str(out.parent) else Path(".")
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except (PermissionError, OverflowError, ValueError):
+        return True  # exists (another user's) or not a pid we can judge: keep the file
+    return True
+
+
+def remove_stale_temporaries(folder: str | os.PathLike, *, now: float | None = None) -> list[Path]:
+    """Remove this module's temporary files in ``folder`` that no writer owns any more.
+
+    A file is stale when its name says this host and a process id that is not
+    running, or when it is older than :data:`STALE_AGE_S`. Only names of our own
+    pattern are considered; errors (a file removed meanwhile, no permission) are
+    ignored. Returns the paths removed.
+    """
+    now = time.time() if now is None else now
+    removed = []
+    try:
+        entries = list(os.scandir(folder))
+    except OSError:
+        return removed
+    for entry in entries:
+        if not entry.name.startswith(_TMP_PREFIX):
+            continue
+        m = _TMP_NAME.match(entry.name)
+        if m is None:
+            continue
+        try:
+            st = entry.stat(follow_symlinks=False)
+            if not entry.is_file(follow_symlinks=False):
+                continue
+            dead = m.group(1) == _HOST and int(m.group(2)) != os.getpid() \
+                and not _pid_alive(int(m.group(2)))
+            if dead or now - st.st_mtime > STALE_AGE_S:
+                os.unlink(entry.path)
+                removed.append(Path(entry.path))
+        except OSError:
+            continue
+    return removed
+
+
+_RENAME_NOREPLACE = 1
+_AT_FDCWD = -100
+
+
+def _load_renameat2():
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        fn = libc.renameat2
+    except (OSError, AttributeError):
+        return None
+    fn.argtypes = (ctypes.c_int, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p, ctypes.c_uint)
+    fn.restype = ctypes.c_int
+    return fn
+
+
+_renameat2 = _load_renameat2()
+#: errors of writing the temporary file that are the output's problem, not a bug
+_WRITE_ERRNOS = {errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EIO, errno.EROFS}
+# errors that mean "this filesystem or kernel cannot do it", not "the target exists"
+_UNSUPPORTED = {errno.EINVAL, errno.ENOSYS, errno.EPERM, errno.EOPNOTSUPP, errno.ENOTSUP,
+                errno.EMLINK, errno.EXDEV}
+
+
+def _publish_exclusive(tmp: Path, out: Path) -> None:
+    """Move ``tmp`` to ``out`` atomically, failing with FileExistsError if ``out`` exists."""
+    if _renameat2 is not None:
+        rc = _renameat2(_AT_FDCWD, os.fsencode(tmp), _AT_FDCWD, os.fsencode(out), _RENAME_NOREPLACE)
+        if rc == 0:
+            return
+        err = ctypes.get_errno()
+        if err == errno.EEXIST:
+            raise FileExistsError(errno.EEXIST, os.strerror(errno.EEXIST), str(out))
+        if err not in _UNSUPPORTED:
+            raise OSError(err, os.strerror(err), str(out))
+    try:
+        os.link(tmp, out, follow_symlinks=False)  # fails if out exists, whatever it is
+    except OSError as exc:
+        if exc.errno in _UNSUPPORTED and not isinstance(exc, FileExistsError):
+            raise OutputError(f"{out}: the filesystem supports neither an exclusive rename nor hard "
+                              "links, so the output cannot be published without replacing; pass "
+                              "force=True to replace") from None
+        raise
+    with contextlib.suppress(FileNotFoundError):
+        os.unlink(tmp)
 
 
 @contextlib.contextmanager
 def atomic_output(path: str | os.PathLike, *, force: bool = False,
                   inputs: Iterable[str | os.PathLike] = ()) -> Iterator[Path]:
-    """Yield a temporary path beside ``path``; move it into place on success.
+    """Yield a temporary path beside ``path``; publish it there on success.
 
-    On any exception the temporary file is removed and ``path`` is untouched.
-    The temporary name keeps the target's suffix so codecs that pick a format
-    from the extension see the right one.
+    On any exception (KeyboardInterrupt included) the temporary file is removed
+    and ``path`` is untouched. Without ``force`` the publish fails with
+    :class:`OutputError` if ``path`` came into existence meanwhile (see the module
+    notes). Stale temporary files of earlier killed writers in the same folder are
+    removed first.
     """
     out = check_output(path, force=force, inputs=inputs)
-    fd, tmp_name = tempfile.mkstemp(prefix=f".{out.stem}.", suffix=out.suffix or ".tmp",
-                                    dir=out.parent if str(out.parent) else ".")
-    os.close(fd)
-    tmp = Path(tmp_name)
-    # mkstemp creates 0600; give the output the permissions a plain open() would.
-    umask = os.umask(0)
-    os.umask(umask)
-    os.chmod(tmp, 0o666 & ~umask)
+    folder = _parent(out)
+    remove_stale_temporaries(folder)
+    name = f"{_TMP_PREFIX}{_HOST}-{os.getpid()}-{secrets.token_hex(6)}.{out.name}"
+    tmp = folder / name
+    try:
+        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_CLOEXEC", 0), 0o666)
+    except OSError as exc:
+        raise OutputError(f"{out}: cannot create a file in {folder}: {exc.strerror}") from None
+    os.close(fd)  # 0o666 & ~umask: the permissions a plain open() would give
     try:
         yield tmp
-        if out.exists() and not force:  # appeared while we worked
-            raise OutputError(f"{out}: output exists; use --force to overwrite")
-        os.replace(tmp, out)
-    except BaseException:
+        try:
+            if force:
+                os.replace(tmp, out)
+            else:
+                _publish_exclusive(tmp, out)
+        except FileExistsError:
+            raise OutputError(f"{out}: output exists; use --force to overwrite") from None
+        except OSError as exc:
+            raise OutputError(f"{out}: cannot write: {exc.strerror}") from None
+    except BaseException as exc:
         with contextlib.suppress(OSError):
             tmp.unlink()
+        if isinstance(exc, OSError) and exc.errno in _WRITE_ERRNOS:  # disk full, quota, I/O error
+            raise OutputError(f"{out}: cannot write: {exc.strerror or os.strerror(exc.errno)}") from None
         raise
 
 
@@ -77,5 +222,6 @@ def write_bytes_atomic(path: str | os.PathLike, data: bytes, *, force: bool = Fa
                        inputs: Iterable[str | os.PathLike] = ()) -> Path:
     """Write ``data`` to ``path`` atomically (see :func:`atomic_output`)."""
     with atomic_output(path, force=force, inputs=inputs) as tmp:
-        tmp.write_bytes(data)
+        with open(tmp, "wb") as fh:
+            fh.write(data)
     return Path(path)
