@@ -211,8 +211,16 @@ def run_render(args) -> int:
         meshes.append(arrays)
         materials.append(material)
     encoding = {8: "srgb8", 16: "srgb16", 32: "linear"}[args.bits]
-    images = render_mesh(meshes, materials, light=light, views=views, size=size, msaa=args.msaa,
-                         encoding=encoding, **pass_options(args))
+    passes = pass_options(args)
+    if len(views) > 1:  # one view is one frame: nothing to count
+        from ..progress import ProgressDisplay
+
+        with ProgressDisplay(f"render {mesh_path.name} (views)", total=len(views)) as progress:
+            images = render_mesh(meshes, materials, light=light, views=views, size=size, msaa=args.msaa,
+                                 encoding=encoding, progress=progress, **passes)
+    else:
+        images = render_mesh(meshes, materials, light=light, views=views, size=size, msaa=args.msaa,
+                             encoding=encoding, **passes)
     sheet = np.concatenate(images, axis=1)
     write_image(out, sheet, force=args.force, inputs=[mesh_path, *inputs])
     coverage = float((sheet[..., 3] > 0).mean())

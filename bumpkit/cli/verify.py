@@ -46,13 +46,16 @@ def register(subparsers) -> None:
 
 
 def run_verify(args) -> int:
+    from ..progress import ProgressDisplay
     from ..render.targets import parse_size
     from ..verify.normalmap import format_summary, run_verification
 
     size = parse_size(args.size)
-    report = run_verification(args.mesh, args.height, normal_map=args.normal_map,
-                              convention=args.normal_convention, scale=args.scale,
-                              tangents=args.tangents, n_views=args.views, size=size,
-                              threshold=args.threshold, report_dir=args.output, force=args.force)
+    with ProgressDisplay(f"verify {args.mesh} (views)", total=args.views) as progress:
+        report = run_verification(args.mesh, args.height, normal_map=args.normal_map,
+                                  convention=args.normal_convention, scale=args.scale,
+                                  tangents=args.tangents, n_views=args.views, size=size,
+                                  threshold=args.threshold, report_dir=args.output, force=args.force,
+                                  progress=progress)
     print(format_summary(report), file=sys.stderr)
     return 0 if report["passed"] else 1

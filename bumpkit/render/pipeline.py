@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import InputError
+from ..progress import report as report_progress
 from ..mesh.model import MeshArrays
 from .camera import Camera, frame_bounds, parse_view
 from .defaults import DEFAULT_MSAA, DEFAULT_SIZE, DEFAULT_VIEW
@@ -189,7 +190,7 @@ def encode_image(linear_rgba: np.ndarray, encoding: str = "srgb8") -> np.ndarray
 def render_scene(scene, cameras, size, *, shading: str = "standard", shading_options=None,
                  outline: str | None = None, outline_options=None, post=None,
                  msaa: int = DEFAULT_MSAA, background=DEFAULT_BACKGROUND, output: str = "color",
-                 fmt: str = "rgba32f") -> list[np.ndarray]:
+                 fmt: str = "rgba32f", progress=None) -> list[np.ndarray]:
     """Render one scene, or several into the same frames (a file's primitives), from each camera.
 
     Parameters
@@ -204,6 +205,8 @@ def render_scene(scene, cameras, size, *, shading: str = "standard", shading_opt
     background : RGBA clear colour (linear, premultiplied)
     output : "color", "normal" or "diffuse" (standard shading only)
     fmt : render target format (see :data:`bumpkit.render.targets.FORMATS`)
+    progress : callable, optional
+        Called as ``progress(frames_done, n_cameras)`` after each frame (:mod:`bumpkit.progress`).
 
     Returns
     -------
@@ -221,7 +224,7 @@ def render_scene(scene, cameras, size, *, shading: str = "standard", shading_opt
     target = RenderTarget(ctx, size, fmt, samples=msaa)
     images = []
     try:
-        for camera in cameras:
+        for n_done, camera in enumerate(cameras):
             target.use(clear=background)
             # opaque and masked primitives first, blended ones over them
             for item in sorted(scenes, key=lambda s: s.material.alpha_mode == "blend"):
@@ -240,6 +243,7 @@ def render_scene(scene, cameras, size, *, shading: str = "standard", shading_opt
                     texture.release()
             else:
                 images.append(target.read().astype(np.float32))
+            report_progress(progress, n_done + 1, len(cameras))
     finally:
         ctx.disable(ctx.DEPTH_TEST)
         target.release()

@@ -44,6 +44,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
+from ..progress import report as report_progress
 from ..render.defaults import DEFAULT_THRESHOLD_DEG, DEFAULT_VERIFY_SIZE, DEFAULT_VERIFY_VIEWS
 
 #: angle (degrees) whose share of pixels the report gives
@@ -285,7 +286,7 @@ def verify_mesh(arrays, height, *, normal_map=None, convention: str = "opengl", 
                 views=None, threshold: float = DEFAULT_THRESHOLD_DEG, compare: str = DEFAULT_COMPARE,
                 relative: bool = True,
                 keep_images: bool = True, lit_views: int | None = None, ctx=None,
-                where: str = "mesh") -> VerifyResult:
+                where: str = "mesh", progress=None) -> VerifyResult:
     """Compare bump-mapped normals with displaced-geometry normals.
 
     Parameters
@@ -320,6 +321,8 @@ def verify_mesh(arrays, height, *, normal_map=None, convention: str = "opengl", 
         point in each pixel. "displaced": the displaced geometry itself is drawn, and
         parallax (a pixel sees a point shifted by height x tan(view angle)) adds an
         error of order slope^2 x tan(angle) that has nothing to do with the maps.
+    progress : callable, optional
+        Called as ``progress(views_done, n_views)`` after each view (:mod:`bumpkit.progress`).
 
     Returns
     -------
@@ -398,6 +401,7 @@ def verify_mesh(arrays, height, *, normal_map=None, convention: str = "opengl", 
                             target_size=(SHEET_PX, SHEET_PX), name=where)
                     view.images["disp_lit"] = _render_lit(scenes["disp_lit"], camera, size)
             results.append(view)
+            report_progress(progress, i + 1, len(angles_list))
     finally:
         for scene in scenes.values():
             scene.release()
@@ -436,8 +440,10 @@ def format_summary(report: dict) -> str:
 
 def run_verification(mesh_path, height_path, *, normal_map=None, convention="opengl", scale=None,
                      tangents="file", n_views=DEFAULT_VERIFY_VIEWS, size=(DEFAULT_VERIFY_SIZE,) * 2,
-                     threshold=DEFAULT_THRESHOLD_DEG, report_dir=None, force=False) -> dict:
-    """Load, verify every primitive together, write report.json + contact_sheet.png; return the report."""
+                     threshold=DEFAULT_THRESHOLD_DEG, report_dir=None, force=False, progress=None) -> dict:
+    """Load, verify every primitive together, write report.json + contact_sheet.png; return the report.
+
+    ``progress`` is called as ``progress(views_done, n_views)`` (:mod:`bumpkit.progress`)."""
     from ..io.images import read_image
     from ..io.meshio import load_mesh
     from ..io.outputs import check_output
@@ -470,7 +476,8 @@ def run_verification(mesh_path, height_path, *, normal_map=None, convention="ope
         merged.append(arrays)
     arrays = _concatenate(merged)
     result = verify_mesh(arrays, height, normal_map=nmap, convention=convention, scale=scale,
-                         n_views=n_views, size=size, threshold=threshold, where=str(mesh_path))
+                         n_views=n_views, size=size, threshold=threshold, where=str(mesh_path),
+                         progress=progress)
     report = report_dict(result, mesh=str(mesh_path), height=str(height_path),
                          normal_map=str(normal_map) if normal_map else "generated from height",
                          convention=convention, tangents=tangents, size=list(size), notices=notices)
