@@ -199,8 +199,14 @@ def run_render(args) -> int:
     check_output(out, force=args.force, inputs=[mesh_path, *inputs])
     get_context()  # no GL: one clear error now, not after the work
     mesh_file = load_mesh(mesh_path)
-    meshes, materials = [], []
+    meshes, materials, slot = [], [], {}
+    used = {inst.primitive for inst in mesh_file.instances}
+    if not used:
+        raise InputError(f"{mesh_path}: its scene places no mesh (nothing to draw)")
     for i, prim in enumerate(mesh_file.primitives):
+        if i not in used:
+            continue  # in the file but not in its scene: viewers do not draw it
+        slot[i] = len(meshes)
         where = f"{mesh_path}" + (f" primitive {i} ({prim.name})" if len(mesh_file.primitives) > 1 else "")
         material = material_for_primitive(mesh_file, prim, where=where)
         names = {**material.names, **changes.get("names", {})}
@@ -212,19 +218,21 @@ def run_render(args) -> int:
         materials.append(material)
     encoding = {8: "srgb8", 16: "srgb16", 32: "linear"}[args.bits]
     passes = pass_options(args)
+    instances = [(slot[inst.primitive], inst.matrix) for inst in mesh_file.instances]
     if len(views) > 1:  # one view is one frame: nothing to count
         from ..progress import ProgressDisplay
 
         with ProgressDisplay(f"render {mesh_path.name} (views)", total=len(views)) as progress:
             images = render_mesh(meshes, materials, light=light, views=views, size=size, msaa=args.msaa,
-                                 encoding=encoding, progress=progress, **passes)
+                                 encoding=encoding, instances=instances, progress=progress, **passes)
     else:
         images = render_mesh(meshes, materials, light=light, views=views, size=size, msaa=args.msaa,
-                             encoding=encoding, **passes)
+                             encoding=encoding, instances=instances, **passes)
     sheet = np.concatenate(images, axis=1)
     write_image(out, sheet, force=args.force, inputs=[mesh_path, *inputs])
     coverage = float((sheet[..., 3] > 0).mean())
-    print(f"bumpkit: rendered {mesh_path.name} ({sum(m.triangles.shape[0] for m in meshes)} triangles, "
+    triangles = sum(meshes[i].triangles.shape[0] for i, _ in instances)
+    print(f"bumpkit: rendered {mesh_path.name} ({triangles} triangles, "
           f"{len(views)} view{'s' if len(views) > 1 else ''}, {size[0]}x{size[1]}) -> {out} "
           f"[{coverage:.0%} covered, {time.perf_counter() - t0:.2f} s]", file=sys.stderr)
     return 0

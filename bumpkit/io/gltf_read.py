@@ -23,6 +23,7 @@ import numpy as np
 from ..conventions import gltf_uv_to_internal
 from ..errors import InputError
 from ..mesh.model import ExtraAttribute, MeshFile, Primitive
+from .gltf_scene import scene_instances
 
 _DTYPES = {5120: np.int8, 5121: np.uint8, 5122: np.int16, 5123: np.uint16, 5125: np.uint32,
            5126: np.float32}
@@ -196,10 +197,13 @@ def read_gltf(path: str | os.PathLike) -> MeshFile:
 
     Every triangle primitive (modes TRIANGLES, TRIANGLE_STRIP, TRIANGLE_FAN) becomes a
     :class:`Primitive`; point and line primitives stay in the document untouched.
+    ``MeshFile.instances`` places them as the default scene does
+    (:func:`bumpkit.io.gltf_scene.scene_instances`).
     """
     path = Path(path)
     doc, buffers = _read_document(path)
     prims: list[Primitive] = []
+    mesh_primitives: dict[int, list[int]] = {}
     other_modes = 0
     for mi, mesh in enumerate(doc.meshes or []):
         for pi, p in enumerate(mesh.primitives or []):
@@ -254,6 +258,7 @@ def read_gltf(path: str | os.PathLike) -> MeshFile:
                     data = read_accessor(doc, buffers, acc_index, where)
                     target[name] = _to_float(data, bool(doc.accessors[acc_index].normalized))
                 prim.targets.append(target)
+            mesh_primitives.setdefault(mi, []).append(len(prims))
             prims.append(_drop_unused_vertices(prim))
     if not prims:
         if other_modes:
@@ -261,4 +266,4 @@ def read_gltf(path: str | os.PathLike) -> MeshFile:
                              "or wireframe, not a triangle mesh)")
         raise InputError(f"{path}: empty glTF (no mesh primitives)")
     return MeshFile(path=path, format=path.suffix.lower()[1:], primitives=prims, document=doc,
-                    buffers=buffers)
+                    buffers=buffers, instances=scene_instances(doc, mesh_primitives, str(path)))

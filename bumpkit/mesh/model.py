@@ -113,6 +113,32 @@ class Primitive:
 
 
 @dataclass
+class Instance:
+    """One placement of a primitive in the file's scene.
+
+    Attributes
+    ----------
+    primitive : int, index into ``MeshFile.primitives``
+    matrix : (4, 4) float64 world matrix (column vectors: ``world = matrix @ (x, y, z, 1)``)
+    node : int or None, the glTF node that places it (None: no scene graph)
+    """
+
+    primitive: int
+    matrix: np.ndarray
+    node: int | None = None
+
+    @property
+    def mirrored(self) -> bool:
+        """True when the matrix flips handedness (negative determinant): the winding reverses."""
+        return bool(np.linalg.det(self.matrix[:3, :3]) < 0.0)
+
+
+def identity_instances(n_primitives: int) -> list[Instance]:
+    """Each of ``n_primitives`` primitives once, untransformed (OBJ, PLY, STL)."""
+    return [Instance(i, np.eye(4)) for i in range(n_primitives)]
+
+
+@dataclass
 class MeshFile:
     """A loaded mesh file.
 
@@ -120,6 +146,12 @@ class MeshFile:
     and the bytes of each of its buffers) so :func:`bumpkit.io.gltf_write.write_glb` can
     write the file back with its materials, textures, nodes, animations and
     extensions preserved, replacing only the primitives' vertex data.
+
+    ``instances`` is the scene as a viewer draws it: for glTF, every node of the
+    default scene that holds a mesh gives one :class:`Instance` per triangle
+    primitive of that mesh, with the node's world matrix (so a primitive may be drawn
+    several times, or not at all); formats without a scene graph draw each primitive
+    once with the identity (the default when ``instances`` is None).
     """
 
     path: Path
@@ -127,6 +159,11 @@ class MeshFile:
     primitives: list[Primitive]
     document: Any = None
     buffers: list[bytes] | None = None
+    instances: list[Instance] | None = None
+
+    def __post_init__(self):
+        if self.instances is None:
+            self.instances = identity_instances(len(self.primitives))
 
     @property
     def n_vertices(self) -> int:

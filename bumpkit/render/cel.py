@@ -181,12 +181,16 @@ def draw_cel(scene, camera: Camera, *, ramp=DEFAULT_RAMP, bands: int = DEFAULT_B
     set_uniform(program, "u_pattern_origin", pattern_origin(scene.mesh.bounds, procedural_center))
     scene.textures.set_uniforms(program)
     ramp_tex = upload_ramp(ctx, ramp, bands)
+    from .surface import front_face
+
     try:
         ramp_tex.use(location=RAMP_UNIT)
         program["u_ramp"].value = RAMP_UNIT
         ctx.enable(ctx.DEPTH_TEST)
+        ctx.front_face = front_face(scene.model)
         scene.mesh.draw(program)
     finally:
+        ctx.front_face = "ccw"
         ramp_tex.release()
 
 
@@ -267,13 +271,16 @@ def _draw_pushed_back_faces(ctx, scene, mesh, camera, width, color) -> None:
     # a hundredth of a percent of the depth range: enough to lose every tie with the front faces
     set_uniform(program, "u_depth_push", 1e-4)
     set_uniform(program, "u_outline_color", np.asarray(color, np.float32))
+    from .surface import front_face
+
     ctx.enable(ctx.DEPTH_TEST | ctx.CULL_FACE)
-    ctx.front_face = "ccw"
+    ctx.front_face = front_face(scene.model)
     ctx.cull_face = "front"  # keep the back faces only
     try:
         mesh.draw(program)
     finally:
         ctx.cull_face = "back"
+        ctx.front_face = "ccw"
         ctx.disable(ctx.CULL_FACE)
 
 
@@ -297,13 +304,17 @@ def render_gbuffer(scenes, camera: Camera, size):
     target = RenderTarget(ctx, size, "rgba32f")
     target.use(clear=(0.0, 0.0, 0.0, 0.0))
     program = load_program(ctx, "outline_gbuffer")
-    lo = np.min([s.mesh.bounds[0] for s in scenes], axis=0)
-    hi = np.max([s.mesh.bounds[1] for s in scenes], axis=0)
+    lo = np.min([s.bounds[0] for s in scenes], axis=0)
+    hi = np.max([s.bounds[1] for s in scenes], axis=0)
     set_uniform(program, "u_depth_scale", float(max(np.linalg.norm(hi - lo), 1e-12)))
     ctx.enable(ctx.DEPTH_TEST)
+    from .surface import front_face
+
     for scene in scenes:
         set_frame_uniforms(program, camera, scene.light, scene.model)
+        ctx.front_face = front_face(scene.model)
         scene.mesh.draw(program)
+    ctx.front_face = "ccw"
     return target
 
 

@@ -177,8 +177,9 @@ def draw_displaced(scene, camera: Camera, *, output: str = "color",
     ctx.enable(ctx.DEPTH_TEST)
     from .surface import set_culling
 
-    set_culling(ctx, material)
+    set_culling(ctx, material, scene.model)
     try:
         scene.mesh.draw(program, patches=True)
     finally:
         ctx.disable(ctx.CULL_FACE)
+        ctx.front_face = "ccw"

@@ -22,13 +22,14 @@ and encoded to sRGB on read-back; alpha is coverage/opacity (straight alpha out)
 from __future__ import annotations
 
 import importlib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from ..errors import InputError
 from ..progress import report as report_progress
 from ..mesh.model import MeshArrays
+from ..mesh.transform import box_corners, normal_matrix, transformed_bounds
 from .camera import Camera, frame_bounds, parse_view
 from .defaults import DEFAULT_MSAA, DEFAULT_SIZE, DEFAULT_VIEW
 from .materials import Material, MaterialTextures, check_material
@@ -141,9 +142,25 @@ def make_scene(ctx, arrays: MeshArrays, material: Material, light: Light | None 
                    tangents=arrays.tangents if material.normal_map is not None else None,
                    scales=scales)
     textures = MaterialTextures(ctx, material, mipmaps=mipmaps)
-    model = np.eye(4, dtype=np.float32) if model is None else np.asarray(model, np.float32)
-    bounds = mesh.bounds if not material.displaces else displaced_bounds(mesh.bounds, material)
-    return Scene(ctx, mesh, textures, light or Light(), model, arrays, density, bounds, tps)
+    local = mesh.bounds if not material.displaces else displaced_bounds(mesh.bounds, material)
+    scene = Scene(ctx, mesh, textures, light or Light(), np.eye(4, dtype=np.float32), arrays, density,
+                  local, tps)
+    return scene if model is None else place(scene, model)
+
+
+def place(scene: Scene, model) -> Scene:
+    """The same uploaded mesh and textures drawn with world matrix ``model`` (an instance).
+
+    The returned scene shares GPU objects with ``scene``: release only the one
+    :func:`make_scene` returned. ``bounds`` become the world-space box.
+    """
+    model = np.asarray(model, np.float64)
+    normal_matrix(model)  # a singular matrix cannot be lit: refuse it here
+    if scene.material.displaces or scene.arrays is None:
+        bounds = transformed_bounds(box_corners(scene.bounds), model)
+    else:
+        bounds = transformed_bounds(scene.arrays.positions, model)
+    return replace(scene, model=model.astype(np.float32), bounds=bounds.astype(np.float32))
 
 
 def cameras_for(bounds, views, size, **kwargs) -> list[Camera]:
@@ -258,6 +275,14 @@ def _read_texture(texture) -> np.ndarray:
     return np.ascontiguousarray(data[::-1])
 
 
+def _placements(instances, n: int):
+    for item in instances:
+        index, matrix = (item.primitive, item.matrix) if hasattr(item, "matrix") else item
+        if not 0 <= int(index) < n:
+            raise InputError(f"instance of mesh {index}: only {n} meshes")
+        yield int(index), matrix
+
+
 def union_bounds(scenes) -> np.ndarray:
     boxes = np.stack([s.bounds for s in scenes])
     return np.stack([boxes[:, 0].min(axis=0), boxes[:, 1].max(axis=0)])
@@ -265,13 +290,18 @@ def union_bounds(scenes) -> np.ndarray:
 
 def render_mesh(arrays, material=None, *, light: Light | None = None,
                 views=(DEFAULT_VIEW,), size=DEFAULT_SIZE, msaa: int = DEFAULT_MSAA, cameras=None,
-                ctx=None, encoding: str = "srgb8", **kwargs) -> list[np.ndarray]:
+                ctx=None, encoding: str = "srgb8", instances=None, **kwargs) -> list[np.ndarray]:
     """Render a mesh with a material from named views; returns sRGB uint8 RGBA images.
 
     Parameters
     ----------
     arrays : MeshArrays, or a list of them (drawn together)
     material : Material, or a list (one per mesh), optional
+    instances : sequence of :class:`bumpkit.mesh.model.Instance` (or (index, (4, 4) matrix)
+        pairs), optional
+        Where each mesh is drawn: ``index`` into ``arrays``, world matrix (a file's
+        scene, ``MeshFile.instances``). Default: each mesh once, untransformed. The
+        cameras frame the world-space bounds of every instance.
     light : Light, optional
     views : sequence of str or (azimuth, elevation)
     size : (width, height)
@@ -299,9 +329,12 @@ def render_mesh(arrays, material=None, *, light: Light | None = None,
     try:
         for mesh, mat in zip(meshes, materials, strict=True):
             scenes.append(make_scene(ctx, mesh, mat or Material(), light, target_size=size))
+        drawn = scenes if instances is None else [place(scenes[i], m) for i, m in _placements(instances, len(scenes))]
+        if not drawn:
+            raise InputError("nothing to draw: the scene places no mesh")
         if cameras is None:
-            cameras = cameras_for(union_bounds(scenes), views, size)
-        linear = render_scene(scenes, cameras, size, msaa=msaa, **kwargs)
+            cameras = cameras_for(union_bounds(drawn), views, size)
+        linear = render_scene(drawn, cameras, size, msaa=msaa, **kwargs)
     finally:
         for scene in scenes:
             scene.release()

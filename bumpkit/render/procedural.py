@@ -64,7 +64,7 @@ def draw_procedural(ctx, mesh, camera: Camera, light, pattern: str, *, lit: bool
     center : centre the pattern on the mesh's bounding box instead of the object-space
         origin (for meshes modelled away from their origin)
     """
-    from .surface import set_frame_uniforms
+    from .surface import front_face, set_frame_uniforms
 
     normal_map = bool(lit and textures is not None and textures.material.normal_map is not None
                       and mesh.has("in_tangent"))
@@ -74,7 +74,11 @@ def draw_procedural(ctx, mesh, camera: Camera, light, pattern: str, *, lit: bool
     if textures is not None:
         textures.set_uniforms(program)
     ctx.enable(ctx.DEPTH_TEST)
-    mesh.draw(program)
+    ctx.front_face = front_face(model)
+    try:
+        mesh.draw(program)
+    finally:
+        ctx.front_face = "ccw"
 
 
 def draw_procedural_scene(scene, camera: Camera, *, pattern: str = "star", lit: bool = True,

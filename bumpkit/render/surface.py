@@ -60,12 +60,24 @@ def set_frame_uniforms(program, camera: Camera, light: Light, model=None) -> Non
     set_uniform(program, "u_ambient", np.asarray(light.ambient, np.float32))
 
 
-def set_culling(ctx, material) -> None:
-    """Back-face culling for single-sided materials (glTF 2.0 material.doubleSided = false)."""
+def front_face(model=None) -> str:
+    """GL front-face winding under ``model``: "cw" when it mirrors (negative determinant).
+
+    glTF 2.0 3.7.4: the determinant of the node's global transform defines the winding
+    order; this also keeps ``gl_FrontFacing`` (two-sided lighting) right.
+    """
+    if model is None:
+        return "ccw"
+    return "cw" if np.linalg.det(np.asarray(model, np.float64)[:3, :3]) < 0.0 else "ccw"
+
+
+def set_culling(ctx, material, model=None) -> None:
+    """Winding under ``model`` and back-face culling for single-sided materials
+    (glTF 2.0 material.doubleSided = false)."""
+    ctx.front_face = front_face(model)
     if material.double_sided:
         ctx.disable(ctx.CULL_FACE)
     else:
-        ctx.front_face = "ccw"
         ctx.cull_face = "back"
         ctx.enable(ctx.CULL_FACE)
 
@@ -109,7 +121,7 @@ def draw_surface(scene, camera: Camera, *, output: str = "color", move: bool = T
     scene.textures.set_uniforms(program)
     blend = material.alpha_mode == "blend" and output == "color"
     ctx.enable(ctx.DEPTH_TEST)
-    set_culling(ctx, material)
+    set_culling(ctx, material, scene.model)
     if blend:
         ctx.enable(ctx.BLEND)
         # premultiplied accumulation; alpha accumulates coverage
@@ -119,6 +131,7 @@ def draw_surface(scene, camera: Camera, *, output: str = "color", move: bool = T
         scene.mesh.draw(program)
     finally:
         ctx.disable(ctx.CULL_FACE)
+        ctx.front_face = "ccw"
         if blend:
             ctx.disable(ctx.BLEND)
             ctx.fbo.depth_mask = True
