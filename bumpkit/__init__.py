@@ -16,6 +16,8 @@ __version__ = "0.1.0"
 _LAZY = {
     "apply_filters": "maps.filters",
     "bake_pattern": "bake.pattern",
+    "bake_maps": "bake.highpoly",
+    "BakeOptions": "bake.highpoly",
     "write_course_sheet": "render.course_sheet",
     "get_context": "render.context",
     "render_mesh": "render.pipeline",

@@ -1,0 +1,462 @@
+"""Bake a high-poly mesh's detail into maps over a low-poly's UV atlas, in the low-poly's own frame.
+
+For every texel of the low-poly's atlas, rays start on the low surface at
+``samples`` sub-texel points (:mod:`bumpkit.bake.texels`) and travel along the
+interpolated low-poly normal, forwards up to ``ray_front`` and backwards up to
+``ray_back`` (or from the cage towards the low surface and ``ray_back`` past it); the
+high-poly hit nearest to the low surface wins (:mod:`bumpkit.bake.rays`). At the hit:
+
+- ``normal``: the high-poly's interpolated vertex normal, encoded in the low-poly's
+  MikkTSpace frame -- the frame ``bumpkit tangents`` writes
+  (:func:`bumpkit.mesh.tangents.primitive.primitive_tangents`) -- by the exact inverse of
+  the per-pixel reconstruction (:mod:`bumpkit.bake.encode`), so the map is *synced*:
+  decoded as glTF viewers, Blender, Unity and Unreal decode it, it gives the high-poly
+  normal back, with no seam at mirrored UVs or chart borders.
+- ``object-normal``: the same normal in object space.
+- ``height``: the signed distance from the low surface to the hit along the ray
+  (positive outwards).
+- ``ao``: ambient occlusion of the high-poly at the hit (:mod:`bumpkit.bake.ao`).
+
+Samples are averaged per texel (tangent-space vectors, then normalised). A texel
+none of whose rays hit is counted and left to the padding
+(:mod:`bumpkit.bake.padding`), never filled with garbage.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..conventions import DEFAULT_CONVENTION, GREEN_SIGN
+from ..errors import InputError
+from ..mesh.model import ExtraAttribute, MeshFile, Primitive, validate_primitive
+from .ao import DEFAULT_AO_RAYS, MAX_AO_RAYS, ambient_occlusion
+from .encode import encode_tangent_space
+from .padding import FILL_ALL, MAX_PADDING, pad_map
+from .texels import rasterize_samples, sample_offsets
+
+MAPS = ("normal", "ao", "height", "object-normal")
+TANGENT_METHODS = ("mikktspace", "lengyel", "file")
+MAX_SIZE = 8192
+MAX_SAMPLES = 64
+#: default ray distances: this share of the low-poly's bounding-box diagonal at least ...
+RAY_DIAGONAL_SHARE = 0.04
+#: ... and this multiple of how far the two bounding boxes' corners differ
+RAY_BOX_FACTOR = 2.0
+#: default AO distance as a share of the high-poly's bounding-box diagonal
+AO_DIAGONAL_SHARE = 0.25
+#: samples interpolated, traced and encoded per task
+SAMPLE_CHUNK = 1 << 17
+_CAGE = "_BUMPKIT_BAKE_CAGE"
+
+
+@dataclass(frozen=True)
+class BakeOptions:
+    """Options of :func:`bake_maps` (and ``bumpkit bake LOW --high HIGH``); one field each.
+
+    Attributes
+    ----------
+    maps : which maps to bake, from :data:`MAPS`
+    size : width and height of every map in texels
+    samples : rays per texel (sub-texel positions, averaged: anti-aliasing)
+    ray_front : how far rays look outwards from the low surface; None: from the bounding boxes
+    ray_back : how far rays look inwards (or past the low surface, with a cage); None: as ray_front
+    padding : texels filled past every chart, or -1 to fill the whole image
+    convention : normal-map green direction, "opengl" (glTF) or "directx"
+    bits : 8, 16 or 32 (float) per channel when the maps are written
+    ao_rays : hemisphere rays per texel for ``ao`` (shared among its samples)
+    ao_distance : how far AO rays look for occluders; None: a quarter of HIGH's diagonal
+    tangents : the low-poly frame: "mikktspace" (what ``bumpkit tangents`` writes), "lengyel",
+        or "file" (the tangents LOW carries)
+    unwrap : give a LOW without UVs an xatlas unwrap instead of refusing it
+    miss_warning : warn when more than this share of rays miss the high-poly
+    seed : AO rotation seed
+    """
+
+    maps: tuple = ("normal",)
+    size: int = 2048
+    samples: int = 4
+    ray_front: float | None = None
+    ray_back: float | None = None
+    padding: int = 16
+    convention: str = DEFAULT_CONVENTION
+    bits: int = 8
+    ao_rays: int = DEFAULT_AO_RAYS
+    ao_distance: float | None = None
+    tangents: str = "mikktspace"
+    unwrap: bool = False
+    miss_warning: float = 0.02
+    seed: int = 0
+
+
+DEFAULTS = BakeOptions()
+
+
+@dataclass
+class BakeResult:
+    """Baked maps, row 0 = top, padded, and what the bake did.
+
+    Attributes
+    ----------
+    normal : (H, W, 3) float32 unit tangent-space normals (y in ``convention``), or None
+    object_normal : (H, W, 3) float32 unit object-space normals, or None
+    height : (H, W) float32 signed distance low -> high along the ray, or None
+    ao : (H, W) float32 in [0, 1] (1 = unoccluded), or None
+    baked : (H, W) bool, texels with at least one ray hit
+    covered : (H, W) bool, texels with at least one sample inside a chart
+    low : the low-poly primitives with the normals and tangents the maps were baked in
+    """
+
+    normal: np.ndarray | None
+    object_normal: np.ndarray | None
+    height: np.ndarray | None
+    ao: np.ndarray | None
+    baked: np.ndarray
+    covered: np.ndarray
+    low: list
+    options: BakeOptions
+    ray_front: float
+    ray_back: float
+    ao_distance: float
+    rays: int = 0
+    missed_rays: int = 0
+    missed_texels: int = 0
+    overlapping_texels: int = 0
+    seconds: float = 0.0
+    warnings: list = field(default_factory=list)
+
+    @property
+    def height_range(self) -> tuple[float, float]:
+        """(lowest, highest) signed distance over the baked texels; (0, 0) without a height map."""
+        if self.height is None or not self.baked.any():
+            return (0.0, 0.0)
+        h = self.height[self.baked]
+        return (float(h.min()), float(h.max()))
+
+    @property
+    def miss_share(self) -> float:
+        return self.missed_rays / self.rays if self.rays else 0.0
+
+
+def _check_options(o: BakeOptions) -> BakeOptions:
+    def integer(name, value, lo, hi):
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not lo <= value <= hi:
+            raise InputError(f"bake {name} {value!r}: must be an integer in [{lo}, {hi}]")
+
+    maps = (o.maps,) if isinstance(o.maps, str) else tuple(o.maps)
+    bad = [m for m in maps if m not in MAPS]
+    if bad or not maps:
+        raise InputError(f"bake maps {', '.join(bad) or '(none)'}: choose from {', '.join(MAPS)}")
+    integer("size", o.size, 1, MAX_SIZE)
+    integer("samples", o.samples, 1, MAX_SAMPLES)
+    if o.padding != FILL_ALL:
+        integer("padding", o.padding, 0, MAX_PADDING)
+    integer("ao_rays", o.ao_rays, 1, MAX_AO_RAYS)
+    if o.bits not in (8, 16, 32):
+        raise InputError(f"bake bits {o.bits!r}: must be 8, 16 or 32")
+    if o.convention not in GREEN_SIGN:
+        raise InputError(f"normal-map convention {o.convention!r}: choose from {', '.join(GREEN_SIGN)}")
+    if o.tangents not in TANGENT_METHODS:
+        raise InputError(f"tangent method {o.tangents!r}: choose from {', '.join(TANGENT_METHODS)}")
+    for name in ("ray_front", "ray_back", "ao_distance"):
+        value = getattr(o, name)
+        if value is not None and not (np.isfinite(value) and value > 0):
+            raise InputError(f"bake {name} {value!r}: must be a finite distance > 0")
+    if not 0 <= o.miss_warning <= 1:
+        raise InputError(f"bake miss_warning {o.miss_warning!r}: must be a share in [0, 1]")
+    return dataclasses.replace(o, maps=tuple(dict.fromkeys(maps)))
+
+
+def _primitives(mesh, what: str) -> tuple[list[Primitive], str]:
+    if isinstance(mesh, MeshFile):
+        return list(mesh.primitives), str(mesh.path)
+    if isinstance(mesh, Primitive):
+        return [mesh], mesh.name or what
+    prims = list(mesh)
+    return prims, (prims[0].name if prims and prims[0].name else what)
+
+
+def _where(name: str, i: int, n: int) -> str:
+    return name + (f" primitive {i}" if n > 1 else "")
+
+
+def prepare_low(low, *, tangents: str = DEFAULTS.tangents, unwrap: bool = DEFAULTS.unwrap, cage=None,
+                name: str = "LOW") -> tuple[list[Primitive], list[np.ndarray] | None]:
+    """The low-poly primitives with the frames the bake encodes in, and the cage at their vertices.
+
+    Returns (primitives with normals and tangents, per-primitive (n, 3) cage positions or None).
+    """
+    from ..mesh.tangents.primitive import primitive_tangents
+
+    prims, label = _primitives(low, name)
+    if not prims:
+        raise InputError(f"{label}: empty mesh (no primitives)")
+    cages = None
+    if cage is not None:
+        cages, cage_label = _primitives(cage, "cage")
+        if len(cages) != len(prims):
+            raise InputError(f"{cage_label}: the cage has {len(cages)} primitives but {label} has {len(prims)}")
+    out, cage_out = [], []
+    for i, prim in enumerate(prims):
+        where = _where(label, i, len(prims))
+        validate_primitive(prim, where=where)
+        if prim.uvs is None and prim.uvs1 is None and not unwrap:
+            raise InputError(f"{where}: has no UVs to bake into; unwrap it first (pass unwrap=True, "
+                             "or bumpkit.unwrap)")
+        if cages is not None:
+            c = cages[i]
+            cw = _where(cage_label, i, len(cages))
+            validate_primitive(c, where=cw)
+            if c.n_vertices != prim.n_vertices or c.triangles.shape != prim.triangles.shape \
+                    or not np.array_equal(c.triangles, prim.triangles):
+                raise InputError(f"{cw}: the cage must have the topology of {where} "
+                                 f"({c.n_vertices} vertices / {c.n_triangles} triangles against "
+                                 f"{prim.n_vertices} / {prim.n_triangles}, same triangles)")
+            prim = dataclasses.replace(prim, extra={**prim.extra, _CAGE: ExtraAttribute(
+                np.asarray(c.positions, np.float32), "VEC3")})
+        if tangents == "file":
+            if prim.tangents is None:
+                raise InputError(f"{where}: has no tangents of its own to bake in "
+                                 "(bake in its MikkTSpace frame instead)")
+            if prim.normals is None:
+                raise InputError(f"{where}: has tangents but no normals")
+            baked = prim
+        else:
+            baked, _ = primitive_tangents(prim, method=tangents, allow_unwrap=unwrap, where=where)
+        if cages is not None:
+            extra = dict(baked.extra)
+            cage_out.append(extra.pop(_CAGE).data)
+            baked = dataclasses.replace(baked, extra=extra)
+        out.append(baked)
+    return out, (cage_out if cages is not None else None)
+
+
+def prepare_high(high, *, name: str = "HIGH") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(positions (n, 3) float32, triangles (m, 3) int32, unit normals (n, 3) float32) of all primitives."""
+    from ..mesh.geometry import repair_normals, vertex_normals
+
+    prims, label = _primitives(high, name)
+    if not prims:
+        raise InputError(f"{label}: empty mesh (no primitives)")
+    pos, tri, nrm, base = [], [], [], 0
+    for i, prim in enumerate(prims):
+        validate_primitive(prim, where=_where(label, i, len(prims)))
+        if prim.normals is None:
+            n = vertex_normals(prim.positions, prim.triangles)
+        else:
+            n, _ = repair_normals(prim.normals, prim.positions, prim.triangles)
+        pos.append(np.asarray(prim.positions, np.float32))
+        tri.append(np.asarray(prim.triangles, np.int64) + base)
+        nrm.append(np.asarray(n, np.float32))
+        base += prim.n_vertices
+    return np.concatenate(pos), np.concatenate(tri).astype(np.int32), np.concatenate(nrm)
+
+
+def default_ray_distance(low_positions: np.ndarray, high_positions: np.ndarray) -> float:
+    """RAY_BOX_FACTOR x the largest difference between the two bounding boxes' corners, and at
+    least RAY_DIAGONAL_SHARE of the low-poly's diagonal."""
+    lo_min, lo_max = low_positions.min(0), low_positions.max(0)
+    hi_min, hi_max = high_positions.min(0), high_positions.max(0)
+    gap = float(max(np.abs(hi_min - lo_min).max(), np.abs(hi_max - lo_max).max()))
+    diagonal = float(np.linalg.norm(lo_max - lo_min))
+    return max(RAY_BOX_FACTOR * gap, RAY_DIAGONAL_SHARE * diagonal) or 1.0
+
+
+@dataclass
+class _Low:
+    positions: np.ndarray
+    normals: np.ndarray
+    tangents: np.ndarray
+    uvs: np.ndarray
+    triangles: np.ndarray
+    face_normals: np.ndarray
+    cage: np.ndarray | None
+
+
+def _concat_low(prims: list[Primitive], cages) -> _Low:
+    from ..mesh.geometry import face_normals
+
+    offsets = np.cumsum([0] + [p.n_vertices for p in prims[:-1]])
+    pos = np.concatenate([p.positions for p in prims]).astype(np.float32)
+    tri = np.concatenate([p.triangles.astype(np.int64) + o for p, o in zip(prims, offsets)])
+    uvs = np.concatenate([p.uvs if p.uvs is not None else p.uvs1 for p in prims]).astype(np.float32)
+    if not np.isfinite(uvs).all():
+        raise InputError("LOW: UVs contain NaN or Inf")
+    fn, _ = face_normals(pos, tri)
+    return _Low(pos, np.concatenate([p.normals for p in prims]).astype(np.float32),
+                np.concatenate([p.tangents for p in prims]).astype(np.float32), uvs, tri,
+                np.asarray(fn, np.float32), None if cages is None else np.concatenate(cages).astype(np.float32))
+
+
+def _interp(attr: np.ndarray, corners: np.ndarray, bary: np.ndarray) -> np.ndarray:
+    a = attr[corners]  # (k, 3, c)
+    return a[:, 0] * bary[:, 0:1] + a[:, 1] * bary[:, 1:2] + a[:, 2] * bary[:, 2:3]
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    return v / np.maximum(np.linalg.norm(v, axis=1, keepdims=True), 1e-30)
+
+
+class _Tracer:
+    """One bake's fixed data; :meth:`chunk` does the work for a run of samples."""
+
+    def __init__(self, low: _Low, scene, high_normals, high_positions, high_triangles, opts: BakeOptions,
+                 front: float, back: float, ao_distance: float):
+        self.low, self.scene, self.opts = low, scene, opts
+        self.hn, self.hp, self.ht = high_normals, high_positions, high_triangles
+        self.front, self.back, self.ao_distance = front, back, ao_distance
+        self.want = set(opts.maps)
+        self.ao_rays = max(1, -(-opts.ao_rays // opts.samples))
+
+    def _cast(self, p, n_dir, corners, bary):
+        """Hit triangle, barycentrics (u, v) and signed distance (outwards positive) per sample."""
+        k = len(p)
+        if self.low.cage is not None:
+            c = _interp(self.low.cage, corners, bary)
+            d = p - c
+            length = np.linalg.norm(d, axis=1)
+            flat = length < 1e-12 * max(1.0, float(np.abs(p).max(initial=0.0)))
+            direction = np.where(flat[:, None], -n_dir, d / np.maximum(length, 1e-30)[:, None])
+            hits = self.scene.intersect(np.where(flat[:, None], p, c), direction, length + self.back)
+            return hits.triangle, hits.u, hits.v, (length - hits.t).astype(np.float32)
+        fwd = self.scene.intersect(p, n_dir, np.full(k, self.front, np.float32))
+        # backwards only as far as the forward hit: the nearer one wins (ties: forwards)
+        reach = np.where(fwd.hit, np.minimum(fwd.t, self.back), self.back).astype(np.float32)
+        bwd = self.scene.intersect(p, -n_dir, reach)
+        use_b = bwd.hit & (~fwd.hit | (bwd.t < fwd.t))
+        tri = np.where(use_b, bwd.triangle, fwd.triangle)
+        u = np.where(use_b, bwd.u, fwd.u)
+        v = np.where(use_b, bwd.v, fwd.v)
+        signed = np.where(use_b, -bwd.t, fwd.t).astype(np.float32)
+        return tri, u, v, signed
+
+    def chunk(self, texel, triangle, bary, sample: int) -> dict:
+        low = self.low
+        corners = low.triangles[triangle]
+        p = _interp(low.positions, corners, bary)
+        nrm = _interp(low.normals, corners, bary)
+        tan = _interp(low.tangents, corners, bary)
+        length = np.linalg.norm(nrm, axis=1, keepdims=True)
+        n_dir = np.where(length > 1e-12, nrm / np.maximum(length, 1e-30), low.face_normals[triangle])
+        tri, u, v, signed = self._cast(p, n_dir.astype(np.float32), corners, bary)
+        hit = tri >= 0
+        out = {"texel": texel[hit], "rays": len(texel), "missed": int((~hit).sum())}
+        tri, u, v, signed = tri[hit], u[hit], v[hit], signed[hit]
+        hc = self.ht[tri]
+        hb = np.stack([1.0 - u - v, u, v], axis=1).astype(np.float32)
+        n_high = _unit(_interp(self.hn, hc, hb).astype(np.float64))
+        if "normal" in self.want:
+            out["normal"] = encode_tangent_space(n_high, nrm[hit], tan[hit], convention=self.opts.convention)
+        if "object-normal" in self.want:
+            out["object-normal"] = n_high.astype(np.float32)
+        if "height" in self.want:
+            out["height"] = signed
+        if "ao" in self.want:
+            point = _interp(self.hp, hc, hb)
+            a, b, c = self.hp[hc[:, 0]], self.hp[hc[:, 1]], self.hp[hc[:, 2]]
+            geo = _unit(np.cross(b - a, c - a).astype(np.float64))
+            geo = np.where((geo * n_high).sum(1, keepdims=True) < 0, -geo, geo)
+            keys = out["texel"].astype(np.int64) * self.opts.samples + sample
+            out["ao"] = ambient_occlusion(self.scene, point, n_high, geo, keys, rays=self.ao_rays,
+                                          distance=self.ao_distance, seed=self.opts.seed)
+        return out
+
+
+def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress=None,
+              threads: int | None = None) -> BakeResult:
+    """Bake ``high``'s normals, height and occlusion into maps over ``low``'s UV atlas.
+
+    Parameters
+    ----------
+    low : Primitive, list of Primitive, or MeshFile; the game mesh, with UVs (v-up)
+    high : Primitive, list of Primitive, or MeshFile; the detailed mesh (vertex normals are
+        computed where it has none)
+    options : BakeOptions (see its fields; :data:`DEFAULTS`)
+    cage : like ``low`` with the same vertices and triangles, optional: rays start on the cage
+        and travel towards the low surface (then ``ray_back`` is how far past it they look)
+    progress : callable(done_rays, total_rays), optional
+    threads : ray-casting threads; default :func:`bumpkit.bake.rays.worker_count`
+
+    Returns
+    -------
+    BakeResult (its ``low`` holds the primitives with the tangents the maps were baked in:
+    write those, not the input, next to the maps)
+    """
+    from .rays import RayScene, worker_count
+
+    t0 = time.perf_counter()
+    opts = _check_options(options)
+    low_prims, cages = prepare_low(low, tangents=opts.tangents, unwrap=opts.unwrap, cage=cage)
+    hp, ht, hn = prepare_high(high)
+    lowa = _concat_low(low_prims, cages)
+    front = float(opts.ray_front) if opts.ray_front is not None else default_ray_distance(lowa.positions, hp)
+    back = float(opts.ray_back) if opts.ray_back is not None else front
+    hi_diag = float(np.linalg.norm(hp.max(0) - hp.min(0))) or 1.0
+    ao_distance = float(opts.ao_distance) if opts.ao_distance is not None else AO_DIAGONAL_SHARE * hi_diag
+    scene = RayScene(hp, ht)
+    tracer = _Tracer(lowa, scene, hn, hp, ht, opts, front, back, ao_distance)
+
+    size = opts.size
+    hw = size * size
+    sums = {"normal": np.zeros((hw, 3)), "object-normal": np.zeros((hw, 3)), "height": np.zeros(hw),
+            "ao": np.zeros(hw)}
+    hits = np.zeros(hw, np.int32)
+    covered = np.zeros(hw, bool)
+    result_stats = {"rays": 0, "missed": 0, "overlap": 0}
+    passes = []
+    for s, offset in enumerate(sample_offsets(opts.samples)):
+        ts = rasterize_samples(lowa.uvs, lowa.triangles, (size, size), tuple(offset))
+        if s == 0:
+            result_stats["overlap"] = ts.overlapping
+        covered[ts.texel] = True
+        passes.append((s, ts))
+    total = sum(len(ts.texel) for _, ts in passes)
+    jobs = [(ts.texel[i:i + SAMPLE_CHUNK], ts.triangle[i:i + SAMPLE_CHUNK], ts.bary[i:i + SAMPLE_CHUNK], s)
+            for s, ts in passes for i in range(0, len(ts.texel), SAMPLE_CHUNK)]
+    done = 0
+    with ThreadPoolExecutor(max_workers=threads or worker_count()) as pool:
+        # results come back in submission order: the sums do not depend on the thread count
+        for out in pool.map(lambda job: tracer.chunk(*job), jobs):
+            texel = out["texel"]  # unique within a job: each sample pass visits a texel once
+            hits[texel] += 1
+            for name in opts.maps:
+                sums[name][texel] += out[name]
+            result_stats["rays"] += out["rays"]
+            result_stats["missed"] += out["missed"]
+            done += out["rays"]
+            if progress is not None:
+                progress(done, total)
+    baked = hits > 0
+    count = np.maximum(hits, 1)
+    shape2 = (size, size)
+    baked2, covered2 = baked.reshape(shape2), covered.reshape(shape2)
+    maps = {}
+    for name in opts.maps:
+        if name in ("normal", "object-normal"):
+            v = sums[name]
+            v = v / np.maximum(np.linalg.norm(v, axis=1, keepdims=True), 1e-30)
+            img = pad_map(v.reshape(size, size, 3), baked2, opts.padding, (0.0, 0.0, 1.0))
+        else:
+            v = (sums[name] / count).reshape(shape2)
+            img = pad_map(v, baked2, opts.padding, 0.0 if name == "height" else 1.0)
+        maps[name] = img.astype(np.float32)
+    missed_texels = int((covered & ~baked).sum())
+    result = BakeResult(maps.get("normal"), maps.get("object-normal"), maps.get("height"), maps.get("ao"),
+                        baked2, covered2, low_prims, opts, front, back, ao_distance,
+                        rays=result_stats["rays"], missed_rays=result_stats["missed"],
+                        missed_texels=missed_texels, overlapping_texels=result_stats["overlap"])
+    if result_stats["overlap"]:
+        result.warnings.append(f"UV charts overlap: {result_stats['overlap']} texels lie in two or more "
+                               "triangles and are baked from one of them only (mirrored or stacked charts)")
+    if result.miss_share > opts.miss_warning:
+        result.warnings.append(f"{100 * result.miss_share:.1f}% of the rays missed the high-poly "
+                               f"(front {front:.4g}, back {back:.4g}); larger ray distances may reach it")
+    if not baked.any():
+        raise InputError("no ray hit the high-poly: the meshes do not overlap within the ray distances "
+                         f"(front {front:.4g}, back {back:.4g})")
+    result.seconds = time.perf_counter() - t0
+    return result

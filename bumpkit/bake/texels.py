@@ -1,0 +1,143 @@
+"""Texel samples of a UV atlas: which triangle, at which barycentrics, each sample falls in.
+
+A bake shoots its rays from points of the low-poly surface; this module finds
+those points. Every texel gets ``samples`` sub-texel positions (a rook pattern:
+no two share a row or column, so edges at any angle are anti-aliased); a
+sample belongs to the triangle whose UV image contains it, with the sample's
+barycentric weights in that triangle.
+
+Conventions: UVs are internal v-up (:mod:`bumpkit.conventions`); images are row
+0 = top, so texel (row, col) spans u in [col, col + 1] / W and v in
+[1 - (row + 1) / H, 1 - row / H]. UVs outside [0, 1] are not wrapped: the parts of
+triangles outside the unit square are not baked.
+
+A sample on an edge two triangles share counts for the lower-numbered triangle
+only, so every sample is taken once. Samples strictly inside two triangles at
+once (overlapping or stacked UV charts) are counted: such texels are baked by
+only one of the triangles.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+#: candidate (triangle, texel) pairs tested at once; bounds the rasteriser's scratch memory
+CANDIDATE_CHUNK = 1 << 20
+#: a sample is inside a triangle when every barycentric weight exceeds -EDGE_EPS
+EDGE_EPS = 1e-9
+#: ... and strictly inside (for the overlap count) when every weight exceeds this
+INTERIOR_EPS = 1e-6
+
+
+def sample_offsets(samples: int) -> np.ndarray:
+    """Sub-texel positions of ``samples`` samples, (samples, 2) float64 in (0, 1).
+
+    Column ``i`` is (x, y) = ((i + 0.5) / s, (radical_inverse_2(i) + 0.5 / s) mod 1): one
+    sample per row and column of an s x s grid (a rook pattern, Hammersley's set shifted to
+    the cell centres). One sample sits at the texel centre (0.5, 0.5).
+    """
+    s = int(samples)
+    i = np.arange(s)
+    rad = np.zeros(s)
+    bit, k = 0.5, i.copy()
+    while k.any():
+        rad += bit * (k & 1)
+        k >>= 1
+        bit *= 0.5
+    return np.stack([(i + 0.5) / s, (rad + 0.5 / s) % 1.0], axis=1)
+
+
+@dataclass
+class TexelSamples:
+    """The samples of one sub-texel offset.
+
+    Attributes
+    ----------
+    texel : (k,) int64, flat texel index row * W + col (row 0 = top)
+    triangle : (k,) int64, the low-poly triangle each sample lies in
+    bary : (k, 3) float32, barycentric weights of the triangle's three corners
+    overlapping : int, texels whose sample lies strictly inside two or more triangles
+    """
+
+    texel: np.ndarray
+    triangle: np.ndarray
+    bary: np.ndarray
+    overlapping: int = 0
+
+
+def rasterize_samples(uvs: np.ndarray, triangles: np.ndarray, size: tuple[int, int],
+                      offset: tuple[float, float] = (0.5, 0.5)) -> TexelSamples:
+    """Find, for each texel of a ``size`` = (H, W) image, the triangle its sample lies in.
+
+    Parameters
+    ----------
+    uvs : (n, 2) float, internal v-up texture coordinates
+    triangles : (m, 3) int
+    size : (H, W)
+    offset : the sample's position inside each texel, (x, y) in [0, 1), y downwards
+        (texel row direction); (0.5, 0.5) is the texel centre.
+
+    Returns
+    -------
+    TexelSamples, ordered by triangle then texel. Texels no triangle covers are absent.
+    Triangles of zero UV area cover nothing.
+    """
+    h, w = int(size[0]), int(size[1])
+    ox, oy = float(offset[0]), float(offset[1])
+    uv = np.asarray(uvs, np.float64)
+    tri = np.asarray(triangles, np.int64)
+    # texel-space corners: x = u W, y = (1 - v) H (rows downwards)
+    px = uv[:, 0] * w
+    py = (1.0 - uv[:, 1]) * h
+    ax, bx, cx = px[tri[:, 0]], px[tri[:, 1]], px[tri[:, 2]]
+    ay, by, cy = py[tri[:, 0]], py[tri[:, 1]], py[tri[:, 2]]
+    area = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
+    # sample (col + ox, row + oy) inside the bounding box
+    c0 = np.maximum(np.ceil(np.minimum(np.minimum(ax, bx), cx) - ox), 0)
+    c1 = np.minimum(np.floor(np.maximum(np.maximum(ax, bx), cx) - ox), w - 1)
+    r0 = np.maximum(np.ceil(np.minimum(np.minimum(ay, by), cy) - oy), 0)
+    r1 = np.minimum(np.floor(np.maximum(np.maximum(ay, by), cy) - oy), h - 1)
+    ok = (area != 0) & np.isfinite(area) & (c1 >= c0) & (r1 >= r0)
+    ids = np.flatnonzero(ok)
+    widths = (c1[ids] - c0[ids] + 1).astype(np.int64)
+    counts = widths * (r1[ids] - r0[ids] + 1).astype(np.int64)
+    texels, tris, barys, strict = [], [], [], []
+    start = 0
+    ends = np.cumsum(counts)
+    while start < len(ids):
+        # triangles [start, stop) whose candidates fit one chunk (at least one triangle)
+        base = ends[start - 1] if start else 0
+        stop = max(start + 1, int(np.searchsorted(ends, base + CANDIDATE_CHUNK, side="right")))
+        sel = ids[start:stop]
+        cnt = counts[start:stop]
+        owner = np.repeat(np.arange(len(sel)), cnt)
+        local = np.arange(int(cnt.sum()), dtype=np.int64) - np.repeat(np.cumsum(cnt) - cnt, cnt)
+        bw = widths[start:stop][owner]
+        t = sel[owner]
+        col = c0[t].astype(np.int64) + local % bw
+        row = r0[t].astype(np.int64) + local // bw
+        sx = col + ox
+        sy = row + oy
+        a = area[t]
+        wb = ((sx - ax[t]) * (cy[t] - ay[t]) - (sy - ay[t]) * (cx[t] - ax[t])) / a
+        wc = ((bx[t] - ax[t]) * (sy - ay[t]) - (by[t] - ay[t]) * (sx - ax[t])) / a
+        wa = 1.0 - wb - wc
+        inside = (wa > -EDGE_EPS) & (wb > -EDGE_EPS) & (wc > -EDGE_EPS)
+        texels.append((row * w + col)[inside])
+        tris.append(t[inside])
+        barys.append(np.stack([wa[inside], wb[inside], wc[inside]], axis=1).astype(np.float32))
+        strict.append(((wa > INTERIOR_EPS) & (wb > INTERIOR_EPS) & (wc > INTERIOR_EPS))[inside])
+        start = stop
+    if not texels:
+        return TexelSamples(np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros((0, 3), np.float32))
+    texel = np.concatenate(texels)
+    triangle = np.concatenate(tris)
+    bary = np.concatenate(barys)
+    interior = np.concatenate(strict)
+    overlapping = int((np.bincount(texel[interior], minlength=h * w) > 1).sum())
+    # one sample per texel: the lowest-numbered triangle (np.unique keeps the first occurrence)
+    _, first = np.unique(texel, return_index=True)
+    first.sort()
+    return TexelSamples(texel[first], triangle[first], bary[first], overlapping)
