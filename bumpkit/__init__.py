@@ -18,7 +18,7 @@ _LAZY = {
     "bake_pattern": "bake.pattern",
     "bake_maps": "bake.highpoly",
     "BakeOptions": "bake.highpoly",
-    "write_course_sheet": "render.course_sheet",
+    "write_course_sheet": "demo.course_sheet",
     "get_context": "render.context",
     "render_mesh": "render.pipeline",
     "verify_mesh": "verify.normalmap",

@@ -19,7 +19,7 @@ def sphere_scene():
     from bumpkit.render.materials import Material
     from bumpkit.mesh.model import MeshArrays
     from bumpkit.render.pipeline import make_scene
-    from bumpkit.render.surface import Light
+    from bumpkit.render.frame import Light
 
     ctx = gl_context()
     pos, nrm, uv, tri = uv_sphere(32, 64)
@@ -140,7 +140,7 @@ def test_normal_map_feeds_the_ramp():
     from bumpkit.render.materials import Material
     from bumpkit.mesh.model import MeshArrays
     from bumpkit.render.pipeline import make_scene, render_scene
-    from bumpkit.render.surface import Light
+    from bumpkit.render.frame import Light
 
     ctx = gl_context()
     pos, nrm, uv, tri = quad(2.0)
@@ -181,7 +181,7 @@ def test_edge_outline_of_several_primitives_uses_one_depth_buffer():
     from bumpkit.render.materials import Material
     from bumpkit.mesh.model import MeshArrays
     from bumpkit.render.pipeline import make_scene, render_scene
-    from bumpkit.render.surface import Light
+    from bumpkit.render.frame import Light
 
     ctx = gl_context()
     light = Light(direction=(0, 0, 1), ambient=(AMBIENT,) * 3)
@@ -256,7 +256,7 @@ def test_culling_outline_closes_around_hard_edges():
     from bumpkit.render.materials import Material
     from bumpkit.mesh.model import MeshArrays
     from bumpkit.render.pipeline import make_scene, render_scene
-    from bumpkit.render.surface import Light
+    from bumpkit.render.frame import Light
 
     ctx = gl_context()
     pos, nrm, uv, tri = flat_cube()

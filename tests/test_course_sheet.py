@@ -10,7 +10,7 @@ from render_helpers_course import gl_context
 
 @pytest.fixture(scope="module")
 def sheet(tmp_path_factory):
-    from bumpkit.render.course_sheet import write_course_sheet
+    from bumpkit.demo.course_sheet import write_course_sheet
 
     gl_context()
     out = tmp_path_factory.mktemp("sheet") / "course.png"
@@ -18,7 +18,7 @@ def sheet(tmp_path_factory):
 
 
 def test_sheet_layout_and_tiles(sheet):
-    from bumpkit.render.course_sheet import GAP, LABEL_HEIGHT
+    from bumpkit.demo.course_sheet import GAP, LABEL_HEIGHT
     from bumpkit.io.images import read_image
 
     img = read_image(sheet)
@@ -42,7 +42,7 @@ def test_sheet_layout_and_tiles(sheet):
 
 
 def test_sheet_is_not_overwritten_without_force(sheet):
-    from bumpkit.render.course_sheet import write_course_sheet
+    from bumpkit.demo.course_sheet import write_course_sheet
 
     before = sheet.read_bytes()
     with pytest.raises(OutputError, match="--force"):

@@ -66,7 +66,7 @@ def test_lit_pattern_is_base_colour_under_lambert(sphere):
     from bumpkit.render.materials import Material
     from bumpkit.mesh.model import MeshArrays
     from bumpkit.render.pipeline import make_scene, render_scene
-    from bumpkit.render.surface import Light
+    from bumpkit.render.frame import Light
     from bumpkit.render.textures import srgb_to_linear
 
     ctx, _, pos, tri = sphere
@@ -96,7 +96,7 @@ def test_lit_pattern_is_base_colour_under_lambert(sphere):
 def test_center_option_in_the_render(sphere):
     from bumpkit.render.gpumesh import GpuMesh
     from bumpkit.render.procedural import draw_procedural
-    from bumpkit.render.surface import Light
+    from bumpkit.render.frame import Light
     from bumpkit.render.targets import RenderTarget
     from bumpkit.render.textures import linear_to_srgb
     from bumpkit.render.camera import Camera

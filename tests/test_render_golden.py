@@ -24,7 +24,7 @@ from bumpkit.render.context import get_context
 from bumpkit.render.materials import Material
 from bumpkit.mesh.model import MeshArrays
 from bumpkit.render.pipeline import render_mesh
-from bumpkit.render.surface import Light
+from bumpkit.render.frame import Light
 
 GOLDEN = Path(__file__).resolve().parent.parent / "fixtures" / "golden"
 SIZE = (160, 160)

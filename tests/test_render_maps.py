@@ -17,7 +17,7 @@ from bumpkit.render.camera import Camera, look_at, orthographic
 from bumpkit.render.materials import Material
 from bumpkit.mesh.model import MeshArrays
 from bumpkit.render.pipeline import make_scene, render_mesh, render_scene
-from bumpkit.render.surface import Light
+from bumpkit.render.frame import Light
 from bumpkit.render.textures import linear_to_srgb, srgb_to_linear
 
 N = 128

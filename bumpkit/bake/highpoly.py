@@ -38,6 +38,9 @@ from .ao import DEFAULT_AO_RAYS, MAX_AO_RAYS, ambient_occlusion
 from .encode import encode_tangent_space
 from .padding import FILL_ALL, MAX_PADDING, pad_map
 from .texels import rasterize_samples, sample_offsets
+from ..mesh.geometry import face_normals, repair_normals, vertex_normals
+from ..mesh.tangents.primitive import primitive_tangents
+from .rays import RayScene, worker_count
 
 MAPS = ("normal", "ao", "height", "object-normal")
 TANGENT_METHODS = ("mikktspace", "lengyel", "file")
@@ -190,7 +193,6 @@ def prepare_low(low, *, tangents: str = DEFAULTS.tangents, unwrap: bool = DEFAUL
 
     Returns (primitives with normals and tangents, per-primitive (n, 3) cage positions or None).
     """
-    from ..mesh.tangents.primitive import primitive_tangents
 
     prims, label = _primitives(low, name)
     if not prims:
@@ -237,7 +239,6 @@ def prepare_low(low, *, tangents: str = DEFAULTS.tangents, unwrap: bool = DEFAUL
 
 def prepare_high(high, *, name: str = "HIGH") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(positions (n, 3) float32, triangles (m, 3) int32, unit normals (n, 3) float32) of all primitives."""
-    from ..mesh.geometry import repair_normals, vertex_normals
 
     prims, label = _primitives(high, name)
     if not prims:
@@ -278,7 +279,6 @@ class _Low:
 
 
 def _concat_low(prims: list[Primitive], cages) -> _Low:
-    from ..mesh.geometry import face_normals
 
     offsets = np.cumsum([0] + [p.n_vertices for p in prims[:-1]])
     pos = np.concatenate([p.positions for p in prims]).astype(np.float32)
@@ -386,7 +386,6 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
     BakeResult (its ``low`` holds the primitives with the tangents the maps were baked in:
     write those, not the input, next to the maps)
     """
-    from .rays import RayScene, worker_count
 
     t0 = time.perf_counter()
     opts = _check_options(options)

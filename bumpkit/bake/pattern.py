@@ -26,6 +26,13 @@ import numpy as np
 
 from ..errors import InputError
 from ..maps.patterns import check_pattern
+from ..io.images import encode_png
+from ..mesh.model import FileMaterial
+from ..render.context import get_context
+from ..render.gpumesh import GpuMesh
+from ..render.post import park_framebuffer
+from ..render.procedural import pattern_origin, procedural_program
+from ..render.targets import RenderTarget
 
 DEFAULT_BAKE_SIZE = 1024
 MAX_BAKE_SIZE = 8192
@@ -110,11 +117,6 @@ def bake_pattern(positions: np.ndarray, uvs: np.ndarray, triangles: np.ndarray, 
     -------
     BakeResult
     """
-    from ..render.context import get_context
-    from ..render.gpumesh import GpuMesh
-    from ..render.post import park_framebuffer
-    from ..render.procedural import pattern_origin, procedural_program
-    from ..render.targets import RenderTarget
 
     pattern = check_pattern(pattern)
     size = _check_size(size)
@@ -173,8 +175,6 @@ def with_base_colour_texture(primitives, image: np.ndarray, *, name: str = "bake
     """
     import dataclasses
 
-    from ..io.images import encode_png
-    from ..mesh.model import FileMaterial
 
     material = FileMaterial(name=name, base_color_texture=encode_png(np.ascontiguousarray(image)),
                         mime_type="image/png")

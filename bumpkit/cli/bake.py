@@ -11,6 +11,12 @@ from pathlib import Path
 
 from ..errors import InputError
 from .argtypes import int_in
+from ..bake.pattern import bake_pattern, with_base_colour_texture
+from ..io.gltf_write import write_glb
+from ..io.images import write_image
+from ..io.meshio import load_mesh
+from ..io.outputs import check_output
+from ..mesh.unwrap import unwrap
 
 PATTERNS = ("bands", "checker", "beachball", "star")
 DEFAULT_PATTERN = "star"
@@ -46,10 +52,6 @@ def register(sub) -> None:
 def run_bake(args) -> int:
     import numpy as np
 
-    from ..bake.pattern import bake_pattern
-    from ..io.images import write_image
-    from ..io.meshio import load_mesh
-    from ..io.outputs import check_output
 
     if args.output.suffix.lower() != ".png":
         raise InputError(f"{args.output}: the baked texture is written as .png")
@@ -69,7 +71,6 @@ def run_bake(args) -> int:
                          "texture coordinates to bake into; add --glb OUT.glb to unwrap it (xatlas) and "
                          "write the mesh with its new UVs, or unwrap it first")
     if missing:
-        from ..mesh.unwrap import unwrap
 
         for i in missing:
             prims[i] = unwrap(prims[i])
@@ -83,8 +84,6 @@ def run_bake(args) -> int:
     result = bake_pattern(positions, uvs, triangles, args.pattern, size=args.size, padding=args.padding,
                           center=args.center, name=str(args.mesh))
     if glb is not None:
-        from ..bake.pattern import with_base_colour_texture
-        from ..io.gltf_write import write_glb
 
         # the glTF first: it is the output that can still be refused (e.g. invalid attributes)
         write_glb(glb, with_base_colour_texture(prims, result.image, name=f"bumpkit {args.pattern}"),

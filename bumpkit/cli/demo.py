@@ -13,6 +13,7 @@ from pathlib import Path
 
 from ..io.bundled import fixtures_dir
 from ..errors import OutputError
+from . import demo_steps
 
 
 def register(sub) -> None:
@@ -26,7 +27,6 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from . import demo_steps
 
     out: Path = args.out_dir
     fixtures = fixtures_dir()

@@ -9,6 +9,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..errors import BumpkitError
+from . import build_parser
+from ..demo.course_sheet import write_course_sheet
 
 SHEET = "textures/SheetMetal002/SheetMetal002_1K-PNG_"
 #: Height units per texel that reproduce the SheetMetal002 author's own normal map
@@ -18,7 +20,6 @@ SHEET_HEIGHT_RANGE = "16.7"
 
 def _cli(args: list[str]) -> None:
     """Run one bumpkit command; its errors propagate as the demo's own one-line error."""
-    from . import build_parser
 
     parsed = build_parser().parse_args(args)
     if parsed.func(parsed):
@@ -86,7 +87,6 @@ def bake(fx: Path, out: Path, force: bool) -> list[Path]:
 
 
 def course_sheet(fx: Path, out: Path, force: bool) -> list[Path]:
-    from ..render.course_sheet import write_course_sheet
 
     return [write_course_sheet(out / "course_sheet.png", force=force)]
 

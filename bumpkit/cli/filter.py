@@ -12,6 +12,9 @@ import sys
 from pathlib import Path
 
 from .argtypes import int_in
+from ..io.images import read_image, write_image
+from ..io.outputs import check_output
+from ..maps.filters import apply_filters, parse_ops
 
 FILTER_OPS = ("blur", "sharpen", "dilate", "erode", "laplacian", "sobel", "prewitt", "gray", "sepia", "heat")
 EDGE_MODES = ("wrap", "clamp", "mirror", "reflect")
@@ -43,9 +46,6 @@ def register(sub) -> None:
 
 
 def run_filter(args) -> int:
-    from ..maps.filters import apply_filters, parse_ops
-    from ..io.images import read_image, write_image
-    from ..io.outputs import check_output
 
     ops = parse_ops(args.ops)
     check_output(args.output, force=args.force, inputs=[args.image])  # fail before the work

@@ -13,6 +13,10 @@ from pathlib import Path
 from ..errors import InputError
 from .imagecommon import (CONVENTIONS, DEFAULT_CONVENTION, DEFAULT_KERNEL, DEFAULT_MAX_PIXELS, KERNELS,
                           describe_image, output_paths, pixel_count)
+from ..io.images import read_image, write_image
+from ..io.outputs import check_output
+from ..maps.integrate import normal_to_height
+from ..maps.normalmap import decode_normals
 
 
 def register(subparsers) -> None:
@@ -46,10 +50,6 @@ def register(subparsers) -> None:
 def run_height(args) -> int:
     import numpy as np
 
-    from ..io.images import read_image, write_image
-    from ..maps.integrate import normal_to_height
-    from ..maps.normalmap import decode_normals
-    from ..io.outputs import check_output
 
     t0 = time.perf_counter()
     src = Path(args.input)

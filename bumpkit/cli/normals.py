@@ -19,6 +19,10 @@ from .imagecommon import (CHANNELS, CONVENTIONS, DEFAULT_BITS, DEFAULT_BLUR, DEF
                           DEFAULT_HEIGHT_RANGE, DEFAULT_KERNEL, DEFAULT_MAX_PIXELS, DEFAULT_STRENGTH, EDGES,
                           KERNELS, PREFILTER_OPS, SUFFIX, describe_image, output_paths, pixel_count,
                           print_warnings)
+from ..io.images import read_image, write_image
+from ..io.outputs import check_output
+from ..maps.filters import apply_filters
+from ..maps.normalmap import height_from_image, height_to_normal_map
 
 
 def _ops(text: str) -> list[str]:
@@ -99,9 +103,6 @@ def run_normals(args) -> int:
 def _one_normal_map(src: Path, dst: Path, args) -> None:
     import numpy as np
 
-    from ..io.images import read_image, write_image
-    from ..maps.normalmap import height_from_image, height_to_normal_map
-    from ..io.outputs import check_output
 
     t0 = time.perf_counter()
     check_output(dst, force=args.force, inputs=[src])  # fail before the work, not after
@@ -113,7 +114,6 @@ def _one_normal_map(src: Path, dst: Path, args) -> None:
     if height.dtype.kind == "f" and image.dtype.kind != "f":
         height = height / np.float32(np.iinfo(image.dtype).max)  # luma of 8/16-bit: [0, 1]
     if args.prefilter:
-        from ..maps.filters import apply_filters
 
         if height.dtype.kind != "f":  # keep full precision through the filters: [0, 1] float
             height = height.astype(np.float32) / np.float32(np.iinfo(height.dtype).max)

@@ -18,6 +18,19 @@ from pathlib import Path
 from ..render import defaults as D
 from .argtypes import finite_float, int_in, nonneg_float, unit_float
 from .render_course import add_course_options, course_pass_options
+from ..errors import InputError
+from ..io.images import read_image, write_image
+from ..io.meshio import load_mesh
+from ..io.outputs import check_output
+from ..render.camera import parse_view
+from ..render.context import get_context
+from ..render.gltfmaterial import material_for_primitive
+from ..render.materials import Material, check_material
+from ..render.pipeline import render_mesh
+from ..render.prepare import prepare_primitive
+from ..render.frame import Light, parse_vector
+from ..render.targets import parse_size
+from ..progress import ProgressDisplay
 
 _FMT = argparse.ArgumentDefaultsHelpFormatter
 # more samples than the GPU has are clamped to its maximum; beyond this a value is a typo
@@ -95,8 +108,6 @@ def pass_options(args) -> dict:
 
 
 def _triple(text, what, lo=None, hi=None):
-    from ..errors import InputError
-    from ..render.surface import parse_vector
 
     values = parse_vector(text, what)
     if (lo is not None and min(values) < lo) or (hi is not None and max(values) > hi):
@@ -109,8 +120,6 @@ def flag_material_changes(args) -> tuple[dict, list[Path]]:
     """The Material fields the flags set (maps read from files) and the files read."""
     import numpy as np
 
-    from ..errors import InputError
-    from ..io.images import read_image
 
     changes, inputs, names = {}, [], {}
 
@@ -168,18 +177,6 @@ def flag_material_changes(args) -> tuple[dict, list[Path]]:
 def run_render(args) -> int:
     import numpy as np
 
-    from ..errors import InputError
-    from ..io.images import write_image
-    from ..io.meshio import load_mesh
-    from ..io.outputs import check_output
-    from ..render.camera import parse_view
-    from ..render.context import get_context
-    from ..render.gltfmaterial import material_for_primitive
-    from ..render.materials import Material, check_material
-    from ..render.pipeline import render_mesh
-    from ..render.prepare import prepare_primitive
-    from ..render.surface import Light
-    from ..render.targets import parse_size
 
     t0 = time.perf_counter()
     out = Path(args.output)
@@ -220,7 +217,6 @@ def run_render(args) -> int:
     passes = pass_options(args)
     instances = [(slot[inst.primitive], inst.matrix) for inst in mesh_file.instances]
     if len(views) > 1:  # one view is one frame: nothing to count
-        from ..progress import ProgressDisplay
 
         with ProgressDisplay(f"render {mesh_path.name} (views)", total=len(views)) as progress:
             images = render_mesh(meshes, materials, light=light, views=views, size=size, msaa=args.msaa,

@@ -12,6 +12,10 @@ from ..errors import InputError
 from .argtypes import int_in, positive_float
 from .bake import PATTERNS
 from .filter import FILTER_OPS
+from ..io.images import read_image
+from ..io.outputs import check_output
+from ..maps.filters import parse_ops
+from ..render.cel import check_outline_width
 
 # bumpkit render's course flags (bumpkit.render.cel)
 SHADINGS = ("standard", "cel")
@@ -66,7 +70,6 @@ def course_pass_options(args) -> None:
     Sets ``args.shading`` (pipeline mode), ``shading_options``, ``outline``,
     ``outline_options`` and ``post``; raises InputError for flags that contradict.
     """
-    from ..maps.filters import parse_ops
 
     if getattr(args, "_course_passes", False):
         return
@@ -78,8 +81,6 @@ def course_pass_options(args) -> None:
     if shading == "cel":
         ramp = ramp_flag or DEFAULT_RAMP
         if ramp.lower() not in RAMPS:
-            from ..io.images import read_image
-            from ..io.outputs import check_output
 
             if bands is not None:
                 raise InputError("--bands applies to --ramp bands, not to a ramp image")
@@ -106,7 +107,6 @@ def course_pass_options(args) -> None:
                             {"width": getattr(args, "outline_width", DEFAULT_OUTLINE_WIDTH),
                              "threshold": getattr(args, "outline_threshold", DEFAULT_OUTLINE_THRESHOLD)})
     if args.outline is not None:
-        from ..render.cel import check_outline_width
 
         check_outline_width(args.outline_options["width"])  # before the mesh is read
     post = getattr(args, "post", None)

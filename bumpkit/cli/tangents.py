@@ -7,12 +7,16 @@ import time
 from pathlib import Path
 
 from ..errors import OutputError
+from ..io.gltf_write import normal_map_bytes, write_glb
+from ..io.meshio import load_mesh
+from ..io.outputs import check_output
+from ..mesh.tangents.compute import DEFAULT_METHOD, METHODS
+from ..mesh.tangents.primitive import primitive_tangents
 
 GLTF_SUFFIXES = (".glb", ".gltf")
 
 
 def register(subparsers) -> None:
-    from ..mesh.tangents.compute import DEFAULT_METHOD, METHODS
 
     p = subparsers.add_parser(
         "tangents", help="compute tangents and write glTF 2.0 (.glb/.gltf)",
@@ -56,10 +60,6 @@ def _normal_texcoord(mesh, prim) -> int:
 
 
 def run_tangents(args) -> int:
-    from ..io.gltf_write import write_glb
-    from ..io.meshio import load_mesh
-    from ..mesh.tangents.primitive import primitive_tangents
-    from ..io.outputs import check_output
 
     start = time.perf_counter()
     src = Path(args.mesh)
@@ -69,7 +69,6 @@ def run_tangents(args) -> int:
     inputs = [src] + ([Path(args.normal_map)] if args.normal_map else [])
     check_output(out, force=args.force, inputs=inputs)  # refuse before the work
     if args.normal_map:
-        from ..io.gltf_write import normal_map_bytes
         normal_map = normal_map_bytes(args.normal_map)[0]  # check it before the work
     else:
         normal_map = None

@@ -8,10 +8,15 @@ from pathlib import Path
 
 from ..errors import OutputError
 from .argtypes import int_in
+from ..io.gltf_write import shift_texcoords, write_glb
+from ..io.meshio import load_mesh
+from ..io.obj import write_obj
+from ..io.outputs import check_output
+from ..mesh.geometry import repair_normals
+from ..mesh.unwrap import DEFAULT_PADDING, DEFAULT_RESOLUTION, PADDING_RANGE, RESOLUTION_RANGE, lightmap_uvs, unwrap
 
 
 def register(subparsers) -> None:
-    from ..mesh.unwrap import DEFAULT_PADDING, DEFAULT_RESOLUTION, PADDING_RANGE, RESOLUTION_RANGE
 
     u = subparsers.add_parser(
         "unwrap", help="generate UVs with xatlas (glTF, GLB or OBJ output)",
@@ -39,9 +44,6 @@ def default_unwrap_output(mesh: Path) -> Path:
 
 
 def run_unwrap(args) -> int:
-    from ..io.meshio import load_mesh
-    from ..io.outputs import check_output
-    from ..mesh.unwrap import lightmap_uvs, unwrap
 
     start = time.perf_counter()
     src = Path(args.mesh)
@@ -57,7 +59,6 @@ def run_unwrap(args) -> int:
     prims, charts = [], 0
     for prim in mesh.primitives:
         if prim.normals is not None:
-            from ..mesh.geometry import repair_normals
             prim.normals = repair_normals(prim.normals, prim.positions, prim.triangles)[0]
         result, info = op(prim, resolution=args.resolution, padding=args.padding, return_atlas=True)
         prims.append(result)
@@ -67,13 +68,10 @@ def run_unwrap(args) -> int:
                   "covered by two triangles", file=sys.stderr)
     if mesh.document is not None and not args.lightmap:
         # the file's textures were painted on the UVs that are now TEXCOORD_1
-        from ..io.gltf_write import shift_texcoords
         shift_texcoords(mesh.document, [p.material for p in prims if isinstance(p.material, int)])
     if suffix == ".obj":
-        from ..io.obj import write_obj
         write_obj(out, prims, force=args.force, inputs=[src])
     else:
-        from ..io.gltf_write import write_glb
         write_glb(out, prims, force=args.force, source=mesh, inputs=[src])
     print(f"{out}: {sum(p.n_vertices for p in prims):,} vertices, {sum(p.n_triangles for p in prims):,} "
           f"triangles, {charts:,} charts ({time.perf_counter() - start:.2f} s)", file=sys.stderr)

@@ -7,6 +7,9 @@ import sys
 
 from ..render import defaults as D
 from .argtypes import finite_float, int_in, positive_float
+from ..progress import ProgressDisplay
+from ..render.targets import parse_size
+from ..verify.normalmap import format_summary, run_verification
 
 _FMT = argparse.ArgumentDefaultsHelpFormatter
 # each view is three renders: this keeps a run in minutes, not hours
@@ -46,9 +49,6 @@ def register(subparsers) -> None:
 
 
 def run_verify(args) -> int:
-    from ..progress import ProgressDisplay
-    from ..render.targets import parse_size
-    from ..verify.normalmap import format_summary, run_verification
 
     size = parse_size(args.size)
     with ProgressDisplay(f"verify {args.mesh} (views)", total=args.views) as progress:

@@ -28,6 +28,7 @@ from ..conventions import internal_uv_to_gltf
 from ..errors import InputError, OutputError
 from .gltf_read import _DTYPES, _TYPES, TRIANGLES
 from ..mesh.model import FileMaterial, MeshFile, Primitive
+from .outputs import atomic_output, check_output, write_bytes_atomic
 
 _COMPONENT_TYPES = {np.dtype(v): k for k, v in _DTYPES.items()}
 ARRAY_BUFFER, ELEMENT_ARRAY_BUFFER = 34962, 34963
@@ -461,7 +462,6 @@ def write_glb(path, primitives, *, normal_map=None, force: bool = False, source:
     inputs = list(inputs) + ([source.path] if source is not None else [])
     if isinstance(normal_map, (str, os.PathLike)):
         inputs.append(normal_map)
-    from .outputs import atomic_output, check_output, write_bytes_atomic
 
     check_output(path, force=force, inputs=inputs)  # fail before the work
     if path.suffix.lower() != ".glb":

@@ -24,6 +24,7 @@ import numpy as np
 
 from ..errors import InputError, OutputError
 from .outputs import atomic_output
+from .png import write_png
 
 #: Default pixel limit: 16384 x 16384. A 16-bit RGBA image that size is 2 GiB decoded.
 DEFAULT_MAX_PIXELS = 16384 * 16384
@@ -324,7 +325,6 @@ def write_image(path: str | os.PathLike, array: np.ndarray, *, force: bool = Fal
         raise OutputError(f"{out}: unsupported sample type {arr.dtype} (use uint8, uint16 or float32)")
 
     if suffix in _PNG_SUFFIXES and arr.nbytes >= FAST_PNG_MIN_BYTES:
-        from .png import write_png
 
         with atomic_output(out, force=force, inputs=inputs) as tmp:
             with open(tmp, "wb") as fh:

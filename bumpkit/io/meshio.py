@@ -20,6 +20,8 @@ import numpy as np
 
 from ..errors import InputError
 from ..mesh.model import FileMaterial, MeshFile, Primitive, validate_primitive
+from .gltf_read import read_gltf
+from .obj import read_obj_fast
 
 #: Suffixes load_mesh understands, and the reader used for each.
 MESH_SUFFIXES = (".obj", ".ply", ".stl", ".glb", ".gltf")
@@ -58,10 +60,8 @@ def load_mesh(path: str | os.PathLike) -> MeshFile:
     if path.stat().st_size == 0:
         raise InputError(f"{path}: file is empty")
     if suffix in (".glb", ".gltf"):
-        from .gltf_read import read_gltf
         mesh = read_gltf(path)
     elif suffix == ".obj":
-        from .obj import read_obj_fast
         mesh = read_obj_fast(path)
         if mesh is None:  # features the fast reader leaves to trimesh (materials, groups, ...)
             mesh = _load_trimesh(path, "obj")

@@ -21,6 +21,9 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
+from ..mesh.model import MeshFile, Primitive
+from .objparse import index_vertices, parse_obj
+from .outputs import atomic_output
 
 #: Files smaller than this go to trimesh, which reads them fast enough and covers
 #: every OBJ feature the way trimesh users expect.
@@ -42,13 +45,11 @@ def read_obj_fast(path: str | Path, *, force: bool = False, chunks: int | None =
     -------
     MeshFile or None
     """
-    from ..mesh.model import MeshFile, Primitive
 
     path = Path(path)
     size = path.stat().st_size
     if not force and size < FAST_OBJ_MIN_BYTES:
         return None
-    from .objparse import index_vertices, parse_obj
 
     if chunks is None:
         chunks = max(1, min(16, size >> 20))
@@ -86,7 +87,6 @@ def write_obj(path, primitives, *, force: bool = False, inputs=()) -> Path:
     UVs are written v-up (OBJ's convention, the internal one). Colours, second
     UV sets and tangents have no standard OBJ form and are not written.
     """
-    from .outputs import atomic_output
 
     out = io.BytesIO()
     out.write(b"# written by bumpkit\n")

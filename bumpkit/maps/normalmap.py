@@ -44,6 +44,7 @@ import numpy as np
 
 from ..conventions import DEFAULT_CONVENTION, GREEN_SIGN, LUMA_WEIGHTS
 from ..errors import InputError
+from . import normalmap_kernels as nb
 
 KERNELS = ("central", "central4", "sobel", "scharr", "prewitt", "spectral")
 EDGES = ("wrap", "clamp", "reflect")
@@ -301,7 +302,6 @@ def height_to_normal_map(height, *, bits: int = DEFAULT_BITS, alpha: bool = Fals
 
 def _height_to_output(height, *, kernel, height_range, texel_size, texture_size, strength, edge,
                       convention, invert, blur, bits, alpha):
-    from . import normalmap_kernels as nb
 
     _check_choice("kernel", kernel, KERNELS)
     _check_choice("edge", edge, EDGES)

@@ -21,6 +21,9 @@ import numpy as np
 from ..conventions import internal_uv_to_gltf
 from ..errors import InputError
 from .model import ExtraAttribute, Primitive
+from .geometry import position_groups
+from .uvraster import raster as kernel
+from .weld import weld
 
 #: Atlas resolution xatlas packs for (texels per side, roughly) and the gap
 #: between charts in texels; 2 keeps bilinear filtering of one chart from
@@ -50,8 +53,6 @@ def _atlas_uvs(primitive: Primitive, resolution: int, padding: int):
     """Run xatlas on the position-welded mesh; returns (vertex map, triangles, uvs, info)."""
     import xatlas
 
-    from .geometry import position_groups
-    from .weld import weld
 
     p = primitive
     if p.n_triangles == 0:
@@ -162,7 +163,6 @@ def rasterize_coverage(uvs: np.ndarray, triangles: np.ndarray, width: int, heigh
     count does not depend on it). Centres exactly on an edge count for neither
     triangle, so neighbours sharing an edge never count twice.
     """
-    from .uvraster import raster as kernel
 
     count = np.zeros((int(height), int(width)), dtype=np.int32)
     kernel(np.ascontiguousarray(uvs, dtype=np.float64) * np.array([width, height], np.float64),

@@ -43,6 +43,14 @@ from ..errors import InputError
 from ..maps.filters import GRADIENT_KERNELS, KERNELS
 from .camera import Camera, set_uniform
 from .shaders import load_program
+from ..maps.patterns import check_pattern
+from .gpumesh import GpuMesh
+from .post import fullscreen_vao, park_framebuffer
+from .procedural import PATTERN_DEFINES, pattern_origin
+from .frame import check_undisplaced, scene_list, set_frame_uniforms
+from .targets import RenderTarget
+from .textures import as_rgba_float, srgb_to_linear
+from .frame import front_face
 
 RAMP_KINDS = ("classic", "bands")
 DEFAULT_RAMP = "bands"
@@ -94,7 +102,6 @@ def classic_ramp(size: int = RAMP_SIZE) -> np.ndarray:
 
 def ramp_from_image(image: np.ndarray, name: str = "ramp image") -> np.ndarray:
     """A user's ramp image -> (W, 3) float32 linear: its middle row, left = unlit, right = lit."""
-    from .textures import as_rgba_float, srgb_to_linear
 
     a = np.asarray(image)
     if a.ndim not in (2, 3) or a.shape[1] < 1 or a.shape[1] > MAX_RAMP_WIDTH:
@@ -134,14 +141,6 @@ def upload_ramp(ctx, ramp=DEFAULT_RAMP, bands: int = DEFAULT_BANDS):
 
 
 # --- passes ------------------------------------------------------------------------------------
-def check_undisplaced(scenes, what: str) -> None:
-    """These passes draw the base mesh: refuse a displaced material rather than ignore it."""
-    for scene in _scene_list(scenes):
-        if scene.textures.material.displaces:
-            raise InputError(f"{what} draws the mesh undisplaced: use --shading standard with --displace, "
-                             "without cel shading, outlines or procedural textures")
-
-
 def _material_defines(scene) -> dict:
     material = scene.textures.material
     defines = {}
@@ -167,9 +166,6 @@ def draw_cel(scene, camera: Camera, *, ramp=DEFAULT_RAMP, bands: int = DEFAULT_B
     procedural : optional pattern name (:data:`bumpkit.maps.patterns.PATTERNS`) used as base colour
     procedural_center : centre the pattern on the mesh's bounding box, not the object origin
     """
-    from .procedural import PATTERN_DEFINES, pattern_origin
-    from .surface import set_frame_uniforms
-    from ..maps.patterns import check_pattern
 
     check_undisplaced(scene, "cel shading")
     ctx = scene.ctx
@@ -181,7 +177,6 @@ def draw_cel(scene, camera: Camera, *, ramp=DEFAULT_RAMP, bands: int = DEFAULT_B
     set_uniform(program, "u_pattern_origin", pattern_origin(scene.mesh.bounds, procedural_center))
     scene.textures.set_uniforms(program)
     ramp_tex = upload_ramp(ctx, ramp, bands)
-    from .surface import front_face
 
     try:
         ramp_tex.use(location=RAMP_UNIT)
@@ -205,10 +200,6 @@ def check_outline_width(width) -> float:
     return w
 
 
-def _scene_list(scenes) -> list:
-    return list(scenes) if isinstance(scenes, (list, tuple)) else [scenes]
-
-
 def draw_culling_outline(scenes, camera: Camera, *, width=DEFAULT_OUTLINE_WIDTH,
                          color=DEFAULT_OUTLINE_COLOR, **_ignored) -> None:
     """Outline by back faces pushed out ``width`` pixels and drawn in ``color`` (bound target).
@@ -216,7 +207,7 @@ def draw_culling_outline(scenes, camera: Camera, *, width=DEFAULT_OUTLINE_WIDTH,
     ``scenes``: a Scene or a list of them (every primitive of the frame).
     """
     check_undisplaced(scenes, "the culling outline")
-    for scene in _scene_list(scenes):
+    for scene in scene_list(scenes):
         _draw_culling_outline(scene, camera, width, color)
 
 
@@ -244,7 +235,6 @@ def outline_normals(positions: np.ndarray, normals: np.ndarray) -> np.ndarray | 
 
 
 def _draw_culling_outline(scene, camera, width, color) -> None:
-    from .gpumesh import GpuMesh
 
     ctx = scene.ctx
     width = check_outline_width(width)
@@ -261,7 +251,6 @@ def _draw_culling_outline(scene, camera, width, color) -> None:
 
 
 def _draw_pushed_back_faces(ctx, scene, mesh, camera, width, color) -> None:
-    from .surface import set_frame_uniforms
 
     program = load_program(ctx, "outline_culling")
     set_frame_uniforms(program, camera, scene.light, scene.model)
@@ -271,7 +260,6 @@ def _draw_pushed_back_faces(ctx, scene, mesh, camera, width, color) -> None:
     # a hundredth of a percent of the depth range: enough to lose every tie with the front faces
     set_uniform(program, "u_depth_push", 1e-4)
     set_uniform(program, "u_outline_color", np.asarray(color, np.float32))
-    from .surface import front_face
 
     ctx.enable(ctx.DEPTH_TEST | ctx.CULL_FACE)
     ctx.front_face = front_face(scene.model)
@@ -296,10 +284,8 @@ def _check_threshold(threshold) -> float:
 
 def render_gbuffer(scenes, camera: Camera, size):
     """Deferred buffer (view normal, depth / bbox diagonal) of every scene, as a new RGBA32F RenderTarget."""
-    from .surface import set_frame_uniforms
-    from .targets import RenderTarget
 
-    scenes = _scene_list(scenes)
+    scenes = scene_list(scenes)
     ctx = scenes[0].ctx
     target = RenderTarget(ctx, size, "rgba32f")
     target.use(clear=(0.0, 0.0, 0.0, 0.0))
@@ -308,7 +294,6 @@ def render_gbuffer(scenes, camera: Camera, size):
     hi = np.max([s.bounds[1] for s in scenes], axis=0)
     set_uniform(program, "u_depth_scale", float(max(np.linalg.norm(hi - lo), 1e-12)))
     ctx.enable(ctx.DEPTH_TEST)
-    from .surface import front_face
 
     for scene in scenes:
         set_frame_uniforms(program, camera, scene.light, scene.model)
@@ -326,11 +311,10 @@ def draw_edge_outline(scenes, camera: Camera, *, method: str = "sobel", width=DE
     ``scenes``: a Scene or a list of them; all go into one buffer, so a primitive hidden
     behind another is not outlined through it.
     """
-    from .post import park_framebuffer
 
     if method not in EDGE_FILTERS:
         raise InputError(f"edge outline {method!r}: expected one of {', '.join(EDGE_FILTERS)}")
-    scenes = _scene_list(scenes)
+    scenes = scene_list(scenes)
     check_undisplaced(scenes, f"the {method} outline")
     ctx = scenes[0].ctx
     width = check_outline_width(width)
@@ -364,9 +348,8 @@ def draw_edge_outline(scenes, camera: Camera, *, method: str = "sobel", width=DE
         ctx.enable(ctx.BLEND)
         # premultiplied "over": the outline covers the frame where e = 1
         ctx.blend_func = (ctx.ONE, ctx.ONE_MINUS_SRC_ALPHA, ctx.ONE, ctx.ONE_MINUS_SRC_ALPHA)
-        from .post import _fullscreen_vao
 
-        _fullscreen_vao(ctx, program).render(vertices=3)
+        fullscreen_vao(ctx, program).render(vertices=3)
     finally:
         ctx.disable(ctx.BLEND)
         ctx.blend_func = (ctx.SRC_ALPHA, ctx.ONE_MINUS_SRC_ALPHA)

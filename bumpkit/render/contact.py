@@ -9,6 +9,8 @@ the background black.
 from __future__ import annotations
 
 import numpy as np
+from ..io.images import write_image
+from ..maps.colour import heat_ramp
 
 TILE = 256
 LABEL_H = 14
@@ -43,7 +45,6 @@ def normals_to_rgb(normals: np.ndarray, covered: np.ndarray) -> np.ndarray:
 
 
 def error_heatmap(angles: np.ndarray, mask: np.ndarray, covered: np.ndarray, threshold: float) -> np.ndarray:
-    from ..maps.colour import heat_ramp
 
     rgb = heat_ramp(angles / (2.0 * threshold))
     rgb = np.where(mask[..., None], rgb, np.where(covered[..., None], 0.25, 0.0))
@@ -90,6 +91,5 @@ def contact_sheet(result) -> np.ndarray:
 
 
 def write_contact_sheet(path, result, *, force: bool = False, inputs=()):
-    from ..io.images import write_image
 
     return write_image(path, contact_sheet(result), force=force, inputs=inputs)

@@ -19,7 +19,8 @@ import numpy as np
 
 from .camera import Camera
 from .shaders import load_program
-from .surface import set_frame_uniforms
+from ..mesh.model import MeshArrays
+from .frame import OUTPUTS, set_culling, set_frame_uniforms
 
 DEFAULT_TEXELS_PER_SEGMENT = 1.0
 MAX_TESS_LEVEL = 12
@@ -74,7 +75,6 @@ def subdivide_to(arrays, max_edge: float, max_rounds: int = 8, max_triangles: in
     triangle count would pass ``max_triangles``. Returns a new
     :class:`~bumpkit.render.pipeline.MeshArrays`.
     """
-    from ..mesh.model import MeshArrays
 
     names = ("positions", "normals", "uvs", "uvs1", "tangents", "colors", "scales")
     fields = {k: getattr(arrays, k) for k in names}
@@ -157,7 +157,6 @@ def draw_displaced(scene, camera: Camera, *, output: str = "color",
         False keeps the vertices on the input surface while still writing the displaced
         surface's normals (verification at corresponding surface points).
     """
-    from .surface import OUTPUTS
 
     ctx = scene.ctx
     material = scene.textures.material
@@ -175,7 +174,6 @@ def draw_displaced(scene, camera: Camera, *, output: str = "color",
     program["u_max_tess_level"].value = float(MAX_TESS_LEVEL)
     program["u_move"].value = 1.0 if move else 0.0
     ctx.enable(ctx.DEPTH_TEST)
-    from .surface import set_culling
 
     set_culling(ctx, material, scene.model)
     try:

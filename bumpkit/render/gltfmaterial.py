@@ -22,6 +22,7 @@ import numpy as np
 
 from ..errors import InputError
 from .materials import Material
+from ..mesh.model import FileMaterial
 
 
 def _image_bytes(doc, buffers, image_index: int, mesh_file, where: str) -> bytes:
@@ -113,7 +114,6 @@ def material_from_gltf(mesh_file, material_index, *, where: str = "glTF") -> Mat
 
 def material_for_primitive(mesh_file, prim, *, where: str = "mesh") -> Material:
     """The material a loaded primitive carries: glTF materials decoded, an OBJ's base colour."""
-    from ..mesh.model import FileMaterial
 
     material = prim.material
     if isinstance(material, FileMaterial):

@@ -23,6 +23,8 @@ from ..errors import InputError
 
 from .defaults import (ALPHA_MODES, DEFAULT_ALPHA_CUTOFF, DEFAULT_BASE_COLOR, DEFAULT_GLOSS,  # noqa: F401
                        DEFAULT_SPECULAR)
+from .camera import set_uniform
+from .textures import upload_texture
 
 MAX_MAP_SIZE = 16384
 
@@ -181,7 +183,6 @@ class MaterialTextures:
     """GL textures of a checked material, bound to fixed texture units per draw."""
 
     def __init__(self, ctx, material: Material, *, mipmaps: bool = True):
-        from .textures import upload_texture
 
         self.material = material
         self.textures = {}
@@ -201,7 +202,6 @@ class MaterialTextures:
                 program[sampler].value = unit
 
     def set_uniforms(self, program) -> None:
-        from .camera import set_uniform
 
         m = self.material
         set_uniform(program, "u_base_color", np.asarray(m.base_color, np.float32))

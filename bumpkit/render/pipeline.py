@@ -33,9 +33,13 @@ from ..mesh.transform import box_corners, normal_matrix, transformed_bounds
 from .camera import Camera, frame_bounds, parse_view
 from .defaults import DEFAULT_MSAA, DEFAULT_SIZE, DEFAULT_VIEW
 from .materials import Material, MaterialTextures, check_material
-from .surface import Light
+from .frame import Light
 from .targets import RenderTarget, check_size
 from .textures import linear_to_srgb
+from .context import get_context
+from .displace import MAX_TESS_LEVEL, displaced_bounds, local_texel_scale, subdivide_to, texels_per_unit
+from .gpumesh import GpuMesh
+from .post import apply_post
 
 SHADING_MODES = {"standard": "bumpkit.render.surface:draw_surface",
                  "cel": "bumpkit.render.cel:draw_cel",
@@ -110,9 +114,7 @@ def make_scene(ctx, arrays: MeshArrays, material: Material, light: Light | None 
     a vertex per texel, or per pixel-sized patch of texels when the map is finer than the
     image (``texels_per_unit x box diagonal / image size`` texels per segment, at least 1).
     """
-    from .gpumesh import GpuMesh
 
-    from .displace import MAX_TESS_LEVEL, displaced_bounds, subdivide_to, texels_per_unit
 
     material = check_material(material)
     check_mesh_for_material(arrays, material, name)
@@ -122,7 +124,6 @@ def make_scene(ctx, arrays: MeshArrays, material: Material, light: Light | None 
     if material.displaces:
         from dataclasses import replace as _replace
 
-        from .displace import local_texel_scale
 
         density = texels_per_unit(arrays.positions, arrays.uvs, arrays.triangles, material.height_map.shape)
         if arrays.scales is None:
@@ -251,7 +252,6 @@ def render_scene(scene, cameras, size, *, shading: str = "standard", shading_opt
                 # buffer holding all of them, or each would outline its own hidden parts
                 draw_outline(scenes, camera, **(outline_options or {}))
             if post:
-                from .post import apply_post
 
                 texture = apply_post(ctx, target.resolve(), post)
                 try:
@@ -320,7 +320,6 @@ def render_mesh(arrays, material=None, *, light: Light | None = None,
     """
     if encoding not in ENCODINGS:
         raise InputError(f"output encoding {encoding!r}: expected one of {', '.join(ENCODINGS)}")
-    from .context import get_context
 
     ctx = ctx or get_context()
     meshes = list(arrays) if isinstance(arrays, (list, tuple)) else [arrays]

@@ -23,6 +23,7 @@ from ..conventions import LUMA_WEIGHTS
 from ..errors import InputError
 from ..maps.filters import EDGE_MODES, GRADIENT_KERNELS, KERNELS, parse_ops
 from .shaders import load_program
+from .context import get_context
 
 #: post ops use clamp-to-edge borders by default: a rendered frame does not tile
 DEFAULT_POST_EDGE = "clamp"
@@ -31,7 +32,7 @@ _FILTER_MODE = {"blur": 0, "sharpen": 0, "laplacian": 0, "dilate": 1, "erode": 2
 _COLOUR_MODE = {"gray": 0, "sepia": 1, "heat": 2}
 
 
-def _fullscreen_vao(ctx, program):
+def fullscreen_vao(ctx, program):
     cache = ctx.extra.setdefault("post_vaos", {}) if isinstance(getattr(ctx, "extra", None), dict) else {}
     vao = cache.get(program.glo)
     if vao is None:
@@ -143,7 +144,7 @@ def apply_post(ctx, texture, ops: str | Iterable[str], *, iterations: int = 1,
             fbo.use()
             ctx.viewport = (0, 0, *size)
             source.use(location=0)
-            _fullscreen_vao(ctx, program).render(vertices=3)
+            fullscreen_vao(ctx, program).render(vertices=3)
             source = targets[i % 2]
         result = source
     finally:
@@ -171,7 +172,6 @@ def post_process_image(image: np.ndarray, ops: str | Iterable[str], *, iteration
     (H, W, C) array of the input's dtype (float32 for float input); integer
     images are clamped after every pass and rounded at the end.
     """
-    from .context import get_context
 
     ctx = ctx or get_context()
     arr = np.asarray(image)

@@ -10,6 +10,10 @@ from __future__ import annotations
 
 from .materials import Material
 from ..mesh.model import MeshArrays
+from ..errors import InputError
+from ..mesh.geometry import vertex_normals
+from ..mesh.tangents.primitive import primitive_tangents
+from ..mesh.unwrap import lightmap_uvs
 
 
 def prepare_primitive(prim, material: Material, *, where: str = "mesh",
@@ -27,17 +31,14 @@ def prepare_primitive(prim, material: Material, *, where: str = "mesh",
     """
     notices = []
     if material.lightmap is not None and prim.uvs1 is None:
-        from ..mesh.unwrap import lightmap_uvs
 
         prim = lightmap_uvs(prim)
         notices.append(f"{where}: no TEXCOORD_1; made light-map UVs with xatlas")
     if need_tangents is None:
         need_tangents = material.normal_map is not None
     if need_tangents and prim.tangents is None:
-        from ..mesh.tangents.primitive import primitive_tangents
 
         if prim.uvs is None:
-            from ..errors import InputError
 
             raise InputError(f"{where}: has no texture coordinates (TEXCOORD_0), needed by the normal map; "
                              "unwrap it first (bumpkit unwrap MESH -o OUT.glb)")
@@ -49,7 +50,6 @@ def prepare_primitive(prim, material: Material, *, where: str = "mesh",
                        f"({stats.vertices_out} vertices, {stats.split_vertices} split)")
     normals = prim.normals
     if normals is None:
-        from ..mesh.geometry import vertex_normals
 
         normals = vertex_normals(prim.positions, prim.triangles)
         notices.append(f"{where}: no normals; computed angle-weighted vertex normals")

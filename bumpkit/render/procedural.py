@@ -16,6 +16,8 @@ from ..maps.patterns import PATTERNS, check_pattern
 from .camera import Camera, set_uniform
 from .post import park_framebuffer
 from .shaders import load_program
+from .frame import Light, check_undisplaced, front_face, set_frame_uniforms
+from .targets import RenderTarget
 
 #: pattern name -> PATTERN define of procedural_lib.glsl
 PATTERN_DEFINES = {name: i + 1 for i, name in enumerate(PATTERNS)}
@@ -64,7 +66,6 @@ def draw_procedural(ctx, mesh, camera: Camera, light, pattern: str, *, lit: bool
     center : centre the pattern on the mesh's bounding box instead of the object-space
         origin (for meshes modelled away from their origin)
     """
-    from .surface import front_face, set_frame_uniforms
 
     normal_map = bool(lit and textures is not None and textures.material.normal_map is not None
                       and mesh.has("in_tangent"))
@@ -87,7 +88,6 @@ def draw_procedural_scene(scene, camera: Camera, *, pattern: str = "star", lit: 
 
     Uses the material's normal map (bump-mapped normals), gloss and specular factors.
     """
-    from .cel import check_undisplaced
 
     check_undisplaced(scene, "the procedural texture pass")
     draw_procedural(scene.ctx, scene.mesh, camera, scene.light, pattern, lit=lit,
@@ -100,8 +100,6 @@ def render_procedural(ctx, mesh, camera: Camera, size, pattern: str, *, light=No
 
     Alpha is 1 where the mesh covers the pixel, 0 elsewhere.
     """
-    from .surface import Light
-    from .targets import RenderTarget
 
     target = RenderTarget(ctx, size, "rgba32f", samples=samples)
     try:

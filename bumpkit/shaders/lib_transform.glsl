@@ -1,4 +1,4 @@
-// The mesh passes' transforms, set by bumpkit.render.surface.set_frame_uniforms:
+// The mesh passes' transforms, set by bumpkit.render.frame.set_frame_uniforms:
 // clip = u_proj * u_view * u_model * position; u_normal_matrix = inverse(transpose(mat3(u_model)))
 // carries normals.
 

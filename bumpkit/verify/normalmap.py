@@ -46,6 +46,21 @@ import numpy as np
 from ..errors import InputError
 from ..progress import report as report_progress
 from ..render.defaults import DEFAULT_THRESHOLD_DEG, DEFAULT_VERIFY_SIZE, DEFAULT_VERIFY_VIEWS
+from ..io.images import read_image
+from ..io.meshio import load_mesh
+from ..io.outputs import check_output, write_bytes_atomic
+from ..maps.normalmap import height_to_normal
+from ..mesh.model import MeshArrays
+from ..mesh.tangents.primitive import primitive_tangents
+from ..render.camera import frame_bounds, orbit_views
+from ..render.contact import write_contact_sheet
+from ..render.context import get_context
+from ..render.displace import texels_per_unit
+from ..render.materials import Material
+from ..render.pipeline import encode_srgb8, make_scene, render_scene
+from ..render.prepare import prepare_primitive
+from ..render.surface import draw_surface
+from ..render.targets import RenderTarget, check_size
 
 #: angle (degrees) whose share of pixels the report gives
 OVER_DEG = 5.0
@@ -154,7 +169,6 @@ def matching_normal_map(height: np.ndarray, scale: float, texels_per_unit: float
     edges (the kernel the displacement pass uses), physical scale: height range = scale,
     texel size = 1 / texels_per_unit.
     """
-    from ..maps.normalmap import height_to_normal
 
     n = height_to_normal(_height01(height), kernel="central", height_range=float(scale),
                          texel_size=1.0 / float(texels_per_unit), edge="wrap", convention="opengl", blur=0.0)
@@ -169,7 +183,6 @@ def choose_views(positions, triangles, n: int, *, elevation_deg: float = 20.0,
     Flatness: the largest eigenvalue of the area-weighted sum of n n^T over the faces holds
     at least ``flat_share`` of the trace.
     """
-    from ..render.camera import orbit_views
 
     p = np.asarray(positions, np.float64)[triangles]
     cross = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])  # area-weighted face normals x 2
@@ -226,8 +239,6 @@ def _view_rays(camera, size) -> np.ndarray:
 
 
 def _render_normals(scene, camera, size, move: bool = True, depth: bool = True):
-    from ..render.surface import draw_surface
-    from ..render.targets import RenderTarget
 
     target = RenderTarget(scene.ctx, size, "rgba32f", samples=0)
     try:
@@ -243,7 +254,6 @@ def _render_normals(scene, camera, size, move: bool = True, depth: bool = True):
 
 def _render_lit(scene, camera, size) -> np.ndarray:
     """A contact-sheet preview, at most SHEET_PX wide (displaced as densely as that shows)."""
-    from ..render.pipeline import encode_srgb8, render_scene
 
     w, h = size
     k = min(1.0, SHEET_PX / max(w, h))
@@ -328,12 +338,6 @@ def verify_mesh(arrays, height, *, normal_map=None, convention: str = "opengl", 
     -------
     VerifyResult
     """
-    from ..render.camera import frame_bounds
-    from ..render.context import get_context
-    from ..render.displace import texels_per_unit
-    from ..render.materials import Material
-    from ..render.pipeline import make_scene
-    from ..render.targets import check_size
 
     t0 = time.perf_counter()
     size = check_size(size)
@@ -444,11 +448,6 @@ def run_verification(mesh_path, height_path, *, normal_map=None, convention="ope
     """Load, verify every primitive together, write report.json + contact_sheet.png; return the report.
 
     ``progress`` is called as ``progress(views_done, n_views)`` (:mod:`bumpkit.progress`)."""
-    from ..io.images import read_image
-    from ..io.meshio import load_mesh
-    from ..io.outputs import check_output
-    from ..render.prepare import prepare_primitive
-    from ..render.materials import Material
 
     mesh_path, height_path = Path(mesh_path), Path(height_path)
     inputs = [mesh_path, height_path] + ([Path(normal_map)] if normal_map else [])
@@ -467,7 +466,6 @@ def run_verification(mesh_path, height_path, *, normal_map=None, convention="ope
     for i, prim in enumerate(mesh_file.primitives):
         where = f"{mesh_path}" + (f" primitive {i}" if len(mesh_file.primitives) > 1 else "")
         if tangents != "file":
-            from ..mesh.tangents.primitive import primitive_tangents
 
             prim, _ = primitive_tangents(prim, method=tangents, allow_unwrap=False, where=where)
             notices.append(f"{where}: tangents recomputed with {tangents}")
@@ -482,8 +480,6 @@ def run_verification(mesh_path, height_path, *, normal_map=None, convention="ope
                          normal_map=str(normal_map) if normal_map else "generated from height",
                          convention=convention, tangents=tangents, size=list(size), notices=notices)
     if report_dir is not None:
-        from ..io.outputs import write_bytes_atomic
-        from ..render.contact import write_contact_sheet
 
         write_contact_sheet(report_dir / "contact_sheet.png", result, force=force, inputs=inputs)
         write_bytes_atomic(report_dir / "report.json", (json.dumps(report, indent=2) + "\n").encode(),
@@ -492,7 +488,6 @@ def run_verification(mesh_path, height_path, *, normal_map=None, convention="ope
 
 
 def _concatenate(parts):
-    from ..mesh.model import MeshArrays
 
     if len(parts) == 1:
         return parts[0]

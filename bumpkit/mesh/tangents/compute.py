@@ -48,6 +48,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...errors import InputError
+from ..weld import weld_by_vertex
+from .frame_repair import axis_frames, finish_frames
+from .lengyel import lengyel_corner_frames
+from .mikktspace import corner_frames
 
 #: Tangent methods offered by :func:`compute_tangents` (and the CLI's ``--method``).
 METHODS = ("mikktspace", "lengyel")
@@ -177,18 +181,15 @@ def corner_tangents(positions, normals, uvs, triangles, *, method: str = DEFAULT
         unknown method. Degenerate geometry is not an error.
     """
     P, N, UV, tri = _check_inputs(positions, normals, uvs, triangles, method, name)
-    from .frame_repair import finish_frames
 
     none_i = np.zeros((0, 3), np.int64)
     if method == "mikktspace":
-        from .mikktspace import corner_frames
 
         fr = corner_frames(P, N, UV, tri)
         out, bad = finish_frames(N, tri, fr.tangent, fr.bitangent, fr.orient, fr.reached,
                                  fr.welded, True)
         return CornerTangents(out, int(bad.sum()), fr.welded)
     else:
-        from .lengyel import lengyel_corner_frames
 
         tangent, w, valid = lengyel_corner_frames(P, N, UV, tri)
         # float32, the precision the MikkTSpace path hands over too
@@ -225,8 +226,6 @@ def compute_tangents(positions, normals, uvs, triangles, *, method: str = DEFAUL
     ([1.0, 0.0, 0.0, 1.0], 4, 0)
     """
     ct = corner_tangents(positions, normals, uvs, triangles, method=method, name=name)
-    from .frame_repair import axis_frames
-    from ..weld import weld_by_vertex
 
     n = len(positions)
     flat = np.asarray(triangles).reshape(-1)

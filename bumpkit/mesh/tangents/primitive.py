@@ -18,6 +18,10 @@ import numpy as np
 from ...errors import InputError
 from ..model import Primitive
 from .compute import DEFAULT_METHOD, METHODS
+from ..geometry import repair_normals, vertex_normals
+from ..unwrap import unwrap
+from ..weld import weld
+from .compute import compute_tangents
 
 
 @dataclass
@@ -55,8 +59,6 @@ def primitive_tangents(prim: Primitive, *, method: str = DEFAULT_METHOD, recompu
         The output primitive shares the input's attribute arrays where they need
         no change (no vertex was split); copy them before modifying either in place.
     """
-    from ..geometry import repair_normals, vertex_normals
-    from .compute import compute_tangents
 
     if method not in METHODS:
         raise InputError(f"unknown tangent method {method!r} (choose from {', '.join(METHODS)})")
@@ -66,7 +68,6 @@ def primitive_tangents(prim: Primitive, *, method: str = DEFAULT_METHOD, recompu
         if not allow_unwrap:
             raise InputError(f"{where}: mesh has no UVs, so no tangent frame is defined "
                              "(drop --no-unwrap to unwrap it with xatlas, or run `bumpkit unwrap`)")
-        from ..unwrap import unwrap
 
         prim = unwrap(prim)
         unwrapped = True
@@ -104,7 +105,6 @@ def primitive_tangents(prim: Primitive, *, method: str = DEFAULT_METHOD, recompu
 
 def weld_primitive(prim: Primitive) -> Primitive:
     """Merge vertices that are equal in every attribute (extras and morph targets included)."""
-    from ..weld import weld
 
     keys = [getattr(prim, f) for f in Primitive.VERTEX_FIELDS if getattr(prim, f) is not None]
     keys += [a.data for a in prim.extra.values()]

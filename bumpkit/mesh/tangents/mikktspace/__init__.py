@@ -25,6 +25,12 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
+from .degenerate import copy_degenerate
+from .groups import build_groups
+from .neighbors import build_neighbors
+from .triangles import triangle_info
+from .tspace import eval_tspaces
+from .welding import weld_corners
 
 
 class MikkFrames(NamedTuple):
@@ -58,12 +64,6 @@ def corner_frames(positions: np.ndarray, normals: np.ndarray, uvs: np.ndarray,
     The result is what the reference returns for the unindexed corner list
     ``positions[triangles]`` etc.; arrays are assumed validated (finite, in range).
     """
-    from .degenerate import copy_degenerate
-    from .groups import build_groups
-    from .neighbors import build_neighbors
-    from .triangles import triangle_info
-    from .tspace import eval_tspaces
-    from .welding import weld_corners
 
     P = np.ascontiguousarray(positions, dtype=np.float32)
     N = np.ascontiguousarray(normals, dtype=np.float32)

@@ -17,6 +17,21 @@ import numpy as np
 
 from ..io.bundled import fixtures_dir
 from ..errors import InputError
+from ..bake.pattern import bake_pattern
+from ..io.images import read_image, write_image
+from ..io.meshio import load_mesh
+from ..io.outputs import check_output
+from ..maps.filters import apply_filters
+from ..mesh.geometry import vertex_normals
+from ..mesh.meshgen import uv_sphere
+from ..mesh.model import Primitive
+from ..render.camera import direction_from_angles
+from ..render.context import get_context
+from ..render.materials import Material
+from ..render.pipeline import cameras_for, make_scene, render_scene
+from ..render.prepare import prepare_primitive
+from ..render.frame import Light
+from ..render.textures import linear_to_srgb
 
 DEFAULT_TILE = 160
 LABEL_HEIGHT = 16
@@ -33,7 +48,6 @@ LIGHT_FROM_VIEW = (-40.0, 35.0)
 
 def _over_background(linear_rgba: np.ndarray) -> np.ndarray:
     """Premultiplied linear frame -> opaque sRGB uint8 RGB over :data:`BACKGROUND`."""
-    from .textures import linear_to_srgb
 
     a = np.clip(linear_rgba[..., 3:4], 0.0, 1.0)
     rgb = linear_rgba[..., :3] + (1.0 - a) * np.asarray(BACKGROUND, np.float32)
@@ -44,12 +58,6 @@ class _Renderer:
     """The scenes and cameras the tiles share."""
 
     def __init__(self, tile: int):
-        from ..mesh.geometry import vertex_normals
-        from ..io.images import read_image
-        from ..mesh.meshgen import uv_sphere
-        from ..mesh.model import Primitive
-        from ..io.meshio import load_mesh
-        from .context import get_context
 
         self.ctx = get_context()
         self.size = (tile, tile)
@@ -66,11 +74,6 @@ class _Renderer:
                      for k in ("Color", "NormalGL", "Roughness", "Opacity", "Displacement")}
 
     def render(self, prim, material=None, *, view=None, msaa=4, **passes) -> np.ndarray:
-        from .materials import Material
-        from .camera import direction_from_angles
-        from .pipeline import cameras_for, make_scene, render_scene
-        from .prepare import prepare_primitive
-        from .surface import Light
 
         if view is None:
             view = SPHERE_VIEW if prim is self.sphere else SPOT_VIEW
@@ -90,9 +93,6 @@ class _Renderer:
 
 
 def _tiles(tile: int) -> list[tuple[str, list[tuple[str, np.ndarray]]]]:
-    from ..bake.pattern import bake_pattern
-    from ..maps.filters import apply_filters
-    from .materials import Material
 
     r = _Renderer(tile)
     rows = []
@@ -179,8 +179,6 @@ def write_course_sheet(out_path, *, force: bool = False, tile: int = DEFAULT_TIL
     -------
     pathlib.Path of the written file.
     """
-    from ..io.images import write_image
-    from ..io.outputs import check_output
 
     out = check_output(out_path, force=force)   # fail before rendering
     if out.suffix.lower() != ".png":

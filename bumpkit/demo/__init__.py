@@ -1,0 +1,1 @@
+"""What `bumpkit demo` shows beyond the commands themselves: the course contact sheet."""
