@@ -207,20 +207,18 @@ def test_temporaries_of_live_writers_are_kept_and_old_ones_removed(tmp_path):
 def test_disk_full_while_writing_is_an_output_error_and_leaves_nothing(tmp_path, monkeypatch):
     import numpy as np
 
-    from bumpkit.io import png
+    from bumpkit.io import images
     from bumpkit.io.images import write_image
 
-    real = png.write_png
 
     def full(fh, *a, **k):
         fh.write(b"\x89PNG")
         raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
 
-    monkeypatch.setattr(png, "write_png", full)
+    monkeypatch.setattr(images, "write_png", full)  # the encoder images.py writes with
     with pytest.raises(OutputError, match="No space left"):
         write_image(tmp_path / "a.png", np.zeros((1024, 1024, 3), np.uint8))
     assert list(tmp_path.iterdir()) == []
-    monkeypatch.setattr(png, "write_png", real)
 
 
 def _mount_tmpfs(path, options):
