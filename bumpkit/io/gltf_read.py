@@ -23,11 +23,10 @@ import numpy as np
 from ..conventions import gltf_uv_to_internal
 from ..errors import InputError
 from ..mesh.model import ExtraAttribute, MeshFile, Primitive
+from .gltf_checks import COMPONENT_DTYPES as _DTYPES
+from .gltf_checks import accessor_layout, check_document, parse_json
 from .gltf_scene import scene_instances
 
-_DTYPES = {5120: np.int8, 5121: np.uint8, 5122: np.int16, 5123: np.uint16, 5125: np.uint32,
-           5126: np.float32}
-_NCOMP = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT2": 4, "MAT3": 9, "MAT4": 16}
 _TYPES = {1: "SCALAR", 2: "VEC2", 3: "VEC3", 4: "VEC4"}
 TRIANGLES, TRIANGLE_STRIP, TRIANGLE_FAN = 4, 5, 6
 _COMPRESSION_EXTENSIONS = ("KHR_draco_mesh_compression", "EXT_meshopt_compression")
@@ -61,15 +60,14 @@ def _read_document(path: Path):
         raise InputError(f"{path}: not a GLB file (bad magic bytes)")
     else:
         text = data
+    parsed = parse_json(text, str(path))
+    check_document(parsed, str(path))  # every index and byte range, before anything is read
     try:
-        parsed = json.loads(text.decode("utf-8"))
-        if not isinstance(parsed, dict) or "asset" not in parsed:
-            raise ValueError("no 'asset' object")
         with warnings.catch_warnings():  # dataclasses_json warns about every defaulted field
             warnings.simplefilter("ignore")
             doc = pygltflib.GLTF2.from_json(json.dumps(parsed), infer_missing=True)
-    except (ValueError, UnicodeDecodeError, TypeError, KeyError) as exc:
-        raise InputError(f"{path}: not valid glTF JSON ({exc})") from None
+    except (ValueError, TypeError, KeyError, AttributeError) as exc:
+        raise InputError(f"{path}: not valid glTF JSON ({type(exc).__name__}: {exc})") from None
     if not str(getattr(doc.asset, "version", "")).startswith("2."):
         raise InputError(f"{path}: glTF version {doc.asset.version!r}; only 2.0 is supported")
     used = set(doc.extensionsUsed or []) | set(doc.extensionsRequired or [])
@@ -106,48 +104,39 @@ def _view_bytes(doc, buffers, view_index: int, where: str) -> memoryview:
         buf = buffers[view.buffer]
     except (IndexError, TypeError):
         raise InputError(f"{where}: buffer view {view_index} does not exist") from None
-    start = view.byteOffset or 0
-    if start + view.byteLength > len(buf):
+    start, length = view.byteOffset or 0, view.byteLength
+    if not (isinstance(start, int) and isinstance(length, int) and start >= 0 and length >= 1):
+        raise InputError(f"{where}: buffer view {view_index} has an invalid byteOffset or byteLength")
+    if start + length > len(buf):
         raise InputError(f"{where}: buffer view {view_index} runs past the end of its buffer")
-    return memoryview(buf)[start:start + view.byteLength]
+    return memoryview(buf)[start:start + length]
 
 
 def read_accessor(doc, buffers, index: int, where: str = "glTF") -> np.ndarray:
-    """Accessor ``index`` as an (count, components) array in its stored dtype (sparse applied)."""
-    try:
-        acc = doc.accessors[index]
-        dtype = np.dtype(_DTYPES[acc.componentType]).newbyteorder("<")
-        ncomp = _NCOMP[acc.type]
-    except (IndexError, KeyError, TypeError):
-        raise InputError(f"{where}: accessor {index} is missing or has an invalid type") from None
-    count = int(acc.count)
+    """Accessor ``index`` as an (count, components) array in its stored dtype (sparse applied).
+
+    Every offset, stride and count is checked against its buffer view before the view
+    is read (:func:`bumpkit.io.gltf_checks.accessor_layout`); InputError otherwise.
+    """
+    layout = accessor_layout(doc.accessors, doc.bufferViews, index, where)
+    count, ncomp, dtype = layout.count, layout.ncomp, layout.dtype
     elem = dtype.itemsize * ncomp
-    if acc.bufferView is None:
+    if layout.view is None:
         out = np.zeros((count, ncomp), dtype)
     else:
-        view = _view_bytes(doc, buffers, acc.bufferView, where)
-        stride = doc.bufferViews[acc.bufferView].byteStride or elem
-        start = acc.byteOffset or 0
-        if count and start + stride * (count - 1) + elem > len(view):
-            raise InputError(f"{where}: accessor {index} reads past the end of buffer view {acc.bufferView}")
-        raw = np.frombuffer(view, dtype=np.uint8)
-        rows = np.lib.stride_tricks.as_strided(raw[start:], shape=(count, elem), strides=(stride, 1))
+        raw = np.frombuffer(_view_bytes(doc, buffers, layout.view, where), dtype=np.uint8)
+        # bounds checked: offset >= 0, offset + stride * (count - 1) + elem <= len(raw), stride >= elem
+        rows = np.lib.stride_tricks.as_strided(raw[layout.offset:], shape=(count, elem), strides=(layout.stride, 1))
         out = np.ascontiguousarray(rows).view(dtype).reshape(count, ncomp)
         if not out.flags.writeable:  # a view of the file's bytes: own the data
             out = out.copy()
-    sparse = acc.sparse
-    if sparse is not None and sparse.count:
-        idx_dtype = np.dtype(_DTYPES[sparse.indices.componentType]).newbyteorder("<")
-        iv = _view_bytes(doc, buffers, sparse.indices.bufferView, where)
-        io = sparse.indices.byteOffset or 0
-        vv = _view_bytes(doc, buffers, sparse.values.bufferView, where)
-        vo = sparse.values.byteOffset or 0
-        try:
-            ids = np.frombuffer(iv, idx_dtype, sparse.count, io).astype(np.int64)
-            vals = np.frombuffer(vv, dtype, sparse.count * ncomp, vo).reshape(-1, ncomp)
-        except ValueError:
-            raise InputError(f"{where}: sparse accessor {index} runs past its buffer view") from None
-        if ids.size and (ids.min() < 0 or ids.max() >= count):
+    if layout.sparse is not None:
+        scount, iview, ioffset, idx_dtype, vview, voffset = layout.sparse
+        iv = _view_bytes(doc, buffers, iview, where)
+        vv = _view_bytes(doc, buffers, vview, where)
+        ids = np.frombuffer(iv, idx_dtype, scount, ioffset).astype(np.int64)
+        vals = np.frombuffer(vv, dtype, scount * ncomp, voffset).reshape(-1, ncomp)
+        if ids.min() < 0 or ids.max() >= count:
             raise InputError(f"{where}: sparse accessor {index} has indices out of range")
         out = out.copy()
         out[ids] = vals

@@ -137,13 +137,22 @@ def _prepare(prim: Primitive, where: str) -> list[tuple[str, np.ndarray, bool]]:
 
 
 def _add_accessor(doc, packer: _Packer, data: np.ndarray, *, target: int | None, normalized=False,
-                  minmax=False, type_=None) -> int:
+                  minmax=False, type_=None, zeros_without_view=False) -> int:
+    """Append an accessor (and its buffer view) for ``data``.
+
+    ``zeros_without_view``: all-zero data gets no buffer view (glTF reads it as
+    zeros): how exporters store an unused morph target or attribute, and what a file
+    read that way is written back as.
+    """
     import pygltflib
 
     data = np.ascontiguousarray(data)
     data2 = data.reshape(len(data), -1)
-    view = packer.add(data.astype(data.dtype.newbyteorder("<"), copy=False), target=target)
-    acc = pygltflib.Accessor(bufferView=view, byteOffset=0, componentType=_COMPONENT_TYPES[data.dtype],
+    if zeros_without_view and len(data) and not data.any():
+        view = None
+    else:
+        view = packer.add(data.astype(data.dtype.newbyteorder("<"), copy=False), target=target)
+    acc = pygltflib.Accessor(bufferView=view, byteOffset=None if view is None else 0, componentType=_COMPONENT_TYPES[data.dtype],
                              count=len(data), type=type_ or _TYPES[data2.shape[1]],
                              normalized=True if normalized else None)
     if minmax and len(data):
@@ -316,6 +325,9 @@ def _build(primitives, *, normal_map=None, source: MeshFile | None = None):
         views_after = {v for v, _ in _view_refs(doc)}
         doc.bufferViews = _compact(doc.bufferViews, _view_refs(doc), views_before - views_after)
 
+    for acc in doc.accessors:
+        if acc.bufferView is None:
+            acc.byteOffset = None  # pygltflib defaults it to 0; glTF allows it only with a bufferView
     # 2. copy the kept buffer views into the new buffer; embed external images
     for view in doc.bufferViews:
         data = old_buffers[view.buffer][(view.byteOffset or 0):(view.byteOffset or 0) + view.byteLength]
@@ -351,14 +363,16 @@ def _build(primitives, *, normal_map=None, source: MeshFile | None = None):
         for name, data, normalized in _prepare(prim, where):
             target = ARRAY_BUFFER
             setattr(attributes, name, _add_accessor(doc, packer, data, target=target, normalized=normalized,
-                                                    minmax=name == "POSITION"))
+                                                    minmax=name == "POSITION",
+                                                    zeros_without_view=name in prim.extra))
         dtype = _index_dtype(prim.n_vertices)
         indices = _add_accessor(doc, packer, prim.triangles.reshape(-1).astype(dtype),
                                 target=ELEMENT_ARRAY_BUFFER, type_="SCALAR")
         targets = None
         if prim.targets:
             targets = [{name: _add_accessor(doc, packer, np.asarray(v, np.float32), target=ARRAY_BUFFER,
-                                            minmax=name == "POSITION") for name, v in t.items()}
+                                            minmax=name == "POSITION", zeros_without_view=True)
+                        for name, v in t.items()}
                        for t in prim.targets]
         material = prim.material
         if isinstance(material, FileMaterial):
