@@ -14,6 +14,8 @@
  */
 #include "bk.h"
 #include <math.h>
+#include <sys/random.h>
+#include <time.h>
 
 #define IS_BLANK(ch) ((ch) == 32 || (ch) == 9)
 #define IS_DIGIT(ch) ((ch) >= 48 && (ch) <= 57)
@@ -566,14 +568,47 @@ static PyObject *py_parse(PyObject *self, PyObject *args)
     return Py_BuildValue("LL", (long long)status, (long long)n_colour);
 }
 
-/* One vertex per distinct (v, vt, vn) triple, numbered by first appearance:
- * a chain of vertices per position. Returns k, -1 out of memory, -2 a position
- * index outside [0, nv). */
+/* A seed for the vertex hash that a file cannot know in advance, so no file can
+ * be built to make its (v, vt, vn) triples collide; the result never depends on it. */
+static uint64_t hash_seed(void)
+{
+    uint64_t seed = 0;
+    if (getrandom(&seed, sizeof seed, GRND_NONBLOCK) != (ssize_t)sizeof seed) {
+        struct timespec ts;
+        clock_gettime(CLOCK_MONOTONIC, &ts);
+        seed = (uint64_t)ts.tv_nsec ^ ((uint64_t)ts.tv_sec << 32) ^ (uint64_t)(uintptr_t)&ts;
+    }
+    return seed;
+}
+
+/* splitmix64's finaliser */
+static inline uint64_t mix64(uint64_t x)
+{
+    x ^= x >> 30;
+    x *= 0xBF58476D1CE4E5B9ull;
+    x ^= x >> 27;
+    x *= 0x94D049BB133111EBull;
+    return x ^ (x >> 31);
+}
+
+/* Vertices per position kept in its chain; any more go to a hash table. */
+#define CHAIN_MAX 8
+
+/* One vertex per distinct (v, vt, vn) triple, numbered by first appearance. The
+ * first CHAIN_MAX vertices of each position are a chain from head[v] (a short
+ * walk, cache-friendly: every real mesh stays there); a position with more
+ * (a file made so that one position has a UV per face) puts the rest in an
+ * open-addressing hash table of the triples, so every corner costs O(1)
+ * expected and a file cannot make the pass quadratic. Returns k, -1 out of
+ * memory, -2 a position index outside [0, nv). */
 static int64_t index_vertices(const int64_t *fv, const int64_t *ft, const int64_t *fn, int64_t c, int64_t nv,
                               int32_t *inverse, int64_t *first)
 {
     int64_t *head = (int64_t *)malloc((size_t)(nv > 0 ? nv : 1) * sizeof(int64_t));
     int64_t *mem = (int64_t *)malloc((size_t)(c > 0 ? 3 * c : 1) * sizeof(int64_t));
+    int32_t *slots = NULL; /* the hash table, made when first needed */
+    int64_t cap = 16;
+    uint64_t seed = 0, mask = 0;
     if (head == NULL || mem == NULL) {
         free(head);
         free(mem);
@@ -589,12 +624,13 @@ static int64_t index_vertices(const int64_t *fv, const int64_t *ft, const int64_
             k = -2;
             break;
         }
-        int64_t e = head[v], last = -1;
+        int64_t e = head[v], last = -1, steps = 0;
         while (e >= 0 && !(vt[e] == t && vn[e] == q)) {
             last = e;
             e = nxt[e];
+            steps++;
         }
-        if (e < 0) {
+        if (e < 0 && steps < CHAIN_MAX) {
             e = k++;
             vt[e] = t;
             vn[e] = q;
@@ -604,11 +640,40 @@ static int64_t index_vertices(const int64_t *fv, const int64_t *ft, const int64_
                 head[v] = e;
             else
                 nxt[last] = e;
+        } else if (e < 0) {
+            if (slots == NULL) {
+                while (cap < 2 * c)
+                    cap *= 2;
+                slots = (int32_t *)malloc((size_t)cap * sizeof(int32_t));
+                if (slots == NULL) {
+                    k = -1;
+                    break;
+                }
+                memset(slots, 0xFF, (size_t)cap * sizeof(int32_t)); /* -1: empty */
+                seed = hash_seed();
+                mask = (uint64_t)cap - 1;
+            }
+            uint64_t h = mix64(mix64(mix64(seed ^ (uint64_t)v) ^ (uint64_t)t) ^ (uint64_t)q) & mask;
+            for (;;) { /* at most c of 2c slots are used: a free slot ends every probe */
+                e = slots[h];
+                if (e < 0) {
+                    e = k++;
+                    vt[e] = t;
+                    vn[e] = q;
+                    first[e] = r;
+                    slots[h] = (int32_t)e;
+                    break;
+                }
+                if (fv[first[e]] == v && vt[e] == t && vn[e] == q)
+                    break;
+                h = (h + 1) & mask;
+            }
         }
         inverse[r] = (int32_t)e;
     }
     free(head);
     free(mem);
+    free(slots);
     return k;
 }
 

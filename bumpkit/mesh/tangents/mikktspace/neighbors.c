@@ -23,16 +23,22 @@ static int64_t *big_alloc(size_t n, bool zero)
 static inline int64_t min64(int64_t a, int64_t b) { return a < b ? a : b; }
 static inline int64_t max64(int64_t a, int64_t b) { return a > b ? a : b; }
 
-/* Pair entries s0..s1 in order; only consecutive entries of equal key can pair. */
-static void pair_run(const int64_t *tw, int64_t *nb, const int64_t *tri, const int64_t *slot,
-                     const int64_t *key, int64_t s0, int64_t s1)
+/* Runs of equal key up to this long are paired by the reference's forward scan;
+ * longer ones (many triangles on one edge) from per-direction queues. */
+#define SCAN_RUN_MAX 32
+
+/* The reference's pairing of one run r0..r1 of equal key: in order, an entry
+ * whose slot is free pairs with the first later entry of the run whose edge runs
+ * the other way (b -> a) and whose slot is also free. O(L^2) when no pair forms. */
+static void scan_run(const int64_t *tw, int64_t *nb, const int64_t *tri, const int64_t *slot,
+                     int64_t r0, int64_t r1)
 {
-    for (int64_t i = s0; i < s1; i++) {
+    for (int64_t i = r0; i < r1; i++) {
         int64_t f = tri[i], k = slot[i];
         if (nb[3 * f + k] != -1)
             continue;
         int64_t a = tw[3 * f + k], b = tw[3 * f + next_slot[k]];
-        for (int64_t j = i + 1; j < s1 && key[j] == key[i]; j++) {
+        for (int64_t j = i + 1; j < r1; j++) {
             int64_t t = tri[j], kb = slot[j];
             if (tw[3 * t + kb] == b && tw[3 * t + next_slot[kb]] == a && nb[3 * t + kb] == -1) {
                 nb[3 * f + k] = t;
@@ -41,6 +47,96 @@ static void pair_run(const int64_t *tw, int64_t *nb, const int64_t *tri, const i
             }
         }
     }
+}
+
+/* The same pairing in O(L log L). The entries are grouped by directed edge
+ * (a, b), each group in run order. When entry i is reached with a free slot, every
+ * entry of the opposite group before i is already paired (it would have taken i
+ * or an earlier free entry of i's group), so i's partner is the first free entry
+ * of the opposite group after i: a front pointer per group that only moves
+ * forward finds it. Returns 0, or -1 when out of memory. */
+static int queue_run(const int64_t *tw, int64_t *nb, const int64_t *tri, const int64_t *slot,
+                     int64_t r0, int64_t r1)
+{
+    const int64_t L = r1 - r0;
+    int64_t *mem = big_alloc((size_t)(7 * L), false);
+    if (mem == NULL)
+        return -1;
+    int64_t *ea = mem, *eb = mem + L, *ep = mem + 2 * L; /* edge a, edge b, entry */
+    int64_t *group = mem + 3 * L, *head = mem + 4 * L, *front = mem + 5 * L, *opp = mem + 6 * L;
+    for (int64_t j = 0; j < L; j++) {
+        int64_t f = tri[r0 + j], k = slot[r0 + j];
+        ea[j] = tw[3 * f + k];
+        eb[j] = tw[3 * f + next_slot[k]];
+        ep[j] = r0 + j;
+    }
+    /* sorted by (a, b, entry): stable by b, then stable by a */
+    if (bk_stable_sort3(eb, ea, ep, 0, L) != 0 || bk_stable_sort3(ea, eb, ep, 0, L) != 0) {
+        free(mem);
+        return -1;
+    }
+    /* group g: sorted positions head[g] to head[g + 1] (L for the last);
+     * group[e - r0]: the group of entry e; front[g]: its first entry maybe free */
+    int64_t n_groups = 0;
+    for (int64_t s = 0; s < L; s++) {
+        if (s == 0 || ea[s] != ea[s - 1] || eb[s] != eb[s - 1]) {
+            head[n_groups] = s;
+            front[n_groups] = s;
+            n_groups++;
+        }
+        group[ep[s] - r0] = n_groups - 1;
+    }
+    /* the opposite group of g (edge (b, a)), by binary search over the group heads */
+    for (int64_t g = 0; g < n_groups; g++) {
+        int64_t a = eb[head[g]], b = ea[head[g]], lo = 0, hi = n_groups;
+        while (lo < hi) {
+            int64_t mid = lo + (hi - lo) / 2, s = head[mid];
+            if (ea[s] < a || (ea[s] == a && eb[s] < b))
+                lo = mid + 1;
+            else
+                hi = mid;
+        }
+        opp[g] = lo < n_groups && ea[head[lo]] == a && eb[head[lo]] == b ? lo : -1;
+    }
+    for (int64_t i = r0; i < r1; i++) {
+        int64_t f = tri[i], k = slot[i];
+        int64_t o = opp[group[i - r0]];
+        if (nb[3 * f + k] != -1 || o < 0)
+            continue;
+        int64_t end = o + 1 < n_groups ? head[o + 1] : L;
+        while (front[o] < end) {
+            int64_t j = ep[front[o]];
+            if (j > i && nb[3 * tri[j] + slot[j]] == -1)
+                break;
+            front[o]++;
+        }
+        if (front[o] < end) {
+            int64_t j = ep[front[o]], t = tri[j], kb = slot[j];
+            nb[3 * f + k] = t;
+            nb[3 * t + kb] = f;
+        }
+    }
+    free(mem);
+    return 0;
+}
+
+/* Pair entries s0..s1 in order; only consecutive entries of equal key can pair,
+ * so each maximal run of equal key pairs on its own. Returns 0, or -1 when out of
+ * memory. */
+static int pair_run(const int64_t *tw, int64_t *nb, const int64_t *tri, const int64_t *slot,
+                    const int64_t *key, int64_t s0, int64_t s1)
+{
+    for (int64_t r0 = s0; r0 < s1;) {
+        int64_t r1 = r0 + 1;
+        while (r1 < s1 && key[r1] == key[r0])
+            r1++;
+        if (r1 - r0 <= SCAN_RUN_MAX)
+            scan_run(tw, nb, tri, slot, r0, r1);
+        else if (queue_run(tw, nb, tri, slot, r0, r1) != 0)
+            return -1;
+        r0 = r1;
+    }
+    return 0;
 }
 
 /* Entry ids of the reference's last min-run, in its post-quicksort order: the
@@ -227,9 +323,9 @@ static int pair_task(void *ctx, int64_t c, int worker)
     const int64_t *start = F->start;
     for (int64_t lo = n_ids * c / n_chunks; lo < n_ids * (c + 1) / n_chunks; lo++) {
         int64_t s0 = start[lo], s1 = start[lo + 1];
-        if (bk_stable_sort3(F->hi, F->tri, F->slot, s0, s1) != 0)
+        if (bk_stable_sort3(F->hi, F->tri, F->slot, s0, s1) != 0 ||
+            pair_run(F->tw, F->nb, F->tri, F->slot, F->hi, s0, s1) != 0)
             return -1;
-        pair_run(F->tw, F->nb, F->tri, F->slot, F->hi, s0, s1);
     }
     return 0;
 }
@@ -317,7 +413,8 @@ static int build_neighbors(const int64_t *tw, const int64_t *wc, const int64_t *
             s0 = i;
         }
     }
-    pair_run(tw, nb, ltri, lslot, lkey, 0, c);
+    if (pair_run(tw, nb, ltri, lslot, lkey, 0, c) != 0)
+        goto done;
     rc = 0;
 done:
     free(key0);
