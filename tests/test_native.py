@@ -19,28 +19,23 @@ import numpy as np
 import pytest
 
 PACKAGE = Path(__file__).resolve().parent.parent / "bumpkit"
-SOURCES = sorted(PACKAGE.rglob("*.c"))
+CSRC = PACKAGE / "csrc"
+SOURCES = sorted(CSRC.rglob("*.c")) + sorted(CSRC.rglob("*.h"))
 
 
-def _module_name(src: Path) -> str:
-    rel = src.relative_to(PACKAGE.parent)
-    return ".".join(rel.parent.parts + (f"_{src.stem}",))
+def test_the_kernels_are_one_extension_built_from_every_source():
+    """One module, ``bumpkit._native``, built beside the package from ``bumpkit/csrc``;
+    no C source anywhere else and no per-kernel extension left over. An extension
+    older than a source would test stale code: rebuild with ``pip install -e .``."""
+    from bumpkit import _native
 
-
-def test_every_c_source_has_a_kernel_module():
-    assert len(SOURCES) >= 9  # OBJ parser, six MikkTSpace stages, frame repair, weld
-
-
-@pytest.mark.parametrize("src", SOURCES, ids=lambda p: p.name)
-def test_extension_is_built_from_the_current_source(src):
-    """An extension older than its source would test stale code: rebuild with
-    ``pip install -e .``."""
-    module = importlib.import_module(_module_name(src))
-    built = Path(module.__file__)
-    assert built.parent == src.parent, f"{module.__name__} loaded from {built}, not beside {src}"
-    newest = max(src.stat().st_mtime, (PACKAGE / "csrc" / "bk.h").stat().st_mtime)
-    assert built.stat().st_mtime >= newest, (
-        f"{built.name} is older than {src.name} or bk.h: run `pip install -e .` to rebuild")
+    built = Path(_native.__file__)
+    assert built.parent == PACKAGE, f"bumpkit._native loaded from {built}, not from {PACKAGE}"
+    assert [p for p in PACKAGE.rglob("*.c") if CSRC not in p.parents] == []
+    assert [p.name for p in PACKAGE.rglob("*.so") if p != built] == []
+    for src in SOURCES:
+        assert built.stat().st_mtime >= src.stat().st_mtime, (
+            f"{built.name} is older than {src.relative_to(PACKAGE)}: run `pip install -e .`")
 
 
 def _mesh_and_obj(tmp_path):
@@ -108,7 +103,7 @@ def test_a_forked_child_can_run_the_kernels(tmp_path):
 def test_wrong_buffers_are_refused_not_read():
     """The C checks element type, length and writability of every array it is given
     (here the triangle stage: P, UV, tw in; five outputs; n vertices, m triangles)."""
-    from bumpkit.mesh.tangents.mikktspace import _triangles
+    from bumpkit import _native
 
     P = np.zeros((3, 3), np.float32)
     UV = np.zeros((3, 2), np.float32)
@@ -117,7 +112,7 @@ def test_wrong_buffers_are_refused_not_read():
     def call(P=P, UV=UV, tw=tw, vOs=None, n=3, m=1):
         outs = [np.zeros(1, np.bool_), np.zeros(1, np.bool_), np.zeros(1, np.bool_),
                 np.zeros((1, 3), np.float32) if vOs is None else vOs, np.zeros((1, 3), np.float32)]
-        return _triangles.triangle_info(P, UV, tw, *outs, n, m)
+        return _native.triangle_info(P, UV, tw, *outs, n, m)
 
     call()  # the well-formed call works
     with pytest.raises(TypeError):

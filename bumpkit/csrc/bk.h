@@ -301,10 +301,4 @@ static inline int bk_parallel_for(int64_t n_tasks, int n_workers, bk_task_fn fn,
     return atomic_load(&pool.status);
 }
 
-/* Module boilerplate: BK_MODULE(_name, "doc", methods) defines PyInit__name. */
-#define BK_MODULE(NAME, DOC, METHODS)                                              \
-    static struct PyModuleDef NAME##_def = {PyModuleDef_HEAD_INIT, #NAME, DOC, -1, \
-                                            METHODS, NULL, NULL, NULL, NULL};      \
-    PyMODINIT_FUNC PyInit_##NAME(void) { return PyModule_Create(&NAME##_def); }
-
 #endif

@@ -1,4 +1,4 @@
-"""Compiled kernels of the fast OBJ reader in :mod:`bumpkit.io.obj` (C, in ``_objparse``).
+"""Compiled kernels of the fast OBJ reader in :mod:`bumpkit.io.obj` (C, in ``bumpkit/csrc/objparse.c``).
 
 The wrappers here size and allocate the numpy arrays; the C module parses the
 bytes, one piece of the file per thread.
@@ -6,7 +6,7 @@ bytes, one piece of the file per thread.
 
 import numpy as np
 
-from . import _objparse
+from .. import _native
 
 
 def parse_obj(buf, n_chunks):
@@ -41,7 +41,7 @@ def parse_obj(buf, n_chunks):
     else:
         starts = np.empty(n_chunks + 1, np.int64)
         offsets = np.empty((n_chunks + 1, 4), np.int64)  # elements before each piece
-        has_t, has_n = _objparse.count(buf, n_chunks, starts, offsets)
+        has_t, has_n = _native.obj_count(buf, n_chunks, starts, offsets)
         total = tuple(int(x) for x in offsets[n_chunks])
     nv, nt, nn, ntri = total
     pos = np.empty((nv, 3), np.float32)
@@ -53,7 +53,7 @@ def parse_obj(buf, n_chunks):
     tri_n = np.empty((ntri, 3), np.int64)
     if n_chunks == 0:
         return 0, pos, col, tex, nrm, tri_v, tri_t, tri_n, 0
-    status, n_colour = _objparse.parse(buf, n_chunks, starts, offsets, has_t, has_n,
+    status, n_colour = _native.obj_parse(buf, n_chunks, starts, offsets, has_t, has_n,
                                        pos, col, tex, nrm, tri_v, tri_t, tri_n)
     return status, pos, col, tex, nrm, tri_v, tri_t, tri_n, n_colour
 
@@ -79,5 +79,5 @@ def index_vertices(fv, ft, fn, nv):
         raise ValueError("ft and fn need one entry per corner")
     inverse = np.empty(c, np.int32)
     first = np.empty(c, np.int64)
-    k = _objparse.index_vertices(fv, ft, fn, int(nv), inverse, first, c)
+    k = _native.obj_index_vertices(fv, ft, fn, int(nv), inverse, first, c)
     return inverse, first[:k].copy()

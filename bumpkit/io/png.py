@@ -2,7 +2,7 @@
 
 libpng filters and deflates row by row with zlib; on big maps that is most of the
 wall time of ``bumpkit normals``. Here the rows are Paeth-filtered by a parallel
-C kernel (``pngwrite.c``) and the whole filtered image is compressed in one call to
+C kernel (``bumpkit/csrc/png.c``) and the whole filtered image is compressed in one call to
 libdeflate (through imagecodecs), which at level 1 is 1.7-3x faster than zlib level 1
 and gives smaller files (4096^2 RGB8 noisy map: 0.51 s / 30.3 MB against libpng's
 0.90 s / 34.6 MB; 16-bit: 1.8 s / 87.5 MB against 5.4 s / 91.1 MB, measured on
@@ -26,7 +26,7 @@ from typing import BinaryIO
 
 import numpy as np
 
-from . import _png
+from .. import _native
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 _COLOUR_TYPE = {1: 0, 2: 4, 3: 2, 4: 6}  # channels -> gray, gray+alpha, RGB, RGBA
@@ -54,7 +54,7 @@ def paeth_filter(rows, swap, bpp, out):
         raise ValueError("paeth_filter: byte-swapped rows need an even number of bytes")
     if bpp < 0:
         raise ValueError("paeth_filter: bpp must be >= 0")
-    _png.paeth_filter(rows, out, H, n, int(bpp), bool(swap))
+    _native.paeth_filter(rows, out, H, n, int(bpp), bool(swap))
     return out
 
 

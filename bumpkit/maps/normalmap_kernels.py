@@ -1,6 +1,6 @@
 """Fused kernels behind :mod:`bumpkit.maps.normalmap`: height -> gradient -> unit normal ->
 encoded texel in one pass over the image, no full-size temporaries (C, in
-``_normalmap_kernels``).
+``bumpkit/csrc/normalmap.c``).
 
 Plain numpy needs about ten full-size float temporaries for the same work and runs
 at ~12 Mpx/s on 4096^2; this runs fixed row blocks in parallel (the result does not
@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import _normalmap_kernels
+from .. import _native
 
 #: Kernel ids understood by :func:`encode_from_height`.
 K3 = 0  # 3x3 family: derivative [-1, 0, 1] / 2, cross smoothing [a, b, a] (2a + b = 1)
@@ -80,7 +80,7 @@ def encode_from_height(hbytes, hcode, rows, cols, kind, a, b, sx, sy, obytes, oc
         raise ValueError(f"rows: expected shape (5, {H})")
     _bytes("obytes", obytes, (H, W * channels * _ITEMSIZE[ocode]))
     # the C checks that every row and column index is in range
-    _normalmap_kernels.encode_from_height(hbytes, hcode, rows, cols, H, W, kind, a, b, sx, sy,
+    _native.encode_from_height(hbytes, hcode, rows, cols, H, W, kind, a, b, sx, sy,
                                           obytes, ocode, channels, mul, add, bool(quantize),
                                           maxval, amul, aadd)
     return obytes
@@ -103,6 +103,6 @@ def encode_from_gradient(gx, gy, hbytes, hcode, sx, sy, obytes, ocode, channels,
     elif not (isinstance(hbytes, np.ndarray) and hbytes.dtype == np.uint8):
         raise ValueError("hbytes: expected a uint8 array")
     _bytes("obytes", obytes, (H, W * channels * _ITEMSIZE[ocode]))
-    _normalmap_kernels.encode_from_gradient(gx, gy, hbytes, hcode, H, W, sx, sy, obytes, ocode, channels,
+    _native.encode_from_gradient(gx, gy, hbytes, hcode, H, W, sx, sy, obytes, ocode, channels,
                                             mul, add, bool(quantize), maxval, amul, aadd)
     return obytes

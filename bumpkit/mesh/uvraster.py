@@ -1,11 +1,11 @@
-"""Texel-coverage rasteriser used to check UV atlases for overlap (C kernel ``_uvraster``).
+"""Texel-coverage rasteriser used to check UV atlases for overlap (C, in ``bumpkit/csrc/uvraster.c``).
 
 Imported only when an atlas is checked.
 """
 
 import numpy as np
 
-from . import _uvraster
+from .. import _native
 
 
 def raster(uv, tris, count):
@@ -28,6 +28,6 @@ def raster(uv, tris, count):
     h, w = count.shape
     direct = count.dtype == np.int32 and count.flags.c_contiguous and count.flags.writeable
     target = count if direct else np.zeros((h, w), np.int32)
-    _uvraster.raster(uv, tris, target, uv.shape[0], tris.shape[0], h, w)
+    _native.uv_raster(uv, tris, target, uv.shape[0], tris.shape[0], h, w)
     if not direct:
         count += target

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import _weld
+from .. import _native
 
 
 def _as_words(key: np.ndarray, m: int, name: str) -> np.ndarray:
@@ -92,7 +92,7 @@ def first_occurrence_ids(words):
     m, w = words.shape
     index = np.empty(m, np.int64)
     rep = np.empty(m, np.int64)
-    k = _weld.first_occurrence_ids(words, index, rep, m, w)
+    k = _native.first_occurrence_ids(words, index, rep, m, w)
     return index, rep[:k].copy()
 
 
@@ -139,7 +139,7 @@ def weld_by_vertex(vertex: np.ndarray, values: np.ndarray, n_vertices: int
     index = np.empty(m, np.int64)
     first = np.empty(n, np.int64)
     extra_corner = np.empty(m, np.int64)
-    n_extra = _weld.weld_by_vertex(vertex, values, kind, index, first, extra_corner, m, w, n)
+    n_extra = _native.weld_by_vertex(vertex, values, kind, index, first, extra_corner, m, w, n)
     extra_corner = extra_corner[:n_extra]
     source = np.concatenate([np.arange(n, dtype=np.int64), vertex[extra_corner]])
     corner = np.concatenate([first, extra_corner])

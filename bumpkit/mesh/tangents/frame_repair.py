@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import _frame_repair
+from ... import _native
 
 
 def _raw(a):
@@ -62,7 +62,7 @@ def finish_frames(N, tri, tangent, bitangent, positive, reached, twins, check):
     use_b = bitangent.shape[0] == m
     out = np.empty((m, 3, 4), np.float32)
     bad = np.empty((m, 3), np.bool_)
-    _frame_repair.finish_frames(N, tri, tangent, bitangent, positive, reached, twins, out, bad,
+    _native.finish_frames(N, tri, tangent, bitangent, positive, reached, twins, out, bad,
                                 N.shape[0], m, tangent.dtype == np.float64,
                                 bitangent.dtype == np.float64, use_b, use_twins, bool(check))
     return out, bad
@@ -72,5 +72,5 @@ def axis_frames(N):
     """A valid tangent (w = +1) for each normal, e.g. for vertices no triangle uses."""
     N = np.ascontiguousarray(N, dtype=np.float32)
     out = np.empty((N.shape[0], 4), np.float32)
-    _frame_repair.axis_frames(N, out, N.shape[0])
+    _native.axis_frames(N, out, N.shape[0])
     return out

@@ -19,14 +19,14 @@ Two deliberate additions the course leaves implicit, both needed for correct out
 - Triangles whose determinant is zero (no UV area, |det| <= FLT_MIN) are ignored:
   their inverse does not exist. Their corners take the vertex's sums of the
   orientation with more weight.
-All arithmetic is float64 (C kernel ``_lengyel``).
+All arithmetic is float64 (C, in ``bumpkit/csrc/lengyel.c``).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from . import _lengyel
+from ... import _native
 
 
 def _floats(a, width, name):
@@ -63,7 +63,7 @@ def lengyel_corner_frames(P, N, UV, tri):
     tangent = np.empty((m, 3, 3))
     w = np.empty((m, 3))
     valid = np.empty((m, 3), np.bool_)
-    _lengyel.lengyel_corner_frames(P, N, UV, tri, tangent, w, valid, n, m,
+    _native.lengyel_corner_frames(P, N, UV, tri, tangent, w, valid, n, m,
                                    P.dtype == np.float64, N.dtype == np.float64,
                                    UV.dtype == np.float64)
     return tangent, w, valid

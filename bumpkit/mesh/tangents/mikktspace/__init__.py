@@ -15,8 +15,8 @@ threshold, no quads), including its float32 arithmetic, its weld order and the
 quirks of its edge sort, so on every mesh in the test suite its raw output equals
 the reference's bit for bit (tests/test_mikktspace.py). That raw output keeps the
 reference's defaults and zero vectors; :mod:`bumpkit.mesh.tangents.compute` turns those into
-valid frames. Each stage's loops are C (``NAME.c`` beside ``NAME.py``, built with the
-package, in float arithmetic as the reference's); the weld, the edge pairing and the
+valid frames. Each stage's loops are C (``bumpkit/csrc/mikktspace/NAME.c``, in ``bumpkit._native``,
+in float arithmetic as the reference's); the weld, the edge pairing and the
 per-group sums run on all cores.
 """
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import _degenerate
+from .... import _native
 
 
 def copy_degenerate(tw, good, degenerate_list, n_ids, tangent, bitangent, orient, reached):
@@ -25,5 +25,5 @@ def copy_degenerate(tw, good, degenerate_list, n_ids, tangent, bitangent, orient
         return
     good = np.ascontiguousarray(good, dtype=np.int64)
     degenerate_list = np.ascontiguousarray(degenerate_list, dtype=np.int64)
-    _degenerate.copy_degenerate(tw, good, degenerate_list, int(n_ids), tangent, bitangent,
+    _native.copy_degenerate(tw, good, degenerate_list, int(n_ids), tangent, bitangent,
                                 orient, reached, tw.shape[0], len(good), len(degenerate_list))

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import _groups
+from .... import _native
 
 
 def build_groups(tw, nb, good, with_any, orient):
@@ -47,7 +47,7 @@ def build_groups(tw, nb, good, with_any, orient):
     group_orient = np.empty(cap, np.bool_)
     group_start = np.empty(cap + 1, np.int64)
     members = np.empty(cap, np.int64)
-    ng, off = _groups.build_groups(tw, nb, good, with_any, orient, corner_group, group_vertex,
+    ng, off = _native.build_groups(tw, nb, good, with_any, orient, corner_group, group_vertex,
                                    group_orient, group_start, members, m, len(good))
     # views, not copies: the unused tails of the capacity-sized buffers were never
     # written, so they hold no memory

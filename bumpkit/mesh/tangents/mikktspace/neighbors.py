@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import _neighbors
+from .... import _native
 
 
 def build_neighbors(tw, wc, good, n_ids):
@@ -47,5 +47,5 @@ def build_neighbors(tw, wc, good, n_ids):
     nb = np.full((m, 3), -1, np.int64)
     if len(good) == 0:
         return nb
-    _neighbors.build_neighbors(tw, wc, good, int(n_ids), nb, m, len(good))
+    _native.build_neighbors(tw, wc, good, int(n_ids), nb, m, len(good))
     return nb

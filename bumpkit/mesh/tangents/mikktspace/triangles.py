@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import _triangles
+from .... import _native
 
 
 def triangle_info(P, UV, tw):
@@ -44,5 +44,5 @@ def triangle_info(P, UV, tw):
     orient = np.zeros(m, np.bool_)
     vOs = np.zeros((m, 3), np.float32)
     vOt = np.zeros((m, 3), np.float32)
-    _triangles.triangle_info(P, UV, tw, degenerate, with_any, orient, vOs, vOt, P.shape[0], m)
+    _native.triangle_info(P, UV, tw, degenerate, with_any, orient, vOs, vOt, P.shape[0], m)
     return degenerate, with_any, orient, vOs, vOt

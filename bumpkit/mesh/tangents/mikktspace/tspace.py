@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import _tspace
+from .... import _native
 
 
 def eval_tspaces(P, N, tw, vOs, vOt, with_any, group_vertex, group_orient, group_start,
@@ -57,7 +57,7 @@ def eval_tspaces(P, N, tw, vOs, vOt, with_any, group_vertex, group_orient, group
     bitangent = np.empty((m, 3, 3), np.float32)
     orient = np.zeros((m, 3), np.bool_)
     reached = np.zeros((m, 3), np.bool_)
-    _tspace.eval_tspaces(P, N, tw, vOs, vOt, with_any, group_vertex, group_orient,
+    _native.eval_tspaces(P, N, tw, vOs, vOt, with_any, group_vertex, group_orient,
                          group_start, members, tangent, bitangent, orient, reached,
                          P.shape[0], m, n_groups, len(members))
     return tangent, bitangent, orient, reached

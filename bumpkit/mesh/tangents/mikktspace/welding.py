@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import _welding
+from .... import _native
 
 
 def reference_weld(P, N, UV, flat):
@@ -50,7 +50,7 @@ def reference_weld(P, N, UV, flat):
         raise ValueError("expected (n, 3) positions and normals, (n, 2) uvs, (c,) corners")
     n = min(P.shape[0], N.shape[0], UV.shape[0])
     wid = np.empty(flat.shape[0], np.int64)
-    _welding.weld(P, N, UV, flat, wid, n, flat.shape[0])
+    _native.mikk_weld(P, N, UV, flat, wid, n, flat.shape[0])
     return wid
 
 

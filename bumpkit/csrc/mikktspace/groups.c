@@ -104,10 +104,8 @@ static PyObject *py_build_groups(PyObject *self, PyObject *args)
     return Py_BuildValue("LL", (long long)ng, (long long)off);
 }
 
-static PyMethodDef methods[] = {
+PyMethodDef bk_groups_methods[] = {
     {"build_groups", py_build_groups, METH_VARARGS,
      "build_groups(tw, nb, good, with_any, orient, corner_group, group_vertex, group_orient,"
      " group_start, members, m, g) -> (n_groups, n_members)"},
     {NULL, NULL, 0, NULL}};
-
-BK_MODULE(_groups, "Stage 4 kernel of the MikkTSpace port (vertex groups).", methods)

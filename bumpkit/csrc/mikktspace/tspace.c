@@ -282,10 +282,8 @@ static PyObject *py_eval_tspaces(PyObject *self, PyObject *args)
     return bk_done(&a, rc);
 }
 
-static PyMethodDef methods[] = {
+PyMethodDef bk_tspace_methods[] = {
     {"eval_tspaces", py_eval_tspaces, METH_VARARGS,
      "eval_tspaces(P, N, tw, vOs, vOt, with_any, group_vertex, group_orient, group_start, "
      "members, tangent, bitangent, orient, reached, n, m, n_groups, n_members)"},
     {NULL, NULL, 0, NULL}};
-
-BK_MODULE(_tspace, "Stage 5 kernel of the MikkTSpace port (per-group tangent frames).", methods)

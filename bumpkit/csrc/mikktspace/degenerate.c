@@ -64,9 +64,7 @@ static PyObject *py_copy_degenerate(PyObject *self, PyObject *args)
     return bk_done(&a, rc);
 }
 
-static PyMethodDef methods[] = {
+PyMethodDef bk_degenerate_methods[] = {
     {"copy_degenerate", py_copy_degenerate, METH_VARARGS,
      "copy_degenerate(tw, good, degenerate, n_ids, tangent, bitangent, orient, reached, m, n_good, n_degen)"},
     {NULL, NULL, 0, NULL}};
-
-BK_MODULE(_degenerate, "Stage 6 kernel of the MikkTSpace port (degenerate triangles).", methods)

@@ -1,4 +1,4 @@
-/* Kernels of the fast OBJ reader (see objparse.py and objio.py).
+/* Kernels of the fast OBJ reader (see bumpkit/io/objparse.py and obj.py).
  *
  * parse_obj runs in two calls: count() splits the file into pieces just after a
  * newline and counts the elements of each piece in parallel (bk_parallel_for,
@@ -707,12 +707,10 @@ static PyObject *py_index_vertices(PyObject *self, PyObject *args)
     return PyLong_FromLongLong((long long)k);
 }
 
-static PyMethodDef methods[] = {
-    {"count", py_count, METH_VARARGS, "count(buf, n_chunks, starts, offsets) -> (has_t, has_n)"},
-    {"parse", py_parse, METH_VARARGS,
-     "parse(buf, n_chunks, starts, offsets, has_t, has_n, pos, col, tex, nrm, tri_v, tri_t, tri_n)"
+PyMethodDef bk_objparse_methods[] = {
+    {"obj_count", py_count, METH_VARARGS, "obj_count(buf, n_chunks, starts, offsets) -> (has_t, has_n)"},
+    {"obj_parse", py_parse, METH_VARARGS,
+     "obj_parse(buf, n_chunks, starts, offsets, has_t, has_n, pos, col, tex, nrm, tri_v, tri_t, tri_n)"
      " -> (status, n_colour)"},
-    {"index_vertices", py_index_vertices, METH_VARARGS, "index_vertices(fv, ft, fn, nv, inverse, first, c) -> k"},
+    {"obj_index_vertices", py_index_vertices, METH_VARARGS, "obj_index_vertices(fv, ft, fn, nv, inverse, first, c) -> k"},
     {NULL, NULL, 0, NULL}};
-
-BK_MODULE(_objparse, "Kernels of the fast OBJ reader.", methods)

@@ -481,9 +481,7 @@ static PyObject *py_weld(PyObject *self, PyObject *args)
     Py_RETURN_NONE;
 }
 
-static PyMethodDef methods[] = {
-    {"weld", py_weld, METH_VARARGS,
-     "weld(positions, normals, uvs, flat, wid, n_vertices, n_corners): fill wid, the naming corner of each corner"},
+PyMethodDef bk_welding_methods[] = {
+    {"mikk_weld", py_weld, METH_VARARGS,
+     "mikk_weld(positions, normals, uvs, flat, wid, n_vertices, n_corners): fill wid, the naming corner of each corner"},
     {NULL, NULL, 0, NULL}};
-
-BK_MODULE(_welding, "Stage 1 kernel of the MikkTSpace port (corner welding).", methods)

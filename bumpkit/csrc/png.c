@@ -1,4 +1,4 @@
-/* PNG row filtering for pngwrite.py: every row Paeth-filtered, with the filter
+/* PNG row filtering for bumpkit/io/png.py: every row Paeth-filtered, with the filter
  * type byte (4) in front, ready for one deflate call over the whole image. */
 #include "bk.h"
 
@@ -123,8 +123,6 @@ static PyObject *py_paeth_filter(PyObject *self, PyObject *args)
     return bk_done(&a, rc);
 }
 
-static PyMethodDef methods[] = {
+PyMethodDef bk_png_methods[] = {
     {"paeth_filter", py_paeth_filter, METH_VARARGS, "paeth_filter(rows, out, H, n, bpp, swap)"},
     {NULL, NULL, 0, NULL}};
-
-BK_MODULE(_png, "Paeth row filtering for the PNG encoder in bumpkit.io.png.", methods)

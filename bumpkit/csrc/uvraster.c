@@ -127,8 +127,6 @@ static PyObject *py_raster(PyObject *self, PyObject *args)
     Py_RETURN_NONE;
 }
 
-static PyMethodDef methods[] = {
-    {"raster", py_raster, METH_VARARGS, "raster(uv, tris, count, n, m, h, w)"},
+PyMethodDef bk_uvraster_methods[] = {
+    {"uv_raster", py_raster, METH_VARARGS, "uv_raster(uv, tris, count, n, m, h, w)"},
     {NULL, NULL, 0, NULL}};
-
-BK_MODULE(_uvraster, "Texel-coverage rasteriser for checking UV atlases for overlap.", methods)

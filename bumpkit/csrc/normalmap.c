@@ -274,7 +274,7 @@ static PyObject *py_encode_from_gradient(PyObject *self, PyObject *args)
     return bk_done(&a, rc);
 }
 
-static PyMethodDef methods[] = {
+PyMethodDef bk_normalmap_methods[] = {
     {"encode_from_height", py_encode_from_height, METH_VARARGS,
      "encode_from_height(height, hcode, rows, cols, H, W, kind, a, b, sx, sy, out, ocode, channels, "
      "mul, add, quantize, maxval, amul, aadd)"},
@@ -282,5 +282,3 @@ static PyMethodDef methods[] = {
      "encode_from_gradient(gx, gy, height, hcode, H, W, sx, sy, out, ocode, channels, "
      "mul, add, quantize, maxval, amul, aadd)"},
     {NULL, NULL, 0, NULL}};
-
-BK_MODULE(_normalmap_kernels, "Fused height -> normal -> encoded texel kernels.", methods)

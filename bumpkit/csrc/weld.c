@@ -185,11 +185,9 @@ static PyObject *py_weld_by_vertex(PyObject *self, PyObject *args)
     return PyLong_FromLongLong(n_extra);
 }
 
-static PyMethodDef methods[] = {
+PyMethodDef bk_weld_methods[] = {
     {"first_occurrence_ids", py_first_occurrence_ids, METH_VARARGS,
      "first_occurrence_ids(words, index, representative, m, w) -> k"},
     {"weld_by_vertex", py_weld_by_vertex, METH_VARARGS,
      "weld_by_vertex(vertex, values, kind, index, first, extra_corner, m, w, n) -> n_extra"},
     {NULL, NULL, 0, NULL}};
-
-BK_MODULE(_weld, "Welding kernels: exact row equality -> indexed vertices.", methods)

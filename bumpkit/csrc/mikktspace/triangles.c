@@ -119,9 +119,7 @@ static PyObject *py_triangle_info(PyObject *self, PyObject *args)
     Py_RETURN_NONE;
 }
 
-static PyMethodDef methods[] = {
+PyMethodDef bk_triangles_methods[] = {
     {"triangle_info", py_triangle_info, METH_VARARGS,
      "triangle_info(P, UV, tw, degenerate, with_any, orient, vOs, vOt, n, m)"},
     {NULL, NULL, 0, NULL}};
-
-BK_MODULE(_triangles, "Stage 2 kernel of the MikkTSpace port (per-triangle data).", methods)

@@ -188,10 +188,7 @@ static PyObject *py_lengyel_corner_frames(PyObject *self, PyObject *args)
     Py_RETURN_NONE;
 }
 
-static PyMethodDef methods[] = {
+PyMethodDef bk_lengyel_methods[] = {
     {"lengyel_corner_frames", py_lengyel_corner_frames, METH_VARARGS,
      "lengyel_corner_frames(P, N, UV, tri, tangent, w, valid, n, m, p_double, n_double, uv_double)"},
     {NULL, NULL, 0, NULL}};
-
-BK_MODULE(_lengyel, "Per-corner tangents by the course's per-vertex formula (Lengyel's method).",
-          methods)

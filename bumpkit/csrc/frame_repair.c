@@ -270,12 +270,9 @@ static PyObject *py_axis_frames(PyObject *self, PyObject *args)
     Py_RETURN_NONE;
 }
 
-static PyMethodDef methods[] = {
+PyMethodDef bk_frame_repair_methods[] = {
     {"finish_frames", py_finish_frames, METH_VARARGS,
      "finish_frames(N, tri, tangent, bitangent, positive, reached, twins, out, bad, n, m, "
      "t_double, b_double, use_b, use_twins, check)"},
     {"axis_frames", py_axis_frames, METH_VARARGS, "axis_frames(N, out, n)"},
     {NULL, NULL, 0, NULL}};
-
-BK_MODULE(_frame_repair, "Kernels that turn raw per-corner tangents into valid glTF tangents.",
-          methods)

@@ -456,9 +456,7 @@ static PyObject *py_build_neighbors(PyObject *self, PyObject *args)
     return bk_done(&a, rc);
 }
 
-static PyMethodDef methods[] = {
+PyMethodDef bk_neighbors_methods[] = {
     {"build_neighbors", py_build_neighbors, METH_VARARGS,
      "build_neighbors(tw, wc, good, n_ids, nb, m, g): fill nb (-1 on entry) in place"},
     {NULL, NULL, 0, NULL}};
-
-BK_MODULE(_neighbors, "Stage 3 kernel of the MikkTSpace port (edge neighbours).", methods)
