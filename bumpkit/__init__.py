@@ -37,6 +37,7 @@ _LAZY = {
     "vertex_normals": "mesh.geometry",
     "compute_tangents": "mesh.tangents",
     "corner_tangents": "mesh.tangents",
+    "primitive_tangents": "mesh.tangents",
 }
 
 __all__ = ["BumpkitError", "InputError", "OutputError", "RenderError", "__version__", *_LAZY]

@@ -175,7 +175,7 @@ def test_write_never_overwrites_without_force(tmp_path):
     a = _random((4, 4), np.uint8)
     path = write_image(tmp_path / "a.png", a)
     before = path.read_bytes()
-    with pytest.raises(OutputError, match="exists; use --force"):
+    with pytest.raises(OutputError, match="exists; pass force=True to overwrite"):
         write_image(path, a[::-1].copy())
     assert path.read_bytes() == before
     write_image(path, a[::-1].copy(), force=True)

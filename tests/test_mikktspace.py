@@ -115,7 +115,7 @@ def _reference_valid(ref, normals, triangles):
 def test_raw_port_output_equals_the_reference_on_every_corner(name, runs):
     mesh, ref = runs(name)
     fr = corner_frames(*mesh)
-    np.testing.assert_allclose(fr.tangent, ref[..., :3], rtol=0, atol=2e-6)
+    np.testing.assert_array_equal(fr.tangent, ref[..., :3])
     np.testing.assert_array_equal(np.where(fr.orient, 1.0, -1.0), ref[..., 3])
 
 
@@ -219,7 +219,7 @@ def test_fuzz_against_the_reference(seed):
     mesh = _fuzz_mesh(seed)
     ref, _ = reference_corner_tangents(*mesh)
     fr = corner_frames(*mesh)
-    np.testing.assert_allclose(fr.tangent, ref[..., :3], rtol=0, atol=2e-6)
+    np.testing.assert_array_equal(fr.tangent, ref[..., :3])
     np.testing.assert_array_equal(np.where(fr.orient, 1.0, -1.0), ref[..., 3])
     ct = corner_tangents(*mesh)
     valid = _reference_valid(ref, mesh[1], mesh[3]) & fr.reached

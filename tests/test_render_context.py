@@ -157,7 +157,7 @@ class _RefusingContext:
 
 
 def test_target_the_driver_cannot_allocate_is_one_render_error(ctx):
-    with pytest.raises(RenderError, match=r"render size 64x64 .*smaller --size"):
+    with pytest.raises(RenderError, match=r"render size 64x64 .*render it smaller"):
         RenderTarget(_RefusingContext(ctx), (64, 64), "rgba32f", samples=4)
     assert ctx.error == "GL_NO_ERROR"  # what was allocated before the refusal is released
 

@@ -27,6 +27,16 @@ _NUMBER = r"(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
 _NEGATIVE_NUMBERS = re.compile(rf"^-{_NUMBER}(?:,[-+]?{_NUMBER})*$")
 
 
+#: library keyword -> how the CLI spells its fix (the library's errors name the keyword)
+FIXES = {"force": "use --force", "max_pixels": "use --max-pixels {value}", "allow_unwrap": "drop --no-unwrap"}
+
+
+def error_text(exc: BumpkitError) -> str:
+    """The error as the CLI says it: the library keyword of its fix replaced by the flag."""
+    how = FIXES.get(exc.option or "")
+    return exc.hint_for(how.format(value=exc.value) if how else None) if isinstance(exc, BumpkitError) else str(exc)
+
+
 class _HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
     """Show each option's default, unless its help already says it or there is none."""
 
@@ -93,7 +103,7 @@ def main(argv: list[str] | None = None) -> int:
     except BumpkitError as exc:
         if args.verbose:
             traceback.print_exc()
-        print(f"bumpkit: error: {exc}", file=sys.stderr)
+        print(f"bumpkit: error: {error_text(exc)}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         print("bumpkit: interrupted", file=sys.stderr)

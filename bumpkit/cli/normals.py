@@ -14,6 +14,7 @@ import warnings
 from pathlib import Path
 
 from ..errors import BumpkitError, InputError
+from . import error_text
 from .argtypes import finite_float, nonneg_float, positive_float
 from .imagecommon import (CHANNELS, CONVENTIONS, DEFAULT_BITS, DEFAULT_BLUR, DEFAULT_CONVENTION, DEFAULT_EDGE,
                           DEFAULT_HEIGHT_RANGE, DEFAULT_KERNEL, DEFAULT_MAX_PIXELS, DEFAULT_STRENGTH, EDGES,
@@ -95,7 +96,7 @@ def run_normals(args) -> int:
                 traceback.print_exc()
             if len(args.inputs) == 1:
                 raise
-            print(f"bumpkit: error: {exc}", file=sys.stderr)
+            print(f"bumpkit: error: {error_text(exc)}", file=sys.stderr)
             status = 1
     return status
 

@@ -29,6 +29,7 @@ from ..errors import InputError, OutputError
 from .gltf_read import _DTYPES, _TYPES, TRIANGLES
 from ..mesh.model import FileMaterial, MeshFile, Primitive
 from .outputs import atomic_output, check_output, write_bytes_atomic
+from .png import PNG_SIGNATURE
 
 _COMPONENT_TYPES = {np.dtype(v): k for k, v in _DTYPES.items()}
 ARRAY_BUFFER, ELEMENT_ARRAY_BUFFER = 34962, 34963
@@ -231,7 +232,6 @@ def _load_image_bytes(image, source: MeshFile) -> tuple[bytes, str]:
     return data, mime
 
 
-_PNG_SIG = b"\x89PNG\r\n\x1a\n"
 
 
 def _linear_png(data: bytes) -> bytes:
@@ -262,7 +262,7 @@ def normal_map_bytes(normal_map) -> tuple[bytes, str]:
             raise InputError(f"{name}: cannot read normal map ({exc.strerror})") from None
     else:
         data = bytes(normal_map)
-    if data.startswith(_PNG_SIG):
+    if data.startswith(PNG_SIGNATURE):
         mime = "image/png"
     elif data.startswith(b"\xff\xd8\xff"):
         mime = "image/jpeg"
@@ -332,12 +332,9 @@ def _build(primitives, *, normal_map=None, source: MeshFile | None = None):
     for view in doc.bufferViews:
         data = old_buffers[view.buffer][(view.byteOffset or 0):(view.byteOffset or 0) + view.byteLength]
         packer.add(data, target=view.target, stride=view.byteStride)
-    if packer.views:
-        for old, new in zip(doc.bufferViews, packer.views):
-            old.buffer, old.byteOffset = 0, new.byteOffset
-        packer.views = doc.bufferViews
-    else:
-        packer.views = doc.bufferViews
+    for old, new in zip(doc.bufferViews, packer.views):
+        old.buffer, old.byteOffset = 0, new.byteOffset
+    packer.views = doc.bufferViews
     for image in doc.images:
         if image.uri is not None and image.bufferView is None:
             data, mime = _load_image_bytes(image, source)
@@ -419,9 +416,6 @@ def _build(primitives, *, normal_map=None, source: MeshFile | None = None):
         scene = doc.scenes[doc.scene or 0]
         scene.nodes = list(scene.nodes or []) + list(range(len(doc.nodes) - len(new_meshes), len(doc.nodes)))
     doc.buffers = [pygltflib.Buffer(byteLength=packer.offset)]
-    for name in ("materials", "textures", "images", "samplers", "skins", "animations", "cameras"):
-        if getattr(doc, name) == []:
-            setattr(doc, name, [])  # pygltflib omits empty lists
     return doc, packer
 
 

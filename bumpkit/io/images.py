@@ -24,7 +24,7 @@ import numpy as np
 
 from ..errors import InputError, OutputError
 from .outputs import atomic_output
-from .png import write_png
+from .png import PNG_SIGNATURE, write_png
 
 #: Default pixel limit: 16384 x 16384. A 16-bit RGBA image that size is 2 GiB decoded.
 DEFAULT_MAX_PIXELS = 16384 * 16384
@@ -41,7 +41,6 @@ PNG_LEVEL = 1
 PNG_FILTER_AVG = 64  # PNG_FILTER_AVG in libpng's png.h
 FAST_PNG_MIN_BYTES = 1 << 20
 
-PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 EXR_MAGIC = b"\x76\x2f\x31\x01"
 _TIFF_MAGICS = (b"II*\x00", b"MM\x00*", b"II+\x00", b"MM\x00+")
 
@@ -124,8 +123,8 @@ def _check_pixels(p: Path, width: int, height: int, max_pixels: int) -> None:
         raise InputError(f"{p}: invalid image size {width}x{height} in the header")
     if width * height > max_pixels:
         raise InputError(
-            f"{p}: image is {width}x{height} = {width * height} pixels, over the limit of "
-            f"{max_pixels}; raise the limit with --max-pixels if this is intended")
+            f"{p}: image is {width}x{height} = {width * height} pixels, over the limit of {max_pixels}",
+            option="max_pixels", value=width * height, advice="if this is intended")
 
 
 def _png_size(p: Path, head: bytes) -> tuple[int, int]:

@@ -80,7 +80,7 @@ def check_output(path: str | os.PathLike, *, force: bool = False,
     if not os.access(parent, os.W_OK | os.X_OK):
         raise OutputError(f"{out}: output directory {parent} is not writable")
     if _exists(out) and not force:
-        raise OutputError(f"{out}: output exists; use --force to overwrite")
+        raise OutputError(f"{out}: output exists", option="force", advice="to overwrite")
     return out
 
 
@@ -207,7 +207,7 @@ def atomic_output(path: str | os.PathLike, *, force: bool = False,
             else:
                 _publish_exclusive(tmp, out)
         except FileExistsError:
-            raise OutputError(f"{out}: output exists; use --force to overwrite") from None
+            raise OutputError(f"{out}: output exists", option="force", advice="to overwrite") from None
         except OSError as exc:
             raise OutputError(f"{out}: cannot write: {exc.strerror}") from None
     except BaseException as exc:

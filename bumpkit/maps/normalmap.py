@@ -44,7 +44,7 @@ import numpy as np
 
 from ..conventions import DEFAULT_CONVENTION, GREEN_SIGN, LUMA_WEIGHTS
 from ..errors import InputError
-from . import normalmap_kernels as nb
+from . import normalmap_kernels
 
 KERNELS = ("central", "central4", "sobel", "scharr", "prewitt", "spectral")
 EDGES = ("wrap", "clamp", "reflect")
@@ -353,21 +353,21 @@ def _height_to_output(height, *, kernel, height_range, texel_size, texture_size,
     # Byte views with dtype codes (see normalmap_kernels).
     channels = out.shape[2]
     obytes = out.reshape(H, -1).view(np.uint8)
-    ocode = nb.DTYPE_CODE[out.dtype]
+    ocode = normalmap_kernels.DTYPE_CODE[out.dtype]
     enc = (f32(mul), f32(add), bool(quantize), f32(maxval), f32(amul), f32(aadd))
     if kernel == "spectral":
         gx, gy = _spectral_gradient(h, edge)
         src = _kernel_input(raw) if alpha else np.zeros((H, 1), np.uint8)
-        nb.encode_from_gradient(np.ascontiguousarray(gx, dtype=f32), np.ascontiguousarray(gy, dtype=f32), src,
-                                nb.DTYPE_CODE[_kernel_dtype(raw)] if alpha else nb.U8,
+        normalmap_kernels.encode_from_gradient(np.ascontiguousarray(gx, dtype=f32), np.ascontiguousarray(gy, dtype=f32), src,
+                                normalmap_kernels.DTYPE_CODE[_kernel_dtype(raw)] if alpha else normalmap_kernels.U8,
                                 sx, sy, obytes, ocode, channels, *enc)
     else:
         src = _kernel_input(h)
         rows = neighbour_index(H, edge)
         cols = np.pad(np.arange(W, dtype=np.int64), 2, mode=_NP_PAD[edge])  # (W + 4,)
-        kind = nb.K5 if kernel == "central4" else nb.K3
+        kind = normalmap_kernels.K5 if kernel == "central4" else normalmap_kernels.K3
         a, b = SMOOTHING.get(kernel, (0.0, 1.0))
-        nb.encode_from_height(src, nb.DTYPE_CODE[_kernel_dtype(h)], rows, cols, kind, f32(a), f32(b), sx, sy,
+        normalmap_kernels.encode_from_height(src, normalmap_kernels.DTYPE_CODE[_kernel_dtype(h)], rows, cols, kind, f32(a), f32(b), sx, sy,
                               obytes, ocode, channels, *enc)
         if h_alpha is not None:
             _overwrite_alpha(out, h_alpha, amul, aadd, quantize, maxval)

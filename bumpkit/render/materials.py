@@ -163,7 +163,7 @@ def check_material(material: Material) -> Material:
         if fld == "normal_map":
             if channels < 3:
                 raise InputError(f"{label}: a normal map needs 3 channels (RGB), got {channels}; "
-                                 "a one-channel image is a height map (use it as --height)")
+                                 "a one-channel image is a height map (give it as the height map)")
             a = a[:, :, :3]
             if a.dtype.kind == "f" and a.min() < -1e-3:
                 a = (a.astype(np.float32) + 1.0) * 0.5  # raw [-1, 1] vectors -> [0, 1] encoding

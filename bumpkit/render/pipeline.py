@@ -22,18 +22,21 @@ and encoded to sRGB on read-back; alpha is coverage/opacity (straight alpha out)
 from __future__ import annotations
 
 import importlib
+import warnings
 from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from ..errors import InputError
 from ..progress import report as report_progress
-from ..mesh.model import MeshArrays
+from ..mesh.model import MeshArrays, MeshFile, Primitive
 from ..mesh.transform import box_corners, normal_matrix, transformed_bounds
 from .camera import Camera, frame_bounds, parse_view
 from .defaults import DEFAULT_MSAA, DEFAULT_SIZE, DEFAULT_VIEW
 from .materials import Material, MaterialTextures, check_material
 from .frame import Light
+from .gltfmaterial import material_for_primitive
+from .prepare import prepare_primitive
 from .targets import RenderTarget, check_size
 from .textures import linear_to_srgb
 from .context import get_context
@@ -288,6 +291,27 @@ def union_bounds(scenes) -> np.ndarray:
     return np.stack([boxes[:, 0].min(axis=0), boxes[:, 1].max(axis=0)])
 
 
+def _from_loaded(loaded, material, instances):
+    """A MeshFile or Primitive -> (MeshArrays list, materials, instances), as the CLI prepares them."""
+    mesh_file = loaded if isinstance(loaded, MeshFile) else None
+    prims = loaded.primitives if mesh_file is not None else [loaded]
+    given = list(material) if isinstance(material, (list, tuple)) else [material] * len(prims)
+    if len(given) != len(prims):
+        raise InputError(f"render_mesh: {len(given)} materials for {len(prims)} primitives")
+    meshes, materials = [], []
+    for i, (prim, mat) in enumerate(zip(prims, given)):
+        where = prim.name or f"primitive {i}"
+        mat = mat if mat is not None else material_for_primitive(mesh_file, prim, where=where)
+        prepared, notices = prepare_primitive(prim, mat, where=where)
+        for line in notices:
+            warnings.warn(line, stacklevel=3)
+        meshes.append(prepared)
+        materials.append(mat)
+    if instances is None and mesh_file is not None:
+        instances = getattr(mesh_file, "instances", None)
+    return meshes, materials, instances
+
+
 def render_mesh(arrays, material=None, *, light: Light | None = None,
                 views=(DEFAULT_VIEW,), size=DEFAULT_SIZE, msaa: int = DEFAULT_MSAA, cameras=None,
                 ctx=None, encoding: str = "srgb8", instances=None, **kwargs) -> list[np.ndarray]:
@@ -295,7 +319,11 @@ def render_mesh(arrays, material=None, *, light: Light | None = None,
 
     Parameters
     ----------
-    arrays : MeshArrays, or a list of them (drawn together)
+    arrays : MeshArrays, a list of them (drawn together), a loaded
+        :class:`~bumpkit.mesh.model.MeshFile` or one :class:`~bumpkit.mesh.model.Primitive`
+        A MeshFile or Primitive is prepared as ``bumpkit render`` does: its own
+        materials (unless ``material`` is given), missing normals and tangents computed
+        (each notice a :class:`UserWarning`), and a MeshFile's scene instances.
     material : Material, or a list (one per mesh), optional
     instances : sequence of :class:`bumpkit.mesh.model.Instance` (or (index, (4, 4) matrix)
         pairs), optional
@@ -320,6 +348,13 @@ def render_mesh(arrays, material=None, *, light: Light | None = None,
     """
     if encoding not in ENCODINGS:
         raise InputError(f"output encoding {encoding!r}: expected one of {', '.join(ENCODINGS)}")
+    if isinstance(arrays, (MeshFile, Primitive)):
+        arrays, material, instances = _from_loaded(arrays, material, instances)
+    items = arrays if isinstance(arrays, (list, tuple)) else [arrays]
+    for item in items:
+        if not isinstance(item, MeshArrays):
+            raise InputError(f"render_mesh: expected MeshArrays, a MeshFile or a Primitive, "
+                             f"not {type(item).__name__}")
 
     ctx = ctx or get_context()
     meshes = list(arrays) if isinstance(arrays, (list, tuple)) else [arrays]

@@ -97,7 +97,7 @@ class RenderTarget:
             # the driver could not allocate it (memory, or a size the driver cannot attach)
             self.release()
             raise RenderError(f"{what}: the OpenGL driver cannot allocate this framebuffer ({exc}); "
-                              "use a smaller --size or --msaa") from None
+                              "render it smaller or with fewer MSAA samples") from None
 
     def _keep(self, obj):
         self._objects.append(obj)

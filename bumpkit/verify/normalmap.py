@@ -225,7 +225,7 @@ def _view_rays(camera, size) -> np.ndarray:
     inv_proj = np.linalg.inv(camera.proj.astype(np.float64))
     inv_view = np.linalg.inv(camera.view.astype(np.float64))
     # eye-space direction of pixel (x, y) is affine in the NDC coordinates (perspective)
-    m = (inv_view[:3, :3] @ (inv_proj[:3, :] / 1.0)).astype(np.float32)  # (3, 4)
+    m = (inv_view[:3, :3] @ inv_proj[:3, :]).astype(np.float32)  # (3, 4)
     xs = ((np.arange(w, dtype=np.float32) + 0.5) / w * 2 - 1)
     ys = (1 - (np.arange(h, dtype=np.float32) + 0.5) / h * 2)
     # homogeneous: eye = inv_proj @ (x, y, 1, 1); direction only needs xyz / w, w > 0 here
@@ -234,7 +234,6 @@ def _view_rays(camera, size) -> np.ndarray:
          + (m[:, 2] + m[:, 3])[None, None, :])
     wv = wrow[0] * xs[None, :] + wrow[1] * ys[:, None] + wrow[2] + wrow[3]
     d = d / wv[..., None]
-    d -= 0.0
     return _unit(d)
 
 

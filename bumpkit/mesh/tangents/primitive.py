@@ -66,8 +66,8 @@ def primitive_tangents(prim: Primitive, *, method: str = DEFAULT_METHOD, recompu
     unwrapped = False
     if prim.uvs is None and prim.uvs1 is None:
         if not allow_unwrap:
-            raise InputError(f"{where}: mesh has no UVs, so no tangent frame is defined "
-                             "(drop --no-unwrap to unwrap it with xatlas, or run `bumpkit unwrap`)")
+            raise InputError(f"{where}: mesh has no UVs, so no tangent frame is defined",
+                             option="allow_unwrap", advice="to unwrap it with xatlas first")
 
         prim = unwrap(prim)
         unwrapped = True
