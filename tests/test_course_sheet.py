@@ -45,6 +45,6 @@ def test_sheet_is_not_overwritten_without_force(sheet):
     from bumpkit.demo.course_sheet import write_course_sheet
 
     before = sheet.read_bytes()
-    with pytest.raises(OutputError, match="--force"):
+    with pytest.raises(OutputError, match="pass force=True"):
         write_course_sheet(sheet, tile=64)
     assert sheet.read_bytes() == before

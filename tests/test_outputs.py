@@ -9,7 +9,7 @@ from bumpkit.io.outputs import atomic_output, write_bytes_atomic
 def test_refuses_existing_without_force(tmp_path):
     out = tmp_path / "a.bin"
     out.write_bytes(b"old")
-    with pytest.raises(OutputError, match="--force"):
+    with pytest.raises(OutputError, match="pass force=True"):
         write_bytes_atomic(out, b"new")
     assert out.read_bytes() == b"old"
     write_bytes_atomic(out, b"new", force=True)
