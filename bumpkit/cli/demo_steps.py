@@ -59,9 +59,10 @@ def unwrap(fx: Path, out: Path, force: bool) -> list[Path]:
 
 
 def render(fx: Path, out: Path, force: bool) -> list[Path]:
+    # views are glTF's (front = the viewer on +Z); Spot's OBJ faces -Z, so "back" shows its face
     dst = out / "spot_render.png"
     _cli(["render", str(out / "spot.glb"), "--base", str(fx / f"{SHEET}Color.png"),
-          "--size", "512", "--view", "front", "--view=-120,15", "-o", str(dst), *_force(force)])
+          "--size", "512", "--view", "back", "--view=-120,15", "-o", str(dst), *_force(force)])
     return [dst]
 
 

@@ -38,8 +38,10 @@ MAX_MSAA = 64
 
 
 def _add_view_options(p, *, default_size: str) -> None:
-    p.add_argument("--light", metavar="X,Y,Z", default=",".join(map(str, D.DEFAULT_LIGHT_DIR)),
-                   help="direction towards the directional light, world space")
+    p.add_argument("--light", metavar="X,Y,Z", default=None,
+                   help="direction towards one directional light fixed in world space (default: a key "
+                        "light above right of the camera and a fill from its lower left, turning with "
+                        "the view, so every view shows the surface)")
     p.add_argument("--size", metavar="W[xH]", default=default_size, help="image size in pixels")
 
 
@@ -183,7 +185,8 @@ def run_render(args) -> int:
     mesh_path = Path(args.mesh)
     # everything that can be refused is checked before the mesh is read and any notice printed
     size = parse_size(args.size)
-    light = Light(_triple(args.light, "--light"), ambient=(args.ambient,) * 3)
+    direction = _triple(args.light, "--light") if args.light is not None else None
+    light = Light(direction, ambient=(args.ambient,) * 3)
     light.unit_direction()
     views = args.view or [D.DEFAULT_VIEW]
     for view in views:

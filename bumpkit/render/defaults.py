@@ -5,6 +5,11 @@ DEFAULT_MSAA = 4
 DEFAULT_VIEW = "iso"
 DEFAULT_LIGHT_DIR = (0.4, 0.6, 0.7)
 DEFAULT_LIGHT_COLOR = (1.0, 1.0, 1.0)
+# the default light rig, tied to the camera (directions in camera space: +x right, +y up,
+# +z towards the viewer): a key light above right of the viewer, DEFAULT_LIGHT_DIR, and a
+# diffuse fill from the lower left at a third of its strength, so every view shows the surface
+DEFAULT_FILL_DIR = (-0.6, -0.25, 0.75)
+DEFAULT_FILL_COLOR = (0.35, 0.35, 0.35)
 DEFAULT_AMBIENT = (0.08, 0.08, 0.08)
 DEFAULT_ALPHA_CUTOFF = 0.5  # glTF 2.0 material.alphaCutoff default
 DEFAULT_BASE_COLOR = (0.8, 0.8, 0.8, 1.0)

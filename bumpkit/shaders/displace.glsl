@@ -229,7 +229,7 @@ void main() {
     gloss *= texture(u_gloss_map, v_uv0).r;
 #endif
     vec3 view_dir = normalize(u_camera_pos - v_world_pos);
-    vec3 color = base.rgb * (u_ambient + diffuse_term(n) * u_light_color) + specular_term(n, view_dir, gloss);
+    vec3 color = base.rgb * irradiance_term(n) + specular_term(n, view_dir, gloss);
     f_color = vec4(color, 1.0);
 #endif
 }

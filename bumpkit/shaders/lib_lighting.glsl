@@ -1,5 +1,5 @@
-// Ambient + Lambert diffuse + Blinn-Phong specular under one directional light.
-// u_light_dir points *towards* the light, world space, unit length.
+// Ambient + Lambert diffuse + Blinn-Phong specular under a directional key light (plus a
+// diffuse fill). u_light_dir points *towards* the light, world space, unit length.
 // Gloss g in [0, 1] scales the specular term (the course's gloss map) and sets its
 // sharpness through glTF's roughness r = 1 - g: Blinn-Phong exponent 2 / a^2 - 2 with
 // a = r^2 (the Beckmann-equivalent exponent), so g = 1 is a mirror-like highlight.
@@ -8,9 +8,18 @@ uniform vec3 u_light_dir;
 uniform vec3 u_light_color;
 uniform vec3 u_ambient;
 uniform float u_specular;
+// A second, diffuse-only fill light (black when the light has none): the default camera
+// rig puts it low on the other side, so the key's shadow side is not black.
+uniform vec3 u_fill_dir;
+uniform vec3 u_fill_color;
 
 float diffuse_term(vec3 n) {
     return max(dot(n, u_light_dir), 0.0);
+}
+
+// ambient + key diffuse + fill diffuse: the light arriving at the surface
+vec3 irradiance_term(vec3 n) {
+    return u_ambient + diffuse_term(n) * u_light_color + max(dot(n, u_fill_dir), 0.0) * u_fill_color;
 }
 
 float blinn_phong_exponent(float gloss) {

@@ -81,7 +81,7 @@ void main() {
     vec3 n = shading_normal(v_normal, v_tangent, v_uv0);
     // the standard surface's lighting (lib_lighting.glsl): ambient + Lambert + Blinn-Phong
     vec3 view_dir = normalize(u_camera_pos - v_world_pos);
-    color = procedural_srgb_to_linear(color) * (u_ambient + diffuse_term(n) * u_light_color)
+    color = procedural_srgb_to_linear(color) * irradiance_term(n)
             + specular_term(n, view_dir, u_gloss);
 #elif defined LINEAR_OUTPUT
     color = procedural_srgb_to_linear(color);

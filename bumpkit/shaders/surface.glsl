@@ -113,7 +113,7 @@ void main() {
 #ifdef HAS_LIGHTMAP
     vec3 irradiance = texture(u_lightmap, v_uv1).rgb;
 #else
-    vec3 irradiance = u_ambient + diffuse_term(n) * u_light_color;
+    vec3 irradiance = irradiance_term(n);
 #endif
     vec3 color = base.rgb * irradiance + specular_term(n, view_dir, gloss);
     vec3 emissive = u_emissive;
