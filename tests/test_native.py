@@ -101,31 +101,44 @@ def test_a_forked_child_can_run_the_kernels(tmp_path):
 
 
 def test_wrong_buffers_are_refused_not_read():
-    """The C checks element type, length and writability of every array it is given
-    (here the triangle stage: P, UV, tw in; five outputs; n vertices, m triangles)."""
+    """The C checks the element type, shape, contiguity and writability of every array
+    it is given (here the MikkTSpace entry point: P, N, UV, triangles in; six outputs)."""
     from bumpkit import _native
 
-    P = np.zeros((3, 3), np.float32)
-    UV = np.zeros((3, 2), np.float32)
-    tw = np.array([[0, 1, 2]], np.int64)
+    def outputs(m=1):
+        return dict(tangent=np.zeros((m, 3, 3), np.float32), bitangent=np.zeros((m, 3, 3), np.float32),
+                    orient=np.zeros((m, 3), np.bool_), reached=np.zeros((m, 3), np.bool_),
+                    welded=np.zeros((m, 3), np.int64), degenerate=np.zeros(m, np.bool_))
 
-    def call(P=P, UV=UV, tw=tw, vOs=None, n=3, m=1):
-        outs = [np.zeros(1, np.bool_), np.zeros(1, np.bool_), np.zeros(1, np.bool_),
-                np.zeros((1, 3), np.float32) if vOs is None else vOs, np.zeros((1, 3), np.float32)]
-        return _native.triangle_info(P, UV, tw, *outs, n, m)
+    P = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], np.float32)
+    N = np.tile(np.float32([0, 0, 1]), (3, 1))
+    UV = P[:, :2].copy()
+    tri = np.array([[0, 1, 2]], np.int64)
+
+    def call(P=P, N=N, UV=UV, tri=tri, **changed):
+        return _native.mikktspace(P, N, UV, tri, **{**outputs(), **changed})
 
     call()  # the well-formed call works
+    out = outputs()
+    _native.mikktspace(P, N, UV, tri, **out)
+    assert np.allclose(out["tangent"][0], [1, 0, 0]) and out["reached"].all()
     with pytest.raises(TypeError):
         call(P=P.astype(np.float64))                 # wrong element type
     with pytest.raises(TypeError):
-        call(tw=tw.astype(np.int32))
+        call(tri=tri.astype(np.int32))
     with pytest.raises(ValueError):
-        call(P=P[:2])                                # shorter than the 3 vertices claimed
+        call(N=N[:2])                                # fewer normals than positions
     with pytest.raises(ValueError):
-        call(m=2)                                    # tw holds one triangle, not two
-    readonly = np.zeros((1, 3), np.float32)
+        call(tangent=np.zeros((2, 3, 3), np.float32))  # room for two triangles, not one
+    with pytest.raises(ValueError):
+        call(P=P.reshape(-1))                        # (9,), not (n, 3)
+    with pytest.raises(IndexError):
+        call(tri=np.array([[0, 1, 3]], np.int64))    # a vertex that does not exist
+    with pytest.raises(TypeError):
+        _native.mikktspace(P, N, UV, tri)            # the outputs are required
+    readonly = np.zeros((1, 3), np.bool_)
     readonly.flags.writeable = False
     with pytest.raises((BufferError, TypeError, ValueError)):
-        call(vOs=readonly)                           # an output it may not write
+        call(orient=readonly)                        # an output it may not write
     with pytest.raises((BufferError, TypeError, ValueError)):
         call(P=np.zeros((3, 6), np.float32)[:, ::2])  # not contiguous

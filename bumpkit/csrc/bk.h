@@ -18,7 +18,7 @@
 #include <string.h>
 
 /* element types a buffer argument may have (numpy dtype -> struct format char) */
-enum bk_type { BK_F32, BK_F64, BK_I64, BK_I32, BK_BOOL, BK_U8, BK_U32 };
+enum bk_type { BK_F32, BK_F64, BK_I64, BK_I32, BK_BOOL, BK_U8, BK_U32, BK_U16 };
 
 static inline int bk_format_ok(const char *fmt, enum bk_type t)
 {
@@ -37,6 +37,7 @@ static inline int bk_format_ok(const char *fmt, enum bk_type t)
     case BK_BOOL: return c == '?';
     case BK_U8: return c == 'B';
     case BK_U32: return c == 'I' || (c == 'L' && sizeof(long) == 4);
+    case BK_U16: return c == 'H';
     }
     return 0;
 }
@@ -45,6 +46,7 @@ static inline Py_ssize_t bk_itemsize(enum bk_type t)
 {
     switch (t) {
     case BK_F32: case BK_I32: case BK_U32: return 4;
+    case BK_U16: return 2;
     case BK_F64: case BK_I64: return 8;
     default: return 1;
     }
@@ -101,6 +103,83 @@ static inline void bk_release(bk_args *a)
         if (a->views[i].obj != NULL)
             PyBuffer_Release(&a->views[i]);
     a->n = 0;
+}
+
+/* Array arguments with their shape read from the buffer: a C-contiguous array of
+ * element type t with exactly ndim axes (at most 3); want[i] >= 0 requires that
+ * length along axis i, BK_ANY accepts any length. The lengths are stored in got
+ * (may be NULL). Returns the data pointer, or NULL with the exception set:
+ * TypeError for the element type, ValueError for the shape, BufferError (from
+ * numpy) for an array that is not contiguous or, for outputs, not writable. */
+#define BK_ANY (-1)
+
+static inline void *bk_array(bk_args *a, PyObject *obj, enum bk_type t, int writable,
+                             const char *name, int ndim, const Py_ssize_t *want, Py_ssize_t *got)
+{
+    if (a->n >= BK_MAX_BUFFERS) {
+        PyErr_SetString(PyExc_SystemError, "bk_array: too many buffer arguments");
+        return NULL;
+    }
+    Py_buffer *view = &a->views[a->n++];
+    void *data = bk_buffer(obj, view, t, 0, writable, name);
+    if (data == NULL)
+        return NULL;
+    int ok = view->ndim == ndim;
+    for (int i = 0; ok && i < ndim; i++)
+        ok = want[i] < 0 || view->shape[i] == want[i];
+    if (!ok) {
+        char shape[96] = "", expected[96] = "";
+        for (int i = 0; i < view->ndim && i < 4; i++)
+            snprintf(shape + strlen(shape), sizeof(shape) - strlen(shape), i ? ", %zd" : "%zd",
+                     view->shape[i]);
+        for (int i = 0; i < ndim; i++) {
+            if (want[i] < 0)
+                snprintf(expected + strlen(expected), sizeof(expected) - strlen(expected),
+                         i ? ", any" : "any");
+            else
+                snprintf(expected + strlen(expected), sizeof(expected) - strlen(expected),
+                         i ? ", %zd" : "%zd", want[i]);
+        }
+        PyErr_Format(PyExc_ValueError, "%s: shape (%s), expected (%s)", name, shape, expected);
+        PyBuffer_Release(view);
+        view->obj = NULL;
+        return NULL;
+    }
+    for (int i = 0; got != NULL && i < ndim; i++)
+        got[i] = view->shape[i];
+    return data;
+}
+
+#define BK_SHAPE(...) ((const Py_ssize_t[]){__VA_ARGS__})
+
+/* The element type of a float array argument, BK_F32 or BK_F64 (for kernels that
+ * take either); -1 with TypeError set otherwise. */
+static inline int bk_float_type(PyObject *obj, const char *name)
+{
+    Py_buffer v;
+    if (PyObject_GetBuffer(obj, &v, PyBUF_RECORDS_RO) != 0)
+        return -1;
+    int t = v.itemsize == 4 && bk_format_ok(v.format, BK_F32)   ? BK_F32
+            : v.itemsize == 8 && bk_format_ok(v.format, BK_F64) ? BK_F64
+                                                                : -1;
+    PyBuffer_Release(&v);
+    if (t < 0)
+        PyErr_Format(PyExc_TypeError, "%s: must be float32 or float64", name);
+    return t;
+}
+
+/* Keyword-only outputs are parsed as optional (PyArg's rule) but are required:
+ * TypeError naming the first one missing. */
+static inline int bk_required(PyObject *const *objs, const char *const *names, int n,
+                              const char *func)
+{
+    for (int i = 0; i < n; i++) {
+        if (objs[i] == NULL) {
+            PyErr_Format(PyExc_TypeError, "%s: missing the keyword argument %s", func, names[i]);
+            return 0;
+        }
+    }
+    return 1;
 }
 
 /* Kernel status codes: >= 0 success (a count, for kernels that return one),

@@ -9,14 +9,11 @@
 
 extern PyMethodDef bk_objparse_methods[], bk_png_methods[], bk_normalmap_methods[],
     bk_weld_methods[], bk_uvraster_methods[], bk_lengyel_methods[], bk_frame_repair_methods[],
-    bk_welding_methods[], bk_triangles_methods[], bk_neighbors_methods[], bk_groups_methods[],
-    bk_tspace_methods[], bk_degenerate_methods[];
+    bk_mikktspace_methods[];
 
 static PyMethodDef *tables[] = {
     bk_objparse_methods, bk_png_methods, bk_normalmap_methods, bk_weld_methods,
-    bk_uvraster_methods, bk_lengyel_methods, bk_frame_repair_methods, bk_welding_methods,
-    bk_triangles_methods, bk_neighbors_methods, bk_groups_methods, bk_tspace_methods,
-    bk_degenerate_methods,
+    bk_uvraster_methods, bk_lengyel_methods, bk_frame_repair_methods, bk_mikktspace_methods,
 };
 
 static struct PyModuleDef native_def = {

@@ -1,5 +1,5 @@
 /* Fused height -> gradient -> unit normal -> encoded texel kernels (see
- * normalmap_kernels.py). All arithmetic is float32, in the order the reference
+ * bumpkit/maps/normalmap_kernels.py). All arithmetic is float32, in the order the reference
  * expressions give it. Row blocks run in parallel; each worker keeps a few row
  * buffers, so there are no full-size temporaries. */
 #include "bk.h"
@@ -192,93 +192,143 @@ static int run_blocks(enc_args *A, bk_task_fn fn, int64_t per_worker)
 }
 
 
-static int check_codes(const enc_args *A)
+static const enum bk_type SAMPLE_TYPE[] = {BK_U8, BK_U16, BK_F32}; /* by dtype code */
+
+/* The dtype code of an image array: uint8, uint16 or float32 samples; -1 with
+ * TypeError set otherwise. */
+static int sample_code(PyObject *obj, const char *name)
 {
-    if (A->hcode < U8 || A->hcode > F32 || A->ocode < U8 || A->ocode > F32 ||
-        (A->channels != 3 && A->channels != 4) || A->H < 1 || A->W < 1 ||
-        (A->ocode != F32 && !A->quantize)) {
-        PyErr_SetString(PyExc_ValueError, "bad dtype code, channel count, size or encoding");
-        return 0;
-    }
-    return 1;
+    Py_buffer v;
+    if (PyObject_GetBuffer(obj, &v, PyBUF_RECORDS_RO) != 0)
+        return -1;
+    int code = -1;
+    for (int c = U8; c <= F32 && code < 0; c++)
+        if (v.itemsize == bk_itemsize(SAMPLE_TYPE[c]) && bk_format_ok(v.format, SAMPLE_TYPE[c]))
+            code = c;
+    PyBuffer_Release(&v);
+    if (code < 0)
+        PyErr_Format(PyExc_TypeError, "%s: samples must be uint8, uint16 or float32", name);
+    return code;
 }
 
-static PyObject *py_encode_from_height(PyObject *self, PyObject *args)
+/* out: (H, W, 3 or 4) of uint8, uint16 (both need quantize) or float32. */
+static void *get_out(bk_args *a, PyObject *o_out, enc_args *A)
 {
-    PyObject *o_h, *o_rows, *o_cols, *o_out;
-    Py_ssize_t H, W;
-    enc_args A = {.gx = NULL, .gy = NULL};
-    if (!PyArg_ParseTuple(args, "OiOOnniffffOiiffpfff", &o_h, &A.hcode, &o_rows, &o_cols, &H, &W,
-                          &A.kind, &A.a, &A.b, &A.sx, &A.sy, &o_out, &A.ocode, &A.channels,
-                          &A.mul, &A.add, &A.quantize, &A.maxval, &A.amul, &A.aadd))
+    Py_ssize_t s[3];
+    if ((A->ocode = sample_code(o_out, "out")) < 0)
         return NULL;
-    A.H = H;
-    A.W = W;
-    if (!check_codes(&A))
+    if (!(A->o = bk_array(a, o_out, SAMPLE_TYPE[A->ocode], 1, "out", 3, BK_SHAPE(A->H, A->W, BK_ANY), s)))
         return NULL;
-    if (A.kind != K3 && A.kind != K5) {
-        PyErr_SetString(PyExc_ValueError, "bad kernel id");
+    A->channels = (int)s[2];
+    if ((A->channels != 3 && A->channels != 4) || (A->ocode != F32 && !A->quantize)) {
+        PyErr_SetString(PyExc_ValueError, "out: 3 or 4 channels; integer samples need quantize=True");
+        return NULL;
+    }
+    return A->o;
+}
+
+#define ENCODING_KEYWORDS "mul", "add", "quantize", "maxval", "amul", "aadd"
+#define ENCODING_DEFAULTS .mul = 1.0f, .add = 0.0f, .quantize = 0, .maxval = 1.0f, .amul = 0.0f, .aadd = 0.0f
+
+static PyObject *py_encode_from_height(PyObject *self, PyObject *args, PyObject *kwargs)
+{
+    static char *kwlist[] = {"height", "out", "rows", "cols", "kernel", "a", "b", "sx", "sy",
+                             ENCODING_KEYWORDS, NULL};
+    PyObject *o_h, *o_out, *o_rows = NULL, *o_cols = NULL;
+    enc_args A = {.gx = NULL, .gy = NULL, .kind = K3, .a = 0.0f, .b = 1.0f, .sx = 1.0f, .sy = 1.0f,
+                  ENCODING_DEFAULTS};
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OO|$OOiffffffpfff", kwlist, &o_h, &o_out,
+                                     &o_rows, &o_cols, &A.kind, &A.a, &A.b, &A.sx, &A.sy, &A.mul,
+                                     &A.add, &A.quantize, &A.maxval, &A.amul, &A.aadd))
+        return NULL;
+    if (o_rows == NULL || o_cols == NULL || (A.kind != K3 && A.kind != K5)) {
+        PyErr_SetString(PyExc_ValueError,
+                        "encode_from_height: needs rows, cols and kernel 0 (3x3) or 1 (5-tap)");
         return NULL;
     }
     bk_args a = {.n = 0};
-    bool ok = (A.h = bk_in(&a, o_h, BK_U8, H * W * itemsize(A.hcode), "height")) &&
-              (A.rows = bk_in(&a, o_rows, BK_I64, 5 * H, "rows")) &&
-              (A.cols = bk_in(&a, o_cols, BK_I64, W + 2 * PAD, "cols")) &&
-              (A.o = bk_out(&a, o_out, BK_U8, H * W * A.channels * itemsize(A.ocode), "out"));
-    if (!ok) {
-        bk_release(&a);
-        return NULL;
+    Py_ssize_t s[2];
+    if ((A.hcode = sample_code(o_h, "height")) < 0 ||
+        !(A.h = bk_array(&a, o_h, SAMPLE_TYPE[A.hcode], 0, "height", 2, BK_SHAPE(BK_ANY, BK_ANY), s)))
+        goto fail;
+    A.H = s[0];
+    A.W = s[1];
+    if (A.H < 1 || A.W < 1) {
+        PyErr_SetString(PyExc_ValueError, "height: empty image");
+        goto fail;
     }
-    for (int64_t i = 0; i < 5 * H; i++)
-        ok = ok && A.rows[i] >= 0 && A.rows[i] < H;
-    for (int64_t i = 0; i < W + 2 * PAD; i++)
-        ok = ok && A.cols[i] >= 0 && A.cols[i] < W;
+    if (!(A.rows = bk_array(&a, o_rows, BK_I64, 0, "rows", 2, BK_SHAPE(5, A.H), NULL)) ||
+        !(A.cols = bk_array(&a, o_cols, BK_I64, 0, "cols", 1, BK_SHAPE(A.W + 2 * PAD), NULL)) ||
+        !get_out(&a, o_out, &A))
+        goto fail;
+    bool ok = true;
+    for (int64_t i = 0; i < 5 * A.H; i++)
+        ok = ok && A.rows[i] >= 0 && A.rows[i] < A.H;
+    for (int64_t i = 0; i < A.W + 2 * PAD; i++)
+        ok = ok && A.cols[i] >= 0 && A.cols[i] < A.W;
     if (!ok) {
-        bk_release(&a);
         PyErr_SetString(PyExc_ValueError, "encode_from_height: row or column index out of range");
-        return NULL;
+        goto fail;
     }
     int rc;
     Py_BEGIN_ALLOW_THREADS
-    rc = run_blocks(&A, height_task, 5 * (W + 2 * PAD) + 3 * W);
+    rc = run_blocks(&A, height_task, 5 * (A.W + 2 * PAD) + 3 * A.W);
     Py_END_ALLOW_THREADS
     return bk_done(&a, rc);
+fail:
+    bk_release(&a);
+    return NULL;
 }
 
-static PyObject *py_encode_from_gradient(PyObject *self, PyObject *args)
+static PyObject *py_encode_from_gradient(PyObject *self, PyObject *args, PyObject *kwargs)
 {
-    PyObject *o_gx, *o_gy, *o_h, *o_out;
-    Py_ssize_t H, W;
-    enc_args A = {.rows = NULL, .cols = NULL, .kind = K3, .a = 0.0f, .b = 1.0f};
-    if (!PyArg_ParseTuple(args, "OOOinnffOiiffpfff", &o_gx, &o_gy, &o_h, &A.hcode, &H, &W,
-                          &A.sx, &A.sy, &o_out, &A.ocode, &A.channels,
-                          &A.mul, &A.add, &A.quantize, &A.maxval, &A.amul, &A.aadd))
-        return NULL;
-    A.H = H;
-    A.W = W;
-    if (!check_codes(&A))
+    static char *kwlist[] = {"gx", "gy", "out", "height", "sx", "sy", ENCODING_KEYWORDS, NULL};
+    PyObject *o_gx, *o_gy, *o_out, *o_h = Py_None;
+    enc_args A = {.rows = NULL, .cols = NULL, .h = NULL, .hcode = U8, .kind = K3, .a = 0.0f,
+                  .b = 1.0f, .sx = 1.0f, .sy = 1.0f, ENCODING_DEFAULTS};
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OOO|$Offffpfff", kwlist, &o_gx, &o_gy, &o_out,
+                                     &o_h, &A.sx, &A.sy, &A.mul, &A.add, &A.quantize, &A.maxval,
+                                     &A.amul, &A.aadd))
         return NULL;
     bk_args a = {.n = 0};
-    bool ok = (A.gx = bk_in(&a, o_gx, BK_F32, H * W, "gx")) &&
-              (A.gy = bk_in(&a, o_gy, BK_F32, H * W, "gy")) &&
-              (A.h = bk_in(&a, o_h, BK_U8, A.channels == 4 ? H * W * itemsize(A.hcode) : 0, "height")) &&
-              (A.o = bk_out(&a, o_out, BK_U8, H * W * A.channels * itemsize(A.ocode), "out"));
-    if (!ok) {
-        bk_release(&a);
-        return NULL;
+    Py_ssize_t s[2];
+    if (!(A.gx = bk_array(&a, o_gx, BK_F32, 0, "gx", 2, BK_SHAPE(BK_ANY, BK_ANY), s)))
+        goto fail;
+    A.H = s[0];
+    A.W = s[1];
+    if (A.H < 1 || A.W < 1) {
+        PyErr_SetString(PyExc_ValueError, "gx: empty image");
+        goto fail;
+    }
+    if (!(A.gy = bk_array(&a, o_gy, BK_F32, 0, "gy", 2, BK_SHAPE(A.H, A.W), NULL)) ||
+        !get_out(&a, o_out, &A))
+        goto fail;
+    if (A.channels == 4) { /* the alpha source */
+        if (o_h == Py_None) {
+            PyErr_SetString(PyExc_ValueError, "encode_from_gradient: 4 channels need the height");
+            goto fail;
+        }
+        if ((A.hcode = sample_code(o_h, "height")) < 0 ||
+            !(A.h = bk_array(&a, o_h, SAMPLE_TYPE[A.hcode], 0, "height", 2, BK_SHAPE(A.H, A.W), NULL)))
+            goto fail;
     }
     int rc;
     Py_BEGIN_ALLOW_THREADS
-    rc = run_blocks(&A, gradient_task, 4 * W);
+    rc = run_blocks(&A, gradient_task, 4 * A.W);
     Py_END_ALLOW_THREADS
     return bk_done(&a, rc);
+fail:
+    bk_release(&a);
+    return NULL;
 }
 
 PyMethodDef bk_normalmap_methods[] = {
-    {"encode_from_height", py_encode_from_height, METH_VARARGS,
-     "encode_from_height(height, hcode, rows, cols, H, W, kind, a, b, sx, sy, out, ocode, channels, "
-     "mul, add, quantize, maxval, amul, aadd)"},
-    {"encode_from_gradient", py_encode_from_gradient, METH_VARARGS,
-     "encode_from_gradient(gx, gy, height, hcode, H, W, sx, sy, out, ocode, channels, "
-     "mul, add, quantize, maxval, amul, aadd)"},
+    {"encode_from_height", (PyCFunction)(void (*)(void))py_encode_from_height,
+     METH_VARARGS | METH_KEYWORDS,
+     "encode_from_height(height, out, *, rows, cols, kernel, a, b, sx, sy, mul, add, quantize, "
+     "maxval, amul, aadd)"},
+    {"encode_from_gradient", (PyCFunction)(void (*)(void))py_encode_from_gradient,
+     METH_VARARGS | METH_KEYWORDS,
+     "encode_from_gradient(gx, gy, out, *, height=None, sx, sy, mul, add, quantize, maxval, amul, "
+     "aadd)"},
     {NULL, NULL, 0, NULL}};

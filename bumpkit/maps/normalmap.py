@@ -350,25 +350,19 @@ def _height_to_output(height, *, kernel, height_range, texel_size, texture_size,
         h_alpha = None
 
     f32 = np.float32
-    # Byte views with dtype codes (see normalmap_kernels).
-    channels = out.shape[2]
-    obytes = out.reshape(H, -1).view(np.uint8)
-    ocode = normalmap_kernels.DTYPE_CODE[out.dtype]
-    enc = (f32(mul), f32(add), bool(quantize), f32(maxval), f32(amul), f32(aadd))
+    enc = normalmap_kernels.Encoding(f32(mul), f32(add), bool(quantize), f32(maxval), f32(amul),
+                                     f32(aadd))
     if kernel == "spectral":
         gx, gy = _spectral_gradient(h, edge)
-        src = _kernel_input(raw) if alpha else np.zeros((H, 1), np.uint8)
-        normalmap_kernels.encode_from_gradient(np.ascontiguousarray(gx, dtype=f32), np.ascontiguousarray(gy, dtype=f32), src,
-                                normalmap_kernels.DTYPE_CODE[_kernel_dtype(raw)] if alpha else normalmap_kernels.U8,
-                                sx, sy, obytes, ocode, channels, *enc)
+        normalmap_kernels.encode_from_gradient(gx, gy, out, height=_kernel_input(raw) if alpha else None,
+                                               sx=sx, sy=sy, encoding=enc)
     else:
-        src = _kernel_input(h)
         rows = neighbour_index(H, edge)
         cols = np.pad(np.arange(W, dtype=np.int64), 2, mode=_NP_PAD[edge])  # (W + 4,)
         kind = normalmap_kernels.K5 if kernel == "central4" else normalmap_kernels.K3
         a, b = SMOOTHING.get(kernel, (0.0, 1.0))
-        normalmap_kernels.encode_from_height(src, normalmap_kernels.DTYPE_CODE[_kernel_dtype(h)], rows, cols, kind, f32(a), f32(b), sx, sy,
-                              obytes, ocode, channels, *enc)
+        normalmap_kernels.encode_from_height(_kernel_input(h), rows, cols, out, kernel=kind,
+                                             a=f32(a), b=f32(b), sx=sx, sy=sy, encoding=enc)
         if h_alpha is not None:
             _overwrite_alpha(out, h_alpha, amul, aadd, quantize, maxval)
     return out
@@ -379,9 +373,8 @@ def _kernel_dtype(h: np.ndarray) -> np.dtype:
 
 
 def _kernel_input(h: np.ndarray) -> np.ndarray:
-    """(H, W * itemsize) uint8 view of a C-contiguous uint8/uint16/float32 copy of ``h`` (no copy if it is one)."""
-    h = np.ascontiguousarray(h, dtype=_kernel_dtype(h))
-    return h.view(np.uint8).reshape(h.shape[0], -1)
+    """A C-contiguous uint8/uint16/float32 copy of ``h`` (no copy if it is one)."""
+    return np.ascontiguousarray(h, dtype=_kernel_dtype(h))
 
 
 def _alpha_mapping(raw: np.ndarray, unit: float, bits: int, invert: bool) -> tuple[float, float]:

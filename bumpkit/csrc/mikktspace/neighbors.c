@@ -1,9 +1,29 @@
-/* Stage 3 kernel: match triangles across shared welded edges (see neighbors.py).
+/* Stage 3: match triangles across shared welded edges.
+ *
+ * Reference ``BuildNeighborsFast``: every edge (a -> b) of every non-degenerate
+ * triangle becomes an entry keyed by (min, max) of its welded names; the entries are
+ * sorted by min (quicksort), each run of equal min is sorted by max, and each run of
+ * equal (min, max) by triangle. Walking the entries in that order, an entry whose edge
+ * slot is still free pairs with the first later entry of the same key that runs the
+ * other way (b -> a, consistent winding) and whose slot is also free. So on a
+ * non-manifold edge the lowest-numbered triangles pair first, and triangles with
+ * flipped winding never become neighbours.
+ *
+ * The reference's run loops only sort a run when the next one starts, so the *last*
+ * run of equal min (and the last run of equal (min, max)) keep the order the first
+ * quicksort left them in. There, equal keys need not be adjacent and some edges that
+ * should pair do not: the fan around that one vertex can split. bumpkit reproduces
+ * this: every other key is paired from a counting sort (order (key, triangle), O(m)),
+ * and the entries of the last run are placed by replaying the reference's quicksort
+ * (same pivots, same seed) on just the ranges that contain them.
+ *
+ * Edge slot k of a triangle is the edge from corner k to corner (k + 1) % 3.
  *
  * Every edge entry outside the reference's last run of equal min is paired from a
  * counting sort by lower welded vertex; the entries of that last run are placed by
- * replaying the reference's quicksort and paired in that order. */
-#include "bk.h"
+ * replaying the reference's quicksort and paired in that order.
+ */
+#include "mikktspace.h"
 
 #define CHUNKS 4
 #define SEED 39871946u
@@ -331,7 +351,7 @@ static int pair_task(void *ctx, int64_t c, int worker)
 }
 
 /* nb arrives filled with -1; g > 0. Returns 0, or -1 when out of memory. */
-static int build_neighbors(const int64_t *tw, const int64_t *wc, const int64_t *good, int64_t g,
+int mikk_build_neighbors(const int64_t *tw, const int64_t *wc, const int64_t *good, int64_t g,
                            int64_t n_ids, int64_t *nb)
 {
     int64_t e = 3 * g;
@@ -429,34 +449,3 @@ done:
     free(lkey);
     return rc;
 }
-
-static PyObject *py_build_neighbors(PyObject *self, PyObject *args)
-{
-    PyObject *o_tw, *o_wc, *o_good, *o_nb;
-    Py_ssize_t m, g, n_ids;
-    if (!PyArg_ParseTuple(args, "OOOnOnn", &o_tw, &o_wc, &o_good, &n_ids, &o_nb, &m, &g))
-        return NULL;
-    if (g <= 0)
-        Py_RETURN_NONE;
-    if (n_ids < 0 || n_ids > PY_SSIZE_T_MAX / (8 * CHUNKS))
-        return PyErr_NoMemory(); /* the per-chunk counts could not be sized */
-    bk_args a = {.n = 0};
-    const int64_t *tw = bk_in(&a, o_tw, BK_I64, 3 * m, "tw");
-    const int64_t *wc = tw ? bk_in(&a, o_wc, BK_I64, 3 * m, "wc") : NULL;
-    const int64_t *good = wc ? bk_in(&a, o_good, BK_I64, g, "good") : NULL;
-    int64_t *nb = good ? bk_out(&a, o_nb, BK_I64, 3 * m, "nb") : NULL;
-    if (nb == NULL) {
-        bk_release(&a);
-        return NULL;
-    }
-    int rc;
-    Py_BEGIN_ALLOW_THREADS
-    rc = build_neighbors(tw, wc, good, g, n_ids, nb);
-    Py_END_ALLOW_THREADS
-    return bk_done(&a, rc);
-}
-
-PyMethodDef bk_neighbors_methods[] = {
-    {"build_neighbors", py_build_neighbors, METH_VARARGS,
-     "build_neighbors(tw, wc, good, n_ids, nb, m, g): fill nb (-1 on entry) in place"},
-    {NULL, NULL, 0, NULL}};

@@ -1,6 +1,22 @@
-/* Stage 2 kernel: per-triangle tangent directions, orientation and health flags
- * (see triangles.py). All arithmetic is float, in the reference's order. */
-#include "bk.h"
+/* Stage 2: per-triangle tangent directions, orientation and health flags.
+ *
+ * For each triangle (reference ``InitTriInfo``), with d1 = p1 - p0, d2 = p2 - p0 and
+ * texture deltas (s1, t1) = uv1 - uv0, (s2, t2) = uv2 - uv0:
+ *
+ *     A   = s1 t2 - t1 s2                  (twice the signed UV area)
+ *     vOs = t2 d1 - t1 d2                  (the seed formula's T times A)
+ *     vOt = -s2 d1 + s1 d2                 (the seed formula's B times A)
+ *
+ * each normalised and multiplied by sign(A), so both point along +u / +v whatever the
+ * orientation. The orientation flag is (A > 0). A triangle is "group with any" (it
+ * takes its orientation from the first group that reaches it and adds nothing to the
+ * sums) unless |A| > FLT_MIN and both |vOs| / |A| and |vOt| / |A| exceed FLT_MIN.
+ * A triangle with two bitwise-equal corner positions is *degenerate*: it is left out
+ * of every stage until the epilogue (see degenerate.c).
+ *
+ * All arithmetic is float, in the reference's order.
+ */
+#include "mikktspace.h"
 #include <float.h>
 #include <math.h>
 
@@ -83,7 +99,7 @@ static int triangle_task(void *ctx, int64_t t, int worker)
 }
 
 /* Triangles are independent: large meshes split across threads. */
-static void triangle_info(const float *P, const float *UV, const int64_t *tw, int64_t m,
+void mikk_triangle_info(const float *P, const float *UV, const int64_t *tw, int64_t m,
                           bool *degenerate, bool *with_any, bool *orient, float *vOs, float *vOt)
 {
     triangle_args A = {.P = P, .UV = UV, .tw = tw, .m = m, .degenerate = degenerate,
@@ -91,35 +107,3 @@ static void triangle_info(const float *P, const float *UV, const int64_t *tw, in
     bk_parallel_for(TRIANGLE_TASKS, m >= PARALLEL_MIN ? bk_workers(TRIANGLE_TASKS) : 1,
                     triangle_task, &A);
 }
-
-static PyObject *py_triangle_info(PyObject *self, PyObject *args)
-{
-    PyObject *o_P, *o_UV, *o_tw, *o_degen, *o_any, *o_orient, *o_os, *o_ot;
-    Py_ssize_t n, m;
-    if (!PyArg_ParseTuple(args, "OOOOOOOOnn", &o_P, &o_UV, &o_tw, &o_degen, &o_any, &o_orient,
-                          &o_os, &o_ot, &n, &m))
-        return NULL;
-    bk_args a = {.n = 0};
-    const float *P = bk_in(&a, o_P, BK_F32, 3 * n, "P");
-    const float *UV = P ? bk_in(&a, o_UV, BK_F32, 2 * n, "UV") : NULL;
-    const int64_t *tw = UV ? bk_in(&a, o_tw, BK_I64, 3 * m, "tw") : NULL;
-    bool *degenerate = tw ? bk_out(&a, o_degen, BK_BOOL, m, "degenerate") : NULL;
-    bool *with_any = degenerate ? bk_out(&a, o_any, BK_BOOL, m, "with_any") : NULL;
-    bool *orient = with_any ? bk_out(&a, o_orient, BK_BOOL, m, "orient") : NULL;
-    float *vOs = orient ? bk_out(&a, o_os, BK_F32, 3 * m, "vOs") : NULL;
-    float *vOt = vOs ? bk_out(&a, o_ot, BK_F32, 3 * m, "vOt") : NULL;
-    if (vOt == NULL) {
-        bk_release(&a);
-        return NULL;
-    }
-    Py_BEGIN_ALLOW_THREADS
-    triangle_info(P, UV, tw, m, degenerate, with_any, orient, vOs, vOt);
-    Py_END_ALLOW_THREADS
-    bk_release(&a);
-    Py_RETURN_NONE;
-}
-
-PyMethodDef bk_triangles_methods[] = {
-    {"triangle_info", py_triangle_info, METH_VARARGS,
-     "triangle_info(P, UV, tw, degenerate, with_any, orient, vOs, vOt, n, m)"},
-    {NULL, NULL, 0, NULL}};

@@ -1,8 +1,23 @@
-/* Stage 5 kernel: one tangent frame per group (see tspace.py).
+/* Stage 5: one tangent frame per group, from angle-weighted projected directions.
+ *
+ * Reference ``GenerateTSpaces`` / ``EvalTspace``. For a group around welded vertex v
+ * with (unit) normal n, each member triangle's vOs and vOt are projected onto the
+ * plane of n and normalised; each healthy member adds them weighted by its corner
+ * angle at v, the angle between its two edges at v projected onto the same plane. The
+ * sums are normalised (a zero sum stays zero: ``NormalizeSafe``). No area or magnitude
+ * weighting.
+ *
+ * With the default angular threshold (180 degrees, cos = -1) a member is left out of
+ * another member's sum only when their projected directions are exactly opposite
+ * (cos <= -1 in float32). Groups where that never happens, nearly all of them, are
+ * evaluated once; otherwise each member gets the sum over its own sub-group, as the
+ * reference does. Sums run over members in ascending triangle order, the order of the
+ * reference's sorted member lists, so rounding matches too.
  *
  * All arithmetic is float, in the reference's order and association; the corner
- * angle is (float)acos((double)cos). */
-#include "bk.h"
+ * angle is (float)acos((double)cos).
+ */
+#include "mikktspace.h"
 #include <math.h>
 
 /* cosf(180 degrees) as the reference computes its default threshold: -1.0f */
@@ -71,14 +86,6 @@ static inline float dot3(const float *a, const float *b)
 {
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
 }
-
-typedef struct {
-    const float *P, *N, *vOs, *vOt;
-    const int64_t *tw, *group_vertex, *group_start, *members;
-    const bool *with_any, *group_orient;
-    float *tangent, *bitangent;
-    bool *orient, *reached;
-} tspace_args;
 
 /* Groups g0 .. g1-1. Returns 0, or -1 when scratch memory could not be allocated. */
 static int eval_range(const tspace_args *A, int64_t kmax, int64_t g0, int64_t g1)
@@ -222,7 +229,7 @@ static int default_task(void *ctx, int64_t t, int worker)
 /* below this many corners the default fill runs on one thread (same result) */
 #define PARALLEL_MIN_CORNERS 65536
 
-static int eval_tspaces(const tspace_args *A, int64_t m, int64_t n_groups)
+int mikk_eval_tspaces(const tspace_args *A, int64_t m, int64_t n_groups)
 {
     int64_t kmax = 1;
     for (int64_t g = 0; g < n_groups; g++) {
@@ -244,46 +251,3 @@ static int eval_tspaces(const tspace_args *A, int64_t m, int64_t n_groups)
                     default_task, &F);
     return 0;
 }
-
-static PyObject *py_eval_tspaces(PyObject *self, PyObject *args)
-{
-    PyObject *o_P, *o_N, *o_tw, *o_vOs, *o_vOt, *o_wa, *o_gv, *o_go, *o_gs, *o_mem;
-    PyObject *o_t, *o_b, *o_orient, *o_reached;
-    Py_ssize_t n, m, n_groups, n_members;
-    if (!PyArg_ParseTuple(args, "OOOOOOOOOOOOOOnnnn", &o_P, &o_N, &o_tw, &o_vOs, &o_vOt, &o_wa,
-                          &o_gv, &o_go, &o_gs, &o_mem, &o_t, &o_b, &o_orient, &o_reached,
-                          &n, &m, &n_groups, &n_members))
-        return NULL;
-    bk_args a = {.n = 0};
-    tspace_args A;
-    void *last = NULL;
-    if ((A.P = bk_in(&a, o_P, BK_F32, 3 * n, "P")) &&
-        (A.N = bk_in(&a, o_N, BK_F32, 3 * n, "N")) &&
-        (A.tw = bk_in(&a, o_tw, BK_I64, 3 * m, "tw")) &&
-        (A.vOs = bk_in(&a, o_vOs, BK_F32, 3 * m, "vOs")) &&
-        (A.vOt = bk_in(&a, o_vOt, BK_F32, 3 * m, "vOt")) &&
-        (A.with_any = bk_in(&a, o_wa, BK_BOOL, m, "with_any")) &&
-        (A.group_vertex = bk_in(&a, o_gv, BK_I64, n_groups, "group_vertex")) &&
-        (A.group_orient = bk_in(&a, o_go, BK_BOOL, n_groups, "group_orient")) &&
-        (A.group_start = bk_in(&a, o_gs, BK_I64, n_groups + 1, "group_start")) &&
-        (A.members = bk_in(&a, o_mem, BK_I64, n_members, "members")) &&
-        (A.tangent = bk_out(&a, o_t, BK_F32, 9 * m, "tangent")) &&
-        (A.bitangent = bk_out(&a, o_b, BK_F32, 9 * m, "bitangent")) &&
-        (A.orient = bk_out(&a, o_orient, BK_BOOL, 3 * m, "orient")))
-        last = A.reached = bk_out(&a, o_reached, BK_BOOL, 3 * m, "reached");
-    if (last == NULL) {
-        bk_release(&a);
-        return NULL;
-    }
-    int rc;
-    Py_BEGIN_ALLOW_THREADS
-    rc = eval_tspaces(&A, m, n_groups);
-    Py_END_ALLOW_THREADS
-    return bk_done(&a, rc);
-}
-
-PyMethodDef bk_tspace_methods[] = {
-    {"eval_tspaces", py_eval_tspaces, METH_VARARGS,
-     "eval_tspaces(P, N, tw, vOs, vOt, with_any, group_vertex, group_orient, group_start, "
-     "members, tangent, bitangent, orient, reached, n, m, n_groups, n_members)"},
-    {NULL, NULL, 0, NULL}};

@@ -1,8 +1,23 @@
-/* Stage 1 kernel: weld corners whose position, normal and UV are equal, in the
- * reference's order (GenerateSharedVerticesIndexList; see welding.py for the
- * algorithm and why the order matters). All compares are float compares on the
- * float32 attributes. */
-#include "bk.h"
+/* Stage 1: weld corners whose position, normal and UV are equal.
+ *
+ * MikkTSpace runs on an unindexed corner list and first merges corners whose position,
+ * normal and texture coordinate compare equal with float ``==``
+ * (``GenerateSharedVerticesIndexList``). Only welded corners can share an edge, so the
+ * weld decides the connectivity every later stage sees: corners that differ in any
+ * attribute (a UV seam, a hard edge) never join a group.
+ *
+ * Which corner of a welded class names the class matters too: the neighbour stage
+ * sorts edges by these names, and the reference's edge sort leaves its last run
+ * unsorted (see neighbors.c), so the names decide which edges pair there. This
+ * module therefore reproduces the reference's weld exactly: the corners are bucketed
+ * into 2048 cells along the longest axis of their bounding box (``FindGridCell``),
+ * each cell is split recursively at the middle of its own longest axis
+ * (``MergeVertsFast``, an in-place partition), and in each leaf every corner takes
+ * the name of the first equal corner before it in the leaf's order.
+ *
+ * All compares are float compares on the float32 attributes.
+ */
+#include "mikktspace.h"
 
 #define CELLS 2048
 #define N_CHUNKS 16 /* fixed chunking: the result never depends on thread count */
@@ -451,37 +466,9 @@ done:
     return rc;
 }
 
-static PyObject *py_weld(PyObject *self, PyObject *args)
+int mikk_weld(const float *P, const float *N, const float *UV, const int64_t *flat, int64_t *wid,
+              int64_t nv, int64_t nc)
 {
-    PyObject *o_p, *o_n, *o_uv, *o_flat, *o_wid;
-    Py_ssize_t nv, nc;
-    if (!PyArg_ParseTuple(args, "OOOOOnn", &o_p, &o_n, &o_uv, &o_flat, &o_wid, &nv, &nc))
-        return NULL;
-    if (nv < 0 || nc < 0) {
-        PyErr_SetString(PyExc_ValueError, "negative size");
-        return NULL;
-    }
-    bk_args a = {.n = 0};
-    weld_ctx c;
-    c.P = bk_in(&a, o_p, BK_F32, 3 * nv, "positions");
-    c.N = c.P ? bk_in(&a, o_n, BK_F32, 3 * nv, "normals") : NULL;
-    c.UV = c.N ? bk_in(&a, o_uv, BK_F32, 2 * nv, "uvs") : NULL;
-    c.flat = c.UV ? bk_in(&a, o_flat, BK_I64, nc, "flat") : NULL;
-    c.wid = c.flat ? bk_out(&a, o_wid, BK_I64, nc, "wid") : NULL;
-    if (c.wid == NULL) {
-        bk_release(&a);
-        return NULL;
-    }
-    int rc;
-    Py_BEGIN_ALLOW_THREADS
-    rc = weld(&c, nv, nc);
-    Py_END_ALLOW_THREADS
-    if (bk_status(&a, rc, PyExc_IndexError, "triangle index out of range") != 0)
-        return NULL;
-    Py_RETURN_NONE;
+    weld_ctx c = {.P = P, .N = N, .UV = UV, .flat = flat, .wid = wid};
+    return weld(&c, nv, nc);
 }
-
-PyMethodDef bk_welding_methods[] = {
-    {"mikk_weld", py_weld, METH_VARARGS,
-     "mikk_weld(positions, normals, uvs, flat, wid, n_vertices, n_corners): fill wid, the naming corner of each corner"},
-    {NULL, NULL, 0, NULL}};

@@ -1,23 +1,30 @@
 """A port of the MikkTSpace reference tangent generator (mikktspace.c, M. S. Mikkelsen).
 
-One module per stage of the reference algorithm, run in this order by
-:func:`corner_frames`:
+:func:`corner_frames` runs the reference algorithm in one call into C
+(``bumpkit._native.mikktspace``); its six stages are one C file each in
+``bumpkit/csrc/mikktspace/``, named after the reference functions they port and run
+in this order:
 
-1. :mod:`.welding`     corners with equal position, normal and UV are one vertex
-2. :mod:`.triangles`   per-triangle tangent directions, orientation, health flags
-3. :mod:`.neighbors`   triangles matched across shared welded edges
-4. :mod:`.groups`      groups of same-orientation triangles around each vertex
-5. :mod:`.tspace`      angle-weighted projected sums per group
-6. :mod:`.degenerate`  degenerate triangles copy a frame from a healthy twin corner
+1. ``welding.c``     corners with equal position, normal and UV are one vertex
+   (``GenerateSharedVerticesIndexList``)
+2. ``triangles.c``   per-triangle tangent directions, orientation, health flags
+   (``InitTriInfo``)
+3. ``neighbors.c``   triangles matched across shared welded edges (``BuildNeighborsFast``)
+4. ``groups.c``      groups of same-orientation triangles around each vertex
+   (``Build4RuleGroups``)
+5. ``tspace.c``      angle-weighted projected sums per group (``GenerateTSpaces``)
+6. ``degenerate.c``  degenerate triangles copy a frame from a healthy twin corner
+   (``DegenEpilogue``)
 
-It reproduces ``genTangSpaceDefault`` on a triangle list (the default 180 degree
-threshold, no quads), including its float32 arithmetic, its weld order and the
-quirks of its edge sort, so on every mesh in the test suite its raw output equals
-the reference's bit for bit (tests/test_mikktspace.py). That raw output keeps the
-reference's defaults and zero vectors; :mod:`bumpkit.mesh.tangents.compute` turns those into
-valid frames. Each stage's loops are C (``bumpkit/csrc/mikktspace/NAME.c``, in ``bumpkit._native``,
-in float arithmetic as the reference's); the weld, the edge pairing and the
-per-group sums run on all cores.
+Each file's header explains its stage; ``mikktspace.h`` gives their interfaces and
+``mikktspace.c`` the driver. It reproduces ``genTangSpaceDefault`` on a triangle list
+(the default 180 degree threshold, no quads), including its float32 arithmetic, its
+weld order and the quirks of its edge sort, so on every mesh in the test suite its
+raw output equals the reference's bit for bit (tests/test_mikktspace.py). That raw
+output keeps the reference's defaults and zero vectors;
+:mod:`bumpkit.mesh.tangents.compute` turns those into valid frames. The stages
+compute in float arithmetic as the reference does; the weld, the edge pairing and
+the per-group sums run on all cores.
 """
 
 from __future__ import annotations
@@ -25,12 +32,8 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from .degenerate import copy_degenerate
-from .groups import build_groups
-from .neighbors import build_neighbors
-from .triangles import triangle_info
-from .tspace import eval_tspaces
-from .welding import weld_corners
+
+from .... import _native
 
 
 class MikkFrames(NamedTuple):
@@ -62,22 +65,17 @@ def corner_frames(positions: np.ndarray, normals: np.ndarray, uvs: np.ndarray,
     triangles : (m, 3) integer, indices < n
 
     The result is what the reference returns for the unindexed corner list
-    ``positions[triangles]`` etc.; arrays are assumed validated (finite, in range).
+    ``positions[triangles]`` etc.; arrays are assumed validated (finite, in range;
+    :func:`bumpkit.mesh.tangents.compute_tangents` validates them).
     """
-
     P = np.ascontiguousarray(positions, dtype=np.float32)
     N = np.ascontiguousarray(normals, dtype=np.float32)
     UV = np.ascontiguousarray(uvs, dtype=np.float32)
     tri = np.ascontiguousarray(triangles, dtype=np.int64)
-    n = P.shape[0]
-    wc, tw = weld_corners(P, N, UV, tri)
-    degenerate, with_any, orient_t, vOs, vOt = triangle_info(P, UV, tw)
-    good = np.flatnonzero(~degenerate)
-    nb = build_neighbors(tw, wc, good, n)
-    _, group_vertex, group_orient, group_start, members = build_groups(
-        tw, nb, good, with_any, orient_t)
-    tangent, bitangent, orient, reached = eval_tspaces(
-        P, N, tw, vOs, vOt, with_any, group_vertex, group_orient, group_start, members)
-    copy_degenerate(tw, good, np.flatnonzero(degenerate), n, tangent, bitangent, orient,
-                    reached)
-    return MikkFrames(tangent, bitangent, orient, reached, tw, degenerate)
+    m = tri.shape[0] if tri.ndim == 2 else 0
+    fr = MikkFrames(tangent=np.empty((m, 3, 3), np.float32),
+                    bitangent=np.empty((m, 3, 3), np.float32),
+                    orient=np.empty((m, 3), np.bool_), reached=np.empty((m, 3), np.bool_),
+                    welded=np.empty((m, 3), np.int64), degenerate=np.empty(m, np.bool_))
+    _native.mikktspace(P, N, UV, tri, **fr._asdict())
+    return fr

@@ -1,0 +1,49 @@
+/* The six stages of the MikkTSpace port, run in order by mikktspace.c's one entry
+ * point (bumpkit._native.mikktspace). Each stage is one file here, named after the
+ * reference function it ports; arrays are C-contiguous, row-major, triangle f's
+ * corner k at 3 f + k. Every stage returns 0, BK_NO_MEMORY, or (the weld)
+ * BK_OUT_OF_RANGE for a triangle index >= n. */
+#ifndef BUMPKIT_MIKKTSPACE_H
+#define BUMPKIT_MIKKTSPACE_H
+
+#include "bk.h"
+
+/* 1. welding.c (GenerateSharedVerticesIndexList): wid[c] = the corner that names
+ * corner c's class of equal (position, normal, uv); flat[c] = vertex of corner c. */
+int mikk_weld(const float *P, const float *N, const float *UV, const int64_t *flat, int64_t *wid,
+              int64_t nv, int64_t nc);
+
+/* 2. triangles.c (InitTriInfo): per-triangle flags and seed directions. The outputs
+ * arrive initialised: degenerate and orient false, with_any true, vOs and vOt zero. */
+void mikk_triangle_info(const float *P, const float *UV, const int64_t *tw, int64_t m,
+                        bool *degenerate, bool *with_any, bool *orient, float *vOs, float *vOt);
+
+/* 3. neighbors.c (BuildNeighborsFast): nb (3 m, arrives -1) = triangle across each
+ * edge slot; good = the g > 0 non-degenerate triangles, ascending; ids < n_ids. */
+int mikk_build_neighbors(const int64_t *tw, const int64_t *wc, const int64_t *good, int64_t g,
+                         int64_t n_ids, int64_t *nb);
+
+/* 4. groups.c (Build4RuleGroups): corner_group (3 m) arrives -1; group_vertex,
+ * group_orient, members hold 3 g entries and group_start 3 g + 1. */
+int mikk_build_groups(const int64_t *tw, const int64_t *nb, const int64_t *good, int64_t g,
+                      const bool *with_any, bool *orient, int64_t *corner_group,
+                      int64_t *group_vertex, bool *group_orient, int64_t *group_start,
+                      int64_t *members, int64_t *n_groups, int64_t *n_members);
+
+/* 5. tspace.c (GenerateTSpaces): the frame of every grouped corner, the default frame
+ * elsewhere. orient and reached arrive false. */
+typedef struct {
+    const float *P, *N, *vOs, *vOt;
+    const int64_t *tw, *group_vertex, *group_start, *members;
+    const bool *with_any, *group_orient;
+    float *tangent, *bitangent;
+    bool *orient, *reached;
+} tspace_args;
+int mikk_eval_tspaces(const tspace_args *A, int64_t m, int64_t n_groups);
+
+/* 6. degenerate.c (DegenEpilogue): corners of degenerate triangles copy a twin's frame. */
+int mikk_copy_degenerate(const int64_t *tw, const int64_t *good, int64_t n_good,
+                         const int64_t *degen, int64_t n_degen, int64_t n_ids, float *tangent,
+                         float *bitangent, bool *orient, bool *reached);
+
+#endif
