@@ -142,3 +142,75 @@ def test_wrong_buffers_are_refused_not_read():
         call(orient=readonly)                        # an output it may not write
     with pytest.raises((BufferError, TypeError, ValueError)):
         call(P=np.zeros((3, 6), np.float32)[:, ::2])  # not contiguous
+
+
+def _well_formed_calls():
+    """One well-formed call per entry point, as (name, positional args, keyword args)."""
+    f32, i64 = np.float32, np.int64
+    P = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], f32)
+    N = np.tile(f32([0, 0, 1]), (3, 1))
+    tri = np.array([[0, 1, 2]], i64)
+    h = np.zeros((4, 5), f32)
+    return [
+        ("lengyel_corner_frames", (P, N, P[:, :2].copy(), tri),
+         dict(tangent=np.zeros((1, 3, 3)), w=np.zeros((1, 3)), valid=np.zeros((1, 3), np.bool_))),
+        ("finish_frames", (N, tri, np.zeros((1, 3, 3), f32), np.ones((1, 3), np.bool_),
+                           np.ones((1, 3), np.bool_)),
+         dict(out=np.zeros((1, 3, 4), f32), bad=np.zeros((1, 3), np.bool_))),
+        ("axis_frames", (N,), dict(out=np.zeros((3, 4), f32))),
+        ("first_occurrence_ids", (np.zeros((3, 2), np.uint32),),
+         dict(index=np.zeros(3, i64), representative=np.zeros(3, i64))),
+        ("weld_by_vertex", (np.zeros(3, i64), np.zeros((3, 2), f32), 1),
+         dict(index=np.zeros(3, i64), first=np.zeros(1, i64), extra_corner=np.zeros(3, i64))),
+        ("uv_raster", (P[:, :2].astype(np.float64), tri), dict(count=np.zeros((4, 4), np.int32))),
+        ("encode_from_height", (h,),
+         dict(out=np.zeros((4, 5, 3), np.uint8), rows=np.zeros((5, 4), i64),
+              cols=np.zeros(9, i64), mul=127.5, add=128.0, quantize=True, maxval=255.0)),
+        ("encode_from_gradient", (h, h), dict(out=np.zeros((4, 5, 3), f32))),
+        ("paeth_filter", (np.zeros((4, 6), np.uint8),), dict(out=np.zeros((4, 7), np.uint8), bpp=3)),
+        ("obj_index_vertices", (np.zeros(3, i64), np.full(3, -1, i64), np.full(3, -1, i64)),
+         dict(inverse=np.zeros(3, np.int32), first=np.zeros(3, i64), n_positions=1)),
+    ]
+
+
+@pytest.mark.parametrize("name, args, kwargs", _well_formed_calls(), ids=lambda v: v if isinstance(v, str) else "")
+def test_every_entry_point_checks_its_output_arrays(name, args, kwargs):
+    """Every entry point reads the shapes from its arrays: an output of the wrong
+    element type, the wrong shape, read-only or not contiguous is refused."""
+    from bumpkit import _native
+
+    fn = getattr(_native, name)
+    fn(*args, **kwargs)  # the well-formed call works
+    key, out = next(iter(kwargs.items()))
+    wrong_type = out.astype(np.float64 if out.dtype != np.float64 else np.float32)
+    wrong_shapes = [out[..., None]]                    # an extra axis
+    if name != "uv_raster":                            # (its count may have any size)
+        wrong_shapes.append(np.zeros((out.shape[0] + 1,) + out.shape[1:], out.dtype))
+    readonly = out.copy()
+    readonly.flags.writeable = False
+    strided = np.zeros(out.shape[:-1] + (2 * out.shape[-1],), out.dtype)[..., ::2]
+    assert not strided.flags.c_contiguous
+    with pytest.raises(TypeError):
+        fn(*args, **{**kwargs, key: wrong_type})
+    for bad in wrong_shapes:
+        with pytest.raises(ValueError):
+            fn(*args, **{**kwargs, key: bad})
+    for bad in (readonly, strided):
+        with pytest.raises((BufferError, TypeError, ValueError)):
+            fn(*args, **{**kwargs, key: bad})
+    with pytest.raises(TypeError):
+        fn(*args, **{k: v for k, v in kwargs.items() if k != key})  # a missing output
+
+
+def test_obj_parse_is_one_call_and_refuses_what_is_not_bytes():
+    from bumpkit import _native
+
+    status, n_colour, arrays = _native.obj_parse(np.frombuffer(b"v 1 2 3\nv 4 5 6\nv 7 8 9\nf 1 2 3\n",
+                                                               np.uint8), n_chunks=3)
+    assert (status, n_colour) == (0, 0)
+    assert np.frombuffer(arrays[0], np.float32).tolist() == [1, 2, 3, 4, 5, 6, 7, 8, 9]
+    assert np.frombuffer(arrays[4], np.int64).tolist() == [0, 1, 2]
+    with pytest.raises(TypeError):
+        _native.obj_parse(np.zeros(4, np.float32))
+    with pytest.raises(ValueError):
+        _native.obj_parse(np.zeros((2, 2), np.uint8))

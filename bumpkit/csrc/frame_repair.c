@@ -199,33 +199,39 @@ static int finish_frames(const finish_args *A)
     return 0;
 }
 
-static PyObject *py_finish_frames(PyObject *self, PyObject *args)
+static PyObject *py_finish_frames(PyObject *self, PyObject *args, PyObject *kwargs)
 {
-    PyObject *o_N, *o_tri, *o_t, *o_b, *o_pos, *o_reached, *o_twins, *o_out, *o_bad;
-    Py_ssize_t n, m;
-    int t_double, b_double, use_b, use_twins, check;
-    if (!PyArg_ParseTuple(args, "OOOOOOOOOnnppppp", &o_N, &o_tri, &o_t, &o_b, &o_pos, &o_reached,
-                          &o_twins, &o_out, &o_bad, &n, &m, &t_double, &b_double, &use_b,
-                          &use_twins, &check))
+    static char *kwlist[] = {"normals", "triangles", "tangent", "positive", "reached", "out", "bad",
+                             "bitangent", "twins", "check", NULL};
+    PyObject *o_N, *o_tri, *o_t, *o_pos, *o_reached, *out[2] = {NULL, NULL};
+    PyObject *o_b = Py_None, *o_twins = Py_None;
+    int check = 0;
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OOOOO|$OOOOp", kwlist, &o_N, &o_tri, &o_t,
+                                     &o_pos, &o_reached, &out[0], &out[1], &o_b, &o_twins, &check) ||
+        !bk_required(out, (const char *const[]){"out", "bad"}, 2, "finish_frames"))
+        return NULL;
+    int tt = bk_float_type(o_t, "tangent"), tb = BK_F32;
+    if (tt < 0 || (o_b != Py_None && (tb = bk_float_type(o_b, "bitangent")) < 0))
         return NULL;
     bk_args a = {.n = 0};
-    finish_args A = {.n = n, .m = m, .t_double = t_double, .b_double = b_double,
-                     .use_b = use_b, .use_twins = use_twins, .check = check,
-                     .bitangent = NULL, .twins = NULL};
-    bool ok = (A.N = bk_in(&a, o_N, BK_F32, 3 * n, "N")) &&
-              (A.tri = bk_in(&a, o_tri, BK_I64, 3 * m, "tri")) &&
-              (A.tangent = bk_in(&a, o_t, t_double ? BK_F64 : BK_F32, 9 * m, "tangent")) &&
-              (!use_b || (A.bitangent = bk_in(&a, o_b, b_double ? BK_F64 : BK_F32, 9 * m,
-                                              "bitangent"))) &&
-              (A.positive = bk_in(&a, o_pos, BK_BOOL, 3 * m, "positive")) &&
-              (A.reached = bk_in(&a, o_reached, BK_BOOL, 3 * m, "reached")) &&
-              (!use_twins || (A.twins = bk_in(&a, o_twins, BK_I64, 3 * m, "twins"))) &&
-              (A.out = bk_out(&a, o_out, BK_F32, 12 * m, "out")) &&
-              (A.bad = bk_out(&a, o_bad, BK_BOOL, 3 * m, "bad"));
-    if (!ok) {
-        bk_release(&a);
-        return NULL;
-    }
+    finish_args A = {.t_double = tt == BK_F64, .b_double = tb == BK_F64, .use_b = o_b != Py_None,
+                     .use_twins = o_twins != Py_None, .check = check, .bitangent = NULL,
+                     .twins = NULL};
+    Py_ssize_t s[2];
+    if (!(A.N = bk_array(&a, o_N, BK_F32, 0, "normals", 2, BK_SHAPE(BK_ANY, 3), s)))
+        goto fail;
+    A.n = s[0];
+    if (!(A.tri = bk_array(&a, o_tri, BK_I64, 0, "triangles", 2, BK_SHAPE(BK_ANY, 3), s)))
+        goto fail;
+    const Py_ssize_t m = A.m = s[0];
+    if (!(A.tangent = bk_array(&a, o_t, tt, 0, "tangent", 3, BK_SHAPE(m, 3, 3), NULL)) ||
+        (A.use_b && !(A.bitangent = bk_array(&a, o_b, tb, 0, "bitangent", 3, BK_SHAPE(m, 3, 3), NULL))) ||
+        !(A.positive = bk_array(&a, o_pos, BK_BOOL, 0, "positive", 2, BK_SHAPE(m, 3), NULL)) ||
+        !(A.reached = bk_array(&a, o_reached, BK_BOOL, 0, "reached", 2, BK_SHAPE(m, 3), NULL)) ||
+        (A.use_twins && !(A.twins = bk_array(&a, o_twins, BK_I64, 0, "twins", 2, BK_SHAPE(m, 3), NULL))) ||
+        !(A.out = bk_array(&a, out[0], BK_F32, 1, "out", 3, BK_SHAPE(m, 3, 4), NULL)) ||
+        !(A.bad = bk_array(&a, out[1], BK_BOOL, 1, "bad", 2, BK_SHAPE(m, 3), NULL)))
+        goto fail;
     int rc;
     Py_BEGIN_ALLOW_THREADS
     rc = finish_frames(&A);
@@ -233,6 +239,9 @@ static PyObject *py_finish_frames(PyObject *self, PyObject *args)
     if (bk_status(&a, rc, PyExc_ValueError, "finish_frames: vertex index out of range") != 0)
         return NULL;
     Py_RETURN_NONE;
+fail:
+    bk_release(&a);
+    return NULL;
 }
 
 /* a valid tangent (w = +1) for each normal */
@@ -250,29 +259,31 @@ static void axis_frames(const float *N, int64_t n, float *out)
     }
 }
 
-static PyObject *py_axis_frames(PyObject *self, PyObject *args)
+static PyObject *py_axis_frames(PyObject *self, PyObject *args, PyObject *kwargs)
 {
+    static char *kwlist[] = {"normals", "out", NULL};
     PyObject *o_N, *o_out;
-    Py_ssize_t n;
-    if (!PyArg_ParseTuple(args, "OOn", &o_N, &o_out, &n))
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OO", kwlist, &o_N, &o_out))
         return NULL;
     bk_args a = {.n = 0};
-    const float *N = bk_in(&a, o_N, BK_F32, 3 * n, "N");
-    float *out = N ? bk_out(&a, o_out, BK_F32, 4 * n, "out") : NULL;
+    Py_ssize_t s[2];
+    const float *N = bk_array(&a, o_N, BK_F32, 0, "normals", 2, BK_SHAPE(BK_ANY, 3), s);
+    float *out = N ? bk_array(&a, o_out, BK_F32, 1, "out", 2, BK_SHAPE(s[0], 4), NULL) : NULL;
     if (out == NULL) {
         bk_release(&a);
         return NULL;
     }
     Py_BEGIN_ALLOW_THREADS
-    axis_frames(N, n, out);
+    axis_frames(N, s[0], out);
     Py_END_ALLOW_THREADS
     bk_release(&a);
     Py_RETURN_NONE;
 }
 
 PyMethodDef bk_frame_repair_methods[] = {
-    {"finish_frames", py_finish_frames, METH_VARARGS,
-     "finish_frames(N, tri, tangent, bitangent, positive, reached, twins, out, bad, n, m, "
-     "t_double, b_double, use_b, use_twins, check)"},
-    {"axis_frames", py_axis_frames, METH_VARARGS, "axis_frames(N, out, n)"},
+    {"finish_frames", (PyCFunction)(void (*)(void))py_finish_frames, METH_VARARGS | METH_KEYWORDS,
+     "finish_frames(normals, triangles, tangent, positive, reached, *, out, bad, bitangent=None, "
+     "twins=None, check=False)"},
+    {"axis_frames", (PyCFunction)(void (*)(void))py_axis_frames, METH_VARARGS | METH_KEYWORDS,
+     "axis_frames(normals, out)"},
     {NULL, NULL, 0, NULL}};

@@ -153,32 +153,37 @@ static int lengyel_corner_frames(lengyel_args *A)
     return rc;
 }
 
-static PyObject *py_lengyel_corner_frames(PyObject *self, PyObject *args)
+static PyObject *py_lengyel_corner_frames(PyObject *self, PyObject *args, PyObject *kwargs)
 {
-    PyObject *o_P, *o_N, *o_UV, *o_tri, *o_tangent, *o_w, *o_valid;
-    Py_ssize_t n, m;
-    int p_double, n_double, uv_double;
-    if (!PyArg_ParseTuple(args, "OOOOOOOnnppp", &o_P, &o_N, &o_UV, &o_tri, &o_tangent, &o_w,
-                          &o_valid, &n, &m, &p_double, &n_double, &uv_double))
+    static char *kwlist[] = {"positions", "normals", "uvs", "triangles", "tangent", "w", "valid",
+                             NULL};
+    PyObject *o_P, *o_N, *o_UV, *o_tri, *out[3] = {NULL, NULL, NULL};
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OOOO|$OOO", kwlist, &o_P, &o_N, &o_UV, &o_tri,
+                                     &out[0], &out[1], &out[2]) ||
+        !bk_required(out, (const char *const[]){"tangent", "w", "valid"}, 3, "lengyel_corner_frames"))
         return NULL;
-    if (n < 0 || m < 0) {
-        PyErr_SetString(PyExc_ValueError, "lengyel_corner_frames: negative size");
+    int tp = bk_float_type(o_P, "positions"), tn, tuv;
+    if (tp < 0 || (tn = bk_float_type(o_N, "normals")) < 0 || (tuv = bk_float_type(o_UV, "uvs")) < 0)
         return NULL;
-    }
     bk_args a = {.n = 0};
-    lengyel_args A = {.n = n, .m = m, .p_double = p_double, .n_double = n_double,
-                      .uv_double = uv_double};
-    bool ok = (A.P = bk_in(&a, o_P, p_double ? BK_F64 : BK_F32, 3 * n, "P")) &&
-              (A.N = bk_in(&a, o_N, n_double ? BK_F64 : BK_F32, 3 * n, "N")) &&
-              (A.UV = bk_in(&a, o_UV, uv_double ? BK_F64 : BK_F32, 2 * n, "UV")) &&
-              (A.tri = bk_in(&a, o_tri, BK_I64, 3 * m, "tri")) &&
-              (A.tangent = bk_out(&a, o_tangent, BK_F64, 9 * m, "tangent")) &&
-              (A.w = bk_out(&a, o_w, BK_F64, 3 * m, "w")) &&
-              (A.valid = bk_out(&a, o_valid, BK_BOOL, 3 * m, "valid"));
-    if (!ok) {
-        bk_release(&a);
-        return NULL;
+    lengyel_args A = {.p_double = tp == BK_F64, .n_double = tn == BK_F64, .uv_double = tuv == BK_F64};
+    Py_ssize_t s[2], sn[2], suv[2];
+    if (!(A.P = bk_array(&a, o_P, tp, 0, "positions", 2, BK_SHAPE(BK_ANY, 3), s)) ||
+        !(A.N = bk_array(&a, o_N, tn, 0, "normals", 2, BK_SHAPE(BK_ANY, 3), sn)) ||
+        !(A.UV = bk_array(&a, o_UV, tuv, 0, "uvs", 2, BK_SHAPE(BK_ANY, 2), suv)))
+        goto fail;
+    A.n = s[0];
+    if (sn[0] < A.n || suv[0] < A.n) {
+        PyErr_SetString(PyExc_ValueError, "lengyel_corner_frames: normals and uvs need a row per position");
+        goto fail;
     }
+    if (!(A.tri = bk_array(&a, o_tri, BK_I64, 0, "triangles", 2, BK_SHAPE(BK_ANY, 3), s)))
+        goto fail;
+    A.m = s[0];
+    if (!(A.tangent = bk_array(&a, out[0], BK_F64, 1, "tangent", 3, BK_SHAPE(A.m, 3, 3), NULL)) ||
+        !(A.w = bk_array(&a, out[1], BK_F64, 1, "w", 2, BK_SHAPE(A.m, 3), NULL)) ||
+        !(A.valid = bk_array(&a, out[2], BK_BOOL, 1, "valid", 2, BK_SHAPE(A.m, 3), NULL)))
+        goto fail;
     int rc;
     Py_BEGIN_ALLOW_THREADS
     rc = lengyel_corner_frames(&A);
@@ -186,9 +191,13 @@ static PyObject *py_lengyel_corner_frames(PyObject *self, PyObject *args)
     if (bk_status(&a, rc, PyExc_ValueError, "lengyel_corner_frames: vertex index out of range") != 0)
         return NULL;
     Py_RETURN_NONE;
+fail:
+    bk_release(&a);
+    return NULL;
 }
 
 PyMethodDef bk_lengyel_methods[] = {
-    {"lengyel_corner_frames", py_lengyel_corner_frames, METH_VARARGS,
-     "lengyel_corner_frames(P, N, UV, tri, tangent, w, valid, n, m, p_double, n_double, uv_double)"},
+    {"lengyel_corner_frames", (PyCFunction)(void (*)(void))py_lengyel_corner_frames,
+     METH_VARARGS | METH_KEYWORDS,
+     "lengyel_corner_frames(positions, normals, uvs, triangles, *, tangent, w, valid)"},
     {NULL, NULL, 0, NULL}};

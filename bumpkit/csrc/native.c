@@ -1,9 +1,54 @@
 /* bumpkit._native: the one extension module that holds bumpkit's C kernels.
  *
+ * The boundary. Whole operations cross it, one call each; every array is a
+ * C-contiguous numpy array whose shape the C reads from the buffer and checks
+ * (TypeError: element type; ValueError: shape; BufferError: not contiguous, or an
+ * output that is not writable). Outputs are allocated by the Python wrapper and
+ * passed by keyword; options are keywords. The public Python functions validate
+ * the user's input once; the wrappers beside them (named below) only convert and
+ * allocate. Every call releases the GIL and starts its own threads (bk.h), and
+ * splits its work into a fixed set of tasks, so results never depend on the
+ * thread count.
+ *
+ * mikktspace(positions, normals, uvs, triangles, *, tangent, bitangent, orient,
+ *            reached, welded, degenerate)                  mesh/tangents/mikktspace
+ *     in: (n, 3) f32, (n, 3) f32, (n, 2) f32, (m, 3) i64 (indices < n, IndexError)
+ *     out: (m, 3, 3) f32 x 2, (m, 3) bool x 2, (m, 3) i64, (m,) bool
+ *     All six stages of the reference (mikktspace/mikktspace.c).
+ * lengyel_corner_frames(positions, normals, uvs, triangles, *, tangent, w, valid)
+ *     in: (n, 3), (>= n, 3), (>= n, 2) f32 or f64 each; (m, 3) i64 mesh/tangents/lengyel.py
+ *     out: (m, 3, 3) f64, (m, 3) f64, (m, 3) bool
+ * finish_frames(normals, triangles, tangent, positive, reached, *, out, bad,
+ *               bitangent=None, twins=None, check=False)  mesh/tangents/frame_repair.py
+ *     in: (n, 3) f32, (m, 3) i64, (m, 3, 3) f32 or f64, (m, 3) bool x 2;
+ *         bitangent (m, 3, 3) f32 or f64, twins (m, 3) i64
+ *     out: (m, 3, 4) f32, (m, 3) bool
+ * axis_frames(normals, out)   (n, 3) f32 -> (n, 4) f32         mesh/tangents/frame_repair.py
+ * first_occurrence_ids(words, *, index, representative) -> k   mesh/weld.py
+ *     in: (m, w) u32; out: (m,) i64 x 2
+ * weld_by_vertex(vertex, values, n_vertices, *, index, first, extra_corner) -> n_extra
+ *     in: (m,) i64, (m, w) f32, f64 or u8 (bytes)               mesh/weld.py
+ *     out: (m,) i64, (n_vertices,) i64, (m,) i64
+ * uv_raster(uv, triangles, count)                               mesh/uvraster.py
+ *     in: (n, 2) f64, (m, 3) i64; in/out: (h, w) i32
+ * encode_from_height(height, out, *, rows, cols, kernel, a, b, sx, sy, mul, add,
+ *                    quantize, maxval, amul, aadd)              maps/normalmap_kernels.py
+ *     in: (H, W) u8, u16 or f32; rows (5, H) i64; cols (W + 4,) i64
+ *     out: (H, W, 3 or 4) u8, u16 or f32. Height -> encoded normal map in one pass.
+ * encode_from_gradient(gx, gy, out, *, height=None, sx, sy, mul, add, quantize,
+ *                      maxval, amul, aadd)                      maps/normalmap_kernels.py
+ *     in: (H, W) f32 x 2 (height (H, W) for a 4-channel out); out as above
+ * paeth_filter(rows, out, *, bpp, swap=False)                   io/png.py
+ *     in: (H, n) u8; out: (H, n + 1) u8
+ * obj_parse(buf, *, n_chunks=1) -> (status, n_colour, (pos, col, tex, nrm, tri_v,
+ *           tri_t, tri_n))                                      io/objparse.py
+ *     in: (size,) u8 file bytes; out: bytearrays the C sizes and fills (float32
+ *     rows of 3, 3, 2, 3; int64 rows of 3), viewed by the wrapper
+ * obj_index_vertices(fv, ft, fn, *, n_positions, inverse, first) -> k
+ *     in: (c,) i64 x 3; out: (c,) i32, (c,) i64                 io/objparse.py
+ *
  * Each kernel source in this folder exports one method table (bk_NAME_methods);
- * the module's init adds them all. The Python wrappers beside the code that uses
- * them (bumpkit/io/objparse.py, bumpkit/maps/normalmap_kernels.py, ...) are the
- * only callers: they validate and allocate, the C reads the buffers.
+ * the module's init adds them all.
  */
 #include "bk.h"
 

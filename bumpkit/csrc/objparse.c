@@ -406,38 +406,20 @@ static int count_task(void *ctx, int64_t c, int worker)
     return 0;
 }
 
-/* count(buf, n_chunks, starts, offsets) -> (has_t, has_n)
- * starts: (n_chunks + 1,) piece boundaries; offsets: (n_chunks + 1, 4) counts of
- * v, vt, vn, triangles before each piece (the last row: the totals). */
-static PyObject *py_count(PyObject *self, PyObject *args)
+/* The counting pass: nc pieces split just after a newline (starts, nc + 1), the
+ * element counts before every piece (off, 4 (nc + 1)), the corner format of the
+ * first face (has_t, has_n; -1 without faces). Returns 0, or -1 out of memory. */
+static int count_pieces(const uint8_t *buf, int64_t n, int64_t nc, int64_t *starts, int64_t *off,
+                        int64_t *has_t, int64_t *has_n)
 {
-    PyObject *o_buf, *o_starts, *o_off;
-    Py_ssize_t n_chunks;
-    if (!PyArg_ParseTuple(args, "OnOO", &o_buf, &n_chunks, &o_starts, &o_off))
-        return NULL;
-    if (n_chunks < 1) {
-        PyErr_SetString(PyExc_ValueError, "n_chunks must be at least 1");
-        return NULL;
-    }
-    bk_args a = {.n = 0};
-    const uint8_t *buf = bk_in(&a, o_buf, BK_U8, 0, "buf");
-    int64_t *starts = buf ? bk_out(&a, o_starts, BK_I64, n_chunks + 1, "starts") : NULL;
-    int64_t *off = starts ? bk_out(&a, o_off, BK_I64, 4 * (n_chunks + 1), "offsets") : NULL;
-    if (off == NULL) {
-        bk_release(&a);
-        return NULL;
-    }
-    int64_t n = (int64_t)a.views[0].len;
-    elem_counts *cnt = (elem_counts *)malloc((size_t)n_chunks * sizeof(elem_counts));
-    int64_t *fmt = (int64_t *)malloc((size_t)n_chunks * sizeof(int64_t));
+    elem_counts *cnt = (elem_counts *)malloc((size_t)nc * sizeof(elem_counts));
+    int64_t *fmt = (int64_t *)malloc((size_t)nc * sizeof(int64_t));
     if (cnt == NULL || fmt == NULL) {
         free(cnt);
         free(fmt);
-        bk_release(&a);
-        return PyErr_NoMemory();
+        return -1;
     }
-    int64_t nc = (int64_t)n_chunks, has_t = -1, has_n = -1;
-    Py_BEGIN_ALLOW_THREADS
+    *has_t = *has_n = -1;
     starts[0] = 0;
     starts[nc] = n;
     for (int64_t c = 1; c < nc; c++) { /* piece boundaries just after a newline */
@@ -454,8 +436,8 @@ static PyObject *py_count(PyObject *self, PyObject *args)
     bk_parallel_for(nc, nc > 1 ? bk_workers(nc) : 1, count_task, &P);
     for (int64_t c = 0; c < nc; c++) {
         if (fmt[c] >= 0) {
-            has_t = fmt[c] / 2;
-            has_n = fmt[c] % 2;
+            *has_t = fmt[c] / 2;
+            *has_n = fmt[c] % 2;
             break;
         }
     }
@@ -466,11 +448,9 @@ static PyObject *py_count(PyObject *self, PyObject *args)
         off[4 * (c + 1) + 2] = off[4 * c + 2] + cnt[c].n;
         off[4 * (c + 1) + 3] = off[4 * c + 3] + cnt[c].tri;
     }
-    Py_END_ALLOW_THREADS
     free(cnt);
     free(fmt);
-    bk_release(&a);
-    return Py_BuildValue("LL", (long long)has_t, (long long)has_n);
+    return 0;
 }
 
 typedef struct {
@@ -498,74 +478,96 @@ static int parse_task(void *ctx, int64_t c, int worker)
     return 0;
 }
 
-/* parse(buf, n_chunks, starts, offsets, has_t, has_n, pos, col, tex, nrm,
- *       tri_v, tri_t, tri_n) -> (status, n_colour)
- * Arrays sized by the last row of offsets; the status is the first problem in
- * file order (3, the passes disagree, reads as 1). */
-static PyObject *py_parse(PyObject *self, PyObject *args)
+/* The parse pass over the counted pieces into o; the status is the first problem
+ * in file order (3, the passes disagree, reads as 1). Returns 0, or -1 out of memory. */
+static int parse_pieces(const uint8_t *buf, int64_t nc, const int64_t *starts, const int64_t *off,
+                        int64_t has_t, int64_t has_n, const obj_out *o, int64_t *status,
+                        int64_t *n_colour)
 {
-    PyObject *o_buf, *o_starts, *o_off, *o_pos, *o_col, *o_tex, *o_nrm, *o_tv, *o_tt, *o_tn;
-    Py_ssize_t n_chunks;
-    long long has_t, has_n;
-    if (!PyArg_ParseTuple(args, "OnOOLLOOOOOOO", &o_buf, &n_chunks, &o_starts, &o_off, &has_t, &has_n,
-                          &o_pos, &o_col, &o_tex, &o_nrm, &o_tv, &o_tt, &o_tn))
+    int64_t *res = (int64_t *)malloc((size_t)nc * 2 * sizeof(int64_t));
+    if (res == NULL)
+        return -1;
+    parse_pass P = {buf, starts, off, has_t, has_n, o, res};
+    bk_parallel_for(nc, nc > 1 ? bk_workers(nc) : 1, parse_task, &P);
+    *status = 0;
+    *n_colour = 0;
+    for (int64_t c = 0; c < nc; c++) {
+        *n_colour += res[2 * c + 1];
+        if (*status == 0)
+            *status = res[2 * c] == ST_OVERFLOW ? ST_FALLBACK : res[2 * c];
+    }
+    free(res);
+    return 0;
+}
+
+/* obj_parse(buf, *, n_chunks=1) -> (status, n_colour, (pos, col, tex, nrm, tri_v, tri_t, tri_n))
+ *
+ * The whole parse in one call: count the pieces, size the arrays exactly, parse the
+ * pieces into their rows. The arrays come back as bytearrays (float32 rows of 3, 3,
+ * 2, 3; int64 rows of 3) for the wrapper to view with numpy. */
+static PyObject *py_obj_parse(PyObject *self, PyObject *args, PyObject *kwargs)
+{
+    static char *kwlist[] = {"buf", "n_chunks", NULL};
+    PyObject *o_buf;
+    Py_ssize_t n_chunks = 1;
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "O|$n", kwlist, &o_buf, &n_chunks))
         return NULL;
     if (n_chunks < 1) {
-        PyErr_SetString(PyExc_ValueError, "n_chunks must be at least 1");
+        PyErr_SetString(PyExc_ValueError, "obj_parse: n_chunks must be at least 1");
         return NULL;
     }
     bk_args a = {.n = 0};
-    const uint8_t *buf = bk_in(&a, o_buf, BK_U8, 0, "buf");
-    const int64_t *starts = buf ? bk_in(&a, o_starts, BK_I64, n_chunks + 1, "starts") : NULL;
-    const int64_t *off = starts ? bk_in(&a, o_off, BK_I64, 4 * (n_chunks + 1), "offsets") : NULL;
-    if (off == NULL) {
+    Py_ssize_t s[1];
+    const uint8_t *buf = bk_array(&a, o_buf, BK_U8, 0, "buf", 1, BK_SHAPE(BK_ANY), s);
+    if (buf == NULL) {
         bk_release(&a);
         return NULL;
     }
-    const int64_t *tot = off + 4 * n_chunks;
-    int64_t n = (int64_t)a.views[0].len;
-    /* the boundaries must be ordered and inside buf, the offsets ordered */
-    int bad = starts[0] < 0 || starts[n_chunks] > n;
-    for (Py_ssize_t c = 0; c < n_chunks && !bad; c++) {
-        bad = starts[c] > starts[c + 1];
-        for (int j = 0; j < 4; j++)
-            bad |= off[4 * c + j] < 0 || off[4 * c + j] > off[4 * (c + 1) + j];
+    const int64_t n = s[0];
+    const int64_t nc = n < 1 ? 1 : (n_chunks < n ? n_chunks : n); /* every piece has a first byte */
+    int64_t *starts = (int64_t *)malloc((size_t)(nc + 1) * sizeof(int64_t));
+    int64_t *off = (int64_t *)malloc((size_t)(nc + 1) * 4 * sizeof(int64_t));
+    int64_t has_t = -1, has_n = -1, status = 0, n_colour = 0;
+    int rc = starts && off ? 0 : -1;
+    if (rc == 0) {
+        Py_BEGIN_ALLOW_THREADS
+        rc = count_pieces(buf, n, nc, starts, off, &has_t, &has_n);
+        Py_END_ALLOW_THREADS
     }
-    if (bad) {
-        bk_release(&a);
-        PyErr_SetString(PyExc_ValueError, "starts/offsets are not ordered");
-        return NULL;
+    /* the arrays, sized by the counts */
+    PyObject *arrays[7] = {NULL};
+    if (rc == 0) {
+        const int64_t *tot = off + 4 * nc;
+        const int64_t bytes[7] = {12 * tot[0], 12 * tot[0], 8 * tot[1], 12 * tot[2],
+                                  24 * tot[3], 24 * tot[3], 24 * tot[3]};
+        for (int i = 0; i < 7 && rc == 0; i++)
+            if ((arrays[i] = PyByteArray_FromStringAndSize(NULL, (Py_ssize_t)bytes[i])) == NULL)
+                rc = -3; /* the exception is set */
     }
-    obj_out o;
-    o.pos = bk_out(&a, o_pos, BK_F32, 3 * tot[0], "pos");
-    o.col = o.pos ? bk_out(&a, o_col, BK_F32, 3 * tot[0], "col") : NULL;
-    o.tex = o.col ? bk_out(&a, o_tex, BK_F32, 2 * tot[1], "tex") : NULL;
-    o.nrm = o.tex ? bk_out(&a, o_nrm, BK_F32, 3 * tot[2], "nrm") : NULL;
-    o.tri_v = o.nrm ? bk_out(&a, o_tv, BK_I64, 3 * tot[3], "tri_v") : NULL;
-    o.tri_t = o.tri_v ? bk_out(&a, o_tt, BK_I64, 3 * tot[3], "tri_t") : NULL;
-    o.tri_n = o.tri_t ? bk_out(&a, o_tn, BK_I64, 3 * tot[3], "tri_n") : NULL;
-    if (o.tri_n == NULL) {
-        bk_release(&a);
-        return NULL;
+    if (rc == 0) {
+        obj_out o = {.pos = (float *)PyByteArray_AS_STRING(arrays[0]),
+                     .col = (float *)PyByteArray_AS_STRING(arrays[1]),
+                     .tex = (float *)PyByteArray_AS_STRING(arrays[2]),
+                     .nrm = (float *)PyByteArray_AS_STRING(arrays[3]),
+                     .tri_v = (int64_t *)PyByteArray_AS_STRING(arrays[4]),
+                     .tri_t = (int64_t *)PyByteArray_AS_STRING(arrays[5]),
+                     .tri_n = (int64_t *)PyByteArray_AS_STRING(arrays[6])};
+        Py_BEGIN_ALLOW_THREADS
+        rc = parse_pieces(buf, nc, starts, off, has_t, has_n, &o, &status, &n_colour);
+        Py_END_ALLOW_THREADS
     }
-    int64_t *res = (int64_t *)malloc((size_t)n_chunks * 2 * sizeof(int64_t));
-    if (res == NULL) {
-        bk_release(&a);
-        return PyErr_NoMemory();
-    }
-    int64_t nc = (int64_t)n_chunks, status = 0, n_colour = 0;
-    Py_BEGIN_ALLOW_THREADS
-    parse_pass P = {buf, starts, off, (int64_t)has_t, (int64_t)has_n, &o, res};
-    bk_parallel_for(nc, nc > 1 ? bk_workers(nc) : 1, parse_task, &P);
-    for (int64_t c = 0; c < nc; c++) {
-        n_colour += res[2 * c + 1];
-        if (status == 0)
-            status = res[2 * c] == ST_OVERFLOW ? ST_FALLBACK : res[2 * c];
-    }
-    Py_END_ALLOW_THREADS
-    free(res);
+    free(starts);
+    free(off);
     bk_release(&a);
-    return Py_BuildValue("LL", (long long)status, (long long)n_colour);
+    PyObject *result = NULL;
+    if (rc == 0)
+        result = Py_BuildValue("LL(OOOOOOO)", (long long)status, (long long)n_colour, arrays[0],
+                               arrays[1], arrays[2], arrays[3], arrays[4], arrays[5], arrays[6]);
+    else if (rc == -1)
+        PyErr_NoMemory();
+    for (int i = 0; i < 7; i++)
+        Py_XDECREF(arrays[i]);
+    return result;
 }
 
 /* A seed for the vertex hash that a file cannot know in advance, so no file can
@@ -677,23 +679,28 @@ static int64_t index_vertices(const int64_t *fv, const int64_t *ft, const int64_
     return k;
 }
 
-/* index_vertices(fv, ft, fn, nv, inverse, first, c) -> k */
-static PyObject *py_index_vertices(PyObject *self, PyObject *args)
+/* obj_index_vertices(fv, ft, fn, *, n_positions, inverse, first) -> k */
+static PyObject *py_index_vertices(PyObject *self, PyObject *args, PyObject *kwargs)
 {
-    PyObject *o_fv, *o_ft, *o_fn, *o_inv, *o_first;
-    Py_ssize_t nv, c;
-    if (!PyArg_ParseTuple(args, "OOOnOOn", &o_fv, &o_ft, &o_fn, &nv, &o_inv, &o_first, &c))
+    static char *kwlist[] = {"fv", "ft", "fn", "n_positions", "inverse", "first", NULL};
+    PyObject *o_fv, *o_ft, *o_fn, *out[2] = {NULL, NULL};
+    Py_ssize_t nv = -1;
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OOO|$nOO", kwlist, &o_fv, &o_ft, &o_fn, &nv,
+                                     &out[0], &out[1]) ||
+        !bk_required(out, (const char *const[]){"inverse", "first"}, 2, "obj_index_vertices"))
         return NULL;
-    if (c < 0 || nv < 0) {
-        PyErr_SetString(PyExc_ValueError, "negative size");
+    if (nv < 0) {
+        PyErr_SetString(PyExc_ValueError, "obj_index_vertices: needs n_positions >= 0");
         return NULL;
     }
     bk_args a = {.n = 0};
-    const int64_t *fv = bk_in(&a, o_fv, BK_I64, c, "fv");
-    const int64_t *ft = fv ? bk_in(&a, o_ft, BK_I64, c, "ft") : NULL;
-    const int64_t *fn = ft ? bk_in(&a, o_fn, BK_I64, c, "fn") : NULL;
-    int32_t *inverse = fn ? bk_out(&a, o_inv, BK_I32, c, "inverse") : NULL;
-    int64_t *first = inverse ? bk_out(&a, o_first, BK_I64, c, "first") : NULL;
+    Py_ssize_t s[1] = {0};
+    const int64_t *fv = bk_array(&a, o_fv, BK_I64, 0, "fv", 1, BK_SHAPE(BK_ANY), s);
+    const Py_ssize_t c = s[0];
+    const int64_t *ft = fv ? bk_array(&a, o_ft, BK_I64, 0, "ft", 1, BK_SHAPE(c), NULL) : NULL;
+    const int64_t *fn = ft ? bk_array(&a, o_fn, BK_I64, 0, "fn", 1, BK_SHAPE(c), NULL) : NULL;
+    int32_t *inverse = fn ? bk_array(&a, out[0], BK_I32, 1, "inverse", 1, BK_SHAPE(c), NULL) : NULL;
+    int64_t *first = inverse ? bk_array(&a, out[1], BK_I64, 1, "first", 1, BK_SHAPE(c), NULL) : NULL;
     if (first == NULL) {
         bk_release(&a);
         return NULL;
@@ -708,9 +715,9 @@ static PyObject *py_index_vertices(PyObject *self, PyObject *args)
 }
 
 PyMethodDef bk_objparse_methods[] = {
-    {"obj_count", py_count, METH_VARARGS, "obj_count(buf, n_chunks, starts, offsets) -> (has_t, has_n)"},
-    {"obj_parse", py_parse, METH_VARARGS,
-     "obj_parse(buf, n_chunks, starts, offsets, has_t, has_n, pos, col, tex, nrm, tri_v, tri_t, tri_n)"
-     " -> (status, n_colour)"},
-    {"obj_index_vertices", py_index_vertices, METH_VARARGS, "obj_index_vertices(fv, ft, fn, nv, inverse, first, c) -> k"},
+    {"obj_parse", (PyCFunction)(void (*)(void))py_obj_parse, METH_VARARGS | METH_KEYWORDS,
+     "obj_parse(buf, *, n_chunks=1) -> (status, n_colour, (pos, col, tex, nrm, tri_v, tri_t, tri_n))"},
+    {"obj_index_vertices", (PyCFunction)(void (*)(void))py_index_vertices,
+     METH_VARARGS | METH_KEYWORDS,
+     "obj_index_vertices(fv, ft, fn, *, n_positions, inverse, first) -> k"},
     {NULL, NULL, 0, NULL}};

@@ -91,23 +91,29 @@ static int paeth_task(void *ctx, int64_t task, int worker)
 
 #define PAETH_MAX_TASKS 256 /* fixed split: the result does not depend on the thread count */
 
-static PyObject *py_paeth_filter(PyObject *self, PyObject *args)
+static PyObject *py_paeth_filter(PyObject *self, PyObject *args, PyObject *kwargs)
 {
+    static char *kwlist[] = {"rows", "out", "bpp", "swap", NULL};
     PyObject *o_rows, *o_out;
-    Py_ssize_t H, n, bpp;
-    int swap;
-    if (!PyArg_ParseTuple(args, "OOnnnp", &o_rows, &o_out, &H, &n, &bpp, &swap))
+    Py_ssize_t bpp = 0;
+    int swap = 0;
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OO|$np", kwlist, &o_rows, &o_out, &bpp, &swap))
         return NULL;
-    if (H < 0 || n < 0 || bpp < 0 || (swap && n % 2 != 0)) {
-        PyErr_SetString(PyExc_ValueError, "paeth_filter: bad sizes");
+    bk_args a = {.n = 0};
+    Py_ssize_t s[2] = {0, 0};
+    paeth_args A = {.bpp = bpp, .swap = swap};
+    if (!(A.rows = bk_array(&a, o_rows, BK_U8, 0, "rows", 2, BK_SHAPE(BK_ANY, BK_ANY), s))) {
+        bk_release(&a);
         return NULL;
     }
-    bk_args a = {.n = 0};
-    paeth_args A = {.H = H, .n = n, .bpp = bpp, .swap = swap};
-    bool ok = (A.rows = bk_in(&a, o_rows, BK_U8, H * n, "rows")) &&
-              (A.out = bk_out(&a, o_out, BK_U8, H * (n + 1), "out"));
-    if (!ok) {
+    const int64_t H = A.H = s[0], n = A.n = s[1];
+    if (!(A.out = bk_array(&a, o_out, BK_U8, 1, "out", 2, BK_SHAPE(H, n + 1), NULL))) {
         bk_release(&a);
+        return NULL;
+    }
+    if (bpp < 0 || (swap && n % 2 != 0)) {
+        bk_release(&a);
+        PyErr_SetString(PyExc_ValueError, "paeth_filter: bpp < 0, or an odd row length to byte-swap");
         return NULL;
     }
     int64_t n_tasks = H < PAETH_MAX_TASKS ? H : PAETH_MAX_TASKS;
@@ -124,5 +130,6 @@ static PyObject *py_paeth_filter(PyObject *self, PyObject *args)
 }
 
 PyMethodDef bk_png_methods[] = {
-    {"paeth_filter", py_paeth_filter, METH_VARARGS, "paeth_filter(rows, out, H, n, bpp, swap)"},
+    {"paeth_filter", (PyCFunction)(void (*)(void))py_paeth_filter, METH_VARARGS | METH_KEYWORDS,
+     "paeth_filter(rows, out, *, bpp, swap=False): rows (H, n) uint8 -> out (H, n + 1) uint8"},
     {NULL, NULL, 0, NULL}};

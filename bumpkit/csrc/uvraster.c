@@ -90,25 +90,27 @@ static int raster_task(void *ctx, int64_t task, int worker)
     return 0;
 }
 
-static PyObject *py_raster(PyObject *self, PyObject *args)
+static PyObject *py_raster(PyObject *self, PyObject *args, PyObject *kwargs)
 {
+    static char *kwlist[] = {"uv", "triangles", "count", NULL};
     PyObject *o_uv, *o_tris, *o_count;
-    Py_ssize_t n, m, h, w;
-    if (!PyArg_ParseTuple(args, "OOOnnnn", &o_uv, &o_tris, &o_count, &n, &m, &h, &w))
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OOO", kwlist, &o_uv, &o_tris, &o_count))
         return NULL;
-    if (n < 0 || m < 0 || h < 0 || w < 0) {
-        PyErr_SetString(PyExc_ValueError, "raster: negative size");
-        return NULL;
-    }
     bk_args a = {.n = 0};
-    raster_args A = {.n = n, .m = m, .h = h, .w = w};
-    bool ok = (A.uv = bk_in(&a, o_uv, BK_F64, 2 * n, "uv")) &&
-              (A.tris = bk_in(&a, o_tris, BK_I64, 3 * m, "tris")) &&
-              (A.count = bk_out(&a, o_count, BK_I32, h * w, "count"));
+    raster_args A;
+    Py_ssize_t s[2] = {0, 0};
+    bool ok = (A.uv = bk_array(&a, o_uv, BK_F64, 0, "uv", 2, BK_SHAPE(BK_ANY, 2), s)) &&
+              ((A.n = s[0]), (A.tris = bk_array(&a, o_tris, BK_I64, 0, "triangles", 2,
+                                                BK_SHAPE(BK_ANY, 3), s))) &&
+              ((A.m = s[0]), (A.count = bk_array(&a, o_count, BK_I32, 1, "count", 2,
+                                                 BK_SHAPE(BK_ANY, BK_ANY), s)));
     if (!ok) {
         bk_release(&a);
         return NULL;
     }
+    A.h = s[0];
+    A.w = s[1];
+    const int64_t n = A.n, m = A.m, h = A.h, w = A.w;
     int out_of_range = 0;
     Py_BEGIN_ALLOW_THREADS
     for (int64_t i = 0; i < 3 * m; i++)
@@ -128,5 +130,6 @@ static PyObject *py_raster(PyObject *self, PyObject *args)
 }
 
 PyMethodDef bk_uvraster_methods[] = {
-    {"uv_raster", py_raster, METH_VARARGS, "uv_raster(uv, tris, count, n, m, h, w)"},
+    {"uv_raster", (PyCFunction)(void (*)(void))py_raster, METH_VARARGS | METH_KEYWORDS,
+     "uv_raster(uv, triangles, count): add each triangle's covered texel centres to count"},
     {NULL, NULL, 0, NULL}};

@@ -44,16 +44,20 @@ static int64_t first_occurrence_ids(const uint32_t *words, int64_t m, int64_t w,
     return k;
 }
 
-static PyObject *py_first_occurrence_ids(PyObject *self, PyObject *args)
+static PyObject *py_first_occurrence_ids(PyObject *self, PyObject *args, PyObject *kwargs)
 {
-    PyObject *o_words, *o_index, *o_rep;
-    Py_ssize_t m, w;
-    if (!PyArg_ParseTuple(args, "OOOnn", &o_words, &o_index, &o_rep, &m, &w))
+    static char *kwlist[] = {"words", "index", "representative", NULL};
+    PyObject *o_words, *o_index = NULL, *o_rep = NULL;
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "O|$OO", kwlist, &o_words, &o_index, &o_rep) ||
+        !bk_required((PyObject *const[]){o_index, o_rep},
+                     (const char *const[]){"index", "representative"}, 2, "first_occurrence_ids"))
         return NULL;
     bk_args a = {.n = 0};
-    const uint32_t *words = bk_in(&a, o_words, BK_U32, m * w, "words");
-    int64_t *index = words ? bk_out(&a, o_index, BK_I64, m, "index") : NULL;
-    int64_t *rep = index ? bk_out(&a, o_rep, BK_I64, m, "representative") : NULL;
+    Py_ssize_t s[2];
+    const uint32_t *words = bk_array(&a, o_words, BK_U32, 0, "words", 2, BK_SHAPE(BK_ANY, BK_ANY), s);
+    const Py_ssize_t m = s[0], w = s[1];
+    int64_t *index = words ? bk_array(&a, o_index, BK_I64, 1, "index", 1, BK_SHAPE(m), NULL) : NULL;
+    int64_t *rep = index ? bk_array(&a, o_rep, BK_I64, 1, "representative", 1, BK_SHAPE(m), NULL) : NULL;
     if (rep == NULL) {
         bk_release(&a);
         return NULL;
@@ -153,25 +157,44 @@ static int64_t weld_by_vertex(const int64_t *vertex, const void *values, int kin
     return n_extra;
 }
 
-static PyObject *py_weld_by_vertex(PyObject *self, PyObject *args)
+static PyObject *py_weld_by_vertex(PyObject *self, PyObject *args, PyObject *kwargs)
 {
-    PyObject *o_vertex, *o_values, *o_index, *o_first, *o_extra;
-    Py_ssize_t m, w, n;
-    int kind;
-    if (!PyArg_ParseTuple(args, "OOiOOOnnn", &o_vertex, &o_values, &kind, &o_index, &o_first,
-                          &o_extra, &m, &w, &n))
+    static char *kwlist[] = {"vertex", "values", "n_vertices", "index", "first", "extra_corner", NULL};
+    PyObject *o_vertex, *o_values, *out[3] = {NULL, NULL, NULL};
+    Py_ssize_t n;
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OOn|$OOO", kwlist, &o_vertex, &o_values, &n,
+                                     &out[0], &out[1], &out[2]) ||
+        !bk_required(out, (const char *const[]){"index", "first", "extra_corner"}, 3,
+                     "weld_by_vertex"))
         return NULL;
-    if (kind != ROW_F32 && kind != ROW_F64 && kind != ROW_BYTES) {
-        PyErr_SetString(PyExc_ValueError, "weld_by_vertex: unknown value kind");
+    if (n < 0) {
+        PyErr_SetString(PyExc_ValueError, "weld_by_vertex: negative n_vertices");
+        return NULL;
+    }
+    /* float32 and float64 rows compare with ==, uint8 rows (any other dtype's bytes)
+     * bytewise */
+    Py_buffer v;
+    if (PyObject_GetBuffer(o_values, &v, PyBUF_RECORDS_RO) != 0)
+        return NULL;
+    int kind = v.itemsize == 4 && bk_format_ok(v.format, BK_F32)   ? ROW_F32
+               : v.itemsize == 8 && bk_format_ok(v.format, BK_F64) ? ROW_F64
+               : v.itemsize == 1 && bk_format_ok(v.format, BK_U8)  ? ROW_BYTES
+                                                                    : -1;
+    PyBuffer_Release(&v);
+    if (kind < 0) {
+        PyErr_SetString(PyExc_TypeError, "weld_by_vertex: values must be float32, float64 or uint8");
         return NULL;
     }
     enum bk_type vt = kind == ROW_F32 ? BK_F32 : (kind == ROW_F64 ? BK_F64 : BK_U8);
     bk_args a = {.n = 0};
-    const int64_t *vertex = bk_in(&a, o_vertex, BK_I64, m, "vertex");
-    const void *values = vertex ? bk_in(&a, o_values, vt, m * w, "values") : NULL;
-    int64_t *index = values ? bk_out(&a, o_index, BK_I64, m, "index") : NULL;
-    int64_t *first = index ? bk_out(&a, o_first, BK_I64, n, "first") : NULL;
-    int64_t *extra = first ? bk_out(&a, o_extra, BK_I64, m, "extra_corner") : NULL;
+    Py_ssize_t s[2];
+    const int64_t *vertex = bk_array(&a, o_vertex, BK_I64, 0, "vertex", 1, BK_SHAPE(BK_ANY), s);
+    const Py_ssize_t m = s[0];
+    const void *values = vertex ? bk_array(&a, o_values, vt, 0, "values", 2, BK_SHAPE(m, BK_ANY), s) : NULL;
+    const Py_ssize_t w = s[1];
+    int64_t *index = values ? bk_array(&a, out[0], BK_I64, 1, "index", 1, BK_SHAPE(m), NULL) : NULL;
+    int64_t *first = index ? bk_array(&a, out[1], BK_I64, 1, "first", 1, BK_SHAPE(n), NULL) : NULL;
+    int64_t *extra = first ? bk_array(&a, out[2], BK_I64, 1, "extra_corner", 1, BK_SHAPE(m), NULL) : NULL;
     if (extra == NULL) {
         bk_release(&a);
         return NULL;
@@ -186,8 +209,8 @@ static PyObject *py_weld_by_vertex(PyObject *self, PyObject *args)
 }
 
 PyMethodDef bk_weld_methods[] = {
-    {"first_occurrence_ids", py_first_occurrence_ids, METH_VARARGS,
-     "first_occurrence_ids(words, index, representative, m, w) -> k"},
-    {"weld_by_vertex", py_weld_by_vertex, METH_VARARGS,
-     "weld_by_vertex(vertex, values, kind, index, first, extra_corner, m, w, n) -> n_extra"},
+    {"first_occurrence_ids", (PyCFunction)(void (*)(void))py_first_occurrence_ids,
+     METH_VARARGS | METH_KEYWORDS, "first_occurrence_ids(words, *, index, representative) -> k"},
+    {"weld_by_vertex", (PyCFunction)(void (*)(void))py_weld_by_vertex, METH_VARARGS | METH_KEYWORDS,
+     "weld_by_vertex(vertex, values, n_vertices, *, index, first, extra_corner) -> n_extra"},
     {NULL, NULL, 0, NULL}};

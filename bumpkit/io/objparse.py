@@ -1,12 +1,16 @@
 """Compiled kernels of the fast OBJ reader in :mod:`bumpkit.io.obj` (C, in ``bumpkit/csrc/objparse.c``).
 
-The wrappers here size and allocate the numpy arrays; the C module parses the
-bytes, one piece of the file per thread.
+The whole parse is one call into C: it splits the file into pieces, counts their
+elements in parallel, sizes the arrays exactly and parses the pieces in parallel
+into their own rows.
 """
 
 import numpy as np
 
 from .. import _native
+
+_ROWS = ((np.float32, 3), (np.float32, 3), (np.float32, 2), (np.float32, 3),
+         (np.int64, 3), (np.int64, 3), (np.int64, 3))  # pos, col, tex, nrm, tri_v, tri_t, tri_n
 
 
 def parse_obj(buf, n_chunks):
@@ -33,28 +37,13 @@ def parse_obj(buf, n_chunks):
     n_chunks = int(n_chunks)
     if n_chunks < 0:
         raise ValueError("negative dimensions are not allowed")
-    if 0 < len(buf) < n_chunks:
-        n_chunks = len(buf)  # a piece per byte at most: every piece has a first byte
     if n_chunks == 0 or len(buf) == 0:
-        n_chunks = 0
-        total = (0, 0, 0, 0)
+        status, n_colour, raw = 0, 0, (b"",) * len(_ROWS)
     else:
-        starts = np.empty(n_chunks + 1, np.int64)
-        offsets = np.empty((n_chunks + 1, 4), np.int64)  # elements before each piece
-        has_t, has_n = _native.obj_count(buf, n_chunks, starts, offsets)
-        total = tuple(int(x) for x in offsets[n_chunks])
-    nv, nt, nn, ntri = total
-    pos = np.empty((nv, 3), np.float32)
-    col = np.empty((nv, 3), np.float32)
-    tex = np.empty((nt, 2), np.float32)
-    nrm = np.empty((nn, 3), np.float32)
-    tri_v = np.empty((ntri, 3), np.int64)
-    tri_t = np.empty((ntri, 3), np.int64)
-    tri_n = np.empty((ntri, 3), np.int64)
-    if n_chunks == 0:
-        return 0, pos, col, tex, nrm, tri_v, tri_t, tri_n, 0
-    status, n_colour = _native.obj_parse(buf, n_chunks, starts, offsets, has_t, has_n,
-                                       pos, col, tex, nrm, tri_v, tri_t, tri_n)
+        status, n_colour, raw = _native.obj_parse(buf, n_chunks=n_chunks)
+    arrays = [np.frombuffer(b, dtype).reshape(-1, width) if len(b) else np.empty((0, width), dtype)
+              for b, (dtype, width) in zip(raw, _ROWS)]
+    pos, col, tex, nrm, tri_v, tri_t, tri_n = arrays
     return status, pos, col, tex, nrm, tri_v, tri_t, tri_n, n_colour
 
 
@@ -72,12 +61,10 @@ def index_vertices(fv, ft, fn, nv):
     each vertex. Positions index a table directly, so this is one O(c) pass.
     """
     fv = np.ascontiguousarray(fv, dtype=np.int64)
-    ft = np.ascontiguousarray(ft, dtype=np.int64)
-    fn = np.ascontiguousarray(fn, dtype=np.int64)
     c = fv.shape[0]
-    if ft.shape[0] < c or fn.shape[0] < c:
-        raise ValueError("ft and fn need one entry per corner")
+    ft = np.ascontiguousarray(ft[:c], dtype=np.int64)
+    fn = np.ascontiguousarray(fn[:c], dtype=np.int64)
     inverse = np.empty(c, np.int32)
     first = np.empty(c, np.int64)
-    k = _native.obj_index_vertices(fv, ft, fn, int(nv), inverse, first, c)
+    k = _native.obj_index_vertices(fv, ft, fn, n_positions=int(nv), inverse=inverse, first=first)
     return inverse, first[:k].copy()

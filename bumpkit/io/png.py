@@ -42,19 +42,8 @@ def paeth_filter(rows, swap, bpp, out):
     row above: Paeth then reduces to Sub, as the PNG spec defines. Bytes left of the
     row start count as zero. Blocks of rows run in parallel (C, GIL released).
     """
-    rows = np.asarray(rows)
-    if rows.dtype != np.uint8 or rows.ndim != 2:
-        raise TypeError(f"paeth_filter: rows must be 2-D uint8, not {rows.dtype} {rows.shape}")
-    rows = np.ascontiguousarray(rows)
-    H, n = rows.shape
-    if not (isinstance(out, np.ndarray) and out.dtype == np.uint8 and out.shape == (H, n + 1)
-            and out.flags.c_contiguous and out.flags.writeable):
-        raise ValueError(f"paeth_filter: out must be writable C-contiguous ({H}, {n + 1}) uint8")
-    if swap and n % 2:
-        raise ValueError("paeth_filter: byte-swapped rows need an even number of bytes")
-    if bpp < 0:
-        raise ValueError("paeth_filter: bpp must be >= 0")
-    _native.paeth_filter(rows, out, H, n, int(bpp), bool(swap))
+    # the C checks the types, the shapes and swap's even row length
+    _native.paeth_filter(np.ascontiguousarray(rows), out, bpp=int(bpp), swap=bool(swap))
     return out
 
 

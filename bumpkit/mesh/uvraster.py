@@ -17,17 +17,13 @@ def raster(uv, tris, count):
     three barycentric weights exceed 1e-9 (so centres on a shared edge count for
     neither triangle). Triangles of zero signed area are skipped.
     """
-    uv = np.ascontiguousarray(uv, dtype=np.float64)
+    uv = np.ascontiguousarray(uv, dtype=np.float64)     # the C checks the shapes
     tris = np.ascontiguousarray(tris, dtype=np.int64)
-    if uv.ndim != 2 or uv.shape[1] != 2:
-        raise ValueError(f"raster: uv must be (n, 2), got shape {uv.shape}")
-    if tris.ndim != 2 or tris.shape[1] != 3:
-        raise ValueError(f"raster: tris must be (m, 3), got shape {tris.shape}")
     if count.ndim != 2:
         raise ValueError(f"raster: count must be 2-D, got shape {count.shape}")
     h, w = count.shape
     direct = count.dtype == np.int32 and count.flags.c_contiguous and count.flags.writeable
     target = count if direct else np.zeros((h, w), np.int32)
-    _native.uv_raster(uv, tris, target, uv.shape[0], tris.shape[0], h, w)
+    _native.uv_raster(uv, tris, target)
     if not direct:
         count += target

@@ -92,7 +92,7 @@ def first_occurrence_ids(words):
     m, w = words.shape
     index = np.empty(m, np.int64)
     rep = np.empty(m, np.int64)
-    k = _native.first_occurrence_ids(words, index, rep, m, w)
+    k = _native.first_occurrence_ids(words, index=index, representative=rep)
     return index, rep[:k].copy()
 
 
@@ -125,21 +125,15 @@ def weld_by_vertex(vertex: np.ndarray, values: np.ndarray, n_vertices: int
     values = values.reshape(len(vertex), -1)
     n = int(n_vertices)
     m = len(vertex)
-    if values.dtype == np.float32:
-        kind = 0
-    elif values.dtype == np.float64:
-        kind = 1
-    elif values.dtype.kind in "iub":
-        kind = 2                        # integers: equal exactly when their bytes are
+    if values.dtype.kind in "iub":      # integers: equal exactly when their bytes are
         values = values.view(np.uint8).reshape(m, -1)
-    else:
+    elif values.dtype not in (np.float32, np.float64):
         raise TypeError(f"weld_by_vertex: unsupported value dtype {values.dtype}")
-    values = np.ascontiguousarray(values)
-    w = values.shape[1]
     index = np.empty(m, np.int64)
     first = np.empty(n, np.int64)
     extra_corner = np.empty(m, np.int64)
-    n_extra = _native.weld_by_vertex(vertex, values, kind, index, first, extra_corner, m, w, n)
+    n_extra = _native.weld_by_vertex(vertex, values, n, index=index, first=first,
+                                     extra_corner=extra_corner)
     extra_corner = extra_corner[:n_extra]
     source = np.concatenate([np.arange(n, dtype=np.int64), vertex[extra_corner]])
     corner = np.concatenate([first, extra_corner])

@@ -62,9 +62,9 @@ def finish_frames(N, tri, tangent, bitangent, positive, reached, twins, check):
     use_b = bitangent.shape[0] == m
     out = np.empty((m, 3, 4), np.float32)
     bad = np.empty((m, 3), np.bool_)
-    _native.finish_frames(N, tri, tangent, bitangent, positive, reached, twins, out, bad,
-                                N.shape[0], m, tangent.dtype == np.float64,
-                                bitangent.dtype == np.float64, use_b, use_twins, bool(check))
+    _native.finish_frames(N, tri, tangent, positive, reached, out=out, bad=bad,
+                          bitangent=bitangent if use_b else None,
+                          twins=twins if use_twins else None, check=bool(check))
     return out, bad
 
 
@@ -72,5 +72,5 @@ def axis_frames(N):
     """A valid tangent (w = +1) for each normal, e.g. for vertices no triangle uses."""
     N = np.ascontiguousarray(N, dtype=np.float32)
     out = np.empty((N.shape[0], 4), np.float32)
-    _native.axis_frames(N, out, N.shape[0])
+    _native.axis_frames(N, out)
     return out

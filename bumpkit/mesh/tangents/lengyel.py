@@ -29,15 +29,12 @@ import numpy as np
 from ... import _native
 
 
-def _floats(a, width, name):
+def _floats(a):
     """float32 stays float32, anything else becomes float64 (the kernel computes in float64)."""
     a = np.asarray(a)
     if a.dtype != np.float32:
         a = a.astype(np.float64, copy=False)
-    a = np.ascontiguousarray(a)
-    if a.ndim != 2 or a.shape[1] != width:
-        raise ValueError(f"lengyel_corner_frames: {name} must be (n, {width}), got shape {a.shape}")
-    return a
+    return np.ascontiguousarray(a)
 
 
 def lengyel_corner_frames(P, N, UV, tri):
@@ -50,20 +47,11 @@ def lengyel_corner_frames(P, N, UV, tri):
     area, or the summed T is parallel to N); the caller repairs them. Their tangent
     is zero and w is the sign of the orientation whose sums they took.
     """
-    P = _floats(P, 3, "P")
-    N = _floats(N, 3, "N")
-    UV = _floats(UV, 2, "UV")
     tri = np.ascontiguousarray(tri, dtype=np.int64)
-    if tri.ndim != 2 or tri.shape[1] != 3:
-        raise ValueError(f"lengyel_corner_frames: tri must be (m, 3), got shape {tri.shape}")
-    n = P.shape[0]
-    if N.shape[0] < n or UV.shape[0] < n:
-        raise ValueError("lengyel_corner_frames: N and UV need a row per position")
-    m = tri.shape[0]
+    m = len(tri)  # the C checks every shape
     tangent = np.empty((m, 3, 3))
     w = np.empty((m, 3))
     valid = np.empty((m, 3), np.bool_)
-    _native.lengyel_corner_frames(P, N, UV, tri, tangent, w, valid, n, m,
-                                   P.dtype == np.float64, N.dtype == np.float64,
-                                   UV.dtype == np.float64)
+    _native.lengyel_corner_frames(_floats(P), _floats(N), _floats(UV), tri, tangent=tangent, w=w,
+                                  valid=valid)
     return tangent, w, valid
