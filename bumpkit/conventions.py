@@ -36,6 +36,7 @@ import numpy as np
 #: Value = +1 when green encodes "towards the top of the image".
 GREEN_SIGN = {"opengl": 1.0, "directx": -1.0}
 DEFAULT_CONVENTION = "opengl"
+CONVENTIONS = tuple(GREEN_SIGN)
 
 #: BT.601 luma weights used for RGB -> height and the course's gray filter.
 LUMA_WEIGHTS = np.array([0.299, 0.587, 0.114], dtype=np.float32)

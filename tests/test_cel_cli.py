@@ -6,19 +6,8 @@ import sys
 import numpy as np
 import pytest
 
-from bumpkit.cli import render_course as course
 from bumpkit.io.images import read_image
 from bumpkit.mesh.meshgen import uv_sphere
-
-
-def test_render_flag_defaults_are_the_library_constants():
-    from bumpkit.render import cel
-
-    assert course.DEFAULT_RAMP == cel.DEFAULT_RAMP and course.DEFAULT_BANDS == cel.DEFAULT_BANDS
-    assert course.OUTLINES == cel.OUTLINE_METHODS and course.DEFAULT_OUTLINE == cel.DEFAULT_OUTLINE
-    assert course.DEFAULT_OUTLINE_WIDTH == cel.DEFAULT_OUTLINE_WIDTH
-    assert course.DEFAULT_OUTLINE_THRESHOLD == cel.DEFAULT_OUTLINE_THRESHOLD
-    assert course.RAMPS == cel.RAMP_KINDS
 
 
 @pytest.fixture(scope="module")

@@ -99,3 +99,48 @@ def test_command_table_matches_the_registered_parsers():
         assert commands(cli.build_parser(["-v", command, "--help"])) == {command}
     assert commands(cli.build_parser(["--help"])) == full
     assert commands(cli.build_parser(["no-such-command"])) == full
+
+
+def _parsed(argv):
+    import bumpkit.cli as cli
+
+    return vars(cli.build_parser(argv).parse_args(argv))
+
+
+def _keyword_defaults(function):
+    import inspect
+
+    return {name: p.default for name, p in inspect.signature(function).parameters.items()
+            if p.default is not inspect.Parameter.empty}
+
+
+@pytest.mark.parametrize("argv,function,renames", [
+    # --alpha none|height is the library's alpha=False|True
+    (["normals", "h.png"], "bumpkit.maps.normalmap:height_to_normal_map", {"alpha": "alpha_channel"}),
+    (["height", "n.png"], "bumpkit.maps.integrate:normal_to_height", {}),
+    (["normals", "h.png"], "bumpkit.io.images:read_image", {}),
+    (["filter", "i.png", "--op", "blur", "-o", "o.png"], "bumpkit.maps.filters:apply_filters", {}),
+    (["bake", "m.obj", "-o", "o.png"], "bumpkit.bake.pattern:bake_pattern", {}),
+    (["tangents", "m.obj"], "bumpkit.mesh.tangents:primitive_tangents", {}),
+    (["unwrap", "m.obj"], "bumpkit.mesh.unwrap:unwrap", {}),
+    # --light X,Y,Z builds the library's Light (render_mesh's light=None is that same default)
+    (["render", "m.obj", "-o", "o.png"], "bumpkit.render.pipeline:render_mesh", {"light": "light_flag"}),
+    (["verify", "m.obj", "--height", "h.png"], "bumpkit.verify.normalmap:run_verification",
+     {"normal_convention": "convention", "views": "n_views", "output": "report_dir"}),
+])
+def test_cli_defaults_are_the_library_functions_defaults(argv, function, renames):
+    """Every option a command shares with the library function it calls has the
+    function's own default: the defaults are decided once, in the library."""
+    import importlib
+
+    module, _, name = function.partition(":")
+    library = _keyword_defaults(getattr(importlib.import_module(module), name))
+    parsed = _parsed(argv)
+    shared = {renames.get(k, k): v for k, v in parsed.items() if renames.get(k, k) in library}
+    shared = {k: v for k, v in shared.items() if v is not None}  # None: "not given, use the library's"
+    assert shared, f"{argv[0]} shares no option with {function}"
+    for key, value in shared.items():
+        default = library[key]
+        if isinstance(default, tuple) and isinstance(value, str):
+            value = tuple(int(v) for v in value.split("x")) * (2 if "x" not in value else 1)
+        assert value == default, f"{argv[0]} --{key.replace('_', '-')}: CLI {value!r}, library {default!r}"

@@ -13,11 +13,8 @@ import imagecodecs
 import numpy as np
 import pytest
 
-from bumpkit.io import images
-
 from bumpkit.maps import normalmap
 from bumpkit.cli import main
-from bumpkit.cli import imagecommon as cli
 from bumpkit.io.images import read_image, write_image
 from bumpkit.maps.normalmap import decode_normals, height_to_normal_map
 
@@ -201,16 +198,6 @@ def test_help_lists_every_option_with_its_default(capsys):
     for option, text in entries.items():
         assert option == "--help" or "default" in text, text
     assert "(default: fft)" in entries["--method"] and "(default: 16)" in entries["--bits"]
-
-
-def test_cli_defaults_are_the_library_defaults():
-    assert cli.KERNELS == normalmap.KERNELS and cli.EDGES == normalmap.EDGES
-    assert cli.DEFAULT_KERNEL == normalmap.DEFAULT_KERNEL and cli.DEFAULT_EDGE == normalmap.DEFAULT_EDGE
-    assert cli.DEFAULT_HEIGHT_RANGE == normalmap.DEFAULT_HEIGHT_RANGE
-    assert cli.DEFAULT_STRENGTH == normalmap.DEFAULT_STRENGTH and cli.DEFAULT_BITS == normalmap.DEFAULT_BITS
-    assert cli.DEFAULT_BLUR == normalmap.DEFAULT_BLUR and cli.DEFAULT_MAX_PIXELS == images.DEFAULT_MAX_PIXELS
-    from bumpkit.conventions import DEFAULT_CONVENTION
-    assert cli.DEFAULT_CONVENTION == DEFAULT_CONVENTION
 
 
 # --------------------------------------------------------------------------- bad input

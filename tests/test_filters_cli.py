@@ -7,22 +7,9 @@ import numpy as np
 import pytest
 
 from bumpkit.bake import pattern as bake
-
-from bumpkit.maps import filters
-
-from bumpkit.maps import patterns as procedural
-from bumpkit.cli import bake as bake_cli
-from bumpkit.cli import filter as filter_cli
 from bumpkit.cli import main
 from bumpkit.maps.filters import apply_filters
 from bumpkit.io.images import read_image, write_image
-
-
-def test_cli_defaults_are_the_library_constants():
-    assert filter_cli.FILTER_OPS == filters.OPS
-    assert filter_cli.EDGE_MODES == filters.EDGE_MODES and filter_cli.DEFAULT_EDGE == filters.DEFAULT_EDGE
-    assert bake_cli.PATTERNS == procedural.PATTERNS and bake_cli.DEFAULT_PATTERN == procedural.DEFAULT_PATTERN
-    assert bake_cli.DEFAULT_BAKE_SIZE == bake.DEFAULT_BAKE_SIZE and bake_cli.DEFAULT_PADDING == bake.DEFAULT_PADDING
 
 
 @pytest.fixture

@@ -10,6 +10,8 @@ import sys
 from pathlib import Path
 
 from ..errors import InputError
+from ..bake.pattern import DEFAULT_BAKE_SIZE, DEFAULT_PADDING
+from ..maps.patterns import DEFAULT_PATTERN, PATTERNS
 from .argtypes import int_in
 from ..bake.pattern import bake_pattern, with_base_colour_texture
 from ..io.gltf_write import write_glb
@@ -18,10 +20,6 @@ from ..io.meshio import load_mesh
 from ..io.outputs import check_output
 from ..mesh.unwrap import unwrap
 
-PATTERNS = ("bands", "checker", "beachball", "star")
-DEFAULT_PATTERN = "star"
-DEFAULT_BAKE_SIZE = 1024
-DEFAULT_PADDING = 8
 
 
 def register(sub) -> None:

@@ -1,8 +1,7 @@
 """``bumpkit filter``: the course's 3x3 filters and colour conversions on an image.
 
-Thin layer: read -> library call -> write -> one summary line on stderr. The choices are
-literals so building the parser imports no numpy; tests/test_filters_cli.py pins them to
-the library's constants.
+Thin layer: read -> library call -> write -> one summary line on stderr. The choices and
+defaults are the library's (bumpkit.maps.filters).
 """
 
 from __future__ import annotations
@@ -11,14 +10,12 @@ import argparse
 import sys
 from pathlib import Path
 
+from ..maps.filters import DEFAULT_EDGE, EDGE_MODES, OPS as FILTER_OPS
 from .argtypes import int_in
 from ..io.images import read_image, write_image
 from ..io.outputs import check_output
 from ..maps.filters import apply_filters, parse_ops
 
-FILTER_OPS = ("blur", "sharpen", "dilate", "erode", "laplacian", "sobel", "prewitt", "gray", "sepia", "heat")
-EDGE_MODES = ("wrap", "clamp", "mirror", "reflect")
-DEFAULT_EDGE = "wrap"
 MAX_ITERATIONS = 1000
 
 

@@ -11,8 +11,10 @@ import time
 from pathlib import Path
 
 from ..errors import InputError
-from .imagecommon import (CONVENTIONS, DEFAULT_CONVENTION, DEFAULT_KERNEL, DEFAULT_MAX_PIXELS, KERNELS,
-                          describe_image, output_paths, pixel_count)
+from ..conventions import CONVENTIONS, DEFAULT_CONVENTION
+from ..io.images import DEFAULT_MAX_PIXELS
+from ..maps.normalmap import DEFAULT_KERNEL, KERNELS
+from .imagecommon import describe_image, output_paths, pixel_count
 from ..io.images import read_image, write_image
 from ..io.outputs import check_output
 from ..maps.integrate import normal_to_height

@@ -1,7 +1,7 @@
-"""What the image commands share: option choices and defaults, output names, summaries.
+"""What the image commands share: output names, summaries, the pixel-count parser.
 
-The choices and defaults are literals so that building the parser imports no numpy;
-tests/test_cli_normals.py pins them to the library's constants.
+Option choices and defaults are the library's own constants (bumpkit.maps.normalmap,
+bumpkit.io.images, bumpkit.conventions), imported, never repeated.
 """
 
 from __future__ import annotations
@@ -12,18 +12,6 @@ from pathlib import Path
 
 from ..errors import OutputError
 
-KERNELS = ("central", "central4", "sobel", "scharr", "prewitt", "spectral")
-EDGES = ("wrap", "clamp", "reflect")
-CONVENTIONS = ("opengl", "directx")
-CHANNELS = ("luma", "r", "g", "b", "a")
-DEFAULT_KERNEL = "central"
-DEFAULT_EDGE = "wrap"
-DEFAULT_CONVENTION = "opengl"
-DEFAULT_HEIGHT_RANGE = 1.0
-DEFAULT_STRENGTH = 1.0
-DEFAULT_BITS = 8
-DEFAULT_BLUR = 0.0
-DEFAULT_MAX_PIXELS = 16384 * 16384
 PREFILTER_OPS = ("blur", "dilate", "erode")
 SUFFIX = {8: ".png", 16: ".png", 32: ".exr"}
 

@@ -16,10 +16,10 @@ from pathlib import Path
 from ..errors import BumpkitError, InputError
 from . import error_text
 from .argtypes import finite_float, nonneg_float, positive_float
-from .imagecommon import (CHANNELS, CONVENTIONS, DEFAULT_BITS, DEFAULT_BLUR, DEFAULT_CONVENTION, DEFAULT_EDGE,
-                          DEFAULT_HEIGHT_RANGE, DEFAULT_KERNEL, DEFAULT_MAX_PIXELS, DEFAULT_STRENGTH, EDGES,
-                          KERNELS, PREFILTER_OPS, SUFFIX, describe_image, output_paths, pixel_count,
-                          print_warnings)
+from ..conventions import CONVENTIONS, DEFAULT_CONVENTION
+from ..io.images import DEFAULT_MAX_PIXELS
+from ..maps.normalmap import CHANNELS, DEFAULT_BITS, DEFAULT_CHANNEL, DEFAULT_BLUR, DEFAULT_EDGE, DEFAULT_HEIGHT_RANGE, DEFAULT_KERNEL, DEFAULT_STRENGTH, EDGES, KERNELS
+from .imagecommon import PREFILTER_OPS, SUFFIX, describe_image, output_paths, pixel_count, print_warnings
 from ..io.images import read_image, write_image
 from ..io.outputs import check_output
 from ..maps.filters import apply_filters
@@ -66,7 +66,7 @@ def register(subparsers) -> None:
                    help="border handling: wrap (tiling), clamp, reflect (half-sample mirror)")
     p.add_argument("--convention", choices=CONVENTIONS, default=DEFAULT_CONVENTION,
                    help="green channel: opengl (+Y up, glTF/Blender/Unity) or directx (Unreal)")
-    p.add_argument("--channel", choices=CHANNELS, default="luma",
+    p.add_argument("--channel", choices=CHANNELS, default=DEFAULT_CHANNEL,
                    help="height source in RGB(A) images: BT.601 luma or one channel")
     p.add_argument("--invert", action="store_true",
                    help="the input is a depth map, high values are low (default: off)")

@@ -1,7 +1,6 @@
 """The course's flags of ``bumpkit render``: cel shading, outlines, procedural textures, post ops.
 
-The choices are literals so building the parser imports no numpy; tests pin them to the
-library's constants.
+The choices and defaults are the library's (bumpkit.render.cel and friends).
 """
 
 from __future__ import annotations
@@ -10,8 +9,10 @@ import argparse
 
 from ..errors import InputError
 from .argtypes import int_in, positive_float
-from .bake import PATTERNS
-from .filter import FILTER_OPS
+from ..maps.filters import OPS as FILTER_OPS
+from ..maps.patterns import PATTERNS
+from ..render.cel import (DEFAULT_BANDS, DEFAULT_OUTLINE, DEFAULT_OUTLINE_THRESHOLD, DEFAULT_OUTLINE_WIDTH,
+                          DEFAULT_RAMP, OUTLINE_METHODS, RAMP_KINDS)
 from ..io.images import read_image
 from ..io.outputs import check_output
 from ..maps.filters import parse_ops
@@ -19,13 +20,8 @@ from ..render.cel import check_outline_width
 
 # bumpkit render's course flags (bumpkit.render.cel)
 SHADINGS = ("standard", "cel")
-RAMPS = ("classic", "bands")
-DEFAULT_RAMP = "bands"
-DEFAULT_BANDS = 3
-OUTLINES = ("none", "culling", "laplacian", "sobel", "prewitt")
-DEFAULT_OUTLINE = "none"
-DEFAULT_OUTLINE_WIDTH = 2.0
-DEFAULT_OUTLINE_THRESHOLD = 0.5
+RAMPS = RAMP_KINDS
+OUTLINES = OUTLINE_METHODS
 
 
 def add_course_options(parser) -> None:

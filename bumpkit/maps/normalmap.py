@@ -55,6 +55,9 @@ DEFAULT_HEIGHT_RANGE = 1.0
 DEFAULT_STRENGTH = 1.0
 DEFAULT_BITS = 8
 DEFAULT_BLUR = 0.0
+#: height sources in RGB(A) images: BT.601 luma, or one channel
+CHANNELS = ("luma", "r", "g", "b", "a")
+DEFAULT_CHANNEL = "luma"
 
 #: Cross-axis smoothing [a, b, a] of the 3x3 kernels; 2a + b = 1 keeps unit gain.
 SMOOTHING = {"central": (0.0, 1.0), "sobel": (0.25, 0.5), "scharr": (3 / 16, 10 / 16),
