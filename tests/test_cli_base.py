@@ -108,10 +108,18 @@ def _parsed(argv):
 
 
 def _keyword_defaults(function):
+    """A function's keyword defaults, with the fields of an ``options`` object it takes."""
+    import dataclasses
     import inspect
+    import sys
 
-    return {name: p.default for name, p in inspect.signature(function).parameters.items()
-            if p.default is not inspect.Parameter.empty}
+    params = inspect.signature(function).parameters
+    out = {name: p.default for name, p in params.items() if p.default is not inspect.Parameter.empty}
+    if "options" in params:
+        hint = str(params["options"].annotation).split(" | ")[0]
+        out.pop("options")
+        out.update(dataclasses.asdict(getattr(sys.modules[function.__module__], hint)()))
+    return out
 
 
 @pytest.mark.parametrize("argv,function,renames", [

@@ -295,3 +295,22 @@ def test_gray_alpha_heights_use_gray_or_the_named_channel():
     assert np.array_equal(height_from_image(ga), ga[..., 0])
     assert np.array_equal(height_from_image(ga, channel="r"), ga[..., 0])
     assert np.array_equal(height_from_image(ga, channel="a"), ga[..., 1])
+
+
+def test_options_object_and_keywords_are_one_definition():
+    """NormalMapOptions is the one definition: keywords override its fields, unknown names
+    are an InputError naming the function, and both spellings give the same map."""
+    from bumpkit.maps.normalmap import NormalMapOptions, height_to_normal
+
+    h = np.random.default_rng(3).random((16, 16), dtype=np.float32)
+    opts = NormalMapOptions(kernel="sobel", height_range=3.0, edge="clamp")
+    a = height_to_normal(h, opts)
+    b = height_to_normal(h, kernel="sobel", height_range=3.0, edge="clamp")
+    c = height_to_normal(h, NormalMapOptions(kernel="sobel"), height_range=3.0, edge="clamp")
+    np.testing.assert_array_equal(a, b)
+    np.testing.assert_array_equal(a, c)
+    assert not np.array_equal(a, height_to_normal(h))  # the options do change the result
+    with pytest.raises(InputError, match=r"height_to_normal: unknown option 'kernal'"):
+        height_to_normal(h, kernal="sobel")
+    with pytest.raises(InputError, match=r"options must be a NormalMapOptions"):
+        height_to_normal(h, {"kernel": "sobel"})

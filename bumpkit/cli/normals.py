@@ -8,6 +8,7 @@ The heavy modules (the kernels, scipy) are imported inside ``run`` so that
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 import time
 import warnings
@@ -23,7 +24,7 @@ from .imagecommon import PREFILTER_OPS, SUFFIX, describe_image, output_paths, pi
 from ..io.images import read_image, write_image
 from ..io.outputs import check_output
 from ..maps.filters import apply_filters
-from ..maps.normalmap import height_from_image, height_to_normal_map
+from ..maps.normalmap import NormalMapOptions, height_from_image, height_to_normal_map
 
 
 def _ops(text: str) -> list[str]:
@@ -123,11 +124,9 @@ def _one_normal_map(src: Path, dst: Path, args) -> None:
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
-            texels = height_to_normal_map(
-                height, bits=args.bits, alpha=args.alpha == "height", kernel=args.kernel,
-                height_range=args.height_range, texel_size=args.texel_size,
-                texture_size=args.texture_size, strength=args.strength, edge=args.edge,
-                convention=args.convention, invert=args.invert, blur=args.blur)
+            # the flags are NormalMapOptions' fields by name: one definition for both
+            options = NormalMapOptions(**{f.name: getattr(args, f.name) for f in dataclasses.fields(NormalMapOptions)})
+            texels = height_to_normal_map(height, options, bits=args.bits, alpha=args.alpha == "height")
         except InputError as exc:
             raise InputError(f"{src}: {exc}") from None
     print_warnings(src, caught)

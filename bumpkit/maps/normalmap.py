@@ -38,6 +38,7 @@ Encoding
 
 from __future__ import annotations
 
+import dataclasses
 import warnings
 
 import numpy as np
@@ -49,12 +50,65 @@ from . import normalmap_kernels
 KERNELS = ("central", "central4", "sobel", "scharr", "prewitt", "spectral")
 EDGES = ("wrap", "clamp", "reflect")
 BITS = (8, 16, 32)
-DEFAULT_KERNEL = "central"
-DEFAULT_EDGE = "wrap"
-DEFAULT_HEIGHT_RANGE = 1.0
-DEFAULT_STRENGTH = 1.0
+
+
+@dataclasses.dataclass(frozen=True)
+class NormalMapOptions:
+    """How a height field becomes normals: the one definition of these options and their
+    defaults, read by :func:`height_to_normal`, :func:`height_to_normal_map`, the CLI's
+    ``bumpkit normals`` and batch recipes.
+
+    Attributes
+    ----------
+    kernel : one of :data:`KERNELS`
+        Derivative kernel, every one with unit gain (see the module notes).
+    height_range : float
+        World-space height spanned by the full height range (see :func:`slope_scale`).
+    texel_size, texture_size : float or None
+        World size of one texel, or of the texture's width (at most one of them).
+    strength : float
+        Artist multiplier on the slope.
+    edge : one of :data:`EDGES`
+        Border handling: wrap (tiling), clamp, reflect (half-sample mirror).
+    convention : ``"opengl"`` or ``"directx"``
+        Green channel direction (:mod:`bumpkit.conventions`).
+    invert : bool
+        The map is depth (high values are low).
+    blur : float
+        Gaussian pre-blur sigma in texels (0: none), with the edge mode's boundary.
+    """
+
+    kernel: str = "central"
+    height_range: float = 1.0
+    texel_size: float | None = None
+    texture_size: float | None = None
+    strength: float = 1.0
+    edge: str = "wrap"
+    convention: str = DEFAULT_CONVENTION
+    invert: bool = False
+    blur: float = 0.0
+
+    @classmethod
+    def of(cls, options: "NormalMapOptions | None", overrides: dict, where: str) -> "NormalMapOptions":
+        """``options`` (default: the defaults) with ``overrides`` replacing fields; unknown names are InputError."""
+        base = cls() if options is None else options
+        if not isinstance(base, cls):
+            raise InputError(f"{where}: options must be a NormalMapOptions, not {type(base).__name__}")
+        unknown = sorted(set(overrides) - {f.name for f in dataclasses.fields(cls)})
+        if unknown:
+            raise InputError(f"{where}: unknown option {', '.join(map(repr, unknown))} (options: "
+                             f"{', '.join(f.name for f in dataclasses.fields(cls))})")
+        return dataclasses.replace(base, **overrides)
+
+
+#: the defaults, as glTF-Transform's DEFAULTS: ``NORMAL_MAP_DEFAULTS.kernel`` ...
+NORMAL_MAP_DEFAULTS = NormalMapOptions()
+DEFAULT_KERNEL = NORMAL_MAP_DEFAULTS.kernel
+DEFAULT_EDGE = NORMAL_MAP_DEFAULTS.edge
+DEFAULT_HEIGHT_RANGE = NORMAL_MAP_DEFAULTS.height_range
+DEFAULT_STRENGTH = NORMAL_MAP_DEFAULTS.strength
+DEFAULT_BLUR = NORMAL_MAP_DEFAULTS.blur
 DEFAULT_BITS = 8
-DEFAULT_BLUR = 0.0
 #: height sources in RGB(A) images: BT.601 luma, or one channel
 CHANNELS = ("luma", "r", "g", "b", "a")
 DEFAULT_CHANNEL = "luma"
@@ -235,11 +289,7 @@ def normals_from_gradient(gx, gy, *, scale: float = 1.0, convention: str = DEFAU
 
 # --------------------------------------------------------------------------- height -> normals
 
-def height_to_normal(height, *, kernel: str = DEFAULT_KERNEL, height_range: float = DEFAULT_HEIGHT_RANGE,
-                     texel_size: float | None = None, texture_size: float | None = None,
-                     strength: float = DEFAULT_STRENGTH, edge: str = DEFAULT_EDGE,
-                     convention: str = DEFAULT_CONVENTION, invert: bool = False,
-                     blur: float = DEFAULT_BLUR) -> np.ndarray:
+def height_to_normal(height, options: NormalMapOptions | None = None, **overrides) -> np.ndarray:
     """Tangent-space unit normals of a height field.
 
     Parameters
@@ -247,14 +297,11 @@ def height_to_normal(height, *, kernel: str = DEFAULT_KERNEL, height_range: floa
     height
         ``(H, W)``: uint8/uint16 (spanning [0, 1] over the dtype range) or float
         (fractions of ``height_range``).
-    kernel, edge, convention
-        See the module notes (:data:`KERNELS`, :data:`EDGES`, ``"opengl"``/``"directx"``).
-    height_range, texel_size, texture_size, strength
-        Physical scale, see :func:`slope_scale`.
-    invert
-        Treat the map as depth (high values are low).
-    blur
-        Gaussian pre-blur sigma in texels (0: none), with the edge mode's boundary.
+    options : NormalMapOptions, optional
+        Kernel, physical scale, edges, convention, invert, blur (default: the defaults).
+    **overrides
+        Any :class:`NormalMapOptions` field by name (``height_range=0.02``), replacing
+        the one in ``options``.
 
     Returns
     -------
@@ -268,20 +315,15 @@ def height_to_normal(height, *, kernel: str = DEFAULT_KERNEL, height_range: floa
     >>> n[0, 0].tolist()
     [0.0, 0.0, 1.0]
     """
-    return _height_to_output(height, kernel=kernel, height_range=height_range, texel_size=texel_size,
-                             texture_size=texture_size, strength=strength, edge=edge,
-                             convention=convention, invert=invert, blur=blur, bits=None, alpha=False)
+    return _height_to_output(height, NormalMapOptions.of(options, overrides, "height_to_normal"),
+                             bits=None, alpha=False)
 
 
-def height_to_normal_map(height, *, bits: int = DEFAULT_BITS, alpha: bool = False,
-                         kernel: str = DEFAULT_KERNEL, height_range: float = DEFAULT_HEIGHT_RANGE,
-                         texel_size: float | None = None, texture_size: float | None = None,
-                         strength: float = DEFAULT_STRENGTH, edge: str = DEFAULT_EDGE,
-                         convention: str = DEFAULT_CONVENTION, invert: bool = False,
-                         blur: float = DEFAULT_BLUR) -> np.ndarray:
+def height_to_normal_map(height, options: NormalMapOptions | None = None, *, bits: int = DEFAULT_BITS,
+                         alpha: bool = False, **overrides) -> np.ndarray:
     """Encoded normal-map texels straight from a height field, in one fused pass.
 
-    Same parameters as :func:`height_to_normal`, plus
+    Same ``options`` and ``**overrides`` as :func:`height_to_normal`, plus
 
     bits
         8 -> uint8, 16 -> uint16, 32 -> float32 (encoded as (n + 1) / 2 too).
@@ -298,13 +340,13 @@ def height_to_normal_map(height, *, bits: int = DEFAULT_BITS, alpha: bool = Fals
         up to one code value where float rounding differs.
     """
     _check_choice("bits", bits, BITS)
-    return _height_to_output(height, kernel=kernel, height_range=height_range, texel_size=texel_size,
-                             texture_size=texture_size, strength=strength, edge=edge,
-                             convention=convention, invert=invert, blur=blur, bits=bits, alpha=alpha)
+    return _height_to_output(height, NormalMapOptions.of(options, overrides, "height_to_normal_map"),
+                             bits=bits, alpha=alpha)
 
 
-def _height_to_output(height, *, kernel, height_range, texel_size, texture_size, strength, edge,
-                      convention, invert, blur, bits, alpha):
+def _height_to_output(height, options: NormalMapOptions, *, bits, alpha):
+    kernel, height_range, texel_size, texture_size, strength, edge, convention, invert, blur = (
+        dataclasses.astuple(options))
 
     _check_choice("kernel", kernel, KERNELS)
     _check_choice("edge", edge, EDGES)
