@@ -69,8 +69,7 @@ def dilate_charts(image: np.ndarray, coverage: np.ndarray, padding: int = DEFAUL
     Notes
     -----
     One distance transform (scipy.ndimage.distance_transform_cdt) finds every
-    texel's nearest chart texel at once: 0.6 s for 2048 x 2048, where growing
-    ring by ring took 3 s.
+    texel's nearest chart texel at once, instead of growing the charts ring by ring.
     """
     from scipy import ndimage
 

@@ -30,13 +30,10 @@ from .png import PNG_SIGNATURE, write_png
 DEFAULT_MAX_PIXELS = 16384 * 16384
 
 #: PNG encoder settings, chosen by measurement (``tools/bench_normals.py`` prints the
-#: comparison, section [2b]): compression level 1. Images of FAST_PNG_MIN_BYTES or more
-#: go through :mod:`bumpkit.io.png` (Paeth filter + libdeflate level 1). On a 4096^2
-#: RGB8 normal map: 0.31 s / 22.4 MB, against libpng's default (adaptive filters, zlib 6)
-#: 5.2 s / 21.5 MB, libpng zlib 1 0.96 s / 24.1 MB, libpng Huffman-only 0.76 s / 19.8 MB
-#: (Huffman-only is 7x larger on smooth maps such as SheetMetal002), libdeflate 6
-#: 1.25 s / 20.7 MB. Smaller images use libpng at zlib level 1 with the single
-#: "average" row filter, which needs no compiled kernel.
+#: comparison, section [2b], against libpng's default, zlib 1, Huffman-only and
+#: libdeflate 6): compression level 1. Images of FAST_PNG_MIN_BYTES or more go through
+#: :mod:`bumpkit.io.png` (Paeth filter + libdeflate level 1). Smaller images use libpng
+#: at zlib level 1 with the single "average" row filter, which needs no compiled kernel.
 PNG_LEVEL = 1
 PNG_FILTER_AVG = 64  # PNG_FILTER_AVG in libpng's png.h
 FAST_PNG_MIN_BYTES = 1 << 20

@@ -1,9 +1,8 @@
 """Fast Wavefront OBJ reading for the common v/vt/vn/f case, and OBJ writing.
 
-trimesh's OBJ loader spends most of its time in Python string handling (about
-9 s for a 1M-triangle file here); this reader parses the bytes with compiled C
-passes (:mod:`bumpkit.io.objparse`) over pieces of the file on all cores and is ~40x
-faster. It handles ``v`` (optionally with RGB colours), ``vt``, ``vn``, ``f`` with any of the ``a``, ``a/b``, ``a//c``,
+trimesh's OBJ loader spends most of its time in Python string handling; this reader
+parses the bytes with compiled C passes (:mod:`bumpkit.io.objparse`) over pieces of the
+file on all cores (``tools/bench_tangents_cli.py`` measures the difference). It handles ``v`` (optionally with RGB colours), ``vt``, ``vn``, ``f`` with any of the ``a``, ``a/b``, ``a//c``,
 ``a/b/c`` forms, negative (relative) indices, n-gons (fan-triangulated) and
 ignores ``o``, ``g``, ``s`` and comments, exactly as trimesh does by default.
 Files with materials (``mtllib``/``usemtl``), free-form geometry, lines or

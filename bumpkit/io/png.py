@@ -3,11 +3,9 @@
 libpng filters and deflates row by row with zlib; on big maps that is most of the
 wall time of ``bumpkit normals``. Here the rows are Paeth-filtered by a parallel
 C kernel (``bumpkit/csrc/png.c``) and the whole filtered image is compressed in one call to
-libdeflate (through imagecodecs), which at level 1 is 1.7-3x faster than zlib level 1
-and gives smaller files (4096^2 RGB8 noisy map: 0.51 s / 30.3 MB against libpng's
-0.90 s / 34.6 MB; 16-bit: 1.8 s / 87.5 MB against 5.4 s / 91.1 MB, measured on
-this project's 2-core machine under load). The output is an ordinary PNG that any
-reader decodes bit-exactly.
+libdeflate (through imagecodecs), which at level 1 is faster than zlib level 1 and
+gives smaller files (``tools/bench_normals.py`` measures both; the README has the
+figures). The output is an ordinary PNG that any reader decodes bit-exactly.
 
 Every row uses the Paeth filter: libpng's adaptive heuristic picks Paeth for
 nearly every row of a normal map, and a fixed filter keeps the kernel branch-free,

@@ -118,8 +118,8 @@ def _correlate(image: np.ndarray, weights: np.ndarray, mode: str) -> np.ndarray:
 
 
 def _rank(image: np.ndarray, combine, edge: str) -> np.ndarray:
-    # in-place running max/min over the nine shifted views of one padded copy: 3x faster
-    # than scipy's maximum_filter on (H, W, C) and exact
+    # in-place running max/min over the nine shifted views of one padded copy: faster
+    # than scipy's maximum_filter on (H, W, C), and exact
     h, w = image.shape[:2]
     padded = np.pad(image, ((1, 1), (1, 1), (0, 0)), mode=_NP_PAD_MODE[edge])
     out = padded[1:h + 1, 1:w + 1].copy()

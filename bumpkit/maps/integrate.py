@@ -16,9 +16,8 @@ result has mean zero) and in texel units unless a physical scale is given.
     exact solution of a nearby problem, the Neumann Poisson equation on the grid's
     edges (slope between neighbours = mean of their two slopes), solved with a
     DCT-II (Simchony, Chellappa and Shao, 1990), then refined by conjugate gradients
-    on the normal equations. The DCT start alone is off by ~1.4 degrees (mean) on
-    SheetMetal002's height; 40 CG steps bring that to 0.0014 degrees (0.1 s per
-    step per 1024^2 texels on a loaded 2-core machine).
+    on the normal equations (the DCT start alone is a degree or so off on real maps;
+    the README's Accuracy section gives the figures).
 """
 
 from __future__ import annotations

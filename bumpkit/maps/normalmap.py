@@ -255,7 +255,7 @@ def _spectral_gradient(h: np.ndarray, edge: str) -> tuple[np.ndarray, np.ndarray
         raise InputError("kernel='spectral' needs edge='wrap' or 'reflect' (clamped edges are not periodic)")
     H, W = h.shape
     # Precision follows the input: float64 heights get a float64 transform; 8/16-bit and
-    # float32 heights a float32 one, 5x faster and within 1e-3 degrees of exact.
+    # float32 heights a float32 one, faster and within 1e-3 degrees of exact.
     h = np.asarray(h, np.float64 if h.dtype == np.float64 else np.float32)
     h = h - h.flat[0]  # the derivative ignores offsets; this makes a constant map exactly flat
     if edge == "reflect":  # the half-sample mirror image is periodic with period 2N
