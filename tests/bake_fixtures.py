@@ -11,16 +11,17 @@ from bumpkit.mesh.model import Primitive
 AMPLITUDE = 0.06
 
 
-def displacement(d):
+def displacement(d, amplitude=None):
     """f(d) and its gradient in R^3 at points d (k, 3)."""
+    a = AMPLITUDE if amplitude is None else amplitude
     x, y, z = d[:, 0], d[:, 1], d[:, 2]
-    f = AMPLITUDE * (np.sin(3 * x) * np.cos(2 * y) + 0.5 * np.sin(4 * z))
-    g = AMPLITUDE * np.stack([3 * np.cos(3 * x) * np.cos(2 * y), -2 * np.sin(3 * x) * np.sin(2 * y),
-                              2 * np.cos(4 * z)], axis=1)
+    f = a * (np.sin(3 * x) * np.cos(2 * y) + 0.5 * np.sin(4 * z))
+    g = a * np.stack([3 * np.cos(3 * x) * np.cos(2 * y), -2 * np.sin(3 * x) * np.sin(2 * y),
+                      2 * np.cos(4 * z)], axis=1)
     return f, g
 
 
-def exact_normal(points):
+def exact_normal(points, amplitude=None):
     """Unit normal of the surface r(d) = (1 + f(d)) d at the points' directions (k, 3) float64.
 
     For a radial graph rho(d) d over the unit sphere the normal is parallel to
@@ -28,7 +29,7 @@ def exact_normal(points):
     """
     d = np.asarray(points, np.float64)
     d = d / np.linalg.norm(d, axis=1, keepdims=True)
-    f, g = displacement(d)
+    f, g = displacement(d, amplitude)
     gs = g - (g * d).sum(1, keepdims=True) * d
     n = d - gs / (1.0 + f)[:, None]
     return n / np.linalg.norm(n, axis=1, keepdims=True)
@@ -61,7 +62,7 @@ def mirrored_sphere(n_lat=12, n_lon=24, jitter=0.35, seed=1) -> Primitive:
                      normals=np.concatenate([nrm, nrm])[used], uvs=new_uv[used], name="low")
 
 
-def subdivide_displace(prim: Primitive, level: int, displace=True, exact_normals=True) -> Primitive:
+def subdivide_displace(prim: Primitive, level: int, amplitude=None) -> Primitive:
     """Each triangle split into level^2 (barycentric grid), projected onto the unit sphere and
     displaced by f; vertex normals are the exact ones. Shared edges get bit-identical points."""
     i, j = np.meshgrid(np.arange(level + 1), np.arange(level + 1), indexing="ij")
@@ -80,9 +81,128 @@ def subdivide_displace(prim: Primitive, level: int, displace=True, exact_normals
     corners = prim.positions.astype(np.float64)[prim.triangles]  # (m, 3, 3)
     pts = np.einsum("gk,mkc->mgc", bary, corners).reshape(-1, 3)
     d = pts / np.linalg.norm(pts, axis=1, keepdims=True)
-    f, _ = displacement(d) if displace else (np.zeros(len(d)), None)
+    f, _ = displacement(d, amplitude)
     p = d * (1.0 + f)[:, None]
     tris = (np.arange(len(prim.triangles))[:, None, None] * len(bary) + local[None]).reshape(-1, 3)
-    normals = exact_normal(p) if exact_normals else None
     return Primitive(positions=p.astype(np.float32), triangles=tris.astype(np.int32),
-                     normals=None if normals is None else normals.astype(np.float32), name="high")
+                     normals=exact_normal(p, amplitude).astype(np.float32), name="high")
+
+
+def projected_sphere(n_lat=12, n_lon=24) -> Primitive:
+    """A UV sphere cut into its y > 0 and y < 0 halves, each UV-mapped by planar projection onto
+    the xz-plane (the second mirrored): a box-projection layout, strongly compressed near the
+    cut, where tangent methods that weight triangles differently disagree most."""
+    pos, nrm, _, tri = uv_sphere(n_lat, n_lon)
+    side = pos[tri].mean(axis=1)[:, 1] < 0
+    n = len(pos)
+    x, z = pos[:, 0].astype(np.float64), pos[:, 2]
+    uv_a = np.stack([0.25 + 0.23 * x, 0.5 + 0.45 * z], 1)
+    uv_b = np.stack([0.75 - 0.23 * x, 0.5 + 0.45 * z], 1)
+    tri2 = np.where(side[:, None], tri + n, tri)
+    used, inverse = np.unique(tri2, return_inverse=True)
+    return Primitive(positions=np.concatenate([pos, pos])[used], triangles=inverse.reshape(-1, 3).astype(np.int32),
+                     normals=np.concatenate([nrm, nrm])[used],
+                     uvs=np.concatenate([uv_a, uv_b]).astype(np.float32)[used], name="low")
+
+
+def spot_pair(level=3, amplitude=0.006, frequency=25.0):
+    """The fixture cow (low) and a copy of it subdivided level^2 times per triangle and displaced
+    along its interpolated normals by a*sin(kx)sin(ky)sin(kz) (high, normals from its geometry)."""
+    from pathlib import Path
+
+    from bumpkit.io.meshio import load_mesh
+    from bumpkit.mesh.geometry import vertex_normals
+
+    path = Path(__file__).resolve().parent.parent / "fixtures" / "meshes" / "spot_triangulated.obj"
+    low = load_mesh(path).primitives[0]
+    normals = vertex_normals(low.positions, low.triangles)
+    low = Primitive(positions=low.positions, triangles=low.triangles, normals=normals, uvs=low.uvs, name="spot")
+    i, j = np.meshgrid(np.arange(level + 1), np.arange(level + 1), indexing="ij")
+    keep = i + j <= level
+    i, j = i[keep], j[keep]
+    bary = np.stack([level - i - j, i, j], 1).astype(np.float64) / level
+    index = -np.ones((level + 1, level + 1), np.int64)
+    index[i, j] = np.arange(len(i))
+    local = []
+    for a in range(level):
+        for b in range(level - a):
+            local.append((index[a, b], index[a + 1, b], index[a, b + 1]))
+            if a + b + 1 < level:
+                local.append((index[a + 1, b], index[a + 1, b + 1], index[a, b + 1]))
+    local = np.array(local)
+    p = np.einsum("gk,mkc->mgc", bary, low.positions.astype(np.float64)[low.triangles]).reshape(-1, 3)
+    n = np.einsum("gk,mkc->mgc", bary, normals.astype(np.float64)[low.triangles]).reshape(-1, 3)
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    k = frequency
+    f = amplitude * np.sin(k * p[:, 0]) * np.sin(k * p[:, 1]) * np.sin(k * p[:, 2])
+    q = (p + f[:, None] * n).astype(np.float32)
+    tris = (np.arange(len(low.triangles))[:, None, None] * len(bary) + local[None]).reshape(-1, 3).astype(np.int32)
+    high = Primitive(positions=q, triangles=tris, normals=vertex_normals(q, tris), name="spot-high")
+    return low, high
+
+
+def _cube_faces():
+    """(normal axis, sign, u axis, v axis) per face and its cell in a cross layout (col, row)."""
+    return [((2, +1), (0, +1), (1, +1), (1, 1)),   # +z front
+            ((0, +1), (2, -1), (1, +1), (2, 1)),   # +x right
+            ((2, -1), (0, -1), (1, +1), (3, 1)),   # -z back
+            ((0, -1), (2, +1), (1, +1), (0, 1)),   # -x left
+            ((1, +1), (0, +1), (2, -1), (1, 2)),   # +y top
+            ((1, -1), (0, +1), (2, +1), (1, 0))]   # -y bottom
+
+
+def cross_cube() -> Primitive:
+    """A 12-triangle cube with smoothed (averaged) normals and a cross UV layout: the faces of
+    the cross share their vertices along its inner edges, the rest are chart seams. The corners
+    join faces split into differently many triangles, so per-vertex tangent methods that weight
+    triangles differently (MikkTSpace by angle, the course's formula by triangle) disagree."""
+    from bumpkit.mesh.geometry import vertex_normals
+
+    keys, pos, uv, tris = {}, [], [], []
+    cell = 0.24
+    for (na, ns), (ua, us), (va, vs), (col, row) in _cube_faces():
+        ids = []
+        for a, b in ((0, 0), (1, 0), (1, 1), (0, 1)):
+            p = np.zeros(3)
+            p[na] = ns
+            p[ua] = us * (2 * a - 1)
+            p[va] = vs * (2 * b - 1)
+            t = (0.02 + cell * (col + a), 0.14 + cell * (row + b))
+            key = (tuple(p), t)
+            if key not in keys:
+                keys[key] = len(pos)
+                pos.append(p)
+                uv.append(t)
+            ids.append(keys[key])
+        tris += [(ids[0], ids[1], ids[2]), (ids[0], ids[2], ids[3])]
+    pos = np.array(pos, np.float32)
+    tri = np.array(tris, np.int32)
+    return Primitive(positions=pos, triangles=tri, normals=vertex_normals(pos, tri), uvs=np.array(uv, np.float32),
+                     name="cube")
+
+
+def hard_cube(level=16, scale=1.002) -> Primitive:
+    """The same cube, slightly larger, each face a level x level grid with the face's own normal:
+    the hard-edged high-poly a smoothed low-poly cube is baked from."""
+    pos, nrm, tris = [], [], []
+    g = np.linspace(-1, 1, level + 1)
+    a, b = np.meshgrid(g, g, indexing="ij")
+    for (na, ns), (ua, us), (va, vs), _ in _cube_faces():
+        p = np.zeros((level + 1, level + 1, 3))
+        p[..., na] = ns
+        p[..., ua] = us * a
+        p[..., va] = vs * b
+        n = np.zeros(3)
+        n[na] = ns
+        base = len(pos) and sum(len(x) for x in pos)
+        idx = np.arange((level + 1) ** 2).reshape(level + 1, level + 1) + base
+        q0, q1, q2, q3 = idx[:-1, :-1], idx[1:, :-1], idx[1:, 1:], idx[:-1, 1:]
+        t = np.concatenate([np.stack([q0, q1, q2], -1).reshape(-1, 3), np.stack([q0, q2, q3], -1).reshape(-1, 3)])
+        # counter-clockwise seen from outside: flip where the (u, v) frame is left-handed about n
+        if np.dot(np.cross(np.eye(3)[ua] * us, np.eye(3)[va] * vs), n) < 0:
+            t = t[:, [0, 2, 1]]
+        pos.append(p.reshape(-1, 3) * scale)
+        nrm.append(np.tile(n, ((level + 1) ** 2, 1)))
+        tris.append(t)
+    return Primitive(positions=np.concatenate(pos).astype(np.float32), triangles=np.concatenate(tris).astype(np.int32),
+                     normals=np.concatenate(nrm).astype(np.float32), name="hard cube")

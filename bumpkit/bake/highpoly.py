@@ -33,6 +33,7 @@ import numpy as np
 
 from ..conventions import DEFAULT_CONVENTION, GREEN_SIGN
 from ..errors import InputError
+from ..progress import report
 from ..mesh.model import ExtraAttribute, MeshFile, Primitive, validate_primitive
 from .ao import DEFAULT_AO_RAYS, MAX_AO_RAYS, ambient_occlusion
 from .encode import encode_tangent_space
@@ -427,8 +428,7 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
             result_stats["rays"] += out["rays"]
             result_stats["missed"] += out["missed"]
             done += out["rays"]
-            if progress is not None:
-                progress(done, total)
+            report(progress, done, total)
     baked = hits > 0
     count = np.maximum(hits, 1)
     shape2 = (size, size)

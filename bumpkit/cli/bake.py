@@ -1,56 +1,190 @@
-"""``bumpkit bake``: a procedural pattern baked into a texture over a mesh's UV atlas.
+"""``bumpkit bake``: maps baked over a mesh's UV atlas, from a high-poly mesh or a procedural pattern.
 
-Thin layer: read -> :func:`bumpkit.bake.pattern.bake_pattern` -> write -> one summary line.
+Two shapes, chosen by ``--high`` or ``--pattern``:
+
+- ``bumpkit bake LOW --high HIGH -o OUT_DIR``: the high-poly's normals (tangent and object
+  space), height and ambient occlusion baked into LOW's atlas, in LOW's MikkTSpace frame
+  (:func:`bumpkit.bake.files.bake_files`); the maps go into OUT_DIR with bake.json.
+- ``bumpkit bake MESH [--pattern P] -o OUT.png``: a procedural pattern baked into a texture
+  (:func:`bumpkit.bake.pattern.bake_pattern`).
+
+Thin layer: read -> bake -> write -> one summary line.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 from pathlib import Path
 
+from ..bake.files import bake_files
+from ..bake.highpoly import DEFAULTS as HIGH_DEFAULTS
+from ..bake.highpoly import MAPS, MAX_SAMPLES, MAX_SIZE, TANGENT_METHODS
+from ..bake.pattern import DEFAULT_BAKE_SIZE, DEFAULT_PADDING, bake_pattern, with_base_colour_texture
 from ..errors import InputError
-from ..bake.pattern import DEFAULT_BAKE_SIZE, DEFAULT_PADDING
-from ..maps.patterns import DEFAULT_PATTERN, PATTERNS
-from .argtypes import int_in
-from ..bake.pattern import bake_pattern, with_base_colour_texture
 from ..io.gltf_write import write_glb
 from ..io.images import write_image
 from ..io.meshio import load_mesh
 from ..io.outputs import check_output
+from ..maps.patterns import DEFAULT_PATTERN, PATTERNS
 from ..mesh.unwrap import unwrap
+from ..progress import ProgressDisplay
+from .argtypes import int_in, positive_float
 
+#: options that only the high-poly bake reads (refused with --pattern)
+_HIGH_ONLY = ("maps", "samples", "ray_front", "ray_back", "cage", "convention", "bits", "ao_rays",
+              "ao_distance", "tangents", "unwrap")
+
+
+def _maps(text: str) -> tuple:
+    names = tuple(m.strip() for m in text.split(",") if m.strip())
+    bad = [m for m in names if m not in MAPS]
+    if bad or not names:
+        raise argparse.ArgumentTypeError(f"{text!r}: choose a comma-separated list from {','.join(MAPS)}")
+    return names
+
+
+def _padding(text: str) -> int:
+    if text == "full":
+        return -1
+    return int_in(0, 256)(text)
 
 
 def register(sub) -> None:
     fmt = argparse.ArgumentDefaultsHelpFormatter
     b = sub.add_parser(
-        "bake", help="bake a procedural pattern into a texture over a mesh's UVs",
-        description="Render one of the course's procedural patterns (evaluated at each surface "
-                    "point's object-space position) into a texture over the mesh's UV atlas, "
-                    "with the charts padded so bilinear sampling shows no seams. The PNG holds "
-                    "sRGB colour, ready to be a glTF base colour texture.",
+        "bake", help="bake a high-poly mesh (--high) or a procedural pattern (--pattern) into maps over a mesh's UVs",
+        usage="bumpkit bake LOW --high HIGH [--maps normal,ao,height,object-normal] [--size N] [--samples N]\n"
+              "                    [--ray-front D] [--ray-back D | --cage CAGE] [--padding PX|full]\n"
+              "                    [--convention opengl|directx] [--bits 8|16|32] -o OUT_DIR [--glb OUT.glb] [-f]\n"
+              "       bumpkit bake MESH [--pattern P] [--size N] [--padding PX] [--center] -o OUT.png [--glb OUT.glb] [-f]",
+        description="With --high: cast rays from LOW's surface (along its interpolated normal, or from "
+                    "--cage towards it) to HIGH and bake, per texel of LOW's UV atlas, HIGH's normal in "
+                    "LOW's own MikkTSpace tangent frame (the frame `bumpkit tangents` writes, so the map "
+                    "is synced with the mesh), in object space, the signed height and ambient occlusion. "
+                    "Maps go into OUT_DIR (normal, object_normal, ao, height; PNG, or EXR with --bits 32) "
+                    "with bake.json (height range, ray distances). With --pattern (the default without "
+                    "--high): render one of the course's procedural patterns into an sRGB PNG over MESH's "
+                    "UV atlas. Both pad the charts so bilinear sampling shows no seams.",
         formatter_class=fmt)
-    b.add_argument("mesh", metavar="MESH", type=Path, help="mesh with UVs (OBJ, PLY, glTF, GLB)")
-    b.add_argument("--pattern", choices=PATTERNS, default=DEFAULT_PATTERN, help="procedural pattern")
-    b.add_argument("--size", type=int_in(1, 8192), default=DEFAULT_BAKE_SIZE, metavar="N", help="texture size in texels")
-    b.add_argument("--padding", type=int_in(0, 256), default=DEFAULT_PADDING, metavar="PX",
-                   help="texels filled around each UV chart")
+    b.add_argument("mesh", metavar="LOW", type=Path, help="mesh with UVs (OBJ, PLY, STL, glTF, GLB)")
+    b.add_argument("--high", type=Path, metavar="HIGH", default=None,
+                   help="high-poly mesh to bake from (any format LOW may be)")
+    b.add_argument("--maps", type=_maps, default=None, metavar="LIST",
+                   help=f"with --high: maps to bake, from {','.join(MAPS)} (default: {','.join(HIGH_DEFAULTS.maps)})")
+    b.add_argument("--pattern", choices=PATTERNS, default=None,
+                   help=f"procedural pattern to bake instead (default without --high: {DEFAULT_PATTERN})")
+    b.add_argument("--size", type=int_in(1, MAX_SIZE), default=None, metavar="N",
+                   help=f"texture size in texels (default: {HIGH_DEFAULTS.size} with --high, "
+                        f"{DEFAULT_BAKE_SIZE} for a pattern)")
+    b.add_argument("--samples", type=int_in(1, MAX_SAMPLES), default=None, metavar="N",
+                   help=f"rays per texel, averaged (default: {HIGH_DEFAULTS.samples})")
+    b.add_argument("--ray-front", type=positive_float, default=None, metavar="D",
+                   help="how far rays look outwards from LOW (default: from the bounding boxes, printed)")
+    rays = b.add_mutually_exclusive_group()
+    rays.add_argument("--ray-back", type=positive_float, default=None, metavar="D",
+                      help="how far rays look inwards (default: as --ray-front)")
+    rays.add_argument("--cage", type=Path, default=None, metavar="CAGE",
+                      help="cage mesh with LOW's vertices and triangles: rays start on it, towards LOW")
+    b.add_argument("--padding", type=_padding, default=None, metavar="PX",
+                   help=f"texels filled around each UV chart, or 'full' for the whole image (default: "
+                        f"{HIGH_DEFAULTS.padding} with --high, {DEFAULT_PADDING} for a pattern)")
+    b.add_argument("--convention", choices=("opengl", "directx"), default=None,
+                   help=f"normal-map green channel (default: {HIGH_DEFAULTS.convention}, as glTF)")
+    b.add_argument("--bits", type=int, choices=(8, 16, 32), default=None,
+                   help=f"bits per channel; 32 writes float EXR (default: {HIGH_DEFAULTS.bits})")
+    b.add_argument("--ao-rays", type=int_in(1, 1024), default=None, metavar="N",
+                   help=f"hemisphere rays per texel for ao (default: {HIGH_DEFAULTS.ao_rays})")
+    b.add_argument("--ao-distance", type=positive_float, default=None, metavar="D",
+                   help="how far AO rays look for occluders (default: a quarter of HIGH's diagonal)")
+    b.add_argument("--tangents", choices=TANGENT_METHODS, default=None,
+                   help="LOW's tangent frame: mikktspace (what `bumpkit tangents` writes), lengyel, or "
+                        f"the file's own (default: {HIGH_DEFAULTS.tangents})")
+    b.add_argument("--unwrap", action="store_true", default=None,
+                   help="give a LOW without UVs an xatlas unwrap (write it with --glb: the maps need its UVs)")
     b.add_argument("--center", action="store_true",
-                   help="centre the pattern on the mesh's bounding box instead of its object-space origin")
+                   help="pattern: centre it on the mesh's bounding box instead of its object-space origin")
     b.add_argument("-o", "--output", type=Path, required=True, metavar="OUT", default=argparse.SUPPRESS,
-                   help="output PNG")
+                   help="output directory (--high) or PNG (pattern)")
     b.add_argument("--glb", type=Path, metavar="OUT.glb", default=argparse.SUPPRESS,
-                   help="also write the mesh as glTF (.glb/.gltf) with the baked texture as its base colour "
-                        "(replacing the input's materials); a mesh without UVs is then unwrapped with xatlas")
-    b.add_argument("-f", "--force", action="store_true", help="overwrite OUT if it exists")
+                   help="also write the mesh as glTF (.glb/.gltf): with --high, LOW with its tangents, the "
+                        "normal map as normalTexture and AO as occlusionTexture; with a pattern, the texture "
+                        "as base colour (a mesh without UVs is then unwrapped with xatlas)")
+    b.add_argument("-f", "--force", action="store_true", help="overwrite existing outputs")
     b.set_defaults(func=run_bake)
 
 
 def run_bake(args) -> int:
+    if args.high is not None:
+        if args.pattern is not None:
+            raise InputError("--high and --pattern are two kinds of bake: give one")
+        if args.center:
+            raise InputError("--center applies to a pattern bake, not to --high")
+        return run_high_bake(args)
+    given = [name for name in _HIGH_ONLY if getattr(args, name, None) is not None]
+    if given:
+        raise InputError(f"--{given[0].replace('_', '-')} needs --high HIGH (a high-poly bake)")
+    return run_pattern_bake(args)
+
+
+class _LazyProgress:
+    """A :class:`bumpkit.progress.ProgressDisplay` that appears with the first ray samples
+    (a bake refused before its work, e.g. an existing output, prints only its error)."""
+
+    def __init__(self, label: str):
+        self.label = label
+        self.display = None
+
+    def __call__(self, done, total=None, **counts) -> None:
+        if self.display is None:
+            self.display = ProgressDisplay(self.label, total).__enter__()
+        self.display(done, total, **counts)
+
+    def close(self) -> None:
+        if self.display is not None:
+            self.display.close()
+
+
+def run_high_bake(args) -> int:
+    chosen = {"maps": args.maps, "size": args.size, "samples": args.samples, "ray_front": args.ray_front,
+              "ray_back": args.ray_back, "padding": args.padding, "convention": args.convention,
+              "bits": args.bits, "ao_rays": args.ao_rays, "ao_distance": args.ao_distance,
+              "tangents": args.tangents, "unwrap": args.unwrap}
+    options = dataclasses.replace(HIGH_DEFAULTS, **{k: v for k, v in chosen.items() if v is not None})
+    glb = getattr(args, "glb", None)
+    if options.unwrap and glb is None:
+        raise InputError("--unwrap makes new UVs for LOW: add --glb OUT.glb so the maps come with them")
+    progress = _LazyProgress(f"bake {args.mesh.name} (ray samples)")
+    try:
+        result, written = bake_files(args.mesh, args.high, args.output, options, cage_path=args.cage, glb=glb,
+                                     force=args.force, progress=progress)
+    finally:
+        progress.close()
+    for line in result.warnings:
+        hint = " (--ray-front/--ray-back)" if "ray distances" in line else ""
+        print(f"bumpkit: warning: {line}{hint}", file=sys.stderr)
+    lo, hi = result.height_range
+    mrays = result.rays / max(result.seconds, 1e-9) / 1e6
+    print(f"bumpkit: rays front {result.ray_front:.4g}, back {result.ray_back:.4g}"
+          + (f"; height range {lo:.6g} .. {hi:.6g}" if result.height is not None else ""), file=sys.stderr)
+    names = ", ".join(p.name for k, p in written.items() if k not in ("report", "glb"))
+    print(f"wrote {args.output}/ ({names}, {written['report'].name}; {options.size}x{options.size}, "
+          f"{options.samples} samples, {result.rays / 1e6:.2f} M rays at {mrays:.2f} M/s, "
+          f"{result.missed_texels} texels missed) [{result.seconds:.1f} s]"
+          + (f" and {written['glb']}" if "glb" in written else ""), file=sys.stderr)
+    return 0
+
+
+def run_pattern_bake(args) -> int:
     import numpy as np
 
 
+    pattern = args.pattern or DEFAULT_PATTERN
+    size = args.size if args.size is not None else DEFAULT_BAKE_SIZE
+    padding = args.padding if args.padding is not None else DEFAULT_PADDING
+    if padding < 0:
+        raise InputError("--padding full applies to a high-poly bake (--high)")
     if args.output.suffix.lower() != ".png":
         raise InputError(f"{args.output}: the baked texture is written as .png")
     check_output(args.output, force=args.force, inputs=[args.mesh])
@@ -79,15 +213,15 @@ def run_bake(args) -> int:
     positions = np.concatenate([p.positions for p in prims])
     uvs = np.concatenate([p.uvs for p in prims])
     triangles = np.concatenate([p.triangles + o for p, o in zip(prims, offsets)])
-    result = bake_pattern(positions, uvs, triangles, args.pattern, size=args.size, padding=args.padding,
+    result = bake_pattern(positions, uvs, triangles, pattern, size=size, padding=padding,
                           center=args.center, name=str(args.mesh))
     if glb is not None:
 
         # the glTF first: it is the output that can still be refused (e.g. invalid attributes)
-        write_glb(glb, with_base_colour_texture(prims, result.image, name=f"bumpkit {args.pattern}"),
+        write_glb(glb, with_base_colour_texture(prims, result.image, name=f"bumpkit {pattern}"),
                   force=args.force, inputs=[args.mesh])
     write_image(args.output, result.image, force=args.force, inputs=[args.mesh])
-    print(f"wrote {args.output} ({args.size}x{args.size} {args.pattern}, "
+    print(f"wrote {args.output} ({size}x{size} {pattern}, "
           f"{100.0 * result.coverage.mean():.1f}% of texels inside charts)"
           + (f" and {glb}" if glb is not None else ""), file=sys.stderr)
     return 0

@@ -278,16 +278,16 @@ def normal_map_bytes(normal_map) -> tuple[bytes, str]:
     return (_linear_png(data) if mime == "image/png" else data), mime
 
 
-def build_document(primitives, *, normal_map=None, source: MeshFile | None = None):
+def build_document(primitives, *, normal_map=None, occlusion_map=None, source: MeshFile | None = None):
     """The glTF document and its binary buffer for ``primitives``.
 
     Returns ``(doc, blob)``: a ``pygltflib.GLTF2`` whose single buffer is ``blob``.
     """
-    doc, packer = _build(primitives, normal_map=normal_map, source=source)
+    doc, packer = _build(primitives, normal_map=normal_map, occlusion_map=occlusion_map, source=source)
     return doc, packer.blob()
 
 
-def _build(primitives, *, normal_map=None, source: MeshFile | None = None):
+def _build(primitives, *, normal_map=None, occlusion_map=None, source: MeshFile | None = None):
     """:func:`build_document` with the buffer left as the packer's parts (no joined copy).
     """
     import pygltflib
@@ -350,6 +350,9 @@ def _build(primitives, *, normal_map=None, source: MeshFile | None = None):
     normal_texture = None
     if normal_map is not None:
         normal_texture = texture(*normal_map_bytes(normal_map), "normal")
+    occlusion_texture = None
+    if occlusion_map is not None:  # linear data like a normal map: the same checks and chunk stripping
+        occlusion_texture = texture(*normal_map_bytes(occlusion_map), "occlusion")
 
     # 3. the primitives' vertex data
     new_meshes: list[int] = []
@@ -385,8 +388,8 @@ def _build(primitives, *, normal_map=None, source: MeshFile | None = None):
             material = own_materials[key]
         elif not isinstance(material, int) or prim.source_ref is None:
             material = None
-        if normal_texture is not None:
-            if prim.tangents is None:
+        if normal_texture is not None or occlusion_texture is not None:
+            if normal_texture is not None and prim.tangents is None:
                 # a normal texture without TANGENT makes every viewer generate its own
                 # frames (validator: MESH_PRIMITIVE_GENERATED_TANGENT_SPACE)
                 raise InputError(f"{where}: a normal map needs tangents; compute them first "
@@ -397,8 +400,13 @@ def _build(primitives, *, normal_map=None, source: MeshFile | None = None):
                         metallicFactor=0.0, roughnessFactor=0.5)))
                 material = len(doc.materials) - 1
             # a primitive with only a second UV set has its tangents computed on that set
-            doc.materials[material].normalTexture = pygltflib.NormalMaterialTexture(
-                index=normal_texture, texCoord=0 if prim.uvs is not None else 1)
+            texcoord = 0 if prim.uvs is not None else 1
+            if normal_texture is not None:
+                doc.materials[material].normalTexture = pygltflib.NormalMaterialTexture(
+                    index=normal_texture, texCoord=texcoord)
+            if occlusion_texture is not None:
+                doc.materials[material].occlusionTexture = pygltflib.OcclusionTextureInfo(
+                    index=occlusion_texture, texCoord=texcoord)
         if prim.source_ref is not None and prim.source_ref in replaced:
             p = doc.meshes[prim.source_ref[0]].primitives[prim.source_ref[1]]
             p.attributes, p.indices, p.targets, p.mode, p.material = (attributes, indices, targets,
@@ -434,17 +442,18 @@ def _glb_parts(doc, packer: _Packer) -> list:
             struct.pack("<I", bin_length), b"BIN\0", *packer.parts]
 
 
-def gltf_bytes(primitives, *, binary: bool = True, normal_map=None, source: MeshFile | None = None) -> bytes:
+def gltf_bytes(primitives, *, binary: bool = True, normal_map=None, occlusion_map=None,
+               source: MeshFile | None = None) -> bytes:
     """Encoded .glb (``binary``) or self-contained .gltf (buffer as a data URI) bytes."""
-    doc, packer = _build(primitives, normal_map=normal_map, source=source)
+    doc, packer = _build(primitives, normal_map=normal_map, occlusion_map=occlusion_map, source=source)
     if binary:
         return b"".join(_glb_parts(doc, packer))
     doc.buffers[0].uri = "data:application/octet-stream;base64," + base64.b64encode(packer.blob()).decode("ascii")
     return doc.gltf_to_json(separators=(",", ":"), indent=None).encode("utf-8")
 
 
-def write_glb(path, primitives, *, normal_map=None, force: bool = False, source: MeshFile | None = None,
-              inputs=()) -> Path:
+def write_glb(path, primitives, *, normal_map=None, occlusion_map=None, force: bool = False,
+              source: MeshFile | None = None, inputs=()) -> Path:
     """Write primitives as glTF 2.0: ``.glb`` (binary) or ``.gltf`` (JSON, embedded buffer).
 
     Parameters
@@ -456,6 +465,8 @@ def write_glb(path, primitives, *, normal_map=None, force: bool = False, source:
         sufficient type.
     normal_map : path or bytes of a PNG/JPEG to embed as every written material's
         normalTexture (colour-space chunks removed: normal maps are linear).
+    occlusion_map : path or bytes of a PNG/JPEG to embed as every written material's
+        occlusionTexture (ambient occlusion in the red channel, linear).
     force : overwrite an existing output.
     source : the :class:`~bumpkit.io.meshio.MeshFile` the primitives came from; for
         glTF input its materials, textures, nodes and animations are kept and
@@ -468,14 +479,16 @@ def write_glb(path, primitives, *, normal_map=None, force: bool = False, source:
     if not primitives:
         raise InputError(f"{path}: nothing to write (no primitives)")
     inputs = list(inputs) + ([source.path] if source is not None else [])
-    if isinstance(normal_map, (str, os.PathLike)):
-        inputs.append(normal_map)
+    for image in (normal_map, occlusion_map):
+        if isinstance(image, (str, os.PathLike)):
+            inputs.append(image)
 
     check_output(path, force=force, inputs=inputs)  # fail before the work
     if path.suffix.lower() != ".glb":
-        data = gltf_bytes(primitives, binary=False, normal_map=normal_map, source=source)
+        data = gltf_bytes(primitives, binary=False, normal_map=normal_map, occlusion_map=occlusion_map,
+                          source=source)
         return write_bytes_atomic(path, data, force=force, inputs=inputs)
-    parts = _glb_parts(*_build(primitives, normal_map=normal_map, source=source))
+    parts = _glb_parts(*_build(primitives, normal_map=normal_map, occlusion_map=occlusion_map, source=source))
     with atomic_output(path, force=force, inputs=inputs) as tmp, open(tmp, "wb") as fh:
         fh.writelines(parts)  # straight from the arrays' memory
     return path

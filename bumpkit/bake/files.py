@@ -1,0 +1,170 @@
+"""The high-poly bake at the file level: read LOW, HIGH (and a cage), bake, write the maps.
+
+Maps go into one output directory, one image each (``normal``, ``object_normal``,
+``ao``, ``height``), 8/16-bit PNG or, for 32 bits, float EXR, plus ``bake.json`` with
+what a renderer needs to use them (the height range, the ray distances, the
+conventions) and what the bake saw (rays, misses, overlaps). Optionally the low-poly
+is written as glTF with the tangents the maps were baked in, the normal map as its
+``normalTexture`` and AO as its ``occlusionTexture``.
+
+Everything that can be refused is checked before the work; outputs are written
+atomically, so a failure leaves none of them.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError, OutputError
+from ..maps.normalmap import encode_normals
+from .highpoly import DEFAULTS, BakeOptions, BakeResult, bake_maps
+
+#: file stem of each map in the output directory
+MAP_FILES = {"normal": "normal", "object-normal": "object_normal", "ao": "ao", "height": "height"}
+REPORT_FILE = "bake.json"
+
+
+def map_suffix(bits: int) -> str:
+    return ".exr" if bits == 32 else ".png"
+
+
+def output_paths(out_dir, options: BakeOptions) -> dict[str, Path]:
+    """map name (and "report") -> the file it is written to."""
+    out_dir = Path(out_dir)
+    paths = {m: out_dir / (MAP_FILES[m] + map_suffix(options.bits)) for m in options.maps}
+    paths["report"] = out_dir / REPORT_FILE
+    return paths
+
+
+def _quantise(values: np.ndarray, bits: int) -> np.ndarray:
+    """[0, 1] floats -> uint8/uint16 (round half up), or float32 for 32 bits."""
+    if bits == 32:
+        return values.astype(np.float32)
+    maxval = (1 << bits) - 1
+    q = np.clip(np.floor(np.asarray(values, np.float64) * maxval + 0.5), 0, maxval)
+    return q.astype(np.uint8 if bits == 8 else np.uint16)
+
+
+def map_images(result: BakeResult, bits: int | None = None) -> dict[str, np.ndarray]:
+    """The maps as images to write: normals encoded ((n + 1) / 2), AO as is, height as
+    (h - lo) / (hi - lo) over :attr:`BakeResult.height_range` (8/16 bits) or the raw signed
+    distance (32 bits, float)."""
+    bits = result.options.bits if bits is None else bits
+    out = {}
+    if result.normal is not None:
+        out["normal"] = encode_normals(result.normal, bits)
+    if result.object_normal is not None:
+        out["object-normal"] = encode_normals(result.object_normal, bits)
+    if result.ao is not None:
+        out["ao"] = _quantise(np.clip(result.ao, 0.0, 1.0), bits)
+    if result.height is not None:
+        if bits == 32:
+            out["height"] = result.height.astype(np.float32)
+        else:
+            lo, hi = result.height_range
+            span = hi - lo
+            h = (result.height - lo) / span if span > 0 else np.zeros_like(result.height)
+            out["height"] = _quantise(np.clip(h, 0.0, 1.0), bits)
+    return out
+
+
+def report(result: BakeResult, **extra) -> dict:
+    """bake.json: how to read the maps and what the bake saw."""
+    o = result.options
+    lo, hi = result.height_range
+    return {
+        "maps": list(o.maps), "size": o.size, "samples": o.samples, "bits": o.bits,
+        "convention": o.convention, "tangents": o.tangents,
+        "tangent_space": "MikkTSpace per-pixel: B = w cross(N, T) with interpolated unnormalised T, N; "
+                         "n = normalize(x T + y B + z N)",
+        "ray_front": result.ray_front, "ray_back": result.ray_back,
+        "height_range": [lo, hi],
+        "height_encoding": ("signed distance along the ray, positive outwards" if o.bits == 32 else
+                            "value v in [0, 1] stands for height_range[0] + v * (height_range[1] - height_range[0])"),
+        "ao_distance": result.ao_distance if "ao" in o.maps else None,
+        "ao_rays": o.ao_rays if "ao" in o.maps else None,
+        "padding": o.padding,
+        "rays": result.rays, "missed_rays": result.missed_rays, "missed_texels": result.missed_texels,
+        "baked_texels": int(result.baked.sum()), "overlapping_texels": result.overlapping_texels,
+        "seconds": round(result.seconds, 3), "warnings": list(result.warnings), **extra,
+    }
+
+
+def _load(path, what: str):
+    from ..io.meshio import load_mesh
+
+    mesh = load_mesh(path)
+    if not mesh.primitives or mesh.n_triangles == 0:
+        raise InputError(f"{path}: {what} mesh is empty (no triangles)")
+    return mesh
+
+
+def bake_files(low_path, high_path, out_dir, options: BakeOptions = DEFAULTS, *, cage_path=None,
+               glb=None, force: bool = False, progress=None, threads: int | None = None):
+    """Bake HIGH onto LOW's UVs and write the maps (and optionally the low-poly as glTF).
+
+    Parameters
+    ----------
+    low_path, high_path : mesh files (any format :func:`bumpkit.io.meshio.load_mesh` reads)
+    out_dir : directory for the maps and bake.json (created if missing)
+    options : BakeOptions
+    cage_path : mesh file with LOW's vertices and triangles, optional
+    glb : .glb/.gltf path for the low-poly with tangents, normalTexture and occlusionTexture
+    force : overwrite existing outputs
+    progress : callable(done_rays, total_rays), optional
+
+    Returns
+    -------
+    (BakeResult, dict name -> written Path)
+    """
+    from ..io.images import encode_png, write_image
+    from ..io.outputs import check_output, write_bytes_atomic
+
+    low_path, high_path = Path(low_path), Path(high_path)
+    out_dir = Path(out_dir)
+    inputs = [low_path, high_path] + ([Path(cage_path)] if cage_path else [])
+    if out_dir.exists() and not out_dir.is_dir():
+        raise OutputError(f"{out_dir}: exists and is not a directory")
+    paths = output_paths(out_dir, options)
+    if out_dir.is_dir():
+        for p in paths.values():
+            check_output(p, force=force, inputs=inputs)
+    if glb is not None:
+        glb = Path(glb)
+        if glb.suffix.lower() not in (".glb", ".gltf"):
+            raise OutputError(f"{glb}: glTF output must end in .glb or .gltf")
+        if glb.parent.resolve() == out_dir.resolve() and glb.name in {p.name for p in paths.values()}:
+            raise OutputError(f"{glb}: names one of the maps")
+        if out_dir.is_dir() or glb.parent.resolve() != out_dir.resolve():  # else made with out_dir
+            check_output(glb, force=force, inputs=inputs)
+    low = _load(low_path, "LOW")
+    high = _load(high_path, "HIGH")
+    cage = _load(cage_path, "cage") if cage_path else None
+    result = bake_maps(low, high, options, cage=cage, progress=progress, threads=threads)
+    images = map_images(result)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    written = {}
+    if glb is not None:
+        # the glTF first: it is the output that can still be refused (e.g. invalid attributes)
+        from ..io.gltf_write import write_glb
+
+        prims = [dataclasses.replace(p, material=None, source_ref=None) for p in result.low]
+        normal = occlusion = None
+        if result.normal is not None:  # glTF images are PNG: a float map goes in at 16 bits
+            normal = encode_png(images["normal"] if options.bits != 32 else encode_normals(result.normal, 16))
+        if result.ao is not None:
+            occlusion = encode_png(images["ao"] if options.bits != 32 else _quantise(result.ao, 16))
+        written["glb"] = write_glb(glb, prims, normal_map=normal, occlusion_map=occlusion, force=force,
+                                   inputs=inputs)
+    for name, image in images.items():
+        written[name] = write_image(paths[name], image, force=force, inputs=inputs)
+    data = report(result, low=str(low_path), high=str(high_path), cage=str(cage_path) if cage_path else None,
+                  files={k: os.fspath(v) for k, v in written.items()})
+    written["report"] = write_bytes_atomic(paths["report"], (json.dumps(data, indent=2) + "\n").encode(),
+                                           force=force, inputs=inputs)
+    return result, written
