@@ -5,11 +5,14 @@ from __future__ import annotations
 import argparse
 import sys
 
-from ..render import defaults as D
-from .argtypes import finite_float, int_in, positive_float
+from ..errors import InputError
 from ..progress import ProgressDisplay
+from ..render import defaults as D
 from ..render.targets import parse_size
+from ..verify.bake import format_summary as format_bake_summary
+from ..verify.bake import run_bake_verification
 from ..verify.normalmap import format_summary, run_verification
+from .argtypes import finite_float, int_in, positive_float
 
 _FMT = argparse.ArgumentDefaultsHelpFormatter
 # each view is three renders: this keeps a run in minutes, not hours
@@ -27,7 +30,11 @@ def register(subparsers) -> None:
                     "could be compared), the mean error exceeds the threshold or the 95th percentile "
                     "exceeds twice it.")
     v.add_argument("mesh", metavar="MESH", help="mesh file")
-    v.add_argument("--height", required=True, metavar="H", help="height map (the relief the normal map encodes)")
+    v.add_argument("--height", metavar="H", help="height map (the relief the normal map encodes)")
+    v.add_argument("--high", metavar="HIGH",
+                   help="instead of --height: the high-poly mesh --normal-map was baked from (`bumpkit bake "
+                        "MESH --high HIGH`); MESH shaded with the map is compared with HIGH's own render "
+                        "(pass: every view's mean <= 1 deg and p95 <= 3 deg, away from silhouettes)")
     v.add_argument("--normal-map", metavar="N",
                    help="normal map to check (default: made from --height with bumpkit.maps.normalmap at the matching scale)")
     v.add_argument("--normal-convention", choices=("opengl", "directx"), default="opengl",
@@ -49,7 +56,14 @@ def register(subparsers) -> None:
 
 
 def run_verify(args) -> int:
-
+    if args.high is not None:
+        if args.height is not None:
+            raise InputError("--height and --high are two kinds of verification: give one")
+        if args.normal_map is None:
+            raise InputError("--high checks a baked normal map: give it with --normal-map")
+        return run_bake_verify(args)
+    if args.height is None:
+        raise InputError("the relief to verify against is missing: give --height (or --high for a bake)")
     size = parse_size(args.size)
     with ProgressDisplay(f"verify {args.mesh} (views)", total=args.views) as progress:
         report = run_verification(args.mesh, args.height, normal_map=args.normal_map,
@@ -58,4 +72,13 @@ def run_verify(args) -> int:
                                   threshold=args.threshold, report_dir=args.output, force=args.force,
                                   progress=progress)
     print(format_summary(report), file=sys.stderr)
+    return 0 if report["passed"] else 1
+
+
+def run_bake_verify(args) -> int:
+    with ProgressDisplay(f"verify {args.mesh} against {args.high} (views)", total=args.views) as progress:
+        report = run_bake_verification(args.mesh, args.normal_map, args.high, convention=args.normal_convention,
+                                       tangents=args.tangents, n_views=args.views, size=parse_size(args.size),
+                                       report_dir=args.output, force=args.force, progress=progress)
+    print(format_bake_summary(report), file=sys.stderr)
     return 0 if report["passed"] else 1

@@ -49,6 +49,9 @@ MAP_SAMPLERS = {
 }
 
 
+NORMAL_FRAMES = ("orthonormal", "mikktspace")
+
+
 @dataclass
 class Material:
     """Factors and optional maps, each an (H, W[, C]) uint8/uint16/float image, row 0 = top.
@@ -58,6 +61,10 @@ class Material:
     base_color : RGBA linear factor (multiplies ``base_map``, sRGB-decoded)
     normal_map : tangent-space normal map, RGB, in ``normal_convention``
     normal_scale : glTF normalTexture.scale (scales the map's x and y)
+    normal_frame : how the tangent frame is rebuilt per pixel: "orthonormal" (T
+        Gram-Schmidt against the normalised N) or "mikktspace" (MikkTSpace's own
+        reconstruction: the interpolated, unnormalised T and N, B = w cross(N, T), what a
+        baker synced to MikkTSpace encodes for; see :mod:`bumpkit.bake.encode`)
     lightmap : linear irradiance, sampled with TEXCOORD_1 (``uvs1``); replaces the
         ambient + diffuse lighting
     gloss_map : gloss in [0, 1] (glTF roughness = 1 - gloss), times ``gloss``
@@ -78,6 +85,7 @@ class Material:
     normal_map: np.ndarray | None = None
     normal_scale: float = 1.0
     normal_convention: str = DEFAULT_CONVENTION
+    normal_frame: str = "orthonormal"
     lightmap: np.ndarray | None = None
     gloss_map: np.ndarray | None = None
     gloss: float = DEFAULT_GLOSS
@@ -100,6 +108,8 @@ class Material:
 
     def defines(self) -> dict:
         d = {define: 1 for fld, define in MAP_DEFINES.items() if getattr(self, fld) is not None}
+        if self.normal_map is not None and self.normal_frame == "mikktspace":
+            d["NORMAL_FRAME_MIKKTSPACE"] = 1
         if self.alpha_mode == "mask":
             d["ALPHA_MASK"] = 1
         elif self.alpha_mode == "blend":
@@ -146,6 +156,8 @@ def check_material(material: Material) -> Material:
         raise InputError(f"alpha mode {m.alpha_mode!r}: expected one of {', '.join(ALPHA_MODES)}")
     if not 0.0 <= float(m.alpha_cutoff) <= 1.0:
         raise InputError(f"alpha cutoff {m.alpha_cutoff}: must be in [0, 1]")
+    if m.normal_frame not in NORMAL_FRAMES:
+        raise InputError(f"normal frame {m.normal_frame!r}: expected one of {', '.join(NORMAL_FRAMES)}")
     if m.normal_convention not in GREEN_SIGN:
         raise InputError(f"normal-map convention {m.normal_convention!r}: expected one of {', '.join(GREEN_SIGN)}")
     for value, label in ((m.normal_scale, "normal scale"), (m.displace_scale, "displacement scale"),

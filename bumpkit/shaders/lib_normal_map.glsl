@@ -1,4 +1,5 @@
 // Tangent-space normal mapping (the course's "bump mapping", step 3), glTF 2.0 rules.
+//   (NORMAL_FRAME_MIKKTSPACE: MikkTSpace's unnormalised per-pixel frame instead, see below.)
 //   T is re-orthogonalised against the interpolated N (Gram-Schmidt),
 //   B = w * cross(N, T)  (glTF 2.0 3.7.2.1: bitangent = cross(normal, tangent.xyz) * w),
 //   N' = normalize(mat3(T, B, N) * n_map), n_map = (texel * 2 - 1) * (scale, scale, 1).
@@ -20,6 +21,12 @@ vec3 decode_normal_texel(vec3 texel) {
 }
 
 vec3 perturb_normal(vec3 normal, vec4 tangent, vec2 uv) {
+#ifdef NORMAL_FRAME_MIKKTSPACE
+    // MikkTSpace's per-pixel reconstruction (mikktspace.h): the interpolated T and N as they
+    // are, not normalised; B = w * cross(N, T). What a baker synced to MikkTSpace inverts.
+    vec3 Bm = (tangent.w < 0.0 ? -1.0 : 1.0) * cross(normal, tangent.xyz);
+    return normalize(mat3(tangent.xyz, Bm, normal) * decode_normal_texel(texture(u_normal_map, uv).rgb));
+#endif
     vec3 N = normalize(normal);
     vec3 T = tangent.xyz - dot(tangent.xyz, N) * N;
     float len_t = length(T);

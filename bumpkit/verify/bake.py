@@ -1,0 +1,287 @@
+"""Verification of a high-poly bake: does the low-poly with its baked map shade like the high-poly?
+
+Two renders of world-space shading normals from several views, same camera and light,
+are compared per pixel (:mod:`bumpkit.render.surface`, ``output="normal"``):
+
+(a) the *high-poly* with its own interpolated vertex normals (what the bake encodes);
+(b) the *low-poly* shaded through the baked normal map with its tangent frames, as an
+    engine would draw it.
+
+When the map was baked in the frame the low-poly is shaded with and decoded with the
+right green convention, the two agree to a fraction of a degree away from silhouettes.
+A wrong green convention, a flipped handedness w, or a map baked in another tangent
+basis (the "unsynced" workflow) rotate (b) against (a) by degrees to tens of degrees.
+
+Masks: pixels are compared only where both renders cover the surface, 2 px away from
+silhouettes, not at grazing angles (|N.V| < 0.25 for the low-poly's own normal), where
+the two depths agree to :data:`DEPTH_SHARE` of the bounding-box diagonal (the
+surfaces differ by the baked height; elsewhere one occludes what the other shows) and
+away from depth discontinuities.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import InputError
+from ..progress import report
+from ..render.defaults import DEFAULT_VERIFY_SIZE, DEFAULT_VERIFY_VIEWS
+
+#: a view passes when its mean angle <= MEAN_DEG and its 95th percentile <= P95_DEG
+MEAN_DEG = 1.0
+P95_DEG = 3.0
+SILHOUETTE_PX = 2
+GRAZING_COS = 0.25
+#: depths of the two renders must agree to this share of the diagonal
+DEPTH_SHARE = 0.02
+#: a jump of this share of the diagonal between neighbouring pixels is a depth edge
+EDGE_SHARE = 0.01
+MIN_VIEW_SHARE = 0.02
+
+
+@dataclass
+class BakeView:
+    name: str
+    azimuth: float
+    elevation: float
+    pixels: int
+    mean: float
+    p95: float
+    max: float
+    judged: bool
+    angles: np.ndarray = field(repr=False, default=None)
+
+    def stats(self) -> dict:
+        return {"view": self.name, "azimuth_deg": self.azimuth, "elevation_deg": self.elevation,
+                "pixels": self.pixels, "judged": self.judged, "mean_deg": self.mean, "p95_deg": self.p95,
+                "max_deg": self.max}
+
+
+@dataclass
+class BakeVerifyResult:
+    views: list
+    mean_threshold: float
+    p95_threshold: float
+    seconds: float = 0.0
+
+    @property
+    def passed(self) -> bool:
+        judged = [v for v in self.views if v.judged]
+        return bool(judged) and all(v.mean <= self.mean_threshold and v.p95 <= self.p95_threshold
+                                    for v in judged)
+
+    @property
+    def pooled(self) -> dict:
+        a = np.concatenate([v.angles for v in self.views if v.angles is not None and v.angles.size]
+                           or [np.zeros(0, np.float32)])
+        if a.size == 0:
+            return {"pixels": 0, "mean_deg": float("nan"), "p95_deg": float("nan"), "max_deg": float("nan")}
+        return {"pixels": int(a.size), "mean_deg": float(a.mean()), "p95_deg": float(np.percentile(a, 95)),
+                "max_deg": float(a.max())}
+
+    def report(self, **extra) -> dict:
+        return {"passed": self.passed, "mean_threshold_deg": self.mean_threshold,
+                "p95_threshold_deg": self.p95_threshold,
+                "criterion": (f"every judged view (>= {MIN_VIEW_SHARE:.0%} of its pixels comparable): "
+                              "mean <= mean threshold and p95 <= p95 threshold"),
+                "overall": self.pooled, "views": [v.stats() for v in self.views],
+                "seconds": round(self.seconds, 3), **extra}
+
+
+def _unit(v):
+    length = np.sqrt(np.einsum("...i,...i->...", v, v))
+    return v / np.maximum(length, 1e-20)[..., None]
+
+
+def _render(scene, camera, size):
+    """(normals (H, W, 3), coverage (H, W), eye distance (H, W)) of one scene."""
+    from ..render.surface import draw_surface
+    from ..render.targets import RenderTarget
+
+    target = RenderTarget(scene.ctx, size, "rgba32f", samples=0)
+    try:
+        target.use(clear=(0.0, 0.0, 0.0, 0.0))
+        draw_surface(scene, camera, output="normal")
+        image = target.read()
+        depth = target.read_depth().astype(np.float64)
+    finally:
+        scene.ctx.disable(scene.ctx.DEPTH_TEST)
+        target.release()
+    a, b = camera.proj[2, 2], camera.proj[2, 3]
+    eye = (b / (depth * 2.0 - 1.0 + a)).astype(np.float32)  # positive distance along -z
+    return image[..., :3], image[..., 3], eye
+
+
+def _view_directions(camera, size) -> np.ndarray:
+    """(H, W, 3) unit world-space directions from the eye through each pixel centre."""
+    w, h = size
+    inv = np.linalg.inv(camera.proj.astype(np.float64) @ camera.view.astype(np.float64))
+    xs = (np.arange(w) + 0.5) / w * 2 - 1
+    ys = 1 - (np.arange(h) + 0.5) / h * 2
+    gx, gy = np.meshgrid(xs, ys)
+    far = np.stack([gx, gy, np.ones_like(gx), np.ones_like(gx)], -1) @ inv.T
+    far = far[..., :3] / far[..., 3:]
+    return _unit(far - np.asarray(camera.position, np.float64)).astype(np.float32)
+
+
+def compare_views(low_map, low_geom, high, rays, diagonal: float):
+    """(angles (H, W) degrees, mask (H, W) bool) for one view.
+
+    low_map, low_geom, high : (normals, coverage, eye distance) of the low-poly with its map,
+    the low-poly without it, and the high-poly.
+    """
+    from scipy import ndimage
+
+    (nb, cb, db), (ng, cg, _), (nh, ch, dh) = low_map, low_geom, high
+    covered = (cb >= 1.0) & (ch >= 1.0) & (cg >= 1.0)
+    mask = ndimage.binary_erosion(covered, iterations=SILHOUETTE_PX)
+    mask &= np.abs((_unit(ng) * rays).sum(-1)) >= GRAZING_COS
+    mask &= np.abs(db - dh) <= DEPTH_SHARE * diagonal
+    near = np.where(covered, db, -np.inf)
+    far = np.where(covered, db, np.inf)
+    jump = ndimage.maximum_filter(near, size=3) - ndimage.minimum_filter(far, size=3)
+    mask &= ~ndimage.binary_dilation(jump > EDGE_SHARE * diagonal, iterations=1)
+    cos = np.clip((_unit(nb) * _unit(nh)).sum(-1), -1.0, 1.0)
+    return np.degrees(np.arccos(cos)).astype(np.float32), mask
+
+
+def verify_bake(low, normal_map, high, *, convention: str = "opengl", n_views: int = DEFAULT_VERIFY_VIEWS,
+                size=(DEFAULT_VERIFY_SIZE, DEFAULT_VERIFY_SIZE), views=None, mean_threshold: float = MEAN_DEG,
+                p95_threshold: float = P95_DEG, ctx=None, progress=None, where: str = "LOW") -> BakeVerifyResult:
+    """Compare the low-poly shaded with its baked map against the high-poly.
+
+    Parameters
+    ----------
+    low : MeshArrays with positions, triangles, normals, uvs (v-up) and tangents (glTF w):
+        the frames the map is decoded with
+    normal_map : (H, W, 3) image (uint8/uint16, or float in [0, 1]), in ``convention``
+    high : MeshArrays with positions, triangles and normals
+    n_views / views : views around the mesh (:func:`bumpkit.verify.normalmap.choose_views`),
+        or explicit (azimuth, elevation) pairs
+    size : (width, height) of each render
+    mean_threshold, p95_threshold : a judged view passes when both hold
+    progress : callable(done_views, total_views), optional
+
+    Returns
+    -------
+    BakeVerifyResult
+    """
+    from ..render.camera import frame_bounds
+    from ..render.context import get_context
+    from ..render.materials import Material
+    from ..render.pipeline import make_scene
+    from ..render.targets import check_size
+    from .normalmap import choose_views
+
+    t0 = time.perf_counter()
+    size = check_size(size)
+    if low.uvs is None or low.tangents is None or low.normals is None:
+        raise InputError(f"{where}: needs UVs, normals and tangents to be shaded with a normal map")
+    if high.normals is None:
+        raise InputError("HIGH: needs vertex normals")
+    ctx = ctx or get_context()
+    lo = np.minimum(low.positions.min(0), high.positions.min(0))
+    hi = np.maximum(low.positions.max(0), high.positions.max(0))
+    bounds = np.stack([lo, hi])
+    diagonal = float(np.linalg.norm(hi - lo))
+    scenes = {
+        "map": make_scene(ctx, low, Material(normal_map=normal_map, normal_convention=convention, normal_frame="mikktspace"),
+                          mipmaps=False, name=where),
+        "geom": make_scene(ctx, low, Material(), mipmaps=False, name=where),
+        "high": make_scene(ctx, high, Material(), mipmaps=False, name="HIGH"),
+    }
+    results = []
+    try:
+        angles_list = views if views is not None else choose_views(low.positions, low.triangles, int(n_views))
+        if not angles_list:
+            raise InputError("verification needs at least one view")
+        for i, (az, el) in enumerate(angles_list):
+            camera = frame_bounds(bounds, az, el, size[0] / size[1], name=f"view{i}")
+            renders = [_render(scenes[k], camera, size) for k in ("map", "geom", "high")]
+            angles, mask = compare_views(*renders, _view_directions(camera, size), diagonal)
+            sel = angles[mask]
+            judged = sel.size >= MIN_VIEW_SHARE * size[0] * size[1]
+            stats = ((float(sel.mean()), float(np.percentile(sel, 95)), float(sel.max())) if sel.size
+                     else (float("nan"),) * 3)
+            results.append(BakeView(camera.name, float(az), float(el), int(sel.size), *stats, judged, sel))
+            report(progress, i + 1, len(angles_list))
+    finally:
+        for scene in scenes.values():
+            scene.release()
+    return BakeVerifyResult(results, float(mean_threshold), float(p95_threshold), time.perf_counter() - t0)
+
+
+def format_summary(data: dict) -> str:
+    o = data["overall"]
+    verdict = "PASS" if data["passed"] else "FAIL"
+    judged = [v for v in data["views"] if v["judged"]] or data["views"]
+    worst = max(judged, key=lambda v: v["mean_deg"] if v["pixels"] else float("inf"))
+    return (f"bumpkit: verify bake {verdict}: mean {o['mean_deg']:.2f} deg, p95 {o['p95_deg']:.2f} deg, "
+            f"max {o['max_deg']:.1f} deg over {o['pixels']} px; worst view {worst['view']} mean "
+            f"{worst['mean_deg']:.2f} deg, p95 {worst['p95_deg']:.2f} deg (thresholds "
+            f"{data['mean_threshold_deg']:g} / {data['p95_threshold_deg']:g} deg) [{data['seconds']:.1f} s]")
+
+
+def _merged(mesh_file, where, *, tangents: str | None):
+    """One MeshArrays for all primitives (tangents: None = not needed, "file" = the file's or
+    MikkTSpace where it has none, or a method to recompute them with)."""
+    from ..mesh.geometry import vertex_normals
+    from ..mesh.model import MeshArrays
+    from ..mesh.tangents.primitive import primitive_tangents
+
+    parts = []
+    for i, prim in enumerate(mesh_file.primitives):
+        w = where + (f" primitive {i}" if len(mesh_file.primitives) > 1 else "")
+        if tangents is not None and (tangents != "file" or prim.tangents is None):
+            method = "mikktspace" if tangents == "file" else tangents
+            prim, _ = primitive_tangents(prim, method=method, allow_unwrap=False, where=w)
+        normals = prim.normals if prim.normals is not None else vertex_normals(prim.positions, prim.triangles)
+        parts.append((prim, normals))
+    offsets = np.cumsum([0] + [p.n_vertices for p, _ in parts[:-1]])
+
+    def cat(values):
+        return None if any(v is None for v in values) else np.concatenate(values).astype(np.float32)
+
+    return MeshArrays(cat([p.positions for p, _ in parts]),
+                      np.concatenate([p.triangles + o for (p, _), o in zip(parts, offsets)]).astype(np.int32),
+                      normals=cat([n for _, n in parts]),
+                      uvs=cat([p.uvs for p, _ in parts]) if tangents is not None else None,
+                      tangents=cat([p.tangents for p, _ in parts]) if tangents is not None else None)
+
+
+def run_bake_verification(low_path, normal_map_path, high_path, *, convention: str = "opengl",
+                          tangents: str = "file", n_views: int = DEFAULT_VERIFY_VIEWS,
+                          size=(DEFAULT_VERIFY_SIZE,) * 2, report_dir=None, force: bool = False,
+                          progress=None) -> dict:
+    """Load LOW, its baked normal map and HIGH, verify, optionally write report.json; return the report."""
+    import json
+    from pathlib import Path
+
+    from ..io.images import read_image
+    from ..io.meshio import load_mesh
+    from ..io.outputs import check_output, write_bytes_atomic
+
+    inputs = [Path(low_path), Path(normal_map_path), Path(high_path)]
+    if report_dir is not None:
+        report_dir = Path(report_dir)
+        if report_dir.exists() and not report_dir.is_dir():
+            raise InputError(f"{report_dir}: exists and is not a directory")
+        if report_dir.is_dir():
+            check_output(report_dir / "report.json", force=force, inputs=inputs)
+    nmap = read_image(normal_map_path)
+    if nmap.ndim != 3 or nmap.shape[2] < 3:
+        raise InputError(f"{normal_map_path}: a normal map needs three channels, got shape {nmap.shape}")
+    low = _merged(load_mesh(low_path), str(low_path), tangents=tangents)
+    high = _merged(load_mesh(high_path), str(high_path), tangents=None)
+    result = verify_bake(low, nmap[..., :3], high, convention=convention, n_views=n_views, size=size,
+                         progress=progress, where=str(low_path))
+    data = result.report(low=str(low_path), normal_map=str(normal_map_path), high=str(high_path),
+                           convention=convention, tangents=tangents, size=list(size))
+    if report_dir is not None:
+        report_dir.mkdir(parents=True, exist_ok=True)
+        write_bytes_atomic(report_dir / "report.json", (json.dumps(data, indent=2) + "\n").encode(),
+                           force=force, inputs=inputs)
+    return data

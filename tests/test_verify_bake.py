@@ -1,0 +1,121 @@
+"""Render check of high-poly bakes (bumpkit.verify.bake): the low-poly shaded with its baked map
+matches the high-poly's render, and the check fails for the three classic mistakes: a wrong
+green convention, a flipped handedness w, and a map baked in another tangent basis."""
+
+import json
+
+import pytest
+
+from bumpkit.bake.highpoly import BakeOptions, bake_maps
+from bumpkit.cli import main
+from bumpkit.io.obj import write_obj
+from bumpkit.maps.normalmap import encode_normals
+from bumpkit.mesh.model import MeshArrays
+from bumpkit.verify.bake import MEAN_DEG, P95_DEG, verify_bake
+
+from bake_fixtures import cross_cube, hard_cube, mirrored_sphere, spot_pair, subdivide_displace
+from render_helpers_course import gl_context
+
+SIZE = (192, 192)
+
+
+def arrays(prim, tangents=None):
+    return MeshArrays(prim.positions, prim.triangles, normals=prim.normals, uvs=prim.uvs,
+                      tangents=prim.tangents if tangents is None else tangents)
+
+
+def check(low_prim, image, high, **kw):
+    ctx = gl_context()
+    result = verify_bake(arrays(low_prim, kw.pop("tangents", None)), image, MeshArrays(
+        high.positions, high.triangles, normals=high.normals), n_views=4, size=SIZE, ctx=ctx, **kw)
+    assert ctx.error == "GL_NO_ERROR"
+    assert all(v.judged for v in result.views)
+    return result
+
+
+@pytest.fixture(scope="module")
+def cube():
+    """A smoothed 12-triangle cube baked from its hard-edged copy: large tilts everywhere."""
+    low, high = cross_cube(), hard_cube()
+    synced = bake_maps(low, high, BakeOptions(maps=("normal",), size=384, samples=1))
+    lengyel = bake_maps(low, high, BakeOptions(maps=("normal",), size=384, samples=1, tangents="lengyel"))
+    return synced.low[0], encode_normals(synced.normal, 16), encode_normals(lengyel.normal, 16), high
+
+
+def test_synced_cube_bake_shades_like_the_high_poly(cube):
+    low, image, _, high = cube
+    r = check(low, image, high)
+    assert r.passed, r.report()
+    assert all(v.mean <= MEAN_DEG and v.p95 <= P95_DEG for v in r.views)
+
+
+def test_wrong_green_convention_fails(cube):
+    low, image, _, high = cube
+    r = check(low, image, high, convention="directx")
+    assert not r.passed and r.pooled["mean_deg"] > 10
+
+
+def test_flipped_handedness_fails(cube):
+    low, image, _, high = cube
+    flipped = low.tangents.copy()
+    flipped[:, 3] *= -1
+    r = check(low, image, high, tangents=flipped)
+    assert not r.passed and r.pooled["mean_deg"] > 10
+
+
+def test_lengyel_bake_shaded_with_mikktspace_fails(cube):
+    """The unsynced workflow: baked in one tangent basis, shaded in another."""
+    low, _, lengyel_image, high = cube
+    r = check(low, lengyel_image, high)
+    assert not r.passed, r.report()
+    assert max(v.mean for v in r.views) > 1.5 * MEAN_DEG
+
+
+def test_mirrored_sphere_bake_passes_and_a_flipped_w_fails():
+    low = mirrored_sphere(24, 48)
+    high = subdivide_displace(low, 4, amplitude=0.02)
+    r = bake_maps(low, high, BakeOptions(maps=("normal",), size=384, samples=1))
+    lp, image = r.low[0], encode_normals(r.normal, 16)
+    assert (lp.tangents[:, 3] < 0).any() and (lp.tangents[:, 3] > 0).any()
+    good = check(lp, image, high)
+    assert good.passed, good.report()
+    flipped = lp.tangents.copy()
+    flipped[:, 3] *= -1
+    assert not check(lp, image, high, tangents=flipped).passed
+
+
+def test_real_mesh_baked_from_its_displaced_copy_passes():
+    low, high = spot_pair()
+    r = bake_maps(low, high, BakeOptions(maps=("normal",), size=512, samples=1))
+    assert r.missed_texels == 0
+    good = check(r.low[0], encode_normals(r.normal, 8), high)
+    assert good.passed, good.report()
+    assert not check(r.low[0], encode_normals(r.normal, 8), high, convention="directx").passed
+
+
+def _run(argv, capsys):
+    rc = main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+def test_verify_cli_passes_the_bake_and_fails_a_wrong_convention(tmp_path, capsys):
+    low_prim = mirrored_sphere()
+    write_obj(tmp_path / "low.obj", [low_prim])
+    write_obj(tmp_path / "high.obj", [subdivide_displace(low_prim, 6, amplitude=0.02)])
+    low, high = tmp_path / "low.obj", tmp_path / "high.obj"
+    out = tmp_path / "maps"
+    glb = tmp_path / "low.glb"
+    assert _run(["bake", low, "--high", high, "--size", 256, "--samples", 1, "--bits", 16, "-o", out,
+                 "--glb", glb], capsys)[0] == 0
+    rc, _, err = _run(["verify", glb, "--normal-map", out / "normal.png", "--high", high, "--views", 3,
+                       "--size", 160, "-o", tmp_path / "report"], capsys)
+    assert rc == 0, err
+    assert "verify bake PASS" in err
+    report = json.loads((tmp_path / "report" / "report.json").read_text())
+    assert report["passed"] and report["overall"]["mean_deg"] <= 1.0
+    rc, _, err = _run(["verify", glb, "--normal-map", out / "normal.png", "--high", high, "--views", 3,
+                       "--size", 160, "--normal-convention", "directx"], capsys)
+    assert rc == 1 and "FAIL" in err
+
+
