@@ -21,6 +21,10 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError, OutputError
+from ..io.gltf_write import write_glb
+from ..io.images import encode_png, write_image
+from ..io.meshio import load_mesh
+from ..io.outputs import check_output, write_bytes_atomic
 from ..maps.normalmap import encode_normals
 from .highpoly import DEFAULTS, BakeOptions, BakeResult, bake_maps
 
@@ -96,7 +100,6 @@ def report(result: BakeResult, **extra) -> dict:
 
 
 def _load(path, what: str):
-    from ..io.meshio import load_mesh
 
     mesh = load_mesh(path)
     if not mesh.primitives or mesh.n_triangles == 0:
@@ -122,8 +125,6 @@ def bake_files(low_path, high_path, out_dir, options: BakeOptions = DEFAULTS, *,
     -------
     (BakeResult, dict name -> written Path)
     """
-    from ..io.images import encode_png, write_image
-    from ..io.outputs import check_output, write_bytes_atomic
 
     low_path, high_path = Path(low_path), Path(high_path)
     out_dir = Path(out_dir)
@@ -151,7 +152,6 @@ def bake_files(low_path, high_path, out_dir, options: BakeOptions = DEFAULTS, *,
     written = {}
     if glb is not None:
         # the glTF first: it is the output that can still be refused (e.g. invalid attributes)
-        from ..io.gltf_write import write_glb
 
         prims = [dataclasses.replace(p, material=None, source_ref=None) for p in result.low]
         normal = occlusion = None

@@ -113,6 +113,8 @@ class BakeResult:
     baked : (H, W) bool, texels with at least one ray hit
     covered : (H, W) bool, texels with at least one sample inside a chart
     low : the low-poly primitives with the normals and tangents the maps were baked in
+    rays : ray samples (texel sub-samples inside a chart); missed_rays of them hit nothing
+    traced_rays : rays handed to Embree (forwards and backwards per sample, AO rays)
     """
 
     normal: np.ndarray | None
@@ -127,6 +129,7 @@ class BakeResult:
     ray_back: float
     ao_distance: float
     rays: int = 0
+    traced_rays: int = 0
     missed_rays: int = 0
     missed_texels: int = 0
     overlapping_texels: int = 0
@@ -345,7 +348,10 @@ class _Tracer:
         n_dir = np.where(length > 1e-12, nrm / np.maximum(length, 1e-30), low.face_normals[triangle])
         tri, u, v, signed = self._cast(p, n_dir.astype(np.float32), corners, bary)
         hit = tri >= 0
-        out = {"texel": texel[hit], "rays": len(texel), "missed": int((~hit).sum())}
+        traced = len(texel) * (1 if low.cage is not None else 2)
+        if "ao" in self.want:
+            traced += int(hit.sum()) * self.ao_rays
+        out = {"texel": texel[hit], "rays": len(texel), "traced": traced, "missed": int((~hit).sum())}
         tri, u, v, signed = tri[hit], u[hit], v[hit], signed[hit]
         hc = self.ht[tri]
         hb = np.stack([1.0 - u - v, u, v], axis=1).astype(np.float32)
@@ -406,7 +412,7 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
             "ao": np.zeros(hw)}
     hits = np.zeros(hw, np.int32)
     covered = np.zeros(hw, bool)
-    result_stats = {"rays": 0, "missed": 0, "overlap": 0}
+    result_stats = {"rays": 0, "traced": 0, "missed": 0, "overlap": 0}
     passes = []
     for s, offset in enumerate(sample_offsets(opts.samples)):
         ts = rasterize_samples(lowa.uvs, lowa.triangles, (size, size), tuple(offset))
@@ -426,6 +432,7 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
             for name in opts.maps:
                 sums[name][texel] += out[name]
             result_stats["rays"] += out["rays"]
+            result_stats["traced"] += out["traced"]
             result_stats["missed"] += out["missed"]
             done += out["rays"]
             report(progress, done, total)
@@ -446,7 +453,8 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
     missed_texels = int((covered & ~baked).sum())
     result = BakeResult(maps.get("normal"), maps.get("object-normal"), maps.get("height"), maps.get("ao"),
                         baked2, covered2, low_prims, opts, front, back, ao_distance,
-                        rays=result_stats["rays"], missed_rays=result_stats["missed"],
+                        rays=result_stats["rays"], traced_rays=result_stats["traced"],
+                        missed_rays=result_stats["missed"],
                         missed_texels=missed_texels, overlapping_texels=result_stats["overlap"])
     if result_stats["overlap"]:
         result.warnings.append(f"UV charts overlap: {result_stats['overlap']} texels lie in two or more "

@@ -27,8 +27,21 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import InputError
+from ..io.images import read_image
+from ..io.meshio import load_mesh
+from ..io.outputs import check_output, write_bytes_atomic
+from ..mesh.geometry import vertex_normals
+from ..mesh.model import MeshArrays
+from ..mesh.tangents.primitive import primitive_tangents
 from ..progress import report
+from ..render.camera import frame_bounds
+from ..render.context import get_context
 from ..render.defaults import DEFAULT_VERIFY_SIZE, DEFAULT_VERIFY_VIEWS
+from ..render.materials import Material
+from ..render.pipeline import make_scene
+from ..render.surface import draw_surface
+from ..render.targets import RenderTarget, check_size
+from .normalmap import choose_views
 
 #: a view passes when its mean angle <= MEAN_DEG and its 95th percentile <= P95_DEG
 MEAN_DEG = 1.0
@@ -98,9 +111,6 @@ def _unit(v):
 
 def _render(scene, camera, size):
     """(normals (H, W, 3), coverage (H, W), eye distance (H, W)) of one scene."""
-    from ..render.surface import draw_surface
-    from ..render.targets import RenderTarget
-
     target = RenderTarget(scene.ctx, size, "rgba32f", samples=0)
     try:
         target.use(clear=(0.0, 0.0, 0.0, 0.0))
@@ -169,12 +179,6 @@ def verify_bake(low, normal_map, high, *, convention: str = "opengl", n_views: i
     -------
     BakeVerifyResult
     """
-    from ..render.camera import frame_bounds
-    from ..render.context import get_context
-    from ..render.materials import Material
-    from ..render.pipeline import make_scene
-    from ..render.targets import check_size
-    from .normalmap import choose_views
 
     t0 = time.perf_counter()
     size = check_size(size)
@@ -228,9 +232,6 @@ def format_summary(data: dict) -> str:
 def _merged(mesh_file, where, *, tangents: str | None):
     """One MeshArrays for all primitives (tangents: None = not needed, "file" = the file's or
     MikkTSpace where it has none, or a method to recompute them with)."""
-    from ..mesh.geometry import vertex_normals
-    from ..mesh.model import MeshArrays
-    from ..mesh.tangents.primitive import primitive_tangents
 
     parts = []
     for i, prim in enumerate(mesh_file.primitives):
@@ -260,9 +261,6 @@ def run_bake_verification(low_path, normal_map_path, high_path, *, convention: s
     import json
     from pathlib import Path
 
-    from ..io.images import read_image
-    from ..io.meshio import load_mesh
-    from ..io.outputs import check_output, write_bytes_atomic
 
     inputs = [Path(low_path), Path(normal_map_path), Path(high_path)]
     if report_dir is not None:
