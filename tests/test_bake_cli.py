@@ -119,7 +119,7 @@ def test_bad_input(meshes, tmp_path, capsys):
         (["bake", low, "--high", garbage], ["garbage.obj"]),
         (["bake", low, "--high", empty], ["empty.obj"]),
         (["bake", empty, "--high", high], ["empty.obj"]),
-        (["bake", no_uv, "--high", high], ["no UVs", "unwrap"]),
+        (["bake", no_uv, "--high", high], ["no UVs", "bumpkit unwrap", "--unwrap"]),
         (["bake", low, "--high", high, "--cage", cage], ["topology"]),
         (["bake", low, "--samples", 4], ["--high"]),
     ]

@@ -211,8 +211,8 @@ def prepare_low(low, *, tangents: str = DEFAULTS.tangents, unwrap: bool = DEFAUL
         where = _where(label, i, len(prims))
         validate_primitive(prim, where=where)
         if prim.uvs is None and prim.uvs1 is None and not unwrap:
-            raise InputError(f"{where}: has no UVs to bake into; unwrap it first (pass unwrap=True, "
-                             "or bumpkit.unwrap)")
+            raise InputError(f"{where}: has no UVs to bake into; unwrap it first (bumpkit.unwrap)",
+                             option="unwrap", advice="to give it an xatlas atlas")
         if cages is not None:
             c = cages[i]
             cw = _where(cage_label, i, len(cages))
