@@ -245,14 +245,11 @@ def test_nan_and_zero_file_normals_are_repaired(tmp_path, capsys):
 
 
 def test_obj_fast_path_loads_no_scipy_trimesh_or_pillow(tmp_path):
-    """The large-OBJ path (compiled reader, MikkTSpace, GLB writer) needs none of them:
+    """The OBJ path (compiled reader, MikkTSpace, GLB writer) needs none of them:
     each would add a tenth of a second or more to every run."""
-    from bumpkit.io.obj import FAST_OBJ_MIN_BYTES
-
     p, n, uv, t = meshgen.height_field(160, 160)
     src = tmp_path / "big.obj"
     write_obj(src, [Primitive(positions=p, triangles=t, normals=n, uvs=uv)])
-    assert src.stat().st_size >= FAST_OBJ_MIN_BYTES
     code = ("import sys; from bumpkit.cli import main; rc = main(['tangents', sys.argv[1]]); "
             "print(rc, sorted(m for m in ('scipy.linalg', 'trimesh', 'PIL') if m in sys.modules))")
     proc = subprocess.run([sys.executable, "-c", code, str(src)], capture_output=True, text=True)

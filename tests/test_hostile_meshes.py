@@ -47,7 +47,7 @@ def test_obj_whose_faces_share_three_positions_with_a_uv_each(tmp_path):
     obj.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\n"
                    + "".join(f"vt {i / k:.6f} 0.5\n" for i in range(k))
                    + "".join(f"f 1/{i}/1 2/{i}/1 3/{i}/1\n" for i in range(1, k + 1)))
-    fast = read_obj_fast(obj, force=True, chunks=3).primitives[0]
+    fast = read_obj_fast(obj, chunks=3).primitives[0]
     assert fast.n_vertices == 3 * k and fast.n_triangles == k
     np.testing.assert_array_equal(corner_table(fast), corner_table(_load_trimesh(obj, "obj").primitives[0]))
 

@@ -73,7 +73,7 @@ def _messy_obj(path):
 def test_fast_obj_reader_agrees_with_trimesh(tmp_path):
     obj = tmp_path / "messy.obj"
     _messy_obj(obj)
-    fast = read_obj_fast(obj, force=True).primitives[0]
+    fast = read_obj_fast(obj).primitives[0]
     slow = _load_trimesh(obj, "obj").primitives[0]
     assert fast.n_triangles == slow.n_triangles
     # same corners (trimesh keys vertices on the index text, so "-91/-91/-91" and
@@ -89,7 +89,7 @@ def test_fast_obj_reader_agrees_with_trimesh(tmp_path):
 def test_fast_obj_reader_same_vertices_as_trimesh(fixtures_dir):
     for name in ("spot_triangulated.obj", "cow_no_uv.obj"):
         path = fixtures_dir / "meshes" / name
-        fast = read_obj_fast(path, force=True).primitives[0]
+        fast = read_obj_fast(path).primitives[0]
         slow = _load_trimesh(path, "obj").primitives[0]
         assert (fast.n_vertices, fast.n_triangles) == (slow.n_vertices, slow.n_triangles)
         np.testing.assert_array_equal(corner_table(fast), corner_table(slow))
@@ -100,8 +100,8 @@ def test_fast_obj_reader_result_does_not_depend_on_the_pieces(tmp_path, chunks):
     # relative indices, n-gons, colours, CRLF and comments across piece boundaries
     obj = tmp_path / "messy.obj"
     _messy_obj(obj)
-    one = read_obj_fast(obj, force=True, chunks=1).primitives[0]
-    many = read_obj_fast(obj, force=True, chunks=chunks).primitives[0]
+    one = read_obj_fast(obj, chunks=1).primitives[0]
+    many = read_obj_fast(obj, chunks=chunks).primitives[0]
     for field in ("positions", "uvs", "normals", "colors", "triangles"):
         np.testing.assert_array_equal(getattr(many, field), getattr(one, field))
 
@@ -111,19 +111,25 @@ def test_fast_obj_reader_reports_the_first_problem_in_file_order(tmp_path, chunk
     body = "".join(f"v {i} 0 {i % 3}\n" for i in range(40))
     faces = "".join(f"f {i + 1} {i + 2} {i + 3}\n" for i in range(30))
     obj = tmp_path / "x.obj"
-    # an out-of-range face first, an unsupported statement later: the error wins
-    obj.write_text(body + faces + "f 1 2 99\n" + faces + "l 1 2\n" + faces)
-    with pytest.raises(InputError, match="out of range"):
-        read_obj_fast(obj, force=True, chunks=chunks)
-    # the other order: trimesh's job, the later bad index is not reached
-    obj.write_text(body + faces + "l 1 2\n" + faces + "f 1 2 99\n" + faces)
-    assert read_obj_fast(obj, force=True, chunks=chunks) is None
+    # a statement left to trimesh (lines, materials) before or after an
+    # out-of-range face: every face is still checked, and the error wins
+    for text in (body + faces + "f 1 2 99\n" + faces + "l 1 2\n" + faces,
+                 body + faces + "l 1 2\n" + faces + "f 1 2 99\n" + faces):
+        obj.write_text(text)
+        with pytest.raises(InputError, match="out of range"):
+            read_obj_fast(obj, chunks=chunks)
+    obj.write_text(body + faces + "l 1 2\n" + faces)
+    assert read_obj_fast(obj, chunks=chunks) is None
+    # a line outside the grammar (v x y z w) stops the reader: trimesh's job,
+    # the later bad index is not reached
+    obj.write_text(body + faces + "v 0 0 0 1\n" + faces + "f 1 2 99\n" + faces)
+    assert read_obj_fast(obj, chunks=chunks) is None
     # a face format that changes in a later piece is still "mixed"
     obj.write_text(body + "vt 0 0\n" + faces + faces.replace("f 1 2 3", "f 1/1 2/1 3/1"))
-    assert read_obj_fast(obj, force=True, chunks=chunks) is None
+    assert read_obj_fast(obj, chunks=chunks) is None
     # a relative index in a later piece counts the positions of the pieces before it
     obj.write_text(body + faces + "f -1 -2 -3\n")
-    prim = read_obj_fast(obj, force=True, chunks=chunks).primitives[0]
+    prim = read_obj_fast(obj, chunks=chunks).primitives[0]
     np.testing.assert_array_equal(prim.positions[prim.triangles[-1], 0], [39, 38, 37])
 
 
@@ -135,14 +141,14 @@ def test_fast_obj_reader_reports_the_first_problem_in_file_order(tmp_path, chunk
 def test_fast_obj_reader_leaves_other_files_to_trimesh(tmp_path, body):
     obj = tmp_path / "x.obj"
     obj.write_text(body)
-    assert read_obj_fast(obj, force=True) is None
+    assert read_obj_fast(obj) is None
 
 
 def test_fast_obj_reader_reports_out_of_range_indices(tmp_path):
     obj = tmp_path / "oor.obj"
     obj.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n")
     with pytest.raises(InputError, match="out of range"):
-        read_obj_fast(obj, force=True)
+        read_obj_fast(obj)
 
 
 def test_obj_write_read_round_trip(tmp_path):
@@ -198,13 +204,13 @@ BAD_OBJ = {
 
 
 @pytest.mark.parametrize("case", sorted(BAD_OBJ))
-@pytest.mark.parametrize("reader", ["trimesh", "fast"])
+@pytest.mark.parametrize("reader", ["trimesh", "compiled"])
 def test_bad_obj_is_one_clear_error(tmp_path, monkeypatch, case, reader):
     text, message = BAD_OBJ[case]
     path = tmp_path / f"{case}.obj"
     path.write_text(text)
-    if reader == "fast":
-        monkeypatch.setattr("bumpkit.io.obj.FAST_OBJ_MIN_BYTES", 0)
+    if reader == "trimesh":  # as for a file the compiled reader leaves to trimesh
+        monkeypatch.setattr("bumpkit.io.meshio.read_obj_fast", lambda path: None)
     with pytest.raises(InputError) as info:
         load_mesh(path)
     msg = str(info.value)
@@ -243,7 +249,7 @@ def test_fast_obj_reader_grows_for_ngon_heavy_files(tmp_path):
     ring = np.linspace(0, 2 * np.pi, 30, endpoint=False)
     obj.write_text("".join(f"v {np.cos(a):.6f} {np.sin(a):.6f} 0\n" for a in ring)
                    + "f " + " ".join(str(i + 1) for i in range(30)) + "\n")
-    fast = read_obj_fast(obj, force=True).primitives[0]
+    fast = read_obj_fast(obj).primitives[0]
     slow = _load_trimesh(obj, "obj").primitives[0]
     assert fast.n_triangles == slow.n_triangles == 28
     np.testing.assert_array_equal(corner_table(fast), corner_table(slow))

@@ -55,7 +55,7 @@ def _run_all(mesh, obj):
     from bumpkit.io.obj import read_obj_fast
     from bumpkit.mesh.tangents.compute import compute_tangents
 
-    prim = read_obj_fast(obj, force=True, chunks=8).primitives[0]
+    prim = read_obj_fast(obj, chunks=8).primitives[0]
     r = compute_tangents(*mesh)
     return [prim.positions, prim.uvs, prim.normals, prim.triangles, r.tangents, r.triangles,
             r.source_vertex]

@@ -43,9 +43,9 @@ CHILD = {
             text += "".join(f"f {{3 * i + 1}}/{{i + 1}}/1 {{3 * i + 2}}/{{i + 1}}/1 {{3 * i + 3}}/{{i + 1}}/1\\n"
                             for i in range(k))
         path.write_text(text)
-        prim = read_obj_fast(path, force=True, chunks=1).primitives[0]
+        prim = read_obj_fast(path, chunks=1).primitives[0]
         assert prim.n_triangles == k and prim.n_vertices == 3 * k
-        print(best_of(lambda: read_obj_fast(path, force=True, chunks=1), {repeat}), path.stat().st_size)
+        print(best_of(lambda: read_obj_fast(path, chunks=1), {repeat}), path.stat().st_size)
         """,
     "fan": """
         import numpy as np

@@ -9,15 +9,17 @@
  * per-piece results (combined in piece order afterwards), so the result never
  * depends on the thread count. index_vertices is one serial pass.
  *
- * Integer arithmetic on parsed digits wraps (uint64) where a hostile file could
- * overflow it, as int64 arithmetic wraps in the reference.
+ * Every loop advances or stops; integers and exponents read from the file
+ * saturate instead of wrapping (a huge index is out of range, a huge exponent
+ * gives 0 or inf, as Python reads them).
  */
 #include "bk.h"
+#include <locale.h>
 #include <math.h>
 #include <sys/random.h>
 #include <time.h>
 
-#define IS_BLANK(ch) ((ch) == 32 || (ch) == 9)
+#define IS_BLANK(ch) ((ch) == 32 || (ch) == 9 || (ch) == 11 || (ch) == 12) /* as Python splits */
 #define IS_DIGIT(ch) ((ch) >= 48 && (ch) <= 57)
 
 /* 10.0 ** e for an integer e, computed by squaring with a libm fallback for
@@ -38,16 +40,58 @@ static double pow10_int(int64_t e)
     return invert ? 1.0 / r : r;
 }
 
-/* Parse one number from buf[*pi:n] (leading blanks skipped). Returns 1 and the
- * value, or 0 when no number is there; *pi moves past what was read. Up to 18
- * significant mantissa digits, scaled by exact powers of ten (a division for
- * negative exponents down to -22), so up to 15 digits are correctly rounded.
- * Words starting with n or i are nan / inf (validation reports them later). */
+/* Numbers longer than this are left to trimesh (a correctly rounded parse of any
+ * length is Python's job); no real file has them. */
+#define MAX_NUMBER_BYTES 400
+
+/* ends a number: the end of the buffer, a blank, a line end or a comment */
+static inline int ends_token(const uint8_t *buf, int64_t i, int64_t n)
+{
+    return i >= n || IS_BLANK(buf[i]) || buf[i] == 10 || buf[i] == 13 || buf[i] == 35;
+}
+
+/* case-insensitive: does buf[i:j] spell word? */
+static int spells(const uint8_t *buf, int64_t i, int64_t j, const char *word)
+{
+    size_t len = strlen(word);
+    if ((size_t)(j - i) != len)
+        return 0;
+    for (size_t q = 0; q < len; q++)
+        if ((buf[i + (int64_t)q] | 32) != (uint8_t)word[q])
+            return 0;
+    return 1;
+}
+
+/* buf[i:j] (a decimal number the scanner accepted) as the correctly rounded
+ * double, as Python's float() reads it; locale-independent. */
+static double strtod_c(const uint8_t *buf, int64_t i, int64_t j)
+{
+    static locale_t c_locale = (locale_t)0;
+    if (c_locale == (locale_t)0) { /* a benign race: every thread makes an equal one */
+        locale_t made = newlocale(LC_ALL_MASK, "C", (locale_t)0);
+        if (made != (locale_t)0 && !__sync_bool_compare_and_swap(&c_locale, (locale_t)0, made))
+            freelocale(made);
+    }
+    char text[MAX_NUMBER_BYTES + 1];
+    memcpy(text, buf + i, (size_t)(j - i));
+    text[j - i] = 0;
+    return c_locale != (locale_t)0 ? strtod_l(text, NULL, c_locale) : strtod(text, NULL);
+}
+
+/* Parse one number from buf[*pi:n] (leading blanks skipped), with Python's
+ * float() grammar less its underscores: [+-] digits [. digits] [e [+-] digits]
+ * (digits on at least one side of the point), or nan / inf / infinity in any
+ * case, followed by a blank, a line end or a comment. Returns 1 and the value,
+ * or 0 when no such number is there (the line is then left to trimesh); *pi
+ * moves past what was read. The value is the correctly rounded double: up to 15
+ * significant digits and a power of ten up to 22 are one exact operation (the
+ * common case), anything else goes through strtod. */
 static int parse_float(const uint8_t *buf, int64_t *pi, int64_t n, double *out)
 {
     int64_t i = *pi;
     while (i < n && IS_BLANK(buf[i]))
         i++;
+    const int64_t begin = i;
     int neg = 0;
     if (i < n && (buf[i] == 45 || buf[i] == 43)) {
         neg = buf[i] == 45;
@@ -55,11 +99,15 @@ static int parse_float(const uint8_t *buf, int64_t *pi, int64_t n, double *out)
     }
     if (i < n && ((buf[i] | 32) == 110 || (buf[i] | 32) == 105)) {
         int64_t j = i;
-        while (j < n && buf[j] > 32)
+        while (!ends_token(buf, j, n))
             j++;
-        double val = (buf[i] | 32) == 110 ? (double)NAN : (double)INFINITY;
-        *out = neg ? -val : val;
         *pi = j;
+        if (spells(buf, i, j, "nan"))
+            *out = neg ? -(double)NAN : (double)NAN;
+        else if (spells(buf, i, j, "inf") || spells(buf, i, j, "infinity"))
+            *out = neg ? -(double)INFINITY : (double)INFINITY;
+        else
+            return 0;
         return 1;
     }
     int64_t mant = 0, exp10 = 0;
@@ -97,10 +145,11 @@ static int parse_float(const uint8_t *buf, int64_t *pi, int64_t n, double *out)
             eneg = buf[i] == 45;
             i++;
         }
-        uint64_t e = 0;
+        int64_t e = 0;
         int eseen = 0;
         while (i < n && IS_DIGIT(buf[i])) {
-            e = e * 10 + (uint64_t)(buf[i] - 48);
+            if (e < 1000000000) /* saturates: beyond it every value is 0 or inf */
+                e = e * 10 + (buf[i] - 48);
             eseen = 1;
             i++;
         }
@@ -108,19 +157,21 @@ static int parse_float(const uint8_t *buf, int64_t *pi, int64_t n, double *out)
             *pi = i;
             return 0;
         }
-        exp10 = (int64_t)((uint64_t)exp10 + (eneg ? (uint64_t)0 - e : e));
+        exp10 += eneg ? -e : e;
     }
-    double val = (double)mant;
-    if (exp10 < 0) {
-        if (exp10 >= -22)
-            val = val / pow10_int((int64_t)((uint64_t)0 - (uint64_t)exp10));
-        else
-            val = val * pow10_int(exp10);
-    } else if (exp10 > 0) {
-        val = val * pow10_int(exp10);
-    }
-    *out = neg ? -val : val;
     *pi = i;
+    if (!ends_token(buf, i, n) || i - begin > MAX_NUMBER_BYTES)
+        return 0;
+    if (ndig > 15 || exp10 > 22 || exp10 < -22) {
+        *out = strtod_c(buf, begin, i);
+        return 1;
+    }
+    double val = (double)mant; /* exact: < 10^15 */
+    if (exp10 < 0)
+        val = val / pow10_int(-exp10);
+    else if (exp10 > 0)
+        val = val * pow10_int(exp10);
+    *out = neg ? -val : val;
     return 1;
 }
 
@@ -146,14 +197,15 @@ static int parse_int(const uint8_t *buf, int64_t *pi, int64_t n, int64_t *out)
         neg = 1;
         i++;
     }
-    uint64_t v = 0;
+    int64_t v = 0;
     int seen = 0;
     while (i < n && IS_DIGIT(buf[i])) {
-        v = v * 10 + (uint64_t)(buf[i] - 48);
+        if (v < ((int64_t)1 << 59)) /* saturates: any larger index is out of range */
+            v = v * 10 + (buf[i] - 48);
         seen = 1;
         i++;
     }
-    *out = (int64_t)(neg ? (uint64_t)0 - v : v);
+    *out = neg ? -v : v;
     *pi = i;
     return seen;
 }
@@ -235,7 +287,9 @@ typedef struct {
     int64_t *tri_v, *tri_t, *tri_n;
 } obj_out;
 
-enum { ST_OK = 0, ST_FALLBACK = 1, ST_BAD_INDEX = 2, ST_OVERFLOW = 3 };
+/* ST_DEFERRED: a statement left to trimesh (materials, lines, ...), but every
+ * element and face was still read and checked */
+enum { ST_OK = 0, ST_FALLBACK = 1, ST_BAD_INDEX = 2, ST_OVERFLOW = 3, ST_ZERO_INDEX = 4, ST_DEFERRED = 5 };
 
 /* One v / vt / vn line: skip its keyword, parse k floats into row *count of dst
  * and count it. ST_OVERFLOW when the lim rows reserved are full, ST_FALLBACK when
@@ -258,14 +312,15 @@ static int parse_element(const uint8_t *buf, int64_t *pi, int64_t n, int skip, f
  * the pieces before it reads exactly as a serial pass would. has_t/has_n: the
  * face format of the file's first face (-1: take it from the first face seen).
  * Returns the status (0 ok, 1 a feature left to trimesh, 2 an index out of
- * range, 3 more elements than reserved); *at and *ncol_out: where it stopped. */
+ * range, 3 more elements than reserved, 4 an index 0, 5 a statement left to
+ * trimesh with the rest read); *at and *ncol_out: where it stopped. */
 static int parse_range(const uint8_t *buf, int64_t i, int64_t n, elem_counts *at, const elem_counts *lim,
                        int64_t has_t, int64_t has_n, const obj_out *o, int64_t *ncol_out)
 {
     int64_t iv = at->v, it = at->t, inn = at->n, itri = at->tri;
     int64_t ncol = 0;
     int64_t cv[64], ct[64], cn[64];
-    int status = ST_OK;
+    int status = ST_OK, deferred = 0;
     while (i < n) {
         while (i < n && IS_BLANK(buf[i]))
             i++;
@@ -333,6 +388,10 @@ static int parse_range(const uint8_t *buf, int64_t i, int64_t n, elem_counts *at
                     status = ST_FALLBACK;
                     goto done;
                 }
+                if (a == 0 || (ft && b == 0) || (fn && cc == 0)) {
+                    status = ST_ZERO_INDEX; /* OBJ counts from 1 (or back from -1) */
+                    goto done;
+                }
                 if (has_t < 0) {
                     has_t = ft;
                     has_n = fn;
@@ -374,14 +433,15 @@ static int parse_range(const uint8_t *buf, int64_t i, int64_t n, elem_counts *at
                 itri++;
             }
         } else if (!(c == 35 || c == 10 || c == 13 || c == 111 || c == 103 || c == 115)) {
-            status = ST_FALLBACK; /* mtllib/usemtl/l/p/curves...: trimesh's job */
-            goto done;
+            deferred = 1; /* mtllib/usemtl/l/p/curves...: trimesh's job, faces still checked */
         }
         while (i < n && buf[i] != 10)
             i++;
         i++;
     }
 done:
+    if (status == ST_OK && deferred)
+        status = ST_DEFERRED;
     at->v = iv;
     at->t = it;
     at->n = inn;
@@ -479,7 +539,8 @@ static int parse_task(void *ctx, int64_t c, int worker)
 }
 
 /* The parse pass over the counted pieces into o; the status is the first problem
- * in file order (3, the passes disagree, reads as 1). Returns 0, or -1 out of memory. */
+ * in file order (3, the passes disagree, reads as 1), else 1 when a statement was
+ * left to trimesh (5). Returns 0, or -1 out of memory. */
 static int parse_pieces(const uint8_t *buf, int64_t nc, const int64_t *starts, const int64_t *off,
                         int64_t has_t, int64_t has_n, const obj_out *o, int64_t *status,
                         int64_t *n_colour)
@@ -491,11 +552,15 @@ static int parse_pieces(const uint8_t *buf, int64_t nc, const int64_t *starts, c
     bk_parallel_for(nc, nc > 1 ? bk_workers(nc) : 1, parse_task, &P);
     *status = 0;
     *n_colour = 0;
+    int64_t deferred = 0;
     for (int64_t c = 0; c < nc; c++) {
         *n_colour += res[2 * c + 1];
-        if (*status == 0)
+        deferred |= res[2 * c] == ST_DEFERRED;
+        if (*status == 0 && res[2 * c] != ST_DEFERRED)
             *status = res[2 * c] == ST_OVERFLOW ? ST_FALLBACK : res[2 * c];
     }
+    if (*status == 0 && deferred)
+        *status = ST_FALLBACK;
     free(res);
     return 0;
 }

@@ -1,12 +1,23 @@
-"""Fast Wavefront OBJ reading for the common v/vt/vn/f case, and OBJ writing.
+"""Wavefront OBJ reading for the common v/vt/vn/f case, and OBJ writing.
 
-trimesh's OBJ loader spends most of its time in Python string handling; this reader
-parses the bytes with compiled C passes (:mod:`bumpkit.io.objparse`) over pieces of the
-file on all cores (``tools/bench_tangents_cli.py`` measures the difference). It handles ``v`` (optionally with RGB colours), ``vt``, ``vn``, ``f`` with any of the ``a``, ``a/b``, ``a//c``,
-``a/b/c`` forms, negative (relative) indices, n-gons (fan-triangulated) and
-ignores ``o``, ``g``, ``s`` and comments, exactly as trimesh does by default.
-Files with materials (``mtllib``/``usemtl``), free-form geometry, lines or
-mixed face formats are left to trimesh (:func:`read_obj_fast` returns None).
+Every OBJ, whatever its size, is read by compiled C passes
+(:mod:`bumpkit.io.objparse`) over pieces of the file on all cores (trimesh's loader
+spends most of its time in Python string handling; ``tools/bench_tangents_cli.py``
+measures the difference), so a file gets the same answer whatever its size. The
+reader handles ``v`` (optionally with RGB colours), ``vt``, ``vn``, ``f`` with any
+of the ``a``, ``a/b``, ``a//c``, ``a/b/c`` forms, negative (relative) indices,
+n-gons (fan-triangulated) and ignores ``o``, ``g``, ``s`` and comments, as trimesh
+does by default. Numbers follow Python's ``float()`` (correctly rounded;
+``0e99999`` is 0, ``1e999`` is inf); indices are 1-based or negative (counting
+back), and an index 0 or one beyond the elements defined so far is an error,
+however many digits it has: nothing wraps.
+
+Files with materials (``mtllib``/``usemtl``), free-form geometry or lines are still
+read and checked here (an index out of range is the same error), then left to
+trimesh, which builds their material groups; so are files this grammar does not
+cover (mixed face formats, ``v x y z w``, bytes it does not expect):
+:func:`read_obj_fast` returns None. Which reader decides depends only on the
+content, never on the size.
 
 Vertices are the distinct (position, uv, normal) index triples the faces use,
 so UV seams and normal creases survive, as with trimesh's ``process=False``.
@@ -24,19 +35,15 @@ from ..mesh.model import MeshFile, Primitive
 from .objparse import index_vertices, parse_obj
 from .outputs import atomic_output
 
-#: Files smaller than this go to trimesh, which reads them fast enough and covers
-#: every OBJ feature the way trimesh users expect.
-FAST_OBJ_MIN_BYTES = 4 << 20
+_OK, _FALLBACK, _BAD_INDEX, _ZERO_INDEX = 0, 1, 2, 4
 
-_OK, _FALLBACK, _BAD_INDEX = 0, 1, 2
 
-def read_obj_fast(path: str | Path, *, force: bool = False, chunks: int | None = None):
+def read_obj_fast(path: str | Path, *, chunks: int | None = None):
     """Parse an OBJ with the compiled reader; None when trimesh should read it.
 
     Parameters
     ----------
     path : OBJ file.
-    force : use the compiled reader even for small files.
     chunks : pieces parsed in parallel (default: one per MiB, at most 16); the
         result does not depend on it.
 
@@ -44,11 +51,10 @@ def read_obj_fast(path: str | Path, *, force: bool = False, chunks: int | None =
     -------
     MeshFile or None
     """
-
     path = Path(path)
     size = path.stat().st_size
-    if not force and size < FAST_OBJ_MIN_BYTES:
-        return None
+    if size == 0:
+        return None  # nothing to map; trimesh reports the empty file
 
     if chunks is None:
         chunks = max(1, min(16, size >> 20))
@@ -59,6 +65,8 @@ def read_obj_fast(path: str | Path, *, force: bool = False, chunks: int | None =
     nv, nt, nn, ntri = len(pos), len(tex), len(nrm), len(tri_v)
     if status == _BAD_INDEX:
         raise InputError(f"{path}: face indices out of range ({nv} positions, {nt} UVs, {nn} normals)")
+    if status == _ZERO_INDEX:
+        raise InputError(f"{path}: face index 0 (OBJ indices start at 1, or count back from -1)")
     if status != _OK or ntri == 0 or ncol not in (0, nv):
         return None  # trimesh reports empty files / point clouds, and reads the rest
     has_t = bool(tri_t[0, 0] >= 0)

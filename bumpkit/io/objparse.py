@@ -27,8 +27,8 @@ def parse_obj(buf, n_chunks):
 
     Returns
     -------
-    status : 0 ok, 1 a feature left to trimesh, 2 a face index out of range (the
-        first problem in file order, as a serial pass reports it)
+    status : 0 ok, 1 a feature left to trimesh, 2 a face index out of range, 4 a
+        face index 0 (the first problem in file order, as a serial pass reports it)
     pos, col : (nv, 3) float32 (col valid when n_colour == nv)
     tex : (nt, 2) float32; nrm : (nn, 3) float32
     tri_v, tri_t, tri_n : (ntri, 3) int64 0-based indices (-1 = absent)
