@@ -83,3 +83,68 @@ def test_many_triangles_on_one_edge_pair_as_the_reference_does(case):
     fr = corner_frames(*mesh)
     np.testing.assert_allclose(fr.tangent, ref[..., :3], rtol=0, atol=2e-6)
     np.testing.assert_array_equal(np.where(fr.orient, 1.0, -1.0), ref[..., 3])
+
+
+# ------------------------------------------------ finite input near float32's limits
+
+def _huge_mesh(seed):
+    """Random triangles with finite positions up to ~3.4e38 (every scale from 1e30
+    on), unit normals, UVs in [0, 1] or, one mesh in four, huge too."""
+    rng = np.random.default_rng(seed)
+    n, m = int(rng.integers(3, 30)), int(rng.integers(1, 40))
+    scale = 10.0 ** rng.uniform(30, 38.53, (n, 1))
+    p = np.clip(rng.uniform(-1, 1, (n, 3)) * scale, -3.4e38, 3.4e38).astype(np.float32)
+    normals = rng.normal(size=(n, 3))
+    normals = (normals / np.linalg.norm(normals, axis=1, keepdims=True)).astype(np.float32)
+    uv = rng.random((n, 2))
+    if seed % 4 == 3:
+        uv = uv * 3e38
+    return p, normals, uv.astype(np.float32), rng.integers(0, n, (m, 3))
+
+
+def _assert_valid_frames(t, normals, triangles):
+    t = t.astype(np.float64)
+    nrm = normals[triangles].astype(np.float64)
+    nrm /= np.linalg.norm(nrm, axis=-1, keepdims=True)
+    assert np.isfinite(t).all()
+    np.testing.assert_allclose(np.linalg.norm(t[..., :3], axis=-1), 1.0, atol=1e-6)
+    assert np.abs(np.sum(t[..., :3] * nrm, axis=-1)).max() <= 1e-6
+    assert np.isin(t[..., 3], (-1.0, 1.0)).all()
+
+
+@pytest.mark.parametrize("method", ["mikktspace", "lengyel"])
+def test_huge_finite_positions_give_valid_tangents(method):
+    # these gave [nan, nan, nan, -1] tangents: finish_frames' checks let NaN through
+    for seed in range(300):
+        p, n, uv, t = _huge_mesh(seed)
+        ct = corner_tangents(p, n, uv, t, method=method)
+        _assert_valid_frames(ct.tangents, n, t)
+
+
+def test_mikktspace_on_a_mesh_scaled_by_a_power_of_two_is_unchanged():
+    # scaling positions by 2^120 (near float32's limit) or UVs by 2^100 changes no
+    # direction: the tangents must be the unscaled mesh's, bit for bit
+    from bumpkit.mesh import meshgen
+
+    p, n, uv, t = meshgen.height_field(20, 16, mirrored_uv=True)
+    base = corner_tangents(p, n, uv, t).tangents
+    big = corner_tangents(p * np.float32(2.0 ** 120), n, uv * np.float32(2.0 ** 100), t)
+    np.testing.assert_array_equal(big.tangents, base)
+    assert big.n_repaired == 0
+
+
+def test_cli_writes_valid_tangents_for_a_mesh_near_float32_limits(tmp_path, capsys):
+    from bumpkit.cli import main
+    from bumpkit.io.meshio import load_mesh
+    from bumpkit.mesh import meshgen
+    from gltf_validator import assert_valid
+
+    p, n, uv, t = meshgen.uv_sphere(8, 16)
+    text = "".join(f"v {a:.9g} {b:.9g} {c:.9g}\n" for a, b, c in p.astype(np.float64) * 3.0e38)
+    text += "".join(f"vt {a:.9g} {b:.9g}\n" for a, b in uv)
+    text += "".join(f"f {a + 1}/{a + 1} {b + 1}/{b + 1} {c + 1}/{c + 1}\n" for a, b, c in t)
+    (tmp_path / "huge.obj").write_text(text)
+    assert main(["tangents", str(tmp_path / "huge.obj")]) == 0, capsys.readouterr().err
+    assert_valid(tmp_path / "huge.glb")
+    prim = load_mesh(tmp_path / "huge.glb").primitives[0]
+    _assert_valid_frames(prim.tangents[prim.triangles], prim.normals, prim.triangles)

@@ -1,6 +1,9 @@
 /* Frame repair kernels: raw per-corner tangents -> valid glTF tangents (see
- * frame_repair.py for the options tried, in order). All arithmetic is double. */
+ * frame_repair.py for the options tried, in order). All arithmetic is double.
+ * Every validity test is written so that NaN fails it (!(x <= limit), never
+ * x > limit): a NaN raw tangent is repaired, never passed on. */
 #include "bk.h"
+#include <float.h>
 #include <math.h>
 
 /* N[v] normalised; a zero normal stays zero */
@@ -100,14 +103,16 @@ static int finish_task(void *ctx, int64_t t, int worker)
         double z = raw(A->tangent, A->t_double, 3 * i + 2);
         if (A->check && !bad[i]) {
             double length = sqrt(x * x + y * y + z * z);
-            if (fabs(length - 1.0) > 1e-3 || fabs(x * nv[0] + y * nv[1] + z * nv[2]) > 1e-2 * length)
+            if (!(fabs(length - 1.0) <= 1e-3) || !(fabs(x * nv[0] + y * nv[1] + z * nv[2]) <= 1e-2 * length))
                 bad[i] = true;
         }
+        double length = bad[i] ? 0.0 : gs(&x, &y, &z, nv);
+        if (!(length > 0.0 && length <= DBL_MAX)) /* zero, inf or NaN: rebuild it */
+            bad[i] = true;
         if (bad[i]) {
             n_bad += 1;
             continue;
         }
-        double length = gs(&x, &y, &z, nv);
         out[4 * i + 0] = (float)(x / length);
         out[4 * i + 1] = (float)(y / length);
         out[4 * i + 2] = (float)(z / length);
@@ -188,7 +193,7 @@ static int finish_frames(const finish_args *A)
                 }
             }
         }
-        if (!done)
+        if (!done || !(length <= DBL_MAX)) /* inf / NaN from option 2 or 3 */
             length = axis_tangent(nv, &x, &y, &z); /* option 4 */
         out[4 * i + 0] = (float)(x / length);
         out[4 * i + 1] = (float)(y / length);

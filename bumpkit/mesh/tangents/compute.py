@@ -152,6 +152,29 @@ def _check_inputs(positions, normals, uvs, triangles, method, name):
     return arrays["positions"], arrays["normals"], arrays["uvs"], t
 
 
+#: Largest magnitudes of positions, UVs and normals the float32 MikkTSpace stages
+#: take without overflow: a UV difference (< 2^21) times an edge (< 2^41) summed
+#: and squared stays below FLT_MAX (2^128), and so does an edge projected on a
+#: normal (< 2^8). Larger inputs are scaled by a power of two first.
+_MIKK_RANGE_EXP = {"positions": 40, "uvs": 20, "normals": 8}
+
+
+def _within_float32_range(a: np.ndarray, exp: int) -> np.ndarray:
+    """a, or a scaled by a power of two so that max |a| <= 2**exp when it is larger.
+
+    A power-of-two scale is exact (values that would become subnormal aside):
+    equal values stay equal and every direction and sign the tangent stages
+    derive is unchanged, only the float32 overflow goes away. Meshes inside the
+    range are returned as they are, so their output stays bit for bit the
+    reference's.
+    """
+    top = float(np.abs(a).max(initial=0.0))
+    if top <= 2.0 ** exp:
+        return a
+    shift = int(np.ceil(np.log2(top))) - exp
+    return (a * np.float32(2.0 ** -shift)).astype(np.float32)
+
+
 def corner_tangents(positions, normals, uvs, triangles, *, method: str = DEFAULT_METHOD,
                     name: str | None = None) -> CornerTangents:
     """Tangent of every triangle corner.
@@ -185,14 +208,23 @@ def corner_tangents(positions, normals, uvs, triangles, *, method: str = DEFAULT
     none_i = np.zeros((0, 3), np.int64)
     if method == "mikktspace":
 
-        fr = corner_frames(P, N, UV, tri)
+        fr = corner_frames(_within_float32_range(P, _MIKK_RANGE_EXP["positions"]),
+                           _within_float32_range(N, _MIKK_RANGE_EXP["normals"]),
+                           _within_float32_range(UV, _MIKK_RANGE_EXP["uvs"]), tri)
         out, bad = finish_frames(N, tri, fr.tangent, fr.bitangent, fr.orient, fr.reached,
                                  fr.welded, True)
         return CornerTangents(out, int(bad.sum()), fr.welded)
     else:
 
         tangent, w, valid = lengyel_corner_frames(P, N, UV, tri)
-        # float32, the precision the MikkTSpace path hands over too
+        # float32, the precision the MikkTSpace path hands over too; the sums are
+        # float64 and only meshes near float32's limits make them too long for
+        # float32, so those rows alone are shortened first (their direction kept)
+        length = np.sqrt(np.einsum("...i,...i->...", tangent, tangent))
+        huge = length > 2.0 ** 100
+        if huge.any():
+            tangent = tangent.copy()
+            tangent[huge] /= length[huge, None]
         out, bad = finish_frames(N, tri, tangent.astype(np.float32),
                                  np.zeros((0, 3, 3), np.float32), w > 0, valid, none_i, False)
     return CornerTangents(out, int(bad.sum()))
