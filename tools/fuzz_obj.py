@@ -13,8 +13,9 @@ A hang is caught by whoever runs this with a timeout (the test suite does).
     python tools/fuzz_obj.py [--seed 0] [--iterations 2000] [--seconds S] [--save DIR]
         [--module PATH]
 
-``--module`` loads another build of the compiled parser, e.g. one made with
-``-fsanitize=address,undefined`` (run python with the sanitizer runtime preloaded).
+``--module`` loads another build of ``bumpkit._native`` for the OBJ kernels, e.g. one
+made with ``-fsanitize=address,undefined`` (run python with the sanitizer runtimes
+preloaded: ``LD_PRELOAD="$(gcc -print-file-name=libasan.so) $(gcc -print-file-name=libubsan.so)"``).
 """
 
 from __future__ import annotations
@@ -102,14 +103,14 @@ def check(data: bytes, path: Path) -> str | None:
 
 
 def _use_module(path: str) -> None:
-    loader = importlib.machinery.ExtensionFileLoader("bumpkit.io._objparse", path)
-    spec = importlib.util.spec_from_loader("bumpkit.io._objparse", loader)
+    """Run the OBJ kernels of another build of ``bumpkit._native``."""
+    loader = importlib.machinery.ExtensionFileLoader("bumpkit._native", path)
+    spec = importlib.util.spec_from_loader("bumpkit._native", loader)
     module = importlib.util.module_from_spec(spec)
     loader.exec_module(module)
-    sys.modules["bumpkit.io._objparse"] = module
-    import bumpkit.io
+    from bumpkit.io import objparse
 
-    bumpkit.io._objparse = module
+    objparse._native = module
 
 
 def main(argv=None) -> int:
@@ -119,7 +120,7 @@ def main(argv=None) -> int:
     ap.add_argument("--seconds", type=float, default=None, help="stop after this long instead")
     ap.add_argument("--corpus", type=Path, default=CORPUS)
     ap.add_argument("--save", type=Path, default=None, help="write failing inputs here")
-    ap.add_argument("--module", default=None, help="another build of bumpkit.io._objparse")
+    ap.add_argument("--module", default=None, help="another build of bumpkit._native")
     args = ap.parse_args(argv)
     if args.module:
         _use_module(args.module)
