@@ -114,3 +114,27 @@ def mutated(change) -> tuple[dict, bytes]:
     gltf = copy.deepcopy(gltf)
     change(gltf)
     return gltf, blob
+
+
+PNG = _png()
+
+
+def external_gltf(folder, *, buffer_uri: str = "model.bin", image_uri: str = "tex.png", write_files=True):
+    """``base_gltf()`` as ``folder/model.gltf`` naming its buffer and image by URI.
+
+    With ``write_files`` the buffer and the PNG are written beside it under the
+    default names (tests place them elsewhere for the hostile URIs).
+    """
+    from pathlib import Path
+
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    gltf, blob = base_gltf()
+    gltf["buffers"][0]["uri"] = buffer_uri
+    gltf["images"][0] = {"uri": image_uri}
+    if write_files:
+        (folder / "model.bin").write_bytes(blob)
+        (folder / "tex.png").write_bytes(PNG)
+    path = folder / "model.gltf"
+    path.write_text(json.dumps(gltf))
+    return path, blob

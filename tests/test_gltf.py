@@ -225,7 +225,7 @@ def _bad_files():
     out["draco"] = (_glb(d, b), "not supported")
     d, b = _triangle_doc()
     d["buffers"][0]["uri"] = "missing.bin"
-    out["missing_buffer"] = (json.dumps(d).encode(), "cannot read buffer")
+    out["missing_buffer"] = (json.dumps(d).encode(), "buffers[0].uri")
     d, b = _triangle_doc()
     d["meshes"] = []
     out["empty"] = (_glb(d, b), "empty glTF")

@@ -99,16 +99,17 @@ def report(result: BakeResult, **extra) -> dict:
     }
 
 
-def _load(path, what: str):
+def _load(path, what: str, allow_external: bool = False):
 
-    mesh = load_mesh(path)
+    mesh = load_mesh(path, allow_external=allow_external)
     if not mesh.primitives or mesh.n_triangles == 0:
         raise InputError(f"{path}: {what} mesh is empty (no triangles)")
     return mesh
 
 
 def bake_files(low_path, high_path, out_dir, options: BakeOptions = DEFAULTS, *, cage_path=None,
-               glb=None, force: bool = False, progress=None, threads: int | None = None):
+               glb=None, force: bool = False, progress=None, threads: int | None = None,
+               allow_external: bool = False):
     """Bake HIGH onto LOW's UVs and write the maps (and optionally the low-poly as glTF).
 
     Parameters
@@ -120,6 +121,7 @@ def bake_files(low_path, high_path, out_dir, options: BakeOptions = DEFAULTS, *,
     glb : .glb/.gltf path for the low-poly with tangents, normalTexture and occlusionTexture
     force : overwrite existing outputs
     progress : callable(done_rays, total_rays), optional
+    allow_external : let the meshes refer to files outside their folders (:mod:`bumpkit.io.uris`)
 
     Returns
     -------
@@ -143,9 +145,9 @@ def bake_files(low_path, high_path, out_dir, options: BakeOptions = DEFAULTS, *,
             raise OutputError(f"{glb}: names one of the maps")
         if out_dir.is_dir() or glb.parent.resolve() != out_dir.resolve():  # else made with out_dir
             check_output(glb, force=force, inputs=inputs)
-    low = _load(low_path, "LOW")
-    high = _load(high_path, "HIGH")
-    cage = _load(cage_path, "cage") if cage_path else None
+    low = _load(low_path, "LOW", allow_external)
+    high = _load(high_path, "HIGH", allow_external)
+    cage = _load(cage_path, "cage", allow_external) if cage_path else None
     result = bake_maps(low, high, options, cage=cage, progress=progress, threads=threads)
     images = map_images(result)
     out_dir.mkdir(parents=True, exist_ok=True)

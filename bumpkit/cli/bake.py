@@ -31,6 +31,7 @@ from ..maps.patterns import DEFAULT_PATTERN, PATTERNS
 from ..mesh.unwrap import unwrap
 from ..progress import ProgressDisplay
 from .argtypes import int_in, positive_float
+from .options import add_external_uris
 
 #: options that only the high-poly bake reads (refused with --pattern)
 _HIGH_ONLY = ("maps", "samples", "ray_front", "ray_back", "cage", "convention", "bits", "ao_rays",
@@ -112,6 +113,7 @@ def register(sub) -> None:
                         "normal map as normalTexture and AO as occlusionTexture; with a pattern, the texture "
                         "as base colour (a mesh without UVs is then unwrapped with xatlas)")
     b.add_argument("-f", "--force", action="store_true", help="overwrite existing outputs")
+    add_external_uris(b)
     b.set_defaults(func=run_bake)
 
 
@@ -158,7 +160,7 @@ def run_high_bake(args) -> int:
     progress = _LazyProgress(f"bake {args.mesh.name} (ray samples)")
     try:
         result, written = bake_files(args.mesh, args.high, args.output, options, cage_path=args.cage, glb=glb,
-                                     force=args.force, progress=progress)
+                                     force=args.force, progress=progress, allow_external=args.allow_external_uris)
     finally:
         progress.close()
     for line in result.warnings:
@@ -195,7 +197,7 @@ def run_pattern_bake(args) -> int:
         if glb.resolve() == args.output.resolve():
             raise InputError(f"{glb}: --glb and -o name the same file")
         check_output(glb, force=args.force, inputs=[args.mesh])
-    mesh = load_mesh(args.mesh)
+    mesh = load_mesh(args.mesh, allow_external=args.allow_external_uris)
     prims = list(mesh.primitives)
     missing = [i for i, p in enumerate(prims) if p.uvs is None]
     if missing and glb is None:

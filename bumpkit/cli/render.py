@@ -17,6 +17,7 @@ from pathlib import Path
 
 from ..render import defaults as D
 from .argtypes import finite_float, int_in, nonneg_float, unit_float
+from .options import add_external_uris
 from .render_course import add_course_options, course_pass_options
 from ..errors import InputError
 from ..io.images import read_image, write_image
@@ -59,6 +60,7 @@ def register(subparsers) -> None:
     p.add_argument("--bits", type=int, choices=(8, 16, 32), default=8,
                    help="8 or 16: sRGB PNG; 32: linear float EXR/TIFF")
     p.add_argument("-f", "--force", action="store_true", help="overwrite an existing output")
+    add_external_uris(p)
     maps = p.add_argument_group("maps (override the mesh's material)")
     maps.add_argument("--base", metavar="IMG", help="base colour map (sRGB)")
     maps.add_argument("--base-color", metavar="R,G,B", help="base colour factor (linear, each in [0, 1])")
@@ -198,7 +200,7 @@ def run_render(args) -> int:
     check_material(Material().with_(**changes))
     check_output(out, force=args.force, inputs=[mesh_path, *inputs])
     get_context()  # no GL: one clear error now, not after the work
-    mesh_file = load_mesh(mesh_path)
+    mesh_file = load_mesh(mesh_path, allow_external=args.allow_external_uris)
     meshes, materials, slot = [], [], {}
     used = {inst.primitive for inst in mesh_file.instances}
     if not used:

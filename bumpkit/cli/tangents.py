@@ -12,6 +12,7 @@ from ..io.meshio import load_mesh
 from ..io.outputs import check_output
 from ..mesh.tangents.compute import DEFAULT_METHOD, METHODS
 from ..mesh.tangents.primitive import primitive_tangents
+from .options import add_external_uris
 
 GLTF_SUFFIXES = (".glb", ".gltf")
 
@@ -40,6 +41,7 @@ def register(subparsers) -> None:
     p.add_argument("--no-unwrap", action="store_true",
                    help="fail on a mesh without UVs instead of unwrapping it with xatlas")
     p.add_argument("-f", "--force", action="store_true", help="overwrite an existing output")
+    add_external_uris(p)
     p.set_defaults(func=run_tangents)
 
 
@@ -72,7 +74,7 @@ def run_tangents(args) -> int:
         normal_map = normal_map_bytes(args.normal_map)[0]  # check it before the work
     else:
         normal_map = None
-    mesh = load_mesh(src)
+    mesh = load_mesh(src, allow_external=args.allow_external_uris)
     prims, split, repaired, repaired_normals = [], 0, 0, 0
     for i, prim in enumerate(mesh.primitives):
         where = str(src) if len(mesh.primitives) == 1 else f"{src} (primitive {i} {prim.name!r})"

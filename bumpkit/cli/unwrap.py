@@ -8,6 +8,7 @@ from pathlib import Path
 
 from ..errors import OutputError
 from .argtypes import int_in
+from .options import add_external_uris
 from ..io.gltf_write import shift_texcoords, write_glb
 from ..io.meshio import load_mesh
 from ..io.obj import write_obj
@@ -35,6 +36,7 @@ def register(subparsers) -> None:
     u.add_argument("--padding", type=int_in(*PADDING_RANGE), default=DEFAULT_PADDING, metavar="TEXELS",
                    help="texels between charts")
     u.add_argument("-f", "--force", action="store_true", help="overwrite an existing output")
+    add_external_uris(u)
     u.set_defaults(func=run_unwrap)
 
 
@@ -54,7 +56,7 @@ def run_unwrap(args) -> int:
     if args.lightmap and suffix == ".obj":
         raise OutputError(f"{out}: OBJ has one UV set; write .glb/.gltf for --lightmap")
     check_output(out, force=args.force, inputs=[src])
-    mesh = load_mesh(src)
+    mesh = load_mesh(src, allow_external=args.allow_external_uris)
     op = lightmap_uvs if args.lightmap else unwrap
     prims, charts = [], 0
     for prim in mesh.primitives:

@@ -13,6 +13,7 @@ from ..verify.bake import format_summary as format_bake_summary
 from ..verify.bake import run_bake_verification
 from ..verify.normalmap import format_summary, run_verification
 from .argtypes import finite_float, int_in, positive_float
+from .options import add_external_uris
 
 _FMT = argparse.ArgumentDefaultsHelpFormatter
 # each view is three renders: this keeps a run in minutes, not hours
@@ -52,6 +53,7 @@ def register(subparsers) -> None:
     v.add_argument("-o", "--output", metavar="REPORT_DIR", default=None,
                    help="directory for report.json and contact_sheet.png (created; default: no files)")
     v.add_argument("-f", "--force", action="store_true", help="overwrite existing report files")
+    add_external_uris(v)
     v.set_defaults(func=run_verify)
 
 
@@ -70,7 +72,7 @@ def run_verify(args) -> int:
                                   convention=args.normal_convention, scale=args.scale,
                                   tangents=args.tangents, n_views=args.views, size=size,
                                   threshold=args.threshold, report_dir=args.output, force=args.force,
-                                  progress=progress)
+                                  progress=progress, allow_external=args.allow_external_uris)
     print(format_summary(report), file=sys.stderr)
     return 0 if report["passed"] else 1
 
@@ -79,6 +81,7 @@ def run_bake_verify(args) -> int:
     with ProgressDisplay(f"verify {args.mesh} against {args.high} (views)", total=args.views) as progress:
         report = run_bake_verification(args.mesh, args.normal_map, args.high, convention=args.normal_convention,
                                        tangents=args.tangents, n_views=args.views, size=parse_size(args.size),
-                                       report_dir=args.output, force=args.force, progress=progress)
+                                       report_dir=args.output, force=args.force, progress=progress,
+                                       allow_external=args.allow_external_uris)
     print(format_bake_summary(report), file=sys.stderr)
     return 0 if report["passed"] else 1

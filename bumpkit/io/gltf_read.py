@@ -10,11 +10,9 @@ spec defines; sparse accessors are applied.
 
 from __future__ import annotations
 
-import base64
 import json
 import os
 import struct
-import urllib.parse
 import warnings
 from pathlib import Path
 
@@ -26,13 +24,14 @@ from ..mesh.model import ExtraAttribute, MeshFile, Primitive
 from .gltf_checks import COMPONENT_DTYPES as _DTYPES
 from .gltf_checks import accessor_layout, check_document, parse_json
 from .gltf_scene import scene_instances
+from .uris import read_uri
 
 _TYPES = {1: "SCALAR", 2: "VEC2", 3: "VEC3", 4: "VEC4"}
 TRIANGLES, TRIANGLE_STRIP, TRIANGLE_FAN = 4, 5, 6
 _COMPRESSION_EXTENSIONS = ("KHR_draco_mesh_compression", "EXT_meshopt_compression")
 
 
-def _read_document(path: Path):
+def _read_document(path: Path, allow_external: bool = False):
     import pygltflib
 
     data = path.read_bytes()
@@ -81,19 +80,11 @@ def _read_document(path: Path):
             if i != 0 or bin_chunk is None:
                 raise InputError(f"{path}: buffer {i} has no uri and there is no GLB binary chunk")
             blob = bin_chunk
-        elif buf.uri.startswith("data:"):
-            try:
-                blob = base64.b64decode(buf.uri.split(",", 1)[1])
-            except (ValueError, IndexError):
-                raise InputError(f"{path}: buffer {i} has a corrupt data URI") from None
-        else:
-            ext_path = path.parent / urllib.parse.unquote(buf.uri)
-            try:
-                blob = ext_path.read_bytes()
-            except OSError as exc:
-                raise InputError(f"{path}: cannot read buffer {i} ({ext_path}: {exc.strerror})") from None
-        if len(blob) < (buf.byteLength or 0):
-            raise InputError(f"{path}: buffer {i} is truncated ({len(blob)} of {buf.byteLength} bytes)")
+            if len(blob) < buf.byteLength:
+                raise InputError(f"{path}: buffer {i} is truncated ({len(blob)} of {buf.byteLength} bytes)")
+        else:  # exactly byteLength bytes, under the URI policy of bumpkit.io.uris
+            blob, _ = read_uri(buf.uri, path.parent, allow_external=allow_external, length=buf.byteLength,
+                               what=f"buffers[{i}].uri", where=str(path))
         buffers.append(bytes(blob))
     return doc, buffers
 
@@ -181,8 +172,12 @@ def _drop_unused_vertices(prim: Primitive) -> Primitive:
     return prim.take_vertices(keep, new_index[prim.triangles])
 
 
-def read_gltf(path: str | os.PathLike) -> MeshFile:
+def read_gltf(path: str | os.PathLike, *, allow_external: bool = False) -> MeshFile:
     """Read a .glb/.gltf into a :class:`MeshFile` keeping the document for write-back.
+
+    Buffers and images named by URI are read under the policy of
+    :mod:`bumpkit.io.uris`: relative to the file, inside its folder unless
+    ``allow_external`` (kept in ``MeshFile.allow_external`` for the images read later).
 
     Every triangle primitive (modes TRIANGLES, TRIANGLE_STRIP, TRIANGLE_FAN) becomes a
     :class:`Primitive`; point and line primitives stay in the document untouched.
@@ -190,7 +185,7 @@ def read_gltf(path: str | os.PathLike) -> MeshFile:
     (:func:`bumpkit.io.gltf_scene.scene_instances`).
     """
     path = Path(path)
-    doc, buffers = _read_document(path)
+    doc, buffers = _read_document(path, allow_external)
     prims: list[Primitive] = []
     mesh_primitives: dict[int, list[int]] = {}
     other_modes = 0
@@ -255,4 +250,5 @@ def read_gltf(path: str | os.PathLike) -> MeshFile:
                              "or wireframe, not a triangle mesh)")
         raise InputError(f"{path}: empty glTF (no mesh primitives)")
     return MeshFile(path=path, format=path.suffix.lower()[1:], primitives=prims, document=doc,
-                    buffers=buffers, instances=scene_instances(doc, mesh_primitives, str(path)))
+                    buffers=buffers, instances=scene_instances(doc, mesh_primitives, str(path)),
+                    allow_external=allow_external)

@@ -18,7 +18,6 @@ import base64
 import copy
 import os
 import struct
-import urllib.parse
 from pathlib import Path
 
 import numpy as np
@@ -30,6 +29,7 @@ from .gltf_read import _DTYPES, _TYPES, TRIANGLES
 from ..mesh.model import FileMaterial, MeshFile, Primitive
 from .outputs import atomic_output, check_output, write_bytes_atomic
 from .png import PNG_SIGNATURE
+from .uris import read_uri
 
 _COMPONENT_TYPES = {np.dtype(v): k for k, v in _DTYPES.items()}
 ARRAY_BUFFER, ELEMENT_ARRAY_BUFFER = 34962, 34963
@@ -217,18 +217,38 @@ def _compact(items: list, refs, drop: set[int]) -> list:
     return kept
 
 
-def _load_image_bytes(image, source: MeshFile) -> tuple[bytes, str]:
-    uri = image.uri
-    if uri.startswith("data:"):
-        header, payload = uri.split(",", 1)
-        mime = header[5:].split(";")[0] or "image/png"
-        return base64.b64decode(payload), image.mimeType or mime
-    path = source.path.parent / urllib.parse.unquote(uri)
-    try:
-        data = path.read_bytes()
-    except OSError as exc:
-        raise InputError(f"{source.path}: cannot read image {path} ({exc.strerror})") from None
-    mime = image.mimeType or ("image/jpeg" if path.suffix.lower() in (".jpg", ".jpeg") else "image/png")
+#: Leading bytes of the image formats glTF 2.0 and its texture extensions embed.
+_IMAGE_SIGNATURES = ((PNG_SIGNATURE, "image/png"), (b"\xff\xd8\xff", "image/jpeg"),
+                     (b"\xabKTX 20\xbb\r\n\x1a\n", "image/ktx2"))
+
+
+def _image_mime(data: bytes) -> str | None:
+    """The MIME type of encoded image bytes, from their signature (None if unknown)."""
+    for signature, mime in _IMAGE_SIGNATURES:
+        if data.startswith(signature):
+            return mime
+    if data[:4] == b"RIFF" and data[8:12] == b"WEBP":
+        return "image/webp"
+    if data[4:12] in (b"ftypavif", b"ftypavis"):
+        return "image/avif"
+    return None
+
+
+def _load_image_bytes(index: int, image, source: MeshFile) -> tuple[bytes, str]:
+    """The bytes and MIME type of an image the file names by URI, to embed it.
+
+    Read under the URI policy of :mod:`bumpkit.io.uris`; the MIME type is the one
+    the bytes carry (a wrong ``mimeType`` is corrected), and bytes that are no known
+    image (an empty file, a text file) are refused rather than embedded.
+    """
+    what = f"images[{index}].uri"
+    data, _ = read_uri(image.uri, source.path.parent, allow_external=source.allow_external, what=what,
+                       where=str(source.path))
+    if not data:
+        raise InputError(f"{source.path}: {what} {image.uri[:80]!r} is empty")
+    mime = _image_mime(data)
+    if mime is None:
+        raise InputError(f"{source.path}: {what} {image.uri[:80]!r} is not a PNG, JPEG, KTX2, WebP or AVIF image")
     return data, mime
 
 
@@ -335,9 +355,9 @@ def _build(primitives, *, normal_map=None, occlusion_map=None, source: MeshFile 
     for old, new in zip(doc.bufferViews, packer.views):
         old.buffer, old.byteOffset = 0, new.byteOffset
     packer.views = doc.bufferViews
-    for image in doc.images:
+    for i, image in enumerate(doc.images):
         if image.uri is not None and image.bufferView is None:
-            data, mime = _load_image_bytes(image, source)
+            data, mime = _load_image_bytes(i, image, source)
             image.bufferView, image.mimeType, image.uri = packer.add(data), mime, None
 
     def texture(data: bytes, mime: str, name: str) -> int:

@@ -22,17 +22,20 @@ from ..errors import InputError
 from ..mesh.model import FileMaterial, MeshFile, Primitive, validate_primitive
 from .gltf_read import read_gltf
 from .obj import read_obj_fast
+from .uris import trimesh_resolver
 
 #: Suffixes load_mesh understands, and the reader used for each.
 MESH_SUFFIXES = (".obj", ".ply", ".stl", ".glb", ".gltf")
 
 
-def load_mesh(path: str | os.PathLike) -> MeshFile:
+def load_mesh(path: str | os.PathLike, *, allow_external: bool = False) -> MeshFile:
     """Read a mesh file into triangle primitives.
 
     Parameters
     ----------
     path : OBJ, PLY, STL, glTF (.gltf) or GLB (.glb) file.
+    allow_external : let the file refer to files outside its folder (glTF buffers and
+        images, OBJ material libraries and textures); see :mod:`bumpkit.io.uris`.
 
     Returns
     -------
@@ -44,7 +47,8 @@ def load_mesh(path: str | os.PathLike) -> MeshFile:
     InputError
         Missing, unreadable, unsupported or corrupt file; no triangles (empty
         mesh, point cloud, lines only); NaN/Inf positions, normals or UVs; face
-        indices out of range.
+        indices out of range; a referenced file outside the file's folder (without
+        ``allow_external``), not a regular file, or over the size limit.
     """
     path = Path(path)
     if not path.exists():
@@ -60,11 +64,11 @@ def load_mesh(path: str | os.PathLike) -> MeshFile:
     if path.stat().st_size == 0:
         raise InputError(f"{path}: file is empty")
     if suffix in (".glb", ".gltf"):
-        mesh = read_gltf(path)
+        mesh = read_gltf(path, allow_external=allow_external)
     elif suffix == ".obj":
         mesh = read_obj_fast(path)
         if mesh is None:  # features the fast reader leaves to trimesh (materials, groups, ...)
-            mesh = _load_trimesh(path, "obj")
+            mesh = _load_trimesh(path, "obj", allow_external)
             if not _obj_references_materials(path):
                 # trimesh gives an OBJ with UVs and no .mtl a placeholder 2x2 gray
                 # texture; the file has no material, so renderers use their default
@@ -95,12 +99,13 @@ def _where(path: Path, mesh: MeshFile, i: int) -> str:
 
 # --------------------------------------------------------------------------- trimesh
 
-def _load_trimesh(path: Path, fmt: str) -> MeshFile:
+def _load_trimesh(path: Path, fmt: str, allow_external: bool = False) -> MeshFile:
     import trimesh
 
+    resolver = trimesh_resolver(path, allow_external=allow_external)  # .mtl and textures, under the URI policy
     try:
         # process=False: keep the file's vertices (UV seams, normals) unmerged
-        loaded = trimesh.load(str(path), file_type=fmt, process=False)
+        loaded = trimesh.load(str(path), file_type=fmt, process=False, resolver=resolver)
     except (IndexError, ValueError) as exc:
         message = str(exc)
         if "out of bounds" in message or "index" in message.lower():
@@ -108,6 +113,8 @@ def _load_trimesh(path: Path, fmt: str) -> MeshFile:
         raise InputError(f"{path}: cannot read {fmt.upper()} file: {message}") from None
     except Exception as exc:  # trimesh raises many types on corrupt files
         raise InputError(f"{path}: cannot read {fmt.upper()} file: {type(exc).__name__}: {exc}") from None
+    if resolver.refused:
+        raise resolver.refused[0]
 
     if isinstance(loaded, trimesh.Scene):
         geoms = list(loaded.geometry.items())

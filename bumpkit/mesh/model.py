@@ -152,6 +152,9 @@ class MeshFile:
     primitive of that mesh, with the node's world matrix (so a primitive may be drawn
     several times, or not at all); formats without a scene graph draw each primitive
     once with the identity (the default when ``instances`` is None).
+
+    ``allow_external``: the file may refer to files outside its folder (its reader was
+    told so); images read later (embedded by the writer, decoded by the render) follow it.
     """
 
     path: Path
@@ -160,6 +163,7 @@ class MeshFile:
     document: Any = None
     buffers: list[bytes] | None = None
     instances: list[Instance] | None = None
+    allow_external: bool = False
 
     def __post_init__(self):
         if self.instances is None:

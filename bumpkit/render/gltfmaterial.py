@@ -15,12 +15,10 @@ must use TEXCOORD_0 (``texCoord`` 0); a texture on another set is reported, not 
 
 from __future__ import annotations
 
-import base64
-import urllib.parse
-
 import numpy as np
 
 from ..errors import InputError
+from ..io.uris import read_uri
 from .materials import Material
 from ..mesh.model import FileMaterial
 
@@ -34,14 +32,12 @@ def _image_bytes(doc, buffers, image_index: int, mesh_file, where: str) -> bytes
         view = doc.bufferViews[image.bufferView]
         start = view.byteOffset or 0
         return bytes(buffers[view.buffer][start:start + view.byteLength])
-    uri = image.uri or ""
-    if uri.startswith("data:"):
-        return base64.b64decode(uri.split(",", 1)[1])
-    path = mesh_file.path.parent / urllib.parse.unquote(uri)
-    try:
-        return path.read_bytes()
-    except OSError as exc:
-        raise InputError(f"{where}: cannot read image {path} ({exc.strerror})") from None
+    if not image.uri:
+        raise InputError(f"{where}: image {image_index} has neither a uri nor a bufferView")
+    # under the URI policy of bumpkit.io.uris: inside the file's folder unless allowed
+    data, _ = read_uri(image.uri, mesh_file.path.parent, allow_external=getattr(mesh_file, "allow_external", False),
+                       what=f"images[{image_index}].uri", where=str(mesh_file.path))
+    return data
 
 
 def _decode(data: bytes, where: str) -> np.ndarray:

@@ -256,8 +256,10 @@ def _merged(mesh_file, where, *, tangents: str | None):
 def run_bake_verification(low_path, normal_map_path, high_path, *, convention: str = "opengl",
                           tangents: str = "file", n_views: int = DEFAULT_VERIFY_VIEWS,
                           size=(DEFAULT_VERIFY_SIZE,) * 2, report_dir=None, force: bool = False,
-                          progress=None) -> dict:
-    """Load LOW, its baked normal map and HIGH, verify, optionally write report.json; return the report."""
+                          progress=None, allow_external: bool = False) -> dict:
+    """Load LOW, its baked normal map and HIGH, verify, optionally write report.json; return the report.
+
+    ``allow_external`` lets the meshes refer to files outside their folders (:mod:`bumpkit.io.uris`)."""
     import json
     from pathlib import Path
 
@@ -272,8 +274,8 @@ def run_bake_verification(low_path, normal_map_path, high_path, *, convention: s
     nmap = read_image(normal_map_path)
     if nmap.ndim != 3 or nmap.shape[2] < 3:
         raise InputError(f"{normal_map_path}: a normal map needs three channels, got shape {nmap.shape}")
-    low = _merged(load_mesh(low_path), str(low_path), tangents=tangents)
-    high = _merged(load_mesh(high_path), str(high_path), tangents=None)
+    low = _merged(load_mesh(low_path, allow_external=allow_external), str(low_path), tangents=tangents)
+    high = _merged(load_mesh(high_path, allow_external=allow_external), str(high_path), tangents=None)
     result = verify_bake(low, nmap[..., :3], high, convention=convention, n_views=n_views, size=size,
                          progress=progress, where=str(low_path))
     data = result.report(low=str(low_path), normal_map=str(normal_map_path), high=str(high_path),

@@ -443,10 +443,12 @@ def format_summary(report: dict) -> str:
 
 def run_verification(mesh_path, height_path, *, normal_map=None, convention="opengl", scale=None,
                      tangents="file", n_views=DEFAULT_VERIFY_VIEWS, size=(DEFAULT_VERIFY_SIZE,) * 2,
-                     threshold=DEFAULT_THRESHOLD_DEG, report_dir=None, force=False, progress=None) -> dict:
+                     threshold=DEFAULT_THRESHOLD_DEG, report_dir=None, force=False, progress=None,
+                     allow_external=False) -> dict:
     """Load, verify every primitive together, write report.json + contact_sheet.png; return the report.
 
-    ``progress`` is called as ``progress(views_done, n_views)`` (:mod:`bumpkit.progress`)."""
+    ``progress`` is called as ``progress(views_done, n_views)`` (:mod:`bumpkit.progress`);
+    ``allow_external`` lets the mesh refer to files outside its folder (:mod:`bumpkit.io.uris`)."""
 
     mesh_path, height_path = Path(mesh_path), Path(height_path)
     inputs = [mesh_path, height_path] + ([Path(normal_map)] if normal_map else [])
@@ -459,7 +461,7 @@ def run_verification(mesh_path, height_path, *, normal_map=None, convention="ope
             check_output(report_dir / name, force=force, inputs=inputs)
     height = read_image(height_path)
     nmap = read_image(normal_map) if normal_map else None
-    mesh_file = load_mesh(mesh_path)
+    mesh_file = load_mesh(mesh_path, allow_external=allow_external)
     notices = []
     merged = []
     for i, prim in enumerate(mesh_file.primitives):
