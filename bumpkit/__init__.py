@@ -22,7 +22,7 @@ _LAZY = {
     "get_context": "render.context",
     "render_mesh": "render.pipeline",
     "verify_mesh": "verify.normalmap",
-    "run_verification": "verify.normalmap",
+    "run_verification": "verify.run",
     "height_to_normal": "maps.normalmap",
     "height_to_normal_map": "maps.normalmap",
     "encode_normals": "maps.normalmap",

@@ -161,15 +161,17 @@ def test_cli_verify_writes_report_and_sheet_and_exit_status(tmp_path, fixtures_d
     sheet = read_image(out / "contact_sheet.png")
     assert sheet.ndim == 3 and sheet.shape[0] > 256
     assert "PASS" in capsys.readouterr().err
-    # the DirectX map of the asset used as an OpenGL map: exit 1, and no overwrite without -f
+    # the DirectX map of the asset used as an OpenGL map: exit 3; no overwrite without -f (exit 1)
     dx = fixtures_dir / "textures/SheetMetal002/SheetMetal002_1K-PNG_NormalDX.png"
     assert main(["verify", str(mesh), "--height", str(h), "--normal-map", str(dx), "--scale", "0.03",
                  "--views", "2", "--size", "128", "-o", str(out)]) == 1
     assert "exists" in capsys.readouterr().err
     assert main(["verify", str(mesh), "--height", str(h), "--normal-map", str(dx), "--scale", "0.03",
-                 "--views", "2", "--size", "128", "-o", str(out), "-f"]) == 1
-    assert not json.loads((out / "report.json").read_text())["passed"]
-    assert "FAIL" in capsys.readouterr().err
+                 "--views", "2", "--size", "128", "-o", str(out), "-f"]) == 3  # FAIL, not an input error
+    report = json.loads((out / "report.json").read_text())
+    assert not report["passed"] and all(v["failed"] for v in report["views"])
+    err = capsys.readouterr().err
+    assert "FAIL" in err and "failed view0" in err and "mean" in err and "map texels x" in err
 
 
 def test_verify_bad_input(tmp_path, fixtures_dir, capsys):

@@ -22,6 +22,7 @@ from ..io.images import DEFAULT_MAX_PIXELS
 from ..maps.normalmap import CHANNELS, DEFAULT_BITS, DEFAULT_CHANNEL, DEFAULT_BLUR, DEFAULT_EDGE, DEFAULT_HEIGHT_RANGE, DEFAULT_KERNEL, DEFAULT_STRENGTH, EDGES, KERNELS
 from .imagecommon import PREFILTER_OPS, SUFFIX, describe_image, output_paths, pixel_count, print_warnings
 from ..io.images import read_image, write_image
+from ..io.mapmeta import KEY, encode_record
 from ..io.outputs import check_output
 from ..maps.filters import apply_filters
 from ..maps.normalmap import NormalMapOptions, height_from_image, height_to_normal_map
@@ -134,7 +135,13 @@ def _one_normal_map(src: Path, dst: Path, args) -> None:
     nz_min = texels[:, :, 2].min()
     described = describe_image(image)
     del image
-    write_image(dst, texels, force=args.force, inputs=[src])
+    record = encode_record({
+        "kernel": args.kernel, "height_range": args.height_range, "texel_size": args.texel_size,
+        "texture_size": args.texture_size, "strength": args.strength, "convention": args.convention,
+        "edge": args.edge, "channel": args.channel, "invert": bool(args.invert), "blur": args.blur,
+        "prefilter": ",".join(args.prefilter) if args.prefilter else None, "alpha": args.alpha,
+        "width": int(texels.shape[1]), "height": int(texels.shape[0])})
+    write_image(dst, texels, force=args.force, inputs=[src], metadata={KEY: record})
     maxval = 1.0 if args.bits == 32 else float((1 << args.bits) - 1)
     tilt = float(np.degrees(np.arccos(np.clip(float(nz_min) * 2 / maxval - 1, -1, 1))))
     channels = "RGBA" if args.alpha == "height" else "RGB"

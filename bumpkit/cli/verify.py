@@ -11,13 +11,16 @@ from ..render import defaults as D
 from ..render.targets import parse_size
 from ..verify.bake import format_summary as format_bake_summary
 from ..verify.bake import run_bake_verification
-from ..verify.normalmap import format_summary, run_verification
+from ..verify.normalmap import format_summary
+from ..verify.run import run_verification
 from .argtypes import finite_float, int_in, positive_float
 from .options import add_external_uris
 
 _FMT = argparse.ArgumentDefaultsHelpFormatter
 # each view is three renders: this keeps a run in minutes, not hours
 MAX_VERIFY_VIEWS = 64
+#: exit status of a verification that ran and failed (1: bad input, 2: bad options)
+EXIT_FAIL = 3
 
 
 def register(subparsers) -> None:
@@ -26,22 +29,37 @@ def register(subparsers) -> None:
         help="measure a normal map + tangents against the displaced geometry they stand for",
         description="Render world-space normals of (a) MESH displaced by the height map and (b) MESH "
                     "shaded through the normal map with its tangent frames, from several views, and "
-                    "compare them per pixel in degrees. Writes report.json and contact_sheet.png to "
-                    "REPORT_DIR; exits 1 when, in any judged view (one where at least 2%% of the pixels "
-                    "could be compared), the mean error exceeds the threshold or the 95th percentile "
-                    "exceeds twice it.")
+                    "compare them per pixel in degrees. The normal map is --normal-map, else the mesh's "
+                    "glTF normal texture, else one made from --height; its strength comes from the "
+                    "options below (named as for `bumpkit normals`), else from the options `bumpkit "
+                    "normals` recorded in it, else from a fit. Without --height the map is integrated. "
+                    "Writes report.json and contact_sheet.png to REPORT_DIR. Exit status: 0 PASS; "
+                    "3 FAIL (in a judged view, one where at least 2%% of the pixels could be compared, "
+                    "the mean error exceeds the threshold or the 95th percentile exceeds twice it); "
+                    "1 bad input; 2 bad options.")
     v.add_argument("mesh", metavar="MESH", help="mesh file")
-    v.add_argument("--height", metavar="H", help="height map (the relief the normal map encodes)")
+    v.add_argument("--height", metavar="H",
+                   help="height map (the relief the normal map encodes; default: integrated from the normal map)")
     v.add_argument("--high", metavar="HIGH",
                    help="instead of --height: the high-poly mesh --normal-map was baked from (`bumpkit bake "
                         "MESH --high HIGH`); MESH shaded with the map is compared with HIGH's own render "
                         "(pass: every view's mean <= 1 deg and p95 <= 3 deg, away from silhouettes)")
     v.add_argument("--normal-map", metavar="N",
                    help="normal map to check (default: made from --height with bumpkit.maps.normalmap at the matching scale)")
-    v.add_argument("--normal-convention", choices=("opengl", "directx"), default="opengl",
-                   help="green channel convention of --normal-map")
+    v.add_argument("--normal-convention", choices=("opengl", "directx"), default=None,
+                   help="green channel convention of the map (default: the one recorded in --normal-map, "
+                        "else opengl; a glTF normal texture is opengl)")
+    strength = v.add_argument_group("the normal map's strength (as given to `bumpkit normals`; default: recorded in the map)")
+    strength.add_argument("--height-range", type=finite_float, default=None, metavar="H",
+                          help="world-space height spanned by the full height range")
+    size = strength.add_mutually_exclusive_group()
+    size.add_argument("--texel-size", type=positive_float, default=None, metavar="S", help="world size of one texel")
+    size.add_argument("--texture-size", type=positive_float, default=None, metavar="S",
+                      help="world width of the whole texture")
+    strength.add_argument("--strength", type=finite_float, default=None, metavar="K", help="multiplier on the slope")
     v.add_argument("--scale", type=finite_float, default=None, metavar="S",
-                   help="displacement of height 1.0 in world units (default: the scale at which the relief's "
+                   help="displacement of height 1.0 in world units (default: the one the normal map's strength "
+                        "stands for; for a map made from --height, the scale at which the relief's "
                         "99th-percentile slope tilts normals by 25 degrees)")
     v.add_argument("--tangents", choices=("file", "mikktspace", "lengyel"), default="file",
                    help="tangent frames to check: the file's (computed with MikkTSpace if it has none) or recomputed")
@@ -64,24 +82,26 @@ def run_verify(args) -> int:
         if args.normal_map is None:
             raise InputError("--high checks a baked normal map: give it with --normal-map")
         return run_bake_verify(args)
-    if args.height is None:
-        raise InputError("the relief to verify against is missing: give --height (or --high for a bake)")
     size = parse_size(args.size)
     with ProgressDisplay(f"verify {args.mesh} (views)", total=args.views) as progress:
         report = run_verification(args.mesh, args.height, normal_map=args.normal_map,
                                   convention=args.normal_convention, scale=args.scale,
+                                  height_range=args.height_range, texel_size=args.texel_size,
+                                  texture_size=args.texture_size, strength=args.strength,
                                   tangents=args.tangents, n_views=args.views, size=size,
                                   threshold=args.threshold, report_dir=args.output, force=args.force,
                                   progress=progress, allow_external=args.allow_external_uris)
+    for line in report.get("notices", []):
+        print(f"bumpkit: {line}", file=sys.stderr)
     print(format_summary(report), file=sys.stderr)
-    return 0 if report["passed"] else 1
+    return 0 if report["passed"] else EXIT_FAIL
 
 
 def run_bake_verify(args) -> int:
     with ProgressDisplay(f"verify {args.mesh} against {args.high} (views)", total=args.views) as progress:
-        report = run_bake_verification(args.mesh, args.normal_map, args.high, convention=args.normal_convention,
+        report = run_bake_verification(args.mesh, args.normal_map, args.high, convention=args.normal_convention or "opengl",
                                        tangents=args.tangents, n_views=args.views, size=parse_size(args.size),
                                        report_dir=args.output, force=args.force, progress=progress,
                                        allow_external=args.allow_external_uris)
     print(format_bake_summary(report), file=sys.stderr)
-    return 0 if report["passed"] else 1
+    return 0 if report["passed"] else EXIT_FAIL

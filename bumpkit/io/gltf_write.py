@@ -28,6 +28,7 @@ from ..errors import InputError, OutputError
 from .gltf_read import _DTYPES, _TYPES, TRIANGLES
 from ..mesh.model import FileMaterial, MeshFile, Primitive
 from .outputs import atomic_output, check_output, write_bytes_atomic
+from .mapmeta import KEY, record_from_png
 from .png import PNG_SIGNATURE
 from .uris import read_uri
 
@@ -369,7 +370,12 @@ def _build(primitives, *, normal_map=None, occlusion_map=None, source: MeshFile 
 
     normal_texture = None
     if normal_map is not None:
-        normal_texture = texture(*normal_map_bytes(normal_map), "normal")
+        data, mime = normal_map_bytes(normal_map)
+        normal_texture = texture(data, mime, "normal")
+        # the options the map was made with travel with it (bumpkit.io.mapmeta)
+        record = record_from_png(data, str(normal_map) if isinstance(normal_map, (str, os.PathLike)) else "normal map")
+        if record:
+            doc.textures[normal_texture].extras = {KEY: record}
     occlusion_texture = None
     if occlusion_map is not None:  # linear data like a normal map: the same checks and chunk stripping
         occlusion_texture = texture(*normal_map_bytes(occlusion_map), "occlusion")

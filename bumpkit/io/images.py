@@ -24,6 +24,7 @@ import numpy as np
 
 from ..errors import InputError, OutputError
 from .outputs import atomic_output
+from .mapmeta import png_texts, png_with_text
 from .png import PNG_SIGNATURE, write_png
 
 #: Default pixel limit: 16384 x 16384. A 16-bit RGBA image that size is 2 GiB decoded.
@@ -270,7 +271,7 @@ def _decode_pillow(p: Path, max_pixels: int) -> np.ndarray:
 # --------------------------------------------------------------------------- writing
 
 def write_image(path: str | os.PathLike, array: np.ndarray, *, force: bool = False,
-                inputs=(), compress_level: int | None = None) -> Path:
+                inputs=(), compress_level: int | None = None, metadata: dict[str, str] | None = None) -> Path:
     """Write ``array`` to ``path``; the dtype picks the bit depth.
 
     Parameters
@@ -288,6 +289,9 @@ def write_image(path: str | os.PathLike, array: np.ndarray, *, force: bool = Fal
         Deflate level for PNG (default :data:`PNG_LEVEL`, the fastest; libdeflate's
         1..12 for images of :data:`FAST_PNG_MIN_BYTES` or more, zlib's 0..9 below);
         EXR uses ZIP compression, TIFF deflate.
+    metadata
+        keyword -> text stored in the file: PNG tEXt chunks, EXR string header
+        attributes (TIFF: not stored). Read back with :func:`read_image_metadata`.
 
     Returns
     -------
@@ -324,22 +328,48 @@ def write_image(path: str | os.PathLike, array: np.ndarray, *, force: bool = Fal
 
         with atomic_output(out, force=force, inputs=inputs) as tmp:
             with open(tmp, "wb") as fh:
-                write_png(fh, arr, level=PNG_LEVEL if compress_level is None else int(compress_level))
+                write_png(fh, arr, level=PNG_LEVEL if compress_level is None else int(compress_level),
+                          texts=metadata)
         return out
     if suffix in _PNG_SUFFIXES:
         data = encode_png(arr, level=compress_level)
+        if metadata:
+            data = png_with_text(data, metadata)
     elif suffix in _TIFF_SUFFIXES:
         data = _encode_tiff(arr)
     else:
         data = None
     with atomic_output(out, force=force, inputs=inputs) as tmp:
         if data is None:
-            _write_exr(tmp, arr, out)
+            _write_exr(tmp, arr, out, metadata)
         else:
             with open(tmp, "wb") as fh:
                 fh.write(data)
             del data
     return out
+
+
+def read_image_metadata(path: str | os.PathLike) -> dict[str, str]:
+    """The text metadata :func:`write_image` stores: PNG tEXt/iTXt entries (header chunks,
+    before the pixels), EXR string header attributes; ``{}`` for other formats."""
+    p = Path(path)
+    try:
+        with open(p, "rb") as fh:
+            head = fh.read(1 << 20)
+    except OSError as exc:
+        raise InputError(f"{p}: cannot read: {exc.strerror or exc}") from None
+    if head.startswith(PNG_SIGNATURE):
+        return png_texts(head)
+    if head.startswith(EXR_MAGIC):
+        import OpenEXR
+
+        try:
+            # read inside the file's lifetime: the header dict empties once it is closed
+            f = OpenEXR.File(str(p))
+            return {k: v for k, v in f.header().items() if isinstance(v, str)}
+        except (RuntimeError, TypeError):
+            return {}
+    return {}
 
 
 def encode_png(array: np.ndarray, *, level: int | None = None) -> bytes:
@@ -361,7 +391,7 @@ def _encode_tiff(arr: np.ndarray) -> bytes:
     return imagecodecs.tiff_encode(arr, photometric=photometric, compression="deflate")
 
 
-def _write_exr(tmp: Path, arr: np.ndarray, out: Path) -> None:
+def _write_exr(tmp: Path, arr: np.ndarray, out: Path, metadata: dict[str, str] | None = None) -> None:
     import OpenEXR
 
     if arr.ndim == 2:
@@ -369,7 +399,7 @@ def _write_exr(tmp: Path, arr: np.ndarray, out: Path) -> None:
     else:
         names = {2: "YA", 3: "RGB", 4: "RGBA"}[arr.shape[2]]
         channels = {c: np.ascontiguousarray(arr[:, :, i]) for i, c in enumerate(names)}
-    header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
+    header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage, **(metadata or {})}
     try:
         OpenEXR.File(header, channels).write(str(tmp))
     except RuntimeError as exc:  # the library reports a full disk or an I/O error this way

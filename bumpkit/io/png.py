@@ -25,6 +25,7 @@ from typing import BinaryIO
 import numpy as np
 
 from .. import _native
+from .mapmeta import png_with_text, text_chunk
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 _COLOUR_TYPE = {1: 0, 2: 4, 3: 2, 4: 6}  # channels -> gray, gray+alpha, RGB, RGBA
@@ -49,10 +50,11 @@ def _chunk_header(kind: bytes, length: int) -> bytes:
     return struct.pack(">I", length) + kind
 
 
-def write_png(fh: BinaryIO, array: np.ndarray, *, level: int = 1) -> int:
+def write_png(fh: BinaryIO, array: np.ndarray, *, level: int = 1, texts: dict[str, str] | None = None) -> int:
     """Write ``array`` ((H, W) or (H, W, C), uint8/uint16, C in 1..4) as a PNG to ``fh``.
 
-    ``level``: libdeflate level (1 fastest .. 12). Returns the number of bytes written.
+    ``level``: libdeflate level (1 fastest .. 12); ``texts``: keyword -> text, written as
+    tEXt chunks after IHDR. Returns the number of bytes written.
     """
     import imagecodecs
 
@@ -76,12 +78,15 @@ def write_png(fh: BinaryIO, array: np.ndarray, *, level: int = 1) -> int:
         data = imagecodecs.deflate_encode(filtered, level=level, out=out)
     except imagecodecs.DeflateError:  # not expected; libpng is the safe fallback
         del filtered, out
-        return fh.write(imagecodecs.png_encode(np.ascontiguousarray(array), level=min(max(level, 0), 9)))
+        data = imagecodecs.png_encode(np.ascontiguousarray(array), level=min(max(level, 0), 9))
+        return fh.write(png_with_text(data, texts) if texts else data)
     del filtered
 
     written = fh.write(PNG_SIGNATURE)
     ihdr = b"IHDR" + struct.pack(">IIBBBBB", W, H, depth, _COLOUR_TYPE[C], 0, 0, 0)
     written += fh.write(struct.pack(">I", 13) + ihdr + struct.pack(">I", zlib.crc32(ihdr)))
+    for keyword, text in (texts or {}).items():
+        written += fh.write(text_chunk(keyword, text))
     view = memoryview(data)
     for start in range(0, len(view), _IDAT_MAX):
         part = view[start:start + _IDAT_MAX]

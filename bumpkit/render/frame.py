@@ -14,7 +14,7 @@ from ..errors import InputError
 from .camera import Camera, set_uniform
 from .defaults import DEFAULT_AMBIENT, DEFAULT_FILL_COLOR, DEFAULT_FILL_DIR, DEFAULT_LIGHT_COLOR, DEFAULT_LIGHT_DIR
 
-OUTPUTS = {"color": None, "normal": "OUTPUT_NORMAL", "diffuse": "OUTPUT_DIFFUSE"}
+OUTPUTS = {"color": None, "normal": "OUTPUT_NORMAL", "diffuse": "OUTPUT_DIFFUSE", "uv": "OUTPUT_UV"}
 
 
 LIGHT_SPACES = ("world", "camera")

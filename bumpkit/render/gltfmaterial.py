@@ -49,6 +49,18 @@ def _decode(data: bytes, where: str) -> np.ndarray:
         raise InputError(f"{where}: cannot decode texture ({type(exc).__name__}: {exc})") from None
 
 
+def texture_bytes(mesh_file, texture_index: int, where: str = "glTF"):
+    """(encoded image bytes, pygltflib texture) of texture ``texture_index`` of a glTF MeshFile."""
+    doc = mesh_file.document
+    try:
+        texture = doc.textures[texture_index]
+    except (IndexError, TypeError):
+        raise InputError(f"{where}: texture {texture_index} does not exist") from None
+    if texture.source is None:
+        raise InputError(f"{where}: texture {texture_index} has no image")
+    return _image_bytes(doc, mesh_file.buffers or [], texture.source, mesh_file, where), texture
+
+
 def _texture(doc, buffers, info, mesh_file, where: str, what: str):
     if info is None or info.index is None:
         return None

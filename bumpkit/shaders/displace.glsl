@@ -159,6 +159,8 @@ in float v_valid;
 uniform float u_displace_scale;
 uniform float u_height_offset;
 
+uniform float u_move;
+
 float height_at(vec2 uv) {
     return textureLod(u_height_map, uv, 0.0).r;
 }
@@ -188,8 +190,32 @@ vec3 displaced_normal(out float ok) {
     // the plane of n, so with no relief N_S = n, not the face normal.
     vec3 pu = v_dp_du - n * dot(n, v_dp_du);
     vec3 pv = v_dp_dv - n * dot(n, v_dp_dv);
-    vec3 ds_du = pu + s * (sg * (h * dn_du + h_u * n) + v_dsigma.x * h * n);
-    vec3 ds_dv = pv + s * (sg * (h * dn_dv + h_v * n) + v_dsigma.y * h * n);
+    // Moved geometry (u_move = 1) is the offset surface itself, with the terms a finite
+    // displacement adds on a curved base (h dn/du) and where the scale varies (h dsigma/du).
+    // Unmoved (verification at the undisplaced points), the relief is the one a tangent-space
+    // normal map can hold: to first order (only the height's slopes tilt the normal; the
+    // dropped terms grow with the displacement, h s kappa and h s |grad sigma|, not with the
+    // maps' errors), over the closest conformal layout: u along dP/du, v at right angles to
+    // it on the side the UV orientation says, texels square with the triangle's area. A
+    // normal map has no way to encode UV stretch or shear (the renderer's frame is
+    // orthonormal), so they are not held against it; bumpkit.verify reports how much of the
+    // layout is distorted instead.
+    float finite = u_move;
+    if (finite < 0.5) {
+        vec3 area = cross(pu, pv);
+        float a_len = length(area);
+        float pu_len = length(pu);
+        if (a_len > 1e-30 && pu_len > 1e-30) {
+            float side = dot(area, n) < 0.0 ? -1.0 : 1.0;
+            float c = sqrt(a_len);
+            vec3 t_hat = pu / pu_len;
+            vec3 b_hat = side * normalize(cross(n, t_hat));
+            pu = c * t_hat;
+            pv = c * b_hat;
+        }
+    }
+    vec3 ds_du = pu + s * (sg * (finite * h * dn_du + h_u * n) + finite * v_dsigma.x * h * n);
+    vec3 ds_dv = pv + s * (sg * (finite * h * dn_dv + h_v * n) + finite * v_dsigma.y * h * n);
     vec3 c = cross(ds_du, ds_dv);
     float c_len = length(c);
     if (c_len < 1e-20) {

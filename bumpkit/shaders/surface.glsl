@@ -10,6 +10,7 @@
 //   HAS_EMISSIVE_MAP  emissive texture x u_emissive, added after lighting
 //   OUTPUT_NORMAL     write the shading normal N' (world space) instead of colour
 //   OUTPUT_DIFFUSE    write only max(N'.L, 0) (the term the flat-quad test checks)
+//   OUTPUT_UV         write the TEXCOORD_0 the fragment samples (verify locates errors with it)
 // Output is linear colour (rgb) and coverage/opacity (a) in a float target.
 // Includes sit at the top level so every stage sees them and #line numbering stays right.
 
@@ -102,6 +103,8 @@ void main() {
 
 #if defined OUTPUT_NORMAL
     f_color = vec4(n, 1.0);
+#elif defined OUTPUT_UV
+    f_color = vec4(v_uv0, 0.0, 1.0);
 #elif defined OUTPUT_DIFFUSE
     f_color = vec4(vec3(diffuse_term(n)), 1.0);
 #else

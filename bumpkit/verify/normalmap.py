@@ -36,29 +36,20 @@ Making the comparison fair:
 
 from __future__ import annotations
 
-import json
 import time
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
 from ..errors import InputError
 from ..progress import report as report_progress
 from ..render.defaults import DEFAULT_THRESHOLD_DEG, DEFAULT_VERIFY_SIZE, DEFAULT_VERIFY_VIEWS
-from ..io.images import read_image
-from ..io.meshio import load_mesh
-from ..io.outputs import check_output, write_bytes_atomic
 from ..maps.normalmap import height_to_normal
-from ..mesh.model import MeshArrays
-from ..mesh.tangents.primitive import primitive_tangents
 from ..render.camera import frame_bounds, orbit_views
-from ..render.contact import write_contact_sheet
 from ..render.context import get_context
 from ..render.displace import texels_per_unit
 from ..render.materials import Material
 from ..render.pipeline import encode_srgb8, make_scene, render_scene
-from ..render.prepare import prepare_primitive
 from ..render.surface import draw_surface
 from ..render.targets import RenderTarget, check_size
 
@@ -93,11 +84,27 @@ class ViewResult:
     share_over_5: float
     judged: bool = True  # False: too few comparable pixels (e.g. a flat object seen edge-on)
     images: dict = field(default_factory=dict, repr=False)
+    #: where this view's errors over twice the threshold sit in the normal map (texel box)
+    region: dict | None = None
 
-    def stats(self) -> dict:
-        return {"view": self.name, "azimuth_deg": self.azimuth, "elevation_deg": self.elevation,
-                "pixels": self.pixels, "judged": self.judged, "mean_deg": self.mean, "p95_deg": self.p95,
-                "max_deg": self.max, "share_over_5deg": self.share_over_5}
+    def failed(self, threshold: float) -> list[str]:
+        """The criteria this view fails (empty: it passes, or is not judged)."""
+        if not self.judged:
+            return []
+        out = []
+        if not self.mean <= threshold:
+            out.append(f"mean {self.mean:.2f} deg > {threshold:g}")
+        if not self.p95 <= 2.0 * threshold:
+            out.append(f"p95 {self.p95:.2f} deg > {2.0 * threshold:g}")
+        return out
+
+    def stats(self, threshold: float | None = None) -> dict:
+        out = {"view": self.name, "azimuth_deg": self.azimuth, "elevation_deg": self.elevation,
+               "pixels": self.pixels, "judged": self.judged, "mean_deg": self.mean, "p95_deg": self.p95,
+               "max_deg": self.max, "share_over_5deg": self.share_over_5, "error_region": self.region}
+        if threshold is not None:
+            out["failed"] = self.failed(threshold)
+        return out
 
 
 @dataclass
@@ -235,6 +242,33 @@ def _view_rays(camera, size) -> np.ndarray:
     wv = wrow[0] * xs[None, :] + wrow[1] * ys[:, None] + wrow[2] + wrow[3]
     d = d / wv[..., None]
     return _unit(d)
+
+
+def _error_region(angles, mask, uv, limit: float, map_shape) -> dict | None:
+    """The texel box (5th..95th percentile) of the normal map holding the compared pixels
+    whose error exceeds ``limit`` degrees, or None when there are none."""
+    bad = mask & (angles > limit)
+    n = int(bad.sum())
+    if n == 0:
+        return None
+    h, w = map_shape[:2]
+    u = np.mod(uv[bad][:, 0], 1.0) * w
+    v = (1.0 - np.mod(uv[bad][:, 1], 1.0)) * h  # image rows from the top
+    x0, x1 = np.percentile(u, [5, 95])
+    y0, y1 = np.percentile(v, [5, 95])
+    return {"pixels": n, "over_deg": float(limit), "texels_x": [int(x0), int(np.ceil(x1))],
+            "texels_y": [int(y0), int(np.ceil(y1))], "map_size": [int(w), int(h)]}
+
+
+def _render_uv(scene, camera, size) -> np.ndarray:
+    target = RenderTarget(scene.ctx, size, "rgba32f", samples=0)
+    try:
+        target.use(clear=(0.0, 0.0, 0.0, 0.0))
+        draw_surface(scene, camera, output="uv")
+        return target.read()[..., :2]
+    finally:
+        scene.ctx.disable(scene.ctx.DEPTH_TEST)
+        target.release()
 
 
 def _render_normals(scene, camera, size, move: bool = True, depth: bool = True):
@@ -391,6 +425,9 @@ def verify_mesh(arrays, height, *, normal_map=None, convention: str = "opengl", 
             view = ViewResult(camera.name, float(az), float(el), s["pixels"], s["mean_deg"], s["p95_deg"],
                               s["max_deg"], s["share_over_5deg"],
                               judged=s["pixels"] >= MIN_VIEW_SHARE * size[0] * size[1])
+            if view.failed(float(threshold)):
+                view.region = _error_region(angles, mask, _render_uv(scenes["bump"], camera, size),
+                                            2.0 * float(threshold), np.shape(normal_map))
             view.images["angles"] = sel
             if keep_images:
                 view.images.update(angle_map=angles, mask=mask, bump=nb, disp=nd, covered=(cb > 0) | (cd > 0),
@@ -423,78 +460,36 @@ def report_dict(result: VerifyResult, **extra) -> dict:
         "scale": result.scale,
         "texels_per_unit": result.texels_per_unit,
         "overall": result.pooled,
-        "views": [v.stats() for v in result.views],
+        "views": [v.stats(result.threshold) for v in result.views],
         "seconds": result.seconds,
         **extra,
     }
 
 
 def format_summary(report: dict) -> str:
+    """One line: the verdict and pooled figures; on a FAIL, each failing view with the
+    criteria it fails and where in the normal map its worst errors are."""
     o = report.get("overall") or {}
     judged = [v for v in report["views"] if v["judged"]] or report["views"]
     worst = max(judged, key=lambda v: v["mean_deg"] if v["pixels"] else float("inf"))
     verdict = "PASS" if report["passed"] else "FAIL"
-    return (f"bumpkit: verify {verdict}: mean {o.get('mean_deg', float('nan')):.2f} deg, "
+    line = (f"bumpkit: verify {verdict}: mean {o.get('mean_deg', float('nan')):.2f} deg, "
             f"p95 {o.get('p95_deg', float('nan')):.2f} deg, max {o.get('max_deg', float('nan')):.1f} deg, "
-            f"{100 * o.get('share_over_5deg', float('nan')):.1f}% of {o.get('pixels', 0)} px over {OVER_DEG:g} deg; "
-            f"worst view {worst['view']} mean {worst['mean_deg']:.2f} deg "
-            f"(threshold {report['threshold_deg']:g} deg) [{report['seconds']:.1f} s]")
-
-
-def run_verification(mesh_path, height_path, *, normal_map=None, convention="opengl", scale=None,
-                     tangents="file", n_views=DEFAULT_VERIFY_VIEWS, size=(DEFAULT_VERIFY_SIZE,) * 2,
-                     threshold=DEFAULT_THRESHOLD_DEG, report_dir=None, force=False, progress=None,
-                     allow_external=False) -> dict:
-    """Load, verify every primitive together, write report.json + contact_sheet.png; return the report.
-
-    ``progress`` is called as ``progress(views_done, n_views)`` (:mod:`bumpkit.progress`);
-    ``allow_external`` lets the mesh refer to files outside its folder (:mod:`bumpkit.io.uris`)."""
-
-    mesh_path, height_path = Path(mesh_path), Path(height_path)
-    inputs = [mesh_path, height_path] + ([Path(normal_map)] if normal_map else [])
-    if report_dir is not None:
-        report_dir = Path(report_dir)
-        if report_dir.exists() and not report_dir.is_dir():
-            raise InputError(f"{report_dir}: exists and is not a directory")
-        report_dir.mkdir(parents=True, exist_ok=True)  # the report directory is the output
-        for name in ("report.json", "contact_sheet.png"):
-            check_output(report_dir / name, force=force, inputs=inputs)
-    height = read_image(height_path)
-    nmap = read_image(normal_map) if normal_map else None
-    mesh_file = load_mesh(mesh_path, allow_external=allow_external)
-    notices = []
-    merged = []
-    for i, prim in enumerate(mesh_file.primitives):
-        where = f"{mesh_path}" + (f" primitive {i}" if len(mesh_file.primitives) > 1 else "")
-        if tangents != "file":
-
-            prim, _ = primitive_tangents(prim, method=tangents, allow_unwrap=False, where=where)
-            notices.append(f"{where}: tangents recomputed with {tangents}")
-        arrays, lines = prepare_primitive(prim, Material(), where=where, need_tangents=True)
-        notices.extend(lines)
-        merged.append(arrays)
-    arrays = _concatenate(merged)
-    result = verify_mesh(arrays, height, normal_map=nmap, convention=convention, scale=scale,
-                         n_views=n_views, size=size, threshold=threshold, where=str(mesh_path),
-                         progress=progress)
-    report = report_dict(result, mesh=str(mesh_path), height=str(height_path),
-                         normal_map=str(normal_map) if normal_map else "generated from height",
-                         convention=convention, tangents=tangents, size=list(size), notices=notices)
-    if report_dir is not None:
-
-        write_contact_sheet(report_dir / "contact_sheet.png", result, force=force, inputs=inputs)
-        write_bytes_atomic(report_dir / "report.json", (json.dumps(report, indent=2) + "\n").encode(),
-                           force=force, inputs=inputs)
-    return report
-
-
-def _concatenate(parts):
-
-    if len(parts) == 1:
-        return parts[0]
-    offsets = np.cumsum([0] + [len(p.positions) for p in parts[:-1]])
-    def cat(name):
-        values = [getattr(p, name) for p in parts]
-        return None if any(v is None for v in values) else np.concatenate(values).astype(np.float32)
-    return MeshArrays(cat("positions"), np.concatenate([p.triangles + o for p, o in zip(parts, offsets)]).astype(np.int32),
-                      normals=cat("normals"), uvs=cat("uvs"), tangents=cat("tangents"))
+            f"{100 * o.get('share_over_5deg', float('nan')):.1f}% of {o.get('pixels', 0)} px over {OVER_DEG:g} deg")
+    failing = [v for v in report["views"] if v.get("failed")]
+    if failing:
+        parts = []
+        for v in failing:
+            text = (f"{v['view']} (az {v['azimuth_deg']:.0f}, el {v['elevation_deg']:.0f}): "
+                    f"{', '.join(v['failed'])}, {100 * v['share_over_5deg']:.0f}% over {OVER_DEG:g} deg")
+            r = v.get("error_region")
+            if r:
+                text += (f", errors over {r['over_deg']:g} deg in map texels x {r['texels_x'][0]}..{r['texels_x'][1]}"
+                         f" y {r['texels_y'][0]}..{r['texels_y'][1]}")
+            parts.append(text)
+        line += "; failed " + "; ".join(parts)
+    elif not any(v["judged"] for v in report["views"]):
+        line += "; no view had enough comparable pixels to judge"
+    else:
+        line += f"; worst view {worst['view']} mean {worst['mean_deg']:.2f} deg"
+    return line + f" (threshold {report['threshold_deg']:g} deg) [{report['seconds']:.1f} s]"

@@ -1,0 +1,152 @@
+"""``run_verification``: a mesh file and its maps -> the verification report (and its files).
+
+Reads the mesh's scene (every instance, in world space), picks the normal map, its
+strength and the height (:mod:`bumpkit.verify.sources`), runs
+:func:`bumpkit.verify.normalmap.verify_mesh` and writes ``report.json`` and
+``contact_sheet.png``.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+from ..io.images import read_image
+from ..io.mapmeta import slope_per_texel
+from ..io.meshio import load_mesh
+from ..io.outputs import check_output, write_bytes_atomic
+from ..mesh.model import MeshArrays
+from ..mesh.tangents.primitive import primitive_tangents
+from ..mesh.transform import transform_arrays
+from ..render.contact import write_contact_sheet
+from ..render.defaults import DEFAULT_THRESHOLD_DEG, DEFAULT_VERIFY_SIZE, DEFAULT_VERIFY_VIEWS
+from ..render.displace import texels_per_unit
+from ..render.materials import Material
+from ..render.prepare import prepare_primitive
+from .normalmap import report_dict, verify_mesh
+from .sources import (displacement_scale, fit_slope, integrated_height, mesh_normal_texture, options_slope,
+                      read_normal_map, record_height)
+
+
+def run_verification(mesh_path, height_path=None, *, normal_map=None, convention=None, scale=None,
+                     height_range=None, texel_size=None, texture_size=None, strength=None,
+                     tangents="file", n_views=DEFAULT_VERIFY_VIEWS, size=(DEFAULT_VERIFY_SIZE,) * 2,
+                     threshold=DEFAULT_THRESHOLD_DEG, report_dir=None, force=False, progress=None,
+                     allow_external=False) -> dict:
+    """Load, verify the mesh's scene, write report.json + contact_sheet.png; return the report.
+
+    The normal map checked is ``normal_map`` (a file), else the mesh's glTF normal texture,
+    else one made from the height. Its strength comes from ``height_range``,
+    ``texel_size``, ``texture_size``, ``strength`` (as ``bumpkit normals`` takes them),
+    else from the options recorded in the map, else from a fit (see
+    :mod:`bumpkit.verify.sources`); ``scale`` overrides the resulting displacement.
+    Without ``height_path`` the map is integrated into the height. Instances of the
+    file's scene are verified in world space. ``progress`` is called as
+    ``progress(views_done, n_views)`` (:mod:`bumpkit.progress`); ``allow_external`` lets the mesh
+    refer to files outside its folder (:mod:`bumpkit.io.uris`)."""
+    mesh_path = Path(mesh_path)
+    height_path = Path(height_path) if height_path is not None else None
+    inputs = [mesh_path] + ([height_path] if height_path else []) + ([Path(normal_map)] if normal_map else [])
+    if report_dir is not None:
+        report_dir = Path(report_dir)
+        if report_dir.exists() and not report_dir.is_dir():
+            raise InputError(f"{report_dir}: exists and is not a directory")
+        report_dir.mkdir(parents=True, exist_ok=True)  # the report directory is the output
+        for name in ("report.json", "contact_sheet.png"):
+            check_output(report_dir / name, force=force, inputs=inputs)
+    mesh_file = load_mesh(mesh_path, allow_external=allow_external)
+    notices: list[str] = []
+    tex_coord, map_label, record = 0, "generated from the height", None
+    if normal_map is not None:
+        nmap, record = read_normal_map(normal_map)
+        map_label = str(normal_map)
+        map_convention = convention or (record or {}).get("convention") or "opengl"
+    else:
+        found = mesh_normal_texture(mesh_file)
+        nmap = None if found is None else found["image"]
+        map_convention = convention or "opengl"
+        if found is not None:
+            record, tex_coord, map_label = found["record"], found["tex_coord"], found["label"]
+            if record and record.get("convention", "opengl") != "opengl" and convention is None:
+                notices.append(f"{map_label}: made with the {record['convention']} convention, but glTF "
+                               "normal textures are opengl; checked as glTF reads it")
+    options = {"height_range": height_range, "texel_size": texel_size, "texture_size": texture_size,
+               "strength": strength}
+    k, strength_source = None, None
+    if height_path is None:
+        if nmap is None:
+            raise InputError(f"{mesh_path}: nothing to verify: no height map given and no normal map "
+                             "(none in the mesh's material, none passed as normal_map=)")
+        height, k, mean_slope = integrated_height(nmap, map_convention)
+        strength_source = "integrated from the normal map"
+        notices.append(f"no height map: the relief is integrated from the normal map (its mean slope, "
+                       f"{mean_slope:.2f} deg, cannot be a tileable height and is left out); this checks the "
+                       "tangent frames and green convention, not that the relief is the intended one")
+    else:
+        height = record_height(read_image(height_path), record)
+        if nmap is not None:
+            k = options_slope(options, nmap.shape[1])
+            strength_source = "options"
+            if k is None and record is not None:
+                k, strength_source = slope_per_texel(record), "recorded in the normal map"
+            if k is None:
+                k, strength_source = fit_slope(nmap, height), "fitted to the map's x slopes"
+                notices.append(f"{map_label}: its strength is not recorded; fitted slope factor "
+                               f"{k if k is not None else float('nan'):.4g} per texel from its x slopes "
+                               "(pass height_range and texel_size as the map was made to check it)")
+            if k is None:
+                raise InputError(f"{map_label}: cannot tell the strength the normal map was made with; "
+                                 "pass height_range and texel_size (or texture_size) as it was made")
+    merged, prepared = [], {}
+    for inst in mesh_file.instances:
+        i = inst.primitive
+        if i not in prepared:
+            prim = mesh_file.primitives[i]
+            where = f"{mesh_path}" + (f" primitive {i}" if len(mesh_file.primitives) > 1 else "")
+            if tex_coord == 1:
+                if prim.uvs1 is None:
+                    raise InputError(f"{where}: the normal texture uses TEXCOORD_1, which the mesh lacks")
+                prim = replace(prim, uvs=prim.uvs1, tangents=None)  # frames follow the map's UV set
+                notices.append(f"{where}: the normal texture uses TEXCOORD_1; tangents computed on it")
+            if tangents != "file":
+                prim, _ = primitive_tangents(prim, method=tangents, allow_unwrap=False, where=where)
+                notices.append(f"{where}: tangents recomputed with {tangents}")
+            arrays, lines = prepare_primitive(prim, Material(), where=where, need_tangents=True)
+            notices.extend(lines)
+            prepared[i] = arrays
+        merged.append(transform_arrays(prepared[i], inst.matrix))
+    if not merged:
+        raise InputError(f"{mesh_path}: its scene places no mesh (nothing to verify)")
+    arrays = _concatenate(merged)
+    if scale is None and k is not None:
+        tpu = texels_per_unit(arrays.positions, arrays.uvs, arrays.triangles, np.shape(height))
+        scale = displacement_scale(k, tpu, np.shape(height), np.shape(nmap))
+    result = verify_mesh(arrays, height, normal_map=nmap, convention=map_convention, scale=scale,
+                         n_views=n_views, size=size, threshold=threshold, where=str(mesh_path),
+                         progress=progress)
+    report = report_dict(result, mesh=str(mesh_path),
+                         height=str(height_path) if height_path else "integrated from the normal map",
+                         normal_map=map_label, convention=map_convention, tangents=tangents,
+                         strength={"slope_per_texel": k, "source": strength_source or "default tilt"},
+                         size=list(size), notices=notices)
+    if report_dir is not None:
+        write_contact_sheet(report_dir / "contact_sheet.png", result, force=force, inputs=inputs)
+        write_bytes_atomic(report_dir / "report.json", (json.dumps(report, indent=2) + "\n").encode(),
+                           force=force, inputs=inputs)
+    return report
+
+
+def _concatenate(parts):
+
+    if len(parts) == 1:
+        return parts[0]
+    offsets = np.cumsum([0] + [len(p.positions) for p in parts[:-1]])
+    def cat(name):
+        values = [getattr(p, name) for p in parts]
+        return None if any(v is None for v in values) else np.concatenate(values).astype(np.float32)
+    return MeshArrays(cat("positions"), np.concatenate([p.triangles + o for p, o in zip(parts, offsets)]).astype(np.int32),
+                      normals=cat("normals"), uvs=cat("uvs"), tangents=cat("tangents"))
