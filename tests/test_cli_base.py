@@ -133,7 +133,7 @@ def _keyword_defaults(function):
     (["unwrap", "m.obj"], "bumpkit.mesh.unwrap:unwrap", {}),
     # --light X,Y,Z builds the library's Light (render_mesh's light=None is that same default)
     (["render", "m.obj", "-o", "o.png"], "bumpkit.render.pipeline:render_mesh", {"light": "light_flag"}),
-    (["verify", "m.obj", "--height", "h.png"], "bumpkit.verify.normalmap:run_verification",
+    (["verify", "m.obj", "--height", "h.png"], "bumpkit.verify.run:run_verification",
      {"normal_convention": "convention", "views": "n_views", "output": "report_dir"}),
 ])
 def test_cli_defaults_are_the_library_functions_defaults(argv, function, renames):

@@ -116,6 +116,6 @@ def test_verify_cli_passes_the_bake_and_fails_a_wrong_convention(tmp_path, capsy
     assert report["passed"] and report["overall"]["mean_deg"] <= 1.0
     rc, _, err = _run(["verify", glb, "--normal-map", out / "normal.png", "--high", high, "--views", 3,
                        "--size", 160, "--normal-convention", "directx"], capsys)
-    assert rc == 1 and "FAIL" in err
+    assert rc == 3 and "FAIL" in err  # a verification that ran and failed
 
 
