@@ -186,6 +186,13 @@ def test_non_finite_json_numbers(tmp_path, capsys, literal):
     _refused(tmp_path, capsys, _write(tmp_path, None, blob, json_text=text.encode()), "not valid glTF JSON")
 
 
+def test_null_count(tmp_path, capsys):
+    gltf, blob = base_gltf()
+    text = json.dumps(gltf).replace('"count": 4', '"count": null', 1)
+    _refused(tmp_path, capsys, _write(tmp_path, None, blob, json_text=text.encode()),
+             "accessors[0].count must be an integer >= 1 (got None)")
+
+
 @pytest.mark.parametrize("asset", ['"2.0"', "null", "[]", '{"version": 2}'])
 def test_asset_not_an_object(tmp_path, capsys, asset):
     gltf, blob = base_gltf()
@@ -217,6 +224,8 @@ def test_asset_not_an_object(tmp_path, capsys, asset):
     (("animations", 0, "samplers", 0, "output"), "7", "animations[0].samplers[0].output must be an integer"),
     (("animations", 0, "channels", 0, "sampler"), 1, "animations[0].channels[0].sampler must be an integer in 0..0"),
     (("animations", 0, "channels", 0, "target", "node"), 9, "channels[0].target.node points at nodes[9]"),
+    (("accessors", 6, "bufferView"), 99, "accessors[6].bufferView points at bufferViews[99]"),  # animation input
+    (("accessors", 8, "bufferView"), 99, "accessors[8].bufferView points at bufferViews[99]"),  # skin matrices
     (("skins", 0, "joints", 0), 9, "skins[0].joints[0] points at nodes[9]"),
     (("skins", 0, "inverseBindMatrices"), 12, "skins[0].inverseBindMatrices points at accessors[12]"),
     (("images", 0, "bufferView"), 99, "images[0].bufferView points at bufferViews[99]"),
