@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import warnings
 import time
 from pathlib import Path
 
@@ -210,7 +211,11 @@ def run_render(args) -> int:
             continue  # in the file but not in its scene: viewers do not draw it
         slot[i] = len(meshes)
         where = f"{mesh_path}" + (f" primitive {i} ({prim.name})" if len(mesh_file.primitives) > 1 else "")
-        material = material_for_primitive(mesh_file, prim, where=where)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            material = material_for_primitive(mesh_file, prim, where=where)
+        for w in caught:
+            print(f"bumpkit: warning: {w.message}", file=sys.stderr)
         names = {**material.names, **changes.get("names", {})}
         material = material.with_(**{**changes, "names": names})
         arrays, notices = prepare_primitive(prim, material, where=where)

@@ -9,11 +9,14 @@ Mapping (glTF 2.0 spec, 3.9 Materials):
 - ``emissiveTexture`` x ``emissiveFactor`` -> emissive
 - ``alphaMode`` / ``alphaCutoff`` (default 0.5) / ``doubleSided``
 
-glTF keeps no light map or displacement map: those come from flags only. Each map
-must use TEXCOORD_0 (``texCoord`` 0); a texture on another set is reported, not guessed.
+glTF keeps no light map or displacement map: those come from flags only. Each map keeps
+its ``texCoord`` (0 or 1; others are refused) and its ``KHR_texture_transform``
+(:func:`texture_transform_matrix`), in ``Material.uv_sets`` / ``Material.uv_transforms``.
 """
 
 from __future__ import annotations
+
+import warnings
 
 import numpy as np
 
@@ -64,8 +67,6 @@ def texture_bytes(mesh_file, texture_index: int, where: str = "glTF"):
 def _texture(doc, buffers, info, mesh_file, where: str, what: str):
     if info is None or info.index is None:
         return None
-    if (info.texCoord or 0) != 0:
-        raise InputError(f"{where}: the {what} uses TEXCOORD_{info.texCoord}; only TEXCOORD_0 is supported")
     try:
         texture = doc.textures[info.index]
     except (IndexError, TypeError):
@@ -73,6 +74,58 @@ def _texture(doc, buffers, info, mesh_file, where: str, what: str):
     if texture.source is None:
         raise InputError(f"{where}: {what} texture {info.index} has no image")
     return _decode(_image_bytes(doc, buffers, texture.source, mesh_file, where), f"{where} {what}")
+
+
+#: the glTF UV flip (u, v) -> (u, 1 - v) as an affine matrix; it is its own inverse
+_FLIP_V = np.array([[1.0, 0.0, 0.0], [0.0, -1.0, 1.0], [0.0, 0.0, 1.0]])
+
+
+def texture_transform_matrix(ext: dict | None) -> np.ndarray:
+    """KHR_texture_transform (offset, rotation, scale) -> (3, 3) float64 acting on internal v-up UVs.
+
+    The extension defines ``uv' = T(offset) R(rotation) S(scale) uv`` on glTF's v-down UVs,
+    with R = mat3(cos, sin, 0, -sin, cos, 0, 0, 0, 1) in GLSL's column order; bumpkit's
+    UVs are (u, 1 - v), so the matrix returned is F T R S F with F that flip.
+    """
+    ext = ext or {}
+    ox, oy = (float(x) for x in ext.get("offset", (0.0, 0.0)))
+    r = float(ext.get("rotation", 0.0))
+    sx, sy = (float(x) for x in ext.get("scale", (1.0, 1.0)))
+    c, s = np.cos(r), np.sin(r)
+    t = np.array([[1.0, 0.0, ox], [0.0, 1.0, oy], [0.0, 0.0, 1.0]])
+    rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    m = _FLIP_V @ t @ rot @ np.diag([sx, sy, 1.0]) @ _FLIP_V
+    if not np.isfinite(m).all():
+        raise InputError("KHR_texture_transform: offset, rotation and scale must be finite")
+    return m
+
+
+def check_normal_transform(ext: dict | None, where: str) -> None:
+    """Warn when a normal texture's KHR_texture_transform rotates it.
+
+    Tangents follow the untransformed UVs (MikkTSpace, or the file's TANGENT), so a
+    rotated texture turns the normal map's x/y axes against the tangent frame by the
+    rotation angle: its relief is lit as if turned by that angle (a scale with
+    unequal signs or sizes skews it likewise). glTF's extension leaves the tangent
+    space as it is; the fix is to bake the rotation into the texture or the tangents.
+    """
+    r = float((ext or {}).get("rotation", 0.0))
+    if r != 0.0:
+        warnings.warn(f"{where}: KHR_texture_transform rotates the normal texture by {np.degrees(r):.1f} deg; "
+                      "the tangent frame follows the untransformed UVs, so its relief is lit turned by "
+                      "that angle (bake the rotation into the texture or the tangents)", UserWarning, stacklevel=2)
+
+
+def _uv_of(info, where: str, what: str):
+    """(UV set, transform matrix or None, the extension's dict) of a glTF textureInfo."""
+    ext = (info.extensions or {}).get("KHR_texture_transform") if info.extensions else None
+    tex_coord = info.texCoord or 0
+    if ext is not None and ext.get("texCoord") is not None:
+        tex_coord = ext["texCoord"]  # the extension's texCoord overrides the textureInfo's
+    if tex_coord not in (0, 1):
+        raise InputError(f"{where}: the {what} uses TEXCOORD_{tex_coord}; only TEXCOORD_0 and TEXCOORD_1 "
+                         "are supported")
+    return int(tex_coord), (None if ext is None else texture_transform_matrix(ext)), ext
 
 
 def material_from_gltf(mesh_file, material_index, *, where: str = "glTF") -> Material:
@@ -117,7 +170,19 @@ def material_from_gltf(mesh_file, material_index, *, where: str = "glTF") -> Mat
     kwargs["double_sided"] = bool(m.doubleSided)
     label = m.name or f"material {material_index}"
     kwargs["names"] = {k: f"({label} in {where})" for k in ("base_map", "normal_map", "gloss_map", "emissive_map")}
-    return Material(**kwargs)
+    uv_sets, uv_transforms = {}, {}
+    for fld, info, what in (("base_map", pbr.baseColorTexture if pbr else None, "base colour texture"),
+                            ("gloss_map", pbr.metallicRoughnessTexture if pbr else None, "metallic-roughness texture"),
+                            ("normal_map", normal, "normal texture"),
+                            ("emissive_map", m.emissiveTexture, "emissive texture")):
+        if info is None or info.index is None or kwargs.get(fld) is None:
+            continue
+        uv_sets[fld], transform, ext = _uv_of(info, where, what)
+        if transform is not None:
+            uv_transforms[fld] = transform
+        if fld == "normal_map":
+            check_normal_transform(ext, f"{where} ({label})")
+    return Material(**kwargs, uv_sets=uv_sets, uv_transforms=uv_transforms)
 
 
 def material_for_primitive(mesh_file, prim, *, where: str = "mesh") -> Material:

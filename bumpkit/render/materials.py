@@ -27,6 +27,9 @@ from .camera import set_uniform
 from .textures import upload_texture
 
 MAX_MAP_SIZE = 16384
+#: maps the surface pass samples through a UV set and transform of their own (u_uvt_NAME, u_uvs_NAME)
+UV_MAPS = {"base_map": "base", "normal_map": "normal", "gloss_map": "gloss", "alpha_map": "alpha",
+           "emissive_map": "emissive"}
 
 #: map field -> shader define
 MAP_DEFINES = {
@@ -101,6 +104,19 @@ class Material:
     displace_relative: bool = False
     double_sided: bool = True
     names: dict = field(default_factory=dict)  # map field -> source name for messages
+    #: map field -> UV set (0: TEXCOORD_0, 1: TEXCOORD_1); unlisted maps use 0 (the light map 1)
+    uv_sets: dict = field(default_factory=dict)
+    #: map field -> (3, 3) affine transform of the internal (v-up) UVs before sampling
+    #: (glTF KHR_texture_transform, see bumpkit.render.gltfmaterial.texture_transform_matrix)
+    uv_transforms: dict = field(default_factory=dict)
+
+    def uv_set(self, fld: str) -> int:
+        return int(self.uv_sets.get(fld, 1 if fld == "lightmap" else 0))
+
+    @property
+    def uses_uv1(self) -> bool:
+        """True when a map other than the light map samples TEXCOORD_1."""
+        return any(getattr(self, f) is not None and self.uv_set(f) == 1 for f in UV_MAPS)
 
     @property
     def displaces(self) -> bool:
@@ -108,6 +124,8 @@ class Material:
 
     def defines(self) -> dict:
         d = {define: 1 for fld, define in MAP_DEFINES.items() if getattr(self, fld) is not None}
+        if self.uses_uv1:
+            d["NEEDS_UV1"] = 1
         if self.normal_map is not None and self.normal_frame == "mikktspace":
             d["NORMAL_FRAME_MIKKTSPACE"] = 1
         if self.alpha_mode == "mask":
@@ -160,6 +178,13 @@ def check_material(material: Material) -> Material:
         raise InputError(f"normal frame {m.normal_frame!r}: expected one of {', '.join(NORMAL_FRAMES)}")
     if m.normal_convention not in GREEN_SIGN:
         raise InputError(f"normal-map convention {m.normal_convention!r}: expected one of {', '.join(GREEN_SIGN)}")
+    for fld, uv_set in m.uv_sets.items():
+        if uv_set not in (0, 1):
+            raise InputError(f"{_label(m, fld)}: TEXCOORD_{uv_set}: only TEXCOORD_0 and TEXCOORD_1 are supported")
+    for fld, t in m.uv_transforms.items():
+        t = np.asarray(t, np.float64)
+        if t.shape != (3, 3) or not np.isfinite(t).all():
+            raise InputError(f"{_label(m, fld)}: texture transform must be a finite 3x3 matrix")
     for value, label in ((m.normal_scale, "normal scale"), (m.displace_scale, "displacement scale"),
                          (m.gloss, "gloss"), (m.specular, "specular")):
         if not np.isfinite(float(value)):
@@ -224,6 +249,9 @@ class MaterialTextures:
         set_uniform(program, "u_alpha_cutoff", float(m.alpha_cutoff))
         set_uniform(program, "u_emissive", np.asarray(m.emissive, np.float32))
         set_uniform(program, "u_double_sided", bool(m.double_sided))
+        for fld, short in UV_MAPS.items():
+            set_uniform(program, f"u_uvt_{short}", np.asarray(m.uv_transforms.get(fld, np.eye(3)), np.float32))
+            set_uniform(program, f"u_uvs_{short}", float(m.uv_set(fld)))
         self.bind(program)
 
     def release(self) -> None:

@@ -92,7 +92,12 @@ def check_mesh_for_material(arrays: MeshArrays, material: Material, name: str = 
     if arrays.normals is None:
         raise InputError(f"{name}: has no vertex normals (compute them first)")
     needs_uv = [f for f in ("base_map", "normal_map", "gloss_map", "alpha_map", "emissive_map", "height_map")
-                if getattr(material, f) is not None]
+                if getattr(material, f) is not None and material.uv_set(f) == 0]
+    needs_uv1 = [f for f in ("base_map", "normal_map", "gloss_map", "alpha_map", "emissive_map")
+                 if getattr(material, f) is not None and material.uv_set(f) == 1]
+    if needs_uv1 and arrays.uvs1 is None:
+        raise InputError(f"{name}: has no second texture coordinates (TEXCOORD_1), needed by "
+                         f"{', '.join(f.replace('_', ' ') for f in needs_uv1)}")
     if needs_uv and arrays.uvs is None:
         raise InputError(f"{name}: has no texture coordinates (TEXCOORD_0), needed by "
                          f"{', '.join(f.replace('_', ' ') for f in needs_uv)}; unwrap it first "
@@ -142,7 +147,7 @@ def make_scene(ctx, arrays: MeshArrays, material: Material, light: Light | None 
             arrays = subdivide_to(arrays, MAX_TESS_LEVEL * tps / density)
         scales = arrays.scales
     mesh = GpuMesh(ctx, arrays.positions, arrays.triangles, normals=arrays.normals, uvs=arrays.uvs,
-                   uvs1=arrays.uvs1 if material.lightmap is not None else None,
+                   uvs1=arrays.uvs1 if (material.lightmap is not None or material.uses_uv1) else None,
                    tangents=arrays.tangents if material.normal_map is not None else None,
                    scales=scales)
     textures = MaterialTextures(ctx, material, mipmaps=mipmaps)

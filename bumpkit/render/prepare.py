@@ -37,13 +37,14 @@ def prepare_primitive(prim, material: Material, *, where: str = "mesh",
     if need_tangents is None:
         need_tangents = material.normal_map is not None
     if need_tangents and prim.tangents is None:
+        uv_set = material.uv_set("normal_map") if material.normal_map is not None else 0
+        if (prim.uvs if uv_set == 0 else prim.uvs1) is None:
 
-        if prim.uvs is None:
-
-            raise InputError(f"{where}: has no texture coordinates (TEXCOORD_0), needed by the normal map; "
+            raise InputError(f"{where}: has no texture coordinates (TEXCOORD_{uv_set}), needed by the normal map; "
                              "unwrap it first (bumpkit unwrap MESH -o OUT.glb)")
         had_normals = prim.normals is not None
-        prim, stats = primitive_tangents(prim, method=tangent_method, allow_unwrap=False, where=where)
+        prim, stats = primitive_tangents(prim, method=tangent_method, allow_unwrap=False, where=where,
+                                         uv_set=uv_set)
         if stats.computed_normals and not had_normals:
             notices.append(f"{where}: no normals; computed angle-weighted vertex normals")
         notices.append(f"{where}: no tangents; computed {tangent_method} tangents "
