@@ -16,7 +16,9 @@ the glTF 2.0 JSON schema and the spec's validity rules (glTF 2.0, section 5 and
   lies within its view, and the view within its buffer (sparse indices and values too);
 - accessors without a buffer view (all zeros) hold at most :data:`MAX_ZERO_ELEMENTS`;
 - a primitive's attributes and morph targets have POSITION's count and the formats
-  the spec requires (POSITION VEC3, TANGENT VEC4, ...), its indices are unsigned SCALAR.
+  the spec requires (POSITION VEC3, TANGENT VEC4, ...), its indices are unsigned SCALAR;
+- the references of the extensions the writer keeps (texture infos in material
+  extensions, texture image sources, material variants, GPU instancing) exist too.
 
 The JSON itself is parsed strictly (:func:`parse_json`): no NaN/Infinity, no numbers
 that overflow to infinity, at most :data:`MAX_JSON_DEPTH` levels of nesting.
@@ -423,6 +425,9 @@ def check_document(gltf: dict, where: str) -> None:
     for i, tex in enumerate(c.array("textures")):
         c.ref(tex, "source", f"textures[{i}]", "images")
         c.ref(tex, "sampler", f"textures[{i}]", "samplers")
+        for name, ext in (c.obj(tex, "extensions", f"textures[{i}]") or {}).items():
+            if isinstance(ext, dict):  # KHR_texture_basisu, EXT_texture_webp, ...: another image
+                c.ref(ext, "source", f"textures[{i}].extensions.{name}", "images")
     for i, mat in enumerate(c.array("materials")):
         _check_material(c, mat, f"materials[{i}]")
     for i, skin in enumerate(c.array("skins")):
@@ -473,6 +478,12 @@ def _check_primitive(c: _Checker, prim: dict, ptr: str, accessors: list) -> None
         counts[name] = accessors[c.index(value, f"{ptr}.attributes.{name}", "accessors")]
     indices = c.ref(prim, "indices", ptr, "accessors")
     c.ref(prim, "material", ptr, "materials")
+    variants = (c.obj(prim, "extensions", ptr) or {}).get("KHR_materials_variants")
+    if isinstance(variants, dict):
+        for k, mapping in enumerate(variants.get("mappings") or []):
+            if isinstance(mapping, dict):
+                c.ref(mapping, "material", f"{ptr}.extensions.KHR_materials_variants.mappings[{k}]", "materials",
+                      required=True)
     c.integer(prim, "mode", ptr, hi=6)
     targets = prim.get("targets")
     if targets is not None and (not isinstance(targets, list) or not all(isinstance(t, dict) for t in targets)):
@@ -516,6 +527,16 @@ def _check_material(c: _Checker, mat: dict, ptr: str) -> None:
             c.integer(info, "texCoord", f"{pptr}.{key}")
             c.number(info, "scale", f"{pptr}.{key}")
             c.number(info, "strength", f"{pptr}.{key}")
+    # texture infos inside material extensions (clearcoatTexture, sheenColorTexture, ...)
+    stack = [(f"{ptr}.extensions", c.obj(mat, "extensions", ptr) or {})]
+    while stack:  # each step takes one object off; the JSON's depth is bounded
+        eptr, obj = stack.pop()
+        for key, value in obj.items():
+            if isinstance(value, dict):
+                if key.endswith("Texture"):
+                    c.ref(value, "index", f"{eptr}.{key}", "textures", required=True)
+                    c.integer(value, "texCoord", f"{eptr}.{key}")
+                stack.append((f"{eptr}.{key}", value))
     c.numbers(mat, "emissiveFactor", ptr, 3)
     c.string(mat, "alphaMode", ptr, choices=("OPAQUE", "MASK", "BLEND"))
     c.number(mat, "alphaCutoff", ptr)
