@@ -37,7 +37,7 @@ Making the comparison fair:
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -48,6 +48,7 @@ from ..maps.normalmap import height_to_normal
 from ..render.camera import frame_bounds, orbit_views
 from ..render.context import get_context
 from ..render.displace import texels_per_unit
+from .relief import bounded_scales, masked_pixels, uv_mask
 from ..render.materials import Material
 from ..render.pipeline import encode_srgb8, make_scene, render_scene
 from ..render.surface import draw_surface
@@ -115,6 +116,8 @@ class VerifyResult:
     threshold: float
     seconds: float = 0.0
     maps: dict = field(default_factory=dict, repr=False)
+    #: where the reference relief was bounded (bumpkit.verify.relief), or None
+    relief: dict | None = None
 
     @property
     def pooled(self) -> dict:
@@ -396,6 +399,14 @@ def verify_mesh(arrays, height, *, normal_map=None, convention: str = "opengl", 
         if abs(nw / nh - hw / hh) > 1e-6:
             raise InputError(f"normal map is {nw}x{nh} but the height map is {hw}x{hh}: "
                              "they cannot describe the same texels")
+    bad_uv = None
+    relief = None
+    if relative:
+        # the relief a map stands for grows with the local texel size: bound it (verify.relief)
+        scales, bad, relief = bounded_scales(arrays.positions, arrays.uvs, arrays.triangles, h01, float(scale), tpu)
+        arrays = replace(arrays, scales=scales)
+        if bad.any():
+            bad_uv = uv_mask(arrays.uvs, arrays.triangles, bad)
     ctx = ctx or get_context()
     scenes = {
         "bump": make_scene(ctx, arrays, Material(normal_map=normal_map, normal_convention=convention),
@@ -420,13 +431,18 @@ def verify_mesh(arrays, height, *, normal_map=None, convention: str = "opengl", 
             rays = _view_rays(camera, size)
             angles, mask = compare_normals(nb, nd, ng, rays, db, dd, cb, cd, cg, scale,
                                            occlusion=(compare == "displaced"))
+            uv_image = None
+            if bad_uv is not None:  # where the map cannot be represented: left out
+                uv_image = _render_uv(scenes["bump"], camera, size)
+                mask &= ~masked_pixels(bad_uv, uv_image)
             sel = angles[mask]
             s = _stats(sel)
             view = ViewResult(camera.name, float(az), float(el), s["pixels"], s["mean_deg"], s["p95_deg"],
                               s["max_deg"], s["share_over_5deg"],
                               judged=s["pixels"] >= MIN_VIEW_SHARE * size[0] * size[1])
             if view.failed(float(threshold)):
-                view.region = _error_region(angles, mask, _render_uv(scenes["bump"], camera, size),
+                view.region = _error_region(angles, mask, uv_image if uv_image is not None
+                                            else _render_uv(scenes["bump"], camera, size),
                                             2.0 * float(threshold), np.shape(normal_map))
             view.images["angles"] = sel
             if keep_images:
@@ -445,7 +461,7 @@ def verify_mesh(arrays, height, *, normal_map=None, convention: str = "opengl", 
     finally:
         for scene in scenes.values():
             scene.release()
-    result = VerifyResult(results, float(scale), tpu, float(threshold), time.perf_counter() - t0)
+    result = VerifyResult(results, float(scale), tpu, float(threshold), time.perf_counter() - t0, relief=relief)
     result.maps = {"height": h01, "normal_map": normal_map}
     return result
 
@@ -461,6 +477,7 @@ def report_dict(result: VerifyResult, **extra) -> dict:
         "texels_per_unit": result.texels_per_unit,
         "overall": result.pooled,
         "views": [v.stats(result.threshold) for v in result.views],
+        "relief_bound": result.relief,
         "seconds": result.seconds,
         **extra,
     }

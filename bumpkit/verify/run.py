@@ -128,6 +128,12 @@ def run_verification(mesh_path, height_path=None, *, normal_map=None, convention
     result = verify_mesh(arrays, height, normal_map=nmap, convention=map_convention, scale=scale,
                          n_views=n_views, size=size, threshold=threshold, where=str(mesh_path),
                          progress=progress)
+    bound = result.relief or {}
+    if bound.get("bounded_area_share", 0) > 0:
+        notices.append(f"{mesh_path}: the UV layout's texel size varies {bound['texel_size_ratio']:.0f}x; where the "
+                       f"relief the map stands for would rise above {bound['max_relief_fraction']:.0%} of the mesh's "
+                       f"size ({bound['bounded_area_share']:.1%} of the surface) the map cannot be represented "
+                       "as its relief: the reference is bounded there and those pixels are left out")
     report = report_dict(result, mesh=str(mesh_path),
                          height=str(height_path) if height_path else "integrated from the normal map",
                          normal_map=map_label, convention=map_convention, tangents=tangents,
