@@ -88,7 +88,11 @@ def resolve_path(name: str, folder: str | os.PathLike, *, allow_external: bool =
 
 def read_file(target: Path, *, length: int | None = None, limit: int = MAX_RESOURCE_BYTES, what: str,
               where: str) -> bytes:
-    """The bytes of a regular file: exactly ``length`` of them if given, else all, at most ``limit``."""
+    """The bytes of a regular file: exactly ``length`` of them if given, else all, at most ``limit``.
+
+    ``target`` is a path :func:`resolve_uri` or :func:`resolve_path` returned (links
+    already followed): a symbolic link found there is refused.
+    """
     def fail(problem: str):
         raise InputError(f"{where}: {what} ({target}) {problem}")
 
@@ -98,8 +102,10 @@ def read_file(target: Path, *, length: int | None = None, limit: int = MAX_RESOU
         st = os.stat(target)
         if not stat.S_ISREG(st.st_mode):
             fail("is not a regular file")
-        # O_NONBLOCK: a FIFO swapped in after the stat cannot block the open
-        fd = os.open(target, os.O_RDONLY | os.O_NONBLOCK | os.O_CLOEXEC | getattr(os, "O_NOCTTY", 0))
+        # O_NONBLOCK: a FIFO swapped in after the stat cannot block the open; O_NOFOLLOW:
+        # ``target`` is a resolved path, so a link found there now was swapped in after the check
+        fd = os.open(target, os.O_RDONLY | os.O_NONBLOCK | os.O_CLOEXEC | getattr(os, "O_NOCTTY", 0)
+                     | getattr(os, "O_NOFOLLOW", 0))
     except FileNotFoundError:
         fail("does not exist")
     except OSError as exc:
