@@ -150,6 +150,9 @@ def _material_defines(scene) -> dict:
         defines["HAS_NORMAL_MAP"] = 1
     if material.alpha_mode == "mask":
         defines["ALPHA_MASK"] = 1
+    if scene.mesh.has("in_uv1") and any(material.uv_set(f) == 1 for f in ("base_map", "normal_map")
+                                        if getattr(material, f) is not None):
+        defines["NEEDS_UV1"] = 1
     return defines
 
 

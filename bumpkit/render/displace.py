@@ -161,6 +161,9 @@ def draw_displaced(scene, camera: Camera, *, output: str = "color",
     ctx = scene.ctx
     material = scene.textures.material
     defines = {k: v for k, v in material.defines().items() if k in ("HAS_BASE_MAP", "HAS_GLOSS_MAP")}
+    if scene.mesh.has("in_uv1") and any(material.uv_set(f) == 1 for f in ("base_map", "gloss_map")
+                                        if getattr(material, f) is not None):
+        defines["NEEDS_UV1"] = 1  # the base colour or gloss map samples TEXCOORD_1
     if OUTPUTS[output]:
         defines[OUTPUTS[output]] = 1
     program = load_program(ctx, "displace", defines)

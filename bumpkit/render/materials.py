@@ -216,6 +216,27 @@ def check_material(material: Material) -> Material:
     return replace(m, **changes)
 
 
+def normal_uv_frame(transform) -> np.ndarray:
+    """(2, 2) float32: turns a transformed normal map's x/y into the untransformed tangent frame.
+
+    The normal texture is sampled at ``t = A uv + b`` (``A`` the linear part of
+    ``transform``, internal v-up UVs) while the tangents follow ``uv``. For the height the
+    map stands for, ``grad_uv h = A^T grad_t H``: the map's x/y (the slopes in the texture's
+    axes) belong in the tangent frame as ``A^T xy``. Only the orthogonal part ``Q`` of the
+    polar decomposition ``A = Q P`` is applied (``Q^T``): a rotation or mirror turns the
+    relief with the texture, a scale (tiling) leaves the map's strength as glTF viewers do.
+
+    Parameters
+    ----------
+    transform : (3, 3) array or None (identity)
+    """
+    if transform is None:
+        return np.eye(2, dtype=np.float32)
+    a = np.asarray(transform, np.float64)[:2, :2]
+    u, _, vt = np.linalg.svd(a)
+    return (u @ vt).T.astype(np.float32)
+
+
 class MaterialTextures:
     """GL textures of a checked material, bound to fixed texture units per draw."""
 
@@ -252,6 +273,7 @@ class MaterialTextures:
         for fld, short in UV_MAPS.items():
             set_uniform(program, f"u_uvt_{short}", np.asarray(m.uv_transforms.get(fld, np.eye(3)), np.float32))
             set_uniform(program, f"u_uvs_{short}", float(m.uv_set(fld)))
+        set_uniform(program, "u_normal_uv_frame", normal_uv_frame(m.uv_transforms.get("normal_map")))
         self.bind(program)
 
     def release(self) -> None:

@@ -24,7 +24,7 @@ PATTERN_DEFINES = {name: i + 1 for i, name in enumerate(PATTERNS)}
 
 
 def procedural_program(ctx, pattern: str, *, lit: bool = False, normal_map: bool = False,
-                       bake: bool = False, linear: bool = True):
+                       bake: bool = False, linear: bool = True, uv1: bool = False):
     """The program drawing ``pattern``; see the header of procedural_pattern.glsl for the variants."""
     defines = {"PATTERN": PATTERN_DEFINES[check_pattern(pattern)]}
     if bake:
@@ -33,6 +33,8 @@ def procedural_program(ctx, pattern: str, *, lit: bool = False, normal_map: bool
         defines["LIT"] = 1
         if normal_map:
             defines["HAS_NORMAL_MAP"] = 1
+            if uv1:
+                defines["NEEDS_UV1"] = 1  # the normal map samples TEXCOORD_1
     elif linear:
         defines["LINEAR_OUTPUT"] = 1
     return load_program(ctx, "procedural_pattern", defines)
@@ -69,7 +71,8 @@ def draw_procedural(ctx, mesh, camera: Camera, light, pattern: str, *, lit: bool
 
     normal_map = bool(lit and textures is not None and textures.material.normal_map is not None
                       and mesh.has("in_tangent"))
-    program = procedural_program(ctx, pattern, lit=lit, normal_map=normal_map)
+    uv1 = normal_map and textures.material.uv_set("normal_map") == 1 and mesh.has("in_uv1")
+    program = procedural_program(ctx, pattern, lit=lit, normal_map=normal_map, uv1=uv1)
     set_frame_uniforms(program, camera, light, model)
     set_uniform(program, "u_pattern_origin", pattern_origin(mesh.bounds, center))
     if textures is not None:

@@ -4,6 +4,8 @@
 // s maps onto texel centres, (s * (W - 1) + 0.5) / W, so s = 0 and s = 1 read the end texels.
 //   HAS_BASE_MAP    base colour texture (sRGB, sampled linear)            TEXCOORD_0
 //   HAS_NORMAL_MAP  bump-mapped normal N' from a tangent-space normal map  TEXCOORD_0 + tangents
+//   (the TEXCOORD column is the default: each map samples its own set and transform, uv_for in
+//   lib_uv.glsl; NEEDS_UV1 brings in TEXCOORD_1 when a map uses it)
 //   PATTERN         base colour replaced by one of the course's procedural textures at the object-space
 //                   position (procedural_lib.glsl), sRGB-decoded
 //   ALPHA_MASK      discard fragments with alpha < u_alpha_cutoff
@@ -12,6 +14,7 @@
 #include "lib_normal_map.glsl"
 #include "procedural_lib.glsl"
 #include "lib_transform.glsl"
+#include "lib_uv.glsl"
 
 #if defined VERTEX_SHADER
 
@@ -19,6 +22,9 @@ in vec3 in_position;
 in vec3 in_normal;
 #if defined HAS_BASE_MAP || defined HAS_NORMAL_MAP || defined ALPHA_MASK
 in vec2 in_uv0;
+#endif
+#ifdef NEEDS_UV1
+in vec2 in_uv1;
 #endif
 #ifdef HAS_NORMAL_MAP
 in vec4 in_tangent;
@@ -29,6 +35,7 @@ uniform vec3 u_pattern_origin;  // procedural patterns' centre in object space
 out vec3 v_object_pos;
 out vec3 v_normal;
 out vec2 v_uv0;
+out vec2 v_uv1;
 out vec4 v_tangent;
 
 void main() {
@@ -38,6 +45,11 @@ void main() {
     v_uv0 = in_uv0;
 #else
     v_uv0 = vec2(0.0);
+#endif
+#ifdef NEEDS_UV1
+    v_uv1 = in_uv1;
+#else
+    v_uv1 = v_uv0;
 #endif
 #ifdef HAS_NORMAL_MAP
     v_tangent = model_tangent(in_tangent);
@@ -52,6 +64,7 @@ void main() {
 in vec3 v_object_pos;
 in vec3 v_normal;
 in vec2 v_uv0;
+in vec2 v_uv1;
 in vec4 v_tangent;
 
 uniform vec3 u_light_dir;
@@ -67,7 +80,7 @@ out vec4 f_color;
 void main() {
     vec4 base = u_base_color;
 #ifdef HAS_BASE_MAP
-    base *= texture(u_base_map, v_uv0);
+    base *= texture(u_base_map, uv_for(v_uv0, v_uv1, u_uvs_base, u_uvt_base));
 #endif
 #ifdef PATTERN
     base.rgb = procedural_srgb_to_linear(procedural_color(v_object_pos));
@@ -77,7 +90,7 @@ void main() {
         discard;
     }
 #endif
-    vec3 n = shading_normal(v_normal, v_tangent, v_uv0);
+    vec3 n = shading_normal(v_normal, v_tangent, uv_for(v_uv0, v_uv1, u_uvs_normal, u_uvt_normal));
     if (!gl_FrontFacing) {
         n = -n;  // seen from behind (open meshes): light the side we see
     }

@@ -14,9 +14,13 @@
 // differences over one texel (the kernel bumpkit.normalmap uses by default).
 // Patches with a degenerate UV triangle have no (u, v) derivatives: they write coverage 0.5
 // in OUTPUT_NORMAL mode so verification can leave them out.
+// The height map samples TEXCOORD_0 as it is (it comes from flags, not a file's material); the
+// base colour and gloss maps sample their own set and transform (uv_for in lib_uv.glsl; with
+// NEEDS_UV1 TEXCOORD_1 is carried through the tessellation stages, interpolated as uv0 is).
 
 #include "lib_lighting.glsl"
 #include "lib_transform.glsl"
+#include "lib_uv.glsl"
 
 uniform sampler2D u_height_map;
 
@@ -26,14 +30,23 @@ in vec3 in_position;
 in vec3 in_normal;
 in vec2 in_uv0;
 in float in_scale;
+#ifdef NEEDS_UV1
+in vec2 in_uv1;
+#endif
 
 out vec3 vc_position;
 out vec3 vc_normal;
 out vec2 vc_uv;
+out vec2 vc_uv1;
 out float vc_scale;
 
 void main() {
     vc_scale = in_scale;
+#ifdef NEEDS_UV1
+    vc_uv1 = in_uv1;
+#else
+    vc_uv1 = in_uv0;
+#endif
     vc_position = in_position;
     vc_normal = in_normal;
     vc_uv = in_uv0;
@@ -46,11 +59,13 @@ layout(vertices = 3) out;
 in vec3 vc_position[];
 in vec3 vc_normal[];
 in vec2 vc_uv[];
+in vec2 vc_uv1[];
 in float vc_scale[];
 
 out vec3 tc_position[];
 out vec3 tc_normal[];
 out vec2 tc_uv[];
+out vec2 tc_uv1[];
 out float tc_scale[];
 
 uniform float u_texels_per_unit;
@@ -66,6 +81,7 @@ void main() {
     tc_position[gl_InvocationID] = vc_position[gl_InvocationID];
     tc_normal[gl_InvocationID] = vc_normal[gl_InvocationID];
     tc_uv[gl_InvocationID] = vc_uv[gl_InvocationID];
+    tc_uv1[gl_InvocationID] = vc_uv1[gl_InvocationID];
     tc_scale[gl_InvocationID] = vc_scale[gl_InvocationID];
     if (gl_InvocationID == 0) {
         // outer level i belongs to the edge opposite vertex i
@@ -83,6 +99,7 @@ layout(triangles, equal_spacing, ccw) in;
 in vec3 tc_position[];
 in vec3 tc_normal[];
 in vec2 tc_uv[];
+in vec2 tc_uv1[];
 in float tc_scale[];
 
 uniform float u_displace_scale;
@@ -95,6 +112,7 @@ uniform float u_move;
 out vec3 v_world_pos;
 out vec3 v_base_normal;
 out vec2 v_uv0;
+out vec2 v_uv1;
 // the patch's surface derivatives, the same at all its vertices
 out vec3 v_dp_du;
 out vec3 v_dp_dv;
@@ -140,6 +158,7 @@ void main() {
     v_world_pos = world.xyz;
     v_base_normal = n_raw;
     v_uv0 = uv;
+    v_uv1 = b.x * tc_uv1[0] + b.y * tc_uv1[1] + b.z * tc_uv1[2];
     gl_Position = u_proj * u_view * world;
 }
 
@@ -148,6 +167,7 @@ void main() {
 in vec3 v_world_pos;
 in vec3 v_base_normal;
 in vec2 v_uv0;
+in vec2 v_uv1;
 in vec3 v_dp_du;
 in vec3 v_dp_dv;
 in vec3 v_dn_du;
@@ -248,11 +268,11 @@ void main() {
 #else
     vec4 base = u_base_color;
 #ifdef HAS_BASE_MAP
-    base *= texture(u_base_map, v_uv0);
+    base *= texture(u_base_map, uv_for(v_uv0, v_uv1, u_uvs_base, u_uvt_base));
 #endif
     float gloss = u_gloss;
 #ifdef HAS_GLOSS_MAP
-    gloss *= texture(u_gloss_map, v_uv0).r;
+    gloss *= texture(u_gloss_map, uv_for(v_uv0, v_uv1, u_uvs_gloss, u_uvt_gloss)).r;
 #endif
     vec3 view_dir = normalize(u_camera_pos - v_world_pos);
     vec3 color = base.rgb * irradiance_term(n) + specular_term(n, view_dir, gloss);

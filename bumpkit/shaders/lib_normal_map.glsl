@@ -8,15 +8,21 @@
 // the bitangent), so this follows the glTF specification instead.
 // u_green_sign is +1 for OpenGL-convention maps (green = +Y = towards the image top) and -1
 // for DirectX ones (bumpkit.conventions.GREEN_SIGN).
+// u_normal_uv_frame turns the decoded x/y from the texture's axes into the tangent frame's
+// when a texture transform rotates (or mirrors) the normal map: the tangents follow the
+// untransformed UVs, so without it the relief is lit turned by the rotation. It is the
+// orthogonal part of the transform, transposed (bumpkit.render.materials.normal_uv_frame);
+// identity when the map is not transformed.
 
 uniform sampler2D u_normal_map;
 uniform float u_normal_scale;
 uniform float u_green_sign;
+uniform mat2 u_normal_uv_frame;
 
 vec3 decode_normal_texel(vec3 texel) {
     vec3 n = texel * 2.0 - 1.0;
     n.y *= u_green_sign;
-    n.xy *= u_normal_scale;
+    n.xy = u_normal_uv_frame * (n.xy * u_normal_scale);
     return n;
 }
 

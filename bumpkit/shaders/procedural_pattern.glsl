@@ -5,6 +5,8 @@
 //   LINEAR_OUTPUT  write it sRGB-decoded instead, for a target that is encoded to sRGB later
 //   LIT      the pattern as (sRGB-decoded) base colour under the standard surface's lighting
 //            (ambient + Lambert + Blinn-Phong, lib_lighting.glsl), normal-mapped with HAS_NORMAL_MAP
+//            (the normal map samples its own UV set and transform, uv_for in lib_uv.glsl;
+//            NEEDS_UV1 brings in TEXCOORD_1 when it uses that set)
 //   BAKE     rasterise in texture space: gl_Position from the mesh's UVs, so the fragment at a
 //            texel gets the pattern at the surface point that texel maps to; alpha = coverage
 
@@ -12,6 +14,7 @@
 #include "lib_normal_map.glsl"
 #include "lib_lighting.glsl"
 #include "lib_transform.glsl"
+#include "lib_uv.glsl"
 
 #if defined VERTEX_SHADER
 
@@ -21,6 +24,9 @@ in vec3 in_normal;
 #endif
 #if defined BAKE || defined HAS_NORMAL_MAP
 in vec2 in_uv0;
+#endif
+#if defined NEEDS_UV1
+in vec2 in_uv1;
 #endif
 #if defined HAS_NORMAL_MAP
 in vec4 in_tangent;
@@ -33,6 +39,7 @@ out vec3 V;  // object-space position
 out vec3 v_world_pos;
 out vec3 v_normal;
 out vec2 v_uv0;
+out vec2 v_uv1;
 out vec4 v_tangent;
 
 void main() {
@@ -55,6 +62,11 @@ void main() {
 #else
     v_uv0 = vec2(0.0);
 #endif
+#if defined NEEDS_UV1
+    v_uv1 = in_uv1;
+#else
+    v_uv1 = v_uv0;
+#endif
 #if defined HAS_NORMAL_MAP
     v_tangent = model_tangent(in_tangent);
 #else
@@ -67,6 +79,7 @@ void main() {
 in vec3 V;
 in vec3 v_normal;
 in vec2 v_uv0;
+in vec2 v_uv1;
 in vec4 v_tangent;
 
 uniform vec3 u_camera_pos;
@@ -78,7 +91,7 @@ out vec4 fColor;
 void main() {
     vec3 color = procedural_color(V);
 #if defined LIT
-    vec3 n = shading_normal(v_normal, v_tangent, v_uv0);
+    vec3 n = shading_normal(v_normal, v_tangent, uv_for(v_uv0, v_uv1, u_uvs_normal, u_uvt_normal));
     // the standard surface's lighting (lib_lighting.glsl): ambient + Lambert + Blinn-Phong
     vec3 view_dir = normalize(u_camera_pos - v_world_pos);
     color = procedural_srgb_to_linear(color) * irradiance_term(n)

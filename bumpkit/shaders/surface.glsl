@@ -1,6 +1,6 @@
 // The surface pass: base colour lit by the key and fill lights, with the special maps
 // switched on by defines (each map is one variant of this program). The TEXCOORD column is
-// the default: each map samples its own set and transform (map_uv; NEEDS_UV1 brings in
+// the default: each map samples its own set and transform (uv_for, lib_uv.glsl; NEEDS_UV1 brings in
 // TEXCOORD_1 when a map other than the light map uses it):
 //   HAS_BASE_MAP      base colour texture (sRGB, sampled linear)       TEXCOORD_0
 //   HAS_NORMAL_MAP    tangent-space normal map (needs in_tangent)      TEXCOORD_0
@@ -19,6 +19,7 @@
 #include "lib_lighting.glsl"
 #include "lib_normal_map.glsl"
 #include "lib_transform.glsl"
+#include "lib_uv.glsl"
 
 #if defined VERTEX_SHADER
 
@@ -77,34 +78,16 @@ uniform sampler2D u_gloss_map;
 uniform sampler2D u_alpha_map;
 uniform sampler2D u_emissive_map;
 
-// Each map's UV set (0 or 1, glTF texCoord) and affine transform (KHR_texture_transform,
-// converted to internal v-up UVs by bumpkit.render.gltfmaterial.texture_transform_matrix).
-uniform mat3 u_uvt_base;
-uniform mat3 u_uvt_normal;
-uniform mat3 u_uvt_gloss;
-uniform mat3 u_uvt_alpha;
-uniform mat3 u_uvt_emissive;
-uniform float u_uvs_base;
-uniform float u_uvs_normal;
-uniform float u_uvs_gloss;
-uniform float u_uvs_alpha;
-uniform float u_uvs_emissive;
-
-vec2 map_uv(mat3 transform, float uv_set) {
-    vec2 uv = uv_set > 0.5 ? v_uv1 : v_uv0;
-    return (transform * vec3(uv, 1.0)).xy;
-}
-
 out vec4 f_color;
 
 void main() {
     vec4 base = u_base_color;
 #ifdef HAS_BASE_MAP
-    base *= texture(u_base_map, map_uv(u_uvt_base, u_uvs_base));
+    base *= texture(u_base_map, uv_for(v_uv0, v_uv1, u_uvs_base, u_uvt_base));
 #endif
     float alpha = base.a;
 #ifdef HAS_ALPHA_MAP
-    alpha = u_base_color.a * texture(u_alpha_map, map_uv(u_uvt_alpha, u_uvs_alpha)).r;
+    alpha = u_base_color.a * texture(u_alpha_map, uv_for(v_uv0, v_uv1, u_uvs_alpha, u_uvt_alpha)).r;
 #endif
 #ifdef ALPHA_MASK
     // glTF MASK: opaque when alpha >= cutoff, else not drawn
@@ -116,7 +99,7 @@ void main() {
     alpha = 1.0;
 #endif
 
-    vec3 n = shading_normal(v_normal, v_tangent, map_uv(u_uvt_normal, u_uvs_normal));
+    vec3 n = shading_normal(v_normal, v_tangent, uv_for(v_uv0, v_uv1, u_uvs_normal, u_uvt_normal));
     if (u_double_sided && !gl_FrontFacing) {
         n = -n;  // glTF doubleSided: back faces are lit with the reversed normal
     }
@@ -131,7 +114,7 @@ void main() {
     vec3 view_dir = normalize(u_camera_pos - v_world_pos);
     float gloss = u_gloss;
 #ifdef HAS_GLOSS_MAP
-    gloss *= texture(u_gloss_map, map_uv(u_uvt_gloss, u_uvs_gloss)).r;
+    gloss *= texture(u_gloss_map, uv_for(v_uv0, v_uv1, u_uvs_gloss, u_uvt_gloss)).r;
 #endif
 #ifdef HAS_LIGHTMAP
     vec3 irradiance = texture(u_lightmap, v_uv1).rgb;
@@ -141,7 +124,7 @@ void main() {
     vec3 color = base.rgb * irradiance + specular_term(n, view_dir, gloss);
     vec3 emissive = u_emissive;
 #ifdef HAS_EMISSIVE_MAP
-    emissive *= texture(u_emissive_map, map_uv(u_uvt_emissive, u_uvs_emissive)).rgb;
+    emissive *= texture(u_emissive_map, uv_for(v_uv0, v_uv1, u_uvs_emissive, u_uvt_emissive)).rgb;
 #endif
     // emission is light leaving the surface by itself: added after lighting
     f_color = vec4(color + emissive, alpha);
