@@ -105,15 +105,19 @@ def check_normal_transform(ext: dict | None, where: str) -> None:
 
     Tangents follow the untransformed UVs (MikkTSpace, or the file's TANGENT), so a
     rotated texture turns the normal map's x/y axes against the tangent frame by the
-    rotation angle: its relief is lit as if turned by that angle (a scale with
-    unequal signs or sizes skews it likewise). glTF's extension leaves the tangent
-    space as it is; the fix is to bake the rotation into the texture or the tangents.
+    rotation angle; the extension leaves the tangent space as it is (its spec says so).
+    bumpkit's shaders turn the decoded x/y back by the transform's rotation
+    (:func:`bumpkit.render.materials.normal_uv_frame`), so its renders light the relief
+    as the texture shows it; a viewer that applies the transform only to the UVs lights
+    it turned by the angle. The portable fix is to bake the rotation into the texture.
     """
     r = float((ext or {}).get("rotation", 0.0))
     if r != 0.0:
         warnings.warn(f"{where}: KHR_texture_transform rotates the normal texture by {np.degrees(r):.1f} deg; "
-                      "the tangent frame follows the untransformed UVs, so its relief is lit turned by "
-                      "that angle (bake the rotation into the texture or the tangents)", UserWarning, stacklevel=2)
+                      "its tangent frame follows the untransformed UVs, so viewers that only transform "
+                      "the UVs light the relief turned by that angle (bumpkit turns the map's x/y back; "
+                      "bake the rotation into the texture for the same look everywhere)",
+                      UserWarning, stacklevel=2)
 
 
 def _uv_of(info, where: str, what: str):
