@@ -266,7 +266,7 @@ def test_every_command_that_reads_gltf_refuses(tmp_path, capsys, command, fixtur
     errors = [line for line in err.splitlines() if "error" in line or "Traceback" in line]
     # (verify may print a progress line before it reads the mesh)
     assert rc == 1 and len(errors) == 1 and f"{path}: bufferViews[0].byteStride" in errors[0], err
-    assert not out.exists() or (out.is_dir() and not any(out.iterdir()))
+    assert not out.exists()  # no output at all, not even verify's report directory
 
 
 # --------------------------------------------------------------------------- fuzz
@@ -306,3 +306,14 @@ def test_fuzz_the_reader_and_writer(tmp_path):
     assert len(valid) > 10
     for report in validate_many(valid):
         assert report["numErrors"] == 0, [(m["code"], m["pointer"]) for m in report["messages"] if m["severity"] == 0]
+
+
+def test_a_gltf_file_over_the_size_limit_is_refused_before_it_is_read(tmp_path, monkeypatch):
+    from bumpkit.io import gltf_read
+    from bumpkit.io.meshio import load_mesh
+
+    path = tmp_path / "big.gltf"
+    path.write_bytes(b'{"asset": {"version": "2.0"}}' + b" " * 4096)
+    monkeypatch.setattr(gltf_read, "MAX_RESOURCE_BYTES", 1024)
+    with pytest.raises(InputError, match=r"big.gltf: 4125 bytes, over the 0 MiB limit"):
+        load_mesh(path)

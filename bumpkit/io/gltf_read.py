@@ -24,7 +24,7 @@ from ..mesh.model import ExtraAttribute, MeshFile, Primitive
 from .gltf_checks import COMPONENT_DTYPES as _DTYPES
 from .gltf_checks import accessor_layout, check_document, parse_json
 from .gltf_scene import scene_instances
-from .uris import read_uri
+from .uris import MAX_RESOURCE_BYTES, read_uri
 
 _TYPES = {1: "SCALAR", 2: "VEC2", 3: "VEC3", 4: "VEC4"}
 TRIANGLES, TRIANGLE_STRIP, TRIANGLE_FAN = 4, 5, 6
@@ -34,6 +34,9 @@ _COMPRESSION_EXTENSIONS = ("KHR_draco_mesh_compression", "EXT_meshopt_compressio
 def _read_document(path: Path, allow_external: bool = False):
     import pygltflib
 
+    size = path.stat().st_size
+    if size > MAX_RESOURCE_BYTES:  # bounded before it is read, as every resource it names
+        raise InputError(f"{path}: {size} bytes, over the {MAX_RESOURCE_BYTES >> 20} MiB limit of a glTF file")
     data = path.read_bytes()
     bin_chunk = None
     if data[:4] == b"glTF":

@@ -55,9 +55,9 @@ def run_verification(mesh_path, height_path=None, *, normal_map=None, convention
         report_dir = Path(report_dir)
         if report_dir.exists() and not report_dir.is_dir():
             raise InputError(f"{report_dir}: exists and is not a directory")
-        report_dir.mkdir(parents=True, exist_ok=True)  # the report directory is the output
-        for name in ("report.json", "contact_sheet.png"):
-            check_output(report_dir / name, force=force, inputs=inputs)
+        if report_dir.is_dir():  # created only when the report is written: no output on refusal
+            for name in ("report.json", "contact_sheet.png"):
+                check_output(report_dir / name, force=force, inputs=inputs)
     mesh_file = load_mesh(mesh_path, allow_external=allow_external)
     notices: list[str] = []
     tex_coord, map_label, record = 0, "generated from the height", None
@@ -140,6 +140,7 @@ def run_verification(mesh_path, height_path=None, *, normal_map=None, convention
                          strength={"slope_per_texel": k, "source": strength_source or "default tilt"},
                          size=list(size), notices=notices)
     if report_dir is not None:
+        report_dir.mkdir(parents=True, exist_ok=True)
         write_contact_sheet(report_dir / "contact_sheet.png", result, force=force, inputs=inputs)
         write_bytes_atomic(report_dir / "report.json", (json.dumps(report, indent=2) + "\n").encode(),
                            force=force, inputs=inputs)
