@@ -20,7 +20,7 @@ from ..errors import BumpkitError
 #: The commands, in the order they appear in ``bumpkit --help``; each is registered by the
 #: module of the same name in this package, so a run of one command builds only its own
 #: parser (its imports are the only ones it pays for).
-COMMANDS = ("demo", "normals", "height", "tangents", "unwrap", "render", "verify", "filter", "bake")
+COMMANDS = ("demo", "normals", "height", "tangents", "unwrap", "render", "verify", "filter", "bake", "batch")
 
 
 _NUMBER = r"(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"

@@ -18,7 +18,7 @@ import dataclasses
 import sys
 from pathlib import Path
 
-from ..bake.files import bake_files
+from ..bake.files import bake_files, output_paths
 from ..bake.highpoly import DEFAULTS as HIGH_DEFAULTS
 from ..bake.highpoly import MAPS, MAX_SAMPLES, MAX_SIZE, TANGENT_METHODS
 from ..bake.pattern import DEFAULT_BAKE_SIZE, DEFAULT_PADDING, bake_pattern, with_base_colour_texture
@@ -33,6 +33,8 @@ from ..progress import ProgressDisplay
 from .argtypes import int_in, positive_float
 from .options import add_external_uris
 
+#: Batch tasks of this command may render (the pattern bake): they need an OpenGL context.
+USES_GL = True
 #: options that only the high-poly bake reads (refused with --pattern)
 _HIGH_ONLY = ("maps", "samples", "ray_front", "ray_back", "cage", "convention", "bits", "ao_rays",
               "ao_distance", "tangents", "unwrap")
@@ -148,12 +150,23 @@ class _LazyProgress:
             self.display.close()
 
 
-def run_high_bake(args) -> int:
+def _high_options(args):
     chosen = {"maps": args.maps, "size": args.size, "samples": args.samples, "ray_front": args.ray_front,
               "ray_back": args.ray_back, "padding": args.padding, "convention": args.convention,
               "bits": args.bits, "ao_rays": args.ao_rays, "ao_distance": args.ao_distance,
               "tangents": args.tangents, "unwrap": args.unwrap}
-    options = dataclasses.replace(HIGH_DEFAULTS, **{k: v for k, v in chosen.items() if v is not None})
+    return dataclasses.replace(HIGH_DEFAULTS, **{k: v for k, v in chosen.items() if v is not None})
+
+
+def batch_outputs(args) -> list[Path]:
+    """The files a batch task writes: the maps and bake.json (--high) or the texture, and --glb."""
+    glb = getattr(args, "glb", None)
+    files = list(output_paths(args.output, _high_options(args)).values()) if args.high is not None else [args.output]
+    return files + ([glb] if glb is not None else [])
+
+
+def run_high_bake(args) -> int:
+    options = _high_options(args)
     glb = getattr(args, "glb", None)
     if options.unwrap and glb is None:
         raise InputError("--unwrap makes new UVs for LOW: add --glb OUT.glb so the maps come with them")

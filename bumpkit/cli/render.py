@@ -37,6 +37,8 @@ from ..progress import ProgressDisplay
 _FMT = argparse.ArgumentDefaultsHelpFormatter
 # more samples than the GPU has are clamped to its maximum; beyond this a value is a typo
 MAX_MSAA = 64
+#: Batch tasks of this command render: they need an OpenGL context.
+USES_GL = True
 
 
 def _add_view_options(p, *, default_size: str) -> None:

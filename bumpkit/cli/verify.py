@@ -21,6 +21,8 @@ _FMT = argparse.ArgumentDefaultsHelpFormatter
 MAX_VERIFY_VIEWS = 64
 #: exit status of a verification that ran and failed (1: bad input, 2: bad options)
 EXIT_FAIL = 3
+#: Batch tasks of this command render: they need an OpenGL context.
+USES_GL = True
 
 
 def register(subparsers) -> None:
@@ -73,6 +75,13 @@ def register(subparsers) -> None:
     v.add_argument("-f", "--force", action="store_true", help="overwrite existing report files")
     add_external_uris(v)
     v.set_defaults(func=run_verify)
+
+
+def batch_outputs(args) -> list:
+    """The files a batch task writes: the report folder's two files."""
+    from pathlib import Path
+
+    return [Path(args.output) / "report.json", Path(args.output) / "contact_sheet.png"]
 
 
 def run_verify(args) -> int:

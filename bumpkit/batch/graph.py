@@ -1,0 +1,287 @@
+"""A recipe's steps -> tasks: globs expanded, patterns filled, options checked, dependencies found.
+
+Everything that can make a recipe wrong is found here, before anything runs: an unknown
+operation or option, a glob that matches nothing, two tasks writing one file, a step that
+(through ``@STEP`` references) consumes its own output. Each error names ``RECIPE:LINE``.
+
+A step consumes another step's outputs with ``"@STEP"``: as an input (one task per output of
+STEP) or as an option value (the output of STEP's task for the same source, or STEP's only
+output). Output patterns and option strings may use these placeholders, taken from the task's
+input file:
+
+=============  ==============================================================
+``{name}``     file name, ``rock/a_height.png`` -> ``a_height.png``
+``{stem}``     name without its suffix -> ``a_height``
+``{ext}``      suffix without the dot -> ``png``
+``{relpath}``  path below the glob's fixed folder -> ``rock/a_height.png``
+``{reldir}``   its folder -> ``rock`` (``.`` at the top)
+``{relstem}``  ``{relpath}`` without the suffix -> ``rock/a_height``
+=============  ==============================================================
+
+For an ``@STEP`` input the placeholders describe the upstream output, ``{relpath}`` relative
+to the output root.
+
+The operations themselves (what a step's options mean, what it writes, whether it needs GL)
+come from an :class:`Operations` object handed in by the caller: the command line hands in its
+own command parsers (:mod:`bumpkit.cli.batch_ops`), so a recipe option has exactly the name,
+default and check of the command's flag.
+"""
+
+from __future__ import annotations
+
+import glob
+import os
+import string
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Protocol, Sequence
+
+from .recipe import Recipe, RecipeError, Step
+
+PLACEHOLDERS = ("name", "stem", "ext", "relpath", "reldir", "relstem")
+
+
+class OptionError(Exception):
+    """Raised by :meth:`Operations.prepare`; ``key`` is the recipe option at fault, if known."""
+
+    def __init__(self, message: str, key: str | None = None):
+        super().__init__(message)
+        self.key = key
+
+
+@dataclass
+class Prepared:
+    """What an operation makes of one task's source, output and options."""
+
+    argv: list[str]          #: the command's arguments, without the ``--force`` decision
+    options: dict            #: effective options (defaults filled in), JSON-serialisable
+    outputs: list[Path]      #: every file the task writes, the primary output first
+    gl: bool                 #: needs an OpenGL context
+
+
+class Operations(Protocol):
+    """The operations a recipe may name (implemented by :class:`bumpkit.cli.batch_ops.CliOperations`)."""
+
+    def names(self) -> Sequence[str]: ...
+
+    def prepare(self, op: str, source: Path, output: Path, options: dict[str, Any]) -> Prepared: ...
+
+    def run(self, argv: list[str]) -> tuple[int, str]: ...
+
+
+@dataclass
+class Task:
+    """One operation on one input file."""
+
+    id: str                       #: the primary output, relative to the output root (posix)
+    step: Step
+    source: Path                  #: the input file the task is for (absolute)
+    inputs: dict[str, Path]       #: every file read: "source" and each path-valued option
+    outputs: list[Path]           #: absolute; the primary output first
+    argv: list[str]
+    options: dict                 #: effective options, path values relative to the recipe
+    gl: bool
+    deps: set[str] = field(default_factory=set)   #: ids of the tasks whose outputs it reads
+    origin: str = ""              #: stem of the source at the start of its chain (for @STEP options)
+    fields: dict = field(default_factory=dict)    #: placeholder values
+
+
+@dataclass
+class Plan:
+    recipe: Recipe
+    tasks: dict[str, Task]        #: in an order where every task comes after its dependencies
+
+    def downstream(self, task_id: str) -> set[str]:
+        out, todo = set(), [task_id]
+        while todo:
+            current = todo.pop()
+            for t in self.tasks.values():
+                if current in t.deps and t.id not in out:
+                    out.add(t.id)
+                    todo.append(t.id)
+        return out
+
+
+def _fields(path: Path, rel: Path) -> dict:
+    relpath = rel.as_posix()
+    reldir = rel.parent.as_posix()
+    return {"name": path.name, "stem": path.stem, "ext": path.suffix.lstrip("."), "relpath": relpath,
+            "reldir": reldir, "relstem": (rel.parent / rel.stem).as_posix()}
+
+
+def _fill(recipe: Recipe, step: Step, key: str | None, text: str, fields: dict) -> str:
+    try:
+        names = [n for _, n, _, _ in string.Formatter().parse(text) if n is not None]
+    except ValueError as exc:
+        raise recipe.error(step.where(key), f"step {step.name!r}: bad pattern {text!r}: {exc}") from None
+    unknown = [n for n in names if n not in PLACEHOLDERS]
+    if unknown:
+        raise recipe.error(step.where(key), f"step {step.name!r}: unknown placeholder {{{unknown[0]}}} in "
+                                            f"{text!r}; use {', '.join('{' + p + '}' for p in PLACEHOLDERS)}")
+    return text.format_map(fields)
+
+
+def _glob_base(pattern: str) -> str:
+    parts = Path(pattern).parts
+    fixed = []
+    for part in parts[:-1]:
+        if glob.has_magic(part):
+            break
+        fixed.append(part)
+    return str(Path(*fixed)) if fixed else "."
+
+
+def _refs(step: Step) -> list[tuple[str | None, str]]:
+    """(option key or None for inputs, referenced step) for each ``@STEP`` in the step."""
+    refs = [(None, s[1:]) for s in step.inputs if s.startswith("@")]
+    refs += [(k, v[1:]) for k, v in step.options.items() if isinstance(v, str) and v.startswith("@")]
+    return refs
+
+
+def _step_order(recipe: Recipe) -> list[Step]:
+    by_name = {s.name: s for s in recipe.steps}
+    for step in recipe.steps:
+        for key, ref in _refs(step):
+            if ref not in by_name:
+                raise recipe.error(step.where(key) if key else step.where("inputs"),
+                                   f"step {step.name!r}: @{ref} names no step; steps: {', '.join(by_name)}")
+    order, state = [], {}
+
+    def visit(step: Step, chain: list[Step]):
+        if state.get(step.name) == "done":
+            return
+        if state.get(step.name) == "open":
+            cycle = chain[chain.index(step):] + [step]
+            raise recipe.error(step.line, "the steps form a cycle: " + " -> ".join(
+                f"{s.name} (line {s.line})" for s in cycle) + "; a step cannot consume its own output")
+        state[step.name] = "open"
+        for _, ref in _refs(step):
+            visit(by_name[ref], chain + [step])
+        state[step.name] = "done"
+        order.append(step)
+
+    for step in recipe.steps:
+        visit(step, [])
+    return order
+
+
+def build_plan(recipe: Recipe, operations: Operations) -> Plan:
+    """Expand every step into tasks and check the whole recipe; raises :class:`RecipeError`."""
+    known = set(operations.names())
+    for step in recipe.steps:
+        if step.op not in known:
+            raise recipe.error(step.where("op"), f"step {step.name!r}: unknown operation {step.op!r}; "
+                                                 f"choose from {', '.join(sorted(known))}")
+    folder = recipe.folder.resolve()
+    root = Path(recipe.output_root).resolve()
+    tasks: dict[str, Task] = {}
+    by_step: dict[str, list[Task]] = {}
+    owner: dict[Path, Task] = {}
+    for step in _step_order(recipe):
+        sources: list[tuple[Path, dict, Task | None]] = []
+        for pattern in step.inputs:
+            if pattern.startswith("@"):
+                for up in by_step[pattern[1:]]:
+                    out = up.outputs[0]
+                    try:
+                        rel = out.relative_to(root)
+                    except ValueError:
+                        rel = Path(out.name)
+                    sources.append((out, _fields(out, rel), up))
+                continue
+            base = folder / _glob_base(pattern)
+            matches = sorted(glob.glob(pattern, root_dir=folder, recursive=True))
+            files = [folder / m for m in matches if (folder / m).is_file() and not Path(m).name.startswith(".")]
+            if not files:
+                raise recipe.error(step.where("inputs"), f"step {step.name!r}: {pattern!r} matches no file "
+                                                         f"(globs are relative to {recipe.folder})")
+            for f in files:
+                sources.append((f, _fields(f, f.relative_to(base) if f.is_relative_to(base) else Path(f.name)), None))
+        by_step[step.name] = []
+        for source, fields, up in sources:
+            output = root / _fill(recipe, step, "output", step.output, fields)
+            output = Path(os.path.normpath(output))
+            origin = up.origin if up is not None else source.stem
+            deps = {up.id} if up is not None else set()
+            inputs = {"source": source}
+            options: dict[str, Any] = {}
+            key_options: dict[str, Any] = {}
+            for key, value in step.options.items():
+                if isinstance(value, str) and value.startswith("@"):
+                    ref = _match_ref(recipe, step, key, value[1:], by_step[value[1:]], origin)
+                    inputs[key] = ref.outputs[0]
+                    deps.add(ref.id)
+                    options[key] = str(ref.outputs[0])
+                    key_options[key] = f"<input {key}>"
+                elif isinstance(value, str):
+                    text = _fill(recipe, step, key, value, fields)
+                    candidate = folder / text
+                    if candidate.is_file():  # a file the task reads: its bytes go into the key
+                        inputs[key] = candidate
+                        options[key] = str(candidate)
+                        key_options[key] = f"<input {key}>"
+                    else:
+                        options[key] = key_options[key] = text
+                else:
+                    options[key] = key_options[key] = value
+            try:
+                prepared = operations.prepare(step.op, source, output, options)
+            except OptionError as exc:
+                raise recipe.error(step.where(exc.key), f"step {step.name!r} ({step.op}): {exc}") from None
+            effective = dict(prepared.options)
+            for key in key_options:
+                norm = key.replace("-", "_")
+                if norm in effective and key_options[key] != options[key]:
+                    effective[norm] = key_options[key]
+            try:
+                task_id = prepared.outputs[0].relative_to(root).as_posix()
+            except ValueError:
+                task_id = prepared.outputs[0].as_posix()
+            task = Task(task_id, step, source, inputs, list(prepared.outputs), prepared.argv, effective,
+                        prepared.gl, deps, origin, fields)
+            for out in task.outputs:
+                other = owner.get(out)
+                if other is not None:
+                    raise recipe.error(step.where("output"),
+                                       f"step {step.name!r}: {out} is also written by step {other.step.name!r} "
+                                       f"(line {other.step.line}) for {other.source.name}; outputs must not "
+                                       "collide (add {stem} or {reldir} to the pattern)")
+                owner[out] = task
+            tasks[task.id] = task
+            by_step[step.name].append(task)
+    # an output that is an input of a source task: a glob matched an earlier run's outputs
+    # (then the task is not a task of this recipe) or the recipe would overwrite an input
+    for task in list(tasks.values()):
+        for key, path in task.inputs.items():
+            if path in owner and owner[path].id not in task.deps:
+                if key == "source" and not task.deps:
+                    _drop(tasks, by_step, task.id)
+                    break
+                raise recipe.error(task.step.where(key if key != "source" else "inputs"),
+                                   f"step {task.step.name!r}: reads {path}, which step "
+                                   f"{owner[path].step.name!r} writes; name it as @{owner[path].step.name}")
+    for step in recipe.steps:
+        if not by_step[step.name]:
+            raise recipe.error(step.where("inputs"), f"step {step.name!r}: its inputs match only files that "
+                                                     "the recipe itself writes")
+    return Plan(recipe, tasks)
+
+
+def _drop(tasks, by_step, task_id):
+    task = tasks.pop(task_id, None)
+    if task is None:
+        return
+    by_step[task.step.name] = [t for t in by_step[task.step.name] if t.id != task_id]
+    for other in [t for t in tasks.values() if task_id in t.deps]:
+        _drop(tasks, by_step, other.id)
+
+
+def _match_ref(recipe: Recipe, step: Step, key: str, ref: str, candidates: list[Task], origin: str) -> Task:
+    if len(candidates) == 1:
+        return candidates[0]
+    same = [t for t in candidates if t.origin == origin]
+    if len(same) == 1:
+        return same[0]
+    raise recipe.error(step.where(key), f"step {step.name!r}: option {key} = '@{ref}': step {ref!r} has "
+                                        f"{len(candidates)} outputs and {len(same)} come from a source named "
+                                        f"{origin!r}; the reference must pick exactly one")

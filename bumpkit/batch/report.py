@@ -1,0 +1,119 @@
+"""The batch report: one JSON record per task and a one-screen summary.
+
+Each record holds the task's step and operation, inputs, outputs (with SHA-256), effective
+options, status (done / skipped / failed), exit status and message, wall time, the worker
+process's peak RSS during the task, and what the outputs say about themselves: a verification's
+verdict and scores, and, when the Khronos glTF-Validator is run (``validate=True``), its counts
+for every GLB/glTF the batch wrote.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+from pathlib import Path
+
+from ..io.outputs import write_bytes_atomic
+
+SUMMARY_FAILURES = 12
+
+
+def output_details(outputs: list[Path]) -> dict:
+    """What the outputs report about themselves (a verify report's verdict and scores)."""
+    details = {}
+    for out in outputs:
+        if out.name == "report.json" and out.is_file():
+            try:
+                report = json.loads(out.read_text(encoding="utf-8"))
+            except (OSError, ValueError):
+                continue
+            if isinstance(report, dict) and "passed" in report:
+                details["verify"] = {"passed": report.get("passed"), "threshold_deg": report.get("threshold_deg"),
+                                     "pooled": report.get("overall"),
+                                     "views": [{k: v.get(k) for k in ("view", "mean_deg", "p95_deg", "judged")}
+                                               for v in report.get("views", [])]}
+    return details
+
+
+def _validator_script() -> tuple[str, Path] | None:
+    """node and the validate.mjs of a source checkout's tools/node, when both are there."""
+    node = shutil.which("node")
+    script = Path(__file__).resolve().parents[2] / "tools" / "node" / "validate.mjs"
+    if node and script.is_file() and (script.parent / "node_modules" / "gltf-validator").is_dir():
+        return node, script
+    return None
+
+
+def validate_gltf(paths: list[Path]) -> dict[str, dict]:
+    """Khronos glTF-Validator counts per file: ``{path: {"errors", "warnings", "infos"}}``, or
+    ``{path: {"not_run": why}}`` when the validator (node + gltf-validator) is not installed."""
+    if not paths:
+        return {}
+    found = _validator_script()
+    if found is None:
+        return {str(p): {"not_run": "the Khronos glTF-Validator (node, tools/node) is not installed"}
+                for p in paths}
+    node, script = found
+    proc = subprocess.run([node, str(script), *[str(Path(p).resolve()) for p in paths]],
+                          capture_output=True, text=True, cwd=script.parent, timeout=600)
+    if proc.returncode != 0:
+        return {str(p): {"not_run": f"validator failed: {proc.stderr.strip()[:200]}"} for p in paths}
+    verdicts = {}
+    for path, report in zip(paths, json.loads(proc.stdout)):
+        verdicts[str(path)] = {"errors": report.get("numErrors"), "warnings": report.get("numWarnings"),
+                               "infos": report.get("numInfos")}
+    return verdicts
+
+
+def task_record(task, result: dict) -> dict:
+    return {
+        "task": task.id, "step": task.step.name, "op": task.step.op, "line": task.step.line,
+        "status": result.get("status"), "reason": result.get("reason"),
+        "inputs": {role: str(p) for role, p in task.inputs.items()},
+        "outputs": {p: rec[2] for p, rec in (result.get("outputs") or {}).items()},
+        "options": task.options,
+        "wall_s": round(float(result.get("wall_s") or 0.0), 4),
+        "peak_rss_mib": None if result.get("peak_rss_mib") is None else round(result["peak_rss_mib"], 1),
+        "exit_status": result.get("exit_status"), "message": result.get("message", ""),
+        "worker": result.get("worker"), **(result.get("details") or {}),
+    }
+
+
+def write_report(path: str | Path, summary: dict, records: list[dict], *, force: bool = True) -> None:
+    data = {"summary": summary, "tasks": records}
+    write_bytes_atomic(path, (json.dumps(data, indent=2) + "\n").encode(), force=force)
+
+
+def format_summary(summary: dict, records: list[dict]) -> str:
+    """A few lines: counts, wall time, and each failure with its message's last line."""
+    c = summary["counts"]
+    lines = [f"bumpkit batch {summary['recipe']}: {c['done']} done, {c['skipped']} skipped (up to date), "
+             f"{c['failed']} failed of {summary['tasks']} tasks in {summary['wall_s']:.2f} s "
+             f"({summary['executor']})"]
+    if c["done"] == 0 and c["failed"] == 0 and c["skipped"]:
+        lines.append("  nothing to do: every output is up to date")
+    slow = sorted((r for r in records if r["status"] == "done"), key=lambda r: -r["wall_s"])[:1]
+    if slow:
+        lines.append(f"  slowest: {slow[0]['task']} ({slow[0]['op']}, {slow[0]['wall_s']:.2f} s, "
+                     f"peak {slow[0]['peak_rss_mib']} MiB)")
+    failed = [r for r in records if r["status"] == "failed"]
+    for r in failed[:SUMMARY_FAILURES]:
+        message = (r["message"] or "failed").strip().splitlines()
+        lines.append(f"  FAILED {r['task']} (step {r['step']}, line {r['line']}): {message[-1] if message else ''}")
+    if len(failed) > SUMMARY_FAILURES:
+        lines.append(f"  ... and {len(failed) - SUMMARY_FAILURES} more failures (see the JSON report)")
+    verified = [r for r in records if "verify" in r]
+    for r in verified[:SUMMARY_FAILURES]:
+        v = r["verify"]
+        pooled = v.get("pooled") or {}
+        lines.append(f"  verify {r['task']}: {'pass' if v.get('passed') else 'FAIL'}"
+                     + (f", mean {pooled.get('mean_deg'):.2f} deg, p95 {pooled.get('p95_deg'):.2f} deg"
+                        if isinstance(pooled.get("mean_deg"), (int, float)) else ""))
+    glbs = [(p, v) for r in records for p, v in (r.get("validator") or {}).items()]
+    if glbs:
+        bad = [p for p, v in glbs if v.get("errors")]
+        unrun = [p for p, v in glbs if "not_run" in v]
+        lines.append(f"  glTF-Validator: {len(glbs) - len(unrun)} checked, {len(bad)} with errors"
+                     + (f", {len(unrun)} not run ({glbs[0][1].get('not_run')})" if unrun else ""))
+    return "\n".join(lines)
