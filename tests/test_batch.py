@@ -220,3 +220,30 @@ def test_the_bundled_recipe_parses_and_plans(fixtures_dir, tmp_path, capsys):
     status, out = batch(fixtures_dir / "recipes" / "demo.toml", "-n", "--output-root", str(tmp_path), capsys=capsys)
     assert status == 0
     assert out.out.splitlines()[-1].endswith("9 of 9 tasks would run")
+
+
+def test_report_carries_the_validator_verdict_and_verify_scores(tmp_path, capsys):
+    extra = """
+[[step]]
+name = "verify"
+op = "verify"
+inputs = ["@tangents"]
+output = "{stem}_verify"
+[step.options]
+height = "src/{stem}.png"
+size = "64"
+views = 2
+"""
+    recipe = make_library(tmp_path / "lib", n=1, extra=extra)
+    rep = tmp_path / "r.json"
+    status, out = batch(recipe, "--validate", "--report", str(rep), capsys=capsys)
+    tasks, _ = report(rep)
+    glb = tasks["a0.glb"]
+    assert list(glb["validator"].values()) == [{"errors": 0, "warnings": 0, "infos": glb["validator"][
+        next(iter(glb["validator"]))]["infos"]}]
+    v = tasks["a0_verify/report.json"]
+    assert v["inputs"]["height"].endswith("src/a0.png") and v["status"] in ("done", "failed")
+    assert isinstance(v["verify"]["passed"], bool) and v["verify"]["pooled"]["mean_deg"] >= 0
+    assert status == (0 if v["verify"]["passed"] else 1)
+    assert f"verify a0_verify/report.json: {'pass' if v['verify']['passed'] else 'FAIL'}, mean" in out.err
+    assert "glTF-Validator: 1 checked, 0 with errors" in out.err
