@@ -5,12 +5,8 @@ import signal
 import threading
 import time
 
-import pytest
-
 from batch_helpers import RENDER_STEP, make_library, tree_bytes
 from bumpkit.cli import main
-
-distributed = pytest.importorskip("distributed")
 
 
 def test_dask_local_cluster_writes_what_the_pool_and_the_commands_write(tmp_path, capsys):

@@ -36,7 +36,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol, Sequence
 
-from .recipe import Recipe, RecipeError, Step
+from .recipe import Recipe, Step
 
 PLACEHOLDERS = ("name", "stem", "ext", "relpath", "reldir", "relstem")
 
