@@ -247,3 +247,27 @@ views = 2
     assert status == (0 if v["verify"]["passed"] else 1)
     assert f"verify a0_verify/report.json: {'pass' if v['verify']['passed'] else 'FAIL'}, mean" in out.err
     assert "glTF-Validator: 1 checked, 0 with errors" in out.err
+
+
+def test_an_output_option_is_relative_to_the_output_root_and_matches_the_command(tmp_path, capsys):
+    extra = """
+[[step]]
+name = "bake"
+op = "bake"
+inputs = ["src/*.obj"]
+output = "baked/{stem}_star.png"
+[step.options]
+size = 32
+glb = "baked/{stem}_star.glb"
+"""
+    recipe = make_library(tmp_path / "lib", n=1, extra=extra)
+    assert batch(recipe, capsys=capsys)[0] == 0
+    out = recipe.parent / "out" / "baked"
+    single = tmp_path / "single"
+    single.mkdir()
+    assert main(["bake", str(recipe.parent / "src" / "a0.obj"), "--size", "32", "-o", str(single / "a0_star.png"),
+                 "--glb", str(single / "a0_star.glb")]) == 0
+    assert tree_bytes(out) == tree_bytes(single)
+    (out / "a0_star.glb").unlink()  # the second output is tracked too
+    status, res = batch(recipe, capsys=capsys)
+    assert status == 0 and "1 done, 3 skipped" in res.err

@@ -64,6 +64,8 @@ class Operations(Protocol):
 
     def names(self) -> Sequence[str]: ...
 
+    def output_options(self, op: str) -> Sequence[str]: ...
+
     def prepare(self, op: str, source: Path, output: Path, options: dict[str, Any]) -> Prepared: ...
 
     def run(self, argv: list[str]) -> tuple[int, str]: ...
@@ -206,8 +208,14 @@ def build_plan(recipe: Recipe, operations: Operations) -> Plan:
             inputs = {"source": source}
             options: dict[str, Any] = {}
             key_options: dict[str, Any] = {}
+            writes = {k.replace("_", "-") for k in operations.output_options(step.op)}
             for key, value in step.options.items():
-                if isinstance(value, str) and value.startswith("@"):
+                if key.replace("_", "-") in writes and isinstance(value, str):
+                    # a second output (bake's glb): a pattern relative to the output root, like output
+                    text = os.path.normpath(root / _fill(recipe, step, key, value, fields))
+                    options[key] = text
+                    key_options[key] = Path(text).relative_to(root).as_posix() if Path(text).is_relative_to(root) else text
+                elif isinstance(value, str) and value.startswith("@"):
                     ref = _match_ref(recipe, step, key, value[1:], by_step[value[1:]], origin)
                     inputs[key] = ref.outputs[0]
                     deps.add(ref.id)

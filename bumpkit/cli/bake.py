@@ -35,6 +35,8 @@ from .options import add_external_uris
 
 #: Batch tasks of this command may render (the pattern bake): they need an OpenGL context.
 USES_GL = True
+#: In a batch recipe, --glb names an output (relative to the output root).
+BATCH_OUTPUT_OPTIONS = ("glb",)
 #: options that only the high-poly bake reads (refused with --pattern)
 _HIGH_ONLY = ("maps", "samples", "ray_front", "ray_back", "cage", "convention", "bits", "ao_rays",
               "ao_distance", "tangents", "unwrap")

@@ -12,8 +12,9 @@ are byte-for-byte what the single command writes.
 
 Every command taking ``INPUT -o OUTPUT`` works as an operation without change. A command
 module may add ``USES_GL = True`` (its tasks need an OpenGL context: Dask workers with the
-``GL`` resource) and ``batch_outputs(args) -> list[Path]`` when it writes more than ``-o``
-(verify: a report folder; bake: ``--glb``).
+``GL`` resource), ``batch_outputs(args) -> list[Path]`` when it writes more than ``-o``
+(verify: a report folder; bake: maps and ``--glb``) and ``BATCH_OUTPUT_OPTIONS`` naming the
+options that are outputs (bake's ``glb``: a recipe gives it relative to the output root).
 """
 
 from __future__ import annotations
@@ -95,6 +96,10 @@ class CliOperations:
         if op not in self._parsers:
             self._parsers[op] = _command_parser(op)
         return self._parsers[op]
+
+    def output_options(self, op: str) -> tuple[str, ...]:
+        """Options naming a further output (relative to the output root in a recipe)."""
+        return tuple(getattr(importlib.import_module(f"{__package__}.{op}"), "BATCH_OUTPUT_OPTIONS", ()))
 
     def prepare(self, op: str, source: Path, output: Path, options: dict[str, Any]) -> Prepared:
         parser = self.parser(op)
