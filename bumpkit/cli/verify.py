@@ -78,10 +78,11 @@ def register(subparsers) -> None:
 
 
 def batch_outputs(args) -> list:
-    """The files a batch task writes: the report folder's two files."""
+    """The files a batch task writes into its report folder (--high writes only report.json)."""
     from pathlib import Path
 
-    return [Path(args.output) / "report.json", Path(args.output) / "contact_sheet.png"]
+    folder = Path(args.output)
+    return [folder / "report.json"] + ([] if args.high is not None else [folder / "contact_sheet.png"])
 
 
 def run_verify(args) -> int:
