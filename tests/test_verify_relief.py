@@ -55,3 +55,14 @@ def test_texel_size_variation_is_detected_and_the_relief_bounded(ctx):
                        relative=False)
     assert view.pixels < free.views[0].pixels
     assert np.isfinite(view.mean)
+
+
+def test_uv_distortion_is_zero_for_a_similarity_and_reported():
+    from bumpkit.verify.relief import DISTORTION_LIMIT, uv_distortion
+
+    p, n, uv, t = meshgen.height_field(8, 8, lambda x, y: 0.0 * x)
+    assert uv_distortion(p, uv, t, (64, 64))["median"] < 1e-9  # square texels, v at right angles
+    sheared = uv.copy()
+    sheared[:, 0] += 0.5 * uv[:, 1]  # u runs diagonally: a shear of 0.5
+    d = uv_distortion(p, sheared, t, (64, 64))
+    assert d["median"] > DISTORTION_LIMIT and d["share_over_limit"] == 1.0 and d["texels_x"] is not None

@@ -66,6 +66,8 @@ def test_the_demo_chain_passes_with_no_flag(demo_chain, capsys, tmp_path):
     assert report["strength"] == {"slope_per_texel": pytest.approx(16.7), "source": "recorded in the normal map"}
     assert "normal texture" in report["normal_map"]
     assert report["overall"]["mean_deg"] < 2.0
+    # Spot's conformal-ish layout is sheared over about half its area: reported, not held against the map
+    assert 0.3 < report["uv_distortion"]["share_over_limit"] < 0.8
 
 
 def test_a_recorded_directx_map_passes_and_misread_fails(demo_chain, fixtures_dir, capsys, tmp_path):

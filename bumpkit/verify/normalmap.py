@@ -48,7 +48,7 @@ from ..maps.normalmap import height_to_normal
 from ..render.camera import frame_bounds, orbit_views
 from ..render.context import get_context
 from ..render.displace import texels_per_unit
-from .relief import bounded_scales, masked_pixels, uv_mask
+from .relief import bounded_scales, masked_pixels, uv_distortion, uv_mask
 from ..render.materials import Material
 from ..render.pipeline import encode_srgb8, make_scene, render_scene
 from ..render.surface import draw_surface
@@ -118,6 +118,8 @@ class VerifyResult:
     maps: dict = field(default_factory=dict, repr=False)
     #: where the reference relief was bounded (bumpkit.verify.relief), or None
     relief: dict | None = None
+    #: how far the UV layout is from conformal (bumpkit.verify.relief.uv_distortion)
+    uv_distortion: dict | None = None
 
     @property
     def pooled(self) -> dict:
@@ -462,6 +464,7 @@ def verify_mesh(arrays, height, *, normal_map=None, convention: str = "opengl", 
         for scene in scenes.values():
             scene.release()
     result = VerifyResult(results, float(scale), tpu, float(threshold), time.perf_counter() - t0, relief=relief)
+    result.uv_distortion = uv_distortion(arrays.positions, arrays.uvs, arrays.triangles, np.shape(normal_map))
     result.maps = {"height": h01, "normal_map": normal_map}
     return result
 
@@ -478,6 +481,7 @@ def report_dict(result: VerifyResult, **extra) -> dict:
         "overall": result.pooled,
         "views": [v.stats(result.threshold) for v in result.views],
         "relief_bound": result.relief,
+        "uv_distortion": result.uv_distortion,
         "seconds": result.seconds,
         **extra,
     }
