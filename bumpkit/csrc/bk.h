@@ -16,6 +16,9 @@
 #include <stdint.h>
 #include <stdbool.h>
 #include <string.h>
+#ifdef __linux__
+#include <sys/mman.h>
+#endif
 
 /* element types a buffer argument may have (numpy dtype -> struct format char) */
 enum bk_type { BK_F32, BK_F64, BK_I64, BK_I32, BK_BOOL, BK_U8, BK_U32, BK_U16 };
@@ -180,6 +183,24 @@ static inline int bk_required(PyObject *const *objs, const char *const *names, i
         }
     }
     return 1;
+}
+
+/* Output and scratch buffers of 4 MiB and more ask for transparent huge pages, as
+ * numpy does for its own arrays on Linux: buffers that used to be numpy arrays cost
+ * the same to first touch (tens of MB in 4 KiB pages cost more than the loops). */
+static inline void bk_hint_huge(void *p, size_t bytes)
+{
+#ifdef MADV_HUGEPAGE
+    if (p == NULL || bytes < ((size_t)1 << 22))
+        return;
+    uintptr_t lo = ((uintptr_t)p + 4095) & ~(uintptr_t)4095;
+    uintptr_t hi = ((uintptr_t)p + bytes) & ~(uintptr_t)4095;
+    if (hi > lo)
+        madvise((void *)lo, hi - lo, MADV_HUGEPAGE); /* a hint: failure is harmless */
+#else
+    (void)p;
+    (void)bytes;
+#endif
 }
 
 /* Kernel status codes: >= 0 success (a count, for kernels that return one),

@@ -608,6 +608,8 @@ static PyObject *py_obj_parse(PyObject *self, PyObject *args, PyObject *kwargs)
         for (int i = 0; i < 7 && rc == 0; i++)
             if ((arrays[i] = PyByteArray_FromStringAndSize(NULL, (Py_ssize_t)bytes[i])) == NULL)
                 rc = -3; /* the exception is set */
+            else
+                bk_hint_huge(PyByteArray_AS_STRING(arrays[i]), (size_t)bytes[i]);
     }
     if (rc == 0) {
         obj_out o = {.pos = (float *)PyByteArray_AS_STRING(arrays[0]),

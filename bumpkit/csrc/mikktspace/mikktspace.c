@@ -26,10 +26,13 @@ typedef struct {
     int64_t *tw;
 } mikk_io;
 
+/* The intermediates are allocated as numpy allocates arrays (bk_hint_huge). */
 static void *alloc_items(int64_t count, size_t size, bool zero)
 {
     size_t n = count > 0 ? (size_t)count : 1;
-    return zero ? calloc(n, size) : malloc(n * size);
+    void *p = zero ? calloc(n, size) : malloc(n * size);
+    bk_hint_huge(p, n * size);
+    return p;
 }
 
 static void fill_i64(int64_t *a, int64_t count, int64_t value)
