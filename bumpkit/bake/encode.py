@@ -51,16 +51,17 @@ def encode_tangent_space(n_high: np.ndarray, normal: np.ndarray, tangent: np.nda
     (k, 3) float32 unit vectors (x, y, z), y already in ``convention``. Samples whose
     frame is degenerate (det [T B N] ~ 0) encode (0, 0, 1).
     """
-    n = np.asarray(n_high, np.float64)
-    nn = np.asarray(normal, np.float64)
-    tt = np.asarray(tangent, np.float64)
+    # float32 throughout: its rounding (~1e-7) is far below the 16-bit encoding's step
+    n = np.asarray(n_high, np.float32)
+    nn = np.asarray(normal, np.float32)
+    tt = np.asarray(tangent, np.float32)
     t = tt[:, :3]
     b = frame_bitangent(nn, tt)
     bxn = np.cross(b, nn)
     det = np.einsum("ij,ij->i", t, bxn)
     scale = (np.linalg.norm(t, axis=1) * np.linalg.norm(b, axis=1) * np.linalg.norm(nn, axis=1))
     ok = np.abs(det) > MIN_FRAME_DET * scale
-    sign = np.where(det < 0.0, -1.0, 1.0)
+    sign = np.where(det < 0.0, np.float32(-1.0), np.float32(1.0))
     xyz = np.stack([np.einsum("ij,ij->i", n, bxn),
                     np.einsum("ij,ij->i", n, np.cross(nn, t)),
                     np.einsum("ij,ij->i", n, np.cross(t, b))], axis=1) * sign[:, None]

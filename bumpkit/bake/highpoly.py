@@ -38,7 +38,7 @@ from ..mesh.model import ExtraAttribute, MeshFile, Primitive, validate_primitive
 from .ao import DEFAULT_AO_RAYS, MAX_AO_RAYS, ambient_occlusion
 from .encode import encode_tangent_space
 from .padding import FILL_ALL, MAX_PADDING, pad_map
-from .texels import rasterize_samples, sample_offsets
+from .texels import rasterize_offsets, sample_offsets
 from ..mesh.geometry import face_normals, repair_normals, vertex_normals
 from ..mesh.tangents.primitive import primitive_tangents
 from .rays import RayScene, worker_count
@@ -301,6 +301,15 @@ def _interp(attr: np.ndarray, corners: np.ndarray, bary: np.ndarray) -> np.ndarr
     return a[:, 0] * bary[:, 0:1] + a[:, 1] * bary[:, 1:2] + a[:, 2] * bary[:, 2:3]
 
 
+def _interp_packed(packed: np.ndarray, triangles: np.ndarray, bary: np.ndarray) -> np.ndarray:
+    """Barycentric interpolation of per-vertex rows (n, c) at samples: one gather for every attribute."""
+    a = packed[triangles]  # (k, 3, c)
+    out = a[:, 0] * bary[:, 0:1]
+    out += a[:, 1] * bary[:, 1:2]
+    out += a[:, 2] * bary[:, 2:3]
+    return out
+
+
 def _unit(v: np.ndarray) -> np.ndarray:
     return v / np.maximum(np.linalg.norm(v, axis=1, keepdims=True), 1e-30)
 
@@ -315,6 +324,8 @@ class _Tracer:
         self.front, self.back, self.ao_distance = front, back, ao_distance
         self.want = set(opts.maps)
         self.ao_rays = max(1, -(-opts.ao_rays // opts.samples))
+        self.packed = np.ascontiguousarray(np.concatenate([low.positions, low.normals, low.tangents], axis=1),
+                                           np.float32)
 
     def _cast(self, p, n_dir, corners, bary):
         """Hit triangle, barycentrics (u, v) and signed distance (outwards positive) per sample."""
@@ -341,12 +352,11 @@ class _Tracer:
     def chunk(self, texel, triangle, bary, sample: int) -> dict:
         low = self.low
         corners = low.triangles[triangle]
-        p = _interp(low.positions, corners, bary)
-        nrm = _interp(low.normals, corners, bary)
-        tan = _interp(low.tangents, corners, bary)
-        length = np.linalg.norm(nrm, axis=1, keepdims=True)
+        frame = _interp_packed(self.packed, corners, bary)  # position, normal, tangent (xyz w)
+        p, nrm, tan = frame[:, 0:3], frame[:, 3:6], frame[:, 6:10]
+        length = np.sqrt(np.einsum("ij,ij->i", nrm, nrm))[:, None]
         n_dir = np.where(length > 1e-12, nrm / np.maximum(length, 1e-30), low.face_normals[triangle])
-        tri, u, v, signed = self._cast(p, n_dir.astype(np.float32), corners, bary)
+        tri, u, v, signed = self._cast(np.ascontiguousarray(p), n_dir.astype(np.float32), corners, bary)
         hit = tri >= 0
         traced = len(texel) * (1 if low.cage is not None else 2)
         if "ao" in self.want:
@@ -355,7 +365,8 @@ class _Tracer:
         tri, u, v, signed = tri[hit], u[hit], v[hit], signed[hit]
         hc = self.ht[tri]
         hb = np.stack([1.0 - u - v, u, v], axis=1).astype(np.float32)
-        n_high = _unit(_interp(self.hn, hc, hb).astype(np.float64))
+        n_high = _interp(self.hn, hc, hb)
+        n_high /= np.maximum(np.sqrt(np.einsum("ij,ij->i", n_high, n_high)), 1e-30)[:, None]
         if "normal" in self.want:
             out["normal"] = encode_tangent_space(n_high, nrm[hit], tan[hit], convention=self.opts.convention)
         if "object-normal" in self.want:
@@ -414,8 +425,8 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
     covered = np.zeros(hw, bool)
     result_stats = {"rays": 0, "traced": 0, "missed": 0, "overlap": 0}
     passes = []
-    for s, offset in enumerate(sample_offsets(opts.samples)):
-        ts = rasterize_samples(lowa.uvs, lowa.triangles, (size, size), tuple(offset))
+    for s, ts in enumerate(rasterize_offsets(lowa.uvs, lowa.triangles, (size, size),
+                                             sample_offsets(opts.samples))):
         if s == 0:
             result_stats["overlap"] = ts.overlapping
         covered[ts.texel] = True
@@ -440,16 +451,23 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
     count = np.maximum(hits, 1)
     shape2 = (size, size)
     baked2, covered2 = baked.reshape(shape2), covered.reshape(shape2)
-    maps = {}
+    # every map padded in one pass: the nearest-chart search is the same for all of them
+    channels, backgrounds = [], []
     for name in opts.maps:
         if name in ("normal", "object-normal"):
             v = sums[name]
-            v = v / np.maximum(np.linalg.norm(v, axis=1, keepdims=True), 1e-30)
-            img = pad_map(v.reshape(size, size, 3), baked2, opts.padding, (0.0, 0.0, 1.0))
+            channels.append((v / np.maximum(np.linalg.norm(v, axis=1, keepdims=True), 1e-30)).astype(np.float32))
+            backgrounds += [0.0, 0.0, 1.0]
         else:
-            v = (sums[name] / count).reshape(shape2)
-            img = pad_map(v, baked2, opts.padding, 0.0 if name == "height" else 1.0)
-        maps[name] = img.astype(np.float32)
+            channels.append((sums[name] / count).astype(np.float32)[:, None])
+            backgrounds.append(0.0 if name == "height" else 1.0)
+    padded = pad_map(np.concatenate(channels, axis=1).reshape(size, size, -1), baked2, opts.padding,
+                     np.array(backgrounds, np.float32))
+    maps, c = {}, 0
+    for name in opts.maps:
+        width = 3 if name in ("normal", "object-normal") else 1
+        maps[name] = np.ascontiguousarray(padded[..., c:c + width] if width == 3 else padded[..., c])
+        c += width
     missed_texels = int((covered & ~baked).sum())
     result = BakeResult(maps.get("normal"), maps.get("object-normal"), maps.get("height"), maps.get("ao"),
                         baked2, covered2, low_prims, opts, front, back, ao_distance,

@@ -61,6 +61,9 @@ class RayScene:
                                   vertices=np.ascontiguousarray(positions, np.float32),
                                   indices=np.ascontiguousarray(triangles, np.int32))
         self.n_triangles = int(np.shape(triangles)[0])
+        # embreex builds the BVH on the first trace; trace once here, so threads tracing
+        # at once never race to build it
+        self._run(np.zeros((1, 3), np.float32), np.array([[0.0, 0.0, 1.0]], np.float32), np.zeros(1, np.float32))
 
     def _run(self, origins, directions, tfar) -> Hits:
         out = self._scene.run(np.ascontiguousarray(origins, np.float32),

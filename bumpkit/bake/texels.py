@@ -84,8 +84,18 @@ def rasterize_samples(uvs: np.ndarray, triangles: np.ndarray, size: tuple[int, i
     TexelSamples, ordered by triangle then texel. Texels no triangle covers are absent.
     Triangles of zero UV area cover nothing.
     """
+    return rasterize_offsets(uvs, triangles, size, np.array([offset], np.float64))[0]
+
+
+def rasterize_offsets(uvs: np.ndarray, triangles: np.ndarray, size: tuple[int, int],
+                      offsets: np.ndarray) -> list[TexelSamples]:
+    """:func:`rasterize_samples` for several sub-texel offsets (s, 2) at once, one result each.
+
+    The candidate (triangle, texel) pairs are generated once for all offsets; the edge
+    functions are affine, so each offset only adds a constant to them.
+    """
     h, w = int(size[0]), int(size[1])
-    ox, oy = float(offset[0]), float(offset[1])
+    offsets = np.asarray(offsets, np.float64).reshape(-1, 2)
     uv = np.asarray(uvs, np.float64)
     tri = np.asarray(triangles, np.int64)
     # texel-space corners: x = u W, y = (1 - v) H (rows downwards)
@@ -94,16 +104,24 @@ def rasterize_samples(uvs: np.ndarray, triangles: np.ndarray, size: tuple[int, i
     ax, bx, cx = px[tri[:, 0]], px[tri[:, 1]], px[tri[:, 2]]
     ay, by, cy = py[tri[:, 0]], py[tri[:, 1]], py[tri[:, 2]]
     area = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
-    # sample (col + ox, row + oy) inside the bounding box
-    c0 = np.maximum(np.ceil(np.minimum(np.minimum(ax, bx), cx) - ox), 0)
-    c1 = np.minimum(np.floor(np.maximum(np.maximum(ax, bx), cx) - ox), w - 1)
-    r0 = np.maximum(np.ceil(np.minimum(np.minimum(ay, by), cy) - oy), 0)
-    r1 = np.minimum(np.floor(np.maximum(np.maximum(ay, by), cy) - oy), h - 1)
+    # barycentric weights as affine functions of the sample point (x, y):
+    # w_b = kb . (x, y, 1), w_c = kc . (x, y, 1); zero-area triangles are skipped below
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inv = 1.0 / area
+        kb = np.stack([(cy - ay) * inv, -(cx - ax) * inv, ((cx - ax) * ay - (cy - ay) * ax) * inv], axis=1)
+        kc = np.stack([-(by - ay) * inv, (bx - ax) * inv, ((by - ay) * ax - (bx - ax) * ay) * inv], axis=1)
+    # every texel whose samples may fall inside the bounding box
+    lo_x, hi_x = offsets[:, 0].min(), offsets[:, 0].max()
+    lo_y, hi_y = offsets[:, 1].min(), offsets[:, 1].max()
+    c0 = np.maximum(np.ceil(np.minimum(np.minimum(ax, bx), cx) - hi_x), 0)
+    c1 = np.minimum(np.floor(np.maximum(np.maximum(ax, bx), cx) - lo_x), w - 1)
+    r0 = np.maximum(np.ceil(np.minimum(np.minimum(ay, by), cy) - hi_y), 0)
+    r1 = np.minimum(np.floor(np.maximum(np.maximum(ay, by), cy) - lo_y), h - 1)
     ok = (area != 0) & np.isfinite(area) & (c1 >= c0) & (r1 >= r0)
     ids = np.flatnonzero(ok)
     widths = (c1[ids] - c0[ids] + 1).astype(np.int64)
     counts = widths * (r1[ids] - r0[ids] + 1).astype(np.int64)
-    texels, tris, barys, strict = [], [], [], []
+    parts = [([], [], [], []) for _ in offsets]
     start = 0
     ends = np.cumsum(counts)
     while start < len(ids):
@@ -114,29 +132,38 @@ def rasterize_samples(uvs: np.ndarray, triangles: np.ndarray, size: tuple[int, i
         cnt = counts[start:stop]
         owner = np.repeat(np.arange(len(sel)), cnt)
         local = np.arange(int(cnt.sum()), dtype=np.int64) - np.repeat(np.cumsum(cnt) - cnt, cnt)
-        bw = widths[start:stop][owner]
         t = sel[owner]
-        col = c0[t].astype(np.int64) + local % bw
-        row = r0[t].astype(np.int64) + local // bw
-        sx = col + ox
-        sy = row + oy
-        a = area[t]
-        wb = ((sx - ax[t]) * (cy[t] - ay[t]) - (sy - ay[t]) * (cx[t] - ax[t])) / a
-        wc = ((bx[t] - ax[t]) * (sy - ay[t]) - (by[t] - ay[t]) * (sx - ax[t])) / a
-        wa = 1.0 - wb - wc
-        inside = (wa > -EDGE_EPS) & (wb > -EDGE_EPS) & (wc > -EDGE_EPS)
-        texels.append((row * w + col)[inside])
-        tris.append(t[inside])
-        barys.append(np.stack([wa[inside], wb[inside], wc[inside]], axis=1).astype(np.float32))
-        strict.append(((wa > INTERIOR_EPS) & (wb > INTERIOR_EPS) & (wc > INTERIOR_EPS))[inside])
+        row_off, col_off = np.divmod(local, widths[start:stop][owner])
+        col = c0[t].astype(np.int64) + col_off
+        row = r0[t].astype(np.int64) + row_off
+        fb = kb[t]
+        fc = kc[t]
+        # the weights at the texel's corner (col, row); each offset adds k . (ox, oy, 0)
+        wb0 = fb[:, 0] * col + fb[:, 1] * row + fb[:, 2]
+        wc0 = fc[:, 0] * col + fc[:, 1] * row + fc[:, 2]
+        texel = row * w + col
+        for (ox, oy), (tex_l, tri_l, bary_l, strict_l) in zip(offsets, parts):
+            wb = wb0 + (fb[:, 0] * ox + fb[:, 1] * oy)
+            wc = wc0 + (fc[:, 0] * ox + fc[:, 1] * oy)
+            wa = 1.0 - wb - wc
+            inside = (wa > -EDGE_EPS) & (wb > -EDGE_EPS) & (wc > -EDGE_EPS)
+            tex_l.append(texel[inside])
+            tri_l.append(t[inside])
+            bary_l.append(np.stack([wa[inside], wb[inside], wc[inside]], axis=1).astype(np.float32))
+            strict_l.append(((wa > INTERIOR_EPS) & (wb > INTERIOR_EPS) & (wc > INTERIOR_EPS))[inside])
         start = stop
-    if not texels:
+    return [_one_per_texel(p, h * w) for p in parts]
+
+
+def _one_per_texel(part, n_texels: int) -> TexelSamples:
+    tex_l, tri_l, bary_l, strict_l = part
+    if not tex_l:
         return TexelSamples(np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros((0, 3), np.float32))
-    texel = np.concatenate(texels)
-    triangle = np.concatenate(tris)
-    bary = np.concatenate(barys)
-    interior = np.concatenate(strict)
-    overlapping = int((np.bincount(texel[interior], minlength=h * w) > 1).sum())
+    texel = np.concatenate(tex_l)
+    triangle = np.concatenate(tri_l)
+    bary = np.concatenate(bary_l)
+    interior = np.concatenate(strict_l)
+    overlapping = int((np.bincount(texel[interior], minlength=n_texels) > 1).sum())
     # one sample per texel: the lowest-numbered triangle (np.unique keeps the first occurrence)
     _, first = np.unique(texel, return_index=True)
     first.sort()
