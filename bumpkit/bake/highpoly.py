@@ -26,7 +26,8 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from concurrent.futures import ThreadPoolExecutor
+import contextlib
+import multiprocessing
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -384,6 +385,41 @@ class _Tracer:
         return out
 
 
+#: what forked workers read: the tracer and the sample passes, set before the fork
+_FORKED: dict = {}
+
+
+def _forked_chunk(job):
+    s, i, j = job
+    ts = _FORKED["passes"][s][1]
+    return _FORKED["tracer"].chunk(ts.texel[i:j], ts.triangle[i:j], ts.bary[i:j], s)
+
+
+@contextlib.contextmanager
+def _worker_pool(tracer, passes, workers: int):
+    """``run(jobs)`` -> chunk results in job order, from ``workers`` forked processes.
+
+    Processes, not threads: most of a chunk is numpy work that holds the GIL (gathers,
+    small temporaries), so threads ran no faster than one. The children inherit the
+    Embree scene and the samples through fork (copy-on-write) and send back only their
+    results. Without fork (or with one worker) the chunks run here, in order.
+    """
+    if workers <= 1 or "fork" not in multiprocessing.get_all_start_methods():
+        def run(jobs):
+            for job in jobs:
+                s, i, j = job
+                ts = passes[s][1]
+                yield tracer.chunk(ts.texel[i:j], ts.triangle[i:j], ts.bary[i:j], s)
+        yield run
+        return
+    _FORKED.update(tracer=tracer, passes=passes)
+    try:
+        with multiprocessing.get_context("fork").Pool(workers) as pool:
+            yield lambda jobs: pool.imap(_forked_chunk, jobs)
+    finally:
+        _FORKED.clear()
+
+
 def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress=None,
               threads: int | None = None) -> BakeResult:
     """Bake ``high``'s normals, height and occlusion into maps over ``low``'s UV atlas.
@@ -397,7 +433,7 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
     cage : like ``low`` with the same vertices and triangles, optional: rays start on the cage
         and travel towards the low surface (then ``ray_back`` is how far past it they look)
     progress : callable(done_rays, total_rays), optional
-    threads : ray-casting threads; default :func:`bumpkit.bake.rays.worker_count`
+    threads : worker processes; default :func:`bumpkit.bake.rays.worker_count`
 
     Returns
     -------
@@ -432,12 +468,11 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
         covered[ts.texel] = True
         passes.append((s, ts))
     total = sum(len(ts.texel) for _, ts in passes)
-    jobs = [(ts.texel[i:i + SAMPLE_CHUNK], ts.triangle[i:i + SAMPLE_CHUNK], ts.bary[i:i + SAMPLE_CHUNK], s)
-            for s, ts in passes for i in range(0, len(ts.texel), SAMPLE_CHUNK)]
+    jobs = [(s, i, i + SAMPLE_CHUNK) for s, ts in passes for i in range(0, len(ts.texel), SAMPLE_CHUNK)]
     done = 0
-    with ThreadPoolExecutor(max_workers=threads or worker_count()) as pool:
-        # results come back in submission order: the sums do not depend on the thread count
-        for out in pool.map(lambda job: tracer.chunk(*job), jobs):
+    with _worker_pool(tracer, passes, threads or worker_count()) as run:
+        # results come back in submission order: the sums do not depend on the worker count
+        for out in run(jobs):
             texel = out["texel"]  # unique within a job: each sample pass visits a texel once
             hits[texel] += 1
             for name in opts.maps:

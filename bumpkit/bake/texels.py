@@ -164,7 +164,17 @@ def _one_per_texel(part, n_texels: int) -> TexelSamples:
     bary = np.concatenate(bary_l)
     interior = np.concatenate(strict_l)
     overlapping = int((np.bincount(texel[interior], minlength=n_texels) > 1).sum())
-    # one sample per texel: the lowest-numbered triangle (np.unique keeps the first occurrence)
-    _, first = np.unique(texel, return_index=True)
-    first.sort()
-    return TexelSamples(texel[first], triangle[first], bary[first], overlapping)
+    # one sample per texel: the lowest-numbered triangle. Texels found more than once (shared
+    # edges, overlapping charts) are few: only those are sorted (a stable sort keeps the
+    # triangle order, so the first of each run is the lowest-numbered triangle)
+    repeated = np.bincount(texel, minlength=n_texels)[texel] > 1
+    if repeated.any():
+        dup = np.flatnonzero(repeated)
+        order = dup[np.argsort(texel[dup], kind="stable")]
+        sorted_texels = texel[order]
+        first_of_run = np.ones(len(order), bool)
+        first_of_run[1:] = sorted_texels[1:] != sorted_texels[:-1]
+        keep = ~repeated
+        keep[order[first_of_run]] = True
+        texel, triangle, bary = texel[keep], triangle[keep], bary[keep]
+    return TexelSamples(texel, triangle, bary, overlapping)
