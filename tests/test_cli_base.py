@@ -55,8 +55,10 @@ def test_negative_vectors_are_values_not_options():
     from bumpkit.cli import build_parser
 
     args = build_parser().parse_args(["render", "m.obj", "-o", "x.png", "--light", "-1,0.5,0.5",
-                                      "--view", "-90,20", "--base-color", "-1e-3,0,0"])
-    assert args.light == "-1,0.5,0.5" and args.view == ["-90,20"] and args.base_color == "-1e-3,0,0"
+                                      "--view", "-90,20", "--emissive-factor", "1e-3,-0,0"])
+    assert args.light == "-1,0.5,0.5" and args.view == ["-90,20"] and args.emissive_factor == "1e-3,-0,0"
+    args = build_parser().parse_args(["render", "m.obj", "-o", "x.png", "--light", "-1e-3,-2,0"])
+    assert args.light == "-1e-3,-2,0"
     with pytest.raises(SystemExit):  # options still are options
         build_parser().parse_args(["render", "m.obj", "-o", "x.png", "--light", "-f"])
 

@@ -186,7 +186,7 @@ def test_help_lists_every_option_with_its_default(capsys):
     entries = _help_entries(capsys, "normals")
     assert set(entries) == {"--help", "--output", "--kernel", "--height-range", "--texel-size", "--texture-size",
                             "--strength", "--edge", "--convention", "--channel", "--invert", "--blur",
-                            "--prefilter", "--bits", "--alpha", "--max-pixels", "--force"}
+                            "--prefilter", "--bits", "--alpha", "--max-pixels", "--force", "--verbose"}
     for option, text in entries.items():
         assert option == "--help" or "default" in text, text
     assert "(default: central)" in entries["--kernel"] and "(default: 1.0)" in entries["--height-range"]
@@ -194,7 +194,7 @@ def test_help_lists_every_option_with_its_default(capsys):
     assert "(default: 8)" in entries["--bits"] and f"(default: {16384 * 16384})" in entries["--max-pixels"]
     entries = _help_entries(capsys, "height")
     assert set(entries) == {"--help", "--output", "--convention", "--method", "--kernel", "--bits",
-                            "--max-pixels", "--force"}
+                            "--max-pixels", "--force", "--verbose"}
     for option, text in entries.items():
         assert option == "--help" or "default" in text, text
     assert "(default: fft)" in entries["--method"] and "(default: 16)" in entries["--bits"]

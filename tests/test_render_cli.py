@@ -83,23 +83,23 @@ def test_existing_output_and_input_are_protected(tmp_path, paths, capsys):
 
 @pytest.mark.parametrize("extra, message", [
     (["--normal-map", "{height}"], "3 channels"),
-    (["--height", "{height}"], "--height and --displace"),
-    (["--size", "0x10"], "size"),
-    (["--light", "0,0,0"], "light direction"),
+    (["--height", "{height}"], "argument --height: --height IMG and --displace S go together"),
+    (["--size", "0x10"], "argument --size: each side must be in [1, 16384] pixels"),
+    (["--light", "0,0,0"], "argument --light: must not be zero"),
     (["--view", "sideways"], "view"),
     (["--gloss", "{missing}"], "missing.png"),
     # absurd values that used to render without complaint
     (["--ambient", "-1"], "argument --ambient: must be >= 0"),
     (["--specular", "-0.5"], "argument --specular: must be >= 0"),
-    (["--msaa", "1000"], "argument --msaa: must be in [0, 64]"),
-    (["--base-color", "2,0,0"], "--base-color '2,0,0': each component must be in [0.0, 1.0]"),
-    (["--emissive-factor", "-1,0,0"], "--emissive-factor '-1,0,0': each component must be >= 0.0"),
+    (["--msaa", "1000"], "argument --msaa: must be 0 (off) or a power of two up to 64"),
+    (["--base-color", "2,0,0"], "argument --base-color: each component must be in [0, 1]: '2,0,0'"),
+    (["--emissive-factor", "-1,0,0"], "argument --emissive-factor: each component must be >= 0: '-1,0,0'"),
     # refused before the render, not after it with the mesh's notices already printed
-    (["-o", "{out_jpg}"], "bad.jpg: --bits 32 writes linear float .exr/.tif; 8 and 16 write .png"),
+    (["-o", "{out_gif}"], "bad.gif: render writes an sRGB .png"),
 ])
 def test_bad_arguments_are_one_line_errors(tmp_path, paths, capsys, extra, message):
     out = tmp_path / "bad.png"
-    extra = [e.format(height=paths["height"], missing=tmp_path / "missing.png", out_jpg=tmp_path / "bad.jpg")
+    extra = [e.format(height=paths["height"], missing=tmp_path / "missing.png", out_gif=tmp_path / "bad.gif")
              for e in extra]
     try:
         status = main(["render", str(paths["spot"]), "-o", str(out), *extra])

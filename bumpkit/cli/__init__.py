@@ -13,9 +13,11 @@ import importlib
 import re
 import sys
 import traceback
+import warnings
 
 from .. import __version__
 from ..errors import BumpkitError
+from .argtypes import UsageError
 
 #: The commands, in the order they appear in ``bumpkit --help``; each is registered by the
 #: module of the same name in this package, so a run of one command builds only its own
@@ -67,6 +69,14 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog.split()[0]}: error: {message}\n")
 
 
+_VERBOSE_HELP = "show a traceback on errors, for bug reports (default: off)"
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    """A library warning as one ``bumpkit: warning: ...`` line (no source location)."""
+    print(f"bumpkit: warning: {message}", file=sys.stderr)
+
+
 def _command_of(argv: list[str]) -> str | None:
     """The subcommand named in ``argv`` (its first word that is not an option)."""
     for word in argv:
@@ -83,12 +93,16 @@ def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
         description="Tangent-space bump mapping pipeline: normal maps, tangents, glTF, render verification.",
     )
     parser.add_argument("--version", action="version", version=f"bumpkit {__version__}")
-    parser.add_argument("-v", "--verbose", action="store_true",
-                        help="show a traceback on errors (for bug reports)")
+    parser.add_argument("-v", "--verbose", action="store_true", help=_VERBOSE_HELP)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     command = _command_of(argv) if argv is not None else None
     for name in (command,) if command in COMMANDS else COMMANDS:
         importlib.import_module(f"{__name__}.{name}").register(sub)
+    for command_parser in sub.choices.values():
+        # `bumpkit COMMAND ... -v` as well as `bumpkit -v COMMAND ...`; SUPPRESS keeps the
+        # subcommand from resetting a -v given before it
+        command_parser.add_argument("-v", "--verbose", action="store_true", default=argparse.SUPPRESS,
+                                    help=_VERBOSE_HELP)
     return parser
 
 
@@ -101,7 +115,11 @@ def main(argv: list[str] | None = None) -> int:
         parser.print_help(sys.stderr)
         return 2
     try:
-        status = args.func(args)
+        with warnings.catch_warnings():
+            warnings.showwarning = _show_warning
+            status = args.func(args)
+    except UsageError as exc:  # flags that contradict: reported as argparse reports a bad value
+        parser.exit(2, f"bumpkit: error: {exc}\n")
     except BumpkitError as exc:
         if args.verbose:
             traceback.print_exc()

@@ -11,10 +11,10 @@ import sys
 from pathlib import Path
 
 from ..maps.filters import DEFAULT_EDGE, EDGE_MODES, OPS as FILTER_OPS
-from .argtypes import int_in
+from .argtypes import int_in, op_list
 from ..io.images import read_image, write_image
 from ..io.outputs import check_output
-from ..maps.filters import apply_filters, parse_ops
+from ..maps.filters import apply_filters
 
 MAX_ITERATIONS = 1000
 
@@ -29,7 +29,8 @@ def register(sub) -> None:
                     "(EXR, float TIFF) are filtered unclamped. Alpha passes through.",
         formatter_class=fmt)
     p.add_argument("image", metavar="IMAGE", type=Path, help="input image (PNG, TIFF, EXR)")
-    p.add_argument("--op", dest="ops", required=True, metavar="OP[,OP...]", default=argparse.SUPPRESS,
+    p.add_argument("--op", dest="ops", type=op_list(FILTER_OPS), required=True, metavar="OP[,OP...]",
+                   default=argparse.SUPPRESS,
                    help=f"ops applied in order: {', '.join(FILTER_OPS)}")
     p.add_argument("--iterations", type=int_in(1, MAX_ITERATIONS), default=1, metavar="N",
                    help="times each 3x3 filter is applied (colour conversions run once)")
@@ -44,7 +45,7 @@ def register(sub) -> None:
 
 def run_filter(args) -> int:
 
-    ops = parse_ops(args.ops)
+    ops = args.ops
     check_output(args.output, force=args.force, inputs=[args.image])  # fail before the work
     image = read_image(args.image)
     out = apply_filters(image, ops, iterations=args.iterations, edge=args.edge, name=str(args.image))

@@ -11,12 +11,13 @@ import argparse
 import dataclasses
 import sys
 import time
+import traceback
 import warnings
 from pathlib import Path
 
 from ..errors import BumpkitError, InputError
 from . import error_text
-from .argtypes import finite_float, nonneg_float, positive_float
+from .argtypes import finite_float, nonneg_float, op_list, positive_float
 from ..conventions import CONVENTIONS, DEFAULT_CONVENTION
 from ..io.images import DEFAULT_MAX_PIXELS
 from ..maps.normalmap import CHANNELS, DEFAULT_BITS, DEFAULT_CHANNEL, DEFAULT_BLUR, DEFAULT_EDGE, DEFAULT_HEIGHT_RANGE, DEFAULT_KERNEL, DEFAULT_STRENGTH, EDGES, KERNELS
@@ -26,15 +27,6 @@ from ..io.mapmeta import KEY, encode_record
 from ..io.outputs import check_output
 from ..maps.filters import apply_filters
 from ..maps.normalmap import NormalMapOptions, height_from_image, height_to_normal_map
-
-
-def _ops(text: str) -> list[str]:
-    ops = [op.strip() for op in text.split(",") if op.strip()]
-    bad = [op for op in ops if op not in PREFILTER_OPS]
-    if not ops or bad:
-        raise argparse.ArgumentTypeError(
-            f"unknown pre-filter {', '.join(bad) or repr(text)}; choose from {', '.join(PREFILTER_OPS)}")
-    return ops
 
 
 def register(subparsers) -> None:
@@ -74,7 +66,7 @@ def register(subparsers) -> None:
                    help="the input is a depth map, high values are low (default: off)")
     p.add_argument("--blur", type=nonneg_float, default=DEFAULT_BLUR, metavar="SIGMA",
                    help="Gaussian pre-blur sigma in texels; about 1 removes 8-bit stair-steps (default: 0, none)")
-    p.add_argument("--prefilter", type=_ops, default=None, metavar="OP[,OP...]",
+    p.add_argument("--prefilter", type=op_list(PREFILTER_OPS, "pre-filter"), default=None, metavar="OP[,OP...]",
                    help=f"3x3 pre-filters on the height, in order: {', '.join(PREFILTER_OPS)} (default: none)")
     p.add_argument("--bits", type=int, choices=(8, 16, 32), default=DEFAULT_BITS,
                    help="8/16-bit RGB PNG or 32-bit float EXR")
@@ -93,11 +85,10 @@ def run_normals(args) -> int:
         try:
             _one_normal_map(Path(src), dst, args)
         except BumpkitError as exc:
-            if getattr(args, "verbose", False):
-                import traceback
-                traceback.print_exc()
             if len(args.inputs) == 1:
-                raise
+                raise  # main reports it (with a traceback under -v)
+            if getattr(args, "verbose", False):
+                traceback.print_exc()
             print(f"bumpkit: error: {error_text(exc)}", file=sys.stderr)
             status = 1
     return status

@@ -17,7 +17,7 @@ import time
 from pathlib import Path
 
 from ..render import defaults as D
-from .argtypes import finite_float, int_in, nonneg_float, unit_float
+from .argtypes import UsageError, camera_view, finite_float, image_size, msaa_samples, nonneg_float, unit_float, vector3
 from .options import add_external_uris
 from .render_course import add_course_options, course_pass_options
 from ..errors import InputError
@@ -30,23 +30,24 @@ from ..render.gltfmaterial import material_for_primitive
 from ..render.materials import Material, check_material
 from ..render.pipeline import render_mesh
 from ..render.prepare import prepare_primitive
-from ..render.frame import Light, parse_vector
+from ..render.frame import Light
 from ..render.targets import parse_size
 from ..progress import ProgressDisplay
 
 _FMT = argparse.ArgumentDefaultsHelpFormatter
-# more samples than the GPU has are clamped to its maximum; beyond this a value is a typo
-MAX_MSAA = 64
 #: Batch tasks of this command render: they need an OpenGL context.
 USES_GL = True
+BITS_DEFAULT = 8
+INTEGER_SUFFIXES = (".png",)
+FLOAT_SUFFIXES = (".exr", ".tif", ".tiff")
 
 
 def _add_view_options(p, *, default_size: str) -> None:
-    p.add_argument("--light", metavar="X,Y,Z", default=None,
+    p.add_argument("--light", metavar="X,Y,Z", type=vector3(nonzero=True), default=None,
                    help="direction towards one directional light fixed in world space (default: a key "
                         "light above right of the camera and a fill from its lower left, turning with "
                         "the view, so every view shows the surface)")
-    p.add_argument("--size", metavar="W[xH]", default=default_size, help="image size in pixels")
+    p.add_argument("--size", metavar="W[xH]", type=image_size, default=default_size, help="image size in pixels")
 
 
 def register(subparsers) -> None:
@@ -60,13 +61,13 @@ def register(subparsers) -> None:
     p.add_argument("mesh", metavar="MESH", help="mesh file (.glb/.gltf/.obj/.ply/...)")
     p.add_argument("-o", "--output", required=True, metavar="OUT.png",
                    help="output image: RGBA PNG (sRGB), or .exr/.tif for --bits 32 (linear float)")
-    p.add_argument("--bits", type=int, choices=(8, 16, 32), default=8,
+    p.add_argument("--bits", type=int, choices=(8, 16, 32), default=BITS_DEFAULT,
                    help="8 or 16: sRGB PNG; 32: linear float EXR/TIFF")
     p.add_argument("-f", "--force", action="store_true", help="overwrite an existing output")
     add_external_uris(p)
     maps = p.add_argument_group("maps (override the mesh's material)")
     maps.add_argument("--base", metavar="IMG", help="base colour map (sRGB)")
-    maps.add_argument("--base-color", metavar="R,G,B", help="base colour factor (linear, each in [0, 1])")
+    maps.add_argument("--base-color", metavar="R,G,B", type=vector3(lo=0.0, hi=1.0), help="base colour factor (linear, each in [0, 1])")
     maps.add_argument("--normal-map", metavar="IMG", help="tangent-space normal map")
     maps.add_argument("--normal-convention", choices=("opengl", "directx"), default=None,
                       help="green channel convention of --normal-map (default: opengl, glTF's)")
@@ -87,16 +88,17 @@ def register(subparsers) -> None:
     maps.add_argument("--alpha-cutoff", type=unit_float, default=None, metavar="C",
                       help=f"mask cutoff (default: the material's, else {D.DEFAULT_ALPHA_CUTOFF})")
     maps.add_argument("--emissive", metavar="IMG", help="emissive map (sRGB), added after lighting")
-    maps.add_argument("--emissive-factor", metavar="R,G,B", default=None,
+    maps.add_argument("--emissive-factor", metavar="R,G,B", type=vector3(lo=0.0), default=None,
                       help="emissive factor, each >= 0 (default 1,1,1 with --emissive)")
     maps.add_argument("--double-sided", action="store_true", help="light back faces with the reversed normal")
     view = p.add_argument_group("view")
     _add_view_options(view, default_size="x".join(map(str, D.DEFAULT_SIZE)))
-    view.add_argument("--view", action="append", metavar="NAME|AZ,EL",
+    view.add_argument("--view", action="append", type=camera_view, metavar="NAME|AZ,EL",
                       help=f"camera: {', '.join(D.NAMED_VIEWS)} or azimuth,elevation in degrees "
                            f"(repeatable; default {D.DEFAULT_VIEW})")
-    view.add_argument("--msaa", type=int_in(0, MAX_MSAA), default=D.DEFAULT_MSAA, metavar="N",
-                      help="MSAA samples (0 = off; more than the GPU supports are clamped to its maximum)")
+    view.add_argument("--msaa", type=msaa_samples, default=D.DEFAULT_MSAA, metavar="N",
+                      help="MSAA samples: 0 (off) or a power of two up to 64; more than the GPU "
+                           "supports are clamped to its maximum")
     view.add_argument("--ambient", type=nonneg_float, default=D.DEFAULT_AMBIENT[0], metavar="A", help="ambient light level")
     view.set_defaults(func=run_render)
     add_course_options(p)
@@ -114,13 +116,22 @@ def pass_options(args) -> dict:
     }
 
 
-def _triple(text, what, lo=None, hi=None):
+def _triple(text: str) -> tuple[float, float, float]:
+    """An ``X,Y,Z`` option's value (checked at parse time by :func:`~bumpkit.cli.argtypes.vector3`)."""
+    x, y, z = (float(p) for p in text.split(","))
+    return x, y, z
 
-    values = parse_vector(text, what)
-    if (lo is not None and min(values) < lo) or (hi is not None and max(values) > hi):
-        bounds = f"in [{lo}, {hi}]" if hi is not None else f">= {lo}"
-        raise InputError(f"{what} {text!r}: each component must be {bounds}")
-    return values
+
+def output_suffix_problem(suffix: str, bits: int, *, bits_given: bool) -> str | None:
+    """Why ``-o`` with this suffix cannot hold a render of ``bits`` (None when it can)."""
+    if bits == 32:
+        return None if suffix in FLOAT_SUFFIXES else "--bits 32 writes a linear float .exr or .tif"
+    if suffix in INTEGER_SUFFIXES:
+        return None
+    if suffix in FLOAT_SUFFIXES:
+        return f"{suffix} holds the linear float render: add --bits 32"
+    depth = f"--bits {bits} writes" if bits_given else "render writes"
+    return f"{depth} an sRGB .png ({suffix or 'no suffix'} is not an image format it writes)"
 
 
 def flag_material_changes(args) -> tuple[dict, list[Path]]:
@@ -128,6 +139,11 @@ def flag_material_changes(args) -> tuple[dict, list[Path]]:
     import numpy as np
 
 
+    if args.gloss is not None and args.roughness is not None:
+        raise UsageError("--roughness", "not allowed with argument --gloss (a roughness map is 1 - gloss)")
+    if (args.height is None) != (args.displace is None):
+        raise UsageError("--displace" if args.height is None else "--height",
+                         "--height IMG and --displace S go together")
     changes, inputs, names = {}, [], {}
 
     def image(flag, field):
@@ -145,20 +161,16 @@ def flag_material_changes(args) -> tuple[dict, list[Path]]:
             changes[field] = value
     rough = image("roughness", "gloss_map")
     if rough is not None:
-        if "gloss_map" in changes:
-            raise InputError("give --gloss or --roughness, not both")
         r = rough if rough.ndim == 2 else rough[..., 0]
         maxval = {np.dtype(np.uint8): 255.0, np.dtype(np.uint16): 65535.0}.get(r.dtype, 1.0)
         changes["gloss_map"] = np.clip(1.0 - r.astype(np.float32) / maxval, 0.0, 1.0)
     if "gloss_map" in changes:
         changes["gloss"] = 1.0
     height = image("height", "height_map")
-    if (height is None) != (args.displace is None):
-        raise InputError("--height and --displace S go together")
     if height is not None:
         changes.update(height_map=height, displace_scale=args.displace, height_offset=args.height_offset)
     if args.base_color:
-        changes["base_color"] = (*_triple(args.base_color, "--base-color", 0.0, 1.0), 1.0)
+        changes["base_color"] = (*_triple(args.base_color), 1.0)
     if args.normal_convention:
         changes["normal_convention"] = args.normal_convention
     if args.normal_scale is not None:
@@ -172,7 +184,7 @@ def flag_material_changes(args) -> tuple[dict, list[Path]]:
     if args.alpha_cutoff is not None:
         changes["alpha_cutoff"] = args.alpha_cutoff
     if args.emissive_factor:
-        changes["emissive"] = _triple(args.emissive_factor, "--emissive-factor", 0.0)
+        changes["emissive"] = _triple(args.emissive_factor)
     elif "emissive_map" in changes:
         changes["emissive"] = (1.0, 1.0, 1.0)
     if args.double_sided:
@@ -190,15 +202,16 @@ def run_render(args) -> int:
     mesh_path = Path(args.mesh)
     # everything that can be refused is checked before the mesh is read and any notice printed
     size = parse_size(args.size)
-    direction = _triple(args.light, "--light") if args.light is not None else None
+    direction = _triple(args.light) if args.light is not None else None
     light = Light(direction, ambient=(args.ambient,) * 3)
     light.unit_direction()
     views = args.view or [D.DEFAULT_VIEW]
     for view in views:
         parse_view(view)
     suffix = out.suffix.lower()
-    if not (suffix in (".exr", ".tif", ".tiff") if args.bits == 32 else suffix == ".png"):
-        raise InputError(f"{out}: --bits 32 writes linear float .exr/.tif; 8 and 16 write .png")
+    problem = output_suffix_problem(suffix, args.bits, bits_given=args.bits != BITS_DEFAULT)
+    if problem:
+        raise InputError(f"{out}: {problem}")
     changes, inputs = flag_material_changes(args)
     check_material(Material().with_(**changes))
     check_output(out, force=args.force, inputs=[mesh_path, *inputs])

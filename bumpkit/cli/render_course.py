@@ -7,15 +7,13 @@ from __future__ import annotations
 
 import argparse
 
-from ..errors import InputError
-from .argtypes import int_in, positive_float
+from .argtypes import UsageError, int_in, op_list, positive_float
 from ..maps.filters import OPS as FILTER_OPS
 from ..maps.patterns import PATTERNS
 from ..render.cel import (DEFAULT_BANDS, DEFAULT_OUTLINE, DEFAULT_OUTLINE_THRESHOLD, DEFAULT_OUTLINE_WIDTH,
                           DEFAULT_RAMP, OUTLINE_METHODS, RAMP_KINDS)
 from ..io.images import read_image
 from ..io.outputs import check_output
-from ..maps.filters import parse_ops
 from ..render.cel import check_outline_width
 
 # bumpkit render's course flags (bumpkit.render.cel)
@@ -48,7 +46,7 @@ def add_course_options(parser) -> None:
                         "(default: none)")
     g.add_argument("--procedural-center", action="store_true",
                    help="centre --procedural on the mesh's bounding box instead of its object-space origin")
-    g.add_argument("--post", metavar="OP[,OP...]", default=argparse.SUPPRESS,
+    g.add_argument("--post", metavar="OP[,OP...]", type=op_list(FILTER_OPS), default=argparse.SUPPRESS,
                    help=f"post-process the frame on the GPU, in order: {', '.join(FILTER_OPS)}; "
                         "3x3 filters flatten a transparent background to black")
     render = parser.get_default("func")
@@ -64,31 +62,31 @@ def course_pass_options(args) -> None:
     """Turn the course flags into the pipeline's pass arguments, set on ``args``.
 
     Sets ``args.shading`` (pipeline mode), ``shading_options``, ``outline``,
-    ``outline_options`` and ``post``; raises InputError for flags that contradict.
+    ``outline_options`` and ``post``; raises UsageError for flags that contradict.
     """
-
     if getattr(args, "_course_passes", False):
         return
     shading = getattr(args, "shading", None) or "standard"
     ramp_flag, bands = getattr(args, "ramp", None), getattr(args, "bands", None)
     if shading != "cel" and (ramp_flag is not None or bands is not None):
-        raise InputError("--ramp and --bands shape the cel ramp: add --shading cel")
+        raise UsageError("--ramp" if ramp_flag is not None else "--bands",
+                         "--ramp and --bands shape the cel ramp: add --shading cel")
     options: dict = {}
     if shading == "cel":
         ramp = ramp_flag or DEFAULT_RAMP
         if ramp.lower() not in RAMPS:
 
             if bands is not None:
-                raise InputError("--bands applies to --ramp bands, not to a ramp image")
+                raise UsageError("--bands", "applies to --ramp bands, not to a ramp image")
             check_output(args.output, force=getattr(args, "force", False), inputs=[ramp])
             ramp = read_image(ramp)
         elif bands is not None and ramp.lower() != "bands":
-            raise InputError("--bands applies to --ramp bands, not to --ramp classic")
+            raise UsageError("--bands", "applies to --ramp bands, not to --ramp classic")
         options.update(ramp=ramp, bands=bands or DEFAULT_BANDS)
     pattern = getattr(args, "procedural", None)
     center = bool(getattr(args, "procedural_center", False))
     if center and not pattern:
-        raise InputError("--procedural-center needs --procedural PATTERN")
+        raise UsageError("--procedural-center", "needs --procedural PATTERN")
     if pattern:
         if shading == "cel":
             options.update(procedural=pattern, procedural_center=center)
@@ -106,5 +104,5 @@ def course_pass_options(args) -> None:
 
         check_outline_width(args.outline_options["width"])  # before the mesh is read
     post = getattr(args, "post", None)
-    args.post = parse_ops(post) if post else None
+    args.post = list(post) if post else None
     args._course_passes = True

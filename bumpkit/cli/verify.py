@@ -13,7 +13,7 @@ from ..verify.bake import format_summary as format_bake_summary
 from ..verify.bake import run_bake_verification
 from ..verify.normalmap import format_summary
 from ..verify.run import run_verification
-from .argtypes import finite_float, int_in, positive_float
+from .argtypes import finite_float, image_size, int_in, positive_float
 from .options import add_external_uris
 
 _FMT = argparse.ArgumentDefaultsHelpFormatter
@@ -36,7 +36,7 @@ def register(subparsers) -> None:
                     "options below (named as for `bumpkit normals`), else from the options `bumpkit "
                     "normals` recorded in it, else from a fit. Without --height the map is integrated. "
                     "Writes report.json and contact_sheet.png to REPORT_DIR. Exit status: 0 PASS; "
-                    "3 FAIL (in a judged view, one where at least 2%% of the pixels could be compared, "
+                    "3 FAIL (in a judged view, one where at least 2% of the pixels could be compared, "
                     "the mean error exceeds the threshold or the 95th percentile exceeds twice it); "
                     "1 bad input; 2 bad options.")
     v.add_argument("mesh", metavar="MESH", help="mesh file")
@@ -67,7 +67,7 @@ def register(subparsers) -> None:
                    help="tangent frames to check: the file's (computed with MikkTSpace if it has none) or recomputed")
     v.add_argument("--views", type=int_in(1, MAX_VERIFY_VIEWS), default=D.DEFAULT_VERIFY_VIEWS, metavar="N",
                    help="number of views around the mesh")
-    v.add_argument("--size", metavar="W[xH]", default=str(D.DEFAULT_VERIFY_SIZE), help="render size per view")
+    v.add_argument("--size", metavar="W[xH]", type=image_size, default=str(D.DEFAULT_VERIFY_SIZE), help="render size per view")
     v.add_argument("--threshold", type=positive_float, default=D.DEFAULT_THRESHOLD_DEG, metavar="DEG",
                    help="fail when a view's mean error exceeds DEG or its p95 exceeds 2 x DEG")
     v.add_argument("-o", "--output", metavar="REPORT_DIR", default=None,

@@ -17,6 +17,8 @@ DEFAULT_GLOSS = 0.5
 DEFAULT_SPECULAR = 0.5
 ALPHA_MODES = ("opaque", "mask", "blend")
 NAMED_VIEWS = ("front", "back", "right", "left", "top", "bottom", "iso")
+#: largest render width/height accepted (keeps a typo like --size 100000 from exhausting memory)
+MAX_TARGET_SIZE = 16384
 
 # verification (bumpkit.verify.normalmap)
 DEFAULT_VERIFY_VIEWS = 6

@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import InputError, RenderError
+from .defaults import MAX_TARGET_SIZE
 
 #: target format name -> (moderngl dtype, numpy dtype of the read-back)
 FORMATS = {
@@ -21,9 +22,6 @@ FORMATS = {
     "rgba16f": ("f2", np.float16),
     "rgba32f": ("f4", np.float32),
 }
-
-#: largest width/height accepted (keeps a typo like --size 100000 from exhausting memory)
-MAX_TARGET_SIZE = 16384
 
 
 def parse_size(text: str) -> tuple[int, int]:
