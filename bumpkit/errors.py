@@ -51,3 +51,8 @@ class OutputError(BumpkitError):
 
 class RenderError(BumpkitError):
     """No OpenGL context could be created, or a shader failed to build."""
+
+
+class BumpkitWarning(UserWarning):
+    """Something was left out or changed, and the result is still usable (a missing texture,
+    a refused file reference); the CLI prints each as one ``bumpkit: warning: ...`` line."""

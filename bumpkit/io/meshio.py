@@ -14,11 +14,12 @@ problem; degenerate geometry is not bad input.
 from __future__ import annotations
 
 import os
+import warnings
 from pathlib import Path
 
 import numpy as np
 
-from ..errors import InputError
+from ..errors import BumpkitWarning, InputError
 from ..mesh.model import FileMaterial, MeshFile, Primitive, validate_primitive
 from .gltf_read import read_gltf
 from .obj import read_obj_fast
@@ -69,25 +70,11 @@ def load_mesh(path: str | os.PathLike, *, allow_external: bool = False) -> MeshF
         mesh = read_obj_fast(path)
         if mesh is None:  # features the fast reader leaves to trimesh (materials, groups, ...)
             mesh = _load_trimesh(path, "obj", allow_external)
-            if not _obj_references_materials(path):
-                # trimesh gives an OBJ with UVs and no .mtl a placeholder 2x2 gray
-                # texture; the file has no material, so renderers use their default
-                for prim in mesh.primitives:
-                    prim.material = None
     else:
         mesh = _load_trimesh(path, suffix[1:])
     for i, prim in enumerate(mesh.primitives):
         validate_primitive(prim, where=_where(path, mesh, i))
     return mesh
-
-
-def _obj_references_materials(path: Path) -> bool:
-    """True when the OBJ has a ``mtllib`` statement (a material library to read)."""
-    import mmap
-    import re
-
-    with open(path, "rb") as fh, mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ) as data:
-        return re.search(rb"(?m)^[ \t]*mtllib[ \t]", data) is not None
 
 
 def _where(path: Path, mesh: MeshFile, i: int) -> str:
@@ -102,7 +89,8 @@ def _where(path: Path, mesh: MeshFile, i: int) -> str:
 def _load_trimesh(path: Path, fmt: str, allow_external: bool = False) -> MeshFile:
     import trimesh
 
-    resolver = trimesh_resolver(path, allow_external=allow_external)  # .mtl and textures, under the URI policy
+    # files the mesh names (material library, textures), under the URI policy
+    resolver = trimesh_resolver(path, allow_external=allow_external)
     try:
         # process=False: keep the file's vertices (UV seams, normals) unmerged
         loaded = trimesh.load(str(path), file_type=fmt, process=False, resolver=resolver)
@@ -127,6 +115,7 @@ def _load_trimesh(path: Path, fmt: str, allow_external: bool = False) -> MeshFil
         if any(len(getattr(g, "vertices", ())) for _, g in geoms):
             raise InputError(f"{path}: no triangles (only points or lines)")
         raise InputError(f"{path}: empty mesh or not a {fmt.upper()} file (no triangles found)")
+    _warn_missing(path, resolver)
     return MeshFile(path=path, format=fmt, primitives=[_from_trimesh(name, m) for name, m in meshes])
 
 
@@ -158,6 +147,17 @@ def _from_trimesh(name: str, mesh) -> Primitive:
                      uvs=uvs, colors=colors, name=str(name), material=material)
 
 
+def _warn_missing(path: Path, resolver) -> None:
+    """One warning per file the mesh names that is not there, saying what it costs."""
+    for kind, name in dict.fromkeys(resolver.missing):
+        if kind == "material library":
+            what = (f"material library {name!r}: not found; its materials are not used "
+                    "(the mesh gets the default material)")
+        else:
+            what = f"texture {name!r}: not found; its material is left untextured"
+        warnings.warn(f"{path}: {what}", BumpkitWarning, stacklevel=4)
+
+
 def _colors_to_float(c: np.ndarray) -> np.ndarray:
     c = c.astype(np.float32) / (255.0 if c.dtype.kind in "ui" else 1.0)
     if c.shape[1] == 3:
@@ -166,12 +166,19 @@ def _colors_to_float(c: np.ndarray) -> np.ndarray:
 
 
 def _material_from_trimesh(mat) -> FileMaterial | None:
-    """Base colour and its texture from an OBJ/PLY material, encoded as PNG."""
+    """Base colour and its texture from an OBJ/PLY material, encoded as PNG.
+
+    None for trimesh's stand-in material: without a readable material library trimesh
+    gives a mesh with UVs a generated 2x2 grey texture, which no file holds (an image
+    decoded from a file has a ``format``; a generated one has none).
+    """
     if mat is None:
         return None
     import io
 
     image = getattr(mat, "image", None) or getattr(mat, "baseColorTexture", None)
+    if image is not None and getattr(image, "format", None) is None:
+        return None
     factor = getattr(mat, "diffuse", None)
     if factor is None:
         factor = getattr(mat, "baseColorFactor", None)

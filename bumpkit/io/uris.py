@@ -161,7 +161,11 @@ def trimesh_resolver(path: str | os.PathLike, *, allow_external: bool = False):
     As trimesh does, a name that cannot be read as written is also looked up by its
     file name alone in the OBJ's folder (exporters often write absolute paths from
     the artist's machine). trimesh ignores a resolver's exceptions (a missing .mtl is
-    no error), so the refusals are kept in ``resolver.refused`` for the caller to raise.
+    no error), so the refusals are kept in ``resolver.refused`` for the caller to raise,
+    and the names found nowhere in ``resolver.missing`` as ``(kind, name)`` for the caller
+    to warn about: kind is ``"material library"`` for ``resolver[name]`` (how trimesh's OBJ
+    reader asks for its ``mtllib``), ``"texture"`` for ``resolver.get(name)`` (how its MTL
+    and PLY readers ask for images).
     """
     import trimesh.resolvers
 
@@ -171,9 +175,13 @@ def trimesh_resolver(path: str | os.PathLike, *, allow_external: bool = False):
     class PolicyResolver(trimesh.resolvers.Resolver):
         def __init__(self):
             self.refused: list[InputError] = []
+            self.missing: list[tuple[str, str]] = []
             self.file_name = Path(path).name
 
-        def get(self, name: str) -> bytes:
+        def __getitem__(self, name: str) -> bytes:
+            return self.get(name, kind="material library")
+
+        def get(self, name: str, kind: str = "texture") -> bytes:
             name = name.strip()
             first = None
             for candidate in dict.fromkeys((name, os.path.basename(name.replace("\\", "/")))):
@@ -189,6 +197,8 @@ def trimesh_resolver(path: str | os.PathLike, *, allow_external: bool = False):
                     first = first or exc
             if first is not None:
                 self.refused.append(first)
+            else:
+                self.missing.append((kind, name))
             raise FileNotFoundError(name)
 
         def write(self, name, data):
