@@ -186,7 +186,8 @@ def test_help_lists_every_option_with_its_default(capsys):
     entries = _help_entries(capsys, "normals")
     assert set(entries) == {"--help", "--output", "--kernel", "--height-range", "--texel-size", "--texture-size",
                             "--strength", "--edge", "--convention", "--channel", "--invert", "--blur",
-                            "--prefilter", "--bits", "--alpha", "--max-pixels", "--force", "--verbose"}
+                            "--prefilter", "--bits", "--alpha", "--max-pixels", "--force", "--verbose",
+                            "--normalize"}
     for option, text in entries.items():
         assert option == "--help" or "default" in text, text
     assert "(default: central)" in entries["--kernel"] and "(default: 1.0)" in entries["--height-range"]

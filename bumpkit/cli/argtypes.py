@@ -45,6 +45,15 @@ def finite_float(text: str) -> float:
     return value
 
 
+def nonzero_float(text: str) -> float:
+    """A finite, non-zero float (for scales where 0 would erase the result, e.g. a strength)."""
+    value = finite_float(text)
+    if value == 0:
+        raise argparse.ArgumentTypeError("0 makes every normal +Z (a flat map, whatever the height); "
+                                         "give a non-zero value")
+    return value
+
+
 def positive_float(text: str) -> float:
     """A finite float > 0."""
     try:
@@ -156,6 +165,20 @@ def msaa_samples(text: str) -> int:
         raise argparse.ArgumentTypeError(
             f"must be 0 (off) or a power of two up to {MSAA_COUNTS[-1]}: {text!r}")
     return value
+
+
+def percentile_tilt(text: str) -> tuple[float, float]:
+    """``P,DEG``: a percentile in (0, 100] and a tilt in (0, 90) degrees."""
+    values = _numbers(text, "P,DEG (a percentile of the slopes and a tilt in degrees, e.g. 99,25)")
+    if len(values) != 2:
+        raise argparse.ArgumentTypeError(
+            f"expected P,DEG (a percentile of the slopes and a tilt in degrees, e.g. 99,25), got {text!r}")
+    p, deg = values
+    if not 0.0 < p <= 100.0:
+        raise argparse.ArgumentTypeError(f"the percentile must be in (0, 100]: {text!r}")
+    if not 0.0 < deg < 90.0:
+        raise argparse.ArgumentTypeError(f"the tilt must be in (0, 90) degrees: {text!r}")
+    return p, deg
 
 
 def op_list(choices, what: str = "filter op"):

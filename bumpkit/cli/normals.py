@@ -17,7 +17,7 @@ from pathlib import Path
 
 from ..errors import BumpkitError, InputError
 from . import error_text
-from .argtypes import finite_float, nonneg_float, op_list, positive_float
+from .argtypes import UsageError, nonneg_float, nonzero_float, op_list, percentile_tilt, positive_float
 from ..conventions import CONVENTIONS, DEFAULT_CONVENTION
 from ..io.images import DEFAULT_MAX_PIXELS
 from ..maps.normalmap import CHANNELS, DEFAULT_BITS, DEFAULT_CHANNEL, DEFAULT_BLUR, DEFAULT_EDGE, DEFAULT_HEIGHT_RANGE, DEFAULT_KERNEL, DEFAULT_STRENGTH, EDGES, KERNELS
@@ -26,7 +26,9 @@ from ..io.images import read_image, write_image
 from ..io.mapmeta import KEY, encode_record
 from ..io.outputs import check_output
 from ..maps.filters import apply_filters
-from ..maps.normalmap import NormalMapOptions, height_from_image, height_to_normal_map
+from ..maps.normalmap import (DEFAULT_NORMALIZE_PERCENTILE, DEFAULT_NORMALIZE_TILT_DEG, NormalMapOptions,
+                              decode_normals, height_from_image, height_to_normal_map,
+                              normalizing_strength)
 
 
 def register(subparsers) -> None:
@@ -47,15 +49,21 @@ def register(subparsers) -> None:
                    help="output file (one input) or existing directory (default: beside each input)")
     p.add_argument("--kernel", choices=KERNELS, default=DEFAULT_KERNEL,
                    help="derivative kernel, all with unit gain; spectral = FFT (tileable input)")
-    p.add_argument("--height-range", type=finite_float, default=DEFAULT_HEIGHT_RANGE, metavar="H",
-                   help="world-space height spanned by the full height range (0..max value)")
+    p.add_argument("--height-range", type=nonzero_float, default=DEFAULT_HEIGHT_RANGE, metavar="H",
+                   help="world-space height spanned by the full height range (0..max value); not 0")
     size = p.add_mutually_exclusive_group()
     size.add_argument("--texel-size", type=positive_float, default=None, metavar="S",
                       help="world-space size of one texel (default 1 unless --texture-size)")
     size.add_argument("--texture-size", type=positive_float, default=None, metavar="S",
                       help="world-space width of the whole texture, texel size = S / width (default: none)")
-    p.add_argument("--strength", type=finite_float, default=DEFAULT_STRENGTH, metavar="K",
-                   help="artist multiplier on the slope")
+    p.add_argument("--strength", type=nonzero_float, default=None, metavar="K",
+                   help=f"artist multiplier on the slope; not 0 (default: {DEFAULT_STRENGTH})")
+    p.add_argument("--normalize", type=percentile_tilt, nargs="?", const=(DEFAULT_NORMALIZE_PERCENTILE, DEFAULT_NORMALIZE_TILT_DEG), default=None,
+                   metavar="P,DEG",
+                   help="choose the strength per input so that the P-th percentile of its slopes tilts the "
+                        "normal by DEG degrees, and print it: for height maps of unknown units "
+                        f"(default without a value: {DEFAULT_NORMALIZE_PERCENTILE:g},{DEFAULT_NORMALIZE_TILT_DEG:g}; "
+                        "default: off)")
     p.add_argument("--edge", choices=EDGES, default=DEFAULT_EDGE,
                    help="border handling: wrap (tiling), clamp, reflect (half-sample mirror)")
     p.add_argument("--convention", choices=CONVENTIONS, default=DEFAULT_CONVENTION,
@@ -79,6 +87,8 @@ def register(subparsers) -> None:
 
 
 def run_normals(args) -> int:
+    if args.normalize is not None and args.strength is not None:
+        raise UsageError("--strength", "not allowed with argument --normalize (it chooses the strength)")
     outputs = output_paths(args.inputs, args.output, "_normal", SUFFIX[args.bits])
     status = 0
     for src, dst in zip(args.inputs, outputs):
@@ -113,11 +123,22 @@ def _one_normal_map(src: Path, dst: Path, args) -> None:
             height = height.astype(np.float32) / np.float32(np.iinfo(height.dtype).max)
         height = apply_filters(height, args.prefilter, iterations=1, edge=args.edge,
                                name=str(src))
+    strength, chosen = DEFAULT_STRENGTH if args.strength is None else args.strength, ""
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
             # the flags are NormalMapOptions' fields by name: one definition for both
-            options = NormalMapOptions(**{f.name: getattr(args, f.name) for f in dataclasses.fields(NormalMapOptions)})
+            options = NormalMapOptions(**{f.name: getattr(args, f.name) for f in dataclasses.fields(NormalMapOptions)
+                                          if f.name != "strength"}, strength=strength)
+            if args.normalize is not None:
+                percentile, tilt = args.normalize
+                strength = normalizing_strength(height, percentile=percentile, tilt_deg=tilt, kernel=options.kernel,
+                                                height_range=options.height_range, texel_size=options.texel_size,
+                                                texture_size=options.texture_size, edge=options.edge,
+                                                blur=options.blur)
+                options = dataclasses.replace(options, strength=strength)
+                chosen = (f", strength {strength:.4g} ({percentile:g}th-percentile slope tilts "
+                          f"{tilt:g} deg)")
             texels = height_to_normal_map(height, options, bits=args.bits, alpha=args.alpha == "height")
         except InputError as exc:
             raise InputError(f"{src}: {exc}") from None
@@ -138,4 +159,4 @@ def _one_normal_map(src: Path, dst: Path, args) -> None:
     channels = "RGBA" if args.alpha == "height" else "RGB"
     out_kind = f"float {channels} EXR" if args.bits == 32 else f"{args.bits}-bit {channels}"
     print(f"{src} -> {dst}: {described} -> {out_kind}, {args.kernel}/{args.edge}/{args.convention}, "
-          f"max tilt {tilt:.1f} deg, {time.perf_counter() - t0:.2f} s", file=sys.stderr)
+          f"max tilt {tilt:.1f} deg{chosen}, {time.perf_counter() - t0:.2f} s", file=sys.stderr)

@@ -154,7 +154,81 @@ def slope_scale(width: int, *, height_range: float = DEFAULT_HEIGHT_RANGE,
     for name, value in (("height_range", height_range), ("strength", strength)):
         if not np.isfinite(value):
             raise InputError(f"{name}={value}: must be finite")
+        if value == 0:
+            raise InputError(f"{name}=0 makes every normal +Z (a flat map, the same for any height); "
+                             "give a non-zero value")
     return float(strength) * float(height_range) / float(texel_size)
+
+
+#: :func:`normalizing_strength`'s default: the strength that tilts the normals of the
+#: 99th percentile of the slopes by 25 degrees (the rule verification uses for its
+#: default displacement, so the two describe the same relief).
+DEFAULT_NORMALIZE_PERCENTILE = 99.0
+DEFAULT_NORMALIZE_TILT_DEG = 25.0
+
+
+def normalizing_strength(height, *, percentile: float = DEFAULT_NORMALIZE_PERCENTILE,
+                         tilt_deg: float = DEFAULT_NORMALIZE_TILT_DEG, kernel: str = DEFAULT_KERNEL,
+                         height_range: float = DEFAULT_HEIGHT_RANGE, texel_size: float | None = None,
+                         texture_size: float | None = None, edge: str = DEFAULT_EDGE,
+                         blur: float = DEFAULT_BLUR) -> float:
+    """The ``strength`` at which the ``percentile``-th percentile of the slopes tilts by ``tilt_deg``.
+
+    For a height map of unknown units: with the returned strength (and the same
+    other options), ``percentile`` percent of the texels of :func:`height_to_normal`
+    tilt by at most ``tilt_deg`` degrees from +Z. A normal's tilt is
+    ``atan(strength * slope_scale * |gradient|)``, so the strength is
+    ``tan(tilt_deg) / (slope_scale(strength=1) * P(|gradient|))``, with the gradient
+    taken by the same kernel, edge mode and pre-blur as the map.
+
+    Parameters
+    ----------
+    height : ``(H, W)`` height, as for :func:`height_to_normal`.
+    percentile : in (0, 100]: which slope is mapped (100: the steepest).
+    tilt_deg : in (0, 90): the tilt it is mapped to.
+    kernel, height_range, texel_size, texture_size, edge, blur : as for :func:`height_to_normal`.
+
+    Returns
+    -------
+    float
+        The strength (positive).
+
+    Raises
+    ------
+    InputError
+        Out-of-range ``percentile`` or ``tilt_deg``, or a height whose slope at that
+        percentile is zero (a flat map, or one flat almost everywhere: pass a higher
+        percentile).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> ramp = np.tile(np.arange(8, dtype=np.float32) * 0.5, (8, 1))  # slope 0.5 per texel
+    >>> k = normalizing_strength(ramp, percentile=50, tilt_deg=45, edge="clamp")
+    >>> round(k, 6)
+    2.0
+    """
+    if not 0.0 < percentile <= 100.0:
+        raise InputError(f"percentile={percentile}: must be in (0, 100]")
+    if not 0.0 < tilt_deg < 90.0:
+        raise InputError(f"tilt_deg={tilt_deg}: must be in (0, 90) degrees")
+    if not (blur >= 0 and np.isfinite(blur)):
+        raise InputError(f"blur={blur}: must be a non-negative number of texels")
+    h, unit = _as_height(height)
+    h = h.astype(np.float32)
+    if blur > 0:
+        from scipy import ndimage
+        h = ndimage.gaussian_filter(h, blur, mode=_NDIMAGE_MODE[edge])
+    gx, gy = height_gradient(h, kernel=kernel, edge=edge)
+    slope = np.hypot(gx, gy, out=gx)
+    del gy
+    at = float(np.percentile(slope, percentile)) / unit
+    if not at > 0:
+        raise InputError(f"the height is flat at the {percentile:g}th percentile of its slopes "
+                         "(nothing to scale); pass a higher percentile")
+    unit_scale = slope_scale(h.shape[1], height_range=height_range, texel_size=texel_size,
+                             texture_size=texture_size, strength=1.0)
+    return float(np.tan(np.radians(tilt_deg)) / (abs(unit_scale) * at))
 
 
 def height_from_image(image: np.ndarray, *, channel: str | None = None) -> np.ndarray:
