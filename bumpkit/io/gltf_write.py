@@ -408,7 +408,8 @@ def _build(primitives, *, normal_map=None, occlusion_map=None, source: MeshFile 
                                                      metallicFactor=0.0, roughnessFactor=0.5)
                 if material.base_color_texture is not None:
                     pbr.baseColorTexture = pygltflib.TextureInfo(
-                        index=texture(material.base_color_texture, material.mime_type, "baseColor"))
+                        index=texture(material.base_color_texture, material.mime_type, "baseColor"),
+                        texCoord=material.tex_coord or None)
                 doc.materials.append(pygltflib.Material(name=material.name or None, pbrMetallicRoughness=pbr))
                 own_materials[key] = len(doc.materials) - 1
             material = own_materials[key]

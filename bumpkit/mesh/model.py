@@ -39,13 +39,15 @@ class ExtraAttribute:
 class FileMaterial:
     """A material from a non-glTF file (e.g. an OBJ .mtl), enough to write a glTF material.
 
-    ``base_color_texture`` holds encoded PNG/JPEG bytes; ``mime_type`` says which.
+    ``base_color_texture`` holds encoded PNG/JPEG bytes; ``mime_type`` says which;
+    ``tex_coord`` is the UV set it is painted on (0: ``uvs``, 1: ``uvs1``; glTF texCoord).
     """
 
     name: str = ""
     base_color_factor: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
     base_color_texture: bytes | None = None
     mime_type: str = "image/png"
+    tex_coord: int = 0
 
 
 @dataclass
