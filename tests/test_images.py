@@ -185,8 +185,10 @@ def test_write_never_overwrites_without_force(tmp_path):
 def test_write_rejects_wrong_suffix_and_dtype(tmp_path):
     with pytest.raises(OutputError, match="float images are written as .exr or .tif"):
         write_image(tmp_path / "f.png", np.zeros((2, 2), np.float32))
-    with pytest.raises(OutputError, match="written as .png or .tif"):
+    with pytest.raises(OutputError, match="written as .png, .tif, .jpg or .webp"):
         write_image(tmp_path / "i.exr", np.zeros((2, 2), np.uint8))
+    with pytest.raises(OutputError, match="written as .png or .tif"):
+        write_image(tmp_path / "i.exr", np.zeros((2, 2), np.uint16))
     with pytest.raises(OutputError, match="unsupported sample type"):
         write_image(tmp_path / "i.png", np.zeros((2, 2), np.int32))
     with pytest.raises(OutputError, match="two-channel TIFF"):

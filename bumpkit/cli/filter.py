@@ -38,7 +38,8 @@ def register(sub) -> None:
                    help="image border: wrap (tileable), clamp (repeat the edge), mirror (d c b | a b c d), "
                         "reflect (d c b a | a b c d)")
     p.add_argument("-o", "--output", type=Path, required=True, metavar="OUT", default=argparse.SUPPRESS,
-                   help="output image; same bit depth as the input (.png/.tif for 8/16-bit, .exr/.tif for float)")
+                   help="output image; same bit depth as the input (.png/.tif for 8/16-bit, also .jpg or lossless "
+                        ".webp for 8-bit, .exr/.tif for float)")
     p.add_argument("-f", "--force", action="store_true", help="overwrite OUT if it exists")
     p.set_defaults(func=run_filter)
 

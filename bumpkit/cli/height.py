@@ -55,7 +55,8 @@ def run_height(args) -> int:
 
     t0 = time.perf_counter()
     src = Path(args.input)
-    (dst,) = output_paths([args.input], args.output, "_height", ".png" if args.bits == 16 else ".exr")
+    (dst,) = output_paths([args.input], args.output, "_height", ".png" if args.bits == 16 else ".exr",
+                                 args.bits)
     check_output(dst, force=args.force, inputs=[src])
     image = read_image(src, max_pixels=args.max_pixels)
     if image.ndim != 3 or image.shape[2] not in (3, 4):

@@ -11,9 +11,13 @@ import sys
 from pathlib import Path
 
 from ..errors import OutputError
+from ..io.images import EIGHT_BIT_SUFFIXES
 
 PREFILTER_OPS = ("blur", "dilate", "erode")
 SUFFIX = {8: ".png", 16: ".png", 32: ".exr"}
+#: the output names each bit depth may have
+ACCEPTED_SUFFIXES = {8: (".png", ".tif", ".tiff", *EIGHT_BIT_SUFFIXES), 16: (".png", ".tif", ".tiff"),
+                     32: (".exr", ".tif", ".tiff")}
 
 
 
@@ -28,7 +32,7 @@ def pixel_count(text: str) -> int:
 
 
 
-def output_paths(inputs: list[str], output: str | None, tag: str, suffix: str) -> list[Path]:
+def output_paths(inputs: list[str], output: str | None, tag: str, suffix: str, bits: int) -> list[Path]:
     def derived(src: Path, folder: Path) -> Path:
         stem = src.stem
         if tag == "_height" and stem.endswith("_normal"):
@@ -45,8 +49,15 @@ def output_paths(inputs: list[str], output: str | None, tag: str, suffix: str) -
         return distinct_outputs([derived(s, out) for s in srcs])
     if len(srcs) > 1:
         raise OutputError(f"{out}: with several inputs, -o must be an existing directory")
-    if out.suffix.lower() != suffix and out.suffix.lower() not in (".tif", ".tiff"):
-        want = "--bits 32 for .exr" if out.suffix.lower() == ".exr" else f"a {suffix} or .tif name"
+    given = out.suffix.lower()
+    if given not in ACCEPTED_SUFFIXES[bits]:
+        if given == ".exr":
+            want = "--bits 32 for .exr"
+        elif given in ACCEPTED_SUFFIXES[8]:
+            raise OutputError(f"{out}: {given} holds 8-bit samples and this output is {bits}-bit; "
+                              f"use a {suffix} or .tif name")
+        else:
+            want = f"a {' or '.join(dict.fromkeys(s for s in ACCEPTED_SUFFIXES[bits] if s != '.tiff'))} name"
         raise OutputError(f"{out}: this output is written as {suffix}; use {want}")
     return [out]
 

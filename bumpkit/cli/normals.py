@@ -19,7 +19,7 @@ from ..errors import BumpkitError, InputError
 from . import error_text
 from .argtypes import UsageError, nonneg_float, nonzero_float, op_list, percentile_tilt, positive_float
 from ..conventions import CONVENTIONS, DEFAULT_CONVENTION
-from ..io.images import DEFAULT_MAX_PIXELS
+from ..io.images import DEFAULT_MAX_PIXELS, JPEG_SUFFIXES
 from ..maps.normalmap import CHANNELS, DEFAULT_BITS, DEFAULT_CHANNEL, DEFAULT_BLUR, DEFAULT_EDGE, DEFAULT_HEIGHT_RANGE, DEFAULT_KERNEL, DEFAULT_STRENGTH, EDGES, KERNELS
 from .imagecommon import PREFILTER_OPS, SUFFIX, describe_image, output_paths, pixel_count, print_warnings
 from ..io.images import read_image, write_image
@@ -89,7 +89,9 @@ def register(subparsers) -> None:
 def run_normals(args) -> int:
     if args.normalize is not None and args.strength is not None:
         raise UsageError("--strength", "not allowed with argument --normalize (it chooses the strength)")
-    outputs = output_paths(args.inputs, args.output, "_normal", SUFFIX[args.bits])
+    outputs = output_paths(args.inputs, args.output, "_normal", SUFFIX[args.bits], args.bits)
+    if args.alpha == "height" and any(out.suffix.lower() in JPEG_SUFFIXES for out in outputs):
+        raise UsageError("--alpha", "a JPEG has no alpha channel: write .png, .tif or .webp")
     status = 0
     for src, dst in zip(args.inputs, outputs):
         try:
@@ -102,6 +104,18 @@ def run_normals(args) -> int:
             print(f"bumpkit: error: {error_text(exc)}", file=sys.stderr)
             status = 1
     return status
+
+
+def _jpeg_error(path: Path, texels) -> str:
+    """How far the JPEG's normals are from the exact ones (mean and max, in degrees)."""
+    import numpy as np
+
+    from ..io.images import read_image
+    from ..maps.normalmap import decode_normals
+
+    exact, stored = decode_normals(texels), decode_normals(read_image(path))
+    angle = np.degrees(np.arccos(np.clip(np.sum(exact * stored, axis=-1), -1.0, 1.0)))
+    return f"its normals are off by {float(angle.mean()):.2f} deg on average, {float(angle.max()):.1f} at most"
 
 
 def _one_normal_map(src: Path, dst: Path, args) -> None:
@@ -149,11 +163,14 @@ def _one_normal_map(src: Path, dst: Path, args) -> None:
     del image
     record = encode_record({
         "kernel": args.kernel, "height_range": args.height_range, "texel_size": args.texel_size,
-        "texture_size": args.texture_size, "strength": args.strength, "convention": args.convention,
+        "texture_size": args.texture_size, "strength": options.strength, "convention": args.convention,
         "edge": args.edge, "channel": args.channel, "invert": bool(args.invert), "blur": args.blur,
         "prefilter": ",".join(args.prefilter) if args.prefilter else None, "alpha": args.alpha,
         "width": int(texels.shape[1]), "height": int(texels.shape[0])})
     write_image(dst, texels, force=args.force, inputs=[src], metadata={KEY: record})
+    if dst.suffix.lower() in JPEG_SUFFIXES:
+        print(f"bumpkit: warning: {dst}: JPEG is lossy: {_jpeg_error(dst, texels)}; "
+              ".png or .webp store the normals exactly", file=sys.stderr)
     maxval = 1.0 if args.bits == 32 else float((1 << args.bits) - 1)
     tilt = float(np.degrees(np.arccos(np.clip(float(nz_min) * 2 / maxval - 1, -1, 1))))
     channels = "RGBA" if args.alpha == "height" else "RGB"

@@ -39,6 +39,7 @@ _FMT = argparse.ArgumentDefaultsHelpFormatter
 USES_GL = True
 BITS_DEFAULT = 8
 INTEGER_SUFFIXES = (".png",)
+EIGHT_BIT_SUFFIXES = (".jpg", ".jpeg", ".webp")  # 8-bit sRGB only; JPEG is flattened over black
 FLOAT_SUFFIXES = (".exr", ".tif", ".tiff")
 
 
@@ -60,7 +61,8 @@ def register(subparsers) -> None:
                     "one image with the views side by side.")
     p.add_argument("mesh", metavar="MESH", help="mesh file (.glb/.gltf/.obj/.ply/...)")
     p.add_argument("-o", "--output", required=True, metavar="OUT.png",
-                   help="output image: RGBA PNG (sRGB), or .exr/.tif for --bits 32 (linear float)")
+                   help="output image: RGBA PNG or lossless WebP (sRGB), JPEG (sRGB over black, "
+                        "no alpha), or .exr/.tif for --bits 32 (linear float)")
     p.add_argument("--bits", type=int, choices=(8, 16, 32), default=BITS_DEFAULT,
                    help="8 or 16: sRGB PNG; 32: linear float EXR/TIFF")
     p.add_argument("-f", "--force", action="store_true", help="overwrite an existing output")
@@ -126,12 +128,26 @@ def output_suffix_problem(suffix: str, bits: int, *, bits_given: bool) -> str | 
     """Why ``-o`` with this suffix cannot hold a render of ``bits`` (None when it can)."""
     if bits == 32:
         return None if suffix in FLOAT_SUFFIXES else "--bits 32 writes a linear float .exr or .tif"
-    if suffix in INTEGER_SUFFIXES:
+    if suffix in INTEGER_SUFFIXES or (bits == 8 and suffix in EIGHT_BIT_SUFFIXES):
         return None
     if suffix in FLOAT_SUFFIXES:
         return f"{suffix} holds the linear float render: add --bits 32"
+    if suffix in EIGHT_BIT_SUFFIXES:
+        return f"{suffix} holds 8 bits: --bits {bits} writes .png"
     depth = f"--bits {bits} writes" if bits_given else "render writes"
-    return f"{depth} an sRGB .png ({suffix or 'no suffix'} is not an image format it writes)"
+    names = ".png" if bits != 8 else ".png, .jpg or .webp"
+    return f"{depth} sRGB {names} ({suffix or 'no suffix'} is not an image format it writes)"
+
+
+def over_black(rgba):
+    """(H, W, 4) uint8 sRGB, straight alpha -> (H, W, 3) uint8: composited over black in linear light."""
+    import numpy as np
+
+    from ..render.textures import linear_to_srgb, srgb_to_linear
+
+    rgb = srgb_to_linear(rgba[..., :3].astype(np.float32) / 255.0)
+    rgb = linear_to_srgb(rgb * (rgba[..., 3:4].astype(np.float32) / 255.0))
+    return np.clip(np.rint(rgb * 255.0), 0, 255).astype(np.uint8)
 
 
 def flag_material_changes(args) -> tuple[dict, list[Path]]:
@@ -250,8 +266,10 @@ def run_render(args) -> int:
         images = render_mesh(meshes, materials, light=light, views=views, size=size, msaa=args.msaa,
                              encoding=encoding, instances=instances, **passes)
     sheet = np.concatenate(images, axis=1)
-    write_image(out, sheet, force=args.force, inputs=[mesh_path, *inputs])
     coverage = float((sheet[..., 3] > 0).mean())
+    if suffix in (".jpg", ".jpeg"):  # no alpha in JPEG: the picture over black, as it was lit
+        sheet = over_black(sheet)
+    write_image(out, sheet, force=args.force, inputs=[mesh_path, *inputs])
     triangles = sum(meshes[i].triangles.shape[0] for i, _ in instances)
     print(f"bumpkit: rendered {mesh_path.name} ({triangles} triangles, "
           f"{len(views)} view{'s' if len(views) > 1 else ''}, {size[0]}x{size[1]}) -> {out} "

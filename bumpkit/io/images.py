@@ -45,6 +45,13 @@ _TIFF_MAGICS = (b"II*\x00", b"MM\x00*", b"II+\x00", b"MM\x00+")
 _PNG_SUFFIXES = (".png",)
 _TIFF_SUFFIXES = (".tif", ".tiff")
 _EXR_SUFFIXES = (".exr",)
+JPEG_SUFFIXES = (".jpg", ".jpeg")
+WEBP_SUFFIXES = (".webp",)
+#: 8-bit only formats: JPEG (lossy, no alpha) and WebP (written lossless, alpha kept)
+EIGHT_BIT_SUFFIXES = JPEG_SUFFIXES + WEBP_SUFFIXES
+#: JPEG quality (libjpeg's 1..100) and chroma sampling: 95 with full-resolution chroma
+#: (4:4:4), so colour edges and the x/y channels of a normal map are not halved
+JPEG_QUALITY = 95
 
 
 # --------------------------------------------------------------------------- reading
@@ -278,7 +285,9 @@ def write_image(path: str | os.PathLike, array: np.ndarray, *, force: bool = Fal
     ----------
     path
         ``.png`` for ``uint8``/``uint16``; ``.exr`` or ``.tif``/``.tiff`` for
-        ``float32`` (TIFF also takes ``uint8``/``uint16``).
+        ``float32`` (TIFF also takes ``uint8``/``uint16``); ``.jpg``/``.jpeg``
+        (quality :data:`JPEG_QUALITY`, 4:4:4; gray or RGB, no alpha) and ``.webp``
+        (lossless; gray, RGB or RGBA) for ``uint8``.
     array
         ``(H, W)`` or ``(H, W, C)`` with ``C`` in 1..4.
     force
@@ -318,9 +327,12 @@ def write_image(path: str | os.PathLike, array: np.ndarray, *, force: bool = Fal
             raise OutputError(f"{out}: refusing to write an image containing NaN or Inf")
         if suffix not in _EXR_SUFFIXES + _TIFF_SUFFIXES:
             raise OutputError(f"{out}: float images are written as .exr or .tif, not {suffix or 'no suffix'}")
+    elif suffix in EIGHT_BIT_SUFFIXES:
+        _check_eight_bit(out, arr)
     elif arr.dtype in (np.uint8, np.uint16):
         if suffix not in _PNG_SUFFIXES + _TIFF_SUFFIXES:
-            raise OutputError(f"{out}: {arr.dtype} images are written as .png or .tif, not {suffix or 'no suffix'}")
+            names = ".png, .tif, .jpg or .webp" if arr.dtype == np.uint8 else ".png or .tif"
+            raise OutputError(f"{out}: {arr.dtype} images are written as {names}, not {suffix or 'no suffix'}")
     else:
         raise OutputError(f"{out}: unsupported sample type {arr.dtype} (use uint8, uint16 or float32)")
 
@@ -337,6 +349,8 @@ def write_image(path: str | os.PathLike, array: np.ndarray, *, force: bool = Fal
             data = png_with_text(data, metadata)
     elif suffix in _TIFF_SUFFIXES:
         data = _encode_tiff(arr)
+    elif suffix in EIGHT_BIT_SUFFIXES:
+        data = encode_eight_bit(arr, "JPEG" if suffix in JPEG_SUFFIXES else "WEBP")
     else:
         data = None
     with atomic_output(out, force=force, inputs=inputs) as tmp:
@@ -370,6 +384,35 @@ def read_image_metadata(path: str | os.PathLike) -> dict[str, str]:
         except (RuntimeError, TypeError):
             return {}
     return {}
+
+
+def _check_eight_bit(out: Path, arr: np.ndarray) -> None:
+    kind = "JPEG" if out.suffix.lower() in JPEG_SUFFIXES else "WebP"
+    if arr.dtype.kind == "f" or arr.dtype != np.uint8:
+        depth = "float" if arr.dtype.kind == "f" else str(arr.dtype)
+        raise OutputError(f"{out}: {kind} holds 8-bit samples, this image is {depth}; "
+                          "write .png (8/16-bit) or .exr/.tif (float)")
+    channels = 1 if arr.ndim == 2 else arr.shape[2]
+    if kind == "JPEG" and channels not in (1, 3):
+        raise OutputError(f"{out}: JPEG has no alpha channel and this image has {channels} channels; "
+                          "write .png or .webp to keep the alpha")
+    if kind == "WebP" and channels == 2:
+        raise OutputError(f"{out}: WebP holds gray, RGB or RGBA, not gray+alpha; write .png")
+
+
+def encode_eight_bit(array: np.ndarray, fmt: str) -> bytes:
+    """``uint8`` ``(H, W[, C])`` -> JPEG (quality :data:`JPEG_QUALITY`, 4:4:4) or lossless WebP bytes."""
+    import io
+
+    from PIL import Image
+
+    buf = io.BytesIO()
+    image = Image.fromarray(np.ascontiguousarray(array))
+    if fmt == "JPEG":
+        image.save(buf, "JPEG", quality=JPEG_QUALITY, subsampling=0)
+    else:  # exact: keep the colour under fully transparent pixels, as PNG does
+        image.save(buf, "WEBP", lossless=True, exact=True)
+    return buf.getvalue()
 
 
 def encode_png(array: np.ndarray, *, level: int | None = None) -> bytes:
