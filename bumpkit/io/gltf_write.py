@@ -17,6 +17,7 @@ from __future__ import annotations
 import base64
 import copy
 import os
+import re
 import struct
 from pathlib import Path
 
@@ -27,7 +28,7 @@ from ..conventions import internal_uv_to_gltf
 from ..errors import InputError, OutputError
 from .gltf_read import _DTYPES, _TYPES, TRIANGLES
 from ..mesh.model import FileMaterial, MeshFile, Primitive
-from .outputs import atomic_output, check_output, write_bytes_atomic
+from .outputs import atomic_output, check_output, write_bytes_atomic, write_files_atomic
 from .mapmeta import KEY, record_from_png
 from .png import PNG_SIGNATURE
 from .uris import read_uri
@@ -479,9 +480,60 @@ def gltf_bytes(primitives, *, binary: bool = True, normal_map=None, occlusion_ma
     return doc.gltf_to_json(separators=(",", ":"), indent=None).encode("utf-8")
 
 
+_IMAGE_SUFFIX = {"image/png": ".png", "image/jpeg": ".jpg", "image/webp": ".webp", "image/ktx2": ".ktx2",
+                 "image/avif": ".avif"}
+
+
+def external_gltf_files(doc, packer: _Packer, stem: str) -> dict[str, bytes | list]:
+    """A ``.gltf`` with its resources beside it, as glTF-Transform writes one.
+
+    Returns ``{file name: bytes or chunks}``: ``STEM.gltf`` (the JSON), ``STEM.bin``
+    (every buffer view that is not an image) and one file per image,
+    ``STEM_NAME.png``/``.jpg``/... (NAME: the image's name made file-safe, else its
+    index). With an extension bumpkit does not track present, images stay in the .bin
+    (an extension may point at buffer views; their numbers must not change).
+    """
+    blob = packer.blob()
+    files: dict[str, bytes | list] = {}
+    used = set(doc.extensionsUsed or []) | set(doc.extensionsRequired or [])
+    if used <= _SAFE_EXTENSIONS:
+        by_view: dict[int, str] = {}
+        for i, image in enumerate(doc.images or []):
+            if image.bufferView is None:
+                continue
+            view = doc.bufferViews[image.bufferView]
+            if image.bufferView not in by_view:
+                label = re.sub(r"[^A-Za-z0-9_-]+", "_", image.name or "").strip("_")[:40] or f"image{i}"
+                name = f"{stem}_{label}{_IMAGE_SUFFIX.get(image.mimeType, '.bin')}"
+                if name in files or name == f"{stem}.bin":
+                    name = f"{stem}_{label}_{i}{_IMAGE_SUFFIX.get(image.mimeType, '.bin')}"
+                start = view.byteOffset or 0
+                files[name] = blob[start:start + view.byteLength]
+                by_view[image.bufferView] = name
+            image.uri, image.bufferView = urllib.parse.quote(by_view[image.bufferView]), None
+        if by_view:  # the image views leave the buffer; the others close up, 4-byte aligned
+            doc.bufferViews = _compact(doc.bufferViews, _view_refs(doc), set(by_view))
+            repacked = _Packer()
+            for view in doc.bufferViews:
+                start = view.byteOffset or 0
+                view.byteOffset = repacked.offset
+                repacked.add(blob[start:start + view.byteLength], target=view.target, stride=view.byteStride)
+            blob = repacked.blob()
+    import pygltflib
+
+    doc.buffers = [pygltflib.Buffer(byteLength=len(blob), uri=urllib.parse.quote(f"{stem}.bin"))] if blob else []
+    json_blob = doc.gltf_to_json(separators=(",", ":"), indent=None).encode("utf-8")
+    return {f"{stem}.gltf": json_blob, **({f"{stem}.bin": blob} if blob else {}), **files}
+
+
 def write_glb(path, primitives, *, normal_map=None, occlusion_map=None, force: bool = False,
-              source: MeshFile | None = None, inputs=()) -> Path:
-    """Write primitives as glTF 2.0: ``.glb`` (binary) or ``.gltf`` (JSON, embedded buffer).
+              source: MeshFile | None = None, inputs=(), embed: bool = False) -> Path:
+    """Write primitives as glTF 2.0: ``.glb`` (binary) or ``.gltf`` (JSON with its resources).
+
+    A ``.gltf`` is written as glTF-Transform writes one: ``OUT.gltf``, ``OUT.bin`` and one
+    file per image beside it (:func:`external_gltf_files`), all or none, none replacing an
+    existing file unless ``force``; ``embed=True`` puts everything in the JSON as data URIs
+    instead.
 
     Parameters
     ----------
@@ -511,10 +563,16 @@ def write_glb(path, primitives, *, normal_map=None, occlusion_map=None, force: b
             inputs.append(image)
 
     check_output(path, force=force, inputs=inputs)  # fail before the work
-    if path.suffix.lower() != ".glb":
+    if path.suffix.lower() != ".glb" and embed:
         data = gltf_bytes(primitives, binary=False, normal_map=normal_map, occlusion_map=occlusion_map,
                           source=source)
         return write_bytes_atomic(path, data, force=force, inputs=inputs)
+    if path.suffix.lower() != ".glb":
+        doc, packer = _build(primitives, normal_map=normal_map, occlusion_map=occlusion_map, source=source)
+        files = external_gltf_files(doc, packer, path.stem)
+        write_files_atomic({path.parent / name: data for name, data in files.items()}, force=force,
+                           inputs=inputs)
+        return path
     parts = _glb_parts(*_build(primitives, normal_map=normal_map, occlusion_map=occlusion_map, source=source))
     with atomic_output(path, force=force, inputs=inputs) as tmp, open(tmp, "wb") as fh:
         fh.writelines(parts)  # straight from the arrays' memory

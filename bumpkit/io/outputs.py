@@ -218,6 +218,28 @@ def atomic_output(path: str | os.PathLike, *, force: bool = False,
         raise
 
 
+def write_files_atomic(files, *, force: bool = False,
+                       inputs: Iterable[str | os.PathLike] = ()) -> list[Path]:
+    """Write several files that belong together (a .gltf, its .bin and images) or none.
+
+    ``files`` maps each path to its bytes (or a list of byte chunks). Every target is
+    checked (see :func:`check_output`) before anything is written; each is written to a
+    temporary file beside it, and only when all are complete are they moved into place,
+    so a failure leaves no partial set.
+    """
+    paths = [Path(p) for p in files]
+    if len({p.resolve() for p in paths}) != len(paths):
+        raise OutputError(f"{paths[0]}: two of the files to write have the same name")
+    for path in paths:
+        check_output(path, force=force, inputs=inputs)
+    with contextlib.ExitStack() as stack:
+        for path, data in zip(paths, files.values()):
+            tmp = stack.enter_context(atomic_output(path, force=force, inputs=inputs))
+            with open(tmp, "wb") as fh:
+                fh.writelines([data] if isinstance(data, (bytes, bytearray, memoryview)) else data)
+    return paths
+
+
 def write_bytes_atomic(path: str | os.PathLike, data: bytes, *, force: bool = False,
                        inputs: Iterable[str | os.PathLike] = ()) -> Path:
     """Write ``data`` to ``path`` atomically (see :func:`atomic_output`)."""
