@@ -45,7 +45,6 @@ def register(sub) -> None:
 
 
 def run_filter(args) -> int:
-
     ops = args.ops
     check_output(args.output, force=args.force, inputs=[args.image])  # fail before the work
     image = read_image(args.image)

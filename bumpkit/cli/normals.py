@@ -110,9 +110,6 @@ def _jpeg_error(path: Path, texels) -> str:
     """How far the JPEG's normals are from the exact ones (mean and max, in degrees)."""
     import numpy as np
 
-    from ..io.images import read_image
-    from ..maps.normalmap import decode_normals
-
     exact, stored = decode_normals(texels), decode_normals(read_image(path))
     angle = np.degrees(np.arccos(np.clip(np.sum(exact * stored, axis=-1), -1.0, 1.0)))
     return f"its normals are off by {float(angle.mean()):.2f} deg on average, {float(angle.max()):.1f} at most"

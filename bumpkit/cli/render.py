@@ -32,6 +32,7 @@ from ..render.pipeline import render_mesh
 from ..render.prepare import prepare_primitive
 from ..render.frame import Light
 from ..render.targets import parse_size
+from ..render.textures import linear_to_srgb, srgb_to_linear
 from ..progress import ProgressDisplay
 
 _FMT = argparse.ArgumentDefaultsHelpFormatter
@@ -142,8 +143,6 @@ def output_suffix_problem(suffix: str, bits: int, *, bits_given: bool) -> str | 
 def over_black(rgba):
     """(H, W, 4) uint8 sRGB, straight alpha -> (H, W, 3) uint8: composited over black in linear light."""
     import numpy as np
-
-    from ..render.textures import linear_to_srgb, srgb_to_linear
 
     rgb = srgb_to_linear(rgba[..., :3].astype(np.float32) / 255.0)
     rgb = linear_to_srgb(rgb * (rgba[..., 3:4].astype(np.float32) / 255.0))
