@@ -95,7 +95,7 @@ def test_existing_output_and_input_are_protected(tmp_path, paths, capsys):
     (["--base-color", "2,0,0"], "argument --base-color: each component must be in [0, 1]: '2,0,0'"),
     (["--emissive-factor", "-1,0,0"], "argument --emissive-factor: each component must be >= 0: '-1,0,0'"),
     # refused before the render, not after it with the mesh's notices already printed
-    (["-o", "{out_gif}"], "bad.gif: render writes an sRGB .png"),
+    (["-o", "{out_gif}"], "bad.gif: render writes sRGB .png, .jpg or .webp"),
 ])
 def test_bad_arguments_are_one_line_errors(tmp_path, paths, capsys, extra, message):
     out = tmp_path / "bad.png"

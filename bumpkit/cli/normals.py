@@ -41,7 +41,8 @@ def register(subparsers) -> None:
             "bit depth; the slope is strength * height-range / texel-size per texel, so give "
             "the physical height range and texel (or texture) size for resolution-independent "
             "results. Output: INPUT_normal.png (INPUT_normal.exr with --bits 32) beside the "
-            "input, or -o FILE (one input) or -o DIR (any number of inputs). "
+            "input, or -o FILE (one input; .png or .tif, and for 8 bits lossless .webp or a lossy "
+            ".jpg, written with a warning that measures its error) or -o DIR (any number of inputs). "
             "Normals follow the opengl convention (glTF: green = +Y, towards the top of the "
             "image) unless --convention directx."))
     p.add_argument("inputs", nargs="+", metavar="INPUT", help="height map(s): PNG 8/16-bit, TIFF, EXR, JPEG...")
