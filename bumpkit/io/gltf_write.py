@@ -19,6 +19,7 @@ import copy
 import os
 import re
 import struct
+import urllib.parse
 from pathlib import Path
 
 import numpy as np
@@ -480,45 +481,33 @@ def gltf_bytes(primitives, *, binary: bool = True, normal_map=None, occlusion_ma
     return doc.gltf_to_json(separators=(",", ":"), indent=None).encode("utf-8")
 
 
-_IMAGE_SUFFIX = {"image/png": ".png", "image/jpeg": ".jpg", "image/webp": ".webp", "image/ktx2": ".ktx2",
-                 "image/avif": ".avif"}
+_IMAGE_SUFFIX = {"image/png": ".png", "image/jpeg": ".jpg", "image/webp": ".webp", "image/ktx2": ".ktx2"}
 
 
 def external_gltf_files(doc, packer: _Packer, stem: str) -> dict[str, bytes | list]:
-    """A ``.gltf`` with its resources beside it, as glTF-Transform writes one.
-
-    Returns ``{file name: bytes or chunks}``: ``STEM.gltf`` (the JSON), ``STEM.bin``
-    (every buffer view that is not an image) and one file per image,
-    ``STEM_NAME.png``/``.jpg``/... (NAME: the image's name made file-safe, else its
-    index). With an extension bumpkit does not track present, images stay in the .bin
-    (an extension may point at buffer views; their numbers must not change).
-    """
-    blob = packer.blob()
-    files: dict[str, bytes | list] = {}
-    used = set(doc.extensionsUsed or []) | set(doc.extensionsRequired or [])
-    if used <= _SAFE_EXTENSIONS:
-        by_view: dict[int, str] = {}
+    """``{file name: bytes}`` of a ``.gltf`` with its resources beside it, as glTF-Transform
+    writes one: ``STEM.gltf``, ``STEM.bin`` (the views that are not images) and
+    ``STEM_NAME.png``/``.jpg``... per image (NAME: its name made file-safe, else its index).
+    Images stay in the .bin when an extension bumpkit does not track may point at views."""
+    blob, files, by_view = packer.blob(), {}, {}
+    if set(doc.extensionsUsed or []) | set(doc.extensionsRequired or []) <= _SAFE_EXTENSIONS:
         for i, image in enumerate(doc.images or []):
             if image.bufferView is None:
                 continue
-            view = doc.bufferViews[image.bufferView]
             if image.bufferView not in by_view:
+                view, ext = doc.bufferViews[image.bufferView], _IMAGE_SUFFIX.get(image.mimeType, ".bin")
                 label = re.sub(r"[^A-Za-z0-9_-]+", "_", image.name or "").strip("_")[:40] or f"image{i}"
-                name = f"{stem}_{label}{_IMAGE_SUFFIX.get(image.mimeType, '.bin')}"
-                if name in files or name == f"{stem}.bin":
-                    name = f"{stem}_{label}_{i}{_IMAGE_SUFFIX.get(image.mimeType, '.bin')}"
-                start = view.byteOffset or 0
-                files[name] = blob[start:start + view.byteLength]
+                name = f"{stem}_{label}{ext}" if f"{stem}_{label}{ext}" not in files else f"{stem}_{label}_{i}{ext}"
+                files[name] = blob[(view.byteOffset or 0):(view.byteOffset or 0) + view.byteLength]
                 by_view[image.bufferView] = name
             image.uri, image.bufferView = urllib.parse.quote(by_view[image.bufferView]), None
-        if by_view:  # the image views leave the buffer; the others close up, 4-byte aligned
-            doc.bufferViews = _compact(doc.bufferViews, _view_refs(doc), set(by_view))
-            repacked = _Packer()
-            for view in doc.bufferViews:
-                start = view.byteOffset or 0
-                view.byteOffset = repacked.offset
-                repacked.add(blob[start:start + view.byteLength], target=view.target, stride=view.byteStride)
-            blob = repacked.blob()
+    if by_view:  # the image views leave the buffer; the others close up, 4-byte aligned
+        doc.bufferViews = _compact(doc.bufferViews, _view_refs(doc), set(by_view))
+        repacked = _Packer()
+        for view in doc.bufferViews:
+            start, view.byteOffset = view.byteOffset or 0, repacked.offset
+            repacked.add(blob[start:start + view.byteLength], target=view.target, stride=view.byteStride)
+        blob = repacked.blob()
     import pygltflib
 
     doc.buffers = [pygltflib.Buffer(byteLength=len(blob), uri=urllib.parse.quote(f"{stem}.bin"))] if blob else []
