@@ -115,3 +115,18 @@ def test_cli_usage_errors(argv, option, capsys):
         main(["normals", "h.png", *argv])
     assert exc.value.code == 2
     assert capsys.readouterr().err.startswith(f"bumpkit: error: argument {option}: ")
+
+
+def test_cli_records_the_chosen_strength_for_verify(tmp_path, capsys):
+    """The PNG's bumpkit:normals record holds the strength --normalize chose, not the flag's absence."""
+    from bumpkit.io.images import read_image_metadata
+    from bumpkit.io.mapmeta import KEY, decode_record
+
+    h16 = np.round((sine_height(16) / A * 0.5 + 0.5) * 65535).astype(np.uint16)
+    write_image(tmp_path / "h.png", h16)
+    out = tmp_path / "n.png"
+    assert main(["normals", str(tmp_path / "h.png"), "-o", str(out), "--normalize", "95,30"]) == 0
+    record = decode_record(read_image_metadata(out)[KEY])
+    np.testing.assert_allclose(record["strength"], analytic_strength(95, 30) * A / 0.5, rtol=5e-3)
+    assert main(["normals", str(tmp_path / "h.png"), "-o", str(tmp_path / "d.png")]) == 0
+    assert decode_record(read_image_metadata(tmp_path / "d.png")[KEY])["strength"] == 1.0
