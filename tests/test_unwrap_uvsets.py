@@ -1,5 +1,7 @@
 """`bumpkit unwrap` never drops a mesh's own UVs without being told to, and says what it did."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 from PIL import Image
@@ -7,6 +9,8 @@ from PIL import Image
 from bumpkit.cli import main
 from bumpkit.io.gltf_read import read_gltf
 from bumpkit.io.meshio import load_mesh
+from bumpkit.mesh.unwrap import unwrap
+from bumpkit.render.gltfmaterial import material_for_primitive
 from gltf_validator import assert_valid
 
 GRID = 6  # a (GRID x GRID)-quad sheet, folded so xatlas cuts it into more than one chart
@@ -89,3 +93,14 @@ def test_lightmap_and_replace_contradict(tmp_path, capsys):
         main(["unwrap", "m.obj", "--lightmap", "--replace-uvs"])
     assert exc.value.code == 2
     assert capsys.readouterr().err.startswith("bumpkit: error: argument --replace-uvs: ")
+
+
+def test_render_material_samples_the_uv_set_the_texture_follows(tmp_path):
+    Image.fromarray(np.full((4, 4, 3), 180, np.uint8)).save(tmp_path / "paint.png")
+    (tmp_path / "sheet.mtl").write_text("newmtl paint\nmap_Kd paint.png\n")
+    mesh = load_mesh(_sheet(tmp_path / "sheet.obj", mtllib="sheet.mtl"))
+    (prim,) = mesh.primitives
+    assert material_for_primitive(mesh, prim).uv_set("base_map") == 0
+    moved = unwrap(prim)
+    moved.material = dataclasses.replace(moved.material, tex_coord=1)  # as `bumpkit unwrap` does
+    assert material_for_primitive(mesh, moved).uv_set("base_map") == 1

@@ -196,7 +196,8 @@ def material_for_primitive(mesh_file, prim, *, where: str = "mesh") -> Material:
     if isinstance(material, FileMaterial):
         base_map = _decode(material.base_color_texture, f"{where} base colour texture") \
             if material.base_color_texture is not None else None
-        return Material(base_color=tuple(material.base_color_factor), base_map=base_map)
+        return Material(base_color=tuple(material.base_color_factor), base_map=base_map,
+                        uv_sets={"base_map": material.tex_coord} if base_map is not None else {})
     if getattr(mesh_file, "document", None) is not None:
         return material_from_gltf(mesh_file, material, where=where)
     return Material()
