@@ -175,7 +175,8 @@ def test_recipe_errors_name_the_line(case, library, capsys):
 
 
 def test_interrupted_batch_leaves_no_partial_output_and_resumes(tmp_path):
-    recipe = make_library(tmp_path / "lib", n=12, size=512, blur=8.0)
+    # enough tasks that a loaded machine cannot finish them all between the poll and the signal
+    recipe = make_library(tmp_path / "lib", n=30, size=512, blur=8.0)
     reference = tmp_path / "ref"
     assert main(["batch", str(recipe), "-j", "1", "--output-root", str(reference)]) == 0
     out = recipe.parent / "out"
