@@ -50,14 +50,17 @@ static void read_row(const uint8_t *src, int code, const int64_t *cols, int64_t 
 #undef GATHER
 }
 
+/* normalize(-sx dx, sy dy, 1) in double: a float slope of 1e20 or more squares past
+ * FLT_MAX (zero or NaN normals in float); in double every finite float slope times a
+ * float scale stays finite. */
 static inline void normalise(float *nrm, int64_t W, int64_t x, float dx, float dy, float sx, float sy)
 {
-    float nx = -sx * dx;
-    float ny = sy * dy;
-    float inv = 1.0f / sqrtf(nx * nx + ny * ny + 1.0f);
-    nrm[x] = nx * inv;
-    nrm[W + x] = ny * inv;
-    nrm[2 * W + x] = inv;
+    double nx = -(double)sx * (double)dx;
+    double ny = (double)sy * (double)dy;
+    double inv = 1.0 / sqrt(nx * nx + ny * ny + 1.0);
+    nrm[x] = (float)(nx * inv);
+    nrm[W + x] = (float)(ny * inv);
+    nrm[2 * W + x] = (float)inv;
 }
 
 /* v clamped to [0, maxval]; NaN -> 0 (a defined value for the integer store) */

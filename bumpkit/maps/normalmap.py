@@ -131,6 +131,10 @@ def _check_choice(name: str, value: str, choices) -> str:
 
 #: largest ``strength * height_range / texel_size`` accepted (see _height_to_output)
 MAX_SLOPE_SCALE = 1e15
+#: Largest Gaussian pre-blur sigma, in texels (a wider one flattens any map it is useful on).
+MAX_BLUR = 256.0
+_PRESCALE_ABOVE = 2.0 ** 100
+_PRESCALE = 2.0 ** 64
 
 
 def slope_scale(width: int, *, height_range: float = DEFAULT_HEIGHT_RANGE,
@@ -431,6 +435,9 @@ def _height_to_output(height, options: NormalMapOptions, *, bits, alpha):
     H, W = h.shape
     if not (blur >= 0 and np.isfinite(blur)):
         raise InputError(f"blur={blur}: must be a non-negative number of texels")
+    if not blur <= MAX_BLUR:
+        # the Gaussian's support is 8 sigma: 1e6 took 79 s on a 32 x 32 map, 1e308 overflowed
+        raise InputError(f"blur={blur:g}: must be at most {MAX_BLUR:g} texels")
     if kernel == "spectral" and h.dtype == np.uint8 and blur == 0:
         warnings.warn("8-bit height with the spectral kernel amplifies quantisation steps "
                       "(about 4 degrees mean error); use blur of about 1 texel or another kernel",
@@ -449,6 +456,12 @@ def _height_to_output(height, options: NormalMapOptions, *, bits, alpha):
                          f"must be at most {MAX_SLOPE_SCALE:g}")
     if invert:
         s = -s
+    # Float heights past 2^100 overflow the float32 kernels' differences and the FFT:
+    # the kernels then see h * 2^-64 (exact in binary) and the slope scale grows by 2^64,
+    # which leaves every slope as it was (the normalisation itself runs in double).
+    if h.dtype.kind == "f" and max(float(h.max()), -float(h.min())) > _PRESCALE_ABOVE:
+        h = h * h.dtype.type(1.0 / _PRESCALE)
+        s *= _PRESCALE
     sx = np.float32(s)
     sy = np.float32(s * GREEN_SIGN[convention])
 
@@ -463,8 +476,8 @@ def _height_to_output(height, options: NormalMapOptions, *, bits, alpha):
         out = np.empty((H, W, 4 if alpha else 3), np.uint8 if bits == 8 else np.uint16)
         mul, add, quantize = maxval / 2, maxval / 2 + 0.5, True
     amul, aadd = _alpha_mapping(raw, unit, bits, invert) if (alpha and bits is not None) else (0.0, 0.0)
-    if alpha and blur > 0:
-        h_alpha = raw  # alpha keeps the unblurred height
+    if alpha and h is not raw:
+        h_alpha = raw  # alpha keeps the unblurred, unscaled height
     else:
         h_alpha = None
 
