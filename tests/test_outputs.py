@@ -274,3 +274,48 @@ def test_unwritable_output_folder_is_an_output_error(tmp_path, monkeypatch):
     finally:
         folder.chmod(0o755)
     assert list(folder.iterdir()) == []
+
+
+# --------------------------------------------------------------------------- signals in the CLI
+
+_SLOW_CLI_WRITE = """
+import sys, time
+from bumpkit import cli
+from bumpkit.io import images
+
+def slow(fh, *a, **k):
+    fh.write(b"\\x89PNG partial")
+    fh.flush()
+    print("ready", flush=True)
+    time.sleep(60)
+
+images.write_png = slow
+sys.exit(cli.main(["normals", sys.argv[1], "-o", sys.argv[2]]))
+"""
+
+
+@pytest.mark.parametrize("sig, status, word", [(signal.SIGTERM, 143, "terminated"),
+                                               (signal.SIGHUP, 129, "hung up"),
+                                               (signal.SIGINT, 130, "interrupted")])
+def test_cli_signal_mid_write_exits_cleanly_and_leaves_nothing(tmp_path, sig, status, word):
+    import numpy as np
+
+    from bumpkit.io.images import write_image
+
+    src = tmp_path / "in" / "h.png"
+    src.parent.mkdir()
+    write_image(src, np.random.default_rng(0).integers(0, 256, (1024, 1024), dtype=np.uint8))
+    out_dir = tmp_path / "out"
+    out_dir.mkdir()
+    proc = subprocess.Popen([sys.executable, "-c", _SLOW_CLI_WRITE, str(src), str(out_dir / "n.png")],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        assert proc.stdout.readline().strip() == "ready"
+        assert len(_leftovers(out_dir)) == 1  # the temporary file is there, mid-write
+        proc.send_signal(sig)
+        _, err = proc.communicate(timeout=30)
+    finally:
+        proc.kill()
+    assert proc.returncode == status, err
+    assert err.strip().splitlines() == [f"bumpkit: {word}"]
+    assert list(out_dir.iterdir()) == []

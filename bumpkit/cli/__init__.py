@@ -9,6 +9,7 @@ parses arguments and calls the library; it holds no math.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
 import re
 import sys
@@ -18,6 +19,7 @@ import warnings
 from .. import __version__
 from ..errors import BumpkitError
 from .argtypes import UsageError
+from . import runtime
 
 #: The commands, in the order they appear in ``bumpkit --help``; each is registered by the
 #: module of the same name in this package, so a run of one command builds only its own
@@ -106,6 +108,20 @@ def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
     return parser
 
 
+def _one_line(text) -> str:
+    return " ".join(str(text).split())
+
+
+def _pixel_limit(args):
+    """The command's --max-pixels for every image it decodes (textures included)."""
+    max_pixels = getattr(args, "max_pixels", None)
+    if max_pixels is None:
+        return contextlib.nullcontext()
+    from ..io.images import pixel_limit
+
+    return pixel_limit(max_pixels)
+
+
 def main(argv: list[str] | None = None) -> int:
     if argv is None:
         argv = sys.argv[1:]
@@ -115,7 +131,8 @@ def main(argv: list[str] | None = None) -> int:
         parser.print_help(sys.stderr)
         return 2
     try:
-        with warnings.catch_warnings():
+        with runtime.termination_signals(), runtime.tidy_warnings(), \
+                runtime.native_stderr_held(not args.verbose), _pixel_limit(args):
             warnings.showwarning = _show_warning
             status = args.func(args)
     except UsageError as exc:  # flags that contradict: reported as argparse reports a bad value
@@ -123,11 +140,12 @@ def main(argv: list[str] | None = None) -> int:
     except BumpkitError as exc:
         if args.verbose:
             traceback.print_exc()
-        print(f"bumpkit: error: {error_text(exc)}", file=sys.stderr)
+        print(f"bumpkit: error: {_one_line(error_text(exc))}", file=sys.stderr)
         return 1
-    except KeyboardInterrupt:
-        print("bumpkit: interrupted", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as exc:  # Ctrl-C, SIGTERM, SIGHUP: outputs already cleaned up
+        message, status = runtime.signal_exit_status(exc)
+        print(message, file=sys.stderr)
+        return status
     except MemoryError:
         print("bumpkit: error: out of memory", file=sys.stderr)
         return 1
@@ -135,7 +153,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.verbose:
             traceback.print_exc()
         where = "OpenGL" if type(exc).__module__.lstrip("_").startswith("moderngl") else "internal error"
-        print(f"bumpkit: error: {where}: {type(exc).__name__}: {exc} (run with -v for a traceback)",
+        print(f"bumpkit: error: {where}: {type(exc).__name__}: {_one_line(exc)} (run with -v for a traceback)",
               file=sys.stderr)
         return 70  # EX_SOFTWARE
     return int(status or 0)

@@ -33,6 +33,8 @@ class UsageError(Exception):
         super().__init__(f"argument {option}: {message}")
         self.option = option
 
+from ..io.images import DEFAULT_MAX_PIXELS
+
 
 def finite_float(text: str) -> float:
     """A finite float."""
@@ -192,3 +194,20 @@ def op_list(choices, what: str = "filter op"):
                 f"unknown {what} {', '.join(map(repr, bad)) or repr(text)}; choose from {', '.join(choices)}")
         return ops
     return parse
+
+def pixel_count(text: str) -> int:
+    """A pixel count >= 1 (``1e9`` is accepted)."""
+    try:
+        value = int(float(text))
+    except (ValueError, OverflowError):  # OverflowError: "inf"
+        raise argparse.ArgumentTypeError(f"not a pixel count: {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1: {text!r}")
+    return value
+
+
+def add_max_pixels(parser) -> None:
+    """The ``--max-pixels`` option of every command that decodes images."""
+    parser.add_argument("--max-pixels", type=pixel_count, default=DEFAULT_MAX_PIXELS, metavar="N",
+                        help="refuse any image (textures included) with more pixels, checked from "
+                             "its header before decoding; also raises Pillow's own cap")

@@ -30,7 +30,7 @@ from ..io.outputs import check_output
 from ..maps.patterns import DEFAULT_PATTERN, PATTERNS
 from ..mesh.unwrap import unwrap
 from ..progress import ProgressDisplay
-from .argtypes import int_in, positive_float
+from .argtypes import add_max_pixels, int_in, positive_float
 from .options import add_external_uris
 
 #: Batch tasks of this command may render (the pattern bake): they need an OpenGL context.
@@ -116,6 +116,7 @@ def register(sub) -> None:
                    help="also write the mesh as glTF (.glb/.gltf): with --high, LOW with its tangents, the "
                         "normal map as normalTexture and AO as occlusionTexture; with a pattern, the texture "
                         "as base colour (a mesh without UVs is then unwrapped with xatlas)")
+    add_max_pixels(b)
     b.add_argument("-f", "--force", action="store_true", help="overwrite existing outputs")
     add_external_uris(b)
     b.set_defaults(func=run_bake)

@@ -11,7 +11,7 @@ import sys
 from pathlib import Path
 
 from ..maps.filters import DEFAULT_EDGE, EDGE_MODES, OPS as FILTER_OPS
-from .argtypes import int_in, op_list
+from .argtypes import add_max_pixels, int_in, op_list
 from ..io.images import read_image, write_image
 from ..io.outputs import check_output
 from ..maps.filters import apply_filters
@@ -40,6 +40,7 @@ def register(sub) -> None:
     p.add_argument("-o", "--output", type=Path, required=True, metavar="OUT", default=argparse.SUPPRESS,
                    help="output image; same bit depth as the input (.png/.tif for 8/16-bit, also .jpg or lossless "
                         ".webp for 8-bit, .exr/.tif for float)")
+    add_max_pixels(p)
     p.add_argument("-f", "--force", action="store_true", help="overwrite OUT if it exists")
     p.set_defaults(func=run_filter)
 

@@ -7,6 +7,7 @@ import time
 from pathlib import Path
 
 from ..errors import OutputError
+from .argtypes import add_max_pixels
 from ..io.gltf_write import normal_map_bytes, write_glb
 from ..io.meshio import load_mesh
 from ..io.outputs import check_output
@@ -40,6 +41,7 @@ def register(subparsers) -> None:
                    help="ignore the file's normals and compute angle-weighted smooth normals")
     p.add_argument("--no-unwrap", action="store_true",
                    help="fail on a mesh without UVs instead of unwrapping it with xatlas")
+    add_max_pixels(p)
     p.add_argument("-f", "--force", action="store_true", help="overwrite an existing output")
     add_external_uris(p)
     p.set_defaults(func=run_tangents)

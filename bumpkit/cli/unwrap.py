@@ -8,7 +8,7 @@ import time
 from pathlib import Path
 
 from ..errors import OutputError
-from .argtypes import UsageError, int_in
+from .argtypes import UsageError, add_max_pixels, int_in
 from .options import add_external_uris
 from ..io.gltf_write import shift_texcoords, write_glb
 from ..io.meshio import load_mesh
@@ -41,6 +41,7 @@ def register(subparsers) -> None:
                    help="atlas resolution in texels the charts are packed for")
     u.add_argument("--padding", type=int_in(*PADDING_RANGE), default=DEFAULT_PADDING, metavar="TEXELS",
                    help="texels between charts")
+    add_max_pixels(u)
     u.add_argument("-f", "--force", action="store_true", help="overwrite an existing output")
     add_external_uris(u)
     u.set_defaults(func=run_unwrap)

@@ -13,7 +13,7 @@ from ..verify.bake import format_summary as format_bake_summary
 from ..verify.bake import run_bake_verification
 from ..verify.normalmap import format_summary
 from ..verify.run import run_verification
-from .argtypes import finite_float, image_size, int_in, positive_float
+from .argtypes import add_max_pixels, finite_float, image_size, int_in, positive_float
 from .options import add_external_uris
 
 _FMT = argparse.ArgumentDefaultsHelpFormatter
@@ -72,6 +72,7 @@ def register(subparsers) -> None:
                    help="fail when a view's mean error exceeds DEG or its p95 exceeds 2 x DEG")
     v.add_argument("-o", "--output", metavar="REPORT_DIR", default=None,
                    help="directory for report.json and contact_sheet.png (created; default: no files)")
+    add_max_pixels(v)
     v.add_argument("-f", "--force", action="store_true", help="overwrite existing report files")
     add_external_uris(v)
     v.set_defaults(func=run_verify)

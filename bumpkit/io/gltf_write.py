@@ -28,6 +28,7 @@ from .. import __version__
 from ..conventions import internal_uv_to_gltf
 from ..errors import InputError, OutputError
 from .gltf_read import _DTYPES, _TYPES, TRIANGLES
+from .images import decode_image
 from ..mesh.model import FileMaterial, MeshFile, Primitive
 from .outputs import atomic_output, check_output, write_bytes_atomic, write_files_atomic
 from .mapmeta import KEY, record_from_png
@@ -272,10 +273,6 @@ def _linear_png(data: bytes) -> bytes:
 
 def normal_map_bytes(normal_map) -> tuple[bytes, str]:
     """Encoded image bytes and MIME type for ``normal_map`` (a path to a PNG/JPEG, or bytes)."""
-    import io
-
-    from PIL import Image
-
     name = "normal map"
     if isinstance(normal_map, (str, os.PathLike)):
         name = str(normal_map)
@@ -291,13 +288,9 @@ def normal_map_bytes(normal_map) -> tuple[bytes, str]:
         mime = "image/jpeg"
     else:
         raise InputError(f"{name}: normal map must be a PNG or JPEG image (glTF 2.0 core formats)")
-    try:
-        with Image.open(io.BytesIO(data)) as im:
-            im.load()  # decodes everything: catches truncated files
-            if im.mode not in ("RGB", "RGBA", "I;16", "I", "L", "LA", "P", "RGBX"):
-                raise ValueError(f"unsupported image mode {im.mode}")
-    except Exception as exc:  # Pillow raises assorted errors on corrupt images
-        raise InputError(f"{name}: corrupt or unreadable image ({exc})") from None
+    # decoded once through the one image path: catches truncated files, applies the
+    # header checks and the current pixel limit
+    decode_image(data, name)
     return (_linear_png(data) if mime == "image/png" else data), mime
 
 

@@ -16,19 +16,44 @@ NaN or Inf are refused. Every writer goes through :mod:`bumpkit.io.outputs`.
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
+import io
 import os
-import struct
+import re
+import stat
+import sys
+import warnings
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import InputError, OutputError
+from .imageheader import EXR_MAGIC, ImageHeader, read_header
 from .outputs import atomic_output
 from .mapmeta import png_texts, png_with_text
 from .png import PNG_SIGNATURE, write_png
 
 #: Default pixel limit: 16384 x 16384. A 16-bit RGBA image that size is 2 GiB decoded.
 DEFAULT_MAX_PIXELS = 16384 * 16384
+
+_PIXEL_LIMIT: contextvars.ContextVar[int] = contextvars.ContextVar("pixel_limit", default=DEFAULT_MAX_PIXELS)
+
+
+def current_pixel_limit() -> int:
+    """The pixel limit that decoding uses when no ``max_pixels`` is passed."""
+    return _PIXEL_LIMIT.get()
+
+
+@contextlib.contextmanager
+def pixel_limit(max_pixels: int):
+    """Within the block, every image decoded without an explicit ``max_pixels`` (the
+    textures a mesh or glTF material references, a normal map to embed) uses this limit."""
+    token = _PIXEL_LIMIT.set(int(max_pixels))
+    try:
+        yield
+    finally:
+        _PIXEL_LIMIT.reset(token)
 
 #: PNG encoder settings, chosen by measurement (``tools/bench_normals.py`` prints the
 #: comparison, section [2b], against libpng's default, zlib 1, Huffman-only and
@@ -38,9 +63,8 @@ DEFAULT_MAX_PIXELS = 16384 * 16384
 PNG_LEVEL = 1
 PNG_FILTER_AVG = 64  # PNG_FILTER_AVG in libpng's png.h
 FAST_PNG_MIN_BYTES = 1 << 20
-
-EXR_MAGIC = b"\x76\x2f\x31\x01"
-_TIFF_MAGICS = (b"II*\x00", b"MM\x00*", b"II+\x00", b"MM\x00+")
+#: libpng refuses wider images unless its user limit is raised (png_set_user_limits).
+LIBPNG_MAX_WIDTH = 1_000_000
 
 _PNG_SUFFIXES = (".png",)
 _TIFF_SUFFIXES = (".tif", ".tiff")
@@ -56,7 +80,7 @@ JPEG_QUALITY = 95
 
 # --------------------------------------------------------------------------- reading
 
-def read_image(path: str | os.PathLike, *, max_pixels: int = DEFAULT_MAX_PIXELS) -> np.ndarray:
+def read_image(path: str | os.PathLike, *, max_pixels: int | None = None) -> np.ndarray:
     """Read an image file into an array, exactly as stored.
 
     Parameters
@@ -66,8 +90,10 @@ def read_image(path: str | os.PathLike, *, max_pixels: int = DEFAULT_MAX_PIXELS)
         TIFF (8/16-bit or float32), EXR (half/float, returned as float32), or any
         8-bit format Pillow reads.
     max_pixels
-        Refuse images with more than this many pixels; checked from the header
-        before any pixel is decoded.
+        Refuse images with more than this many pixels (all parts of a multipart
+        EXR together); checked from the header before any pixel is decoded.
+        Default: :func:`current_pixel_limit` (:data:`DEFAULT_MAX_PIXELS` unless a
+        :func:`pixel_limit` block sets another).
 
     Returns
     -------
@@ -78,109 +104,181 @@ def read_image(path: str | os.PathLike, *, max_pixels: int = DEFAULT_MAX_PIXELS)
     Raises
     ------
     InputError
-        The path is missing, a directory, empty, truncated, not an image, over the
-        pixel limit, or a float image holding NaN or Inf. The message names the file.
+        The path is missing, a directory or not a regular file, empty, truncated,
+        not an image, over the pixel limit, or a float image holding NaN or Inf.
+        The message names the file.
     """
     p = Path(path)
-    if not p.exists():
-        raise InputError(f"{p}: no such file")
-    if p.is_dir():
-        raise InputError(f"{p}: is a directory, not an image")
     try:
-        with open(p, "rb") as fh:
-            head = fh.read(1 << 16)
+        st = p.stat()
+    except FileNotFoundError:
+        raise InputError(f"{p}: no such file") from None
     except OSError as exc:
         raise InputError(f"{p}: cannot read: {exc.strerror or exc}") from None
-    if not head:
-        raise InputError(f"{p}: empty file (0 bytes), not an image")
+    if stat.S_ISDIR(st.st_mode):
+        raise InputError(f"{p}: is a directory, not an image")
+    if not stat.S_ISREG(st.st_mode):  # a FIFO or device would block or never end
+        raise InputError(f"{p}: not a regular file")
+    try:
+        with open(p, "rb") as fh:
+            data = fh.read()
+    except OSError as exc:
+        raise InputError(f"{p}: cannot read: {exc.strerror or exc}") from None
+    return decode_image(data, str(p), max_pixels=max_pixels)
 
-    if head.startswith(PNG_SIGNATURE):
-        width, height = _png_size(p, head)
-        _check_pixels(p, width, height, max_pixels)
-        image = _decode_png(p)
-    elif head.startswith(EXR_MAGIC):
-        width, height = _exr_size(p, head)
-        _check_pixels(p, width, height, max_pixels)
-        image = _decode_exr(p)
-    elif head[:4] in _TIFF_MAGICS:
-        width, height = _tiff_size(p)
-        _check_pixels(p, width, height, max_pixels)
-        image = _decode_tiff(p)
-    else:
-        image = _decode_pillow(p, max_pixels)
+
+def decode_image(data: bytes, name: str, *, max_pixels: int | None = None) -> np.ndarray:
+    """Decode an encoded image held in memory (e.g. one embedded in a GLB).
+
+    The one decoding path of bumpkit: :func:`read_image` and every embedded or
+    referenced texture go through it, with the same header checks, pixel limit and
+    results as :func:`read_image` (see there). ``name`` names the image in errors.
+    """
+    if not data:
+        raise InputError(f"{name}: empty file (0 bytes), not an image")
+    if max_pixels is None:
+        max_pixels = current_pixel_limit()
+    header = read_header(data, name)
+    if header is not None:
+        check_pixels(name, header.pixels, max_pixels,
+                     f"{header.width}x{header.height}" if header.pixels == header.width * header.height
+                     else f"{header.width}x{header.height} in the first of several parts")
+    with quiet_decoders():
+        if header is None:
+            image = _decode_pillow(data, name, max_pixels)
+        elif header.format == "png":
+            if max(header.width, header.height) > LIBPNG_MAX_WIDTH:
+                raise InputError(f"{name}: PNG of {header.width}x{header.height} pixels: libpng "
+                                 f"reads at most {LIBPNG_MAX_WIDTH} pixels per side")
+            image = _decode_png(data, name)
+        elif header.format == "exr":
+            image = _decode_exr(data, name, header)
+        else:
+            image = _decode_tiff(data, name)
 
     if image.ndim == 3 and image.shape[2] == 1:
         image = image[:, :, 0]
     if image.ndim not in (2, 3) or (image.ndim == 3 and image.shape[2] > 4) or image.size == 0:
-        raise InputError(f"{p}: unsupported image layout {image.shape}")
+        raise InputError(f"{name}: unsupported image layout {image.shape}")
+    if header is not None and image.shape[:2] != (header.height, header.width):
+        raise InputError(f"{name}: decoded size {image.shape[1]}x{image.shape[0]} differs from "
+                         f"the header's {header.width}x{header.height}")
     if image.dtype.kind == "f":
         image = image.astype(np.float32, copy=False)
-        if not np.isfinite(image).all():
-            bad = int(np.count_nonzero(~np.isfinite(image)))
-            raise InputError(f"{p}: float image contains {bad} NaN or Inf value(s)")
+        finite = np.isfinite(image)
+        if not finite.all():
+            bad = int(finite.size - np.count_nonzero(finite))
+            raise InputError(f"{name}: float image contains {bad} NaN or Inf value(s)")
+        del finite
     elif image.dtype not in (np.uint8, np.uint16):
-        raise InputError(f"{p}: unsupported sample type {image.dtype}")
+        raise InputError(f"{name}: unsupported sample type {image.dtype}")
     return image
 
 
-def _check_pixels(p: Path, width: int, height: int, max_pixels: int) -> None:
-    if width <= 0 or height <= 0:
-        raise InputError(f"{p}: invalid image size {width}x{height} in the header")
-    if width * height > max_pixels:
+def image_header(data: bytes, name: str) -> ImageHeader | None:
+    """The header of PNG, EXR or TIFF ``data`` (None for formats Pillow reads)."""
+    return read_header(data, name)
+
+
+def check_pixels(name: str, pixels: int, max_pixels: int, size: str = "") -> None:
+    """Raise :class:`InputError` when ``pixels`` is over ``max_pixels``."""
+    if pixels > max_pixels:
+        shown = f"{size} = {pixels}" if size else f"{pixels}"
         raise InputError(
-            f"{p}: image is {width}x{height} = {width * height} pixels, over the limit of {max_pixels}",
-            option="max_pixels", value=width * height, advice="if this is intended")
+            f"{name}: image is {shown} pixels, over the limit of {max_pixels}",
+            option="max_pixels", value=pixels, advice="if this is intended")
 
 
-def _png_size(p: Path, head: bytes) -> tuple[int, int]:
-    # The IHDR chunk must come first: length(4) "IHDR" width(4) height(4) depth colour ...
-    if len(head) < 33 or head[12:16] != b"IHDR":
-        raise InputError(f"{p}: truncated or corrupt PNG (no IHDR header)")
-    width, height = struct.unpack(">II", head[16:24])
-    return width, height
+@contextlib.contextmanager
+def quiet_decoders():
+    """Decoder chatter never reaches the console: a problem is an error with one message,
+    or nothing. Held back: Python warnings (numpy's RuntimeWarnings, Pillow's), and what
+    the codecs print through Python (imagecodecs' "PNG warning: ...", the OpenEXR
+    binding's "Warning: Exception raised ..."). Text that C code writes to file
+    descriptor 2 itself is the caller's to hold (the CLI does)."""
+    with warnings.catch_warnings(), np.errstate(all="ignore"), \
+            contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+        warnings.simplefilter("ignore")
+        yield
 
 
-def _decode_png(p: Path) -> np.ndarray:
+@contextlib.contextmanager
+def pillow_pixel_limit(max_pixels: int):
+    """Make Pillow enforce ``max_pixels`` (instead of its own cap) while it opens images.
+
+    Pillow warns (``DecompressionBombWarning``) above ``Image.MAX_IMAGE_PIXELS`` and
+    refuses above twice that; here both are one limit, ``max_pixels``, turned into an
+    exception, so nothing is printed and ``max_pixels`` can raise Pillow's cap too.
+    Yields a list that collects the refusals (:class:`InputError`), for callers
+    that run a third-party loader (trimesh) which catches Pillow's exceptions itself
+    and goes on without the texture. Pillow's cap and ``Image.open`` are globals:
+    both are restored on exit.
+    """
+    from PIL import Image
+
+    refused: list[str] = []
+    old_cap, real_open = Image.MAX_IMAGE_PIXELS, Image.open
+
+    def open_checked(fp, *args, **kwargs):
+        try:
+            return real_open(fp, *args, **kwargs)
+        except (Image.DecompressionBombError, Image.DecompressionBombWarning):
+            name = fp if isinstance(fp, (str, os.PathLike)) else getattr(fp, "name", "image")
+            refused.append(_over_pillow_limit(name, sys.exc_info()[1], max_pixels))
+            raise
+
+    Image.MAX_IMAGE_PIXELS = max(1, int(max_pixels))
+    Image.open = open_checked
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", Image.DecompressionBombWarning)
+            yield refused
+    finally:
+        Image.MAX_IMAGE_PIXELS, Image.open = old_cap, real_open
+
+
+def _over_pillow_limit(name, exc: BaseException, max_pixels: int) -> InputError:
+    """The pixel-limit error for an image Pillow refused (its message has the pixel count)."""
+    found = re.search(r"\((\d+) pixels\)", str(exc))
+    pixels = int(found.group(1)) if found else max_pixels + 1
+    return InputError(f"{name}: image is {pixels} pixels, over the limit of {max_pixels}",
+                      option="max_pixels", value=pixels, advice="if this is intended")
+
+
+def _decode_png(data: bytes, name: str) -> np.ndarray:
     import imagecodecs
 
     try:
-        return imagecodecs.png_decode(p.read_bytes())
-    except imagecodecs.PngError as exc:
-        raise InputError(f"{p}: truncated or corrupt PNG ({exc})") from None
+        return imagecodecs.png_decode(data)
     except MemoryError:
-        raise InputError(f"{p}: not enough memory to decode this PNG") from None
+        raise InputError(f"{name}: not enough memory to decode this PNG") from None
+    except Exception as exc:  # PngError, or a UnicodeDecodeError of libpng's message
+        raise InputError(f"{name}: truncated or corrupt PNG ({_one_line(exc)})") from None
 
 
-def _exr_size(p: Path, head: bytes) -> tuple[int, int]:
-    # Header: magic(4) version(4), then attributes "name\0type\0" size(int32) value,
-    # ended by an empty name. dataWindow is a box2i (xMin, yMin, xMax, yMax).
-    pos = 8
-    while True:
-        end = head.find(b"\0", pos)
-        if end < 0:
-            break
-        name = head[pos:end]
-        if not name:
-            break
-        tend = head.find(b"\0", end + 1)
-        if tend < 0 or tend + 5 > len(head):
-            break
-        (size,) = struct.unpack("<i", head[tend + 1:tend + 5])
-        value = head[tend + 5:tend + 5 + size]
-        if name == b"dataWindow" and len(value) == 16:
-            x0, y0, x1, y1 = struct.unpack("<4i", value)
-            return x1 - x0 + 1, y1 - y0 + 1
-        pos = tend + 5 + size
-    raise InputError(f"{p}: truncated or corrupt EXR header (no dataWindow)")
+def _one_line(exc: BaseException) -> str:
+    text = " ".join(str(exc).split()) or type(exc).__name__
+    return text[:200]
 
 
-def _decode_exr(p: Path) -> np.ndarray:
+def _decode_exr(data: bytes, name: str, header: ImageHeader) -> np.ndarray:
     import OpenEXR
 
     try:
-        channels = OpenEXR.File(str(p)).channels()
+        # the decoder's own reading of the header must agree with the one the limit used
+        parts = OpenEXR.File(io.BytesIO(data), header_only=True).parts
+        sizes = [(int(w[1][0] - w[0][0] + 1), int(w[1][1] - w[0][1] + 1))
+                 for w in (p.header["dataWindow"] for p in parts)]
+        if sum(w * h for w, h in sizes) != header.pixels or sizes[0] != (header.width, header.height):
+            raise InputError(f"{name}: EXR header is ambiguous (OpenEXR reads a size of "
+                             f"{sizes[0][0]}x{sizes[0][1]} in {len(sizes)} part(s))")
+        channels = OpenEXR.File(io.BytesIO(data)).channels()
+    except InputError:
+        raise
+    except MemoryError:
+        raise InputError(f"{name}: not enough memory to decode this EXR") from None
     except Exception as exc:  # the binding raises plain RuntimeError/Exception subclasses
-        raise InputError(f"{p}: truncated or corrupt EXR ({exc})") from None
+        raise InputError(f"{name}: truncated or corrupt EXR ({_one_line(exc)})") from None
     # The binding groups R,G,B(,A) into one "RGB"/"RGBA" array; other layers stay separate.
     if "Y" in channels and "A" in channels:
         channels = {"YA": _Stacked(np.stack([channels["Y"].pixels, channels["A"].pixels], axis=-1))}
@@ -190,10 +288,11 @@ def _decode_exr(p: Path) -> np.ndarray:
             break
     else:
         if len(channels) != 1:
-            raise InputError(f"{p}: EXR has channels {sorted(channels)}; expected Y, Z, R, RGB or RGBA")
+            raise InputError(f"{name}: EXR has channels {sorted(channels)}; expected Y, Z, R, RGB or RGBA")
         pixels = next(iter(channels.values())).pixels
+    del channels
     if pixels.dtype.kind != "f":
-        raise InputError(f"{p}: EXR channel type {pixels.dtype} is not float")
+        raise InputError(f"{name}: EXR channel type {pixels.dtype} is not float")
     return np.ascontiguousarray(pixels, dtype=np.float32)
 
 
@@ -204,54 +303,23 @@ class _Stacked:
         self.pixels = pixels
 
 
-def _tiff_size(p: Path) -> tuple[int, int]:
-    with open(p, "rb") as fh:
-        data = fh.read(1 << 20)
-    try:
-        big = data[2:4] in (b"+\x00", b"\x00+")
-        e = "<" if data[:2] == b"II" else ">"
-        if big:
-            (ifd,) = struct.unpack(e + "Q", data[8:16])
-        else:
-            (ifd,) = struct.unpack(e + "I", data[4:8])
-        if ifd + 16 > len(data):
-            with open(p, "rb") as fh:
-                fh.seek(ifd)
-                data = b"\0" * ifd + fh.read(1 << 16)
-        if big:
-            (count,) = struct.unpack(e + "Q", data[ifd:ifd + 8])
-            entry, first, fmt = 20, ifd + 8, e + "HHQ8s"
-        else:
-            (count,) = struct.unpack(e + "H", data[ifd:ifd + 2])
-            entry, first, fmt = 12, ifd + 2, e + "HHI4s"
-        size = {}
-        for i in range(min(count, 4096)):
-            tag, typ, _n, raw = struct.unpack(fmt, data[first + i * entry:first + (i + 1) * entry])
-            if tag in (256, 257):
-                code = {3: "H", 4: "I", 16: "Q"}.get(typ)
-                if code is None:
-                    continue
-                size[tag] = struct.unpack(e + code, raw[:struct.calcsize(code)])[0]
-        return size[256], size[257]
-    except (struct.error, KeyError, IndexError):
-        raise InputError(f"{p}: truncated or corrupt TIFF header") from None
-
-
-def _decode_tiff(p: Path) -> np.ndarray:
+def _decode_tiff(data: bytes, name: str) -> np.ndarray:
     import imagecodecs
 
     try:
-        return imagecodecs.tiff_decode(p.read_bytes())
-    except imagecodecs.TiffError as exc:
-        raise InputError(f"{p}: truncated or corrupt TIFF ({exc})") from None
+        return imagecodecs.tiff_decode(data)
+    except MemoryError:
+        raise InputError(f"{name}: not enough memory to decode this TIFF") from None
+    except Exception as exc:  # TiffError, or an error in libtiff's message
+        raise InputError(f"{name}: truncated or corrupt TIFF ({_one_line(exc)})") from None
 
 
-def _decode_pillow(p: Path, max_pixels: int) -> np.ndarray:
+def _decode_pillow(data: bytes, name: str, max_pixels: int) -> np.ndarray:
     from PIL import Image, UnidentifiedImageError
 
     try:
-        with Image.open(p) as im:  # lazy: reads only the header here
-            _check_pixels(p, im.width, im.height, max_pixels)
+        with pillow_pixel_limit(max_pixels), Image.open(io.BytesIO(data)) as im:  # header only
+            check_pixels(name, im.width * im.height, max_pixels, f"{im.width}x{im.height}")
             if im.mode in ("P", "PA", "CMYK", "YCbCr", "LAB", "HSV", "1"):
                 im = im.convert("RGBA" if "transparency" in im.info or im.mode == "PA" else "RGB")
             elif im.mode == "LA" or im.mode in ("L", "RGB", "RGBA", "I;16", "F"):
@@ -259,20 +327,22 @@ def _decode_pillow(p: Path, max_pixels: int) -> np.ndarray:
             elif im.mode.startswith("I;16"):
                 im = im.convert("I;16")
             else:
-                raise InputError(f"{p}: unsupported image mode {im.mode}")
+                raise InputError(f"{name}: unsupported image mode {im.mode}")
             im.load()
             arr = np.asarray(im)
     except UnidentifiedImageError:
-        raise InputError(f"{p}: not an image (unrecognised format)") from None
-    except (OSError, SyntaxError, ValueError) as exc:
-        if isinstance(exc, InputError):
-            raise
-        raise InputError(f"{p}: truncated or corrupt image ({exc})") from None
-    except Image.DecompressionBombError:
-        raise InputError(f"{p}: image over Pillow's decompression-bomb limit") from None
+        raise InputError(f"{name}: not an image (unrecognised format)") from None
+    except (Image.DecompressionBombError, Image.DecompressionBombWarning):
+        raise _over_pillow_limit(name, sys.exc_info()[1], max_pixels) from None
+    except InputError:
+        raise
+    except MemoryError:
+        raise InputError(f"{name}: not enough memory to decode this image") from None
+    except Exception as exc:  # Pillow raises assorted errors on corrupt images
+        raise InputError(f"{name}: truncated or corrupt image ({_one_line(exc)})") from None
     if arr.dtype == np.int32 or arr.dtype.byteorder == ">":
-        arr = arr.astype(np.uint16)
-    return np.array(arr)
+        return arr.astype(np.uint16)
+    return arr if arr.flags.writeable else np.array(arr)
 
 
 # --------------------------------------------------------------------------- writing
@@ -336,7 +406,7 @@ def write_image(path: str | os.PathLike, array: np.ndarray, *, force: bool = Fal
     else:
         raise OutputError(f"{out}: unsupported sample type {arr.dtype} (use uint8, uint16 or float32)")
 
-    if suffix in _PNG_SUFFIXES and arr.nbytes >= FAST_PNG_MIN_BYTES:
+    if suffix in _PNG_SUFFIXES and (arr.nbytes >= FAST_PNG_MIN_BYTES or arr.shape[1] > LIBPNG_MAX_WIDTH):
 
         with atomic_output(out, force=force, inputs=inputs) as tmp:
             with open(tmp, "wb") as fh:
@@ -416,12 +486,35 @@ def encode_eight_bit(array: np.ndarray, fmt: str) -> bytes:
 
 
 def encode_png(array: np.ndarray, *, level: int | None = None) -> bytes:
-    """PNG-encode a ``uint8``/``uint16`` ``(H, W[, C])`` array with the fast settings above."""
+    """PNG-encode a ``uint8``/``uint16`` ``(H, W[, C])`` array with the fast settings above.
+
+    Any shape: images wider than libpng's default limit of :data:`LIBPNG_MAX_WIDTH`
+    go through :mod:`bumpkit.io.png`.
+    """
     import imagecodecs
 
     arr = np.ascontiguousarray(array)
+    if arr.ndim >= 2 and arr.shape[1] > LIBPNG_MAX_WIDTH:
+        buf = io.BytesIO()
+        write_png(buf, arr, level=PNG_LEVEL if level is None else int(level))
+        return buf.getvalue()
     return imagecodecs.png_encode(arr, level=PNG_LEVEL if level is None else int(level),
-                                  filter=PNG_FILTER_AVG)
+                                  filter=PNG_FILTER_AVG, out=png_size_bound(arr.shape, arr.itemsize))
+
+
+def png_size_bound(shape: tuple, itemsize: int) -> int:
+    """An upper bound on the PNG file size of an image of ``shape`` and ``itemsize``.
+
+    imagecodecs' own estimate is too small for narrow images (a 300000 x 1 RGB map has
+    more filter bytes and chunk overhead than it allows for, "output stream too small").
+    Bound: signature and IHDR, the filtered rows (one filter byte each) at deflate's
+    worst case (stored blocks: 5 bytes per 64 KiB, plus the zlib header), 12 bytes per
+    IDAT chunk of at least 8 KiB, IEND, with a margin.
+    """
+    height, width = int(shape[0]), int(shape[1])
+    channels = int(shape[2]) if len(shape) > 2 else 1
+    raw = height * (1 + width * channels * itemsize)
+    return raw + raw // 1024 + 12 * (raw // 8192 + 1) + 4096
 
 
 def _encode_tiff(arr: np.ndarray) -> bytes:

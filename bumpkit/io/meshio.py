@@ -22,6 +22,7 @@ import numpy as np
 from ..errors import BumpkitWarning, InputError
 from ..mesh.model import FileMaterial, MeshFile, Primitive, validate_primitive
 from .gltf_read import read_gltf
+from .images import current_pixel_limit, pillow_pixel_limit, quiet_decoders
 from .obj import read_obj_fast
 from .uris import trimesh_resolver
 
@@ -93,7 +94,9 @@ def _load_trimesh(path: Path, fmt: str, allow_external: bool = False) -> MeshFil
     resolver = trimesh_resolver(path, allow_external=allow_external)
     try:
         # process=False: keep the file's vertices (UV seams, normals) unmerged
-        loaded = trimesh.load(str(path), file_type=fmt, process=False, resolver=resolver)
+        # trimesh decodes referenced textures with Pillow: under bumpkit's pixel limit
+        with quiet_decoders(), pillow_pixel_limit(current_pixel_limit()) as refused:
+            loaded = trimesh.load(str(path), file_type=fmt, process=False, resolver=resolver)
     except (IndexError, ValueError) as exc:
         message = str(exc)
         if "out of bounds" in message or "index" in message.lower():
@@ -104,6 +107,10 @@ def _load_trimesh(path: Path, fmt: str, allow_external: bool = False) -> MeshFil
     if resolver.refused:
         raise resolver.refused[0]
 
+    if refused:  # trimesh went on without the texture: refuse as read_image would
+        err = refused[0]
+        raise InputError(f"{path}: texture {err.problem}", option=err.option, value=err.value,
+                         advice=err.advice)
     if isinstance(loaded, trimesh.Scene):
         geoms = list(loaded.geometry.items())
     else:
@@ -190,6 +197,11 @@ def _material_from_trimesh(mat) -> FileMaterial | None:
         out.base_color_factor = tuple(float(x) for x in (*f[:3], f[3] if len(f) > 3 else 1.0))
     if image is not None:
         buf = io.BytesIO()
-        image.save(buf, format="PNG")
+        try:  # trimesh opened the texture lazily: this decodes it
+            with quiet_decoders(), pillow_pixel_limit(current_pixel_limit()):
+                image.save(buf, format="PNG")
+        except Exception as exc:  # Pillow raises assorted errors on corrupt images
+            name = getattr(image, "filename", "") or "texture"
+            raise InputError(f"{name}: truncated or corrupt texture ({' '.join(str(exc).split())})") from None
         out.base_color_texture = buf.getvalue()
     return out

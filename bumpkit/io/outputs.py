@@ -171,8 +171,8 @@ def _publish_exclusive(tmp: Path, out: Path) -> None:
     except OSError as exc:
         if exc.errno in _UNSUPPORTED and not isinstance(exc, FileExistsError):
             raise OutputError(f"{out}: the filesystem supports neither an exclusive rename nor hard "
-                              "links, so the output cannot be published without replacing; pass "
-                              "force=True to replace") from None
+                              "links, so the output cannot be published without replacing",
+                              option="force", advice="to replace") from None
         raise
     with contextlib.suppress(FileNotFoundError):
         os.unlink(tmp)

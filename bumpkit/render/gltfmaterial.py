@@ -21,6 +21,7 @@ import warnings
 import numpy as np
 
 from ..errors import InputError
+from ..io.images import decode_image
 from ..io.uris import read_uri
 from .materials import Material
 from ..mesh.model import FileMaterial
@@ -44,12 +45,8 @@ def _image_bytes(doc, buffers, image_index: int, mesh_file, where: str) -> bytes
 
 
 def _decode(data: bytes, where: str) -> np.ndarray:
-    import imagecodecs
-
-    try:
-        return np.asarray(imagecodecs.imread(data))
-    except Exception as exc:  # corrupt or unsupported embedded image
-        raise InputError(f"{where}: cannot decode texture ({type(exc).__name__}: {exc})") from None
+    # the one image path: header checks and the current pixel limit before decoding
+    return decode_image(data, where)
 
 
 def texture_bytes(mesh_file, texture_index: int, where: str = "glTF"):

@@ -36,6 +36,8 @@ Making the comparison fair:
 
 from __future__ import annotations
 
+import math
+
 import time
 from dataclasses import dataclass, field, replace
 
@@ -487,22 +489,32 @@ def report_dict(result: VerifyResult, **extra) -> dict:
     }
 
 
+def _num(value, spec: str) -> str:
+    """``value`` formatted, or "n/a" for a statistic that is undefined (no pixels)."""
+    return "n/a" if value is None or value != value else format(value, spec)
+
+
 def format_summary(report: dict) -> str:
     """One line: the verdict and pooled figures; on a FAIL, each failing view with the
     criteria it fails and where in the normal map its worst errors are."""
     o = report.get("overall") or {}
     judged = [v for v in report["views"] if v["judged"]] or report["views"]
-    worst = max(judged, key=lambda v: v["mean_deg"] if v["pixels"] else float("inf"))
+    worst = max(judged, key=lambda v: v["mean_deg"] if v["pixels"] and v["mean_deg"] is not None
+                else float("inf"))
     verdict = "PASS" if report["passed"] else "FAIL"
-    line = (f"bumpkit: verify {verdict}: mean {o.get('mean_deg', float('nan')):.2f} deg, "
-            f"p95 {o.get('p95_deg', float('nan')):.2f} deg, max {o.get('max_deg', float('nan')):.1f} deg, "
-            f"{100 * o.get('share_over_5deg', float('nan')):.1f}% of {o.get('pixels', 0)} px over {OVER_DEG:g} deg")
+    share = o.get("share_over_5deg")
+    line = (f"bumpkit: verify {verdict}: mean {_num(o.get('mean_deg'), '.2f')} deg, "
+            f"p95 {_num(o.get('p95_deg'), '.2f')} deg, max {_num(o.get('max_deg'), '.1f')} deg, "
+            f"{_num(None if share is None else 100 * share, '.1f')}% of {o.get('pixels', 0)} px over "
+            f"{OVER_DEG:g} deg")
     failing = [v for v in report["views"] if v.get("failed")]
     if failing:
         parts = []
         for v in failing:
             text = (f"{v['view']} (az {v['azimuth_deg']:.0f}, el {v['elevation_deg']:.0f}): "
-                    f"{', '.join(v['failed'])}, {100 * v['share_over_5deg']:.0f}% over {OVER_DEG:g} deg")
+                    f"{', '.join(v['failed'])}, "
+                    f"{_num(None if v['share_over_5deg'] is None else 100 * v['share_over_5deg'], '.0f')}% "
+                    f"over {OVER_DEG:g} deg")
             r = v.get("error_region")
             if r:
                 text += (f", errors over {r['over_deg']:g} deg in map texels x {r['texels_x'][0]}..{r['texels_x'][1]}"
@@ -512,5 +524,17 @@ def format_summary(report: dict) -> str:
     elif not any(v["judged"] for v in report["views"]):
         line += "; no view had enough comparable pixels to judge"
     else:
-        line += f"; worst view {worst['view']} mean {worst['mean_deg']:.2f} deg"
+        line += f"; worst view {worst['view']} mean {_num(worst['mean_deg'], '.2f')} deg"
     return line + f" (threshold {report['threshold_deg']:g} deg) [{report['seconds']:.1f} s]"
+
+
+def json_safe(value):
+    """``value`` with every non-finite float (an undefined statistic) replaced by None,
+    so that the JSON written is valid: JSON has no NaN or Infinity."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [json_safe(v) for v in value]
+    return value

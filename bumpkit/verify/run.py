@@ -27,7 +27,7 @@ from ..render.defaults import DEFAULT_THRESHOLD_DEG, DEFAULT_VERIFY_SIZE, DEFAUL
 from ..render.displace import texels_per_unit
 from ..render.materials import Material
 from ..render.prepare import prepare_primitive
-from .normalmap import report_dict, verify_mesh
+from .normalmap import json_safe, report_dict, verify_mesh
 from .sources import (displacement_scale, fit_slope, integrated_height, mesh_normal_texture, options_slope,
                       read_normal_map, record_height)
 
@@ -134,15 +134,15 @@ def run_verification(mesh_path, height_path=None, *, normal_map=None, convention
                        f"relief the map stands for would rise above {bound['max_relief_fraction']:.0%} of the mesh's "
                        f"size ({bound['bounded_area_share']:.1%} of the surface) the map cannot be represented "
                        "as its relief: the reference is bounded there and those pixels are left out")
-    report = report_dict(result, mesh=str(mesh_path),
+    report = json_safe(report_dict(result, mesh=str(mesh_path),
                          height=str(height_path) if height_path else "integrated from the normal map",
                          normal_map=map_label, convention=map_convention, tangents=tangents,
                          strength={"slope_per_texel": k, "source": strength_source or "default tilt"},
-                         size=list(size), notices=notices)
+                         size=list(size), notices=notices))
     if report_dir is not None:
         report_dir.mkdir(parents=True, exist_ok=True)
         write_contact_sheet(report_dir / "contact_sheet.png", result, force=force, inputs=inputs)
-        write_bytes_atomic(report_dir / "report.json", (json.dumps(report, indent=2) + "\n").encode(),
+        write_bytes_atomic(report_dir / "report.json", (json.dumps(report, indent=2, allow_nan=False) + "\n").encode(),
                            force=force, inputs=inputs)
     return report
 
