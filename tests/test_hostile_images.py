@@ -7,6 +7,7 @@ the pixels need not exist).
 
 import base64
 import json
+import re
 import struct
 import subprocess
 import sys
@@ -68,8 +69,10 @@ def run_python(code: str, *args, timeout=TIMEOUT):
                           text=True, timeout=timeout)
 
 
+# VmHWM, not ru_maxrss: Linux carries the parent's (pytest's) RSS high-water mark into
+# the rusage of an exec'd child, VmHWM is the child's own address space's peak
 _READ_AND_MEASURE = """
-import resource, sys
+import sys
 from bumpkit.errors import InputError
 from bumpkit.io.images import read_image
 try:
@@ -77,7 +80,8 @@ try:
     print("accepted")
 except InputError as exc:
     print("refused:", exc)
-print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss // 1024, "MiB")
+hwm = [line for line in open("/proc/self/status") if line.startswith("VmHWM:")][0]
+print(int(hwm.split()[1]) // 1024, "MiB")
 """
 
 
@@ -94,8 +98,11 @@ def bumpkit(*args, timeout=TIMEOUT):
                           text=True, timeout=timeout)
 
 
+_PROGRESS = re.compile(r"^bumpkit: \w+ .*\(\w+\): \d+/\d+")  # a progress report, not an error
+
+
 def assert_one_line_error(proc, *needles):
-    lines = proc.stderr.strip().splitlines()
+    lines = [line for line in proc.stderr.strip().splitlines() if not _PROGRESS.match(line)]
     assert proc.returncode == 1, proc.stderr
     assert len(lines) == 1 and lines[0].startswith("bumpkit: error: "), proc.stderr
     for needle in needles:
@@ -172,7 +179,7 @@ def test_tiff_directory_offset_outside_the_file_is_refused_without_allocating(tm
     path.write_bytes(b"II*\x00" + struct.pack("<I", 0xFFFFFF00) + b"\0" * 8)
     verdict, rss = read_in_child(path)
     assert verdict.startswith("refused:") and "outside the file" in verdict
-    assert rss < 400, f"peak RSS {rss} MiB"
+    assert rss < 200, f"peak RSS {rss} MiB"
 
 
 @pytest.mark.parametrize("entries, match", [
@@ -220,7 +227,7 @@ def test_png_bomb_is_refused_from_its_header_in_little_memory(tmp_path):
     path.write_bytes(bomb_png(20000, 20000))
     verdict, rss = read_in_child(path)
     assert "400000000 pixels, over the limit of 268435456" in verdict
-    assert rss < 400, f"peak RSS {rss} MiB"
+    assert rss < 200, f"peak RSS {rss} MiB"
 
 
 def test_png_libpng_warnings_do_not_reach_stderr(tmp_path):
@@ -502,7 +509,8 @@ def test_verify_on_a_one_pixel_render_writes_valid_json(tmp_path, fixtures_dir):
                    fixtures_dir / "textures" / "SheetMetal002" / "SheetMetal002_1K-PNG_Displacement.png",
                    "--size", "1x1", "--views", "2", "-o", out, timeout=120)
     assert proc.returncode == 1, proc.stderr  # nothing judged: not a pass
-    assert len(proc.stderr.strip().splitlines()) == 1 and "n/a" in proc.stderr
+    summary = [line for line in proc.stderr.strip().splitlines() if not _PROGRESS.match(line)]
+    assert len(summary) == 1 and "n/a" in summary[0], proc.stderr
 
     def no_constants(token):
         raise AssertionError(f"report.json holds {token}")

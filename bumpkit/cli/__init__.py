@@ -18,6 +18,7 @@ import warnings
 
 from .. import __version__
 from ..errors import BumpkitError
+from ..io.images import pixel_limit
 from .argtypes import UsageError
 from . import runtime
 
@@ -115,11 +116,7 @@ def _one_line(text) -> str:
 def _pixel_limit(args):
     """The command's --max-pixels for every image it decodes (textures included)."""
     max_pixels = getattr(args, "max_pixels", None)
-    if max_pixels is None:
-        return contextlib.nullcontext()
-    from ..io.images import pixel_limit
-
-    return pixel_limit(max_pixels)
+    return contextlib.nullcontext() if max_pixels is None else pixel_limit(max_pixels)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -127,8 +127,10 @@ def _one_normal_map(src: Path, dst: Path, args) -> None:
         height = height_from_image(image, channel=args.channel)
     except InputError as exc:
         raise InputError(f"{src}: {exc}") from None
-    if height.dtype.kind == "f" and image.dtype.kind != "f":
-        height = height / np.float32(np.iinfo(image.dtype).max)  # luma of 8/16-bit: [0, 1]
+    if height.dtype.kind == "f" and image.dtype.kind != "f":  # luma of 8/16-bit: [0, 1]
+        height = np.divide(height, np.float32(np.iinfo(image.dtype).max), out=height)  # its own array
+    described = describe_image(image)
+    del image  # the decoded image is not needed past the height: less peak memory
     if args.prefilter:
 
         if height.dtype.kind != "f":  # keep full precision through the filters: [0, 1] float
@@ -157,8 +159,6 @@ def _one_normal_map(src: Path, dst: Path, args) -> None:
     print_warnings(src, caught)
     del height
     nz_min = texels[:, :, 2].min()
-    described = describe_image(image)
-    del image
     record = encode_record({
         "kernel": args.kernel, "height_range": args.height_range, "texel_size": args.texel_size,
         "texture_size": args.texture_size, "strength": options.strength, "convention": args.convention,

@@ -329,7 +329,8 @@ def _decode_pillow(data: bytes, name: str, max_pixels: int) -> np.ndarray:
             else:
                 raise InputError(f"{name}: unsupported image mode {im.mode}")
             im.load()
-            arr = np.asarray(im)
+            arr = np.asarray(im)  # a copy of Pillow's pixels (RGB there is 4 bytes a pixel)
+            im.close()  # frees them before the writable copy below
     except UnidentifiedImageError:
         raise InputError(f"{name}: not an image (unrecognised format)") from None
     except (Image.DecompressionBombError, Image.DecompressionBombWarning):

@@ -178,7 +178,8 @@ def _to_float(image: np.ndarray, name: str) -> tuple[np.ndarray, float | None]:
         arr = arr[:, :, None]
     if arr.dtype == np.uint8 or arr.dtype == np.uint16:
         scale = float(np.iinfo(arr.dtype).max)
-        return arr.astype(np.float32) / np.float32(scale), scale
+        out = arr.astype(np.float32)
+        return np.divide(out, np.float32(scale), out=out), scale  # in place: one float copy
     if arr.dtype.kind == "f":
         out = arr.astype(np.float32)
         if not np.isfinite(out).all():
@@ -246,12 +247,14 @@ def apply_filters(image: np.ndarray, ops: str | Iterable[str], *, iterations: in
             colour = converted[:, :, :1] if (op == "gray" and colour.shape[2] == 1) else converted
         else:
             for _ in range(int(iterations)):
-                colour = filter3x3(colour, op, edge=edge)
+                colour = filter3x3(colour, op, edge=edge)  # a new array: clamped in place
                 if clamp:
-                    colour = np.clip(colour, 0.0, 1.0)
+                    np.clip(colour, 0.0, 1.0, out=colour)
     out = colour if alpha is None else np.concatenate([colour, alpha], axis=2)
-    if clamp:
-        out = np.rint(np.clip(out, 0.0, 1.0) * np.float32(scale)).astype(in_dtype)
+    if clamp:  # in place: out is this function's own array (every op returned a new one)
+        np.clip(out, 0.0, 1.0, out=out)
+        np.multiply(out, np.float32(scale), out=out)
+        out = np.rint(out, out=out).astype(in_dtype)
     else:
         out = out.astype(np.float32)
     if was_2d and out.shape[2] == 1:
