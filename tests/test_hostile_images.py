@@ -374,9 +374,9 @@ def test_render_gltf_embedded_texture_obeys_the_pixel_limit(tmp_path, small_png)
 def test_obj_material_texture_obeys_the_pixel_limit(tmp_path, bomb, small_png):
     out = tmp_path / "r.png"
     proc = bumpkit("render", _quad_obj(tmp_path, bomb), "-o", out, "--size", "16")
-    assert_one_line_error(proc, "over the limit of 268435456 pixels")
+    assert_one_line_error(proc, "over the limit of 268435456")
     proc = bumpkit("render", _quad_obj(tmp_path, small_png), "-o", out, "--size", "16", "--max-pixels", "100")
-    assert_one_line_error(proc, "over the limit of 100 pixels")
+    assert_one_line_error(proc, "over the limit of 100;")
     assert not out.exists()
 
 

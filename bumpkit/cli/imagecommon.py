@@ -6,7 +6,6 @@ bumpkit.io.images, bumpkit.conventions), imported, never repeated.
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
