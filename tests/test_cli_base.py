@@ -115,8 +115,12 @@ def _keyword_defaults(function):
     import inspect
     import sys
 
+    from bumpkit.io.images import current_pixel_limit
+
     params = inspect.signature(function).parameters
     out = {name: p.default for name, p in params.items() if p.default is not inspect.Parameter.empty}
+    if "max_pixels" in out and out["max_pixels"] is None:  # None: the current limit, by default the default
+        out["max_pixels"] = current_pixel_limit()
     if "options" in params:
         hint = str(params["options"].annotation).split(" | ")[0]
         out.pop("options")

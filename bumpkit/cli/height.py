@@ -12,9 +12,9 @@ from pathlib import Path
 
 from ..errors import InputError
 from ..conventions import CONVENTIONS, DEFAULT_CONVENTION
-from ..io.images import DEFAULT_MAX_PIXELS
 from ..maps.normalmap import DEFAULT_KERNEL, KERNELS
-from .imagecommon import describe_image, output_paths, pixel_count
+from .argtypes import add_max_pixels
+from .imagecommon import describe_image, output_paths
 from ..io.images import read_image, write_image
 from ..io.outputs import check_output
 from ..maps.integrate import normal_to_height
@@ -43,8 +43,7 @@ def register(subparsers) -> None:
                    help="the kernel the map was made with (fft inverts it exactly)")
     q.add_argument("--bits", type=int, choices=(16, 32), default=16,
                    help="16-bit PNG (normalised) or 32-bit EXR (texel units)")
-    q.add_argument("--max-pixels", type=pixel_count, default=DEFAULT_MAX_PIXELS, metavar="N",
-                   help="refuse larger images (checked before decoding)")
+    add_max_pixels(q)
     q.add_argument("-f", "--force", action="store_true", help="overwrite an existing output (default: off)")
     q.set_defaults(func=run_height)
 

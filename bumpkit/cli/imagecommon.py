@@ -1,4 +1,4 @@
-"""What the image commands share: output names, summaries, the pixel-count parser.
+"""What the image commands share: output names and summaries.
 
 Option choices and defaults are the library's own constants (bumpkit.maps.normalmap,
 bumpkit.io.images, bumpkit.conventions), imported, never repeated.
@@ -17,17 +17,6 @@ SUFFIX = {8: ".png", 16: ".png", 32: ".exr"}
 #: the output names each bit depth may have
 ACCEPTED_SUFFIXES = {8: (".png", ".tif", ".tiff", *EIGHT_BIT_SUFFIXES), 16: (".png", ".tif", ".tiff"),
                      32: (".exr", ".tif", ".tiff")}
-
-
-
-def pixel_count(text: str) -> int:
-    try:
-        value = int(float(text))
-    except (ValueError, OverflowError):  # OverflowError: "inf"
-        raise argparse.ArgumentTypeError(f"not a pixel count: {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be at least 1: {text!r}")
-    return value
 
 
 

@@ -17,11 +17,11 @@ from pathlib import Path
 
 from ..errors import BumpkitError, InputError
 from . import error_text
-from .argtypes import UsageError, nonneg_float, nonzero_float, op_list, percentile_tilt, positive_float
+from .argtypes import UsageError, add_max_pixels, nonneg_float, nonzero_float, op_list, percentile_tilt, positive_float
 from ..conventions import CONVENTIONS, DEFAULT_CONVENTION
-from ..io.images import DEFAULT_MAX_PIXELS, JPEG_SUFFIXES
+from ..io.images import JPEG_SUFFIXES
 from ..maps.normalmap import CHANNELS, DEFAULT_BITS, DEFAULT_CHANNEL, DEFAULT_BLUR, DEFAULT_EDGE, DEFAULT_HEIGHT_RANGE, DEFAULT_KERNEL, DEFAULT_STRENGTH, EDGES, KERNELS
-from .imagecommon import PREFILTER_OPS, SUFFIX, describe_image, output_paths, pixel_count, print_warnings
+from .imagecommon import PREFILTER_OPS, SUFFIX, describe_image, output_paths, print_warnings
 from ..io.images import read_image, write_image
 from ..io.mapmeta import KEY, encode_record
 from ..io.outputs import check_output
@@ -81,8 +81,7 @@ def register(subparsers) -> None:
                    help="8/16-bit RGB PNG or 32-bit float EXR")
     p.add_argument("--alpha", choices=("none", "height"), default="none",
                    help="store the height in the alpha channel")
-    p.add_argument("--max-pixels", type=pixel_count, default=DEFAULT_MAX_PIXELS, metavar="N",
-                   help="refuse larger images (checked before decoding)")
+    add_max_pixels(p)
     p.add_argument("-f", "--force", action="store_true", help="overwrite existing outputs (default: off)")
     p.set_defaults(func=run_normals)
 

@@ -436,7 +436,7 @@ def _height_to_output(height, options: NormalMapOptions, *, bits, alpha):
     if not (blur >= 0 and np.isfinite(blur)):
         raise InputError(f"blur={blur}: must be a non-negative number of texels")
     if not blur <= MAX_BLUR:
-        # the Gaussian's support is 8 sigma: 1e6 took 79 s on a 32 x 32 map, 1e308 overflowed
+        # the work grows with the Gaussian's 8-sigma support, and 1e308 overflows its radius
         raise InputError(f"blur={blur:g}: must be at most {MAX_BLUR:g} texels")
     if kernel == "spectral" and h.dtype == np.uint8 and blur == 0:
         warnings.warn("8-bit height with the spectral kernel amplifies quantisation steps "
