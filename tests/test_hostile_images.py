@@ -508,9 +508,9 @@ def test_verify_on_a_one_pixel_render_writes_valid_json(tmp_path, fixtures_dir):
     proc = bumpkit("verify", fixtures_dir / "meshes" / "spot_triangulated.obj", "--height",
                    fixtures_dir / "textures" / "SheetMetal002" / "SheetMetal002_1K-PNG_Displacement.png",
                    "--size", "1x1", "--views", "2", "-o", out, timeout=120)
-    assert proc.returncode == 1, proc.stderr  # nothing judged: not a pass
-    summary = [line for line in proc.stderr.strip().splitlines() if not _PROGRESS.match(line)]
-    assert len(summary) == 1 and "n/a" in summary[0], proc.stderr
+    assert proc.returncode == 3, proc.stderr  # nothing judged: a FAIL (exit 3), not a crash
+    summary = [line for line in proc.stderr.splitlines() if line.startswith("bumpkit: verify FAIL")]
+    assert len(summary) == 1 and "mean n/a deg" in summary[0], proc.stderr
 
     def no_constants(token):
         raise AssertionError(f"report.json holds {token}")
