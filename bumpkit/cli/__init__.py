@@ -77,7 +77,7 @@ _VERBOSE_HELP = "show a traceback on errors, for bug reports (default: off)"
 
 def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
     """A library warning as one ``bumpkit: warning: ...`` line (no source location)."""
-    print(f"bumpkit: warning: {message}", file=sys.stderr)
+    print(f"bumpkit: warning: {_one_line(message)}", file=sys.stderr)
 
 
 def _command_of(argv: list[str]) -> str | None:
