@@ -1,6 +1,5 @@
 """The course contact sheet: every technique tile is there, labelled, and written safely."""
 
-import numpy as np
 import pytest
 
 from bumpkit.errors import OutputError

@@ -2,12 +2,11 @@
 
 import numpy as np
 import pytest
-from scipy import ndimage
 
 from bumpkit.errors import InputError
 from bumpkit.io.images import read_image
 from bumpkit.maps.integrate import normal_slopes, normal_to_height
-from bumpkit.maps.normalmap import KERNELS, decode_normals, height_to_normal, height_to_normal_map
+from bumpkit.maps.normalmap import KERNELS, height_to_normal, height_to_normal_map
 
 N = 96
 

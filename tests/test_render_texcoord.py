@@ -19,7 +19,6 @@ from bumpkit.mesh import meshgen
 from bumpkit.mesh.model import MeshArrays, Primitive
 from bumpkit.render.camera import Camera, look_at, orthographic
 from bumpkit.render.gltfmaterial import material_for_primitive, texture_transform_matrix
-from bumpkit.render.materials import Material
 from bumpkit.render.pipeline import render_mesh
 
 N = 64  # render size

@@ -23,7 +23,6 @@ from __future__ import annotations
 import argparse
 import importlib.machinery
 import importlib.util
-import sys
 import tempfile
 import time
 from pathlib import Path
