@@ -14,26 +14,17 @@ from __future__ import annotations
 
 import numpy as np
 
+from .sampling import hammersley
+
 DEFAULT_AO_RAYS = 32
 MAX_AO_RAYS = 1024
 #: the AO ray origin is lifted off the surface by this share of the AO distance
 ORIGIN_LIFT = 1e-4
 
 
-def _hammersley(n: int) -> np.ndarray:
-    i = np.arange(n)
-    rad = np.zeros(n)
-    bit, k = 0.5, i.copy()
-    while k.any():
-        rad += bit * (k & 1)
-        k >>= 1
-        bit *= 0.5
-    return np.stack([(i + 0.5) / n, rad], axis=1)
-
-
 def cosine_directions(n: int) -> np.ndarray:
     """(n, 3) float64 local directions (z = up), cosine-weighted and stratified."""
-    h = _hammersley(int(n))
+    h = hammersley(int(n))
     r = np.sqrt(h[:, 0])
     phi = 2.0 * np.pi * h[:, 1]
     return np.stack([r * np.cos(phi), r * np.sin(phi), np.sqrt(np.maximum(0.0, 1.0 - h[:, 0]))], axis=1)

@@ -23,6 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .sampling import hammersley
+
 #: candidate (triangle, texel) pairs tested at once; bounds the rasteriser's scratch memory
 CANDIDATE_CHUNK = 1 << 20
 #: a sample is inside a triangle when every barycentric weight exceeds -EDGE_EPS
@@ -39,14 +41,8 @@ def sample_offsets(samples: int) -> np.ndarray:
     the cell centres). One sample sits at the texel centre (0.5, 0.5).
     """
     s = int(samples)
-    i = np.arange(s)
-    rad = np.zeros(s)
-    bit, k = 0.5, i.copy()
-    while k.any():
-        rad += bit * (k & 1)
-        k >>= 1
-        bit *= 0.5
-    return np.stack([(i + 0.5) / s, (rad + 0.5 / s) % 1.0], axis=1)
+    h = hammersley(s)
+    return np.stack([h[:, 0], (h[:, 1] + 0.5 / s) % 1.0], axis=1)
 
 
 @dataclass
