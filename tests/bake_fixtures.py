@@ -62,9 +62,8 @@ def mirrored_sphere(n_lat=12, n_lon=24, jitter=0.35, seed=1) -> Primitive:
                      normals=np.concatenate([nrm, nrm])[used], uvs=new_uv[used], name="low")
 
 
-def subdivide_displace(prim: Primitive, level: int, amplitude=None) -> Primitive:
-    """Each triangle split into level^2 (barycentric grid), projected onto the unit sphere and
-    displaced by f; vertex normals are the exact ones. Shared edges get bit-identical points."""
+def barycentric_grid(level: int):
+    """A triangle split into level^2: (g, 3) barycentric points and (level^2, 3) local triangles."""
     i, j = np.meshgrid(np.arange(level + 1), np.arange(level + 1), indexing="ij")
     keep = i + j <= level
     i, j = i[keep], j[keep]
@@ -78,6 +77,13 @@ def subdivide_displace(prim: Primitive, level: int, amplitude=None) -> Primitive
             if a + b + 1 < level:
                 local.append((index[a + 1, b], index[a + 1, b + 1], index[a, b + 1]))
     local = np.array(local)
+    return bary, local
+
+
+def subdivide_displace(prim: Primitive, level: int, amplitude=None) -> Primitive:
+    """Each triangle split into level^2 (barycentric grid), projected onto the unit sphere and
+    displaced by f; vertex normals are the exact ones. Shared edges get bit-identical points."""
+    bary, local = barycentric_grid(level)
     corners = prim.positions.astype(np.float64)[prim.triangles]  # (m, 3, 3)
     pts = np.einsum("gk,mkc->mgc", bary, corners).reshape(-1, 3)
     d = pts / np.linalg.norm(pts, axis=1, keepdims=True)
@@ -117,19 +123,7 @@ def spot_pair(level=3, amplitude=0.006, frequency=25.0):
     low = load_mesh(path).primitives[0]
     normals = vertex_normals(low.positions, low.triangles)
     low = Primitive(positions=low.positions, triangles=low.triangles, normals=normals, uvs=low.uvs, name="spot")
-    i, j = np.meshgrid(np.arange(level + 1), np.arange(level + 1), indexing="ij")
-    keep = i + j <= level
-    i, j = i[keep], j[keep]
-    bary = np.stack([level - i - j, i, j], 1).astype(np.float64) / level
-    index = -np.ones((level + 1, level + 1), np.int64)
-    index[i, j] = np.arange(len(i))
-    local = []
-    for a in range(level):
-        for b in range(level - a):
-            local.append((index[a, b], index[a + 1, b], index[a, b + 1]))
-            if a + b + 1 < level:
-                local.append((index[a + 1, b], index[a + 1, b + 1], index[a, b + 1]))
-    local = np.array(local)
+    bary, local = barycentric_grid(level)
     p = np.einsum("gk,mkc->mgc", bary, low.positions.astype(np.float64)[low.triangles]).reshape(-1, 3)
     n = np.einsum("gk,mkc->mgc", bary, normals.astype(np.float64)[low.triangles]).reshape(-1, 3)
     n /= np.linalg.norm(n, axis=1, keepdims=True)
