@@ -150,11 +150,11 @@ def decode_image(data: bytes, name: str, *, max_pixels: int | None = None) -> np
             if max(header.width, header.height) > LIBPNG_MAX_WIDTH:
                 raise InputError(f"{name}: PNG of {header.width}x{header.height} pixels: libpng "
                                  f"reads at most {LIBPNG_MAX_WIDTH} pixels per side")
-            image = _decode_png(data, name)
+            image = _decode_codec(data, name, "PNG")
         elif header.format == "exr":
             image = _decode_exr(data, name, header)
         else:
-            image = _decode_tiff(data, name)
+            image = _decode_codec(data, name, "TIFF")
 
     if image.ndim == 3 and image.shape[2] == 1:
         image = image[:, :, 0]
@@ -245,15 +245,17 @@ def _over_pillow_limit(name, exc: BaseException, max_pixels: int) -> InputError:
                       option="max_pixels", value=pixels, advice="if this is intended")
 
 
-def _decode_png(data: bytes, name: str) -> np.ndarray:
+def _decode_codec(data: bytes, name: str, kind: str) -> np.ndarray:
+    """PNG or TIFF through imagecodecs (libpng / libtiff), every failure one InputError line."""
     import imagecodecs
 
+    decode = {"PNG": imagecodecs.png_decode, "TIFF": imagecodecs.tiff_decode}[kind]
     try:
-        return imagecodecs.png_decode(data)
+        return decode(data)
     except MemoryError:
-        raise InputError(f"{name}: not enough memory to decode this PNG") from None
-    except Exception as exc:  # PngError, or a UnicodeDecodeError of libpng's message
-        raise InputError(f"{name}: truncated or corrupt PNG ({_one_line(exc)})") from None
+        raise InputError(f"{name}: not enough memory to decode this {kind}") from None
+    except Exception as exc:  # PngError/TiffError, or a UnicodeDecodeError of the library's message
+        raise InputError(f"{name}: truncated or corrupt {kind} ({_one_line(exc)})") from None
 
 
 def _one_line(exc: BaseException) -> str:
@@ -301,17 +303,6 @@ class _Stacked:
 
     def __init__(self, pixels: np.ndarray):
         self.pixels = pixels
-
-
-def _decode_tiff(data: bytes, name: str) -> np.ndarray:
-    import imagecodecs
-
-    try:
-        return imagecodecs.tiff_decode(data)
-    except MemoryError:
-        raise InputError(f"{name}: not enough memory to decode this TIFF") from None
-    except Exception as exc:  # TiffError, or an error in libtiff's message
-        raise InputError(f"{name}: truncated or corrupt TIFF ({_one_line(exc)})") from None
 
 
 def _decode_pillow(data: bytes, name: str, max_pixels: int) -> np.ndarray:
