@@ -114,3 +114,18 @@ def test_integration_drops_a_mean_slope_instead_of_making_a_ramp():
     assert s0 < 0.2 and s1 == pytest.approx(10.0, abs=1.0)
     assert k1 == pytest.approx(k0, rel=0.1)  # no ramp: the range stays the relief's
     assert np.corrcoef(h0.ravel(), h1.ravel())[0, 1] > 0.98
+
+
+@pytest.mark.parametrize("text,problem", [
+    ("{not json", "not JSON"),
+    ("[" * 30000 + "]" * 30000, "not JSON"),  # deeper than json can parse, within the 64 KiB cap
+    ("[1, 2]", "not an object"),
+    ('{"strength": "2"}', "'strength' is not a valid float"),
+    ('{"strength": 1e999}', "'strength' is not a valid float"),
+])
+def test_a_hostile_normals_record_is_one_input_error(text, problem):
+    from bumpkit.errors import InputError
+    from bumpkit.io.mapmeta import decode_record
+
+    with pytest.raises(InputError, match=problem):
+        decode_record(text, "n.png")

@@ -44,7 +44,7 @@ def decode_record(text: str, where: str = "normal map") -> dict:
     """The options stored by :func:`encode_record`, checked; InputError on a corrupt record."""
     try:
         raw = json.loads(text)
-    except ValueError:
+    except (ValueError, RecursionError):  # RecursionError: nesting deeper than json can parse
         raise InputError(f"{where}: corrupt {KEY} metadata (not JSON)") from None
     if not isinstance(raw, dict):
         raise InputError(f"{where}: corrupt {KEY} metadata (not an object)")
