@@ -272,3 +272,25 @@ glb = "baked/{stem}_star.glb"
     (out / "a0_star.glb").unlink()  # the second output is tracked too
     status, res = batch(recipe, capsys=capsys)
     assert status == 0 and "1 done, 3 skipped" in res.err
+
+
+def test_a_hostile_recipe_file_is_one_recipe_error(tmp_path, capsys, monkeypatch):
+    from bumpkit.batch import recipe as recipe_module
+
+    deep = tmp_path / "deep.toml"
+    deep.write_text("x = " + "[" * 5000 + "]" * 5000 + "\n")
+    status, out = batch(deep, capsys=capsys)
+    assert status != 0 and "deep.toml: not valid TOML" in out.err and "Traceback" not in out.err
+    big = tmp_path / "big.toml"
+    big.write_text("# " + "x" * 4096 + "\n")
+    monkeypatch.setattr(recipe_module, "MAX_RECIPE_BYTES", 1024)
+    status, out = batch(big, capsys=capsys)
+    assert status != 0 and "big.toml: 4099 bytes, over the 0 MiB limit of a recipe" in out.err
+
+
+def test_a_manifest_nested_past_json_starts_afresh(library, capsys):
+    manifest = library.parent / "out" / ".bumpkit-manifest.json"
+    manifest.parent.mkdir(parents=True, exist_ok=True)
+    manifest.write_text("[" * 100000 + "]" * 100000)
+    status, out = batch(library, capsys=capsys)
+    assert status == 0, out.err

@@ -83,7 +83,7 @@ class Manifest:
             data = json.loads(self.path.read_text(encoding="utf-8"))
         except FileNotFoundError:
             return {"format": FORMAT, "tasks": {}, "files": {}}
-        except (OSError, ValueError):
+        except (OSError, ValueError, RecursionError):
             # unreadable: start afresh (every task runs again), never fail on it
             return {"format": FORMAT, "tasks": {}, "files": {}}
         if not isinstance(data, dict) or data.get("format") != FORMAT:

@@ -31,6 +31,8 @@ TOP_KEYS = ("step", "output_root", "manifest")
 _STEP_HEADER = re.compile(r"^\s*\[\[\s*step\s*\]\]\s*(#.*)?$")
 _TABLE_HEADER = re.compile(r"^\s*\[")
 _NAME = re.compile(r"^[A-Za-z0-9_.-]+$")
+#: a recipe is a page of TOML; anything this large is not one (checked before it is read)
+MAX_RECIPE_BYTES = 1 << 24
 
 
 class RecipeError(InputError):
@@ -135,6 +137,9 @@ def load_recipe(path: str | Path, *, output_root: str | Path | None = None) -> R
     """
     path = Path(path)
     try:
+        if path.is_file() and path.stat().st_size > MAX_RECIPE_BYTES:
+            raise RecipeError(f"{path}: {path.stat().st_size} bytes, over the {MAX_RECIPE_BYTES >> 20} MiB "
+                              "limit of a recipe")
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
         raise RecipeError(f"{path}: cannot read the recipe: {exc}") from None
@@ -142,6 +147,8 @@ def load_recipe(path: str | Path, *, output_root: str | Path | None = None) -> R
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise RecipeError(f"{path}:{_error_line(exc)}: not valid TOML: {exc}") from None
+    except RecursionError:
+        raise RecipeError(f"{path}: not valid TOML: nested too deeply") from None
     index = LineIndex(text)
     recipe = Recipe(path, [], path.parent, path.parent)
 
