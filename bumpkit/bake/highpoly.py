@@ -26,20 +26,18 @@ from __future__ import annotations
 
 import dataclasses
 import time
-import contextlib
-import multiprocessing
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from .. import _native
 from ..conventions import DEFAULT_CONVENTION, GREEN_SIGN
 from ..errors import InputError
 from ..progress import report
 from ..mesh.model import ExtraAttribute, MeshFile, Primitive, validate_primitive
 from .ao import DEFAULT_AO_RAYS, MAX_AO_RAYS, ambient_occlusion
-from .encode import encode_tangent_space
 from .padding import FILL_ALL, MAX_PADDING, pad_map
-from .texels import rasterize_offsets, sample_offsets
+from .texels import rasterize_pass, sample_offsets
 from ..mesh.geometry import face_normals, repair_normals, vertex_normals
 from ..mesh.tangents.primitive import primitive_tangents
 from .rays import RayScene, worker_count
@@ -54,8 +52,6 @@ RAY_DIAGONAL_SHARE = 0.04
 RAY_BOX_FACTOR = 2.0
 #: default AO distance as a share of the high-poly's bounding-box diagonal
 AO_DIAGONAL_SHARE = 0.25
-#: samples interpolated, traced and encoded per task
-SAMPLE_CHUNK = 1 << 17
 _CAGE = "_BUMPKIT_BAKE_CAGE"
 
 
@@ -115,7 +111,7 @@ class BakeResult:
     covered : (H, W) bool, texels with at least one sample inside a chart
     low : the low-poly primitives with the normals and tangents the maps were baked in
     rays : ray samples (texel sub-samples inside a chart); missed_rays of them hit nothing
-    traced_rays : rays handed to Embree (forwards and backwards per sample, AO rays)
+    traced_rays : rays handed to Embree (one per sample, and the AO rays)
     """
 
     normal: np.ndarray | None
@@ -302,122 +298,26 @@ def _interp(attr: np.ndarray, corners: np.ndarray, bary: np.ndarray) -> np.ndarr
     return a[:, 0] * bary[:, 0:1] + a[:, 1] * bary[:, 1:2] + a[:, 2] * bary[:, 2:3]
 
 
-def _interp_packed(packed: np.ndarray, triangles: np.ndarray, bary: np.ndarray) -> np.ndarray:
-    """Barycentric interpolation of per-vertex rows (n, c) at samples: one gather for every attribute."""
-    a = packed[triangles]  # (k, 3, c)
-    out = a[:, 0] * bary[:, 0:1]
-    out += a[:, 1] * bary[:, 1:2]
-    out += a[:, 2] * bary[:, 2:3]
-    return out
-
-
 def _unit(v: np.ndarray) -> np.ndarray:
     return v / np.maximum(np.linalg.norm(v, axis=1, keepdims=True), 1e-30)
 
 
-class _Tracer:
-    """One bake's fixed data; :meth:`chunk` does the work for a run of samples."""
-
-    def __init__(self, low: _Low, scene, high_normals, high_positions, high_triangles, opts: BakeOptions,
-                 front: float, back: float, ao_distance: float):
-        self.low, self.scene, self.opts = low, scene, opts
-        self.hn, self.hp, self.ht = high_normals, high_positions, high_triangles
-        self.front, self.back, self.ao_distance = front, back, ao_distance
-        self.want = set(opts.maps)
-        self.ao_rays = max(1, -(-opts.ao_rays // opts.samples))
-        self.packed = np.ascontiguousarray(np.concatenate([low.positions, low.normals, low.tangents], axis=1),
-                                           np.float32)
-
-    def _cast(self, p, n_dir, corners, bary):
-        """Hit triangle, barycentrics (u, v) and signed distance (outwards positive) per sample."""
-        k = len(p)
-        if self.low.cage is not None:
-            c = _interp(self.low.cage, corners, bary)
-            d = p - c
-            length = np.linalg.norm(d, axis=1)
-            flat = length < 1e-12 * max(1.0, float(np.abs(p).max(initial=0.0)))
-            direction = np.where(flat[:, None], -n_dir, d / np.maximum(length, 1e-30)[:, None])
-            hits = self.scene.intersect(np.where(flat[:, None], p, c), direction, length + self.back)
-            return hits.triangle, hits.u, hits.v, (length - hits.t).astype(np.float32)
-        fwd = self.scene.intersect(p, n_dir, np.full(k, self.front, np.float32))
-        # backwards only as far as the forward hit: the nearer one wins (ties: forwards)
-        reach = np.where(fwd.hit, np.minimum(fwd.t, self.back), self.back).astype(np.float32)
-        bwd = self.scene.intersect(p, -n_dir, reach)
-        use_b = bwd.hit & (~fwd.hit | (bwd.t < fwd.t))
-        tri = np.where(use_b, bwd.triangle, fwd.triangle)
-        u = np.where(use_b, bwd.u, fwd.u)
-        v = np.where(use_b, bwd.v, fwd.v)
-        signed = np.where(use_b, -bwd.t, fwd.t).astype(np.float32)
-        return tri, u, v, signed
-
-    def chunk(self, texel, triangle, bary, sample: int) -> dict:
-        low = self.low
-        corners = low.triangles[triangle]
-        frame = _interp_packed(self.packed, corners, bary)  # position, normal, tangent (xyz w)
-        p, nrm, tan = frame[:, 0:3], frame[:, 3:6], frame[:, 6:10]
-        length = np.sqrt(np.einsum("ij,ij->i", nrm, nrm))[:, None]
-        n_dir = np.where(length > 1e-12, nrm / np.maximum(length, 1e-30), low.face_normals[triangle])
-        tri, u, v, signed = self._cast(np.ascontiguousarray(p), n_dir.astype(np.float32), corners, bary)
-        hit = tri >= 0
-        traced = len(texel) * (1 if low.cage is not None else 2)
-        if "ao" in self.want:
-            traced += int(hit.sum()) * self.ao_rays
-        out = {"texel": texel[hit], "rays": len(texel), "traced": traced, "missed": int((~hit).sum())}
-        tri, u, v, signed = tri[hit], u[hit], v[hit], signed[hit]
-        hc = self.ht[tri]
-        hb = np.stack([1.0 - u - v, u, v], axis=1).astype(np.float32)
-        n_high = _interp(self.hn, hc, hb)
-        n_high /= np.maximum(np.sqrt(np.einsum("ij,ij->i", n_high, n_high)), 1e-30)[:, None]
-        if "normal" in self.want:
-            out["normal"] = encode_tangent_space(n_high, nrm[hit], tan[hit], convention=self.opts.convention)
-        if "object-normal" in self.want:
-            out["object-normal"] = n_high.astype(np.float32)
-        if "height" in self.want:
-            out["height"] = signed
-        if "ao" in self.want:
-            point = _interp(self.hp, hc, hb)
-            a, b, c = self.hp[hc[:, 0]], self.hp[hc[:, 1]], self.hp[hc[:, 2]]
-            geo = _unit(np.cross(b - a, c - a).astype(np.float64))
-            geo = np.where((geo * n_high).sum(1, keepdims=True) < 0, -geo, geo)
-            keys = out["texel"].astype(np.int64) * self.opts.samples + sample
-            out["ao"] = ambient_occlusion(self.scene, point, n_high, geo, keys, rays=self.ao_rays,
-                                          distance=self.ao_distance, seed=self.opts.seed)
-        return out
-
-
-#: what forked workers read: the tracer and the sample passes, set before the fork
-_FORKED: dict = {}
-
-
-def _forked_chunk(job):
-    s, i, j = job
-    ts = _FORKED["passes"][s][1]
-    return _FORKED["tracer"].chunk(ts.texel[i:j], ts.triangle[i:j], ts.bary[i:j], s)
-
-
-@contextlib.contextmanager
-def _worker_pool(tracer, passes, workers: int):
-    """``run(jobs)`` -> chunk results in job order, from ``workers`` forked processes.
-
-    Processes, not threads: most of a chunk is numpy work that holds the GIL (gathers,
-    small temporaries), so threads ran no faster than one. The children inherit the
-    Embree scene and the samples through fork (copy-on-write) and send back only their
-    results. Without fork (or with one worker) the chunks run here, in order.
-    """
-    if workers <= 1 or "fork" not in multiprocessing.get_all_start_methods():
-        def run(jobs):
-            for job in jobs:
-                s, i, j = job
-                ts = passes[s][1]
-                yield tracer.chunk(ts.texel[i:j], ts.triangle[i:j], ts.bary[i:j], s)
-        yield run
-        return
-    _FORKED.update(tracer=tracer, passes=passes)
-    try:
-        with multiprocessing.get_context("fork").Pool(workers) as pool:
-            yield lambda jobs: pool.imap(_forked_chunk, jobs)
-    finally:
-        _FORKED.clear()
+def _occlusion(scene: RayScene, high, hit_triangle, hit_u, hit_v, sample: int, opts: BakeOptions,
+               rays: int, distance: float):
+    """AO at one pass's hits: (texels, values)."""
+    hp, ht, hn = high
+    texel = np.flatnonzero(hit_triangle >= 0)
+    hc = ht[hit_triangle[texel]]
+    u, v = hit_u[texel], hit_v[texel]
+    hb = np.stack([1.0 - u - v, u, v], axis=1).astype(np.float32)
+    n_high = _unit(_interp(hn, hc, hb))
+    point = _interp(hp, hc, hb)
+    a, b, c = hp[hc[:, 0]], hp[hc[:, 1]], hp[hc[:, 2]]
+    geo = _unit(np.cross(b - a, c - a).astype(np.float64))
+    geo = np.where((geo * n_high).sum(1, keepdims=True) < 0, -geo, geo)
+    keys = texel.astype(np.int64) * opts.samples + sample
+    return texel, ambient_occlusion(scene, point, n_high, geo, keys, rays=rays, distance=distance,
+                                    seed=opts.seed)
 
 
 def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress=None,
@@ -433,7 +333,7 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
     cage : like ``low`` with the same vertices and triangles, optional: rays start on the cage
         and travel towards the low surface (then ``ray_back`` is how far past it they look)
     progress : callable(done_rays, total_rays), optional
-    threads : worker processes; default :func:`bumpkit.bake.rays.worker_count`
+    threads : threads; default :func:`bumpkit.bake.rays.worker_count` (the maps do not depend on it)
 
     Returns
     -------
@@ -450,38 +350,49 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
     back = float(opts.ray_back) if opts.ray_back is not None else front
     hi_diag = float(np.linalg.norm(hp.max(0) - hp.min(0))) or 1.0
     ao_distance = float(opts.ao_distance) if opts.ao_distance is not None else AO_DIAGONAL_SHARE * hi_diag
-    scene = RayScene(hp, ht)
-    tracer = _Tracer(lowa, scene, hn, hp, ht, opts, front, back, ao_distance)
+    workers = int(threads or worker_count())
+    scene = RayScene(hp, ht, threads=workers)
+    frame = np.ascontiguousarray(np.concatenate([lowa.positions, lowa.normals, lowa.tangents], axis=1),
+                                 np.float32)
+    want = set(opts.maps)
+    ao_rays = max(1, -(-opts.ao_rays // opts.samples))
 
     size = opts.size
     hw = size * size
-    sums = {"normal": np.zeros((hw, 3)), "object-normal": np.zeros((hw, 3)), "height": np.zeros(hw),
-            "ao": np.zeros(hw)}
+    sums = {"normal": np.zeros((hw, 3)) if "normal" in want else None,
+            "object-normal": np.zeros((hw, 3)) if "object-normal" in want else None,
+            "height": np.zeros(hw) if "height" in want else None,
+            "ao": np.zeros(hw) if "ao" in want else None}
     hits = np.zeros(hw, np.int32)
     covered = np.zeros(hw, bool)
     result_stats = {"rays": 0, "traced": 0, "missed": 0, "overlap": 0}
-    passes = []
-    for s, ts in enumerate(rasterize_offsets(lowa.uvs, lowa.triangles, (size, size),
-                                             sample_offsets(opts.samples))):
+    offsets = sample_offsets(opts.samples)
+    for s, offset in enumerate(offsets):
+        ps = rasterize_pass(lowa.uvs, lowa.triangles, (size, size), offset, count_overlap=s == 0,
+                            threads=workers)
         if s == 0:
-            result_stats["overlap"] = ts.overlapping
-        covered[ts.texel] = True
-        passes.append((s, ts))
-    total = sum(len(ts.texel) for _, ts in passes)
-    jobs = [(s, i, i + SAMPLE_CHUNK) for s, ts in passes for i in range(0, len(ts.texel), SAMPLE_CHUNK)]
-    done = 0
-    with _worker_pool(tracer, passes, threads or worker_count()) as run:
-        # results come back in submission order: the sums do not depend on the worker count
-        for out in run(jobs):
-            texel = out["texel"]  # unique within a job: each sample pass visits a texel once
-            hits[texel] += 1
-            for name in opts.maps:
-                sums[name][texel] += out[name]
-            result_stats["rays"] += out["rays"]
-            result_stats["traced"] += out["traced"]
-            result_stats["missed"] += out["missed"]
-            done += out["rays"]
-            report(progress, done, total)
+            result_stats["overlap"] = ps.overlapping
+        covered |= ps.triangle >= 0
+        hit_out = ({"hit_triangle": np.empty(hw, np.int64), "hit_u": np.empty(hw, np.float32),
+                    "hit_v": np.empty(hw, np.float32)} if "ao" in want else {})
+        # one C call per pass: frame, ray, hit normal, encoding, sums (bumpkit/csrc/bake.c);
+        # the sums are per texel and each pass adds once per texel, so they do not depend
+        # on the thread count
+        n, missed = _native.bake_trace(
+            scene.handle, frame, lowa.triangles, lowa.face_normals, ps.triangle, ps.bary, hn, ht,
+            front=front, back=back, green=float(GREEN_SIGN[opts.convention]), cage=lowa.cage, hits=hits,
+            normal=sums["normal"], object=sums["object-normal"], height=sums["height"], threads=workers,
+            **hit_out)
+        result_stats["rays"] += n
+        result_stats["traced"] += n
+        result_stats["missed"] += missed
+        if "ao" in want:
+            texel, values = _occlusion(scene, (hp, ht, hn), hit_out["hit_triangle"], hit_out["hit_u"],
+                                       hit_out["hit_v"], s, opts, ao_rays, ao_distance)
+            sums["ao"][texel] += values
+            result_stats["traced"] += len(texel) * ao_rays
+        # ray samples done, of an estimate from the first pass (the passes differ by a few texels)
+        report(progress, result_stats["rays"], max(result_stats["rays"], n * len(offsets)))
     baked = hits > 0
     count = np.maximum(hits, 1)
     shape2 = (size, size)

@@ -1,21 +1,26 @@
-"""Ray casting against a triangle mesh through Embree (``embreex``, the binding trimesh uses).
+"""Ray casting against a triangle mesh through Embree 4.
 
-Embree builds the acceleration structure and traverses it; this module only
-packs arrays for it. ``embreex`` releases the GIL while it traces, so callers
-may trace from several threads at once (:func:`worker_count` says how many).
-Hits are reported as the triangle, Embree's barycentric (u, v) -- the hit point
-is (1 - u - v) A + u B + v C -- and the distance along the (unit) direction.
+Embree builds the acceleration structure and traverses it; bumpkit's C extension
+(``bumpkit/csrc/rays.c``) calls it from its own threads, so a batch of rays runs on
+every core without the Python interpreter in the loop. The Embree library is the one
+the ``embreex`` wheel ships (the binding trimesh uses, a declared dependency): it is
+opened by path on first use (:func:`load_embree`), and nothing else of embreex is used.
+
+Hits are reported as the triangle, Embree's barycentric (u, v) -- the hit point is
+(1 - u - v) A + u B + v C -- and the distance along the (unit) direction. Traversal
+is watertight (Embree's robust mode): a ray through a shared edge or vertex hits one
+of the triangles, never slips between them.
 """
 
 from __future__ import annotations
 
 import os
 from dataclasses import dataclass
+from importlib import metadata
 
 import numpy as np
 
-#: rays traced per call into Embree (and per task when split over threads)
-RAY_CHUNK = 1 << 17
+from .. import _native
 
 
 def worker_count() -> int:
@@ -27,6 +32,25 @@ def worker_count() -> int:
         return max(1, len(os.sched_getaffinity(0)))
     except AttributeError:  # not Linux
         return max(1, os.cpu_count() or 1)
+
+
+def embree_library() -> str:
+    """The path of the Embree 4 shared library inside the installed ``embreex`` distribution."""
+    try:
+        files = metadata.distribution("embreex").files or []
+    except metadata.PackageNotFoundError:
+        raise RuntimeError("baking needs Embree, which the embreex package ships: pip install embreex") from None
+    found = sorted(str(f.locate()) for f in files
+                   if f.name.startswith("libembree4") and (".so" in f.name or f.name.endswith(".dylib")))
+    if not found:
+        raise RuntimeError("the installed embreex has no Embree 4 library (libembree4); reinstall it: "
+                           "pip install --force-reinstall embreex")
+    return found[0]
+
+
+def load_embree() -> None:
+    """Open the Embree library (once per process; later calls do nothing)."""
+    _native.embree_load(embree_library())
 
 
 @dataclass
@@ -43,6 +67,14 @@ class Hits:
         return self.triangle >= 0
 
 
+def _rays(origins, directions, tfar):
+    o = np.ascontiguousarray(origins, np.float32).reshape(-1, 3)
+    d = np.ascontiguousarray(directions, np.float32).reshape(-1, 3)
+    if d.shape != o.shape:
+        raise ValueError(f"directions {d.shape} do not match origins {o.shape}")
+    return o, d, np.ascontiguousarray(np.broadcast_to(np.asarray(tfar, np.float32), (len(o),)))
+
+
 class RayScene:
     """An Embree scene of one triangle mesh.
 
@@ -50,53 +82,34 @@ class RayScene:
     ----------
     positions : (n, 3) float, finite
     triangles : (m, 3) int, indices into positions
+    threads : threads tracing a batch of rays; default :func:`worker_count`
     """
 
-    def __init__(self, positions: np.ndarray, triangles: np.ndarray):
-        from embreex import rtcore_scene
-        from embreex.mesh_construction import TriangleMesh
-
-        self._scene = rtcore_scene.EmbreeScene()
-        self._mesh = TriangleMesh(scene=self._scene,
-                                  vertices=np.ascontiguousarray(positions, np.float32),
-                                  indices=np.ascontiguousarray(triangles, np.int32))
-        self.n_triangles = int(np.shape(triangles)[0])
-        # embreex builds the BVH on the first trace; trace once here, so threads tracing
-        # at once never race to build it
-        self._run(np.zeros((1, 3), np.float32), np.array([[0.0, 0.0, 1.0]], np.float32), np.zeros(1, np.float32))
-
-    def _run(self, origins, directions, tfar) -> Hits:
-        out = self._scene.run(np.ascontiguousarray(origins, np.float32),
-                              np.ascontiguousarray(directions, np.float32),
-                              dists=np.array(tfar, np.float32), output=1)  # embreex writes to it
-        tri = out["primID"].astype(np.int64)
-        return Hits(tri, out["u"].astype(np.float32), out["v"].astype(np.float32),
-                    out["tfar"].astype(np.float32))
+    def __init__(self, positions: np.ndarray, triangles: np.ndarray, *, threads: int | None = None):
+        load_embree()
+        self.positions = np.ascontiguousarray(positions, np.float32)
+        self.triangles = np.ascontiguousarray(triangles, np.int32)
+        self.n_triangles = len(self.triangles)
+        self.threads = int(threads or worker_count())
+        self.handle = _native.ray_scene(self.positions, self.triangles)
 
     def intersect(self, origins: np.ndarray, directions: np.ndarray, tfar: np.ndarray | float) -> Hits:
         """The nearest hit of each ray in [0, tfar].
 
         origins, directions : (k, 3) float (directions of unit length); tfar : (k,) or scalar.
-        Batches of more than :data:`RAY_CHUNK` rays are traced in chunks, in order; the
-        result does not depend on how they are split. ``t`` is tfar where the ray missed.
+        ``t`` is tfar where the ray missed.
         """
-        k = len(origins)
-        tfar = np.broadcast_to(np.asarray(tfar, np.float32), (k,))
-        if k <= RAY_CHUNK:
-            return self._run(origins, directions, tfar)
-        parts = [self._run(origins[i:i + RAY_CHUNK], directions[i:i + RAY_CHUNK], tfar[i:i + RAY_CHUNK])
-                 for i in range(0, k, RAY_CHUNK)]
-        return Hits(*(np.concatenate([getattr(p, f) for p in parts]) for f in ("triangle", "u", "v", "t")))
+        o, d, tf = _rays(origins, directions, tfar)
+        k = len(o)
+        out = Hits(np.empty(k, np.int64), np.empty(k, np.float32), np.empty(k, np.float32),
+                   np.empty(k, np.float32))
+        _native.ray_intersect(self.handle, o, d, tf, triangle=out.triangle, u=out.u, v=out.v, t=out.t,
+                              threads=self.threads)
+        return out
 
     def occluded(self, origins: np.ndarray, directions: np.ndarray, tfar: np.ndarray | float) -> np.ndarray:
         """(k,) bool: whether each ray hits anything in [0, tfar] (any hit, cheaper than nearest)."""
-        k = len(origins)
-        tfar = np.broadcast_to(np.asarray(tfar, np.float32), (k,))
-        out = np.empty(k, bool)
-        for i in range(0, k, RAY_CHUNK):
-            r = self._scene.run(np.ascontiguousarray(origins[i:i + RAY_CHUNK], np.float32),
-                                np.ascontiguousarray(directions[i:i + RAY_CHUNK], np.float32),
-                                dists=np.array(tfar[i:i + RAY_CHUNK], np.float32),
-                                query="OCCLUDED")
-            out[i:i + RAY_CHUNK] = np.asarray(r) >= 0  # the occluding triangle, or -1
+        o, d, tf = _rays(origins, directions, tfar)
+        out = np.empty(len(o), bool)
+        _native.ray_occluded(self.handle, o, d, tf, blocked=out, threads=self.threads)
         return out

@@ -47,6 +47,25 @@
  * obj_index_vertices(fv, ft, fn, *, n_positions, inverse, first) -> k
  *     in: (c,) i64 x 3; out: (c,) i32, (c,) i64                 io/objparse.py
  *
+ * embree_load(path)                                            bake/rays.py
+ *     dlopen the Embree 4 library embreex ships (embree.h says why not linked)
+ * ray_scene(positions, triangles) -> capsule                    bake/rays.py
+ *     in: (n, 3) f32, (m, 3) i32 (IndexError out of range)
+ * ray_intersect(scene, origins, directions, tfar, *, triangle, u, v, t, threads=0)
+ *     in: (k, 3) f32 x 2, (k,) f32; out: (k,) i64, (k,) f32 x 3  bake/rays.py
+ * ray_occluded(scene, origins, directions, tfar, *, blocked, threads=0)
+ *     in: as above; out: (k,) bool                               bake/rays.py
+ * bake_raster(uv, triangles, *, offset, triangle, bary, interior=None, threads=0)
+ *     in: (n, 2) f64, (m, 3) i64, offset (x, y)                  bake/texels.py
+ *     out: (h, w) i32, (h, w, 3) f32, (h, w) u8
+ * bake_trace(scene, frame, low_triangles, face_normals, triangle, bary, high_normals,
+ *            high_triangles, *, front, back, green, cage=None, hits, normal=None,
+ *            object=None, height=None, hit_triangle=None, hit_u=None, hit_v=None,
+ *            threads=0) -> (samples, missed)                     bake/highpoly.py
+ *     in: (nv, 10) f32, (m, 3) i64, (m, 3) f32, (hw,) i32, (hw, 3) f32, (nh, 3) f32,
+ *         (mh, 3) i32, cage (nv, 3) f32; in/out: (hw,) i32, (hw, 3) f64 x 2, (hw,) f64;
+ *     out: (hw,) i64, (hw,) f32 x 2. One pass of samples: ray, hit normal, encoding, sums.
+ *
  * Each kernel source in this folder exports one method table (bk_NAME_methods);
  * the module's init adds them all.
  */
@@ -54,17 +73,19 @@
 
 extern PyMethodDef bk_objparse_methods[], bk_png_methods[], bk_normalmap_methods[],
     bk_weld_methods[], bk_uvraster_methods[], bk_lengyel_methods[], bk_frame_repair_methods[],
-    bk_mikktspace_methods[];
+    bk_mikktspace_methods[], bk_rays_methods[], bk_bake_methods[];
 
 static PyMethodDef *tables[] = {
     bk_objparse_methods, bk_png_methods, bk_normalmap_methods, bk_weld_methods,
     bk_uvraster_methods, bk_lengyel_methods, bk_frame_repair_methods, bk_mikktspace_methods,
+    bk_rays_methods, bk_bake_methods,
 };
 
 static struct PyModuleDef native_def = {
     PyModuleDef_HEAD_INIT, "bumpkit._native",
     "bumpkit's C kernels (OBJ parsing, PNG filtering, normal-map encoding, welding, UV "
-    "rasterising, Lengyel and MikkTSpace tangents, frame repair).",
+    "rasterising, Lengyel and MikkTSpace tangents, frame repair, ray casting through Embree, "
+    "high-poly baking).",
     -1, NULL, NULL, NULL, NULL, NULL};
 
 PyMODINIT_FUNC PyInit__native(void)

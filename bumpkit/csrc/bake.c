@@ -1,0 +1,444 @@
+/* The high-poly bake's per-texel work (bake/texels.py, bake/highpoly.py): which low-poly
+ * triangle each sub-texel sample lies in, and, per sample, the low-poly frame, one
+ * Embree ray (embree.h), the high-poly normal at the hit, its tangent-space encoding
+ * and the sums the maps are averaged from.
+ *
+ * Arithmetic follows the numpy reference it replaced: the rasteriser's edge functions
+ * in double, in the same order (so the samples are the same); the frame, the hit
+ * normal and the encoding (bake/encode.py) in float; sums in double. Every sample pass
+ * visits a texel at most once, and tasks are fixed ranges of texels, so every texel is
+ * written by one task and the sums do not depend on the thread count. */
+#include "bk.h"
+#include "embree.h"
+
+#include <math.h>
+
+#define RASTER_BANDS 64  /* row bands of the rasteriser, one task each (at most) */
+#define TRACE_TASK 8192  /* texels per trace task */
+
+/* ---- rasteriser ---------------------------------------------------------------- */
+
+typedef struct {
+    double kb[3], kc[3];
+    int64_t c0, c1, r0, r1;
+} raster_tri;
+
+typedef struct {
+    const raster_tri *tri;
+    int64_t m, h, w, n_bands;
+    double ox, oy;
+    int32_t *triangle;
+    float *bary;
+    uint8_t *interior;
+} raster_args;
+
+/* floor/ceil results clamped to [lo, hi] before the conversion (no overflow) */
+static inline int64_t clamp_i64(double x, int64_t lo, int64_t hi)
+{
+    if (!(x >= (double)lo))
+        return lo;
+    if (x >= (double)hi)
+        return hi;
+    return (int64_t)x;
+}
+
+static int raster_band(void *ctx, int64_t band, int worker)
+{
+    (void)worker;
+    const raster_args *A = (const raster_args *)ctx;
+    const int64_t w = A->w;
+    const int64_t row0 = A->h * band / A->n_bands, row1 = A->h * (band + 1) / A->n_bands - 1;
+    const double eps = 1e-9, strict = 1e-6; /* texels.py: EDGE_EPS, INTERIOR_EPS */
+    for (int64_t k = 0; k < A->m; k++) {
+        const raster_tri *T = &A->tri[k];
+        if (T->c0 > T->c1)
+            continue;
+        int64_t r0 = T->r0 > row0 ? T->r0 : row0, r1 = T->r1 < row1 ? T->r1 : row1;
+        const double db = T->kb[0] * A->ox + T->kb[1] * A->oy, dc = T->kc[0] * A->ox + T->kc[1] * A->oy;
+        for (int64_t row = r0; row <= r1; row++) {
+            for (int64_t col = T->c0; col <= T->c1; col++) {
+                double wb = (T->kb[0] * (double)col + T->kb[1] * (double)row + T->kb[2]) + db;
+                double wc = (T->kc[0] * (double)col + T->kc[1] * (double)row + T->kc[2]) + dc;
+                double wa = 1.0 - wb - wc;
+                if (!(wa > -eps && wb > -eps && wc > -eps))
+                    continue;
+                int64_t texel = row * w + col;
+                if (A->triangle[texel] < 0) { /* the lowest-numbered triangle keeps it */
+                    A->triangle[texel] = (int32_t)k;
+                    A->bary[3 * texel] = (float)wa;
+                    A->bary[3 * texel + 1] = (float)wb;
+                    A->bary[3 * texel + 2] = (float)wc;
+                }
+                if (A->interior != NULL && wa > strict && wb > strict && wc > strict &&
+                    A->interior[texel] < 2)
+                    A->interior[texel]++;
+            }
+        }
+    }
+    return 0;
+}
+
+/* bake_raster(uv, triangles, *, offset, triangle, bary, interior=None, threads=0)
+ *   in: uv (n, 2) f64 (v up), triangles (m, 3) i64, offset (x, y) floats in [0, 1)
+ *   out: triangle (h, w) i32 (-1: no triangle), bary (h, w, 3) f32, interior (h, w) u8
+ *        (triangles strictly containing the sample, counted up to 2) */
+static PyObject *py_bake_raster(PyObject *self, PyObject *args, PyObject *kwargs)
+{
+    static char *kwlist[] = {"uv", "triangles", "offset", "triangle", "bary", "interior", "threads", NULL};
+    PyObject *o_uv, *o_tri, *o_out_tri = NULL, *o_bary = NULL, *o_int = Py_None;
+    double ox = 0.5, oy = 0.5;
+    int threads = 0;
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OO|$(dd)OOOi", kwlist, &o_uv, &o_tri, &ox, &oy,
+                                     &o_out_tri, &o_bary, &o_int, &threads))
+        return NULL;
+    PyObject *req[] = {o_out_tri, o_bary};
+    if (!bk_required(req, (const char *const[]){"triangle", "bary"}, 2, "bake_raster"))
+        return NULL;
+    bk_args a = {.n = 0};
+    Py_ssize_t su[2], st[2], so[2];
+    const double *uv = bk_array(&a, o_uv, BK_F64, 0, "uv", 2, BK_SHAPE(BK_ANY, 2), su);
+    const int64_t *tris = uv ? bk_array(&a, o_tri, BK_I64, 0, "triangles", 2, BK_SHAPE(BK_ANY, 3), st) : NULL;
+    raster_args A = {0};
+    A.triangle = tris ? bk_array(&a, o_out_tri, BK_I32, 1, "triangle", 2, BK_SHAPE(BK_ANY, BK_ANY), so) : NULL;
+    A.bary = A.triangle ? bk_array(&a, o_bary, BK_F32, 1, "bary", 3, BK_SHAPE(so[0], so[1], 3), NULL) : NULL;
+    if (A.bary != NULL && o_int != Py_None)
+        A.interior = bk_array(&a, o_int, BK_U8, 1, "interior", 2, BK_SHAPE(so[0], so[1]), NULL);
+    if (A.bary == NULL || (o_int != Py_None && A.interior == NULL)) {
+        bk_release(&a);
+        return NULL;
+    }
+    const int64_t n = su[0], m = st[0], h = so[0], w = so[1];
+    A.m = m;
+    A.h = h;
+    A.w = w;
+    A.ox = ox;
+    A.oy = oy;
+    int64_t rc = 0;
+    Py_BEGIN_ALLOW_THREADS
+    raster_tri *T = malloc((size_t)(m > 0 ? m : 1) * sizeof(raster_tri));
+    if (T == NULL)
+        rc = BK_NO_MEMORY;
+    for (int64_t i = 0; rc == 0 && i < 3 * m; i++)
+        if (tris[i] < 0 || tris[i] >= n)
+            rc = BK_OUT_OF_RANGE;
+    for (int64_t k = 0; rc == 0 && k < m; k++) {
+        const int64_t *t = tris + 3 * k;
+        /* texel-space corners: x = u W, y = (1 - v) H (rows downwards) */
+        double ax = uv[2 * t[0]] * (double)w, ay = (1.0 - uv[2 * t[0] + 1]) * (double)h;
+        double bx = uv[2 * t[1]] * (double)w, by = (1.0 - uv[2 * t[1] + 1]) * (double)h;
+        double cx = uv[2 * t[2]] * (double)w, cy = (1.0 - uv[2 * t[2] + 1]) * (double)h;
+        double area = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax);
+        raster_tri *R = &T[k];
+        R->c0 = 1;
+        R->c1 = 0; /* empty unless set below */
+        if (!(area != 0.0 && isfinite(area)))
+            continue;
+        double inv = 1.0 / area;
+        R->kb[0] = (cy - ay) * inv;
+        R->kb[1] = -(cx - ax) * inv;
+        R->kb[2] = ((cx - ax) * ay - (cy - ay) * ax) * inv;
+        R->kc[0] = -(by - ay) * inv;
+        R->kc[1] = (bx - ax) * inv;
+        R->kc[2] = ((by - ay) * ax - (bx - ax) * ay) * inv;
+        /* every texel whose sample may be inside: the box, widened by a hair so that
+         * samples the edge tolerance admits are tested too */
+        double x_lo = fmin(fmin(ax, bx), cx) - ox - 1e-6, x_hi = fmax(fmax(ax, bx), cx) - ox + 1e-6;
+        double y_lo = fmin(fmin(ay, by), cy) - oy - 1e-6, y_hi = fmax(fmax(ay, by), cy) - oy + 1e-6;
+        R->c0 = clamp_i64(ceil(x_lo), 0, w);
+        R->c1 = clamp_i64(floor(x_hi), -1, w - 1);
+        R->r0 = clamp_i64(ceil(y_lo), 0, h);
+        R->r1 = clamp_i64(floor(y_hi), -1, h - 1);
+        if (R->r0 > R->r1)
+            R->c1 = R->c0 - 1;
+    }
+    if (rc == 0) {
+        for (int64_t i = 0; i < h * w; i++)
+            A.triangle[i] = -1;
+        if (A.interior != NULL)
+            memset(A.interior, 0, (size_t)(h * w));
+        A.tri = T;
+        A.n_bands = h < RASTER_BANDS ? h : RASTER_BANDS;
+        if (A.n_bands > 0)
+            bk_parallel_for(A.n_bands, threads > 0 ? threads : bk_workers(A.n_bands), raster_band, &A);
+    }
+    free(T);
+    Py_END_ALLOW_THREADS
+    if (bk_status(&a, rc, PyExc_IndexError, "bake_raster: vertex index out of range") != 0)
+        return NULL;
+    Py_RETURN_NONE;
+}
+
+/* ---- tracing -------------------------------------------------------------------- */
+
+typedef struct {
+    RTCScene scene;
+    const float *frame;           /* (nv, 10): position, normal, tangent (xyz w) */
+    const float *cage;            /* (nv, 3) or NULL */
+    const int64_t *low_tri;       /* (m, 3) */
+    const float *face_normal;     /* (m, 3) */
+    const int32_t *triangle;      /* (hw,) this pass's samples: low triangle or -1 */
+    const float *bary;            /* (hw, 3) */
+    const float *high_normal;     /* (nh, 3) unit */
+    const int32_t *high_tri;      /* (mh, 3) */
+    int64_t hw, m, mh;
+    float front, back, green;
+    int32_t *hits;                /* (hw,) += 1 per hit */
+    double *sum_normal, *sum_object, *sum_height; /* (hw, 3), (hw, 3), (hw,) or NULL */
+    int64_t *hit_triangle;        /* (hw,) or NULL: the hit (for occlusion) */
+    float *hit_u, *hit_v;
+    int64_t *counts;              /* (n_tasks, 2): samples, misses */
+} trace_args;
+
+static inline float dot3(const float *a, const float *b)
+{
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+
+static inline void cross3(const float *a, const float *b, float *out)
+{
+    out[0] = a[1] * b[2] - a[2] * b[1];
+    out[1] = a[2] * b[0] - a[0] * b[2];
+    out[2] = a[0] * b[1] - a[1] * b[0];
+}
+
+/* encode.py: the (x, y, z) whose MikkTSpace decode with T, B = w cross(N, T), N is n */
+static void encode(const float *n, const float *nn, const float *tan, float green, float *xyz)
+{
+    const float *t = tan;
+    float sign = tan[3] < 0.0f ? -1.0f : 1.0f, b[3], bxn[3], nxt[3], txb[3];
+    cross3(nn, t, b);
+    b[0] *= sign;
+    b[1] *= sign;
+    b[2] *= sign;
+    cross3(b, nn, bxn);
+    float det = dot3(t, bxn);
+    float scale = sqrtf(dot3(t, t)) * sqrtf(dot3(b, b)) * sqrtf(dot3(nn, nn));
+    if (!(fabsf(det) > 1e-6f * scale)) { /* encode.py: MIN_FRAME_DET */
+        xyz[0] = 0.0f;
+        xyz[1] = 0.0f;
+        xyz[2] = 1.0f;
+        return;
+    }
+    float s = det < 0.0f ? -1.0f : 1.0f;
+    cross3(nn, t, nxt);
+    cross3(t, b, txb);
+    float x = dot3(n, bxn) * s, y = dot3(n, nxt) * s, z = dot3(n, txb) * s;
+    float len = sqrtf(x * x + y * y + z * z);
+    len = len > 1e-30f ? len : 1e-30f;
+    xyz[0] = x / len;
+    xyz[1] = y / len * green;
+    xyz[2] = z / len;
+}
+
+static int trace_task(void *ctx, int64_t task, int worker)
+{
+    (void)worker;
+    const trace_args *A = (const trace_args *)ctx;
+    const int64_t begin = task * TRACE_TASK, end = begin + TRACE_TASK < A->hw ? begin + TRACE_TASK : A->hw;
+    int64_t samples = 0, missed = 0;
+    for (int64_t i = begin; i < end; i++) {
+        int32_t k = A->triangle[i];
+        if (A->hit_triangle != NULL)
+            A->hit_triangle[i] = -1;
+        if (k < 0)
+            continue;
+        samples++;
+        const int64_t *c = A->low_tri + 3 * (int64_t)k;
+        const float *w = A->bary + 3 * i;
+        const float *f0 = A->frame + 10 * c[0], *f1 = A->frame + 10 * c[1], *f2 = A->frame + 10 * c[2];
+        float f[10];
+        for (int j = 0; j < 10; j++) {
+            f[j] = f0[j] * w[0];
+            f[j] += f1[j] * w[1];
+            f[j] += f2[j] * w[2];
+        }
+        const float *p = f, *nrm = f + 3, *tan = f + 6;
+        float len = sqrtf(dot3(nrm, nrm)), dir[3];
+        if (len > 1e-12f) {
+            dir[0] = nrm[0] / len;
+            dir[1] = nrm[1] / len;
+            dir[2] = nrm[2] / len;
+        } else {
+            memcpy(dir, A->face_normal + 3 * (int64_t)k, sizeof(dir));
+        }
+        bk_line_hit h;
+        if (A->cage != NULL) {
+            /* from the cage towards the low surface, and back past it */
+            const float *q0 = A->cage + 3 * c[0], *q1 = A->cage + 3 * c[1], *q2 = A->cage + 3 * c[2];
+            float q[3], d[3], big = 1.0f;
+            for (int j = 0; j < 3; j++) {
+                q[j] = q0[j] * w[0] + q1[j] * w[1] + q2[j] * w[2];
+                d[j] = p[j] - q[j];
+                big = fmaxf(big, fabsf(p[j]));
+            }
+            float length = sqrtf(dot3(d, d));
+            if (length < 1e-12f * big) {
+                const float back_dir[3] = {-dir[0], -dir[1], -dir[2]};
+                h = bk_first_hit(A->scene, p, back_dir, length + A->back);
+            } else {
+                const float unit[3] = {d[0] / length, d[1] / length, d[2] / length};
+                h = bk_first_hit(A->scene, q, unit, length + A->back);
+            }
+            if (h.triangle >= 0)
+                h.t = length - h.t;
+        } else {
+            h = bk_nearest_on_line(A->scene, p, dir, A->front, A->back);
+        }
+        if (h.triangle < 0 || h.triangle >= A->mh) {
+            missed++;
+            continue;
+        }
+        const int32_t *hc = A->high_tri + 3 * h.triangle;
+        const float hb[3] = {1.0f - h.u - h.v, h.u, h.v};
+        const float *n0 = A->high_normal + 3 * (int64_t)hc[0], *n1 = A->high_normal + 3 * (int64_t)hc[1],
+                    *n2 = A->high_normal + 3 * (int64_t)hc[2];
+        float n[3];
+        for (int j = 0; j < 3; j++)
+            n[j] = n0[j] * hb[0] + n1[j] * hb[1] + n2[j] * hb[2];
+        float nl = sqrtf(dot3(n, n));
+        nl = nl > 1e-30f ? nl : 1e-30f;
+        n[0] /= nl;
+        n[1] /= nl;
+        n[2] /= nl;
+        A->hits[i] += 1;
+        if (A->sum_normal != NULL) {
+            float xyz[3];
+            encode(n, nrm, tan, A->green, xyz);
+            for (int j = 0; j < 3; j++)
+                A->sum_normal[3 * i + j] += xyz[j];
+        }
+        if (A->sum_object != NULL)
+            for (int j = 0; j < 3; j++)
+                A->sum_object[3 * i + j] += n[j];
+        if (A->sum_height != NULL)
+            A->sum_height[i] += h.t;
+        if (A->hit_triangle != NULL) {
+            A->hit_triangle[i] = h.triangle;
+            A->hit_u[i] = h.u;
+            A->hit_v[i] = h.v;
+        }
+    }
+    A->counts[2 * task] = samples;
+    A->counts[2 * task + 1] = missed;
+    return 0;
+}
+
+static void *optional_out(bk_args *a, PyObject *o, enum bk_type t, const char *name, Py_ssize_t n,
+                          Py_ssize_t width, int *failed)
+{
+    if (o == NULL || o == Py_None || *failed)
+        return NULL;
+    void *p = width ? bk_array(a, o, t, 1, name, 2, BK_SHAPE(n, width), NULL)
+                    : bk_array(a, o, t, 1, name, 1, BK_SHAPE(n), NULL);
+    if (p == NULL)
+        *failed = 1;
+    return p;
+}
+
+/* bake_trace(scene, frame, low_triangles, face_normals, triangle, bary, high_normals,
+ *            high_triangles, *, front, back, green, cage=None, hits, normal=None,
+ *            object=None, height=None, hit_triangle=None, hit_u=None, hit_v=None,
+ *            threads=0) -> (samples, missed)
+ *   in: frame (nv, 10) f32; low_triangles (m, 3) i64; face_normals (m, 3) f32;
+ *       triangle (hw,) i32 and bary (hw, 3) f32 from bake_raster; high_normals (nh, 3)
+ *       f32; high_triangles (mh, 3) i32 (the scene's); cage (nv, 3) f32
+ *   in/out: hits (hw,) i32; normal, object (hw, 3) f64; height (hw,) f64
+ *   out: hit_triangle (hw,) i64 (-1: none), hit_u, hit_v (hw,) f32 */
+static PyObject *py_bake_trace(PyObject *self, PyObject *args, PyObject *kwargs)
+{
+    static char *kwlist[] = {"scene", "frame", "low_triangles", "face_normals", "triangle", "bary",
+                             "high_normals", "high_triangles", "front", "back", "green", "cage",
+                             "hits", "normal", "object", "height", "hit_triangle", "hit_u", "hit_v",
+                             "threads", NULL};
+    PyObject *o_scene, *o_frame, *o_lt, *o_fn, *o_tri, *o_bary, *o_hn, *o_ht, *o_cage = Py_None,
+                                                                              *o_hits = NULL;
+    PyObject *o_sn = NULL, *o_so = NULL, *o_sh = NULL, *o_htri = NULL, *o_hu = NULL, *o_hv = NULL;
+    float front = 0, back = 0, green = 1;
+    int threads = 0;
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OOOOOOOO|$fffOOOOOOOOi", kwlist, &o_scene, &o_frame,
+                                     &o_lt, &o_fn, &o_tri, &o_bary, &o_hn, &o_ht, &front, &back, &green,
+                                     &o_cage, &o_hits, &o_sn, &o_so, &o_sh, &o_htri, &o_hu, &o_hv,
+                                     &threads))
+        return NULL;
+    if (!bk_required(&o_hits, (const char *const[]){"hits"}, 1, "bake_trace"))
+        return NULL;
+    trace_args A = {0};
+    if ((A.scene = bk_scene_from(o_scene)) == NULL)
+        return NULL;
+    bk_args a = {.n = 0};
+    Py_ssize_t sf[2], sl[2], sh[2], st[2], sc[1];
+    int failed = 0;
+    A.frame = bk_array(&a, o_frame, BK_F32, 0, "frame", 2, BK_SHAPE(BK_ANY, 10), sf);
+    A.low_tri = A.frame ? bk_array(&a, o_lt, BK_I64, 0, "low_triangles", 2, BK_SHAPE(BK_ANY, 3), sl) : NULL;
+    A.face_normal = A.low_tri ? bk_array(&a, o_fn, BK_F32, 0, "face_normals", 2, BK_SHAPE(sl[0], 3), NULL)
+                              : NULL;
+    A.triangle = A.face_normal ? bk_array(&a, o_tri, BK_I32, 0, "triangle", 1, BK_SHAPE(BK_ANY), sc) : NULL;
+    A.bary = A.triangle ? bk_array(&a, o_bary, BK_F32, 0, "bary", 2, BK_SHAPE(sc[0], 3), NULL) : NULL;
+    A.high_normal = A.bary ? bk_array(&a, o_hn, BK_F32, 0, "high_normals", 2, BK_SHAPE(BK_ANY, 3), sh) : NULL;
+    A.high_tri = A.high_normal ? bk_array(&a, o_ht, BK_I32, 0, "high_triangles", 2, BK_SHAPE(BK_ANY, 3), st)
+                               : NULL;
+    if (A.high_tri != NULL && o_cage != Py_None)
+        A.cage = bk_array(&a, o_cage, BK_F32, 0, "cage", 2, BK_SHAPE(sf[0], 3), NULL);
+    A.hits = (A.high_tri && (o_cage == Py_None || A.cage))
+                 ? bk_array(&a, o_hits, BK_I32, 1, "hits", 1, BK_SHAPE(sc[0]), NULL)
+                 : NULL;
+    failed = A.hits == NULL;
+    A.sum_normal = optional_out(&a, o_sn, BK_F64, "normal", sc[0], 3, &failed);
+    A.sum_object = optional_out(&a, o_so, BK_F64, "object", sc[0], 3, &failed);
+    A.sum_height = optional_out(&a, o_sh, BK_F64, "height", sc[0], 0, &failed);
+    A.hit_triangle = optional_out(&a, o_htri, BK_I64, "hit_triangle", sc[0], 0, &failed);
+    if (A.hit_triangle != NULL) {
+        A.hit_u = optional_out(&a, o_hu, BK_F32, "hit_u", sc[0], 0, &failed);
+        A.hit_v = optional_out(&a, o_hv, BK_F32, "hit_v", sc[0], 0, &failed);
+        if (!failed && (A.hit_u == NULL || A.hit_v == NULL)) {
+            PyErr_SetString(PyExc_TypeError, "bake_trace: hit_triangle needs hit_u and hit_v");
+            failed = 1;
+        }
+    }
+    if (failed) {
+        bk_release(&a);
+        return NULL;
+    }
+    const int64_t nv = sf[0], m = sl[0], nh = sh[0];
+    A.hw = sc[0];
+    A.m = m;
+    A.mh = st[0];
+    A.front = front;
+    A.back = back;
+    A.green = green;
+    const int64_t n_tasks = (A.hw + TRACE_TASK - 1) / TRACE_TASK;
+    int64_t rc = 0, samples = 0, missed = 0;
+    Py_BEGIN_ALLOW_THREADS
+    for (int64_t i = 0; i < 3 * m; i++)
+        if (A.low_tri[i] < 0 || A.low_tri[i] >= nv)
+            rc = BK_OUT_OF_RANGE;
+    for (int64_t i = 0; rc == 0 && i < 3 * A.mh; i++)
+        if (A.high_tri[i] < 0 || A.high_tri[i] >= nh)
+            rc = BK_OUT_OF_RANGE;
+    for (int64_t i = 0; rc == 0 && i < A.hw; i++)
+        if (A.triangle[i] >= m || A.triangle[i] < -1)
+            rc = BK_OUT_OF_RANGE;
+    A.counts = rc == 0 ? calloc((size_t)(n_tasks > 0 ? n_tasks : 1) * 2, sizeof(int64_t)) : NULL;
+    if (rc == 0 && A.counts == NULL)
+        rc = BK_NO_MEMORY;
+    if (rc == 0 && n_tasks > 0)
+        bk_parallel_for(n_tasks, threads > 0 ? threads : bk_workers(n_tasks), trace_task, &A);
+    for (int64_t t = 0; rc == 0 && t < n_tasks; t++) {
+        samples += A.counts[2 * t];
+        missed += A.counts[2 * t + 1];
+    }
+    free(A.counts);
+    Py_END_ALLOW_THREADS
+    if (bk_status(&a, rc, PyExc_IndexError, "bake_trace: index out of range") != 0)
+        return NULL;
+    return Py_BuildValue("LL", (long long)samples, (long long)missed);
+}
+
+PyMethodDef bk_bake_methods[] = {
+    {"bake_raster", (PyCFunction)(void (*)(void))py_bake_raster, METH_VARARGS | METH_KEYWORDS,
+     "bake_raster(uv, triangles, *, offset, triangle, bary, interior=None, threads=0)"},
+    {"bake_trace", (PyCFunction)(void (*)(void))py_bake_trace, METH_VARARGS | METH_KEYWORDS,
+     "bake_trace(scene, frame, low_triangles, face_normals, triangle, bary, high_normals, "
+     "high_triangles, *, front, back, green, cage=None, hits, normal=None, object=None, "
+     "height=None, hit_triangle=None, hit_u=None, hit_v=None, threads=0) -> (samples, missed)"},
+    {NULL, NULL, 0, NULL}};

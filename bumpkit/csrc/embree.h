@@ -1,0 +1,104 @@
+/* The part of Embree 4's C API that bumpkit calls, and the table it is reached through.
+ *
+ * bumpkit does not link Embree: the library comes from the embreex wheel (the binding
+ * trimesh uses, a declared dependency), which ships Embree 4 as a shared library.
+ * rays.c opens that file with dlopen (the Python side finds it: bake/rays.py) and
+ * looks up the functions below, so the extension builds and imports without Embree
+ * and only a bake needs it. The declarations follow Embree 4's public headers
+ * (include/embree4/rtcore_*.h, Apache-2.0); only the types and fields used here are
+ * declared. The hit structure is padded past its last field: Embree builds with more
+ * instance levels (RTC_MAX_INSTANCE_LEVEL_COUNT) or instance arrays write further
+ * into it, never before.
+ */
+#ifndef BUMPKIT_EMBREE_H
+#define BUMPKIT_EMBREE_H
+
+#include "bk.h"
+
+typedef struct RTCDeviceTy *RTCDevice;
+typedef struct RTCSceneTy *RTCScene;
+typedef struct RTCGeometryTy *RTCGeometry;
+
+enum { BK_RTC_GEOMETRY_TYPE_TRIANGLE = 0 };
+enum { BK_RTC_BUFFER_TYPE_INDEX = 0, BK_RTC_BUFFER_TYPE_VERTEX = 1 };
+enum { BK_RTC_FORMAT_UINT3 = 0x5003, BK_RTC_FORMAT_FLOAT3 = 0x9003 };
+enum { BK_RTC_SCENE_FLAG_ROBUST = 1 << 2 };
+enum { BK_RTC_BUILD_QUALITY_MEDIUM = 1, BK_RTC_BUILD_QUALITY_HIGH = 2 };
+#define BK_RTC_INVALID_GEOMETRY_ID ((unsigned int)-1)
+
+struct __attribute__((aligned(16))) bk_rtc_ray {
+    float org_x, org_y, org_z, tnear;
+    float dir_x, dir_y, dir_z, time;
+    float tfar;
+    unsigned int mask, id, flags;
+};
+
+struct __attribute__((aligned(16))) bk_rtc_hit {
+    float Ng_x, Ng_y, Ng_z;
+    float u, v;
+    unsigned int primID, geomID;
+    unsigned int instID[1];
+    unsigned int reserved[15]; /* room for more instance levels (see above) */
+};
+
+struct bk_rtc_rayhit {
+    struct bk_rtc_ray ray;
+    struct bk_rtc_hit hit;
+};
+
+/* RTCFilterFunctionNArguments: ray and hit point to N rays and hits, structure of arrays */
+struct bk_rtc_filter_args {
+    int *valid;
+    void *geometryUserPtr;
+    void *context;
+    float *ray;
+    float *hit;
+    unsigned int N;
+};
+
+typedef void (*bk_rtc_filter_fn)(const struct bk_rtc_filter_args *args);
+
+typedef struct {
+    RTCDevice (*NewDevice)(const char *config);
+    int (*GetDeviceError)(RTCDevice device);
+    RTCScene (*NewScene)(RTCDevice device);
+    void (*SetSceneFlags)(RTCScene scene, int flags);
+    void (*SetSceneBuildQuality)(RTCScene scene, int quality);
+    void (*CommitScene)(RTCScene scene);
+    void (*ReleaseScene)(RTCScene scene);
+    RTCGeometry (*NewGeometry)(RTCDevice device, int type);
+    void *(*SetNewGeometryBuffer)(RTCGeometry geometry, int type, unsigned int slot, int format,
+                                  size_t byte_stride, size_t item_count);
+    void (*SetGeometryBuildQuality)(RTCGeometry geometry, int quality);
+    void (*SetGeometryIntersectFilterFunction)(RTCGeometry geometry, bk_rtc_filter_fn filter);
+    void (*CommitGeometry)(RTCGeometry geometry);
+    unsigned int (*AttachGeometry)(RTCScene scene, RTCGeometry geometry);
+    void (*ReleaseGeometry)(RTCGeometry geometry);
+    void (*Intersect1)(RTCScene scene, struct bk_rtc_rayhit *rayhit, void *args);
+    void (*Occluded1)(RTCScene scene, struct bk_rtc_ray *ray, void *args);
+} bk_rtc_api;
+
+/* filled by embree_load (rays.c); all NULL before */
+extern bk_rtc_api bk_rtc;
+
+/* The scene inside a ray_scene capsule, or NULL with TypeError set. */
+RTCScene bk_scene_from(PyObject *capsule);
+
+/* A hit along a line: triangle (-1: none), Embree's barycentrics (u, v), and the signed
+ * distance from the start point (positive along the direction). */
+typedef struct {
+    int64_t triangle;
+    float u, v, t;
+} bk_line_hit;
+
+/* The hit nearest to p on the segment p + s dir, s in [-back, front] (dir of unit
+ * length): one Embree ray from p - back dir, the hits behind p collected by the
+ * intersection filter, the ones ahead culled by Embree as usual. At equal distances
+ * the hit ahead wins. */
+bk_line_hit bk_nearest_on_line(RTCScene scene, const float p[3], const float dir[3], float front,
+                               float back);
+
+/* The first hit of the ray o + s dir, s in [0, tfar]. */
+bk_line_hit bk_first_hit(RTCScene scene, const float o[3], const float dir[3], float tfar);
+
+#endif

@@ -1,0 +1,366 @@
+/* Ray casting through Embree 4 (see embree.h for how the library is reached and
+ * bake/rays.py for the Python side): one scene per high-poly mesh, kept in a capsule,
+ * and single rays traced from bumpkit's own threads. Embree's traversal is
+ * deterministic, and every ray writes only its own result, so results do not depend
+ * on the thread count. */
+#include "bk.h"
+#include "embree.h"
+
+#include <dlfcn.h>
+#include <math.h>
+
+bk_rtc_api bk_rtc;
+static void *rtc_handle;
+static RTCDevice rtc_device;
+static pid_t rtc_device_pid;
+
+#define RAY_TASK 4096 /* rays per task */
+#define SCENE_CAPSULE "bumpkit._native.ray_scene"
+
+static PyObject *py_embree_load(PyObject *self, PyObject *args)
+{
+    const char *path;
+    if (!PyArg_ParseTuple(args, "s", &path))
+        return NULL;
+    if (rtc_handle != NULL)
+        Py_RETURN_NONE;
+    void *h = dlopen(path, RTLD_NOW | RTLD_LOCAL);
+    if (h == NULL) {
+        PyErr_Format(PyExc_OSError, "cannot load Embree (%s): %s", path, dlerror());
+        return NULL;
+    }
+    bk_rtc_api api;
+    struct {
+        const char *name;
+        void **slot;
+    } syms[] = {
+        {"rtcNewDevice", (void **)&api.NewDevice},
+        {"rtcGetDeviceError", (void **)&api.GetDeviceError},
+        {"rtcNewScene", (void **)&api.NewScene},
+        {"rtcSetSceneFlags", (void **)&api.SetSceneFlags},
+        {"rtcSetSceneBuildQuality", (void **)&api.SetSceneBuildQuality},
+        {"rtcCommitScene", (void **)&api.CommitScene},
+        {"rtcReleaseScene", (void **)&api.ReleaseScene},
+        {"rtcNewGeometry", (void **)&api.NewGeometry},
+        {"rtcSetNewGeometryBuffer", (void **)&api.SetNewGeometryBuffer},
+        {"rtcSetGeometryBuildQuality", (void **)&api.SetGeometryBuildQuality},
+        {"rtcSetGeometryIntersectFilterFunction", (void **)&api.SetGeometryIntersectFilterFunction},
+        {"rtcCommitGeometry", (void **)&api.CommitGeometry},
+        {"rtcAttachGeometry", (void **)&api.AttachGeometry},
+        {"rtcReleaseGeometry", (void **)&api.ReleaseGeometry},
+        {"rtcIntersect1", (void **)&api.Intersect1},
+        {"rtcOccluded1", (void **)&api.Occluded1},
+    };
+    for (size_t i = 0; i < sizeof(syms) / sizeof(syms[0]); i++) {
+        *syms[i].slot = dlsym(h, syms[i].name);
+        if (*syms[i].slot == NULL) {
+            PyErr_Format(PyExc_OSError, "%s is not Embree 4: it has no %s", path, syms[i].name);
+            dlclose(h);
+            return NULL;
+        }
+    }
+    bk_rtc = api;
+    rtc_handle = h;
+    Py_RETURN_NONE;
+}
+
+/* Hits behind the split distance, collected by the intersection filter for the ray this
+ * thread is tracing (bk_nearest_on_line). Embree calls the filter in the tracing
+ * thread, for every candidate hit nearer than the ray's current tfar. */
+static _Thread_local struct {
+    int active;
+    float split, best, u, v;
+    unsigned int prim;
+} behind;
+
+static void behind_filter(const struct bk_rtc_filter_args *args)
+{
+    if (!behind.active)
+        return;
+    const unsigned int n = args->N;
+    const unsigned int *prim = (const unsigned int *)args->hit + 5 * n;
+    for (unsigned int i = 0; i < n; i++) {
+        if (args->valid[i] != -1)
+            continue;
+        float t = args->ray[8 * n + i]; /* tfar holds the candidate's distance */
+        if (t >= behind.split)
+            continue; /* ahead of the start point: Embree keeps the nearest as usual */
+        if (t > behind.best || (t == behind.best && prim[i] < behind.prim)) {
+            behind.best = t;
+            behind.prim = prim[i];
+            behind.u = args->hit[3 * n + i];
+            behind.v = args->hit[4 * n + i];
+        }
+        args->valid[i] = 0; /* reject: the ray goes on, and its tfar stays */
+    }
+}
+
+static void init_ray(struct bk_rtc_rayhit *rh, const float o[3], const float d[3], float tfar)
+{
+    memset(rh, 0, sizeof(*rh));
+    rh->ray.org_x = o[0];
+    rh->ray.org_y = o[1];
+    rh->ray.org_z = o[2];
+    rh->ray.dir_x = d[0];
+    rh->ray.dir_y = d[1];
+    rh->ray.dir_z = d[2];
+    rh->ray.tfar = tfar;
+    rh->ray.mask = 0xFFFFFFFFu;
+    rh->hit.geomID = BK_RTC_INVALID_GEOMETRY_ID;
+    rh->hit.primID = BK_RTC_INVALID_GEOMETRY_ID;
+    rh->hit.instID[0] = BK_RTC_INVALID_GEOMETRY_ID;
+}
+
+bk_line_hit bk_first_hit(RTCScene scene, const float o[3], const float dir[3], float tfar)
+{
+    struct bk_rtc_rayhit rh;
+    init_ray(&rh, o, dir, tfar);
+    bk_rtc.Intersect1(scene, &rh, NULL);
+    bk_line_hit out = {-1, 0.0f, 0.0f, tfar};
+    if (rh.hit.geomID != BK_RTC_INVALID_GEOMETRY_ID) {
+        out.triangle = rh.hit.primID;
+        out.u = rh.hit.u;
+        out.v = rh.hit.v;
+        out.t = rh.ray.tfar;
+    }
+    return out;
+}
+
+bk_line_hit bk_nearest_on_line(RTCScene scene, const float p[3], const float dir[3], float front,
+                               float back)
+{
+    const float o[3] = {p[0] - back * dir[0], p[1] - back * dir[1], p[2] - back * dir[2]};
+    struct bk_rtc_rayhit rh;
+    init_ray(&rh, o, dir, back + front);
+    behind.active = 1;
+    behind.split = back;
+    behind.best = -INFINITY;
+    behind.prim = BK_RTC_INVALID_GEOMETRY_ID;
+    bk_rtc.Intersect1(scene, &rh, NULL);
+    behind.active = 0;
+    bk_line_hit out = {-1, 0.0f, 0.0f, 0.0f};
+    int ahead = rh.hit.geomID != BK_RTC_INVALID_GEOMETRY_ID;
+    int behind_hit = behind.prim != BK_RTC_INVALID_GEOMETRY_ID;
+    if (ahead && (!behind_hit || rh.ray.tfar - back <= back - behind.best)) {
+        out.triangle = rh.hit.primID;
+        out.u = rh.hit.u;
+        out.v = rh.hit.v;
+        out.t = rh.ray.tfar - back;
+    } else if (behind_hit) {
+        out.triangle = behind.prim;
+        out.u = behind.u;
+        out.v = behind.v;
+        out.t = behind.best - back;
+    }
+    return out;
+}
+
+static void scene_free(PyObject *capsule)
+{
+    RTCScene scene = (RTCScene)PyCapsule_GetPointer(capsule, SCENE_CAPSULE);
+    if (scene != NULL && bk_rtc.ReleaseScene != NULL)
+        bk_rtc.ReleaseScene(scene);
+}
+
+RTCScene bk_scene_from(PyObject *capsule)
+{
+    if (!PyCapsule_IsValid(capsule, SCENE_CAPSULE)) {
+        PyErr_SetString(PyExc_TypeError, "scene: not a ray_scene");
+        return NULL;
+    }
+    return (RTCScene)PyCapsule_GetPointer(capsule, SCENE_CAPSULE);
+}
+
+/* ray_scene(positions, triangles) -> capsule: the Embree scene of one triangle mesh,
+ * robust (watertight) traversal, with the filter bk_nearest_on_line uses. */
+static PyObject *py_ray_scene(PyObject *self, PyObject *args, PyObject *kwargs)
+{
+    static char *kwlist[] = {"positions", "triangles", NULL};
+    PyObject *o_pos, *o_tri;
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OO", kwlist, &o_pos, &o_tri))
+        return NULL;
+    if (rtc_handle == NULL) {
+        PyErr_SetString(PyExc_RuntimeError, "ray_scene: Embree is not loaded (embree_load)");
+        return NULL;
+    }
+    bk_args a = {.n = 0};
+    Py_ssize_t sp[2], st[2];
+    const float *pos = bk_array(&a, o_pos, BK_F32, 0, "positions", 2, BK_SHAPE(BK_ANY, 3), sp);
+    const int32_t *tri = pos ? bk_array(&a, o_tri, BK_I32, 0, "triangles", 2, BK_SHAPE(BK_ANY, 3), st)
+                             : NULL;
+    if (tri == NULL) {
+        bk_release(&a);
+        return NULL;
+    }
+    const int64_t n = sp[0], m = st[0];
+    if (n >= INT32_MAX || m >= INT32_MAX) {
+        bk_release(&a);
+        PyErr_SetString(PyExc_ValueError, "ray_scene: too many vertices or triangles");
+        return NULL;
+    }
+    for (int64_t i = 0; i < 3 * m; i++) {
+        if (tri[i] < 0 || tri[i] >= n) {
+            bk_release(&a);
+            PyErr_SetString(PyExc_IndexError, "ray_scene: vertex index out of range");
+            return NULL;
+        }
+    }
+    RTCScene scene = NULL;
+    int err = 0;
+    Py_BEGIN_ALLOW_THREADS
+    /* a forked child gets a device of its own: the parent's threads are not in it */
+    if (rtc_device == NULL || rtc_device_pid != getpid()) {
+        rtc_device = bk_rtc.NewDevice(NULL);
+        rtc_device_pid = getpid();
+    }
+    if (rtc_device != NULL) {
+        scene = bk_rtc.NewScene(rtc_device);
+        RTCGeometry g = scene ? bk_rtc.NewGeometry(rtc_device, BK_RTC_GEOMETRY_TYPE_TRIANGLE) : NULL;
+        float *vb = g ? bk_rtc.SetNewGeometryBuffer(g, BK_RTC_BUFFER_TYPE_VERTEX, 0, BK_RTC_FORMAT_FLOAT3,
+                                                    3 * sizeof(float), (size_t)(n > 0 ? n : 1))
+                      : NULL;
+        uint32_t *ib = vb ? bk_rtc.SetNewGeometryBuffer(g, BK_RTC_BUFFER_TYPE_INDEX, 0, BK_RTC_FORMAT_UINT3,
+                                                        3 * sizeof(uint32_t), (size_t)m)
+                          : NULL;
+        if (ib != NULL || (vb != NULL && m == 0)) {
+            memset(vb, 0, 3 * sizeof(float));
+            memcpy(vb, pos, (size_t)n * 3 * sizeof(float));
+            if (m > 0)
+                memcpy(ib, tri, (size_t)m * 3 * sizeof(uint32_t));
+            bk_rtc.SetSceneFlags(scene, BK_RTC_SCENE_FLAG_ROBUST);
+            bk_rtc.SetGeometryIntersectFilterFunction(g, behind_filter);
+            bk_rtc.CommitGeometry(g);
+            bk_rtc.AttachGeometry(scene, g);
+            bk_rtc.ReleaseGeometry(g);
+            bk_rtc.CommitScene(scene);
+        } else if (g != NULL) {
+            bk_rtc.ReleaseGeometry(g);
+        }
+        err = bk_rtc.GetDeviceError(rtc_device);
+        if ((err != 0 || (ib == NULL && m > 0)) && scene != NULL) {
+            bk_rtc.ReleaseScene(scene);
+            scene = NULL;
+        }
+    }
+    Py_END_ALLOW_THREADS
+    bk_release(&a);
+    if (scene == NULL) {
+        if (err == 2 /* RTC_ERROR_OUT_OF_MEMORY */)
+            return PyErr_NoMemory();
+        PyErr_Format(PyExc_RuntimeError, "Embree could not build the scene (error %d)", err);
+        return NULL;
+    }
+    PyObject *cap = PyCapsule_New(scene, SCENE_CAPSULE, scene_free);
+    if (cap == NULL)
+        bk_rtc.ReleaseScene(scene);
+    return cap;
+}
+
+typedef struct {
+    RTCScene scene;
+    const float *org, *dir, *tfar;
+    int64_t k;
+    int64_t *triangle;
+    float *u, *v, *t;
+    bool *blocked;
+} rays_args;
+
+static int intersect_task(void *ctx, int64_t task, int worker)
+{
+    (void)worker;
+    const rays_args *A = (const rays_args *)ctx;
+    int64_t end = (task + 1) * RAY_TASK < A->k ? (task + 1) * RAY_TASK : A->k;
+    for (int64_t i = task * RAY_TASK; i < end; i++) {
+        bk_line_hit h = bk_first_hit(A->scene, A->org + 3 * i, A->dir + 3 * i, A->tfar[i]);
+        A->triangle[i] = h.triangle;
+        A->u[i] = h.u;
+        A->v[i] = h.v;
+        A->t[i] = h.t;
+    }
+    return 0;
+}
+
+static int occluded_task(void *ctx, int64_t task, int worker)
+{
+    (void)worker;
+    const rays_args *A = (const rays_args *)ctx;
+    int64_t end = (task + 1) * RAY_TASK < A->k ? (task + 1) * RAY_TASK : A->k;
+    for (int64_t i = task * RAY_TASK; i < end; i++) {
+        struct bk_rtc_rayhit rh;
+        init_ray(&rh, A->org + 3 * i, A->dir + 3 * i, A->tfar[i]);
+        bk_rtc.Occluded1(A->scene, &rh.ray, NULL);
+        A->blocked[i] = rh.ray.tfar < 0.0f; /* Embree 4 marks an occluded ray with tfar = -inf */
+    }
+    return 0;
+}
+
+/* ray_intersect(scene, origins, directions, tfar, *, triangle, u, v, t, threads=0) and
+ * ray_occluded(scene, origins, directions, tfar, *, blocked, threads=0) */
+static PyObject *rays_call(PyObject *args, PyObject *kwargs, int occluded)
+{
+    static char *kw_hit[] = {"scene", "origins", "directions", "tfar", "triangle", "u", "v", "t",
+                             "threads", NULL};
+    static char *kw_occ[] = {"scene", "origins", "directions", "tfar", "blocked", "threads", NULL};
+    PyObject *o_scene, *o_org, *o_dir, *o_tfar, *o_tri = NULL, *o_u = NULL, *o_v = NULL, *o_t = NULL,
+                                                 *o_blocked = NULL;
+    int threads = 0;
+    int ok = occluded ? PyArg_ParseTupleAndKeywords(args, kwargs, "OOOO|$Oi", kw_occ, &o_scene, &o_org,
+                                                    &o_dir, &o_tfar, &o_blocked, &threads)
+                      : PyArg_ParseTupleAndKeywords(args, kwargs, "OOOO|$OOOOi", kw_hit, &o_scene, &o_org,
+                                                    &o_dir, &o_tfar, &o_tri, &o_u, &o_v, &o_t, &threads);
+    if (!ok)
+        return NULL;
+    PyObject *outs[] = {o_tri, o_u, o_v, o_t};
+    const char *names[] = {"triangle", "u", "v", "t"};
+    if (occluded ? !bk_required(&o_blocked, (const char *const[]){"blocked"}, 1, "ray_occluded")
+                 : !bk_required(outs, names, 4, "ray_intersect"))
+        return NULL;
+    rays_args A = {0};
+    if ((A.scene = bk_scene_from(o_scene)) == NULL)
+        return NULL;
+    bk_args a = {.n = 0};
+    Py_ssize_t s[2];
+    ok = (A.org = bk_array(&a, o_org, BK_F32, 0, "origins", 2, BK_SHAPE(BK_ANY, 3), s)) != NULL;
+    A.k = ok ? s[0] : 0;
+    ok = ok && (A.dir = bk_array(&a, o_dir, BK_F32, 0, "directions", 2, BK_SHAPE(A.k, 3), NULL));
+    ok = ok && (A.tfar = bk_array(&a, o_tfar, BK_F32, 0, "tfar", 1, BK_SHAPE(A.k), NULL));
+    if (occluded) {
+        ok = ok && (A.blocked = bk_array(&a, o_blocked, BK_BOOL, 1, "blocked", 1, BK_SHAPE(A.k), NULL));
+    } else {
+        ok = ok && (A.triangle = bk_array(&a, o_tri, BK_I64, 1, "triangle", 1, BK_SHAPE(A.k), NULL));
+        ok = ok && (A.u = bk_array(&a, o_u, BK_F32, 1, "u", 1, BK_SHAPE(A.k), NULL));
+        ok = ok && (A.v = bk_array(&a, o_v, BK_F32, 1, "v", 1, BK_SHAPE(A.k), NULL));
+        ok = ok && (A.t = bk_array(&a, o_t, BK_F32, 1, "t", 1, BK_SHAPE(A.k), NULL));
+    }
+    if (!ok) {
+        bk_release(&a);
+        return NULL;
+    }
+    int64_t n_tasks = (A.k + RAY_TASK - 1) / RAY_TASK;
+    Py_BEGIN_ALLOW_THREADS
+    bk_parallel_for(n_tasks, threads > 0 ? threads : bk_workers(n_tasks),
+                    occluded ? occluded_task : intersect_task, &A);
+    Py_END_ALLOW_THREADS
+    return bk_done(&a, 0);
+}
+
+static PyObject *py_ray_intersect(PyObject *self, PyObject *args, PyObject *kwargs)
+{
+    return rays_call(args, kwargs, 0);
+}
+
+static PyObject *py_ray_occluded(PyObject *self, PyObject *args, PyObject *kwargs)
+{
+    return rays_call(args, kwargs, 1);
+}
+
+PyMethodDef bk_rays_methods[] = {
+    {"embree_load", (PyCFunction)py_embree_load, METH_VARARGS,
+     "embree_load(path): open the Embree 4 shared library at path (once per process)"},
+    {"ray_scene", (PyCFunction)(void (*)(void))py_ray_scene, METH_VARARGS | METH_KEYWORDS,
+     "ray_scene(positions, triangles) -> the Embree scene of a triangle mesh"},
+    {"ray_intersect", (PyCFunction)(void (*)(void))py_ray_intersect, METH_VARARGS | METH_KEYWORDS,
+     "ray_intersect(scene, origins, directions, tfar, *, triangle, u, v, t, threads=0)"},
+    {"ray_occluded", (PyCFunction)(void (*)(void))py_ray_occluded, METH_VARARGS | METH_KEYWORDS,
+     "ray_occluded(scene, origins, directions, tfar, *, blocked, threads=0)"},
+    {NULL, NULL, 0, NULL}};
