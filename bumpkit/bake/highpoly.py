@@ -394,24 +394,26 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
         # ray samples done, of an estimate from the first pass (the passes differ by a few texels)
         report(progress, result_stats["rays"], max(result_stats["rays"], n * len(offsets)))
     baked = hits > 0
-    count = np.maximum(hits, 1)
     shape2 = (size, size)
     baked2, covered2 = baked.reshape(shape2), covered.reshape(shape2)
-    # every map padded in one pass: the nearest-chart search is the same for all of them
-    channels, backgrounds = [], []
-    for name in opts.maps:
-        if name in ("normal", "object-normal"):
-            v = sums[name]
-            channels.append((v / np.maximum(np.linalg.norm(v, axis=1, keepdims=True), 1e-30)).astype(np.float32))
+    # every map in one image, padded in one pass: the nearest-chart search is the same for all
+    widths = [3 if name in ("normal", "object-normal") else 1 for name in opts.maps]
+    image = np.empty((hw, sum(widths)), np.float32)
+    backgrounds, c = [], 0
+    for name, width in zip(opts.maps, widths):
+        v = sums[name]
+        if width == 3:
+            inv = 1.0 / np.maximum(np.sqrt(np.einsum("ij,ij->i", v, v)), 1e-30)
+            np.multiply(v, inv[:, None], out=image[:, c:c + 3], casting="same_kind")
             backgrounds += [0.0, 0.0, 1.0]
         else:
-            channels.append((sums[name] / count).astype(np.float32)[:, None])
+            np.divide(v, np.maximum(hits, 1), out=image[:, c], casting="same_kind")
             backgrounds.append(0.0 if name == "height" else 1.0)
-    padded = pad_map(np.concatenate(channels, axis=1).reshape(size, size, -1), baked2, opts.padding,
-                     np.array(backgrounds, np.float32))
+        c += width
+    padded = pad_map(image.reshape(size, size, -1), baked2, opts.padding, np.array(backgrounds, np.float32),
+                     in_place=True)
     maps, c = {}, 0
-    for name in opts.maps:
-        width = 3 if name in ("normal", "object-normal") else 1
+    for name, width in zip(opts.maps, widths):
         maps[name] = np.ascontiguousarray(padded[..., c:c + width] if width == 3 else padded[..., c])
         c += width
     missed_texels = int((covered & ~baked).sum())

@@ -2,23 +2,23 @@
 
 Bilinear filtering and mipmaps read texels just outside a chart; left unbaked they
 bleed the background into the chart's border (a visible seam). The filling itself is
-:func:`bumpkit.bake.pattern.dilate_charts` (nearest chart texel, wrapping with the
-texture); this module adds the background outside the band and the "fill the whole
-image" choice.
+the chart padding of :func:`bumpkit.bake.pattern.dilate_charts` (nearest chart texel,
+wrapping with the texture, ``bumpkit/csrc/dilate.c``); this module adds the background
+outside the band and the "fill the whole image" choice.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from .pattern import dilate_charts
+from .. import _native
 
 #: padding value meaning "fill every texel of the image"
 FILL_ALL = -1
 MAX_PADDING = 256
 
 
-def pad_map(values: np.ndarray, baked: np.ndarray, padding: int, background) -> np.ndarray:
+def pad_map(values: np.ndarray, baked: np.ndarray, padding: int, background, *, in_place: bool = False) -> np.ndarray:
     """Fill the texels within ``padding`` of a baked texel; the rest get ``background``.
 
     Parameters
@@ -28,18 +28,23 @@ def pad_map(values: np.ndarray, baked: np.ndarray, padding: int, background) -> 
     padding : texels (chessboard rings) to fill around the charts, or :data:`FILL_ALL`
     background : scalar or (C,) value for texels outside the band (and all of them when
         nothing is baked)
+    in_place : fill ``values`` itself (it must be a C-contiguous float32 (H, W, C) array)
 
     Returns
     -------
     float32 array of ``values``' shape.
     """
-    v = np.asarray(values, np.float32)
-    flat = v.ndim == 2
-    img = v[..., None] if flat else v
-    out = np.empty_like(img)
-    out[...] = np.asarray(background, np.float32)
-    out[baked] = img[baked]
+    baked = np.ascontiguousarray(baked, bool)
+    if in_place:
+        out = values
+        if out.dtype != np.float32 or out.ndim != 3 or not out.flags.c_contiguous:
+            raise ValueError("pad_map in place: values must be a C-contiguous float32 (H, W, C) array")
+    else:
+        v = np.asarray(values, np.float32)
+        out = np.array(v[..., None] if v.ndim == 2 else v, np.float32, order="C")
+    out[~baked] = np.asarray(background, np.float32)
     h, w = baked.shape
     reach = max(h, w) if padding == FILL_ALL else int(padding)
-    out = dilate_charts(out, baked, reach)
-    return out[..., 0] if flat else out
+    if 0 < reach and baked.any():
+        _native.dilate(out, baked, min(reach, max(h, w)))
+    return out if in_place or np.ndim(values) == 3 else out[..., 0]

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import _native
 from ..errors import InputError
 from ..maps.patterns import check_pattern
 from ..io.images import encode_png
@@ -68,23 +69,15 @@ def dilate_charts(image: np.ndarray, coverage: np.ndarray, padding: int = DEFAUL
 
     Notes
     -----
-    One distance transform (scipy.ndimage.distance_transform_cdt) finds every
-    texel's nearest chart texel at once, instead of growing the charts ring by ring.
+    A breadth-first search from every chart texel at once, one ring per step, in C
+    (``bumpkit/csrc/dilate.c``): the work is the size of the band, not of the image.
     """
-    from scipy import ndimage
-
     out = np.array(image, dtype=np.float32, copy=True)
     covered = np.asarray(coverage, dtype=bool)
     p = int(padding)
     if p <= 0 or covered.all() or not covered.any():
         return out
-    h, w = covered.shape
-    p = min(p, max(h, w))
-    wrapped = np.pad(covered, p, mode="wrap")
-    dist, (iy, ix) = ndimage.distance_transform_cdt(~wrapped, metric="chessboard", return_indices=True)
-    dist, iy, ix = dist[p:p + h, p:p + w], iy[p:p + h, p:p + w], ix[p:p + h, p:p + w]
-    fill = ~covered & (dist <= p)
-    out[fill] = out[(iy[fill] - p) % h, (ix[fill] - p) % w]
+    _native.dilate(out, np.ascontiguousarray(covered), min(p, max(covered.shape)))
     return out
 
 

@@ -230,12 +230,98 @@ static void encode(const float *n, const float *nn, const float *tan, float gree
     xyz[2] = z / len;
 }
 
+/* one sample on its way through trace_task */
+typedef struct {
+    int64_t texel;
+    float f[10]; /* position, normal, tangent (xyz w), interpolated */
+    float dir[3];
+} sample;
+
+/* the hit's normal into the sums (or the sample counted as missed) */
+static void finish(const trace_args *A, const sample *S, bk_line_hit h, int64_t *missed)
+{
+    const int64_t i = S->texel;
+    if (h.triangle < 0 || h.triangle >= A->mh) {
+        (*missed)++;
+        return;
+    }
+    const int32_t *hc = A->high_tri + 3 * h.triangle;
+    const float hb[3] = {1.0f - h.u - h.v, h.u, h.v};
+    const float *n0 = A->high_normal + 3 * (int64_t)hc[0], *n1 = A->high_normal + 3 * (int64_t)hc[1],
+                *n2 = A->high_normal + 3 * (int64_t)hc[2];
+    float n[3];
+    for (int j = 0; j < 3; j++)
+        n[j] = n0[j] * hb[0] + n1[j] * hb[1] + n2[j] * hb[2];
+    float nl = sqrtf(dot3(n, n));
+    nl = nl > 1e-30f ? nl : 1e-30f;
+    n[0] /= nl;
+    n[1] /= nl;
+    n[2] /= nl;
+    A->hits[i] += 1;
+    if (A->sum_normal != NULL) {
+        float xyz[3];
+        encode(n, S->f + 3, S->f + 6, A->green, xyz);
+        for (int j = 0; j < 3; j++)
+            A->sum_normal[3 * i + j] += xyz[j];
+    }
+    if (A->sum_object != NULL)
+        for (int j = 0; j < 3; j++)
+            A->sum_object[3 * i + j] += n[j];
+    if (A->sum_height != NULL)
+        A->sum_height[i] += h.t;
+    if (A->hit_triangle != NULL) {
+        A->hit_triangle[i] = h.triangle;
+        A->hit_u[i] = h.u;
+        A->hit_v[i] = h.v;
+    }
+}
+
+/* from the cage towards the low surface, and back past it: one ray */
+static bk_line_hit cage_ray(const trace_args *A, const int64_t *c, const float *w, const sample *S)
+{
+    const float *p = S->f;
+    const float *q0 = A->cage + 3 * c[0], *q1 = A->cage + 3 * c[1], *q2 = A->cage + 3 * c[2];
+    float q[3], d[3], big = 1.0f;
+    for (int j = 0; j < 3; j++) {
+        q[j] = q0[j] * w[0] + q1[j] * w[1] + q2[j] * w[2];
+        d[j] = p[j] - q[j];
+        big = fmaxf(big, fabsf(p[j]));
+    }
+    float length = sqrtf(dot3(d, d));
+    bk_line_hit h;
+    if (length < 1e-12f * big) {
+        const float back_dir[3] = {-S->dir[0], -S->dir[1], -S->dir[2]};
+        h = bk_first_hit(A->scene, p, back_dir, length + A->back);
+    } else {
+        const float unit[3] = {d[0] / length, d[1] / length, d[2] / length};
+        h = bk_first_hit(A->scene, q, unit, length + A->back);
+    }
+    if (h.triangle >= 0)
+        h.t = length - h.t;
+    return h;
+}
+
+static void flush(const trace_args *A, const sample *S, int n, int64_t *missed)
+{
+    float p[8][3], d[8][3];
+    bk_line_hit h[8];
+    for (int r = 0; r < n; r++) {
+        memcpy(p[r], S[r].f, sizeof(p[r]));
+        memcpy(d[r], S[r].dir, sizeof(d[r]));
+    }
+    bk_nearest_on_line8(A->scene, n, (const float (*)[3])p, (const float (*)[3])d, A->front, A->back, h);
+    for (int r = 0; r < n; r++)
+        finish(A, &S[r], h[r], missed);
+}
+
 static int trace_task(void *ctx, int64_t task, int worker)
 {
     (void)worker;
     const trace_args *A = (const trace_args *)ctx;
     const int64_t begin = task * TRACE_TASK, end = begin + TRACE_TASK < A->hw ? begin + TRACE_TASK : A->hw;
     int64_t samples = 0, missed = 0;
+    sample packet[8]; /* neighbouring texels, traced together */
+    int n = 0;
     for (int64_t i = begin; i < end; i++) {
         int32_t k = A->triangle[i];
         if (A->hit_triangle != NULL)
@@ -243,81 +329,34 @@ static int trace_task(void *ctx, int64_t task, int worker)
         if (k < 0)
             continue;
         samples++;
+        sample *S = &packet[n];
+        S->texel = i;
         const int64_t *c = A->low_tri + 3 * (int64_t)k;
         const float *w = A->bary + 3 * i;
         const float *f0 = A->frame + 10 * c[0], *f1 = A->frame + 10 * c[1], *f2 = A->frame + 10 * c[2];
-        float f[10];
         for (int j = 0; j < 10; j++) {
-            f[j] = f0[j] * w[0];
-            f[j] += f1[j] * w[1];
-            f[j] += f2[j] * w[2];
+            S->f[j] = f0[j] * w[0];
+            S->f[j] += f1[j] * w[1];
+            S->f[j] += f2[j] * w[2];
         }
-        const float *p = f, *nrm = f + 3, *tan = f + 6;
-        float len = sqrtf(dot3(nrm, nrm)), dir[3];
+        const float *nrm = S->f + 3;
+        float len = sqrtf(dot3(nrm, nrm));
         if (len > 1e-12f) {
-            dir[0] = nrm[0] / len;
-            dir[1] = nrm[1] / len;
-            dir[2] = nrm[2] / len;
+            S->dir[0] = nrm[0] / len;
+            S->dir[1] = nrm[1] / len;
+            S->dir[2] = nrm[2] / len;
         } else {
-            memcpy(dir, A->face_normal + 3 * (int64_t)k, sizeof(dir));
+            memcpy(S->dir, A->face_normal + 3 * (int64_t)k, sizeof(S->dir));
         }
-        bk_line_hit h;
         if (A->cage != NULL) {
-            /* from the cage towards the low surface, and back past it */
-            const float *q0 = A->cage + 3 * c[0], *q1 = A->cage + 3 * c[1], *q2 = A->cage + 3 * c[2];
-            float q[3], d[3], big = 1.0f;
-            for (int j = 0; j < 3; j++) {
-                q[j] = q0[j] * w[0] + q1[j] * w[1] + q2[j] * w[2];
-                d[j] = p[j] - q[j];
-                big = fmaxf(big, fabsf(p[j]));
-            }
-            float length = sqrtf(dot3(d, d));
-            if (length < 1e-12f * big) {
-                const float back_dir[3] = {-dir[0], -dir[1], -dir[2]};
-                h = bk_first_hit(A->scene, p, back_dir, length + A->back);
-            } else {
-                const float unit[3] = {d[0] / length, d[1] / length, d[2] / length};
-                h = bk_first_hit(A->scene, q, unit, length + A->back);
-            }
-            if (h.triangle >= 0)
-                h.t = length - h.t;
-        } else {
-            h = bk_nearest_on_line(A->scene, p, dir, A->front, A->back);
-        }
-        if (h.triangle < 0 || h.triangle >= A->mh) {
-            missed++;
-            continue;
-        }
-        const int32_t *hc = A->high_tri + 3 * h.triangle;
-        const float hb[3] = {1.0f - h.u - h.v, h.u, h.v};
-        const float *n0 = A->high_normal + 3 * (int64_t)hc[0], *n1 = A->high_normal + 3 * (int64_t)hc[1],
-                    *n2 = A->high_normal + 3 * (int64_t)hc[2];
-        float n[3];
-        for (int j = 0; j < 3; j++)
-            n[j] = n0[j] * hb[0] + n1[j] * hb[1] + n2[j] * hb[2];
-        float nl = sqrtf(dot3(n, n));
-        nl = nl > 1e-30f ? nl : 1e-30f;
-        n[0] /= nl;
-        n[1] /= nl;
-        n[2] /= nl;
-        A->hits[i] += 1;
-        if (A->sum_normal != NULL) {
-            float xyz[3];
-            encode(n, nrm, tan, A->green, xyz);
-            for (int j = 0; j < 3; j++)
-                A->sum_normal[3 * i + j] += xyz[j];
-        }
-        if (A->sum_object != NULL)
-            for (int j = 0; j < 3; j++)
-                A->sum_object[3 * i + j] += n[j];
-        if (A->sum_height != NULL)
-            A->sum_height[i] += h.t;
-        if (A->hit_triangle != NULL) {
-            A->hit_triangle[i] = h.triangle;
-            A->hit_u[i] = h.u;
-            A->hit_v[i] = h.v;
+            finish(A, S, cage_ray(A, c, w, S), &missed);
+        } else if (++n == 8) {
+            flush(A, packet, n, &missed);
+            n = 0;
         }
     }
+    if (n > 0)
+        flush(A, packet, n, &missed);
     A->counts[2 * task] = samples;
     A->counts[2 * task + 1] = missed;
     return 0;

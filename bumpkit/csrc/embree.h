@@ -46,6 +46,27 @@ struct bk_rtc_rayhit {
     struct bk_rtc_hit hit;
 };
 
+/* packets of 8: structures of arrays (RTCRayHit8) */
+struct __attribute__((aligned(32))) bk_rtc_ray8 {
+    float org_x[8], org_y[8], org_z[8], tnear[8];
+    float dir_x[8], dir_y[8], dir_z[8], time[8];
+    float tfar[8];
+    unsigned int mask[8], id[8], flags[8];
+};
+
+struct __attribute__((aligned(32))) bk_rtc_hit8 {
+    float Ng_x[8], Ng_y[8], Ng_z[8];
+    float u[8], v[8];
+    unsigned int primID[8], geomID[8];
+    unsigned int instID[1][8];
+    unsigned int reserved[15][8]; /* room for more instance levels (see above) */
+};
+
+struct bk_rtc_rayhit8 {
+    struct bk_rtc_ray8 ray;
+    struct bk_rtc_hit8 hit;
+};
+
 /* RTCFilterFunctionNArguments: ray and hit point to N rays and hits, structure of arrays */
 struct bk_rtc_filter_args {
     int *valid;
@@ -76,6 +97,7 @@ typedef struct {
     void (*ReleaseGeometry)(RTCGeometry geometry);
     void (*Intersect1)(RTCScene scene, struct bk_rtc_rayhit *rayhit, void *args);
     void (*Occluded1)(RTCScene scene, struct bk_rtc_ray *ray, void *args);
+    void (*Intersect8)(const int *valid, RTCScene scene, struct bk_rtc_rayhit8 *rayhit, void *args);
 } bk_rtc_api;
 
 /* filled by embree_load (rays.c); all NULL before */
@@ -97,6 +119,11 @@ typedef struct {
  * the hit ahead wins. */
 bk_line_hit bk_nearest_on_line(RTCScene scene, const float p[3], const float dir[3], float front,
                                float back);
+
+/* bk_nearest_on_line for n <= 8 rays at once, traced as one Embree packet (coherent
+ * rays, e.g. neighbouring texels, share the traversal); the same hits as one by one. */
+void bk_nearest_on_line8(RTCScene scene, int n, const float (*p)[3], const float (*dir)[3], float front,
+                         float back, bk_line_hit *out);
 
 /* The first hit of the ray o + s dir, s in [0, tfar]. */
 bk_line_hit bk_first_hit(RTCScene scene, const float o[3], const float dir[3], float tfar);

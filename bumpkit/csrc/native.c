@@ -65,6 +65,8 @@
  *     in: (nv, 10) f32, (m, 3) i64, (m, 3) f32, (hw,) i32, (hw, 3) f32, (nh, 3) f32,
  *         (mh, 3) i32, cage (nv, 3) f32; in/out: (hw,) i32, (hw, 3) f64 x 2, (hw,) f64;
  *     out: (hw,) i64, (hw,) f32 x 2. One pass of samples: ray, hit normal, encoding, sums.
+ * dilate(image, coverage, padding) -> filled                   bake/pattern.py
+ *     in/out: (h, w, c) f32; in: (h, w) bool. Chart padding, nearest chart texel.
  *
  * Each kernel source in this folder exports one method table (bk_NAME_methods);
  * the module's init adds them all.
@@ -73,19 +75,19 @@
 
 extern PyMethodDef bk_objparse_methods[], bk_png_methods[], bk_normalmap_methods[],
     bk_weld_methods[], bk_uvraster_methods[], bk_lengyel_methods[], bk_frame_repair_methods[],
-    bk_mikktspace_methods[], bk_rays_methods[], bk_bake_methods[];
+    bk_mikktspace_methods[], bk_rays_methods[], bk_bake_methods[], bk_dilate_methods[];
 
 static PyMethodDef *tables[] = {
     bk_objparse_methods, bk_png_methods, bk_normalmap_methods, bk_weld_methods,
     bk_uvraster_methods, bk_lengyel_methods, bk_frame_repair_methods, bk_mikktspace_methods,
-    bk_rays_methods, bk_bake_methods,
+    bk_rays_methods, bk_bake_methods, bk_dilate_methods,
 };
 
 static struct PyModuleDef native_def = {
     PyModuleDef_HEAD_INIT, "bumpkit._native",
     "bumpkit's C kernels (OBJ parsing, PNG filtering, normal-map encoding, welding, UV "
     "rasterising, Lengyel and MikkTSpace tangents, frame repair, ray casting through Embree, "
-    "high-poly baking).",
+    "high-poly baking, chart padding).",
     -1, NULL, NULL, NULL, NULL, NULL};
 
 PyMODINIT_FUNC PyInit__native(void)

@@ -50,6 +50,7 @@ static PyObject *py_embree_load(PyObject *self, PyObject *args)
         {"rtcReleaseGeometry", (void **)&api.ReleaseGeometry},
         {"rtcIntersect1", (void **)&api.Intersect1},
         {"rtcOccluded1", (void **)&api.Occluded1},
+        {"rtcIntersect8", (void **)&api.Intersect8},
     };
     for (size_t i = 0; i < sizeof(syms) / sizeof(syms[0]); i++) {
         *syms[i].slot = dlsym(h, syms[i].name);
@@ -64,13 +65,15 @@ static PyObject *py_embree_load(PyObject *self, PyObject *args)
     Py_RETURN_NONE;
 }
 
-/* Hits behind the split distance, collected by the intersection filter for the ray this
- * thread is tracing (bk_nearest_on_line). Embree calls the filter in the tracing
- * thread, for every candidate hit nearer than the ray's current tfar. */
+/* Hits behind the split distance, collected by the intersection filter for the rays this
+ * thread is tracing (bk_nearest_on_line, bk_nearest_on_line8), one slot per ray id.
+ * Embree calls the filter in the tracing thread, for every candidate hit nearer than the
+ * ray's current tfar. */
 static _Thread_local struct {
     int active;
-    float split, best, u, v;
-    unsigned int prim;
+    float split;
+    float best[8], u[8], v[8];
+    unsigned int prim[8];
 } behind;
 
 static void behind_filter(const struct bk_rtc_filter_args *args)
@@ -78,6 +81,7 @@ static void behind_filter(const struct bk_rtc_filter_args *args)
     if (!behind.active)
         return;
     const unsigned int n = args->N;
+    const unsigned int *id = (const unsigned int *)args->ray + 10 * n;
     const unsigned int *prim = (const unsigned int *)args->hit + 5 * n;
     for (unsigned int i = 0; i < n; i++) {
         if (args->valid[i] != -1)
@@ -85,14 +89,46 @@ static void behind_filter(const struct bk_rtc_filter_args *args)
         float t = args->ray[8 * n + i]; /* tfar holds the candidate's distance */
         if (t >= behind.split)
             continue; /* ahead of the start point: Embree keeps the nearest as usual */
-        if (t > behind.best || (t == behind.best && prim[i] < behind.prim)) {
-            behind.best = t;
-            behind.prim = prim[i];
-            behind.u = args->hit[3 * n + i];
-            behind.v = args->hit[4 * n + i];
+        unsigned int r = id[i] & 7u;
+        if (t > behind.best[r] || (t == behind.best[r] && prim[i] < behind.prim[r])) {
+            behind.best[r] = t;
+            behind.prim[r] = prim[i];
+            behind.u[r] = args->hit[3 * n + i];
+            behind.v[r] = args->hit[4 * n + i];
         }
         args->valid[i] = 0; /* reject: the ray goes on, and its tfar stays */
     }
+}
+
+static void behind_reset(float split)
+{
+    behind.active = 1;
+    behind.split = split;
+    for (int r = 0; r < 8; r++) {
+        behind.best[r] = -INFINITY;
+        behind.prim[r] = BK_RTC_INVALID_GEOMETRY_ID;
+    }
+}
+
+/* the nearer of the hit ahead (Embree's, distance tfar from the shifted origin) and the
+ * one behind (slot r) */
+static bk_line_hit nearer(unsigned int ahead_prim, float tfar, float u, float v, float back, int r)
+{
+    bk_line_hit out = {-1, 0.0f, 0.0f, 0.0f};
+    int ahead = ahead_prim != BK_RTC_INVALID_GEOMETRY_ID;
+    int behind_hit = behind.prim[r] != BK_RTC_INVALID_GEOMETRY_ID;
+    if (ahead && (!behind_hit || tfar - back <= back - behind.best[r])) {
+        out.triangle = ahead_prim;
+        out.u = u;
+        out.v = v;
+        out.t = tfar - back;
+    } else if (behind_hit) {
+        out.triangle = behind.prim[r];
+        out.u = behind.u[r];
+        out.v = behind.v[r];
+        out.t = behind.best[r] - back;
+    }
+    return out;
 }
 
 static void init_ray(struct bk_rtc_rayhit *rh, const float o[3], const float d[3], float tfar)
@@ -132,27 +168,43 @@ bk_line_hit bk_nearest_on_line(RTCScene scene, const float p[3], const float dir
     const float o[3] = {p[0] - back * dir[0], p[1] - back * dir[1], p[2] - back * dir[2]};
     struct bk_rtc_rayhit rh;
     init_ray(&rh, o, dir, back + front);
-    behind.active = 1;
-    behind.split = back;
-    behind.best = -INFINITY;
-    behind.prim = BK_RTC_INVALID_GEOMETRY_ID;
+    behind_reset(back);
     bk_rtc.Intersect1(scene, &rh, NULL);
     behind.active = 0;
-    bk_line_hit out = {-1, 0.0f, 0.0f, 0.0f};
-    int ahead = rh.hit.geomID != BK_RTC_INVALID_GEOMETRY_ID;
-    int behind_hit = behind.prim != BK_RTC_INVALID_GEOMETRY_ID;
-    if (ahead && (!behind_hit || rh.ray.tfar - back <= back - behind.best)) {
-        out.triangle = rh.hit.primID;
-        out.u = rh.hit.u;
-        out.v = rh.hit.v;
-        out.t = rh.ray.tfar - back;
-    } else if (behind_hit) {
-        out.triangle = behind.prim;
-        out.u = behind.u;
-        out.v = behind.v;
-        out.t = behind.best - back;
+    unsigned int prim = rh.hit.geomID != BK_RTC_INVALID_GEOMETRY_ID ? rh.hit.primID : BK_RTC_INVALID_GEOMETRY_ID;
+    return nearer(prim, rh.ray.tfar, rh.hit.u, rh.hit.v, back, 0);
+}
+
+void bk_nearest_on_line8(RTCScene scene, int n, const float (*p)[3], const float (*dir)[3], float front,
+                         float back, bk_line_hit *out)
+{
+    struct bk_rtc_rayhit8 rh;
+    int valid[8];
+    memset(&rh, 0, sizeof(rh));
+    for (int r = 0; r < 8; r++) {
+        const int j = r < n ? r : 0; /* idle lanes repeat the first ray, masked off */
+        valid[r] = r < n ? -1 : 0;
+        rh.ray.org_x[r] = p[j][0] - back * dir[j][0];
+        rh.ray.org_y[r] = p[j][1] - back * dir[j][1];
+        rh.ray.org_z[r] = p[j][2] - back * dir[j][2];
+        rh.ray.dir_x[r] = dir[j][0];
+        rh.ray.dir_y[r] = dir[j][1];
+        rh.ray.dir_z[r] = dir[j][2];
+        rh.ray.tfar[r] = back + front;
+        rh.ray.mask[r] = 0xFFFFFFFFu;
+        rh.ray.id[r] = (unsigned int)r;
+        rh.hit.geomID[r] = BK_RTC_INVALID_GEOMETRY_ID;
+        rh.hit.primID[r] = BK_RTC_INVALID_GEOMETRY_ID;
+        rh.hit.instID[0][r] = BK_RTC_INVALID_GEOMETRY_ID;
     }
-    return out;
+    behind_reset(back);
+    bk_rtc.Intersect8(valid, scene, &rh, NULL);
+    behind.active = 0;
+    for (int r = 0; r < n; r++) {
+        unsigned int prim = rh.hit.geomID[r] != BK_RTC_INVALID_GEOMETRY_ID ? rh.hit.primID[r]
+                                                                          : BK_RTC_INVALID_GEOMETRY_ID;
+        out[r] = nearer(prim, rh.ray.tfar[r], rh.hit.u[r], rh.hit.v[r], back, r);
+    }
 }
 
 static void scene_free(PyObject *capsule)
