@@ -14,6 +14,7 @@ no compiler.
 """
 
 import os
+import shutil
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
@@ -55,11 +56,11 @@ class BuildExt(build_ext):
             super().build_extensions()
         except DistutilsPlatformError:  # no compiler known for this platform at all
             raise SystemExit(NO_COMPILER) from None
-        except CCompilerError as exc:
-            # distutils' spawn reports a program it could not start as "command 'X'
-            # failed: <OS error>", and a compiler that ran and failed as "... failed
-            # with exit code N" (its own messages are already on stderr: keep those)
-            if "failed with exit code" in str(exc):
+        except CCompilerError:
+            # a compiler that ran and failed has printed its messages: keep its error.
+            # Only a compiler that cannot be started becomes the one sentence (the
+            # wording of the error itself differs between setuptools versions)
+            if shutil.which(self.compiler.compiler_so[0]) is not None:
                 raise
             raise SystemExit(NO_COMPILER) from None
 

@@ -53,6 +53,8 @@ RAY_BOX_FACTOR = 2.0
 #: default AO distance as a share of the high-poly's bounding-box diagonal
 AO_DIAGONAL_SHARE = 0.25
 _CAGE = "_BUMPKIT_BAKE_CAGE"
+#: image rows traced per call (between progress reports); a multiple of the C tiles (32)
+TRACE_ROWS = 256
 
 
 @dataclass(frozen=True)
@@ -359,63 +361,58 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
 
     size = opts.size
     hw = size * size
-    sums = {"normal": np.zeros((hw, 3)) if "normal" in want else None,
-            "object-normal": np.zeros((hw, 3)) if "object-normal" in want else None,
-            "height": np.zeros(hw) if "height" in want else None,
-            "ao": np.zeros(hw) if "ao" in want else None}
-    hits = np.zeros(hw, np.int32)
-    covered = np.zeros(hw, bool)
+    # every map in one image, padded in one pass (the nearest-chart search is the same for all)
+    widths = [3 if name in ("normal", "object-normal") else 1 for name in opts.maps]
+    at = dict(zip(opts.maps, np.cumsum([0] + widths[:-1]).tolist()))
+    image = np.empty((hw, sum(widths)), np.float32)
+    hits = np.empty(hw, np.int32)
+    covered = np.empty(hw, bool)
     result_stats = {"rays": 0, "traced": 0, "missed": 0, "overlap": 0}
     offsets = sample_offsets(opts.samples)
+    n_pass = len(offsets)
+    triangle = np.empty((n_pass, hw), np.int32)
+    bary = np.zeros((n_pass, hw, 3), np.float32)
+    total = 0
     for s, offset in enumerate(offsets):
         ps = rasterize_pass(lowa.uvs, lowa.triangles, (size, size), offset, count_overlap=s == 0,
-                            threads=workers)
-        if s == 0:
-            result_stats["overlap"] = ps.overlapping
-        covered |= ps.triangle >= 0
-        hit_out = ({"hit_triangle": np.empty(hw, np.int64), "hit_u": np.empty(hw, np.float32),
-                    "hit_v": np.empty(hw, np.float32)} if "ao" in want else {})
-        # one C call per pass: frame, ray, hit normal, encoding, sums (bumpkit/csrc/bake.c);
-        # the sums are per texel and each pass adds once per texel, so they do not depend
-        # on the thread count
+                            threads=workers, out=(triangle[s], bary[s]))
+        result_stats["overlap"] = result_stats["overlap"] or ps.overlapping
+        total += ps.covered
+    hit_out = ({"hit_triangle": np.empty((n_pass, hw), np.int64), "hit_u": np.empty((n_pass, hw), np.float32),
+                "hit_v": np.empty((n_pass, hw), np.float32)} if "ao" in want else {})
+    for r0 in range(0, size, TRACE_ROWS):
+        # one C call per band of rows (bumpkit/csrc/bake.c): every sample of every texel in
+        # it -- frame, ray, hit normal, encoding -- and each texel's maps, averaged over its
+        # samples in pass order by one thread (so they do not depend on the thread count)
         n, missed = _native.bake_trace(
-            scene.handle, frame, lowa.triangles, lowa.face_normals, ps.triangle, ps.bary, hn, ht,
-            front=front, back=back, green=float(GREEN_SIGN[opts.convention]), cage=lowa.cage, hits=hits,
-            normal=sums["normal"], object=sums["object-normal"], height=sums["height"], threads=workers,
-            **hit_out)
+            scene.handle, frame, lowa.triangles, lowa.face_normals, triangle, bary, hn, ht, width=size,
+            rows=(r0, min(size, r0 + TRACE_ROWS)), front=front, back=back,
+            green=float(GREEN_SIGN[opts.convention]), cage=lowa.cage, image=image,
+            channels=(at.get("normal", -1), at.get("object-normal", -1), at.get("height", -1)),
+            hits=hits, covered=covered, threads=workers, **hit_out)
         result_stats["rays"] += n
-        result_stats["traced"] += n
         result_stats["missed"] += missed
-        if "ao" in want:
-            texel, values = _occlusion(scene, (hp, ht, hn), hit_out["hit_triangle"], hit_out["hit_u"],
-                                       hit_out["hit_v"], s, opts, ao_rays, ao_distance)
-            sums["ao"][texel] += values
+        report(progress, result_stats["rays"], total)
+    result_stats["traced"] = result_stats["rays"]
+    del triangle, bary
+    if "ao" in want:
+        ao = np.zeros(hw)
+        for s in range(n_pass):
+            texel, values = _occlusion(scene, (hp, ht, hn), hit_out["hit_triangle"][s], hit_out["hit_u"][s],
+                                       hit_out["hit_v"][s], s, opts, ao_rays, ao_distance)
+            ao[texel] += values
             result_stats["traced"] += len(texel) * ao_rays
-        # ray samples done, of an estimate from the first pass (the passes differ by a few texels)
-        report(progress, result_stats["rays"], max(result_stats["rays"], n * len(offsets)))
+        image[:, at["ao"]] = ao / np.maximum(hits, 1)
     baked = hits > 0
     shape2 = (size, size)
     baked2, covered2 = baked.reshape(shape2), covered.reshape(shape2)
-    # every map in one image, padded in one pass: the nearest-chart search is the same for all
-    widths = [3 if name in ("normal", "object-normal") else 1 for name in opts.maps]
-    image = np.empty((hw, sum(widths)), np.float32)
-    backgrounds, c = [], 0
+    backgrounds = {"normal": [0.0, 0.0, 1.0], "object-normal": [0.0, 0.0, 1.0], "height": [0.0], "ao": [1.0]}
+    padded = pad_map(image.reshape(size, size, -1), baked2, opts.padding,
+                     np.array([b for name in opts.maps for b in backgrounds[name]], np.float32), in_place=True)
+    maps = {}
     for name, width in zip(opts.maps, widths):
-        v = sums[name]
-        if width == 3:
-            inv = 1.0 / np.maximum(np.sqrt(np.einsum("ij,ij->i", v, v)), 1e-30)
-            np.multiply(v, inv[:, None], out=image[:, c:c + 3], casting="same_kind")
-            backgrounds += [0.0, 0.0, 1.0]
-        else:
-            np.divide(v, np.maximum(hits, 1), out=image[:, c], casting="same_kind")
-            backgrounds.append(0.0 if name == "height" else 1.0)
-        c += width
-    padded = pad_map(image.reshape(size, size, -1), baked2, opts.padding, np.array(backgrounds, np.float32),
-                     in_place=True)
-    maps, c = {}, 0
-    for name, width in zip(opts.maps, widths):
+        c = at[name]
         maps[name] = np.ascontiguousarray(padded[..., c:c + width] if width == 3 else padded[..., c])
-        c += width
     missed_texels = int((covered & ~baked).sum())
     result = BakeResult(maps.get("normal"), maps.get("object-normal"), maps.get("height"), maps.get("ao"),
                         baked2, covered2, low_prims, opts, front, back, ao_distance,

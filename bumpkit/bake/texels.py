@@ -55,11 +55,13 @@ class TexelPass:
     bary : (H * W, 3) float32, its barycentric weights there (rows of uncovered texels unset)
     overlapping : int, texels whose sample lies strictly inside two or more triangles
         (counted only when asked for)
+    covered : int, texels whose sample lies in a triangle
     """
 
     triangle: np.ndarray
     bary: np.ndarray
     overlapping: int = 0
+    covered: int = 0
 
 
 @dataclass
@@ -82,7 +84,7 @@ class TexelSamples:
 
 def rasterize_pass(uvs: np.ndarray, triangles: np.ndarray, size: tuple[int, int],
                    offset: tuple[float, float] = (0.5, 0.5), *, count_overlap: bool = False,
-                   threads: int = 0) -> TexelPass:
+                   threads: int = 0, out: tuple[np.ndarray, np.ndarray] | None = None) -> TexelPass:
     """Find, for each texel of a ``size`` = (H, W) image, the triangle its sample lies in.
 
     Parameters
@@ -94,18 +96,19 @@ def rasterize_pass(uvs: np.ndarray, triangles: np.ndarray, size: tuple[int, int]
         (texel row direction); (0.5, 0.5) is the texel centre.
     count_overlap : count the texels whose sample lies strictly inside two triangles
     threads : threads to use, 0 for all the CPUs
+    out : (triangle (H * W,) int32, bary (H * W, 3) float32) to fill instead of new arrays
 
     Triangles of zero UV area cover nothing.
     """
     h, w = int(size[0]), int(size[1])
-    triangle = np.empty((h, w), np.int32)
-    bary = np.zeros((h, w, 3), np.float32)
+    triangle, bary = out if out is not None else (np.empty(h * w, np.int32), np.zeros((h * w, 3), np.float32))
+    triangle, bary = triangle.reshape(h, w), bary.reshape(h, w, 3)
     interior = np.empty((h, w), np.uint8) if count_overlap else None
-    _native.bake_raster(np.ascontiguousarray(uvs, np.float64), np.ascontiguousarray(triangles, np.int64),
-                        offset=(float(offset[0]), float(offset[1])), triangle=triangle, bary=bary,
-                        interior=interior, threads=threads)
+    covered = _native.bake_raster(np.ascontiguousarray(uvs, np.float64), np.ascontiguousarray(triangles, np.int64),
+                                  offset=(float(offset[0]), float(offset[1])), triangle=triangle, bary=bary,
+                                  interior=interior, threads=threads)
     overlapping = int(np.count_nonzero(interior >= 2)) if count_overlap else 0
-    return TexelPass(triangle.reshape(-1), bary.reshape(-1, 3), overlapping)
+    return TexelPass(triangle.reshape(-1), bary.reshape(-1, 3), overlapping, covered)
 
 
 def rasterize_samples(uvs: np.ndarray, triangles: np.ndarray, size: tuple[int, int],

@@ -14,7 +14,7 @@
 #include <math.h>
 
 #define RASTER_BANDS 64  /* row bands of the rasteriser, one task each (at most) */
-#define TRACE_TASK 8192  /* texels per trace task */
+#define TRACE_TILE 32    /* trace tasks are tiles of TRACE_TILE x TRACE_TILE texels */
 
 /* ---- rasteriser ---------------------------------------------------------------- */
 
@@ -30,6 +30,7 @@ typedef struct {
     int32_t *triangle;
     float *bary;
     uint8_t *interior;
+    int64_t *covered; /* per band */
 } raster_args;
 
 /* floor/ceil results clamped to [lo, hi] before the conversion (no overflow) */
@@ -64,6 +65,7 @@ static int raster_band(void *ctx, int64_t band, int worker)
                     continue;
                 int64_t texel = row * w + col;
                 if (A->triangle[texel] < 0) { /* the lowest-numbered triangle keeps it */
+                    A->covered[band]++;
                     A->triangle[texel] = (int32_t)k;
                     A->bary[3 * texel] = (float)wa;
                     A->bary[3 * texel + 1] = (float)wb;
@@ -81,7 +83,8 @@ static int raster_band(void *ctx, int64_t band, int worker)
 /* bake_raster(uv, triangles, *, offset, triangle, bary, interior=None, threads=0)
  *   in: uv (n, 2) f64 (v up), triangles (m, 3) i64, offset (x, y) floats in [0, 1)
  *   out: triangle (h, w) i32 (-1: no triangle), bary (h, w, 3) f32, interior (h, w) u8
- *        (triangles strictly containing the sample, counted up to 2) */
+ *        (triangles strictly containing the sample, counted up to 2)
+ *   returns the number of texels whose sample lies in a triangle */
 static PyObject *py_bake_raster(PyObject *self, PyObject *args, PyObject *kwargs)
 {
     static char *kwlist[] = {"uv", "triangles", "offset", "triangle", "bary", "interior", "threads", NULL};
@@ -113,10 +116,11 @@ static PyObject *py_bake_raster(PyObject *self, PyObject *args, PyObject *kwargs
     A.w = w;
     A.ox = ox;
     A.oy = oy;
-    int64_t rc = 0;
+    int64_t rc = 0, covered = 0;
     Py_BEGIN_ALLOW_THREADS
     raster_tri *T = malloc((size_t)(m > 0 ? m : 1) * sizeof(raster_tri));
-    if (T == NULL)
+    A.covered = calloc(RASTER_BANDS, sizeof(int64_t));
+    if (T == NULL || A.covered == NULL)
         rc = BK_NO_MEMORY;
     for (int64_t i = 0; rc == 0 && i < 3 * m; i++)
         if (tris[i] < 0 || tris[i] >= n)
@@ -161,11 +165,14 @@ static PyObject *py_bake_raster(PyObject *self, PyObject *args, PyObject *kwargs
         if (A.n_bands > 0)
             bk_parallel_for(A.n_bands, threads > 0 ? threads : bk_workers(A.n_bands), raster_band, &A);
     }
+    for (int64_t b = 0; rc == 0 && b < A.n_bands; b++)
+        covered += A.covered[b];
     free(T);
+    free(A.covered);
     Py_END_ALLOW_THREADS
     if (bk_status(&a, rc, PyExc_IndexError, "bake_raster: vertex index out of range") != 0)
         return NULL;
-    Py_RETURN_NONE;
+    return PyLong_FromLongLong((long long)covered);
 }
 
 /* ---- tracing -------------------------------------------------------------------- */
@@ -176,15 +183,17 @@ typedef struct {
     const float *cage;            /* (nv, 3) or NULL */
     const int64_t *low_tri;       /* (m, 3) */
     const float *face_normal;     /* (m, 3) */
-    const int32_t *triangle;      /* (hw,) this pass's samples: low triangle or -1 */
-    const float *bary;            /* (hw, 3) */
+    const int32_t *triangle;      /* (s, hw) each pass's samples: low triangle or -1 */
+    const float *bary;            /* (s, hw, 3) */
     const float *high_normal;     /* (nh, 3) unit */
     const int32_t *high_tri;      /* (mh, 3) */
-    int64_t hw, m, mh;
+    int64_t hw, width, passes, m, mh, row_begin, row_end;
     float front, back, green;
-    int32_t *hits;                /* (hw,) += 1 per hit */
-    double *sum_normal, *sum_object, *sum_height; /* (hw, 3), (hw, 3), (hw,) or NULL */
-    int64_t *hit_triangle;        /* (hw,) or NULL: the hit (for occlusion) */
+    float *image;                 /* (hw, channels): the maps, averaged and normalised */
+    int64_t channels, normal_at, object_at, height_at; /* where each map is in image, -1: not baked */
+    int32_t *hits;                /* (hw,): samples that hit */
+    bool *covered;                /* (hw,): texels with a sample inside a chart */
+    int64_t *hit_triangle;        /* (s, hw) or NULL: the hit (for occlusion) */
     float *hit_u, *hit_v;
     int64_t *counts;              /* (n_tasks, 2): samples, misses */
 } trace_args;
@@ -232,15 +241,21 @@ static void encode(const float *n, const float *nn, const float *tan, float gree
 
 /* one sample on its way through trace_task */
 typedef struct {
-    int64_t texel;
+    int64_t texel, slot; /* texel index, and the sample's index in the (s, hw) arrays */
     float f[10]; /* position, normal, tangent (xyz w), interpolated */
     float dir[3];
 } sample;
 
-/* the hit's normal into the sums (or the sample counted as missed) */
-static void finish(const trace_args *A, const sample *S, bk_line_hit h, int64_t *missed)
+/* one texel's sums, over its samples in pass order */
+typedef struct {
+    double normal[3], object[3], height;
+    int32_t hits;
+    bool covered;
+} texel_sum;
+
+/* the hit's normal into the texel's sums (or the sample counted as missed) */
+static void finish(const trace_args *A, texel_sum *T, const sample *S, bk_line_hit h, int64_t *missed)
 {
-    const int64_t i = S->texel;
     if (h.triangle < 0 || h.triangle >= A->mh) {
         (*missed)++;
         return;
@@ -257,23 +272,36 @@ static void finish(const trace_args *A, const sample *S, bk_line_hit h, int64_t 
     n[0] /= nl;
     n[1] /= nl;
     n[2] /= nl;
-    A->hits[i] += 1;
-    if (A->sum_normal != NULL) {
+    T->hits++;
+    if (A->normal_at >= 0) {
         float xyz[3];
         encode(n, S->f + 3, S->f + 6, A->green, xyz);
         for (int j = 0; j < 3; j++)
-            A->sum_normal[3 * i + j] += xyz[j];
+            T->normal[j] += xyz[j];
     }
-    if (A->sum_object != NULL)
-        for (int j = 0; j < 3; j++)
-            A->sum_object[3 * i + j] += n[j];
-    if (A->sum_height != NULL)
-        A->sum_height[i] += h.t;
+    for (int j = 0; j < 3; j++)
+        T->object[j] += n[j];
+    T->height += h.t;
     if (A->hit_triangle != NULL) {
-        A->hit_triangle[i] = h.triangle;
-        A->hit_u[i] = h.u;
-        A->hit_v[i] = h.v;
+        A->hit_triangle[S->slot] = h.triangle;
+        A->hit_u[S->slot] = h.u;
+        A->hit_v[S->slot] = h.v;
     }
+}
+
+/* a unit vector, or (0, 0, 1) for a texel nothing hit */
+static void put_unit(float *out, const double *v, int32_t hits)
+{
+    double len = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+    if (hits == 0) {
+        out[0] = 0.0f;
+        out[1] = 0.0f;
+        out[2] = 1.0f;
+        return;
+    }
+    len = len > 1e-30 ? len : 1e-30;
+    for (int j = 0; j < 3; j++)
+        out[j] = (float)(v[j] / len);
 }
 
 /* from the cage towards the low surface, and back past it: one ray */
@@ -301,7 +329,7 @@ static bk_line_hit cage_ray(const trace_args *A, const int64_t *c, const float *
     return h;
 }
 
-static void flush(const trace_args *A, const sample *S, int n, int64_t *missed)
+static void flush(const trace_args *A, texel_sum *sums, const sample *S, int n, int64_t *missed)
 {
     float p[8][3], d[8][3];
     bk_line_hit h[8];
@@ -311,52 +339,83 @@ static void flush(const trace_args *A, const sample *S, int n, int64_t *missed)
     }
     bk_nearest_on_line8(A->scene, n, (const float (*)[3])p, (const float (*)[3])d, A->front, A->back, h);
     for (int r = 0; r < n; r++)
-        finish(A, &S[r], h[r], missed);
+        finish(A, &sums[S[r].texel], &S[r], h[r], missed);
 }
 
+/* One tile of texels, every pass of a texel after the other: the sub-texel samples of a
+ * texel are nearly the same ray, so Embree finds its nodes still in the cache. */
 static int trace_task(void *ctx, int64_t task, int worker)
 {
     (void)worker;
     const trace_args *A = (const trace_args *)ctx;
-    const int64_t begin = task * TRACE_TASK, end = begin + TRACE_TASK < A->hw ? begin + TRACE_TASK : A->hw;
+    const int64_t w = A->width, h = A->row_end, tiles_x = (w + TRACE_TILE - 1) / TRACE_TILE;
+    const int64_t row0 = A->row_begin + task / tiles_x * TRACE_TILE, col0 = task % tiles_x * TRACE_TILE;
+    const int64_t row1 = row0 + TRACE_TILE < h ? row0 + TRACE_TILE : h;
+    const int64_t col1 = col0 + TRACE_TILE < w ? col0 + TRACE_TILE : w;
     int64_t samples = 0, missed = 0;
-    sample packet[8]; /* neighbouring texels, traced together */
+    sample packet[8]; /* neighbouring samples, traced together */
     int n = 0;
-    for (int64_t i = begin; i < end; i++) {
-        int32_t k = A->triangle[i];
-        if (A->hit_triangle != NULL)
-            A->hit_triangle[i] = -1;
-        if (k < 0)
-            continue;
-        samples++;
-        sample *S = &packet[n];
-        S->texel = i;
-        const int64_t *c = A->low_tri + 3 * (int64_t)k;
-        const float *w = A->bary + 3 * i;
-        const float *f0 = A->frame + 10 * c[0], *f1 = A->frame + 10 * c[1], *f2 = A->frame + 10 * c[2];
-        for (int j = 0; j < 10; j++) {
-            S->f[j] = f0[j] * w[0];
-            S->f[j] += f1[j] * w[1];
-            S->f[j] += f2[j] * w[2];
-        }
-        const float *nrm = S->f + 3;
-        float len = sqrtf(dot3(nrm, nrm));
-        if (len > 1e-12f) {
-            S->dir[0] = nrm[0] / len;
-            S->dir[1] = nrm[1] / len;
-            S->dir[2] = nrm[2] / len;
-        } else {
-            memcpy(S->dir, A->face_normal + 3 * (int64_t)k, sizeof(S->dir));
-        }
-        if (A->cage != NULL) {
-            finish(A, S, cage_ray(A, c, w, S), &missed);
-        } else if (++n == 8) {
-            flush(A, packet, n, &missed);
-            n = 0;
+    texel_sum sums[TRACE_TILE * TRACE_TILE]; /* the tile's, row-major */
+    memset(sums, 0, sizeof(sums));
+    for (int64_t row = row0; row < row1; row++) {
+        for (int64_t col = col0; col < col1; col++) {
+            const int64_t i = row * w + col, local = (row - row0) * TRACE_TILE + (col - col0);
+            for (int64_t s = 0; s < A->passes; s++) {
+                const int64_t slot = s * A->hw + i;
+                int32_t k = A->triangle[slot];
+                if (A->hit_triangle != NULL)
+                    A->hit_triangle[slot] = -1;
+                if (k < 0)
+                    continue;
+                samples++;
+                sums[local].covered = true;
+                sample *S = &packet[n];
+                S->texel = local;
+                S->slot = slot;
+                const int64_t *c = A->low_tri + 3 * (int64_t)k;
+                const float *bw = A->bary + 3 * slot;
+                const float *f0 = A->frame + 10 * c[0], *f1 = A->frame + 10 * c[1], *f2 = A->frame + 10 * c[2];
+                for (int j = 0; j < 10; j++) {
+                    S->f[j] = f0[j] * bw[0];
+                    S->f[j] += f1[j] * bw[1];
+                    S->f[j] += f2[j] * bw[2];
+                }
+                const float *nrm = S->f + 3;
+                float len = sqrtf(dot3(nrm, nrm));
+                if (len > 1e-12f) {
+                    S->dir[0] = nrm[0] / len;
+                    S->dir[1] = nrm[1] / len;
+                    S->dir[2] = nrm[2] / len;
+                } else {
+                    memcpy(S->dir, A->face_normal + 3 * (int64_t)k, sizeof(S->dir));
+                }
+                if (A->cage != NULL) {
+                    finish(A, &sums[local], S, cage_ray(A, c, bw, S), &missed);
+                } else if (++n == 8) {
+                    flush(A, sums, packet, n, &missed);
+                    n = 0;
+                }
+            }
         }
     }
     if (n > 0)
-        flush(A, packet, n, &missed);
+        flush(A, sums, packet, n, &missed);
+    /* the tile's texels: averaged and normalised as the maps hold them */
+    for (int64_t row = row0; row < row1; row++) {
+        for (int64_t col = col0; col < col1; col++) {
+            const int64_t i = row * w + col;
+            const texel_sum *T = &sums[(row - row0) * TRACE_TILE + (col - col0)];
+            float *px = A->image + i * A->channels;
+            A->hits[i] = T->hits;
+            A->covered[i] = T->covered;
+            if (A->normal_at >= 0)
+                put_unit(px + A->normal_at, T->normal, T->hits);
+            if (A->object_at >= 0)
+                put_unit(px + A->object_at, T->object, T->hits);
+            if (A->height_at >= 0)
+                px[A->height_at] = (float)(T->height / (T->hits > 0 ? T->hits : 1));
+        }
+    }
     A->counts[2 * task] = samples;
     A->counts[2 * task + 1] = missed;
     return 0;
@@ -375,77 +434,105 @@ static void *optional_out(bk_args *a, PyObject *o, enum bk_type t, const char *n
 }
 
 /* bake_trace(scene, frame, low_triangles, face_normals, triangle, bary, high_normals,
- *            high_triangles, *, front, back, green, cage=None, hits, normal=None,
- *            object=None, height=None, hit_triangle=None, hit_u=None, hit_v=None,
- *            threads=0) -> (samples, missed)
+ *            high_triangles, *, width, rows=(0, H), front, back, green, cage=None, image,
+ *            channels=(normal, object, height), hits, covered, hit_triangle=None, hit_u=None,
+ *            hit_v=None, threads=0) -> (samples, missed)
  *   in: frame (nv, 10) f32; low_triangles (m, 3) i64; face_normals (m, 3) f32;
- *       triangle (hw,) i32 and bary (hw, 3) f32 from bake_raster; high_normals (nh, 3)
- *       f32; high_triangles (mh, 3) i32 (the scene's); cage (nv, 3) f32
- *   in/out: hits (hw,) i32; normal, object (hw, 3) f64; height (hw,) f64
- *   out: hit_triangle (hw,) i64 (-1: none), hit_u, hit_v (hw,) f32 */
+ *       triangle (s, hw) i32 and bary (s, hw, 3) f32 from bake_raster, one row per pass;
+ *       high_normals (nh, 3) f32; high_triangles (mh, 3) i32 (the scene's); cage (nv, 3)
+ *       f32; width: the image's, hw = H * width; rows: the image rows to trace, [r0, r1);
+ *       channels: where image holds the tangent-space normal, the object-space normal and
+ *       the height (-1: not baked)
+ *   out (the rows' texels): image (hw, c) f32, the average of each map ((0, 0, 1) and 0
+ *       where nothing hit); hits (hw,) i32; covered (hw,) bool; hit_triangle (s, hw) i64
+ *       (-1: none), hit_u, hit_v (s, hw) f32 */
 static PyObject *py_bake_trace(PyObject *self, PyObject *args, PyObject *kwargs)
 {
     static char *kwlist[] = {"scene", "frame", "low_triangles", "face_normals", "triangle", "bary",
-                             "high_normals", "high_triangles", "front", "back", "green", "cage",
-                             "hits", "normal", "object", "height", "hit_triangle", "hit_u", "hit_v",
-                             "threads", NULL};
-    PyObject *o_scene, *o_frame, *o_lt, *o_fn, *o_tri, *o_bary, *o_hn, *o_ht, *o_cage = Py_None,
-                                                                              *o_hits = NULL;
-    PyObject *o_sn = NULL, *o_so = NULL, *o_sh = NULL, *o_htri = NULL, *o_hu = NULL, *o_hv = NULL;
+                             "high_normals", "high_triangles", "width", "rows", "front", "back", "green",
+                             "cage", "image", "channels", "hits", "covered", "hit_triangle", "hit_u",
+                             "hit_v", "threads", NULL};
+    PyObject *o_scene, *o_frame, *o_lt, *o_fn, *o_tri, *o_bary, *o_hn, *o_ht, *o_cage = Py_None;
+    PyObject *o_img = NULL, *o_hits = NULL, *o_cov = NULL, *o_htri = NULL, *o_hu = NULL, *o_hv = NULL;
     float front = 0, back = 0, green = 1;
     int threads = 0;
-    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OOOOOOOO|$fffOOOOOOOOi", kwlist, &o_scene, &o_frame,
-                                     &o_lt, &o_fn, &o_tri, &o_bary, &o_hn, &o_ht, &front, &back, &green,
-                                     &o_cage, &o_hits, &o_sn, &o_so, &o_sh, &o_htri, &o_hu, &o_hv,
-                                     &threads))
+    long long width = 0, r0 = 0, r1 = -1, at_n = -1, at_o = -1, at_h = -1;
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OOOOOOOO|$L(LL)fffOO(LLL)OOOOOi", kwlist, &o_scene,
+                                     &o_frame, &o_lt, &o_fn, &o_tri, &o_bary, &o_hn, &o_ht, &width, &r0,
+                                     &r1, &front, &back, &green, &o_cage, &o_img, &at_n, &at_o, &at_h,
+                                     &o_hits, &o_cov, &o_htri, &o_hu, &o_hv, &threads))
         return NULL;
-    if (!bk_required(&o_hits, (const char *const[]){"hits"}, 1, "bake_trace"))
+    PyObject *req[] = {o_img, o_hits, o_cov};
+    if (!bk_required(req, (const char *const[]){"image", "hits", "covered"}, 3, "bake_trace"))
         return NULL;
     trace_args A = {0};
     if ((A.scene = bk_scene_from(o_scene)) == NULL)
         return NULL;
     bk_args a = {.n = 0};
-    Py_ssize_t sf[2], sl[2], sh[2], st[2], sc[1];
+    Py_ssize_t sf[2], sl[2], sh[2], st[2], sc[2], si[2];
     int failed = 0;
     A.frame = bk_array(&a, o_frame, BK_F32, 0, "frame", 2, BK_SHAPE(BK_ANY, 10), sf);
     A.low_tri = A.frame ? bk_array(&a, o_lt, BK_I64, 0, "low_triangles", 2, BK_SHAPE(BK_ANY, 3), sl) : NULL;
     A.face_normal = A.low_tri ? bk_array(&a, o_fn, BK_F32, 0, "face_normals", 2, BK_SHAPE(sl[0], 3), NULL)
                               : NULL;
-    A.triangle = A.face_normal ? bk_array(&a, o_tri, BK_I32, 0, "triangle", 1, BK_SHAPE(BK_ANY), sc) : NULL;
-    A.bary = A.triangle ? bk_array(&a, o_bary, BK_F32, 0, "bary", 2, BK_SHAPE(sc[0], 3), NULL) : NULL;
+    A.triangle = A.face_normal ? bk_array(&a, o_tri, BK_I32, 0, "triangle", 2, BK_SHAPE(BK_ANY, BK_ANY), sc)
+                               : NULL;
+    A.bary = A.triangle ? bk_array(&a, o_bary, BK_F32, 0, "bary", 3, BK_SHAPE(sc[0], sc[1], 3), NULL) : NULL;
     A.high_normal = A.bary ? bk_array(&a, o_hn, BK_F32, 0, "high_normals", 2, BK_SHAPE(BK_ANY, 3), sh) : NULL;
     A.high_tri = A.high_normal ? bk_array(&a, o_ht, BK_I32, 0, "high_triangles", 2, BK_SHAPE(BK_ANY, 3), st)
                                : NULL;
     if (A.high_tri != NULL && o_cage != Py_None)
         A.cage = bk_array(&a, o_cage, BK_F32, 0, "cage", 2, BK_SHAPE(sf[0], 3), NULL);
-    A.hits = (A.high_tri && (o_cage == Py_None || A.cage))
-                 ? bk_array(&a, o_hits, BK_I32, 1, "hits", 1, BK_SHAPE(sc[0]), NULL)
-                 : NULL;
-    failed = A.hits == NULL;
-    A.sum_normal = optional_out(&a, o_sn, BK_F64, "normal", sc[0], 3, &failed);
-    A.sum_object = optional_out(&a, o_so, BK_F64, "object", sc[0], 3, &failed);
-    A.sum_height = optional_out(&a, o_sh, BK_F64, "height", sc[0], 0, &failed);
-    A.hit_triangle = optional_out(&a, o_htri, BK_I64, "hit_triangle", sc[0], 0, &failed);
+    A.image = (A.high_tri && (o_cage == Py_None || A.cage))
+                  ? bk_array(&a, o_img, BK_F32, 1, "image", 2, BK_SHAPE(sc[1], BK_ANY), si)
+                  : NULL;
+    A.hits = A.image ? bk_array(&a, o_hits, BK_I32, 1, "hits", 1, BK_SHAPE(sc[1]), NULL) : NULL;
+    A.covered = A.hits ? bk_array(&a, o_cov, BK_BOOL, 1, "covered", 1, BK_SHAPE(sc[1]), NULL) : NULL;
+    failed = A.covered == NULL;
+    A.hit_triangle = optional_out(&a, o_htri, BK_I64, "hit_triangle", sc[0], sc[1], &failed);
     if (A.hit_triangle != NULL) {
-        A.hit_u = optional_out(&a, o_hu, BK_F32, "hit_u", sc[0], 0, &failed);
-        A.hit_v = optional_out(&a, o_hv, BK_F32, "hit_v", sc[0], 0, &failed);
+        A.hit_u = optional_out(&a, o_hu, BK_F32, "hit_u", sc[0], sc[1], &failed);
+        A.hit_v = optional_out(&a, o_hv, BK_F32, "hit_v", sc[0], sc[1], &failed);
         if (!failed && (A.hit_u == NULL || A.hit_v == NULL)) {
             PyErr_SetString(PyExc_TypeError, "bake_trace: hit_triangle needs hit_u and hit_v");
             failed = 1;
         }
+    }
+    if (!failed && (width < 1 || sc[1] % width != 0)) {
+        PyErr_SetString(PyExc_ValueError, "bake_trace: width must divide the texel count");
+        failed = 1;
+    }
+    if (!failed && r1 < 0)
+        r1 = sc[1] / width;
+    if (!failed && (r0 < 0 || r0 > r1 || r1 > sc[1] / width)) {
+        PyErr_SetString(PyExc_ValueError, "bake_trace: rows out of range");
+        failed = 1;
+    }
+    if (!failed && (at_n < -1 || at_n + 3 > si[1] || at_o < -1 || at_o + 3 > si[1] || at_h < -1 ||
+                    at_h + 1 > si[1])) {
+        PyErr_SetString(PyExc_ValueError, "bake_trace: a channel is outside the image");
+        failed = 1;
     }
     if (failed) {
         bk_release(&a);
         return NULL;
     }
     const int64_t nv = sf[0], m = sl[0], nh = sh[0];
-    A.hw = sc[0];
+    A.passes = sc[0];
+    A.hw = sc[1];
+    A.width = width;
+    A.row_begin = r0;
+    A.row_end = r1;
     A.m = m;
     A.mh = st[0];
     A.front = front;
     A.back = back;
     A.green = green;
-    const int64_t n_tasks = (A.hw + TRACE_TASK - 1) / TRACE_TASK;
+    A.channels = si[1];
+    A.normal_at = at_n;
+    A.object_at = at_o;
+    A.height_at = at_h;
+    const int64_t n_tasks = ((width + TRACE_TILE - 1) / TRACE_TILE) * ((r1 - r0 + TRACE_TILE - 1) / TRACE_TILE);
     int64_t rc = 0, samples = 0, missed = 0;
     Py_BEGIN_ALLOW_THREADS
     for (int64_t i = 0; i < 3 * m; i++)
@@ -454,9 +541,10 @@ static PyObject *py_bake_trace(PyObject *self, PyObject *args, PyObject *kwargs)
     for (int64_t i = 0; rc == 0 && i < 3 * A.mh; i++)
         if (A.high_tri[i] < 0 || A.high_tri[i] >= nh)
             rc = BK_OUT_OF_RANGE;
-    for (int64_t i = 0; rc == 0 && i < A.hw; i++)
-        if (A.triangle[i] >= m || A.triangle[i] < -1)
-            rc = BK_OUT_OF_RANGE;
+    for (int64_t s = 0; rc == 0 && s < A.passes; s++)
+        for (int64_t i = r0 * width; rc == 0 && i < r1 * width; i++)
+            if (A.triangle[s * A.hw + i] >= m || A.triangle[s * A.hw + i] < -1)
+                rc = BK_OUT_OF_RANGE;
     A.counts = rc == 0 ? calloc((size_t)(n_tasks > 0 ? n_tasks : 1) * 2, sizeof(int64_t)) : NULL;
     if (rc == 0 && A.counts == NULL)
         rc = BK_NO_MEMORY;
@@ -478,6 +566,6 @@ PyMethodDef bk_bake_methods[] = {
      "bake_raster(uv, triangles, *, offset, triangle, bary, interior=None, threads=0)"},
     {"bake_trace", (PyCFunction)(void (*)(void))py_bake_trace, METH_VARARGS | METH_KEYWORDS,
      "bake_trace(scene, frame, low_triangles, face_normals, triangle, bary, high_normals, "
-     "high_triangles, *, front, back, green, cage=None, hits, normal=None, object=None, "
-     "height=None, hit_triangle=None, hit_u=None, hit_v=None, threads=0) -> (samples, missed)"},
+     "high_triangles, *, width, rows, front, back, green, cage=None, image, channels, hits, covered, "
+     "hit_triangle=None, hit_u=None, hit_v=None, threads=0) -> (samples, missed)"},
     {NULL, NULL, 0, NULL}};

@@ -57,14 +57,15 @@
  *     in: as above; out: (k,) bool                               bake/rays.py
  * bake_raster(uv, triangles, *, offset, triangle, bary, interior=None, threads=0)
  *     in: (n, 2) f64, (m, 3) i64, offset (x, y)                  bake/texels.py
- *     out: (h, w) i32, (h, w, 3) f32, (h, w) u8
+ *     out: (h, w) i32, (h, w, 3) f32, (h, w) u8; returns the texels covered
  * bake_trace(scene, frame, low_triangles, face_normals, triangle, bary, high_normals,
- *            high_triangles, *, front, back, green, cage=None, hits, normal=None,
- *            object=None, height=None, hit_triangle=None, hit_u=None, hit_v=None,
+ *            high_triangles, *, width, rows=(0, H), front, back, green, cage=None, image,
+ *            channels, hits, covered, hit_triangle=None, hit_u=None, hit_v=None,
  *            threads=0) -> (samples, missed)                     bake/highpoly.py
- *     in: (nv, 10) f32, (m, 3) i64, (m, 3) f32, (hw,) i32, (hw, 3) f32, (nh, 3) f32,
- *         (mh, 3) i32, cage (nv, 3) f32; in/out: (hw,) i32, (hw, 3) f64 x 2, (hw,) f64;
- *     out: (hw,) i64, (hw,) f32 x 2. One pass of samples: ray, hit normal, encoding, sums.
+ *     in: (nv, 10) f32, (m, 3) i64, (m, 3) f32, (s, hw) i32, (s, hw, 3) f32, (nh, 3) f32,
+ *         (mh, 3) i32, cage (nv, 3) f32; out: (hw, c) f32, (hw,) i32, (hw,) bool,
+ *         (s, hw) i64, (s, hw) f32 x 2. Every pass of a band of rows: rays, hit normals,
+ *         encoding, and the maps averaged per texel.
  * dilate(image, coverage, padding) -> filled                   bake/pattern.py
  *     in/out: (h, w, c) f32; in: (h, w) bool. Chart padding, nearest chart texel.
  *
