@@ -37,7 +37,7 @@ from ..progress import report
 from ..mesh.model import ExtraAttribute, MeshFile, Primitive, validate_primitive
 from .ao import DEFAULT_AO_RAYS, MAX_AO_RAYS, ambient_occlusion
 from .padding import FILL_ALL, MAX_PADDING, pad_map
-from .texels import rasterize_pass, sample_offsets
+from .texels import sample_offsets
 from ..mesh.geometry import face_normals, repair_normals, vertex_normals
 from ..mesh.tangents.primitive import primitive_tangents
 from .rays import RayScene, worker_count
@@ -53,7 +53,7 @@ RAY_BOX_FACTOR = 2.0
 #: default AO distance as a share of the high-poly's bounding-box diagonal
 AO_DIAGONAL_SHARE = 0.25
 _CAGE = "_BUMPKIT_BAKE_CAGE"
-#: image rows traced per call (between progress reports); a multiple of the C tiles (32)
+#: image rows traced per call (between progress reports); a multiple of the C's bands (16)
 TRACE_ROWS = 256
 
 
@@ -334,7 +334,7 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
     options : BakeOptions (see its fields; :data:`DEFAULTS`)
     cage : like ``low`` with the same vertices and triangles, optional: rays start on the cage
         and travel towards the low surface (then ``ray_back`` is how far past it they look)
-    progress : callable(done_rays, total_rays), optional
+    progress : callable(done_rows, total_rows), optional: texel rows baked
     threads : threads; default :func:`bumpkit.bake.rays.worker_count` (the maps do not depend on it)
 
     Returns
@@ -364,37 +364,33 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
     # every map in one image, padded in one pass (the nearest-chart search is the same for all)
     widths = [3 if name in ("normal", "object-normal") else 1 for name in opts.maps]
     at = dict(zip(opts.maps, np.cumsum([0] + widths[:-1]).tolist()))
-    image = np.empty((hw, sum(widths)), np.float32)
-    hits = np.empty(hw, np.int32)
-    covered = np.empty(hw, bool)
+    image = np.empty((size, size, sum(widths)), np.float32)
+    hits = np.empty((size, size), np.int32)
+    covered = np.empty((size, size), bool)
     result_stats = {"rays": 0, "traced": 0, "missed": 0, "overlap": 0}
-    offsets = sample_offsets(opts.samples)
+    offsets = np.ascontiguousarray(sample_offsets(opts.samples), np.float64)
     n_pass = len(offsets)
-    triangle = np.empty((n_pass, hw), np.int32)
-    bary = np.zeros((n_pass, hw, 3), np.float32)
-    total = 0
-    for s, offset in enumerate(offsets):
-        ps = rasterize_pass(lowa.uvs, lowa.triangles, (size, size), offset, count_overlap=s == 0,
-                            threads=workers, out=(triangle[s], bary[s]))
-        result_stats["overlap"] = result_stats["overlap"] or ps.overlapping
-        total += ps.covered
+    uvs = np.ascontiguousarray(lowa.uvs, np.float64)
     hit_out = ({"hit_triangle": np.empty((n_pass, hw), np.int64), "hit_u": np.empty((n_pass, hw), np.float32),
                 "hit_v": np.empty((n_pass, hw), np.float32)} if "ao" in want else {})
     for r0 in range(0, size, TRACE_ROWS):
-        # one C call per band of rows (bumpkit/csrc/bake.c): every sample of every texel in
-        # it -- frame, ray, hit normal, encoding -- and each texel's maps, averaged over its
-        # samples in pass order by one thread (so they do not depend on the thread count)
-        n, missed = _native.bake_trace(
-            scene.handle, frame, lowa.triangles, lowa.face_normals, triangle, bary, hn, ht, width=size,
+        # one C call per band of rows (bumpkit/csrc/bake.c): the samples of every pass
+        # rasterised, then for each -- frame, ray, hit normal, encoding -- and each texel's
+        # maps, averaged over its samples in pass order by one thread (so they do not depend
+        # on the thread count)
+        n, missed, overlap = _native.bake_trace(
+            scene.handle, frame, lowa.triangles, lowa.face_normals, uvs, offsets, hn, ht,
             rows=(r0, min(size, r0 + TRACE_ROWS)), front=front, back=back,
             green=float(GREEN_SIGN[opts.convention]), cage=lowa.cage, image=image,
             channels=(at.get("normal", -1), at.get("object-normal", -1), at.get("height", -1)),
             hits=hits, covered=covered, threads=workers, **hit_out)
         result_stats["rays"] += n
         result_stats["missed"] += missed
-        report(progress, result_stats["rays"], total)
+        result_stats["overlap"] += overlap
+        report(progress, min(size, r0 + TRACE_ROWS), size)
     result_stats["traced"] = result_stats["rays"]
-    del triangle, bary
+    hits, covered = hits.reshape(-1), covered.reshape(-1)
+    image = image.reshape(hw, -1)
     if "ao" in want:
         ao = np.zeros(hw)
         for s in range(n_pass):

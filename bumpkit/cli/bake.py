@@ -136,7 +136,7 @@ def run_bake(args) -> int:
 
 
 class _LazyProgress:
-    """A :class:`bumpkit.progress.ProgressDisplay` that appears with the first ray samples
+    """A :class:`bumpkit.progress.ProgressDisplay` that appears with the first rows baked
     (a bake refused before its work, e.g. an existing output, prints only its error)."""
 
     def __init__(self, label: str):
@@ -173,7 +173,7 @@ def run_high_bake(args) -> int:
     glb = getattr(args, "glb", None)
     if options.unwrap and glb is None:
         raise InputError("--unwrap makes new UVs for LOW: add --glb OUT.glb so the maps come with them")
-    progress = _LazyProgress(f"bake {args.mesh.name} (ray samples)")
+    progress = _LazyProgress(f"bake {args.mesh.name} (texel rows)")
     try:
         result, written = bake_files(args.mesh, args.high, args.output, options, cage_path=args.cage, glb=glb,
                                      force=args.force, progress=progress, allow_external=args.allow_external_uris)

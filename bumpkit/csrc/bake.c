@@ -14,7 +14,7 @@
 #include <math.h>
 
 #define RASTER_BANDS 64  /* row bands of the rasteriser, one task each (at most) */
-#define TRACE_TILE 32    /* trace tasks are tiles of TRACE_TILE x TRACE_TILE texels */
+#define TRACE_BAND 16    /* rows per trace task */
 
 /* ---- rasteriser ---------------------------------------------------------------- */
 
@@ -22,16 +22,6 @@ typedef struct {
     double kb[3], kc[3];
     int64_t c0, c1, r0, r1;
 } raster_tri;
-
-typedef struct {
-    const raster_tri *tri;
-    int64_t m, h, w, n_bands;
-    double ox, oy;
-    int32_t *triangle;
-    float *bary;
-    uint8_t *interior;
-    int64_t *covered; /* per band */
-} raster_args;
 
 /* floor/ceil results clamped to [lo, hi] before the conversion (no overflow) */
 static inline int64_t clamp_i64(double x, int64_t lo, int64_t hi)
@@ -43,40 +33,111 @@ static inline int64_t clamp_i64(double x, int64_t lo, int64_t hi)
     return (int64_t)x;
 }
 
+/* Each triangle's barycentric weights as affine functions of the sample point, and the
+ * texels whose sample may lie inside for any sub-texel offset in [ox_lo, ox_hi] x
+ * [oy_lo, oy_hi]. Returns 0, or BK_OUT_OF_RANGE for an index outside the n UVs. */
+static int64_t raster_prepare(const double *uv, const int64_t *tris, int64_t n, int64_t m, int64_t h,
+                              int64_t w, double ox_lo, double ox_hi, double oy_lo, double oy_hi,
+                              raster_tri *T)
+{
+    for (int64_t i = 0; i < 3 * m; i++)
+        if (tris[i] < 0 || tris[i] >= n)
+            return BK_OUT_OF_RANGE;
+    for (int64_t k = 0; k < m; k++) {
+        const int64_t *t = tris + 3 * k;
+        /* texel-space corners: x = u W, y = (1 - v) H (rows downwards) */
+        double ax = uv[2 * t[0]] * (double)w, ay = (1.0 - uv[2 * t[0] + 1]) * (double)h;
+        double bx = uv[2 * t[1]] * (double)w, by = (1.0 - uv[2 * t[1] + 1]) * (double)h;
+        double cx = uv[2 * t[2]] * (double)w, cy = (1.0 - uv[2 * t[2] + 1]) * (double)h;
+        double area = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax);
+        raster_tri *R = &T[k];
+        R->c0 = 1;
+        R->c1 = 0; /* empty unless set below */
+        R->r0 = 1;
+        R->r1 = 0;
+        if (!(area != 0.0 && isfinite(area)))
+            continue;
+        double inv = 1.0 / area;
+        R->kb[0] = (cy - ay) * inv;
+        R->kb[1] = -(cx - ax) * inv;
+        R->kb[2] = ((cx - ax) * ay - (cy - ay) * ax) * inv;
+        R->kc[0] = -(by - ay) * inv;
+        R->kc[1] = (bx - ax) * inv;
+        R->kc[2] = ((by - ay) * ax - (bx - ax) * ay) * inv;
+        /* the box, widened by a hair so that samples the edge tolerance admits are tested */
+        double x_lo = fmin(fmin(ax, bx), cx) - ox_hi - 1e-6, x_hi = fmax(fmax(ax, bx), cx) - ox_lo + 1e-6;
+        double y_lo = fmin(fmin(ay, by), cy) - oy_hi - 1e-6, y_hi = fmax(fmax(ay, by), cy) - oy_lo + 1e-6;
+        R->c0 = clamp_i64(ceil(x_lo), 0, w);
+        R->c1 = clamp_i64(floor(x_hi), -1, w - 1);
+        R->r0 = clamp_i64(ceil(y_lo), 0, h);
+        R->r1 = clamp_i64(floor(y_hi), -1, h - 1);
+        if (R->r0 > R->r1 || R->c0 > R->c1) {
+            R->c0 = 1;
+            R->c1 = 0;
+        }
+    }
+    return 0;
+}
+
+/* Rows [row0, row1) of one sample pass (offset ox, oy): the triangle each texel's sample
+ * lies in (-1: none) and its weights, into arrays indexed (row - row0) * w + col, and the
+ * count of triangles strictly containing it (up to 2, when interior is not NULL).
+ * Returns the texels covered. */
+static int64_t raster_rows(const raster_tri *T, int64_t m, int64_t row0, int64_t row1, int64_t w, double ox,
+                           double oy, int32_t *triangle, float *bary, uint8_t *interior)
+{
+    const double eps = 1e-9, strict = 1e-6; /* texels.py: EDGE_EPS, INTERIOR_EPS */
+    int64_t covered = 0;
+    for (int64_t i = 0; i < (row1 - row0) * w; i++)
+        triangle[i] = -1;
+    if (interior != NULL)
+        memset(interior, 0, (size_t)((row1 - row0) * w));
+    for (int64_t k = 0; k < m; k++) {
+        const raster_tri *R = &T[k];
+        if (R->c0 > R->c1 || R->r1 < row0 || R->r0 >= row1)
+            continue;
+        int64_t r0 = R->r0 > row0 ? R->r0 : row0, r1 = R->r1 < row1 - 1 ? R->r1 : row1 - 1;
+        const double db = R->kb[0] * ox + R->kb[1] * oy, dc = R->kc[0] * ox + R->kc[1] * oy;
+        for (int64_t row = r0; row <= r1; row++) {
+            for (int64_t col = R->c0; col <= R->c1; col++) {
+                double wb = (R->kb[0] * (double)col + R->kb[1] * (double)row + R->kb[2]) + db;
+                double wc = (R->kc[0] * (double)col + R->kc[1] * (double)row + R->kc[2]) + dc;
+                double wa = 1.0 - wb - wc;
+                if (!(wa > -eps && wb > -eps && wc > -eps))
+                    continue;
+                int64_t at = (row - row0) * w + col;
+                if (triangle[at] < 0) { /* the lowest-numbered triangle keeps it */
+                    covered++;
+                    triangle[at] = (int32_t)k;
+                    bary[3 * at] = (float)wa;
+                    bary[3 * at + 1] = (float)wb;
+                    bary[3 * at + 2] = (float)wc;
+                }
+                if (interior != NULL && wa > strict && wb > strict && wc > strict && interior[at] < 2)
+                    interior[at]++;
+            }
+        }
+    }
+    return covered;
+}
+
+typedef struct {
+    const raster_tri *tri;
+    int64_t m, h, w, n_bands;
+    double ox, oy;
+    int32_t *triangle;
+    float *bary;
+    uint8_t *interior;
+    int64_t *covered; /* per band */
+} raster_args;
+
 static int raster_band(void *ctx, int64_t band, int worker)
 {
     (void)worker;
     const raster_args *A = (const raster_args *)ctx;
-    const int64_t w = A->w;
-    const int64_t row0 = A->h * band / A->n_bands, row1 = A->h * (band + 1) / A->n_bands - 1;
-    const double eps = 1e-9, strict = 1e-6; /* texels.py: EDGE_EPS, INTERIOR_EPS */
-    for (int64_t k = 0; k < A->m; k++) {
-        const raster_tri *T = &A->tri[k];
-        if (T->c0 > T->c1)
-            continue;
-        int64_t r0 = T->r0 > row0 ? T->r0 : row0, r1 = T->r1 < row1 ? T->r1 : row1;
-        const double db = T->kb[0] * A->ox + T->kb[1] * A->oy, dc = T->kc[0] * A->ox + T->kc[1] * A->oy;
-        for (int64_t row = r0; row <= r1; row++) {
-            for (int64_t col = T->c0; col <= T->c1; col++) {
-                double wb = (T->kb[0] * (double)col + T->kb[1] * (double)row + T->kb[2]) + db;
-                double wc = (T->kc[0] * (double)col + T->kc[1] * (double)row + T->kc[2]) + dc;
-                double wa = 1.0 - wb - wc;
-                if (!(wa > -eps && wb > -eps && wc > -eps))
-                    continue;
-                int64_t texel = row * w + col;
-                if (A->triangle[texel] < 0) { /* the lowest-numbered triangle keeps it */
-                    A->covered[band]++;
-                    A->triangle[texel] = (int32_t)k;
-                    A->bary[3 * texel] = (float)wa;
-                    A->bary[3 * texel + 1] = (float)wb;
-                    A->bary[3 * texel + 2] = (float)wc;
-                }
-                if (A->interior != NULL && wa > strict && wb > strict && wc > strict &&
-                    A->interior[texel] < 2)
-                    A->interior[texel]++;
-            }
-        }
-    }
+    const int64_t row0 = A->h * band / A->n_bands, row1 = A->h * (band + 1) / A->n_bands, off = row0 * A->w;
+    A->covered[band] = raster_rows(A->tri, A->m, row0, row1, A->w, A->ox, A->oy, A->triangle + off,
+                                   A->bary + 3 * off, A->interior ? A->interior + off : NULL);
     return 0;
 }
 
@@ -122,44 +183,9 @@ static PyObject *py_bake_raster(PyObject *self, PyObject *args, PyObject *kwargs
     A.covered = calloc(RASTER_BANDS, sizeof(int64_t));
     if (T == NULL || A.covered == NULL)
         rc = BK_NO_MEMORY;
-    for (int64_t i = 0; rc == 0 && i < 3 * m; i++)
-        if (tris[i] < 0 || tris[i] >= n)
-            rc = BK_OUT_OF_RANGE;
-    for (int64_t k = 0; rc == 0 && k < m; k++) {
-        const int64_t *t = tris + 3 * k;
-        /* texel-space corners: x = u W, y = (1 - v) H (rows downwards) */
-        double ax = uv[2 * t[0]] * (double)w, ay = (1.0 - uv[2 * t[0] + 1]) * (double)h;
-        double bx = uv[2 * t[1]] * (double)w, by = (1.0 - uv[2 * t[1] + 1]) * (double)h;
-        double cx = uv[2 * t[2]] * (double)w, cy = (1.0 - uv[2 * t[2] + 1]) * (double)h;
-        double area = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax);
-        raster_tri *R = &T[k];
-        R->c0 = 1;
-        R->c1 = 0; /* empty unless set below */
-        if (!(area != 0.0 && isfinite(area)))
-            continue;
-        double inv = 1.0 / area;
-        R->kb[0] = (cy - ay) * inv;
-        R->kb[1] = -(cx - ax) * inv;
-        R->kb[2] = ((cx - ax) * ay - (cy - ay) * ax) * inv;
-        R->kc[0] = -(by - ay) * inv;
-        R->kc[1] = (bx - ax) * inv;
-        R->kc[2] = ((by - ay) * ax - (bx - ax) * ay) * inv;
-        /* every texel whose sample may be inside: the box, widened by a hair so that
-         * samples the edge tolerance admits are tested too */
-        double x_lo = fmin(fmin(ax, bx), cx) - ox - 1e-6, x_hi = fmax(fmax(ax, bx), cx) - ox + 1e-6;
-        double y_lo = fmin(fmin(ay, by), cy) - oy - 1e-6, y_hi = fmax(fmax(ay, by), cy) - oy + 1e-6;
-        R->c0 = clamp_i64(ceil(x_lo), 0, w);
-        R->c1 = clamp_i64(floor(x_hi), -1, w - 1);
-        R->r0 = clamp_i64(ceil(y_lo), 0, h);
-        R->r1 = clamp_i64(floor(y_hi), -1, h - 1);
-        if (R->r0 > R->r1)
-            R->c1 = R->c0 - 1;
-    }
+    if (rc == 0)
+        rc = raster_prepare(uv, tris, n, m, h, w, ox, ox, oy, oy, T);
     if (rc == 0) {
-        for (int64_t i = 0; i < h * w; i++)
-            A.triangle[i] = -1;
-        if (A.interior != NULL)
-            memset(A.interior, 0, (size_t)(h * w));
         A.tri = T;
         A.n_bands = h < RASTER_BANDS ? h : RASTER_BANDS;
         if (A.n_bands > 0)
@@ -177,14 +203,29 @@ static PyObject *py_bake_raster(PyObject *self, PyObject *args, PyObject *kwargs
 
 /* ---- tracing -------------------------------------------------------------------- */
 
+/* one texel's sums, over its samples in pass order */
+typedef struct {
+    double normal[3], object[3], height;
+    int32_t hits;
+    bool covered;
+} texel_sum;
+
+/* a worker's scratch for one band: every pass's samples, and the band's sums */
+typedef struct {
+    int32_t *triangle; /* (passes, TRACE_BAND * w) */
+    float *bary;       /* (passes, TRACE_BAND * w, 3) */
+    uint8_t *interior; /* (TRACE_BAND * w) */
+    texel_sum *sums;   /* (TRACE_BAND * w) */
+} trace_scratch;
+
 typedef struct {
     RTCScene scene;
     const float *frame;           /* (nv, 10): position, normal, tangent (xyz w) */
     const float *cage;            /* (nv, 3) or NULL */
     const int64_t *low_tri;       /* (m, 3) */
     const float *face_normal;     /* (m, 3) */
-    const int32_t *triangle;      /* (s, hw) each pass's samples: low triangle or -1 */
-    const float *bary;            /* (s, hw, 3) */
+    const raster_tri *raster;     /* (m,) the low-poly's UV triangles */
+    const double *offsets;        /* (passes, 2) sub-texel sample positions */
     const float *high_normal;     /* (nh, 3) unit */
     const int32_t *high_tri;      /* (mh, 3) */
     int64_t hw, width, passes, m, mh, row_begin, row_end;
@@ -193,9 +234,10 @@ typedef struct {
     int64_t channels, normal_at, object_at, height_at; /* where each map is in image, -1: not baked */
     int32_t *hits;                /* (hw,): samples that hit */
     bool *covered;                /* (hw,): texels with a sample inside a chart */
-    int64_t *hit_triangle;        /* (s, hw) or NULL: the hit (for occlusion) */
+    int64_t *hit_triangle;        /* (passes, hw) or NULL: the hit (for occlusion) */
     float *hit_u, *hit_v;
-    int64_t *counts;              /* (n_tasks, 2): samples, misses */
+    trace_scratch *scratch;       /* one per worker */
+    int64_t *counts;              /* (n_tasks, 3): samples, misses, overlapping texels */
 } trace_args;
 
 static inline float dot3(const float *a, const float *b)
@@ -245,13 +287,6 @@ typedef struct {
     float f[10]; /* position, normal, tangent (xyz w), interpolated */
     float dir[3];
 } sample;
-
-/* one texel's sums, over its samples in pass order */
-typedef struct {
-    double normal[3], object[3], height;
-    int32_t hits;
-    bool covered;
-} texel_sum;
 
 /* the hit's normal into the texel's sums (or the sample counted as missed) */
 static void finish(const trace_args *A, texel_sum *T, const sample *S, bk_line_hit h, int64_t *missed)
@@ -342,82 +377,83 @@ static void flush(const trace_args *A, texel_sum *sums, const sample *S, int n, 
         finish(A, &sums[S[r].texel], &S[r], h[r], missed);
 }
 
-/* One tile of texels, every pass of a texel after the other: the sub-texel samples of a
- * texel are nearly the same ray, so Embree finds its nodes still in the cache. */
+/* One band of TRACE_BAND rows: its samples rasterised for every pass, then traced texel
+ * by texel, every pass of a texel after the other (they are nearly the same ray), in
+ * packets of 8, and each texel's maps written out. */
 static int trace_task(void *ctx, int64_t task, int worker)
 {
-    (void)worker;
     const trace_args *A = (const trace_args *)ctx;
-    const int64_t w = A->width, h = A->row_end, tiles_x = (w + TRACE_TILE - 1) / TRACE_TILE;
-    const int64_t row0 = A->row_begin + task / tiles_x * TRACE_TILE, col0 = task % tiles_x * TRACE_TILE;
-    const int64_t row1 = row0 + TRACE_TILE < h ? row0 + TRACE_TILE : h;
-    const int64_t col1 = col0 + TRACE_TILE < w ? col0 + TRACE_TILE : w;
-    int64_t samples = 0, missed = 0;
+    const trace_scratch *W = &A->scratch[worker];
+    const int64_t w = A->width, row0 = A->row_begin + task * TRACE_BAND;
+    const int64_t row1 = row0 + TRACE_BAND < A->row_end ? row0 + TRACE_BAND : A->row_end;
+    const int64_t band = (row1 - row0) * w;
+    int64_t samples = 0, missed = 0, overlapping = 0;
+    for (int64_t s = 0; s < A->passes; s++)
+        raster_rows(A->raster, A->m, row0, row1, w, A->offsets[2 * s], A->offsets[2 * s + 1],
+                    W->triangle + s * band, W->bary + 3 * s * band, s == 0 ? W->interior : NULL);
+    for (int64_t i = 0; i < band; i++)
+        overlapping += W->interior[i] >= 2;
+    memset(W->sums, 0, (size_t)band * sizeof(texel_sum));
     sample packet[8]; /* neighbouring samples, traced together */
     int n = 0;
-    texel_sum sums[TRACE_TILE * TRACE_TILE]; /* the tile's, row-major */
-    memset(sums, 0, sizeof(sums));
-    for (int64_t row = row0; row < row1; row++) {
-        for (int64_t col = col0; col < col1; col++) {
-            const int64_t i = row * w + col, local = (row - row0) * TRACE_TILE + (col - col0);
-            for (int64_t s = 0; s < A->passes; s++) {
-                const int64_t slot = s * A->hw + i;
-                int32_t k = A->triangle[slot];
-                if (A->hit_triangle != NULL)
-                    A->hit_triangle[slot] = -1;
-                if (k < 0)
-                    continue;
-                samples++;
-                sums[local].covered = true;
-                sample *S = &packet[n];
-                S->texel = local;
-                S->slot = slot;
-                const int64_t *c = A->low_tri + 3 * (int64_t)k;
-                const float *bw = A->bary + 3 * slot;
-                const float *f0 = A->frame + 10 * c[0], *f1 = A->frame + 10 * c[1], *f2 = A->frame + 10 * c[2];
-                for (int j = 0; j < 10; j++) {
-                    S->f[j] = f0[j] * bw[0];
-                    S->f[j] += f1[j] * bw[1];
-                    S->f[j] += f2[j] * bw[2];
-                }
-                const float *nrm = S->f + 3;
-                float len = sqrtf(dot3(nrm, nrm));
-                if (len > 1e-12f) {
-                    S->dir[0] = nrm[0] / len;
-                    S->dir[1] = nrm[1] / len;
-                    S->dir[2] = nrm[2] / len;
-                } else {
-                    memcpy(S->dir, A->face_normal + 3 * (int64_t)k, sizeof(S->dir));
-                }
-                if (A->cage != NULL) {
-                    finish(A, &sums[local], S, cage_ray(A, c, bw, S), &missed);
-                } else if (++n == 8) {
-                    flush(A, sums, packet, n, &missed);
-                    n = 0;
-                }
+    for (int64_t local = 0; local < band; local++) {
+        const int64_t i = row0 * w + local;
+        for (int64_t s = 0; s < A->passes; s++) {
+            const int64_t slot = s * A->hw + i;
+            int32_t k = W->triangle[s * band + local];
+            if (A->hit_triangle != NULL)
+                A->hit_triangle[slot] = -1;
+            if (k < 0)
+                continue;
+            samples++;
+            W->sums[local].covered = true;
+            sample *S = &packet[n];
+            S->texel = local;
+            S->slot = slot;
+            const int64_t *c = A->low_tri + 3 * (int64_t)k;
+            const float *bw = W->bary + 3 * (s * band + local);
+            const float *f0 = A->frame + 10 * c[0], *f1 = A->frame + 10 * c[1], *f2 = A->frame + 10 * c[2];
+            for (int j = 0; j < 10; j++) {
+                S->f[j] = f0[j] * bw[0];
+                S->f[j] += f1[j] * bw[1];
+                S->f[j] += f2[j] * bw[2];
+            }
+            const float *nrm = S->f + 3;
+            float len = sqrtf(dot3(nrm, nrm));
+            if (len > 1e-12f) {
+                S->dir[0] = nrm[0] / len;
+                S->dir[1] = nrm[1] / len;
+                S->dir[2] = nrm[2] / len;
+            } else {
+                memcpy(S->dir, A->face_normal + 3 * (int64_t)k, sizeof(S->dir));
+            }
+            if (A->cage != NULL) {
+                finish(A, &W->sums[local], S, cage_ray(A, c, bw, S), &missed);
+            } else if (++n == 8) {
+                flush(A, W->sums, packet, n, &missed);
+                n = 0;
             }
         }
     }
     if (n > 0)
-        flush(A, sums, packet, n, &missed);
-    /* the tile's texels: averaged and normalised as the maps hold them */
-    for (int64_t row = row0; row < row1; row++) {
-        for (int64_t col = col0; col < col1; col++) {
-            const int64_t i = row * w + col;
-            const texel_sum *T = &sums[(row - row0) * TRACE_TILE + (col - col0)];
-            float *px = A->image + i * A->channels;
-            A->hits[i] = T->hits;
-            A->covered[i] = T->covered;
-            if (A->normal_at >= 0)
-                put_unit(px + A->normal_at, T->normal, T->hits);
-            if (A->object_at >= 0)
-                put_unit(px + A->object_at, T->object, T->hits);
-            if (A->height_at >= 0)
-                px[A->height_at] = (float)(T->height / (T->hits > 0 ? T->hits : 1));
-        }
+        flush(A, W->sums, packet, n, &missed);
+    /* the band's texels: averaged and normalised as the maps hold them */
+    for (int64_t local = 0; local < band; local++) {
+        const int64_t i = row0 * w + local;
+        const texel_sum *T = &W->sums[local];
+        float *px = A->image + i * A->channels;
+        A->hits[i] = T->hits;
+        A->covered[i] = T->covered;
+        if (A->normal_at >= 0)
+            put_unit(px + A->normal_at, T->normal, T->hits);
+        if (A->object_at >= 0)
+            put_unit(px + A->object_at, T->object, T->hits);
+        if (A->height_at >= 0)
+            px[A->height_at] = (float)(T->height / (T->hits > 0 ? T->hits : 1));
     }
-    A->counts[2 * task] = samples;
-    A->counts[2 * task + 1] = missed;
+    A->counts[3 * task] = samples;
+    A->counts[3 * task + 1] = missed;
+    A->counts[3 * task + 2] = overlapping;
     return 0;
 }
 
@@ -433,34 +469,35 @@ static void *optional_out(bk_args *a, PyObject *o, enum bk_type t, const char *n
     return p;
 }
 
-/* bake_trace(scene, frame, low_triangles, face_normals, triangle, bary, high_normals,
- *            high_triangles, *, width, rows=(0, H), front, back, green, cage=None, image,
+/* bake_trace(scene, frame, low_triangles, face_normals, uv, offsets, high_normals,
+ *            high_triangles, *, rows=(0, H), front, back, green, cage=None, image,
  *            channels=(normal, object, height), hits, covered, hit_triangle=None, hit_u=None,
- *            hit_v=None, threads=0) -> (samples, missed)
- *   in: frame (nv, 10) f32; low_triangles (m, 3) i64; face_normals (m, 3) f32;
- *       triangle (s, hw) i32 and bary (s, hw, 3) f32 from bake_raster, one row per pass;
- *       high_normals (nh, 3) f32; high_triangles (mh, 3) i32 (the scene's); cage (nv, 3)
- *       f32; width: the image's, hw = H * width; rows: the image rows to trace, [r0, r1);
- *       channels: where image holds the tangent-space normal, the object-space normal and
- *       the height (-1: not baked)
- *   out (the rows' texels): image (hw, c) f32, the average of each map ((0, 0, 1) and 0
- *       where nothing hit); hits (hw,) i32; covered (hw,) bool; hit_triangle (s, hw) i64
- *       (-1: none), hit_u, hit_v (s, hw) f32 */
+ *            hit_v=None, threads=0) -> (samples, missed, overlapping)
+ *   in: frame (nv, 10) f32; low_triangles (m, 3) i64; face_normals (m, 3) f32; uv (nv, 2)
+ *       f64 (v up); offsets (s, 2) f64, the sub-texel samples (x, y); high_normals (nh, 3)
+ *       f32; high_triangles (mh, 3) i32 (the scene's); cage (nv, 3) f32; rows: the image
+ *       rows to trace, [r0, r1); channels: where image holds the tangent-space normal, the
+ *       object-space normal and the height (-1: not baked)
+ *   out (the rows' texels): image (H, W, c) f32, the average of each map ((0, 0, 1) and 0
+ *       where nothing hit); hits (H, W) i32; covered (H, W) bool; hit_triangle (s, H * W)
+ *       i64 (-1: none), hit_u, hit_v (s, H * W) f32
+ *   returns the samples inside a chart, those of them that missed, and the texels whose
+ *   first sample lies strictly inside two triangles */
 static PyObject *py_bake_trace(PyObject *self, PyObject *args, PyObject *kwargs)
 {
-    static char *kwlist[] = {"scene", "frame", "low_triangles", "face_normals", "triangle", "bary",
-                             "high_normals", "high_triangles", "width", "rows", "front", "back", "green",
-                             "cage", "image", "channels", "hits", "covered", "hit_triangle", "hit_u",
-                             "hit_v", "threads", NULL};
-    PyObject *o_scene, *o_frame, *o_lt, *o_fn, *o_tri, *o_bary, *o_hn, *o_ht, *o_cage = Py_None;
+    static char *kwlist[] = {"scene", "frame", "low_triangles", "face_normals", "uv", "offsets",
+                             "high_normals", "high_triangles", "rows", "front", "back", "green", "cage",
+                             "image", "channels", "hits", "covered", "hit_triangle", "hit_u", "hit_v",
+                             "threads", NULL};
+    PyObject *o_scene, *o_frame, *o_lt, *o_fn, *o_uv, *o_off, *o_hn, *o_ht, *o_cage = Py_None;
     PyObject *o_img = NULL, *o_hits = NULL, *o_cov = NULL, *o_htri = NULL, *o_hu = NULL, *o_hv = NULL;
     float front = 0, back = 0, green = 1;
     int threads = 0;
-    long long width = 0, r0 = 0, r1 = -1, at_n = -1, at_o = -1, at_h = -1;
-    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OOOOOOOO|$L(LL)fffOO(LLL)OOOOOi", kwlist, &o_scene,
-                                     &o_frame, &o_lt, &o_fn, &o_tri, &o_bary, &o_hn, &o_ht, &width, &r0,
-                                     &r1, &front, &back, &green, &o_cage, &o_img, &at_n, &at_o, &at_h,
-                                     &o_hits, &o_cov, &o_htri, &o_hu, &o_hv, &threads))
+    long long r0 = 0, r1 = -1, at_n = -1, at_o = -1, at_h = -1;
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OOOOOOOO|$(LL)fffOO(LLL)OOOOOi", kwlist, &o_scene,
+                                     &o_frame, &o_lt, &o_fn, &o_uv, &o_off, &o_hn, &o_ht, &r0, &r1, &front,
+                                     &back, &green, &o_cage, &o_img, &at_n, &at_o, &at_h, &o_hits, &o_cov,
+                                     &o_htri, &o_hu, &o_hv, &threads))
         return NULL;
     PyObject *req[] = {o_img, o_hits, o_cov};
     if (!bk_required(req, (const char *const[]){"image", "hits", "covered"}, 3, "bake_trace"))
@@ -469,47 +506,45 @@ static PyObject *py_bake_trace(PyObject *self, PyObject *args, PyObject *kwargs)
     if ((A.scene = bk_scene_from(o_scene)) == NULL)
         return NULL;
     bk_args a = {.n = 0};
-    Py_ssize_t sf[2], sl[2], sh[2], st[2], sc[2], si[2];
+    Py_ssize_t sf[2], sl[2], sh[2], st[2], so[2], si[3];
     int failed = 0;
+    const double *uv = NULL;
     A.frame = bk_array(&a, o_frame, BK_F32, 0, "frame", 2, BK_SHAPE(BK_ANY, 10), sf);
     A.low_tri = A.frame ? bk_array(&a, o_lt, BK_I64, 0, "low_triangles", 2, BK_SHAPE(BK_ANY, 3), sl) : NULL;
     A.face_normal = A.low_tri ? bk_array(&a, o_fn, BK_F32, 0, "face_normals", 2, BK_SHAPE(sl[0], 3), NULL)
                               : NULL;
-    A.triangle = A.face_normal ? bk_array(&a, o_tri, BK_I32, 0, "triangle", 2, BK_SHAPE(BK_ANY, BK_ANY), sc)
-                               : NULL;
-    A.bary = A.triangle ? bk_array(&a, o_bary, BK_F32, 0, "bary", 3, BK_SHAPE(sc[0], sc[1], 3), NULL) : NULL;
-    A.high_normal = A.bary ? bk_array(&a, o_hn, BK_F32, 0, "high_normals", 2, BK_SHAPE(BK_ANY, 3), sh) : NULL;
+    uv = A.face_normal ? bk_array(&a, o_uv, BK_F64, 0, "uv", 2, BK_SHAPE(sf[0], 2), NULL) : NULL;
+    A.offsets = uv ? bk_array(&a, o_off, BK_F64, 0, "offsets", 2, BK_SHAPE(BK_ANY, 2), so) : NULL;
+    A.high_normal = A.offsets ? bk_array(&a, o_hn, BK_F32, 0, "high_normals", 2, BK_SHAPE(BK_ANY, 3), sh)
+                              : NULL;
     A.high_tri = A.high_normal ? bk_array(&a, o_ht, BK_I32, 0, "high_triangles", 2, BK_SHAPE(BK_ANY, 3), st)
                                : NULL;
     if (A.high_tri != NULL && o_cage != Py_None)
         A.cage = bk_array(&a, o_cage, BK_F32, 0, "cage", 2, BK_SHAPE(sf[0], 3), NULL);
     A.image = (A.high_tri && (o_cage == Py_None || A.cage))
-                  ? bk_array(&a, o_img, BK_F32, 1, "image", 2, BK_SHAPE(sc[1], BK_ANY), si)
+                  ? bk_array(&a, o_img, BK_F32, 1, "image", 3, BK_SHAPE(BK_ANY, BK_ANY, BK_ANY), si)
                   : NULL;
-    A.hits = A.image ? bk_array(&a, o_hits, BK_I32, 1, "hits", 1, BK_SHAPE(sc[1]), NULL) : NULL;
-    A.covered = A.hits ? bk_array(&a, o_cov, BK_BOOL, 1, "covered", 1, BK_SHAPE(sc[1]), NULL) : NULL;
+    A.hits = A.image ? bk_array(&a, o_hits, BK_I32, 1, "hits", 2, BK_SHAPE(si[0], si[1]), NULL) : NULL;
+    A.covered = A.hits ? bk_array(&a, o_cov, BK_BOOL, 1, "covered", 2, BK_SHAPE(si[0], si[1]), NULL) : NULL;
     failed = A.covered == NULL;
-    A.hit_triangle = optional_out(&a, o_htri, BK_I64, "hit_triangle", sc[0], sc[1], &failed);
+    const int64_t hw = failed ? 0 : (int64_t)si[0] * si[1];
+    A.hit_triangle = optional_out(&a, o_htri, BK_I64, "hit_triangle", so[0], hw, &failed);
     if (A.hit_triangle != NULL) {
-        A.hit_u = optional_out(&a, o_hu, BK_F32, "hit_u", sc[0], sc[1], &failed);
-        A.hit_v = optional_out(&a, o_hv, BK_F32, "hit_v", sc[0], sc[1], &failed);
+        A.hit_u = optional_out(&a, o_hu, BK_F32, "hit_u", so[0], hw, &failed);
+        A.hit_v = optional_out(&a, o_hv, BK_F32, "hit_v", so[0], hw, &failed);
         if (!failed && (A.hit_u == NULL || A.hit_v == NULL)) {
             PyErr_SetString(PyExc_TypeError, "bake_trace: hit_triangle needs hit_u and hit_v");
             failed = 1;
         }
     }
-    if (!failed && (width < 1 || sc[1] % width != 0)) {
-        PyErr_SetString(PyExc_ValueError, "bake_trace: width must divide the texel count");
-        failed = 1;
-    }
     if (!failed && r1 < 0)
-        r1 = sc[1] / width;
-    if (!failed && (r0 < 0 || r0 > r1 || r1 > sc[1] / width)) {
+        r1 = si[0];
+    if (!failed && (r0 < 0 || r0 > r1 || r1 > si[0])) {
         PyErr_SetString(PyExc_ValueError, "bake_trace: rows out of range");
         failed = 1;
     }
-    if (!failed && (at_n < -1 || at_n + 3 > si[1] || at_o < -1 || at_o + 3 > si[1] || at_h < -1 ||
-                    at_h + 1 > si[1])) {
+    if (!failed && (at_n < -1 || at_n + 3 > si[2] || at_o < -1 || at_o + 3 > si[2] || at_h < -1 ||
+                    at_h + 1 > si[2])) {
         PyErr_SetString(PyExc_ValueError, "bake_trace: a channel is outside the image");
         failed = 1;
     }
@@ -517,10 +552,10 @@ static PyObject *py_bake_trace(PyObject *self, PyObject *args, PyObject *kwargs)
         bk_release(&a);
         return NULL;
     }
-    const int64_t nv = sf[0], m = sl[0], nh = sh[0];
-    A.passes = sc[0];
-    A.hw = sc[1];
-    A.width = width;
+    const int64_t nv = sf[0], m = sl[0], nh = sh[0], h = si[0], w = si[1];
+    A.passes = so[0];
+    A.hw = hw;
+    A.width = w;
     A.row_begin = r0;
     A.row_end = r1;
     A.m = m;
@@ -528,44 +563,70 @@ static PyObject *py_bake_trace(PyObject *self, PyObject *args, PyObject *kwargs)
     A.front = front;
     A.back = back;
     A.green = green;
-    A.channels = si[1];
+    A.channels = si[2];
     A.normal_at = at_n;
     A.object_at = at_o;
     A.height_at = at_h;
-    const int64_t n_tasks = ((width + TRACE_TILE - 1) / TRACE_TILE) * ((r1 - r0 + TRACE_TILE - 1) / TRACE_TILE);
-    int64_t rc = 0, samples = 0, missed = 0;
+    const int64_t n_tasks = (r1 - r0 + TRACE_BAND - 1) / TRACE_BAND;
+    const int workers = n_tasks < 1 ? 1 : threads > 0 ? (threads < n_tasks ? threads : (int)n_tasks)
+                                                      : bk_workers(n_tasks);
+    int64_t rc = 0, samples = 0, missed = 0, overlapping = 0;
+    double ox_lo = 1.0, ox_hi = 0.0, oy_lo = 1.0, oy_hi = 0.0;
+    for (int64_t s = 0; s < A.passes; s++) {
+        ox_lo = fmin(ox_lo, A.offsets[2 * s]);
+        ox_hi = fmax(ox_hi, A.offsets[2 * s]);
+        oy_lo = fmin(oy_lo, A.offsets[2 * s + 1]);
+        oy_hi = fmax(oy_hi, A.offsets[2 * s + 1]);
+    }
     Py_BEGIN_ALLOW_THREADS
-    for (int64_t i = 0; i < 3 * m; i++)
-        if (A.low_tri[i] < 0 || A.low_tri[i] >= nv)
-            rc = BK_OUT_OF_RANGE;
+    raster_tri *T = malloc((size_t)(m > 0 ? m : 1) * sizeof(raster_tri));
+    A.counts = calloc((size_t)(n_tasks > 0 ? n_tasks : 1) * 3, sizeof(int64_t));
+    A.scratch = calloc((size_t)workers, sizeof(trace_scratch));
+    if (T == NULL || A.counts == NULL || A.scratch == NULL)
+        rc = BK_NO_MEMORY;
+    const size_t band = (size_t)TRACE_BAND * (size_t)w, passes = (size_t)(A.passes > 0 ? A.passes : 1);
+    for (int k = 0; rc == 0 && k < workers; k++) {
+        trace_scratch *W = &A.scratch[k];
+        W->triangle = malloc(passes * band * sizeof(int32_t));
+        W->bary = malloc(passes * band * 3 * sizeof(float));
+        W->interior = malloc(band);
+        W->sums = malloc(band * sizeof(texel_sum));
+        if (W->triangle == NULL || W->bary == NULL || W->interior == NULL || W->sums == NULL)
+            rc = BK_NO_MEMORY;
+    }
+    if (rc == 0)
+        rc = raster_prepare(uv, A.low_tri, nv, m, h, w, ox_lo, ox_hi, oy_lo, oy_hi, T);
     for (int64_t i = 0; rc == 0 && i < 3 * A.mh; i++)
         if (A.high_tri[i] < 0 || A.high_tri[i] >= nh)
             rc = BK_OUT_OF_RANGE;
-    for (int64_t s = 0; rc == 0 && s < A.passes; s++)
-        for (int64_t i = r0 * width; rc == 0 && i < r1 * width; i++)
-            if (A.triangle[s * A.hw + i] >= m || A.triangle[s * A.hw + i] < -1)
-                rc = BK_OUT_OF_RANGE;
-    A.counts = rc == 0 ? calloc((size_t)(n_tasks > 0 ? n_tasks : 1) * 2, sizeof(int64_t)) : NULL;
-    if (rc == 0 && A.counts == NULL)
-        rc = BK_NO_MEMORY;
+    A.raster = T;
     if (rc == 0 && n_tasks > 0)
-        bk_parallel_for(n_tasks, threads > 0 ? threads : bk_workers(n_tasks), trace_task, &A);
+        bk_parallel_for(n_tasks, workers, trace_task, &A);
     for (int64_t t = 0; rc == 0 && t < n_tasks; t++) {
-        samples += A.counts[2 * t];
-        missed += A.counts[2 * t + 1];
+        samples += A.counts[3 * t];
+        missed += A.counts[3 * t + 1];
+        overlapping += A.counts[3 * t + 2];
     }
+    for (int k = 0; A.scratch != NULL && k < workers; k++) {
+        free(A.scratch[k].triangle);
+        free(A.scratch[k].bary);
+        free(A.scratch[k].interior);
+        free(A.scratch[k].sums);
+    }
+    free(A.scratch);
     free(A.counts);
+    free(T);
     Py_END_ALLOW_THREADS
     if (bk_status(&a, rc, PyExc_IndexError, "bake_trace: index out of range") != 0)
         return NULL;
-    return Py_BuildValue("LL", (long long)samples, (long long)missed);
+    return Py_BuildValue("LLL", (long long)samples, (long long)missed, (long long)overlapping);
 }
 
 PyMethodDef bk_bake_methods[] = {
     {"bake_raster", (PyCFunction)(void (*)(void))py_bake_raster, METH_VARARGS | METH_KEYWORDS,
      "bake_raster(uv, triangles, *, offset, triangle, bary, interior=None, threads=0)"},
     {"bake_trace", (PyCFunction)(void (*)(void))py_bake_trace, METH_VARARGS | METH_KEYWORDS,
-     "bake_trace(scene, frame, low_triangles, face_normals, triangle, bary, high_normals, "
-     "high_triangles, *, width, rows, front, back, green, cage=None, image, channels, hits, covered, "
-     "hit_triangle=None, hit_u=None, hit_v=None, threads=0) -> (samples, missed)"},
+     "bake_trace(scene, frame, low_triangles, face_normals, uv, offsets, high_normals, high_triangles, "
+     "*, rows, front, back, green, cage=None, image, channels, hits, covered, hit_triangle=None, "
+     "hit_u=None, hit_v=None, threads=0) -> (samples, missed, overlapping)"},
     {NULL, NULL, 0, NULL}};
