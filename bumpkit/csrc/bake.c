@@ -256,15 +256,15 @@ static inline void cross3(const float *a, const float *b, float *out)
 static void encode(const float *n, const float *nn, const float *tan, float green, float *xyz)
 {
     const float *t = tan;
-    float sign = tan[3] < 0.0f ? -1.0f : 1.0f, b[3], bxn[3], nxt[3], txb[3];
-    cross3(nn, t, b);
-    b[0] *= sign;
-    b[1] *= sign;
-    b[2] *= sign;
+    float sign = tan[3] < 0.0f ? -1.0f : 1.0f, nxt[3], b[3], bxn[3], txb[3];
+    cross3(nn, t, nxt);
+    b[0] = sign * nxt[0];
+    b[1] = sign * nxt[1];
+    b[2] = sign * nxt[2];
     cross3(b, nn, bxn);
     float det = dot3(t, bxn);
-    float scale = sqrtf(dot3(t, t)) * sqrtf(dot3(b, b)) * sqrtf(dot3(nn, nn));
-    if (!(fabsf(det) > 1e-6f * scale)) { /* encode.py: MIN_FRAME_DET */
+    /* |det| > MIN_FRAME_DET |T| |B| |N| (encode.py), squared: no square roots */
+    if (!((double)det * det > 1e-12 * ((double)dot3(t, t) * dot3(b, b) * dot3(nn, nn)))) {
         xyz[0] = 0.0f;
         xyz[1] = 0.0f;
         xyz[2] = 1.0f;
@@ -274,11 +274,10 @@ static void encode(const float *n, const float *nn, const float *tan, float gree
     cross3(nn, t, nxt);
     cross3(t, b, txb);
     float x = dot3(n, bxn) * s, y = dot3(n, nxt) * s, z = dot3(n, txb) * s;
-    float len = sqrtf(x * x + y * y + z * z);
-    len = len > 1e-30f ? len : 1e-30f;
-    xyz[0] = x / len;
-    xyz[1] = y / len * green;
-    xyz[2] = z / len;
+    float len = sqrtf(x * x + y * y + z * z), inv = 1.0f / (len > 1e-30f ? len : 1e-30f);
+    xyz[0] = x * inv;
+    xyz[1] = y * inv * green;
+    xyz[2] = z * inv;
 }
 
 /* one sample on its way through trace_task */
@@ -302,11 +301,10 @@ static void finish(const trace_args *A, texel_sum *T, const sample *S, bk_line_h
     float n[3];
     for (int j = 0; j < 3; j++)
         n[j] = n0[j] * hb[0] + n1[j] * hb[1] + n2[j] * hb[2];
-    float nl = sqrtf(dot3(n, n));
-    nl = nl > 1e-30f ? nl : 1e-30f;
-    n[0] /= nl;
-    n[1] /= nl;
-    n[2] /= nl;
+    float nl = sqrtf(dot3(n, n)), inv = 1.0f / (nl > 1e-30f ? nl : 1e-30f);
+    n[0] *= inv;
+    n[1] *= inv;
+    n[2] *= inv;
     T->hits++;
     if (A->normal_at >= 0) {
         float xyz[3];
@@ -421,9 +419,10 @@ static int trace_task(void *ctx, int64_t task, int worker)
             const float *nrm = S->f + 3;
             float len = sqrtf(dot3(nrm, nrm));
             if (len > 1e-12f) {
-                S->dir[0] = nrm[0] / len;
-                S->dir[1] = nrm[1] / len;
-                S->dir[2] = nrm[2] / len;
+                const float inv = 1.0f / len;
+                S->dir[0] = nrm[0] * inv;
+                S->dir[1] = nrm[1] * inv;
+                S->dir[2] = nrm[2] * inv;
             } else {
                 memcpy(S->dir, A->face_normal + 3 * (int64_t)k, sizeof(S->dir));
             }
