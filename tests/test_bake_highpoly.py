@@ -163,6 +163,46 @@ def test_ao_under_an_infinite_ceiling(gap, reach):
     assert np.abs(r.height + 1e-4).max() < 1e-5
 
 
+def layers(planes, size=40.0):
+    """Horizontal-ish slabs z = a + b x, one per (a, b), facing +Z."""
+    pos, tri = [], []
+    for i, (a, b) in enumerate(planes):
+        p, t = slab(0.0, size, +1)
+        p[:, 2] = a + b * p[:, 0]
+        pos.append(p)
+        tri.append(t + 4 * i)
+    return Primitive(positions=np.concatenate(pos), triangles=np.concatenate(tri))
+
+
+@pytest.mark.parametrize("planes", [
+    # six layers below the low surface, and a tilted one crossing it: rays that start on
+    # the wrong side go on past several hits (and past the packet's round limit)
+    [(-0.5, 0), (-0.4, 0), (-0.3, 0), (-0.2, 0), (-0.15, 0), (-0.1, 0), (0.05, 0.1)],
+    # the mirror image: the stack above
+    [(0.5, 0), (0.4, 0), (0.3, 0), (0.2, 0), (0.15, 0), (0.1, 0), (-0.05, 0.1)],
+    # equally far above and below: the hit ahead wins
+    [(0.2, 0), (-0.2, 0)],
+    # a slope through the surface: the nearest side switches along x
+    [(0.0, 0.3), (0.25, 0), (-0.25, 0)],
+])
+def test_height_is_the_nearest_layer(planes):
+    """With several surfaces on the ray, the height is the one nearest to the low surface
+    (ahead on ties), whichever side each ray starts from."""
+    pos, _, uv, tri = quad(2.0)
+    low = Primitive(positions=pos, triangles=tri, normals=np.tile([0, 0, 1], (4, 1)).astype(np.float32), uvs=uv)
+    size = 48
+    opts = BakeOptions(maps=("height",), size=size, samples=1, ray_front=1.0, ray_back=1.0, padding=0)
+    r = bake_maps(low, layers(planes), opts, threads=1)
+    assert r.baked.all()
+    x = -1.0 + 2.0 * (np.arange(size) + 0.5) / size
+    z = np.array([a + b * x for a, b in planes])  # (layers, W)
+    best = np.argmin(np.abs(z) - 1e-9 * (z > 0), axis=0)  # nearest; ahead on ties
+    expected = np.broadcast_to(z[best, np.arange(size)], (size, size))
+    np.testing.assert_allclose(r.height, expected, atol=2e-6)
+    again = bake_maps(low, layers(planes), opts, threads=2)
+    assert again.height.tobytes() == r.height.tobytes()
+
+
 def test_padding_fills_the_band(pair):
     from scipy import ndimage
 

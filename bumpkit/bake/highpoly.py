@@ -113,7 +113,7 @@ class BakeResult:
     covered : (H, W) bool, texels with at least one sample inside a chart
     low : the low-poly primitives with the normals and tangents the maps were baked in
     rays : ray samples (texel sub-samples inside a chart); missed_rays of them hit nothing
-    traced_rays : rays handed to Embree (one per sample, and the AO rays)
+    traced_rays : rays handed to Embree (about one per sample, more past stacked layers; and the AO rays)
     """
 
     normal: np.ndarray | None
@@ -378,17 +378,17 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
         # rasterised, then for each -- frame, ray, hit normal, encoding -- and each texel's
         # maps, averaged over its samples in pass order by one thread (so they do not depend
         # on the thread count)
-        n, missed, overlap = _native.bake_trace(
+        n, missed, overlap, traced = _native.bake_trace(
             scene.handle, frame, lowa.triangles, lowa.face_normals, uvs, offsets, hn, ht,
             rows=(r0, min(size, r0 + TRACE_ROWS)), front=front, back=back,
             green=float(GREEN_SIGN[opts.convention]), cage=lowa.cage, image=image,
             channels=(at.get("normal", -1), at.get("object-normal", -1), at.get("height", -1)),
             hits=hits, covered=covered, threads=workers, **hit_out)
         result_stats["rays"] += n
+        result_stats["traced"] += traced
         result_stats["missed"] += missed
         result_stats["overlap"] += overlap
         report(progress, min(size, r0 + TRACE_ROWS), size)
-    result_stats["traced"] = result_stats["rays"]
     hits, covered = hits.reshape(-1), covered.reshape(-1)
     image = image.reshape(hw, -1)
     if "ao" in want:

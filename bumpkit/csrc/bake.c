@@ -237,7 +237,7 @@ typedef struct {
     int64_t *hit_triangle;        /* (passes, hw) or NULL: the hit (for occlusion) */
     float *hit_u, *hit_v;
     trace_scratch *scratch;       /* one per worker */
-    int64_t *counts;              /* (n_tasks, 3): samples, misses, overlapping texels */
+    int64_t *counts;              /* (n_tasks, 4): samples, misses, overlapping texels, rays */
 } trace_args;
 
 static inline float dot3(const float *a, const float *b)
@@ -362,7 +362,9 @@ static bk_line_hit cage_ray(const trace_args *A, const int64_t *c, const float *
     return h;
 }
 
-static void flush(const trace_args *A, texel_sum *sums, const sample *S, int n, int64_t *missed)
+/* Trace a packet; side[r] is where lane r's last hit was (see bk_nearest_on_line8). */
+static void flush(const trace_args *A, texel_sum *sums, const sample *S, int n, int *side, int64_t *missed,
+                  int64_t *traced)
 {
     float p[8][3], d[8][3];
     bk_line_hit h[8];
@@ -370,7 +372,8 @@ static void flush(const trace_args *A, texel_sum *sums, const sample *S, int n, 
         memcpy(p[r], S[r].f, sizeof(p[r]));
         memcpy(d[r], S[r].dir, sizeof(d[r]));
     }
-    bk_nearest_on_line8(A->scene, n, (const float (*)[3])p, (const float (*)[3])d, A->front, A->back, h);
+    *traced += bk_nearest_on_line8(A->scene, n, (const float (*)[3])p, (const float (*)[3])d, side, A->front,
+                                   A->back, h);
     for (int r = 0; r < n; r++)
         finish(A, &sums[S[r].texel], &S[r], h[r], missed);
 }
@@ -385,7 +388,7 @@ static int trace_task(void *ctx, int64_t task, int worker)
     const int64_t w = A->width, row0 = A->row_begin + task * TRACE_BAND;
     const int64_t row1 = row0 + TRACE_BAND < A->row_end ? row0 + TRACE_BAND : A->row_end;
     const int64_t band = (row1 - row0) * w;
-    int64_t samples = 0, missed = 0, overlapping = 0;
+    int64_t samples = 0, missed = 0, overlapping = 0, traced = 0;
     for (int64_t s = 0; s < A->passes; s++)
         raster_rows(A->raster, A->m, row0, row1, w, A->offsets[2 * s], A->offsets[2 * s + 1],
                     W->triangle + s * band, W->bary + 3 * s * band, s == 0 ? W->interior : NULL);
@@ -393,7 +396,7 @@ static int trace_task(void *ctx, int64_t task, int worker)
         overlapping += W->interior[i] >= 2;
     memset(W->sums, 0, (size_t)band * sizeof(texel_sum));
     sample packet[8]; /* neighbouring samples, traced together */
-    int n = 0;
+    int n = 0, side[8] = {0};
     for (int64_t local = 0; local < band; local++) {
         const int64_t i = row0 * w + local;
         for (int64_t s = 0; s < A->passes; s++) {
@@ -428,14 +431,15 @@ static int trace_task(void *ctx, int64_t task, int worker)
             }
             if (A->cage != NULL) {
                 finish(A, &W->sums[local], S, cage_ray(A, c, bw, S), &missed);
+                traced++;
             } else if (++n == 8) {
-                flush(A, W->sums, packet, n, &missed);
+                flush(A, W->sums, packet, n, side, &missed, &traced);
                 n = 0;
             }
         }
     }
     if (n > 0)
-        flush(A, W->sums, packet, n, &missed);
+        flush(A, W->sums, packet, n, side, &missed, &traced);
     /* the band's texels: averaged and normalised as the maps hold them */
     for (int64_t local = 0; local < band; local++) {
         const int64_t i = row0 * w + local;
@@ -450,9 +454,10 @@ static int trace_task(void *ctx, int64_t task, int worker)
         if (A->height_at >= 0)
             px[A->height_at] = (float)(T->height / (T->hits > 0 ? T->hits : 1));
     }
-    A->counts[3 * task] = samples;
-    A->counts[3 * task + 1] = missed;
-    A->counts[3 * task + 2] = overlapping;
+    A->counts[4 * task] = samples;
+    A->counts[4 * task + 1] = missed;
+    A->counts[4 * task + 2] = overlapping;
+    A->counts[4 * task + 3] = traced;
     return 0;
 }
 
@@ -480,8 +485,8 @@ static void *optional_out(bk_args *a, PyObject *o, enum bk_type t, const char *n
  *   out (the rows' texels): image (H, W, c) f32, the average of each map ((0, 0, 1) and 0
  *       where nothing hit); hits (H, W) i32; covered (H, W) bool; hit_triangle (s, H * W)
  *       i64 (-1: none), hit_u, hit_v (s, H * W) f32
- *   returns the samples inside a chart, those of them that missed, and the texels whose
- *   first sample lies strictly inside two triangles */
+ *   returns the samples inside a chart, those of them that missed, the texels whose first
+ *   sample lies strictly inside two triangles, and the rays traced */
 static PyObject *py_bake_trace(PyObject *self, PyObject *args, PyObject *kwargs)
 {
     static char *kwlist[] = {"scene", "frame", "low_triangles", "face_normals", "uv", "offsets",
@@ -542,8 +547,9 @@ static PyObject *py_bake_trace(PyObject *self, PyObject *args, PyObject *kwargs)
         PyErr_SetString(PyExc_ValueError, "bake_trace: rows out of range");
         failed = 1;
     }
-    if (!failed && (at_n < -1 || at_n + 3 > si[2] || at_o < -1 || at_o + 3 > si[2] || at_h < -1 ||
-                    at_h + 1 > si[2])) {
+    if (!failed && ((at_n != -1 && (at_n < 0 || at_n + 3 > si[2])) ||
+                    (at_o != -1 && (at_o < 0 || at_o + 3 > si[2])) ||
+                    (at_h != -1 && (at_h < 0 || at_h + 1 > si[2])))) {
         PyErr_SetString(PyExc_ValueError, "bake_trace: a channel is outside the image");
         failed = 1;
     }
@@ -569,7 +575,7 @@ static PyObject *py_bake_trace(PyObject *self, PyObject *args, PyObject *kwargs)
     const int64_t n_tasks = (r1 - r0 + TRACE_BAND - 1) / TRACE_BAND;
     const int workers = n_tasks < 1 ? 1 : threads > 0 ? (threads < n_tasks ? threads : (int)n_tasks)
                                                       : bk_workers(n_tasks);
-    int64_t rc = 0, samples = 0, missed = 0, overlapping = 0;
+    int64_t rc = 0, samples = 0, missed = 0, overlapping = 0, traced = 0;
     double ox_lo = 1.0, ox_hi = 0.0, oy_lo = 1.0, oy_hi = 0.0;
     for (int64_t s = 0; s < A.passes; s++) {
         ox_lo = fmin(ox_lo, A.offsets[2 * s]);
@@ -579,7 +585,7 @@ static PyObject *py_bake_trace(PyObject *self, PyObject *args, PyObject *kwargs)
     }
     Py_BEGIN_ALLOW_THREADS
     raster_tri *T = malloc((size_t)(m > 0 ? m : 1) * sizeof(raster_tri));
-    A.counts = calloc((size_t)(n_tasks > 0 ? n_tasks : 1) * 3, sizeof(int64_t));
+    A.counts = calloc((size_t)(n_tasks > 0 ? n_tasks : 1) * 4, sizeof(int64_t));
     A.scratch = calloc((size_t)workers, sizeof(trace_scratch));
     if (T == NULL || A.counts == NULL || A.scratch == NULL)
         rc = BK_NO_MEMORY;
@@ -602,9 +608,10 @@ static PyObject *py_bake_trace(PyObject *self, PyObject *args, PyObject *kwargs)
     if (rc == 0 && n_tasks > 0)
         bk_parallel_for(n_tasks, workers, trace_task, &A);
     for (int64_t t = 0; rc == 0 && t < n_tasks; t++) {
-        samples += A.counts[3 * t];
-        missed += A.counts[3 * t + 1];
-        overlapping += A.counts[3 * t + 2];
+        samples += A.counts[4 * t];
+        missed += A.counts[4 * t + 1];
+        overlapping += A.counts[4 * t + 2];
+        traced += A.counts[4 * t + 3];
     }
     for (int k = 0; A.scratch != NULL && k < workers; k++) {
         free(A.scratch[k].triangle);
@@ -618,7 +625,8 @@ static PyObject *py_bake_trace(PyObject *self, PyObject *args, PyObject *kwargs)
     Py_END_ALLOW_THREADS
     if (bk_status(&a, rc, PyExc_IndexError, "bake_trace: index out of range") != 0)
         return NULL;
-    return Py_BuildValue("LLL", (long long)samples, (long long)missed, (long long)overlapping);
+    return Py_BuildValue("LLLL", (long long)samples, (long long)missed, (long long)overlapping,
+                         (long long)traced);
 }
 
 PyMethodDef bk_bake_methods[] = {
@@ -627,5 +635,5 @@ PyMethodDef bk_bake_methods[] = {
     {"bake_trace", (PyCFunction)(void (*)(void))py_bake_trace, METH_VARARGS | METH_KEYWORDS,
      "bake_trace(scene, frame, low_triangles, face_normals, uv, offsets, high_normals, high_triangles, "
      "*, rows, front, back, green, cage=None, image, channels, hits, covered, hit_triangle=None, "
-     "hit_u=None, hit_v=None, threads=0) -> (samples, missed, overlapping)"},
+     "hit_u=None, hit_v=None, threads=0) -> (samples, missed, overlapping, rays)"},
     {NULL, NULL, 0, NULL}};

@@ -67,18 +67,6 @@ struct bk_rtc_rayhit8 {
     struct bk_rtc_hit8 hit;
 };
 
-/* RTCFilterFunctionNArguments: ray and hit point to N rays and hits, structure of arrays */
-struct bk_rtc_filter_args {
-    int *valid;
-    void *geometryUserPtr;
-    void *context;
-    float *ray;
-    float *hit;
-    unsigned int N;
-};
-
-typedef void (*bk_rtc_filter_fn)(const struct bk_rtc_filter_args *args);
-
 typedef struct {
     RTCDevice (*NewDevice)(const char *config);
     int (*GetDeviceError)(RTCDevice device);
@@ -91,7 +79,6 @@ typedef struct {
     void *(*SetNewGeometryBuffer)(RTCGeometry geometry, int type, unsigned int slot, int format,
                                   size_t byte_stride, size_t item_count);
     void (*SetGeometryBuildQuality)(RTCGeometry geometry, int quality);
-    void (*SetGeometryIntersectFilterFunction)(RTCGeometry geometry, bk_rtc_filter_fn filter);
     void (*CommitGeometry)(RTCGeometry geometry);
     unsigned int (*AttachGeometry)(RTCScene scene, RTCGeometry geometry);
     void (*ReleaseGeometry)(RTCGeometry geometry);
@@ -113,17 +100,16 @@ typedef struct {
     float u, v, t;
 } bk_line_hit;
 
-/* The hit nearest to p on the segment p + s dir, s in [-back, front] (dir of unit
- * length): one Embree ray from p - back dir, the hits behind p collected by the
- * intersection filter, the ones ahead culled by Embree as usual. At equal distances
- * the hit ahead wins. */
-bk_line_hit bk_nearest_on_line(RTCScene scene, const float p[3], const float dir[3], float front,
-                               float back);
-
-/* bk_nearest_on_line for n <= 8 rays at once, traced as one Embree packet (coherent
- * rays, e.g. neighbouring texels, share the traversal); the same hits as one by one. */
-void bk_nearest_on_line8(RTCScene scene, int n, const float (*p)[3], const float (*dir)[3], float front,
-                         float back, bk_line_hit *out);
+/* For each of n <= 8 start points p: the hit nearest to p on the segment p + s dir, s in
+ * [-back, front] (dir of unit length), its t the signed distance s; at equal distances
+ * the hit ahead (s > 0) wins. Traced as Embree packets from p - back dir along dir, or,
+ * where from_front[r], from p + front dir along -dir, going on past hits between the
+ * origin and p: the answer does not depend on from_front (up to rounding), the cost
+ * does, as a ray started on the side away from the surface ends at its first hit. On
+ * return from_front holds the side each lane's hit was on (1: behind p), the guess for
+ * the next packet of neighbouring start points. Returns the rays traced. */
+int bk_nearest_on_line8(RTCScene scene, int n, const float (*p)[3], const float (*dir)[3], int *from_front,
+                        float front, float back, bk_line_hit *out);
 
 /* The first hit of the ray o + s dir, s in [0, tfar]. */
 bk_line_hit bk_first_hit(RTCScene scene, const float o[3], const float dir[3], float tfar);

@@ -44,7 +44,6 @@ static PyObject *py_embree_load(PyObject *self, PyObject *args)
         {"rtcNewGeometry", (void **)&api.NewGeometry},
         {"rtcSetNewGeometryBuffer", (void **)&api.SetNewGeometryBuffer},
         {"rtcSetGeometryBuildQuality", (void **)&api.SetGeometryBuildQuality},
-        {"rtcSetGeometryIntersectFilterFunction", (void **)&api.SetGeometryIntersectFilterFunction},
         {"rtcCommitGeometry", (void **)&api.CommitGeometry},
         {"rtcAttachGeometry", (void **)&api.AttachGeometry},
         {"rtcReleaseGeometry", (void **)&api.ReleaseGeometry},
@@ -63,72 +62,6 @@ static PyObject *py_embree_load(PyObject *self, PyObject *args)
     bk_rtc = api;
     rtc_handle = h;
     Py_RETURN_NONE;
-}
-
-/* Hits behind the split distance, collected by the intersection filter for the rays this
- * thread is tracing (bk_nearest_on_line, bk_nearest_on_line8), one slot per ray id.
- * Embree calls the filter in the tracing thread, for every candidate hit nearer than the
- * ray's current tfar. */
-static _Thread_local struct {
-    int active;
-    float split;
-    float best[8], u[8], v[8];
-    unsigned int prim[8];
-} behind;
-
-static void behind_filter(const struct bk_rtc_filter_args *args)
-{
-    if (!behind.active)
-        return;
-    const unsigned int n = args->N;
-    const unsigned int *id = (const unsigned int *)args->ray + 10 * n;
-    const unsigned int *prim = (const unsigned int *)args->hit + 5 * n;
-    for (unsigned int i = 0; i < n; i++) {
-        if (args->valid[i] != -1)
-            continue;
-        float t = args->ray[8 * n + i]; /* tfar holds the candidate's distance */
-        if (t >= behind.split)
-            continue; /* ahead of the start point: Embree keeps the nearest as usual */
-        unsigned int r = id[i] & 7u;
-        if (t > behind.best[r] || (t == behind.best[r] && prim[i] < behind.prim[r])) {
-            behind.best[r] = t;
-            behind.prim[r] = prim[i];
-            behind.u[r] = args->hit[3 * n + i];
-            behind.v[r] = args->hit[4 * n + i];
-        }
-        args->valid[i] = 0; /* reject: the ray goes on, and its tfar stays */
-    }
-}
-
-static void behind_reset(float split)
-{
-    behind.active = 1;
-    behind.split = split;
-    for (int r = 0; r < 8; r++) {
-        behind.best[r] = -INFINITY;
-        behind.prim[r] = BK_RTC_INVALID_GEOMETRY_ID;
-    }
-}
-
-/* the nearer of the hit ahead (Embree's, distance tfar from the shifted origin) and the
- * one behind (slot r) */
-static bk_line_hit nearer(unsigned int ahead_prim, float tfar, float u, float v, float back, int r)
-{
-    bk_line_hit out = {-1, 0.0f, 0.0f, 0.0f};
-    int ahead = ahead_prim != BK_RTC_INVALID_GEOMETRY_ID;
-    int behind_hit = behind.prim[r] != BK_RTC_INVALID_GEOMETRY_ID;
-    if (ahead && (!behind_hit || tfar - back <= back - behind.best[r])) {
-        out.triangle = ahead_prim;
-        out.u = u;
-        out.v = v;
-        out.t = tfar - back;
-    } else if (behind_hit) {
-        out.triangle = behind.prim[r];
-        out.u = behind.u[r];
-        out.v = behind.v[r];
-        out.t = behind.best[r] - back;
-    }
-    return out;
 }
 
 static void init_ray(struct bk_rtc_rayhit *rh, const float o[3], const float d[3], float tfar)
@@ -162,49 +95,104 @@ bk_line_hit bk_first_hit(RTCScene scene, const float o[3], const float dir[3], f
     return out;
 }
 
-bk_line_hit bk_nearest_on_line(RTCScene scene, const float p[3], const float dir[3], float front,
-                               float back)
-{
-    const float o[3] = {p[0] - back * dir[0], p[1] - back * dir[1], p[2] - back * dir[2]};
-    struct bk_rtc_rayhit rh;
-    init_ray(&rh, o, dir, back + front);
-    behind_reset(back);
-    bk_rtc.Intersect1(scene, &rh, NULL);
-    behind.active = 0;
-    unsigned int prim = rh.hit.geomID != BK_RTC_INVALID_GEOMETRY_ID ? rh.hit.primID : BK_RTC_INVALID_GEOMETRY_ID;
-    return nearer(prim, rh.ray.tfar, rh.hit.u, rh.hit.v, back, 0);
-}
+/* rounds a packet goes on past hits between its origins and start points before the
+ * lanes still going are finished one by one (stacked layers of surface) */
+#define NEAR_SIDE_ROUNDS 4
 
-void bk_nearest_on_line8(RTCScene scene, int n, const float (*p)[3], const float (*dir)[3], float front,
-                         float back, bk_line_hit *out)
+int bk_nearest_on_line8(RTCScene scene, int n, const float (*p)[3], const float (*dir)[3], int *from_front,
+                        float front, float back, bk_line_hit *out)
 {
+    int traced = 0;
     struct bk_rtc_rayhit8 rh;
     int valid[8];
+    float split[8], near_t[8], near_u[8], near_v[8], sign[8];
+    unsigned int near_prim[8];
     memset(&rh, 0, sizeof(rh));
     for (int r = 0; r < 8; r++) {
         const int j = r < n ? r : 0; /* idle lanes repeat the first ray, masked off */
+        /* from behind: the origin p - back dir, along dir; from the front: p + front dir,
+         * along -dir. Either way the start point p is split along the ray. */
+        sign[r] = from_front[j] ? -1.0f : 1.0f;
+        split[r] = from_front[j] ? front : back;
         valid[r] = r < n ? -1 : 0;
-        rh.ray.org_x[r] = p[j][0] - back * dir[j][0];
-        rh.ray.org_y[r] = p[j][1] - back * dir[j][1];
-        rh.ray.org_z[r] = p[j][2] - back * dir[j][2];
-        rh.ray.dir_x[r] = dir[j][0];
-        rh.ray.dir_y[r] = dir[j][1];
-        rh.ray.dir_z[r] = dir[j][2];
-        rh.ray.tfar[r] = back + front;
+        rh.ray.org_x[r] = p[j][0] - split[r] * sign[r] * dir[j][0];
+        rh.ray.org_y[r] = p[j][1] - split[r] * sign[r] * dir[j][1];
+        rh.ray.org_z[r] = p[j][2] - split[r] * sign[r] * dir[j][2];
+        rh.ray.dir_x[r] = sign[r] * dir[j][0];
+        rh.ray.dir_y[r] = sign[r] * dir[j][1];
+        rh.ray.dir_z[r] = sign[r] * dir[j][2];
         rh.ray.mask[r] = 0xFFFFFFFFu;
         rh.ray.id[r] = (unsigned int)r;
-        rh.hit.geomID[r] = BK_RTC_INVALID_GEOMETRY_ID;
-        rh.hit.primID[r] = BK_RTC_INVALID_GEOMETRY_ID;
-        rh.hit.instID[0][r] = BK_RTC_INVALID_GEOMETRY_ID;
+        near_t[r] = -INFINITY;
+        near_prim[r] = BK_RTC_INVALID_GEOMETRY_ID;
+        out[r] = (bk_line_hit){-1, 0.0f, 0.0f, 0.0f};
     }
-    behind_reset(back);
-    bk_rtc.Intersect8(valid, scene, &rh, NULL);
-    behind.active = 0;
-    for (int r = 0; r < n; r++) {
-        unsigned int prim = rh.hit.geomID[r] != BK_RTC_INVALID_GEOMETRY_ID ? rh.hit.primID[r]
-                                                                          : BK_RTC_INVALID_GEOMETRY_ID;
-        out[r] = nearer(prim, rh.ray.tfar[r], rh.hit.u[r], rh.hit.v[r], back, r);
+    /* Each round: the first hit past tnear. One before the start point is the nearest to
+     * it so far on that side: the lane goes on from there; one past it (or none) ends the
+     * lane, and the nearer of the two sides wins (at equal distances the one ahead). A ray
+     * started on the side away from the surface ends in one round. */
+    int active = n;
+    for (int round = 0; round < NEAR_SIDE_ROUNDS && active > 0; round++) {
+        for (int r = 0; r < 8; r++) {
+            if (valid[r]) {
+                rh.ray.tfar[r] = back + front;
+                rh.hit.geomID[r] = BK_RTC_INVALID_GEOMETRY_ID;
+                rh.hit.primID[r] = BK_RTC_INVALID_GEOMETRY_ID;
+                rh.hit.instID[0][r] = BK_RTC_INVALID_GEOMETRY_ID;
+            }
+        }
+        bk_rtc.Intersect8(valid, scene, &rh, NULL);
+        traced += active;
+        for (int r = 0; r < n; r++) {
+            if (!valid[r])
+                continue;
+            const int hit = rh.hit.geomID[r] != BK_RTC_INVALID_GEOMETRY_ID;
+            const float t = rh.ray.tfar[r];
+            if (hit && t < split[r]) {
+                near_t[r] = t;
+                near_prim[r] = rh.hit.primID[r];
+                near_u[r] = rh.hit.u[r];
+                near_v[r] = rh.hit.v[r];
+                rh.ray.tnear[r] = nextafterf(t, INFINITY);
+                continue;
+            }
+            valid[r] = 0;
+            active--;
+            const int near = near_prim[r] != BK_RTC_INVALID_GEOMETRY_ID;
+            const float far_d = t - split[r], near_d = split[r] - near_t[r];
+            if (hit && (!near || far_d < near_d || (far_d == near_d && sign[r] > 0.0f)))
+                out[r] = (bk_line_hit){rh.hit.primID[r], rh.hit.u[r], rh.hit.v[r], sign[r] * far_d};
+            else if (near)
+                out[r] = (bk_line_hit){near_prim[r], near_u[r], near_v[r], -sign[r] * near_d};
+        }
     }
+    /* lanes past more layers than that: from the start point, one ray to each side */
+    for (int r = 0; r < n && active > 0; r++) {
+        if (!valid[r])
+            continue;
+        const float ahead_dir[3] = {dir[r][0], dir[r][1], dir[r][2]};
+        const float behind_dir[3] = {-dir[r][0], -dir[r][1], -dir[r][2]};
+        const int near_is_ahead = sign[r] < 0.0f;
+        /* the near side holds a hit within near_d: its nearest first, then the other side
+         * up to that distance */
+        const float near_d = split[r] - near_t[r];
+        bk_line_hit hn = bk_first_hit(scene, p[r], near_is_ahead ? ahead_dir : behind_dir, near_d);
+        if (hn.triangle < 0)
+            hn = (bk_line_hit){near_prim[r], near_u[r], near_v[r], near_d};
+        const float other = near_is_ahead ? back : front;
+        bk_line_hit hf = bk_first_hit(scene, p[r], near_is_ahead ? behind_dir : ahead_dir,
+                                      other < hn.t ? other : hn.t);
+        traced += 2;
+        const int far_wins = hf.triangle >= 0 && (hf.t < hn.t || (hf.t == hn.t && !near_is_ahead));
+        bk_line_hit h = far_wins ? hf : hn;
+        h.t = (far_wins ? !near_is_ahead : near_is_ahead) ? h.t : -h.t;
+        out[r] = h;
+    }
+    /* the next packet's rays start on the side away from where these hit */
+    for (int r = 0; r < n; r++)
+        if (out[r].triangle >= 0)
+            from_front[r] = out[r].t < 0.0f;
+    return traced;
 }
 
 static void scene_free(PyObject *capsule)
@@ -224,7 +212,7 @@ RTCScene bk_scene_from(PyObject *capsule)
 }
 
 /* ray_scene(positions, triangles) -> capsule: the Embree scene of one triangle mesh,
- * robust (watertight) traversal, with the filter bk_nearest_on_line uses. */
+ * robust (watertight) traversal. */
 static PyObject *py_ray_scene(PyObject *self, PyObject *args, PyObject *kwargs)
 {
     static char *kwlist[] = {"positions", "triangles", NULL};
@@ -280,7 +268,6 @@ static PyObject *py_ray_scene(PyObject *self, PyObject *args, PyObject *kwargs)
             if (m > 0)
                 memcpy(ib, tri, (size_t)m * 3 * sizeof(uint32_t));
             bk_rtc.SetSceneFlags(scene, BK_RTC_SCENE_FLAG_ROBUST);
-            bk_rtc.SetGeometryIntersectFilterFunction(g, behind_filter);
             bk_rtc.CommitGeometry(g);
             bk_rtc.AttachGeometry(scene, g);
             bk_rtc.ReleaseGeometry(g);
