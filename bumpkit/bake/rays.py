@@ -87,11 +87,11 @@ class RayScene:
 
     def __init__(self, positions: np.ndarray, triangles: np.ndarray, *, threads: int | None = None):
         load_embree()
-        self.positions = np.ascontiguousarray(positions, np.float32)
-        self.triangles = np.ascontiguousarray(triangles, np.int32)
-        self.n_triangles = len(self.triangles)
+        triangles = np.ascontiguousarray(triangles, np.int32)
+        self.n_triangles = len(triangles)
         self.threads = int(threads or worker_count())
-        self.handle = _native.ray_scene(self.positions, self.triangles)
+        # Embree keeps copies of both arrays: the scene needs neither afterwards
+        self.handle = _native.ray_scene(np.ascontiguousarray(positions, np.float32), triangles)
 
     def intersect(self, origins: np.ndarray, directions: np.ndarray, tfar: np.ndarray | float) -> Hits:
         """The nearest hit of each ray in [0, tfar].
