@@ -35,7 +35,7 @@ from ..conventions import DEFAULT_CONVENTION, GREEN_SIGN
 from ..errors import InputError
 from ..progress import report
 from ..mesh.model import ExtraAttribute, MeshFile, Primitive, validate_primitive
-from .ao import DEFAULT_AO_RAYS, MAX_AO_RAYS, ambient_occlusion
+from .ao import DEFAULT_AO_RAYS, MAX_AO_RAYS, ORIGIN_LIFT, cosine_directions, mixed_seed
 from .padding import FILL_ALL, MAX_PADDING, pad_map
 from .texels import sample_offsets
 from ..mesh.geometry import face_normals, repair_normals, vertex_normals
@@ -295,33 +295,6 @@ def _concat_low(prims: list[Primitive], cages) -> _Low:
                 np.asarray(fn, np.float32), None if cages is None else np.concatenate(cages).astype(np.float32))
 
 
-def _interp(attr: np.ndarray, corners: np.ndarray, bary: np.ndarray) -> np.ndarray:
-    a = attr[corners]  # (k, 3, c)
-    return a[:, 0] * bary[:, 0:1] + a[:, 1] * bary[:, 1:2] + a[:, 2] * bary[:, 2:3]
-
-
-def _unit(v: np.ndarray) -> np.ndarray:
-    return v / np.maximum(np.linalg.norm(v, axis=1, keepdims=True), 1e-30)
-
-
-def _occlusion(scene: RayScene, high, hit_triangle, hit_u, hit_v, sample: int, opts: BakeOptions,
-               rays: int, distance: float):
-    """AO at one pass's hits: (texels, values)."""
-    hp, ht, hn = high
-    texel = np.flatnonzero(hit_triangle >= 0)
-    hc = ht[hit_triangle[texel]]
-    u, v = hit_u[texel], hit_v[texel]
-    hb = np.stack([1.0 - u - v, u, v], axis=1).astype(np.float32)
-    n_high = _unit(_interp(hn, hc, hb))
-    point = _interp(hp, hc, hb)
-    a, b, c = hp[hc[:, 0]], hp[hc[:, 1]], hp[hc[:, 2]]
-    geo = _unit(np.cross(b - a, c - a).astype(np.float64))
-    geo = np.where((geo * n_high).sum(1, keepdims=True) < 0, -geo, geo)
-    keys = texel.astype(np.int64) * opts.samples + sample
-    return texel, ambient_occlusion(scene, point, n_high, geo, keys, rays=rays, distance=distance,
-                                    seed=opts.seed)
-
-
 def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress=None,
               threads: int | None = None) -> BakeResult:
     """Bake ``high``'s normals, height and occlusion into maps over ``low``'s UV atlas.
@@ -369,10 +342,10 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
     covered = np.empty((size, size), bool)
     result_stats = {"rays": 0, "traced": 0, "missed": 0, "overlap": 0}
     offsets = np.ascontiguousarray(sample_offsets(opts.samples), np.float64)
-    n_pass = len(offsets)
     uvs = np.ascontiguousarray(lowa.uvs, np.float64)
-    hit_out = ({"hit_triangle": np.empty((n_pass, hw), np.int64), "hit_u": np.empty((n_pass, hw), np.float32),
-                "hit_v": np.empty((n_pass, hw), np.float32)} if "ao" in want else {})
+    occlusion = ({"high_positions": hp, "ao_dirs": np.ascontiguousarray(cosine_directions(ao_rays)),
+                  "ao_distance": ao_distance, "ao_lift": ORIGIN_LIFT * ao_distance,
+                  "ao_seed": mixed_seed(opts.seed)} if "ao" in want else {})
     for r0 in range(0, size, TRACE_ROWS):
         # one C call per band of rows (bumpkit/csrc/bake.c): the samples of every pass
         # rasterised, then for each -- frame, ray, hit normal, encoding -- and each texel's
@@ -382,8 +355,8 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
             scene.handle, frame, lowa.triangles, lowa.face_normals, uvs, offsets, hn, ht,
             rows=(r0, min(size, r0 + TRACE_ROWS)), front=front, back=back,
             green=float(GREEN_SIGN[opts.convention]), cage=lowa.cage, image=image,
-            channels=(at.get("normal", -1), at.get("object-normal", -1), at.get("height", -1)),
-            hits=hits, covered=covered, threads=workers, **hit_out)
+            channels=(at.get("normal", -1), at.get("object-normal", -1), at.get("height", -1), at.get("ao", -1)),
+            hits=hits, covered=covered, threads=workers, **occlusion)
         result_stats["rays"] += n
         result_stats["traced"] += traced
         result_stats["missed"] += missed
@@ -392,13 +365,7 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
     hits, covered = hits.reshape(-1), covered.reshape(-1)
     image = image.reshape(hw, -1)
     if "ao" in want:
-        ao = np.zeros(hw)
-        for s in range(n_pass):
-            texel, values = _occlusion(scene, (hp, ht, hn), hit_out["hit_triangle"][s], hit_out["hit_u"][s],
-                                       hit_out["hit_v"][s], s, opts, ao_rays, ao_distance)
-            ao[texel] += values
-            result_stats["traced"] += len(texel) * ao_rays
-        image[:, at["ao"]] = ao / np.maximum(hits, 1)
+        result_stats["traced"] += int(hits.sum()) * ao_rays  # every sample that hit traced them
     baked = hits > 0
     shape2 = (size, size)
     baked2, covered2 = baked.reshape(shape2), covered.reshape(shape2)

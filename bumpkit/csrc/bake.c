@@ -205,7 +205,7 @@ static PyObject *py_bake_raster(PyObject *self, PyObject *args, PyObject *kwargs
 
 /* one texel's sums, over its samples in pass order */
 typedef struct {
-    double normal[3], object[3], height;
+    double normal[3], object[3], height, ao;
     int32_t hits;
     bool covered;
 } texel_sum;
@@ -227,15 +227,18 @@ typedef struct {
     const raster_tri *raster;     /* (m,) the low-poly's UV triangles */
     const double *offsets;        /* (passes, 2) sub-texel sample positions */
     const float *high_normal;     /* (nh, 3) unit */
+    const float *high_pos;        /* (nh, 3) */
     const int32_t *high_tri;      /* (mh, 3) */
     int64_t hw, width, passes, m, mh, row_begin, row_end;
     float front, back, green;
     float *image;                 /* (hw, channels): the maps, averaged and normalised */
-    int64_t channels, normal_at, object_at, height_at; /* where each map is in image, -1: not baked */
+    int64_t channels, normal_at, object_at, height_at, ao_at; /* where each map is in image, -1: not baked */
+    const double (*ao_dirs)[3];   /* (ao_rays, 3) cosine-weighted directions about +z (ao.py) */
+    int ao_rays;
+    float ao_distance, ao_lift;   /* ray length; how far the origin is lifted off the hit */
+    uint64_t ao_seed;             /* the seed, mixed (ao.py) */
     int32_t *hits;                /* (hw,): samples that hit */
     bool *covered;                /* (hw,): texels with a sample inside a chart */
-    int64_t *hit_triangle;        /* (passes, hw) or NULL: the hit (for occlusion) */
-    float *hit_u, *hit_v;
     trace_scratch *scratch;       /* one per worker */
     int64_t *counts;              /* (n_tasks, 4): samples, misses, overlapping texels, rays */
 } trace_args;
@@ -287,6 +290,64 @@ typedef struct {
     float dir[3];
 } sample;
 
+/* ao.py: the key's rotation, splitmix64 of key + the mixed seed, as a share of a turn */
+static double hash_unit(uint64_t key, uint64_t seed)
+{
+    uint64_t z = key + seed;
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    z = z ^ (z >> 31);
+    return (double)(z >> 11) / 9007199254740992.0; /* 2^53 */
+}
+
+/* Ambient occlusion at the hit (ao.py): the fixed cosine-weighted directions about the
+ * shading normal n, rotated about it by the key's hashed angle, traced from the hit point
+ * lifted along the triangle's geometric normal; the share that travels ao_distance free. */
+static float occlusion(const trace_args *A, const int32_t *hc, const float *hb, const float *n_high, uint64_t key)
+{
+    const float *p0 = A->high_pos + 3 * (int64_t)hc[0], *p1 = A->high_pos + 3 * (int64_t)hc[1],
+                *p2 = A->high_pos + 3 * (int64_t)hc[2];
+    float e1[3], e2[3], g[3], point[3];
+    for (int j = 0; j < 3; j++) {
+        point[j] = p0[j] * hb[0] + p1[j] * hb[1] + p2[j] * hb[2];
+        e1[j] = p1[j] - p0[j];
+        e2[j] = p2[j] - p0[j];
+    }
+    cross3(e1, e2, g);
+    double geo[3] = {g[0], g[1], g[2]}, n[3] = {n_high[0], n_high[1], n_high[2]};
+    double gl = sqrt(geo[0] * geo[0] + geo[1] * geo[1] + geo[2] * geo[2]);
+    gl = gl > 1e-30 ? gl : 1e-30;
+    double flip = geo[0] * n[0] + geo[1] * n[1] + geo[2] * n[2] < 0.0 ? -1.0 : 1.0;
+    for (int j = 0; j < 3; j++)
+        geo[j] *= flip / gl;
+    /* a basis about n (Duff et al. 2017), turned by the key's angle */
+    const double sign = n[2] >= 0.0 ? 1.0 : -1.0, a = -1.0 / (sign + n[2]), b = n[0] * n[1] * a;
+    const double t0[3] = {1.0 + sign * n[0] * n[0] * a, sign * b, -sign * n[0]};
+    const double s0[3] = {b, sign + n[1] * n[1] * a, -n[1]};
+    const double angle = 2.0 * 3.14159265358979323846 * hash_unit(key, A->ao_seed);
+    const double c = cos(angle), s = sin(angle);
+    double t[3], bt[3];
+    for (int j = 0; j < 3; j++) {
+        t[j] = c * t0[j] + s * s0[j];
+        bt[j] = -s * t0[j] + c * s0[j];
+    }
+    const double lift = A->ao_lift;
+    const float o[3] = {(float)(point[0] + lift * geo[0]), (float)(point[1] + lift * geo[1]),
+                        (float)(point[2] + lift * geo[2])};
+    float dirs[64][3];
+    int blocked = 0;
+    for (int k = 0; k < A->ao_rays; k += 64) {
+        const int m = A->ao_rays - k < 64 ? A->ao_rays - k : 64;
+        for (int r = 0; r < m; r++) {
+            const double *l = A->ao_dirs[k + r];
+            for (int j = 0; j < 3; j++)
+                dirs[r][j] = (float)(l[0] * t[j] + l[1] * bt[j] + l[2] * n[j]);
+        }
+        blocked += bk_occluded_from(A->scene, o, m, (const float (*)[3])dirs, A->ao_distance);
+    }
+    return 1.0f - (float)blocked / (float)A->ao_rays;
+}
+
 /* the hit's normal into the texel's sums (or the sample counted as missed) */
 static void finish(const trace_args *A, texel_sum *T, const sample *S, bk_line_hit h, int64_t *missed)
 {
@@ -315,11 +376,9 @@ static void finish(const trace_args *A, texel_sum *T, const sample *S, bk_line_h
     for (int j = 0; j < 3; j++)
         T->object[j] += n[j];
     T->height += h.t;
-    if (A->hit_triangle != NULL) {
-        A->hit_triangle[S->slot] = h.triangle;
-        A->hit_u[S->slot] = h.u;
-        A->hit_v[S->slot] = h.v;
-    }
+    if (A->ao_at >= 0)
+        T->ao += occlusion(A, hc, hb, n, (uint64_t)(S->slot % A->hw) * (uint64_t)A->passes +
+                                             (uint64_t)(S->slot / A->hw));
 }
 
 /* a unit vector, or (0, 0, 1) for a texel nothing hit */
@@ -402,8 +461,6 @@ static int trace_task(void *ctx, int64_t task, int worker)
         for (int64_t s = 0; s < A->passes; s++) {
             const int64_t slot = s * A->hw + i;
             int32_t k = W->triangle[s * band + local];
-            if (A->hit_triangle != NULL)
-                A->hit_triangle[slot] = -1;
             if (k < 0)
                 continue;
             samples++;
@@ -453,6 +510,8 @@ static int trace_task(void *ctx, int64_t task, int worker)
             put_unit(px + A->object_at, T->object, T->hits);
         if (A->height_at >= 0)
             px[A->height_at] = (float)(T->height / (T->hits > 0 ? T->hits : 1));
+        if (A->ao_at >= 0)
+            px[A->ao_at] = T->hits > 0 ? (float)(T->ao / T->hits) : 1.0f;
     }
     A->counts[4 * task] = samples;
     A->counts[4 * task + 1] = missed;
@@ -475,33 +534,36 @@ static void *optional_out(bk_args *a, PyObject *o, enum bk_type t, const char *n
 
 /* bake_trace(scene, frame, low_triangles, face_normals, uv, offsets, high_normals,
  *            high_triangles, *, rows=(0, H), front, back, green, cage=None, image,
- *            channels=(normal, object, height), hits, covered, hit_triangle=None, hit_u=None,
- *            hit_v=None, threads=0) -> (samples, missed, overlapping)
+ *            channels=(normal, object, height, ao), hits, covered, high_positions=None,
+ *            ao_dirs=None, ao_distance=0, ao_lift=0, ao_seed=0, threads=0)
+ *     -> (samples, missed, overlapping, rays)
  *   in: frame (nv, 10) f32; low_triangles (m, 3) i64; face_normals (m, 3) f32; uv (nv, 2)
  *       f64 (v up); offsets (s, 2) f64, the sub-texel samples (x, y); high_normals (nh, 3)
  *       f32; high_triangles (mh, 3) i32 (the scene's); cage (nv, 3) f32; rows: the image
  *       rows to trace, [r0, r1); channels: where image holds the tangent-space normal, the
- *       object-space normal and the height (-1: not baked)
- *   out (the rows' texels): image (H, W, c) f32, the average of each map ((0, 0, 1) and 0
- *       where nothing hit); hits (H, W) i32; covered (H, W) bool; hit_triangle (s, H * W)
- *       i64 (-1: none), hit_u, hit_v (s, H * W) f32
+ *       object-space normal, the height and the occlusion (-1: not baked); for occlusion,
+ *       high_positions (nh, 3) f32 (the scene's), ao_dirs (r, 3) f64 about +z, the ray
+ *       length, how far origins are lifted off the surface, and the seed as ao.py mixes it
+ *   out (the rows' texels): image (H, W, c) f32, the average of each map ((0, 0, 1), 0
+ *       and 1 where nothing hit); hits (H, W) i32; covered (H, W) bool
  *   returns the samples inside a chart, those of them that missed, the texels whose first
  *   sample lies strictly inside two triangles, and the rays traced */
 static PyObject *py_bake_trace(PyObject *self, PyObject *args, PyObject *kwargs)
 {
     static char *kwlist[] = {"scene", "frame", "low_triangles", "face_normals", "uv", "offsets",
                              "high_normals", "high_triangles", "rows", "front", "back", "green", "cage",
-                             "image", "channels", "hits", "covered", "hit_triangle", "hit_u", "hit_v",
-                             "threads", NULL};
+                             "image", "channels", "hits", "covered", "high_positions", "ao_dirs",
+                             "ao_distance", "ao_lift", "ao_seed", "threads", NULL};
     PyObject *o_scene, *o_frame, *o_lt, *o_fn, *o_uv, *o_off, *o_hn, *o_ht, *o_cage = Py_None;
-    PyObject *o_img = NULL, *o_hits = NULL, *o_cov = NULL, *o_htri = NULL, *o_hu = NULL, *o_hv = NULL;
-    float front = 0, back = 0, green = 1;
+    PyObject *o_img = NULL, *o_hits = NULL, *o_cov = NULL, *o_hp = Py_None, *o_dirs = Py_None;
+    float front = 0, back = 0, green = 1, ao_distance = 0, ao_lift = 0;
+    unsigned long long ao_seed = 0;
     int threads = 0;
-    long long r0 = 0, r1 = -1, at_n = -1, at_o = -1, at_h = -1;
-    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OOOOOOOO|$(LL)fffOO(LLL)OOOOOi", kwlist, &o_scene,
+    long long r0 = 0, r1 = -1, at_n = -1, at_o = -1, at_h = -1, at_a = -1;
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OOOOOOOO|$(LL)fffOO(LLLL)OOOOffKi", kwlist, &o_scene,
                                      &o_frame, &o_lt, &o_fn, &o_uv, &o_off, &o_hn, &o_ht, &r0, &r1, &front,
-                                     &back, &green, &o_cage, &o_img, &at_n, &at_o, &at_h, &o_hits, &o_cov,
-                                     &o_htri, &o_hu, &o_hv, &threads))
+                                     &back, &green, &o_cage, &o_img, &at_n, &at_o, &at_h, &at_a, &o_hits,
+                                     &o_cov, &o_hp, &o_dirs, &ao_distance, &ao_lift, &ao_seed, &threads))
         return NULL;
     PyObject *req[] = {o_img, o_hits, o_cov};
     if (!bk_required(req, (const char *const[]){"image", "hits", "covered"}, 3, "bake_trace"))
@@ -510,7 +572,7 @@ static PyObject *py_bake_trace(PyObject *self, PyObject *args, PyObject *kwargs)
     if ((A.scene = bk_scene_from(o_scene)) == NULL)
         return NULL;
     bk_args a = {.n = 0};
-    Py_ssize_t sf[2], sl[2], sh[2], st[2], so[2], si[3];
+    Py_ssize_t sf[2], sl[2], sh[2], st[2], so[2], si[3], sd[2];
     int failed = 0;
     const double *uv = NULL;
     A.frame = bk_array(&a, o_frame, BK_F32, 0, "frame", 2, BK_SHAPE(BK_ANY, 10), sf);
@@ -531,16 +593,17 @@ static PyObject *py_bake_trace(PyObject *self, PyObject *args, PyObject *kwargs)
     A.hits = A.image ? bk_array(&a, o_hits, BK_I32, 1, "hits", 2, BK_SHAPE(si[0], si[1]), NULL) : NULL;
     A.covered = A.hits ? bk_array(&a, o_cov, BK_BOOL, 1, "covered", 2, BK_SHAPE(si[0], si[1]), NULL) : NULL;
     failed = A.covered == NULL;
-    const int64_t hw = failed ? 0 : (int64_t)si[0] * si[1];
-    A.hit_triangle = optional_out(&a, o_htri, BK_I64, "hit_triangle", so[0], hw, &failed);
-    if (A.hit_triangle != NULL) {
-        A.hit_u = optional_out(&a, o_hu, BK_F32, "hit_u", so[0], hw, &failed);
-        A.hit_v = optional_out(&a, o_hv, BK_F32, "hit_v", so[0], hw, &failed);
-        if (!failed && (A.hit_u == NULL || A.hit_v == NULL)) {
-            PyErr_SetString(PyExc_TypeError, "bake_trace: hit_triangle needs hit_u and hit_v");
+    if (!failed && at_a != -1) {
+        A.high_pos = bk_array(&a, o_hp, BK_F32, 0, "high_positions", 2, BK_SHAPE(sh[0], 3), NULL);
+        A.ao_dirs = A.high_pos ? bk_array(&a, o_dirs, BK_F64, 0, "ao_dirs", 2, BK_SHAPE(BK_ANY, 3), sd) : NULL;
+        failed = A.ao_dirs == NULL;
+        if (!failed && (sd[0] < 1 || sd[0] > 1 << 20 || !(ao_distance > 0.0f))) {
+            PyErr_SetString(PyExc_ValueError, "bake_trace: occlusion needs 1 to 2^20 rays and a distance > 0");
             failed = 1;
         }
+        A.ao_rays = failed ? 0 : (int)sd[0];
     }
+    const int64_t hw = failed ? 0 : (int64_t)si[0] * si[1];
     if (!failed && r1 < 0)
         r1 = si[0];
     if (!failed && (r0 < 0 || r0 > r1 || r1 > si[0])) {
@@ -549,7 +612,8 @@ static PyObject *py_bake_trace(PyObject *self, PyObject *args, PyObject *kwargs)
     }
     if (!failed && ((at_n != -1 && (at_n < 0 || at_n + 3 > si[2])) ||
                     (at_o != -1 && (at_o < 0 || at_o + 3 > si[2])) ||
-                    (at_h != -1 && (at_h < 0 || at_h + 1 > si[2])))) {
+                    (at_h != -1 && (at_h < 0 || at_h + 1 > si[2])) ||
+                    (at_a != -1 && (at_a < 0 || at_a + 1 > si[2])))) {
         PyErr_SetString(PyExc_ValueError, "bake_trace: a channel is outside the image");
         failed = 1;
     }
@@ -572,6 +636,10 @@ static PyObject *py_bake_trace(PyObject *self, PyObject *args, PyObject *kwargs)
     A.normal_at = at_n;
     A.object_at = at_o;
     A.height_at = at_h;
+    A.ao_at = at_a;
+    A.ao_distance = ao_distance;
+    A.ao_lift = ao_lift;
+    A.ao_seed = ao_seed;
     const int64_t n_tasks = (r1 - r0 + TRACE_BAND - 1) / TRACE_BAND;
     const int workers = n_tasks < 1 ? 1 : threads > 0 ? (threads < n_tasks ? threads : (int)n_tasks)
                                                       : bk_workers(n_tasks);
@@ -634,6 +702,6 @@ PyMethodDef bk_bake_methods[] = {
      "bake_raster(uv, triangles, *, offset, triangle, bary, interior=None, threads=0)"},
     {"bake_trace", (PyCFunction)(void (*)(void))py_bake_trace, METH_VARARGS | METH_KEYWORDS,
      "bake_trace(scene, frame, low_triangles, face_normals, uv, offsets, high_normals, high_triangles, "
-     "*, rows, front, back, green, cage=None, image, channels, hits, covered, hit_triangle=None, "
-     "hit_u=None, hit_v=None, threads=0) -> (samples, missed, overlapping, rays)"},
+     "*, rows, front, back, green, cage=None, image, channels, hits, covered, high_positions=None, "
+     "ao_dirs=None, ao_distance=0, ao_lift=0, ao_seed=0, threads=0) -> (samples, missed, overlapping, rays)"},
     {NULL, NULL, 0, NULL}};

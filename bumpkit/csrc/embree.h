@@ -85,6 +85,7 @@ typedef struct {
     void (*Intersect1)(RTCScene scene, struct bk_rtc_rayhit *rayhit, void *args);
     void (*Occluded1)(RTCScene scene, struct bk_rtc_ray *ray, void *args);
     void (*Intersect8)(const int *valid, RTCScene scene, struct bk_rtc_rayhit8 *rayhit, void *args);
+    void (*Occluded8)(const int *valid, RTCScene scene, struct bk_rtc_ray8 *ray, void *args);
 } bk_rtc_api;
 
 /* filled by embree_load (rays.c); all NULL before */
@@ -110,6 +111,10 @@ typedef struct {
  * the next packet of neighbouring start points. Returns the rays traced. */
 int bk_nearest_on_line8(RTCScene scene, int n, const float (*p)[3], const float (*dir)[3], int *from_front,
                         float front, float back, bk_line_hit *out);
+
+/* Whether each of n rays from one origin along dirs[r] (unit) hits anything in [0, tfar]:
+ * blocked[r]. Traced as Embree packets of 8 (one origin: coherent). Returns the blocked. */
+int bk_occluded_from(RTCScene scene, const float o[3], int n, const float (*dirs)[3], float tfar);
 
 /* The first hit of the ray o + s dir, s in [0, tfar]. */
 bk_line_hit bk_first_hit(RTCScene scene, const float o[3], const float dir[3], float tfar);

@@ -60,12 +60,14 @@
  *     out: (h, w) i32, (h, w, 3) f32, (h, w) u8; returns the texels covered
  * bake_trace(scene, frame, low_triangles, face_normals, uv, offsets, high_normals,
  *            high_triangles, *, rows=(0, H), front, back, green, cage=None, image,
- *            channels, hits, covered, hit_triangle=None, hit_u=None, hit_v=None,
- *            threads=0) -> (samples, missed, overlapping, rays)   bake/highpoly.py
+ *            channels, hits, covered, high_positions=None, ao_dirs=None, ao_distance=0,
+ *            ao_lift=0, ao_seed=0, threads=0) -> (samples, missed, overlapping, rays)
+ *                                                                bake/highpoly.py
  *     in: (nv, 10) f32, (m, 3) i64, (m, 3) f32, (nv, 2) f64, (s, 2) f64, (nh, 3) f32,
- *         (mh, 3) i32, cage (nv, 3) f32; out: (H, W, c) f32, (H, W) i32, (H, W) bool,
- *         (s, H W) i64, (s, H W) f32 x 2. A band of rows: its samples rasterised, traced,
- *         the hit normals encoded, and each texel's maps averaged.
+ *         (mh, 3) i32, cage (nv, 3) f32, high_positions (nh, 3) f32, ao_dirs (r, 3) f64;
+ *     out: (H, W, c) f32, (H, W) i32, (H, W) bool. A band of rows: its samples
+ *     rasterised, traced, the hit normals encoded, occlusion traced, and each texel's
+ *     maps averaged.
  * dilate(image, coverage, padding) -> filled                   bake/pattern.py
  *     in/out: (h, w, c) f32; in: (h, w) bool. Chart padding, nearest chart texel.
  *

@@ -50,6 +50,7 @@ static PyObject *py_embree_load(PyObject *self, PyObject *args)
         {"rtcIntersect1", (void **)&api.Intersect1},
         {"rtcOccluded1", (void **)&api.Occluded1},
         {"rtcIntersect8", (void **)&api.Intersect8},
+        {"rtcOccluded8", (void **)&api.Occluded8},
     };
     for (size_t i = 0; i < sizeof(syms) / sizeof(syms[0]); i++) {
         *syms[i].slot = dlsym(h, syms[i].name);
@@ -93,6 +94,33 @@ bk_line_hit bk_first_hit(RTCScene scene, const float o[3], const float dir[3], f
         out.t = rh.ray.tfar;
     }
     return out;
+}
+
+int bk_occluded_from(RTCScene scene, const float o[3], int n, const float (*dirs)[3], float tfar)
+{
+    int blocked = 0;
+    for (int k = 0; k < n; k += 8) {
+        struct bk_rtc_ray8 ray;
+        int valid[8];
+        memset(&ray, 0, sizeof(ray));
+        for (int r = 0; r < 8; r++) {
+            const int j = k + r < n ? k + r : k; /* idle lanes repeat the first ray, masked off */
+            valid[r] = k + r < n ? -1 : 0;
+            ray.org_x[r] = o[0];
+            ray.org_y[r] = o[1];
+            ray.org_z[r] = o[2];
+            ray.dir_x[r] = dirs[j][0];
+            ray.dir_y[r] = dirs[j][1];
+            ray.dir_z[r] = dirs[j][2];
+            ray.tfar[r] = tfar;
+            ray.mask[r] = 0xFFFFFFFFu;
+            ray.id[r] = (unsigned int)r;
+        }
+        bk_rtc.Occluded8(valid, scene, &ray, NULL);
+        for (int r = 0; r < 8 && k + r < n; r++)
+            blocked += ray.tfar[r] < 0.0f; /* Embree 4 marks an occluded ray with tfar = -inf */
+    }
+    return blocked;
 }
 
 /* rounds a packet goes on past hits between its origins and start points before the
