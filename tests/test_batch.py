@@ -180,8 +180,11 @@ def test_interrupted_batch_leaves_no_partial_output_and_resumes(tmp_path):
     reference = tmp_path / "ref"
     assert main(["batch", str(recipe), "-j", "1", "--output-root", str(reference)]) == 0
     out = recipe.parent / "out"
+    # SIGINT as a terminal's Ctrl-C delivers it: a child of a background job starts with it
+    # ignored, and Python then leaves it ignored
     proc = subprocess.Popen([sys.executable, "-m", "bumpkit", "batch", str(recipe), "-j", "1"], env=ENV,
-                            stderr=subprocess.PIPE, text=True)
+                            stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline and len(list(out.glob("*_normal.png"))) < 2:
         time.sleep(0.02)

@@ -307,8 +307,11 @@ def test_cli_signal_mid_write_exits_cleanly_and_leaves_nothing(tmp_path, sig, st
     write_image(src, np.random.default_rng(0).integers(0, 256, (1024, 1024), dtype=np.uint8))
     out_dir = tmp_path / "out"
     out_dir.mkdir()
+    # SIGINT as a terminal's Ctrl-C delivers it: a child of a background job starts with it
+    # ignored, and Python then leaves it ignored
     proc = subprocess.Popen([sys.executable, "-c", _SLOW_CLI_WRITE, str(src), str(out_dir / "n.png")],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         assert proc.stdout.readline().strip() == "ready"
         assert len(_leftovers(out_dir)) == 1  # the temporary file is there, mid-write
