@@ -7,7 +7,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from bumpkit.bake.highpoly import DEFAULTS, BakeOptions, bake_maps
+from bumpkit.bake.highpoly import DEFAULTS, BakeOptions, bake_maps, check_uv_depth
 from bumpkit.bake.texels import rasterize_samples, sample_offsets
 from bumpkit.errors import InputError
 from bumpkit.maps.normalmap import decode_normals, encode_normals
@@ -288,6 +288,22 @@ def test_bad_input(pair):
     far = dataclasses.replace(high, positions=high.positions + np.float32(100))
     with pytest.raises(InputError, match="no ray hit"):
         bake_maps(low, far, BakeOptions(size=16, samples=1, ray_front=0.1))
+
+
+def test_uvs_piled_over_the_whole_atlas_are_refused_quickly():
+    """Every triangle's UVs spanning the texture: triangles x texels of rasterising, refused
+    from the boxes before any of it."""
+    rng = np.random.default_rng(0)
+    m = 4000
+    pos = rng.normal(size=(3 * m, 3)).astype(np.float32)
+    uv = np.tile(np.array([[0, 0], [1, 0], [0, 1]], np.float32), (m, 1))
+    tri = np.arange(3 * m).reshape(m, 3)
+    low = Primitive(positions=pos, triangles=tri, uvs=uv)
+    with pytest.raises(InputError, match=r"40\d\d times over \(at most 64\)"):
+        bake_maps(low, low, BakeOptions(size=512, samples=1))
+    # a few stacked charts (mirrored halves, a box's faces on one square) are fine
+    ok = Primitive(positions=pos[:24], triangles=tri[:8], uvs=uv[:24])
+    check_uv_depth(ok.uvs, ok.triangles, 512)
 
 
 def test_defaults_are_the_documented_ones():

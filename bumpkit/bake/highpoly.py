@@ -55,6 +55,9 @@ AO_DIAGONAL_SHARE = 0.25
 _CAGE = "_BUMPKIT_BAKE_CAGE"
 #: image rows traced per call (between progress reports); a multiple of the C's bands (16)
 TRACE_ROWS = 256
+#: the UV triangles' bounding boxes may cover the atlas this many times over, at most: the
+#: rasteriser tests every texel of every box (a legitimate atlas covers it about twice)
+MAX_UV_DEPTH = 64
 
 
 @dataclass(frozen=True)
@@ -281,6 +284,19 @@ class _Low:
     cage: np.ndarray | None
 
 
+def check_uv_depth(uvs: np.ndarray, triangles: np.ndarray, size: int) -> None:
+    """Refuse UVs whose triangles' texel boxes cover a size x size atlas more than
+    MAX_UV_DEPTH times over (hostile or degenerate layouts: every face over the whole
+    texture), before the rasteriser spends triangles x texels on them."""
+    px = np.clip(np.asarray(uvs, np.float64)[triangles] * size, 0.0, size)  # (m, 3, 2)
+    extent = px.max(axis=1) - px.min(axis=1) + 1.0
+    depth = float(np.prod(extent, axis=1).sum()) / float(size) ** 2
+    if depth > MAX_UV_DEPTH:
+        raise InputError(f"LOW: its UV triangles' boxes cover the {size}x{size} atlas {depth:.0f} times over "
+                         f"(at most {MAX_UV_DEPTH}): the charts overlap far more than a bake can use; "
+                         "check the UVs (a new atlas: bumpkit unwrap)")
+
+
 def _concat_low(prims: list[Primitive], cages) -> _Low:
 
     offsets = np.cumsum([0] + [p.n_vertices for p in prims[:-1]])
@@ -321,6 +337,7 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
     low_prims, cages = prepare_low(low, tangents=opts.tangents, unwrap=opts.unwrap, cage=cage)
     hp, ht, hn = prepare_high(high)
     lowa = _concat_low(low_prims, cages)
+    check_uv_depth(lowa.uvs, lowa.triangles, opts.size)
     front = float(opts.ray_front) if opts.ray_front is not None else default_ray_distance(lowa.positions, hp)
     back = float(opts.ray_back) if opts.ray_back is not None else front
     hi_diag = float(np.linalg.norm(hp.max(0) - hp.min(0))) or 1.0

@@ -14,7 +14,8 @@
 #include <math.h>
 
 #define RASTER_BANDS 64  /* row bands of the rasteriser, one task each (at most) */
-#define TRACE_BAND 16    /* rows per trace task */
+#define TRACE_BAND 16    /* rows per trace task, at most ... */
+#define TRACE_SCRATCH (16 << 20) /* ... and fewer where a band's samples would need more bytes */
 
 /* ---- rasteriser ---------------------------------------------------------------- */
 
@@ -212,10 +213,10 @@ typedef struct {
 
 /* a worker's scratch for one band: every pass's samples, and the band's sums */
 typedef struct {
-    int32_t *triangle; /* (passes, TRACE_BAND * w) */
-    float *bary;       /* (passes, TRACE_BAND * w, 3) */
-    uint8_t *interior; /* (TRACE_BAND * w) */
-    texel_sum *sums;   /* (TRACE_BAND * w) */
+    int32_t *triangle; /* (passes, band_rows * w) */
+    float *bary;       /* (passes, band_rows * w, 3) */
+    uint8_t *interior; /* (band_rows * w) */
+    texel_sum *sums;   /* (band_rows * w) */
 } trace_scratch;
 
 typedef struct {
@@ -229,7 +230,7 @@ typedef struct {
     const float *high_normal;     /* (nh, 3) unit */
     const float *high_pos;        /* (nh, 3) */
     const int32_t *high_tri;      /* (mh, 3) */
-    int64_t hw, width, passes, m, mh, row_begin, row_end;
+    int64_t hw, width, passes, m, mh, row_begin, row_end, band_rows;
     float front, back, green;
     float *image;                 /* (hw, channels): the maps, averaged and normalised */
     int64_t channels, normal_at, object_at, height_at, ao_at; /* where each map is in image, -1: not baked */
@@ -437,15 +438,15 @@ static void flush(const trace_args *A, texel_sum *sums, const sample *S, int n, 
         finish(A, &sums[S[r].texel], &S[r], h[r], missed);
 }
 
-/* One band of TRACE_BAND rows: its samples rasterised for every pass, then traced texel
+/* One band of band_rows rows: its samples rasterised for every pass, then traced texel
  * by texel, every pass of a texel after the other (they are nearly the same ray), in
  * packets of 8, and each texel's maps written out. */
 static int trace_task(void *ctx, int64_t task, int worker)
 {
     const trace_args *A = (const trace_args *)ctx;
     const trace_scratch *W = &A->scratch[worker];
-    const int64_t w = A->width, row0 = A->row_begin + task * TRACE_BAND;
-    const int64_t row1 = row0 + TRACE_BAND < A->row_end ? row0 + TRACE_BAND : A->row_end;
+    const int64_t w = A->width, row0 = A->row_begin + task * A->band_rows;
+    const int64_t row1 = row0 + A->band_rows < A->row_end ? row0 + A->band_rows : A->row_end;
     const int64_t band = (row1 - row0) * w;
     int64_t samples = 0, missed = 0, overlapping = 0, traced = 0;
     for (int64_t s = 0; s < A->passes; s++)
@@ -640,7 +641,12 @@ static PyObject *py_bake_trace(PyObject *self, PyObject *args, PyObject *kwargs)
     A.ao_distance = ao_distance;
     A.ao_lift = ao_lift;
     A.ao_seed = ao_seed;
-    const int64_t n_tasks = (r1 - r0 + TRACE_BAND - 1) / TRACE_BAND;
+    /* rows per task: a power of two (so 16 divides a band's start), fixed by the image and
+     * the passes alone, never by the threads */
+    A.band_rows = TRACE_BAND;
+    while (A.band_rows > 1 && A.band_rows * w * A.passes * (int64_t)(sizeof(int32_t) + 3 * sizeof(float)) > TRACE_SCRATCH)
+        A.band_rows /= 2;
+    const int64_t n_tasks = (r1 - r0 + A.band_rows - 1) / A.band_rows;
     const int workers = n_tasks < 1 ? 1 : threads > 0 ? (threads < n_tasks ? threads : (int)n_tasks)
                                                       : bk_workers(n_tasks);
     int64_t rc = 0, samples = 0, missed = 0, overlapping = 0, traced = 0;
@@ -657,7 +663,7 @@ static PyObject *py_bake_trace(PyObject *self, PyObject *args, PyObject *kwargs)
     A.scratch = calloc((size_t)workers, sizeof(trace_scratch));
     if (T == NULL || A.counts == NULL || A.scratch == NULL)
         rc = BK_NO_MEMORY;
-    const size_t band = (size_t)TRACE_BAND * (size_t)w, passes = (size_t)(A.passes > 0 ? A.passes : 1);
+    const size_t band = (size_t)A.band_rows * (size_t)w, passes = (size_t)(A.passes > 0 ? A.passes : 1);
     for (int k = 0; rc == 0 && k < workers; k++) {
         trace_scratch *W = &A.scratch[k];
         W->triangle = malloc(passes * band * sizeof(int32_t));
