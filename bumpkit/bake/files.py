@@ -120,7 +120,7 @@ def bake_files(low_path, high_path, out_dir, options: BakeOptions = DEFAULTS, *,
     cage_path : mesh file with LOW's vertices and triangles, optional
     glb : .glb/.gltf path for the low-poly with tangents, normalTexture and occlusionTexture
     force : overwrite existing outputs
-    progress : callable(done_rays, total_rays), optional
+    progress : callable(done_rows, total_rows), optional: texel rows baked
     allow_external : let the meshes refer to files outside their folders (:mod:`bumpkit.io.uris`)
 
     Returns
