@@ -78,12 +78,12 @@
 
 extern PyMethodDef bk_objparse_methods[], bk_png_methods[], bk_normalmap_methods[],
     bk_weld_methods[], bk_uvraster_methods[], bk_lengyel_methods[], bk_frame_repair_methods[],
-    bk_mikktspace_methods[], bk_rays_methods[], bk_bake_methods[], bk_dilate_methods[];
+    bk_mikktspace_methods[], bk_rays_methods[], bk_texels_methods[], bk_bake_methods[], bk_dilate_methods[];
 
 static PyMethodDef *tables[] = {
     bk_objparse_methods, bk_png_methods, bk_normalmap_methods, bk_weld_methods,
     bk_uvraster_methods, bk_lengyel_methods, bk_frame_repair_methods, bk_mikktspace_methods,
-    bk_rays_methods, bk_bake_methods, bk_dilate_methods,
+    bk_rays_methods, bk_texels_methods, bk_bake_methods, bk_dilate_methods,
 };
 
 static struct PyModuleDef native_def = {
