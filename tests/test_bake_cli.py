@@ -58,6 +58,16 @@ def test_bake_writes_maps_report_and_a_valid_glb(meshes, tmp_path, capsys):
     doc = pygltflib.GLTF2().load(str(glb))
     material = doc.materials[doc.meshes[0].primitives[0].material]
     assert material.normalTexture is not None and material.occlusionTexture is not None
+    # the renderer reads both back: the baked AO is the occlusion map it shades with
+    from bumpkit.render.gltfmaterial import material_for_primitive
+
+    mesh = load_mesh(glb)
+    shading = material_for_primitive(mesh, mesh.primitives[0])
+    ao = np.asarray(shading.occlusion_map)
+    np.testing.assert_array_equal(ao if ao.ndim == 2 else ao[..., 0], read_image(out / "ao.png"))
+    assert shading.occlusion_strength == 1.0 and shading.normal_map is not None
+    rc, _, err = _run(["render", glb, "--size", 64, "-o", tmp_path / "shaded.png"], capsys)
+    assert rc == 0, err
 
 
 def test_float_maps_are_exr(meshes, tmp_path, capsys):

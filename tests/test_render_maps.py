@@ -142,6 +142,26 @@ def test_emissive_is_added_after_lighting(ctx):
     assert np.abs(lit[..., 0] / 255.0 - linear_to_srgb(0.5)).max() <= TOL
 
 
+@pytest.mark.parametrize("strength", [1.0, 0.5])
+def test_occlusion_darkens_the_ambient_light_only(ctx, strength):
+    """glTF occlusionTexture: colour = base x (ambient x (1 + strength (ao - 1)) + direct)."""
+    ao = np.round(smooth_field(4) * 255).astype(np.uint8)
+    ao[: N // 2, : N // 2] = 0  # a black top-left quadrant pins orientation
+    base = Material(base_color=(0.6, 0.6, 0.6, 1), specular=0.0)
+    light = Light((0, 0, 1), color=(0.3, 0.3, 0.3), ambient=(0.5, 0.5, 0.5))
+    image = render_mesh(quad_arrays(), base.with_(occlusion_map=ao, occlusion_strength=strength), light=light,
+                        cameras=[square_camera()], size=(N, N), msaa=0)[0]
+    occlusion = 1.0 + strength * (ao / 255.0 - 1.0)
+    expected = linear_to_srgb(0.6 * (0.5 * occlusion + 0.3))
+    assert np.abs(image[..., 0] / 255.0 - expected).max() <= TOL
+    # the direct light is untouched: with no ambient the map changes nothing
+    dark = Light((0, 0, 1), color=(0.3, 0.3, 0.3), ambient=(0, 0, 0))
+    plain = render_mesh(quad_arrays(), base, light=dark, cameras=[square_camera()], size=(N, N), msaa=0)[0]
+    with_ao = render_mesh(quad_arrays(), base.with_(occlusion_map=ao), light=dark, cameras=[square_camera()],
+                          size=(N, N), msaa=0)[0]
+    assert np.array_equal(plain, with_ao)
+
+
 def test_lightmap_render_equals_base_times_lightmap(ctx):
     rng = np.random.default_rng(9)
     base = rng.integers(0, 256, size=(N, N, 3), dtype=np.uint8)

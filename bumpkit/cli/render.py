@@ -92,6 +92,8 @@ def register(subparsers) -> None:
     maps.add_argument("--alpha-cutoff", type=unit_float, default=None, metavar="C",
                       help=f"mask cutoff (default: the material's, else {D.DEFAULT_ALPHA_CUTOFF})")
     maps.add_argument("--emissive", metavar="IMG", help="emissive map (sRGB), added after lighting")
+    maps.add_argument("--occlusion", metavar="IMG",
+                      help="ambient occlusion map (first channel), darkening the ambient light (glTF occlusionTexture)")
     maps.add_argument("--emissive-factor", metavar="R,G,B", type=vector3(lo=0.0), default=None,
                       help="emissive factor, each >= 0 (default 1,1,1 with --emissive)")
     maps.add_argument("--double-sided", action="store_true", help="light back faces with the reversed normal")
@@ -171,7 +173,8 @@ def flag_material_changes(args) -> tuple[dict, list[Path]]:
         return read_image(path)
 
     for flag, field in (("base", "base_map"), ("normal_map", "normal_map"), ("lightmap", "lightmap"),
-                        ("gloss", "gloss_map"), ("alpha", "alpha_map"), ("emissive", "emissive_map")):
+                        ("gloss", "gloss_map"), ("alpha", "alpha_map"), ("emissive", "emissive_map"),
+                        ("occlusion", "occlusion_map")):
         value = image(flag, field)
         if value is not None:
             changes[field] = value

@@ -7,6 +7,7 @@ Mapping (glTF 2.0 spec, 3.9 Materials):
 - ``pbrMetallicRoughness.metallicRoughnessTexture`` green channel = roughness, so
   gloss map = 1 - G, times ``1 - roughnessFactor``
 - ``emissiveTexture`` x ``emissiveFactor`` -> emissive
+- ``occlusionTexture`` (red channel, ``strength``) -> occlusion map, on the ambient light
 - ``alphaMode`` / ``alphaCutoff`` (default 0.5) / ``doubleSided``
 
 glTF keeps no light map or displacement map: those come from flags only. Each map keeps
@@ -165,17 +166,26 @@ def material_from_gltf(mesh_file, material_index, *, where: str = "glTF") -> Mat
     emissive = tuple(m.emissiveFactor) if m.emissiveFactor else (0.0, 0.0, 0.0)
     kwargs["emissive"] = emissive
     kwargs["emissive_map"] = _texture(doc, buffers, m.emissiveTexture, mesh_file, where, "emissive texture")
+    occlusion = m.occlusionTexture
+    if occlusion is not None and occlusion.index is not None:
+        kwargs["occlusion_map"] = _texture(doc, buffers, occlusion, mesh_file, where, "occlusion texture")
+        strength = float(occlusion.strength if occlusion.strength is not None else 1.0)
+        if not 0.0 <= strength <= 1.0:
+            raise InputError(f"{where}: occlusionTexture.strength {strength} outside [0, 1]")
+        kwargs["occlusion_strength"] = strength
     mode = (m.alphaMode or "OPAQUE").lower()
     kwargs["alpha_mode"] = mode if mode in ("mask", "blend") else "opaque"
     kwargs["alpha_cutoff"] = float(m.alphaCutoff if m.alphaCutoff is not None else 0.5)
     kwargs["double_sided"] = bool(m.doubleSided)
     label = m.name or f"material {material_index}"
-    kwargs["names"] = {k: f"({label} in {where})" for k in ("base_map", "normal_map", "gloss_map", "emissive_map")}
+    kwargs["names"] = {k: f"({label} in {where})"
+                       for k in ("base_map", "normal_map", "gloss_map", "emissive_map", "occlusion_map")}
     uv_sets, uv_transforms = {}, {}
     for fld, info, what in (("base_map", pbr.baseColorTexture if pbr else None, "base colour texture"),
                             ("gloss_map", pbr.metallicRoughnessTexture if pbr else None, "metallic-roughness texture"),
                             ("normal_map", normal, "normal texture"),
-                            ("emissive_map", m.emissiveTexture, "emissive texture")):
+                            ("emissive_map", m.emissiveTexture, "emissive texture"),
+                            ("occlusion_map", occlusion, "occlusion texture")):
         if info is None or info.index is None or kwargs.get(fld) is None:
             continue
         uv_sets[fld], transform, ext = _uv_of(info, where, what)

@@ -33,7 +33,7 @@ from ..mesh.model import MeshArrays, MeshFile, Primitive
 from ..mesh.transform import box_corners, normal_matrix, transformed_bounds
 from .camera import Camera, frame_bounds, parse_view
 from .defaults import DEFAULT_MSAA, DEFAULT_SIZE, DEFAULT_VIEW
-from .materials import Material, MaterialTextures, check_material
+from .materials import UV_MAPS, Material, MaterialTextures, check_material
 from .frame import Light
 from .gltfmaterial import material_for_primitive
 from .prepare import prepare_primitive
@@ -91,10 +91,8 @@ def check_mesh_for_material(arrays: MeshArrays, material: Material, name: str = 
     """Raise InputError when the mesh lacks an attribute the material's maps need."""
     if arrays.normals is None:
         raise InputError(f"{name}: has no vertex normals (compute them first)")
-    needs_uv = [f for f in ("base_map", "normal_map", "gloss_map", "alpha_map", "emissive_map", "height_map")
-                if getattr(material, f) is not None and material.uv_set(f) == 0]
-    needs_uv1 = [f for f in ("base_map", "normal_map", "gloss_map", "alpha_map", "emissive_map")
-                 if getattr(material, f) is not None and material.uv_set(f) == 1]
+    needs_uv = [f for f in (*UV_MAPS, "height_map") if getattr(material, f) is not None and material.uv_set(f) == 0]
+    needs_uv1 = [f for f in UV_MAPS if getattr(material, f) is not None and material.uv_set(f) == 1]
     if needs_uv1 and arrays.uvs1 is None:
         raise InputError(f"{name}: has no second texture coordinates (TEXCOORD_1), needed by "
                          f"{', '.join(f.replace('_', ' ') for f in needs_uv1)}")

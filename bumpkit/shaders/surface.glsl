@@ -10,6 +10,8 @@
 //   ALPHA_MASK        discard fragments with alpha < u_alpha_cutoff (glTF MASK)
 //   ALPHA_BLEND       output alpha for blending (glTF BLEND)
 //   HAS_EMISSIVE_MAP  emissive texture x u_emissive, added after lighting
+//   HAS_OCCLUSION_MAP ambient occlusion (red channel): darkens the ambient  TEXCOORD_0
+//                     light only (glTF occlusionTexture: indirect light), not over a light map
 //   OUTPUT_NORMAL     write the shading normal N' (world space) instead of colour
 //   OUTPUT_DIFFUSE    write only max(N'.L, 0) (the term the flat-quad test checks)
 //   OUTPUT_UV         write the TEXCOORD_0 the fragment samples (verify locates errors with it)
@@ -77,6 +79,8 @@ uniform sampler2D u_lightmap;
 uniform sampler2D u_gloss_map;
 uniform sampler2D u_alpha_map;
 uniform sampler2D u_emissive_map;
+uniform sampler2D u_occlusion_map;
+uniform float u_occlusion_strength;
 
 out vec4 f_color;
 
@@ -120,6 +124,11 @@ void main() {
     vec3 irradiance = texture(u_lightmap, v_uv1).rgb;
 #else
     vec3 irradiance = irradiance_term(n);
+#ifdef HAS_OCCLUSION_MAP
+    // glTF: occlusion = 1 + strength * (ao - 1), applied to the ambient (indirect) term
+    float ao = texture(u_occlusion_map, uv_for(v_uv0, v_uv1, u_uvs_occlusion, u_uvt_occlusion)).r;
+    irradiance -= (1.0 - (1.0 + u_occlusion_strength * (ao - 1.0))) * u_ambient;
+#endif
 #endif
     vec3 color = base.rgb * irradiance + specular_term(n, view_dir, gloss);
     vec3 emissive = u_emissive;
