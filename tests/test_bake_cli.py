@@ -70,6 +70,32 @@ def test_bake_writes_maps_report_and_a_valid_glb(meshes, tmp_path, capsys):
     assert rc == 0, err
 
 
+def test_glb_keeps_the_low_polys_material(meshes, tmp_path, capsys):
+    """--glb adds the baked maps to LOW's own material (an OBJ's .mtl colour, then that same
+    file as glTF), instead of a fresh one."""
+    import pygltflib
+
+    low, high, _, _ = meshes
+    (tmp_path / "m.mtl").write_text("newmtl skin\nKd 0.8 0.2 0.4\n")
+    obj = tmp_path / "low_mtl.obj"
+    obj.write_text("mtllib m.mtl\nusemtl skin\n" + low.read_text())
+    gltf_low = tmp_path / "low_mtl.glb"
+    for src, out in ((obj, tmp_path / "a.glb"), (gltf_low, tmp_path / "b.glb")):
+        if src == gltf_low:
+            rc, _, err = _run(["tangents", obj, "-o", gltf_low], capsys)
+            assert rc == 0, err
+        rc, _, err = _run(["bake", src, "--high", high, "--maps", "normal,ao", *FAST, "--ao-rays", 4,
+                           "-o", tmp_path / f"maps_{out.stem}", "--glb", out], capsys)
+        assert rc == 0, err
+        assert_valid(out)
+        doc = pygltflib.GLTF2().load(str(out))
+        assert len(doc.materials) == 1
+        material = doc.materials[doc.meshes[0].primitives[0].material]
+        assert material.name == "skin"
+        np.testing.assert_allclose(material.pbrMetallicRoughness.baseColorFactor[:3], [0.8, 0.2, 0.4], atol=1e-6)
+        assert material.normalTexture is not None and material.occlusionTexture is not None
+
+
 def test_float_maps_are_exr(meshes, tmp_path, capsys):
     low, high, _, _ = meshes
     rc, _, err = _run(["bake", low, "--high", high, "--maps", "normal,height", *FAST, "--bits", 32,

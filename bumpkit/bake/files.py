@@ -13,7 +13,6 @@ atomically, so a failure leaves none of them.
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import os
 from pathlib import Path
@@ -118,7 +117,8 @@ def bake_files(low_path, high_path, out_dir, options: BakeOptions = DEFAULTS, *,
     out_dir : directory for the maps and bake.json (created if missing)
     options : BakeOptions
     cage_path : mesh file with LOW's vertices and triangles, optional
-    glb : .glb/.gltf path for the low-poly with tangents, normalTexture and occlusionTexture
+    glb : .glb/.gltf path for the low-poly with tangents, normalTexture and occlusionTexture,
+        keeping LOW's materials (and, for a glTF LOW, its scene and other data)
     force : overwrite existing outputs
     progress : callable(done_rows, total_rows), optional: texel rows baked
     allow_external : let the meshes refer to files outside their folders (:mod:`bumpkit.io.uris`)
@@ -155,14 +155,16 @@ def bake_files(low_path, high_path, out_dir, options: BakeOptions = DEFAULTS, *,
     if glb is not None:
         # the glTF first: it is the output that can still be refused (e.g. invalid attributes)
 
-        prims = [dataclasses.replace(p, material=None, source_ref=None) for p in result.low]
+        # LOW's own file is the template: its materials (the baked maps added to them), scene
+        # and other data stay, as `bumpkit tangents` keeps them
+        prims = list(result.low)
         normal = occlusion = None
         if result.normal is not None:  # glTF images are PNG: a float map goes in at 16 bits
             normal = encode_png(images["normal"] if options.bits != 32 else encode_normals(result.normal, 16))
         if result.ao is not None:
             occlusion = encode_png(images["ao"] if options.bits != 32 else _quantise(result.ao, 16))
         written["glb"] = write_glb(glb, prims, normal_map=normal, occlusion_map=occlusion, force=force,
-                                   inputs=inputs)
+                                   inputs=inputs, source=low)
     for name, image in images.items():
         written[name] = write_image(paths[name], image, force=force, inputs=inputs)
     data = report(result, low=str(low_path), high=str(high_path), cage=str(cage_path) if cage_path else None,
