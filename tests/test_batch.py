@@ -223,7 +223,7 @@ def test_two_batches_at_once_keep_the_manifest_whole(tmp_path):
 def test_the_bundled_recipe_parses_and_plans(fixtures_dir, tmp_path, capsys):
     status, out = batch(fixtures_dir / "recipes" / "demo.toml", "-n", "--output-root", str(tmp_path), capsys=capsys)
     assert status == 0
-    assert out.out.splitlines()[-1].endswith("9 of 9 tasks would run")
+    assert out.out.splitlines()[-1].endswith("11 of 11 tasks would run")
 
 
 def test_report_carries_the_validator_verdict_and_verify_scores(tmp_path, capsys):

@@ -48,11 +48,12 @@ def course_sheet(fx: Path, out: Path, force: bool) -> list[Path]:
 OUTPUTS = (
     "sheetmetal_normal_gl.png", "sheetmetal_normal_dx.png", "sheetmetal_height_from_normals.png",
     "spot.glb", "cow_unwrapped.glb", "spot_render.png", "verify/report.json",
-    "verify/contact_sheet.png", "sheetmetal_sobel.png", "spot_star.png", "course_sheet.png",
+    "verify/contact_sheet.png", "sheetmetal_sobel.png", "spot_star.png", "spot_bake/normal.png",
+    "spot_bake/ao.png", "spot_bake/bake.json", "spot_baked.glb", "verify_bake/report.json", "course_sheet.png",
 )
 
 STEPS = (
     (f"the bundled batch recipe ({RECIPE}): normal maps, height, tangents, unwrap, render, verify, "
-     "filters, bake", run_recipe),
+     "filters, a pattern bake, a high-poly bake and its check", run_recipe),
     ("course contact sheet", course_sheet),
 )
