@@ -20,6 +20,10 @@ high-poly hit nearest to the low surface wins (:mod:`bumpkit.bake.rays`). At the
 Samples are averaged per texel (tangent-space vectors, then normalised). A texel
 none of whose rays hit is counted and left to the padding
 (:mod:`bumpkit.bake.padding`), never filled with garbage.
+
+The per-texel work runs in C, one call per band of rows (``bumpkit/csrc/bake.c``, with
+the rasteriser in ``texels.c`` and Embree reached through ``rays.c``); this module
+prepares the meshes, checks the options and pads and reports the result.
 """
 
 from __future__ import annotations
