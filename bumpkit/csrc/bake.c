@@ -337,18 +337,6 @@ static int trace_task(void *ctx, int64_t task, int worker)
     return 0;
 }
 
-static void *optional_out(bk_args *a, PyObject *o, enum bk_type t, const char *name, Py_ssize_t n,
-                          Py_ssize_t width, int *failed)
-{
-    if (o == NULL || o == Py_None || *failed)
-        return NULL;
-    void *p = width ? bk_array(a, o, t, 1, name, 2, BK_SHAPE(n, width), NULL)
-                    : bk_array(a, o, t, 1, name, 1, BK_SHAPE(n), NULL);
-    if (p == NULL)
-        *failed = 1;
-    return p;
-}
-
 /* bake_trace(scene, frame, low_triangles, face_normals, uv, offsets, high_normals,
  *            high_triangles, *, rows=(0, H), front, back, green, cage=None, image,
  *            channels=(normal, object, height, ao), hits, covered, high_positions=None,

@@ -23,7 +23,6 @@ enum { BK_RTC_GEOMETRY_TYPE_TRIANGLE = 0 };
 enum { BK_RTC_BUFFER_TYPE_INDEX = 0, BK_RTC_BUFFER_TYPE_VERTEX = 1 };
 enum { BK_RTC_FORMAT_UINT3 = 0x5003, BK_RTC_FORMAT_FLOAT3 = 0x9003 };
 enum { BK_RTC_SCENE_FLAG_ROBUST = 1 << 2 };
-enum { BK_RTC_BUILD_QUALITY_MEDIUM = 1, BK_RTC_BUILD_QUALITY_HIGH = 2 };
 #define BK_RTC_INVALID_GEOMETRY_ID ((unsigned int)-1)
 
 struct __attribute__((aligned(16))) bk_rtc_ray {
@@ -72,13 +71,11 @@ typedef struct {
     int (*GetDeviceError)(RTCDevice device);
     RTCScene (*NewScene)(RTCDevice device);
     void (*SetSceneFlags)(RTCScene scene, int flags);
-    void (*SetSceneBuildQuality)(RTCScene scene, int quality);
     void (*CommitScene)(RTCScene scene);
     void (*ReleaseScene)(RTCScene scene);
     RTCGeometry (*NewGeometry)(RTCDevice device, int type);
     void *(*SetNewGeometryBuffer)(RTCGeometry geometry, int type, unsigned int slot, int format,
                                   size_t byte_stride, size_t item_count);
-    void (*SetGeometryBuildQuality)(RTCGeometry geometry, int quality);
     void (*CommitGeometry)(RTCGeometry geometry);
     unsigned int (*AttachGeometry)(RTCScene scene, RTCGeometry geometry);
     void (*ReleaseGeometry)(RTCGeometry geometry);
