@@ -44,7 +44,7 @@ from .padding import FILL_ALL, MAX_PADDING, pad_map
 from .texels import sample_offsets
 from ..mesh.geometry import face_normals, repair_normals, vertex_normals
 from ..mesh.tangents.primitive import primitive_tangents
-from .rays import RayScene, worker_count
+from .rays import RayScene
 
 MAPS = ("normal", "ao", "height", "object-normal")
 TANGENT_METHODS = ("mikktspace", "lengyel", "file")
@@ -328,7 +328,8 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
     cage : like ``low`` with the same vertices and triangles, optional: rays start on the cage
         and travel towards the low surface (then ``ray_back`` is how far past it they look)
     progress : callable(done_rows, total_rows), optional: texel rows baked
-    threads : threads; default :func:`bumpkit.bake.rays.worker_count` (the maps do not depend on it)
+    threads : threads; default: ``BUMPKIT_THREADS`` if set, else the CPUs this process may use
+        (the maps do not depend on it)
 
     Returns
     -------
@@ -346,7 +347,7 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
     back = float(opts.ray_back) if opts.ray_back is not None else front
     hi_diag = float(np.linalg.norm(hp.max(0) - hp.min(0))) or 1.0
     ao_distance = float(opts.ao_distance) if opts.ao_distance is not None else AO_DIAGONAL_SHARE * hi_diag
-    workers = int(threads or worker_count())
+    workers = int(threads or 0)  # 0: the C kernels choose (bumpkit/csrc/bk.h)
     scene = RayScene(hp, ht, threads=workers)
     frame = np.ascontiguousarray(np.concatenate([lowa.positions, lowa.normals, lowa.tangents], axis=1),
                                  np.float32)

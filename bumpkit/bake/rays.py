@@ -14,24 +14,12 @@ of the triangles, never slips between them.
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass
 from importlib import metadata
 
 import numpy as np
 
 from .. import _native
-
-
-def worker_count() -> int:
-    """Threads for ray casting: ``BUMPKIT_THREADS`` if set, else the CPUs this process may use."""
-    env = os.environ.get("BUMPKIT_THREADS", "")
-    if env.isdigit() and int(env) > 0:
-        return int(env)
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except AttributeError:  # not Linux
-        return max(1, os.cpu_count() or 1)
 
 
 def embree_library() -> str:
@@ -82,14 +70,15 @@ class RayScene:
     ----------
     positions : (n, 3) float, finite
     triangles : (m, 3) int, indices into positions
-    threads : threads tracing a batch of rays; default :func:`worker_count`
+    threads : threads tracing a batch of rays; default (None or 0): the C kernels' own count,
+        ``BUMPKIT_THREADS`` if set, else the CPUs this process may use (``bumpkit/csrc/bk.h``)
     """
 
     def __init__(self, positions: np.ndarray, triangles: np.ndarray, *, threads: int | None = None):
         load_embree()
         triangles = np.ascontiguousarray(triangles, np.int32)
         self.n_triangles = len(triangles)
-        self.threads = int(threads or worker_count())
+        self.threads = int(threads or 0)
         # Embree keeps copies of both arrays: the scene needs neither afterwards
         self.handle = _native.ray_scene(np.ascontiguousarray(positions, np.float32), triangles)
 
