@@ -43,8 +43,6 @@ def pad_map(values: np.ndarray, baked: np.ndarray, padding: int, background, *, 
         v = np.asarray(values, np.float32)
         out = np.array(v[..., None] if v.ndim == 2 else v, np.float32, order="C")
     out[~baked] = np.asarray(background, np.float32)
-    h, w = baked.shape
-    reach = max(h, w) if padding == FILL_ALL else int(padding)
-    if 0 < reach and baked.any():
-        _native.dilate(out, baked, min(reach, max(h, w)))
+    # FILL_ALL: every ring there is (the search stops when the rings run out)
+    _native.dilate(out, baked, max(baked.shape) if padding == FILL_ALL else int(padding))
     return out if in_place or np.ndim(values) == 3 else out[..., 0]

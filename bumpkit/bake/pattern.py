@@ -73,11 +73,7 @@ def dilate_charts(image: np.ndarray, coverage: np.ndarray, padding: int = DEFAUL
     (``bumpkit/csrc/dilate.c``): the work is the size of the band, not of the image.
     """
     out = np.array(image, dtype=np.float32, copy=True)
-    covered = np.asarray(coverage, dtype=bool)
-    p = int(padding)
-    if p <= 0 or covered.all() or not covered.any():
-        return out
-    _native.dilate(out, np.ascontiguousarray(covered), min(p, max(covered.shape)))
+    _native.dilate(out, np.ascontiguousarray(coverage, dtype=bool), int(padding))  # no rings for padding <= 0
     return out
 
 

@@ -34,16 +34,21 @@ static PyObject *py_dilate(PyObject *self, PyObject *args, PyObject *kwargs)
     const int64_t h = si[0], w = si[1], c = si[2], hw = h * w;
     int64_t rc = 0, filled = 0;
     Py_BEGIN_ALLOW_THREADS
-    uint8_t *seen = malloc((size_t)(hw > 0 ? hw : 1));
-    frontier F = {malloc((size_t)(hw > 0 ? hw : 1) * sizeof(int64_t)),
-                  malloc((size_t)(hw > 0 ? hw : 1) * sizeof(int64_t)), 0, 0};
-    if (seen == NULL || F.cur == NULL || F.next == NULL) {
+    /* only texels outside the charts are filled, each once: the frontiers never hold more */
+    int64_t outside = 0;
+    for (int64_t i = 0; i < hw; i++)
+        outside += !cov[i];
+    const int work = padding > 0 && outside > 0 && outside < hw; /* else nothing to fill, or no source */
+    uint8_t *seen = work ? malloc((size_t)hw) : NULL;
+    frontier F = {work ? malloc((size_t)outside * sizeof(int64_t)) : NULL,
+                  work ? malloc((size_t)outside * sizeof(int64_t)) : NULL, 0, 0};
+    if (work && (seen == NULL || F.cur == NULL || F.next == NULL)) {
         rc = BK_NO_MEMORY;
-    } else {
+    } else if (work) {
         /* ring 1: every texel outside the charts with a chart texel among its 8 neighbours
          * copies the first of them (found by a scan: the charts may be most of the image) */
         memcpy(seen, cov, (size_t)hw);
-        for (int64_t dst = 0; padding > 0 && dst < hw; dst++) {
+        for (int64_t dst = 0; dst < hw; dst++) {
             if (cov[dst])
                 continue;
             const int64_t y = dst / w, x = dst % w;
