@@ -41,7 +41,7 @@ from ..render.materials import Material
 from ..render.pipeline import make_scene
 from ..render.surface import draw_surface
 from ..render.targets import RenderTarget, check_size
-from .normalmap import choose_views
+from .normalmap import angle_stats, choose_views
 
 #: a view passes when its mean angle <= MEAN_DEG and its 95th percentile <= P95_DEG
 MEAN_DEG = 1.0
@@ -88,12 +88,8 @@ class BakeVerifyResult:
 
     @property
     def pooled(self) -> dict:
-        a = np.concatenate([v.angles for v in self.views if v.angles is not None and v.angles.size]
-                           or [np.zeros(0, np.float32)])
-        if a.size == 0:
-            return {"pixels": 0, "mean_deg": float("nan"), "p95_deg": float("nan"), "max_deg": float("nan")}
-        return {"pixels": int(a.size), "mean_deg": float(a.mean()), "p95_deg": float(np.percentile(a, 95)),
-                "max_deg": float(a.max())}
+        return angle_stats(np.concatenate([v.angles for v in self.views if v.angles is not None and v.angles.size]
+                                          or [np.zeros(0, np.float32)]))
 
     def report(self, **extra) -> dict:
         return {"passed": self.passed, "mean_threshold_deg": self.mean_threshold,
@@ -208,9 +204,9 @@ def verify_bake(low, normal_map, high, *, convention: str = "opengl", n_views: i
             angles, mask = compare_views(*renders, _view_directions(camera, size), diagonal)
             sel = angles[mask]
             judged = sel.size >= MIN_VIEW_SHARE * size[0] * size[1]
-            stats = ((float(sel.mean()), float(np.percentile(sel, 95)), float(sel.max())) if sel.size
-                     else (float("nan"),) * 3)
-            results.append(BakeView(camera.name, float(az), float(el), int(sel.size), *stats, judged, sel))
+            s = angle_stats(sel)
+            results.append(BakeView(camera.name, float(az), float(el), s["pixels"], s["mean_deg"], s["p95_deg"],
+                                    s["max_deg"], judged, sel))
             report(progress, i + 1, len(angles_list))
     finally:
         for scene in scenes.values():

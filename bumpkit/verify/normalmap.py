@@ -138,12 +138,17 @@ class VerifyResult:
                                     for v in judged)
 
 
-def _stats(a: np.ndarray) -> dict:
+def angle_stats(a: np.ndarray) -> dict:
+    """Pixels, mean, p95 and max of angles in degrees (NaN for no pixels)."""
     if a.size == 0:
-        return {"pixels": 0, "mean_deg": float("nan"), "p95_deg": float("nan"), "max_deg": float("nan"),
-                "share_over_5deg": float("nan")}
+        return {"pixels": 0, "mean_deg": float("nan"), "p95_deg": float("nan"), "max_deg": float("nan")}
     return {"pixels": int(a.size), "mean_deg": float(a.mean()), "p95_deg": float(np.percentile(a, 95)),
-            "max_deg": float(a.max()), "share_over_5deg": float((a > OVER_DEG).mean())}
+            "max_deg": float(a.max())}
+
+
+def _stats(a: np.ndarray) -> dict:
+    """:func:`angle_stats` and the share of pixels over OVER_DEG."""
+    return {**angle_stats(a), "share_over_5deg": float((a > OVER_DEG).mean()) if a.size else float("nan")}
 
 
 def _height01(height: np.ndarray, name: str = "height map") -> np.ndarray:
