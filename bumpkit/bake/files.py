@@ -21,7 +21,9 @@ import numpy as np
 
 from ..errors import InputError, OutputError
 from ..io.gltf_write import write_glb
+from ..conventions import DEFAULT_CONVENTION, GREEN_SIGN
 from ..io.images import encode_png, write_image
+from ..io.mapmeta import KEY, encode_record, png_with_text
 from ..io.meshio import load_mesh
 from ..io.outputs import check_output, write_bytes_atomic
 from ..maps.normalmap import encode_normals
@@ -94,8 +96,29 @@ def report(result: BakeResult, **extra) -> dict:
         "padding": o.padding,
         "rays": result.rays, "missed_rays": result.missed_rays, "missed_texels": result.missed_texels,
         "baked_texels": int(result.baked.sum()), "overlapping_texels": result.overlapping_texels,
-        "seconds": round(result.seconds, 3), "warnings": list(result.warnings), **extra,
+        "object_normal_space": result.object_space if "object-normal" in o.maps else None,
+        "seconds": round(result.seconds, 3), "warnings": list(result.warnings), "notes": list(result.notes),
+        **extra,
     }
+
+
+def normal_map_record(result: BakeResult, convention: str | None = None) -> str:
+    """The ``bumpkit:normals`` record (:mod:`bumpkit.io.mapmeta`) of a baked tangent-space normal
+    map: its convention and size, so that ``verify`` reads it as it was baked."""
+    o = result.options
+    return encode_record({"convention": convention or o.convention, "width": o.size, "height": o.size})
+
+
+def gltf_normals(result: BakeResult) -> np.ndarray:
+    """The baked tangent-space normals as glTF's ``normalTexture`` holds them: glTF 2.0 defines
+    normal textures in the OpenGL convention (3.9.3: green = +v), whatever ``convention`` the
+    map files were written in."""
+    n = result.normal
+    if result.options.convention == DEFAULT_CONVENTION:
+        return n
+    flip = np.array([1.0, GREEN_SIGN[result.options.convention] * GREEN_SIGN[DEFAULT_CONVENTION], 1.0],
+                    np.float32)
+    return n * flip
 
 
 def _load(path, what: str, allow_external: bool = False):
@@ -160,13 +183,20 @@ def bake_files(low_path, high_path, out_dir, options: BakeOptions = DEFAULTS, *,
         prims = list(result.low)
         normal = occlusion = None
         if result.normal is not None:  # glTF images are PNG: a float map goes in at 16 bits
-            normal = encode_png(images["normal"] if options.bits != 32 else encode_normals(result.normal, 16))
+            gl = gltf_normals(result)
+            pixels = (images["normal"] if gl is result.normal and options.bits != 32
+                      else encode_normals(gl, 16 if options.bits == 32 else options.bits))
+            normal = png_with_text(encode_png(pixels), {KEY: normal_map_record(result, DEFAULT_CONVENTION)})
+            if gl is not result.normal:
+                result.notes.append(f"{glb.name}: its normalTexture is the normal map in the OpenGL "
+                                    f"convention, as glTF defines it (the map files are {options.convention})")
         if result.ao is not None:
             occlusion = encode_png(images["ao"] if options.bits != 32 else _quantise(result.ao, 16))
         written["glb"] = write_glb(glb, prims, normal_map=normal, occlusion_map=occlusion, force=force,
                                    inputs=inputs, source=low)
     for name, image in images.items():
-        written[name] = write_image(paths[name], image, force=force, inputs=inputs)
+        meta = {KEY: normal_map_record(result)} if name == "normal" else None
+        written[name] = write_image(paths[name], image, force=force, inputs=inputs, metadata=meta)
     data = report(result, low=str(low_path), high=str(high_path), cage=str(cage_path) if cage_path else None,
                   files={k: os.fspath(v) for k, v in written.items()})
     written["report"] = write_bytes_atomic(paths["report"], (json.dumps(data, indent=2) + "\n").encode(),

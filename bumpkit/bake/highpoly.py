@@ -39,9 +39,11 @@ from ..conventions import DEFAULT_CONVENTION, GREEN_SIGN
 from ..errors import InputError
 from ..progress import report
 from ..mesh.model import ExtraAttribute, MeshFile, Primitive, validate_primitive
+from ..mesh.scene import SceneArrays, scene_arrays
 from .ao import DEFAULT_AO_RAYS, MAX_AO_RAYS, ORIGIN_LIFT, cosine_directions, mixed_seed
 from .padding import FILL_ALL, MAX_PADDING, pad_map
 from .texels import sample_offsets
+from .uvtiles import tile_layout
 from ..mesh.geometry import face_normals, repair_normals, vertex_normals
 from ..mesh.tangents.primitive import primitive_tangents
 from .rays import RayScene
@@ -121,6 +123,10 @@ class BakeResult:
     low : the low-poly primitives with the normals and tangents the maps were baked in
     rays : ray samples (texel sub-samples inside a chart); missed_rays of them hit nothing
     traced_rays : rays handed to Embree (about one per sample, more past stacked layers; and the AO rays)
+    warnings : what may be wrong with the maps; notes : what the bake did to its input (e.g. UVs
+        moved by whole tiles)
+    object_space : the space of ``object_normal``: "LOW" (LOW's own, when one matrix places all of
+        it) or "world" (LOW's primitives placed by different matrices: the scene's space)
     """
 
     normal: np.ndarray | None
@@ -141,6 +147,8 @@ class BakeResult:
     overlapping_texels: int = 0
     seconds: float = 0.0
     warnings: list = field(default_factory=list)
+    notes: list = field(default_factory=list)
+    object_space: str = "LOW"
 
     @property
     def height_range(self) -> tuple[float, float]:
@@ -247,24 +255,32 @@ def prepare_low(low, *, tangents: str = DEFAULTS.tangents, unwrap: bool = DEFAUL
     return out, (cage_out if cages is not None else None)
 
 
-def prepare_high(high, *, name: str = "HIGH") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(positions (n, 3) float32, triangles (m, 3) int32, unit normals (n, 3) float32) of all primitives."""
+def prepare_high(high, *, name: str = "HIGH") -> SceneArrays:
+    """HIGH's scene in world space (its node transforms applied), with unit vertex normals.
+
+    Normals are the file's (repaired where NaN or zero) or area-weighted ones where it has
+    none, computed per primitive in its own space and then placed (:func:`scene_arrays`).
+    """
 
     prims, label = _primitives(high, name)
     if not prims:
         raise InputError(f"{label}: empty mesh (no primitives)")
-    pos, tri, nrm, base = [], [], [], 0
+    with_normals = []
     for i, prim in enumerate(prims):
         validate_primitive(prim, where=_where(label, i, len(prims)))
         if prim.normals is None:
             n = vertex_normals(prim.positions, prim.triangles)
         else:
             n, _ = repair_normals(prim.normals, prim.positions, prim.triangles)
-        pos.append(np.asarray(prim.positions, np.float32))
-        tri.append(np.asarray(prim.triangles, np.int64) + base)
-        nrm.append(np.asarray(n, np.float32))
-        base += prim.n_vertices
-    return np.concatenate(pos), np.concatenate(tri).astype(np.int32), np.concatenate(nrm)
+        with_normals.append(dataclasses.replace(prim, normals=np.asarray(n, np.float32)))
+    return _placed(high, with_normals, label)
+
+
+def _placed(source, prims: list[Primitive], label: str) -> SceneArrays:
+    """``prims`` (the source's primitives, changed) placed as the source's scene places them."""
+    if isinstance(source, MeshFile):
+        return scene_arrays(source, primitives=prims, where=label)
+    return scene_arrays(prims, where=label)
 
 
 def default_ray_distance(low_positions: np.ndarray, high_positions: np.ndarray) -> float:
@@ -275,17 +291,6 @@ def default_ray_distance(low_positions: np.ndarray, high_positions: np.ndarray) 
     gap = float(max(np.abs(hi_min - lo_min).max(), np.abs(hi_max - lo_max).max()))
     diagonal = float(np.linalg.norm(lo_max - lo_min))
     return max(RAY_BOX_FACTOR * gap, RAY_DIAGONAL_SHARE * diagonal) or 1.0
-
-
-@dataclass
-class _Low:
-    positions: np.ndarray
-    normals: np.ndarray
-    tangents: np.ndarray
-    uvs: np.ndarray
-    triangles: np.ndarray
-    face_normals: np.ndarray
-    cage: np.ndarray | None
 
 
 def check_uv_depth(uvs: np.ndarray, triangles: np.ndarray, size: int) -> None:
@@ -301,18 +306,66 @@ def check_uv_depth(uvs: np.ndarray, triangles: np.ndarray, size: int) -> None:
                          "check the UVs (a new atlas: bumpkit unwrap)")
 
 
-def _concat_low(prims: list[Primitive], cages) -> _Low:
+@dataclass
+class _Low:
+    """LOW's placed scene as the C kernel takes it (world space)."""
 
-    offsets = np.cumsum([0] + [p.n_vertices for p in prims[:-1]])
-    pos = np.concatenate([p.positions for p in prims]).astype(np.float32)
-    tri = np.concatenate([p.triangles.astype(np.int64) + o for p, o in zip(prims, offsets)])
-    uvs = np.concatenate([p.uvs if p.uvs is not None else p.uvs1 for p in prims]).astype(np.float32)
-    if not np.isfinite(uvs).all():
-        raise InputError("LOW: UVs contain NaN or Inf")
-    fn, _ = face_normals(pos, tri)
-    return _Low(pos, np.concatenate([p.normals for p in prims]).astype(np.float32),
-                np.concatenate([p.tangents for p in prims]).astype(np.float32), uvs, tri,
-                np.asarray(fn, np.float32), None if cages is None else np.concatenate(cages).astype(np.float32))
+    positions: np.ndarray
+    normals: np.ndarray
+    tangents: np.ndarray
+    uvs: np.ndarray
+    triangles: np.ndarray
+    face_normals: np.ndarray
+    cage: np.ndarray | None
+    linear: np.ndarray | None  # (3, 3) the one matrix placing every LOW primitive, or None (several)
+
+
+def _low_scene(low, prims: list[Primitive], cages) -> tuple[_Low, list[str]]:
+    """LOW in world space (:func:`scene_arrays`), UVs of set 0 (set 1 where a primitive has no set 0)
+    moved into tile (0, 0) with copies of the triangles that wrap around its border
+    (:mod:`bumpkit.bake.uvtiles`), and what was done to them (notes)."""
+    label = _primitives(low, "LOW")[1]
+    flat = [dataclasses.replace(p, uvs=p.uvs if p.uvs is not None else p.uvs1) for p in prims]
+    sc = _placed(low, flat, label)
+    if sc.uvs is None or not np.isfinite(sc.uvs).all():
+        raise InputError(f"{label}: UVs contain NaN or Inf")
+    notes = []
+    layout = tile_layout(sc.uvs, sc.triangles, label)
+    uvs = np.asarray(sc.uvs, np.float64) - layout.tile
+    if layout.tile != (0, 0):
+        u, v = layout.tile
+        notes.append(f"{label}: its UVs lie in the tile u {u} .. {u + 1}, v {v} .. {v + 1}; baked as [0, 1] "
+                     "(a repeating sampler reads the same texels)")
+    cage_world = None
+    if cages is not None:
+        caged = [dataclasses.replace(p, positions=np.asarray(c, np.float32)) for p, c in zip(flat, cages)]
+        cage_world = _placed(low, caged, label).positions
+    positions, normals, tangents, triangles = sc.positions, sc.normals, sc.tangents, sc.triangles
+    if layout.source.size:
+        # whole-tile copies of the triangles that reach past the border, on copies of their vertices
+        corners = triangles[layout.source].reshape(-1)
+        n = positions.shape[0]
+        positions = np.concatenate([positions, positions[corners]])
+        normals = np.concatenate([normals, normals[corners]])
+        tangents = np.concatenate([tangents, tangents[corners]])
+        uvs = np.concatenate([uvs, uvs[corners] + np.repeat(layout.offsets, 3, axis=0)])
+        if cage_world is not None:
+            cage_world = np.concatenate([cage_world, cage_world[corners]])
+        triangles = np.concatenate([triangles, (n + np.arange(corners.size, dtype=np.int64)).reshape(-1, 3)
+                                    .astype(np.int32)])
+        notes.append(f"{label}: {layout.wrapped} triangles reach past the UV tile's border; the texels they "
+                     "cover at the opposite edge are baked too (as a repeating sampler reads them)")
+    mats = [np.asarray(p.matrix, np.float64)[:3, :3] for p in sc.placements]
+    linear = mats[0] if all(np.array_equal(m, mats[0]) for m in mats) else None
+    fn, _ = face_normals(positions, triangles)
+    return _Low(positions, normals, tangents, uvs.astype(np.float32), triangles.astype(np.int64),
+                np.asarray(fn, np.float32),
+                cage_world, linear), notes
+
+
+def _boxes_apart(a: np.ndarray, b: np.ndarray, margin: float) -> bool:
+    """True when the (n, 3) and (m, 3) point sets' bounding boxes, grown by ``margin``, do not meet."""
+    return bool(((a.min(0) - margin > b.max(0)) | (b.min(0) - margin > a.max(0))).any())
 
 
 def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress=None,
@@ -340,8 +393,9 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
     t0 = time.perf_counter()
     opts = _check_options(options)
     low_prims, cages = prepare_low(low, tangents=opts.tangents, unwrap=opts.unwrap, cage=cage)
-    hp, ht, hn = prepare_high(high)
-    lowa = _concat_low(low_prims, cages)
+    high_scene = prepare_high(high)
+    hp, ht, hn = high_scene.positions, high_scene.triangles, high_scene.normals
+    lowa, notes = _low_scene(low, low_prims, cages)
     check_uv_depth(lowa.uvs, lowa.triangles, opts.size)
     front = float(opts.ray_front) if opts.ray_front is not None else default_ray_distance(lowa.positions, hp)
     back = float(opts.ray_back) if opts.ray_back is not None else front
@@ -391,6 +445,14 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
     baked = hits > 0
     shape2 = (size, size)
     baked2, covered2 = baked.reshape(shape2), covered.reshape(shape2)
+    if "object-normal" in want and lowa.linear is not None and not np.array_equal(lowa.linear, np.eye(3)):
+        # baked in world space; one matrix places all of LOW, so its object space is defined:
+        # a world normal is L^-T n, so n is L^T times it (renormalised)
+        c = at["object-normal"]
+        block = image[:, c:c + 3][baked]
+        back_n = block.astype(np.float64) @ lowa.linear
+        back_n /= np.maximum(np.linalg.norm(back_n, axis=1, keepdims=True), 1e-30)
+        image[np.flatnonzero(baked), c:c + 3] = back_n.astype(np.float32)
     backgrounds = {"normal": [0.0, 0.0, 1.0], "object-normal": [0.0, 0.0, 1.0], "height": [0.0], "ao": [1.0]}
     padded = pad_map(image.reshape(size, size, -1), baked2, opts.padding,
                      np.array([b for name in opts.maps for b in backgrounds[name]], np.float32), in_place=True)
@@ -403,7 +465,8 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
                         baked2, covered2, low_prims, opts, front, back, ao_distance,
                         rays=result_stats["rays"], traced_rays=result_stats["traced"],
                         missed_rays=result_stats["missed"],
-                        missed_texels=missed_texels, overlapping_texels=result_stats["overlap"])
+                        missed_texels=missed_texels, overlapping_texels=result_stats["overlap"],
+                        notes=notes, object_space="LOW" if lowa.linear is not None else "world")
     if result_stats["overlap"]:
         result.warnings.append(f"UV charts overlap: {result_stats['overlap']} texels lie in two or more "
                                "triangles and are baked from one of them only (mirrored or stacked charts)")
@@ -411,7 +474,10 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
         result.warnings.append(f"{100 * result.miss_share:.1f}% of the rays missed the high-poly "
                                f"(front {front:.4g}, back {back:.4g}); larger ray distances may reach it")
     if not baked.any():
-        raise InputError("no ray hit the high-poly: the meshes do not overlap within the ray distances "
-                         f"(front {front:.4g}, back {back:.4g})")
+        if _boxes_apart(lowa.positions, hp, max(front, back)):
+            raise InputError("no ray hit the high-poly: the meshes do not overlap (their bounding boxes are "
+                             f"further apart than the ray distances, front {front:.4g}, back {back:.4g})")
+        raise InputError("no ray hit the high-poly although the meshes overlap: larger ray distances may "
+                         f"reach it (front {front:.4g}, back {back:.4g}), or LOW's normals point away from it")
     result.seconds = time.perf_counter() - t0
     return result

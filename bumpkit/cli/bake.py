@@ -28,6 +28,7 @@ from ..io.images import write_image
 from ..io.meshio import load_mesh
 from ..io.outputs import check_output
 from ..maps.patterns import DEFAULT_PATTERN, PATTERNS
+from ..mesh.scene import scene_arrays
 from ..mesh.unwrap import unwrap
 from ..progress import ProgressDisplay
 from .argtypes import add_max_pixels, int_in, positive_float
@@ -182,6 +183,8 @@ def run_high_bake(args) -> int:
     for line in result.warnings:
         hint = " (--ray-front/--ray-back)" if "ray distances" in line else ""
         print(f"bumpkit: warning: {line}{hint}", file=sys.stderr)
+    for line in result.notes:
+        print(f"bumpkit: {line}", file=sys.stderr)
     lo, hi = result.height_range
     mrays = result.rays / max(result.seconds, 1e-9) / 1e6
     print(f"bumpkit: rays front {result.ray_front:.4g}, back {result.ray_back:.4g}"
@@ -195,9 +198,6 @@ def run_high_bake(args) -> int:
 
 
 def run_pattern_bake(args) -> int:
-    import numpy as np
-
-
     pattern = args.pattern or DEFAULT_PATTERN
     size = args.size if args.size is not None else DEFAULT_BAKE_SIZE
     padding = args.padding if args.padding is not None else DEFAULT_PADDING
@@ -221,20 +221,15 @@ def run_pattern_bake(args) -> int:
                          "texture coordinates to bake into; add --glb OUT.glb to unwrap it (xatlas) and "
                          "write the mesh with its new UVs, or unwrap it first")
     if missing:
-
         for i in missing:
             prims[i] = unwrap(prims[i])
         print(f"bumpkit: {args.mesh}: no UVs; unwrapped {len(missing)} primitive"
               f"{'s' if len(missing) > 1 else ''} with xatlas (the UVs go into {glb})", file=sys.stderr)
-    # every primitive goes into the one texture (one shared UV atlas)
-    offsets = np.cumsum([0] + [p.n_vertices for p in prims[:-1]])
-    positions = np.concatenate([p.positions for p in prims])
-    uvs = np.concatenate([p.uvs for p in prims])
-    triangles = np.concatenate([p.triangles + o for p, o in zip(prims, offsets)])
-    result = bake_pattern(positions, uvs, triangles, pattern, size=size, padding=padding,
+    # every primitive goes into the one texture (one shared UV atlas), in its own object space
+    atlas = scene_arrays(prims, where=str(args.mesh))
+    result = bake_pattern(atlas.positions, atlas.uvs, atlas.triangles, pattern, size=size, padding=padding,
                           center=args.center, name=str(args.mesh))
     if glb is not None:
-
         # the glTF first: it is the output that can still be refused (e.g. invalid attributes)
         write_glb(glb, with_base_colour_texture(prims, result.image, name=f"bumpkit {pattern}"),
                   force=args.force, inputs=[args.mesh])

@@ -1,0 +1,121 @@
+"""Which UV tile a bake covers, and the triangles that wrap around its border.
+
+A bake fills one texture, the UV square [0, 1] x [0, 1]. Real files do not always keep
+their charts there: glTF's default sampler repeats, so a mesh whose UVs lie in
+v in [1, 2] (DamagedHelmet) reads the same texels as one in [0, 1], and charts that
+reach a little past a border (Spot's u starts at -0.05) read the texels at the
+opposite edge. A bake must fill the texels the renderer will read:
+
+- the *tile* of each UV chart (triangles connected through shared vertices) is the
+  unit square holding its area-weighted UV centroid; all charts must share one tile
+  (several tiles are a UDIM layout, baked one image per tile: refused here with the
+  UV range), which is moved to [0, 1] (a whole-tile shift changes no texel a repeating
+  sampler reads);
+- a triangle reaching past the tile's border gets copies shifted by whole tiles, so
+  the part a repeating sampler reads at the opposite edge is baked too (the
+  rasteriser clips every copy to the square).
+
+Pure arrays: (n, 2) float UVs, (m, 3) int triangles.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import InputError
+
+#: copies of border-crossing triangles allowed per triangle of the mesh (a chart repeating
+#: over many tiles is not a layout a bake can fill)
+MAX_WRAP_COPIES = 4
+
+
+@dataclass(frozen=True)
+class TileLayout:
+    """How a mesh's UVs map into the bake's one tile.
+
+    Attributes
+    ----------
+    tile : (u, v) whole-tile offset of the charts' tile (subtracted to bake it as [0, 1])
+    source : (k,) int64, the original triangle of each triangle copy added
+    offsets : (k, 2) float64, the whole-tile shift applied to each copy's UVs (after ``tile``)
+    """
+
+    tile: tuple[int, int]
+    source: np.ndarray
+    offsets: np.ndarray
+
+    @property
+    def wrapped(self) -> int:
+        """Distinct triangles that reach past the tile's border."""
+        return int(np.unique(self.source).size)
+
+
+def charts(triangles: np.ndarray, n_vertices: int) -> np.ndarray:
+    """(m,) int: the chart (connected component through shared vertices) of each triangle."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    tri = np.asarray(triangles, np.int64)
+    m = tri.shape[0]
+    rows = np.repeat(np.arange(m), 3)
+    graph = coo_matrix((np.ones(3 * m, np.int8), (rows, tri.reshape(-1) + m)), shape=(m + n_vertices,) * 2)
+    _, labels = connected_components(graph, directed=False)
+    return labels[:m]
+
+
+def tile_layout(uvs: np.ndarray, triangles: np.ndarray, where: str = "LOW") -> TileLayout:
+    """The one tile ``uvs`` occupy, and the whole-tile copies of triangles that cross its border.
+
+    Raises
+    ------
+    InputError
+        Charts in different tiles (a UDIM layout), or charts repeating over so many tiles that
+        more than MAX_WRAP_COPIES copies per triangle would be needed.
+    """
+    uv = np.asarray(uvs, np.float64)
+    tri = np.asarray(triangles, np.int64)
+    corners = uv[tri]  # (m, 3, 2)
+    e1, e2 = corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]
+    area = 0.5 * np.abs(e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0])
+    centroid = corners.mean(axis=1)
+    label = charts(tri, uv.shape[0])
+    n_charts = int(label.max()) + 1
+    weight = np.bincount(label, area, n_charts)
+    count = np.bincount(label, minlength=n_charts).astype(np.float64)
+    # area-weighted centroid per chart (the plain mean for a chart of zero UV area)
+    cu = np.where(weight > 0, np.bincount(label, area * centroid[:, 0], n_charts) / np.maximum(weight, 1e-300),
+                  np.bincount(label, centroid[:, 0], n_charts) / count)
+    cv = np.where(weight > 0, np.bincount(label, area * centroid[:, 1], n_charts) / np.maximum(weight, 1e-300),
+                  np.bincount(label, centroid[:, 1], n_charts) / count)
+    chart_tile = np.floor(np.stack([cu, cv], 1)).astype(np.int64)
+    tiles, inverse = np.unique(chart_tile, axis=0, return_inverse=True)
+    if len(tiles) > 1:
+        lo, hi = uv.min(axis=0), uv.max(axis=0)
+        names = ", ".join(f"({u:+d}, {v:+d})" for u, v in tiles[:6]) + (", ..." if len(tiles) > 6 else "")
+        raise InputError(f"{where}: its UV charts lie in {len(tiles)} different tiles (u {lo[0]:.4g} .. {hi[0]:.4g}, "
+                         f"v {lo[1]:.4g} .. {hi[1]:.4g}; tiles {names}): a UDIM layout; a bake covers one "
+                         "tile, [0, 1] x [0, 1] or a whole-tile shift of it")
+    tile = (int(tiles[0][0]), int(tiles[0][1]))
+    local = corners - np.array(tile, np.float64)
+    lo_t = np.floor(local.min(axis=1)).astype(np.int64)  # (m, 2) lowest tile each triangle reaches
+    hi_t = np.ceil(local.max(axis=1)).astype(np.int64) - 1  # highest (a corner on 1.0 stays in tile 0)
+    hi_t = np.maximum(hi_t, lo_t)
+    cross = np.flatnonzero((lo_t != 0).any(axis=1) | (hi_t != 0).any(axis=1))
+    sources, offsets = [], []
+    total = 0
+    for t in cross:  # each step adds the copies of one crossing triangle (bounded below)
+        us = range(int(lo_t[t, 0]), int(hi_t[t, 0]) + 1)
+        vs = range(int(lo_t[t, 1]), int(hi_t[t, 1]) + 1)
+        total += len(us) * len(vs)
+        if total > MAX_WRAP_COPIES * len(tri) + 64:
+            raise InputError(f"{where}: its UV charts repeat over many tiles (triangle {int(t)} spans u "
+                             f"{local[t, :, 0].min():.4g} .. {local[t, :, 0].max():.4g}): a bake of one tile "
+                             "cannot hold them")
+        for du in us:
+            for dv in vs:
+                if du or dv:
+                    sources.append(t)
+                    offsets.append((-du, -dv))
+    return TileLayout(tile, np.asarray(sources, np.int64), np.asarray(offsets, np.float64).reshape(-1, 2))
