@@ -208,3 +208,21 @@ def test_pattern_bake_still_reads_naturally(meshes, tmp_path, capsys):
     assert rc == 0 and (tmp_path / "star.png").exists(), err
     rc, _, err = _run(["bake", low, "--high", low, "--pattern", "star", "-o", tmp_path / "x"], capsys)
     _one_error(rc, err, "--pattern")
+
+
+@pytest.mark.parametrize("extra, flag", [
+    (["--high", "{high}", "--pattern", "checker"], "--pattern"),
+    (["--high", "{high}", "--center"], "--center"),
+    (["--samples", "2"], "--samples"),
+    (["--high", "{high}", "--unwrap"], "--unwrap"),
+    (["--padding", "full"], "--padding"),
+])
+def test_contradicting_flags_are_usage_errors(meshes, tmp_path, capsys, extra, flag):
+    """Options that contradict exit 2 naming the option, as every command's do (README: Errors)."""
+    low, high, _, _ = meshes
+    argv = ["bake", low, *[a.format(high=high) for a in extra], "-o", tmp_path / "out.png"]
+    with pytest.raises(SystemExit) as stop:
+        main([str(a) for a in argv])
+    err = capsys.readouterr().err
+    assert stop.value.code == 2 and f"argument {flag}" in err and err.count("\n") == 1, err
+    assert not (tmp_path / "out.png").exists()

@@ -31,7 +31,7 @@ from ..maps.patterns import DEFAULT_PATTERN, PATTERNS
 from ..mesh.scene import scene_arrays
 from ..mesh.unwrap import unwrap
 from ..progress import ProgressDisplay
-from .argtypes import add_max_pixels, int_in, positive_float
+from .argtypes import UsageError, add_max_pixels, int_in, positive_float
 from .options import add_external_uris
 
 #: Batch tasks of this command may render (the pattern bake): they need an OpenGL context.
@@ -126,13 +126,14 @@ def register(sub) -> None:
 def run_bake(args) -> int:
     if args.high is not None:
         if args.pattern is not None:
-            raise InputError("--high and --pattern are two kinds of bake: give one")
+            raise UsageError("--pattern", "--high and --pattern are two kinds of bake: give one")
         if args.center:
-            raise InputError("--center applies to a pattern bake, not to --high")
+            raise UsageError("--center", "applies to a pattern bake, not to --high")
         return run_high_bake(args)
     given = [name for name in _HIGH_ONLY if getattr(args, name, None) is not None]
     if given:
-        raise InputError(f"--{given[0].replace('_', '-')} needs --high HIGH (a high-poly bake)")
+        flag = f"--{given[0].replace('_', '-')}"
+        raise UsageError(flag, "needs --high HIGH (a high-poly bake)")
     return run_pattern_bake(args)
 
 
@@ -173,7 +174,7 @@ def run_high_bake(args) -> int:
     options = _high_options(args)
     glb = getattr(args, "glb", None)
     if options.unwrap and glb is None:
-        raise InputError("--unwrap makes new UVs for LOW: add --glb OUT.glb so the maps come with them")
+        raise UsageError("--unwrap", "makes new UVs for LOW: add --glb OUT.glb so the maps come with them")
     progress = _LazyProgress(f"bake {args.mesh.name} (texel rows)")
     try:
         result, written = bake_files(args.mesh, args.high, args.output, options, cage_path=args.cage, glb=glb,
@@ -202,7 +203,7 @@ def run_pattern_bake(args) -> int:
     size = args.size if args.size is not None else DEFAULT_BAKE_SIZE
     padding = args.padding if args.padding is not None else DEFAULT_PADDING
     if padding < 0:
-        raise InputError("--padding full applies to a high-poly bake (--high)")
+        raise UsageError("--padding", "full applies to a high-poly bake (--high)")
     if args.output.suffix.lower() != ".png":
         raise InputError(f"{args.output}: the baked texture is written as .png")
     check_output(args.output, force=args.force, inputs=[args.mesh])
