@@ -174,6 +174,7 @@ def test_recipe_errors_name_the_line(case, library, capsys):
     assert not (library.parent / "out").exists()  # nothing ran
 
 
+@pytest.mark.slow
 def test_interrupted_batch_leaves_no_partial_output_and_resumes(tmp_path):
     # enough tasks that a loaded machine cannot finish them all between the poll and the signal
     recipe = make_library(tmp_path / "lib", n=30, size=512, blur=8.0)

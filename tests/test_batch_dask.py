@@ -5,8 +5,12 @@ import signal
 import threading
 import time
 
+import pytest
+
 from batch_helpers import RENDER_STEP, make_library, tree_bytes
 from bumpkit.cli import main
+
+pytestmark = pytest.mark.slow  # builds/installs or starts a cluster: `pytest -m "not slow"` skips it
 
 
 def test_dask_local_cluster_writes_what_the_pool_and_the_commands_write(tmp_path, capsys):

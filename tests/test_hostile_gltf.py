@@ -286,6 +286,7 @@ def _validate_skipping_crashes(paths):
         return _validate_skipping_crashes(paths[:half]) + _validate_skipping_crashes(paths[half:])
 
 
+@pytest.mark.slow
 def test_fuzz_the_reader_and_writer(tmp_path):
     """Mutated GLBs (fixed seed): every case is a result or an InputError, never another
     exception, a crash or a hang; each accepted input the validator finds valid gives an

@@ -419,6 +419,7 @@ def test_write_glb_normal_map_obeys_the_current_limit(small_png):
 
 # --------------------------------------------------------------------------- the fuzz run
 
+@pytest.mark.slow
 def test_fuzz_image_header_parsers_with_a_fixed_seed():
     """A few seconds of mutations of tests/corpus/images; a hang fails through the timeout."""
     tool = Path(__file__).resolve().parent.parent / "tools" / "fuzz_image_headers.py"

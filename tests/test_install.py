@@ -18,6 +18,8 @@ from pathlib import Path
 
 import pytest
 
+pytestmark = pytest.mark.slow  # builds/installs or starts a cluster: `pytest -m "not slow"` skips it
+
 ROOT = Path(__file__).resolve().parent.parent
 CSRC = ROOT / "bumpkit" / "csrc"
 NO_COMPILER = "needs a C compiler (gcc or clang)"

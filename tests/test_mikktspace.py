@@ -214,6 +214,7 @@ def _fuzz_mesh(seed):
     return p.astype(np.float32), n.astype(np.float32), uv.astype(np.float32), t.astype(np.int32)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", range(8))
 def test_fuzz_against_the_reference(seed):
     mesh = _fuzz_mesh(seed)

@@ -190,6 +190,7 @@ def test_numbers_read_as_python_reads_them(tmp_path):
     np.testing.assert_array_equal(prim.positions[prim.triangles[:, 0]], expected)  # face i: vertex i
 
 
+@pytest.mark.slow
 def test_short_fuzz_run():
     """A fixed-seed run of tools/fuzz_obj.py: no hang (the timeout), no exception other
     than InputError, the same result in any number of pieces."""

@@ -297,6 +297,7 @@ sys.exit(cli.main(["normals", sys.argv[1], "-o", sys.argv[2]]))
 @pytest.mark.parametrize("sig, status, word", [(signal.SIGTERM, 143, "terminated"),
                                                (signal.SIGHUP, 129, "hung up"),
                                                (signal.SIGINT, 130, "interrupted")])
+@pytest.mark.slow
 def test_cli_signal_mid_write_exits_cleanly_and_leaves_nothing(tmp_path, sig, status, word):
     import numpy as np
 

@@ -6,6 +6,8 @@ import shutil
 import subprocess
 import sys
 
+import pytest
+
 from bumpkit.cli.demo_steps import OUTPUTS
 from conftest import FIXTURES, ROOT
 
@@ -44,6 +46,7 @@ def test_library_example_runs_and_writes_a_valid_glb(tmp_path, monkeypatch):
     assert (report["numErrors"], report["numWarnings"]) == (0, 0)
 
 
+@pytest.mark.slow
 def test_demo_writes_every_file_it_lists(tmp_path):
     out = tmp_path / "out"
     proc = subprocess.run([sys.executable, "-m", "bumpkit", "demo", str(out)],
