@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-import warnings
 import time
 from pathlib import Path
 
@@ -26,10 +25,9 @@ from ..io.meshio import load_mesh
 from ..io.outputs import check_output
 from ..render.camera import parse_view
 from ..render.context import get_context
-from ..render.gltfmaterial import material_for_primitive
 from ..render.materials import Material, check_material
 from ..render.pipeline import render_mesh
-from ..render.prepare import prepare_primitive
+from ..render.prepare import prepare_file
 from ..render.frame import Light
 from ..render.targets import parse_size
 from ..render.textures import linear_to_srgb, srgb_to_linear
@@ -236,30 +234,14 @@ def run_render(args) -> int:
     check_output(out, force=args.force, inputs=[mesh_path, *inputs])
     get_context()  # no GL: one clear error now, not after the work
     mesh_file = load_mesh(mesh_path, allow_external=args.allow_external_uris)
-    meshes, materials, slot = [], [], {}
-    used = {inst.primitive for inst in mesh_file.instances}
-    if not used:
-        raise InputError(f"{mesh_path}: its scene places no mesh (nothing to draw)")
-    for i, prim in enumerate(mesh_file.primitives):
-        if i not in used:
-            continue  # in the file but not in its scene: viewers do not draw it
-        slot[i] = len(meshes)
-        where = f"{mesh_path}" + (f" primitive {i} ({prim.name})" if len(mesh_file.primitives) > 1 else "")
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
-            material = material_for_primitive(mesh_file, prim, where=where)
-        for w in caught:
-            print(f"bumpkit: warning: {w.message}", file=sys.stderr)
-        names = {**material.names, **changes.get("names", {})}
-        material = material.with_(**{**changes, "names": names})
-        arrays, notices = prepare_primitive(prim, material, where=where)
-        for line in notices:
-            print(f"bumpkit: {line}", file=sys.stderr)
-        meshes.append(arrays)
-        materials.append(material)
+    scene = prepare_file(mesh_file, changes=changes, where=str(mesh_path))
+    for line in scene.warnings:
+        print(f"bumpkit: warning: {line}", file=sys.stderr)
+    for line in scene.notices:
+        print(f"bumpkit: {line}", file=sys.stderr)
+    meshes, materials, instances = scene.meshes, scene.materials, scene.instances
     encoding = {8: "srgb8", 16: "srgb16", 32: "linear"}[args.bits]
     passes = pass_options(args)
-    instances = [(slot[inst.primitive], inst.matrix) for inst in mesh_file.instances]
     if len(views) > 1:  # one view is one frame: nothing to count
 
         with ProgressDisplay(f"render {mesh_path.name} (views)", total=len(views)) as progress:

@@ -35,8 +35,7 @@ from .camera import Camera, frame_bounds, parse_view
 from .defaults import DEFAULT_MSAA, DEFAULT_SIZE, DEFAULT_VIEW
 from .materials import UV_MAPS, Material, MaterialTextures, check_material
 from .frame import Light
-from .gltfmaterial import material_for_primitive
-from .prepare import prepare_primitive
+from .prepare import prepare_file
 from .targets import RenderTarget, check_size
 from .textures import linear_to_srgb
 from .context import get_context
@@ -296,23 +295,10 @@ def union_bounds(scenes) -> np.ndarray:
 
 def _from_loaded(loaded, material, instances):
     """A MeshFile or Primitive -> (MeshArrays list, materials, instances), as the CLI prepares them."""
-    mesh_file = loaded if isinstance(loaded, MeshFile) else None
-    prims = loaded.primitives if mesh_file is not None else [loaded]
-    given = list(material) if isinstance(material, (list, tuple)) else [material] * len(prims)
-    if len(given) != len(prims):
-        raise InputError(f"render_mesh: {len(given)} materials for {len(prims)} primitives")
-    meshes, materials = [], []
-    for i, (prim, mat) in enumerate(zip(prims, given)):
-        where = prim.name or f"primitive {i}"
-        mat = mat if mat is not None else material_for_primitive(mesh_file, prim, where=where)
-        prepared, notices = prepare_primitive(prim, mat, where=where)
-        for line in notices:
-            warnings.warn(line, stacklevel=3)
-        meshes.append(prepared)
-        materials.append(mat)
-    if instances is None and mesh_file is not None:
-        instances = getattr(mesh_file, "instances", None)
-    return meshes, materials, instances
+    scene = prepare_file(loaded, materials=material)
+    for line in scene.warnings + scene.notices:
+        warnings.warn(line, stacklevel=3)
+    return scene.meshes, scene.materials, scene.instances if instances is None else instances
 
 
 def render_mesh(arrays, material=None, *, light: Light | None = None,
