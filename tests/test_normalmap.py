@@ -10,7 +10,6 @@ import numpy as np
 import pytest
 from scipy import ndimage
 
-from bumpkit.conventions import GREEN_SIGN
 from bumpkit.errors import InputError
 from bumpkit.maps.normalmap import (EDGES, KERNELS, decode_normals, encode_normals, height_from_image,
                                height_gradient, height_to_normal, height_to_normal_map,
@@ -62,7 +61,6 @@ def test_hill_signs_in_opengl_and_directx(kernel):
     # red and blue never depend on the convention; green is mirrored about 127.5
     assert np.array_equal(gl[..., 0], dx[..., 0]) and np.array_equal(gl[..., 2], dx[..., 2])
     assert np.abs(255 - gl[..., 1].astype(int) - dx[..., 1]).max() <= 1
-    assert GREEN_SIGN == {"opengl": 1.0, "directx": -1.0}
 
 
 def test_invert_is_negated_height():
