@@ -70,6 +70,9 @@
  *     maps averaged.
  * dilate(image, coverage, padding) -> filled                   bake/pattern.py
  *     in/out: (h, w, c) f32; in: (h, w) bool. Chart padding, nearest chart texel.
+ * height_ao(height, *, rows, cols, offsets, factor, out)     maps/height_ao.py
+ *     in: (H, W) f32, (2R + 1, H) i64, (W + 2R,) i64, (D, S, 2) i64, (D, S) f32;
+ *     out: (H, W) f32. Horizon-based AO, D directions of S samples each.
  *
  * Each kernel source in this folder exports one method table (bk_NAME_methods);
  * the module's init adds them all.
@@ -78,19 +81,21 @@
 
 extern PyMethodDef bk_objparse_methods[], bk_png_methods[], bk_normalmap_methods[],
     bk_weld_methods[], bk_uvraster_methods[], bk_lengyel_methods[], bk_frame_repair_methods[],
-    bk_mikktspace_methods[], bk_rays_methods[], bk_texels_methods[], bk_bake_methods[], bk_dilate_methods[];
+    bk_mikktspace_methods[], bk_rays_methods[], bk_texels_methods[], bk_bake_methods[], bk_dilate_methods[],
+    bk_height_ao_methods[];
 
 static PyMethodDef *tables[] = {
     bk_objparse_methods, bk_png_methods, bk_normalmap_methods, bk_weld_methods,
     bk_uvraster_methods, bk_lengyel_methods, bk_frame_repair_methods, bk_mikktspace_methods,
     bk_rays_methods, bk_texels_methods, bk_bake_methods, bk_dilate_methods,
+    bk_height_ao_methods,
 };
 
 static struct PyModuleDef native_def = {
     PyModuleDef_HEAD_INIT, "bumpkit._native",
     "bumpkit's C kernels (OBJ parsing, PNG filtering, normal-map encoding, welding, UV "
     "rasterising, Lengyel and MikkTSpace tangents, frame repair, ray casting through Embree, "
-    "high-poly baking, chart padding).",
+    "high-poly baking, chart padding, height-field AO).",
     -1, NULL, NULL, NULL, NULL, NULL};
 
 PyMODINIT_FUNC PyInit__native(void)

@@ -1,0 +1,165 @@
+"""Curvature, cavity and edge (wear) masks from a normal map, or from a height map through its normals.
+
+Pure array functions. Normals ``(H, W, 3)`` float unit vectors in, ``(H, W)`` float32 out.
+
+Curvature
+    The mean curvature of the surface the normal map describes,
+    ``H = 1/2 div(n_xy)`` with ``n_xy`` the normals' tangent-plane components and the
+    divergence in world units (``texel_size`` world units per texel), so the unit is
+    1 / world unit: a spherical cap of radius R has H = 1/R, positive where the surface
+    is convex (a bump), negative where it is concave (a dent). For a height field
+    z = h(x, y) this is the classical ``div(grad h / sqrt(1 + |grad h|^2)) / 2`` with
+    the sign of the outward normal. The divergence is taken with central differences
+    as Materialize does (dx = nx(x+1) - nx(x-1), dy = ny(y+1) - ny(y-1), REFERENCE.md
+    section 10), with image rows running down: world +y is towards the top of the image
+    in the OpenGL convention and towards the bottom in DirectX
+    (:data:`bumpkit.conventions.GREEN_SIGN`), so d/dy = -GREEN_SIGN / texel_size * d/drow.
+    From a height map the normals come from :func:`bumpkit.maps.normalmap.height_to_normal`
+    with the map's physical units, so there is one formula for both inputs.
+
+Scales
+    Materialize and Substance's curvature nodes sum the divergence over a blur pyramid
+    so that broad forms and fine detail both show. Here ``scales`` are Gaussian sigmas in
+    texels (0: unblurred); the curvature is the mean of the divergence blurred at each.
+    Blurring a constant curvature leaves it unchanged, so the figure stays in 1 / world
+    unit; only features narrower than a scale are damped.
+
+Maps (values in [0, 1])
+    ``curvature_map``: 0.5 + 0.5 * clip(H / range, -1, 1): flat is 50% grey, convex
+    brighter (Substance's convention). ``cavity_map``: 1 - clip(-H / range, 0, 1):
+    white where flat or convex, dark in creases. ``edge_mask``: clip(H / range, 0, 1):
+    black where flat or concave, white on convex edges (where paint wears first).
+    ``range`` is the curvature (1 / world unit) that saturates the map, a sphere of
+    radius 1 / range; by default the 99th percentile of |H| (:func:`default_range`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..conventions import DEFAULT_CONVENTION, GREEN_SIGN
+from ..errors import InputError
+from .normalmap import _NDIMAGE_MODE, DEFAULT_EDGE, EDGES, NormalMapOptions, height_to_normal, neighbour_index
+
+#: Gaussian sigmas (texels) of the multi-scale curvature; 0 is the unblurred divergence
+DEFAULT_SCALES = (0.0, 1.0, 2.0, 4.0)
+#: largest scale accepted, in texels
+MAX_SCALE = 256.0
+#: percentile of |H| that saturates the maps when no range is given
+RANGE_PERCENTILE = 99.0
+
+
+def _check(normals, convention: str, edge: str, texel_size: float) -> np.ndarray:
+    n = np.asarray(normals)
+    if n.ndim != 3 or n.shape[2] != 3 or n.dtype.kind != "f":
+        raise InputError(f"normals of shape {n.shape} and dtype {n.dtype}: expected (H, W, 3) float unit vectors")
+    if convention not in GREEN_SIGN:
+        raise InputError(f"convention={convention!r}: expected one of {', '.join(GREEN_SIGN)}")
+    if edge not in EDGES:
+        raise InputError(f"edge={edge!r}: expected one of {', '.join(EDGES)}")
+    if not (texel_size > 0 and np.isfinite(texel_size)):
+        raise InputError(f"texel_size={texel_size}: must be a positive number")
+    return n
+
+
+def check_scales(scales) -> tuple[float, ...]:
+    scales = tuple(float(s) for s in scales)
+    if not scales or not all(0 <= s <= MAX_SCALE for s in scales):
+        raise InputError(f"scales={scales}: give one or more Gaussian sigmas in [0, {MAX_SCALE:g}] texels")
+    return scales
+
+
+def mean_curvature(normals, *, texel_size: float = 1.0, convention: str = DEFAULT_CONVENTION,
+                   edge: str = DEFAULT_EDGE, scales=DEFAULT_SCALES) -> np.ndarray:
+    """Mean curvature ``H = 1/2 div(n_xy)`` of the surface a normal map describes.
+
+    Parameters
+    ----------
+    normals : ``(H, W, 3)`` float unit normals (:func:`bumpkit.maps.normalmap.decode_normals`).
+    texel_size : world size of one texel; H comes out per world unit.
+    convention : green direction of ``normals``.
+    edge : wrap (tiling), clamp or reflect, for the differences and the blurs.
+    scales : Gaussian sigmas in texels; the result is the mean over them (module notes).
+
+    Returns
+    -------
+    ``(H, W)`` float32, 1 / world unit, positive on convex relief.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> mean_curvature(np.dstack([np.zeros((4, 4)), np.zeros((4, 4)), np.ones((4, 4))]), scales=(0,)).max()
+    0.0
+    """
+    n = _check(normals, convention, edge, texel_size)
+    scales = check_scales(scales)
+    H, W = n.shape[:2]
+    cols = neighbour_index(W, edge, 1)
+    rows = neighbour_index(H, edge, 1)
+    nx = n[:, :, 0].astype(np.float32)
+    ny = n[:, :, 1].astype(np.float32)
+    # div = d nx / dx + d ny / dy, world y = -GREEN_SIGN * row; central differences span 2 texels
+    div = nx[:, cols[2]] - nx[:, cols[0]]
+    div -= np.float32(GREEN_SIGN[convention]) * (ny[rows[2]] - ny[rows[0]])
+    div *= np.float32(0.25 / texel_size)  # 1/2 (mean curvature) * 1/2 (the difference's span)
+    if scales == (0.0,):
+        return div
+    from scipy import ndimage
+
+    out = np.zeros_like(div)
+    for s in scales:
+        out += div if s == 0 else ndimage.gaussian_filter(div, s, mode=_NDIMAGE_MODE[edge], truncate=3.0)
+    out *= np.float32(1.0 / len(scales))
+    return out
+
+
+def texel_size_of(options: NormalMapOptions, width: int) -> float:
+    """World size of one texel under a height map's options (1 when neither size is given)."""
+    if options.texel_size is not None:
+        return float(options.texel_size)
+    if options.texture_size is not None:
+        return float(options.texture_size) / width
+    return 1.0
+
+
+def height_curvature(height, options: NormalMapOptions | None = None, *, scales=DEFAULT_SCALES,
+                     **overrides) -> np.ndarray:
+    """Mean curvature of a height map: :func:`mean_curvature` of its normals
+    (:func:`bumpkit.maps.normalmap.height_to_normal` with ``options``: height range, texel
+    size, kernel, edge; ``**overrides`` replace its fields by name, as there). Returns
+    ``(H, W)`` float32 per world unit."""
+    options = NormalMapOptions.of(options, overrides, "height_curvature")
+    normals = height_to_normal(height, options)
+    return mean_curvature(normals, texel_size=texel_size_of(options, normals.shape[1]),
+                          convention=options.convention, edge=options.edge, scales=scales)
+
+
+def default_range(curvature) -> float:
+    """The curvature that saturates the maps by default: the 99th percentile of |H| (1 if flat)."""
+    r = float(np.percentile(np.abs(curvature), RANGE_PERCENTILE))
+    return r if r > 0 else 1.0
+
+
+def _range(curvature, value) -> float:
+    value = default_range(curvature) if value is None else float(value)
+    if not (value > 0 and np.isfinite(value)):
+        raise InputError(f"curvature range={value}: must be a positive curvature (1 / world unit)")
+    return value
+
+
+def curvature_map(curvature, curvature_range: float | None = None) -> np.ndarray:
+    """0.5 + 0.5 * clip(H / range, -1, 1): flat 50% grey, convex brighter. ``(H, W)`` float32."""
+    r = _range(curvature, curvature_range)
+    return (np.clip(np.asarray(curvature, np.float32) * np.float32(1 / r), -1, 1) * 0.5 + 0.5).astype(np.float32)
+
+
+def cavity_map(curvature, curvature_range: float | None = None) -> np.ndarray:
+    """1 - clip(-H / range, 0, 1): white where flat or convex, dark in creases. ``(H, W)`` float32."""
+    r = _range(curvature, curvature_range)
+    return (1 - np.clip(np.asarray(curvature, np.float32) * np.float32(-1 / r), 0, 1)).astype(np.float32)
+
+
+def edge_mask(curvature, curvature_range: float | None = None) -> np.ndarray:
+    """clip(H / range, 0, 1): white on convex edges, black where flat or concave. ``(H, W)`` float32."""
+    r = _range(curvature, curvature_range)
+    return np.clip(np.asarray(curvature, np.float32) * np.float32(1 / r), 0, 1).astype(np.float32)
