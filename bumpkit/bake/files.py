@@ -22,7 +22,7 @@ import numpy as np
 from ..errors import InputError, OutputError
 from ..io.gltf_write import write_glb
 from ..conventions import DEFAULT_CONVENTION, GREEN_SIGN
-from ..io.images import encode_png, write_image
+from ..io.images import encode_png, quantise, write_image
 from ..io.mapmeta import KEY, encode_record, png_with_text
 from ..io.meshio import load_mesh
 from ..io.outputs import check_output, write_bytes_atomic
@@ -46,15 +46,6 @@ def output_paths(out_dir, options: BakeOptions) -> dict[str, Path]:
     return paths
 
 
-def _quantise(values: np.ndarray, bits: int) -> np.ndarray:
-    """[0, 1] floats -> uint8/uint16 (round half up), or float32 for 32 bits."""
-    if bits == 32:
-        return values.astype(np.float32)
-    maxval = (1 << bits) - 1
-    q = np.clip(np.floor(np.asarray(values, np.float64) * maxval + 0.5), 0, maxval)
-    return q.astype(np.uint8 if bits == 8 else np.uint16)
-
-
 def map_images(result: BakeResult, bits: int | None = None) -> dict[str, np.ndarray]:
     """The maps as images to write: normals encoded ((n + 1) / 2), AO as is, height as
     (h - lo) / (hi - lo) over :attr:`BakeResult.height_range` (8/16 bits) or the raw signed
@@ -66,7 +57,7 @@ def map_images(result: BakeResult, bits: int | None = None) -> dict[str, np.ndar
     if result.object_normal is not None:
         out["object-normal"] = encode_normals(result.object_normal, bits)
     if result.ao is not None:
-        out["ao"] = _quantise(np.clip(result.ao, 0.0, 1.0), bits)
+        out["ao"] = quantise(np.clip(result.ao, 0.0, 1.0), bits)
     if result.height is not None:
         if bits == 32:
             out["height"] = result.height.astype(np.float32)
@@ -74,7 +65,7 @@ def map_images(result: BakeResult, bits: int | None = None) -> dict[str, np.ndar
             lo, hi = result.height_range
             span = hi - lo
             h = (result.height - lo) / span if span > 0 else np.zeros_like(result.height)
-            out["height"] = _quantise(np.clip(h, 0.0, 1.0), bits)
+            out["height"] = quantise(np.clip(h, 0.0, 1.0), bits)
     return out
 
 
@@ -191,7 +182,7 @@ def bake_files(low_path, high_path, out_dir, options: BakeOptions = DEFAULTS, *,
                 result.notes.append(f"{glb.name}: its normalTexture is the normal map in the OpenGL "
                                     f"convention, as glTF defines it (the map files are {options.convention})")
         if result.ao is not None:
-            occlusion = encode_png(images["ao"] if options.bits != 32 else _quantise(result.ao, 16))
+            occlusion = encode_png(images["ao"] if options.bits != 32 else quantise(result.ao, 16))
         written["glb"] = write_glb(glb, prims, normal_map=normal, occlusion_map=occlusion, force=force,
                                    inputs=inputs, source=low)
     for name, image in images.items():

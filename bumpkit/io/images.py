@@ -533,3 +533,22 @@ def _write_exr(tmp: Path, arr: np.ndarray, out: Path, metadata: dict[str, str] |
     except RuntimeError as exc:  # the library reports a full disk or an I/O error this way
         reason = str(exc).rsplit(". ", 1)[-1].strip(" .") or "write failed"
         raise OutputError(f"{out}: cannot write: {reason}") from None
+
+
+# --------------------------------------------------------------------------- sample scaling
+
+def unit_samples(image: np.ndarray) -> np.ndarray:
+    """An image's samples as float32 fractions: uint8/uint16 divided by 255/65535, floats as they are."""
+    arr = np.asarray(image)
+    if arr.dtype in (np.uint8, np.uint16):
+        return arr.astype(np.float32) * np.float32(1.0 / np.iinfo(arr.dtype).max)
+    return arr.astype(np.float32)
+
+
+def quantise(values: np.ndarray, bits: int) -> np.ndarray:
+    """[0, 1] floats -> uint8/uint16 (round half up, clipped), or float32 for 32 bits."""
+    if bits == 32:
+        return np.asarray(values, np.float32)
+    maxval = (1 << bits) - 1
+    q = np.clip(np.floor(np.asarray(values, np.float64) * maxval + 0.5), 0, maxval)
+    return q.astype(np.uint8 if bits == 8 else np.uint16)

@@ -1,0 +1,113 @@
+"""Making textures tile: periodic-plus-smooth decomposition (Moisan 2011), and offset-and-blend.
+
+Pure array functions on ``(H, W)`` or ``(H, W, C)`` float images (each channel alone).
+
+Periodic plus smooth (``periodic_smooth``)
+    L. Moisan, "Periodic plus smooth image decomposition", J. Math. Imaging Vis. 39 (2011):
+    u = p + s with p periodic and s smooth; s is the solution of the periodic Poisson
+    problem driven only by the jumps across the image's borders. With v the boundary
+    image (v[0, :] = u[-1, :] - u[0, :], v[-1, :] = u[0, :] - u[-1, :], and the same for
+    columns, added where they meet), s_hat(q, r) = v_hat(q, r) / (2 cos(2 pi q / H) +
+    2 cos(2 pi r / W) - 4), s_hat(0, 0) = 0 (s has mean zero, so p keeps u's mean). p has
+    the same interior Laplacian as u and no seam. FFT: exact and O(N log N).
+Offset and blend (``offset_blend``)
+    The image rolled by half its size (its old borders now meet in a cross through the
+    centre, and its new borders are the old interior, so it tiles), with the original
+    laid back over a band ``band`` texels either side of the cross, faded out with a
+    smoothstep: the seam cross is replaced by the original's continuous centre. The
+    result is the rolled frame (the old centre is at the corners).
+Normal maps are made tileable on their unit vectors: each component is decomposed, and
+the periodic part renormalised (the smooth part is a slowly varying tilt; removing it keeps
+the detail's slopes).
+
+``seam_energy`` measures a seam: the mean squared difference between the last and first
+rows and columns (the wrap-around neighbours), beside the mean squared difference
+between neighbours inside the image.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import InputError
+
+DEFAULT_BAND = 32
+MODES = ("periodic-smooth", "offset-blend")
+DEFAULT_MODE = "periodic-smooth"
+
+
+def _channels(image) -> tuple[np.ndarray, bool]:
+    u = np.asarray(image, np.float64)
+    if u.ndim == 2:
+        return u[..., None], True
+    if u.ndim != 3 or u.shape[0] < 2 or u.shape[1] < 2:
+        raise InputError(f"image of shape {u.shape}: expected (H, W) or (H, W, C), at least 2x2")
+    if not np.isfinite(u).all():
+        raise InputError("image contains NaN or Inf")
+    return u, False
+
+
+def smooth_component(image) -> np.ndarray:
+    """Moisan's smooth component s of ``image`` (same shape, float64, mean zero per channel)."""
+    from scipy import fft
+
+    u, flat = _channels(image)
+    H, W = u.shape[:2]
+    v = np.zeros_like(u)
+    v[0] += u[-1] - u[0]
+    v[-1] += u[0] - u[-1]
+    v[:, 0] += u[:, -1] - u[:, 0]
+    v[:, -1] += u[:, 0] - u[:, -1]
+    q = np.cos(2 * np.pi * np.arange(H) / H)[:, None]
+    r = np.cos(2 * np.pi * np.arange(W) / W)[None, :]
+    denom = 2 * q + 2 * r - 4
+    denom[0, 0] = 1.0
+    V = fft.fft2(v, axes=(0, 1), workers=-1)
+    S = V / denom[..., None]
+    S[0, 0] = 0
+    s = fft.ifft2(S, axes=(0, 1), workers=-1).real
+    return s[..., 0] if flat else s
+
+
+def periodic_smooth(image) -> np.ndarray:
+    """Moisan's periodic component p = u - s (float64, the shape of ``image``)."""
+    return np.asarray(image, np.float64) - smooth_component(image)
+
+
+def offset_blend(image, band: int = DEFAULT_BAND) -> np.ndarray:
+    """Roll by half the size and blend the original over the seam cross (module notes)."""
+    u, flat = _channels(image)
+    H, W = u.shape[:2]
+    if not (isinstance(band, (int, np.integer)) and 1 <= band <= min(H, W) // 2):
+        raise InputError(f"band={band!r}: must be a whole number of texels in [1, {min(H, W) // 2}]")
+    rolled = np.roll(u, (H // 2, W // 2), axis=(0, 1))
+
+    def weight(n, centre):  # 1 on the cross line, smoothstep to 0 at `band` texels away
+        d = np.abs(np.arange(n) + 0.5 - centre) / band
+        t = np.clip(1 - d, 0, 1)
+        return t * t * (3 - 2 * t)
+
+    wy, wx = weight(H, H // 2), weight(W, W // 2)
+    w = np.maximum(wy[:, None], wx[None, :])[..., None]
+    out = rolled * (1 - w) + u * w
+    return out[..., 0] if flat else out
+
+
+def seam_energy(image) -> tuple[float, float]:
+    """(seam, interior): mean squared wrap-around difference across the borders, and the mean
+    squared difference between neighbours inside the image (all channels)."""
+    u, _ = _channels(image)
+    seam = np.concatenate([(u[0] - u[-1]).ravel(), (u[:, 0] - u[:, -1]).ravel()])
+    inner = np.concatenate([np.diff(u, axis=0).ravel(), np.diff(u, axis=1).ravel()])
+    return float(np.mean(seam ** 2)), float(np.mean(inner ** 2))
+
+
+def make_tileable(image, *, mode: str = DEFAULT_MODE, band: int = DEFAULT_BAND, normals: bool = False) -> np.ndarray:
+    """``image`` made tileable by ``mode``; ``normals=True`` for ``(H, W, 3)`` unit vectors
+    (decomposed per component, then renormalised). Returns float64 of the input's shape."""
+    if mode not in MODES:
+        raise InputError(f"mode={mode!r}: expected one of {', '.join(MODES)}")
+    out = periodic_smooth(image) if mode == "periodic-smooth" else offset_blend(image, band)
+    if normals:
+        out /= np.sqrt(np.einsum("...i,...i->...", out, out))[..., None]
+    return out
