@@ -25,7 +25,8 @@ from . import runtime
 #: The commands, in the order they appear in ``bumpkit --help``; each is registered by the
 #: module of the same name in this package, so a run of one command builds only its own
 #: parser (its imports are the only ones it pays for).
-COMMANDS = ("demo", "normals", "height", "tangents", "unwrap", "render", "verify", "filter", "bake", "batch")
+COMMANDS = ("demo", "normals", "height", "tangents", "unwrap", "render", "verify", "filter", "bake", "maps",
+            "batch")
 
 
 _NUMBER = r"(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"

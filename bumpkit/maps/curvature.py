@@ -39,7 +39,13 @@ import numpy as np
 
 from ..conventions import DEFAULT_CONVENTION, GREEN_SIGN
 from ..errors import InputError
-from .normalmap import _NDIMAGE_MODE, DEFAULT_EDGE, EDGES, NormalMapOptions, height_to_normal, neighbour_index
+from .normalmap import (
+    DEFAULT_EDGE,
+    EDGES,
+    NormalMapOptions,
+    height_to_normal,
+    neighbour_index,
+)
 
 #: Gaussian sigmas (texels) of the multi-scale curvature; 0 is the unblurred divergence
 DEFAULT_SCALES = (0.0, 1.0, 2.0, 4.0)
@@ -104,13 +110,32 @@ def mean_curvature(normals, *, texel_size: float = 1.0, convention: str = DEFAUL
     div *= np.float32(0.25 / texel_size)  # 1/2 (mean curvature) * 1/2 (the difference's span)
     if scales == (0.0,):
         return div
-    from scipy import ndimage
+    return _mean_of_blurs(div, scales, edge)
 
-    out = np.zeros_like(div)
-    for s in scales:
-        out += div if s == 0 else ndimage.gaussian_filter(div, s, mode=_NDIMAGE_MODE[edge], truncate=3.0)
-    out *= np.float32(1.0 / len(scales))
-    return out
+
+def _mean_of_blurs(image: np.ndarray, scales, edge: str) -> np.ndarray:
+    """Mean over ``scales`` of ``image`` blurred by a Gaussian of that sigma (texels), in one
+    transform: blurring is linear, so the mean of the blurs is one filter whose transfer function
+    is the mean of the Gaussians' exp(-2 pi^2 sigma^2 f^2) (f in cycles per texel). ``wrap``
+    uses the FFT (periodic); ``reflect`` and ``clamp`` the DCT-II, whose basis is the
+    half-sample mirror extension (so clamp is treated as reflect, a difference confined to
+    the one texel at the border)."""
+    from scipy import fft
+
+    H, W = image.shape
+    if edge == "wrap":
+        fy, fx = fft.fftfreq(H)[:, None], fft.rfftfreq(W)[None, :]
+    else:
+        fy, fx = (np.arange(H) / (2 * H))[:, None], (np.arange(W) / (2 * W))[None, :]
+    f2 = fy * fy + fx * fx
+    transfer = sum(np.exp(-2 * np.pi ** 2 * s * s * f2) for s in scales) / len(scales)
+    if edge == "wrap":
+        spectrum = fft.rfft2(image, workers=-1)
+        spectrum *= transfer.astype(np.float32)
+        return fft.irfft2(spectrum, s=(H, W), workers=-1).astype(np.float32)
+    spectrum = fft.dctn(image, type=2, workers=-1)
+    spectrum *= transfer.astype(np.float32)
+    return fft.idctn(spectrum, type=2, workers=-1).astype(np.float32)
 
 
 def texel_size_of(options: NormalMapOptions, width: int) -> float:

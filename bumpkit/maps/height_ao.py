@@ -34,8 +34,16 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import InputError
-from .normalmap import (_NDIMAGE_MODE, DEFAULT_EDGE, DEFAULT_HEIGHT_RANGE, DEFAULT_STRENGTH, EDGES, _as_height,
-                        neighbour_index, slope_scale)
+from .normalmap import (
+    _NDIMAGE_MODE,
+    DEFAULT_EDGE,
+    DEFAULT_HEIGHT_RANGE,
+    DEFAULT_STRENGTH,
+    EDGES,
+    _as_height,
+    neighbour_index,
+    slope_scale,
+)
 
 METHODS = ("horizon", "raymarch")
 DEFAULT_METHOD = "horizon"

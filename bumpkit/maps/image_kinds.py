@@ -57,6 +57,12 @@ def is_gray(image: np.ndarray) -> bool:
     return bool((img[..., 0] == img[..., 1]).all() and (img[..., 1] == img[..., 2]).all())
 
 
+def looks_like_normal_map(image) -> bool:
+    """True for an RGB(A) image, not gray, whose texels decode to unit normals (module notes)."""
+    img = np.asarray(image)
+    return img.ndim == 3 and img.shape[2] >= 3 and not is_gray(img) and unit_share(img) >= MIN_UNIT_SHARE
+
+
 def check_normal_map(image, name: str) -> np.ndarray:
     """``image`` if it is a normal map, else :class:`InputError` saying what it looks like."""
     img = np.asarray(image)
@@ -78,7 +84,7 @@ def check_height_map(image, name: str) -> np.ndarray:
     map), else :class:`InputError`."""
     img = np.asarray(image)
     _finite(img, name)
-    if img.ndim == 3 and img.shape[2] >= 3 and not is_gray(img) and unit_share(img) >= MIN_UNIT_SHARE:
+    if looks_like_normal_map(img):
         raise InputError(f"{name}: a normal map where a height map is needed (its texels decode to "
                          "unit normals); give the normal map to the normal-map input instead")
     return img

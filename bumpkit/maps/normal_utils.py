@@ -28,7 +28,7 @@ import numpy as np
 
 from ..errors import InputError
 from .image_kinds import MIN_UNIT_SHARE, is_gray, unit_share
-from .normalmap import EDGES, _NDIMAGE_MODE, DEFAULT_EDGE
+from .normalmap import _NDIMAGE_MODE, DEFAULT_EDGE, EDGES
 
 #: |v| below this is a zero vector
 ZERO_LENGTH = 1e-3
