@@ -127,4 +127,8 @@ def blend_normals(base, detail, *, method: str = DEFAULT_METHOD, detail_strength
     k = detail_strength if mask is None else detail_strength * np.clip(m, 0, 1)[..., None]
     if not (np.ndim(k) == 0 and k == 1):
         n2 = _normalize(np.concatenate([n2[..., :2] * k, n2[..., 2:]], axis=-1))
-    return blend_formula(n1, n2, method).astype(np.float32)
+    out = blend_formula(n1, n2, method)
+    if method == "rnm":  # a flat detail rotates nothing: the base exactly, not base + Z - Z in floats
+        flat = (n2[..., 0] == 0) & (n2[..., 1] == 0)
+        out[flat] = n1[flat]
+    return out.astype(np.float32)

@@ -30,8 +30,8 @@ from ..errors import InputError
 from .image_kinds import MIN_UNIT_SHARE, is_gray, unit_share
 from .normalmap import _NDIMAGE_MODE, DEFAULT_EDGE, EDGES
 
-#: |v| below this is a zero vector
-ZERO_LENGTH = 1e-3
+#: |v| below this is a zero vector (8-bit (128, 128, 128), the nearest to zero, decodes to 0.0068)
+ZERO_LENGTH = 0.01
 
 
 def flip_green(image) -> np.ndarray:

@@ -12,10 +12,13 @@ Periodic plus smooth (``periodic_smooth``)
     the same interior Laplacian as u and no seam. FFT: exact and O(N log N).
 Offset and blend (``offset_blend``)
     The image rolled by half its size (its old borders now meet in a cross through the
-    centre, and its new borders are the old interior, so it tiles), with the original
-    laid back over a band ``band`` texels either side of the cross, faded out with a
-    smoothstep: the seam cross is replaced by the original's continuous centre. The
-    result is the rolled frame (the old centre is at the corners).
+    centre, and its new borders are the old interior, so it tiles). Over a band ``band``
+    texels either side of each arm of the cross, faded with a smoothstep, it is replaced
+    by a copy that is continuous there: the image rolled along the other axis only for
+    the vertical arm, along the first only for the horizontal arm, and the original where
+    the arms meet; each of those copies has its own seams where its weight is zero. The
+    result is in the rolled frame (the old centre is at the corners); the copies hold
+    different content, so the band shows a soft double image, as in every offset-and-blend.
 Normal maps are made tileable on their unit vectors: each component is decomposed, and
 the periodic part renormalised (the smooth part is a slowly varying tilt; removing it keeps
 the detail's slopes).
@@ -81,15 +84,18 @@ def offset_blend(image, band: int = DEFAULT_BAND) -> np.ndarray:
     if not (isinstance(band, (int, np.integer)) and 1 <= band <= min(H, W) // 2):
         raise InputError(f"band={band!r}: must be a whole number of texels in [1, {min(H, W) // 2}]")
     rolled = np.roll(u, (H // 2, W // 2), axis=(0, 1))
+    rows_rolled = np.roll(u, H // 2, axis=0)  # seamless across the vertical seam line
+    cols_rolled = np.roll(u, W // 2, axis=1)  # seamless across the horizontal one
 
-    def weight(n, centre):  # 1 on the cross line, smoothstep to 0 at `band` texels away
+    def weight(n, centre):  # 1 on the seam line, smoothstep to 0 at `band` texels away
         d = np.abs(np.arange(n) + 0.5 - centre) / band
         t = np.clip(1 - d, 0, 1)
         return t * t * (3 - 2 * t)
 
-    wy, wx = weight(H, H // 2), weight(W, W // 2)
-    w = np.maximum(wy[:, None], wx[None, :])[..., None]
-    out = rolled * (1 - w) + u * w
+    wy = weight(H, H // 2)[:, None, None]
+    wx = weight(W, W // 2)[None, :, None]
+    out = (rolled * (1 - wx) * (1 - wy) + rows_rolled * wx * (1 - wy) + cols_rolled * (1 - wx) * wy
+           + u * wx * wy)
     return out[..., 0] if flat else out
 
 
