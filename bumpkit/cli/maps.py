@@ -20,6 +20,7 @@ from ..conventions import CONVENTIONS
 from ..maps import channels, detail_blend, files, height_ao, tileable
 from ..maps.files import MAKEABLE, MAPS_DEFAULTS, SOURCES, MapsOptions
 from ..maps.normalmap import CHANNELS, EDGES, KERNELS
+from . import _Parser
 from .argtypes import (
     UsageError,
     add_max_pixels,
@@ -66,7 +67,7 @@ def _size(text: str) -> tuple[int, int]:
     return (values[-1], values[0])  # (height, width)
 
 
-class _MapsParser(argparse.ArgumentParser):
+class _MapsParser(_Parser):
     """The make-mode parser; a first word naming a subcommand is parsed by that subcommand."""
 
     subcommands: dict
@@ -130,9 +131,7 @@ def register(sub) -> None:
     p.subcommands = {}
 
     def child(name, description):
-        c = argparse.ArgumentParser(prog=f"bumpkit maps {name}", description=description,
-                                    formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-        c.error = p.error.__func__.__get__(c)  # one `bumpkit: error:` line, as every command
+        c = _Parser(prog=f"bumpkit maps {name}", description=description)  # `bumpkit: error:` lines
         _verbose(c)
         add_max_pixels(c)
         c.add_argument("-f", "--force", action="store_true", help="overwrite the output if it exists")
