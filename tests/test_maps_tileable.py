@@ -44,7 +44,7 @@ def test_periodic_component_is_the_moisan_solution():
 def test_seam_energy_falls_to_the_interiors():
     from scipy import ndimage
 
-    y, x = np.mgrid[0:64, 0:64]
+    _y, x = np.mgrid[0:64, 0:64]
     u = 0.5 * x / 64 + 0.2 * ndimage.gaussian_filter(np.random.default_rng(5).standard_normal((64, 64)), 2)
     seam, inner = T.seam_energy(u)
     assert seam > 20 * inner
