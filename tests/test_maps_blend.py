@@ -35,7 +35,7 @@ def test_each_method_is_its_published_formula(method):
     n1, n2 = unit(rng), unit(rng)
     np.testing.assert_allclose(blend_formula(n1, n2, method), published(n1, n2, method), atol=1e-12)
     got = blend_normals(n1.reshape(40, 50, 3), n2.reshape(40, 50, 3), method=method)
-    np.testing.assert_allclose(got.reshape(-1, 3), published(n1, n2, method), atol=2e-7)  # float32 output
+    np.testing.assert_allclose(got.reshape(-1, 3), published(n1, n2, method), atol=1e-6)  # float32: a few ulp
 
 
 def test_rnm_result_is_unit_and_rotates_the_detail_onto_the_base():

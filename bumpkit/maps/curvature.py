@@ -44,7 +44,6 @@ from .normalmap import (
     EDGES,
     NormalMapOptions,
     height_to_normal,
-    neighbour_index,
 )
 
 #: Gaussian sigmas (texels) of the multi-scale curvature; 0 is the unblurred divergence
@@ -53,6 +52,7 @@ DEFAULT_SCALES = (0.0, 1.0, 2.0, 4.0)
 MAX_SCALE = 256.0
 #: percentile of |H| that saturates the maps when no range is given
 RANGE_PERCENTILE = 99.0
+RANGE_SAMPLES = 1 << 20
 
 
 def _check(normals, convention: str, edge: str, texel_size: float) -> np.ndarray:
@@ -99,14 +99,11 @@ def mean_curvature(normals, *, texel_size: float = 1.0, convention: str = DEFAUL
     """
     n = _check(normals, convention, edge, texel_size)
     scales = check_scales(scales)
-    H, W = n.shape[:2]
-    cols = neighbour_index(W, edge, 1)
-    rows = neighbour_index(H, edge, 1)
-    nx = n[:, :, 0].astype(np.float32)
-    ny = n[:, :, 1].astype(np.float32)
+    nx = n[:, :, 0].astype(np.float32, copy=False)
+    ny = n[:, :, 1].astype(np.float32, copy=False)
     # div = d nx / dx + d ny / dy, world y = -GREEN_SIGN * row; central differences span 2 texels
-    div = nx[:, cols[2]] - nx[:, cols[0]]
-    div -= np.float32(GREEN_SIGN[convention]) * (ny[rows[2]] - ny[rows[0]])
+    div = central_difference(nx, 1, edge)
+    div -= np.float32(GREEN_SIGN[convention]) * central_difference(ny, 0, edge)
     div *= np.float32(0.25 / texel_size)  # 1/2 (mean curvature) * 1/2 (the difference's span)
     if scales == (0.0,):
         return div
@@ -127,15 +124,30 @@ def _mean_of_blurs(image: np.ndarray, scales, edge: str) -> np.ndarray:
         fy, fx = fft.fftfreq(H)[:, None], fft.rfftfreq(W)[None, :]
     else:
         fy, fx = (np.arange(H) / (2 * H))[:, None], (np.arange(W) / (2 * W))[None, :]
-    f2 = fy * fy + fx * fx
-    transfer = sum(np.exp(-2 * np.pi ** 2 * s * s * f2) for s in scales) / len(scales)
+    # separable: exp(-a (fy^2 + fx^2)) = exp(-a fy^2) exp(-a fx^2), summed over the scales
+    transfer = sum(np.exp(-2 * np.pi ** 2 * s * s * fy * fy).astype(np.float32)
+                   * np.exp(-2 * np.pi ** 2 * s * s * fx * fx).astype(np.float32) for s in scales)
+    transfer *= np.float32(1 / len(scales))
     if edge == "wrap":
         spectrum = fft.rfft2(image, workers=-1)
-        spectrum *= transfer.astype(np.float32)
+        spectrum *= transfer
         return fft.irfft2(spectrum, s=(H, W), workers=-1).astype(np.float32)
     spectrum = fft.dctn(image, type=2, workers=-1)
-    spectrum *= transfer.astype(np.float32)
+    spectrum *= transfer
     return fft.idctn(spectrum, type=2, workers=-1).astype(np.float32)
+
+
+def central_difference(a: np.ndarray, axis: int, edge: str) -> np.ndarray:
+    """``a[i + 1] - a[i - 1]`` along ``axis`` (float32), the neighbours past the border taken by
+    ``edge``: wrap, or clamp and reflect (both repeat the border texel one step out)."""
+    a = np.moveaxis(a, axis, 0)
+    out = np.empty(a.shape, np.float32)
+    np.subtract(a[2:], a[:-2], out=out[1:-1])
+    if edge == "wrap":
+        out[0], out[-1] = a[1] - a[-1], a[0] - a[-2]
+    else:
+        out[0], out[-1] = a[1] - a[0], a[-1] - a[-2]
+    return np.moveaxis(out, 0, axis)
 
 
 def texel_size_of(options: NormalMapOptions, width: int) -> float:
@@ -160,8 +172,12 @@ def height_curvature(height, options: NormalMapOptions | None = None, *, scales=
 
 
 def default_range(curvature) -> float:
-    """The curvature that saturates the maps by default: the 99th percentile of |H| (1 if flat)."""
-    r = float(np.percentile(np.abs(curvature), RANGE_PERCENTILE))
+    """The curvature that saturates the maps by default: the 99th percentile of |H| (1 if flat),
+    over a regular subsample of at most :data:`RANGE_SAMPLES` texels (a statistic: sorting all
+    16 M texels of a 4096^2 map takes longer than the curvature)."""
+    c = np.asarray(curvature)
+    step = max(1, int(np.ceil(np.sqrt(c.size / RANGE_SAMPLES))))
+    r = float(np.percentile(np.abs(c[::step, ::step]), RANGE_PERCENTILE))
     return r if r > 0 else 1.0
 
 

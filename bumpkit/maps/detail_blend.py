@@ -68,6 +68,8 @@ def tile_detail(detail: np.ndarray, shape: tuple[int, int], scale: float) -> np.
     h, w = detail.shape[:2]
     if (h, w) == (H, W) and scale == 1:
         return detail
+    if float(scale).is_integer() and H == scale * h and W == scale * w:
+        return np.tile(detail, (int(scale), int(scale), 1))  # texel for texel: no resampling
     from scipy import ndimage
 
     ys = (np.arange(H) + 0.5) * (scale * h / H) - 0.5
@@ -108,14 +110,14 @@ def blend_normals(base, detail, *, method: str = DEFAULT_METHOD, detail_strength
         raise InputError(f"detail_strength={detail_strength}: must be >= 0")
     if not (np.isfinite(detail_scale) and detail_scale > 0):
         raise InputError(f"detail_scale={detail_scale}: must be > 0")
-    n1 = np.asarray(base, np.float64)
-    n2 = np.asarray(detail, np.float64)
+    n1 = np.asarray(base, np.float32)
+    n2 = np.asarray(detail, np.float32)
     for name, n in (("base", n1), ("detail", n2)):
         if n.ndim != 3 or n.shape[2] != 3:
             raise InputError(f"{name} normals of shape {n.shape}: expected (H, W, 3)")
     H, W = n1.shape[:2]
     if mask is not None:
-        m = np.asarray(mask, np.float64)
+        m = np.asarray(mask, np.float32)
         if m.shape == n2.shape[:2] and m.shape != (H, W):
             m = tile_detail(m[..., None], (H, W), detail_scale)[..., 0]
         if m.shape != (H, W):
@@ -123,11 +125,11 @@ def blend_normals(base, detail, *, method: str = DEFAULT_METHOD, detail_strength
                              f"{n2.shape[:2]}")
     n2 = tile_detail(n2, (H, W), detail_scale)
     if detail_convention != convention:
-        n2 = n2 * np.array([1.0, -1.0, 1.0])
-    k = detail_strength if mask is None else detail_strength * np.clip(m, 0, 1)[..., None]
+        n2 = n2 * np.array([1.0, -1.0, 1.0], np.float32)
+    k = np.float32(detail_strength) if mask is None else np.float32(detail_strength) * np.clip(m, 0, 1)[..., None]
     if not (np.ndim(k) == 0 and k == 1):
         n2 = _normalize(np.concatenate([n2[..., :2] * k, n2[..., 2:]], axis=-1))
-    out = blend_formula(n1, n2, method)
+    out = blend_formula(n1, n2, method)  # float32 throughout: the output is float32
     if method == "rnm":  # a flat detail rotates nothing: the base exactly, not base + Z - Z in floats
         flat = (n2[..., 0] == 0) & (n2[..., 1] == 0)
         out[flat] = n1[flat]

@@ -15,8 +15,9 @@ image looks like a height map stored where a normal map belongs
 become +Z, z < 0 is clamped to 0 before normalising (a normal below the surface's horizon
 has no meaning in tangent space).
 
-``resize_normals`` resamples the unit vectors component by component (bilinear; a Gaussian
-pre-filter of sigma 0.5 / factor per axis when shrinking, against aliasing) and renormalises,
+``resize_normals`` resamples the unit vectors component by component (a whole-number shrink
+averages each block; other sizes are bilinear, with a Gaussian pre-filter of sigma
+0.5 / factor per axis when shrinking, against aliasing) and renormalises,
 never the encoded colours' mean alone: averaging then renormalising is the mean direction.
 """
 
@@ -94,11 +95,7 @@ def renormalize(image) -> np.ndarray:
     """Unit normals ``(H, W, 3)`` float32 from an encoded map: z clamped to >= 0, zero vectors +Z."""
     v = _vectors(image)
     np.maximum(v[..., 2], 0, out=v[..., 2])
-    length = np.sqrt(np.einsum("...i,...i->...", v, v))
-    zero = length < ZERO_LENGTH
-    v[zero] = (0.0, 0.0, 1.0)
-    length[zero] = 1.0
-    return v / length[..., None]
+    return _unit(v)
 
 
 def resize_normals(normals, size: tuple[int, int], *, edge: str = DEFAULT_EDGE) -> np.ndarray:
@@ -115,6 +112,9 @@ def resize_normals(normals, size: tuple[int, int], *, edge: str = DEFAULT_EDGE) 
         raise InputError(f"size {w}x{h}: must be at least 1x1")
     H, W = n.shape[:2]
     fy, fx = h / H, w / W
+    if H % h == 0 and W % w == 0:  # a whole-number shrink: the mean of each block (area filter)
+        out = n.reshape(h, H // h, w, W // w, 3).mean(axis=(1, 3), dtype=np.float32)
+        return _unit(out)
     mode = "grid-wrap" if edge == "wrap" else _NDIMAGE_MODE[edge]
     out = np.empty((h, w, 3), np.float32)
     sigma = (0.5 / fy if fy < 1 else 0.0, 0.5 / fx if fx < 1 else 0.0)
@@ -123,8 +123,13 @@ def resize_normals(normals, size: tuple[int, int], *, edge: str = DEFAULT_EDGE) 
         if any(sigma):
             comp = ndimage.gaussian_filter(comp, sigma, mode=_NDIMAGE_MODE[edge])
         out[..., c] = ndimage.zoom(comp, (fy, fx), order=1, mode=mode, grid_mode=True)
-    length = np.sqrt(np.einsum("...i,...i->...", out, out))
+    return _unit(out)
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    """``v`` normalised, zero vectors (a block whose normals cancel) as +Z."""
+    length = np.sqrt(np.einsum("...i,...i->...", v, v))
     zero = length < ZERO_LENGTH
-    out[zero] = (0.0, 0.0, 1.0)
+    v[zero] = (0.0, 0.0, 1.0)
     length[zero] = 1.0
-    return out / length[..., None]
+    return v / length[..., None]

@@ -40,7 +40,8 @@ DEFAULT_MODE = "periodic-smooth"
 
 
 def _channels(image) -> tuple[np.ndarray, bool]:
-    u = np.asarray(image, np.float64)
+    u = np.asarray(image)
+    u = u.astype(np.float32 if u.dtype == np.float32 else np.float64, copy=False)
     if u.ndim == 2:
         return u[..., None], True
     if u.ndim != 3 or u.shape[0] < 2 or u.shape[1] < 2:
@@ -51,7 +52,8 @@ def _channels(image) -> tuple[np.ndarray, bool]:
 
 
 def smooth_component(image) -> np.ndarray:
-    """Moisan's smooth component s of ``image`` (same shape, float64, mean zero per channel)."""
+    """Moisan's smooth component s of ``image`` (same shape, mean zero per channel; float32 for
+    float32 input, else float64)."""
     from scipy import fft
 
     u, flat = _channels(image)
@@ -63,18 +65,19 @@ def smooth_component(image) -> np.ndarray:
     v[:, -1] += u[:, 0] - u[:, -1]
     q = np.cos(2 * np.pi * np.arange(H) / H)[:, None]
     r = np.cos(2 * np.pi * np.arange(W) / W)[None, :]
-    denom = 2 * q + 2 * r - 4
+    denom = (2 * q + 2 * r - 4)[:, : W // 2 + 1]  # the half spectrum of a real image
     denom[0, 0] = 1.0
-    V = fft.fft2(v, axes=(0, 1), workers=-1)
-    S = V / denom[..., None]
+    S = fft.rfft2(v, axes=(0, 1), workers=-1)
+    S /= denom[..., None].astype(u.dtype)
     S[0, 0] = 0
-    s = fft.ifft2(S, axes=(0, 1), workers=-1).real
+    s = fft.irfft2(S, s=(H, W), axes=(0, 1), workers=-1).astype(u.dtype, copy=False)
     return s[..., 0] if flat else s
 
 
 def periodic_smooth(image) -> np.ndarray:
-    """Moisan's periodic component p = u - s (float64, the shape of ``image``)."""
-    return np.asarray(image, np.float64) - smooth_component(image)
+    """Moisan's periodic component p = u - s (the shape of ``image``, dtype as :func:`smooth_component`)."""
+    s = smooth_component(image)
+    return np.asarray(image, s.dtype) - s
 
 
 def offset_blend(image, band: int = DEFAULT_BAND) -> np.ndarray:
@@ -94,6 +97,7 @@ def offset_blend(image, band: int = DEFAULT_BAND) -> np.ndarray:
 
     wy = weight(H, H // 2)[:, None, None]
     wx = weight(W, W // 2)[None, :, None]
+    wy, wx = wy.astype(u.dtype), wx.astype(u.dtype)
     out = (rolled * (1 - wx) * (1 - wy) + rows_rolled * wx * (1 - wy) + cols_rolled * (1 - wx) * wy
            + u * wx * wy)
     return out[..., 0] if flat else out
@@ -110,7 +114,8 @@ def seam_energy(image) -> tuple[float, float]:
 
 def make_tileable(image, *, mode: str = DEFAULT_MODE, band: int = DEFAULT_BAND, normals: bool = False) -> np.ndarray:
     """``image`` made tileable by ``mode``; ``normals=True`` for ``(H, W, 3)`` unit vectors
-    (decomposed per component, then renormalised). Returns float64 of the input's shape."""
+    (decomposed per component, then renormalised). Returns the input's shape (float32 for
+    float32 input, else float64)."""
     if mode not in MODES:
         raise InputError(f"mode={mode!r}: expected one of {', '.join(MODES)}")
     out = periodic_smooth(image) if mode == "periodic-smooth" else offset_blend(image, band)
