@@ -92,8 +92,9 @@ def main() -> int:
          lambda: numpy_curvature(decode_normals(texels), curvature.DEFAULT_SCALES)),
         ("curvature from height (4 scales)", lambda: curvature.curvature_map(curvature.height_curvature(
             h, height_range=HEIGHT_RANGE)), None),
-        ("cavity + edge from normals", lambda: [f(curvature.mean_curvature(decode_normals(texels)))
-                                                for f in (curvature.cavity_map, curvature.edge_mask)], None),
+        ("curvature + cavity + edge from normals", lambda: (lambda H: [f(H) for f in (
+            curvature.curvature_map, curvature.cavity_map, curvature.edge_mask)])(
+                curvature.mean_curvature(decode_normals(texels))), None),
         ("AO from height (16 directions, 12 steps)", lambda: height_ao.height_ao(h, height_range=HEIGHT_RANGE),
          lambda: numpy_ao(h, HEIGHT_RANGE, 16, 12, height_ao.DEFAULT_RADIUS_TEXELS)),
         ("blend RNM (detail tiled 4x)", lambda: encode_normals(detail_blend.blend_normals(
