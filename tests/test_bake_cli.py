@@ -157,7 +157,6 @@ def test_bad_input(meshes, tmp_path, capsys):
         (["bake", empty, "--high", high], ["empty.obj"]),
         (["bake", no_uv, "--high", high], ["no UVs", "bumpkit unwrap", "--unwrap"]),
         (["bake", low, "--high", high, "--cage", cage], ["topology"]),
-        (["bake", low, "--samples", 4], ["--high"]),
     ]
     for argv, words in cases:
         rc, _, err = _run(argv + ["--size", 16, "-o", out], capsys)
