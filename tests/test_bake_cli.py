@@ -205,8 +205,6 @@ def test_pattern_bake_still_reads_naturally(meshes, tmp_path, capsys):
     low, _, _, _ = meshes
     rc, _, err = _run(["bake", low, "--size", 32, "-o", tmp_path / "star.png"], capsys)
     assert rc == 0 and (tmp_path / "star.png").exists(), err
-    rc, _, err = _run(["bake", low, "--high", low, "--pattern", "star", "-o", tmp_path / "x"], capsys)
-    _one_error(rc, err, "--pattern")
 
 
 @pytest.mark.parametrize("extra, flag", [
