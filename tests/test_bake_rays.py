@@ -100,3 +100,118 @@ def test_nearest_hits_and_occlusion_match_brute_force():
     # the same answers from one thread
     one = RayScene(pos, tri, threads=1).intersect(origins, dirs, tfar)
     assert one.triangle.tobytes() == hits.triangle.tobytes() and one.t.tobytes() == hits.t.tobytes()
+
+
+# Embree 4's structures as its public headers declare them (include/embree4/rtcore_ray.h,
+# Embree 4.0 to 4.4: RTCRay, RTCHit and their packets of 8 under RTC_ALIGN(16) / RTC_ALIGN(32)),
+# byte offsets of each field. RTCHit ends with instID[RTC_MAX_INSTANCE_LEVEL_COUNT] (and, with
+# RTC_GEOMETRY_INSTANCE_ARRAY, instPrimID[...]): 32 or 48 bytes at one level; bumpkit's copy
+# is padded past that (bumpkit/csrc/embree.h), so only a lower bound holds for its size.
+EMBREE4_RAY = {"org_x": 0, "org_y": 4, "org_z": 8, "tnear": 12, "dir_x": 16, "dir_y": 20, "dir_z": 24,
+               "time": 28, "tfar": 32, "mask": 36, "id": 40, "flags": 44}
+EMBREE4_HIT = {"Ng_x": 0, "Ng_y": 4, "Ng_z": 8, "u": 12, "v": 16, "primID": 20, "geomID": 24, "instID": 28}
+EMBREE4_LAYOUT = {
+    "RTCRay": (48, EMBREE4_RAY),
+    "RTCHit": (48, EMBREE4_HIT),  # at least
+    "RTCRayHit": (96, {"ray": 0, "hit": 48}),  # at least
+    "RTCRay8": (384, {k: 8 * v for k, v in EMBREE4_RAY.items()}),  # a lane's 4 bytes x 8
+    "RTCHit8": (288, {k: 8 * v for k, v in EMBREE4_HIT.items()}),  # at least
+    "RTCRayHit8": (672, {"ray": 0, "hit": 384}),  # at least
+}
+
+
+def test_the_embree_structures_have_embree4s_layout():
+    from bumpkit import _native
+
+    got = _native.embree_layout()
+    assert got.keys() == EMBREE4_LAYOUT.keys()
+    for name, (size, fields) in EMBREE4_LAYOUT.items():
+        got_size, got_fields = got[name]
+        assert got_fields == fields, name
+        if name in ("RTCRay", "RTCRay8"):
+            assert got_size == size, name
+        else:  # room for more instance levels after the last field, never before
+            assert got_size >= size, name
+    # the packets' alignment (RTC_ALIGN(32)) puts the hit right after the 384-byte ray
+    assert got["RTCRayHit"][0] % 16 == 0 and got["RTCRayHit8"][0] % 32 == 0
+
+
+def test_the_embree_library_is_the_major_version_the_abi_declares():
+    """The loaded library reports Embree 4 (rtcGetDeviceProperty), as the embreex pin promises."""
+    from importlib import metadata
+
+    from bumpkit import _native
+    from bumpkit.bake.rays import load_embree
+
+    load_embree()
+    info = _native.embree_info()
+    assert info["version"][0] == 4
+    # embreex's version names the Embree it bundles (embreex 4.4.0.post1 ships Embree 4.4.0)
+    wheel = tuple(int(x) for x in metadata.version("embreex").split(".")[:2])
+    assert info["version"][:2] == wheel
+
+
+FAKE_EMBREE = r"""
+#include <stddef.h>
+#include <sys/types.h>
+static int device;
+void *rtcNewDevice(const char *c) { (void)c; return &device; }
+void rtcReleaseDevice(void *d) { (void)d; }
+ssize_t rtcGetDeviceProperty(void *d, int p) { (void)d; return p == 1 ? MAJOR : p == 2 ? 1 : 0; }
+int rtcGetDeviceError(void *d) { (void)d; return 0; }
+#define STUB(name) void name(void) {}
+STUB(rtcNewScene) STUB(rtcSetSceneFlags) STUB(rtcCommitScene) STUB(rtcReleaseScene) STUB(rtcNewGeometry)
+STUB(rtcSetNewGeometryBuffer) STUB(rtcCommitGeometry) STUB(rtcAttachGeometry) STUB(rtcReleaseGeometry)
+STUB(rtcIntersect1) STUB(rtcOccluded1) STUB(rtcIntersect8) STUB(rtcOccluded8)
+"""
+
+
+@pytest.mark.parametrize("major", [3, 5])
+def test_a_library_of_another_major_version_is_refused(tmp_path, major):
+    """A stand-in library with every entry point but another version: one line, no call made."""
+    import shutil
+    import subprocess
+    import sys
+
+    cc = shutil.which("cc") or shutil.which("gcc")
+    if cc is None:
+        pytest.skip("no C compiler")
+    src = tmp_path / "fake.c"
+    src.write_text(FAKE_EMBREE)
+    lib = tmp_path / "libembree_fake.so"
+    subprocess.run([cc, "-shared", "-fPIC", f"-DMAJOR={major}", "-o", str(lib), str(src)], check=True)
+    probe = ("import sys\nfrom bumpkit import _native\n"
+             "try:\n    _native.embree_load(sys.argv[1])\n"
+             "except OSError as e:\n    print(e)\n    sys.exit(3)\n")
+    run = subprocess.run([sys.executable, "-c", probe, str(lib)], check=False, capture_output=True, text=True, timeout=60)
+    assert run.returncode == 3, run.stderr
+    message = run.stdout.strip()
+    assert "\n" not in message and f"is Embree {major}.1.0" in message and "embreex>=4.3,<5" in message
+
+
+def test_threads_creating_scenes_at_once_share_one_device(tmp_path):
+    """Scenes built by several threads at once, in a fresh process (no device yet): Embree
+    is opened and its device made once, and every thread's scene answers as one built alone."""
+    import subprocess
+    import sys
+
+    probe = tmp_path / "threads.py"
+    probe.write_text(
+        "import threading\nimport numpy as np\n"
+        "from bumpkit import _native\nfrom bumpkit.bake.rays import RayScene\n"
+        "from bumpkit.mesh.meshgen import uv_sphere\n"
+        "pos, _, _, tri = uv_sphere(24, 48)\n"
+        "rng = np.random.default_rng(0)\n"
+        "o = rng.normal(size=(2000, 3)) * 0.3\nd = rng.normal(size=(2000, 3))\n"
+        "d /= np.linalg.norm(d, axis=1, keepdims=True)\n"
+        "n = 8\nbarrier = threading.Barrier(n)\nout = [None] * n\n"
+        "def work(i):\n    barrier.wait()\n    s = RayScene(pos, tri, threads=1)\n"
+        "    out[i] = s.intersect(o, d, 3.0).triangle.tobytes()\n"
+        "ts = [threading.Thread(target=work, args=(i,)) for i in range(n)]\n"
+        "[t.start() for t in ts]\n[t.join() for t in ts]\n"
+        "alone = RayScene(pos, tri).intersect(o, d, 3.0).triangle.tobytes()\n"
+        "assert all(x == alone for x in out)\n"
+        "print(_native.embree_info()['devices'])\n")
+    run = subprocess.run([sys.executable, str(probe)], check=False, capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.strip() == "1"

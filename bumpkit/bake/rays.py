@@ -5,6 +5,10 @@ Embree builds the acceleration structure and traverses it; bumpkit's C extension
 every core without the Python interpreter in the loop. The Embree library is the one
 the ``embreex`` wheel ships (the binding trimesh uses, a declared dependency): it is
 opened by path on first use (:func:`load_embree`), and nothing else of embreex is used.
+The C declares Embree 4's ABI itself, so loading asks the library its version and
+refuses another major version (``OSError``, one line); the one Embree device of the
+process is made there too, with the GIL held, so threads building scenes at once
+share it.
 
 Hits are reported as the triangle, Embree's barycentric (u, v) -- the hit point is
 (1 - u - v) A + u B + v C -- and the distance along the (unit) direction. Traversal
@@ -37,7 +41,10 @@ def embree_library() -> str:
 
 
 def load_embree() -> None:
-    """Open the Embree library (once per process; later calls do nothing)."""
+    """Open the Embree library and make its device (once per process; later calls do nothing).
+
+    Raises OSError when the library is not Embree 4 (the major version the C calls).
+    """
     _native.embree_load(embree_library())
 
 

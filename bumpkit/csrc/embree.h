@@ -9,6 +9,12 @@
  * declared. The hit structure is padded past its last field: Embree builds with more
  * instance levels (RTC_MAX_INSTANCE_LEVEL_COUNT) or instance arrays write further
  * into it, never before.
+ *
+ * Nothing checks these declarations against the library at link time, so embree_load
+ * asks the library its version (rtcGetDeviceProperty) and refuses any major version
+ * but BK_EMBREE_MAJOR: a new major version may change this ABI. The layout of the
+ * structures is pinned by tests/test_bake_rays.py against Embree 4's headers (read
+ * through embree_layout in rays.c).
  */
 #ifndef BUMPKIT_EMBREE_H
 #define BUMPKIT_EMBREE_H
@@ -23,6 +29,11 @@ enum { BK_RTC_GEOMETRY_TYPE_TRIANGLE = 0 };
 enum { BK_RTC_BUFFER_TYPE_INDEX = 0, BK_RTC_BUFFER_TYPE_VERTEX = 1 };
 enum { BK_RTC_FORMAT_UINT3 = 0x5003, BK_RTC_FORMAT_FLOAT3 = 0x9003 };
 enum { BK_RTC_SCENE_FLAG_ROBUST = 1 << 2 };
+/* enum RTCDeviceProperty (rtcore_device.h) */
+enum { BK_RTC_DEVICE_PROPERTY_VERSION_MAJOR = 1, BK_RTC_DEVICE_PROPERTY_VERSION_MINOR = 2,
+       BK_RTC_DEVICE_PROPERTY_VERSION_PATCH = 3 };
+/* the one major version whose ABI this header declares */
+#define BK_EMBREE_MAJOR 4
 #define BK_RTC_INVALID_GEOMETRY_ID ((unsigned int)-1)
 
 struct __attribute__((aligned(16))) bk_rtc_ray {
@@ -68,6 +79,8 @@ struct bk_rtc_rayhit8 {
 
 typedef struct {
     RTCDevice (*NewDevice)(const char *config);
+    void (*ReleaseDevice)(RTCDevice device);
+    ssize_t (*GetDeviceProperty)(RTCDevice device, int prop);
     int (*GetDeviceError)(RTCDevice device);
     RTCScene (*NewScene)(RTCDevice device);
     void (*SetSceneFlags)(RTCScene scene, int flags);

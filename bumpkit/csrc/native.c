@@ -48,7 +48,10 @@
  *     in: (c,) i64 x 3; out: (c,) i32, (c,) i64                 io/objparse.py
  *
  * embree_load(path)                                            bake/rays.py
- *     dlopen the Embree 4 library embreex ships (embree.h says why not linked)
+ *     dlopen the Embree 4 library embreex ships (embree.h says why not linked),
+ *     refuse another major version, make the process's device
+ * embree_info() -> {"version": (major, minor, patch), "devices": n} or None
+ * embree_layout() -> {struct: (size, {field: offset})}          tests/test_bake_rays.py
  * ray_scene(positions, triangles) -> capsule                    bake/rays.py
  *     in: (n, 3) f32, (m, 3) i32 (IndexError out of range)
  * ray_intersect(scene, origins, directions, tfar, *, triangle, u, v, t, threads=0)

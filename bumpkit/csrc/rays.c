@@ -7,15 +7,39 @@
 #include "embree.h"
 
 #include <dlfcn.h>
+#include <stddef.h>
 #include <math.h>
 
 bk_rtc_api bk_rtc;
+/* The library, its device and the process that made the device. All three are only
+ * read and written with the GIL held (embree_load, ray_scene before it lets the GIL
+ * go), so two threads never make a device each. */
 static void *rtc_handle;
 static RTCDevice rtc_device;
 static pid_t rtc_device_pid;
+static long rtc_devices_made; /* by this process and its parents (a forked child makes its own) */
+static int rtc_version[3];
 
 #define RAY_TASK 4096 /* rays per task */
 #define SCENE_CAPSULE "bumpkit._native.ray_scene"
+
+/* The device of this process, made on first use; call with the GIL held. A forked child
+ * gets a device of its own: the parent's threads are not in it. NULL with RuntimeError
+ * set when Embree cannot make one. */
+static RTCDevice device_get(void)
+{
+    if (rtc_device != NULL && rtc_device_pid == getpid())
+        return rtc_device;
+    RTCDevice d = bk_rtc.NewDevice(NULL);
+    if (d == NULL) {
+        PyErr_Format(PyExc_RuntimeError, "Embree could not create a device (error %d)", bk_rtc.GetDeviceError(NULL));
+        return NULL;
+    }
+    rtc_device = d;
+    rtc_device_pid = getpid();
+    rtc_devices_made++;
+    return d;
+}
 
 static PyObject *py_embree_load(PyObject *self, PyObject *args)
 {
@@ -35,6 +59,8 @@ static PyObject *py_embree_load(PyObject *self, PyObject *args)
         void **slot;
     } syms[] = {
         {"rtcNewDevice", (void **)&api.NewDevice},
+        {"rtcReleaseDevice", (void **)&api.ReleaseDevice},
+        {"rtcGetDeviceProperty", (void **)&api.GetDeviceProperty},
         {"rtcGetDeviceError", (void **)&api.GetDeviceError},
         {"rtcNewScene", (void **)&api.NewScene},
         {"rtcSetSceneFlags", (void **)&api.SetSceneFlags},
@@ -53,15 +79,81 @@ static PyObject *py_embree_load(PyObject *self, PyObject *args)
     for (size_t i = 0; i < sizeof(syms) / sizeof(syms[0]); i++) {
         *syms[i].slot = dlsym(h, syms[i].name);
         if (*syms[i].slot == NULL) {
-            PyErr_Format(PyExc_OSError, "%s is not Embree 4: it has no %s", path, syms[i].name);
+            PyErr_Format(PyExc_OSError, "%s is not Embree %d: it has no %s", path, BK_EMBREE_MAJOR, syms[i].name);
             dlclose(h);
             return NULL;
         }
     }
+    /* the version, from a device of the library (one is needed to ask) */
+    RTCDevice d = api.NewDevice(NULL);
+    if (d == NULL) {
+        PyErr_Format(PyExc_OSError, "Embree (%s) could not create a device (error %d)", path,
+                     api.GetDeviceError(NULL));
+        dlclose(h);
+        return NULL;
+    }
+    int version[3];
+    version[0] = (int)api.GetDeviceProperty(d, BK_RTC_DEVICE_PROPERTY_VERSION_MAJOR);
+    version[1] = (int)api.GetDeviceProperty(d, BK_RTC_DEVICE_PROPERTY_VERSION_MINOR);
+    version[2] = (int)api.GetDeviceProperty(d, BK_RTC_DEVICE_PROPERTY_VERSION_PATCH);
+    if (version[0] != BK_EMBREE_MAJOR) {
+        api.ReleaseDevice(d);
+        dlclose(h);
+        PyErr_Format(PyExc_OSError, "%s is Embree %d.%d.%d; bumpkit's bake calls Embree %d's ABI: install embreex>=4.3,<5",
+                     path, version[0], version[1], version[2], BK_EMBREE_MAJOR);
+        return NULL;
+    }
     bk_rtc = api;
     rtc_handle = h;
+    memcpy(rtc_version, version, sizeof(version));
+    rtc_device = d; /* the first scene's device */
+    rtc_device_pid = getpid();
+    rtc_devices_made++;
     Py_RETURN_NONE;
 }
+
+/* embree_info() -> {"version": (major, minor, patch), "devices": made so far}, or None
+ * before embree_load */
+static PyObject *py_embree_info(PyObject *self, PyObject *args)
+{
+    if (rtc_handle == NULL)
+        Py_RETURN_NONE;
+    return Py_BuildValue("{s(iii)sl}", "version", rtc_version[0], rtc_version[1], rtc_version[2], "devices",
+                         rtc_devices_made);
+}
+
+/* embree_layout() -> {"RTCRay": (size, {field: offset}), ...}: the structures as this
+ * build declares them (embree.h), for the test that holds them to Embree's headers */
+#define FIELD(S, f) #f, (long)offsetof(S, f)
+static PyObject *py_embree_layout(PyObject *self, PyObject *args)
+{
+    return Py_BuildValue(
+        "{s(l{slslslslslslslslslslslsl})s(l{slslslslslslslsl})s(l{slsl})"
+        "s(l{slslslslslslslslslslslsl})s(l{slslslslslslslsl})s(l{slsl})}",
+        "RTCRay", (long)sizeof(struct bk_rtc_ray),
+        FIELD(struct bk_rtc_ray, org_x), FIELD(struct bk_rtc_ray, org_y), FIELD(struct bk_rtc_ray, org_z),
+        FIELD(struct bk_rtc_ray, tnear), FIELD(struct bk_rtc_ray, dir_x), FIELD(struct bk_rtc_ray, dir_y),
+        FIELD(struct bk_rtc_ray, dir_z), FIELD(struct bk_rtc_ray, time), FIELD(struct bk_rtc_ray, tfar),
+        FIELD(struct bk_rtc_ray, mask), FIELD(struct bk_rtc_ray, id), FIELD(struct bk_rtc_ray, flags),
+        "RTCHit", (long)sizeof(struct bk_rtc_hit),
+        FIELD(struct bk_rtc_hit, Ng_x), FIELD(struct bk_rtc_hit, Ng_y), FIELD(struct bk_rtc_hit, Ng_z),
+        FIELD(struct bk_rtc_hit, u), FIELD(struct bk_rtc_hit, v), FIELD(struct bk_rtc_hit, primID),
+        FIELD(struct bk_rtc_hit, geomID), FIELD(struct bk_rtc_hit, instID),
+        "RTCRayHit", (long)sizeof(struct bk_rtc_rayhit),
+        FIELD(struct bk_rtc_rayhit, ray), FIELD(struct bk_rtc_rayhit, hit),
+        "RTCRay8", (long)sizeof(struct bk_rtc_ray8),
+        FIELD(struct bk_rtc_ray8, org_x), FIELD(struct bk_rtc_ray8, org_y), FIELD(struct bk_rtc_ray8, org_z),
+        FIELD(struct bk_rtc_ray8, tnear), FIELD(struct bk_rtc_ray8, dir_x), FIELD(struct bk_rtc_ray8, dir_y),
+        FIELD(struct bk_rtc_ray8, dir_z), FIELD(struct bk_rtc_ray8, time), FIELD(struct bk_rtc_ray8, tfar),
+        FIELD(struct bk_rtc_ray8, mask), FIELD(struct bk_rtc_ray8, id), FIELD(struct bk_rtc_ray8, flags),
+        "RTCHit8", (long)sizeof(struct bk_rtc_hit8),
+        FIELD(struct bk_rtc_hit8, Ng_x), FIELD(struct bk_rtc_hit8, Ng_y), FIELD(struct bk_rtc_hit8, Ng_z),
+        FIELD(struct bk_rtc_hit8, u), FIELD(struct bk_rtc_hit8, v), FIELD(struct bk_rtc_hit8, primID),
+        FIELD(struct bk_rtc_hit8, geomID), FIELD(struct bk_rtc_hit8, instID),
+        "RTCRayHit8", (long)sizeof(struct bk_rtc_rayhit8),
+        FIELD(struct bk_rtc_rayhit8, ray), FIELD(struct bk_rtc_rayhit8, hit));
+}
+#undef FIELD
 
 static void init_ray(struct bk_rtc_rayhit *rh, const float o[3], const float d[3], float tfar)
 {
@@ -273,15 +365,15 @@ static PyObject *py_ray_scene(PyObject *self, PyObject *args, PyObject *kwargs)
     }
     RTCScene scene = NULL;
     int err = 0;
-    Py_BEGIN_ALLOW_THREADS
-    /* a forked child gets a device of its own: the parent's threads are not in it */
-    if (rtc_device == NULL || rtc_device_pid != getpid()) {
-        rtc_device = bk_rtc.NewDevice(NULL);
-        rtc_device_pid = getpid();
+    RTCDevice device = device_get(); /* with the GIL held: one device per process */
+    if (device == NULL) {
+        bk_release(&a);
+        return NULL;
     }
-    if (rtc_device != NULL) {
-        scene = bk_rtc.NewScene(rtc_device);
-        RTCGeometry g = scene ? bk_rtc.NewGeometry(rtc_device, BK_RTC_GEOMETRY_TYPE_TRIANGLE) : NULL;
+    Py_BEGIN_ALLOW_THREADS
+    {
+        scene = bk_rtc.NewScene(device);
+        RTCGeometry g = scene ? bk_rtc.NewGeometry(device, BK_RTC_GEOMETRY_TYPE_TRIANGLE) : NULL;
         float *vb = g ? bk_rtc.SetNewGeometryBuffer(g, BK_RTC_BUFFER_TYPE_VERTEX, 0, BK_RTC_FORMAT_FLOAT3,
                                                     3 * sizeof(float), (size_t)(n > 0 ? n : 1))
                       : NULL;
@@ -301,7 +393,7 @@ static PyObject *py_ray_scene(PyObject *self, PyObject *args, PyObject *kwargs)
         } else if (g != NULL) {
             bk_rtc.ReleaseGeometry(g);
         }
-        err = bk_rtc.GetDeviceError(rtc_device);
+        err = bk_rtc.GetDeviceError(device);
         if ((err != 0 || (ib == NULL && m > 0)) && scene != NULL) {
             bk_rtc.ReleaseScene(scene);
             scene = NULL;
@@ -421,7 +513,12 @@ static PyObject *py_ray_occluded(PyObject *self, PyObject *args, PyObject *kwarg
 
 PyMethodDef bk_rays_methods[] = {
     {"embree_load", (PyCFunction)py_embree_load, METH_VARARGS,
-     "embree_load(path): open the Embree 4 shared library at path (once per process)"},
+     "embree_load(path): open the Embree 4 shared library at path (once per process); OSError for "
+     "another major version"},
+    {"embree_info", (PyCFunction)py_embree_info, METH_NOARGS,
+     "embree_info() -> {'version': (major, minor, patch), 'devices': n}, None before embree_load"},
+    {"embree_layout", (PyCFunction)py_embree_layout, METH_NOARGS,
+     "embree_layout() -> {struct: (size, {field: offset})} of the Embree structures as declared here"},
     {"ray_scene", (PyCFunction)(void (*)(void))py_ray_scene, METH_VARARGS | METH_KEYWORDS,
      "ray_scene(positions, triangles) -> the Embree scene of a triangle mesh"},
     {"ray_intersect", (PyCFunction)(void (*)(void))py_ray_intersect, METH_VARARGS | METH_KEYWORDS,
