@@ -18,7 +18,7 @@ PACKAGE = Path(__file__).resolve().parent.parent / "bumpkit"
 
 #: bottom to top; a module may import its own package and anything listed before it
 LAYERS = [
-    {"bumpkit.errors", "bumpkit.conventions", "bumpkit.options", "bumpkit.progress"},
+    {"bumpkit.errors", "bumpkit.conventions", "bumpkit.progress"},
     {"bumpkit._native"},
     {"bumpkit.mesh", "bumpkit.maps"},
     {"bumpkit.io"},

@@ -9,7 +9,7 @@ high-poly hit nearest to the low surface wins (:mod:`bumpkit.bake.rays`). At the
 - ``normal``: the high-poly's interpolated vertex normal, encoded in the low-poly's
   MikkTSpace frame -- the frame ``bumpkit tangents`` writes
   (:func:`bumpkit.mesh.tangents.primitive.primitive_tangents`) -- by the exact inverse of
-  the per-pixel reconstruction (:mod:`bumpkit.bake.encode`), so the map is *synced*:
+  the per-pixel reconstruction (``encode`` in ``bumpkit/csrc/bake.c``), so the map is *synced*:
   decoded as glTF viewers, Blender, Unity and Unreal decode it, it gives the high-poly
   normal back, with no seam at mirrored UVs or chart borders.
 - ``object-normal``: the same normal in object space.

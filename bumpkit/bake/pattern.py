@@ -26,8 +26,8 @@ import numpy as np
 
 from .. import _native
 from ..errors import InputError
-from ..maps.patterns import check_pattern
 from ..io.images import encode_png
+from ..maps.patterns import check_pattern
 from ..mesh.model import FileMaterial
 from ..render.context import get_context
 from ..render.gpumesh import GpuMesh
@@ -45,7 +45,7 @@ MAX_UV_TILES = 4
 
 
 @dataclass
-class BakeResult:
+class PatternBake:
     """image: (H, W, 3) uint8 sRGB colour; coverage: (H, W) bool, texels inside a triangle."""
 
     image: np.ndarray
@@ -85,7 +85,7 @@ def _check_size(size) -> int:
 
 def bake_pattern(positions: np.ndarray, uvs: np.ndarray, triangles: np.ndarray, pattern: str, *,
                  size: int = DEFAULT_BAKE_SIZE, padding: int = DEFAULT_PADDING, center: bool = False,
-                 ctx=None, name: str = "mesh") -> BakeResult:
+                 ctx=None, name: str = "mesh") -> PatternBake:
     """Bake a procedural pattern (:data:`bumpkit.maps.patterns.PATTERNS`) over a mesh's UVs.
 
     Parameters
@@ -103,7 +103,7 @@ def bake_pattern(positions: np.ndarray, uvs: np.ndarray, triangles: np.ndarray, 
 
     Returns
     -------
-    BakeResult
+    PatternBake
     """
 
     pattern = check_pattern(pattern)
@@ -152,7 +152,7 @@ def bake_pattern(positions: np.ndarray, uvs: np.ndarray, triangles: np.ndarray, 
     coverage = rgba[..., 3] > 0.5
     colour = dilate_charts(rgba[..., :3], coverage, padding)
     image = np.rint(np.clip(colour, 0.0, 1.0) * 255.0).astype(np.uint8)
-    return BakeResult(image, coverage)
+    return PatternBake(image, coverage)
 
 
 def with_base_colour_texture(primitives, image: np.ndarray, *, name: str = "baked") -> list:
@@ -162,7 +162,6 @@ def with_base_colour_texture(primitives, image: np.ndarray, *, name: str = "bake
     The input's materials are replaced (the baked texture is the whole material).
     """
     import dataclasses
-
 
     material = FileMaterial(name=name, base_color_texture=encode_png(np.ascontiguousarray(image)),
                         mime_type="image/png")

@@ -1,7 +1,7 @@
 /* The high-poly bake's per-texel work (bake/highpoly.py): for each band of image rows,
  * its sub-texel samples (texels.h), and per sample the low-poly frame, one Embree ray
  * (embree.h: bk_nearest_on_line8), the high-poly normal at the hit, its tangent-space
- * encoding (bake/encode.py), the occlusion there (bake/ao.py), and each texel's maps
+ * encoding (encode below), the occlusion there (bake/ao.py), and each texel's maps
  * averaged over its samples.
  *
  * Arithmetic follows the numpy reference it replaced: the frame, the hit normal and the
@@ -72,7 +72,18 @@ static inline void cross3(const float *a, const float *b, float *out)
     out[2] = a[0] * b[1] - a[1] * b[0];
 }
 
-/* encode.py: the (x, y, z) whose MikkTSpace decode with T, B = w cross(N, T), N is n */
+/* Tangent-space encoding: the exact inverse of the MikkTSpace per-pixel reconstruction.
+ * A renderer following MikkTSpace (glTF viewers, Blender, Unity, Unreal) rebuilds the
+ * shading normal from the interpolated, *unnormalised* vertex tangent T (xyz) and normal
+ * N and the vertex sign w: B = w cross(N, T), n = normalize(x T + y B + z N)
+ * (mikktspace.h, "pixel shader" notes; glTF 2.0 3.7.2.1 for B). So the baker solves
+ * [T B N] (x, y, z) = n_high with the same T, B, N -- not an orthonormalised frame -- and
+ * normalises: decoding gives n_high back (up to quantisation). Cramer's rule: (x, y, z) is
+ * parallel to (n . (B x N), n . (N x T), n . (T x B)) / det [T B N]. A frame with
+ * |det| <= MIN_FRAME_DET |T| |B| |N| is none: the sample encodes flat, (0, 0, 1). Float
+ * throughout: its rounding (~1e-7) is far below a 16-bit encoding's step. green: +1
+ * (opengl) or -1 (directx), conventions.GREEN_SIGN. */
+#define MIN_FRAME_DET 1e-6
 static void encode(const float *n, const float *nn, const float *tan, float green, float *xyz)
 {
     const float *t = tan;
@@ -83,8 +94,8 @@ static void encode(const float *n, const float *nn, const float *tan, float gree
     b[2] = sign * nxt[2];
     cross3(b, nn, bxn);
     float det = dot3(t, bxn);
-    /* |det| > MIN_FRAME_DET |T| |B| |N| (encode.py), squared: no square roots */
-    if (!((double)det * det > 1e-12 * ((double)dot3(t, t) * dot3(b, b) * dot3(nn, nn)))) {
+    /* |det| > MIN_FRAME_DET |T| |B| |N|, squared: no square roots */
+    if (!((double)det * det > MIN_FRAME_DET * MIN_FRAME_DET * ((double)dot3(t, t) * dot3(b, b) * dot3(nn, nn)))) {
         xyz[0] = 0.0f;
         xyz[1] = 0.0f;
         xyz[2] = 1.0f;

@@ -20,8 +20,8 @@ import numpy as np
 
 from ..conventions import internal_uv_to_gltf
 from ..errors import InputError
-from .model import ExtraAttribute, Primitive
 from .geometry import position_groups
+from .model import ExtraAttribute, Primitive
 from .uvraster import raster as kernel
 from .weld import weld
 
@@ -52,7 +52,6 @@ class AtlasInfo:
 def _atlas_uvs(primitive: Primitive, resolution: int, padding: int):
     """Run xatlas on the position-welded mesh; returns (vertex map, triangles, uvs, info)."""
     import xatlas
-
 
     p = primitive
     if p.n_triangles == 0:
@@ -163,12 +162,10 @@ def rasterize_coverage(uvs: np.ndarray, triangles: np.ndarray, width: int, heigh
     count does not depend on it). Centres exactly on an edge count for neither
     triangle, so neighbours sharing an edge never count twice.
     """
-
     count = np.zeros((int(height), int(width)), dtype=np.int32)
     kernel(np.ascontiguousarray(uvs, dtype=np.float64) * np.array([width, height], np.float64),
            np.ascontiguousarray(triangles, dtype=np.int64), count)
     return count
-
 
 
 class _CallableModule(type(sys.modules[__name__])):

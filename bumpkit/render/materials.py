@@ -69,7 +69,7 @@ class Material:
     normal_frame : how the tangent frame is rebuilt per pixel: "orthonormal" (T
         Gram-Schmidt against the normalised N) or "mikktspace" (MikkTSpace's own
         reconstruction: the interpolated, unnormalised T and N, B = w cross(N, T), what a
-        baker synced to MikkTSpace encodes for; see :mod:`bumpkit.bake.encode`)
+        baker synced to MikkTSpace encodes for; see ``encode`` in ``bumpkit/csrc/bake.c``)
     lightmap : linear irradiance, sampled with TEXCOORD_1 (``uvs1``); replaces the
         ambient + diffuse lighting
     gloss_map : gloss in [0, 1] (glTF roughness = 1 - gloss), times ``gloss``

@@ -120,8 +120,6 @@ def make_scene(ctx, arrays: MeshArrays, material: Material, light: Light | None 
     a vertex per texel, or per pixel-sized patch of texels when the map is finer than the
     image (``texels_per_unit x box diagonal / image size`` texels per segment, at least 1).
     """
-
-
     material = check_material(material)
     check_mesh_for_material(arrays, material, name)
     density = 1.0
@@ -129,7 +127,6 @@ def make_scene(ctx, arrays: MeshArrays, material: Material, light: Light | None 
     scales = None
     if material.displaces:
         from dataclasses import replace as _replace
-
 
         density = texels_per_unit(arrays.positions, arrays.uvs, arrays.triangles, material.height_map.shape)
         if arrays.scales is None:

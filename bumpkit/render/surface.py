@@ -10,9 +10,10 @@ from __future__ import annotations
 
 from ..errors import InputError
 from .camera import Camera
+from .displace import DEFAULT_TEXELS_PER_SEGMENT, draw_displaced
 from .frame import OUTPUTS, set_culling, set_frame_uniforms
 from .shaders import load_program
-from .displace import DEFAULT_TEXELS_PER_SEGMENT, draw_displaced
+
 
 def surface_program(ctx, material, output: str = "color", extra_defines=None):
     if output not in OUTPUTS:
@@ -40,8 +41,6 @@ def draw_surface(scene, camera: Camera, *, output: str = "color", move: bool = T
     ctx = scene.ctx
     material = scene.textures.material
     if material.displaces:
-
-
         draw_displaced(scene, camera, output=output, move=move,
                        texels_per_segment=texels_per_segment or getattr(scene, "texels_per_segment", None)
                        or DEFAULT_TEXELS_PER_SEGMENT)

@@ -259,7 +259,6 @@ def run_bake_verification(low_path, normal_map_path, high_path, *, convention: s
     import json
     from pathlib import Path
 
-
     inputs = [Path(low_path), Path(normal_map_path), Path(high_path)]
     if report_dir is not None:
         report_dir = Path(report_dir)
