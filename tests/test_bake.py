@@ -2,13 +2,13 @@
 
 import numpy as np
 import pytest
-
-from bumpkit.bake.pattern import bake_pattern, dilate_charts, sample_bilinear
-from bumpkit.errors import InputError
-from bumpkit.mesh.meshgen import uv_sphere
-from bumpkit.maps.patterns import PATTERNS, evaluate
-
 from render_helpers_course import gl_context
+
+from bumpkit.bake.padding import pad_map
+from bumpkit.bake.pattern import bake_pattern, sample_bilinear
+from bumpkit.errors import InputError
+from bumpkit.maps.patterns import PATTERNS, evaluate
+from bumpkit.mesh.meshgen import uv_sphere
 
 
 def stable(pattern, v, eps):
@@ -60,19 +60,19 @@ def test_padding_is_what_makes_borders_right():
     assert err_padded <= 1.5 / 255
 
 
-def test_dilate_charts_grows_rings():
+def test_padding_grows_rings():
     img = np.zeros((9, 9, 1), np.float32)
     cov = np.zeros((9, 9), bool)
     img[4, 4] = 1.0
     cov[4, 4] = True
-    out = dilate_charts(img, cov, padding=2)
+    out = pad_map(img, cov, 2)
     np.testing.assert_array_equal(out[2:7, 2:7, 0], 1.0)  # two 8-connected rings
     assert out[..., 0].sum() == 25
     # a filled texel takes the colour of the nearest chart texel, across the texture's edge too
     img2 = np.zeros((1, 6, 1), np.float32)
     img2[0, 0], img2[0, 3] = 0.2, 0.6
     cov2 = np.array([[True, False, False, True, False, False]])
-    out2 = dilate_charts(img2, cov2, padding=1)
+    out2 = pad_map(img2, cov2, 1)
     np.testing.assert_allclose(out2[0, :, 0], [0.2, 0.2, 0.6, 0.6, 0.6, 0.2])
 
 

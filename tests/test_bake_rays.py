@@ -8,6 +8,7 @@ import pytest
 from bumpkit.bake.rays import RayScene
 from bumpkit.bake.texels import EDGE_EPS, INTERIOR_EPS, rasterize_pass, sample_offsets
 from bumpkit.mesh.meshgen import uv_sphere
+from bumpkit.mesh.uvraster import rasterize_coverage
 
 
 def brute_raster(uv, tri, size, offset):
@@ -50,6 +51,41 @@ def test_rasteriser_matches_brute_force(seed):
         np.testing.assert_allclose(got.bary[covered], bary[covered], atol=1e-6)
         assert got.overlapping == overlapping > 0
         assert got.covered == covered.sum()
+
+
+def brute_coverage(uv, tri, width, height):
+    """Every texel centre against every triangle: how many contain it by more than 1e-9
+    in each weight (the atlas checks' rule), weights as ratios of signed areas."""
+    px, py = np.meshgrid(np.arange(width) + 0.5, np.arange(height) + 0.5)
+    x, y = uv[:, 0] * width, uv[:, 1] * height
+    count = np.zeros((height, width), int)
+    for a, b, c in tri:
+        area = (x[b] - x[a]) * (y[c] - y[a]) - (y[b] - y[a]) * (x[c] - x[a])
+        if area == 0:
+            continue
+        w0 = ((x[b] - px) * (y[c] - py) - (y[b] - py) * (x[c] - px)) / area
+        w1 = ((x[c] - px) * (y[a] - py) - (y[c] - py) * (x[a] - px)) / area
+        count += (w0 > 1e-9) & (w1 > 1e-9) & (1.0 - w0 - w1 > 1e-9)
+    return count
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_coverage_counts_match_brute_force(seed):
+    """The atlas checks' coverage comes from the bake's rasteriser: the same counts as the
+    direct edge-function test, shared edges through texel centres counting for neither."""
+    rng = np.random.default_rng(seed)
+    # a grid of quads whose shared edges pass through texel centres, and random triangles
+    g = np.stack(np.meshgrid(np.arange(5), np.arange(5)), -1).reshape(-1, 2) * (4 / 40) + 0.5 / 40
+    quads = [(i * 5 + j, i * 5 + j + 1, i * 5 + j + 6, i * 5 + j + 5) for i in range(4) for j in range(4)]
+    grid_tri = np.array([t for a, b, c, d in quads for t in ((a, b, c), (a, c, d))])
+    uv = np.concatenate([g, rng.random((60, 2)) * 1.2 - 0.1])
+    tri = np.concatenate([grid_tri, 25 + rng.integers(0, 60, (80, 3))])
+    got = rasterize_coverage(uv, tri, 40, 40)
+    want = brute_coverage(uv, tri, 40, 40)
+    np.testing.assert_array_equal(got, want)
+    assert want.max() >= 2 and (want[:20, :20] == 0).any()  # overlaps, and edges on centres uncounted
+    # the grid alone: a valid atlas covers no texel twice
+    assert rasterize_coverage(uv, grid_tri, 40, 40).max() == 1
 
 
 def brute_hits(pos, tri, origins, dirs, tfar):

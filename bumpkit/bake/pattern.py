@@ -4,7 +4,7 @@ The mesh is rasterised in texture space (``gl_Position`` from its UVs, the
 ``BAKE`` variant of ``procedural_pattern.glsl``), each texel getting the pattern
 at the object-space surface point it maps to, so the pattern travels as an
 ordinary base-colour texture (in a glTF file, say). The texels around every
-chart are then filled outwards (:func:`dilate_charts`) so bilinear filtering and
+chart are then filled outwards (:func:`bumpkit.bake.padding.pad_map`) so bilinear filtering and
 mipmaps near a chart border never pull in the empty background: no seams.
 
 Conventions: UVs are internal v-up (:mod:`bumpkit.conventions`); the image is
@@ -24,7 +24,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import _native
 from ..errors import InputError
 from ..io.images import encode_png
 from ..maps.patterns import check_pattern
@@ -34,6 +33,7 @@ from ..render.gpumesh import GpuMesh
 from ..render.post import park_framebuffer
 from ..render.procedural import pattern_origin, procedural_program
 from ..render.targets import RenderTarget
+from .padding import pad_map
 
 DEFAULT_BAKE_SIZE = 1024
 MAX_BAKE_SIZE = 8192
@@ -50,31 +50,6 @@ class PatternBake:
 
     image: np.ndarray
     coverage: np.ndarray
-
-
-def dilate_charts(image: np.ndarray, coverage: np.ndarray, padding: int = DEFAULT_PADDING) -> np.ndarray:
-    """Fill the texels within ``padding`` of a chart with the colour of the nearest chart texel.
-
-    Parameters
-    ----------
-    image : (H, W, C) float32
-    coverage : (H, W) bool, texels inside a chart
-    padding : how far to fill, in texels (chessboard distance: ``padding`` 8-connected rings)
-
-    Returns
-    -------
-    (H, W, C) float32; chart texels are unchanged, texels farther than ``padding``
-    from every chart stay as they were. The texture wraps: a chart at one edge is
-    padded across the opposite edge too, as a repeat sampler reads it.
-
-    Notes
-    -----
-    A breadth-first search from every chart texel at once, one ring per step, in C
-    (``bumpkit/csrc/dilate.c``): the work is the size of the band, not of the image.
-    """
-    out = np.array(image, dtype=np.float32, copy=True)
-    _native.dilate(out, np.ascontiguousarray(coverage, dtype=bool), int(padding))  # no rings for padding <= 0
-    return out
 
 
 def _check_size(size) -> int:
@@ -95,7 +70,7 @@ def bake_pattern(positions: np.ndarray, uvs: np.ndarray, triangles: np.ndarray, 
     triangles : (m, 3) int
     pattern : pattern name
     size : texture width and height in texels
-    padding : texels filled around every chart (:func:`dilate_charts`)
+    padding : texels filled around every chart (:func:`bumpkit.bake.padding.pad_map`)
     center : centre the pattern on the bounding box of the positions the triangles use,
         instead of the object-space origin (the course's V)
     ctx : moderngl.Context, optional
@@ -150,7 +125,7 @@ def bake_pattern(positions: np.ndarray, uvs: np.ndarray, triangles: np.ndarray, 
         target.release()
         mesh.release()
     coverage = rgba[..., 3] > 0.5
-    colour = dilate_charts(rgba[..., :3], coverage, padding)
+    colour = pad_map(rgba[..., :3], coverage, padding)
     image = np.rint(np.clip(colour, 0.0, 1.0) * 255.0).astype(np.uint8)
     return PatternBake(image, coverage)
 

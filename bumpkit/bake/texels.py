@@ -26,11 +26,11 @@ import numpy as np
 from .. import _native
 from .sampling import hammersley
 
-#: a sample is inside a triangle when every barycentric weight exceeds -EDGE_EPS
-#: (the rasteriser is C: bumpkit/csrc/bake.c, which uses these values)
-EDGE_EPS = 1e-9
+#: a sample is inside a triangle when every barycentric weight exceeds -EDGE_EPS ...
+#: (the rasteriser is C, ``bumpkit/csrc/texels.h`` holds both values)
+EDGE_EPS = _native.RASTER_EDGE_EPS
 #: ... and strictly inside (for the overlap count) when every weight exceeds this
-INTERIOR_EPS = 1e-6
+INTERIOR_EPS = _native.RASTER_INTERIOR_EPS
 
 
 def sample_offsets(samples: int) -> np.ndarray:
@@ -103,10 +103,10 @@ def rasterize_pass(uvs: np.ndarray, triangles: np.ndarray, size: tuple[int, int]
     h, w = int(size[0]), int(size[1])
     triangle, bary = out if out is not None else (np.empty(h * w, np.int32), np.zeros((h * w, 3), np.float32))
     triangle, bary = triangle.reshape(h, w), bary.reshape(h, w, 3)
-    interior = np.empty((h, w), np.uint8) if count_overlap else None
-    covered = _native.bake_raster(np.ascontiguousarray(uvs, np.float64), np.ascontiguousarray(triangles, np.int64),
-                                  offset=(float(offset[0]), float(offset[1])), triangle=triangle, bary=bary,
-                                  interior=interior, threads=threads)
+    interior = np.zeros((h, w), np.int32) if count_overlap else None
+    covered = _native.uv_raster(np.ascontiguousarray(uvs, np.float64), np.ascontiguousarray(triangles, np.int64),
+                                offset=(float(offset[0]), float(offset[1])), triangle=triangle, bary=bary,
+                                count=interior, count_eps=INTERIOR_EPS, threads=threads)
     overlapping = int(np.count_nonzero(interior >= 2)) if count_overlap else 0
     return TexelPass(triangle.reshape(-1), bary.reshape(-1, 3), overlapping, covered)
 

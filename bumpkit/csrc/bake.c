@@ -31,7 +31,7 @@ typedef struct {
 typedef struct {
     int32_t *triangle; /* (passes, band_rows * w) */
     float *bary;       /* (passes, band_rows * w, 3) */
-    uint8_t *interior; /* (band_rows * w) */
+    int32_t *interior; /* (band_rows * w): triangles strictly containing the first pass's sample */
     texel_sum *sums;   /* (band_rows * w) */
 } trace_scratch;
 
@@ -276,9 +276,11 @@ static int trace_task(void *ctx, int64_t task, int worker)
     const int64_t row1 = row0 + A->band_rows < A->row_end ? row0 + A->band_rows : A->row_end;
     const int64_t band = (row1 - row0) * w;
     int64_t samples = 0, missed = 0, overlapping = 0, traced = 0;
+    memset(W->interior, 0, (size_t)band * sizeof(int32_t));
     for (int64_t s = 0; s < A->passes; s++)
         raster_rows(A->raster, A->m, row0, row1, w, A->offsets[2 * s], A->offsets[2 * s + 1],
-                    W->triangle + s * band, W->bary + 3 * s * band, s == 0 ? W->interior : NULL);
+                    W->triangle + s * band, W->bary + 3 * s * band, s == 0 ? W->interior : NULL,
+                    BK_RASTER_INTERIOR_EPS);
     for (int64_t i = 0; i < band; i++)
         overlapping += W->interior[i] >= 2;
     memset(W->sums, 0, (size_t)band * sizeof(texel_sum));
@@ -483,13 +485,13 @@ static PyObject *py_bake_trace(PyObject *self, PyObject *args, PyObject *kwargs)
         trace_scratch *W = &A.scratch[k];
         W->triangle = malloc(passes * band * sizeof(int32_t));
         W->bary = malloc(passes * band * 3 * sizeof(float));
-        W->interior = malloc(band);
+        W->interior = malloc(band * sizeof(int32_t));
         W->sums = malloc(band * sizeof(texel_sum));
         if (W->triangle == NULL || W->bary == NULL || W->interior == NULL || W->sums == NULL)
             rc = BK_NO_MEMORY;
     }
     if (rc == 0)
-        rc = raster_prepare(uv, A.low_tri, nv, m, h, w, ox_lo, ox_hi, oy_lo, oy_hi, T);
+        rc = raster_prepare(uv, A.low_tri, nv, m, h, w, 1, ox_lo, ox_hi, oy_lo, oy_hi, T);
     for (int64_t i = 0; rc == 0 && i < 3 * A.mh; i++)
         if (A.high_tri[i] < 0 || A.high_tri[i] >= nh)
             rc = BK_OUT_OF_RANGE;

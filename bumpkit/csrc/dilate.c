@@ -1,4 +1,4 @@
-/* Chart padding (bake/pattern.py dilate_charts): texels near a chart take the value of
+/* Chart padding (bake/padding.py pad_map): texels near a chart take the value of
  * the nearest chart texel, in chessboard distance, the image wrapping at its edges as a
  * repeat sampler reads it. A breadth-first search from every chart texel at once, one
  * 8-connected ring per step: a texel reached in ring r copies the texel of ring r - 1

@@ -29,8 +29,6 @@
  * weld_by_vertex(vertex, values, n_vertices, *, index, first, extra_corner) -> n_extra
  *     in: (m,) i64, (m, w) f32, f64 or u8 (bytes)               mesh/weld.py
  *     out: (m,) i64, (n_vertices,) i64, (m,) i64
- * uv_raster(uv, triangles, count)                               mesh/uvraster.py
- *     in: (n, 2) f64, (m, 3) i64; in/out: (h, w) i32
  * encode_from_height(height, out, *, rows, cols, kernel, a, b, sx, sy, mul, add,
  *                    quantize, maxval, amul, aadd)              maps/normalmap_kernels.py
  *     in: (H, W) u8, u16 or f32; rows (5, H) i64; cols (W + 4,) i64
@@ -58,9 +56,11 @@
  *     in: (k, 3) f32 x 2, (k,) f32; out: (k,) i64, (k,) f32 x 3  bake/rays.py
  * ray_occluded(scene, origins, directions, tfar, *, blocked, threads=0)
  *     in: as above; out: (k,) bool                               bake/rays.py
- * bake_raster(uv, triangles, *, offset, triangle, bary, interior=None, threads=0)
- *     in: (n, 2) f64, (m, 3) i64, offset (x, y)                  bake/texels.py
- *     out: (h, w) i32, (h, w, 3) f32, (h, w) u8; returns the texels covered
+ * uv_raster(uv, triangles, *, offset=(0.5, 0.5), flip=True, triangle=None, bary=None,
+ *           count=None, count_eps=RASTER_EDGE_EPS, threads=0) -> covered
+ *     in: (n, 2) f64, (m, 3) i64, offset (x, y)      bake/texels.py, mesh/uvraster.py
+ *     out: (h, w) i32 with (h, w, 3) f32; in/out: (h, w) i32. The one UV rasteriser
+ *     (texels.h); RASTER_EDGE_EPS and RASTER_INTERIOR_EPS are module constants.
  * bake_trace(scene, frame, low_triangles, face_normals, uv, offsets, high_normals,
  *            high_triangles, *, rows=(0, H), front, back, green, cage=None, image,
  *            channels, hits, covered, high_positions=None, ao_dirs=None, ao_distance=0,
@@ -71,7 +71,7 @@
  *     out: (H, W, c) f32, (H, W) i32, (H, W) bool. A band of rows: its samples
  *     rasterised, traced, the hit normals encoded, occlusion traced, and each texel's
  *     maps averaged.
- * dilate(image, coverage, padding) -> filled                   bake/pattern.py
+ * dilate(image, coverage, padding) -> filled                   bake/padding.py
  *     in/out: (h, w, c) f32; in: (h, w) bool. Chart padding, nearest chart texel.
  *
  * Each kernel source in this folder exports one method table (bk_NAME_methods);
@@ -79,13 +79,15 @@
  */
 #include "bk.h"
 
+int bk_texels_constants(PyObject *module); /* texels.c */
+
 extern PyMethodDef bk_objparse_methods[], bk_png_methods[], bk_normalmap_methods[],
-    bk_weld_methods[], bk_uvraster_methods[], bk_lengyel_methods[], bk_frame_repair_methods[],
+    bk_weld_methods[], bk_lengyel_methods[], bk_frame_repair_methods[],
     bk_mikktspace_methods[], bk_rays_methods[], bk_texels_methods[], bk_bake_methods[], bk_dilate_methods[];
 
 static PyMethodDef *tables[] = {
     bk_objparse_methods, bk_png_methods, bk_normalmap_methods, bk_weld_methods,
-    bk_uvraster_methods, bk_lengyel_methods, bk_frame_repair_methods, bk_mikktspace_methods,
+    bk_lengyel_methods, bk_frame_repair_methods, bk_mikktspace_methods,
     bk_rays_methods, bk_texels_methods, bk_bake_methods, bk_dilate_methods,
 };
 
@@ -106,6 +108,10 @@ PyMODINIT_FUNC PyInit__native(void)
             Py_DECREF(m);
             return NULL;
         }
+    }
+    if (bk_texels_constants(m) != 0) {
+        Py_DECREF(m);
+        return NULL;
     }
     return m;
 }

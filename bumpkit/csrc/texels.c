@@ -1,13 +1,14 @@
-/* The bake's UV rasteriser (texels.h says what it computes; bake/texels.py is its Python
- * side). The trace kernel (bake.c) rasterises each band of rows it traces; bake_raster
- * rasterises a whole image for one sub-texel offset. Rows are split into a fixed number of
+/* The UV rasteriser (texels.h says what it computes). Its callers: the trace kernel
+ * (bake.c) rasterises each band of rows it traces; uv_raster below rasterises a whole
+ * image for one sub-texel offset, for the bake's samples (bake/texels.py) and the
+ * atlas coverage counts (mesh/uvraster.py). Rows are split into a fixed number of
  * bands, one task each: every texel is written by one task only. */
 #include "bk.h"
 #include "texels.h"
 
 #include <math.h>
 
-#define RASTER_BANDS 64 /* row bands of bake_raster, one task each (at most) */
+#define RASTER_BANDS 64 /* row bands of uv_raster, one task each (at most) */
 
 /* floor/ceil results clamped to [lo, hi] before the conversion (no overflow) */
 static inline int64_t clamp_i64(double x, int64_t lo, int64_t hi)
@@ -19,19 +20,18 @@ static inline int64_t clamp_i64(double x, int64_t lo, int64_t hi)
     return (int64_t)x;
 }
 
-int64_t raster_prepare(const double *uv, const int64_t *tris, int64_t n, int64_t m, int64_t h,
-                              int64_t w, double ox_lo, double ox_hi, double oy_lo, double oy_hi,
-                              raster_tri *T)
+int64_t raster_prepare(const double *uv, const int64_t *tris, int64_t n, int64_t m, int64_t h, int64_t w,
+                       int flip, double ox_lo, double ox_hi, double oy_lo, double oy_hi, raster_tri *T)
 {
     for (int64_t i = 0; i < 3 * m; i++)
         if (tris[i] < 0 || tris[i] >= n)
             return BK_OUT_OF_RANGE;
     for (int64_t k = 0; k < m; k++) {
         const int64_t *t = tris + 3 * k;
-        /* texel-space corners: x = u W, y = (1 - v) H (rows downwards) */
-        double ax = uv[2 * t[0]] * (double)w, ay = (1.0 - uv[2 * t[0] + 1]) * (double)h;
-        double bx = uv[2 * t[1]] * (double)w, by = (1.0 - uv[2 * t[1] + 1]) * (double)h;
-        double cx = uv[2 * t[2]] * (double)w, cy = (1.0 - uv[2 * t[2] + 1]) * (double)h;
+        /* texel-space corners: x = u W, y = (1 - v) H (rows downwards) or v H */
+        double ax = uv[2 * t[0]] * (double)w, ay = (flip ? 1.0 - uv[2 * t[0] + 1] : uv[2 * t[0] + 1]) * (double)h;
+        double bx = uv[2 * t[1]] * (double)w, by = (flip ? 1.0 - uv[2 * t[1] + 1] : uv[2 * t[1] + 1]) * (double)h;
+        double cx = uv[2 * t[2]] * (double)w, cy = (flip ? 1.0 - uv[2 * t[2] + 1] : uv[2 * t[2] + 1]) * (double)h;
         double area = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax);
         raster_tri *R = &T[k];
         R->c0 = 1;
@@ -63,14 +63,12 @@ int64_t raster_prepare(const double *uv, const int64_t *tris, int64_t n, int64_t
 }
 
 int64_t raster_rows(const raster_tri *T, int64_t m, int64_t row0, int64_t row1, int64_t w, double ox,
-                           double oy, int32_t *triangle, float *bary, uint8_t *interior)
+                    double oy, int32_t *triangle, float *bary, int32_t *count, double count_eps)
 {
-    const double eps = 1e-9, strict = 1e-6; /* texels.py: EDGE_EPS, INTERIOR_EPS */
+    const double eps = BK_RASTER_EDGE_EPS;
     int64_t covered = 0;
-    for (int64_t i = 0; i < (row1 - row0) * w; i++)
+    for (int64_t i = 0; triangle != NULL && i < (row1 - row0) * w; i++)
         triangle[i] = -1;
-    if (interior != NULL)
-        memset(interior, 0, (size_t)((row1 - row0) * w));
     for (int64_t k = 0; k < m; k++) {
         const raster_tri *R = &T[k];
         if (R->c0 > R->c1 || R->r1 < row0 || R->r0 >= row1)
@@ -85,15 +83,15 @@ int64_t raster_rows(const raster_tri *T, int64_t m, int64_t row0, int64_t row1, 
                 if (!(wa > -eps && wb > -eps && wc > -eps))
                     continue;
                 int64_t at = (row - row0) * w + col;
-                if (triangle[at] < 0) { /* the lowest-numbered triangle keeps it */
+                if (triangle != NULL && triangle[at] < 0) { /* the lowest-numbered triangle keeps it */
                     covered++;
                     triangle[at] = (int32_t)k;
                     bary[3 * at] = (float)wa;
                     bary[3 * at + 1] = (float)wb;
                     bary[3 * at + 2] = (float)wc;
                 }
-                if (interior != NULL && wa > strict && wb > strict && wc > strict && interior[at] < 2)
-                    interior[at]++;
+                if (count != NULL && wa > count_eps && wb > count_eps && wc > count_eps)
+                    count[at]++;
             }
         }
     }
@@ -103,10 +101,10 @@ int64_t raster_rows(const raster_tri *T, int64_t m, int64_t row0, int64_t row1, 
 typedef struct {
     const raster_tri *tri;
     int64_t m, h, w, n_bands;
-    double ox, oy;
+    double ox, oy, count_eps;
     int32_t *triangle;
     float *bary;
-    uint8_t *interior;
+    int32_t *count;
     int64_t *covered; /* per band */
 } raster_args;
 
@@ -115,38 +113,51 @@ static int raster_band(void *ctx, int64_t band, int worker)
     (void)worker;
     const raster_args *A = (const raster_args *)ctx;
     const int64_t row0 = A->h * band / A->n_bands, row1 = A->h * (band + 1) / A->n_bands, off = row0 * A->w;
-    A->covered[band] = raster_rows(A->tri, A->m, row0, row1, A->w, A->ox, A->oy, A->triangle + off,
-                                   A->bary + 3 * off, A->interior ? A->interior + off : NULL);
+    A->covered[band] = raster_rows(A->tri, A->m, row0, row1, A->w, A->ox, A->oy,
+                                   A->triangle ? A->triangle + off : NULL, A->bary ? A->bary + 3 * off : NULL,
+                                   A->count ? A->count + off : NULL, A->count_eps);
     return 0;
 }
 
-/* bake_raster(uv, triangles, *, offset, triangle, bary, interior=None, threads=0)
- *   in: uv (n, 2) f64 (v up), triangles (m, 3) i64, offset (x, y) floats in [0, 1)
- *   out: triangle (h, w) i32 (-1: no triangle), bary (h, w, 3) f32, interior (h, w) u8
- *        (triangles strictly containing the sample, counted up to 2)
- *   returns the number of texels whose sample lies in a triangle */
-static PyObject *py_bake_raster(PyObject *self, PyObject *args, PyObject *kwargs)
+/* uv_raster(uv, triangles, *, offset=(0.5, 0.5), flip=True, triangle=None, bary=None,
+ *           count=None, count_eps=RASTER_EDGE_EPS, threads=0) -> texels covered
+ *   in: uv (n, 2) f64 (v up), triangles (m, 3) i64, offset (x, y) in [0, 1) (y down the
+ *       rows); flip: row 0 at v = 1 (images) or, False, at v = 0
+ *   out: triangle (h, w) i32 (-1: no triangle) with bary (h, w, 3) f32; in/out: count
+ *        (h, w) i32, incremented per triangle whose weights all exceed count_eps there.
+ *   At least one of triangle and count; the image size is theirs. Returns the texels
+ *   whose sample lies in a triangle (0 without triangle). */
+static PyObject *py_uv_raster(PyObject *self, PyObject *args, PyObject *kwargs)
 {
-    static char *kwlist[] = {"uv", "triangles", "offset", "triangle", "bary", "interior", "threads", NULL};
-    PyObject *o_uv, *o_tri, *o_out_tri = NULL, *o_bary = NULL, *o_int = Py_None;
-    double ox = 0.5, oy = 0.5;
-    int threads = 0;
-    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OO|$(dd)OOOi", kwlist, &o_uv, &o_tri, &ox, &oy,
-                                     &o_out_tri, &o_bary, &o_int, &threads))
+    static char *kwlist[] = {"uv", "triangles", "offset", "flip", "triangle", "bary", "count", "count_eps",
+                             "threads", NULL};
+    PyObject *o_uv, *o_tri, *o_out_tri = Py_None, *o_bary = Py_None, *o_count = Py_None;
+    double ox = 0.5, oy = 0.5, count_eps = BK_RASTER_EDGE_EPS;
+    int flip = 1, threads = 0;
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OO|$(dd)pOOOdi", kwlist, &o_uv, &o_tri, &ox, &oy, &flip,
+                                     &o_out_tri, &o_bary, &o_count, &count_eps, &threads))
         return NULL;
-    PyObject *req[] = {o_out_tri, o_bary};
-    if (!bk_required(req, (const char *const[]){"triangle", "bary"}, 2, "bake_raster"))
+    if (o_out_tri == Py_None && o_count == Py_None) {
+        PyErr_SetString(PyExc_TypeError, "uv_raster: needs triangle (with bary) or count");
         return NULL;
+    }
+    if ((o_out_tri == Py_None) != (o_bary == Py_None)) {
+        PyErr_SetString(PyExc_TypeError, "uv_raster: triangle and bary go together");
+        return NULL;
+    }
     bk_args a = {.n = 0};
-    Py_ssize_t su[2], st[2], so[2];
+    Py_ssize_t su[2], st[2], so[2] = {BK_ANY, BK_ANY};
     const double *uv = bk_array(&a, o_uv, BK_F64, 0, "uv", 2, BK_SHAPE(BK_ANY, 2), su);
     const int64_t *tris = uv ? bk_array(&a, o_tri, BK_I64, 0, "triangles", 2, BK_SHAPE(BK_ANY, 3), st) : NULL;
     raster_args A = {0};
-    A.triangle = tris ? bk_array(&a, o_out_tri, BK_I32, 1, "triangle", 2, BK_SHAPE(BK_ANY, BK_ANY), so) : NULL;
-    A.bary = A.triangle ? bk_array(&a, o_bary, BK_F32, 1, "bary", 3, BK_SHAPE(so[0], so[1], 3), NULL) : NULL;
-    if (A.bary != NULL && o_int != Py_None)
-        A.interior = bk_array(&a, o_int, BK_U8, 1, "interior", 2, BK_SHAPE(so[0], so[1]), NULL);
-    if (A.bary == NULL || (o_int != Py_None && A.interior == NULL)) {
+    int ok = tris != NULL;
+    if (ok && o_out_tri != Py_None) {
+        ok = (A.triangle = bk_array(&a, o_out_tri, BK_I32, 1, "triangle", 2, BK_SHAPE(BK_ANY, BK_ANY), so)) &&
+             (A.bary = bk_array(&a, o_bary, BK_F32, 1, "bary", 3, BK_SHAPE(so[0], so[1], 3), NULL));
+    }
+    if (ok && o_count != Py_None)
+        ok = (A.count = bk_array(&a, o_count, BK_I32, 1, "count", 2, BK_SHAPE(so[0], so[1]), so)) != NULL;
+    if (!ok) {
         bk_release(&a);
         return NULL;
     }
@@ -156,6 +167,7 @@ static PyObject *py_bake_raster(PyObject *self, PyObject *args, PyObject *kwargs
     A.w = w;
     A.ox = ox;
     A.oy = oy;
+    A.count_eps = count_eps;
     int64_t rc = 0, covered = 0;
     Py_BEGIN_ALLOW_THREADS
     raster_tri *T = malloc((size_t)(m > 0 ? m : 1) * sizeof(raster_tri));
@@ -163,11 +175,11 @@ static PyObject *py_bake_raster(PyObject *self, PyObject *args, PyObject *kwargs
     if (T == NULL || A.covered == NULL)
         rc = BK_NO_MEMORY;
     if (rc == 0)
-        rc = raster_prepare(uv, tris, n, m, h, w, ox, ox, oy, oy, T);
+        rc = raster_prepare(uv, tris, n, m, h, w, flip, ox, ox, oy, oy, T);
     if (rc == 0) {
         A.tri = T;
         A.n_bands = h < RASTER_BANDS ? h : RASTER_BANDS;
-        if (A.n_bands > 0)
+        if (A.n_bands > 0 && w > 0)
             bk_parallel_for(A.n_bands, threads > 0 ? threads : bk_workers(A.n_bands), raster_band, &A);
     }
     for (int64_t b = 0; rc == 0 && b < A.n_bands; b++)
@@ -175,12 +187,22 @@ static PyObject *py_bake_raster(PyObject *self, PyObject *args, PyObject *kwargs
     free(T);
     free(A.covered);
     Py_END_ALLOW_THREADS
-    if (bk_status(&a, rc, PyExc_IndexError, "bake_raster: vertex index out of range") != 0)
+    if (bk_status(&a, rc, PyExc_IndexError, "uv_raster: vertex index out of range") != 0)
         return NULL;
     return PyLong_FromLongLong((long long)covered);
 }
 
 PyMethodDef bk_texels_methods[] = {
-    {"bake_raster", (PyCFunction)(void (*)(void))py_bake_raster, METH_VARARGS | METH_KEYWORDS,
-     "bake_raster(uv, triangles, *, offset, triangle, bary, interior=None, threads=0)"},
+    {"uv_raster", (PyCFunction)(void (*)(void))py_uv_raster, METH_VARARGS | METH_KEYWORDS,
+     "uv_raster(uv, triangles, *, offset=(0.5, 0.5), flip=True, triangle=None, bary=None, count=None, "
+     "count_eps=RASTER_EDGE_EPS, threads=0) -> texels covered"},
     {NULL, NULL, 0, NULL}};
+
+/* the rasteriser's tolerances, for the Python side (bake/texels.py) */
+int bk_texels_constants(PyObject *module)
+{
+    return PyModule_AddObject(module, "RASTER_EDGE_EPS", PyFloat_FromDouble(BK_RASTER_EDGE_EPS)) < 0 ||
+                   PyModule_AddObject(module, "RASTER_INTERIOR_EPS", PyFloat_FromDouble(BK_RASTER_INTERIOR_EPS)) < 0
+               ? -1
+               : 0;
+}

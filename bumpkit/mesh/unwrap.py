@@ -22,7 +22,7 @@ from ..conventions import internal_uv_to_gltf
 from ..errors import InputError
 from .geometry import position_groups
 from .model import ExtraAttribute, Primitive
-from .uvraster import raster as kernel
+from .uvraster import rasterize_coverage
 from .weld import weld
 
 #: Atlas resolution xatlas packs for (texels per side, roughly) and the gap
@@ -152,20 +152,6 @@ def lightmap_uvs(primitive: Primitive, *, resolution: int = DEFAULT_RESOLUTION,
     source_vertex, triangles, uvs, info = _atlas_uvs(primitive, resolution, padding)
     out = primitive.take_vertices(source_vertex, triangles, uvs1=uvs)
     return (out, info) if return_atlas else out
-
-
-def rasterize_coverage(uvs: np.ndarray, triangles: np.ndarray, width: int, height: int) -> np.ndarray:
-    """(height, width) int32: how many triangles cover each texel centre (strictly inside).
-
-    On a valid atlas no texel is covered twice. Texel (i, j) has its centre at
-    u = (j + 0.5) / width, v = (i + 0.5) / height (v-up or v-down alike: the
-    count does not depend on it). Centres exactly on an edge count for neither
-    triangle, so neighbours sharing an edge never count twice.
-    """
-    count = np.zeros((int(height), int(width)), dtype=np.int32)
-    kernel(np.ascontiguousarray(uvs, dtype=np.float64) * np.array([width, height], np.float64),
-           np.ascontiguousarray(triangles, dtype=np.int64), count)
-    return count
 
 
 class _CallableModule(type(sys.modules[__name__])):

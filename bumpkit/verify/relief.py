@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..mesh.uvraster import raster
+from ..mesh.uvraster import rasterize_coverage
 from ..render.displace import local_texel_scale
 
 #: largest reference displacement, as a fraction of the mesh's bounding-box diagonal
@@ -107,9 +107,7 @@ def uv_distortion(positions, uvs, triangles, map_shape) -> dict:
 
 def uv_mask(uvs, triangles, bad, size: int = MASK_SIZE) -> np.ndarray:
     """(size, size) bool, row = floor(v x size) (v-up): texels covered by the ``bad`` triangles."""
-    count = np.zeros((size, size), np.int32)
-    raster(np.asarray(uvs, np.float64) * size, np.asarray(triangles)[bad], count)
-    return count > 0
+    return rasterize_coverage(uvs, np.asarray(triangles)[bad], size, size) > 0
 
 
 def masked_pixels(mask: np.ndarray, uv_image: np.ndarray) -> np.ndarray:
