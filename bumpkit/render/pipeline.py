@@ -6,10 +6,10 @@ resolve -> optional post passes on the colour texture -> read back -> sRGB
 encode. Passes plug in by name:
 
 ``SHADING_MODES``
-    mode -> ``"module:function"``, called as ``function(scene, camera, **options)``
+    mode -> draw function, called as ``function(scene, camera, **options)``
     with the target bound; it draws the mesh. ``"standard"`` is the surface pass.
 ``OUTLINE_METHODS``
-    method -> ``"module:function"``, called after shading as
+    method -> draw function, called after shading as
     ``function(scenes, camera, **options)`` with the list of every scene in the frame.
 post passes
     ``bumpkit.render.post.apply_post(ctx, texture, ops) -> texture`` on the
@@ -21,47 +21,61 @@ and encoded to sRGB on read-back; alpha is coverage/opacity (straight alpha out)
 
 from __future__ import annotations
 
-import importlib
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from ..errors import InputError
-from ..progress import report as report_progress
 from ..mesh.model import MeshArrays, MeshFile, Primitive
 from ..mesh.transform import box_corners, normal_matrix, transformed_bounds
+from ..progress import report as report_progress
 from .camera import Camera, frame_bounds, parse_view
+from .cel import (
+    draw_cel,
+    draw_culling_outline,
+    draw_laplacian_outline,
+    draw_prewitt_outline,
+    draw_sobel_outline,
+)
+from .context import get_context
 from .defaults import DEFAULT_MSAA, DEFAULT_SIZE, DEFAULT_VIEW
-from .materials import UV_MAPS, Material, MaterialTextures, check_material
+from .displace import (
+    MAX_TESS_LEVEL,
+    displaced_bounds,
+    local_texel_scale,
+    subdivide_to,
+    texels_per_unit,
+)
 from .frame import Light
 from .gltfmaterial import material_for_primitive
+from .gpumesh import GpuMesh
+from .materials import UV_MAPS, Material, MaterialTextures, check_material
+from .post import apply_post
 from .prepare import prepare_primitive
+from .procedural import draw_procedural_scene
+from .surface import draw_surface
 from .targets import RenderTarget, check_size
 from .textures import linear_to_srgb
-from .context import get_context
-from .displace import MAX_TESS_LEVEL, displaced_bounds, local_texel_scale, subdivide_to, texels_per_unit
-from .gpumesh import GpuMesh
-from .post import apply_post
 
-SHADING_MODES = {"standard": "bumpkit.render.surface:draw_surface",
-                 "cel": "bumpkit.render.cel:draw_cel",
-                 "procedural": "bumpkit.render.procedural:draw_procedural_scene"}
-OUTLINE_METHODS: dict[str, str] = {
-    "culling": "bumpkit.render.cel:draw_culling_outline",
-    "laplacian": "bumpkit.render.cel:draw_laplacian_outline",
-    "sobel": "bumpkit.render.cel:draw_sobel_outline",
-    "prewitt": "bumpkit.render.cel:draw_prewitt_outline",
+# imported, not named by string: the layering test (tests/test_layout.py) sees these imports
+SHADING_MODES: dict[str, Callable] = {"standard": draw_surface, "cel": draw_cel,
+                                      "procedural": draw_procedural_scene}
+OUTLINE_METHODS: dict[str, Callable] = {
+    "culling": draw_culling_outline,
+    "laplacian": draw_laplacian_outline,
+    "sobel": draw_sobel_outline,
+    "prewitt": draw_prewitt_outline,
 }
 DEFAULT_BACKGROUND = (0.0, 0.0, 0.0, 0.0)
 
 
 def _resolve(table: dict, key: str, what: str):
-    spec = table.get(key)
-    if spec is None:
+    draw = table.get(key)
+    if draw is None:
         raise InputError(f"{what} {key!r}: expected one of {', '.join(sorted(table)) or '(none available)'}")
-    module, _, name = spec.partition(":")
-    return getattr(importlib.import_module(module), name)
+    return draw
 
 
 @dataclass
