@@ -4,7 +4,7 @@ The mesh is rasterised in texture space (``gl_Position`` from its UVs, the
 ``BAKE`` variant of ``procedural_pattern.glsl``), each texel getting the pattern
 at the object-space surface point it maps to, so the pattern travels as an
 ordinary base-colour texture (in a glTF file, say). The texels around every
-chart are then filled outwards (:func:`dilate_charts`) so bilinear filtering and
+chart are then filled outwards (:func:`bumpkit.bake.padding.pad_map`) so bilinear filtering and
 mipmaps near a chart border never pull in the empty background: no seams.
 
 Conventions: UVs are internal v-up (:mod:`bumpkit.conventions`); the image is
@@ -24,16 +24,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import _native
 from ..errors import InputError
-from ..maps.patterns import check_pattern
 from ..io.images import encode_png
+from ..maps.patterns import check_pattern
 from ..mesh.model import FileMaterial
 from ..render.context import get_context
 from ..render.gpumesh import GpuMesh
 from ..render.post import park_framebuffer
 from ..render.procedural import pattern_origin, procedural_program
 from ..render.targets import RenderTarget
+from .padding import pad_map
 
 DEFAULT_BAKE_SIZE = 1024
 MAX_BAKE_SIZE = 8192
@@ -45,36 +45,11 @@ MAX_UV_TILES = 4
 
 
 @dataclass
-class BakeResult:
+class PatternBake:
     """image: (H, W, 3) uint8 sRGB colour; coverage: (H, W) bool, texels inside a triangle."""
 
     image: np.ndarray
     coverage: np.ndarray
-
-
-def dilate_charts(image: np.ndarray, coverage: np.ndarray, padding: int = DEFAULT_PADDING) -> np.ndarray:
-    """Fill the texels within ``padding`` of a chart with the colour of the nearest chart texel.
-
-    Parameters
-    ----------
-    image : (H, W, C) float32
-    coverage : (H, W) bool, texels inside a chart
-    padding : how far to fill, in texels (chessboard distance: ``padding`` 8-connected rings)
-
-    Returns
-    -------
-    (H, W, C) float32; chart texels are unchanged, texels farther than ``padding``
-    from every chart stay as they were. The texture wraps: a chart at one edge is
-    padded across the opposite edge too, as a repeat sampler reads it.
-
-    Notes
-    -----
-    A breadth-first search from every chart texel at once, one ring per step, in C
-    (``bumpkit/csrc/dilate.c``): the work is the size of the band, not of the image.
-    """
-    out = np.array(image, dtype=np.float32, copy=True)
-    _native.dilate(out, np.ascontiguousarray(coverage, dtype=bool), int(padding))  # no rings for padding <= 0
-    return out
 
 
 def _check_size(size) -> int:
@@ -85,7 +60,7 @@ def _check_size(size) -> int:
 
 def bake_pattern(positions: np.ndarray, uvs: np.ndarray, triangles: np.ndarray, pattern: str, *,
                  size: int = DEFAULT_BAKE_SIZE, padding: int = DEFAULT_PADDING, center: bool = False,
-                 ctx=None, name: str = "mesh") -> BakeResult:
+                 ctx=None, name: str = "mesh") -> PatternBake:
     """Bake a procedural pattern (:data:`bumpkit.maps.patterns.PATTERNS`) over a mesh's UVs.
 
     Parameters
@@ -95,7 +70,7 @@ def bake_pattern(positions: np.ndarray, uvs: np.ndarray, triangles: np.ndarray, 
     triangles : (m, 3) int
     pattern : pattern name
     size : texture width and height in texels
-    padding : texels filled around every chart (:func:`dilate_charts`)
+    padding : texels filled around every chart (:func:`bumpkit.bake.padding.pad_map`)
     center : centre the pattern on the bounding box of the positions the triangles use,
         instead of the object-space origin (the course's V)
     ctx : moderngl.Context, optional
@@ -103,7 +78,7 @@ def bake_pattern(positions: np.ndarray, uvs: np.ndarray, triangles: np.ndarray, 
 
     Returns
     -------
-    BakeResult
+    PatternBake
     """
 
     pattern = check_pattern(pattern)
@@ -150,9 +125,9 @@ def bake_pattern(positions: np.ndarray, uvs: np.ndarray, triangles: np.ndarray, 
         target.release()
         mesh.release()
     coverage = rgba[..., 3] > 0.5
-    colour = dilate_charts(rgba[..., :3], coverage, padding)
+    colour = pad_map(rgba[..., :3], coverage, padding)
     image = np.rint(np.clip(colour, 0.0, 1.0) * 255.0).astype(np.uint8)
-    return BakeResult(image, coverage)
+    return PatternBake(image, coverage)
 
 
 def with_base_colour_texture(primitives, image: np.ndarray, *, name: str = "baked") -> list:
@@ -162,7 +137,6 @@ def with_base_colour_texture(primitives, image: np.ndarray, *, name: str = "bake
     The input's materials are replaced (the baked texture is the whole material).
     """
     import dataclasses
-
 
     material = FileMaterial(name=name, base_color_texture=encode_png(np.ascontiguousarray(image)),
                         mime_type="image/png")
