@@ -15,8 +15,8 @@ import pytest
 from bumpkit.cli import main
 from bumpkit.io.gltf_read import read_gltf
 from bumpkit.io.images import read_image_metadata, write_image
-from bumpkit.io.mapmeta import KEY, decode_record, slope_per_texel
-from bumpkit.maps.normalmap import encode_normals, height_to_normal
+from bumpkit.io.mapmeta import KEY, decode_record
+from bumpkit.maps.normalmap import NormalMapOptions, encode_normals, height_to_normal
 from bumpkit.verify.sources import integrated_height
 
 from gltf_validator import assert_valid
@@ -40,7 +40,7 @@ def test_normals_records_its_options_and_tangents_carries_them(demo_chain):
     d, _ = demo_chain
     record = decode_record(read_image_metadata(d / "gl.png")[KEY])
     assert record["height_range"] == 16.7 and record["kernel"] == "central" and record["width"] == 1024
-    assert slope_per_texel(record) == pytest.approx(16.7)
+    assert NormalMapOptions.from_record(record).slope_per_texel(record["width"]) == pytest.approx(16.7)
     assert decode_record(read_image_metadata(d / "dx.png")[KEY])["convention"] == "directx"
     doc = read_gltf(d / "spot.glb").document
     texture = doc.textures[doc.materials[0].normalTexture.index]
@@ -120,8 +120,8 @@ def test_integration_drops_a_mean_slope_instead_of_making_a_ramp():
     ("{not json", "not JSON"),
     ("[" * 30000 + "]" * 30000, "not JSON"),  # deeper than json can parse, within the 64 KiB cap
     ("[1, 2]", "not an object"),
-    ('{"strength": "2"}', "'strength' is not a valid float"),
-    ('{"strength": 1e999}', "'strength' is not a valid float"),
+    ('{"strength": "2"}', "field 'strength' = '2': not a number"),
+    ('{"strength": 1e999}', "field 'strength' = inf: not finite"),
 ])
 def test_a_hostile_normals_record_is_one_input_error(text, problem):
     from bumpkit.errors import InputError

@@ -23,7 +23,7 @@ from ..io.images import JPEG_SUFFIXES
 from ..maps.normalmap import CHANNELS, DEFAULT_BITS, DEFAULT_CHANNEL, DEFAULT_BLUR, DEFAULT_EDGE, DEFAULT_HEIGHT_RANGE, DEFAULT_KERNEL, DEFAULT_STRENGTH, EDGES, KERNELS
 from .imagecommon import PREFILTER_OPS, SUFFIX, describe_image, output_paths, print_warnings
 from ..io.images import read_image, write_image
-from ..io.mapmeta import KEY, encode_record
+from ..io.mapmeta import record_metadata
 from ..io.outputs import check_output
 from ..maps.filters import apply_filters
 from ..maps.normalmap import (DEFAULT_NORMALIZE_PERCENTILE, DEFAULT_NORMALIZE_TILT_DEG, NormalMapOptions,
@@ -158,13 +158,9 @@ def _one_normal_map(src: Path, dst: Path, args) -> None:
     print_warnings(src, caught)
     del height
     nz_min = texels[:, :, 2].min()
-    record = encode_record({
-        "kernel": args.kernel, "height_range": args.height_range, "texel_size": args.texel_size,
-        "texture_size": args.texture_size, "strength": options.strength, "convention": args.convention,
-        "edge": args.edge, "channel": args.channel, "invert": bool(args.invert), "blur": args.blur,
-        "prefilter": ",".join(args.prefilter) if args.prefilter else None, "alpha": args.alpha,
-        "width": int(texels.shape[1]), "height": int(texels.shape[0])})
-    write_image(dst, texels, force=args.force, inputs=[src], metadata={KEY: record})
+    record = options.to_record(width=texels.shape[1], height=texels.shape[0], channel=args.channel,
+                               prefilter=args.prefilter, alpha=args.alpha)
+    write_image(dst, texels, force=args.force, inputs=[src], metadata=record_metadata(record))
     if dst.suffix.lower() in JPEG_SUFFIXES:
         print(f"bumpkit: warning: {dst}: JPEG is lossy: {_jpeg_error(dst, texels)}; "
               ".png or .webp store the normals exactly", file=sys.stderr)

@@ -10,74 +10,70 @@ strength, convention, edge, channel, invert, blur, the texture's size) so that
 - glTF: ``bumpkit tangents --normal-map`` copies the record into the normal texture's
   ``extras`` under :data:`KEY` (and the embedded PNG keeps its chunk).
 
-Readers look at the chunks before the first IDAT only, with every length bounded by
-the file's size, and ignore chunks they do not know.
+The record's fields and the range each must be in are defined once, with the options,
+in :mod:`bumpkit.maps.normalmap_options` (:data:`~bumpkit.maps.normalmap_options.RECORD_FIELDS`);
+this module stores and finds the JSON. Readers look at the chunks before the first IDAT
+only, with every length bounded by the file's size, and ignore chunks they do not know.
 """
 
 from __future__ import annotations
 
 import json
-import math
 import struct
+import warnings
 import zlib
 
 from ..errors import InputError
+from ..maps.normalmap_options import check_record
 
 KEY = "bumpkit:normals"
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
-#: the record's fields and their types; unknown fields are dropped on read
-FIELDS = {"kernel": str, "height_range": float, "texel_size": float, "texture_size": float,
-          "strength": float, "convention": str, "edge": str, "channel": str, "invert": bool,
-          "blur": float, "prefilter": str, "alpha": str, "width": int, "height": int, "version": int}
 #: a text chunk larger than this is not a record of ours
 MAX_TEXT = 1 << 16
 
 
-def encode_record(options: dict) -> str:
-    """The JSON text stored for ``options`` (fields of :data:`FIELDS`; None values dropped)."""
-    clean = {k: v for k, v in options.items() if k in FIELDS and v is not None}
+def encode_record(record: dict) -> str:
+    """The JSON text stored for a record
+    (:meth:`bumpkit.maps.normalmap_options.NormalMapOptions.to_record`), checked as it will
+    be read (:func:`~bumpkit.maps.normalmap_options.check_record`: InputError if it would not be)."""
+    clean = check_record(record, "normal map record to write")
     clean.setdefault("version", 1)
     return json.dumps(clean, sort_keys=True, separators=(",", ":"))
 
 
+def record_metadata(record: dict) -> dict[str, str]:
+    """``{KEY: JSON}``: the ``metadata=`` of :func:`bumpkit.io.images.write_image` (PNG tEXt
+    chunk, EXR header attribute), or the ``texts`` of :func:`png_with_text` for PNG bytes,
+    that attaches ``record`` to a normal map. A record holds the fields its maker knows:
+    ``bumpkit normals`` writes :meth:`NormalMapOptions.to_record
+    <bumpkit.maps.normalmap_options.NormalMapOptions.to_record>`; a map not made from a
+    height (a bake) may write only ``{"convention": ..., "width": W, "height": H}``."""
+    return {KEY: encode_record(record)}
+
+
 def decode_record(text: str, where: str = "normal map") -> dict:
-    """The options stored by :func:`encode_record`, checked; InputError on a corrupt record."""
+    """The record stored by :func:`encode_record`, every field range-checked; InputError on a corrupt one."""
     try:
         raw = json.loads(text)
     except (ValueError, RecursionError):  # RecursionError: nesting deeper than json can parse
-        raise InputError(f"{where}: corrupt {KEY} metadata (not JSON)") from None
-    if not isinstance(raw, dict):
-        raise InputError(f"{where}: corrupt {KEY} metadata (not an object)")
-    out = {}
-    for name, kind in FIELDS.items():
-        if name not in raw or raw[name] is None:
-            continue
-        value = raw[name]
-        ok = isinstance(value, kind) or (kind is float and isinstance(value, int) and not isinstance(value, bool))
-        if kind is int and isinstance(value, bool):
-            ok = False
-        if not ok or (kind is float and not math.isfinite(value)):
-            raise InputError(f"{where}: {KEY} metadata field {name!r} is not a valid {kind.__name__}")
-        out[name] = kind(value)
-    return out
+        raise InputError(f"{where}: corrupt {KEY} record (not JSON)") from None
+    return check_record(raw, where)
 
 
-def slope_per_texel(record: dict) -> float | None:
-    """Slope per unit of [0, 1] height per texel the map was made with
-    (strength x height_range / texel size), or None when the record cannot say."""
-    try:
-        height_range = record.get("height_range", 1.0)
-        strength = record.get("strength", 1.0)
-        if record.get("texel_size") is not None:
-            texel = record["texel_size"]
-        elif record.get("texture_size") is not None and record.get("width"):
-            texel = record["texture_size"] / record["width"]
-        else:
-            texel = 1.0
-        k = float(strength) * float(height_range) / float(texel)
-    except (TypeError, ZeroDivisionError):
+def read_record(value, where: str = "normal map") -> dict | None:
+    """A stored record, checked, or None: ``value`` is its JSON text, the object itself (a
+    glTF texture's ``extras[KEY]``), or None (no record).
+
+    A corrupt record is one warning (its first bad field) and is ignored: the map is still
+    usable, only what it was made with is unknown.
+    """
+    if value is None:
         return None
-    return k if math.isfinite(k) and k != 0 else None
+    try:
+        return decode_record(value, where) if isinstance(value, str) else check_record(value, where)
+    except InputError as exc:
+        warnings.warn(f"{exc}; ignored", stacklevel=2)
+        return None
 
 
 def _chunk(kind: bytes, payload: bytes) -> bytes:
@@ -122,6 +118,5 @@ def png_texts(data: bytes) -> dict[str, str]:
 
 
 def record_from_png(data: bytes, where: str = "normal map") -> dict | None:
-    """The normals record of PNG bytes, or None when it has none."""
-    text = png_texts(data).get(KEY)
-    return None if text is None else decode_record(text, where)
+    """The normals record of PNG bytes, or None when it has none (or a corrupt one: :func:`read_record`)."""
+    return read_record(png_texts(data).get(KEY), where)

@@ -38,7 +38,6 @@ Encoding
 
 from __future__ import annotations
 
-import dataclasses
 import warnings
 
 import numpy as np
@@ -47,71 +46,29 @@ from ..conventions import DEFAULT_CONVENTION, GREEN_SIGN, LUMA_WEIGHTS
 from ..errors import InputError
 from . import normalmap_kernels
 
-KERNELS = ("central", "central4", "sobel", "scharr", "prewitt", "spectral")
-EDGES = ("wrap", "clamp", "reflect")
-BITS = (8, 16, 32)
-
-
-@dataclasses.dataclass(frozen=True)
-class NormalMapOptions:
-    """How a height field becomes normals: the one definition of these options and their
-    defaults, read by :func:`height_to_normal`, :func:`height_to_normal_map`, the CLI's
-    ``bumpkit normals`` and batch recipes.
-
-    Attributes
-    ----------
-    kernel : one of :data:`KERNELS`
-        Derivative kernel, every one with unit gain (see the module notes).
-    height_range : float
-        World-space height spanned by the full height range (see :func:`slope_scale`).
-    texel_size, texture_size : float or None
-        World size of one texel, or of the texture's width (at most one of them).
-    strength : float
-        Artist multiplier on the slope.
-    edge : one of :data:`EDGES`
-        Border handling: wrap (tiling), clamp, reflect (half-sample mirror).
-    convention : ``"opengl"`` or ``"directx"``
-        Green channel direction (:mod:`bumpkit.conventions`).
-    invert : bool
-        The map is depth (high values are low).
-    blur : float
-        Gaussian pre-blur sigma in texels (0: none), with the edge mode's boundary.
-    """
-
-    kernel: str = "central"
-    height_range: float = 1.0
-    texel_size: float | None = None
-    texture_size: float | None = None
-    strength: float = 1.0
-    edge: str = "wrap"
-    convention: str = DEFAULT_CONVENTION
-    invert: bool = False
-    blur: float = 0.0
-
-    @classmethod
-    def of(cls, options: "NormalMapOptions | None", overrides: dict, where: str) -> "NormalMapOptions":
-        """``options`` (default: the defaults) with ``overrides`` replacing fields; unknown names are InputError."""
-        base = cls() if options is None else options
-        if not isinstance(base, cls):
-            raise InputError(f"{where}: options must be a NormalMapOptions, not {type(base).__name__}")
-        unknown = sorted(set(overrides) - {f.name for f in dataclasses.fields(cls)})
-        if unknown:
-            raise InputError(f"{where}: unknown option {', '.join(map(repr, unknown))} (options: "
-                             f"{', '.join(f.name for f in dataclasses.fields(cls))})")
-        return dataclasses.replace(base, **overrides)
-
-
-#: the defaults, as glTF-Transform's DEFAULTS: ``NORMAL_MAP_DEFAULTS.kernel`` ...
-NORMAL_MAP_DEFAULTS = NormalMapOptions()
-DEFAULT_KERNEL = NORMAL_MAP_DEFAULTS.kernel
-DEFAULT_EDGE = NORMAL_MAP_DEFAULTS.edge
-DEFAULT_HEIGHT_RANGE = NORMAL_MAP_DEFAULTS.height_range
-DEFAULT_STRENGTH = NORMAL_MAP_DEFAULTS.strength
-DEFAULT_BLUR = NORMAL_MAP_DEFAULTS.blur
-DEFAULT_BITS = 8
-#: height sources in RGB(A) images: BT.601 luma, or one channel
-CHANNELS = ("luma", "r", "g", "b", "a")
-DEFAULT_CHANNEL = "luma"
+# the options, their defaults, checks and record are defined once, there
+from .normalmap_options import (  # noqa: F401
+    BITS,
+    CHANNELS,
+    DEFAULT_BITS,
+    DEFAULT_BLUR,
+    DEFAULT_CHANNEL,
+    DEFAULT_EDGE,
+    DEFAULT_HEIGHT_RANGE,
+    DEFAULT_KERNEL,
+    DEFAULT_NORMALIZE_PERCENTILE,
+    DEFAULT_NORMALIZE_TILT_DEG,
+    DEFAULT_STRENGTH,
+    EDGES,
+    KERNELS,
+    MAX_BLUR,
+    MAX_SLOPE_SCALE,
+    NORMAL_MAP_DEFAULTS,
+    NormalMapOptions,
+    check_blur,
+    check_choice,
+    slope_scale,
+)
 
 #: Cross-axis smoothing [a, b, a] of the 3x3 kernels; 2a + b = 1 keeps unit gain.
 SMOOTHING = {"central": (0.0, 1.0), "sobel": (0.25, 0.5), "scharr": (3 / 16, 10 / 16),
@@ -123,52 +80,9 @@ _NDIMAGE_MODE = {"wrap": "wrap", "clamp": "nearest", "reflect": "reflect"}
 
 # --------------------------------------------------------------------------- parameters
 
-def _check_choice(name: str, value: str, choices) -> str:
-    if value not in choices:
-        raise InputError(f"{name}={value!r}: expected one of {', '.join(map(str, choices))}")
-    return value
-
-
-#: largest ``strength * height_range / texel_size`` accepted (see _height_to_output)
-MAX_SLOPE_SCALE = 1e15
-#: Largest Gaussian pre-blur sigma, in texels (a wider one flattens any map it is useful on).
-MAX_BLUR = 256.0
+_check_choice = check_choice
 _PRESCALE_ABOVE = 2.0 ** 100
 _PRESCALE = 2.0 ** 64
-
-
-def slope_scale(width: int, *, height_range: float = DEFAULT_HEIGHT_RANGE,
-                texel_size: float | None = None, texture_size: float | None = None,
-                strength: float = DEFAULT_STRENGTH) -> float:
-    """World slope per unit of per-texel height derivative (heights in [0, 1] units).
-
-    ``strength * height_range / texel_size``; ``texel_size`` defaults to
-    ``texture_size / width`` when a texture size is given, else 1.
-    """
-    if texel_size is not None and texture_size is not None:
-        raise InputError("give texel_size or texture_size, not both")
-    if texture_size is not None:
-        if not texture_size > 0 or not np.isfinite(texture_size):
-            raise InputError(f"texture_size={texture_size}: must be a positive number")
-        texel_size = texture_size / width
-    if texel_size is None:
-        texel_size = 1.0
-    if not texel_size > 0 or not np.isfinite(texel_size):
-        raise InputError(f"texel_size={texel_size}: must be a positive number")
-    for name, value in (("height_range", height_range), ("strength", strength)):
-        if not np.isfinite(value):
-            raise InputError(f"{name}={value}: must be finite")
-        if value == 0:
-            raise InputError(f"{name}=0 makes every normal +Z (a flat map, the same for any height); "
-                             "give a non-zero value")
-    return float(strength) * float(height_range) / float(texel_size)
-
-
-#: :func:`normalizing_strength`'s default: the strength that tilts the normals of the
-#: 99th percentile of the slopes by 25 degrees (the rule verification uses for its
-#: default displacement, so the two describe the same relief).
-DEFAULT_NORMALIZE_PERCENTILE = 99.0
-DEFAULT_NORMALIZE_TILT_DEG = 25.0
 
 
 def normalizing_strength(height, *, percentile: float = DEFAULT_NORMALIZE_PERCENTILE,
@@ -216,8 +130,7 @@ def normalizing_strength(height, *, percentile: float = DEFAULT_NORMALIZE_PERCEN
         raise InputError(f"percentile={percentile}: must be in (0, 100]")
     if not 0.0 < tilt_deg < 90.0:
         raise InputError(f"tilt_deg={tilt_deg}: must be in (0, 90) degrees")
-    if not (blur >= 0 and np.isfinite(blur)):
-        raise InputError(f"blur={blur}: must be a non-negative number of texels")
+    check_blur(blur)
     h, unit = _as_height(height)
     h = h.astype(np.float32)
     if blur > 0:
@@ -423,21 +336,13 @@ def height_to_normal_map(height, options: NormalMapOptions | None = None, *, bit
 
 
 def _height_to_output(height, options: NormalMapOptions, *, bits, alpha):
-    kernel, height_range, texel_size, texture_size, strength, edge, convention, invert, blur = (
-        dataclasses.astuple(options))
+    kernel, edge, convention, invert, blur = (options.kernel, options.edge, options.convention, options.invert,
+                                              options.blur)
 
-    _check_choice("kernel", kernel, KERNELS)
-    _check_choice("edge", edge, EDGES)
-    _check_choice("convention", convention, GREEN_SIGN)
-    if kernel == "spectral" and edge == "clamp":
-        raise InputError("kernel='spectral' needs edge='wrap' or 'reflect' (clamped edges are not periodic)")
+    options.check()  # the choices first: they need no height
     h, unit = _as_height(height)
     H, W = h.shape
-    if not (blur >= 0 and np.isfinite(blur)):
-        raise InputError(f"blur={blur}: must be a non-negative number of texels")
-    if not blur <= MAX_BLUR:
-        # the work grows with the Gaussian's 8-sigma support, and 1e308 overflows its radius
-        raise InputError(f"blur={blur:g}: must be at most {MAX_BLUR:g} texels")
+    options.check(W)  # and the slope scale, which depends on the width through texture_size
     if kernel == "spectral" and h.dtype == np.uint8 and blur == 0:
         warnings.warn("8-bit height with the spectral kernel amplifies quantisation steps "
                       "(about 4 degrees mean error); use blur of about 1 texel or another kernel",
@@ -447,13 +352,7 @@ def _height_to_output(height, options: NormalMapOptions, *, bits, alpha):
         from scipy import ndimage
         h = ndimage.gaussian_filter(h.astype(np.float32), blur, mode=_NDIMAGE_MODE[edge])
 
-    s = slope_scale(W, height_range=height_range, texel_size=texel_size, texture_size=texture_size,
-                    strength=strength) / unit
-    if not abs(s) * unit <= MAX_SLOPE_SCALE:
-        # the float32 kernels square the slope: far beyond this it overflows into NaN or zero
-        # normals, and already at it every sloped texel is horizontal to 1e-15 rad
-        raise InputError(f"slope scale strength * height_range / texel_size = {abs(s) * unit:.3g}: "
-                         f"must be at most {MAX_SLOPE_SCALE:g}")
+    s = options.slope_per_texel(W) / unit
     if invert:
         s = -s
     # Float heights past 2^100 overflow the float32 kernels' differences and the FFT:

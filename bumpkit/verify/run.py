@@ -16,8 +16,8 @@ import numpy as np
 
 from ..errors import InputError
 from ..io.images import read_image
-from ..io.mapmeta import slope_per_texel
 from ..io.meshio import load_mesh
+from ..maps.normalmap_options import NormalMapOptions
 from ..io.outputs import check_output, write_bytes_atomic
 from ..mesh.model import MeshArrays
 from ..mesh.tangents.primitive import primitive_tangents
@@ -92,7 +92,8 @@ def run_verification(mesh_path, height_path=None, *, normal_map=None, convention
             k = options_slope(options, nmap.shape[1])
             strength_source = "options"
             if k is None and record is not None:
-                k, strength_source = slope_per_texel(record), "recorded in the normal map"
+                k = NormalMapOptions.from_record(record).slope_per_texel(record.get("width", nmap.shape[1]))
+                strength_source = "recorded in the normal map"
             if k is None:
                 k, strength_source = fit_slope(nmap, height), "fitted to the map's x slopes"
                 notices.append(f"{map_label}: its strength is not recorded; fitted slope factor "

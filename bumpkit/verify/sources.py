@@ -26,7 +26,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..io.images import read_image, read_image_metadata
-from ..io.mapmeta import KEY, decode_record, record_from_png
+from ..io.mapmeta import KEY, read_record, record_from_png
 from ..maps.integrate import normal_slopes, normal_to_height
 from ..maps.normalmap import height_from_image, slope_scale
 from ..render.gltfmaterial import texture_bytes
@@ -38,8 +38,7 @@ STRENGTH_OPTIONS = ("height_range", "texel_size", "texture_size", "strength")
 def read_normal_map(path) -> tuple[np.ndarray, dict | None]:
     """(image, record or None) of a normal-map file."""
     image = read_image(path)
-    text = read_image_metadata(path).get(KEY)
-    return image, (decode_record(text, str(path)) if text is not None else None)
+    return image, read_record(read_image_metadata(path).get(KEY), str(path))
 
 
 def mesh_normal_texture(mesh_file) -> dict | None:
@@ -63,7 +62,7 @@ def mesh_normal_texture(mesh_file) -> dict | None:
         where = f"{mesh_file.path} material {m} normal texture"
         data, texture = texture_bytes(mesh_file, info.index, where)
         extras = texture.extras if isinstance(texture.extras, dict) else {}
-        record = decode_record_obj(extras.get(KEY), where) if KEY in extras else record_from_png(data, where)
+        record = read_record(extras.get(KEY), where) if KEY in extras else record_from_png(data, where)
         try:
             image = np.asarray(imagecodecs.imread(data))
         except Exception as exc:  # corrupt embedded image
@@ -71,15 +70,6 @@ def mesh_normal_texture(mesh_file) -> dict | None:
         return {"image": image, "record": record, "tex_coord": int(info.texCoord or 0), "label": where,
                 "scale": float(info.scale if info.scale is not None else 1.0)}
     return None
-
-
-def decode_record_obj(value, where: str) -> dict | None:
-    """A record stored as a JSON object (glTF extras) -> checked options."""
-    import json
-
-    if value is None:
-        return None
-    return decode_record(json.dumps(value), where)
 
 
 def record_height(image: np.ndarray, record: dict | None) -> np.ndarray:
