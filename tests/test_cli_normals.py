@@ -187,7 +187,7 @@ def test_help_lists_every_option_with_its_default(capsys):
     assert set(entries) == {"--help", "--output", "--kernel", "--height-range", "--texel-size", "--texture-size",
                             "--strength", "--edge", "--convention", "--channel", "--invert", "--blur",
                             "--prefilter", "--bits", "--alpha", "--max-pixels", "--force", "--verbose",
-                            "--normalize"}
+                            "--normalize", "--strict"}
     for option, text in entries.items():
         assert option == "--help" or "default" in text, text
     assert "(default: central)" in entries["--kernel"] and "(default: 1.0)" in entries["--height-range"]

@@ -13,7 +13,12 @@ from bumpkit.errors import InputError
 from bumpkit.io.gltf_read import read_gltf
 from bumpkit.io.images import read_image, read_image_metadata, write_image
 from bumpkit.io.mapmeta import KEY, decode_record, read_record, record_metadata
-from bumpkit.maps.normalmap import NormalMapOptions, height_to_normal, height_to_normal_map, slope_scale
+from bumpkit.maps.normalmap import (
+    NormalMapOptions,
+    height_to_normal,
+    height_to_normal_map,
+    slope_scale,
+)
 
 SHEET = "textures/SheetMetal002/SheetMetal002_1K-PNG_"
 

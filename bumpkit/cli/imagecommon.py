@@ -6,13 +6,11 @@ bumpkit.io.images, bumpkit.conventions), imported, never repeated.
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 from ..errors import OutputError
 from ..io.images import EIGHT_BIT_SUFFIXES
 
-PREFILTER_OPS = ("blur", "dilate", "erode")
 SUFFIX = {8: ".png", 16: ".png", 32: ".exr"}
 #: the output names each bit depth may have
 ACCEPTED_SUFFIXES = {8: (".png", ".tif", ".tiff", *EIGHT_BIT_SUFFIXES), 16: (".png", ".tif", ".tiff"),
@@ -60,14 +58,10 @@ def distinct_outputs(outputs: list[Path]) -> list[Path]:
     return outputs
 
 
-def print_warnings(source: Path, caught) -> None:
-    for w in caught:
-        print(f"bumpkit: warning: {source}: {w.message}", file=sys.stderr)
-
-
-def describe_image(image) -> str:
+def describe_image(shape, dtype) -> str:
+    """``1024x512 16-bit RGB``: an image of ``shape`` (H, W) or (H, W, C) and sample type ``dtype``."""
     import numpy as np
 
-    kind = {1: "gray", 2: "gray+alpha", 3: "RGB", 4: "RGBA"}[1 if image.ndim == 2 else image.shape[2]]
-    depth = {np.dtype(np.uint8): "8-bit", np.dtype(np.uint16): "16-bit"}.get(image.dtype, "float")
-    return f"{image.shape[1]}x{image.shape[0]} {depth} {kind}"
+    kind = {1: "gray", 2: "gray+alpha", 3: "RGB", 4: "RGBA"}[1 if len(shape) == 2 else shape[2]]
+    depth = {np.dtype(np.uint8): "8-bit", np.dtype(np.uint16): "16-bit"}.get(np.dtype(dtype), "float")
+    return f"{shape[1]}x{shape[0]} {depth} {kind}"

@@ -1,8 +1,8 @@
 """``bumpkit normals``: height maps -> tangent-space normal maps.
 
 Thin layer: read -> library call -> write -> one summary line per file on stderr.
-The heavy modules (the kernels, scipy) are imported inside ``run`` so that
-``bumpkit --help`` stays fast.
+The work, and every figure the summary line shows, is the library's
+(:func:`bumpkit.io.normals_files.normals_files`).
 """
 
 from __future__ import annotations
@@ -10,25 +10,40 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import sys
-import time
 import traceback
-import warnings
 from pathlib import Path
 
-from ..errors import BumpkitError, InputError
-from . import error_text
-from .argtypes import UsageError, add_max_pixels, nonneg_float, nonzero_float, op_list, percentile_tilt, positive_float
 from ..conventions import CONVENTIONS, DEFAULT_CONVENTION
+from ..errors import BumpkitError
 from ..io.images import JPEG_SUFFIXES
-from ..maps.normalmap import CHANNELS, DEFAULT_BITS, DEFAULT_CHANNEL, DEFAULT_BLUR, DEFAULT_EDGE, DEFAULT_HEIGHT_RANGE, DEFAULT_KERNEL, DEFAULT_STRENGTH, EDGES, KERNELS
-from .imagecommon import PREFILTER_OPS, SUFFIX, describe_image, output_paths, print_warnings
-from ..io.images import read_image, write_image
-from ..io.mapmeta import record_metadata
-from ..io.outputs import check_output
-from ..maps.filters import apply_filters
-from ..maps.normalmap import (DEFAULT_NORMALIZE_PERCENTILE, DEFAULT_NORMALIZE_TILT_DEG, NormalMapOptions,
-                              decode_normals, height_from_image, height_to_normal_map,
-                              normalizing_strength)
+from ..io.normals_files import normals_files
+from ..maps.normalmap import (
+    CHANNELS,
+    DEFAULT_BITS,
+    DEFAULT_BLUR,
+    DEFAULT_CHANNEL,
+    DEFAULT_EDGE,
+    DEFAULT_HEIGHT_RANGE,
+    DEFAULT_KERNEL,
+    DEFAULT_NORMALIZE_PERCENTILE,
+    DEFAULT_NORMALIZE_TILT_DEG,
+    DEFAULT_STRENGTH,
+    EDGES,
+    KERNELS,
+    PREFILTER_OPS,
+    NormalMapOptions,
+)
+from . import error_text
+from .argtypes import (
+    UsageError,
+    add_max_pixels,
+    nonneg_float,
+    nonzero_float,
+    op_list,
+    percentile_tilt,
+    positive_float,
+)
+from .imagecommon import SUFFIX, describe_image, output_paths
 
 
 def register(subparsers) -> None:
@@ -81,6 +96,9 @@ def register(subparsers) -> None:
                    help="8/16-bit RGB PNG or 32-bit float EXR")
     p.add_argument("--alpha", choices=("none", "height"), default="none",
                    help="store the height in the alpha channel")
+    p.add_argument("--strict", action="store_true",
+                   help="refuse an input that looks like a normal map (3 channels decoding to unit vectors "
+                        "facing +Z) instead of warning (default: off)")
     add_max_pixels(p)
     p.add_argument("-f", "--force", action="store_true", help="overwrite existing outputs (default: off)")
     p.set_defaults(func=run_normals)
@@ -106,67 +124,27 @@ def run_normals(args) -> int:
     return status
 
 
-def _jpeg_error(path: Path, texels) -> str:
-    """How far the JPEG's normals are from the exact ones (mean and max, in degrees)."""
-    import numpy as np
-
-    exact, stored = decode_normals(texels), decode_normals(read_image(path))
-    angle = np.degrees(np.arccos(np.clip(np.sum(exact * stored, axis=-1), -1.0, 1.0)))
-    return f"its normals are off by {float(angle.mean()):.2f} deg on average, {float(angle.max()):.1f} at most"
-
-
 def _one_normal_map(src: Path, dst: Path, args) -> None:
-    import numpy as np
-
-
-    t0 = time.perf_counter()
-    check_output(dst, force=args.force, inputs=[src])  # fail before the work, not after
-    image = read_image(src, max_pixels=args.max_pixels)
-    try:
-        height = height_from_image(image, channel=args.channel)
-    except InputError as exc:
-        raise InputError(f"{src}: {exc}") from None
-    if height.dtype.kind == "f" and image.dtype.kind != "f":  # luma of 8/16-bit: [0, 1]
-        height = np.divide(height, np.float32(np.iinfo(image.dtype).max), out=height)  # its own array
-    described = describe_image(image)
-    del image  # the decoded image is not needed past the height: less peak memory
-    if args.prefilter:
-
-        if height.dtype.kind != "f":  # keep full precision through the filters: [0, 1] float
-            height = height.astype(np.float32) / np.float32(np.iinfo(height.dtype).max)
-        height = apply_filters(height, args.prefilter, iterations=1, edge=args.edge,
-                               name=str(src))
-    strength, chosen = DEFAULT_STRENGTH if args.strength is None else args.strength, ""
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        try:
-            # the flags are NormalMapOptions' fields by name: one definition for both
-            options = NormalMapOptions(**{f.name: getattr(args, f.name) for f in dataclasses.fields(NormalMapOptions)
-                                          if f.name != "strength"}, strength=strength)
-            if args.normalize is not None:
-                percentile, tilt = args.normalize
-                strength = normalizing_strength(height, percentile=percentile, tilt_deg=tilt, kernel=options.kernel,
-                                                height_range=options.height_range, texel_size=options.texel_size,
-                                                texture_size=options.texture_size, edge=options.edge,
-                                                blur=options.blur)
-                options = dataclasses.replace(options, strength=strength)
-                chosen = (f", strength {strength:.4g} ({percentile:g}th-percentile slope tilts "
-                          f"{tilt:g} deg)")
-            texels = height_to_normal_map(height, options, bits=args.bits, alpha=args.alpha == "height")
-        except InputError as exc:
-            raise InputError(f"{src}: {exc}") from None
-    print_warnings(src, caught)
-    del height
-    nz_min = texels[:, :, 2].min()
-    record = options.to_record(width=texels.shape[1], height=texels.shape[0], channel=args.channel,
-                               prefilter=args.prefilter, alpha=args.alpha)
-    write_image(dst, texels, force=args.force, inputs=[src], metadata=record_metadata(record))
-    if dst.suffix.lower() in JPEG_SUFFIXES:
-        print(f"bumpkit: warning: {dst}: JPEG is lossy: {_jpeg_error(dst, texels)}; "
-              ".png or .webp store the normals exactly", file=sys.stderr)
-    maxval = 1.0 if args.bits == 32 else float((1 << args.bits) - 1)
-    tilt = float(np.degrees(np.arccos(np.clip(float(nz_min) * 2 / maxval - 1, -1, 1))))
-    channels = "RGBA" if args.alpha == "height" else "RGB"
-    out_kind = f"float {channels} EXR" if args.bits == 32 else f"{args.bits}-bit {channels}"
-    print(f"{src} -> {dst}: {described} -> {out_kind}, {args.kernel}/{args.edge}/{args.convention}, "
-          f"max tilt {tilt:.1f} deg{chosen}, {time.perf_counter() - t0:.2f} s", file=sys.stderr)
+    strength = DEFAULT_STRENGTH if args.strength is None else args.strength
+    # the flags are NormalMapOptions' fields by name: one definition for both
+    options = NormalMapOptions(**{f.name: getattr(args, f.name) for f in dataclasses.fields(NormalMapOptions)
+                                  if f.name != "strength"}, strength=strength)
+    done = normals_files(src, dst, options, bits=args.bits, alpha=args.alpha == "height", channel=args.channel,
+                         prefilter=args.prefilter, normalize=args.normalize, max_pixels=args.max_pixels,
+                         strict=args.strict, force=args.force)
+    for line in done.warnings:
+        print(f"bumpkit: warning: {src}: {line}", file=sys.stderr)
+    if done.jpeg_error_deg is not None:
+        mean, most = done.jpeg_error_deg
+        print(f"bumpkit: warning: {dst}: JPEG is lossy: its normals are off by {mean:.2f} deg on average, "
+              f"{most:.1f} at most; .png or .webp store the normals exactly", file=sys.stderr)
+    chosen = ""
+    if done.normalize is not None:
+        percentile, tilt = done.normalize
+        chosen = f", strength {done.options.strength:.4g} ({percentile:g}th-percentile slope tilts {tilt:g} deg)"
+    channels = "RGBA" if done.alpha else "RGB"
+    out_kind = f"float {channels} EXR" if done.bits == 32 else f"{done.bits}-bit {channels}"
+    o = done.options
+    print(f"{src} -> {dst}: {describe_image(done.input_shape, done.input_dtype)} -> {out_kind}, "
+          f"{o.kernel}/{o.edge}/{o.convention}, max tilt {done.max_tilt_deg:.1f} deg{chosen}, "
+          f"{done.seconds:.2f} s", file=sys.stderr)

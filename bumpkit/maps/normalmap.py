@@ -64,6 +64,7 @@ from .normalmap_options import (  # noqa: F401
     MAX_BLUR,
     MAX_SLOPE_SCALE,
     NORMAL_MAP_DEFAULTS,
+    PREFILTER_OPS,
     NormalMapOptions,
     check_blur,
     check_choice,
@@ -491,3 +492,40 @@ def decode_normals(image, *, normalize: bool = True) -> np.ndarray:
         norm[zero] = 1.0
     v /= norm[..., None]
     return v
+
+
+#: :func:`normal_map_share` at or above which an image is taken for a normal map
+NORMAL_MAP_SHARE = 0.95
+#: how far from unit length a decoded texel may be and still count as a normal: 8-bit
+#: quantisation moves it by at most 0.007, but authored maps are looser (SheetMetal002's
+#: NormalGL: 97% of texels within 0.077, 99% within 0.12)
+NORMAL_LENGTH_TOLERANCE = 0.1
+#: texels sampled (on a regular grid) to tell; enough for a share to 0.1%
+_SHARE_SAMPLES = 1 << 20
+
+
+def normal_map_share(image) -> float:
+    """The share of an image's texels that decode to unit vectors with z > 0: how much it
+    looks like a tangent-space normal map (about 1.0 for one) rather than a height map.
+
+    ``image``: as :func:`decode_normals` takes it. Gray and gray+alpha images, and RGB(A)
+    images whose three channels are equal everywhere sampled, give 0.0 (a gray picture is
+    not a map of normals). Large images are sampled on a regular grid of about
+    ``2**20`` texels.
+    """
+    img = np.asarray(image)
+    if img.ndim != 3 or img.shape[2] not in (3, 4) or img.size == 0:
+        return 0.0
+    step = max(1, int(np.sqrt(img.shape[0] * img.shape[1] / _SHARE_SAMPLES)))
+    sample = img[::step, ::step, :3]
+    if (sample == sample[:, :, :1]).all():
+        return 0.0
+    if sample.dtype.kind == "f" and not (np.isfinite(sample).all() and 0 <= sample.min() and sample.max() <= 1):
+        return 0.0  # float images outside [0, 1] are not encoded normals
+    try:
+        v = decode_normals(sample, normalize=False)
+    except InputError:
+        return 0.0
+    length = np.sqrt(np.einsum("...i,...i->...", v, v))
+    unit = (np.abs(length - 1.0) <= NORMAL_LENGTH_TOLERANCE) & (v[..., 2] > 0)
+    return float(unit.mean())
