@@ -9,8 +9,14 @@ from bumpkit.errors import InputError
 from bumpkit.io.images import read_image, read_image_metadata, write_image
 from bumpkit.io.mapmeta import KEY, decode_record
 from bumpkit.io.normals_files import normals_files
-from bumpkit.maps.normalmap import (NormalMapOptions, decode_normals, encode_normals, height_to_normal,
-                                    height_to_normal_map, normal_map_share)
+from bumpkit.maps.normalmap import (
+    NormalMapOptions,
+    decode_normals,
+    encode_normals,
+    height_to_normal,
+    height_to_normal_map,
+    normal_map_share,
+)
 
 SHEET = "textures/SheetMetal002/SheetMetal002_1K-PNG_"
 
