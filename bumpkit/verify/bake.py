@@ -12,11 +12,16 @@ right green convention, the two agree to a fraction of a degree away from silhou
 A wrong green convention, a flipped handedness w, or a map baked in another tangent
 basis (the "unsynced" workflow) rotate (b) against (a) by degrees to tens of degrees.
 
-Masks: pixels are compared only where both renders cover the surface, 2 px away from
-silhouettes, not at grazing angles (|N.V| < 0.25 for the low-poly's own normal), where
-the two depths agree to :data:`DEPTH_SHARE` of the bounding-box diagonal (the
-surfaces differ by the baked height; elsewhere one occludes what the other shows) and
-away from depth discontinuities.
+What a map of its size can hold is compared (:mod:`bumpkit.verify.compare`): the
+high-poly is read where the low-poly's normal rays meet it (as the bake's rays do, not
+where the view ray does: parallax is no map's to hold), and both buffers are low-passed
+to one texel's footprint (sub-texel relief is no map's to hold either).
+
+Masks (:func:`bumpkit.verify.compare.base_mask`): both renders cover the pixel, 2 px
+inside silhouettes, not at grazing angles, the two depths agree to :data:`DEPTH_SHARE`
+of the bounding-box diagonal (elsewhere one occludes what the other shows), away from
+depth discontinuities, and the low-poly's normal ray reaches a high-poly point this
+view shows.
 """
 
 from __future__ import annotations
@@ -39,20 +44,20 @@ from ..render.context import get_context
 from ..render.defaults import DEFAULT_VERIFY_SIZE, DEFAULT_VERIFY_VIEWS
 from ..render.materials import Material
 from ..render.pipeline import make_scene
-from ..render.surface import draw_surface
-from ..render.targets import RenderTarget, check_size
-from .normalmap import angle_stats, choose_views
+from ..render.targets import check_size
+from .compare import (MIN_VIEW_SHARE, along_low_normals, angle_stats, angles_deg, base_mask, depth_edges, judged,
+                      lowpass, render_normals, texel_footprint_px, view_failures, view_rays)
+from .normalmap import choose_views
 
 #: a view passes when its mean angle <= MEAN_DEG and its 95th percentile <= P95_DEG
 MEAN_DEG = 1.0
 P95_DEG = 3.0
-SILHOUETTE_PX = 2
-GRAZING_COS = 0.25
 #: depths of the two renders must agree to this share of the diagonal
 DEPTH_SHARE = 0.02
 #: a jump of this share of the diagonal between neighbouring pixels is a depth edge
 EDGE_SHARE = 0.01
-MIN_VIEW_SHARE = 0.02
+#: a normal ray's end read back from the high-poly's depth must lie this close (share of the diagonal)
+NORMAL_RAY_SHARE = 0.002
 
 
 @dataclass
@@ -66,11 +71,15 @@ class BakeView:
     max: float
     judged: bool
     angles: np.ndarray = field(repr=False, default=None)
+    #: the low-pass applied to both buffers: one texel's footprint in this view, in pixels
+    sigma_px: float = 0.0
+    images: dict = field(default_factory=dict, repr=False)
+    failed: list = field(default_factory=list)
 
     def stats(self) -> dict:
         return {"view": self.name, "azimuth_deg": self.azimuth, "elevation_deg": self.elevation,
                 "pixels": self.pixels, "judged": self.judged, "mean_deg": self.mean, "p95_deg": self.p95,
-                "max_deg": self.max}
+                "max_deg": self.max, "lowpass_px": round(self.sigma_px, 3), "failed": self.failed}
 
 
 @dataclass
@@ -79,12 +88,17 @@ class BakeVerifyResult:
     mean_threshold: float
     p95_threshold: float
     seconds: float = 0.0
+    maps: dict = field(default_factory=dict, repr=False)
+
+    @property
+    def threshold(self) -> float:
+        """The contact sheet's error scale (:mod:`bumpkit.render.contact`)."""
+        return self.mean_threshold
 
     @property
     def passed(self) -> bool:
-        judged = [v for v in self.views if v.judged]
-        return bool(judged) and all(v.mean <= self.mean_threshold and v.p95 <= self.p95_threshold
-                                    for v in judged)
+        judged_views = [v for v in self.views if v.judged]
+        return bool(judged_views) and not any(v.failed for v in judged_views)
 
     @property
     def pooled(self) -> dict:
@@ -95,68 +109,39 @@ class BakeVerifyResult:
         return {"passed": self.passed, "mean_threshold_deg": self.mean_threshold,
                 "p95_threshold_deg": self.p95_threshold,
                 "criterion": (f"every judged view (>= {MIN_VIEW_SHARE:.0%} of its pixels comparable): "
-                              "mean <= mean threshold and p95 <= p95 threshold"),
+                              "mean <= mean threshold and p95 <= p95 threshold, after reading the high-poly "
+                              "along the low-poly's normal rays and low-passing both to one texel"),
                 "overall": self.pooled, "views": [v.stats() for v in self.views],
                 "seconds": round(self.seconds, 3), **extra}
 
 
-def _unit(v):
-    length = np.sqrt(np.einsum("...i,...i->...", v, v))
-    return v / np.maximum(length, 1e-20)[..., None]
-
-
-def _render(scene, camera, size):
-    """(normals (H, W, 3), coverage (H, W), eye distance (H, W)) of one scene."""
-    target = RenderTarget(scene.ctx, size, "rgba32f", samples=0)
-    try:
-        target.use(clear=(0.0, 0.0, 0.0, 0.0))
-        draw_surface(scene, camera, output="normal")
-        image = target.read()
-        depth = target.read_depth().astype(np.float64)
-    finally:
-        scene.ctx.disable(scene.ctx.DEPTH_TEST)
-        target.release()
-    a, b = camera.proj[2, 2], camera.proj[2, 3]
-    eye = (b / (depth * 2.0 - 1.0 + a)).astype(np.float32)  # positive distance along -z
-    return image[..., :3], image[..., 3], eye
-
-
-def _view_directions(camera, size) -> np.ndarray:
-    """(H, W, 3) unit world-space directions from the eye through each pixel centre."""
-    w, h = size
-    inv = np.linalg.inv(camera.proj.astype(np.float64) @ camera.view.astype(np.float64))
-    xs = (np.arange(w) + 0.5) / w * 2 - 1
-    ys = 1 - (np.arange(h) + 0.5) / h * 2
-    gx, gy = np.meshgrid(xs, ys)
-    far = np.stack([gx, gy, np.ones_like(gx), np.ones_like(gx)], -1) @ inv.T
-    far = far[..., :3] / far[..., 3:]
-    return _unit(far - np.asarray(camera.position, np.float64)).astype(np.float32)
-
-
-def compare_views(low_map, low_geom, high, rays, diagonal: float):
-    """(angles (H, W) degrees, mask (H, W) bool) for one view.
+def compare_views(camera, size, low_map, low_geom, high, diagonal: float, map_shape, uv):
+    """(angles (H, W) degrees, mask (H, W) bool, images dict) for one view.
 
     low_map, low_geom, high : (normals, coverage, eye distance) of the low-poly with its map,
-    the low-poly without it, and the high-poly.
+    the low-poly without it, and the high-poly; uv : the low-poly's UV render.
+    The high-poly is read along the low-poly's normal rays and both buffers are
+    low-passed to one texel (:mod:`bumpkit.verify.compare`).
     """
-    from scipy import ndimage
-
-    (nb, cb, db), (ng, cg, _), (nh, ch, dh) = low_map, low_geom, high
+    (nb, cb, db), (ng, cg, dg), (nh, ch, dh) = low_map, low_geom, high
+    rays = view_rays(camera, size)
     covered = (cb >= 1.0) & (ch >= 1.0) & (cg >= 1.0)
-    mask = ndimage.binary_erosion(covered, iterations=SILHOUETTE_PX)
-    mask &= np.abs((_unit(ng) * rays).sum(-1)) >= GRAZING_COS
+    mask = base_mask((cb, ch, cg), ng, rays)
     mask &= np.abs(db - dh) <= DEPTH_SHARE * diagonal
-    near = np.where(covered, db, -np.inf)
-    far = np.where(covered, db, np.inf)
-    jump = ndimage.maximum_filter(near, size=3) - ndimage.minimum_filter(far, size=3)
-    mask &= ~ndimage.binary_dilation(jump > EDGE_SHARE * diagonal, iterations=1)
-    cos = np.clip((_unit(nb) * _unit(nh)).sum(-1), -1.0, 1.0)
-    return np.degrees(np.arccos(cos)).astype(np.float32), mask
+    mask &= ~depth_edges(db, covered, EDGE_SHARE * diagonal)
+    reference, found = along_low_normals(camera, size, ng, dg, nh, ch, dh, rays,
+                                         tolerance=NORMAL_RAY_SHARE * diagonal)
+    mask &= found
+    sigma = max(1.0, texel_footprint_px(uv, mask, map_shape)) if mask.any() else 1.0
+    bump, disp = lowpass(nb, covered, sigma), lowpass(reference, covered & found, sigma)
+    angles = angles_deg(bump, disp)
+    return angles, mask, {"bump": bump, "disp": disp, "covered": covered, "sigma_px": sigma}
 
 
 def verify_bake(low, normal_map, high, *, convention: str = "opengl", n_views: int = DEFAULT_VERIFY_VIEWS,
                 size=(DEFAULT_VERIFY_SIZE, DEFAULT_VERIFY_SIZE), views=None, mean_threshold: float = MEAN_DEG,
-                p95_threshold: float = P95_DEG, ctx=None, progress=None, where: str = "LOW") -> BakeVerifyResult:
+                p95_threshold: float = P95_DEG, ctx=None, progress=None, where: str = "LOW",
+                keep_images: bool = False) -> BakeVerifyResult:
     """Compare the low-poly shaded with its baked map against the high-poly.
 
     Parameters
@@ -170,6 +155,7 @@ def verify_bake(low, normal_map, high, *, convention: str = "opengl", n_views: i
     size : (width, height) of each render
     mean_threshold, p95_threshold : a judged view passes when both hold
     progress : callable(done_views, total_views), optional
+    keep_images : keep per-view buffers for :func:`bumpkit.render.contact.write_contact_sheet`
 
     Returns
     -------
@@ -200,18 +186,24 @@ def verify_bake(low, normal_map, high, *, convention: str = "opengl", n_views: i
             raise InputError("verification needs at least one view")
         for i, (az, el) in enumerate(angles_list):
             camera = frame_bounds(bounds, az, el, size[0] / size[1], name=f"view{i}")
-            renders = [_render(scenes[k], camera, size) for k in ("map", "geom", "high")]
-            angles, mask = compare_views(*renders, _view_directions(camera, size), diagonal)
+            renders = [render_normals(scenes[k], camera, size) for k in ("map", "geom", "high")]
+            uv = render_normals(scenes["geom"], camera, size, output="uv", depth=False)[0]
+            angles, mask, images = compare_views(camera, size, *renders, diagonal, np.shape(normal_map), uv)
             sel = angles[mask]
-            judged = sel.size >= MIN_VIEW_SHARE * size[0] * size[1]
             s = angle_stats(sel)
-            results.append(BakeView(camera.name, float(az), float(el), s["pixels"], s["mean_deg"], s["p95_deg"],
-                                    s["max_deg"], judged, sel))
+            view = BakeView(camera.name, float(az), float(el), s["pixels"], s["mean_deg"], s["p95_deg"],
+                            s["max_deg"], judged(sel.size, size), sel, images["sigma_px"])
+            if view.judged:
+                view.failed = view_failures(view.mean, view.p95, float(mean_threshold), float(p95_threshold))
+            if keep_images:
+                view.images = {**images, "angle_map": angles, "mask": mask}
+            results.append(view)
             report(progress, i + 1, len(angles_list))
     finally:
         for scene in scenes.values():
             scene.release()
-    return BakeVerifyResult(results, float(mean_threshold), float(p95_threshold), time.perf_counter() - t0)
+    return BakeVerifyResult(results, float(mean_threshold), float(p95_threshold), time.perf_counter() - t0,
+                            maps={"normal_map": normal_map})
 
 
 def format_summary(data: dict) -> str:
