@@ -135,6 +135,29 @@ def spot_pair(level=3, amplitude=0.006, frequency=25.0):
     return low, high
 
 
+def noisy_spot_pair(amplitude=0.003, frequency=80.0, octaves=3, seed=3):
+    """Spot (low) and a copy subdivided twice at edge midpoints (16 triangles each) and displaced
+    along its interpolated normals by fine noise (octaves of random plane waves, wavelengths
+    0.08 down to 0.02 of a ~1.5-unit cow): the kind of bake (Keenan Crane's bob or blub from a
+    noise-displaced copy) whose relief has detail a map holds only down to its texel and whose
+    parallax at 60 degrees is a good part of its wavelength. A function of position, so the
+    displaced surface stays closed."""
+    low, _ = spot_pair(level=1)
+    rng = np.random.default_rng(seed)
+    waves = [(frequency * 2 ** o, 0.6 ** o, rng.normal(size=3), rng.uniform(0, 2 * np.pi))
+             for o in range(octaves) for _ in range(8)]
+    bary, local = barycentric_grid(4)
+    p = np.einsum("gk,mkc->mgc", bary, low.positions.astype(np.float64)[low.triangles]).reshape(-1, 3)
+    n = np.einsum("gk,mkc->mgc", bary, low.normals.astype(np.float64)[low.triangles]).reshape(-1, 3)
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    f = sum(w * np.sin(k * p @ (d / np.linalg.norm(d)) + phase) for k, w, d, phase in waves)
+    q = (p + (amplitude / np.sqrt(8)) * f[:, None] * n).astype(np.float32)
+    from bumpkit.mesh.geometry import vertex_normals
+
+    tris = (np.arange(len(low.triangles))[:, None, None] * len(bary) + local[None]).reshape(-1, 3).astype(np.int32)
+    return low, Primitive(positions=q, triangles=tris, normals=vertex_normals(q, tris), name="spot-noisy")
+
+
 def _cube_faces():
     """(normal axis, sign, u axis, v axis) per face and its cell in a cross layout (col, row)."""
     return [((2, +1), (0, +1), (1, +1), (1, 1)),   # +z front

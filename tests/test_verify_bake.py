@@ -13,7 +13,7 @@ from bumpkit.maps.normalmap import encode_normals
 from bumpkit.mesh.model import MeshArrays
 from bumpkit.verify.bake import MEAN_DEG, P95_DEG, verify_bake
 
-from bake_fixtures import cross_cube, hard_cube, mirrored_sphere, spot_pair, subdivide_displace
+from bake_fixtures import cross_cube, hard_cube, mirrored_sphere, noisy_spot_pair, spot_pair, subdivide_displace
 from render_helpers_course import gl_context
 
 SIZE = (192, 192)
@@ -26,8 +26,9 @@ def arrays(prim, tangents=None):
 
 def check(low_prim, image, high, **kw):
     ctx = gl_context()
+    kw.setdefault("size", SIZE)
     result = verify_bake(arrays(low_prim, kw.pop("tangents", None)), image, MeshArrays(
-        high.positions, high.triangles, normals=high.normals), n_views=4, size=SIZE, ctx=ctx, **kw)
+        high.positions, high.triangles, normals=high.normals), n_views=4, ctx=ctx, **kw)
     assert ctx.error == "GL_NO_ERROR"
     assert all(v.judged for v in result.views)
     return result
@@ -91,6 +92,23 @@ def test_real_mesh_baked_from_its_displaced_copy_passes():
     good = check(r.low[0], encode_normals(r.normal, 8), high)
     assert good.passed, good.report()
     assert not check(r.low[0], encode_normals(r.normal, 8), high, convention="directx").passed
+
+
+@pytest.mark.parametrize("map_size, bits", [(256, 8), (512, 16)])
+def test_bake_of_fine_noise_passes_at_every_map_size_and_a_wrong_green_fails(map_size, bits):
+    """Issue 17: a correct bake of a noise-displaced high-poly failed (mean 1.3-1.8 deg, p95 4-5
+    deg) because the check compared the high-poly where the view ray meets it (parallax) at
+    every pixel (sub-texel detail). Read along the low-poly's normal rays and low-passed to one
+    texel, the correct bake passes and the wrong green still fails by several degrees."""
+    low, high = noisy_spot_pair()
+    r = bake_maps(low, high, BakeOptions(maps=("normal",), size=map_size, samples=4))
+    image = encode_normals(r.normal, bits)
+    good = check(r.low[0], image, high, size=(256, 256))
+    assert good.passed, good.report()
+    assert max(v.mean for v in good.views) < 0.9 * MEAN_DEG
+    bad = check(r.low[0], image, high, size=(256, 256), convention="directx")
+    assert not bad.passed and min(v.mean for v in bad.views) > 2 * MEAN_DEG
+    assert all(1.0 <= v.sigma_px < 4 for v in good.views)  # one texel, never below a pixel
 
 
 def _run(argv, capsys):
