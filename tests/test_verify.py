@@ -11,7 +11,6 @@ import numpy as np
 import pytest
 
 from bumpkit.cli import main
-from bumpkit.conventions import GREEN_SIGN
 from bumpkit.errors import InputError
 from bumpkit.io.images import read_image
 from bumpkit.io.meshio import load_mesh
@@ -20,7 +19,7 @@ from bumpkit.render.displace import texels_per_unit
 from bumpkit.render.materials import Material
 from bumpkit.mesh.model import MeshArrays
 from bumpkit.render.prepare import prepare_primitive
-from bumpkit.verify.normalmap import default_scale, matching_normal_map, verify_mesh
+from bumpkit.verify.normalmap import default_scale, verify_mesh
 
 SIZE = (160, 160)
 VIEWS = 3
@@ -140,13 +139,50 @@ def test_tangents_from_the_wrong_uv_set_fail(spot, height):
     assert_fails_clearly(verify_mesh(arrays, height, n_views=VIEWS, size=SIZE, keep_images=False))
 
 
-def test_matching_normal_map_is_bumpkits_height_to_normal(height):
-    from bumpkit.maps.normalmap import height_to_normal
+def _flattened(n16, factor):
+    """An encoded 16-bit map with its slopes scaled by ``factor`` (a gentler relief, same convention)."""
+    v = n16.astype(np.float64) / 65535 * 2 - 1
+    v[..., :2] *= factor
+    v /= np.linalg.norm(v, axis=-1, keepdims=True)
+    return np.round((v * 0.5 + 0.5) * 65535).astype(np.uint16)
 
-    n = matching_normal_map(height, 0.01, 300.0) * 2 - 1
-    ref = height_to_normal(height, height_range=0.01, texel_size=1 / 300.0, kernel="central", edge="wrap")
-    assert np.abs(n - ref).max() < 1e-5
-    assert GREEN_SIGN["opengl"] == 1.0
+
+def test_normal_map_alone_fails_a_wrong_green_convention_by_its_curl(tmp_path, fixtures_dir, capsys):
+    """Issue 17: a gentle map read with the wrong green sign shades within the threshold of the
+    relief integrated from it (the render alone passed it); its curl says it is no height's map."""
+    from bumpkit.io.images import write_image
+
+    mesh = fixtures_dir / "meshes/spot_triangulated.obj"
+    dx = _flattened(read_image(fixtures_dir / "textures/SheetMetal002/SheetMetal002_1K-PNG_NormalDX.png"), 0.1)
+    write_image(tmp_path / "dx.png", dx)
+    argv = ["verify", str(mesh), "--normal-map", str(tmp_path / "dx.png"), "--views", "2", "--size", "128"]
+    assert main(argv + ["--normal-convention", "directx", "-o", str(tmp_path / "ok")]) == 0
+    report = json.loads((tmp_path / "ok" / "report.json").read_text())
+    assert report["verdict"] == "PASS" and report["integrability"]["verdict"] == "directx"
+    capsys.readouterr()
+    assert main(argv + ["--normal-convention", "opengl", "-o", str(tmp_path / "bad")]) == 3
+    report = json.loads((tmp_path / "bad" / "report.json").read_text())
+    assert report["verdict"] == "FAIL" and report["overall"]["mean_deg"] < 5  # the render alone passes it
+    integ = report["integrability"]
+    assert integ["verdict"] == "directx" and integ["curl_opengl"] > 5 * integ["curl_directx"]
+    err = capsys.readouterr().err
+    assert "read as opengl it is not the normal map of any height" in err and "verify FAIL" in err
+
+
+def test_normal_map_alone_with_relief_along_one_axis_cannot_tell(tmp_path, fixtures_dir, capsys):
+    from bumpkit.io.images import write_image
+    from bumpkit.maps.normalmap import encode_normals, height_to_normal
+
+    x = np.arange(512)
+    ridge = np.ascontiguousarray(np.broadcast_to(0.5 + 0.5 * np.sin(2 * np.pi * x / 16)[None, :], (512, 512)),
+                                 np.float32)
+    write_image(tmp_path / "ridge.png", encode_normals(height_to_normal(ridge, height_range=1.0, texel_size=1.0), 16))
+    rc = main(["verify", str(fixtures_dir / "meshes/spot_triangulated.obj"), "--normal-map", str(tmp_path / "ridge.png"),
+               "--views", "2", "--size", "128", "-o", str(tmp_path / "r")])
+    err = capsys.readouterr().err
+    assert rc == 4, err
+    assert json.loads((tmp_path / "r" / "report.json").read_text())["verdict"] == "cannot tell"
+    assert "verify cannot tell" in err and "one texture axis" in err
 
 
 def test_cli_verify_writes_report_and_sheet_and_exit_status(tmp_path, fixtures_dir, capsys):

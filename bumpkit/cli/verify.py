@@ -21,6 +21,8 @@ _FMT = argparse.ArgumentDefaultsHelpFormatter
 MAX_VERIFY_VIEWS = 64
 #: exit status of a verification that ran and failed (1: bad input, 2: bad options)
 EXIT_FAIL = 3
+#: exit status of a verification that ran but cannot tell (a normal map alone whose relief gives no sign)
+EXIT_CANNOT_TELL = 4
 #: Batch tasks of this command render: they need an OpenGL context.
 USES_GL = True
 
@@ -105,7 +107,7 @@ def run_verify(args) -> int:
     for line in report.get("notices", []):
         print(f"bumpkit: {line}", file=sys.stderr)
     print(format_summary(report), file=sys.stderr)
-    return 0 if report["passed"] else EXIT_FAIL
+    return {"PASS": 0, "cannot tell": EXIT_CANNOT_TELL}.get(report["verdict"], EXIT_FAIL)
 
 
 def run_bake_verify(args) -> int:

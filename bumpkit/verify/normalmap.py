@@ -506,8 +506,12 @@ def format_summary(report: dict) -> str:
     judged = [v for v in report["views"] if v["judged"]] or report["views"]
     worst = max(judged, key=lambda v: v["mean_deg"] if v["pixels"] and v["mean_deg"] is not None
                 else float("inf"))
-    verdict = "PASS" if report["passed"] else "FAIL"
+    verdict = report.get("verdict") or ("PASS" if report["passed"] else "FAIL")
     share = o.get("share_over_5deg")
+    integrability = report.get("integrability")
+    if integrability:
+        verdict += (f" (convention: {integrability['verdict']}; curl {_num(integrability['curl_opengl'], '.2f')} "
+                    f"as opengl, {_num(integrability['curl_directx'], '.2f')} as directx)")
     line = (f"bumpkit: verify {verdict}: mean {_num(o.get('mean_deg'), '.2f')} deg, "
             f"p95 {_num(o.get('p95_deg'), '.2f')} deg, max {_num(o.get('max_deg'), '.1f')} deg, "
             f"{_num(None if share is None else 100 * share, '.1f')}% of {o.get('pixels', 0)} px over "

@@ -70,28 +70,11 @@ def uv_distortion(positions, uvs, triangles, map_shape) -> dict:
     held against the map. Returns the area-weighted median, the share of the surface over
     :data:`DISTORTION_LIMIT`, and that part's texel box in the map (None when none).
     """
-    p = np.asarray(positions, np.float64)[triangles]
     h, w = map_shape[:2]
-    t = np.asarray(uvs, np.float64)[triangles] * np.array([w, h])
-    e1, e2 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
-    d1, d2 = t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]
-    det = d1[:, 0] * d2[:, 1] - d2[:, 0] * d1[:, 1]
-    cross = np.cross(e1, e2)
-    area = 0.5 * np.linalg.norm(cross, axis=1)
-    ok = (np.abs(det) > 1e-12) & (area > 0)
+    ok, d, area, t = _triangle_distortion(positions, uvs, triangles, map_shape)
     if not ok.any():
         return {"median": None, "share_over_limit": None, "limit": DISTORTION_LIMIT, "texels_x": None,
                 "texels_y": None}
-    e1, e2, d1, d2, det, cross, area = e1[ok], e2[ok], d1[ok], d2[ok], det[ok], cross[ok], area[ok]
-    pu = (e1 * d2[:, 1:2] - e2 * d1[:, 1:2]) / det[:, None]
-    pv = (e2 * d1[:, 0:1] - e1 * d2[:, 0:1]) / det[:, None]
-    n = cross / np.linalg.norm(cross, axis=1, keepdims=True)
-    tu = pu / np.maximum(np.linalg.norm(pu, axis=1, keepdims=True), 1e-300)
-    bv = np.cross(n, tu) * np.sign(det)[:, None]
-    j = np.stack([np.stack([(pu * tu).sum(1), (pv * tu).sum(1)], 1),
-                  np.stack([(pu * bv).sum(1), (pv * bv).sum(1)], 1)], 1)
-    c = np.sqrt(np.abs(np.linalg.det(j)))
-    d = np.linalg.norm(j / np.maximum(c, 1e-300)[:, None, None] - np.eye(2), ord=2, axis=(1, 2))
     order = np.argsort(d)
     cum = np.cumsum(area[order]) / area.sum()
     over = d > DISTORTION_LIMIT
@@ -103,6 +86,44 @@ def uv_distortion(positions, uvs, triangles, map_shape) -> dict:
         box = {"texels_x": [int(x0), int(np.ceil(x1))], "texels_y": [int(y0), int(np.ceil(y1))]}
     return {"median": float(d[order][np.searchsorted(cum, 0.5)]),
             "share_over_limit": float(area[over].sum() / area.sum()), "limit": DISTORTION_LIMIT, **box}
+
+
+def chart_mask(positions, uvs, triangles, map_shape) -> np.ndarray:
+    """(H, W) bool in image rows (top first): texels inside the charts of triangles whose UV
+    distortion is at most :data:`DISTORTION_LIMIT` (where the map's slopes are the relief's)."""
+    h, w = map_shape[:2]
+    ok, d, _, _ = _triangle_distortion(positions, uvs, triangles, map_shape)
+    keep = np.flatnonzero(ok)[d <= DISTORTION_LIMIT]
+    count = np.zeros((h, w), np.int32)
+    if keep.size:
+        raster(np.mod(np.asarray(uvs, np.float64), 1.0) * (w, h), np.asarray(triangles)[keep], count)
+    return count[::-1] > 0
+
+
+def _triangle_distortion(positions, uvs, triangles, map_shape):
+    """(ok (m,) bool, d (k,), area (k,), texel corners (m, 3, 2)) for the k ok triangles."""
+    p = np.asarray(positions, np.float64)[triangles]
+    h, w = map_shape[:2]
+    t = np.asarray(uvs, np.float64)[triangles] * np.array([w, h])
+    e1, e2 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
+    d1, d2 = t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]
+    det = d1[:, 0] * d2[:, 1] - d2[:, 0] * d1[:, 1]
+    cross = np.cross(e1, e2)
+    area = 0.5 * np.linalg.norm(cross, axis=1)
+    ok = (np.abs(det) > 1e-12) & (area > 0)
+    if not ok.any():
+        return ok, np.zeros(0), np.zeros(0), t
+    e1, e2, d1, d2, det, cross, area = e1[ok], e2[ok], d1[ok], d2[ok], det[ok], cross[ok], area[ok]
+    pu = (e1 * d2[:, 1:2] - e2 * d1[:, 1:2]) / det[:, None]
+    pv = (e2 * d1[:, 0:1] - e1 * d2[:, 0:1]) / det[:, None]
+    n = cross / np.linalg.norm(cross, axis=1, keepdims=True)
+    tu = pu / np.maximum(np.linalg.norm(pu, axis=1, keepdims=True), 1e-300)
+    bv = np.cross(n, tu) * np.sign(det)[:, None]
+    j = np.stack([np.stack([(pu * tu).sum(1), (pv * tu).sum(1)], 1),
+                  np.stack([(pu * bv).sum(1), (pv * bv).sum(1)], 1)], 1)
+    c = np.sqrt(np.abs(np.linalg.det(j)))
+    d = np.linalg.norm(j / np.maximum(c, 1e-300)[:, None, None] - np.eye(2), ord=2, axis=(1, 2))
+    return ok, d, area, t
 
 
 def uv_mask(uvs, triangles, bad, size: int = MASK_SIZE) -> np.ndarray:

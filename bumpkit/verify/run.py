@@ -134,17 +134,46 @@ def run_verification(mesh_path, height_path=None, *, normal_map=None, convention
                        f"relief the map stands for would rise above {bound['max_relief_fraction']:.0%} of the mesh's "
                        f"size ({bound['bounded_area_share']:.1%} of the surface) the map cannot be represented "
                        "as its relief: the reference is bounded there and those pixels are left out")
+    integrability = None
+    if height_path is None:  # the relief is the map's own: whether it is a height's at all is the check
+        integrability = _integrability(nmap, arrays, map_convention, map_label, notices)
     report = json_safe(report_dict(result, mesh=str(mesh_path),
                          height=str(height_path) if height_path else "integrated from the normal map",
                          normal_map=map_label, convention=map_convention, tangents=tangents,
                          strength={"slope_per_texel": k, "source": strength_source or "default tilt"},
                          size=list(size), notices=notices))
+    verdict = "PASS" if report["passed"] else "FAIL"
+    if integrability is not None:
+        report["integrability"] = json_safe(integrability)
+        if verdict == "PASS" and integrability["verdict"] != map_convention:
+            verdict = "cannot tell" if integrability["verdict"] == "cannot tell" else "FAIL"
+    report["verdict"], report["passed"] = verdict, verdict == "PASS"
     if report_dir is not None:
         report_dir.mkdir(parents=True, exist_ok=True)
         write_contact_sheet(report_dir / "contact_sheet.png", result, force=force, inputs=inputs)
         write_bytes_atomic(report_dir / "report.json", (json.dumps(report, indent=2, allow_nan=False) + "\n").encode(),
                            force=force, inputs=inputs)
     return report
+
+
+def _integrability(nmap, arrays, convention: str, label: str, notices: list) -> dict:
+    """:func:`bumpkit.maps.integrability.detect_convention` over the map's charts (away from UV
+    stretch), with a notice for a verdict other than ``convention``."""
+    from ..maps.integrability import MIN_REGION_TEXELS, detect_convention
+    from .relief import chart_mask
+
+    mask = chart_mask(arrays.positions, arrays.uvs, arrays.triangles, np.shape(nmap))
+    verdict, evidence = detect_convention(nmap[..., :3], mask if mask.sum() >= MIN_REGION_TEXELS else None)
+    curls = f"curl {evidence['curl_opengl']:.2f} as opengl, {evidence['curl_directx']:.2f} as directx"
+    if verdict == "mixed":
+        notices.append(f"{label}: its conventions are inconsistent: {evidence['reason']}")
+    elif verdict == "cannot tell":
+        notices.append(f"{label}: cannot tell its green convention from the map alone ({evidence['reason']}); "
+                       "give --height to check it")
+    elif verdict != convention:
+        notices.append(f"{label}: read as {convention} it is not the normal map of any height ({curls}); "
+                       f"it reads as {verdict}")
+    return {"verdict": verdict, "checked_as": convention, **evidence}
 
 
 def _concatenate(parts):
