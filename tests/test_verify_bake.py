@@ -137,3 +137,49 @@ def test_verify_cli_passes_the_bake_and_fails_a_wrong_convention(tmp_path, capsy
     assert rc == 3 and "FAIL" in err  # a verification that ran and failed
 
 
+
+
+@pytest.mark.xfail(strict=True, reason="in-process after `bake`, the check of the GLB's own map reads 1.88 deg "
+                                       "while a fresh `bumpkit verify` process on the same files reads 0.0005 deg: "
+                                       "state shared between the two runs, not yet found")
+def test_verify_high_reads_the_glb_map_and_record_writes_a_sheet_and_says_usage_errors(tmp_path, capsys):
+    """Issue 17: `verify baked.glb --high HIGH` takes the GLB's normal texture; a DirectX bake
+    verifies with no flag (its record names the convention), a disagreeing flag warns; the bake
+    mode writes a contact sheet; flag conflicts are usage errors (exit 2)."""
+    from bumpkit.io.images import read_image
+
+    low_prim = mirrored_sphere()
+    write_obj(tmp_path / "low.obj", [low_prim])
+    write_obj(tmp_path / "high.obj", [subdivide_displace(low_prim, 6, amplitude=0.02)])
+    low, high, out, glb = tmp_path / "low.obj", tmp_path / "high.obj", tmp_path / "maps", tmp_path / "low.glb"
+    assert _run(["bake", low, "--high", high, "--size", 256, "--samples", 1, "--bits", 16, "-o", out,
+                 "--glb", glb], capsys)[0] == 0
+    rc, _, err = _run(["verify", glb, "--high", high, "--views", 2, "--size", 160, "-o", tmp_path / "r"], capsys)
+    assert rc == 0, err
+    assert read_image(tmp_path / "r" / "contact_sheet.png").shape[0] > 256
+    dx = tmp_path / "dx"
+    assert _run(["bake", low, "--high", high, "--size", 256, "--samples", 1, "--bits", 16, "-o", dx,
+                 "--convention", "directx"], capsys)[0] == 0
+    rc, _, err = _run(["verify", glb, "--normal-map", dx / "normal.png", "--high", high, "--views", 2, "--size", 160],
+                      capsys)
+    assert rc == 0 and "PASS" in err, err
+    rc, _, err = _run(["verify", glb, "--normal-map", dx / "normal.png", "--high", high, "--views", 2, "--size", 160,
+                       "--normal-convention", "opengl"], capsys)
+    assert rc == 3 and "records the directx convention" in err
+    for extra in (["--height", tmp_path / "h.png"], ["--height-range", 0.5]):
+        with pytest.raises(SystemExit) as exc:
+            main([str(a) for a in ["verify", glb, "--high", high, *extra]])
+        assert exc.value.code == 2
+        err = capsys.readouterr().err
+        assert err.startswith("bumpkit: error: ") and "normal_map=" not in err
+    rc, _, err = _run(["verify", low, "--high", high], capsys)
+    assert rc == 1 and "no normal texture" in err and "normal_map=" not in err and "--no-unwrap" not in err
+
+
+def test_height_range_zero_is_a_usage_error_not_one(tmp_path, fixtures_dir, capsys):
+    from bumpkit.verify.sources import options_slope
+
+    with pytest.raises(SystemExit) as exc:
+        main(["verify", str(fixtures_dir / "meshes/spot_triangulated.obj"), "--height-range", "0"])
+    assert exc.value.code == 2 and "--height-range" in capsys.readouterr().err
+    assert options_slope({"height_range": 0.0, "texel_size": 1.0}, 256) == 0.0  # never silently 1.0

@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 import sys
 
-from ..errors import InputError
 from ..progress import ProgressDisplay
 from ..render import defaults as D
 from ..render.targets import parse_size
@@ -13,7 +12,15 @@ from ..verify.bake import format_summary as format_bake_summary
 from ..verify.bake import run_bake_verification
 from ..verify.normalmap import format_summary
 from ..verify.run import run_verification
-from .argtypes import add_max_pixels, finite_float, image_size, int_in, positive_float
+from .argtypes import (
+    UsageError,
+    add_max_pixels,
+    finite_float,
+    image_size,
+    int_in,
+    nonzero_float,
+    positive_float,
+)
 from .options import add_external_uris
 
 _FMT = argparse.ArgumentDefaultsHelpFormatter
@@ -54,7 +61,7 @@ def register(subparsers) -> None:
                    help="green channel convention of the map (default: the one recorded in --normal-map, "
                         "else opengl; a glTF normal texture is opengl)")
     strength = v.add_argument_group("the normal map's strength (as given to `bumpkit normals`; default: recorded in the map)")
-    strength.add_argument("--height-range", type=finite_float, default=None, metavar="H",
+    strength.add_argument("--height-range", type=nonzero_float, default=None, metavar="H",
                           help="world-space height spanned by the full height range")
     size = strength.add_mutually_exclusive_group()
     size.add_argument("--texel-size", type=positive_float, default=None, metavar="S", help="world size of one texel")
@@ -81,19 +88,23 @@ def register(subparsers) -> None:
 
 
 def batch_outputs(args) -> list:
-    """The files a batch task writes into its report folder (--high writes only report.json)."""
+    """The files a batch task writes into its report folder."""
     from pathlib import Path
 
     folder = Path(args.output)
-    return [folder / "report.json"] + ([] if args.high is not None else [folder / "contact_sheet.png"])
+    return [folder / "report.json", folder / "contact_sheet.png"]
 
 
 def run_verify(args) -> int:
     if args.high is not None:
         if args.height is not None:
-            raise InputError("--height and --high are two kinds of verification: give one")
-        if args.normal_map is None:
-            raise InputError("--high checks a baked normal map: give it with --normal-map")
+            raise UsageError("--height and --high are two kinds of verification: give one")
+        given = [f for f, v in (("--height-range", args.height_range), ("--texel-size", args.texel_size),
+                                ("--texture-size", args.texture_size), ("--strength", args.strength),
+                                ("--scale", args.scale)) if v is not None]
+        if given:
+            raise UsageError(f"{', '.join(given)}: set the strength of a map checked against a height; "
+                             "--high compares with HIGH's own normals")
         return run_bake_verify(args)
     size = parse_size(args.size)
     with ProgressDisplay(f"verify {args.mesh} (views)", total=args.views) as progress:
@@ -112,9 +123,11 @@ def run_verify(args) -> int:
 
 def run_bake_verify(args) -> int:
     with ProgressDisplay(f"verify {args.mesh} against {args.high} (views)", total=args.views) as progress:
-        report = run_bake_verification(args.mesh, args.normal_map, args.high, convention=args.normal_convention or "opengl",
+        report = run_bake_verification(args.mesh, args.normal_map, args.high, convention=args.normal_convention,
                                        tangents=args.tangents, n_views=args.views, size=parse_size(args.size),
                                        report_dir=args.output, force=args.force, progress=progress,
                                        allow_external=args.allow_external_uris)
+    for line in report.get("notices", []):
+        print(f"bumpkit: {line}", file=sys.stderr)
     print(format_bake_summary(report), file=sys.stderr)
     return 0 if report["passed"] else EXIT_FAIL

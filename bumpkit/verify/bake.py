@@ -32,7 +32,6 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import InputError
-from ..io.images import read_image
 from ..io.meshio import load_mesh
 from ..io.outputs import check_output, write_bytes_atomic
 from ..mesh.geometry import vertex_normals
@@ -45,8 +44,20 @@ from ..render.defaults import DEFAULT_VERIFY_SIZE, DEFAULT_VERIFY_VIEWS
 from ..render.materials import Material
 from ..render.pipeline import make_scene
 from ..render.targets import check_size
-from .compare import (MIN_VIEW_SHARE, along_low_normals, angle_stats, angles_deg, base_mask, depth_edges, judged,
-                      lowpass, render_normals, texel_footprint_px, view_failures, view_rays)
+from .compare import (
+    MIN_VIEW_SHARE,
+    along_low_normals,
+    angle_stats,
+    angles_deg,
+    base_mask,
+    depth_edges,
+    judged,
+    lowpass,
+    render_normals,
+    texel_footprint_px,
+    view_failures,
+    view_rays,
+)
 from .normalmap import choose_views
 
 #: a view passes when its mean angle <= MEAN_DEG and its 95th percentile <= P95_DEG
@@ -226,6 +237,9 @@ def _merged(mesh_file, where, *, tangents: str | None):
         w = where + (f" primitive {i}" if len(mesh_file.primitives) > 1 else "")
         if tangents is not None and (tangents != "file" or prim.tangents is None):
             method = "mikktspace" if tangents == "file" else tangents
+            if prim.uvs is None:  # a bake's map lies on LOW's UVs: a LOW without them is the wrong file
+                raise InputError(f"{w}: has no texture coordinates, so no baked map lies on it "
+                                 "(check the LOW the map was baked on, e.g. the bake's --glb)")
             prim, _ = primitive_tangents(prim, method=method, allow_unwrap=False, where=w)
         normals = prim.normals if prim.normals is not None else vertex_normals(prim.positions, prim.triangles)
         parts.append((prim, normals))
@@ -241,35 +255,57 @@ def _merged(mesh_file, where, *, tangents: str | None):
                       tangents=cat([p.tangents for p, _ in parts]) if tangents is not None else None)
 
 
-def run_bake_verification(low_path, normal_map_path, high_path, *, convention: str = "opengl",
+def run_bake_verification(low_path, normal_map_path, high_path, *, convention: str | None = None,
                           tangents: str = "file", n_views: int = DEFAULT_VERIFY_VIEWS,
                           size=(DEFAULT_VERIFY_SIZE,) * 2, report_dir=None, force: bool = False,
                           progress=None, allow_external: bool = False) -> dict:
-    """Load LOW, its baked normal map and HIGH, verify, optionally write report.json; return the report.
+    """Load LOW, its baked normal map and HIGH, verify; with ``report_dir`` write report.json and
+    contact_sheet.png; return the report.
 
-    ``allow_external`` lets the meshes refer to files outside their folders (:mod:`bumpkit.io.uris`)."""
+    ``normal_map_path`` None: LOW's glTF normal texture. ``convention`` None: the one the map's
+    ``bumpkit:normals`` record names (:mod:`bumpkit.io.mapmeta`), else opengl; one that
+    disagrees with the record is used and said in ``notices``. ``allow_external`` lets the
+    meshes refer to files outside their folders (:mod:`bumpkit.io.uris`)."""
     import json
     from pathlib import Path
 
+    from ..render.contact import write_contact_sheet
+    from .sources import mesh_normal_texture, read_normal_map
 
-    inputs = [Path(low_path), Path(normal_map_path), Path(high_path)]
+    inputs = [Path(low_path), Path(high_path)] + ([Path(normal_map_path)] if normal_map_path else [])
     if report_dir is not None:
         report_dir = Path(report_dir)
         if report_dir.exists() and not report_dir.is_dir():
             raise InputError(f"{report_dir}: exists and is not a directory")
         if report_dir.is_dir():
-            check_output(report_dir / "report.json", force=force, inputs=inputs)
-    nmap = read_image(normal_map_path)
+            for name in ("report.json", "contact_sheet.png"):
+                check_output(report_dir / name, force=force, inputs=inputs)
+    low_file = load_mesh(low_path, allow_external=allow_external)
+    notices = []
+    if normal_map_path is not None:
+        nmap, record = read_normal_map(normal_map_path)
+        label = str(normal_map_path)
+    else:
+        found = mesh_normal_texture(low_file)
+        if found is None:
+            raise InputError(f"{low_path}: has no normal texture to check against HIGH; give the baked map")
+        nmap, record, label = found["image"], found["record"], found["label"]
     if nmap.ndim != 3 or nmap.shape[2] < 3:
-        raise InputError(f"{normal_map_path}: a normal map needs three channels, got shape {nmap.shape}")
-    low = _merged(load_mesh(low_path, allow_external=allow_external), str(low_path), tangents=tangents)
+        raise InputError(f"{label}: a normal map needs three channels, got shape {nmap.shape}")
+    recorded = (record or {}).get("convention")
+    if convention is None:
+        convention = recorded or "opengl"
+    elif recorded is not None and recorded != convention:
+        notices.append(f"warning: {label} records the {recorded} convention; checked as {convention} as asked")
+    low = _merged(low_file, str(low_path), tangents=tangents)
     high = _merged(load_mesh(high_path, allow_external=allow_external), str(high_path), tangents=None)
     result = verify_bake(low, nmap[..., :3], high, convention=convention, n_views=n_views, size=size,
-                         progress=progress, where=str(low_path))
-    data = result.report(low=str(low_path), normal_map=str(normal_map_path), high=str(high_path),
-                           convention=convention, tangents=tangents, size=list(size))
+                         progress=progress, where=str(low_path), keep_images=report_dir is not None)
+    data = result.report(low=str(low_path), normal_map=label, high=str(high_path),
+                         convention=convention, tangents=tangents, size=list(size), notices=notices)
     if report_dir is not None:
         report_dir.mkdir(parents=True, exist_ok=True)
+        write_contact_sheet(report_dir / "contact_sheet.png", result, force=force, inputs=inputs)
         write_bytes_atomic(report_dir / "report.json", (json.dumps(data, indent=2) + "\n").encode(),
                            force=force, inputs=inputs)
     return data

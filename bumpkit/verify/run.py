@@ -80,7 +80,7 @@ def run_verification(mesh_path, height_path=None, *, normal_map=None, convention
     if height_path is None:
         if nmap is None:
             raise InputError(f"{mesh_path}: nothing to verify: no height map given and no normal map "
-                             "(none in the mesh's material, none passed as normal_map=)")
+                             "(none in the mesh's material, none given)")
         height, k, mean_slope = integrated_height(nmap, map_convention)
         strength_source = "integrated from the normal map"
         notices.append(f"no height map: the relief is integrated from the normal map (its mean slope, "

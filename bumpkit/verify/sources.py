@@ -106,7 +106,8 @@ def options_slope(options: dict, width: int) -> float | None:
     """k from caller options (any of :data:`STRENGTH_OPTIONS`), or None when none is given."""
     if not any(options.get(k) is not None for k in STRENGTH_OPTIONS):
         return None
-    return float(slope_scale(width, height_range=options.get("height_range") or 1.0,
+    height_range = options.get("height_range")
+    return float(slope_scale(width, height_range=1.0 if height_range is None else height_range,
                              texel_size=options.get("texel_size"), texture_size=options.get("texture_size"),
                              strength=options.get("strength") if options.get("strength") is not None else 1.0))
 
