@@ -177,9 +177,11 @@ def test_verify_high_reads_the_glb_map_and_record_writes_a_sheet_and_says_usage_
 
 
 def test_height_range_zero_is_a_usage_error_not_one(tmp_path, fixtures_dir, capsys):
+    from bumpkit.errors import InputError
     from bumpkit.verify.sources import options_slope
 
     with pytest.raises(SystemExit) as exc:
         main(["verify", str(fixtures_dir / "meshes/spot_triangulated.obj"), "--height-range", "0"])
     assert exc.value.code == 2 and "--height-range" in capsys.readouterr().err
-    assert options_slope({"height_range": 0.0, "texel_size": 1.0}, 256) == 0.0  # never silently 1.0
+    with pytest.raises(InputError, match="height_range=0"):  # reaches the options check, never silently 1.0
+        options_slope({"height_range": 0.0, "texel_size": 1.0}, 256)
