@@ -7,8 +7,6 @@ checks the properties every kernel module shares.
 
 from __future__ import annotations
 
-import importlib
-import importlib.machinery
 import os
 import subprocess
 import sys

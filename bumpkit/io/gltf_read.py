@@ -21,7 +21,6 @@ import numpy as np
 from ..conventions import gltf_uv_to_internal
 from ..errors import InputError
 from ..mesh.model import ExtraAttribute, MeshFile, Primitive
-from .gltf_checks import COMPONENT_DTYPES as _DTYPES
 from .gltf_checks import accessor_layout, check_document, parse_json
 from .gltf_scene import scene_instances
 from .uris import MAX_RESOURCE_BYTES, read_uri

@@ -17,6 +17,7 @@ import numpy as np
 from ..errors import InputError
 from ..io.images import read_image
 from ..io.meshio import load_mesh
+from ..maps.integrability import MIN_REGION_TEXELS, detect_convention
 from ..maps.normalmap_options import NormalMapOptions
 from ..io.outputs import check_output, write_bytes_atomic
 from ..mesh.model import MeshArrays
@@ -28,6 +29,7 @@ from ..render.displace import texels_per_unit
 from ..render.materials import Material
 from ..render.prepare import prepare_primitive
 from .normalmap import json_safe, report_dict, verify_mesh
+from .relief import chart_mask
 from .sources import (displacement_scale, fit_slope, integrated_height, mesh_normal_texture, options_slope,
                       read_normal_map, record_height)
 
@@ -160,9 +162,6 @@ def run_verification(mesh_path, height_path=None, *, normal_map=None, convention
 def _integrability(nmap, arrays, convention: str, label: str, notices: list) -> dict:
     """:func:`bumpkit.maps.integrability.detect_convention` over the map's charts (away from UV
     stretch), with a notice for a verdict other than ``convention``."""
-    from ..maps.integrability import MIN_REGION_TEXELS, detect_convention
-    from .relief import chart_mask
-
     mask = chart_mask(arrays.positions, arrays.uvs, arrays.triangles, np.shape(nmap))
     verdict, evidence = detect_convention(nmap[..., :3], mask if mask.sum() >= MIN_REGION_TEXELS else None)
     curls = f"curl {evidence['curl_opengl']:.2f} as opengl, {evidence['curl_directx']:.2f} as directx"
