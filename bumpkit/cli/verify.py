@@ -98,12 +98,12 @@ def batch_outputs(args) -> list:
 def run_verify(args) -> int:
     if args.high is not None:
         if args.height is not None:
-            raise UsageError("--height and --high are two kinds of verification: give one")
+            raise UsageError("--height", "--height and --high are two kinds of verification: give one")
         given = [f for f, v in (("--height-range", args.height_range), ("--texel-size", args.texel_size),
                                 ("--texture-size", args.texture_size), ("--strength", args.strength),
                                 ("--scale", args.scale)) if v is not None]
         if given:
-            raise UsageError(f"{', '.join(given)}: set the strength of a map checked against a height; "
+            raise UsageError(given[0], "sets the strength of a map checked against a height; "
                              "--high compares with HIGH's own normals")
         return run_bake_verify(args)
     size = parse_size(args.size)

@@ -28,7 +28,8 @@ from .. import __version__
 from ..conventions import internal_uv_to_gltf
 from ..errors import InputError, OutputError
 from ..mesh.model import FileMaterial, MeshFile, Primitive
-from .gltf_read import _DTYPES, _TYPES, TRIANGLES
+from .gltf_checks import COMPONENT_DTYPES as _DTYPES
+from .gltf_read import _TYPES, TRIANGLES
 from .gltf_textures import compact as _compact
 from .gltf_textures import drop_normal_textures, image_bytes, normal_map_bytes
 from .gltf_textures import view_refs as _view_refs
