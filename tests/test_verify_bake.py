@@ -138,7 +138,6 @@ def test_verify_cli_passes_the_bake_and_fails_a_wrong_convention(tmp_path, capsy
 
 
 
-
 def test_verify_high_reads_the_glb_map_and_record_writes_a_sheet_and_says_usage_errors(tmp_path, capsys):
     """Issue 17: `verify baked.glb --high HIGH` takes the GLB's normal texture; a DirectX bake
     verifies with no flag (its record names the convention), a disagreeing flag warns; the bake
