@@ -131,12 +131,8 @@ def normalizing_strength(height, *, percentile: float = DEFAULT_NORMALIZE_PERCEN
         raise InputError(f"percentile={percentile}: must be in (0, 100]")
     if not 0.0 < tilt_deg < 90.0:
         raise InputError(f"tilt_deg={tilt_deg}: must be in (0, 90) degrees")
-    check_blur(blur)
     h, unit = _as_height(height)
-    h = h.astype(np.float32)
-    if blur > 0:
-        from scipy import ndimage
-        h = ndimage.gaussian_filter(h, blur, mode=_NDIMAGE_MODE[edge])
+    h = smooth_height(h.astype(np.float32), blur, edge)
     gx, gy = height_gradient(h, kernel=kernel, edge=edge)
     slope = np.hypot(gx, gy, out=gx)
     del gy
@@ -185,6 +181,37 @@ def height_from_image(image: np.ndarray, *, channel: str | None = None) -> np.nd
     if channel is None or channel not in names:
         raise InputError(f"channel={channel!r}: image has channels {', '.join(names)}")
     return image[:, :, names.index(channel)]
+
+
+def unit_height(image, *, channel: str | None = None, name: str = "height map") -> np.ndarray:
+    """(H, W) float32 height in units of [0, 1], as ``bumpkit normals`` reads an image.
+
+    The image's height field (:func:`height_from_image`: a channel, or the luma), integer
+    values over their type's range (uint8 / 255, uint16 / 65535, the luma of an integer
+    image likewise), float values as they are. InputError naming ``name`` on NaN or Inf,
+    an unsupported pixel type or shape.
+    """
+    image = np.asarray(image)
+    if image.dtype not in (np.uint8, np.uint16) and image.dtype.kind != "f":
+        raise InputError(f"{name}: unsupported pixel type {image.dtype} (expected 8-bit, 16-bit or float)")
+    try:
+        h = height_from_image(image, channel=channel)
+        h, unit = _as_height(h if image.dtype.kind == "f" or h.dtype == image.dtype
+                             else h / np.float32(np.iinfo(image.dtype).max))
+    except InputError as exc:
+        raise InputError(f"{name}: {exc}") from None
+    return np.asarray(h, np.float32) / np.float32(unit) if unit != 1.0 else np.asarray(h, np.float32)
+
+
+def smooth_height(height: np.ndarray, blur: float, edge: str = DEFAULT_EDGE) -> np.ndarray:
+    """``height`` (float32) under the Gaussian pre-blur of sigma ``blur`` texels that the normal-map
+    options define, with the edge mode's border (``blur`` 0: unchanged)."""
+    check_blur(blur)
+    if not blur > 0:
+        return height
+    from scipy import ndimage
+
+    return ndimage.gaussian_filter(np.asarray(height, np.float32), blur, mode=_NDIMAGE_MODE[edge])
 
 
 def _as_height(height) -> tuple[np.ndarray, float]:
@@ -350,8 +377,7 @@ def _height_to_output(height, options: NormalMapOptions, *, bits, alpha):
                       stacklevel=3)
     raw = h
     if blur > 0:
-        from scipy import ndimage
-        h = ndimage.gaussian_filter(h.astype(np.float32), blur, mode=_NDIMAGE_MODE[edge])
+        h = smooth_height(h.astype(np.float32), blur, edge)
 
     s = options.slope_per_texel(W) / unit
     if invert:

@@ -46,7 +46,7 @@ import numpy as np
 from ..errors import InputError
 from ..progress import report as report_progress
 from ..render.defaults import DEFAULT_THRESHOLD_DEG, DEFAULT_VERIFY_SIZE, DEFAULT_VERIFY_VIEWS
-from ..maps.normalmap import height_to_normal
+from ..maps.normalmap import height_to_normal, unit_height
 from ..render.camera import frame_bounds, orbit_views
 from ..render.context import get_context
 from ..render.displace import texels_per_unit
@@ -153,20 +153,7 @@ def _stats(a: np.ndarray) -> dict:
 
 def _height01(height: np.ndarray, name: str = "height map") -> np.ndarray:
     h = np.asarray(height)
-    if h.ndim == 3:
-        h = h[..., 0]
-    if h.ndim != 2:
-        raise InputError(f"{name}: expected an (H, W) height image, got shape {np.shape(height)}")
-    if h.dtype == np.uint8:
-        return h.astype(np.float32) / 255.0
-    if h.dtype == np.uint16:
-        return h.astype(np.float32) / 65535.0
-    if h.dtype.kind == "f":
-        h = h.astype(np.float32)
-        if not np.isfinite(h).all():
-            raise InputError(f"{name}: contains NaN or Inf")
-        return h
-    raise InputError(f"{name}: unsupported pixel type {h.dtype}")
+    return unit_height(h[..., 0] if h.ndim == 3 else h, name=name)
 
 
 def default_scale(height: np.ndarray, texels_per_unit: float, diagonal: float) -> float:

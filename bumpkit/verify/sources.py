@@ -28,7 +28,7 @@ from ..errors import InputError
 from ..io.images import read_image, read_image_metadata
 from ..io.mapmeta import KEY, read_record, record_from_png
 from ..maps.integrate import normal_slopes, normal_to_height
-from ..maps.normalmap import height_from_image, slope_scale
+from ..maps.normalmap import DEFAULT_EDGE, slope_scale, smooth_height, unit_height
 from ..render.gltfmaterial import texture_bytes
 
 #: options with the names and meaning of ``bumpkit normals``'
@@ -76,20 +76,9 @@ def record_height(image: np.ndarray, record: dict | None) -> np.ndarray:
     """(H, W) float32 height in [0, 1] from a height image, as ``bumpkit normals`` read it
     (its channel, invert and blur from ``record``)."""
     record = record or {}
-    h = height_from_image(image, channel=record.get("channel"))
-    if h.dtype.kind != "f":
-        h = h.astype(np.float32) / np.float32(np.iinfo(h.dtype).max)
-    elif np.asarray(image).dtype.kind != "f":
-        h = h / np.float32(np.iinfo(np.asarray(image).dtype).max)
-    h = np.asarray(h, np.float32)
-    if record.get("invert"):
-        h = 1.0 - h
-    if record.get("blur"):
-        from scipy import ndimage
-
-        modes = {"wrap": "wrap", "clamp": "nearest", "reflect": "reflect"}
-        h = ndimage.gaussian_filter(h, float(record["blur"]), mode=modes.get(record.get("edge", "wrap"), "wrap"))
-    return h
+    h = smooth_height(unit_height(image, channel=record.get("channel")), float(record.get("blur") or 0.0),
+                      record.get("edge", DEFAULT_EDGE))
+    return 1.0 - h if record.get("invert") else h
 
 
 def options_slope(options: dict, width: int) -> float | None:
