@@ -196,3 +196,20 @@ def test_scene_arrays_refuse_what_places_nothing_or_overflows():
     huge[3, 3] = 1
     with pytest.raises(InputError, match="not finite"):
         scene_arrays(MeshFile(path=Path("m.glb"), format="glb", primitives=[p], instances=[Instance(0, huge * 1e3)]))
+
+
+def test_verify_high_checks_the_placed_bake(placed, tmp_path, capsys):
+    """verify --high places both meshes as bake does: the placed GLB's bake passes against the
+    world-space high-poly (before, verify drew LOW unplaced, away from HIGH)."""
+    from bumpkit.cli import main
+
+    _, _, world_high, _ = placed
+    high_path = tmp_path / "high.obj"
+    write_obj(high_path, [world_high])
+    glb = tmp_path / "baked.glb"
+    assert main(["bake", str(PLACED), "--high", str(high_path), "--size", "256", "--samples", "1",
+                 "-o", str(tmp_path / "maps"), "--glb", str(glb)]) == 0
+    capsys.readouterr()
+    rc = main(["verify", str(glb), "--high", str(high_path), "--views", "2", "--size", "160"])
+    err = capsys.readouterr().err
+    assert rc == 0 and "PASS" in err, err

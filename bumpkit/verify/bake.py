@@ -27,7 +27,7 @@ view shows.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -36,6 +36,7 @@ from ..io.meshio import load_mesh
 from ..io.outputs import check_output, write_bytes_atomic
 from ..mesh.geometry import vertex_normals
 from ..mesh.model import MeshArrays
+from ..mesh.scene import scene_arrays
 from ..mesh.tangents.primitive import primitive_tangents
 from ..progress import report
 from ..render.camera import frame_bounds
@@ -231,30 +232,26 @@ def format_summary(data: dict) -> str:
 
 
 def _merged(mesh_file, where, *, tangents: str | None):
-    """One MeshArrays for all primitives (tangents: None = not needed, "file" = the file's or
-    MikkTSpace where it has none, or a method to recompute them with)."""
-
-    parts = []
+    """The file's scene in world space as one MeshArrays (:func:`bumpkit.mesh.scene.scene_arrays`);
+    tangents: None = not needed, "file" = the file's or MikkTSpace where it has none, or a method
+    to recompute them with."""
+    placed = {inst.primitive for inst in mesh_file.instances}
+    prims = []
     for i, prim in enumerate(mesh_file.primitives):
         w = where + (f" primitive {i}" if len(mesh_file.primitives) > 1 else "")
-        if tangents is not None and (tangents != "file" or prim.tangents is None):
+        if i in placed and tangents is not None and (tangents != "file" or prim.tangents is None):
             method = "mikktspace" if tangents == "file" else tangents
             if prim.uvs is None:  # a bake's map lies on LOW's UVs: a LOW without them is the wrong file
                 raise InputError(f"{w}: has no texture coordinates, so no baked map lies on it "
                                  "(check the LOW the map was baked on, e.g. the bake's --glb)")
             prim, _ = primitive_tangents(prim, method=method, allow_unwrap=False, where=w)
-        normals = prim.normals if prim.normals is not None else vertex_normals(prim.positions, prim.triangles)
-        parts.append((prim, normals))
-    offsets = np.cumsum([0] + [p.n_vertices for p, _ in parts[:-1]])
-
-    def cat(values):
-        return None if any(v is None for v in values) else np.concatenate(values).astype(np.float32)
-
-    return MeshArrays(cat([p.positions for p, _ in parts]),
-                      np.concatenate([p.triangles + o for (p, _), o in zip(parts, offsets)]).astype(np.int32),
-                      normals=cat([n for _, n in parts]),
-                      uvs=cat([p.uvs for p, _ in parts]) if tangents is not None else None,
-                      tangents=cat([p.tangents for p, _ in parts]) if tangents is not None else None)
+        if prim.normals is None:
+            prim = replace(prim, normals=vertex_normals(prim.positions, prim.triangles))
+        if tangents is None:
+            prim = replace(prim, uvs=None, uvs1=None, tangents=None, colors=None)
+        prims.append(prim)
+    sc = scene_arrays(mesh_file, primitives=prims, where=where)
+    return MeshArrays(sc.positions, sc.triangles, normals=sc.normals, uvs=sc.uvs, tangents=sc.tangents)
 
 
 def run_bake_verification(low_path, normal_map_path, high_path, *, convention: str | None = None,

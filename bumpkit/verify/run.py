@@ -22,7 +22,7 @@ from ..maps.normalmap_options import NormalMapOptions
 from ..io.outputs import check_output, write_bytes_atomic
 from ..mesh.model import MeshArrays
 from ..mesh.tangents.primitive import primitive_tangents
-from ..mesh.transform import transform_arrays
+from ..mesh.scene import scene_arrays
 from ..render.contact import write_contact_sheet
 from ..render.defaults import DEFAULT_THRESHOLD_DEG, DEFAULT_VERIFY_SIZE, DEFAULT_VERIFY_VIEWS
 from ..render.displace import texels_per_unit
@@ -104,27 +104,28 @@ def run_verification(mesh_path, height_path=None, *, normal_map=None, convention
             if k is None:
                 raise InputError(f"{map_label}: cannot tell the strength the normal map was made with; "
                                  "pass height_range and texel_size (or texture_size) as it was made")
-    merged, prepared = [], {}
-    for inst in mesh_file.instances:
-        i = inst.primitive
-        if i not in prepared:
-            prim = mesh_file.primitives[i]
-            where = f"{mesh_path}" + (f" primitive {i}" if len(mesh_file.primitives) > 1 else "")
-            if tex_coord == 1:
-                if prim.uvs1 is None:
-                    raise InputError(f"{where}: the normal texture uses TEXCOORD_1, which the mesh lacks")
-                prim = replace(prim, uvs=prim.uvs1, tangents=None)  # frames follow the map's UV set
-                notices.append(f"{where}: the normal texture uses TEXCOORD_1; tangents computed on it")
-            if tangents != "file":
-                prim, _ = primitive_tangents(prim, method=tangents, allow_unwrap=False, where=where)
-                notices.append(f"{where}: tangents recomputed with {tangents}")
-            arrays, lines = prepare_primitive(prim, Material(), where=where, need_tangents=True)
-            notices.extend(lines)
-            prepared[i] = arrays
-        merged.append(transform_arrays(prepared[i], inst.matrix))
-    if not merged:
+    placed = {inst.primitive for inst in mesh_file.instances}
+    prepared = []
+    for i, prim in enumerate(mesh_file.primitives):
+        if i not in placed:  # not drawn by the scene: nothing to verify
+            prepared.append(MeshArrays(prim.positions, prim.triangles))
+            continue
+        where = f"{mesh_path}" + (f" primitive {i}" if len(mesh_file.primitives) > 1 else "")
+        if tex_coord == 1:
+            if prim.uvs1 is None:
+                raise InputError(f"{where}: the normal texture uses TEXCOORD_1, which the mesh lacks")
+            prim = replace(prim, uvs=prim.uvs1, tangents=None)  # frames follow the map's UV set
+            notices.append(f"{where}: the normal texture uses TEXCOORD_1; tangents computed on it")
+        if tangents != "file":
+            prim, _ = primitive_tangents(prim, method=tangents, allow_unwrap=False, where=where)
+            notices.append(f"{where}: tangents recomputed with {tangents}")
+        arrays, lines = prepare_primitive(prim, Material(), where=where, need_tangents=True)
+        notices.extend(lines)
+        prepared.append(arrays)
+    if not placed:
         raise InputError(f"{mesh_path}: its scene places no mesh (nothing to verify)")
-    arrays = _concatenate(merged)
+    sc = scene_arrays(mesh_file, primitives=prepared, where=str(mesh_path))
+    arrays = MeshArrays(sc.positions, sc.triangles, normals=sc.normals, uvs=sc.uvs, tangents=sc.tangents)
     if scale is None and k is not None:
         tpu = texels_per_unit(arrays.positions, arrays.uvs, arrays.triangles, np.shape(height))
         scale = displacement_scale(k, tpu, np.shape(height), np.shape(nmap))
@@ -174,15 +175,3 @@ def _integrability(nmap, arrays, convention: str, label: str, notices: list) -> 
         notices.append(f"{label}: read as {convention} it is not the normal map of any height ({curls}); "
                        f"it reads as {verdict}")
     return {"verdict": verdict, "checked_as": convention, **evidence}
-
-
-def _concatenate(parts):
-
-    if len(parts) == 1:
-        return parts[0]
-    offsets = np.cumsum([0] + [len(p.positions) for p in parts[:-1]])
-    def cat(name):
-        values = [getattr(p, name) for p in parts]
-        return None if any(v is None for v in values) else np.concatenate(values).astype(np.float32)
-    return MeshArrays(cat("positions"), np.concatenate([p.triangles + o for p, o in zip(parts, offsets)]).astype(np.int32),
-                      normals=cat("normals"), uvs=cat("uvs"), tangents=cat("tangents"))
