@@ -27,6 +27,7 @@ from bumpkit.io.mapmeta import KEY, decode_record
 from bumpkit.io.meshio import load_mesh
 from bumpkit.io.obj import write_obj
 from bumpkit.maps.normalmap import decode_normals
+from bumpkit.maps.normalmap_options import NormalMapOptions, recorded_strength
 from bumpkit.mesh.model import Instance, MeshFile, Primitive
 from bumpkit.mesh.scene import scene_arrays
 from bumpkit.mesh.transform import transform_arrays
@@ -109,7 +110,9 @@ def test_files_bake_of_the_placed_glb(placed, tmp_path):
     result, written = bake_files(PLACED, high_path, tmp_path / "out", opts, glb=tmp_path / "out.glb")
     assert result.miss_share < 0.01
     record = decode_record(read_image_metadata(written["normal"])[KEY])
-    assert record["convention"] == "directx" and record["width"] == 256
+    assert record["convention"] == "directx" and record["width"] == 256 and record["source"] == "bake"
+    assert not recorded_strength(record)  # a bake has no strength: verify must not read one from it
+    assert recorded_strength(NormalMapOptions().to_record(width=8))
     data = json.loads(written["report"].read_text())
     assert any("tile" in n for n in data["notes"])
     assert any("OpenGL" in n for n in data["notes"])

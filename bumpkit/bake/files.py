@@ -106,7 +106,8 @@ def normal_map_record(result: BakeResult, convention: str | None = None) -> str:
     """The ``bumpkit:normals`` record (:mod:`bumpkit.io.mapmeta`) of a baked tangent-space normal
     map: its convention and size, so that ``verify`` reads it as it was baked."""
     o = result.options
-    return encode_record({"convention": convention or o.convention, "width": o.size, "height": o.size})
+    return encode_record({"source": "bake", "convention": convention or o.convention, "width": o.size,
+                          "height": o.size})
 
 
 def gltf_normals(result: BakeResult) -> np.ndarray:

@@ -270,13 +270,23 @@ def _version(value) -> int:
     return int(value)
 
 
+#: what made the map: a height map (``bumpkit normals``; the default when a record does not say)
+#: or a bake (``bumpkit bake``: its convention and size only, no strength, which a bake has none of)
+RECORD_SOURCES = ("height", "bake")
+
+
+def recorded_strength(record: dict | None) -> bool:
+    """True when a record tells the strength its map was made with (a height's map, not a bake)."""
+    return record is not None and record.get("source", "height") == "height"
+
+
 #: the record's fields and the check each value passes on read; unknown fields are dropped
 RECORD_FIELDS = {
     "kernel": _one_of(KERNELS), "height_range": _nonzero, "texel_size": _positive, "texture_size": _positive,
     "strength": _nonzero, "convention": _one_of(tuple(GREEN_SIGN)), "edge": _one_of(EDGES),
     "channel": _one_of(CHANNELS), "invert": _flag, "blur": lambda v: check_blur(_number(v)),
     "prefilter": _prefilters, "alpha": _one_of(ALPHA_CONTENTS), "width": _side, "height": _side,
-    "version": _version,
+    "version": _version, "source": _one_of(RECORD_SOURCES),
 }
 
 

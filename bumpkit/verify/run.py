@@ -18,7 +18,7 @@ from ..errors import InputError
 from ..io.images import read_image
 from ..io.meshio import load_mesh
 from ..maps.integrability import MIN_REGION_TEXELS, detect_convention
-from ..maps.normalmap_options import NormalMapOptions
+from ..maps.normalmap_options import NormalMapOptions, recorded_strength
 from ..io.outputs import check_output, write_bytes_atomic
 from ..mesh.model import MeshArrays
 from ..mesh.tangents.primitive import primitive_tangents
@@ -93,7 +93,7 @@ def run_verification(mesh_path, height_path=None, *, normal_map=None, convention
         if nmap is not None:
             k = options_slope(options, nmap.shape[1])
             strength_source = "options"
-            if k is None and record is not None:
+            if k is None and recorded_strength(record):
                 k = NormalMapOptions.from_record(record).slope_per_texel(record.get("width", nmap.shape[1]))
                 strength_source = "recorded in the normal map"
             if k is None:
