@@ -174,10 +174,15 @@ def test_verify_high_reads_the_glb_map_and_record_writes_a_sheet_and_says_usage_
 
 def test_height_range_zero_is_a_usage_error_not_one(tmp_path, fixtures_dir, capsys):
     from bumpkit.errors import InputError
-    from bumpkit.verify.sources import options_slope
+    from bumpkit.maps.normalmap_options import NormalMapOptions
+    from bumpkit.verify.run import run_verification
 
     with pytest.raises(SystemExit) as exc:
         main(["verify", str(fixtures_dir / "meshes/spot_triangulated.obj"), "--height-range", "0"])
     assert exc.value.code == 2 and "--height-range" in capsys.readouterr().err
-    with pytest.raises(InputError, match="height_range=0"):  # reaches the options check, never silently 1.0
-        options_slope({"height_range": 0.0, "texel_size": 1.0}, 256)
+    spot = fixtures_dir / "meshes/spot_triangulated.obj"
+    height = fixtures_dir / "textures/SheetMetal002/SheetMetal002_1K-PNG_Displacement.png"
+    normal = fixtures_dir / "textures/SheetMetal002/SheetMetal002_1K-PNG_NormalGL.png"
+    with pytest.raises(InputError, match="height_range"):  # the library checks it: never silently 1.0
+        run_verification(spot, height, normal_map=normal, n_views=1, size=(64, 64),
+                         options=NormalMapOptions(height_range=0.0, texel_size=1.0))

@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
+
+from ..maps.normalmap_options import NORMAL_MAP_DEFAULTS, NormalMapOptions
 
 from ..progress import ProgressDisplay
 from ..render import defaults as D
@@ -95,6 +98,14 @@ def batch_outputs(args) -> list:
     return [folder / "report.json", folder / "contact_sheet.png"]
 
 
+def _strength_options(args) -> NormalMapOptions | None:
+    """The normal-map options the strength flags give (unset fields at their defaults, as for
+    `bumpkit normals`), or None when none is given (the record or a fit decides)."""
+    given = {name: getattr(args, name) for name in ("height_range", "texel_size", "texture_size", "strength")
+             if getattr(args, name) is not None}
+    return dataclasses.replace(NORMAL_MAP_DEFAULTS, **given) if given else None
+
+
 def run_verify(args) -> int:
     if args.high is not None:
         if args.height is not None:
@@ -110,9 +121,7 @@ def run_verify(args) -> int:
     with ProgressDisplay(f"verify {args.mesh} (views)", total=args.views) as progress:
         report = run_verification(args.mesh, args.height, normal_map=args.normal_map,
                                   convention=args.normal_convention, scale=args.scale,
-                                  height_range=args.height_range, texel_size=args.texel_size,
-                                  texture_size=args.texture_size, strength=args.strength,
-                                  tangents=args.tangents, n_views=args.views, size=size,
+                                  options=_strength_options(args), tangents=args.tangents, n_views=args.views, size=size,
                                   threshold=args.threshold, report_dir=args.output, force=args.force,
                                   progress=progress, allow_external=args.allow_external_uris)
     for line in report.get("notices", []):

@@ -30,21 +30,21 @@ from ..render.materials import Material
 from ..render.prepare import prepare_primitive
 from .normalmap import json_safe, report_dict, verify_mesh
 from .relief import chart_mask
-from .sources import (displacement_scale, fit_slope, integrated_height, mesh_normal_texture, options_slope,
+from .sources import (displacement_scale, fit_slope, integrated_height, mesh_normal_texture,
                       read_normal_map, record_height)
 
 
 def run_verification(mesh_path, height_path=None, *, normal_map=None, convention=None, scale=None,
-                     height_range=None, texel_size=None, texture_size=None, strength=None,
-                     tangents="file", n_views=DEFAULT_VERIFY_VIEWS, size=(DEFAULT_VERIFY_SIZE,) * 2,
+                     options: NormalMapOptions | None = None, tangents="file", n_views=DEFAULT_VERIFY_VIEWS, size=(DEFAULT_VERIFY_SIZE,) * 2,
                      threshold=DEFAULT_THRESHOLD_DEG, report_dir=None, force=False, progress=None,
                      allow_external=False) -> dict:
     """Load, verify the mesh's scene, write report.json + contact_sheet.png; return the report.
 
     The normal map checked is ``normal_map`` (a file), else the mesh's glTF normal texture,
-    else one made from the height. Its strength comes from ``height_range``,
-    ``texel_size``, ``texture_size``, ``strength`` (as ``bumpkit normals`` takes them),
-    else from the options recorded in the map, else from a fit (see
+    else one made from the height. Its strength comes from ``options`` (the
+    :class:`~bumpkit.maps.normalmap_options.NormalMapOptions` it was made with, as ``bumpkit
+    normals`` takes them; only its strength fields matter here), else from the options
+    recorded in the map, else from a fit (see
     :mod:`bumpkit.verify.sources`); ``scale`` overrides the resulting displacement.
     Without ``height_path`` the map is integrated into the height. Instances of the
     file's scene are verified in world space. ``progress`` is called as
@@ -76,8 +76,6 @@ def run_verification(mesh_path, height_path=None, *, normal_map=None, convention
             if record and record.get("convention", "opengl") != "opengl" and convention is None:
                 notices.append(f"{map_label}: made with the {record['convention']} convention, but glTF "
                                "normal textures are opengl; checked as glTF reads it")
-    options = {"height_range": height_range, "texel_size": texel_size, "texture_size": texture_size,
-               "strength": strength}
     k, strength_source = None, None
     if height_path is None:
         if nmap is None:
@@ -91,7 +89,7 @@ def run_verification(mesh_path, height_path=None, *, normal_map=None, convention
     else:
         height = record_height(read_image(height_path), record)
         if nmap is not None:
-            k = options_slope(options, nmap.shape[1])
+            k = None if options is None else options.check(nmap.shape[1]).slope_per_texel(nmap.shape[1])
             strength_source = "options"
             if k is None and recorded_strength(record):
                 k = NormalMapOptions.from_record(record).slope_per_texel(record.get("width", nmap.shape[1]))

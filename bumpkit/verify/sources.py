@@ -28,11 +28,10 @@ from ..errors import InputError
 from ..io.images import read_image, read_image_metadata
 from ..io.mapmeta import KEY, read_record, record_from_png
 from ..maps.integrate import normal_slopes, normal_to_height
-from ..maps.normalmap import DEFAULT_EDGE, slope_scale, smooth_height, unit_height
+from ..maps.normalmap import DEFAULT_EDGE, smooth_height, unit_height
 from ..render.gltfmaterial import texture_bytes
 
 #: options with the names and meaning of ``bumpkit normals``'
-STRENGTH_OPTIONS = ("height_range", "texel_size", "texture_size", "strength")
 
 
 def read_normal_map(path) -> tuple[np.ndarray, dict | None]:
@@ -79,16 +78,6 @@ def record_height(image: np.ndarray, record: dict | None) -> np.ndarray:
     h = smooth_height(unit_height(image, channel=record.get("channel")), float(record.get("blur") or 0.0),
                       record.get("edge", DEFAULT_EDGE))
     return 1.0 - h if record.get("invert") else h
-
-
-def options_slope(options: dict, width: int) -> float | None:
-    """k from caller options (any of :data:`STRENGTH_OPTIONS`), or None when none is given."""
-    if not any(options.get(k) is not None for k in STRENGTH_OPTIONS):
-        return None
-    height_range = options.get("height_range")
-    return float(slope_scale(width, height_range=1.0 if height_range is None else height_range,
-                             texel_size=options.get("texel_size"), texture_size=options.get("texture_size"),
-                             strength=options.get("strength") if options.get("strength") is not None else 1.0))
 
 
 def unit_normals(normal_map: np.ndarray) -> np.ndarray:
