@@ -21,6 +21,12 @@ The rest run on one of three executors:
     killed mid-task has its tasks rescheduled by the scheduler. Outputs must be on a path that
     every worker sees (a shared filesystem): workers read inputs and write outputs by path.
 
+Threads: a worker process the batch starts (pool or LocalCluster) gets ``BUMPKIT_THREADS`` =
+``max(1, threads // jobs)`` (:func:`~bumpkit.batch.worker.threads_per_worker`, from the figure
+this process may use), so the C kernels, scipy.fft and Embree in ``jobs`` workers share the CPUs
+instead of each starting a thread per CPU. The serial executor keeps this process's figure; the
+workers of a running scheduler keep theirs (set ``BUMPKIT_THREADS`` where they start).
+
 Results are merged into the manifest as they arrive (at most once a second), so an interrupted
 batch (Ctrl-C, SIGTERM) keeps what finished and the next run resumes there; outputs are
 published atomically by the commands, so no output file is ever partial.
@@ -37,7 +43,15 @@ from pathlib import Path
 from ..errors import BumpkitError
 from .graph import Plan, Task
 from .manifest import Manifest
-from .worker import input_records, key_of, run_task, up_to_date
+from .worker import (
+    THREADS_VARIABLE,
+    input_records,
+    key_of,
+    run_task,
+    threads_per_worker,
+    up_to_date,
+    use_threads,
+)
 
 FLUSH_INTERVAL_S = 1.0
 DEFAULT_RETRIES = 2
@@ -56,6 +70,7 @@ class BatchResult:
     dry_run: bool = False
     interrupted: bool = False
     counts: dict = field(default_factory=dict)
+    threads_per_worker: int | None = None  #: None: a running scheduler's workers choose
 
     @property
     def failed(self) -> list[str]:
@@ -217,6 +232,7 @@ def run_plan(plan: Plan, operations, *, jobs: int | None = None, executor: str =
         name = f"dask {scheduler}" if scheduler else f"dask LocalCluster x{jobs}"
     elif name == "local":
         name = f"local pool x{jobs}"
+    threads = None if executor == "dask" and scheduler else threads_per_worker(jobs)
     start = time.perf_counter()
     coord = _Coordinator(plan, operations, force=force, progress=progress)
     previous_handler = _sigterm_as_interrupt()
@@ -226,11 +242,11 @@ def run_plan(plan: Plan, operations, *, jobs: int | None = None, executor: str =
         coord.tick()
         if to_run and not dry_run:
             if executor == "dask":
-                _run_dask(coord, to_run, jobs=jobs, scheduler=scheduler, retries=retries)
+                _run_dask(coord, to_run, jobs=jobs, scheduler=scheduler, retries=retries, threads=threads)
             elif jobs == 1:
                 _run_serial(coord, to_run)
             else:
-                _run_local(coord, to_run, jobs=jobs, retries=retries)
+                _run_local(coord, to_run, jobs=jobs, retries=retries, threads=threads)
     except KeyboardInterrupt:
         interrupted = True
     finally:
@@ -241,7 +257,8 @@ def run_plan(plan: Plan, operations, *, jobs: int | None = None, executor: str =
     coord.running = 0
     coord.tick()
     result = BatchResult(plan, coord.results, name, time.perf_counter() - start, dry_run=dry_run,
-                         interrupted=interrupted, counts=coord.counts() if not dry_run else {})
+                         interrupted=interrupted, counts=coord.counts() if not dry_run else {},
+                         threads_per_worker=threads)
     if interrupted:
         exc = Interrupted(f"{plan.recipe.path}: interrupted; {result.counts.get('done', 0)} tasks done and "
                           "recorded, the next run resumes from there")
@@ -267,7 +284,7 @@ def _run_serial(coord: _Coordinator, to_run: list[Task]) -> None:
     coord.running = 0
 
 
-def _run_local(coord: _Coordinator, to_run: list[Task], *, jobs: int, retries: int) -> None:
+def _run_local(coord: _Coordinator, to_run: list[Task], *, jobs: int, retries: int, threads: int) -> None:
     import multiprocessing
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
     from concurrent.futures.process import BrokenProcessPool
@@ -275,7 +292,8 @@ def _run_local(coord: _Coordinator, to_run: list[Task], *, jobs: int, retries: i
     context = multiprocessing.get_context("forkserver")
     modules = sorted({f"bumpkit.cli.{t.step.op}" for t in to_run})
     context.set_forkserver_preload(["bumpkit.batch.worker", "bumpkit.cli.batch_ops", "numpy", *modules])
-    pool = ProcessPoolExecutor(max_workers=min(jobs, len(to_run)), mp_context=context)
+    pool = ProcessPoolExecutor(max_workers=min(jobs, len(to_run)), mp_context=context,
+                               initializer=use_threads, initargs=(threads,))
     waiting = list(to_run)
     by_future, attempts = {}, {}
     try:
@@ -316,7 +334,8 @@ def _run_local(coord: _Coordinator, to_run: list[Task], *, jobs: int, retries: i
                     waiting.insert(0, task)
                 by_future.clear()
                 pool.shutdown(wait=False, cancel_futures=True)
-                pool = ProcessPoolExecutor(max_workers=jobs, mp_context=context)
+                pool = ProcessPoolExecutor(max_workers=jobs, mp_context=context,
+                                           initializer=use_threads, initargs=(threads,))
     except KeyboardInterrupt:
         # let the tasks under way finish (their outputs are published whole) and record them
         pool.shutdown(wait=True, cancel_futures=True)
@@ -330,7 +349,7 @@ def _run_local(coord: _Coordinator, to_run: list[Task], *, jobs: int, retries: i
 
 
 def _run_dask(coord: _Coordinator, to_run: list[Task], *, jobs: int, scheduler: str | None,
-              retries: int) -> None:
+              retries: int, threads: int | None) -> None:
     import logging
 
     # the scheduler's and workers' INFO lines would bury the progress display; a farm's own
@@ -343,7 +362,8 @@ def _run_dask(coord: _Coordinator, to_run: list[Task], *, jobs: int, scheduler: 
     cluster = None
     if scheduler is None:
         cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True,
-                               resources={"GL": 1}, dashboard_address=None)
+                               resources={"GL": 1}, dashboard_address=None,
+                               env={THREADS_VARIABLE: str(threads)})
         client = Client(cluster)
     else:
         client = Client(scheduler)

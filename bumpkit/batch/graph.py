@@ -32,9 +32,10 @@ from __future__ import annotations
 import glob
 import os
 import string
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Protocol, Sequence
+from typing import Any, Protocol
 
 from .recipe import Recipe, Step
 
@@ -68,7 +69,9 @@ class Operations(Protocol):
 
     def prepare(self, op: str, source: Path, output: Path, options: dict[str, Any]) -> Prepared: ...
 
-    def run(self, argv: list[str]) -> tuple[int, str]: ...
+    def run(self, argv: list[str]) -> tuple[int, str, list[str]]:
+        """Run a task's ``argv``: (exit status, message, warnings: one clean line each)."""
+        ...
 
 
 @dataclass
@@ -237,10 +240,10 @@ def build_plan(recipe: Recipe, operations: Operations) -> Plan:
             except OptionError as exc:
                 raise recipe.error(step.where(exc.key), f"step {step.name!r} ({step.op}): {exc}") from None
             effective = dict(prepared.options)
-            for key in key_options:
+            for key, shown in key_options.items():
                 norm = key.replace("-", "_")
-                if norm in effective and key_options[key] != options[key]:
-                    effective[norm] = key_options[key]
+                if norm in effective and shown != options[key]:
+                    effective[norm] = shown
             try:
                 task_id = prepared.outputs[0].relative_to(root).as_posix()
             except ValueError:

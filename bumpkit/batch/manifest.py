@@ -73,7 +73,7 @@ class Manifest:
         self.tasks: dict[str, dict] = {}
         self.files: dict[str, list] = {}  # inputs: rel or absolute path -> [size, mtime_ns, sha256]
 
-    def load(self) -> "Manifest":
+    def load(self) -> Manifest:
         data = self._read()
         self.tasks, self.files = data["tasks"], data["files"]
         return self

@@ -1,10 +1,12 @@
 """The batch report: one JSON record per task and a one-screen summary.
 
 Each record holds the task's step and operation, inputs, outputs (with SHA-256), effective
-options, status (done / skipped / failed), exit status and message, wall time, the worker
-process's peak RSS during the task, and what the outputs say about themselves: a verification's
-verdict and scores, and, when the Khronos glTF-Validator is run (``validate=True``), its counts
-for every GLB/glTF the batch wrote.
+options, status (done / skipped / failed), exit status and message, its warnings (one clean
+line each, ``FILE: what``), wall time, the worker process's peak RSS during the task and the
+threads its kernels used, and what the outputs say about themselves: a verification's verdict
+and scores, and, when the Khronos glTF-Validator is run (``validate=True``), its counts for every
+GLB/glTF the batch wrote. On the console each warning is one ``bumpkit: warning: FILE: what``
+line, a task's warnings together (:func:`format_warnings`).
 """
 
 from __future__ import annotations
@@ -56,7 +58,7 @@ def validate_gltf(paths: list[Path]) -> dict[str, dict]:
                 for p in paths}
     node, script = found
     proc = subprocess.run([node, str(script), *[str(Path(p).resolve()) for p in paths]],
-                          capture_output=True, text=True, cwd=script.parent, timeout=600)
+                          capture_output=True, text=True, cwd=script.parent, timeout=600, check=False)
     if proc.returncode != 0:
         return {str(p): {"not_run": f"validator failed: {proc.stderr.strip()[:200]}"} for p in paths}
     verdicts = {}
@@ -76,7 +78,8 @@ def task_record(task, result: dict) -> dict:
         "wall_s": round(float(result.get("wall_s") or 0.0), 4),
         "peak_rss_mib": None if result.get("peak_rss_mib") is None else round(result["peak_rss_mib"], 1),
         "exit_status": result.get("exit_status"), "message": result.get("message", ""),
-        "worker": result.get("worker"), **(result.get("details") or {}),
+        "warnings": list(result.get("warnings") or []),
+        "worker": result.get("worker"), "threads": result.get("threads"), **(result.get("details") or {}),
     }
 
 
@@ -85,12 +88,17 @@ def write_report(path: str | Path, summary: dict, records: list[dict], *, force:
     write_bytes_atomic(path, (json.dumps(data, indent=2) + "\n").encode(), force=force)
 
 
+def format_warnings(records: list[dict]) -> list[str]:
+    """Every task's warnings as ``bumpkit: warning: FILE: what`` lines, a task's lines together."""
+    return [f"bumpkit: warning: {w}" for r in records for w in r.get("warnings") or ()]
+
+
 def format_summary(summary: dict, records: list[dict]) -> str:
     """A few lines: counts, wall time, and each failure with its message's last line."""
     c = summary["counts"]
-    lines = [f"bumpkit batch {summary['recipe']}: {c['done']} done, {c['skipped']} skipped (up to date), "
-             f"{c['failed']} failed of {summary['tasks']} tasks in {summary['wall_s']:.2f} s "
-             f"({summary['executor']})"]
+    lines = [(f"bumpkit batch {summary['recipe']}: {c['done']} done, {c['skipped']} skipped (up to date), "
+              f"{c['failed']} failed of {summary['tasks']} tasks in {summary['wall_s']:.2f} s "
+              f"({summary['executor']}{_threads_text(summary.get('threads_per_worker'))})")]
     if c["done"] == 0 and c["failed"] == 0 and c["skipped"]:
         lines.append("  nothing to do: every output is up to date")
     slow = sorted((r for r in records if r["status"] == "done"), key=lambda r: -r["wall_s"])[:1]
@@ -117,3 +125,9 @@ def format_summary(summary: dict, records: list[dict]) -> str:
         lines.append(f"  glTF-Validator: {len(glbs) - len(unrun)} checked, {len(bad)} with errors"
                      + (f", {len(unrun)} not run ({glbs[0][1].get('not_run')})" if unrun else ""))
     return "\n".join(lines)
+
+
+def _threads_text(threads) -> str:
+    if threads is None:
+        return ""
+    return f", {threads} thread{'s' if threads != 1 else ''} per worker"

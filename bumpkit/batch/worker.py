@@ -18,6 +18,28 @@ from pathlib import Path
 from .manifest import file_record, outputs_intact, task_key
 from .report import output_details
 
+#: The variable bumpkit's C kernels read for their thread count (bumpkit/csrc/bk.h); scipy.fft
+#: and Embree follow the same figure (``bumpkit._native.threads()``).
+THREADS_VARIABLE = "BUMPKIT_THREADS"
+
+
+def threads_per_worker(jobs: int) -> int:
+    """Each of ``jobs`` workers' share of the threads this process may use: ``max(1, threads // jobs)``."""
+    from .. import _native
+
+    return max(1, _native.threads() // max(1, jobs))
+
+
+def use_threads(threads: int) -> None:
+    """Start-up of a worker process the batch owns: its kernels use ``threads`` threads."""
+    os.environ[THREADS_VARIABLE] = str(int(threads))
+
+
+def _native_threads() -> int:
+    from .. import _native
+
+    return _native.threads()
+
 
 def _reset_peak_rss() -> bool:
     """Reset this process's peak RSS (Linux ``clear_refs`` 5) so it measures one task."""
@@ -72,6 +94,12 @@ def up_to_date(spec: dict, key: str) -> str | None:
     return None
 
 
+def _naming_a_file(warning: str, spec: dict) -> str:
+    """``FILE: what``: a warning that names none of the task's files is about its source."""
+    files = [*spec["inputs"].values(), *spec["outputs"]]
+    return warning if any(warning.startswith(f) for f in files) else f"{spec['inputs']['source']}: {warning}"
+
+
 def run_task(spec: dict, *upstream: dict) -> dict:
     """Run one task described by ``spec`` (built by :mod:`bumpkit.batch.execute`).
 
@@ -80,7 +108,8 @@ def run_task(spec: dict, *upstream: dict) -> dict:
     """
     start = time.perf_counter()
     result = {"id": spec["id"], "status": "failed", "outputs": {}, "inputs": {}, "wall_s": 0.0,
-              "peak_rss_mib": None, "exit_status": None, "message": "", "worker": f"{os.uname().nodename}:{os.getpid()}"}
+              "peak_rss_mib": None, "exit_status": None, "message": "", "warnings": [],
+              "worker": f"{os.uname().nodename}:{os.getpid()}", "threads": _native_threads()}
     bad = [u["id"] for u in upstream if u.get("status") not in ("done", "skipped")]
     if bad:
         result["message"] = f"not run: {bad[0]} failed"
@@ -104,11 +133,12 @@ def run_task(spec: dict, *upstream: dict) -> dict:
     argv = list(spec["argv"]) + (["--force"] if replace else [])
     measured = _reset_peak_rss()
     t0 = time.perf_counter()
-    status, message = spec["operations"].run(argv)
+    status, message, warnings = spec["operations"].run(argv)
     result["wall_s"] = time.perf_counter() - t0
     result["peak_rss_mib"] = _peak_rss_mib() if measured else None
     result["exit_status"] = status
     result["message"] = message
+    result["warnings"] = [_naming_a_file(w, spec) for w in warnings]
     result["outputs"] = {str(o): file_record(o) for o in outputs if o.is_file()}
     if status == 0:
         missing = [str(o) for o in outputs if str(o) not in result["outputs"]]

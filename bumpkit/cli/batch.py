@@ -16,7 +16,13 @@ from pathlib import Path
 from ..batch.execute import Interrupted, run_plan
 from ..batch.graph import build_plan
 from ..batch.recipe import load_recipe
-from ..batch.report import format_summary, task_record, validate_gltf, write_report
+from ..batch.report import (
+    format_summary,
+    format_warnings,
+    task_record,
+    validate_gltf,
+    write_report,
+)
 from ..progress import ProgressDisplay
 from .argtypes import int_in
 from .batch_ops import CliOperations
@@ -88,8 +94,11 @@ def run_batch(args) -> int:
             if found:
                 r["validator"] = found
     summary = {"recipe": str(recipe.path), "tasks": len(plan.tasks), "counts": result.counts,
-               "executor": result.executor, "wall_s": time.perf_counter() - start,
+               "executor": result.executor, "threads_per_worker": result.threads_per_worker,
+               "wall_s": time.perf_counter() - start,
                "interrupted": result.interrupted, "manifest": str(recipe.manifest)}
+    for line in format_warnings(records):
+        print(line, file=sys.stderr)
     print(format_summary(summary, records), file=sys.stderr)
     if args.report is not None:
         write_report(args.report, summary, records)

@@ -71,6 +71,10 @@
  * dilate(image, coverage, padding) -> filled                   bake/pattern.py
  *     in/out: (h, w, c) f32; in: (h, w) bool. Chart padding, nearest chart texel.
  *
+ * threads() -> int                                             batch/worker.py, maps/
+ *     The threads a call starts in this process (bk_workers: BUMPKIT_THREADS if set,
+ *     else the CPUs it may run on): the one figure scipy.fft and a batch's workers use.
+ *
  * Each kernel source in this folder exports one method table (bk_NAME_methods);
  * the module's init adds them all.
  */
@@ -80,7 +84,21 @@ extern PyMethodDef bk_objparse_methods[], bk_png_methods[], bk_normalmap_methods
     bk_weld_methods[], bk_uvraster_methods[], bk_lengyel_methods[], bk_frame_repair_methods[],
     bk_mikktspace_methods[], bk_rays_methods[], bk_texels_methods[], bk_bake_methods[], bk_dilate_methods[];
 
+static PyObject *bk_threads(PyObject *self, PyObject *noargs)
+{
+    (void)self;
+    (void)noargs;
+    return PyLong_FromLong(bk_workers(BK_MAX_WORKERS));
+}
+
+static PyMethodDef bk_native_methods[] = {
+    {"threads", bk_threads, METH_NOARGS,
+     "threads() -> int: the threads a kernel call starts here (BUMPKIT_THREADS, else the CPUs)"},
+    {NULL, NULL, 0, NULL},
+};
+
 static PyMethodDef *tables[] = {
+    bk_native_methods,
     bk_objparse_methods, bk_png_methods, bk_normalmap_methods, bk_weld_methods,
     bk_uvraster_methods, bk_lengyel_methods, bk_frame_repair_methods, bk_mikktspace_methods,
     bk_rays_methods, bk_texels_methods, bk_bake_methods, bk_dilate_methods,

@@ -274,9 +274,12 @@ static PyObject *py_ray_scene(PyObject *self, PyObject *args, PyObject *kwargs)
     RTCScene scene = NULL;
     int err = 0;
     Py_BEGIN_ALLOW_THREADS
-    /* a forked child gets a device of its own: the parent's threads are not in it */
+    /* a forked child gets a device of its own: the parent's threads are not in it; the
+     * device's build threads are the kernels' count (a batch worker's share of the CPUs) */
     if (rtc_device == NULL || rtc_device_pid != getpid()) {
-        rtc_device = bk_rtc.NewDevice(NULL);
+        char config[32];
+        snprintf(config, sizeof config, "threads=%d", bk_workers(BK_MAX_WORKERS));
+        rtc_device = bk_rtc.NewDevice(config);
         rtc_device_pid = getpid();
     }
     if (rtc_device != NULL) {

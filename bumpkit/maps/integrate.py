@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .. import _native
 from ..conventions import DEFAULT_CONVENTION, GREEN_SIGN
 from ..errors import InputError
 from .normalmap import DEFAULT_KERNEL, KERNELS, SMOOTHING, decode_normals, slope_scale
@@ -91,7 +92,7 @@ def normal_to_height(normals, *, convention: str = DEFAULT_CONVENTION, method: s
     if kernel not in KERNELS:
         raise InputError(f"kernel={kernel!r}: expected one of {', '.join(KERNELS)}")
     gx, gy = normal_slopes(normals, convention=convention)
-    H, W = gx.shape
+    W = gx.shape[1]
     scale = slope_scale(W, height_range=height_range, texel_size=texel_size,
                         texture_size=texture_size, strength=strength)
     if scale == 0:
@@ -127,15 +128,17 @@ def kernel_transfer(kernel: str, shape: tuple[int, int]) -> tuple[np.ndarray, np
 def _integrate_fft(gx: np.ndarray, gy: np.ndarray, kernel: str) -> np.ndarray:
     from scipy import fft
 
+    workers = _native.threads()  # this process's share of the CPUs, as the C kernels use
+
     dx, dy = kernel_transfer(kernel, gx.shape)
-    Gx = fft.rfft2(gx, workers=-1)
-    Gy = fft.rfft2(gy, workers=-1)
+    Gx = fft.rfft2(gx, workers=workers)
+    Gy = fft.rfft2(gy, workers=workers)
     denom = (dx * dx.conj() + dy * dy.conj()).real
     num = dx.conj() * Gx + dy.conj() * Gy
     # Frequencies the kernel does not see (its null space, and the mean) are set to 0.
     seen = denom > 1e-12
     Hf = np.where(seen, num / np.where(seen, denom, 1.0), 0)
-    return fft.irfft2(Hf, s=gx.shape, workers=-1)
+    return fft.irfft2(Hf, s=gx.shape, workers=workers)
 
 
 def _integrate_lsq(gx: np.ndarray, gy: np.ndarray, iterations: int) -> np.ndarray:
@@ -177,6 +180,9 @@ def _central_clamped_adjoint(ax: np.ndarray, ay: np.ndarray) -> np.ndarray:
 
 def _poisson_neumann(gx: np.ndarray, gy: np.ndarray) -> np.ndarray:
     from scipy import fft
+
+    workers = _native.threads()  # this process's share of the CPUs, as the C kernels use
+
     H, W = gx.shape
     # Slope across each edge between neighbours: mean of the two texels' estimates.
     px = 0.5 * (gx[:, 1:] + gx[:, :-1])  # (H, W-1)
@@ -187,11 +193,11 @@ def _poisson_neumann(gx: np.ndarray, gy: np.ndarray) -> np.ndarray:
     div[:-1, :] += py
     div[1:, :] -= py
     # Normal equations: -L h = div with L the Neumann graph Laplacian, diagonal in DCT-II.
-    D = fft.dctn(div, type=2, norm="ortho", workers=-1)
+    D = fft.dctn(div, type=2, norm="ortho", workers=workers)
     lx = 2 - 2 * np.cos(np.pi * np.arange(W) / W)
     ly = 2 - 2 * np.cos(np.pi * np.arange(H) / H)
     lam = ly[:, None] + lx[None, :]
     lam[0, 0] = 1.0
     Hd = -D / lam
     Hd[0, 0] = 0.0
-    return fft.idctn(Hd, type=2, norm="ortho", workers=-1)
+    return fft.idctn(Hd, type=2, norm="ortho", workers=workers)

@@ -43,6 +43,7 @@ import warnings
 
 import numpy as np
 
+from .. import _native
 from ..conventions import DEFAULT_CONVENTION, GREEN_SIGN, LUMA_WEIGHTS
 from ..errors import InputError
 from . import normalmap_kernels
@@ -89,7 +90,7 @@ class NormalMapOptions:
     blur: float = 0.0
 
     @classmethod
-    def of(cls, options: "NormalMapOptions | None", overrides: dict, where: str) -> "NormalMapOptions":
+    def of(cls, options: NormalMapOptions | None, overrides: dict, where: str) -> NormalMapOptions:
         """``options`` (default: the defaults) with ``overrides`` replacing fields; unknown names are InputError."""
         base = cls() if options is None else options
         if not isinstance(base, cls):
@@ -340,15 +341,16 @@ def _spectral_gradient(h: np.ndarray, edge: str) -> tuple[np.ndarray, np.ndarray
         h = np.concatenate([h, h[::-1]], axis=0)
         h = np.concatenate([h, h[:, ::-1]], axis=1)
     n0, n1 = h.shape
-    F = fft.rfft2(h, workers=-1)
+    workers = _native.threads()  # this process's share of the CPUs, as the C kernels use
+    F = fft.rfft2(h, workers=workers)
     kx = (2j * np.pi * fft.rfftfreq(n1)).astype(F.dtype)
     ky = (2j * np.pi * fft.fftfreq(n0)).astype(F.dtype)
     if n1 % 2 == 0:
         kx[-1] = 0  # the Nyquist cosine has no well-defined derivative on the grid
     if n0 % 2 == 0:
         ky[n0 // 2] = 0
-    gx = fft.irfft2(F * kx[None, :], s=h.shape, workers=-1)
-    gy = fft.irfft2(F * ky[:, None], s=h.shape, workers=-1)
+    gx = fft.irfft2(F * kx[None, :], s=h.shape, workers=workers)
+    gy = fft.irfft2(F * ky[:, None], s=h.shape, workers=workers)
     return gx[:H, :W], gy[:H, :W]
 
 
