@@ -10,8 +10,8 @@ import sys
 import time
 
 import pytest
-
 from batch_helpers import make_library, tree_bytes
+
 from bumpkit.cli import main
 
 ENV = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
@@ -184,7 +184,7 @@ def test_interrupted_batch_leaves_no_partial_output_and_resumes(tmp_path):
     # ignored, and Python then leaves it ignored
     proc = subprocess.Popen([sys.executable, "-m", "bumpkit", "batch", str(recipe), "-j", "1"], env=ENV,
                             stderr=subprocess.PIPE, text=True,
-                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))  # noqa: PLW1509
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline and len(list(out.glob("*_normal.png"))) < 2:
         time.sleep(0.02)
@@ -198,7 +198,7 @@ def test_interrupted_batch_leaves_no_partial_output_and_resumes(tmp_path):
     assert all(ref[name] == digest for name, digest in made.items())  # every file there is whole
     assert not [p for p in out.iterdir() if p.name.startswith(".a")]  # no temporaries left
     resumed = subprocess.run([sys.executable, "-m", "bumpkit", "batch", str(recipe), "-j", "1"], env=ENV,
-                             capture_output=True, text=True, timeout=120)
+                             capture_output=True, text=True, timeout=120, check=False)
     assert resumed.returncode == 0, resumed.stderr
     done, skipped = map(int, re.search(r"(\d+) done, (\d+) skipped", resumed.stderr).groups())
     # what finished is not redone; a task stopped between publishing and being recorded is
@@ -216,7 +216,7 @@ def test_two_batches_at_once_keep_the_manifest_whole(tmp_path):
     manifest = json.loads((recipe.parent / "out" / ".bumpkit-manifest.json").read_text())
     assert len(manifest["tasks"]) == 18 and all(e["status"] == "done" for e in manifest["tasks"].values())
     again = subprocess.run([sys.executable, "-m", "bumpkit", "batch", str(recipe)], env=ENV,
-                           capture_output=True, text=True, timeout=120)
+                           capture_output=True, text=True, timeout=120, check=False)
     assert again.returncode == 0 and "0 done, 18 skipped" in again.stderr
 
 
@@ -297,3 +297,26 @@ def test_a_manifest_nested_past_json_starts_afresh(library, capsys):
     manifest.write_text("[" * 100000 + "]" * 100000)
     status, out = batch(library, capsys=capsys)
     assert status == 0, out.err
+
+
+@pytest.mark.parametrize("jobs", ["1", "2"])
+def test_a_tasks_warnings_reach_the_console_and_the_report_as_clean_lines(jobs, tmp_path, capsys):
+    recipe = make_library(tmp_path / "lib", n=2)
+    src = recipe.parent / "src"
+    for k in range(2):  # each OBJ names a material library that is not there
+        obj = src / f"a{k}.obj"
+        obj.write_text("mtllib missing.mtl\nusemtl skin\n" + obj.read_text())
+    rep = tmp_path / "r.json"
+    status, out = batch(recipe, "-j", jobs, "--report", str(rep), capsys=capsys)
+    assert status == 0, out.err
+    expected = {k: f"{src / f'a{k}.obj'}: material library 'missing.mtl': not found; its materials are not used "
+                   "(the mesh gets the default material)" for k in range(2)}
+    # one line per task (once per task, also when one process runs both), nothing else warns
+    lines = [line for line in out.err.splitlines() if "warning:" in line.lower() or "Warning" in line]
+    assert lines == [f"bumpkit: warning: {expected[k]}" for k in range(2)]
+    tasks, _ = report(rep)
+    for k in range(2):
+        assert tasks[f"a{k}.glb"]["warnings"] == [expected[k]]
+        assert "material library" not in tasks[f"a{k}.glb"]["message"]  # said once, as a warning
+    assert all(t["warnings"] == [] for name, t in tasks.items() if not name.endswith(".glb"))
+    assert "BumpkitWarning" not in rep.read_text() and ".py:" not in rep.read_text()
