@@ -320,3 +320,28 @@ def test_a_tasks_warnings_reach_the_console_and_the_report_as_clean_lines(jobs, 
         assert "material library" not in tasks[f"a{k}.glb"]["message"]  # said once, as a warning
     assert all(t["warnings"] == [] for name, t in tasks.items() if not name.endswith(".glb"))
     assert "BumpkitWarning" not in rep.read_text() and ".py:" not in rep.read_text()
+
+
+def test_a_verify_tasks_notices_are_its_warnings(tmp_path, capsys):
+    extra = """
+[[step]]
+name = "verify"
+op = "verify"
+inputs = ["@tangents"]
+output = "{stem}_verify"
+[step.options]
+size = "48"
+views = 1
+"""
+    recipe = make_library(tmp_path / "lib", n=1, extra=extra)  # no height: verify integrates the map
+    rep = tmp_path / "r.json"
+    status, out = batch(recipe, "--report", str(rep), capsys=capsys)
+    assert status in (0, 1), out.err  # 1: the check itself may fail; the notices are there either way
+    verify_dir = recipe.parent / "out" / "a0_verify"
+    notices = json.loads((verify_dir / "report.json").read_text())["notices"]
+    assert any(n.startswith("no height map: the relief is integrated") for n in notices)
+    glb = recipe.parent / "out" / "a0.glb"
+    expected = [f"{glb}: {' '.join(n.split())}" for n in notices]  # about the task's input, the GLB
+    assert report(rep)[0]["a0_verify/report.json"]["warnings"] == expected
+    assert [line for line in out.err.splitlines() if line.startswith("bumpkit: warning:")] == [
+        f"bumpkit: warning: {w}" for w in expected]

@@ -22,7 +22,8 @@ SUMMARY_FAILURES = 12
 
 
 def output_details(outputs: list[Path]) -> dict:
-    """What the outputs report about themselves (a verify report's verdict and scores)."""
+    """What the outputs report about themselves: a verify report's verdict and scores, and its
+    notices (a bounded relief, a convention mismatch) as ``notices``, which are the task's warnings."""
     details = {}
     for out in outputs:
         if out.name == "report.json" and out.is_file():
@@ -35,6 +36,7 @@ def output_details(outputs: list[Path]) -> dict:
                                      "pooled": report.get("overall"),
                                      "views": [{k: v.get(k) for k in ("view", "mean_deg", "p95_deg", "judged")}
                                                for v in report.get("views", [])]}
+                details["notices"] = [" ".join(str(n).split()) for n in report.get("notices") or ()]
     return details
 
 

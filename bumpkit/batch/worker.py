@@ -138,7 +138,6 @@ def run_task(spec: dict, *upstream: dict) -> dict:
     result["peak_rss_mib"] = _peak_rss_mib() if measured else None
     result["exit_status"] = status
     result["message"] = message
-    result["warnings"] = [_naming_a_file(w, spec) for w in warnings]
     result["outputs"] = {str(o): file_record(o) for o in outputs if o.is_file()}
     if status == 0:
         missing = [str(o) for o in outputs if str(o) not in result["outputs"]]
@@ -147,4 +146,6 @@ def run_task(spec: dict, *upstream: dict) -> dict:
         else:
             result["status"] = "done"
     result["details"] = output_details(outputs)
+    warnings = [*warnings, *result["details"].pop("notices", ())]
+    result["warnings"] = list(dict.fromkeys(_naming_a_file(w, spec) for w in warnings))
     return result
