@@ -39,12 +39,13 @@ def test_scipy_fft_gets_the_kernels_thread_count(monkeypatch):
     assert len(seen) >= 3 + 2 + 2 and set(seen) == {3}
 
 
-@pytest.mark.parametrize("jobs, threads", [("2", 2), ("1", 5)])
-def test_each_worker_gets_its_share_and_the_report_says_so(jobs, threads, tmp_path, monkeypatch, capsys):
+@pytest.mark.parametrize("jobs, threads, where", [("2", 2, []), ("1", 5, []), ("2", 2, ["--dask-local"])],
+                         ids=["pool", "serial", "dask"])
+def test_each_worker_gets_its_share_and_the_report_says_so(jobs, threads, where, tmp_path, monkeypatch, capsys):
     monkeypatch.setenv("BUMPKIT_THREADS", "5")  # this process may use 5: 2 workers get 2 each
     recipe = make_library(tmp_path / "lib", n=2)
     rep = tmp_path / "r.json"
-    assert main(["batch", str(recipe), "-j", jobs, "--report", str(rep)]) == 0
+    assert main(["batch", str(recipe), "-j", jobs, *where, "--report", str(rep)]) == 0
     err = capsys.readouterr().err
     data = json.loads(rep.read_text())
     assert data["summary"]["threads_per_worker"] == threads
