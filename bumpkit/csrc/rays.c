@@ -30,7 +30,10 @@ static RTCDevice device_get(void)
 {
     if (rtc_device != NULL && rtc_device_pid == getpid())
         return rtc_device;
-    RTCDevice d = bk_rtc.NewDevice(NULL);
+    /* the device's build threads are the kernels' count (a batch worker's share of the CPUs) */
+    char config[32];
+    snprintf(config, sizeof config, "threads=%d", bk_workers(BK_MAX_WORKERS));
+    RTCDevice d = bk_rtc.NewDevice(config);
     if (d == NULL) {
         PyErr_Format(PyExc_RuntimeError, "Embree could not create a device (error %d)", bk_rtc.GetDeviceError(NULL));
         return NULL;
