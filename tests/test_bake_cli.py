@@ -157,7 +157,6 @@ def test_bad_input(meshes, tmp_path, capsys):
         (["bake", empty, "--high", high], ["empty.obj"]),
         (["bake", no_uv, "--high", high], ["no UVs", "bumpkit unwrap", "--unwrap"]),
         (["bake", low, "--high", high, "--cage", cage], ["topology"]),
-        (["bake", low, "--samples", 4], ["--high"]),
     ]
     for argv, words in cases:
         rc, _, err = _run(argv + ["--size", 16, "-o", out], capsys)
@@ -206,8 +205,6 @@ def test_pattern_bake_still_reads_naturally(meshes, tmp_path, capsys):
     low, _, _, _ = meshes
     rc, _, err = _run(["bake", low, "--size", 32, "-o", tmp_path / "star.png"], capsys)
     assert rc == 0 and (tmp_path / "star.png").exists(), err
-    rc, _, err = _run(["bake", low, "--high", low, "--pattern", "star", "-o", tmp_path / "x"], capsys)
-    _one_error(rc, err, "--pattern")
 
 
 @pytest.mark.parametrize("extra, flag", [

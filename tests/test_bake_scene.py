@@ -27,6 +27,7 @@ from bumpkit.io.mapmeta import KEY, decode_record
 from bumpkit.io.meshio import load_mesh
 from bumpkit.io.obj import write_obj
 from bumpkit.maps.normalmap import decode_normals
+from bumpkit.maps.normalmap_options import NormalMapOptions, recorded_strength
 from bumpkit.mesh.model import Instance, MeshFile, Primitive
 from bumpkit.mesh.scene import scene_arrays
 from bumpkit.mesh.transform import transform_arrays
@@ -109,7 +110,9 @@ def test_files_bake_of_the_placed_glb(placed, tmp_path):
     result, written = bake_files(PLACED, high_path, tmp_path / "out", opts, glb=tmp_path / "out.glb")
     assert result.miss_share < 0.01
     record = decode_record(read_image_metadata(written["normal"])[KEY])
-    assert record["convention"] == "directx" and record["width"] == 256
+    assert record["convention"] == "directx" and record["width"] == 256 and record["source"] == "bake"
+    assert not recorded_strength(record)  # a bake has no strength: verify must not read one from it
+    assert recorded_strength(NormalMapOptions().to_record(width=8))
     data = json.loads(written["report"].read_text())
     assert any("tile" in n for n in data["notes"])
     assert any("OpenGL" in n for n in data["notes"])
@@ -196,3 +199,20 @@ def test_scene_arrays_refuse_what_places_nothing_or_overflows():
     huge[3, 3] = 1
     with pytest.raises(InputError, match="not finite"):
         scene_arrays(MeshFile(path=Path("m.glb"), format="glb", primitives=[p], instances=[Instance(0, huge * 1e3)]))
+
+
+def test_verify_high_checks_the_placed_bake(placed, tmp_path, capsys):
+    """verify --high places both meshes as bake does: the placed GLB's bake passes against the
+    world-space high-poly (before, verify drew LOW unplaced, away from HIGH)."""
+    from bumpkit.cli import main
+
+    _, _, world_high, _ = placed
+    high_path = tmp_path / "high.obj"
+    write_obj(high_path, [world_high])
+    glb = tmp_path / "baked.glb"
+    assert main(["bake", str(PLACED), "--high", str(high_path), "--size", "256", "--samples", "1",
+                 "-o", str(tmp_path / "maps"), "--glb", str(glb)]) == 0
+    capsys.readouterr()
+    rc = main(["verify", str(glb), "--high", str(high_path), "--views", "2", "--size", "160"])
+    err = capsys.readouterr().err
+    assert rc == 0 and "PASS" in err, err

@@ -27,11 +27,14 @@ import numpy as np
 from .. import __version__
 from ..conventions import internal_uv_to_gltf
 from ..errors import InputError, OutputError
-from .gltf_read import _DTYPES, _TYPES, TRIANGLES
-from .images import decode_image
 from ..mesh.model import FileMaterial, MeshFile, Primitive
-from .outputs import atomic_output, check_output, write_bytes_atomic, write_files_atomic
+from .gltf_checks import COMPONENT_DTYPES as _DTYPES
+from .gltf_read import _TYPES, TRIANGLES
+from .gltf_textures import compact as _compact
+from .gltf_textures import drop_normal_textures, image_bytes, normal_map_bytes
+from .gltf_textures import view_refs as _view_refs
 from .mapmeta import KEY, record_from_png
+from .outputs import atomic_output, check_output, write_bytes_atomic, write_files_atomic
 from .png import PNG_SIGNATURE
 from .uris import read_uri
 
@@ -195,32 +198,6 @@ def _accessor_refs(doc):
                 yield attrs[name], (lambda v, a=attrs, n=name: a.__setitem__(n, v))
 
 
-def _view_refs(doc):
-    for acc in doc.accessors or []:
-        if acc.bufferView is not None:
-            yield acc.bufferView, (lambda v, a=acc: setattr(a, "bufferView", v))
-        if acc.sparse is not None:
-            for part in (acc.sparse.indices, acc.sparse.values):
-                yield part.bufferView, (lambda v, p=part: setattr(p, "bufferView", v))
-    for image in doc.images or []:
-        if image.bufferView is not None:
-            yield image.bufferView, (lambda v, i=image: setattr(i, "bufferView", v))
-
-
-def _compact(items: list, refs, drop: set[int]) -> list:
-    """Remove ``drop`` from ``items`` and renumber every reference."""
-    if not drop:
-        return items
-    remap, kept = {}, []
-    for i, item in enumerate(items):
-        if i not in drop:
-            remap[i] = len(kept)
-            kept.append(item)
-    for value, setter in list(refs):
-        setter(remap[value])
-    return kept
-
-
 #: Leading bytes of the image formats glTF 2.0 and its texture extensions embed.
 _IMAGE_SIGNATURES = ((PNG_SIGNATURE, "image/png"), (b"\xff\xd8\xff", "image/jpeg"),
                      (b"\xabKTX 20\xbb\r\n\x1a\n", "image/ktx2"))
@@ -256,42 +233,6 @@ def _load_image_bytes(index: int, image, source: MeshFile) -> tuple[bytes, str]:
     return data, mime
 
 
-
-
-def _linear_png(data: bytes) -> bytes:
-    """Drop the colour-space chunks (sRGB, gAMA, cHRM, iCCP) of a PNG: normal maps are linear data."""
-    out, i = [data[:8]], 8
-    while i + 8 <= len(data):
-        (length,) = struct.unpack(">I", data[i:i + 4])
-        ctype = data[i + 4:i + 8]
-        end = i + 12 + length
-        if ctype not in (b"sRGB", b"gAMA", b"cHRM", b"iCCP"):
-            out.append(data[i:end])
-        i = end
-    return b"".join(out)
-
-
-def normal_map_bytes(normal_map) -> tuple[bytes, str]:
-    """Encoded image bytes and MIME type for ``normal_map`` (a path to a PNG/JPEG, or bytes)."""
-    name = "normal map"
-    if isinstance(normal_map, (str, os.PathLike)):
-        name = str(normal_map)
-        try:
-            data = Path(normal_map).read_bytes()
-        except OSError as exc:
-            raise InputError(f"{name}: cannot read normal map ({exc.strerror})") from None
-    else:
-        data = bytes(normal_map)
-    if data.startswith(PNG_SIGNATURE):
-        mime = "image/png"
-    elif data.startswith(b"\xff\xd8\xff"):
-        mime = "image/jpeg"
-    else:
-        raise InputError(f"{name}: normal map must be a PNG or JPEG image (glTF 2.0 core formats)")
-    # decoded once through the one image path: catches truncated files, applies the
-    # header checks and the current pixel limit
-    decode_image(data, name)
-    return (_linear_png(data) if mime == "image/png" else data), mime
 
 
 def build_document(primitives, *, normal_map=None, occlusion_map=None, source: MeshFile | None = None):
@@ -341,6 +282,12 @@ def _build(primitives, *, normal_map=None, occlusion_map=None, source: MeshFile 
         views_after = {v for v, _ in _view_refs(doc)}
         doc.bufferViews = _compact(doc.bufferViews, _view_refs(doc), views_before - views_after)
 
+    if normal_map is not None and source is not None:
+        # the materials that step 3 gives the new normal texture lose their old one first
+        drop_normal_textures(doc, {p.material for p in primitives if isinstance(p.material, int)
+                                    and p.source_ref is not None}, str(source.path),
+                              str(normal_map) if isinstance(normal_map, (str, os.PathLike)) else "the new normal map",
+                              renumber=used <= _SAFE_EXTENSIONS)
     for acc in doc.accessors:
         if acc.bufferView is None:
             acc.byteOffset = None  # pygltflib defaults it to 0; glTF allows it only with a bufferView
@@ -373,7 +320,7 @@ def _build(primitives, *, normal_map=None, occlusion_map=None, source: MeshFile 
             doc.textures[normal_texture].extras = {KEY: record}
     occlusion_texture = None
     if occlusion_map is not None:  # linear data like a normal map: the same checks and chunk stripping
-        occlusion_texture = texture(*normal_map_bytes(occlusion_map), "occlusion")
+        occlusion_texture = texture(*image_bytes(occlusion_map, "occlusion map")[:2], "occlusion")
 
     # 3. the primitives' vertex data
     new_meshes: list[int] = []

@@ -16,33 +16,35 @@ import numpy as np
 
 from ..errors import InputError
 from ..io.images import read_image
-from ..io.mapmeta import slope_per_texel
 from ..io.meshio import load_mesh
+from ..maps.integrability import MIN_REGION_TEXELS, detect_convention
+from ..maps.normalmap_options import NormalMapOptions, recorded_strength
 from ..io.outputs import check_output, write_bytes_atomic
 from ..mesh.model import MeshArrays
 from ..mesh.tangents.primitive import primitive_tangents
-from ..mesh.transform import transform_arrays
+from ..mesh.scene import scene_arrays
 from ..render.contact import write_contact_sheet
 from ..render.defaults import DEFAULT_THRESHOLD_DEG, DEFAULT_VERIFY_SIZE, DEFAULT_VERIFY_VIEWS
 from ..render.displace import texels_per_unit
 from ..render.materials import Material
 from ..render.prepare import prepare_primitive
 from .normalmap import json_safe, report_dict, verify_mesh
-from .sources import (displacement_scale, fit_slope, integrated_height, mesh_normal_texture, options_slope,
+from .relief import chart_mask
+from .sources import (displacement_scale, fit_slope, integrated_height, mesh_normal_texture,
                       read_normal_map, record_height)
 
 
 def run_verification(mesh_path, height_path=None, *, normal_map=None, convention=None, scale=None,
-                     height_range=None, texel_size=None, texture_size=None, strength=None,
-                     tangents="file", n_views=DEFAULT_VERIFY_VIEWS, size=(DEFAULT_VERIFY_SIZE,) * 2,
+                     options: NormalMapOptions | None = None, tangents="file", n_views=DEFAULT_VERIFY_VIEWS, size=(DEFAULT_VERIFY_SIZE,) * 2,
                      threshold=DEFAULT_THRESHOLD_DEG, report_dir=None, force=False, progress=None,
                      allow_external=False) -> dict:
     """Load, verify the mesh's scene, write report.json + contact_sheet.png; return the report.
 
     The normal map checked is ``normal_map`` (a file), else the mesh's glTF normal texture,
-    else one made from the height. Its strength comes from ``height_range``,
-    ``texel_size``, ``texture_size``, ``strength`` (as ``bumpkit normals`` takes them),
-    else from the options recorded in the map, else from a fit (see
+    else one made from the height. Its strength comes from ``options`` (the
+    :class:`~bumpkit.maps.normalmap_options.NormalMapOptions` it was made with, as ``bumpkit
+    normals`` takes them; only its strength fields matter here), else from the options
+    recorded in the map, else from a fit (see
     :mod:`bumpkit.verify.sources`); ``scale`` overrides the resulting displacement.
     Without ``height_path`` the map is integrated into the height. Instances of the
     file's scene are verified in world space. ``progress`` is called as
@@ -74,13 +76,11 @@ def run_verification(mesh_path, height_path=None, *, normal_map=None, convention
             if record and record.get("convention", "opengl") != "opengl" and convention is None:
                 notices.append(f"{map_label}: made with the {record['convention']} convention, but glTF "
                                "normal textures are opengl; checked as glTF reads it")
-    options = {"height_range": height_range, "texel_size": texel_size, "texture_size": texture_size,
-               "strength": strength}
     k, strength_source = None, None
     if height_path is None:
         if nmap is None:
             raise InputError(f"{mesh_path}: nothing to verify: no height map given and no normal map "
-                             "(none in the mesh's material, none passed as normal_map=)")
+                             "(none in the mesh's material, none given)")
         height, k, mean_slope = integrated_height(nmap, map_convention)
         strength_source = "integrated from the normal map"
         notices.append(f"no height map: the relief is integrated from the normal map (its mean slope, "
@@ -89,10 +89,11 @@ def run_verification(mesh_path, height_path=None, *, normal_map=None, convention
     else:
         height = record_height(read_image(height_path), record)
         if nmap is not None:
-            k = options_slope(options, nmap.shape[1])
+            k = None if options is None else options.check(nmap.shape[1]).slope_per_texel(nmap.shape[1])
             strength_source = "options"
-            if k is None and record is not None:
-                k, strength_source = slope_per_texel(record), "recorded in the normal map"
+            if k is None and recorded_strength(record):
+                k = NormalMapOptions.from_record(record).slope_per_texel(record.get("width", nmap.shape[1]))
+                strength_source = "recorded in the normal map"
             if k is None:
                 k, strength_source = fit_slope(nmap, height), "fitted to the map's x slopes"
                 notices.append(f"{map_label}: its strength is not recorded; fitted slope factor "
@@ -101,27 +102,28 @@ def run_verification(mesh_path, height_path=None, *, normal_map=None, convention
             if k is None:
                 raise InputError(f"{map_label}: cannot tell the strength the normal map was made with; "
                                  "pass height_range and texel_size (or texture_size) as it was made")
-    merged, prepared = [], {}
-    for inst in mesh_file.instances:
-        i = inst.primitive
-        if i not in prepared:
-            prim = mesh_file.primitives[i]
-            where = f"{mesh_path}" + (f" primitive {i}" if len(mesh_file.primitives) > 1 else "")
-            if tex_coord == 1:
-                if prim.uvs1 is None:
-                    raise InputError(f"{where}: the normal texture uses TEXCOORD_1, which the mesh lacks")
-                prim = replace(prim, uvs=prim.uvs1, tangents=None)  # frames follow the map's UV set
-                notices.append(f"{where}: the normal texture uses TEXCOORD_1; tangents computed on it")
-            if tangents != "file":
-                prim, _ = primitive_tangents(prim, method=tangents, allow_unwrap=False, where=where)
-                notices.append(f"{where}: tangents recomputed with {tangents}")
-            arrays, lines = prepare_primitive(prim, Material(), where=where, need_tangents=True)
-            notices.extend(lines)
-            prepared[i] = arrays
-        merged.append(transform_arrays(prepared[i], inst.matrix))
-    if not merged:
+    placed = {inst.primitive for inst in mesh_file.instances}
+    prepared = []
+    for i, prim in enumerate(mesh_file.primitives):
+        if i not in placed:  # not drawn by the scene: nothing to verify
+            prepared.append(MeshArrays(prim.positions, prim.triangles))
+            continue
+        where = f"{mesh_path}" + (f" primitive {i}" if len(mesh_file.primitives) > 1 else "")
+        if tex_coord == 1:
+            if prim.uvs1 is None:
+                raise InputError(f"{where}: the normal texture uses TEXCOORD_1, which the mesh lacks")
+            prim = replace(prim, uvs=prim.uvs1, tangents=None)  # frames follow the map's UV set
+            notices.append(f"{where}: the normal texture uses TEXCOORD_1; tangents computed on it")
+        if tangents != "file":
+            prim, _ = primitive_tangents(prim, method=tangents, allow_unwrap=False, where=where)
+            notices.append(f"{where}: tangents recomputed with {tangents}")
+        arrays, lines = prepare_primitive(prim, Material(), where=where, need_tangents=True)
+        notices.extend(lines)
+        prepared.append(arrays)
+    if not placed:
         raise InputError(f"{mesh_path}: its scene places no mesh (nothing to verify)")
-    arrays = _concatenate(merged)
+    sc = scene_arrays(mesh_file, primitives=prepared, where=str(mesh_path))
+    arrays = MeshArrays(sc.positions, sc.triangles, normals=sc.normals, uvs=sc.uvs, tangents=sc.tangents)
     if scale is None and k is not None:
         tpu = texels_per_unit(arrays.positions, arrays.uvs, arrays.triangles, np.shape(height))
         scale = displacement_scale(k, tpu, np.shape(height), np.shape(nmap))
@@ -134,11 +136,20 @@ def run_verification(mesh_path, height_path=None, *, normal_map=None, convention
                        f"relief the map stands for would rise above {bound['max_relief_fraction']:.0%} of the mesh's "
                        f"size ({bound['bounded_area_share']:.1%} of the surface) the map cannot be represented "
                        "as its relief: the reference is bounded there and those pixels are left out")
+    integrability = None
+    if height_path is None:  # the relief is the map's own: whether it is a height's at all is the check
+        integrability = _integrability(nmap, arrays, map_convention, map_label, notices)
     report = json_safe(report_dict(result, mesh=str(mesh_path),
                          height=str(height_path) if height_path else "integrated from the normal map",
                          normal_map=map_label, convention=map_convention, tangents=tangents,
                          strength={"slope_per_texel": k, "source": strength_source or "default tilt"},
                          size=list(size), notices=notices))
+    verdict = "PASS" if report["passed"] else "FAIL"
+    if integrability is not None:
+        report["integrability"] = json_safe(integrability)
+        if verdict == "PASS" and integrability["verdict"] != map_convention:
+            verdict = "cannot tell" if integrability["verdict"] == "cannot tell" else "FAIL"
+    report["verdict"], report["passed"] = verdict, verdict == "PASS"
     if report_dir is not None:
         report_dir.mkdir(parents=True, exist_ok=True)
         write_contact_sheet(report_dir / "contact_sheet.png", result, force=force, inputs=inputs)
@@ -147,13 +158,18 @@ def run_verification(mesh_path, height_path=None, *, normal_map=None, convention
     return report
 
 
-def _concatenate(parts):
-
-    if len(parts) == 1:
-        return parts[0]
-    offsets = np.cumsum([0] + [len(p.positions) for p in parts[:-1]])
-    def cat(name):
-        values = [getattr(p, name) for p in parts]
-        return None if any(v is None for v in values) else np.concatenate(values).astype(np.float32)
-    return MeshArrays(cat("positions"), np.concatenate([p.triangles + o for p, o in zip(parts, offsets)]).astype(np.int32),
-                      normals=cat("normals"), uvs=cat("uvs"), tangents=cat("tangents"))
+def _integrability(nmap, arrays, convention: str, label: str, notices: list) -> dict:
+    """:func:`bumpkit.maps.integrability.detect_convention` over the map's charts (away from UV
+    stretch), with a notice for a verdict other than ``convention``."""
+    mask = chart_mask(arrays.positions, arrays.uvs, arrays.triangles, np.shape(nmap))
+    verdict, evidence = detect_convention(nmap[..., :3], mask if mask.sum() >= MIN_REGION_TEXELS else None)
+    curls = f"curl {evidence['curl_opengl']:.2f} as opengl, {evidence['curl_directx']:.2f} as directx"
+    if verdict == "mixed":
+        notices.append(f"{label}: its conventions are inconsistent: {evidence['reason']}")
+    elif verdict == "cannot tell":
+        notices.append(f"{label}: cannot tell its green convention from the map alone ({evidence['reason']}); "
+                       "give --height to check it")
+    elif verdict != convention:
+        notices.append(f"{label}: read as {convention} it is not the normal map of any height ({curls}); "
+                       f"it reads as {verdict}")
+    return {"verdict": verdict, "checked_as": convention, **evidence}

@@ -26,20 +26,18 @@ import numpy as np
 
 from ..errors import InputError
 from ..io.images import read_image, read_image_metadata
-from ..io.mapmeta import KEY, decode_record, record_from_png
+from ..io.mapmeta import KEY, read_record, record_from_png
 from ..maps.integrate import normal_slopes, normal_to_height
-from ..maps.normalmap import height_from_image, slope_scale
+from ..maps.normalmap import DEFAULT_EDGE, smooth_height, unit_height
 from ..render.gltfmaterial import texture_bytes
 
 #: options with the names and meaning of ``bumpkit normals``'
-STRENGTH_OPTIONS = ("height_range", "texel_size", "texture_size", "strength")
 
 
 def read_normal_map(path) -> tuple[np.ndarray, dict | None]:
     """(image, record or None) of a normal-map file."""
     image = read_image(path)
-    text = read_image_metadata(path).get(KEY)
-    return image, (decode_record(text, str(path)) if text is not None else None)
+    return image, read_record(read_image_metadata(path).get(KEY), str(path))
 
 
 def mesh_normal_texture(mesh_file) -> dict | None:
@@ -63,7 +61,7 @@ def mesh_normal_texture(mesh_file) -> dict | None:
         where = f"{mesh_file.path} material {m} normal texture"
         data, texture = texture_bytes(mesh_file, info.index, where)
         extras = texture.extras if isinstance(texture.extras, dict) else {}
-        record = decode_record_obj(extras.get(KEY), where) if KEY in extras else record_from_png(data, where)
+        record = read_record(extras.get(KEY), where) if KEY in extras else record_from_png(data, where)
         try:
             image = np.asarray(imagecodecs.imread(data))
         except Exception as exc:  # corrupt embedded image
@@ -73,42 +71,13 @@ def mesh_normal_texture(mesh_file) -> dict | None:
     return None
 
 
-def decode_record_obj(value, where: str) -> dict | None:
-    """A record stored as a JSON object (glTF extras) -> checked options."""
-    import json
-
-    if value is None:
-        return None
-    return decode_record(json.dumps(value), where)
-
-
 def record_height(image: np.ndarray, record: dict | None) -> np.ndarray:
     """(H, W) float32 height in [0, 1] from a height image, as ``bumpkit normals`` read it
     (its channel, invert and blur from ``record``)."""
     record = record or {}
-    h = height_from_image(image, channel=record.get("channel"))
-    if h.dtype.kind != "f":
-        h = h.astype(np.float32) / np.float32(np.iinfo(h.dtype).max)
-    elif np.asarray(image).dtype.kind != "f":
-        h = h / np.float32(np.iinfo(np.asarray(image).dtype).max)
-    h = np.asarray(h, np.float32)
-    if record.get("invert"):
-        h = 1.0 - h
-    if record.get("blur"):
-        from scipy import ndimage
-
-        modes = {"wrap": "wrap", "clamp": "nearest", "reflect": "reflect"}
-        h = ndimage.gaussian_filter(h, float(record["blur"]), mode=modes.get(record.get("edge", "wrap"), "wrap"))
-    return h
-
-
-def options_slope(options: dict, width: int) -> float | None:
-    """k from caller options (any of :data:`STRENGTH_OPTIONS`), or None when none is given."""
-    if not any(options.get(k) is not None for k in STRENGTH_OPTIONS):
-        return None
-    return float(slope_scale(width, height_range=options.get("height_range") or 1.0,
-                             texel_size=options.get("texel_size"), texture_size=options.get("texture_size"),
-                             strength=options.get("strength") if options.get("strength") is not None else 1.0))
+    h = smooth_height(unit_height(image, channel=record.get("channel")), float(record.get("blur") or 0.0),
+                      record.get("edge", DEFAULT_EDGE))
+    return 1.0 - h if record.get("invert") else h
 
 
 def unit_normals(normal_map: np.ndarray) -> np.ndarray:
