@@ -139,6 +139,6 @@ def test_maps_is_a_batch_operation(sheet, tmp_path):
     prep = ops.prepare("maps", sheet["Displacement"], tmp_path / "m", {"make": "ao,cavity", "height-range": 0.02})
     assert [p.name for p in prep.outputs] == [SHEET.split("/")[-1] + "Displacement_ao.png",
                                              SHEET.split("/")[-1] + "Displacement_cavity.png"]
-    status, text = ops.run(prep.argv)
+    status, text, _warnings = ops.run(prep.argv)
     assert status == 0, text
     assert all(p.exists() for p in prep.outputs)

@@ -67,16 +67,18 @@ def _size(text: str) -> tuple[int, int]:
     return (values[-1], values[0])  # (height, width)
 
 
-class _MapsParser(_Parser):
-    """The make-mode parser; a first word naming a subcommand is parsed by that subcommand."""
+def _dispatch_subcommands(parser, subcommands: dict) -> None:
+    """Let ``parser`` (the make mode's, whatever class registered it: the CLI's or a batch
+    recipe's) hand a line whose first word names a subcommand to that subcommand's parser."""
+    own = parser.parse_known_args
 
-    subcommands: dict
-
-    def parse_known_args(self, args=None, namespace=None):
+    def parse_known_args(args=None, namespace=None):
         args = list(sys.argv[1:] if args is None else args)
-        if args and args[0] in getattr(self, "subcommands", {}):
-            return self.subcommands[args[0]].parse_known_args(args[1:], namespace)
-        return super().parse_known_args(args, namespace)
+        if args and args[0] in subcommands:
+            return subcommands[args[0]].parse_known_args(args[1:], namespace)
+        return own(args, namespace)
+
+    parser.parse_known_args = parse_known_args
 
 
 def _verbose(p) -> None:
@@ -92,7 +94,6 @@ def register(sub) -> None:
                     "(dark in creases), edge (white on convex edges) and ambient occlusion. Or run a subcommand: "
                     + "; ".join(f"`{k}` ({v})" for k, v in SUBCOMMANDS.items())
                     + ". `bumpkit maps SUBCOMMAND --help` for each.")
-    p.__class__ = _MapsParser
     p.add_argument("input", metavar="INPUT", type=Path, help="height map or normal map (PNG, TIFF, EXR)")
     p.add_argument("--make", type=op_list(MAKEABLE, "map"), default=list(d.make), metavar="MAP[,MAP...]",
                    help=f"maps to make: {', '.join(MAKEABLE)} (default: {','.join(d.make)})")
@@ -128,14 +129,15 @@ def register(sub) -> None:
     add_max_pixels(p)
     p.add_argument("-f", "--force", action="store_true", help="overwrite existing outputs")
     p.set_defaults(func=run_make)
-    p.subcommands = {}
+    subcommands = {}
+    _dispatch_subcommands(p, subcommands)
 
     def child(name, description):
         c = _Parser(prog=f"bumpkit maps {name}", description=description)  # `bumpkit: error:` lines
         _verbose(c)
         add_max_pixels(c)
         c.add_argument("-f", "--force", action="store_true", help="overwrite the output if it exists")
-        p.subcommands[name] = c
+        subcommands[name] = c
         return c
 
     b = child("blend", SUBCOMMANDS["blend"] + " (Barre-Brisebois and Hill, 2012). The output has the base's "

@@ -119,7 +119,10 @@ def _mean_of_blurs(image: np.ndarray, scales, edge: str) -> np.ndarray:
     the one texel at the border)."""
     from scipy import fft
 
+    from .. import _native
+
     H, W = image.shape
+    workers = _native.threads()  # this process's share of the CPUs, as the C kernels use
     if edge == "wrap":
         fy, fx = fft.fftfreq(H)[:, None], fft.rfftfreq(W)[None, :]
     else:
@@ -129,12 +132,12 @@ def _mean_of_blurs(image: np.ndarray, scales, edge: str) -> np.ndarray:
                    * np.exp(-2 * np.pi ** 2 * s * s * fx * fx).astype(np.float32) for s in scales)
     transfer *= np.float32(1 / len(scales))
     if edge == "wrap":
-        spectrum = fft.rfft2(image, workers=-1)
+        spectrum = fft.rfft2(image, workers=workers)
         spectrum *= transfer
-        return fft.irfft2(spectrum, s=(H, W), workers=-1).astype(np.float32)
-    spectrum = fft.dctn(image, type=2, workers=-1)
+        return fft.irfft2(spectrum, s=(H, W), workers=workers).astype(np.float32)
+    spectrum = fft.dctn(image, type=2, workers=workers)
     spectrum *= transfer
-    return fft.idctn(spectrum, type=2, workers=-1).astype(np.float32)
+    return fft.idctn(spectrum, type=2, workers=workers).astype(np.float32)
 
 
 def central_difference(a: np.ndarray, axis: int, edge: str) -> np.ndarray:

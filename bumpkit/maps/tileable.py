@@ -56,7 +56,10 @@ def smooth_component(image) -> np.ndarray:
     float32 input, else float64)."""
     from scipy import fft
 
+    from .. import _native
+
     u, flat = _channels(image)
+    workers = _native.threads()  # this process's share of the CPUs, as the C kernels use
     H, W = u.shape[:2]
     v = np.zeros_like(u)
     v[0] += u[-1] - u[0]
@@ -67,10 +70,10 @@ def smooth_component(image) -> np.ndarray:
     r = np.cos(2 * np.pi * np.arange(W) / W)[None, :]
     denom = (2 * q + 2 * r - 4)[:, : W // 2 + 1]  # the half spectrum of a real image
     denom[0, 0] = 1.0
-    S = fft.rfft2(v, axes=(0, 1), workers=-1)
+    S = fft.rfft2(v, axes=(0, 1), workers=workers)
     S /= denom[..., None].astype(u.dtype)
     S[0, 0] = 0
-    s = fft.irfft2(S, s=(H, W), axes=(0, 1), workers=-1).astype(u.dtype, copy=False)
+    s = fft.irfft2(S, s=(H, W), axes=(0, 1), workers=workers).astype(u.dtype, copy=False)
     return s[..., 0] if flat else s
 
 
