@@ -2,7 +2,7 @@
 
 ``bumpkit maps INPUT --make curvature,ao -o DIR`` makes maps from a height or normal map;
 ``bumpkit maps SUBCOMMAND ...`` runs one of the other tools (:data:`SUBCOMMANDS`). Thin layer:
-parse -> the library's ``*_files`` function (:mod:`bumpkit.maps.files`) -> one summary line per
+parse -> the library's ``*_files`` function (:mod:`bumpkit.io.mapfiles`) -> one summary line per
 output. Choices and defaults are the library's constants.
 
 The make mode is the parser registered as ``maps`` (so a batch recipe's ``op = "maps"`` step
@@ -17,8 +17,9 @@ import sys
 from pathlib import Path
 
 from ..conventions import CONVENTIONS
-from ..maps import channels, detail_blend, files, height_ao, tileable
-from ..maps.files import MAKEABLE, MAPS_DEFAULTS, SOURCES, MapsOptions
+from ..io import mapfiles as files
+from ..maps import channels, detail_blend, height_ao, tileable
+from ..io.mapfiles import MAKEABLE, MAPS_DEFAULTS, SOURCES, MapsOptions
 from ..maps.normalmap import CHANNELS, EDGES, KERNELS
 from . import _Parser
 from .argtypes import (

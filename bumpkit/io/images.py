@@ -31,7 +31,7 @@ import numpy as np
 from ..errors import InputError, OutputError
 from .imageheader import EXR_MAGIC, ImageHeader, read_header
 from .outputs import atomic_output
-from .mapmeta import png_texts, png_with_text
+from .mapmeta import KEY, png_texts, png_with_text, read_record
 from .png import PNG_SIGNATURE, write_png
 
 #: Default pixel limit: 16384 x 16384. A 16-bit RGBA image that size is 2 GiB decoded.
@@ -446,6 +446,13 @@ def read_image_metadata(path: str | os.PathLike) -> dict[str, str]:
         except (RuntimeError, TypeError):
             return {}
     return {}
+
+
+def read_normal_map(path: str | os.PathLike) -> tuple[np.ndarray, dict | None]:
+    """(image, ``bumpkit:normals`` record or None) of a normal-map file (:mod:`bumpkit.io.mapmeta`;
+    a corrupt record is a warning and None)."""
+    image = read_image(path)
+    return image, read_record(read_image_metadata(path).get(KEY), str(path))
 
 
 def _check_eight_bit(out: Path, arr: np.ndarray) -> None:

@@ -38,6 +38,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..conventions import DEFAULT_CONVENTION, GREEN_SIGN
+from .. import _native
 from ..errors import InputError
 from .normalmap import (
     DEFAULT_EDGE,
@@ -118,8 +119,6 @@ def _mean_of_blurs(image: np.ndarray, scales, edge: str) -> np.ndarray:
     half-sample mirror extension (so clamp is treated as reflect, a difference confined to
     the one texel at the border)."""
     from scipy import fft
-
-    from .. import _native
 
     H, W = image.shape
     workers = _native.threads()  # this process's share of the CPUs, as the C kernels use

@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .. import _native
 from ..errors import InputError
 from .normalmap import (
     _NDIMAGE_MODE,
@@ -137,8 +138,6 @@ def height_ao(height, *, radius: float | None = None, directions: int = DEFAULT_
                            texel_size=texel_size, texture_size=texture_size, strength=strength, edge=edge)
     if method == "raymarch":
         return _raymarch(h, scale, r, directions, elevations, edge)
-    from .. import _native
-
     H, W = h.shape
     off, dist = horizon_offsets(directions, steps, r)
     R = int(np.abs(off).max())

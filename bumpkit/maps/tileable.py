@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .. import _native
 from ..errors import InputError
 
 DEFAULT_BAND = 32
@@ -55,8 +56,6 @@ def smooth_component(image) -> np.ndarray:
     """Moisan's smooth component s of ``image`` (same shape, mean zero per channel; float32 for
     float32 input, else float64)."""
     from scipy import fft
-
-    from .. import _native
 
     u, flat = _channels(image)
     workers = _native.threads()  # this process's share of the CPUs, as the C kernels use

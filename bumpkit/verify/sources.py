@@ -25,19 +25,13 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import InputError
-from ..io.images import read_image, read_image_metadata
+from ..io.images import read_image, read_normal_map  # noqa: F401  (verify's callers import it from here)
 from ..io.mapmeta import KEY, read_record, record_from_png
 from ..maps.integrate import normal_slopes, normal_to_height
 from ..maps.normalmap import DEFAULT_EDGE, smooth_height, unit_height
 from ..render.gltfmaterial import texture_bytes
 
 #: options with the names and meaning of ``bumpkit normals``'
-
-
-def read_normal_map(path) -> tuple[np.ndarray, dict | None]:
-    """(image, record or None) of a normal-map file."""
-    image = read_image(path)
-    return image, read_record(read_image_metadata(path).get(KEY), str(path))
 
 
 def mesh_normal_texture(mesh_file) -> dict | None:

@@ -1,4 +1,5 @@
-"""The texture-space toolkit at the file level: read, check the image's kind, compute, write.
+"""The texture-space toolkit (:mod:`bumpkit.maps`) at the file level: read, check the image's kind,
+compute, write.
 
 One function per ``bumpkit maps`` command. Each checks every output before the work (an
 existing one is refused without ``force``, an input is never overwritten), reads its
@@ -18,18 +19,17 @@ import numpy as np
 
 from ..conventions import DEFAULT_CONVENTION
 from ..errors import InputError, OutputError
-from ..io.images import quantise, read_image, unit_samples, write_image
-from ..io.outputs import check_output
-from ..verify.sources import read_normal_map
-from . import channels, curvature, detail_blend, height_ao, normal_utils, tileable
-from .image_kinds import (
+from .images import quantise, read_image, read_normal_map, unit_samples, write_image
+from .outputs import check_output
+from ..maps import channels, curvature, detail_blend, height_ao, normal_utils, tileable
+from ..maps.image_kinds import (
     check_gray,
     check_height_map,
     check_normal_map,
     looks_like_normal_map,
 )
-from .integrate import normal_to_height
-from .normalmap import (
+from ..maps.integrate import normal_to_height
+from ..maps.normalmap import (
     DEFAULT_EDGE,
     DEFAULT_KERNEL,
     NormalMapOptions,
