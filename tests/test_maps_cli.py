@@ -142,3 +142,54 @@ def test_maps_is_a_batch_operation(sheet, tmp_path):
     status, text, _warnings = ops.run(prep.argv)
     assert status == 0, text
     assert all(p.exists() for p in prep.outputs)
+
+
+def fbm(n=256, seed=0):
+    """Isotropic fBm-like relief (power-law spectrum), tileable."""
+    rng = np.random.default_rng(seed)
+    f = np.hypot(np.fft.fftfreq(n)[:, None], np.fft.fftfreq(n)[None, :])
+    f[0, 0] = 1
+    spec = (rng.standard_normal((n, n)) + 1j * rng.standard_normal((n, n))) / f ** 1.8
+    spec[0, 0] = 0
+    h = np.fft.ifft2(spec).real
+    return (h - h.min()) / (h.max() - h.min())
+
+
+def detect(capsys, path):
+    assert main(["maps", "detect", str(path)]) == 0
+    out = capsys.readouterr()
+    return out.out.strip(), out.err
+
+
+def test_detect_every_fixture_set_and_synthetic_maps(fixtures_dir, tmp_path, capsys):
+    sets = sorted(fixtures_dir.glob("textures/**/*_NormalGL.png"))
+    assert sets
+    for gl in sets:
+        assert detect(capsys, gl)[0] == "opengl"
+        assert detect(capsys, gl.with_name(gl.name.replace("NormalGL", "NormalDX")))[0] == "directx"
+    h = fbm()
+    for conv in ("opengl", "directx"):
+        write_image(tmp_path / f"{conv}.png", encode_normals(height_to_normal(h, height_range=40, convention=conv), 16))
+        assert detect(capsys, tmp_path / f"{conv}.png")[0] == conv
+    x = np.arange(256)
+    ridges = np.tile(np.sin(2 * np.pi * x / 32) + 0.3 * np.sin(2 * np.pi * x / 7), (256, 1))
+    write_image(tmp_path / "ridges.png", encode_normals(height_to_normal(ridges, height_range=4), 16))
+    verdict, err = detect(capsys, tmp_path / "ridges.png")
+    assert verdict == "cannot tell" and "one texture axis" in err
+
+
+def test_detect_warns_when_the_record_disagrees(tmp_path, capsys):
+    h = fbm(128, seed=3)
+    assert main(["normals", "--height-range", "40", "--bits", "16", "-o", str(tmp_path / "n.png"),
+                 _write_height(tmp_path, h)]) == 0
+    capsys.readouterr()
+    from bumpkit.maps.normal_utils import flip_green
+    write_image(tmp_path / "lie.png", flip_green(read_image(tmp_path / "n.png")),
+                metadata={"bumpkit:normals": '{"convention":"opengl","version":1}'})
+    verdict, err = detect(capsys, tmp_path / "lie.png")
+    assert verdict == "directx" and "record says opengl" in err
+
+
+def _write_height(tmp_path, h) -> str:
+    write_image(tmp_path / "h.png", np.floor(h * 65535 + 0.5).astype(np.uint16))
+    return str(tmp_path / "h.png")

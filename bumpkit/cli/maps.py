@@ -33,6 +33,7 @@ from .argtypes import (
 )
 
 SUBCOMMANDS = {
+    "detect": "say whether a normal map is OpenGL or DirectX (or that it cannot tell), from its integrability",
     "blend": "blend a detail normal map into a base normal map (RNM, UDN, Whiteout, partial derivative)",
     "tileable": "make a height, colour or normal map tile (Moisan periodic+smooth, or offset and blend)",
     "pack-orm": "pack occlusion, roughness and metallic maps into glTF's ORM image",
@@ -141,6 +142,12 @@ def register(sub) -> None:
         subcommands[name] = c
         return c
 
+    e = child("detect", SUBCOMMANDS["detect"] + ": the RMS curl of its slopes read each way (a share in [0, 1]; "
+              "near 0 for the right reading). Prints the verdict on stdout (opengl, directx, cannot tell or "
+              "mixed) and the evidence on stderr; warns when the map's record says otherwise.")
+    e.add_argument("image", metavar="NORMALMAP", type=Path)
+    e.set_defaults(func=run_detect)
+
     b = child("blend", SUBCOMMANDS["blend"] + " (Barre-Brisebois and Hill, 2012). The output has the base's "
               "size and bit depth.")
     b.add_argument("base", metavar="BASE", type=Path, help="base normal map")
@@ -216,6 +223,19 @@ def run_make(args) -> int:
     for name, path in written.items():
         _say(f"{args.input} -> {path}: {name}")
     _say(f"{args.input}: {'; '.join(extra)}; {times}")
+    return 0
+
+
+def run_detect(args) -> int:
+    _, s = files.detect_files(args.image)
+    ev = s["evidence"]
+    parts = "; ".join(f"{r['texels']} texels: {r['curl_opengl']:.3f} / {r['curl_directx']:.3f} {r['verdict']}"
+                      for r in ev["regions"])
+    _say(f"{args.image}: {s['verdict']}: {ev['reason']}" + (f" (parts: {parts})" if s["verdict"] == "mixed" else ""))
+    if s["disagrees"]:
+        _say(f"bumpkit: warning: {args.image}: its bumpkit:normals record says {s['recorded']}, its pixels say "
+             f"{s['verdict']}")
+    print(s["verdict"])
     return 0
 
 

@@ -28,6 +28,7 @@ from ..maps.image_kinds import (
     check_normal_map,
     looks_like_normal_map,
 )
+from ..maps.integrability import detect_convention
 from ..maps.integrate import normal_to_height
 from ..maps.normalmap import (
     DEFAULT_EDGE,
@@ -268,3 +269,16 @@ def resize_files(src, out, size: tuple[int, int], *, edge=DEFAULT_EDGE, force=Fa
     image = check_normal_map(read_image(src), str(src))
     n = normal_utils.resize_normals(decode_normals(image), size, edge=edge)
     return {"output": write_image(out, _normal_image_out(n, image), force=force, inputs=[src])}, {}
+
+
+def detect_files(src):
+    """Which green convention a normal map's pixels point to
+    (:func:`bumpkit.maps.integrability.detect_convention`), beside what its ``bumpkit:normals``
+    record says. Returns ``({}, summary)``: ``verdict``, ``evidence``, ``recorded`` (or None)
+    and ``disagrees`` (the record names the other convention than a clear verdict)."""
+    image, record = read_normal_map(src)
+    check_normal_map(image, str(src))
+    verdict, evidence = detect_convention(image)
+    recorded = (record or {}).get("convention")
+    disagrees = recorded is not None and verdict in ("opengl", "directx") and recorded != verdict
+    return {}, {"verdict": verdict, "evidence": evidence, "recorded": recorded, "disagrees": disagrees}
