@@ -100,8 +100,7 @@ def mean_curvature(normals, *, texel_size: float = 1.0, convention: str = DEFAUL
     """
     n = _check(normals, convention, edge, texel_size)
     scales = check_scales(scales)
-    nx = n[:, :, 0].astype(np.float32, copy=False)
-    ny = n[:, :, 1].astype(np.float32, copy=False)
+    nx, ny = n[:, :, 0], n[:, :, 1]
     # div = d nx / dx + d ny / dy, world y = -GREEN_SIGN * row; central differences span 2 texels
     div = central_difference(nx, 1, edge)
     div -= np.float32(GREEN_SIGN[convention]) * central_difference(ny, 0, edge)
@@ -140,16 +139,20 @@ def _mean_of_blurs(image: np.ndarray, scales, edge: str) -> np.ndarray:
 
 
 def central_difference(a: np.ndarray, axis: int, edge: str) -> np.ndarray:
-    """``a[i + 1] - a[i - 1]`` along ``axis`` (float32), the neighbours past the border taken by
-    ``edge``: wrap, or clamp and reflect (both repeat the border texel one step out)."""
-    a = np.moveaxis(a, axis, 0)
+    """``a[i + 1] - a[i - 1]`` along ``axis`` (0: rows, 1: columns) of an (H, W) array, as
+    float32, the neighbours past the border taken by ``edge``: wrap, or clamp and reflect
+    (both repeat the border texel one step out)."""
+    a = np.ascontiguousarray(a, np.float32)
     out = np.empty(a.shape, np.float32)
-    np.subtract(a[2:], a[:-2], out=out[1:-1])
-    if edge == "wrap":
-        out[0], out[-1] = a[1] - a[-1], a[0] - a[-2]
+    if axis == 0:
+        np.subtract(a[2:], a[:-2], out=out[1:-1])
+        np.subtract(a[1], a[-1] if edge == "wrap" else a[0], out=out[0])
+        np.subtract(a[0] if edge == "wrap" else a[-1], a[-2], out=out[-1])
     else:
-        out[0], out[-1] = a[1] - a[0], a[-1] - a[-2]
-    return np.moveaxis(out, 0, axis)
+        np.subtract(a[:, 2:], a[:, :-2], out=out[:, 1:-1])
+        np.subtract(a[:, 1], a[:, -1] if edge == "wrap" else a[:, 0], out=out[:, 0])
+        np.subtract(a[:, 0] if edge == "wrap" else a[:, -1], a[:, -2], out=out[:, -1])
+    return out
 
 
 def texel_size_of(options: NormalMapOptions, width: int) -> float:
