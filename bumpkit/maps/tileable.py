@@ -60,19 +60,20 @@ def smooth_component(image) -> np.ndarray:
     u, flat = _channels(image)
     workers = _native.threads()  # this process's share of the CPUs, as the C kernels use
     H, W = u.shape[:2]
-    v = np.zeros_like(u)
-    v[0] += u[-1] - u[0]
-    v[-1] += u[0] - u[-1]
-    v[:, 0] += u[:, -1] - u[:, 0]
-    v[:, -1] += u[:, 0] - u[:, -1]
+    planes = np.ascontiguousarray(np.moveaxis(u, 2, 0))  # (C, H, W): each transform on contiguous rows
+    v = np.zeros(planes.shape, u.dtype)
+    v[:, 0] += planes[:, -1] - planes[:, 0]
+    v[:, -1] += planes[:, 0] - planes[:, -1]
+    v[:, :, 0] += planes[:, :, -1] - planes[:, :, 0]
+    v[:, :, -1] += planes[:, :, 0] - planes[:, :, -1]
     q = np.cos(2 * np.pi * np.arange(H) / H)[:, None]
-    r = np.cos(2 * np.pi * np.arange(W) / W)[None, :]
-    denom = (2 * q + 2 * r - 4)[:, : W // 2 + 1]  # the half spectrum of a real image
+    r = np.cos(2 * np.pi * np.arange(W // 2 + 1) / W)[None, :]
+    denom = 2 * q + 2 * r - 4  # the half spectrum of a real image
     denom[0, 0] = 1.0
-    S = fft.rfft2(v, axes=(0, 1), workers=workers)
-    S /= denom[..., None].astype(u.dtype)
-    S[0, 0] = 0
-    s = fft.irfft2(S, s=(H, W), axes=(0, 1), workers=workers).astype(u.dtype, copy=False)
+    S = fft.rfft2(v, workers=workers)
+    S /= denom.astype(u.dtype)
+    S[:, 0, 0] = 0
+    s = np.moveaxis(fft.irfft2(S, s=(H, W), workers=workers).astype(u.dtype, copy=False), 0, 2)
     return s[..., 0] if flat else s
 
 
