@@ -79,3 +79,21 @@ def test_bad_input_is_refused():
         C.mean_curvature(np.zeros((4, 4)))
     with pytest.raises(InputError, match="scales"):
         C.mean_curvature(np.dstack([np.zeros((4, 4))] * 2 + [np.ones((4, 4))]), scales=(-1,))
+
+
+@pytest.mark.parametrize("bits", [8, 16, 32])
+@pytest.mark.parametrize("edge", ["wrap", "clamp", "reflect"])
+@pytest.mark.parametrize("convention", ["opengl", "directx"])
+def test_the_fused_kernel_is_the_numpy_divergence(bits, edge, convention):
+    from bumpkit.maps.normalmap import decode_normals, encode_normals
+
+    rng = np.random.default_rng(11)
+    from scipy import ndimage
+    h = ndimage.gaussian_filter(rng.standard_normal((37, 53)), 2, mode="wrap") * 20
+    img = encode_normals(height_to_normal(h, convention=convention), bits)
+    if bits == 8:
+        img = np.dstack([img, np.full(img.shape[:2], 7, np.uint8)])  # an alpha channel is skipped
+    got = C.normal_map_curvature(img, texel_size=0.5, convention=convention, edge=edge, scales=(0,))
+    want = C.mean_curvature(decode_normals(img), texel_size=0.5, convention=convention, edge=edge, scales=(0,))
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-6)
+    assert np.abs(want).max() > 0.05

@@ -87,14 +87,14 @@ def main() -> int:
     ref = best_of(lambda: height_to_normal_map(h, height_range=HEIGHT_RANGE), args.repeat)
     print(f"\n[1] in-process, beside height_to_normal_map (bumpkit normals' work): {ref:6.2f} s")
     rows = [
-        ("curvature from normals (4 scales)", lambda: curvature.curvature_map(curvature.mean_curvature(
-            decode_normals(texels))),
+        ("curvature from an 8-bit normal map (4 scales)", lambda: curvature.curvature_map(
+            curvature.normal_map_curvature(texels)),
          lambda: numpy_curvature(decode_normals(texels), curvature.DEFAULT_SCALES)),
         ("curvature from height (4 scales)", lambda: curvature.curvature_map(curvature.height_curvature(
             h, height_range=HEIGHT_RANGE)), None),
-        ("curvature + cavity + edge from normals", lambda: (lambda H: [f(H) for f in (
+        ("curvature + cavity + edge from the normal map", lambda: (lambda H: [f(H) for f in (
             curvature.curvature_map, curvature.cavity_map, curvature.edge_mask)])(
-                curvature.mean_curvature(decode_normals(texels))), None),
+                curvature.normal_map_curvature(texels)), None),
         ("AO from height (16 directions, 12 steps)", lambda: height_ao.height_ao(h, height_range=HEIGHT_RANGE),
          lambda: numpy_ao(h, HEIGHT_RANGE, 16, 12, height_ao.DEFAULT_RADIUS_TEXELS)),
         ("blend RNM (detail tiled 4x)", lambda: encode_normals(detail_blend.blend_normals(

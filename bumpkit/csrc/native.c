@@ -76,6 +76,9 @@
  * height_ao(height, *, rows, cols, offsets, factor, out)     maps/height_ao.py
  *     in: (H, W) f32, (2R + 1, H) i64, (W + 2R,) i64, (D, S, 2) i64, (D, S) f32;
  *     out: (H, W) f32. Horizon-based AO, D directions of S samples each.
+ * normal_divergence(texels, *, rows, cols, green, scale, out)  maps/curvature.py
+ *     in: (H, W, C >= 3) u8, u16 or f32, (3, H) i64, (3, W) i64; out: (H, W) f32.
+ *     Decode, normalise and take the divergence of n_xy in one pass.
  *
  * threads() -> int                                             batch/worker.py, maps/
  *     The threads a call starts in this process (bk_workers: BUMPKIT_THREADS if set,
@@ -91,7 +94,7 @@ int bk_texels_constants(PyObject *module); /* texels.c */
 extern PyMethodDef bk_objparse_methods[], bk_png_methods[], bk_normalmap_methods[],
     bk_weld_methods[], bk_lengyel_methods[], bk_frame_repair_methods[],
     bk_mikktspace_methods[], bk_rays_methods[], bk_texels_methods[], bk_bake_methods[], bk_dilate_methods[],
-    bk_height_ao_methods[];
+    bk_height_ao_methods[], bk_curvature_methods[];
 
 static PyObject *bk_threads(PyObject *self, PyObject *noargs)
 {
@@ -111,14 +114,14 @@ static PyMethodDef *tables[] = {
     bk_objparse_methods, bk_png_methods, bk_normalmap_methods, bk_weld_methods,
     bk_lengyel_methods, bk_frame_repair_methods, bk_mikktspace_methods,
     bk_rays_methods, bk_texels_methods, bk_bake_methods, bk_dilate_methods,
-    bk_height_ao_methods,
+    bk_height_ao_methods, bk_curvature_methods,
 };
 
 static struct PyModuleDef native_def = {
     PyModuleDef_HEAD_INIT, "bumpkit._native",
     "bumpkit's C kernels (OBJ parsing, PNG filtering, normal-map encoding, welding, UV "
     "rasterising, Lengyel and MikkTSpace tangents, frame repair, ray casting through Embree, "
-    "high-poly baking, chart padding, height-field AO).",
+    "high-poly baking, chart padding, height-field AO, normal-map divergence).",
     -1, NULL, NULL, NULL, NULL, NULL};
 
 PyMODINIT_FUNC PyInit__native(void)

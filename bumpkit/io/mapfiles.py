@@ -136,8 +136,8 @@ def make_maps_files(src, out_dir, options: MapsOptions = MAPS_DEFAULTS, *, force
     if {"curvature", "cavity", "edge"} & set(options.make):
         t0 = time.perf_counter()
         if kind == "normal":
-            H = curvature.mean_curvature(decode_normals(image), texel_size=texel, convention=convention,
-                                         edge=options.edge, scales=options.scales)
+            H = curvature.normal_map_curvature(image, texel_size=texel, convention=convention,
+                                               edge=options.edge, scales=options.scales)
         else:
             H = curvature.height_curvature(height_from_image(image, channel=options.channel), nm,
                                            scales=options.scales)

@@ -45,6 +45,7 @@ from .normalmap import (
     EDGES,
     NormalMapOptions,
     height_to_normal,
+    neighbour_index,
 )
 
 #: Gaussian sigmas (texels) of the multi-scale curvature; 0 is the unblurred divergence
@@ -136,6 +137,32 @@ def _mean_of_blurs(image: np.ndarray, scales, edge: str) -> np.ndarray:
     spectrum = fft.dctn(image, type=2, workers=workers)
     spectrum *= transfer
     return fft.idctn(spectrum, type=2, workers=workers).astype(np.float32)
+
+
+def normal_map_curvature(image, *, texel_size: float = 1.0, convention: str = DEFAULT_CONVENTION,
+                         edge: str = DEFAULT_EDGE, scales=DEFAULT_SCALES) -> np.ndarray:
+    """:func:`mean_curvature` of an *encoded* normal map ``(H, W, 3|4)`` (uint8, uint16 or float
+    (n + 1) / 2, as :func:`bumpkit.maps.normalmap.decode_normals` reads it), decoded,
+    normalised and differenced in one pass in C (``bumpkit/csrc/curvature.c``), without the
+    decoded map's full-size arrays. Same result as ``mean_curvature(decode_normals(image))``
+    to float rounding."""
+    img = np.asarray(image)
+    if img.ndim != 3 or img.shape[2] not in (3, 4):
+        raise InputError(f"normal map of shape {img.shape}: expected (H, W, 3) or (H, W, 4)")
+    if img.dtype.kind == "f":
+        img = img.astype(np.float32, copy=False)
+        if not np.isfinite(img[..., :3]).all():
+            raise InputError("normal map contains NaN or Inf")
+    elif img.dtype not in (np.uint8, np.uint16):
+        raise InputError(f"normal map of dtype {img.dtype}: expected uint8, uint16 or float")
+    _check(np.zeros((1, 1, 3), np.float32), convention, edge, texel_size)
+    scales = check_scales(scales)
+    H, W = img.shape[:2]
+    div = np.empty((H, W), np.float32)
+    _native.normal_divergence(np.ascontiguousarray(img), rows=neighbour_index(H, edge, 1),
+                              cols=neighbour_index(W, edge, 1), green=float(GREEN_SIGN[convention]),
+                              scale=0.25 / texel_size, out=div)
+    return div if scales == (0.0,) else _mean_of_blurs(div, scales, edge)
 
 
 def central_difference(a: np.ndarray, axis: int, edge: str) -> np.ndarray:
