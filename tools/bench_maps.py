@@ -120,6 +120,7 @@ def main() -> int:
             work = Path(tmp)
             write_image(work / "h.png", np.floor(h * 255 + 0.5).astype(np.uint8))
             write_image(work / "n.png", texels)
+            write_image(work / "d.png", detail)
             exe = [sys.executable, "-m", "bumpkit"]
             print(f"\n[2] CLI end to end, {n}^2 8-bit PNG in, 8-bit PNG out (best of {args.repeat}, load {load()})")
 
@@ -138,8 +139,22 @@ def main() -> int:
                                                         "--height-range", str(HEIGHT_RANGE)]),
                     ("maps --make curvature (normal map)", ["maps", str(work / "n.png"), "--make", "curvature"]),
                     ("maps --make ao (height)", ["maps", str(work / "h.png"), "--make", "ao",
-                                                 "--height-range", str(HEIGHT_RANGE)])):
+                                                 "--height-range", str(HEIGHT_RANGE)]),
+                    ("maps --make curvature,cavity,edge,ao (height)", ["maps", str(work / "h.png"), "--make",
+                                                                       "curvature,cavity,edge,ao", "--height-range",
+                                                                       str(HEIGHT_RANGE)])):
                 t = wall(argv + ["-o", str(work / "m")])
+                print(f"    {label:44s} {t:6.2f} s {t / ref:8.2f}x")
+            n_png = str(work / "n.png")
+            for label, argv in (
+                    ("maps blend (RNM, detail tiled 4x)", ["maps", "blend", n_png, str(work / "d.png"),
+                                                          "--detail-scale", "4"]),
+                    ("maps tileable (normal map)", ["maps", "tileable", n_png]),
+                    ("maps flip-green", ["maps", "flip-green", n_png]),
+                    ("maps renormalize", ["maps", "renormalize", n_png]),
+                    ("maps resize --size 2048", ["maps", "resize", n_png, "--size", "2048"]),
+                    ("maps pack-orm (three 8-bit maps)", ["maps", "pack-orm", *[str(work / "h.png")] * 3])):
+                t = wall(argv + ["-o", str(work / "out.png")])
                 print(f"    {label:44s} {t:6.2f} s {t / ref:8.2f}x")
     print(f"\nload average at end: {load()}")
     return 0

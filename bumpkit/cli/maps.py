@@ -16,10 +16,11 @@ import argparse
 import sys
 from pathlib import Path
 
-from ..conventions import CONVENTIONS
+from ..conventions import CONVENTIONS, DEFAULT_CONVENTION
 from ..io import mapfiles as files
 from ..maps import channels, detail_blend, height_ao, tileable
 from ..io.mapfiles import MAKEABLE, MAPS_DEFAULTS, SOURCES, MapsOptions
+from ..maps.curvature import MAX_SCALE
 from ..maps.normalmap import CHANNELS, EDGES, KERNELS
 from . import _Parser
 from .argtypes import (
@@ -53,8 +54,8 @@ def _scales(text: str) -> tuple[float, ...]:
         values = tuple(float(v) for v in text.split(","))
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected comma-separated sigmas in texels, got {text!r}") from None
-    if not values or not all(0 <= v <= 256 for v in values):
-        raise argparse.ArgumentTypeError(f"each scale must be in [0, 256] texels: {text!r}")
+    if not values or not all(0 <= v <= MAX_SCALE for v in values):
+        raise argparse.ArgumentTypeError(f"each scale must be in [0, {MAX_SCALE:g}] texels: {text!r}")
     return values
 
 
@@ -159,7 +160,8 @@ def register(sub) -> None:
     b.add_argument("--detail-scale", type=positive_float, default=detail_blend.DEFAULT_DETAIL_SCALE, metavar="K",
                    help="times the detail repeats across the base")
     b.add_argument("--mask", type=Path, default=None, help="gray image in [0, 1] scaling the detail per texel")
-    b.add_argument("--convention", choices=CONVENTIONS, default="opengl", help="base's (and the output's) convention")
+    b.add_argument("--convention", choices=CONVENTIONS, default=DEFAULT_CONVENTION,
+                   help="base's (and the output's) convention")
     b.add_argument("--detail-convention", choices=CONVENTIONS, default=None, help="detail's (default: the base's)")
     b.set_defaults(func=run_blend)
 
@@ -240,8 +242,6 @@ def run_detect(args) -> int:
 
 
 def run_blend(args) -> int:
-    if args.detail_convention is None:
-        args.detail_convention = args.convention
     written, _ = files.blend_files(args.base, args.detail, args.output, method=args.method,
                                    detail_strength=args.detail_strength, detail_scale=args.detail_scale,
                                    mask=args.mask, convention=args.convention,
