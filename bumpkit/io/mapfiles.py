@@ -256,10 +256,9 @@ def renormalize_files(src, out, *, force=False):
     image = read_image(src)
     if image.ndim != 3 or image.shape[2] < 3:
         check_normal_map(image, str(src))  # the one-line refusal of a 1-channel image
-    checks = normal_utils.normal_checks(image)
+    n, checks = normal_utils.renormalize(image, checks=True)
     if checks.looks_like_height:
         raise InputError(f"{src}: {checks.summary()}; refusing to renormalise it")
-    n = normal_utils.renormalize(image)
     return {"output": write_image(out, _normal_image_out(n, image), force=force, inputs=[src])}, {"checks": checks}
 
 

@@ -82,20 +82,28 @@ def _vectors(image) -> np.ndarray:
 
 def normal_checks(image) -> NormalChecks:
     """Count the texels of an encoded normal map that no unit normal could have (module notes)."""
-    v = _vectors(image)
-    length = np.sqrt(np.einsum("...i,...i->...", v, v))
-    share = unit_share(image)
-    return NormalChecks(texels=int(length.size), below_surface=int((v[..., 2] < 0).sum()),
-                        xy_over_one=int((np.hypot(v[..., 0], v[..., 1]) > 1).sum()),
-                        zero=int((length < ZERO_LENGTH).sum()), unit_share=share,
-                        looks_like_height=bool(is_gray(image) or share < MIN_UNIT_SHARE))
+    return _checked(image)[1]
 
 
-def renormalize(image) -> np.ndarray:
-    """Unit normals ``(H, W, 3)`` float32 from an encoded map: z clamped to >= 0, zero vectors +Z."""
-    v = _vectors(image)
+def renormalize(image, *, checks: bool = False):
+    """Unit normals ``(H, W, 3)`` float32 from an encoded map: z clamped to >= 0, zero vectors +Z.
+    With ``checks=True``, ``(normals, NormalChecks)`` from the one decode."""
+    v, found = _checked(image) if checks else (_vectors(image), None)
     np.maximum(v[..., 2], 0, out=v[..., 2])
-    return _unit(v)
+    n = _unit(v)
+    return (n, found) if checks else n
+
+
+def _checked(image) -> tuple[np.ndarray, NormalChecks]:
+    v = _vectors(image)
+    length2 = np.einsum("...i,...i->...", v, v)
+    xy2 = np.einsum("...i,...i->...", v[..., :2], v[..., :2])
+    share = unit_share(image)
+    found = NormalChecks(texels=int(length2.size), below_surface=int(np.count_nonzero(v[..., 2] < 0)),
+                         xy_over_one=int(np.count_nonzero(xy2 > 1)),
+                         zero=int(np.count_nonzero(length2 < ZERO_LENGTH * ZERO_LENGTH)), unit_share=share,
+                         looks_like_height=bool(is_gray(image) or share < MIN_UNIT_SHARE))
+    return v, found
 
 
 def resize_normals(normals, size: tuple[int, int], *, edge: str = DEFAULT_EDGE) -> np.ndarray:
