@@ -122,7 +122,8 @@ def test_blend_and_tileable_write_the_library_result(sheet, tmp_path, capsys):
     write_image(tmp_path / "d.png", small)
     assert main(["maps", "blend", str(sheet["NormalGL"]), str(tmp_path / "d.png"), "--detail-scale", "2",
                  "--method", "whiteout", "-o", str(tmp_path / "b.png")]) == 0
-    want = encode_normals(blend_normals(decode_normals(gl), decode_normals(small), method="whiteout", detail_scale=2), 16)
+    want = encode_normals(blend_normals(decode_normals(gl), decode_normals(small), method="whiteout",
+                                        detail_scale=2), 16)
     np.testing.assert_array_equal(read_image(tmp_path / "b.png"), want)
     assert main(["maps", "tileable", str(sheet["Roughness"]), "-o", str(tmp_path / "t.png")]) == 0
     err = capsys.readouterr().err

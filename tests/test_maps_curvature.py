@@ -69,7 +69,8 @@ def test_multiscale_is_the_mean_of_gaussian_blurs(edge):
     n = height_to_normal(h * 10, edge=edge)
     d = C.mean_curvature(n, edge=edge, scales=(0,)).astype(np.float64)
     ref = np.mean([d] + [ndimage.gaussian_filter(d, s, mode=edge, truncate=8) for s in (1, 3)], axis=0)
-    np.testing.assert_allclose(C.mean_curvature(n, edge=edge, scales=(0, 1, 3)), ref, atol=1e-4 * np.abs(d).max())  # float32 transforms
+    got = C.mean_curvature(n, edge=edge, scales=(0, 1, 3))
+    np.testing.assert_allclose(got, ref, atol=1e-4 * np.abs(d).max())  # float32 transforms
 
 
 def test_bad_input_is_refused():

@@ -141,7 +141,7 @@ def make_maps_files(src, out_dir, options: MapsOptions = MAPS_DEFAULTS, *, force
         else:
             H = curvature.height_curvature(height_from_image(image, channel=options.channel), nm,
                                            scales=options.scales)
-        r = curvature._range(H, options.curvature_range)
+        r = curvature.resolve_range(H, options.curvature_range)
         summary["curvature_range"] = r
         makers = {"curvature": curvature.curvature_map, "cavity": curvature.cavity_map, "edge": curvature.edge_mask}
         for m in options.make:

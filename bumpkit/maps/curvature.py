@@ -213,7 +213,8 @@ def default_range(curvature) -> float:
     return r if r > 0 else 1.0
 
 
-def _range(curvature, value) -> float:
+def resolve_range(curvature, value) -> float:
+    """``value`` (a positive curvature, 1 / world unit), or :func:`default_range` when None."""
     value = default_range(curvature) if value is None else float(value)
     if not (value > 0 and np.isfinite(value)):
         raise InputError(f"curvature range={value}: must be a positive curvature (1 / world unit)")
@@ -222,17 +223,17 @@ def _range(curvature, value) -> float:
 
 def curvature_map(curvature, curvature_range: float | None = None) -> np.ndarray:
     """0.5 + 0.5 * clip(H / range, -1, 1): flat 50% grey, convex brighter. ``(H, W)`` float32."""
-    r = _range(curvature, curvature_range)
+    r = resolve_range(curvature, curvature_range)
     return (np.clip(np.asarray(curvature, np.float32) * np.float32(1 / r), -1, 1) * 0.5 + 0.5).astype(np.float32)
 
 
 def cavity_map(curvature, curvature_range: float | None = None) -> np.ndarray:
     """1 - clip(-H / range, 0, 1): white where flat or convex, dark in creases. ``(H, W)`` float32."""
-    r = _range(curvature, curvature_range)
+    r = resolve_range(curvature, curvature_range)
     return (1 - np.clip(np.asarray(curvature, np.float32) * np.float32(-1 / r), 0, 1)).astype(np.float32)
 
 
 def edge_mask(curvature, curvature_range: float | None = None) -> np.ndarray:
     """clip(H / range, 0, 1): white on convex edges, black where flat or concave. ``(H, W)`` float32."""
-    r = _range(curvature, curvature_range)
+    r = resolve_range(curvature, curvature_range)
     return np.clip(np.asarray(curvature, np.float32) * np.float32(1 / r), 0, 1).astype(np.float32)

@@ -110,9 +110,13 @@ def seam_energy(image) -> tuple[float, float]:
     """(seam, interior): mean squared wrap-around difference across the borders, and the mean
     squared difference between neighbours inside the image (all channels)."""
     u, _ = _channels(image)
-    seam = np.concatenate([(u[0] - u[-1]).ravel(), (u[:, 0] - u[:, -1]).ravel()])
-    inner = np.concatenate([np.diff(u, axis=0).ravel(), np.diff(u, axis=1).ravel()])
-    return float(np.mean(seam ** 2)), float(np.mean(inner ** 2))
+    def sum_sq(d):
+        return float(np.einsum("ijk,ijk->", d, d, dtype=np.float64))
+
+    rows, cols = u[:1] - u[-1:], u[:, :1] - u[:, -1:]
+    seam = (sum_sq(rows) + sum_sq(cols)) / (rows.size + cols.size)
+    dy, dx = u[1:] - u[:-1], u[:, 1:] - u[:, :-1]
+    return seam, (sum_sq(dy) + sum_sq(dx)) / (dy.size + dx.size)
 
 
 def make_tileable(image, *, mode: str = DEFAULT_MODE, band: int = DEFAULT_BAND, normals: bool = False) -> np.ndarray:
