@@ -15,6 +15,7 @@ import os
 import time
 from pathlib import Path
 
+from .. import _native
 from .manifest import file_record, outputs_intact, task_key
 from .report import output_details
 
@@ -25,8 +26,6 @@ THREADS_VARIABLE = "BUMPKIT_THREADS"
 
 def threads_per_worker(jobs: int) -> int:
     """Each of ``jobs`` workers' share of the threads this process may use: ``max(1, threads // jobs)``."""
-    from .. import _native
-
     return max(1, _native.threads() // max(1, jobs))
 
 
@@ -36,8 +35,6 @@ def use_threads(threads: int) -> None:
 
 
 def _native_threads() -> int:
-    from .. import _native
-
     return _native.threads()
 
 
