@@ -53,8 +53,18 @@ from ..render.displace import texels_per_unit
 from .relief import bounded_scales, masked_pixels, uv_distortion, uv_mask
 from ..render.materials import Material
 from ..render.pipeline import encode_srgb8, make_scene, render_scene
-from ..render.surface import draw_surface
-from ..render.targets import RenderTarget, check_size
+from ..render.targets import check_size
+from .compare import (
+    MIN_VIEW_SHARE,
+    angle_stats,
+    angles_deg,
+    base_mask,
+    depth_edges,
+    judged as view_judged,
+    render_normals,
+    view_failures,
+    view_rays,
+)
 
 #: angle (degrees) whose share of pixels the report gives
 OVER_DEG = 5.0
@@ -64,13 +74,9 @@ OVER_DEG = 5.0
 #: cannot encode) stay well under the threshold
 DEFAULT_TILT_DEG = 25.0
 DEFAULT_SCALE_FRACTION = 0.005  # of the bounding-box diagonal, for a perfectly flat map
-GRAZING_COS = 0.25
 SHEET_PX = 256
-#: a view is judged only when at least this share of its pixels could be compared
-MIN_VIEW_SHARE = 0.02
 COMPARE_MODES = ("surface", "displaced")
 DEFAULT_COMPARE = "surface"
-SILHOUETTE_PX = 2
 
 
 @dataclass
@@ -94,12 +100,7 @@ class ViewResult:
         """The criteria this view fails (empty: it passes, or is not judged)."""
         if not self.judged:
             return []
-        out = []
-        if not self.mean <= threshold:
-            out.append(f"mean {self.mean:.2f} deg > {threshold:g}")
-        if not self.p95 <= 2.0 * threshold:
-            out.append(f"p95 {self.p95:.2f} deg > {2.0 * threshold:g}")
-        return out
+        return view_failures(self.mean, self.p95, threshold, 2.0 * threshold)
 
     def stats(self, threshold: float | None = None) -> dict:
         out = {"view": self.name, "azimuth_deg": self.azimuth, "elevation_deg": self.elevation,
@@ -134,16 +135,7 @@ class VerifyResult:
     @property
     def passed(self) -> bool:
         judged = [v for v in self.views if v.judged]
-        return bool(judged) and all(v.mean <= self.threshold and v.p95 <= 2.0 * self.threshold
-                                    for v in judged)
-
-
-def angle_stats(a: np.ndarray) -> dict:
-    """Pixels, mean, p95 and max of angles in degrees (NaN for no pixels)."""
-    if a.size == 0:
-        return {"pixels": 0, "mean_deg": float("nan"), "p95_deg": float("nan"), "max_deg": float("nan")}
-    return {"pixels": int(a.size), "mean_deg": float(a.mean()), "p95_deg": float(np.percentile(a, 95)),
-            "max_deg": float(a.max())}
+        return bool(judged) and not any(v.failed(self.threshold) for v in judged)
 
 
 def _stats(a: np.ndarray) -> dict:
@@ -219,30 +211,6 @@ def choose_views(positions, triangles, n: int, *, elevation_deg: float = 20.0,
     return views
 
 
-def _linear_depth(depth: np.ndarray, proj: np.ndarray) -> np.ndarray:
-    z_ndc = depth.astype(np.float64) * 2.0 - 1.0
-    a, b = proj[2, 2], proj[2, 3]
-    return (b / (z_ndc + a)).astype(np.float32)  # positive eye distance along -z
-
-
-def _view_rays(camera, size) -> np.ndarray:
-    """(H, W, 3) float32 unit world-space directions from the eye through each pixel centre."""
-    w, h = size
-    inv_proj = np.linalg.inv(camera.proj.astype(np.float64))
-    inv_view = np.linalg.inv(camera.view.astype(np.float64))
-    # eye-space direction of pixel (x, y) is affine in the NDC coordinates (perspective)
-    m = (inv_view[:3, :3] @ inv_proj[:3, :]).astype(np.float32)  # (3, 4)
-    xs = ((np.arange(w, dtype=np.float32) + 0.5) / w * 2 - 1)
-    ys = (1 - (np.arange(h, dtype=np.float32) + 0.5) / h * 2)
-    # homogeneous: eye = inv_proj @ (x, y, 1, 1); direction only needs xyz / w, w > 0 here
-    wrow = (inv_proj[3, :]).astype(np.float32)
-    d = (m[:, 0][None, None, :] * xs[None, :, None] + m[:, 1][None, None, :] * ys[:, None, None]
-         + (m[:, 2] + m[:, 3])[None, None, :])
-    wv = wrow[0] * xs[None, :] + wrow[1] * ys[:, None] + wrow[2] + wrow[3]
-    d = d / wv[..., None]
-    return _unit(d)
-
-
 def _error_region(angles, mask, uv, limit: float, map_shape) -> dict | None:
     """The texel box (5th..95th percentile) of the normal map holding the compared pixels
     whose error exceeds ``limit`` degrees, or None when there are none."""
@@ -260,28 +228,7 @@ def _error_region(angles, mask, uv, limit: float, map_shape) -> dict | None:
 
 
 def _render_uv(scene, camera, size) -> np.ndarray:
-    target = RenderTarget(scene.ctx, size, "rgba32f", samples=0)
-    try:
-        target.use(clear=(0.0, 0.0, 0.0, 0.0))
-        draw_surface(scene, camera, output="uv")
-        return target.read()[..., :2]
-    finally:
-        scene.ctx.disable(scene.ctx.DEPTH_TEST)
-        target.release()
-
-
-def _render_normals(scene, camera, size, move: bool = True, depth: bool = True):
-
-    target = RenderTarget(scene.ctx, size, "rgba32f", samples=0)
-    try:
-        target.use(clear=(0.0, 0.0, 0.0, 0.0))
-        draw_surface(scene, camera, output="normal", move=move)
-        image = target.read()
-        z = _linear_depth(target.read_depth(), camera.proj) if depth else None
-    finally:
-        scene.ctx.disable(scene.ctx.DEPTH_TEST)
-        target.release()
-    return image[..., :3], image[..., 3], z
+    return render_normals(scene, camera, size, depth=False, output="uv")[0][..., :2]
 
 
 def _render_lit(scene, camera, size) -> np.ndarray:
@@ -293,33 +240,20 @@ def _render_lit(scene, camera, size) -> np.ndarray:
     return encode_srgb8(render_scene(scene, [camera], small, msaa=4)[0])
 
 
-def _unit(v):
-    v = np.asarray(v, np.float32)
-    length = np.sqrt(np.einsum("...i,...i->...", v, v))
-    return v / np.maximum(length, 1e-20)[..., None]
-
-
 def compare_normals(bump, disp, geom, rays, depth_b, depth_d, cov_b, cov_d, cov_g, scale, *,
                     occlusion: bool = True) -> tuple:
     """(angles (H, W) float32 degrees, mask (H, W) bool) under the fairness masks.
 
     ``occlusion`` adds the depth masks (needed when the displaced geometry is drawn moved).
     """
-    from scipy import ndimage
-
     covered = (cov_b >= 1.0) & (cov_d >= 1.0) & (cov_g >= 1.0)
-    mask = ndimage.binary_erosion(covered, iterations=SILHOUETTE_PX)
-    mask &= np.abs((_unit(geom) * rays).sum(-1)) >= GRAZING_COS
-    cos = np.clip((_unit(bump) * _unit(disp)).sum(-1), -1.0, 1.0)
-    angles = np.degrees(np.arccos(cos)).astype(np.float32)
+    mask = base_mask([cov_b, cov_d, cov_g], geom, rays)
+    angles = angles_deg(bump, disp)
     if not occlusion:
         return angles, mask
     tol = 3.0 * abs(scale) + 1e-4 * np.nanmax(np.where(covered, depth_b, 0.0))
     mask &= np.abs(depth_d - depth_b) <= tol
-    far = np.where(covered, depth_b, np.inf)
-    near = np.where(covered, depth_b, -np.inf)
-    jump = ndimage.maximum_filter(near, size=3) - ndimage.minimum_filter(far, size=3)
-    mask &= ~ndimage.binary_dilation(jump > 8.0 * abs(scale) + 1e-3 * np.where(covered, depth_b, 0.0), iterations=1)
+    mask &= ~depth_edges(depth_b, covered, 8.0 * abs(scale) + 1e-3 * np.where(covered, depth_b, 0.0))
     return angles, mask
 
 
@@ -421,10 +355,10 @@ def verify_mesh(arrays, height, *, normal_map=None, convention: str = "opengl", 
         for i, (az, el) in enumerate(angles_list):
             camera = frame_bounds(scenes["disp"].bounds, az, el, size[0] / size[1], name=f"view{i}")
             moved = compare == "displaced"
-            nb, cb, db = _render_normals(scenes["bump"], camera, size, depth=moved)
-            nd, cd, dd = _render_normals(scenes["disp"], camera, size, move=moved, depth=moved)
-            ng, cg, _ = _render_normals(scenes["geom"], camera, size, depth=False)
-            rays = _view_rays(camera, size)
+            nb, cb, db = render_normals(scenes["bump"], camera, size, depth=moved)
+            nd, cd, dd = render_normals(scenes["disp"], camera, size, move=moved, depth=moved)
+            ng, cg, _ = render_normals(scenes["geom"], camera, size, depth=False)
+            rays = view_rays(camera, size)
             angles, mask = compare_normals(nb, nd, ng, rays, db, dd, cb, cd, cg, scale,
                                            occlusion=(compare == "displaced"))
             uv_image = None
@@ -435,7 +369,7 @@ def verify_mesh(arrays, height, *, normal_map=None, convention: str = "opengl", 
             s = _stats(sel)
             view = ViewResult(camera.name, float(az), float(el), s["pixels"], s["mean_deg"], s["p95_deg"],
                               s["max_deg"], s["share_over_5deg"],
-                              judged=s["pixels"] >= MIN_VIEW_SHARE * size[0] * size[1])
+                              judged=view_judged(s["pixels"], size))
             if view.failed(float(threshold)):
                 view.region = _error_region(angles, mask, uv_image if uv_image is not None
                                             else _render_uv(scenes["bump"], camera, size),
