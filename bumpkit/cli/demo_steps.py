@@ -13,7 +13,7 @@ from pathlib import Path
 from ..batch.execute import run_plan
 from ..batch.graph import build_plan
 from ..batch.recipe import load_recipe
-from ..batch.report import format_summary, task_record
+from ..batch.report import format_summary, format_warnings, task_record
 from ..demo.course_sheet import write_course_sheet
 from ..errors import BumpkitError
 from ..progress import ProgressDisplay
@@ -32,6 +32,8 @@ def run_recipe(fx: Path, out: Path, force: bool) -> list[Path]:
     records = [task_record(plan.tasks[i], result.results[i]) for i in plan.tasks]
     summary = {"recipe": str(recipe.path), "tasks": len(plan.tasks), "counts": result.counts,
                "executor": result.executor, "wall_s": result.wall_s}
+    for line in format_warnings(records):
+        print(line, file=sys.stderr)
     print(format_summary(summary, records), file=sys.stderr)
     if result.failed:
         first = records[[r["task"] for r in records].index(result.failed[0])]
