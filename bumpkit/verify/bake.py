@@ -144,7 +144,7 @@ def compare_views(camera, size, low_map, low_geom, high, diagonal: float, map_sh
     mask &= np.abs(db - dh) <= DEPTH_SHARE * diagonal
     mask &= ~depth_edges(db, covered, EDGE_SHARE * diagonal)
     reference, found = along_low_normals(camera, size, ng, dg, nh, ch, dh, rays,
-                                         tolerance=NORMAL_RAY_SHARE * diagonal)
+                                         tolerance=NORMAL_RAY_SHARE * diagonal, where=covered)
     mask &= found
     sigma = max(1.0, texel_footprint_px(uv, mask, map_shape)) if mask.any() else 1.0
     bump, disp = lowpass(nb, covered, sigma), lowpass(reference, covered & found, sigma)

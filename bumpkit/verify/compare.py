@@ -142,21 +142,32 @@ def pixel_coords(camera, points, size) -> tuple[np.ndarray, np.ndarray]:
     """(row, column) pixel-index coordinates (centres at integers) of world points (..., 3)."""
     w, h = size
     m = camera.proj.astype(np.float64) @ camera.view.astype(np.float64)
-    clip = points @ m[:3, :3].T + m[:3, 3]
-    cw = points @ m[3, :3] + m[3, 3]
-    return (1 - clip[..., 1] / cw) / 2 * h - 0.5, (clip[..., 0] / cw + 1) / 2 * w - 0.5
+    flat = np.asarray(points, np.float64).reshape(-1, 3)
+    clip = flat @ m[[0, 1, 3], :3].T + m[[0, 1, 3], 3]  # x, y and w of clip space (one BLAS call)
+    shape = np.shape(points)[:-1]
+    row = ((1 - clip[:, 1] / clip[:, 2]) / 2 * h - 0.5).reshape(shape)
+    col = ((clip[:, 0] / clip[:, 2] + 1) / 2 * w - 0.5).reshape(shape)
+    return row, col
 
 
 def _sample(image, row, col) -> np.ndarray:
-    from scipy import ndimage
-
+    """Bilinear samples of ``image`` (H, W) or (H, W, C) at fractional (row, col), coordinates
+    clamped to the image (as ``scipy.ndimage.map_coordinates(order=1, mode="nearest")``)."""
     image = image[..., None] if image.ndim == 2 else image
-    return np.stack([ndimage.map_coordinates(image[..., i], [row, col], order=1, mode="nearest")
-                     for i in range(image.shape[-1])], -1)
+    h, w = image.shape[:2]
+    r = np.clip(row, 0.0, h - 1.0)
+    c = np.clip(col, 0.0, w - 1.0)
+    r0 = np.minimum(r.astype(np.intp), h - 1)
+    c0 = np.minimum(c.astype(np.intp), w - 1)
+    r1, c1 = np.minimum(r0 + 1, h - 1), np.minimum(c0 + 1, w - 1)
+    fr, fc = (r - r0)[..., None], (c - c0)[..., None]
+    top = image[r0, c0] * (1 - fc) + image[r0, c1] * fc
+    bottom = image[r1, c0] * (1 - fc) + image[r1, c1] * fc
+    return top * (1 - fr) + bottom * fr
 
 
 def along_low_normals(camera, size, low_normals, low_depth, high_normals, high_coverage, high_depth, rays,
-                      *, tolerance: float):
+                      *, tolerance: float, where=None):
     """The high-poly's render read where each low-poly pixel's normal ray meets the high-poly.
 
     The low point L (from ``low_depth``) with unit normal n reaches the high-poly at
@@ -164,21 +175,30 @@ def along_low_normals(camera, size, low_normals, low_depth, high_normals, high_c
     high-poly's world points back at the projection of L + t n, :data:`NORMAL_RAY_STEPS`
     times. Returns (normals (H, W, 3), found (H, W) bool): found where the last point read
     back is within ``tolerance`` (world units) of L + t n and fully covered (elsewhere the
-    point is hidden in this view or off the high-poly).
+    point is hidden in this view or off the high-poly). ``where`` (H, W) bool, optional:
+    the pixels to follow (others are not found), e.g. those the low-poly covers.
     """
     rays = np.asarray(rays, np.float64)
-    low = world_points(camera, low_depth, rays)
-    high = world_points(camera, high_depth, rays)
-    n = unit(low_normals).astype(np.float64)
-    t = ((high - low) * n).sum(-1)
+    h, w = rays.shape[:2]
+    sel = np.flatnonzero(where) if where is not None else np.arange(h * w)
+    high = world_points(camera, high_depth, rays)  # the whole frame: read back anywhere
+    ray = rays.reshape(-1, 3)[sel]
+    low = world_points(camera, np.asarray(low_depth).reshape(-1)[sel], ray)
+    n = unit(np.asarray(low_normals).reshape(-1, 3)[sel]).astype(np.float64)
+    t = ((high.reshape(-1, 3)[sel] - low) * n).sum(-1)
     for _ in range(NORMAL_RAY_STEPS):
         row, col = pixel_coords(camera, low + t[..., None] * n, size)
         t = ((_sample(high, row, col) - low) * n).sum(-1)
     target = low + t[..., None] * n
     row, col = pixel_coords(camera, target, size)
-    found = np.linalg.norm(_sample(high, row, col) - target, axis=-1) <= tolerance
-    found &= _sample(high_coverage, row, col)[..., 0] >= 0.999
-    return _sample(high_normals, row, col).astype(np.float32), found
+    # the points, coverage and normals read at the same place: one bilinear pass
+    read = _sample(np.concatenate([high, np.asarray(high_coverage, np.float64)[..., None],
+                                   np.asarray(high_normals, np.float64)], -1), row, col)
+    normals = np.zeros((h * w, 3), np.float32)
+    found = np.zeros(h * w, bool)
+    normals[sel] = read[:, 4:7]
+    found[sel] = (np.linalg.norm(read[:, :3] - target, axis=-1) <= tolerance) & (read[:, 3] >= 0.999)
+    return normals.reshape(h, w, 3), found.reshape(h, w)
 
 
 def texel_footprint_px(uv, mask, map_shape) -> float:
