@@ -23,3 +23,16 @@ def ctx():
     assert ctx.error == "GL_NO_ERROR"
     yield ctx
     assert ctx.error == "GL_NO_ERROR"
+
+
+SLOW_LIST = Path(__file__).resolve().parent / "slow_tests.txt"
+
+
+def pytest_collection_modifyitems(config, items):
+    """Mark ``slow`` the test functions tests/slow_tests.txt lists (tools/slow_tests.py writes it
+    from a full run's durations), so ``pytest -m "not slow"`` is the quick loop."""
+    listed = {line.strip() for line in SLOW_LIST.read_text().splitlines()
+              if line.strip() and not line.startswith("#")}
+    for item in items:
+        if item.nodeid.split("[")[0] in listed:
+            item.add_marker(pytest.mark.slow)
