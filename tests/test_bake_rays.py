@@ -219,7 +219,8 @@ def test_a_library_of_another_major_version_is_refused(tmp_path, major):
     probe = ("import sys\nfrom bumpkit import _native\n"
              "try:\n    _native.embree_load(sys.argv[1])\n"
              "except OSError as e:\n    print(e)\n    sys.exit(3)\n")
-    run = subprocess.run([sys.executable, "-c", probe, str(lib)], check=False, capture_output=True, text=True, timeout=60)
+    run = subprocess.run([sys.executable, "-c", probe, str(lib)], check=False, capture_output=True, text=True,
+                         timeout=60)
     assert run.returncode == 3, run.stderr
     message = run.stdout.strip()
     assert "\n" not in message and f"is Embree {major}.1.0" in message and "embreex>=4.3,<5" in message

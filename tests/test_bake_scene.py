@@ -179,7 +179,8 @@ def test_scene_arrays_flip_w_and_winding_under_a_mirror():
                   tangents=np.tile(np.float32([1, 0, 0, 1]), (3, 1)),
                   uvs=np.array([[0, 0], [1, 0], [0, 1]], np.float32))
     mirror = np.diag([-1.0, 1.0, 1.0, 1.0])
-    f = MeshFile(path=Path("m.glb"), format="glb", primitives=[p], instances=[Instance(0, mirror), Instance(0, np.eye(4))])
+    f = MeshFile(path=Path("m.glb"), format="glb", primitives=[p],
+                 instances=[Instance(0, mirror), Instance(0, np.eye(4))])
     s = scene_arrays(f)
     assert s.n_vertices == 6 and s.n_triangles == 2
     assert list(s.vertex_offsets) == [0, 3, 6] and list(s.triangle_offsets) == [0, 1, 2]

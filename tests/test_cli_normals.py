@@ -250,7 +250,8 @@ def make_bad(kind, tmp_path):
         return ["normals", tmp_path / "h.png", "--max-pixels", 1000], "h.png: image is 48x40 = 1920 pixels"
     if kind == "output-is-input":
         write_image(tmp_path / "h.png", good)
-        return ["normals", tmp_path / "h.png", "-o", tmp_path / "h.png", "-f"], "h.png: output would overwrite the input"
+        return (["normals", tmp_path / "h.png", "-o", tmp_path / "h.png", "-f"],
+                "h.png: output would overwrite the input")
     if kind == "output-exists":
         write_image(tmp_path / "h.png", good)
         (tmp_path / "h_normal.png").write_bytes(b"precious")
@@ -264,13 +265,15 @@ def make_bad(kind, tmp_path):
     if kind == "several-inputs-one-file":
         write_image(tmp_path / "h.png", good)
         write_image(tmp_path / "g.png", good)
-        return ["normals", tmp_path / "h.png", tmp_path / "g.png", "-o", tmp_path / "n.png"], "n.png: with several inputs"
+        return (["normals", tmp_path / "h.png", tmp_path / "g.png", "-o", tmp_path / "n.png"],
+                "n.png: with several inputs")
     if kind == "two-inputs-one-output":
         (tmp_path / "a").mkdir()
         (tmp_path / "out").mkdir()
         write_image(tmp_path / "h.png", good)
         write_image(tmp_path / "a" / "h.png", good)
-        return ["normals", tmp_path / "h.png", tmp_path / "a" / "h.png", "-o", tmp_path / "out"], "h_normal.png: two inputs"
+        return (["normals", tmp_path / "h.png", tmp_path / "a" / "h.png", "-o", tmp_path / "out"],
+                "h_normal.png: two inputs")
     if kind == "wrong-output-suffix":
         write_image(tmp_path / "h.png", good)
         return ["normals", tmp_path / "h.png", "-o", tmp_path / "n.exr"], "n.exr: this output is written as .png"
@@ -279,7 +282,8 @@ def make_bad(kind, tmp_path):
         return ["normals", tmp_path / "rgb.png", "--channel", "a"], "rgb.png: channel='a'"
     if kind == "spectral-clamp":
         write_image(tmp_path / "h.png", good)
-        return ["normals", tmp_path / "h.png", "--kernel", "spectral", "--edge", "clamp"], "h.png: kernel='spectral' needs"
+        return (["normals", tmp_path / "h.png", "--kernel", "spectral", "--edge", "clamp"],
+                "h.png: kernel='spectral' needs")
     if kind == "height-of-gray":
         write_image(tmp_path / "g.png", good)
         return ["height", tmp_path / "g.png"], "g.png: a normal map needs 3 or 4 channels"
@@ -294,7 +298,8 @@ def make_bad(kind, tmp_path):
 
 BAD = ["missing", "directory", "non-image", "zero-byte", "truncated", "nan-exr", "inf-tiff", "over-limit",
        "over-lowered-limit", "output-is-input", "output-exists", "missing-output-dir", "missing-output-dir-slash",
-       "several-inputs-one-file", "two-inputs-one-output", "wrong-output-suffix", "missing-channel", "spectral-clamp", "height-of-gray",
+       "several-inputs-one-file", "two-inputs-one-output", "wrong-output-suffix", "missing-channel", "spectral-clamp",
+       "height-of-gray",
        "height-missing", "height-truncated"]
 
 
@@ -339,12 +344,14 @@ def test_console_entry_point_reports_without_traceback(kind, tmp_path):
     argv, needle = make_bad(kind, tmp_path)
     proc = subprocess.run([sys.executable, "-m", "bumpkit", *map(str, argv)], capture_output=True, text=True)
     assert proc.returncode == 1
-    assert proc.stderr.strip().splitlines() == [l for l in proc.stderr.strip().splitlines() if l.startswith("bumpkit: error:")]
+    lines = proc.stderr.strip().splitlines()
+    assert lines == [line for line in lines if line.startswith("bumpkit: error:")]
     assert needle in proc.stderr and "Traceback" not in proc.stderr
     assert not [name for name in files(tmp_path) if "_normal" in name or name.startswith(".")]
 
 
-@pytest.mark.parametrize("argv", [["--height-range", "nan"], ["--texel-size", "0"], ["--texel-size", "1", "--texture-size", "2"],
+@pytest.mark.parametrize("argv", [["--height-range", "nan"], ["--texel-size", "0"],
+                                  ["--texel-size", "1", "--texture-size", "2"],
                                   ["--blur", "-1"], ["--bits", "12"], ["--kernel", "sobel5"],
                                   ["--strength", "nan"], ["--max-pixels", "inf"], ["--max-pixels", "0"]])
 def test_bad_option_values_are_usage_errors(argv, height16, capsys):

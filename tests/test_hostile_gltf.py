@@ -253,7 +253,8 @@ def test_bad_reference_or_value_is_refused(tmp_path, capsys, path, value, match)
     _refused(tmp_path, capsys, _write(tmp_path, *mutated(change)), match)
 
 
-@pytest.mark.parametrize("command", [("unwrap",), ("render",), ("verify", "--height", "H"), ("bake", "--pattern", "bands")])
+@pytest.mark.parametrize("command", [("unwrap",), ("render",), ("verify", "--height", "H"),
+                                     ("bake", "--pattern", "bands")])
 def test_every_command_that_reads_gltf_refuses(tmp_path, capsys, command, fixtures_dir):
     gltf, blob = mutated(lambda g: g["bufferViews"][0].update(byteStride=-64))
     path = _write(tmp_path, gltf, blob)

@@ -178,7 +178,8 @@ def test_hostile_numbers_and_indices_are_one_clear_error(tmp_path, text, message
 
 
 def test_numbers_read_as_python_reads_them(tmp_path):
-    values = ["0e99999", "-0e-99999", "1e-400", "3.4028235e38", "0.1000000000000000055511151231257827021181583404541015625",
+    values = ["0e99999", "-0e-99999", "1e-400", "3.4028235e38",
+              "0.1000000000000000055511151231257827021181583404541015625",
               "123456789012345678901234567890", "1.00000005960464477539062500001", "7e-46", "+.5", "5.",
               "1.17549435e-38", "2.5"]
     text = "".join(f"v {a} {b} {c}\n" for a, b, c in zip(values[0::3], values[1::3], values[2::3]))

@@ -1,8 +1,18 @@
 """Atomic output writing: no partial files, no silent overwrite, input never the output."""
 
+import errno
+import multiprocessing
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+
 import pytest
 
 from bumpkit.errors import OutputError
+from bumpkit.io import outputs
 from bumpkit.io.outputs import atomic_output, write_bytes_atomic
 
 
@@ -39,7 +49,6 @@ def test_failure_leaves_nothing(tmp_path):
 
 
 def test_output_gets_ordinary_permissions(tmp_path):
-    import os
     umask = os.umask(0o022)
     try:
         out = write_bytes_atomic(tmp_path / "a.bin", b"x")
@@ -49,17 +58,6 @@ def test_output_gets_ordinary_permissions(tmp_path):
 
 
 # --------------------------------------------------------------------------- concurrency
-
-import errno
-import multiprocessing
-import os
-import signal
-import subprocess
-import sys
-import threading
-import time
-
-from bumpkit.io import outputs
 
 
 def _race_writer(path, payload, barrier, results):

@@ -42,7 +42,8 @@ def test_gltf_material_and_summary(tmp_path, paths, capsys):
 
 def test_flags_maps_and_notices(tmp_path, paths, capsys):
     out = tmp_path / "spot.png"
-    status, err = run(["render", str(paths["spot"]), "--normal-map", str(paths["normal"]), "--base", str(paths["color"]),
+    status, err = run(["render", str(paths["spot"]), "--normal-map", str(paths["normal"]),
+                       "--base", str(paths["color"]),
                        "--roughness", str(paths["rough"]), "--size", "64x48", "--view", "iso", "--view", "front",
                        "-o", str(out)], capsys)
     assert status == 0

@@ -118,7 +118,8 @@ def test_texture_transform_matrix_is_the_extension_order():
     # offset; returned for internal v-up UVs, so check through the flip
     g = np.array([1.0, 0.0, 1.0])
     c, s = 0.0, 1.0
-    want = np.array([[1, 0, 0.5], [0, 1, 0], [0, 0, 1]]) @ np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]]) @ np.diag([2, 1, 1]) @ g
+    want = (np.array([[1, 0, 0.5], [0, 1, 0], [0, 0, 1]]) @ np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+            @ np.diag([2, 1, 1]) @ g)
     flip = np.array([[1, 0, 0], [0, -1, 1], [0, 0, 1]])
     assert np.allclose(flip @ m @ flip @ g, want)
 

@@ -177,7 +177,8 @@ def test_normal_map_alone_with_relief_along_one_axis_cannot_tell(tmp_path, fixtu
     ridge = np.ascontiguousarray(np.broadcast_to(0.5 + 0.5 * np.sin(2 * np.pi * x / 16)[None, :], (512, 512)),
                                  np.float32)
     write_image(tmp_path / "ridge.png", encode_normals(height_to_normal(ridge, height_range=1.0, texel_size=1.0), 16))
-    rc = main(["verify", str(fixtures_dir / "meshes/spot_triangulated.obj"), "--normal-map", str(tmp_path / "ridge.png"),
+    rc = main(["verify", str(fixtures_dir / "meshes/spot_triangulated.obj"),
+               "--normal-map", str(tmp_path / "ridge.png"),
                "--views", "2", "--size", "128", "-o", str(tmp_path / "r")])
     err = capsys.readouterr().err
     assert rc == 4, err

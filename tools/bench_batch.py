@@ -156,7 +156,8 @@ def main() -> int:
             dask = work / "dask"
             r = run_child([*bk, "batch", lib / "recipe.toml", "--dask-local", "-j", args.jobs, "--output-root", dask])
             assert r.returncode == 0, r.stderr_tail
-            print(f"bumpkit batch --dask-local -j {args.jobs}:       {r.wall:7.2f} s  = {r.wall / t_pool:.2f}x the local "
+            print(f"bumpkit batch --dask-local -j {args.jobs}:       {r.wall:7.2f} s  "
+                  f"= {r.wall / t_pool:.2f}x the local "
                   "pool (target <= 1.3x)")
             same = same and tree(dask) == tree(pool)
         print(f"outputs byte-identical (loop, pool{'' if args.no_dask else ', dask'}): {same}")

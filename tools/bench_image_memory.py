@@ -110,7 +110,8 @@ def main(argv=None) -> int:
             ("tangents --normal-map RGB8", images["PNG 8-bit RGB"], "tiny_rgb8.png",
              lambda src, o: bk + ["tangents", obj, "--normal-map", src, "-o", o, "-f"], "t.glb"),
         ]
-        print(f"\n{'command':<28} {'decoded':>9} {'baseline':>9} {'peak':>9} {'extra':>9} {'multiple':>8} {'wall s':>7}")
+        print(f"\n{'command':<28} {'decoded':>9} {'baseline':>9} {'peak':>9} {'extra':>9} "
+              f"{'multiple':>8} {'wall s':>7}")
         for label, src, tiny, make, out_name in cmds:
             decoded = _decoded_bytes(src)
             small = run_child(make(folder / tiny, folder / ("small_" + out_name)))

@@ -8,8 +8,8 @@ side together with the deviation from the reference on that mesh.
     python tools/bench_tangents.py [--mesh sphere|height_field] [--repeat 3]
 
 Needs ``npm ci --prefix tools/node`` for the reference column. Times are the best of
-``--repeat`` runs after a full-size warm-up call. The reference's time is measured inside node around ``generateTangents`` only (no file
-I/O); bumpkit's includes input validation and the frame repair.
+``--repeat`` runs after a full-size warm-up call. The reference's time is measured inside node around
+``generateTangents`` only (no file I/O); bumpkit's includes input validation and the frame repair.
 """
 
 from __future__ import annotations

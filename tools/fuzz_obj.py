@@ -1,4 +1,5 @@
-"""Mutation fuzzer for the OBJ reader: every input ends, reads the same in any number of pieces, and is a valid mesh or one InputError.
+"""Mutation fuzzer for the OBJ reader: every input ends, reads the same in any number of pieces, and is a valid
+mesh or one InputError.
 
 Mutates the files of ``--corpus`` (byte flips, inserted OBJ tokens and hostile
 numbers, deleted and repeated spans, lines spliced from other files) and checks

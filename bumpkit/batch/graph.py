@@ -217,7 +217,8 @@ def build_plan(recipe: Recipe, operations: Operations) -> Plan:
                     # a second output (bake's glb): a pattern relative to the output root, like output
                     text = os.path.normpath(root / _fill(recipe, step, key, value, fields))
                     options[key] = text
-                    key_options[key] = Path(text).relative_to(root).as_posix() if Path(text).is_relative_to(root) else text
+                    key_options[key] = (Path(text).relative_to(root).as_posix() if Path(text).is_relative_to(root)
+                                        else text)
                 elif isinstance(value, str) and value.startswith("@"):
                     ref = _match_ref(recipe, step, key, value[1:], by_step[value[1:]], origin)
                     inputs[key] = ref.outputs[0]

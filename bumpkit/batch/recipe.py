@@ -178,7 +178,8 @@ def load_recipe(path: str | Path, *, output_root: str | Path | None = None) -> R
             if key not in STEP_KEYS:
                 raise recipe.error(index.key_line(i, key) or line,
                                    f"unknown step key {key!r}; expected {', '.join(STEP_KEYS)}")
-        where = lambda key, i=i, line=line: index.key_line(i, key) or line
+        def where(key, i=i, line=line):
+            return index.key_line(i, key) or line
         op = raw.get("op")
         if not isinstance(op, str) or not op:
             raise recipe.error(where("op"), "step needs op = \"OPERATION\" (a bumpkit command)")

@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 import math
 
+from ..io.images import DEFAULT_MAX_PIXELS
 from ..render.defaults import MAX_TARGET_SIZE, NAMED_VIEWS
 
 
@@ -32,8 +33,6 @@ class UsageError(Exception):
     def __init__(self, option: str, message: str):
         super().__init__(f"argument {option}: {message}")
         self.option = option
-
-from ..io.images import DEFAULT_MAX_PIXELS
 
 
 def finite_float(text: str) -> float:

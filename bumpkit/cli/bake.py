@@ -64,7 +64,8 @@ def register(sub) -> None:
         usage="bumpkit bake LOW --high HIGH [--maps normal,ao,height,object-normal] [--size N] [--samples N]\n"
               "                    [--ray-front D] [--ray-back D | --cage CAGE] [--padding PX|full]\n"
               "                    [--convention opengl|directx] [--bits 8|16|32] -o OUT_DIR [--glb OUT.glb] [-f]\n"
-              "       bumpkit bake MESH [--pattern P] [--size N] [--padding PX] [--center] -o OUT.png [--glb OUT.glb] [-f]",
+              "       bumpkit bake MESH [--pattern P] [--size N] [--padding PX] [--center] -o OUT.png "
+              "[--glb OUT.glb] [-f]",
         description="With --high: cast rays from LOW's surface (along its interpolated normal, or from "
                     "--cage towards it) to HIGH and bake, per texel of LOW's UV atlas, HIGH's normal in "
                     "LOW's own MikkTSpace tangent frame (the frame `bumpkit tangents` writes, so the map "

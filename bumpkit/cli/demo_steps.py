@@ -51,7 +51,8 @@ OUTPUTS = (
     "sheetmetal_normal_gl.png", "sheetmetal_normal_dx.png", "sheetmetal_height_from_normals.png",
     "spot.glb", "cow_unwrapped.glb", "spot_render.png", "verify/report.json",
     "verify/contact_sheet.png", "sheetmetal_sobel.png", "spot_star.png", "spot_bake/normal.png",
-    "spot_bake/ao.png", "spot_bake/bake.json", "spot_baked.glb", "verify_bake/report.json", "verify_bake/contact_sheet.png",
+    "spot_bake/ao.png", "spot_bake/bake.json", "spot_baked.glb", "verify_bake/report.json",
+    "verify_bake/contact_sheet.png",
     "course_sheet.png",
 )
 

@@ -59,7 +59,8 @@ def run_height(args) -> int:
     check_output(dst, force=args.force, inputs=[src])
     image = read_image(src, max_pixels=args.max_pixels)
     if image.ndim != 3 or image.shape[2] not in (3, 4):
-        raise InputError(f"{src}: a normal map needs 3 or 4 channels, this image is {describe_image(image.shape, image.dtype)}")
+        raise InputError(f"{src}: a normal map needs 3 or 4 channels, "
+                         f"this image is {describe_image(image.shape, image.dtype)}")
     normals = decode_normals(image)
     del image
     height = normal_to_height(normals, convention=args.convention, method=args.method, kernel=args.kernel)

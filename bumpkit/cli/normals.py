@@ -74,7 +74,8 @@ def register(subparsers) -> None:
                       help="world-space width of the whole texture, texel size = S / width (default: none)")
     p.add_argument("--strength", type=nonzero_float, default=None, metavar="K",
                    help=f"artist multiplier on the slope; not 0 (default: {DEFAULT_STRENGTH})")
-    p.add_argument("--normalize", type=percentile_tilt, nargs="?", const=(DEFAULT_NORMALIZE_PERCENTILE, DEFAULT_NORMALIZE_TILT_DEG), default=None,
+    p.add_argument("--normalize", type=percentile_tilt, nargs="?",
+                   const=(DEFAULT_NORMALIZE_PERCENTILE, DEFAULT_NORMALIZE_TILT_DEG), default=None,
                    metavar="P,DEG",
                    help="choose the strength per input so that the P-th percentile of its slopes tilts the "
                         "normal by DEG degrees, and print it: for height maps of unknown units "

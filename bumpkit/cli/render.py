@@ -1,6 +1,7 @@
 """``bumpkit render``: a mesh with its special maps and the course's techniques, headless.
 
-Thin layer: read the mesh and maps -> bumpkit.render -> write -> one summary line on stderr. Heavy modules are imported inside the run functions.
+Thin layer: read the mesh and maps -> bumpkit.render -> write -> one summary line on stderr. Heavy modules are
+imported inside the run functions.
 
 Passes plug in through :func:`pass_options`: it turns the parsed flags into the
 ``shading`` / ``outline`` / ``post`` arguments of
@@ -16,7 +17,8 @@ import time
 from pathlib import Path
 
 from ..render import defaults as D
-from .argtypes import UsageError, add_max_pixels, camera_view, finite_float, image_size, msaa_samples, nonneg_float, unit_float, vector3
+from .argtypes import (UsageError, add_max_pixels, camera_view, finite_float, image_size, msaa_samples, nonneg_float,
+                       unit_float, vector3)
 from .options import add_external_uris
 from .render_course import add_course_options, course_pass_options
 from ..errors import InputError
@@ -69,7 +71,8 @@ def register(subparsers) -> None:
     add_external_uris(p)
     maps = p.add_argument_group("maps (override the mesh's material)")
     maps.add_argument("--base", metavar="IMG", help="base colour map (sRGB)")
-    maps.add_argument("--base-color", metavar="R,G,B", type=vector3(lo=0.0, hi=1.0), help="base colour factor (linear, each in [0, 1])")
+    maps.add_argument("--base-color", metavar="R,G,B", type=vector3(lo=0.0, hi=1.0),
+                      help="base colour factor (linear, each in [0, 1])")
     maps.add_argument("--normal-map", metavar="IMG", help="tangent-space normal map")
     maps.add_argument("--normal-convention", choices=("opengl", "directx"), default=None,
                       help="green channel convention of --normal-map (default: opengl, glTF's)")
@@ -79,7 +82,8 @@ def register(subparsers) -> None:
     maps.add_argument("--displace", type=finite_float, metavar="S", default=None,
                       help="displace along the normal by height x S (world units; height in [0, 1])")
     maps.add_argument("--height-offset", type=finite_float, default=0.0, metavar="H", help="height that stays in place")
-    maps.add_argument("--lightmap", metavar="IMG", help="light map (linear), on TEXCOORD_1 (made with xatlas if missing)")
+    maps.add_argument("--lightmap", metavar="IMG",
+                      help="light map (linear), on TEXCOORD_1 (made with xatlas if missing)")
     maps.add_argument("--gloss", metavar="IMG", help="gloss map (first channel; glTF roughness = 1 - gloss)")
     maps.add_argument("--roughness", metavar="IMG", help="roughness map: gloss = 1 - roughness")
     maps.add_argument("--specular", type=nonneg_float, default=None, metavar="S",
@@ -103,7 +107,8 @@ def register(subparsers) -> None:
     view.add_argument("--msaa", type=msaa_samples, default=D.DEFAULT_MSAA, metavar="N",
                       help="MSAA samples: 0 (off) or a power of two up to 64; more than the GPU "
                            "supports are clamped to its maximum")
-    view.add_argument("--ambient", type=nonneg_float, default=D.DEFAULT_AMBIENT[0], metavar="A", help="ambient light level")
+    view.add_argument("--ambient", type=nonneg_float, default=D.DEFAULT_AMBIENT[0], metavar="A",
+                      help="ambient light level")
     view.set_defaults(func=run_render)
     add_course_options(p)
 

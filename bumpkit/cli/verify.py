@@ -59,11 +59,13 @@ def register(subparsers) -> None:
                         "MESH --high HIGH`); MESH shaded with the map is compared with HIGH's own render "
                         "(pass: every view's mean <= 1 deg and p95 <= 3 deg, away from silhouettes)")
     v.add_argument("--normal-map", metavar="N",
-                   help="normal map to check (default: made from --height with bumpkit.maps.normalmap at the matching scale)")
+                   help="normal map to check (default: made from --height with bumpkit.maps.normalmap at the "
+                        "matching scale)")
     v.add_argument("--normal-convention", choices=("opengl", "directx"), default=None,
                    help="green channel convention of the map (default: the one recorded in --normal-map, "
                         "else opengl; a glTF normal texture is opengl)")
-    strength = v.add_argument_group("the normal map's strength (as given to `bumpkit normals`; default: recorded in the map)")
+    strength = v.add_argument_group("the normal map's strength (as given to `bumpkit normals`; "
+                                    "default: recorded in the map)")
     strength.add_argument("--height-range", type=nonzero_float, default=None, metavar="H",
                           help="world-space height spanned by the full height range")
     size = strength.add_mutually_exclusive_group()
@@ -79,7 +81,8 @@ def register(subparsers) -> None:
                    help="tangent frames to check: the file's (computed with MikkTSpace if it has none) or recomputed")
     v.add_argument("--views", type=int_in(1, MAX_VERIFY_VIEWS), default=D.DEFAULT_VERIFY_VIEWS, metavar="N",
                    help="number of views around the mesh")
-    v.add_argument("--size", metavar="W[xH]", type=image_size, default=str(D.DEFAULT_VERIFY_SIZE), help="render size per view")
+    v.add_argument("--size", metavar="W[xH]", type=image_size, default=str(D.DEFAULT_VERIFY_SIZE),
+                   help="render size per view")
     v.add_argument("--threshold", type=positive_float, default=D.DEFAULT_THRESHOLD_DEG, metavar="DEG",
                    help="fail when a view's mean error exceeds DEG or its p95 exceeds 2 x DEG")
     v.add_argument("-o", "--output", metavar="REPORT_DIR", default=None,
@@ -121,7 +124,8 @@ def run_verify(args) -> int:
     with ProgressDisplay(f"verify {args.mesh} (views)", total=args.views) as progress:
         report = run_verification(args.mesh, args.height, normal_map=args.normal_map,
                                   convention=args.normal_convention, scale=args.scale,
-                                  options=_strength_options(args), tangents=args.tangents, n_views=args.views, size=size,
+                                  options=_strength_options(args), tangents=args.tangents, n_views=args.views,
+                                  size=size,
                                   threshold=args.threshold, report_dir=args.output, force=args.force,
                                   progress=progress, allow_external=args.allow_external_uris)
     for line in report.get("notices", []):

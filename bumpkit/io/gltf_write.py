@@ -160,7 +160,8 @@ def _add_accessor(doc, packer: _Packer, data: np.ndarray, *, target: int | None,
         view = None
     else:
         view = packer.add(data.astype(data.dtype.newbyteorder("<"), copy=False), target=target)
-    acc = pygltflib.Accessor(bufferView=view, byteOffset=None if view is None else 0, componentType=_COMPONENT_TYPES[data.dtype],
+    acc = pygltflib.Accessor(bufferView=view, byteOffset=None if view is None else 0,
+                             componentType=_COMPONENT_TYPES[data.dtype],
                              count=len(data), type=type_ or _TYPES[data2.shape[1]],
                              normalized=True if normalized else None)
     if minmax and len(data):

@@ -6,8 +6,8 @@ field has no curl: dgy/dx - dgx/dy = 0. Read with the wrong green sign, gy becom
 and the curl is -2 d2h/dxdy, as large as the relief's second derivatives. So the RMS
 curl, as a share of the field's first derivatives (sqrt(curl^2 + divergence^2), RMS: the
 ratio does not depend on the map's strength), is near 0 for the right reading and of
-order 1 for the wrong one (0.11 vs 0.74 on SheetMetal002 here) (REFERENCE.md section 10: SheetMetal002's GL map 0.15 vs 6.7 on
-the raw curl; a synthetic fBm 0.21 vs 4.8).
+order 1 for the wrong one (0.11 vs 0.74 on SheetMetal002 here) (REFERENCE.md section 10:
+SheetMetal002's GL map 0.15 vs 6.7 on the raw curl; a synthetic fBm 0.21 vs 4.8).
 
 Relief whose every feature runs along one texture axis (h(x) or h(y) alone) has
 d2h/dxdy = 0: both readings are integrable and the map cannot tell. A map whose two

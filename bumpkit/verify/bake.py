@@ -188,7 +188,8 @@ def verify_bake(low, normal_map, high, *, convention: str = "opengl", n_views: i
     bounds = np.stack([lo, hi])
     diagonal = float(np.linalg.norm(hi - lo))
     scenes = {
-        "map": make_scene(ctx, low, Material(normal_map=normal_map, normal_convention=convention, normal_frame="mikktspace"),
+        "map": make_scene(ctx, low,
+                          Material(normal_map=normal_map, normal_convention=convention, normal_frame="mikktspace"),
                           mipmaps=False, name=where),
         "geom": make_scene(ctx, low, Material(), mipmaps=False, name=where),
         "high": make_scene(ctx, high, Material(), mipmaps=False, name="HIGH"),

@@ -35,7 +35,8 @@ from .sources import (displacement_scale, fit_slope, integrated_height, mesh_nor
 
 
 def run_verification(mesh_path, height_path=None, *, normal_map=None, convention=None, scale=None,
-                     options: NormalMapOptions | None = None, tangents="file", n_views=DEFAULT_VERIFY_VIEWS, size=(DEFAULT_VERIFY_SIZE,) * 2,
+                     options: NormalMapOptions | None = None, tangents="file", n_views=DEFAULT_VERIFY_VIEWS,
+                     size=(DEFAULT_VERIFY_SIZE,) * 2,
                      threshold=DEFAULT_THRESHOLD_DEG, report_dir=None, force=False, progress=None,
                      allow_external=False) -> dict:
     """Load, verify the mesh's scene, write report.json + contact_sheet.png; return the report.
