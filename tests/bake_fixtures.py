@@ -94,23 +94,6 @@ def subdivide_displace(prim: Primitive, level: int, amplitude=None) -> Primitive
                      normals=exact_normal(p, amplitude).astype(np.float32), name="high")
 
 
-def projected_sphere(n_lat=12, n_lon=24) -> Primitive:
-    """A UV sphere cut into its y > 0 and y < 0 halves, each UV-mapped by planar projection onto
-    the xz-plane (the second mirrored): a box-projection layout, strongly compressed near the
-    cut, where tangent methods that weight triangles differently disagree most."""
-    pos, nrm, _, tri = uv_sphere(n_lat, n_lon)
-    side = pos[tri].mean(axis=1)[:, 1] < 0
-    n = len(pos)
-    x, z = pos[:, 0].astype(np.float64), pos[:, 2]
-    uv_a = np.stack([0.25 + 0.23 * x, 0.5 + 0.45 * z], 1)
-    uv_b = np.stack([0.75 - 0.23 * x, 0.5 + 0.45 * z], 1)
-    tri2 = np.where(side[:, None], tri + n, tri)
-    used, inverse = np.unique(tri2, return_inverse=True)
-    return Primitive(positions=np.concatenate([pos, pos])[used], triangles=inverse.reshape(-1, 3).astype(np.int32),
-                     normals=np.concatenate([nrm, nrm])[used],
-                     uvs=np.concatenate([uv_a, uv_b]).astype(np.float32)[used], name="low")
-
-
 def spot_pair(level=3, amplitude=0.006, frequency=25.0):
     """The fixture cow (low) and a copy of it subdivided level^2 times per triangle and displaced
     along its interpolated normals by a*sin(kx)sin(ky)sin(kz) (high, normals from its geometry)."""

@@ -29,7 +29,7 @@ def test_angle_weighted_cube_corners_point_along_diagonals():
 
 
 def test_sphere_normals_are_radial():
-    p, n_ref, _, t = meshgen.uv_sphere(32, 64)
+    p, _, _, t = meshgen.uv_sphere(32, 64)
     n = vertex_normals(p, t)
     radial = p / np.linalg.norm(p, axis=1, keepdims=True)
     angle = np.degrees(np.arccos(np.clip(np.sum(n * radial, axis=1), -1, 1)))

@@ -175,11 +175,6 @@ def decode_image(data: bytes, name: str, *, max_pixels: int | None = None) -> np
     return image
 
 
-def image_header(data: bytes, name: str) -> ImageHeader | None:
-    """The header of PNG, EXR or TIFF ``data`` (None for formats Pillow reads)."""
-    return read_header(data, name)
-
-
 def check_pixels(name: str, pixels: int, max_pixels: int, size: str = "") -> None:
     """Raise :class:`InputError` when ``pixels`` is over ``max_pixels``."""
     if pixels > max_pixels:

@@ -31,8 +31,6 @@ from .. import _native
 K3 = 0  # 3x3 family: derivative [-1, 0, 1] / 2, cross smoothing [a, b, a] (2a + b = 1)
 K5 = 1  # 4th-order central difference [1, -8, 0, 8, -1] / 12, no smoothing
 
-PAD = 2  # widest kernel radius
-
 
 class Encoding(NamedTuple):
     """How a unit normal component n becomes a stored sample (float32 arithmetic).

@@ -49,7 +49,7 @@ from .post import fullscreen_vao, park_framebuffer
 from .procedural import PATTERN_DEFINES, pattern_origin
 from .frame import check_undisplaced, scene_list, set_frame_uniforms
 from .targets import RenderTarget
-from .textures import as_rgba_float, srgb_to_linear
+from .textures import GL_LINEAR, GL_NEAREST, as_rgba_float, srgb_to_linear
 from .frame import front_face
 
 RAMP_KINDS = ("classic", "bands")
@@ -135,7 +135,7 @@ def upload_ramp(ctx, ramp=DEFAULT_RAMP, bands: int = DEFAULT_BANDS):
     rgba[0, :, :3] = values
     tex = ctx.texture((values.shape[0], 1), 4, rgba.tobytes(), dtype="f4")
     tex.repeat_x = tex.repeat_y = False
-    f = 0x2600 if nearest else 0x2601  # GL_NEAREST / GL_LINEAR
+    f = GL_NEAREST if nearest else GL_LINEAR
     tex.filter = (f, f)
     return tex
 

@@ -60,18 +60,3 @@ def get_context():
     ctx.extra = {"programs": {}}
     _context = ctx
     return ctx
-
-
-def release_context() -> None:
-    """Release the cached context (its programs, buffers and textures go with it)."""
-    global _context
-    if _context is not None:
-        ctx, _context = _context, None
-        ctx.release()
-
-
-def check_gl_error(ctx, what: str) -> None:
-    """Raise RenderError if the context has a pending GL error (``what`` names the step)."""
-    error = ctx.error
-    if error != "GL_NO_ERROR":
-        raise RenderError(f"OpenGL error after {what}: {error}")

@@ -84,16 +84,6 @@ class Light:
                 np.asarray(fill_color, np.float32))
 
 
-def parse_vector(text: str, what: str = "vector") -> tuple:
-    try:
-        values = tuple(float(p) for p in text.split(","))
-    except ValueError:
-        raise InputError(f"{what} {text!r}: expected X,Y,Z") from None
-    if len(values) != 3 or not all(np.isfinite(values)):
-        raise InputError(f"{what} {text!r}: expected three finite numbers X,Y,Z")
-    return values
-
-
 def set_frame_uniforms(program, camera: Camera, light: Light, model=None) -> None:
     """The standard uniforms every program uses (u_model ... u_ambient)."""
     model = np.eye(4, dtype=np.float32) if model is None else np.asarray(model, np.float32)

@@ -75,14 +75,6 @@ class GpuMesh:
         self.index_buffer = ctx.buffer(tri.astype(np.uint32).tobytes())
         self._vaos = {}
 
-    @classmethod
-    def from_primitive(cls, ctx, primitive, **overrides):
-        """Upload a :class:`bumpkit.io.meshio.Primitive` (fields may be overridden by keyword)."""
-        fields = {name: getattr(primitive, name, None)
-                  for name in ("normals", "uvs", "uvs1", "tangents", "colors")}
-        fields.update(overrides)
-        return cls(ctx, primitive.positions, primitive.triangles, **fields)
-
     def has(self, attribute: str) -> bool:
         return attribute in self.buffers
 
@@ -124,8 +116,3 @@ class GpuMesh:
         self.index_buffer.release()
         self._vaos.clear()
         self.buffers.clear()
-
-
-def upload_mesh(ctx, positions, triangles, **attributes) -> GpuMesh:
-    """Upload an indexed triangle mesh; see :class:`GpuMesh` for the arrays."""
-    return GpuMesh(ctx, positions, triangles, **attributes)

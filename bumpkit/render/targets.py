@@ -14,6 +14,7 @@ import numpy as np
 
 from ..errors import InputError, RenderError
 from .defaults import MAX_TARGET_SIZE
+from .textures import GL_NEAREST
 
 #: target format name -> (moderngl dtype, numpy dtype of the read-back)
 FORMATS = {
@@ -79,7 +80,7 @@ class RenderTarget:
         self._objects = []
         try:
             self.texture = self._keep(ctx.texture(self.size, 4, dtype=gl_dtype))
-            self.texture.filter = (0x2600, 0x2600)  # GL_NEAREST: read-back, never sampled smoothly
+            self.texture.filter = (GL_NEAREST, GL_NEAREST)  # read-back, never sampled smoothly
             self._depth = self._keep(ctx.depth_renderbuffer(self.size))
             self.resolved = self._keep(ctx.framebuffer(color_attachments=[self.texture],
                                                        depth_attachment=self._depth))
