@@ -28,7 +28,7 @@ def ctx():
 SLOW_LIST = Path(__file__).resolve().parent / "slow_tests.txt"
 
 
-def pytest_collection_modifyitems(config, items):
+def pytest_collection_modifyitems(items):
     """Mark ``slow`` the test functions tests/slow_tests.txt lists (tools/slow_tests.py writes it
     from a full run's durations), so ``pytest -m "not slow"`` is the quick loop."""
     listed = {line.strip() for line in SLOW_LIST.read_text().splitlines()

@@ -12,6 +12,7 @@ import warnings
 import bpy
 import moderngl
 import pygltflib
+import conftest
 import test_batch_dask
 import test_install
 import test_mikktspace
@@ -73,3 +74,4 @@ test_batch_dask.pytestmark  # marks the module slow
 test_install.pytestmark  # marks the module slow
 test_mikktspace._reference_is_installed  # autouse fixture: a missing reference fails the module
 test_verify.gl_clean  # autouse fixture: no GL error before or after each test
+conftest.pytest_collection_modifyitems  # a pytest hook: marks tests/slow_tests.txt's tests slow
