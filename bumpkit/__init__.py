@@ -15,13 +15,13 @@ __version__ = "0.1.0"
 # public name -> module that defines it (loaded lazily, PEP 562)
 _LAZY = {
     "apply_filters": "maps.filters",
-    "bake_pattern": "bake.pattern",
+    "bake_pattern": "bake.pattern_atlas",
     "bake_maps": "bake.highpoly",
     "BakeOptions": "bake.highpoly",
     "write_course_sheet": "demo.course_sheet",
     "get_context": "render.context",
     "render_mesh": "render.pipeline",
-    "verify_mesh": "verify.normalmap",
+    "verify_mesh": "verify.height_check",
     "run_verification": "verify.run",
     "height_to_normal": "maps.normalmap",
     "height_to_normal_map": "maps.normalmap",

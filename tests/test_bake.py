@@ -5,7 +5,7 @@ import pytest
 from render_helpers_course import gl_context
 
 from bumpkit.bake.padding import pad_map
-from bumpkit.bake.pattern import bake_pattern, sample_bilinear
+from bumpkit.bake.pattern_atlas import bake_pattern, sample_bilinear
 from bumpkit.errors import InputError
 from bumpkit.maps.patterns import PATTERNS, evaluate
 from bumpkit.mesh.meshgen import uv_sphere

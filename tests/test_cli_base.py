@@ -134,7 +134,7 @@ def _keyword_defaults(function):
     (["height", "n.png"], "bumpkit.maps.integrate:normal_to_height", {}),
     (["normals", "h.png"], "bumpkit.io.images:read_image", {}),
     (["filter", "i.png", "--op", "blur", "-o", "o.png"], "bumpkit.maps.filters:apply_filters", {}),
-    (["bake", "m.obj", "-o", "o.png"], "bumpkit.bake.pattern:bake_pattern", {}),
+    (["bake", "m.obj", "-o", "o.png"], "bumpkit.bake.pattern_atlas:bake_pattern", {}),
     (["tangents", "m.obj"], "bumpkit.mesh.tangents:primitive_tangents", {}),
     (["unwrap", "m.obj"], "bumpkit.mesh.unwrap:unwrap", {}),
     # --light X,Y,Z builds the library's Light (render_mesh's light=None is that same default)

@@ -6,7 +6,7 @@ import sys
 import numpy as np
 import pytest
 
-from bumpkit.bake import pattern as bake
+from bumpkit.bake import pattern_atlas as bake
 from bumpkit.cli import main
 from bumpkit.maps.filters import apply_filters
 from bumpkit.io.images import read_image, write_image
@@ -139,7 +139,7 @@ def test_bake_glb_unwraps_a_mesh_without_uvs(tmp_path, fixtures_dir):
     # the texture at each vertex's new UV is the pattern at its position, away from pattern edges
     from test_bake import stable
 
-    from bumpkit.bake.pattern import sample_bilinear
+    from bumpkit.bake.pattern_atlas import sample_bilinear
     from bumpkit.maps.patterns import evaluate
 
     diagonal = np.linalg.norm(prim.positions.max(axis=0) - prim.positions.min(axis=0))

@@ -35,7 +35,7 @@ def stable(pattern, v, eps):
 @pytest.mark.parametrize("view", [(30.0, 25.0), (200.0, -40.0)])
 @pytest.mark.parametrize("pattern", PATTERNS)
 def test_pattern_matches_numpy(sphere, pattern, view):
-    from bumpkit.render.procedural import render_procedural
+    from bumpkit.render.pattern_pass import render_procedural
     from bumpkit.render.textures import linear_to_srgb
 
     ctx, mesh, pos, tri = sphere
@@ -95,7 +95,7 @@ def test_lit_pattern_is_base_colour_under_lambert(sphere):
 
 def test_center_option_in_the_render(sphere):
     from bumpkit.render.gpumesh import GpuMesh
-    from bumpkit.render.procedural import draw_procedural
+    from bumpkit.render.pattern_pass import draw_procedural
     from bumpkit.render.frame import Light
     from bumpkit.render.targets import RenderTarget
     from bumpkit.render.textures import linear_to_srgb

@@ -81,7 +81,7 @@ def test_verify_reports_each_view_and_the_cli_shows_it(tmp_path, fixtures_dir, c
     from bumpkit.io.meshio import load_mesh
     from bumpkit.render.materials import Material
     from bumpkit.render.prepare import prepare_primitive
-    from bumpkit.verify.normalmap import verify_mesh
+    from bumpkit.verify.height_check import verify_mesh
 
     height = read_image(fixtures_dir / "textures/SheetMetal002/SheetMetal002_1K-PNG_Displacement.png")
     prim = load_mesh(fixtures_dir / "meshes/spot_triangulated.obj").primitives[0]

@@ -19,7 +19,7 @@ from bumpkit.render.displace import texels_per_unit
 from bumpkit.render.materials import Material
 from bumpkit.mesh.model import MeshArrays
 from bumpkit.render.prepare import prepare_primitive
-from bumpkit.verify.normalmap import default_scale, verify_mesh
+from bumpkit.verify.height_check import default_scale, verify_mesh
 
 SIZE = (160, 160)
 VIEWS = 3
@@ -247,7 +247,7 @@ def test_verify_absurd_options_are_usage_errors(argv, message, tmp_path, fixture
 
 def test_views_face_a_flat_asset_and_orbit_a_round_one(mirror_test, spot):
     from bumpkit.render.camera import direction_from_angles
-    from bumpkit.verify.normalmap import choose_views
+    from bumpkit.verify.height_check import choose_views
 
     flat = choose_views(mirror_test.positions, mirror_test.triangles, 6)
     dirs = np.array([direction_from_angles(a, e) for a, e in flat])

@@ -1,4 +1,4 @@
-"""Render check of high-poly bakes (bumpkit.verify.bake): the low-poly shaded with its baked map
+"""Render check of high-poly bakes (bumpkit.verify.bake_check): the low-poly shaded with its baked map
 matches the high-poly's render, and the check fails for the three classic mistakes: a wrong
 green convention, a flipped handedness w, and a map baked in another tangent basis."""
 
@@ -11,7 +11,7 @@ from bumpkit.cli import main
 from bumpkit.io.obj import write_obj
 from bumpkit.maps.normalmap import encode_normals
 from bumpkit.mesh.model import MeshArrays
-from bumpkit.verify.bake import MEAN_DEG, P95_DEG, verify_bake
+from bumpkit.verify.bake_check import MEAN_DEG, P95_DEG, verify_bake
 
 from bake_fixtures import cross_cube, hard_cube, mirrored_sphere, noisy_spot_pair, spot_pair, subdivide_displace
 from render_helpers_course import gl_context

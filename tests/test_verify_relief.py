@@ -13,7 +13,7 @@ from bumpkit.mesh import meshgen
 from bumpkit.mesh.model import MeshArrays
 from bumpkit.mesh.tangents.compute import compute_tangents
 from bumpkit.render.displace import local_texel_scale, texels_per_unit
-from bumpkit.verify.normalmap import verify_mesh
+from bumpkit.verify.height_check import verify_mesh
 from bumpkit.verify.relief import MAX_RELIEF_FRACTION, bounded_scales
 
 

@@ -3,7 +3,7 @@
 Bilinear filtering and mipmaps read texels just outside a chart; left unbaked they
 bleed the background into the chart's border (a visible seam). Both bakes pad here:
 the high-poly bake (:mod:`bumpkit.bake.highpoly`) and the pattern bake
-(:mod:`bumpkit.bake.pattern`).
+(:mod:`bumpkit.bake.pattern_atlas`).
 """
 
 from __future__ import annotations

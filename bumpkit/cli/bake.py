@@ -6,7 +6,7 @@ Two shapes, chosen by ``--high`` or ``--pattern``:
   space), height and ambient occlusion baked into LOW's atlas, in LOW's MikkTSpace frame
   (:func:`bumpkit.bake.files.bake_files`); the maps go into OUT_DIR with bake.json.
 - ``bumpkit bake MESH [--pattern P] -o OUT.png``: a procedural pattern baked into a texture
-  (:func:`bumpkit.bake.pattern.bake_pattern`).
+  (:func:`bumpkit.bake.pattern_atlas.bake_pattern`).
 
 Thin layer: read -> bake -> write -> one summary line.
 """
@@ -21,7 +21,7 @@ from pathlib import Path
 from ..bake.files import bake_files, output_paths
 from ..bake.highpoly import DEFAULTS as HIGH_DEFAULTS
 from ..bake.highpoly import MAPS, MAX_SAMPLES, MAX_SIZE, TANGENT_METHODS
-from ..bake.pattern import DEFAULT_BAKE_SIZE, DEFAULT_PADDING, bake_pattern, with_base_colour_texture
+from ..bake.pattern_atlas import DEFAULT_BAKE_SIZE, DEFAULT_PADDING, bake_pattern, with_base_colour_texture
 from ..errors import InputError
 from ..io.gltf_write import write_glb
 from ..io.images import write_image

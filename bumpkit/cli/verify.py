@@ -11,9 +11,9 @@ from ..maps.normalmap_options import NORMAL_MAP_DEFAULTS, NormalMapOptions
 from ..progress import ProgressDisplay
 from ..render import defaults as D
 from ..render.targets import parse_size
-from ..verify.bake import format_summary as format_bake_summary
-from ..verify.bake import run_bake_verification
-from ..verify.normalmap import format_summary
+from ..verify.bake_check import format_summary as format_bake_summary
+from ..verify.bake_check import run_bake_verification
+from ..verify.height_check import format_summary
 from ..verify.run import run_verification
 from .argtypes import (
     UsageError,

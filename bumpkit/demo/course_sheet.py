@@ -17,7 +17,7 @@ import numpy as np
 
 from ..io.bundled import fixtures_dir
 from ..errors import InputError
-from ..bake.pattern import bake_pattern
+from ..bake.pattern_atlas import bake_pattern
 from ..io.images import read_image, write_image
 from ..io.meshio import load_mesh
 from ..io.outputs import check_output

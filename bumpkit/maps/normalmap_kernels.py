@@ -1,6 +1,6 @@
 """Fused kernels behind :mod:`bumpkit.maps.normalmap`: height -> gradient -> unit normal ->
 encoded texel in one pass over the image, no full-size temporaries (C, in
-``bumpkit/csrc/normalmap.c``).
+``bumpkit/csrc/height_normals.c``).
 
 Plain numpy needs about ten full-size float temporaries for the same work; this runs
 fixed row blocks in parallel (the result does not depend on the thread count) and

@@ -46,7 +46,7 @@ from .shaders import load_program
 from ..maps.patterns import check_pattern
 from .gpumesh import GpuMesh
 from .post import fullscreen_vao, park_framebuffer
-from .procedural import PATTERN_DEFINES, pattern_origin
+from .pattern_pass import PATTERN_DEFINES, pattern_origin
 from .frame import check_undisplaced, scene_list, set_frame_uniforms
 from .targets import RenderTarget
 from .textures import GL_LINEAR, GL_NEAREST, as_rgba_float, srgb_to_linear

@@ -52,7 +52,7 @@ def error_heatmap(angles: np.ndarray, mask: np.ndarray, covered: np.ndarray, thr
 
 
 def contact_sheet(result) -> np.ndarray:
-    """(H, W, 3) uint8 sheet for a :class:`bumpkit.verify.normalmap.VerifyResult` kept with images."""
+    """(H, W, 3) uint8 sheet for a :class:`bumpkit.verify.height_check.VerifyResult` kept with images."""
     from PIL import Image
 
     rows = []

@@ -20,7 +20,7 @@ NAMED_VIEWS = ("front", "back", "right", "left", "top", "bottom", "iso")
 #: largest render width/height accepted (keeps a typo like --size 100000 from exhausting memory)
 MAX_TARGET_SIZE = 16384
 
-# verification (bumpkit.verify.normalmap)
+# verification (bumpkit.verify.height_check)
 DEFAULT_VERIFY_VIEWS = 6
 DEFAULT_VERIFY_SIZE = 512
 DEFAULT_THRESHOLD_DEG = 5.0

@@ -53,7 +53,7 @@ from .gpumesh import GpuMesh
 from .materials import UV_MAPS, Material, MaterialTextures, check_material
 from .post import apply_post
 from .prepare import prepare_file
-from .procedural import draw_procedural_scene
+from .pattern_pass import draw_procedural_scene
 from .surface import draw_surface
 from .targets import RenderTarget, check_size
 from .textures import linear_to_srgb
@@ -128,7 +128,7 @@ def make_scene(ctx, arrays: MeshArrays, material: Material, light: Light | None 
     """Validate and upload a mesh and material.
 
     ``subdivide=False`` skips the CPU pre-split of a displaced mesh (enough when only its
-    normals are wanted at the undisplaced points, as in :mod:`bumpkit.verify.normalmap`).
+    normals are wanted at the undisplaced points, as in :mod:`bumpkit.verify.height_check`).
     ``target_size`` (w, h) lets a displaced mesh be only as dense as the image can show:
     a vertex per texel, or per pixel-sized patch of texels when the map is finer than the
     image (``texels_per_unit x box diagonal / image size`` texels per segment, at least 1).

@@ -3,7 +3,7 @@
 Bump/normal, light, gloss, alpha and emissive maps are variants of one program
 selected by defines (see the header of ``bumpkit/shaders/surface.glsl``).
 ``output="normal"`` writes the world-space shading normal N' instead of colour
-(what :mod:`bumpkit.verify.normalmap` compares); ``output="diffuse"`` writes max(N'.L, 0).
+(what :mod:`bumpkit.verify.height_check` compares); ``output="diffuse"`` writes max(N'.L, 0).
 """
 
 from __future__ import annotations

@@ -2,7 +2,7 @@
 
 Reads the mesh's scene (every instance, in world space), picks the normal map, its
 strength and the height (:mod:`bumpkit.verify.sources`), runs
-:func:`bumpkit.verify.normalmap.verify_mesh` and writes ``report.json`` and
+:func:`bumpkit.verify.height_check.verify_mesh` and writes ``report.json`` and
 ``contact_sheet.png``.
 """
 
@@ -28,7 +28,7 @@ from ..render.defaults import DEFAULT_THRESHOLD_DEG, DEFAULT_VERIFY_SIZE, DEFAUL
 from ..render.displace import texels_per_unit
 from ..render.materials import Material
 from ..render.prepare import prepare_primitive
-from .normalmap import json_safe, report_dict, verify_mesh
+from .height_check import json_safe, report_dict, verify_mesh
 from .relief import chart_mask
 from .sources import (displacement_scale, fit_slope, integrated_height, mesh_normal_texture,
                       read_normal_map, record_height)

@@ -60,7 +60,7 @@ from .compare import (
     view_failures,
     view_rays,
 )
-from .normalmap import choose_views
+from .height_check import choose_views
 from .sources import mesh_normal_texture, read_normal_map
 
 #: a view passes when its mean angle <= MEAN_DEG and its 95th percentile <= P95_DEG
@@ -164,7 +164,7 @@ def verify_bake(low, normal_map, high, *, convention: str = "opengl", n_views: i
         the frames the map is decoded with
     normal_map : (H, W, 3) image (uint8/uint16, or float in [0, 1]), in ``convention``
     high : MeshArrays with positions, triangles and normals
-    n_views / views : views around the mesh (:func:`bumpkit.verify.normalmap.choose_views`),
+    n_views / views : views around the mesh (:func:`bumpkit.verify.height_check.choose_views`),
         or explicit (azimuth, elevation) pairs
     size : (width, height) of each render
     mean_threshold, p95_threshold : a judged view passes when both hold

@@ -31,7 +31,7 @@ from ..mesh.model import FileMaterial
 from ..render.context import get_context
 from ..render.gpumesh import GpuMesh
 from ..render.post import park_framebuffer
-from ..render.procedural import pattern_origin, procedural_program
+from ..render.pattern_pass import pattern_origin, procedural_program
 from ..render.targets import RenderTarget
 from .padding import pad_map
 
