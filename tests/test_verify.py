@@ -19,7 +19,7 @@ from bumpkit.render.displace import texels_per_unit
 from bumpkit.render.materials import Material
 from bumpkit.mesh.model import MeshArrays
 from bumpkit.render.prepare import prepare_primitive
-from bumpkit.verify.normalmap import default_scale, verify_mesh
+from bumpkit.verify.height_check import default_scale, verify_mesh
 
 SIZE = (160, 160)
 VIEWS = 3
@@ -177,7 +177,8 @@ def test_normal_map_alone_with_relief_along_one_axis_cannot_tell(tmp_path, fixtu
     ridge = np.ascontiguousarray(np.broadcast_to(0.5 + 0.5 * np.sin(2 * np.pi * x / 16)[None, :], (512, 512)),
                                  np.float32)
     write_image(tmp_path / "ridge.png", encode_normals(height_to_normal(ridge, height_range=1.0, texel_size=1.0), 16))
-    rc = main(["verify", str(fixtures_dir / "meshes/spot_triangulated.obj"), "--normal-map", str(tmp_path / "ridge.png"),
+    rc = main(["verify", str(fixtures_dir / "meshes/spot_triangulated.obj"),
+               "--normal-map", str(tmp_path / "ridge.png"),
                "--views", "2", "--size", "128", "-o", str(tmp_path / "r")])
     err = capsys.readouterr().err
     assert rc == 4, err
@@ -246,7 +247,7 @@ def test_verify_absurd_options_are_usage_errors(argv, message, tmp_path, fixture
 
 def test_views_face_a_flat_asset_and_orbit_a_round_one(mirror_test, spot):
     from bumpkit.render.camera import direction_from_angles
-    from bumpkit.verify.normalmap import choose_views
+    from bumpkit.verify.height_check import choose_views
 
     flat = choose_views(mirror_test.positions, mirror_test.triangles, 6)
     dirs = np.array([direction_from_angles(a, e) for a, e in flat])

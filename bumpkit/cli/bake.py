@@ -6,7 +6,7 @@ Two shapes, chosen by ``--high`` or ``--pattern``:
   space), height and ambient occlusion baked into LOW's atlas, in LOW's MikkTSpace frame
   (:func:`bumpkit.bake.files.bake_files`); the maps go into OUT_DIR with bake.json.
 - ``bumpkit bake MESH [--pattern P] -o OUT.png``: a procedural pattern baked into a texture
-  (:func:`bumpkit.bake.pattern.bake_pattern`).
+  (:func:`bumpkit.bake.pattern_atlas.bake_pattern`).
 
 Thin layer: read -> bake -> write -> one summary line.
 """
@@ -21,7 +21,7 @@ from pathlib import Path
 from ..bake.files import bake_files, output_paths
 from ..bake.highpoly import DEFAULTS as HIGH_DEFAULTS
 from ..bake.highpoly import MAPS, MAX_SAMPLES, MAX_SIZE, TANGENT_METHODS
-from ..bake.pattern import DEFAULT_BAKE_SIZE, DEFAULT_PADDING, bake_pattern, with_base_colour_texture
+from ..bake.pattern_atlas import DEFAULT_BAKE_SIZE, DEFAULT_PADDING, bake_pattern, with_base_colour_texture
 from ..errors import InputError
 from ..io.gltf_write import write_glb
 from ..io.images import write_image
@@ -64,7 +64,8 @@ def register(sub) -> None:
         usage="bumpkit bake LOW --high HIGH [--maps normal,ao,height,object-normal] [--size N] [--samples N]\n"
               "                    [--ray-front D] [--ray-back D | --cage CAGE] [--padding PX|full]\n"
               "                    [--convention opengl|directx] [--bits 8|16|32] -o OUT_DIR [--glb OUT.glb] [-f]\n"
-              "       bumpkit bake MESH [--pattern P] [--size N] [--padding PX] [--center] -o OUT.png [--glb OUT.glb] [-f]",
+              "       bumpkit bake MESH [--pattern P] [--size N] [--padding PX] [--center] -o OUT.png "
+              "[--glb OUT.glb] [-f]",
         description="With --high: cast rays from LOW's surface (along its interpolated normal, or from "
                     "--cage towards it) to HIGH and bake, per texel of LOW's UV atlas, HIGH's normal in "
                     "LOW's own MikkTSpace tangent frame (the frame `bumpkit tangents` writes, so the map "

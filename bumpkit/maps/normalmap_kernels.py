@@ -1,6 +1,6 @@
 """Fused kernels behind :mod:`bumpkit.maps.normalmap`: height -> gradient -> unit normal ->
 encoded texel in one pass over the image, no full-size temporaries (C, in
-``bumpkit/csrc/normalmap.c``).
+``bumpkit/csrc/height_normals.c``).
 
 Plain numpy needs about ten full-size float temporaries for the same work; this runs
 fixed row blocks in parallel (the result does not depend on the thread count) and
@@ -30,8 +30,6 @@ from .. import _native
 #: Kernel ids understood by :func:`encode_from_height`.
 K3 = 0  # 3x3 family: derivative [-1, 0, 1] / 2, cross smoothing [a, b, a] (2a + b = 1)
 K5 = 1  # 4th-order central difference [1, -8, 0, 8, -1] / 12, no smoothing
-
-PAD = 2  # widest kernel radius
 
 
 class Encoding(NamedTuple):

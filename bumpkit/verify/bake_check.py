@@ -60,7 +60,7 @@ from .compare import (
     view_failures,
     view_rays,
 )
-from .normalmap import choose_views
+from .height_check import choose_views
 from .sources import mesh_normal_texture, read_normal_map
 
 #: a view passes when its mean angle <= MEAN_DEG and its 95th percentile <= P95_DEG
@@ -144,7 +144,7 @@ def compare_views(camera, size, low_map, low_geom, high, diagonal: float, map_sh
     mask &= np.abs(db - dh) <= DEPTH_SHARE * diagonal
     mask &= ~depth_edges(db, covered, EDGE_SHARE * diagonal)
     reference, found = along_low_normals(camera, size, ng, dg, nh, ch, dh, rays,
-                                         tolerance=NORMAL_RAY_SHARE * diagonal)
+                                         tolerance=NORMAL_RAY_SHARE * diagonal, where=covered)
     mask &= found
     sigma = max(1.0, texel_footprint_px(uv, mask, map_shape)) if mask.any() else 1.0
     bump, disp = lowpass(nb, covered, sigma), lowpass(reference, covered & found, sigma)
@@ -164,7 +164,7 @@ def verify_bake(low, normal_map, high, *, convention: str = "opengl", n_views: i
         the frames the map is decoded with
     normal_map : (H, W, 3) image (uint8/uint16, or float in [0, 1]), in ``convention``
     high : MeshArrays with positions, triangles and normals
-    n_views / views : views around the mesh (:func:`bumpkit.verify.normalmap.choose_views`),
+    n_views / views : views around the mesh (:func:`bumpkit.verify.height_check.choose_views`),
         or explicit (azimuth, elevation) pairs
     size : (width, height) of each render
     mean_threshold, p95_threshold : a judged view passes when both hold
@@ -188,7 +188,8 @@ def verify_bake(low, normal_map, high, *, convention: str = "opengl", n_views: i
     bounds = np.stack([lo, hi])
     diagonal = float(np.linalg.norm(hi - lo))
     scenes = {
-        "map": make_scene(ctx, low, Material(normal_map=normal_map, normal_convention=convention, normal_frame="mikktspace"),
+        "map": make_scene(ctx, low,
+                          Material(normal_map=normal_map, normal_convention=convention, normal_frame="mikktspace"),
                           mipmaps=False, name=where),
         "geom": make_scene(ctx, low, Material(), mipmaps=False, name=where),
         "high": make_scene(ctx, high, Material(), mipmaps=False, name="HIGH"),
