@@ -19,7 +19,8 @@ ORM_CHANNELS = ("occlusion", "roughness", "metallic")
 DEFAULT_FILL = {"occlusion": 1.0, "roughness": 1.0, "metallic": 1.0}
 
 
-def pack_orm(occlusion=None, roughness=None, metallic=None, *, fill: dict | None = None) -> tuple[np.ndarray, list[str]]:
+def pack_orm(occlusion=None, roughness=None, metallic=None, *,
+             fill: dict | None = None) -> tuple[np.ndarray, list[str]]:
     """``(H, W, 3)`` float32 ORM image and the names of the channels that were filled.
 
     Each given map is ``(H, W)`` in [0, 1]; all must have the same size; at least one is
