@@ -93,7 +93,7 @@ def register(sub) -> None:
     d = MAPS_DEFAULTS
     p = sub.add_parser(
         "maps", help="curvature, cavity, edge mask and AO from a height or normal map; blend, tile, pack, fix maps",
-        description="Make maps from a height or normal map: curvature (flat 50%% grey, convex brighter), cavity "
+        description="Make maps from a height or normal map: curvature (flat 50% grey, convex brighter), cavity "
                     "(dark in creases), edge (white on convex edges) and ambient occlusion. Or run a subcommand: "
                     + "; ".join(f"`{k}` ({v})" for k, v in SUBCOMMANDS.items())
                     + ". `bumpkit maps SUBCOMMAND --help` for each.")
@@ -135,17 +135,18 @@ def register(sub) -> None:
     subcommands = {}
     _dispatch_subcommands(p, subcommands)
 
-    def child(name, description):
+    def child(name, description, writes=True):
         c = _Parser(prog=f"bumpkit maps {name}", description=description)  # `bumpkit: error:` lines
         _verbose(c)
         add_max_pixels(c)
-        c.add_argument("-f", "--force", action="store_true", help="overwrite the output if it exists")
+        if writes:
+            c.add_argument("-f", "--force", action="store_true", help="overwrite the output if it exists")
         subcommands[name] = c
         return c
 
     e = child("detect", SUBCOMMANDS["detect"] + ": the RMS curl of its slopes read each way (a share in [0, 1]; "
               "near 0 for the right reading). Prints the verdict on stdout (opengl, directx, cannot tell or "
-              "mixed) and the evidence on stderr; warns when the map's record says otherwise.")
+              "mixed) and the evidence on stderr; warns when the map's record says otherwise.", writes=False)
     e.add_argument("image", metavar="NORMALMAP", type=Path)
     e.set_defaults(func=run_detect)
 
