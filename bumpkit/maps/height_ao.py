@@ -97,8 +97,7 @@ def _options(height, *, radius, directions, steps, height_range, texel_size, tex
     W = h.shape[1]
     scale = slope_scale(W, height_range=height_range, texel_size=texel_size, texture_size=texture_size,
                         strength=strength) / unit  # world height per texel of distance, per stored unit
-    texel = slope_scale(W, height_range=1.0, texel_size=texel_size, texture_size=texture_size)
-    texel = 1.0 / texel
+    texel = 1.0 / slope_scale(W, texel_size=texel_size, texture_size=texture_size)  # world units per texel
     return h.astype(np.float32), scale, radius_texels(radius, texel)
 
 
