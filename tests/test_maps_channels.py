@@ -70,3 +70,12 @@ def test_resize_keeps_unit_vectors_and_a_constant_tilt():
     np.testing.assert_allclose(small[2:-2, 2:-2], np.broadcast_to(n[10, 10], (8, 12, 3)), atol=1e-6)
     big = normal_utils.resize_normals(decode_normals(encode_normals(n)), (96, 128))
     np.testing.assert_allclose(np.linalg.norm(big, axis=-1), 1, atol=1e-6)
+
+
+def test_a_colour_image_is_not_a_normal_map():
+    rgb = np.random.default_rng(2).integers(0, 256, (64, 64, 3), dtype=np.uint8)
+    with pytest.raises(InputError, match="not a normal map"):
+        image_kinds.check_normal_map(rgb, "c.png")
+    image_kinds.check_height_map(rgb, "c.png")  # its luma is a height
+    with pytest.raises(InputError, match="3-channel colour image"):
+        image_kinds.check_gray(rgb, "c.png")
