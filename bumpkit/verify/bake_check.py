@@ -47,6 +47,7 @@ from ..render.materials import Material
 from ..render.pipeline import make_scene
 from ..render.targets import check_size
 from .compare import (
+    ViewStats,
     MIN_VIEW_SHARE,
     along_low_normals,
     angle_stats,
@@ -75,15 +76,7 @@ NORMAL_RAY_SHARE = 0.002
 
 
 @dataclass
-class BakeView:
-    name: str
-    azimuth: float
-    elevation: float
-    pixels: int
-    mean: float
-    p95: float
-    max: float
-    judged: bool
+class BakeView(ViewStats):
     angles: np.ndarray = field(repr=False, default=None)
     #: the low-pass applied to both buffers: one texel's footprint in this view, in pixels
     sigma_px: float = 0.0
@@ -91,9 +84,7 @@ class BakeView:
     failed: list = field(default_factory=list)
 
     def stats(self) -> dict:
-        return {"view": self.name, "azimuth_deg": self.azimuth, "elevation_deg": self.elevation,
-                "pixels": self.pixels, "judged": self.judged, "mean_deg": self.mean, "p95_deg": self.p95,
-                "max_deg": self.max, "lowpass_px": round(self.sigma_px, 3), "failed": self.failed}
+        return {**super().stats(), "lowpass_px": round(self.sigma_px, 3), "failed": self.failed}
 
 
 @dataclass

@@ -27,6 +27,8 @@ cannot hold are taken out before comparing (:func:`along_low_normals`, :func:`lo
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from ..render.surface import draw_surface
@@ -38,6 +40,26 @@ GRAZING_COS = 0.25
 MIN_VIEW_SHARE = 0.02
 #: fixed-point steps when following the low-poly's normal rays to the high-poly
 NORMAL_RAY_STEPS = 4
+
+
+@dataclass
+class ViewStats:
+    """One view's angle statistics (degrees), as both verify modes report them."""
+
+    name: str
+    azimuth: float
+    elevation: float
+    pixels: int
+    mean: float
+    p95: float
+    max: float
+    judged: bool = True  # False: too few comparable pixels (e.g. a flat object seen edge-on)
+
+    def stats(self) -> dict:
+        """The view's entry in report.json (the modes add their own fields)."""
+        return {"view": self.name, "azimuth_deg": self.azimuth, "elevation_deg": self.elevation,
+                "pixels": self.pixels, "judged": self.judged, "mean_deg": self.mean, "p95_deg": self.p95,
+                "max_deg": self.max}
 
 
 def unit(v) -> np.ndarray:

@@ -55,6 +55,7 @@ from ..render.materials import Material
 from ..render.pipeline import encode_srgb8, make_scene, render_scene
 from ..render.targets import check_size
 from .compare import (
+    ViewStats,
     MIN_VIEW_SHARE,
     angle_stats,
     angles_deg,
@@ -80,18 +81,10 @@ DEFAULT_COMPARE = "surface"
 
 
 @dataclass
-class ViewResult:
+class ViewResult(ViewStats):
     """Per-view statistics (degrees) and, optionally, the images behind them."""
 
-    name: str
-    azimuth: float
-    elevation: float
-    pixels: int
-    mean: float
-    p95: float
-    max: float
-    share_over_5: float
-    judged: bool = True  # False: too few comparable pixels (e.g. a flat object seen edge-on)
+    share_over_5: float = float("nan")
     images: dict = field(default_factory=dict, repr=False)
     #: where this view's errors over twice the threshold sit in the normal map (texel box)
     region: dict | None = None
@@ -103,9 +96,7 @@ class ViewResult:
         return view_failures(self.mean, self.p95, threshold, 2.0 * threshold)
 
     def stats(self, threshold: float | None = None) -> dict:
-        out = {"view": self.name, "azimuth_deg": self.azimuth, "elevation_deg": self.elevation,
-               "pixels": self.pixels, "judged": self.judged, "mean_deg": self.mean, "p95_deg": self.p95,
-               "max_deg": self.max, "share_over_5deg": self.share_over_5, "error_region": self.region}
+        out = {**super().stats(), "share_over_5deg": self.share_over_5, "error_region": self.region}
         if threshold is not None:
             out["failed"] = self.failed(threshold)
         return out
@@ -368,8 +359,7 @@ def verify_mesh(arrays, height, *, normal_map=None, convention: str = "opengl", 
             sel = angles[mask]
             s = _stats(sel)
             view = ViewResult(camera.name, float(az), float(el), s["pixels"], s["mean_deg"], s["p95_deg"],
-                              s["max_deg"], s["share_over_5deg"],
-                              judged=view_judged(s["pixels"], size))
+                              s["max_deg"], judged=view_judged(s["pixels"], size), share_over_5=s["share_over_5deg"])
             if view.failed(float(threshold)):
                 view.region = _error_region(angles, mask, uv_image if uv_image is not None
                                             else _render_uv(scenes["bump"], camera, size),
