@@ -13,6 +13,7 @@ import bpy
 import moderngl
 import pygltflib
 import conftest
+import test_review
 import test_batch_dask
 import test_install
 import test_mikktspace
@@ -75,3 +76,5 @@ test_install.pytestmark  # marks the module slow
 test_mikktspace._reference_is_installed  # autouse fixture: a missing reference fails the module
 test_verify.gl_clean  # autouse fixture: no GL error before or after each test
 conftest.pytest_collection_modifyitems  # a pytest hook: marks tests/slow_tests.txt's tests slow
+test_review._Tags.handle_starttag  # html.parser.HTMLParser calls it
+test_review._Tags.handle_data  # html.parser.HTMLParser calls it
