@@ -19,7 +19,18 @@ input file:
 =============  ==============================================================
 
 For an ``@STEP`` input the placeholders describe the upstream output, ``{relpath}`` relative
-to the output root.
+to the output root. A placeholder takes no format spec or conversion (``{stem:>9}``,
+``{stem!r}``): the value is the name as it is.
+
+Where a recipe may read and write (a recipe is often run on folders that others fill):
+
+- Every path a task writes, once its placeholders are filled and symbolic links are
+  followed, lies inside the output root; anything else (an absolute pattern, a ``..``, a
+  link in the output root pointing out) is refused at ``RECIPE:LINE``.
+- ``**`` in a glob does not descend into linked folders (a link loop cannot make it endless).
+- An input a glob matches (or an option names) that, through a symbolic link, lies outside
+  the folder its pattern names is refused unless ``allow_external_inputs=True``
+  (``bumpkit batch --allow-external-inputs``), as an asset's URIs are.
 
 The operations themselves (what a step's options mean, what it writes, whether it needs GL)
 come from an :class:`Operations` object handed in by the caller: the command line hands in its
@@ -32,6 +43,7 @@ from __future__ import annotations
 import glob
 import os
 import string
+from pathlib import PurePath
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -116,14 +128,61 @@ def _fields(path: Path, rel: Path) -> dict:
 
 def _fill(recipe: Recipe, step: Step, key: str | None, text: str, fields: dict) -> str:
     try:
-        names = [n for _, n, _, _ in string.Formatter().parse(text) if n is not None]
+        parts = list(string.Formatter().parse(text))
     except ValueError as exc:
-        raise recipe.error(step.where(key), f"step {step.name!r}: bad pattern {text!r}: {exc}") from None
-    unknown = [n for n in names if n not in PLACEHOLDERS]
-    if unknown:
-        raise recipe.error(step.where(key), f"step {step.name!r}: unknown placeholder {{{unknown[0]}}} in "
-                                            f"{text!r}; use {', '.join('{' + p + '}' for p in PLACEHOLDERS)}")
-    return text.format_map(fields)
+        raise recipe.error(step.where(key), f"step {step.name!r}: bad pattern {text[:80]!r}: {exc}") from None
+    out = []
+    for literal, name, spec, conversion in parts:
+        out.append(literal)
+        if name is None:
+            continue
+        if name not in PLACEHOLDERS:
+            raise recipe.error(step.where(key), f"step {step.name!r}: unknown placeholder {{{name[:40]}}} in "
+                                                f"{text[:80]!r}; use {', '.join('{' + p + '}' for p in PLACEHOLDERS)}")
+        if spec or conversion:
+            raise recipe.error(step.where(key), f"step {step.name!r}: placeholder {{{name}}} in {text[:80]!r} "
+                                                "takes no format spec or conversion; write it bare")
+        out.append(fields[name])
+    return "".join(out)
+
+
+def _inside_root(recipe: Recipe, step: Step, key: str | None, path: Path, root: Path) -> None:
+    """Refuse a path a task would write unless it lies in the output root once links are followed."""
+    if not Path(os.path.realpath(path)).is_relative_to(root):
+        raise recipe.error(step.where(key), f"step {step.name!r}: {path} is outside the output root {root} "
+                                            "(once symbolic links are followed); outputs stay inside it")
+
+
+def _expand_glob(recipe: Recipe, step: Step, pattern: str, folder: Path, *, allow_external: bool) -> list[Path]:
+    """The regular files ``pattern`` matches below ``folder``, sorted.
+
+    pathlib's ``**`` does not descend into linked folders (``glob.glob``'s does, so two links to
+    a parent make it exponential); names starting with a dot are left out unless the pattern
+    spells them. A match whose real path leaves the folder the pattern names (a link pointing
+    out) is refused unless ``allow_external``.
+    """
+    full = PurePath(folder, pattern)
+    anchor = Path(full.anchor)
+    try:
+        found = list(anchor.glob(str(full.relative_to(anchor)))) if full.anchor != str(full) else []
+    except (ValueError, NotImplementedError, OSError) as exc:
+        raise recipe.error(step.where("inputs"), f"step {step.name!r}: bad glob {pattern[:80]!r}: {exc}") from None
+    base = Path(os.path.normpath(folder / _glob_base(pattern)))
+    base_real = Path(os.path.realpath(base))
+    literal = {part for part in PurePath(pattern).parts if not glob.has_magic(part)}
+    files = []
+    for match in found:
+        lexical = Path(os.path.normpath(match))
+        below = lexical.relative_to(base).parts if lexical.is_relative_to(base) else (lexical.name,)
+        if any(part.startswith(".") and part not in literal for part in below) or not lexical.is_file():
+            continue
+        real = Path(os.path.realpath(lexical))
+        if not allow_external and not real.is_relative_to(base_real):
+            raise recipe.error(step.where("inputs"),
+                               f"step {step.name!r}: {lexical} is a symbolic link to {real}, outside {base}",
+                               option="allow_external_inputs", advice="to read it")
+        files.append(lexical)
+    return sorted(set(files))
 
 
 def _glob_base(pattern: str) -> str:
@@ -170,8 +229,13 @@ def _step_order(recipe: Recipe) -> list[Step]:
     return order
 
 
-def build_plan(recipe: Recipe, operations: Operations) -> Plan:
-    """Expand every step into tasks and check the whole recipe; raises :class:`RecipeError`."""
+def build_plan(recipe: Recipe, operations: Operations, *, allow_external_inputs: bool = False) -> Plan:
+    """Expand every step into tasks and check the whole recipe; raises :class:`RecipeError`.
+
+    ``allow_external_inputs`` lets an input reached through a symbolic link lie outside the
+    folder its pattern names (see the module doc).
+    """
+    allow_external = allow_external_inputs
     known = set(operations.names())
     for step in recipe.steps:
         if step.op not in known:
@@ -194,9 +258,8 @@ def build_plan(recipe: Recipe, operations: Operations) -> Plan:
                         rel = Path(out.name)
                     sources.append((out, _fields(out, rel), up))
                 continue
-            base = folder / _glob_base(pattern)
-            matches = sorted(glob.glob(pattern, root_dir=folder, recursive=True))
-            files = [folder / m for m in matches if (folder / m).is_file() and not Path(m).name.startswith(".")]
+            base = Path(os.path.normpath(folder / _glob_base(pattern)))
+            files = _expand_glob(recipe, step, pattern, folder, allow_external=allow_external)
             if not files:
                 raise recipe.error(step.where("inputs"), f"step {step.name!r}: {pattern!r} matches no file "
                                                          f"(globs are relative to {recipe.folder})")
@@ -206,6 +269,7 @@ def build_plan(recipe: Recipe, operations: Operations) -> Plan:
         for source, fields, up in sources:
             output = root / _fill(recipe, step, "output", step.output, fields)
             output = Path(os.path.normpath(output))
+            _inside_root(recipe, step, "output", output, root)
             origin = up.origin if up is not None else source.stem
             deps = {up.id} if up is not None else set()
             inputs = {"source": source}
@@ -216,6 +280,7 @@ def build_plan(recipe: Recipe, operations: Operations) -> Plan:
                 if key.replace("_", "-") in writes and isinstance(value, str):
                     # a second output (bake's glb): a pattern relative to the output root, like output
                     text = os.path.normpath(root / _fill(recipe, step, key, value, fields))
+                    _inside_root(recipe, step, key, Path(text), root)
                     options[key] = text
                     key_options[key] = (Path(text).relative_to(root).as_posix() if Path(text).is_relative_to(root)
                                         else text)
@@ -227,8 +292,14 @@ def build_plan(recipe: Recipe, operations: Operations) -> Plan:
                     key_options[key] = f"<input {key}>"
                 elif isinstance(value, str):
                     text = _fill(recipe, step, key, value, fields)
-                    candidate = folder / text
+                    candidate = Path(os.path.normpath(folder / text))
                     if candidate.is_file():  # a file the task reads: its bytes go into the key
+                        real = Path(os.path.realpath(candidate))
+                        if not allow_external and not real.is_relative_to(os.path.realpath(candidate.parent)):
+                            raise recipe.error(step.where(key), f"step {step.name!r}: option {key}: {candidate} is "
+                                                                f"a symbolic link to {real}, outside "
+                                                                f"{candidate.parent}",
+                                               option="allow_external_inputs", advice="to read it")
                         inputs[key] = candidate
                         options[key] = str(candidate)
                         key_options[key] = f"<input {key}>"
@@ -240,6 +311,8 @@ def build_plan(recipe: Recipe, operations: Operations) -> Plan:
                 prepared = operations.prepare(step.op, source, output, options)
             except OptionError as exc:
                 raise recipe.error(step.where(exc.key), f"step {step.name!r} ({step.op}): {exc}") from None
+            for out in prepared.outputs[1:]:
+                _inside_root(recipe, step, "output", out, root)
             effective = dict(prepared.options)
             for key, shown in key_options.items():
                 norm = key.replace("-", "_")

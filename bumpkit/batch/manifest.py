@@ -15,34 +15,97 @@ Two batches may run at once (two terminals, two farm jobs): the manifest is only
 coordinator's, every update takes an exclusive ``fcntl`` lock on ``MANIFEST.lock``, re-reads the
 file, merges its own entries into what it finds and publishes with ``os.replace`` -- so no update
 is lost and a reader never sees half a file.
+
+The manifest and its lock are the batch's own state in a folder others may write to, so they are
+opened as regular files only, without following a link and without blocking (a FIFO, a device
+or a link planted under their names), and the manifest is read up to :data:`MAX_MANIFEST_BYTES`.
+Anything else -- not a regular file, too large, not JSON, not the manifest's shape -- is ignored
+with a warning and rebuilt (every task runs again). An output the manifest names is looked at
+only inside the output root, and only as a regular file.
 """
 
 from __future__ import annotations
 
 import contextlib
+import errno
 import fcntl
 import hashlib
 import json
 import os
+import stat
 import tempfile
+import warnings
 from pathlib import Path
 
 from .. import __version__
+from ..errors import BumpkitWarning, InputError
 
 FORMAT = 1
+#: a manifest of a million tasks is about 300 MB; anything past this is not one of ours
+MAX_MANIFEST_BYTES = 1 << 28
+_OPEN_FLAGS = os.O_NONBLOCK | os.O_CLOEXEC
 
 
-def file_hash(path: Path) -> str:
-    with open(path, "rb") as f:
+def _open_regular(path: Path, flags: int = os.O_RDONLY, *, follow: bool = True, mode: int = 0o666) -> int:
+    """A descriptor of ``path`` if it is a regular file, opened without blocking (a FIFO opens at
+    once and is refused), and without following a final link unless ``follow``; else OSError."""
+    fd = os.open(path, flags | _OPEN_FLAGS | (0 if follow else os.O_NOFOLLOW), mode)
+    try:
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            raise OSError(errno.EINVAL, "not a regular file", str(path))
+    except BaseException:
+        os.close(fd)
+        raise
+    return fd
+
+
+def file_hash(path: Path, *, follow: bool = True) -> str:
+    with os.fdopen(_open_regular(path, follow=follow), "rb") as f:
         return hashlib.file_digest(f, "sha256").hexdigest()
 
 
-def file_record(path: Path, known: dict | None = None) -> list:
-    """``[size, mtime_ns, sha256]`` of ``path``, reusing ``known``'s hash when size and time match."""
-    st = os.stat(path)
-    if known and known[0] == st.st_size and known[1] == st.st_mtime_ns:
-        return [st.st_size, st.st_mtime_ns, known[2]]
-    return [st.st_size, st.st_mtime_ns, file_hash(path)]
+def file_record(path: Path, known: dict | None = None, *, follow: bool = True) -> list:
+    """``[size, mtime_ns, sha256]`` of the regular file ``path`` (OSError for anything else: a
+    device or a FIFO is never read), reusing ``known``'s hash when size and time match."""
+    with os.fdopen(_open_regular(path, follow=follow), "rb") as f:
+        st = os.fstat(f.fileno())
+        if known and known[0] == st.st_size and known[1] == st.st_mtime_ns:
+            return [st.st_size, st.st_mtime_ns, known[2]]
+        return [st.st_size, st.st_mtime_ns, hashlib.file_digest(f, "sha256").hexdigest()]
+
+
+def _is_record(value) -> bool:
+    return (isinstance(value, list) and len(value) == 3 and all(type(v) is int for v in value[:2])
+            and isinstance(value[2], str))
+
+
+def _is_manifest(data) -> bool:
+    """The shape :class:`Manifest` reads: every task entry a dict of known types, every record
+    ``[int, int, str]``."""
+    if not isinstance(data, dict) or data.get("format") != FORMAT:
+        return False
+    tasks, files = data.get("tasks", {}), data.get("files", {})
+    if not isinstance(tasks, dict) or not isinstance(files, dict):
+        return False
+    for entry in tasks.values():
+        if not isinstance(entry, dict) or not isinstance(entry.get("outputs", {}), dict):
+            return False
+        if not isinstance(entry.get("key"), (str, type(None))) or not isinstance(entry.get("status", ""), str):
+            return False
+        if not all(_is_record(r) for r in entry.get("outputs", {}).values()):
+            return False
+    return all(_is_record(r) for r in files.values())
+
+
+def output_path(root: Path, rel: str) -> Path | None:
+    """The output a manifest names as ``rel``, or None unless it is a relative path that stays
+    inside ``root`` once links are followed (a planted entry cannot name ``/dev/zero``)."""
+    if not isinstance(rel, str) or "\0" in rel:
+        return None
+    path = Path(os.path.normpath(Path(root) / rel))
+    if not Path(os.path.realpath(path)).is_relative_to(os.path.realpath(root)):
+        return None
+    return path
 
 
 def task_key(op: str, options: dict, input_hashes: list[tuple[str, str]]) -> str:
@@ -55,9 +118,11 @@ def task_key(op: str, options: dict, input_hashes: list[tuple[str, str]]) -> str
 def outputs_intact(entry: dict, root: Path) -> bool:
     """True when every output the entry records exists with its recorded hash."""
     for rel, record in entry.get("outputs", {}).items():
-        path = root / rel
+        path = output_path(Path(root), rel)
+        if path is None:
+            return False
         try:
-            if file_record(path, record)[2] != record[2]:
+            if file_record(path, record, follow=False)[2] != record[2]:
                 return False
         except OSError:
             return False
@@ -79,18 +144,38 @@ class Manifest:
         return self
 
     def _read(self) -> dict:
+        fresh = {"format": FORMAT, "tasks": {}, "files": {}}
         try:
-            data = json.loads(self.path.read_text(encoding="utf-8"))
+            fd = _open_regular(self.path, follow=False)
         except FileNotFoundError:
-            return {"format": FORMAT, "tasks": {}, "files": {}}
-        except (OSError, ValueError, RecursionError):
-            # unreadable: start afresh (every task runs again), never fail on it
-            return {"format": FORMAT, "tasks": {}, "files": {}}
-        if not isinstance(data, dict) or data.get("format") != FORMAT:
-            return {"format": FORMAT, "tasks": {}, "files": {}}
+            return fresh
+        except OSError as exc:
+            return self._ignored(fresh, "a symbolic link" if exc.errno == errno.ELOOP else
+                                 f"not a regular file ({exc.strerror})")
+        with os.fdopen(fd, "rb") as f:
+            try:
+                raw = f.read(MAX_MANIFEST_BYTES + 1)
+            except OSError as exc:
+                return self._ignored(fresh, f"cannot be read ({exc.strerror})")
+        if len(raw) > MAX_MANIFEST_BYTES:
+            return self._ignored(fresh, f"larger than {MAX_MANIFEST_BYTES >> 20} MiB")
+        try:
+            data = json.loads(raw.decode("utf-8"))
+        except (ValueError, RecursionError):
+            return self._ignored(fresh, "not JSON")
+        if not _is_manifest(data):
+            return self._ignored(fresh, "not a bumpkit manifest")
         data.setdefault("tasks", {})
         data.setdefault("files", {})
         return data
+
+    def _ignored(self, fresh: dict, why: str) -> dict:
+        # start afresh (every task runs again), never fail on it; said once per manifest object
+        if not getattr(self, "_warned", False):
+            self._warned = True
+            warnings.warn(f"{self.path}: {why}; ignored, the manifest is rebuilt (every task runs again)",
+                          BumpkitWarning, stacklevel=4)
+        return fresh
 
     def file_name(self, path: Path) -> str:
         """How a file is named in the manifest: relative to its folder when below it."""
@@ -102,10 +187,27 @@ class Manifest:
     def known(self, path: Path) -> list | None:
         return self.files.get(self.file_name(path))
 
+    def _open_lock(self) -> int:
+        """The lock file, a regular file in the manifest's folder: a link, FIFO or device planted
+        under its name is removed (with a warning) and a new file made in its place."""
+        lock = self.path.with_name(self.path.name + ".lock")
+        flags = os.O_WRONLY | os.O_CREAT
+        try:
+            return _open_regular(lock, flags, follow=False)
+        except OSError as exc:
+            if exc.errno == errno.EISDIR or os.path.isdir(lock) and not os.path.islink(lock):
+                raise InputError(f"{lock}: is a folder, not the batch's lock file; remove it") from None
+            if exc.errno not in (errno.ELOOP, errno.EINVAL, errno.ENXIO, errno.EOPNOTSUPP):
+                raise
+            warnings.warn(f"{lock}: not a regular file; replaced by a new lock file", BumpkitWarning, stacklevel=5)
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(lock)
+        return _open_regular(lock, flags | os.O_EXCL, follow=False)
+
     @contextlib.contextmanager
     def _locked(self):
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        with open(self.path.with_name(self.path.name + ".lock"), "a") as lock:
+        with os.fdopen(self._open_lock(), "w") as lock:
             fcntl.flock(lock, fcntl.LOCK_EX)
             try:
                 yield
@@ -146,7 +248,9 @@ class Manifest:
             with os.fdopen(fd, "w", encoding="utf-8") as f:
                 json.dump(data, f, indent=1, sort_keys=True)
                 f.write("\n")
-            os.replace(tmp, self.path)
+            if os.path.isdir(self.path) and not os.path.islink(self.path):
+                raise InputError(f"{self.path}: is a folder, not the batch's manifest; remove it")
+            os.replace(tmp, self.path)  # replaces a link or FIFO of that name, never what it points to
         except BaseException:
             with contextlib.suppress(OSError):
                 os.unlink(tmp)

@@ -27,7 +27,10 @@ from pathlib import Path
 from ..errors import InputError
 
 STEP_KEYS = ("name", "op", "inputs", "output", "options")
-TOP_KEYS = ("step", "output_root", "manifest")
+#: no ``manifest`` key: the manifest is always ``OUTPUT_ROOT/.bumpkit-manifest.json``, so a recipe
+#: cannot point the batch's own state file at a file outside the output root
+TOP_KEYS = ("step", "output_root")
+MANIFEST_NAME = ".bumpkit-manifest.json"
 _STEP_HEADER = re.compile(r"^\s*\[\[\s*step\s*\]\]\s*(#.*)?$")
 _TABLE_HEADER = re.compile(r"^\s*\[")
 _NAME = re.compile(r"^[A-Za-z0-9_.-]+$")
@@ -74,8 +77,9 @@ class Recipe:
     def folder(self) -> Path:
         return self.path.parent
 
-    def error(self, line: int, message: str) -> RecipeError:
-        return RecipeError(f"{self.path}:{line}: {message}")
+    def error(self, line: int, message: str, **fix) -> RecipeError:
+        """``RECIPE:LINE: message``; ``fix`` as :class:`~bumpkit.errors.BumpkitError` takes it."""
+        return RecipeError(f"{self.path}:{line}: {message}", **fix)
 
 
 class LineIndex:
@@ -166,10 +170,7 @@ def load_recipe(path: str | Path, *, output_root: str | Path | None = None) -> R
     if not isinstance(root, str):
         raise recipe.error(index.top_key_line("output_root"), "output_root must be a string (a folder)")
     recipe.output_root = Path(output_root) if output_root is not None else (path.parent / root)
-    manifest = data.get("manifest")
-    if manifest is not None and not isinstance(manifest, str):
-        raise recipe.error(index.top_key_line("manifest"), "manifest must be a string (a file name)")
-    recipe.manifest = recipe.output_root / (manifest or ".bumpkit-manifest.json")
+    recipe.manifest = recipe.output_root / MANIFEST_NAME
 
     names: dict[str, int] = {}
     for i, raw in enumerate(raw_steps):

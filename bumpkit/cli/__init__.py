@@ -35,7 +35,7 @@ _NEGATIVE_NUMBERS = re.compile(rf"^-{_NUMBER}(?:,[-+]?{_NUMBER})*$")
 #: library keyword -> how the CLI spells its fix (the library's errors name the keyword)
 FIXES = {"force": "use --force", "max_pixels": "use --max-pixels {value}", "allow_unwrap": "drop --no-unwrap",
          "unwrap": "run `bumpkit unwrap LOW -o LOW.glb`, or use --unwrap --glb OUT.glb",
-         "allow_external": "use --allow-external-uris"}
+         "allow_external": "use --allow-external-uris", "allow_external_inputs": "use --allow-external-inputs"}
 
 
 def error_text(exc: BumpkitError) -> str:

@@ -50,6 +50,8 @@ def register(subparsers) -> None:
                    help="run every task and overwrite existing outputs, also ones the recipe did not make")
     p.add_argument("--output-root", metavar="DIR", type=Path, default=None,
                    help="write the outputs (and the manifest) under DIR instead of the recipe's output_root")
+    p.add_argument("--allow-external-inputs", action="store_true",
+                   help="read inputs that a symbolic link places outside the folder their glob names")
     p.add_argument("--report", metavar="REPORT.json", type=Path, default=None,
                    help="write the per-task JSON report (replaced each run)")
     p.add_argument("--validate", action="store_true",
@@ -63,7 +65,7 @@ def run_batch(args) -> int:
     start = time.perf_counter()
     recipe = load_recipe(args.recipe, output_root=args.output_root)
     operations = CliOperations()
-    plan = build_plan(recipe, operations)
+    plan = build_plan(recipe, operations, allow_external_inputs=args.allow_external_inputs)
     jobs = args.jobs or os.cpu_count() or 1
     executor = "dask" if (args.dask_local or args.scheduler) else "local"
     if args.dry_run:
