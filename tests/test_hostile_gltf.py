@@ -319,3 +319,31 @@ def test_a_gltf_file_over_the_size_limit_is_refused_before_it_is_read(tmp_path, 
     monkeypatch.setattr(gltf_read, "MAX_RESOURCE_BYTES", 1024)
     with pytest.raises(InputError, match=r"big.gltf: 4125 bytes, over the 0 MiB limit"):
         load_mesh(path)
+
+
+class _CountingList(list):
+    """A JSON array that counts how often it is walked whole."""
+
+    walks = 0
+
+    def __iter__(self):
+        type(self).walks += 1
+        return super().__iter__()
+
+
+def test_the_structure_check_walks_each_array_once_not_once_per_index():
+    # 20,000 nodes in a chain, each naming the next as its child: before, every child index
+    # re-checked the whole nodes array (20,000 walks of 20,000 objects: 29 s to refuse)
+    from bumpkit.io.gltf_checks import check_document
+
+    gltf, _ = base_gltf()
+    n = 20000
+    nodes = _CountingList({"children": [i + 1]} for i in range(n - 1))
+    nodes.append({"children": [n]})  # the last one points past the end
+    _CountingList.walks = 0
+    gltf["nodes"] = nodes
+    gltf["scenes"] = [{"nodes": [0]}]
+    with pytest.raises(InputError, match=rf"nodes\[{n - 1}\]\.children\[0\] points at nodes\[{n}\], which does "
+                                         rf"not exist \({n} in the file\)"):
+        check_document(gltf, "chain.gltf")
+    assert _CountingList.walks <= 3, _CountingList.walks

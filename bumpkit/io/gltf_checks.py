@@ -117,16 +117,20 @@ def _is_number(value) -> bool:
 class _Checker:
     def __init__(self, gltf: dict, where: str):
         self.gltf, self.where = gltf, where
+        self._arrays: dict[str, list] = {}  # each top-level array checked once: an index is then O(1)
 
     def fail(self, pointer: str, problem: str):
         raise InputError(f"{self.where}: {pointer} {problem}")
 
     def array(self, name: str) -> list:
+        if name in self._arrays:
+            return self._arrays[name]
         value = self.gltf.get(name)
         if value is None:
-            return []
-        if not isinstance(value, list) or not all(isinstance(v, dict) for v in value):
+            value = []
+        elif not isinstance(value, list) or not all(isinstance(v, dict) for v in value):
             self.fail(name, "must be an array of objects")
+        self._arrays[name] = value
         return value
 
     def obj(self, parent: dict, key: str, pointer: str) -> dict | None:
