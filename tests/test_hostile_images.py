@@ -6,6 +6,7 @@ the pixels need not exist).
 """
 
 import base64
+import io
 import json
 import re
 import struct
@@ -549,3 +550,39 @@ def test_numpy_runtime_warnings_do_not_reach_stderr(tmp_path):
     lines = proc.stderr.strip().splitlines()
     assert lines[0] == "bumpkit: warning: something odd over two lines", proc.stderr
     assert len(lines) == 2 and lines[1].startswith("wrote"), proc.stderr
+
+
+def _progressive_jpeg(size: int = 64) -> bytes:
+    from PIL import Image
+
+    rng = np.random.default_rng(3)
+    buf = io.BytesIO()
+    Image.fromarray(rng.integers(0, 255, (size, size, 3), dtype=np.uint8)).save(buf, "JPEG", progressive=True)
+    return buf.getvalue()
+
+
+def _many_scans(jpeg: bytes, scans: int) -> bytes:
+    """``jpeg`` with its last scan repeated until it has ``scans`` scans (libjpeg decodes it,
+    with a warning about the repeated refinement)."""
+    last = jpeg.rindex(b"\xff\xda")
+    body, scan = jpeg[:last], jpeg[last:-2]
+    assert jpeg.endswith(b"\xff\xd9")
+    from bumpkit.io.imageheader import jpeg_scan_count
+
+    have = jpeg_scan_count(jpeg, "x")
+    return body + scan * (scans - have + 1) + b"\xff\xd9"
+
+
+def test_a_progressive_jpeg_with_too_many_scans_is_refused_before_decoding():
+    from bumpkit.io.imageheader import MAX_JPEG_SCANS, jpeg_scan_count
+
+    plain = _progressive_jpeg()
+    scans = jpeg_scan_count(plain, "plain.jpg")
+    assert 6 <= scans <= 12  # libjpeg's progressive script
+    assert decode_image(plain, "plain.jpg").shape == (64, 64, 3)
+    at_limit = _many_scans(plain, MAX_JPEG_SCANS)
+    assert jpeg_scan_count(at_limit, "x") == MAX_JPEG_SCANS
+    assert decode_image(at_limit, "limit.jpg").shape == (64, 64, 3)
+    bomb = _many_scans(plain, 2000)
+    with pytest.raises(InputError, match=rf"^bomb.jpg: JPEG has more than {MAX_JPEG_SCANS} scans"):
+        decode_image(bomb, "bomb.jpg")

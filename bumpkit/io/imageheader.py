@@ -1,4 +1,4 @@
-"""Image headers read before any pixel is decoded: PNG, EXR, TIFF.
+"""Image headers read before any pixel is decoded: PNG, EXR, TIFF (and JPEG's scan count).
 
 Each parser takes the file's bytes and returns an :class:`ImageHeader` with the
 size the decoder will actually use, or raises :class:`InputError`. They are the
@@ -15,12 +15,17 @@ disagree with the decoder:
   tag that appears twice is refused (libtiff keeps the first); every offset is
   bounded by the file before anything is read there.
 
+- JPEG (decoded by Pillow, which reads its own header): the number of scans, since a
+  progressive decoder redoes its coefficient pass for each one (2,000 scans of a 4096²
+  image took 31 s instead of 0.26 s); :func:`jpeg_scan_count` walks the markers.
+
 Every loop advances by at least one byte per step or stops, and nothing is
 allocated from a size read in a header.
 """
 
 from __future__ import annotations
 
+import re
 import struct
 from dataclasses import dataclass
 
@@ -35,6 +40,14 @@ MAX_HEADER_BYTES = 1 << 24
 MAX_TIFF_TAGS = 4096
 #: At most this many parts in an EXR file.
 MAX_EXR_PARTS = 1024
+#: At most this many scans in a JPEG (libjpeg's progressive scripts use 6 to 12; each scan
+#: costs a pass over the whole image).
+MAX_JPEG_SCANS = 100
+
+JPEG_SOI = b"\xff\xd8"
+#: the end of a scan's entropy-coded data: 0xFF followed by neither 0x00 (a stuffed byte),
+#: an RSTn marker (0xD0-0xD7, inside the scan) nor 0xFF (fill)
+_JPEG_SCAN_END = re.compile(rb"\xff[\x01-\xcf\xd8-\xfe]")
 
 
 @dataclass(frozen=True)
@@ -283,3 +296,37 @@ def tiff_header(data: bytes, name: str) -> ImageHeader:
     channels = max(spp, 3 if 262 in tags and values(262)[0] in (2, 3, 5, 6) else spp)
     pixels = width * height
     return ImageHeader("tiff", width, height, channels, sample, pixels, pixels * channels * sample)
+
+
+def jpeg_scan_count(data: bytes, name: str, limit: int = MAX_JPEG_SCANS) -> int:
+    """The number of scans (SOS markers) in a JPEG, walking its marker segments; raises
+    :class:`InputError` past ``limit``. A damaged stream ends the walk: the decoder reports it."""
+    if not data.startswith(JPEG_SOI):
+        return 0
+    pos, scans, n = 2, 0, len(data)
+    while pos + 4 <= n:
+        if data[pos] != 0xFF:
+            break
+        marker = data[pos + 1]
+        if marker == 0xFF:  # fill byte before a marker
+            pos += 1
+            continue
+        if marker == 0xD9:  # EOI
+            break
+        if marker == 0x01 or 0xD0 <= marker <= 0xD7:  # TEM, RSTn: no length
+            pos += 2
+            continue
+        length = struct.unpack_from(">H", data, pos + 2)[0]
+        if length < 2:
+            break
+        pos += 2 + length
+        if marker == 0xDA:
+            scans += 1
+            if scans > limit:
+                raise InputError(f"{name}: JPEG has more than {limit} scans (progressive JPEGs use about "
+                                 "10); refused, each scan costs a pass over the whole image")
+            end = _JPEG_SCAN_END.search(data, pos)
+            if end is None:
+                break
+            pos = end.start()
+    return scans

@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError, OutputError
-from .imageheader import EXR_MAGIC, ImageHeader, read_header
+from .imageheader import EXR_MAGIC, ImageHeader, jpeg_scan_count, read_header
 from .outputs import atomic_output
 from .mapmeta import png_texts, png_with_text
 from .png import PNG_SIGNATURE, write_png
@@ -306,6 +306,8 @@ def _decode_pillow(data: bytes, name: str, max_pixels: int) -> np.ndarray:
     try:
         with pillow_pixel_limit(max_pixels), Image.open(io.BytesIO(data)) as im:  # header only
             check_pixels(name, im.width * im.height, max_pixels, f"{im.width}x{im.height}")
+            if im.format == "JPEG":
+                jpeg_scan_count(data, name)
             if im.mode in ("P", "PA", "CMYK", "YCbCr", "LAB", "HSV", "1"):
                 im = im.convert("RGBA" if "transparency" in im.info or im.mode == "PA" else "RGB")
             elif im.mode == "LA" or im.mode in ("L", "RGB", "RGBA", "I;16", "F"):
