@@ -128,3 +128,51 @@ def test_absurd_packing_options_are_refused(kwargs):
     prim = Primitive(positions=pos, normals=nrm, uvs=None, triangles=tri)
     with pytest.raises(InputError, match="must be in"):
         unwrap(prim, **kwargs)
+
+
+UNWRAP_SCALES = r"""
+import sys
+import numpy as np
+from bumpkit.mesh.model import Primitive
+from bumpkit.mesh.unwrap import unwrap
+quad = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], np.float32)
+tri = np.array([[0, 1, 2], [0, 2, 3]], np.int32)
+ref = unwrap(Primitive(positions=quad, triangles=tri)).uvs
+for scale in map(float, sys.argv[1:]):
+    out = unwrap(Primitive(positions=quad * np.float32(scale) + np.float32(scale), triangles=tri)).uvs
+    assert np.isfinite(out).all(), (scale, out)
+    np.testing.assert_allclose(out, ref, atol=1e-3, err_msg=str(scale))  # the padding moves a little
+print("ok")
+"""
+
+
+def test_a_quad_of_any_size_unwraps_to_the_unit_quads_uvs():
+    # xatlas spun for ever on a quad of side 1e20 and gave NaN UVs for one of side 1e-4: it is
+    # given the geometry in a unit box (a child process, so a hang is a failure, not a stuck run)
+    import subprocess
+    import sys
+
+    proc = subprocess.run([sys.executable, "-c", UNWRAP_SCALES, "1e-30", "1e-4", "1e20", "1e38"],
+                          capture_output=True, text=True, timeout=60, check=False)
+    assert proc.returncode == 0 and proc.stdout.strip() == "ok", proc.stderr[-2000:]
+
+
+@pytest.mark.parametrize("positions", [np.zeros((3, 3)), [[0, 0, 0], [1, 0, 0], [2, 0, 0]]],
+                         ids=["one point", "collinear"])
+def test_an_all_degenerate_mesh_unwraps_to_finite_uvs(positions):
+    out = unwrap(Primitive(positions=np.asarray(positions, np.float32), triangles=np.array([[0, 1, 2]], np.int32)))
+    assert out.n_triangles == 1 and np.isfinite(out.uvs).all()
+    assert (out.uvs >= 0).all() and (out.uvs <= 1).all()
+
+
+@pytest.mark.parametrize("obj", ["v 0 0 0\nv 1e-4 0 0\nv 1e-4 1e-4 0\nv 0 1e-4 0\nf 1 2 3\nf 1 3 4\n",
+                                 "v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\nf 3 2 1\n"], ids=["tiny quad", "degenerate"])
+def test_tangents_on_a_uvless_tiny_or_degenerate_mesh_succeed(obj, tmp_path, capsys):
+    from bumpkit.cli import main
+
+    (tmp_path / "m.obj").write_text(obj)
+    status = main(["tangents", str(tmp_path / "m.obj"), "-o", str(tmp_path / "m.glb")])
+    err = capsys.readouterr().err
+    assert status == 0 and "NaN" not in err, err
+    (prim,) = load_mesh(tmp_path / "m.glb").primitives
+    assert np.isfinite(prim.uvs).all() and np.isfinite(prim.tangents).all()

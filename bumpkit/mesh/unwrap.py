@@ -49,6 +49,35 @@ class AtlasInfo:
     overlapping_texels: int = 0  # texels two triangles cover (0 unless every retry failed)
 
 
+#: xatlas's tolerances are absolute: geometry whose extent lies outside this range (or that lies
+#: far from the origin for its size) is scaled by a power of two and centred first
+XATLAS_EXTENT_RANGE = (2.0 ** -6, 2.0 ** 10)
+
+
+def xatlas_positions(positions: np.ndarray) -> np.ndarray:
+    """``positions`` as xatlas is given them: float32, scaled by a power of two (exact in
+    floating point) to an extent of about 1 when theirs is outside :data:`XATLAS_EXTENT_RANGE`,
+    and centred when they lie far from the origin for their size.
+
+    xatlas works with absolute tolerances, so a quad of side 1e20 made it spin for ever (at
+    2.1 GB) and one of side 1e-4 gave NaN UVs. Its UVs are scale-free (the atlas is packed into
+    the unit square), so nothing needs unscaling after; a mesh already in the range is given
+    to it unchanged (its charts, tuned on such meshes, stay as they were).
+    """
+    pos = np.asarray(positions, dtype=np.float64)
+    if not np.isfinite(pos).all():
+        raise InputError("cannot unwrap: positions contain NaN or Inf")
+    lo, hi = pos.min(axis=0), pos.max(axis=0)
+    extent = float(np.max(hi - lo))
+    lo_ok, hi_ok = XATLAS_EXTENT_RANGE
+    if extent > 0 and not lo_ok <= extent <= hi_ok:
+        pos = pos * 2.0 ** -round(np.log2(extent))
+        lo, hi, extent = pos.min(axis=0), pos.max(axis=0), float(np.max(pos.max(axis=0) - pos.min(axis=0)))
+    if float(np.max(np.abs(pos))) > hi_ok * max(extent, 1.0):
+        pos = pos - (lo + hi) * 0.5
+    return np.ascontiguousarray(pos, dtype=np.float32)
+
+
 def _atlas_uvs(primitive: Primitive, resolution: int, padding: int):
     """Run xatlas on the position-welded mesh; returns (vertex map, triangles, uvs, info)."""
     import xatlas
@@ -66,7 +95,7 @@ def _atlas_uvs(primitive: Primitive, resolution: int, padding: int):
     group, n_groups = position_groups(p.positions)
     first = np.full(n_groups, -1, dtype=np.int64)
     first[group[::-1]] = np.arange(p.n_vertices)[::-1]
-    welded_pos = np.ascontiguousarray(p.positions[first], dtype=np.float32)
+    welded_pos = xatlas_positions(p.positions[first])
     welded_tri = np.ascontiguousarray(group[p.triangles], dtype=np.uint32)
 
     # xatlas's charts can fold over themselves along their boundary (seen on the
@@ -104,6 +133,9 @@ def _atlas_uvs(primitive: Primitive, resolution: int, padding: int):
     uvs = np.ascontiguousarray(xa_uv[xa_tri.ravel()[rep]], dtype=np.float32)
     # xatlas's image convention puts v = 0 at the top row; bumpkit is v-up
     uvs[:, 1] = 1.0 - uvs[:, 1]
+    # xatlas gives zero-area triangles (it cannot chart them) NaN UVs: a point at the origin
+    # instead, a zero-area UV triangle the tangent code handles like any other
+    np.nan_to_num(uvs, copy=False, nan=0.0, posinf=1.0, neginf=0.0)
     np.clip(uvs, 0.0, 1.0, out=uvs)
     chart = np.full(p.n_triangles, -1, dtype=np.int32)
     for c in range(atlas.get_mesh_chart_count(0)):
