@@ -228,3 +228,35 @@ def test_fuzz_against_the_reference(seed):
     assert dev.max(initial=0.0) <= MAX_DEVIATION_DEG
     np.testing.assert_array_equal(ct.tangents[..., 3][valid], ref[..., 3][valid])
     assert ct.n_repaired == int((~valid).sum())
+
+
+MIKK_NON_FINITE = r"""
+import numpy as np
+from bumpkit.mesh.tangents.mikktspace import corner_frames
+P = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0]], np.float32)
+N = np.tile(np.float32([0, 0, 1]), (4, 1))
+UV = P[:, :2].copy()
+tri = np.array([[0, 1, 2], [1, 3, 2]])
+for what, value in (("positions", np.inf), ("positions", -np.inf), ("positions", np.nan), ("normals", np.inf),
+                    ("uvs", np.nan)):
+    arrays = {"positions": P.copy(), "normals": N.copy(), "uvs": UV.copy()}
+    arrays[what][3, 0] = value
+    try:
+        corner_frames(arrays["positions"], arrays["normals"], arrays["uvs"], tri)
+    except ValueError as exc:
+        assert str(exc) == f"mikktspace: {what} contain NaN or Inf (vertex 3)", exc
+    else:
+        raise AssertionError(f"{what} {value} accepted")
+print("ok")
+"""
+
+
+def test_the_native_entry_point_refuses_non_finite_input_instead_of_hanging():
+    # internal API (compute_tangents validates first), but it must refuse or finish: with an
+    # infinite position its welding stage never ended (a child process: a hang fails the test)
+    import subprocess
+    import sys
+
+    proc = subprocess.run([sys.executable, "-c", MIKK_NON_FINITE], capture_output=True, text=True, timeout=60,
+                          check=False)
+    assert proc.returncode == 0 and proc.stdout.strip() == "ok", proc.stderr[-2000:]

@@ -15,6 +15,8 @@
  * live in C memory for the length of the call. The stages are in this folder, one
  * file each (mikktspace.h); their order and data flow are the reference's
  * genTangSpace. */
+#include <math.h>
+
 #include "mikktspace.h"
 
 typedef struct {
@@ -135,6 +137,17 @@ done:
     return rc;
 }
 
+/* Index of the first non-finite value of x[0:count], or -1. The welding stage orders
+ * vertices by position: with an infinity or NaN among them its comparisons are not an
+ * order and the stage never ends, so such input is refused at the entry point. */
+static Py_ssize_t first_non_finite(const float *x, Py_ssize_t count)
+{
+    for (Py_ssize_t i = 0; i < count; i++)
+        if (!isfinite(x[i]))
+            return i;
+    return -1;
+}
+
 static PyObject *py_mikktspace(PyObject *self, PyObject *args, PyObject *kwargs)
 {
     static char *kwlist[] = {"positions", "normals", "uvs", "triangles", "tangent", "bitangent",
@@ -164,6 +177,16 @@ static PyObject *py_mikktspace(PyObject *self, PyObject *args, PyObject *kwargs)
         !(io.tw = bk_array(&a, o_w, BK_I64, 1, "welded", 2, BK_SHAPE(m, 3), NULL)) ||
         !(io.degenerate = bk_array(&a, o_d, BK_BOOL, 1, "degenerate", 1, BK_SHAPE(m), NULL)))
         goto fail;
+    const struct { const float *x; Py_ssize_t count; const char *name; } finite[] = {
+        {io.P, 3 * n, "positions"}, {io.N, 3 * n, "normals"}, {io.UV, 2 * n, "uvs"}};
+    for (int k = 0; k < 3; k++) {
+        Py_ssize_t bad = first_non_finite(finite[k].x, finite[k].count);
+        if (bad >= 0) {
+            PyErr_Format(PyExc_ValueError, "mikktspace: %s contain NaN or Inf (vertex %zd)", finite[k].name,
+                         bad / (k == 2 ? 2 : 3));
+            goto fail;
+        }
+    }
     int rc;
     Py_BEGIN_ALLOW_THREADS
     rc = run_stages(&io);
