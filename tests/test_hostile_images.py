@@ -586,3 +586,35 @@ def test_a_progressive_jpeg_with_too_many_scans_is_refused_before_decoding():
     bomb = _many_scans(plain, 2000)
     with pytest.raises(InputError, match=rf"^bomb.jpg: JPEG has more than {MAX_JPEG_SCANS} scans"):
         decode_image(bomb, "bomb.jpg")
+
+
+def _ztxt_bomb(chunks: int, inflated: int) -> bytes:
+    """A 4x4 PNG with ``chunks`` zTXt chunks, each inflating to ``inflated`` bytes."""
+    from bumpkit.io.images import encode_png
+
+    png = encode_png(np.zeros((4, 4, 3), np.uint8))
+    ztxt = png_chunk(b"zTXt", b"Comment\0\0" + zlib.compress(b"A" * inflated, 9))
+    return png[:33] + ztxt * chunks + png[33:]
+
+
+def test_png_text_chunks_never_reach_libpng(monkeypatch):
+    # libpng inflates every zTXt/iTXt chunk it meets (37 ms and up to 8 MiB each here; 200 of
+    # them peaked at 1.59 GB): the decoder is given the file without its text chunks, and the
+    # one record bumpkit reads is a stored tEXt it reads itself
+    from bumpkit.io import images
+    from bumpkit.io.mapmeta import png_texts, png_with_text, record_metadata
+
+    record = {"convention": "opengl", "width": 4, "height": 4}
+    bomb = png_with_text(_ztxt_bomb(20, 8 << 20), record_metadata(record))
+    given = []
+    real = images._decode_codec
+    monkeypatch.setattr(images, "_decode_codec", lambda data, name, kind: given.append(data) or real(data, name, kind))
+    image = decode_image(bomb, "bomb.png")
+    assert image.shape == (4, 4, 3) and (image == 0).all()
+    (seen,) = given
+    assert all(kind not in seen for kind in (b"zTXt", b"tEXt", b"iTXt")) and seen.endswith(b"IEND\xaeB`\x82")
+    assert len(seen) < 200 and png_texts(bomb)["bumpkit:normals"]
+    plain = images.encode_png(np.zeros((4, 4, 3), np.uint8))
+    given.clear()
+    decode_image(plain, "plain.png")
+    assert len(given) == 1 and given[0] is plain  # a file without text chunks is passed as it is, not copied

@@ -31,7 +31,7 @@ import numpy as np
 from ..errors import InputError, OutputError
 from .imageheader import EXR_MAGIC, ImageHeader, jpeg_scan_count, read_header
 from .outputs import atomic_output
-from .mapmeta import png_texts, png_with_text
+from .mapmeta import png_texts, png_with_text, png_without_texts
 from .png import PNG_SIGNATURE, write_png
 
 #: Default pixel limit: 16384 x 16384. A 16-bit RGBA image that size is 2 GiB decoded.
@@ -150,7 +150,7 @@ def decode_image(data: bytes, name: str, *, max_pixels: int | None = None) -> np
             if max(header.width, header.height) > LIBPNG_MAX_WIDTH:
                 raise InputError(f"{name}: PNG of {header.width}x{header.height} pixels: libpng "
                                  f"reads at most {LIBPNG_MAX_WIDTH} pixels per side")
-            image = _decode_codec(data, name, "PNG")
+            image = _decode_codec(png_without_texts(data), name, "PNG")
         elif header.format == "exr":
             image = _decode_exr(data, name, header)
         else:

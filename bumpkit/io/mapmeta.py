@@ -117,6 +117,37 @@ def png_texts(data: bytes) -> dict[str, str]:
     return out
 
 
+#: the PNG text chunks (PNG 1.2, 4.2.3): ancillary, and zTXt/iTXt hold deflate streams that
+#: libpng would inflate whole (200 zTXt chunks in a 1.5 MB file: 1.59 GB and 13 s)
+TEXT_CHUNKS = (b"tEXt", b"zTXt", b"iTXt")
+
+
+def png_without_texts(data: bytes) -> bytes:
+    """``data`` (a PNG) without its text chunks, for the decoder: bumpkit reads the one record
+    it needs itself (:func:`png_texts`: stored, never inflated, at most :data:`MAX_TEXT`
+    bytes), so libpng never inflates the others. ``data`` itself when it has none; a chunk
+    whose length runs past the file ends the walk (the decoder reports the damage)."""
+    if not data.startswith(PNG_SIGNATURE):
+        return data
+    keep, start, i, n = [], 0, 8, len(data)
+    while i + 12 <= n:  # each step moves past one whole chunk, or stops
+        length = struct.unpack(">I", data[i:i + 4])[0]
+        kind = data[i + 4:i + 8]
+        end = i + 12 + length
+        if end > n:
+            break
+        if kind in TEXT_CHUNKS:
+            keep.append(data[start:i])
+            start = end
+        i = end
+        if kind == b"IEND":
+            break
+    if not keep:
+        return data
+    keep.append(data[start:])
+    return b"".join(keep)
+
+
 def record_from_png(data: bytes, where: str = "normal map") -> dict | None:
     """The normals record of PNG bytes, or None when it has none (or a corrupt one: :func:`read_record`)."""
     return read_record(png_texts(data).get(KEY), where)
