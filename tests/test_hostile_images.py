@@ -618,3 +618,49 @@ def test_png_text_chunks_never_reach_libpng(monkeypatch):
     given.clear()
     decode_image(plain, "plain.png")
     assert len(given) == 1 and given[0] is plain  # a file without text chunks is passed as it is, not copied
+
+
+def test_verify_decodes_a_glbs_normal_texture_through_the_one_decoder(tmp_path):
+    # verify read the embedded normal texture with imagecodecs.imread: no header check, no limit
+    from hostile_gltf import base_gltf, glb
+
+    from bumpkit.io.meshio import load_mesh
+    from bumpkit.verify.sources import mesh_normal_texture
+
+    gltf, blob = base_gltf()
+    bomb = bomb_png(20000, 20000)
+    gltf["bufferViews"].append({"buffer": 0, "byteOffset": len(blob), "byteLength": len(bomb)})
+    blob += bomb + b"\0" * (-len(bomb) % 4)
+    gltf["buffers"][0]["byteLength"] = len(blob)
+    gltf["images"].append({"bufferView": len(gltf["bufferViews"]) - 1, "mimeType": "image/png"})
+    gltf["textures"].append({"source": 1})
+    gltf["materials"][0]["normalTexture"] = {"index": 1}
+    (tmp_path / "m.glb").write_bytes(glb(gltf, blob))
+    with pixel_limit(1_000_000):
+        mesh = load_mesh(tmp_path / "m.glb")
+        with pytest.raises(InputError, match="20000x20000 = 400000000 pixels, over the limit of 1000000"):
+            mesh_normal_texture(mesh)
+
+
+DECODERS = {("imagecodecs", "imread"), ("Image", "open"), ("OpenEXR", "File"), ("cv2", "imread"),
+            ("imageio", "imread"), ("iio", "imread")}
+
+
+def test_no_image_is_decoded_outside_the_one_decoder():
+    # every decode call of the package is in bumpkit/io/images.py (decode_image and its helpers)
+    import ast
+
+    import bumpkit
+
+    package = Path(bumpkit.__file__).parent
+    found = []
+    for path in sorted(package.rglob("*.py")):
+        if path == package / "io" / "images.py":
+            continue
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute):
+                owner = node.func.value.id if isinstance(node.func.value, ast.Name) else ""
+                name = node.func.attr
+                if (owner, name) in DECODERS or (owner == "imagecodecs" and name.endswith("_decode")):
+                    found.append(f"{path.relative_to(package)}:{node.lineno}: {owner}.{name}")
+    assert not found, found

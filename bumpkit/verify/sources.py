@@ -25,7 +25,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import InputError
-from ..io.images import read_image, read_image_metadata
+from ..io.images import decode_image, read_image, read_image_metadata
 from ..io.mapmeta import KEY, read_record, record_from_png
 from ..maps.integrate import normal_slopes, normal_to_height
 from ..maps.normalmap import DEFAULT_EDGE, smooth_height, unit_height
@@ -49,8 +49,6 @@ def mesh_normal_texture(mesh_file) -> dict | None:
     doc = getattr(mesh_file, "document", None)
     if doc is None:
         return None
-    import imagecodecs
-
     for prim in mesh_file.primitives:
         m = prim.material
         if not isinstance(m, int) or not 0 <= m < len(doc.materials or []):
@@ -62,10 +60,7 @@ def mesh_normal_texture(mesh_file) -> dict | None:
         data, texture = texture_bytes(mesh_file, info.index, where)
         extras = texture.extras if isinstance(texture.extras, dict) else {}
         record = read_record(extras.get(KEY), where) if KEY in extras else record_from_png(data, where)
-        try:
-            image = np.asarray(imagecodecs.imread(data))
-        except Exception as exc:  # corrupt embedded image
-            raise InputError(f"{where}: cannot decode ({type(exc).__name__}: {exc})") from None
+        image = decode_image(data, where)  # the one decoder: header checks and the pixel limit first
         return {"image": image, "record": record, "tex_coord": int(info.texCoord or 0), "label": where,
                 "scale": float(info.scale if info.scale is not None else 1.0)}
     return None
