@@ -664,3 +664,19 @@ def test_no_image_is_decoded_outside_the_one_decoder():
                 if (owner, name) in DECODERS or (owner == "imagecodecs" and name.endswith("_decode")):
                     found.append(f"{path.relative_to(package)}:{node.lineno}: {owner}.{name}")
     assert not found, found
+
+
+def test_exr_channels_count_into_the_pixel_limit_and_the_message_is_short(tmp_path):
+    import OpenEXR
+
+    channels = {f"c{k:03d}": np.zeros((16, 16), np.float32) for k in range(40)}
+    path = tmp_path / "many.exr"
+    OpenEXR.File({"type": OpenEXR.scanlineimage}, channels).write(str(path))
+    # 40 channels of 256 pixels decode like ten 4-channel images: 2560 counted
+    with pytest.raises(InputError, match=r"16x16 with 40 channels \(a pixel per 4\) = 2560 pixels, "
+                                         "over the limit of 2559"):
+        read_image(path, max_pixels=2559)
+    with pytest.raises(InputError) as caught:
+        read_image(path, max_pixels=2560)
+    message = str(caught.value)
+    assert "EXR has channels c000, c001" in message and "and 32 more" in message and "c039" not in message

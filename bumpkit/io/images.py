@@ -140,9 +140,16 @@ def decode_image(data: bytes, name: str, *, max_pixels: int | None = None) -> np
         max_pixels = current_pixel_limit()
     header = read_header(data, name)
     if header is not None:
-        check_pixels(name, header.pixels, max_pixels,
-                     f"{header.width}x{header.height}" if header.pixels == header.width * header.height
-                     else f"{header.width}x{header.height} in the first of several parts")
+        size = (f"{header.width}x{header.height}" if header.pixels == header.width * header.height
+                else f"{header.width}x{header.height} in the first of several parts")
+        counted = header.pixels
+        if header.format == "exr":
+            # the decoder returns every channel: each pixel counts once per four channels
+            # (decoded_bytes holds 4 bytes a channel), so 2,000 channels cannot pass as 4
+            counted = max(counted, -(-header.decoded_bytes // 16))
+            if counted > header.pixels:
+                size = f"{size} with {header.decoded_bytes // (4 * header.pixels)} channels (a pixel per 4)"
+        check_pixels(name, counted, max_pixels, size)
     with quiet_decoders():
         if header is None:
             image = _decode_pillow(data, name, max_pixels)
@@ -285,7 +292,9 @@ def _decode_exr(data: bytes, name: str, header: ImageHeader) -> np.ndarray:
             break
     else:
         if len(channels) != 1:
-            raise InputError(f"{name}: EXR has channels {sorted(channels)}; expected Y, Z, R, RGB or RGBA")
+            names = sorted(channels)
+            shown = ", ".join(names[:8]) + (f" and {len(names) - 8} more" if len(names) > 8 else "")
+            raise InputError(f"{name}: EXR has channels {shown}; expected Y, Z, R, RGB or RGBA")
         pixels = next(iter(channels.values())).pixels
     del channels
     if pixels.dtype.kind != "f":
