@@ -680,3 +680,41 @@ def test_exr_channels_count_into_the_pixel_limit_and_the_message_is_short(tmp_pa
         read_image(path, max_pixels=2560)
     message = str(caught.value)
     assert "EXR has channels c000, c001" in message and "and 32 more" in message and "c039" not in message
+
+
+def _bad_adler_png() -> bytes:
+    """A small PNG whose zlib stream fails its Adler-32 check (chunk CRCs right)."""
+    from bumpkit.io.images import encode_png
+
+    png = bytearray(encode_png(np.arange(64 * 3, dtype=np.uint8).reshape(8, 8, 3)))
+    i = png.index(b"IDAT")
+    length = struct.unpack(">I", png[i - 4:i])[0]
+    png[i + 4 + length - 1] ^= 0xFF
+    png[i + 4 + length:i + 8 + length] = struct.pack(">I", zlib.crc32(bytes(png[i:i + 4 + length])))
+    return bytes(png)
+
+
+BAD_PNG_LOOP = r"""
+import sys
+from bumpkit.errors import InputError
+from bumpkit.io.images import decode_image
+data = bytes.fromhex(sys.argv[1])
+before = sys.getrefcount(None)
+for _ in range(20000):
+    try:
+        decode_image(data, "bad.png")
+    except InputError as exc:
+        assert "incorrect data check" in str(exc), exc
+    else:
+        raise AssertionError("decoded")
+print(before - sys.getrefcount(None))
+"""
+
+
+def test_twenty_thousand_failed_png_decodes_in_one_process():
+    # imagecodecs 2026.3.6 dropped a reference to None per failed png_decode: ~9,700 of them
+    # freed None and aborted the interpreter (exit 134)
+    proc = subprocess.run([sys.executable, "-c", BAD_PNG_LOOP, _bad_adler_png().hex()], capture_output=True,
+                          text=True, timeout=TIMEOUT * 2, check=False)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert abs(int(proc.stdout.strip())) < 100  # references to None neither lost nor piled up

@@ -252,12 +252,34 @@ def _decode_codec(data: bytes, name: str, kind: str) -> np.ndarray:
     import imagecodecs
 
     decode = {"PNG": imagecodecs.png_decode, "TIFF": imagecodecs.tiff_decode}[kind]
+    nones = sys.getrefcount(None)
     try:
         return decode(data)
     except MemoryError:
-        raise InputError(f"{name}: not enough memory to decode this {kind}") from None
+        problem = f"not enough memory to decode this {kind}"
     except Exception as exc:  # PngError/TiffError, or a UnicodeDecodeError of the library's message
-        raise InputError(f"{name}: truncated or corrupt {kind} ({_one_line(exc)})") from None
+        problem = f"truncated or corrupt {kind} ({_one_line(exc)})"
+    # the exception and its traceback are gone here: what None lost is the decoder's doing
+    _restore_none_references(nones)
+    raise InputError(f"{name}: {problem}") from None
+
+
+def _restore_none_references(before: int) -> None:
+    """Give back the references to ``None`` a failed decode dropped.
+
+    imagecodecs 2026.3.6's png_decode drops one reference to ``None`` on each failure (a
+    missing Py_INCREF on its error path); on Python 3.11, where ``None`` is not immortal,
+    about 9,700 failures in one process free it and the interpreter aborts. The count is
+    compared around the call and only ever raised (another thread's drops during the call
+    would make this give back too many, which only keeps ``None`` alive); a fixed
+    imagecodecs, or Python 3.12's immortal ``None``, leaves it unchanged.
+    """
+    lost = before - sys.getrefcount(None)
+    if lost > 0 and sys.version_info < (3, 12):
+        import ctypes
+
+        for _ in range(lost):
+            ctypes.pythonapi.Py_IncRef(ctypes.py_object(None))
 
 
 def _one_line(exc: BaseException) -> str:
