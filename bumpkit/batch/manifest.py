@@ -59,11 +59,6 @@ def _open_regular(path: Path, flags: int = os.O_RDONLY, *, follow: bool = True, 
     return fd
 
 
-def file_hash(path: Path, *, follow: bool = True) -> str:
-    with os.fdopen(_open_regular(path, follow=follow), "rb") as f:
-        return hashlib.file_digest(f, "sha256").hexdigest()
-
-
 def file_record(path: Path, known: dict | None = None, *, follow: bool = True) -> list:
     """``[size, mtime_ns, sha256]`` of the regular file ``path`` (OSError for anything else: a
     device or a FIFO is never read), reusing ``known``'s hash when size and time match."""
