@@ -6,6 +6,7 @@ the pixels need not exist).
 """
 
 import base64
+import io
 import json
 import re
 import struct
@@ -549,3 +550,171 @@ def test_numpy_runtime_warnings_do_not_reach_stderr(tmp_path):
     lines = proc.stderr.strip().splitlines()
     assert lines[0] == "bumpkit: warning: something odd over two lines", proc.stderr
     assert len(lines) == 2 and lines[1].startswith("wrote"), proc.stderr
+
+
+def _progressive_jpeg(size: int = 64) -> bytes:
+    from PIL import Image
+
+    rng = np.random.default_rng(3)
+    buf = io.BytesIO()
+    Image.fromarray(rng.integers(0, 255, (size, size, 3), dtype=np.uint8)).save(buf, "JPEG", progressive=True)
+    return buf.getvalue()
+
+
+def _many_scans(jpeg: bytes, scans: int) -> bytes:
+    """``jpeg`` with its last scan repeated until it has ``scans`` scans (libjpeg decodes it,
+    with a warning about the repeated refinement)."""
+    last = jpeg.rindex(b"\xff\xda")
+    body, scan = jpeg[:last], jpeg[last:-2]
+    assert jpeg.endswith(b"\xff\xd9")
+    from bumpkit.io.imageheader import jpeg_scan_count
+
+    have = jpeg_scan_count(jpeg, "x")
+    return body + scan * (scans - have + 1) + b"\xff\xd9"
+
+
+def test_a_progressive_jpeg_with_too_many_scans_is_refused_before_decoding():
+    from bumpkit.io.imageheader import MAX_JPEG_SCANS, jpeg_scan_count
+
+    plain = _progressive_jpeg()
+    scans = jpeg_scan_count(plain, "plain.jpg")
+    assert 6 <= scans <= 12  # libjpeg's progressive script
+    assert decode_image(plain, "plain.jpg").shape == (64, 64, 3)
+    at_limit = _many_scans(plain, MAX_JPEG_SCANS)
+    assert jpeg_scan_count(at_limit, "x") == MAX_JPEG_SCANS
+    assert decode_image(at_limit, "limit.jpg").shape == (64, 64, 3)
+    bomb = _many_scans(plain, 2000)
+    with pytest.raises(InputError, match=rf"^bomb.jpg: JPEG has more than {MAX_JPEG_SCANS} scans"):
+        decode_image(bomb, "bomb.jpg")
+
+
+def _ztxt_bomb(chunks: int, inflated: int) -> bytes:
+    """A 4x4 PNG with ``chunks`` zTXt chunks, each inflating to ``inflated`` bytes."""
+    from bumpkit.io.images import encode_png
+
+    png = encode_png(np.zeros((4, 4, 3), np.uint8))
+    ztxt = png_chunk(b"zTXt", b"Comment\0\0" + zlib.compress(b"A" * inflated, 9))
+    return png[:33] + ztxt * chunks + png[33:]
+
+
+def test_png_text_chunks_never_reach_libpng(monkeypatch):
+    # libpng inflates every zTXt/iTXt chunk it meets (37 ms and up to 8 MiB each here; 200 of
+    # them peaked at 1.59 GB): the decoder is given the file without its text chunks, and the
+    # one record bumpkit reads is a stored tEXt it reads itself
+    from bumpkit.io import images
+    from bumpkit.io.mapmeta import png_texts, png_with_text, record_metadata
+
+    record = {"convention": "opengl", "width": 4, "height": 4}
+    bomb = png_with_text(_ztxt_bomb(20, 8 << 20), record_metadata(record))
+    given = []
+    real = images._decode_codec
+    monkeypatch.setattr(images, "_decode_codec", lambda data, name, kind: given.append(data) or real(data, name, kind))
+    image = decode_image(bomb, "bomb.png")
+    assert image.shape == (4, 4, 3) and (image == 0).all()
+    (seen,) = given
+    assert all(kind not in seen for kind in (b"zTXt", b"tEXt", b"iTXt")) and seen.endswith(b"IEND\xaeB`\x82")
+    assert len(seen) < 200 and png_texts(bomb)["bumpkit:normals"]
+    plain = images.encode_png(np.zeros((4, 4, 3), np.uint8))
+    given.clear()
+    decode_image(plain, "plain.png")
+    assert len(given) == 1 and given[0] is plain  # a file without text chunks is passed as it is, not copied
+
+
+def test_verify_decodes_a_glbs_normal_texture_through_the_one_decoder(tmp_path):
+    # verify read the embedded normal texture with imagecodecs.imread: no header check, no limit
+    from hostile_gltf import base_gltf, glb
+
+    from bumpkit.io.meshio import load_mesh
+    from bumpkit.verify.sources import mesh_normal_texture
+
+    gltf, blob = base_gltf()
+    bomb = bomb_png(20000, 20000)
+    gltf["bufferViews"].append({"buffer": 0, "byteOffset": len(blob), "byteLength": len(bomb)})
+    blob += bomb + b"\0" * (-len(bomb) % 4)
+    gltf["buffers"][0]["byteLength"] = len(blob)
+    gltf["images"].append({"bufferView": len(gltf["bufferViews"]) - 1, "mimeType": "image/png"})
+    gltf["textures"].append({"source": 1})
+    gltf["materials"][0]["normalTexture"] = {"index": 1}
+    (tmp_path / "m.glb").write_bytes(glb(gltf, blob))
+    with pixel_limit(1_000_000):
+        mesh = load_mesh(tmp_path / "m.glb")
+        with pytest.raises(InputError, match="20000x20000 = 400000000 pixels, over the limit of 1000000"):
+            mesh_normal_texture(mesh)
+
+
+DECODERS = {("imagecodecs", "imread"), ("Image", "open"), ("OpenEXR", "File"), ("cv2", "imread"),
+            ("imageio", "imread"), ("iio", "imread")}
+
+
+def test_no_image_is_decoded_outside_the_one_decoder():
+    # every decode call of the package is in bumpkit/io/images.py (decode_image and its helpers)
+    import ast
+
+    import bumpkit
+
+    package = Path(bumpkit.__file__).parent
+    found = []
+    for path in sorted(package.rglob("*.py")):
+        if path == package / "io" / "images.py":
+            continue
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute):
+                owner = node.func.value.id if isinstance(node.func.value, ast.Name) else ""
+                name = node.func.attr
+                if (owner, name) in DECODERS or (owner == "imagecodecs" and name.endswith("_decode")):
+                    found.append(f"{path.relative_to(package)}:{node.lineno}: {owner}.{name}")
+    assert not found, found
+
+
+def test_exr_channels_count_into_the_pixel_limit_and_the_message_is_short(tmp_path):
+    import OpenEXR
+
+    channels = {f"c{k:03d}": np.zeros((16, 16), np.float32) for k in range(40)}
+    path = tmp_path / "many.exr"
+    OpenEXR.File({"type": OpenEXR.scanlineimage}, channels).write(str(path))
+    # 40 channels of 256 pixels decode like ten 4-channel images: 2560 counted
+    with pytest.raises(InputError, match=r"16x16 with 40 channels \(a pixel per 4\) = 2560 pixels, "
+                                         "over the limit of 2559"):
+        read_image(path, max_pixels=2559)
+    with pytest.raises(InputError) as caught:
+        read_image(path, max_pixels=2560)
+    message = str(caught.value)
+    assert "EXR has channels c000, c001" in message and "and 32 more" in message and "c039" not in message
+
+
+def _bad_adler_png() -> bytes:
+    """A small PNG whose zlib stream fails its Adler-32 check (chunk CRCs right)."""
+    from bumpkit.io.images import encode_png
+
+    png = bytearray(encode_png(np.arange(64 * 3, dtype=np.uint8).reshape(8, 8, 3)))
+    i = png.index(b"IDAT")
+    length = struct.unpack(">I", png[i - 4:i])[0]
+    png[i + 4 + length - 1] ^= 0xFF
+    png[i + 4 + length:i + 8 + length] = struct.pack(">I", zlib.crc32(bytes(png[i:i + 4 + length])))
+    return bytes(png)
+
+
+BAD_PNG_LOOP = r"""
+import sys
+from bumpkit.errors import InputError
+from bumpkit.io.images import decode_image
+data = bytes.fromhex(sys.argv[1])
+before = sys.getrefcount(None)
+for _ in range(20000):
+    try:
+        decode_image(data, "bad.png")
+    except InputError as exc:
+        assert "incorrect data check" in str(exc), exc
+    else:
+        raise AssertionError("decoded")
+print(before - sys.getrefcount(None))
+"""
+
+
+def test_twenty_thousand_failed_png_decodes_in_one_process():
+    # imagecodecs 2026.3.6 dropped a reference to None per failed png_decode: ~9,700 of them
+    # freed None and aborted the interpreter (exit 134)
+    proc = subprocess.run([sys.executable, "-c", BAD_PNG_LOOP, _bad_adler_png().hex()], capture_output=True,
+                          text=True, timeout=TIMEOUT * 2, check=False)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert abs(int(proc.stdout.strip())) < 100  # references to None neither lost nor piled up

@@ -29,9 +29,9 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError, OutputError
-from .imageheader import EXR_MAGIC, ImageHeader, read_header
+from .imageheader import EXR_MAGIC, ImageHeader, jpeg_scan_count, read_header
 from .outputs import atomic_output
-from .mapmeta import KEY, png_texts, png_with_text, read_record
+from .mapmeta import KEY, png_texts, png_with_text, png_without_texts, read_record
 from .png import PNG_SIGNATURE, write_png
 
 #: Default pixel limit: 16384 x 16384. A 16-bit RGBA image that size is 2 GiB decoded.
@@ -140,9 +140,16 @@ def decode_image(data: bytes, name: str, *, max_pixels: int | None = None) -> np
         max_pixels = current_pixel_limit()
     header = read_header(data, name)
     if header is not None:
-        check_pixels(name, header.pixels, max_pixels,
-                     f"{header.width}x{header.height}" if header.pixels == header.width * header.height
-                     else f"{header.width}x{header.height} in the first of several parts")
+        size = (f"{header.width}x{header.height}" if header.pixels == header.width * header.height
+                else f"{header.width}x{header.height} in the first of several parts")
+        counted = header.pixels
+        if header.format == "exr":
+            # the decoder returns every channel: each pixel counts once per four channels
+            # (decoded_bytes holds 4 bytes a channel), so 2,000 channels cannot pass as 4
+            counted = max(counted, -(-header.decoded_bytes // 16))
+            if counted > header.pixels:
+                size = f"{size} with {header.decoded_bytes // (4 * header.pixels)} channels (a pixel per 4)"
+        check_pixels(name, counted, max_pixels, size)
     with quiet_decoders():
         if header is None:
             image = _decode_pillow(data, name, max_pixels)
@@ -150,7 +157,7 @@ def decode_image(data: bytes, name: str, *, max_pixels: int | None = None) -> np
             if max(header.width, header.height) > LIBPNG_MAX_WIDTH:
                 raise InputError(f"{name}: PNG of {header.width}x{header.height} pixels: libpng "
                                  f"reads at most {LIBPNG_MAX_WIDTH} pixels per side")
-            image = _decode_codec(data, name, "PNG")
+            image = _decode_codec(png_without_texts(data), name, "PNG")
         elif header.format == "exr":
             image = _decode_exr(data, name, header)
         else:
@@ -245,12 +252,34 @@ def _decode_codec(data: bytes, name: str, kind: str) -> np.ndarray:
     import imagecodecs
 
     decode = {"PNG": imagecodecs.png_decode, "TIFF": imagecodecs.tiff_decode}[kind]
+    nones = sys.getrefcount(None)
     try:
         return decode(data)
     except MemoryError:
-        raise InputError(f"{name}: not enough memory to decode this {kind}") from None
+        problem = f"not enough memory to decode this {kind}"
     except Exception as exc:  # PngError/TiffError, or a UnicodeDecodeError of the library's message
-        raise InputError(f"{name}: truncated or corrupt {kind} ({_one_line(exc)})") from None
+        problem = f"truncated or corrupt {kind} ({_one_line(exc)})"
+    # the exception and its traceback are gone here: what None lost is the decoder's doing
+    _restore_none_references(nones)
+    raise InputError(f"{name}: {problem}") from None
+
+
+def _restore_none_references(before: int) -> None:
+    """Give back the references to ``None`` a failed decode dropped.
+
+    imagecodecs 2026.3.6's png_decode drops one reference to ``None`` on each failure (a
+    missing Py_INCREF on its error path); on Python 3.11, where ``None`` is not immortal,
+    about 9,700 failures in one process free it and the interpreter aborts. The count is
+    compared around the call and only ever raised (another thread's drops during the call
+    would make this give back too many, which only keeps ``None`` alive); a fixed
+    imagecodecs, or Python 3.12's immortal ``None``, leaves it unchanged.
+    """
+    lost = before - sys.getrefcount(None)
+    if lost > 0 and sys.version_info < (3, 12):
+        import ctypes
+
+        for _ in range(lost):
+            ctypes.pythonapi.Py_IncRef(ctypes.py_object(None))
 
 
 def _one_line(exc: BaseException) -> str:
@@ -285,7 +314,9 @@ def _decode_exr(data: bytes, name: str, header: ImageHeader) -> np.ndarray:
             break
     else:
         if len(channels) != 1:
-            raise InputError(f"{name}: EXR has channels {sorted(channels)}; expected Y, Z, R, RGB or RGBA")
+            names = sorted(channels)
+            shown = ", ".join(names[:8]) + (f" and {len(names) - 8} more" if len(names) > 8 else "")
+            raise InputError(f"{name}: EXR has channels {shown}; expected Y, Z, R, RGB or RGBA")
         pixels = next(iter(channels.values())).pixels
     del channels
     if pixels.dtype.kind != "f":
@@ -306,6 +337,8 @@ def _decode_pillow(data: bytes, name: str, max_pixels: int) -> np.ndarray:
     try:
         with pillow_pixel_limit(max_pixels), Image.open(io.BytesIO(data)) as im:  # header only
             check_pixels(name, im.width * im.height, max_pixels, f"{im.width}x{im.height}")
+            if im.format == "JPEG":
+                jpeg_scan_count(data, name)
             if im.mode in ("P", "PA", "CMYK", "YCbCr", "LAB", "HSV", "1"):
                 im = im.convert("RGBA" if "transparency" in im.info or im.mode == "PA" else "RGB")
             elif im.mode == "LA" or im.mode in ("L", "RGB", "RGBA", "I;16", "F"):
