@@ -8,7 +8,7 @@ marks the functions listed in the file ``slow`` (besides those decorated by hand
 Usage::
 
     python -m pytest -p no:cacheprovider --durations=0 > durations.txt
-    python tools/slow_tests.py durations.txt [--threshold 0.75]
+    python tools/slow_tests.py durations.txt [--threshold 0.5]
 """
 
 from __future__ import annotations
@@ -35,7 +35,7 @@ def slow_functions(report: str, threshold: float) -> list[str]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("durations", type=Path, help="output of pytest --durations=0")
-    ap.add_argument("--threshold", type=float, default=0.75, help="seconds per test function (default 0.75)")
+    ap.add_argument("--threshold", type=float, default=0.5, help="seconds per test function (default 0.5)")
     args = ap.parse_args()
     nodes = slow_functions(args.durations.read_text(), args.threshold)
     TARGET.write_text("# written by tools/slow_tests.py: test functions marked slow (see tests/conftest.py)\n"
