@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import base64
 import copy
+import hashlib
 import os
 import re
 import struct
@@ -304,12 +305,18 @@ def _build(primitives, *, normal_map=None, occlusion_map=None, source: MeshFile 
             data, mime = _load_image_bytes(i, image, source)
             image.bufferView, image.mimeType, image.uri = packer.add(data), mime, None
 
+    shared: dict = {}  # (bytes, mime, role) -> texture: an image many materials use is embedded once
+
     def texture(data: bytes, mime: str, name: str) -> int:
+        key = (hashlib.sha256(data).digest(), mime, name)
+        if key in shared:
+            return shared[key]
         if not doc.samplers:
             doc.samplers.append(pygltflib.Sampler(magFilter=9729, minFilter=9987, wrapS=10497, wrapT=10497))
         doc.images.append(pygltflib.Image(bufferView=packer.add(data), mimeType=mime, name=name))
         doc.textures.append(pygltflib.Texture(sampler=0, source=len(doc.images) - 1))
-        return len(doc.textures) - 1
+        shared[key] = len(doc.textures) - 1
+        return shared[key]
 
     normal_texture = None
     if normal_map is not None:

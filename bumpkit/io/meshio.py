@@ -123,10 +123,11 @@ def _load_trimesh(path: Path, fmt: str, allow_external: bool = False) -> MeshFil
             raise InputError(f"{path}: no triangles (only points or lines)")
         raise InputError(f"{path}: empty mesh or not a {fmt.upper()} file (no triangles found)")
     _warn_missing(path, resolver)
-    return MeshFile(path=path, format=fmt, primitives=[_from_trimesh(name, m) for name, m in meshes])
+    textures: dict = {}  # one decode and encoding per distinct texture file, whatever shares it
+    return MeshFile(path=path, format=fmt, primitives=[_from_trimesh(name, m, textures) for name, m in meshes])
 
 
-def _from_trimesh(name: str, mesh) -> Primitive:
+def _from_trimesh(name: str, mesh, textures: dict | None = None) -> Primitive:
     positions = np.asarray(mesh.vertices, dtype=np.float32)
     triangles = np.asarray(mesh.faces, dtype=np.int64)
     n = positions.shape[0]
@@ -147,7 +148,7 @@ def _from_trimesh(name: str, mesh) -> Primitive:
             vc = getattr(mesh, "vertex_attributes", {}).get("color")
         if vc is not None and len(vc) == n:
             colors = _colors_to_float(np.asarray(vc))
-        material = _material_from_trimesh(getattr(visual, "material", None))
+        material = _material_from_trimesh(getattr(visual, "material", None), textures)
     elif visual is not None and visual.kind == "vertex":
         colors = _colors_to_float(np.asarray(visual.vertex_colors))
     return Primitive(positions=positions, triangles=triangles.astype(np.int32), normals=normals,
@@ -172,8 +173,23 @@ def _colors_to_float(c: np.ndarray) -> np.ndarray:
     return np.clip(c[:, :4], 0.0, 1.0)
 
 
-def _material_from_trimesh(mat) -> FileMaterial | None:
+def _texture_key(image):
+    """What identifies a texture trimesh opened: the file's bytes (trimesh opens each material's
+    ``map_Kd`` separately, so 60 materials naming one file are 60 lazy images of the same bytes)."""
+    import hashlib
+
+    fp = getattr(image, "fp", None)
+    raw = fp.getvalue() if hasattr(fp, "getvalue") else None
+    if raw is not None:
+        return hashlib.sha256(raw).digest()
+    return id(image)
+
+
+def _material_from_trimesh(mat, textures: dict | None = None) -> FileMaterial | None:
     """Base colour and its texture from an OBJ/PLY material, encoded as PNG.
+
+    ``textures`` (texture key -> PNG bytes) is shared by one file's materials: a texture
+    file that many materials name is decoded and encoded once, and they hold the same bytes.
 
     None for trimesh's stand-in material: without a readable material library trimesh
     gives a mesh with UVs a generated 2x2 grey texture, which no file holds (an image
@@ -195,7 +211,10 @@ def _material_from_trimesh(mat) -> FileMaterial | None:
         f = np.asarray(factor, dtype=np.float64)
         f = f / 255.0 if f.max() > 1.0 else f
         out.base_color_factor = tuple(float(x) for x in (*f[:3], f[3] if len(f) > 3 else 1.0))
-    if image is not None:
+    key = _texture_key(image) if image is not None else None
+    if textures is not None and key in textures:
+        out.base_color_texture = textures[key]
+    elif image is not None:
         buf = io.BytesIO()
         try:  # trimesh opened the texture lazily: this decodes it
             with quiet_decoders(), pillow_pixel_limit(current_pixel_limit()):
@@ -204,4 +223,6 @@ def _material_from_trimesh(mat) -> FileMaterial | None:
             name = getattr(image, "filename", "") or "texture"
             raise InputError(f"{name}: truncated or corrupt texture ({' '.join(str(exc).split())})") from None
         out.base_color_texture = buf.getvalue()
+        if textures is not None:
+            textures[key] = out.base_color_texture
     return out

@@ -17,6 +17,9 @@ its ``texCoord`` (0 or 1; others are refused) and its ``KHR_texture_transform``
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
+import hashlib
 import warnings
 
 import numpy as np
@@ -45,9 +48,30 @@ def _image_bytes(doc, buffers, image_index: int, mesh_file, where: str) -> bytes
     return data
 
 
+_DECODED: contextvars.ContextVar[dict | None] = contextvars.ContextVar("bumpkit_decoded", default=None)
+
+
+@contextlib.contextmanager
+def decode_once():
+    """Within it, an image many materials use is decoded once and shared (read-only)."""
+    token = _DECODED.set({})
+    try:
+        yield
+    finally:
+        _DECODED.reset(token)
+
+
 def _decode(data: bytes, where: str) -> np.ndarray:
     # the one image path: header checks and the current pixel limit before decoding
-    return decode_image(data, where)
+    cache = _DECODED.get()
+    if cache is None:
+        return decode_image(data, where)
+    key = hashlib.sha256(data).digest()
+    if key not in cache:
+        image = decode_image(data, where)
+        image.flags.writeable = False
+        cache[key] = image
+    return cache[key]
 
 
 def texture_bytes(mesh_file, texture_index: int, where: str = "glTF"):

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .gltfmaterial import material_for_primitive
+from .gltfmaterial import decode_once, material_for_primitive
 from .materials import Material
 from ..mesh.model import MeshArrays, MeshFile
 from ..errors import InputError
@@ -109,22 +109,23 @@ def prepare_file(loaded, *, materials=None, changes: dict | None = None, where: 
     changes = dict(changes or {})
     out = PreparedScene([], [], [])
     slot = {}
-    for i, (prim, material) in enumerate(zip(prims, given)):
-        if i not in used:
-            continue
-        name = f"{label}" + (f" primitive {i} ({prim.name})" if len(prims) > 1 else "")
-        if material is None:
-            with warnings.catch_warnings(record=True) as caught:
-                warnings.simplefilter("always")
-                material = material_for_primitive(mesh_file, prim, where=name)
-            out.warnings.extend(str(w.message) for w in caught)
-        if changes:
-            material = material.with_(**{**changes, "names": {**material.names, **changes.get("names", {})}})
-        arrays, notices = prepare_primitive(prim, material, where=name)
-        out.notices.extend(notices)
-        slot[i] = len(out.meshes)
-        out.meshes.append(arrays)
-        out.materials.append(material)
+    with decode_once():  # a texture many materials share is decoded once
+        for i, (prim, material) in enumerate(zip(prims, given)):
+            if i not in used:
+                continue
+            name = f"{label}" + (f" primitive {i} ({prim.name})" if len(prims) > 1 else "")
+            if material is None:
+                with warnings.catch_warnings(record=True) as caught:
+                    warnings.simplefilter("always")
+                    material = material_for_primitive(mesh_file, prim, where=name)
+                out.warnings.extend(str(w.message) for w in caught)
+            if changes:
+                material = material.with_(**{**changes, "names": {**material.names, **changes.get("names", {})}})
+            arrays, notices = prepare_primitive(prim, material, where=name)
+            out.notices.extend(notices)
+            slot[i] = len(out.meshes)
+            out.meshes.append(arrays)
+            out.materials.append(material)
     out.instances = ([(slot[inst.primitive], np.asarray(inst.matrix, np.float64)) for inst in placed]
                      if placed is not None else [(0, np.eye(4))])
     return out

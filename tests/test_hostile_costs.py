@@ -1,0 +1,60 @@
+"""Hostile files, round two: what a file costs is bounded by the file (issue 23, sections 3 and 4)."""
+
+import io
+
+import numpy as np
+import pygltflib
+from PIL import Image
+
+from bumpkit.io import images as images_module
+from bumpkit.io.gltf_write import gltf_bytes
+from bumpkit.io.meshio import load_mesh
+
+
+def _shared_texture_obj(folder, k=60, size=64):
+    """An OBJ whose ``k`` materials all paint the same texture file (one quad each)."""
+    rng = np.random.default_rng(1)
+    Image.fromarray(rng.integers(0, 255, (size, size, 3), dtype=np.uint8)).save(folder / "shared.png")
+    (folder / "m.mtl").write_text("".join(f"newmtl m{i}\nKd 1 1 1\nmap_Kd shared.png\n" for i in range(k)))
+    lines = ["mtllib m.mtl", "vt 0 0", "vt 1 0", "vt 1 1", "vt 0 1"]
+    for i in range(k):
+        lines += [f"v {i} 0 0", f"v {i + 1} 0 0", f"v {i + 1} 1 0", f"v {i} 1 0", f"o part{i}", f"usemtl m{i}",
+                  f"f {4 * i + 1}/1 {4 * i + 2}/2 {4 * i + 3}/3", f"f {4 * i + 1}/1 {4 * i + 3}/3 {4 * i + 4}/4"]
+    (folder / "scene.obj").write_text("\n".join(lines) + "\n")
+    return folder / "scene.obj"
+
+
+def test_one_texture_shared_by_many_obj_materials_is_read_and_embedded_once(tmp_path, monkeypatch):
+    path = _shared_texture_obj(tmp_path)
+    saves = []
+    original = Image.Image.save
+    monkeypatch.setattr(Image.Image, "save", lambda self, *a, **k: (saves.append(1), original(self, *a, **k))[1])
+    mesh = load_mesh(path)
+    assert len(mesh.primitives) == 60
+    textures = {id(p.material.base_color_texture) for p in mesh.primitives}
+    assert len(textures) == 1 and len(saves) == 1  # one decode and re-encode for the 60 materials
+    data = gltf_bytes(mesh.primitives, source=mesh)
+    doc = pygltflib.GLTF2.load_from_bytes(data)
+    assert len(doc.materials) == 60 and len(doc.images) == 1 and len(doc.textures) == 1
+    assert {m.pbrMetallicRoughness.baseColorTexture.index for m in doc.materials} == {0}
+    one = len(mesh.primitives[0].material.base_color_texture)
+    blob = doc.binary_blob()
+    assert one < len(blob) < one + 60 * 300  # the image once (60 quads' vertices beside it), not 60 times
+    # the embedded image is the texture's pixels
+    view = doc.bufferViews[doc.images[0].bufferView]
+    embedded = np.asarray(Image.open(io.BytesIO(blob[view.byteOffset:view.byteOffset + view.byteLength])))
+    assert np.array_equal(embedded, np.asarray(Image.open(tmp_path / "shared.png")))
+
+
+def test_render_decodes_a_texture_shared_by_many_materials_once(tmp_path, monkeypatch):
+    from bumpkit.render import gltfmaterial
+    from bumpkit.render.prepare import prepare_file
+
+    mesh = load_mesh(_shared_texture_obj(tmp_path))
+    calls = []
+    decode = images_module.decode_image
+    monkeypatch.setattr(gltfmaterial, "decode_image", lambda *a, **k: (calls.append(1), decode(*a, **k))[1])
+    scene = prepare_file(mesh)
+    assert len(scene.materials) == 60 and len(calls) == 1
+    assert all(m.base_map is scene.materials[0].base_map for m in scene.materials)
+    assert np.array_equal(scene.materials[0].base_map.shape[:2], (64, 64))
