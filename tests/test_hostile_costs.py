@@ -3,6 +3,7 @@
 import io
 
 import numpy as np
+import pytest
 import pygltflib
 from PIL import Image
 
@@ -58,3 +59,42 @@ def test_render_decodes_a_texture_shared_by_many_materials_once(tmp_path, monkey
     assert len(scene.materials) == 60 and len(calls) == 1
     assert all(m.base_map is scene.materials[0].base_map for m in scene.materials)
     assert np.array_equal(scene.materials[0].base_map.shape[:2], (64, 64))
+
+
+def _glb_with_image_view(tmp_path, payload: bytes, mime: str = "image/png"):
+    from hostile_gltf import base_gltf, glb
+
+    gltf, blob = base_gltf()
+    view = gltf["bufferViews"][gltf["images"][0]["bufferView"]]
+    start = len(blob)
+    blob = blob + payload
+    view.update(byteOffset=start, byteLength=len(payload))
+    gltf["buffers"][0]["byteLength"] = len(blob)
+    gltf["images"][0]["mimeType"] = mime
+    path = tmp_path / "in.glb"
+    path.write_bytes(glb(gltf, blob))
+    return path
+
+
+def test_embedded_image_that_is_not_an_image_is_refused_as_a_uri_image_is(tmp_path, capsys):
+    from bumpkit.cli import main
+    from bumpkit.errors import InputError
+
+    html = b"<!doctype html><html><script>alert(1)</script></html>"
+    path = _glb_with_image_view(tmp_path, html)
+    mesh = load_mesh(path)
+    with pytest.raises(InputError, match=r"images\[0\] \(bufferView \d+\) is not a PNG, JPEG, KTX2, WebP or AVIF"):
+        gltf_bytes(mesh.primitives, source=mesh)
+    for out in (tmp_path / "out.glb", tmp_path / "out.gltf"):
+        assert main(["tangents", str(path), "-o", str(out)]) == 1
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and "is not a PNG, JPEG" in err[0], err
+        assert not out.exists() and not (tmp_path / "out_image0.png").exists()
+
+
+def test_embedded_image_with_a_wrong_mime_type_gets_the_one_its_bytes_carry(tmp_path):
+    buf = io.BytesIO()
+    Image.new("RGB", (4, 4), (10, 20, 30)).save(buf, format="JPEG")
+    mesh = load_mesh(_glb_with_image_view(tmp_path, buf.getvalue(), mime="image/png"))
+    doc = pygltflib.GLTF2.load_from_bytes(gltf_bytes(mesh.primitives, source=mesh))
+    assert doc.images[0].mimeType == "image/jpeg"

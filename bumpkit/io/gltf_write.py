@@ -237,6 +237,17 @@ def _load_image_bytes(index: int, image, source: MeshFile) -> tuple[bytes, str]:
 
 
 
+def _embedded_image_mime(index: int, image, packer: _Packer, source: MeshFile) -> str:
+    """The MIME type an image kept in a buffer view carries by its bytes (a wrong
+    ``mimeType`` is corrected); bytes that are no known image (HTML, text) are refused."""
+    data = bytes(memoryview(packer.parts[2 * image.bufferView])[:16])  # add() keeps (view, padding) pairs
+    mime = _image_mime(data)
+    if mime is None:
+        raise InputError(f"{source.path}: images[{index}] (bufferView {image.bufferView}) is not a PNG, JPEG, "
+                         "KTX2, WebP or AVIF image")
+    return mime
+
+
 def build_document(primitives, *, normal_map=None, occlusion_map=None, source: MeshFile | None = None):
     """The glTF document and its binary buffer for ``primitives``.
 
@@ -304,6 +315,8 @@ def _build(primitives, *, normal_map=None, occlusion_map=None, source: MeshFile 
         if image.uri is not None and image.bufferView is None:
             data, mime = _load_image_bytes(i, image, source)
             image.bufferView, image.mimeType, image.uri = packer.add(data), mime, None
+        elif image.bufferView is not None:  # embedded: checked by its bytes as a URI image is
+            image.mimeType = _embedded_image_mime(i, image, packer, source)
 
     shared: dict = {}  # (bytes, mime, role) -> texture: an image many materials use is embedded once
 
