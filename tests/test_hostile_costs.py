@@ -1,6 +1,7 @@
 """Hostile files, round two: what a file costs is bounded by the file (issue 23, sections 3 and 4)."""
 
 import io
+import json
 
 import numpy as np
 import pytest
@@ -98,3 +99,47 @@ def test_embedded_image_with_a_wrong_mime_type_gets_the_one_its_bytes_carry(tmp_
     mesh = load_mesh(_glb_with_image_view(tmp_path, buf.getvalue(), mime="image/png"))
     doc = pygltflib.GLTF2.load_from_bytes(gltf_bytes(mesh.primitives, source=mesh))
     assert doc.images[0].mimeType == "image/jpeg"
+
+
+def test_every_json_written_is_valid_json():
+    """No json.dump/json.dumps call in the package without allow_nan=False (Python's default
+    writes NaN and Infinity, which no JSON reader accepts)."""
+    import ast
+    from pathlib import Path
+
+    import bumpkit
+
+    loose = []
+    for path in Path(bumpkit.__file__).parent.rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if (isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute)
+                    and node.func.attr in ("dump", "dumps") and getattr(node.func.value, "id", None) == "json"):
+                nan = [k for k in node.keywords if k.arg == "allow_nan"]
+                if not nan or not (isinstance(nan[0].value, ast.Constant) and nan[0].value.value is False):
+                    loose.append(f"{path.name}:{node.lineno}")
+    assert not loose, loose
+
+
+def test_json_writer_refuses_or_nulls_non_finite_numbers():
+    from bumpkit.errors import InputError
+    from bumpkit.io.jsontext import json_bytes
+
+    data = {"ao_distance": float("inf"), "height_range": [0.0, float("nan")], "n": 3}
+    with pytest.raises(InputError, match=r"^out/bake.json: ao_distance is inf; JSON has no NaN or Infinity"):
+        json_bytes(data, where="out/bake.json")
+    with pytest.raises(InputError, match=r"height_range\[1\] is nan"):
+        json_bytes({"height_range": [0.0, float("nan")]}, where="r.json")
+    assert json.loads(json_bytes(data, where="r.json", nulls=True)) == {
+        "ao_distance": None, "height_range": [0.0, None], "n": 3}
+
+
+def test_batch_report_and_task_key_write_no_infinity(tmp_path):
+    from bumpkit.batch.manifest import task_key
+    from bumpkit.batch.report import write_report
+    from bumpkit.errors import InputError
+
+    write_report(tmp_path / "report.json", {"wall_s": float("inf")}, [{"peak_rss_mib": float("nan")}])
+    text = (tmp_path / "report.json").read_text()
+    assert json.loads(text) == {"summary": {"wall_s": None}, "tasks": [{"peak_rss_mib": None}]}
+    with pytest.raises(InputError, match="options.size is nan"):
+        task_key("normals", {"size": float("nan")}, [])

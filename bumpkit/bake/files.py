@@ -13,7 +13,6 @@ atomically, so a failure leaves none of them.
 
 from __future__ import annotations
 
-import json
 import os
 from pathlib import Path
 
@@ -23,6 +22,7 @@ from ..errors import InputError, OutputError
 from ..io.gltf_write import write_glb
 from ..conventions import DEFAULT_CONVENTION, GREEN_SIGN
 from ..io.images import encode_png, quantise, write_image
+from ..io.jsontext import json_bytes
 from ..io.mapmeta import KEY, encode_record, png_with_text
 from ..io.meshio import load_mesh
 from ..io.outputs import check_output, write_bytes_atomic
@@ -191,6 +191,6 @@ def bake_files(low_path, high_path, out_dir, options: BakeOptions = DEFAULTS, *,
         written[name] = write_image(paths[name], image, force=force, inputs=inputs, metadata=meta)
     data = report(result, low=str(low_path), high=str(high_path), cage=str(cage_path) if cage_path else None,
                   files={k: os.fspath(v) for k, v in written.items()})
-    written["report"] = write_bytes_atomic(paths["report"], (json.dumps(data, indent=2) + "\n").encode(),
+    written["report"] = write_bytes_atomic(paths["report"], json_bytes(data, where=str(paths["report"])),
                                            force=force, inputs=inputs)
     return result, written

@@ -38,6 +38,7 @@ import warnings
 from pathlib import Path
 
 from .. import __version__
+from ..io.jsontext import json_text
 from ..errors import BumpkitWarning, InputError
 
 FORMAT = 1
@@ -105,8 +106,8 @@ def output_path(root: Path, rel: str) -> Path | None:
 
 def task_key(op: str, options: dict, input_hashes: list[tuple[str, str]]) -> str:
     """The key of one task: operation, effective options, input bytes (by role), bumpkit version."""
-    text = json.dumps({"op": op, "options": options, "inputs": input_hashes, "bumpkit": __version__},
-                      sort_keys=True, separators=(",", ":"))
+    text = json_text({"op": op, "options": options, "inputs": input_hashes, "bumpkit": __version__},
+                     where=f"{op} options", sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(text.encode()).hexdigest()
 
 
@@ -241,7 +242,7 @@ class Manifest:
             os.umask(umask)
             os.fchmod(fd, 0o666 & ~umask)  # mkstemp's 0600 would hide it from the farm's other users
             with os.fdopen(fd, "w", encoding="utf-8") as f:
-                json.dump(data, f, indent=1, sort_keys=True)
+                f.write(json_text(data, where=str(self.path), indent=1, sort_keys=True))
                 f.write("\n")
             if os.path.isdir(self.path) and not os.path.islink(self.path):
                 raise InputError(f"{self.path}: is a folder, not the batch's manifest; remove it")

@@ -11,6 +11,8 @@ line, a task's warnings together (:func:`format_warnings`).
 
 from __future__ import annotations
 
+from ..io.jsontext import json_bytes
+
 import json
 import shutil
 import subprocess
@@ -87,7 +89,7 @@ def task_record(task, result: dict) -> dict:
 
 def write_report(path: str | Path, summary: dict, records: list[dict], *, force: bool = True) -> None:
     data = {"summary": summary, "tasks": records}
-    write_bytes_atomic(path, (json.dumps(data, indent=2) + "\n").encode(), force=force)
+    write_bytes_atomic(path, json_bytes(data, where=str(path), nulls=True), force=force)
 
 
 def format_warnings(records: list[dict]) -> list[str]:

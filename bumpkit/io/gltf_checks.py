@@ -148,7 +148,7 @@ class _Checker:
             return None
         if not _is_int(value) or value < lo or (hi is not None and value > hi):
             bound = f">= {lo}" if hi is None else f"in {lo}..{hi}"
-            self.fail(f"{pointer}.{key}", f"must be an integer {bound} (got {json.dumps(value)})")
+            self.fail(f"{pointer}.{key}", f"must be an integer {bound} (got {json.dumps(value, allow_nan=False)})")
         return int(value)
 
     def ref(self, parent: dict, key: str, pointer: str, target: str, required: bool = False):
@@ -162,7 +162,7 @@ class _Checker:
     def index(self, value, pointer: str, target: str) -> int:
         n = len(self.array(target))
         if not _is_int(value):
-            self.fail(pointer, f"must be an integer index into {target} (got {json.dumps(value)})")
+            self.fail(pointer, f"must be an integer index into {target} (got {json.dumps(value, allow_nan=False)})")
         if not 0 <= value < n:
             self.fail(pointer, f"points at {target}[{value}], which does not exist ({n} in the file)")
         return int(value)
@@ -190,7 +190,7 @@ class _Checker:
     def number(self, parent: dict, key: str, pointer: str):
         value = parent.get(key)
         if value is not None and not _is_number(value):
-            self.fail(f"{pointer}.{key}", f"must be a number (got {json.dumps(value)})")
+            self.fail(f"{pointer}.{key}", f"must be a number (got {json.dumps(value, allow_nan=False)})")
 
     def string(self, parent: dict, key: str, pointer: str, choices=None, required: bool = False):
         value = parent.get(key)
@@ -200,13 +200,13 @@ class _Checker:
             return None
         if not isinstance(value, str) or (choices is not None and value not in choices):
             allowed = f" ({', '.join(choices)})" if choices else ""
-            self.fail(f"{pointer}.{key}", f"must be a string{allowed} (got {json.dumps(value)[:40]})")
+            self.fail(f"{pointer}.{key}", f"must be a string{allowed} (got {json.dumps(value, allow_nan=False)[:40]})")
         return value
 
     def boolean(self, parent: dict, key: str, pointer: str):
         value = parent.get(key)
         if value is not None and not isinstance(value, bool):
-            self.fail(f"{pointer}.{key}", f"must be true or false (got {json.dumps(value)[:40]})")
+            self.fail(f"{pointer}.{key}", f"must be true or false (got {json.dumps(value, allow_nan=False)[:40]})")
 
 
 # --------------------------------------------------------------------------- layout

@@ -66,7 +66,7 @@ def _read_document(path: Path, allow_external: bool = False):
     try:
         with warnings.catch_warnings():  # dataclasses_json warns about every defaulted field
             warnings.simplefilter("ignore")
-            doc = pygltflib.GLTF2.from_json(json.dumps(parsed), infer_missing=True)
+            doc = pygltflib.GLTF2.from_json(json.dumps(parsed, allow_nan=False), infer_missing=True)
     except (ValueError, TypeError, KeyError, AttributeError) as exc:
         raise InputError(f"{path}: not valid glTF JSON ({type(exc).__name__}: {exc})") from None
     if not str(getattr(doc.asset, "version", "")).startswith("2."):

@@ -24,6 +24,7 @@ import warnings
 import zlib
 
 from ..errors import InputError
+from .jsontext import json_text
 from ..maps.normalmap_options import check_record
 
 KEY = "bumpkit:normals"
@@ -38,7 +39,7 @@ def encode_record(record: dict) -> str:
     be read (:func:`~bumpkit.maps.normalmap_options.check_record`: InputError if it would not be)."""
     clean = check_record(record, "normal map record to write")
     clean.setdefault("version", 1)
-    return json.dumps(clean, sort_keys=True, separators=(",", ":"))
+    return json_text(clean, where="normal map record", sort_keys=True, separators=(",", ":"))
 
 
 def record_metadata(record: dict) -> dict[str, str]:

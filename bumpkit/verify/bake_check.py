@@ -32,6 +32,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from ..errors import InputError
+from ..io.jsontext import json_bytes
 from ..io.meshio import load_mesh
 from ..io.outputs import check_output, write_bytes_atomic
 from ..mesh.geometry import vertex_normals
@@ -257,7 +258,6 @@ def run_bake_verification(low_path, normal_map_path, high_path, *, convention: s
     ``bumpkit:normals`` record names (:mod:`bumpkit.io.mapmeta`), else opengl; one that
     disagrees with the record is used and said in ``notices``. ``allow_external`` lets the
     meshes refer to files outside their folders (:mod:`bumpkit.io.uris`)."""
-    import json
     from pathlib import Path
 
     inputs = [Path(low_path), Path(high_path)] + ([Path(normal_map_path)] if normal_map_path else [])
@@ -294,6 +294,6 @@ def run_bake_verification(low_path, normal_map_path, high_path, *, convention: s
     if report_dir is not None:
         report_dir.mkdir(parents=True, exist_ok=True)
         write_contact_sheet(report_dir / "contact_sheet.png", result, force=force, inputs=inputs)
-        write_bytes_atomic(report_dir / "report.json", (json.dumps(data, indent=2) + "\n").encode(),
-                           force=force, inputs=inputs)
+        path = report_dir / "report.json"
+        write_bytes_atomic(path, json_bytes(data, where=str(path), nulls=True), force=force, inputs=inputs)
     return data

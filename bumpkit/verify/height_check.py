@@ -36,7 +36,6 @@ Making the comparison fair:
 
 from __future__ import annotations
 
-import math
 
 import time
 from dataclasses import dataclass, field, replace
@@ -446,15 +445,3 @@ def format_summary(report: dict) -> str:
     else:
         line += f"; worst view {worst['view']} mean {_num(worst['mean_deg'], '.2f')} deg"
     return line + f" (threshold {report['threshold_deg']:g} deg) [{report['seconds']:.1f} s]"
-
-
-def json_safe(value):
-    """``value`` with every non-finite float (an undefined statistic) replaced by None,
-    so that the JSON written is valid: JSON has no NaN or Infinity."""
-    if isinstance(value, float):
-        return value if math.isfinite(value) else None
-    if isinstance(value, dict):
-        return {k: json_safe(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [json_safe(v) for v in value]
-    return value

@@ -8,7 +8,6 @@ strength and the height (:mod:`bumpkit.verify.sources`), runs
 
 from __future__ import annotations
 
-import json
 from dataclasses import replace
 from pathlib import Path
 
@@ -28,7 +27,8 @@ from ..render.defaults import DEFAULT_THRESHOLD_DEG, DEFAULT_VERIFY_SIZE, DEFAUL
 from ..render.displace import texels_per_unit
 from ..render.materials import Material
 from ..render.prepare import prepare_primitive
-from .height_check import json_safe, report_dict, verify_mesh
+from ..io.jsontext import json_bytes, json_safe
+from .height_check import report_dict, verify_mesh
 from .relief import chart_mask
 from .sources import (displacement_scale, fit_slope, integrated_height, mesh_normal_texture,
                       read_normal_map, record_height)
@@ -154,8 +154,8 @@ def run_verification(mesh_path, height_path=None, *, normal_map=None, convention
     if report_dir is not None:
         report_dir.mkdir(parents=True, exist_ok=True)
         write_contact_sheet(report_dir / "contact_sheet.png", result, force=force, inputs=inputs)
-        write_bytes_atomic(report_dir / "report.json", (json.dumps(report, indent=2, allow_nan=False) + "\n").encode(),
-                           force=force, inputs=inputs)
+        path = report_dir / "report.json"
+        write_bytes_atomic(path, json_bytes(report, where=str(path), nulls=True), force=force, inputs=inputs)
     return report
 
 
