@@ -523,7 +523,7 @@ def test_verify_on_a_one_pixel_render_writes_valid_json(tmp_path, fixtures_dir):
 
 
 def test_json_safe_replaces_every_non_finite_float():
-    from bumpkit.verify.height_check import json_safe
+    from bumpkit.io.jsontext import json_safe
 
     value = {"a": float("nan"), "b": [1.0, float("inf"), {"c": -float("inf")}], "d": (2, "x")}
     assert json_safe(value) == {"a": None, "b": [1.0, None, {"c": None}], "d": [2, "x"]}
