@@ -143,3 +143,31 @@ def test_batch_report_and_task_key_write_no_infinity(tmp_path):
     assert json.loads(text) == {"summary": {"wall_s": None}, "tasks": [{"peak_rss_mib": None}]}
     with pytest.raises(InputError, match="options.size is nan"):
         task_key("normals", {"size": float("nan")}, [])
+
+
+@pytest.mark.parametrize("flag, value", [("--ao-distance", "1e-300"), ("--ray-front", "1e300"),
+                                         ("--ray-back", "1e13"), ("--ray-front", "inf"), ("--ao-distance", "0")])
+def test_bake_distances_are_bounded_when_parsed(tmp_path, capsys, flag, value):
+    from bumpkit.cli import main
+
+    args = ["bake", str(tmp_path / "low.obj"), "--high", str(tmp_path / "high.obj"), "-o", str(tmp_path / "out"),
+            f"{flag}={value}"]
+    try:
+        rc = main(args)
+    except SystemExit as exc:
+        rc = exc.code
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) >= 1 and f"argument {flag}" in err[-1], err
+    assert "1e-12" in err[-1] or "positive" in err[-1], err
+    assert not (tmp_path / "out").exists()
+
+
+def test_distance_type_takes_the_documented_range():
+    import argparse
+
+    from bumpkit.cli.argtypes import MAX_DISTANCE, MIN_DISTANCE, distance
+
+    assert distance("1e-12") == MIN_DISTANCE and distance("1e12") == MAX_DISTANCE and distance("0.25") == 0.25
+    for text in ("9.9e-13", "1.0001e12", "nan", "-1", "x"):
+        with pytest.raises(argparse.ArgumentTypeError):
+            distance(text)

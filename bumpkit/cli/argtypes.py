@@ -66,6 +66,19 @@ def positive_float(text: str) -> float:
     return value
 
 
+#: The distances a flag may give (scene units): beyond them float32 geometry cannot use them
+#: (1e-300 underflows to 0, 1e300 to infinity once offset from a float32 point).
+MIN_DISTANCE, MAX_DISTANCE = 1e-12, 1e12
+
+
+def distance(text: str) -> float:
+    """A distance in scene units: finite and within [MIN_DISTANCE, MAX_DISTANCE]."""
+    value = positive_float(text)
+    if not MIN_DISTANCE <= value <= MAX_DISTANCE:
+        raise argparse.ArgumentTypeError(f"must be a distance from {MIN_DISTANCE:g} to {MAX_DISTANCE:g}: {text!r}")
+    return value
+
+
 def nonneg_float(text: str) -> float:
     """A finite float >= 0."""
     value = finite_float(text)

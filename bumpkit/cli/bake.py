@@ -31,7 +31,7 @@ from ..maps.patterns import DEFAULT_PATTERN, PATTERNS
 from ..mesh.scene import scene_arrays
 from ..mesh.unwrap import unwrap
 from ..progress import ProgressDisplay
-from .argtypes import UsageError, add_max_pixels, int_in, positive_float
+from .argtypes import UsageError, add_max_pixels, distance, int_in
 from .options import add_external_uris
 
 #: Batch tasks of this command may render (the pattern bake): they need an OpenGL context.
@@ -87,10 +87,10 @@ def register(sub) -> None:
                         f"{DEFAULT_BAKE_SIZE} for a pattern)")
     b.add_argument("--samples", type=int_in(1, MAX_SAMPLES), default=None, metavar="N",
                    help=f"rays per texel, averaged (default: {HIGH_DEFAULTS.samples})")
-    b.add_argument("--ray-front", type=positive_float, default=None, metavar="D",
+    b.add_argument("--ray-front", type=distance, default=None, metavar="D",
                    help="how far rays look outwards from LOW (default: from the bounding boxes, printed)")
     rays = b.add_mutually_exclusive_group()
-    rays.add_argument("--ray-back", type=positive_float, default=None, metavar="D",
+    rays.add_argument("--ray-back", type=distance, default=None, metavar="D",
                       help="how far rays look inwards (default: as --ray-front)")
     rays.add_argument("--cage", type=Path, default=None, metavar="CAGE",
                       help="cage mesh with LOW's vertices and triangles: rays start on it, towards LOW")
@@ -103,7 +103,7 @@ def register(sub) -> None:
                    help=f"bits per channel; 32 writes float EXR (default: {HIGH_DEFAULTS.bits})")
     b.add_argument("--ao-rays", type=int_in(1, 1024), default=None, metavar="N",
                    help=f"hemisphere rays per texel for ao (default: {HIGH_DEFAULTS.ao_rays})")
-    b.add_argument("--ao-distance", type=positive_float, default=None, metavar="D",
+    b.add_argument("--ao-distance", type=distance, default=None, metavar="D",
                    help="how far AO rays look for occluders (default: a quarter of HIGH's diagonal)")
     b.add_argument("--tangents", choices=TANGENT_METHODS, default=None,
                    help="LOW's tangent frame: mikktspace (what `bumpkit tangents` writes), lengyel, or "
