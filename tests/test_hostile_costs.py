@@ -171,3 +171,51 @@ def test_distance_type_takes_the_documented_range():
     for text in ("9.9e-13", "1.0001e12", "nan", "-1", "x"):
         with pytest.raises(argparse.ArgumentTypeError):
             distance(text)
+
+
+def _many_placements(tmp_path, k=600):
+    """A GLB placing one 2-triangle quad (with UVs and tangents) ``k`` times."""
+    from bumpkit.mesh import meshgen
+    from bumpkit.mesh.model import Primitive
+    from bumpkit.mesh.tangents.primitive import primitive_tangents
+
+    positions, normals, uvs, triangles = meshgen.quad()
+    quad, _ = primitive_tangents(Primitive(positions=positions, triangles=triangles, normals=normals, uvs=uvs))
+    doc = pygltflib.GLTF2.load_from_bytes(gltf_bytes([quad]))
+    doc.nodes = [pygltflib.Node(mesh=0, translation=[float(i), 0.0, 0.0]) for i in range(k)]
+    doc.scenes = [pygltflib.Scene(nodes=list(range(k)))]
+    path = tmp_path / "many.glb"
+    doc.save_binary(str(path))
+    Image.fromarray(np.full((16, 16), 128, np.uint8)).save(tmp_path / "h.png")
+    return path, int(quad.triangles.shape[0]) * k
+
+
+def test_instanced_triangles_count_into_a_limit(tmp_path):
+    from bumpkit.errors import InputError
+    from bumpkit.mesh.scene import DEFAULT_MAX_TRIANGLES, scene_arrays, triangle_limit
+    from bumpkit.render.prepare import prepare_file
+
+    path, total = _many_placements(tmp_path)
+    mesh = load_mesh(path)
+    assert scene_arrays(mesh).triangles.shape[0] == total <= DEFAULT_MAX_TRIANGLES
+    with triangle_limit(total):
+        prepare_file(mesh)
+    with triangle_limit(total - 1):
+        for call in (scene_arrays, prepare_file):
+            with pytest.raises(InputError, match=rf"places {total} triangles \(600 placements\), more than "
+                                                 rf"the limit of {total - 1}"):
+                call(mesh)
+
+
+@pytest.mark.parametrize("command", ["render", "verify"])
+def test_render_and_verify_refuse_a_scene_past_max_triangles(tmp_path, capsys, command):
+    from bumpkit.cli import main
+
+    path, total = _many_placements(tmp_path)
+    args = ([command, str(path), "-o", str(tmp_path / "out.png")] if command == "render"
+            else [command, str(path), "--height", str(tmp_path / "h.png"), "--height-range", "0.1",
+                  "--texel-size", "0.01", "--normal-map", str(tmp_path / "h.png")])
+    assert main(args + ["--max-triangles", str(total - 1)]) == 1
+    err = [line for line in capsys.readouterr().err.strip().splitlines() if "error" in line]
+    assert len(err) == 1 and f"places {total} triangles" in err[0] and f"use --max-triangles {total}" in err[0], err
+    assert not (tmp_path / "out.png").exists()

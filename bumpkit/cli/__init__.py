@@ -19,6 +19,7 @@ import warnings
 from .. import __version__
 from ..errors import BumpkitError
 from ..io.images import pixel_limit
+from ..mesh.scene import triangle_limit
 from .argtypes import UsageError
 from . import runtime
 
@@ -34,7 +35,8 @@ _NEGATIVE_NUMBERS = re.compile(rf"^-{_NUMBER}(?:,[-+]?{_NUMBER})*$")
 
 
 #: library keyword -> how the CLI spells its fix (the library's errors name the keyword)
-FIXES = {"force": "use --force", "max_pixels": "use --max-pixels {value}", "allow_unwrap": "drop --no-unwrap",
+FIXES = {"force": "use --force", "max_pixels": "use --max-pixels {value}",
+         "max_triangles": "use --max-triangles {value}", "allow_unwrap": "drop --no-unwrap",
          "unwrap": "run `bumpkit unwrap LOW -o LOW.glb`, or use --unwrap --glb OUT.glb",
          "allow_external": "use --allow-external-uris", "allow_external_inputs": "use --allow-external-inputs",
          "source": "use --source {value}"}
@@ -121,6 +123,12 @@ def _pixel_limit(args):
     return contextlib.nullcontext() if max_pixels is None else pixel_limit(max_pixels)
 
 
+def _triangle_limit(args):
+    """The command's --max-triangles for every scene it draws or flattens."""
+    max_triangles = getattr(args, "max_triangles", None)
+    return contextlib.nullcontext() if max_triangles is None else triangle_limit(max_triangles)
+
+
 def main(argv: list[str] | None = None) -> int:
     if argv is None:
         argv = sys.argv[1:]
@@ -131,7 +139,8 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     try:
         with runtime.termination_signals(), runtime.tidy_warnings(), \
-                runtime.native_stderr_held(not args.verbose), _pixel_limit(args):
+                runtime.native_stderr_held(not args.verbose), _pixel_limit(args), \
+                _triangle_limit(args):
             warnings.showwarning = _show_warning
             status = args.func(args)
     except UsageError as exc:  # flags that contradict: reported as argparse reports a bad value

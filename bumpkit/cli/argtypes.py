@@ -18,6 +18,7 @@ import argparse
 import math
 
 from ..io.images import DEFAULT_MAX_PIXELS
+from ..mesh.scene import DEFAULT_MAX_TRIANGLES
 from ..render.defaults import MAX_TARGET_SIZE, NAMED_VIEWS
 
 
@@ -216,6 +217,24 @@ def pixel_count(text: str) -> int:
     if value < 1:
         raise argparse.ArgumentTypeError(f"must be at least 1: {text!r}")
     return value
+
+
+def triangle_count(text: str) -> int:
+    """A triangle count >= 1 (``5e7`` is accepted)."""
+    try:
+        value = int(float(text))
+    except (ValueError, OverflowError):  # OverflowError: "inf"
+        raise argparse.ArgumentTypeError(f"not a triangle count: {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1: {text!r}")
+    return value
+
+
+def add_max_triangles(parser) -> None:
+    """The ``--max-triangles`` option of every command that draws or flattens a whole scene."""
+    parser.add_argument("--max-triangles", type=triangle_count, default=DEFAULT_MAX_TRIANGLES, metavar="N",
+                        help="refuse a scene that places more triangles, every instance counted "
+                             f"(default {DEFAULT_MAX_TRIANGLES:.0e})")
 
 
 def add_max_pixels(parser) -> None:

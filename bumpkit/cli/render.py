@@ -17,8 +17,8 @@ import time
 from pathlib import Path
 
 from ..render import defaults as D
-from .argtypes import (UsageError, add_max_pixels, camera_view, finite_float, image_size, msaa_samples, nonneg_float,
-                       unit_float, vector3)
+from .argtypes import (UsageError, add_max_pixels, add_max_triangles, camera_view, finite_float, image_size,
+                       msaa_samples, nonneg_float, unit_float, vector3)
 from .options import add_external_uris
 from .render_course import add_course_options, course_pass_options
 from ..errors import InputError
@@ -67,6 +67,7 @@ def register(subparsers) -> None:
     p.add_argument("--bits", type=int, choices=(8, 16, 32), default=BITS_DEFAULT,
                    help="8 or 16: sRGB PNG; 32: linear float EXR/TIFF")
     add_max_pixels(p)
+    add_max_triangles(p)
     p.add_argument("-f", "--force", action="store_true", help="overwrite an existing output")
     add_external_uris(p)
     maps = p.add_argument_group("maps (override the mesh's material)")

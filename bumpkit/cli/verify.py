@@ -18,6 +18,7 @@ from ..verify.run import run_verification
 from .argtypes import (
     UsageError,
     add_max_pixels,
+    add_max_triangles,
     finite_float,
     image_size,
     int_in,
@@ -88,6 +89,7 @@ def register(subparsers) -> None:
     v.add_argument("-o", "--output", metavar="REPORT_DIR", default=None,
                    help="directory for report.json and contact_sheet.png (created; default: no files)")
     add_max_pixels(v)
+    add_max_triangles(v)
     v.add_argument("-f", "--force", action="store_true", help="overwrite existing report files")
     add_external_uris(v)
     v.set_defaults(func=run_verify)

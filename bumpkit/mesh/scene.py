@@ -16,6 +16,8 @@ twice appears twice.
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 from dataclasses import dataclass
 
 import numpy as np
@@ -23,6 +25,37 @@ import numpy as np
 from ..errors import InputError
 from .model import Instance, MeshFile, Primitive
 from .transform import transform_arrays
+
+#: The most triangles a scene may place, every placement counted (a mesh placed 5,000 times
+#: is 5,000 meshes to draw or flatten); a scene beyond it is refused before any work.
+#: ``--max-triangles`` of render and verify; :func:`triangle_limit` in the library.
+DEFAULT_MAX_TRIANGLES = 50_000_000
+_TRIANGLE_LIMIT: contextvars.ContextVar[int] = contextvars.ContextVar("triangle_limit",
+                                                                      default=DEFAULT_MAX_TRIANGLES)
+
+
+@contextlib.contextmanager
+def triangle_limit(max_triangles: int):
+    """Within the block, a scene placing more than ``max_triangles`` triangles is refused."""
+    token = _TRIANGLE_LIMIT.set(int(max_triangles))
+    try:
+        yield
+    finally:
+        _TRIANGLE_LIMIT.reset(token)
+
+
+def check_placed_triangles(prims, placed, where: str = "mesh") -> int:
+    """The number of triangles the placements draw (each placement counted); InputError past
+    the current :func:`triangle_limit`, before anything is flattened or drawn."""
+    limit = _TRIANGLE_LIMIT.get()
+    counts = [int(np.shape(p.triangles)[0]) for p in prims]
+    total = sum(counts[i.primitive] for i in placed if 0 <= i.primitive < len(counts))
+    if total > limit:
+        raise InputError(f"{where}: its scene places {total} triangles ({len(placed)} placements), more than "
+                         f"the limit of {limit}", option="max_triangles", value=total,
+                         advice="if this is intended")
+    return total
+
 
 #: the per-vertex fields carried into the scene arrays (each None unless every placed primitive has it)
 FIELDS = ("normals", "tangents", "uvs", "uvs1", "colors")
@@ -116,6 +149,7 @@ def scene_arrays(source, instances=None, *, primitives=None, where: str = "mesh"
                   for i in instances]
     if not placed:
         raise InputError(f"{where}: its scene places no mesh")
+    check_placed_triangles(prims, placed, where)
     parts = []
     for inst in placed:
         if not 0 <= inst.primitive < len(prims):

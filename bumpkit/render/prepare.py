@@ -16,6 +16,7 @@ import numpy as np
 from .gltfmaterial import decode_once, material_for_primitive
 from .materials import Material
 from ..mesh.model import MeshArrays, MeshFile
+from ..mesh.scene import check_placed_triangles
 from ..errors import InputError
 from ..mesh.geometry import vertex_normals
 from ..mesh.tangents.primitive import primitive_tangents
@@ -106,6 +107,8 @@ def prepare_file(loaded, *, materials=None, changes: dict | None = None, where: 
     used = {inst.primitive for inst in placed} if placed is not None else {0}
     if not used:
         raise InputError(f"{label}: its scene places no mesh (nothing to draw)")
+    if placed is not None:  # counted before anything is decoded or drawn
+        check_placed_triangles(prims, placed, label)
     changes = dict(changes or {})
     out = PreparedScene([], [], [])
     slot = {}
