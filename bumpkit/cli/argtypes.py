@@ -18,6 +18,7 @@ import argparse
 import math
 
 from ..io.images import DEFAULT_MAX_PIXELS
+from ..mesh.scene import DEFAULT_MAX_TRIANGLES
 from ..render.defaults import MAX_TARGET_SIZE, NAMED_VIEWS
 
 
@@ -63,6 +64,19 @@ def positive_float(text: str) -> float:
         raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
     if not 0.0 < value < float("inf"):
         raise argparse.ArgumentTypeError(f"must be a positive number: {text!r}")
+    return value
+
+
+#: The distances a flag may give (scene units): beyond them float32 geometry cannot use them
+#: (1e-300 underflows to 0, 1e300 to infinity once offset from a float32 point).
+MIN_DISTANCE, MAX_DISTANCE = 1e-12, 1e12
+
+
+def distance(text: str) -> float:
+    """A distance in scene units: finite and within [MIN_DISTANCE, MAX_DISTANCE]."""
+    value = positive_float(text)
+    if not MIN_DISTANCE <= value <= MAX_DISTANCE:
+        raise argparse.ArgumentTypeError(f"must be a distance from {MIN_DISTANCE:g} to {MAX_DISTANCE:g}: {text!r}")
     return value
 
 
@@ -203,6 +217,24 @@ def pixel_count(text: str) -> int:
     if value < 1:
         raise argparse.ArgumentTypeError(f"must be at least 1: {text!r}")
     return value
+
+
+def triangle_count(text: str) -> int:
+    """A triangle count >= 1 (``5e7`` is accepted)."""
+    try:
+        value = int(float(text))
+    except (ValueError, OverflowError):  # OverflowError: "inf"
+        raise argparse.ArgumentTypeError(f"not a triangle count: {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1: {text!r}")
+    return value
+
+
+def add_max_triangles(parser) -> None:
+    """The ``--max-triangles`` option of every command that draws or flattens a whole scene."""
+    parser.add_argument("--max-triangles", type=triangle_count, default=DEFAULT_MAX_TRIANGLES, metavar="N",
+                        help="refuse a scene that places more triangles, every instance counted "
+                             f"(default {DEFAULT_MAX_TRIANGLES:.0e})")
 
 
 def add_max_pixels(parser) -> None:

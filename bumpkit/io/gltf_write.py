@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import base64
 import copy
+import hashlib
 import os
 import re
 import struct
@@ -236,6 +237,17 @@ def _load_image_bytes(index: int, image, source: MeshFile) -> tuple[bytes, str]:
 
 
 
+def _embedded_image_mime(index: int, image, packer: _Packer, source: MeshFile) -> str:
+    """The MIME type an image kept in a buffer view carries by its bytes (a wrong
+    ``mimeType`` is corrected); bytes that are no known image (HTML, text) are refused."""
+    data = bytes(memoryview(packer.parts[2 * image.bufferView])[:16])  # add() keeps (view, padding) pairs
+    mime = _image_mime(data)
+    if mime is None:
+        raise InputError(f"{source.path}: images[{index}] (bufferView {image.bufferView}) is not a PNG, JPEG, "
+                         "KTX2, WebP or AVIF image")
+    return mime
+
+
 def build_document(primitives, *, normal_map=None, occlusion_map=None, source: MeshFile | None = None):
     """The glTF document and its binary buffer for ``primitives``.
 
@@ -303,13 +315,21 @@ def _build(primitives, *, normal_map=None, occlusion_map=None, source: MeshFile 
         if image.uri is not None and image.bufferView is None:
             data, mime = _load_image_bytes(i, image, source)
             image.bufferView, image.mimeType, image.uri = packer.add(data), mime, None
+        elif image.bufferView is not None:  # embedded: checked by its bytes as a URI image is
+            image.mimeType = _embedded_image_mime(i, image, packer, source)
+
+    shared: dict = {}  # (bytes, mime, role) -> texture: an image many materials use is embedded once
 
     def texture(data: bytes, mime: str, name: str) -> int:
+        key = (hashlib.sha256(data).digest(), mime, name)
+        if key in shared:
+            return shared[key]
         if not doc.samplers:
             doc.samplers.append(pygltflib.Sampler(magFilter=9729, minFilter=9987, wrapS=10497, wrapT=10497))
         doc.images.append(pygltflib.Image(bufferView=packer.add(data), mimeType=mime, name=name))
         doc.textures.append(pygltflib.Texture(sampler=0, source=len(doc.images) - 1))
-        return len(doc.textures) - 1
+        shared[key] = len(doc.textures) - 1
+        return shared[key]
 
     normal_texture = None
     if normal_map is not None:
