@@ -292,3 +292,44 @@ def random_soup(m: int = 200, n: int = 120, seed: int = 0, *, degenerate_fractio
     bad = rng.random(m) < degenerate_fraction
     tris[bad, 1] = tris[bad, 0]
     return _pack(positions, normals, uvs, tris)
+
+
+def scan_like(n_points: int = 500_000, seed: int = 0, *, charts: int = 12) -> Mesh:
+    """An irregular mesh as a 3D scan gives it: ~2 n_points triangles.
+
+    The Delaunay triangulation of random points (irregular valence, slivers) on a
+    bumpy surface, cut into ``charts`` x ``charts`` UV islands (vertices split along
+    the seams; a third of the islands mirrored, so orientation changes there); 4 %
+    of the points collapsed onto a neighbour (degenerate triangles), and the UVs of
+    a fifth of the islands snapped to a coarse lattice (many zero-UV-area triangles).
+    Normals are the angle-weighted vertex normals. The scan-like mesh of the tangent
+    benchmark (tools/bench_tangents.py).
+    """
+    from scipy.spatial import Delaunay
+
+    from .geometry import vertex_normals
+
+    rng = np.random.default_rng(seed)
+    xy = rng.random((n_points, 2))
+    tri = Delaunay(xy).simplices.astype(np.int64)
+    z = _default_height(2 * xy[:, 0] - 1, 2 * xy[:, 1] - 1) + 0.002 * rng.normal(size=n_points)
+    positions = np.column_stack([2 * xy - 1, z])
+    collapse = rng.choice(len(tri), int(0.04 * n_points), replace=False)
+    positions[tri[collapse, 1]] = positions[tri[collapse, 0]]
+    normals = vertex_normals(positions.astype(np.float32), tri.astype(np.int32))
+    # UV islands: each triangle in the island of its centroid; a vertex gets one copy
+    # per island that uses it
+    centre = xy[tri].mean(axis=1)
+    cell = np.minimum((centre * charts).astype(np.int64), charts - 1)
+    island = cell[:, 0] * charts + cell[:, 1]
+    key = tri * (charts * charts) + island[:, None]
+    uniq, inverse = np.unique(key.ravel(), return_inverse=True)
+    vertex, vertex_island = uniq // (charts * charts), uniq % (charts * charts)
+    local = xy[vertex] * charts - np.column_stack([vertex_island // charts, vertex_island % charts])
+    mirrored = rng.random(charts * charts) < 1 / 3
+    local[:, 0] = np.where(mirrored[vertex_island], 1.0 - local[:, 0], local[:, 0])
+    snapped = rng.random(charts * charts) < 1 / 5
+    coarse = np.round(local * 24) / 24
+    local = np.where(snapped[vertex_island][:, None], coarse, local)
+    uvs = (local + np.column_stack([vertex_island // charts, vertex_island % charts])) / charts
+    return _pack(positions[vertex], normals[vertex], uvs, inverse.reshape(-1, 3))

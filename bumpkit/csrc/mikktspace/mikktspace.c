@@ -10,6 +10,8 @@
  *                                            (or a degenerate twin) set the frame
  *   welded             : (m, 3) int64        written: welded vertex of each corner
  *   degenerate         : (m,) bool           written: two equal corner positions
+ *   stage_seconds      : (6,) float64, optional: written: wall time of each stage
+ *                                            (for tools/bench_tangents.py's profile)
  *
  * The intermediate arrays (welded names, per-triangle data, neighbours, groups)
  * live in C memory for the length of the call. The stages are in this folder, one
@@ -24,7 +26,27 @@ typedef struct {
     float *tangent, *bitangent;
     bool *orient, *reached, *degenerate;
     int64_t *tw;
+    double *seconds; /* (6,) stage wall times, or NULL */
 } mikk_io;
+
+#include <time.h>
+
+static double now_seconds(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* stage k ended now: its time since the previous mark */
+static void mark_stage(const mikk_io *io, int k, double *last)
+{
+    if (io->seconds == NULL)
+        return;
+    double t = now_seconds();
+    io->seconds[k] = t - *last;
+    *last = t;
+}
 
 /* The intermediates are allocated as numpy allocates arrays (bk_hint_huge). */
 static void *alloc_items(int64_t count, size_t size, bool zero)
@@ -52,6 +74,10 @@ static int run_stages(const mikk_io *io)
     float *vOt = alloc_items(c, sizeof(float), true);
     int64_t *good = alloc_items(m, sizeof(int64_t), false);
     int64_t *degen = alloc_items(m, sizeof(int64_t), false);
+    double last = io->seconds != NULL ? now_seconds() : 0.0;
+    if (io->seconds != NULL)
+        for (int k = 0; k < 6; k++)
+            io->seconds[k] = 0.0;
     int64_t *nb = NULL, *corner_group = NULL, *group_vertex = NULL, *group_start = NULL;
     int64_t *members = NULL;
     bool *group_orient = NULL;
@@ -63,6 +89,7 @@ static int run_stages(const mikk_io *io)
         goto done;
     for (int64_t i = 0; i < c; i++)
         io->tw[i] = io->tri[wc[i]];
+    mark_stage(io, 0, &last);
 
     /* 2. per-triangle data */
     memset(io->degenerate, 0, (size_t)m * sizeof(bool));
@@ -75,6 +102,7 @@ static int run_stages(const mikk_io *io)
         else
             good[g++] = f;
     }
+    mark_stage(io, 1, &last);
 
     /* 3. neighbours across welded edges */
     rc = BK_NO_MEMORY;
@@ -83,6 +111,7 @@ static int run_stages(const mikk_io *io)
     fill_i64(nb, c, -1);
     if (g > 0 && (rc = mikk_build_neighbors(io->tw, wc, good, g, n, nb)) != 0)
         goto done;
+    mark_stage(io, 2, &last);
 
     /* 4. vertex groups (capacity 3 g; the unwritten tails are never touched) */
     rc = BK_NO_MEMORY;
@@ -102,6 +131,7 @@ static int run_stages(const mikk_io *io)
     free(nb);
     free(corner_group);
     nb = corner_group = NULL;
+    mark_stage(io, 3, &last);
 
     /* 5. one frame per group */
     memset(io->orient, 0, (size_t)c * sizeof(bool));
@@ -113,11 +143,13 @@ static int run_stages(const mikk_io *io)
                      .reached = io->reached};
     if ((rc = mikk_eval_tspaces(&A, m, n_groups)) != 0)
         goto done;
+    mark_stage(io, 4, &last);
 
     /* 6. degenerate triangles copy a twin's frame */
     if (n_degen > 0)
         rc = mikk_copy_degenerate(io->tw, good, g, degen, n_degen, n, io->tangent, io->bitangent,
                                   io->orient, io->reached);
+    mark_stage(io, 5, &last);
 done:
     free(wc);
     free(with_any);
@@ -138,15 +170,17 @@ done:
 static PyObject *py_mikktspace(PyObject *self, PyObject *args, PyObject *kwargs)
 {
     static char *kwlist[] = {"positions", "normals", "uvs", "triangles", "tangent", "bitangent",
-                             "orient", "reached", "welded", "degenerate", NULL};
+                             "orient", "reached", "welded", "degenerate", "stage_seconds", NULL};
     PyObject *o_P, *o_N, *o_UV, *o_tri, *out[6] = {NULL, NULL, NULL, NULL, NULL, NULL};
-    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OOOO|$OOOOOO", kwlist, &o_P, &o_N, &o_UV,
-                                     &o_tri, &out[0], &out[1], &out[2], &out[3], &out[4], &out[5]) ||
+    PyObject *o_sec = Py_None;
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OOOO|$OOOOOOO", kwlist, &o_P, &o_N, &o_UV,
+                                     &o_tri, &out[0], &out[1], &out[2], &out[3], &out[4], &out[5],
+                                     &o_sec) ||
         !bk_required(out, (const char *const *)kwlist + 4, 6, "mikktspace"))
         return NULL;
     PyObject *o_t = out[0], *o_b = out[1], *o_o = out[2], *o_r = out[3], *o_w = out[4], *o_d = out[5];
     bk_args a = {.n = 0};
-    mikk_io io;
+    mikk_io io = {.seconds = NULL};
     Py_ssize_t s[2];
     if (!(io.P = bk_array(&a, o_P, BK_F32, 0, "positions", 2, BK_SHAPE(BK_ANY, 3), s)))
         goto fail;
@@ -162,7 +196,9 @@ static PyObject *py_mikktspace(PyObject *self, PyObject *args, PyObject *kwargs)
         !(io.orient = bk_array(&a, o_o, BK_BOOL, 1, "orient", 2, BK_SHAPE(m, 3), NULL)) ||
         !(io.reached = bk_array(&a, o_r, BK_BOOL, 1, "reached", 2, BK_SHAPE(m, 3), NULL)) ||
         !(io.tw = bk_array(&a, o_w, BK_I64, 1, "welded", 2, BK_SHAPE(m, 3), NULL)) ||
-        !(io.degenerate = bk_array(&a, o_d, BK_BOOL, 1, "degenerate", 1, BK_SHAPE(m), NULL)))
+        !(io.degenerate = bk_array(&a, o_d, BK_BOOL, 1, "degenerate", 1, BK_SHAPE(m), NULL)) ||
+        (o_sec != Py_None &&
+         !(io.seconds = bk_array(&a, o_sec, BK_F64, 1, "stage_seconds", 1, BK_SHAPE(6), NULL))))
         goto fail;
     int rc;
     Py_BEGIN_ALLOW_THREADS
@@ -179,6 +215,6 @@ fail:
 PyMethodDef bk_mikktspace_methods[] = {
     {"mikktspace", (PyCFunction)(void (*)(void))py_mikktspace, METH_VARARGS | METH_KEYWORDS,
      "mikktspace(positions, normals, uvs, triangles, *, tangent, bitangent, orient, reached, "
-     "welded, degenerate): the reference's genTangSpaceDefault on a triangle list, into the "
+     "welded, degenerate[, stage_seconds]): the reference's genTangSpaceDefault on a triangle list, into the "
      "six output arrays"},
     {NULL, NULL, 0, NULL}};

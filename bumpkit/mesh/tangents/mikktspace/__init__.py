@@ -54,8 +54,13 @@ class MikkFrames(NamedTuple):
     degenerate: np.ndarray
 
 
+#: The six stages in run order, as :func:`corner_frames` times them.
+STAGES = ("weld", "triangles", "neighbors", "groups", "tspace", "degenerate")
+
+
 def corner_frames(positions: np.ndarray, normals: np.ndarray, uvs: np.ndarray,
-                  triangles: np.ndarray) -> MikkFrames:
+                  triangles: np.ndarray, *, stage_seconds: np.ndarray | None = None
+                  ) -> MikkFrames:
     """Run the reference algorithm on an indexed triangle mesh.
 
     Parameters
@@ -67,6 +72,8 @@ def corner_frames(positions: np.ndarray, normals: np.ndarray, uvs: np.ndarray,
     The result is what the reference returns for the unindexed corner list
     ``positions[triangles]`` etc.; arrays are assumed validated (finite, in range;
     :func:`bumpkit.mesh.tangents.compute_tangents` validates them).
+    ``stage_seconds``, a (6,) float64 array, receives the wall time of each stage
+    (in :data:`STAGES` order) for profiling.
     """
     P = np.ascontiguousarray(positions, dtype=np.float32)
     N = np.ascontiguousarray(normals, dtype=np.float32)
@@ -77,5 +84,5 @@ def corner_frames(positions: np.ndarray, normals: np.ndarray, uvs: np.ndarray,
                     bitangent=np.empty((m, 3, 3), np.float32),
                     orient=np.empty((m, 3), np.bool_), reached=np.empty((m, 3), np.bool_),
                     welded=np.empty((m, 3), np.int64), degenerate=np.empty(m, np.bool_))
-    _native.mikktspace(P, N, UV, tri, **fr._asdict())
+    _native.mikktspace(P, N, UV, tri, **fr._asdict(), stage_seconds=stage_seconds)
     return fr
