@@ -168,7 +168,9 @@ static int last_run_order(const int64_t *key, int64_t e, int64_t max_key, int64_
     int64_t cap = 256;
     int64_t *k = big_alloc((size_t)e, false);
     int64_t *ids = big_alloc((size_t)e, false);
-    int64_t *stack = (int64_t *)malloc((size_t)(3 * cap) * sizeof(int64_t)); /* (lo, hi, seed) */
+    /* (lo, hi, seed, may_hold): may_hold 0 when the range is known to hold no
+     * entry of the last run */
+    int64_t *stack = (int64_t *)malloc((size_t)(4 * cap) * sizeof(int64_t));
     int64_t *out = NULL;
     if (k == NULL || ids == NULL || stack == NULL)
         goto fail;
@@ -178,11 +180,13 @@ static int last_run_order(const int64_t *key, int64_t e, int64_t max_key, int64_
     stack[0] = 0;
     stack[1] = e - 1;
     stack[2] = SEED;
+    stack[3] = 1;
     int64_t sp = 1;
     while (sp > 0) {
         sp--;
-        int64_t lo = stack[3 * sp], hi = stack[3 * sp + 1];
-        uint64_t seed = (uint64_t)stack[3 * sp + 2];
+        int64_t lo = stack[4 * sp], hi = stack[4 * sp + 1];
+        uint64_t seed = (uint64_t)stack[4 * sp + 2];
+        bool may_hold = stack[4 * sp + 3] != 0;
         int64_t n = hi - lo + 1, tmp;
         if (n < 2)
             continue;
@@ -193,9 +197,11 @@ static int last_run_order(const int64_t *key, int64_t e, int64_t max_key, int64_
             }
             continue;
         }
-        /* ranges without a last-run entry cannot move one: skip them */
+        /* ranges without a last-run entry cannot move one: skip them. After a
+         * partition around a pivot below max_key the left part holds only keys
+         * <= pivot, so it is known to hold none; otherwise look */
         bool has = false;
-        for (int64_t i = hi; i >= lo; i--) { /* they gather on the right: look there first */
+        for (int64_t i = hi; may_hold && i >= lo; i--) { /* they gather on the right */
             if (k[i] == max_key) {
                 has = true;
                 break;
@@ -224,22 +230,24 @@ static int last_run_order(const int64_t *key, int64_t e, int64_t max_key, int64_
                 break;
         }
         if (sp + 2 > cap) {
-            int64_t *grown = (int64_t *)realloc(stack, (size_t)(6 * cap) * sizeof(int64_t));
+            int64_t *grown = (int64_t *)realloc(stack, (size_t)(8 * cap) * sizeof(int64_t));
             if (grown == NULL)
                 goto fail;
             stack = grown;
             cap *= 2;
         }
         if (lo < ir) {
-            stack[3 * sp] = lo;
-            stack[3 * sp + 1] = ir;
-            stack[3 * sp + 2] = (int64_t)seed;
+            stack[4 * sp] = lo;
+            stack[4 * sp + 1] = ir;
+            stack[4 * sp + 2] = (int64_t)seed;
+            stack[4 * sp + 3] = mid == max_key;
             sp++;
         }
         if (il < hi) {
-            stack[3 * sp] = il;
-            stack[3 * sp + 1] = hi;
-            stack[3 * sp + 2] = (int64_t)seed;
+            stack[4 * sp] = il;
+            stack[4 * sp + 1] = hi;
+            stack[4 * sp + 2] = (int64_t)seed;
+            stack[4 * sp + 3] = 1;
             sp++;
         }
     }

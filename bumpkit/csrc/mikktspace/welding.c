@@ -274,7 +274,7 @@ typedef struct {
     float cmin[N_CHUNKS][3], cmax[N_CHUNKS][3];
     int axis;
     float fmin, fmax;
-    int32_t *cell;
+    int32_t *cell, *vcell;
     int64_t *counts, *offset, *start, *table;
     cell_scratch scratch[BK_MAX_WORKERS]; /* one per worker */
 } weld_pass;
@@ -316,6 +316,22 @@ static int bbox_task(void *ctx, int64_t ck, int worker)
     return 0;
 }
 
+/* cell of each vertex of chunk ck of the vertices: a corner's cell is its vertex's
+ * (computed once per vertex rather than once per corner) */
+static int vcell_task(void *ctx, int64_t ck, int worker)
+{
+    (void)worker;
+    weld_pass *W = (weld_pass *)ctx;
+    const float *P = W->c->P;
+    const int axis = W->axis;
+    const float fmin = W->fmin, fmax = W->fmax;
+    int32_t *vcell = W->vcell;
+    const int64_t v0 = chunk_begin(W->nv, ck), v1 = chunk_begin(W->nv, ck + 1);
+    for (int64_t v = v0; v < v1; v++)
+        vcell[v] = grid_cell(fmin, fmax, P[3 * v + axis]);
+    return 0;
+}
+
 /* cell of each corner of chunk ck, counted in the chunk's own row of counts */
 static int count_task(void *ctx, int64_t ck, int worker)
 {
@@ -323,13 +339,14 @@ static int count_task(void *ctx, int64_t ck, int worker)
     weld_pass *W = (weld_pass *)ctx;
     const float *P = W->c->P;
     const int64_t *flat = W->c->flat;
+    const int32_t *vcell = W->vcell;
     const int axis = W->axis;
     const float fmin = W->fmin, fmax = W->fmax;
     int32_t *cell = W->cell;
     int64_t *cnt = W->counts + ck * CELLS;
     const int64_t i0 = chunk_begin(W->nc, ck), i1 = chunk_begin(W->nc, ck + 1);
     for (int64_t i = i0; i < i1; i++) {
-        int k = grid_cell(fmin, fmax, P[3 * flat[i] + axis]);
+        int k = vcell != NULL ? vcell[flat[i]] : grid_cell(fmin, fmax, P[3 * flat[i] + axis]);
         cell[i] = k;
         cnt[k]++;
     }
@@ -428,14 +445,20 @@ static int weld(const weld_ctx *c, int64_t nv, int64_t nc)
     W->fmax = vmax[axis];
 
     W->cell = (int32_t *)malloc((size_t)nc * sizeof(int32_t));
+    /* per-vertex cells when there are fewer vertices than corners (indexed meshes) */
+    const bool per_vertex = nv <= nc;
+    if (per_vertex)
+        W->vcell = (int32_t *)malloc((size_t)(nv > 0 ? nv : 1) * sizeof(int32_t));
     W->counts = (int64_t *)calloc((size_t)N_CHUNKS * CELLS, sizeof(int64_t));
     W->offset = (int64_t *)malloc((size_t)N_CHUNKS * CELLS * sizeof(int64_t));
     W->start = (int64_t *)malloc((size_t)(CELLS + 1) * sizeof(int64_t));
     W->table = (int64_t *)malloc((size_t)nc * sizeof(int64_t));
-    if (!W->cell || !W->counts || !W->offset || !W->start || !W->table) {
+    if (!W->cell || (per_vertex && !W->vcell) || !W->counts || !W->offset || !W->start || !W->table) {
         rc = -1;
         goto done;
     }
+    if (per_vertex)
+        bk_parallel_for(N_CHUNKS, chunk_workers, vcell_task, W);
     bk_parallel_for(N_CHUNKS, chunk_workers, count_task, W);
     int64_t *start = W->start;
     int64_t max_count = 0;
@@ -458,6 +481,7 @@ done:
     for (int w = 0; w < BK_MAX_WORKERS; w++)
         scratch_free(&W->scratch[w]);
     free(W->cell);
+    free(W->vcell);
     free(W->counts);
     free(W->offset);
     free(W->start);
