@@ -353,3 +353,72 @@ def test_public_names_are_lazy_exports():
 
     assert bumpkit.compute_tangents is compute_tangents
     assert bumpkit.corner_tangents is corner_tangents
+
+
+# ------------------------------------------------------------------ morph targets
+
+_SCALE = np.array([1.4, 1.0, 0.7])
+
+
+def _morphed_sphere():
+    """A UV sphere and a morph target that squashes it into an ellipsoid: positions
+    scaled by S, normals the analytic ellipsoid normals S^-1 n (normalised)."""
+    from bumpkit.mesh.model import Primitive
+
+    p, n, uv, t = meshgen.uv_sphere(16, 32)
+    p_def = (p * _SCALE).astype(np.float32)
+    n_def = n / _SCALE
+    n_def = (n_def / np.linalg.norm(n_def, axis=1, keepdims=True)).astype(np.float32)
+    prim = Primitive(positions=p, triangles=t, normals=n, uvs=uv,
+                     targets=[{"POSITION": p_def - p, "NORMAL": n_def - n},
+                              {"POSITION": np.zeros_like(p)}])
+    return prim, p_def, n_def
+
+
+def test_morph_tangent_deltas_are_mikktspace_of_the_morphed_mesh():
+    from bumpkit.mesh.tangents import primitive_tangents
+
+    prim, p_def, n_def = _morphed_sphere()
+    out, _ = primitive_tangents(prim)
+    base = corner_tangents(prim.positions, prim.normals, prim.uvs, prim.triangles).tangents
+    morphed = corner_tangents(p_def, n_def, prim.uvs, prim.triangles).tangents
+    corners = out.triangles
+    np.testing.assert_array_equal(out.tangents[corners], base)
+    delta = out.targets[0]["TANGENT"]
+    # base + delta on every corner is MikkTSpace run on the ellipsoid
+    np.testing.assert_allclose(out.tangents[corners][..., :3] + delta[corners], morphed[..., :3],
+                               atol=2e-6)
+    assert np.abs(delta).max() > 0.1            # the squash really turns the tangents
+    assert "TANGENT" not in out.targets[1]      # a target that moves nothing gets none
+
+
+def test_morph_tangents_written_are_validator_clean(tmp_path):
+    from gltf_validator import assert_valid
+
+    from bumpkit.io.gltf_write import write_glb
+    from bumpkit.io.meshio import load_mesh
+    from bumpkit.mesh.tangents import primitive_tangents
+
+    prim, _, _ = _morphed_sphere()
+    out, _ = primitive_tangents(prim)
+    path = tmp_path / "morph.glb"
+    write_glb(path, [out])
+    assert_valid(path)                          # 0 errors, 0 warnings
+    back = load_mesh(path).primitives[0]
+    np.testing.assert_array_equal(back.targets[0]["TANGENT"], out.targets[0]["TANGENT"])
+
+
+@pytest.mark.parametrize("label, bad", [("POSITION", "nan"), ("NORMAL", "count")])
+def test_bad_morph_targets_are_one_line_errors(label, bad):
+    from bumpkit.mesh.tangents import primitive_tangents
+
+    prim, _, _ = _morphed_sphere()
+    d = prim.targets[0][label].copy()
+    if bad == "nan":
+        d[5, 1] = np.nan
+    else:
+        d = d[:-1]
+    prim.targets[0][label] = d
+    with pytest.raises(InputError, match=f"sphere: morph target 0 {label} ") as err:
+        primitive_tangents(prim, where="sphere")
+    assert "\n" not in str(err.value)

@@ -98,6 +98,9 @@ class TangentResult:
         Corners where the method gave no valid frame (see module docstring).
     n_split : int
         Output vertices added by splitting (k - n).
+    pose_deltas : list of (k, 3) float32 or None
+        With ``poses``: for each pose, its tangents minus ``tangents`` (xyz; the
+        TANGENT delta of a glTF morph target), None for a pose given as None.
     distinct : bool
         True when no two output vertices have the same position, normal, UV and
         tangent, so welding the result again would merge nothing. Known for
@@ -112,6 +115,7 @@ class TangentResult:
     n_repaired: int
     n_split: int = 0
     distinct: bool = False
+    pose_deltas: list = ()
 
 
 def _check_inputs(positions, normals, uvs, triangles, method, name):
@@ -230,8 +234,25 @@ def corner_tangents(positions, normals, uvs, triangles, *, method: str = DEFAULT
     return CornerTangents(out, int(bad.sum()))
 
 
+def _check_pose(pose, n, k, name):
+    where = f"{name}: " if name else ""
+    arrays = []
+    for label, arr in zip(("positions", "normals"), pose):
+        a = np.asarray(arr)
+        if a.shape != (n, 3) or a.dtype.kind not in "fiu":
+            raise InputError(f"{where}morph pose {k}: {label} must be a numeric ({n}, 3) array, "
+                             f"got shape {a.shape} dtype {a.dtype}")
+        a = np.ascontiguousarray(a, dtype=np.float32)
+        bad = ~np.isfinite(a).all(axis=1)
+        if bad.any():
+            raise InputError(f"{where}morph pose {k}: {label} contain NaN or Inf ({int(bad.sum())} "
+                             f"of {n} rows, first at row {int(np.flatnonzero(bad)[0])})")
+        arrays.append(a)
+    return arrays
+
+
 def compute_tangents(positions, normals, uvs, triangles, *, method: str = DEFAULT_METHOD,
-                     name: str | None = None) -> TangentResult:
+                     name: str | None = None, poses=None) -> TangentResult:
     """Tangents per vertex of an indexed mesh, splitting vertices only where needed.
 
     Runs :func:`corner_tangents`, then welds the corners back: the corners of one
@@ -241,14 +262,23 @@ def compute_tangents(positions, normals, uvs, triangles, *, method: str = DEFAUL
 
     Parameters
     ----------
-    See :func:`corner_tangents`.
+    See :func:`corner_tangents`, and:
+    poses : list of (positions (n, 3), normals (n, 3)) or None, optional
+        Other shapes of the same mesh (morph targets applied at weight 1, normals
+        unit), same UVs and triangles. Each gets the tangents of the method run
+        on that shape, as ``pose_deltas``: the TANGENT deltas of morph targets,
+        defined as the tangents of the morphed mesh minus the base's (what
+        Blender's glTF exporter writes with ``export_morph_tangent``). Vertices
+        split also where two corners agree in the base but not in a pose, so each
+        output vertex is exact in every pose.
 
     Returns
     -------
     TangentResult
         ``tangents`` (k, 4) float32, ``source_vertex`` (k,) int64, ``triangles``
-        (m, 3) int32, ``n_repaired``, ``n_split``. Vertices no triangle uses keep
-        their place and get a valid frame perpendicular to their normal.
+        (m, 3) int32, ``n_repaired``, ``n_split``, ``pose_deltas``. Vertices no
+        triangle uses keep their place and get a valid frame perpendicular to their
+        normal (and zero deltas).
 
     Examples
     --------
@@ -262,16 +292,29 @@ def compute_tangents(positions, normals, uvs, triangles, *, method: str = DEFAUL
     n = len(positions)
     flat = np.asarray(triangles).reshape(-1)
     corner = ct.tangents.reshape(-1, 4)
-    index, source, rep = weld_by_vertex(flat, corner, n)
+    posed = []                        # (pose number, its corner tangents' xyz)
+    for j, pose in enumerate(poses or ()):
+        if pose is not None:
+            P_j, N_j = _check_pose(pose, n, j, name)
+            cj = corner_tangents(P_j, N_j, uvs, triangles, method=method, name=name)
+            posed.append((j, cj.tangents.reshape(-1, 4)[:, :3]))
+    # one output vertex per input vertex and distinct frame in the base and every pose
+    key = np.concatenate([corner] + [c for _, c in posed], axis=1) if posed else corner
+    index, source, rep = weld_by_vertex(flat, key, n)
     k = len(source)
     tangents = corner[rep]
     unused = rep < 0
     any_unused = bool(unused.any())
     if any_unused:
         tangents[unused] = axis_frames(np.asarray(normals, dtype=np.float32)[source[unused]])
+    deltas = [None] * len(poses or ())
+    for j, cj in posed:
+        d = cj[rep] - tangents[:, :3]
+        d[unused] = 0.0
+        deltas[j] = d
     # every corner named by its own vertex: no two used vertices are equal in
     # position, normal and UV, and split copies of one vertex differ in tangent
     distinct = (ct.welded is not None and not any_unused
                 and np.array_equal(ct.welded.reshape(-1), flat))
     return TangentResult(tangents, source, index.reshape(-1, 3).astype(np.int32),
-                         ct.n_repaired, k - n, distinct)
+                         ct.n_repaired, k - n, distinct, deltas)

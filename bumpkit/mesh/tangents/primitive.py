@@ -83,7 +83,9 @@ def primitive_tangents(prim: Primitive, *, method: str = DEFAULT_METHOD, recompu
         normals = vertex_normals(prim.positions, prim.triangles)
     else:
         normals, repaired_normals = repair_normals(prim.normals, prim.positions, prim.triangles)
-    result = compute_tangents(prim.positions, normals, uvs, prim.triangles, method=method, name=where)
+    poses = morph_poses(prim, normals, computed, where)
+    result = compute_tangents(prim.positions, normals, uvs, prim.triangles, method=method, name=where,
+                              poses=poses)
     k = len(result.source_vertex)
     if result.n_split == 0:
         # output vertex v is input vertex v: keep the attribute arrays as they are
@@ -92,6 +94,8 @@ def primitive_tangents(prim: Primitive, *, method: str = DEFAULT_METHOD, recompu
     else:
         out = dataclasses.replace(prim, normals=normals).take_vertices(
             result.source_vertex, result.triangles, tangents=result.tangents)
+    if prim.targets:
+        out = dataclasses.replace(out, targets=_with_tangent_deltas(out.targets, result.pose_deltas))
     if not result.distinct:
         # vertices equal in every attribute (e.g. repeated OBJ vertices) become one;
         # MikkTSpace's own weld already proved there are none when ``distinct``
@@ -101,6 +105,58 @@ def primitive_tangents(prim: Primitive, *, method: str = DEFAULT_METHOD, recompu
                          repaired_normals=repaired_normals, computed_normals=computed,
                          unwrapped=unwrapped, uv_set=uv_set)
     return out, stats
+
+
+def morph_poses(prim: Primitive, normals: np.ndarray, computed_normals: bool, where: str) -> list:
+    """The shape of each morph target at weight 1, or None for a target that moves
+    neither positions nor normals (it gets no TANGENT delta).
+
+    POSITION and NORMAL deltas add to the base (glTF 2.0, section 3.7.2.2, "Morph
+    Targets"); the morphed normal is renormalised, as renderers do before shading
+    and as MikkTSpace expects unit normals. Normals bumpkit computed (the file had
+    none, or they were recomputed) are computed on the morphed positions too.
+    """
+    poses = []
+    n = prim.n_vertices
+    for k, target in enumerate(prim.targets):
+        d_pos, d_nrm = target.get("POSITION"), target.get("NORMAL")
+        for label, d in (("POSITION", d_pos), ("NORMAL", d_nrm)):
+            if d is None:
+                continue
+            if d.shape != (n, 3):
+                raise InputError(f"{where}: morph target {k} {label} has shape {d.shape}, "
+                                 f"expected ({n}, 3) (one delta per vertex)")
+            bad = ~np.isfinite(d).all(axis=1)
+            if bad.any():
+                raise InputError(f"{where}: morph target {k} {label} has NaN or Inf deltas "
+                                 f"({int(bad.sum())} of {n} vertices, first {int(np.flatnonzero(bad)[0])})")
+        moves_p = d_pos is not None and bool(np.any(d_pos))
+        moves_n = d_nrm is not None and bool(np.any(d_nrm)) and not computed_normals
+        if not (moves_p or moves_n):
+            poses.append(None)
+            continue
+        positions = prim.positions + d_pos if moves_p else prim.positions
+        if computed_normals:
+            pose_normals = vertex_normals(positions, prim.triangles)
+        else:
+            pose_normals = normals.astype(np.float64) + (d_nrm if moves_n else 0.0)
+            length = np.linalg.norm(pose_normals, axis=1, keepdims=True)
+            pose_normals = np.divide(pose_normals, length, out=np.zeros_like(pose_normals),
+                                     where=length > 0)
+        poses.append((np.asarray(positions, np.float32), np.asarray(pose_normals, np.float32)))
+    return poses
+
+
+def _with_tangent_deltas(targets: list, deltas: list) -> list:
+    """Targets with their TANGENT deltas set (computed ones) or removed (targets that
+    move nothing: a stale delta from the file would belong to other base tangents)."""
+    out = []
+    for target, delta in zip(targets, deltas):
+        target = {k: v for k, v in target.items() if k != "TANGENT"}
+        if delta is not None:
+            target["TANGENT"] = np.ascontiguousarray(delta, np.float32)
+        out.append(target)
+    return out
 
 
 def weld_primitive(prim: Primitive) -> Primitive:
