@@ -32,27 +32,23 @@ static inline void project_normalize(float vx, float vy, float vz, float nx, flo
     float y = vy - d * ny;
     float z = vz - d * nz;
     float length = sqrtf(x * x + y * y + z * z);
-    if (length != 0.0f) {
-        float inv = 1.0f / length;
-        x = inv * x;
-        y = inv * y;
-        z = inv * z;
-    }
-    o[0] = x;
-    o[1] = y;
-    o[2] = z;
+    /* the reference skips the scaling for a zero length; scaling by exactly 1 is
+     * the same, and a select instead of a branch lets the four projections of a
+     * member overlap their sqrt and division latencies */
+    float inv = length != 0.0f ? 1.0f / length : 1.0f;
+    o[0] = inv * x;
+    o[1] = inv * y;
+    o[2] = inv * z;
 }
 
 /* NormalizeSafe */
 static inline void normalize(float *v)
 {
     float length = sqrtf(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
-    if (length != 0.0f) {
-        float inv = 1.0f / length;
-        v[0] = inv * v[0];
-        v[1] = inv * v[1];
-        v[2] = inv * v[2];
-    }
+    float inv = length != 0.0f ? 1.0f / length : 1.0f; /* as in project_normalize */
+    v[0] = inv * v[0];
+    v[1] = inv * v[1];
+    v[2] = inv * v[2];
 }
 
 /* Weighted sums over the members flagged in use, in member order, normalised. */
