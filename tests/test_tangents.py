@@ -422,3 +422,49 @@ def test_bad_morph_targets_are_one_line_errors(label, bad):
     with pytest.raises(InputError, match=f"sphere: morph target 0 {label} ") as err:
         primitive_tangents(prim, where="sphere")
     assert "\n" not in str(err.value)
+
+
+# ------------------------------------------------------------------ quantised inputs
+
+def test_khr_mesh_quantization_input_reads_dequantised(fixtures_dir, tmp_path):
+    """glTF-Transform's ``quantize`` (its defaults: 14-bit positions, 10-bit normals, 12-bit
+    UVs) stores positions and normals as normalised shorts and UVs as normalised unsigned
+    shorts, with the dequantisation (scale, offset) on the node (KHR_mesh_quantization).
+    Read back, the node's matrix applied, every attribute equals the original within its
+    quantisation step, and ``bumpkit tangents`` writes a
+    validator-clean file whose tangents, mapped to world space, agree with the original
+    asset's stored MikkTSpace tangents (up to what 16-bit UVs move on tiny triangles)."""
+    import subprocess
+
+    from conftest import NODE_TOOLS
+    from gltf_validator import assert_valid
+
+    from bumpkit.cli import main
+    from bumpkit.io.meshio import load_mesh
+
+    tool = NODE_TOOLS / "node_modules" / ".bin" / "gltf-transform"
+    if not tool.exists():
+        pytest.fail("gltf-transform is required: run `npm ci --prefix tools/node`")
+    src = fixtures_dir / "gltf" / "NormalTangentMirrorTest.glb"
+    quantised = tmp_path / "q.glb"
+    subprocess.run([str(tool), "quantize", str(src), str(quantised)], check=True, capture_output=True)
+    orig = load_mesh(src).primitives[0]
+    qfile = load_mesh(quantised)
+    q = qfile.primitives[0]
+    matrix = qfile.instances[0].matrix
+    world = q.positions.astype(np.float64) @ matrix[:3, :3].T + matrix[:3, 3]
+    extent = np.ptp(orig.positions, axis=0).max()
+    assert np.abs(world - orig.positions).max() <= extent / 2 ** 13
+    assert np.abs(q.normals - orig.normals).max() <= 2 / 2 ** 9
+    assert np.abs(q.uvs - orig.uvs).max() <= 1 / 2 ** 11
+    out = tmp_path / "q_tangents.glb"
+    assert main(["tangents", str(quantised), "-o", str(out)]) == 0
+    assert_valid(out)
+    t = load_mesh(out).primitives[0].tangents
+    stored = orig.tangents
+    world_t = t[:, :3].astype(np.float64) @ matrix[:3, :3].T       # uniform scale: a direction
+    dev = np.degrees(np.arccos(np.clip(np.sum(world_t * stored[:, :3], axis=1)
+                                       / np.linalg.norm(world_t, axis=1), -1, 1)))
+    # 12-bit UVs and 10-bit normals move the frames themselves: 0.46 deg median here
+    assert np.median(dev) < 1.0 and np.percentile(dev, 90) < 3.0, (np.median(dev), dev.max())
+    np.testing.assert_array_equal(t[:, 3], stored[:, 3])
