@@ -274,9 +274,10 @@ fail:
 
 typedef struct {
     const int64_t *tw, *wc, *good;
-    int64_t g, n_ids, max_key, n_chunks;
+    int64_t g, n_ids, max_key, n_chunks, e;
     int64_t *key0, *counts, *start, *hi, *tri, *slot, *nb;
     int64_t cmax[CHUNKS];
+    int64_t *last_order, last_count; /* last_run_task's result */
 } neighbor_pass;
 
 /* chunk c of the triangles: min welded name of every edge entry and their maximum */
@@ -358,6 +359,15 @@ static int pair_task(void *ctx, int64_t c, int worker)
     return 0;
 }
 
+/* task 0: the order of the last run (last_run_order); task t > 0: pair_task(t - 1) */
+static int pair_or_last_task(void *ctx, int64_t t, int worker)
+{
+    neighbor_pass *F = (neighbor_pass *)ctx;
+    if (t > 0)
+        return pair_task(ctx, t - 1, worker);
+    return last_run_order(F->key0, F->e, F->max_key, &F->last_order, &F->last_count);
+}
+
 /* nb arrives filled with -1; g > 0. Returns 0, or -1 when out of memory. */
 int mikk_build_neighbors(const int64_t *tw, const int64_t *wc, const int64_t *good, int64_t g,
                            int64_t n_ids, int64_t *nb)
@@ -409,16 +419,21 @@ int mikk_build_neighbors(const int64_t *tw, const int64_t *wc, const int64_t *go
     bk_parallel_for(CHUNKS, workers, fill_task, &F);
 
     /* sort and pair every bucket; each edge slot lives in exactly one bucket, so
-     * buckets are independent: ranges of them, handed out dynamically */
+     * buckets are independent: ranges of them, handed out dynamically. The replay
+     * that orders the last run reads only key0, so it runs beside them (task 0) */
     F.n_chunks = min64(64, max64(1, n_ids / 8192));
-    if (bk_parallel_for(F.n_chunks, F.n_chunks > 1 ? bk_workers(F.n_chunks) : 1, pair_task,
-                        &F) != 0)
+    F.e = e;
+    F.last_order = NULL;
+    F.last_count = 0;
+    int64_t n_tasks = F.n_chunks + 1;
+    int pair_rc = bk_parallel_for(n_tasks, g >= PARALLEL_MIN ? bk_workers(n_tasks) : 1,
+                                  pair_or_last_task, &F);
+    order = F.last_order;
+    if (pair_rc != 0)
         goto done;
 
     /* the last run, in the order the reference leaves it */
-    int64_t c;
-    if (last_run_order(key0, e, max_key, &order, &c) != 0)
-        goto done;
+    int64_t c = F.last_count;
     ltri = big_alloc((size_t)c, false);
     lslot = big_alloc((size_t)c, false);
     lkey = big_alloc((size_t)c, false);
