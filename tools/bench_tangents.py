@@ -163,23 +163,41 @@ def bench_mesh(kind, args, meshopt, native):
             _with_threads(k, lambda: corner_frames(*mesh, stage_seconds=sec))()
             stage_runs[k].append(sec)
     best = {name: min(t) for name, t in times.items()}
+    mo_name = next((name for name in best if name.startswith("meshoptimizer")), None)
+    width = 52
 
-    # the references, once each
+    def row(name, secs, note=""):
+        ratio = f"{best[mo_name] / secs:12.2f}" if mo_name else ""
+        print(f"{name:{width}}  {secs:7.3f}  {ratio}{note}", flush=True)
+
+    print(f"{'':{width}}  seconds  meshopt/this")
+    for name, secs in best.items():
+        row(name, secs)
+    for k in (1, 2):
+        st = np.min(np.array(stage_runs[k]), axis=0)
+        total = best[f"bumpkit corner_tangents, {k} thread{'s' * (k > 1)}"]
+        parts = "  ".join(f"{s} {v * 1000:.0f}" for s, v in zip(STAGES, st))
+        print(f"stages, {k} thread{'s' * (k > 1)} (ms, best of {len(stage_runs[k])}): {parts}  "
+              f"| rest {max(total - st.sum(), 0) * 1000:.0f}", flush=True)
+
+    # the references, once each (the reference's DegenEpilogue searches every
+    # triangle for each degenerate one: minutes on the scan-like mesh)
     raw = corner_frames(*mesh)
-    rows = list(best.items())
     exact = None
     if native is not None:
         t0 = time.perf_counter()
         ref = native(*mesh)
-        rows.append(("native mikktspace.c genTangSpaceDefault (1 run)", time.perf_counter() - t0))
+        row("native mikktspace.c genTangSpaceDefault (1 run)", time.perf_counter() - t0)
         exact = (np.array_equal(raw.tangent, ref[..., :3]),
                  np.array_equal(np.where(raw.orient, 1.0, -1.0), ref[..., 3]))
+        print(f"bumpkit raw frames == native mikktspace.c: tangent {exact[0]}, w {exact[1]}")
         if meshopt is not None:
             mo = meshopt(*mesh)
             reached = raw.reached.reshape(-1)
             dev = _angle_deg(mo, ref)[reached]
             print(f"meshoptimizer vs native reference (reached corners): max {dev.max():.3g} deg, "
-                  f"w differs on {int((mo[..., 3] != ref[..., 3]).reshape(-1)[reached].sum()):,}")
+                  f"w differs on {int((mo[..., 3] != ref[..., 3]).reshape(-1)[reached].sum()):,}",
+                  flush=True)
     if not args.no_npm:
         from mikktspace_ref import available, reference_corner_tangents
 
@@ -187,26 +205,15 @@ def bench_mesh(kind, args, meshopt, native):
         if why:
             print(f"npm reference skipped: {why}")
         else:
-            npm, ms = reference_corner_tangents(*mesh)
-            rows.append(("npm mikktspace (WASM) generateTangents (1 run)", ms / 1000.0))
-            print(f"bumpkit raw frames == npm reference: tangent "
-                  f"{np.array_equal(raw.tangent, npm[..., :3])}, w "
-                  f"{np.array_equal(np.where(raw.orient, 1.0, -1.0), npm[..., 3])}")
-    if exact is not None:
-        print(f"bumpkit raw frames == native mikktspace.c: tangent {exact[0]}, w {exact[1]}")
-
-    mo_name = next((name for name in best if name.startswith("meshoptimizer")), None)
-    width = max(len(name) for name, _ in rows)
-    print(f"{'':{width}}  seconds  meshopt/this")
-    for name, secs in rows:
-        ratio = f"{best[mo_name] / secs:12.2f}" if mo_name else ""
-        print(f"{name:{width}}  {secs:7.3f}  {ratio}")
-    for k in (1, 2):
-        st = np.min(np.array(stage_runs[k]), axis=0)
-        total = best[f"bumpkit corner_tangents, {k} thread{'s' * (k > 1)}"]
-        parts = "  ".join(f"{s} {v * 1000:.0f}" for s, v in zip(STAGES, st))
-        print(f"stages, {k} thread{'s' * (k > 1)} (ms, best of {len(stage_runs[k])}): {parts}  "
-              f"| rest {max(total - st.sum(), 0) * 1000:.0f}")
+            try:
+                npm, ms = reference_corner_tangents(*mesh, timeout=args.npm_timeout)
+            except subprocess.TimeoutExpired:
+                print(f"npm mikktspace (WASM): not done after {args.npm_timeout:.0f} s")
+            else:
+                row("npm mikktspace (WASM) generateTangents (1 run)", ms / 1000.0)
+                print(f"bumpkit raw frames == npm reference: tangent "
+                      f"{np.array_equal(raw.tangent, npm[..., :3])}, w "
+                      f"{np.array_equal(np.where(raw.orient, 1.0, -1.0), npm[..., 3])}")
     return exact is None or all(exact)
 
 
@@ -218,6 +225,8 @@ def main(argv=None) -> int:
     ap.add_argument("--meshopt-src", type=Path, help="meshoptimizer source tree (or its src/)")
     ap.add_argument("--mikktspace-src", type=Path, help="folder holding mikktspace.c/.h")
     ap.add_argument("--no-npm", action="store_true", help="skip the npm WASM reference")
+    ap.add_argument("--npm-timeout", type=float, default=900.0,
+                    help="seconds the npm reference may take per mesh")
     args = ap.parse_args(argv)
 
     meshopt = Meshopt(args.meshopt_src) if args.meshopt_src else None
