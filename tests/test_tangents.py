@@ -468,3 +468,24 @@ def test_khr_mesh_quantization_input_reads_dequantised(fixtures_dir, tmp_path):
     # 12-bit UVs and 10-bit normals move the frames themselves: 0.46 deg median here
     assert np.median(dev) < 1.0 and np.percentile(dev, 90) < 3.0, (np.median(dev), dev.max())
     np.testing.assert_array_equal(t[:, 3], stored[:, 3])
+
+
+def test_meshopt_compressed_input_is_a_one_line_error(fixtures_dir, tmp_path, capsys):
+    """EXT_meshopt_compression (glTF-Transform's ``meshopt``) is required to read the file
+    and bumpkit does not decode it: ``bumpkit tangents`` says so in one line, exit 1 (bad input)."""
+    import subprocess
+
+    from conftest import NODE_TOOLS
+
+    from bumpkit.cli import main
+
+    tool = NODE_TOOLS / "node_modules" / ".bin" / "gltf-transform"
+    if not tool.exists():
+        pytest.fail("gltf-transform is required: run `npm ci --prefix tools/node`")
+    packed = tmp_path / "m.glb"
+    subprocess.run([str(tool), "meshopt", str(fixtures_dir / "gltf" / "NormalTangentMirrorTest.glb"),
+                    str(packed)], check=True, capture_output=True)
+    assert main(["tangents", str(packed), "-o", str(tmp_path / "out.glb")]) == 1
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "EXT_meshopt_compression" in err and "Traceback" not in err
+    assert not (tmp_path / "out.glb").exists()
