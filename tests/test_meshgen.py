@@ -104,3 +104,24 @@ def test_degenerate_meshes_contain_their_degeneracies():
     p, _, uv, t = meshgen.all_degenerate()
     area = np.linalg.norm(_face_normals(p, t), axis=1)
     assert ((area == 0) | (_uv_area2(uv, t) == 0)).all()
+
+
+def test_scan_like_has_what_scans_have():
+    """Irregular valence, degenerate (two equal corner positions) and zero-UV-area
+    triangles, mirrored UV islands and seams, ~2 triangles per point."""
+    p, n, uv, t = meshgen.scan_like(4000, seed=1, charts=4)
+    assert 1.9 * 4000 < len(t) < 2.0 * 4000
+    used = np.bincount(t.ravel(), minlength=len(p))
+    assert used.min() >= 1                                   # no unused vertices
+    a, b, c = p[t[:, 0]], p[t[:, 1]], p[t[:, 2]]
+    degenerate = (a == b).all(1) | (a == c).all(1) | (b == c).all(1)
+    d1, d2 = uv[t[:, 1]] - uv[t[:, 0]], uv[t[:, 2]] - uv[t[:, 0]]
+    area = d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]
+    assert 0.01 < degenerate.mean() < 0.1
+    assert (area == 0).mean() > 0.01 and (area < 0).mean() > 0.1
+    # valence of the positions (seams split vertices, so count by position)
+    _, pos_id = np.unique(p, axis=0, return_inverse=True)
+    edges = np.unique(np.sort(pos_id.reshape(-1)[t][:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), 1), axis=0)
+    valence = np.bincount(edges.ravel())
+    assert valence.max() - valence.min() >= 6
+    np.testing.assert_allclose(np.linalg.norm(n, axis=1), 1.0, atol=1e-5)

@@ -85,6 +85,9 @@ MESHES = {
     "random_soup_0": lambda: meshgen.random_soup(seed=0),
     "random_soup_1": lambda: meshgen.random_soup(400, 150, seed=1, degenerate_fraction=0.4),
     "random_soup_2": lambda: meshgen.random_soup(300, 60, seed=2),
+    # the benchmark's scan-like mesh, small: irregular valence, collapsed points,
+    # mirrored and lattice-snapped UV islands
+    "scan_like": lambda: meshgen.scan_like(3000, seed=3, charts=4),
 }
 
 

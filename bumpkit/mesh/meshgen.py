@@ -11,7 +11,7 @@ The regular meshes (``quad``, ``uv_sphere``, ``height_field``) have a known
 tangent frame; the degenerate ones (``zero_area_uv``, ``slivers``,
 ``repeated_positions``, ``nonmanifold_fan``, ``all_degenerate``,
 ``random_soup``) exercise the corner cases of tangent generation that real
-assets contain.
+assets contain, and ``scan_like`` has all of them at once at benchmark size.
 """
 
 from __future__ import annotations
