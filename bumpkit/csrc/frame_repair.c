@@ -66,7 +66,21 @@ typedef struct {
     bool *bad;
     int64_t n, m;
     int use_twins, use_b, check;
+    double *unit; /* (n, 3) unit normals, or NULL: computed per corner */
 } finish_args;
+
+/* corner i's unit normal: from the per-vertex table when there is one (the same
+ * doubles unit_normal computes) */
+static inline void corner_normal(const finish_args *A, int64_t v, double *nv)
+{
+    if (A->unit != NULL) {
+        nv[0] = A->unit[3 * v];
+        nv[1] = A->unit[3 * v + 1];
+        nv[2] = A->unit[3 * v + 2];
+    } else {
+        unit_normal(A->N, v, nv);
+    }
+}
 
 #define FINISH_TASKS 64 /* fixed: the result does not depend on the thread count */
 
@@ -76,6 +90,16 @@ typedef struct {
     int out_of_range[FINISH_TASKS];
 } finish_pass;
 
+/* unit normals of vertices [n t / T, n (t + 1) / T) */
+static int unit_task(void *ctx, int64_t t, int worker)
+{
+    (void)worker;
+    const finish_args *A = ((finish_pass *)ctx)->A;
+    for (int64_t v = A->n * t / FINISH_TASKS; v < A->n * (t + 1) / FINISH_TASKS; v++)
+        unit_normal(A->N, v, A->unit + 3 * v);
+    return 0;
+}
+
 /* the first pass over corners [3m t / T, 3m (t + 1) / T): valid corners finished */
 static int finish_task(void *ctx, int64_t t, int worker)
 {
@@ -83,7 +107,6 @@ static int finish_task(void *ctx, int64_t t, int worker)
     finish_pass *F = (finish_pass *)ctx;
     const finish_args *A = F->A;
     const int64_t m = A->m, n = A->n;
-    const float *N = A->N;
     const int64_t *tri = A->tri;
     float *out = A->out;
     bool *bad = A->bad;
@@ -97,7 +120,7 @@ static int finish_task(void *ctx, int64_t t, int worker)
             continue;
         }
         double nv[3];
-        unit_normal(N, v, nv);
+        corner_normal(A, v, nv);
         double x = raw(A->tangent, A->t_double, 3 * i);
         double y = raw(A->tangent, A->t_double, 3 * i + 1);
         double z = raw(A->tangent, A->t_double, 3 * i + 2);
@@ -127,12 +150,14 @@ static int finish_task(void *ctx, int64_t t, int worker)
 static int finish_frames(const finish_args *A)
 {
     const int64_t m = A->m, n = A->n;
-    const float *N = A->N;
     const int64_t *tri = A->tri;
     float *out = A->out;
     bool *bad = A->bad;
     finish_pass F = {.A = A};
-    bk_parallel_for(FINISH_TASKS, 3 * m >= 65536 ? bk_workers(FINISH_TASKS) : 1, finish_task, &F);
+    const int workers = 3 * m >= 65536 ? bk_workers(FINISH_TASKS) : 1;
+    if (A->unit != NULL)
+        bk_parallel_for(FINISH_TASKS, workers, unit_task, &F);
+    bk_parallel_for(FINISH_TASKS, workers, finish_task, &F);
     int64_t n_bad = 0;
     int out_of_range = 0;
     for (int t = 0; t < FINISH_TASKS; t++) {
@@ -167,7 +192,7 @@ static int finish_frames(const finish_args *A)
             }
         }
         double nv[3];
-        unit_normal(N, tri[i], nv);
+        corner_normal(A, tri[i], nv);
         double sign = A->positive[i] ? 1.0 : -1.0;
         double x = 0.0, y = 0.0, z = 0.0, length = 0.0;
         bool done = false;
@@ -219,7 +244,7 @@ static PyObject *py_finish_frames(PyObject *self, PyObject *args, PyObject *kwar
     if (tt < 0 || (o_b != Py_None && (tb = bk_float_type(o_b, "bitangent")) < 0))
         return NULL;
     bk_args a = {.n = 0};
-    finish_args A = {.t_double = tt == BK_F64, .b_double = tb == BK_F64, .use_b = o_b != Py_None,
+    finish_args A = {.unit = NULL, .t_double = tt == BK_F64, .b_double = tb == BK_F64, .use_b = o_b != Py_None,
                      .use_twins = o_twins != Py_None, .check = check, .bitangent = NULL,
                      .twins = NULL};
     Py_ssize_t s[2];
@@ -239,7 +264,11 @@ static PyObject *py_finish_frames(PyObject *self, PyObject *args, PyObject *kwar
         goto fail;
     int rc;
     Py_BEGIN_ALLOW_THREADS
+    /* fewer vertices than corners (an indexed mesh): each normal normalised once */
+    if (A.n <= 3 * A.m && A.n > 0)
+        A.unit = (double *)malloc((size_t)A.n * 3 * sizeof(double));
     rc = finish_frames(&A);
+    free(A.unit);
     Py_END_ALLOW_THREADS
     if (bk_status(&a, rc, PyExc_ValueError, "finish_frames: vertex index out of range") != 0)
         return NULL;
