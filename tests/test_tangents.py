@@ -353,3 +353,139 @@ def test_public_names_are_lazy_exports():
 
     assert bumpkit.compute_tangents is compute_tangents
     assert bumpkit.corner_tangents is corner_tangents
+
+
+# ------------------------------------------------------------------ morph targets
+
+_SCALE = np.array([1.4, 1.0, 0.7])
+
+
+def _morphed_sphere():
+    """A UV sphere and a morph target that squashes it into an ellipsoid: positions
+    scaled by S, normals the analytic ellipsoid normals S^-1 n (normalised)."""
+    from bumpkit.mesh.model import Primitive
+
+    p, n, uv, t = meshgen.uv_sphere(16, 32)
+    p_def = (p * _SCALE).astype(np.float32)
+    n_def = n / _SCALE
+    n_def = (n_def / np.linalg.norm(n_def, axis=1, keepdims=True)).astype(np.float32)
+    prim = Primitive(positions=p, triangles=t, normals=n, uvs=uv,
+                     targets=[{"POSITION": p_def - p, "NORMAL": n_def - n},
+                              {"POSITION": np.zeros_like(p)}])
+    return prim, p_def, n_def
+
+
+def test_morph_tangent_deltas_are_mikktspace_of_the_morphed_mesh():
+    from bumpkit.mesh.tangents import primitive_tangents
+
+    prim, p_def, n_def = _morphed_sphere()
+    out, _ = primitive_tangents(prim)
+    base = corner_tangents(prim.positions, prim.normals, prim.uvs, prim.triangles).tangents
+    morphed = corner_tangents(p_def, n_def, prim.uvs, prim.triangles).tangents
+    corners = out.triangles
+    np.testing.assert_array_equal(out.tangents[corners], base)
+    delta = out.targets[0]["TANGENT"]
+    # base + delta on every corner is MikkTSpace run on the ellipsoid
+    np.testing.assert_allclose(out.tangents[corners][..., :3] + delta[corners], morphed[..., :3],
+                               atol=2e-6)
+    assert np.abs(delta).max() > 0.1            # the squash really turns the tangents
+    assert "TANGENT" not in out.targets[1]      # a target that moves nothing gets none
+
+
+def test_morph_tangents_written_are_validator_clean(tmp_path):
+    from gltf_validator import assert_valid
+
+    from bumpkit.io.gltf_write import write_glb
+    from bumpkit.io.meshio import load_mesh
+    from bumpkit.mesh.tangents import primitive_tangents
+
+    prim, _, _ = _morphed_sphere()
+    out, _ = primitive_tangents(prim)
+    path = tmp_path / "morph.glb"
+    write_glb(path, [out])
+    assert_valid(path)                          # 0 errors, 0 warnings
+    back = load_mesh(path).primitives[0]
+    np.testing.assert_array_equal(back.targets[0]["TANGENT"], out.targets[0]["TANGENT"])
+
+
+@pytest.mark.parametrize("label, bad", [("POSITION", "nan"), ("NORMAL", "count")])
+def test_bad_morph_targets_are_one_line_errors(label, bad):
+    from bumpkit.mesh.tangents import primitive_tangents
+
+    prim, _, _ = _morphed_sphere()
+    d = prim.targets[0][label].copy()
+    if bad == "nan":
+        d[5, 1] = np.nan
+    else:
+        d = d[:-1]
+    prim.targets[0][label] = d
+    with pytest.raises(InputError, match=f"sphere: morph target 0 {label} ") as err:
+        primitive_tangents(prim, where="sphere")
+    assert "\n" not in str(err.value)
+
+
+# ------------------------------------------------------------------ quantised inputs
+
+def test_khr_mesh_quantization_input_reads_dequantised(fixtures_dir, tmp_path):
+    """glTF-Transform's ``quantize`` (its defaults: 14-bit positions, 10-bit normals, 12-bit
+    UVs) stores positions and normals as normalised shorts and UVs as normalised unsigned
+    shorts, with the dequantisation (scale, offset) on the node (KHR_mesh_quantization).
+    Read back, the node's matrix applied, every attribute equals the original within its
+    quantisation step, and ``bumpkit tangents`` writes a
+    validator-clean file whose tangents, mapped to world space, agree with the original
+    asset's stored MikkTSpace tangents (up to what 16-bit UVs move on tiny triangles)."""
+    import subprocess
+
+    from conftest import NODE_TOOLS
+    from gltf_validator import assert_valid
+
+    from bumpkit.cli import main
+    from bumpkit.io.meshio import load_mesh
+
+    tool = NODE_TOOLS / "node_modules" / ".bin" / "gltf-transform"
+    if not tool.exists():
+        pytest.fail("gltf-transform is required: run `npm ci --prefix tools/node`")
+    src = fixtures_dir / "gltf" / "NormalTangentMirrorTest.glb"
+    quantised = tmp_path / "q.glb"
+    subprocess.run([str(tool), "quantize", str(src), str(quantised)], check=True, capture_output=True)
+    orig = load_mesh(src).primitives[0]
+    qfile = load_mesh(quantised)
+    q = qfile.primitives[0]
+    matrix = qfile.instances[0].matrix
+    world = q.positions.astype(np.float64) @ matrix[:3, :3].T + matrix[:3, 3]
+    extent = np.ptp(orig.positions, axis=0).max()
+    assert np.abs(world - orig.positions).max() <= extent / 2 ** 13
+    assert np.abs(q.normals - orig.normals).max() <= 2 / 2 ** 9
+    assert np.abs(q.uvs - orig.uvs).max() <= 1 / 2 ** 11
+    out = tmp_path / "q_tangents.glb"
+    assert main(["tangents", str(quantised), "-o", str(out)]) == 0
+    assert_valid(out)
+    t = load_mesh(out).primitives[0].tangents
+    stored = orig.tangents
+    world_t = t[:, :3].astype(np.float64) @ matrix[:3, :3].T       # uniform scale: a direction
+    dev = np.degrees(np.arccos(np.clip(np.sum(world_t * stored[:, :3], axis=1)
+                                       / np.linalg.norm(world_t, axis=1), -1, 1)))
+    # 12-bit UVs and 10-bit normals move the frames themselves: 0.46 deg median here
+    assert np.median(dev) < 1.0 and np.percentile(dev, 90) < 3.0, (np.median(dev), dev.max())
+    np.testing.assert_array_equal(t[:, 3], stored[:, 3])
+
+
+def test_meshopt_compressed_input_is_a_one_line_error(fixtures_dir, tmp_path, capsys):
+    """EXT_meshopt_compression (glTF-Transform's ``meshopt``) is required to read the file
+    and bumpkit does not decode it: ``bumpkit tangents`` says so in one line, exit 1 (bad input)."""
+    import subprocess
+
+    from conftest import NODE_TOOLS
+
+    from bumpkit.cli import main
+
+    tool = NODE_TOOLS / "node_modules" / ".bin" / "gltf-transform"
+    if not tool.exists():
+        pytest.fail("gltf-transform is required: run `npm ci --prefix tools/node`")
+    packed = tmp_path / "m.glb"
+    subprocess.run([str(tool), "meshopt", str(fixtures_dir / "gltf" / "NormalTangentMirrorTest.glb"),
+                    str(packed)], check=True, capture_output=True)
+    assert main(["tangents", str(packed), "-o", str(tmp_path / "out.glb")]) == 1
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "EXT_meshopt_compression" in err and "Traceback" not in err
+    assert not (tmp_path / "out.glb").exists()

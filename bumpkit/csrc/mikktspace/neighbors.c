@@ -168,7 +168,9 @@ static int last_run_order(const int64_t *key, int64_t e, int64_t max_key, int64_
     int64_t cap = 256;
     int64_t *k = big_alloc((size_t)e, false);
     int64_t *ids = big_alloc((size_t)e, false);
-    int64_t *stack = (int64_t *)malloc((size_t)(3 * cap) * sizeof(int64_t)); /* (lo, hi, seed) */
+    /* (lo, hi, seed, may_hold): may_hold 0 when the range is known to hold no
+     * entry of the last run */
+    int64_t *stack = (int64_t *)malloc((size_t)(4 * cap) * sizeof(int64_t));
     int64_t *out = NULL;
     if (k == NULL || ids == NULL || stack == NULL)
         goto fail;
@@ -178,11 +180,13 @@ static int last_run_order(const int64_t *key, int64_t e, int64_t max_key, int64_
     stack[0] = 0;
     stack[1] = e - 1;
     stack[2] = SEED;
+    stack[3] = 1;
     int64_t sp = 1;
     while (sp > 0) {
         sp--;
-        int64_t lo = stack[3 * sp], hi = stack[3 * sp + 1];
-        uint64_t seed = (uint64_t)stack[3 * sp + 2];
+        int64_t lo = stack[4 * sp], hi = stack[4 * sp + 1];
+        uint64_t seed = (uint64_t)stack[4 * sp + 2];
+        bool may_hold = stack[4 * sp + 3] != 0;
         int64_t n = hi - lo + 1, tmp;
         if (n < 2)
             continue;
@@ -193,9 +197,11 @@ static int last_run_order(const int64_t *key, int64_t e, int64_t max_key, int64_
             }
             continue;
         }
-        /* ranges without a last-run entry cannot move one: skip them */
+        /* ranges without a last-run entry cannot move one: skip them. After a
+         * partition around a pivot below max_key the left part holds only keys
+         * <= pivot, so it is known to hold none; otherwise look */
         bool has = false;
-        for (int64_t i = hi; i >= lo; i--) { /* they gather on the right: look there first */
+        for (int64_t i = hi; may_hold && i >= lo; i--) { /* they gather on the right */
             if (k[i] == max_key) {
                 has = true;
                 break;
@@ -224,22 +230,24 @@ static int last_run_order(const int64_t *key, int64_t e, int64_t max_key, int64_
                 break;
         }
         if (sp + 2 > cap) {
-            int64_t *grown = (int64_t *)realloc(stack, (size_t)(6 * cap) * sizeof(int64_t));
+            int64_t *grown = (int64_t *)realloc(stack, (size_t)(8 * cap) * sizeof(int64_t));
             if (grown == NULL)
                 goto fail;
             stack = grown;
             cap *= 2;
         }
         if (lo < ir) {
-            stack[3 * sp] = lo;
-            stack[3 * sp + 1] = ir;
-            stack[3 * sp + 2] = (int64_t)seed;
+            stack[4 * sp] = lo;
+            stack[4 * sp + 1] = ir;
+            stack[4 * sp + 2] = (int64_t)seed;
+            stack[4 * sp + 3] = mid == max_key;
             sp++;
         }
         if (il < hi) {
-            stack[3 * sp] = il;
-            stack[3 * sp + 1] = hi;
-            stack[3 * sp + 2] = (int64_t)seed;
+            stack[4 * sp] = il;
+            stack[4 * sp + 1] = hi;
+            stack[4 * sp + 2] = (int64_t)seed;
+            stack[4 * sp + 3] = 1;
             sp++;
         }
     }
@@ -266,9 +274,10 @@ fail:
 
 typedef struct {
     const int64_t *tw, *wc, *good;
-    int64_t g, n_ids, max_key, n_chunks;
+    int64_t g, n_ids, max_key, n_chunks, e;
     int64_t *key0, *counts, *start, *hi, *tri, *slot, *nb;
     int64_t cmax[CHUNKS];
+    int64_t *last_order, last_count; /* last_run_task's result */
 } neighbor_pass;
 
 /* chunk c of the triangles: min welded name of every edge entry and their maximum */
@@ -350,6 +359,15 @@ static int pair_task(void *ctx, int64_t c, int worker)
     return 0;
 }
 
+/* task 0: the order of the last run (last_run_order); task t > 0: pair_task(t - 1) */
+static int pair_or_last_task(void *ctx, int64_t t, int worker)
+{
+    neighbor_pass *F = (neighbor_pass *)ctx;
+    if (t > 0)
+        return pair_task(ctx, t - 1, worker);
+    return last_run_order(F->key0, F->e, F->max_key, &F->last_order, &F->last_count);
+}
+
 /* nb arrives filled with -1; g > 0. Returns 0, or -1 when out of memory. */
 int mikk_build_neighbors(const int64_t *tw, const int64_t *wc, const int64_t *good, int64_t g,
                            int64_t n_ids, int64_t *nb)
@@ -401,16 +419,21 @@ int mikk_build_neighbors(const int64_t *tw, const int64_t *wc, const int64_t *go
     bk_parallel_for(CHUNKS, workers, fill_task, &F);
 
     /* sort and pair every bucket; each edge slot lives in exactly one bucket, so
-     * buckets are independent: ranges of them, handed out dynamically */
+     * buckets are independent: ranges of them, handed out dynamically. The replay
+     * that orders the last run reads only key0, so it runs beside them (task 0) */
     F.n_chunks = min64(64, max64(1, n_ids / 8192));
-    if (bk_parallel_for(F.n_chunks, F.n_chunks > 1 ? bk_workers(F.n_chunks) : 1, pair_task,
-                        &F) != 0)
+    F.e = e;
+    F.last_order = NULL;
+    F.last_count = 0;
+    int64_t n_tasks = F.n_chunks + 1;
+    int pair_rc = bk_parallel_for(n_tasks, g >= PARALLEL_MIN ? bk_workers(n_tasks) : 1,
+                                  pair_or_last_task, &F);
+    order = F.last_order;
+    if (pair_rc != 0)
         goto done;
 
     /* the last run, in the order the reference leaves it */
-    int64_t c;
-    if (last_run_order(key0, e, max_key, &order, &c) != 0)
-        goto done;
+    int64_t c = F.last_count;
     ltri = big_alloc((size_t)c, false);
     lslot = big_alloc((size_t)c, false);
     lkey = big_alloc((size_t)c, false);
