@@ -20,6 +20,8 @@ from typing import Callable
 
 import numpy as np
 
+from .geometry import vertex_normals
+
 Mesh = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
 
 
@@ -306,8 +308,6 @@ def scan_like(n_points: int = 500_000, seed: int = 0, *, charts: int = 12) -> Me
     benchmark (tools/bench_tangents.py).
     """
     from scipy.spatial import Delaunay
-
-    from .geometry import vertex_normals
 
     rng = np.random.default_rng(seed)
     xy = rng.random((n_points, 2))
