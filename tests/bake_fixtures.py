@@ -206,3 +206,61 @@ def hard_cube(level=16, scale=1.002) -> Primitive:
         tris.append(t)
     return Primitive(positions=np.concatenate(pos).astype(np.float32), triangles=np.concatenate(tris).astype(np.int32),
                      normals=np.concatenate(nrm).astype(np.float32), name="hard cube")
+
+
+def hard_low_cube() -> Primitive:
+    """The cross cube with hard edges: every face its own four vertices with the face's normal
+    (split normals at every edge), UVs in the same cross layout."""
+    pos, nrm, uv, tris = [], [], [], []
+    cell = 0.24
+    for (na, ns), (ua, us), (va, vs), (col, row) in _cube_faces():
+        base = len(pos)
+        n = np.zeros(3)
+        n[na] = ns
+        for a, b in ((0, 0), (1, 0), (1, 1), (0, 1)):
+            p = np.zeros(3)
+            p[na] = ns
+            p[ua] = us * (2 * a - 1)
+            p[va] = vs * (2 * b - 1)
+            pos.append(p)
+            nrm.append(n)
+            uv.append((0.02 + cell * (col + a), 0.14 + cell * (row + b)))
+        tris += [(base, base + 1, base + 2), (base, base + 2, base + 3)]
+    return Primitive(positions=np.array(pos, np.float32), triangles=np.array(tris, np.int32),
+                     normals=np.array(nrm, np.float32), uvs=np.array(uv, np.float32), name="hard low cube")
+
+
+def rounded_cube(radius=0.2, half=1.0, level=24):
+    """The cube [-half, half]^3 with edges and corners rounded to ``radius``: every point of a
+    level x level grid per face moved to distance ``radius`` from the inner box
+    [-(half - radius), half - radius]^3; normals the exact ones (from the inner box's nearest
+    point). Returns the Primitive (a closed surface)."""
+    g = np.linspace(-1, 1, level + 1)
+    # denser towards the edges, where the rounding is
+    g = np.sign(g) * np.abs(g) ** 0.5
+    a, b = np.meshgrid(g, g, indexing="ij")
+    pos, tris = [], []
+    count = 0
+    for (na, ns), (ua, us), (va, vs), _ in _cube_faces():
+        p = np.zeros((level + 1, level + 1, 3))
+        p[..., na] = ns
+        p[..., ua] = us * a
+        p[..., va] = vs * b
+        n = np.zeros(3)
+        n[na] = ns
+        idx = np.arange((level + 1) ** 2).reshape(level + 1, level + 1) + count
+        q0, q1, q2, q3 = idx[:-1, :-1], idx[1:, :-1], idx[1:, 1:], idx[:-1, 1:]
+        t = np.concatenate([np.stack([q0, q1, q2], -1).reshape(-1, 3), np.stack([q0, q2, q3], -1).reshape(-1, 3)])
+        if np.dot(np.cross(np.eye(3)[ua] * us, np.eye(3)[va] * vs), n) < 0:
+            t = t[:, [0, 2, 1]]
+        pos.append(p.reshape(-1, 3))
+        tris.append(t)
+        count += (level + 1) ** 2
+    p = np.concatenate(pos) * half
+    inner = half - radius
+    core = np.clip(p, -inner, inner)
+    d = p - core
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    q = core + radius * d
+    return Primitive(positions=q.astype(np.float32), triangles=np.concatenate(tris).astype(np.int32),
+                     normals=d.astype(np.float32), name="rounded cube")

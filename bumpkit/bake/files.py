@@ -97,6 +97,8 @@ def report(result: BakeResult, **extra) -> dict:
         "rays": result.rays, "missed_rays": result.missed_rays, "missed_texels": result.missed_texels,
         "baked_texels": int(result.baked.sum()), "overlapping_texels": result.overlapping_texels,
         "object_normal_space": result.object_space if "object-normal" in o.maps else None,
+        "projection": o.projection, "cage_offset": o.cage_offset, "cage_share": o.cage_share,
+        "groups": list(result.groups),
         "seconds": round(result.seconds, 3), "warnings": list(result.warnings), "notes": list(result.notes),
         **extra,
     }
@@ -132,7 +134,7 @@ def _load(path, what: str, allow_external: bool = False):
 
 def bake_files(low_path, high_path, out_dir, options: BakeOptions = DEFAULTS, *, cage_path=None,
                glb=None, force: bool = False, progress=None, threads: int | None = None,
-               allow_external: bool = False):
+               allow_external: bool = False, write_cage=None):
     """Bake HIGH onto LOW's UVs and write the maps (and optionally the low-poly as glTF).
 
     Parameters
@@ -146,6 +148,8 @@ def bake_files(low_path, high_path, out_dir, options: BakeOptions = DEFAULTS, *,
     force : overwrite existing outputs
     progress : callable(done_rows, total_rows), optional: texel rows baked
     allow_external : let the meshes refer to files outside their folders (:mod:`bumpkit.io.uris`)
+    write_cage : .glb/.gltf path for the automatic cage (``options.cage_offset`` or ``cage_share``):
+        LOW's primitives and scene with the cage's positions, a file ``cage_path`` takes back
 
     Returns
     -------
@@ -169,6 +173,17 @@ def bake_files(low_path, high_path, out_dir, options: BakeOptions = DEFAULTS, *,
             raise OutputError(f"{glb}: names one of the maps")
         if out_dir.is_dir() or glb.parent.resolve() != out_dir.resolve():  # else made with out_dir
             check_output(glb, force=force, inputs=inputs)
+    if write_cage is not None:
+        write_cage = Path(write_cage)
+        if options.cage_offset is None and options.cage_share is None:
+            raise InputError(f"{write_cage}: there is no automatic cage to write (give a cage offset)",
+                             option="cage-offset", advice="D or P% to push a cage out along LOW's normals")
+        if write_cage.suffix.lower() not in (".glb", ".gltf"):
+            raise OutputError(f"{write_cage}: the cage is written as glTF: the name must end in .glb or .gltf")
+        taken = {p.resolve() for p in paths.values()} | ({glb.resolve()} if glb is not None else set())
+        if write_cage.resolve() in taken:
+            raise OutputError(f"{write_cage}: names another output of the bake")
+        check_output(write_cage, force=force, inputs=inputs)
     low = _load(low_path, "LOW", allow_external)
     high = _load(high_path, "HIGH", allow_external)
     cage = _load(cage_path, "cage", allow_external) if cage_path else None
@@ -195,6 +210,8 @@ def bake_files(low_path, high_path, out_dir, options: BakeOptions = DEFAULTS, *,
             occlusion = encode_png(images["ao"] if options.bits != 32 else _quantise(result.ao, 16))
         written["glb"] = write_glb(glb, prims, normal_map=normal, occlusion_map=occlusion, force=force,
                                    inputs=inputs, source=low)
+    if write_cage is not None:
+        written["cage"] = write_glb(write_cage, result.cage, force=force, inputs=inputs, source=low)
     for name, image in images.items():
         meta = {KEY: normal_map_record(result)} if name == "normal" else None
         written[name] = write_image(paths[name], image, force=force, inputs=inputs, metadata=meta)

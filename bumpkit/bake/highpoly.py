@@ -40,6 +40,8 @@ from ..errors import InputError
 from ..progress import report
 from ..mesh.model import ExtraAttribute, MeshFile, Primitive, validate_primitive
 from ..mesh.scene import SceneArrays, scene_arrays
+from .groups import MATCH_MODES, match_groups, placement_names
+from .projection import MAX_CAGE_SHARE, PROJECTIONS, averaged_directions, cage_positions
 from .ao import DEFAULT_AO_RAYS, MAX_AO_RAYS, ORIGIN_LIFT, cosine_directions, mixed_seed
 from .padding import FILL_ALL, MAX_PADDING, pad_map
 from .texels import sample_offsets
@@ -87,6 +89,17 @@ class BakeOptions:
     unwrap : give a LOW without UVs an xatlas unwrap instead of refusing it
     miss_warning : warn when more than this share of rays miss the high-poly
     seed : AO rotation seed
+    projection : where rays go: "averaged" (along LOW's normals averaged over coincident
+        positions, :mod:`bumpkit.bake.projection`; the maps are still encoded in LOW's own
+        normals) or "mesh-normals" (along LOW's own, split, normals)
+    cage_offset : an automatic cage: LOW pushed out this far along the projection directions
+        (rays start on it, towards LOW); None: no automatic cage
+    cage_share : the same as a share of each bake group's LOW bounding-box diagonal (one of the two)
+    match : bake groups (:mod:`bumpkit.bake.groups`): "names" (each LOW part from the HIGH part of
+        its name), "none" (every LOW from all of HIGH), "auto" ("names" when both hold more than
+        one named part)
+    low_suffix, high_suffix : the name suffixes groups strip (None: _low/_lo and _high/_hi)
+    group_rays : ((base name, front, back or None), ...): ray distances of single groups
     """
 
     maps: tuple = ("normal",)
@@ -103,6 +116,13 @@ class BakeOptions:
     unwrap: bool = False
     miss_warning: float = 0.02
     seed: int = 0
+    projection: str = "averaged"
+    cage_offset: float | None = None
+    cage_share: float | None = None
+    match: str = "auto"
+    low_suffix: str | None = None
+    high_suffix: str | None = None
+    group_rays: tuple = ()
 
 
 DEFAULTS = BakeOptions()
@@ -127,6 +147,9 @@ class BakeResult:
         moved by whole tiles)
     object_space : the space of ``object_normal``: "LOW" (LOW's own, when one matrix places all of
         it) or "world" (LOW's primitives placed by different matrices: the scene's space)
+    groups : one dict per bake group: name, low and high part names, texels, missed_texels, rays,
+        missed_rays, ray_front, ray_back
+    cage : LOW's primitives with the automatic cage's positions (in their own space), or None
     """
 
     normal: np.ndarray | None
@@ -149,6 +172,8 @@ class BakeResult:
     warnings: list = field(default_factory=list)
     notes: list = field(default_factory=list)
     object_space: str = "LOW"
+    groups: list = field(default_factory=list)
+    cage: list | None = None
 
     @property
     def height_range(self) -> tuple[float, float]:
@@ -189,6 +214,22 @@ def _check_options(o: BakeOptions) -> BakeOptions:
             raise InputError(f"bake {name} {value!r}: must be a finite distance > 0")
     if not 0 <= o.miss_warning <= 1:
         raise InputError(f"bake miss_warning {o.miss_warning!r}: must be a share in [0, 1]")
+    if o.projection not in PROJECTIONS:
+        raise InputError(f"bake projection {o.projection!r}: choose from {', '.join(PROJECTIONS)}")
+    if o.match not in MATCH_MODES:
+        raise InputError(f"bake match {o.match!r}: choose from {', '.join(MATCH_MODES)}")
+    if o.cage_offset is not None and o.cage_share is not None:
+        raise InputError("bake cage_offset and cage_share: give one (a distance or a share of the diagonal)")
+    if o.cage_offset is not None and not (np.isfinite(o.cage_offset) and o.cage_offset > 0):
+        raise InputError(f"bake cage_offset {o.cage_offset!r}: must be a finite distance > 0")
+    if o.cage_share is not None and not (np.isfinite(o.cage_share) and 0 < o.cage_share <= MAX_CAGE_SHARE):
+        raise InputError(f"bake cage_share {o.cage_share!r}: must be a share in (0, {MAX_CAGE_SHARE:g}] "
+                         "of the bounding-box diagonal")
+    for entry in o.group_rays:
+        name, front, back = (tuple(entry) + (None,))[:3]
+        for value in (front, back):
+            if value is not None and not (np.isfinite(value) and value > 0):
+                raise InputError(f"bake group_rays {name!r}: distance {value!r} must be a finite distance > 0")
     return dataclasses.replace(o, maps=tuple(dict.fromkeys(maps)))
 
 
@@ -255,13 +296,9 @@ def prepare_low(low, *, tangents: str = DEFAULTS.tangents, unwrap: bool = DEFAUL
     return out, (cage_out if cages is not None else None)
 
 
-def prepare_high(high, *, name: str = "HIGH") -> SceneArrays:
-    """HIGH's scene in world space (its node transforms applied), with unit vertex normals.
-
-    Normals are the file's (repaired where NaN or zero) or area-weighted ones where it has
-    none, computed per primitive in its own space and then placed (:func:`scene_arrays`).
-    """
-
+def _high_primitives(high, name: str = "HIGH") -> tuple[list[Primitive], str]:
+    """HIGH's primitives with unit vertex normals: the file's (repaired where NaN or zero), or
+    area-weighted ones where it has none, computed per primitive in its own space."""
     prims, label = _primitives(high, name)
     if not prims:
         raise InputError(f"{label}: empty mesh (no primitives)")
@@ -273,11 +310,24 @@ def prepare_high(high, *, name: str = "HIGH") -> SceneArrays:
         else:
             n, _ = repair_normals(prim.normals, prim.positions, prim.triangles)
         with_normals.append(dataclasses.replace(prim, normals=np.asarray(n, np.float32)))
-    return _placed(high, with_normals, label)
+    return with_normals, label
 
 
-def _placed(source, prims: list[Primitive], label: str) -> SceneArrays:
-    """``prims`` (the source's primitives, changed) placed as the source's scene places them."""
+def prepare_high(high, *, name: str = "HIGH") -> SceneArrays:
+    """HIGH's scene in world space (its node transforms applied), with unit vertex normals
+    (:func:`_high_primitives`, then placed by :func:`scene_arrays`)."""
+    prims, label = _high_primitives(high, name)
+    return _placed(high, prims, label)
+
+
+def _placed(source, prims: list[Primitive], label: str, placements=None) -> SceneArrays:
+    """``prims`` (the source's primitives, changed) placed as the source's scene places them
+    (or by ``placements``, indices into its placements: one bake group's)."""
+    if placements is not None:
+        every = list(source.instances) if isinstance(source, MeshFile) else None
+        chosen = [every[i] for i in placements] if every is not None else [(i, np.eye(4)) for i in placements]
+        return scene_arrays(source if isinstance(source, MeshFile) else prims, instances=chosen,
+                            primitives=prims if isinstance(source, MeshFile) else None, where=label)
     if isinstance(source, MeshFile):
         return scene_arrays(source, primitives=prims, where=label)
     return scene_arrays(prims, where=label)
@@ -318,6 +368,8 @@ class _Low:
     face_normals: np.ndarray
     cage: np.ndarray | None
     linear: np.ndarray | None  # (3, 3) the one matrix placing every LOW primitive, or None (several)
+    placement: np.ndarray  # (m,) int64, the placement each triangle (copies included) came from
+    scene: SceneArrays  # the placed scene before the tile copies (its vertices come first)
 
 
 def _low_scene(low, prims: list[Primitive], cages) -> tuple[_Low, list[str]]:
@@ -341,7 +393,9 @@ def _low_scene(low, prims: list[Primitive], cages) -> tuple[_Low, list[str]]:
         caged = [dataclasses.replace(p, positions=np.asarray(c, np.float32)) for p, c in zip(flat, cages)]
         cage_world = _placed(low, caged, label).positions
     positions, normals, tangents, triangles = sc.positions, sc.normals, sc.tangents, sc.triangles
+    placement = sc.triangle_placement
     if layout.source.size:
+        placement = np.concatenate([placement, placement[layout.source]])
         # whole-tile copies of the triangles that reach past the border, on copies of their vertices
         corners = triangles[layout.source].reshape(-1)
         n = positions.shape[0]
@@ -359,8 +413,7 @@ def _low_scene(low, prims: list[Primitive], cages) -> tuple[_Low, list[str]]:
     linear = mats[0] if all(np.array_equal(m, mats[0]) for m in mats) else None
     fn, _ = face_normals(positions, triangles)
     return _Low(positions, normals, tangents, uvs.astype(np.float32), triangles.astype(np.int64),
-                np.asarray(fn, np.float32),
-                cage_world, linear), notes
+                np.asarray(fn, np.float32), cage_world, linear, placement, sc), notes
 
 
 def _boxes_apart(a: np.ndarray, b: np.ndarray, margin: float) -> bool:
@@ -392,59 +445,93 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
 
     t0 = time.perf_counter()
     opts = _check_options(options)
+    if cage is not None and (opts.cage_offset is not None or opts.cage_share is not None):
+        raise InputError("a cage mesh and an automatic cage offset: give one")
     low_prims, cages = prepare_low(low, tangents=opts.tangents, unwrap=opts.unwrap, cage=cage)
-    high_scene = prepare_high(high)
-    hp, ht, hn = high_scene.positions, high_scene.triangles, high_scene.normals
+    high_prims, high_label = _high_primitives(high)
     lowa, notes = _low_scene(low, low_prims, cages)
     check_uv_depth(lowa.uvs, lowa.triangles, opts.size)
-    front = float(opts.ray_front) if opts.ray_front is not None else default_ray_distance(lowa.positions, hp)
-    back = float(opts.ray_back) if opts.ray_back is not None else front
-    hi_diag = float(np.linalg.norm(hp.max(0) - hp.min(0))) or 1.0
-    ao_distance = float(opts.ao_distance) if opts.ao_distance is not None else AO_DIAGONAL_SHARE * hi_diag
+    match = match_groups(placement_names(low), placement_names(high), opts.match,
+                         low_suffix=opts.low_suffix, high_suffix=opts.high_suffix)
+    if not match.groups:
+        raise InputError("no LOW part matches a HIGH part by name (" + "; ".join(match.warnings[:3])
+                         + "): name the parts NAME_low / NAME_high, or bake every LOW from all of HIGH "
+                         "(match none)", option="match", advice="none to bake every LOW from all of HIGH")
+    overrides = {str(e[0]).lower(): (tuple(e) + (None,))[1:3] for e in opts.group_rays}
+    unknown = sorted(set(overrides) - {g.name for g in match.groups})
+    if unknown:
+        raise InputError(f"bake group_rays: no bake group is named {unknown[0]!r} "
+                         f"(groups: {', '.join(repr(g.name) for g in match.groups) or 'one, unnamed'})")
     workers = int(threads or 0)  # 0: the C kernels choose (bumpkit/csrc/bk.h)
-    scene = RayScene(hp, ht, threads=workers)
-    frame = np.ascontiguousarray(np.concatenate([lowa.positions, lowa.normals, lowa.tangents], axis=1),
-                                 np.float32)
-    want = set(opts.maps)
-    ao_rays = max(1, -(-opts.ao_rays // opts.samples))
-
     size = opts.size
-    hw = size * size
-    # every map in one image, padded in one pass (the nearest-chart search is the same for all)
     widths = [3 if name in ("normal", "object-normal") else 1 for name in opts.maps]
     at = dict(zip(opts.maps, np.cumsum([0] + widths[:-1]).tolist()))
-    image = np.empty((size, size, sum(widths)), np.float32)
-    hits = np.empty((size, size), np.int32)
-    covered = np.empty((size, size), bool)
-    result_stats = {"rays": 0, "traced": 0, "missed": 0, "overlap": 0}
-    offsets = np.ascontiguousarray(sample_offsets(opts.samples), np.float64)
-    uvs = np.ascontiguousarray(lowa.uvs, np.float64)
-    occlusion = ({"high_positions": hp, "ao_dirs": np.ascontiguousarray(cosine_directions(ao_rays)),
-                  "ao_distance": ao_distance, "ao_lift": ORIGIN_LIFT * ao_distance,
-                  "ao_seed": mixed_seed(opts.seed)} if "ao" in want else {})
-    for r0 in range(0, size, TRACE_ROWS):
-        # one C call per band of rows (bumpkit/csrc/bake.c): the samples of every pass
-        # rasterised, then for each -- frame, ray, hit normal, encoding -- and each texel's
-        # maps, averaged over its samples in pass order by one thread (so they do not depend
-        # on the thread count)
-        n, missed, overlap, traced = _native.bake_trace(
-            scene.handle, frame, lowa.triangles, lowa.face_normals, uvs, offsets, hn, ht,
-            rows=(r0, min(size, r0 + TRACE_ROWS)), front=front, back=back,
-            green=float(GREEN_SIGN[opts.convention]), cage=lowa.cage, image=image,
-            channels=(at.get("normal", -1), at.get("object-normal", -1), at.get("height", -1), at.get("ao", -1)),
-            hits=hits, covered=covered, threads=workers, **occlusion)
-        result_stats["rays"] += n
-        result_stats["traced"] += traced
-        result_stats["missed"] += missed
-        result_stats["overlap"] += overlap
-        report(progress, min(size, r0 + TRACE_ROWS), size)
+    single = len(match.groups) == 1 and len(match.groups[0].low) == len(lowa.scene.placements)
+    totals = {"rays": 0, "traced": 0, "missed": 0, "overlap": 0}
+    image = hits = covered = None
+    apart = []
+    whole_high = _placed(high, high_prims, high_label)
+    n_high = len(whole_high.placements)
+    hp = whole_high.positions
+    ao_distance = (float(opts.ao_distance) if opts.ao_distance is not None
+                   else AO_DIAGONAL_SHARE * (float(np.linalg.norm(hp.max(0) - hp.min(0))) or 1.0))
+    cage_world = None if lowa.cage is None else lowa.cage
+    for gi, group in enumerate(match.groups):
+        placed = whole_high if len(group.high) == n_high else _placed(high, high_prims, high_label, group.high)
+        mask = None if single else np.isin(lowa.placement, np.asarray(group.low, np.int64))
+        tri = lowa.triangles if mask is None else lowa.triangles[mask]
+        used = slice(None) if mask is None else np.unique(tri)
+        g_front, g_back = overrides.get(group.name, (None, None))
+        front = g_front if g_front is not None else opts.ray_front
+        front = float(front) if front is not None else default_ray_distance(lowa.positions[used], placed.positions)
+        back = g_back if g_back is not None else opts.ray_back
+        back = float(back) if back is not None else front
+        directions = None
+        if opts.projection == "averaged":
+            d = averaged_directions(lowa.positions[used], lowa.normals[used])
+            if not np.array_equal(d.view(np.uint32), lowa.normals[used].view(np.uint32)):
+                directions = np.array(lowa.normals, np.float32)
+                directions[used] = d
+        g_cage = lowa.cage
+        if opts.cage_offset is not None or opts.cage_share is not None:
+            p = lowa.positions[used]
+            offset = opts.cage_offset if opts.cage_offset is not None else \
+                opts.cage_share * float(np.linalg.norm(p.max(0) - p.min(0)))
+            if cage_world is None:
+                cage_world = np.array(lowa.positions, np.float32)
+            cage_world[used] = cage_positions(p, lowa.normals[used] if directions is None else directions[used],
+                                              offset, where=_primitives(low, "LOW")[1])
+            g_cage = cage_world
+        traced = _trace_group(placed, lowa, tri, lowa.face_normals if mask is None else lowa.face_normals[mask],
+                              opts, at, sum(widths), front, back, ao_distance, directions, g_cage, workers,
+                              progress if len(match.groups) == 1 else None)
+        g_image, g_hits, g_covered, stats = traced
+        for k in totals:
+            totals[k] += stats[k]
+        g_baked = g_hits > 0
+        summary = {"name": group.name, "low": list(group.low_names), "high": list(group.high_names),
+                   "texels": int(g_covered.sum()), "missed_texels": int((g_covered & ~g_baked).sum()),
+                   "rays": stats["rays"], "missed_rays": stats["missed"], "ray_front": front, "ray_back": back}
+        apart.append(_boxes_apart(lowa.positions[used], placed.positions, max(front, back)))
+        if image is None:
+            image, hits, covered, groups = g_image, g_hits, g_covered, [summary]
+        else:
+            # a texel goes to the group whose rays hit there (the first such), else stays the first covering one's
+            take = g_covered & ~(hits > 0) & (g_baked | ~covered)
+            totals["overlap"] += int((g_covered & covered).sum())
+            image[take] = g_image[take]
+            hits[take] = g_hits[take]
+            covered |= g_covered
+            groups.append(summary)
+        if len(match.groups) > 1:
+            report(progress, gi + 1, len(match.groups))
+    hw = size * size
     hits, covered = hits.reshape(-1), covered.reshape(-1)
     image = image.reshape(hw, -1)
-    if "ao" in want:
-        result_stats["traced"] += int(hits.sum()) * ao_rays  # every sample that hit traced them
     baked = hits > 0
     shape2 = (size, size)
     baked2, covered2 = baked.reshape(shape2), covered.reshape(shape2)
+    want = set(opts.maps)
     if "object-normal" in want and lowa.linear is not None and not np.array_equal(lowa.linear, np.eye(3)):
         # baked in world space; one matrix places all of LOW, so its object space is defined:
         # a world normal is L^-T n, so n is L^T times it (renormalised)
@@ -462,22 +549,92 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
         maps[name] = np.ascontiguousarray(padded[..., c:c + width] if width == 3 else padded[..., c])
     missed_texels = int((covered & ~baked).sum())
     result = BakeResult(maps.get("normal"), maps.get("object-normal"), maps.get("height"), maps.get("ao"),
-                        baked2, covered2, low_prims, opts, front, back, ao_distance,
-                        rays=result_stats["rays"], traced_rays=result_stats["traced"],
-                        missed_rays=result_stats["missed"],
-                        missed_texels=missed_texels, overlapping_texels=result_stats["overlap"],
-                        notes=notes, object_space="LOW" if lowa.linear is not None else "world")
-    if result_stats["overlap"]:
-        result.warnings.append(f"UV charts overlap: {result_stats['overlap']} texels lie in two or more "
+                        baked2, covered2, low_prims, opts, groups[0]["ray_front"], groups[0]["ray_back"],
+                        ao_distance,
+                        rays=totals["rays"], traced_rays=totals["traced"], missed_rays=totals["missed"],
+                        missed_texels=missed_texels, overlapping_texels=totals["overlap"],
+                        notes=notes + match.notes, object_space="LOW" if lowa.linear is not None else "world",
+                        groups=groups if len(groups) > 1 or groups[0]["name"] else [])
+    result.warnings.extend(match.warnings)
+    if cage_world is not None and cage is None:
+        result.cage = _object_space_cage(low_prims, lowa, cage_world)
+    if totals["overlap"]:
+        result.warnings.append(f"UV charts overlap: {totals['overlap']} texels lie in two or more "
                                "triangles and are baked from one of them only (mirrored or stacked charts)")
     if result.miss_share > opts.miss_warning:
         result.warnings.append(f"{100 * result.miss_share:.1f}% of the rays missed the high-poly "
-                               f"(front {front:.4g}, back {back:.4g}); larger ray distances may reach it")
+                               f"(front {result.ray_front:.4g}, back {result.ray_back:.4g}); larger ray "
+                               "distances may reach it")
     if not baked.any():
-        if _boxes_apart(lowa.positions, hp, max(front, back)):
+        if all(apart):
             raise InputError("no ray hit the high-poly: the meshes do not overlap (their bounding boxes are "
-                             f"further apart than the ray distances, front {front:.4g}, back {back:.4g})")
+                             f"further apart than the ray distances, front {result.ray_front:.4g}, "
+                             f"back {result.ray_back:.4g})")
         raise InputError("no ray hit the high-poly although the meshes overlap: larger ray distances may "
-                         f"reach it (front {front:.4g}, back {back:.4g}), or LOW's normals point away from it")
+                         f"reach it (front {result.ray_front:.4g}, back {result.ray_back:.4g}), or LOW's "
+                         "normals point away from it")
     result.seconds = time.perf_counter() - t0
     return result
+
+
+def _trace_group(high: SceneArrays, lowa: _Low, triangles, face_normals_, opts: BakeOptions, at: dict,
+                 channels: int, front: float, back: float, ao_distance: float, directions, cage, workers: int,
+                 progress):
+    """One bake group's rays: LOW's ``triangles`` against ``high`` only, every map in one
+    (size, size, channels) image; AO rays see ``high`` only too. Returns (image, hits, covered, counts)."""
+    hp, ht, hn = high.positions, high.triangles, high.normals
+    size = opts.size
+    scene = RayScene(hp, ht, threads=workers)
+    frame = np.ascontiguousarray(np.concatenate([lowa.positions, lowa.normals, lowa.tangents], axis=1),
+                                 np.float32)
+    want = set(opts.maps)
+    ao_rays = max(1, -(-opts.ao_rays // opts.samples))
+    image = np.empty((size, size, channels), np.float32)
+    hits = np.empty((size, size), np.int32)
+    covered = np.empty((size, size), bool)
+    stats = {"rays": 0, "traced": 0, "missed": 0, "overlap": 0}
+    offsets = np.ascontiguousarray(sample_offsets(opts.samples), np.float64)
+    uvs = np.ascontiguousarray(lowa.uvs, np.float64)
+    occlusion = ({"high_positions": hp, "ao_dirs": np.ascontiguousarray(cosine_directions(ao_rays)),
+                  "ao_distance": ao_distance, "ao_lift": ORIGIN_LIFT * ao_distance,
+                  "ao_seed": mixed_seed(opts.seed)} if "ao" in want else {})
+    extra = {"directions": np.ascontiguousarray(directions, np.float32)} if directions is not None else {}
+    triangles = np.ascontiguousarray(triangles, np.int64)
+    face_normals_ = np.ascontiguousarray(face_normals_, np.float32)
+    for r0 in range(0, size, TRACE_ROWS):
+        # one C call per band of rows (bumpkit/csrc/bake.c): the samples of every pass
+        # rasterised, then for each -- frame, ray, hit normal, encoding -- and each texel's
+        # maps, averaged over its samples in pass order by one thread (so they do not depend
+        # on the thread count)
+        n, missed, overlap, traced = _native.bake_trace(
+            scene.handle, frame, triangles, face_normals_, uvs, offsets, hn, ht,
+            rows=(r0, min(size, r0 + TRACE_ROWS)), front=front, back=back,
+            green=float(GREEN_SIGN[opts.convention]), cage=cage, image=image,
+            channels=(at.get("normal", -1), at.get("object-normal", -1), at.get("height", -1), at.get("ao", -1)),
+            hits=hits, covered=covered, threads=workers, **occlusion, **extra)
+        stats["rays"] += n
+        stats["traced"] += traced
+        stats["missed"] += missed
+        stats["overlap"] += overlap
+        report(progress, min(size, r0 + TRACE_ROWS), size)
+    if "ao" in want:
+        stats["traced"] += int(hits.sum()) * ao_rays  # every sample that hit traced them
+    return image, hits, covered, stats
+
+
+def _object_space_cage(low_prims: list[Primitive], lowa: _Low, cage_world: np.ndarray) -> list[Primitive]:
+    """LOW's primitives with the automatic cage's positions, each in its own space (taken back
+    through the inverse of its first placement's matrix; a primitive the scene does not place
+    keeps its positions)."""
+    sc = lowa.scene
+    out = [dataclasses.replace(p) for p in low_prims]
+    seen = set()
+    for j, inst in enumerate(sc.placements):
+        if inst.primitive in seen:
+            continue
+        seen.add(inst.primitive)
+        block = np.asarray(cage_world[sc.vertex_offsets[j]:sc.vertex_offsets[j + 1]], np.float64)
+        m = np.linalg.inv(np.asarray(inst.matrix, np.float64))
+        local = block @ m[:3, :3].T + m[:3, 3]
+        out[inst.primitive] = dataclasses.replace(out[inst.primitive], positions=local.astype(np.float32))
+    return out

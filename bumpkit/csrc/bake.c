@@ -39,6 +39,7 @@ typedef struct {
     RTCScene scene;
     const float *frame;           /* (nv, 10): position, normal, tangent (xyz w) */
     const float *cage;            /* (nv, 3) or NULL */
+    const float *dirs;            /* (nv, 3) projection directions, or NULL: along the frame's normal */
     const int64_t *low_tri;       /* (m, 3) */
     const float *face_normal;     /* (m, 3) */
     const raster_tri *raster;     /* (m,) the low-poly's UV triangles */
@@ -307,6 +308,17 @@ static int trace_task(void *ctx, int64_t task, int worker)
                 S->f[j] += f2[j] * bw[2];
             }
             const float *nrm = S->f + 3;
+            float proj[3];
+            if (A->dirs != NULL) {
+                /* averaged projection (bake/projection.py): cast along these, encode in the frame */
+                const float *d0 = A->dirs + 3 * c[0], *d1 = A->dirs + 3 * c[1], *d2 = A->dirs + 3 * c[2];
+                for (int j = 0; j < 3; j++) {
+                    proj[j] = d0[j] * bw[0];
+                    proj[j] += d1[j] * bw[1];
+                    proj[j] += d2[j] * bw[2];
+                }
+                nrm = proj;
+            }
             float len = sqrtf(dot3(nrm, nrm));
             if (len > 1e-12f) {
                 const float inv = 1.0f / len;
@@ -353,7 +365,7 @@ static int trace_task(void *ctx, int64_t task, int worker)
 /* bake_trace(scene, frame, low_triangles, face_normals, uv, offsets, high_normals,
  *            high_triangles, *, rows=(0, H), front, back, green, cage=None, image,
  *            channels=(normal, object, height, ao), hits, covered, high_positions=None,
- *            ao_dirs=None, ao_distance=0, ao_lift=0, ao_seed=0, threads=0)
+ *            ao_dirs=None, ao_distance=0, ao_lift=0, ao_seed=0, threads=0, directions=None)
  *     -> (samples, missed, overlapping, rays)
  *   in: frame (nv, 10) f32; low_triangles (m, 3) i64; face_normals (m, 3) f32; uv (nv, 2)
  *       f64 (v up); offsets (s, 2) f64, the sub-texel samples (x, y); high_normals (nh, 3)
@@ -361,7 +373,9 @@ static int trace_task(void *ctx, int64_t task, int worker)
  *       rows to trace, [r0, r1); channels: where image holds the tangent-space normal, the
  *       object-space normal, the height and the occlusion (-1: not baked); for occlusion,
  *       high_positions (nh, 3) f32 (the scene's), ao_dirs (r, 3) f64 about +z, the ray
- *       length, how far origins are lifted off the surface, and the seed as ao.py mixes it
+ *       length, how far origins are lifted off the surface, and the seed as ao.py mixes it;
+ *       directions (nv, 3) f32, the rays' directions at the vertices (interpolated and
+ *       normalised per sample; default: the frame's normal)
  *   out (the rows' texels): image (H, W, c) f32, the average of each map ((0, 0, 1), 0
  *       and 1 where nothing hit); hits (H, W) i32; covered (H, W) bool
  *   returns the samples inside a chart, those of them that missed, the texels whose first
@@ -371,17 +385,17 @@ static PyObject *py_bake_trace(PyObject *self, PyObject *args, PyObject *kwargs)
     static char *kwlist[] = {"scene", "frame", "low_triangles", "face_normals", "uv", "offsets",
                              "high_normals", "high_triangles", "rows", "front", "back", "green", "cage",
                              "image", "channels", "hits", "covered", "high_positions", "ao_dirs",
-                             "ao_distance", "ao_lift", "ao_seed", "threads", NULL};
+                             "ao_distance", "ao_lift", "ao_seed", "threads", "directions", NULL};
     PyObject *o_scene, *o_frame, *o_lt, *o_fn, *o_uv, *o_off, *o_hn, *o_ht, *o_cage = Py_None;
-    PyObject *o_img = NULL, *o_hits = NULL, *o_cov = NULL, *o_hp = Py_None, *o_dirs = Py_None;
+    PyObject *o_img = NULL, *o_hits = NULL, *o_cov = NULL, *o_hp = Py_None, *o_dirs = Py_None, *o_proj = Py_None;
     float front = 0, back = 0, green = 1, ao_distance = 0, ao_lift = 0;
     unsigned long long ao_seed = 0;
     int threads = 0;
     long long r0 = 0, r1 = -1, at_n = -1, at_o = -1, at_h = -1, at_a = -1;
-    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OOOOOOOO|$(LL)fffOO(LLLL)OOOOffKi", kwlist, &o_scene,
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OOOOOOOO|$(LL)fffOO(LLLL)OOOOffKiO", kwlist, &o_scene,
                                      &o_frame, &o_lt, &o_fn, &o_uv, &o_off, &o_hn, &o_ht, &r0, &r1, &front,
                                      &back, &green, &o_cage, &o_img, &at_n, &at_o, &at_h, &at_a, &o_hits,
-                                     &o_cov, &o_hp, &o_dirs, &ao_distance, &ao_lift, &ao_seed, &threads))
+                                     &o_cov, &o_hp, &o_dirs, &ao_distance, &ao_lift, &ao_seed, &threads, &o_proj))
         return NULL;
     PyObject *req[] = {o_img, o_hits, o_cov};
     if (!bk_required(req, (const char *const[]){"image", "hits", "covered"}, 3, "bake_trace"))
@@ -411,6 +425,10 @@ static PyObject *py_bake_trace(PyObject *self, PyObject *args, PyObject *kwargs)
     A.hits = A.image ? bk_array(&a, o_hits, BK_I32, 1, "hits", 2, BK_SHAPE(si[0], si[1]), NULL) : NULL;
     A.covered = A.hits ? bk_array(&a, o_cov, BK_BOOL, 1, "covered", 2, BK_SHAPE(si[0], si[1]), NULL) : NULL;
     failed = A.covered == NULL;
+    if (!failed && o_proj != Py_None) {
+        A.dirs = bk_array(&a, o_proj, BK_F32, 0, "directions", 2, BK_SHAPE(sf[0], 3), NULL);
+        failed = A.dirs == NULL;
+    }
     if (!failed && at_a != -1) {
         A.high_pos = bk_array(&a, o_hp, BK_F32, 0, "high_positions", 2, BK_SHAPE(sh[0], 3), NULL);
         A.ao_dirs = A.high_pos ? bk_array(&a, o_dirs, BK_F64, 0, "ao_dirs", 2, BK_SHAPE(BK_ANY, 3), sd) : NULL;
@@ -524,5 +542,5 @@ PyMethodDef bk_bake_methods[] = {
     {"bake_trace", (PyCFunction)(void (*)(void))py_bake_trace, METH_VARARGS | METH_KEYWORDS,
      "bake_trace(scene, frame, low_triangles, face_normals, uv, offsets, high_normals, high_triangles, "
      "*, rows, front, back, green, cage=None, image, channels, hits, covered, high_positions=None, "
-     "ao_dirs=None, ao_distance=0, ao_lift=0, ao_seed=0, threads=0) -> (samples, missed, overlapping, rays)"},
+     "ao_dirs=None, ao_distance=0, ao_lift=0, ao_seed=0, threads=0, directions=None) -> (samples, missed, overlapping, rays)"},
     {NULL, NULL, 0, NULL}};
