@@ -21,6 +21,8 @@ from pathlib import Path
 from ..bake.files import bake_files, output_paths
 from ..bake.highpoly import DEFAULTS as HIGH_DEFAULTS
 from ..bake.highpoly import MAPS, MAX_SAMPLES, MAX_SIZE, TANGENT_METHODS
+from ..bake.groups import MATCH_MODES
+from ..bake.projection import PROJECTIONS
 from ..bake.pattern_atlas import DEFAULT_BAKE_SIZE, DEFAULT_PADDING, bake_pattern, with_base_colour_texture
 from ..errors import InputError
 from ..io.gltf_write import write_glb
@@ -40,7 +42,8 @@ USES_GL = True
 BATCH_OUTPUT_OPTIONS = ("glb",)
 #: options that only the high-poly bake reads (refused with --pattern)
 _HIGH_ONLY = ("maps", "samples", "ray_front", "ray_back", "cage", "convention", "bits", "ao_rays",
-              "ao_distance", "tangents", "unwrap")
+              "ao_distance", "tangents", "unwrap", "projection", "cage_offset", "write_cage", "match",
+              "low_suffix", "high_suffix", "group_rays")
 
 
 def _maps(text: str) -> tuple:
@@ -49,6 +52,22 @@ def _maps(text: str) -> tuple:
     if bad or not names:
         raise argparse.ArgumentTypeError(f"{text!r}: choose a comma-separated list from {','.join(MAPS)}")
     return names
+
+
+def _cage_offset(text: str) -> tuple:
+    """'D' (a distance) or 'P%' (a share of LOW's bounding-box diagonal) -> (distance, share)."""
+    if text.endswith("%"):
+        return (None, positive_float(text[:-1]) / 100.0)
+    return (positive_float(text), None)
+
+
+def _group_rays(text: str) -> tuple:
+    """'NAME=FRONT[,BACK]' -> (name, front, back or None)."""
+    name, sep, rest = text.partition("=")
+    parts = rest.split(",")
+    if not sep or not name or len(parts) > 2:
+        raise argparse.ArgumentTypeError(f"{text!r}: give NAME=FRONT or NAME=FRONT,BACK")
+    return (name, positive_float(parts[0]), positive_float(parts[1]) if len(parts) == 2 else None)
 
 
 def _padding(text: str) -> int:
@@ -94,6 +113,25 @@ def register(sub) -> None:
                       help="how far rays look inwards (default: as --ray-front)")
     rays.add_argument("--cage", type=Path, default=None, metavar="CAGE",
                       help="cage mesh with LOW's vertices and triangles: rays start on it, towards LOW")
+    b.add_argument("--projection", choices=PROJECTIONS, default=None,
+                   help="ray directions: averaged (LOW's normals averaged where its vertices coincide: no gaps "
+                        "at hard edges; the maps still use LOW's own normals) or mesh-normals "
+                        f"(default: {HIGH_DEFAULTS.projection})")
+    rays.add_argument("--cage-offset", type=_cage_offset, default=None, metavar="D|P%",
+                      help="an automatic cage: LOW pushed out by D (or P%% of its bounding-box diagonal) along "
+                           "the projection directions; rays start on it, towards LOW")
+    b.add_argument("--write-cage", type=Path, default=None, metavar="CAGE.glb",
+                   help="with --cage-offset: write the cage (LOW's topology; --cage takes it back)")
+    b.add_argument("--match", choices=MATCH_MODES, default=None,
+                   help="bake groups: names (LOW part NAME_low bakes only from HIGH part NAME_high), none (every "
+                        "LOW part from all of HIGH), auto (names when both files hold several named parts) "
+                        f"(default: {HIGH_DEFAULTS.match})")
+    b.add_argument("--low-suffix", default=None, metavar="S",
+                   help="LOW part-name suffix for --match names (default: _low or _lo, any case)")
+    b.add_argument("--high-suffix", default=None, metavar="S",
+                   help="HIGH part-name suffix for --match names (default: _high or _hi, any case)")
+    b.add_argument("--group-rays", type=_group_rays, action="append", default=None, metavar="NAME=F[,B]",
+                   help="ray distances front (and back) of one bake group, by its base name (repeatable)")
     b.add_argument("--padding", type=_padding, default=None, metavar="PX",
                    help=f"texels filled around each UV chart, or 'full' for the whole image (default: "
                         f"{HIGH_DEFAULTS.padding} with --high, {DEFAULT_PADDING} for a pattern)")
@@ -160,7 +198,11 @@ def _high_options(args):
     chosen = {"maps": args.maps, "size": args.size, "samples": args.samples, "ray_front": args.ray_front,
               "ray_back": args.ray_back, "padding": args.padding, "convention": args.convention,
               "bits": args.bits, "ao_rays": args.ao_rays, "ao_distance": args.ao_distance,
-              "tangents": args.tangents, "unwrap": args.unwrap}
+              "tangents": args.tangents, "unwrap": args.unwrap, "projection": args.projection,
+              "match": args.match, "low_suffix": args.low_suffix, "high_suffix": args.high_suffix,
+              "group_rays": tuple(args.group_rays) if args.group_rays else None}
+    if args.cage_offset is not None:
+        chosen["cage_offset"], chosen["cage_share"] = args.cage_offset
     return dataclasses.replace(HIGH_DEFAULTS, **{k: v for k, v in chosen.items() if v is not None})
 
 
@@ -174,12 +216,15 @@ def batch_outputs(args) -> list[Path]:
 def run_high_bake(args) -> int:
     options = _high_options(args)
     glb = getattr(args, "glb", None)
+    if args.write_cage is not None and args.cage_offset is None:
+        raise UsageError("--write-cage", "writes the automatic cage: add --cage-offset D (or P%)")
     if options.unwrap and glb is None:
         raise UsageError("--unwrap", "makes new UVs for LOW: add --glb OUT.glb so the maps come with them")
     progress = _LazyProgress(f"bake {args.mesh.name} (texel rows)")
     try:
         result, written = bake_files(args.mesh, args.high, args.output, options, cage_path=args.cage, glb=glb,
-                                     force=args.force, progress=progress, allow_external=args.allow_external_uris)
+                                     force=args.force, progress=progress, allow_external=args.allow_external_uris,
+                                     write_cage=args.write_cage)
     finally:
         progress.close()
     for line in result.warnings:
@@ -187,6 +232,11 @@ def run_high_bake(args) -> int:
         print(f"bumpkit: warning: {line}{hint}", file=sys.stderr)
     for line in result.notes:
         print(f"bumpkit: {line}", file=sys.stderr)
+    for g in result.groups:
+        share = 100.0 * g["missed_rays"] / g["rays"] if g["rays"] else 0.0
+        print(f"bumpkit: group {g['name']!r} ({', '.join(g['low'])} <- {', '.join(g['high'])}): {g['texels']} texels, "
+              f"{share:.1f}% of rays missed, rays front {g['ray_front']:.4g}, back {g['ray_back']:.4g}",
+              file=sys.stderr)
     lo, hi = result.height_range
     mrays = result.rays / max(result.seconds, 1e-9) / 1e6
     print(f"bumpkit: rays front {result.ray_front:.4g}, back {result.ray_back:.4g}"
@@ -195,7 +245,8 @@ def run_high_bake(args) -> int:
     print(f"wrote {args.output}/ ({names}, {written['report'].name}; {options.size}x{options.size}, "
           f"{options.samples} samples, {result.rays / 1e6:.2f} M rays at {mrays:.2f} M/s, "
           f"{result.missed_texels} texels missed) [{result.seconds:.1f} s]"
-          + (f" and {written['glb']}" if "glb" in written else ""), file=sys.stderr)
+          + (f" and {written['glb']}" if "glb" in written else "")
+          + (f", cage {written['cage']}" if "cage" in written else ""), file=sys.stderr)
     return 0
 
 
