@@ -4,6 +4,7 @@ baked normals are the rounded cube's exact ones where the rays land, and the cag
 the averaged normals."""
 
 import dataclasses
+import json
 
 import numpy as np
 import pytest
@@ -137,3 +138,36 @@ def test_bad_cage_offsets(cubes):
         bake_maps(low, high, dataclasses.replace(opts, cage_offset=0.1), cage=low)
     with pytest.raises(InputError, match="finite distance"):
         cage_positions(low.positions, low.normals, float("nan"))
+
+
+def test_cli_writes_the_cage_and_takes_it_back(cubes, tmp_path, capsys):
+    from bumpkit.cli import main
+    from bumpkit.io.gltf_write import write_glb
+    from bumpkit.io.meshio import load_mesh
+
+    low, high = cubes
+    write_glb(tmp_path / "low.glb", [low])
+    write_glb(tmp_path / "high.glb", [high])
+    common = ["bake", tmp_path / "low.glb", "--high", tmp_path / "high.glb", "--size", 64, "--samples", 1]
+    assert main([str(a) for a in common + ["--cage-offset", "2%", "--write-cage", tmp_path / "cage.glb",
+                                            "-o", tmp_path / "a"]]) == 0
+    err = capsys.readouterr().err
+    assert "cage" in err and "0 texels missed" in err
+    cage = load_mesh(tmp_path / "cage.glb").primitives[0]
+    # 2% of the diagonal 2 sqrt(3) along each corner's diagonal
+    grown = 1 + 0.02 * 2 * np.sqrt(3) / np.sqrt(3)
+    assert np.allclose(np.sort(np.abs(cage.positions).ravel()), grown, atol=1e-5)
+    report = json.loads((tmp_path / "a" / "bake.json").read_text())
+    assert report["cage_share"] == 0.02 and report["projection"] == "averaged"
+    assert main([str(a) for a in common + ["--cage", tmp_path / "cage.glb", "-o", tmp_path / "b"]]) == 0
+    capsys.readouterr()
+    assert (tmp_path / "a" / "normal.png").read_bytes() == (tmp_path / "b" / "normal.png").read_bytes()
+    # --write-cage without an automatic cage, and an absurd offset: one line each, nothing written
+    with pytest.raises(SystemExit) as exit_info:
+        main([str(a) for a in common + ["--write-cage", tmp_path / "c.glb", "-o", tmp_path / "c"]])
+    assert exit_info.value.code == 2 and "--cage-offset" in capsys.readouterr().err
+    rc = main([str(a) for a in common + ["--cage-offset", 1e4, "--write-cage", tmp_path / "d.glb",
+                                          "-o", tmp_path / "d"]])
+    err = capsys.readouterr().err
+    assert rc != 0 and err.startswith("bumpkit: error:") and "diagonal" in err and len(err.splitlines()) == 1
+    assert not (tmp_path / "d").exists() and not (tmp_path / "d.glb").exists()
