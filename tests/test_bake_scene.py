@@ -217,3 +217,67 @@ def test_verify_high_checks_the_placed_bake(placed, tmp_path, capsys):
     rc = main(["verify", str(glb), "--high", str(high_path), "--views", "2", "--size", "160"])
     err = capsys.readouterr().err
     assert rc == 0 and "PASS" in err, err
+
+
+def _udim_sphere():
+    """The mirrored sphere with its second chart moved to u + 1: charts in UDIM 1001 and 1002."""
+    from bake_fixtures import mirrored_sphere
+
+    low = mirrored_sphere()
+    uvs = low.uvs.copy()
+    second = uvs[:, 0] > 0.5  # the charts do not share vertices
+    uvs[second, 0] += 1.0
+    return dataclasses.replace(low, uvs=uvs), second
+
+
+def test_udim_tiles_bake_as_each_half_alone(tmp_path, capsys):
+    from bake_fixtures import subdivide_displace
+    from bumpkit.bake.files import bake_files
+    from bumpkit.bake.highpoly import low_udim_tiles
+    from bumpkit.io.gltf_write import write_glb
+    from bumpkit.io.images import read_image
+
+    low, second = _udim_sphere()
+    high = subdivide_displace(low, 6)
+    assert low_udim_tiles(low) == [1001, 1002]
+    opts = dataclasses.replace(OPTS, maps=("normal", "height"))
+    for tile, side in ((1001, ~second), (1002, second)):
+        keep = side[low.triangles].all(axis=1)
+        uvs = low.uvs - np.float32([tile - 1001, 0])
+        used, tri = np.unique(low.triangles[keep], return_inverse=True)
+        half = dataclasses.replace(low, uvs=uvs).take_vertices(used, tri.reshape(-1, 3))
+        alone = bake_maps(half, high, opts)
+        tiled = bake_maps(low, high, opts, udim=tile)
+        assert tiled.missed_texels == 0 and tiled.baked.sum() > 1000
+        assert tiled.normal.tobytes() == alone.normal.tobytes() and tiled.height.tobytes() == alone.height.tobytes()
+    # the files: one image per tile and map, <map>.<UDIM>.png, one bake.json
+    write_glb(tmp_path / "low.glb", [low])
+    write_glb(tmp_path / "high.glb", [high])
+    results, written = bake_files(tmp_path / "low.glb", tmp_path / "high.glb", tmp_path / "out", opts)
+    assert sorted(results) == [1001, 1002]
+    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == [
+        "bake.json", "height.1001.png", "height.1002.png", "normal.1001.png", "normal.1002.png"]
+    assert np.array_equal(read_image(tmp_path / "out" / "normal.1002.png").shape[:2], (OPTS.size, OPTS.size))
+
+
+def test_udim_bad_layouts(tmp_path):
+    from bumpkit.bake.highpoly import low_udim_tiles
+
+    low, second = _udim_sphere()
+    high = low
+    across = low.uvs.copy()
+    across[second, 0] -= 0.7  # the second chart (u 1.53 .. 1.98) now straddles u = 1, its centre in 1002
+    straddling = dataclasses.replace(low, uvs=across)
+    assert low_udim_tiles(straddling) == [1001, 1002]
+    with pytest.raises(InputError, match=r"UV chart \d+ \(triangle \d+, \d+ triangles\) crosses the border "
+                                         r"of UDIM tile 1002"):
+        bake_maps(straddling, high, OPTS, udim=1002)
+    for shift, words in (((-2.0, 0.0), "outside the UDIM tiles"), ((0.0, 10.0), "outside the UDIM tiles")):
+        moved = low.uvs.copy()
+        moved[second] += np.float32(shift)
+        with pytest.raises(InputError, match=words):
+            low_udim_tiles(dataclasses.replace(low, uvs=moved))
+    with pytest.raises(InputError, match="must be in 1001 .. 1100"):
+        bake_maps(low, high, OPTS, udim=1101)
+    with pytest.raises(InputError, match="no UV chart lies in the tile"):
+        bake_maps(low, high, OPTS, udim=1005)

@@ -27,7 +27,7 @@ from ..io.mapmeta import KEY, encode_record, png_with_text
 from ..io.meshio import load_mesh
 from ..io.outputs import check_output, write_bytes_atomic
 from ..maps.normalmap import encode_normals
-from .highpoly import DEFAULTS, BakeOptions, BakeResult, bake_maps
+from .highpoly import DEFAULTS, BakeOptions, BakeResult, bake_maps, low_udim_tiles
 
 #: file stem of each map in the output directory
 MAP_FILES = {"normal": "normal", "object-normal": "object_normal", "ao": "ao", "height": "height"}
@@ -38,10 +38,12 @@ def map_suffix(bits: int) -> str:
     return ".exr" if bits == 32 else ".png"
 
 
-def output_paths(out_dir, options: BakeOptions) -> dict[str, Path]:
-    """map name (and "report") -> the file it is written to."""
+def output_paths(out_dir, options: BakeOptions, udim: int | None = None) -> dict[str, Path]:
+    """map name (and "report") -> the file it is written to; a UDIM tile's maps carry its number
+    where the standard ``<UDIM>`` token stands (``normal.<UDIM>.png``: ``normal.1001.png``)."""
     out_dir = Path(out_dir)
-    paths = {m: out_dir / (MAP_FILES[m] + map_suffix(options.bits)) for m in options.maps}
+    token = f".{udim}" if udim is not None else ""
+    paths = {m: out_dir / (MAP_FILES[m] + token + map_suffix(options.bits)) for m in options.maps}
     paths["report"] = out_dir / REPORT_FILE
     return paths
 
@@ -153,7 +155,9 @@ def bake_files(low_path, high_path, out_dir, options: BakeOptions = DEFAULTS, *,
 
     Returns
     -------
-    (BakeResult, dict name -> written Path)
+    (BakeResult, dict name -> written Path); for a UDIM layout (LOW's charts in several tiles,
+    :func:`bumpkit.bake.highpoly.low_udim_tiles`), ({tile: BakeResult}, dict "name.tile" -> Path):
+    one image per tile and map, and one bake.json with a report per tile
     """
 
     low_path, high_path = Path(low_path), Path(high_path)
@@ -187,6 +191,12 @@ def bake_files(low_path, high_path, out_dir, options: BakeOptions = DEFAULTS, *,
     low = _load(low_path, "LOW", allow_external)
     high = _load(high_path, "HIGH", allow_external)
     cage = _load(cage_path, "cage", allow_external) if cage_path else None
+    tiles = low_udim_tiles(low)
+    if tiles:
+        return _bake_udim(low, high, cage, tiles, out_dir, options, force=force, progress=progress,
+                          threads=threads, inputs=inputs, glb=glb, write_cage=write_cage,
+                          paths={"low": str(low_path), "high": str(high_path),
+                                 "cage": str(cage_path) if cage_path else None})
     result = bake_maps(low, high, options, cage=cage, progress=progress, threads=threads)
     images = map_images(result)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -220,3 +230,34 @@ def bake_files(low_path, high_path, out_dir, options: BakeOptions = DEFAULTS, *,
     written["report"] = write_bytes_atomic(paths["report"], (json.dumps(data, indent=2) + "\n").encode(),
                                            force=force, inputs=inputs)
     return result, written
+
+
+def _bake_udim(low, high, cage, tiles, out_dir: Path, options: BakeOptions, *, force, progress, threads, inputs,
+               glb, write_cage, paths):
+    """Each UDIM tile baked on its own (its charts only, padded on their own) and written as
+    ``<map>.<tile>``; one bake.json with every tile's report."""
+    if glb is not None:
+        raise OutputError(f"{glb}: LOW's charts lie in the UDIM tiles {tiles[0]} .. {tiles[-1]}; a glTF "
+                          "material holds one texture per map (write the tiles' maps only)")
+    if write_cage is not None:
+        raise OutputError(f"{write_cage}: write the cage of a UDIM layout from a bake of one tile")
+    tile_paths = {t: output_paths(out_dir, options, t) for t in tiles}
+    report_path = output_paths(out_dir, options)["report"]
+    if out_dir.is_dir():
+        for p in [report_path] + [p for t in tiles for k, p in tile_paths[t].items() if k != "report"]:
+            check_output(p, force=force, inputs=inputs)
+    results = {t: bake_maps(low, high, options, cage=cage, progress=progress, threads=threads, udim=t)
+               for t in tiles}
+    out_dir.mkdir(parents=True, exist_ok=True)
+    written = {}
+    for t, result in results.items():
+        for name, image in map_images(result).items():
+            meta = {KEY: normal_map_record(result)} if name == "normal" else None
+            written[f"{name}.{t}"] = write_image(tile_paths[t][name], image, force=force, inputs=inputs,
+                                                 metadata=meta)
+    data = {"udim": tiles, **paths, "name_pattern": "<map>.<UDIM>" + map_suffix(options.bits),
+            "tiles": {str(t): report(r) for t, r in results.items()},
+            "files": {k: os.fspath(v) for k, v in written.items()}}
+    written["report"] = write_bytes_atomic(report_path, (json.dumps(data, indent=2) + "\n").encode(),
+                                           force=force, inputs=inputs)
+    return results, written

@@ -45,7 +45,7 @@ from .projection import MAX_CAGE_SHARE, PROJECTIONS, averaged_directions, cage_p
 from .ao import DEFAULT_AO_RAYS, MAX_AO_RAYS, ORIGIN_LIFT, cosine_directions, mixed_seed
 from .padding import FILL_ALL, MAX_PADDING, pad_map
 from .texels import sample_offsets
-from .uvtiles import tile_layout
+from .uvtiles import tile_layout, udim_tile, udim_tiles
 from ..mesh.geometry import face_normals, repair_normals, vertex_normals
 from ..mesh.tangents.primitive import primitive_tangents
 from .rays import RayScene
@@ -372,19 +372,37 @@ class _Low:
     scene: SceneArrays  # the placed scene before the tile copies (its vertices come first)
 
 
-def _low_scene(low, prims: list[Primitive], cages) -> tuple[_Low, list[str]]:
-    """LOW in world space (:func:`scene_arrays`), UVs of set 0 (set 1 where a primitive has no set 0)
-    moved into tile (0, 0) with copies of the triangles that wrap around its border
-    (:mod:`bumpkit.bake.uvtiles`), and what was done to them (notes)."""
+def _bake_uvs(low, prims: list[Primitive]) -> tuple[SceneArrays, list[Primitive], str]:
+    """LOW placed, with the UVs a bake reads (set 0, set 1 where a primitive has no set 0)."""
     label = _primitives(low, "LOW")[1]
     flat = [dataclasses.replace(p, uvs=p.uvs if p.uvs is not None else p.uvs1) for p in prims]
     sc = _placed(low, flat, label)
     if sc.uvs is None or not np.isfinite(sc.uvs).all():
         raise InputError(f"{label}: UVs contain NaN or Inf")
+    return sc, flat, label
+
+
+def low_udim_tiles(low) -> list[int]:
+    """The UDIM tiles LOW's charts lie in (sorted), or [] when they lie in one tile (one image)."""
+    prims, label = _primitives(low, "LOW")
+    for i, prim in enumerate(prims):
+        validate_primitive(prim, where=_where(label, i, len(prims)))
+    if any(p.uvs is None and p.uvs1 is None for p in prims):
+        return []  # refused (or unwrapped into one tile) by the bake itself
+    sc, _, label = _bake_uvs(low, prims)
+    return udim_tiles(sc.uvs, sc.triangles, label)
+
+
+def _low_scene(low, prims: list[Primitive], cages, udim: int | None = None) -> tuple[_Low, list[str]]:
+    """LOW in world space (:func:`scene_arrays`), UVs of set 0 (set 1 where a primitive has no set 0)
+    moved into tile (0, 0) with copies of the triangles that wrap around its border
+    (:mod:`bumpkit.bake.uvtiles`), or only the charts of UDIM tile ``udim``, and what was done to
+    them (notes)."""
+    sc, flat, label = _bake_uvs(low, prims)
     notes = []
-    layout = tile_layout(sc.uvs, sc.triangles, label)
+    layout = tile_layout(sc.uvs, sc.triangles, label, tile=None if udim is None else udim_tile(udim))
     uvs = np.asarray(sc.uvs, np.float64) - layout.tile
-    if layout.tile != (0, 0):
+    if layout.tile != (0, 0) and udim is None:
         u, v = layout.tile
         notes.append(f"{label}: its UVs lie in the tile u {u} .. {u + 1}, v {v} .. {v + 1}; baked as [0, 1] "
                      "(a repeating sampler reads the same texels)")
@@ -394,6 +412,8 @@ def _low_scene(low, prims: list[Primitive], cages) -> tuple[_Low, list[str]]:
         cage_world = _placed(low, caged, label).positions
     positions, normals, tangents, triangles = sc.positions, sc.normals, sc.tangents, sc.triangles
     placement = sc.triangle_placement
+    if layout.keep is not None:  # one UDIM tile: its charts only
+        triangles, placement = triangles[layout.keep], placement[layout.keep]
     if layout.source.size:
         placement = np.concatenate([placement, placement[layout.source]])
         # whole-tile copies of the triangles that reach past the border, on copies of their vertices
@@ -422,7 +442,7 @@ def _boxes_apart(a: np.ndarray, b: np.ndarray, margin: float) -> bool:
 
 
 def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress=None,
-              threads: int | None = None) -> BakeResult:
+              threads: int | None = None, udim: int | None = None) -> BakeResult:
     """Bake ``high``'s normals, height and occlusion into maps over ``low``'s UV atlas.
 
     Parameters
@@ -436,6 +456,8 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
     progress : callable(done_rows, total_rows), optional: texel rows baked
     threads : threads; default: ``BUMPKIT_THREADS`` if set, else the CPUs this process may use
         (the maps do not depend on it)
+    udim : a UDIM tile number (1001 ...): bake the charts of that tile only, into [0, 1]
+        (:func:`low_udim_tiles` lists a layout's tiles; each tile is padded on its own)
 
     Returns
     -------
@@ -449,7 +471,7 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
         raise InputError("a cage mesh and an automatic cage offset: give one")
     low_prims, cages = prepare_low(low, tangents=opts.tangents, unwrap=opts.unwrap, cage=cage)
     high_prims, high_label = _high_primitives(high)
-    lowa, notes = _low_scene(low, low_prims, cages)
+    lowa, notes = _low_scene(low, low_prims, cages, udim)
     check_uv_depth(lowa.uvs, lowa.triangles, opts.size)
     match = match_groups(placement_names(low), placement_names(high), opts.match,
                          low_suffix=opts.low_suffix, high_suffix=opts.high_suffix)
@@ -480,7 +502,7 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
         placed = whole_high if len(group.high) == n_high else _placed(high, high_prims, high_label, group.high)
         mask = None if single else np.isin(lowa.placement, np.asarray(group.low, np.int64))
         tri = lowa.triangles if mask is None else lowa.triangles[mask]
-        used = slice(None) if mask is None else np.unique(tri)
+        used = slice(None) if mask is None and udim is None else np.unique(tri)
         g_front, g_back = overrides.get(group.name, (None, None))
         front = g_front if g_front is not None else opts.ray_front
         front = float(front) if front is not None else default_ray_distance(lowa.positions[used], placed.positions)

@@ -8,9 +8,9 @@ opposite edge. A bake must fill the texels the renderer will read:
 
 - the *tile* of each UV chart (triangles connected through shared vertices) is the
   unit square holding its area-weighted UV centroid; all charts must share one tile
-  (several tiles are a UDIM layout, baked one image per tile: refused here with the
-  UV range), which is moved to [0, 1] (a whole-tile shift changes no texel a repeating
-  sampler reads);
+  (several tiles are a UDIM layout, baked one image per tile: ``tile_layout(...,
+  tile=(u, v))`` keeps the charts of one tile, :func:`udim_tiles` lists them), which is
+  moved to [0, 1] (a whole-tile shift changes no texel a repeating sampler reads);
 - a triangle reaching past the tile's border gets copies shifted by whole tiles, so
   the part a repeating sampler reads at the opposite edge is baked too (the
   rasteriser clips every copy to the square).
@@ -29,6 +29,20 @@ from ..errors import InputError
 #: copies of border-crossing triangles allowed per triangle of the mesh (a chart repeating
 #: over many tiles is not a layout a bake can fill)
 MAX_WRAP_COPIES = 4
+#: UDIM numbering (REFERENCE.md 11): tile = 1001 + u + 10 v, u in 0..9, v in 0..9 (up to 1100)
+UDIM_FIRST, UDIM_LAST = 1001, 1100
+
+
+def udim_number(u: int, v: int) -> int:
+    return UDIM_FIRST + int(u) + 10 * int(v)
+
+
+def udim_tile(number: int) -> tuple[int, int]:
+    """(u, v) of a UDIM tile number."""
+    if not UDIM_FIRST <= int(number) <= UDIM_LAST:
+        raise InputError(f"UDIM tile {number}: must be in {UDIM_FIRST} .. {UDIM_LAST}")
+    k = int(number) - UDIM_FIRST
+    return (k % 10, k // 10)
 
 
 @dataclass(frozen=True)
@@ -40,11 +54,13 @@ class TileLayout:
     tile : (u, v) whole-tile offset of the charts' tile (subtracted to bake it as [0, 1])
     source : (k,) int64, the original triangle of each triangle copy added
     offsets : (k, 2) float64, the whole-tile shift applied to each copy's UVs (after ``tile``)
+    keep : (m,) bool, the triangles of the charts in the tile (a UDIM tile), or None (all)
     """
 
     tile: tuple[int, int]
     source: np.ndarray
     offsets: np.ndarray
+    keep: np.ndarray | None = None
 
     @property
     def wrapped(self) -> int:
@@ -65,17 +81,8 @@ def charts(triangles: np.ndarray, n_vertices: int) -> np.ndarray:
     return labels[:m]
 
 
-def tile_layout(uvs: np.ndarray, triangles: np.ndarray, where: str = "LOW") -> TileLayout:
-    """The one tile ``uvs`` occupy, and the whole-tile copies of triangles that cross its border.
-
-    Raises
-    ------
-    InputError
-        Charts in different tiles (a UDIM layout), or charts repeating over so many tiles that
-        more than MAX_WRAP_COPIES copies per triangle would be needed.
-    """
-    uv = np.asarray(uvs, np.float64)
-    tri = np.asarray(triangles, np.int64)
+def _chart_tiles(uv: np.ndarray, tri: np.ndarray):
+    """(chart label per triangle, (charts, 2) int64 tile of each chart)."""
     corners = uv[tri]  # (m, 3, 2)
     e1, e2 = corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]
     area = 0.5 * np.abs(e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0])
@@ -89,14 +96,66 @@ def tile_layout(uvs: np.ndarray, triangles: np.ndarray, where: str = "LOW") -> T
                   np.bincount(label, centroid[:, 0], n_charts) / count)
     cv = np.where(weight > 0, np.bincount(label, area * centroid[:, 1], n_charts) / np.maximum(weight, 1e-300),
                   np.bincount(label, centroid[:, 1], n_charts) / count)
-    chart_tile = np.floor(np.stack([cu, cv], 1)).astype(np.int64)
-    tiles, inverse = np.unique(chart_tile, axis=0, return_inverse=True)
+    return label, np.floor(np.stack([cu, cv], 1)).astype(np.int64)
+
+
+def udim_tiles(uvs: np.ndarray, triangles: np.ndarray, where: str = "LOW") -> list[int]:
+    """The UDIM tile numbers of a layout whose charts lie in several tiles, sorted; [] for one tile.
+
+    Raises
+    ------
+    InputError
+        A chart in a tile outside 1001 .. 1100 (negative u or v, u past 9 or v past 9).
+    """
+    _, chart_tile = _chart_tiles(np.asarray(uvs, np.float64), np.asarray(triangles, np.int64))
+    tiles = np.unique(chart_tile, axis=0)
+    if len(tiles) < 2:
+        return []
+    bad = [(int(u), int(v)) for u, v in tiles if not (0 <= u <= 9 and 0 <= v <= 9)]
+    if bad:
+        u, v = bad[0]
+        raise InputError(f"{where}: a UV chart lies in the tile u {u} .. {u + 1}, v {v} .. {v + 1}, outside the "
+                         f"UDIM tiles {UDIM_FIRST} .. {UDIM_LAST} (u and v in 0 .. 10)")
+    return sorted(udim_number(u, v) for u, v in tiles)
+
+
+def tile_layout(uvs: np.ndarray, triangles: np.ndarray, where: str = "LOW", tile=None) -> TileLayout:
+    """The one tile ``uvs`` occupy, and the whole-tile copies of triangles that cross its border;
+    or, with ``tile`` (u, v), the charts of that tile (a UDIM tile) alone.
+
+    Raises
+    ------
+    InputError
+        Charts in different tiles (a UDIM layout) without ``tile``; charts repeating over so many
+        tiles that more than MAX_WRAP_COPIES copies per triangle would be needed; with ``tile``, a
+        chart of it that crosses the tile's border (named by a triangle of it), or no chart there.
+    """
+    uv = np.asarray(uvs, np.float64)
+    tri = np.asarray(triangles, np.int64)
+    corners = uv[tri]
+    label, chart_tile = _chart_tiles(uv, tri)
+    if tile is not None:
+        tile = (int(tile[0]), int(tile[1]))
+        keep = (chart_tile[label] == np.array(tile)).all(axis=1)
+        if not keep.any():
+            raise InputError(f"{where}: no UV chart lies in the tile u {tile[0]} .. {tile[0] + 1}, "
+                             f"v {tile[1]} .. {tile[1] + 1} (UDIM {udim_number(*tile)})")
+        local = corners[keep] - np.array(tile, np.float64)
+        out = (local.min(axis=1) < 0).any(axis=1) | (local.max(axis=1) > 1).any(axis=1)
+        if out.any():
+            t = int(np.flatnonzero(keep)[np.flatnonzero(out)[0]])
+            chart = int(label[t])
+            raise InputError(f"{where}: UV chart {chart} (triangle {t}, {int((label == chart).sum())} triangles) "
+                             f"crosses the border of UDIM tile {udim_number(*tile)}: a UDIM layout needs every "
+                             "chart inside one tile")
+        return TileLayout(tile, np.zeros(0, np.int64), np.zeros((0, 2)), keep)
+    tiles = np.unique(chart_tile, axis=0)
     if len(tiles) > 1:
         lo, hi = uv.min(axis=0), uv.max(axis=0)
         names = ", ".join(f"({u:+d}, {v:+d})" for u, v in tiles[:6]) + (", ..." if len(tiles) > 6 else "")
         raise InputError(f"{where}: its UV charts lie in {len(tiles)} different tiles (u {lo[0]:.4g} .. {hi[0]:.4g}, "
-                         f"v {lo[1]:.4g} .. {hi[1]:.4g}; tiles {names}): a UDIM layout; a bake covers one "
-                         "tile, [0, 1] x [0, 1] or a whole-tile shift of it")
+                         f"v {lo[1]:.4g} .. {hi[1]:.4g}; tiles {names}): a UDIM layout; bake it one "
+                         "tile at a time")
     tile = (int(tiles[0][0]), int(tiles[0][1]))
     local = corners - np.array(tile, np.float64)
     lo_t = np.floor(local.min(axis=1)).astype(np.int64)  # (m, 2) lowest tile each triangle reaches

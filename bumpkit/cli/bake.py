@@ -227,6 +227,15 @@ def run_high_bake(args) -> int:
                                      write_cage=args.write_cage)
     finally:
         progress.close()
+    if isinstance(result, dict):  # a UDIM layout: one image per tile and map
+        for tile, r in result.items():
+            for line in r.warnings:
+                print(f"bumpkit: warning: UDIM {tile}: {line}", file=sys.stderr)
+            print(f"bumpkit: UDIM {tile}: {r.rays / 1e6:.2f} M rays, {r.missed_texels} texels missed, rays front "
+                  f"{r.ray_front:.4g}, back {r.ray_back:.4g} [{r.seconds:.1f} s]", file=sys.stderr)
+        print(f"wrote {args.output}/ ({len(written) - 1} maps of the UDIM tiles {', '.join(map(str, result))}, "
+              f"{written['report'].name}; {options.size}x{options.size} each)", file=sys.stderr)
+        return 0
     for line in result.warnings:
         hint = " (--ray-front/--ray-back)" if "ray distances" in line else ""
         print(f"bumpkit: warning: {line}{hint}", file=sys.stderr)
