@@ -181,12 +181,12 @@ def cross_cube() -> Primitive:
                      name="cube")
 
 
-def hard_cube(level=16, scale=1.002) -> Primitive:
-    """The same cube, slightly larger, each face a level x level grid with the face's own normal:
-    the hard-edged high-poly a smoothed low-poly cube is baked from."""
-    pos, nrm, tris = [], [], []
-    g = np.linspace(-1, 1, level + 1)
+def _cube_grid(g):
+    """Each cube face a grid over the coordinates ``g`` (in [-1, 1]): (k, 3) float64 points on the
+    unit cube, (k, 3) their face's normal, (t, 3) triangles counter-clockwise seen from outside."""
+    level = len(g) - 1
     a, b = np.meshgrid(g, g, indexing="ij")
+    pos, nrm, tris = [], [], []
     for (na, ns), (ua, us), (va, vs), _ in _cube_faces():
         p = np.zeros((level + 1, level + 1, 3))
         p[..., na] = ns
@@ -201,11 +201,18 @@ def hard_cube(level=16, scale=1.002) -> Primitive:
         # counter-clockwise seen from outside: flip where the (u, v) frame is left-handed about n
         if np.dot(np.cross(np.eye(3)[ua] * us, np.eye(3)[va] * vs), n) < 0:
             t = t[:, [0, 2, 1]]
-        pos.append(p.reshape(-1, 3) * scale)
+        pos.append(p.reshape(-1, 3))
         nrm.append(np.tile(n, ((level + 1) ** 2, 1)))
         tris.append(t)
-    return Primitive(positions=np.concatenate(pos).astype(np.float32), triangles=np.concatenate(tris).astype(np.int32),
-                     normals=np.concatenate(nrm).astype(np.float32), name="hard cube")
+    return np.concatenate(pos), np.concatenate(nrm), np.concatenate(tris)
+
+
+def hard_cube(level=16, scale=1.002) -> Primitive:
+    """The same cube, slightly larger, each face a level x level grid with the face's own normal:
+    the hard-edged high-poly a smoothed low-poly cube is baked from."""
+    pos, nrm, tris = _cube_grid(np.linspace(-1, 1, level + 1))
+    return Primitive(positions=(pos * scale).astype(np.float32), triangles=tris.astype(np.int32),
+                     normals=nrm.astype(np.float32), name="hard cube")
 
 
 def hard_low_cube() -> Primitive:
@@ -236,31 +243,13 @@ def rounded_cube(radius=0.2, half=1.0, level=24):
     [-(half - radius), half - radius]^3; normals the exact ones (from the inner box's nearest
     point). Returns the Primitive (a closed surface)."""
     g = np.linspace(-1, 1, level + 1)
-    # denser towards the edges, where the rounding is
-    g = np.sign(g) * np.abs(g) ** 0.5
-    a, b = np.meshgrid(g, g, indexing="ij")
-    pos, tris = [], []
-    count = 0
-    for (na, ns), (ua, us), (va, vs), _ in _cube_faces():
-        p = np.zeros((level + 1, level + 1, 3))
-        p[..., na] = ns
-        p[..., ua] = us * a
-        p[..., va] = vs * b
-        n = np.zeros(3)
-        n[na] = ns
-        idx = np.arange((level + 1) ** 2).reshape(level + 1, level + 1) + count
-        q0, q1, q2, q3 = idx[:-1, :-1], idx[1:, :-1], idx[1:, 1:], idx[:-1, 1:]
-        t = np.concatenate([np.stack([q0, q1, q2], -1).reshape(-1, 3), np.stack([q0, q2, q3], -1).reshape(-1, 3)])
-        if np.dot(np.cross(np.eye(3)[ua] * us, np.eye(3)[va] * vs), n) < 0:
-            t = t[:, [0, 2, 1]]
-        pos.append(p.reshape(-1, 3))
-        tris.append(t)
-        count += (level + 1) ** 2
-    p = np.concatenate(pos) * half
+    g = np.sign(g) * np.abs(g) ** 0.5  # denser towards the edges, where the rounding is
+    p, _, tris = _cube_grid(g)
+    p = p * half
     inner = half - radius
     core = np.clip(p, -inner, inner)
     d = p - core
     d /= np.linalg.norm(d, axis=1, keepdims=True)
     q = core + radius * d
-    return Primitive(positions=q.astype(np.float32), triangles=np.concatenate(tris).astype(np.int32),
+    return Primitive(positions=q.astype(np.float32), triangles=tris.astype(np.int32),
                      normals=d.astype(np.float32), name="rounded cube")
