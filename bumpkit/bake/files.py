@@ -27,10 +27,15 @@ from ..io.mapmeta import KEY, encode_record, png_with_text
 from ..io.meshio import load_mesh
 from ..io.outputs import check_output, write_bytes_atomic
 from ..maps.normalmap import encode_normals
+from ..render.textures import linear_to_srgb
 from .highpoly import DEFAULTS, BakeOptions, BakeResult, bake_maps, low_udim_tiles
 
 #: file stem of each map in the output directory
-MAP_FILES = {"normal": "normal", "object-normal": "object_normal", "ao": "ao", "height": "height"}
+MAP_FILES = {"normal": "normal", "object-normal": "object_normal", "ao": "ao", "height": "height",
+             "curvature": "curvature", "thickness": "thickness", "position": "position",
+             "bent-normal": "bent_normal", "id": "id", "vertex-color": "vertex_color"}
+#: maps written with at least 16 bits (a position map's 8 bits are 1/255 of the box)
+MIN_BITS = {"position": 16}
 REPORT_FILE = "bake.json"
 
 
@@ -69,6 +74,15 @@ def map_images(result: BakeResult, bits: int | None = None) -> dict[str, np.ndar
         out["object-normal"] = encode_normals(result.object_normal, bits)
     if result.ao is not None:
         out["ao"] = _quantise(np.clip(result.ao, 0.0, 1.0), bits)
+    for name, values in result.extra.items():
+        b = max(bits, MIN_BITS.get(name, 8))
+        if name == "bent-normal":
+            out[name] = encode_normals(values, b)
+        elif name == "vertex-color" and b != 32:
+            # COLOR_0 is linear; a colour texture is sRGB
+            out[name] = _quantise(np.clip(linear_to_srgb(np.clip(values, 0.0, 1.0)), 0.0, 1.0), b)
+        else:
+            out[name] = _quantise(np.clip(values, 0.0, 1.0), b)
     if result.height is not None:
         if bits == 32:
             out["height"] = result.height.astype(np.float32)
@@ -101,6 +115,8 @@ def report(result: BakeResult, **extra) -> dict:
         "object_normal_space": result.object_space if "object-normal" in o.maps else None,
         "projection": o.projection, "cage_offset": o.cage_offset, "cage_share": o.cage_share,
         "groups": list(result.groups),
+        "position_box": result.position_box, "curvature_distance": result.curvature_distance,
+        "thickness_distance": result.thickness_distance, "id_parts": list(result.id_parts) or None,
         "seconds": round(result.seconds, 3), "warnings": list(result.warnings), "notes": list(result.notes),
         **extra,
     }

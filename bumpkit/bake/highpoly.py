@@ -50,7 +50,20 @@ from ..mesh.geometry import face_normals, repair_normals, vertex_normals
 from ..mesh.tangents.primitive import primitive_tangents
 from .rays import RayScene
 
-MAPS = ("normal", "ao", "height", "object-normal")
+MAPS = ("normal", "ao", "height", "object-normal", "curvature", "thickness", "position", "bent-normal", "id",
+        "vertex-color")
+#: maps read from HIGH's vertices at the hit (interpolated attributes), in their channel order
+ATTRIBUTE_MAPS = ("position", "curvature", "id", "vertex-color")
+#: maps of three channels (the rest have one)
+VECTOR_MAPS = ("normal", "object-normal", "position", "bent-normal", "id", "vertex-color")
+#: the value of every map where nothing was baked (before padding fills it)
+BACKGROUNDS = {"normal": [0.0, 0.0, 1.0], "object-normal": [0.0, 0.0, 1.0], "height": [0.0], "ao": [1.0],
+               "curvature": [0.5], "thickness": [0.0], "position": [0.0, 0.0, 0.0], "bent-normal": [0.0, 0.0, 1.0],
+               "id": [0.0, 0.0, 0.0], "vertex-color": [0.0, 0.0, 0.0]}
+#: default curvature scale: this share of HIGH's bounding-box diagonal
+CURVATURE_DIAGONAL_SHARE = 0.01
+#: the golden-ratio hue step of the ID map's colours
+ID_HUE_STEP = 0.6180339887498949
 TANGENT_METHODS = ("mikktspace", "lengyel", "file")
 MAX_SIZE = 8192
 MAX_SAMPLES = 64
@@ -100,6 +113,9 @@ class BakeOptions:
         one named part)
     low_suffix, high_suffix : the name suffixes groups strip (None: _low/_lo and _high/_hi)
     group_rays : ((base name, front, back or None), ...): ray distances of single groups
+    curvature_distance : ``curvature`` maps mean curvature H to 0.5 + 0.5 clip(H d, -1, 1) with this d
+        (a sphere of radius d is white); None: CURVATURE_DIAGONAL_SHARE of HIGH's diagonal
+    thickness_distance : ``thickness`` rays' length, the map's 1; None: the AO distance
     """
 
     maps: tuple = ("normal",)
@@ -123,6 +139,8 @@ class BakeOptions:
     low_suffix: str | None = None
     high_suffix: str | None = None
     group_rays: tuple = ()
+    curvature_distance: float | None = None
+    thickness_distance: float | None = None
 
 
 DEFAULTS = BakeOptions()
@@ -149,6 +167,11 @@ class BakeResult:
         it) or "world" (LOW's primitives placed by different matrices: the scene's space)
     groups : one dict per bake group: name, low and high part names, texels, missed_texels, rays,
         missed_rays, ray_front, ray_back
+    extra : the other maps by name ("curvature", "thickness", "position", "bent-normal", "id",
+        "vertex-color"): (H, W) or (H, W, 3) float32 in [0, 1] (bent-normal: unit tangent-space vectors)
+    position_box : (2, 3) the world-space box ``position`` is normalised to (HIGH's bounds)
+    curvature_distance, thickness_distance : the scales the two maps were made with
+    id_parts : the ID map's parts (HIGH material or placement names), colour k for part k
     cage : LOW's primitives with the automatic cage's positions (in their own space), or None
     """
 
@@ -174,6 +197,11 @@ class BakeResult:
     object_space: str = "LOW"
     groups: list = field(default_factory=list)
     cage: list | None = None
+    extra: dict = field(default_factory=dict)
+    position_box: list | None = None
+    curvature_distance: float | None = None
+    thickness_distance: float | None = None
+    id_parts: list = field(default_factory=list)
 
     @property
     def height_range(self) -> tuple[float, float]:
@@ -208,7 +236,7 @@ def _check_options(o: BakeOptions) -> BakeOptions:
         raise InputError(f"normal-map convention {o.convention!r}: choose from {', '.join(GREEN_SIGN)}")
     if o.tangents not in TANGENT_METHODS:
         raise InputError(f"tangent method {o.tangents!r}: choose from {', '.join(TANGENT_METHODS)}")
-    for name in ("ray_front", "ray_back", "ao_distance"):
+    for name in ("ray_front", "ray_back", "ao_distance", "curvature_distance", "thickness_distance"):
         value = getattr(o, name)
         if value is not None and not (np.isfinite(value) and value > 0):
             raise InputError(f"bake {name} {value!r}: must be a finite distance > 0")
@@ -486,8 +514,11 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
                          f"(groups: {', '.join(repr(g.name) for g in match.groups) or 'one, unnamed'})")
     workers = int(threads or 0)  # 0: the C kernels choose (bumpkit/csrc/bk.h)
     size = opts.size
-    widths = [3 if name in ("normal", "object-normal") else 1 for name in opts.maps]
-    at = dict(zip(opts.maps, np.cumsum([0] + widths[:-1]).tolist()))
+    # channels: the maps in their order, those read from HIGH's vertices last (one block for the C)
+    layout = [m for m in opts.maps if m not in ATTRIBUTE_MAPS] + [m for m in ATTRIBUTE_MAPS if m in opts.maps]
+    widths = [3 if name in VECTOR_MAPS else 1 for name in layout]
+    at = dict(zip(layout, np.cumsum([0] + widths[:-1]).tolist()))
+    whole_high_bounds = None
     single = len(match.groups) == 1 and len(match.groups[0].low) == len(lowa.scene.placements)
     totals = {"rays": 0, "traced": 0, "missed": 0, "overlap": 0}
     image = hits = covered = None
@@ -495,8 +526,13 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
     whole_high = _placed(high, high_prims, high_label)
     n_high = len(whole_high.placements)
     hp = whole_high.positions
-    ao_distance = (float(opts.ao_distance) if opts.ao_distance is not None
-                   else AO_DIAGONAL_SHARE * (float(np.linalg.norm(hp.max(0) - hp.min(0))) or 1.0))
+    hi_diag = float(np.linalg.norm(hp.max(0) - hp.min(0))) or 1.0
+    ao_distance = float(opts.ao_distance) if opts.ao_distance is not None else AO_DIAGONAL_SHARE * hi_diag
+    thickness_distance = float(opts.thickness_distance) if opts.thickness_distance is not None else ao_distance
+    curvature_distance = (float(opts.curvature_distance) if opts.curvature_distance is not None
+                          else CURVATURE_DIAGONAL_SHARE * hi_diag)
+    id_of_placement, id_parts = _id_parts(high, high_prims, whole_high) if "id" in opts.maps else (None, [])
+    whole_high_bounds = whole_high.bounds
     cage_world = None if lowa.cage is None else lowa.cage
     for gi, group in enumerate(match.groups):
         placed = whole_high if len(group.high) == n_high else _placed(high, high_prims, high_label, group.high)
@@ -524,9 +560,14 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
             cage_world[used] = cage_positions(p, lowa.normals[used] if directions is None else directions[used],
                                               offset, where=_primitives(low, "LOW")[1])
             g_cage = cage_world
+        attributes = _high_attributes(opts, layout, placed, high_label,
+                                      None if id_of_placement is None else
+                                      id_of_placement[np.asarray(group.high if len(group.high) < n_high
+                                                                 else range(n_high), np.int64)])
         traced = _trace_group(placed, lowa, tri, lowa.face_normals if mask is None else lowa.face_normals[mask],
                               opts, at, sum(widths), front, back, ao_distance, directions, g_cage, workers,
-                              progress if len(match.groups) == 1 else None)
+                              progress if len(match.groups) == 1 else None, attributes=attributes,
+                              thickness_distance=thickness_distance)
         g_image, g_hits, g_covered, stats = traced
         for k in totals:
             totals[k] += stats[k]
@@ -562,11 +603,18 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
         back_n = block.astype(np.float64) @ lowa.linear
         back_n /= np.maximum(np.linalg.norm(back_n, axis=1, keepdims=True), 1e-30)
         image[np.flatnonzero(baked), c:c + 3] = back_n.astype(np.float32)
-    backgrounds = {"normal": [0.0, 0.0, 1.0], "object-normal": [0.0, 0.0, 1.0], "height": [0.0], "ao": [1.0]}
+    if "position" in want:
+        c = at["position"]
+        lo, hi = whole_high_bounds
+        span = np.where(hi > lo, hi - lo, 1.0)
+        image[:, c:c + 3] = np.clip((image[:, c:c + 3] - lo) / span, 0.0, 1.0)
+    if "curvature" in want:
+        c = at["curvature"]
+        image[:, c] = 0.5 + 0.5 * np.clip(image[:, c].astype(np.float64) * curvature_distance, -1.0, 1.0)
     padded = pad_map(image.reshape(size, size, -1), baked2, opts.padding,
-                     np.array([b for name in opts.maps for b in backgrounds[name]], np.float32), in_place=True)
+                     np.array([b for name in layout for b in BACKGROUNDS[name]], np.float32), in_place=True)
     maps = {}
-    for name, width in zip(opts.maps, widths):
+    for name, width in zip(layout, widths):
         c = at[name]
         maps[name] = np.ascontiguousarray(padded[..., c:c + width] if width == 3 else padded[..., c])
     missed_texels = int((covered & ~baked).sum())
@@ -576,7 +624,12 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
                         rays=totals["rays"], traced_rays=totals["traced"], missed_rays=totals["missed"],
                         missed_texels=missed_texels, overlapping_texels=totals["overlap"],
                         notes=notes + match.notes, object_space="LOW" if lowa.linear is not None else "world",
-                        groups=groups if len(groups) > 1 or groups[0]["name"] else [])
+                        groups=groups if len(groups) > 1 or groups[0]["name"] else [],
+                        extra={k: v for k, v in maps.items() if k not in ("normal", "object-normal", "height", "ao")},
+                        position_box=whole_high_bounds.tolist() if "position" in want else None,
+                        curvature_distance=curvature_distance if "curvature" in want else None,
+                        thickness_distance=thickness_distance if "thickness" in want else None,
+                        id_parts=id_parts)
     result.warnings.extend(match.warnings)
     if cage_world is not None and cage is None:
         result.cage = _object_space_cage(low_prims, lowa, cage_world)
@@ -601,7 +654,7 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
 
 def _trace_group(high: SceneArrays, lowa: _Low, triangles, face_normals_, opts: BakeOptions, at: dict,
                  channels: int, front: float, back: float, ao_distance: float, directions, cage, workers: int,
-                 progress):
+                 progress, attributes=None, thickness_distance: float = 0.0):
     """One bake group's rays: LOW's ``triangles`` against ``high`` only, every map in one
     (size, size, channels) image; AO rays see ``high`` only too. Returns (image, hits, covered, counts)."""
     hp, ht, hn = high.positions, high.triangles, high.normals
@@ -617,10 +670,17 @@ def _trace_group(high: SceneArrays, lowa: _Low, triangles, face_normals_, opts: 
     stats = {"rays": 0, "traced": 0, "missed": 0, "overlap": 0}
     offsets = np.ascontiguousarray(sample_offsets(opts.samples), np.float64)
     uvs = np.ascontiguousarray(lowa.uvs, np.float64)
+    hemisphere = want & {"ao", "thickness", "bent-normal"}
     occlusion = ({"high_positions": hp, "ao_dirs": np.ascontiguousarray(cosine_directions(ao_rays)),
                   "ao_distance": ao_distance, "ao_lift": ORIGIN_LIFT * ao_distance,
-                  "ao_seed": mixed_seed(opts.seed)} if "ao" in want else {})
+                  "ao_seed": mixed_seed(opts.seed)} if hemisphere else {})
     extra = {"directions": np.ascontiguousarray(directions, np.float32)} if directions is not None else {}
+    if attributes is not None:
+        extra.update(attributes=attributes, attributes_at=min(at[m] for m in ATTRIBUTE_MAPS if m in at))
+    if "thickness" in want:
+        extra.update(thickness_at=at["thickness"], thickness_distance=thickness_distance)
+    if "bent-normal" in want:
+        extra["bent_at"] = at["bent-normal"]
     triangles = np.ascontiguousarray(triangles, np.int64)
     face_normals_ = np.ascontiguousarray(face_normals_, np.float32)
     for r0 in range(0, size, TRACE_ROWS):
@@ -639,8 +699,7 @@ def _trace_group(high: SceneArrays, lowa: _Low, triangles, face_normals_, opts: 
         stats["missed"] += missed
         stats["overlap"] += overlap
         report(progress, min(size, r0 + TRACE_ROWS), size)
-    if "ao" in want:
-        stats["traced"] += int(hits.sum()) * ao_rays  # every sample that hit traced them
+    stats["traced"] += int(hits.sum()) * ao_rays * len(hemisphere)  # every sample that hit traced them
     return image, hits, covered, stats
 
 
@@ -660,3 +719,48 @@ def _object_space_cage(low_prims: list[Primitive], lowa: _Low, cage_world: np.nd
         local = block @ m[:3, :3].T + m[:3, 3]
         out[inst.primitive] = dataclasses.replace(out[inst.primitive], positions=local.astype(np.float32))
     return out
+
+
+def _id_parts(high, high_prims: list[Primitive], scene: SceneArrays) -> tuple[np.ndarray, list[str]]:
+    """The ID map's part of every HIGH placement: its material where HIGH's primitives have more
+    than one, else the placement itself. Returns ((placements,) int64 part index, part names)."""
+    materials = [high_prims[p.primitive].material for p in scene.placements]
+    keys = [m if isinstance(m, (int, np.integer)) or m is None else (getattr(m, "name", "") or id(m))
+            for m in materials]
+    names = placement_names(high)
+    if len(set(keys)) > 1:
+        order = list(dict.fromkeys(keys))
+        return (np.array([order.index(k) for k in keys], np.int64),
+                [f"material {k}" if not isinstance(k, str) else k for k in order])
+    return np.arange(len(scene.placements), dtype=np.int64), [n or f"part {i}" for i, n in enumerate(names)]
+
+
+def id_colours(k: int) -> np.ndarray:
+    """(k, 3) float32: the ID map's colour of part i, HSV(frac(i ID_HUE_STEP), 0.65, 0.95) as RGB
+    (stored as is, not colour-managed)."""
+    import colorsys
+
+    return np.array([colorsys.hsv_to_rgb((i * ID_HUE_STEP) % 1.0, 0.65, 0.95) for i in range(k)],
+                    np.float32).reshape(-1, 3)
+
+
+def _high_attributes(opts: BakeOptions, layout: list, placed: SceneArrays, label: str, parts) -> np.ndarray | None:
+    """(nh, k) float32 HIGH vertex attributes of the maps read at the hit, in channel order, or None."""
+    from ..mesh.curvature import mean_curvature
+
+    columns = []
+    for name in (m for m in ATTRIBUTE_MAPS if m in layout):
+        if name == "position":
+            columns.append(placed.positions)
+        elif name == "curvature":
+            columns.append(mean_curvature(placed.positions, placed.triangles, placed.normals)[:, None])
+        elif name == "id":
+            per_vertex = np.repeat(parts, np.diff(placed.vertex_offsets))
+            columns.append(id_colours(int(parts.max()) + 1)[per_vertex])
+        else:
+            if placed.colors is None:
+                raise InputError(f"{label}: has no vertex colours (COLOR_0) to transfer (vertex-color map)")
+            columns.append(placed.colors[:, :3])
+    if not columns:
+        return None
+    return np.ascontiguousarray(np.concatenate(columns, axis=1), np.float32)

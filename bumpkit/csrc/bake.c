@@ -20,9 +20,11 @@
 
 /* ---- tracing -------------------------------------------------------------------- */
 
+#define ATTR_MAX 16 /* interpolated HIGH vertex attributes per texel, at most */
+
 /* one texel's sums, over its samples in pass order */
 typedef struct {
-    double normal[3], object[3], height, ao;
+    double normal[3], object[3], height, ao, thick, bent[3], attr[ATTR_MAX];
     int32_t hits;
     bool covered;
 } texel_sum;
@@ -55,6 +57,9 @@ typedef struct {
     int ao_rays;
     float ao_distance, ao_lift;   /* ray length; how far the origin is lifted off the hit */
     uint64_t ao_seed;             /* the seed, mixed (ao.py) */
+    const float *attr;            /* (nh, attr_k) HIGH vertex attributes interpolated at the hit, or NULL */
+    int64_t attr_k, attr_at, thick_at, bent_at; /* their channels (attr_k of them); thickness; bent normal */
+    float thick_distance;         /* thickness rays' length (the map's 1) */
     int32_t *hits;                /* (hw,): samples that hit */
     bool *covered;                /* (hw,): texels with a sample inside a chart */
     trace_scratch *scratch;       /* one per worker */
@@ -129,10 +134,17 @@ static double hash_unit(uint64_t key, uint64_t seed)
     return (double)(z >> 11) / 9007199254740992.0; /* 2^53 */
 }
 
-/* Ambient occlusion at the hit (ao.py): the fixed cosine-weighted directions about the
- * shading normal n, rotated about it by the key's hashed angle, traced from the hit point
- * lifted along the triangle's geometric normal; the share that travels ao_distance free. */
-static float occlusion(const trace_args *A, const int32_t *hc, const float *hb, const float *n_high, uint64_t key)
+/* The hemisphere rays of ao.py at the hit: the origin (the hit point lifted along the
+ * triangle's geometric normal, facing side * n_high) and a basis (t, bt, n) about
+ * n = side * n_high (Duff et al. 2017) turned about it by the key's hashed angle. side: +1
+ * outwards (occlusion, bent normal), -1 inwards (thickness). */
+typedef struct {
+    float o[3];
+    double t[3], bt[3], n[3];
+} hemisphere;
+
+static hemisphere hemisphere_at(const trace_args *A, const int32_t *hc, const float *hb, const float *n_high,
+                                uint64_t key, double side)
 {
     const float *p0 = A->high_pos + 3 * (int64_t)hc[0], *p1 = A->high_pos + 3 * (int64_t)hc[1],
                 *p2 = A->high_pos + 3 * (int64_t)hc[2];
@@ -143,38 +155,88 @@ static float occlusion(const trace_args *A, const int32_t *hc, const float *hb, 
         e2[j] = p2[j] - p0[j];
     }
     cross3(e1, e2, g);
-    double geo[3] = {g[0], g[1], g[2]}, n[3] = {n_high[0], n_high[1], n_high[2]};
+    hemisphere H;
+    double geo[3] = {g[0], g[1], g[2]};
+    double *n = H.n;
+    for (int j = 0; j < 3; j++)
+        n[j] = side * n_high[j];
     double gl = sqrt(geo[0] * geo[0] + geo[1] * geo[1] + geo[2] * geo[2]);
     gl = gl > 1e-30 ? gl : 1e-30;
     double flip = geo[0] * n[0] + geo[1] * n[1] + geo[2] * n[2] < 0.0 ? -1.0 : 1.0;
     for (int j = 0; j < 3; j++)
         geo[j] *= flip / gl;
-    /* a basis about n (Duff et al. 2017), turned by the key's angle */
     const double sign = n[2] >= 0.0 ? 1.0 : -1.0, a = -1.0 / (sign + n[2]), b = n[0] * n[1] * a;
     const double t0[3] = {1.0 + sign * n[0] * n[0] * a, sign * b, -sign * n[0]};
     const double s0[3] = {b, sign + n[1] * n[1] * a, -n[1]};
     const double angle = 2.0 * 3.14159265358979323846 * hash_unit(key, A->ao_seed);
     const double c = cos(angle), s = sin(angle);
-    double t[3], bt[3];
     for (int j = 0; j < 3; j++) {
-        t[j] = c * t0[j] + s * s0[j];
-        bt[j] = -s * t0[j] + c * s0[j];
+        H.t[j] = c * t0[j] + s * s0[j];
+        H.bt[j] = -s * t0[j] + c * s0[j];
     }
     const double lift = A->ao_lift;
-    const float o[3] = {(float)(point[0] + lift * geo[0]), (float)(point[1] + lift * geo[1]),
-                        (float)(point[2] + lift * geo[2])};
+    for (int j = 0; j < 3; j++)
+        H.o[j] = (float)(point[j] + lift * geo[j]);
+    return H;
+}
+
+/* ray k of the hemisphere */
+static void hemisphere_dir(const trace_args *A, const hemisphere *H, int k, float *dir)
+{
+    const double *l = A->ao_dirs[k];
+    for (int j = 0; j < 3; j++)
+        dir[j] = (float)(l[0] * H->t[j] + l[1] * H->bt[j] + l[2] * H->n[j]);
+}
+
+/* Ambient occlusion at the hit (ao.py): the share of the hemisphere rays that travel
+ * ao_distance free. */
+static float occlusion(const trace_args *A, const int32_t *hc, const float *hb, const float *n_high, uint64_t key)
+{
+    const hemisphere H = hemisphere_at(A, hc, hb, n_high, key, 1.0);
     float dirs[64][3];
     int blocked = 0;
     for (int k = 0; k < A->ao_rays; k += 64) {
         const int m = A->ao_rays - k < 64 ? A->ao_rays - k : 64;
-        for (int r = 0; r < m; r++) {
-            const double *l = A->ao_dirs[k + r];
-            for (int j = 0; j < 3; j++)
-                dirs[r][j] = (float)(l[0] * t[j] + l[1] * bt[j] + l[2] * n[j]);
-        }
-        blocked += bk_occluded_from(A->scene, o, m, (const float (*)[3])dirs, A->ao_distance);
+        for (int r = 0; r < m; r++)
+            hemisphere_dir(A, &H, k + r, dirs[r]);
+        blocked += bk_occluded_from(A->scene, H.o, m, (const float (*)[3])dirs, A->ao_distance);
     }
     return 1.0f - (float)blocked / (float)A->ao_rays;
+}
+
+/* Bent normal at the hit: the mean of the hemisphere rays that travel ao_distance free
+ * (world space, unit), or n_high where every ray is blocked. */
+static void bent_normal(const trace_args *A, const int32_t *hc, const float *hb, const float *n_high, uint64_t key,
+                        float *out)
+{
+    const hemisphere H = hemisphere_at(A, hc, hb, n_high, key, 1.0);
+    double sum[3] = {0.0, 0.0, 0.0};
+    for (int k = 0; k < A->ao_rays; k++) {
+        float d[3];
+        hemisphere_dir(A, &H, k, d);
+        if (!bk_occluded_from(A->scene, H.o, 1, (const float (*)[3])d, A->ao_distance))
+            for (int j = 0; j < 3; j++)
+                sum[j] += d[j];
+    }
+    double len = sqrt(sum[0] * sum[0] + sum[1] * sum[1] + sum[2] * sum[2]);
+    for (int j = 0; j < 3; j++)
+        out[j] = len > 1e-12 ? (float)(sum[j] / len) : n_high[j];
+}
+
+/* Thickness at the hit: the mean distance, along the hemisphere rays about -n_high, to the
+ * HIGH's own far side, each capped at thick_distance, as a share of thick_distance. */
+static double thickness(const trace_args *A, const int32_t *hc, const float *hb, const float *n_high, uint64_t key)
+{
+    const hemisphere H = hemisphere_at(A, hc, hb, n_high, key, -1.0);
+    const float D = A->thick_distance;
+    double sum = 0.0;
+    for (int k = 0; k < A->ao_rays; k++) {
+        float d[3];
+        hemisphere_dir(A, &H, k, d);
+        bk_line_hit h = bk_first_hit(A->scene, H.o, d, D);
+        sum += h.triangle >= 0 && h.t < D ? h.t : D;
+    }
+    return sum / ((double)A->ao_rays * D);
 }
 
 /* the hit's normal into the texel's sums (or the sample counted as missed) */
@@ -205,9 +267,24 @@ static void finish(const trace_args *A, texel_sum *T, const sample *S, bk_line_h
     for (int j = 0; j < 3; j++)
         T->object[j] += n[j];
     T->height += h.t;
+    const uint64_t key = (uint64_t)(S->slot % A->hw) * (uint64_t)A->passes + (uint64_t)(S->slot / A->hw);
     if (A->ao_at >= 0)
-        T->ao += occlusion(A, hc, hb, n, (uint64_t)(S->slot % A->hw) * (uint64_t)A->passes +
-                                             (uint64_t)(S->slot / A->hw));
+        T->ao += occlusion(A, hc, hb, n, key);
+    if (A->thick_at >= 0)
+        T->thick += thickness(A, hc, hb, n, key);
+    if (A->bent_at >= 0) {
+        float bent[3], xyz[3];
+        bent_normal(A, hc, hb, n, key, bent);
+        encode(bent, S->f + 3, S->f + 6, A->green, xyz);
+        for (int j = 0; j < 3; j++)
+            T->bent[j] += xyz[j];
+    }
+    if (A->attr != NULL) {
+        const float *a0 = A->attr + A->attr_k * hc[0], *a1 = A->attr + A->attr_k * hc[1],
+                    *a2 = A->attr + A->attr_k * hc[2];
+        for (int64_t j = 0; j < A->attr_k; j++)
+            T->attr[j] += (double)(a0[j] * hb[0] + a1[j] * hb[1] + a2[j] * hb[2]);
+    }
 }
 
 /* a unit vector, or (0, 0, 1) for a texel nothing hit */
@@ -354,6 +431,12 @@ static int trace_task(void *ctx, int64_t task, int worker)
             px[A->height_at] = (float)(T->height / (T->hits > 0 ? T->hits : 1));
         if (A->ao_at >= 0)
             px[A->ao_at] = T->hits > 0 ? (float)(T->ao / T->hits) : 1.0f;
+        if (A->thick_at >= 0)
+            px[A->thick_at] = T->hits > 0 ? (float)(T->thick / T->hits) : 0.0f;
+        if (A->bent_at >= 0)
+            put_unit(px + A->bent_at, T->bent, T->hits);
+        for (int64_t j = 0; A->attr != NULL && j < A->attr_k; j++)
+            px[A->attr_at + j] = T->hits > 0 ? (float)(T->attr[j] / T->hits) : 0.0f;
     }
     A->counts[4 * task] = samples;
     A->counts[4 * task + 1] = missed;
@@ -365,7 +448,8 @@ static int trace_task(void *ctx, int64_t task, int worker)
 /* bake_trace(scene, frame, low_triangles, face_normals, uv, offsets, high_normals,
  *            high_triangles, *, rows=(0, H), front, back, green, cage=None, image,
  *            channels=(normal, object, height, ao), hits, covered, high_positions=None,
- *            ao_dirs=None, ao_distance=0, ao_lift=0, ao_seed=0, threads=0, directions=None)
+ *            ao_dirs=None, ao_distance=0, ao_lift=0, ao_seed=0, threads=0, directions=None,
+ *            attributes=None, attributes_at=-1, thickness_at=-1, thickness_distance=0, bent_at=-1)
  *     -> (samples, missed, overlapping, rays)
  *   in: frame (nv, 10) f32; low_triangles (m, 3) i64; face_normals (m, 3) f32; uv (nv, 2)
  *       f64 (v up); offsets (s, 2) f64, the sub-texel samples (x, y); high_normals (nh, 3)
@@ -375,7 +459,11 @@ static int trace_task(void *ctx, int64_t task, int worker)
  *       high_positions (nh, 3) f32 (the scene's), ao_dirs (r, 3) f64 about +z, the ray
  *       length, how far origins are lifted off the surface, and the seed as ao.py mixes it;
  *       directions (nv, 3) f32, the rays' directions at the vertices (interpolated and
- *       normalised per sample; default: the frame's normal)
+ *       normalised per sample; default: the frame's normal); attributes (nh, k) f32, k <= 16,
+ *       HIGH vertex attributes whose interpolation at the hit goes into channels
+ *       attributes_at .. + k; thickness_at, bent_at: the thickness and the tangent-space bent
+ *       normal's channels (they use the occlusion inputs: its rays, seed and, for the bent
+ *       normal, its distance; thickness_distance the thickness rays' length)
  *   out (the rows' texels): image (H, W, c) f32, the average of each map ((0, 0, 1), 0
  *       and 1 where nothing hit); hits (H, W) i32; covered (H, W) bool
  *   returns the samples inside a chart, those of them that missed, the texels whose first
@@ -385,17 +473,20 @@ static PyObject *py_bake_trace(PyObject *self, PyObject *args, PyObject *kwargs)
     static char *kwlist[] = {"scene", "frame", "low_triangles", "face_normals", "uv", "offsets",
                              "high_normals", "high_triangles", "rows", "front", "back", "green", "cage",
                              "image", "channels", "hits", "covered", "high_positions", "ao_dirs",
-                             "ao_distance", "ao_lift", "ao_seed", "threads", "directions", NULL};
+                             "ao_distance", "ao_lift", "ao_seed", "threads", "directions", "attributes", "attributes_at",
+                             "thickness_at", "thickness_distance", "bent_at", NULL};
     PyObject *o_scene, *o_frame, *o_lt, *o_fn, *o_uv, *o_off, *o_hn, *o_ht, *o_cage = Py_None;
-    PyObject *o_img = NULL, *o_hits = NULL, *o_cov = NULL, *o_hp = Py_None, *o_dirs = Py_None, *o_proj = Py_None;
+    PyObject *o_img = NULL, *o_hits = NULL, *o_cov = NULL, *o_hp = Py_None, *o_dirs = Py_None, *o_proj = Py_None, *o_attr = Py_None;
     float front = 0, back = 0, green = 1, ao_distance = 0, ao_lift = 0;
     unsigned long long ao_seed = 0;
     int threads = 0;
-    long long r0 = 0, r1 = -1, at_n = -1, at_o = -1, at_h = -1, at_a = -1;
-    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OOOOOOOO|$(LL)fffOO(LLLL)OOOOffKiO", kwlist, &o_scene,
+    long long r0 = 0, r1 = -1, at_n = -1, at_o = -1, at_h = -1, at_a = -1, at_x = -1, at_t = -1, at_b = -1;
+    float thick_distance = 0;
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OOOOOOOO|$(LL)fffOO(LLLL)OOOOffKiOOLLfL", kwlist, &o_scene,
                                      &o_frame, &o_lt, &o_fn, &o_uv, &o_off, &o_hn, &o_ht, &r0, &r1, &front,
                                      &back, &green, &o_cage, &o_img, &at_n, &at_o, &at_h, &at_a, &o_hits,
-                                     &o_cov, &o_hp, &o_dirs, &ao_distance, &ao_lift, &ao_seed, &threads, &o_proj))
+                                     &o_cov, &o_hp, &o_dirs, &ao_distance, &ao_lift, &ao_seed, &threads, &o_proj, &o_attr, &at_x, &at_t,
+                                     &thick_distance, &at_b))
         return NULL;
     PyObject *req[] = {o_img, o_hits, o_cov};
     if (!bk_required(req, (const char *const[]){"image", "hits", "covered"}, 3, "bake_trace"))
@@ -429,7 +520,7 @@ static PyObject *py_bake_trace(PyObject *self, PyObject *args, PyObject *kwargs)
         A.dirs = bk_array(&a, o_proj, BK_F32, 0, "directions", 2, BK_SHAPE(sf[0], 3), NULL);
         failed = A.dirs == NULL;
     }
-    if (!failed && at_a != -1) {
+    if (!failed && (at_a != -1 || at_t != -1 || at_b != -1)) {
         A.high_pos = bk_array(&a, o_hp, BK_F32, 0, "high_positions", 2, BK_SHAPE(sh[0], 3), NULL);
         A.ao_dirs = A.high_pos ? bk_array(&a, o_dirs, BK_F64, 0, "ao_dirs", 2, BK_SHAPE(BK_ANY, 3), sd) : NULL;
         failed = A.ao_dirs == NULL;
@@ -438,6 +529,19 @@ static PyObject *py_bake_trace(PyObject *self, PyObject *args, PyObject *kwargs)
             failed = 1;
         }
         A.ao_rays = failed ? 0 : (int)sd[0];
+        if (!failed && at_t != -1 && !(thick_distance > 0.0f)) {
+            PyErr_SetString(PyExc_ValueError, "bake_trace: thickness needs a distance > 0");
+            failed = 1;
+        }
+    }
+    Py_ssize_t sa[2] = {0, 0};
+    if (!failed && o_attr != Py_None) {
+        A.attr = bk_array(&a, o_attr, BK_F32, 0, "attributes", 2, BK_SHAPE(sh[0], BK_ANY), sa);
+        failed = A.attr == NULL;
+        if (!failed && (sa[1] < 1 || sa[1] > ATTR_MAX || at_x < 0)) {
+            PyErr_SetString(PyExc_ValueError, "bake_trace: 1 to 16 attributes, with their channel");
+            failed = 1;
+        }
     }
     const int64_t hw = failed ? 0 : (int64_t)si[0] * si[1];
     if (!failed && r1 < 0)
@@ -449,7 +553,10 @@ static PyObject *py_bake_trace(PyObject *self, PyObject *args, PyObject *kwargs)
     if (!failed && ((at_n != -1 && (at_n < 0 || at_n + 3 > si[2])) ||
                     (at_o != -1 && (at_o < 0 || at_o + 3 > si[2])) ||
                     (at_h != -1 && (at_h < 0 || at_h + 1 > si[2])) ||
-                    (at_a != -1 && (at_a < 0 || at_a + 1 > si[2])))) {
+                    (at_a != -1 && (at_a < 0 || at_a + 1 > si[2])) ||
+                    (at_t != -1 && (at_t < 0 || at_t + 1 > si[2])) ||
+                    (at_b != -1 && (at_b < 0 || at_b + 3 > si[2])) ||
+                    (A.attr != NULL && at_x + sa[1] > si[2]))) {
         PyErr_SetString(PyExc_ValueError, "bake_trace: a channel is outside the image");
         failed = 1;
     }
@@ -473,6 +580,11 @@ static PyObject *py_bake_trace(PyObject *self, PyObject *args, PyObject *kwargs)
     A.object_at = at_o;
     A.height_at = at_h;
     A.ao_at = at_a;
+    A.attr_k = A.attr != NULL ? sa[1] : 0;
+    A.attr_at = at_x;
+    A.thick_at = at_t;
+    A.bent_at = at_b;
+    A.thick_distance = thick_distance;
     A.ao_distance = ao_distance;
     A.ao_lift = ao_lift;
     A.ao_seed = ao_seed;
@@ -542,5 +654,6 @@ PyMethodDef bk_bake_methods[] = {
     {"bake_trace", (PyCFunction)(void (*)(void))py_bake_trace, METH_VARARGS | METH_KEYWORDS,
      "bake_trace(scene, frame, low_triangles, face_normals, uv, offsets, high_normals, high_triangles, "
      "*, rows, front, back, green, cage=None, image, channels, hits, covered, high_positions=None, "
-     "ao_dirs=None, ao_distance=0, ao_lift=0, ao_seed=0, threads=0, directions=None) -> (samples, missed, overlapping, rays)"},
+     "ao_dirs=None, ao_distance=0, ao_lift=0, ao_seed=0, threads=0, directions=None, attributes=None, attributes_at=-1, thickness_at=-1, "
+     "thickness_distance=0, bent_at=-1) -> (samples, missed, overlapping, rays)"},
     {NULL, NULL, 0, NULL}};
