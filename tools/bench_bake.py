@@ -9,7 +9,10 @@ per texel. Figures, all on this machine in this run:
 - the ``bumpkit bake`` CLI in a child process (mesh files in, PNGs out): wall and peak RSS;
 - Blender's Cycles CPU bake of the same normal map (``bpy`` wheel, run with the Python given
   by ``--blender-python``; tools-only): the bake operator's wall, excluding the ``bpy``
-  import and scene setup; and the mean angle between the two maps where both cover.
+  import and scene setup; and the mean angle between the two maps where both cover;
+- with ``--full-set``: the full map set (normal, AO at 32 rays, curvature, thickness,
+  position, ID) through the library and the CLI (wall and peak RSS). Blender's side of
+  the full set (its AO, position via emit, ...) is not scripted yet.
 
 Usage::
 
@@ -19,6 +22,7 @@ Usage::
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import subprocess
@@ -66,6 +70,7 @@ def main() -> int:
     ap.add_argument("--high-lat", type=int, default=510, help="high-poly sphere: latitude bands (x2 longitude)")
     ap.add_argument("--blender-python", default=str(HERE / ".bpyvenv" / "bin" / "python"))
     ap.add_argument("--threads", type=int, default=os.cpu_count() or 1)
+    ap.add_argument("--full-set", action="store_true", help="also bake the full map set (library and CLI)")
     args = ap.parse_args()
 
     from bumpkit.bake.highpoly import BakeOptions, bake_maps
@@ -89,11 +94,30 @@ def main() -> int:
           f"{result.missed_texels} texels missed; height range {result.height_range[0]:.4f} .. "
           f"{result.height_range[1]:.4f}")
 
+    full_maps = ("normal", "ao", "curvature", "thickness", "position", "id")
+    if args.full_set:
+        full = dataclasses.replace(opts, maps=full_maps, ao_rays=32)
+        t = time.perf_counter()
+        r = bake_maps(low_prim, high_prim, full, threads=args.threads)
+        full_wall = time.perf_counter() - t
+        print(f"bumpkit bake_maps, full set ({', '.join(full_maps)}; AO {full.ao_rays} rays): {full_wall:.2f} s; "
+              f"{r.traced_rays / 1e6:.2f} M Embree rays ({r.traced_rays / full_wall / 1e6:.2f} Mrays/s)")
+
     with tempfile.TemporaryDirectory(prefix="bench_bake_") as tmp:
         tmp = Path(tmp)
         write_obj(tmp / "low.obj", [low_prim])
         write_obj(tmp / "high.obj", [high_prim])
         env = {**os.environ, "BUMPKIT_THREADS": str(args.threads)}
+        if args.full_set:
+            cli = run_child([sys.executable, "-m", "bumpkit", "bake", tmp / "low.obj", "--high", tmp / "high.obj",
+                             "--maps", ",".join(full_maps), "--ao-rays", 32, "--size", args.size,
+                             "--samples", args.samples, "--ray-front", front, "--ray-back", back,
+                             "-o", tmp / "full"], env=env)
+            if cli.returncode != 0:
+                print(f"bumpkit CLI failed: {cli.stderr_tail}")
+                return 1
+            print(f"bumpkit bake CLI, full set (OBJ in, PNGs out): {cli.wall:.2f} s wall, "
+                  f"peak RSS {cli.peak_mib:.0f} MiB")
         cli = run_child([sys.executable, "-m", "bumpkit", "bake", tmp / "low.obj", "--high", tmp / "high.obj",
                          "--maps", "normal,height", "--size", args.size, "--samples", args.samples,
                          "--ray-front", front, "--ray-back", back, "--bits", 16, "-o", tmp / "maps"], env=env)
