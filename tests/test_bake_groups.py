@@ -97,3 +97,16 @@ def test_custom_suffixes_and_group_rays(parts):
     with pytest.raises(InputError, match="no bake group is named 'nut'"):
         bake_maps(named, highs, dataclasses.replace(OPTS, match="names", low_suffix=".l",
                                                     group_rays=(("nut", 0.5),)))
+
+
+def test_ao_sees_the_other_groups_only_when_asked(parts):
+    lows, highs = parts
+    opts = dataclasses.replace(OPTS, maps=("ao",), ao_rays=16)
+    own = bake_maps(lows, highs, opts)
+    every = bake_maps(lows, highs, dataclasses.replace(opts, ao_include_low=True))
+    alone = bake_maps(lows[0], highs[0], opts)
+    mask = alone.baked
+    # by default the ball's AO is the ball's alone; with the box included, the ball darkens at the contact
+    assert np.abs(own.ao[mask] - alone.ao[mask]).max() < 1e-6
+    darker = alone.ao[mask] - every.ao[mask]
+    assert darker.min() > -1e-6 and (darker > 0.2).sum() > 20, ((darker > 0.2).sum(), darker.max())

@@ -109,6 +109,7 @@ def report(result: BakeResult, **extra) -> dict:
                             "value v in [0, 1] stands for height_range[0] + v * (height_range[1] - height_range[0])"),
         "ao_distance": result.ao_distance if "ao" in o.maps else None,
         "ao_rays": o.ao_rays if "ao" in o.maps else None,
+        "ao_include_low": o.ao_include_low if "ao" in o.maps else None,
         "padding": o.padding,
         "rays": result.rays, "missed_rays": result.missed_rays, "missed_texels": result.missed_texels,
         "baked_texels": int(result.baked.sum()), "overlapping_texels": result.overlapping_texels,

@@ -116,6 +116,8 @@ class BakeOptions:
     curvature_distance : ``curvature`` maps mean curvature H to 0.5 + 0.5 clip(H d, -1, 1) with this d
         (a sphere of radius d is white); None: CURVATURE_DIAGONAL_SHARE of HIGH's diagonal
     thickness_distance : ``thickness`` rays' length, the map's 1; None: the AO distance
+    ao_include_low : with several bake groups, AO and bent-normal rays see every group's HIGH
+        (occlusion by the other parts, Marmoset's "ignore groups" off); default: their own only
     """
 
     maps: tuple = ("normal",)
@@ -141,6 +143,7 @@ class BakeOptions:
     group_rays: tuple = ()
     curvature_distance: float | None = None
     thickness_distance: float | None = None
+    ao_include_low: bool = False
 
 
 DEFAULTS = BakeOptions()
@@ -533,6 +536,9 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
                           else CURVATURE_DIAGONAL_SHARE * hi_diag)
     id_of_placement, id_parts = _id_parts(high, high_prims, whole_high) if "id" in opts.maps else (None, [])
     whole_high_bounds = whole_high.bounds
+    occluders = (RayScene(whole_high.positions, whole_high.triangles, threads=workers)
+                 if opts.ao_include_low and len(match.groups) > 1 and set(opts.maps) & {"ao", "bent-normal"}
+                 else None)
     cage_world = None if lowa.cage is None else lowa.cage
     for gi, group in enumerate(match.groups):
         placed = whole_high if len(group.high) == n_high else _placed(high, high_prims, high_label, group.high)
@@ -567,7 +573,7 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
         traced = _trace_group(placed, lowa, tri, lowa.face_normals if mask is None else lowa.face_normals[mask],
                               opts, at, sum(widths), front, back, ao_distance, directions, g_cage, workers,
                               progress if len(match.groups) == 1 else None, attributes=attributes,
-                              thickness_distance=thickness_distance)
+                              thickness_distance=thickness_distance, occluders=occluders)
         g_image, g_hits, g_covered, stats = traced
         for k in totals:
             totals[k] += stats[k]
@@ -654,9 +660,10 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
 
 def _trace_group(high: SceneArrays, lowa: _Low, triangles, face_normals_, opts: BakeOptions, at: dict,
                  channels: int, front: float, back: float, ao_distance: float, directions, cage, workers: int,
-                 progress, attributes=None, thickness_distance: float = 0.0):
+                 progress, attributes=None, thickness_distance: float = 0.0, occluders=None):
     """One bake group's rays: LOW's ``triangles`` against ``high`` only, every map in one
-    (size, size, channels) image; AO rays see ``high`` only too. Returns (image, hits, covered, counts)."""
+    (size, size, channels) image; AO rays see ``high`` only too, or ``occluders`` (a RayScene).
+    Returns (image, hits, covered, counts)."""
     hp, ht, hn = high.positions, high.triangles, high.normals
     size = opts.size
     scene = RayScene(hp, ht, threads=workers)
@@ -681,6 +688,8 @@ def _trace_group(high: SceneArrays, lowa: _Low, triangles, face_normals_, opts: 
         extra.update(thickness_at=at["thickness"], thickness_distance=thickness_distance)
     if "bent-normal" in want:
         extra["bent_at"] = at["bent-normal"]
+    if occluders is not None:
+        extra["ao_scene"] = occluders.handle
     triangles = np.ascontiguousarray(triangles, np.int64)
     face_normals_ = np.ascontiguousarray(face_normals_, np.float32)
     for r0 in range(0, size, TRACE_ROWS):

@@ -43,7 +43,8 @@ BATCH_OUTPUT_OPTIONS = ("glb",)
 #: options that only the high-poly bake reads (refused with --pattern)
 _HIGH_ONLY = ("maps", "samples", "ray_front", "ray_back", "cage", "convention", "bits", "ao_rays",
               "ao_distance", "tangents", "unwrap", "projection", "cage_offset", "write_cage", "match",
-              "low_suffix", "high_suffix", "group_rays", "curvature_distance", "thickness_distance")
+              "low_suffix", "high_suffix", "group_rays", "curvature_distance", "thickness_distance",
+              "ao_include_low")
 
 
 def _maps(text: str) -> tuple:
@@ -143,6 +144,9 @@ def register(sub) -> None:
                    help=f"hemisphere rays per texel for ao (default: {HIGH_DEFAULTS.ao_rays})")
     b.add_argument("--ao-distance", type=positive_float, default=None, metavar="D",
                    help="how far AO rays look for occluders (default: a quarter of HIGH's diagonal)")
+    b.add_argument("--ao-include-low", choices=("off", "on"), default=None,
+                   help="with bake groups: AO (and bent-normal) rays see the other groups' HIGH parts too "
+                        "(default: off, each group's own)")
     b.add_argument("--curvature-distance", type=positive_float, default=None, metavar="D",
                    help="curvature: mean curvature H is written as 0.5 + 0.5 clip(H D, -1, 1) (a sphere of radius D "
                         "is white; default: 1%% of HIGH's diagonal)")
@@ -206,7 +210,8 @@ def _high_options(args):
               "tangents": args.tangents, "unwrap": args.unwrap, "projection": args.projection,
               "match": args.match, "low_suffix": args.low_suffix, "high_suffix": args.high_suffix,
               "group_rays": tuple(args.group_rays) if args.group_rays else None,
-              "curvature_distance": args.curvature_distance, "thickness_distance": args.thickness_distance}
+              "curvature_distance": args.curvature_distance, "thickness_distance": args.thickness_distance,
+              "ao_include_low": None if args.ao_include_low is None else args.ao_include_low == "on"}
     if args.cage_offset is not None:
         chosen["cage_offset"], chosen["cage_share"] = args.cage_offset
     return dataclasses.replace(HIGH_DEFAULTS, **{k: v for k, v in chosen.items() if v is not None})

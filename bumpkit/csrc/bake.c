@@ -39,6 +39,7 @@ typedef struct {
 
 typedef struct {
     RTCScene scene;
+    RTCScene ao_scene;            /* what occlusion and bent-normal rays see: scene, or another */
     const float *frame;           /* (nv, 10): position, normal, tangent (xyz w) */
     const float *cage;            /* (nv, 3) or NULL */
     const float *dirs;            /* (nv, 3) projection directions, or NULL: along the frame's normal */
@@ -199,7 +200,7 @@ static float occlusion(const trace_args *A, const int32_t *hc, const float *hb, 
         const int m = A->ao_rays - k < 64 ? A->ao_rays - k : 64;
         for (int r = 0; r < m; r++)
             hemisphere_dir(A, &H, k + r, dirs[r]);
-        blocked += bk_occluded_from(A->scene, H.o, m, (const float (*)[3])dirs, A->ao_distance);
+        blocked += bk_occluded_from(A->ao_scene, H.o, m, (const float (*)[3])dirs, A->ao_distance);
     }
     return 1.0f - (float)blocked / (float)A->ao_rays;
 }
@@ -214,7 +215,7 @@ static void bent_normal(const trace_args *A, const int32_t *hc, const float *hb,
     for (int k = 0; k < A->ao_rays; k++) {
         float d[3];
         hemisphere_dir(A, &H, k, d);
-        if (!bk_occluded_from(A->scene, H.o, 1, (const float (*)[3])d, A->ao_distance))
+        if (!bk_occluded_from(A->ao_scene, H.o, 1, (const float (*)[3])d, A->ao_distance))
             for (int j = 0; j < 3; j++)
                 sum[j] += d[j];
     }
@@ -449,7 +450,8 @@ static int trace_task(void *ctx, int64_t task, int worker)
  *            high_triangles, *, rows=(0, H), front, back, green, cage=None, image,
  *            channels=(normal, object, height, ao), hits, covered, high_positions=None,
  *            ao_dirs=None, ao_distance=0, ao_lift=0, ao_seed=0, threads=0, directions=None,
- *            attributes=None, attributes_at=-1, thickness_at=-1, thickness_distance=0, bent_at=-1)
+ *            attributes=None, attributes_at=-1, thickness_at=-1, thickness_distance=0, bent_at=-1,
+ *            ao_scene=None)
  *     -> (samples, missed, overlapping, rays)
  *   in: frame (nv, 10) f32; low_triangles (m, 3) i64; face_normals (m, 3) f32; uv (nv, 2)
  *       f64 (v up); offsets (s, 2) f64, the sub-texel samples (x, y); high_normals (nh, 3)
@@ -463,7 +465,8 @@ static int trace_task(void *ctx, int64_t task, int worker)
  *       HIGH vertex attributes whose interpolation at the hit goes into channels
  *       attributes_at .. + k; thickness_at, bent_at: the thickness and the tangent-space bent
  *       normal's channels (they use the occlusion inputs: its rays, seed and, for the bent
- *       normal, its distance; thickness_distance the thickness rays' length)
+ *       normal, its distance; thickness_distance the thickness rays' length); ao_scene: the
+ *       ray scene occlusion and bent-normal rays see (default: scene)
  *   out (the rows' texels): image (H, W, c) f32, the average of each map ((0, 0, 1), 0
  *       and 1 where nothing hit); hits (H, W) i32; covered (H, W) bool
  *   returns the samples inside a chart, those of them that missed, the texels whose first
@@ -474,25 +477,28 @@ static PyObject *py_bake_trace(PyObject *self, PyObject *args, PyObject *kwargs)
                              "high_normals", "high_triangles", "rows", "front", "back", "green", "cage",
                              "image", "channels", "hits", "covered", "high_positions", "ao_dirs",
                              "ao_distance", "ao_lift", "ao_seed", "threads", "directions", "attributes", "attributes_at",
-                             "thickness_at", "thickness_distance", "bent_at", NULL};
+                             "thickness_at", "thickness_distance", "bent_at", "ao_scene", NULL};
     PyObject *o_scene, *o_frame, *o_lt, *o_fn, *o_uv, *o_off, *o_hn, *o_ht, *o_cage = Py_None;
-    PyObject *o_img = NULL, *o_hits = NULL, *o_cov = NULL, *o_hp = Py_None, *o_dirs = Py_None, *o_proj = Py_None, *o_attr = Py_None;
+    PyObject *o_img = NULL, *o_hits = NULL, *o_cov = NULL, *o_hp = Py_None, *o_dirs = Py_None, *o_proj = Py_None, *o_attr = Py_None, *o_ao_scene = Py_None;
     float front = 0, back = 0, green = 1, ao_distance = 0, ao_lift = 0;
     unsigned long long ao_seed = 0;
     int threads = 0;
     long long r0 = 0, r1 = -1, at_n = -1, at_o = -1, at_h = -1, at_a = -1, at_x = -1, at_t = -1, at_b = -1;
     float thick_distance = 0;
-    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OOOOOOOO|$(LL)fffOO(LLLL)OOOOffKiOOLLfL", kwlist, &o_scene,
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OOOOOOOO|$(LL)fffOO(LLLL)OOOOffKiOOLLfLO", kwlist, &o_scene,
                                      &o_frame, &o_lt, &o_fn, &o_uv, &o_off, &o_hn, &o_ht, &r0, &r1, &front,
                                      &back, &green, &o_cage, &o_img, &at_n, &at_o, &at_h, &at_a, &o_hits,
                                      &o_cov, &o_hp, &o_dirs, &ao_distance, &ao_lift, &ao_seed, &threads, &o_proj, &o_attr, &at_x, &at_t,
-                                     &thick_distance, &at_b))
+                                     &thick_distance, &at_b, &o_ao_scene))
         return NULL;
     PyObject *req[] = {o_img, o_hits, o_cov};
     if (!bk_required(req, (const char *const[]){"image", "hits", "covered"}, 3, "bake_trace"))
         return NULL;
     trace_args A = {0};
     if ((A.scene = bk_scene_from(o_scene)) == NULL)
+        return NULL;
+    A.ao_scene = A.scene;
+    if (o_ao_scene != Py_None && (A.ao_scene = bk_scene_from(o_ao_scene)) == NULL)
         return NULL;
     bk_args a = {.n = 0};
     Py_ssize_t sf[2], sl[2], sh[2], st[2], so[2], si[3], sd[2];
@@ -655,5 +661,5 @@ PyMethodDef bk_bake_methods[] = {
      "bake_trace(scene, frame, low_triangles, face_normals, uv, offsets, high_normals, high_triangles, "
      "*, rows, front, back, green, cage=None, image, channels, hits, covered, high_positions=None, "
      "ao_dirs=None, ao_distance=0, ao_lift=0, ao_seed=0, threads=0, directions=None, attributes=None, attributes_at=-1, thickness_at=-1, "
-     "thickness_distance=0, bent_at=-1) -> (samples, missed, overlapping, rays)"},
+     "thickness_distance=0, bent_at=-1, ao_scene=None) -> (samples, missed, overlapping, rays)"},
     {NULL, NULL, 0, NULL}};
