@@ -171,3 +171,21 @@ def test_cli_writes_the_cage_and_takes_it_back(cubes, tmp_path, capsys):
     err = capsys.readouterr().err
     assert rc != 0 and err.startswith("bumpkit: error:") and "diagonal" in err and len(err.splitlines()) == 1
     assert not (tmp_path / "d").exists() and not (tmp_path / "d.glb").exists()
+
+
+def test_render_check_passes_on_the_hard_edged_bake(cubes, tmp_path, capsys):
+    """verify --high renders the baked GLB (its split normals with the map) against the rounded
+    high-poly: the averaged-projection bake passes."""
+    from bumpkit.cli import main
+    from bumpkit.io.gltf_write import write_glb
+
+    low, high = cubes
+    write_glb(tmp_path / "low.glb", [low])
+    write_glb(tmp_path / "high.glb", [high])
+    glb = tmp_path / "baked.glb"
+    assert main([str(a) for a in ["bake", tmp_path / "low.glb", "--high", tmp_path / "high.glb", "--size", 256,
+                                  "--samples", 1, "-o", tmp_path / "maps", "--glb", glb]]) == 0
+    assert "0 texels missed" in capsys.readouterr().err
+    rc = main(["verify", str(glb), "--high", str(tmp_path / "high.glb"), "--views", "2", "--size", "160"])
+    err = capsys.readouterr().err
+    assert rc == 0 and "PASS" in err, err

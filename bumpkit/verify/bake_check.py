@@ -37,6 +37,7 @@ from ..io.outputs import check_output, write_bytes_atomic
 from ..mesh.geometry import vertex_normals
 from ..mesh.model import MeshArrays
 from ..mesh.scene import scene_arrays
+from ..bake.projection import averaged_directions
 from ..mesh.tangents.primitive import primitive_tangents
 from ..progress import report
 from ..render.camera import frame_bounds
@@ -129,13 +130,14 @@ class BakeVerifyResult:
                 "seconds": round(self.seconds, 3), **extra}
 
 
-def compare_views(camera, size, low_map, low_geom, high, diagonal: float, map_shape, uv):
+def compare_views(camera, size, low_map, low_geom, high, diagonal: float, map_shape, uv, projection=None):
     """(angles (H, W) degrees, mask (H, W) bool, images dict) for one view.
 
     low_map, low_geom, high : (normals, coverage, eye distance) of the low-poly with its map,
     the low-poly without it, and the high-poly; uv : the low-poly's UV render.
     The high-poly is read along the low-poly's normal rays and both buffers are
-    low-passed to one texel (:mod:`bumpkit.verify.compare`).
+    low-passed to one texel (:mod:`bumpkit.verify.compare`). projection : (H, W, 3) the
+    directions the bake cast along, rendered (its averaged normals), or None: the low-poly's normals.
     """
     (nb, cb, db), (ng, cg, dg), (nh, ch, dh) = low_map, low_geom, high
     rays = view_rays(camera, size)
@@ -143,7 +145,8 @@ def compare_views(camera, size, low_map, low_geom, high, diagonal: float, map_sh
     mask = base_mask((cb, ch, cg), ng, rays)
     mask &= np.abs(db - dh) <= DEPTH_SHARE * diagonal
     mask &= ~depth_edges(db, covered, EDGE_SHARE * diagonal)
-    reference, found = along_low_normals(camera, size, ng, dg, nh, ch, dh, rays,
+    reference, found = along_low_normals(camera, size, ng if projection is None else projection, dg, nh, ch, dh,
+                                         rays,
                                          tolerance=NORMAL_RAY_SHARE * diagonal, where=covered)
     mask &= found
     sigma = max(1.0, texel_footprint_px(uv, mask, map_shape)) if mask.any() else 1.0
@@ -155,7 +158,7 @@ def compare_views(camera, size, low_map, low_geom, high, diagonal: float, map_sh
 def verify_bake(low, normal_map, high, *, convention: str = "opengl", n_views: int = DEFAULT_VERIFY_VIEWS,
                 size=(DEFAULT_VERIFY_SIZE, DEFAULT_VERIFY_SIZE), views=None, mean_threshold: float = MEAN_DEG,
                 p95_threshold: float = P95_DEG, ctx=None, progress=None, where: str = "LOW",
-                keep_images: bool = False) -> BakeVerifyResult:
+                keep_images: bool = False, projection: str = "averaged") -> BakeVerifyResult:
     """Compare the low-poly shaded with its baked map against the high-poly.
 
     Parameters
@@ -170,6 +173,8 @@ def verify_bake(low, normal_map, high, *, convention: str = "opengl", n_views: i
     mean_threshold, p95_threshold : a judged view passes when both hold
     progress : callable(done_views, total_views), optional
     keep_images : keep per-view buffers for :func:`bumpkit.render.contact.write_contact_sheet`
+    projection : the directions the bake cast along (:mod:`bumpkit.bake.projection`): "averaged"
+        (the bake's default) or "mesh-normals"; the high-poly is read along them
 
     Returns
     -------
@@ -194,6 +199,11 @@ def verify_bake(low, normal_map, high, *, convention: str = "opengl", n_views: i
         "geom": make_scene(ctx, low, Material(), mipmaps=False, name=where),
         "high": make_scene(ctx, high, Material(), mipmaps=False, name="HIGH"),
     }
+    if projection == "averaged":
+        directions = averaged_directions(low.positions, low.normals)
+        if not np.array_equal(directions, np.asarray(low.normals, np.float32)):  # hard edges: cast apart
+            scenes["projection"] = make_scene(ctx, MeshArrays(low.positions, low.triangles, normals=directions),
+                                              Material(), mipmaps=False, name=where)
     results = []
     try:
         angles_list = views if views is not None else choose_views(low.positions, low.triangles, int(n_views))
@@ -203,7 +213,9 @@ def verify_bake(low, normal_map, high, *, convention: str = "opengl", n_views: i
             camera = frame_bounds(bounds, az, el, size[0] / size[1], name=f"view{i}")
             renders = [render_normals(scenes[k], camera, size) for k in ("map", "geom", "high")]
             uv = render_normals(scenes["geom"], camera, size, output="uv", depth=False)[0]
-            angles, mask, images = compare_views(camera, size, *renders, diagonal, np.shape(normal_map), uv)
+            cast = render_normals(scenes["projection"], camera, size)[0] if "projection" in scenes else None
+            angles, mask, images = compare_views(camera, size, *renders, diagonal, np.shape(normal_map), uv,
+                                                 projection=cast)
             sel = angles[mask]
             s = angle_stats(sel)
             view = BakeView(camera.name, float(az), float(el), s["pixels"], s["mean_deg"], s["p95_deg"],
