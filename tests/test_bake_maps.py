@@ -174,3 +174,77 @@ def test_todays_maps_keep_their_bytes_beside_the_new_ones():
     b = bake_maps(low, high, full.options, threads=2)
     for name in a.extra:
         assert a.extra[name].tobytes() == b.extra[name].tobytes(), name
+
+
+def _textured_plane(texture, uv_set=0):
+    from bumpkit.io.images import encode_png
+    from bumpkit.mesh.model import FileMaterial
+
+    high = grid_plane(6)
+    uv = ((high.positions[:, :2] + 1.0) / 2.0).astype(np.float32)
+    material = FileMaterial(name="paint", base_color_texture=encode_png(texture), tex_coord=uv_set)
+    return dataclasses.replace(high, uvs=uv, material=material)
+
+
+def _bilinear_repeat(linear, u, v):
+    """OpenGL's bilinear lookup with REPEAT on a (h, w, c) image whose row 0 is the top (v = 1)."""
+    h, w = linear.shape[:2]
+    x, y = u * w - 0.5, (1 - v) * h - 0.5
+    x0, y0 = int(np.floor(x)), int(np.floor(y))
+    fx, fy = x - x0, y - y0
+    at = lambda r, c: linear[r % h, c % w].astype(np.float64)  # noqa: E731
+    return (1 - fy) * ((1 - fx) * at(y0, x0) + fx * at(y0, x0 + 1)) + fy * ((1 - fx) * at(y0 + 1, x0)
+                                                                           + fx * at(y0 + 1, x0 + 1))
+
+
+def test_base_colour_transfer_is_the_bilinear_lookup():
+    from bumpkit.render.textures import srgb_to_linear
+
+    rng = np.random.default_rng(4)
+    texture = rng.integers(0, 256, (8, 8, 3), dtype=np.uint8)
+    linear = srgb_to_linear(texture / 255.0)
+    size = 16
+    r = bake_maps(plane_low(), _textured_plane(texture), BakeOptions(maps=("base-color",), size=size, samples=1,
+                                                                     padding=0))
+    got = r.extra["base-color"]
+    assert r.baked.all()
+    worst = 0.0
+    for row in range(size):
+        for col in range(size):
+            expected = _bilinear_repeat(linear, (col + 0.5) / size, 1 - (row + 0.5) / size)
+            worst = max(worst, float(np.abs(got[row, col] - expected).max()))
+    assert worst < 1e-5, worst
+    # four samples: each looked up on its own and averaged (the lookup is bilinear within a cell,
+    # so the mean of the four lookups, not the lookup of the mean coordinate across cells)
+    four = bake_maps(plane_low(), _textured_plane(texture), BakeOptions(maps=("base-color",), size=size, samples=4,
+                                                                        padding=0))
+    from bumpkit.bake.texels import sample_offsets
+
+    offsets = sample_offsets(4)
+    row, col = 5, 9
+    expected = np.mean([_bilinear_repeat(linear, (col + ox) / size, 1 - (row + oy) / size) for ox, oy in offsets],
+                       axis=0)
+    assert np.abs(four.extra["base-color"][row, col] - expected).max() < 1e-5
+    flat = np.full((4, 4, 3), (200, 40, 90), np.uint8)
+    r = bake_maps(plane_low(), _textured_plane(flat), BakeOptions(maps=("base-color",), size=8, samples=4))
+    assert np.abs(r.extra["base-color"] - srgb_to_linear(np.float32([200, 40, 90]) / 255)).max() < 1e-6
+
+
+def test_base_colour_transfer_refuses_what_it_cannot_read():
+    with pytest.raises(InputError, match="no base colour texture"):
+        bake_maps(plane_low(), grid_plane(), BakeOptions(maps=("base-color",), size=8, samples=1))
+    no_uv = dataclasses.replace(_textured_plane(np.zeros((2, 2, 3), np.uint8)), uvs=None)
+    with pytest.raises(InputError, match="TEXCOORD_0, which it does not have"):
+        bake_maps(plane_low(), no_uv, BakeOptions(maps=("base-color",), size=8, samples=1))
+
+
+def test_sampler_wrap_modes_and_filters():
+    from bumpkit.bake.basecolor import CLAMP_TO_EDGE, MIRRORED_REPEAT, REPEAT, sample_texture
+
+    row = np.array([[[0.0], [1.0], [2.0], [3.0]]])  # (1, 4, 1): texel centres at u = 1/8, 3/8, ...
+    uv = np.array([[1.0 / 8, 0.5], [-1.0 / 8, 0.5], [9.0 / 8, 0.5], [0.0, 0.5]])
+    got = {mode: sample_texture(row, uv, (mode, mode))[:, 0] for mode in (REPEAT, CLAMP_TO_EDGE, MIRRORED_REPEAT)}
+    assert np.allclose(got[REPEAT], [0.0, 3.0, 0.0, 1.5])          # wraps to the far edge
+    assert np.allclose(got[CLAMP_TO_EDGE], [0.0, 0.0, 3.0, 0.0])   # edge texel
+    assert np.allclose(got[MIRRORED_REPEAT], [0.0, 0.0, 3.0, 0.0])  # mirrored: the edge texel again
+    assert np.allclose(sample_texture(row, np.array([[0.3, 0.5]]), nearest=True)[:, 0], [1.0])

@@ -33,7 +33,7 @@ from .highpoly import DEFAULTS, BakeOptions, BakeResult, bake_maps, low_udim_til
 #: file stem of each map in the output directory
 MAP_FILES = {"normal": "normal", "object-normal": "object_normal", "ao": "ao", "height": "height",
              "curvature": "curvature", "thickness": "thickness", "position": "position",
-             "bent-normal": "bent_normal", "id": "id", "vertex-color": "vertex_color"}
+             "bent-normal": "bent_normal", "id": "id", "vertex-color": "vertex_color", "base-color": "base_color"}
 #: maps written with at least 16 bits (a position map's 8 bits are 1/255 of the box)
 MIN_BITS = {"position": 16}
 REPORT_FILE = "bake.json"
@@ -78,7 +78,7 @@ def map_images(result: BakeResult, bits: int | None = None) -> dict[str, np.ndar
         b = max(bits, MIN_BITS.get(name, 8))
         if name == "bent-normal":
             out[name] = encode_normals(values, b)
-        elif name == "vertex-color" and b != 32:
+        elif name in ("vertex-color", "base-color") and b != 32:
             # COLOR_0 is linear; a colour texture is sRGB
             out[name] = _quantise(np.clip(linear_to_srgb(np.clip(values, 0.0, 1.0)), 0.0, 1.0), b)
         else:

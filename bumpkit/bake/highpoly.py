@@ -40,6 +40,7 @@ from ..errors import InputError
 from ..progress import report
 from ..mesh.model import ExtraAttribute, MeshFile, Primitive, validate_primitive
 from ..mesh.scene import SceneArrays, scene_arrays
+from .basecolor import colour_sources, part_colours
 from .groups import MATCH_MODES, match_groups, placement_names
 from .projection import MAX_CAGE_SHARE, PROJECTIONS, averaged_directions, cage_positions
 from .ao import DEFAULT_AO_RAYS, MAX_AO_RAYS, ORIGIN_LIFT, cosine_directions, mixed_seed
@@ -51,15 +52,15 @@ from ..mesh.tangents.primitive import primitive_tangents
 from .rays import RayScene
 
 MAPS = ("normal", "ao", "height", "object-normal", "curvature", "thickness", "position", "bent-normal", "id",
-        "vertex-color")
+        "vertex-color", "base-color")
 #: maps read from HIGH's vertices at the hit (interpolated attributes), in their channel order
 ATTRIBUTE_MAPS = ("position", "curvature", "id", "vertex-color")
 #: maps of three channels (the rest have one)
-VECTOR_MAPS = ("normal", "object-normal", "position", "bent-normal", "id", "vertex-color")
+VECTOR_MAPS = ("normal", "object-normal", "position", "bent-normal", "id", "vertex-color", "base-color")
 #: the value of every map where nothing was baked (before padding fills it)
 BACKGROUNDS = {"normal": [0.0, 0.0, 1.0], "object-normal": [0.0, 0.0, 1.0], "height": [0.0], "ao": [1.0],
                "curvature": [0.5], "thickness": [0.0], "position": [0.0, 0.0, 0.0], "bent-normal": [0.0, 0.0, 1.0],
-               "id": [0.0, 0.0, 0.0], "vertex-color": [0.0, 0.0, 0.0]}
+               "id": [0.0, 0.0, 0.0], "vertex-color": [0.0, 0.0, 0.0], "base-color": [0.0, 0.0, 0.0]}
 #: default curvature scale: this share of HIGH's bounding-box diagonal
 CURVATURE_DIAGONAL_SHARE = 0.01
 #: the golden-ratio hue step of the ID map's colours
@@ -535,6 +536,7 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
     curvature_distance = (float(opts.curvature_distance) if opts.curvature_distance is not None
                           else CURVATURE_DIAGONAL_SHARE * hi_diag)
     id_of_placement, id_parts = _id_parts(high, high_prims, whole_high) if "id" in opts.maps else (None, [])
+    sources = colour_sources(high, high_prims, high_label) if "base-color" in opts.maps else None
     whole_high_bounds = whole_high.bounds
     occluders = (RayScene(whole_high.positions, whole_high.triangles, threads=workers)
                  if opts.ao_include_low and len(match.groups) > 1 and set(opts.maps) & {"ao", "bent-normal"}
@@ -575,6 +577,10 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
                               progress if len(match.groups) == 1 else None, attributes=attributes,
                               thickness_distance=thickness_distance, occluders=occluders)
         g_image, g_hits, g_covered, stats = traced
+        if sources is not None:
+            c = at["base-color"]
+            g_image[..., c:c + 3] = _base_colour_group(placed, high_prims, sources, lowa, tri, mask, opts, front,
+                                                       back, directions, g_cage, workers)
         for k in totals:
             totals[k] += stats[k]
         g_baked = g_hits > 0
@@ -660,7 +666,8 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
 
 def _trace_group(high: SceneArrays, lowa: _Low, triangles, face_normals_, opts: BakeOptions, at: dict,
                  channels: int, front: float, back: float, ao_distance: float, directions, cage, workers: int,
-                 progress, attributes=None, thickness_distance: float = 0.0, occluders=None):
+                 progress, attributes=None, thickness_distance: float = 0.0, occluders=None, offsets=None,
+                 attributes_at=None):
     """One bake group's rays: LOW's ``triangles`` against ``high`` only, every map in one
     (size, size, channels) image; AO rays see ``high`` only too, or ``occluders`` (a RayScene).
     Returns (image, hits, covered, counts)."""
@@ -669,13 +676,13 @@ def _trace_group(high: SceneArrays, lowa: _Low, triangles, face_normals_, opts: 
     scene = RayScene(hp, ht, threads=workers)
     frame = np.ascontiguousarray(np.concatenate([lowa.positions, lowa.normals, lowa.tangents], axis=1),
                                  np.float32)
-    want = set(opts.maps)
+    want = set(at)
     ao_rays = max(1, -(-opts.ao_rays // opts.samples))
     image = np.empty((size, size, channels), np.float32)
     hits = np.empty((size, size), np.int32)
     covered = np.empty((size, size), bool)
     stats = {"rays": 0, "traced": 0, "missed": 0, "overlap": 0}
-    offsets = np.ascontiguousarray(sample_offsets(opts.samples), np.float64)
+    offsets = np.ascontiguousarray(sample_offsets(opts.samples) if offsets is None else offsets, np.float64)
     uvs = np.ascontiguousarray(lowa.uvs, np.float64)
     hemisphere = want & {"ao", "thickness", "bent-normal"}
     occlusion = ({"high_positions": hp, "ao_dirs": np.ascontiguousarray(cosine_directions(ao_rays)),
@@ -683,7 +690,8 @@ def _trace_group(high: SceneArrays, lowa: _Low, triangles, face_normals_, opts: 
                   "ao_seed": mixed_seed(opts.seed)} if hemisphere else {})
     extra = {"directions": np.ascontiguousarray(directions, np.float32)} if directions is not None else {}
     if attributes is not None:
-        extra.update(attributes=attributes, attributes_at=min(at[m] for m in ATTRIBUTE_MAPS if m in at))
+        extra.update(attributes=attributes, attributes_at=attributes_at if attributes_at is not None else
+                     min(at[m] for m in ATTRIBUTE_MAPS if m in at))
     if "thickness" in want:
         extra.update(thickness_at=at["thickness"], thickness_distance=thickness_distance)
     if "bent-normal" in want:
@@ -773,3 +781,35 @@ def _high_attributes(opts: BakeOptions, layout: list, placed: SceneArrays, label
     if not columns:
         return None
     return np.ascontiguousarray(np.concatenate(columns, axis=1), np.float32)
+
+
+def _base_colour_group(placed: SceneArrays, high_prims: list[Primitive], sources, lowa: _Low, tri, mask,
+                       opts: BakeOptions, front: float, back: float, directions, cage, workers: int) -> np.ndarray:
+    """(size, size, 3) float32 linear base colour of one group's texels (:mod:`bumpkit.bake.basecolor`):
+    the rays traced once per sample, each hit's texture coordinate looked up on its own, averaged."""
+    uv_cols, part_cols = [], []
+    for j, inst in enumerate(placed.placements):
+        prim, src = high_prims[inst.primitive], sources[inst.primitive]
+        n = int(placed.vertex_offsets[j + 1] - placed.vertex_offsets[j])
+        uv = (prim.uvs if src.uv_set == 0 else prim.uvs1) if src.image is not None else None
+        uv_cols.append(np.zeros((n, 2), np.float32) if uv is None else np.asarray(uv, np.float32))
+        part_cols.append(np.full((n, 1), inst.primitive, np.float32))
+    columns = [np.concatenate(uv_cols), np.concatenate(part_cols)]
+    if placed.colors is not None:
+        columns.append(placed.colors[:, :3])
+    attributes = np.ascontiguousarray(np.concatenate(columns, axis=1), np.float32)
+    width = attributes.shape[1]
+    total = np.zeros((opts.size * opts.size, 3))
+    count = np.zeros(opts.size * opts.size)
+    fn = lowa.face_normals if mask is None else lowa.face_normals[mask]
+    for offset in sample_offsets(opts.samples):
+        image, hits, _, _ = _trace_group(placed, lowa, tri, fn, opts, {"base-color": 0}, width, front, back, 1.0,
+                                         directions, cage, workers, None, attributes=attributes,
+                                         offsets=np.asarray(offset, np.float64)[None], attributes_at=0)
+        hit = np.flatnonzero(hits.reshape(-1) > 0)
+        values = image.reshape(-1, width)[hit].astype(np.float64)
+        total[hit] += part_colours(sources, np.rint(values[:, 2]).astype(np.int64), values[:, :2],
+                                   values[:, 3:6] if width > 3 else None)
+        count[hit] += 1
+    out = total / np.maximum(count, 1)[:, None]
+    return out.reshape(opts.size, opts.size, 3).astype(np.float32)
