@@ -38,33 +38,24 @@ from .. import _native
 from ..conventions import DEFAULT_CONVENTION, GREEN_SIGN
 from ..errors import InputError
 from ..progress import report
-from ..mesh.model import ExtraAttribute, MeshFile, Primitive, validate_primitive
-from ..mesh.scene import SceneArrays, scene_arrays
+from ..mesh.model import ExtraAttribute, Primitive, validate_primitive
+from ..mesh.scene import SceneArrays
 from .basecolor import colour_sources, part_colours
 from .groups import MATCH_MODES, match_groups, placement_names
+from .mapset import (ATTRIBUTE_MAPS, BACKGROUNDS, CURVATURE_DIAGONAL_SHARE, VECTOR_MAPS, high_attributes,  # noqa: F401
+                     id_colours, id_parts)
+from .scenes import (MAX_UV_DEPTH, LowScene, check_uv_depth, low_scene, low_udim_tiles, object_space_cage,  # noqa: F401
+                     part_where, placed_scene, source_primitives)
 from .projection import MAX_CAGE_SHARE, PROJECTIONS, averaged_directions, cage_positions
 from .ao import DEFAULT_AO_RAYS, MAX_AO_RAYS, ORIGIN_LIFT, cosine_directions, mixed_seed
 from .padding import FILL_ALL, MAX_PADDING, pad_map
 from .texels import sample_offsets
-from .uvtiles import tile_layout, udim_tile, udim_tiles
-from ..mesh.geometry import face_normals, repair_normals, vertex_normals
+from ..mesh.geometry import repair_normals, vertex_normals
 from ..mesh.tangents.primitive import primitive_tangents
 from .rays import RayScene
 
 MAPS = ("normal", "ao", "height", "object-normal", "curvature", "thickness", "position", "bent-normal", "id",
         "vertex-color", "base-color")
-#: maps read from HIGH's vertices at the hit (interpolated attributes), in their channel order
-ATTRIBUTE_MAPS = ("position", "curvature", "id", "vertex-color")
-#: maps of three channels (the rest have one)
-VECTOR_MAPS = ("normal", "object-normal", "position", "bent-normal", "id", "vertex-color", "base-color")
-#: the value of every map where nothing was baked (before padding fills it)
-BACKGROUNDS = {"normal": [0.0, 0.0, 1.0], "object-normal": [0.0, 0.0, 1.0], "height": [0.0], "ao": [1.0],
-               "curvature": [0.5], "thickness": [0.0], "position": [0.0, 0.0, 0.0], "bent-normal": [0.0, 0.0, 1.0],
-               "id": [0.0, 0.0, 0.0], "vertex-color": [0.0, 0.0, 0.0], "base-color": [0.0, 0.0, 0.0]}
-#: default curvature scale: this share of HIGH's bounding-box diagonal
-CURVATURE_DIAGONAL_SHARE = 0.01
-#: the golden-ratio hue step of the ID map's colours
-ID_HUE_STEP = 0.6180339887498949
 TANGENT_METHODS = ("mikktspace", "lengyel", "file")
 MAX_SIZE = 8192
 MAX_SAMPLES = 64
@@ -77,9 +68,6 @@ AO_DIAGONAL_SHARE = 0.25
 _CAGE = "_BUMPKIT_BAKE_CAGE"
 #: image rows traced per call (between progress reports); a multiple of the C's bands (16)
 TRACE_ROWS = 256
-#: the UV triangles' bounding boxes may cover the atlas this many times over, at most: the
-#: rasteriser tests every texel of every box (a legitimate atlas covers it about twice)
-MAX_UV_DEPTH = 64
 
 
 @dataclass(frozen=True)
@@ -265,19 +253,6 @@ def _check_options(o: BakeOptions) -> BakeOptions:
     return dataclasses.replace(o, maps=tuple(dict.fromkeys(maps)))
 
 
-def _primitives(mesh, what: str) -> tuple[list[Primitive], str]:
-    if isinstance(mesh, MeshFile):
-        return list(mesh.primitives), str(mesh.path)
-    if isinstance(mesh, Primitive):
-        return [mesh], mesh.name or what
-    prims = list(mesh)
-    return prims, (prims[0].name if prims and prims[0].name else what)
-
-
-def _where(name: str, i: int, n: int) -> str:
-    return name + (f" primitive {i}" if n > 1 else "")
-
-
 def prepare_low(low, *, tangents: str = DEFAULTS.tangents, unwrap: bool = DEFAULTS.unwrap, cage=None,
                 name: str = "LOW") -> tuple[list[Primitive], list[np.ndarray] | None]:
     """The low-poly primitives with the frames the bake encodes in, and the cage at their vertices.
@@ -285,24 +260,24 @@ def prepare_low(low, *, tangents: str = DEFAULTS.tangents, unwrap: bool = DEFAUL
     Returns (primitives with normals and tangents, per-primitive (n, 3) cage positions or None).
     """
 
-    prims, label = _primitives(low, name)
+    prims, label = source_primitives(low, name)
     if not prims:
         raise InputError(f"{label}: empty mesh (no primitives)")
     cages = None
     if cage is not None:
-        cages, cage_label = _primitives(cage, "cage")
+        cages, cage_label = source_primitives(cage, "cage")
         if len(cages) != len(prims):
             raise InputError(f"{cage_label}: the cage has {len(cages)} primitives but {label} has {len(prims)}")
     out, cage_out = [], []
     for i, prim in enumerate(prims):
-        where = _where(label, i, len(prims))
+        where = part_where(label, i, len(prims))
         validate_primitive(prim, where=where)
         if prim.uvs is None and prim.uvs1 is None and not unwrap:
             raise InputError(f"{where}: has no UVs to bake into; unwrap it first (bumpkit.unwrap)",
                              option="unwrap", advice="to give it an xatlas atlas")
         if cages is not None:
             c = cages[i]
-            cw = _where(cage_label, i, len(cages))
+            cw = part_where(cage_label, i, len(cages))
             validate_primitive(c, where=cw)
             if c.n_vertices != prim.n_vertices or c.triangles.shape != prim.triangles.shape \
                     or not np.array_equal(c.triangles, prim.triangles):
@@ -328,15 +303,15 @@ def prepare_low(low, *, tangents: str = DEFAULTS.tangents, unwrap: bool = DEFAUL
     return out, (cage_out if cages is not None else None)
 
 
-def _high_primitives(high, name: str = "HIGH") -> tuple[list[Primitive], str]:
+def _highsource_primitives(high, name: str = "HIGH") -> tuple[list[Primitive], str]:
     """HIGH's primitives with unit vertex normals: the file's (repaired where NaN or zero), or
     area-weighted ones where it has none, computed per primitive in its own space."""
-    prims, label = _primitives(high, name)
+    prims, label = source_primitives(high, name)
     if not prims:
         raise InputError(f"{label}: empty mesh (no primitives)")
     with_normals = []
     for i, prim in enumerate(prims):
-        validate_primitive(prim, where=_where(label, i, len(prims)))
+        validate_primitive(prim, where=part_where(label, i, len(prims)))
         if prim.normals is None:
             n = vertex_normals(prim.positions, prim.triangles)
         else:
@@ -348,21 +323,8 @@ def _high_primitives(high, name: str = "HIGH") -> tuple[list[Primitive], str]:
 def prepare_high(high, *, name: str = "HIGH") -> SceneArrays:
     """HIGH's scene in world space (its node transforms applied), with unit vertex normals
     (:func:`_high_primitives`, then placed by :func:`scene_arrays`)."""
-    prims, label = _high_primitives(high, name)
-    return _placed(high, prims, label)
-
-
-def _placed(source, prims: list[Primitive], label: str, placements=None) -> SceneArrays:
-    """``prims`` (the source's primitives, changed) placed as the source's scene places them
-    (or by ``placements``, indices into its placements: one bake group's)."""
-    if placements is not None:
-        every = list(source.instances) if isinstance(source, MeshFile) else None
-        chosen = [every[i] for i in placements] if every is not None else [(i, np.eye(4)) for i in placements]
-        return scene_arrays(source if isinstance(source, MeshFile) else prims, instances=chosen,
-                            primitives=prims if isinstance(source, MeshFile) else None, where=label)
-    if isinstance(source, MeshFile):
-        return scene_arrays(source, primitives=prims, where=label)
-    return scene_arrays(prims, where=label)
+    prims, label = _highsource_primitives(high, name)
+    return placed_scene(high, prims, label)
 
 
 def default_ray_distance(low_positions: np.ndarray, high_positions: np.ndarray) -> float:
@@ -373,99 +335,6 @@ def default_ray_distance(low_positions: np.ndarray, high_positions: np.ndarray) 
     gap = float(max(np.abs(hi_min - lo_min).max(), np.abs(hi_max - lo_max).max()))
     diagonal = float(np.linalg.norm(lo_max - lo_min))
     return max(RAY_BOX_FACTOR * gap, RAY_DIAGONAL_SHARE * diagonal) or 1.0
-
-
-def check_uv_depth(uvs: np.ndarray, triangles: np.ndarray, size: int) -> None:
-    """Refuse UVs whose triangles' texel boxes cover a size x size atlas more than
-    MAX_UV_DEPTH times over (hostile or degenerate layouts: every face over the whole
-    texture), before the rasteriser spends triangles x texels on them."""
-    px = np.clip(np.asarray(uvs, np.float64)[triangles] * size, 0.0, size)  # (m, 3, 2)
-    extent = px.max(axis=1) - px.min(axis=1) + 1.0
-    depth = float(np.prod(extent, axis=1).sum()) / float(size) ** 2
-    if depth > MAX_UV_DEPTH:
-        raise InputError(f"LOW: its UV triangles' boxes cover the {size}x{size} atlas {depth:.0f} times over "
-                         f"(at most {MAX_UV_DEPTH}): the charts overlap far more than a bake can use; "
-                         "check the UVs (a new atlas: bumpkit unwrap)")
-
-
-@dataclass
-class _Low:
-    """LOW's placed scene as the C kernel takes it (world space)."""
-
-    positions: np.ndarray
-    normals: np.ndarray
-    tangents: np.ndarray
-    uvs: np.ndarray
-    triangles: np.ndarray
-    face_normals: np.ndarray
-    cage: np.ndarray | None
-    linear: np.ndarray | None  # (3, 3) the one matrix placing every LOW primitive, or None (several)
-    placement: np.ndarray  # (m,) int64, the placement each triangle (copies included) came from
-    scene: SceneArrays  # the placed scene before the tile copies (its vertices come first)
-
-
-def _bake_uvs(low, prims: list[Primitive]) -> tuple[SceneArrays, list[Primitive], str]:
-    """LOW placed, with the UVs a bake reads (set 0, set 1 where a primitive has no set 0)."""
-    label = _primitives(low, "LOW")[1]
-    flat = [dataclasses.replace(p, uvs=p.uvs if p.uvs is not None else p.uvs1) for p in prims]
-    sc = _placed(low, flat, label)
-    if sc.uvs is None or not np.isfinite(sc.uvs).all():
-        raise InputError(f"{label}: UVs contain NaN or Inf")
-    return sc, flat, label
-
-
-def low_udim_tiles(low) -> list[int]:
-    """The UDIM tiles LOW's charts lie in (sorted), or [] when they lie in one tile (one image)."""
-    prims, label = _primitives(low, "LOW")
-    for i, prim in enumerate(prims):
-        validate_primitive(prim, where=_where(label, i, len(prims)))
-    if any(p.uvs is None and p.uvs1 is None for p in prims):
-        return []  # refused (or unwrapped into one tile) by the bake itself
-    sc, _, label = _bake_uvs(low, prims)
-    return udim_tiles(sc.uvs, sc.triangles, label)
-
-
-def _low_scene(low, prims: list[Primitive], cages, udim: int | None = None) -> tuple[_Low, list[str]]:
-    """LOW in world space (:func:`scene_arrays`), UVs of set 0 (set 1 where a primitive has no set 0)
-    moved into tile (0, 0) with copies of the triangles that wrap around its border
-    (:mod:`bumpkit.bake.uvtiles`), or only the charts of UDIM tile ``udim``, and what was done to
-    them (notes)."""
-    sc, flat, label = _bake_uvs(low, prims)
-    notes = []
-    layout = tile_layout(sc.uvs, sc.triangles, label, tile=None if udim is None else udim_tile(udim))
-    uvs = np.asarray(sc.uvs, np.float64) - layout.tile
-    if layout.tile != (0, 0) and udim is None:
-        u, v = layout.tile
-        notes.append(f"{label}: its UVs lie in the tile u {u} .. {u + 1}, v {v} .. {v + 1}; baked as [0, 1] "
-                     "(a repeating sampler reads the same texels)")
-    cage_world = None
-    if cages is not None:
-        caged = [dataclasses.replace(p, positions=np.asarray(c, np.float32)) for p, c in zip(flat, cages)]
-        cage_world = _placed(low, caged, label).positions
-    positions, normals, tangents, triangles = sc.positions, sc.normals, sc.tangents, sc.triangles
-    placement = sc.triangle_placement
-    if layout.keep is not None:  # one UDIM tile: its charts only
-        triangles, placement = triangles[layout.keep], placement[layout.keep]
-    if layout.source.size:
-        placement = np.concatenate([placement, placement[layout.source]])
-        # whole-tile copies of the triangles that reach past the border, on copies of their vertices
-        corners = triangles[layout.source].reshape(-1)
-        n = positions.shape[0]
-        positions = np.concatenate([positions, positions[corners]])
-        normals = np.concatenate([normals, normals[corners]])
-        tangents = np.concatenate([tangents, tangents[corners]])
-        uvs = np.concatenate([uvs, uvs[corners] + np.repeat(layout.offsets, 3, axis=0)])
-        if cage_world is not None:
-            cage_world = np.concatenate([cage_world, cage_world[corners]])
-        triangles = np.concatenate([triangles, (n + np.arange(corners.size, dtype=np.int64)).reshape(-1, 3)
-                                    .astype(np.int32)])
-        notes.append(f"{label}: {layout.wrapped} triangles reach past the UV tile's border; the texels they "
-                     "cover at the opposite edge are baked too (as a repeating sampler reads them)")
-    mats = [np.asarray(p.matrix, np.float64)[:3, :3] for p in sc.placements]
-    linear = mats[0] if all(np.array_equal(m, mats[0]) for m in mats) else None
-    fn, _ = face_normals(positions, triangles)
-    return _Low(positions, normals, tangents, uvs.astype(np.float32), triangles.astype(np.int64),
-                np.asarray(fn, np.float32), cage_world, linear, placement, sc), notes
 
 
 def _boxes_apart(a: np.ndarray, b: np.ndarray, margin: float) -> bool:
@@ -502,8 +371,8 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
     if cage is not None and (opts.cage_offset is not None or opts.cage_share is not None):
         raise InputError("a cage mesh and an automatic cage offset: give one")
     low_prims, cages = prepare_low(low, tangents=opts.tangents, unwrap=opts.unwrap, cage=cage)
-    high_prims, high_label = _high_primitives(high)
-    lowa, notes = _low_scene(low, low_prims, cages, udim)
+    high_prims, high_label = _highsource_primitives(high)
+    lowa, notes = low_scene(low, low_prims, cages, udim)
     check_uv_depth(lowa.uvs, lowa.triangles, opts.size)
     match = match_groups(placement_names(low), placement_names(high), opts.match,
                          low_suffix=opts.low_suffix, high_suffix=opts.high_suffix)
@@ -527,7 +396,7 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
     totals = {"rays": 0, "traced": 0, "missed": 0, "overlap": 0}
     image = hits = covered = None
     apart = []
-    whole_high = _placed(high, high_prims, high_label)
+    whole_high = placed_scene(high, high_prims, high_label)
     n_high = len(whole_high.placements)
     hp = whole_high.positions
     hi_diag = float(np.linalg.norm(hp.max(0) - hp.min(0))) or 1.0
@@ -535,7 +404,7 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
     thickness_distance = float(opts.thickness_distance) if opts.thickness_distance is not None else ao_distance
     curvature_distance = (float(opts.curvature_distance) if opts.curvature_distance is not None
                           else CURVATURE_DIAGONAL_SHARE * hi_diag)
-    id_of_placement, id_parts = _id_parts(high, high_prims, whole_high) if "id" in opts.maps else (None, [])
+    id_of_placement, id_names = id_parts(high, high_prims, whole_high) if "id" in opts.maps else (None, [])
     sources = colour_sources(high, high_prims, high_label) if "base-color" in opts.maps else None
     whole_high_bounds = whole_high.bounds
     occluders = (RayScene(whole_high.positions, whole_high.triangles, threads=workers)
@@ -543,7 +412,7 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
                  else None)
     cage_world = None if lowa.cage is None else lowa.cage
     for gi, group in enumerate(match.groups):
-        placed = whole_high if len(group.high) == n_high else _placed(high, high_prims, high_label, group.high)
+        placed = whole_high if len(group.high) == n_high else placed_scene(high, high_prims, high_label, group.high)
         mask = None if single else np.isin(lowa.placement, np.asarray(group.low, np.int64))
         tri = lowa.triangles if mask is None else lowa.triangles[mask]
         used = slice(None) if mask is None and udim is None else np.unique(tri)
@@ -566,9 +435,9 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
             if cage_world is None:
                 cage_world = np.array(lowa.positions, np.float32)
             cage_world[used] = cage_positions(p, lowa.normals[used] if directions is None else directions[used],
-                                              offset, where=_primitives(low, "LOW")[1])
+                                              offset, where=source_primitives(low, "LOW")[1])
             g_cage = cage_world
-        attributes = _high_attributes(opts, layout, placed, high_label,
+        attributes = high_attributes(layout, placed, high_label,
                                       None if id_of_placement is None else
                                       id_of_placement[np.asarray(group.high if len(group.high) < n_high
                                                                  else range(n_high), np.int64)])
@@ -641,10 +510,10 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
                         position_box=whole_high_bounds.tolist() if "position" in want else None,
                         curvature_distance=curvature_distance if "curvature" in want else None,
                         thickness_distance=thickness_distance if "thickness" in want else None,
-                        id_parts=id_parts)
+                        id_parts=id_names)
     result.warnings.extend(match.warnings)
     if cage_world is not None and cage is None:
-        result.cage = _object_space_cage(low_prims, lowa, cage_world)
+        result.cage = object_space_cage(low_prims, lowa, cage_world)
     if totals["overlap"]:
         result.warnings.append(f"UV charts overlap: {totals['overlap']} texels lie in two or more "
                                "triangles and are baked from one of them only (mirrored or stacked charts)")
@@ -664,7 +533,7 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
     return result
 
 
-def _trace_group(high: SceneArrays, lowa: _Low, triangles, face_normals_, opts: BakeOptions, at: dict,
+def _trace_group(high: SceneArrays, lowa: LowScene, triangles, face_normals_, opts: BakeOptions, at: dict,
                  channels: int, front: float, back: float, ao_distance: float, directions, cage, workers: int,
                  progress, attributes=None, thickness_distance: float = 0.0, occluders=None, offsets=None,
                  attributes_at=None):
@@ -720,70 +589,7 @@ def _trace_group(high: SceneArrays, lowa: _Low, triangles, face_normals_, opts: 
     return image, hits, covered, stats
 
 
-def _object_space_cage(low_prims: list[Primitive], lowa: _Low, cage_world: np.ndarray) -> list[Primitive]:
-    """LOW's primitives with the automatic cage's positions, each in its own space (taken back
-    through the inverse of its first placement's matrix; a primitive the scene does not place
-    keeps its positions)."""
-    sc = lowa.scene
-    out = [dataclasses.replace(p) for p in low_prims]
-    seen = set()
-    for j, inst in enumerate(sc.placements):
-        if inst.primitive in seen:
-            continue
-        seen.add(inst.primitive)
-        block = np.asarray(cage_world[sc.vertex_offsets[j]:sc.vertex_offsets[j + 1]], np.float64)
-        m = np.linalg.inv(np.asarray(inst.matrix, np.float64))
-        local = block @ m[:3, :3].T + m[:3, 3]
-        out[inst.primitive] = dataclasses.replace(out[inst.primitive], positions=local.astype(np.float32))
-    return out
-
-
-def _id_parts(high, high_prims: list[Primitive], scene: SceneArrays) -> tuple[np.ndarray, list[str]]:
-    """The ID map's part of every HIGH placement: its material where HIGH's primitives have more
-    than one, else the placement itself. Returns ((placements,) int64 part index, part names)."""
-    materials = [high_prims[p.primitive].material for p in scene.placements]
-    keys = [m if isinstance(m, (int, np.integer)) or m is None else (getattr(m, "name", "") or id(m))
-            for m in materials]
-    names = placement_names(high)
-    if len(set(keys)) > 1:
-        order = list(dict.fromkeys(keys))
-        return (np.array([order.index(k) for k in keys], np.int64),
-                [f"material {k}" if not isinstance(k, str) else k for k in order])
-    return np.arange(len(scene.placements), dtype=np.int64), [n or f"part {i}" for i, n in enumerate(names)]
-
-
-def id_colours(k: int) -> np.ndarray:
-    """(k, 3) float32: the ID map's colour of part i, HSV(frac(i ID_HUE_STEP), 0.65, 0.95) as RGB
-    (stored as is, not colour-managed)."""
-    import colorsys
-
-    return np.array([colorsys.hsv_to_rgb((i * ID_HUE_STEP) % 1.0, 0.65, 0.95) for i in range(k)],
-                    np.float32).reshape(-1, 3)
-
-
-def _high_attributes(opts: BakeOptions, layout: list, placed: SceneArrays, label: str, parts) -> np.ndarray | None:
-    """(nh, k) float32 HIGH vertex attributes of the maps read at the hit, in channel order, or None."""
-    from ..mesh.curvature import mean_curvature
-
-    columns = []
-    for name in (m for m in ATTRIBUTE_MAPS if m in layout):
-        if name == "position":
-            columns.append(placed.positions)
-        elif name == "curvature":
-            columns.append(mean_curvature(placed.positions, placed.triangles, placed.normals)[:, None])
-        elif name == "id":
-            per_vertex = np.repeat(parts, np.diff(placed.vertex_offsets))
-            columns.append(id_colours(int(parts.max()) + 1)[per_vertex])
-        else:
-            if placed.colors is None:
-                raise InputError(f"{label}: has no vertex colours (COLOR_0) to transfer (vertex-color map)")
-            columns.append(placed.colors[:, :3])
-    if not columns:
-        return None
-    return np.ascontiguousarray(np.concatenate(columns, axis=1), np.float32)
-
-
-def _base_colour_group(placed: SceneArrays, high_prims: list[Primitive], sources, lowa: _Low, tri, mask,
+def _base_colour_group(placed: SceneArrays, high_prims: list[Primitive], sources, lowa: LowScene, tri, mask,
                        opts: BakeOptions, front: float, back: float, directions, cage, workers: int) -> np.ndarray:
     """(size, size, 3) float32 linear base colour of one group's texels (:mod:`bumpkit.bake.basecolor`):
     the rays traced once per sample, each hit's texture coordinate looked up on its own, averaged."""
