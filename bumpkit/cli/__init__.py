@@ -25,7 +25,8 @@ from . import runtime
 #: The commands, in the order they appear in ``bumpkit --help``; each is registered by the
 #: module of the same name in this package, so a run of one command builds only its own
 #: parser (its imports are the only ones it pays for).
-COMMANDS = ("demo", "normals", "height", "tangents", "unwrap", "render", "verify", "filter", "bake", "batch")
+COMMANDS = ("demo", "normals", "height", "tangents", "unwrap", "render", "verify", "filter", "bake", "maps",
+            "batch")
 
 
 _NUMBER = r"(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
@@ -35,7 +36,7 @@ _NEGATIVE_NUMBERS = re.compile(rf"^-{_NUMBER}(?:,[-+]?{_NUMBER})*$")
 #: library keyword -> how the CLI spells its fix (the library's errors name the keyword)
 FIXES = {"force": "use --force", "max_pixels": "use --max-pixels {value}", "allow_unwrap": "drop --no-unwrap",
          "unwrap": "run `bumpkit unwrap LOW -o LOW.glb`, or use --unwrap --glb OUT.glb",
-         "allow_external": "use --allow-external-uris"}
+         "allow_external": "use --allow-external-uris", "source": "use --source {value}"}
 
 
 def error_text(exc: BumpkitError) -> str:
