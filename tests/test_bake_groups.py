@@ -110,3 +110,23 @@ def test_ao_sees_the_other_groups_only_when_asked(parts):
     assert np.abs(own.ao[mask] - alone.ao[mask]).max() < 1e-6
     darker = alone.ao[mask] - every.ao[mask]
     assert darker.min() > -1e-6 and (darker > 0.2).sum() > 20, ((darker > 0.2).sum(), darker.max())
+
+
+def test_cli_bakes_named_parts_of_two_glbs(parts, tmp_path, capsys):
+    import json
+
+    from bumpkit.cli import main
+    from bumpkit.io.gltf_write import write_glb
+
+    lows, highs = parts
+    write_glb(tmp_path / "low.glb", lows)
+    write_glb(tmp_path / "high.glb", highs + [dataclasses.replace(highs[0], name="Nut_high")])
+    out = tmp_path / "maps"
+    assert main([str(a) for a in ["bake", tmp_path / "low.glb", "--high", tmp_path / "high.glb", "--size", 64,
+                                  "--samples", 1, "-o", out]]) == 0
+    err = capsys.readouterr().err
+    assert "bumpkit: group 'ball' (Ball_low <- Ball_high): " in err and "bumpkit: group 'box' (Box_lo <- box_HI)" in err
+    assert "warning: HIGH 'Nut_high': no LOW part matches it by name" in err
+    report = json.loads((out / "bake.json").read_text())
+    assert [g["name"] for g in report["groups"]] == ["ball", "box"]
+    assert all(g["missed_texels"] == 0 for g in report["groups"])

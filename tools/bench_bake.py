@@ -11,8 +11,8 @@ per texel. Figures, all on this machine in this run:
   by ``--blender-python``; tools-only): the bake operator's wall, excluding the ``bpy``
   import and scene setup; and the mean angle between the two maps where both cover;
 - with ``--full-set``: the full map set (normal, AO at 32 rays, curvature, thickness,
-  position, ID) through the library and the CLI (wall and peak RSS). Blender's side of
-  the full set (its AO, position via emit, ...) is not scripted yet.
+  position, ID) through the library and the CLI (wall and peak RSS), beside Blender baking
+  the maps of it that Cycles has (normal, AO at 32 samples, position) on the same meshes.
 
 Usage::
 
@@ -118,6 +118,7 @@ def main() -> int:
                 return 1
             print(f"bumpkit bake CLI, full set (OBJ in, PNGs out): {cli.wall:.2f} s wall, "
                   f"peak RSS {cli.peak_mib:.0f} MiB")
+            full_cli_wall = cli.wall
         cli = run_child([sys.executable, "-m", "bumpkit", "bake", tmp / "low.obj", "--high", tmp / "high.obj",
                          "--maps", "normal,height", "--size", args.size, "--samples", args.samples,
                          "--ray-front", front, "--ray-back", back, "--bits", 16, "-o", tmp / "maps"], env=env)
@@ -153,6 +154,16 @@ def main() -> int:
               f"{cli.wall / info['bake_s']:.3f} (CLI incl. OBJ parsing and PNG writing)")
         print(f"maps agree: mean {diff.mean():.3f} deg, p95 {np.percentile(diff, 95):.3f} deg, "
               f"p99 {np.percentile(diff, 99):.3f} deg over {both.sum()} texels both cover")
+        if args.full_set:
+            proc = subprocess.run(cmd + ["NORMAL,AO,POSITION", "32"], capture_output=True, text=True)
+            if proc.returncode != 0:
+                print(f"Blender full-set bake failed (exit {proc.returncode}): {proc.stderr[-800:]}")
+                return 1
+            info = json.loads(proc.stdout.strip().splitlines()[-1])
+            parts = ", ".join(f"{k} {v:.2f} s" for k, v in info["bake_by_type"].items())
+            print(f"Blender full set it has (normal, AO 32 samples, position): {info['bake_s']:.2f} s ({parts})")
+            print(f"bumpkit full set / Blender's: {full_wall / info['bake_s']:.3f} (library), "
+                  f"{full_cli_wall / info['bake_s']:.3f} (CLI)")
     return 0
 
 
