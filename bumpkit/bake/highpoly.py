@@ -2,9 +2,13 @@
 
 For every texel of the low-poly's atlas, rays start on the low surface at
 ``samples`` sub-texel points (:mod:`bumpkit.bake.texels`) and travel along the
-interpolated low-poly normal, forwards up to ``ray_front`` and backwards up to
-``ray_back`` (or from the cage towards the low surface and ``ray_back`` past it); the
-high-poly hit nearest to the low surface wins (:mod:`bumpkit.bake.rays`). At the hit:
+interpolated low-poly normal averaged over coincident positions (``projection``,
+:mod:`bumpkit.bake.projection`), forwards up to ``ray_front`` and backwards up to
+``ray_back`` (or from the cage -- a mesh, or LOW pushed out by ``cage_offset`` -- towards
+the low surface and ``ray_back`` past it); the high-poly hit nearest to the low surface
+wins (:mod:`bumpkit.bake.rays`). Each bake group (:mod:`bumpkit.bake.groups`: LOW and HIGH
+parts matched by name) traces against its own HIGH parts only; a UDIM layout bakes one
+tile per call (``udim``). At the hit:
 
 - ``normal``: the high-poly's interpolated vertex normal, encoded in the low-poly's
   MikkTSpace frame -- the frame ``bumpkit tangents`` writes
@@ -16,6 +20,9 @@ high-poly hit nearest to the low surface wins (:mod:`bumpkit.bake.rays`). At the
 - ``height``: the signed distance from the low surface to the hit along the ray
   (positive outwards).
 - ``ao``: ambient occlusion of the high-poly at the hit (:mod:`bumpkit.bake.ao`).
+- the map set of :mod:`bumpkit.bake.mapset` (curvature, thickness, position, bent normal,
+  ID, vertex colour) and base colour (:mod:`bumpkit.bake.basecolor`); definitions in the
+  README.
 
 Samples are averaged per texel (tangent-space vectors, then normalised). A texel
 none of whose rays hit is counted and left to the padding
