@@ -281,3 +281,24 @@ def test_udim_bad_layouts(tmp_path):
         bake_maps(low, high, OPTS, udim=1101)
     with pytest.raises(InputError, match="no UV chart lies in the tile"):
         bake_maps(low, high, OPTS, udim=1005)
+
+
+def test_udim_name_patterns(tmp_path, capsys):
+    from bake_fixtures import subdivide_displace
+    from bumpkit.cli import main
+    from bumpkit.io.gltf_write import write_glb
+
+    low, _ = _udim_sphere()
+    write_glb(tmp_path / "low.glb", [low])
+    write_glb(tmp_path / "high.glb", [subdivide_displace(low, 4)])
+    common = ["bake", tmp_path / "low.glb", "--high", tmp_path / "high.glb", "--size", 32, "--samples", 1]
+    assert main([str(a) for a in common + ["--name", "helmet_<UDIM>_<map>", "-o", tmp_path / "a"]]) == 0
+    err = capsys.readouterr().err
+    assert "UDIM 1001" in err and "UDIM 1002" in err
+    assert sorted(p.name for p in (tmp_path / "a").iterdir()) == ["bake.json", "helmet_1001_normal.png",
+                                                                  "helmet_1002_normal.png"]
+    for pattern, words in (("<map>", "needs <UDIM>"), ("x_<UDIM>", "needs <map>"), ("a/<map>.<UDIM>", "no folders")):
+        rc = main([str(a) for a in common + ["--name", pattern, "-o", tmp_path / "b"]])
+        err = capsys.readouterr().err
+        assert rc != 0 and words in err and len(err.strip().splitlines()) == 1, err
+        assert not (tmp_path / "b").exists()

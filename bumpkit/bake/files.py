@@ -43,12 +43,30 @@ def map_suffix(bits: int) -> str:
     return ".exr" if bits == 32 else ".png"
 
 
-def output_paths(out_dir, options: BakeOptions, udim: int | None = None) -> dict[str, Path]:
-    """map name (and "report") -> the file it is written to; a UDIM tile's maps carry its number
-    where the standard ``<UDIM>`` token stands (``normal.<UDIM>.png``: ``normal.1001.png``)."""
+#: file-name patterns: ``<map>`` is the map's file stem, ``<UDIM>`` the tile number
+DEFAULT_NAME, DEFAULT_UDIM_NAME = "<map>", "<map>.<UDIM>"
+
+
+def check_name(pattern: str, udim: bool) -> str:
+    """A file-name pattern for the maps: it names each map (``<map>``), and each tile of a UDIM
+    layout (``<UDIM>``); no folders. OutputError otherwise."""
+    if "<map>" not in pattern:
+        raise OutputError(f"map name pattern {pattern!r}: needs <map> (each map gets its own file)")
+    if udim and "<UDIM>" not in pattern:
+        raise OutputError(f"map name pattern {pattern!r}: LOW's charts lie in several UDIM tiles; the "
+                          "pattern needs <UDIM> (one file per tile)")
+    if "/" in pattern or "\\" in pattern or pattern.strip(".") == "":
+        raise OutputError(f"map name pattern {pattern!r}: a file name in the output directory, no folders")
+    return pattern
+
+
+def output_paths(out_dir, options: BakeOptions, udim: int | None = None, name: str | None = None) -> dict[str, Path]:
+    """map name (and "report") -> the file it is written to: ``name`` with ``<map>`` the map's stem
+    and ``<UDIM>`` the tile (default ``<map>``, for a UDIM tile ``<map>.<UDIM>``: ``normal.1001.png``)."""
     out_dir = Path(out_dir)
-    token = f".{udim}" if udim is not None else ""
-    paths = {m: out_dir / (MAP_FILES[m] + token + map_suffix(options.bits)) for m in options.maps}
+    pattern = name or (DEFAULT_UDIM_NAME if udim is not None else DEFAULT_NAME)
+    stem = (lambda m: pattern.replace("<map>", MAP_FILES[m]).replace("<UDIM>", str(udim)))  # noqa: E731
+    paths = {m: out_dir / (stem(m) + map_suffix(options.bits)) for m in options.maps}
     paths["report"] = out_dir / REPORT_FILE
     return paths
 
@@ -144,7 +162,7 @@ def _load(path, what: str, allow_external: bool = False):
 
 def bake_files(low_path, high_path, out_dir, options: BakeOptions = DEFAULTS, *, cage_path=None,
                glb=None, force: bool = False, progress=None, threads: int | None = None,
-               allow_external: bool = False, write_cage=None):
+               allow_external: bool = False, write_cage=None, name: str | None = None):
     """Bake HIGH onto LOW's UVs and write the maps (and optionally the low-poly as glTF).
 
     Parameters
@@ -158,6 +176,8 @@ def bake_files(low_path, high_path, out_dir, options: BakeOptions = DEFAULTS, *,
     force : overwrite existing outputs
     progress : callable(done_rows, total_rows), optional: texel rows baked
     allow_external : let the meshes refer to files outside their folders (:mod:`bumpkit.io.uris`)
+    name : the maps' file-name pattern (:func:`check_name`; ``<map>``, ``<UDIM>``), default
+        ``<map>`` (``<map>.<UDIM>`` for a UDIM layout)
     write_cage : .glb/.gltf path for the automatic cage (``options.cage_offset`` or ``cage_share``):
         LOW's primitives and scene with the cage's positions, a file ``cage_path`` takes back
 
@@ -173,7 +193,9 @@ def bake_files(low_path, high_path, out_dir, options: BakeOptions = DEFAULTS, *,
     inputs = [low_path, high_path] + ([Path(cage_path)] if cage_path else [])
     if out_dir.exists() and not out_dir.is_dir():
         raise OutputError(f"{out_dir}: exists and is not a directory")
-    paths = output_paths(out_dir, options)
+    if name is not None:
+        check_name(name, udim=False)
+    paths = output_paths(out_dir, options, name=name if name is None or "<UDIM>" not in name else None)
     if out_dir.is_dir():
         for p in paths.values():
             check_output(p, force=force, inputs=inputs)
@@ -201,10 +223,13 @@ def bake_files(low_path, high_path, out_dir, options: BakeOptions = DEFAULTS, *,
     cage = _load(cage_path, "cage", allow_external) if cage_path else None
     tiles = low_udim_tiles(low)
     if tiles:
-        return _bake_udim(low, high, cage, tiles, out_dir, options, force=force, progress=progress,
+        check_name(name or DEFAULT_UDIM_NAME, udim=True)
+        return _bake_udim(low, high, cage, tiles, out_dir, options, force=force, progress=progress, name=name,
                           threads=threads, inputs=inputs, glb=glb, write_cage=write_cage,
                           paths={"low": str(low_path), "high": str(high_path),
                                  "cage": str(cage_path) if cage_path else None})
+    if name is not None and "<UDIM>" in name:
+        raise OutputError(f"map name pattern {name!r}: LOW's charts lie in one tile, there is no <UDIM> to name")
     result = bake_maps(low, high, options, cage=cage, progress=progress, threads=threads)
     images = map_images(result)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -241,7 +266,7 @@ def bake_files(low_path, high_path, out_dir, options: BakeOptions = DEFAULTS, *,
 
 
 def _bake_udim(low, high, cage, tiles, out_dir: Path, options: BakeOptions, *, force, progress, threads, inputs,
-               glb, write_cage, paths):
+               glb, write_cage, paths, name=None):
     """Each UDIM tile baked on its own (its charts only, padded on their own) and written as
     ``<map>.<tile>``; one bake.json with every tile's report."""
     if glb is not None:
@@ -249,7 +274,7 @@ def _bake_udim(low, high, cage, tiles, out_dir: Path, options: BakeOptions, *, f
                           "material holds one texture per map (write the tiles' maps only)")
     if write_cage is not None:
         raise OutputError(f"{write_cage}: write the cage of a UDIM layout from a bake of one tile")
-    tile_paths = {t: output_paths(out_dir, options, t) for t in tiles}
+    tile_paths = {t: output_paths(out_dir, options, t, name) for t in tiles}
     report_path = output_paths(out_dir, options)["report"]
     if out_dir.is_dir():
         for p in [report_path] + [p for t in tiles for k, p in tile_paths[t].items() if k != "report"]:
@@ -263,7 +288,7 @@ def _bake_udim(low, high, cage, tiles, out_dir: Path, options: BakeOptions, *, f
             meta = {KEY: normal_map_record(result)} if name == "normal" else None
             written[f"{name}.{t}"] = write_image(tile_paths[t][name], image, force=force, inputs=inputs,
                                                  metadata=meta)
-    data = {"udim": tiles, **paths, "name_pattern": "<map>.<UDIM>" + map_suffix(options.bits),
+    data = {"udim": tiles, **paths, "name_pattern": (name or DEFAULT_UDIM_NAME) + map_suffix(options.bits),
             "tiles": {str(t): report(r) for t, r in results.items()},
             "files": {k: os.fspath(v) for k, v in written.items()}}
     written["report"] = write_bytes_atomic(report_path, (json.dumps(data, indent=2) + "\n").encode(),

@@ -41,7 +41,7 @@ USES_GL = True
 #: In a batch recipe, --glb names an output (relative to the output root).
 BATCH_OUTPUT_OPTIONS = ("glb",)
 #: options that only the high-poly bake reads (refused with --pattern)
-_HIGH_ONLY = ("maps", "samples", "ray_front", "ray_back", "cage", "convention", "bits", "ao_rays",
+_HIGH_ONLY = ("maps", "name", "samples", "ray_front", "ray_back", "cage", "convention", "bits", "ao_rays",
               "ao_distance", "tangents", "unwrap", "projection", "cage_offset", "write_cage", "match",
               "low_suffix", "high_suffix", "group_rays", "curvature_distance", "thickness_distance",
               "ao_include_low")
@@ -121,6 +121,9 @@ def register(sub) -> None:
     rays.add_argument("--cage-offset", type=_cage_offset, default=None, metavar="D|P%",
                       help="an automatic cage: LOW pushed out by D (or P%% of its bounding-box diagonal) along "
                            "the projection directions; rays start on it, towards LOW")
+    b.add_argument("--name", default=None, metavar="PATTERN",
+                   help="the maps' file names: <map> is the map (normal, ao, ...), <UDIM> the tile of a UDIM "
+                        "layout (default: <map>, or <map>.<UDIM> for UDIM tiles: normal.1001.png)")
     b.add_argument("--write-cage", type=Path, default=None, metavar="CAGE.glb",
                    help="with --cage-offset: write the cage (LOW's topology; --cage takes it back)")
     b.add_argument("--match", choices=MATCH_MODES, default=None,
@@ -235,7 +238,7 @@ def run_high_bake(args) -> int:
     try:
         result, written = bake_files(args.mesh, args.high, args.output, options, cage_path=args.cage, glb=glb,
                                      force=args.force, progress=progress, allow_external=args.allow_external_uris,
-                                     write_cage=args.write_cage)
+                                     write_cage=args.write_cage, name=args.name)
     finally:
         progress.close()
     if isinstance(result, dict):  # a UDIM layout: one image per tile and map
