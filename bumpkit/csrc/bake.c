@@ -212,12 +212,16 @@ static void bent_normal(const trace_args *A, const int32_t *hc, const float *hb,
 {
     const hemisphere H = hemisphere_at(A, hc, hb, n_high, key, 1.0);
     double sum[3] = {0.0, 0.0, 0.0};
-    for (int k = 0; k < A->ao_rays; k++) {
-        float d[3];
-        hemisphere_dir(A, &H, k, d);
-        if (!bk_occluded_from(A->ao_scene, H.o, 1, (const float (*)[3])d, A->ao_distance))
-            for (int j = 0; j < 3; j++)
-                sum[j] += d[j];
+    float dirs[64][3], t[64];
+    for (int k = 0; k < A->ao_rays; k += 64) {
+        const int m = A->ao_rays - k < 64 ? A->ao_rays - k : 64;
+        for (int r = 0; r < m; r++)
+            hemisphere_dir(A, &H, k + r, dirs[r]);
+        bk_hit_distances_from(A->ao_scene, H.o, m, (const float (*)[3])dirs, A->ao_distance, t);
+        for (int r = 0; r < m; r++)
+            if (!(t[r] < A->ao_distance))
+                for (int j = 0; j < 3; j++)
+                    sum[j] += dirs[r][j];
     }
     double len = sqrt(sum[0] * sum[0] + sum[1] * sum[1] + sum[2] * sum[2]);
     for (int j = 0; j < 3; j++)
@@ -231,11 +235,14 @@ static double thickness(const trace_args *A, const int32_t *hc, const float *hb,
     const hemisphere H = hemisphere_at(A, hc, hb, n_high, key, -1.0);
     const float D = A->thick_distance;
     double sum = 0.0;
-    for (int k = 0; k < A->ao_rays; k++) {
-        float d[3];
-        hemisphere_dir(A, &H, k, d);
-        bk_line_hit h = bk_first_hit(A->scene, H.o, d, D);
-        sum += h.triangle >= 0 && h.t < D ? h.t : D;
+    float dirs[64][3], t[64];
+    for (int k = 0; k < A->ao_rays; k += 64) {
+        const int m = A->ao_rays - k < 64 ? A->ao_rays - k : 64;
+        for (int r = 0; r < m; r++)
+            hemisphere_dir(A, &H, k + r, dirs[r]);
+        bk_hit_distances_from(A->scene, H.o, m, (const float (*)[3])dirs, D, t);
+        for (int r = 0; r < m; r++)
+            sum += t[r] < D ? t[r] : D;
     }
     return sum / ((double)A->ao_rays * D);
 }

@@ -126,6 +126,10 @@ int bk_nearest_on_line8(RTCScene scene, int n, const float (*p)[3], const float 
  * blocked[r]. Traced as Embree packets of 8 (one origin: coherent). Returns the blocked. */
 int bk_occluded_from(RTCScene scene, const float o[3], int n, const float (*dirs)[3], float tfar);
 
+/* The distance to the first hit of each of n rays from one origin along dirs[r] (unit), or
+ * tfar where it hits nothing in [0, tfar]: t[r]. Traced as Embree packets of 8. */
+void bk_hit_distances_from(RTCScene scene, const float o[3], int n, const float (*dirs)[3], float tfar, float *t);
+
 /* The first hit of the ray o + s dir, s in [0, tfar]. */
 bk_line_hit bk_first_hit(RTCScene scene, const float o[3], const float dir[3], float tfar);
 

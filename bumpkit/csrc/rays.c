@@ -216,6 +216,34 @@ int bk_occluded_from(RTCScene scene, const float o[3], int n, const float (*dirs
     return blocked;
 }
 
+void bk_hit_distances_from(RTCScene scene, const float o[3], int n, const float (*dirs)[3], float tfar, float *t)
+{
+    for (int k = 0; k < n; k += 8) {
+        struct bk_rtc_rayhit8 rh;
+        int valid[8];
+        memset(&rh, 0, sizeof(rh));
+        for (int r = 0; r < 8; r++) {
+            const int j = k + r < n ? k + r : k; /* idle lanes repeat the first ray, masked off */
+            valid[r] = k + r < n ? -1 : 0;
+            rh.ray.org_x[r] = o[0];
+            rh.ray.org_y[r] = o[1];
+            rh.ray.org_z[r] = o[2];
+            rh.ray.dir_x[r] = dirs[j][0];
+            rh.ray.dir_y[r] = dirs[j][1];
+            rh.ray.dir_z[r] = dirs[j][2];
+            rh.ray.tfar[r] = tfar;
+            rh.ray.mask[r] = 0xFFFFFFFFu;
+            rh.ray.id[r] = (unsigned int)r;
+            rh.hit.geomID[r] = BK_RTC_INVALID_GEOMETRY_ID;
+            rh.hit.primID[r] = BK_RTC_INVALID_GEOMETRY_ID;
+            rh.hit.instID[0][r] = BK_RTC_INVALID_GEOMETRY_ID;
+        }
+        bk_rtc.Intersect8(valid, scene, &rh, NULL);
+        for (int r = 0; r < 8 && k + r < n; r++)
+            t[k + r] = rh.hit.geomID[r] != BK_RTC_INVALID_GEOMETRY_ID ? rh.ray.tfar[r] : tfar;
+    }
+}
+
 /* rounds a packet goes on past hits between its origins and start points before the
  * lanes still going are finished one by one (stacked layers of surface) */
 #define NEAR_SIDE_ROUNDS 4

@@ -38,25 +38,27 @@ def mean_curvature(positions: np.ndarray, triangles: np.ndarray, normals: np.nda
     p[weld] = p32.astype(np.float64)
     tri = weld[np.asarray(triangles, np.int64)]
     tri = tri[(tri[:, 0] != tri[:, 1]) & (tri[:, 1] != tri[:, 2]) & (tri[:, 0] != tri[:, 2])]
-    lap = np.zeros((k, 3))
-    area = np.zeros(k)
     corners = p[tri]  # (m, 3, 3)
     twice = np.linalg.norm(np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]), axis=1)
+    index, weights = [], []  # (vertex, contribution) pairs, summed by bincount
     for a in range(3):
         b, c = (a + 1) % 3, (a + 2) % 3
         u, v = corners[:, b] - corners[:, a], corners[:, c] - corners[:, a]
         cot = (u * v).sum(1) / np.maximum(twice, 1e-300)
-        edge = corners[:, c] - corners[:, b]
-        np.add.at(lap, tri[:, b], cot[:, None] * edge)
-        np.add.at(lap, tri[:, c], -cot[:, None] * edge)
-        np.add.at(area, tri[:, a], twice / 6.0)
+        edge = cot[:, None] * (corners[:, c] - corners[:, b])
+        index += [tri[:, b], tri[:, c]]
+        weights += [edge, -edge]
+    index = np.concatenate(index)
+    weights = np.concatenate(weights)
+    lap = np.stack([np.bincount(index, weights[:, j], k) for j in range(3)], axis=1)
+    area = np.bincount(tri.reshape(-1), np.repeat(twice / 6.0, 3), k)
     # open borders: an edge used by one triangle
     edges = np.sort(np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]]), axis=1)
     unique_edges, counts = np.unique(edges, axis=0, return_counts=True)
     border = np.zeros(k, bool)
     border[unique_edges[counts == 1].reshape(-1)] = True
-    nrm = np.zeros((k, 3))
-    np.add.at(nrm, weld, np.asarray(normals, np.float64))
+    given = np.asarray(normals, np.float64)
+    nrm = np.stack([np.bincount(weld, given[:, j], k) for j in range(3)], axis=1)
     nrm /= np.maximum(np.linalg.norm(nrm, axis=1, keepdims=True), 1e-300)
     h = -0.5 * (lap * nrm).sum(1) / np.maximum(2.0 * area, 1e-300)
     h[border | (area <= 0)] = 0.0
