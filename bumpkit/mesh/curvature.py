@@ -40,23 +40,22 @@ def mean_curvature(positions: np.ndarray, triangles: np.ndarray, normals: np.nda
     tri = tri[(tri[:, 0] != tri[:, 1]) & (tri[:, 1] != tri[:, 2]) & (tri[:, 0] != tri[:, 2])]
     corners = p[tri]  # (m, 3, 3)
     twice = np.linalg.norm(np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]), axis=1)
-    index, weights = [], []  # (vertex, contribution) pairs, summed by bincount
-    for a in range(3):
+    lap = np.zeros((k, 3))
+    for a in range(3):  # the corner a's cotangent weighs the opposite edge b-c, for b and for c
         b, c = (a + 1) % 3, (a + 2) % 3
         u, v = corners[:, b] - corners[:, a], corners[:, c] - corners[:, a]
         cot = (u * v).sum(1) / np.maximum(twice, 1e-300)
-        edge = cot[:, None] * (corners[:, c] - corners[:, b])
-        index += [tri[:, b], tri[:, c]]
-        weights += [edge, -edge]
-    index = np.concatenate(index)
-    weights = np.concatenate(weights)
-    lap = np.stack([np.bincount(index, weights[:, j], k) for j in range(3)], axis=1)
+        for j in range(3):
+            edge = cot * (corners[:, c, j] - corners[:, b, j])
+            lap[:, j] += np.bincount(tri[:, b], edge, k) - np.bincount(tri[:, c], edge, k)
     area = np.bincount(tri.reshape(-1), np.repeat(twice / 6.0, 3), k)
     # open borders: an edge used by one triangle
     edges = np.sort(np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]]), axis=1)
-    unique_edges, counts = np.unique(edges, axis=0, return_counts=True)
+    keys, counts = np.unique(edges[:, 0] * k + edges[:, 1], return_counts=True)  # one int64 per edge
+    single = keys[counts == 1]
     border = np.zeros(k, bool)
-    border[unique_edges[counts == 1].reshape(-1)] = True
+    border[single // k] = True
+    border[single % k] = True
     given = np.asarray(normals, np.float64)
     nrm = np.stack([np.bincount(weld, given[:, j], k) for j in range(3)], axis=1)
     nrm /= np.maximum(np.linalg.norm(nrm, axis=1, keepdims=True), 1e-300)
