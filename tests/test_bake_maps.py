@@ -9,7 +9,7 @@ import pytest
 
 from bumpkit.bake.highpoly import BakeOptions, bake_maps, id_colours
 from bumpkit.errors import InputError
-from bumpkit.mesh.curvature import mean_curvature
+from bumpkit.mesh.curvature import vertex_mean_curvature
 from bumpkit.mesh.meshgen import quad, uv_sphere
 from bumpkit.mesh.model import Primitive
 
@@ -64,7 +64,7 @@ def test_curvature_of_spheres():
         sphere = subdivide_displace(low, 6, amplitude=0.0)
         high = dataclasses.replace(sphere, positions=sphere.positions * np.float32(radius))
         lo = dataclasses.replace(low, positions=low.positions * np.float32(radius))
-        h = mean_curvature(high.positions, high.triangles, high.normals)
+        h = vertex_mean_curvature(high.positions, high.triangles, high.normals)
         assert abs(np.median(h) - 1.0 / radius) < 0.005 / radius
         r = bake_maps(lo, high, BakeOptions(maps=("curvature",), size=64, samples=1, curvature_distance=0.5))
         value = r.extra["curvature"][r.baked]

@@ -45,6 +45,7 @@ from .. import _native
 from ..conventions import DEFAULT_CONVENTION, GREEN_SIGN
 from ..errors import InputError
 from ..progress import report
+from ..maps.curvature import curvature_map
 from ..mesh.model import ExtraAttribute, Primitive, validate_primitive
 from ..mesh.scene import SceneArrays
 from .basecolor import colour_sources, part_colours
@@ -498,7 +499,7 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
         image[:, c:c + 3] = np.clip((image[:, c:c + 3] - lo) / span, 0.0, 1.0)
     if "curvature" in want:
         c = at["curvature"]
-        image[:, c] = 0.5 + 0.5 * np.clip(image[:, c].astype(np.float64) * curvature_distance, -1.0, 1.0)
+        image[:, c] = curvature_map(image[:, c], 1.0 / curvature_distance)  # range: a sphere of radius d
     padded = pad_map(image.reshape(size, size, -1), baked2, opts.padding,
                      np.array([b for name in layout for b in BACKGROUNDS[name]], np.float32), in_place=True)
     maps = {}

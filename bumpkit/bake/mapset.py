@@ -53,14 +53,14 @@ def id_colours(k: int) -> np.ndarray:
 
 def high_attributes(layout: list, placed: SceneArrays, label: str, parts) -> np.ndarray | None:
     """(nh, k) float32 HIGH vertex attributes of the maps read at the hit, in channel order, or None."""
-    from ..mesh.curvature import mean_curvature
+    from ..mesh.curvature import vertex_mean_curvature
 
     columns = []
     for name in (m for m in ATTRIBUTE_MAPS if m in layout):
         if name == "position":
             columns.append(placed.positions)
         elif name == "curvature":
-            columns.append(mean_curvature(placed.positions, placed.triangles, placed.normals)[:, None])
+            columns.append(vertex_mean_curvature(placed.positions, placed.triangles, placed.normals)[:, None])
         elif name == "id":
             per_vertex = np.repeat(parts, np.diff(placed.vertex_offsets))
             columns.append(id_colours(int(parts.max()) + 1)[per_vertex])

@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 
-def mean_curvature(positions: np.ndarray, triangles: np.ndarray, normals: np.ndarray) -> np.ndarray:
+def vertex_mean_curvature(positions: np.ndarray, triangles: np.ndarray, normals: np.ndarray) -> np.ndarray:
     """(n,) float32 signed mean curvature (1 / length; convex > 0 about ``normals``) at each vertex.
 
     Parameters
