@@ -29,6 +29,6 @@ def test_ruff_is_clean():
 
 def test_vulture_finds_no_dead_code():
     proc = subprocess.run([sys.executable, "-m", "vulture", *TREES, "tools/vulture_whitelist.py",
-                           "--min-confidence", "60", "--exclude", "tools/node"],
+                           "--min-confidence", "60", "--exclude", "tools/node,tools/.bpyvenv"],
                           cwd=ROOT, capture_output=True, text=True)
     assert proc.returncode == 0, proc.stdout + proc.stderr

@@ -24,7 +24,7 @@ import numpy as np
 from ..errors import InputError
 
 REPEAT, CLAMP_TO_EDGE, MIRRORED_REPEAT = 10497, 33071, 33648
-NEAREST, LINEAR = 9728, 9729
+NEAREST = 9728  # magFilter; anything else (LINEAR, 9729, the default) filters bilinearly
 
 
 @dataclass(frozen=True)

@@ -328,13 +328,6 @@ def _highsource_primitives(high, name: str = "HIGH") -> tuple[list[Primitive], s
     return with_normals, label
 
 
-def prepare_high(high, *, name: str = "HIGH") -> SceneArrays:
-    """HIGH's scene in world space (its node transforms applied), with unit vertex normals
-    (:func:`_high_primitives`, then placed by :func:`scene_arrays`)."""
-    prims, label = _highsource_primitives(high, name)
-    return placed_scene(high, prims, label)
-
-
 def default_ray_distance(low_positions: np.ndarray, high_positions: np.ndarray) -> float:
     """RAY_BOX_FACTOR x the largest difference between the two bounding boxes' corners, and at
     least RAY_DIAGONAL_SHARE of the low-poly's diagonal."""
