@@ -2,9 +2,13 @@
 
 For every texel of the low-poly's atlas, rays start on the low surface at
 ``samples`` sub-texel points (:mod:`bumpkit.bake.texels`) and travel along the
-interpolated low-poly normal, forwards up to ``ray_front`` and backwards up to
-``ray_back`` (or from the cage towards the low surface and ``ray_back`` past it); the
-high-poly hit nearest to the low surface wins (:mod:`bumpkit.bake.rays`). At the hit:
+interpolated low-poly normal averaged over coincident positions (``projection``,
+:mod:`bumpkit.bake.projection`), forwards up to ``ray_front`` and backwards up to
+``ray_back`` (or from the cage -- a mesh, or LOW pushed out by ``cage_offset`` -- towards
+the low surface and ``ray_back`` past it); the high-poly hit nearest to the low surface
+wins (:mod:`bumpkit.bake.rays`). Each bake group (:mod:`bumpkit.bake.groups`: LOW and HIGH
+parts matched by name) traces against its own HIGH parts only; a UDIM layout bakes one
+tile per call (``udim``). At the hit:
 
 - ``normal``: the high-poly's interpolated vertex normal, encoded in the low-poly's
   MikkTSpace frame -- the frame ``bumpkit tangents`` writes
@@ -16,6 +20,9 @@ high-poly hit nearest to the low surface wins (:mod:`bumpkit.bake.rays`). At the
 - ``height``: the signed distance from the low surface to the hit along the ray
   (positive outwards).
 - ``ao``: ambient occlusion of the high-poly at the hit (:mod:`bumpkit.bake.ao`).
+- the map set of :mod:`bumpkit.bake.mapset` (curvature, thickness, position, bent normal,
+  ID, vertex colour) and base colour (:mod:`bumpkit.bake.basecolor`); definitions in the
+  README.
 
 Samples are averaged per texel (tangent-space vectors, then normalised). A texel
 none of whose rays hit is counted and left to the padding
@@ -38,17 +45,25 @@ from .. import _native
 from ..conventions import DEFAULT_CONVENTION, GREEN_SIGN
 from ..errors import InputError
 from ..progress import report
-from ..mesh.model import ExtraAttribute, MeshFile, Primitive, validate_primitive
-from ..mesh.scene import SceneArrays, scene_arrays
+from ..maps.curvature import curvature_map
+from ..mesh.model import ExtraAttribute, Primitive, validate_primitive
+from ..mesh.scene import SceneArrays
+from .basecolor import colour_sources, part_colours
+from .groups import MATCH_MODES, match_groups, placement_names
+from .mapset import (ATTRIBUTE_MAPS, BACKGROUNDS, CURVATURE_DIAGONAL_SHARE, VECTOR_MAPS, high_attributes,  # noqa: F401
+                     id_colours, id_parts)
+from .scenes import (MAX_UV_DEPTH, LowScene, check_uv_depth, low_scene, low_udim_tiles, object_space_cage,  # noqa: F401
+                     part_where, placed_scene, source_primitives)
+from .projection import MAX_CAGE_SHARE, PROJECTIONS, averaged_directions, cage_positions
 from .ao import DEFAULT_AO_RAYS, MAX_AO_RAYS, ORIGIN_LIFT, cosine_directions, mixed_seed
 from .padding import FILL_ALL, MAX_PADDING, pad_map
 from .texels import sample_offsets
-from .uvtiles import tile_layout
-from ..mesh.geometry import face_normals, repair_normals, vertex_normals
+from ..mesh.geometry import repair_normals, vertex_normals
 from ..mesh.tangents.primitive import primitive_tangents
 from .rays import RayScene
 
-MAPS = ("normal", "ao", "height", "object-normal")
+MAPS = ("normal", "ao", "height", "object-normal", "curvature", "thickness", "position", "bent-normal", "id",
+        "vertex-color", "base-color")
 TANGENT_METHODS = ("mikktspace", "lengyel", "file")
 MAX_SIZE = 8192
 MAX_SAMPLES = 64
@@ -61,9 +76,6 @@ AO_DIAGONAL_SHARE = 0.25
 _CAGE = "_BUMPKIT_BAKE_CAGE"
 #: image rows traced per call (between progress reports); a multiple of the C's bands (16)
 TRACE_ROWS = 256
-#: the UV triangles' bounding boxes may cover the atlas this many times over, at most: the
-#: rasteriser tests every texel of every box (a legitimate atlas covers it about twice)
-MAX_UV_DEPTH = 64
 
 
 @dataclass(frozen=True)
@@ -87,6 +99,22 @@ class BakeOptions:
     unwrap : give a LOW without UVs an xatlas unwrap instead of refusing it
     miss_warning : warn when more than this share of rays miss the high-poly
     seed : AO rotation seed
+    projection : where rays go: "averaged" (along LOW's normals averaged over coincident
+        positions, :mod:`bumpkit.bake.projection`; the maps are still encoded in LOW's own
+        normals) or "mesh-normals" (along LOW's own, split, normals)
+    cage_offset : an automatic cage: LOW pushed out this far along the projection directions
+        (rays start on it, towards LOW); None: no automatic cage
+    cage_share : the same as a share of each bake group's LOW bounding-box diagonal (one of the two)
+    match : bake groups (:mod:`bumpkit.bake.groups`): "names" (each LOW part from the HIGH part of
+        its name), "none" (every LOW from all of HIGH), "auto" ("names" when both hold more than
+        one named part)
+    low_suffix, high_suffix : the name suffixes groups strip (None: _low/_lo and _high/_hi)
+    group_rays : ((base name, front, back or None), ...): ray distances of single groups
+    curvature_distance : ``curvature`` maps mean curvature H to 0.5 + 0.5 clip(H d, -1, 1) with this d
+        (a sphere of radius d is white); None: CURVATURE_DIAGONAL_SHARE of HIGH's diagonal
+    thickness_distance : ``thickness`` rays' length, the map's 1; None: the AO distance
+    ao_include_low : with several bake groups, AO and bent-normal rays see every group's HIGH
+        (occlusion by the other parts, Marmoset's "ignore groups" off); default: their own only
     """
 
     maps: tuple = ("normal",)
@@ -103,6 +131,16 @@ class BakeOptions:
     unwrap: bool = False
     miss_warning: float = 0.02
     seed: int = 0
+    projection: str = "averaged"
+    cage_offset: float | None = None
+    cage_share: float | None = None
+    match: str = "auto"
+    low_suffix: str | None = None
+    high_suffix: str | None = None
+    group_rays: tuple = ()
+    curvature_distance: float | None = None
+    thickness_distance: float | None = None
+    ao_include_low: bool = False
 
 
 DEFAULTS = BakeOptions()
@@ -127,6 +165,14 @@ class BakeResult:
         moved by whole tiles)
     object_space : the space of ``object_normal``: "LOW" (LOW's own, when one matrix places all of
         it) or "world" (LOW's primitives placed by different matrices: the scene's space)
+    groups : one dict per bake group: name, low and high part names, texels, missed_texels, rays,
+        missed_rays, ray_front, ray_back
+    extra : the other maps by name ("curvature", "thickness", "position", "bent-normal", "id",
+        "vertex-color"): (H, W) or (H, W, 3) float32 in [0, 1] (bent-normal: unit tangent-space vectors)
+    position_box : (2, 3) the world-space box ``position`` is normalised to (HIGH's bounds)
+    curvature_distance, thickness_distance : the scales the two maps were made with
+    id_parts : the ID map's parts (HIGH material or placement names), colour k for part k
+    cage : LOW's primitives with the automatic cage's positions (in their own space), or None
     """
 
     normal: np.ndarray | None
@@ -149,6 +195,13 @@ class BakeResult:
     warnings: list = field(default_factory=list)
     notes: list = field(default_factory=list)
     object_space: str = "LOW"
+    groups: list = field(default_factory=list)
+    cage: list | None = None
+    extra: dict = field(default_factory=dict)
+    position_box: list | None = None
+    curvature_distance: float | None = None
+    thickness_distance: float | None = None
+    id_parts: list = field(default_factory=list)
 
     @property
     def height_range(self) -> tuple[float, float]:
@@ -183,26 +236,29 @@ def _check_options(o: BakeOptions) -> BakeOptions:
         raise InputError(f"normal-map convention {o.convention!r}: choose from {', '.join(GREEN_SIGN)}")
     if o.tangents not in TANGENT_METHODS:
         raise InputError(f"tangent method {o.tangents!r}: choose from {', '.join(TANGENT_METHODS)}")
-    for name in ("ray_front", "ray_back", "ao_distance"):
+    for name in ("ray_front", "ray_back", "ao_distance", "curvature_distance", "thickness_distance"):
         value = getattr(o, name)
         if value is not None and not (np.isfinite(value) and value > 0):
             raise InputError(f"bake {name} {value!r}: must be a finite distance > 0")
     if not 0 <= o.miss_warning <= 1:
         raise InputError(f"bake miss_warning {o.miss_warning!r}: must be a share in [0, 1]")
+    if o.projection not in PROJECTIONS:
+        raise InputError(f"bake projection {o.projection!r}: choose from {', '.join(PROJECTIONS)}")
+    if o.match not in MATCH_MODES:
+        raise InputError(f"bake match {o.match!r}: choose from {', '.join(MATCH_MODES)}")
+    if o.cage_offset is not None and o.cage_share is not None:
+        raise InputError("bake cage_offset and cage_share: give one (a distance or a share of the diagonal)")
+    if o.cage_offset is not None and not (np.isfinite(o.cage_offset) and o.cage_offset > 0):
+        raise InputError(f"bake cage_offset {o.cage_offset!r}: must be a finite distance > 0")
+    if o.cage_share is not None and not (np.isfinite(o.cage_share) and 0 < o.cage_share <= MAX_CAGE_SHARE):
+        raise InputError(f"bake cage_share {o.cage_share!r}: must be a share in (0, {MAX_CAGE_SHARE:g}] "
+                         "of the bounding-box diagonal")
+    for entry in o.group_rays:
+        name, front, back = (tuple(entry) + (None,))[:3]
+        for value in (front, back):
+            if value is not None and not (np.isfinite(value) and value > 0):
+                raise InputError(f"bake group_rays {name!r}: distance {value!r} must be a finite distance > 0")
     return dataclasses.replace(o, maps=tuple(dict.fromkeys(maps)))
-
-
-def _primitives(mesh, what: str) -> tuple[list[Primitive], str]:
-    if isinstance(mesh, MeshFile):
-        return list(mesh.primitives), str(mesh.path)
-    if isinstance(mesh, Primitive):
-        return [mesh], mesh.name or what
-    prims = list(mesh)
-    return prims, (prims[0].name if prims and prims[0].name else what)
-
-
-def _where(name: str, i: int, n: int) -> str:
-    return name + (f" primitive {i}" if n > 1 else "")
 
 
 def prepare_low(low, *, tangents: str = DEFAULTS.tangents, unwrap: bool = DEFAULTS.unwrap, cage=None,
@@ -212,24 +268,24 @@ def prepare_low(low, *, tangents: str = DEFAULTS.tangents, unwrap: bool = DEFAUL
     Returns (primitives with normals and tangents, per-primitive (n, 3) cage positions or None).
     """
 
-    prims, label = _primitives(low, name)
+    prims, label = source_primitives(low, name)
     if not prims:
         raise InputError(f"{label}: empty mesh (no primitives)")
     cages = None
     if cage is not None:
-        cages, cage_label = _primitives(cage, "cage")
+        cages, cage_label = source_primitives(cage, "cage")
         if len(cages) != len(prims):
             raise InputError(f"{cage_label}: the cage has {len(cages)} primitives but {label} has {len(prims)}")
     out, cage_out = [], []
     for i, prim in enumerate(prims):
-        where = _where(label, i, len(prims))
+        where = part_where(label, i, len(prims))
         validate_primitive(prim, where=where)
         if prim.uvs is None and prim.uvs1 is None and not unwrap:
             raise InputError(f"{where}: has no UVs to bake into; unwrap it first (bumpkit.unwrap)",
                              option="unwrap", advice="to give it an xatlas atlas")
         if cages is not None:
             c = cages[i]
-            cw = _where(cage_label, i, len(cages))
+            cw = part_where(cage_label, i, len(cages))
             validate_primitive(c, where=cw)
             if c.n_vertices != prim.n_vertices or c.triangles.shape != prim.triangles.shape \
                     or not np.array_equal(c.triangles, prim.triangles):
@@ -255,32 +311,21 @@ def prepare_low(low, *, tangents: str = DEFAULTS.tangents, unwrap: bool = DEFAUL
     return out, (cage_out if cages is not None else None)
 
 
-def prepare_high(high, *, name: str = "HIGH") -> SceneArrays:
-    """HIGH's scene in world space (its node transforms applied), with unit vertex normals.
-
-    Normals are the file's (repaired where NaN or zero) or area-weighted ones where it has
-    none, computed per primitive in its own space and then placed (:func:`scene_arrays`).
-    """
-
-    prims, label = _primitives(high, name)
+def _highsource_primitives(high, name: str = "HIGH") -> tuple[list[Primitive], str]:
+    """HIGH's primitives with unit vertex normals: the file's (repaired where NaN or zero), or
+    area-weighted ones where it has none, computed per primitive in its own space."""
+    prims, label = source_primitives(high, name)
     if not prims:
         raise InputError(f"{label}: empty mesh (no primitives)")
     with_normals = []
     for i, prim in enumerate(prims):
-        validate_primitive(prim, where=_where(label, i, len(prims)))
+        validate_primitive(prim, where=part_where(label, i, len(prims)))
         if prim.normals is None:
             n = vertex_normals(prim.positions, prim.triangles)
         else:
             n, _ = repair_normals(prim.normals, prim.positions, prim.triangles)
         with_normals.append(dataclasses.replace(prim, normals=np.asarray(n, np.float32)))
-    return _placed(high, with_normals, label)
-
-
-def _placed(source, prims: list[Primitive], label: str) -> SceneArrays:
-    """``prims`` (the source's primitives, changed) placed as the source's scene places them."""
-    if isinstance(source, MeshFile):
-        return scene_arrays(source, primitives=prims, where=label)
-    return scene_arrays(prims, where=label)
+    return with_normals, label
 
 
 def default_ray_distance(low_positions: np.ndarray, high_positions: np.ndarray) -> float:
@@ -293,83 +338,13 @@ def default_ray_distance(low_positions: np.ndarray, high_positions: np.ndarray) 
     return max(RAY_BOX_FACTOR * gap, RAY_DIAGONAL_SHARE * diagonal) or 1.0
 
 
-def check_uv_depth(uvs: np.ndarray, triangles: np.ndarray, size: int) -> None:
-    """Refuse UVs whose triangles' texel boxes cover a size x size atlas more than
-    MAX_UV_DEPTH times over (hostile or degenerate layouts: every face over the whole
-    texture), before the rasteriser spends triangles x texels on them."""
-    px = np.clip(np.asarray(uvs, np.float64)[triangles] * size, 0.0, size)  # (m, 3, 2)
-    extent = px.max(axis=1) - px.min(axis=1) + 1.0
-    depth = float(np.prod(extent, axis=1).sum()) / float(size) ** 2
-    if depth > MAX_UV_DEPTH:
-        raise InputError(f"LOW: its UV triangles' boxes cover the {size}x{size} atlas {depth:.0f} times over "
-                         f"(at most {MAX_UV_DEPTH}): the charts overlap far more than a bake can use; "
-                         "check the UVs (a new atlas: bumpkit unwrap)")
-
-
-@dataclass
-class _Low:
-    """LOW's placed scene as the C kernel takes it (world space)."""
-
-    positions: np.ndarray
-    normals: np.ndarray
-    tangents: np.ndarray
-    uvs: np.ndarray
-    triangles: np.ndarray
-    face_normals: np.ndarray
-    cage: np.ndarray | None
-    linear: np.ndarray | None  # (3, 3) the one matrix placing every LOW primitive, or None (several)
-
-
-def _low_scene(low, prims: list[Primitive], cages) -> tuple[_Low, list[str]]:
-    """LOW in world space (:func:`scene_arrays`), UVs of set 0 (set 1 where a primitive has no set 0)
-    moved into tile (0, 0) with copies of the triangles that wrap around its border
-    (:mod:`bumpkit.bake.uvtiles`), and what was done to them (notes)."""
-    label = _primitives(low, "LOW")[1]
-    flat = [dataclasses.replace(p, uvs=p.uvs if p.uvs is not None else p.uvs1) for p in prims]
-    sc = _placed(low, flat, label)
-    if sc.uvs is None or not np.isfinite(sc.uvs).all():
-        raise InputError(f"{label}: UVs contain NaN or Inf")
-    notes = []
-    layout = tile_layout(sc.uvs, sc.triangles, label)
-    uvs = np.asarray(sc.uvs, np.float64) - layout.tile
-    if layout.tile != (0, 0):
-        u, v = layout.tile
-        notes.append(f"{label}: its UVs lie in the tile u {u} .. {u + 1}, v {v} .. {v + 1}; baked as [0, 1] "
-                     "(a repeating sampler reads the same texels)")
-    cage_world = None
-    if cages is not None:
-        caged = [dataclasses.replace(p, positions=np.asarray(c, np.float32)) for p, c in zip(flat, cages)]
-        cage_world = _placed(low, caged, label).positions
-    positions, normals, tangents, triangles = sc.positions, sc.normals, sc.tangents, sc.triangles
-    if layout.source.size:
-        # whole-tile copies of the triangles that reach past the border, on copies of their vertices
-        corners = triangles[layout.source].reshape(-1)
-        n = positions.shape[0]
-        positions = np.concatenate([positions, positions[corners]])
-        normals = np.concatenate([normals, normals[corners]])
-        tangents = np.concatenate([tangents, tangents[corners]])
-        uvs = np.concatenate([uvs, uvs[corners] + np.repeat(layout.offsets, 3, axis=0)])
-        if cage_world is not None:
-            cage_world = np.concatenate([cage_world, cage_world[corners]])
-        triangles = np.concatenate([triangles, (n + np.arange(corners.size, dtype=np.int64)).reshape(-1, 3)
-                                    .astype(np.int32)])
-        notes.append(f"{label}: {layout.wrapped} triangles reach past the UV tile's border; the texels they "
-                     "cover at the opposite edge are baked too (as a repeating sampler reads them)")
-    mats = [np.asarray(p.matrix, np.float64)[:3, :3] for p in sc.placements]
-    linear = mats[0] if all(np.array_equal(m, mats[0]) for m in mats) else None
-    fn, _ = face_normals(positions, triangles)
-    return _Low(positions, normals, tangents, uvs.astype(np.float32), triangles.astype(np.int64),
-                np.asarray(fn, np.float32),
-                cage_world, linear), notes
-
-
 def _boxes_apart(a: np.ndarray, b: np.ndarray, margin: float) -> bool:
     """True when the (n, 3) and (m, 3) point sets' bounding boxes, grown by ``margin``, do not meet."""
     return bool(((a.min(0) - margin > b.max(0)) | (b.min(0) - margin > a.max(0))).any())
 
 
 def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress=None,
-              threads: int | None = None) -> BakeResult:
+              threads: int | None = None, udim: int | None = None) -> BakeResult:
     """Bake ``high``'s normals, height and occlusion into maps over ``low``'s UV atlas.
 
     Parameters
@@ -383,6 +358,8 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
     progress : callable(done_rows, total_rows), optional: texel rows baked
     threads : threads; default: ``BUMPKIT_THREADS`` if set, else the CPUs this process may use
         (the maps do not depend on it)
+    udim : a UDIM tile number (1001 ...): bake the charts of that tile only, into [0, 1]
+        (:func:`low_udim_tiles` lists a layout's tiles; each tile is padded on its own)
 
     Returns
     -------
@@ -392,59 +369,114 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
 
     t0 = time.perf_counter()
     opts = _check_options(options)
+    if cage is not None and (opts.cage_offset is not None or opts.cage_share is not None):
+        raise InputError("a cage mesh and an automatic cage offset: give one")
     low_prims, cages = prepare_low(low, tangents=opts.tangents, unwrap=opts.unwrap, cage=cage)
-    high_scene = prepare_high(high)
-    hp, ht, hn = high_scene.positions, high_scene.triangles, high_scene.normals
-    lowa, notes = _low_scene(low, low_prims, cages)
+    high_prims, high_label = _highsource_primitives(high)
+    lowa, notes = low_scene(low, low_prims, cages, udim)
     check_uv_depth(lowa.uvs, lowa.triangles, opts.size)
-    front = float(opts.ray_front) if opts.ray_front is not None else default_ray_distance(lowa.positions, hp)
-    back = float(opts.ray_back) if opts.ray_back is not None else front
+    match = match_groups(placement_names(low), placement_names(high), opts.match,
+                         low_suffix=opts.low_suffix, high_suffix=opts.high_suffix)
+    if not match.groups:
+        raise InputError("no LOW part matches a HIGH part by name (" + "; ".join(match.warnings[:3])
+                         + "): name the parts NAME_low / NAME_high, or bake every LOW from all of HIGH "
+                         "(match none)", option="match", advice="none to bake every LOW from all of HIGH")
+    overrides = {str(e[0]).lower(): (tuple(e) + (None,))[1:3] for e in opts.group_rays}
+    unknown = sorted(set(overrides) - {g.name for g in match.groups})
+    if unknown:
+        raise InputError(f"bake group_rays: no bake group is named {unknown[0]!r} "
+                         f"(groups: {', '.join(repr(g.name) for g in match.groups) or 'one, unnamed'})")
+    workers = int(threads or 0)  # 0: the C kernels choose (bumpkit/csrc/bk.h)
+    size = opts.size
+    # channels: the maps in their order, those read from HIGH's vertices last (one block for the C)
+    layout = [m for m in opts.maps if m not in ATTRIBUTE_MAPS] + [m for m in ATTRIBUTE_MAPS if m in opts.maps]
+    widths = [3 if name in VECTOR_MAPS else 1 for name in layout]
+    at = dict(zip(layout, np.cumsum([0] + widths[:-1]).tolist()))
+    whole_high_bounds = None
+    single = len(match.groups) == 1 and len(match.groups[0].low) == len(lowa.scene.placements)
+    totals = {"rays": 0, "traced": 0, "missed": 0, "overlap": 0}
+    image = hits = covered = None
+    apart = []
+    whole_high = placed_scene(high, high_prims, high_label)
+    n_high = len(whole_high.placements)
+    hp = whole_high.positions
     hi_diag = float(np.linalg.norm(hp.max(0) - hp.min(0))) or 1.0
     ao_distance = float(opts.ao_distance) if opts.ao_distance is not None else AO_DIAGONAL_SHARE * hi_diag
-    workers = int(threads or 0)  # 0: the C kernels choose (bumpkit/csrc/bk.h)
-    scene = RayScene(hp, ht, threads=workers)
-    frame = np.ascontiguousarray(np.concatenate([lowa.positions, lowa.normals, lowa.tangents], axis=1),
-                                 np.float32)
-    want = set(opts.maps)
-    ao_rays = max(1, -(-opts.ao_rays // opts.samples))
-
-    size = opts.size
+    thickness_distance = float(opts.thickness_distance) if opts.thickness_distance is not None else ao_distance
+    curvature_distance = (float(opts.curvature_distance) if opts.curvature_distance is not None
+                          else CURVATURE_DIAGONAL_SHARE * hi_diag)
+    id_of_placement, id_names = id_parts(high, high_prims, whole_high) if "id" in opts.maps else (None, [])
+    sources = colour_sources(high, high_prims, high_label) if "base-color" in opts.maps else None
+    whole_high_bounds = whole_high.bounds
+    occluders = (RayScene(whole_high.positions, whole_high.triangles, threads=workers)
+                 if opts.ao_include_low and len(match.groups) > 1 and set(opts.maps) & {"ao", "bent-normal"}
+                 else None)
+    cage_world = None if lowa.cage is None else lowa.cage
+    for gi, group in enumerate(match.groups):
+        placed = whole_high if len(group.high) == n_high else placed_scene(high, high_prims, high_label, group.high)
+        mask = None if single else np.isin(lowa.placement, np.asarray(group.low, np.int64))
+        tri = lowa.triangles if mask is None else lowa.triangles[mask]
+        used = slice(None) if mask is None and udim is None else np.unique(tri)
+        g_front, g_back = overrides.get(group.name, (None, None))
+        front = g_front if g_front is not None else opts.ray_front
+        front = float(front) if front is not None else default_ray_distance(lowa.positions[used], placed.positions)
+        back = g_back if g_back is not None else opts.ray_back
+        back = float(back) if back is not None else front
+        directions = None
+        if opts.projection == "averaged":
+            d = averaged_directions(lowa.positions[used], lowa.normals[used])
+            if not np.array_equal(d.view(np.uint32), lowa.normals[used].view(np.uint32)):
+                directions = np.array(lowa.normals, np.float32)
+                directions[used] = d
+        g_cage = lowa.cage
+        if opts.cage_offset is not None or opts.cage_share is not None:
+            p = lowa.positions[used]
+            offset = opts.cage_offset if opts.cage_offset is not None else \
+                opts.cage_share * float(np.linalg.norm(p.max(0) - p.min(0)))
+            if cage_world is None:
+                cage_world = np.array(lowa.positions, np.float32)
+            cage_world[used] = cage_positions(p, lowa.normals[used] if directions is None else directions[used],
+                                              offset, where=source_primitives(low, "LOW")[1])
+            g_cage = cage_world
+        attributes = high_attributes(layout, placed, high_label,
+                                      None if id_of_placement is None else
+                                      id_of_placement[np.asarray(group.high if len(group.high) < n_high
+                                                                 else range(n_high), np.int64)])
+        traced = _trace_group(placed, lowa, tri, lowa.face_normals if mask is None else lowa.face_normals[mask],
+                              opts, at, sum(widths), front, back, ao_distance, directions, g_cage, workers,
+                              progress if len(match.groups) == 1 else None, attributes=attributes,
+                              thickness_distance=thickness_distance, occluders=occluders)
+        g_image, g_hits, g_covered, stats = traced
+        if sources is not None:
+            c = at["base-color"]
+            g_image[..., c:c + 3] = _base_colour_group(placed, high_prims, sources, lowa, tri, mask, opts, front,
+                                                       back, directions, g_cage, workers)
+        for k in totals:
+            totals[k] += stats[k]
+        g_baked = g_hits > 0
+        summary = {"name": group.name, "low": list(group.low_names), "high": list(group.high_names),
+                   "texels": int(g_covered.sum()), "missed_texels": int((g_covered & ~g_baked).sum()),
+                   "rays": stats["rays"], "missed_rays": stats["missed"], "ray_front": front, "ray_back": back}
+        apart.append(_boxes_apart(lowa.positions[used], placed.positions, max(front, back)))
+        if image is None:
+            image, hits, covered, groups = g_image, g_hits, g_covered, [summary]
+        else:
+            # a texel goes to the group whose rays hit there (the first such), else stays the first covering one's
+            take = g_covered & ~(hits > 0) & (g_baked | ~covered)
+            totals["overlap"] += int((g_covered & covered).sum())
+            image[take] = g_image[take]
+            hits[take] = g_hits[take]
+            covered |= g_covered
+            groups.append(summary)
+        if len(match.groups) > 1:
+            report(progress, gi + 1, len(match.groups))
     hw = size * size
-    # every map in one image, padded in one pass (the nearest-chart search is the same for all)
-    widths = [3 if name in ("normal", "object-normal") else 1 for name in opts.maps]
-    at = dict(zip(opts.maps, np.cumsum([0] + widths[:-1]).tolist()))
-    image = np.empty((size, size, sum(widths)), np.float32)
-    hits = np.empty((size, size), np.int32)
-    covered = np.empty((size, size), bool)
-    result_stats = {"rays": 0, "traced": 0, "missed": 0, "overlap": 0}
-    offsets = np.ascontiguousarray(sample_offsets(opts.samples), np.float64)
-    uvs = np.ascontiguousarray(lowa.uvs, np.float64)
-    occlusion = ({"high_positions": hp, "ao_dirs": np.ascontiguousarray(cosine_directions(ao_rays)),
-                  "ao_distance": ao_distance, "ao_lift": ORIGIN_LIFT * ao_distance,
-                  "ao_seed": mixed_seed(opts.seed)} if "ao" in want else {})
-    for r0 in range(0, size, TRACE_ROWS):
-        # one C call per band of rows (bumpkit/csrc/bake.c): the samples of every pass
-        # rasterised, then for each -- frame, ray, hit normal, encoding -- and each texel's
-        # maps, averaged over its samples in pass order by one thread (so they do not depend
-        # on the thread count)
-        n, missed, overlap, traced = _native.bake_trace(
-            scene.handle, frame, lowa.triangles, lowa.face_normals, uvs, offsets, hn, ht,
-            rows=(r0, min(size, r0 + TRACE_ROWS)), front=front, back=back,
-            green=float(GREEN_SIGN[opts.convention]), cage=lowa.cage, image=image,
-            channels=(at.get("normal", -1), at.get("object-normal", -1), at.get("height", -1), at.get("ao", -1)),
-            hits=hits, covered=covered, threads=workers, **occlusion)
-        result_stats["rays"] += n
-        result_stats["traced"] += traced
-        result_stats["missed"] += missed
-        result_stats["overlap"] += overlap
-        report(progress, min(size, r0 + TRACE_ROWS), size)
     hits, covered = hits.reshape(-1), covered.reshape(-1)
     image = image.reshape(hw, -1)
-    if "ao" in want:
-        result_stats["traced"] += int(hits.sum()) * ao_rays  # every sample that hit traced them
     baked = hits > 0
     shape2 = (size, size)
     baked2, covered2 = baked.reshape(shape2), covered.reshape(shape2)
+    want = set(opts.maps)
     if "object-normal" in want and lowa.linear is not None and not np.array_equal(lowa.linear, np.eye(3)):
         # baked in world space; one matrix places all of LOW, so its object space is defined:
         # a world normal is L^-T n, so n is L^T times it (renormalised)
@@ -453,31 +485,138 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
         back_n = block.astype(np.float64) @ lowa.linear
         back_n /= np.maximum(np.linalg.norm(back_n, axis=1, keepdims=True), 1e-30)
         image[np.flatnonzero(baked), c:c + 3] = back_n.astype(np.float32)
-    backgrounds = {"normal": [0.0, 0.0, 1.0], "object-normal": [0.0, 0.0, 1.0], "height": [0.0], "ao": [1.0]}
+    if "position" in want:
+        c = at["position"]
+        lo, hi = whole_high_bounds
+        span = np.where(hi > lo, hi - lo, 1.0)
+        image[:, c:c + 3] = np.clip((image[:, c:c + 3] - lo) / span, 0.0, 1.0)
+    if "curvature" in want:
+        c = at["curvature"]
+        image[:, c] = curvature_map(image[:, c], 1.0 / curvature_distance)  # range: a sphere of radius d
     padded = pad_map(image.reshape(size, size, -1), baked2, opts.padding,
-                     np.array([b for name in opts.maps for b in backgrounds[name]], np.float32), in_place=True)
+                     np.array([b for name in layout for b in BACKGROUNDS[name]], np.float32), in_place=True)
     maps = {}
-    for name, width in zip(opts.maps, widths):
+    for name, width in zip(layout, widths):
         c = at[name]
         maps[name] = np.ascontiguousarray(padded[..., c:c + width] if width == 3 else padded[..., c])
     missed_texels = int((covered & ~baked).sum())
     result = BakeResult(maps.get("normal"), maps.get("object-normal"), maps.get("height"), maps.get("ao"),
-                        baked2, covered2, low_prims, opts, front, back, ao_distance,
-                        rays=result_stats["rays"], traced_rays=result_stats["traced"],
-                        missed_rays=result_stats["missed"],
-                        missed_texels=missed_texels, overlapping_texels=result_stats["overlap"],
-                        notes=notes, object_space="LOW" if lowa.linear is not None else "world")
-    if result_stats["overlap"]:
-        result.warnings.append(f"UV charts overlap: {result_stats['overlap']} texels lie in two or more "
+                        baked2, covered2, low_prims, opts, groups[0]["ray_front"], groups[0]["ray_back"],
+                        ao_distance,
+                        rays=totals["rays"], traced_rays=totals["traced"], missed_rays=totals["missed"],
+                        missed_texels=missed_texels, overlapping_texels=totals["overlap"],
+                        notes=notes + match.notes, object_space="LOW" if lowa.linear is not None else "world",
+                        groups=groups if len(groups) > 1 or groups[0]["name"] else [],
+                        extra={k: v for k, v in maps.items() if k not in ("normal", "object-normal", "height", "ao")},
+                        position_box=whole_high_bounds.tolist() if "position" in want else None,
+                        curvature_distance=curvature_distance if "curvature" in want else None,
+                        thickness_distance=thickness_distance if "thickness" in want else None,
+                        id_parts=id_names)
+    result.warnings.extend(match.warnings)
+    if cage_world is not None and cage is None:
+        result.cage = object_space_cage(low_prims, lowa, cage_world)
+    if totals["overlap"]:
+        result.warnings.append(f"UV charts overlap: {totals['overlap']} texels lie in two or more "
                                "triangles and are baked from one of them only (mirrored or stacked charts)")
     if result.miss_share > opts.miss_warning:
         result.warnings.append(f"{100 * result.miss_share:.1f}% of the rays missed the high-poly "
-                               f"(front {front:.4g}, back {back:.4g}); larger ray distances may reach it")
+                               f"(front {result.ray_front:.4g}, back {result.ray_back:.4g}); larger ray "
+                               "distances may reach it")
     if not baked.any():
-        if _boxes_apart(lowa.positions, hp, max(front, back)):
+        if all(apart):
             raise InputError("no ray hit the high-poly: the meshes do not overlap (their bounding boxes are "
-                             f"further apart than the ray distances, front {front:.4g}, back {back:.4g})")
+                             f"further apart than the ray distances, front {result.ray_front:.4g}, "
+                             f"back {result.ray_back:.4g})")
         raise InputError("no ray hit the high-poly although the meshes overlap: larger ray distances may "
-                         f"reach it (front {front:.4g}, back {back:.4g}), or LOW's normals point away from it")
+                         f"reach it (front {result.ray_front:.4g}, back {result.ray_back:.4g}), or LOW's "
+                         "normals point away from it")
     result.seconds = time.perf_counter() - t0
     return result
+
+
+def _trace_group(high: SceneArrays, lowa: LowScene, triangles, face_normals_, opts: BakeOptions, at: dict,
+                 channels: int, front: float, back: float, ao_distance: float, directions, cage, workers: int,
+                 progress, attributes=None, thickness_distance: float = 0.0, occluders=None, offsets=None,
+                 attributes_at=None):
+    """One bake group's rays: LOW's ``triangles`` against ``high`` only, every map in one
+    (size, size, channels) image; AO rays see ``high`` only too, or ``occluders`` (a RayScene).
+    Returns (image, hits, covered, counts)."""
+    hp, ht, hn = high.positions, high.triangles, high.normals
+    size = opts.size
+    scene = RayScene(hp, ht, threads=workers)
+    frame = np.ascontiguousarray(np.concatenate([lowa.positions, lowa.normals, lowa.tangents], axis=1),
+                                 np.float32)
+    want = set(at)
+    ao_rays = max(1, -(-opts.ao_rays // opts.samples))
+    image = np.empty((size, size, channels), np.float32)
+    hits = np.empty((size, size), np.int32)
+    covered = np.empty((size, size), bool)
+    stats = {"rays": 0, "traced": 0, "missed": 0, "overlap": 0}
+    offsets = np.ascontiguousarray(sample_offsets(opts.samples) if offsets is None else offsets, np.float64)
+    uvs = np.ascontiguousarray(lowa.uvs, np.float64)
+    hemisphere = want & {"ao", "thickness", "bent-normal"}
+    occlusion = ({"high_positions": hp, "ao_dirs": np.ascontiguousarray(cosine_directions(ao_rays)),
+                  "ao_distance": ao_distance, "ao_lift": ORIGIN_LIFT * ao_distance,
+                  "ao_seed": mixed_seed(opts.seed)} if hemisphere else {})
+    extra = {"directions": np.ascontiguousarray(directions, np.float32)} if directions is not None else {}
+    if attributes is not None:
+        extra.update(attributes=attributes, attributes_at=attributes_at if attributes_at is not None else
+                     min(at[m] for m in ATTRIBUTE_MAPS if m in at))
+    if "thickness" in want:
+        extra.update(thickness_at=at["thickness"], thickness_distance=thickness_distance)
+    if "bent-normal" in want:
+        extra["bent_at"] = at["bent-normal"]
+    if occluders is not None:
+        extra["ao_scene"] = occluders.handle
+    triangles = np.ascontiguousarray(triangles, np.int64)
+    face_normals_ = np.ascontiguousarray(face_normals_, np.float32)
+    for r0 in range(0, size, TRACE_ROWS):
+        # one C call per band of rows (bumpkit/csrc/bake.c): the samples of every pass
+        # rasterised, then for each -- frame, ray, hit normal, encoding -- and each texel's
+        # maps, averaged over its samples in pass order by one thread (so they do not depend
+        # on the thread count)
+        n, missed, overlap, traced = _native.bake_trace(
+            scene.handle, frame, triangles, face_normals_, uvs, offsets, hn, ht,
+            rows=(r0, min(size, r0 + TRACE_ROWS)), front=front, back=back,
+            green=float(GREEN_SIGN[opts.convention]), cage=cage, image=image,
+            channels=(at.get("normal", -1), at.get("object-normal", -1), at.get("height", -1), at.get("ao", -1)),
+            hits=hits, covered=covered, threads=workers, **occlusion, **extra)
+        stats["rays"] += n
+        stats["traced"] += traced
+        stats["missed"] += missed
+        stats["overlap"] += overlap
+        report(progress, min(size, r0 + TRACE_ROWS), size)
+    stats["traced"] += int(hits.sum()) * ao_rays * len(hemisphere)  # every sample that hit traced them
+    return image, hits, covered, stats
+
+
+def _base_colour_group(placed: SceneArrays, high_prims: list[Primitive], sources, lowa: LowScene, tri, mask,
+                       opts: BakeOptions, front: float, back: float, directions, cage, workers: int) -> np.ndarray:
+    """(size, size, 3) float32 linear base colour of one group's texels (:mod:`bumpkit.bake.basecolor`):
+    the rays traced once per sample, each hit's texture coordinate looked up on its own, averaged."""
+    uv_cols, part_cols = [], []
+    for j, inst in enumerate(placed.placements):
+        prim, src = high_prims[inst.primitive], sources[inst.primitive]
+        n = int(placed.vertex_offsets[j + 1] - placed.vertex_offsets[j])
+        uv = (prim.uvs if src.uv_set == 0 else prim.uvs1) if src.image is not None else None
+        uv_cols.append(np.zeros((n, 2), np.float32) if uv is None else np.asarray(uv, np.float32))
+        part_cols.append(np.full((n, 1), inst.primitive, np.float32))
+    columns = [np.concatenate(uv_cols), np.concatenate(part_cols)]
+    if placed.colors is not None:
+        columns.append(placed.colors[:, :3])
+    attributes = np.ascontiguousarray(np.concatenate(columns, axis=1), np.float32)
+    width = attributes.shape[1]
+    total = np.zeros((opts.size * opts.size, 3))
+    count = np.zeros(opts.size * opts.size)
+    fn = lowa.face_normals if mask is None else lowa.face_normals[mask]
+    for offset in sample_offsets(opts.samples):
+        image, hits, _, _ = _trace_group(placed, lowa, tri, fn, opts, {"base-color": 0}, width, front, back, 1.0,
+                                         directions, cage, workers, None, attributes=attributes,
+                                         offsets=np.asarray(offset, np.float64)[None], attributes_at=0)
+        hit = np.flatnonzero(hits.reshape(-1) > 0)
+        values = image.reshape(-1, width)[hit].astype(np.float64)
+        total[hit] += part_colours(sources, np.rint(values[:, 2]).astype(np.int64), values[:, :2],
+                                   values[:, 3:6] if width > 3 else None)
+        count[hit] += 1
+    out = total / np.maximum(count, 1)[:, None]
+    return out.reshape(opts.size, opts.size, 3).astype(np.float32)
