@@ -21,6 +21,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..render.gltfmaterial import material_for_primitive
+from ..render.textures import srgb_to_linear
+
 from ..errors import InputError
 
 REPEAT, CLAMP_TO_EDGE, MIRRORED_REPEAT = 10497, 33071, 33648
@@ -100,9 +103,6 @@ def colour_sources(high, prims: list, label: str = "HIGH") -> list[ColourSource]
         No primitive has a base colour texture (nothing to transfer: the ID or vertex-colour map
         holds flat colours); a textured primitive without the UV set its texture is painted on.
     """
-    from ..render.gltfmaterial import material_for_primitive
-    from ..render.textures import srgb_to_linear
-
     out = []
     for i, prim in enumerate(prims):
         where = label + (f" primitive {i}" if len(prims) > 1 else "")

@@ -291,6 +291,6 @@ def _bake_udim(low, high, cage, tiles, out_dir: Path, options: BakeOptions, *, f
     data = {"udim": tiles, **paths, "name_pattern": (name or DEFAULT_UDIM_NAME) + map_suffix(options.bits),
             "tiles": {str(t): report(r) for t, r in results.items()},
             "files": {k: os.fspath(v) for k, v in written.items()}}
-    written["report"] = write_bytes_atomic(report_path, (json.dumps(data, indent=2) + "\n").encode(),
+    written["report"] = write_bytes_atomic(report_path, json_bytes(data, where=str(report_path)),
                                            force=force, inputs=inputs)
     return results, written

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..mesh.curvature import vertex_mean_curvature
+
 from ..errors import InputError
 from ..mesh.model import Primitive
 from ..mesh.scene import SceneArrays
@@ -53,8 +55,6 @@ def id_colours(k: int) -> np.ndarray:
 
 def high_attributes(layout: list, placed: SceneArrays, label: str, parts) -> np.ndarray | None:
     """(nh, k) float32 HIGH vertex attributes of the maps read at the hit, in channel order, or None."""
-    from ..mesh.curvature import vertex_mean_curvature
-
     columns = []
     for name in (m for m in ATTRIBUTE_MAPS if m in layout):
         if name == "position":

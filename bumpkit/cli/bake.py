@@ -19,8 +19,8 @@ import sys
 from pathlib import Path
 
 from ..bake.files import bake_files, output_paths
-from ..bake.highpoly import DEFAULTS as HIGH_DEFAULTS
-from ..bake.highpoly import MAPS, MAX_SAMPLES, MAX_SIZE, TANGENT_METHODS
+from ..bake.options import DEFAULTS as HIGH_DEFAULTS
+from ..bake.options import MAPS, MAX_SAMPLES, MAX_SIZE, TANGENT_METHODS
 from ..bake.groups import MATCH_MODES
 from ..bake.projection import PROJECTIONS
 from ..bake.pattern_atlas import DEFAULT_BAKE_SIZE, DEFAULT_PADDING, bake_pattern, with_base_colour_texture
@@ -33,7 +33,7 @@ from ..maps.patterns import DEFAULT_PATTERN, PATTERNS
 from ..mesh.scene import scene_arrays
 from ..mesh.unwrap import unwrap
 from ..progress import ProgressDisplay
-from .argtypes import UsageError, add_max_pixels, distance, int_in
+from .argtypes import UsageError, add_max_pixels, distance, int_in, positive_float
 from .options import add_external_uris
 
 #: Batch tasks of this command may render (the pattern bake): they need an OpenGL context.
@@ -59,7 +59,7 @@ def _cage_offset(text: str) -> tuple:
     """'D' (a distance) or 'P%' (a share of LOW's bounding-box diagonal) -> (distance, share)."""
     if text.endswith("%"):
         return (None, positive_float(text[:-1]) / 100.0)
-    return (positive_float(text), None)
+    return (distance(text), None)
 
 
 def _group_rays(text: str) -> tuple:
@@ -68,7 +68,7 @@ def _group_rays(text: str) -> tuple:
     parts = rest.split(",")
     if not sep or not name or len(parts) > 2:
         raise argparse.ArgumentTypeError(f"{text!r}: give NAME=FRONT or NAME=FRONT,BACK")
-    return (name, positive_float(parts[0]), positive_float(parts[1]) if len(parts) == 2 else None)
+    return (name, distance(parts[0]), distance(parts[1]) if len(parts) == 2 else None)
 
 
 def _padding(text: str) -> int:
@@ -150,10 +150,10 @@ def register(sub) -> None:
     b.add_argument("--ao-include-low", choices=("off", "on"), default=None,
                    help="with bake groups: AO (and bent-normal) rays see the other groups' HIGH parts too "
                         "(default: off, each group's own)")
-    b.add_argument("--curvature-distance", type=positive_float, default=None, metavar="D",
+    b.add_argument("--curvature-distance", type=distance, default=None, metavar="D",
                    help="curvature: mean curvature H is written as 0.5 + 0.5 clip(H D, -1, 1) (a sphere of radius D "
                         "is white; default: 1%% of HIGH's diagonal)")
-    b.add_argument("--thickness-distance", type=positive_float, default=None, metavar="D",
+    b.add_argument("--thickness-distance", type=distance, default=None, metavar="D",
                    help="thickness: how far the inward rays look, the map's 1 (default: the AO distance)")
     b.add_argument("--tangents", choices=TANGENT_METHODS, default=None,
                    help="LOW's tangent frame: mikktspace (what `bumpkit tangents` writes), lengyel, or "
