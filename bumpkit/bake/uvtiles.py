@@ -132,6 +132,10 @@ def tile_layout(uvs: np.ndarray, triangles: np.ndarray, where: str = "LOW", tile
     """
     uv = np.asarray(uvs, np.float64)
     tri = np.asarray(triangles, np.int64)
+    if tile is None and uv.size and uv.min() >= 0.0 and uv.max() <= 1.0:
+        # the common case: every UV inside the unit square, no chart elsewhere, nothing to wrap
+        # (and no connected-components pass, whose scipy import alone costs about 0.5 s)
+        return TileLayout((0, 0), np.zeros(0, np.int64), np.zeros((0, 2)))
     corners = uv[tri]
     label, chart_tile = _chart_tiles(uv, tri)
     if tile is not None:
