@@ -208,26 +208,22 @@ def op_list(choices, what: str = "filter op"):
         return ops
     return parse
 
-def pixel_count(text: str) -> int:
-    """A pixel count >= 1 (``1e9`` is accepted)."""
-    try:
-        value = int(float(text))
-    except (ValueError, OverflowError):  # OverflowError: "inf"
-        raise argparse.ArgumentTypeError(f"not a pixel count: {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be at least 1: {text!r}")
-    return value
+
+def _count(what: str):
+    """A parser of a count >= 1 of ``what`` (``1e9`` is accepted), for the limit flags."""
+    def parse(text: str) -> int:
+        try:
+            value = int(float(text))
+        except (ValueError, OverflowError):  # OverflowError: "inf"
+            raise argparse.ArgumentTypeError(f"not a {what}: {text!r}") from None
+        if value < 1:
+            raise argparse.ArgumentTypeError(f"must be at least 1: {text!r}")
+        return value
+    return parse
 
 
-def triangle_count(text: str) -> int:
-    """A triangle count >= 1 (``5e7`` is accepted)."""
-    try:
-        value = int(float(text))
-    except (ValueError, OverflowError):  # OverflowError: "inf"
-        raise argparse.ArgumentTypeError(f"not a triangle count: {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be at least 1: {text!r}")
-    return value
+pixel_count = _count("pixel count")
+triangle_count = _count("triangle count")
 
 
 def add_max_triangles(parser) -> None:
