@@ -20,12 +20,13 @@ import numpy as np
 
 from ..errors import InputError, OutputError
 from ..io.gltf_write import write_glb
-from ..conventions import DEFAULT_CONVENTION, GREEN_SIGN
+from ..conventions import DEFAULT_CONVENTION
 from ..io.images import encode_png, quantise, write_image
 from ..io.jsontext import json_bytes
 from ..io.mapmeta import KEY, encode_record, png_with_text
 from ..io.meshio import load_mesh
 from ..io.outputs import check_output, write_bytes_atomic
+from ..maps.normal_utils import flip_green
 from ..maps.normalmap import encode_normals
 from ..render.textures import linear_to_srgb
 from .highpoly import DEFAULTS, BakeOptions, BakeResult, bake_maps, low_udim_tiles
@@ -140,18 +141,6 @@ def normal_map_record(result: BakeResult, convention: str | None = None) -> str:
                           "height": o.size})
 
 
-def gltf_normals(result: BakeResult) -> np.ndarray:
-    """The baked tangent-space normals as glTF's ``normalTexture`` holds them: glTF 2.0 defines
-    normal textures in the OpenGL convention (3.9.3: green = +v), whatever ``convention`` the
-    map files were written in."""
-    n = result.normal
-    if result.options.convention == DEFAULT_CONVENTION:
-        return n
-    flip = np.array([1.0, GREEN_SIGN[result.options.convention] * GREEN_SIGN[DEFAULT_CONVENTION], 1.0],
-                    np.float32)
-    return n * flip
-
-
 def _load(path, what: str, allow_external: bool = False):
 
     mesh = load_mesh(path, allow_external=allow_external)
@@ -242,11 +231,12 @@ def bake_files(low_path, high_path, out_dir, options: BakeOptions = DEFAULTS, *,
         prims = list(result.low)
         normal = occlusion = None
         if result.normal is not None:  # glTF images are PNG: a float map goes in at 16 bits
-            gl = gltf_normals(result)
-            pixels = (images["normal"] if gl is result.normal and options.bits != 32
-                      else encode_normals(gl, 16 if options.bits == 32 else options.bits))
+            pixels = images["normal"] if options.bits != 32 else encode_normals(result.normal, 16)
+            if options.convention != DEFAULT_CONVENTION:
+                # glTF 2.0 (3.9.3) defines normalTexture in the OpenGL convention, whatever the files are
+                pixels = flip_green(pixels)
             normal = png_with_text(encode_png(pixels), {KEY: normal_map_record(result, DEFAULT_CONVENTION)})
-            if gl is not result.normal:
+            if options.convention != DEFAULT_CONVENTION:
                 result.notes.append(f"{glb.name}: its normalTexture is the normal map in the OpenGL "
                                     f"convention, as glTF defines it (the map files are {options.convention})")
         if result.ao is not None:
