@@ -22,6 +22,7 @@ LAYERS = [
     {"bumpkit._native"},
     {"bumpkit.mesh", "bumpkit.maps"},
     {"bumpkit.io"},
+    {"bumpkit.pack"},
     {"bumpkit.render"},
     {"bumpkit.bake"},
     {"bumpkit.verify"},
