@@ -51,7 +51,8 @@ def test_names_and_messages_are_text_not_markup(tmp_path):
     rec = _record(evil, status="failed", message="<img src=x onerror=alert(1)>", warnings=[evil])
     page = review_html(load_report(_report(tmp_path, [rec])), tmp_path)
     tags = _parse(page)
-    assert [t for t, _ in tags.tags].count("script") == 1  # the page's own, nothing from the report
+    # the page's own two (the import map and the page script), nothing from the report
+    assert [a.get("type") for t, a in tags.tags if t == "script"] == ["importmap", None]
     assert not any(t == "img" and a.get("onerror") for t, a in tags.tags)
     assert evil in "".join(tags.text)  # shown as text
 

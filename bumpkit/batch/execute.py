@@ -77,7 +77,7 @@ class BatchResult:
         return [i for i, r in self.results.items() if r["status"] == "failed"]
 
 
-def _spec(task: Task, manifest: Manifest, operations, *, force: bool, known: dict) -> dict:
+def _spec(task: Task, manifest: Manifest, operations, *, force: bool, known: dict, thumbnails: bool) -> dict:
     prev = manifest.tasks.get(task.id)
     if prev is not None:
         prev = dict(prev, outputs_abs={str(manifest.root / rel): rec for rel, rec in prev.get("outputs", {}).items()})
@@ -86,7 +86,7 @@ def _spec(task: Task, manifest: Manifest, operations, *, force: bool, known: dic
         "id": task.id, "op": task.step.op, "argv": task.argv, "options": task.options, "inputs": inputs,
         "outputs": [str(p) for p in task.outputs], "previous": prev, "root": str(manifest.root),
         "known": {p: known.get(p) or manifest.known(Path(p)) for p in inputs.values()},
-        "force": force, "replace": False,
+        "force": force, "replace": False, "thumbnails": thumbnails,
         "operations": operations,
     }
 
@@ -98,8 +98,9 @@ def _manifest_entry(task: Task, result: dict, manifest: Manifest) -> dict:
 
 
 class _Coordinator:
-    def __init__(self, plan: Plan, operations, *, force: bool, progress):
+    def __init__(self, plan: Plan, operations, *, force: bool, progress, thumbnails: bool = False):
         self.plan = plan
+        self.thumbnails = thumbnails
         self.operations = operations
         self.force = force
         self.progress = progress
@@ -157,7 +158,8 @@ class _Coordinator:
             spec["replace"] = task.id not in refused
 
     def spec(self, task: Task) -> dict:
-        return _spec(task, self.manifest, self.operations, force=self.force, known=self.known)
+        return _spec(task, self.manifest, self.operations, force=self.force, known=self.known,
+                     thumbnails=self.thumbnails)
 
     # -- the settle pass -------------------------------------------------------------------
     def settle(self, *, dry_run: bool) -> list[Task]:
@@ -205,7 +207,7 @@ def _sigterm_as_interrupt():
 
 def run_plan(plan: Plan, operations, *, jobs: int | None = None, executor: str = "local",
              scheduler: str | None = None, force: bool = False, dry_run: bool = False,
-             retries: int = DEFAULT_RETRIES, progress=None) -> BatchResult:
+             retries: int = DEFAULT_RETRIES, progress=None, thumbnails: bool = False) -> BatchResult:
     """Run (or, with ``dry_run``, only settle) every task of ``plan``.
 
     Parameters
@@ -218,6 +220,8 @@ def run_plan(plan: Plan, operations, *, jobs: int | None = None, executor: str =
     force : run every task, replacing existing outputs
     retries : times a task whose worker died or raised unexpectedly is tried again
     progress : callable ``progress(done, total, skipped=, failed=, running=)`` (:mod:`bumpkit.progress`)
+    thumbnails : the workers also write a small preview of each image they make
+        (:mod:`bumpkit.batch.thumbnails`), for the review page
 
     Raises
     ------
@@ -234,7 +238,7 @@ def run_plan(plan: Plan, operations, *, jobs: int | None = None, executor: str =
         name = f"local pool x{jobs}"
     threads = None if executor == "dask" and scheduler else threads_per_worker(jobs)
     start = time.perf_counter()
-    coord = _Coordinator(plan, operations, force=force, progress=progress)
+    coord = _Coordinator(plan, operations, force=force, progress=progress, thumbnails=thumbnails)
     previous_handler = _sigterm_as_interrupt()
     interrupted = False
     try:

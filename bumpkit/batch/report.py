@@ -21,6 +21,11 @@ from pathlib import Path
 from ..io.outputs import write_bytes_atomic
 
 SUMMARY_FAILURES = 12
+#: the report's layout; 2 added each task's ``asset`` (the review page's cards). Readers take
+#: older formats and refuse newer ones (:func:`bumpkit.batch.review.load_report`).
+REPORT_FORMAT = 2
+#: what the report keeps of each verified view (``failed``: why the view failed, or true; empty when it passed)
+VIEW_FIELDS = ("view", "mean_deg", "p95_deg", "judged", "failed")
 
 
 def output_details(outputs: list[Path]) -> dict:
@@ -35,9 +40,8 @@ def output_details(outputs: list[Path]) -> dict:
                 continue
             if isinstance(report, dict) and "passed" in report:
                 details["verify"] = {"passed": report.get("passed"), "threshold_deg": report.get("threshold_deg"),
-                                     "pooled": report.get("overall"),
-                                     "views": [{k: v.get(k) for k in ("view", "mean_deg", "p95_deg", "judged")}
-                                               for v in report.get("views", [])]}
+                                     "criterion": report.get("criterion"), "pooled": report.get("overall"),
+                                     "views": [{k: v.get(k) for k in VIEW_FIELDS} for v in report.get("views", [])]}
                 details["notices"] = [" ".join(str(n).split()) for n in report.get("notices") or ()]
     return details
 
@@ -74,7 +78,8 @@ def validate_gltf(paths: list[Path]) -> dict[str, dict]:
 
 def task_record(task, result: dict) -> dict:
     return {
-        "task": task.id, "step": task.step.name, "op": task.step.op, "line": task.step.line,
+        "task": task.id, "asset": task.origin or task.source.stem, "step": task.step.name, "op": task.step.op,
+        "line": task.step.line,
         "status": result.get("status"), "reason": result.get("reason"),
         "inputs": {role: str(p) for role, p in task.inputs.items()},
         "outputs": {p: rec[2] for p, rec in (result.get("outputs") or {}).items()},
@@ -87,8 +92,13 @@ def task_record(task, result: dict) -> dict:
     }
 
 
+def report_data(summary: dict, records: list[dict]) -> dict:
+    """The report as written: its format, the summary and the task records."""
+    return {"format": REPORT_FORMAT, "summary": summary, "tasks": records}
+
+
 def write_report(path: str | Path, summary: dict, records: list[dict], *, force: bool = True) -> None:
-    data = {"summary": summary, "tasks": records}
+    data = report_data(summary, records)
     write_bytes_atomic(path, json_bytes(data, where=str(path), nulls=True), force=force)
 
 

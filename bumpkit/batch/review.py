@@ -1,18 +1,25 @@
-"""A batch's results on one page: ``bumpkit review REPORT -o review.html``.
+"""A batch's results on one page: ``bumpkit review DIR -o review.html`` and ``bumpkit batch --review``.
 
-The page is one self-contained HTML file (no network, no CDN: it works offline and on an
-intranet) made from the JSON report ``bumpkit batch --report`` writes. One card per task,
-in the report's order: the task's name, step and operation, its status, the verify verdict
-with its figures (the failing views named), the glTF validator's counts, its warnings and
-message, wall time and peak memory, and its image outputs (PNG, JPEG, WebP) linked
-relative to the page and lazy-loaded (``loading="lazy"``, so 5,000 cards open fast); a
-file the report names that is not there any more is a "missing" badge, never a broken
-image. Other outputs (GLB, JSON) are links.
+The page is one HTML file made from the batch report (:mod:`bumpkit.batch.report`), with one
+card per *asset*: the tasks whose chain of ``@STEP`` inputs starts at the same source file
+(Spot's tangents, render, verification and bake are one card). A card shows each task's step,
+status, time and peak memory in a table, the verify verdict with its figures and the failing
+views marked, the glTF validator's counts, warnings and messages, and the image outputs (normal
+map, baked maps, renders, contact sheets) as the small previews the batch made
+(:mod:`bumpkit.batch.thumbnails`), lazy-loaded (``loading="lazy"``) and linked to the full files
+relative to the page. A file the report names that is not there any more is a "missing" badge,
+never a broken image. Other outputs (GLB, JSON) are links.
 
-Without JavaScript every card is shown, in order. With it, a toolbar filters (status:
-failed, warnings; step), sorts (name, time, memory) and searches (name and message):
-native form controls, so the keyboard works, and the cards are shown or hidden by one
-pass over them (no DOM built per keystroke).
+Without JavaScript every card is shown, in order; the page needs no network (no CDN: it works
+offline and on an intranet). With it, a toolbar filters (failed only, with warnings, by recipe
+step), sorts (name, time, memory) and searches (names and messages) over native form controls,
+so the keyboard works; one pass sets ``hidden`` on each card (no DOM built per keystroke) and
+the cards are reordered only when the sort key changes. A card with a GLB has a "3D view"
+button: three.js, shipped with bumpkit (``bumpkit/batch/viewer/three``, its version and license
+in ``VERSION.md`` and ``LICENSE`` there), is copied next to the page in ``bumpkit-viewer/`` and
+loaded on demand, one view at a time (:file:`viewer/viewer.js`). Browsers load JavaScript
+modules only over HTTP, so the 3D view needs the page served (``python3 -m http.server``);
+everything else works from ``file:``.
 
 Everything that comes from the report (names, messages, paths) is escaped: a task named
 ``<script>`` is text on the page.
@@ -23,31 +30,67 @@ from __future__ import annotations
 import html
 import json
 import os
+from importlib import resources
 from pathlib import Path
 
 from ..errors import InputError
+from ..io.outputs import check_output, write_bytes_atomic
+from .report import REPORT_FORMAT
+from .thumbnails import IMAGE_SUFFIXES, make_thumbnails, thumbnail_path
 
 #: largest report read (a 10,000-task report is a few MiB)
 MAX_REPORT_BYTES = 256 << 20
-IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".webp")
-#: thumbnails are drawn this wide (CSS pixels); the files are linked at full size
+#: the folder next to the page that holds the 3D viewer's files
+VIEWER_DIR = "bumpkit-viewer"
+#: previews are drawn this wide (CSS pixels); the files are linked at full size
 THUMB_PX = 160
+#: what a browser shows (a TIFF or EXR without a preview is a link)
+BROWSER_IMAGES = (".png", ".jpg", ".jpeg", ".webp")
+#: reports looked at in a batch output folder that has no report.json
+MAX_CANDIDATES = 32
 
 
-def load_report(path) -> dict:
-    """The batch report at ``path`` (a report.json, or a folder holding one), checked.
+def find_report(path) -> Path:
+    """The report file for ``path``: a report file itself, or a batch output folder's report.
+
+    In a folder: ``report.json``, else the one ``*.json`` at its top that is a batch report.
 
     Raises
     ------
     InputError
-        Missing, not a regular file, too large, not JSON, or not a batch report (an older
-        version's or another tool's file: no ``tasks`` list of records).
+        Nothing there, or a folder holding no batch report.
     """
     p = Path(path)
-    if p.is_dir():
-        p = p / "report.json"
     if not p.exists():
-        raise InputError(f"{p}: no batch report here (write one with bumpkit batch RECIPE --report FILE)")
+        raise InputError(f"{p}: no such file or folder")
+    if not p.is_dir():
+        return p
+    if (p / "report.json").exists():
+        return p / "report.json"
+    for candidate in sorted(p.glob("*.json"))[:MAX_CANDIDATES]:
+        try:
+            load_report(candidate)
+        except InputError:
+            continue
+        return candidate
+    what = "a batch output folder" if (p / ".bumpkit-manifest.json").exists() else "a folder"
+    raise InputError(f"{p}: {what} without a batch report (write one with bumpkit batch RECIPE "
+                     f"--report {p / 'report.json'}, or make the page then with --review)")
+
+
+def load_report(path) -> dict:
+    """The batch report at ``path`` (a report file, or a folder holding one: :func:`find_report`), checked.
+
+    A report of an older version (no ``format``, tasks without ``asset``) is read: its cards are
+    one per task. One of a newer format is refused.
+
+    Raises
+    ------
+    InputError
+        Missing, not a regular file, too large, not JSON, not a batch report (no ``tasks`` list
+        of records) or of a newer format.
+    """
+    p = find_report(path)
     if not p.is_file():
         raise InputError(f"{p}: not a regular file")
     if p.stat().st_size > MAX_REPORT_BYTES:
@@ -59,6 +102,10 @@ def load_report(path) -> dict:
     tasks = data.get("tasks") if isinstance(data, dict) else None
     if not isinstance(tasks, list) or not all(isinstance(t, dict) and "task" in t for t in tasks):
         raise InputError(f"{p}: not a batch report of this version (no list of task records)")
+    fmt = data.get("format", 1)
+    if not isinstance(fmt, int) or fmt > REPORT_FORMAT:
+        raise InputError(f"{p}: a batch report of format {fmt!r}, newer than this bumpkit reads "
+                         f"({REPORT_FORMAT}); review it with the bumpkit that wrote it")
     return data
 
 
@@ -66,28 +113,41 @@ def _e(value) -> str:
     return html.escape("" if value is None else str(value), quote=True)
 
 
-def _href(target: str, page_dir: Path) -> str:
-    """``target`` (a path from the report) relative to the page, as a URL path."""
+def _href(target, page_dir: Path) -> str:
+    """``target`` (a path from the report) relative to the page, as an escaped URL path."""
     rel = os.path.relpath(Path(target).resolve(), page_dir.resolve())
     return html.escape(Path(rel).as_posix(), quote=True)
 
 
-def _verify(v: dict | None) -> str:
-    if not v:
+def _num(value, default: float = 0.0) -> float:
+    return float(value) if isinstance(value, (int, float)) and not isinstance(value, bool) else default
+
+
+def _verify(v, step) -> str:
+    if not isinstance(v, dict):
         return ""
-    pooled = v.get("pooled") or {}
-    figures = (f"mean {pooled['mean_deg']:.2f}°, p95 {pooled['p95_deg']:.2f}°"
+    pooled = v.get("pooled") if isinstance(v.get("pooled"), dict) else {}
+    figures = (f"mean {_num(pooled['mean_deg']):.2f}°, p95 {_num(pooled['p95_deg']):.2f}°"
                if isinstance(pooled.get("mean_deg"), (int, float)) and isinstance(pooled.get("p95_deg"), (int, float))
                else "")
     verdict = "PASS" if v.get("passed") else "FAIL"
-    worst = [w for w in v.get("views") or () if isinstance(w, dict) and isinstance(w.get("mean_deg"), (int, float))]
-    views = "".join(f"<li>{_e(w.get('view'))}: mean {w['mean_deg']:.2f}°</li>" for w in worst)
-    return (f'<p class="verify {verdict.lower()}">verify <b>{verdict}</b> {_e(figures)}</p>'
-            + (f"<details><summary>views</summary><ul>{views}</ul></details>" if views else ""))
+    threshold = v.get("threshold_deg")
+    rows = []
+    for w in v.get("views") or ():
+        if not isinstance(w, dict) or not isinstance(w.get("mean_deg"), (int, float)):
+            continue
+        bad = bool(w.get("failed")) if "failed" in w else (
+            bool(w.get("judged")) and isinstance(threshold, (int, float)) and w["mean_deg"] > threshold)
+        p95 = f", p95 {w['p95_deg']:.2f}°" if isinstance(w.get("p95_deg"), (int, float)) else ""
+        rows.append(f'<li{" class=bad" if bad else ""}>{_e(w.get("view"))}: mean {w["mean_deg"]:.2f}°{p95}'
+                    + (" <b>FAIL</b>" if bad else "") + ("" if w.get("judged", True) else " (not judged)") + "</li>")
+    crit = f' title="{_e(v.get("criterion"))}"' if v.get("criterion") else ""
+    return (f'<div class="verify {verdict.lower()}"><p{crit}>{_e(step)}: verify <b>{verdict}</b> {_e(figures)}</p>'
+            + (f'<ul class="views">{"".join(rows)}</ul>' if rows else "") + "</div>")
 
 
-def _validator(found: dict | None) -> str:
-    if not found:
+def _validator(found) -> str:
+    if not isinstance(found, dict):
         return ""
     parts = []
     for path, counts in found.items():
@@ -101,83 +161,92 @@ def _validator(found: dict | None) -> str:
     return f'<p class="validator">{"; ".join(parts)}</p>' if parts else ""
 
 
-def _outputs(outputs: dict, page_dir: Path) -> str:
-    images, links = [], []
-    for path in outputs or {}:
-        name = _e(Path(path).name)
-        if not Path(path).is_file():
-            links.append(f'<span class="missing" title="{_e(path)}">{name} (missing)</span>')
-        elif Path(path).suffix.lower() in IMAGE_SUFFIXES:
-            href = _href(path, page_dir)
-            images.append(f'<a href="{href}"><img src="{href}" alt="{name}" loading="lazy" '
-                          f'width="{THUMB_PX}" height="{THUMB_PX}"></a>')
+def _image(path: Path, step, page_dir: Path, root: Path | None) -> str:
+    """A preview linked to the full image (the preview the batch made, else the image itself)."""
+    src = path
+    if root is not None:
+        try:
+            thumb = thumbnail_path(path, root)
+        except ValueError:  # not under the output root
+            thumb = None
+        if thumb is not None and thumb.is_file():
+            src = thumb
+    if src.suffix.lower() not in BROWSER_IMAGES:
+        return ""
+    href, name = _href(path, page_dir), _e(path.name)
+    return (f'<figure><a href="{href}"><img src="{_href(src, page_dir)}" alt="{_e(step)}: {name}" '
+            f'loading="lazy" decoding="async" width="{THUMB_PX}" height="{THUMB_PX}"></a>'
+            f"<figcaption>{name}</figcaption></figure>")
+
+
+def _files(r: dict, page_dir: Path, root: Path | None) -> tuple[list[str], list[str], list[str]]:
+    """(figures, links, GLB hrefs) of one task's outputs."""
+    images, links, glbs = [], [], []
+    outputs = r.get("outputs") if isinstance(r.get("outputs"), dict) else {}
+    for out in outputs:
+        path = Path(str(out))
+        if not path.is_file():
+            links.append(f'<span class="missing" title="{_e(path)}">{_e(path.name)} (missing)</span>')
+        elif path.suffix.lower() in IMAGE_SUFFIXES and (figure := _image(path, r.get("step"), page_dir, root)):
+            images.append(figure)
         else:
-            links.append(f'<a href="{_href(path, page_dir)}">{name}</a>')
-    return (f'<div class="thumbs">{"".join(images)}</div>' if images else "") + \
-        (f'<p class="files">{" · ".join(links)}</p>' if links else "")
+            links.append(f'<a href="{_href(path, page_dir)}">{_e(path.name)}</a>')
+            if path.suffix.lower() == ".glb":
+                glbs.append(_href(path, page_dir))
+    return images, links, glbs
 
 
-def _card(r: dict, page_dir: Path) -> str:
-    status = str(r.get("status") or "unknown")
-    failed = status == "failed" or (isinstance(r.get("verify"), dict) and r["verify"].get("passed") is False)
-    warnings = [str(w) for w in r.get("warnings") or ()]
-    wall = r.get("wall_s") if isinstance(r.get("wall_s"), (int, float)) else 0.0
-    rss = r.get("peak_rss_mib") if isinstance(r.get("peak_rss_mib"), (int, float)) else 0.0
-    message = str(r.get("message") or "")
-    search = f"{r.get('task')} {r.get('step')} {message}".lower()
-    attrs = (f'data-name="{_e(r.get("task"))}" data-step="{_e(r.get("step"))}" data-failed="{int(failed)}" '
-             f'data-warned="{int(bool(warnings))}" data-wall="{wall}" data-rss="{rss}" data-search="{_e(search)}"')
-    warn = "".join(f"<li>{_e(w)}</li>" for w in warnings)
-    return (f'<article class="card{" failed" if failed else ""}" {attrs}>'
-            f'<h2>{_e(r.get("task"))}</h2>'
-            f'<p class="meta">step {_e(r.get("step"))} ({_e(r.get("op"))}) · <span class="status">{_e(status)}</span>'
-            f' · {wall:.2f} s · {rss:.0f} MiB</p>'
-            + _verify(r.get("verify")) + _validator(r.get("validator"))
+def _task_failed(r: dict) -> bool:
+    return r.get("status") == "failed" or (isinstance(r.get("verify"), dict) and r["verify"].get("passed") is False)
+
+
+def _card(asset: str, records: list[dict], page_dir: Path, root: Path | None) -> str:
+    failed = any(_task_failed(r) for r in records)
+    warnings = [str(w) for r in records for w in r.get("warnings") or ()]
+    wall = sum(_num(r.get("wall_s")) for r in records)
+    rss = max(_num(r.get("peak_rss_mib")) for r in records)
+    steps = [str(r.get("step")) for r in records]
+    messages = [str(r.get("message") or "") for r in records]
+    search = " ".join([asset, *(str(r.get("task")) for r in records), *steps, *messages]).lower()
+    rows, figures, glbs, extra = [], [], [], []
+    for r in records:
+        images, links, glb = _files(r, page_dir, root)
+        figures += images
+        glbs += glb
+        status = str(r.get("status") or "unknown")
+        rows.append(f'<tr{" class=bad" if _task_failed(r) else ""}><td>{_e(r.get("step"))} ({_e(r.get("op"))})</td>'
+                    f"<td>{_e(status)}</td><td>{_num(r.get('wall_s')):.2f} s</td>"
+                    f"<td>{_num(r.get('peak_rss_mib')):.0f} MiB</td><td>{' · '.join(links)}</td></tr>")
+        extra.append(_verify(r.get("verify"), r.get("step")) + _validator(r.get("validator")))
+        if r.get("message") and status == "failed":
+            extra.append(f'<pre class="message">{_e(r.get("step"))}: {_e(r.get("message"))}</pre>')
+    warn = "".join(f"<li>{_e(w)}</li>" for w in dict.fromkeys(warnings))
+    view = (f'<button type="button" class="view3d" data-glb="{glbs[0]}" data-name="{_e(asset)}" hidden>'
+            "3D view</button>" if glbs else "")
+    attrs = (f'data-name="{_e(asset.lower())}" data-steps="{_e(" " + " ".join(steps) + " ")}" '
+             f'data-failed="{int(failed)}" data-warned="{int(bool(warnings))}" data-wall="{wall:.4f}" '
+             f'data-rss="{rss:.1f}" data-search="{_e(search)}"')
+    return (f'<article class="card{" failed" if failed else ""}" {attrs}><h2>{_e(asset)}</h2>'
+            f'<p class="meta">{len(records)} task{"s" if len(records) != 1 else ""} · '
+            f'<b class="status">{"FAILED" if failed else "ok"}</b> · {wall:.2f} s · peak {rss:.0f} MiB {view}</p>'
+            '<table class="tasks"><thead><tr><th scope="col">step</th><th scope="col">status</th>'
+            '<th scope="col">time</th><th scope="col">peak memory</th><th scope="col">files</th></tr></thead>'
+            f'<tbody>{"".join(rows)}</tbody></table>' + "".join(extra)
             + (f'<ul class="warnings">{warn}</ul>' if warn else "")
-            + (f'<pre class="message">{_e(message)}</pre>' if message and status == "failed" else "")
-            + _outputs(r.get("outputs") or {}, page_dir) + "</article>")
+            + (f'<div class="thumbs">{"".join(figures)}</div>' if figures else "") + "</article>")
 
 
-_STYLE = """
-body{font:14px/1.4 system-ui,sans-serif;margin:0;background:#f4f4f4;color:#222}
-header{position:sticky;top:0;background:#fff;border-bottom:1px solid #ccc;padding:8px 16px;z-index:1}
-header form{display:flex;gap:12px;flex-wrap:wrap;align-items:center}
-main{display:grid;grid-template-columns:repeat(auto-fill,minmax(360px,1fr));gap:12px;padding:16px}
-.card{background:#fff;border:1px solid #ccc;border-radius:6px;padding:8px 12px}
-.card.failed{border-color:#c00;box-shadow:0 0 0 2px #fcc}
-.card h2{font-size:15px;margin:0 0 4px;word-break:break-all}
-.meta{color:#555;margin:0}.verify.pass b{color:#070}.verify.fail b{color:#c00}
-.warnings{color:#850;padding-left:18px}.missing{color:#c00}
-.thumbs img{margin:2px;background:#ddd;width:160px;height:160px;object-fit:contain}
-pre{white-space:pre-wrap}
-"""
+def group_by_asset(tasks: list[dict]) -> dict[str, list[dict]]:
+    """Task records by asset (the source at the start of their chain), in report order; an older
+    report's records, which name no asset, one per task."""
+    groups: dict[str, list[dict]] = {}
+    for t in tasks:
+        groups.setdefault(str(t.get("asset") or t.get("task")), []).append(t)
+    return groups
 
-_SCRIPT = """
-(function(){
-  var cards = Array.prototype.slice.call(document.querySelectorAll('article.card'));
-  var main = document.querySelector('main'), form = document.getElementById('filters');
-  var count = document.getElementById('count');
-  function apply(){
-    var show = form.show.value, step = form.step.value, q = form.q.value.toLowerCase(), key = form.sort.value;
-    var n = 0;
-    cards.forEach(function(c){
-      var ok = (show === 'all' || (show === 'failed' && c.dataset.failed === '1') ||
-                (show === 'warnings' && c.dataset.warned === '1')) &&
-               (step === '' || c.dataset.step === step) && (q === '' || c.dataset.search.indexOf(q) >= 0);
-      c.hidden = !ok; if (ok) n++;
-    });
-    var sorted = cards.slice();
-    if (key === 'wall' || key === 'rss') sorted.sort(function(a, b){ return b.dataset[key] - a.dataset[key]; });
-    else if (key === 'name') sorted.sort(function(a, b){ return a.dataset.name < b.dataset.name ? -1 : 1; });
-    var frag = document.createDocumentFragment();
-    sorted.forEach(function(c){ frag.appendChild(c); });
-    main.appendChild(frag);
-    count.textContent = n + ' of ' + cards.length + ' shown';
-  }
-  form.addEventListener('input', apply); form.addEventListener('change', apply);
-  form.hidden = false; apply();
-})();
-"""
+
+def _package_text(name: str) -> str:
+    return resources.files("bumpkit").joinpath("batch", "viewer", name).read_text(encoding="utf-8")
 
 
 def review_html(report: dict, page_dir, *, title: str | None = None) -> str:
@@ -186,14 +255,21 @@ def review_html(report: dict, page_dir, *, title: str | None = None) -> str:
     tasks = report.get("tasks") or []
     summary = report.get("summary") if isinstance(report.get("summary"), dict) else {}
     counts = summary.get("counts") if isinstance(summary.get("counts"), dict) else {}
-    steps = sorted({str(t.get("step")) for t in tasks if t.get("step") is not None})
+    root = Path(summary["manifest"]).parent if isinstance(summary.get("manifest"), str) else None
+    groups = group_by_asset(tasks)
+    steps = list(dict.fromkeys(str(t.get("step")) for t in tasks if t.get("step") is not None))
     title = title or f"bumpkit review: {summary.get('recipe', 'batch')}"
-    head = (f"{len(tasks)} tasks · " + ", ".join(f"{_e(v)} {_e(k)}" for k, v in counts.items())
+    head = (f"{len(groups)} assets, {len(tasks)} tasks · " + ", ".join(f"{_e(v)} {_e(k)}" for k, v in counts.items())
             + (f" · {summary['wall_s']:.1f} s" if isinstance(summary.get("wall_s"), (int, float)) else ""))
+    if report.get("format", 1) < 2:
+        head += " · a report of an older bumpkit: one card per task"
     options = "".join(f'<option value="{_e(s)}">{_e(s)}</option>' for s in steps)
+    imports = json.dumps({"imports": {"three": f"./{VIEWER_DIR}/three/build/three.module.min.js",
+                                      "three/addons/": f"./{VIEWER_DIR}/three/examples/jsm/"}})
     return ("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
             f"<meta name=\"viewport\" content=\"width=device-width\"><title>{_e(title)}</title>"
-            f"<style>{_STYLE}</style></head><body><header><h1>{_e(title)}</h1><p>{head}</p>"
+            f'<style>{_package_text("review.css")}</style><script type="importmap">{imports}</script>'
+            f"</head><body><header><h1>{_e(title)}</h1><p>{head}</p>"
             '<form id="filters" hidden onsubmit="return false">'
             '<label>show <select name="show"><option value="all">all</option>'
             '<option value="failed">failed only</option><option value="warnings">with warnings</option>'
@@ -201,6 +277,67 @@ def review_html(report: dict, page_dir, *, title: str | None = None) -> str:
             '</select></label><label>sort <select name="sort"><option value="report">report order</option>'
             '<option value="name">name</option><option value="wall">time</option><option value="rss">memory</option>'
             '</select></label><label>search <input name="q" type="search"></label>'
-            '<output id="count"></output></form></header><main>'
-            + "".join(_card(t, page_dir) for t in tasks)
-            + f"</main><script>{_SCRIPT}</script></body></html>\n")
+            '<output id="count" aria-live="polite"></output></form></header>'
+            '<dialog id="viewer" aria-label="3D view"><form method="dialog" class="bar"><b id="viewer-name"></b> '
+            '<label><input type="checkbox" name="normalmap" checked> normal map</label> '
+            '<label><input type="checkbox" name="frames"> tangent frames</label> '
+            '<label><input type="checkbox" name="checker"> UV checker</label> '
+            '<label><input type="checkbox" name="wireframe"> wireframe</label> '
+            '<button value="close">close</button></form><div id="viewer-canvas"></div>'
+            '<p id="viewer-status" role="status"></p></dialog><main>'
+            + "".join(_card(asset, records, page_dir, root) for asset, records in groups.items())
+            + f'</main><script>{_package_text("review.js")}</script></body></html>\n')
+
+
+def copy_viewer(page_dir) -> Path:
+    """Copy the 3D viewer (``viewer.js`` and the vendored three.js files) to ``page_dir/bumpkit-viewer``.
+
+    Files already there with the same bytes are left alone; these are bumpkit's own files,
+    so others are replaced.
+    """
+    target = Path(page_dir) / VIEWER_DIR
+    source = resources.files("bumpkit").joinpath("batch", "viewer")
+    todo = [(source.joinpath("viewer.js"), target / "viewer.js")]
+    stack = [(source.joinpath("three"), target / "three")]
+    while stack:
+        src, dst = stack.pop()
+        for item in src.iterdir():
+            if item.is_dir():
+                stack.append((item, dst / item.name))
+            elif not item.name.endswith(".py"):
+                todo.append((item, dst / item.name))
+    for src, dst in todo:
+        data = src.read_bytes()
+        if dst.is_file() and not dst.is_symlink() and dst.read_bytes() == data:
+            continue
+        dst.parent.mkdir(parents=True, exist_ok=True)
+        write_bytes_atomic(dst, data, force=True)
+    return target
+
+
+def fill_thumbnails(report: dict) -> int:
+    """Make the previews a report's images lack (tasks an earlier run made without them); how many."""
+    summary = report.get("summary") if isinstance(report.get("summary"), dict) else {}
+    if not isinstance(summary.get("manifest"), str):
+        return 0
+    root = Path(summary["manifest"]).parent
+    todo = []
+    for t in report.get("tasks") or ():
+        for out in t.get("outputs") or {}:
+            path = Path(str(out))
+            try:
+                if path.suffix.lower() in IMAGE_SUFFIXES and not thumbnail_path(path, root).is_file():
+                    todo.append(path)
+            except ValueError:
+                continue
+    return len(make_thumbnails(todo, root))
+
+
+def write_review(report: dict, page, *, force: bool = False, inputs=(), title: str | None = None) -> int:
+    """Write the review page of ``report`` to ``page`` and its 3D viewer next to it; the page's size in bytes."""
+    page = Path(page)
+    check_output(page, force=force, inputs=inputs)
+    data = review_html(report, page.resolve().parent, title=title).encode("utf-8")
+    copy_viewer(page.resolve().parent)
+    write_bytes_atomic(page, data, force=force, inputs=inputs)
+    return len(data)

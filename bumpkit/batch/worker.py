@@ -18,6 +18,7 @@ from pathlib import Path
 from .. import _native
 from .manifest import file_record, outputs_intact, task_key
 from .report import output_details
+from .thumbnails import make_thumbnails
 
 #: The variable bumpkit's C kernels read for their thread count (bumpkit/csrc/bk.h); scipy.fft
 #: and Embree follow the same figure (``bumpkit._native.threads()``).
@@ -142,6 +143,8 @@ def run_task(spec: dict, *upstream: dict) -> dict:
             result["message"] = f"{message}\nbumpkit: error: the command did not write {missing[0]}".strip()
         else:
             result["status"] = "done"
+    if spec.get("thumbnails"):  # a failed verification's contact sheet too: what a reviewer looks at
+        make_thumbnails(outputs, spec["root"])
     result["details"] = output_details(outputs)
     warnings = [*warnings, *result["details"].pop("notices", ())]
     result["warnings"] = list(dict.fromkeys(_naming_a_file(w, spec) for w in warnings))

@@ -19,10 +19,12 @@ from ..batch.recipe import load_recipe
 from ..batch.report import (
     format_summary,
     format_warnings,
+    report_data,
     task_record,
     validate_gltf,
     write_report,
 )
+from ..batch.review import fill_thumbnails, write_review
 from ..progress import ProgressDisplay
 from .argtypes import int_in
 from .batch_ops import CliOperations
@@ -54,6 +56,9 @@ def register(subparsers) -> None:
                    help="read inputs that a symbolic link places outside the folder their glob names")
     p.add_argument("--report", metavar="REPORT.json", type=Path, default=None,
                    help="write the per-task JSON report (replaced each run)")
+    p.add_argument("--review", metavar="REVIEW.html", type=Path, default=None,
+                   help="write the review page of the results (bumpkit review), with image previews made by "
+                        "the workers in OUTPUT_ROOT/.bumpkit-thumbnails (replaced each run)")
     p.add_argument("--validate", action="store_true",
                    help="run the Khronos glTF-Validator on every glTF/GLB written and put its verdict in the report")
     p.add_argument("--retries", type=int_in(0, 20), default=2, metavar="N",
@@ -83,7 +88,8 @@ def run_batch(args) -> int:
     with ProgressDisplay(f"batch {recipe.path.name}", total=len(plan.tasks)) as progress:
         try:
             result = run_plan(plan, operations, jobs=jobs, executor=executor, scheduler=args.scheduler,
-                              force=args.force, retries=args.retries, progress=progress)
+                              force=args.force, retries=args.retries, progress=progress,
+                              thumbnails=args.review is not None)
         except Interrupted as exc:
             result, status = exc.result, 130
     records = [task_record(plan.tasks[i], result.results[i]) for i in plan.tasks if i in result.results]
@@ -104,6 +110,11 @@ def run_batch(args) -> int:
     print(format_summary(summary, records), file=sys.stderr)
     if args.report is not None:
         write_report(args.report, summary, records)
+    if args.review is not None:
+        report = report_data(summary, records)
+        fill_thumbnails(report)
+        size = write_review(report, args.review, force=True)
+        print(f"wrote {args.review} ({size / 1e6:.2f} MB)", file=sys.stderr)
     if status:
         print(f"bumpkit: interrupted; {result.counts.get('done', 0)} tasks finished and are recorded, "
               "the next run resumes from there", file=sys.stderr)
