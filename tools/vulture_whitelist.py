@@ -78,3 +78,4 @@ test_verify.gl_clean  # autouse fixture: no GL error before or after each test
 conftest.pytest_collection_modifyitems  # a pytest hook: marks tests/slow_tests.txt's tests slow
 test_review._Tags.handle_starttag  # html.parser.HTMLParser calls it
 test_review._Tags.handle_data  # html.parser.HTMLParser calls it
+test_review_browser._Quiet.log_message  # http.server.BaseHTTPRequestHandler calls it (quiet: no line per request)

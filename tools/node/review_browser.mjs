@@ -1,0 +1,138 @@
+// Drive a review page (bumpkit review) in headless Chromium and print what it saw as JSON.
+//   node review_browser.mjs CONFIG.json
+// CONFIG: {"page": URL, "big": URL of a large page or null, "screenshot": PNG path of the 3D view}
+// The browser is the headless Chromium inside the npm package @sparticuz/chromium (unpacked to
+// /tmp on first use), never a system one, so what this checks holds on a fresh machine.
+import fs from 'node:fs';
+import chromium from '@sparticuz/chromium';
+import puppeteer from 'puppeteer-core';
+
+const T0 = Date.now(), stages = {};
+const mark = (name) => { stages[name] = Date.now() - T0; };
+const config = JSON.parse(fs.readFileSync(process.argv[2], 'utf8'));
+const VIEW = { width: 1280, height: 900, deviceScaleFactor: 1 };
+// its defaults, less the two that would let a page reach what a normal browser refuses
+const args = chromium.args.filter((a) => a !== '--disable-web-security' && a !== '--allow-running-insecure-content');
+const browser = await puppeteer.launch({ executablePath: await chromium.executablePath(), args,
+  headless: 'shell', defaultViewport: VIEW });
+const out = { stages };
+mark('launched');
+
+async function open(url) {
+  const page = await browser.newPage();
+  const problems = [];
+  page.on('console', (m) => { if (m.type() === 'error') problems.push(`console: ${m.text()}`); });
+  page.on('pageerror', (e) => problems.push(`pageerror: ${e.message}`));
+  page.on('requestfailed', (r) => problems.push(`request failed: ${r.url()} ${r.failure()?.errorText}`));
+  page.on('response', (r) => { if (r.status() >= 400) problems.push(`HTTP ${r.status()}: ${r.url()}`); });
+  const t0 = Date.now();
+  await page.goto(url, { waitUntil: 'load' });
+  return { page, problems, loadMs: Date.now() - t0 };
+}
+
+// the count after choosing a filter, and how long the page took to apply it (sync work + a frame)
+async function choose(page, name, value) {
+  return page.evaluate((name, value) => new Promise((resolve) => {
+    const el = document.querySelector(`#filters [name="${name}"]`);
+    const t0 = performance.now();
+    el.value = value;
+    el.dispatchEvent(new Event(el.tagName === 'INPUT' ? 'input' : 'change', { bubbles: true }));
+    requestAnimationFrame(() => resolve({
+      ms: performance.now() - t0,
+      visible: [...document.querySelectorAll('article.card')].filter((c) => !c.hidden).map((c) => c.dataset.name),
+      count: document.getElementById('count').textContent,
+    }));
+  }), name, value);
+}
+
+// pixels of the 3D view's canvas that are not the background
+async function coverage(page) {
+  return page.evaluate(() => {
+    const src = document.querySelector('#viewer-canvas canvas');
+    const c = document.createElement('canvas');
+    c.width = src.width; c.height = src.height;
+    const g = c.getContext('2d');
+    g.drawImage(src, 0, 0);
+    const d = g.getImageData(0, 0, c.width, c.height).data;
+    let covered = 0, sum = 0;
+    for (let i = 0; i < d.length; i += 4) {
+      if (Math.abs(d[i] - 0x33) + Math.abs(d[i + 1] - 0x33) + Math.abs(d[i + 2] - 0x33) > 6) covered++;
+      sum = (sum * 31 + d[i] + 7 * d[i + 1] + 13 * d[i + 2]) % 1000000007;
+    }
+    return { covered: covered / (c.width * c.height), hash: sum, width: c.width, height: c.height };
+  });
+}
+
+async function toggle(page, name) {
+  await page.click(`#viewer input[name="${name}"]`);
+  return coverage(page);
+}
+
+try {
+  const { page, problems, loadMs } = await open(config.page);
+  out.loadMs = loadMs;
+  out.title = await page.title();
+  out.xss = await page.evaluate(() => [window.__xss, document.querySelectorAll('main script').length]);
+  out.cards = await page.$$eval('article.card', (cs) => cs.map((c) => c.dataset.name));
+  // keyboard: Tab from the top of the page reaches the filter controls, in order
+  out.tabOrder = [];
+  for (let i = 0; i < 6; i++) {
+    await page.keyboard.press('Tab');
+    out.tabOrder.push(await page.evaluate(() => document.activeElement.name || document.activeElement.tagName));
+  }
+  // every image: made eager, then loaded and decoded
+  await page.$$eval('img', (imgs) => imgs.forEach((i) => { i.loading = 'eager'; }));
+  await page.waitForFunction(() => [...document.images].every((i) => i.complete), { timeout: 15000 });
+  out.images = await page.$$eval('img', (imgs) => imgs.map((i) => [i.getAttribute('src'), i.naturalWidth]));
+  mark('images');
+  out.filterFailed = await choose(page, 'show', 'failed');
+  out.filterWarnings = await choose(page, 'show', 'warnings');
+  await choose(page, 'show', 'all');
+  out.filterStep = await choose(page, 'step', 'tangents');
+  await choose(page, 'step', '');
+  out.search = await choose(page, 'q', 'spot');
+  await choose(page, 'q', '');
+  mark('filters');
+  // the 3D view of the first card with a GLB
+  await page.click('button.view3d');
+  await page.waitForFunction(() => ['ready', 'error'].includes(document.getElementById('viewer').dataset.state),
+    { timeout: 30000 });
+  out.viewer = {
+    state: await page.$eval('#viewer', (d) => d.dataset.state),
+    status: await page.$eval('#viewer-status', (p) => p.textContent),
+    name: await page.$eval('#viewer-name', (p) => p.textContent),
+  };
+  if (out.viewer.state === 'ready') {
+    out.viewer.base = await coverage(page);
+    const canvas = await page.$('#viewer-canvas canvas');
+    await canvas.screenshot({ path: config.screenshot });
+    out.viewer.normalOff = await toggle(page, 'normalmap');
+    await toggle(page, 'normalmap');
+    out.viewer.checker = await toggle(page, 'checker');
+    await toggle(page, 'checker');
+    out.viewer.wireframe = await toggle(page, 'wireframe');
+    await toggle(page, 'wireframe');
+    out.viewer.frames = await toggle(page, 'frames');
+    await toggle(page, 'frames');
+    out.viewer.again = await coverage(page);
+  }
+  out.problems = problems;
+  await page.close();
+  mark('viewer');
+  if (config.big) {
+    const big = await open(config.big);
+    out.big = { loadMs: big.loadMs, cards: await big.page.$$eval('article.card', (cs) => cs.length) };
+    const failed = await choose(big.page, 'show', 'failed');
+    await choose(big.page, 'show', 'all');
+    const search = await choose(big.page, 'q', 'asset_0199');
+    const sorted = await choose(big.page, 'sort', 'wall');
+    out.big.failed = { ms: failed.ms, count: failed.count };
+    out.big.search = { ms: search.ms, count: search.count };
+    out.big.sort = { ms: sorted.ms, count: sorted.count };
+    out.big.problems = big.problems;
+    mark('big');
+  }
+} finally {
+  await browser.close();
+}
+console.log(JSON.stringify(out));
