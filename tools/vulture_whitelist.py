@@ -14,6 +14,7 @@ import moderngl
 import pygltflib
 import conftest
 import test_review
+import test_review_browser
 import test_batch_dask
 import test_install
 import test_mikktspace
