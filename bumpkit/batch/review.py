@@ -36,7 +36,7 @@ from pathlib import Path
 from ..errors import InputError
 from ..io.outputs import check_output, write_bytes_atomic
 from .report import REPORT_FORMAT
-from .thumbnails import IMAGE_SUFFIXES, make_thumbnails, thumbnail_path
+from .thumbnails import IMAGE_SUFFIXES, make_thumbnails, real_path, thumbnail_path
 
 #: largest report read (a 10,000-task report is a few MiB)
 MAX_REPORT_BYTES = 256 << 20
@@ -113,10 +113,11 @@ def _e(value) -> str:
     return html.escape("" if value is None else str(value), quote=True)
 
 
-def _href(target, page_dir: Path) -> str:
-    """``target`` (a path from the report) relative to the page, as an escaped URL path."""
-    rel = os.path.relpath(Path(target).resolve(), page_dir.resolve())
-    return html.escape(Path(rel).as_posix(), quote=True)
+def _href(target, page_dir: str) -> str:
+    """``target`` (a path from the report) relative to the page's folder (a :func:`real_path`), as an
+    escaped URL path."""
+    rel = os.path.relpath(real_path(target), page_dir)
+    return html.escape(rel if os.sep == "/" else Path(rel).as_posix(), quote=True)
 
 
 def _num(value, default: float = 0.0) -> float:
@@ -161,38 +162,40 @@ def _validator(found) -> str:
     return f'<p class="validator">{"; ".join(parts)}</p>' if parts else ""
 
 
-def _image(path: Path, step, page_dir: Path, root: Path | None) -> str:
+def _image(path: str, step, page_dir: str, root: str | None) -> str:
     """A preview linked to the full image (the preview the batch made, else the image itself)."""
     src = path
     if root is not None:
         try:
-            thumb = thumbnail_path(path, root)
+            thumb = str(thumbnail_path(path, root))
         except ValueError:  # not under the output root
             thumb = None
-        if thumb is not None and thumb.is_file():
+        if thumb is not None and os.path.isfile(thumb):
             src = thumb
-    if src.suffix.lower() not in BROWSER_IMAGES:
+    if os.path.splitext(src)[1].lower() not in BROWSER_IMAGES:
         return ""
-    href, name = _href(path, page_dir), _e(path.name)
+    href, name = _href(path, page_dir), _e(os.path.basename(path))
     return (f'<figure><a href="{href}"><img src="{_href(src, page_dir)}" alt="{_e(step)}: {name}" '
             f'loading="lazy" decoding="async" width="{THUMB_PX}" height="{THUMB_PX}"></a>'
             f"<figcaption>{name}</figcaption></figure>")
 
 
-def _files(r: dict, page_dir: Path, root: Path | None) -> tuple[list[str], list[str], list[str]]:
+def _files(r: dict, page_dir: str, root: str | None) -> tuple[list[str], list[str], list[str]]:
     """(figures, links, GLB hrefs) of one task's outputs."""
     images, links, glbs = [], [], []
     outputs = r.get("outputs") if isinstance(r.get("outputs"), dict) else {}
     for out in outputs:
-        path = Path(str(out))
-        if not path.is_file():
-            links.append(f'<span class="missing" title="{_e(path)}">{_e(path.name)} (missing)</span>')
-        elif path.suffix.lower() in IMAGE_SUFFIXES and (figure := _image(path, r.get("step"), page_dir, root)):
+        path = str(out)
+        name, suffix = _e(os.path.basename(path)), os.path.splitext(path)[1].lower()
+        if not os.path.isfile(path):
+            links.append(f'<span class="missing" title="{_e(path)}">{name} (missing)</span>')
+        elif suffix in IMAGE_SUFFIXES and (figure := _image(path, r.get("step"), page_dir, root)):
             images.append(figure)
         else:
-            links.append(f'<a href="{_href(path, page_dir)}">{_e(path.name)}</a>')
-            if path.suffix.lower() == ".glb":
-                glbs.append(_href(path, page_dir))
+            href = _href(path, page_dir)
+            links.append(f'<a href="{href}">{name}</a>')
+            if suffix == ".glb":
+                glbs.append(href)
     return images, links, glbs
 
 
@@ -200,7 +203,7 @@ def _task_failed(r: dict) -> bool:
     return r.get("status") == "failed" or (isinstance(r.get("verify"), dict) and r["verify"].get("passed") is False)
 
 
-def _card(asset: str, records: list[dict], page_dir: Path, root: Path | None) -> str:
+def _card(asset: str, records: list[dict], page_dir: str, root: str | None) -> str:
     failed = any(_task_failed(r) for r in records)
     warnings = [str(w) for r in records for w in r.get("warnings") or ()]
     wall = sum(_num(r.get("wall_s")) for r in records)
@@ -251,11 +254,11 @@ def _package_text(name: str) -> str:
 
 def review_html(report: dict, page_dir, *, title: str | None = None) -> str:
     """The review page (a str of HTML) for a :func:`load_report` report, its links relative to ``page_dir``."""
-    page_dir = Path(page_dir)
+    page_dir = os.path.realpath(page_dir)
     tasks = report.get("tasks") or []
     summary = report.get("summary") if isinstance(report.get("summary"), dict) else {}
     counts = summary.get("counts") if isinstance(summary.get("counts"), dict) else {}
-    root = Path(summary["manifest"]).parent if isinstance(summary.get("manifest"), str) else None
+    root = os.path.dirname(summary["manifest"]) if isinstance(summary.get("manifest"), str) else None
     groups = group_by_asset(tasks)
     steps = list(dict.fromkeys(str(t.get("step")) for t in tasks if t.get("step") is not None))
     title = title or f"bumpkit review: {summary.get('recipe', 'batch')}"

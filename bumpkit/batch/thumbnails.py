@@ -12,6 +12,8 @@ EXR) stretched from their minimum to their maximum; alpha is dropped; gray stays
 
 from __future__ import annotations
 
+import functools
+import os
 from pathlib import Path
 
 import numpy as np
@@ -28,10 +30,30 @@ THUMBNAIL_PX = 256
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".webp", ".tif", ".tiff", ".exr")
 
 
-def thumbnail_path(output: Path, root: Path) -> Path:
-    """Where the preview of ``output`` (a file under the output ``root``) goes."""
-    rel = Path(output).resolve().relative_to(Path(root).resolve())
-    return Path(root) / THUMBNAIL_DIR / (rel.as_posix() + ".jpg")
+@functools.lru_cache(maxsize=4096)
+def _real_dir(folder: str) -> str:
+    return os.path.realpath(folder)
+
+
+def real_path(path) -> str:
+    """``path`` absolute with its folder's links resolved; folders are cached (a library's
+    outputs share few), so 30,000 outputs cost a few hundred ``realpath`` calls, not 30,000."""
+    folder, name = os.path.split(os.path.abspath(path))
+    return os.path.join(_real_dir(folder), name)
+
+
+def thumbnail_path(output, root) -> Path:
+    """Where the preview of ``output`` (a file under the output ``root``) goes.
+
+    Raises
+    ------
+    ValueError
+        ``output`` is not under ``root``.
+    """
+    rel = os.path.relpath(real_path(output), _real_dir(os.path.abspath(root)))
+    if rel == os.curdir or rel.split(os.sep)[0] == os.pardir:
+        raise ValueError(f"{output} is not under {root}")
+    return Path(root) / THUMBNAIL_DIR / (Path(rel).as_posix() + ".jpg")
 
 
 def preview_pixels(image: np.ndarray, size: int = THUMBNAIL_PX) -> np.ndarray:
