@@ -125,6 +125,14 @@ def test_cli_writes_the_page_and_keeps_an_existing_one(tmp_path, capsys):
     assert "exists" in capsys.readouterr().err and page.read_bytes() == before
     assert main(["review", str(tmp_path / "none.json"), "-o", str(tmp_path / "x.html")]) == 1
     assert not (tmp_path / "x.html").exists()
+    capsys.readouterr()
+    empty = tmp_path / "batch_out"
+    empty.mkdir()
+    (empty / ".bumpkit-manifest.json").write_text("{}")
+    assert main(["review", str(empty), "-o", str(tmp_path / "x.html")]) == 1
+    err = capsys.readouterr().err
+    assert "batch output folder without a batch report" in err and len(err.strip().splitlines()) == 1
+    assert "Traceback" not in err and not (tmp_path / "x.html").exists()
 
 
 def test_a_folder_report_of_any_name_is_found(tmp_path):

@@ -121,7 +121,8 @@ def seen(tmp_path_factory):
     base = f"http://127.0.0.1:{server.server_address[1]}/out"
     config = tmp / "config.json"
     shot = tmp / "viewer.png"
-    config.write_text(json.dumps({"page": f"{base}/review.html", "big": f"{base}/big.html", "screenshot": str(shot)}))
+    config.write_text(json.dumps({"page": f"{base}/review.html", "file": (out / "review.html").as_uri(),
+                                  "big": f"{base}/big.html", "screenshot": str(shot)}))
     try:
         proc = subprocess.run([node, str(NODE_TOOLS / "review_browser.mjs"), str(config)], capture_output=True,
                               text=True, cwd=NODE_TOOLS, timeout=180)
@@ -164,7 +165,7 @@ def test_the_3d_view_draws_the_asset_and_its_toggles(seen):
     v = seen["viewer"]
     assert v["state"] == "ready", v["status"]
     assert v["name"] == "spot_triangulated" and "TANGENT on 1 of 1" in v["status"]
-    assert (v["base"]["width"], v["base"]["height"]) == (640, 480)
+    assert (v["base"]["width"], v["base"]["height"]) == (480, 360)
     assert 0.1 < v["base"]["covered"] < 0.9  # the cow fills part of the frame
     for toggle in ("normalOff", "checker", "wireframe", "frames"):
         assert v[toggle]["hash"] != v["base"]["hash"], toggle
@@ -178,8 +179,20 @@ def test_the_3d_view_matches_its_golden(seen):
         GOLDEN.parent.mkdir(parents=True, exist_ok=True)
         write_image(GOLDEN, shot[..., :3].copy(), force=True)
     golden = read_image(GOLDEN)
-    assert shot.shape[:2] == golden.shape[:2] == (480, 640)
+    assert shot.shape[:2] == golden.shape[:2] == (360, 480)
     assert _differing(shot, golden) <= MAX_DIFFERING
+
+
+def test_without_javascript_every_card_table_and_image_is_there(seen):
+    plain = seen["plain"]
+    assert plain["problems"] == [] and not plain["toolbarShown"]  # no controls that would do nothing
+    assert plain["cards"] == plain["tables"] == len(seen["cards"])
+    assert sorted(plain["images"]) == [128, 256]
+
+
+def test_from_a_file_url_the_page_works_and_the_3d_view_says_what_it_needs(seen):
+    assert seen["file"]["count"] == f"1 of {len(seen['cards'])} shown"
+    assert "needs the page served over HTTP" in seen["file"]["status"]
 
 
 def test_a_2000_card_page_stays_responsive(seen):

@@ -1,6 +1,7 @@
 // Drive a review page (bumpkit review) in headless Chromium and print what it saw as JSON.
 //   node review_browser.mjs CONFIG.json
-// CONFIG: {"page": URL, "big": URL of a large page or null, "screenshot": PNG path of the 3D view}
+// CONFIG: {"page": URL, "file": the same page as a file: URL, "big": URL of a large page or null,
+//          "screenshot": PNG path of the 3D view}
 // The browser is the headless Chromium inside the npm package @sparticuz/chromium (unpacked to
 // /tmp on first use), never a system one, so what this checks holds on a fresh machine.
 import fs from 'node:fs';
@@ -18,8 +19,9 @@ const browser = await puppeteer.launch({ executablePath: await chromium.executab
 const out = { stages };
 mark('launched');
 
-async function open(url) {
+async function open(url, { javascript = true } = {}) {
   const page = await browser.newPage();
+  await page.setJavaScriptEnabled(javascript);
   const problems = [];
   page.on('console', (m) => { if (m.type() === 'error') problems.push(`console: ${m.text()}`); });
   page.on('pageerror', (e) => problems.push(`pageerror: ${e.message}`));
@@ -45,9 +47,10 @@ async function choose(page, name, value) {
   }), name, value);
 }
 
-// pixels of the 3D view's canvas that are not the background
-async function coverage(page) {
-  return page.evaluate(() => {
+// pixels of the 3D view's canvas that are not the background, a hash of them, and with
+// png: true the pixels themselves (a PNG data URL of the canvas as drawn, no page compositing)
+async function coverage(page, png = false) {
+  return page.evaluate((png) => {
     const src = document.querySelector('#viewer-canvas canvas');
     const c = document.createElement('canvas');
     c.width = src.width; c.height = src.height;
@@ -59,8 +62,9 @@ async function coverage(page) {
       if (Math.abs(d[i] - 0x33) + Math.abs(d[i + 1] - 0x33) + Math.abs(d[i + 2] - 0x33) > 6) covered++;
       sum = (sum * 31 + d[i] + 7 * d[i + 1] + 13 * d[i + 2]) % 1000000007;
     }
-    return { covered: covered / (c.width * c.height), hash: sum, width: c.width, height: c.height };
-  });
+    return { covered: covered / (c.width * c.height), hash: sum, width: c.width, height: c.height,
+      png: png ? c.toDataURL('image/png') : undefined };
+  }, png);
 }
 
 async function toggle(page, name) {
@@ -73,7 +77,7 @@ try {
   out.loadMs = loadMs;
   out.title = await page.title();
   out.xss = await page.evaluate(() => [window.__xss, document.querySelectorAll('main script').length]);
-  out.cards = await page.$$eval('article.card', (cs) => cs.map((c) => c.dataset.name));
+  out.cards = await page.evaluate(() => [...document.querySelectorAll('article.card')].map((c) => c.dataset.name));
   // keyboard: Tab from the top of the page reaches the filter controls, in order
   out.tabOrder = [];
   for (let i = 0; i < 6; i++) {
@@ -81,9 +85,9 @@ try {
     out.tabOrder.push(await page.evaluate(() => document.activeElement.name || document.activeElement.tagName));
   }
   // every image: made eager, then loaded and decoded
-  await page.$$eval('img', (imgs) => imgs.forEach((i) => { i.loading = 'eager'; }));
+  await page.evaluate(() => [...document.images].forEach((i) => { i.loading = 'eager'; }));
   await page.waitForFunction(() => [...document.images].every((i) => i.complete), { timeout: 15000 });
-  out.images = await page.$$eval('img', (imgs) => imgs.map((i) => [i.getAttribute('src'), i.naturalWidth]));
+  out.images = await page.evaluate(() => [...document.images].map((i) => [i.getAttribute('src'), i.naturalWidth]));
   mark('images');
   out.filterFailed = await choose(page, 'show', 'failed');
   out.filterWarnings = await choose(page, 'show', 'warnings');
@@ -103,9 +107,9 @@ try {
     name: await page.$eval('#viewer-name', (p) => p.textContent),
   };
   if (out.viewer.state === 'ready') {
-    out.viewer.base = await coverage(page);
-    const canvas = await page.$('#viewer-canvas canvas');
-    await canvas.screenshot({ path: config.screenshot });
+    out.viewer.base = await coverage(page, true);
+    fs.writeFileSync(config.screenshot, Buffer.from(out.viewer.base.png.split(',')[1], 'base64'));
+    delete out.viewer.base.png;
     out.viewer.normalOff = await toggle(page, 'normalmap');
     await toggle(page, 'normalmap');
     out.viewer.checker = await toggle(page, 'checker');
@@ -119,9 +123,34 @@ try {
   out.problems = problems;
   await page.close();
   mark('viewer');
+  // without JavaScript: every card and its images (browsers load lazy images eagerly then)
+  const plain = await open(config.page, { javascript: false });
+  await plain.page.waitForFunction(() => [...document.images].every((i) => i.complete), { timeout: 15000 });
+  out.plain = await plain.page.evaluate(() => ({
+    cards: [...document.querySelectorAll('article.card')].filter((c) => c.offsetHeight > 0).length,
+    images: [...document.images].map((i) => i.naturalWidth),
+    tables: document.querySelectorAll('table.tasks').length,
+    toolbarShown: !document.getElementById('filters').hidden,
+  }));
+  out.plain.problems = plain.problems;
+  await plain.page.close();
+  mark('plain');
+  // from file: the page and its filters work; the 3D view says it needs HTTP
+  if (config.file) {
+    const local = await open(config.file);
+    out.file = { count: (await choose(local.page, 'show', 'failed')).count };
+    await choose(local.page, 'show', 'all');
+    await local.page.click('button.view3d');
+    await local.page.waitForFunction(() => document.getElementById('viewer').dataset.state === 'error',
+      { timeout: 15000 });
+    out.file.status = await local.page.$eval('#viewer-status', (p) => p.textContent);
+    await local.page.close();
+    mark('file');
+  }
   if (config.big) {
     const big = await open(config.big);
-    out.big = { loadMs: big.loadMs, cards: await big.page.$$eval('article.card', (cs) => cs.length) };
+    // (page.evaluate, not $$eval: that makes a handle per card, seconds for 2,000)
+    out.big = { loadMs: big.loadMs, cards: await big.page.evaluate(() => document.querySelectorAll('article.card').length) };
     const failed = await choose(big.page, 'show', 'failed');
     await choose(big.page, 'show', 'all');
     const search = await choose(big.page, 'q', 'asset_0199');

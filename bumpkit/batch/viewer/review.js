@@ -3,13 +3,15 @@
   var cards = Array.prototype.slice.call(document.querySelectorAll('article.card'));
   var main = document.querySelector('main'), form = document.getElementById('filters');
   var count = document.getElementById('count'), order = 'report';
+  // the sort keys, read once (a dataset read per comparison is slow on 10,000 cards)
+  var keyed = cards.map(function(c, i){
+    return {card: c, report: i, name: c.dataset.name, wall: -Number(c.dataset.wall), rss: -Number(c.dataset.rss)};
+  });
   function sortCards(key){
-    var sorted = cards.slice();
-    if (key === 'wall' || key === 'rss') sorted.sort(function(a, b){ return b.dataset[key] - a.dataset[key]; });
-    else if (key === 'name') sorted.sort(function(a, b){
-      return a.dataset.name < b.dataset.name ? -1 : a.dataset.name > b.dataset.name ? 1 : 0; });
+    var sorted = keyed.slice().sort(function(a, b){
+      return a[key] < b[key] ? -1 : a[key] > b[key] ? 1 : a.report - b.report; });
     var frag = document.createDocumentFragment();
-    sorted.forEach(function(c){ frag.appendChild(c); });
+    sorted.forEach(function(k){ frag.appendChild(k.card); });
     main.appendChild(frag);
     order = key;
   }

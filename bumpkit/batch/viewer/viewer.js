@@ -8,7 +8,7 @@ import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
 import { VertexNormalsHelper } from 'three/addons/helpers/VertexNormalsHelper.js';
 import { VertexTangentsHelper } from 'three/addons/helpers/VertexTangentsHelper.js';
 
-const WIDTH = 640, HEIGHT = 480, FOV = 35;
+const WIDTH = 480, HEIGHT = 360, FOV = 35;
 
 function checkerTexture() {
   // 8 x 8 squares over the unit square, with a red corner square at UV (0, 0) to show orientation
