@@ -8,11 +8,13 @@ import json
 import re
 from html.parser import HTMLParser
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
 import bumpkit
+from bumpkit.batch.report import task_record
 from bumpkit.batch.review import find_report, load_report, review_html
 from bumpkit.batch.thumbnails import THUMBNAIL_PX, make_thumbnails, preview_pixels
 from bumpkit.cli import main
@@ -228,3 +230,22 @@ def test_three_js_ships_unmodified_with_its_license_and_is_copied_next_to_the_pa
     for spec in re.findall(r"from '([^']+)'", (viewer / "viewer.js").read_text()):
         if spec.startswith("three/addons/"):
             assert (page.parent / imports["imports"]["three/addons/"] / spec[len("three/addons/"):]).is_file()
+
+
+def test_an_up_to_date_verification_keeps_its_verdict_on_the_page(tmp_path):
+    """A second batch run skips the verify task; its report.json still says pass or fail, and the card says it."""
+    (tmp_path / "report.json").write_text(json.dumps({
+        "passed": False, "threshold_deg": 5.0, "overall": {"mean_deg": 6.0, "p95_deg": 11.0},
+        "views": [{"view": "view0", "mean_deg": 6.0, "p95_deg": 11.0, "judged": True, "failed": ["mean"]}],
+        "notices": ["bounded"]}))
+    task = SimpleNamespace(id="verify/report.json", origin="spot", source=tmp_path / "spot.glb", inputs={},
+                           options={}, step=SimpleNamespace(name="verify", op="verify", line=9))
+    record = task_record(task, {"status": "skipped", "outputs": {str(tmp_path / "report.json"): ["r", 1, "h"]},
+                                "wall_s": 0.0, "peak_rss_mib": None})
+    assert record["verify"]["passed"] is False and record["verify"]["views"][0]["failed"] == ["mean"]
+    assert "notices" not in record and record["asset"] == "spot"
+    tags = _parse(review_html({"format": 2, "tasks": [record]}, tmp_path))
+    text = "".join(tags.text)
+    assert "verify FAIL mean 6.00°, p95 11.00°" in " ".join(text.split())
+    cells = [d for d in tags.text if d in ("skipped", "–")]
+    assert cells == ["skipped", "–", "–"]  # not run: no time or memory to show

@@ -164,7 +164,7 @@ def test_filters_and_search_show_exactly_their_cards(seen):
 def test_the_3d_view_draws_the_asset_and_its_toggles(seen):
     v = seen["viewer"]
     assert v["state"] == "ready", v["status"]
-    assert v["name"] == "spot_triangulated" and "TANGENT on 1 of 1" in v["status"]
+    assert v["name"] == "spot_triangulated: spot.glb" and "TANGENT on 1 of 1" in v["status"]
     assert (v["base"]["width"], v["base"]["height"]) == (480, 360)
     assert 0.1 < v["base"]["covered"] < 0.9  # the cow fills part of the frame
     for toggle in ("normalOff", "checker", "wireframe", "frames"):

@@ -77,6 +77,10 @@ def validate_gltf(paths: list[Path]) -> dict[str, dict]:
 
 
 def task_record(task, result: dict) -> dict:
+    details = result.get("details")
+    if details is None and result.get("status") == "skipped":  # up to date: what its outputs say still holds
+        details = output_details([Path(p) for p in result.get("outputs") or ()])
+        details.pop("notices", None)
     return {
         "task": task.id, "asset": task.origin or task.source.stem, "step": task.step.name, "op": task.step.op,
         "line": task.step.line,
@@ -88,7 +92,7 @@ def task_record(task, result: dict) -> dict:
         "peak_rss_mib": None if result.get("peak_rss_mib") is None else round(result["peak_rss_mib"], 1),
         "exit_status": result.get("exit_status"), "message": result.get("message", ""),
         "warnings": list(result.get("warnings") or []),
-        "worker": result.get("worker"), "threads": result.get("threads"), **(result.get("details") or {}),
+        "worker": result.get("worker"), "threads": result.get("threads"), **(details or {}),
     }
 
 

@@ -181,7 +181,7 @@ def _image(path: str, step, page_dir: str, root: str | None) -> str:
 
 
 def _files(r: dict, page_dir: str, root: str | None) -> tuple[list[str], list[str], list[str]]:
-    """(figures, links, GLB hrefs) of one task's outputs."""
+    """(figures, links, (href, escaped name) of each GLB) of one task's outputs."""
     images, links, glbs = [], [], []
     outputs = r.get("outputs") if isinstance(r.get("outputs"), dict) else {}
     for out in outputs:
@@ -195,8 +195,15 @@ def _files(r: dict, page_dir: str, root: str | None) -> tuple[list[str], list[st
             href = _href(path, page_dir)
             links.append(f'<a href="{href}">{name}</a>')
             if suffix == ".glb":
-                glbs.append(href)
+                glbs.append((href, name))
     return images, links, glbs
+
+
+def _measured(value, fmt: str, unit: str, status: str) -> str:
+    """A task's time or memory; a dash where it was not measured (a skipped task did not run)."""
+    if status == "skipped" or not isinstance(value, (int, float)) or isinstance(value, bool):
+        return "–"
+    return f"{value:{fmt}} {unit}"
 
 
 def _task_failed(r: dict) -> bool:
@@ -218,14 +225,15 @@ def _card(asset: str, records: list[dict], page_dir: str, root: str | None) -> s
         glbs += glb
         status = str(r.get("status") or "unknown")
         rows.append(f'<tr{" class=bad" if _task_failed(r) else ""}><td>{_e(r.get("step"))} ({_e(r.get("op"))})</td>'
-                    f"<td>{_e(status)}</td><td>{_num(r.get('wall_s')):.2f} s</td>"
-                    f"<td>{_num(r.get('peak_rss_mib')):.0f} MiB</td><td>{' · '.join(links)}</td></tr>")
+                    f"<td>{_e(status)}</td><td>{_measured(r.get('wall_s'), '.2f', 's', status)}</td>"
+                    f"<td>{_measured(r.get('peak_rss_mib'), '.0f', 'MiB', status)}</td>"
+                    f"<td>{' · '.join(links)}</td></tr>")
         extra.append(_verify(r.get("verify"), r.get("step")) + _validator(r.get("validator")))
         if r.get("message") and status == "failed":
             extra.append(f'<pre class="message">{_e(r.get("step"))}: {_e(r.get("message"))}</pre>')
     warn = "".join(f"<li>{_e(w)}</li>" for w in dict.fromkeys(warnings))
-    view = (f'<button type="button" class="view3d" data-glb="{glbs[0]}" data-name="{_e(asset)}" hidden>'
-            "3D view</button>" if glbs else "")
+    view = "".join(f'<button type="button" class="view3d" data-glb="{href}" data-name="{_e(asset)}: {name}" hidden>'
+                   f"3D view{f' of {name}' if len(glbs) > 1 else ''}</button>" for href, name in glbs)
     attrs = (f'data-name="{_e(asset.lower())}" data-steps="{_e(" " + " ".join(steps) + " ")}" '
              f'data-failed="{int(failed)}" data-warned="{int(bool(warnings))}" data-wall="{wall:.4f}" '
              f'data-rss="{rss:.1f}" data-search="{_e(search)}"')
