@@ -30,6 +30,8 @@ from bumpkit.batch.review import review_html
 from bumpkit.cli import main
 from bumpkit.io.images import read_image, write_image
 
+pytestmark = pytest.mark.slow  # starts a browser (about 20 s): `pytest -m "not slow"` skips it
+
 REPO = Path(__file__).resolve().parent.parent
 NODE_TOOLS = REPO / "tools" / "node"
 GOLDEN = REPO / "fixtures" / "golden" / "review_viewer.png"

@@ -74,6 +74,7 @@ integrability.VERDICTS  # the verdicts integrability.detect_convention returns, 
 # --------------------------------------------------------------------------- pytest reads these
 test_batch_dask.pytestmark  # marks the module slow
 test_install.pytestmark  # marks the module slow
+test_review_browser.pytestmark  # marks the module slow
 test_mikktspace._reference_is_installed  # autouse fixture: a missing reference fails the module
 test_verify.gl_clean  # autouse fixture: no GL error before or after each test
 conftest.pytest_collection_modifyitems  # a pytest hook: marks tests/slow_tests.txt's tests slow
