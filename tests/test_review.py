@@ -3,9 +3,11 @@ escaped, images linked relative to the page and lazy, missing files said, bad re
 
 from __future__ import annotations
 
+import fnmatch
 import hashlib
 import json
 import re
+import tomllib
 from html.parser import HTMLParser
 from pathlib import Path
 from types import SimpleNamespace
@@ -249,3 +251,13 @@ def test_an_up_to_date_verification_keeps_its_verdict_on_the_page(tmp_path):
     assert "verify FAIL mean 6.00°, p95 11.00°" in " ".join(text.split())
     cells = [d for d in tags.text if d in ("skipped", "–")]
     assert cells == ["skipped", "–", "–"]  # not run: no time or memory to show
+
+
+def test_every_viewer_file_is_package_data():
+    """What the page inlines or copies must be in the wheel: pyproject's package-data patterns cover it."""
+    root = Path(bumpkit.__file__).parent
+    patterns = tomllib.loads((root.parent / "pyproject.toml").read_text())["tool"]["setuptools"]["package-data"]
+    files = [p.relative_to(root).as_posix() for p in (root / "batch" / "viewer").rglob("*") if p.is_file()]
+    assert "batch/viewer/review.css" in files and "batch/viewer/three/build/three.module.min.js" in files
+    missing = [f for f in files if not any(fnmatch.fnmatchcase(f, pat) for pat in patterns["bumpkit"])]
+    assert missing == []
