@@ -2,11 +2,24 @@
 //   node review_browser.mjs CONFIG.json
 // CONFIG: {"page": URL, "file": the same page as a file: URL, "big": URL of a large page or null,
 //          "screenshot": PNG path of the 3D view}
-// The browser is the headless Chromium inside the npm package @sparticuz/chromium (unpacked to
-// /tmp on first use), never a system one, so what this checks holds on a fresh machine.
+// The browser is the headless Chromium inside the npm package @sparticuz/chromium, never a
+// system one, so what this checks holds on a fresh machine without root. The package unpacks
+// into os.tmpdir(): pointed at node_modules/.cache/bumpkit-chromium, the copy is this
+// checkout's own (npm ci starts it afresh) and not whatever another /tmp/chromium holds. Its
+// Amazon Linux 2023 mode is asked for so that it also unpacks and uses the libraries it ships
+// (NSS, NSPR, ...) and its own fonts (FONTCONFIG_PATH): nothing of the system's Chromium
+// dependencies or fonts is needed, and text renders the same everywhere.
 import fs from 'node:fs';
-import chromium from '@sparticuz/chromium';
-import puppeteer from 'puppeteer-core';
+import path from 'node:path';
+import { fileURLToPath } from 'node:url';
+
+const here = path.dirname(fileURLToPath(import.meta.url));
+process.env.TMPDIR = path.join(here, 'node_modules', '.cache', 'bumpkit-chromium');
+fs.mkdirSync(process.env.TMPDIR, { recursive: true });
+process.env.AWS_EXECUTION_ENV = 'AWS_Lambda_nodejs20.x';
+delete process.env.FONTCONFIG_PATH;
+const { default: chromium } = await import('@sparticuz/chromium');  // after the environment is set
+const { default: puppeteer } = await import('puppeteer-core');
 
 const T0 = Date.now(), stages = {};
 const mark = (name) => { stages[name] = Date.now() - T0; };
