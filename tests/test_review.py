@@ -261,3 +261,21 @@ def test_every_viewer_file_is_package_data():
     assert "batch/viewer/review.css" in files and "batch/viewer/three/build/three.module.min.js" in files
     missing = [f for f in files if not any(fnmatch.fnmatchcase(f, pat) for pat in patterns["bumpkit"])]
     assert missing == []
+
+
+def test_batch_review_makes_previews_and_fills_those_an_earlier_run_left_out(tmp_path):
+    (tmp_path / "in").mkdir()
+    write_image(tmp_path / "in" / "a.png", np.tile(np.arange(64, dtype=np.uint8) * 4, (64, 1)))
+    (tmp_path / "r.toml").write_text('output_root = "out"\n[[step]]\nname = "normals"\nop = "normals"\n'
+                                     'inputs = ["in/*.png"]\noutput = "{stem}_n.png"\n')
+    out = tmp_path / "out"
+    argv = ["batch", str(tmp_path / "r.toml"), "-j", "1", "--review", str(out / "review.html")]
+    assert main(argv) == 0
+    preview = out / ".bumpkit-thumbnails" / "a_n.png.jpg"
+    assert read_image(preview).shape == (64, 64, 3)  # made by the task, at most 256 px: as is
+    assert (out / "bumpkit-viewer" / "viewer.js").is_file()
+    img = next(a for t, a in _parse((out / "review.html").read_text()).tags if t == "img")
+    assert img["src"] == ".bumpkit-thumbnails/a_n.png.jpg"
+    preview.unlink()
+    assert main(argv) == 0  # nothing runs; the page's preview is made again
+    assert preview.is_file()
