@@ -140,7 +140,7 @@ def test_batch_report_and_task_key_write_no_infinity(tmp_path):
 
     write_report(tmp_path / "report.json", {"wall_s": float("inf")}, [{"peak_rss_mib": float("nan")}])
     text = (tmp_path / "report.json").read_text()
-    assert json.loads(text) == {"summary": {"wall_s": None}, "tasks": [{"peak_rss_mib": None}]}
+    assert json.loads(text) == {"format": 2, "summary": {"wall_s": None}, "tasks": [{"peak_rss_mib": None}]}
     with pytest.raises(InputError, match="options.size is nan"):
         task_key("normals", {"size": float("nan")}, [])
 
