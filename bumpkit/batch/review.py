@@ -34,6 +34,7 @@ from importlib import resources
 from pathlib import Path
 
 from ..errors import InputError
+from ..io.jsontext import json_text
 from ..io.outputs import check_output, write_bytes_atomic
 from .report import REPORT_FORMAT
 from .thumbnails import IMAGE_SUFFIXES, make_thumbnails, real_path, thumbnail_path
@@ -275,8 +276,8 @@ def review_html(report: dict, page_dir, *, title: str | None = None) -> str:
     if report.get("format", 1) < 2:
         head += " · a report of an older bumpkit: one card per task"
     options = "".join(f'<option value="{_e(s)}">{_e(s)}</option>' for s in steps)
-    imports = json.dumps({"imports": {"three": f"./{VIEWER_DIR}/three/build/three.module.min.js",
-                                      "three/addons/": f"./{VIEWER_DIR}/three/examples/jsm/"}})
+    imports = json_text({"imports": {"three": f"./{VIEWER_DIR}/three/build/three.module.min.js",
+                                     "three/addons/": f"./{VIEWER_DIR}/three/examples/jsm/"}}, where="import map")
     return ("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
             f"<meta name=\"viewport\" content=\"width=device-width\"><title>{_e(title)}</title>"
             f'<style>{_package_text("review.css")}</style><script type="importmap">{imports}</script>'
