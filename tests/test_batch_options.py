@@ -109,3 +109,27 @@ def test_normalize_true_in_a_recipe_writes_what_the_bare_flag_writes(tmp_path, c
     made = (recipe.parent / "out" / "a0_normal.png").read_bytes()
     assert made == single.read_bytes() and made != plain.read_bytes()
     assert len(tree_bytes(recipe.parent / "out")) == 3
+
+
+def test_a_recipes_limits_apply_to_its_tasks_as_to_the_command(tmp_path, capsys):
+    """``max-pixels = N`` in a recipe refuses the same images ``--max-pixels N`` does (64x64 maps: 4096
+    pixels), for a command that leaves the limit to the decoder (``filter``) as for one that passes it."""
+    recipe = make_library(tmp_path / "lib", n=1)
+    text = recipe.read_text().replace("height-range = 4", "height-range = 4\nmax-pixels = 4000", 1)
+    text += '\n[[step]]\nname = "blurred"\nop = "filter"\ninputs = ["src/*.png"]\noutput = "{stem}_blur.png"\n' \
+            '[step.options]\nop = "blur"\nmax-pixels = 4000\n'
+    recipe.write_text(text)
+    assert main(["batch", str(recipe)]) == 1
+    err = capsys.readouterr().err
+    limit = "64x64 = 4096 pixels, over the limit of 4000"
+    for name in ("a0_normal.png", "a0_blur.png"):
+        assert f"FAILED {name}" in err, err
+        assert not (tmp_path / "lib" / "out" / name).exists()
+    assert err.count(limit) >= 2, err
+    # the command line refuses the same file with the same limit
+    src = tmp_path / "lib" / "src" / "a0.png"
+    assert main(["filter", str(src), "-o", str(tmp_path / "one.png"), "--op", "blur", "--max-pixels", "4000"]) == 1
+    assert limit in capsys.readouterr().err
+    # and at 4096 both go through
+    recipe.write_text(text.replace("max-pixels = 4000", "max-pixels = 4096"))
+    assert main(["batch", str(recipe)]) == 0

@@ -9,7 +9,6 @@ parses arguments and calls the library; it holds no math.
 from __future__ import annotations
 
 import argparse
-import contextlib
 import importlib
 import re
 import sys
@@ -18,8 +17,6 @@ import warnings
 
 from .. import __version__
 from ..errors import BumpkitError
-from ..io.images import pixel_limit
-from ..mesh.scene import triangle_limit
 from .argtypes import UsageError
 from . import runtime
 
@@ -117,18 +114,6 @@ def _one_line(text) -> str:
     return " ".join(str(text).split())
 
 
-def _pixel_limit(args):
-    """The command's --max-pixels for every image it decodes (textures included)."""
-    max_pixels = getattr(args, "max_pixels", None)
-    return contextlib.nullcontext() if max_pixels is None else pixel_limit(max_pixels)
-
-
-def _triangle_limit(args):
-    """The command's --max-triangles for every scene it draws or flattens."""
-    max_triangles = getattr(args, "max_triangles", None)
-    return contextlib.nullcontext() if max_triangles is None else triangle_limit(max_triangles)
-
-
 def main(argv: list[str] | None = None) -> int:
     if argv is None:
         argv = sys.argv[1:]
@@ -139,8 +124,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     try:
         with runtime.termination_signals(), runtime.tidy_warnings(), \
-                runtime.native_stderr_held(not args.verbose), _pixel_limit(args), \
-                _triangle_limit(args):
+                runtime.native_stderr_held(not args.verbose), runtime.command_limits(args):
             warnings.showwarning = _show_warning
             status = args.func(args)
     except UsageError as exc:  # flags that contradict: reported as argparse reports a bad value

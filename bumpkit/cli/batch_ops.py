@@ -216,7 +216,8 @@ class CliOperations:
         args = parser.parse_args(argv[1:])
         args.verbose = False
         err = io.StringIO()
-        with runtime.tidy_warnings(), contextlib.redirect_stderr(err), contextlib.redirect_stdout(err):
+        with runtime.tidy_warnings(), runtime.command_limits(args), contextlib.redirect_stderr(err), \
+                contextlib.redirect_stdout(err):
             try:
                 status = int(args.func(args) or 0)
             except BumpkitError as exc:

@@ -20,6 +20,9 @@ import sys
 import tempfile
 import warnings
 
+from ..io.images import pixel_limit
+from ..mesh.scene import triangle_limit
+
 
 class Terminated(KeyboardInterrupt):
     """The run was ended by SIGTERM or SIGHUP; a KeyboardInterrupt so that every cleanup
@@ -107,3 +110,20 @@ def signal_exit_status(exc: KeyboardInterrupt) -> tuple[str, int]:
         name = {signal.SIGTERM: "terminated", signal.SIGHUP: "hung up"}.get(exc.signum, "stopped")
         return f"bumpkit: {name}", 128 + int(exc.signum)
     return "bumpkit: interrupted", 130
+
+
+@contextlib.contextmanager
+def command_limits(args):
+    """The command's ``--max-pixels`` and ``--max-triangles`` for everything it decodes, draws or flattens.
+
+    The one place a parsed command's limits take effect: ``bumpkit CMD`` and a batch task (a
+    recipe's ``max-pixels = N``) both run the command inside it.
+    """
+    with contextlib.ExitStack() as stack:
+        max_pixels = getattr(args, "max_pixels", None)
+        if max_pixels is not None:
+            stack.enter_context(pixel_limit(max_pixels))
+        max_triangles = getattr(args, "max_triangles", None)
+        if max_triangles is not None:
+            stack.enter_context(triangle_limit(max_triangles))
+        yield
