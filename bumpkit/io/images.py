@@ -1,4 +1,4 @@
-"""Reading and writing the images bumpkit works on: PNG, TIFF, EXR.
+"""Reading and writing the images bumpkit works on: PNG, TIFF, EXR (and KTX2, read).
 
 Arrays come back exactly as stored: ``uint8``, ``uint16`` or ``float32``,
 shape ``(H, W)`` for one channel or ``(H, W, C)`` with ``C`` in 2..4.
@@ -30,6 +30,7 @@ import numpy as np
 
 from ..errors import InputError, OutputError
 from .imageheader import EXR_MAGIC, ImageHeader, jpeg_scan_count, read_header
+from .ktx2 import KTX2_MAGIC, decode_ktx2
 from .outputs import atomic_output
 from .mapmeta import KEY, png_texts, png_with_text, png_without_texts, read_record
 from .png import PNG_SIGNATURE, write_png
@@ -138,6 +139,8 @@ def decode_image(data: bytes, name: str, *, max_pixels: int | None = None) -> np
         raise InputError(f"{name}: empty file (0 bytes), not an image")
     if max_pixels is None:
         max_pixels = current_pixel_limit()
+    if bytes(data[:12]) == KTX2_MAGIC:  # KHR_texture_basisu: level 0, transcoded (bumpkit.io.ktx2)
+        return decode_ktx2(data, name, max_pixels=max_pixels)
     header = read_header(data, name)
     if header is not None:
         size = (f"{header.width}x{header.height}" if header.pixels == header.width * header.height
