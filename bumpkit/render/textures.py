@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import InputError
+from ..maps.colour import linear_to_srgb, srgb_to_linear  # noqa: F401  (moved to maps for pack; kept here for its callers)
 
 GL_SRGB8_ALPHA8 = 0x8C43
 GL_LINEAR_MIPMAP_LINEAR = 0x2703
@@ -107,14 +108,3 @@ def upload_texture(ctx, image: np.ndarray, *, srgb: bool = False, mipmaps: bool 
         tex.filter = (GL_LINEAR, GL_LINEAR)
     return tex
 
-
-def srgb_to_linear(c: np.ndarray) -> np.ndarray:
-    """IEC 61966-2-1 sRGB decode, float in [0, 1]."""
-    c = np.asarray(c, np.float32)
-    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4).astype(np.float32)
-
-
-def linear_to_srgb(c: np.ndarray) -> np.ndarray:
-    """IEC 61966-2-1 sRGB encode, float in [0, 1] (clipped)."""
-    c = np.clip(np.asarray(c, np.float32), 0.0, 1.0)
-    return np.where(c <= 0.0031308, c * 12.92, 1.055 * np.power(c, 1 / 2.4) - 0.055).astype(np.float32)
