@@ -73,14 +73,20 @@ class _Packer:
     def add(self, data: bytes, *, target: int | None = None, stride: int | None = None) -> int:
         import pygltflib
 
+        offset, length = self.append(data)
+        self.views.append(pygltflib.BufferView(buffer=0, byteOffset=offset, byteLength=length,
+                                               target=target, byteStride=stride))
+        return len(self.views) - 1
+
+    def append(self, data) -> tuple[int, int]:
+        """Lay ``data`` into the buffer with no view of its own (e.g. the data an extension's
+        view points at); its (byteOffset, byteLength)."""
         if isinstance(data, np.ndarray):  # the array's memory, copied once into the blob
             data = memoryview(np.ascontiguousarray(data)).cast("B")
-        self.views.append(pygltflib.BufferView(buffer=0, byteOffset=self.offset, byteLength=len(data),
-                                               target=target, byteStride=stride))
-        pad = -len(data) % 4
+        offset, pad = self.offset, -len(data) % 4
         self.parts += [data, b"\0" * pad]
         self.offset += len(data) + pad
-        return len(self.views) - 1
+        return offset, len(data)
 
     def blob(self) -> bytes:
         return b"".join(self.parts)
