@@ -470,22 +470,37 @@ def test_khr_mesh_quantization_input_reads_dequantised(fixtures_dir, tmp_path):
     np.testing.assert_array_equal(t[:, 3], stored[:, 3])
 
 
-def test_meshopt_compressed_input_is_a_one_line_error(fixtures_dir, tmp_path, capsys):
-    """EXT_meshopt_compression (glTF-Transform's ``meshopt``) is required to read the file
-    and bumpkit does not decode it: ``bumpkit tangents`` says so in one line, exit 1 (bad input)."""
+def test_meshopt_compressed_input_is_decoded(fixtures_dir, tmp_path, capsys):
+    """EXT_meshopt_compression (glTF-Transform's ``meshopt``, a second encoder) is decoded on read:
+    ``bumpkit tangents`` on the packed file gives the tangents it gives on the original, and
+    writes plain glTF (the extension gone, the validator content)."""
     import subprocess
 
     from conftest import NODE_TOOLS
+    from gltf_validator import assert_valid
+
+    from scipy.spatial import cKDTree
 
     from bumpkit.cli import main
+    from bumpkit.io.gltf_read import read_gltf
+    from bumpkit.mesh.scene import scene_arrays
 
     tool = NODE_TOOLS / "node_modules" / ".bin" / "gltf-transform"
     if not tool.exists():
         pytest.fail("gltf-transform is required: run `npm ci --prefix tools/node`")
+    original = fixtures_dir / "gltf" / "NormalTangentMirrorTest.glb"
     packed = tmp_path / "m.glb"
-    subprocess.run([str(tool), "meshopt", str(fixtures_dir / "gltf" / "NormalTangentMirrorTest.glb"),
-                    str(packed)], check=True, capture_output=True)
-    assert main(["tangents", str(packed), "-o", str(tmp_path / "out.glb")]) == 1
-    err = capsys.readouterr().err.strip()
-    assert err.count("\n") == 0 and "EXT_meshopt_compression" in err and "Traceback" not in err
-    assert not (tmp_path / "out.glb").exists()
+    subprocess.run([str(tool), "meshopt", str(original), str(packed)], check=True, capture_output=True)
+    assert b"EXT_meshopt_compression" in packed.read_bytes()[:4096]
+    for name, src in (("plain.glb", original), ("out.glb", packed)):
+        assert main(["tangents", str(src), "-o", str(tmp_path / name)]) == 0
+    capsys.readouterr()
+    plain, out = scene_arrays(read_gltf(tmp_path / "plain.glb")), scene_arrays(read_gltf(tmp_path / "out.glb"))
+    assert "EXT_meshopt_compression" not in (read_gltf(tmp_path / "out.glb").document.extensionsUsed or [])
+    assert_valid(tmp_path / "out.glb")
+    assert len(out.triangles) == len(plain.triangles)
+    # glTF-Transform quantises before compressing: the frames agree within its quantisation
+    _, match = cKDTree(np.concatenate([plain.positions, plain.uvs], 1)).query(
+        np.concatenate([out.positions, out.uvs], 1))
+    cos = np.einsum("ij,ij->i", out.tangents[:, :3], plain.tangents[match, :3])
+    assert np.median(np.degrees(np.arccos(np.clip(cos, -1, 1)))) < 1.0

@@ -21,13 +21,21 @@ import numpy as np
 from ..conventions import gltf_uv_to_internal
 from ..errors import InputError
 from ..mesh.model import ExtraAttribute, MeshFile, Primitive
+from . import gltf_meshopt
 from .gltf_checks import accessor_layout, check_document, parse_json
 from .gltf_scene import scene_instances
 from .uris import MAX_RESOURCE_BYTES, read_uri
 
 _TYPES = {1: "SCALAR", 2: "VEC2", 3: "VEC3", 4: "VEC4"}
 TRIANGLES, TRIANGLE_STRIP, TRIANGLE_FAN = 4, 5, 6
-_COMPRESSION_EXTENSIONS = ("KHR_draco_mesh_compression", "EXT_meshopt_compression")
+#: Extensions a file may require that bumpkit reads correctly: geometry it decodes or reads as
+#: stored (meshopt, quantised attributes), texture and material data it keeps or passes on. A
+#: file requiring any other is refused, naming them (its geometry could mean something else).
+READABLE_REQUIRED = frozenset({
+    *gltf_meshopt.NAMES, "KHR_mesh_quantization", "KHR_texture_transform", "KHR_texture_basisu",
+    "EXT_texture_webp", "EXT_texture_avif", "KHR_materials_pbrSpecularGlossiness", "KHR_materials_unlit",
+    "KHR_lights_punctual",
+})
 
 
 def _read_document(path: Path, allow_external: bool = False):
@@ -72,12 +80,17 @@ def _read_document(path: Path, allow_external: bool = False):
     if not str(getattr(doc.asset, "version", "")).startswith("2."):
         raise InputError(f"{path}: glTF version {doc.asset.version!r}; only 2.0 is supported")
     used = set(doc.extensionsUsed or []) | set(doc.extensionsRequired or [])
-    for ext in _COMPRESSION_EXTENSIONS:
-        if ext in used:
-            raise InputError(f"{path}: {ext} compressed geometry is not supported; decompress it first "
-                             "(e.g. `gltf-transform copy in.glb out.glb`)")
+    if "KHR_draco_mesh_compression" in used:
+        raise InputError(f"{path}: KHR_draco_mesh_compression compressed geometry is not supported; decompress "
+                         "it first (e.g. `gltf-transform copy in.glb out.glb`), or use EXT_meshopt_compression")
+    unknown = sorted(set(doc.extensionsRequired or []) - READABLE_REQUIRED)
+    if unknown:
+        raise InputError(f"{path}: requires glTF extensions bumpkit does not read: {', '.join(unknown)}")
     buffers = []
     for i, buf in enumerate(doc.buffers or []):
+        if buf.uri is None and gltf_meshopt.is_fallback_buffer(buf) and (i != 0 or bin_chunk is None):
+            buffers.append(None)  # decoded into below
+            continue
         if buf.uri is None:
             if i != 0 or bin_chunk is None:
                 raise InputError(f"{path}: buffer {i} has no uri and there is no GLB binary chunk")
@@ -88,6 +101,8 @@ def _read_document(path: Path, allow_external: bool = False):
             blob, _ = read_uri(buf.uri, path.parent, allow_external=allow_external, length=buf.byteLength,
                                what=f"buffers[{i}].uri", where=str(path))
         buffers.append(bytes(blob))
+    if used & set(gltf_meshopt.NAMES) or None in buffers:
+        buffers = gltf_meshopt.decode_views(doc, buffers, str(path))
     return doc, buffers
 
 
