@@ -27,7 +27,7 @@ from . import runtime
 #: module of the same name in this package, so a run of one command builds only its own
 #: parser (its imports are the only ones it pays for).
 COMMANDS = ("demo", "normals", "height", "tangents", "unwrap", "render", "verify", "filter", "bake", "maps",
-            "batch", "review")
+            "pack", "batch", "review")
 
 
 _NUMBER = r"(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"

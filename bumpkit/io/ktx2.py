@@ -318,7 +318,7 @@ def decode_ktx2(data: bytes, name: str = "KTX2 file", *, level: int = 0,
 
         entry = info.levels[level]
         need = (-(-w // 4)) * (-(-h // 4)) * 16
-        if info.supercompression or entry.length != need:
+        if info.supercompression or entry.length != need or entry.uncompressed_length != need:
             raise InputError(f"{name}: BC5 level {level} holds {entry.length} bytes, expected {need}")
         tex = BC5Texture.from_bytes(bytes(data[entry.offset:entry.offset + entry.length]), w, h)
         rgba = np.frombuffer(BC5Decoder(0, 1).decode(tex).tobytes(), np.uint8).reshape(h, w, 4)

@@ -307,16 +307,17 @@ def pack_textures(doc, packer: _Packer, source=None, options: PackOptions | None
                                         gpu_bytes=packed.gpu_bytes, rgba8_bytes=packed.rgba8_bytes,
                                         seconds=round(seconds, 3)))
         lines.extend(packed.notes)
-        lines.append(f"{where}: texture {tex} ({role}): {packed.codec.upper()} KTX2 {packed.size[0]}x{packed.size[1]}, "
-                     f"{packed.levels} levels, {len(packed.data)} bytes (was {source_bytes})")
+        w, h = packed.size
+        lines.append(f"{where}: texture {tex} ({role}): {packed.codec.upper()} KTX2 {w}x{h}, {packed.levels} levels, "
+                     f"{len(packed.data)} bytes (was {source_bytes})")
 
     # 1. normal maps, and the roughness their mips imply
     for tex, uses in sorted(roles.items()):
         if not any(r == "normal" for r, _ in uses):
             continue
         if any(r != "normal" for r, _ in uses):
-            lines.append(f"{where}: texture {tex} is a normal map and also {sorted({r for r, _ in uses} - {'normal'})}: "
-                         "kept as it is")
+            other = sorted({r for r, _ in uses} - {"normal"})
+            lines.append(f"{where}: texture {tex} is a normal map and also {', '.join(other)}: kept as it is")
             continue
         image, data, is_ktx2 = _source(doc, packer, tex)
         if data is None or is_ktx2:
@@ -326,7 +327,8 @@ def pack_textures(doc, packer: _Packer, source=None, options: PackOptions | None
         name = f"texture {tex} (normal)"
         pixels = decode_image(data, f"{where}: {name}")
         if pixels.ndim != 3 or pixels.shape[2] < 3:
-            raise InputError(f"{where}: {name} has {1 if pixels.ndim == 2 else pixels.shape[2]} channel(s); a normal map has 3")
+            channels = 1 if pixels.ndim == 2 else pixels.shape[2]
+            raise InputError(f"{where}: {name} has {channels} channel(s); a normal map has 3")
         chain, notes = normal_levels(pixels, options, f"{where}: {name}")
         packed = encode_normal_chain(chain, options)
         packed.notes = notes
