@@ -7,6 +7,9 @@ in a result or an :class:`bumpkit.InputError`; any other exception is a failure.
 A crash or hang shows as the process dying or timing out: the test runs this script
 in a child process with a timeout, and the last ``case N`` line printed names the case.
 
+``--base meshopt`` mutates that document packed by :func:`bumpkit.pack.geometry.pack_geometry`
+(quantised, EXT_meshopt_compression views) instead: the decoder path of the reader.
+
 Usage: ``python tests/fuzz_gltf.py --seed 1 --cases 500 --keep DIR``; prints one
 JSON summary line last and exits 1 when any case failed. ``--keep`` writes the
 outputs of accepted cases there (for the validator).
@@ -29,7 +32,9 @@ from hostile_gltf import base_gltf, glb  # noqa: E402
 
 from bumpkit.errors import InputError  # noqa: E402
 from bumpkit.io.gltf_read import read_gltf  # noqa: E402
-from bumpkit.io.gltf_write import gltf_bytes  # noqa: E402
+from bumpkit.io.gltf_write import _build, gltf_bytes  # noqa: E402
+from bumpkit.pack.geometry import pack_geometry  # noqa: E402
+from bumpkit.pack.options import PackOptions  # noqa: E402
 
 _VALUES = [-2 ** 63, -2 ** 31, -4000000, -64, -4, -1, 0, 1, 2, 3, 4, 5, 6, 7, 8, 11, 12, 16, 63, 64, 127, 128,
            200, 252, 253, 255, 256, 4096, 65535, 65536, 2 ** 31 - 1, 2 ** 31, 2 ** 32, 2 ** 63, 200_000_000,
@@ -99,14 +104,25 @@ def mutate(rng: random.Random, gltf: dict, blob: bytes) -> bytes:
     return out
 
 
+def meshopt_gltf() -> tuple[dict, bytes]:
+    """``base_gltf()`` packed with meshopt: its JSON and binary chunk."""
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "base.glb"
+        path.write_bytes(glb(*base_gltf()))
+        mesh = read_gltf(path)
+        doc, packer, _, _ = pack_geometry(*_build(mesh.primitives, source=mesh), PackOptions(geometry="meshopt"))
+    return json.loads(doc.gltf_to_json()), packer.blob()
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser()
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--cases", type=int, default=500)
     parser.add_argument("--keep", type=Path, default=None)
+    parser.add_argument("--base", choices=("plain", "meshopt"), default="plain")
     args = parser.parse_args(argv)
     rng = random.Random(args.seed)
-    gltf, blob = base_gltf()
+    gltf, blob = base_gltf() if args.base == "plain" else meshopt_gltf()
     accepted = refused = 0
     failures = []
     with tempfile.TemporaryDirectory() as tmp:

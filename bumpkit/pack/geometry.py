@@ -12,11 +12,11 @@
   unplaced meshes, and POSITION accessors other meshes share.
 - NORMAL, TANGENT: normalized signed bytes (8 bits) or shorts (more), tangent w exactly +-1;
   with meshopt, the octahedral filter (EXT_meshopt_compression, "OCTAHEDRAL").
-- TEXCOORD_n: normalized uint16 steps of ``texcoord_bits`` over the UV box of the material's
-  texture set, dequantised by a ``KHR_texture_transform`` offset/scale on every texture of the
-  material that reads the set (composed with a transform already there, unless it rotates);
-  a set no texture reads stays float unless it lies in [0, 1], where it is stored on the same
-  step grid with no transform.
+- TEXCOORD_n: normalized uint16 on a grid of ``texcoord_bits``. Inside [0, 1] with no transform
+  (the grid's steps with their bits replicated, see :func:`_uv_stream`); outside it, steps over
+  the UV box of the material's texture set, dequantised by a ``KHR_texture_transform``
+  offset/scale on every texture of the material that reads the set (composed with a transform
+  already there, unless it rotates); a set outside [0, 1] that no texture reads stays float.
 - indices: their type; with meshopt, triangles reordered for the vertex cache and fetch (the
   strip-friendly order gltfpack -cc uses) and coded in mode TRIANGLES.
 
@@ -374,22 +374,27 @@ def pack_geometry(doc, packer: _Packer, options: PackOptions):
 
 
 def _uv_stream(streams, a, values, key, plans, transforms, bits) -> bool:
-    """TEXCOORD as normalized uint16 steps; False where it stays float."""
+    """TEXCOORD as normalized uint16 on a grid of ``bits``; False where it stays float.
+
+    UVs inside [0, 1] need no transform: step k of the grid is stored with its bits replicated
+    into the low bits (k << (16 - bits) | k >> (2 bits - 16)), which decodes to k / (2**bits - 1)
+    within 2e-5 at both ends, so every reader (bumpkit's UV-space checks included) gets the UVs.
+    Outside [0, 1], the steps over the set's UV box with a KHR_texture_transform on the textures.
+    """
     steps = (1 << bits) - 1
-    if key in plans:
-        box = plans[key]
-        if box is None:
-            return False
-        lo, hi = box
-        rng = np.where(hi > lo, hi - lo, 1.0)
-        q = np.round((values - lo) / rng * steps)
-        transforms[key] = (lo, rng * 65535.0 / steps)
-        streams[a] = _Stream(np.clip(q, 0, steps).astype(np.uint16), 2, normalized=True, quantized=True)
+    if values.min() >= 0 and values.max() <= 1:
+        k = np.round(values * steps).astype(np.uint32)
+        streams[a] = _Stream(((k << (16 - bits)) | (k >> (2 * bits - 16))).astype(np.uint16), 2, normalized=True,
+                             quantized=True)
         return True
-    if values.min() < 0 or values.max() > 1:
+    box = plans.get(key)
+    if box is None:
         return False
-    q = np.round(np.round(values * steps) * (65535.0 / steps))
-    streams[a] = _Stream(q.astype(np.uint16), 2, normalized=True, quantized=True)
+    lo, hi = box
+    rng = np.where(hi > lo, hi - lo, 1.0)
+    q = np.round((values - lo) / rng * steps)
+    transforms[key] = (lo, rng * 65535.0 / steps)
+    streams[a] = _Stream(np.clip(q, 0, steps).astype(np.uint16), 2, normalized=True, quantized=True)
     return True
 
 
