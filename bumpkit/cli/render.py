@@ -12,16 +12,18 @@ outlines and post ops are added to the parser in :func:`register` and read there
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from pathlib import Path
 
 from ..render import defaults as D
 from .argtypes import (UsageError, add_max_pixels, add_max_triangles, camera_view, finite_float, image_size,
-                       msaa_samples, nonneg_float, unit_float, vector3)
+                       int_in, msaa_samples, nonneg_float, unit_float, vector3)
 from .options import add_external_uris
 from .render_course import add_course_options, course_pass_options
 from ..errors import InputError
+from ..io.animation import ANIMATION_SUFFIXES, write_animation
 from ..io.images import read_image, write_image
 from ..io.meshio import load_mesh
 from ..io.outputs import check_output
@@ -29,7 +31,10 @@ from ..render.camera import parse_view
 from ..render.context import get_context
 from ..render.materials import Material, check_material
 from ..render.pipeline import render_mesh
+from ..render.environment import load_environment
+from ..render.pbr_render import default_look, render_pbr
 from ..render.prepare import prepare_file
+from ..render.tonemap import AUTO_PERCENTILE, AUTO_TARGET, DEFAULT_TONEMAP, TONEMAPS
 from ..render.frame import Light
 from ..render.targets import parse_size
 from ..render.textures import linear_to_srgb, srgb_to_linear
@@ -110,6 +115,21 @@ def register(subparsers) -> None:
                            "supports are clamped to its maximum")
     view.add_argument("--ambient", type=nonneg_float, default=D.DEFAULT_AMBIENT[0], metavar="A",
                       help="ambient light level")
+    pbr = p.add_argument_group("the pbr look (--shading pbr; the default for glTF metallic-roughness materials)")
+    pbr.add_argument("--env", metavar="FILE.hdr|.exr",
+                     help="equirectangular environment lighting the pbr look (default: bumpkit's procedural "
+                          "studio sky); prefiltered once and kept under $BUMPKIT_CACHE_DIR "
+                          "(default ~/.cache/bumpkit)")
+    pbr.add_argument("--tonemap", choices=TONEMAPS, default=DEFAULT_TONEMAP,
+                     help="neutral: Khronos PBR Neutral; aces: ACES filmic (Hill's fit, as the glTF Sample "
+                          "Viewer); none: exposure only, clipped")
+    pbr.add_argument("--exposure", type=finite_float, default=None, metavar="EV",
+                     help="exposure in stops before tone mapping (0: the environment as it is, what viewers "
+                          f"show; default: auto, the {AUTO_PERCENTILE:g}th-percentile luminance of the mesh's "
+                          f"pixels at {AUTO_TARGET:g}, so nothing clips)")
+    view.add_argument("--turntable", type=int_in(2, 360), default=None, metavar="N",
+                      help="N views around the up axis from the --view's azimuth and elevation: a sheet "
+                           "(.png) or an animation (.webp, .gif)")
     view.set_defaults(func=run_render)
     add_course_options(p)
 
@@ -132,8 +152,12 @@ def _triple(text: str) -> tuple[float, float, float]:
     return x, y, z
 
 
-def output_suffix_problem(suffix: str, bits: int, *, bits_given: bool) -> str | None:
+def output_suffix_problem(suffix: str, bits: int, *, bits_given: bool, animated: bool = False) -> str | None:
     """Why ``-o`` with this suffix cannot hold a render of ``bits`` (None when it can)."""
+    if animated and suffix in ANIMATION_SUFFIXES:
+        return None if bits == 8 else f"an animated {suffix} holds 8 bits: --bits {bits} writes a .png sheet"
+    if suffix == ".gif":
+        return ".gif is written for --turntable only (a single view: .png, .jpg or .webp)"
     if bits == 32:
         return None if suffix in FLOAT_SUFFIXES else "--bits 32 writes a linear float .exr or .tif"
     if suffix in INTEGER_SUFFIXES or (bits == 8 and suffix in EIGHT_BIT_SUFFIXES):
@@ -216,6 +240,33 @@ def flag_material_changes(args) -> tuple[dict, list[Path]]:
     return changes, inputs
 
 
+PBR_ONLY_FLAGS = (("env", "--env"), ("exposure", "--exposure"))
+
+
+def cache_dir() -> Path:
+    """Where prefiltered environments are kept: $BUMPKIT_CACHE_DIR, else $XDG_CACHE_HOME/bumpkit."""
+    if os.environ.get("BUMPKIT_CACHE_DIR"):
+        return Path(os.environ["BUMPKIT_CACHE_DIR"])
+    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "bumpkit"
+
+
+def turntable_views(views, n: int | None) -> list:
+    """``--turntable N``: N (azimuth, elevation) views around +Y starting at the one --view."""
+    if n is None:
+        return views
+    if len(views) > 1:
+        raise UsageError("--turntable", "starts at one --view, not several")
+    az, el = parse_view(views[0])
+    return [(az + 360.0 * i / n, el) for i in range(n)]
+
+
+def _exposure_text(result) -> str:
+    how = (f"auto: {AUTO_PERCENTILE:g}th-percentile luminance at {AUTO_TARGET:g}" if result.auto_exposure
+           else "given")
+    return (f"pbr look, env {result.environment}, tonemap {result.tonemap}, "
+            f"exposure EV {result.ev:+.2f} ({how})")
+
+
 def run_render(args) -> int:
     import numpy as np
 
@@ -231,15 +282,25 @@ def run_render(args) -> int:
     views = args.view or [D.DEFAULT_VIEW]
     for view in views:
         parse_view(view)
+    views = turntable_views(views, args.turntable)
     suffix = out.suffix.lower()
-    problem = output_suffix_problem(suffix, args.bits, bits_given=args.bits != BITS_DEFAULT)
+    animated = args.turntable is not None and suffix in ANIMATION_SUFFIXES
+    problem = output_suffix_problem(suffix, args.bits, bits_given=args.bits != BITS_DEFAULT, animated=animated)
     if problem:
         raise InputError(f"{out}: {problem}")
+    passes = pass_options(args)
+    if passes["shading"] not in ("auto", "pbr"):
+        for attr, flag in PBR_ONLY_FLAGS:
+            if getattr(args, attr, None) is not None:
+                raise UsageError(flag, f"applies to the pbr look, not to --shading {passes['shading']}")
     changes, inputs = flag_material_changes(args)
     check_material(Material().with_(**changes))
+    environment = load_environment(args.env) if args.env else None
     check_output(out, force=args.force, inputs=[mesh_path, *inputs])
     get_context()  # no GL: one clear error now, not after the work
     mesh_file = load_mesh(mesh_path, allow_external=args.allow_external_uris)
+    if passes["shading"] == "auto":
+        passes["shading"] = default_look(mesh_file)
     scene = prepare_file(mesh_file, changes=changes, where=str(mesh_path))
     for line in scene.warnings:
         print(f"bumpkit: warning: {line}", file=sys.stderr)
@@ -247,22 +308,39 @@ def run_render(args) -> int:
         print(f"bumpkit: {line}", file=sys.stderr)
     meshes, materials, instances = scene.meshes, scene.materials, scene.instances
     encoding = {8: "srgb8", 16: "srgb16", 32: "linear"}[args.bits]
-    passes = pass_options(args)
-    if len(views) > 1:  # one view is one frame: nothing to count
-
-        with ProgressDisplay(f"render {mesh_path.name} (views)", total=len(views)) as progress:
-            images = render_mesh(meshes, materials, light=light, views=views, size=size, msaa=args.msaa,
-                                 encoding=encoding, instances=instances, progress=progress, **passes)
-    else:
-        images = render_mesh(meshes, materials, light=light, views=views, size=size, msaa=args.msaa,
-                             encoding=encoding, instances=instances, **passes)
+    look = ""
+    with ProgressDisplay(f"render {mesh_path.name} (views)", total=len(views)) if len(views) > 1 else \
+            _no_progress() as progress:
+        common = dict(light=light, views=views, size=size, msaa=args.msaa, encoding=encoding,
+                      instances=instances, progress=progress, outline=passes["outline"],
+                      outline_options=passes["outline_options"], post=passes["post"])
+        if passes["shading"] == "pbr":
+            result = render_pbr(meshes, materials, environment=environment, tonemap=args.tonemap,
+                                exposure=args.exposure, cache_dir=cache_dir(), **common)
+            images, look = result.images, f", {_exposure_text(result)}"
+        else:
+            images = render_mesh(meshes, materials, shading=passes["shading"],
+                                 shading_options=passes["shading_options"], **common)
     sheet = np.concatenate(images, axis=1)
     coverage = float((sheet[..., 3] > 0).mean())
-    if suffix in (".jpg", ".jpeg"):  # no alpha in JPEG: the picture over black, as it was lit
-        sheet = over_black(sheet)
-    write_image(out, sheet, force=args.force, inputs=[mesh_path, *inputs])
+    if animated:
+        write_animation(out, images, force=args.force, inputs=[mesh_path, *inputs])
+    else:
+        if suffix in (".jpg", ".jpeg"):  # no alpha in JPEG: the picture over black, as it was lit
+            sheet = over_black(sheet)
+        write_image(out, sheet, force=args.force, inputs=[mesh_path, *inputs])
     triangles = sum(meshes[i].triangles.shape[0] for i, _ in instances)
     print(f"bumpkit: rendered {mesh_path.name} ({triangles} triangles, "
-          f"{len(views)} view{'s' if len(views) > 1 else ''}, {size[0]}x{size[1]}) -> {out} "
+          f"{len(views)} view{'s' if len(views) > 1 else ''}, {size[0]}x{size[1]}{look}) -> {out} "
           f"[{coverage:.0%} covered, {time.perf_counter() - t0:.2f} s]", file=sys.stderr)
     return 0
+
+
+class _no_progress:
+    """One view is one frame: nothing to count."""
+
+    def __enter__(self):
+        return None
+
+    def __exit__(self, *exc):
+        return False

@@ -17,7 +17,7 @@ from ..io.outputs import check_output
 from ..render.cel import check_outline_width
 
 # bumpkit render's course flags (bumpkit.render.cel)
-SHADINGS = ("standard", "cel")
+SHADINGS = ("auto", "pbr", "standard", "cel")
 RAMPS = RAMP_KINDS
 OUTLINES = OUTLINE_METHODS
 
@@ -25,8 +25,11 @@ OUTLINES = OUTLINE_METHODS
 def add_course_options(parser) -> None:
     """The course's flags for ``bumpkit render``: cel shading, outlines, procedural textures, post ops."""
     g = parser.add_argument_group("course techniques (cel shading, outlines, procedural textures, post-processing)")
-    g.add_argument("--shading", choices=SHADINGS, default="standard",
-                   help="standard: the surface pass; cel: ambient + diffuse through a 1D ramp, no specular")
+    g.add_argument("--shading", choices=SHADINGS, default="auto",
+                   help="pbr: the glTF metallic-roughness BRDF lit by an environment (--env), tone mapped, "
+                        "as glTF viewers show it; standard: the course's key/fill lights and Blinn-Phong; "
+                        "cel: ambient + diffuse through a 1D ramp, no specular; auto: pbr for a glTF file "
+                        "with a metallic-roughness material, else standard")
     # SUPPRESS: absent flags stay unset (so contradictions are caught) and help shows the real default
     g.add_argument("--ramp", metavar="classic|bands|IMG", default=argparse.SUPPRESS,
                    help=f"cel ramp: classic (smooth, Lambert), bands (thresholded, --bands levels) or a ramp "

@@ -5,8 +5,10 @@ Mapping (glTF 2.0 spec, 3.9 Materials):
 - ``pbrMetallicRoughness.baseColorTexture`` x ``baseColorFactor`` -> base map / colour (sRGB)
 - ``normalTexture`` (+ ``scale``) -> normal map, OpenGL convention as glTF requires
 - ``pbrMetallicRoughness.metallicRoughnessTexture`` green channel = roughness, so
-  gloss map = 1 - G, times ``1 - roughnessFactor``
-- ``emissiveTexture`` x ``emissiveFactor`` -> emissive
+  gloss map = 1 - G, times ``1 - roughnessFactor``; its blue channel = metallic map,
+  times ``metallicFactor`` (default 1; read by the "pbr" look only)
+- ``emissiveTexture`` x ``emissiveFactor`` (x ``KHR_materials_emissive_strength``'s
+  ``emissiveStrength``) -> emissive
 - ``occlusionTexture`` (red channel, ``strength``) -> occlusion map, on the ambient light
 - ``alphaMode`` / ``alphaCutoff`` (default 0.5) / ``doubleSided``
 
@@ -161,7 +163,7 @@ def material_from_gltf(mesh_file, material_index, *, where: str = "glTF") -> Mat
     """
     doc = getattr(mesh_file, "document", None)
     if doc is None or material_index is None or not isinstance(material_index, int):
-        return Material(base_color=(1.0, 1.0, 1.0, 1.0), gloss=0.0)
+        return Material(base_color=(1.0, 1.0, 1.0, 1.0), gloss=0.0, metallic=1.0)
     try:
         m = doc.materials[material_index]
     except (IndexError, TypeError):
@@ -174,12 +176,15 @@ def material_from_gltf(mesh_file, material_index, *, where: str = "glTF") -> Mat
     if pbr is not None:
         kwargs["base_map"] = _texture(doc, buffers, pbr.baseColorTexture, mesh_file, where, "base colour texture")
         rough = pbr.roughnessFactor if pbr.roughnessFactor is not None else 1.0
+        kwargs["metallic"] = float(pbr.metallicFactor if pbr.metallicFactor is not None else 1.0)
         mr = _texture(doc, buffers, pbr.metallicRoughnessTexture, mesh_file, where, "metallic-roughness texture")
         if mr is not None and mr.ndim == 3 and mr.shape[2] >= 2:
             g = mr[:, :, 1]
             maxval = {np.dtype(np.uint8): 255, np.dtype(np.uint16): 65535}.get(g.dtype, 1)
             kwargs["gloss_map"] = (1.0 - (g.astype(np.float32) / maxval) * rough).astype(np.float32)
             kwargs["gloss"] = 1.0
+            if mr.shape[2] >= 3:
+                kwargs["metallic_map"] = (mr[:, :, 2].astype(np.float32) / maxval).astype(np.float32)
         else:
             kwargs["gloss"] = 1.0 - float(rough)
     normal = m.normalTexture
@@ -188,6 +193,11 @@ def material_from_gltf(mesh_file, material_index, *, where: str = "glTF") -> Mat
         kwargs["normal_scale"] = float(normal.scale if normal.scale is not None else 1.0)
         kwargs["normal_convention"] = "opengl"
     emissive = tuple(m.emissiveFactor) if m.emissiveFactor else (0.0, 0.0, 0.0)
+    strength = ((m.extensions or {}).get("KHR_materials_emissive_strength") or {}).get("emissiveStrength", 1.0)
+    if not isinstance(strength, (int, float)) or not 0.0 <= float(strength) < float("inf"):
+        raise InputError(f"{where}: KHR_materials_emissive_strength.emissiveStrength {strength!r}: "
+                         "expected a finite number >= 0")
+    emissive = tuple(float(c) * float(strength) for c in emissive)
     kwargs["emissive"] = emissive
     kwargs["emissive_map"] = _texture(doc, buffers, m.emissiveTexture, mesh_file, where, "emissive texture")
     occlusion = m.occlusionTexture
@@ -203,10 +213,13 @@ def material_from_gltf(mesh_file, material_index, *, where: str = "glTF") -> Mat
     kwargs["double_sided"] = bool(m.doubleSided)
     label = m.name or f"material {material_index}"
     kwargs["names"] = {k: f"({label} in {where})"
-                       for k in ("base_map", "normal_map", "gloss_map", "emissive_map", "occlusion_map")}
+                       for k in ("base_map", "normal_map", "gloss_map", "emissive_map", "occlusion_map",
+                                 "metallic_map")}
     uv_sets, uv_transforms = {}, {}
     for fld, info, what in (("base_map", pbr.baseColorTexture if pbr else None, "base colour texture"),
                             ("gloss_map", pbr.metallicRoughnessTexture if pbr else None, "metallic-roughness texture"),
+                            ("metallic_map", pbr.metallicRoughnessTexture if pbr else None,
+                             "metallic-roughness texture"),
                             ("normal_map", normal, "normal texture"),
                             ("emissive_map", m.emissiveTexture, "emissive texture"),
                             ("occlusion_map", occlusion, "occlusion texture")):

@@ -29,7 +29,7 @@ from .textures import upload_texture
 MAX_MAP_SIZE = 16384
 #: maps the surface pass samples through a UV set and transform of their own (u_uvt_NAME, u_uvs_NAME)
 UV_MAPS = {"base_map": "base", "normal_map": "normal", "gloss_map": "gloss", "alpha_map": "alpha",
-           "emissive_map": "emissive", "occlusion_map": "occlusion"}
+           "emissive_map": "emissive", "occlusion_map": "occlusion", "metallic_map": "metallic"}
 
 #: map field -> shader define
 MAP_DEFINES = {
@@ -40,6 +40,7 @@ MAP_DEFINES = {
     "alpha_map": "HAS_ALPHA_MAP",
     "emissive_map": "HAS_EMISSIVE_MAP",
     "occlusion_map": "HAS_OCCLUSION_MAP",
+    "metallic_map": "HAS_METALLIC_MAP",
 }
 #: map field -> (sampler uniform, sRGB colour data?)
 MAP_SAMPLERS = {
@@ -50,6 +51,7 @@ MAP_SAMPLERS = {
     "alpha_map": ("u_alpha_map", False),
     "emissive_map": ("u_emissive_map", True),
     "occlusion_map": ("u_occlusion_map", False),
+    "metallic_map": ("u_metallic_map", False),
     "height_map": ("u_height_map", False),
 }
 
@@ -80,6 +82,8 @@ class Material:
         darkening the ambient (indirect) light only, as glTF defines it:
         ambient x (1 + occlusion_strength x (ao - 1)); not applied over a light map
     height_map : displacement height in [0, 1] (first channel), moved by ``displace_scale``
+    metallic, metallic_map : glTF metallicFactor and the metallic-roughness texture's blue
+        channel (first channel here), in [0, 1]; only the "pbr" look reads them
     double_sided : glTF doubleSided: back faces drawn, lit with the reversed normal. False
         culls back faces (glTF's default for its materials; bumpkit's default for meshes
         without a material is True, since their winding carries no such promise)
@@ -105,6 +109,8 @@ class Material:
     emissive: tuple = (0.0, 0.0, 0.0)
     occlusion_map: np.ndarray | None = None
     occlusion_strength: float = 1.0
+    metallic: float = 0.0
+    metallic_map: np.ndarray | None = None
     height_map: np.ndarray | None = None
     displace_scale: float = 0.0
     height_offset: float = 0.0
@@ -198,6 +204,8 @@ def check_material(material: Material) -> Material:
             raise InputError(f"{label} {value}: must be finite")
     if not 0.0 <= float(m.occlusion_strength) <= 1.0:
         raise InputError(f"occlusion strength {m.occlusion_strength}: must be in [0, 1]")
+    if not 0.0 <= float(m.metallic) <= 1.0:
+        raise InputError(f"metallic {m.metallic}: must be in [0, 1]")
     changes = {}
     for fld in MAP_DEFINES.keys() | {"height_map"}:
         a = getattr(m, fld)
@@ -213,11 +221,12 @@ def check_material(material: Material) -> Material:
             a = a[:, :, :3]
             if a.dtype.kind == "f" and a.min() < -1e-3:
                 a = (a.astype(np.float32) + 1.0) * 0.5  # raw [-1, 1] vectors -> [0, 1] encoding
-        elif fld in ("gloss_map", "height_map", "occlusion_map"):
+        elif fld in ("gloss_map", "height_map", "occlusion_map", "metallic_map"):
             a = channel(a, 0)
         elif fld == "alpha_map":
             a = channel(a, channels - 1 if channels in (2, 4) else 0)
-        if fld in ("gloss_map", "alpha_map", "height_map", "occlusion_map", "lightmap") and a.dtype.kind == "f":
+        if fld in ("gloss_map", "alpha_map", "height_map", "occlusion_map", "metallic_map",
+                   "lightmap") and a.dtype.kind == "f":
             if a.min() < 0.0 or (fld != "lightmap" and a.max() > 1.0 + 1e-6):
                 raise InputError(f"{label}: float values outside [0, 1] "
                                  f"(range {float(a.min()):.4g} .. {float(a.max()):.4g})")
@@ -279,6 +288,7 @@ class MaterialTextures:
         set_uniform(program, "u_alpha_cutoff", float(m.alpha_cutoff))
         set_uniform(program, "u_emissive", np.asarray(m.emissive, np.float32))
         set_uniform(program, "u_occlusion_strength", float(m.occlusion_strength))
+        set_uniform(program, "u_metallic", float(m.metallic))
         set_uniform(program, "u_double_sided", bool(m.double_sided))
         for fld, short in UV_MAPS.items():
             set_uniform(program, f"u_uvt_{short}", np.asarray(m.uv_transforms.get(fld, np.eye(3)), np.float32))

@@ -51,6 +51,7 @@ from .displace import (
 from .frame import Light
 from .gpumesh import GpuMesh
 from .materials import UV_MAPS, Material, MaterialTextures, check_material
+from .pbr import draw_pbr
 from .post import apply_post
 from .prepare import prepare_file
 from .pattern_pass import draw_procedural_scene
@@ -60,7 +61,7 @@ from .textures import linear_to_srgb
 
 # imported, not named by string: the layering test (tests/test_layout.py) sees these imports
 SHADING_MODES: dict[str, Callable] = {"standard": draw_surface, "cel": draw_cel,
-                                      "procedural": draw_procedural_scene}
+                                      "procedural": draw_procedural_scene, "pbr": draw_pbr}
 OUTLINE_METHODS: dict[str, Callable] = {
     "culling": draw_culling_outline,
     "laplacian": draw_laplacian_outline,
@@ -157,7 +158,7 @@ def make_scene(ctx, arrays: MeshArrays, material: Material, light: Light | None 
     mesh = GpuMesh(ctx, arrays.positions, arrays.triangles, normals=arrays.normals, uvs=arrays.uvs,
                    uvs1=arrays.uvs1 if (material.lightmap is not None or material.uses_uv1) else None,
                    tangents=arrays.tangents if material.normal_map is not None else None,
-                   scales=scales)
+                   colors=arrays.colors, scales=scales)
     textures = MaterialTextures(ctx, material, mipmaps=mipmaps)
     local = mesh.bounds if not material.displaces else displaced_bounds(mesh.bounds, material)
     scene = Scene(ctx, mesh, textures, light or Light(), np.eye(4, dtype=np.float32), arrays, density,

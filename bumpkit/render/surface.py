@@ -26,7 +26,7 @@ def surface_program(ctx, material, output: str = "color", extra_defines=None):
 
 
 def draw_surface(scene, camera: Camera, *, output: str = "color", move: bool = True,
-                 texels_per_segment: float | None = None) -> None:
+                 texels_per_segment: float | None = None, look=None) -> None:
     """Draw ``scene.mesh`` with ``scene.material`` into the bound target.
 
     Parameters
@@ -35,19 +35,29 @@ def draw_surface(scene, camera: Camera, *, output: str = "color", move: bool = T
     camera : Camera
     output : {"color", "normal", "diffuse"}
 
+    look : optional
+        Another lighting of the same surface: an object with ``defines(scene) -> dict``
+        (added to the program's) and ``set_uniforms(program)`` (called after the material's),
+        e.g. :class:`bumpkit.render.pbr.PbrLook`.
+
     A material with a height map and a non-zero displacement scale is drawn by the
     displacement pass (:func:`bumpkit.render.displace.draw_displaced`) instead.
     """
     ctx = scene.ctx
     material = scene.textures.material
+    if material.displaces and look is not None:
+        raise InputError("a displaced material is drawn with the standard look only (the displacement "
+                         "pass has no other lighting)")
     if material.displaces:
         draw_displaced(scene, camera, output=output, move=move,
                        texels_per_segment=texels_per_segment or getattr(scene, "texels_per_segment", None)
                        or DEFAULT_TEXELS_PER_SEGMENT)
         return
-    program = surface_program(ctx, material, output)
+    program = surface_program(ctx, material, output, None if look is None else look.defines(scene))
     set_frame_uniforms(program, camera, scene.light, scene.model)
     scene.textures.set_uniforms(program)
+    if look is not None:
+        look.set_uniforms(program)
     blend = material.alpha_mode == "blend" and output == "color"
     ctx.enable(ctx.DEPTH_TEST)
     set_culling(ctx, material, scene.model)

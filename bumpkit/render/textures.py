@@ -118,3 +118,23 @@ def linear_to_srgb(c: np.ndarray) -> np.ndarray:
     """IEC 61966-2-1 sRGB encode, float in [0, 1] (clipped)."""
     c = np.clip(np.asarray(c, np.float32), 0.0, 1.0)
     return np.where(c <= 0.0031308, c * 12.92, 1.055 * np.power(c, 1 / 2.4) - 0.055).astype(np.float32)
+
+
+def upload_mip_chain(ctx, levels, *, repeat_x: bool = True):
+    """Upload float images as the mip levels of one texture (level i = ``levels[i]``, each half the last).
+
+    Rows are flipped as :func:`upload_texture` flips them (row 0 = top at t = 1);
+    sampled with trilinear filtering up to the last level given (``textureLod``).
+    """
+    first = np.asarray(levels[0])
+    h, w = first.shape[:2]
+    tex = ctx.texture((w, h), 4, dtype="f4")
+    tex.build_mipmaps(base=0, max_level=len(levels) - 1)
+    for level, image in enumerate(levels):
+        image = np.asarray(image)
+        if image.shape[:2] != (max(h >> level, 1), max(w >> level, 1)):
+            raise InputError(f"mip level {level}: {image.shape[1]}x{image.shape[0]} is not half of the level above")
+        tex.write(np.ascontiguousarray(as_rgba_float(image[::-1], f"mip level {level}")).tobytes(), level=level)
+    tex.repeat_x, tex.repeat_y = bool(repeat_x), False
+    tex.filter = (GL_LINEAR_MIPMAP_LINEAR, GL_LINEAR)
+    return tex

@@ -15,10 +15,15 @@
 //   OUTPUT_NORMAL     write the shading normal N' (world space) instead of colour
 //   OUTPUT_DIFFUSE    write only max(N'.L, 0) (the term the flat-quad test checks)
 //   OUTPUT_UV         write the TEXCOORD_0 the fragment samples (verify locates errors with it)
+//   LOOK_PBR          the glTF metallic-roughness BRDF under the environment (lib_pbr.glsl)
+//                     instead of the key/fill lights: roughness = 1 - gloss x gloss map,
+//                     metallic = u_metallic x HAS_METALLIC_MAP's texel, occlusion on all of it
+//                     (all the light is indirect), base colour x HAS_VERTEX_COLOR's COLOR_0
 // Output is linear colour (rgb) and coverage/opacity (a) in a float target.
 // Includes sit at the top level so every stage sees them and #line numbering stays right.
 
 #include "lib_lighting.glsl"
+#include "lib_pbr.glsl"
 #include "lib_normal_map.glsl"
 #include "lib_transform.glsl"
 #include "lib_uv.glsl"
@@ -34,8 +39,12 @@ in vec2 in_uv1;
 #ifdef HAS_NORMAL_MAP
 in vec4 in_tangent;
 #endif
+#ifdef HAS_VERTEX_COLOR
+in vec4 in_color;
+#endif
 
 
+out vec4 v_color;
 out vec3 v_world_pos;
 out vec3 v_normal;
 out vec2 v_uv0;
@@ -47,6 +56,11 @@ void main() {
     v_world_pos = world.xyz;
     v_normal = u_normal_matrix * in_normal;
     v_uv0 = in_uv0;
+#ifdef HAS_VERTEX_COLOR
+    v_color = in_color;
+#else
+    v_color = vec4(1.0);
+#endif
 #if defined HAS_LIGHTMAP || defined NEEDS_UV1
     v_uv1 = in_uv1;
 #else
@@ -62,6 +76,7 @@ void main() {
 
 #elif defined FRAGMENT_SHADER
 
+in vec4 v_color;
 in vec3 v_world_pos;
 in vec3 v_normal;
 in vec2 v_uv0;
@@ -81,11 +96,16 @@ uniform sampler2D u_alpha_map;
 uniform sampler2D u_emissive_map;
 uniform sampler2D u_occlusion_map;
 uniform float u_occlusion_strength;
+uniform sampler2D u_metallic_map;
+uniform float u_metallic;
 
 out vec4 f_color;
 
 void main() {
     vec4 base = u_base_color;
+#ifdef LOOK_PBR
+    base *= v_color;  // glTF COLOR_0 multiplies the base colour
+#endif
 #ifdef HAS_BASE_MAP
     base *= texture(u_base_map, uv_for(v_uv0, v_uv1, u_uvs_base, u_uvt_base));
 #endif
@@ -120,6 +140,17 @@ void main() {
 #ifdef HAS_GLOSS_MAP
     gloss *= texture(u_gloss_map, uv_for(v_uv0, v_uv1, u_uvs_gloss, u_uvt_gloss)).r;
 #endif
+#if defined LOOK_PBR
+    float metallic = u_metallic;
+#ifdef HAS_METALLIC_MAP
+    metallic *= texture(u_metallic_map, uv_for(v_uv0, v_uv1, u_uvs_metallic, u_uvt_metallic)).r;
+#endif
+    vec3 color = ibl_radiance(n, view_dir, base.rgb, clamp(metallic, 0.0, 1.0), clamp(1.0 - gloss, 0.0, 1.0));
+#ifdef HAS_OCCLUSION_MAP
+    float ao = texture(u_occlusion_map, uv_for(v_uv0, v_uv1, u_uvs_occlusion, u_uvt_occlusion)).r;
+    color *= 1.0 + u_occlusion_strength * (ao - 1.0);  // glTF: on the indirect light, here all of it
+#endif
+#else
 #ifdef HAS_LIGHTMAP
     vec3 irradiance = texture(u_lightmap, v_uv1).rgb;
 #else
@@ -131,6 +162,7 @@ void main() {
 #endif
 #endif
     vec3 color = base.rgb * irradiance + specular_term(n, view_dir, gloss);
+#endif
     vec3 emissive = u_emissive;
 #ifdef HAS_EMISSIVE_MAP
     emissive *= texture(u_emissive_map, uv_for(v_uv0, v_uv1, u_uvs_emissive, u_uvt_emissive)).rgb;
