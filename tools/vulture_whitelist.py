@@ -67,6 +67,7 @@ imageheader.ImageHeader.sample_bytes  # a field of the parsed header (decoded_by
 primitive.TangentStats.vertices_in  # a field of what the public primitive_tangents returns
 materials.Material.alpha_map  # Material fields are set by keyword and read by name (UV_MAPS, MAP_DEFINES)
 materials.Material.emissive_map  # as alpha_map
+materials.Material.metallic_map  # as alpha_map
 colour.HEAT_RAMP  # public data of bumpkit.maps.colour (README: Library), the ramp of heat()
 integrability.VERDICTS  # the verdicts integrability.detect_convention returns, for callers to match on
 

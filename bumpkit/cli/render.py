@@ -299,8 +299,9 @@ def run_render(args) -> int:
     check_output(out, force=args.force, inputs=[mesh_path, *inputs])
     get_context()  # no GL: one clear error now, not after the work
     mesh_file = load_mesh(mesh_path, allow_external=args.allow_external_uris)
-    if passes["shading"] == "auto":
-        passes["shading"] = default_look(mesh_file)
+    if passes["shading"] == "auto":  # a pbr flag asks for the pbr look
+        pbr_flag = any(getattr(args, attr, None) is not None for attr, _ in PBR_ONLY_FLAGS)
+        passes["shading"] = "pbr" if pbr_flag else default_look(mesh_file)
     scene = prepare_file(mesh_file, changes=changes, where=str(mesh_path))
     for line in scene.warnings:
         print(f"bumpkit: warning: {line}", file=sys.stderr)
