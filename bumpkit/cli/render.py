@@ -156,8 +156,6 @@ def output_suffix_problem(suffix: str, bits: int, *, bits_given: bool, animated:
     """Why ``-o`` with this suffix cannot hold a render of ``bits`` (None when it can)."""
     if animated and suffix in ANIMATION_SUFFIXES:
         return None if bits == 8 else f"an animated {suffix} holds 8 bits: --bits {bits} writes a .png sheet"
-    if suffix == ".gif":
-        return ".gif is written for --turntable only (a single view: .png, .jpg or .webp)"
     if bits == 32:
         return None if suffix in FLOAT_SUFFIXES else "--bits 32 writes a linear float .exr or .tif"
     if suffix in INTEGER_SUFFIXES or (bits == 8 and suffix in EIGHT_BIT_SUFFIXES):
