@@ -76,7 +76,7 @@ def test_classic_ramp_is_lambert(sphere_scene):
 
 
 def test_user_ramp_image_levels(sphere_scene):
-    from bumpkit.render.textures import srgb_to_linear
+    from bumpkit.maps.colour import srgb_to_linear
 
     scene, _, _ = sphere_scene
     ramp = np.array([[[20, 10, 60], [90, 60, 120], [200, 150, 90], [255, 250, 230]]], np.uint8)

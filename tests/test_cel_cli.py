@@ -29,7 +29,7 @@ def render(sphere_obj, out, *flags):
 
 
 def test_cel_bands_in_the_png(sphere_obj, tmp_path):
-    from bumpkit.render.textures import linear_to_srgb
+    from bumpkit.maps.colour import linear_to_srgb
 
     from bumpkit.io.images import write_image
 

@@ -36,7 +36,7 @@ def stable(pattern, v, eps):
 @pytest.mark.parametrize("pattern", PATTERNS)
 def test_pattern_matches_numpy(sphere, pattern, view):
     from bumpkit.render.pattern_pass import render_procedural
-    from bumpkit.render.textures import linear_to_srgb
+    from bumpkit.maps.colour import linear_to_srgb
 
     ctx, mesh, pos, tri = sphere
     camera = ortho_camera(*view)
@@ -67,7 +67,7 @@ def test_lit_pattern_is_base_colour_under_lambert(sphere):
     from bumpkit.mesh.model import MeshArrays
     from bumpkit.render.pipeline import make_scene, render_scene
     from bumpkit.render.frame import Light
-    from bumpkit.render.textures import srgb_to_linear
+    from bumpkit.maps.colour import srgb_to_linear
 
     ctx, _, pos, tri = sphere
     from bumpkit.mesh.meshgen import uv_sphere
@@ -98,7 +98,7 @@ def test_center_option_in_the_render(sphere):
     from bumpkit.render.pattern_pass import draw_procedural
     from bumpkit.render.frame import Light
     from bumpkit.render.targets import RenderTarget
-    from bumpkit.render.textures import linear_to_srgb
+    from bumpkit.maps.colour import linear_to_srgb
     from bumpkit.render.camera import Camera
 
     ctx, _, pos, tri = sphere

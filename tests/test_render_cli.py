@@ -164,7 +164,7 @@ def test_16_bit_and_float_output(tmp_path, paths, capsys):
     assert (a.dtype, b.dtype, c.dtype) == (np.uint8, np.uint16, np.float32)
     # the same frame at three depths: 16-bit rounds to the 8-bit value, float is its linear colour
     assert np.abs(b.astype(np.int64) / 257.0 - a).max() <= 0.51
-    from bumpkit.render.textures import linear_to_srgb
+    from bumpkit.maps.colour import linear_to_srgb
     assert np.abs(np.round(linear_to_srgb(c[..., :3]) * 255) - a[..., :3]).max() <= 1
     status, err = run(base + ["--bits", "32", "-o", str(tmp_path / "d.png")], capsys)
     assert status == 1 and ".exr" in err

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..render.gltfmaterial import material_for_primitive
-from ..render.textures import srgb_to_linear
+from ..maps.colour import srgb_to_linear
 
 from ..errors import InputError
 

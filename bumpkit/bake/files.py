@@ -28,7 +28,7 @@ from ..io.meshio import load_mesh
 from ..io.outputs import check_output, write_bytes_atomic
 from ..maps.normal_utils import flip_green
 from ..maps.normalmap import encode_normals
-from ..render.textures import linear_to_srgb
+from ..maps.colour import linear_to_srgb
 from .highpoly import DEFAULTS, BakeOptions, BakeResult, bake_maps, low_udim_tiles
 
 #: file stem of each map in the output directory

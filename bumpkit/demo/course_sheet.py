@@ -31,7 +31,7 @@ from ..render.materials import Material
 from ..render.pipeline import cameras_for, make_scene, render_scene
 from ..render.prepare import prepare_primitive
 from ..render.frame import Light
-from ..render.textures import linear_to_srgb
+from ..maps.colour import linear_to_srgb
 
 DEFAULT_TILE = 160
 LABEL_HEIGHT = 16

@@ -49,7 +49,8 @@ from .post import fullscreen_vao, park_framebuffer
 from .pattern_pass import PATTERN_DEFINES, pattern_origin
 from .frame import check_undisplaced, scene_list, set_frame_uniforms
 from .targets import RenderTarget
-from .textures import GL_LINEAR, GL_NEAREST, as_rgba_float, srgb_to_linear
+from ..maps.colour import srgb_to_linear
+from .textures import GL_LINEAR, GL_NEAREST, as_rgba_float
 from .frame import front_face
 
 RAMP_KINDS = ("classic", "bands")

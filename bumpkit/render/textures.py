@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import InputError
-from ..maps.colour import linear_to_srgb, srgb_to_linear  # noqa: F401  (moved to maps for pack; kept here for its callers)
+from ..maps.colour import srgb_to_linear
 
 GL_SRGB8_ALPHA8 = 0x8C43
 GL_LINEAR_MIPMAP_LINEAR = 0x2703
@@ -108,3 +108,22 @@ def upload_texture(ctx, image: np.ndarray, *, srgb: bool = False, mipmaps: bool 
         tex.filter = (GL_LINEAR, GL_LINEAR)
     return tex
 
+
+def upload_mip_chain(ctx, levels, *, repeat_x: bool = True):
+    """Upload float images as the mip levels of one texture (level i = ``levels[i]``, each half the last).
+
+    Rows are flipped as :func:`upload_texture` flips them (row 0 = top at t = 1);
+    sampled with trilinear filtering up to the last level given (``textureLod``).
+    """
+    first = np.asarray(levels[0])
+    h, w = first.shape[:2]
+    tex = ctx.texture((w, h), 4, dtype="f4")
+    tex.build_mipmaps(base=0, max_level=len(levels) - 1)
+    for level, image in enumerate(levels):
+        image = np.asarray(image)
+        if image.shape[:2] != (max(h >> level, 1), max(w >> level, 1)):
+            raise InputError(f"mip level {level}: {image.shape[1]}x{image.shape[0]} is not half of the level above")
+        tex.write(np.ascontiguousarray(as_rgba_float(image[::-1], f"mip level {level}")).tobytes(), level=level)
+    tex.repeat_x, tex.repeat_y = bool(repeat_x), False
+    tex.filter = (GL_LINEAR_MIPMAP_LINEAR, GL_LINEAR)
+    return tex
