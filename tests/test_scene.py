@@ -179,7 +179,7 @@ def test_instanced_scene_renders_as_the_pretransformed_mesh(scene_glb, sphere):
 def test_render_cli_draws_the_scene(tmp_path, scene_glb, capsys):
     path, nmap = scene_glb
     out = tmp_path / "r.png"
-    assert main(["render", str(path), "--view", "front", "--size", "96", "-o", str(out)]) == 0
+    assert main(["render", str(path), "--view", "front", "--size", "96", "--shading", "standard", "-o", str(out)]) == 0
     image = read_image(out)
     mesh = load_mesh(path)
     p = mesh.primitives[0]
