@@ -198,7 +198,7 @@ def _bilinear_repeat(linear, u, v):
 
 
 def test_base_colour_transfer_is_the_bilinear_lookup():
-    from bumpkit.render.textures import srgb_to_linear
+    from bumpkit.maps.colour import srgb_to_linear
 
     rng = np.random.default_rng(4)
     texture = rng.integers(0, 256, (8, 8, 3), dtype=np.uint8)

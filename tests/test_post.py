@@ -74,7 +74,7 @@ def test_apply_post_leaves_source(ctx):
 
 def frame_texture(ctx, srgb8_rgba):
     """A pipeline frame (linear, premultiplied by coverage) holding an sRGB8 RGBA image."""
-    from bumpkit.render.textures import srgb_to_linear
+    from bumpkit.maps.colour import srgb_to_linear
 
     f = srgb8_rgba.astype(np.float32) / 255
     lin = np.empty_like(f)

@@ -18,7 +18,7 @@ from bumpkit.render.materials import Material
 from bumpkit.mesh.model import MeshArrays
 from bumpkit.render.pipeline import make_scene, render_mesh, render_scene
 from bumpkit.render.frame import Light
-from bumpkit.render.textures import linear_to_srgb, srgb_to_linear
+from bumpkit.maps.colour import linear_to_srgb, srgb_to_linear
 
 N = 128
 TOL = 2.0 / 255.0

@@ -16,7 +16,7 @@ from bumpkit.render.camera import NAMED_VIEWS, look_at
 from bumpkit.render.materials import Material
 from bumpkit.render.pipeline import cameras_for, render_mesh
 from bumpkit.render.frame import Light
-from bumpkit.render.textures import linear_to_srgb
+from bumpkit.maps.colour import linear_to_srgb
 
 
 @pytest.fixture(autouse=True)
