@@ -240,8 +240,9 @@ def test_an_up_to_date_verification_keeps_its_verdict_on_the_page(tmp_path):
         "passed": False, "threshold_deg": 5.0, "overall": {"mean_deg": 6.0, "p95_deg": 11.0},
         "views": [{"view": "view0", "mean_deg": 6.0, "p95_deg": 11.0, "judged": True, "failed": ["mean"]}],
         "notices": ["bounded"]}))
-    task = SimpleNamespace(id="verify/report.json", origin="spot", source=tmp_path / "spot.glb", inputs={},
-                           options={}, step=SimpleNamespace(name="verify", op="verify", line=9))
+    task = SimpleNamespace(id="verify/report.json", origin="spot", origin_path="in/spot.obj",
+                           source=tmp_path / "spot.glb", inputs={}, options={},
+                           step=SimpleNamespace(name="verify", op="verify", line=9))
     record = task_record(task, {"status": "skipped", "outputs": {str(tmp_path / "report.json"): ["r", 1, "h"]},
                                 "wall_s": 0.0, "peak_rss_mib": None})
     assert record["verify"]["passed"] is False and record["verify"]["views"][0]["failed"] == ["mean"]

@@ -101,6 +101,7 @@ class Task:
     deps: set[str] = field(default_factory=set)   #: ids of the tasks whose outputs it reads
     origin: str = ""              #: stem of the source at the start of its chain (for @STEP options)
     fields: dict = field(default_factory=dict)    #: placeholder values
+    origin_path: str = ""         #: that source, relative to the recipe's folder (posix; absolute outside)
 
 
 @dataclass
@@ -271,6 +272,8 @@ def build_plan(recipe: Recipe, operations: Operations, *, allow_external_inputs:
             output = Path(os.path.normpath(output))
             _inside_root(recipe, step, "output", output, root)
             origin = up.origin if up is not None else source.stem
+            origin_path = (up.origin_path if up is not None else source.relative_to(folder).as_posix()
+                           if source.is_relative_to(folder) else source.as_posix())
             deps = {up.id} if up is not None else set()
             inputs = {"source": source}
             options: dict[str, Any] = {}
@@ -323,7 +326,7 @@ def build_plan(recipe: Recipe, operations: Operations, *, allow_external_inputs:
             except ValueError:
                 task_id = prepared.outputs[0].as_posix()
             task = Task(task_id, step, source, inputs, list(prepared.outputs), prepared.argv, effective,
-                        prepared.gl, deps, origin, fields)
+                        prepared.gl, deps, origin, fields, origin_path)
             for out in task.outputs:
                 other = owner.get(out)
                 if other is not None:

@@ -21,9 +21,11 @@ from pathlib import Path
 from ..io.outputs import write_bytes_atomic
 
 SUMMARY_FAILURES = 12
-#: the report's layout; 2 added each task's ``asset`` (the review page's cards). Readers take
-#: older formats and refuse newer ones (:func:`bumpkit.batch.review.load_report`).
-REPORT_FORMAT = 2
+#: the report's layout; 2 added each task's ``asset`` (the stem of the source its chain starts
+#: at: a card's title), 3 its ``asset_path`` (that source, relative to the recipe: what a review
+#: card groups by). Readers take older formats and refuse newer ones
+#: (:func:`bumpkit.batch.review.load_report`).
+REPORT_FORMAT = 3
 #: what the report keeps of each verified view (``failed``: why the view failed, or true; empty when it passed)
 VIEW_FIELDS = ("view", "mean_deg", "p95_deg", "judged", "failed")
 
@@ -82,7 +84,8 @@ def task_record(task, result: dict) -> dict:
         details = output_details([Path(p) for p in result.get("outputs") or ()])
         details.pop("notices", None)
     return {
-        "task": task.id, "asset": task.origin or task.source.stem, "step": task.step.name, "op": task.step.op,
+        "task": task.id, "asset": task.origin or task.source.stem,
+        "asset_path": task.origin_path or None, "step": task.step.name, "op": task.step.op,
         "line": task.step.line,
         "status": result.get("status"), "reason": result.get("reason"),
         "inputs": {role: str(p) for role, p in task.inputs.items()},

@@ -37,12 +37,20 @@ from ..errors import InputError
 from ..io.jsontext import json_text
 from ..io.outputs import check_output, write_bytes_atomic
 from .report import REPORT_FORMAT
+from .review_viewer import (
+    ENTRY,
+    MAX_INLINE_GLB_BYTES,
+    MODULE_MAP,
+    MODULES_SCRIPT,
+    VIEWER_DIR,
+    copy_viewer,
+    glb_script,
+    write_glb_scripts,
+)
 from .thumbnails import IMAGE_SUFFIXES, make_thumbnails, real_path, thumbnail_path
 
 #: largest report read (a 10,000-task report is a few MiB)
 MAX_REPORT_BYTES = 256 << 20
-#: the folder next to the page that holds the 3D viewer's files
-VIEWER_DIR = "bumpkit-viewer"
 #: previews are drawn this wide (CSS pixels); the files are linked at full size
 THUMB_PX = 160
 #: what a browser shows (a TIFF or EXR without a preview is a link)
@@ -181,8 +189,9 @@ def _image(path: str, step, page_dir: str, root: str | None) -> str:
             f"<figcaption>{name}</figcaption></figure>")
 
 
-def _files(r: dict, page_dir: str, root: str | None) -> tuple[list[str], list[str], list[str]]:
-    """(figures, links, (href, escaped name) of each GLB) of one task's outputs."""
+def _files(r: dict, page_dir: str, root: str | None, glbs_seen: dict[str, str]):
+    """(figures, links, (href, escaped name, its :func:`glb_script` or None) of each GLB) of one task's
+    outputs; each GLB's script is also put in ``glbs_seen``."""
     images, links, glbs = [], [], []
     outputs = r.get("outputs") if isinstance(r.get("outputs"), dict) else {}
     for out in outputs:
@@ -196,7 +205,10 @@ def _files(r: dict, page_dir: str, root: str | None) -> tuple[list[str], list[st
             href = _href(path, page_dir)
             links.append(f'<a href="{href}">{name}</a>')
             if suffix == ".glb":
-                glbs.append((href, name))
+                script = glb_script(path)
+                if script is not None:
+                    glbs_seen[path] = script
+                glbs.append((href, name, script))
     return images, links, glbs
 
 
@@ -211,17 +223,19 @@ def _task_failed(r: dict) -> bool:
     return r.get("status") == "failed" or (isinstance(r.get("verify"), dict) and r["verify"].get("passed") is False)
 
 
-def _card(asset: str, records: list[dict], page_dir: str, root: str | None) -> str:
+def _card(key: str, records: list[dict], page_dir: str, root: str | None, glbs_seen: dict[str, str]) -> str:
+    asset = str(records[0].get("asset") or key)  # the title: the source's stem (an older report: the task)
+    source = key if records[0].get("asset_path") else ""
     failed = any(_task_failed(r) for r in records)
     warnings = [str(w) for r in records for w in r.get("warnings") or ()]
     wall = sum(_num(r.get("wall_s")) for r in records)
     rss = max(_num(r.get("peak_rss_mib")) for r in records)
     steps = [str(r.get("step")) for r in records]
     messages = [str(r.get("message") or "") for r in records]
-    search = " ".join([asset, *(str(r.get("task")) for r in records), *steps, *messages]).lower()
+    search = " ".join([asset, source, *(str(r.get("task")) for r in records), *steps, *messages]).lower()
     rows, figures, glbs, extra = [], [], [], []
     for r in records:
-        images, links, glb = _files(r, page_dir, root)
+        images, links, glb = _files(r, page_dir, root, glbs_seen)
         figures += images
         glbs += glb
         status = str(r.get("status") or "unknown")
@@ -233,13 +247,15 @@ def _card(asset: str, records: list[dict], page_dir: str, root: str | None) -> s
         if r.get("message") and status == "failed":
             extra.append(f'<pre class="message">{_e(r.get("step"))}: {_e(r.get("message"))}</pre>')
     warn = "".join(f"<li>{_e(w)}</li>" for w in dict.fromkeys(warnings))
-    view = "".join(f'<button type="button" class="view3d" data-glb="{href}" data-name="{_e(asset)}: {name}" hidden>'
-                   f"3D view{f' of {name}' if len(glbs) > 1 else ''}</button>" for href, name in glbs)
+    view = "".join(f'<button type="button" class="view3d" data-glb="{href}" data-name="{_e(asset)}: {name}"'
+                   + (f' data-glb-script="{_e(script)}"' if script else "")
+                   + f" hidden>3D view{f' of {name}' if len(glbs) > 1 else ''}</button>" for href, name, script in glbs)
     attrs = (f'data-name="{_e(asset.lower())}" data-steps="{_e(" " + " ".join(steps) + " ")}" '
              f'data-failed="{int(failed)}" data-warned="{int(bool(warnings))}" data-wall="{wall:.4f}" '
              f'data-rss="{rss:.1f}" data-search="{_e(search)}"')
     return (f'<article class="card{" failed" if failed else ""}" {attrs}><h2>{_e(asset)}</h2>'
-            f'<p class="meta">{len(records)} task{"s" if len(records) != 1 else ""} · '
+            + (f'<p class="source">{_e(source)}</p>' if source else "")
+            + f'<p class="meta">{len(records)} task{"s" if len(records) != 1 else ""} · '
             f'<b class="status">{"FAILED" if failed else "ok"}</b> · {wall:.2f} s · peak {rss:.0f} MiB {view}</p>'
             '<table class="tasks"><thead><tr><th scope="col">step</th><th scope="col">status</th>'
             '<th scope="col">time</th><th scope="col">peak memory</th><th scope="col">files</th></tr></thead>'
@@ -249,11 +265,12 @@ def _card(asset: str, records: list[dict], page_dir: str, root: str | None) -> s
 
 
 def group_by_asset(tasks: list[dict]) -> dict[str, list[dict]]:
-    """Task records by asset (the source at the start of their chain), in report order; an older
-    report's records, which name no asset, one per task."""
+    """Task records by asset, in report order: by the source at the start of their chain (its path
+    relative to the recipe, so ``a/rock.png`` and ``b/rock.png`` are two assets), in a report of
+    format 2 by that source's stem, in an older report's records, which name no asset, one per task."""
     groups: dict[str, list[dict]] = {}
     for t in tasks:
-        groups.setdefault(str(t.get("asset") or t.get("task")), []).append(t)
+        groups.setdefault(str(t.get("asset_path") or t.get("asset") or t.get("task")), []).append(t)
     return groups
 
 
@@ -263,6 +280,11 @@ def _package_text(name: str) -> str:
 
 def review_html(report: dict, page_dir, *, title: str | None = None) -> str:
     """The review page (a str of HTML) for a :func:`load_report` report, its links relative to ``page_dir``."""
+    return _page(report, page_dir, title)[0]
+
+
+def _page(report: dict, page_dir, title: str | None) -> tuple[str, dict[str, str]]:
+    """(:func:`review_html`, ``{GLB: the script that carries it for a file: page}``)."""
     page_dir = os.path.realpath(page_dir)
     tasks = report.get("tasks") or []
     summary = report.get("summary") if isinstance(report.get("summary"), dict) else {}
@@ -276,8 +298,9 @@ def review_html(report: dict, page_dir, *, title: str | None = None) -> str:
     if report.get("format", 1) < 2:
         head += " · a report of an older bumpkit: one card per task"
     options = "".join(f'<option value="{_e(s)}">{_e(s)}</option>' for s in steps)
-    imports = json_text({"imports": {"three": f"./{VIEWER_DIR}/three/build/three.module.min.js",
-                                     "three/addons/": f"./{VIEWER_DIR}/three/examples/jsm/"}}, where="import map")
+    imports = json_text({"imports": {k: f"./{VIEWER_DIR}/{v}" for k, v in MODULE_MAP.items()}}, where="import map")
+    glbs: dict[str, str] = {}
+    cards = "".join(_card(key, records, page_dir, root, glbs) for key, records in groups.items())
     return ("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
             f"<meta name=\"viewport\" content=\"width=device-width\"><title>{_e(title)}</title>"
             f'<style>{_package_text("review.css")}</style><script type="importmap">{imports}</script>'
@@ -290,41 +313,16 @@ def review_html(report: dict, page_dir, *, title: str | None = None) -> str:
             '<option value="name">name</option><option value="wall">time</option><option value="rss">memory</option>'
             '</select></label><label>search <input name="q" type="search"></label>'
             '<output id="count" aria-live="polite"></output></form></header>'
-            '<dialog id="viewer" aria-label="3D view"><form method="dialog" class="bar"><b id="viewer-name"></b> '
+            f'<dialog id="viewer" aria-label="3D view" data-entry="./{VIEWER_DIR}/{ENTRY}" '
+            f'data-modules="./{VIEWER_DIR}/{MODULES_SCRIPT}" data-inline-mib="{MAX_INLINE_GLB_BYTES >> 20}">'
+            '<form method="dialog" class="bar"><b id="viewer-name"></b> '
             '<label><input type="checkbox" name="normalmap" checked> normal map</label> '
             '<label><input type="checkbox" name="frames"> tangent frames</label> '
             '<label><input type="checkbox" name="checker"> UV checker</label> '
             '<label><input type="checkbox" name="wireframe"> wireframe</label> '
             '<button value="close">close</button></form><div id="viewer-canvas"></div>'
             '<p id="viewer-status" role="status"></p></dialog><main>'
-            + "".join(_card(asset, records, page_dir, root) for asset, records in groups.items())
-            + f'</main><script>{_package_text("review.js")}</script></body></html>\n')
-
-
-def copy_viewer(page_dir) -> Path:
-    """Copy the 3D viewer (``viewer.js`` and the vendored three.js files) to ``page_dir/bumpkit-viewer``.
-
-    Files already there with the same bytes are left alone; these are bumpkit's own files,
-    so others are replaced.
-    """
-    target = Path(page_dir) / VIEWER_DIR
-    source = resources.files("bumpkit").joinpath("batch", "viewer")
-    todo = [(source.joinpath("viewer.js"), target / "viewer.js")]
-    stack = [(source.joinpath("three"), target / "three")]
-    while stack:
-        src, dst = stack.pop()
-        for item in src.iterdir():
-            if item.is_dir():
-                stack.append((item, dst / item.name))
-            elif not item.name.endswith(".py"):
-                todo.append((item, dst / item.name))
-    for src, dst in todo:
-        data = src.read_bytes()
-        if dst.is_file() and not dst.is_symlink() and dst.read_bytes() == data:
-            continue
-        dst.parent.mkdir(parents=True, exist_ok=True)
-        write_bytes_atomic(dst, data, force=True)
-    return target
+            + cards + f'</main><script>{_package_text("review.js")}</script></body></html>\n', glbs)
 
 
 def fill_thumbnails(report: dict) -> int:
@@ -346,10 +344,13 @@ def fill_thumbnails(report: dict) -> int:
 
 
 def write_review(report: dict, page, *, force: bool = False, inputs=(), title: str | None = None) -> int:
-    """Write the review page of ``report`` to ``page`` and its 3D viewer next to it; the page's size in bytes."""
+    """Write the review page of ``report`` to ``page`` and its 3D viewer next to it (with the GLBs
+    for a ``file:`` page: :mod:`bumpkit.batch.review_viewer`); the page's size in bytes."""
     page = Path(page)
     check_output(page, force=force, inputs=inputs)
-    data = review_html(report, page.resolve().parent, title=title).encode("utf-8")
+    text, glbs = _page(report, page.resolve().parent, title)
+    data = text.encode("utf-8")
     copy_viewer(page.resolve().parent)
+    write_glb_scripts(glbs, page.resolve().parent)
     write_bytes_atomic(page, data, force=force, inputs=inputs)
     return len(data)

@@ -94,3 +94,34 @@ def make_thumbnails(outputs, root) -> dict[str, str]:
             continue
         made[str(out)] = str(target)
     return made
+
+
+def prune_thumbnails(root, outputs) -> int:
+    """Remove the previews under ``root``'s :data:`THUMBNAIL_DIR` whose image is none of ``outputs``
+    (every output of the batch's tasks); how many were removed.
+
+    Only regular files there are removed, and folders left empty by that; links are neither
+    followed nor removed, and a :data:`THUMBNAIL_DIR` that is itself a link is left alone.
+    """
+    folder = Path(root) / THUMBNAIL_DIR
+    if folder.is_symlink() or not folder.is_dir():
+        return 0
+    keep = set()
+    for out in outputs:
+        try:
+            keep.add(os.path.normcase(str(thumbnail_path(out, root))))
+        except ValueError:  # not under the root: it has no preview
+            continue
+    removed = 0
+    for here, dirs, files in os.walk(folder, topdown=False):  # links to folders are listed, not entered
+        for name in files:
+            path = os.path.join(here, name)
+            if os.path.normcase(path) in keep or os.path.islink(path) or not os.path.isfile(path):
+                continue
+            os.unlink(path)
+            removed += 1
+        for name in dirs:
+            sub = os.path.join(here, name)
+            if not os.path.islink(sub) and not os.listdir(sub):
+                os.rmdir(sub)
+    return removed

@@ -25,6 +25,7 @@ from ..batch.report import (
     write_report,
 )
 from ..batch.review import fill_thumbnails, write_review
+from ..batch.thumbnails import prune_thumbnails
 from ..progress import ProgressDisplay
 from .argtypes import int_in
 from .batch_ops import CliOperations
@@ -58,7 +59,8 @@ def register(subparsers) -> None:
                    help="write the per-task JSON report (replaced each run)")
     p.add_argument("--review", metavar="REVIEW.html", type=Path, default=None,
                    help="write the review page of the results (bumpkit review), with image previews made by "
-                        "the workers in OUTPUT_ROOT/.bumpkit-thumbnails (replaced each run)")
+                        "the workers in OUTPUT_ROOT/.bumpkit-thumbnails (replaced each run; those of images no task "
+                        "makes any more removed)")
     p.add_argument("--validate", action="store_true",
                    help="run the Khronos glTF-Validator on every glTF/GLB written and put its verdict in the report")
     p.add_argument("--retries", type=int_in(0, 20), default=2, metavar="N",
@@ -113,6 +115,7 @@ def run_batch(args) -> int:
     if args.review is not None:
         report = report_data(summary, records)
         fill_thumbnails(report)
+        prune_thumbnails(recipe.output_root, [out for task in plan.tasks.values() for out in task.outputs])
         size = write_review(report, args.review, force=True)
         print(f"wrote {args.review} ({size / 1e6:.2f} MB)", file=sys.stderr)
     if status:

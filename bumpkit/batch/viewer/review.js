@@ -35,24 +35,83 @@
 
   // the 3D view: one at a time, its module loaded on the first click
   var dialog = document.getElementById('viewer'), status = document.getElementById('viewer-status');
-  var viewer = null;
+  var offline = location.protocol === 'file:', viewer = null, viewerModule = null;
+  function loadScript(src){
+    return new Promise(function(resolve, reject){
+      var s = document.createElement('script');
+      s.src = src;
+      s.onload = function(){ s.remove(); resolve(); };
+      s.onerror = function(){ s.remove(); reject(new Error('could not load ' + src)); };
+      document.head.appendChild(s);
+    });
+  }
+  // A page opened as a file may not import module files (Chromium) or fetch files (Chromium,
+  // Firefox), but it runs classic scripts: modules.js holds each module's text, and each becomes
+  // a Blob URL with its import specifiers rewritten to the Blob URLs of the modules they name
+  // (resolved by the same map as the import map; the viewer's modules have no cycles).
+  function blobModules(mods){
+    var urls = {}, has = function(o, k){ return Object.prototype.hasOwnProperty.call(o, k); };
+    function resolve(spec, from){
+      if (has(mods.imports, spec) && spec.slice(-1) !== '/') return mods.imports[spec];
+      for (var key in mods.imports) {
+        if (key.slice(-1) === '/' && spec.indexOf(key) === 0) return mods.imports[key] + spec.slice(key.length);
+      }
+      return /^\.\.?\//.test(spec) ? new URL(spec, 'http://viewer/' + from).pathname.slice(1) : null;
+    }
+    function url(path){
+      if (!has(urls, path)) {
+        var text = mods.sources[path].replace(/(\bfrom\s*|\bimport\s*\(?\s*)(['"])([^'"\n]+)\2/g,
+          function(all, keyword, quote, spec){
+            var target = resolve(spec, path);
+            return target !== null && has(mods.sources, target) ? keyword + quote + url(target) + quote : all;
+          });
+        urls[path] = URL.createObjectURL(new Blob([text], {type: 'text/javascript'}));
+      }
+      return urls[path];
+    }
+    return url(mods.entry);
+  }
+  function importViewer(){
+    if (!viewerModule) {
+      viewerModule = offline
+        ? loadScript(dialog.dataset.modules).then(function(){ return import(blobModules(window.bumpkitModules)); })
+        : import(dialog.dataset.entry);
+      viewerModule.catch(function(){ viewerModule = null; });
+    }
+    return viewerModule;
+  }
+  // what the viewer loads: the GLB's URL, or for a file: page its bytes from the script that carries them
+  function glbSource(button){
+    if (!offline) return Promise.resolve(button.dataset.glb);
+    var script = button.dataset.glbScript;
+    if (!script) {
+      return Promise.reject(new Error('the GLB is over ' + dialog.dataset.inlineMib + ' MiB, more than a page '
+        + 'opened as a file carries: serve the folder over HTTP (e.g. "python3 -m http.server" in the folder '
+        + 'above the page and the outputs) and open the page from there'));
+    }
+    return loadScript(script).then(function(){
+      var store = window.bumpkitGlb || {}, b64 = store[script];
+      delete store[script];
+      if (typeof b64 !== 'string') throw new Error(script + ' holds no GLB');
+      var bin = atob(b64), bytes = new Uint8Array(bin.length);
+      for (var i = 0; i < bin.length; i++) bytes[i] = bin.charCodeAt(i);
+      return bytes.buffer;
+    });
+  }
   function openView(button){
     document.getElementById('viewer-name').textContent = button.dataset.name;
     status.textContent = 'loading ' + button.dataset.glb + ' ...';
     dialog.dataset.state = 'loading';
     if (!dialog.open) dialog.showModal();
-    import('./bumpkit-viewer/viewer.js').then(function(m){
+    Promise.all([importViewer(), glbSource(button)]).then(function(loaded){
       if (viewer) viewer.dispose();
-      viewer = m.createViewer(document.getElementById('viewer-canvas'), dialog.querySelector('form'));
-      return viewer.load(button.dataset.glb);
+      viewer = loaded[0].createViewer(document.getElementById('viewer-canvas'), dialog.querySelector('form'));
+      return viewer.load(loaded[1]);
     }).then(function(info){
       status.textContent = info;
       dialog.dataset.state = 'ready';
     }, function(err){
-      status.textContent = (location.protocol === 'file:'
-        ? 'The 3D view needs the page served over HTTP (browsers load modules only from a server): run '
-          + '"python3 -m http.server" in the folder above the page and the outputs, and open the page from it. '
-        : '') + 'Could not show ' + button.dataset.glb + ': ' + err;
+      status.textContent = 'Could not show ' + button.dataset.glb + ': ' + (err && err.message || err);
       dialog.dataset.state = 'error';
     });
   }

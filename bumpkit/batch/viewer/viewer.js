@@ -1,14 +1,46 @@
 // The review page's 3D view of one GLB (bumpkit/batch/review.py): three.js, shipped with bumpkit
-// (three/VERSION.md), loaded from files next to the page. One viewer at a time; it draws only
+// (three/VERSION.md), loaded from files next to the page (or, for a page opened as a file, from
+// Blob URLs of their text: review.js). One viewer at a time; it draws only
 // when something changes (orbit, a toggle), at a fixed size and pixel ratio, without
 // antialiasing or animation, so the same file gives the same pixels.
 import * as THREE from 'three';
 import { GLTFLoader } from 'three/addons/loaders/GLTFLoader.js';
 import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
-import { VertexNormalsHelper } from 'three/addons/helpers/VertexNormalsHelper.js';
-import { VertexTangentsHelper } from 'three/addons/helpers/VertexTangentsHelper.js';
 
 const WIDTH = 480, HEIGHT = 360, FOV = 35;
+// the tangent-frame overlay's colours (sRGB): tangent, bitangent, normal
+export const FRAME_COLOURS = { T: 0xff3030, B: 0x30ff30, N: 0x3060ff };
+
+// One line per vertex for T, B and N, in world space, `size` long. B = w * cross(N, T): glTF 2.0,
+// 3.7.2.1 (meshes, TANGENT): "Bitangent vectors MUST be computed by taking the cross product of
+// the normal and tangent XYZ vectors and multiplying it against the W component", so a flipped w
+// shows as a green line on the other side of the red one.
+function tangentFrames(mesh, size) {
+  const geo = mesh.geometry, pos = geo.attributes.position, nor = geo.attributes.normal;
+  const tan = geo.attributes.tangent, count = pos.count;
+  const points = new Float32Array(count * 18), colours = new Float32Array(count * 18);
+  const world = mesh.matrixWorld, normalMatrix = new THREE.Matrix3().getNormalMatrix(world);
+  const p = new THREE.Vector3(), t = new THREE.Vector3(), b = new THREE.Vector3(), n = new THREE.Vector3();
+  const frame = [[t, new THREE.Color(FRAME_COLOURS.T)], [b, new THREE.Color(FRAME_COLOURS.B)],
+    [n, new THREE.Color(FRAME_COLOURS.N)]];
+  for (let i = 0; i < count; i++) {
+    p.fromBufferAttribute(pos, i).applyMatrix4(world);
+    n.fromBufferAttribute(nor, i).applyMatrix3(normalMatrix).normalize();
+    t.fromBufferAttribute(tan, i).transformDirection(world);  // a direction along the surface
+    b.crossVectors(n, t).multiplyScalar(tan.getW(i) < 0 ? -1 : 1);
+    frame.forEach(([v, colour], k) => {
+      const o = (i * 3 + k) * 6;
+      p.toArray(points, o);
+      points[o + 3] = p.x + v.x * size; points[o + 4] = p.y + v.y * size; points[o + 5] = p.z + v.z * size;
+      colour.toArray(colours, o);
+      colour.toArray(colours, o + 3);
+    });
+  }
+  const lines = new THREE.BufferGeometry();
+  lines.setAttribute('position', new THREE.BufferAttribute(points, 3));
+  lines.setAttribute('color', new THREE.BufferAttribute(colours, 3));
+  return new THREE.LineSegments(lines, new THREE.LineBasicMaterial({ vertexColors: true, toneMapped: false }));
+}
 
 function checkerTexture() {
   // 8 x 8 squares over the unit square, with a red corner square at UV (0, 0) to show orientation
@@ -67,8 +99,10 @@ export function createViewer(container, form) {
   }
   form.addEventListener('change', applyToggles);
 
-  async function load(url) {
-    const gltf = await new GLTFLoader().loadAsync(url);
+  // source: the GLB's URL, or its bytes (an ArrayBuffer)
+  async function load(source) {
+    const loader = new GLTFLoader();
+    const gltf = typeof source === 'string' ? await loader.loadAsync(source) : await loader.parseAsync(source, '');
     root = gltf.scene;
     scene.add(root);
     root.updateMatrixWorld(true);
@@ -87,11 +121,10 @@ export function createViewer(container, form) {
           normalMaps += material.normalMap ? 1 : 0;
         }
       }
-      if (geo.attributes.tangent) {
+      if (geo.attributes.tangent && geo.attributes.normal) {
         withTangents++;
-        helpers.add(new VertexTangentsHelper(obj, radius * 0.03, 0xff3030));
+        helpers.add(tangentFrames(obj, radius * 0.03));
       }
-      if (geo.attributes.normal) helpers.add(new VertexNormalsHelper(obj, radius * 0.03, 0x3060ff));
     });
     const frames = form.elements.frames;
     if (frames) frames.disabled = withTangents === 0;
@@ -113,6 +146,7 @@ export function createViewer(container, form) {
     scene.traverse((obj) => {
       if (obj.geometry) obj.geometry.dispose();
     });
+    for (const lines of helpers.children) lines.material.dispose();
     for (const m of materials) {
       for (const tex of [m.normalMap, m.map]) if (tex) tex.dispose();
       m.material.dispose();
