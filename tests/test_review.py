@@ -3,10 +3,12 @@ escaped, images linked relative to the page and lazy, missing files said, bad re
 
 from __future__ import annotations
 
+import base64
 import fnmatch
 import hashlib
 import json
 import re
+import shutil
 import tomllib
 from html.parser import HTMLParser
 from pathlib import Path
@@ -17,7 +19,8 @@ import pytest
 
 import bumpkit
 from bumpkit.batch.report import task_record
-from bumpkit.batch.review import find_report, load_report, review_html
+from bumpkit.batch import review_viewer
+from bumpkit.batch.review import find_report, load_report, review_html, write_review
 from bumpkit.batch.thumbnails import THUMBNAIL_PX, make_thumbnails, preview_pixels
 from bumpkit.cli import main
 from bumpkit.errors import InputError
@@ -280,3 +283,92 @@ def test_batch_review_makes_previews_and_fills_those_an_earlier_run_left_out(tmp
     preview.unlink()
     assert main(argv) == 0  # nothing runs; the page's preview is made again
     assert preview.is_file()
+
+
+def _two_rocks(tmp_path) -> list[str]:
+    """The argv of a batch, with a report and a review page, making the normal maps of
+    ``in/a/rock.png`` and ``in/b/rock.png`` (one stem, two sources)."""
+    for sub, level in (("a", 2), ("b", 3)):
+        (tmp_path / "in" / sub).mkdir(parents=True)
+        write_image(tmp_path / "in" / sub / "rock.png", np.tile(np.arange(32, dtype=np.uint8) * level, (32, 1)))
+    (tmp_path / "r.toml").write_text('output_root = "out"\n[[step]]\nname = "normals"\nop = "normals"\n'
+                                     'inputs = ["in/*/*.png"]\noutput = "{relstem}_n.png"\n')
+    out = tmp_path / "out"
+    return ["batch", str(tmp_path / "r.toml"), "-j", "1", "--review", str(out / "review.html"),
+            "--report", str(out / "report.json")]
+
+
+def test_two_sources_with_one_stem_are_two_cards_titled_by_the_stem(tmp_path):
+    assert main(_two_rocks(tmp_path)) == 0
+    out = tmp_path / "out"
+    report = json.loads((out / "report.json").read_text())
+    assert sorted((t["asset"], t["asset_path"]) for t in report["tasks"]) == [
+        ("rock", "in/a/rock.png"), ("rock", "in/b/rock.png")]
+    tags = _parse((out / "review.html").read_text())
+    cards = [a for t, a in tags.tags if t == "article"]
+    assert [c["data-name"] for c in cards] == ["rock", "rock"]
+    assert "in/a/rock.png" in cards[0]["data-search"] and "in/b/rock.png" in cards[1]["data-search"]
+    text = "".join(tags.text)
+    assert text.count("rock") >= 2 and "in/a/rock.png" in text and "in/b/rock.png" in text
+    # each card holds its own source's normal map
+    srcs = sorted(a["src"] for t, a in tags.tags if t == "img")
+    assert srcs == [".bumpkit-thumbnails/a/rock_n.png.jpg", ".bumpkit-thumbnails/b/rock_n.png.jpg"]
+    # a format-2 report (no asset_path) still groups by the stem: one card
+    old = [{k: v for k, v in t.items() if k != "asset_path"} for t in report["tasks"]]
+    assert review_html({"format": 2, "tasks": old}, out).count("<article ") == 1
+
+
+def test_batch_review_removes_previews_no_task_makes_and_nothing_else(tmp_path):
+    argv = _two_rocks(tmp_path)
+    assert main(argv) == 0
+    out = tmp_path / "out"
+    thumbs = out / ".bumpkit-thumbnails"
+    kept = thumbs / "a" / "rock_n.png.jpg"
+    gone = thumbs / "b" / "rock_n.png.jpg"
+    assert kept.is_file() and gone.is_file()
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    (elsewhere / "keep.jpg").write_bytes(b"not ours")
+    (thumbs / "link_dir").symlink_to(elsewhere, target_is_directory=True)  # never followed
+    (thumbs / "link.jpg").symlink_to(elsewhere / "keep.jpg")  # a link: left alone
+    (out / "mine.jpg").write_bytes(b"outside the previews")  # not in .bumpkit-thumbnails: left alone
+    shutil.rmtree(tmp_path / "in" / "b")  # the source is gone: its task is no more
+    assert main(argv) == 0
+    assert kept.is_file() and not gone.exists() and not gone.parent.exists()  # its empty folder too
+    assert (elsewhere / "keep.jpg").read_bytes() == b"not ours" and (thumbs / "link.jpg").is_symlink()
+    assert (thumbs / "link_dir").is_symlink() and (out / "mine.jpg").is_file()
+    imgs = [a["src"] for t, a in _parse((out / "review.html").read_text()).tags if t == "img"]
+    assert imgs == [".bumpkit-thumbnails/a/rock_n.png.jpg"]
+
+
+def test_a_file_page_gets_the_modules_and_small_glbs_as_scripts(tmp_path, monkeypatch):
+    """For a page opened as a file: modules.js holds every viewer module's exact text, and a GLB
+    up to the bound is in a script as base64 (decoded: its bytes); a bigger one gets none."""
+    out = tmp_path / "out"
+    out.mkdir()
+    glb = bytes(range(256)) * 40
+    (out / "small.glb").write_bytes(glb)
+    (out / "big.glb").write_bytes(b"\0" * 20_000)
+    recs = [_record("small", [out / "small.glb"]), _record("big", [out / "big.glb"])]
+    report = {"format": 3, "tasks": recs}
+    monkeypatch.setattr(review_viewer, "MAX_INLINE_GLB_BYTES", 4096 * 3)
+    assert write_review(report, out / "review.html") > 0
+    buttons = {a["data-name"]: a for t, a in _parse((out / "review.html").read_text()).tags
+               if t == "button" and "data-glb" in a}
+    assert "data-glb-script" not in buttons["big: big.glb"]  # over the bound: shown over HTTP only
+    script = out / buttons["small: small.glb"]["data-glb-script"]
+    found = re.fullmatch(r'\(window\.bumpkitGlb = window\.bumpkitGlb \|\| \{\}\)\[(".*?")\] = "([A-Za-z0-9+/=]*)";\n',
+                         script.read_text())
+    assert json.loads(found.group(1)) == buttons["small: small.glb"]["data-glb-script"]
+    assert base64.b64decode(found.group(2)) == glb
+    monkeypatch.setattr(review_viewer, "MAX_INLINE_GLB_BYTES", 1024)
+    page = review_html(report, out)
+    assert page.count("data-glb-script=") == 0
+    modules = (out / "bumpkit-viewer" / "modules.js").read_text()
+    data = json.loads(modules[modules.index("{"):modules.rindex("}") + 1])
+    viewer = out / "bumpkit-viewer"
+    files = {p.relative_to(viewer).as_posix() for p in viewer.rglob("*.js")} - {"modules.js"}
+    assert set(data["sources"]) == {f for f in files if not f.startswith("glb/")}
+    for name, text in data["sources"].items():
+        assert text.encode("utf-8") == (viewer / name).read_bytes(), name
+    assert data["entry"] == "viewer.js" and data["imports"]["three"] in data["sources"]

@@ -1,6 +1,6 @@
 """The review page in a real browser: headless Chromium (npm ``@sparticuz/chromium``, driven by
 ``puppeteer-core`` from tools/node/review_browser.mjs; never a system browser), over HTTP as a
-studio intranet or ``python3 -m http.server`` serves it.
+studio intranet or ``python3 -m http.server`` serves it, and opened as a file.
 
 A real batch (``bumpkit batch --review``) makes the outputs and previews, one task of it fails
 and one asset is named ``<img src=x onerror=...>``; a record named ``<script>...</script>`` with a
@@ -9,7 +9,8 @@ no console error and no failed request, every image decoded (naturalWidth > 0), 
 a name ran, the filters and search show exactly the cards they should, Tab reaches the filters
 in order, the 3D view draws the asset (pixels that are not background, each toggle changes
 them, and toggled back they are the same again), the view matches a golden PNG within a
-tolerance, and a 2,000-card page applies a filter in well under a second.
+tolerance, the tangent-frame overlay draws T, B and N in their colours, the page opened as a
+``file:`` works, 3D view included, and a 2,000-card page applies a filter in well under a second.
 """
 
 from __future__ import annotations
@@ -175,6 +176,14 @@ def test_the_3d_view_draws_the_asset_and_its_toggles(seen):
     assert v["again"]["hash"] == v["base"]["hash"]  # toggled back: the same pixels
 
 
+def test_the_tangent_frames_draw_t_b_and_n_in_their_colours(seen):
+    """The overlay draws a line per vertex for T, B (= w * cross(N, T)) and N, each in its colour:
+    turned on, hundreds of pixels of each colour appear that the shaded cow does not have."""
+    base, frames = seen["viewer"]["base"]["colours"], seen["viewer"]["frames"]["colours"]
+    for axis in ("T", "B", "N"):
+        assert base[axis] < 20 and frames[axis] > base[axis] + 200, (axis, base, frames)
+
+
 def test_the_3d_view_matches_its_golden(seen):
     shot = read_image(seen["screenshot"])
     if os.environ.get("BUMPKIT_WRITE_GOLDEN"):
@@ -192,9 +201,16 @@ def test_without_javascript_every_card_table_and_image_is_there(seen):
     assert sorted(plain["images"]) == [128, 256]
 
 
-def test_from_a_file_url_the_page_works_and_the_3d_view_says_what_it_needs(seen):
-    assert seen["file"]["count"] == f"1 of {len(seen['cards'])} shown"
-    assert "needs the page served over HTTP" in seen["file"]["status"]
+def test_from_a_file_url_the_page_and_its_3d_view_work(seen):
+    """Opened as a file (no server: modules and fetch refused), the 3D view imports its modules
+    through Blob URLs and reads the GLB from a script: it draws the same pixels as over HTTP."""
+    local = seen["file"]
+    assert local["problems"] == [] and local["count"] == f"1 of {len(seen['cards'])} shown"
+    assert local["state"] == "ready", local["status"]
+    assert "TANGENT on 1 of 1" in local["status"]
+    assert 0.1 < local["base"]["covered"] < 0.9
+    assert local["base"]["hash"] == seen["viewer"]["base"]["hash"]  # the same asset, drawn the same
+    assert local["frames"]["colours"]["B"] > local["base"]["colours"]["B"] + 200
 
 
 def test_a_2000_card_page_stays_responsive(seen):

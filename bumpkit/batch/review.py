@@ -2,10 +2,12 @@
 
 The page is one HTML file made from the batch report (:mod:`bumpkit.batch.report`), with one
 card per *asset*: the tasks whose chain of ``@STEP`` inputs starts at the same source file
-(Spot's tangents, render, verification and bake are one card). A card shows each task's step,
-status, time and peak memory in a table, the verify verdict with its figures and the failing
-views marked, the glTF validator's counts, warnings and messages, and the image outputs (normal
-map, baked maps, renders, contact sheets) as the small previews the batch made
+(Spot's tangents, render, verification and bake are one card), grouped by that file's path
+relative to the recipe (``a/rock.png`` and ``b/rock.png`` are two cards), titled by its stem.
+A card shows each task's step, status, time and peak memory in a table, the verify verdict
+with its figures and the failing views marked, the glTF validator's counts, warnings and
+messages, and the image outputs (normal map, baked maps, renders, contact sheets) as the small
+previews the batch made
 (:mod:`bumpkit.batch.thumbnails`), lazy-loaded (``loading="lazy"``) and linked to the full files
 relative to the page. A file the report names that is not there any more is a "missing" badge,
 never a broken image. Other outputs (GLB, JSON) are links.
@@ -17,9 +19,8 @@ so the keyboard works; one pass sets ``hidden`` on each card (no DOM built per k
 the cards are reordered only when the sort key changes. A card with a GLB has a "3D view"
 button: three.js, shipped with bumpkit (``bumpkit/batch/viewer/three``, its version and license
 in ``VERSION.md`` and ``LICENSE`` there), is copied next to the page in ``bumpkit-viewer/`` and
-loaded on demand, one view at a time (:file:`viewer/viewer.js`). Browsers load JavaScript
-modules only over HTTP, so the 3D view needs the page served (``python3 -m http.server``);
-everything else works from ``file:``.
+loaded on demand, one view at a time (:file:`viewer/viewer.js`), served over HTTP or opened as
+a ``file:`` (:mod:`bumpkit.batch.review_viewer`: how, and the size bound on a GLB there).
 
 Everything that comes from the report (names, messages, paths) is escaped: a task named
 ``<script>`` is text on the page.

@@ -10,6 +10,7 @@ import sys
 from pathlib import Path
 
 from ..batch.review import find_report, group_by_asset, load_report, write_review
+from ..batch.review_viewer import MAX_INLINE_GLB_BYTES
 
 
 def register(sub) -> None:
@@ -19,8 +20,9 @@ def register(sub) -> None:
         description="Write one HTML page for a batch's results: a card per asset with its tasks' status, "
                     "verify verdict and figures, validator counts, warnings, time, memory and image previews "
                     "(lazy-loaded, linked to the full files relative to the page), filters, sorting and search, "
-                    "and a 3D view of its GLB (three.js, copied next to the page into bumpkit-viewer/; "
-                    "served over HTTP). Works offline; filters and the 3D view need JavaScript, the cards do not.")
+                    "and a 3D view of its GLB (three.js, copied next to the page into bumpkit-viewer/; served "
+                    f"over HTTP or opened as a file, where a GLB over {MAX_INLINE_GLB_BYTES >> 20} MiB needs HTTP). "
+                    "Works offline; filters and the 3D view need JavaScript, the cards do not.")
     r.add_argument("report", type=Path, metavar="DIR|REPORT",
                    help="a batch output folder (its report.json, or the report among its top .json files), "
                         "or the report file")

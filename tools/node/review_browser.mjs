@@ -60,10 +60,14 @@ async function choose(page, name, value) {
   }), name, value);
 }
 
-// pixels of the 3D view's canvas that are not the background, a hash of them, and with
-// png: true the pixels themselves (a PNG data URL of the canvas as drawn, no page compositing)
+// the tangent-frame overlay's colours (bumpkit/batch/viewer/viewer.js FRAME_COLOURS)
+const FRAME_COLOURS = { T: [0xff, 0x30, 0x30], B: [0x30, 0xff, 0x30], N: [0x30, 0x60, 0xff] };
+
+// pixels of the 3D view's canvas that are not the background, a hash of them, how many are
+// (within 24 of 255 a channel) each frame colour, and with png: true the pixels themselves (a
+// PNG data URL of the canvas as drawn, no page compositing)
 async function coverage(page, png = false) {
-  return page.evaluate((png) => {
+  return page.evaluate((png, frameColours) => {
     const src = document.querySelector('#viewer-canvas canvas');
     const c = document.createElement('canvas');
     c.width = src.width; c.height = src.height;
@@ -71,13 +75,17 @@ async function coverage(page, png = false) {
     g.drawImage(src, 0, 0);
     const d = g.getImageData(0, 0, c.width, c.height).data;
     let covered = 0, sum = 0;
+    const colours = Object.fromEntries(Object.keys(frameColours).map((k) => [k, 0]));
     for (let i = 0; i < d.length; i += 4) {
       if (Math.abs(d[i] - 0x33) + Math.abs(d[i + 1] - 0x33) + Math.abs(d[i + 2] - 0x33) > 6) covered++;
       sum = (sum * 31 + d[i] + 7 * d[i + 1] + 13 * d[i + 2]) % 1000000007;
+      for (const [k, [r, g, b]] of Object.entries(frameColours)) {
+        if (Math.max(Math.abs(d[i] - r), Math.abs(d[i + 1] - g), Math.abs(d[i + 2] - b)) <= 24) colours[k]++;
+      }
     }
-    return { covered: covered / (c.width * c.height), hash: sum, width: c.width, height: c.height,
+    return { covered: covered / (c.width * c.height), hash: sum, width: c.width, height: c.height, colours,
       png: png ? c.toDataURL('image/png') : undefined };
-  }, png);
+  }, png, FRAME_COLOURS);
 }
 
 async function toggle(page, name) {
@@ -148,15 +156,21 @@ try {
   out.plain.problems = plain.problems;
   await plain.page.close();
   mark('plain');
-  // from file: the page and its filters work; the 3D view says it needs HTTP
+  // from file: the page, its filters and the 3D view work (modules and the GLB from classic scripts)
   if (config.file) {
     const local = await open(config.file);
     out.file = { count: (await choose(local.page, 'show', 'failed')).count };
     await choose(local.page, 'show', 'all');
     await local.page.click('button.view3d');
-    await local.page.waitForFunction(() => document.getElementById('viewer').dataset.state === 'error',
-      { timeout: 15000 });
+    await local.page.waitForFunction(() => ['ready', 'error'].includes(document.getElementById('viewer').dataset.state),
+      { timeout: 30000 });
+    out.file.state = await local.page.$eval('#viewer', (d) => d.dataset.state);
     out.file.status = await local.page.$eval('#viewer-status', (p) => p.textContent);
+    if (out.file.state === 'ready') {
+      out.file.base = await coverage(local.page);
+      out.file.frames = await toggle(local.page, 'frames');
+    }
+    out.file.problems = local.problems;
     await local.page.close();
     mark('file');
   }
