@@ -135,12 +135,12 @@ def test_json_writer_refuses_or_nulls_non_finite_numbers():
 
 def test_batch_report_and_task_key_write_no_infinity(tmp_path):
     from bumpkit.batch.manifest import task_key
-    from bumpkit.batch.report import write_report
+    from bumpkit.batch.report import REPORT_FORMAT, write_report
     from bumpkit.errors import InputError
 
     write_report(tmp_path / "report.json", {"wall_s": float("inf")}, [{"peak_rss_mib": float("nan")}])
     text = (tmp_path / "report.json").read_text()
-    assert json.loads(text) == {"format": 2, "summary": {"wall_s": None}, "tasks": [{"peak_rss_mib": None}]}
+    assert json.loads(text) == {"format": REPORT_FORMAT, "summary": {"wall_s": None}, "tasks": [{"peak_rss_mib": None}]}
     with pytest.raises(InputError, match="options.size is nan"):
         task_key("normals", {"size": float("nan")}, [])
 
