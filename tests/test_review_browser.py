@@ -134,6 +134,8 @@ def seen(tmp_path_factory):
     assert proc.returncode == 0, proc.stderr[-3000:]
     result = json.loads(proc.stdout.strip().splitlines()[-1])
     print("browser stages (ms from node's start):", result["stages"], "2,000 cards:", result["big"])
+    print("frame colours off/on:", result["viewer"].get("base", {}).get("colours"),
+          result["viewer"].get("frames", {}).get("colours"), "file:", result["file"].get("state"))
     result["screenshot"] = shot
     result["report"] = json.loads((out / "report.json").read_text())
     return result
