@@ -194,12 +194,15 @@ def atomic_output(path: str | os.PathLike, *, force: bool = False,
     remove_stale_temporaries(folder)
     name = f"{_TMP_PREFIX}{_HOST}-{os.getpid()}-{secrets.token_hex(6)}.{out.name}"
     tmp = folder / name
+    created = False
     try:
-        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_CLOEXEC", 0), 0o666)
-    except OSError as exc:
-        raise OutputError(f"{out}: cannot create a file in {folder}: {exc.strerror}") from None
-    os.close(fd)  # 0o666 & ~umask: the permissions a plain open() would give
-    try:
+        # created inside the try: a signal that lands just after the file exists still removes it
+        try:
+            fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_CLOEXEC", 0), 0o666)
+        except OSError as exc:
+            raise OutputError(f"{out}: cannot create a file in {folder}: {exc.strerror}") from None
+        created = True
+        os.close(fd)  # 0o666 & ~umask: the permissions a plain open() would give
         yield tmp
         try:
             if force:
@@ -211,8 +214,9 @@ def atomic_output(path: str | os.PathLike, *, force: bool = False,
         except OSError as exc:
             raise OutputError(f"{out}: cannot write: {exc.strerror}") from None
     except BaseException as exc:
-        with contextlib.suppress(OSError):
-            tmp.unlink()
+        if created or not isinstance(exc, OutputError):  # our name (a random token): nobody else's file
+            with contextlib.suppress(OSError):
+                tmp.unlink()
         if isinstance(exc, OSError) and exc.errno in _WRITE_ERRNOS:  # disk full, quota, I/O error
             raise OutputError(f"{out}: cannot write: {exc.strerror or os.strerror(exc.errno)}") from None
         raise
