@@ -61,6 +61,7 @@ from .texels import sample_offsets
 from ..mesh.geometry import repair_normals, vertex_normals
 from ..mesh.tangents.primitive import primitive_tangents
 from .rays import RayScene
+from .extents import Extent, extent_warnings, robust_box
 from .options import (
     AO_DIAGONAL_SHARE,
     DEFAULTS,
@@ -210,14 +211,20 @@ def _highsource_primitives(high, name: str = "HIGH") -> tuple[list[Primitive], s
     return with_normals, label
 
 
-def default_ray_distance(low_positions: np.ndarray, high_positions: np.ndarray) -> float:
-    """RAY_BOX_FACTOR x the largest difference between the two bounding boxes' corners, and at
-    least RAY_DIAGONAL_SHARE of the low-poly's diagonal."""
-    lo_min, lo_max = low_positions.min(0), low_positions.max(0)
-    hi_min, hi_max = high_positions.min(0), high_positions.max(0)
+def default_ray_distance(low_box: np.ndarray, high_box: np.ndarray) -> float:
+    """RAY_BOX_FACTOR x the largest difference between the two (2, 3) boxes' corners, and at
+    least RAY_DIAGONAL_SHARE of the low-poly's diagonal (the boxes of :func:`robust_box`)."""
+    (lo_min, lo_max), (hi_min, hi_max) = low_box, high_box
     gap = float(max(np.abs(hi_min - lo_min).max(), np.abs(hi_max - lo_max).max()))
     diagonal = float(np.linalg.norm(lo_max - lo_min))
     return max(RAY_BOX_FACTOR * gap, RAY_DIAGONAL_SHARE * diagonal) or 1.0
+
+
+def _group_extent(positions: np.ndarray, triangles: np.ndarray, used) -> Extent:
+    """:func:`robust_box` of one bake group's LOW (its vertices ``used``, its ``triangles``)."""
+    if isinstance(used, slice):
+        return robust_box(positions, triangles)
+    return robust_box(positions[used], np.searchsorted(used, triangles))
 
 
 def _boxes_apart(a: np.ndarray, b: np.ndarray, margin: float) -> bool:
@@ -278,18 +285,18 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
     single = len(match.groups) == 1 and len(match.groups[0].low) == len(lowa.scene.placements)
     totals = {"rays": 0, "traced": 0, "missed": 0, "overlap": 0}
     image = hits = covered = None
-    apart = []
+    apart, warnings = [], []
     whole_high = placed_scene(high, high_prims, high_label)
     n_high = len(whole_high.placements)
-    hp = whole_high.positions
-    hi_diag = float(np.linalg.norm(hp.max(0) - hp.min(0))) or 1.0
+    high_extent = robust_box(whole_high.positions, whole_high.triangles)
+    hi_diag = high_extent.diagonal or 1.0
     ao_distance = float(opts.ao_distance) if opts.ao_distance is not None else AO_DIAGONAL_SHARE * hi_diag
     thickness_distance = float(opts.thickness_distance) if opts.thickness_distance is not None else ao_distance
     curvature_distance = (float(opts.curvature_distance) if opts.curvature_distance is not None
                           else CURVATURE_DIAGONAL_SHARE * hi_diag)
     id_of_placement, id_names = id_parts(high, high_prims, whole_high) if "id" in opts.maps else (None, [])
     sources = colour_sources(high, high_prims, high_label) if "base-color" in opts.maps else None
-    whole_high_bounds = whole_high.bounds
+    whole_high_bounds = high_extent.box.astype(np.float64)
     occluders = (RayScene(whole_high.positions, whole_high.triangles, threads=workers)
                  if opts.ao_include_low and len(match.groups) > 1 and set(opts.maps) & {"ao", "bent-normal"}
                  else None)
@@ -300,8 +307,11 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
         tri = lowa.triangles if mask is None else lowa.triangles[mask]
         used = slice(None) if mask is None and udim is None else np.unique(tri)
         g_front, g_back = overrides.get(group.name, (None, None))
+        low_extent = _group_extent(lowa.positions, tri, used)
+        g_high = high_extent if placed is whole_high else robust_box(placed.positions, placed.triangles)
+        warnings.extend(w for w in extent_warnings(low_extent, g_high) if w not in warnings)
         front = g_front if g_front is not None else opts.ray_front
-        front = float(front) if front is not None else default_ray_distance(lowa.positions[used], placed.positions)
+        front = float(front) if front is not None else default_ray_distance(low_extent.box, g_high.box)
         back = g_back if g_back is not None else opts.ray_back
         back = float(back) if back is not None else front
         directions = None
@@ -313,8 +323,7 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
         g_cage = lowa.cage
         if opts.cage_offset is not None or opts.cage_share is not None:
             p = lowa.positions[used]
-            offset = opts.cage_offset if opts.cage_offset is not None else \
-                opts.cage_share * float(np.linalg.norm(p.max(0) - p.min(0)))
+            offset = opts.cage_offset if opts.cage_offset is not None else opts.cage_share * low_extent.diagonal
             if cage_world is None:
                 cage_world = np.array(lowa.positions, np.float32)
             cage_world[used] = cage_positions(p, lowa.normals[used] if directions is None else directions[used],
@@ -394,7 +403,7 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
                         curvature_distance=curvature_distance if "curvature" in want else None,
                         thickness_distance=thickness_distance if "thickness" in want else None,
                         id_parts=id_names)
-    result.warnings.extend(match.warnings)
+    result.warnings.extend(match.warnings + warnings)
     if cage_world is not None and cage is None:
         result.cage = object_space_cage(low_prims, lowa, cage_world)
     if totals["overlap"]:
