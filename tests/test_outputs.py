@@ -321,3 +321,53 @@ def test_cli_signal_mid_write_exits_cleanly_and_leaves_nothing(tmp_path, sig, st
     assert proc.returncode == status, err
     assert err.strip().splitlines() == [f"bumpkit: {word}"]
     assert list(out_dir.iterdir()) == []
+
+
+def test_an_output_set_is_published_whole_with_the_folders_it_needs(tmp_path):
+    with outputs.OutputSet() as out:
+        out.stage(tmp_path / "a.txt").write_bytes(b"a")
+        out.stage(tmp_path / "new" / "deeper" / "b.txt").write_bytes(b"b")
+        assert sorted(os.listdir(tmp_path))[0].startswith(".bumpkit-")  # nothing published yet
+        assert not (tmp_path / "a.txt").exists()
+    assert (tmp_path / "a.txt").read_bytes() == b"a"
+    assert (tmp_path / "new" / "deeper" / "b.txt").read_bytes() == b"b"
+    assert sorted(os.listdir(tmp_path)) == ["a.txt", "new"]
+
+
+def test_an_output_set_that_cannot_finish_takes_back_what_it_published(tmp_path):
+    """The second target came into existence after the check: the first, already moved, is
+    removed again, and so is the folder made for it."""
+    with pytest.raises(OutputError, match="z.txt: output exists"):
+        with outputs.OutputSet() as out:
+            out.stage(tmp_path / "a" / "first.txt").write_bytes(b"1")
+            out.stage(tmp_path / "z.txt").write_bytes(b"2")
+            (tmp_path / "z.txt").write_bytes(b"someone else's")
+    assert sorted(os.listdir(tmp_path)) == ["z.txt"] and (tmp_path / "z.txt").read_bytes() == b"someone else's"
+
+
+def test_a_forced_output_set_that_fails_puts_back_what_it_replaced(tmp_path):
+    (tmp_path / "a.txt").write_bytes(b"old")
+    with pytest.raises(OutputError, match="is a directory"):
+        with outputs.OutputSet(force=True) as out:
+            out.stage(tmp_path / "a.txt").write_bytes(b"new")
+            out.stage(tmp_path / "z.txt").write_bytes(b"2")
+            (tmp_path / "z.txt").mkdir()
+    assert (tmp_path / "a.txt").read_bytes() == b"old"
+    assert sorted(os.listdir(tmp_path)) == ["a.txt", "z.txt"]
+
+
+def test_an_interrupted_output_set_leaves_nothing(tmp_path):
+    with pytest.raises(KeyboardInterrupt):
+        with outputs.OutputSet() as out:
+            out.stage(tmp_path / "sub" / "a.txt").write_bytes(b"a")
+            raise KeyboardInterrupt
+    assert os.listdir(tmp_path) == []
+
+
+def test_the_staging_folder_of_a_killed_writer_is_removed(tmp_path):
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True)
+    stale = tmp_path / f".bumpkit-{outputs._HOST}-{int(dead.stdout)}-0123456789ab.stage"
+    (stale / "maps").mkdir(parents=True)
+    (stale / "maps" / "normal.png").write_bytes(b"x")
+    write_bytes_atomic(tmp_path / "next.bin", b"1")
+    assert os.listdir(tmp_path) == ["next.bin"]

@@ -7,8 +7,10 @@ conventions) and what the bake saw (rays, misses, overlaps). Optionally the low-
 is written as glTF with the tangents the maps were baked in, the normal map as its
 ``normalTexture`` and AO as its ``occlusionTexture``.
 
-Everything that can be refused is checked before the work; outputs are written
-atomically, so a failure leaves none of them.
+Everything that can be refused is checked before the work; the outputs (maps, glTF, cage,
+bake.json) are written into one :class:`~bumpkit.io.outputs.OutputSet` and published together
+at the end, so a failure or a signal at any point leaves none of them (nor the output folder,
+when the bake would have made it).
 """
 
 from __future__ import annotations
@@ -25,7 +27,7 @@ from ..io.images import encode_png, quantise, write_image
 from ..io.jsontext import json_bytes
 from ..io.mapmeta import KEY, encode_record, png_with_text
 from ..io.meshio import load_mesh
-from ..io.outputs import check_output, write_bytes_atomic
+from ..io.outputs import OutputSet, check_output, write_bytes_atomic
 from ..maps.normal_utils import flip_green
 from ..maps.normalmap import encode_normals
 from ..render.textures import linear_to_srgb
@@ -221,37 +223,39 @@ def bake_files(low_path, high_path, out_dir, options: BakeOptions = DEFAULTS, *,
         raise OutputError(f"map name pattern {name!r}: LOW's charts lie in one tile, there is no <UDIM> to name")
     result = bake_maps(low, high, options, cage=cage, progress=progress, threads=threads)
     images = map_images(result)
-    out_dir.mkdir(parents=True, exist_ok=True)
     written = {}
-    if glb is not None:
-        # the glTF first: it is the output that can still be refused (e.g. invalid attributes)
-
-        # LOW's own file is the template: its materials (the baked maps added to them), scene
-        # and other data stay, as `bumpkit tangents` keeps them
-        prims = list(result.low)
-        normal = occlusion = None
-        if result.normal is not None:  # glTF images are PNG: a float map goes in at 16 bits
-            pixels = images["normal"] if options.bits != 32 else encode_normals(result.normal, 16)
-            if options.convention != DEFAULT_CONVENTION:
-                # glTF 2.0 (3.9.3) defines normalTexture in the OpenGL convention, whatever the files are
-                pixels = flip_green(pixels)
-            normal = png_with_text(encode_png(pixels), {KEY: normal_map_record(result, DEFAULT_CONVENTION)})
-            if options.convention != DEFAULT_CONVENTION:
-                result.notes.append(f"{glb.name}: its normalTexture is the normal map in the OpenGL "
-                                    f"convention, as glTF defines it (the map files are {options.convention})")
-        if result.ao is not None:
-            occlusion = encode_png(images["ao"] if options.bits != 32 else quantise(result.ao, 16))
-        written["glb"] = write_glb(glb, prims, normal_map=normal, occlusion_map=occlusion, force=force,
-                                   inputs=inputs, source=low)
-    if write_cage is not None:
-        written["cage"] = write_glb(write_cage, result.cage, force=force, inputs=inputs, source=low)
-    for name, image in images.items():
-        meta = {KEY: normal_map_record(result)} if name == "normal" else None
-        written[name] = write_image(paths[name], image, force=force, inputs=inputs, metadata=meta)
-    data = report(result, low=str(low_path), high=str(high_path), cage=str(cage_path) if cage_path else None,
-                  files={k: os.fspath(v) for k, v in written.items()})
-    written["report"] = write_bytes_atomic(paths["report"], json_bytes(data, where=str(paths["report"])),
-                                           force=force, inputs=inputs)
+    with OutputSet(force=force, inputs=inputs) as outputs:
+        if glb is not None:
+            # LOW's own file is the template: its materials (the baked maps added to them), scene
+            # and other data stay, as `bumpkit tangents` keeps them
+            prims = list(result.low)
+            normal = occlusion = None
+            if result.normal is not None:  # glTF images are PNG: a float map goes in at 16 bits
+                pixels = images["normal"] if options.bits != 32 else encode_normals(result.normal, 16)
+                if options.convention != DEFAULT_CONVENTION:
+                    # glTF 2.0 (3.9.3) defines normalTexture in the OpenGL convention, whatever the files are
+                    pixels = flip_green(pixels)
+                normal = png_with_text(encode_png(pixels), {KEY: normal_map_record(result, DEFAULT_CONVENTION)})
+                if options.convention != DEFAULT_CONVENTION:
+                    result.notes.append(f"{glb.name}: its normalTexture is the normal map in the OpenGL "
+                                        f"convention, as glTF defines it (the map files are {options.convention})")
+            if result.ao is not None:
+                occlusion = encode_png(images["ao"] if options.bits != 32 else quantise(result.ao, 16))
+            write_glb(outputs.stage(glb), prims, normal_map=normal, occlusion_map=occlusion, force=force,
+                      inputs=inputs, source=low)
+            written["glb"] = glb
+        if write_cage is not None:
+            write_glb(outputs.stage(write_cage), result.cage, force=force, inputs=inputs, source=low)
+            written["cage"] = write_cage
+        for name, image in images.items():
+            meta = {KEY: normal_map_record(result)} if name == "normal" else None
+            write_image(outputs.stage(paths[name]), image, force=force, inputs=inputs, metadata=meta)
+            written[name] = paths[name]
+        data = report(result, low=str(low_path), high=str(high_path), cage=str(cage_path) if cage_path else None,
+                      files={k: os.fspath(v) for k, v in written.items()})
+        write_bytes_atomic(outputs.stage(paths["report"]), json_bytes(data, where=str(paths["report"])),
+                           force=force, inputs=inputs)
+        written["report"] = paths["report"]
     return result, written
 
 
@@ -271,16 +275,17 @@ def _bake_udim(low, high, cage, tiles, out_dir: Path, options: BakeOptions, *, f
             check_output(p, force=force, inputs=inputs)
     results = {t: bake_maps(low, high, options, cage=cage, progress=progress, threads=threads, udim=t)
                for t in tiles}
-    out_dir.mkdir(parents=True, exist_ok=True)
     written = {}
-    for t, result in results.items():
-        for name, image in map_images(result).items():
-            meta = {KEY: normal_map_record(result)} if name == "normal" else None
-            written[f"{name}.{t}"] = write_image(tile_paths[t][name], image, force=force, inputs=inputs,
-                                                 metadata=meta)
-    data = {"udim": tiles, **paths, "name_pattern": (name or DEFAULT_UDIM_NAME) + map_suffix(options.bits),
-            "tiles": {str(t): report(r) for t, r in results.items()},
-            "files": {k: os.fspath(v) for k, v in written.items()}}
-    written["report"] = write_bytes_atomic(report_path, json_bytes(data, where=str(report_path)),
-                                           force=force, inputs=inputs)
+    with OutputSet(force=force, inputs=inputs) as outputs:
+        for t, result in results.items():
+            for name, image in map_images(result).items():
+                meta = {KEY: normal_map_record(result)} if name == "normal" else None
+                write_image(outputs.stage(tile_paths[t][name]), image, force=force, inputs=inputs, metadata=meta)
+                written[f"{name}.{t}"] = tile_paths[t][name]
+        data = {"udim": tiles, **paths, "name_pattern": (name or DEFAULT_UDIM_NAME) + map_suffix(options.bits),
+                "tiles": {str(t): report(r) for t, r in results.items()},
+                "files": {k: os.fspath(v) for k, v in written.items()}}
+        write_bytes_atomic(outputs.stage(report_path), json_bytes(data, where=str(report_path)),
+                           force=force, inputs=inputs)
+        written["report"] = report_path
     return results, written

@@ -29,6 +29,7 @@ import hashlib
 import os
 import re
 import secrets
+import shutil
 import socket
 import time
 from pathlib import Path
@@ -120,12 +121,16 @@ def remove_stale_temporaries(folder: str | os.PathLike, *, now: float | None = N
             continue
         try:
             st = entry.stat(follow_symlinks=False)
-            if not entry.is_file(follow_symlinks=False):
+            folder = entry.is_dir(follow_symlinks=False)  # an OutputSet's staging folder
+            if not (entry.is_file(follow_symlinks=False) or folder):
                 continue
             dead = m.group(1) == _HOST and int(m.group(2)) != os.getpid() \
                 and not _pid_alive(int(m.group(2)))
             if dead or now - st.st_mtime > STALE_AGE_S:
-                os.unlink(entry.path)
+                if folder:
+                    shutil.rmtree(entry.path)
+                else:
+                    os.unlink(entry.path)
                 removed.append(Path(entry.path))
         except OSError:
             continue
@@ -192,8 +197,7 @@ def atomic_output(path: str | os.PathLike, *, force: bool = False,
     out = check_output(path, force=force, inputs=inputs)
     folder = _parent(out)
     remove_stale_temporaries(folder)
-    name = f"{_TMP_PREFIX}{_HOST}-{os.getpid()}-{secrets.token_hex(6)}.{out.name}"
-    tmp = folder / name
+    tmp = folder / _temporary_name(out.name)
     try:
         fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_CLOEXEC", 0), 0o666)
     except OSError as exc:
@@ -223,21 +227,142 @@ def write_files_atomic(files, *, force: bool = False,
     """Write several files that belong together (a .gltf, its .bin and images) or none.
 
     ``files`` maps each path to its bytes (or a list of byte chunks). Every target is
-    checked (see :func:`check_output`) before anything is written; each is written to a
-    temporary file beside it, and only when all are complete are they moved into place,
-    so a failure leaves no partial set.
+    checked (see :func:`check_output`) before anything is written; all are written into
+    an :class:`OutputSet` and published together, so a failure leaves no partial set.
     """
     paths = [Path(p) for p in files]
     if len({p.resolve() for p in paths}) != len(paths):
         raise OutputError(f"{paths[0]}: two of the files to write have the same name")
     for path in paths:
         check_output(path, force=force, inputs=inputs)
-    with contextlib.ExitStack() as stack:
+    with OutputSet(force=force, inputs=inputs) as outputs:
         for path, data in zip(paths, files.values()):
-            tmp = stack.enter_context(atomic_output(path, force=force, inputs=inputs))
-            with open(tmp, "wb") as fh:
+            with open(outputs.stage(path), "wb") as fh:
                 fh.writelines([data] if isinstance(data, (bytes, bytearray, memoryview)) else data)
     return paths
+
+
+def _temporary_name(suffix: str) -> str:
+    return f"{_TMP_PREFIX}{_HOST}-{os.getpid()}-{secrets.token_hex(6)}.{suffix}"
+
+
+def _existing_folder(path: Path) -> Path:
+    """The nearest folder above ``path`` that exists."""
+    folder = _parent(path)
+    while not folder.is_dir():
+        if folder == _parent(folder):
+            break
+        folder = _parent(folder)
+    return folder
+
+
+class OutputSet:
+    """Files that belong together (a bake's maps, its GLB and bake.json), published together
+    at the end or not at all.
+
+    :meth:`stage` gives the path a writer writes a target to: the target's path inside a staging
+    folder (``.bumpkit-HOST-PID-RANDOM.stage``) made in the nearest existing folder above it,
+    so the writer's own atomic write (and a .gltf's .bin and images, named after it) lands there.
+    Leaving the ``with`` block normally publishes every file in the staging folders: folders
+    that do not exist yet are made, then each file is moved to its place exclusively (replacing
+    only with ``force``). When one move fails, or the block is left by an exception (Ctrl-C,
+    SIGTERM), nothing stays published: files already moved are removed again (a file replaced
+    under ``force`` is put back), the folders made are removed, and so are the staging folders.
+    A writer killed outright leaves its staging folder, which :func:`remove_stale_temporaries`
+    removes as it removes temporary files.
+    """
+
+    def __init__(self, *, force: bool = False, inputs: Iterable[str | os.PathLike] = ()):
+        self.force = force
+        self.inputs = list(inputs)
+        self._stages: dict[Path, Path] = {}  # existing folder -> its staging folder
+
+    def __enter__(self) -> "OutputSet":
+        return self
+
+    def stage(self, target: str | os.PathLike) -> Path:
+        """The path to write ``target`` to (checked as :func:`check_output` checks, where its
+        folder exists); its folders inside the staging folder are made."""
+        target = Path(target)
+        if _parent(target).is_dir():
+            check_output(target, force=self.force, inputs=self.inputs)
+        else:
+            for src in self.inputs:
+                if target.resolve() == Path(src).resolve():
+                    raise OutputError(f"{target}: output would overwrite the input; choose another name with -o")
+        base = _existing_folder(target)
+        staging = self._stages.get(base)
+        if staging is None:
+            remove_stale_temporaries(base)
+            staging = base / _temporary_name("stage")
+            try:
+                staging.mkdir(mode=0o700)
+            except OSError as exc:
+                raise OutputError(f"{target}: cannot create a folder in {base}: {exc.strerror}") from None
+            self._stages[base] = staging
+        path = staging / os.path.relpath(target, base)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        return path
+
+    def __exit__(self, kind, exc, tb) -> None:
+        try:
+            if exc is None:
+                self._publish()
+        finally:
+            for staging in self._stages.values():
+                shutil.rmtree(staging, ignore_errors=True)
+        if isinstance(exc, OSError) and exc.errno in _WRITE_ERRNOS:  # disk full, quota, I/O error
+            raise OutputError(f"{exc.filename or 'output'}: cannot write: "
+                              f"{exc.strerror or os.strerror(exc.errno)}") from None
+
+    def _publish(self) -> None:
+        published: list[tuple[Path, Path | None]] = []  # (target, what it replaced, kept aside)
+        made: list[Path] = []
+        try:
+            for base, staging in self._stages.items():
+                for staged in sorted(p for p in staging.rglob("*") if p.is_file() and not p.is_symlink()):
+                    target = base / staged.relative_to(staging)
+                    for folder in reversed(target.relative_to(base).parents[:-1]):
+                        if not (base / folder).is_dir():
+                            (base / folder).mkdir()
+                            made.append(base / folder)
+                    published.append((target, self._move(staged, target)))
+        except BaseException as exc:
+            for target, kept in reversed(published):
+                with contextlib.suppress(OSError):
+                    if kept is not None:
+                        os.replace(kept, target)
+                    else:
+                        os.unlink(target)
+            for folder in reversed(made):
+                with contextlib.suppress(OSError):
+                    folder.rmdir()
+            if isinstance(exc, FileExistsError):
+                raise OutputError(f"{exc.filename}: output exists", option="force", advice="to overwrite") from None
+            if isinstance(exc, OSError) and not isinstance(exc, OutputError):
+                raise OutputError(f"{exc.filename}: cannot write: {exc.strerror}") from None
+            raise
+        for _, kept in published:
+            if kept is not None:
+                with contextlib.suppress(OSError):
+                    os.unlink(kept)
+
+    def _move(self, staged: Path, target: Path) -> Path | None:
+        """Move ``staged`` to ``target``; with ``force``, what was there is kept aside (returned)."""
+        if not self.force:
+            _publish_exclusive(staged, target)
+            return None
+        if target.is_dir() and not target.is_symlink():
+            raise OutputError(f"{target}: output is a directory")
+        kept = None
+        if os.path.lexists(target):
+            kept = _parent(target) / _temporary_name("old." + target.name)
+            try:
+                os.link(target, kept, follow_symlinks=False)
+            except OSError:
+                kept = None  # no hard links here: the replaced file cannot be put back
+        os.replace(staged, target)
+        return kept
 
 
 def write_bytes_atomic(path: str | os.PathLike, data: bytes, *, force: bool = False,
