@@ -2,15 +2,22 @@
 
 import io
 import json
+import sys
+import time
+from pathlib import Path
 
 import numpy as np
 import pytest
 import pygltflib
 from PIL import Image
 
+from bumpkit.bake.highpoly import BakeOptions, bake_maps
 from bumpkit.io import images as images_module
 from bumpkit.io.gltf_write import gltf_bytes
 from bumpkit.io.meshio import load_mesh
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tools"))
+from bench_raster import piled_low, plane  # noqa: E402
 
 
 def _shared_texture_obj(folder, k=60, size=64):
@@ -219,3 +226,20 @@ def test_render_and_verify_refuse_a_scene_past_max_triangles(tmp_path, capsys, c
     err = [line for line in capsys.readouterr().err.strip().splitlines() if "error" in line]
     assert len(err) == 1 and f"places {total} triangles" in err[0] and f"use --max-triangles {total}" in err[0], err
     assert not (tmp_path / "out.png").exists()
+
+
+def test_triangles_piled_in_one_texel_cost_the_texel_not_every_band():
+    """200,000 LOW triangles inside one texel, 1024 x 1024 at 64 samples: before, every band of
+    16 rows tested every triangle for every sample (64 bands x 64 x 2e5 = 8e8 box tests, about
+    7 s per 256 rows here, 35 s in all); binned by band, a band tests its own triangles only.
+    Timed between the first and the last progress report (the C bands only, not the Python
+    preparation, which is linear in the triangles)."""
+    size, stamps = 1024, []
+    opts = BakeOptions(maps=("normal",), size=size, samples=64, ray_front=0.1, ray_back=0.1, padding=0,
+                       tangents="lengyel")
+    r = bake_maps(piled_low(200_000, size), plane(), opts, progress=lambda done, total: stamps.append(time.monotonic()))
+    assert len(stamps) == size // 256
+    assert stamps[-1] - stamps[0] < 5.0, stamps
+    texel = (size - 1 - size // 2, size // 2)  # row 0 at v = 1
+    assert np.flatnonzero(r.baked.reshape(-1)).tolist() == [texel[0] * size + texel[1]]
+    np.testing.assert_allclose(r.normal[texel], [0, 0, 1], atol=1e-6)

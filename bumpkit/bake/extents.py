@@ -28,7 +28,7 @@ BULK_SHARE = 1e-3
 #: how far past the bulk's box (in its diagonals) geometry still counts as the mesh's own
 REGION_GROWTH = 1.0
 #: the bulk is found from at most this many triangles (an even stride through the rest)
-MAX_BULK_TRIANGLES = 1 << 20
+MAX_BULK_TRIANGLES = 1 << 16
 #: warn when the two meshes' extents differ by more than this factor
 EXTENT_RATIO_WARNING = 100.0
 

@@ -46,6 +46,7 @@ typedef struct {
     const int64_t *low_tri;       /* (m, 3) */
     const float *face_normal;     /* (m, 3) */
     const raster_tri *raster;     /* (m,) the low-poly's UV triangles */
+    raster_bins bins;             /* the triangles of each task's band of rows */
     const double *offsets;        /* (passes, 2) sub-texel sample positions */
     const float *high_normal;     /* (nh, 3) unit */
     const float *high_pos;        /* (nh, 3) */
@@ -364,7 +365,8 @@ static int trace_task(void *ctx, int64_t task, int worker)
     int64_t samples = 0, missed = 0, overlapping = 0, traced = 0;
     memset(W->interior, 0, (size_t)band * sizeof(int32_t));
     for (int64_t s = 0; s < A->passes; s++)
-        raster_rows(A->raster, A->m, row0, row1, w, A->offsets[2 * s], A->offsets[2 * s + 1],
+        raster_rows(A->raster, A->bins.ids + A->bins.start[task], A->bins.start[task + 1] - A->bins.start[task],
+                    row0, row1, w, A->offsets[2 * s], A->offsets[2 * s + 1],
                     W->triangle + s * band, W->bary + 3 * s * band, s == 0 ? W->interior : NULL,
                     BK_RASTER_INTERIOR_EPS);
     for (int64_t i = 0; i < band; i++)
@@ -639,8 +641,17 @@ static PyObject *py_bake_trace(PyObject *self, PyObject *args, PyObject *kwargs)
         if (A.high_tri[i] < 0 || A.high_tri[i] >= nh)
             rc = BK_OUT_OF_RANGE;
     A.raster = T;
+    int64_t *edges = rc == 0 ? malloc((size_t)(n_tasks + 1) * sizeof(int64_t)) : NULL;
+    if (rc == 0 && edges == NULL)
+        rc = BK_NO_MEMORY;
+    for (int64_t t = 0; rc == 0 && t <= n_tasks; t++)
+        edges[t] = t < n_tasks ? r0 + t * A.band_rows : r1;
+    if (rc == 0)
+        rc = raster_bin(T, m, edges, n_tasks, &A.bins);
+    free(edges);
     if (rc == 0 && n_tasks > 0)
         bk_parallel_for(n_tasks, workers, trace_task, &A);
+    raster_bins_free(&A.bins);
     for (int64_t t = 0; rc == 0 && t < n_tasks; t++) {
         samples += A.counts[4 * t];
         missed += A.counts[4 * t + 1];

@@ -7,6 +7,8 @@
 #include "texels.h"
 
 #include <math.h>
+#include <stdlib.h>
+#include <string.h>
 
 #define RASTER_BANDS 64 /* row bands of uv_raster, one task each (at most) */
 
@@ -62,14 +64,77 @@ int64_t raster_prepare(const double *uv, const int64_t *tris, int64_t n, int64_t
     return 0;
 }
 
-int64_t raster_rows(const raster_tri *T, int64_t m, int64_t row0, int64_t row1, int64_t w, double ox,
-                    double oy, int32_t *triangle, float *bary, int32_t *count, double count_eps)
+/* the first band whose rows end after row (edges ascending) */
+static int64_t band_of(const int64_t *edges, int64_t n, int64_t row)
+{
+    int64_t lo = 0, hi = n - 1;
+    while (lo < hi) {
+        int64_t mid = lo + (hi - lo) / 2;
+        if (edges[mid + 1] > row)
+            hi = mid;
+        else
+            lo = mid + 1;
+    }
+    return lo;
+}
+
+/* the bands triangle R reaches into: [*b0, *b1], or 0 when none */
+static int tri_bands(const raster_tri *R, const int64_t *edges, int64_t n, int64_t *b0, int64_t *b1)
+{
+    if (n < 1 || R->c0 > R->c1 || R->r1 < edges[0] || R->r0 >= edges[n])
+        return 0;
+    *b0 = band_of(edges, n, R->r0 > edges[0] ? R->r0 : edges[0]);
+    *b1 = band_of(edges, n, R->r1 < edges[n] - 1 ? R->r1 : edges[n] - 1);
+    return 1;
+}
+
+int64_t raster_bin(const raster_tri *T, int64_t m, const int64_t *edges, int64_t n, raster_bins *B)
+{
+    B->n = n;
+    B->ids = NULL;
+    B->start = calloc((size_t)(n > 0 ? n : 0) + 1, sizeof(int64_t));
+    if (B->start == NULL)
+        return BK_NO_MEMORY;
+    int64_t b0, b1;
+    for (int64_t k = 0; k < m; k++) /* counts, then their prefix sums: a counting sort by band */
+        if (tri_bands(&T[k], edges, n, &b0, &b1))
+            for (int64_t b = b0; b <= b1; b++)
+                B->start[b + 1]++;
+    for (int64_t b = 0; b < n; b++)
+        B->start[b + 1] += B->start[b];
+    B->ids = malloc((size_t)(B->start[n] > 0 ? B->start[n] : 1) * sizeof(int32_t));
+    int64_t *fill = malloc((size_t)(n > 0 ? n : 1) * sizeof(int64_t));
+    if (B->ids == NULL || fill == NULL) {
+        free(fill);
+        raster_bins_free(B);
+        return BK_NO_MEMORY;
+    }
+    memcpy(fill, B->start, (size_t)n * sizeof(int64_t));
+    for (int64_t k = 0; k < m; k++) /* ascending k: each band's list stays in triangle order */
+        if (tri_bands(&T[k], edges, n, &b0, &b1))
+            for (int64_t b = b0; b <= b1; b++)
+                B->ids[fill[b]++] = (int32_t)k;
+    free(fill);
+    return 0;
+}
+
+void raster_bins_free(raster_bins *B)
+{
+    free(B->start);
+    free(B->ids);
+    B->start = NULL;
+    B->ids = NULL;
+}
+
+int64_t raster_rows(const raster_tri *T, const int32_t *ids, int64_t n_ids, int64_t row0, int64_t row1, int64_t w,
+                    double ox, double oy, int32_t *triangle, float *bary, int32_t *count, double count_eps)
 {
     const double eps = BK_RASTER_EDGE_EPS;
     int64_t covered = 0;
     for (int64_t i = 0; triangle != NULL && i < (row1 - row0) * w; i++)
         triangle[i] = -1;
-    for (int64_t k = 0; k < m; k++) {
+    for (int64_t j = 0; j < n_ids; j++) {
+        const int64_t k = ids != NULL ? ids[j] : j;
         const raster_tri *R = &T[k];
         if (R->c0 > R->c1 || R->r1 < row0 || R->r0 >= row1)
             continue;
@@ -100,6 +165,7 @@ int64_t raster_rows(const raster_tri *T, int64_t m, int64_t row0, int64_t row1, 
 
 typedef struct {
     const raster_tri *tri;
+    const raster_bins *bins;
     int64_t m, h, w, n_bands;
     double ox, oy, count_eps;
     int32_t *triangle;
@@ -113,7 +179,9 @@ static int raster_band(void *ctx, int64_t band, int worker)
     (void)worker;
     const raster_args *A = (const raster_args *)ctx;
     const int64_t row0 = A->h * band / A->n_bands, row1 = A->h * (band + 1) / A->n_bands, off = row0 * A->w;
-    A->covered[band] = raster_rows(A->tri, A->m, row0, row1, A->w, A->ox, A->oy,
+    const raster_bins *B = A->bins;
+    A->covered[band] = raster_rows(A->tri, B->ids + B->start[band], B->start[band + 1] - B->start[band], row0, row1,
+                                   A->w, A->ox, A->oy,
                                    A->triangle ? A->triangle + off : NULL, A->bary ? A->bary + 3 * off : NULL,
                                    A->count ? A->count + off : NULL, A->count_eps);
     return 0;
@@ -168,7 +236,8 @@ static PyObject *py_uv_raster(PyObject *self, PyObject *args, PyObject *kwargs)
     A.ox = ox;
     A.oy = oy;
     A.count_eps = count_eps;
-    int64_t rc = 0, covered = 0;
+    int64_t rc = 0, covered = 0, edges[RASTER_BANDS + 1];
+    raster_bins bins = {0};
     Py_BEGIN_ALLOW_THREADS
     raster_tri *T = malloc((size_t)(m > 0 ? m : 1) * sizeof(raster_tri));
     A.covered = calloc(RASTER_BANDS, sizeof(int64_t));
@@ -176,14 +245,20 @@ static PyObject *py_uv_raster(PyObject *self, PyObject *args, PyObject *kwargs)
         rc = BK_NO_MEMORY;
     if (rc == 0)
         rc = raster_prepare(uv, tris, n, m, h, w, flip, ox, ox, oy, oy, T);
+    A.n_bands = h < RASTER_BANDS ? h : RASTER_BANDS;
+    for (int64_t b = 0; b <= A.n_bands; b++)
+        edges[b] = h * b / (A.n_bands > 0 ? A.n_bands : 1);
+    if (rc == 0)
+        rc = raster_bin(T, m, edges, A.n_bands, &bins);
     if (rc == 0) {
         A.tri = T;
-        A.n_bands = h < RASTER_BANDS ? h : RASTER_BANDS;
+        A.bins = &bins;
         if (A.n_bands > 0 && w > 0)
             bk_parallel_for(A.n_bands, threads > 0 ? threads : bk_workers(A.n_bands), raster_band, &A);
     }
     for (int64_t b = 0; rc == 0 && b < A.n_bands; b++)
         covered += A.covered[b];
+    raster_bins_free(&bins);
     free(T);
     free(A.covered);
     Py_END_ALLOW_THREADS

@@ -27,12 +27,28 @@ typedef struct {
 int64_t raster_prepare(const double *uv, const int64_t *tris, int64_t n, int64_t m, int64_t h, int64_t w,
                        int flip, double ox_lo, double ox_hi, double oy_lo, double oy_hi, raster_tri *T);
 
+/* The triangles of each band of rows: band b is rows [edges[b], edges[b + 1]), n bands
+ * (edges ascending, n + 1 of them); its triangles, those whose texel box reaches into it,
+ * are ids[start[b] .. start[b + 1]) in ascending order. Rasterising a band then tests its
+ * own triangles only: the cost is the triangles' boxes (each box row once per pass), not
+ * triangles x bands. */
+typedef struct {
+    int64_t n;
+    int64_t *start; /* (n + 1,) */
+    int32_t *ids;   /* (start[n],) */
+} raster_bins;
+
+/* Fills B (raster_bins_free releases it); returns 0 or BK_NO_MEMORY. */
+int64_t raster_bin(const raster_tri *T, int64_t m, const int64_t *edges, int64_t n, raster_bins *B);
+void raster_bins_free(raster_bins *B);
+
 /* Rows [row0, row1) of one sample pass (offset ox, oy), into arrays indexed
- * (row - row0) * w + col. Where triangle is not NULL: the lowest-numbered triangle each
- * texel's sample lies in (-1: none), its weights into bary (3 per texel), and the return
- * value counts the texels covered. Where count is not NULL: each triangle whose weights
- * all exceed count_eps (>= -RASTER_EDGE_EPS) there adds 1 (count is not cleared first). */
-int64_t raster_rows(const raster_tri *T, int64_t m, int64_t row0, int64_t row1, int64_t w, double ox,
-                    double oy, int32_t *triangle, float *bary, int32_t *count, double count_eps);
+ * (row - row0) * w + col, testing the n_ids triangles ids (ascending; NULL: 0 .. n_ids - 1).
+ * Where triangle is not NULL: the lowest-numbered triangle each texel's sample lies in
+ * (-1: none), its weights into bary (3 per texel), and the return value counts the texels
+ * covered. Where count is not NULL: each triangle whose weights all exceed count_eps
+ * (>= -RASTER_EDGE_EPS) there adds 1 (count is not cleared first). */
+int64_t raster_rows(const raster_tri *T, const int32_t *ids, int64_t n_ids, int64_t row0, int64_t row1, int64_t w,
+                    double ox, double oy, int32_t *triangle, float *bary, int32_t *count, double count_eps);
 
 #endif
