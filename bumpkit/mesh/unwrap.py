@@ -20,6 +20,7 @@ import numpy as np
 
 from ..conventions import internal_uv_to_gltf
 from ..errors import InputError
+from .forked import ChildFailed, run_forked
 from .geometry import position_groups
 from .model import ExtraAttribute, Primitive
 from .uvraster import rasterize_coverage
@@ -78,10 +79,44 @@ def xatlas_positions(positions: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(pos, dtype=np.float32)
 
 
-def _atlas_uvs(primitive: Primitive, resolution: int, padding: int):
-    """Run xatlas on the position-welded mesh; returns (vertex map, triangles, uvs, info)."""
+def _xatlas_atlas(positions: np.ndarray, triangles: np.ndarray, resolution: int, padding: int):
+    """xatlas's atlas of a welded mesh, as plain arrays (it runs in a child process,
+    :func:`run_forked`): (overlapping texels, width, height, atlas count, triangles, uvs,
+    each chart's faces).
+
+    xatlas's charts can fold over themselves along their boundary (seen on the cow fixture at
+    its default max_cost of 2): checked by rasterising and, if any texel is covered twice,
+    retried with cheaper (smaller, flatter) charts; the best try is kept.
+    """
     import xatlas
 
+    best = None
+    for max_cost in MAX_COST_STEPS:
+        atlas = xatlas.Atlas()
+        atlas.add_mesh(positions, triangles)
+        chart_options = xatlas.ChartOptions()
+        chart_options.max_cost = max_cost
+        pack_options = xatlas.PackOptions()
+        pack_options.resolution = resolution
+        pack_options.padding = padding
+        pack_options.bilinear = True
+        atlas.generate(chart_options, pack_options)
+        if atlas.atlas_count > 1:
+            return 0, 0, 0, int(atlas.atlas_count), None, None, []
+        _vmap, xa_tri, xa_uv = atlas[0]
+        overlap = int((rasterize_coverage(xa_uv, xa_tri, atlas.width, atlas.height) > 1).sum())
+        if best is None or overlap < best[0]:
+            charts = [np.asarray(atlas.get_mesh_chart(0, c).faces, dtype=np.int64)
+                      for c in range(atlas.get_mesh_chart_count(0))]
+            best = (overlap, int(atlas.width), int(atlas.height), 1, xa_tri, xa_uv, charts)
+        if overlap == 0:
+            break
+    return best
+
+
+def _atlas_uvs(primitive: Primitive, resolution: int, padding: int):
+    """Run xatlas on the position-welded mesh (in a child process a signal can end, so Ctrl-C
+    works during a long unwrap); returns (vertex map, triangles, uvs, info)."""
     p = primitive
     if p.n_triangles == 0:
         raise InputError(f"{p.name or 'mesh'}: cannot unwrap a mesh without triangles")
@@ -98,30 +133,13 @@ def _atlas_uvs(primitive: Primitive, resolution: int, padding: int):
     welded_pos = xatlas_positions(p.positions[first])
     welded_tri = np.ascontiguousarray(group[p.triangles], dtype=np.uint32)
 
-    # xatlas's charts can fold over themselves along their boundary (seen on the
-    # cow fixture at its default max_cost of 2): check by rasterising and, if any
-    # texel is covered twice, retry with cheaper (smaller, flatter) charts
-    best = None
-    for max_cost in MAX_COST_STEPS:
-        atlas = xatlas.Atlas()
-        atlas.add_mesh(welded_pos, welded_tri)
-        chart_options = xatlas.ChartOptions()
-        chart_options.max_cost = max_cost
-        pack_options = xatlas.PackOptions()
-        pack_options.resolution = int(resolution)
-        pack_options.padding = int(padding)
-        pack_options.bilinear = True
-        atlas.generate(chart_options, pack_options)
-        if atlas.atlas_count > 1:
-            raise InputError(f"{p.name or 'mesh'}: xatlas needed {atlas.atlas_count} atlases; "
-                             "raise the resolution")
-        _vmap, xa_tri, xa_uv = atlas[0]
-        overlap = int((rasterize_coverage(xa_uv, xa_tri, atlas.width, atlas.height) > 1).sum())
-        if best is None or overlap < best[0]:
-            best = (overlap, atlas, xa_tri, xa_uv)
-        if overlap == 0:
-            break
-    overlap, atlas, xa_tri, xa_uv = best
+    try:
+        overlap, width, height, atlas_count, xa_tri, xa_uv, charts = run_forked(
+            _xatlas_atlas, welded_pos, welded_tri, int(resolution), int(padding))
+    except ChildFailed as exc:
+        raise InputError(f"{p.name or 'mesh'}: xatlas failed: {exc}") from None
+    if atlas_count > 1:
+        raise InputError(f"{p.name or 'mesh'}: xatlas needed {atlas_count} atlases; raise the resolution")
     xa_tri = xa_tri.astype(np.int64)
     if xa_tri.shape != p.triangles.shape:
         raise InputError(f"{p.name or 'mesh'}: xatlas changed the triangle count "
@@ -138,10 +156,9 @@ def _atlas_uvs(primitive: Primitive, resolution: int, padding: int):
     np.nan_to_num(uvs, copy=False, nan=0.0, posinf=1.0, neginf=0.0)
     np.clip(uvs, 0.0, 1.0, out=uvs)
     chart = np.full(p.n_triangles, -1, dtype=np.int32)
-    for c in range(atlas.get_mesh_chart_count(0)):
-        chart[np.asarray(atlas.get_mesh_chart(0, c).faces, dtype=np.int64)] = c
-    info = AtlasInfo(int(atlas.width), int(atlas.height), int(atlas.get_mesh_chart_count(0)), chart,
-                     overlapping_texels=overlap)
+    for c, faces in enumerate(charts):
+        chart[faces] = c
+    info = AtlasInfo(width, height, len(charts), chart, overlapping_texels=overlap)
     triangles = corner_index.reshape(-1, 3).astype(np.int32)
     return source_vertex, triangles, uvs, info
 
