@@ -23,6 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import InputError
+
 #: the share of the area (per axis and side) the bulk may leave out
 BULK_SHARE = 1e-3
 #: how far past the bulk's box (in its diagonals) geometry still counts as the mesh's own
@@ -31,6 +33,8 @@ REGION_GROWTH = 1.0
 MAX_BULK_TRIANGLES = 1 << 16
 #: warn when the two meshes' extents differ by more than this factor
 EXTENT_RATIO_WARNING = 100.0
+#: the longest distance a bake traces (float32 rays, with room for origin + distance)
+MAX_DISTANCE = float(np.finfo(np.float32).max) / 4
 
 
 @dataclass(frozen=True)
@@ -44,7 +48,21 @@ class Extent:
 
     @property
     def diagonal(self) -> float:
-        return float(np.linalg.norm(self.box[1] - self.box[0]))
+        """The box's diagonal: in float32 as the positions (the defaults stay what they were),
+        in float64 where float32 overflows (a box spanning -3e38 .. 3e38)."""
+        with np.errstate(over="ignore", invalid="ignore"):
+            d = float(np.linalg.norm(self.box[1] - self.box[0]))
+        return d if np.isfinite(d) else float(np.linalg.norm(np.asarray(self.box[1], np.float64) - self.box[0]))
+
+
+def check_distances(**distances: float) -> None:
+    """Refuse a distance the C kernels cannot trace (they take float32): a default made from
+    extents past float32's range, named with its value."""
+    for name, value in distances.items():
+        if value is not None and not (np.isfinite(value) and 0 < value <= MAX_DISTANCE):
+            raise InputError(f"bake {name} {value:.4g}: the meshes' extents give a distance past what float32 "
+                             f"rays can trace ({MAX_DISTANCE:.3g}); give the distance, or check the meshes' "
+                             "coordinates")
 
 
 def _bulk_region(p: np.ndarray, triangles: np.ndarray) -> np.ndarray | None:

@@ -61,7 +61,7 @@ from .texels import sample_offsets
 from ..mesh.geometry import repair_normals, vertex_normals
 from ..mesh.tangents.primitive import primitive_tangents
 from .rays import RayScene
-from .extents import Extent, extent_warnings, robust_box
+from .extents import Extent, check_distances, extent_warnings, robust_box
 from .options import (
     AO_DIAGONAL_SHARE,
     DEFAULTS,
@@ -215,8 +215,9 @@ def default_ray_distance(low_box: np.ndarray, high_box: np.ndarray) -> float:
     """RAY_BOX_FACTOR x the largest difference between the two (2, 3) boxes' corners, and at
     least RAY_DIAGONAL_SHARE of the low-poly's diagonal (the boxes of :func:`robust_box`)."""
     (lo_min, lo_max), (hi_min, hi_max) = low_box, high_box
-    gap = float(max(np.abs(hi_min - lo_min).max(), np.abs(hi_max - lo_max).max()))
-    diagonal = float(np.linalg.norm(lo_max - lo_min))
+    with np.errstate(over="ignore", invalid="ignore"):  # past float32: infinite, refused by check_distances
+        gap = float(max(np.abs(hi_min - lo_min).max(), np.abs(hi_max - lo_max).max()))
+        diagonal = float(np.linalg.norm(lo_max - lo_min))
     return max(RAY_BOX_FACTOR * gap, RAY_DIAGONAL_SHARE * diagonal) or 1.0
 
 
@@ -294,6 +295,8 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
     thickness_distance = float(opts.thickness_distance) if opts.thickness_distance is not None else ao_distance
     curvature_distance = (float(opts.curvature_distance) if opts.curvature_distance is not None
                           else CURVATURE_DIAGONAL_SHARE * hi_diag)
+    check_distances(ao_distance=ao_distance, thickness_distance=thickness_distance,
+                    curvature_distance=curvature_distance)
     id_of_placement, id_names = id_parts(high, high_prims, whole_high) if "id" in opts.maps else (None, [])
     sources = colour_sources(high, high_prims, high_label) if "base-color" in opts.maps else None
     whole_high_bounds = high_extent.box.astype(np.float64)
@@ -314,6 +317,7 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
         front = float(front) if front is not None else default_ray_distance(low_extent.box, g_high.box)
         back = g_back if g_back is not None else opts.ray_back
         back = float(back) if back is not None else front
+        check_distances(ray_front=front, ray_back=back)
         directions = None
         if opts.projection == "averaged":
             d = averaged_directions(lowa.positions[used], lowa.normals[used])
