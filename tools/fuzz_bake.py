@@ -8,7 +8,9 @@ option (maps, size 1..48, samples, distances, cages, padding, projection, tangen
 names). A case fails when ``bake_maps`` raises anything but :class:`InputError` (or an
 InputError of more than one line), or returns a map that is not finite, of the wrong shape,
 or outside its range (unit normals, AO in [0, 1]). The bake's C kernels (texels.c, bake.c,
-dilate.c, rays.c) run on every case.
+dilate.c, rays.c) run on every case, and the UV rasteriser once more on its own (LOW's UVs at
+a random image size and sample offset: each covered texel's weights must give its sample
+point back).
 
     python tools/fuzz_bake.py [--seed 0] [--iterations 300] [--seconds S] [--module PATH]
 
@@ -119,6 +121,27 @@ def random_options(rng, extent: float):
                        curvature_distance=distance(), thickness_distance=distance())
 
 
+def check_raster(rng, uvs: np.ndarray, triangles: np.ndarray) -> str | None:
+    """The one UV rasteriser (texels.c) on its own, at a random (H, W) and offset: each covered
+    texel's weights put together its triangle's corners at the texel's sample point."""
+    from bumpkit.bake.texels import rasterize_pass
+
+    h, w = int(rng.integers(1, 70)), int(rng.integers(1, 70))
+    offset = (float(rng.uniform(0, 1)), float(rng.uniform(0, 1)))
+    ps = rasterize_pass(uvs, triangles, (h, w), offset, count_overlap=True, threads=int(rng.integers(1, 3)))
+    hit = np.flatnonzero(ps.triangle >= 0)
+    if ps.covered != len(hit) or (ps.triangle >= len(triangles)).any() or not np.isfinite(ps.bary[hit]).all():
+        return f"rasteriser: {ps.covered} covered for {len(hit)} texels, or a bad triangle or weight ({h}x{w})"
+    corners = np.asarray(uvs, np.float64)[np.asarray(triangles)[ps.triangle[hit]]]  # (k, 3, 2)
+    point = np.einsum("kc,kcd->kd", ps.bary[hit].astype(np.float64), corners)
+    row, col = np.divmod(hit, w)
+    expected = np.stack([(col + offset[0]) / w, 1.0 - (row + offset[1]) / h], axis=1)
+    scale = np.abs(corners).max(axis=(1, 2)) + 1.0
+    if len(hit) and (np.abs(point - expected).max(axis=1) / scale).max() > 1e-4:
+        return f"rasteriser: weights that do not give the sample point back ({h}x{w}, offset {offset})"
+    return None
+
+
 def check(rng, refused: list) -> str | None:
     """One case; None when it held, else what went wrong (a refusal's message goes to ``refused``)."""
     from bumpkit.bake.highpoly import bake_maps
@@ -129,6 +152,9 @@ def check(rng, refused: list) -> str | None:
     high = [near_copy(rng, low, names()) if rng.random() < 0.6 else random_mesh(rng, with_uvs=False, name=names())
             for _ in range(int(rng.integers(1, 3)))]
     opts = random_options(rng, float(np.ptp(low.positions.astype(np.float64), axis=0).max()) or 1.0)
+    problem = check_raster(rng, low.uvs, low.triangles)
+    if problem:
+        return problem
     try:
         r = bake_maps(low, high, opts, threads=int(rng.integers(1, 3)))
     except InputError as exc:
@@ -162,6 +188,9 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     if args.module:
         use_module(args.module)
+        from bumpkit.bake import highpoly
+
+        print(f"bumpkit._native from {highpoly._native.__file__}")
     import warnings
 
     warnings.simplefilter("ignore")
