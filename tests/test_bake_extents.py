@@ -2,13 +2,15 @@
 unreferenced far vertex gives the same maps as the mesh without it (``bumpkit.bake.extents``),
 with a warning; meshes of different scales are warned about."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from bumpkit.bake.extents import robust_box
 from bumpkit.bake.highpoly import BakeOptions, bake_maps
 from bumpkit.mesh.meshgen import quad
-from bumpkit.mesh.model import Primitive
+from bumpkit.mesh.model import Instance, MeshFile, Primitive
 
 from bake_fixtures import mirrored_sphere
 
@@ -88,3 +90,27 @@ def test_one_triangle_is_its_own_bulk():
     p = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [50, 50, 50]], np.float32)
     e = robust_box(p, [[0, 1, 2]])
     assert e.left_out == 1 and e.box.tolist() == [[0, 0, 0], [1, 1, 0]]
+
+
+def placed(prim, offset, name):
+    m = np.eye(4)
+    m[:3, 3] = offset
+    return MeshFile(path=Path(f"{name}.glb"), format="glb", primitives=[prim], instances=[Instance(0, m)])
+
+
+@pytest.mark.parametrize("offset", [0.0, 1e5])
+def test_a_part_placed_far_from_the_origin_is_baked_in_its_own_frame(offset):
+    """LOW and HIGH placed by a translation of 1e5: Embree intersects in float32 world
+    coordinates, so the heights of a tilted plane were off by 3e-3 there; in a frame centred on
+    LOW (the placement moved in float64 before rounding) they are as at the origin."""
+    size = 16
+    p, t = slab(0.0, 2.4)
+    p[:, 2] = 0.01 + 0.3 * p[:, 0]
+    opts = BakeOptions(maps=("height", "position"), size=size, samples=1, padding=0, ray_front=1.0, ray_back=1.0)
+    r = bake_maps(placed(flat_low(), [offset] * 3, "low"), placed(Primitive(positions=p, triangles=t), [offset] * 3,
+                                                                   "high"), opts, threads=1)
+    x = -1.0 + 2.0 * (np.arange(size) + 0.5) / size
+    assert r.baked.all()
+    np.testing.assert_allclose(r.height, np.broadcast_to(0.01 + 0.3 * x, (size, size)), atol=2e-6)
+    np.testing.assert_allclose(r.position_box, [[offset - 1.2, offset - 1.2, offset + 0.01 - 0.36],
+                                                [offset + 1.2, offset + 1.2, offset + 0.01 + 0.36]], rtol=0, atol=1e-6)

@@ -33,6 +33,10 @@ REGION_GROWTH = 1.0
 MAX_BULK_TRIANGLES = 1 << 16
 #: warn when the two meshes' extents differ by more than this factor
 EXTENT_RATIO_WARNING = 100.0
+#: LOW whose bulk lies further from the origin than this many of its diagonals is baked in a
+#: frame centred on it (Embree intersects in float32 world coordinates: at 1e5 for a part of
+#: size 2, heights were off by 3e-3)
+FAR_ORIGIN = 16.0
 #: the longest distance a bake traces (float32 rays, with room for origin + distance)
 MAX_DISTANCE = float(np.finfo(np.float32).max) / 4
 
@@ -112,6 +116,13 @@ def robust_box(positions: np.ndarray, triangles: np.ndarray) -> Extent:
         return Extent(raw, raw, 0)
     kept = p[keep]
     return Extent(np.stack([kept.min(axis=0), kept.max(axis=0)]), raw, int(len(p) - keep.sum()))
+
+
+def local_origin(e: Extent) -> np.ndarray | None:
+    """(3,) float64: the centre of a LOW's bulk when it lies far from the origin for its size
+    (:data:`FAR_ORIGIN`), the origin of the frame the bake traces in; None: trace in world space."""
+    centre = (np.asarray(e.box[0], np.float64) + e.box[1]) / 2
+    return centre if float(np.abs(centre).max()) > FAR_ORIGIN * max(e.diagonal, 1e-30) else None
 
 
 def extent_warnings(low: Extent, high: Extent) -> list[str]:

@@ -61,7 +61,7 @@ from .texels import sample_offsets
 from ..mesh.geometry import repair_normals, vertex_normals
 from ..mesh.tangents.primitive import primitive_tangents
 from .rays import RayScene
-from .extents import Extent, check_distances, extent_warnings, robust_box
+from .extents import Extent, check_distances, extent_warnings, local_origin, robust_box
 from .options import (
     AO_DIAGONAL_SHARE,
     DEFAULTS,
@@ -264,6 +264,9 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
     low_prims, cages = prepare_low(low, tangents=opts.tangents, unwrap=opts.unwrap, cage=cage)
     high_prims, high_label = _highsource_primitives(high)
     lowa, notes = low_scene(low, low_prims, cages, udim)
+    origin = local_origin(robust_box(lowa.positions, lowa.triangles))
+    if origin is not None:  # far from the origin for its size: LOW and HIGH in a frame centred on LOW
+        lowa, notes = low_scene(low, low_prims, cages, udim, origin=origin)
     check_uv_depth(lowa.uvs, lowa.triangles, opts.size)
     match = match_groups(placement_names(low), placement_names(high), opts.match,
                          low_suffix=opts.low_suffix, high_suffix=opts.high_suffix)
@@ -287,7 +290,7 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
     totals = {"rays": 0, "traced": 0, "missed": 0, "overlap": 0}
     image = hits = covered = None
     apart, warnings = [], []
-    whole_high = placed_scene(high, high_prims, high_label)
+    whole_high = placed_scene(high, high_prims, high_label, origin=origin)
     n_high = len(whole_high.placements)
     high_extent = robust_box(whole_high.positions, whole_high.triangles)
     hi_diag = high_extent.diagonal or 1.0
@@ -305,7 +308,8 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
                  else None)
     cage_world = None if lowa.cage is None else lowa.cage
     for gi, group in enumerate(match.groups):
-        placed = whole_high if len(group.high) == n_high else placed_scene(high, high_prims, high_label, group.high)
+        placed = (whole_high if len(group.high) == n_high
+                  else placed_scene(high, high_prims, high_label, group.high, origin=origin))
         mask = None if single else np.isin(lowa.placement, np.asarray(group.low, np.int64))
         tri = lowa.triangles if mask is None else lowa.triangles[mask]
         used = slice(None) if mask is None and udim is None else np.unique(tri)
@@ -403,13 +407,14 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
                         notes=notes + match.notes, object_space="LOW" if lowa.linear is not None else "world",
                         groups=groups if len(groups) > 1 or groups[0]["name"] else [],
                         extra={k: v for k, v in maps.items() if k not in ("normal", "object-normal", "height", "ao")},
-                        position_box=whole_high_bounds.tolist() if "position" in want else None,
+                        position_box=(whole_high_bounds + (0.0 if origin is None else origin)).tolist()
+                        if "position" in want else None,
                         curvature_distance=curvature_distance if "curvature" in want else None,
                         thickness_distance=thickness_distance if "thickness" in want else None,
                         id_parts=id_names)
     result.warnings.extend(match.warnings + warnings)
     if cage_world is not None and cage is None:
-        result.cage = object_space_cage(low_prims, lowa, cage_world)
+        result.cage = object_space_cage(low_prims, lowa, cage_world if origin is None else cage_world + origin)
     if totals["overlap"]:
         result.warnings.append(f"UV charts overlap: {totals['overlap']} texels lie in two or more "
                                "triangles and are baked from one of them only (mirrored or stacked charts)")

@@ -12,7 +12,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..mesh.geometry import face_normals
-from ..mesh.model import MeshFile, Primitive, validate_primitive
+from ..mesh.model import Instance, MeshFile, Primitive, validate_primitive
 from ..mesh.scene import SceneArrays, scene_arrays
 from .uvtiles import tile_layout, udim_tile, udim_tiles
 
@@ -34,17 +34,26 @@ def part_where(name: str, i: int, n: int) -> str:
     return name + (f" primitive {i}" if n > 1 else "")
 
 
-def placed_scene(source, prims: list[Primitive], label: str, placements=None) -> SceneArrays:
+def placed_scene(source, prims: list[Primitive], label: str, placements=None, origin=None) -> SceneArrays:
     """``prims`` (the source's primitives, changed) placed as the source's scene places them
-    (or by ``placements``, indices into its placements: one bake group's)."""
-    if placements is not None:
-        every = list(source.instances) if isinstance(source, MeshFile) else None
-        chosen = [every[i] for i in placements] if every is not None else [(i, np.eye(4)) for i in placements]
-        return scene_arrays(source if isinstance(source, MeshFile) else prims, instances=chosen,
-                            primitives=prims if isinstance(source, MeshFile) else None, where=label)
-    if isinstance(source, MeshFile):
-        return scene_arrays(source, primitives=prims, where=label)
-    return scene_arrays(prims, where=label)
+    (or by ``placements``, indices into its placements: one bake group's); with ``origin``
+    ((3,) float64), in a frame centred there (each placement's matrix moved by -origin in float64
+    before the positions are rounded to float32: the bake's local frame)."""
+    every = list(source.instances) if isinstance(source, MeshFile) else None
+    if placements is None and origin is None:
+        if isinstance(source, MeshFile):
+            return scene_arrays(source, primitives=prims, where=label)
+        return scene_arrays(prims, where=label)
+    if placements is None:
+        placements = range(len(every) if every is not None else len(prims))
+    chosen = [every[i] for i in placements] if every is not None else [(i, np.eye(4)) for i in placements]
+    if origin is not None:
+        shift = np.eye(4)
+        shift[:3, 3] = -np.asarray(origin, np.float64)
+        chosen = [(i.primitive, shift @ np.asarray(i.matrix, np.float64)) if isinstance(i, Instance)
+                  else (i[0], shift @ i[1]) for i in chosen]
+    return scene_arrays(source if isinstance(source, MeshFile) else prims, instances=chosen,
+                        primitives=prims if isinstance(source, MeshFile) else None, where=label)
 
 
 def check_uv_depth(uvs: np.ndarray, triangles: np.ndarray, size: int) -> None:
@@ -76,11 +85,12 @@ class LowScene:
     scene: SceneArrays  # the placed scene before the tile copies (its vertices come first)
 
 
-def bake_uvs(low, prims: list[Primitive]) -> tuple[SceneArrays, list[Primitive], str]:
-    """LOW placed, with the UVs a bake reads (set 0, set 1 where a primitive has no set 0)."""
+def bake_uvs(low, prims: list[Primitive], origin=None) -> tuple[SceneArrays, list[Primitive], str]:
+    """LOW placed (in the frame centred on ``origin``), with the UVs a bake reads (set 0, set 1
+    where a primitive has no set 0)."""
     label = source_primitives(low, "LOW")[1]
     flat = [dataclasses.replace(p, uvs=p.uvs if p.uvs is not None else p.uvs1) for p in prims]
-    sc = placed_scene(low, flat, label)
+    sc = placed_scene(low, flat, label, origin=origin)
     if sc.uvs is None or not np.isfinite(sc.uvs).all():
         raise InputError(f"{label}: UVs contain NaN or Inf")
     return sc, flat, label
@@ -97,12 +107,13 @@ def low_udim_tiles(low) -> list[int]:
     return udim_tiles(sc.uvs, sc.triangles, label)
 
 
-def low_scene(low, prims: list[Primitive], cages, udim: int | None = None) -> tuple[LowScene, list[str]]:
+def low_scene(low, prims: list[Primitive], cages, udim: int | None = None,
+              origin=None) -> tuple[LowScene, list[str]]:
     """LOW in world space (:func:`scene_arrays`), UVs of set 0 (set 1 where a primitive has no set 0)
     moved into tile (0, 0) with copies of the triangles that wrap around its border
     (:mod:`bumpkit.bake.uvtiles`), or only the charts of UDIM tile ``udim``, and what was done to
-    them (notes)."""
-    sc, flat, label = bake_uvs(low, prims)
+    them (notes); with ``origin``, positions in the frame centred there (:func:`placed_scene`)."""
+    sc, flat, label = bake_uvs(low, prims, origin)
     notes = []
     layout = tile_layout(sc.uvs, sc.triangles, label, tile=None if udim is None else udim_tile(udim))
     uvs = np.asarray(sc.uvs, np.float64) - layout.tile
@@ -113,7 +124,7 @@ def low_scene(low, prims: list[Primitive], cages, udim: int | None = None) -> tu
     cage_world = None
     if cages is not None:
         caged = [dataclasses.replace(p, positions=np.asarray(c, np.float32)) for p, c in zip(flat, cages)]
-        cage_world = placed_scene(low, caged, label).positions
+        cage_world = placed_scene(low, caged, label, origin=origin).positions
     positions, normals, tangents, triangles = sc.positions, sc.normals, sc.tangents, sc.triangles
     placement = sc.triangle_placement
     if layout.keep is not None:  # one UDIM tile: its charts only
