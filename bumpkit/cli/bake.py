@@ -28,7 +28,7 @@ from ..errors import InputError
 from ..io.gltf_write import write_glb
 from ..io.images import write_image
 from ..io.meshio import load_mesh
-from ..io.outputs import check_output
+from ..io.outputs import OutputSet, check_output
 from ..maps.patterns import DEFAULT_PATTERN, PATTERNS
 from ..mesh.scene import scene_arrays
 from ..mesh.unwrap import unwrap
@@ -305,11 +305,11 @@ def run_pattern_bake(args) -> int:
     atlas = scene_arrays(prims, where=str(args.mesh))
     result = bake_pattern(atlas.positions, atlas.uvs, atlas.triangles, pattern, size=size, padding=padding,
                           center=args.center, name=str(args.mesh))
-    if glb is not None:
-        # the glTF first: it is the output that can still be refused (e.g. invalid attributes)
-        write_glb(glb, with_base_colour_texture(prims, result.image, name=f"bumpkit {pattern}"),
-                  force=args.force, inputs=[args.mesh])
-    write_image(args.output, result.image, force=args.force, inputs=[args.mesh])
+    with OutputSet(force=args.force, inputs=[args.mesh]) as outputs:  # the image and GLB together, or neither
+        if glb is not None:
+            write_glb(outputs.stage(glb), with_base_colour_texture(prims, result.image, name=f"bumpkit {pattern}"),
+                      force=args.force, inputs=[args.mesh])
+        write_image(outputs.stage(args.output), result.image, force=args.force, inputs=[args.mesh])
     print(f"wrote {args.output} ({size}x{size} {pattern}, "
           f"{100.0 * result.coverage.mean():.1f}% of texels inside charts)"
           + (f" and {glb}" if glb is not None else ""), file=sys.stderr)
