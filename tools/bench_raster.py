@@ -6,6 +6,11 @@ binned triangles by row band, each band tested every triangle for every sample: 
 was triangles x bands x samples (1e6 triangles at --size 8192 --samples 16: 124 s); now it is
 covered texels x samples plus triangles. ``one``: the same bake of one such triangle.
 
+Measured on a loaded 2-core machine, the defaults (1e6 triangles, 8192, 16 samples): before,
+one triangle 33.3 s and the pile 407.7 s; after, 30.1 s and 66.7 s (the rest of the pile's time
+is the bake's preparation of 1e6 triangles in Python). At --triangles 300000 --size 1024
+--samples 64: 34.7 s before (28.2 s of it in the C), 3.5 s after (1.1 s).
+
     python tools/bench_raster.py [--triangles 1000000] [--size 8192] [--samples 16] [--repeat 1]
 """
 
