@@ -61,6 +61,7 @@ from .texels import sample_offsets
 from ..mesh.geometry import repair_normals, vertex_normals
 from ..mesh.tangents.primitive import primitive_tangents
 from .rays import RayScene
+from .extents import Extent, check_distances, extent_warnings, local_origin, robust_box
 from .options import (
     AO_DIAGONAL_SHARE,
     DEFAULTS,
@@ -210,14 +211,21 @@ def _highsource_primitives(high, name: str = "HIGH") -> tuple[list[Primitive], s
     return with_normals, label
 
 
-def default_ray_distance(low_positions: np.ndarray, high_positions: np.ndarray) -> float:
-    """RAY_BOX_FACTOR x the largest difference between the two bounding boxes' corners, and at
-    least RAY_DIAGONAL_SHARE of the low-poly's diagonal."""
-    lo_min, lo_max = low_positions.min(0), low_positions.max(0)
-    hi_min, hi_max = high_positions.min(0), high_positions.max(0)
-    gap = float(max(np.abs(hi_min - lo_min).max(), np.abs(hi_max - lo_max).max()))
-    diagonal = float(np.linalg.norm(lo_max - lo_min))
+def default_ray_distance(low_box: np.ndarray, high_box: np.ndarray) -> float:
+    """RAY_BOX_FACTOR x the largest difference between the two (2, 3) boxes' corners, and at
+    least RAY_DIAGONAL_SHARE of the low-poly's diagonal (the boxes of :func:`robust_box`)."""
+    (lo_min, lo_max), (hi_min, hi_max) = low_box, high_box
+    with np.errstate(over="ignore", invalid="ignore"):  # past float32: infinite, refused by check_distances
+        gap = float(max(np.abs(hi_min - lo_min).max(), np.abs(hi_max - lo_max).max()))
+        diagonal = float(np.linalg.norm(lo_max - lo_min))
     return max(RAY_BOX_FACTOR * gap, RAY_DIAGONAL_SHARE * diagonal) or 1.0
+
+
+def _group_extent(positions: np.ndarray, triangles: np.ndarray, used) -> Extent:
+    """:func:`robust_box` of one bake group's LOW (its vertices ``used``, its ``triangles``)."""
+    if isinstance(used, slice):
+        return robust_box(positions, triangles)
+    return robust_box(positions[used], np.searchsorted(used, triangles))
 
 
 def _boxes_apart(a: np.ndarray, b: np.ndarray, margin: float) -> bool:
@@ -256,6 +264,9 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
     low_prims, cages = prepare_low(low, tangents=opts.tangents, unwrap=opts.unwrap, cage=cage)
     high_prims, high_label = _highsource_primitives(high)
     lowa, notes = low_scene(low, low_prims, cages, udim)
+    origin = local_origin(robust_box(lowa.positions, lowa.triangles))
+    if origin is not None:  # far from the origin for its size: LOW and HIGH in a frame centred on LOW
+        lowa, notes = low_scene(low, low_prims, cages, udim, origin=origin)
     check_uv_depth(lowa.uvs, lowa.triangles, opts.size)
     match = match_groups(placement_names(low), placement_names(high), opts.match,
                          low_suffix=opts.low_suffix, high_suffix=opts.high_suffix)
@@ -278,32 +289,39 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
     single = len(match.groups) == 1 and len(match.groups[0].low) == len(lowa.scene.placements)
     totals = {"rays": 0, "traced": 0, "missed": 0, "overlap": 0}
     image = hits = covered = None
-    apart = []
-    whole_high = placed_scene(high, high_prims, high_label)
+    apart, warnings = [], []
+    whole_high = placed_scene(high, high_prims, high_label, origin=origin)
     n_high = len(whole_high.placements)
-    hp = whole_high.positions
-    hi_diag = float(np.linalg.norm(hp.max(0) - hp.min(0))) or 1.0
+    high_extent = robust_box(whole_high.positions, whole_high.triangles)
+    hi_diag = high_extent.diagonal or 1.0
     ao_distance = float(opts.ao_distance) if opts.ao_distance is not None else AO_DIAGONAL_SHARE * hi_diag
     thickness_distance = float(opts.thickness_distance) if opts.thickness_distance is not None else ao_distance
     curvature_distance = (float(opts.curvature_distance) if opts.curvature_distance is not None
                           else CURVATURE_DIAGONAL_SHARE * hi_diag)
+    check_distances(ao_distance=ao_distance, thickness_distance=thickness_distance,
+                    curvature_distance=curvature_distance)
     id_of_placement, id_names = id_parts(high, high_prims, whole_high) if "id" in opts.maps else (None, [])
     sources = colour_sources(high, high_prims, high_label) if "base-color" in opts.maps else None
-    whole_high_bounds = whole_high.bounds
+    whole_high_bounds = high_extent.box.astype(np.float64)
     occluders = (RayScene(whole_high.positions, whole_high.triangles, threads=workers)
                  if opts.ao_include_low and len(match.groups) > 1 and set(opts.maps) & {"ao", "bent-normal"}
                  else None)
     cage_world = None if lowa.cage is None else lowa.cage
     for gi, group in enumerate(match.groups):
-        placed = whole_high if len(group.high) == n_high else placed_scene(high, high_prims, high_label, group.high)
+        placed = (whole_high if len(group.high) == n_high
+                  else placed_scene(high, high_prims, high_label, group.high, origin=origin))
         mask = None if single else np.isin(lowa.placement, np.asarray(group.low, np.int64))
         tri = lowa.triangles if mask is None else lowa.triangles[mask]
         used = slice(None) if mask is None and udim is None else np.unique(tri)
         g_front, g_back = overrides.get(group.name, (None, None))
+        low_extent = _group_extent(lowa.positions, tri, used)
+        g_high = high_extent if placed is whole_high else robust_box(placed.positions, placed.triangles)
+        warnings.extend(w for w in extent_warnings(low_extent, g_high) if w not in warnings)
         front = g_front if g_front is not None else opts.ray_front
-        front = float(front) if front is not None else default_ray_distance(lowa.positions[used], placed.positions)
+        front = float(front) if front is not None else default_ray_distance(low_extent.box, g_high.box)
         back = g_back if g_back is not None else opts.ray_back
         back = float(back) if back is not None else front
+        check_distances(ray_front=front, ray_back=back)
         directions = None
         if opts.projection == "averaged":
             d = averaged_directions(lowa.positions[used], lowa.normals[used])
@@ -313,8 +331,7 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
         g_cage = lowa.cage
         if opts.cage_offset is not None or opts.cage_share is not None:
             p = lowa.positions[used]
-            offset = opts.cage_offset if opts.cage_offset is not None else \
-                opts.cage_share * float(np.linalg.norm(p.max(0) - p.min(0)))
+            offset = opts.cage_offset if opts.cage_offset is not None else opts.cage_share * low_extent.diagonal
             if cage_world is None:
                 cage_world = np.array(lowa.positions, np.float32)
             cage_world[used] = cage_positions(p, lowa.normals[used] if directions is None else directions[used],
@@ -390,13 +407,14 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
                         notes=notes + match.notes, object_space="LOW" if lowa.linear is not None else "world",
                         groups=groups if len(groups) > 1 or groups[0]["name"] else [],
                         extra={k: v for k, v in maps.items() if k not in ("normal", "object-normal", "height", "ao")},
-                        position_box=whole_high_bounds.tolist() if "position" in want else None,
+                        position_box=(whole_high_bounds + (0.0 if origin is None else origin)).tolist()
+                        if "position" in want else None,
                         curvature_distance=curvature_distance if "curvature" in want else None,
                         thickness_distance=thickness_distance if "thickness" in want else None,
                         id_parts=id_names)
-    result.warnings.extend(match.warnings)
+    result.warnings.extend(match.warnings + warnings)
     if cage_world is not None and cage is None:
-        result.cage = object_space_cage(low_prims, lowa, cage_world)
+        result.cage = object_space_cage(low_prims, lowa, cage_world if origin is None else cage_world + origin)
     if totals["overlap"]:
         result.warnings.append(f"UV charts overlap: {totals['overlap']} texels lie in two or more "
                                "triangles and are baked from one of them only (mirrored or stacked charts)")
