@@ -14,6 +14,23 @@ from ..errors import InputError
 from .images import decode_image
 from .png import PNG_SIGNATURE
 
+#: the texture extension whose ``source`` is a KTX2 image (Basis Universal); :func:`decode_image`
+#: transcodes it, so every reader of a texture can follow it
+BASISU = "KHR_texture_basisu"
+
+
+def texture_source(texture, *, plain_first: bool = False) -> int | None:
+    """The image index a pygltflib texture samples, or None.
+
+    A reader shows what a viewer with ``KHR_texture_basisu`` shows: the extension's KTX2 image,
+    else the core ``source`` (the PNG/JPEG fallback, when there is one). ``plain_first`` takes the
+    core source first: what packing re-encodes (never a compressed image twice).
+    """
+    ext = (texture.extensions or {}).get(BASISU)
+    ktx = ext.get("source") if isinstance(ext, dict) and isinstance(ext.get("source"), int) else None
+    first, second = (texture.source, ktx) if plain_first else (ktx, texture.source)
+    return first if first is not None else second
+
 
 def view_refs(doc):
     for acc in doc.accessors or []:

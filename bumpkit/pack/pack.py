@@ -16,15 +16,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..errors import InputError, OutputError
-from ..io.gltf_write import _SAFE_EXTENSIONS, _build, _glb_parts
+from ..io.gltf_read import READABLE_REQUIRED
+from ..io.gltf_write import _build, _glb_parts
 from ..io.meshio import load_mesh
 from ..io.outputs import write_files_atomic
 from .geometry import pack_geometry
 from .options import PackOptions, check_options
-from .textures import BASISU, pack_textures
-
-#: required extensions packing reads (others are refused by name: what they change is unknown)
-READ_EXTENSIONS = _SAFE_EXTENSIONS | {BASISU}
+from .textures import pack_textures
 
 
 @dataclass
@@ -52,7 +50,8 @@ def pack_gltf(mesh_file, options: PackOptions | None = None, *, allow_external: 
     if source.document is None:
         raise InputError(f"{source.path}: pack reads glTF (.glb, .gltf); convert the mesh first "
                          "(e.g. `bumpkit tangents MESH -o MESH.glb`)")
-    unknown = sorted(set(source.document.extensionsRequired or []) - READ_EXTENSIONS)
+    # the readers' one list (a MeshFile built elsewhere may not have passed it)
+    unknown = sorted(set(source.document.extensionsRequired or []) - READABLE_REQUIRED)
     if unknown:
         raise InputError(f"{source.path}: requires extensions packing does not read: {', '.join(unknown)}")
     t0 = time.perf_counter()

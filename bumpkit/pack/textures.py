@@ -29,16 +29,16 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import InputError
-from ..io.gltf_textures import compact, image_refs, texture_refs, view_refs
+from ..io.gltf_textures import BASISU, compact, image_refs, texture_refs, texture_source, view_refs
 from ..io.gltf_write import _SAFE_EXTENSIONS, _Packer
 from ..io.images import decode_image, encode_png, quantise, unit_samples
+from ..io.png import PNG_SIGNATURE
 from ..io.ktx2 import encode_basis, encode_bc5
 from ..maps.colour import linear_to_srgb, srgb_to_linear
 from ..maps.mips import downsample, mip_sizes, normal_mip_chain, roughness_mip_chain
 from ..maps.normal_utils import normal_checks, renormalize, resize_normals
 from .options import PackOptions, check_options
 
-BASISU = "KHR_texture_basisu"
 KTX2_MIME = "image/ktx2"
 COLOUR_ROLES = ("baseColor", "emissive")
 LINEAR_ROLES = ("normal", "occlusion", "metallicRoughness")
@@ -111,10 +111,11 @@ def _rgba(levels: list[np.ndarray]) -> list[np.ndarray]:
     return out
 
 
-def normal_levels(image: np.ndarray, options: PackOptions, name: str = "normal map"):
-    """The unit-vector mip chain of an encoded normal map at its packed size, and the notes said about it.
+def normal_base(image: np.ndarray, options: PackOptions, name: str = "normal map"):
+    """An encoded normal map as unit vectors at its packed size, and the notes said about it.
 
-    Returns ``(chain, notes)``: :func:`bumpkit.maps.mips.normal_mip_chain` levels.
+    Returns ``(normals, notes)``: (h, w, 3) float32 unit vectors (z < 0 clamped, lengths
+    renormalised, resized on the vectors within ``max_size`` and to multiples of 4).
     """
     checks = normal_checks(image)
     normals = renormalize(image)
@@ -133,6 +134,15 @@ def normal_levels(image: np.ndarray, options: PackOptions, name: str = "normal m
             why.append("sides must be multiples of 4")
         notes.append(f"{name}: warning: resized {W}x{H} -> {w}x{h} on its unit vectors ({', '.join(why)})")
         normals = resize_normals(normals, (h, w))
+    return normals, notes
+
+
+def normal_levels(image: np.ndarray, options: PackOptions, name: str = "normal map"):
+    """The unit-vector mip chain of an encoded normal map at its packed size, and the notes said about it.
+
+    Returns ``(chain, notes)``: :func:`bumpkit.maps.mips.normal_mip_chain` levels of :func:`normal_base`.
+    """
+    normals, notes = normal_base(image, options, name)
     return normal_mip_chain(normals, filter=options.mip_filter), notes
 
 
@@ -166,8 +176,9 @@ def roughness_levels(chain, roughness, other=None, *, options: PackOptions) -> l
     return out
 
 
-def colour_levels(image: np.ndarray, options: PackOptions, *, srgb: bool, name: str):
-    """Float [0, 1] mip levels of a colour or data texture at its packed size (sRGB: averaged in linear light)."""
+def colour_base(image: np.ndarray, options: PackOptions, *, srgb: bool, name: str):
+    """A colour or data texture as float [0, 1] samples at its packed size, and the notes said
+    about it; sRGB colour comes back in linear light (resized there)."""
     v = unit_samples(image)
     notes = []
     H, W = v.shape[:2]
@@ -178,15 +189,25 @@ def colour_levels(image: np.ndarray, options: PackOptions, *, srgb: bool, name: 
     if (h, w) != (H, W):
         notes.append(f"{name}: warning: resized {W}x{H} -> {w}x{h} (max_size or sides not multiples of 4)")
         linear = _resample(linear, (h, w))
+    return linear, notes
+
+
+def _to_srgb(level: np.ndarray) -> None:
+    if level.ndim == 3:
+        level[..., :3] = linear_to_srgb(level[..., :3])
+    else:
+        level[...] = linear_to_srgb(level)
+
+
+def colour_levels(image: np.ndarray, options: PackOptions, *, srgb: bool, name: str):
+    """Float [0, 1] mip levels of a colour or data texture at its packed size (sRGB: averaged in linear light)."""
+    linear, notes = colour_base(image, options, srgb=srgb, name=name)
     levels = [linear]
-    for size in mip_sizes(h, w)[1:]:
+    for size in mip_sizes(*linear.shape[:2])[1:]:
         levels.append(downsample(levels[-1], size, filter="box"))
     if srgb:
         for lv in levels:
-            if lv.ndim == 3:
-                lv[..., :3] = linear_to_srgb(lv[..., :3])
-            else:
-                lv[...] = linear_to_srgb(lv)
+            _to_srgb(lv)
     return levels, notes
 
 
@@ -213,9 +234,7 @@ def _roles(doc) -> dict[int, list[tuple[str, int]]]:
 def _source(doc, packer, tex: int) -> tuple[int | None, bytes | None, bool]:
     """(image index, bytes, already KTX2) of a texture's packable source: its plain source, or a
     KHR_texture_basisu image when that is all it has."""
-    t = doc.textures[tex]
-    ext = (t.extensions or {}).get(BASISU)
-    image = t.source if t.source is not None else (ext or {}).get("source")
+    image = texture_source(doc.textures[tex], plain_first=True)
     if image is None or doc.images[image].bufferView is None:
         return None, None, False
     data = _view_bytes(packer, doc.images[image].bufferView)
@@ -295,7 +314,7 @@ def pack_textures(doc, packer: _Packer, source=None, options: PackOptions | None
         lines.append(f"{where}: textures kept as they are" if doc.textures else f"{where}: no textures")
         return doc, packer, lines, figures
     if options.textures == "png":
-        raise InputError("pack textures='png' is not available yet: use 'ktx2' or 'keep'")
+        return _pack_png(doc, packer, options, where, lines, figures)
     roles = _roles(doc)
     done: dict[int, int] = {}  # texture -> its KTX2 image
     first_new = len(doc.textures)  # textures from here on are the derived ones made below
@@ -382,11 +401,55 @@ def pack_textures(doc, packer: _Packer, source=None, options: PackOptions | None
     return doc, packer, lines, figures
 
 
-def _new_image(doc, packer: _Packer, data: bytes, name: str) -> int:
+def _new_image(doc, packer: _Packer, data: bytes, name: str, mime: str = KTX2_MIME) -> int:
     import pygltflib
 
-    doc.images.append(pygltflib.Image(bufferView=packer.add(data), mimeType=KTX2_MIME, name=name))
+    doc.images.append(pygltflib.Image(bufferView=packer.add(data), mimeType=mime, name=name))
     return len(doc.images) - 1
+
+
+def _pack_png(doc, packer: _Packer, options: PackOptions, where: str, lines: list, figures: dict):
+    """``textures="png"``: every material texture at its packed size as PNG, normal maps renormalised
+    and resized on their unit vectors, colour resized in linear light; 16 bits where the source had
+    more than 8. A PNG holds no mip chain, so the roughness filter has nowhere to go: not applied."""
+    for tex, uses in sorted(_roles(doc).items()):
+        kinds = {r for r, _ in uses}
+        role = "/".join(sorted(kinds))
+        image, data, is_ktx2 = _source(doc, packer, tex)
+        if data is None or is_ktx2:
+            lines.append(f"{where}: texture {tex}: {'already KTX2, kept' if is_ktx2 else 'no image'}")
+            continue
+        normal, srgb = kinds == {"normal"}, bool(kinds & set(COLOUR_ROLES))
+        if ("normal" in kinds and not normal) or (srgb and kinds & set(LINEAR_ROLES)):
+            lines.append(f"{where}: texture {tex} has roles of different kinds ({role}): kept as it is")
+            continue
+        t0 = time.perf_counter()
+        name = f"{where}: texture {tex} ({role})"
+        pixels = decode_image(data, name)
+        bits = 8 if pixels.dtype == np.uint8 else 16
+        if normal:
+            if pixels.ndim != 3 or pixels.shape[2] < 3:
+                raise InputError(f"{name} has {1 if pixels.ndim == 2 else pixels.shape[2]} channel(s); "
+                                 "a normal map has 3")
+            values, notes = normal_base(pixels, options, name)
+            values = values * 0.5 + 0.5
+        else:
+            values, notes = colour_base(pixels, options, srgb=srgb, name=name)
+            if srgb:
+                _to_srgb(values)
+        if not notes and data.startswith(PNG_SIGNATURE):
+            lines.append(f"{name}: PNG {pixels.shape[1]}x{pixels.shape[0]}, nothing to change: kept")
+            continue
+        png = encode_png(quantise(values, bits))
+        doc.textures[tex].source = _new_image(doc, packer, png, f"{role}{tex}", "image/png")
+        h, w = values.shape[:2]
+        figures["textures"].append(dict(texture=tex, role=role, codec="png", size=[w, h], levels=1, bytes=len(png),
+                                        source_bytes=len(data), seconds=round(time.perf_counter() - t0, 3)))
+        lines.extend(notes)
+        lines.append(f"{name}: PNG {w}x{h}, {bits} bits, {len(png)} bytes (was {len(data)})")
+    if options.roughness_filter and any(r == "normal" for uses in _roles(doc).values() for r, _ in uses):
+        lines.append(f"{where}: roughness not filtered (a PNG holds no mip chain to filter it for)")
+    return doc, _prune(doc, packer), lines, figures
 
 
 def _filter_roughness(doc, packer, mi: int, normal_tex: int, chain, options, lines, figures, where) -> None:

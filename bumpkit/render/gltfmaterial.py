@@ -27,6 +27,7 @@ import warnings
 import numpy as np
 
 from ..errors import InputError
+from ..io.gltf_textures import texture_source
 from ..io.images import decode_image
 from ..io.uris import read_uri
 from .materials import Material
@@ -83,9 +84,10 @@ def texture_bytes(mesh_file, texture_index: int, where: str = "glTF"):
         texture = doc.textures[texture_index]
     except (IndexError, TypeError):
         raise InputError(f"{where}: texture {texture_index} does not exist") from None
-    if texture.source is None:
+    source = texture_source(texture)
+    if source is None:
         raise InputError(f"{where}: texture {texture_index} has no image")
-    return _image_bytes(doc, mesh_file.buffers or [], texture.source, mesh_file, where), texture
+    return _image_bytes(doc, mesh_file.buffers or [], source, mesh_file, where), texture
 
 
 def _texture(doc, buffers, info, mesh_file, where: str, what: str):
@@ -95,9 +97,10 @@ def _texture(doc, buffers, info, mesh_file, where: str, what: str):
         texture = doc.textures[info.index]
     except (IndexError, TypeError):
         raise InputError(f"{where}: {what} points at missing texture {info.index}") from None
-    if texture.source is None:
+    source = texture_source(texture)
+    if source is None:
         raise InputError(f"{where}: {what} texture {info.index} has no image")
-    return _decode(_image_bytes(doc, buffers, texture.source, mesh_file, where), f"{where} {what}")
+    return _decode(_image_bytes(doc, buffers, source, mesh_file, where), f"{where} {what}")
 
 
 #: the glTF UV flip (u, v) -> (u, 1 - v) as an affine matrix; it is its own inverse
