@@ -232,3 +232,25 @@ def test_colour_dfd_is_srgb(tmp_path):
                       np.full((8, 8), 255, np.uint8)])
     info = parse_ktx2(encode_basis([rgba], codec="etc1s", srgb=True))
     assert (info.transfer, info.primaries, info.codec) == (TRANSFER_SRGB, 1, "etc1s")
+
+
+def test_png_textures_are_resized_on_unit_vectors_and_stay_png(tmp_path):
+    """``textures="png"``: PNG out, normal map reduced on its unit vectors as the KTX2 path does
+    (the same level 0), colour in linear light; no KHR_texture_basisu; the validator has no error."""
+    src = _textured_glb(tmp_path / "in.glb", size=64)
+    options = PackOptions(textures="png", geometry="float", max_size=16)
+    result = pack_gltf(src, options)
+    out = tmp_path / "out.glb"
+    out.write_bytes(result.glb)
+    doc = pygltflib.GLTF2().load(str(out))
+    assert "KHR_texture_basisu" not in (doc.extensionsUsed or [])
+    assert {im.mimeType for im in doc.images} == {"image/png"}
+    normal = decode_image(decode_glb_image(out, doc.textures[doc.materials[0].normalTexture.index].source), "n")
+    assert normal.shape == (16, 16, 3) and normal.dtype == np.uint8
+    chain, _ = normal_levels(smooth_map(64), options)  # the KTX2 path's level 0 at the same size
+    assert np.abs(normal.astype(int) - np.round((chain[0].normals * 0.5 + 0.5) * 255)).max() <= 1
+    assert any("roughness not filtered" in line for line in result.lines)
+    assert validate(out)["numErrors"] == 0
+    # nothing to change (PNG at its size, unit texels, multiples of 4): the bytes are kept
+    again = pack_gltf(out, PackOptions(textures="png", geometry="float"))
+    assert any("nothing to change: kept" in line for line in again.lines)

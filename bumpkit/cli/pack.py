@@ -2,16 +2,17 @@
 
 from __future__ import annotations
 
+import argparse
 import dataclasses
 import sys
 import time
 from pathlib import Path
 
-from ..errors import OutputError
+from ..errors import InputError, OutputError
 from ..io.outputs import check_output
 from ..maps.mips import FILTERS
 from ..pack.options import (COLOUR_CODECS, DEFAULTS, GEOMETRY_MODES, MAX_TEXTURE_SIZE, NORMAL_CODECS,
-                            TEXTURE_MODES, PackOptions)
+                            QUALITY_LEVELS, QUALITY_NAMES, TEXTURE_MODES, PackOptions, with_quality)
 from ..pack.pack import pack_gltf, side_file_paths, write_packed
 from .argtypes import add_max_pixels, int_in, positive_float
 from .options import add_external_uris
@@ -34,12 +35,18 @@ def register(subparsers) -> None:
                         "the glTF keeps UASTC)")
     p.add_argument("--colour-codec", choices=COLOUR_CODECS, default=d.colour_codec,
                    help="codec of baseColor and emissive")
-    p.add_argument("--uastc-level", type=int_in(0, 4), default=d.uastc_level, metavar="0..4",
-                   help="UASTC encoder effort (higher: slower, better)")
+    p.add_argument("--quality", metavar="low|medium|high|0..4", default=None, type=_quality,
+                   help="codec effort in one word: sets --uastc-level to 0, 1, 2 (or the number given) and "
+                        "--etc1s-quality with it ("
+                        + ", ".join(f"{n}: {QUALITY_LEVELS[k][0]}/{QUALITY_LEVELS[k][1]}"
+                                    for n, k in QUALITY_NAMES.items())
+                        + f"); the detailed flags win where given (default: medium, level {d.uastc_level})")
+    p.add_argument("--uastc-level", type=int_in(0, 4), default=None, metavar="0..4",
+                   help=f"UASTC encoder level (higher: slower, better; default {d.uastc_level})")
     p.add_argument("--uastc-rdo", type=positive_float, default=d.uastc_rdo, metavar="LAMBDA",
                    help="UASTC rate-distortion lambda (default: no RDO)")
-    p.add_argument("--etc1s-quality", type=int_in(1, 255), default=d.etc1s_quality, metavar="1..255",
-                   help="ETC1S quality")
+    p.add_argument("--etc1s-quality", type=int_in(1, 255), default=None, metavar="1..255",
+                   help=f"ETC1S quality (default {d.etc1s_quality})")
     p.add_argument("--geometry", choices=GEOMETRY_MODES, default=d.geometry, help="geometry encoding")
     for name in ("position", "normal", "tangent", "texcoord"):
         p.add_argument(f"--{name}-bits", type=int_in(8, 16), default=getattr(d, f"{name}_bits"), metavar="BITS",
@@ -57,15 +64,29 @@ def register(subparsers) -> None:
     p.set_defaults(func=run_pack)
 
 
+def _quality(text: str) -> str:
+    try:
+        with_quality(text)
+    except InputError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+    return text
+
+
+def pack_options(args) -> PackOptions:
+    """The PackOptions of parsed ``pack`` arguments: --quality first, the detailed flags over it."""
+    base = DEFAULTS if args.quality is None else with_quality(args.quality)
+    fields = {f.name for f in dataclasses.fields(PackOptions)}
+    values = {k: v for k, v in vars(args).items() if k in fields and v is not None}
+    return dataclasses.replace(base, **values, roughness_filter=not args.no_roughness_filter)
+
+
 def run_pack(args) -> int:
     start = time.perf_counter()
     src, out = Path(args.mesh), Path(args.output)
     if out.suffix.lower() != ".glb":
         raise OutputError(f"{out}: pack writes .glb")
     check_output(out, force=args.force, inputs=[src])  # fail before the work
-    fields = {f.name for f in dataclasses.fields(PackOptions)}
-    values = {k: v for k, v in vars(args).items() if k in fields}
-    options = PackOptions(**values, roughness_filter=not args.no_roughness_filter)
+    options = pack_options(args)
     result = pack_gltf(src, options, allow_external=args.allow_external_uris)
     for path in side_file_paths(out, result):
         check_output(path, force=args.force, inputs=[src])

@@ -588,5 +588,10 @@ def quantise(values: np.ndarray, bits: int) -> np.ndarray:
     if bits == 32:
         return np.asarray(values, np.float32)
     maxval = (1 << bits) - 1
-    q = np.clip(np.floor(np.asarray(values, np.float64) * maxval + 0.5), 0, maxval)
-    return q.astype(np.uint8 if bits == 8 else np.uint16)
+    v = np.asarray(values)
+    out = np.empty(v.shape, np.uint8 if bits == 8 else np.uint16)
+    flat, dest = v.reshape(-1), out.reshape(-1)
+    for start in range(0, flat.size, 1 << 20):  # float64 as always, but no full-size temporaries
+        q = flat[start:start + (1 << 20)].astype(np.float64) * maxval + 0.5
+        dest[start:start + (1 << 20)] = np.clip(np.floor(q, out=q), 0, maxval, out=q)
+    return out

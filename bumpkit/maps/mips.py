@@ -111,12 +111,24 @@ def reduction_weights(n: int, m: int, *, filter: str = DEFAULT_FILTER, edge: str
 
 def downsample(values: np.ndarray, size: tuple[int, int], *, filter: str = DEFAULT_FILTER,
                edge: str = DEFAULT_MIP_EDGE) -> np.ndarray:
-    """(H, W) or (H, W, C) float values reduced to ``size`` = (h, w), h <= H and w <= W, float32."""
+    """(H, W) or (H, W, C) float values reduced to ``size`` = (h, w), h <= H and w <= W, float32.
+
+    A box halving (H = 2h, W = 2w: every level of a power-of-two chain) is the mean of each 2 x 2
+    block, summed in place in float32; other sizes and the Kaiser filter go through the separable
+    sparse weights of :func:`reduction_weights`.
+    """
     v = np.asarray(values, np.float32)
     H, W = v.shape[:2]
     h, w = size
     if h > H or w > W:
         raise InputError(f"downsample {W}x{H} to {w}x{h}: the size only shrinks here")
+    if filter == "box" and (H, W) == (2 * h, 2 * w) and edge in MIP_EDGES:
+        blocks = v.reshape((h, 2, w, 2) + v.shape[2:])
+        out = blocks[:, 0, :, 0] + blocks[:, 0, :, 1]
+        out += blocks[:, 1, :, 0]
+        out += blocks[:, 1, :, 1]
+        out *= np.float32(0.25)
+        return out
     c = int(np.prod(v.shape[2:], dtype=np.int64)) if v.ndim > 2 else 1
     ry = reduction_weights(H, h, filter=filter, edge=edge).astype(np.float32)
     rx = reduction_weights(W, w, filter=filter, edge=edge).astype(np.float32)
@@ -127,17 +139,28 @@ def downsample(values: np.ndarray, size: tuple[int, int], *, filter: str = DEFAU
 
 
 def _unit(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    length = np.sqrt(np.einsum("...i,...i->...", v, v))
+    """(unit vectors, lengths) of (..., 3) float32 ``v``, in float32 with one temporary; a zero
+    vector becomes +Z."""
+    length = v[..., 0] * v[..., 0]  # per component: faster than einsum over an axis of 3
+    length += v[..., 1] * v[..., 1]
+    length += v[..., 2] * v[..., 2]
+    np.sqrt(length, out=length)
     zero = length < 1e-12
-    out = np.where(zero[..., None], np.float32([0, 0, 1]), v / np.where(zero, 1.0, length)[..., None])
-    return out.astype(np.float32), length.astype(np.float32)
+    inv = np.divide(np.float32(1.0), length, out=np.zeros_like(length), where=~zero)
+    out = v * inv[..., None]
+    if zero.any():
+        out[zero] = np.float32([0, 0, 1])
+    return out, length
 
 
-def normal_mip_chain(normals, *, filter: str = DEFAULT_FILTER, edge: str = DEFAULT_MIP_EDGE) -> list[MipLevel]:
+def normal_mip_chain(normals, *, filter: str = DEFAULT_FILTER, edge: str = DEFAULT_MIP_EDGE,
+                     unit: bool = False) -> list[MipLevel]:
     """The mip chain of a normal map on its vectors, level 0 (the input, renormalised) to 1 x 1.
 
     Each level reduces the previous level's *mean* vectors (not the renormalised ones), so a
     level's length is that of the average of the level-0 unit normals over its footprint.
+    ``unit=True`` says the input is unit already (e.g. :func:`bumpkit.maps.normal_utils.renormalize`'s
+    output): level 0 is taken as it is, saving a pass over the largest level.
 
     Raises
     ------
@@ -149,9 +172,9 @@ def normal_mip_chain(normals, *, filter: str = DEFAULT_FILTER, edge: str = DEFAU
         raise InputError(f"normals of shape {n.shape}: expected (H, W, 3)")
     if not np.isfinite(n).all():
         raise InputError("normals contain NaN or Inf")
-    unit, length = _unit(n)
-    chain = [MipLevel(unit, np.ones_like(length))]
-    mean = unit
+    level0 = n if unit else _unit(n)[0]
+    chain = [MipLevel(level0, np.ones(n.shape[:2], np.float32))]
+    mean = level0
     for size in mip_sizes(*n.shape[:2])[1:]:
         mean = downsample(mean, size, filter=filter, edge=edge)
         u, r = _unit(mean)

@@ -8,7 +8,7 @@ geometry); :func:`check_options` refuses what packing cannot do, naming the fiel
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -68,6 +68,25 @@ class PackOptions:
 
 
 DEFAULTS = PackOptions()
+
+#: ``--quality`` 0..4 -> (uastc_level, etc1s_quality): the UASTC encoder level itself, and an ETC1S
+#: quality rising with it; the names are levels 0, 1 (the defaults) and 2. Measured on a smooth
+#: 1024^2 normal map (tools/bench_pack_textures.py): UASTC level 0 0.11 deg mean / 0.64 deg p99 error,
+#: level 1 0.03 / 0.45 at about 3.5x the time, level 2 0.01 / 0.45 at 3x level 1's
+QUALITY_LEVELS = {0: (0, 64), 1: (1, 128), 2: (2, 192), 3: (3, 255), 4: (4, 255)}
+QUALITY_NAMES = {"low": 0, "medium": 1, "high": 2}
+
+
+def with_quality(quality, options: PackOptions = DEFAULTS) -> PackOptions:
+    """``options`` with the codec levels of ``quality``: "low", "medium", "high" or 0..4
+    (:data:`QUALITY_LEVELS`); an :class:`InputError` otherwise."""
+    level = QUALITY_NAMES.get(quality, quality) if isinstance(quality, str) else quality
+    if isinstance(level, str) and level.strip().isdigit():
+        level = int(level)
+    if isinstance(level, bool) or level not in QUALITY_LEVELS:
+        raise InputError(f"pack quality {quality!r}: choose {', '.join(QUALITY_NAMES)} or a level 0..4")
+    uastc, etc1s = QUALITY_LEVELS[level]
+    return replace(options, uastc_level=uastc, etc1s_quality=etc1s)
 
 
 def check_options(o: PackOptions) -> PackOptions:

@@ -36,7 +36,7 @@ from ..io.png import PNG_SIGNATURE
 from ..io.ktx2 import encode_basis, encode_bc5
 from ..maps.colour import linear_to_srgb, srgb_to_linear
 from ..maps.mips import downsample, mip_sizes, normal_mip_chain, roughness_mip_chain
-from ..maps.normal_utils import normal_checks, renormalize, resize_normals
+from ..maps.normal_utils import renormalize, resize_normals
 from .options import PackOptions, check_options
 
 KTX2_MIME = "image/ktx2"
@@ -105,9 +105,10 @@ def _rgba(levels: list[np.ndarray]) -> list[np.ndarray]:
     for v in levels:
         v = v[..., None] if v.ndim == 2 else v
         c = v.shape[2]
-        rgb = np.repeat(v[..., :1], 3, axis=2) if c <= 2 else v[..., :3]
-        a = v[..., -1:] if c in (2, 4) else np.ones(v.shape[:2] + (1,), np.float32)
-        out.append(np.ascontiguousarray(quantise(np.concatenate([rgb, a], axis=2), 8)))
+        rgba = np.empty(v.shape[:2] + (4,), np.uint8)
+        rgba[..., :3] = quantise(v[..., :1] if c <= 2 else v[..., :3], 8)  # gray broadcast to RGB
+        rgba[..., 3] = quantise(v[..., -1], 8) if c in (2, 4) else 255
+        out.append(rgba)
     return out
 
 
@@ -117,8 +118,7 @@ def normal_base(image: np.ndarray, options: PackOptions, name: str = "normal map
     Returns ``(normals, notes)``: (h, w, 3) float32 unit vectors (z < 0 clamped, lengths
     renormalised, resized on the vectors within ``max_size`` and to multiples of 4).
     """
-    checks = normal_checks(image)
-    normals = renormalize(image)
+    normals, checks = renormalize(image, checks=True)
     notes = []
     off = checks.texels - int(round(checks.unit_share * checks.texels))
     if checks.below_surface or off:
@@ -143,7 +143,7 @@ def normal_levels(image: np.ndarray, options: PackOptions, name: str = "normal m
     Returns ``(chain, notes)``: :func:`bumpkit.maps.mips.normal_mip_chain` levels of :func:`normal_base`.
     """
     normals, notes = normal_base(image, options, name)
-    return normal_mip_chain(normals, filter=options.mip_filter), notes
+    return normal_mip_chain(normals, filter=options.mip_filter, unit=True), notes
 
 
 def encode_normal_chain(chain, options: PackOptions) -> PackedTexture:
