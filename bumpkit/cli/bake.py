@@ -35,6 +35,7 @@ from ..mesh.unwrap import unwrap
 from ..progress import ProgressDisplay
 from .argtypes import UsageError, add_max_pixels, distance, int_in, positive_float
 from .options import add_external_uris
+from .pack import add_pack_flag, check_pack_output, pack_output
 
 #: Batch tasks of this command may render (the pattern bake): they need an OpenGL context.
 USES_GL = True
@@ -168,6 +169,7 @@ def register(sub) -> None:
                    help="also write the mesh as glTF (.glb/.gltf): with --high, LOW with its tangents, the "
                         "normal map as normalTexture and AO as occlusionTexture; with a pattern, the texture "
                         "as base colour (a mesh without UVs is then unwrapped with xatlas)")
+    add_pack_flag(b, "the --glb output")
     add_max_pixels(b)
     b.add_argument("-f", "--force", action="store_true", help="overwrite existing outputs")
     add_external_uris(b)
@@ -234,6 +236,7 @@ def run_high_bake(args) -> int:
         raise UsageError("--write-cage", "writes the automatic cage: add --cage-offset D (or P%)")
     if options.unwrap and glb is None:
         raise UsageError("--unwrap", "makes new UVs for LOW: add --glb OUT.glb so the maps come with them")
+    check_pack_output(args, glb)
     progress = _LazyProgress(f"bake {args.mesh.name} (texel rows)")
     try:
         result, written = bake_files(args.mesh, args.high, args.output, options, cage_path=args.cage, glb=glb,
@@ -241,6 +244,7 @@ def run_high_bake(args) -> int:
                                      write_cage=args.write_cage, name=args.name)
     finally:
         progress.close()
+    pack_output(args, written.get("glb"))
     if isinstance(result, dict):  # a UDIM layout: one image per tile and map
         for tile, r in result.items():
             for line in r.warnings:
@@ -289,6 +293,7 @@ def run_pattern_bake(args) -> int:
         if glb.resolve() == args.output.resolve():
             raise InputError(f"{glb}: --glb and -o name the same file")
         check_output(glb, force=args.force, inputs=[args.mesh])
+    check_pack_output(args, glb)
     mesh = load_mesh(args.mesh, allow_external=args.allow_external_uris)
     prims = list(mesh.primitives)
     missing = [i for i, p in enumerate(prims) if p.uvs is None]
@@ -309,6 +314,7 @@ def run_pattern_bake(args) -> int:
         # the glTF first: it is the output that can still be refused (e.g. invalid attributes)
         write_glb(glb, with_base_colour_texture(prims, result.image, name=f"bumpkit {pattern}"),
                   force=args.force, inputs=[args.mesh])
+        pack_output(args, glb)
     write_image(args.output, result.image, force=args.force, inputs=[args.mesh])
     print(f"wrote {args.output} ({size}x{size} {pattern}, "
           f"{100.0 * result.coverage.mean():.1f}% of texels inside charts)"

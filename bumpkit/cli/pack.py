@@ -13,8 +13,8 @@ from ..io.outputs import check_output
 from ..maps.mips import FILTERS
 from ..pack.options import (COLOUR_CODECS, DEFAULTS, GEOMETRY_MODES, MAX_TEXTURE_SIZE, NORMAL_CODECS,
                             QUALITY_LEVELS, QUALITY_NAMES, TEXTURE_MODES, PackOptions, with_quality)
-from ..pack.pack import pack_gltf, side_file_paths, write_packed
-from .argtypes import add_max_pixels, int_in, positive_float
+from ..pack.pack import PackResult, pack_gltf, pack_written, side_file_paths, write_packed
+from .argtypes import UsageError, add_max_pixels, int_in, positive_float
 from .options import add_external_uris
 
 
@@ -97,3 +97,26 @@ def run_pack(args) -> int:
     print(f"{out}: {fig['output_bytes']} bytes (input {fig['input_bytes']}), textures {fig['texture_seconds']:.1f} s, "
           f"geometry {fig['geometry_seconds']:.1f} s, {time.perf_counter() - start:.1f} s in all", file=sys.stderr)
     return 0
+
+
+def add_pack_flag(parser, what: str) -> None:
+    """``--pack`` on a command that writes a .glb (``what`` names that output)."""
+    parser.add_argument("--pack", action="store_true",
+                        help=f"pack {what} for delivery as `bumpkit pack` does with its defaults (KTX2 "
+                             "textures, meshopt-compressed quantised geometry); .glb only")
+
+
+def check_pack_output(args, out) -> None:
+    """Refuse ``--pack`` for an output pack cannot write, before the work."""
+    if getattr(args, "pack", False) and out is not None and Path(out).suffix.lower() != ".glb":
+        raise UsageError("--pack", f"writes .glb, not {Path(out).suffix or 'no suffix'} ({out})")
+
+
+def pack_output(args, out) -> PackResult | None:
+    """With ``--pack``, pack the .glb just written at ``out`` in place and say what it became."""
+    if not getattr(args, "pack", False) or out is None:
+        return None
+    result = pack_written(out)
+    fig = result.figures
+    print(f"{out}: packed, {fig['output_bytes']} bytes (was {fig['input_bytes']})", file=sys.stderr)
+    return result

@@ -14,6 +14,7 @@ from ..io.outputs import check_output
 from ..mesh.tangents.compute import DEFAULT_METHOD, METHODS
 from ..mesh.tangents.primitive import primitive_tangents
 from .options import add_external_uris
+from .pack import add_pack_flag, check_pack_output, pack_output
 
 GLTF_SUFFIXES = (".glb", ".gltf")
 
@@ -41,6 +42,7 @@ def register(subparsers) -> None:
                    help="ignore the file's normals and compute angle-weighted smooth normals")
     p.add_argument("--no-unwrap", action="store_true",
                    help="fail on a mesh without UVs instead of unwrapping it with xatlas")
+    add_pack_flag(p, "the output")
     add_max_pixels(p)
     p.add_argument("-f", "--force", action="store_true", help="overwrite an existing output")
     add_external_uris(p)
@@ -70,6 +72,7 @@ def run_tangents(args) -> int:
     out = Path(args.output) if args.output else default_tangents_output(src)
     if out.suffix.lower() not in GLTF_SUFFIXES:
         raise OutputError(f"{out}: output must be .glb or .gltf")
+    check_pack_output(args, out)
     inputs = [src] + ([Path(args.normal_map)] if args.normal_map else [])
     check_output(out, force=args.force, inputs=inputs)  # refuse before the work
     if args.normal_map:
@@ -90,6 +93,7 @@ def run_tangents(args) -> int:
         repaired += stats.repaired_corners
         repaired_normals += stats.repaired_normals
     write_glb(out, prims, normal_map=normal_map, force=args.force, source=mesh, inputs=inputs)
+    pack_output(args, out)
     elapsed = time.perf_counter() - start
     n_v = sum(p.n_vertices for p in prims)
     n_t = sum(p.n_triangles for p in prims)

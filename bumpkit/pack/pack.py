@@ -85,3 +85,19 @@ def write_packed(out, result: PackResult, *, force: bool = False, inputs=()) -> 
     if out.suffix.lower() != ".glb":
         raise OutputError(f"{out}: pack writes .glb")
     return write_files_atomic({out: result.glb, **side_file_paths(out, result)}, force=force, inputs=inputs)
+
+
+def pack_written(path, options: PackOptions | None = None) -> PackResult:
+    """Pack the .glb just written at ``path`` in place (``--pack`` of ``bumpkit tangents`` and
+    ``bake --glb``): it is replaced atomically by its packed form, side files beside it; if packing
+    fails the unpacked file is removed, so what is left is the asked-for output or nothing."""
+    path = Path(path)
+    try:
+        if path.suffix.lower() != ".glb":
+            raise OutputError(f"{path}: pack writes .glb")
+        result = pack_gltf(path, options)
+        write_packed(path, result, force=True)
+    except BaseException:
+        path.unlink(missing_ok=True)
+        raise
+    return result
