@@ -105,3 +105,63 @@ def test_pack_as_a_batch_step_writes_what_the_command_writes(tmp_path, capsys, e
     capsys.readouterr()
     assert (out / "a0_packed.glb").read_bytes() == single.read_bytes()
     assert "EXT_meshopt_compression" in _json(single)["extensionsRequired"]
+
+
+# --------------------------------------------------------------------------- bad input (issue 18, section 4)
+
+def _glb_parts(path):
+    data = path.read_bytes()
+    (length,) = struct.unpack_from("<I", data, 12)
+    doc = json.loads(data[20:20 + length])
+    (blen,) = struct.unpack_from("<I", data, 20 + length)
+    return doc, data[28 + length:28 + length + blen]
+
+
+@pytest.mark.parametrize("required", [["EXT_foo_bar", "EXT_other_thing"], ["KHR_draco_mesh_compression"]])
+def test_unknown_required_extensions_are_refused_by_name(fixtures_dir, tmp_path, capsys, required):
+    from hostile_gltf import glb
+
+    doc, blob = _glb_parts(fixtures_dir / "gltf" / "NormalTangentMirrorTest.glb")
+    doc["extensionsUsed"] = doc["extensionsRequired"] = required
+    src = tmp_path / "in.glb"
+    src.write_bytes(glb(doc, blob))
+    out = tmp_path / "out.glb"
+    assert main(["pack", str(src), "-o", str(out)]) == 1
+    err = capsys.readouterr().err
+    assert all(name in err for name in required) and "Traceback" not in err
+    assert len(err.strip().splitlines()) == 1 and not out.exists()
+
+
+def test_sides_not_multiples_of_4_are_resized_with_a_warning(tmp_path):
+    from test_pack_textures import _textured_glb
+
+    from bumpkit.pack.pack import pack_gltf
+
+    result = pack_gltf(_textured_glb(tmp_path / "in.glb", size=30))
+    assert any("resized 30x30 -> 28x28 on its unit vectors (sides must be multiples of 4)" in line
+               for line in result.lines), result.lines
+    assert any("KTX2 28x28, 5 levels" in line for line in result.lines)
+
+
+def test_an_already_packed_file_is_decoded_and_packed_once_more_not_twice(fixtures_dir, tmp_path, capsys):
+    """meshopt views are decoded and re-encoded (same geometry, about the same size); KTX2 images are
+    kept byte for byte (never a second lossy encoding)."""
+    once, twice = tmp_path / "once.glb", tmp_path / "twice.glb"
+    assert main(["pack", str(fixtures_dir / "gltf" / "NormalTangentMirrorTest.glb"), "-o", str(once),
+                 "--max-size", "64"]) == 0
+    assert main(["pack", str(once), "-o", str(twice)]) == 0
+    err = capsys.readouterr().err
+    assert err.count("already KTX2, kept") == 4
+    doc1, blob1 = _glb_parts(once)
+    doc2, blob2 = _glb_parts(twice)
+
+    def images(doc, blob):
+        views = [doc["bufferViews"][im["bufferView"]] for im in doc["images"]]
+        return sorted(blob[v.get("byteOffset", 0):v.get("byteOffset", 0) + v["byteLength"]] for v in views)
+
+    assert images(doc1, blob1) == images(doc2, blob2)
+    a, b = scene_arrays(read_gltf(once)), scene_arrays(read_gltf(twice))
+    extent = float(np.ptp(a.positions, axis=0).max())
+    assert len(a.triangles) == len(b.triangles)
+    assert np.abs(np.sort(a.positions, 0) - np.sort(b.positions, 0)).max() <= extent / (2 ** 14 - 1)
+    assert abs(twice.stat().st_size - once.stat().st_size) < 0.05 * once.stat().st_size

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import struct
+import subprocess
 
 import numpy as np
 import pytest
@@ -99,3 +100,22 @@ def test_render_of_the_packed_file_matches_the_unpacked_render(assets, capsys):
     assert diff.mean() <= 3.5 and np.percentile(diff, 99) <= 40, (diff.mean(), np.percentile(diff, 99))
     # and the packed render is not the empty or a flat image: it has the source's shading range
     assert np.ptp(b[..., :3][inside]) > 0.5 * np.ptp(a[..., :3][inside])
+
+
+def test_gltf_transform_reads_the_packed_file(assets):
+    """A second opinion: glTF-Transform (its own meshopt decoder and KTX2 reader) inspects the packed
+    file without error and lists its KTX2 textures at the packed size."""
+    from conftest import NODE_TOOLS
+
+    tool = NODE_TOOLS / "node_modules" / ".bin" / "gltf-transform"
+    proc = subprocess.run([str(tool), "inspect", str(assets["packed"]), "--format", "csv"], capture_output=True,
+                          text=True, timeout=120)
+    assert proc.returncode == 0 and "error" not in proc.stderr.lower(), proc.stderr[-500:]
+    rows = [line.split(",") for line in proc.stdout.splitlines() if ",image/ktx2," in line]
+    assert len(rows) == 4, proc.stdout[-2000:]
+    rgba8 = 4 * sum(4 ** -k * 256 * 256 for k in range(9))  # 256^2 RGBA8 with its chain
+    for row in rows:  # ..., mimeType, compression, resolution, size, gpuSize
+        compression, resolution, gpu = row[-4], row[-3], float(row[-1])
+        assert resolution == "256x256" and compression in ("UASTC", "ETC1S")
+        # GPU memory 4x below RGBA8 (UASTC -> 8 bpp), 8x for opaque ETC1S, by glTF-Transform's count
+        assert gpu <= rgba8 / (8 if compression == "ETC1S" else 4) * 1.001, row

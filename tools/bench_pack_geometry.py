@@ -10,7 +10,8 @@ compressed bytes) and wall time of:
 * ``bumpkit`` ``pack_geometry`` with the default PackOptions (meshopt over quantisation),
 * ``gltfpack -cc`` (npm ``gltfpack``, tools/node; same 14/12/8-bit defaults),
 
-with the attributes each output stores, so the comparison is on the same attributes.
+with the attributes each output stores, so the comparison is on the same attributes; then, for the
+files given, the whole ``bumpkit pack`` (textures too) beside the input file and ``gltfpack -cc``'s.
 
 Usage: ``python tools/bench_pack_geometry.py /work/assets/DamagedHelmet.glb --heightfield``
 """
@@ -82,6 +83,32 @@ def pack_gltfpack(src: Path, out: Path) -> float | None:
     return time.perf_counter() - t0
 
 
+def pack_cli(src: Path, out: Path) -> float:
+    """The whole ``bumpkit pack`` (defaults: KTX2 textures, meshopt geometry), as a user runs it."""
+    t0 = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "bumpkit", "pack", str(src), "-o", str(out), "-f"], check=True,
+                   capture_output=True)
+    return time.perf_counter() - t0
+
+
+def whole_files(inputs, tmp: Path) -> None:
+    """File bytes and wall time of the whole ``bumpkit pack`` beside the input and ``gltfpack -cc``
+    (whose npm build keeps the images as they are: its gain is geometry only)."""
+    print(f"\n{'input':<22} {'what':<26} {'file bytes':>12} {'vs input':>9} {'wall s':>7}")
+    for src in inputs:
+        rows = [("input", src.stat().st_size, None)]
+        out = tmp / f"{src.stem}.packed.glb"
+        secs = pack_cli(src, out)
+        rows.append(("bumpkit pack (defaults)", out.stat().st_size, secs))
+        ref = tmp / f"{src.stem}.gltfpack-file.glb"
+        gsecs = pack_gltfpack(src, ref)
+        if gsecs is not None:
+            rows.append(("gltfpack -cc (images kept)", ref.stat().st_size, gsecs))
+        for what, size, secs in rows:
+            wall = f"{secs:.2f}" if secs is not None else "-"
+            print(f"{src.name[:22]:<22} {what:<26} {size:>12,} {rows[0][1] / size:>8.2f}x {wall:>7}")
+
+
 def heightfield(folder: Path) -> Path:
     positions, normals, uvs, triangles = meshgen.height_field(708, 708, mirrored_uv=True)
     prim = primitive_tangents(Primitive(positions=positions, normals=normals, uvs=uvs, triangles=triangles))[0]
@@ -119,6 +146,7 @@ def main(argv=None) -> int:
                 wall = f"{secs:.2f}" if secs is not None else "-"
                 print(f"{src.name[:22]:<22} {what:<16} {size:>15,} {base / size:>8.2f}x {vs_g:>12} {wall:>7}  "
                       f"{','.join(attrs)}")
+        whole_files(list(args.inputs), tmp)
     return 0
 
 

@@ -1,17 +1,21 @@
 """Benchmark of the texture stage of `bumpkit pack`, figures side by side in one run.
 
-A SIZE^2 smooth fBm normal map (default 4096) packed with its full mip chain (UASTC, no RDO):
-wall time (target <= 10 s on a 2-core machine), KTX2 bytes against the same image saved as PNG
-with Pillow's defaults (target >= 3x smaller), GPU memory transcoded (8 bpp) against RGBA8, and the
-decoded level-0 error (mean, p99 angle) against the source; the same for BC5.
+1. A SIZE^2 smooth fBm normal map (default 4096) packed with its full mip chain: the mip chain on
+   unit vectors, then UASTC at each ``--levels`` level (no RDO) and BC5: wall time (target <= 10 s
+   on a 2-core machine), KTX2 bytes against the same image saved as PNG with Pillow's defaults
+   (target >= 3x smaller), GPU memory transcoded against RGBA8, decoded level-0 error (mean, p99
+   angle) against the source.
+2. UASTC with RDO on an RDO_SIZE^2 map (default 1024; RDO is slow): bytes and error per lambda.
+3. Each glTF given with ``--pack`` (e.g. DamagedHelmet.glb): the whole ``pack_gltf`` with the
+   defaults, wall time and bytes beside the input, texture by texture.
 
-    python tools/bench_pack_textures.py [SIZE]
+    python tools/bench_pack_textures.py [SIZE] [--levels 0 1] [--rdo-size 1024] [--pack A.glb ...]
 """
 
 from __future__ import annotations
 
+import argparse
 import io
-import sys
 import time
 
 import numpy as np
@@ -20,7 +24,10 @@ from PIL import Image
 from bumpkit.io.ktx2 import decode_ktx2
 from bumpkit.maps.normalmap import height_to_normal
 from bumpkit.pack.options import PackOptions
+from bumpkit.pack.pack import pack_gltf
 from bumpkit.pack.textures import encode_normal_bc5, encode_normal_chain, normal_levels
+
+RDO_LAMBDAS = (0.5, 1.0, 2.0, 4.0)
 
 
 def fbm(size, seed=0, slope=2.5):
@@ -42,33 +49,96 @@ def unit(v):
     return v / np.linalg.norm(v, axis=-1, keepdims=True)
 
 
-def main(size: int) -> None:
+def smooth_map(size):
     n = height_to_normal(fbm(size), height_range=20.0, texel_size=1.0, edge="wrap", convention="opengl")
-    src = np.clip(np.round((n * 0.5 + 0.5) * 255), 0, 255).astype(np.uint8)
-    ref = unit(src.astype(np.float64) / 255 * 2 - 1)
+    return np.clip(np.round((n * 0.5 + 0.5) * 255), 0, 255).astype(np.uint8)
+
+
+def png_bytes(src) -> tuple[int, float]:
     buf = io.BytesIO()
     t = time.perf_counter()
     Image.fromarray(src).save(buf, "PNG")
-    png_s, png = time.perf_counter() - t, len(buf.getvalue())
-    options = PackOptions()
+    return len(buf.getvalue()), time.perf_counter() - t
+
+
+def error(packed, ref, bc5=False):
+    d = decode_ktx2(packed.data).astype(np.float64) / 255 * 2 - 1
+    if bc5:
+        d = np.dstack([d, np.sqrt(np.clip(1 - (d ** 2).sum(-1), 0, None))])
+    a = angles(unit(d[..., :3]), ref)
+    return a.mean(), np.percentile(a, 99)
+
+
+HEADER = (f"{'codec':16} {'seconds':>8} {'bytes':>10} {'PNG/KTX2':>9} {'GPU bytes':>10} {'RGBA8/GPU':>10} "
+          f"{'mean deg':>9} {'p99 deg':>8}")
+
+
+def row(name, seconds, packed, png, err):
+    print(f"{name:16} {seconds:8.1f} {len(packed.data):10d} {png / len(packed.data):9.2f} {packed.gpu_bytes:10d} "
+          f"{packed.rgba8_bytes / packed.gpu_bytes:10.2f} {err[0]:9.3f} {err[1]:8.3f}", flush=True)
+
+
+def chain_table(size: int, levels) -> None:
+    src = smooth_map(size)
+    ref = unit(src.astype(np.float64) / 255 * 2 - 1)
+    png, png_s = png_bytes(src)
     t = time.perf_counter()
-    chain, _ = normal_levels(src, options)
+    chain, _ = normal_levels(src, PackOptions())
     mips_s = time.perf_counter() - t
     print(f"{size}^2 smooth fBm normal map; PNG (Pillow defaults, level 0 only): {png} bytes in {png_s:.1f} s; "
-          f"mip chain on unit vectors: {len(chain)} levels in {mips_s:.1f} s")
-    print(f"{'codec':8} {'seconds':>8} {'bytes':>10} {'PNG/KTX2':>9} {'GPU bytes':>10} {'RGBA8/GPU':>10} "
-          f"{'mean deg':>9} {'p99 deg':>8}")
-    for codec in ("uastc", "bc5"):
+          f"mip chain on unit vectors: {len(chain)} levels in {mips_s:.1f} s (included in the seconds below)")
+    print(HEADER)
+    for level in levels:
         t = time.perf_counter()
-        packed = encode_normal_chain(chain, options) if codec == "uastc" else encode_normal_bc5(chain)
-        seconds = time.perf_counter() - t + mips_s
-        d = decode_ktx2(packed.data).astype(np.float64) / 255 * 2 - 1
-        if codec == "bc5":
-            d = np.dstack([d, np.sqrt(np.clip(1 - (d ** 2).sum(-1), 0, None))])
-        a = angles(unit(d[..., :3]), ref)
-        print(f"{codec:8} {seconds:8.1f} {len(packed.data):10d} {png / len(packed.data):9.2f} {packed.gpu_bytes:10d} "
-              f"{packed.rgba8_bytes / packed.gpu_bytes:10.2f} {a.mean():9.3f} {np.percentile(a, 99):8.3f}")
+        packed = encode_normal_chain(chain, PackOptions(uastc_level=level))
+        row(f"uastc level {level}", time.perf_counter() - t + mips_s, packed, png, error(packed, ref))
+    t = time.perf_counter()
+    packed = encode_normal_bc5(chain)
+    row("bc5 (quicktex)", time.perf_counter() - t + mips_s, packed, png, error(packed, ref, bc5=True))
+
+
+def rdo_table(size: int) -> None:
+    src = smooth_map(size)
+    ref = unit(src.astype(np.float64) / 255 * 2 - 1)
+    png, _ = png_bytes(src)
+    chain, _ = normal_levels(src, PackOptions())
+    print(f"\n{size}^2 smooth fBm normal map, UASTC level 1 with RDO; PNG {png} bytes")
+    print(HEADER)
+    for lam in (None, *RDO_LAMBDAS):
+        t = time.perf_counter()
+        packed = encode_normal_chain(chain, PackOptions(uastc_rdo=lam))
+        row(f"rdo {lam or 'off'}", time.perf_counter() - t, packed, png, error(packed, ref))
+
+
+def pack_table(paths) -> None:
+    for path in paths:
+        t = time.perf_counter()
+        result = pack_gltf(path, PackOptions())
+        seconds = time.perf_counter() - t
+        fig = result.figures
+        print(f"\n{path}: pack_gltf with the defaults: {fig['input_bytes']} -> {fig['output_bytes']} bytes "
+              f"({fig['input_bytes'] / fig['output_bytes']:.2f}x smaller) in {seconds:.1f} s "
+              f"(textures {fig['texture_seconds']:.1f} s, geometry {fig['geometry_seconds']:.1f} s)")
+        for t_ in fig["textures"]:
+            print(f"  texture {t_['texture']} {t_['role']}: {t_['codec']} {t_['size'][0]}x{t_['size'][1]}, "
+                  f"{t_['source_bytes']} -> {t_['bytes']} bytes, GPU {t_['gpu_bytes']} (RGBA8 {t_['rgba8_bytes']}), "
+                  f"{t_['seconds']:.1f} s")
+        g = fig["geometry"]
+        print("  geometry: " + ", ".join(f"{k} {v}" for k, v in g.items() if not isinstance(v, (list, dict))))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("size", nargs="?", type=int, default=4096)
+    ap.add_argument("--levels", nargs="*", type=int, default=[0, 1])
+    ap.add_argument("--rdo-size", type=int, default=1024, help="0: no RDO table")
+    ap.add_argument("--pack", nargs="*", default=[], metavar="GLTF")
+    args = ap.parse_args()
+    chain_table(args.size, args.levels)
+    if args.rdo_size:
+        rdo_table(args.rdo_size)
+    pack_table(args.pack)
 
 
 if __name__ == "__main__":
-    main(int(sys.argv[1]) if len(sys.argv) > 1 else 4096)
+    main()
