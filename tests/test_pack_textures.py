@@ -74,7 +74,8 @@ def test_decoded_error_at_mip_0(codec, which, sheetmetal):
     a = angles(got, vectors(src))
     mean, p99 = a.mean(), np.percentile(a, 99)
     print(f"{which} {codec}: mean {mean:.3f} deg, p99 {p99:.3f} deg")
-    # measured (256^2 crops): smooth UASTC 0.40/1.02, BC5 0.19/0.6; SheetMetal002 UASTC 0.9/4.6, BC5 1.5/13
+    # measured (256^2 crops, UASTC level 1): smooth UASTC 0.38/1.0 (level 0: 0.52/2.0, over the 0.5),
+    # BC5 0.09/0.63; SheetMetal002 UASTC 1.1/5.3, BC5 1.4/13
     limits = {("smooth", "uastc"): (0.5, 1.5), ("smooth", "bc5"): (0.3, 1.0),
               ("sheetmetal", "uastc"): (1.2, 6.0), ("sheetmetal", "bc5"): (2.0, 16.0)}[which, codec]
     assert mean <= limits[0] and p99 <= limits[1]

@@ -69,32 +69,36 @@ def error(packed, ref, bc5=False):
     return a.mean(), np.percentile(a, 99)
 
 
-HEADER = (f"{'codec':16} {'seconds':>8} {'bytes':>10} {'PNG/KTX2':>9} {'GPU bytes':>10} {'RGBA8/GPU':>10} "
+HEADER = (f"{'codec':16} {'seconds':>8} {'CPU s':>7} {'bytes':>10} {'PNG/KTX2':>9} {'GPU bytes':>10} {'RGBA8/GPU':>10} "
           f"{'mean deg':>9} {'p99 deg':>8}")
 
 
-def row(name, seconds, packed, png, err):
-    print(f"{name:16} {seconds:8.1f} {len(packed.data):10d} {png / len(packed.data):9.2f} {packed.gpu_bytes:10d} "
-          f"{packed.rgba8_bytes / packed.gpu_bytes:10.2f} {err[0]:9.3f} {err[1]:8.3f}", flush=True)
+def row(name, seconds, cpu, packed, png, err):
+    print(f"{name:16} {seconds:8.1f} {cpu:7.1f} {len(packed.data):10d} {png / len(packed.data):9.2f} "
+          f"{packed.gpu_bytes:10d} {packed.rgba8_bytes / packed.gpu_bytes:10.2f} {err[0]:9.3f} "
+          f"{err[1]:8.3f}", flush=True)
 
 
 def chain_table(size: int, levels) -> None:
     src = smooth_map(size)
     ref = unit(src.astype(np.float64) / 255 * 2 - 1)
     png, png_s = png_bytes(src)
-    t = time.perf_counter()
+    t, c = time.perf_counter(), time.process_time()
     chain, _ = normal_levels(src, PackOptions())
-    mips_s = time.perf_counter() - t
+    mips_s, mips_c = time.perf_counter() - t, time.process_time() - c
     print(f"{size}^2 smooth fBm normal map; PNG (Pillow defaults, level 0 only): {png} bytes in {png_s:.1f} s; "
-          f"mip chain on unit vectors: {len(chain)} levels in {mips_s:.1f} s (included in the seconds below)")
+          f"mip chain on unit vectors: {len(chain)} levels in {mips_s:.1f} s, {mips_c:.1f} CPU s (included "
+          "below; CPU s: all threads, so an idle 2-core machine needs about half of it for the encoders)")
     print(HEADER)
     for level in levels:
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         packed = encode_normal_chain(chain, PackOptions(uastc_level=level))
-        row(f"uastc level {level}", time.perf_counter() - t + mips_s, packed, png, error(packed, ref))
-    t = time.perf_counter()
+        row(f"uastc level {level}", time.perf_counter() - t + mips_s, time.process_time() - c + mips_c, packed, png,
+            error(packed, ref))
+    t, c = time.perf_counter(), time.process_time()
     packed = encode_normal_bc5(chain)
-    row("bc5 (quicktex)", time.perf_counter() - t + mips_s, packed, png, error(packed, ref, bc5=True))
+    row("bc5 (quicktex)", time.perf_counter() - t + mips_s, time.process_time() - c + mips_c, packed, png,
+        error(packed, ref, bc5=True))
 
 
 def rdo_table(size: int) -> None:
@@ -105,9 +109,9 @@ def rdo_table(size: int) -> None:
     print(f"\n{size}^2 smooth fBm normal map, UASTC level 1 with RDO; PNG {png} bytes")
     print(HEADER)
     for lam in (None, *RDO_LAMBDAS):
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         packed = encode_normal_chain(chain, PackOptions(uastc_rdo=lam))
-        row(f"rdo {lam or 'off'}", time.perf_counter() - t, packed, png, error(packed, ref))
+        row(f"rdo {lam or 'off'}", time.perf_counter() - t, time.process_time() - c, packed, png, error(packed, ref))
 
 
 def pack_table(paths) -> None:
