@@ -34,8 +34,8 @@ class PackOptions:
     normal_codec : "uastc" (the glTF normal texture) or "bc5" (a separate two-channel BC5 KTX2 for
         engines that rebuild z; never inside a standard glTF)
     colour_codec : "etc1s" (smallest) or "uastc" (best quality) for baseColor and emissive
-    uastc_level : UASTC encoder effort, 0 (fastest) .. 4 (slowest, best); default 1: on a smooth 1024^2
-        normal map level 1 measured 0.53 deg mean error in 2.5 s, level 2 0.52 deg in 13 s, level 0 0.80 deg
+    uastc_level : UASTC encoder level, 0 (fastest) .. 4 (slowest, best); default 1 (figures at
+        :data:`QUALITY_LEVELS`; level 0 exceeds the 0.5 deg mean error allowed on the steep 256^2 test map)
     uastc_rdo : UASTC rate-distortion lambda; None: no RDO (exact-as-possible blocks)
     etc1s_quality : ETC1S quality, 1 .. 255
     geometry : "meshopt" (``EXT_meshopt_compression`` over ``KHR_mesh_quantization``),

@@ -17,8 +17,9 @@
 Images are marked ``KHR_texture_basisu`` (the texture's ``source`` dropped and the extension
 required, or, with ``fallback``, the PNG kept as ``source`` and the extension only used). A KTX2
 image in the input is kept as it is (never encoded twice); its PNG fallback, where it has one, is
-what gets packed. :func:`pack_texture_levels` and the helpers are pure array functions; only
-:func:`pack_textures` touches the document.
+what gets packed. With ``textures="png"`` the same level 0 (:func:`normal_base`, :func:`colour_base`)
+is written as PNG instead, no chain and no roughness filter. The helpers are pure array
+functions; only :func:`pack_textures` touches the document.
 """
 
 from __future__ import annotations
