@@ -74,7 +74,8 @@ def test_decoded_error_at_mip_0(codec, which, sheetmetal):
     a = angles(got, vectors(src))
     mean, p99 = a.mean(), np.percentile(a, 99)
     print(f"{which} {codec}: mean {mean:.3f} deg, p99 {p99:.3f} deg")
-    # measured (256^2 crops): smooth UASTC 0.40/1.02, BC5 0.19/0.6; SheetMetal002 UASTC 0.9/4.6, BC5 1.5/13
+    # measured (256^2 crops, UASTC level 1): smooth UASTC 0.38/1.0 (level 0: 0.52/2.0, over the issue's 0.5),
+    # BC5 0.09/0.63; SheetMetal002 UASTC 1.1/5.3, BC5 1.4/13
     limits = {("smooth", "uastc"): (0.5, 1.5), ("smooth", "bc5"): (0.3, 1.0),
               ("sheetmetal", "uastc"): (1.2, 6.0), ("sheetmetal", "bc5"): (2.0, 16.0)}[which, codec]
     assert mean <= limits[0] and p99 <= limits[1]
@@ -232,3 +233,25 @@ def test_colour_dfd_is_srgb(tmp_path):
                       np.full((8, 8), 255, np.uint8)])
     info = parse_ktx2(encode_basis([rgba], codec="etc1s", srgb=True))
     assert (info.transfer, info.primaries, info.codec) == (TRANSFER_SRGB, 1, "etc1s")
+
+
+def test_png_textures_are_resized_on_unit_vectors_and_stay_png(tmp_path):
+    """``textures="png"``: PNG out, normal map reduced on its unit vectors as the KTX2 path does
+    (the same level 0), colour in linear light; no KHR_texture_basisu; the validator has no error."""
+    src = _textured_glb(tmp_path / "in.glb", size=64)
+    options = PackOptions(textures="png", geometry="float", max_size=16)
+    result = pack_gltf(src, options)
+    out = tmp_path / "out.glb"
+    out.write_bytes(result.glb)
+    doc = pygltflib.GLTF2().load(str(out))
+    assert "KHR_texture_basisu" not in (doc.extensionsUsed or [])
+    assert {im.mimeType for im in doc.images} == {"image/png"}
+    normal = decode_image(decode_glb_image(out, doc.textures[doc.materials[0].normalTexture.index].source), "n")
+    assert normal.shape == (16, 16, 3) and normal.dtype == np.uint8
+    chain, _ = normal_levels(smooth_map(64), options)  # the KTX2 path's level 0 at the same size
+    assert np.abs(normal.astype(int) - np.round((chain[0].normals * 0.5 + 0.5) * 255)).max() <= 1
+    assert any("roughness not filtered" in line for line in result.lines)
+    assert validate(out)["numErrors"] == 0
+    # nothing to change (PNG at its size, unit texels, multiples of 4): the bytes are kept
+    again = pack_gltf(out, PackOptions(textures="png", geometry="float"))
+    assert any("nothing to change: kept" in line for line in again.lines)

@@ -8,7 +8,7 @@ geometry); :func:`check_options` refuses what packing cannot do, naming the fiel
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -34,8 +34,8 @@ class PackOptions:
     normal_codec : "uastc" (the glTF normal texture) or "bc5" (a separate two-channel BC5 KTX2 for
         engines that rebuild z; never inside a standard glTF)
     colour_codec : "etc1s" (smallest) or "uastc" (best quality) for baseColor and emissive
-    uastc_level : UASTC encoder effort, 0 (fastest) .. 4 (slowest, best); default 1: on a smooth 1024^2
-        normal map level 1 measured 0.53 deg mean error in 2.5 s, level 2 0.52 deg in 13 s, level 0 0.80 deg
+    uastc_level : UASTC encoder level, 0 (fastest) .. 4 (slowest, best); default 1 (figures at
+        :data:`QUALITY_LEVELS`; level 0 exceeds the 0.5 deg mean error allowed on the steep 256^2 test map)
     uastc_rdo : UASTC rate-distortion lambda; None: no RDO (exact-as-possible blocks)
     etc1s_quality : ETC1S quality, 1 .. 255
     geometry : "meshopt" (``EXT_meshopt_compression`` over ``KHR_mesh_quantization``),
@@ -68,6 +68,25 @@ class PackOptions:
 
 
 DEFAULTS = PackOptions()
+
+#: ``--quality`` 0..4 -> (uastc_level, etc1s_quality): the UASTC encoder level itself, and an ETC1S
+#: quality rising with it; the names are levels 0, 1 (the defaults) and 2. Measured on a smooth
+#: 1024^2 normal map (tools/bench_pack_textures.py): UASTC level 0 0.11 deg mean / 0.64 deg p99 error,
+#: level 1 0.03 / 0.45 at about 3.5x the time, level 2 0.01 / 0.45 at 3x level 1's
+QUALITY_LEVELS = {0: (0, 64), 1: (1, 128), 2: (2, 192), 3: (3, 255), 4: (4, 255)}
+QUALITY_NAMES = {"low": 0, "medium": 1, "high": 2}
+
+
+def with_quality(quality, options: PackOptions = DEFAULTS) -> PackOptions:
+    """``options`` with the codec levels of ``quality``: "low", "medium", "high" or 0..4
+    (:data:`QUALITY_LEVELS`); an :class:`InputError` otherwise."""
+    level = QUALITY_NAMES.get(quality, quality) if isinstance(quality, str) else quality
+    if isinstance(level, str) and level.strip().isdigit():
+        level = int(level)
+    if isinstance(level, bool) or level not in QUALITY_LEVELS:
+        raise InputError(f"pack quality {quality!r}: choose {', '.join(QUALITY_NAMES)} or a level 0..4")
+    uastc, etc1s = QUALITY_LEVELS[level]
+    return replace(options, uastc_level=uastc, etc1s_quality=etc1s)
 
 
 def check_options(o: PackOptions) -> PackOptions:
