@@ -162,8 +162,9 @@ def test_packed_asset_images_and_validator(tmp_path):
         view = doc.bufferViews[image.bufferView]
         data = blob[view.byteOffset:view.byteOffset + view.byteLength]
         info_ = parse_ktx2(data)
-        assert image.mimeType == "image/ktx2" and info_.codec == "uastc"
-        assert (info_.transfer, info_.primaries) == (TRANSFER_LINEAR, 0)
+        # the normal map UASTC, the (derived) roughness data texture the default data codec, ETC1S
+        assert image.mimeType == "image/ktx2" and info_.codec == ("uastc" if role == "normal" else "etc1s")
+        assert (info_.transfer, info_.primaries) == (TRANSFER_LINEAR, 0)  # linear data either way
         assert (info_.width, info_.height, len(info_.levels)) == (32, 32, 6)
         kinds[role] = decode_image(data, role)  # the one decoder reads KTX2
     assert kinds["normal"].shape == (32, 32, 3)

@@ -35,6 +35,8 @@ def register(subparsers) -> None:
                         "the glTF keeps UASTC)")
     p.add_argument("--colour-codec", choices=COLOUR_CODECS, default=d.colour_codec,
                    help="codec of baseColor and emissive")
+    p.add_argument("--data-codec", choices=COLOUR_CODECS, default=d.data_codec,
+                   help="codec of occlusion and metallicRoughness (linear data)")
     p.add_argument("--quality", metavar="low|medium|high|0..4", default=None, type=_quality,
                    help="codec effort in one word: sets --uastc-level to 0, 1, 2 (or the number given) and "
                         "--etc1s-quality with it ("

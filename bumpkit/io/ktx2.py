@@ -204,6 +204,11 @@ def _check_levels(levels, channels: int) -> list[np.ndarray]:
     return out
 
 
+#: ETC1S encoder effort (basisu's compression level; its default). On DamagedHelmet's 1024^2 maps effort 3
+#: took 2.0-2.4x as long for 0.1-0.2 dB more PSNR (base colour 1.73 s 29.7 dB against 3.42 s 29.9 dB).
+ETC1S_EFFORT = 1
+
+
 def encode_basis(levels, *, codec: str, srgb: bool, uastc_level: int = 2, uastc_rdo: float | None = None,
                  etc1s_quality: int = 128, threads: int = 0) -> bytes:
     """A KTX2 file with a Basis Universal payload from ``levels`` (RGBA8, level 0 first).
@@ -225,7 +230,7 @@ def encode_basis(levels, *, codec: str, srgb: bool, uastc_level: int = 2, uastc_
         elif codec == "etc1s":
             # the unified quality 1..100 maps to basisu's ETC1S quality level as round(2.55 * q)
             data = alktx2.encode_raw_mips_to_ktx2(raw, True, codec="etc1s", quality=max(1, round(etc1s_quality / 2.55)),
-                                                  effort=3, **common)
+                                                  effort=ETC1S_EFFORT, **common)
         else:
             raise InputError(f"KTX2 codec {codec!r}: choose uastc or etc1s")
     except RuntimeError as exc:

@@ -34,6 +34,8 @@ class PackOptions:
     normal_codec : "uastc" (the glTF normal texture) or "bc5" (a separate two-channel BC5 KTX2 for
         engines that rebuild z; never inside a standard glTF)
     colour_codec : "etc1s" (smallest) or "uastc" (best quality) for baseColor and emissive
+    data_codec : "etc1s" (smallest) or "uastc" (best quality) for occlusion and metallicRoughness
+        (linear data; normal maps are always UASTC or BC5)
     uastc_level : UASTC encoder level, 0 (fastest) .. 4 (slowest, best); default 1 (figures at
         :data:`QUALITY_LEVELS`; level 0 exceeds the 0.5 deg mean error allowed on the steep 256^2 test map)
     uastc_rdo : UASTC rate-distortion lambda; None: no RDO (exact-as-possible blocks)
@@ -53,6 +55,7 @@ class PackOptions:
     textures: str = "ktx2"
     normal_codec: str = "uastc"
     colour_codec: str = "etc1s"
+    data_codec: str = "etc1s"
     uastc_level: int = 1
     uastc_rdo: float | None = None
     etc1s_quality: int = 128
@@ -103,6 +106,7 @@ def check_options(o: PackOptions) -> PackOptions:
     choice("textures", o.textures, TEXTURE_MODES)
     choice("normal_codec", o.normal_codec, NORMAL_CODECS)
     choice("colour_codec", o.colour_codec, COLOUR_CODECS)
+    choice("data_codec", o.data_codec, COLOUR_CODECS)
     choice("geometry", o.geometry, GEOMETRY_MODES)
     choice("mip_filter", o.mip_filter, FILTERS)
     integer("uastc_level", o.uastc_level, 0, 4)

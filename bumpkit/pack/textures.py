@@ -382,7 +382,7 @@ def pack_textures(doc, packer: _Packer, source=None, options: PackOptions | None
         role = "/".join(sorted(kinds))
         levels, notes = colour_levels(decode_image(data, f"{where}: texture {tex}"), options, srgb=srgb,
                                       name=f"{where}: texture {tex} ({role})")
-        codec = options.colour_codec if srgb else "uastc"
+        codec = options.colour_codec if srgb else options.data_codec
         packed = _encoded(_rgba(levels), codec, srgb=srgb, options=options, notes=notes)
         done[tex] = _new_image(doc, packer, packed.data, f"{role}{tex}")
         record(tex, role, packed, time.perf_counter() - t0, len(data))
@@ -487,12 +487,12 @@ def _filter_roughness(doc, packer, mi: int, normal_tex: int, chain, options, lin
         rough, other = np.float32(factor), None
         what = f"roughnessFactor {factor:g} (a derived texture)"
     levels = roughness_levels(chain, rough, other, options=options)
-    packed = _encoded(_rgba(levels), "uastc", srgb=False, options=options, notes=[])
+    packed = _encoded(_rgba(levels), options.data_codec, srgb=False, options=options, notes=[])
     png = encode_png(_rgba(levels[:1])[0][..., :3]) if options.fallback else None
     tex = _add_texture(doc, packer, packed, like=normal_tex, png=png, name=f"roughness{mi}", options=options)
     pbr.metallicRoughnessTexture = pygltflib.TextureInfo(index=tex, texCoord=normal_info.texCoord)
     pbr.roughnessFactor = 1.0
-    figures["textures"].append(dict(texture=tex, role="metallicRoughness (prefiltered)", codec="uastc",
+    figures["textures"].append(dict(texture=tex, role="metallicRoughness (prefiltered)", codec=packed.codec,
                                     size=list(packed.size), levels=packed.levels, bytes=len(packed.data),
                                     source_bytes=0, gpu_bytes=packed.gpu_bytes, rgba8_bytes=packed.rgba8_bytes,
                                     seconds=round(time.perf_counter() - t0, 3)))
