@@ -152,7 +152,11 @@ def test_gltf_material_decoding(paths):
     import imagecodecs
     view = doc.bufferViews[doc.images[doc.textures[mr_index].source].bufferView]
     raw = imagecodecs.imread(bytes(mesh.buffers[view.buffer][view.byteOffset or 0:][:view.byteLength]))
-    np.testing.assert_allclose(m.gloss_map, 1.0 - raw[..., 1] / 255.0, atol=1e-6)
+    # an 8-bit map with roughnessFactor 1 stays 8-bit, exactly: gloss = 1 - G/255 = (255 - G)/255
+    assert m.gloss_map.dtype == np.uint8
+    np.testing.assert_array_equal(m.gloss_map, 255 - raw[..., 1])
+    # metallic is the blue channel as stored (metallicFactor multiplies it in the shader)
+    np.testing.assert_array_equal(m.metallic_map, raw[..., 2])
 
 
 def test_16_bit_and_float_output(tmp_path, paths, capsys):

@@ -18,8 +18,8 @@ from bumpkit.render import ibl
 from bumpkit.render.environment import Environment, default_environment, uniform_environment
 from bumpkit.render.materials import Material
 from bumpkit.render.pbr_render import render_pbr
-from bumpkit.render.pipeline import cameras_for
-from bumpkit.render.tonemap import aces_hill, auto_exposure, pbr_neutral
+from bumpkit.render.pipeline import cameras_for, make_scene, render_scene
+from bumpkit.render.tonemap import aces_hill, auto_exposure, display_frame, pbr_neutral
 
 SIZE = (96, 96)
 
@@ -190,3 +190,42 @@ def test_environment_checks():
         Environment(np.full((8, 16, 3), np.nan, np.float32))
     with pytest.raises(InputError, match="equirectangular"):
         Environment(np.ones((16, 16, 3), np.float32))
+
+
+def test_integer_maps_render_as_the_values_they_stand_for(sphere):
+    # an 8-bit gloss/metallic map (what glTF files hold, uploaded as one 8-bit channel) and
+    # the same values as float maps give the same picture
+    env = default_environment()
+    ramp = np.tile(np.arange(0, 256, 4, dtype=np.uint8), (64, 1))
+    as_float = ramp.astype(np.float32) / 255.0
+    common = dict(base_color=(0.9, 0.5, 0.2, 1.0), gloss=1.0, metallic=1.0)
+    small, covered = _linear(sphere, Material(gloss_map=ramp, metallic_map=ramp.T.copy(), **common), env)
+    exact, _ = _linear(sphere, Material(gloss_map=as_float, metallic_map=as_float.T.copy(), **common), env)
+    assert covered.mean() > 0.3
+    assert np.abs(small[covered] - exact[covered]).max() < 0.01
+
+
+def test_a_map_only_another_look_reads_is_not_uploaded(ctx, sphere):
+    material = Material(base_color=(1, 1, 1, 1), metallic=1.0, metallic_map=np.zeros((4, 4), np.uint8),
+                        gloss_map=np.full((4, 4), 128, np.uint8))
+    scene = make_scene(ctx, sphere, material)
+    try:
+        camera = cameras_for(sphere_bounds(sphere), ["front"], SIZE)
+        render_scene(scene, camera, SIZE, msaa=0)
+        assert set(scene.textures.textures) == {"u_gloss_map"}  # the standard look has no metallic
+        render_scene(scene, camera, SIZE, msaa=0, shading="pbr", shading_options={"environment": default_environment()})
+        assert set(scene.textures.textures) == {"u_gloss_map", "u_metallic_map"}
+        assert scene.textures.textures["u_metallic_map"].components == 1
+    finally:
+        scene.release()
+
+
+def test_display_frame_tone_maps_the_covered_pixels_only():
+    frame = np.zeros((2, 3, 4), np.float32)
+    frame[0, :, :3] = [[0.25, 0.5, 1.0], [2.0, 2.0, 2.0], [8.0, 1.0, 0.1]]
+    frame[0, :, 3] = [1.0, 0.5, 0.25]
+    frame[0, :, :3] *= frame[0, :, 3:]  # premultiplied, as rendered
+    out = display_frame(frame, "neutral", 1.0)
+    straight = frame[0, :, :3] / frame[0, :, 3:]
+    assert np.allclose(out[0, :, :3], pbr_neutral(straight * 2.0), atol=1e-6)
+    assert np.array_equal(out[..., 3], frame[..., 3]) and not out[1].any()

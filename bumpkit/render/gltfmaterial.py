@@ -181,10 +181,15 @@ def material_from_gltf(mesh_file, material_index, *, where: str = "glTF") -> Mat
         if mr is not None and mr.ndim == 3 and mr.shape[2] >= 2:
             g = mr[:, :, 1]
             maxval = {np.dtype(np.uint8): 255, np.dtype(np.uint16): 65535}.get(g.dtype, 1)
-            kwargs["gloss_map"] = (1.0 - (g.astype(np.float32) / maxval) * rough).astype(np.float32)
+            if rough == 1.0 and g.dtype.kind == "u":
+                # exact in the map's own integer type: 8-bit maps stay 8-bit on the GPU (a
+                # quarter of a float texture's upload and mipmap work)
+                kwargs["gloss_map"] = np.subtract(maxval, g, dtype=g.dtype)
+            else:
+                kwargs["gloss_map"] = (1.0 - (g.astype(np.float32) / maxval) * rough).astype(np.float32)
             kwargs["gloss"] = 1.0
             if mr.shape[2] >= 3:
-                kwargs["metallic_map"] = (mr[:, :, 2].astype(np.float32) / maxval).astype(np.float32)
+                kwargs["metallic_map"] = mr[:, :, 2]  # x metallicFactor in the shader (u_metallic)
         else:
             kwargs["gloss"] = 1.0 - float(rough)
     normal = m.normalTexture

@@ -54,6 +54,8 @@ MAP_SAMPLERS = {
     "metallic_map": ("u_metallic_map", False),
     "height_map": ("u_height_map", False),
 }
+#: maps the shaders read the red channel of (check_material leaves them one channel)
+SCALAR_MAPS = frozenset({"gloss_map", "alpha_map", "occlusion_map", "metallic_map", "height_map"})
 
 
 NORMAL_FRAMES = ("orthonormal", "mikktspace")
@@ -256,25 +258,34 @@ def normal_uv_frame(transform) -> np.ndarray:
 
 
 class MaterialTextures:
-    """GL textures of a checked material, bound to fixed texture units per draw."""
+    """GL textures of a checked material, bound to fixed texture units per draw.
+
+    A map is uploaded on the first draw whose program samples it, so a map only another
+    look reads (the metallic map, under the standard look) costs nothing.
+    """
 
     def __init__(self, ctx, material: Material, *, mipmaps: bool = True):
 
+        self.ctx = ctx
         self.material = material
-        self.textures = {}
-        for fld, (sampler, srgb) in MAP_SAMPLERS.items():
-            image = getattr(material, fld)
-            if image is not None:
-                # mipmapped normal maps average to shorter vectors; the shader renormalises.
-                # Heights are sampled at exact level 0 (the displacement derivatives need texels)
-                use_mips = mipmaps and fld != "height_map"
-                self.textures[sampler] = upload_texture(ctx, image, srgb=srgb, mipmaps=use_mips,
-                                                        name=_label(material, fld))
+        self.mipmaps = mipmaps
+        self.textures = {}  # sampler uniform -> uploaded texture
+
+    def _texture(self, fld: str, sampler: str, srgb: bool):
+        texture = self.textures.get(sampler)
+        if texture is None:
+            # mipmapped normal maps average to shorter vectors; the shader renormalises.
+            # Heights are sampled at exact level 0 (the displacement derivatives need texels)
+            use_mips = self.mipmaps and fld != "height_map"
+            texture = self.textures[sampler] = upload_texture(
+                self.ctx, getattr(self.material, fld), srgb=srgb, mipmaps=use_mips, scalar=fld in SCALAR_MAPS,
+                name=_label(self.material, fld))
+        return texture
 
     def bind(self, program) -> None:
-        for unit, (sampler, texture) in enumerate(self.textures.items()):
-            if program.get(sampler, None) is not None:
-                texture.use(location=unit)
+        for unit, (fld, (sampler, srgb)) in enumerate(MAP_SAMPLERS.items()):
+            if getattr(self.material, fld) is not None and program.get(sampler, None) is not None:
+                self._texture(fld, sampler, srgb).use(location=unit)
                 program[sampler].value = unit
 
     def set_uniforms(self, program) -> None:

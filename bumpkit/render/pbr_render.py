@@ -9,11 +9,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
-
+from ..errors import InputError
 from .defaults import DEFAULT_SIZE, DEFAULT_VIEW
 from .environment import Environment, default_environment
-from .pipeline import encode_image, render_mesh
+from .pipeline import ENCODINGS, encode_straight, render_frames
 from .tonemap import DEFAULT_TONEMAP, auto_exposure, display_frame
 
 
@@ -56,11 +55,11 @@ def render_pbr(arrays, material=None, *, environment: Environment | None = None,
     cache_dir : where the prefiltered environment is kept between processes (None: not kept)
     encoding : as render_mesh; "linear" returns the tone-mapped values as float
     """
+    if encoding not in ENCODINGS:
+        raise InputError(f"output encoding {encoding!r}: expected one of {', '.join(ENCODINGS)}")
     env = environment if environment is not None else default_environment()
-    frames = render_mesh(arrays, material, views=views, size=size, encoding="linear", shading="pbr",
-                         shading_options={"environment": env, "cache_dir": cache_dir}, **kwargs)
-    # render_mesh's linear output is straight alpha: premultiply again for the display pass
-    frames = [np.concatenate([f[..., :3] * f[..., 3:], f[..., 3:]], axis=-1) for f in frames]
+    frames = render_frames(arrays, material, views=views, size=size, shading="pbr",
+                           shading_options={"environment": env, "cache_dir": cache_dir}, **kwargs)
     ev = auto_exposure(frames) if exposure is None else float(exposure)
-    shown = [encode_image(display_frame(f, tonemap, ev), encoding) for f in frames]
+    shown = [encode_straight(display_frame(f, tonemap, ev), encoding) for f in frames]
     return PbrResult(shown, ev, exposure is None, tonemap, env.name)

@@ -210,7 +210,16 @@ def encode_srgb8(linear_rgba: np.ndarray) -> np.ndarray:
 
 def encode_image(linear_rgba: np.ndarray, encoding: str = "srgb8") -> np.ndarray:
     """Frame -> output pixels: uint8 / uint16 sRGB, or float32 linear (all straight alpha)."""
-    rgb, alpha = _straight(linear_rgba)
+    return _encode(*_straight(linear_rgba), encoding)
+
+
+def encode_straight(rgba: np.ndarray, encoding: str = "srgb8") -> np.ndarray:
+    """As :func:`encode_image` for a (H, W, 4) float linear image with straight alpha."""
+    rgba = np.asarray(rgba, np.float32)
+    return _encode(rgba[..., :3], np.clip(rgba[..., 3:4], 0.0, 1.0), encoding)
+
+
+def _encode(rgb: np.ndarray, alpha: np.ndarray, encoding: str) -> np.ndarray:
     if encoding == "linear":
         return np.concatenate([np.maximum(rgb, 0.0), alpha], axis=-1).astype(np.float32)
     if encoding not in ENCODINGS:
@@ -313,9 +322,7 @@ def _from_loaded(loaded, material, instances):
     return scene.meshes, scene.materials, scene.instances if instances is None else instances
 
 
-def render_mesh(arrays, material=None, *, light: Light | None = None,
-                views=(DEFAULT_VIEW,), size=DEFAULT_SIZE, msaa: int = DEFAULT_MSAA, cameras=None,
-                ctx=None, encoding: str = "srgb8", instances=None, **kwargs) -> list[np.ndarray]:
+def render_mesh(arrays, material=None, *, encoding: str = "srgb8", **kwargs) -> list[np.ndarray]:
     """Render a mesh with a material from named views; returns sRGB uint8 RGBA images.
 
     Parameters
@@ -349,6 +356,14 @@ def render_mesh(arrays, material=None, *, light: Light | None = None,
     """
     if encoding not in ENCODINGS:
         raise InputError(f"output encoding {encoding!r}: expected one of {', '.join(ENCODINGS)}")
+    return [encode_image(image, encoding) for image in render_frames(arrays, material, **kwargs)]
+
+
+def render_frames(arrays, material=None, *, light: Light | None = None,
+                  views=(DEFAULT_VIEW,), size=DEFAULT_SIZE, msaa: int = DEFAULT_MSAA, cameras=None,
+                  ctx=None, instances=None, **kwargs) -> list[np.ndarray]:
+    """:func:`render_mesh` before encoding: the (H, W, 4) float32 linear frames of
+    :func:`render_scene` (colour premultiplied by coverage), one per camera."""
     if isinstance(arrays, (MeshFile, Primitive)):
         arrays, material, instances = _from_loaded(arrays, material, instances)
     items = arrays if isinstance(arrays, (list, tuple)) else [arrays]
@@ -369,8 +384,7 @@ def render_mesh(arrays, material=None, *, light: Light | None = None,
             raise InputError("nothing to draw: the scene places no mesh")
         if cameras is None:
             cameras = cameras_for(union_bounds(drawn), views, size)
-        linear = render_scene(drawn, cameras, size, msaa=msaa, **kwargs)
+        return render_scene(drawn, cameras, size, msaa=msaa, **kwargs)
     finally:
         for scene in scenes:
             scene.release()
-    return [encode_image(image, encoding) for image in linear]

@@ -11,7 +11,7 @@
     Exposure only, clipped at 1 by the 8-bit encoding.
 
 All operate on linear RGB (H, W, 3) float arrays, after ``2 ** EV`` exposure; the sRGB
-encoding of the output is :func:`bumpkit.render.pipeline.encode_image`'s.
+encoding of the output is :func:`bumpkit.render.pipeline.encode_straight`'s.
 
 Auto exposure (:func:`auto_exposure`): the EV that puts the 99th percentile of the covered
 pixels' luminance at :data:`AUTO_TARGET` before tone mapping, so a plain untextured mesh
@@ -101,8 +101,8 @@ def auto_exposure(frames) -> float:
     values = []
     for frame in frames:
         f = np.asarray(frame, np.float32)
-        covered = f[..., 3] > 0.5
-        values.append(luminance(f[covered][:, :3] / f[covered][:, 3:4]))
+        px = f[f[..., 3] > 0.5]
+        values.append(luminance(px) / px[:, 3])  # luminance is linear: of the straight colour
     lum = np.concatenate(values) if values else np.zeros(0, np.float32)
     if lum.size == 0:
         return 0.0
@@ -113,11 +113,15 @@ def auto_exposure(frames) -> float:
 
 
 def display_frame(frame: np.ndarray, operator: str, ev: float) -> np.ndarray:
-    """A (H, W, 4) linear premultiplied render -> the same with its colour exposed and tone mapped."""
+    """A (H, W, 4) linear premultiplied render -> (H, W, 4) display values, straight alpha.
+
+    The colour of each covered pixel exposed and tone mapped, 0 where nothing is drawn (only
+    the covered pixels go through the operator: the cost follows the mesh, not the frame).
+    """
     f = np.asarray(frame, np.float32)
-    alpha = f[..., 3:4]
-    straight = np.where(alpha > 0, f[..., :3] / np.maximum(alpha, 1e-6), 0.0)
-    out = np.empty_like(f)
-    out[..., :3] = tonemap(straight, operator, ev) * alpha
-    out[..., 3:] = alpha
+    covered = f[..., 3] > 0.0
+    out = np.zeros_like(f)
+    out[..., 3] = f[..., 3]
+    px = f[covered]
+    out[covered, :3] = tonemap(px[:, :3] / np.maximum(px[:, 3:4], 1e-6), operator, ev)
     return out
