@@ -31,12 +31,17 @@ def _unit(v: np.ndarray) -> np.ndarray:
 
 
 def normal_matrix(matrix: np.ndarray) -> np.ndarray:
-    """(3, 3) float64 inverse transpose of ``matrix[:3, :3]``; InputError if singular."""
-    m = np.asarray(matrix, np.float64)[:3, :3]
-    det = float(np.linalg.det(m))
-    if not np.isfinite(det) or abs(det) < 1e-30:
-        raise InputError(f"transform matrix is singular (determinant {det:.3g}): it collapses the mesh")
-    return np.linalg.inv(m).T
+    """(3, 3) float64 inverse transpose of ``matrix[:3, :3]``; InputError if singular.
+
+    A stack of matrices (..., 4, 4) gives the stack of theirs (..., 3, 3).
+    """
+    m = np.asarray(matrix, np.float64)[..., :3, :3]
+    det = np.linalg.det(m)
+    bad = ~np.isfinite(det) | (np.abs(det) < 1e-30)
+    if bad.any():
+        first = float(np.asarray(det)[bad][0]) if np.ndim(det) else float(det)
+        raise InputError(f"transform matrix is singular (determinant {first:.3g}): it collapses the mesh")
+    return np.swapaxes(np.linalg.inv(m), -1, -2)
 
 
 def transform_arrays(arrays, matrix):

@@ -78,10 +78,15 @@ class GpuMesh:
     def has(self, attribute: str) -> bool:
         return attribute in self.buffers
 
-    def vertex_array(self, program):
-        """The vertex array binding this mesh to ``program`` (cached per program)."""
+    def vertex_array(self, program, *, instances=None):
+        """The vertex array binding this mesh to ``program`` (cached per program).
+
+        ``instances``: a ``(buffer, format, *attribute names)`` entry of per-instance data
+        (:mod:`bumpkit.render.instancing`) bound as well; that vertex array is not cached:
+        the caller releases it.
+        """
         key = program.glo
-        vao = self._vaos.get(key)
+        vao = self._vaos.get(key) if instances is None else None
         if vao is not None:
             return vao
         content = []
@@ -92,6 +97,9 @@ class GpuMesh:
                 raise RenderError(f"the program needs vertex attribute {attr}, which the mesh lacks")
             buffer, fmt = self.buffers[attr]
             content.append((buffer, fmt, attr))
+        if instances is not None:
+            return self.ctx.vertex_array(program, [*content, instances], index_buffer=self.index_buffer,
+                                         index_element_size=4)
         vao = self.ctx.vertex_array(program, content, index_buffer=self.index_buffer,
                                     index_element_size=4)
         self._vaos[key] = vao

@@ -50,6 +50,7 @@ from .displace import (
 )
 from .frame import Light
 from .gpumesh import GpuMesh
+from .instancing import placement_bounds
 from .materials import UV_MAPS, Material, MaterialTextures, check_material
 from .pbr import draw_pbr
 from .post import apply_post
@@ -69,6 +70,9 @@ OUTLINE_METHODS: dict[str, Callable] = {
     "prewitt": draw_prewitt_outline,
 }
 DEFAULT_BACKGROUND = (0.0, 0.0, 0.0, 0.0)
+#: shading modes whose pass draws a scene's placements instanced (the surface pass); the
+#: others, and every outline, get one scene per placement
+INSTANCED_SHADING = frozenset({"standard", "pbr"})
 
 
 def _resolve(table: dict, key: str, what: str):
@@ -91,6 +95,7 @@ class Scene:
     texels_per_unit: float = 1.0
     bounds: np.ndarray | None = None  # world-space box including any displacement
     texels_per_segment: float = 1.0  # displacement density (see make_scene)
+    instance_models: np.ndarray | None = None  # (k, 4, 4): drawn once per matrix (see place_all)
 
     @property
     def material(self) -> Material:
@@ -181,6 +186,53 @@ def place(scene: Scene, model) -> Scene:
     return replace(scene, model=model.astype(np.float32), bounds=bounds.astype(np.float32))
 
 
+def place_all(scene: Scene, models) -> Scene:
+    """The uploaded mesh drawn once per world matrix of ``models`` (k, 4, 4), in one instanced
+    draw per winding where the pass supports it (:data:`INSTANCED_SHADING`; others get
+    :func:`expand_instances`). Shares GPU objects with ``scene`` as :func:`place` does;
+    ``bounds`` become the world box of every placement."""
+    models = np.asarray(models, np.float64)
+    normal_matrix(models)  # a singular matrix cannot be lit: refuse it here
+    points = box_corners(scene.bounds) if scene.material.displaces or scene.arrays is None \
+        else scene.arrays.positions
+    bounds = placement_bounds(points, models)
+    return replace(scene, model=np.eye(4, dtype=np.float32), bounds=bounds.astype(np.float32),
+                   instance_models=models.astype(np.float32))
+
+
+def expand_instances(scenes) -> list[Scene]:
+    """Scenes with ``instance_models`` as one placed scene per matrix (for passes that draw one model)."""
+    out = []
+    for scene in scenes:
+        if scene.instance_models is None:
+            out.append(scene)
+        else:
+            out.extend(place(replace(scene, instance_models=None), m) for m in scene.instance_models)
+    return out
+
+
+def placed_scenes(scenes: list[Scene], placements) -> list[Scene]:
+    """``(mesh index, matrix)`` placements of uploaded ``scenes``: several placements of one
+    opaque or masked, undisplaced mesh become one :func:`place_all` scene; the others (and
+    blended materials, whose draw order matters) one :func:`place` scene each."""
+    by_mesh: dict[int, list] = {}
+    order = []
+    for index, matrix in placements:
+        scene = scenes[index]
+        groupable = scene.material.alpha_mode != "blend" and not scene.material.displaces
+        if groupable and index in by_mesh:
+            by_mesh[index].append(matrix)
+            continue
+        if groupable:
+            by_mesh[index] = [matrix]
+        order.append((index, matrix, groupable))
+    drawn = []
+    for index, matrix, groupable in order:
+        models = by_mesh[index] if groupable else [matrix]
+        drawn.append(place(scenes[index], models[0]) if len(models) == 1 else place_all(scenes[index], models))
+    return drawn
+
+
 def cameras_for(bounds, views, size, **kwargs) -> list[Camera]:
     """Cameras framing ``bounds`` from each view (names or ``AZ,EL`` strings, or (az, el) pairs)."""
     w, h = check_size(size)
@@ -262,6 +314,8 @@ def render_scene(scene, cameras, size, *, shading: str = "standard", shading_opt
     ctx = scenes[0].ctx
     draw = _resolve(SHADING_MODES, shading, "shading mode")
     draw_outline = _resolve(OUTLINE_METHODS, outline, "outline method") if outline not in (None, "none") else None
+    if shading not in INSTANCED_SHADING or draw_outline is not None:
+        scenes = expand_instances(scenes)
     options = dict(shading_options or {})
     if shading == "standard":
         options["output"] = output
@@ -379,7 +433,7 @@ def render_frames(arrays, material=None, *, light: Light | None = None,
     try:
         for mesh, mat in zip(meshes, materials, strict=True):
             scenes.append(make_scene(ctx, mesh, mat or Material(), light, target_size=size))
-        drawn = scenes if instances is None else [place(scenes[i], m) for i, m in _placements(instances, len(scenes))]
+        drawn = scenes if instances is None else placed_scenes(scenes, list(_placements(instances, len(scenes))))
         if not drawn:
             raise InputError("nothing to draw: the scene places no mesh")
         if cameras is None:

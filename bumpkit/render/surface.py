@@ -12,6 +12,7 @@ from ..errors import InputError
 from .camera import Camera
 from .displace import DEFAULT_TEXELS_PER_SEGMENT, draw_displaced
 from .frame import OUTPUTS, set_culling, set_frame_uniforms
+from .instancing import draw_instanced, winding_groups
 from .shaders import load_program
 
 
@@ -40,6 +41,8 @@ def draw_surface(scene, camera: Camera, *, output: str = "color", move: bool = T
         (added to the program's) and ``set_uniforms(program)`` (called after the material's),
         e.g. :class:`bumpkit.render.pbr.PbrLook`.
 
+    A scene standing for several placements (``scene.instance_models``, see
+    :func:`bumpkit.render.pipeline.place_all`) is drawn instanced, one call per winding.
     A material with a height map and a non-zero displacement scale is drawn by the
     displacement pass (:func:`bumpkit.render.displace.draw_displaced`) instead.
     """
@@ -53,21 +56,30 @@ def draw_surface(scene, camera: Camera, *, output: str = "color", move: bool = T
                        texels_per_segment=texels_per_segment or getattr(scene, "texels_per_segment", None)
                        or DEFAULT_TEXELS_PER_SEGMENT)
         return
-    program = surface_program(ctx, material, output, None if look is None else look.defines(scene))
+    models = getattr(scene, "instance_models", None)
+    defines = dict(look.defines(scene)) if look is not None else {}
+    if models is not None:
+        defines["INSTANCED"] = 1
+    program = surface_program(ctx, material, output, defines)
     set_frame_uniforms(program, camera, scene.light, scene.model)
     scene.textures.set_uniforms(program)
     if look is not None:
         look.set_uniforms(program)
     blend = material.alpha_mode == "blend" and output == "color"
     ctx.enable(ctx.DEPTH_TEST)
-    set_culling(ctx, material, scene.model)
     if blend:
         ctx.enable(ctx.BLEND)
         # premultiplied accumulation; alpha accumulates coverage
         ctx.blend_func = (ctx.SRC_ALPHA, ctx.ONE_MINUS_SRC_ALPHA, ctx.ONE, ctx.ONE_MINUS_SRC_ALPHA)
         ctx.fbo.depth_mask = False  # transparent surfaces do not hide each other
     try:
-        scene.mesh.draw(program)
+        if models is None:
+            set_culling(ctx, material, scene.model)
+            scene.mesh.draw(program)
+        else:
+            for group in winding_groups(models):  # mirrored placements wind the other way
+                set_culling(ctx, material, models[group[0]])
+                draw_instanced(scene.mesh, program, models[group])
     finally:
         ctx.disable(ctx.CULL_FACE)
         ctx.front_face = "ccw"

@@ -15,6 +15,7 @@
 //   OUTPUT_NORMAL     write the shading normal N' (world space) instead of colour
 //   OUTPUT_DIFFUSE    write only max(N'.L, 0) (the term the flat-quad test checks)
 //   OUTPUT_UV         write the TEXCOORD_0 the fragment samples (verify locates errors with it)
+//   INSTANCED         per-instance model matrices (lib_transform.glsl; bumpkit.render.instancing)
 //   LOOK_PBR          the glTF metallic-roughness BRDF under the environment (lib_pbr.glsl)
 //                     instead of the key/fill lights: roughness = 1 - gloss x gloss map,
 //                     metallic = u_metallic x HAS_METALLIC_MAP's texel, occlusion on all of it
@@ -52,9 +53,9 @@ out vec2 v_uv1;
 out vec4 v_tangent;
 
 void main() {
-    vec4 world = u_model * vec4(in_position, 1.0);
+    vec4 world = MODEL_MATRIX * vec4(in_position, 1.0);
     v_world_pos = world.xyz;
-    v_normal = u_normal_matrix * in_normal;
+    v_normal = NORMAL_MATRIX * in_normal;
     v_uv0 = in_uv0;
 #ifdef HAS_VERTEX_COLOR
     v_color = in_color;

@@ -1,0 +1,67 @@
+"""Many placements of one uploaded mesh drawn in one call (GL instancing).
+
+A file's scene can place one mesh thousands of times (a forest, bolts, tiles). Drawing
+each placement on its own costs a program set-up and a draw call per placement; here the
+mesh keeps its one set of vertex buffers and the placements become a per-instance buffer
+of model matrices (``in_model``, ``in_normal_matrix``: ``surface.glsl`` compiled with
+``INSTANCED``, see ``lib_transform.glsl``).
+
+Mirrored placements (negative determinant) are drawn in a call of their own with the
+winding flipped (glTF 2.0 3.7.4, :func:`bumpkit.render.frame.front_face`); the shader
+flips their tangent w itself (``model_tangent``). That is what
+:func:`bumpkit.mesh.transform.transform_arrays` does to a flattened copy, which
+``tests/test_render_instancing.py`` compares with pixel by pixel.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..mesh.transform import normal_matrix
+
+#: points transformed at once when bounding the placements (about 24 bytes each, a few times over)
+_CHUNK_POINTS = 1 << 17
+
+
+def instance_data(models: np.ndarray) -> np.ndarray:
+    """(k, 4, 4) world matrices -> (k, 25) float32 per-instance attributes (GL column-major)."""
+    models = np.asarray(models, np.float64)
+    normals = normal_matrix(models)
+    return np.concatenate([models.transpose(0, 2, 1).reshape(-1, 16),
+                           normals.transpose(0, 2, 1).reshape(-1, 9)], axis=1).astype(np.float32)
+
+
+def winding_groups(models: np.ndarray) -> list[np.ndarray]:
+    """Indices of the placements that keep the winding and of those that mirror it (non-empty ones)."""
+    det = np.linalg.det(np.asarray(models, np.float64)[:, :3, :3])
+    return [idx for idx in (np.nonzero(det >= 0.0)[0], np.nonzero(det < 0.0)[0]) if idx.size]
+
+
+def placement_bounds(points: np.ndarray, models: np.ndarray) -> np.ndarray:
+    """(2, 3) float64 world box of ``points`` (n, 3) placed by each of ``models`` (k, 4, 4):
+    the union of each placement's exact box (every point transformed, in chunks)."""
+    p = np.asarray(points, np.float64)
+    models = np.asarray(models, np.float64)
+    chunk = max(1, _CHUNK_POINTS // max(len(p), 1))
+    lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
+    for start in range(0, len(models), chunk):
+        m = models[start:start + chunk]
+        world = p @ m[:, :3, :3].transpose(0, 2, 1) + m[:, None, :3, 3]
+        lo = np.minimum(lo, world.min(axis=(0, 1)))
+        hi = np.maximum(hi, world.max(axis=(0, 1)))
+    return np.stack([lo, hi])
+
+
+def draw_instanced(mesh, program, models: np.ndarray) -> None:
+    """Draw ``mesh`` (a GpuMesh) once per matrix of ``models`` (k, 4, 4) with ``program``
+    (compiled with ``INSTANCED``); the caller sets the winding for them."""
+    ctx = mesh.ctx
+    buffer = ctx.buffer(instance_data(models).tobytes())
+    try:
+        vao = mesh.vertex_array(program, instances=(buffer, "16f 9f/i", "in_model", "in_normal_matrix"))
+        try:
+            vao.render(instances=len(models))
+        finally:
+            vao.release()
+    finally:
+        buffer.release()
