@@ -14,6 +14,7 @@ import moderngl
 import pygltflib
 import conftest
 import test_review
+import test_review_browser
 import test_batch_dask
 import test_install
 import test_mikktspace
@@ -74,8 +75,10 @@ integrability.VERDICTS  # the verdicts integrability.detect_convention returns, 
 # --------------------------------------------------------------------------- pytest reads these
 test_batch_dask.pytestmark  # marks the module slow
 test_install.pytestmark  # marks the module slow
+test_review_browser.pytestmark  # marks the module slow
 test_mikktspace._reference_is_installed  # autouse fixture: a missing reference fails the module
 test_verify.gl_clean  # autouse fixture: no GL error before or after each test
 conftest.pytest_collection_modifyitems  # a pytest hook: marks tests/slow_tests.txt's tests slow
 test_review._Tags.handle_starttag  # html.parser.HTMLParser calls it
 test_review._Tags.handle_data  # html.parser.HTMLParser calls it
+test_review_browser._Quiet.log_message  # http.server.BaseHTTPRequestHandler calls it (quiet: no line per request)
