@@ -1,4 +1,4 @@
-"""The pbr look against the Khronos sample models' own reference screenshots.
+"""Compare the pbr look with a Khronos sample model's own reference screenshot (a reference-comparison tool).
 
 NormalTangentTest (Khronos glTF-Sample-Models ``2.0/NormalTangentTest``: the GLB and
 ``screenshot/screenshot.png``, CC-BY 4.0, Analytical Graphics, Inc., Ed Mackey; see
@@ -24,17 +24,21 @@ What is compared, and why these bounds:
   mean the screenshot's mean; with the normal map's green read the wrong way round
   (DirectX) ours fall to -0.7.
 
-The fixture is third-party data kept outside the repository's history: the test looks for
-it in ``fixtures/khronos/NormalTangentTest/`` and ``../shared/fixtures/gltf/NormalTangentTest/``
-and is skipped (saying where it looked) when neither holds it.
+The asset is third-party data kept outside the repository's history (CC-BY 4.0; fetch the Khronos
+glTF sample models and give the folder holding ``NormalTangentTest.glb`` and ``screenshot.png``).
+Prints each figure beside its bound; exit status 1 when one is out of bounds.
+
+Usage: python tools/compare_khronos.py DIR
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
+import argparse
+import sys
+
 import numpy as np
-import pytest
 from scipy import ndimage
 
 from bumpkit.io.images import read_image
@@ -43,19 +47,10 @@ from bumpkit.maps.colour import srgb_to_linear
 from bumpkit.render.pbr_render import render_pbr
 from bumpkit.render.prepare import prepare_file
 
-ROOT = Path(__file__).resolve().parent.parent
-PLACES = [ROOT / "fixtures/khronos/NormalTangentTest", ROOT.parent / "shared/fixtures/gltf/NormalTangentTest"]
 #: Rec. 601 luma weights (on the sRGB values, as the metric is taken on what is seen)
 LUMA = np.array([0.299, 0.587, 0.114])
 #: the screenshot's background is a dark blurred sky: rows and columns of the model are brighter
 BACKGROUND_LEVEL = 45 / 255
-
-
-def _fixture() -> Path:
-    for place in PLACES:
-        if (place / "NormalTangentTest.glb").is_file() and (place / "screenshot.png").is_file():
-            return place
-    pytest.skip(f"NormalTangentTest is not here (looked in {', '.join(map(str, PLACES))})")
 
 
 def _span(profile: np.ndarray) -> slice:
@@ -105,9 +100,7 @@ def pair_agreement(gray: np.ndarray, boxes: list, size: int = 24) -> np.ndarray:
     return np.array(out)
 
 
-@pytest.fixture(scope="module")
-def normal_tangent_test():
-    place = _fixture()
+def load_asset(place: Path):
     scene = prepare_file(load_mesh(place / "NormalTangentTest.glb"))
     reference = read_image(place / "screenshot.png").astype(np.float64) / 255.0
     luma = reference[..., :3] @ LUMA
@@ -129,18 +122,21 @@ def _aligned(image: np.ndarray, shape) -> np.ndarray:
     return ndimage.zoom(crop, (shape[0] / crop.shape[0], shape[1] / crop.shape[1], 1), order=1)[:shape[0], :shape[1]]
 
 
-def test_normal_tangent_test_against_its_reference_screenshot(ctx, normal_tangent_test):
-    scene, reference = normal_tangent_test
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("asset", type=Path, help="folder with NormalTangentTest.glb and screenshot.png")
+    args = ap.parse_args(argv)
+    scene, reference = load_asset(args.asset)
     h, w = reference.shape[:2]
     ours = _render(scene, (2 * w, 2 * h))  # twice the screenshot's size, then resampled onto it
     small = _aligned(ours, (h, w))
     alpha = small[..., 3:]
     laid = small[..., :3] * alpha + reference * (1.0 - alpha)  # the screenshot's background between tiles
-    assert ssim(laid @ LUMA, reference @ LUMA).mean() > 0.62
-
+    checks = []
+    value = float(ssim(laid @ LUMA, reference @ LUMA).mean())
+    checks.append(("luminance SSIM (bound > 0.62)", value, value > 0.62))
     covered = alpha[..., 0] > 0.5
     boxes = tiles(covered)
-    assert len(boxes) == 30  # 15 pairs
     inner = ndimage.binary_erosion(alpha[..., 0] > 0.99)
     delta_e = []
     for box in boxes:
@@ -148,19 +144,23 @@ def test_normal_tangent_test_against_its_reference_screenshot(ctx, normal_tangen
         mask[box] = True
         mask &= inner
         delta_e.append(np.linalg.norm(lab(np.median(laid[mask], 0)) - lab(np.median(reference[mask], 0))))
-    assert np.median(delta_e) < 16.0
-
+    value = float(np.median(delta_e)) if delta_e else float("nan")
+    checks.append((f"median tile Delta-E over {len(boxes)} tiles (30 expected; bound < 16)", value,
+                   len(boxes) == 30 and value < 16.0))
     # each normal-mapped tile looks like the real sphere beside it, as in the screenshot
     theirs = pair_agreement(reference @ LUMA, boxes)
-    full = tiles(ours[..., 3] > 0.5)
-    agreement = pair_agreement(ours[..., :3] @ LUMA, full, size=48)
-    assert len(agreement) == len(theirs) == 15
-    assert agreement.min() > 0.8 and agreement.mean() >= theirs.mean()
-
-
-def test_the_pair_check_sees_a_wrong_green_channel(ctx, normal_tangent_test):
-    # the same asset with its normal map read as DirectX (green down): the pairs disagree
-    scene, _ = normal_tangent_test
+    agreement = pair_agreement(ours[..., :3] @ LUMA, tiles(ours[..., 3] > 0.5), size=48)
+    ok = len(agreement) == len(theirs) == 15 and agreement.min() > 0.8 and agreement.mean() >= theirs.mean()
+    checks.append((f"pair agreement, min / mean (bound >= 0.8 / the screenshot's {theirs.mean():.2f})",
+                   float(agreement.min()), ok))
     wrong = _render(scene, (218, 212), normal_convention="directx")
-    agreement = pair_agreement(wrong[..., :3] @ LUMA, tiles(wrong[..., 3] > 0.5))
-    assert len(agreement) == 15 and agreement.min() < 0.0
+    wrong_agreement = pair_agreement(wrong[..., :3] @ LUMA, tiles(wrong[..., 3] > 0.5))
+    checks.append(("pair agreement min with the green read as DirectX (must fall below 0)",
+                   float(wrong_agreement.min()), len(wrong_agreement) == 15 and wrong_agreement.min() < 0.0))
+    for name, value, passed in checks:
+        print(f"{'ok  ' if passed else 'FAIL'} {name}: {value:.3f}")
+    return 0 if all(p for _, _, p in checks) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
