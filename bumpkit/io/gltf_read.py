@@ -24,6 +24,7 @@ from ..mesh.model import ExtraAttribute, MeshFile, Primitive
 from . import gltf_meshopt
 from .gltf_checks import accessor_layout, check_document, parse_json
 from .gltf_scene import scene_instances
+from .gltf_textures import apply_dequantising_transforms
 from .uris import MAX_RESOURCE_BYTES, read_uri
 
 _TYPES = {1: "SCALAR", 2: "VEC2", 3: "VEC3", 4: "VEC4"}
@@ -204,6 +205,7 @@ def read_gltf(path: str | os.PathLike, *, allow_external: bool = False) -> MeshF
     path = Path(path)
     doc, buffers = _read_document(path, allow_external)
     prims: list[Primitive] = []
+    quantised: list[set[int]] = []  # per primitive, the UV sets stored as (normalised) integers
     mesh_primitives: dict[int, list[int]] = {}
     other_modes = 0
     for mi, mesh in enumerate(doc.meshes or []):
@@ -227,6 +229,7 @@ def read_gltf(path: str | os.PathLike, *, allow_external: bool = False) -> MeshF
                 idx = read_accessor(doc, buffers, p.indices, where).reshape(-1).astype(np.int64)
             else:
                 idx = np.arange(n, dtype=np.int64)
+            quantised_sets: set[int] = set()
             prim = Primitive(positions=_to_float(positions, norm), triangles=_triangles(mode, idx),
                              name=mesh.name or f"mesh{mi}", material=p.material, source_ref=(mi, pi))
             if prim.triangles.size and (prim.triangles.min() < 0 or prim.triangles.max() >= n):
@@ -244,6 +247,8 @@ def read_gltf(path: str | os.PathLike, *, allow_external: bool = False) -> MeshF
                 elif name == "TANGENT" and data.shape[1] == 4:
                     prim.tangents = _to_float(data, normalized)
                 elif name in ("TEXCOORD_0", "TEXCOORD_1"):
+                    if data.dtype != np.float32:  # KHR_mesh_quantization: its transform may dequantise it
+                        quantised_sets.add(int(name[-1]))
                     uv = gltf_uv_to_internal(_to_float(data, normalized))
                     setattr(prim, "uvs" if name == "TEXCOORD_0" else "uvs1", uv)
                 elif name == "COLOR_0":
@@ -261,6 +266,8 @@ def read_gltf(path: str | os.PathLike, *, allow_external: bool = False) -> MeshF
                 prim.targets.append(target)
             mesh_primitives.setdefault(mi, []).append(len(prims))
             prims.append(_drop_unused_vertices(prim))
+            quantised.append(quantised_sets)
+    apply_dequantising_transforms(doc, prims, quantised)
     if not prims:
         if other_modes:
             raise InputError(f"{path}: no triangles (only point or line primitives: a point cloud "

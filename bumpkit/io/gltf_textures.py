@@ -10,6 +10,8 @@ import struct
 import warnings
 from pathlib import Path
 
+import numpy as np
+
 from ..errors import InputError
 from .images import decode_image
 from .png import PNG_SIGNATURE
@@ -176,3 +178,92 @@ def drop_normal_textures(doc, materials: set[int], where: str, replacement: str,
     doc.samplers = compact(doc.samplers, sampler_refs(doc), samplers)
     views -= {v for v, _ in view_refs(doc)}
     doc.bufferViews = compact(doc.bufferViews, view_refs(doc), views)
+
+
+#: the glTF UV flip (u, v) -> (u, 1 - v) as an affine matrix; it is its own inverse
+_FLIP_V = np.array([[1.0, 0.0, 0.0], [0.0, -1.0, 1.0], [0.0, 0.0, 1.0]])
+
+
+def texture_transform_matrix(ext: dict | None) -> np.ndarray:
+    """KHR_texture_transform (offset, rotation, scale) -> (3, 3) float64 acting on internal v-up UVs.
+
+    The extension defines ``uv' = T(offset) R(rotation) S(scale) uv`` on glTF's v-down UVs,
+    with R = mat3(cos, sin, 0, -sin, cos, 0, 0, 0, 1) in GLSL's column order; bumpkit's
+    UVs are (u, 1 - v), so the matrix returned is F T R S F with F that flip.
+    """
+    ext = ext or {}
+    ox, oy = (float(x) for x in ext.get("offset", (0.0, 0.0)))
+    r = float(ext.get("rotation", 0.0))
+    sx, sy = (float(x) for x in ext.get("scale", (1.0, 1.0)))
+    c, s = np.cos(r), np.sin(r)
+    t = np.array([[1.0, 0.0, ox], [0.0, 1.0, oy], [0.0, 0.0, 1.0]])
+    rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    m = _FLIP_V @ t @ rot @ np.diag([sx, sy, 1.0]) @ _FLIP_V
+    if not np.isfinite(m).all():
+        raise InputError("KHR_texture_transform: offset, rotation and scale must be finite")
+    return m
+
+
+#: the core textureInfo slots of a material, with their place in it
+def _texture_infos(mat) -> list:
+    pbr = mat.pbrMetallicRoughness
+    infos = [mat.normalTexture, mat.occlusionTexture, mat.emissiveTexture]
+    if pbr is not None:
+        infos += [pbr.baseColorTexture, pbr.metallicRoughnessTexture]
+    return [i for i in infos if i is not None]
+
+
+def _uv_set(info) -> int:
+    ext = (info.extensions or {}).get(TEXTURE_TRANSFORM) or {}
+    return int(ext["texCoord"]) if ext.get("texCoord") is not None else int(info.texCoord or 0)
+
+
+TEXTURE_TRANSFORM = "KHR_texture_transform"
+
+
+def apply_dequantising_transforms(doc, prims, quantised: list[set[int]]) -> int:
+    """Move the KHR_texture_transform that dequantises quantised UVs into the UVs themselves.
+
+    A KHR_mesh_quantization writer (gltfpack ``-cc``) stores TEXCOORD_n as normalised integers
+    and puts the scale and offset that restore them on every textureInfo of the material that
+    reads set n. What bumpkit computes in UV space outside the shaders (verify's texel checks and
+    convention test, the bake's charts and UDIM tiles, texel densities) must see the restored UVs:
+    read raw, a gltfpack file's normal map failed verify as "mixed conventions". (MikkTSpace
+    tangents do not change: a scale per axis changes the lengths of dP/du and dP/dv, not their
+    directions.) So where every textureInfo of a material on
+    set n carries the same transform without rotation, and every primitive drawn with that
+    material stores set n quantised (``quantised[k]`` holds the sets primitive k stores so), the
+    transform is applied to those primitives' UVs (internal v-up, :func:`texture_transform_matrix`)
+    and removed from the textureInfos: what a viewer draws is unchanged. Returns how many
+    (material, set) pairs were moved.
+    """
+    moved = 0
+    for mi, mat in enumerate(doc.materials or []):
+        users = [k for k, p in enumerate(prims) if p.material == mi]
+        if not users:
+            continue
+        by_set: dict[int, list] = {}
+        for info in _texture_infos(mat):
+            by_set.setdefault(_uv_set(info), []).append(info)
+        for n, infos in by_set.items():
+            exts = [(i.extensions or {}).get(TEXTURE_TRANSFORM) for i in infos]
+            first = exts[0]
+            if (first is None or any(e != first for e in exts) or float(first.get("rotation", 0.0)) != 0.0
+                    or not all(n in quantised[k] for k in users) or n not in (0, 1)):
+                continue
+            m = texture_transform_matrix(first)
+            for k in users:
+                name = "uvs" if n == 0 else "uvs1"
+                uv = getattr(prims[k], name)
+                if uv is not None:
+                    setattr(prims[k], name, (uv.astype(np.float64) @ m[:2, :2].T + m[:2, 2]).astype(np.float32))
+            for info in infos:
+                rest = {k: v for k, v in info.extensions.items() if k != TEXTURE_TRANSFORM}
+                info.extensions = rest or None
+                info.texCoord = n if n else info.texCoord
+            moved += 1
+    if moved and not any(TEXTURE_TRANSFORM in (i.extensions or {}) for mat in doc.materials or []
+                         for i in _texture_infos(mat)):
+        doc.extensionsUsed = [e for e in doc.extensionsUsed or [] if e != TEXTURE_TRANSFORM] or None
+        doc.extensionsRequired = [e for e in doc.extensionsRequired or [] if e != TEXTURE_TRANSFORM] or None
+    return moved

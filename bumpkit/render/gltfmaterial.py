@@ -27,7 +27,7 @@ import warnings
 import numpy as np
 
 from ..errors import InputError
-from ..io.gltf_textures import texture_source
+from ..io.gltf_textures import texture_source, texture_transform_matrix
 from ..io.images import decode_image
 from ..io.uris import read_uri
 from .materials import Material
@@ -101,30 +101,6 @@ def _texture(doc, buffers, info, mesh_file, where: str, what: str):
     if source is None:
         raise InputError(f"{where}: {what} texture {info.index} has no image")
     return _decode(_image_bytes(doc, buffers, source, mesh_file, where), f"{where} {what}")
-
-
-#: the glTF UV flip (u, v) -> (u, 1 - v) as an affine matrix; it is its own inverse
-_FLIP_V = np.array([[1.0, 0.0, 0.0], [0.0, -1.0, 1.0], [0.0, 0.0, 1.0]])
-
-
-def texture_transform_matrix(ext: dict | None) -> np.ndarray:
-    """KHR_texture_transform (offset, rotation, scale) -> (3, 3) float64 acting on internal v-up UVs.
-
-    The extension defines ``uv' = T(offset) R(rotation) S(scale) uv`` on glTF's v-down UVs,
-    with R = mat3(cos, sin, 0, -sin, cos, 0, 0, 0, 1) in GLSL's column order; bumpkit's
-    UVs are (u, 1 - v), so the matrix returned is F T R S F with F that flip.
-    """
-    ext = ext or {}
-    ox, oy = (float(x) for x in ext.get("offset", (0.0, 0.0)))
-    r = float(ext.get("rotation", 0.0))
-    sx, sy = (float(x) for x in ext.get("scale", (1.0, 1.0)))
-    c, s = np.cos(r), np.sin(r)
-    t = np.array([[1.0, 0.0, ox], [0.0, 1.0, oy], [0.0, 0.0, 1.0]])
-    rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-    m = _FLIP_V @ t @ rot @ np.diag([sx, sy, 1.0]) @ _FLIP_V
-    if not np.isfinite(m).all():
-        raise InputError("KHR_texture_transform: offset, rotation and scale must be finite")
-    return m
 
 
 def check_normal_transform(ext: dict | None, where: str) -> None:
