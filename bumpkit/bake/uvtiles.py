@@ -107,7 +107,16 @@ def udim_tiles(uvs: np.ndarray, triangles: np.ndarray, where: str = "LOW") -> li
     InputError
         A chart in a tile outside 1001 .. 1100 (negative u or v, u past 9 or v past 9).
     """
-    _, chart_tile = _chart_tiles(np.asarray(uvs, np.float64), np.asarray(triangles, np.int64))
+    uv, tri = np.asarray(uvs, np.float64), np.asarray(triangles, np.int64)
+    # A chart's tile is the floor of its (area-weighted) centroid, a convex combination of its
+    # triangles' centroids: when those all lie well inside one tile, so do the charts', and the
+    # connected-components pass (and its scipy import, about 0.5 s a process) is not needed.
+    centroid = uv[tri].mean(axis=1) if tri.size else np.zeros((0, 2))
+    if tri.size:
+        base = np.floor(centroid.min(axis=0))
+        if (centroid.max(axis=0) - base < 1.0 - 1e-9).all() and (centroid.min(axis=0) - base > 1e-9).all():
+            return []
+    _, chart_tile = _chart_tiles(uv, tri)
     tiles = np.unique(chart_tile, axis=0)
     if len(tiles) < 2:
         return []
