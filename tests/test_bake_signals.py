@@ -20,8 +20,11 @@ def test_a_signal_while_the_bake_writes_publishes_nothing(tmp_path, signum, stat
     cmd = [sys.executable, "-m", "bumpkit", "bake", str(MESHES / "spot_triangulated.obj"),
            "--high", str(MESHES / "spot_high.obj"), "-o", str(tmp_path / "maps"), "--glb", str(tmp_path / "spot.gltf"),
            "--size", "2048", "--samples", "1", "--maps", "normal,height,object-normal", "--bits", "16"]
+    # SIGINT as a terminal's Ctrl-C delivers it: a child of a background job (CI started with `&` or
+    # nohup) starts with it ignored, and Python then leaves it ignored
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, cwd=tmp_path,
-                            env={**os.environ, "BUMPKIT_THREADS": "2"})
+                            env={**os.environ, "BUMPKIT_THREADS": "2"},
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))  # noqa: PLW1509
     deadline = time.monotonic() + 120
     while not os.listdir(tmp_path) and proc.poll() is None and time.monotonic() < deadline:
         time.sleep(0.001)  # the first output (or the folder for them) appears: writing has begun

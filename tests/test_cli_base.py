@@ -137,8 +137,9 @@ def _keyword_defaults(function):
     (["bake", "m.obj", "-o", "o.png"], "bumpkit.bake.pattern_atlas:bake_pattern", {}),
     (["tangents", "m.obj"], "bumpkit.mesh.tangents:primitive_tangents", {}),
     (["unwrap", "m.obj"], "bumpkit.mesh.unwrap:unwrap", {}),
-    # --light X,Y,Z builds the library's Light (render_mesh's light=None is that same default)
-    (["render", "m.obj", "-o", "o.png"], "bumpkit.render.pipeline:render_mesh", {"light": "light_flag"}),
+    # --light X,Y,Z builds the library's Light (light=None is that same default); render_mesh passes
+    # its keywords to render_frames, where they and their defaults are declared
+    (["render", "m.obj", "-o", "o.png"], "bumpkit.render.pipeline:render_frames", {"light": "light_flag"}),
     (["verify", "m.obj", "--height", "h.png"], "bumpkit.verify.run:run_verification",
      {"normal_convention": "convention", "views": "n_views", "output": "report_dir"}),
 ])

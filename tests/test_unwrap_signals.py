@@ -36,8 +36,11 @@ def _children(pid):
 @pytest.mark.parametrize("signum, status", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
 def test_a_signal_ends_a_long_unwrap_at_once(tmp_path, signum, status):
     mesh = bumpy_sphere_obj(tmp_path / "sphere.obj")
+    # SIGINT as a terminal's Ctrl-C delivers it: a child of a background job (CI started with `&` or
+    # nohup) starts with it ignored, and Python then leaves it ignored
     proc = subprocess.Popen([sys.executable, "-m", "bumpkit", "unwrap", str(mesh), "-o", str(tmp_path / "out.obj")],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))  # noqa: PLW1509
     deadline = time.monotonic() + 4  # reading the mesh takes about 1 s
     while not _children(proc.pid) and proc.poll() is None and time.monotonic() < deadline:
         time.sleep(0.01)  # xatlas's child has started

@@ -4,7 +4,8 @@ The format (Greg Ward, "Real Pixels", Graphics Gems II, 1991; Radiance's ``color
 ``#?RADIANCE`` (or ``#?RGBE``), ``NAME=value`` lines, a blank line, then a resolution
 line ``-Y H +X W`` (rows top to bottom, the only orientation bumpkit accepts), then
 run-length encoded or flat RGBE pixels. ``imagecodecs.rgbe_decode`` decodes the
-pixels once the header has shown the size is within the pixel limit.
+pixels once the header (:func:`bumpkit.io.imageheader.radiance_header`) has shown the size is
+within the pixel limit, inside :func:`bumpkit.io.images.decode_image` (the one decoder).
 
 :func:`read_radiance_image` / :func:`encode_radiance` are the readers and writers;
 :func:`read_hdr_image` reads any HDR file bumpkit takes (``.hdr``, ``.exr`` through
@@ -14,43 +15,16 @@ pixels once the header has shown the size is within the pixel limit.
 from __future__ import annotations
 
 import os
-import re
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import InputError
-from .images import check_pixels, current_pixel_limit, read_image
+from .imageheader import RADIANCE_MAGICS
+from .images import decode_image, read_image
 
 HDR_SUFFIXES = (".hdr", ".pic")
 EXR_SUFFIXES = (".exr",)
-#: a Radiance header longer than this is not one (real ones are a few hundred bytes)
-MAX_HEADER_BYTES = 65536
-_RESOLUTION = re.compile(rb"^-Y (\d{1,9}) \+X (\d{1,9})$")
-
-
-def _header_size(data: bytes, name: str) -> tuple[int, int]:
-    """(width, height) from a Radiance header; InputError when it is not a usable one."""
-    if not (data.startswith(b"#?RADIANCE") or data.startswith(b"#?RGBE")):
-        raise InputError(f"{name}: not a Radiance HDR file (no #?RADIANCE signature)")
-    end = data.find(b"\n\n", 0, MAX_HEADER_BYTES)
-    if end < 0:
-        raise InputError(f"{name}: Radiance header without an end within {MAX_HEADER_BYTES} bytes")
-    for line in data[:end].split(b"\n")[1:]:
-        if line.startswith(b"FORMAT=") and line.strip() != b"FORMAT=32-bit_rle_rgbe":
-            raise InputError(f"{name}: Radiance pixel format {line[7:].decode('latin-1')!r}: "
-                             "only 32-bit_rle_rgbe is read")
-    eol = data.find(b"\n", end + 2, end + 64)
-    resolution = data[end + 2:eol] if eol > 0 else b""
-    match = _RESOLUTION.match(resolution.strip())
-    if match is None:
-        raise InputError(f"{name}: Radiance resolution line {resolution[:40]!r}: expected '-Y H +X W'")
-    height, width = int(match.group(1)), int(match.group(2))
-    if width < 1 or height < 1:
-        raise InputError(f"{name}: Radiance image of {width}x{height} pixels")
-    return width, height
-
-
 def decode_radiance(data: bytes, name: str, *, max_pixels: int | None = None) -> np.ndarray:
     """Radiance RGBE bytes -> (H, W, 3) float32, row 0 = top.
 
@@ -61,18 +35,11 @@ def decode_radiance(data: bytes, name: str, *, max_pixels: int | None = None) ->
         ``max_pixels`` (default :func:`bumpkit.io.images.current_pixel_limit`), or
         truncated/corrupt pixel data.
     """
-    import imagecodecs
-
-    width, height = _header_size(data, name)
-    check_pixels(name, width * height, current_pixel_limit() if max_pixels is None else max_pixels,
-                 f"{width}x{height}")
-    try:
-        image = imagecodecs.rgbe_decode(data)
-    except Exception as exc:  # imagecodecs.RgbeError and friends: a corrupt file, one line
-        raise InputError(f"{name}: corrupt Radiance HDR pixels ({str(exc).splitlines()[0][:80]})") from None
-    image = np.asarray(image, np.float32)
-    if image.shape != (height, width, 3):
-        raise InputError(f"{name}: decoded {image.shape} for a {width}x{height} header")
+    if not bytes(data[:10]).startswith(RADIANCE_MAGICS):
+        raise InputError(f"{name}: not a Radiance HDR file (no #?RADIANCE signature)")
+    image = decode_image(data, name, max_pixels=max_pixels)  # the one decoder: header, limit, pixels
+    if image.ndim != 3 or image.shape[2] != 3 or image.dtype != np.float32:
+        raise InputError(f"{name}: decoded {image.shape} {image.dtype}, not RGB float")
     return image
 
 

@@ -69,7 +69,9 @@ class ImageHeader:
 
 
 def sniff(data: bytes) -> str | None:
-    """The format of ``data`` by its magic bytes: "png", "exr", "tiff" or None."""
+    """The format of ``data`` by its magic bytes: "png", "exr", "tiff", "hdr" (Radiance) or None."""
+    if data.startswith(RADIANCE_MAGICS):
+        return "hdr"
     if data.startswith(PNG_SIGNATURE):
         return "png"
     if data.startswith(EXR_MAGIC):
@@ -88,7 +90,38 @@ def read_header(data: bytes, name: str) -> ImageHeader | None:
         return exr_header(data, name)
     if kind == "tiff":
         return tiff_header(data, name)
+    if kind == "hdr":
+        return radiance_header(data, name)
     return None
+
+
+# --------------------------------------------------------------------------- Radiance RGBE
+
+#: the signatures of a Radiance ``.hdr`` file (Greg Ward, "Real Pixels", Graphics Gems II, 1991)
+RADIANCE_MAGICS = (b"#?RADIANCE", b"#?RGBE")
+#: a Radiance header longer than this is not one (real ones are a few hundred bytes)
+MAX_RADIANCE_HEADER_BYTES = 65536
+_RESOLUTION = re.compile(rb"^-Y (\d{1,9}) \+X (\d{1,9})$")
+
+
+def radiance_header(data: bytes, name: str) -> ImageHeader:
+    """``NAME=value`` lines, a blank line, then the resolution line ``-Y H +X W`` (rows top to
+    bottom, the only orientation accepted); 32-bit RGBE pixels, decoded as float32 RGB."""
+    end = data.find(b"\n\n", 0, MAX_RADIANCE_HEADER_BYTES)
+    if end < 0:
+        raise InputError(f"{name}: Radiance header without an end within {MAX_RADIANCE_HEADER_BYTES} bytes")
+    for line in data[:end].split(b"\n")[1:]:
+        if line.startswith(b"FORMAT=") and line.strip() != b"FORMAT=32-bit_rle_rgbe":
+            raise InputError(f"{name}: Radiance pixel format {line[7:].decode('latin-1')!r}: "
+                             "only 32-bit_rle_rgbe is read")
+    eol = data.find(b"\n", end + 2, end + 64)
+    resolution = data[end + 2:eol] if eol > 0 else b""
+    match = _RESOLUTION.match(resolution.strip())
+    if match is None:
+        raise InputError(f"{name}: Radiance resolution line {resolution[:40]!r}: expected '-Y H +X W'")
+    height, width = int(match.group(1)), int(match.group(2))
+    _size_ok(name, width, height)
+    return ImageHeader("hdr", width, height, 3, 4, width * height, 12 * width * height)
 
 
 def _size_ok(name: str, width: int, height: int) -> None:

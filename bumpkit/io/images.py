@@ -20,7 +20,6 @@ import contextlib
 import contextvars
 import io
 import os
-import re
 import stat
 import sys
 import warnings
@@ -33,6 +32,7 @@ from .imageheader import EXR_MAGIC, ImageHeader, jpeg_scan_count, read_header
 from .ktx2 import KTX2_MAGIC, decode_ktx2
 from .outputs import atomic_output
 from .mapmeta import KEY, png_texts, png_with_text, png_without_texts, read_record
+from .pillowlimit import over_pillow_limit, pillow_pixel_limit
 from .png import PNG_SIGNATURE, write_png
 
 #: Default pixel limit: 16384 x 16384. A 16-bit RGBA image that size is 2 GiB decoded.
@@ -163,6 +163,8 @@ def decode_image(data: bytes, name: str, *, max_pixels: int | None = None) -> np
             image = _decode_codec(png_without_texts(data), name, "PNG")
         elif header.format == "exr":
             image = _decode_exr(data, name, header)
+        elif header.format == "hdr":
+            image = _decode_radiance(data, name)
         else:
             image = _decode_codec(data, name, "TIFF")
 
@@ -207,47 +209,14 @@ def quiet_decoders():
         yield
 
 
-@contextlib.contextmanager
-def pillow_pixel_limit(max_pixels: int):
-    """Make Pillow enforce ``max_pixels`` (instead of its own cap) while it opens images.
+def _decode_radiance(data: bytes, name: str) -> np.ndarray:
+    """Radiance RGBE pixels (header already checked) -> (H, W, 3) float32, one InputError line a failure."""
+    import imagecodecs
 
-    Pillow warns (``DecompressionBombWarning``) above ``Image.MAX_IMAGE_PIXELS`` and
-    refuses above twice that; here both are one limit, ``max_pixels``, turned into an
-    exception, so nothing is printed and ``max_pixels`` can raise Pillow's cap too.
-    Yields a list that collects the refusals (:class:`InputError`), for callers
-    that run a third-party loader (trimesh) which catches Pillow's exceptions itself
-    and goes on without the texture. Pillow's cap and ``Image.open`` are globals:
-    both are restored on exit.
-    """
-    from PIL import Image
-
-    refused: list[str] = []
-    old_cap, real_open = Image.MAX_IMAGE_PIXELS, Image.open
-
-    def open_checked(fp, *args, **kwargs):
-        try:
-            return real_open(fp, *args, **kwargs)
-        except (Image.DecompressionBombError, Image.DecompressionBombWarning):
-            name = fp if isinstance(fp, (str, os.PathLike)) else getattr(fp, "name", "image")
-            refused.append(_over_pillow_limit(name, sys.exc_info()[1], max_pixels))
-            raise
-
-    Image.MAX_IMAGE_PIXELS = max(1, int(max_pixels))
-    Image.open = open_checked
     try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("error", Image.DecompressionBombWarning)
-            yield refused
-    finally:
-        Image.MAX_IMAGE_PIXELS, Image.open = old_cap, real_open
-
-
-def _over_pillow_limit(name, exc: BaseException, max_pixels: int) -> InputError:
-    """The pixel-limit error for an image Pillow refused (its message has the pixel count)."""
-    found = re.search(r"\((\d+) pixels\)", str(exc))
-    pixels = int(found.group(1)) if found else max_pixels + 1
-    return InputError(f"{name}: image is {pixels} pixels, over the limit of {max_pixels}",
-                      option="max_pixels", value=pixels, advice="if this is intended")
+        return np.asarray(imagecodecs.rgbe_decode(data), np.float32)
+    except Exception as exc:  # imagecodecs.RgbeError and friends: a corrupt file
+        raise InputError(f"{name}: corrupt Radiance HDR pixels ({_one_line(exc)[:80]})") from None
 
 
 def _decode_codec(data: bytes, name: str, kind: str) -> np.ndarray:
@@ -356,7 +325,7 @@ def _decode_pillow(data: bytes, name: str, max_pixels: int) -> np.ndarray:
     except UnidentifiedImageError:
         raise InputError(f"{name}: not an image (unrecognised format)") from None
     except (Image.DecompressionBombError, Image.DecompressionBombWarning):
-        raise _over_pillow_limit(name, sys.exc_info()[1], max_pixels) from None
+        raise over_pillow_limit(name, sys.exc_info()[1], max_pixels) from None
     except InputError:
         raise
     except MemoryError:

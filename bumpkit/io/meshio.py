@@ -22,7 +22,8 @@ import numpy as np
 from ..errors import BumpkitWarning, InputError
 from ..mesh.model import FileMaterial, MeshFile, Primitive, validate_primitive
 from .gltf_read import read_gltf
-from .images import current_pixel_limit, pillow_pixel_limit, quiet_decoders
+from .images import current_pixel_limit, quiet_decoders
+from .pillowlimit import pillow_pixel_limit
 from .obj import read_obj_fast
 from .uris import trimesh_resolver
 
