@@ -7,20 +7,11 @@ import numpy as np
 import pytest
 
 from bumpkit.errors import InputError
+from height_helpers import fbm
+
 from bumpkit.io.images import read_image
 from bumpkit.maps.integrability import INTEGRABLE, curl_rms, detect_convention
 from bumpkit.maps.normalmap import height_to_normal
-
-
-def fbm(size=256, seed=0):
-    rng = np.random.default_rng(seed)
-    f = np.fft.fftfreq(size)
-    k = np.hypot(*np.meshgrid(f, f))
-    k[0, 0] = 1.0
-    spectrum = (rng.normal(size=(size, size)) + 1j * rng.normal(size=(size, size))) / k ** 2
-    spectrum[0, 0] = 0.0
-    h = np.real(np.fft.ifft2(spectrum))
-    return ((h - h.min()) / (h.max() - h.min())).astype(np.float32)
 
 
 def normal_map(h, convention, height_range=20.0):

@@ -13,7 +13,6 @@ from bumpkit.io.gltf_write import write_glb
 from bumpkit.io.images import decode_image, encode_png, read_image
 from bumpkit.io.ktx2 import TRANSFER_LINEAR, TRANSFER_SRGB, decode_ktx2, parse_ktx2
 from bumpkit.maps.mips import prefilter_roughness
-from bumpkit.maps.normalmap import height_to_normal
 from bumpkit.mesh.model import Primitive
 from bumpkit.pack.options import PackOptions
 from bumpkit.pack.pack import pack_gltf
@@ -21,24 +20,7 @@ from bumpkit.pack.textures import (encode_normal_bc5, encode_normal_chain, norma
                                    storage_size)
 
 from gltf_validator import codes, validate
-
-
-def fbm(size, seed=0, slope=2.5):
-    rng = np.random.default_rng(seed)
-    f = np.fft.fftfreq(size)
-    k = np.hypot(*np.meshgrid(f, f))
-    k[0, 0] = 1.0
-    spectrum = (rng.normal(size=(size, size)) + 1j * rng.normal(size=(size, size))) / k ** slope
-    spectrum[0, 0] = 0.0
-    h = np.real(np.fft.ifft2(spectrum))
-    return ((h - h.min()) / (h.max() - h.min())).astype(np.float32)
-
-
-def smooth_map(size=256):
-    """An 8-bit smooth normal map: fBm with a 1/k^2.5 spectrum, 20 texel units of relief."""
-    n = height_to_normal(fbm(size), height_range=20.0, texel_size=1.0, edge="wrap",
-                         convention="opengl")
-    return np.clip(np.round((n * 0.5 + 0.5) * 255), 0, 255).astype(np.uint8)
+from height_helpers import smooth_map
 
 
 def vectors(encoded):

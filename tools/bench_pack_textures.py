@@ -16,29 +16,22 @@ from __future__ import annotations
 
 import argparse
 import io
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 from PIL import Image
 
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
+from height_helpers import smooth_map  # noqa: E402
+
 from bumpkit.io.ktx2 import decode_ktx2
-from bumpkit.maps.normalmap import height_to_normal
 from bumpkit.pack.options import PackOptions
 from bumpkit.pack.pack import pack_gltf
 from bumpkit.pack.textures import encode_normal_bc5, encode_normal_chain, normal_levels
 
 RDO_LAMBDAS = (0.5, 1.0, 2.0, 4.0)
-
-
-def fbm(size, seed=0, slope=2.5):
-    rng = np.random.default_rng(seed)
-    f = np.fft.fftfreq(size)
-    k = np.hypot(*np.meshgrid(f, f))
-    k[0, 0] = 1.0
-    spectrum = (rng.normal(size=(size, size)) + 1j * rng.normal(size=(size, size))) / k ** slope
-    spectrum[0, 0] = 0.0
-    h = np.real(np.fft.ifft2(spectrum))
-    return ((h - h.min()) / (h.max() - h.min())).astype(np.float32)
 
 
 def angles(a, b):
@@ -47,11 +40,6 @@ def angles(a, b):
 
 def unit(v):
     return v / np.linalg.norm(v, axis=-1, keepdims=True)
-
-
-def smooth_map(size):
-    n = height_to_normal(fbm(size), height_range=20.0, texel_size=1.0, edge="wrap", convention="opengl")
-    return np.clip(np.round((n * 0.5 + 0.5) * 255), 0, 255).astype(np.uint8)
 
 
 def png_bytes(src) -> tuple[int, float]:
