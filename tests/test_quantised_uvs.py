@@ -50,3 +50,31 @@ def test_verify_and_tangents_on_a_gltfpack_file(gltfpacked, tmp_path, capsys):
     assert main(["tangents", str(packed), "-o", str(out)]) == 0
     assert_valid(out)  # written back as plain float UVs and no transform: still valid
     assert "KHR_texture_transform" not in (read_gltf(out).document.extensionsUsed or [])
+
+
+def test_a_dequantising_transform_leaves_every_texture_of_the_material():
+    """Core slots and textures inside material extensions carry the same transform: it is moved into the
+    UVs once and taken off all of them (left on the clearcoat texture, a viewer would apply it twice)."""
+    import pygltflib
+
+    from bumpkit.io.gltf_textures import apply_dequantising_transforms, texture_transform_matrix
+    from bumpkit.mesh.model import Primitive
+
+    t = {"offset": [0.25, -0.5], "scale": [4.0, 2.0], "texCoord": 0}
+    mat = pygltflib.Material(
+        normalTexture=pygltflib.NormalMaterialTexture(index=0, texCoord=1, extensions={"KHR_texture_transform": t}),
+        extensions={"KHR_materials_clearcoat": {"clearcoatTexture": {
+            "index": 1, "extensions": {"KHR_texture_transform": dict(t)}}}})
+    doc = pygltflib.GLTF2(materials=[mat], extensionsUsed=["KHR_texture_transform", "KHR_materials_clearcoat"])
+    uv = np.float32([[0, 0], [1, 0], [0, 1]])
+    prim = Primitive(positions=np.zeros((3, 3), np.float32), triangles=np.int32([[0, 1, 2]]), uvs=uv, material=0)
+    assert apply_dequantising_transforms(doc, [prim], [{0}]) == 1
+    m = texture_transform_matrix(t)
+    assert np.allclose(prim.uvs, uv @ m[:2, :2].T + m[:2, 2])
+    assert mat.normalTexture.extensions is None and mat.normalTexture.texCoord == 0  # the override kept
+    assert "extensions" not in mat.extensions["KHR_materials_clearcoat"]["clearcoatTexture"]
+    assert doc.extensionsUsed == ["KHR_materials_clearcoat"]
+    # a set stored as float is left alone: its transform is the artist's, not a dequantisation
+    prim2 = Primitive(positions=np.zeros((3, 3), np.float32), triangles=np.int32([[0, 1, 2]]), uvs=uv, material=0)
+    mat.normalTexture.extensions = {"KHR_texture_transform": dict(t)}
+    assert apply_dequantising_transforms(doc, [prim2], [set()]) == 0 and np.array_equal(prim2.uvs, uv)

@@ -204,21 +204,54 @@ def texture_transform_matrix(ext: dict | None) -> np.ndarray:
     return m
 
 
-#: the core textureInfo slots of a material, with their place in it
-def _texture_infos(mat) -> list:
-    pbr = mat.pbrMetallicRoughness
-    infos = [mat.normalTexture, mat.occlusionTexture, mat.emissiveTexture]
-    if pbr is not None:
-        infos += [pbr.baseColorTexture, pbr.metallicRoughnessTexture]
-    return [i for i in infos if i is not None]
-
-
-def _uv_set(info) -> int:
-    ext = (info.extensions or {}).get(TEXTURE_TRANSFORM) or {}
-    return int(ext["texCoord"]) if ext.get("texCoord") is not None else int(info.texCoord or 0)
-
-
 TEXTURE_TRANSFORM = "KHR_texture_transform"
+
+
+def material_texture_infos(material) -> list:
+    """Every textureInfo a material reads: its core slots (pygltflib objects) and those inside its
+    extensions (dicts, e.g. KHR_materials_clearcoat's), in that order."""
+    pbr = material.pbrMetallicRoughness
+    core = [material.normalTexture, material.occlusionTexture, material.emissiveTexture]
+    if pbr is not None:
+        core += [pbr.baseColorTexture, pbr.metallicRoughnessTexture]
+    out = [i for i in core if i is not None]
+
+    def walk(obj):
+        if isinstance(obj, dict):
+            if isinstance(obj.get("index"), int):
+                out.append(obj)
+            for v in obj.values():
+                walk(v)
+        elif isinstance(obj, list):
+            for v in obj:
+                walk(v)
+
+    walk(material.extensions or {})
+    return out
+
+
+def info_get(info, key):
+    """A field of a textureInfo, a pygltflib object or an extension's dict."""
+    return info.get(key) if isinstance(info, dict) else getattr(info, key)
+
+
+def info_set(info, key, value):
+    """Set (or, with None, remove) a field of a textureInfo, a pygltflib object or a dict."""
+    if isinstance(info, dict):
+        if value is None:
+            info.pop(key, None)
+        else:
+            info[key] = value
+    else:
+        setattr(info, key, value)
+
+
+def texcoord_set(info) -> int:
+    """The TEXCOORD_n a textureInfo reads: KHR_texture_transform's ``texCoord`` overrides its own."""
+    ext = (info_get(info, "extensions") or {}).get(TEXTURE_TRANSFORM)
+    if isinstance(ext, dict) and isinstance(ext.get("texCoord"), int):
+        return ext["texCoord"]
+    return int(info_get(info, "texCoord") or 0)
 
 
 def apply_dequantising_transforms(doc, prims, quantised: list[set[int]]) -> int:
@@ -226,16 +259,16 @@ def apply_dequantising_transforms(doc, prims, quantised: list[set[int]]) -> int:
 
     A KHR_mesh_quantization writer (gltfpack ``-cc``) stores TEXCOORD_n as normalised integers
     and puts the scale and offset that restore them on every textureInfo of the material that
-    reads set n. What bumpkit computes in UV space outside the shaders (verify's texel checks and
-    convention test, the bake's charts and UDIM tiles, texel densities) must see the restored UVs:
-    read raw, a gltfpack file's normal map failed verify as "mixed conventions". (MikkTSpace
-    tangents do not change: a scale per axis changes the lengths of dP/du and dP/dv, not their
-    directions.) So where every textureInfo of a material on
-    set n carries the same transform without rotation, and every primitive drawn with that
-    material stores set n quantised (``quantised[k]`` holds the sets primitive k stores so), the
-    transform is applied to those primitives' UVs (internal v-up, :func:`texture_transform_matrix`)
-    and removed from the textureInfos: what a viewer draws is unchanged. Returns how many
-    (material, set) pairs were moved.
+    reads set n (core slots and those inside material extensions alike). What bumpkit computes
+    in UV space outside the shaders (verify's texel checks and convention test, the bake's
+    charts and UDIM tiles, texel densities) must see the restored UVs: read raw, a gltfpack
+    file's normal map failed verify as "mixed conventions". (MikkTSpace tangents do not change:
+    a scale per axis changes the lengths of dP/du and dP/dv, not their directions.) So where
+    every textureInfo of a material on set n carries the same transform without rotation, and
+    every primitive drawn with that material stores set n quantised (``quantised[k]`` holds the
+    sets primitive k stores so), the transform is applied to those primitives' UVs (internal
+    v-up, :func:`texture_transform_matrix`) and removed from the textureInfos: what a viewer
+    draws is unchanged. Returns how many (material, set) pairs were moved.
     """
     moved = 0
     for mi, mat in enumerate(doc.materials or []):
@@ -243,10 +276,10 @@ def apply_dequantising_transforms(doc, prims, quantised: list[set[int]]) -> int:
         if not users:
             continue
         by_set: dict[int, list] = {}
-        for info in _texture_infos(mat):
-            by_set.setdefault(_uv_set(info), []).append(info)
+        for info in material_texture_infos(mat):
+            by_set.setdefault(texcoord_set(info), []).append(info)
         for n, infos in by_set.items():
-            exts = [(i.extensions or {}).get(TEXTURE_TRANSFORM) for i in infos]
+            exts = [(info_get(i, "extensions") or {}).get(TEXTURE_TRANSFORM) for i in infos]
             first = exts[0]
             if (first is None or any(e != first for e in exts) or float(first.get("rotation", 0.0)) != 0.0
                     or not all(n in quantised[k] for k in users) or n not in (0, 1)):
@@ -258,12 +291,12 @@ def apply_dequantising_transforms(doc, prims, quantised: list[set[int]]) -> int:
                 if uv is not None:
                     setattr(prims[k], name, (uv.astype(np.float64) @ m[:2, :2].T + m[:2, 2]).astype(np.float32))
             for info in infos:
-                rest = {k: v for k, v in info.extensions.items() if k != TEXTURE_TRANSFORM}
-                info.extensions = rest or None
-                info.texCoord = n if n else info.texCoord
+                rest = {k: v for k, v in info_get(info, "extensions").items() if k != TEXTURE_TRANSFORM}
+                info_set(info, "extensions", rest or None)
+                info_set(info, "texCoord", n)  # the transform's texCoord, which overrode it, is gone with it
             moved += 1
-    if moved and not any(TEXTURE_TRANSFORM in (i.extensions or {}) for mat in doc.materials or []
-                         for i in _texture_infos(mat)):
+    if moved and not any(TEXTURE_TRANSFORM in (info_get(i, "extensions") or {}) for mat in doc.materials or []
+                         for i in material_texture_infos(mat)):
         doc.extensionsUsed = [e for e in doc.extensionsUsed or [] if e != TEXTURE_TRANSFORM] or None
         doc.extensionsRequired = [e for e in doc.extensionsRequired or [] if e != TEXTURE_TRANSFORM] or None
     return moved

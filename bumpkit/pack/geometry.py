@@ -37,13 +37,13 @@ import numpy as np
 from ..errors import InputError
 from ..io.gltf_checks import COMPONENT_DTYPES
 from ..io.gltf_read import TRIANGLES, read_accessor
-from ..io.gltf_textures import compact, view_refs
+from ..io.gltf_textures import (TEXTURE_TRANSFORM, compact, info_get, info_set, material_texture_infos, texcoord_set,
+                               view_refs)
 from ..io.gltf_write import _SAFE_EXTENSIONS, ARRAY_BUFFER, ELEMENT_ARRAY_BUFFER, _accessor_refs, _index_dtype, _Packer
 from .options import PackOptions, check_options
 
 QUANTIZATION = "KHR_mesh_quantization"
 MESHOPT = "EXT_meshopt_compression"
-TEXTURE_TRANSFORM = "KHR_texture_transform"
 _COMPONENT_TYPES = {np.dtype(v): k for k, v in COMPONENT_DTYPES.items()}
 _TYPE_NAMES = {1: "SCALAR", 2: "VEC2", 3: "VEC3", 4: "VEC4"}
 #: attributes whose integer storage KHR_mesh_quantization introduces
@@ -119,46 +119,6 @@ def _eligible(doc, p) -> bool:
     return all(doc.accessors[a].sparse is None for a in _primitive_accessors(p))
 
 
-def _texture_infos(material):
-    """(texture info, its extension dict) for every texture the material reads, core and extensions."""
-    pbr = material.pbrMetallicRoughness
-    infos = [material.normalTexture, material.occlusionTexture, material.emissiveTexture]
-    if pbr is not None:
-        infos += [pbr.baseColorTexture, pbr.metallicRoughnessTexture]
-    out = [(i, i.extensions) for i in infos if i is not None]
-
-    def walk(obj):
-        if isinstance(obj, dict):
-            if isinstance(obj.get("index"), int):
-                out.append((obj, obj.get("extensions")))
-            for v in obj.values():
-                walk(v)
-        elif isinstance(obj, list):
-            for v in obj:
-                walk(v)
-
-    walk(material.extensions or {})
-    return out
-
-
-def _info_get(info, key):
-    return info.get(key) if isinstance(info, dict) else getattr(info, key)
-
-
-def _info_set(info, key, value):
-    if isinstance(info, dict):
-        info[key] = value
-    else:
-        setattr(info, key, value)
-
-
-def _texcoord_set(info) -> int:
-    ext = (_info_get(info, "extensions") or {}).get(TEXTURE_TRANSFORM)
-    if isinstance(ext, dict) and isinstance(ext.get("texCoord"), int):
-        return ext["texCoord"]
-    return int(_info_get(info, "texCoord") or 0)
-
-
 def _uv_plan(doc, eligible, float_access):
     """{(material, set): (lo, hi) UV box, or None where the set must stay float} for the texture
     sets that textures read. A set stays float where a primitive that is not rewritten reads it, an
@@ -185,10 +145,10 @@ def _uv_plan(doc, eligible, float_access):
             boxes.update(dict.fromkeys(keys))
     plans = {}
     for (mat, n), box in boxes.items():
-        infos = [i for i, _ in _texture_infos(doc.materials[mat]) if _texcoord_set(i) == n]
+        infos = [i for i in material_texture_infos(doc.materials[mat]) if texcoord_set(i) == n]
         if not infos:
             continue
-        rotated = any(float(((_info_get(i, "extensions") or {}).get(TEXTURE_TRANSFORM) or {}).get("rotation", 0.0))
+        rotated = any(float(((info_get(i, "extensions") or {}).get(TEXTURE_TRANSFORM) or {}).get("rotation", 0.0))
                       for i in infos)
         plans[(mat, n)] = None if rotated else box
     return plans
@@ -401,17 +361,17 @@ def _uv_stream(streams, a, values, key, plans, transforms, bits) -> bool:
 def _add_uv_transform(material, n: int, offset, scale) -> None:
     """Dequantise texture set ``n`` in every texture of the material reading it: uv = offset +
     scale * stored, composed after a transform already there (rotation 0: checked by the plan)."""
-    for info, _ in _texture_infos(material):
-        if _texcoord_set(info) != n:
+    for info in material_texture_infos(material):
+        if texcoord_set(info) != n:
             continue
-        exts = dict(_info_get(info, "extensions") or {})
+        exts = dict(info_get(info, "extensions") or {})
         old = dict(exts.get(TEXTURE_TRANSFORM) or {})
         o_off = np.array(old.get("offset", [0.0, 0.0]), np.float64)
         o_scale = np.array(old.get("scale", [1.0, 1.0]), np.float64)
         old["offset"] = [float(x) for x in o_off + o_scale * offset]
         old["scale"] = [float(x) for x in o_scale * scale]
         exts[TEXTURE_TRANSFORM] = old
-        _info_set(info, "extensions", exts)
+        info_set(info, "extensions", exts)
 
 
 def _lay_out(doc, blob: bytes, streams: dict[int, _Stream], codec, fallback: bool):

@@ -27,7 +27,7 @@ import warnings
 import numpy as np
 
 from ..errors import InputError
-from ..io.gltf_textures import texture_source, texture_transform_matrix
+from ..io.gltf_textures import TEXTURE_TRANSFORM, texcoord_set, texture_source, texture_transform_matrix
 from ..io.images import decode_image
 from ..io.uris import read_uri
 from .materials import Material
@@ -125,10 +125,8 @@ def check_normal_transform(ext: dict | None, where: str) -> None:
 
 def _uv_of(info, where: str, what: str):
     """(UV set, transform matrix or None, the extension's dict) of a glTF textureInfo."""
-    ext = (info.extensions or {}).get("KHR_texture_transform") if info.extensions else None
-    tex_coord = info.texCoord or 0
-    if ext is not None and ext.get("texCoord") is not None:
-        tex_coord = ext["texCoord"]  # the extension's texCoord overrides the textureInfo's
+    ext = (info.extensions or {}).get(TEXTURE_TRANSFORM) if info.extensions else None
+    tex_coord = texcoord_set(info)  # the extension's texCoord overrides the textureInfo's
     if tex_coord not in (0, 1):
         raise InputError(f"{where}: the {what} uses TEXCOORD_{tex_coord}; only TEXCOORD_0 and TEXCOORD_1 "
                          "are supported")
