@@ -111,8 +111,8 @@ def udim_tiles(uvs: np.ndarray, triangles: np.ndarray, where: str = "LOW") -> li
     # A chart's tile is the floor of its (area-weighted) centroid, a convex combination of its
     # triangles' centroids: when those all lie well inside one tile, so do the charts', and the
     # connected-components pass (and its scipy import, about 0.5 s a process) is not needed.
-    centroid = uv[tri].mean(axis=1) if tri.size else np.zeros((0, 2))
     if tri.size:
+        centroid = uv[tri].mean(axis=1)
         base = np.floor(centroid.min(axis=0))
         if (centroid.max(axis=0) - base < 1.0 - 1e-9).all() and (centroid.min(axis=0) - base > 1e-9).all():
             return []
