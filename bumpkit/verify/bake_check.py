@@ -32,9 +32,8 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from ..errors import InputError
-from ..io.jsontext import json_bytes
 from ..io.meshio import load_mesh
-from ..io.outputs import check_output, write_bytes_atomic
+from ..io.outputs import check_output
 from ..mesh.geometry import vertex_normals
 from ..mesh.model import MeshArrays
 from ..mesh.scene import scene_arrays
@@ -42,7 +41,6 @@ from ..bake.projection import averaged_directions
 from ..mesh.tangents.primitive import primitive_tangents
 from ..progress import report
 from ..render.camera import frame_bounds
-from ..render.contact import write_contact_sheet
 from ..render.context import get_context
 from ..render.defaults import DEFAULT_VERIFY_SIZE, DEFAULT_VERIFY_VIEWS
 from ..render.materials import Material
@@ -64,6 +62,7 @@ from .compare import (
     view_rays,
 )
 from .height_check import choose_views
+from .report_files import write_report_folder
 from .sources import mesh_normal_texture, read_normal_map
 
 #: a view passes when its mean angle <= MEAN_DEG and its 95th percentile <= P95_DEG
@@ -304,8 +303,5 @@ def run_bake_verification(low_path, normal_map_path, high_path, *, convention: s
     data = result.report(low=str(low_path), normal_map=label, high=str(high_path),
                          convention=convention, tangents=tangents, size=list(size), notices=notices)
     if report_dir is not None:
-        report_dir.mkdir(parents=True, exist_ok=True)
-        write_contact_sheet(report_dir / "contact_sheet.png", result, force=force, inputs=inputs)
-        path = report_dir / "report.json"
-        write_bytes_atomic(path, json_bytes(data, where=str(path), nulls=True), force=force, inputs=inputs)
+        write_report_folder(report_dir, result, data, force=force, inputs=inputs)
     return data

@@ -18,18 +18,18 @@ from ..io.images import read_image
 from ..io.meshio import load_mesh
 from ..maps.integrability import MIN_REGION_TEXELS, detect_convention
 from ..maps.normalmap_options import NormalMapOptions, recorded_strength
-from ..io.outputs import check_output, write_bytes_atomic
+from ..io.outputs import check_output
 from ..mesh.model import MeshArrays
 from ..mesh.tangents.primitive import primitive_tangents
 from ..mesh.scene import scene_arrays
-from ..render.contact import write_contact_sheet
 from ..render.defaults import DEFAULT_THRESHOLD_DEG, DEFAULT_VERIFY_SIZE, DEFAULT_VERIFY_VIEWS
 from ..render.displace import texels_per_unit
 from ..render.materials import Material
 from ..render.prepare import prepare_primitive
-from ..io.jsontext import json_bytes, json_safe
+from ..io.jsontext import json_safe
 from .height_check import report_dict, verify_mesh
 from .relief import chart_mask
+from .report_files import write_report_folder
 from .sources import (displacement_scale, fit_slope, integrated_height, mesh_normal_texture,
                       read_normal_map, record_height)
 
@@ -152,10 +152,7 @@ def run_verification(mesh_path, height_path=None, *, normal_map=None, convention
             verdict = "cannot tell" if integrability["verdict"] == "cannot tell" else "FAIL"
     report["verdict"], report["passed"] = verdict, verdict == "PASS"
     if report_dir is not None:
-        report_dir.mkdir(parents=True, exist_ok=True)
-        write_contact_sheet(report_dir / "contact_sheet.png", result, force=force, inputs=inputs)
-        path = report_dir / "report.json"
-        write_bytes_atomic(path, json_bytes(report, where=str(path), nulls=True), force=force, inputs=inputs)
+        write_report_folder(report_dir, result, report, force=force, inputs=inputs)
     return report
 
 
