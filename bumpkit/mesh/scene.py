@@ -24,7 +24,7 @@ import numpy as np
 
 from ..errors import InputError
 from .model import Instance, MeshFile, Primitive
-from .transform import transform_arrays
+from .transform import placement_bounds, transform_arrays
 
 #: The most triangles a scene may place, every placement counted (a mesh placed 5,000 times
 #: is 5,000 meshes to draw or flatten); a scene beyond it is refused before any work.
@@ -117,6 +117,26 @@ def scene_primitives(source) -> tuple[list[Primitive], list[Instance]]:
     return prims, [Instance(i, np.eye(4)) for i in range(len(prims))]
 
 
+def _placed(source, instances, primitives, where: str):
+    """(primitives, placements) checked as :func:`scene_arrays` and :func:`scene_placements` need them."""
+    prims, placed = scene_primitives(source)
+    if primitives is not None:
+        if len(primitives) != len(prims):
+            raise InputError(f"{where}: {len(primitives)} primitives given for a scene of {len(prims)}")
+        prims = list(primitives)
+    if instances is not None:
+        placed = [i if isinstance(i, Instance) else Instance(int(i[0]), np.asarray(i[1], np.float64))
+                  for i in instances]
+    if not placed:
+        raise InputError(f"{where}: its scene places no mesh")
+    check_placed_triangles(prims, placed, where)
+    for inst in placed:
+        if not 0 <= inst.primitive < len(prims):
+            raise InputError(f"{where}: a placement names primitive {inst.primitive} "
+                             f"({len(prims)} primitives)")
+    return prims, placed
+
+
 def scene_arrays(source, instances=None, *, primitives=None, where: str = "mesh") -> SceneArrays:
     """The scene's placed primitives in world space, concatenated.
 
@@ -139,27 +159,20 @@ def scene_arrays(source, instances=None, *, primitives=None, where: str = "mesh"
         The scene places nothing; a placement names a primitive that does not exist; a
         matrix is singular or not finite; the placed geometry's world bounds are not finite.
     """
-    prims, placed = scene_primitives(source)
-    if primitives is not None:
-        if len(primitives) != len(prims):
-            raise InputError(f"{where}: {len(primitives)} primitives given for a scene of {len(prims)}")
-        prims = list(primitives)
-    if instances is not None:
-        placed = [i if isinstance(i, Instance) else Instance(int(i[0]), np.asarray(i[1], np.float64))
-                  for i in instances]
-    if not placed:
-        raise InputError(f"{where}: its scene places no mesh")
-    check_placed_triangles(prims, placed, where)
-    parts = []
-    for inst in placed:
-        if not 0 <= inst.primitive < len(prims):
-            raise InputError(f"{where}: a placement names primitive {inst.primitive} "
-                             f"({len(prims)} primitives)")
-        try:
-            parts.append(transform_arrays(prims[inst.primitive], inst.matrix))
-        except InputError as exc:
-            node = f" node {inst.node}" if inst.node is not None else ""
-            raise InputError(f"{where}{node}: {exc}") from None
+    prims, placed = _placed(source, instances, primitives, where)
+    parts = [_transformed(prims[inst.primitive], inst, inst.matrix, where) for inst in placed]
+    return _concatenated(parts, placed, where)
+
+
+def _transformed(prim, inst: Instance, matrix, where: str):
+    try:
+        return transform_arrays(prim, matrix)
+    except InputError as exc:
+        node = f" node {inst.node}" if inst.node is not None else ""
+        raise InputError(f"{where}{node}: {exc}") from None
+
+
+def _concatenated(parts, placed, where: str) -> SceneArrays:
     counts = np.array([p.positions.shape[0] for p in parts], np.int64)
     tri_counts = np.array([p.triangles.shape[0] for p in parts], np.int64)
     vertex_offsets = np.concatenate([[0], np.cumsum(counts)])
@@ -182,3 +195,112 @@ def scene_arrays(source, instances=None, *, primitives=None, where: str = "mesh"
     fields = {name: joined(name) for name in FIELDS}
     return SceneArrays(positions, triangles, vertex_offsets=vertex_offsets, triangle_offsets=triangle_offsets,
                        placements=tuple(placed), **fields)
+
+
+@dataclass(frozen=True)
+class PlacedScene:
+    """A scene as its distinct meshes, each drawn at one or more rigid placements.
+
+    What a viewer draws when a file places one mesh many times (a forest, bolts, tiles),
+    without flattening every copy: :func:`scene_placements` splits each placement's matrix
+    ``M = [R S | t]`` (polar decomposition: ``R`` a rotation or reflection, ``S``
+    symmetric positive definite) and groups placements of one primitive with one stretch
+    ``S``. A group's mesh is the primitive with ``S`` baked in (a placement on its own
+    gets its whole matrix baked, so a scene of single placements is :func:`scene_arrays`'
+    concatenation exactly); its placements keep the rigid rest ``[R | t]``. Lengths,
+    areas and UV-to-surface ratios of a group's mesh are therefore those of each of its
+    copies in the world.
+
+    Attributes
+    ----------
+    arrays : SceneArrays
+        The groups' meshes concatenated, each once, in their own (stretched) frame;
+        ``vertex_offsets`` / ``triangle_offsets`` delimit group j.
+    models : tuple of (k_j, 4, 4) float64
+        Group j's rigid placements (the identity for a group of one).
+    bounds : (2, 3) float64 world-space box of every placement.
+    """
+
+    arrays: SceneArrays
+    models: tuple
+    bounds: np.ndarray
+
+    @property
+    def counts(self) -> np.ndarray:
+        """(g,) int64: placements of each group."""
+        return np.array([len(m) for m in self.models], np.int64)
+
+    @property
+    def triangle_weights(self) -> np.ndarray:
+        """(m,) float64: how many placements draw each triangle of ``arrays``."""
+        return np.repeat(self.counts.astype(np.float64), np.diff(self.arrays.triangle_offsets))
+
+    @property
+    def n_placed_triangles(self) -> int:
+        return int((self.counts * np.diff(self.arrays.triangle_offsets)).sum())
+
+    def group(self, j: int, arrays=None):
+        """Group j's slice of ``arrays`` (default :attr:`arrays`; any object with its
+        per-vertex fields and triangles), triangles re-indexed from 0."""
+        a = self.arrays if arrays is None else arrays
+        v0, v1 = (int(x) for x in self.arrays.vertex_offsets[j:j + 2])
+        t0, t1 = (int(x) for x in self.arrays.triangle_offsets[j:j + 2])
+        changes = {name: (None if getattr(a, name, None) is None else getattr(a, name)[v0:v1])
+                   for name in ("positions", *FIELDS, "scales") if hasattr(a, name)}
+        changes["triangles"] = np.asarray(a.triangles[t0:t1]) - v0
+        return changes
+
+
+#: stretches (S of the polar decomposition) within this of the identity count as none
+_RIGID_TOLERANCE = 1e-9
+
+
+def _polar(linear: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(R, S) with ``linear = R @ S`` for a stack (k, 3, 3): R orthogonal (det = sign det linear),
+    S symmetric positive definite (the identity where ``linear`` is already orthogonal)."""
+    u, sigma, vt = np.linalg.svd(linear)
+    r = u @ vt
+    s = np.swapaxes(vt, -1, -2) @ (sigma[..., None] * vt)
+    rigid = np.abs(s - np.eye(3)).max(axis=(1, 2)) <= _RIGID_TOLERANCE
+    s[rigid] = np.eye(3)
+    r[rigid] = linear[rigid]
+    return r, s
+
+
+def scene_placements(source, instances=None, *, primitives=None, where: str = "mesh") -> PlacedScene:
+    """The scene's placed primitives as distinct meshes with rigid placements (see
+    :class:`PlacedScene`); arguments, checks and errors as :func:`scene_arrays`."""
+    prims, placed = _placed(source, instances, primitives, where)
+    matrices = np.stack([np.asarray(inst.matrix, np.float64) for inst in placed])
+    if not np.isfinite(matrices).all():
+        bad = next(inst for inst in placed if not np.isfinite(inst.matrix).all())
+        _transformed(prims[bad.primitive], bad, bad.matrix, where)  # raises, naming the node
+    for inst, det in zip(placed, np.linalg.det(matrices[:, :3, :3])):
+        if not abs(det) >= 1e-30:
+            _transformed(prims[inst.primitive], inst, inst.matrix, where)  # raises: singular
+    rotation, stretch = _polar(matrices[:, :3, :3])
+    groups: dict[tuple, list[int]] = {}
+    for k, inst in enumerate(placed):
+        groups.setdefault((inst.primitive, stretch[k].astype(np.float32).tobytes()), []).append(k)
+    parts, models, first = [], [], []
+    lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
+    for members in groups.values():
+        head = placed[members[0]]
+        if len(members) == 1:
+            part, rigid = _transformed(prims[head.primitive], head, head.matrix, where), np.eye(4)[None]
+        else:
+            s = np.eye(4)
+            s[:3, :3] = stretch[members[0]]
+            part = _transformed(prims[head.primitive], head, s, where)
+            rigid = matrices[members].copy()
+            rigid[:, :3, :3] = matrices[members, :3, :3] @ np.linalg.inv(s[:3, :3])
+        box = placement_bounds(part.positions, rigid)
+        lo, hi = np.minimum(lo, box[0]), np.maximum(hi, box[1])
+        parts.append(part)
+        models.append(rigid)
+        first.append(Instance(head.primitive, np.eye(4), head.node))
+    bounds = np.stack([lo, hi])
+    if not np.isfinite(bounds).all() or not np.isfinite(np.float32(bounds)).all():
+        raise InputError(f"{where}: the scene's world-space positions are not finite (a node transform "
+                         "places the mesh beyond float range)")
+    return PlacedScene(_concatenated(parts, first, where), tuple(models), bounds)

@@ -89,3 +89,22 @@ def box_corners(bounds) -> np.ndarray:
     """(8, 3) corners of a (2, 3) min/max box."""
     lo, hi = np.asarray(bounds, np.float64)
     return np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+
+
+#: points transformed at once when bounding the placements (about 24 bytes each, a few times over)
+_CHUNK_POINTS = 1 << 17
+
+
+def placement_bounds(points: np.ndarray, models: np.ndarray) -> np.ndarray:
+    """(2, 3) float64 world box of ``points`` (n, 3) placed by each of ``models`` (k, 4, 4):
+    the union of each placement's exact box (every point transformed, in chunks)."""
+    p = np.asarray(points, np.float64)
+    models = np.asarray(models, np.float64)
+    chunk = max(1, _CHUNK_POINTS // max(len(p), 1))
+    lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
+    for start in range(0, len(models), chunk):
+        m = models[start:start + chunk]
+        world = p @ m[:, :3, :3].transpose(0, 2, 1) + m[:, None, :3, 3]
+        lo = np.minimum(lo, world.min(axis=(0, 1)))
+        hi = np.maximum(hi, world.max(axis=(0, 1)))
+    return np.stack([lo, hi])

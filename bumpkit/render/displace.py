@@ -17,22 +17,27 @@ from __future__ import annotations
 
 import numpy as np
 
-from .camera import Camera
+from .camera import Camera, set_uniform
 from .shaders import load_program
 from ..mesh.model import MeshArrays
 from .frame import OUTPUTS, set_culling, set_frame_uniforms
+from .instancing import draw_instanced, winding_groups
 
 DEFAULT_TEXELS_PER_SEGMENT = 1.0
 MAX_TESS_LEVEL = 12
 
 
-def texels_per_unit(positions, uvs, triangles, map_shape) -> float:
-    """Texels of a (H, W) map per world unit, averaged over the mesh (sqrt of area ratio)."""
+def texels_per_unit(positions, uvs, triangles, map_shape, weights=None) -> float:
+    """Texels of a (H, W) map per world unit, averaged over the mesh (sqrt of area ratio).
+
+    ``weights`` (m,): how many times each triangle counts (a mesh drawn at several
+    placements, :class:`bumpkit.mesh.scene.PlacedScene`); default once each."""
     p = np.asarray(positions, np.float64)[triangles]
     t = np.asarray(uvs, np.float64)[triangles]
-    world = 0.5 * np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1).sum()
+    w_tri = 1.0 if weights is None else np.asarray(weights, np.float64)
+    world = (0.5 * np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1) * w_tri).sum()
     e1, e2 = t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]
-    uv_area = 0.5 * np.abs(e1[:, 0] * e2[:, 1] - e2[:, 0] * e1[:, 1]).sum()
+    uv_area = (0.5 * np.abs(e1[:, 0] * e2[:, 1] - e2[:, 0] * e1[:, 1]) * w_tri).sum()
     h, w = map_shape[:2]
     if world <= 0 or uv_area <= 0:
         return float(max(h, w))
@@ -62,6 +67,13 @@ def local_texel_scale(positions, uvs, triangles, mean_texels_per_unit: float, ma
         np.add.at(num, triangles[:, k], tri_scale * weight)
         np.add.at(den, triangles[:, k], weight)
     return np.where(den > 0, num / np.maximum(den, 1e-300), 1.0).astype(np.float32)
+
+
+def max_edge_length(positions, triangles) -> float:
+    """The longest triangle edge (model units)."""
+    p = np.asarray(positions, np.float32)
+    t = np.asarray(triangles)
+    return float(max(np.linalg.norm(p[t[:, a]] - p[t[:, b]], axis=1).max() for a, b in ((0, 1), (1, 2), (2, 0))))
 
 
 def subdivide_to(arrays, max_edge: float, max_rounds: int = 8, max_triangles: int = 2_000_000):
@@ -156,16 +168,37 @@ def draw_displaced(scene, camera: Camera, *, output: str = "color",
     move : bool
         False keeps the vertices on the input surface while still writing the displaced
         surface's normals (verification at corresponding surface points).
+
+    Where tessellation would add nothing (unmoved vertices, or every edge of the mesh
+    within one segment: ``scene.max_edge``) and the material has no base-colour or gloss
+    map, the surface is drawn without it (``displace_surface.glsl``, same surface).
     """
 
     ctx = scene.ctx
     material = scene.textures.material
+    models = getattr(scene, "instance_models", None)
+    segment = float(texels_per_segment) / max(float(scene.texels_per_unit), 1e-300)  # world length
+    untessellated = (not move or getattr(scene, "max_edge", np.inf) <= segment) and all(
+        getattr(material, f) is None for f in ("base_map", "gloss_map"))
+    if untessellated:  # every level would be 1: the same surface without tessellation
+        defines = {k: 1 for k, on in ((OUTPUTS[output], OUTPUTS[output] is not None),
+                                      ("INSTANCED", models is not None)) if on}
+        program = load_program(ctx, "displace_surface", defines)
+        set_frame_uniforms(program, camera, scene.light, scene.model)
+        scene.textures.set_uniforms(program)
+        set_uniform(program, "u_displace_scale", float(material.displace_scale))
+        set_uniform(program, "u_height_offset", float(material.height_offset))
+        set_uniform(program, "u_move", 1.0 if move else 0.0)
+        _draw(scene, program, models, patches=False)
+        return
     defines = {k: v for k, v in material.defines().items() if k in ("HAS_BASE_MAP", "HAS_GLOSS_MAP")}
     if scene.mesh.has("in_uv1") and any(material.uv_set(f) == 1 for f in ("base_map", "gloss_map")
                                         if getattr(material, f) is not None):
         defines["NEEDS_UV1"] = 1  # the base colour or gloss map samples TEXCOORD_1
     if OUTPUTS[output]:
         defines[OUTPUTS[output]] = 1
+    if models is not None:
+        defines["INSTANCED"] = 1
     program = load_program(ctx, "displace", defines)
     set_frame_uniforms(program, camera, scene.light, scene.model)
     scene.textures.set_uniforms(program)
@@ -176,11 +209,22 @@ def draw_displaced(scene, camera: Camera, *, output: str = "color",
     program["u_texels_per_segment"].value = float(texels_per_segment) if move else 1e30
     program["u_max_tess_level"].value = float(MAX_TESS_LEVEL)
     program["u_move"].value = 1.0 if move else 0.0
-    ctx.enable(ctx.DEPTH_TEST)
+    _draw(scene, program, models, patches=True)
 
-    set_culling(ctx, material, scene.model)
+
+def _draw(scene, program, models, *, patches: bool) -> None:
+    """The mesh drawn once (``scene.model``) or at each of ``models`` (instanced), depth tested."""
+    ctx = scene.ctx
+    material = scene.textures.material
+    ctx.enable(ctx.DEPTH_TEST)
     try:
-        scene.mesh.draw(program, patches=True)
+        if models is None:
+            set_culling(ctx, material, scene.model)
+            scene.mesh.draw(program, patches=patches)
+        else:
+            for group in winding_groups(models):  # mirrored placements wind the other way
+                set_culling(ctx, material, models[group[0]])
+                draw_instanced(scene.mesh, program, models[group], patches=patches)
     finally:
         ctx.disable(ctx.CULL_FACE)
         ctx.front_face = "ccw"

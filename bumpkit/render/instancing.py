@@ -19,9 +19,6 @@ import numpy as np
 
 from ..mesh.transform import normal_matrix
 
-#: points transformed at once when bounding the placements (about 24 bytes each, a few times over)
-_CHUNK_POINTS = 1 << 17
-
 
 def instance_data(models: np.ndarray) -> np.ndarray:
     """(k, 4, 4) world matrices -> (k, 25) float32 per-instance attributes (GL column-major)."""
@@ -37,30 +34,20 @@ def winding_groups(models: np.ndarray) -> list[np.ndarray]:
     return [idx for idx in (np.nonzero(det >= 0.0)[0], np.nonzero(det < 0.0)[0]) if idx.size]
 
 
-def placement_bounds(points: np.ndarray, models: np.ndarray) -> np.ndarray:
-    """(2, 3) float64 world box of ``points`` (n, 3) placed by each of ``models`` (k, 4, 4):
-    the union of each placement's exact box (every point transformed, in chunks)."""
-    p = np.asarray(points, np.float64)
-    models = np.asarray(models, np.float64)
-    chunk = max(1, _CHUNK_POINTS // max(len(p), 1))
-    lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
-    for start in range(0, len(models), chunk):
-        m = models[start:start + chunk]
-        world = p @ m[:, :3, :3].transpose(0, 2, 1) + m[:, None, :3, 3]
-        lo = np.minimum(lo, world.min(axis=(0, 1)))
-        hi = np.maximum(hi, world.max(axis=(0, 1)))
-    return np.stack([lo, hi])
-
-
-def draw_instanced(mesh, program, models: np.ndarray) -> None:
+def draw_instanced(mesh, program, models: np.ndarray, *, patches: bool = False) -> None:
     """Draw ``mesh`` (a GpuMesh) once per matrix of ``models`` (k, 4, 4) with ``program``
-    (compiled with ``INSTANCED``); the caller sets the winding for them."""
+    (compiled with ``INSTANCED``; as 3-vertex patches for tessellation with ``patches``);
+    the caller sets the winding for them."""
+    import moderngl
+
     ctx = mesh.ctx
     buffer = ctx.buffer(instance_data(models).tobytes())
     try:
         vao = mesh.vertex_array(program, instances=(buffer, "16f 9f/i", "in_model", "in_normal_matrix"))
         try:
-            vao.render(instances=len(models))
+            if patches:
+                ctx.patch_vertices = 3
+            vao.render(moderngl.PATCHES if patches else moderngl.TRIANGLES, instances=len(models))
         finally:
             vao.release()
     finally:

@@ -29,7 +29,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..mesh.model import MeshArrays, MeshFile, Primitive
-from ..mesh.transform import box_corners, normal_matrix, transformed_bounds
+from ..mesh.transform import box_corners, normal_matrix, placement_bounds, transformed_bounds
 from ..progress import report as report_progress
 from .camera import Camera, frame_bounds, parse_view
 from .cel import (
@@ -45,12 +45,12 @@ from .displace import (
     MAX_TESS_LEVEL,
     displaced_bounds,
     local_texel_scale,
+    max_edge_length,
     subdivide_to,
     texels_per_unit,
 )
 from .frame import Light
 from .gpumesh import GpuMesh
-from .instancing import placement_bounds
 from .materials import UV_MAPS, Material, MaterialTextures, check_material
 from .pbr import draw_pbr
 from .post import apply_post
@@ -96,6 +96,7 @@ class Scene:
     bounds: np.ndarray | None = None  # world-space box including any displacement
     texels_per_segment: float = 1.0  # displacement density (see make_scene)
     instance_models: np.ndarray | None = None  # (k, 4, 4): drawn once per matrix (see place_all)
+    max_edge: float = float("inf")  # a displaced mesh's longest edge (model units; see draw_displaced)
 
     @property
     def material(self) -> Material:
@@ -130,7 +131,7 @@ def check_mesh_for_material(arrays: MeshArrays, material: Material, name: str = 
 
 def make_scene(ctx, arrays: MeshArrays, material: Material, light: Light | None = None, *,
                model=None, mipmaps: bool = True, subdivide: bool = True, target_size=None,
-               name: str = "mesh") -> Scene:
+               extent: float | None = None, name: str = "mesh") -> Scene:
     """Validate and upload a mesh and material.
 
     ``subdivide=False`` skips the CPU pre-split of a displaced mesh (enough when only its
@@ -138,6 +139,8 @@ def make_scene(ctx, arrays: MeshArrays, material: Material, light: Light | None 
     ``target_size`` (w, h) lets a displaced mesh be only as dense as the image can show:
     a vertex per texel, or per pixel-sized patch of texels when the map is finer than the
     image (``texels_per_unit x box diagonal / image size`` texels per segment, at least 1).
+    ``extent``: the world size that image frames, when it shows more than this mesh (one
+    mesh of a scene, drawn at many placements); default the mesh's box diagonal.
     """
     material = check_material(material)
     check_mesh_for_material(arrays, material, name)
@@ -154,7 +157,8 @@ def make_scene(ctx, arrays: MeshArrays, material: Material, light: Light | None 
                       if material.displace_relative else np.ones(len(arrays.positions), np.float32))
             arrays = _replace(arrays, scales=scales)
         if target_size is not None:
-            diagonal = float(np.linalg.norm(arrays.positions.max(0) - arrays.positions.min(0)))
+            diagonal = float(np.linalg.norm(arrays.positions.max(0) - arrays.positions.min(0))) \
+                if extent is None else float(extent)
             tps = max(1.0, density * diagonal / max(check_size(target_size)))
         if subdivide:
             # tessellation levels stay low on llvmpipe: split longer edges on the CPU first
@@ -167,7 +171,8 @@ def make_scene(ctx, arrays: MeshArrays, material: Material, light: Light | None 
     textures = MaterialTextures(ctx, material, mipmaps=mipmaps)
     local = mesh.bounds if not material.displaces else displaced_bounds(mesh.bounds, material)
     scene = Scene(ctx, mesh, textures, light or Light(), np.eye(4, dtype=np.float32), arrays, density,
-                  local, tps)
+                  local, tps, max_edge=max_edge_length(arrays.positions, arrays.triangles)
+                  if material.displaces else float("inf"))
     return scene if model is None else place(scene, model)
 
 

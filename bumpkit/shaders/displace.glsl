@@ -17,6 +17,9 @@
 // The height map samples TEXCOORD_0 as it is (it comes from flags, not a file's material); the
 // base colour and gloss maps sample their own set and transform (uv_for in lib_uv.glsl; with
 // NEEDS_UV1 TEXCOORD_1 is carried through the tessellation stages, interpolated as uv0 is).
+// INSTANCED (many rigid placements of one mesh in one call, bumpkit.render.instancing): the
+// per-instance model and normal matrices are carried from the vertex stage to the evaluation
+// and fragment stages; edge lengths, and so the tessellation levels, are the mesh's own.
 
 #include "lib_lighting.glsl"
 #include "lib_transform.glsl"
@@ -39,9 +42,17 @@ out vec3 vc_normal;
 out vec2 vc_uv;
 out vec2 vc_uv1;
 out float vc_scale;
+#ifdef INSTANCED
+out mat4 vc_model;
+out mat3 vc_normal_matrix;
+#endif
 
 void main() {
     vc_scale = in_scale;
+#ifdef INSTANCED
+    vc_model = MODEL_MATRIX;
+    vc_normal_matrix = NORMAL_MATRIX;
+#endif
 #ifdef NEEDS_UV1
     vc_uv1 = in_uv1;
 #else
@@ -67,6 +78,12 @@ out vec3 tc_normal[];
 out vec2 tc_uv[];
 out vec2 tc_uv1[];
 out float tc_scale[];
+#ifdef INSTANCED
+in mat4 vc_model[];
+in mat3 vc_normal_matrix[];
+out mat4 tc_model[];
+out mat3 tc_normal_matrix[];
+#endif
 
 uniform float u_texels_per_unit;
 uniform float u_texels_per_segment;
@@ -83,6 +100,10 @@ void main() {
     tc_uv[gl_InvocationID] = vc_uv[gl_InvocationID];
     tc_uv1[gl_InvocationID] = vc_uv1[gl_InvocationID];
     tc_scale[gl_InvocationID] = vc_scale[gl_InvocationID];
+#ifdef INSTANCED
+    tc_model[gl_InvocationID] = vc_model[gl_InvocationID];
+    tc_normal_matrix[gl_InvocationID] = vc_normal_matrix[gl_InvocationID];
+#endif
     if (gl_InvocationID == 0) {
         // outer level i belongs to the edge opposite vertex i
         gl_TessLevelOuter[0] = edge_level(1, 2);
@@ -101,6 +122,14 @@ in vec3 tc_normal[];
 in vec2 tc_uv[];
 in vec2 tc_uv1[];
 in float tc_scale[];
+#ifdef INSTANCED
+in mat4 tc_model[];
+in mat3 tc_normal_matrix[];
+flat out mat3 v_normal_matrix;
+#define PATCH_MODEL tc_model[0]
+#else
+#define PATCH_MODEL u_model
+#endif
 
 uniform float u_displace_scale;
 uniform float u_height_offset;
@@ -154,7 +183,10 @@ void main() {
         v_valid = 1.0;
     }
     float h = textureLod(u_height_map, uv, 0.0).r - u_height_offset;
-    vec4 world = u_model * vec4(p + n * u_displace_scale * sigma * h * u_move, 1.0);
+    vec4 world = PATCH_MODEL * vec4(p + n * u_displace_scale * sigma * h * u_move, 1.0);
+#ifdef INSTANCED
+    v_normal_matrix = tc_normal_matrix[0];
+#endif
     v_world_pos = world.xyz;
     v_base_normal = n_raw;
     v_uv0 = uv;
@@ -175,76 +207,16 @@ in vec3 v_dn_dv;
 in float v_sigma;
 in vec2 v_dsigma;
 in float v_valid;
-
-uniform float u_displace_scale;
-uniform float u_height_offset;
+#ifdef INSTANCED
+flat in mat3 v_normal_matrix;
+#define FRAGMENT_NORMAL_MATRIX v_normal_matrix
+#else
+#define FRAGMENT_NORMAL_MATRIX u_normal_matrix
+#endif
 
 uniform float u_move;
 
-float height_at(vec2 uv) {
-    return textureLod(u_height_map, uv, 0.0).r;
-}
-
-// Normal of S(u, v) = P + n s sigma (h - offset) at this fragment's (u, v): dS/du x dS/dv.
-// h_u, h_v are central differences over one texel of the bilinear height; since bilinear
-// interpolation and central differencing commute, this equals the bilinear interpolation
-// of per-texel central differences, i.e. what a normal map made from the same height holds.
-vec3 displaced_normal(out float ok) {
-    float n_len = max(length(v_base_normal), 1e-20);
-    vec3 n = v_base_normal / n_len;
-    ok = 0.0;
-    if (v_valid < 0.5) {
-        return n;
-    }
-    float s = u_displace_scale;
-    float h = height_at(v_uv0) - u_height_offset;
-    vec2 texel = 1.0 / vec2(textureSize(u_height_map, 0));
-    float h_u = (height_at(v_uv0 + vec2(texel.x, 0.0)) - height_at(v_uv0 - vec2(texel.x, 0.0))) / (2.0 * texel.x);
-    float h_v = (height_at(v_uv0 + vec2(0.0, texel.y)) - height_at(v_uv0 - vec2(0.0, texel.y))) / (2.0 * texel.y);
-    // derivative of the normalised normal: remove the component along n
-    vec3 dn_du = (v_dn_du - n * dot(n, v_dn_du)) / n_len;
-    vec3 dn_dv = (v_dn_dv - n * dot(n, v_dn_dv)) / n_len;
-    float sg = v_sigma;
-    // The base surface is the smooth one the interpolated normals describe (as shading
-    // does), not the flat triangle: its (u, v) derivatives are the triangle's projected onto
-    // the plane of n, so with no relief N_S = n, not the face normal.
-    vec3 pu = v_dp_du - n * dot(n, v_dp_du);
-    vec3 pv = v_dp_dv - n * dot(n, v_dp_dv);
-    // Moved geometry (u_move = 1) is the offset surface itself, with the terms a finite
-    // displacement adds on a curved base (h dn/du) and where the scale varies (h dsigma/du).
-    // Unmoved (verification at the undisplaced points), the relief is the one a tangent-space
-    // normal map can hold: to first order (only the height's slopes tilt the normal; the
-    // dropped terms grow with the displacement, h s kappa and h s |grad sigma|, not with the
-    // maps' errors), over the closest conformal layout: u along dP/du, v at right angles to
-    // it on the side the UV orientation says, texels square with the triangle's area. A
-    // normal map has no way to encode UV stretch or shear (the renderer's frame is
-    // orthonormal), so they are not held against it; bumpkit.verify reports how much of the
-    // layout is distorted instead.
-    float finite = u_move;
-    if (finite < 0.5) {
-        vec3 area = cross(pu, pv);
-        float a_len = length(area);
-        float pu_len = length(pu);
-        if (a_len > 1e-30 && pu_len > 1e-30) {
-            float side = dot(area, n) < 0.0 ? -1.0 : 1.0;
-            float c = sqrt(a_len);
-            vec3 t_hat = pu / pu_len;
-            vec3 b_hat = side * normalize(cross(n, t_hat));
-            pu = c * t_hat;
-            pv = c * b_hat;
-        }
-    }
-    vec3 ds_du = pu + s * (sg * (finite * h * dn_du + h_u * n) + finite * v_dsigma.x * h * n);
-    vec3 ds_dv = pv + s * (sg * (finite * h * dn_dv + h_v * n) + finite * v_dsigma.y * h * n);
-    vec3 c = cross(ds_du, ds_dv);
-    float c_len = length(c);
-    if (c_len < 1e-20) {
-        return n;
-    }
-    ok = 1.0;
-    c /= c_len;
-    return dot(c, n) < 0.0 ? -c : c;  // mirrored UVs flip du x dv; the surface side is n's
-}
+#include "lib_displace.glsl"
 
 uniform vec3 u_camera_pos;
 uniform vec4 u_base_color;
@@ -257,7 +229,9 @@ out vec4 f_color;
 
 void main() {
     float ok;
-    vec3 n = normalize(u_normal_matrix * displaced_normal(ok));
+    DisplacedPatch q = DisplacedPatch(v_base_normal, v_uv0, v_dp_du, v_dp_dv, v_dn_du, v_dn_dv, v_sigma,
+                                      v_dsigma, v_valid > 0.5);
+    vec3 n = normalize(FRAGMENT_NORMAL_MATRIX * displaced_normal(q, u_move, ok));
     if (u_double_sided && !gl_FrontFacing) {
         n = -n;
     }

@@ -89,17 +89,21 @@ def view_rays(camera, size) -> np.ndarray:
 
 
 def render_normals(scene, camera, size, *, move: bool = True, depth: bool = True, output: str = "normal"):
-    """(normals (H, W, 3), coverage (H, W), eye distance (H, W) or None) of one scene.
+    """(normals (H, W, 3), coverage (H, W), eye distance (H, W) or None) of one scene, or of
+    several drawn into the same image (a scene's meshes).
 
     ``output="uv"`` gives the texture coordinates in the first two channels instead."""
-    target = RenderTarget(scene.ctx, size, "rgba32f", samples=0)
+    scenes = list(scene) if isinstance(scene, (list, tuple)) else [scene]
+    ctx = scenes[0].ctx
+    target = RenderTarget(ctx, size, "rgba32f", samples=0)
     try:
         target.use(clear=(0.0, 0.0, 0.0, 0.0))
-        draw_surface(scene, camera, output=output, move=move)
+        for item in scenes:
+            draw_surface(item, camera, output=output, move=move)
         image = target.read()
         z = eye_depth(target.read_depth(), camera.proj) if depth else None
     finally:
-        scene.ctx.disable(scene.ctx.DEPTH_TEST)
+        ctx.disable(ctx.DEPTH_TEST)
         target.release()
     return image[..., :3], image[..., 3], z
 

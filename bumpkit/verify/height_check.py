@@ -48,10 +48,12 @@ from ..render.defaults import DEFAULT_THRESHOLD_DEG, DEFAULT_VERIFY_SIZE, DEFAUL
 from ..maps.normalmap import height_to_normal, unit_height
 from ..render.camera import frame_bounds, orbit_views
 from ..render.context import get_context
-from ..render.displace import texels_per_unit
+from ..render.displace import displaced_bounds, texels_per_unit
 from .relief import bounded_scales, masked_pixels, uv_distortion, uv_mask
 from ..render.materials import Material
-from ..render.pipeline import encode_srgb8, make_scene, render_scene
+from ..mesh.model import MeshArrays
+from ..mesh.scene import PlacedScene
+from ..render.pipeline import encode_srgb8, make_scene, place_all, render_scene
 from ..render.targets import check_size
 from .compare import (
     ViewStats,
@@ -163,28 +165,47 @@ def matching_normal_map(height: np.ndarray, scale: float, texels_per_unit: float
     return (n * 0.5 + 0.5).astype(np.float32)
 
 
-def choose_views(positions, triangles, n: int, *, elevation_deg: float = 20.0,
-                 flat_share: float = 0.8, cone_deg: float = 35.0) -> list[tuple[float, float]]:
-    """``n`` (azimuth, elevation) views: an orbit around +Y, or, for a mostly flat mesh, a ring
-    around the side its faces point to (an orbit would see a flat asset edge-on).
-
-    Flatness: the largest eigenvalue of the area-weighted sum of n n^T over the faces holds
-    at least ``flat_share`` of the trace.
-    """
-
+def _facing(positions, triangles) -> tuple[np.ndarray, np.ndarray] | None:
+    """(area-weighted sum of n n^T (3, 3), sum of the faces' area vectors x 2 (3,)), or None
+    when every face is degenerate."""
     p = np.asarray(positions, np.float64)[triangles]
     cross = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])  # area-weighted face normals x 2
     area = np.linalg.norm(cross, axis=1)
     ok = area > 0
     if not ok.any():
-        return orbit_views(n, elevation_deg)
+        return None
     unit = cross[ok] / area[ok, None]
-    m = (unit * area[ok, None]).T @ unit
+    return (unit * area[ok, None]).T @ unit, cross[ok].sum(axis=0)
+
+
+def choose_views(positions, triangles, n: int, *, elevation_deg: float = 20.0,
+                 flat_share: float = 0.8, cone_deg: float = 35.0, placed=None) -> list[tuple[float, float]]:
+    """``n`` (azimuth, elevation) views: an orbit around +Y, or, for a mostly flat mesh, a ring
+    around the side its faces point to (an orbit would see a flat asset edge-on).
+
+    Flatness: the largest eigenvalue of the area-weighted sum of n n^T over the faces holds
+    at least ``flat_share`` of the trace. With ``placed`` (a
+    :class:`bumpkit.mesh.scene.PlacedScene` whose meshes ``positions`` and ``triangles``
+    are), the faces of every placement count, each turned by its placement's rotation.
+    """
+
+    if placed is None:
+        facing = _facing(positions, triangles)
+    else:
+        parts = [(_facing(**{k: v for k, v in placed.group(j).items() if k in ("positions", "triangles")}),
+                  models[:, :3, :3]) for j, models in enumerate(placed.models)]
+        parts = [(f, r) for f, r in parts if f is not None]
+        facing = None if not parts else (
+            sum(np.einsum("kij,jl,kml->im", r, f[0], r) for f, r in parts),
+            sum((r @ f[1]).sum(axis=0) for f, r in parts))
+    if facing is None:
+        return orbit_views(n, elevation_deg)
+    m, total = facing
     w, v = np.linalg.eigh(m)
     if w[-1] < flat_share * w.sum():
         return orbit_views(n, elevation_deg)
     axis = v[:, -1]
-    if (cross[ok] @ axis).sum() < 0:  # the side most faces point to
+    if total @ axis < 0:  # the side most faces point to
         axis = -axis
     helper = np.array([0.0, 1.0, 0.0]) if abs(axis[1]) < 0.9 else np.array([1.0, 0.0, 0.0])
     e1 = np.cross(axis, helper)
@@ -199,6 +220,31 @@ def choose_views(positions, triangles, n: int, *, elevation_deg: float = 20.0,
         azimuth = float(np.degrees(np.arctan2(d[0], d[2])))
         views.append((azimuth, float(np.clip(elevation, -89.0, 89.0))))
     return views
+
+
+class _Uploader:
+    """Uploads ``arrays`` with a material as the list of scenes that draw it: one scene, or
+    with ``placed`` (a :class:`~bumpkit.mesh.scene.PlacedScene` whose meshes ``arrays``
+    concatenates) one per placed mesh, drawn at all its placements in one instanced call.
+    Every uploaded scene goes into ``owned`` (for the caller to release)."""
+
+    def __init__(self, ctx, arrays, placed, owned: list, where: str):
+        self.ctx, self.arrays, self.placed, self.owned, self.where = ctx, arrays, placed, owned, where
+
+    def __call__(self, material, **kwargs) -> list:
+        if self.placed is None:
+            self.owned.append(make_scene(self.ctx, self.arrays, material, name=self.where, **kwargs))
+            return [self.owned[-1]]
+        drawn = []
+        for j, models in enumerate(self.placed.models):
+            if "target_size" in kwargs:  # as dense as the image of the whole scene shows
+                kwargs["extent"] = float(np.linalg.norm(self.placed.bounds[1] - self.placed.bounds[0]))
+            scene = make_scene(self.ctx, MeshArrays(**self.placed.group(j, self.arrays)), material,
+                               name=self.where, **kwargs)
+            self.owned.append(scene)
+            drawn.append(scene if len(models) == 1 and np.array_equal(models[0], np.eye(4))
+                         else place_all(scene, models))
+        return drawn
 
 
 def _error_region(angles, mask, uv, limit: float, map_shape) -> dict | None:
@@ -257,8 +303,12 @@ def verify_mesh(arrays, height, *, normal_map=None, convention: str = "opengl", 
 
     Parameters
     ----------
-    arrays : bumpkit.render.pipeline.MeshArrays
-        With normals, uvs (v-up) and tangents (glTF w) -- the frames being checked.
+    arrays : bumpkit.render.pipeline.MeshArrays, or bumpkit.mesh.scene.PlacedScene
+        With normals, uvs (v-up) and tangents (glTF w) -- the frames being checked. A
+        PlacedScene (:func:`bumpkit.mesh.scene.scene_placements`) is verified as its
+        world scene: each distinct mesh uploaded once and drawn at all its placements
+        (GL instancing), the UV-space figures computed once per mesh and counted per
+        placement.
     height : (H, W) uint8/uint16/float image in [0, 1]
     normal_map : (H, W, 3) image, optional
         The map being checked, in ``convention``; default: :func:`matching_normal_map`.
@@ -299,13 +349,18 @@ def verify_mesh(arrays, height, *, normal_map=None, convention: str = "opengl", 
     size = check_size(size)
     if compare not in COMPARE_MODES:
         raise InputError(f"comparison {compare!r}: expected one of {', '.join(COMPARE_MODES)}")
+    placed, weights = None, None
+    if isinstance(arrays, PlacedScene):
+        placed, weights = arrays, arrays.triangle_weights
+        sc = placed.arrays
+        arrays = MeshArrays(sc.positions, sc.triangles, normals=sc.normals, uvs=sc.uvs, tangents=sc.tangents)
     if arrays.uvs is None:
         raise InputError(f"{where}: has no texture coordinates; verification needs the UVs the maps use")
     if arrays.tangents is None:
         raise InputError(f"{where}: has no tangents to verify")
     h01 = _height01(height)
-    bounds = np.stack([arrays.positions.min(0), arrays.positions.max(0)])
-    tpu = texels_per_unit(arrays.positions, arrays.uvs, arrays.triangles, h01.shape)
+    bounds = placed.bounds if placed is not None else np.stack([arrays.positions.min(0), arrays.positions.max(0)])
+    tpu = texels_per_unit(arrays.positions, arrays.uvs, arrays.triangles, h01.shape, weights)
     if scale is None:
         scale = default_scale(h01, tpu, float(np.linalg.norm(bounds[1] - bounds[0])))
     if not np.isfinite(scale) or scale == 0:
@@ -323,27 +378,30 @@ def verify_mesh(arrays, height, *, normal_map=None, convention: str = "opengl", 
     relief = None
     if relative:
         # the relief a map stands for grows with the local texel size: bound it (verify.relief)
-        scales, bad, relief = bounded_scales(arrays.positions, arrays.uvs, arrays.triangles, h01, float(scale), tpu)
+        scales, bad, relief = bounded_scales(arrays.positions, arrays.uvs, arrays.triangles, h01, float(scale), tpu,
+                                             weights=weights,
+                                             diagonal=float(np.linalg.norm(np.subtract(*bounds[::-1]))))
         arrays = replace(arrays, scales=scales)
         if bad.any():
             bad_uv = uv_mask(arrays.uvs, arrays.triangles, bad)
     ctx = ctx or get_context()
-    scenes = {
-        "bump": make_scene(ctx, arrays, Material(normal_map=normal_map, normal_convention=convention),
-                           mipmaps=False, name=where),
-        "disp": make_scene(ctx, arrays, Material(height_map=h01, displace_scale=float(scale),
-                                                 displace_relative=relative),
-                           mipmaps=False, subdivide=(compare == "displaced"), name=where),
-        "geom": make_scene(ctx, arrays, Material(), mipmaps=False, name=where),
-    }
+    owned: list = []  # the uploaded scenes (the placed ones share their GPU objects)
+    upload = _Uploader(ctx, arrays, placed, owned, where)
     results = []
     try:
+        displaced = Material(height_map=h01, displace_scale=float(scale), displace_relative=relative)
+        scenes = {
+            "bump": upload(Material(normal_map=normal_map, normal_convention=convention), mipmaps=False),
+            "disp": upload(displaced, mipmaps=False, subdivide=(compare == "displaced")),
+            "geom": upload(Material(), mipmaps=False),
+        }
         angles_list = views if views is not None else choose_views(arrays.positions, arrays.triangles,
-                                                                    int(n_views))
+                                                                    int(n_views), placed=placed)
         if not angles_list:
             raise InputError("verification needs at least one view")
+        disp_bounds = displaced_bounds(bounds, displaced)  # the scene's exact box, grown by the relief
         for i, (az, el) in enumerate(angles_list):
-            camera = frame_bounds(scenes["disp"].bounds, az, el, size[0] / size[1], name=f"view{i}")
+            camera = frame_bounds(disp_bounds, az, el, size[0] / size[1], name=f"view{i}")
             moved = compare == "displaced"
             nb, cb, db = render_normals(scenes["bump"], camera, size, depth=moved)
             nd, cd, dd = render_normals(scenes["disp"], camera, size, move=moved, depth=moved)
@@ -370,18 +428,16 @@ def verify_mesh(arrays, height, *, normal_map=None, convention: str = "opengl", 
                 if lit_views is None or i < lit_views:
                     view.images["bump_lit"] = _render_lit(scenes["bump"], camera, size)
                     if "disp_lit" not in scenes:  # the moved, densely tessellated geometry
-                        scenes["disp_lit"] = make_scene(
-                            ctx, arrays, Material(height_map=h01, displace_scale=float(scale),
-                                                  displace_relative=relative),
-                            target_size=(SHEET_PX, SHEET_PX), name=where)
+                        scenes["disp_lit"] = upload(displaced, target_size=(SHEET_PX, SHEET_PX))
                     view.images["disp_lit"] = _render_lit(scenes["disp_lit"], camera, size)
             results.append(view)
             report_progress(progress, i + 1, len(angles_list))
     finally:
-        for scene in scenes.values():
+        for scene in owned:
             scene.release()
     result = VerifyResult(results, float(scale), tpu, float(threshold), time.perf_counter() - t0, relief=relief)
-    result.uv_distortion = uv_distortion(arrays.positions, arrays.uvs, arrays.triangles, np.shape(normal_map))
+    result.uv_distortion = uv_distortion(arrays.positions, arrays.uvs, arrays.triangles, np.shape(normal_map),
+                                         weights)
     result.maps = {"height": h01, "normal_map": normal_map}
     return result
 

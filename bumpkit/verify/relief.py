@@ -25,8 +25,13 @@ MASK_SIZE = 512
 
 
 def bounded_scales(positions, uvs, triangles, height01, scale: float, texels_per_unit: float,
-                   *, fraction: float = MAX_RELIEF_FRACTION):
+                   *, fraction: float = MAX_RELIEF_FRACTION, weights=None, diagonal: float | None = None):
     """Per-vertex displacement factors, bounded, and where the bound applies.
+
+    ``weights`` (m,): how many placements draw each triangle (a
+    :class:`bumpkit.mesh.scene.PlacedScene`'s meshes, each once); the shares and the
+    texel-size percentiles count each placement. ``diagonal``: the scene's bounding-box
+    diagonal (default: the mesh's).
 
     Returns
     -------
@@ -41,7 +46,7 @@ def bounded_scales(positions, uvs, triangles, height01, scale: float, texels_per
     """
     p = np.asarray(positions, np.float64)
     sigma = local_texel_scale(positions, uvs, triangles, texels_per_unit, np.shape(height01))
-    diag = float(np.linalg.norm(p.max(0) - p.min(0)))
+    diag = float(np.linalg.norm(p.max(0) - p.min(0))) if diagonal is None else float(diagonal)
     hmax = max(float(np.abs(height01).max()), 1e-12)
     cap = fraction * diag / max(abs(float(scale)) * hmax, 1e-300)
     capped = sigma > cap
@@ -49,10 +54,19 @@ def bounded_scales(positions, uvs, triangles, height01, scale: float, texels_per
     bad = capped[triangles].any(axis=1)
     q = p[triangles]
     area = 0.5 * np.linalg.norm(np.cross(q[:, 1] - q[:, 0], q[:, 2] - q[:, 0]), axis=1)
-    lo, hi = np.percentile(sigma, [1, 99])
+    if weights is None:
+        lo, hi = np.percentile(sigma, [1, 99])
+        vertex_share = float(capped.mean())
+    else:
+        weights = np.asarray(weights, np.float64)
+        area = area * weights
+        per_vertex = np.zeros(len(sigma))
+        per_vertex[np.asarray(triangles)] = weights[:, None]  # a vertex belongs to one placed mesh
+        lo, hi = np.percentile(sigma, [1, 99], weights=per_vertex, method="inverted_cdf")
+        vertex_share = float(per_vertex[capped].sum() / max(per_vertex.sum(), 1e-300))
     info = {"texel_size_ratio": float(hi / max(lo, 1e-12)), "max_relief_fraction": float(fraction),
             "bounded_area_share": float(area[bad].sum() / max(area.sum(), 1e-300)),
-            "bounded_vertex_share": float(capped.mean())}
+            "bounded_vertex_share": vertex_share}
     return scales, bad, info
 
 
@@ -60,7 +74,7 @@ def bounded_scales(positions, uvs, triangles, height01, scale: float, texels_per
 DISTORTION_LIMIT = 0.2
 
 
-def uv_distortion(positions, uvs, triangles, map_shape) -> dict:
+def uv_distortion(positions, uvs, triangles, map_shape, weights=None) -> dict:
     """How far the UV layout is from conformal: what a tangent-space map cannot encode.
 
     Per triangle, J maps texel steps to the surface in the frame (dP/du direction, its
@@ -69,9 +83,12 @@ def uv_distortion(positions, uvs, triangles, map_shape) -> dict:
     Verification compares against the closest conformal layout, so this is reported, not
     held against the map. Returns the area-weighted median, the share of the surface over
     :data:`DISTORTION_LIMIT`, and that part's texel box in the map (None when none).
+    ``weights`` (m,): how many placements draw each triangle (default once each).
     """
     h, w = map_shape[:2]
     ok, d, area, t = _triangle_distortion(positions, uvs, triangles, map_shape)
+    if weights is not None:
+        area = area * np.asarray(weights, np.float64)[ok]
     if not ok.any():
         return {"median": None, "share_over_limit": None, "limit": DISTORTION_LIMIT, "texels_x": None,
                 "texels_y": None}
@@ -81,8 +98,10 @@ def uv_distortion(positions, uvs, triangles, map_shape) -> dict:
     box = {"texels_x": None, "texels_y": None}
     if over.any():
         centre = t[ok][over].mean(axis=1)
-        x0, x1 = np.percentile(np.mod(centre[:, 0], w), [5, 95])
-        y0, y1 = np.percentile(h - np.mod(centre[:, 1], h), [5, 95])  # image rows from the top
+        counted = {} if weights is None else {"weights": np.asarray(weights, np.float64)[ok][over],
+                                               "method": "inverted_cdf"}
+        x0, x1 = np.percentile(np.mod(centre[:, 0], w), [5, 95], **counted)
+        y0, y1 = np.percentile(h - np.mod(centre[:, 1], h), [5, 95], **counted)  # image rows from the top
         box = {"texels_x": [int(x0), int(np.ceil(x1))], "texels_y": [int(y0), int(np.ceil(y1))]}
     return {"median": float(d[order][np.searchsorted(cum, 0.5)]),
             "share_over_limit": float(area[over].sum() / area.sum()), "limit": DISTORTION_LIMIT, **box}

@@ -21,7 +21,7 @@ from ..maps.normalmap_options import NormalMapOptions, recorded_strength
 from ..io.outputs import check_output
 from ..mesh.model import MeshArrays
 from ..mesh.tangents.primitive import primitive_tangents
-from ..mesh.scene import scene_arrays
+from ..mesh.scene import scene_placements
 from ..render.defaults import DEFAULT_THRESHOLD_DEG, DEFAULT_VERIFY_SIZE, DEFAULT_VERIFY_VIEWS
 from ..render.displace import texels_per_unit
 from ..render.materials import Material
@@ -123,12 +123,14 @@ def run_verification(mesh_path, height_path=None, *, normal_map=None, convention
         prepared.append(arrays)
     if not placed:
         raise InputError(f"{mesh_path}: its scene places no mesh (nothing to verify)")
-    sc = scene_arrays(mesh_file, primitives=prepared, where=str(mesh_path))
+    scene = scene_placements(mesh_file, primitives=prepared, where=str(mesh_path))
+    sc = scene.arrays  # each distinct mesh once; verify_mesh draws every placement
     arrays = MeshArrays(sc.positions, sc.triangles, normals=sc.normals, uvs=sc.uvs, tangents=sc.tangents)
     if scale is None and k is not None:
-        tpu = texels_per_unit(arrays.positions, arrays.uvs, arrays.triangles, np.shape(height))
+        tpu = texels_per_unit(arrays.positions, arrays.uvs, arrays.triangles, np.shape(height),
+                              scene.triangle_weights)
         scale = displacement_scale(k, tpu, np.shape(height), np.shape(nmap))
-    result = verify_mesh(arrays, height, normal_map=nmap, convention=map_convention, scale=scale,
+    result = verify_mesh(scene, height, normal_map=nmap, convention=map_convention, scale=scale,
                          n_views=n_views, size=size, threshold=threshold, where=str(mesh_path),
                          progress=progress)
     bound = result.relief or {}
