@@ -23,7 +23,7 @@ from bumpkit.render.camera import frame_bounds
 from bumpkit.render.context import get_context
 from bumpkit.render.materials import Material
 from bumpkit.render.pipeline import make_scene
-from bumpkit.verify import height_check
+from bumpkit.verify import height_check, report_files
 from bumpkit.verify.compare import angles_deg, render_normals
 from bumpkit.verify.height_check import verify_mesh
 
@@ -217,3 +217,22 @@ def test_untessellated_displacement_draws_the_tessellated_surface(move):
     finally:
         flat.release()
     assert float(np.mean(angles_deg(n_plain, n_base)[both])) > 2.0
+
+
+def test_report_folder_is_published_whole_or_not_at_all(tmp_path, sphere, monkeypatch):
+    """The contact sheet and report.json land together: a failure writing the second (here
+    report.json's encoding) leaves neither, and not the folder made for them."""
+    result = verify_mesh(_as_arrays(scene_arrays([sphere])), _height(), n_views=1, size=(96, 80))
+    folder = tmp_path / "new" / "report"
+
+    def broken(*args, **kwargs):
+        raise KeyboardInterrupt  # as Ctrl-C between the two files
+
+    monkeypatch.setattr(report_files, "json_bytes", broken)
+    with pytest.raises(KeyboardInterrupt):
+        report_files.write_report_folder(folder, result, {"passed": True})
+    assert not (tmp_path / "new").exists()
+    assert list(tmp_path.iterdir()) == []
+    monkeypatch.undo()
+    report_files.write_report_folder(folder, result, {"passed": True})
+    assert sorted(p.name for p in folder.iterdir()) == ["contact_sheet.png", "report.json"]
