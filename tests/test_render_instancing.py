@@ -22,7 +22,9 @@ from bumpkit.mesh.scene import scene_arrays
 from bumpkit.render import instancing
 from bumpkit.render.environment import default_environment
 from bumpkit.render.materials import Material
-from bumpkit.render.pipeline import cameras_for, make_scene, placed_scenes, render_mesh
+from bumpkit.render.pipeline import (cameras_for, make_scene, place, place_all, placed_scenes, render_mesh,
+                                     render_scene)
+from bumpkit.verify.compare import render_normals
 
 SIZE = (160, 120)
 
@@ -81,6 +83,34 @@ def test_instanced_placements_render_as_the_flattened_scene(ctx, shading):
         assert (want[..., 3] > 0).mean() > 0.1
         diff = np.abs(got - want).max(axis=-1)
         # float32 on the GPU vs float64 on the CPU moves an edge pixel now and then
+        assert (diff > 2e-3).mean() < 0.003 and np.median(diff) == 0.0
+
+
+@pytest.mark.parametrize("move", [True, False])
+def test_instanced_displacement_renders_as_one_placement_at_a_time(ctx, move):
+    """The displacement pass drawn instanced (tessellated, or not where nothing would be added)
+    against the same uploaded mesh drawn once per placement."""
+    mesh = _sphere(10, 20)
+    matrices = _placements(12)
+    y, x = np.mgrid[0:32, 0:32] * (2 * np.pi / 32)
+    height = (0.5 + 0.4 * np.sin(2 * x) * np.cos(3 * y)).astype(np.float32)
+    scene = make_scene(ctx, mesh, Material(height_map=height, displace_scale=0.15), target_size=SIZE)
+    try:
+        one_by_one = [place(scene, m) for m in matrices]
+        box = np.stack([np.min([s.bounds[0] for s in one_by_one], 0), np.max([s.bounds[1] for s in one_by_one], 0)])
+        cameras = cameras_for(box, ["front", "30,20"], SIZE)
+        instanced = place_all(scene, matrices)
+        if move:
+            got = render_scene(instanced, cameras, SIZE, msaa=0, output="normal")
+            want = render_scene(one_by_one, cameras, SIZE, msaa=0, output="normal")
+        else:
+            got = [np.dstack(render_normals(instanced, c, SIZE, move=False, depth=False)[:2]) for c in cameras]
+            want = [np.dstack(render_normals(one_by_one, c, SIZE, move=False, depth=False)[:2]) for c in cameras]
+    finally:
+        scene.release()
+    for g, w in zip(got, want):
+        assert (w[..., 3] > 0).mean() > 0.05
+        diff = np.abs(g - w).max(axis=-1)
         assert (diff > 2e-3).mean() < 0.003 and np.median(diff) == 0.0
 
 

@@ -218,13 +218,13 @@ def expand_instances(scenes) -> list[Scene]:
 
 def placed_scenes(scenes: list[Scene], placements) -> list[Scene]:
     """``(mesh index, matrix)`` placements of uploaded ``scenes``: several placements of one
-    opaque or masked, undisplaced mesh become one :func:`place_all` scene; the others (and
-    blended materials, whose draw order matters) one :func:`place` scene each."""
+    opaque or masked mesh become one :func:`place_all` scene; the others (and blended
+    materials, whose draw order matters) one :func:`place` scene each."""
     by_mesh: dict[int, list] = {}
     order = []
     for index, matrix in placements:
         scene = scenes[index]
-        groupable = scene.material.alpha_mode != "blend" and not scene.material.displaces
+        groupable = scene.material.alpha_mode != "blend"
         if groupable and index in by_mesh:
             by_mesh[index].append(matrix)
             continue

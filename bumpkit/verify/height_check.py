@@ -45,6 +45,7 @@ import numpy as np
 from ..errors import InputError
 from ..progress import report as report_progress
 from ..render.defaults import DEFAULT_THRESHOLD_DEG, DEFAULT_VERIFY_SIZE, DEFAULT_VERIFY_VIEWS
+from ..maps.mips import downsample
 from ..maps.normalmap import height_to_normal, unit_height
 from ..render.camera import frame_bounds, orbit_views
 from ..render.context import get_context
@@ -268,12 +269,17 @@ def _render_uv(scene, camera, size) -> np.ndarray:
 
 
 def _render_lit(scene, camera, size) -> np.ndarray:
-    """A contact-sheet preview, at most SHEET_PX wide (displaced as densely as that shows)."""
+    """A contact-sheet preview, at most SHEET_PX wide (displaced as densely as that shows).
+
+    Antialiased by rendering 2 x 2 samples per pixel without MSAA and averaging them: Mesa
+    llvmpipe's MSAA holds memory in proportion to the triangles drawn (2.3 GB for 20M placed
+    triangles at 256 px, against 0.2 GB without)."""
 
     w, h = size
     k = min(1.0, SHEET_PX / max(w, h))
     small = (max(1, round(w * k)), max(1, round(h * k)))
-    return encode_srgb8(render_scene(scene, [camera], small, msaa=4)[0])
+    fine = render_scene(scene, [camera], (2 * small[0], 2 * small[1]), msaa=0)[0]
+    return encode_srgb8(downsample(fine, (small[1], small[0]), filter="box"))
 
 
 def compare_normals(bump, disp, geom, rays, depth_b, depth_d, cov_b, cov_d, cov_g, scale, *,
