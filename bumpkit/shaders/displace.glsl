@@ -207,39 +207,20 @@ in vec3 v_dn_dv;
 in float v_sigma;
 in vec2 v_dsigma;
 in float v_valid;
-#ifdef INSTANCED
-flat in mat3 v_normal_matrix;
-#define FRAGMENT_NORMAL_MATRIX v_normal_matrix
-#else
-#define FRAGMENT_NORMAL_MATRIX u_normal_matrix
-#endif
-
 uniform float u_move;
 
 #include "lib_displace.glsl"
 
-uniform vec3 u_camera_pos;
 uniform vec4 u_base_color;
 uniform float u_gloss;
-uniform bool u_double_sided;
 uniform sampler2D u_base_map;
 uniform sampler2D u_gloss_map;
 
 out vec4 f_color;
 
 void main() {
-    float ok;
     DisplacedPatch q = DisplacedPatch(v_base_normal, v_uv0, v_dp_du, v_dp_dv, v_dn_du, v_dn_dv, v_sigma,
                                       v_dsigma, v_valid > 0.5);
-    vec3 n = normalize(FRAGMENT_NORMAL_MATRIX * displaced_normal(q, u_move, ok));
-    if (u_double_sided && !gl_FrontFacing) {
-        n = -n;
-    }
-#if defined OUTPUT_NORMAL
-    f_color = vec4(n, ok > 0.5 ? 1.0 : 0.5);
-#elif defined OUTPUT_DIFFUSE
-    f_color = vec4(vec3(diffuse_term(n)), 1.0);
-#else
     vec4 base = u_base_color;
 #ifdef HAS_BASE_MAP
     base *= texture(u_base_map, uv_for(v_uv0, v_uv1, u_uvs_base, u_uvt_base));
@@ -248,10 +229,7 @@ void main() {
 #ifdef HAS_GLOSS_MAP
     gloss *= texture(u_gloss_map, uv_for(v_uv0, v_uv1, u_uvs_gloss, u_uvt_gloss)).r;
 #endif
-    vec3 view_dir = normalize(u_camera_pos - v_world_pos);
-    vec3 color = base.rgb * irradiance_term(n) + specular_term(n, view_dir, gloss);
-    f_color = vec4(color, 1.0);
-#endif
+    f_color = displaced_fragment(q, u_move, base, gloss, v_world_pos);
 }
 
 #endif

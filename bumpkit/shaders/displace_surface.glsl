@@ -65,16 +65,7 @@ in vec3 v_world_pos;
 in vec3 v_base_normal;
 in vec2 v_uv0;
 in float v_sigma;
-#ifdef INSTANCED
-flat in mat3 v_normal_matrix;
-#define FRAGMENT_NORMAL_MATRIX v_normal_matrix
-#else
-#define FRAGMENT_NORMAL_MATRIX u_normal_matrix
-#endif
-
-uniform bool u_double_sided;
 uniform float u_move;
-uniform vec3 u_camera_pos;
 uniform vec4 u_base_color;
 uniform float u_gloss;
 
@@ -87,6 +78,10 @@ void main() {
     vec3 py = dFdy(v_position);
     vec2 ax = dFdx(v_uv0);
     vec2 ay = dFdy(v_uv0);
+    vec3 nx = dFdx(v_base_normal);  // (derivatives in uniform control flow only)
+    vec3 ny = dFdy(v_base_normal);
+    float sx = dFdx(v_sigma);
+    float sy = dFdy(v_sigma);
     // [px py] = J [ax ay]  ->  J = [px py] [ax ay]^-1
     float det = ax.x * ay.y - ay.x * ax.y;
     // a degenerate UV triangle: its UV steps across the quad are parallel
@@ -100,28 +95,12 @@ void main() {
         float r = 1.0 / det;
         dp_du = (ay.y * px - ax.y * py) * r;
         dp_dv = (ax.x * py - ay.x * px) * r;
-        vec3 nx = dFdx(v_base_normal);
-        vec3 ny = dFdy(v_base_normal);
         dn_du = (ay.y * nx - ax.y * ny) * r;
         dn_dv = (ax.x * ny - ay.x * nx) * r;
-        float sx = dFdx(v_sigma);
-        float sy = dFdy(v_sigma);
         dsigma = vec2(ay.y * sx - ax.y * sy, ax.x * sy - ay.x * sx) * r;
     }
     DisplacedPatch q = DisplacedPatch(v_base_normal, v_uv0, dp_du, dp_dv, dn_du, dn_dv, v_sigma, dsigma, valid);
-    float ok;
-    vec3 n = normalize(FRAGMENT_NORMAL_MATRIX * displaced_normal(q, u_move, ok));
-    if (u_double_sided && !gl_FrontFacing) {
-        n = -n;
-    }
-#if defined OUTPUT_NORMAL
-    f_color = vec4(n, ok > 0.5 ? 1.0 : 0.5);
-#elif defined OUTPUT_DIFFUSE
-    f_color = vec4(vec3(diffuse_term(n)), 1.0);
-#else
-    vec3 view_dir = normalize(u_camera_pos - v_world_pos);
-    f_color = vec4(u_base_color.rgb * irradiance_term(n) + specular_term(n, view_dir, u_gloss), 1.0);
-#endif
+    f_color = displaced_fragment(q, u_move, u_base_color, u_gloss, v_world_pos);
 }
 
 #endif

@@ -5,6 +5,15 @@
 
 uniform float u_displace_scale;
 uniform float u_height_offset;
+uniform bool u_double_sided;
+uniform vec3 u_camera_pos;
+
+#ifdef INSTANCED
+flat in mat3 v_normal_matrix;
+#define FRAGMENT_NORMAL_MATRIX v_normal_matrix
+#else
+#define FRAGMENT_NORMAL_MATRIX u_normal_matrix
+#endif
 
 // What the normal needs of the patch (an input triangle) at this fragment, in model space.
 struct DisplacedPatch {
@@ -82,4 +91,23 @@ vec3 displaced_normal(DisplacedPatch q, float finite, out float ok) {
     ok = 1.0;
     c /= c_len;
     return dot(c, n) < 0.0 ? -c : c;  // mirrored UVs flip du x dv; the surface side is n's
+}
+
+// The fragment's output: the displaced surface's world-space normal (OUTPUT_NORMAL; coverage
+// 0.5 where it has none), its diffuse term (OUTPUT_DIFFUSE), or the colour ``base`` and
+// ``gloss`` take under the lights.
+vec4 displaced_fragment(DisplacedPatch q, float finite, vec4 base, float gloss, vec3 world_pos) {
+    float ok;
+    vec3 n = normalize(FRAGMENT_NORMAL_MATRIX * displaced_normal(q, finite, ok));
+    if (u_double_sided && !gl_FrontFacing) {
+        n = -n;
+    }
+#if defined OUTPUT_NORMAL
+    return vec4(n, ok > 0.5 ? 1.0 : 0.5);
+#elif defined OUTPUT_DIFFUSE
+    return vec4(vec3(diffuse_term(n)), 1.0);
+#else
+    vec3 view_dir = normalize(u_camera_pos - world_pos);
+    return vec4(base.rgb * irradiance_term(n) + specular_term(n, view_dir, gloss), 1.0);
+#endif
 }
