@@ -22,9 +22,11 @@
 
 #define ATTR_MAX 16 /* interpolated HIGH vertex attributes per texel, at most */
 
-/* one texel's sums, over its samples in pass order */
+/* one texel's sums, over its samples in pass order; the bent normal's and the attributes'
+ * sums, which most bakes do not make, are in trace_scratch.more (80 bytes a texel here, not
+ * 232: a band's sums stay in cache) */
 typedef struct {
-    double normal[3], object[3], height, ao, thick, bent[3], attr[ATTR_MAX];
+    double normal[3], object[3], height, ao, thick;
     int32_t hits;
     bool covered;
 } texel_sum;
@@ -35,6 +37,7 @@ typedef struct {
     float *bary;       /* (passes, band_rows * w, 3) */
     int32_t *interior; /* (band_rows * w): triangles strictly containing the first pass's sample */
     texel_sum *sums;   /* (band_rows * w) */
+    double *more;      /* (band_rows * w, more_k): bent normal (3), then attributes (attr_k); or NULL */
 } trace_scratch;
 
 typedef struct {
@@ -51,7 +54,7 @@ typedef struct {
     const float *high_normal;     /* (nh, 3) unit */
     const float *high_pos;        /* (nh, 3) */
     const int32_t *high_tri;      /* (mh, 3) */
-    int64_t hw, width, passes, m, mh, row_begin, row_end, band_rows;
+    int64_t width, passes, m, mh, row_begin, row_end, band_rows;
     float front, back, green;
     float *image;                 /* (hw, channels): the maps, averaged and normalised */
     int64_t channels, normal_at, object_at, height_at, ao_at; /* where each map is in image, -1: not baked */
@@ -61,6 +64,7 @@ typedef struct {
     uint64_t ao_seed;             /* the seed, mixed (ao.py) */
     const float *attr;            /* (nh, attr_k) HIGH vertex attributes interpolated at the hit, or NULL */
     int64_t attr_k, attr_at, thick_at, bent_at; /* their channels (attr_k of them); thickness; bent normal */
+    int64_t more_k;               /* sums per texel in trace_scratch.more: 3 for a bent normal, + attr_k */
     float thick_distance;         /* thickness rays' length (the map's 1) */
     int32_t *hits;                /* (hw,): samples that hit */
     bool *covered;                /* (hw,): texels with a sample inside a chart */
@@ -110,7 +114,6 @@ static void encode(const float *n, const float *nn, const float *tan, float gree
         return;
     }
     float s = det < 0.0f ? -1.0f : 1.0f;
-    cross3(nn, t, nxt);
     cross3(t, b, txb);
     float x = dot3(n, bxn) * s, y = dot3(n, nxt) * s, z = dot3(n, txb) * s;
     float len = sqrtf(x * x + y * y + z * z), inv = 1.0f / (len > 1e-30f ? len : 1e-30f);
@@ -121,7 +124,7 @@ static void encode(const float *n, const float *nn, const float *tan, float gree
 
 /* one sample on its way through trace_task */
 typedef struct {
-    int64_t texel, slot; /* texel index, and the sample's index in the (s, hw) arrays */
+    int64_t texel, index, pass; /* texel index in the band, in the image, and the sample's pass */
     float f[10]; /* position, normal, tangent (xyz w), interpolated */
     float dir[3];
 } sample;
@@ -249,7 +252,8 @@ static double thickness(const trace_args *A, const int32_t *hc, const float *hb,
 }
 
 /* the hit's normal into the texel's sums (or the sample counted as missed) */
-static void finish(const trace_args *A, texel_sum *T, const sample *S, bk_line_hit h, int64_t *missed)
+static void finish(const trace_args *A, texel_sum *T, double *more, const sample *S, bk_line_hit h,
+                   int64_t *missed)
 {
     if (h.triangle < 0 || h.triangle >= A->mh) {
         (*missed)++;
@@ -276,7 +280,9 @@ static void finish(const trace_args *A, texel_sum *T, const sample *S, bk_line_h
     for (int j = 0; j < 3; j++)
         T->object[j] += n[j];
     T->height += h.t;
-    const uint64_t key = (uint64_t)(S->slot % A->hw) * (uint64_t)A->passes + (uint64_t)(S->slot / A->hw);
+    if (A->ao_at < 0 && A->thick_at < 0 && A->bent_at < 0 && A->attr == NULL)
+        return;
+    const uint64_t key = (uint64_t)S->index * (uint64_t)A->passes + (uint64_t)S->pass;
     if (A->ao_at >= 0)
         T->ao += occlusion(A, hc, hb, n, key);
     if (A->thick_at >= 0)
@@ -286,13 +292,14 @@ static void finish(const trace_args *A, texel_sum *T, const sample *S, bk_line_h
         bent_normal(A, hc, hb, n, key, bent);
         encode(bent, S->f + 3, S->f + 6, A->green, xyz);
         for (int j = 0; j < 3; j++)
-            T->bent[j] += xyz[j];
+            more[j] += xyz[j];
     }
     if (A->attr != NULL) {
+        double *attr = more + (A->bent_at >= 0 ? 3 : 0);
         const float *a0 = A->attr + A->attr_k * hc[0], *a1 = A->attr + A->attr_k * hc[1],
                     *a2 = A->attr + A->attr_k * hc[2];
         for (int64_t j = 0; j < A->attr_k; j++)
-            T->attr[j] += (double)(a0[j] * hb[0] + a1[j] * hb[1] + a2[j] * hb[2]);
+            attr[j] += (double)(a0[j] * hb[0] + a1[j] * hb[1] + a2[j] * hb[2]);
     }
 }
 
@@ -337,8 +344,8 @@ static bk_line_hit cage_ray(const trace_args *A, const int64_t *c, const float *
 }
 
 /* Trace a packet; side[r] is where lane r's last hit was (see bk_nearest_on_line8). */
-static void flush(const trace_args *A, texel_sum *sums, const sample *S, int n, int *side, int64_t *missed,
-                  int64_t *traced)
+static void flush(const trace_args *A, const trace_scratch *W, const sample *S, int n, int *side,
+                  int64_t *missed, int64_t *traced)
 {
     float p[8][3], d[8][3];
     bk_line_hit h[8];
@@ -349,7 +356,8 @@ static void flush(const trace_args *A, texel_sum *sums, const sample *S, int n, 
     *traced += bk_nearest_on_line8(A->scene, n, (const float (*)[3])p, (const float (*)[3])d, side, A->front,
                                    A->back, h);
     for (int r = 0; r < n; r++)
-        finish(A, &sums[S[r].texel], &S[r], h[r], missed);
+        finish(A, &W->sums[S[r].texel], W->more != NULL ? W->more + S[r].texel * A->more_k : NULL, &S[r], h[r],
+               missed);
 }
 
 /* One band of band_rows rows: its samples rasterised for every pass, then traced texel
@@ -372,12 +380,13 @@ static int trace_task(void *ctx, int64_t task, int worker)
     for (int64_t i = 0; i < band; i++)
         overlapping += W->interior[i] >= 2;
     memset(W->sums, 0, (size_t)band * sizeof(texel_sum));
+    if (W->more != NULL)
+        memset(W->more, 0, (size_t)(band * A->more_k) * sizeof(double));
     sample packet[8]; /* neighbouring samples, traced together */
     int n = 0, side[8] = {0};
     for (int64_t local = 0; local < band; local++) {
         const int64_t i = row0 * w + local;
         for (int64_t s = 0; s < A->passes; s++) {
-            const int64_t slot = s * A->hw + i;
             int32_t k = W->triangle[s * band + local];
             if (k < 0)
                 continue;
@@ -385,7 +394,8 @@ static int trace_task(void *ctx, int64_t task, int worker)
             W->sums[local].covered = true;
             sample *S = &packet[n];
             S->texel = local;
-            S->slot = slot;
+            S->index = i;
+            S->pass = s;
             const int64_t *c = A->low_tri + 3 * (int64_t)k;
             const float *bw = W->bary + 3 * (s * band + local);
             const float *f0 = A->frame + 10 * c[0], *f1 = A->frame + 10 * c[1], *f2 = A->frame + 10 * c[2];
@@ -416,20 +426,22 @@ static int trace_task(void *ctx, int64_t task, int worker)
                 memcpy(S->dir, A->face_normal + 3 * (int64_t)k, sizeof(S->dir));
             }
             if (A->cage != NULL) {
-                finish(A, &W->sums[local], S, cage_ray(A, c, bw, S), &missed);
+                finish(A, &W->sums[local], W->more != NULL ? W->more + local * A->more_k : NULL, S,
+                       cage_ray(A, c, bw, S), &missed);
                 traced++;
             } else if (++n == 8) {
-                flush(A, W->sums, packet, n, side, &missed, &traced);
+                flush(A, W, packet, n, side, &missed, &traced);
                 n = 0;
             }
         }
     }
     if (n > 0)
-        flush(A, W->sums, packet, n, side, &missed, &traced);
+        flush(A, W, packet, n, side, &missed, &traced);
     /* the band's texels: averaged and normalised as the maps hold them */
     for (int64_t local = 0; local < band; local++) {
         const int64_t i = row0 * w + local;
         const texel_sum *T = &W->sums[local];
+        const double *more = W->more != NULL ? W->more + local * A->more_k : NULL;
         float *px = A->image + i * A->channels;
         A->hits[i] = T->hits;
         A->covered[i] = T->covered;
@@ -444,9 +456,9 @@ static int trace_task(void *ctx, int64_t task, int worker)
         if (A->thick_at >= 0)
             px[A->thick_at] = T->hits > 0 ? (float)(T->thick / T->hits) : 0.0f;
         if (A->bent_at >= 0)
-            put_unit(px + A->bent_at, T->bent, T->hits);
+            put_unit(px + A->bent_at, more, T->hits);
         for (int64_t j = 0; A->attr != NULL && j < A->attr_k; j++)
-            px[A->attr_at + j] = T->hits > 0 ? (float)(T->attr[j] / T->hits) : 0.0f;
+            px[A->attr_at + j] = T->hits > 0 ? (float)(more[(A->bent_at >= 0 ? 3 : 0) + j] / T->hits) : 0.0f;
     }
     A->counts[4 * task] = samples;
     A->counts[4 * task + 1] = missed;
@@ -558,7 +570,6 @@ static PyObject *py_bake_trace(PyObject *self, PyObject *args, PyObject *kwargs)
             failed = 1;
         }
     }
-    const int64_t hw = failed ? 0 : (int64_t)si[0] * si[1];
     if (!failed && r1 < 0)
         r1 = si[0];
     if (!failed && (r0 < 0 || r0 > r1 || r1 > si[0])) {
@@ -581,7 +592,6 @@ static PyObject *py_bake_trace(PyObject *self, PyObject *args, PyObject *kwargs)
     }
     const int64_t nv = sf[0], m = sl[0], nh = sh[0], h = si[0], w = si[1];
     A.passes = so[0];
-    A.hw = hw;
     A.width = w;
     A.row_begin = r0;
     A.row_end = r1;
@@ -600,6 +610,7 @@ static PyObject *py_bake_trace(PyObject *self, PyObject *args, PyObject *kwargs)
     A.thick_at = at_t;
     A.bent_at = at_b;
     A.thick_distance = thick_distance;
+    A.more_k = (at_b != -1 ? 3 : 0) + A.attr_k;
     A.ao_distance = ao_distance;
     A.ao_lift = ao_lift;
     A.ao_seed = ao_seed;
@@ -632,7 +643,9 @@ static PyObject *py_bake_trace(PyObject *self, PyObject *args, PyObject *kwargs)
         W->bary = malloc(passes * band * 3 * sizeof(float));
         W->interior = malloc(band * sizeof(int32_t));
         W->sums = malloc(band * sizeof(texel_sum));
-        if (W->triangle == NULL || W->bary == NULL || W->interior == NULL || W->sums == NULL)
+        W->more = A.more_k > 0 ? malloc(band * (size_t)A.more_k * sizeof(double)) : NULL;
+        if (W->triangle == NULL || W->bary == NULL || W->interior == NULL || W->sums == NULL ||
+            (A.more_k > 0 && W->more == NULL))
             rc = BK_NO_MEMORY;
     }
     if (rc == 0)
@@ -663,6 +676,7 @@ static PyObject *py_bake_trace(PyObject *self, PyObject *args, PyObject *kwargs)
         free(A.scratch[k].bary);
         free(A.scratch[k].interior);
         free(A.scratch[k].sums);
+        free(A.scratch[k].more);
     }
     free(A.scratch);
     free(A.counts);
