@@ -470,22 +470,23 @@ def _trace_group(high: SceneArrays, lowa: LowScene, triangles, face_normals_, op
         extra["ao_scene"] = occluders.handle
     triangles = np.ascontiguousarray(triangles, np.int64)
     face_normals_ = np.ascontiguousarray(face_normals_, np.float32)
-    for r0 in range(0, size, TRACE_ROWS):
-        # one C call per band of rows (bumpkit/csrc/bake.c): the samples of every pass
-        # rasterised, then for each -- frame, ray, hit normal, encoding -- and each texel's
-        # maps, averaged over its samples in pass order by one thread (so they do not depend
-        # on the thread count)
-        n, missed, overlap, traced = _native.bake_trace(
-            scene.handle, frame, triangles, face_normals_, uvs, offsets, hn, ht,
-            rows=(r0, min(size, r0 + TRACE_ROWS)), front=front, back=back,
-            green=float(GREEN_SIGN[opts.convention]), cage=cage, image=image,
-            channels=(at.get("normal", -1), at.get("object-normal", -1), at.get("height", -1), at.get("ao", -1)),
-            hits=hits, covered=covered, threads=workers, **occlusion, **extra)
-        stats["rays"] += n
-        stats["traced"] += traced
-        stats["missed"] += missed
-        stats["overlap"] += overlap
-        report(progress, min(size, r0 + TRACE_ROWS), size)
+    # one C call (bumpkit/csrc/bake.c) for every row: bands of rows rasterised, then for each
+    # sample -- frame, ray, hit normal, encoding -- and each texel's maps, averaged over its
+    # samples in pass order by one thread (so they do not depend on the thread count). The
+    # calling thread reports progress every TRACE_ROWS rows and lets signal handlers run
+    n, missed, overlap, traced = _native.bake_trace(
+        scene.handle, frame, triangles, face_normals_, uvs, offsets, hn, ht,
+        rows=(0, size), front=front, back=back,
+        green=float(GREEN_SIGN[opts.convention]), cage=cage, image=image,
+        channels=(at.get("normal", -1), at.get("object-normal", -1), at.get("height", -1), at.get("ao", -1)),
+        hits=hits, covered=covered, threads=workers,
+        progress=None if progress is None else (lambda done: report(progress, done, size)),
+        progress_rows=TRACE_ROWS, **occlusion, **extra)
+    stats["rays"] += n
+    stats["traced"] += traced
+    stats["missed"] += missed
+    stats["overlap"] += overlap
+    report(progress, size, size)
     stats["traced"] += int(hits.sum()) * ao_rays * len(hemisphere)  # every sample that hit traced them
     return image, hits, covered, stats
 

@@ -30,7 +30,7 @@ RAY_DIAGONAL_SHARE = 0.04
 RAY_BOX_FACTOR = 2.0
 #: default AO distance as a share of the high-poly's bounding-box diagonal
 AO_DIAGONAL_SHARE = 0.25
-#: image rows traced per call (between progress reports); a multiple of the C's bands (16)
+#: image rows between progress reports of a bake (the C kernel reports them as its bands finish)
 TRACE_ROWS = 256
 
 

@@ -14,6 +14,7 @@
 #include "texels.h"
 
 #include <math.h>
+#include <stdatomic.h>
 
 #define TRACE_BAND 16    /* rows per trace task, at most ... */
 #define TRACE_SCRATCH (16 << 20) /* ... and fewer where a band's samples would need more bytes */
@@ -70,6 +71,12 @@ typedef struct {
     bool *covered;                /* (hw,): texels with a sample inside a chart */
     trace_scratch *scratch;       /* one per worker */
     int64_t *counts;              /* (n_tasks, 4): samples, misses, overlapping texels, rays */
+    PyObject *progress;           /* callable(done_rows), or NULL */
+    int64_t progress_rows;        /* call it each time this many more rows are done */
+    PyThreadState *thread;        /* the calling thread's state while it runs without the GIL */
+    atomic_llong rows_done;       /* rows of finished tasks */
+    int64_t rows_reported;        /* rows done at the last call (worker 0 only) */
+    bool interrupted;             /* progress raised, or a signal handler did: a Python error is set */
 } trace_args;
 
 static inline float dot3(const float *a, const float *b)
@@ -360,6 +367,25 @@ static void flush(const trace_args *A, const trace_scratch *W, const sample *S, 
                missed);
 }
 
+/* After each of its tasks, the calling thread (worker 0) takes the GIL back for a moment:
+ * Python's signal handlers run (a Ctrl-C stops the bake within a task's time) and progress
+ * hears the rows done, every progress_rows of them. A nonzero return stops the tasks. */
+static int between_tasks(trace_args *A, int64_t rows)
+{
+    const int64_t done = (int64_t)atomic_fetch_add(&A->rows_done, rows) + rows;
+    PyEval_RestoreThread(A->thread);
+    int failed = PyErr_CheckSignals() != 0;
+    if (!failed && A->progress != NULL && done - A->rows_reported >= A->progress_rows) {
+        A->rows_reported = done;
+        PyObject *r = PyObject_CallFunction(A->progress, "L", (long long)done);
+        failed = r == NULL;
+        Py_XDECREF(r);
+    }
+    A->thread = PyEval_SaveThread();
+    A->interrupted |= failed;
+    return failed;
+}
+
 /* One band of band_rows rows: its samples rasterised for every pass, then traced texel
  * by texel, every pass of a texel after the other (they are nearly the same ray), in
  * packets of 8, and each texel's maps written out. */
@@ -464,6 +490,10 @@ static int trace_task(void *ctx, int64_t task, int worker)
     A->counts[4 * task + 1] = missed;
     A->counts[4 * task + 2] = overlapping;
     A->counts[4 * task + 3] = traced;
+    trace_args *shared = (trace_args *)ctx; /* the progress fields */
+    if (worker == 0)
+        return between_tasks(shared, row1 - row0);
+    atomic_fetch_add(&shared->rows_done, row1 - row0);
     return 0;
 }
 
@@ -472,7 +502,7 @@ static int trace_task(void *ctx, int64_t task, int worker)
  *            channels=(normal, object, height, ao), hits, covered, high_positions=None,
  *            ao_dirs=None, ao_distance=0, ao_lift=0, ao_seed=0, threads=0, directions=None,
  *            attributes=None, attributes_at=-1, thickness_at=-1, thickness_distance=0, bent_at=-1,
- *            ao_scene=None)
+ *            ao_scene=None, progress=None, progress_rows=1)
  *     -> (samples, missed, overlapping, rays)
  *   in: frame (nv, 10) f32; low_triangles (m, 3) i64; face_normals (m, 3) f32; uv (nv, 2)
  *       f64 (v up); offsets (s, 2) f64, the sub-texel samples (x, y); high_normals (nh, 3)
@@ -487,7 +517,10 @@ static int trace_task(void *ctx, int64_t task, int worker)
  *       attributes_at .. + k; thickness_at, bent_at: the thickness and the tangent-space bent
  *       normal's channels (they use the occlusion inputs: its rays, seed and, for the bent
  *       normal, its distance; thickness_distance the thickness rays' length); ao_scene: the
- *       ray scene occlusion and bent-normal rays see (default: scene)
+ *       ray scene occlusion and bent-normal rays see (default: scene); progress: called as
+ *       progress(rows_done) each time progress_rows more rows of [r0, r1) are done (in any
+ *       order); an exception it raises, or one a signal handler raises (checked after each of
+ *       the calling thread's tasks), stops the tasks and is raised
  *   out (the rows' texels): image (H, W, c) f32, the average of each map ((0, 0, 1), 0
  *       and 1 where nothing hit); hits (H, W) i32; covered (H, W) bool
  *   returns the samples inside a chart, those of them that missed, the texels whose first
@@ -498,24 +531,34 @@ static PyObject *py_bake_trace(PyObject *self, PyObject *args, PyObject *kwargs)
                              "high_normals", "high_triangles", "rows", "front", "back", "green", "cage",
                              "image", "channels", "hits", "covered", "high_positions", "ao_dirs",
                              "ao_distance", "ao_lift", "ao_seed", "threads", "directions", "attributes", "attributes_at",
-                             "thickness_at", "thickness_distance", "bent_at", "ao_scene", NULL};
+                             "thickness_at", "thickness_distance", "bent_at", "ao_scene", "progress",
+                             "progress_rows", NULL};
     PyObject *o_scene, *o_frame, *o_lt, *o_fn, *o_uv, *o_off, *o_hn, *o_ht, *o_cage = Py_None;
     PyObject *o_img = NULL, *o_hits = NULL, *o_cov = NULL, *o_hp = Py_None, *o_dirs = Py_None, *o_proj = Py_None, *o_attr = Py_None, *o_ao_scene = Py_None;
+    PyObject *o_progress = Py_None;
+    long long progress_rows = 1;
     float front = 0, back = 0, green = 1, ao_distance = 0, ao_lift = 0;
     unsigned long long ao_seed = 0;
     int threads = 0;
     long long r0 = 0, r1 = -1, at_n = -1, at_o = -1, at_h = -1, at_a = -1, at_x = -1, at_t = -1, at_b = -1;
     float thick_distance = 0;
-    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OOOOOOOO|$(LL)fffOO(LLLL)OOOOffKiOOLLfLO", kwlist, &o_scene,
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OOOOOOOO|$(LL)fffOO(LLLL)OOOOffKiOOLLfLOOL", kwlist, &o_scene,
                                      &o_frame, &o_lt, &o_fn, &o_uv, &o_off, &o_hn, &o_ht, &r0, &r1, &front,
                                      &back, &green, &o_cage, &o_img, &at_n, &at_o, &at_h, &at_a, &o_hits,
                                      &o_cov, &o_hp, &o_dirs, &ao_distance, &ao_lift, &ao_seed, &threads, &o_proj, &o_attr, &at_x, &at_t,
-                                     &thick_distance, &at_b, &o_ao_scene))
+                                     &thick_distance, &at_b, &o_ao_scene, &o_progress, &progress_rows))
         return NULL;
     PyObject *req[] = {o_img, o_hits, o_cov};
     if (!bk_required(req, (const char *const[]){"image", "hits", "covered"}, 3, "bake_trace"))
         return NULL;
+    if (o_progress != Py_None && !PyCallable_Check(o_progress)) {
+        PyErr_SetString(PyExc_TypeError, "bake_trace: progress must be callable or None");
+        return NULL;
+    }
     trace_args A = {0};
+    A.progress = o_progress != Py_None ? o_progress : NULL;
+    A.progress_rows = progress_rows > 1 ? progress_rows : 1;
+    atomic_init(&A.rows_done, 0);
     if ((A.scene = bk_scene_from(o_scene)) == NULL)
         return NULL;
     A.ao_scene = A.scene;
@@ -630,7 +673,7 @@ static PyObject *py_bake_trace(PyObject *self, PyObject *args, PyObject *kwargs)
         oy_lo = fmin(oy_lo, A.offsets[2 * s + 1]);
         oy_hi = fmax(oy_hi, A.offsets[2 * s + 1]);
     }
-    Py_BEGIN_ALLOW_THREADS
+    A.thread = PyEval_SaveThread();
     raster_tri *T = malloc((size_t)(m > 0 ? m : 1) * sizeof(raster_tri));
     A.counts = calloc((size_t)(n_tasks > 0 ? n_tasks : 1) * 4, sizeof(int64_t));
     A.scratch = calloc((size_t)workers, sizeof(trace_scratch));
@@ -681,7 +724,11 @@ static PyObject *py_bake_trace(PyObject *self, PyObject *args, PyObject *kwargs)
     free(A.scratch);
     free(A.counts);
     free(T);
-    Py_END_ALLOW_THREADS
+    PyEval_RestoreThread(A.thread);
+    if (A.interrupted) {
+        bk_release(&a);
+        return NULL;
+    }
     if (bk_status(&a, rc, PyExc_IndexError, "bake_trace: index out of range") != 0)
         return NULL;
     return Py_BuildValue("LLLL", (long long)samples, (long long)missed, (long long)overlapping,
@@ -693,5 +740,6 @@ PyMethodDef bk_bake_methods[] = {
      "bake_trace(scene, frame, low_triangles, face_normals, uv, offsets, high_normals, high_triangles, "
      "*, rows, front, back, green, cage=None, image, channels, hits, covered, high_positions=None, "
      "ao_dirs=None, ao_distance=0, ao_lift=0, ao_seed=0, threads=0, directions=None, attributes=None, attributes_at=-1, thickness_at=-1, "
-     "thickness_distance=0, bent_at=-1, ao_scene=None) -> (samples, missed, overlapping, rays)"},
+     "thickness_distance=0, bent_at=-1, ao_scene=None, progress=None, progress_rows=1) "
+     "-> (samples, missed, overlapping, rays)"},
     {NULL, NULL, 0, NULL}};
