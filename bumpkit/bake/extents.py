@@ -111,7 +111,8 @@ def robust_box(positions: np.ndarray, triangles: np.ndarray) -> Extent:
         return Extent(raw, raw, 0)
     keep = np.zeros(len(p), bool)
     keep[triangles.reshape(-1)] = True
-    keep &= ((p >= region[0]) & (p <= region[1])).all(axis=1)
+    if not ((raw[0] >= region[0]).all() and (raw[1] <= region[1]).all()):  # else every vertex is inside
+        keep &= ((p >= region[0]) & (p <= region[1])).all(axis=1)
     if keep.all():
         return Extent(raw, raw, 0)
     kept = p[keep]

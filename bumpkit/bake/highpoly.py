@@ -229,8 +229,8 @@ def _group_extent(positions: np.ndarray, triangles: np.ndarray, used) -> Extent:
 
 
 def _boxes_apart(a: np.ndarray, b: np.ndarray, margin: float) -> bool:
-    """True when the (n, 3) and (m, 3) point sets' bounding boxes, grown by ``margin``, do not meet."""
-    return bool(((a.min(0) - margin > b.max(0)) | (b.min(0) - margin > a.max(0))).any())
+    """True when the (2, 3) bounding boxes a and b (min, max), grown by ``margin``, do not meet."""
+    return bool(((a[0] - margin > b[1]) | (b[0] - margin > a[1])).any())
 
 
 def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress=None,
@@ -356,7 +356,7 @@ def bake_maps(low, high, options: BakeOptions = DEFAULTS, *, cage=None, progress
         summary = {"name": group.name, "low": list(group.low_names), "high": list(group.high_names),
                    "texels": int(g_covered.sum()), "missed_texels": int((g_covered & ~g_baked).sum()),
                    "rays": stats["rays"], "missed_rays": stats["missed"], "ray_front": front, "ray_back": back}
-        apart.append(_boxes_apart(lowa.positions[used], placed.positions, max(front, back)))
+        apart.append(_boxes_apart(low_extent.raw, g_high.raw, max(front, back)))  # every vertex's boxes
         if image is None:
             image, hits, covered, groups = g_image, g_hits, g_covered, [summary]
         else:
