@@ -34,7 +34,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from benchlib import run_child  # noqa: E402
+from benchlib import compile_bytecode, run_child  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 
@@ -73,6 +73,7 @@ def main() -> int:
     ap.add_argument("--full-set", action="store_true", help="also bake the full map set (library and CLI)")
     args = ap.parse_args()
 
+    import bumpkit
     from bumpkit.bake.highpoly import BakeOptions, bake_maps
     from bumpkit.io.obj import write_obj
     from bumpkit.mesh.model import Primitive
@@ -103,6 +104,7 @@ def main() -> int:
         print(f"bumpkit bake_maps, full set ({', '.join(full_maps)}; AO {full.ao_rays} rays): {full_wall:.2f} s; "
               f"{r.traced_rays / 1e6:.2f} M Embree rays ({r.traced_rays / full_wall / 1e6:.2f} Mrays/s)")
 
+    compile_bytecode(bumpkit)  # the CLI child starts as an installed bumpkit does
     with tempfile.TemporaryDirectory(prefix="bench_bake_") as tmp:
         tmp = Path(tmp)
         write_obj(tmp / "low.obj", [low_prim])

@@ -53,3 +53,16 @@ def run_child(argv, env=None) -> ChildRun:
         peak = float(fields[-3]) / 1024.0
         cpu = float(fields[-2]) + float(fields[-1])
     return ChildRun(wall, peak, cpu, proc.returncode, proc.stderr.decode(errors="replace")[-600:])
+
+
+def compile_bytecode(package) -> None:
+    """Compile ``package``'s modules to bytecode (``__pycache__``) before timing a CLI child.
+
+    An installed package has its bytecode already (pip compiles it at install). A source
+    checkout run with PYTHONDONTWRITEBYTECODE never writes it, so every child would compile
+    bumpkit's ~100 modules again (0.2-0.35 s a start on this 2-core machine), which is no
+    part of the command's work. Children still read bytecode under that variable.
+    """
+    import compileall
+
+    compileall.compile_dir(str(Path(package.__file__).resolve().parent), quiet=1)
