@@ -193,9 +193,8 @@ int bk_occluded_from(RTCScene scene, const float o[3], int n, const float (*dirs
 {
     int blocked = 0;
     for (int k = 0; k < n; k += 8) {
-        struct bk_rtc_ray8 ray;
+        struct bk_rtc_ray8 ray; /* every field set below (a memset of it cost more) */
         int valid[8];
-        memset(&ray, 0, sizeof(ray));
         for (int r = 0; r < 8; r++) {
             const int j = k + r < n ? k + r : k; /* idle lanes repeat the first ray, masked off */
             valid[r] = k + r < n ? -1 : 0;
@@ -205,9 +204,12 @@ int bk_occluded_from(RTCScene scene, const float o[3], int n, const float (*dirs
             ray.dir_x[r] = dirs[j][0];
             ray.dir_y[r] = dirs[j][1];
             ray.dir_z[r] = dirs[j][2];
+            ray.tnear[r] = 0.0f;
+            ray.time[r] = 0.0f;
             ray.tfar[r] = tfar;
             ray.mask[r] = 0xFFFFFFFFu;
             ray.id[r] = (unsigned int)r;
+            ray.flags[r] = 0;
         }
         bk_rtc.Occluded8(valid, scene, &ray, NULL);
         for (int r = 0; r < 8 && k + r < n; r++)
@@ -219,9 +221,8 @@ int bk_occluded_from(RTCScene scene, const float o[3], int n, const float (*dirs
 void bk_hit_distances_from(RTCScene scene, const float o[3], int n, const float (*dirs)[3], float tfar, float *t)
 {
     for (int k = 0; k < n; k += 8) {
-        struct bk_rtc_rayhit8 rh;
+        struct bk_rtc_rayhit8 rh; /* every field Embree reads set below (no 1 KiB memset) */
         int valid[8];
-        memset(&rh, 0, sizeof(rh));
         for (int r = 0; r < 8; r++) {
             const int j = k + r < n ? k + r : k; /* idle lanes repeat the first ray, masked off */
             valid[r] = k + r < n ? -1 : 0;
@@ -231,9 +232,12 @@ void bk_hit_distances_from(RTCScene scene, const float o[3], int n, const float 
             rh.ray.dir_x[r] = dirs[j][0];
             rh.ray.dir_y[r] = dirs[j][1];
             rh.ray.dir_z[r] = dirs[j][2];
+            rh.ray.tnear[r] = 0.0f;
+            rh.ray.time[r] = 0.0f;
             rh.ray.tfar[r] = tfar;
             rh.ray.mask[r] = 0xFFFFFFFFu;
             rh.ray.id[r] = (unsigned int)r;
+            rh.ray.flags[r] = 0;
             rh.hit.geomID[r] = BK_RTC_INVALID_GEOMETRY_ID;
             rh.hit.primID[r] = BK_RTC_INVALID_GEOMETRY_ID;
             rh.hit.instID[0][r] = BK_RTC_INVALID_GEOMETRY_ID;
@@ -256,7 +260,8 @@ int bk_nearest_on_line8(RTCScene scene, int n, const float (*p)[3], const float 
     int valid[8];
     float split[8], near_t[8], near_u[8], near_v[8], sign[8];
     unsigned int near_prim[8];
-    memset(&rh, 0, sizeof(rh));
+    /* every field Embree reads is set below (no memset of the whole 1 KiB packet: it cost
+     * a fifth of this function); the hit's other fields are written by Embree with geomID */
     for (int r = 0; r < 8; r++) {
         const int j = r < n ? r : 0; /* idle lanes repeat the first ray, masked off */
         /* from behind: the origin p - back dir, along dir; from the front: p + front dir,
@@ -270,8 +275,14 @@ int bk_nearest_on_line8(RTCScene scene, int n, const float (*p)[3], const float 
         rh.ray.dir_x[r] = sign[r] * dir[j][0];
         rh.ray.dir_y[r] = sign[r] * dir[j][1];
         rh.ray.dir_z[r] = sign[r] * dir[j][2];
+        rh.ray.tnear[r] = 0.0f;
+        rh.ray.tfar[r] = back + front;
+        rh.ray.time[r] = 0.0f;
         rh.ray.mask[r] = 0xFFFFFFFFu;
         rh.ray.id[r] = (unsigned int)r;
+        rh.ray.flags[r] = 0;
+        rh.hit.geomID[r] = BK_RTC_INVALID_GEOMETRY_ID;
+        rh.hit.instID[0][r] = BK_RTC_INVALID_GEOMETRY_ID;
         near_t[r] = -INFINITY;
         near_prim[r] = BK_RTC_INVALID_GEOMETRY_ID;
         out[r] = (bk_line_hit){-1, 0.0f, 0.0f, 0.0f};
