@@ -16,10 +16,12 @@ when the bake would have made it).
 from __future__ import annotations
 
 import os
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
 
+from .. import _native
 from ..errors import InputError, OutputError
 from ..io.gltf_write import write_glb
 from ..conventions import DEFAULT_CONVENTION
@@ -143,6 +145,25 @@ def normal_map_record(result: BakeResult, convention: str | None = None) -> str:
                           "height": o.size})
 
 
+def _write_maps(jobs, *, force: bool, inputs, threads: int | None) -> None:
+    """:func:`write_image` for each (path, image, metadata) of ``jobs``, on up to ``threads``
+    threads at once (default: this process's share of the CPUs): the PNG and EXR encoders let
+    go of the GIL, and a bake's maps are independent files. The first error is raised once the
+    writes under way have stopped; those not yet begun are dropped."""
+    workers = max(1, min(len(jobs), int(threads or 0) or _native.threads()))
+    if workers == 1:
+        for path, image, meta in jobs:
+            write_image(path, image, force=force, inputs=inputs, metadata=meta)
+        return
+    pool = ThreadPoolExecutor(workers)
+    try:
+        for job in [pool.submit(write_image, path, image, force=force, inputs=inputs, metadata=meta)
+                    for path, image, meta in jobs]:
+            job.result()
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
 def _load(path, what: str, allow_external: bool = False):
 
     mesh = load_mesh(path, allow_external=allow_external)
@@ -247,10 +268,12 @@ def bake_files(low_path, high_path, out_dir, options: BakeOptions = DEFAULTS, *,
         if write_cage is not None:
             write_glb(outputs.stage(write_cage), result.cage, force=force, inputs=inputs, source=low)
             written["cage"] = write_cage
+        jobs = []
         for name, image in images.items():
             meta = {KEY: normal_map_record(result)} if name == "normal" else None
-            write_image(outputs.stage(paths[name]), image, force=force, inputs=inputs, metadata=meta)
+            jobs.append((outputs.stage(paths[name]), image, meta))
             written[name] = paths[name]
+        _write_maps(jobs, force=force, inputs=inputs, threads=threads)
         data = report(result, low=str(low_path), high=str(high_path), cage=str(cage_path) if cage_path else None,
                       files={k: os.fspath(v) for k, v in written.items()})
         write_bytes_atomic(outputs.stage(paths["report"]), json_bytes(data, where=str(paths["report"])),
@@ -277,11 +300,13 @@ def _bake_udim(low, high, cage, tiles, out_dir: Path, options: BakeOptions, *, f
                for t in tiles}
     written = {}
     with OutputSet(force=force, inputs=inputs) as outputs:
-        for t, result in results.items():
+        for t, result in results.items():  # a tile's images at a time
+            jobs = []
             for name, image in map_images(result).items():
                 meta = {KEY: normal_map_record(result)} if name == "normal" else None
-                write_image(outputs.stage(tile_paths[t][name]), image, force=force, inputs=inputs, metadata=meta)
+                jobs.append((outputs.stage(tile_paths[t][name]), image, meta))
                 written[f"{name}.{t}"] = tile_paths[t][name]
+            _write_maps(jobs, force=force, inputs=inputs, threads=threads)
         data = {"udim": tiles, **paths, "name_pattern": (name or DEFAULT_UDIM_NAME) + map_suffix(options.bits),
                 "tiles": {str(t): report(r) for t, r in results.items()},
                 "files": {k: os.fspath(v) for k, v in written.items()}}
