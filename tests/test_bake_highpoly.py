@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from bumpkit.bake.highpoly import DEFAULTS, BakeOptions, bake_maps, check_uv_depth
+from bumpkit.bake.options import TRACE_ROWS
 from bumpkit.bake.texels import rasterize_samples, sample_offsets
 from bumpkit.errors import InputError
 from bumpkit.maps.normalmap import decode_normals, encode_normals
@@ -228,6 +229,31 @@ def test_bake_is_deterministic(pair):
     b = bake_maps(low, high, opts, threads=2)
     for name in ("normal", "ao", "height"):
         assert getattr(a, name).tobytes() == getattr(b, name).tobytes(), name
+
+
+def test_progress_reports_rows_as_they_finish_and_its_error_stops_the_bake(pair):
+    # one C call traces every row; its calling thread reports the rows done every TRACE_ROWS
+    low, high = pair
+    opts = BakeOptions(maps=("normal",), size=1024, samples=1)
+    seen = []
+    bake_maps(low, high, opts, threads=2, progress=lambda done, total: seen.append((done, total)))
+    done = [d for d, _ in seen]
+    assert {t for _, t in seen} == {1024} and done[-1] == 1024
+    assert done == sorted(done) and len(done) >= 2
+    assert all(b - a >= TRACE_ROWS for a, b in zip(done[:-2], done[1:-1]))  # the last one: the rest
+
+    class Stop(Exception):
+        pass
+
+    calls = []
+
+    def stop(done, total):
+        calls.append(done)
+        raise Stop(done)
+
+    with pytest.raises(Stop):
+        bake_maps(low, high, opts, threads=2, progress=stop)
+    assert len(calls) == 1 and TRACE_ROWS <= calls[0] < 1024  # the first report stopped the bake
 
 
 def test_cage_bake_matches_the_normal_direction_bake(pair):
