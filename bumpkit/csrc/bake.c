@@ -14,6 +14,7 @@
 #include "texels.h"
 
 #include <math.h>
+#include <stdatomic.h>
 
 #define TRACE_BAND 16    /* rows per trace task, at most ... */
 #define TRACE_SCRATCH (16 << 20) /* ... and fewer where a band's samples would need more bytes */
@@ -22,9 +23,11 @@
 
 #define ATTR_MAX 16 /* interpolated HIGH vertex attributes per texel, at most */
 
-/* one texel's sums, over its samples in pass order */
+/* one texel's sums, over its samples in pass order; the bent normal's and the attributes'
+ * sums, which most bakes do not make, are in trace_scratch.more (80 bytes a texel here, not
+ * 232: a band's sums stay in cache) */
 typedef struct {
-    double normal[3], object[3], height, ao, thick, bent[3], attr[ATTR_MAX];
+    double normal[3], object[3], height, ao, thick;
     int32_t hits;
     bool covered;
 } texel_sum;
@@ -35,6 +38,7 @@ typedef struct {
     float *bary;       /* (passes, band_rows * w, 3) */
     int32_t *interior; /* (band_rows * w): triangles strictly containing the first pass's sample */
     texel_sum *sums;   /* (band_rows * w) */
+    double *more;      /* (band_rows * w, more_k): bent normal (3), then attributes (attr_k); or NULL */
 } trace_scratch;
 
 typedef struct {
@@ -51,7 +55,7 @@ typedef struct {
     const float *high_normal;     /* (nh, 3) unit */
     const float *high_pos;        /* (nh, 3) */
     const int32_t *high_tri;      /* (mh, 3) */
-    int64_t hw, width, passes, m, mh, row_begin, row_end, band_rows;
+    int64_t width, passes, m, mh, row_begin, row_end, band_rows;
     float front, back, green;
     float *image;                 /* (hw, channels): the maps, averaged and normalised */
     int64_t channels, normal_at, object_at, height_at, ao_at; /* where each map is in image, -1: not baked */
@@ -61,11 +65,18 @@ typedef struct {
     uint64_t ao_seed;             /* the seed, mixed (ao.py) */
     const float *attr;            /* (nh, attr_k) HIGH vertex attributes interpolated at the hit, or NULL */
     int64_t attr_k, attr_at, thick_at, bent_at; /* their channels (attr_k of them); thickness; bent normal */
+    int64_t more_k;               /* sums per texel in trace_scratch.more: 3 for a bent normal, + attr_k */
     float thick_distance;         /* thickness rays' length (the map's 1) */
     int32_t *hits;                /* (hw,): samples that hit */
     bool *covered;                /* (hw,): texels with a sample inside a chart */
     trace_scratch *scratch;       /* one per worker */
     int64_t *counts;              /* (n_tasks, 4): samples, misses, overlapping texels, rays */
+    PyObject *progress;           /* callable(done_rows), or NULL */
+    int64_t progress_rows;        /* call it each time this many more rows are done */
+    PyThreadState *thread;        /* the calling thread's state while it runs without the GIL */
+    atomic_llong rows_done;       /* rows of finished tasks */
+    int64_t rows_reported;        /* rows done at the last call (worker 0 only) */
+    bool interrupted;             /* progress raised, or a signal handler did: a Python error is set */
 } trace_args;
 
 static inline float dot3(const float *a, const float *b)
@@ -110,7 +121,6 @@ static void encode(const float *n, const float *nn, const float *tan, float gree
         return;
     }
     float s = det < 0.0f ? -1.0f : 1.0f;
-    cross3(nn, t, nxt);
     cross3(t, b, txb);
     float x = dot3(n, bxn) * s, y = dot3(n, nxt) * s, z = dot3(n, txb) * s;
     float len = sqrtf(x * x + y * y + z * z), inv = 1.0f / (len > 1e-30f ? len : 1e-30f);
@@ -121,7 +131,7 @@ static void encode(const float *n, const float *nn, const float *tan, float gree
 
 /* one sample on its way through trace_task */
 typedef struct {
-    int64_t texel, slot; /* texel index, and the sample's index in the (s, hw) arrays */
+    int64_t texel, index, pass; /* texel index in the band, in the image, and the sample's pass */
     float f[10]; /* position, normal, tangent (xyz w), interpolated */
     float dir[3];
 } sample;
@@ -249,7 +259,8 @@ static double thickness(const trace_args *A, const int32_t *hc, const float *hb,
 }
 
 /* the hit's normal into the texel's sums (or the sample counted as missed) */
-static void finish(const trace_args *A, texel_sum *T, const sample *S, bk_line_hit h, int64_t *missed)
+static void finish(const trace_args *A, texel_sum *T, double *more, const sample *S, bk_line_hit h,
+                   int64_t *missed)
 {
     if (h.triangle < 0 || h.triangle >= A->mh) {
         (*missed)++;
@@ -276,7 +287,9 @@ static void finish(const trace_args *A, texel_sum *T, const sample *S, bk_line_h
     for (int j = 0; j < 3; j++)
         T->object[j] += n[j];
     T->height += h.t;
-    const uint64_t key = (uint64_t)(S->slot % A->hw) * (uint64_t)A->passes + (uint64_t)(S->slot / A->hw);
+    if (A->ao_at < 0 && A->thick_at < 0 && A->bent_at < 0 && A->attr == NULL)
+        return;
+    const uint64_t key = (uint64_t)S->index * (uint64_t)A->passes + (uint64_t)S->pass;
     if (A->ao_at >= 0)
         T->ao += occlusion(A, hc, hb, n, key);
     if (A->thick_at >= 0)
@@ -286,13 +299,14 @@ static void finish(const trace_args *A, texel_sum *T, const sample *S, bk_line_h
         bent_normal(A, hc, hb, n, key, bent);
         encode(bent, S->f + 3, S->f + 6, A->green, xyz);
         for (int j = 0; j < 3; j++)
-            T->bent[j] += xyz[j];
+            more[j] += xyz[j];
     }
     if (A->attr != NULL) {
+        double *attr = more + (A->bent_at >= 0 ? 3 : 0);
         const float *a0 = A->attr + A->attr_k * hc[0], *a1 = A->attr + A->attr_k * hc[1],
                     *a2 = A->attr + A->attr_k * hc[2];
         for (int64_t j = 0; j < A->attr_k; j++)
-            T->attr[j] += (double)(a0[j] * hb[0] + a1[j] * hb[1] + a2[j] * hb[2]);
+            attr[j] += (double)(a0[j] * hb[0] + a1[j] * hb[1] + a2[j] * hb[2]);
     }
 }
 
@@ -337,8 +351,8 @@ static bk_line_hit cage_ray(const trace_args *A, const int64_t *c, const float *
 }
 
 /* Trace a packet; side[r] is where lane r's last hit was (see bk_nearest_on_line8). */
-static void flush(const trace_args *A, texel_sum *sums, const sample *S, int n, int *side, int64_t *missed,
-                  int64_t *traced)
+static void flush(const trace_args *A, const trace_scratch *W, const sample *S, int n, int *side,
+                  int64_t *missed, int64_t *traced)
 {
     float p[8][3], d[8][3];
     bk_line_hit h[8];
@@ -349,7 +363,27 @@ static void flush(const trace_args *A, texel_sum *sums, const sample *S, int n, 
     *traced += bk_nearest_on_line8(A->scene, n, (const float (*)[3])p, (const float (*)[3])d, side, A->front,
                                    A->back, h);
     for (int r = 0; r < n; r++)
-        finish(A, &sums[S[r].texel], &S[r], h[r], missed);
+        finish(A, &W->sums[S[r].texel], W->more != NULL ? W->more + S[r].texel * A->more_k : NULL, &S[r], h[r],
+               missed);
+}
+
+/* After each of its tasks, the calling thread (worker 0) takes the GIL back for a moment:
+ * Python's signal handlers run (a Ctrl-C stops the bake within a task's time) and progress
+ * hears the rows done, every progress_rows of them. A nonzero return stops the tasks. */
+static int between_tasks(trace_args *A, int64_t rows)
+{
+    const int64_t done = (int64_t)atomic_fetch_add(&A->rows_done, rows) + rows;
+    PyEval_RestoreThread(A->thread);
+    int failed = PyErr_CheckSignals() != 0;
+    if (!failed && A->progress != NULL && done - A->rows_reported >= A->progress_rows) {
+        A->rows_reported = done;
+        PyObject *r = PyObject_CallFunction(A->progress, "L", (long long)done);
+        failed = r == NULL;
+        Py_XDECREF(r);
+    }
+    A->thread = PyEval_SaveThread();
+    A->interrupted |= failed;
+    return failed;
 }
 
 /* One band of band_rows rows: its samples rasterised for every pass, then traced texel
@@ -372,12 +406,13 @@ static int trace_task(void *ctx, int64_t task, int worker)
     for (int64_t i = 0; i < band; i++)
         overlapping += W->interior[i] >= 2;
     memset(W->sums, 0, (size_t)band * sizeof(texel_sum));
+    if (W->more != NULL)
+        memset(W->more, 0, (size_t)(band * A->more_k) * sizeof(double));
     sample packet[8]; /* neighbouring samples, traced together */
     int n = 0, side[8] = {0};
     for (int64_t local = 0; local < band; local++) {
         const int64_t i = row0 * w + local;
         for (int64_t s = 0; s < A->passes; s++) {
-            const int64_t slot = s * A->hw + i;
             int32_t k = W->triangle[s * band + local];
             if (k < 0)
                 continue;
@@ -385,7 +420,8 @@ static int trace_task(void *ctx, int64_t task, int worker)
             W->sums[local].covered = true;
             sample *S = &packet[n];
             S->texel = local;
-            S->slot = slot;
+            S->index = i;
+            S->pass = s;
             const int64_t *c = A->low_tri + 3 * (int64_t)k;
             const float *bw = W->bary + 3 * (s * band + local);
             const float *f0 = A->frame + 10 * c[0], *f1 = A->frame + 10 * c[1], *f2 = A->frame + 10 * c[2];
@@ -416,20 +452,22 @@ static int trace_task(void *ctx, int64_t task, int worker)
                 memcpy(S->dir, A->face_normal + 3 * (int64_t)k, sizeof(S->dir));
             }
             if (A->cage != NULL) {
-                finish(A, &W->sums[local], S, cage_ray(A, c, bw, S), &missed);
+                finish(A, &W->sums[local], W->more != NULL ? W->more + local * A->more_k : NULL, S,
+                       cage_ray(A, c, bw, S), &missed);
                 traced++;
             } else if (++n == 8) {
-                flush(A, W->sums, packet, n, side, &missed, &traced);
+                flush(A, W, packet, n, side, &missed, &traced);
                 n = 0;
             }
         }
     }
     if (n > 0)
-        flush(A, W->sums, packet, n, side, &missed, &traced);
+        flush(A, W, packet, n, side, &missed, &traced);
     /* the band's texels: averaged and normalised as the maps hold them */
     for (int64_t local = 0; local < band; local++) {
         const int64_t i = row0 * w + local;
         const texel_sum *T = &W->sums[local];
+        const double *more = W->more != NULL ? W->more + local * A->more_k : NULL;
         float *px = A->image + i * A->channels;
         A->hits[i] = T->hits;
         A->covered[i] = T->covered;
@@ -444,14 +482,18 @@ static int trace_task(void *ctx, int64_t task, int worker)
         if (A->thick_at >= 0)
             px[A->thick_at] = T->hits > 0 ? (float)(T->thick / T->hits) : 0.0f;
         if (A->bent_at >= 0)
-            put_unit(px + A->bent_at, T->bent, T->hits);
+            put_unit(px + A->bent_at, more, T->hits);
         for (int64_t j = 0; A->attr != NULL && j < A->attr_k; j++)
-            px[A->attr_at + j] = T->hits > 0 ? (float)(T->attr[j] / T->hits) : 0.0f;
+            px[A->attr_at + j] = T->hits > 0 ? (float)(more[(A->bent_at >= 0 ? 3 : 0) + j] / T->hits) : 0.0f;
     }
     A->counts[4 * task] = samples;
     A->counts[4 * task + 1] = missed;
     A->counts[4 * task + 2] = overlapping;
     A->counts[4 * task + 3] = traced;
+    trace_args *shared = (trace_args *)ctx; /* the progress fields */
+    if (worker == 0)
+        return between_tasks(shared, row1 - row0);
+    atomic_fetch_add(&shared->rows_done, row1 - row0);
     return 0;
 }
 
@@ -460,7 +502,7 @@ static int trace_task(void *ctx, int64_t task, int worker)
  *            channels=(normal, object, height, ao), hits, covered, high_positions=None,
  *            ao_dirs=None, ao_distance=0, ao_lift=0, ao_seed=0, threads=0, directions=None,
  *            attributes=None, attributes_at=-1, thickness_at=-1, thickness_distance=0, bent_at=-1,
- *            ao_scene=None)
+ *            ao_scene=None, progress=None, progress_rows=1)
  *     -> (samples, missed, overlapping, rays)
  *   in: frame (nv, 10) f32; low_triangles (m, 3) i64; face_normals (m, 3) f32; uv (nv, 2)
  *       f64 (v up); offsets (s, 2) f64, the sub-texel samples (x, y); high_normals (nh, 3)
@@ -475,7 +517,10 @@ static int trace_task(void *ctx, int64_t task, int worker)
  *       attributes_at .. + k; thickness_at, bent_at: the thickness and the tangent-space bent
  *       normal's channels (they use the occlusion inputs: its rays, seed and, for the bent
  *       normal, its distance; thickness_distance the thickness rays' length); ao_scene: the
- *       ray scene occlusion and bent-normal rays see (default: scene)
+ *       ray scene occlusion and bent-normal rays see (default: scene); progress: called as
+ *       progress(rows_done) each time progress_rows more rows of [r0, r1) are done (in any
+ *       order); an exception it raises, or one a signal handler raises (checked after each of
+ *       the calling thread's tasks), stops the tasks and is raised
  *   out (the rows' texels): image (H, W, c) f32, the average of each map ((0, 0, 1), 0
  *       and 1 where nothing hit); hits (H, W) i32; covered (H, W) bool
  *   returns the samples inside a chart, those of them that missed, the texels whose first
@@ -486,24 +531,34 @@ static PyObject *py_bake_trace(PyObject *self, PyObject *args, PyObject *kwargs)
                              "high_normals", "high_triangles", "rows", "front", "back", "green", "cage",
                              "image", "channels", "hits", "covered", "high_positions", "ao_dirs",
                              "ao_distance", "ao_lift", "ao_seed", "threads", "directions", "attributes", "attributes_at",
-                             "thickness_at", "thickness_distance", "bent_at", "ao_scene", NULL};
+                             "thickness_at", "thickness_distance", "bent_at", "ao_scene", "progress",
+                             "progress_rows", NULL};
     PyObject *o_scene, *o_frame, *o_lt, *o_fn, *o_uv, *o_off, *o_hn, *o_ht, *o_cage = Py_None;
     PyObject *o_img = NULL, *o_hits = NULL, *o_cov = NULL, *o_hp = Py_None, *o_dirs = Py_None, *o_proj = Py_None, *o_attr = Py_None, *o_ao_scene = Py_None;
+    PyObject *o_progress = Py_None;
+    long long progress_rows = 1;
     float front = 0, back = 0, green = 1, ao_distance = 0, ao_lift = 0;
     unsigned long long ao_seed = 0;
     int threads = 0;
     long long r0 = 0, r1 = -1, at_n = -1, at_o = -1, at_h = -1, at_a = -1, at_x = -1, at_t = -1, at_b = -1;
     float thick_distance = 0;
-    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OOOOOOOO|$(LL)fffOO(LLLL)OOOOffKiOOLLfLO", kwlist, &o_scene,
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OOOOOOOO|$(LL)fffOO(LLLL)OOOOffKiOOLLfLOOL", kwlist, &o_scene,
                                      &o_frame, &o_lt, &o_fn, &o_uv, &o_off, &o_hn, &o_ht, &r0, &r1, &front,
                                      &back, &green, &o_cage, &o_img, &at_n, &at_o, &at_h, &at_a, &o_hits,
                                      &o_cov, &o_hp, &o_dirs, &ao_distance, &ao_lift, &ao_seed, &threads, &o_proj, &o_attr, &at_x, &at_t,
-                                     &thick_distance, &at_b, &o_ao_scene))
+                                     &thick_distance, &at_b, &o_ao_scene, &o_progress, &progress_rows))
         return NULL;
     PyObject *req[] = {o_img, o_hits, o_cov};
     if (!bk_required(req, (const char *const[]){"image", "hits", "covered"}, 3, "bake_trace"))
         return NULL;
+    if (o_progress != Py_None && !PyCallable_Check(o_progress)) {
+        PyErr_SetString(PyExc_TypeError, "bake_trace: progress must be callable or None");
+        return NULL;
+    }
     trace_args A = {0};
+    A.progress = o_progress != Py_None ? o_progress : NULL;
+    A.progress_rows = progress_rows > 1 ? progress_rows : 1;
+    atomic_init(&A.rows_done, 0);
     if ((A.scene = bk_scene_from(o_scene)) == NULL)
         return NULL;
     A.ao_scene = A.scene;
@@ -558,7 +613,6 @@ static PyObject *py_bake_trace(PyObject *self, PyObject *args, PyObject *kwargs)
             failed = 1;
         }
     }
-    const int64_t hw = failed ? 0 : (int64_t)si[0] * si[1];
     if (!failed && r1 < 0)
         r1 = si[0];
     if (!failed && (r0 < 0 || r0 > r1 || r1 > si[0])) {
@@ -581,7 +635,6 @@ static PyObject *py_bake_trace(PyObject *self, PyObject *args, PyObject *kwargs)
     }
     const int64_t nv = sf[0], m = sl[0], nh = sh[0], h = si[0], w = si[1];
     A.passes = so[0];
-    A.hw = hw;
     A.width = w;
     A.row_begin = r0;
     A.row_end = r1;
@@ -600,6 +653,7 @@ static PyObject *py_bake_trace(PyObject *self, PyObject *args, PyObject *kwargs)
     A.thick_at = at_t;
     A.bent_at = at_b;
     A.thick_distance = thick_distance;
+    A.more_k = (at_b != -1 ? 3 : 0) + A.attr_k;
     A.ao_distance = ao_distance;
     A.ao_lift = ao_lift;
     A.ao_seed = ao_seed;
@@ -619,7 +673,7 @@ static PyObject *py_bake_trace(PyObject *self, PyObject *args, PyObject *kwargs)
         oy_lo = fmin(oy_lo, A.offsets[2 * s + 1]);
         oy_hi = fmax(oy_hi, A.offsets[2 * s + 1]);
     }
-    Py_BEGIN_ALLOW_THREADS
+    A.thread = PyEval_SaveThread();
     raster_tri *T = malloc((size_t)(m > 0 ? m : 1) * sizeof(raster_tri));
     A.counts = calloc((size_t)(n_tasks > 0 ? n_tasks : 1) * 4, sizeof(int64_t));
     A.scratch = calloc((size_t)workers, sizeof(trace_scratch));
@@ -632,7 +686,9 @@ static PyObject *py_bake_trace(PyObject *self, PyObject *args, PyObject *kwargs)
         W->bary = malloc(passes * band * 3 * sizeof(float));
         W->interior = malloc(band * sizeof(int32_t));
         W->sums = malloc(band * sizeof(texel_sum));
-        if (W->triangle == NULL || W->bary == NULL || W->interior == NULL || W->sums == NULL)
+        W->more = A.more_k > 0 ? malloc(band * (size_t)A.more_k * sizeof(double)) : NULL;
+        if (W->triangle == NULL || W->bary == NULL || W->interior == NULL || W->sums == NULL ||
+            (A.more_k > 0 && W->more == NULL))
             rc = BK_NO_MEMORY;
     }
     if (rc == 0)
@@ -663,11 +719,16 @@ static PyObject *py_bake_trace(PyObject *self, PyObject *args, PyObject *kwargs)
         free(A.scratch[k].bary);
         free(A.scratch[k].interior);
         free(A.scratch[k].sums);
+        free(A.scratch[k].more);
     }
     free(A.scratch);
     free(A.counts);
     free(T);
-    Py_END_ALLOW_THREADS
+    PyEval_RestoreThread(A.thread);
+    if (A.interrupted) {
+        bk_release(&a);
+        return NULL;
+    }
     if (bk_status(&a, rc, PyExc_IndexError, "bake_trace: index out of range") != 0)
         return NULL;
     return Py_BuildValue("LLLL", (long long)samples, (long long)missed, (long long)overlapping,
@@ -679,5 +740,6 @@ PyMethodDef bk_bake_methods[] = {
      "bake_trace(scene, frame, low_triangles, face_normals, uv, offsets, high_normals, high_triangles, "
      "*, rows, front, back, green, cage=None, image, channels, hits, covered, high_positions=None, "
      "ao_dirs=None, ao_distance=0, ao_lift=0, ao_seed=0, threads=0, directions=None, attributes=None, attributes_at=-1, thickness_at=-1, "
-     "thickness_distance=0, bent_at=-1, ao_scene=None) -> (samples, missed, overlapping, rays)"},
+     "thickness_distance=0, bent_at=-1, ao_scene=None, progress=None, progress_rows=1) "
+     "-> (samples, missed, overlapping, rays)"},
     {NULL, NULL, 0, NULL}};
