@@ -19,6 +19,9 @@
  */
 #include "mikktspace.h"
 #include <math.h>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 /* cosf(180 degrees) as the reference computes its default threshold: -1.0f */
 #define THRESHOLD_COS (-1.0f)
@@ -39,6 +42,42 @@ static inline void project_normalize(float vx, float vy, float vz, float nx, flo
     o[0] = inv * x;
     o[1] = inv * y;
     o[2] = inv * z;
+}
+
+/* The four projections of one member, of vOs, vOt and its two edges at v, onto the
+ * plane of n: lane k of (x, y, z) in, out[3 k .. 3 k + 2] out. Every lane runs the
+ * float operations of project_normalize in its order (SSE arithmetic, sqrt and
+ * division included, rounds each lane as the scalar instruction does), so the bits
+ * are the same; the four sqrt and division latencies overlap. */
+static inline void project_normalize4(const float *x, const float *y, const float *z, float nx,
+                                      float ny, float nz, float *out)
+{
+#if defined(__SSE2__)
+    const __m128 NX = _mm_set1_ps(nx), NY = _mm_set1_ps(ny), NZ = _mm_set1_ps(nz);
+    const __m128 X = _mm_loadu_ps(x), Y = _mm_loadu_ps(y), Z = _mm_loadu_ps(z);
+    __m128 d = _mm_add_ps(_mm_add_ps(_mm_mul_ps(NX, X), _mm_mul_ps(NY, Y)), _mm_mul_ps(NZ, Z));
+    __m128 px = _mm_sub_ps(X, _mm_mul_ps(d, NX));
+    __m128 py = _mm_sub_ps(Y, _mm_mul_ps(d, NY));
+    __m128 pz = _mm_sub_ps(Z, _mm_mul_ps(d, NZ));
+    __m128 length = _mm_sqrt_ps(_mm_add_ps(_mm_add_ps(_mm_mul_ps(px, px), _mm_mul_ps(py, py)),
+                                           _mm_mul_ps(pz, pz)));
+    const __m128 one = _mm_set1_ps(1.0f);
+    __m128 nonzero = _mm_cmpneq_ps(length, _mm_setzero_ps());
+    __m128 inv = _mm_div_ps(one, length); /* inf where length is 0: replaced by 1 */
+    inv = _mm_or_ps(_mm_and_ps(nonzero, inv), _mm_andnot_ps(nonzero, one));
+    float ox[4], oy[4], oz[4];
+    _mm_storeu_ps(ox, _mm_mul_ps(inv, px));
+    _mm_storeu_ps(oy, _mm_mul_ps(inv, py));
+    _mm_storeu_ps(oz, _mm_mul_ps(inv, pz));
+    for (int k = 0; k < 4; k++) {
+        out[3 * k] = ox[k];
+        out[3 * k + 1] = oy[k];
+        out[3 * k + 2] = oz[k];
+    }
+#else
+    for (int k = 0; k < 4; k++)
+        project_normalize(x[k], y[k], z[k], nx, ny, nz, out + 3 * k);
+#endif
 }
 
 /* NormalizeSafe */
@@ -115,22 +154,25 @@ static int eval_range(const tspace_args *A, int64_t kmax, int64_t g0, int64_t g1
         float nx = N[3 * v], ny = N[3 * v + 1], nz = N[3 * v + 2];
         for (int64_t j = 0; j < k; j++) {
             int64_t f = mem[j];
-            project_normalize(A->vOs[3 * f], A->vOs[3 * f + 1], A->vOs[3 * f + 2], nx, ny, nz,
-                              S + 3 * j);
-            project_normalize(A->vOt[3 * f], A->vOt[3 * f + 1], A->vOt[3 * f + 2], nx, ny, nz,
-                              T + 3 * j);
             healthy[j] = !A->with_any[f];
             weight[j] = 0.0f;
+            int c = corner_of(tw, f, v);
+            int64_t i0 = tw[3 * f + (c + 2) % 3];
+            int64_t i2 = tw[3 * f + (c + 1) % 3];
+            /* lanes: vOs, vOt, the edge to the previous corner, the edge to the next */
+            const float *os = A->vOs + 3 * f, *ot = A->vOt + 3 * f;
+            const float *pv = P + 3 * v, *p0 = P + 3 * i0, *p2 = P + 3 * i2;
+            float x[4] = {os[0], ot[0], p0[0] - pv[0], p2[0] - pv[0]};
+            float y[4] = {os[1], ot[1], p0[1] - pv[1], p2[1] - pv[1]};
+            float z[4] = {os[2], ot[2], p0[2] - pv[2], p2[2] - pv[2]};
+            float o[12];
+            project_normalize4(x, y, z, nx, ny, nz, o);
+            for (int d = 0; d < 3; d++) {
+                S[3 * j + d] = o[d];
+                T[3 * j + d] = o[3 + d];
+            }
             if (healthy[j]) {
-                int c = corner_of(tw, f, v);
-                int64_t i0 = tw[3 * f + (c + 2) % 3];
-                int64_t i2 = tw[3 * f + (c + 1) % 3];
-                float a[3], b[3];
-                project_normalize(P[3 * i0] - P[3 * v], P[3 * i0 + 1] - P[3 * v + 1],
-                                  P[3 * i0 + 2] - P[3 * v + 2], nx, ny, nz, a);
-                project_normalize(P[3 * i2] - P[3 * v], P[3 * i2 + 1] - P[3 * v + 1],
-                                  P[3 * i2 + 2] - P[3 * v + 2], nx, ny, nz, b);
-                float cs = dot3(a, b);
+                float cs = dot3(o + 6, o + 9);
                 if (cs > 1.0f)
                     cs = 1.0f;
                 else if (cs < -1.0f)
