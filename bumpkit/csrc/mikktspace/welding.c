@@ -18,6 +18,9 @@
  * All compares are float compares on the float32 attributes.
  */
 #include "mikktspace.h"
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #define CELLS 2048
 #define N_CHUNKS 16 /* fixed chunking: the result never depends on thread count */
@@ -69,35 +72,37 @@ static inline int64_t vertex_hash(const weld_ctx *c, int64_t v)
 }
 
 /* Leaf of MergeVertsFast: each corner takes the name of the first equal corner
- * before it in the leaf's order. All-equal leaves are one pass, small mixed ones
- * the reference's O(k^2) scan, big mixed ones are grouped by hash first.
- * Returns 0, or -1 when scratch memory could not be allocated. */
-static int merge_leaf(const weld_ctx *c, const int64_t *ti, int64_t lo, int64_t hi)
+ * before it in the leaf's order. The leaf holds cell slots ti[lo..hi]; slot e is
+ * vertex vert[e] and corner name[e], which becomes that corner's name (in place: a
+ * class's first corner keeps its own id, so the later ones read it from there).
+ * All-equal leaves are one pass, small mixed ones the reference's O(k^2) scan, big
+ * mixed ones are grouped by hash first. Returns 0, or -1 when scratch memory could
+ * not be allocated. */
+static int merge_leaf(const weld_ctx *c, const int64_t *vert, int64_t *name, const int64_t *ti,
+                      int64_t lo, int64_t hi)
 {
-    const int64_t *flat = c->flat;
-    int64_t *wid = c->wid;
-    int64_t first = flat[ti[lo]];
+    int64_t first = vert[ti[lo]];
     bool uniform = true;
     for (int64_t l = lo + 1; l <= hi; l++) {
-        if (!same_vertex(c, first, flat[ti[l]])) {
+        if (!same_vertex(c, first, vert[ti[l]])) {
             uniform = false;
             break;
         }
     }
     if (uniform) {
-        int64_t name = wid[ti[lo]];
+        int64_t head = name[ti[lo]];
         for (int64_t l = lo + 1; l <= hi; l++)
-            wid[ti[l]] = name;
+            name[ti[l]] = head;
         return 0;
     }
     int64_t k = hi - lo + 1;
     if (k <= 64) {
         for (int64_t l = lo; l <= hi; l++) {
-            int64_t i = ti[l];
+            int64_t e = ti[l];
             for (int64_t l2 = lo; l2 < l; l2++) {
-                int64_t i2 = ti[l2];
-                if (same_vertex(c, flat[wid[i]], flat[wid[i2]])) {
-                    wid[i] = wid[i2];
+                int64_t e2 = ti[l2];
+                if (same_vertex(c, vert[e], vert[e2])) {
+                    name[e] = name[e2];
                     break;
                 }
             }
@@ -109,7 +114,7 @@ static int merge_leaf(const weld_ctx *c, const int64_t *ti, int64_t lo, int64_t 
         return -1;
     int64_t *h = mem, *pos = mem + k, *dummy = mem + 2 * k, *heads = mem + 3 * k;
     for (int64_t j = 0; j < k; j++) {
-        h[j] = vertex_hash(c, flat[ti[lo + j]]);
+        h[j] = vertex_hash(c, vert[ti[lo + j]]);
         pos[j] = j;
         dummy[j] = 0;
     }
@@ -124,17 +129,17 @@ static int merge_leaf(const weld_ctx *c, const int64_t *ti, int64_t lo, int64_t 
             b++;
         int64_t n_heads = 0;
         for (int64_t j = a; j < b; j++) { /* ascending leaf position within the run */
-            int64_t i = ti[lo + pos[j]];
+            int64_t e = ti[lo + pos[j]];
             bool found = false;
             for (int64_t q = 0; q < n_heads; q++) {
-                if (same_vertex(c, flat[i], flat[heads[q]])) {
-                    wid[i] = wid[heads[q]];
+                if (same_vertex(c, vert[e], vert[heads[q]])) {
+                    name[e] = name[heads[q]];
                     found = true;
                     break;
                 }
             }
             if (!found)
-                heads[n_heads++] = i;
+                heads[n_heads++] = e;
         }
         a = b;
     }
@@ -142,11 +147,49 @@ static int merge_leaf(const weld_ctx *c, const int64_t *ti, int64_t lo, int64_t 
     return 0;
 }
 
+/* Bounding box of (tx, ty, tz)[lo..hi] into lo3, hi3. Over finite floats min and
+ * max do not depend on the order they are taken in (but for the sign of a zero,
+ * which changes no later sum or comparison), so four lanes run side by side. */
+static void range_bbox(const float *tx, const float *ty, const float *tz, int64_t lo, int64_t hi,
+                       float *lo3, float *hi3)
+{
+    const float *t[3] = {tx, ty, tz};
+    for (int d = 0; d < 3; d++) {
+        const float *x = t[d];
+        float x0 = x[lo], x1 = x0;
+        int64_t l = lo + 1;
+#if defined(__SSE2__)
+        if (hi - l + 1 >= 8) {
+            __m128 m0 = _mm_loadu_ps(x + l), m1 = m0;
+            for (l += 4; l + 3 <= hi; l += 4) {
+                __m128 v = _mm_loadu_ps(x + l);
+                m0 = _mm_min_ps(m0, v);
+                m1 = _mm_max_ps(m1, v);
+            }
+            float a0[4], a1[4];
+            _mm_storeu_ps(a0, m0);
+            _mm_storeu_ps(a1, m1);
+            for (int k = 0; k < 4; k++) {
+                x0 = a0[k] < x0 ? a0[k] : x0;
+                x1 = a1[k] > x1 ? a1[k] : x1;
+            }
+        }
+#endif
+        for (; l <= hi; l++) {
+            float v = x[l];
+            x0 = v < x0 ? v : x0;
+            x1 = v > x1 ? v : x1;
+        }
+        lo3[d] = x0;
+        hi3[d] = x1;
+    }
+}
+
 /* MergeVertsFast on one cell (coordinates tx, ty, tz, corner ids ti), with an
  * explicit stack of (lo, hi) pairs (count + 2 rows) instead of recursion; the
  * sub-ranges are independent, so their order does not change the result. */
-static int merge_cell(const weld_ctx *c, float *tx, float *ty, float *tz, int64_t *ti,
-                      int64_t count, int64_t *stack)
+static int merge_cell(const weld_ctx *c, const int64_t *vert, int64_t *name, float *tx,
+                      float *ty, float *tz, int64_t *ti, int64_t count, int64_t *stack)
 {
     stack[0] = 0;
     stack[1] = count - 1;
@@ -154,18 +197,9 @@ static int merge_cell(const weld_ctx *c, float *tx, float *ty, float *tz, int64_
     while (sp > 0) {
         sp--;
         int64_t lo = stack[2 * sp], hi = stack[2 * sp + 1];
-        float x0 = tx[lo], x1 = x0, y0 = ty[lo], y1 = y0, z0 = tz[lo], z1 = z0;
-        for (int64_t l = lo + 1; l <= hi; l++) {
-            float v = tx[l];
-            x0 = v < x0 ? v : x0;
-            x1 = v > x1 ? v : x1;
-            v = ty[l];
-            y0 = v < y0 ? v : y0;
-            y1 = v > y1 ? v : y1;
-            v = tz[l];
-            z0 = v < z0 ? v : z0;
-            z1 = v > z1 ? v : z1;
-        }
+        float b0[3], b1[3];
+        range_bbox(tx, ty, tz, lo, hi, b0, b1);
+        const float x0 = b0[0], y0 = b0[1], z0 = b0[2], x1 = b1[0], y1 = b1[1], z1 = b1[2];
         float dx = x1 - x0, dy = y1 - y0, dz = z1 - z0;
         const float *ch;
         float cmin, cmax;
@@ -178,7 +212,7 @@ static int merge_cell(const weld_ctx *c, float *tx, float *ty, float *tz, int64_
         }
         float sep = 0.5f * (cmax + cmin);
         if (sep >= cmax || sep <= cmin) {
-            if (merge_leaf(c, ti, lo, hi) != 0)
+            if (merge_leaf(c, vert, name, ti, lo, hi) != 0)
                 return -1;
             continue;
         }
@@ -275,7 +309,7 @@ typedef struct {
     int axis;
     float fmin, fmax;
     int32_t *cell, *vcell;
-    int64_t *counts, *offset, *start, *table;
+    int64_t *counts, *offset, *start, *table, *tvert;
     cell_scratch scratch[BK_MAX_WORKERS]; /* one per worker */
 } weld_pass;
 
@@ -353,17 +387,39 @@ static int count_task(void *ctx, int64_t ck, int worker)
     return 0;
 }
 
-/* chunk ck's corners into their cells, from the chunk's own offsets */
+/* chunk ck's corners into their cells, from the chunk's own offsets: slot j of the
+ * table gets the corner (table) and its vertex (tvert), the corner its slot (wid,
+ * until name_task) */
 static int fill_task(void *ctx, int64_t ck, int worker)
 {
     (void)worker;
     weld_pass *W = (weld_pass *)ctx;
     int64_t *fill = W->offset + ck * CELLS;
     const int32_t *cell = W->cell;
-    int64_t *table = W->table;
+    const int64_t *flat = W->c->flat;
+    int64_t *table = W->table, *tvert = W->tvert, *wid = W->c->wid;
+    const int64_t i0 = chunk_begin(W->nc, ck), i1 = chunk_begin(W->nc, ck + 1);
+    for (int64_t i = i0; i < i1; i++) {
+        int64_t j = fill[cell[i]]++;
+        table[j] = i;
+        tvert[j] = flat[i];
+        wid[i] = j;
+    }
+    return 0;
+}
+
+/* chunk ck's corners: from their slot to the name merge_leaf left in it. Read in
+ * corner order, each cell's slots come in ascending order, so these reads stream
+ * where merge_leaf writing into wid directly would scatter over all of it. */
+static int name_task(void *ctx, int64_t ck, int worker)
+{
+    (void)worker;
+    weld_pass *W = (weld_pass *)ctx;
+    const int64_t *table = W->table;
+    int64_t *wid = W->c->wid;
     const int64_t i0 = chunk_begin(W->nc, ck), i1 = chunk_begin(W->nc, ck + 1);
     for (int64_t i = i0; i < i1; i++)
-        table[fill[cell[i]]++] = i;
+        wid[i] = table[wid[i]];
     return 0;
 }
 
@@ -373,8 +429,7 @@ static int cell_task(void *ctx, int64_t t, int worker)
 {
     weld_pass *W = (weld_pass *)ctx;
     const float *P = W->c->P;
-    const int64_t *flat = W->c->flat;
-    const int64_t *start = W->start, *table = W->table;
+    const int64_t *start = W->start;
     cell_scratch *s = &W->scratch[worker];
     for (int64_t k = CELLS * t / CELL_TASKS; k < CELLS * (t + 1) / CELL_TASKS; k++) {
         int64_t count = start[k + 1] - start[k];
@@ -382,18 +437,17 @@ static int cell_task(void *ctx, int64_t t, int worker)
             continue;
         if (scratch_reserve(s, count) != 0)
             return -1;
-        const int64_t *corners = table + start[k];
+        const int64_t *vert = W->tvert + start[k];
         float *tx = s->tx, *ty = s->ty, *tz = s->tz;
         int64_t *ti = s->ti;
         for (int64_t e = 0; e < count; e++) {
-            int64_t i = corners[e];
-            int64_t p = flat[i];
+            int64_t p = vert[e];
             tx[e] = P[3 * p];
             ty[e] = P[3 * p + 1];
             tz[e] = P[3 * p + 2];
-            ti[e] = i;
+            ti[e] = e;
         }
-        if (merge_cell(W->c, tx, ty, tz, ti, count, s->stack) != 0)
+        if (merge_cell(W->c, vert, W->table + start[k], tx, ty, tz, ti, count, s->stack) != 0)
             return -1;
     }
     return 0;
@@ -404,12 +458,12 @@ static int cell_task(void *ctx, int64_t t, int worker)
 static int weld(const weld_ctx *c, int64_t nv, int64_t nc)
 {
     const int64_t *flat = c->flat;
-    for (int64_t i = 0; i < nc; i++)
-        c->wid[i] = i;
     if (nc < 2) {
-        for (int64_t i = 0; i < nc; i++)
+        for (int64_t i = 0; i < nc; i++) {
             if ((uint64_t)flat[i] >= (uint64_t)nv)
                 return -2;
+            c->wid[i] = i;
+        }
         return 0;
     }
     weld_pass *W = (weld_pass *)calloc(1, sizeof(weld_pass));
@@ -453,7 +507,9 @@ static int weld(const weld_ctx *c, int64_t nv, int64_t nc)
     W->offset = (int64_t *)malloc((size_t)N_CHUNKS * CELLS * sizeof(int64_t));
     W->start = (int64_t *)malloc((size_t)(CELLS + 1) * sizeof(int64_t));
     W->table = (int64_t *)malloc((size_t)nc * sizeof(int64_t));
-    if (!W->cell || (per_vertex && !W->vcell) || !W->counts || !W->offset || !W->start || !W->table) {
+    W->tvert = (int64_t *)malloc((size_t)nc * sizeof(int64_t));
+    if (!W->cell || (per_vertex && !W->vcell) || !W->counts || !W->offset || !W->start || !W->table ||
+        !W->tvert) {
         rc = -1;
         goto done;
     }
@@ -474,9 +530,10 @@ static int weld(const weld_ctx *c, int64_t nv, int64_t nc)
             max_count = s - start[k];
     }
     bk_parallel_for(N_CHUNKS, chunk_workers, fill_task, W);
-    if (max_count < 2)
+    if (max_count >= 2 &&
+        (rc = bk_parallel_for(CELL_TASKS, parallel ? bk_workers(CELL_TASKS) : 1, cell_task, W)) != 0)
         goto done;
-    rc = bk_parallel_for(CELL_TASKS, parallel ? bk_workers(CELL_TASKS) : 1, cell_task, W);
+    bk_parallel_for(N_CHUNKS, chunk_workers, name_task, W);
 done:
     for (int w = 0; w < BK_MAX_WORKERS; w++)
         scratch_free(&W->scratch[w]);
@@ -486,6 +543,7 @@ done:
     free(W->offset);
     free(W->start);
     free(W->table);
+    free(W->tvert);
     free(W);
     return rc;
 }
