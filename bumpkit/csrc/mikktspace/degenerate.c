@@ -15,7 +15,7 @@ int mikk_copy_degenerate(const int64_t *tw, const int64_t *good, int64_t n_good,
                            const int64_t *degen, int64_t n_degen, int64_t n_ids,
                            float *tangent, float *bitangent, bool *orient, bool *reached)
 {
-    int64_t *first = (int64_t *)malloc((size_t)(n_ids > 0 ? n_ids : 1) * sizeof(int64_t));
+    int64_t *first = (int64_t *)mikk_alloc(n_ids, sizeof(int64_t), false);
     if (first == NULL)
         return -1;
     for (int64_t v = 0; v < n_ids; v++)

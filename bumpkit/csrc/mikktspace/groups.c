@@ -34,7 +34,7 @@ int mikk_build_groups(const int64_t *tw, const int64_t *nb, const int64_t *good,
                         int64_t *members, int64_t *n_groups, int64_t *n_members)
 {
     int64_t cap = 3 * g;
-    int64_t *stack = (int64_t *)malloc((size_t)(2 * cap + 2) * sizeof(int64_t));
+    int64_t *stack = (int64_t *)mikk_alloc(2 * cap + 2, sizeof(int64_t), false);
     if (stack == NULL)
         return -1;
     int64_t ng = 0, off = 0;

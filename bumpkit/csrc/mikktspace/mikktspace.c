@@ -50,15 +50,6 @@ static void mark_stage(const mikk_io *io, int k, double *last)
     *last = t;
 }
 
-/* The intermediates are allocated as numpy allocates arrays (bk_hint_huge). */
-static void *alloc_items(int64_t count, size_t size, bool zero)
-{
-    size_t n = count > 0 ? (size_t)count : 1;
-    void *p = zero ? calloc(n, size) : malloc(n * size);
-    bk_hint_huge(p, n * size);
-    return p;
-}
-
 static void fill_i64(int64_t *a, int64_t count, int64_t value)
 {
     for (int64_t i = 0; i < count; i++)
@@ -69,13 +60,13 @@ static int run_stages(const mikk_io *io)
 {
     const int64_t n = io->n, m = io->m, c = 3 * m;
     int rc = BK_NO_MEMORY;
-    int64_t *wc = alloc_items(c, sizeof(int64_t), false);
-    bool *with_any = alloc_items(m, sizeof(bool), false);
-    bool *orient_t = alloc_items(m, sizeof(bool), true);
-    float *vOs = alloc_items(c, sizeof(float), true);
-    float *vOt = alloc_items(c, sizeof(float), true);
-    int64_t *good = alloc_items(m, sizeof(int64_t), false);
-    int64_t *degen = alloc_items(m, sizeof(int64_t), false);
+    int64_t *wc = mikk_alloc(c, sizeof(int64_t), false);
+    bool *with_any = mikk_alloc(m, sizeof(bool), false);
+    bool *orient_t = mikk_alloc(m, sizeof(bool), true);
+    float *vOs = mikk_alloc(c, sizeof(float), true);
+    float *vOt = mikk_alloc(c, sizeof(float), true);
+    int64_t *good = mikk_alloc(m, sizeof(int64_t), false);
+    int64_t *degen = mikk_alloc(m, sizeof(int64_t), false);
     double last = io->seconds != NULL ? now_seconds() : 0.0;
     if (io->seconds != NULL)
         for (int k = 0; k < 6; k++)
@@ -108,7 +99,7 @@ static int run_stages(const mikk_io *io)
 
     /* 3. neighbours across welded edges */
     rc = BK_NO_MEMORY;
-    if ((nb = alloc_items(c, sizeof(int64_t), false)) == NULL)
+    if ((nb = mikk_alloc(c, sizeof(int64_t), false)) == NULL)
         goto done;
     fill_i64(nb, c, -1);
     if (g > 0 && (rc = mikk_build_neighbors(io->tw, wc, good, g, n, nb)) != 0)
@@ -117,11 +108,11 @@ static int run_stages(const mikk_io *io)
 
     /* 4. vertex groups (capacity 3 g; the unwritten tails are never touched) */
     rc = BK_NO_MEMORY;
-    corner_group = alloc_items(c, sizeof(int64_t), false);
-    group_vertex = alloc_items(3 * g, sizeof(int64_t), false);
-    group_orient = alloc_items(3 * g, sizeof(bool), false);
-    group_start = alloc_items(3 * g + 1, sizeof(int64_t), false);
-    members = alloc_items(3 * g, sizeof(int64_t), false);
+    corner_group = mikk_alloc(c, sizeof(int64_t), false);
+    group_vertex = mikk_alloc(3 * g, sizeof(int64_t), false);
+    group_orient = mikk_alloc(3 * g, sizeof(bool), false);
+    group_start = mikk_alloc(3 * g + 1, sizeof(int64_t), false);
+    members = mikk_alloc(3 * g, sizeof(int64_t), false);
     if (!corner_group || !group_vertex || !group_orient || !group_start || !members)
         goto done;
     fill_i64(corner_group, c, -1);
@@ -202,6 +193,11 @@ static PyObject *py_mikktspace(PyObject *self, PyObject *args, PyObject *kwargs)
         goto fail;
     io.m = s[0];
     const Py_ssize_t n = io.n, m = io.m;
+    if (m > MIKK_MAX_TRIANGLES || n > MIKK_MAX_VERTICES) {
+        PyErr_Format(PyExc_ValueError, "mikktspace: %zd triangles and %zd vertices: at most 2^29 "
+                     "triangles and 2^31 vertices (the reference's int indices)", m, n);
+        goto fail;
+    }
     if (!(io.N = bk_array(&a, o_N, BK_F32, 0, "normals", 2, BK_SHAPE(n, 3), NULL)) ||
         !(io.UV = bk_array(&a, o_UV, BK_F32, 0, "uvs", 2, BK_SHAPE(n, 2), NULL)) ||
         !(io.tangent = bk_array(&a, o_t, BK_F32, 1, "tangent", 3, BK_SHAPE(m, 3, 3), NULL)) ||

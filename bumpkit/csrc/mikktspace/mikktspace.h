@@ -8,6 +8,23 @@
 
 #include "bk.h"
 
+/* The reference names corner k of triangle f by the int f << 2 | k: the port takes
+ * what it takes, and keeps corner and vertex ids below 2^32 where it packs them. */
+#define MIKK_MAX_TRIANGLES ((int64_t)1 << 29)
+#define MIKK_MAX_VERTICES ((int64_t)1 << 31)
+
+/* count items of size bytes (at least one), zeroed or not, or NULL. Big buffers
+ * ask for transparent huge pages (bk_hint_huge): the stages' intermediates are
+ * tens of MB each on a million triangles, and first touching them in 4 KiB pages
+ * cost as much as the stages' own loops. Free with free(). */
+static inline void *mikk_alloc(int64_t count, size_t size, bool zero)
+{
+    size_t n = count > 0 ? (size_t)count : 1;
+    void *p = zero ? calloc(n, size) : malloc(n * size);
+    bk_hint_huge(p, n * size);
+    return p;
+}
+
 /* 1. welding.c (GenerateSharedVerticesIndexList): wid[c] = the corner that names
  * corner c's class of equal (position, normal, uv); flat[c] = vertex of corner c. */
 int mikk_weld(const float *P, const float *N, const float *UV, const int64_t *flat, int64_t *wid,

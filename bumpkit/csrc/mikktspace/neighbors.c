@@ -35,13 +35,46 @@ static const int next_slot[3] = {1, 2, 0};
 
 static int64_t *big_alloc(size_t n, bool zero)
 {
-    if (n == 0)
-        n = 1;
-    return (int64_t *)(zero ? calloc(n, sizeof(int64_t)) : malloc(n * sizeof(int64_t)));
+    return (int64_t *)mikk_alloc((int64_t)n, sizeof(int64_t), zero);
 }
 
 static inline int64_t min64(int64_t a, int64_t b) { return a < b ? a : b; }
 static inline int64_t max64(int64_t a, int64_t b) { return a > b ? a : b; }
+
+/* An edge entry is one uint64: its key (the higher welded name) above, its corner
+ * 3 f + k (the edge from corner k of triangle f) below; names and corners are
+ * below 2^32 (mikktspace.c refuses bigger meshes, as the reference's int indices
+ * do). Sorting entries sorts by (key, triangle), the order the reference's edge
+ * sort gives every run but its last. */
+static inline uint64_t entry(int64_t key, int64_t corner)
+{
+    return (uint64_t)key << 32 | (uint64_t)corner;
+}
+static inline int64_t entry_key(uint64_t e) { return (int64_t)(e >> 32); }
+static inline int64_t entry_corner(uint64_t e) { return (int64_t)(e & MASK32); }
+
+/* ascending order of a[0:n] (distinct values) */
+static int cmp_u64(const void *x, const void *y)
+{
+    uint64_t a = *(const uint64_t *)x, b = *(const uint64_t *)y;
+    return (a > b) - (a < b);
+}
+static void sort_entries(uint64_t *a, int64_t n)
+{
+    if (n > 32) {
+        qsort(a, (size_t)n, sizeof(uint64_t), cmp_u64);
+        return;
+    }
+    for (int64_t i = 1; i < n; i++) {
+        uint64_t x = a[i];
+        int64_t j = i - 1;
+        while (j >= 0 && a[j] > x) {
+            a[j + 1] = a[j];
+            j--;
+        }
+        a[j + 1] = x;
+    }
+}
 
 /* Runs of equal key up to this long are paired by the reference's forward scan;
  * longer ones (many triangles on one edge) from per-direction queues. */
@@ -50,19 +83,20 @@ static inline int64_t max64(int64_t a, int64_t b) { return a > b ? a : b; }
 /* The reference's pairing of one run r0..r1 of equal key: in order, an entry
  * whose slot is free pairs with the first later entry of the run whose edge runs
  * the other way (b -> a) and whose slot is also free. O(L^2) when no pair forms. */
-static void scan_run(const int64_t *tw, int64_t *nb, const int64_t *tri, const int64_t *slot,
-                     int64_t r0, int64_t r1)
+static void scan_run(const int64_t *tw, int64_t *nb, const uint64_t *ent, int64_t r0, int64_t r1)
 {
     for (int64_t i = r0; i < r1; i++) {
-        int64_t f = tri[i], k = slot[i];
-        if (nb[3 * f + k] != -1)
+        int64_t ci = entry_corner(ent[i]);
+        if (nb[ci] != -1)
             continue;
-        int64_t a = tw[3 * f + k], b = tw[3 * f + next_slot[k]];
+        int64_t f = ci / 3, k = ci - 3 * f;
+        int64_t a = tw[ci], b = tw[3 * f + next_slot[k]];
         for (int64_t j = i + 1; j < r1; j++) {
-            int64_t t = tri[j], kb = slot[j];
-            if (tw[3 * t + kb] == b && tw[3 * t + next_slot[kb]] == a && nb[3 * t + kb] == -1) {
-                nb[3 * f + k] = t;
-                nb[3 * t + kb] = f;
+            int64_t cj = entry_corner(ent[j]);
+            int64_t t = cj / 3, kb = cj - 3 * t;
+            if (tw[cj] == b && tw[3 * t + next_slot[kb]] == a && nb[cj] == -1) {
+                nb[ci] = t;
+                nb[cj] = f;
                 break;
             }
         }
@@ -75,8 +109,7 @@ static void scan_run(const int64_t *tw, int64_t *nb, const int64_t *tri, const i
  * or an earlier free entry of i's group), so i's partner is the first free entry
  * of the opposite group after i: a front pointer per group that only moves
  * forward finds it. Returns 0, or -1 when out of memory. */
-static int queue_run(const int64_t *tw, int64_t *nb, const int64_t *tri, const int64_t *slot,
-                     int64_t r0, int64_t r1)
+static int queue_run(const int64_t *tw, int64_t *nb, const uint64_t *ent, int64_t r0, int64_t r1)
 {
     const int64_t L = r1 - r0;
     int64_t *mem = big_alloc((size_t)(7 * L), false);
@@ -85,9 +118,9 @@ static int queue_run(const int64_t *tw, int64_t *nb, const int64_t *tri, const i
     int64_t *ea = mem, *eb = mem + L, *ep = mem + 2 * L; /* edge a, edge b, entry */
     int64_t *group = mem + 3 * L, *head = mem + 4 * L, *front = mem + 5 * L, *opp = mem + 6 * L;
     for (int64_t j = 0; j < L; j++) {
-        int64_t f = tri[r0 + j], k = slot[r0 + j];
-        ea[j] = tw[3 * f + k];
-        eb[j] = tw[3 * f + next_slot[k]];
+        int64_t c = entry_corner(ent[r0 + j]), f = c / 3;
+        ea[j] = tw[c];
+        eb[j] = tw[3 * f + next_slot[c - 3 * f]];
         ep[j] = r0 + j;
     }
     /* sorted by (a, b, entry): stable by b, then stable by a */
@@ -119,21 +152,21 @@ static int queue_run(const int64_t *tw, int64_t *nb, const int64_t *tri, const i
         opp[g] = lo < n_groups && ea[head[lo]] == a && eb[head[lo]] == b ? lo : -1;
     }
     for (int64_t i = r0; i < r1; i++) {
-        int64_t f = tri[i], k = slot[i];
+        int64_t ci = entry_corner(ent[i]);
         int64_t o = opp[group[i - r0]];
-        if (nb[3 * f + k] != -1 || o < 0)
+        if (nb[ci] != -1 || o < 0)
             continue;
         int64_t end = o + 1 < n_groups ? head[o + 1] : L;
         while (front[o] < end) {
             int64_t j = ep[front[o]];
-            if (j > i && nb[3 * tri[j] + slot[j]] == -1)
+            if (j > i && nb[entry_corner(ent[j])] == -1)
                 break;
             front[o]++;
         }
         if (front[o] < end) {
-            int64_t j = ep[front[o]], t = tri[j], kb = slot[j];
-            nb[3 * f + k] = t;
-            nb[3 * t + kb] = f;
+            int64_t cj = entry_corner(ent[ep[front[o]]]);
+            nb[ci] = cj / 3;
+            nb[cj] = ci / 3;
         }
     }
     free(mem);
@@ -143,16 +176,15 @@ static int queue_run(const int64_t *tw, int64_t *nb, const int64_t *tri, const i
 /* Pair entries s0..s1 in order; only consecutive entries of equal key can pair,
  * so each maximal run of equal key pairs on its own. Returns 0, or -1 when out of
  * memory. */
-static int pair_run(const int64_t *tw, int64_t *nb, const int64_t *tri, const int64_t *slot,
-                    const int64_t *key, int64_t s0, int64_t s1)
+static int pair_run(const int64_t *tw, int64_t *nb, const uint64_t *ent, int64_t s0, int64_t s1)
 {
     for (int64_t r0 = s0; r0 < s1;) {
         int64_t r1 = r0 + 1;
-        while (r1 < s1 && key[r1] == key[r0])
+        while (r1 < s1 && entry_key(ent[r1]) == entry_key(ent[r0]))
             r1++;
         if (r1 - r0 <= SCAN_RUN_MAX)
-            scan_run(tw, nb, tri, slot, r0, r1);
-        else if (queue_run(tw, nb, tri, slot, r0, r1) != 0)
+            scan_run(tw, nb, ent, r0, r1);
+        else if (queue_run(tw, nb, ent, r0, r1) != 0)
             return -1;
         r0 = r1;
     }
@@ -166,17 +198,16 @@ static int last_run_order(const int64_t *key, int64_t e, int64_t max_key, int64_
                           int64_t *count)
 {
     int64_t cap = 256;
-    int64_t *k = big_alloc((size_t)e, false);
-    int64_t *ids = big_alloc((size_t)e, false);
+    /* entry(key, id) of every entry: the keys the reference sorts, the ids along */
+    uint64_t *k = (uint64_t *)mikk_alloc(e, sizeof(uint64_t), false);
     /* (lo, hi, seed, may_hold): may_hold 0 when the range is known to hold no
      * entry of the last run */
     int64_t *stack = (int64_t *)malloc((size_t)(4 * cap) * sizeof(int64_t));
     int64_t *out = NULL;
-    if (k == NULL || ids == NULL || stack == NULL)
+    if (k == NULL || stack == NULL)
         goto fail;
-    memcpy(k, key, (size_t)e * sizeof(int64_t));
     for (int64_t i = 0; i < e; i++)
-        ids[i] = i;
+        k[i] = entry(key[i], i);
     stack[0] = 0;
     stack[1] = e - 1;
     stack[2] = SEED;
@@ -187,13 +218,13 @@ static int last_run_order(const int64_t *key, int64_t e, int64_t max_key, int64_
         int64_t lo = stack[4 * sp], hi = stack[4 * sp + 1];
         uint64_t seed = (uint64_t)stack[4 * sp + 2];
         bool may_hold = stack[4 * sp + 3] != 0;
-        int64_t n = hi - lo + 1, tmp;
+        int64_t n = hi - lo + 1;
+        uint64_t tmp;
         if (n < 2)
             continue;
         if (n == 2) {
-            if (k[lo] > k[hi]) {
+            if (entry_key(k[lo]) > entry_key(k[hi])) {
                 tmp = k[lo]; k[lo] = k[hi]; k[hi] = tmp;
-                tmp = ids[lo]; ids[lo] = ids[hi]; ids[hi] = tmp;
             }
             continue;
         }
@@ -202,7 +233,7 @@ static int last_run_order(const int64_t *key, int64_t e, int64_t max_key, int64_
          * <= pivot, so it is known to hold none; otherwise look */
         bool has = false;
         for (int64_t i = hi; may_hold && i >= lo; i--) { /* they gather on the right */
-            if (k[i] == max_key) {
+            if (entry_key(k[i]) == max_key) {
                 has = true;
                 break;
             }
@@ -213,16 +244,15 @@ static int last_run_order(const int64_t *key, int64_t e, int64_t max_key, int64_
         uint64_t t = seed & 31u;
         t = ((seed << t) | (seed >> (32u - t))) & MASK32;
         seed = (seed + t + 3u) & MASK32;
-        int64_t mid = k[lo + (int64_t)(seed % (uint64_t)n)];
+        int64_t mid = entry_key(k[lo + (int64_t)(seed % (uint64_t)n)]);
         int64_t il = lo, ir = hi;
         for (;;) {
-            while (k[il] < mid)
+            while (entry_key(k[il]) < mid)
                 il++;
-            while (k[ir] > mid)
+            while (entry_key(k[ir]) > mid)
                 ir--;
             if (il <= ir) {
                 tmp = k[il]; k[il] = k[ir]; k[ir] = tmp;
-                tmp = ids[il]; ids[il] = ids[ir]; ids[ir] = tmp;
                 il++;
                 ir--;
             }
@@ -258,16 +288,15 @@ static int last_run_order(const int64_t *key, int64_t e, int64_t max_key, int64_
     out = big_alloc((size_t)c, false);
     if (out == NULL)
         goto fail;
-    memcpy(out, ids + (e - c), (size_t)c * sizeof(int64_t));
+    for (int64_t i = 0; i < c; i++)
+        out[i] = entry_corner(k[e - c + i]);
     free(k);
-    free(ids);
     free(stack);
     *order = out;
     *count = c;
     return 0;
 fail:
     free(k);
-    free(ids);
     free(stack);
     return -1;
 }
@@ -275,7 +304,8 @@ fail:
 typedef struct {
     const int64_t *tw, *wc, *good;
     int64_t g, n_ids, max_key, n_chunks, e;
-    int64_t *key0, *counts, *start, *hi, *tri, *slot, *nb;
+    int64_t *key0, *counts, *start, *nb;
+    uint64_t *ent;
     int64_t cmax[CHUNKS];
     int64_t *last_order, last_count; /* last_run_task's result */
 } neighbor_pass;
@@ -326,7 +356,7 @@ static int fill_task(void *ctx, int64_t c, int worker)
     const int64_t *tw = F->tw, *good = F->good, *key0 = F->key0;
     const int64_t g = F->g, max_key = F->max_key;
     int64_t *fill = F->counts + c * F->n_ids;
-    int64_t *hi = F->hi, *tri = F->tri, *slot = F->slot;
+    uint64_t *ent = F->ent;
     for (int64_t r = g * c / CHUNKS; r < g * (c + 1) / CHUNKS; r++) {
         int64_t f = good[r];
         for (int s = 0; s < 3; s++) {
@@ -334,10 +364,7 @@ static int fill_task(void *ctx, int64_t c, int worker)
                 continue;
             int64_t a = tw[3 * f + s], b = tw[3 * f + next_slot[s]];
             int64_t lo = min64(a, b);
-            int64_t j = fill[lo]++;
-            hi[j] = max64(a, b);
-            tri[j] = f;
-            slot[j] = s;
+            ent[fill[lo]++] = entry(max64(a, b), 3 * f + s);
         }
     }
     return 0;
@@ -352,8 +379,8 @@ static int pair_task(void *ctx, int64_t c, int worker)
     const int64_t *start = F->start;
     for (int64_t lo = n_ids * c / n_chunks; lo < n_ids * (c + 1) / n_chunks; lo++) {
         int64_t s0 = start[lo], s1 = start[lo + 1];
-        if (bk_stable_sort3(F->hi, F->tri, F->slot, s0, s1) != 0 ||
-            pair_run(F->tw, F->nb, F->tri, F->slot, F->hi, s0, s1) != 0)
+        sort_entries(F->ent + s0, s1 - s0);
+        if (pair_run(F->tw, F->nb, F->ent, s0, s1) != 0)
             return -1;
     }
     return 0;
@@ -377,8 +404,8 @@ int mikk_build_neighbors(const int64_t *tw, const int64_t *wc, const int64_t *go
     int64_t *key0 = big_alloc((size_t)e, false);
     int64_t *counts = big_alloc((size_t)(CHUNKS * n_ids), true);
     int64_t *start = big_alloc((size_t)(n_ids + 1), false);
-    int64_t *hi = NULL, *tri = NULL, *slot = NULL, *order = NULL;
-    int64_t *ltri = NULL, *lslot = NULL, *lkey = NULL;
+    int64_t *order = NULL;
+    uint64_t *ent = NULL, *last = NULL;
     if (key0 == NULL || counts == NULL || start == NULL)
         goto done;
 
@@ -408,14 +435,9 @@ int mikk_build_neighbors(const int64_t *tw, const int64_t *wc, const int64_t *go
         start[v + 1] = acc;
     }
     int64_t total = start[n_ids];
-    hi = big_alloc((size_t)total, false);
-    tri = big_alloc((size_t)total, false);
-    slot = big_alloc((size_t)total, false);
-    if (hi == NULL || tri == NULL || slot == NULL)
+    if ((ent = (uint64_t *)mikk_alloc(total, sizeof(uint64_t), false)) == NULL)
         goto done;
-    F.hi = hi;
-    F.tri = tri;
-    F.slot = slot;
+    F.ent = ent;
     bk_parallel_for(CHUNKS, workers, fill_task, &F);
 
     /* sort and pair every bucket; each edge slot lives in exactly one bucket, so
@@ -434,41 +456,30 @@ int mikk_build_neighbors(const int64_t *tw, const int64_t *wc, const int64_t *go
 
     /* the last run, in the order the reference leaves it */
     int64_t c = F.last_count;
-    ltri = big_alloc((size_t)c, false);
-    lslot = big_alloc((size_t)c, false);
-    lkey = big_alloc((size_t)c, false);
-    if (ltri == NULL || lslot == NULL || lkey == NULL)
+    if ((last = (uint64_t *)mikk_alloc(c, sizeof(uint64_t), false)) == NULL)
         goto done;
     for (int64_t i = 0; i < c; i++) {
-        int64_t ent = order[i];
-        int64_t f = good[ent / 3];
-        int s = (int)(ent % 3);
-        ltri[i] = f;
-        lslot[i] = s;
-        lkey[i] = max64(wc[3 * f + s], wc[3 * f + next_slot[s]]);
+        int64_t r = order[i] / 3, s = order[i] - 3 * r, f = good[r];
+        last[i] = entry(max64(wc[3 * f + s], wc[3 * f + next_slot[s]]), 3 * f + s);
     }
     /* runs of equal (min, max) are sorted by triangle, except the very last one */
     int64_t s0 = 0;
     for (int64_t i = 1; i <= c; i++) {
-        if (i == c || lkey[i] != lkey[s0]) {
-            if (i < c && bk_stable_sort3(ltri, lslot, lkey, s0, i) != 0)
-                goto done;
+        if (i == c || entry_key(last[i]) != entry_key(last[s0])) {
+            if (i < c)
+                sort_entries(last + s0, i - s0);
             s0 = i;
         }
     }
-    if (pair_run(tw, nb, ltri, lslot, lkey, 0, c) != 0)
+    if (pair_run(tw, nb, last, 0, c) != 0)
         goto done;
     rc = 0;
 done:
     free(key0);
     free(counts);
     free(start);
-    free(hi);
-    free(tri);
-    free(slot);
+    free(ent);
     free(order);
-    free(ltri);
-    free(lslot);
-    free(lkey);
+    free(last);
     return rc;
 }

@@ -498,16 +498,16 @@ static int weld(const weld_ctx *c, int64_t nv, int64_t nc)
     W->fmin = vmin[axis];
     W->fmax = vmax[axis];
 
-    W->cell = (int32_t *)malloc((size_t)nc * sizeof(int32_t));
+    W->cell = (int32_t *)mikk_alloc(nc, sizeof(int32_t), false);
     /* per-vertex cells when there are fewer vertices than corners (indexed meshes) */
     const bool per_vertex = nv <= nc;
     if (per_vertex)
-        W->vcell = (int32_t *)malloc((size_t)(nv > 0 ? nv : 1) * sizeof(int32_t));
+        W->vcell = (int32_t *)mikk_alloc(nv, sizeof(int32_t), false);
     W->counts = (int64_t *)calloc((size_t)N_CHUNKS * CELLS, sizeof(int64_t));
     W->offset = (int64_t *)malloc((size_t)N_CHUNKS * CELLS * sizeof(int64_t));
     W->start = (int64_t *)malloc((size_t)(CELLS + 1) * sizeof(int64_t));
-    W->table = (int64_t *)malloc((size_t)nc * sizeof(int64_t));
-    W->tvert = (int64_t *)malloc((size_t)nc * sizeof(int64_t));
+    W->table = (int64_t *)mikk_alloc(nc, sizeof(int64_t), false);
+    W->tvert = (int64_t *)mikk_alloc(nc, sizeof(int64_t), false);
     if (!W->cell || (per_vertex && !W->vcell) || !W->counts || !W->offset || !W->start || !W->table ||
         !W->tvert) {
         rc = -1;
