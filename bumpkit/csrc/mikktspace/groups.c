@@ -25,7 +25,8 @@ static inline int corner_of(const int64_t *tw, int64_t t, int64_t vid)
     return 2;
 }
 
-/* corner_group arrives filled with -1; group_vertex, group_orient, members hold
+/* corner_group arrives filled with -1; group_vertex, group_orient, members (the
+ * grouped corners 3 f + k, each group's in the order it reached them) hold
  * 3 g entries and group_start 3 g + 1. Sets *n_groups and *n_members; returns 0,
  * or -1 when out of memory. */
 int mikk_build_groups(const int64_t *tw, const int64_t *nb, const int64_t *good, int64_t g,
@@ -51,7 +52,7 @@ int mikk_build_groups(const int64_t *tw, const int64_t *nb, const int64_t *good,
             group_vertex[grp] = vid;
             group_orient[grp] = go;
             group_start[grp] = off;
-            members[off++] = f;
+            members[off++] = 3 * f + i;
             corner_group[3 * f + i] = grp;
             int64_t sp = 0;
             /* right first so that the left neighbour is expanded first, as in the reference */
@@ -69,7 +70,7 @@ int mikk_build_groups(const int64_t *tw, const int64_t *nb, const int64_t *good,
                     orient[t] = go;
                 if (orient[t] != go)
                     continue;
-                members[off++] = t;
+                members[off++] = 3 * t + c;
                 corner_group[3 * t + c] = grp;
                 if (nb[3 * t + (c + 2) % 3] >= 0)
                     stack[sp++] = nb[3 * t + (c + 2) % 3];

@@ -41,7 +41,7 @@ int mikk_build_neighbors(const int64_t *tw, const int64_t *wc, const int64_t *go
                          int64_t n_ids, int64_t *nb);
 
 /* 4. groups.c (Build4RuleGroups): corner_group (3 m) arrives -1; group_vertex,
- * group_orient, members hold 3 g entries and group_start 3 g + 1. */
+ * group_orient, members (corners 3 f + k) hold 3 g entries and group_start 3 g + 1. */
 int mikk_build_groups(const int64_t *tw, const int64_t *nb, const int64_t *good, int64_t g,
                       const bool *with_any, bool *orient, int64_t *corner_group,
                       int64_t *group_vertex, bool *group_orient, int64_t *group_start,

@@ -112,14 +112,26 @@ static inline void sum_frame(const float *S, const float *T, const float *weight
     normalize(t);
 }
 
-static inline int corner_of(const int64_t *tw, int64_t f, int64_t v)
-{
-    return tw[3 * f] == v ? 0 : (tw[3 * f + 1] == v ? 1 : 2);
-}
-
 static inline float dot3(const float *a, const float *b)
 {
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+
+/* True when every healthy member's S and T lie within about 89.4 degrees of the
+ * first healthy member's (float cos > 0.01; the vectors are unit to float
+ * rounding, or zero, which fails). Any two members are then less than 178.9
+ * degrees apart, their float cos above -0.9998, so none falls outside the
+ * default threshold (cos <= -1) and the pairwise test can be skipped: O(k)
+ * instead of O(k^2) for nearly every group. */
+static bool all_within_quarter(const float *S, const float *T, const bool *healthy, int64_t k)
+{
+    int64_t a = 0;
+    while (a < k && !healthy[a])
+        a++;
+    for (int64_t b = a; b < k; b++)
+        if (healthy[b] && !(dot3(S + 3 * a, S + 3 * b) > 0.01f && dot3(T + 3 * a, T + 3 * b) > 0.01f))
+            return false;
+    return true;
 }
 
 /* Groups g0 .. g1-1. Returns 0, or -1 when scratch memory could not be allocated. */
@@ -141,7 +153,7 @@ static int eval_range(const tspace_args *A, int64_t kmax, int64_t g0, int64_t g1
         int64_t k = A->group_start[g + 1] - s0;
         for (int64_t j = 0; j < k; j++)
             mem[j] = A->members[s0 + j];
-        for (int64_t i = 1; i < k; i++) {   /* ascending triangle order (insertion sort) */
+        for (int64_t i = 1; i < k; i++) {   /* ascending corner, so triangle, order */
             int64_t x = mem[i];
             int64_t j = i - 1;
             while (j >= 0 && mem[j] > x) {
@@ -153,10 +165,10 @@ static int eval_range(const tspace_args *A, int64_t kmax, int64_t g0, int64_t g1
         int64_t v = A->group_vertex[g];
         float nx = N[3 * v], ny = N[3 * v + 1], nz = N[3 * v + 2];
         for (int64_t j = 0; j < k; j++) {
-            int64_t f = mem[j];
+            int64_t f = mem[j] / 3;
+            int c = (int)(mem[j] - 3 * f);
             healthy[j] = !A->with_any[f];
             weight[j] = 0.0f;
-            int c = corner_of(tw, f, v);
             int64_t i0 = tw[3 * f + (c + 2) % 3];
             int64_t i2 = tw[3 * f + (c + 1) % 3];
             /* lanes: vOs, vOt, the edge to the previous corner, the edge to the next */
@@ -181,8 +193,8 @@ static int eval_range(const tspace_args *A, int64_t kmax, int64_t g0, int64_t g1
             }
         }
         /* does any pair of members fall outside the angular threshold? */
-        bool split = false;
-        for (int64_t a = 0; a < k && !split; a++) {
+        bool split = !all_within_quarter(S, T, healthy, k);
+        for (int64_t a = 0; a < k && split; a++) {
             if (!healthy[a])
                 continue;
             for (int64_t b = a + 1; b < k; b++) {
@@ -190,12 +202,12 @@ static int eval_range(const tspace_args *A, int64_t kmax, int64_t g0, int64_t g1
                     continue;
                 float cs = dot3(S + 3 * a, S + 3 * b);
                 float ct = dot3(T + 3 * a, T + 3 * b);
-                if (!(cs > THRESHOLD_COS && ct > THRESHOLD_COS)) {
-                    split = true;
-                    break;
-                }
+                if (!(cs > THRESHOLD_COS && ct > THRESHOLD_COS))
+                    goto split_found;
             }
         }
+        split = false; /* the pairwise test found no such pair */
+    split_found:;
         bool go = A->group_orient[g];
         float s[3] = {0.0f, 0.0f, 0.0f}, t[3] = {0.0f, 0.0f, 0.0f};
         if (!split) {
@@ -216,8 +228,7 @@ static int eval_range(const tspace_args *A, int64_t kmax, int64_t g0, int64_t g1
                 }
                 sum_frame(S, T, weight, healthy, use, k, s, t);
             }
-            int64_t f = mem[a];
-            int64_t o = 3 * f + corner_of(tw, f, v);
+            int64_t o = mem[a];
             for (int d = 0; d < 3; d++) {
                 A->tangent[3 * o + d] = s[d];
                 A->bitangent[3 * o + d] = t[d];
