@@ -15,8 +15,9 @@
  * reference's sorted member lists, so rounding matches too.
  *
  * All arithmetic is float, in the reference's order and association; the corner
- * angle is (float)acos((double)cos).
+ * angle is (float)acos((double)cos) (corner_angle.h).
  */
+#include "corner_angle.h"
 #include "mikktspace.h"
 #include <math.h>
 #if defined(__SSE2__)
@@ -137,14 +138,15 @@ static bool all_within_quarter(const float *S, const float *T, const bool *healt
 /* Groups g0 .. g1-1. Returns 0, or -1 when scratch memory could not be allocated. */
 static int eval_range(const tspace_args *A, int64_t kmax, int64_t g0, int64_t g1)
 {
-    char *mem_block = (char *)malloc((size_t)kmax * (sizeof(int64_t) + 7 * sizeof(float) + 2));
+    char *mem_block = (char *)malloc((size_t)kmax * (sizeof(int64_t) + 8 * sizeof(float) + 2));
     if (mem_block == NULL)
         return -1;
     int64_t *mem = (int64_t *)mem_block;
     float *S = (float *)(mem + kmax);
     float *T = S + 3 * kmax;
     float *weight = T + 3 * kmax;
-    bool *healthy = (bool *)(weight + kmax);
+    float *cosine = weight + kmax;
+    bool *healthy = (bool *)(cosine + kmax);
     bool *use = healthy + kmax;
     const float *P = A->P, *N = A->N;
     const int64_t *tw = A->tw;
@@ -168,7 +170,7 @@ static int eval_range(const tspace_args *A, int64_t kmax, int64_t g0, int64_t g1
             int64_t f = mem[j] / 3;
             int c = (int)(mem[j] - 3 * f);
             healthy[j] = !A->with_any[f];
-            weight[j] = 0.0f;
+            cosine[j] = 0.0f;
             int64_t i0 = tw[3 * f + (c + 2) % 3];
             int64_t i2 = tw[3 * f + (c + 1) % 3];
             /* lanes: vOs, vOt, the edge to the previous corner, the edge to the next */
@@ -189,9 +191,13 @@ static int eval_range(const tspace_args *A, int64_t kmax, int64_t g0, int64_t g1
                     cs = 1.0f;
                 else if (cs < -1.0f)
                     cs = -1.0f;
-                weight[j] = (float)acos((double)cs);
+                cosine[j] = cs;
             }
         }
+        /* the corner angles of the group at once; unhealthy members weigh nothing */
+        mikk_corner_angles(cosine, weight, k);
+        for (int64_t j = 0; j < k; j++)
+            weight[j] = healthy[j] ? weight[j] : 0.0f;
         /* does any pair of members fall outside the angular threshold? */
         bool split = !all_within_quarter(S, T, healthy, k);
         for (int64_t a = 0; a < k && split; a++) {
