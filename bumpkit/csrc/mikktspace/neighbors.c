@@ -193,21 +193,19 @@ static int pair_run(const int64_t *tw, int64_t *nb, const uint64_t *ent, int64_t
 
 /* Entry ids of the reference's last min-run, in its post-quicksort order: the
  * reference's quicksort (same pivots, same seed) replayed on the ranges that hold
- * an entry of that run. Sets *order (malloc'd) and *count; returns 0 or -1. */
-static int last_run_order(const int64_t *key, int64_t e, int64_t max_key, int64_t **order,
+ * an entry of that run. k holds entry(key, id) of every entry, the keys the
+ * reference sorts with the ids along, and is permuted in place. Sets *order
+ * (malloc'd) and *count; returns 0 or -1. */
+static int last_run_order(uint64_t *k, int64_t e, int64_t max_key, int64_t **order,
                           int64_t *count)
 {
     int64_t cap = 256;
-    /* entry(key, id) of every entry: the keys the reference sorts, the ids along */
-    uint64_t *k = (uint64_t *)mikk_alloc(e, sizeof(uint64_t), false);
     /* (lo, hi, seed, may_hold): may_hold 0 when the range is known to hold no
      * entry of the last run */
     int64_t *stack = (int64_t *)malloc((size_t)(4 * cap) * sizeof(int64_t));
     int64_t *out = NULL;
-    if (k == NULL || stack == NULL)
+    if (stack == NULL)
         goto fail;
-    for (int64_t i = 0; i < e; i++)
-        k[i] = entry(key[i], i);
     stack[0] = 0;
     stack[1] = e - 1;
     stack[2] = SEED;
@@ -282,21 +280,18 @@ static int last_run_order(const int64_t *key, int64_t e, int64_t max_key, int64_
         }
     }
     int64_t c = 0;
-    for (int64_t i = 0; i < e; i++)
-        if (key[i] == max_key)
-            c++;
+    while (c < e && entry_key(k[e - 1 - c]) == max_key) /* the largest keys: at the end */
+        c++;
     out = big_alloc((size_t)c, false);
     if (out == NULL)
         goto fail;
     for (int64_t i = 0; i < c; i++)
         out[i] = entry_corner(k[e - c + i]);
-    free(k);
     free(stack);
     *order = out;
     *count = c;
     return 0;
 fail:
-    free(k);
     free(stack);
     return -1;
 }
@@ -304,7 +299,8 @@ fail:
 typedef struct {
     const int64_t *tw, *wc, *good;
     int64_t g, n_ids, max_key, n_chunks, e;
-    int64_t *key0, *counts, *start, *nb;
+    int64_t *counts, *start, *nb;
+    uint64_t *key0; /* entry(min welded name, 3 r + slot) of every edge entry */
     uint64_t *ent;
     int64_t cmax[CHUNKS];
     int64_t *last_order, last_count; /* last_run_task's result */
@@ -317,13 +313,13 @@ static int key_task(void *ctx, int64_t c, int worker)
     neighbor_pass *F = (neighbor_pass *)ctx;
     const int64_t *wc = F->wc, *good = F->good;
     const int64_t g = F->g;
-    int64_t *key0 = F->key0;
+    uint64_t *key0 = F->key0;
     int64_t best = -1;
     for (int64_t r = g * c / CHUNKS; r < g * (c + 1) / CHUNKS; r++) {
         int64_t f = good[r];
         for (int s = 0; s < 3; s++) {
             int64_t key = min64(wc[3 * f + s], wc[3 * f + next_slot[s]]);
-            key0[3 * r + s] = key;
+            key0[3 * r + s] = entry(key, 3 * r + s);
             best = max64(best, key);
         }
     }
@@ -336,13 +332,14 @@ static int count_task(void *ctx, int64_t c, int worker)
 {
     (void)worker;
     neighbor_pass *F = (neighbor_pass *)ctx;
-    const int64_t *tw = F->tw, *good = F->good, *key0 = F->key0;
+    const int64_t *tw = F->tw, *good = F->good;
+    const uint64_t *key0 = F->key0;
     const int64_t g = F->g, max_key = F->max_key;
     int64_t *cnt = F->counts + c * F->n_ids;
     for (int64_t r = g * c / CHUNKS; r < g * (c + 1) / CHUNKS; r++) {
         int64_t f = good[r];
         for (int s = 0; s < 3; s++)
-            if (key0[3 * r + s] != max_key)
+            if (entry_key(key0[3 * r + s]) != max_key)
                 cnt[min64(tw[3 * f + s], tw[3 * f + next_slot[s]])]++;
     }
     return 0;
@@ -353,14 +350,15 @@ static int fill_task(void *ctx, int64_t c, int worker)
 {
     (void)worker;
     neighbor_pass *F = (neighbor_pass *)ctx;
-    const int64_t *tw = F->tw, *good = F->good, *key0 = F->key0;
+    const int64_t *tw = F->tw, *good = F->good;
+    const uint64_t *key0 = F->key0;
     const int64_t g = F->g, max_key = F->max_key;
     int64_t *fill = F->counts + c * F->n_ids;
     uint64_t *ent = F->ent;
     for (int64_t r = g * c / CHUNKS; r < g * (c + 1) / CHUNKS; r++) {
         int64_t f = good[r];
         for (int s = 0; s < 3; s++) {
-            if (key0[3 * r + s] == max_key)
+            if (entry_key(key0[3 * r + s]) == max_key)
                 continue;
             int64_t a = tw[3 * f + s], b = tw[3 * f + next_slot[s]];
             int64_t lo = min64(a, b);
@@ -401,7 +399,7 @@ int mikk_build_neighbors(const int64_t *tw, const int64_t *wc, const int64_t *go
 {
     int64_t e = 3 * g;
     int rc = -1;
-    int64_t *key0 = big_alloc((size_t)e, false);
+    uint64_t *key0 = (uint64_t *)mikk_alloc(e, sizeof(uint64_t), false);
     int64_t *counts = big_alloc((size_t)(CHUNKS * n_ids), true);
     int64_t *start = big_alloc((size_t)(n_ids + 1), false);
     int64_t *order = NULL;
@@ -442,7 +440,7 @@ int mikk_build_neighbors(const int64_t *tw, const int64_t *wc, const int64_t *go
 
     /* sort and pair every bucket; each edge slot lives in exactly one bucket, so
      * buckets are independent: ranges of them, handed out dynamically. The replay
-     * that orders the last run reads only key0, so it runs beside them (task 0) */
+     * that orders the last run permutes only key0, so it runs beside them (task 0) */
     F.n_chunks = min64(64, max64(1, n_ids / 8192));
     F.e = e;
     F.last_order = NULL;
