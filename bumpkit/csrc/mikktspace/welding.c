@@ -78,7 +78,7 @@ static inline int64_t vertex_hash(const weld_ctx *c, int64_t v)
  * All-equal leaves are one pass, small mixed ones the reference's O(k^2) scan, big
  * mixed ones are grouped by hash first. Returns 0, or -1 when scratch memory could
  * not be allocated. */
-static int merge_leaf(const weld_ctx *c, const int64_t *vert, int64_t *name, const int64_t *ti,
+static int merge_leaf(const weld_ctx *c, const int32_t *vert, int32_t *name, const int64_t *ti,
                       int64_t lo, int64_t hi)
 {
     int64_t first = vert[ti[lo]];
@@ -90,7 +90,7 @@ static int merge_leaf(const weld_ctx *c, const int64_t *vert, int64_t *name, con
         }
     }
     if (uniform) {
-        int64_t head = name[ti[lo]];
+        int32_t head = name[ti[lo]];
         for (int64_t l = lo + 1; l <= hi; l++)
             name[ti[l]] = head;
         return 0;
@@ -188,7 +188,7 @@ static void range_bbox(const float *tx, const float *ty, const float *tz, int64_
 /* MergeVertsFast on one cell (coordinates tx, ty, tz, corner ids ti), with an
  * explicit stack of (lo, hi) pairs (count + 2 rows) instead of recursion; the
  * sub-ranges are independent, so their order does not change the result. */
-static int merge_cell(const weld_ctx *c, const int64_t *vert, int64_t *name, float *tx,
+static int merge_cell(const weld_ctx *c, const int32_t *vert, int32_t *name, float *tx,
                       float *ty, float *tz, int64_t *ti, int64_t count, int64_t *stack)
 {
     stack[0] = 0;
@@ -309,7 +309,8 @@ typedef struct {
     int axis;
     float fmin, fmax;
     int32_t *cell, *vcell;
-    int64_t *counts, *offset, *start, *table, *tvert;
+    int64_t *counts, *offset, *start;
+    int32_t *table, *tvert; /* corner and vertex ids: below 2^31 (MIKK_MAX_*) */
     cell_scratch scratch[BK_MAX_WORKERS]; /* one per worker */
 } weld_pass;
 
@@ -397,12 +398,13 @@ static int fill_task(void *ctx, int64_t ck, int worker)
     int64_t *fill = W->offset + ck * CELLS;
     const int32_t *cell = W->cell;
     const int64_t *flat = W->c->flat;
-    int64_t *table = W->table, *tvert = W->tvert, *wid = W->c->wid;
+    int32_t *table = W->table, *tvert = W->tvert;
+    int64_t *wid = W->c->wid;
     const int64_t i0 = chunk_begin(W->nc, ck), i1 = chunk_begin(W->nc, ck + 1);
     for (int64_t i = i0; i < i1; i++) {
         int64_t j = fill[cell[i]]++;
-        table[j] = i;
-        tvert[j] = flat[i];
+        table[j] = (int32_t)i;
+        tvert[j] = (int32_t)flat[i];
         wid[i] = j;
     }
     return 0;
@@ -415,7 +417,7 @@ static int name_task(void *ctx, int64_t ck, int worker)
 {
     (void)worker;
     weld_pass *W = (weld_pass *)ctx;
-    const int64_t *table = W->table;
+    const int32_t *table = W->table;
     int64_t *wid = W->c->wid;
     const int64_t i0 = chunk_begin(W->nc, ck), i1 = chunk_begin(W->nc, ck + 1);
     for (int64_t i = i0; i < i1; i++)
@@ -437,7 +439,7 @@ static int cell_task(void *ctx, int64_t t, int worker)
             continue;
         if (scratch_reserve(s, count) != 0)
             return -1;
-        const int64_t *vert = W->tvert + start[k];
+        const int32_t *vert = W->tvert + start[k];
         float *tx = s->tx, *ty = s->ty, *tz = s->tz;
         int64_t *ti = s->ti;
         for (int64_t e = 0; e < count; e++) {
@@ -506,8 +508,8 @@ static int weld(const weld_ctx *c, int64_t nv, int64_t nc)
     W->counts = (int64_t *)calloc((size_t)N_CHUNKS * CELLS, sizeof(int64_t));
     W->offset = (int64_t *)malloc((size_t)N_CHUNKS * CELLS * sizeof(int64_t));
     W->start = (int64_t *)malloc((size_t)(CELLS + 1) * sizeof(int64_t));
-    W->table = (int64_t *)mikk_alloc(nc, sizeof(int64_t), false);
-    W->tvert = (int64_t *)mikk_alloc(nc, sizeof(int64_t), false);
+    W->table = (int32_t *)mikk_alloc(nc, sizeof(int32_t), false);
+    W->tvert = (int32_t *)mikk_alloc(nc, sizeof(int32_t), false);
     if (!W->cell || (per_vertex && !W->vcell) || !W->counts || !W->offset || !W->start || !W->table ||
         !W->tvert) {
         rc = -1;
