@@ -17,9 +17,11 @@
  * live in C memory for the length of the call. The stages are in this folder, one
  * file each (mikktspace.h); their order and data flow are the reference's
  * genTangSpace. */
-#include <math.h>
-
+/* mikktspace.h (so Python.h) first: Python.h sets the feature macros, and a system
+ * header included before it hides MADV_HUGEPAGE from bk_hint_huge */
 #include "mikktspace.h"
+
+#include <math.h>
 
 typedef struct {
     const float *P, *N, *UV;
@@ -78,7 +80,10 @@ static int run_stages(const mikk_io *io)
         goto done;
 
     /* 1. weld: wc names each corner's class by a corner, tw by that corner's vertex */
-    if ((rc = mikk_weld(io->P, io->N, io->UV, io->tri, wc, n, c)) != 0)
+    /* tangent and bitangent are written from stage 5 on: scratch until then */
+    const mikk_scratch scratch = mikk_scratch_of(io->tangent, (size_t)(9 * m) * sizeof(float),
+                                                 io->bitangent, (size_t)(9 * m) * sizeof(float));
+    if ((rc = mikk_weld(io->P, io->N, io->UV, io->tri, wc, n, c, scratch)) != 0)
         goto done;
     for (int64_t i = 0; i < c; i++)
         io->tw[i] = io->tri[wc[i]];
@@ -102,7 +107,7 @@ static int run_stages(const mikk_io *io)
     if ((nb = mikk_alloc(c, sizeof(int64_t), false)) == NULL)
         goto done;
     fill_i64(nb, c, -1);
-    if (g > 0 && (rc = mikk_build_neighbors(io->tw, wc, good, g, n, nb)) != 0)
+    if (g > 0 && (rc = mikk_build_neighbors(io->tw, wc, good, g, n, nb, scratch)) != 0)
         goto done;
     mark_stage(io, 2, &last);
 

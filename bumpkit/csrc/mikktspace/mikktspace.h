@@ -25,10 +25,50 @@ static inline void *mikk_alloc(int64_t count, size_t size, bool zero)
     return p;
 }
 
+/* Memory a stage may use as scratch: the tangent and bitangent outputs, written
+ * only by the tspace stage, are free before it (36 bytes a triangle each). A
+ * stage takes its big temporaries from them first (mikk_take) and mallocs the
+ * rest: memory that is there anyway costs no new pages to clear. */
+typedef struct {
+    char *base[2], *at[2], *end[2];
+} mikk_scratch;
+
+static inline mikk_scratch mikk_scratch_of(void *a, size_t a_bytes, void *b, size_t b_bytes)
+{
+    mikk_scratch s = {{(char *)a, (char *)b}, {(char *)a, (char *)b},
+                      {(char *)a + a_bytes, (char *)b + b_bytes}};
+    return s;
+}
+
+/* count items of size bytes from s (64-byte aligned), or else from mikk_alloc;
+ * free either with mikk_free. Each stage gets its own copy of the driver's s, so
+ * what one stage took is the next one's again. */
+static inline void *mikk_take(mikk_scratch *s, int64_t count, size_t size)
+{
+    size_t bytes = (count > 0 ? (size_t)count : 1) * size;
+    for (int k = 0; k < 2; k++) {
+        uintptr_t a = ((uintptr_t)s->at[k] + 63) & ~(uintptr_t)63;
+        if (s->at[k] != NULL && a <= (uintptr_t)s->end[k] &&
+            bytes <= (uintptr_t)s->end[k] - a) {
+            s->at[k] = (char *)(a + bytes);
+            return (void *)a;
+        }
+    }
+    return mikk_alloc(count, size, false);
+}
+
+static inline void mikk_free(const mikk_scratch *s, void *p)
+{
+    for (int k = 0; k < 2; k++)
+        if ((char *)p >= s->base[k] && (char *)p < s->end[k])
+            return;
+    free(p);
+}
+
 /* 1. welding.c (GenerateSharedVerticesIndexList): wid[c] = the corner that names
  * corner c's class of equal (position, normal, uv); flat[c] = vertex of corner c. */
 int mikk_weld(const float *P, const float *N, const float *UV, const int64_t *flat, int64_t *wid,
-              int64_t nv, int64_t nc);
+              int64_t nv, int64_t nc, mikk_scratch scratch);
 
 /* 2. triangles.c (InitTriInfo): per-triangle flags and seed directions. The outputs
  * arrive initialised: degenerate and orient false, with_any true, vOs and vOt zero. */
@@ -38,7 +78,7 @@ void mikk_triangle_info(const float *P, const float *UV, const int64_t *tw, int6
 /* 3. neighbors.c (BuildNeighborsFast): nb (3 m, arrives -1) = triangle across each
  * edge slot; good = the g > 0 non-degenerate triangles, ascending; ids < n_ids. */
 int mikk_build_neighbors(const int64_t *tw, const int64_t *wc, const int64_t *good, int64_t g,
-                         int64_t n_ids, int64_t *nb);
+                         int64_t n_ids, int64_t *nb, mikk_scratch scratch);
 
 /* 4. groups.c (Build4RuleGroups): corner_group (3 m) arrives -1; group_vertex,
  * group_orient, members (corners 3 f + k) hold 3 g entries and group_start 3 g + 1. */

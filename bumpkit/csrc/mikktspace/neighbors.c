@@ -299,7 +299,8 @@ fail:
 typedef struct {
     const int64_t *tw, *wc, *good;
     int64_t g, n_ids, max_key, n_chunks, e;
-    int64_t *counts, *start, *nb;
+    int32_t *counts; /* per chunk and bucket: a count, then a fill offset (< 2^31) */
+    int64_t *start, *nb;
     uint64_t *key0; /* entry(min welded name, 3 r + slot) of every edge entry */
     uint64_t *ent;
     int64_t cmax[CHUNKS];
@@ -335,7 +336,7 @@ static int count_task(void *ctx, int64_t c, int worker)
     const int64_t *tw = F->tw, *good = F->good;
     const uint64_t *key0 = F->key0;
     const int64_t g = F->g, max_key = F->max_key;
-    int64_t *cnt = F->counts + c * F->n_ids;
+    int32_t *cnt = F->counts + c * F->n_ids;
     for (int64_t r = g * c / CHUNKS; r < g * (c + 1) / CHUNKS; r++) {
         int64_t f = good[r];
         for (int s = 0; s < 3; s++)
@@ -353,7 +354,7 @@ static int fill_task(void *ctx, int64_t c, int worker)
     const int64_t *tw = F->tw, *good = F->good;
     const uint64_t *key0 = F->key0;
     const int64_t g = F->g, max_key = F->max_key;
-    int64_t *fill = F->counts + c * F->n_ids;
+    int32_t *fill = F->counts + c * F->n_ids;
     uint64_t *ent = F->ent;
     for (int64_t r = g * c / CHUNKS; r < g * (c + 1) / CHUNKS; r++) {
         int64_t f = good[r];
@@ -395,17 +396,20 @@ static int pair_or_last_task(void *ctx, int64_t t, int worker)
 
 /* nb arrives filled with -1; g > 0. Returns 0, or -1 when out of memory. */
 int mikk_build_neighbors(const int64_t *tw, const int64_t *wc, const int64_t *good, int64_t g,
-                           int64_t n_ids, int64_t *nb)
+                           int64_t n_ids, int64_t *nb, mikk_scratch scratch)
 {
     int64_t e = 3 * g;
     int rc = -1;
-    uint64_t *key0 = (uint64_t *)mikk_alloc(e, sizeof(uint64_t), false);
-    int64_t *counts = big_alloc((size_t)(CHUNKS * n_ids), true);
-    int64_t *start = big_alloc((size_t)(n_ids + 1), false);
+    uint64_t *key0 = (uint64_t *)mikk_take(&scratch, e, sizeof(uint64_t));
+    /* the entries outside the last run, at most e, are placed once counted */
+    uint64_t *ent = (uint64_t *)mikk_take(&scratch, e, sizeof(uint64_t));
+    int32_t *counts = (int32_t *)mikk_take(&scratch, CHUNKS * n_ids, sizeof(int32_t));
+    int64_t *start = (int64_t *)mikk_take(&scratch, n_ids + 1, sizeof(int64_t));
     int64_t *order = NULL;
-    uint64_t *ent = NULL, *last = NULL;
-    if (key0 == NULL || counts == NULL || start == NULL)
+    uint64_t *last = NULL;
+    if (key0 == NULL || ent == NULL || counts == NULL || start == NULL)
         goto done;
+    memset(counts, 0, (size_t)(CHUNKS * n_ids) * sizeof(int32_t));
 
     /* the triangles in CHUNKS fixed chunks: a result independent of the thread count */
     neighbor_pass F = {.tw = tw, .wc = wc, .good = good, .g = g, .n_ids = n_ids,
@@ -427,14 +431,11 @@ int mikk_build_neighbors(const int64_t *tw, const int64_t *wc, const int64_t *go
         int64_t acc = start[v];
         for (int c = 0; c < CHUNKS; c++) { /* chunk order keeps triangle order per bucket */
             int64_t n_c = counts[c * n_ids + v];
-            counts[c * n_ids + v] = acc;
+            counts[c * n_ids + v] = (int32_t)acc;
             acc += n_c;
         }
         start[v + 1] = acc;
     }
-    int64_t total = start[n_ids];
-    if ((ent = (uint64_t *)mikk_alloc(total, sizeof(uint64_t), false)) == NULL)
-        goto done;
     F.ent = ent;
     bk_parallel_for(CHUNKS, workers, fill_task, &F);
 
@@ -473,10 +474,10 @@ int mikk_build_neighbors(const int64_t *tw, const int64_t *wc, const int64_t *go
         goto done;
     rc = 0;
 done:
-    free(key0);
-    free(counts);
-    free(start);
-    free(ent);
+    mikk_free(&scratch, key0);
+    mikk_free(&scratch, counts);
+    mikk_free(&scratch, start);
+    mikk_free(&scratch, ent);
     free(order);
     free(last);
     return rc;

@@ -17,8 +17,8 @@
  * All arithmetic is float, in the reference's order and association; the corner
  * angle is (float)acos((double)cos) (corner_angle.h).
  */
+#include "mikktspace.h" /* first: Python.h sets the feature macros */
 #include "corner_angle.h"
-#include "mikktspace.h"
 #include <math.h>
 #if defined(__SSE2__)
 #include <emmintrin.h>

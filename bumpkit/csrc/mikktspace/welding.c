@@ -311,6 +311,7 @@ typedef struct {
     int32_t *cell, *vcell;
     int64_t *counts, *offset, *start;
     int32_t *table, *tvert; /* corner and vertex ids: below 2^31 (MIKK_MAX_*) */
+    mikk_scratch big;       /* where cell, vcell, table and tvert come from */
     cell_scratch scratch[BK_MAX_WORKERS]; /* one per worker */
 } weld_pass;
 
@@ -457,7 +458,7 @@ static int cell_task(void *ctx, int64_t t, int worker)
 
 /* The whole weld. wid gets the naming corner of every corner.
  * Returns 0, -1 (out of memory) or -2 (a corner's vertex is out of range). */
-static int weld(const weld_ctx *c, int64_t nv, int64_t nc)
+static int weld(const weld_ctx *c, int64_t nv, int64_t nc, mikk_scratch scratch)
 {
     const int64_t *flat = c->flat;
     if (nc < 2) {
@@ -472,6 +473,7 @@ static int weld(const weld_ctx *c, int64_t nv, int64_t nc)
     if (W == NULL)
         return -1;
     W->c = c;
+    W->big = scratch;
     W->nv = nv;
     W->nc = nc;
     const bool parallel = nc >= PARALLEL_MIN;
@@ -500,16 +502,16 @@ static int weld(const weld_ctx *c, int64_t nv, int64_t nc)
     W->fmin = vmin[axis];
     W->fmax = vmax[axis];
 
-    W->cell = (int32_t *)mikk_alloc(nc, sizeof(int32_t), false);
+    W->cell = (int32_t *)mikk_take(&W->big, nc, sizeof(int32_t));
     /* per-vertex cells when there are fewer vertices than corners (indexed meshes) */
     const bool per_vertex = nv <= nc;
     if (per_vertex)
-        W->vcell = (int32_t *)mikk_alloc(nv, sizeof(int32_t), false);
+        W->vcell = (int32_t *)mikk_take(&W->big, nv, sizeof(int32_t));
     W->counts = (int64_t *)calloc((size_t)N_CHUNKS * CELLS, sizeof(int64_t));
     W->offset = (int64_t *)malloc((size_t)N_CHUNKS * CELLS * sizeof(int64_t));
     W->start = (int64_t *)malloc((size_t)(CELLS + 1) * sizeof(int64_t));
-    W->table = (int32_t *)mikk_alloc(nc, sizeof(int32_t), false);
-    W->tvert = (int32_t *)mikk_alloc(nc, sizeof(int32_t), false);
+    W->table = (int32_t *)mikk_take(&W->big, nc, sizeof(int32_t));
+    W->tvert = (int32_t *)mikk_take(&W->big, nc, sizeof(int32_t));
     if (!W->cell || (per_vertex && !W->vcell) || !W->counts || !W->offset || !W->start || !W->table ||
         !W->tvert) {
         rc = -1;
@@ -539,20 +541,20 @@ static int weld(const weld_ctx *c, int64_t nv, int64_t nc)
 done:
     for (int w = 0; w < BK_MAX_WORKERS; w++)
         scratch_free(&W->scratch[w]);
-    free(W->cell);
-    free(W->vcell);
+    mikk_free(&W->big, W->cell);
+    mikk_free(&W->big, W->vcell);
     free(W->counts);
     free(W->offset);
     free(W->start);
-    free(W->table);
-    free(W->tvert);
+    mikk_free(&W->big, W->table);
+    mikk_free(&W->big, W->tvert);
     free(W);
     return rc;
 }
 
 int mikk_weld(const float *P, const float *N, const float *UV, const int64_t *flat, int64_t *wid,
-              int64_t nv, int64_t nc)
+              int64_t nv, int64_t nc, mikk_scratch scratch)
 {
     weld_ctx c = {.P = P, .N = N, .UV = UV, .flat = flat, .wid = wid};
-    return weld(&c, nv, nc);
+    return weld(&c, nv, nc, scratch);
 }
