@@ -265,8 +265,10 @@ static PyObject *py_finish_frames(PyObject *self, PyObject *args, PyObject *kwar
     int rc;
     Py_BEGIN_ALLOW_THREADS
     /* fewer vertices than corners (an indexed mesh): each normal normalised once */
-    if (A.n <= 3 * A.m && A.n > 0)
+    if (A.n <= 3 * A.m && A.n > 0) {
         A.unit = (double *)malloc((size_t)A.n * 3 * sizeof(double));
+        bk_hint_huge(A.unit, (size_t)A.n * 3 * sizeof(double));
+    }
     rc = finish_frames(&A);
     free(A.unit);
     Py_END_ALLOW_THREADS
