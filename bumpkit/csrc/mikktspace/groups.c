@@ -25,12 +25,14 @@ static inline int corner_of(const int64_t *tw, int64_t t, int64_t vid)
     return 2;
 }
 
-/* corner_group arrives filled with -1; group_vertex, group_orient, members (the
+/* grouped (3 m) arrives false: a corner's flag is set when a group takes it (which
+ * group, no later stage asks; a byte a corner keeps the search in cache);
+ * group_vertex, group_orient, members (the
  * grouped corners 3 f + k, each group's in the order it reached them) hold
  * 3 g entries and group_start 3 g + 1. Sets *n_groups and *n_members; returns 0,
  * or -1 when out of memory. */
 int mikk_build_groups(const int64_t *tw, const int64_t *nb, const int64_t *good, int64_t g,
-                        const bool *with_any, bool *orient, int64_t *corner_group,
+                        const bool *with_any, bool *orient, bool *grouped,
                         int64_t *group_vertex, bool *group_orient, int64_t *group_start,
                         int64_t *members, int64_t *n_groups, int64_t *n_members)
 {
@@ -44,7 +46,7 @@ int mikk_build_groups(const int64_t *tw, const int64_t *nb, const int64_t *good,
         if (with_any[f])
             continue;
         for (int i = 0; i < 3; i++) {
-            if (corner_group[3 * f + i] != -1)
+            if (grouped[3 * f + i])
                 continue;
             int64_t grp = ng++;
             int64_t vid = tw[3 * f + i];
@@ -53,7 +55,7 @@ int mikk_build_groups(const int64_t *tw, const int64_t *nb, const int64_t *good,
             group_orient[grp] = go;
             group_start[grp] = off;
             members[off++] = 3 * f + i;
-            corner_group[3 * f + i] = grp;
+            grouped[3 * f + i] = true;
             int64_t sp = 0;
             /* right first so that the left neighbour is expanded first, as in the reference */
             if (nb[3 * f + (i + 2) % 3] >= 0)
@@ -63,15 +65,14 @@ int mikk_build_groups(const int64_t *tw, const int64_t *nb, const int64_t *good,
             while (sp > 0) {
                 int64_t t = stack[--sp];
                 int c = corner_of(tw, t, vid);
-                if (corner_group[3 * t + c] != -1)
+                if (grouped[3 * t + c])
                     continue;
-                if (with_any[t] && corner_group[3 * t] == -1 && corner_group[3 * t + 1] == -1 &&
-                    corner_group[3 * t + 2] == -1)
+                if (with_any[t] && !grouped[3 * t] && !grouped[3 * t + 1] && !grouped[3 * t + 2])
                     orient[t] = go;
                 if (orient[t] != go)
                     continue;
                 members[off++] = 3 * t + c;
-                corner_group[3 * t + c] = grp;
+                grouped[3 * t + c] = true;
                 if (nb[3 * t + (c + 2) % 3] >= 0)
                     stack[sp++] = nb[3 * t + (c + 2) % 3];
                 if (nb[3 * t + c] >= 0)

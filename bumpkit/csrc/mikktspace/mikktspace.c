@@ -73,7 +73,8 @@ static int run_stages(const mikk_io *io)
     if (io->seconds != NULL)
         for (int k = 0; k < 6; k++)
             io->seconds[k] = 0.0;
-    int64_t *nb = NULL, *corner_group = NULL, *group_vertex = NULL, *group_start = NULL;
+    int64_t *nb = NULL, *group_vertex = NULL, *group_start = NULL;
+    bool *grouped = NULL;
     int64_t *members = NULL;
     bool *group_orient = NULL;
     if (!wc || !with_any || !orient_t || !vOs || !vOt || !good || !degen)
@@ -113,22 +114,22 @@ static int run_stages(const mikk_io *io)
 
     /* 4. vertex groups (capacity 3 g; the unwritten tails are never touched) */
     rc = BK_NO_MEMORY;
-    corner_group = mikk_alloc(c, sizeof(int64_t), false);
+    grouped = mikk_alloc(c, sizeof(bool), true);
     group_vertex = mikk_alloc(3 * g, sizeof(int64_t), false);
     group_orient = mikk_alloc(3 * g, sizeof(bool), false);
     group_start = mikk_alloc(3 * g + 1, sizeof(int64_t), false);
     members = mikk_alloc(3 * g, sizeof(int64_t), false);
-    if (!corner_group || !group_vertex || !group_orient || !group_start || !members)
+    if (!grouped || !group_vertex || !group_orient || !group_start || !members)
         goto done;
-    fill_i64(corner_group, c, -1);
     int64_t n_groups = 0, n_members = 0;
-    if ((rc = mikk_build_groups(io->tw, nb, good, g, with_any, orient_t, corner_group,
+    if ((rc = mikk_build_groups(io->tw, nb, good, g, with_any, orient_t, grouped,
                                 group_vertex, group_orient, group_start, members, &n_groups,
                                 &n_members)) != 0)
         goto done;
     free(nb);
-    free(corner_group);
-    nb = corner_group = NULL;
+    free(grouped);
+    nb = NULL;
+    grouped = NULL;
     mark_stage(io, 3, &last);
 
     /* 5. one frame per group */
@@ -157,7 +158,7 @@ done:
     free(good);
     free(degen);
     free(nb);
-    free(corner_group);
+    free(grouped);
     free(group_vertex);
     free(group_orient);
     free(group_start);

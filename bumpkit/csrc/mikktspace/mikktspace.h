@@ -80,10 +80,10 @@ void mikk_triangle_info(const float *P, const float *UV, const int64_t *tw, int6
 int mikk_build_neighbors(const int64_t *tw, const int64_t *wc, const int64_t *good, int64_t g,
                          int64_t n_ids, int64_t *nb, mikk_scratch scratch);
 
-/* 4. groups.c (Build4RuleGroups): corner_group (3 m) arrives -1; group_vertex,
+/* 4. groups.c (Build4RuleGroups): grouped (3 m) arrives false; group_vertex,
  * group_orient, members (corners 3 f + k) hold 3 g entries and group_start 3 g + 1. */
 int mikk_build_groups(const int64_t *tw, const int64_t *nb, const int64_t *good, int64_t g,
-                      const bool *with_any, bool *orient, int64_t *corner_group,
+                      const bool *with_any, bool *orient, bool *grouped,
                       int64_t *group_vertex, bool *group_orient, int64_t *group_start,
                       int64_t *members, int64_t *n_groups, int64_t *n_members);
 
