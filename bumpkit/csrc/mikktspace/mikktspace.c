@@ -84,10 +84,8 @@ static int run_stages(const mikk_io *io)
     /* tangent and bitangent are written from stage 5 on: scratch until then */
     const mikk_scratch scratch = mikk_scratch_of(io->tangent, (size_t)(9 * m) * sizeof(float),
                                                  io->bitangent, (size_t)(9 * m) * sizeof(float));
-    if ((rc = mikk_weld(io->P, io->N, io->UV, io->tri, wc, n, c, scratch)) != 0)
+    if ((rc = mikk_weld(io->P, io->N, io->UV, io->tri, wc, io->tw, n, c, scratch)) != 0)
         goto done;
-    for (int64_t i = 0; i < c; i++)
-        io->tw[i] = io->tri[wc[i]];
     mark_stage(io, 0, &last);
 
     /* 2. per-triangle data */

@@ -66,9 +66,10 @@ static inline void mikk_free(const mikk_scratch *s, void *p)
 }
 
 /* 1. welding.c (GenerateSharedVerticesIndexList): wid[c] = the corner that names
- * corner c's class of equal (position, normal, uv); flat[c] = vertex of corner c. */
+ * corner c's class of equal (position, normal, uv), tw[c] = its vertex flat[wid[c]];
+ * flat[c] = vertex of corner c. */
 int mikk_weld(const float *P, const float *N, const float *UV, const int64_t *flat, int64_t *wid,
-              int64_t nv, int64_t nc, mikk_scratch scratch);
+              int64_t *tw, int64_t nv, int64_t nc, mikk_scratch scratch);
 
 /* 2. triangles.c (InitTriInfo): per-triangle flags and seed directions. The outputs
  * arrive initialised: degenerate and orient false, with_any true, vOs and vOt zero. */

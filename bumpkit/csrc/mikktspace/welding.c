@@ -29,6 +29,7 @@ typedef struct {
     const float *P, *N, *UV; /* (n, 3), (n, 3), (n, 2) */
     const int64_t *flat;     /* vertex of each corner */
     int64_t *wid;            /* naming corner of each corner */
+    int64_t *tw;             /* its vertex, flat[wid] */
 } weld_ctx;
 
 /* FindGridCell: 0 / 0 (empty extent) and NaN map to cell 0, as Rust's `as` does. */
@@ -411,7 +412,8 @@ static int fill_task(void *ctx, int64_t ck, int worker)
     return 0;
 }
 
-/* chunk ck's corners: from their slot to the name merge_leaf left in it. Read in
+/* chunk ck's corners: from their slot to the name merge_leaf left in it, and that
+ * name's vertex. Read in
  * corner order, each cell's slots come in ascending order, so these reads stream
  * where merge_leaf writing into wid directly would scatter over all of it. */
 static int name_task(void *ctx, int64_t ck, int worker)
@@ -419,10 +421,13 @@ static int name_task(void *ctx, int64_t ck, int worker)
     (void)worker;
     weld_pass *W = (weld_pass *)ctx;
     const int32_t *table = W->table;
-    int64_t *wid = W->c->wid;
+    const int64_t *flat = W->c->flat;
+    int64_t *wid = W->c->wid, *tw = W->c->tw;
     const int64_t i0 = chunk_begin(W->nc, ck), i1 = chunk_begin(W->nc, ck + 1);
-    for (int64_t i = i0; i < i1; i++)
+    for (int64_t i = i0; i < i1; i++) {
         wid[i] = table[wid[i]];
+        tw[i] = flat[wid[i]];
+    }
     return 0;
 }
 
@@ -466,6 +471,7 @@ static int weld(const weld_ctx *c, int64_t nv, int64_t nc, mikk_scratch scratch)
             if ((uint64_t)flat[i] >= (uint64_t)nv)
                 return -2;
             c->wid[i] = i;
+            c->tw[i] = flat[i];
         }
         return 0;
     }
@@ -553,8 +559,8 @@ done:
 }
 
 int mikk_weld(const float *P, const float *N, const float *UV, const int64_t *flat, int64_t *wid,
-              int64_t nv, int64_t nc, mikk_scratch scratch)
+              int64_t *tw, int64_t nv, int64_t nc, mikk_scratch scratch)
 {
-    weld_ctx c = {.P = P, .N = N, .UV = UV, .flat = flat, .wid = wid};
+    weld_ctx c = {.P = P, .N = N, .UV = UV, .flat = flat, .wid = wid, .tw = tw};
     return weld(&c, nv, nc, scratch);
 }
