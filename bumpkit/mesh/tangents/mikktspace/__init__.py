@@ -73,7 +73,8 @@ def corner_frames(positions: np.ndarray, normals: np.ndarray, uvs: np.ndarray,
     ``positions[triangles]`` etc.; arrays are assumed validated (finite, in range;
     :func:`bumpkit.mesh.tangents.compute_tangents` validates them).
     ``stage_seconds``, a (6,) float64 array, receives the wall time of each stage
-    (in :data:`STAGES` order) for profiling.
+    (in :data:`STAGES` order) for profiling. Meshes of more than 2**29 triangles or
+    2**31 vertices raise ValueError (the reference names corners by an int).
     """
     P = np.ascontiguousarray(positions, dtype=np.float32)
     N = np.ascontiguousarray(normals, dtype=np.float32)
