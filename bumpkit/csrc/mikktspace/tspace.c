@@ -135,8 +135,70 @@ static bool all_within_quarter(const float *S, const float *T, const bool *healt
     return true;
 }
 
+/* A group's members are scattered over the mesh when its triangles are (scanned or
+ * shuffled meshes): their triangle data is asked for a few groups ahead, so that
+ * the loads of the group in hand overlap the misses of the next ones. Only a hint:
+ * no result depends on it. */
+#define PREFETCH_AHEAD 4
+static inline void prefetch_group(const tspace_args *A, int64_t g)
+{
+#if defined(__GNUC__)
+    for (int64_t s = A->group_start[g]; s < A->group_start[g + 1]; s++) {
+        int64_t o = A->members[s], f = o / 3;
+        __builtin_prefetch(A->vOs + 3 * f);
+        __builtin_prefetch(A->vOt + 3 * f);
+        __builtin_prefetch(A->tw + 3 * f);
+        __builtin_prefetch(A->with_any + f);
+        __builtin_prefetch(A->tangent + 3 * o, 1);
+        __builtin_prefetch(A->bitangent + 3 * o, 1);
+    }
+#else
+    (void)A;
+    (void)g;
+#endif
+}
+
+/* the positions and normal a group reads through tw, asked for once tw is near */
+static inline void prefetch_group_vertices(const tspace_args *A, int64_t g)
+{
+#if defined(__GNUC__)
+    int64_t v = A->group_vertex[g];
+    __builtin_prefetch(A->P + 3 * v);
+    __builtin_prefetch(A->N + 3 * v);
+    for (int64_t s = A->group_start[g]; s < A->group_start[g + 1]; s++) {
+        int64_t o = A->members[s], f = o / 3, c = o - 3 * f;
+        __builtin_prefetch(A->P + 3 * A->tw[3 * f + (c + 1) % 3]);
+        __builtin_prefetch(A->P + 3 * A->tw[3 * f + (c + 2) % 3]);
+    }
+#else
+    (void)A;
+    (void)g;
+#endif
+}
+
+/* Whether groups' members lie far apart in the corner arrays (triangles in no
+ * spatial order), so that prefetching pays: the mean corner span of up to 1024
+ * groups spread over all of them beyond 2^18 corners. Where they lie close (a
+ * grid, a mesh in scan order) the loads hit cache and the prefetch loops cost more
+ * than they save. */
+static bool members_scattered(const tspace_args *A, int64_t n_groups)
+{
+    const int64_t samples = n_groups < 1024 ? n_groups : 1024;
+    double span = 0.0;
+    for (int64_t k = 0; k < samples; k++) {
+        int64_t g = n_groups * k / samples, lo = INT64_MAX, hi = -1;
+        for (int64_t s = A->group_start[g]; s < A->group_start[g + 1]; s++) {
+            int64_t o = A->members[s];
+            lo = o < lo ? o : lo;
+            hi = o > hi ? o : hi;
+        }
+        span += hi > lo ? (double)(hi - lo) : 0.0;
+    }
+    return samples > 0 && span / (double)samples > (double)(1 << 18);
+}
+
 /* Groups g0 .. g1-1. Returns 0, or -1 when scratch memory could not be allocated. */
-static int eval_range(const tspace_args *A, int64_t kmax, int64_t g0, int64_t g1)
+static int eval_range(const tspace_args *A, int64_t kmax, int64_t g0, int64_t g1, bool prefetch)
 {
     char *mem_block = (char *)malloc((size_t)kmax * (sizeof(int64_t) + 8 * sizeof(float) + 2));
     if (mem_block == NULL)
@@ -151,6 +213,10 @@ static int eval_range(const tspace_args *A, int64_t kmax, int64_t g0, int64_t g1
     const float *P = A->P, *N = A->N;
     const int64_t *tw = A->tw;
     for (int64_t g = g0; g < g1; g++) {
+        if (prefetch && g + PREFETCH_AHEAD < g1)
+            prefetch_group(A, g + PREFETCH_AHEAD);
+        if (prefetch && g + PREFETCH_AHEAD / 2 < g1)
+            prefetch_group_vertices(A, g + PREFETCH_AHEAD / 2);
         int64_t s0 = A->group_start[g];
         int64_t k = A->group_start[g + 1] - s0;
         for (int64_t j = 0; j < k; j++)
@@ -250,6 +316,7 @@ static int eval_range(const tspace_args *A, int64_t kmax, int64_t g0, int64_t g1
 typedef struct {
     const tspace_args *A;
     int64_t kmax, n_groups, n_chunks, m;
+    bool prefetch;
 } tspace_pass;
 
 /* chunk t of the groups; each chunk allocates its own scratch */
@@ -258,7 +325,7 @@ static int group_task(void *ctx, int64_t t, int worker)
     (void)worker;
     const tspace_pass *F = (const tspace_pass *)ctx;
     return eval_range(F->A, F->kmax, F->n_groups * t / F->n_chunks,
-                      F->n_groups * (t + 1) / F->n_chunks);
+                      F->n_groups * (t + 1) / F->n_chunks, F->prefetch);
 }
 
 #define DEFAULT_TASKS 64 /* fixed split of the corners for the default fill */
@@ -299,7 +366,8 @@ int mikk_eval_tspaces(const tspace_args *A, int64_t m, int64_t n_groups)
         n_chunks = 1;
     if (n_chunks > 64)
         n_chunks = 64;
-    tspace_pass F = {.A = A, .kmax = kmax, .n_groups = n_groups, .n_chunks = n_chunks, .m = m};
+    tspace_pass F = {.A = A, .kmax = kmax, .n_groups = n_groups, .n_chunks = n_chunks, .m = m,
+                     .prefetch = members_scattered(A, n_groups)};
     if (bk_parallel_for(n_chunks, bk_workers(n_chunks), group_task, &F) != 0)
         return -1;
     bk_parallel_for(DEFAULT_TASKS, 3 * m >= PARALLEL_MIN_CORNERS ? bk_workers(DEFAULT_TASKS) : 1,
