@@ -450,6 +450,11 @@ static int cell_task(void *ctx, int64_t t, int worker)
         int64_t *ti = s->ti;
         for (int64_t e = 0; e < count; e++) {
             int64_t p = vert[e];
+#if defined(__GNUC__)
+            /* a cell's vertices are scattered when the mesh is in no spatial order */
+            if (e + 16 < count)
+                __builtin_prefetch(P + 3 * (int64_t)vert[e + 16]);
+#endif
             tx[e] = P[3 * p];
             ty[e] = P[3 * p + 1];
             tz[e] = P[3 * p + 2];
