@@ -134,10 +134,10 @@ def _check_inputs(positions, normals, uvs, triangles, method, name):
             raise InputError(f"{where}{label} must be a numeric (n, {width}) array, got "
                              f"shape {a.shape} dtype {a.dtype}")
         a = np.ascontiguousarray(a, dtype=np.float32)
-        bad = ~np.isfinite(a)
-        if bad.any():
-            raise InputError(f"{where}{label} contain NaN or Inf ({int(bad.any(axis=1).sum())} "
-                             f"of {len(a)} rows, first at row {int(np.flatnonzero(bad.any(axis=1))[0])})")
+        if not np.isfinite(a).all():      # the row detail only on the error path
+            bad = ~np.isfinite(a).all(axis=1)
+            raise InputError(f"{where}{label} contain NaN or Inf ({int(bad.sum())} "
+                             f"of {len(a)} rows, first at row {int(np.flatnonzero(bad)[0])})")
         arrays[label] = a
     n = len(arrays["positions"])
     for label in ("normals", "uvs"):
@@ -172,7 +172,7 @@ def _within_float32_range(a: np.ndarray, exp: int) -> np.ndarray:
     range are returned as they are, so their output stays bit for bit the
     reference's.
     """
-    top = float(np.abs(a).max(initial=0.0))
+    top = max(float(a.max(initial=0.0)), -float(a.min(initial=0.0)))  # max |a|, no temporary
     if top <= 2.0 ** exp:
         return a
     shift = int(np.ceil(np.log2(top))) - exp
