@@ -6,6 +6,7 @@ import pytest
 
 from bumpkit import InputError
 from bumpkit.mesh import meshgen
+from bumpkit.mesh.tangents import compute
 from bumpkit.mesh.tangents.compute import (DEFAULT_METHOD, METHODS, compute_tangents,
                               corner_tangents)
 
@@ -504,3 +505,14 @@ def test_meshopt_compressed_input_is_decoded(fixtures_dir, tmp_path, capsys):
         np.concatenate([out.positions, out.uvs], 1))
     cos = np.einsum("ij,ij->i", out.tangents[:, :3], plain.tangents[match, :3])
     assert np.median(np.degrees(np.arccos(np.clip(cos, -1, 1)))) < 1.0
+
+
+def test_meshes_past_the_ports_int_corner_names_are_an_input_error(monkeypatch):
+    """The port refuses more than 2^29 triangles (the reference's int corner index) with a
+    ValueError; the public functions say it first, as one InputError line (here with the
+    bound lowered to a mesh of a few triangles)."""
+    p, n, uv, t = meshgen.quad()
+    assert len(t) == 2
+    monkeypatch.setattr(compute, "MAX_TRIANGLES", 1)
+    with pytest.raises(InputError, match="at most 1 triangles"):
+        compute.corner_tangents(p, n, uv, t)

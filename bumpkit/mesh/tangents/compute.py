@@ -53,6 +53,10 @@ from .frame_repair import axis_frames, finish_frames
 from .lengyel import lengyel_corner_frames
 from .mikktspace import corner_frames
 
+#: the port's bounds (bumpkit/csrc/mikktspace/mikktspace.h): the reference names corners by an int
+MAX_TRIANGLES = 2 ** 29
+MAX_VERTICES = 2 ** 31
+
 #: Tangent methods offered by :func:`compute_tangents` (and the CLI's ``--method``).
 METHODS = ("mikktspace", "lengyel")
 DEFAULT_METHOD = "mikktspace"
@@ -149,6 +153,9 @@ def _check_inputs(positions, normals, uvs, triangles, method, name):
                          f"{t.shape} dtype {t.dtype}")
     if len(t) == 0:
         raise InputError(f"{where}no triangles: nothing to compute tangents for")
+    if len(t) > MAX_TRIANGLES or n > MAX_VERTICES:
+        raise InputError(f"{where}{len(t)} triangles and {n} vertices: MikkTSpace names corners by a "
+                         f"32-bit int, so at most {MAX_TRIANGLES} triangles and {MAX_VERTICES} vertices")
     t = np.ascontiguousarray(t, dtype=np.int64)
     lo, hi = int(t.min()), int(t.max())
     if lo < 0 or hi >= n:
