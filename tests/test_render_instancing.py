@@ -64,7 +64,7 @@ def _placements(count, seed=0, scale=0.3):
 def _flattened(mesh: MeshArrays, matrices) -> MeshArrays:
     prim = Primitive(mesh.positions, mesh.triangles, normals=mesh.normals, uvs=mesh.uvs, tangents=mesh.tangents)
     flat = scene_arrays([prim], [Instance(0, m) for m in matrices])
-    return MeshArrays(flat.positions, flat.triangles, normals=flat.normals, uvs=flat.uvs, tangents=flat.tangents)
+    return flat.mesh_arrays()
 
 
 @pytest.mark.parametrize("shading", ["standard", "pbr"])

@@ -113,7 +113,7 @@ def _height(size=64):
 
 
 def _as_arrays(sc):
-    return MeshArrays(sc.positions, sc.triangles, normals=sc.normals, uvs=sc.uvs, tangents=sc.tangents)
+    return sc.mesh_arrays()
 
 
 def _compare_reports(flat_result, placed_result):

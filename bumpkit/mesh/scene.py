@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
-from .model import Instance, MeshFile, Primitive
+from .model import Instance, MeshArrays, MeshFile, Primitive
 from .transform import placement_bounds, transform_arrays
 
 #: The most triangles a scene may place, every placement counted (a mesh placed 5,000 times
@@ -101,6 +101,12 @@ class SceneArrays:
     def triangle_placement(self) -> np.ndarray:
         """(m,) int64: the placement each triangle came from."""
         return np.repeat(np.arange(len(self.placements)), np.diff(self.triangle_offsets))
+
+    def mesh_arrays(self) -> MeshArrays:
+        """The concatenated vertex data as one MeshArrays (positions, triangles, normals, uvs,
+        tangents), what a draw or a check of the whole scene takes."""
+        return MeshArrays(self.positions, self.triangles, normals=self.normals, uvs=self.uvs,
+                          tangents=self.tangents)
 
     @property
     def bounds(self) -> np.ndarray:
@@ -255,16 +261,13 @@ class PlacedScene:
 _RIGID_TOLERANCE = 1e-9
 
 
-def _polar(linear: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(R, S) with ``linear = R @ S`` for a stack (k, 3, 3): R orthogonal (det = sign det linear),
-    S symmetric positive definite (the identity where ``linear`` is already orthogonal)."""
-    u, sigma, vt = np.linalg.svd(linear)
-    r = u @ vt
+def _stretch(linear: np.ndarray) -> np.ndarray:
+    """S of the polar decomposition ``linear = R @ S`` for a stack (k, 3, 3) (R orthogonal):
+    symmetric positive definite, the identity where ``linear`` is already orthogonal."""
+    _, sigma, vt = np.linalg.svd(linear)
     s = np.swapaxes(vt, -1, -2) @ (sigma[..., None] * vt)
-    rigid = np.abs(s - np.eye(3)).max(axis=(1, 2)) <= _RIGID_TOLERANCE
-    s[rigid] = np.eye(3)
-    r[rigid] = linear[rigid]
-    return r, s
+    s[np.abs(s - np.eye(3)).max(axis=(1, 2)) <= _RIGID_TOLERANCE] = np.eye(3)
+    return s
 
 
 def scene_placements(source, instances=None, *, primitives=None, where: str = "mesh") -> PlacedScene:
@@ -278,7 +281,7 @@ def scene_placements(source, instances=None, *, primitives=None, where: str = "m
     for inst, det in zip(placed, np.linalg.det(matrices[:, :3, :3])):
         if not abs(det) >= 1e-30:
             _transformed(prims[inst.primitive], inst, inst.matrix, where)  # raises: singular
-    rotation, stretch = _polar(matrices[:, :3, :3])
+    stretch = _stretch(matrices[:, :3, :3])
     groups: dict[tuple, list[int]] = {}
     for k, inst in enumerate(placed):
         groups.setdefault((inst.primitive, stretch[k].astype(np.float32).tobytes()), []).append(k)
@@ -292,7 +295,7 @@ def scene_placements(source, instances=None, *, primitives=None, where: str = "m
             s = np.eye(4)
             s[:3, :3] = stretch[members[0]]
             part = _transformed(prims[head.primitive], head, s, where)
-            rigid = matrices[members].copy()
+            rigid = matrices[members].copy()  # R = M S^-1, S the group's (its first member's)
             rigid[:, :3, :3] = matrices[members, :3, :3] @ np.linalg.inv(s[:3, :3])
         box = placement_bounds(part.positions, rigid)
         lo, hi = np.minimum(lo, box[0]), np.maximum(hi, box[1])

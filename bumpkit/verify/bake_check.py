@@ -255,7 +255,7 @@ def _merged(mesh_file, where, *, tangents: str | None):
             prim = replace(prim, uvs=None, uvs1=None, tangents=None, colors=None)
         prims.append(prim)
     sc = scene_arrays(mesh_file, primitives=prims, where=where)
-    return MeshArrays(sc.positions, sc.triangles, normals=sc.normals, uvs=sc.uvs, tangents=sc.tangents)
+    return sc.mesh_arrays()
 
 
 def run_bake_verification(low_path, normal_map_path, high_path, *, convention: str | None = None,

@@ -193,8 +193,9 @@ def choose_views(positions, triangles, n: int, *, elevation_deg: float = 20.0,
     if placed is None:
         facing = _facing(positions, triangles)
     else:
-        parts = [(_facing(**{k: v for k, v in placed.group(j).items() if k in ("positions", "triangles")}),
-                  models[:, :3, :3]) for j, models in enumerate(placed.models)]
+        groups = [placed.group(j) for j in range(len(placed.models))]
+        parts = [(_facing(g["positions"], g["triangles"]), models[:, :3, :3])
+                 for g, models in zip(groups, placed.models)]
         parts = [(f, r) for f, r in parts if f is not None]
         facing = None if not parts else (
             sum(np.einsum("kij,jl,kml->im", r, f[0], r) for f, r in parts),
@@ -236,10 +237,10 @@ class _Uploader:
         if self.placed is None:
             self.owned.append(make_scene(self.ctx, self.arrays, material, name=self.where, **kwargs))
             return [self.owned[-1]]
+        if "target_size" in kwargs:  # as dense as the image of the whole scene shows
+            kwargs["extent"] = float(np.linalg.norm(self.placed.bounds[1] - self.placed.bounds[0]))
         drawn = []
         for j, models in enumerate(self.placed.models):
-            if "target_size" in kwargs:  # as dense as the image of the whole scene shows
-                kwargs["extent"] = float(np.linalg.norm(self.placed.bounds[1] - self.placed.bounds[0]))
             scene = make_scene(self.ctx, MeshArrays(**self.placed.group(j, self.arrays)), material,
                                name=self.where, **kwargs)
             self.owned.append(scene)
@@ -357,18 +358,17 @@ def verify_mesh(arrays, height, *, normal_map=None, convention: str = "opengl", 
         raise InputError(f"comparison {compare!r}: expected one of {', '.join(COMPARE_MODES)}")
     placed, weights = None, None
     if isinstance(arrays, PlacedScene):
-        placed, weights = arrays, arrays.triangle_weights
-        sc = placed.arrays
-        arrays = MeshArrays(sc.positions, sc.triangles, normals=sc.normals, uvs=sc.uvs, tangents=sc.tangents)
+        placed, weights, arrays = arrays, arrays.triangle_weights, arrays.arrays.mesh_arrays()
     if arrays.uvs is None:
         raise InputError(f"{where}: has no texture coordinates; verification needs the UVs the maps use")
     if arrays.tangents is None:
         raise InputError(f"{where}: has no tangents to verify")
     h01 = _height01(height)
     bounds = placed.bounds if placed is not None else np.stack([arrays.positions.min(0), arrays.positions.max(0)])
+    diagonal = float(np.linalg.norm(bounds[1] - bounds[0]))
     tpu = texels_per_unit(arrays.positions, arrays.uvs, arrays.triangles, h01.shape, weights)
     if scale is None:
-        scale = default_scale(h01, tpu, float(np.linalg.norm(bounds[1] - bounds[0])))
+        scale = default_scale(h01, tpu, diagonal)
     if not np.isfinite(scale) or scale == 0:
         raise InputError(f"displacement scale {scale}: must be finite and non-zero")
     if normal_map is None:
@@ -385,8 +385,7 @@ def verify_mesh(arrays, height, *, normal_map=None, convention: str = "opengl", 
     if relative:
         # the relief a map stands for grows with the local texel size: bound it (verify.relief)
         scales, bad, relief = bounded_scales(arrays.positions, arrays.uvs, arrays.triangles, h01, float(scale), tpu,
-                                             weights=weights,
-                                             diagonal=float(np.linalg.norm(np.subtract(*bounds[::-1]))))
+                                             weights=weights, diagonal=diagonal)
         arrays = replace(arrays, scales=scales)
         if bad.any():
             bad_uv = uv_mask(arrays.uvs, arrays.triangles, bad)

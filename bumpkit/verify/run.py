@@ -124,8 +124,7 @@ def run_verification(mesh_path, height_path=None, *, normal_map=None, convention
     if not placed:
         raise InputError(f"{mesh_path}: its scene places no mesh (nothing to verify)")
     scene = scene_placements(mesh_file, primitives=prepared, where=str(mesh_path))
-    sc = scene.arrays  # each distinct mesh once; verify_mesh draws every placement
-    arrays = MeshArrays(sc.positions, sc.triangles, normals=sc.normals, uvs=sc.uvs, tangents=sc.tangents)
+    arrays = scene.arrays.mesh_arrays()  # each distinct mesh once; verify_mesh draws every placement
     if scale is None and k is not None:
         tpu = texels_per_unit(arrays.positions, arrays.uvs, arrays.triangles, np.shape(height),
                               scene.triangle_weights)
