@@ -22,10 +22,7 @@ point back).
 from __future__ import annotations
 
 import argparse
-import importlib.machinery
-import importlib.util
 import sys
-import time
 import traceback
 from pathlib import Path
 
@@ -33,20 +30,10 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
+from fuzzlib import add_budget_arguments, run_cases, use_native  # noqa: E402  (tools/, the script's folder)
+
 MAPS = ("normal", "ao", "height", "object-normal", "curvature", "thickness", "position", "bent-normal", "id",
         "vertex-color")
-
-
-def use_module(path: str) -> None:
-    """Make ``path`` (another build of the extension) ``bumpkit._native`` before bumpkit loads it."""
-    loader = importlib.machinery.ExtensionFileLoader("bumpkit._native", path)
-    spec = importlib.util.spec_from_loader("bumpkit._native", loader)
-    module = importlib.util.module_from_spec(spec)
-    loader.exec_module(module)
-    sys.modules["bumpkit._native"] = module
-    import bumpkit
-
-    bumpkit._native = module
 
 
 def _scale(rng) -> float:
@@ -181,13 +168,11 @@ def check(rng, refused: list) -> str | None:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--iterations", type=int, default=300)
-    ap.add_argument("--seconds", type=float, default=None, help="stop after this long instead")
+    add_budget_arguments(ap, iterations=300)
     ap.add_argument("--module", default=None, help="another build of bumpkit._native")
     args = ap.parse_args(argv)
     if args.module:
-        use_module(args.module)
+        use_native(args.module)
         from bumpkit.bake import highpoly
 
         print(f"bumpkit._native from {highpoly._native.__file__}")
@@ -195,16 +180,9 @@ def main(argv=None) -> int:
 
     warnings.simplefilter("ignore")
     rng = np.random.default_rng(args.seed)
-    start = time.perf_counter()
-    failures = i = 0
     refused = []
-    while (i < args.iterations) if args.seconds is None else (time.perf_counter() - start < args.seconds):
-        problem = check(rng, refused)
-        if problem:
-            failures += 1
-            print(f"case {i}: {problem}")
-        i += 1
-    print(f"{i} bakes ({i - len(refused)} baked, {len(refused)} refused) in {time.perf_counter() - start:.1f} s, "
+    i, failures, seconds = run_cases(args, lambda _: check(rng, refused))
+    print(f"{i} bakes ({i - len(refused)} baked, {len(refused)} refused) in {seconds:.1f} s, "
           f"seed {args.seed}: {failures} failures")
     return 1 if failures else 0
 

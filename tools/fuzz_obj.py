@@ -22,13 +22,12 @@ preloaded: ``LD_PRELOAD="$(gcc -print-file-name=libasan.so) $(gcc -print-file-na
 from __future__ import annotations
 
 import argparse
-import importlib.machinery
-import importlib.util
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
+
+from fuzzlib import add_budget_arguments, run_cases, use_native  # tools/, the script's folder
 
 ROOT = Path(__file__).resolve().parent.parent
 CORPUS = ROOT / "tests" / "corpus" / "obj"
@@ -102,49 +101,35 @@ def check(data: bytes, path: Path) -> str | None:
     return None
 
 
-def _use_module(path: str) -> None:
-    """Run the OBJ kernels of another build of ``bumpkit._native``."""
-    loader = importlib.machinery.ExtensionFileLoader("bumpkit._native", path)
-    spec = importlib.util.spec_from_loader("bumpkit._native", loader)
-    module = importlib.util.module_from_spec(spec)
-    loader.exec_module(module)
-    from bumpkit.io import objparse
-
-    objparse._native = module
-
-
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--iterations", type=int, default=2000)
-    ap.add_argument("--seconds", type=float, default=None, help="stop after this long instead")
+    add_budget_arguments(ap, iterations=2000)
     ap.add_argument("--corpus", type=Path, default=CORPUS)
     ap.add_argument("--save", type=Path, default=None, help="write failing inputs here")
     ap.add_argument("--module", default=None, help="another build of bumpkit._native")
     args = ap.parse_args(argv)
     if args.module:
-        _use_module(args.module)
+        from bumpkit.io import objparse
+
+        use_native(args.module, objparse)  # the OBJ kernels of another build
     import warnings
 
     warnings.simplefilter("ignore")  # trimesh warns on some mangled files
     seeds = [p.read_bytes() for p in sorted(args.corpus.glob("*.obj"))]
     rng = np.random.default_rng(args.seed)
-    start = time.perf_counter()
-    failures = 0
     with tempfile.TemporaryDirectory(prefix="fuzz_obj_") as tmp:
         path = Path(tmp) / "case.obj"
-        i = 0
-        while (i < args.iterations) if args.seconds is None else (time.perf_counter() - start < args.seconds):
+
+        def case(i):
             data = mutate(seeds[int(rng.integers(len(seeds)))], rng, seeds)
             problem = check(data, path)
-            if problem:
-                failures += 1
-                print(f"case {i}: {problem}\n  input: {data!r}")
-                if args.save:
-                    args.save.mkdir(parents=True, exist_ok=True)
-                    (args.save / f"fail_{args.seed}_{i}.obj").write_bytes(data)
-            i += 1
-    print(f"{i} inputs from {len(seeds)} seeds in {time.perf_counter() - start:.1f} s, "
+            if problem and args.save:
+                args.save.mkdir(parents=True, exist_ok=True)
+                (args.save / f"fail_{args.seed}_{i}.obj").write_bytes(data)
+            return problem and f"{problem}\n  input: {data!r}"
+
+        i, failures, seconds = run_cases(args, case)
+    print(f"{i} inputs from {len(seeds)} seeds in {seconds:.1f} s, "
           f"seed {args.seed}: {failures} failures")
     return 1 if failures else 0
 

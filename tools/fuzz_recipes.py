@@ -29,6 +29,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
+from fuzzlib import add_budget_arguments, run_cases  # noqa: E402  (tools/, the script's folder)
 
 OPS = ["normals", "height", "tangents", "filter", "maps", "bake", "render", "verify", "unwrap", "nosuchop"]
 INPUTS = ["src/*.png", "src/**/*.png", "**/*.obj", "src/a0.png", "../outside/*.png", "/etc/*.conf", "loop/**/*.png",
@@ -139,26 +140,17 @@ def check(rng, folder: Path, refused: list, limit: float) -> str | None:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--iterations", type=int, default=300)
-    ap.add_argument("--seconds", type=float, default=None, help="stop after this long instead")
+    add_budget_arguments(ap, iterations=300)
     ap.add_argument("--case-seconds", type=float, default=5.0, help="the longest one plan may take")
     args = ap.parse_args(argv)
     rng = np.random.default_rng(args.seed)
-    start = time.perf_counter()
-    failures = i = 0
     refused = []
     with tempfile.TemporaryDirectory(prefix="fuzz_recipes_") as tmp:
         folder = Path(tmp) / "recipes"
         folder.mkdir()
         make_folder(folder)
-        while (i < args.iterations) if args.seconds is None else (time.perf_counter() - start < args.seconds):
-            problem = check(rng, folder, refused, args.case_seconds)
-            if problem:
-                failures += 1
-                print(f"case {i}: {problem}")
-            i += 1
-    print(f"{i} recipes ({i - len(refused)} planned, {len(refused)} refused) in {time.perf_counter() - start:.1f} s, "
+        i, failures, seconds = run_cases(args, lambda _: check(rng, folder, refused, args.case_seconds))
+    print(f"{i} recipes ({i - len(refused)} planned, {len(refused)} refused) in {seconds:.1f} s, "
           f"seed {args.seed}: {failures} failures")
     return 1 if failures else 0
 
