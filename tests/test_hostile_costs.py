@@ -234,12 +234,16 @@ def test_triangles_piled_in_one_texel_cost_the_texel_not_every_band():
     7 s per 256 rows here, 35 s in all); binned by band, a band tests its own triangles only.
     Timed between the first and the last progress report (the C bands only, not the Python
     preparation, which is linear in the triangles)."""
-    size, stamps = 1024, []
+    size, reports = 1024, []
     opts = BakeOptions(maps=("normal",), size=size, samples=64, ray_front=0.1, ray_back=0.1, padding=0,
                        tangents="lengyel")
-    r = bake_maps(piled_low(200_000, size), plane(), opts, progress=lambda done, total: stamps.append(time.monotonic()))
-    assert len(stamps) == size // 256
-    assert stamps[-1] - stamps[0] < 5.0, stamps
+    r = bake_maps(piled_low(200_000, size), plane(), opts,
+                  progress=lambda done, total: reports.append((done, time.monotonic())))
+    # the calling thread reports at least every TRACE_ROWS rows it sees done (the other thread's
+    # rows may arrive in one report), in order, the last one for every row
+    done, stamps = [d for d, _ in reports], [t for _, t in reports]
+    assert len(done) >= 2 and done == sorted(done) and done[-1] == size
+    assert stamps[-1] - stamps[0] < 5.0, reports
     texel = (size - 1 - size // 2, size // 2)  # row 0 at v = 1
     assert np.flatnonzero(r.baked.reshape(-1)).tolist() == [texel[0] * size + texel[1]]
     np.testing.assert_allclose(r.normal[texel], [0, 0, 1], atol=1e-6)
